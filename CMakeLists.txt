@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.20)
+# C is enabled because VTK's MPI check, pulled in through PCL's config, needs it.
+project(parallax VERSION 0.1.0 LANGUAGES C CXX)
+
+option(PARALLAX_BUILD_TESTS "Build the test suite" ON)
+option(PARALLAX_WARNINGS_AS_ERRORS "Treat warnings in the project's own code as errors" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+  set(CMAKE_C_COMPILER_LAUNCHER ${CCACHE_PROGRAM})
+endif()
+
+# Dependencies: Debian 12 packages only (tools/install-deps.sh installs them).
+set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)  # keeps VTK and Qt off the link line
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search)
+find_package(flann CONFIG REQUIRED)
+find_package(OpenMP REQUIRED)           # FLANN's multi-core k-NN search
+find_package(TBB CONFIG REQUIRED)
+find_package(glm CONFIG REQUIRED)
+find_package(PNG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings for the project's own targets only.
+add_library(parallax_warnings INTERFACE)
+target_compile_options(parallax_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+  -Wno-restrict  # GCC 12 false positive in std::string concatenation (GCC bug 105329)
+  $<$<BOOL:${PARALLAX_WARNINGS_AS_ERRORS}>:-Werror>)
+
+add_subdirectory(src)
+add_subdirectory(io)
+add_subdirectory(tools)
+
+if(PARALLAX_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

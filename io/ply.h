@@ -1,0 +1,31 @@
+// PLY point clouds (ASCII, binary little- and big-endian).
+//
+// Reads the "vertex" element's x, y, z (any numeric type, any property order) and its
+// colour when present (red/green/blue, r/g/b or diffuse_*, as uchar, ushort or float);
+// other properties and elements (faces, cameras, ...) are skipped. Positions are read in
+// double precision and stored as float offsets from the first finite point, then
+// re-centred on the bounding box, so georeferenced coordinates lose nothing. Points with
+// a NaN or infinite coordinate are dropped and counted (PointCloud::dropped).
+//
+// The bytes are untrusted: every count in the header is checked against the bytes that
+// remain before anything is allocated. Errors name the file and the line (header, ASCII)
+// or byte offset (binary) where the problem is.
+#pragma once
+
+#include <span>
+#include <string>
+
+#include "core/point_cloud.h"
+#include "core/status.h"
+
+namespace px {
+
+StatusOr<PointCloud> read_ply(const std::string& path);
+// The same from memory; name is used in error messages.
+StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name);
+
+// Binary little-endian PLY: float x y z (world = origin + offset, rounded to float: use a
+// small origin) and, when the cloud has colour, uchar red green blue. Whole or not at all.
+Status write_ply(const std::string& path, const PointCloud& cloud);
+
+}  // namespace px

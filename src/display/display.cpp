@@ -1,0 +1,133 @@
+#include "display/display.h"
+
+#include <fstream>
+#include <sstream>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <nlohmann/json.hpp>
+
+namespace px {
+
+Display paper_display() { return Display{}; }
+
+Status validate(const Display& d) {
+  auto bad = [](const std::string& what) { return Status::error("display: " + what); };
+  if (d.panel_px_x <= 0 || d.panel_px_y <= 0) return bad("panel_px must be positive");
+  if (d.lens_px_x <= 0 || d.lens_px_y <= 0) return bad("lens_px must be positive");
+  if (d.lens_px_x > d.panel_px_x || d.lens_px_y > d.panel_px_y)
+    return bad("lens_px (" + std::to_string(d.lens_px_x) + "x" + std::to_string(d.lens_px_y) +
+               ") is larger than the panel (" + std::to_string(d.panel_px_x) + "x" +
+               std::to_string(d.panel_px_y) + ")");
+  if (!(d.fov_deg > 0.0) || !(d.fov_deg < 180.0)) return bad("fov_deg must be in (0, 180)");
+  if (!(d.viewing_distance_m > 0.0)) return bad("viewing_distance_m must be positive (or null for infinite)");
+  if (!d.infinite_distance() && d.viewing_distance_m <= 2 * kNearPlaneM)
+    return bad("viewing_distance_m must exceed " + std::to_string(2 * kNearPlaneM) + " m");
+  if (!(d.panel_width_m > 0.0) || std::isinf(d.panel_width_m)) return bad("panel_width_m must be positive and finite");
+  return ok_status();
+}
+
+StatusOr<Display> parse_display_json(const std::string& text, const std::string& source) {
+  using nlohmann::json;
+  json j = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (j.is_discarded()) return Status::error(source + ": not valid JSON");
+  if (!j.is_object()) return Status::error(source + ": expected a JSON object");
+  Display d;
+  auto fail = [&](const std::string& what) { return Status::error(source + ": " + what); };
+  auto read_pair = [&](const char* key, int& x, int& y, bool required) -> Status {
+    if (!j.contains(key)) return required ? fail(std::string("missing \"") + key + "\"") : ok_status();
+    const json& v = j[key];
+    if (!v.is_array() || v.size() != 2 || !v[0].is_number_integer() || !v[1].is_number_integer())
+      return fail(std::string("\"") + key + "\" must be an array of two integers");
+    x = v[0].get<int>();
+    y = v[1].get<int>();
+    return ok_status();
+  };
+  auto read_number = [&](const char* key, double& out) -> Status {
+    if (!j.contains(key)) return fail(std::string("missing \"") + key + "\"");
+    if (!j[key].is_number()) return fail(std::string("\"") + key + "\" must be a number");
+    out = j[key].get<double>();
+    return ok_status();
+  };
+  PX_RETURN_IF_ERROR(read_pair("panel_px", d.panel_px_x, d.panel_px_y, true));
+  PX_RETURN_IF_ERROR(read_pair("lens_px", d.lens_px_x, d.lens_px_y, true));
+  int vx = d.lens_px_x, vy = d.lens_px_y;
+  PX_RETURN_IF_ERROR(read_pair("views", vx, vy, false));
+  if (vx != d.lens_px_x || vy != d.lens_px_y)
+    return fail("\"views\" must equal \"lens_px\" (one view per pixel under a lens)");
+  PX_RETURN_IF_ERROR(read_number("fov_deg", d.fov_deg));
+  if (!j.contains("viewing_distance_m")) return fail("missing \"viewing_distance_m\" (a number, or null for infinite)");
+  if (j["viewing_distance_m"].is_null()) d.viewing_distance_m = std::numeric_limits<double>::infinity();
+  else PX_RETURN_IF_ERROR(read_number("viewing_distance_m", d.viewing_distance_m));
+  PX_RETURN_IF_ERROR(read_number("panel_width_m", d.panel_width_m));
+  Status s = validate(d);
+  if (!s.ok()) return fail(s.message().substr(std::string("display: ").size()));
+  return d;
+}
+
+StatusOr<Display> load_display(const std::string& preset_or_path) {
+  if (preset_or_path == "paper") return paper_display();
+  std::ifstream in(preset_or_path, std::ios::binary);
+  if (!in) return Status::error(preset_or_path + ": cannot open display description (presets: paper)");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_display_json(ss.str(), preset_or_path);
+}
+
+std::string display_to_json(const Display& d) {
+  nlohmann::json j;
+  j["panel_px"] = {d.panel_px_x, d.panel_px_y};
+  j["lens_px"] = {d.lens_px_x, d.lens_px_y};
+  j["views"] = {d.views_x(), d.views_y()};
+  j["lenses"] = {d.lenses_x(), d.lenses_y()};
+  j["fov_deg"] = d.fov_deg;
+  j["viewing_distance_m"] = d.infinite_distance() ? nlohmann::json(nullptr) : nlohmann::json(d.viewing_distance_m);
+  j["panel_width_m"] = d.panel_width_m;
+  return j.dump();
+}
+
+Projection project(const Display& d, ViewId view, double X, double Y, double Z) {
+  Projection p;
+  if (d.infinite_distance()) {
+    p.m = 1.0;
+    p.q = -Z;
+    p.visible = true;
+  } else {
+    const double D = d.viewing_distance_m;
+    const double z = D - Z;  // distance from the camera plane along the view axis
+    p.visible = z > kNearPlaneM;
+    if (!p.visible) return p;
+    p.m = D / z;
+    p.q = -Z * p.m;
+  }
+  const double xs = X * p.m + d.slope_x(view.a) * p.q;
+  const double ys = Y * p.m + d.slope_y(view.b) * p.q;
+  p.u = (xs / d.zpp_width_m() + 0.5) * d.lenses_x();
+  p.v = (0.5 - ys / d.zpp_height_m()) * d.lenses_y();
+  return p;
+}
+
+glm::dmat4 view_projection(const Display& d, ViewId view, double near_m, double far_m) {
+  const double W = d.zpp_width_m(), H = d.zpp_height_m();
+  const double sx = d.slope_x(view.a), sy = d.slope_y(view.b);
+  if (!d.infinite_distance()) {
+    // Off-axis frustum: the ZPP rectangle seen from the camera at t = (sx D, sy D, D),
+    // scaled to the near plane (paper eq. 2 after the shear of eq. 1).
+    const double D = d.viewing_distance_m;
+    const double tx = sx * D, ty = sy * D, k = near_m / D;
+    glm::dmat4 proj = glm::frustum((-W / 2 - tx) * k, (W / 2 - tx) * k, (-H / 2 - ty) * k,
+                                   (H / 2 - ty) * k, near_m, far_m);
+    return proj * glm::translate(glm::dmat4(1.0), glm::dvec3(-tx, -ty, -D));
+  }
+  // Parallel array: x_s = X - sx Z, y_s = Y - sy Z; depth -Z mapped from [near, far] to [-1, 1].
+  glm::dmat4 m(0.0);  // column-major: m[col][row]
+  m[0][0] = 2.0 / W;
+  m[2][0] = -2.0 * sx / W;
+  m[1][1] = 2.0 / H;
+  m[2][1] = -2.0 * sy / H;
+  m[2][2] = -2.0 / (far_m - near_m);
+  m[3][2] = -(far_m + near_m) / (far_m - near_m);
+  m[3][3] = 1.0;
+  return m;
+}
+
+}  // namespace px

@@ -1,0 +1,95 @@
+// The integral-imaging display and its virtual camera array (shared/design/mdibr.md, sec. 1, 6).
+//
+// World units are metres. The lens array lies in the plane Z = 0 (the zero-parallax plane,
+// ZPP), centred on the origin, X right, Y up, the viewer on +Z. Camera (a, b) of the
+// nx x ny grid sits on the plane Z = D (a counted from the left, b from the top) and every
+// camera's image plane is the lens-array rectangle (an off-axis frustum, paper eq. 1-2).
+//
+//   EIA (panel) pixels        R_x x R_y            e.g. 3840 x 2160
+//   lens pitch in pixels      r_x x r_y = views    e.g. 80 x 80 (one view per pixel under a lens)
+//   lenses = view size        L_x = floor(R_x / r_x) x L_y = floor(R_y / r_y)   e.g. 48 x 27
+//
+// Pixels are square (pitch = panel_width_m / R_x). When R_x is not a multiple of r_x the
+// rightmost R_x mod r_x columns (and bottom rows likewise) are not under a whole lens: they
+// are left at the background colour and the lens array, which defines the ZPP rectangle,
+// is the L_x r_x x L_y r_y pixels from the top-left corner.
+#pragma once
+
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <glm/glm.hpp>
+
+#include "core/status.h"
+
+namespace px {
+
+// Index of a view in the camera grid: a column from the left, b row from the top.
+struct ViewId {
+  int a = 0, b = 0;
+  friend bool operator==(ViewId, ViewId) = default;
+};
+
+struct Display {
+  int panel_px_x = 3840, panel_px_y = 2160;  // EIA resolution
+  int lens_px_x = 80, lens_px_y = 80;        // lens pitch in pixels = view grid nx x ny
+  double fov_deg = 40.0;                     // horizontal field of view of the viewing zone
+  double viewing_distance_m = 2.0;           // D; +infinity: parallel camera array
+  double panel_width_m = 0.3456;             // physical width of the R_x pixels
+
+  int views_x() const { return lens_px_x; }
+  int views_y() const { return lens_px_y; }
+  int view_count() const { return views_x() * views_y(); }
+  int lenses_x() const { return panel_px_x / lens_px_x; }  // = width of every view, pixels
+  int lenses_y() const { return panel_px_y / lens_px_y; }
+  bool infinite_distance() const { return std::isinf(viewing_distance_m); }
+  double pixel_pitch_m() const { return panel_width_m / panel_px_x; }
+  // The ZPP rectangle (the lens array), metres.
+  double zpp_width_m() const { return double(lenses_x()) * lens_px_x * pixel_pitch_m(); }
+  double zpp_height_m() const { return double(lenses_y()) * lens_px_y * pixel_pitch_m(); }
+  // tan of the half field of view across the viewing zone, per axis. The vertical one
+  // follows from the lens shape (same lens gap): tan(fov_y / 2) = tan(fov / 2) r_y / r_x.
+  double tan_half_fov_x() const { return std::tan(fov_deg * M_PI / 360.0); }
+  double tan_half_fov_y() const { return tan_half_fov_x() * lens_px_y / lens_px_x; }
+
+  // Camera slope s = t / D: the camera sits at (s_x D, s_y D, D). For D = infinity the
+  // camera is parallel, looking along (s_x, s_y, -1) (mdibr.md sec. 2).
+  double slope_x(int a) const { return tan_half_fov_x() * (2.0 * (a + 0.5) / views_x() - 1.0); }
+  double slope_y(int b) const { return tan_half_fov_y() * (1.0 - 2.0 * (b + 0.5) / views_y()); }
+};
+
+// The paper's Table 1 (3840 x 2160, 80 x 80 views, 40 degrees, 2 m). The paper does not
+// state the panel's size; we assume a 15.6-inch 4K panel with 90 um pixels: 0.3456 m wide.
+Display paper_display();
+
+// Rejects what cannot be rendered (non-positive sizes, fov >= 180 degrees, a lens larger
+// than the panel, ...), naming the field.
+Status validate(const Display& d);
+
+// Loads "paper" or a JSON file shaped like report.json's "display" object:
+// {"panel_px": [W, H], "lens_px": [x, y], "views": [nx, ny] (optional, must equal lens_px),
+//  "fov_deg": f, "viewing_distance_m": D or null (infinite), "panel_width_m": w}.
+StatusOr<Display> load_display(const std::string& preset_or_path);
+StatusOr<Display> parse_display_json(const std::string& text, const std::string& source);
+std::string display_to_json(const Display& d);  // the object above, one line
+
+// A point's projection into view (a, b), the closed form of mdibr.md sec. 1-2.
+// m = D / (D - Z) is the magnification onto the ZPP (1 for D = infinity) and
+// q = -Z m = D (1 - D / z) the parallax depth: 0 on the ZPP, negative in front, monotonic
+// (smaller q = nearer). Screen x_s = X m + s_x q; u = (x_s / W + 0.5) L_x (pixels from the
+// left edge of the view), v = (0.5 - y_s / H) L_y (from the top).
+struct Projection {
+  double u = 0, v = 0, q = 0, m = 1;
+  bool visible = false;  // false when the point is not in front of the near plane
+};
+inline constexpr double kNearPlaneM = 0.01;  // distance from the camera plane, finite D
+Projection project(const Display& d, ViewId view, double X, double Y, double Z);
+
+// The same projection as a GLM clip-space matrix (OpenGL conventions; NDC x, y in [-1, 1]
+// over the ZPP rectangle, x right, y up). Finite D: off-axis frustum times the camera
+// translation; D = infinity: the oblique parallel projection x_s = X - s_x Z.
+// near/far: distances from the camera plane (finite D), or the -Z range (infinite D).
+glm::dmat4 view_projection(const Display& d, ViewId view, double near_m, double far_m);
+
+}  // namespace px

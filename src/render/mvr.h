@@ -1,0 +1,41 @@
+// MVR (multiple viewpoint rendering): every view of the grid splatted directly from the
+// points, then interleaved into the EIA. The ground truth every other method is scored by.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+
+#include "core/image.h"
+#include "core/point_cloud.h"
+#include "core/stage_timer.h"
+#include "display/display.h"
+#include "interleave/interleave.h"
+#include "splat/splat.h"
+
+namespace px {
+
+struct RenderSettings {
+  int supersample = 4;                    // S: each view pixel averages S x S subsamples
+  Rgba8 background = pack_rgba(0, 0, 0);  // where no surface is, and under no whole lens
+};
+
+// Called from the rendering threads with the number of views finished so far.
+using Progress = std::function<void(std::size_t done, std::size_t total)>;
+
+// Splats all views of the grid (in parallel, deterministic: the same output whatever the
+// thread count). pts from prepare_splat_points() with settings.supersample.
+ViewSet render_mvr_views(const SplatPoints& pts, const Display& d, const RenderSettings& settings,
+                         const Progress& progress = {});
+
+struct Frame {
+  ViewSet views;
+  Image<Rgba8> eia;
+  std::size_t points_splatted = 0;
+};
+
+// The whole MVR frame from a display-space cloud with radius and colour; stages timed
+// into timer as "prepare", "splat" and "interleave".
+Frame render_mvr(const PointCloud& cloud, const Display& d, const RenderSettings& settings,
+                 StageTimer& timer, const Progress& progress = {});
+
+}  // namespace px

@@ -1,0 +1,78 @@
+#include "scene/scene.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "lod/neighbors.h"
+
+namespace px {
+
+Placement fit_to_display(PointCloud& cloud, const Display& d, FitMode mode) {
+  Placement p;
+  if (cloud.size() == 0) return p;
+  std::array<float, 3> c{0, 0, 0};
+  if (mode == FitMode::Auto) {
+    const Bounds b = bounds(cloud);
+    const auto e = b.extent();
+    for (int k = 0; k < 3; ++k) c[k] = 0.5f * (b.min[k] + b.max[k]);
+    // Fill 80% of the ZPP width or height, whichever binds; a flat or degenerate extent
+    // does not bind, and a single point keeps its size.
+    double s = std::numeric_limits<double>::infinity();
+    if (e[0] > 0) s = std::min(s, 0.8 * d.zpp_width_m() / e[0]);
+    if (e[1] > 0) s = std::min(s, 0.8 * d.zpp_height_m() / e[1]);
+    if (std::isinf(s)) s = 1.0;
+    p.scale = s;
+  }
+  for (int k = 0; k < 3; ++k) p.centre[k] = cloud.origin[k] + c[k];
+  const float s = float(p.scale);
+  // With fit none and a far origin, display space is the file's own frame: positions are
+  // origin + offset rounded to float, which is what "unchanged" means there.
+  const std::array<double, 3> shift = mode == FitMode::Auto ? std::array<double, 3>{c[0], c[1], c[2]}
+                                                            : std::array<double, 3>{-cloud.origin[0], -cloud.origin[1], -cloud.origin[2]};
+  std::vector<float>* axes[3] = {&cloud.x, &cloud.y, &cloud.z};
+  for (int k = 0; k < 3; ++k)
+    for (float& v : *axes[k]) v = float((double(v) - shift[k]) * s);
+  for (float& r : cloud.radius) r *= s;
+  cloud.origin = {0, 0, 0};
+  return p;
+}
+
+void shade_by_shape(PointCloud& cloud, const std::vector<std::array<float, 3>>& normals) {
+  // A five-stop ramp (viridis-like), bottom to top, so height reads at a glance.
+  static constexpr float kRamp[5][3] = {{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+  const float l[3] = {-0.35f / 1.0062f, 0.5f / 1.0062f, 0.8f / 1.0062f};  // unit light direction
+  const Bounds b = bounds(cloud);
+  const float h = b.max[1] > b.min[1] ? b.max[1] - b.min[1] : 1.0f;
+  cloud.color.resize(cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const float t = std::clamp((cloud.y[i] - b.min[1]) / h, 0.0f, 1.0f) * 4.0f;
+    const int k = std::min(3, int(t));
+    const float f = t - float(k);
+    const auto& n = normals[i];
+    const float lambert = std::max(0.0f, n[0] * l[0] + n[1] * l[1] + n[2] * l[2]);
+    const float shade = 0.2f + 0.8f * lambert;
+    std::uint8_t rgb[3];
+    for (int ch = 0; ch < 3; ++ch)
+      rgb[ch] = std::uint8_t(std::lround(std::clamp(shade * (kRamp[k][ch] + f * (kRamp[k + 1][ch] - kRamp[k][ch])), 0.0f, 255.0f)));
+    cloud.color[i] = pack_rgba(rgb[0], rgb[1], rgb[2]);
+  }
+}
+
+void complete_attributes(PointCloud& cloud) {
+  const bool need_radius = cloud.radius.size() != cloud.size();
+  const bool need_color = cloud.color.size() != cloud.size();
+  if (!need_radius && !need_color) return;
+  if (cloud.size() < 2) {
+    if (need_radius) cloud.radius.assign(cloud.size(), 0.0f);
+    if (need_color) cloud.color.assign(cloud.size(), pack_rgba(200, 200, 200));
+    return;
+  }
+  Neighborhoods nb = estimate_neighborhoods(cloud, kSpacingNeighbors, need_color);
+  if (need_radius) {
+    cloud.radius.resize(cloud.size());
+    for (std::size_t i = 0; i < cloud.size(); ++i) cloud.radius[i] = kRadiusPerSpacing * nb.spacing[i];
+  }
+  if (need_color) shade_by_shape(cloud, nb.normal);
+}
+
+}  // namespace px

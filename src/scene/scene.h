@@ -1,0 +1,51 @@
+// Scenes in display space: the default procedural scene, placing a cloud in the display
+// volume, and the rules that give every point a colour and a splat radius.
+#pragma once
+
+#include <array>
+#include <cstddef>
+
+#include "core/point_cloud.h"
+#include "core/status.h"
+#include "display/display.h"
+
+namespace px {
+
+// The default scene, used when no input is given: 1,008,000 coloured points, deterministic,
+// about 1.0 x 0.56 x 0.6 scene units (fit it to a display): a checkered backdrop behind the
+// ZPP, a striped sphere in front of it, a torus through it and five cubes receding in
+// depth. Radii are set from the known sampling spacing. time (seconds) animates it: the
+// sphere moves in depth, the torus turns, the cubes slide across; time 0 is the still scene.
+PointCloud default_scene(double time = 0.0);
+
+enum class FitMode { Auto, None };
+
+// How a cloud was placed: display = (file - centre) * scale, metres.
+struct Placement {
+  std::array<double, 3> centre{0, 0, 0};  // file coordinates (origin included)
+  double scale = 1.0;
+};
+
+// Auto: centre the cloud's bounding box on the ZPP and scale it uniformly (depth too) so it
+// fills 80% of the ZPP width or height, whichever binds. None: file coordinates are metres
+// in display space, unchanged. Either way the cloud's origin becomes (0, 0, 0) and radii
+// scale with it.
+Placement fit_to_display(PointCloud& cloud, const Display& d, FitMode mode);
+
+// Splat radius from neighbour spacing: radius = kRadiusPerSpacing * mean 8-NN distance.
+// 0.75 covers a square grid (needs >= 0.707 h / 1.207 h) and a hexagonal one with margin.
+inline constexpr float kRadiusPerSpacing = 0.75f;
+inline constexpr int kSpacingNeighbors = 8;
+
+// Fills what the cloud lacks: radius from k-NN spacing; colour, when the file had none,
+// from the surface's shape (colour ramp by height times Lambert shading from estimated
+// normals, light from the upper left front). Computed once per cloud, before placement,
+// so every method renders the same colours. Needs at least 2 points for the k-NN; a single
+// point gets radius 0 (one subpixel).
+void complete_attributes(PointCloud& cloud);
+
+// The shape-shading rule alone: height ramp (bounding-box y, bottom to top) times
+// 0.2 + 0.8 max(0, n . l). normals: one unit vector per point.
+void shade_by_shape(PointCloud& cloud, const std::vector<std::array<float, 3>>& normals);
+
+}  // namespace px

@@ -1,0 +1,73 @@
+// CPU point splatting into one view of the camera array: colour + depth, nearest wins,
+// anti-aliased by supersampling (each output pixel is the box average of S x S subsamples).
+//
+// Every camera of the array shares the ZPP as image plane and sits on the plane Z = D, so a
+// point's magnification m and parallax depth q (display.h) are the same in every view and
+// its position is linear in the camera slope: u(s_x) = u0 + s_x du. prepare_splat_points()
+// does the per-point work once per frame; splat_points() is then two multiply-adds and a
+// depth test per point and view.
+#pragma once
+
+#include <bit>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/image.h"
+#include "core/point_cloud.h"
+#include "display/display.h"
+
+namespace px {
+
+// View-independent, per-frame splat data (structure of arrays, one entry per point kept).
+// Units: subpixels of the supersampled view (S * L_x x S * L_y), origin at the top-left.
+struct SplatPoints {
+  int supersample = 1;
+  std::vector<float> u0, v0;  // position for camera slope 0 (subpixel coordinates)
+  std::vector<float> du, dv;  // shift per unit camera slope: u = u0 + s_x du, v = v0 + s_y dv
+  std::vector<float> rx, ry;  // splat half-extent (ellipse semi-axes), subpixels
+  std::vector<float> q;       // parallax depth q = -Z D / (D - Z), metres; smaller is nearer
+  std::vector<Rgba8> color;
+  std::size_t culled = 0;     // points dropped: behind the near plane or non-finite
+
+  std::size_t size() const { return u0.size(); }
+};
+
+// cloud: display-space positions (origin ignored: offsets are metres from the ZPP centre),
+// with radius and color filled. supersample S >= 1.
+SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int supersample);
+
+// The supersampled colour + depth target of one view (scratch owned by the caller).
+// Each subsample is one 64-bit key: the depth q as an order-preserving uint32 in the high
+// half, the colour in the low half, so "nearest wins" is a branch-free min() and one store.
+// Equal depths keep the smaller colour value, so the result never depends on point order.
+struct SplatTarget {
+  Image<std::uint64_t> key;
+  void reset(int w, int h, Rgba8 background);
+};
+
+// q <-> an unsigned key that sorts like the float (negative floats included).
+inline std::uint32_t depth_key(float q) {
+  const std::uint32_t u = std::bit_cast<std::uint32_t>(q);
+  return (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+}
+inline float key_depth(std::uint64_t key) {
+  const std::uint32_t k = std::uint32_t(key >> 32);
+  return std::bit_cast<float>((k & 0x80000000u) ? (k & 0x7fffffffu) : ~k);
+}
+inline Rgba8 key_color(std::uint64_t key) { return Rgba8(key); }
+
+// Splats points [begin, end) as seen from the camera with slopes (sx, sy). A point covers
+// the subpixel that contains it and every subpixel whose centre lies inside its ellipse;
+// nearest (smallest q) wins; output does not depend on point order among equal depths.
+void splat_points(const SplatPoints& pts, std::size_t begin, std::size_t end, double sx, double sy,
+                  SplatTarget& target);
+
+// Box-filters the S x S subsamples of target into one view: out_color (L_x * L_y pixels;
+// uncovered subsamples hold the background of reset()), out_depth (nearest q per pixel, +infinity
+// where no subsample is covered; may be empty to skip).
+void resolve_view(const SplatTarget& target, int supersample, std::span<Rgba8> out_color,
+                  std::span<float> out_depth);
+
+}  // namespace px

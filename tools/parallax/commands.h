@@ -1,0 +1,19 @@
+// Subcommands of the parallax program. Each adds its options to the app and returns the
+// function that runs it; they only parse arguments and call the libraries.
+#pragma once
+
+#include <functional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+namespace px::cli {
+
+using Run = std::function<int()>;
+
+Run add_render(CLI::App& app);
+
+// Prints "parallax: <message>" on one line to stderr and returns the exit code 1.
+int fail(const std::string& message);
+
+}  // namespace px::cli

@@ -1,0 +1,25 @@
+// parallax: renders point clouds into elemental image arrays for integral-imaging displays.
+#include <cstdio>
+#include <exception>
+
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"parallax: point clouds to elemental image arrays for integral-imaging (light-field) displays"};
+  app.require_subcommand(1);
+  app.failure_message([](const CLI::App* a, const CLI::Error& e) {
+    return "parallax" + (a->get_parent() ? " " + a->get_name() : std::string()) + ": " + e.what() + " (see --help)\n";
+  });
+  px::cli::Run render = px::cli::add_render(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    if (app.got_subcommand("render")) return render();
+  } catch (const std::exception& e) {  // a bug or an exhausted resource: still one line
+    return px::cli::fail(std::string("unexpected error: ") + e.what());
+  }
+  return 1;
+}
