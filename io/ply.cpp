@@ -216,18 +216,6 @@ class PointSink {
     cloud_.push(float(x - cloud_.origin[0]), float(y - cloud_.origin[1]), float(z - cloud_.origin[2]));
     if (color_) cloud_.color.push_back(col);
   }
-  // Moves the origin to the bounding-box centre (rounded to 1 mm), so offsets are small.
-  void recentre() {
-    if (cloud_.size() == 0) return;
-    const Bounds b = bounds(cloud_);
-    std::vector<float>* axes[3] = {&cloud_.x, &cloud_.y, &cloud_.z};
-    for (int k = 0; k < 3; ++k) {
-      const double c = std::round(0.5 * (double(b.min[k]) + double(b.max[k])) * 1000.0) / 1000.0;
-      cloud_.origin[k] += c;
-      for (float& v : *axes[k]) v = float(double(v) - c);
-    }
-  }
-
  private:
   PointCloud& cloud_;
   bool color_;
@@ -410,7 +398,6 @@ StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& n
   if (cloud.size() == 0)
     return Status::error(name + ": all " + std::to_string(cloud.dropped) + " points have NaN or infinite coordinates");
   cloud.has_file_color = layout->r >= 0;
-  sink.recentre();
   return cloud;
 }
 

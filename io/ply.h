@@ -3,8 +3,9 @@
 // Reads the "vertex" element's x, y, z (any numeric type, any property order) and its
 // colour when present (red/green/blue, r/g/b or diffuse_*, as uchar, ushort or float);
 // other properties and elements (faces, cameras, ...) are skipped. Positions are read in
-// double precision and stored as float offsets from the first finite point, then
-// re-centred on the bounding box, so georeferenced coordinates lose nothing. Points with
+// double precision and stored as float offsets from the first finite point (the origin),
+// rounded once: georeferenced coordinates keep a float ulp of the scan's extent (0.06 mm
+// for a 1 km scan), however far from zero they lie. Points with
 // a NaN or infinite coordinate are dropped and counted (PointCloud::dropped).
 //
 // The bytes are untrusted: every count in the header is checked against the bytes that

@@ -1,1 +1,31 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+add_library(px_test_support STATIC support/fixtures.cpp)
+target_include_directories(px_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(px_test_support PUBLIC px_display px_core GTest::gtest PRIVATE parallax_warnings)
+
+# One test program per stage, mirroring src/ and io/.
+function(px_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE px_test_support GTest::gtest_main parallax_warnings ${PX_TEST_LIBS})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+set(PX_TEST_LIBS px_display glm::glm)
+px_test(display_test display/display_test.cpp)
+set(PX_TEST_LIBS px_interleave)
+px_test(interleave_test interleave/interleave_test.cpp)
+set(PX_TEST_LIBS px_splat px_scene)
+px_test(splat_test splat/splat_test.cpp)
+set(PX_TEST_LIBS px_render px_scene TBB::tbb)
+px_test(render_test render/mvr_test.cpp)
+set(PX_TEST_LIBS px_io)
+px_test(io_test io/ply_test.cpp io/png_test.cpp)
+set(PX_TEST_LIBS px_scene px_lod)
+px_test(scene_test scene/scene_test.cpp lod/neighbors_test.cpp)
+
+# The program as a user runs it: exit codes, one-line errors, files written whole.
+add_test(NAME cli.errors_and_outputs
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:parallax>)
+set_tests_properties(cli.errors_and_outputs PROPERTIES TIMEOUT 300)

@@ -46,7 +46,9 @@ Neighborhoods estimate_neighborhoods(const PointCloud& cloud, int k, bool want_n
       const std::size_t i = b0 + j;
       double sum = 0.0;
       int count = 0;
-      for (int t = 0; t < kk; ++t) {
+      // The first k results other than the point itself (with duplicates, the point
+      // may not be among its own kk nearest).
+      for (int t = 0; t < kk && count < kk - 1; ++t) {
         if (std::size_t(idx[j * kk + t]) == i) continue;
         sum += std::sqrt(double(dist[j * kk + t]));
         ++count;

@@ -1,0 +1,200 @@
+#include "ply.h"
+
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+namespace px {
+namespace {
+
+std::span<const char> bytes_of(const std::string& s) { return {s.data(), s.size()}; }
+
+std::string temp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("px_ply_test_" + name)).string();
+}
+
+void world(const PointCloud& c, std::size_t i, double out[3]) {
+  out[0] = c.origin[0] + c.x[i];
+  out[1] = c.origin[1] + c.y[i];
+  out[2] = c.origin[2] + c.z[i];
+}
+
+TEST(PlyRead, AsciiWithColourCommentsAndFaces) {
+  const std::string ply =
+      "ply\r\nformat ascii 1.0\r\ncomment made by hand\r\nelement vertex 3\r\n"
+      "property uchar red\r\nproperty float x\r\nproperty float y\r\nproperty float z\r\n"
+      "property uchar green\r\nproperty uchar blue\r\nproperty float confidence\r\n"
+      "element face 1\r\nproperty list uchar int vertex_indices\r\nend_header\r\n"
+      "255 1 2 3 0 0 0.5\r\n0 -1.5 +2.5 1e-3 255 0 1\r\n10 0 0 0 20 30 1\r\n3 0 1 2\r\n";
+  StatusOr<PointCloud> r = parse_ply(bytes_of(ply), "a.ply");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const PointCloud& c = r.value();
+  ASSERT_EQ(c.size(), 3u);
+  EXPECT_TRUE(c.has_file_color);
+  double p[3];
+  world(c, 1, p);
+  EXPECT_NEAR(p[0], -1.5, 1e-6);
+  EXPECT_NEAR(p[1], 2.5, 1e-6);
+  EXPECT_NEAR(p[2], 1e-3, 1e-6);
+  EXPECT_EQ(c.color[0], pack_rgba(255, 0, 0));
+  EXPECT_EQ(c.color[1], pack_rgba(0, 255, 0));
+  EXPECT_EQ(c.color[2], pack_rgba(10, 20, 30));
+}
+
+// A binary vertex record: double x, ushort green, float y, uchar pad, float z, ushort red, ushort blue.
+template <typename T>
+void put(std::string& s, T v, bool big) {
+  char b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  if (big) std::reverse(b, b + sizeof(T));
+  s.append(b, sizeof(T));
+}
+
+std::string binary_ply(bool big, bool face_first) {
+  std::string s = std::string("ply\nformat ") + (big ? "binary_big_endian" : "binary_little_endian") + " 1.0\n";
+  const std::string face = "element face 2\nproperty list uchar int vertex_indices\n";
+  if (face_first) s += face;
+  s += "element vertex 2\nproperty double x\nproperty ushort green\nproperty float32 y\nproperty int8 pad\n"
+       "property float z\nproperty uint16 red\nproperty ushort blue\n";
+  if (!face_first) s += face;
+  s += "end_header\n";
+  auto faces = [&] {
+    for (int f = 0; f < 2; ++f) { put<std::uint8_t>(s, 3, big); for (int k = 0; k < 3; ++k) put<std::int32_t>(s, k, big); }
+  };
+  if (face_first) faces();
+  put<double>(s, 500000.125, big); put<std::uint16_t>(s, 65535, big); put<float>(s, -2.0f, big); put<std::int8_t>(s, -1, big);
+  put<float>(s, 3.5f, big); put<std::uint16_t>(s, 0, big); put<std::uint16_t>(s, 32896, big);
+  put<double>(s, 500001.5, big); put<std::uint16_t>(s, 0, big); put<float>(s, 4.0f, big); put<std::int8_t>(s, 0, big);
+  put<float>(s, -1.0f, big); put<std::uint16_t>(s, 65535, big); put<std::uint16_t>(s, 0, big);
+  if (!face_first) faces();
+  return s;
+}
+
+TEST(PlyRead, BinaryBothEndiansAnyOrderAnyTypes) {
+  for (bool big : {false, true})
+    for (bool face_first : {false, true}) {
+      const std::string s = binary_ply(big, face_first);
+      StatusOr<PointCloud> r = parse_ply(bytes_of(s), "b.ply");
+      ASSERT_TRUE(r.ok()) << r.status().message();
+      const PointCloud& c = r.value();
+      ASSERT_EQ(c.size(), 2u);
+      double p[3];
+      world(c, 0, p);
+      EXPECT_DOUBLE_EQ(p[0], 500000.125) << big << face_first;  // exact: offsets from a double origin
+      EXPECT_DOUBLE_EQ(p[1], -2.0);
+      EXPECT_DOUBLE_EQ(p[2], 3.5);
+      world(c, 1, p);
+      EXPECT_DOUBLE_EQ(p[0], 500001.5);
+      EXPECT_EQ(c.color[0], pack_rgba(0, 255, 128));  // ushort colour scaled to 8 bits
+      EXPECT_EQ(c.color[1], pack_rgba(255, 0, 0));
+    }
+}
+
+TEST(PlyRead, GeoreferencedCoordinatesKeepMillimetres) {
+  std::string ply = "ply\nformat ascii 1.0\nelement vertex 4\nproperty double x\nproperty double y\nproperty double z\nend_header\n";
+  const double pts[4][3] = {{500000.001, 4000000.002, 120.003}, {500010.004, 4000020.005, 121.006},
+                            {499990.007, 3999980.008, 119.009}, {500000.0, 4000000.0, 120.0}};
+  char line[128];
+  for (const auto& p : pts) { std::snprintf(line, sizeof line, "%.3f %.3f %.3f\n", p[0], p[1], p[2]); ply += line; }
+  StatusOr<PointCloud> r = parse_ply(bytes_of(ply), "geo.ply");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const PointCloud& c = r.value();
+  EXPECT_DOUBLE_EQ(c.origin[0], 500000.001);  // the first point
+  EXPECT_DOUBLE_EQ(c.origin[1], 4000000.002);
+  for (std::size_t i = 0; i < 4; ++i) {
+    double w[3];
+    world(c, i, w);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(w[k], pts[i][k], 2e-6) << i << "," << k;  // float ulp at 20 m
+    EXPECT_LT(std::abs(c.y[i]), 21.0f);  // offsets from the first point
+  }
+}
+
+TEST(PlyRead, NonFinitePointsAreDroppedAndCounted) {
+  const std::string ply =
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nend_header\n"
+      "0 0 0\nnan 1 1\n1 inf 1\n2 2 1e999\n";
+  StatusOr<PointCloud> r = parse_ply(bytes_of(ply), "nan.ply");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r.value().size(), 1u);
+  EXPECT_EQ(r.value().dropped, 3u);
+}
+
+TEST(PlyWrite, RoundTripsThroughRead) {
+  PointCloud c;
+  for (int i = 0; i < 100; ++i) {
+    c.push(float(i) * 0.25f, float(-i) * 0.5f, 1.0f + float(i % 7));
+    c.color.push_back(pack_rgba(std::uint8_t(i), std::uint8_t(2 * i), std::uint8_t(3 * i)));
+  }
+  const std::string path = temp_path("roundtrip.ply");
+  ASSERT_TRUE(write_ply(path, c).ok());
+  StatusOr<PointCloud> r = read_ply(path);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_EQ(r.value().size(), 100u);
+  for (std::size_t i = 0; i < 100; ++i) {
+    double w[3];
+    world(r.value(), i, w);
+    EXPECT_NEAR(w[0], c.x[i], 1e-5);
+    EXPECT_NEAR(w[1], c.y[i], 1e-5);
+    EXPECT_NEAR(w[2], c.z[i], 1e-5);
+    EXPECT_EQ(r.value().color[i], c.color[i]);
+  }
+  std::filesystem::remove(path);
+}
+
+struct BadCase {
+  std::string name, bytes, expect;
+};
+
+TEST(PlyRead, BadInputGivesOneLineErrorsNamingFileAndPlace) {
+  const std::string head = "ply\nformat binary_little_endian 1.0\nelement vertex 1000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  const std::string ahead = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+  const BadCase cases[] = {
+      {"empty.ply", "", "empty file"},
+      {"text.ply", "hello world\n", "not a PLY file"},
+      {"noend.ply", "ply\nformat ascii 1.0\nelement vertex 1\n", "no end_header"},
+      {"truncbin.ply", head + std::string(40, '\0'), "byte 121: element \"vertex\" declares 1000000 entries"},
+      {"huge.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 18446744073709551615\nproperty float x\nproperty float y\nproperty float z\nend_header\n", "declares 18446744073709551615"},
+      {"truncascii.ply", ahead + "0 0 0\n1 1 1\n22.5 2", "line 10: file ends inside vertex 2 of 3"},
+      {"garbage.ply", ahead + "0 0 0\n1 x 1\n2 2 2\n", "line 9: \"x\" is not a number"},
+      {"zero.ply", "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\nend_header\n", "zero points"},
+      {"type.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty quad x\nend_header\n", "line 4: unknown property type \"quad\""},
+      {"noxyz.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nend_header\n0 0\n", "lacks an x, y or z"},
+      {"format.ply", "ply\nformat binary_middle_endian 1.0\nend_header\n", "unknown format"},
+      {"novertex.ply", "ply\nformat ascii 1.0\nelement face 0\nend_header\n", "no \"vertex\" element"},
+      {"count.ply", "ply\nformat ascii 1.0\nelement vertex many\nend_header\n", "element count \"many\" is not a number"},
+      {"list.ply", "ply\nformat binary_little_endian 1.0\nelement face 1\nproperty list uchar int v\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\nend_header\n\x03", "file ends inside face 0"},
+  };
+  for (const BadCase& c : cases) {
+    StatusOr<PointCloud> r = parse_ply(bytes_of(c.bytes), c.name);
+    ASSERT_FALSE(r.ok()) << c.name;
+    const std::string& m = r.status().message();
+    EXPECT_EQ(m.rfind(c.name + ": ", 0), 0u) << m;
+    EXPECT_NE(m.find(c.expect), std::string::npos) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  StatusOr<PointCloud> missing = read_ply("/nonexistent/cloud.ply");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.status().message().find("/nonexistent/cloud.ply: cannot open"), std::string::npos);
+}
+
+TEST(PlyRead, EveryPrefixOfAValidFileIsSafe) {
+  // Untrusted bytes are safe on every prefix (meshoptimizer's decodeIndexMemorySafe idea):
+  // each truncation either parses (a prefix may end on a record boundary) or errors.
+  for (const std::string& full : {binary_ply(false, true), binary_ply(true, false),
+                                  std::string("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n1 2 3 4 5 6\n7 8 9 10 11 12\n")}) {
+    for (std::size_t n = 0; n < full.size(); ++n) {
+      std::vector<char> prefix(full.begin(), full.begin() + std::ptrdiff_t(n));  // exact-size buffer for ASan
+      StatusOr<PointCloud> r = parse_ply(prefix, "prefix.ply");
+      if (r.ok()) EXPECT_GT(r.value().size(), 0u);
+      else EXPECT_FALSE(r.status().message().empty());
+    }
+    EXPECT_TRUE(parse_ply(bytes_of(full), "full.ply").ok());
+  }
+}
+
+}  // namespace
+}  // namespace px

@@ -1,0 +1,97 @@
+#include "scene/scene.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "support/fixtures.h"
+
+namespace px {
+namespace {
+
+TEST(DefaultScene, IsAMillionColouredPointsInFrontOnAndBehindTheZpp) {
+  PointCloud c = default_scene();
+  EXPECT_GE(c.size(), 1000000u);
+  EXPECT_EQ(c.color.size(), c.size());
+  EXPECT_EQ(c.radius.size(), c.size());
+  const Display d = paper_display();
+  fit_to_display(c, d, FitMode::Auto);
+  std::size_t front = 0, on = 0, behind = 0;
+  for (float z : c.z) {
+    if (z > 0.005f) ++front;
+    else if (z < -0.005f) ++behind;
+    else ++on;
+  }
+  EXPECT_GT(front, 100000u);
+  EXPECT_GT(behind, 100000u);
+  EXPECT_GT(on, 10000u);
+  for (float r : c.radius) ASSERT_GT(r, 0.0f);
+}
+
+TEST(DefaultScene, IsDeterministicAndAnimates) {
+  const PointCloud a = default_scene(), b = default_scene(), later = default_scene(1.0);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.z, b.z);
+  EXPECT_EQ(a.color, b.color);
+  EXPECT_EQ(a.size(), later.size());
+  EXPECT_NE(a.z, later.z);
+}
+
+TEST(Fit, AutoCentresOnTheZppAndFills80PercentWithoutFlattening) {
+  const Display d = paper_display();  // ZPP 0.3456 x 0.1944 m
+  PointCloud c;
+  c.origin = {1000.0, 2000.0, 3000.0};
+  // 10 x 2 x 4 units: width binds (10 / 0.3456 > 2 / 0.1944).
+  c.push(-5, -1, -2); c.push(5, 1, 2); c.push(0, 0, 0);
+  c.radius = {0.1f, 0.1f, 0.1f};
+  const Placement p = fit_to_display(c, d, FitMode::Auto);
+  const double s = 0.8 * 0.3456 / 10;
+  EXPECT_NEAR(p.scale, s, 1e-12);
+  EXPECT_NEAR(p.centre[0], 1000.0, 1e-9);
+  EXPECT_NEAR(c.x[1] - c.x[0], 0.8 * 0.3456, 1e-6);
+  EXPECT_NEAR(c.z[1], 2 * s, 1e-6);  // depth scaled by the same factor
+  EXPECT_NEAR(c.z[0], -2 * s, 1e-6);
+  EXPECT_NEAR(c.radius[0], 0.1 * s, 1e-7);
+  EXPECT_EQ(c.origin[0], 0.0);
+  // Height binds for a tall cloud.
+  PointCloud t;
+  t.push(0, -3, 0); t.push(1, 3, 0);
+  EXPECT_NEAR(fit_to_display(t, d, FitMode::Auto).scale, 0.8 * 0.1944 / 6, 1e-12);
+}
+
+TEST(Fit, NoneKeepsFileCoordinatesAsMetres) {
+  PointCloud c;
+  c.origin = {0.5, 0.0, -0.25};
+  c.push(0.01f, 0.02f, 0.03f);
+  fit_to_display(c, paper_display(), FitMode::None);
+  EXPECT_FLOAT_EQ(c.x[0], 0.51f);
+  EXPECT_FLOAT_EQ(c.y[0], 0.02f);
+  EXPECT_FLOAT_EQ(c.z[0], -0.22f);
+}
+
+TEST(Shading, LitSideIsBrighterAndHeightSetsTheHue) {
+  PointCloud c;
+  c.push(0, 0, 0); c.push(0, 0, 0); c.push(0, 1, 0);
+  const float k = 1.0f / std::sqrt(1.0125f);
+  shade_by_shape(c, {{-0.35f * k, 0.5f * k, 0.8f * k}, {0.35f * k, -0.5f * k, 0.8f * k}, {-0.35f * k, 0.5f * k, 0.8f * k}});
+  auto lum = [](Rgba8 v) { return red(v) + green(v) + blue(v); };
+  EXPECT_GT(lum(c.color[0]), 2 * lum(c.color[1]));  // facing the light vs. away from it
+  EXPECT_EQ(c.color[0], pack_rgba(68, 1, 84));       // bottom of the ramp, fully lit
+  EXPECT_EQ(c.color[2], pack_rgba(253, 231, 37));    // top of the ramp
+}
+
+TEST(Attributes, UncolouredCloudsGetRadiiAndShapeColours) {
+  PointCloud c = test::plane(-0.5, 0.5, -0.5, 0.5, 0.0, 50, 50);
+  c.color.clear();
+  c.radius.clear();
+  complete_attributes(c);
+  ASSERT_EQ(c.radius.size(), c.size());
+  ASSERT_EQ(c.color.size(), c.size());
+  // Interior of a grid with spacing h = 0.02: mean 8-NN distance (4 h + 4 sqrt(2) h) / 8.
+  const std::size_t mid = 25 * 50 + 25;
+  EXPECT_NEAR(c.radius[mid], kRadiusPerSpacing * 0.02 * (1 + std::sqrt(2.0)) / 2, 1e-6);
+  EXPECT_NE(c.color[0], c.color[c.size() - 1]);  // bottom and top of the ramp
+}
+
+}  // namespace
+}  // namespace px

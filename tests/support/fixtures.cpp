@@ -1,0 +1,39 @@
+#include "support/fixtures.h"
+
+namespace px::test {
+
+Display small_display(int lenses_x, int lenses_y, int rx, int ry, double distance_m) {
+  Display d;
+  d.panel_px_x = lenses_x * rx;
+  d.panel_px_y = lenses_y * ry;
+  d.lens_px_x = rx;
+  d.lens_px_y = ry;
+  d.fov_deg = 40.0;
+  d.viewing_distance_m = distance_m;
+  d.panel_width_m = 0.1;
+  return d;
+}
+
+PointCloud plane(double x0, double x1, double y0, double y1, double z, int n_x, int n_y, bool checker) {
+  PointCloud c;
+  const double hx = (x1 - x0) / n_x, hy = (y1 - y0) / n_y;
+  for (int j = 0; j < n_y; ++j)
+    for (int i = 0; i < n_x; ++i) {
+      c.push(float(x0 + (i + 0.5) * hx), float(y0 + (j + 0.5) * hy), float(z));
+      const bool dark = checker && ((i * 8 / n_x) + (j * 8 / n_y)) % 2;
+      c.color.push_back(dark ? pack_rgba(40, 60, 200) : pack_rgba(230, 200, 40));
+      c.radius.push_back(float(0.8 * std::max(hx, hy)));
+    }
+  c.has_file_color = true;
+  return c;
+}
+
+void append(PointCloud& a, const PointCloud& b) {
+  a.x.insert(a.x.end(), b.x.begin(), b.x.end());
+  a.y.insert(a.y.end(), b.y.begin(), b.y.end());
+  a.z.insert(a.z.end(), b.z.begin(), b.z.end());
+  a.color.insert(a.color.end(), b.color.begin(), b.color.end());
+  a.radius.insert(a.radius.end(), b.radius.begin(), b.radius.end());
+}
+
+}  // namespace px::test

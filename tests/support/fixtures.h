@@ -1,0 +1,22 @@
+// Small displays and synthetic clouds shared by the tests.
+#pragma once
+
+#include <cstdint>
+
+#include "core/point_cloud.h"
+#include "display/display.h"
+
+namespace px::test {
+
+// A small display: panel (lenses_x * rx) x (lenses_y * ry), whole lenses, the paper's
+// fov and distance, pixel pitch chosen so the ZPP is 0.1 m wide.
+Display small_display(int lenses_x, int lenses_y, int rx, int ry, double distance_m = 2.0);
+
+// A fronto-parallel rectangle at depth z, n_x x n_y grid points spanning [x0, x1] x [y0, y1],
+// radius 0.8 spacing, colour from colour_at(i, j) or a checker pattern.
+PointCloud plane(double x0, double x1, double y0, double y1, double z, int n_x, int n_y, bool checker = true);
+
+// Concatenates b onto a (both in the same frame, origin 0).
+void append(PointCloud& a, const PointCloud& b);
+
+}  // namespace px::test
