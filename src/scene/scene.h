@@ -33,8 +33,11 @@ struct Placement {
 Placement fit_to_display(PointCloud& cloud, const Display& d, FitMode mode);
 
 // Splat radius from neighbour spacing: radius = kRadiusPerSpacing * mean 8-NN distance.
-// 0.75 covers a square grid (needs >= 0.707 h / 1.207 h) and a hexagonal one with margin.
-inline constexpr float kRadiusPerSpacing = 0.75f;
+// A regular grid of spacing h needs 0.59 (0.707 h / 1.207 h); scans are irregular: on the
+// Stanford dragon 0.75 leaves 10-13 pin-holes per 480 x 270 view, 0.85 one to three, 1.0
+// none (tests/render/dragon_test.cpp). Silhouettes grow by about r - h / 2 = 0.7 h, a
+// fraction of a pixel at the display's view sizes.
+inline constexpr float kRadiusPerSpacing = 1.0f;
 inline constexpr int kSpacingNeighbors = 8;
 
 // Fills what the cloud lacks: radius from k-NN spacing; colour, when the file had none,

@@ -126,7 +126,7 @@ TEST(Splat, PointsAtOrBehindTheNearPlaneAndNonFinitePointsAreCulled) {
 TEST(Splat, DenseJitteredPlaneWithKnnRadiiHasNoHoles) {
   // Grid spacing h = 1.5 mm, each point jittered by up to 0.1 h per axis: every spot of the
   // plane lies within h / sqrt(2) + 0.1 sqrt(2) h = 0.85 h of a point. The k-NN rule
-  // (0.75 x mean 8-NN distance = 0.75 x 1.21 h = 0.91 h) must close every gap.
+  // (kRadiusPerSpacing x mean 8-NN distance, 1.21 h here) must close every gap.
   const Display d = test::small_display(32, 18, 4, 4);  // 0.78 mm subpixels at S = 4
   std::mt19937 rng(99);
   std::uniform_real_distribution<double> jitter(-0.1, 0.1);

@@ -1,0 +1,108 @@
+#!/usr/bin/python3
+"""Figures for README.md and docs/ (Debian's python3 with matplotlib and numpy).
+
+  figures.py geometry OUT.png              the display model and the EIA mapping
+  figures.py hero RENDER_DIR OUT.png       an EIA crop next to three of its views
+Run through tools/make-doc-figures.sh, which renders what the pictures show first.
+"""
+import sys
+import numpy as np
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+from matplotlib.patches import Rectangle
+
+
+def geometry(out):
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 5.6), gridspec_kw={"width_ratios": [1.35, 1]})
+    # (a) Top view, X right, Z towards the viewer (up the page). Not to scale: the paper's
+    # D = 2 m is 6 panel widths; drawn D = 2.2 W.
+    W, D, n = 1.0, 2.2, 7
+    half = 0.8  # D tan(theta / 2), drawn
+    ax.plot([-W / 2, W / 2], [0, 0], color="k", lw=3)
+    ax.text(W / 2 + 0.08, 0.03, "lens array = ZPP\nZ = 0, width W", va="bottom", fontsize=9)
+    ts = [half * (2 * (a + 0.5) / n - 1) for a in range(n)]
+    ax.plot(ts, [D] * n, "o", color="tab:blue")
+    ax.text(-1.4, D + 0.45, "cameras at Z = D:  $t_x(a) = D\\tan(\\theta/2)(2(a+\\frac{1}{2})/n_x - 1)$", va="center", fontsize=9)
+    for t, c in ((ts[0], "tab:orange"), (ts[-1], "tab:green")):
+        ax.plot([t, -W / 2], [D, 0], color=c, lw=0.8)
+        ax.plot([t, W / 2], [D, 0], color=c, lw=0.8)
+    ax.text(ts[0] - 0.05, D + 0.12, "a = 0", ha="center", fontsize=9, color="tab:orange")
+    ax.text(ts[-1] + 0.05, D + 0.12, f"a = {n - 1}", ha="center", fontsize=9, color="tab:green")
+    P = (0.1, -0.55)  # a point behind the panel
+    ax.plot(*P, "s", color="tab:red")
+    ax.text(P[0] - 0.08, P[1] - 0.05, "P = (X, Z), Z < 0\nz = D - Z", fontsize=9, color="tab:red", va="top", ha="right")
+    xs = []
+    for t, c in ((ts[0], "tab:orange"), (ts[-1], "tab:green")):
+        x = t + (P[0] - t) * D / (D - P[1])
+        xs.append(x)
+        ax.plot([t, P[0]], [D, P[1]], color=c, ls="--", lw=1)
+        ax.plot(x, 0, "v", color=c)
+    ax.annotate("", xy=(xs[1], -0.09), xytext=(xs[0], -0.09), arrowprops=dict(arrowstyle="<->"))
+    ax.text(0.45, -0.3, "$x_s(b) - x_s(a) = (t_b - t_a)(1 - D/z)$", ha="left", va="top", fontsize=9)
+    ax.text(-1.35, 1.1, "in front: Z > 0, $q < 0$\nbehind: Z < 0, $q > 0$\n$q = -Z D/(D - Z)$\n$u = (x_s/W + \\frac{1}{2}) L_x$", fontsize=9)
+    ax.set_xlim(-1.45, 1.9)
+    ax.set_ylim(-0.95, D + 0.65)
+    ax.set_aspect("equal")
+    ax.set_xlabel("X (right)")
+    ax.set_ylabel("Z (towards the viewer)")
+    ax.set_title("(a) camera array and off-axis frustums, top view (not to scale)", fontsize=10)
+
+    # (b) EIA mapping: 2 x 2 lenses of 3 x 3 pixels; each pixel labelled with its view (a, b).
+    r = 3
+    for j in range(2 * r):
+        for i in range(2 * r):
+            a, b = r - 1 - i % r, r - 1 - j % r
+            l, m = i // r, j // r
+            shade = 0.55 + 0.15 * ((l + m) % 2)
+            bx.add_patch(Rectangle((i, -j - 1), 1, 1, facecolor=plt.cm.viridis((a * r + b) / (r * r - 1)), alpha=shade, edgecolor="white"))
+            bx.text(i + 0.5, -j - 0.5, f"V({a},{b})\n({l},{m})", ha="center", va="center", fontsize=7.5, color="white")
+    for k in range(3):
+        bx.plot([k * r, k * r], [0, -2 * r], color="k", lw=2.5)
+        bx.plot([0, 2 * r], [-k * r, -k * r], color="k", lw=2.5)
+    bx.set_xlim(-0.2, 2 * r + 0.2)
+    bx.set_ylim(-2 * r - 1.4, 0.3)
+    bx.set_aspect("equal")
+    bx.axis("off")
+    bx.text(0, -2 * r - 0.5, "EIA(i, j) = V(a, b)(l, m):  l = i div r_x,  a = r_x - 1 - (i mod r_x)\n"
+            "(rows likewise). Each lens image is inverted: view a = 0 (the left camera)\nsits at the right of every lens.", fontsize=8.5, va="top")
+    bx.set_title("(b) EIA: 2 x 2 lenses of 3 x 3 pixels (views)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+
+
+def hero(render_dir, out):
+    img = lambda name: plt.imread(f"{render_dir}/{name}")
+    eia = img("eia.png")
+    h, w = eia.shape[:2]
+    # A crop of 6 x 3 lenses (480 x 240 px) around the panel's centre.
+    cy, cx = h // 2 - 120, w // 2 - 240
+    crop = eia[cy:cy + 240, cx:cx + 480]
+    views = [("view_0_0.png", "view (0, 0): top left"), ("view_40_40.png", "view (40, 40): centre"), ("view_79_79.png", "view (79, 79): bottom right")]
+    fig = plt.figure(figsize=(13, 4.6))
+    gs = fig.add_gridspec(2, 4, width_ratios=[1.2, 1.2, 1, 1])
+    ax = fig.add_subplot(gs[:, :2])
+    ax.imshow(crop, interpolation="nearest")
+    ax.set_title(f"EIA {w} x {h}, a crop of 6 x 3 lenses (80 x 80 px each)", fontsize=10)
+    ax.axis("off")
+    for k, (name, title) in enumerate(views):
+        vx = fig.add_subplot(gs[k // 2, 2 + k % 2])
+        vx.imshow(img(name), interpolation="nearest")
+        vx.set_title(title + " (48 x 27)", fontsize=9)
+        vx.axis("off")
+    fx = fig.add_subplot(gs[1, 3])
+    a, b = img(views[0][0]), img(views[2][0])
+    fx.imshow(np.abs(a[..., :3] - b[..., :3]).mean(axis=2), cmap="magma", interpolation="nearest")
+    fx.set_title("|(0,0) - (79,79)|: parallax", fontsize=9)
+    fx.axis("off")
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+
+
+if __name__ == "__main__":
+    if len(sys.argv) >= 3 and sys.argv[1] == "geometry":
+        geometry(sys.argv[2])
+    elif len(sys.argv) >= 4 and sys.argv[1] == "hero":
+        hero(sys.argv[2], sys.argv[3])
+    else:
+        sys.exit(__doc__)
