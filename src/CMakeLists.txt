@@ -4,5 +4,8 @@ add_subdirectory(display)     # px_display: display model, camera array, project
 add_subdirectory(lod)         # px_lod: neighbourhoods (k-NN spacing, normals)
 add_subdirectory(scene)       # px_scene: default scene, fitting, colour rules
 add_subdirectory(splat)       # px_splat: CPU splatting of one view
+add_subdirectory(warp)        # px_warp: two-pass 1-D warping between views
+add_subdirectory(holes)       # px_holes: hole filling from the previous frame
 add_subdirectory(interleave)  # px_interleave: views <-> EIA
-add_subdirectory(render)      # px_render: whole frames (MVR)
+add_subdirectory(render)      # px_render: whole frames (MVR, MDIBR and baselines)
+add_subdirectory(eval)        # px_eval: SSIM, PSNR and the pictures of an evaluation

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <span>
 
 #include "core/image.h"
 #include "core/point_cloud.h"
@@ -26,6 +27,12 @@ using Progress = std::function<void(std::size_t done, std::size_t total)>;
 // thread count). pts from prepare_splat_points() with settings.supersample.
 ViewSet render_mvr_views(const SplatPoints& pts, const Display& d, const RenderSettings& settings,
                          const Progress& progress = {});
+
+// The same for a list of views, each handed to sink(view, L_x * L_y colours) from a worker
+// thread as it is finished (views of one row are splatted in batches).
+void render_mvr_selected(const SplatPoints& pts, const Display& d, const RenderSettings& settings,
+                         std::span<const ViewId> views,
+                         const std::function<void(ViewId, std::span<const Rgba8>)>& sink, const Progress& progress = {});
 
 struct Frame {
   ViewSet views;

@@ -7,33 +7,37 @@
 
 namespace px {
 
-Placement fit_to_display(PointCloud& cloud, const Display& d, FitMode mode) {
+Placement compute_placement(const PointCloud& cloud, const Display& d, FitMode mode) {
   Placement p;
   if (cloud.size() == 0) return p;
-  std::array<float, 3> c{0, 0, 0};
-  if (mode == FitMode::Auto) {
-    const Bounds b = bounds(cloud);
-    const auto e = b.extent();
-    for (int k = 0; k < 3; ++k) c[k] = 0.5f * (b.min[k] + b.max[k]);
-    // Fill 80% of the ZPP width or height, whichever binds; a flat or degenerate extent
-    // does not bind, and a single point keeps its size.
-    double s = std::numeric_limits<double>::infinity();
-    if (e[0] > 0) s = std::min(s, 0.8 * d.zpp_width_m() / e[0]);
-    if (e[1] > 0) s = std::min(s, 0.8 * d.zpp_height_m() / e[1]);
-    if (std::isinf(s)) s = 1.0;
-    p.scale = s;
-  }
-  for (int k = 0; k < 3; ++k) p.centre[k] = cloud.origin[k] + c[k];
-  const float s = float(p.scale);
-  // With fit none and a far origin, display space is the file's own frame: positions are
-  // origin + offset rounded to float, which is what "unchanged" means there.
-  const std::array<double, 3> shift = mode == FitMode::Auto ? std::array<double, 3>{c[0], c[1], c[2]}
-                                                            : std::array<double, 3>{-cloud.origin[0], -cloud.origin[1], -cloud.origin[2]};
+  if (mode == FitMode::None) return p;  // centre 0, scale 1: file coordinates are metres
+  const Bounds b = bounds(cloud);
+  const auto e = b.extent();
+  // Fill 80% of the ZPP width or height, whichever binds; a flat or degenerate extent
+  // does not bind, and a single point keeps its size.
+  double s = std::numeric_limits<double>::infinity();
+  if (e[0] > 0) s = std::min(s, 0.8 * d.zpp_width_m() / e[0]);
+  if (e[1] > 0) s = std::min(s, 0.8 * d.zpp_height_m() / e[1]);
+  p.scale = std::isinf(s) ? 1.0 : s;
+  for (int k = 0; k < 3; ++k) p.centre[k] = cloud.origin[k] + 0.5 * (double(b.min[k]) + double(b.max[k]));
+  return p;
+}
+
+void apply_placement(PointCloud& cloud, const Placement& p) {
+  // display = (origin + offset - centre) * scale, with origin - centre taken in double first:
+  // a georeferenced origin cancels before anything is rounded to float.
   std::vector<float>* axes[3] = {&cloud.x, &cloud.y, &cloud.z};
-  for (int k = 0; k < 3; ++k)
-    for (float& v : *axes[k]) v = float((double(v) - shift[k]) * s);
-  for (float& r : cloud.radius) r *= s;
+  for (int k = 0; k < 3; ++k) {
+    const double shift = cloud.origin[k] - p.centre[k];
+    for (float& v : *axes[k]) v = float((double(v) + shift) * p.scale);
+  }
+  for (float& r : cloud.radius) r = float(r * p.scale);
   cloud.origin = {0, 0, 0};
+}
+
+Placement fit_to_display(PointCloud& cloud, const Display& d, FitMode mode) {
+  const Placement p = compute_placement(cloud, d, mode);
+  apply_placement(cloud, p);
   return p;
 }
 

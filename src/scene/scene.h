@@ -32,6 +32,11 @@ struct Placement {
 // scale with it.
 Placement fit_to_display(PointCloud& cloud, const Display& d, FitMode mode);
 
+// The placement fit_to_display would use, without applying it; and applying one (so that
+// every frame of a sequence keeps the first frame's placement and its motion shows).
+Placement compute_placement(const PointCloud& cloud, const Display& d, FitMode mode);
+void apply_placement(PointCloud& cloud, const Placement& p);
+
 // Splat radius from neighbour spacing: radius = kRadiusPerSpacing * mean 8-NN distance.
 // A regular grid of spacing h needs 0.59 (0.707 h / 1.207 h); scans are irregular: on the
 // Stanford dragon 0.75 leaves 10-13 pin-holes per 480 x 270 view, 0.85 one to three, 1.0

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
     return "parallax" + (a->get_parent() ? " " + a->get_name() : std::string()) + ": " + e.what() + " (see --help)\n";
   });
   px::cli::Run render = px::cli::add_render(app);
+  px::cli::Run eval = px::cli::add_eval(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   }
   try {
     if (app.got_subcommand("render")) return render();
+    if (app.got_subcommand("eval")) return eval();
   } catch (const std::exception& e) {  // a bug or an exhausted resource: still one line
     return px::cli::fail(std::string("unexpected error: ") + e.what());
   }

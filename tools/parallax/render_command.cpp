@@ -1,3 +1,5 @@
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -15,8 +17,10 @@
 #include "file_io.h"
 #include "ply.h"
 #include "png_io.h"
+#include "render/mdibr.h"
 #include "render/mvr.h"
 #include "scene/scene.h"
+#include "scene_source.h"
 
 namespace px::cli {
 
@@ -35,6 +39,8 @@ struct RenderArgs {
   std::vector<std::string> save_views;
   std::string out = "out";
   int supersample = 4;
+  int frames = 0;  // 0: one frame, or every file of a sequence
+  bool save_frames = false;
   bool quiet = false;
 };
 
@@ -50,13 +56,14 @@ std::optional<ViewId> parse_view(const std::string& s, const Display& d) {
 class ProgressLine {
  public:
   explicit ProgressLine(bool enabled) : enabled_(enabled && ::isatty(2)) {}
-  void operator()(std::size_t done, std::size_t total) {
+  void operator()(const std::string& what, std::size_t done, std::size_t total) {
     if (!enabled_) return;
     std::lock_guard lock(mutex_);
     const int pct = int(100 * done / total);
-    if (pct == last_) return;
+    if (pct == last_ && what == last_what_) return;
     last_ = pct;
-    std::fprintf(stderr, "\rrendering views: %zu / %zu (%d%%)%s", done, total, pct, done == total ? "\n" : "");
+    last_what_ = what;
+    std::fprintf(stderr, "\r%s: %zu / %zu (%d%%)   %s", what.c_str(), done, total, pct, done == total ? "\n" : "");
     std::fflush(stderr);
   }
 
@@ -64,14 +71,33 @@ class ProgressLine {
   bool enabled_;
   std::mutex mutex_;
   int last_ = -1;
+  std::string last_what_;
 };
+
+nlohmann::json stages_json(const StageTimer& t) {
+  nlohmann::json s = nlohmann::json::object();
+  for (const auto& [name, ms] : t.stages()) s[name] = ms;
+  return s;
+}
+
+Status write_views(const std::string& out, const ViewSet& views, const std::vector<ViewId>& saved) {
+  for (ViewId v : saved) {
+    Image<Rgba8> img(views.view_w, views.view_h);
+    const auto src = views.view(v);
+    std::copy(src.begin(), src.end(), img.data.begin());
+    PX_RETURN_IF_ERROR(write_png(out + "view_" + std::to_string(v.a) + "_" + std::to_string(v.b) + ".png", img));
+  }
+  return ok_status();
+}
 
 int run_render(const RenderArgs& args) {
   const auto t0 = std::chrono::steady_clock::now();
   StatusOr<Display> display = load_display(args.display);
   if (!display.ok()) return fail(display.status().message());
   const Display& d = display.value();
-  if (args.method != "mvr") return fail("--method " + args.method + ": unknown method (available: mvr)");
+  Method method;
+  if (!parse_method(args.method, method))
+    return fail("--method " + args.method + ": unknown method (available: mvr, mdibr, mdibr-noholes, dibr)");
   std::vector<ViewId> saved;
   for (const std::string& s : args.save_views) {
     auto v = parse_view(s, d);
@@ -79,57 +105,94 @@ int run_render(const RenderArgs& args) {
                         " and 0 <= B < " + std::to_string(d.views_y()));
     saved.push_back(*v);
   }
+  StatusOr<SceneSource> source = SceneSource::open(args.input);
+  if (!source.ok()) return fail(source.status().message());
+  const SceneSource& src = source.value();
+  std::size_t frames = args.frames > 0 ? std::size_t(args.frames) : std::max<std::size_t>(1, src.frame_count());
+  if (src.frame_count() > 0 && frames > src.frame_count())
+    return fail("--frames " + std::to_string(frames) + ": the sequence has only " + std::to_string(src.frame_count()) + " files");
   std::error_code ec;
-  std::filesystem::create_directories(args.out, ec);
+  std::filesystem::create_directories(args.out + (args.save_frames ? "/frames" : ""), ec);
   if (ec || !std::filesystem::is_directory(args.out))
     return fail(args.out + ": cannot create the output directory" + (ec ? ": " + ec.message() : std::string()));
-
-  StageTimer timer;
-  PointCloud cloud;
-  if (args.input.empty()) {
-    cloud = timer.time("scene", [] { return default_scene(); });
-  } else {
-    StatusOr<PointCloud> loaded = timer.time("load", [&] { return read_ply(args.input); });
-    if (!loaded.ok()) return fail(loaded.status().message());
-    cloud = std::move(loaded).value();
-  }
-  const std::array<double, 3> file_origin = cloud.origin;
-  timer.time("attributes", [&] { complete_attributes(cloud); });
-  const Placement placement = timer.time("fit", [&] {
-    return fit_to_display(cloud, d, args.fit == "none" ? FitMode::None : FitMode::Auto);
-  });
-
-  RenderSettings settings;
-  settings.supersample = args.supersample;
-  ProgressLine progress(!args.quiet);
-  Frame frame = render_mvr(cloud, d, settings, timer, [&](std::size_t done, std::size_t total) { progress(done, total); });
-
   const std::string out = args.out + "/";
-  Status written = timer.time("write", [&]() -> Status {
-    PX_RETURN_IF_ERROR(write_png(out + "eia.png", frame.eia));
-    for (ViewId v : saved) {
-      Image<Rgba8> img(frame.views.view_w, frame.views.view_h);
-      const auto src = frame.views.view(v);
-      std::copy(src.begin(), src.end(), img.data.begin());
-      PX_RETURN_IF_ERROR(write_png(out + "view_" + std::to_string(v.a) + "_" + std::to_string(v.b) + ".png", img));
+
+  StageTimer total;
+  ProgressLine progress(!args.quiet);
+  nlohmann::json frame_reports = nlohmann::json::array();
+  Placement placement;
+  std::array<double, 3> file_origin{0, 0, 0};
+  std::size_t points = 0, dropped = 0, splatted = 0;
+  PreviousFrame prev, next;
+  HoleStats holes;
+  ViewSet last_views;
+  Image<Rgba8> last_eia;
+  for (std::size_t f = 0; f < frames; ++f) {
+    const auto tf = std::chrono::steady_clock::now();
+    StageTimer timer;
+    StatusOr<PointCloud> loaded = src.frame(f, timer);
+    if (!loaded.ok()) return fail(loaded.status().message());
+    PointCloud cloud = std::move(loaded).value();
+    if (f == 0) {
+      file_origin = cloud.origin;
+      placement = compute_placement(cloud, d, args.fit == "none" ? FitMode::None : FitMode::Auto);
     }
-    return ok_status();
+    timer.time("fit", [&] { apply_placement(cloud, placement); });
+    points = cloud.size();
+    dropped = cloud.dropped;
+    if (method == Method::Mvr) {
+      RenderSettings settings;
+      settings.supersample = args.supersample;
+      Frame frame = render_mvr(cloud, d, settings, timer, [&](std::size_t done, std::size_t all) {
+        if (frames == 1) progress("rendering views", done, all);
+      });
+      splatted = frame.points_splatted;
+      last_views = std::move(frame.views);
+      last_eia = std::move(frame.eia);
+    } else {
+      WarpSettings settings;
+      settings.ref_scale = args.supersample;
+      WarpedFrame frame = render_warped_frame(cloud, d, method, settings, prev, &next, timer);
+      std::swap(prev, next);
+      holes.add(frame.stats.holes);
+      splatted = frame.points_splatted;
+      last_views = std::move(frame.views);
+      last_eia = std::move(frame.eia);
+    }
+    if (args.save_frames) {
+      char name[48];
+      std::snprintf(name, sizeof name, "frames/eia_%04zu.png", f);
+      Status s = timer.time("write", [&] { return write_png(out + name, last_eia); });
+      if (!s.ok()) return fail(s.message());
+    }
+    const double frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tf).count();
+    frame_reports.push_back({{"frame", f}, {"ms", frame_ms}, {"points", cloud.size()}, {"stages", stages_json(timer)}});
+    for (const auto& [name, ms] : timer.stages()) total.add(name, ms);
+    if (frames > 1) progress("rendering frames", f + 1, frames);
+  }
+
+  Status written = total.time("write", [&]() -> Status {
+    PX_RETURN_IF_ERROR(write_png(out + "eia.png", last_eia));
+    return write_views(out, last_views, saved);
   });
   if (!written.ok()) return fail(written.message());
 
   nlohmann::json report;
   report["display"] = nlohmann::json::parse(display_to_json(d));
-  report["input"] = args.input.empty() ? nlohmann::json("default scene") : nlohmann::json(args.input);
-  report["points"] = cloud.size();
-  report["points_dropped"] = cloud.dropped;
-  report["points_splatted"] = frame.points_splatted;
+  report["input"] = src.describe();
+  report["points"] = points;
+  report["points_dropped"] = dropped;
+  report["points_splatted"] = splatted;
   report["origin"] = file_origin;
   report["fit"] = {{"mode", args.fit}, {"centre", placement.centre}, {"scale", placement.scale}};
   report["method"] = args.method;
   report["supersample"] = args.supersample;
-  nlohmann::json stages = nlohmann::json::object();
-  for (const auto& [name, ms] : timer.stages()) stages[name] = ms;
-  report["stages"] = stages;
+  report["frames"] = frames;
+  report["stages"] = stages_json(total);
+  report["frame_reports"] = frame_reports;
+  if (method != Method::Mvr)
+    report["holes"] = {{"subpixels", holes.holes}, {"from_previous_frame", holes.from_previous}, {"from_background_side", holes.from_side},
+                       {"background", holes.background}, {"copied", holes.copied}};
   report["total_ms"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   Status rs = write_file_atomic(out + "report.json", [&](std::FILE* f) {
     const std::string text = report.dump(2) + "\n";
@@ -138,8 +201,8 @@ int run_render(const RenderArgs& args) {
   });
   if (!rs.ok()) return fail(rs.message());
   if (!args.quiet)
-    std::printf("parallax render: %zu points, %d views of %dx%d, EIA %dx%d in %.1f s -> %seia.png\n", cloud.size(),
-                d.view_count(), d.lenses_x(), d.lenses_y(), d.panel_px_x, d.panel_px_y,
+    std::printf("parallax render: %s, %zu points, %zu frame(s) of %d views of %dx%d, EIA %dx%d in %.1f s -> %seia.png\n",
+                args.method.c_str(), points, frames, d.view_count(), d.lenses_x(), d.lenses_y(), d.panel_px_x, d.panel_px_y,
                 report["total_ms"].get<double>() / 1000.0, out.c_str());
   return 0;
 }
@@ -149,16 +212,23 @@ int run_render(const RenderArgs& args) {
 Run add_render(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand("render", "Render a point cloud (or the default scene) into an EIA");
-  cmd->add_option("--input", args->input, "Point cloud (PLY, ASCII or binary); default: the procedural default scene");
+  cmd->add_option("--input", args->input,
+                  "Point cloud (PLY), or a directory / glob of PLY files, one per frame; default: the animated default scene");
   cmd->add_option("--display", args->display, "Display: preset 'paper' or a JSON file")->capture_default_str();
-  cmd->add_option("--method", args->method, "Rendering method: mvr (every view splatted directly)")->capture_default_str();
+  cmd->add_option("--method", args->method,
+                  "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 reference)")
+      ->capture_default_str();
   cmd->add_option("--fit", args->fit, "auto: fit the cloud into the display volume; none: coordinates are metres")
       ->check(CLI::IsMember({"auto", "none"}))->capture_default_str();
   cmd->add_option("--save-view", args->save_views, "Also write view A,B (A column from the left, B row from the top) as view_A_B.png")
       ->delimiter(' ');
   cmd->add_option("--out", args->out, "Output directory (eia.png, view_A_B.png, report.json)")->capture_default_str();
-  cmd->add_option("--supersample", args->supersample, "Anti-aliasing: S x S subsamples per view pixel")
+  cmd->add_option("--supersample,--ref-scale", args->supersample,
+                  "Anti-aliasing: S x S subsamples per view pixel (for warping methods: references and warps at S x the view size)")
       ->check(CLI::Range(1, 16))->capture_default_str();
+  cmd->add_option("--frames", args->frames, "Frames to render (default: 1, or every file of a sequence); frame f fills holes from f-1")
+      ->check(CLI::Range(1, 1000000));
+  cmd->add_flag("--save-frames", args->save_frames, "Write every frame's EIA as frames/eia_NNNN.png");
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
   return [args] { return run_render(*args); };
 }

@@ -1,0 +1,155 @@
+#include "holes/holes.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include "core/status.h"
+
+namespace px {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+// Colour of target subpixel (x, y) of a view at slopes (sx, sy) if its surface has depth q
+// and some reference sees that surface: u_ref = u - (s - s_ref) q k (v likewise, sign
+// flipped because rows grow downwards while s_y falls).
+bool fetch_from(std::span<const ReferenceView> refs, std::span<const int> order, const HoleFillContext& ctx, double sx,
+                double sy, int x, int y, float q, float tol, Rgba8& out) {
+  for (int r : order) {
+    if (std::size_t(r) >= refs.size()) continue;
+    const ReferenceView& ref = refs[std::size_t(r)];
+    const float xr = float(x) + 0.5f - float(sx - ref.sx) * q * ctx.kx;
+    const float yr = float(y) + 0.5f + float(sy - ref.sy) * q * ctx.ky;
+    if (!(xr >= 0.0f && yr >= 0.0f && xr < float(ref.image.length) && yr < float(ref.image.lines))) continue;
+    const std::size_t k = std::size_t(int(yr)) * ref.image.length + std::size_t(int(xr));
+    if (std::fabs(ref.image.q[k] - q) <= tol) { out = ref.image.color[k]; return true; }
+  }
+  return false;
+}
+
+// Colour of target subpixel (x, y) of a view at slopes (sx, sy) if its surface has depth q
+// and a reference sees that surface: u_ref = u - (s - s_ref) q k (v likewise, sign
+// flipped because rows grow downwards while s_y falls).
+bool fetch(const HoleFillContext& ctx, std::span<const int> order, double sx, double sy, int x, int y, float q, float tol,
+           Rgba8& out, bool use_previous = false) {
+  return fetch_from(ctx.refs, order, ctx, sx, sy, x, y, q, tol, out) ||
+         (use_previous && fetch_from(ctx.prev_refs, order, ctx, sx, sy, x, y, q, tol, out));
+}
+
+// The previous frame's depth at view pixel (px, py): itself, or the mean of its non-hole
+// neighbours where it was a hole; NaN when neither is usable.
+float previous_depth(std::span<const float> prev, int w, int h, int px_x, int px_y) {
+  const float p = prev[std::size_t(px_y) * w + px_x];
+  if (!std::isnan(p)) return p;
+  double sum = 0;
+  int n = 0;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int x = px_x + dx, y = px_y + dy;
+      if ((dx == 0 && dy == 0) || x < 0 || y < 0 || x >= w || y >= h) continue;
+      const float v = prev[std::size_t(y) * w + x];
+      if (std::isfinite(v)) { sum += v; ++n; }
+    }
+  return n ? float(sum / n) : std::numeric_limits<float>::quiet_NaN();
+}
+
+}  // namespace
+
+HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const float> prev, int view_w, int view_h,
+                     const HoleFillContext& ctx, std::vector<std::uint8_t>& hole_mask) {
+  const int W = t.lines, H = t.length;  // column-major: line = column x, sample = row y
+  hole_mask.assign(t.q.size(), 0);
+  // References nearest to this view first.
+  std::array<int, 4> order_buf{0, 1, 2, 3};
+  const std::size_t nref = std::min<std::size_t>(4, ctx.refs.size());
+  std::span<int> order(order_buf.data(), nref);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    const auto dist = [&](int r) { return std::hypot(ctx.refs[std::size_t(r)].sx - sx, ctx.refs[std::size_t(r)].sy - sy); };
+    // (the previous frame's references sit at the same slopes, so one order serves both)
+    return dist(a) < dist(b);
+  });
+  auto at = [&](int x, int y) { return std::size_t(x) * H + std::size_t(y); };
+  for (std::size_t k = 0; k < t.q.size(); ++k) hole_mask[k] = !(t.q[k] < kInf);
+
+  // The farthest surface bounding each hole along its column (contiguous: the target is
+  // column-major), so that gaps the vertical pass opened are judged by what lies above and
+  // below them, not only beside them.
+  thread_local std::vector<float> vq;
+  thread_local std::vector<Rgba8> vc;
+  thread_local std::vector<std::uint8_t> venc;
+  vq.assign(t.q.size(), -kInf);
+  vc.assign(t.q.size(), ctx.background);
+  venc.assign(t.q.size(), 0);
+  // Two bounds on one surface: the gap is a crack or a hole in that surface, not a view
+  // between two surfaces.
+  const float same = 4 * ctx.depth_tol;
+  auto one_surface = [&](float a, float b) { return a > -kInf && b > -kInf && a < ctx.q_background && b < ctx.q_background && std::fabs(a - b) <= same; };
+  for (int x = 0; x < W; ++x) {
+    for (int y = 0; y < H;) {
+      if (!hole_mask[at(x, y)]) { ++y; continue; }
+      const int y0 = y;
+      while (y < H && hole_mask[at(x, y)]) ++y;
+      const float qu = y0 > 0 ? t.q[at(x, y0 - 1)] : -kInf, qd = y < H ? t.q[at(x, y)] : -kInf;
+      const bool up_far = qu >= qd;
+      const float qf = up_far ? qu : qd;
+      const Rgba8 cf = up_far ? (y0 > 0 ? t.color[at(x, y0 - 1)] : ctx.background) : (y < H ? t.color[at(x, y)] : ctx.background);
+      const bool enc = one_surface(qu, qd);
+      for (int yy = y0; yy < y; ++yy) { vq[at(x, yy)] = qf; vc[at(x, yy)] = cf; venc[at(x, yy)] = enc; }
+    }
+  }
+
+  HoleStats st;
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W;) {
+      if (!hole_mask[at(x, y)]) { ++x; continue; }
+      const int x0 = x;
+      while (x < W && hole_mask[at(x, y)]) ++x;
+      const int x1 = x;
+      // The surfaces bounding the gap along the row (the image edge, -inf, bounds nothing).
+      const float ql = x0 > 0 ? t.q[at(x0 - 1, y)] : -kInf, qr = x1 < W ? t.q[at(x1, y)] : -kInf;
+      const bool left_far = ql >= qr;
+      const float q_row = left_far ? ql : qr;
+      const Rgba8 c_row = left_far ? (x0 > 0 ? t.color[at(x0 - 1, y)] : ctx.background)
+                                   : (x1 < W ? t.color[at(x1, y)] : ctx.background);
+      for (int xx = x0; xx < x1; ++xx) {
+        const std::size_t k = at(xx, y);
+        ++st.holes;
+        if (!prev.empty()) {
+          const float p = previous_depth(prev, view_w, view_h, xx / S, y / S);
+          if (p == kInf) { t.q[k] = ctx.q_background; t.color[k] = ctx.background; ++st.background; continue; }
+          Rgba8 c;
+          if (std::isfinite(p) && fetch(ctx, order, sx, sy, xx, y, p, ctx.depth_tol, c, true)) {
+            t.q[k] = p; t.color[k] = c; ++st.from_previous; continue;
+          }
+        }
+        // The farthest of the four bounding surfaces (row and column); at or behind the
+        // background plane, or nothing but image edges: background.
+        const bool vertical_far = vq[k] > q_row;
+        const float q_side = vertical_far ? vq[k] : q_row;
+        const Rgba8 c_side = vertical_far ? vc[k] : c_row;
+        const bool enclosed = vertical_far ? venc[k] != 0 : one_surface(ql, qr);
+        if (!(q_side < ctx.q_background) || q_side == -kInf) { t.q[k] = ctx.q_background; t.color[k] = ctx.background; ++st.background; continue; }
+        // The bounding surface's depth is a guess for this pixel: a looser tolerance. If no
+        // reference sees that surface along this ray, copy its colour only when the gap lies
+        // inside that one surface (bounded by it on both sides, and no reference sees the
+        // background plane along the ray); a gap between two surfaces is background.
+        Rgba8 c;
+        if (fetch(ctx, order, sx, sy, xx, y, q_side, 4 * ctx.depth_tol, c)) {
+          ++st.from_side;
+        } else if (!enclosed || fetch(ctx, order, sx, sy, xx, y, ctx.q_background, 0.0f, c)) {
+          t.q[k] = ctx.q_background; t.color[k] = ctx.background; ++st.background; continue;
+        } else {
+          c = c_side;
+          ++st.copied;
+        }
+        t.q[k] = q_side;
+        t.color[k] = c;
+      }
+    }
+  }
+  return st;
+}
+
+}  // namespace px

@@ -1,0 +1,61 @@
+// Hole filling for warped views (paper Fig. 5; shared/design/mdibr.md sec. 5).
+//
+// A hole is a target subpixel that no reference sample reached. For each hole:
+//  1. previous frame: take the depth this view had there at frame f-1 (if the previous
+//     frame was a hole there too, the mean depth of its non-hole neighbours), backward-warp
+//     the pixel with that depth into each reference (nearest first), this frame's and then
+//     the previous frame's (where an object that has since moved did not hide it), and
+//     take the colour where a reference sees that depth; a pixel that showed no surface
+//     gets background;
+//  2. first frame (or nothing usable in the previous one): the gap is a disocclusion, so
+//     it belongs to the farthest of the surfaces that bound it along its row and its
+//     column (the two warping passes open gaps in both directions); take that
+//     depth and backward-warp as above (copying that side's colour when no reference sees
+//     it); a gap bounded by background (or only by the image edges) is background.
+// "Background" is a plane just behind the scene (q = q_background) that the warp carries
+// like any surface, so gaps between objects in front of nothing stay background.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "core/point_cloud.h"
+#include "warp/warp.h"
+
+namespace px {
+
+// A reference view: row-major LineImage (lines = rows) at the targets' subpixel
+// resolution, and its camera slopes.
+struct ReferenceView {
+  LineImage image;
+  double sx = 0, sy = 0;
+};
+
+struct HoleFillContext {
+  std::span<const ReferenceView> refs;       // this frame's
+  std::span<const ReferenceView> prev_refs;  // the previous frame's (empty on a first frame)
+  float kx = 0, ky = 0;  // subpixels per metre on the ZPP, x and y
+  float depth_tol = 0;   // a reference "sees" depth q where its depth is within this
+  float q_background = std::numeric_limits<float>::infinity();  // the background plane's q
+  Rgba8 background = 0;
+};
+
+struct HoleStats {
+  std::size_t holes = 0, from_previous = 0, from_side = 0, background = 0, copied = 0;
+  void add(const HoleStats& o) {
+    holes += o.holes; from_previous += o.from_previous; from_side += o.from_side;
+    background += o.background; copied += o.copied;
+  }
+};
+
+// target: the view (camera slopes sx, sy) column-major (lines = columns), S subpixels per
+// view pixel. prev_depth: this view's depth at frame f-1 (view_w x view_h pixels, +inf where
+// it showed no surface, NaN where it was a hole), or empty on a first frame. hole_mask
+// (resized to the target's size) is set to 1 where a hole was filled.
+HoleStats fill_holes(LineImage& target, double sx, double sy, int S, std::span<const float> prev_depth,
+                     int view_w, int view_h, const HoleFillContext& ctx, std::vector<std::uint8_t>& hole_mask);
+
+}  // namespace px

@@ -1,0 +1,110 @@
+#include "warp/warp.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "core/status.h"
+
+namespace px {
+namespace {
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+Rgba8 lerp_color(Rgba8 a, Rgba8 b, float t) {
+  auto ch = [&](int shift) {
+    const float x = float((a >> shift) & 255u), y = float((b >> shift) & 255u);
+    return std::uint32_t(x + (y - x) * t + 0.5f) << shift;
+  };
+  return ch(0) | ch(8) | ch(16) | 0xff000000u;
+}
+
+// Forward-warps one source line into (tq, tc) with a depth test. Sample i owns the target
+// pixel centres in [left_i, right_i): from its warped position x_i to x_{i+1} when joined to
+// its right neighbour (interpolated), else half a pixel each side. Traversal follows the
+// occlusion-compatible order (left to right for a positive shift: later samples land
+// nearer), and ties go to the later sample, so the result is the same as a painter's pass.
+void splat_line(const WarpSource& s, int n, float join_dq, float* tq, Rgba8* tc) {
+  auto joined = [&](int i, int j) {
+    return s.q[i] < kInf && s.q[j] < kInf && std::fabs(s.q[i] - s.q[j]) <= join_dq;
+  };
+  const bool forward = s.shift >= 0.0f;
+  for (int k = 0; k < n; ++k) {
+    const int i = forward ? k : n - 1 - k;
+    const float qi = s.q[i];
+    if (!(qi < kInf)) continue;
+    const float x = float(i) + 0.5f + s.shift * qi;
+    const bool join_left = i > 0 && joined(i - 1, i);
+    const bool join_right = i + 1 < n && joined(i, i + 1);
+    const float xr_next = join_right ? float(i) + 1.5f + s.shift * s.q[i + 1] : 0.0f;
+    const float left = join_left ? x : x - 0.5f;
+    const float right = join_right ? xr_next : x + 0.5f;
+    if (!(right > left)) continue;  // folded over: hidden by its own surface
+    const int j0 = std::max(0, int(std::ceil(left - 0.5f)));
+    const int j1 = std::min(n - 1, int(std::ceil(right - 0.5f)) - 1);
+    const float span = join_right ? xr_next - x : 1.0f;
+    for (int j = j0; j <= j1; ++j) {
+      float qv = qi;
+      Rgba8 cv = s.color[i];
+      if (join_right) {
+        const float t = std::clamp((float(j) + 0.5f - x) / span, 0.0f, 1.0f);
+        qv = qi + (s.q[i + 1] - qi) * t;
+        cv = t > 0.0f ? lerp_color(s.color[i], s.color[i + 1], t) : s.color[i];
+      }
+      if (qv <= tq[j]) { tq[j] = qv; tc[j] = cv; }
+    }
+  }
+}
+
+}  // namespace
+
+void warp_lines(const WarpSource& a, const WarpSource& b, float weight_b, int n, float join_dq,
+                WarpScratch& scratch, float* out_q, Rgba8* out_color) {
+  PX_ASSERT(a.q && a.color);
+  if (!b.q) {
+    std::fill(out_q, out_q + n, kInf);
+    splat_line(a, n, join_dq, out_q, out_color);
+    return;
+  }
+  scratch.qa.assign(std::size_t(n), kInf);
+  scratch.qb.assign(std::size_t(n), kInf);
+  scratch.ca.resize(std::size_t(n));
+  scratch.cb.resize(std::size_t(n));
+  splat_line(a, n, join_dq, scratch.qa.data(), scratch.ca.data());
+  splat_line(b, n, join_dq, scratch.qb.data(), scratch.cb.data());
+  for (int j = 0; j < n; ++j) {
+    const float qa = scratch.qa[j], qb = scratch.qb[j];
+    // A target that coincides with a source is that source wherever it has a sample (the
+    // other's warped samples are only approximations of it there).
+    if (weight_b <= 0.0f && qa < kInf) { out_q[j] = qa; out_color[j] = scratch.ca[j]; continue; }
+    if (weight_b >= 1.0f && qb < kInf) { out_q[j] = qb; out_color[j] = scratch.cb[j]; continue; }
+    if (qa < kInf && qb < kInf && std::fabs(qa - qb) <= join_dq) {
+      // One surface seen by both: blend towards the nearer source.
+      out_q[j] = qa + (qb - qa) * weight_b;
+      out_color[j] = weight_b <= 0.0f ? scratch.ca[j]
+                     : weight_b >= 1.0f ? scratch.cb[j]
+                                        : lerp_color(scratch.ca[j], scratch.cb[j], weight_b);
+    } else if (qa <= qb) {
+      out_q[j] = qa;
+      out_color[j] = scratch.ca[j];
+    } else {
+      out_q[j] = qb;
+      out_color[j] = scratch.cb[j];
+    }
+  }
+}
+
+void transpose(const LineImage& src, LineImage& dst) {
+  dst.resize(src.length, src.lines);
+  constexpr int kTile = 32;
+  for (int l0 = 0; l0 < src.lines; l0 += kTile)
+    for (int k0 = 0; k0 < src.length; k0 += kTile)
+      for (int l = l0; l < std::min(src.lines, l0 + kTile); ++l)
+        for (int k = k0; k < std::min(src.length, k0 + kTile); ++k) {
+          const std::size_t from = std::size_t(l) * src.length + k, to = std::size_t(k) * dst.length + l;
+          dst.q[to] = src.q[from];
+          dst.color[to] = src.color[from];
+        }
+}
+
+}  // namespace px

@@ -1,0 +1,63 @@
+// 3D image warping between views of the camera array, in two separable 1-D passes
+// (shared/design/mdibr.md sec. 4). A sample of parallax depth q moves by exactly
+// (s_target - s_source) q k subpixels along its row (k = subpixels per metre on the ZPP),
+// so a horizontal pass changes s_x only and a vertical pass s_y only: exact, no floor().
+//
+// Beyond the paper: neighbouring source samples of one surface (depths within join_dq)
+// are joined, and every target pixel between their warped positions is filled by linear
+// interpolation, so stretched surfaces get no cracks; a gap opens only across a depth
+// discontinuity (a disocclusion). Where both sources cover a pixel at about the same
+// depth (within join_dq), the colours blend towards the source nearer to the target, so a
+// target that coincides with a source reproduces it exactly.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "core/point_cloud.h"
+
+namespace px {
+
+// A colour + depth image stored line after line; q = +infinity where empty. Row-major for
+// references (a line is a row), column-major for the passes' outputs (a line is a column),
+// so both passes walk memory contiguously.
+struct LineImage {
+  int lines = 0, length = 0;  // number of lines, samples per line
+  std::vector<float> q;
+  std::vector<Rgba8> color;
+
+  void resize(int n_lines, int line_length) {
+    lines = n_lines;
+    length = line_length;
+    q.resize(std::size_t(lines) * length);
+    color.resize(q.size());
+  }
+  float* q_line(int l) { return q.data() + std::size_t(l) * length; }
+  const float* q_line(int l) const { return q.data() + std::size_t(l) * length; }
+  Rgba8* c_line(int l) { return color.data() + std::size_t(l) * length; }
+  const Rgba8* c_line(int l) const { return color.data() + std::size_t(l) * length; }
+};
+
+// One source of a 1-D warp: a line of n samples and its shift, subpixels per metre of q.
+struct WarpSource {
+  const float* q = nullptr;
+  const Rgba8* color = nullptr;
+  float shift = 0.0f;
+};
+
+// Scratch for warp_lines (two target lines); reused across calls, allocates once.
+struct WarpScratch {
+  std::vector<float> qa, qb;
+  std::vector<Rgba8> ca, cb;
+};
+
+// Warps source a (and b, when b.q is not null) into a target line of n samples:
+// out_q / out_color hold n entries. weight_b in [0, 1] is b's share where both sources see
+// one surface (its fraction of the baseline from a towards the target's position).
+void warp_lines(const WarpSource& a, const WarpSource& b, float weight_b, int n, float join_dq,
+                WarpScratch& scratch, float* out_q, Rgba8* out_color);
+
+// Transposes src (lines x length) into dst (length x lines): rows <-> columns.
+void transpose(const LineImage& src, LineImage& dst);
+
+}  // namespace px

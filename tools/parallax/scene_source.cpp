@@ -1,0 +1,57 @@
+#include "scene_source.h"
+
+#include <algorithm>
+#include <filesystem>
+
+#include <glob.h>
+
+#include "ply.h"
+#include "scene/scene.h"
+
+namespace px::cli {
+
+StatusOr<SceneSource> SceneSource::open(const std::string& input) {
+  SceneSource s;
+  if (input.empty()) return s;
+  std::error_code ec;
+  if (std::filesystem::is_directory(input, ec)) {
+    for (const auto& e : std::filesystem::directory_iterator(input, ec))
+      if (e.is_regular_file() && e.path().extension() == ".ply") s.files_.push_back(e.path().string());
+    if (ec) return Status::error(input + ": cannot list the directory: " + ec.message());
+    if (s.files_.empty()) return Status::error(input + ": the directory holds no .ply files");
+  } else if (input.find_first_of("*?[") != std::string::npos) {
+    glob_t g{};
+    const int rc = ::glob(input.c_str(), 0, nullptr, &g);
+    for (std::size_t i = 0; rc == 0 && i < g.gl_pathc; ++i) s.files_.push_back(g.gl_pathv[i]);
+    globfree(&g);
+    if (s.files_.empty()) return Status::error(input + ": no file matches the pattern");
+  } else {
+    s.files_.push_back(input);
+    s.single_ = true;
+    return s;
+  }
+  std::sort(s.files_.begin(), s.files_.end());
+  return s;
+}
+
+StatusOr<PointCloud> SceneSource::frame(std::size_t f, StageTimer& timer) const {
+  PointCloud cloud;
+  if (files_.empty()) {
+    cloud = timer.time("scene", [&] { return default_scene(double(f) / kFramesPerSecond); });
+  } else {
+    const std::string& path = files_[single_ ? 0 : f];
+    StatusOr<PointCloud> loaded = timer.time("load", [&] { return read_ply(path); });
+    if (!loaded.ok()) return loaded.status();
+    cloud = std::move(loaded).value();
+  }
+  timer.time("attributes", [&] { complete_attributes(cloud); });
+  return cloud;
+}
+
+std::string SceneSource::describe() const {
+  if (files_.empty()) return "default scene";
+  if (single_) return files_[0];
+  return std::to_string(files_.size()) + " files from " + files_.front();
+}
+
+}  // namespace px::cli

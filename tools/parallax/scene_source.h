@@ -1,0 +1,37 @@
+// Where a command's points come from: the default scene (animated), one file (static), or
+// an ordered sequence of files (a directory of .ply files or a glob, one per frame).
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "core/point_cloud.h"
+#include "core/stage_timer.h"
+#include "core/status.h"
+
+namespace px::cli {
+
+class SceneSource {
+ public:
+  // input: "" for the default scene, a file, a directory or a glob pattern.
+  static StatusOr<SceneSource> open(const std::string& input);
+
+  // Frames available: 0 when unbounded (the default scene animates), else the file count.
+  std::size_t frame_count() const { return files_.empty() ? 0 : (single_ ? 0 : files_.size()); }
+  bool animated() const { return files_.empty() || !single_; }
+
+  // Frame f (time f / 30 s for the default scene; file f of a sequence; the file itself for
+  // a single file), loaded, with radius and colour completed. Timed as "scene"/"load" and
+  // "attributes".
+  StatusOr<PointCloud> frame(std::size_t f, StageTimer& timer) const;
+  std::string describe() const;
+
+  static constexpr double kFramesPerSecond = 30.0;
+
+ private:
+  std::vector<std::string> files_;
+  bool single_ = false;
+};
+
+}  // namespace px::cli
