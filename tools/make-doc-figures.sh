@@ -1,11 +1,33 @@
 #!/usr/bin/env bash
-# Regenerates the pictures in docs/images/ from a fresh render (needs build/bin/parallax:
-# run tools/quickstart.sh first).
+# Regenerates the pictures in docs/images/ from fresh renders (needs build/bin/parallax:
+# run tools/quickstart.sh first, and tools/fetch-data.sh for the dragon).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 px=build/bin/parallax
+py=/usr/bin/python3
+fig=docs/displays/figure-9x9-480x270.json  # 9 x 9 views of 480 x 270 over the paper's 40 degrees
+
+# README: the default scene's EIA and three of its views.
 $px render --out out/docs-default --save-view 0,0 --save-view 40,40 --save-view 79,79 --quiet
-/usr/bin/python3 tools/docs/figures.py hero out/docs-default docs/images/default_scene.png
-/usr/bin/python3 tools/docs/figures.py geometry docs/images/geometry.png
-echo "wrote docs/images/default_scene.png docs/images/geometry.png"
+$py tools/docs/figures.py hero out/docs-default docs/images/default_scene.png
+$py tools/docs/figures.py geometry docs/images/geometry.png
+
+# docs/mdibr.md: one dragon view (3, 5) by every method.
+for m in mvr mdibr mdibr-paper mdibr-noholes dibr; do
+  $px render --input .cache/data/dragon_vrip.ply --display $fig --method $m --save-view 3,5 --out out/fig-methods/$m --quiet
+done
+$py tools/docs/figures.py methods docs/images/methods_dragon.png view_3_5.png \
+  "Stanford dragon, view (3, 5) of 9 x 9 at 480 x 270" out/fig-methods/{mvr,mdibr,mdibr-paper,mdibr-noholes,dibr}
+
+# docs/mdibr.md: hole filling over frames (default scene, frame 2; its torus and cubes hide
+# parts of the backdrop from all four references): no filling, the first-frame rule, and
+# the previous-frame rule after frames 0 and 1.
+$px render --display $fig --method mvr --first-frame 2 --save-view 8,4 --out out/fig-holes/mvr --quiet
+$px render --display $fig --method mdibr-noholes --first-frame 2 --save-view 8,4 --out out/fig-holes/noholes --quiet
+$px render --display $fig --method mdibr --first-frame 2 --save-view 8,4 --out out/fig-holes/first-frame --quiet
+$px render --display $fig --method mdibr --frames 3 --save-view 8,4 --out out/fig-holes/previous-frame --quiet
+$py tools/docs/figures.py methods docs/images/holes_frames.png view_8_4.png \
+  "Default scene, frame 2, view (8, 4) of 9 x 9 at 480 x 270: MDIBR hole filling" \
+  out/fig-holes/{mvr,noholes,first-frame,previous-frame}
+echo "wrote docs/images/{default_scene,geometry,methods_dragon,holes_frames}.png"

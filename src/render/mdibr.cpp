@@ -44,12 +44,12 @@ void splat_reference(const SplatPoints& pts, int w, int h, double sx, double sy,
 }
 
 // One pass over all lines of the sources: out line l = warp of a line l and b line l.
-void warp_pass(const LineImage& a, float shift_a, const LineImage* b, float shift_b, float weight_b, float join,
+void warp_pass(const LineImage& a, float shift_a, const LineImage* b, float shift_b, float weight_b, float join, bool paper,
                WarpScratch& scratch, LineImage& out) {
   out.resize(a.lines, a.length);
   for (int l = 0; l < a.lines; ++l) {
-    const WarpSource sa{a.q_line(l), a.c_line(l), shift_a};
-    const WarpSource sb = b ? WarpSource{b->q_line(l), b->c_line(l), shift_b} : WarpSource{};
+    const WarpSource sa{a.q_line(l), a.c_line(l), shift_a, paper};
+    const WarpSource sb = b ? WarpSource{b->q_line(l), b->c_line(l), shift_b, paper} : WarpSource{};
     warp_lines(sa, sb, weight_b, a.length, join, scratch, out.q_line(l), out.c_line(l));
   }
 }
@@ -71,12 +71,13 @@ const char* method_name(Method m) {
     case Method::Mdibr: return "mdibr";
     case Method::MdibrNoHoles: return "mdibr-noholes";
     case Method::Dibr: return "dibr";
+    case Method::MdibrPaper: return "mdibr-paper";
   }
   return "?";
 }
 
 bool parse_method(const std::string& s, Method& out) {
-  for (Method m : {Method::Mvr, Method::Mdibr, Method::MdibrNoHoles, Method::Dibr})
+  for (Method m : {Method::Mvr, Method::Mdibr, Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper})
     if (s == method_name(m)) { out = m; return true; }
   return false;
 }
@@ -114,6 +115,7 @@ WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method m
   // References.
   const auto t_ref = std::chrono::steady_clock::now();
   const bool single = method == Method::Dibr;
+  const bool paper = method == Method::MdibrPaper;
   std::vector<Ref> refs(single ? 1 : 4);
   const std::array<std::array<double, 2>, 4> corners = {{{d.slope_x(0), d.slope_y(0)}, {d.slope_x(nx - 1), d.slope_y(0)},
                                                          {d.slope_x(0), d.slope_y(ny - 1)}, {d.slope_x(nx - 1), d.slope_y(ny - 1)}}};
@@ -140,7 +142,7 @@ WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method m
     auto t0 = std::chrono::steady_clock::now();
     auto horizontal = [&](const Ref& l, const Ref* r, LineImage& out) {
       const float wb = r && r->sx != l.sx ? float((sx - l.sx) / (r->sx - l.sx)) : 0.0f;
-      warp_pass(l.image, float((sx - l.sx) * kx), r ? &r->image : nullptr, r ? float((sx - r->sx) * kx) : 0.0f, wb, join,
+      warp_pass(l.image, float((sx - l.sx) * kx), r ? &r->image : nullptr, r ? float((sx - r->sx) * kx) : 0.0f, wb, join, paper,
                 ts.scratch, ts.row_major);
       transpose(ts.row_major, out);
     };
@@ -157,7 +159,7 @@ WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method m
       // Vertical pass: v moves by -(s_y - s_y,src) q k_y (rows grow downwards).
       t0 = std::chrono::steady_clock::now();
       const float wb = !single && sy_bottom != sy_top ? float((sy - sy_top) / (sy_bottom - sy_top)) : 0.0f;
-      warp_pass(ts.top, float(-(sy - sy_top) * ky), single ? nullptr : &ts.bottom, float(-(sy - sy_bottom) * ky), wb, join,
+      warp_pass(ts.top, float(-(sy - sy_top) * ky), single ? nullptr : &ts.bottom, float(-(sy - sy_bottom) * ky), wb, join, paper,
                 ts.scratch, ts.target);
       ts.stats.ms_vertical += ms_since(t0);
       t0 = std::chrono::steady_clock::now();

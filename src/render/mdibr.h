@@ -28,6 +28,7 @@ enum class Method {
   Mdibr,         // four corner references, two-pass warp, hole filling
   MdibrNoHoles,  // the same without hole filling (holes show the background)
   Dibr,          // one reference at the grid's centre (slope 0, 0), warp and hole filling
+  MdibrPaper,    // MDIBR as the paper warps: floor()-truncated shifts, no surface joining
 };
 const char* method_name(Method m);
 bool parse_method(const std::string& s, Method& out);

@@ -33,6 +33,11 @@ void splat_line(const WarpSource& s, int n, float join_dq, float* tq, Rgba8* tc)
     const int i = forward ? k : n - 1 - k;
     const float qi = s.q[i];
     if (!(qi < kInf)) continue;
+    if (s.paper) {
+      const int j = i + int(std::floor(s.shift * qi));
+      if (j >= 0 && j < n && qi <= tq[j]) { tq[j] = qi; tc[j] = s.color[i]; }
+      continue;
+    }
     const float x = float(i) + 0.5f + s.shift * qi;
     const bool join_left = i > 0 && joined(i - 1, i);
     const bool join_right = i + 1 < n && joined(i, i + 1);

@@ -39,10 +39,13 @@ struct LineImage {
 };
 
 // One source of a 1-D warp: a line of n samples and its shift, subpixels per metre of q.
+// paper: the paper's eq. (4) instead, for comparison: the shift truncated to whole
+// subpixels with floor() and every sample written to one pixel, nothing joined.
 struct WarpSource {
   const float* q = nullptr;
   const Rgba8* color = nullptr;
   float shift = 0.0f;
+  bool paper = false;
 };
 
 // Scratch for warp_lines (two target lines); reused across calls, allocates once.

@@ -60,5 +60,40 @@ done
 check "eia.png is 240x135" test "$(od -An -tu1 -j16 -N8 "$out/eia.png" | tr -s ' ')" = " 0 0 0 240 0 0 0 135"
 check "view_0_0.png is 48x27" test "$(od -An -tu1 -j16 -N8 "$out/view_0_0.png" | tr -s ' ')" = " 0 0 0 48 0 0 0 27"
 
+# Warped methods over frames, a sequence of files, and the evaluation.
+out="$work/frames"
+"$px" render --display "$work/small.json" --method mdibr --frames 2 --save-frames --out "$out" --quiet 2>"$work/stderr"
+check "mdibr frames exit 0 ($(cat "$work/stderr"))" test $? -eq 0
+check "frame 0 written" test -s "$out/frames/eia_0000.png"
+check "frame 1 written" test -s "$out/frames/eia_0001.png"
+check "report has per-frame timings" grep -q '"frame_reports"' "$out/report.json"
+check "report has hole counts" grep -q '"from_previous_frame"' "$out/report.json"
+mkdir -p "$work/seq"
+for i in 0 1 2; do
+  printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 %s\n1 0 0\n0 1 0\n' "0.$i" >"$work/seq/f$i.ply"
+done
+"$px" render --display "$work/small.json" --method dibr --input "$work/seq" --out "$work/seqout" --quiet 2>"$work/stderr"
+check "sequence renders ($(cat "$work/stderr"))" test $? -eq 0
+check "a directory is three frames" grep -q '"frames": 3' "$work/seqout/report.json"
+"$px" render --display "$work/small.json" --input "$work/seq/f*.ply" --frames 2 --out "$work/globout" --quiet 2>"$work/stderr"
+check "a glob is a sequence ($(cat "$work/stderr"))" grep -q '"frames": 2' "$work/globout/report.json"
+expect_error long_sequence "the sequence has only 3 files" render --display "$work/small.json" --input "$work/seq" --frames 5
+
+check "eval --help exits 0" "$px" eval --help >/dev/null
+ev="$work/eval"
+"$px" eval --display "$work/small.json" --views-sample 4 --sweep 2 --out "$ev" --quiet 2>"$work/stderr"
+check "eval exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+for f in quality.json speed_vs_error.csv speed_vs_error.png ssim_mdibr.png ssim_dibr.png ssim_mdibr-noholes.png; do
+  check "eval wrote $f" test -s "$ev/$f"
+done
+for key in '"ssim_mean"' '"ssim_min"' '"ssim_p5"' '"psnr_mean"' '"psnr_min"' '"frame_ms"' '"stages"' '"views"' '"view_size"'; do
+  check "quality.json has $key" grep -q "$key" "$ev/quality.json"
+done
+check "eval dumped worst views and their ground truth" test "$(ls "$ev/views" | grep -c '^mvr_')" -ge 1
+check "csv has the sweep" grep -q '^mdibr@2,' "$ev/speed_vs_error.csv"
+expect_error eval_size "--view-size 10: expected WxH" eval --display "$work/small.json" --view-size 10
+expect_error eval_method "unknown method" eval --display "$work/small.json" --methods mvr
+expect_error eval_sample "--views-sample 0" eval --display "$work/small.json" --views-sample 0
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

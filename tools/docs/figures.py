@@ -3,6 +3,9 @@
 
   figures.py geometry OUT.png              the display model and the EIA mapping
   figures.py hero RENDER_DIR OUT.png       an EIA crop next to three of its views
+  figures.py methods OUT.png VIEW TITLE DIR...  one view by each method (DIR/<method>/VIEW)
+                                           beside the first (the ground truth), with
+                                           difference maps and SSIM (scikit-image)
 Run through tools/make-doc-figures.sh, which renders what the pictures show first.
 """
 import sys
@@ -99,10 +102,37 @@ def hero(render_dir, out):
     fig.savefig(out, dpi=100)
 
 
+def methods(out, view, title, dirs):
+    from skimage.metrics import structural_similarity
+    names = [d.rstrip("/").split("/")[-1] for d in dirs]
+    imgs = [plt.imread(f"{d}/{view}")[..., :3] for d in dirs]
+    luma = lambda im: (im[..., 0] * 0.299 + im[..., 1] * 0.587 + im[..., 2] * 0.114) * 255
+    n = len(imgs)
+    fig, axes = plt.subplots(2, n, figsize=(3.2 * n, 4.2))
+    for k, (name, im) in enumerate(zip(names, imgs)):
+        axes[0, k].imshow(im, interpolation="nearest")
+        if k == 0:
+            axes[0, k].set_title(f"{name} (ground truth)", fontsize=9)
+            axes[1, k].axis("off")
+        else:
+            s = structural_similarity(luma(imgs[0]), luma(im), gaussian_weights=True, sigma=1.5,
+                                      use_sample_covariance=False, data_range=255)
+            axes[0, k].set_title(f"{name}: SSIM {s:.4f}", fontsize=9)
+            axes[1, k].imshow(np.abs(im - imgs[0]).mean(axis=2), cmap="magma", vmin=0, vmax=0.25, interpolation="nearest")
+            axes[1, k].set_title(f"|{name} - {names[0]}| (x4)", fontsize=8)
+        axes[0, k].axis("off")
+        axes[1, k].axis("off")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+
+
 if __name__ == "__main__":
     if len(sys.argv) >= 3 and sys.argv[1] == "geometry":
         geometry(sys.argv[2])
     elif len(sys.argv) >= 4 and sys.argv[1] == "hero":
         hero(sys.argv[2], sys.argv[3])
+    elif len(sys.argv) >= 6 and sys.argv[1] == "methods":
+        methods(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:])
     else:
         sys.exit(__doc__)

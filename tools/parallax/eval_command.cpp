@@ -102,7 +102,7 @@ int run_eval(const EvalArgs& args) {
   for (const std::string& m : split(args.methods)) {
     Method mm;
     if (!parse_method(m, mm) || mm == Method::Mvr)
-      return fail("--methods " + m + ": unknown method (available: mdibr, mdibr-noholes, dibr)");
+      return fail("--methods " + m + ": unknown method (available: mdibr, mdibr-noholes, dibr, mdibr-paper)");
     methods.emplace_back(m, mm);
   }
   std::vector<int> sweep;
@@ -287,7 +287,7 @@ Run add_eval(CLI::App& app) {
   cmd->add_option("--view-size", args->view_size, "Per-view size WxH (the paper compares at 480x270); default: the display's");
   cmd->add_option("--views-sample", args->views_sample, "all, or N: an evenly spread sqrt(N) x sqrt(N) sample of the grid")
       ->capture_default_str();
-  cmd->add_option("--methods", args->methods, "Comma-separated: mdibr, mdibr-noholes, dibr")->capture_default_str();
+  cmd->add_option("--methods", args->methods, "Comma-separated: mdibr, mdibr-noholes, dibr, mdibr-paper")->capture_default_str();
   cmd->add_option("--ref-scale", args->ref_scale, "Reference (and warp) resolution, x the view size")
       ->check(CLI::Range(1, 16))->capture_default_str();
   cmd->add_option("--sweep", args->sweep, "Reference scales for MDIBR's speed/quality sweep (empty: none)")->capture_default_str();

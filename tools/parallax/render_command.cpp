@@ -40,6 +40,7 @@ struct RenderArgs {
   std::string out = "out";
   int supersample = 4;
   int frames = 0;  // 0: one frame, or every file of a sequence
+  int first_frame = 0;
   bool save_frames = false;
   bool quiet = false;
 };
@@ -97,7 +98,7 @@ int run_render(const RenderArgs& args) {
   const Display& d = display.value();
   Method method;
   if (!parse_method(args.method, method))
-    return fail("--method " + args.method + ": unknown method (available: mvr, mdibr, mdibr-noholes, dibr)");
+    return fail("--method " + args.method + ": unknown method (available: mvr, mdibr, mdibr-noholes, dibr, mdibr-paper)");
   std::vector<ViewId> saved;
   for (const std::string& s : args.save_views) {
     auto v = parse_view(s, d);
@@ -108,9 +109,12 @@ int run_render(const RenderArgs& args) {
   StatusOr<SceneSource> source = SceneSource::open(args.input);
   if (!source.ok()) return fail(source.status().message());
   const SceneSource& src = source.value();
-  std::size_t frames = args.frames > 0 ? std::size_t(args.frames) : std::max<std::size_t>(1, src.frame_count());
-  if (src.frame_count() > 0 && frames > src.frame_count())
-    return fail("--frames " + std::to_string(frames) + ": the sequence has only " + std::to_string(src.frame_count()) + " files");
+  const std::size_t first = std::size_t(args.first_frame);
+  std::size_t frames = args.frames > 0 ? std::size_t(args.frames)
+                                       : std::max<std::size_t>(1, src.frame_count() > first ? src.frame_count() - first : 1);
+  if (src.frame_count() > 0 && first + frames > src.frame_count())
+    return fail("--frames " + std::to_string(frames) + " from --first-frame " + std::to_string(first) + ": the sequence has only " +
+                std::to_string(src.frame_count()) + " files");
   std::error_code ec;
   std::filesystem::create_directories(args.out + (args.save_frames ? "/frames" : ""), ec);
   if (ec || !std::filesystem::is_directory(args.out))
@@ -130,7 +134,7 @@ int run_render(const RenderArgs& args) {
   for (std::size_t f = 0; f < frames; ++f) {
     const auto tf = std::chrono::steady_clock::now();
     StageTimer timer;
-    StatusOr<PointCloud> loaded = src.frame(f, timer);
+    StatusOr<PointCloud> loaded = src.frame(first + f, timer);
     if (!loaded.ok()) return fail(loaded.status().message());
     PointCloud cloud = std::move(loaded).value();
     if (f == 0) {
@@ -161,12 +165,12 @@ int run_render(const RenderArgs& args) {
     }
     if (args.save_frames) {
       char name[48];
-      std::snprintf(name, sizeof name, "frames/eia_%04zu.png", f);
+      std::snprintf(name, sizeof name, "frames/eia_%04zu.png", first + f);
       Status s = timer.time("write", [&] { return write_png(out + name, last_eia); });
       if (!s.ok()) return fail(s.message());
     }
     const double frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tf).count();
-    frame_reports.push_back({{"frame", f}, {"ms", frame_ms}, {"points", cloud.size()}, {"stages", stages_json(timer)}});
+    frame_reports.push_back({{"frame", first + f}, {"ms", frame_ms}, {"points", cloud.size()}, {"stages", stages_json(timer)}});
     for (const auto& [name, ms] : timer.stages()) total.add(name, ms);
     if (frames > 1) progress("rendering frames", f + 1, frames);
   }
@@ -216,7 +220,7 @@ Run add_render(CLI::App& app) {
                   "Point cloud (PLY), or a directory / glob of PLY files, one per frame; default: the animated default scene");
   cmd->add_option("--display", args->display, "Display: preset 'paper' or a JSON file")->capture_default_str();
   cmd->add_option("--method", args->method,
-                  "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 reference)")
+                  "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 reference), mdibr-paper (floor shifts, no joining)")
       ->capture_default_str();
   cmd->add_option("--fit", args->fit, "auto: fit the cloud into the display volume; none: coordinates are metres")
       ->check(CLI::IsMember({"auto", "none"}))->capture_default_str();
@@ -229,6 +233,8 @@ Run add_render(CLI::App& app) {
   cmd->add_option("--frames", args->frames, "Frames to render (default: 1, or every file of a sequence); frame f fills holes from f-1")
       ->check(CLI::Range(1, 1000000));
   cmd->add_flag("--save-frames", args->save_frames, "Write every frame's EIA as frames/eia_NNNN.png");
+  cmd->add_option("--first-frame", args->first_frame, "Start at this frame (time F / 30 s of the default scene, or file F)")
+      ->check(CLI::Range(0, 1000000));
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
   return [args] { return run_render(*args); };
 }
