@@ -60,7 +60,7 @@ float previous_depth(std::span<const float> prev, int w, int h, int px_x, int px
 HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const float> prev, int view_w, int view_h,
                      const HoleFillContext& ctx, std::vector<std::uint8_t>& hole_mask) {
   const int W = t.lines, H = t.length;  // column-major: line = column x, sample = row y
-  hole_mask.assign(t.q.size(), 0);
+  hole_mask.resize(t.q.size());
   // References nearest to this view first.
   std::array<int, 4> order_buf{0, 1, 2, 3};
   const std::size_t nref = std::min<std::size_t>(4, ctx.refs.size());
@@ -71,7 +71,9 @@ HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const 
     return dist(a) < dist(b);
   });
   auto at = [&](int x, int y) { return std::size_t(x) * H + std::size_t(y); };
-  for (std::size_t k = 0; k < t.q.size(); ++k) hole_mask[k] = !(t.q[k] < kInf);
+  std::size_t n_holes = 0;
+  for (std::size_t k = 0; k < t.q.size(); ++k) n_holes += hole_mask[k] = !(t.q[k] < kInf);
+  if (n_holes == 0) return {};
 
   // The farthest surface bounding each hole along its column (contiguous: the target is
   // column-major), so that gaps the vertical pass opened are judged by what lies above and
@@ -79,9 +81,10 @@ HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const 
   thread_local std::vector<float> vq;
   thread_local std::vector<Rgba8> vc;
   thread_local std::vector<std::uint8_t> venc;
-  vq.assign(t.q.size(), -kInf);
-  vc.assign(t.q.size(), ctx.background);
-  venc.assign(t.q.size(), 0);
+  // Only hole entries are written and read: no clearing.
+  vq.resize(t.q.size());
+  vc.resize(t.q.size());
+  venc.resize(t.q.size());
   // Two bounds on one surface: the gap is a crack or a hole in that surface, not a view
   // between two surfaces.
   const float same = 4 * ctx.depth_tol;

@@ -48,10 +48,10 @@ struct WarpSource {
   bool paper = false;
 };
 
-// Scratch for warp_lines (two target lines); reused across calls, allocates once.
+// Scratch for warp_lines (one target line); reused across calls, allocates once.
 struct WarpScratch {
-  std::vector<float> qa, qb;
-  std::vector<Rgba8> ca, cb;
+  std::vector<float> qb;
+  std::vector<Rgba8> cb;
 };
 
 // Warps source a (and b, when b.q is not null) into a target line of n samples:
