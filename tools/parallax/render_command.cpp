@@ -138,8 +138,13 @@ int run_render(const RenderArgs& args) {
     if (!loaded.ok()) return fail(loaded.status().message());
     PointCloud cloud = std::move(loaded).value();
     if (f == 0) {
+      // Placed by the sequence's frame 0, whatever --first-frame: frame f always lands in
+      // the same place.
       file_origin = cloud.origin;
-      placement = compute_placement(cloud, d, args.fit == "none" ? FitMode::None : FitMode::Auto);
+      StageTimer unused;
+      StatusOr<PointCloud> zero = first == 0 ? StatusOr<PointCloud>(Status::error("")) : src.frame(0, unused);
+      if (first != 0 && !zero.ok()) return fail(zero.status().message());
+      placement = compute_placement(first == 0 ? cloud : zero.value(), d, args.fit == "none" ? FitMode::None : FitMode::Auto);
     }
     timer.time("fit", [&] { apply_placement(cloud, placement); });
     points = cloud.size();
