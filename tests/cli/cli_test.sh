@@ -91,7 +91,13 @@ for key in '"ssim_mean"' '"ssim_min"' '"ssim_p5"' '"psnr_mean"' '"psnr_min"' '"f
 done
 check "eval dumped worst views and their ground truth" test "$(ls "$ev/views" | grep -c '^mvr_')" -ge 1
 check "csv has the sweep" grep -q '^mdibr@2,' "$ev/speed_vs_error.csv"
+# --view-size samples the same physical display more finely: same panel width, more lenses.
+"$px" eval --view-size 96x54 --views-sample 1 --methods dibr --sweep "" --out "$work/eval96" --quiet 2>"$work/stderr"
+check "eval at 96x54 exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+check "eval keeps the panel's physical width" grep -q '"panel_width_m": 0.3456' "$work/eval96/quality.json"
+check "eval views are 96 lenses wide (panel 96 x 80 px)" grep -q '7680' "$work/eval96/quality.json"
 expect_error eval_size "--view-size 10: expected WxH" eval --display "$work/small.json" --view-size 10
+expect_error eval_memory "use --views-sample" eval --view-size 1920x1080
 expect_error eval_method "unknown method" eval --display "$work/small.json" --methods mvr
 expect_error eval_sample "--views-sample 0" eval --display "$work/small.json" --views-sample 0
 

@@ -93,8 +93,9 @@ int run_eval(const EvalArgs& args) {
     char x = 0, extra = 0;
     if (std::sscanf(args.view_size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 1 || h < 1)
       return fail("--view-size " + args.view_size + ": expected WxH, e.g. 480x270");
-    // The same display with w x h lenses: views of w x h pixels (the EIA is never built).
-    d.panel_width_m = d.panel_width_m * double(w * d.lens_px_x) / double(d.lenses_x() * d.lens_px_x);
+    // The same physical display (the same ZPP rectangle, cameras and field of view) with
+    // w x h lenses, so that every view is w x h pixels (the EIA is never built).
+    d.panel_width_m = d.zpp_width_m();
     d.panel_px_x = w * d.lens_px_x;
     d.panel_px_y = h * d.lens_px_y;
   }
@@ -115,6 +116,14 @@ int run_eval(const EvalArgs& args) {
   std::string error;
   const std::vector<ViewId> views = sample_views(d, args.views_sample, error);
   if (!error.empty()) return fail(error);
+  // The ground truth's luma and one method's colours are held for every evaluated view.
+  const double need_gb = double(views.size()) * d.lenses_x() * d.lenses_y() * 8.0 / (1 << 30);
+  if (need_gb > 12.0) {
+    char msg[160];
+    std::snprintf(msg, sizeof msg, "%zu views of %dx%d need %.0f GB to evaluate (at most 12): use --views-sample", views.size(),
+                  d.lenses_x(), d.lenses_y(), need_gb);
+    return fail(msg);
+  }
   StatusOr<SceneSource> source = SceneSource::open(args.input);
   if (!source.ok()) return fail(source.status().message());
   std::error_code ec;
