@@ -49,7 +49,7 @@ void render_mvr_selected(const SplatPoints& pts, const Display& d, const RenderS
     }
     s.color.resize(std::size_t(d.lenses_x()) * d.lenses_y());
     for (std::size_t i = i0; i < i1; ++i) {
-      resolve_view(s.targets[i - i0], S, s.color, {});
+      resolve_view(s.targets[i - i0], S, s.color);
       sink(views[i], s.color);
     }
     const std::size_t now = done.fetch_add(i1 - i0) + (i1 - i0);

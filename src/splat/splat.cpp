@@ -96,26 +96,22 @@ void splat_points(const SplatPoints& pts, std::size_t begin, std::size_t end, do
   }
 }
 
-void resolve_view(const SplatTarget& target, int S, std::span<Rgba8> out_color, std::span<float> out_depth) {
+void resolve_view(const SplatTarget& target, int S, std::span<Rgba8> out_color) {
   const int w = target.key.width / S, h = target.key.height / S;
   PX_ASSERT(out_color.size() == std::size_t(w) * h);
-  PX_ASSERT(out_depth.empty() || out_depth.size() == out_color.size());
   const unsigned n = unsigned(S * S), half = n / 2;
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       unsigned r = 0, g = 0, b = 0;
-      std::uint64_t kmin = ~std::uint64_t(0);
       for (int sy = 0; sy < S; ++sy) {
         const std::uint64_t* k = &target.key.at(x * S, y * S + sy);
         for (int sx = 0; sx < S; ++sx) {
           const Rgba8 c = key_color(k[sx]);
           r += red(c); g += green(c); b += blue(c);
-          kmin = std::min(kmin, k[sx]);
         }
       }
       out_color[std::size_t(y) * w + x] =
           pack_rgba(std::uint8_t((r + half) / n), std::uint8_t((g + half) / n), std::uint8_t((b + half) / n));
-      if (!out_depth.empty()) out_depth[std::size_t(y) * w + x] = key_depth(kmin);
     }
   }
 }

@@ -64,10 +64,8 @@ inline Rgba8 key_color(std::uint64_t key) { return Rgba8(key); }
 void splat_points(const SplatPoints& pts, std::size_t begin, std::size_t end, double sx, double sy,
                   SplatTarget& target);
 
-// Box-filters the S x S subsamples of target into one view: out_color (L_x * L_y pixels;
-// uncovered subsamples hold the background of reset()), out_depth (nearest q per pixel, +infinity
-// where no subsample is covered; may be empty to skip).
-void resolve_view(const SplatTarget& target, int supersample, std::span<Rgba8> out_color,
-                  std::span<float> out_depth);
+// Box-filters the S x S subsamples of target into one view: out_color holds L_x * L_y
+// pixels (uncovered subsamples count as the background of reset()).
+void resolve_view(const SplatTarget& target, int supersample, std::span<Rgba8> out_color);
 
 }  // namespace px

@@ -58,7 +58,7 @@ TEST(Splat, ASubpixelPointCoversTheSubpixelThatContainsIt) {
   EXPECT_NEAR(key_depth(t.key.at(sx, sy)), pr.q, 1e-7);
   // One subsample of 16 is white: the pixel is 255 / 16 = 15.9 -> 16 grey.
   std::vector<Rgba8> out(std::size_t(d.lenses_x()) * d.lenses_y());
-  resolve_view(t, S, out, {});
+  resolve_view(t, S, out);
   EXPECT_EQ(red(out[std::size_t(sy / S) * d.lenses_x() + sx / S]), 16);
 }
 

@@ -141,10 +141,15 @@ int run_render(const RenderArgs& args) {
       // Placed by the sequence's frame 0, whatever --first-frame: frame f always lands in
       // the same place.
       file_origin = cloud.origin;
-      StageTimer unused;
-      StatusOr<PointCloud> zero = first == 0 ? StatusOr<PointCloud>(Status::error("")) : src.frame(0, unused);
-      if (first != 0 && !zero.ok()) return fail(zero.status().message());
-      placement = compute_placement(first == 0 ? cloud : zero.value(), d, args.fit == "none" ? FitMode::None : FitMode::Auto);
+      const FitMode mode = args.fit == "none" ? FitMode::None : FitMode::Auto;
+      if (first == 0) {
+        placement = compute_placement(cloud, d, mode);
+      } else {
+        StageTimer unused;
+        StatusOr<PointCloud> zero = src.frame(0, unused);
+        if (!zero.ok()) return fail(zero.status().message());
+        placement = compute_placement(zero.value(), d, mode);
+      }
     }
     timer.time("fit", [&] { apply_placement(cloud, placement); });
     points = cloud.size();
