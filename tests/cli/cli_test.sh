@@ -101,5 +101,17 @@ expect_error eval_memory "use --views-sample" eval --view-size 1920x1080
 expect_error eval_method "unknown method" eval --display "$work/small.json" --methods mvr
 expect_error eval_sample "--views-sample 0" eval --display "$work/small.json" --views-sample 0
 
+# info: what a file holds, in the file's own coordinates.
+printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n500000.5 4000000.25 10 1 2 3\n500002.5 4000001.25 12 4 5 6\nnan 0 0 7 8 9\n' >"$work/geo.ply"
+"$px" info --json "$work/geo.ply" >"$work/info.json" 2>"$work/stderr"
+check "info exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+for key in '"format": "ply"' '"points": 2' '"has_color": true' '"dropped": 1' '"bbox_min"' '"bbox_max"' '"origin"'; do
+  check "info --json has $key" grep -q "$key" "$work/info.json"
+done
+check "info bbox is in file coordinates" grep -q '500002.5' "$work/info.json"
+check "info prints a summary" sh -c "'$px' info '$work/geo.ply' | grep -q '2 points'"
+"$px" info /nonexistent.ply >/dev/null 2>"$work/stderr"
+check "info on a missing file fails with one line" test "$(wc -l <"$work/stderr")" -eq 1
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

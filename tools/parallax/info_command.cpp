@@ -1,0 +1,58 @@
+// parallax info: what a point-cloud file holds, without rendering it.
+#include <cstdio>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "ply.h"
+
+namespace px::cli {
+namespace {
+
+struct InfoArgs {
+  std::string file;
+  bool json = false;
+};
+
+int run_info(const InfoArgs& args) {
+  StatusOr<PointCloud> loaded = read_ply(args.file);
+  if (!loaded.ok()) return fail(loaded.status().message());
+  const PointCloud& c = loaded.value();
+  const Bounds b = bounds(c);
+  // The bounding box in the file's own coordinates: origin + offsets, in double.
+  std::array<double, 3> lo, hi;
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = c.origin[k] + double(b.min[k]);
+    hi[k] = c.origin[k] + double(b.max[k]);
+  }
+  if (args.json) {
+    nlohmann::json j;
+    j["file"] = args.file;
+    j["format"] = "ply";
+    j["points"] = c.size();
+    j["dropped"] = c.dropped;
+    j["has_color"] = c.has_file_color;
+    j["bbox_min"] = lo;
+    j["bbox_max"] = hi;
+    j["origin"] = c.origin;
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+  }
+  std::printf("%s: PLY, %zu points (%zu dropped as NaN or infinite), %s\n", args.file.c_str(), c.size(), c.dropped,
+              c.has_file_color ? "with colour" : "no colour");
+  std::printf("  bbox min  %.6f %.6f %.6f\n  bbox max  %.6f %.6f %.6f\n  origin    %.6f %.6f %.6f\n", lo[0], lo[1], lo[2],
+              hi[0], hi[1], hi[2], c.origin[0], c.origin[1], c.origin[2]);
+  return 0;
+}
+
+}  // namespace
+
+Run add_info(CLI::App& app) {
+  auto args = std::make_shared<InfoArgs>();
+  CLI::App* cmd = app.add_subcommand("info", "Describe a point-cloud file: format, points, colour, bounding box, origin");
+  cmd->add_option("FILE", args->file, "Point cloud (PLY)")->required();
+  cmd->add_flag("--json", args->json, "Print a JSON object (format, points, has_color, bbox_min, bbox_max, origin, dropped)");
+  return [args] { return run_info(*args); };
+}
+
+}  // namespace px::cli
