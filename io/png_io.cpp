@@ -1,5 +1,6 @@
 #include "png_io.h"
 
+#include <algorithm>
 #include <csetjmp>
 #include <cstdio>
 #include <vector>
@@ -38,6 +39,13 @@ Status write_png(const std::string& path, const Image<Rgba8>& image) {
     png_destroy_write_struct(&png, &info);
     return ok_status();
   });
+}
+
+Status write_png(const std::string& path, std::span<const Rgba8> pixels, int w, int h) {
+  PX_ASSERT(pixels.size() == std::size_t(w) * std::size_t(h));
+  Image<Rgba8> img(w, h);
+  std::copy(pixels.begin(), pixels.end(), img.data.begin());
+  return write_png(path, img);
 }
 
 StatusOr<Image<Rgba8>> read_png(const std::string& path) {

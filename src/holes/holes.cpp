@@ -58,7 +58,8 @@ float previous_depth(std::span<const float> prev, int w, int h, int px_x, int px
 }  // namespace
 
 HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const float> prev, int view_w, int view_h,
-                     const HoleFillContext& ctx, std::vector<std::uint8_t>& hole_mask) {
+                     const HoleFillContext& ctx, HoleScratch& scratch) {
+  std::vector<std::uint8_t>& hole_mask = scratch.mask;
   const int W = t.lines, H = t.length;  // column-major: line = column x, sample = row y
   hole_mask.resize(t.q.size());
   // References nearest to this view first.
@@ -78,9 +79,9 @@ HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const 
   // The farthest surface bounding each hole along its column (contiguous: the target is
   // column-major), so that gaps the vertical pass opened are judged by what lies above and
   // below them, not only beside them.
-  thread_local std::vector<float> vq;
-  thread_local std::vector<Rgba8> vc;
-  thread_local std::vector<std::uint8_t> venc;
+  std::vector<float>& vq = scratch.vertical_q;
+  std::vector<Rgba8>& vc = scratch.vertical_c;
+  std::vector<std::uint8_t>& venc = scratch.vertical_one_surface;
   // Only hole entries are written and read: no clearing.
   vq.resize(t.q.size());
   vc.resize(t.q.size());

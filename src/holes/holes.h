@@ -51,11 +51,19 @@ struct HoleStats {
   }
 };
 
+// Per-thread scratch for fill_holes, reused across views (allocates only when it grows).
+struct HoleScratch {
+  std::vector<std::uint8_t> mask;  // after the call: 1 where a hole was filled
+  std::vector<float> vertical_q;   // farthest bound of each hole along its column
+  std::vector<Rgba8> vertical_c;
+  std::vector<std::uint8_t> vertical_one_surface;
+};
+
 // target: the view (camera slopes sx, sy) column-major (lines = columns), S subpixels per
 // view pixel. prev_depth: this view's depth at frame f-1 (view_w x view_h pixels, +inf where
-// it showed no surface, NaN where it was a hole), or empty on a first frame. hole_mask
-// (resized to the target's size) is set to 1 where a hole was filled.
+// it showed no surface, NaN where it was a hole), or empty on a first frame.
+// scratch.mask (target-sized) is set to 1 where a hole was filled.
 HoleStats fill_holes(LineImage& target, double sx, double sy, int S, std::span<const float> prev_depth,
-                     int view_w, int view_h, const HoleFillContext& ctx, std::vector<std::uint8_t>& hole_mask);
+                     int view_w, int view_h, const HoleFillContext& ctx, HoleScratch& scratch);
 
 }  // namespace px

@@ -57,7 +57,7 @@ void warp_pass(const LineImage& a, float shift_a, const LineImage* b, float shif
 struct ThreadState {
   WarpScratch scratch;
   LineImage row_major, top, bottom, target;
-  std::vector<std::uint8_t> hole_mask;
+  HoleScratch holes;
   std::vector<Rgba8> color;
   std::vector<float> depth;
   WarpStats stats;
@@ -166,11 +166,11 @@ WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method m
       const std::span<const float> prev_view =
           prev.empty() ? std::span<const float>() : std::span<const float>(prev.depth.data() + (std::size_t(b) * nx + a) * view_px, view_px);
       if (fill_holes_on) {
-        ts.stats.holes.add(fill_holes(ts.target, sx, sy, S, prev_view, Lx, Ly, fill, ts.hole_mask));
+        ts.stats.holes.add(fill_holes(ts.target, sx, sy, S, prev_view, Lx, Ly, fill, ts.holes));
       } else {
-        ts.hole_mask.assign(ts.target.q.size(), 0);
+        ts.holes.mask.assign(ts.target.q.size(), 0);
         for (std::size_t k = 0; k < ts.target.q.size(); ++k)
-          if (!(ts.target.q[k] < kInf)) { ts.target.color[k] = settings.background; ts.hole_mask[k] = 1; ++ts.stats.holes.holes; }
+          if (!(ts.target.q[k] < kInf)) { ts.target.color[k] = settings.background; ts.holes.mask[k] = 1; ++ts.stats.holes.holes; }
       }
       ts.stats.ms_fill += ms_since(t0);
       // Box filter S x S (the target is column-major: sample (x, y) at x * H + y).
@@ -188,7 +188,7 @@ WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method m
               const std::size_t k = std::size_t(x) * H + std::size_t(y);
               const Rgba8 c = ts.target.color[k];
               r += red(c); g += green(c); bl += blue(c);
-              hole |= ts.hole_mask[k] && ts.target.q[k] < q_bg;  // a filled surface, not background
+              hole |= ts.holes.mask[k] && ts.target.q[k] < q_bg;  // a filled surface, not background
               if (ts.target.q[k] < q_bg) far = std::max(far, ts.target.q[k]);
             }
           ts.color[std::size_t(m) * Lx + l] =
@@ -200,7 +200,6 @@ WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method m
     }
   });
   const double wall = ms_since(t_warp);
-  double cpu = 0;
   for (const ThreadState& ts : tls) {
     total.holes.add(ts.stats.holes);
     total.ms_horizontal += ts.stats.ms_horizontal;
@@ -208,7 +207,7 @@ WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method m
     total.ms_fill += ts.stats.ms_fill;
     total.ms_resolve += ts.stats.ms_resolve;
   }
-  cpu = total.ms_horizontal + total.ms_vertical + total.ms_fill + total.ms_resolve;
+  const double cpu = total.ms_horizontal + total.ms_vertical + total.ms_fill + total.ms_resolve;
   const double scale = cpu > 0 ? wall / cpu : 0.0;  // threads' time -> share of the wall time
   total.ms_horizontal *= scale;
   total.ms_vertical *= scale;

@@ -78,12 +78,6 @@ double percentile(std::vector<double> v, double p) {
   return v[std::min(v.size() - 1, std::size_t(p * double(v.size() - 1) + 0.5))];
 }
 
-Status write_view_png(const std::string& path, std::span<const Rgba8> c, int w, int h) {
-  Image<Rgba8> img(w, h);
-  std::copy(c.begin(), c.end(), img.data.begin());
-  return write_png(path, img);
-}
-
 int run_eval(const EvalArgs& args) {
   StatusOr<Display> display = load_display(args.display);
   if (!display.ok()) return fail(display.status().message());
@@ -152,14 +146,15 @@ int run_eval(const EvalArgs& args) {
   MethodResult gt;
   gt.name = "mvr";
   gt.method = Method::Mvr;
+  RenderSettings rs;
+  rs.supersample = args.supersample;
+  SplatPoints gt_pts;  // kept to re-render the worst views' ground truth at the end
   {
     say("ground truth (mvr, " + std::to_string(args.supersample) + "x" + std::to_string(args.supersample) + " supersampled)");
     const auto t0 = std::chrono::steady_clock::now();
-    RenderSettings rs;
-    rs.supersample = args.supersample;
-    SplatPoints pts = gt.timer.time("prepare", [&] { return prepare_splat_points(cloud, d, rs.supersample); });
+    gt_pts = gt.timer.time("prepare", [&] { return prepare_splat_points(cloud, d, rs.supersample); });
     gt.timer.time("splat", [&] {
-      render_mvr_selected(pts, d, rs, views, [&](ViewId v, std::span<const Rgba8> c) {
+      render_mvr_selected(gt_pts, d, rs, views, [&](ViewId v, std::span<const Rgba8> c) {
         const std::vector<float> y = luma(c);
         std::copy(y.begin(), y.end(), truth.begin() + std::ptrdiff_t(index[std::size_t(v.b) * d.views_x() + v.a] * view_px));
       });
@@ -218,9 +213,6 @@ int run_eval(const EvalArgs& args) {
   std::string csv = "method,ref_scale,frame_ms,ssim_mean,ssim_min,psnr_mean\nmvr," + std::to_string(args.supersample) + "," +
                     std::to_string(gt.frame_ms) + ",1,1,100\n";
   std::vector<ChartPoint> chart{{gt.frame_ms, 1.0, "MVR", 0}};
-  RenderSettings rs;
-  rs.supersample = args.supersample;
-  SplatPoints gt_pts = prepare_splat_points(cloud, d, rs.supersample);
   for (std::size_t ri = 0; ri < results.size(); ++ri) {
     const MethodResult& r = results[ri];
     double sm = 0, pm = 0;
@@ -254,10 +246,10 @@ int run_eval(const EvalArgs& args) {
       Status s = write_png(out + "ssim_" + r.name + ".png", heat_map(grid, d.views_x(), d.views_y(), lo, 1.0, title));
       const ViewId w = views[r.worst];
       const std::string tag = "_" + std::to_string(w.a) + "_" + std::to_string(w.b) + ".png";
-      if (s.ok()) s = write_view_png(out + "views/" + r.name + tag, r.worst_color, vw, vh);
+      if (s.ok()) s = write_png(out + "views/" + r.name + tag, r.worst_color, vw, vh);
       if (s.ok()) {
         const ViewId one[1] = {w};
-        render_mvr_selected(gt_pts, d, rs, one, [&](ViewId, std::span<const Rgba8> c) { s = write_view_png(out + "views/mvr" + tag, c, vw, vh); });
+        render_mvr_selected(gt_pts, d, rs, one, [&](ViewId, std::span<const Rgba8> c) { s = write_png(out + "views/mvr" + tag, c, vw, vh); });
       }
       if (!s.ok()) return fail(s.message());
       j["worst_view"] = {w.a, w.b};

@@ -82,12 +82,9 @@ nlohmann::json stages_json(const StageTimer& t) {
 }
 
 Status write_views(const std::string& out, const ViewSet& views, const std::vector<ViewId>& saved) {
-  for (ViewId v : saved) {
-    Image<Rgba8> img(views.view_w, views.view_h);
-    const auto src = views.view(v);
-    std::copy(src.begin(), src.end(), img.data.begin());
-    PX_RETURN_IF_ERROR(write_png(out + "view_" + std::to_string(v.a) + "_" + std::to_string(v.b) + ".png", img));
-  }
+  for (ViewId v : saved)
+    PX_RETURN_IF_ERROR(write_png(out + "view_" + std::to_string(v.a) + "_" + std::to_string(v.b) + ".png", views.view(v),
+                                 views.view_w, views.view_h));
   return ok_status();
 }
 
