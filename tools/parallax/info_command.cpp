@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "ply.h"
+#include "cloud_io.h"
 
 namespace px::cli {
 namespace {
@@ -15,9 +15,10 @@ struct InfoArgs {
 };
 
 int run_info(const InfoArgs& args) {
-  StatusOr<PointCloud> loaded = read_ply(args.file);
+  StatusOr<LoadedCloud> loaded = read_cloud(args.file);
   if (!loaded.ok()) return fail(loaded.status().message());
-  const PointCloud& c = loaded.value();
+  const PointCloud& c = loaded.value().cloud;
+  const char* format = format_name(loaded.value().format);
   const Bounds b = bounds(c);
   // The bounding box in the file's own coordinates: origin + offsets, in double.
   std::array<double, 3> lo, hi;
@@ -28,7 +29,7 @@ int run_info(const InfoArgs& args) {
   if (args.json) {
     nlohmann::json j;
     j["file"] = args.file;
-    j["format"] = "ply";
+    j["format"] = format;
     j["points"] = c.size();
     j["dropped"] = c.dropped;
     j["has_color"] = c.has_file_color;
@@ -38,7 +39,7 @@ int run_info(const InfoArgs& args) {
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
   }
-  std::printf("%s: PLY, %zu points (%zu dropped as NaN or infinite), %s\n", args.file.c_str(), c.size(), c.dropped,
+  std::printf("%s: %s, %zu points (%zu dropped as NaN or infinite), %s\n", args.file.c_str(), format, c.size(), c.dropped,
               c.has_file_color ? "with colour" : "no colour");
   std::printf("  bbox min  %.6f %.6f %.6f\n  bbox max  %.6f %.6f %.6f\n  origin    %.6f %.6f %.6f\n", lo[0], lo[1], lo[2],
               hi[0], hi[1], hi[2], c.origin[0], c.origin[1], c.origin[2]);
@@ -50,7 +51,7 @@ int run_info(const InfoArgs& args) {
 Run add_info(CLI::App& app) {
   auto args = std::make_shared<InfoArgs>();
   CLI::App* cmd = app.add_subcommand("info", "Describe a point-cloud file: format, points, colour, bounding box, origin");
-  cmd->add_option("FILE", args->file, "Point cloud (PLY)")->required();
+  cmd->add_option("FILE", args->file, "Point cloud (PLY, Draco .drc, PCD, LAS)")->required();
   cmd->add_flag("--json", args->json, "Print a JSON object (format, points, has_color, bbox_min, bbox_max, origin, dropped)");
   return [args] { return run_info(*args); };
 }

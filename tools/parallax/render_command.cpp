@@ -15,7 +15,6 @@
 #include "core/stage_timer.h"
 #include "display/display.h"
 #include "file_io.h"
-#include "ply.h"
 #include "png_io.h"
 #include "render/mdibr.h"
 #include "render/mvr.h"

@@ -5,10 +5,18 @@
 
 #include <glob.h>
 
-#include "ply.h"
+#include "cloud_io.h"
 #include "scene/scene.h"
 
 namespace px::cli {
+namespace {
+
+bool is_cloud_file(const std::filesystem::path& p) {
+  const std::string e = p.extension().string();
+  return e == ".ply" || e == ".drc" || e == ".pcd" || e == ".las";
+}
+
+}  // namespace
 
 StatusOr<SceneSource> SceneSource::open(const std::string& input) {
   SceneSource s;
@@ -16,7 +24,7 @@ StatusOr<SceneSource> SceneSource::open(const std::string& input) {
   std::error_code ec;
   if (std::filesystem::is_directory(input, ec)) {
     for (const auto& e : std::filesystem::directory_iterator(input, ec))
-      if (e.is_regular_file() && e.path().extension() == ".ply") s.files_.push_back(e.path().string());
+      if (e.is_regular_file() && is_cloud_file(e.path())) s.files_.push_back(e.path().string());
     if (ec) return Status::error(input + ": cannot list the directory: " + ec.message());
     if (s.files_.empty()) return Status::error(input + ": the directory holds no .ply files");
   } else if (input.find_first_of("*?[") != std::string::npos) {
@@ -40,9 +48,9 @@ StatusOr<PointCloud> SceneSource::frame(std::size_t f, StageTimer& timer) const 
     cloud = timer.time("scene", [&] { return default_scene(double(f) / kFramesPerSecond); });
   } else {
     const std::string& path = files_[single_ ? 0 : f];
-    StatusOr<PointCloud> loaded = timer.time("load", [&] { return read_ply(path); });
+    StatusOr<LoadedCloud> loaded = timer.time("load", [&] { return read_cloud(path); });
     if (!loaded.ok()) return loaded.status();
-    cloud = std::move(loaded).value();
+    cloud = std::move(loaded).value().cloud;
   }
   timer.time("attributes", [&] { complete_attributes(cloud); });
   return cloud;

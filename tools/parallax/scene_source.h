@@ -1,5 +1,5 @@
 // Where a command's points come from: the default scene (animated), one file (static), or
-// an ordered sequence of files (a directory of .ply files or a glob, one per frame).
+// an ordered sequence of files (a directory of point-cloud files or a glob, one per frame).
 #pragma once
 
 #include <cstddef>

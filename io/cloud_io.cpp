@@ -1,0 +1,74 @@
+#include "cloud_io.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cstring>
+#include <filesystem>
+#include <string_view>
+
+#include "file_io.h"
+#include "ply.h"
+
+namespace px {
+namespace {
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+  return ext;
+}
+
+bool starts_with(std::span<const char> head, std::string_view magic) {
+  return head.size() >= magic.size() && std::memcmp(head.data(), magic.data(), magic.size()) == 0;
+}
+
+}  // namespace
+
+const char* format_name(CloudFormat f) {
+  switch (f) {
+    case CloudFormat::Ply: return "ply";
+    case CloudFormat::Draco: return "draco";
+    case CloudFormat::Pcd: return "pcd";
+    case CloudFormat::Las: return "las";
+  }
+  return "?";
+}
+
+StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::string& name) {
+  if (starts_with(head, "ply")) return CloudFormat::Ply;
+  if (starts_with(head, "DRACO")) return CloudFormat::Draco;
+  if (starts_with(head, "LASF")) return CloudFormat::Las;
+  const std::string ext = lower_extension(name);
+  if (ext == ".ply") return CloudFormat::Ply;
+  if (ext == ".drc") return CloudFormat::Draco;
+  if (ext == ".pcd") return CloudFormat::Pcd;
+  if (ext == ".las") return CloudFormat::Las;
+  // PCD has no fixed magic: a comment line or its first header keyword.
+  if (starts_with(head, "# .PCD") || starts_with(head, "VERSION") || starts_with(head, "FIELDS"))
+    return CloudFormat::Pcd;
+  return Status::error(name + ": not a point-cloud format parallax reads (PLY, Draco .drc, PCD, LAS)");
+}
+
+StatusOr<LoadedCloud> read_cloud(const std::string& path) {
+  PX_ASSIGN_OR_RETURN(std::vector<char> bytes, read_file(path));
+  PX_ASSIGN_OR_RETURN(CloudFormat format, detect_format(bytes, path));
+  LoadedCloud out;
+  out.format = format;
+  switch (format) {
+    case CloudFormat::Ply: { PX_ASSIGN_OR_RETURN(out.cloud, parse_ply(bytes, path)); break; }
+    case CloudFormat::Draco:
+    case CloudFormat::Pcd:
+    case CloudFormat::Las:
+      return Status::error(path + ": reading " + format_name(format) + " is not built in yet");
+  }
+  return out;
+}
+
+Status write_cloud(const std::string& path, const PointCloud& cloud, const WriteOptions& options) {
+  (void)options;
+  const std::string ext = lower_extension(path);
+  if (ext == ".ply") return write_ply(path, cloud);
+  return Status::error(path + ": cannot write this format (use .ply or .drc)");
+}
+
+}  // namespace px

@@ -1,0 +1,33 @@
+// Reading and writing point clouds in any supported format, chosen by the file's first
+// bytes (its magic), else by its extension. Each format's own reader (ply.h, ...) can be
+// called directly; this is what the commands use.
+#pragma once
+
+#include <span>
+#include <string>
+
+#include "core/point_cloud.h"
+#include "core/status.h"
+
+namespace px {
+
+enum class CloudFormat { Ply, Draco, Pcd, Las };
+const char* format_name(CloudFormat f);  // "ply", "draco", "pcd", "las"
+
+// The format of bytes (magic first, then the name's extension); an error names the file.
+StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::string& name);
+
+struct LoadedCloud {
+  CloudFormat format = CloudFormat::Ply;
+  PointCloud cloud;
+};
+
+StatusOr<LoadedCloud> read_cloud(const std::string& path);
+
+struct WriteOptions {
+  int quant_bits = 14;  // Draco position quantization, 1..30 (ignored for PLY)
+};
+// Writes by the extension of path: .ply (binary little-endian) or .drc (Draco point cloud).
+Status write_cloud(const std::string& path, const PointCloud& cloud, const WriteOptions& options = {});
+
+}  // namespace px
