@@ -28,6 +28,9 @@ set(PX_TEST_LIBS px_eval)
 px_test(eval_test eval/metrics_test.cpp)
 set(PX_TEST_LIBS px_scene px_lod)
 px_test(scene_test scene/scene_test.cpp lod/neighbors_test.cpp)
+set(PX_TEST_LIBS px_lod px_render px_scene px_io px_eval)
+px_test(lod_test lod/lod_test.cpp)
+target_compile_definitions(lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
 
 # The program as a user runs it: exit codes, one-line errors, files written whole.
 add_test(NAME cli.errors_and_outputs

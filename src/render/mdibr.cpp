@@ -29,10 +29,14 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 // A reference: row-major, q_background where nothing was splatted.
 using Ref = ReferenceView;
 
-void splat_reference(const SplatPoints& pts, int w, int h, double sx, double sy, Rgba8 background, float q_bg, Ref& out) {
+// Returns the number of points splatted.
+std::size_t splat_reference(const ViewPoints& points, int w, int h, double sx, double sy, Rgba8 background, float q_bg,
+                            Ref& out) {
   SplatTarget t;
   t.reset(w, h, background);
-  splat_points(pts, 0, pts.size(), sx, sy, t);
+  ViewSelection sel;
+  points.select(sx, sy, sel);
+  for (const auto& [b, e] : sel.ranges) splat_points(*sel.pts, b, e, sx, sy, t);
   out.sx = sx;
   out.sy = sy;
   out.image.resize(h, w);
@@ -41,6 +45,7 @@ void splat_reference(const SplatPoints& pts, int w, int h, double sx, double sy,
     out.image.q[k] = q < kInf ? q : q_bg;
     out.image.color[k] = key_color(t.key.data[k]);
   }
+  return sel.points();
 }
 
 // One pass over all lines of the sources: out line l = warp of a line l and b line l.
@@ -82,12 +87,12 @@ bool parse_method(const std::string& s, Method& out) {
   return false;
 }
 
-WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method method, const WarpSettings& settings,
+WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
                               std::span<const ViewId> views_in, const PreviousFrame& prev, const ViewSink& sink,
                               StageTimer& timer, std::vector<ReferenceView>* refs_out) {
   PX_ASSERT(method != Method::Mvr);
   const int S = settings.ref_scale;
-  PX_ASSERT(pts.supersample == S);
+  PX_ASSERT(points.supersample() == S);
   const int nx = d.views_x(), ny = d.views_y(), Lx = d.lenses_x(), Ly = d.lenses_y();
   const int W = Lx * S, H = Ly * S;
   const float kx = float(W / d.zpp_width_m()), ky = float(H / d.zpp_height_m());
@@ -95,9 +100,7 @@ WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method m
   const float join = kSurfaceSlope * float(std::max(d.zpp_width_m() / W, d.zpp_height_m() / H));
 
   // The background plane: just behind the farthest point, so that it warps like a surface.
-  float qmin = kInf, qmax = -kInf;
-  for (float q : pts.q) { qmin = std::min(qmin, q); qmax = std::max(qmax, q); }
-  if (pts.size() == 0) qmin = qmax = 0.0f;
+  const auto [qmin, qmax] = points.depth_range();
   const float q_bg = qmax + std::max(0.1f * (qmax - qmin), 4.0f * join);
 
   std::vector<ViewId> all;
@@ -117,13 +120,15 @@ WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method m
   const bool single = method == Method::Dibr;
   const bool paper = method == Method::MdibrPaper;
   std::vector<Ref> refs(single ? 1 : 4);
+  std::vector<std::size_t> splatted(refs.size());
   const std::array<std::array<double, 2>, 4> corners = {{{d.slope_x(0), d.slope_y(0)}, {d.slope_x(nx - 1), d.slope_y(0)},
                                                          {d.slope_x(0), d.slope_y(ny - 1)}, {d.slope_x(nx - 1), d.slope_y(ny - 1)}}};
   tbb::parallel_for(0, int(refs.size()), [&](int r) {
     const double sx = single ? 0.0 : corners[std::size_t(r)][0], sy = single ? 0.0 : corners[std::size_t(r)][1];
-    splat_reference(pts, W, H, sx, sy, settings.background, q_bg, refs[std::size_t(r)]);
+    splatted[std::size_t(r)] = splat_reference(points, W, H, sx, sy, settings.background, q_bg, refs[std::size_t(r)]);
   });
   WarpStats total;
+  for (std::size_t n : splatted) total.points_splatted += n;
   total.ms_references = ms_since(t_ref);
   timer.add("references", total.ms_references);
 
@@ -221,20 +226,19 @@ WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method m
   return total;
 }
 
-WarpedFrame render_warped_frame(const PointCloud& cloud, const Display& d, Method method, const WarpSettings& settings,
+WarpedFrame render_warped_frame(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
                                 const PreviousFrame& prev, PreviousFrame* next, StageTimer& timer) {
   WarpedFrame f;
-  SplatPoints pts = timer.time("prepare", [&] { return prepare_splat_points(cloud, d, settings.ref_scale); });
-  f.points_splatted = pts.size();
   f.views = ViewSet(d);
   const std::size_t view_px = f.views.view_pixels();
   if (next) next->depth.assign(view_px * std::size_t(d.view_count()), kInf);
-  f.stats = render_warped_views(pts, d, method, settings, {}, prev,
+  f.stats = render_warped_views(points, d, method, settings, {}, prev,
                                 [&](ViewId v, std::span<const Rgba8> color, std::span<const float> depth) {
                                   std::copy(color.begin(), color.end(), f.views.view(v).begin());
                                   if (next) std::copy(depth.begin(), depth.end(), next->depth.begin() + std::ptrdiff_t((std::size_t(v.b) * d.views_x() + v.a) * view_px));
                                 },
                                 timer, next ? &next->refs : nullptr);
+  f.points_splatted = f.stats.points_splatted;
   f.eia = timer.time("interleave", [&] { return interleave(d, f.views, settings.background); });
   return f;
 }

@@ -20,6 +20,7 @@
 #include "holes/holes.h"
 #include "interleave/interleave.h"
 #include "splat/splat.h"
+#include "splat/view_points.h"
 
 namespace px {
 
@@ -51,6 +52,7 @@ struct PreviousFrame {
 struct WarpStats {
   HoleStats holes;
   double ms_references = 0, ms_horizontal = 0, ms_vertical = 0, ms_fill = 0, ms_resolve = 0;
+  std::size_t points_splatted = 0;  // over the references
 };
 
 // Receives each finished view (L_x * L_y colour and depth as in PreviousFrame). Called
@@ -58,12 +60,12 @@ struct WarpStats {
 using ViewSink = std::function<void(ViewId, std::span<const Rgba8> color, std::span<const float> depth)>;
 
 // Renders the given views (all views when `views` is empty) by a warping method (not Mvr).
-// pts: prepare_splat_points(cloud, d, settings.ref_scale). prev: the previous frame's
+// points: prepared with settings.ref_scale (AllPoints, or LodViewPoints). prev: the previous frame's
 // depths and references, or empty on a first frame; refs_out (if not null) receives this
 // frame's references. Stage times (wall clock, split by the threads' time
 // per stage) go to timer as "references", "warp_horizontal", "warp_vertical",
 // "fill_holes", "resolve".
-WarpStats render_warped_views(const SplatPoints& pts, const Display& d, Method method, const WarpSettings& settings,
+WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
                               std::span<const ViewId> views, const PreviousFrame& prev, const ViewSink& sink,
                               StageTimer& timer, std::vector<ReferenceView>* refs_out = nullptr);
 
@@ -72,9 +74,9 @@ struct WarpedFrame {
   ViewSet views;
   Image<Rgba8> eia;
   WarpStats stats;
-  std::size_t points_splatted = 0;
+  std::size_t points_splatted = 0;  // over the references
 };
-WarpedFrame render_warped_frame(const PointCloud& cloud, const Display& d, Method method, const WarpSettings& settings,
+WarpedFrame render_warped_frame(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
                                 const PreviousFrame& prev, PreviousFrame* next, StageTimer& timer);
 
 }  // namespace px

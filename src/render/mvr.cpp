@@ -18,11 +18,11 @@ constexpr std::size_t kChunk = 2048;
 
 }  // namespace
 
-void render_mvr_selected(const SplatPoints& pts, const Display& d, const RenderSettings& settings,
+std::size_t render_mvr_selected(const ViewPoints& points, const Display& d, const RenderSettings& settings,
                          std::span<const ViewId> views,
                          const std::function<void(ViewId, std::span<const Rgba8>)>& sink, const Progress& progress) {
   const int S = settings.supersample;
-  PX_ASSERT(pts.supersample == S);
+  PX_ASSERT(points.supersample() == S);
   const int sw = d.lenses_x() * S, sh = d.lenses_y() * S;
   // Batches: runs of up to kBatch consecutive list entries in one view row.
   std::vector<std::pair<std::size_t, std::size_t>> batches;
@@ -34,48 +34,70 @@ void render_mvr_selected(const SplatPoints& pts, const Display& d, const RenderS
   }
   struct Scratch {
     std::vector<SplatTarget> targets = std::vector<SplatTarget>(kBatch);
+    std::vector<ViewSelection> selection = std::vector<ViewSelection>(kBatch);
+    std::vector<std::size_t> cursor = std::vector<std::size_t>(kBatch);
     std::vector<Rgba8> color;
   };
   tbb::enumerable_thread_specific<Scratch> scratch;
-  std::atomic<std::size_t> done{0};
+  std::atomic<std::size_t> done{0}, splatted{0};
   tbb::parallel_for(std::size_t(0), batches.size(), [&](std::size_t task) {
     const auto [i0, i1] = batches[task];
+    const std::size_t n = i1 - i0;
     Scratch& s = scratch.local();
-    for (std::size_t i = i0; i < i1; ++i) s.targets[i - i0].reset(sw, sh, settings.background);
     const double sy = d.slope_y(views[i0].b);
-    for (std::size_t c = 0; c < pts.size(); c += kChunk) {
-      const std::size_t c1 = std::min(pts.size(), c + kChunk);
-      for (std::size_t i = i0; i < i1; ++i) splat_points(pts, c, c1, d.slope_x(views[i].a), sy, s.targets[i - i0]);
+    std::size_t lo = SIZE_MAX, hi = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      s.targets[i].reset(sw, sh, settings.background);
+      points.select(d.slope_x(views[i0 + i].a), sy, s.selection[i]);
+      s.cursor[i] = 0;
+      splatted += s.selection[i].points();
+      if (!s.selection[i].ranges.empty()) {
+        lo = std::min(lo, s.selection[i].ranges.front().first);
+        hi = std::max(hi, s.selection[i].ranges.back().second);
+      }
+    }
+    // Walk the index space in chunks, each splatted into every view of the batch that
+    // selected part of it (views of one batch select from the same level, or close ones).
+    for (std::size_t c = lo; c < hi; c += kChunk) {
+      const std::size_t c1 = std::min(hi, c + kChunk);
+      for (std::size_t i = 0; i < n; ++i) {
+        const ViewSelection& sel = s.selection[i];
+        std::size_t& k = s.cursor[i];
+        while (k < sel.ranges.size() && sel.ranges[k].second <= c) ++k;
+        for (std::size_t r = k; r < sel.ranges.size() && sel.ranges[r].first < c1; ++r)
+          splat_points(*sel.pts, std::max(c, sel.ranges[r].first), std::min(c1, sel.ranges[r].second),
+                       d.slope_x(views[i0 + i].a), sy, s.targets[i]);
+      }
     }
     s.color.resize(std::size_t(d.lenses_x()) * d.lenses_y());
-    for (std::size_t i = i0; i < i1; ++i) {
-      resolve_view(s.targets[i - i0], S, s.color);
-      sink(views[i], s.color);
+    for (std::size_t i = 0; i < n; ++i) {
+      resolve_view(s.targets[i], S, s.color);
+      sink(views[i0 + i], s.color);
     }
-    const std::size_t now = done.fetch_add(i1 - i0) + (i1 - i0);
+    const std::size_t now = done.fetch_add(n) + n;
     if (progress) progress(now, views.size());
   });
+  return splatted;
 }
 
-ViewSet render_mvr_views(const SplatPoints& pts, const Display& d, const RenderSettings& settings,
-                         const Progress& progress) {
+ViewSet render_mvr_views(const ViewPoints& points, const Display& d, const RenderSettings& settings,
+                         const Progress& progress, std::size_t* splatted) {
   ViewSet views(d);
   std::vector<ViewId> all;
   all.reserve(std::size_t(d.view_count()));
   for (int b = 0; b < d.views_y(); ++b)
     for (int a = 0; a < d.views_x(); ++a) all.push_back({a, b});
-  render_mvr_selected(pts, d, settings, all, [&](ViewId v, std::span<const Rgba8> c) {
+  const std::size_t n = render_mvr_selected(points, d, settings, all, [&](ViewId v, std::span<const Rgba8> c) {
     std::copy(c.begin(), c.end(), views.view(v).begin());
   }, progress);
+  if (splatted) *splatted = n;
   return views;
 }
 
-Frame render_mvr(const PointCloud& cloud, const Display& d, const RenderSettings& settings,
+Frame render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& settings,
                  StageTimer& timer, const Progress& progress) {
   Frame f;
-  SplatPoints pts = timer.time("prepare", [&] { return prepare_splat_points(cloud, d, settings.supersample); });
-  f.points_splatted = pts.size();
-  f.views = timer.time("splat", [&] { return render_mvr_views(pts, d, settings, progress); });
+  f.views = timer.time("splat", [&] { return render_mvr_views(points, d, settings, progress, &f.points_splatted); });
   f.eia = timer.time("interleave", [&] { return interleave(d, f.views, settings.background); });
   return f;
 }

@@ -12,6 +12,7 @@
 #include "display/display.h"
 #include "interleave/interleave.h"
 #include "splat/splat.h"
+#include "splat/view_points.h"
 
 namespace px {
 
@@ -24,25 +25,26 @@ struct RenderSettings {
 using Progress = std::function<void(std::size_t done, std::size_t total)>;
 
 // Splats all views of the grid (in parallel, deterministic: the same output whatever the
-// thread count). pts from prepare_splat_points() with settings.supersample.
-ViewSet render_mvr_views(const SplatPoints& pts, const Display& d, const RenderSettings& settings,
-                         const Progress& progress = {});
+// thread count). points prepared with settings.supersample (AllPoints, LodViewPoints).
+// splatted (if not null) receives the points splatted, summed over the views.
+ViewSet render_mvr_views(const ViewPoints& points, const Display& d, const RenderSettings& settings,
+                         const Progress& progress = {}, std::size_t* splatted = nullptr);
 
 // The same for a list of views, each handed to sink(view, L_x * L_y colours) from a worker
-// thread as it is finished (views of one row are splatted in batches).
-void render_mvr_selected(const SplatPoints& pts, const Display& d, const RenderSettings& settings,
+// thread as it is finished (views of one row are splatted in batches). Returns the points
+// splatted, summed over the views.
+std::size_t render_mvr_selected(const ViewPoints& points, const Display& d, const RenderSettings& settings,
                          std::span<const ViewId> views,
                          const std::function<void(ViewId, std::span<const Rgba8>)>& sink, const Progress& progress = {});
 
 struct Frame {
   ViewSet views;
   Image<Rgba8> eia;
-  std::size_t points_splatted = 0;
+  std::size_t points_splatted = 0;  // summed over the views
 };
 
-// The whole MVR frame from a display-space cloud with radius and colour; stages timed
-// into timer as "prepare", "splat" and "interleave".
-Frame render_mvr(const PointCloud& cloud, const Display& d, const RenderSettings& settings,
+// The whole MVR frame; stages timed into timer as "splat" and "interleave".
+Frame render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& settings,
                  StageTimer& timer, const Progress& progress = {});
 
 }  // namespace px

@@ -1,4 +1,5 @@
 #include "splat/splat.h"
+#include "splat/view_points.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +9,7 @@
 
 namespace px {
 
-SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int supersample) {
+SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int supersample, bool keep_indices) {
   PX_ASSERT(supersample >= 1);
   PX_ASSERT(cloud.color.size() == cloud.size() && cloud.radius.size() == cloud.size());
   SplatPoints p;
@@ -23,17 +24,23 @@ SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int 
   const double cx = 0.5 * d.lenses_x() * S, cy = 0.5 * d.lenses_y() * S;
   const bool parallel = d.infinite_distance();
   const double D = d.viewing_distance_m;
+  const auto cull = [&] {
+    ++p.culled;
+    if (!keep_indices) return;
+    for (auto* v : {&p.u0, &p.v0, &p.du, &p.dv, &p.rx, &p.ry, &p.q}) v->push_back(std::numeric_limits<float>::quiet_NaN());
+    p.color.push_back(0);
+  };
   for (std::size_t i = 0; i < n; ++i) {
     const double X = cloud.x[i], Y = cloud.y[i], Z = cloud.z[i];
     double m = 1.0;
     if (!parallel) {
       const double z = D - Z;
-      if (!(z > kNearPlaneM)) { ++p.culled; continue; }  // also rejects NaN
+      if (!(z > kNearPlaneM)) { cull(); continue; }  // also rejects NaN
       m = D / z;
     }
     const double q = -Z * m;
     const double u0 = cx + X * m * kx, v0 = cy - Y * m * ky;
-    if (!std::isfinite(u0) || !std::isfinite(v0) || !std::isfinite(q)) { ++p.culled; continue; }
+    if (!std::isfinite(u0) || !std::isfinite(v0) || !std::isfinite(q)) { cull(); continue; }
     p.u0.push_back(float(u0));
     p.v0.push_back(float(v0));
     p.du.push_back(float(q * kx));
@@ -114,6 +121,26 @@ void resolve_view(const SplatTarget& target, int S, std::span<Rgba8> out_color) 
           pack_rgba(std::uint8_t((r + half) / n), std::uint8_t((g + half) / n), std::uint8_t((b + half) / n));
     }
   }
+}
+
+}  // namespace px
+
+namespace px {
+
+AllPoints::AllPoints(const SplatPoints& pts) : pts_(pts) {
+  bool any = false;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const float q = pts.q[i];
+    if (!std::isfinite(pts.u0[i])) continue;  // kept in place but culled
+    range_ = any ? std::pair{std::min(range_.first, q), std::max(range_.second, q)} : std::pair{q, q};
+    any = true;
+  }
+}
+
+void AllPoints::select(double, double, ViewSelection& out) const {
+  out.clear();
+  out.pts = &pts_;
+  if (pts_.size() > 0) out.ranges.emplace_back(0, pts_.size());
 }
 
 }  // namespace px

@@ -35,8 +35,9 @@ struct SplatPoints {
 };
 
 // cloud: display-space positions (origin ignored: offsets are metres from the ZPP centre),
-// with radius and color filled. supersample S >= 1.
-SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int supersample);
+// with radius and color filled. supersample S >= 1. keep_indices: culled points stay in
+// place (u0 = NaN, never splatted), so entry i is point i of the cloud.
+SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int supersample, bool keep_indices = false);
 
 // The supersampled colour + depth target of one view (scratch owned by the caller).
 // Each subsample is one 64-bit key: the depth q as an order-preserving uint32 in the high

@@ -98,7 +98,7 @@ check "eval keeps the panel's physical width" grep -q '"panel_width_m": 0.3456' 
 check "eval views are 96 lenses wide (panel 96 x 80 px)" grep -q '7680' "$work/eval96/quality.json"
 expect_error eval_size "--view-size 10: expected WxH" eval --display "$work/small.json" --view-size 10
 expect_error eval_memory "use --views-sample" eval --view-size 1920x1080
-expect_error eval_method "unknown method" eval --display "$work/small.json" --methods mvr
+expect_error eval_method "unknown method" eval --display "$work/small.json" --methods splat
 expect_error eval_sample "--views-sample 0" eval --display "$work/small.json" --views-sample 0
 
 # info: what a file holds, in the file's own coordinates.

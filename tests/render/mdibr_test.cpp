@@ -14,12 +14,14 @@ namespace {
 
 ViewSet mvr(const PointCloud& c, const Display& d) {
   StageTimer t;
-  return render_mvr(c, d, RenderSettings{}, t).views;
+  const SplatPoints pts = prepare_splat_points(c, d, RenderSettings{}.supersample);
+  return render_mvr(AllPoints(pts), d, RenderSettings{}, t).views;
 }
 
 WarpedFrame warped(const PointCloud& c, const Display& d, Method m, const PreviousFrame& prev = {}, PreviousFrame* next = nullptr) {
   StageTimer t;
-  return render_warped_frame(c, d, m, WarpSettings{}, prev, next, t);
+  const SplatPoints pts = prepare_splat_points(c, d, WarpSettings{}.ref_scale);
+  return render_warped_frame(AllPoints(pts), d, m, WarpSettings{}, prev, next, t);
 }
 
 double view_ssim(const ViewSet& a, const ViewSet& b, ViewId v) {

@@ -16,7 +16,8 @@ Frame render(const PointCloud& c, const Display& d, int supersample = 4) {
   StageTimer timer;
   RenderSettings s;
   s.supersample = supersample;
-  return render_mvr(c, d, s, timer);
+  const SplatPoints pts = prepare_splat_points(c, d, supersample);
+  return render_mvr(AllPoints(pts), d, s, timer);
 }
 
 // Intensity-weighted centroid (pixels, centre of pixel (0,0) at (0.5, 0.5)) of a view.

@@ -5,7 +5,9 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <mutex>
+#include <optional>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -16,7 +18,9 @@
 #include "eval/chart.h"
 #include "eval/metrics.h"
 #include "file_io.h"
+#include "lod_options.h"
 #include "png_io.h"
+#include "lod/lod_view.h"
 #include "render/mdibr.h"
 #include "render/mvr.h"
 #include "scene/scene.h"
@@ -27,9 +31,10 @@ namespace {
 
 struct EvalArgs {
   std::string input, display = "paper", view_size, views_sample = "all", methods = "mdibr,mdibr-noholes,dibr";
-  std::string out = "out/eval", fit = "auto", sweep = "1,2,3,4";
+  std::string out = "out/eval", fit = "auto", sweep = "1,2,3,4", lod_sweep;
   int supersample = 4, ref_scale = 4;
   bool quiet = false;
+  LodArgs lod;
 };
 
 double ms_since(std::chrono::steady_clock::time_point t0) {
@@ -65,7 +70,9 @@ struct MethodResult {
   std::string name;
   Method method = Method::Mdibr;
   int ref_scale = 4;
+  double lod_tolerance = 0;  // 0: every point
   double frame_ms = 0;
+  std::size_t points_splatted = 0;  // summed over the views (mvr) or references
   StageTimer timer;
   std::vector<double> ssim, psnr;  // per sampled view
   std::vector<Rgba8> worst_color;
@@ -96,8 +103,8 @@ int run_eval(const EvalArgs& args) {
   std::vector<std::pair<std::string, Method>> methods;
   for (const std::string& m : split(args.methods)) {
     Method mm;
-    if (!parse_method(m, mm) || mm == Method::Mvr)
-      return fail("--methods " + m + ": unknown method (available: mdibr, mdibr-noholes, dibr, mdibr-paper)");
+    if (!parse_method(m, mm))
+      return fail("--methods " + m + ": unknown method (available: mvr, mdibr, mdibr-noholes, dibr, mdibr-paper)");
     methods.emplace_back(m, mm);
   }
   std::vector<int> sweep;
@@ -106,6 +113,13 @@ int run_eval(const EvalArgs& args) {
     const long v = std::strtol(s.c_str(), &end, 10);
     if (!end || *end || v < 1 || v > 16) return fail("--sweep " + s + ": expected reference scales 1..16");
     if (v != args.ref_scale) sweep.push_back(int(v));
+  }
+  std::vector<double> lod_sweep;
+  for (const std::string& t : split(args.lod_sweep)) {
+    char* end = nullptr;
+    const double v = std::strtod(t.c_str(), &end);
+    if (!end || *end || !(v > 0 && v <= 64)) return fail("--lod-sweep " + t + ": expected tolerances in (0, 64] view pixels");
+    lod_sweep.push_back(v);
   }
   std::string error;
   const std::vector<ViewId> views = sample_views(d, args.views_sample, error);
@@ -150,11 +164,12 @@ int run_eval(const EvalArgs& args) {
   rs.supersample = args.supersample;
   SplatPoints gt_pts;  // kept to re-render the worst views' ground truth at the end
   {
-    say("ground truth (mvr, " + std::to_string(args.supersample) + "x" + std::to_string(args.supersample) + " supersampled)");
+    say("ground truth (mvr, every point, " + std::to_string(args.supersample) + "x" + std::to_string(args.supersample) +
+        " supersampled)");
     const auto t0 = std::chrono::steady_clock::now();
     gt_pts = gt.timer.time("prepare", [&] { return prepare_splat_points(cloud, d, rs.supersample); });
     gt.timer.time("splat", [&] {
-      render_mvr_selected(gt_pts, d, rs, views, [&](ViewId v, std::span<const Rgba8> c) {
+      gt.points_splatted = render_mvr_selected(AllPoints(gt_pts), d, rs, views, [&](ViewId v, std::span<const Rgba8> c) {
         const std::vector<float> y = luma(c);
         std::copy(y.begin(), y.end(), truth.begin() + std::ptrdiff_t(index[std::size_t(v.b) * d.views_x() + v.a] * view_px));
       });
@@ -171,20 +186,66 @@ int run_eval(const EvalArgs& args) {
     r.ref_scale = scale;
     results.push_back(std::move(r));
   };
-  for (const auto& [name, m] : methods) add(name, m, args.ref_scale);
-  for (int s : sweep) add("mdibr@" + std::to_string(s), Method::Mdibr, s);
+  const LodOptions lod = lod_options(args.lod, false);
+  for (const auto& [name, m] : methods) {
+    // views/mvr_A_B.png is the ground truth's: MVR with the level of detail is "mvr-lod".
+    add(m == Method::Mvr ? "mvr-lod" : name, m, m == Method::Mvr ? args.supersample : args.ref_scale);
+    results.back().lod_tolerance = lod.enabled ? lod.view.tolerance_px : 0.0;
+  }
+  for (int s : sweep) {
+    add("mdibr@" + std::to_string(s), Method::Mdibr, s);
+    results.back().lod_tolerance = lod.enabled ? lod.view.tolerance_px : 0.0;
+  }
+  for (double t : lod_sweep)
+    for (Method m : {Method::Mvr, Method::Mdibr}) {
+      char name[48];
+      std::snprintf(name, sizeof name, "%s@lod%g", method_name(m), t);
+      add(name, m, m == Method::Mvr ? args.supersample : args.ref_scale);
+      results.back().lod_tolerance = t;
+    }
+  // The hierarchy of the (still) cloud, built once with PCL's octree for every run that
+  // uses one; its build time is reported apart from the frame times.
+  std::optional<Lod> hierarchy;
+  double lod_build_ms = 0;
+  if (std::any_of(results.begin(), results.end(), [](const MethodResult& r) { return r.lod_tolerance > 0; })) {
+    say("level of detail (" + std::string(lod.method == LodMethod::Sort ? "sort" : "octree") + ")");
+    const auto t0 = std::chrono::steady_clock::now();
+    LodBuildOptions bo;
+    bo.method = lod.method;
+    hierarchy = build_lod(cloud, bo);
+    lod_build_ms = ms_since(t0);
+  }
   std::vector<Rgba8> colors(views.size() * view_px);
   for (MethodResult& r : results) {
-    say(r.name + " (reference scale " + std::to_string(r.ref_scale) + ")");
-    WarpSettings ws;
-    ws.ref_scale = r.ref_scale;
+    say(r.name + " (" + (r.method == Method::Mvr ? "supersample " : "reference scale ") + std::to_string(r.ref_scale) +
+        (r.lod_tolerance > 0 ? ", lod tolerance " + std::to_string(r.lod_tolerance) + " px" : std::string(", every point")) + ")");
     const auto t0 = std::chrono::steady_clock::now();
-    SplatPoints pts = r.timer.time("prepare", [&] { return prepare_splat_points(cloud, d, ws.ref_scale); });
-    WarpStats st = render_warped_views(pts, d, r.method, ws, views, {}, [&](ViewId v, std::span<const Rgba8> c, std::span<const float>) {
+    SplatPoints all;
+    std::unique_ptr<ViewPoints> points;
+    if (r.lod_tolerance > 0) {
+      LodSettings ls = lod.view;
+      ls.tolerance_px = r.lod_tolerance;
+      points = std::make_unique<LodViewPoints>(*hierarchy, d, r.ref_scale, ls);
+    } else {
+      all = r.timer.time("prepare", [&] { return prepare_splat_points(cloud, d, r.ref_scale); });
+      points = std::make_unique<AllPoints>(all);
+    }
+    const auto keep = [&](ViewId v, std::span<const Rgba8> c) {
       std::copy(c.begin(), c.end(), colors.begin() + std::ptrdiff_t(index[std::size_t(v.b) * d.views_x() + v.a] * view_px));
-    }, r.timer);
+    };
+    if (r.method == Method::Mvr) {
+      RenderSettings mrs = rs;
+      mrs.supersample = r.ref_scale;
+      r.points_splatted = r.timer.time("splat", [&] { return render_mvr_selected(*points, d, mrs, views, keep); });
+    } else {
+      WarpSettings ws;
+      ws.ref_scale = r.ref_scale;
+      WarpStats st = render_warped_views(*points, d, r.method, ws, views, {},
+                                         [&](ViewId v, std::span<const Rgba8> c, std::span<const float>) { keep(v, c); }, r.timer);
+      r.holes = st.holes;
+      r.points_splatted = st.points_splatted;
+    }
     r.frame_ms = ms_since(t0);
-    r.holes = st.holes;
     r.ssim.assign(views.size(), 0.0);
     r.psnr.assign(views.size(), 0.0);
     tbb::parallel_for(std::size_t(0), views.size(), [&](std::size_t i) {
@@ -208,10 +269,18 @@ int run_eval(const EvalArgs& args) {
   q["views_evaluated"] = views.size();
   q["input"] = source.value().describe();
   q["points"] = cloud.size();
-  q["ground_truth"] = {{"method", "mvr"}, {"supersample", args.supersample}, {"frame_ms", gt.frame_ms}};
+  q["ground_truth"] = {{"method", "mvr"}, {"supersample", args.supersample}, {"frame_ms", gt.frame_ms},
+                       {"points_splatted", gt.points_splatted}, {"lod", false}};
+  if (hierarchy) {
+    nlohmann::json levels = nlohmann::json::array();
+    for (const LodLevel& lv : hierarchy->levels) levels.push_back({{"cell_m", lv.cell}, {"points", lv.size()}});
+    q["lod"] = {{"method", lod.method == LodMethod::Sort ? "sort" : "octree"}, {"build_ms", lod_build_ms},
+                {"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget}, {"levels", levels}};
+  }
   nlohmann::json ms = nlohmann::json::object();
-  std::string csv = "method,ref_scale,frame_ms,ssim_mean,ssim_min,psnr_mean\nmvr," + std::to_string(args.supersample) + "," +
-                    std::to_string(gt.frame_ms) + ",1,1,100\n";
+  std::string csv = "method,ref_scale,lod_tolerance_px,frame_ms,points_splatted,ssim_mean,ssim_min,psnr_mean\nmvr," +
+                    std::to_string(args.supersample) + ",0," + std::to_string(gt.frame_ms) + "," +
+                    std::to_string(gt.points_splatted) + ",1,1,100\n";
   std::vector<ChartPoint> chart{{gt.frame_ms, 1.0, "MVR", 0}};
   for (std::size_t ri = 0; ri < results.size(); ++ri) {
     const MethodResult& r = results[ri];
@@ -228,6 +297,8 @@ int run_eval(const EvalArgs& args) {
     j["psnr_min"] = *std::min_element(r.psnr.begin(), r.psnr.end());
     j["frame_ms"] = r.frame_ms;
     j["ref_scale"] = r.ref_scale;
+    j["lod_tolerance_px"] = r.lod_tolerance;
+    j["points_splatted"] = r.points_splatted;
     nlohmann::json stages = nlohmann::json::object();
     for (const auto& [name, t] : r.timer.stages()) stages[name] = t;
     j["stages"] = stages;
@@ -249,13 +320,14 @@ int run_eval(const EvalArgs& args) {
       if (s.ok()) s = write_png(out + "views/" + r.name + tag, r.worst_color, vw, vh);
       if (s.ok()) {
         const ViewId one[1] = {w};
-        render_mvr_selected(gt_pts, d, rs, one, [&](ViewId, std::span<const Rgba8> c) { s = write_png(out + "views/mvr" + tag, c, vw, vh); });
+        render_mvr_selected(AllPoints(gt_pts), d, rs, one, [&](ViewId, std::span<const Rgba8> c) { s = write_png(out + "views/mvr" + tag, c, vw, vh); });
       }
       if (!s.ok()) return fail(s.message());
       j["worst_view"] = {w.a, w.b};
     }
     ms[r.name] = j;
-    csv += r.name + "," + std::to_string(r.ref_scale) + "," + std::to_string(r.frame_ms) + "," + std::to_string(sm) + "," +
+    csv += r.name + "," + std::to_string(r.ref_scale) + "," + std::to_string(r.lod_tolerance) + "," + std::to_string(r.frame_ms) +
+           "," + std::to_string(r.points_splatted) + "," + std::to_string(sm) + "," +
            std::to_string(j["ssim_min"].get<double>()) + "," + std::to_string(pm) + "\n";
     chart.push_back({r.frame_ms, sm, r.name, r.name.find('@') != std::string::npos ? 4 : int(ri % 3) + 1});
   }
@@ -283,12 +355,14 @@ int run_eval(const EvalArgs& args) {
 Run add_eval(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand("eval", "Score each method against the MVR ground truth (SSIM, PSNR), with pictures");
-  cmd->add_option("--input", args->input, "Point cloud (PLY); default: the default scene");
+  cmd->add_option("--input", args->input, "Point cloud (PLY, Draco .drc, PCD, LAS); default: the default scene");
   cmd->add_option("--display", args->display, "Display: preset 'paper' or a JSON file")->capture_default_str();
   cmd->add_option("--view-size", args->view_size, "Per-view size WxH (the paper compares at 480x270); default: the display's");
   cmd->add_option("--views-sample", args->views_sample, "all, or N: an evenly spread sqrt(N) x sqrt(N) sample of the grid")
       ->capture_default_str();
-  cmd->add_option("--methods", args->methods, "Comma-separated: mdibr, mdibr-noholes, dibr, mdibr-paper")->capture_default_str();
+  cmd->add_option("--methods", args->methods,
+                  "Comma-separated: mvr (with the level of detail; the ground truth always splats every point), mdibr, "
+                  "mdibr-noholes, dibr, mdibr-paper")->capture_default_str();
   cmd->add_option("--ref-scale", args->ref_scale, "Reference (and warp) resolution, x the view size")
       ->check(CLI::Range(1, 16))->capture_default_str();
   cmd->add_option("--sweep", args->sweep, "Reference scales for MDIBR's speed/quality sweep (empty: none)")->capture_default_str();
@@ -296,7 +370,11 @@ Run add_eval(CLI::App& app) {
       ->check(CLI::Range(1, 16))->capture_default_str();
   cmd->add_option("--fit", args->fit, "auto or none, as for render")->check(CLI::IsMember({"auto", "none"}))->capture_default_str();
   cmd->add_option("--out", args->out, "Output directory")->capture_default_str();
+  cmd->add_option("--lod-sweep", args->lod_sweep,
+                  "LOD tolerances (view pixels) to score mvr and mdibr at, against the full-resolution ground truth")
+      ->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
+  add_lod_options(cmd, args->lod);
   return [args] { return run_eval(*args); };
 }
 

@@ -15,7 +15,9 @@
 #include "core/stage_timer.h"
 #include "display/display.h"
 #include "file_io.h"
+#include "lod_options.h"
 #include "png_io.h"
+#include "render/frame_points.h"
 #include "render/mdibr.h"
 #include "render/mvr.h"
 #include "scene/scene.h"
@@ -42,6 +44,7 @@ struct RenderArgs {
   int first_frame = 0;
   bool save_frames = false;
   bool quiet = false;
+  LodArgs lod;
 };
 
 std::optional<ViewId> parse_view(const std::string& s, const Display& d) {
@@ -125,11 +128,16 @@ int run_render(const RenderArgs& args) {
   std::size_t points = 0, dropped = 0, splatted = 0;
   PreviousFrame prev, next;
   HoleStats holes;
+  // A still cloud is loaded, placed and given its level of detail once.
+  const LodOptions lod = lod_options(args.lod, src.animated());
+  std::unique_ptr<FramePoints> frame_points;
+  nlohmann::json lod_report;
   ViewSet last_views;
   Image<Rgba8> last_eia;
   for (std::size_t f = 0; f < frames; ++f) {
     const auto tf = std::chrono::steady_clock::now();
     StageTimer timer;
+    if (!frame_points || src.animated()) {
     StatusOr<PointCloud> loaded = src.frame(first + f, timer);
     if (!loaded.ok()) return fail(loaded.status().message());
     PointCloud cloud = std::move(loaded).value();
@@ -150,10 +158,19 @@ int run_render(const RenderArgs& args) {
     timer.time("fit", [&] { apply_placement(cloud, placement); });
     points = cloud.size();
     dropped = cloud.dropped;
+    frame_points = std::make_unique<FramePoints>(cloud, d, args.supersample, lod, timer);
+    if (const Lod* l = frame_points->lod()) {
+      lod_report = {{"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget},
+                    {"method", lod.method == LodMethod::Octree ? "octree" : "sort"}, {"depth", l->depth},
+                    {"chunks", l->chunk_count()}, {"levels", nlohmann::json::array()}};
+      for (const LodLevel& lv : l->levels) lod_report["levels"].push_back({{"cell_m", lv.cell}, {"points", lv.size()}});
+    }
+    }
+    const ViewPoints& view_points = frame_points->points();
     if (method == Method::Mvr) {
       RenderSettings settings;
       settings.supersample = args.supersample;
-      Frame frame = render_mvr(cloud, d, settings, timer, [&](std::size_t done, std::size_t all) {
+      Frame frame = render_mvr(view_points, d, settings, timer, [&](std::size_t done, std::size_t all) {
         if (frames == 1) progress("rendering views", done, all);
       });
       splatted = frame.points_splatted;
@@ -162,7 +179,7 @@ int run_render(const RenderArgs& args) {
     } else {
       WarpSettings settings;
       settings.ref_scale = args.supersample;
-      WarpedFrame frame = render_warped_frame(cloud, d, method, settings, prev, &next, timer);
+      WarpedFrame frame = render_warped_frame(view_points, d, method, settings, prev, &next, timer);
       std::swap(prev, next);
       holes.add(frame.stats.holes);
       splatted = frame.points_splatted;
@@ -176,7 +193,8 @@ int run_render(const RenderArgs& args) {
       if (!s.ok()) return fail(s.message());
     }
     const double frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tf).count();
-    frame_reports.push_back({{"frame", first + f}, {"ms", frame_ms}, {"points", cloud.size()}, {"stages", stages_json(timer)}});
+    frame_reports.push_back({{"frame", first + f}, {"ms", frame_ms}, {"points", points}, {"points_splatted", splatted},
+                             {"stages", stages_json(timer)}});
     for (const auto& [name, ms] : timer.stages()) total.add(name, ms);
     if (frames > 1) progress("rendering frames", f + 1, frames);
   }
@@ -192,7 +210,8 @@ int run_render(const RenderArgs& args) {
   report["input"] = src.describe();
   report["points"] = points;
   report["points_dropped"] = dropped;
-  report["points_splatted"] = splatted;
+  report["points_splatted"] = splatted;  // last frame, summed over the splatted views
+  report["lod"] = lod.enabled ? lod_report : nlohmann::json(nullptr);
   report["origin"] = file_origin;
   report["fit"] = {{"mode", args.fit}, {"centre", placement.centre}, {"scale", placement.scale}};
   report["method"] = args.method;
@@ -223,7 +242,7 @@ Run add_render(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand("render", "Render a point cloud (or the default scene) into an EIA");
   cmd->add_option("--input", args->input,
-                  "Point cloud (PLY), or a directory / glob of PLY files, one per frame; default: the animated default scene");
+                  "Point cloud (PLY, Draco .drc, PCD, LAS), or a directory / glob of them, one per frame; default: the animated default scene");
   cmd->add_option("--display", args->display, "Display: preset 'paper' or a JSON file")->capture_default_str();
   cmd->add_option("--method", args->method,
                   "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 reference), mdibr-paper (floor shifts, no joining)")
@@ -242,6 +261,7 @@ Run add_render(CLI::App& app) {
   cmd->add_option("--first-frame", args->first_frame, "Start at this frame (time F / 30 s of the default scene, or file F)")
       ->check(CLI::Range(0, 1000000));
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
+  add_lod_options(cmd, args->lod);
   return [args] { return run_render(*args); };
 }
 

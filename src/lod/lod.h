@@ -1,0 +1,66 @@
+// Level of detail: a hierarchy of ever coarser point sets over one octree.
+//
+// The cloud's bounding cube is split as an octree of depth B (cells of edge h = side / 2^B
+// at the finest depth). Level 0 is the input itself (its own radii); level l >= 1 holds one
+// point per occupied cell at depth B + 1 - l: the mean position and colour of the input
+// points inside it, with a splat radius from the cell edge. Every level is stored in Morton
+// order of its cells, so the points under any octree node are one contiguous range; the
+// nodes at a fixed shallow depth (the chunks, at most 16^3) are what views cull.
+//
+// Two builders give the same hierarchy: LodMethod::Octree orders the points with PCL's
+// octree (OctreePointCloudPointVector, depth-first leaf order); LodMethod::Sort computes the
+// Morton codes itself and radix-sorts them, which is what per-frame point sets (animation,
+// streaming) use: PCL's octree costs about a second per million points.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "core/point_cloud.h"
+
+namespace px {
+
+enum class LodMethod { Octree, Sort };
+
+struct LodBuildOptions {
+  LodMethod method = LodMethod::Sort;
+  // Edge of the finest cells (metres, the cloud's units). 0: twice the median input radius,
+  // so level 1 already merges a few input points. Clamped so the octree is at most
+  // kMaxDepth deep.
+  float finest_cell = 0.0f;
+  // false: no level 0 (the input points), only the voxel levels; the input is not copied.
+  // Per-frame sets whose views never need full resolution skip it.
+  bool keep_input = true;
+};
+
+// Splat radius of a voxel level's points, in cell edges: the representatives of a surface
+// lie about one cell apart, irregularly; 0.75 of the edge covers the gaps between them
+// (tests/lod/lod_test.cpp checks coverage against the full cloud).
+inline constexpr float kLodRadiusPerCell = 0.75f;
+inline constexpr int kMaxDepth = 21;    // 63-bit Morton codes
+inline constexpr int kChunkDepth = 4;   // chunks: the octree nodes at this depth (<= 4096)
+
+struct LodLevel {
+  float cell = 0.0f;       // cell edge (0 for level 0: the input's own spacing)
+  PointCloud points;       // x, y, z, color, radius; origin as the input's
+  // Points of chunk k: [chunk_begin[k], chunk_begin[k + 1]).
+  std::vector<std::uint32_t> chunk_begin;
+  std::vector<float> chunk_max_radius;  // per chunk
+  std::size_t size() const { return points.size(); }
+};
+
+struct Lod {
+  std::vector<LodLevel> levels;  // finest first
+  std::vector<Bounds> chunk_bounds;  // tight bounds of the input points in each chunk
+  std::array<double, 3> cube_min{0, 0, 0};  // octree cube, in the cloud's offsets
+  double cube_side = 0.0;
+  int depth = 0;  // B
+  std::size_t chunk_count() const { return chunk_bounds.size(); }
+};
+
+// cloud: non-empty, with color and radius. Non-finite points must not be present.
+Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options = {});
+
+}  // namespace px

@@ -1,0 +1,32 @@
+// Shared by the two LOD builders (lod.cpp, lod_octree.cpp): the octree's cube and the
+// Morton order of the points in its finest cells.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "core/point_cloud.h"
+
+namespace px::lod_detail {
+
+struct Grid {
+  double min[3] = {0, 0, 0};
+  double side = 0;  // cube edge
+  int depth = 0;    // B: finest cells are side / 2^B
+  double cell() const { return side / double(std::uint64_t(1) << depth); }
+};
+
+// Points in Morton order of their finest cells (stable: input order inside a cell), with
+// each point's code (x bit above y above z at every depth, as PCL's child index).
+struct Ordered {
+  std::vector<std::uint32_t> index;
+  std::vector<std::uint64_t> code;
+};
+
+// x bits of the key spread to every third bit, from bit 2 (y from 1, z from 0).
+std::uint64_t morton(std::uint32_t kx, std::uint32_t ky, std::uint32_t kz);
+
+Ordered order_by_sort(const PointCloud& cloud, const Grid& g);
+Ordered order_by_octree(const PointCloud& cloud, const Grid& g);  // PCL (lod_octree.cpp)
+
+}  // namespace px::lod_detail

@@ -1,0 +1,61 @@
+// The level of detail each view of a display needs (lod.h builds the hierarchy).
+//
+// Every camera of the array shares the ZPP as its image plane, so a point's magnification
+// m = D / (D - Z) is the same in every view: a cell of edge h projects to h m L_x / W_zpp
+// view pixels. Per view: the chunks outside its frustum (its part of the ZPP, widened by
+// the splat radius) are culled; of the rest, the coarsest level whose cells project to at
+// most `tolerance_px` view pixels at the nearest visible chunk is chosen; with a point
+// budget, coarser levels are taken until the view's points fit it (or none is coarser).
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "display/display.h"
+#include "lod/lod.h"
+#include "splat/view_points.h"
+
+namespace px {
+
+struct LodSettings {
+  double tolerance_px = 0.25;  // projected cell edge, view pixels (not subpixels)
+  std::size_t budget = 0;      // most points a view splats; 0: no budget
+};
+
+class LodViewPoints final : public ViewPoints {
+ public:
+  // lod must outlive this. Levels are prepared for splatting (prepare_splat_points) the
+  // first time a view selects them.
+  LodViewPoints(const Lod& lod, const Display& d, int supersample, const LodSettings& settings);
+  ~LodViewPoints() override;
+  int supersample() const override { return supersample_; }
+  void select(double sx, double sy, ViewSelection& out) const override;
+  std::pair<float, float> depth_range() const override { return range_; }
+
+  // The level chosen for a view and its point count, without preparing anything.
+  struct Choice {
+    int level = 0;
+    std::size_t points = 0;
+  };
+  Choice choose(double sx, double sy) const;
+
+ private:
+  struct ChunkReach;  // a chunk's subpixel extent as a function of the camera slope
+  struct Prepared;
+  bool visible(std::size_t chunk, int level, float sx, float sy) const;
+  const SplatPoints& prepared(int level) const;
+
+  const Lod& lod_;
+  Display display_;
+  int supersample_;
+  LodSettings settings_;
+  double view_px_per_m_;
+  std::vector<ChunkReach> reach_;
+  std::vector<std::vector<float>> radius_px_;  // [level][chunk], subpixels at the chunk's nearest
+  std::pair<float, float> range_{0.0f, 0.0f};
+  std::vector<std::unique_ptr<Prepared>> prepared_;
+};
+
+}  // namespace px

@@ -1,0 +1,34 @@
+#include "render/frame_points.h"
+
+#include <algorithm>
+
+namespace px {
+
+float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px) {
+  double m_max = 1.0;
+  if (!d.infinite_distance()) {
+    const double z_max = std::min(double(bounds(cloud).max[2]), d.viewing_distance_m - kNearPlaneM);
+    m_max = d.viewing_distance_m / (d.viewing_distance_m - z_max);
+  }
+  const double view_px_per_m = d.lenses_x() / d.zpp_width_m();
+  return float(0.5 * tolerance_px / (m_max * view_px_per_m));
+}
+
+FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod,
+                         StageTimer& timer) {
+  if (!lod.enabled || cloud.size() == 0) {
+    all_ = timer.time("prepare", [&] { return prepare_splat_points(cloud, d, supersample); });
+    view_points_ = std::make_unique<AllPoints>(all_);
+    return;
+  }
+  LodBuildOptions build;
+  build.method = lod.method;
+  if (lod.method == LodMethod::Sort) {
+    build.finest_cell = finest_useful_cell(cloud, d, lod.view.tolerance_px);
+    build.keep_input = false;
+  }
+  lod_ = timer.time("lod", [&] { return build_lod(cloud, build); });
+  view_points_ = std::make_unique<LodViewPoints>(*lod_, d, supersample, lod.view);
+}
+
+}  // namespace px

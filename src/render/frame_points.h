@@ -1,0 +1,48 @@
+// The points of one frame as the renderers splat them: the display-space cloud prepared
+// whole, or its level of detail (lod/lod.h) with each view's own selection.
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include "core/point_cloud.h"
+#include "core/stage_timer.h"
+#include "display/display.h"
+#include "lod/lod.h"
+#include "lod/lod_view.h"
+#include "splat/view_points.h"
+
+namespace px {
+
+struct LodOptions {
+  bool enabled = true;
+  LodSettings view;  // tolerance and budget per view
+  // Octree: the whole hierarchy with PCL's octree (a static cloud, built once).
+  // Sort: the radix-sorted builder, only the levels the display can use (coarser than
+  // the tolerance at the scene's nearest point): per-frame point sets.
+  LodMethod method = LodMethod::Octree;
+};
+
+class FramePoints {
+ public:
+  // cloud: display-space, with radius and colour; kept by reference only while building.
+  // Timed into timer as "lod" (the hierarchy) and "prepare" (full resolution only; LOD
+  // levels are prepared by the first view that needs them, inside the splat stages).
+  FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod, StageTimer& timer);
+  FramePoints(const FramePoints&) = delete;
+  FramePoints& operator=(const FramePoints&) = delete;
+
+  const ViewPoints& points() const { return *view_points_; }
+  const Lod* lod() const { return lod_ ? &*lod_ : nullptr; }
+
+ private:
+  SplatPoints all_;
+  std::optional<Lod> lod_;
+  std::unique_ptr<ViewPoints> view_points_;
+};
+
+// The finest cell edge a display can show of a cloud at this tolerance: tolerance_px view
+// pixels at the cloud's nearest point (largest magnification), halved once for margin.
+float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px);
+
+}  // namespace px

@@ -1,0 +1,225 @@
+#include "lod/lod.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "eval/metrics.h"
+#include "lod/lod_view.h"
+#include "ply.h"
+#include "render/mvr.h"
+#include "scene/scene.h"
+#include "support/fixtures.h"
+
+namespace px {
+namespace {
+
+// A random cloud in a box, coloured, with radius 1 mm.
+PointCloud random_cloud(std::size_t n, unsigned seed, float half = 0.05f) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-half, half);
+  PointCloud c;
+  for (std::size_t i = 0; i < n; ++i) {
+    c.push(u(rng), u(rng), u(rng));
+    c.color.push_back(pack_rgba(std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng())));
+  }
+  c.radius.assign(n, 0.001f);
+  return c;
+}
+
+void expect_same(const LodLevel& a, const LodLevel& b) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.cell, b.cell);
+  EXPECT_EQ(a.points.x, b.points.x);
+  EXPECT_EQ(a.points.y, b.points.y);
+  EXPECT_EQ(a.points.z, b.points.z);
+  EXPECT_EQ(a.points.color, b.points.color);
+  EXPECT_EQ(a.points.radius, b.points.radius);
+  EXPECT_EQ(a.chunk_begin, b.chunk_begin);
+}
+
+TEST(Lod, OctreeAndSortBuildTheSameHierarchy) {
+  const PointCloud c = random_cloud(20000, 1);
+  LodBuildOptions o;
+  o.method = LodMethod::Octree;
+  const Lod a = build_lod(c, o);
+  o.method = LodMethod::Sort;
+  const Lod b = build_lod(c, o);
+  EXPECT_EQ(a.depth, b.depth);
+  ASSERT_EQ(a.levels.size(), b.levels.size());
+  ASSERT_GE(a.levels.size(), 3u);
+  for (std::size_t l = 0; l < a.levels.size(); ++l) expect_same(a.levels[l], b.levels[l]);
+}
+
+TEST(Lod, LevelsAreCellMeansAndShrink) {
+  // Eight points in the corners of one finest cell of a cube [0, 1]^3 (B forced to 4 by
+  // a cell of 1/16): their mean and mean colour; a ninth point far away.
+  PointCloud c;
+  for (int k = 0; k < 8; ++k) {
+    c.push(0.01f + 0.02f * float(k & 1), 0.01f + 0.02f * float((k >> 1) & 1), 0.01f + 0.02f * float(k >> 2));
+    c.color.push_back(pack_rgba(std::uint8_t(10 * k), 100, 200));
+  }
+  c.push(1.0f, 1.0f, 1.0f);
+  c.color.push_back(pack_rgba(255, 0, 0));
+  c.radius.assign(c.size(), 0.001f);
+  LodBuildOptions o;
+  o.finest_cell = 1.0f / 16;
+  const Lod lod = build_lod(c, o);
+  EXPECT_EQ(lod.depth, kChunkDepth);
+  ASSERT_EQ(lod.levels.size(), 2u);  // the input and the 16^3 cells
+  const LodLevel& l1 = lod.levels[1];
+  ASSERT_EQ(l1.size(), 2u);
+  EXPECT_NEAR(l1.points.x[0], 0.02f, 1e-6f);
+  EXPECT_NEAR(l1.points.y[0], 0.02f, 1e-6f);
+  EXPECT_NEAR(l1.points.z[0], 0.02f, 1e-6f);
+  EXPECT_EQ(red(l1.points.color[0]), 35);  // mean of 0, 10, ..., 70
+  EXPECT_EQ(blue(l1.points.color[0]), 200);
+  EXPECT_EQ(l1.points.color[1], pack_rgba(255, 0, 0));
+  EXPECT_NEAR(l1.points.radius[0], kLodRadiusPerCell * l1.cell, 1e-6f);
+}
+
+TEST(Lod, ChunksPartitionEveryLevelAndBoundTheirPoints) {
+  const PointCloud c = random_cloud(30000, 2);
+  const Lod lod = build_lod(c);
+  for (const LodLevel& l : lod.levels) {
+    ASSERT_EQ(l.chunk_begin.size(), lod.chunk_count() + 1);
+    EXPECT_EQ(l.chunk_begin.front(), 0u);
+    EXPECT_EQ(l.chunk_begin.back(), l.size());
+    for (std::size_t k = 0; k < lod.chunk_count(); ++k) {
+      ASSERT_LT(l.chunk_begin[k], l.chunk_begin[k + 1]) << "every chunk has points at every level";
+      const Bounds& b = lod.chunk_bounds[k];
+      for (std::size_t i = l.chunk_begin[k]; i < l.chunk_begin[k + 1]; ++i) {
+        EXPECT_TRUE(l.points.x[i] >= b.min[0] && l.points.x[i] <= b.max[0]);
+        EXPECT_TRUE(l.points.z[i] >= b.min[2] && l.points.z[i] <= b.max[2]);
+        EXPECT_LE(l.points.radius[i], l.chunk_max_radius[k]);
+      }
+    }
+  }
+  // Each coarser level has fewer points; the coarsest holds one per chunk.
+  for (std::size_t l = 1; l < lod.levels.size(); ++l) EXPECT_LT(lod.levels[l].size(), lod.levels[l - 1].size());
+  EXPECT_EQ(lod.levels.back().size(), lod.chunk_count());
+}
+
+TEST(Lod, DegenerateCloudsBuild) {
+  PointCloud one;
+  one.push(0.3f, -0.2f, 0.1f);
+  one.color = {pack_rgba(1, 2, 3)};
+  one.radius = {0.0f};
+  const Lod a = build_lod(one);
+  ASSERT_FALSE(a.levels.empty());
+  EXPECT_EQ(a.levels.back().size(), 1u);
+  EXPECT_EQ(a.levels.back().points.x[0], 0.3f);
+  PointCloud same = random_cloud(1000, 3);
+  std::fill(same.x.begin(), same.x.end(), 0.5f);
+  std::fill(same.y.begin(), same.y.end(), 0.5f);
+  std::fill(same.z.begin(), same.z.end(), 0.5f);
+  const Lod b = build_lod(same);
+  EXPECT_EQ(b.levels.back().size(), 1u);
+  EXPECT_EQ(b.levels.size(), 2u);  // the input, and one point for all of it
+}
+
+// The views of a display rendered by MVR from a selection of points.
+ViewSet render(const ViewPoints& p, const Display& d) {
+  StageTimer t;
+  RenderSettings s;
+  s.supersample = p.supersample();
+  return render_mvr(p, d, s, t).views;
+}
+
+TEST(LodView, CullingNeverChangesTheImage) {
+  // A tolerance so fine that every view takes level 0: then the only difference from
+  // splatting every point is the culling, which must drop only what no view shows.
+  PointCloud c = random_cloud(20000, 4, 0.08f);  // wider than the 0.1 m ZPP: parts outside
+  const Display d = test::small_display(16, 9, 5, 5);
+  const Lod lod = build_lod(c);
+  LodSettings ls;
+  ls.tolerance_px = 1e-6;
+  const LodViewPoints lv(lod, d, 2, ls);
+  const SplatPoints all = prepare_splat_points(c, d, 2);
+  const ViewSet a = render(lv, d), b = render(AllPoints(all), d);
+  EXPECT_EQ(a.color, b.color);
+  // And something was culled: the corner view does not see the whole cloud.
+  ViewSelection sel;
+  lv.select(d.slope_x(0), d.slope_y(0), sel);
+  EXPECT_EQ(sel.level, 0);
+  EXPECT_LT(sel.points(), c.size());
+  EXPECT_GT(sel.points(), 0u);
+}
+
+TEST(LodView, ChoosesTheCoarsestLevelWithinTheTolerance) {
+  PointCloud c = random_cloud(50000, 5, 0.03f);
+  const Display d = test::small_display(32, 18, 4, 4);  // 32 view pixels over 0.1 m
+  const Lod lod = build_lod(c);
+  const double px_per_m = d.lenses_x() / d.zpp_width_m();
+  for (double tol : {0.05, 0.2, 0.5, 1.0, 3.0}) {
+    LodSettings ls;
+    ls.tolerance_px = tol;
+    const LodViewPoints lv(lod, d, 1, ls);
+    const auto ch = lv.choose(0.0, 0.0);
+    // The nearest point (z up to 0.03 m) magnifies by at most 2 / 1.97.
+    const double m = 2.0 / (2.0 - 0.03);
+    const auto projected = [&](int l) { return lod.levels[std::size_t(l)].cell * m * px_per_m; };
+    if (ch.level > 0) {
+      EXPECT_LE(projected(ch.level), tol * 1.0001) << tol;
+    }
+    if (ch.level + 1 < int(lod.levels.size())) {
+      EXPECT_GT(projected(ch.level + 1), tol * 0.98) << tol;
+    }
+  }
+}
+
+TEST(LodView, HonoursThePointBudget) {
+  PointCloud c = random_cloud(50000, 6, 0.04f);
+  const Display d = test::small_display(16, 9, 4, 4);
+  const Lod lod = build_lod(c);
+  LodSettings ls;
+  ls.tolerance_px = 0.01;  // would take level 0
+  ls.budget = 10000;
+  const LodViewPoints lv(lod, d, 1, ls);
+  for (int a : {0, 3}) {
+    const auto ch = lv.choose(d.slope_x(a), d.slope_y(1));
+    EXPECT_LE(ch.points, ls.budget);
+    EXPECT_GT(ch.level, 0);
+    ViewSelection sel;
+    lv.select(d.slope_x(a), d.slope_y(1), sel);
+    EXPECT_EQ(sel.points(), ch.points);
+  }
+  // A budget below the coarsest level: the coarsest level.
+  ls.budget = 10;
+  const LodViewPoints tight(lod, d, 1, ls);
+  EXPECT_EQ(tight.choose(0.0, 0.0).level, int(lod.levels.size()) - 1);
+}
+
+TEST(LodView, DragonAtThePaperDisplayKeepsSsimWithFewerPoints) {
+  // The goal as a correctness check: at the default tolerance, MVR from the level
+  // of detail scores SSIM >= 0.99 against MVR from every point, splatting >= 3x fewer.
+  const std::string path = std::string(PX_DATA_DIR) + "/dragon_vrip.ply";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " missing: run tools/fetch-data.sh";
+  PointCloud c = read_ply(path).value();
+  complete_attributes(c);
+  const Display d = paper_display();
+  fit_to_display(c, d, FitMode::Auto);
+  const Lod lod = build_lod(c);
+  const LodViewPoints lv(lod, d, 4, LodSettings{});
+  const SplatPoints all = prepare_splat_points(c, d, 4);
+  const std::vector<ViewId> views = {{0, 0}, {79, 0}, {40, 40}, {0, 79}, {79, 79}, {20, 60}};
+  RenderSettings rs;
+  std::vector<std::vector<Rgba8>> full(views.size()), lodded(views.size());
+  const auto keep = [&](std::vector<std::vector<Rgba8>>& out) {
+    return [&](ViewId v, std::span<const Rgba8> px) {
+      const std::size_t i = std::size_t(std::find(views.begin(), views.end(), v) - views.begin());
+      out[i].assign(px.begin(), px.end());
+    };
+  };
+  const std::size_t n_full = render_mvr_selected(AllPoints(all), d, rs, views, keep(full));
+  const std::size_t n_lod = render_mvr_selected(lv, d, rs, views, keep(lodded));
+  EXPECT_GE(double(n_full) / double(n_lod), 3.0);
+  for (std::size_t i = 0; i < views.size(); ++i)
+    EXPECT_GE(ssim(luma(full[i]), luma(lodded[i]), d.lenses_x(), d.lenses_y()), 0.99) << views[i].a << "," << views[i].b;
+}
+
+}  // namespace
+}  // namespace px
