@@ -1,9 +1,11 @@
 #include "lod/lod.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 #include "core/status.h"
 #include "lod/lod_internal.h"
@@ -22,15 +24,52 @@ std::uint64_t spread3(std::uint32_t v) {  // 21 bits -> every third of 63
   return x;
 }
 
+std::uint32_t compact3(std::uint64_t x) {  // inverse of spread3
+  x &= 0x1249249249249249ull;
+  x = (x ^ (x >> 2)) & 0x10c30c30c30c30c3ull;
+  x = (x ^ (x >> 4)) & 0x100f00f00f00f00full;
+  x = (x ^ (x >> 8)) & 0x1f0000ff0000ffull;
+  x = (x ^ (x >> 16)) & 0x1f00000000ffffull;
+  x = (x ^ (x >> 32)) & 0x1fffffull;
+  return std::uint32_t(x);
+}
+
+}  // namespace
+
 std::uint32_t cell_key(float v, double min, double inv_cell, std::uint32_t max_key) {
   const double k = (double(v) - min) * inv_cell;
   return k <= 0 ? 0u : std::min(max_key, std::uint32_t(k));
 }
 
-}  // namespace
-
 std::uint64_t morton(std::uint32_t kx, std::uint32_t ky, std::uint32_t kz) {
   return spread3(kx) << 2 | spread3(ky) << 1 | spread3(kz);
+}
+
+std::array<std::uint32_t, 3> unmorton(std::uint64_t code) {
+  return {compact3(code >> 2), compact3(code >> 1), compact3(code)};
+}
+
+void radix_sort(std::vector<std::uint64_t>& code, std::vector<std::uint32_t>& index, int bits) {
+  // Least significant digit first, 11 bits a pass: stable, so equal codes keep their order.
+  constexpr int kBits = 11;
+  constexpr std::size_t kBuckets = std::size_t(1) << kBits;
+  const std::size_t n = code.size();
+  std::vector<std::uint64_t> code_tmp(n);
+  std::vector<std::uint32_t> index_tmp(n);
+  std::vector<std::size_t> count(kBuckets);
+  for (int shift = 0; shift < bits; shift += kBits) {
+    std::fill(count.begin(), count.end(), 0);
+    for (std::size_t i = 0; i < n; ++i) ++count[(code[i] >> shift) & (kBuckets - 1)];
+    std::size_t sum = 0;
+    for (std::size_t& c : count) { const std::size_t t = c; c = sum; sum += t; }
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t at = count[(code[i] >> shift) & (kBuckets - 1)]++;
+      code_tmp[at] = code[i];
+      index_tmp[at] = index[i];
+    }
+    code.swap(code_tmp);
+    index.swap(index_tmp);
+  }
 }
 
 Ordered order_by_sort(const PointCloud& cloud, const Grid& g) {
@@ -43,30 +82,11 @@ Ordered order_by_sort(const PointCloud& cloud, const Grid& g) {
       code[i] = morton(cell_key(cloud.x[i], g.min[0], inv, max_key), cell_key(cloud.y[i], g.min[1], inv, max_key),
                        cell_key(cloud.z[i], g.min[2], inv, max_key));
   });
-  // Least-significant-digit radix sort of (code, index), 11 bits a pass over the 3B bits
-  // in use: stable, so points of one cell keep their input order.
-  constexpr int kBits = 11;
-  constexpr std::size_t kBuckets = std::size_t(1) << kBits;
   Ordered out;
   out.index.resize(n);
   for (std::size_t i = 0; i < n; ++i) out.index[i] = std::uint32_t(i);
   out.code = std::move(code);
-  std::vector<std::uint64_t> code_tmp(n);
-  std::vector<std::uint32_t> index_tmp(n);
-  std::vector<std::size_t> count(kBuckets);
-  for (int shift = 0; shift < 3 * g.depth; shift += kBits) {
-    std::fill(count.begin(), count.end(), 0);
-    for (std::size_t i = 0; i < n; ++i) ++count[(out.code[i] >> shift) & (kBuckets - 1)];
-    std::size_t sum = 0;
-    for (std::size_t& c : count) { const std::size_t t = c; c = sum; sum += t; }
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::size_t at = count[(out.code[i] >> shift) & (kBuckets - 1)]++;
-      code_tmp[at] = out.code[i];
-      index_tmp[at] = out.index[i];
-    }
-    out.code.swap(code_tmp);
-    out.index.swap(index_tmp);
-  }
+  radix_sort(out.code, out.index, 3 * g.depth);
   return out;
 }
 
@@ -140,21 +160,118 @@ LodLevel make_level(const std::vector<CellSum>& cells, int depth, double cell_ed
   return level;
 }
 
-}  // namespace
+// A hashed cell: float sums (a cell of the per-frame builder holds a few dozen points at
+// most: float keeps them to 1e-6 of the cell) keep a slot at 40 bytes.
+struct HashCell {
+  std::uint64_t code;
+  float x, y, z, radius;
+  std::uint32_t r, g, b, n;
+};
 
-Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options) {
-  PX_ASSERT(cloud.size() > 0 && cloud.color.size() == cloud.size() && cloud.radius.size() == cloud.size());
-  PX_ASSERT(cloud.size() < (std::size_t(1) << 32));
-  const Grid g = make_grid(cloud, options.finest_cell);
-  const Ordered o = options.method == LodMethod::Octree ? lod_detail::order_by_octree(cloud, g)
-                                                        : lod_detail::order_by_sort(cloud, g);
+// Open addressing over Morton codes, for the hashing builder.
+class CellTable {
+ public:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
+  explicit CellTable(std::size_t capacity_pow2) { reset(capacity_pow2); }
+  HashCell& at(std::uint64_t code) {
+    if (2 * (used_ + 1) > slots_.size()) grow();
+    std::size_t i = slot(code);
+    while (slots_[i].code != code && slots_[i].code != kEmpty) i = (i + 1) & mask_;
+    if (slots_[i].code == kEmpty) { slots_[i].code = code; ++used_; }
+    return slots_[i];
+  }
+  void add(const HashCell& c) {
+    HashCell& t = at(c.code);
+    t.x += c.x; t.y += c.y; t.z += c.z; t.radius += c.radius;
+    t.r += c.r; t.g += c.g; t.b += c.b; t.n += c.n;
+  }
+  const std::vector<HashCell>& slots() const { return slots_; }
+  std::size_t used() const { return used_; }
+
+ private:
+  std::size_t slot(std::uint64_t code) const { return std::size_t((code * 0x9E3779B97F4A7C15ull) >> shift_); }
+  void reset(std::size_t capacity) {
+    slots_.assign(capacity, HashCell{kEmpty, 0, 0, 0, 0, 0, 0, 0, 0});
+    mask_ = capacity - 1;
+    shift_ = 64 - std::countr_zero(capacity);
+    used_ = 0;
+  }
+  void grow() {
+    std::vector<HashCell> old = std::move(slots_);
+    reset(old.size() * 2);
+    for (const HashCell& c : old)
+      if (c.code != kEmpty) add(c);
+  }
+  std::vector<HashCell> slots_;
+  std::size_t mask_ = 0, used_ = 0;
+  int shift_ = 64;
+};
+
+// Finest cells by hashing, in Morton order; chunk bounds are the union of their cells.
+std::vector<CellSum> cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod) {
   const std::size_t n = cloud.size();
-  Lod lod;
-  lod.cube_min = {g.min[0], g.min[1], g.min[2]};
-  lod.cube_side = g.side;
-  lod.depth = g.depth;
+  const double inv = 1.0 / g.cell();
+  const std::uint32_t max_key = std::uint32_t((std::uint64_t(1) << g.depth) - 1);
+  // One table per block of points (blocks keep the input's locality: consecutive points
+  // mostly share a cell, which is then found without probing), merged at the end.
+  const std::size_t blocks = std::min<std::size_t>(std::size_t(tbb::this_task_arena::max_concurrency()),
+                                                   std::max<std::size_t>(1, n / 65536));
+  std::vector<CellTable> tables(blocks, CellTable(std::size_t(1) << 14));
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
+    CellTable& table = tables[t];
+    std::uint64_t last = CellTable::kEmpty;
+    HashCell* c = nullptr;
+    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) {
+      const std::uint64_t code = lod_detail::morton(lod_detail::cell_key(cloud.x[i], g.min[0], inv, max_key),
+                                                    lod_detail::cell_key(cloud.y[i], g.min[1], inv, max_key),
+                                                    lod_detail::cell_key(cloud.z[i], g.min[2], inv, max_key));
+      if (code != last) { c = &table.at(code); last = code; }
+      c->x += cloud.x[i]; c->y += cloud.y[i]; c->z += cloud.z[i];
+      c->radius += cloud.radius[i];
+      c->r += red(cloud.color[i]); c->g += green(cloud.color[i]); c->b += blue(cloud.color[i]);
+      ++c->n;
+    }
+  });
+  for (std::size_t t = 1; t < blocks; ++t)
+    for (const HashCell& c : tables[t].slots())
+      if (c.code != CellTable::kEmpty) tables[0].add(c);
+  // Radix sort of (code, slot) over the 3B bits, then the cells in that order.
+  std::vector<std::uint64_t> code;
+  std::vector<std::uint32_t> slot;
+  code.reserve(tables[0].used());
+  slot.reserve(tables[0].used());
+  const std::vector<HashCell>& slots = tables[0].slots();
+  for (std::size_t i = 0; i < slots.size(); ++i)
+    if (slots[i].code != CellTable::kEmpty) { code.push_back(slots[i].code); slot.push_back(std::uint32_t(i)); }
+  lod_detail::radix_sort(code, slot, 3 * g.depth);
+  std::vector<CellSum> cells(code.size());
+  for (std::size_t i = 0; i < code.size(); ++i) {
+    const HashCell& h = slots[slot[i]];
+    cells[i] = CellSum{h.code, h.x, h.y, h.z, h.radius, h.r, h.g, h.b, h.n};
+  }
+  const int chunk_shift = 3 * (g.depth - kChunkDepth);
+  const double cell = g.cell();
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const auto k = lod_detail::unmorton(cells[i].code);
+    Bounds box;
+    for (int a = 0; a < 3; ++a) {
+      box.min[a] = float(g.min[a] + double(k[std::size_t(a)]) * cell);
+      box.max[a] = float(g.min[a] + double(k[std::size_t(a)] + 1) * cell);
+    }
+    if (i == 0 || (cells[i].code >> chunk_shift) != (cells[i - 1].code >> chunk_shift)) {
+      lod.chunk_bounds.push_back(box);
+      continue;
+    }
+    Bounds& b = lod.chunk_bounds.back();
+    for (int a = 0; a < 3; ++a) { b.min[a] = std::min(b.min[a], box.min[a]); b.max[a] = std::max(b.max[a], box.max[a]); }
+  }
+  return cells;
+}
 
-  // Finest cells (depth B) from the sorted points; chunk bounds on the way.
+// Finest cells from the points in Morton order (Octree, Sort); chunk bounds are tight;
+// level 0 (the input reordered) when asked for.
+std::vector<CellSum> cells_from_order(const PointCloud& cloud, const Grid& g, const Ordered& o, bool keep_input, Lod& lod) {
+  const std::size_t n = cloud.size();
   std::vector<CellSum> cells;
   const int chunk_shift = 3 * (g.depth - kChunkDepth);
   for (std::size_t i = 0; i < n; ++i) {
@@ -174,24 +291,53 @@ Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options) {
     c.r += red(cloud.color[j]); c.g += green(cloud.color[j]); c.b += blue(cloud.color[j]);
     ++c.n;
   }
+  if (!keep_input) return cells;
+  LodLevel l0;
+  PointCloud& p = l0.points;
+  p.origin = cloud.origin;
+  p.has_file_color = cloud.has_file_color;
+  p.x.resize(n); p.y.resize(n); p.z.resize(n); p.color.resize(n); p.radius.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t j = o.index[i];
+    p.x[i] = cloud.x[j]; p.y[i] = cloud.y[j]; p.z[i] = cloud.z[j];
+    p.color[i] = cloud.color[j]; p.radius[i] = cloud.radius[j];
+  }
+  for (std::size_t i = 0; i < n; ++i)
+    if (i == 0 || (o.code[i] >> chunk_shift) != (o.code[i - 1] >> chunk_shift)) l0.chunk_begin.push_back(std::uint32_t(i));
+  l0.chunk_begin.push_back(std::uint32_t(n));
+  for (std::size_t k = 0; k + 1 < l0.chunk_begin.size(); ++k)
+    l0.chunk_max_radius.push_back(*std::max_element(p.radius.begin() + l0.chunk_begin[k], p.radius.begin() + l0.chunk_begin[k + 1]));
+  lod.levels.push_back(std::move(l0));
+  return cells;
+}
 
-  if (options.keep_input) {
-    LodLevel l0;
-    PointCloud& p = l0.points;
-    p.origin = cloud.origin;
-    p.has_file_color = cloud.has_file_color;
-    p.x.resize(n); p.y.resize(n); p.z.resize(n); p.color.resize(n); p.radius.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t j = o.index[i];
-      p.x[i] = cloud.x[j]; p.y[i] = cloud.y[j]; p.z[i] = cloud.z[j];
-      p.color[i] = cloud.color[j]; p.radius[i] = cloud.radius[j];
-    }
-    for (std::size_t i = 0; i < n; ++i)
-      if (i == 0 || (o.code[i] >> chunk_shift) != (o.code[i - 1] >> chunk_shift)) l0.chunk_begin.push_back(std::uint32_t(i));
-    l0.chunk_begin.push_back(std::uint32_t(n));
-    for (std::size_t k = 0; k + 1 < l0.chunk_begin.size(); ++k)
-      l0.chunk_max_radius.push_back(*std::max_element(p.radius.begin() + l0.chunk_begin[k], p.radius.begin() + l0.chunk_begin[k + 1]));
-    lod.levels.push_back(std::move(l0));
+}  // namespace
+
+const char* lod_method_name(LodMethod m) {
+  switch (m) {
+    case LodMethod::Octree: return "octree";
+    case LodMethod::Sort: return "sort";
+    case LodMethod::Hash: return "hash";
+  }
+  return "?";
+}
+
+Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options) {
+  PX_ASSERT(cloud.size() > 0 && cloud.color.size() == cloud.size() && cloud.radius.size() == cloud.size());
+  PX_ASSERT(cloud.size() < (std::size_t(1) << 32));
+  PX_ASSERT(options.method != LodMethod::Hash || !options.keep_input);
+  const Grid g = make_grid(cloud, options.finest_cell);
+  Lod lod;
+  lod.cube_min = {g.min[0], g.min[1], g.min[2]};
+  lod.cube_side = g.side;
+  lod.depth = g.depth;
+  std::vector<CellSum> cells;
+  if (options.method == LodMethod::Hash) {
+    cells = cells_by_hash(cloud, g, lod);
+  } else {
+    const Ordered o = options.method == LodMethod::Octree ? lod_detail::order_by_octree(cloud, g)
+                                                          : lod_detail::order_by_sort(cloud, g);
+    cells = cells_from_order(cloud, g, o, options.keep_input, lod);
   }
 
   // Depth B, B - 1, ..., the chunk depth: each level's cells merge runs of the finer one's.

@@ -7,10 +7,12 @@
 // order of its cells, so the points under any octree node are one contiguous range; the
 // nodes at a fixed shallow depth (the chunks, at most 16^3) are what views cull.
 //
-// Two builders give the same hierarchy: LodMethod::Octree orders the points with PCL's
+// Three builders give the same levels: LodMethod::Octree orders the points with PCL's
 // octree (OctreePointCloudPointVector, depth-first leaf order); LodMethod::Sort computes the
-// Morton codes itself and radix-sorts them, which is what per-frame point sets (animation,
-// streaming) use: PCL's octree costs about a second per million points.
+// Morton codes itself and radix-sorts the points; LodMethod::Hash (no level 0) never moves
+// the points: it sums them into hashed cells in input order and sorts only the cells. It
+// is what per-frame point sets (animation, streaming) use: PCL's octree costs about a
+// second per million points (tests/bench/lod_bench.cpp measures all three).
 #pragma once
 
 #include <array>
@@ -22,7 +24,7 @@
 
 namespace px {
 
-enum class LodMethod { Octree, Sort };
+enum class LodMethod { Octree, Sort, Hash };
 
 struct LodBuildOptions {
   LodMethod method = LodMethod::Sort;
@@ -31,7 +33,7 @@ struct LodBuildOptions {
   // kMaxDepth deep.
   float finest_cell = 0.0f;
   // false: no level 0 (the input points), only the voxel levels; the input is not copied.
-  // Per-frame sets whose views never need full resolution skip it.
+  // Per-frame sets whose views never need full resolution skip it. Hash needs false.
   bool keep_input = true;
 };
 
@@ -41,6 +43,7 @@ struct LodBuildOptions {
 inline constexpr float kLodRadiusPerCell = 0.75f;
 inline constexpr int kMaxDepth = 21;    // 63-bit Morton codes
 inline constexpr int kChunkDepth = 4;   // chunks: the octree nodes at this depth (<= 4096)
+const char* lod_method_name(LodMethod m);  // "octree", "sort", "hash"
 
 struct LodLevel {
   float cell = 0.0f;       // cell edge (0 for level 0: the input's own spacing)
@@ -53,7 +56,9 @@ struct LodLevel {
 
 struct Lod {
   std::vector<LodLevel> levels;  // finest first
-  std::vector<Bounds> chunk_bounds;  // tight bounds of the input points in each chunk
+  // Bounds of the input points in each chunk: tight (Octree, Sort) or the union of the
+  // chunk's occupied finest cells (Hash).
+  std::vector<Bounds> chunk_bounds;
   std::array<double, 3> cube_min{0, 0, 0};  // octree cube, in the cloud's offsets
   double cube_side = 0.0;
   int depth = 0;  // B

@@ -2,6 +2,7 @@
 // Morton order of the points in its finest cells.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -25,6 +26,12 @@ struct Ordered {
 
 // x bits of the key spread to every third bit, from bit 2 (y from 1, z from 0).
 std::uint64_t morton(std::uint32_t kx, std::uint32_t ky, std::uint32_t kz);
+std::array<std::uint32_t, 3> unmorton(std::uint64_t code);
+
+// Which finest cell v falls in along one axis (PCL's formula: (v - min) / cell, truncated).
+std::uint32_t cell_key(float v, double min, double inv_cell, std::uint32_t max_key);
+// Sorts code (and index with it) on its low `bits` bits, stably.
+void radix_sort(std::vector<std::uint64_t>& code, std::vector<std::uint32_t>& index, int bits);
 
 Ordered order_by_sort(const PointCloud& cloud, const Grid& g);
 Ordered order_by_octree(const PointCloud& cloud, const Grid& g);  // PCL (lod_octree.cpp)

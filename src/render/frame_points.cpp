@@ -11,7 +11,7 @@ float finest_useful_cell(const PointCloud& cloud, const Display& d, double toler
     m_max = d.viewing_distance_m / (d.viewing_distance_m - z_max);
   }
   const double view_px_per_m = d.lenses_x() / d.zpp_width_m();
-  return float(0.5 * tolerance_px / (m_max * view_px_per_m));
+  return float(tolerance_px / (m_max * view_px_per_m));
 }
 
 FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod,
@@ -23,7 +23,7 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
   }
   LodBuildOptions build;
   build.method = lod.method;
-  if (lod.method == LodMethod::Sort) {
+  if (lod.method == LodMethod::Hash) {
     build.finest_cell = finest_useful_cell(cloud, d, lod.view.tolerance_px);
     build.keep_input = false;
   }

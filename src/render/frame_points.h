@@ -17,9 +17,9 @@ namespace px {
 struct LodOptions {
   bool enabled = true;
   LodSettings view;  // tolerance and budget per view
-  // Octree: the whole hierarchy with PCL's octree (a static cloud, built once).
-  // Sort: the radix-sorted builder, only the levels the display can use (coarser than
-  // the tolerance at the scene's nearest point): per-frame point sets.
+  // Octree or Sort: the whole hierarchy (a still cloud, built once). Hash: only the levels
+  // the display can use (coarser than the tolerance at the scene's nearest point), for
+  // point sets that change every frame.
   LodMethod method = LodMethod::Octree;
 };
 
@@ -42,7 +42,8 @@ class FramePoints {
 };
 
 // The finest cell edge a display can show of a cloud at this tolerance: tolerance_px view
-// pixels at the cloud's nearest point (largest magnification), halved once for margin.
+// pixels at the cloud's nearest point (largest magnification). The octree's cells are that
+// or the next smaller power of two of its cube, the level every view would choose.
 float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px);
 
 }  // namespace px

@@ -54,6 +54,37 @@ TEST(Lod, OctreeAndSortBuildTheSameHierarchy) {
   for (std::size_t l = 0; l < a.levels.size(); ++l) expect_same(a.levels[l], b.levels[l]);
 }
 
+TEST(Lod, HashingBuildsTheSameVoxelLevelsAsSorting) {
+  // The per-frame builder: the same cells and means (summed in another order: equal to
+  // float rounding), no level 0; chunk bounds are cell unions, so they contain the tight ones.
+  const PointCloud c = random_cloud(200000, 7);
+  LodBuildOptions o;
+  o.keep_input = false;
+  o.finest_cell = 0.004f;
+  o.method = LodMethod::Sort;
+  const Lod a = build_lod(c, o);
+  o.method = LodMethod::Hash;
+  const Lod b = build_lod(c, o);
+  ASSERT_EQ(a.levels.size(), b.levels.size());
+  EXPECT_GT(a.levels.front().cell, 0.0f);  // no input level
+  for (std::size_t l = 0; l < a.levels.size(); ++l) {
+    const LodLevel &x = a.levels[l], &y = b.levels[l];
+    ASSERT_EQ(x.size(), y.size()) << l;
+    EXPECT_EQ(x.chunk_begin, y.chunk_begin);
+    EXPECT_EQ(x.points.color, y.points.color);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      ASSERT_NEAR(x.points.x[i], y.points.x[i], 1e-7f);
+      ASSERT_NEAR(x.points.z[i], y.points.z[i], 1e-7f);
+    }
+  }
+  ASSERT_EQ(a.chunk_count(), b.chunk_count());
+  for (std::size_t k = 0; k < a.chunk_count(); ++k)
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_LE(b.chunk_bounds[k].min[i], a.chunk_bounds[k].min[i]);
+      EXPECT_GE(b.chunk_bounds[k].max[i], a.chunk_bounds[k].max[i]);
+    }
+}
+
 TEST(Lod, LevelsAreCellMeansAndShrink) {
   // Eight points in the corners of one finest cell of a cube [0, 1]^3 (B forced to 4 by
   // a cell of 1/16): their mean and mean colour; a ninth point far away.

@@ -21,6 +21,7 @@
 #include "lod_options.h"
 #include "png_io.h"
 #include "lod/lod_view.h"
+#include "render/frame_points.h"
 #include "render/mdibr.h"
 #include "render/mvr.h"
 #include "scene/scene.h"
@@ -208,10 +209,16 @@ int run_eval(const EvalArgs& args) {
   std::optional<Lod> hierarchy;
   double lod_build_ms = 0;
   if (std::any_of(results.begin(), results.end(), [](const MethodResult& r) { return r.lod_tolerance > 0; })) {
-    say("level of detail (" + std::string(lod.method == LodMethod::Sort ? "sort" : "octree") + ")");
+    say("level of detail (" + std::string(lod_method_name(lod.method)) + ")");
     const auto t0 = std::chrono::steady_clock::now();
     LodBuildOptions bo;
     bo.method = lod.method;
+    if (lod.method == LodMethod::Hash) {  // only the levels the finest tolerance asks for
+      double finest = 64;
+      for (const MethodResult& r : results) if (r.lod_tolerance > 0) finest = std::min(finest, r.lod_tolerance);
+      bo.keep_input = false;
+      bo.finest_cell = finest_useful_cell(cloud, d, finest);
+    }
     hierarchy = build_lod(cloud, bo);
     lod_build_ms = ms_since(t0);
   }
@@ -274,7 +281,7 @@ int run_eval(const EvalArgs& args) {
   if (hierarchy) {
     nlohmann::json levels = nlohmann::json::array();
     for (const LodLevel& lv : hierarchy->levels) levels.push_back({{"cell_m", lv.cell}, {"points", lv.size()}});
-    q["lod"] = {{"method", lod.method == LodMethod::Sort ? "sort" : "octree"}, {"build_ms", lod_build_ms},
+    q["lod"] = {{"method", lod_method_name(lod.method)}, {"build_ms", lod_build_ms},
                 {"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget}, {"levels", levels}};
   }
   nlohmann::json ms = nlohmann::json::object();

@@ -10,9 +10,9 @@ void add_lod_options(CLI::App* cmd, LodArgs& args) {
   cmd->add_option("--lod-budget", args.budget, "Most points one view may splat (coarser levels beyond it; 0: none)")
       ->capture_default_str();
   cmd->add_option("--lod-method", args.method,
-                  "LOD builder: octree (PCL, whole hierarchy), sort (radix sort, only the levels the display shows), "
-                  "auto (octree for a still cloud, sort for frames that change)")
-      ->check(CLI::IsMember({"auto", "octree", "sort"}))->capture_default_str();
+                  "LOD builder: octree (PCL's octree, whole hierarchy), sort (radix sort, whole hierarchy), hash (only "
+                  "the levels the display shows), auto (octree for a still cloud, hash for frames that change)")
+      ->check(CLI::IsMember({"auto", "octree", "sort", "hash"}))->capture_default_str();
 }
 
 LodOptions lod_options(const LodArgs& args, bool animated) {
@@ -20,8 +20,8 @@ LodOptions lod_options(const LodArgs& args, bool animated) {
   o.enabled = args.tolerance > 0;
   o.view.tolerance_px = args.tolerance;
   o.view.budget = args.budget;
-  const bool sort = args.method == "sort" || (args.method == "auto" && animated);
-  o.method = sort ? LodMethod::Sort : LodMethod::Octree;
+  if (args.method == "auto") o.method = animated ? LodMethod::Hash : LodMethod::Octree;
+  else o.method = args.method == "sort" ? LodMethod::Sort : args.method == "hash" ? LodMethod::Hash : LodMethod::Octree;
   return o;
 }
 

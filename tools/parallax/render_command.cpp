@@ -161,7 +161,7 @@ int run_render(const RenderArgs& args) {
     frame_points = std::make_unique<FramePoints>(cloud, d, args.supersample, lod, timer);
     if (const Lod* l = frame_points->lod()) {
       lod_report = {{"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget},
-                    {"method", lod.method == LodMethod::Octree ? "octree" : "sort"}, {"depth", l->depth},
+                    {"method", lod_method_name(lod.method)}, {"depth", l->depth},
                     {"chunks", l->chunk_count()}, {"levels", nlohmann::json::array()}};
       for (const LodLevel& lv : l->levels) lod_report["levels"].push_back({{"cell_m", lv.cell}, {"points", lv.size()}});
     }

@@ -1,0 +1,9 @@
+# Google Benchmark micro-benchmarks (speed is measured here, never in timed tests).
+function(px_bench name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE benchmark::benchmark parallax_warnings ${PX_BENCH_LIBS})
+  target_compile_definitions(${name} PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
+endfunction()
+
+set(PX_BENCH_LIBS px_lod px_render px_scene px_io)
+px_bench(px_lod_bench lod_bench.cpp)
