@@ -7,3 +7,5 @@ endfunction()
 
 set(PX_BENCH_LIBS px_lod px_render px_scene px_io)
 px_bench(px_lod_bench lod_bench.cpp)
+set(PX_BENCH_LIBS px_splat px_warp px_interleave px_scene)
+px_bench(px_render_bench render_bench.cpp)

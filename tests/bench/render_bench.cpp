@@ -1,0 +1,120 @@
+// The frame's kernels at the paper display (48 x 27 views, S = 4: 192 x 108 subpixels):
+// the splatter (points per second), each 1-D warping pass (views per second) and the
+// interleave (bytes per second, beside a memcpy of the same bytes).
+#include <cstring>
+
+#include <benchmark/benchmark.h>
+
+#include "display/display.h"
+#include "interleave/interleave.h"
+#include "scene/scene.h"
+#include "splat/splat.h"
+#include "warp/warp.h"
+
+namespace px {
+namespace {
+
+constexpr int kS = 4;
+
+const SplatPoints& scene_points() {
+  static const SplatPoints p = [] {
+    PointCloud c = default_scene(0.0);
+    fit_to_display(c, paper_display(), FitMode::Auto);
+    return prepare_splat_points(c, paper_display(), kS);
+  }();
+  return p;
+}
+
+void BM_Splat(benchmark::State& state) {
+  const Display d = paper_display();
+  const SplatPoints& pts = scene_points();
+  SplatTarget t;
+  for (auto _ : state) {
+    t.reset(d.lenses_x() * kS, d.lenses_y() * kS, 0);
+    splat_points(pts, 0, pts.size(), d.slope_x(0), d.slope_y(0), t);
+    benchmark::DoNotOptimize(t.key.data.data());
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(pts.size()));
+}
+
+// A reference as a line image: rows (horizontal pass input) or columns (vertical).
+LineImage reference(double sx, double sy, bool columns) {
+  const Display d = paper_display();
+  const int W = d.lenses_x() * kS, H = d.lenses_y() * kS;
+  SplatTarget t;
+  t.reset(W, H, 0);
+  splat_points(scene_points(), 0, scene_points().size(), sx, sy, t);
+  LineImage rows;
+  rows.resize(H, W);
+  for (std::size_t k = 0; k < t.key.data.size(); ++k) {
+    rows.q[k] = key_depth(t.key.data[k]);
+    rows.color[k] = key_color(t.key.data[k]);
+  }
+  if (!columns) return rows;
+  LineImage cols;
+  transpose(rows, cols);
+  return cols;
+}
+
+// One pass for one target view: every line of two sources warped and merged, as
+// mdibr.cpp does (horizontal: rows of UL + UR; vertical: columns of V_u + V_d).
+void BM_WarpPass(benchmark::State& state, bool vertical) {
+  const Display d = paper_display();
+  const double s0 = vertical ? d.slope_y(0) : d.slope_x(0), s1 = vertical ? d.slope_y(79) : d.slope_x(79);
+  const LineImage a = vertical ? reference(d.slope_x(20), d.slope_y(0), true) : reference(d.slope_x(0), d.slope_y(0), false);
+  const LineImage b = vertical ? reference(d.slope_x(20), d.slope_y(79), true) : reference(d.slope_x(79), d.slope_y(0), false);
+  const float k = float((vertical ? d.lenses_y() : d.lenses_x()) * kS / (vertical ? d.zpp_height_m() : d.zpp_width_m()));
+  const float join = 3.0f * float(d.zpp_width_m() / (d.lenses_x() * kS));
+  LineImage out;
+  out.resize(a.lines, a.length);
+  WarpScratch scratch;
+  int target = 0;
+  for (auto _ : state) {
+    const double s = vertical ? d.slope_y(target) : d.slope_x(target);
+    const float w = float((s - s0) / (s1 - s0));
+    // Vertical: v grows downwards while s_y grows upwards (dv = -q k).
+    const float sign = vertical ? -1.0f : 1.0f;
+    for (int l = 0; l < a.lines; ++l) {
+      const WarpSource sa{a.q_line(l), a.c_line(l), sign * float(s - s0) * k, false};
+      const WarpSource sb{b.q_line(l), b.c_line(l), sign * float(s - s1) * k, false};
+      warp_lines(sa, sb, w, a.length, join, scratch, out.q_line(l), out.c_line(l));
+    }
+    benchmark::DoNotOptimize(out.q.data());
+    target = (target + 7) % 80;
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()));  // views
+  state.counters["subpixels_per_view"] = double(a.lines) * a.length;
+}
+
+void BM_Interleave(benchmark::State& state) {
+  const Display d = paper_display();
+  ViewSet views(d, pack_rgba(10, 20, 30));
+  Image<Rgba8> eia(d.panel_px_x, d.panel_px_y);
+  for (auto _ : state) {
+    for (int b = 0; b < d.views_y(); ++b)
+      for (int a = 0; a < d.views_x(); ++a) interleave_view(d, {a, b}, views.view({a, b}), eia);
+    benchmark::DoNotOptimize(eia.data.data());
+  }
+  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(eia.data.size() * sizeof(Rgba8)));
+}
+
+void BM_MemcpyEia(benchmark::State& state) {
+  const Display d = paper_display();
+  std::vector<Rgba8> src(std::size_t(d.panel_px_x) * d.panel_px_y, 1), dst(src.size());
+  for (auto _ : state) {
+    std::memcpy(dst.data(), src.data(), src.size() * sizeof(Rgba8));
+    benchmark::DoNotOptimize(dst.data());
+  }
+  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(src.size() * sizeof(Rgba8)));
+}
+
+BENCHMARK(BM_Splat)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_WarpPass, horizontal, false)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_WarpPass, vertical, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Interleave)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MemcpyEia)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace px
+
+BENCHMARK_MAIN();
