@@ -27,6 +27,7 @@ find_package(OpenMP REQUIRED)           # FLANN's multi-core k-NN search
 find_package(TBB CONFIG REQUIRED)
 find_package(glm CONFIG REQUIRED)
 find_package(PNG REQUIRED)
+find_package(draco CONFIG REQUIRED)   # Debian libdraco-dev: draco::draco (shared)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <string_view>
 
+#include "draco.h"
 #include "file_io.h"
 #include "ply.h"
 
@@ -56,7 +57,7 @@ StatusOr<LoadedCloud> read_cloud(const std::string& path) {
   out.format = format;
   switch (format) {
     case CloudFormat::Ply: { PX_ASSIGN_OR_RETURN(out.cloud, parse_ply(bytes, path)); break; }
-    case CloudFormat::Draco:
+    case CloudFormat::Draco: { PX_ASSIGN_OR_RETURN(out.cloud, parse_draco(bytes, path)); break; }
     case CloudFormat::Pcd:
     case CloudFormat::Las:
       return Status::error(path + ": reading " + format_name(format) + " is not built in yet");
@@ -65,9 +66,9 @@ StatusOr<LoadedCloud> read_cloud(const std::string& path) {
 }
 
 Status write_cloud(const std::string& path, const PointCloud& cloud, const WriteOptions& options) {
-  (void)options;
   const std::string ext = lower_extension(path);
   if (ext == ".ply") return write_ply(path, cloud);
+  if (ext == ".drc") return write_draco(path, cloud, options.quant_bits);
   return Status::error(path + ": cannot write this format (use .ply or .drc)");
 }
 

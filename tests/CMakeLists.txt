@@ -22,8 +22,10 @@ set(PX_TEST_LIBS px_render px_scene px_io px_eval TBB::tbb)
 px_test(render_test render/mvr_test.cpp render/mdibr_test.cpp render/dragon_test.cpp)
 # Real data fetched by tools/fetch-data.sh (git-ignored cache).
 target_compile_definitions(render_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
-set(PX_TEST_LIBS px_io)
-px_test(io_test io/ply_test.cpp io/png_test.cpp)
+# The Draco tests also encode meshes and other bitstreams with libdraco itself.
+set(PX_TEST_LIBS px_io draco::draco)
+px_test(io_test io/ply_test.cpp io/png_test.cpp io/draco_test.cpp)
+target_compile_definitions(io_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
 set(PX_TEST_LIBS px_eval)
 px_test(eval_test eval/metrics_test.cpp)
 set(PX_TEST_LIBS px_scene px_lod)

@@ -113,5 +113,51 @@ check "info prints a summary" sh -c "'$px' info '$work/geo.ply' | grep -q '2 poi
 "$px" info /nonexistent.ply >/dev/null 2>"$work/stderr"
 check "info on a missing file fails with one line" test "$(wc -l <"$work/stderr")" -eq 1
 
+# convert: by OUT's extension; a PLY -> Draco -> PLY round trip keeps the points; on any
+# error exit 1, one line, and OUT not created.
+check "convert --help exits 0" "$px" convert --help >/dev/null
+check "convert --help gives the default quantization" sh -c "'$px' convert --help | grep -q 'default 14'"
+"$px" convert "$work/geo.ply" "$work/geo.drc" --quant-bits 16 >"$work/stdout" 2>"$work/stderr"
+check "convert ply->drc exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+check "convert prints one summary line" test "$(wc -l <"$work/stdout")" -eq 1
+check "convert summary has points, bytes and bits per point" grep -q "2 points, [0-9]* bytes.*bits per point" "$work/stdout"
+check "convert wrote no temporary file" test -z "$(ls "$work" | grep tmp-)"
+"$px" info --json "$work/geo.drc" >"$work/info_drc.json" 2>"$work/stderr"
+check "info on a .drc exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+for key in '"format": "draco"' '"points": 2' '"has_color": true'; do
+  check "info --json on .drc has $key" grep -q "$key" "$work/info_drc.json"
+done
+check "info prints a .drc summary" sh -c "'$px' info '$work/geo.drc' | grep -q 'draco, 2 points'"
+"$px" convert "$work/geo.drc" "$work/back.ply" --quiet >"$work/stdout" 2>"$work/stderr"
+check "convert drc->ply exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+check "convert --quiet prints nothing" test ! -s "$work/stdout"
+check "drc->ply keeps 2 points" sh -c "'$px' info --json '$work/back.ply' | grep -q '\"points\": 2'"
+
+convert_error() {  # convert_error NAME PATTERN OUT ARGS...: exit 1, one line matching PATTERN, OUT absent
+  local name=$1 pattern=$2 out=$3; shift 3
+  "$px" convert "$@" >"$work/stdout" 2>"$work/stderr"
+  local rc=$?
+  check "convert $name: exit code 1 (got $rc)" test "$rc" -eq 1
+  check "convert $name: one line on stderr (got: $(cat "$work/stderr"))" test "$(wc -l <"$work/stderr")" -eq 1
+  check "convert $name: message matches '$pattern' (got: $(cat "$work/stderr"))" grep -q -- "$pattern" "$work/stderr"
+  check "convert $name: $out not created" test ! -e "$out"
+  check "convert $name: no temporary file left" test -z "$(ls "$work" | grep tmp-)"
+}
+convert_error quant_high "--quant-bits 31: must be 1..30" "$work/q.drc" "$work/geo.ply" "$work/q.drc" --quant-bits 31
+convert_error quant_zero "--quant-bits 0: must be 1..30" "$work/q.drc" "$work/geo.ply" "$work/q.drc" --quant-bits 0
+convert_error unknown_ext "out.xyz: cannot write this format (use .ply or .drc)" "$work/out.xyz" "$work/geo.ply" "$work/out.xyz"
+convert_error missing_in "/nonexistent/in.ply: cannot open" "$work/m.drc" /nonexistent/in.ply "$work/m.drc"
+convert_error not_a_cloud "text.ply: not a PLY file" "$work/t.drc" "$work/text.ply" "$work/t.drc"
+printf 'DRACO\002\002\000\000\000\000garbage' >"$work/bad.drc"
+convert_error bad_draco "bad.drc: " "$work/b.ply" "$work/bad.drc" "$work/b.ply"
+head -c 40 "$work/geo.drc" >"$work/cut.drc"
+convert_error truncated_draco "cut.drc: " "$work/c.ply" "$work/cut.drc" "$work/c.ply"
+cp "$work/geo.ply" "$work/geo_copy.ply"
+"$px" convert "$work/geo.ply" "$work/./geo.ply" >"$work/stdout" 2>"$work/stderr"
+check "convert refuses OUT == IN (exit $?)" grep -q "is the input file" "$work/stderr"
+check "convert OUT == IN leaves the input alone" cmp -s "$work/geo.ply" "$work/geo_copy.ply"
+"$px" info "$work/cut.drc" >/dev/null 2>"$work/stderr"
+check "info on a truncated .drc fails with one line naming it" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'cut.drc: ' '$work/stderr'"
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

@@ -14,6 +14,7 @@ using Run = std::function<int()>;
 Run add_render(CLI::App& app);
 Run add_eval(CLI::App& app);
 Run add_info(CLI::App& app);
+Run add_convert(CLI::App& app);
 
 // Prints "parallax: <message>" on one line to stderr and returns the exit code 1.
 int fail(const std::string& message);

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   px::cli::Run render = px::cli::add_render(app);
   px::cli::Run eval = px::cli::add_eval(app);
   px::cli::Run info = px::cli::add_info(app);
+  px::cli::Run convert = px::cli::add_convert(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -22,6 +23,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("render")) return render();
     if (app.got_subcommand("eval")) return eval();
     if (app.got_subcommand("info")) return info();
+    if (app.got_subcommand("convert")) return convert();
   } catch (const std::exception& e) {  // a bug or an exhausted resource: still one line
     return px::cli::fail(std::string("unexpected error: ") + e.what());
   }

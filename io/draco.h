@@ -1,0 +1,37 @@
+// Draco (.drc) point clouds and meshes, through Google's libdraco.
+//
+// Reading decodes every bitstream libdraco decodes (point clouds up to 2.3, meshes up to
+// 2.2; sequential, kd-tree and edgebreaker), a mesh giving its vertices as the points. The
+// POSITION attribute (any component type) is read in double and stored as float offsets
+// from the first finite point, as ply.h does; points with a NaN or infinite coordinate are
+// dropped and counted. A COLOR attribute with 3 or 4 components of uint8, uint16 or float
+// (0..1) becomes the cloud's file colour; other colour types are ignored.
+//
+// The bytes are untrusted and libdraco allocates what a header declares before it reads
+// the data behind it, so before decoding the reader checks the header itself: magic,
+// version, geometry type, method, and the counts that size its allocations (points and
+// attribute sizes of a point cloud, faces and vertices of an edgebreaker mesh) against the
+// file's size. Errors are one line naming the file.
+#pragma once
+
+#include <span>
+#include <string>
+
+#include "core/point_cloud.h"
+#include "core/status.h"
+
+namespace px {
+
+StatusOr<PointCloud> read_draco(const std::string& path);
+// The same from memory; name is used in error messages.
+StatusOr<PointCloud> parse_draco(std::span<const char> bytes, const std::string& name);
+
+// A Draco point cloud: POSITION as float (world = origin + offset, rounded to float: use a
+// small origin) quantized to quant_bits (1..30) over the cloud's largest extent, and, when
+// the cloud has colour, COLOR as uint8 RGB. Sequential encoding, so point order is kept.
+// Whole or not at all. libdraco's encoder takes time and memory in 2^quant_bits whatever
+// the cloud's size (a histogram of the residuals): 0.1 s at 16 bits, 0.5 s and 70 MB at
+// 24, 9 s and 1 GB at 28, 43 s and 4 GB at 30; decoding does not.
+Status write_draco(const std::string& path, const PointCloud& cloud, int quant_bits);
+
+}  // namespace px
