@@ -21,7 +21,7 @@ endif()
 
 # Dependencies: Debian 12 packages only (tools/install-deps.sh installs them).
 set(CMAKE_DISABLE_FIND_PACKAGE_VTK ON)  # keeps VTK and Qt off the link line
-find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search)
+find_package(PCL 1.13 REQUIRED COMPONENTS common io kdtree search)
 find_package(flann CONFIG REQUIRED)
 find_package(OpenMP REQUIRED)           # FLANN's multi-core k-NN search
 find_package(TBB CONFIG REQUIRED)

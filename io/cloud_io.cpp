@@ -7,6 +7,8 @@
 #include <string_view>
 
 #include "file_io.h"
+#include "las.h"
+#include "pcd.h"
 #include "ply.h"
 
 namespace px {
@@ -56,9 +58,9 @@ StatusOr<LoadedCloud> read_cloud(const std::string& path) {
   out.format = format;
   switch (format) {
     case CloudFormat::Ply: { PX_ASSIGN_OR_RETURN(out.cloud, parse_ply(bytes, path)); break; }
+    case CloudFormat::Pcd: { PX_ASSIGN_OR_RETURN(out.cloud, parse_pcd(bytes, path)); break; }
+    case CloudFormat::Las: { PX_ASSIGN_OR_RETURN(out.cloud, parse_las(bytes, path)); break; }
     case CloudFormat::Draco:
-    case CloudFormat::Pcd:
-    case CloudFormat::Las:
       return Status::error(path + ": reading " + format_name(format) + " is not built in yet");
   }
   return out;

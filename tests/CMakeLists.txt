@@ -23,7 +23,9 @@ px_test(render_test render/mvr_test.cpp render/mdibr_test.cpp render/dragon_test
 # Real data fetched by tools/fetch-data.sh (git-ignored cache).
 target_compile_definitions(render_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
 set(PX_TEST_LIBS px_io)
-px_test(io_test io/ply_test.cpp io/png_test.cpp)
+px_test(io_test io/ply_test.cpp io/png_test.cpp io/las_test.cpp io/pcd_test.cpp)
+# The PCD tests write their files with PCL's own writer.
+target_link_libraries(io_test PRIVATE pcl_io)
 set(PX_TEST_LIBS px_eval)
 px_test(eval_test eval/metrics_test.cpp)
 set(PX_TEST_LIBS px_scene px_lod)

@@ -113,5 +113,50 @@ check "info prints a summary" sh -c "'$px' info '$work/geo.ply' | grep -q '2 poi
 "$px" info /nonexistent.ply >/dev/null 2>"$work/stderr"
 check "info on a missing file fails with one line" test "$(wc -l <"$work/stderr")" -eq 1
 
+# expect_info_error NAME FILE PATTERN: info fails with one line on stderr matching PATTERN.
+expect_info_error() {
+  "$px" info "$2" >/dev/null 2>"$work/stderr"
+  local rc=$?
+  check "$1: exit code non-zero (got $rc)" test "$rc" -ne 0
+  check "$1: one line on stderr (got: $(cat "$work/stderr"))" test "$(wc -l <"$work/stderr")" -eq 1
+  check "$1: message matches '$3' (got: $(cat "$work/stderr"))" grep -q -- "$3" "$work/stderr"
+}
+
+# LAS, built byte by byte: le N VALUE writes VALUE's N low bytes, little-endian.
+le() { local i; for ((i = 0; i < $1; i++)); do printf "\\x$(printf %02x $(( ($2 >> (8 * i)) & 255 )))"; done; }
+zeros() { head -c "$1" /dev/zero; }
+las_file() {  # las_file FORMAT_BYTE: LAS 1.2, point format 2 (RGB), scale 0.001, offset 500000 4000000 0
+  printf 'LASF'; zeros 20; le 1 1; le 1 2; zeros 68
+  le 2 227; le 4 227; le 4 0; le 1 "$1"; le 2 26; le 4 2; zeros 20
+  le 8 0x3f50624dd2f1a9fc; le 8 0x3f50624dd2f1a9fc; le 8 0x3f50624dd2f1a9fc  # scale 0.001 (IEEE bits)
+  le 8 0x411e848000000000; le 8 0x414e848000000000; le 8 0                   # offset 500000 4000000 0
+  zeros 48
+  le 4 1250; le 4 500; le 4 10000; zeros 8; le 2 65535; le 2 0; le 2 0       # 500001.25 4000000.5 10, red
+  le 4 3500; le 4 -250; le 4 12500; zeros 8; le 2 0; le 2 65535; le 2 0      # 500003.5 3999999.75 12.5, green
+}
+las_file 2 >"$work/survey.las"
+check "the hand-built LAS is 279 bytes" test "$(wc -c <"$work/survey.las")" -eq 279
+"$px" info --json "$work/survey.las" >"$work/las.json" 2>"$work/stderr"
+check "info on LAS exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+for key in '"format": "las"' '"points": 2' '"has_color": true' '"dropped": 0'; do
+  check "LAS info --json has $key" grep -q "$key" "$work/las.json"
+done
+check "LAS bbox is in the file's coordinates" test "$(tr -d ' \n' <"$work/las.json" | grep -o '"bbox_max":\[[^]]*\]')" = '"bbox_max":[500003.5,4000000.5,12.5]'
+check "LAS bbox min" test "$(tr -d ' \n' <"$work/las.json" | grep -o '"bbox_min":\[[^]]*\]')" = '"bbox_min":[500001.25,3999999.75,10.0]'
+check "LAS origin is the first point" test "$(tr -d ' \n' <"$work/las.json" | grep -o '"origin":\[[^]]*\]')" = '"origin":[500001.25,4000000.5,10.0]'
+las_file 130 >"$work/packed.las"  # format 2 with LASzip's compression bit
+expect_info_error las_laz "$work/packed.las" "packed.las: byte 104: LAZ (compressed) is not supported"
+
+# PCD (ASCII): doubles, a packed uint32 rgb and one invalid (NaN) point.
+printf '# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgb\nSIZE 8 8 8 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n500000.5 4000000.25 10 16711680\nnan nan nan 0\n500002.5 4000001.25 12 65280\n' >"$work/scan.pcd"
+"$px" info --json "$work/scan.pcd" >"$work/pcd.json" 2>"$work/stderr"
+check "info on PCD exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+for key in '"format": "pcd"' '"points": 2' '"has_color": true' '"dropped": 1'; do
+  check "PCD info --json has $key" grep -q "$key" "$work/pcd.json"
+done
+check "PCD bbox is in the file's coordinates" test "$(tr -d ' \n' <"$work/pcd.json" | grep -o '"bbox_max":\[[^]]*\]')" = '"bbox_max":[500002.5,4000001.25,12.0]'
+printf 'VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 1\nPOINTS 3\nDATA ascii\n1 2 3\n4 5 6\n7 8 9\n' >"$work/bad.pcd"
+expect_info_error pcd_points "$work/bad.pcd" "bad.pcd: line 7: POINTS 3 is not WIDTH 2 x HEIGHT 1"
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]
