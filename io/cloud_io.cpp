@@ -8,6 +8,8 @@
 
 #include "draco.h"
 #include "file_io.h"
+#include "las.h"
+#include "pcd.h"
 #include "ply.h"
 
 namespace px {
@@ -58,9 +60,8 @@ StatusOr<LoadedCloud> read_cloud(const std::string& path) {
   switch (format) {
     case CloudFormat::Ply: { PX_ASSIGN_OR_RETURN(out.cloud, parse_ply(bytes, path)); break; }
     case CloudFormat::Draco: { PX_ASSIGN_OR_RETURN(out.cloud, parse_draco(bytes, path)); break; }
-    case CloudFormat::Pcd:
-    case CloudFormat::Las:
-      return Status::error(path + ": reading " + format_name(format) + " is not built in yet");
+    case CloudFormat::Pcd: { PX_ASSIGN_OR_RETURN(out.cloud, parse_pcd(bytes, path)); break; }
+    case CloudFormat::Las: { PX_ASSIGN_OR_RETURN(out.cloud, parse_las(bytes, path)); break; }
   }
   return out;
 }
