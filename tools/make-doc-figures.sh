@@ -30,4 +30,13 @@ $px render --display $fig --method mdibr --frames 3 --save-view 8,4 --out out/fi
 $py tools/docs/figures.py methods docs/images/holes_frames.png view_8_4.png \
   "Default scene, frame 2, view (8, 4) of 9 x 9 at 480 x 270: MDIBR hole filling" \
   out/fig-holes/{mvr,noholes,first-frame,previous-frame}
-echo "wrote docs/images/{default_scene,geometry,methods_dragon,holes_frames}.png"
+# docs/io-lod.md: the dragon at the paper display (48 x 27 views), MVR from every point
+# against MVR from the level of detail at three tolerances (view pixels).
+for t in 0 0.25 0.5 1; do
+  $px render --input .cache/data/dragon_vrip.ply --method mvr --lod-tolerance $t --save-view 40,40 --out out/fig-lod/lod-$t --quiet
+done
+rm -rf out/fig-lod/every-point && mv out/fig-lod/lod-0 out/fig-lod/every-point
+$py tools/docs/figures.py methods docs/images/lod_dragon.png view_40_40.png \
+  "Stanford dragon, view (40, 40) of the paper display (48 x 27): level of detail at 0.25, 0.5, 1 px" \
+  out/fig-lod/{every-point,lod-0.25,lod-0.5,lod-1}
+echo "wrote docs/images/{default_scene,geometry,methods_dragon,holes_frames,lod_dragon}.png"

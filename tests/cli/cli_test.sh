@@ -204,5 +204,29 @@ check "PCD bbox is in the file's coordinates" test "$(tr -d ' \n' <"$work/pcd.js
 printf 'VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 1\nPOINTS 3\nDATA ascii\n1 2 3\n4 5 6\n7 8 9\n' >"$work/bad.pcd"
 expect_info_error pcd_points "$work/bad.pcd" "bad.pcd: line 7: POINTS 3 is not WIDTH 2 x HEIGHT 1"
 
+# Level of detail options.
+expect_error lod_tolerance "lod-tolerance" render --display "$work/small.json" --lod-tolerance -1
+expect_error lod_method "lod-method" render --display "$work/small.json" --lod-method voxels
+expect_error lod_sweep "--lod-sweep x: expected tolerances" eval --display "$work/small.json" --lod-sweep x
+"$px" render --display "$work/small.json" --input "$work/geo.ply" --lod-tolerance 0.5 --out "$work/lodout" --quiet 2>"$work/stderr"
+check "render with a level of detail exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+check "report.json describes the level of detail" grep -q '"tolerance_px": 0.5' "$work/lodout/report.json"
+"$px" render --display "$work/small.json" --input "$work/geo.ply" --lod-tolerance 0 --out "$work/nolod" --quiet
+check "report.json has lod null when it is off" grep -q '"lod": null' "$work/nolod/report.json"
+
+# bench: JSON with the agreed keys; bad options are one-line errors.
+"$px" bench --display "$work/small.json" --frames 2 --warmup 1 --json "$work/bench.json" --quiet 2>"$work/stderr"
+check "bench exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+for key in frame_ms_median fps floor_ms stages points_splatted peak_rss_mb threads machine; do
+  check "bench JSON has $key" grep -q "\"$key\"" "$work/bench.json"
+done
+"$px" bench --display "$work/small.json" --method mvr --frames 2 --warmup 0 --input "$work/geo.ply" --still --quiet --json "$work/still.json"
+check "bench --still on a file exits 0" test $? -eq 0
+check "bench --still says still" grep -q '"motion": "still"' "$work/still.json"
+"$px" bench --method splat --frames 1 >/dev/null 2>"$work/stderr"
+check "bench --method splat fails with one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'unknown method' '$work/stderr'"
+"$px" bench --frames 0 >/dev/null 2>"$work/stderr"
+check "bench --frames 0 fails" sh -c "grep -q 'frames' '$work/stderr'"
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]
