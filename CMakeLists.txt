@@ -4,6 +4,7 @@ project(parallax VERSION 0.1.0 LANGUAGES C CXX)
 
 option(PARALLAX_BUILD_TESTS "Build the test suite" ON)
 option(PARALLAX_WARNINGS_AS_ERRORS "Treat warnings in the project's own code as errors" OFF)
+option(PARALLAX_FUZZ "Build only px_io and the libFuzzer targets in tests/fuzz (needs clang; see docs/fuzzing.md)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -34,8 +35,21 @@ find_package(Threads REQUIRED)
 # Warnings for the project's own targets only.
 add_library(parallax_warnings INTERFACE)
 target_compile_options(parallax_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
-  -Wno-restrict  # GCC 12 false positive in std::string concatenation (GCC bug 105329)
+  $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>  # GCC 12 false positive in std::string concatenation (GCC bug 105329)
   $<$<BOOL:${PARALLAX_WARNINGS_AS_ERRORS}>:-Werror>)
+
+if(PARALLAX_FUZZ)
+  # The readers and what they link, instrumented for coverage and sanitized; no renderer.
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PARALLAX_FUZZ needs clang (CC=clang CXX=clang++); tools/fuzz.sh sets it up")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(src/core)
+  add_subdirectory(io)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 add_subdirectory(src)
 add_subdirectory(io)
@@ -44,4 +58,10 @@ add_subdirectory(tools)
 if(PARALLAX_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+# Benchmarks (tests/bench) when Google Benchmark is installed; ctest does not run them.
+find_package(benchmark CONFIG QUIET)
+if(benchmark_FOUND)
+  add_subdirectory(tests/bench)
 endif()

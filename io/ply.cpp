@@ -303,7 +303,8 @@ class AsciiReader {
   AsciiReader(std::span<const char> b, std::size_t pos, int line, const std::string& name)
       : p_(b.data() + pos), end_(b.data() + b.size()), line_(line), name_(name) {}
 
-  Status read_element(const Element& e, const VertexLayout* l, PointSink* sink) {
+  // cloud, when given, is reserved for the element's entries once the bytes can back them.
+  Status read_element(const Element& e, const VertexLayout* l, PointSink* sink, PointCloud* cloud = nullptr) {
     // Every value takes at least two bytes (a digit and a separator); an entry with no
     // properties at least one (its line end).
     const std::size_t min_bytes = std::max<std::size_t>(1, 2 * e.props.size());
@@ -312,13 +313,19 @@ class AsciiReader {
       return Status::error(name_ + ": line " + std::to_string(line_) + ": element \"" + e.name + "\" declares " +
                            std::to_string(e.count) + " entries but only " + std::to_string(remain) +
                            " bytes remain (file truncated?)");
+    if (cloud) {
+      cloud->reserve(std::size_t(e.count));
+      if (l->r >= 0) cloud->color.reserve(std::size_t(e.count));
+    }
     std::vector<double> row(e.props.size());
     for (std::uint64_t i = 0; i < e.count; ++i) {
       for (std::size_t k = 0; k < e.props.size(); ++k) {
         double v;
         PX_RETURN_IF_ERROR(number(v, e, i));
         if (!e.props[k].is_list) { row[k] = v; continue; }
-        if (v < 0 || v != std::floor(v)) return fail("list length is not a non-negative integer in " + e.name + " " + std::to_string(i));
+        // Each listed value takes two bytes or more; checking before the cast keeps inf and 1e300 out of it.
+        if (!(v >= 0) || v != std::floor(v)) return fail("list length is not a non-negative integer in " + e.name + " " + std::to_string(i));
+        if (v > double(end_ - p_) / 2) return fail("list length in " + e.name + " " + std::to_string(i) + " exceeds the bytes that remain (file truncated?)");
         for (std::uint64_t t = 0; t < std::uint64_t(v); ++t) { double ignored; PX_RETURN_IF_ERROR(number(ignored, e, i)); }
       }
       if (sink) {
@@ -381,8 +388,8 @@ StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& n
     AsciiReader r(bytes, h.body_offset, h.body_line, name);
     for (const auto& e : h.elements) {
       const bool is_vertex = &e == vertex;
-      if (is_vertex) { cloud.reserve(std::size_t(e.count)); if (layout->r >= 0) cloud.color.reserve(std::size_t(e.count)); }
-      PX_RETURN_IF_ERROR(r.read_element(e, is_vertex ? &*layout : nullptr, is_vertex ? &sink : nullptr));
+      PX_RETURN_IF_ERROR(r.read_element(e, is_vertex ? &*layout : nullptr, is_vertex ? &sink : nullptr,
+                                        is_vertex ? &cloud : nullptr));
       if (is_vertex) break;  // later elements (faces, ...) are not needed
     }
   } else {

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages Parallax builds and tests with, and only those missing.
 # Idempotent and quiet when nothing is missing. Needs root (or sudo) when something is.
+# --fuzz adds what tools/fuzz.sh needs on top (clang, its libFuzzer/sanitizer runtimes).
 set -euo pipefail
 
 packages=(
@@ -13,6 +14,13 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-skimage python3-matplotlib
 )
+if [ "${1:-}" = "--fuzz" ]; then
+  # libclang-rt-14-dev ships libclang_rt.fuzzer and the ASan/UBSan runtimes (clang-14 only
+  # recommends it); libomp-14-dev because the fuzz configure still runs find_package(OpenMP).
+  packages+=(clang clang-14 libclang-rt-14-dev libomp-14-dev)
+elif [ $# -gt 0 ]; then
+  echo "usage: tools/install-deps.sh [--fuzz]" >&2; exit 2
+fi
 
 missing=()
 for p in "${packages[@]}"; do

@@ -181,6 +181,30 @@ TEST(PlyRead, BadInputGivesOneLineErrorsNamingFileAndPlace) {
   EXPECT_NE(missing.status().message().find("/nonexistent/cloud.ply: cannot open"), std::string::npos);
 }
 
+// Inputs tools/fuzz.sh found, reduced by hand; each once was undefined behaviour.
+TEST(PlyRead, FuzzFindingsStayFixed) {
+  const std::string face_first = "ply\nformat ascii 1.0\nelement face 1\nproperty list uchar int v\nelement vertex 1\n"
+                                 "property float x\nproperty float y\nproperty float z\nend_header\n";
+  const BadCase cases[] = {
+      // An ASCII list length of inf (1e999 overflows) or 1e300 was cast to an integer (UBSan: out of range).
+      {"listinf.ply", face_first + "1e999 0\n0 0 0\n", "line 10: list length in face 0 exceeds the bytes that remain (file truncated?)"},
+      {"listbig.ply", face_first + "1e300 0\n0 0 0\n", "line 10: list length in face 0 exceeds the bytes that remain (file truncated?)"},
+      {"listnan.ply", face_first + "nan 0\n0 0 0\n", "line 10: list length is not a non-negative integer in face 0"},
+      // The ASCII vertex count was reserved before it was checked: std::length_error escaped, or
+      // a smaller huge count allocated gigabytes for a 100-byte file.
+      {"asciihuge.ply", "ply\nformat ascii 1.0\nelement vertex 3210379013456155987\nproperty float x\nproperty float y\n"
+                        "property float z\nend_header\n0 0 0\n",
+       "line 8: element \"vertex\" declares 3210379013456155987 entries but only 6 bytes remain (file truncated?)"},
+  };
+  for (const BadCase& c : cases) {
+    StatusOr<PointCloud> r = parse_ply(bytes_of(c.bytes), c.name);
+    ASSERT_FALSE(r.ok()) << c.name;
+    EXPECT_EQ(r.status().message(), c.name + ": " + c.expect);
+  }
+  // A list that does fit is skipped as before.
+  EXPECT_TRUE(parse_ply(bytes_of(face_first + "2 7 8\n0 0 0\n"), "listok.ply").ok());
+}
+
 TEST(PlyRead, EveryPrefixOfAValidFileIsSafe) {
   // Untrusted bytes are safe on every prefix (meshoptimizer's decodeIndexMemorySafe idea):
   // each truncation either parses (a prefix may end on a record boundary) or errors.
