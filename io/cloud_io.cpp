@@ -50,12 +50,17 @@ StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::strin
 }
 
 StatusOr<LoadedCloud> read_cloud(const std::string& path) {
-  PX_ASSIGN_OR_RETURN(std::vector<char> bytes, read_file(path));
+  // Mapped, not read: the readers pass through the bytes once, and peak memory stays the cloud's.
+  PX_ASSIGN_OR_RETURN(MappedFile file, MappedFile::open(path));
+  const std::span<const char> bytes = file.bytes();
   PX_ASSIGN_OR_RETURN(CloudFormat format, detect_format(bytes, path));
   LoadedCloud out;
   out.format = format;
   switch (format) {
-    case CloudFormat::Ply: { PX_ASSIGN_OR_RETURN(out.cloud, parse_ply(bytes, path)); break; }
+    case CloudFormat::Ply: {
+      PX_ASSIGN_OR_RETURN(out.cloud, parse_ply(bytes, path, [&](std::size_t offset) { file.release_before(offset); }));
+      break;
+    }
     case CloudFormat::Draco:
     case CloudFormat::Pcd:
     case CloudFormat::Las:

@@ -1,11 +1,16 @@
 #include "file_io.h"
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 
+#include <fcntl.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace px {
@@ -28,6 +33,80 @@ StatusOr<std::vector<char>> read_file(const std::string& path) {
   std::fclose(f);
   if (failed) return Status::error(path + ": read error");
   return bytes;
+}
+
+StatusOr<MappedFile> MappedFile::open(const std::string& path) {
+  MappedFile m;
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  struct stat st {};
+  if (fd >= 0 && ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+    void* p = ::mmap(nullptr, std::size_t(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
+    ::close(fd);
+    if (p != MAP_FAILED) {
+      ::madvise(p, std::size_t(st.st_size), MADV_SEQUENTIAL);  // read ahead; a hint only
+      m.map_ = p;
+      m.data_ = static_cast<const char*>(p);
+      m.size_ = std::size_t(st.st_size);
+      return m;
+    }
+  } else if (fd >= 0) {
+    ::close(fd);
+  }
+  // Not mappable (or not openable: read_file then says why in its words).
+  PX_ASSIGN_OR_RETURN(m.fallback_, read_file(path));
+  m.data_ = m.fallback_.data();
+  m.size_ = m.fallback_.size();
+  return m;
+}
+
+MappedFile::MappedFile(MappedFile&& o) noexcept
+    : data_(o.data_), size_(o.size_), map_(o.map_), released_(o.released_), fallback_(std::move(o.fallback_)) {
+  if (!map_) data_ = fallback_.data();  // a moved vector keeps its buffer, but say so
+  o.map_ = nullptr;
+  o.data_ = nullptr;
+  o.size_ = 0;
+}
+
+MappedFile::~MappedFile() {
+  if (map_) ::munmap(map_, size_);
+}
+
+void MappedFile::release_before(std::size_t offset) {
+  if (!map_) return;
+  const std::size_t page = std::size_t(::sysconf(_SC_PAGESIZE));
+  const std::size_t end = std::min(offset, size_) / page * page;  // whole pages only
+  if (end <= released_) return;
+  ::madvise(static_cast<char*>(map_) + released_, end - released_, MADV_DONTNEED);
+  released_ = end;
+}
+
+namespace {
+
+// Large arrays in 2 MiB transparent huge pages, and every page mapped in one call instead of
+// one fault at a time (measured on the 2-core VM: a fresh 7 MB cloud took 44 ms to fill by
+// faults, 24 ms populated; 80 MB in huge pages fills ~10x faster). Hints: errors are ignored.
+template <typename T>
+void prepare_pages(const std::vector<T>& v) {
+  constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20, kPage = 4096;
+  const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
+  const std::uintptr_t end = begin + v.capacity() * sizeof(T);
+  const std::uintptr_t a = (begin + kHuge - 1) & ~(kHuge - 1), b = end & ~(kHuge - 1);  // whole pages inside only
+  if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_HUGEPAGE);
+#ifdef MADV_POPULATE_WRITE  // Linux 5.14
+  const std::uintptr_t pa = (begin + kPage - 1) & ~(kPage - 1), pb = end & ~(kPage - 1);
+  if (pb > pa) ::madvise(reinterpret_cast<void*>(pa), pb - pa, MADV_POPULATE_WRITE);
+#endif
+}
+
+}  // namespace
+
+void reserve_points(PointCloud& cloud, std::size_t n, bool color) {
+  cloud.reserve(n);
+  if (color) cloud.color.reserve(n);
+  prepare_pages(cloud.x);
+  prepare_pages(cloud.y);
+  prepare_pages(cloud.z);
+  if (color) prepare_pages(cloud.color);
 }
 
 Status write_file_atomic(const std::string& path, const std::function<Status(std::FILE*)>& write_body) {

@@ -1,16 +1,51 @@
 // Whole-file reads and all-or-nothing writes.
 #pragma once
 
+#include <cstdio>
 #include <functional>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "core/point_cloud.h"
 #include "core/status.h"
 
 namespace px {
 
 // Reads the whole file; an error names the path and what failed.
 StatusOr<std::vector<char>> read_file(const std::string& path);
+
+// A file's bytes for a reader that goes through them once, front to back: mapped read-only
+// (no copy; pages come in as the reader reaches them), or read whole where the file cannot be
+// mapped (a pipe, an empty file). Peak memory stays near what the reader builds, not the file
+// plus it. A file truncated by another process while mapped ends the program with SIGBUS.
+class MappedFile {
+ public:
+  static StatusOr<MappedFile> open(const std::string& path);
+  MappedFile(MappedFile&& other) noexcept;
+  MappedFile& operator=(MappedFile&&) = delete;
+  MappedFile(const MappedFile&) = delete;
+  ~MappedFile();
+
+  std::span<const char> bytes() const { return {data_, size_}; }
+  // The reader is done with bytes before offset: hand their pages back to the kernel (drops
+  // them from this process's resident set; reading them again still works, from the file).
+  void release_before(std::size_t offset);
+
+ private:
+  MappedFile() = default;
+  const char* data_ = nullptr;
+  std::size_t size_ = 0;
+  void* map_ = nullptr;          // the mapping, when mapped
+  std::size_t released_ = 0;     // bytes before this were handed back
+  std::vector<char> fallback_;   // the bytes, when read instead
+};
+
+// Reserves exactly n points (and colours) in cloud, asking the kernel to back large arrays
+// with 2 MiB transparent huge pages: first-touch page faults are what filling fresh memory
+// costs most (80 MB of points are 20,000 4 KiB faults, several microseconds each under a
+// hypervisor, more than the whole binary PLY parse). A hint: ignored where THP is off.
+void reserve_points(PointCloud& cloud, std::size_t n, bool color);
 
 // Writes path whole or not at all: write_body streams into a temporary file next to path
 // (same directory, so the rename is atomic), which is renamed over path only if write_body

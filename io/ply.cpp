@@ -206,14 +206,30 @@ std::optional<VertexLayout> find_layout(const Element& e) {
   return l;
 }
 
-// Collects points, keeping offsets from the first finite point in float.
+// Told now and then how far the parse has got (ConsumedFn in ply.h); cheap when empty.
+class Progress {
+ public:
+  Progress(const char* base, const ConsumedFn& fn) : base_(base), fn_(fn) {}
+  void at(const char* p) const { if (fn_) fn_(std::size_t(p - base_)); }
+ private:
+  const char* base_;
+  const ConsumedFn& fn_;
+};
+
+constexpr std::size_t kChunkRows = 1 << 16;  // rows between Progress reports
+
+// Collects points, keeping offsets from the first finite point in float; drops (and counts)
+// those whose offsets are not finite floats.
 class PointSink {
  public:
   PointSink(PointCloud& c, bool color) : cloud_(c), color_(color) {}
   void add(double x, double y, double z, Rgba8 col) {
     if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) { ++cloud_.dropped; return; }
     if (!have_origin_) { cloud_.origin = {x, y, z}; have_origin_ = true; }
-    cloud_.push(float(x - cloud_.origin[0]), float(y - cloud_.origin[1]), float(z - cloud_.origin[2]));
+    const float fx = float(x - cloud_.origin[0]), fy = float(y - cloud_.origin[1]), fz = float(z - cloud_.origin[2]);
+    // Finite, but beyond float range from the origin (3e38 m): stored it would be an infinity.
+    if (!std::isfinite(fx) || !std::isfinite(fy) || !std::isfinite(fz)) { ++cloud_.dropped; return; }
+    cloud_.push(fx, fy, fz);
     if (color_) cloud_.color.push_back(col);
   }
  private:
@@ -222,10 +238,63 @@ class PointSink {
   bool have_origin_ = false;
 };
 
+float load_f32(const char* p) {
+  float v;
+  std::memcpy(&v, p, sizeof v);  // one unaligned load
+  return v;
+}
+
+// The layout nearly every writer uses: float x, y, z (and uchar red, green, blue) at any
+// offsets in the row, in the host's byte order. The same results as PointSink (double
+// subtraction of the origin, one rounding, non-finite offsets dropped), with no per-value
+// type dispatch or per-point capacity checks. count rows of stride bytes are known to exist.
+template <bool kColor>
+void read_float_rows(const char* row, std::size_t count, std::size_t stride, const std::size_t (&off)[6],
+                     PointCloud& c, const Progress& progress) {
+  reserve_points(c, count, kColor);  // the caller checked count against the bytes
+  c.x.resize(count);                 // shrunk to what is kept below
+  c.y.resize(count);
+  c.z.resize(count);
+  if constexpr (kColor) c.color.resize(count);
+  float* X = c.x.data();
+  float* Y = c.y.data();
+  float* Z = c.z.data();
+  Rgba8* C = kColor ? c.color.data() : nullptr;
+  std::size_t i = 0;
+  for (const char* r = row; i < count; ++i, r += stride) {  // the origin: the first finite point
+    const double x = load_f32(r + off[0]), y = load_f32(r + off[1]), z = load_f32(r + off[2]);
+    if (std::isfinite(x) && std::isfinite(y) && std::isfinite(z)) { c.origin = {x, y, z}; break; }
+  }
+  const double ox = c.origin[0], oy = c.origin[1], oz = c.origin[2];
+  std::size_t kept = 0;
+  row += i * stride;
+  while (i < count) {
+    const std::size_t end = std::min(count, i + kChunkRows);
+    for (; i < end; ++i, row += stride) {
+      const float x = load_f32(row + off[0]), y = load_f32(row + off[1]), z = load_f32(row + off[2]);
+      // Written whatever it is, kept (kept advances) only when finite: no branch to mispredict.
+      // A NaN or infinite input gives a non-finite offset, as does one beyond float range.
+      const float fx = float(double(x) - ox), fy = float(double(y) - oy), fz = float(double(z) - oz);
+      X[kept] = fx;
+      Y[kept] = fy;
+      Z[kept] = fz;
+      if constexpr (kColor)
+        C[kept] = pack_rgba(std::uint8_t(row[off[3]]), std::uint8_t(row[off[4]]), std::uint8_t(row[off[5]]));
+      kept += std::size_t(int(std::isfinite(fx)) & int(std::isfinite(fy)) & int(std::isfinite(fz)));
+    }
+    progress.at(row);
+  }
+  c.dropped = count - kept;
+  c.x.resize(kept);
+  c.y.resize(kept);
+  c.z.resize(kept);
+  if constexpr (kColor) c.color.resize(kept);
+}
+
 class BinaryReader {
  public:
-  BinaryReader(std::span<const char> b, std::size_t pos, bool swap, const std::string& name)
-      : b_(b), pos_(pos), swap_(swap), name_(name) {}
+  BinaryReader(std::span<const char> b, std::size_t pos, bool swap, const std::string& name, const Progress& progress)
+      : b_(b), pos_(pos), swap_(swap), name_(name), progress_(progress) {}
 
   // Skips one whole element's data (lists make its size data-dependent).
   Status skip(const Element& e) {
@@ -249,11 +318,12 @@ class BinaryReader {
         PX_RETURN_IF_ERROR(need(bytes, e, i));
         pos_ += bytes;
       }
+      if (i % kChunkRows == 0) progress_.at(b_.data() + pos_);
     }
     return ok_status();
   }
 
-  Status read_vertices(const Element& e, const VertexLayout& l, PointSink& sink) {
+  Status read_vertices(const Element& e, const VertexLayout& l, PointCloud& cloud) {
     std::vector<std::size_t> offset(e.props.size());
     std::size_t stride = 0;
     for (std::size_t i = 0; i < e.props.size(); ++i) {
@@ -261,17 +331,33 @@ class BinaryReader {
       offset[i] = stride;
       stride += std::size_t(type_size(e.props[i].type));
     }
-    PX_RETURN_IF_ERROR(check_rows(e, stride));
+    PX_RETURN_IF_ERROR(check_rows(e, stride));  // from here count rows of stride bytes exist
+    const std::size_t count = std::size_t(e.count);
     const auto& P = e.props;
-    for (std::uint64_t i = 0; i < e.count; ++i, pos_ += stride) {
+    const bool color = l.r >= 0;
+    auto is = [&](int k, Type t) { return P[std::size_t(k)].type == t; };
+    if (!swap_ && is(l.x, Type::Float32) && is(l.y, Type::Float32) && is(l.z, Type::Float32) &&
+        (!color || (is(l.r, Type::UInt8) && is(l.g, Type::UInt8) && is(l.b, Type::UInt8)))) {
+      const std::size_t off[6] = {offset[std::size_t(l.x)], offset[std::size_t(l.y)], offset[std::size_t(l.z)],
+                                  color ? offset[std::size_t(l.r)] : 0, color ? offset[std::size_t(l.g)] : 0,
+                                  color ? offset[std::size_t(l.b)] : 0};
+      if (color) read_float_rows<true>(b_.data() + pos_, count, stride, off, cloud, progress_);
+      else read_float_rows<false>(b_.data() + pos_, count, stride, off, cloud, progress_);
+      pos_ += count * stride;
+      return ok_status();
+    }
+    reserve_points(cloud, count, color);
+    PointSink sink(cloud, color);
+    for (std::uint64_t i = 0; i < count; ++i, pos_ += stride) {
       const char* row = b_.data() + pos_;
       Rgba8 c = 0;
-      if (l.r >= 0)
+      if (color)
         c = pack_rgba(to_channel(load_value(row + offset[l.r], P[l.r].type, swap_), P[l.r].type),
                       to_channel(load_value(row + offset[l.g], P[l.g].type, swap_), P[l.g].type),
                       to_channel(load_value(row + offset[l.b], P[l.b].type, swap_), P[l.b].type));
       sink.add(load_value(row + offset[l.x], P[l.x].type, swap_), load_value(row + offset[l.y], P[l.y].type, swap_),
                load_value(row + offset[l.z], P[l.z].type, swap_), c);
+      if (i % kChunkRows == 0) progress_.at(row);
     }
     return ok_status();
   }
@@ -296,12 +382,53 @@ class BinaryReader {
   std::size_t pos_;
   bool swap_;
   const std::string& name_;
+  const Progress& progress_;
 };
+
+// isspace() of the "C" locale, inline.
+bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\v' || c == '\f'; }
+
+// Decimal numbers as most writers print them ("-0.0503644", "12", "1.5e-3"), converted exactly
+// as std::from_chars would: at most 19 digits (an exact integer m <= 2^53) and a power of ten
+// within 1e22 (exact in a double), so m * 10^e or m / 10^-e is one correctly rounded IEEE
+// operation (Clinger's fast path). Anything else (more digits, big exponents, nan, inf, a
+// leading '+', malformed text) returns nullptr and goes to std::from_chars.
+const char* scan_simple_number(const char* p, const char* end, double& v) {
+  static constexpr double kPow10[] = {1e0,  1e1,  1e2,  1e3,  1e4,  1e5,  1e6,  1e7,  1e8,  1e9,  1e10, 1e11,
+                                      1e12, 1e13, 1e14, 1e15, 1e16, 1e17, 1e18, 1e19, 1e20, 1e21, 1e22};
+  const bool negative = p < end && *p == '-';
+  p += negative;
+  std::uint64_t m = 0;
+  int digits = 0, fraction = 0;
+  for (; p < end && unsigned(*p - '0') < 10; ++p, ++digits) m = m * 10 + unsigned(*p - '0');
+  if (p < end && *p == '.') {
+    for (++p; p < end && unsigned(*p - '0') < 10; ++p, ++digits, ++fraction) m = m * 10 + unsigned(*p - '0');
+  }
+  if (digits == 0 || digits > 19) return nullptr;  // no digits; or m may have overflowed
+  int exponent = 0;
+  if (p < end && (*p == 'e' || *p == 'E')) {
+    const char* q = p + 1;
+    const bool negative_exp = q < end && *q == '-';
+    if (q < end && (*q == '-' || *q == '+')) ++q;
+    if (q == end || unsigned(*q - '0') >= 10) return nullptr;  // "1e": let from_chars decide
+    for (; q < end && unsigned(*q - '0') < 10; ++q)
+      if (exponent < 1000) exponent = exponent * 10 + (*q - '0');
+    if (negative_exp) exponent = -exponent;
+    p = q;
+  }
+  const int e10 = exponent - fraction;
+  double d;
+  if (m == 0) d = 0.0;
+  else if (m > (std::uint64_t(1) << 53) || e10 < -22 || e10 > 22) return nullptr;
+  else d = e10 < 0 ? double(m) / kPow10[-e10] : double(m) * kPow10[e10];
+  v = negative ? -d : d;
+  return p;
+}
 
 class AsciiReader {
  public:
-  AsciiReader(std::span<const char> b, std::size_t pos, int line, const std::string& name)
-      : p_(b.data() + pos), end_(b.data() + b.size()), line_(line), name_(name) {}
+  AsciiReader(std::span<const char> b, std::size_t pos, int line, const std::string& name, const Progress& progress)
+      : p_(b.data() + pos), end_(b.data() + b.size()), line_(line), name_(name), progress_(progress) {}
 
   // cloud, when given, is reserved for the element's entries once the bytes can back them.
   Status read_element(const Element& e, const VertexLayout* l, PointSink* sink, PointCloud* cloud = nullptr) {
@@ -313,20 +440,20 @@ class AsciiReader {
       return Status::error(name_ + ": line " + std::to_string(line_) + ": element \"" + e.name + "\" declares " +
                            std::to_string(e.count) + " entries but only " + std::to_string(remain) +
                            " bytes remain (file truncated?)");
-    if (cloud) {
-      cloud->reserve(std::size_t(e.count));
-      if (l->r >= 0) cloud->color.reserve(std::size_t(e.count));
-    }
+    if (cloud) reserve_points(*cloud, std::size_t(e.count), l->r >= 0);
     std::vector<double> row(e.props.size());
     for (std::uint64_t i = 0; i < e.count; ++i) {
       for (std::size_t k = 0; k < e.props.size(); ++k) {
         double v;
-        PX_RETURN_IF_ERROR(number(v, e, i));
+        if (!number(v)) return not_a_number(v, e, i);
         if (!e.props[k].is_list) { row[k] = v; continue; }
         // Each listed value takes two bytes or more; checking before the cast keeps inf and 1e300 out of it.
         if (!(v >= 0) || v != std::floor(v)) return fail("list length is not a non-negative integer in " + e.name + " " + std::to_string(i));
         if (v > double(end_ - p_) / 2) return fail("list length in " + e.name + " " + std::to_string(i) + " exceeds the bytes that remain (file truncated?)");
-        for (std::uint64_t t = 0; t < std::uint64_t(v); ++t) { double ignored; PX_RETURN_IF_ERROR(number(ignored, e, i)); }
+        for (std::uint64_t t = 0; t < std::uint64_t(v); ++t) {
+          double ignored;
+          if (!number(ignored)) return not_a_number(ignored, e, i);
+        }
       }
       if (sink) {
         Rgba8 c = 0;
@@ -335,6 +462,7 @@ class AsciiReader {
                         to_channel(row[l->b], e.props[l->b].type));
         sink->add(row[l->x], row[l->y], row[l->z], c);
       }
+      if (i % kChunkRows == 0) progress_.at(p_);
     }
     return ok_status();
   }
@@ -342,38 +470,50 @@ class AsciiReader {
  private:
   Status fail(const std::string& what) { return Status::error(name_ + ": line " + std::to_string(line_) + ": " + what); }
 
-  Status number(double& v, const Element& e, std::uint64_t i) {
+  // The next number, by the fast scanner when it can, else std::from_chars. False when the
+  // text there is not a number: not_a_number() then says why.
+  bool number(double& v) {
     while (p_ < end_ && (*p_ == ' ' || *p_ == '\t' || *p_ == '\r' || *p_ == '\n')) {
-      if (*p_ == '\n') ++line_;
+      line_ += *p_ == '\n';
       ++p_;
     }
-    if (p_ >= end_) return fail("file ends inside " + e.name + " " + std::to_string(i) + " of " + std::to_string(e.count) + " (truncated)");
-    const char* start = p_;
-    if (*p_ == '+') ++p_;  // from_chars takes no leading '+'
-    auto [q, ec] = std::from_chars(p_, end_, v);
-    if (ec == std::errc::result_out_of_range) {
-      v = std::numeric_limits<double>::infinity();  // counted as dropped by the sink
-    } else if (ec != std::errc()) {
-      const char* t = start;
-      while (t < end_ && t - start < 20 && !std::isspace(static_cast<unsigned char>(*t))) ++t;
-      return fail("\"" + std::string(start, t) + "\" is not a number (in " + e.name + " " + std::to_string(i) + ")");
+    if (p_ >= end_) return false;
+    if (const char* q = scan_simple_number(p_, end_, v); q && (q == end_ || is_space(*q))) {
+      p_ = q;
+      return true;
     }
-    if (start[0] == '+' && ec == std::errc() && q == p_) return fail("lone '+' is not a number");
+    const char* s = p_ + (*p_ == '+');  // from_chars takes no leading '+'
+    auto [q, ec] = std::from_chars(s, end_, v);
+    if (ec == std::errc::result_out_of_range) v = std::numeric_limits<double>::infinity();  // dropped by the sink
+    else if (ec != std::errc() || q == s) return false;
+    if (q < end_ && !is_space(*q)) return false;
     p_ = q;
-    if (p_ < end_ && !std::isspace(static_cast<unsigned char>(*p_)))
-      return fail("garbage after a number in " + e.name + " " + std::to_string(i));
-    return ok_status();
+    return true;
+  }
+
+  // Why number() failed at p_ (which it left at the start of the text).
+  Status not_a_number(double& v, const Element& e, std::uint64_t i) {
+    if (p_ >= end_) return fail("file ends inside " + e.name + " " + std::to_string(i) + " of " + std::to_string(e.count) + " (truncated)");
+    const char* s = p_ + (*p_ == '+');
+    auto [q, ec] = std::from_chars(s, end_, v);
+    if (ec != std::errc() && ec != std::errc::result_out_of_range) {
+      const char* t = p_;
+      while (t < end_ && t - p_ < 20 && !is_space(*t)) ++t;
+      return fail("\"" + std::string(p_, t) + "\" is not a number (in " + e.name + " " + std::to_string(i) + ")");
+    }
+    return fail("garbage after a number in " + e.name + " " + std::to_string(i));
   }
 
   const char* p_;
   const char* end_;
   int line_;
   const std::string& name_;
+  const Progress& progress_;
 };
 
 }  // namespace
 
-StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name) {
+StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name, const ConsumedFn& consumed) {
   PX_ASSIGN_OR_RETURN(Header h, parse_header(bytes, name));
   const Element* vertex = nullptr;
   for (const auto& e : h.elements) if (e.name == "vertex") { vertex = &e; break; }
@@ -383,9 +523,10 @@ StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& n
   if (vertex->count == 0) return Status::error(name + ": the file has zero points");
 
   PointCloud cloud;
-  PointSink sink(cloud, layout->r >= 0);
+  const Progress progress(bytes.data(), consumed);
   if (h.format == Format::Ascii) {
-    AsciiReader r(bytes, h.body_offset, h.body_line, name);
+    PointSink sink(cloud, layout->r >= 0);
+    AsciiReader r(bytes, h.body_offset, h.body_line, name, progress);
     for (const auto& e : h.elements) {
       const bool is_vertex = &e == vertex;
       PX_RETURN_IF_ERROR(r.read_element(e, is_vertex ? &*layout : nullptr, is_vertex ? &sink : nullptr,
@@ -394,11 +535,11 @@ StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& n
     }
   } else {
     const bool swap = (h.format == Format::BinaryBE) == (std::endian::native == std::endian::little);
-    BinaryReader r(bytes, h.body_offset, swap, name);
+    BinaryReader r(bytes, h.body_offset, swap, name, progress);
     for (const auto& e : h.elements) {
       if (&e != vertex) { PX_RETURN_IF_ERROR(r.skip(e)); continue; }
       // read_vertices checks count * stride against the remaining bytes before reserving.
-      PX_RETURN_IF_ERROR(r.read_vertices(e, *layout, sink));
+      PX_RETURN_IF_ERROR(r.read_vertices(e, *layout, cloud));
       break;
     }
   }
@@ -409,8 +550,8 @@ StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& n
 }
 
 StatusOr<PointCloud> read_ply(const std::string& path) {
-  PX_ASSIGN_OR_RETURN(std::vector<char> bytes, read_file(path));
-  return parse_ply(bytes, path);
+  PX_ASSIGN_OR_RETURN(MappedFile file, MappedFile::open(path));
+  return parse_ply(file.bytes(), path, [&](std::size_t offset) { file.release_before(offset); });
 }
 
 Status write_ply(const std::string& path, const PointCloud& cloud) {

@@ -6,13 +6,20 @@
 // double precision and stored as float offsets from the first finite point (the origin),
 // rounded once: georeferenced coordinates keep a float ulp of the scan's extent (0.06 mm
 // for a 1 km scan), however far from zero they lie. Points with
-// a NaN or infinite coordinate are dropped and counted (PointCloud::dropped).
+// a NaN or infinite coordinate, or an offset beyond float range, are dropped and counted
+// (PointCloud::dropped).
+//
+// Speed (tests/bench/io_bench.cpp): the usual binary layout (float x y z, uchar colour, host
+// byte order) has its own loop, and ASCII numbers a fast exact scanner (std::from_chars for
+// the rest); both give what the general code gives.
 //
 // The bytes are untrusted: every count in the header is checked against the bytes that
 // remain before anything is allocated. Errors name the file and the line (header, ASCII)
 // or byte offset (binary) where the problem is.
 #pragma once
 
+#include <cstddef>
+#include <functional>
 #include <span>
 #include <string>
 
@@ -21,9 +28,16 @@
 
 namespace px {
 
+// Maps the file (file_io.h MappedFile) and hands its pages back as the parse passes them:
+// peak memory is about the cloud's, not the file's plus the cloud's.
 StatusOr<PointCloud> read_ply(const std::string& path);
-// The same from memory; name is used in error messages.
-StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name);
+
+// Told, now and then, an offset into the bytes below which the parse will not read again.
+using ConsumedFn = std::function<void(std::size_t offset)>;
+
+// The same from memory; name is used in error messages. consumed, when set, is called as
+// above (read_ply releases those pages of the mapping).
+StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name, const ConsumedFn& consumed = {});
 
 // Binary little-endian PLY: float x y z (world = origin + offset, rounded to float: use a
 // small origin) and, when the cloud has colour, uchar red green blue. Whole or not at all.

@@ -21,6 +21,8 @@ void check(const px::StatusOr<px::PointCloud>& r) {
   if (n == 0 || c.y.size() != n || c.z.size() != n) __builtin_trap();
   if (c.has_file_color ? c.color.size() != n : !c.color.empty()) __builtin_trap();
   for (double o : c.origin) if (!std::isfinite(o)) __builtin_trap();
+  for (std::size_t i = 0; i < n; ++i)  // non-finite points are dropped, never stored
+    if (!std::isfinite(c.x[i]) || !std::isfinite(c.y[i]) || !std::isfinite(c.z[i])) __builtin_trap();
 }
 
 }  // namespace

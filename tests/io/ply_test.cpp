@@ -1,10 +1,16 @@
 #include "ply.h"
 
+#include <algorithm>
 #include <bit>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <limits>
+#include <optional>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -203,6 +209,128 @@ TEST(PlyRead, FuzzFindingsStayFixed) {
   }
   // A list that does fit is skipped as before.
   EXPECT_TRUE(parse_ply(bytes_of(face_first + "2 7 8\n0 0 0\n"), "listok.ply").ok());
+}
+
+// The fast binary path (float xyz, uchar rgb, host order) must give what the general path
+// gives: the same rows big-endian take the general one.
+TEST(PlyRead, FastBinaryPathMatchesGeneralPath) {
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const float rows[7][3] = {{nan, 1, 2}, {1000.25f, -3.5f, 7}, {1001, -3, 7.125f}, {4, inf, 5}, {6, 6, -inf}, {-2e5f, 1e-7f, 0}, {9, 8, 7}};
+  for (bool color : {false, true}) {
+    std::string le, be;
+    for (bool big : {false, true}) {
+      std::string& s = big ? be : le;
+      s = std::string("ply\nformat ") + (big ? "binary_big_endian" : "binary_little_endian") +
+          " 1.0\nelement vertex 7\nproperty float nx\n" + (color ? "property uchar blue\n" : "") +
+          "property float z\nproperty float x\nproperty float y\n" +
+          (color ? "property uchar red\nproperty uchar green\n" : "") + "end_header\n";
+      for (int i = 0; i < 7; ++i) {
+        put<float>(s, 0.5f, big);
+        if (color) put<std::uint8_t>(s, std::uint8_t(30 * i + 3), big);
+        put<float>(s, rows[i][2], big); put<float>(s, rows[i][0], big); put<float>(s, rows[i][1], big);
+        if (color) { put<std::uint8_t>(s, std::uint8_t(30 * i + 1), big); put<std::uint8_t>(s, std::uint8_t(255 - i), big); }
+      }
+    }
+    StatusOr<PointCloud> fast = parse_ply(bytes_of(le), "le.ply"), general = parse_ply(bytes_of(be), "be.ply");
+    ASSERT_TRUE(fast.ok()) << fast.status().message();
+    ASSERT_TRUE(general.ok()) << general.status().message();
+    const PointCloud &f = fast.value(), &g = general.value();
+    ASSERT_EQ(f.size(), 4u);
+    EXPECT_EQ(f.dropped, 3u);  // a NaN or infinity in x, in y, in z
+    EXPECT_EQ(f.origin, g.origin);
+    EXPECT_EQ(f.origin[0], 1000.25);  // the first finite point
+    EXPECT_EQ(f.x, g.x);
+    EXPECT_EQ(f.y, g.y);
+    EXPECT_EQ(f.z, g.z);
+    EXPECT_EQ(f.color, g.color);
+    EXPECT_EQ(f.has_file_color, color);
+    if (color) {
+      EXPECT_EQ(f.color[3], pack_rgba(181, 249, 183));  // row 6
+    }
+  }
+}
+
+// Finite coordinates 6e38 apart have no float offset: that point is dropped, not stored as inf.
+TEST(PlyRead, OffsetsBeyondFloatRangeAreDropped) {
+  for (bool big : {false, true}) {  // the fast path, the general path
+    std::string s = std::string("ply\nformat ") + (big ? "binary_big_endian" : "binary_little_endian") +
+                    " 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
+    for (float x : {3e38f, -3e38f, 1.0f}) { put<float>(s, x, big); put<float>(s, 0, big); put<float>(s, 0, big); }
+    StatusOr<PointCloud> r = parse_ply(bytes_of(s), "far.ply");
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    ASSERT_EQ(r.value().size(), 2u) << big;
+    EXPECT_EQ(r.value().dropped, 1u);
+    EXPECT_TRUE(std::isfinite(r.value().x[1]));
+  }
+}
+
+// A one-point ASCII file's origin is its x exactly as parsed (none when x is not finite:
+// the only point is dropped and the parse fails).
+std::optional<double> ascii_x(const std::string& text) {
+  const std::string ply = "ply\nformat ascii 1.0\nelement vertex 1\nproperty double x\nproperty float y\nproperty float z\nend_header\n" +
+                          text + " 0 0\n";
+  StatusOr<PointCloud> r = parse_ply(bytes_of(ply), "n.ply");
+  if (!r.ok()) return std::nullopt;
+  return r.value().origin[0];
+}
+
+// The ASCII number scanner's fast path must round exactly as std::from_chars does.
+TEST(PlyRead, AsciiNumbersParseExactlyAsFromChars) {
+  std::vector<std::string> texts = {"0", "-0", "1", "-1", "0.5", ".5", "-.5", "5.", "007", "0.0503644", "-0.0503644",
+                                    "1e22", "1e23", "1.5e-3", "1.5E+3", "9007199254740993", "9007199254740992",
+                                    "1234567890123456789", "12345678901234567890", "0.1", "0.2", "0.3", "4.35",
+                                    "1e-22", "1e-23", "123456.789e-5", "2.2250738585072014e-308", "1.7976931348623157e308",
+                                    "+2.5", "inf", "-infinity", "0e999", "3.14159265358979323846264338327950288"};
+  std::uint64_t state = 0x9E3779B97F4A7C15ull;
+  auto next = [&] { state ^= state << 13; state ^= state >> 7; state ^= state << 17; return state; };
+  char buf[64];
+  for (int i = 0; i < 3000; ++i) {
+    const double v = std::ldexp(double(next() >> 11) / double(1ull << 53), int(next() % 80) - 40) * ((next() & 1) ? -1 : 1);
+    const char* fmt[] = {"%.17g", "%.9g", "%.6f", "%.3f", "%g", "%.12e", "%.0f"};
+    std::snprintf(buf, sizeof buf, fmt[i % 7], v);
+    texts.push_back(buf);
+  }
+  for (const std::string& t : texts) {
+    double expect;
+    const char* b = t.data() + (t[0] == '+');
+    std::from_chars(b, t.data() + t.size(), expect);
+    const std::optional<double> got = ascii_x(t);
+    if (!std::isfinite(expect)) { EXPECT_FALSE(got) << t; continue; }
+    ASSERT_TRUE(got) << t;
+    EXPECT_EQ(std::bit_cast<std::uint64_t>(*got), std::bit_cast<std::uint64_t>(expect)) << t;
+  }
+}
+
+// read_ply maps the file and hands pages back as it goes; it sees what parse_ply sees, and
+// it is told how far the parse got, in order, past the first chunk of rows.
+TEST(PlyRead, ReadPlyMapsAndReportsProgress) {
+  PointCloud c;
+  for (int i = 0; i < 200000; ++i) { c.push(float(i % 1000), float(i / 1000), 0.5f); c.color.push_back(pack_rgba(1, 2, 3)); }
+  const std::string path = temp_path("mapped.ply");
+  ASSERT_TRUE(write_ply(path, c).ok());
+  StatusOr<PointCloud> mapped = read_ply(path);
+  ASSERT_TRUE(mapped.ok()) << mapped.status().message();
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<std::size_t> offsets;
+  StatusOr<PointCloud> parsed = parse_ply(bytes_of(bytes), path, [&](std::size_t o) { offsets.push_back(o); });
+  ASSERT_TRUE(parsed.ok());
+  EXPECT_EQ(mapped.value().x, parsed.value().x);
+  EXPECT_EQ(mapped.value().color, parsed.value().color);
+  ASSERT_GE(offsets.size(), 3u);  // 200,000 rows: a report every 65,536
+  EXPECT_TRUE(std::is_sorted(offsets.begin(), offsets.end()));
+  EXPECT_EQ(offsets.back(), bytes.size());
+  std::filesystem::remove(path);
+
+  const std::string empty = temp_path("empty.ply");
+  std::ofstream(empty).close();
+  StatusOr<PointCloud> e = read_ply(empty);
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.status().message(), empty + ": empty file, not a PLY file");
+  std::filesystem::remove(empty);
+  StatusOr<PointCloud> dir = read_ply(std::filesystem::temp_directory_path().string());
+  ASSERT_FALSE(dir.ok());
+  EXPECT_NE(dir.status().message().find("is a directory"), std::string::npos);
 }
 
 TEST(PlyRead, EveryPrefixOfAValidFileIsSafe) {
