@@ -1,11 +1,14 @@
-# Google Benchmark micro-benchmarks (speed is measured here, never in timed tests).
+# Google Benchmark programs (speed is measured here, never in timed tests; ctest does not
+# run them). Real data fetched by tools/fetch-data.sh; benchmarks without it skip.
 function(px_bench name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE benchmark::benchmark parallax_warnings ${PX_BENCH_LIBS})
   target_compile_definitions(${name} PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
 endfunction()
 
+set(PX_BENCH_LIBS px_io)
+px_bench(px_io_bench io_bench.cpp)             # the readers
 set(PX_BENCH_LIBS px_lod px_render px_scene px_io)
-px_bench(px_lod_bench lod_bench.cpp)
+px_bench(px_lod_bench lod_bench.cpp)           # level-of-detail builders
 set(PX_BENCH_LIBS px_splat px_warp px_interleave px_scene)
-px_bench(px_render_bench render_bench.cpp)
+px_bench(px_render_bench render_bench.cpp)     # splatter, warp passes, interleave
