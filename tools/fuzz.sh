@@ -50,6 +50,8 @@ for name, data in seeds.items():
     open("%s/seed_%s.ply" % (out, name), "wb").write(data)
 EOF
 fi
+# Small valid LAS and PCD files, every point format and encoding.
+case $target in las|pcd) python3 "$root/tests/fuzz/seeds.py" "$corpus" "$target" ;; esac
 # Real files of the target's format from the data cache: whole when small, else their
 # first 64 KiB (headers and the first records, without slowing every mutation).
 case $target in
