@@ -49,16 +49,17 @@ std::array<std::uint32_t, 3> unmorton(std::uint64_t code) {
   return {compact3(code >> 2), compact3(code >> 1), compact3(code)};
 }
 
-void radix_sort(std::vector<std::uint64_t>& code, std::vector<std::uint32_t>& index, int bits) {
+void radix_sort(std::vector<std::uint64_t>& code, std::vector<std::uint32_t>& index, int bits,
+                std::vector<std::uint64_t>& code_tmp, std::vector<std::uint32_t>& index_tmp) {
   // Least significant digit first, 11 bits a pass: stable, so equal codes keep their order.
   constexpr int kBits = 11;
   constexpr std::size_t kBuckets = std::size_t(1) << kBits;
   const std::size_t n = code.size();
-  std::vector<std::uint64_t> code_tmp(n);
-  std::vector<std::uint32_t> index_tmp(n);
-  std::vector<std::size_t> count(kBuckets);
+  code_tmp.resize(n);
+  index_tmp.resize(n);
+  std::size_t count[kBuckets];
   for (int shift = 0; shift < bits; shift += kBits) {
-    std::fill(count.begin(), count.end(), 0);
+    std::fill(count, count + kBuckets, 0);
     for (std::size_t i = 0; i < n; ++i) ++count[(code[i] >> shift) & (kBuckets - 1)];
     std::size_t sum = 0;
     for (std::size_t& c : count) { const std::size_t t = c; c = sum; sum += t; }
@@ -86,7 +87,9 @@ Ordered order_by_sort(const PointCloud& cloud, const Grid& g) {
   out.index.resize(n);
   for (std::size_t i = 0; i < n; ++i) out.index[i] = std::uint32_t(i);
   out.code = std::move(code);
-  radix_sort(out.code, out.index, 3 * g.depth);
+  std::vector<std::uint64_t> code_tmp;
+  std::vector<std::uint32_t> index_tmp;
+  radix_sort(out.code, out.index, 3 * g.depth, code_tmp, index_tmp);
   return out;
 }
 
@@ -131,12 +134,15 @@ struct CellSum {
 };
 
 // The level's points from its cells (codes at depth `depth`) and its chunk ranges.
-LodLevel make_level(const std::vector<CellSum>& cells, int depth, double cell_edge, const PointCloud& input) {
-  LodLevel level;
+void make_level(const std::vector<CellSum>& cells, int depth, double cell_edge, const PointCloud& input, LodLevel& level) {
   level.cell = float(cell_edge);
   PointCloud& p = level.points;
   p.origin = input.origin;
   p.has_file_color = input.has_file_color;
+  for (auto* v : {&p.x, &p.y, &p.z, &p.radius}) v->clear();
+  p.color.clear();
+  level.chunk_begin.clear();
+  level.chunk_max_radius.clear();
   p.reserve(cells.size());
   p.color.reserve(cells.size());
   p.radius.reserve(cells.size());
@@ -157,7 +163,6 @@ LodLevel make_level(const std::vector<CellSum>& cells, int depth, double cell_ed
     level.chunk_max_radius.back() = std::max(level.chunk_max_radius.back(), radius);
   }
   level.chunk_begin.push_back(std::uint32_t(cells.size()));
-  return level;
 }
 
 // A hashed cell: float sums (a cell of the per-frame builder holds a few dozen points at
@@ -172,7 +177,12 @@ struct HashCell {
 class CellTable {
  public:
   static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
-  explicit CellTable(std::size_t capacity_pow2) { reset(capacity_pow2); }
+  explicit CellTable(std::size_t capacity_pow2 = 1 << 14) { reset(capacity_pow2); }
+  // Empty, keeping the capacity the last build grew to (no rehashing the next frame).
+  void clear() {
+    std::fill(slots_.begin(), slots_.end(), HashCell{kEmpty, 0, 0, 0, 0, 0, 0, 0, 0});
+    used_ = 0;
+  }
   HashCell& at(std::uint64_t code) {
     if (2 * (used_ + 1) > slots_.size()) grow();
     std::size_t i = slot(code);
@@ -207,8 +217,21 @@ class CellTable {
   int shift_ = 64;
 };
 
-// Finest cells by hashing, in Morton order; chunk bounds are the union of their cells.
-std::vector<CellSum> cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod) {
+}  // namespace
+
+// What a builder keeps from one build to the next.
+struct LodBuilder::Scratch {
+  std::vector<CellTable> tables;
+  std::vector<std::uint64_t> code, code_tmp;
+  std::vector<std::uint32_t> slot, index_tmp;
+  std::vector<CellSum> cells, coarser;
+};
+
+namespace {
+
+// Finest cells by hashing, in Morton order, into s.cells; chunk bounds are the union of
+// their cells.
+void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder::Scratch& s) {
   const std::size_t n = cloud.size();
   const double inv = 1.0 / g.cell();
   const std::uint32_t max_key = std::uint32_t((std::uint64_t(1) << g.depth) - 1);
@@ -216,9 +239,10 @@ std::vector<CellSum> cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& 
   // mostly share a cell, which is then found without probing), merged at the end.
   const std::size_t blocks = std::min<std::size_t>(std::size_t(tbb::this_task_arena::max_concurrency()),
                                                    std::max<std::size_t>(1, n / 65536));
-  std::vector<CellTable> tables(blocks, CellTable(std::size_t(1) << 14));
+  if (s.tables.size() < blocks) s.tables.resize(blocks);
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
-    CellTable& table = tables[t];
+    CellTable& table = s.tables[t];
+    table.clear();
     std::uint64_t last = CellTable::kEmpty;
     HashCell* c = nullptr;
     for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) {
@@ -232,47 +256,46 @@ std::vector<CellSum> cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& 
       ++c->n;
     }
   });
+  CellTable& all = s.tables[0];
   for (std::size_t t = 1; t < blocks; ++t)
-    for (const HashCell& c : tables[t].slots())
-      if (c.code != CellTable::kEmpty) tables[0].add(c);
+    for (const HashCell& c : s.tables[t].slots())
+      if (c.code != CellTable::kEmpty) all.add(c);
   // Radix sort of (code, slot) over the 3B bits, then the cells in that order.
-  std::vector<std::uint64_t> code;
-  std::vector<std::uint32_t> slot;
-  code.reserve(tables[0].used());
-  slot.reserve(tables[0].used());
-  const std::vector<HashCell>& slots = tables[0].slots();
+  s.code.clear();
+  s.slot.clear();
+  const std::vector<HashCell>& slots = all.slots();
   for (std::size_t i = 0; i < slots.size(); ++i)
-    if (slots[i].code != CellTable::kEmpty) { code.push_back(slots[i].code); slot.push_back(std::uint32_t(i)); }
-  lod_detail::radix_sort(code, slot, 3 * g.depth);
-  std::vector<CellSum> cells(code.size());
-  for (std::size_t i = 0; i < code.size(); ++i) {
-    const HashCell& h = slots[slot[i]];
-    cells[i] = CellSum{h.code, h.x, h.y, h.z, h.radius, h.r, h.g, h.b, h.n};
+    if (slots[i].code != CellTable::kEmpty) { s.code.push_back(slots[i].code); s.slot.push_back(std::uint32_t(i)); }
+  lod_detail::radix_sort(s.code, s.slot, 3 * g.depth, s.code_tmp, s.index_tmp);
+  s.cells.resize(s.code.size());
+  for (std::size_t i = 0; i < s.code.size(); ++i) {
+    const HashCell& h = slots[s.slot[i]];
+    s.cells[i] = CellSum{h.code, h.x, h.y, h.z, h.radius, h.r, h.g, h.b, h.n};
   }
   const int chunk_shift = 3 * (g.depth - kChunkDepth);
   const double cell = g.cell();
-  for (std::size_t i = 0; i < cells.size(); ++i) {
-    const auto k = lod_detail::unmorton(cells[i].code);
+  for (std::size_t i = 0; i < s.cells.size(); ++i) {
+    const auto k = lod_detail::unmorton(s.cells[i].code);
     Bounds box;
     for (int a = 0; a < 3; ++a) {
       box.min[a] = float(g.min[a] + double(k[std::size_t(a)]) * cell);
       box.max[a] = float(g.min[a] + double(k[std::size_t(a)] + 1) * cell);
     }
-    if (i == 0 || (cells[i].code >> chunk_shift) != (cells[i - 1].code >> chunk_shift)) {
+    if (i == 0 || (s.cells[i].code >> chunk_shift) != (s.cells[i - 1].code >> chunk_shift)) {
       lod.chunk_bounds.push_back(box);
       continue;
     }
     Bounds& b = lod.chunk_bounds.back();
     for (int a = 0; a < 3; ++a) { b.min[a] = std::min(b.min[a], box.min[a]); b.max[a] = std::max(b.max[a], box.max[a]); }
   }
-  return cells;
 }
 
 // Finest cells from the points in Morton order (Octree, Sort); chunk bounds are tight;
 // level 0 (the input reordered) when asked for.
-std::vector<CellSum> cells_from_order(const PointCloud& cloud, const Grid& g, const Ordered& o, bool keep_input, Lod& lod) {
+void cells_from_order(const PointCloud& cloud, const Grid& g, const Ordered& o, bool keep_input, Lod& lod,
+                      std::vector<CellSum>& cells) {
   const std::size_t n = cloud.size();
-  std::vector<CellSum> cells;
+  cells.clear();
   const int chunk_shift = 3 * (g.depth - kChunkDepth);
   for (std::size_t i = 0; i < n; ++i) {
     const std::uint32_t j = o.index[i];
@@ -291,7 +314,7 @@ std::vector<CellSum> cells_from_order(const PointCloud& cloud, const Grid& g, co
     c.r += red(cloud.color[j]); c.g += green(cloud.color[j]); c.b += blue(cloud.color[j]);
     ++c.n;
   }
-  if (!keep_input) return cells;
+  if (!keep_input) return;
   LodLevel l0;
   PointCloud& p = l0.points;
   p.origin = cloud.origin;
@@ -308,7 +331,6 @@ std::vector<CellSum> cells_from_order(const PointCloud& cloud, const Grid& g, co
   for (std::size_t k = 0; k + 1 < l0.chunk_begin.size(); ++k)
     l0.chunk_max_radius.push_back(*std::max_element(p.radius.begin() + l0.chunk_begin[k], p.radius.begin() + l0.chunk_begin[k + 1]));
   lod.levels.push_back(std::move(l0));
-  return cells;
 }
 
 }  // namespace
@@ -322,33 +344,45 @@ const char* lod_method_name(LodMethod m) {
   return "?";
 }
 
-Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options) {
+LodBuilder::LodBuilder() : s_(std::make_unique<Scratch>()) {}
+LodBuilder::~LodBuilder() = default;
+
+const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& options) {
   PX_ASSERT(cloud.size() > 0 && cloud.color.size() == cloud.size() && cloud.radius.size() == cloud.size());
   PX_ASSERT(cloud.size() < (std::size_t(1) << 32));
   PX_ASSERT(options.method != LodMethod::Hash || !options.keep_input);
   const Grid g = make_grid(cloud, options.finest_cell);
-  Lod lod;
+  Lod& lod = lod_;
   lod.cube_min = {g.min[0], g.min[1], g.min[2]};
   lod.cube_side = g.side;
   lod.depth = g.depth;
-  std::vector<CellSum> cells;
+  lod.chunk_bounds.clear();
+  // Levels are rebuilt in place (their arrays keep their capacity); level 0 is a copy.
+  std::vector<LodLevel> old = std::move(lod.levels);
+  lod.levels.clear();
+  std::vector<CellSum>& cells = s_->cells;
   if (options.method == LodMethod::Hash) {
-    cells = cells_by_hash(cloud, g, lod);
+    cells_by_hash(cloud, g, lod, *s_);
   } else {
     const Ordered o = options.method == LodMethod::Octree ? lod_detail::order_by_octree(cloud, g)
                                                           : lod_detail::order_by_sort(cloud, g);
-    cells = cells_from_order(cloud, g, o, options.keep_input, lod);
+    cells_from_order(cloud, g, o, options.keep_input, lod, cells);
   }
+  std::size_t reuse = options.keep_input ? 1 : 0;
 
   // Depth B, B - 1, ..., the chunk depth: each level's cells merge runs of the finer one's.
   // A level that merges less than a tenth of the points of the finer one kept is skipped:
   // it would cost memory and splat nearly as many points (deep, sparse octrees).
+  std::vector<CellSum>& coarser = s_->coarser;
   for (int depth = g.depth;; --depth) {
     const std::size_t finer = lod.levels.empty() ? 0 : lod.levels.back().size();
-    if (depth == kChunkDepth || lod.levels.empty() || double(cells.size()) < 0.9 * double(finer))
-      lod.levels.push_back(make_level(cells, depth, g.side / double(std::uint64_t(1) << depth), cloud));
+    if (depth == kChunkDepth || lod.levels.empty() || double(cells.size()) < 0.9 * double(finer)) {
+      lod.levels.push_back(reuse < old.size() ? std::move(old[reuse]) : LodLevel{});
+      ++reuse;
+      make_level(cells, depth, g.side / double(std::uint64_t(1) << depth), cloud, lod.levels.back());
+    }
     if (depth == kChunkDepth) break;
-    std::vector<CellSum> coarser;
+    coarser.clear();
     for (const CellSum& c : cells) {
       const std::uint64_t parent = c.code >> 3;
       if (coarser.empty() || coarser.back().code != parent) coarser.push_back(CellSum{parent});
@@ -357,6 +391,12 @@ Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options) {
     cells.swap(coarser);
   }
   return lod;
+}
+
+Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options) {
+  LodBuilder builder;
+  builder.build(cloud, options);
+  return std::move(builder.lod_);
 }
 
 }  // namespace px

@@ -18,6 +18,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/point_cloud.h"
@@ -67,5 +68,23 @@ struct Lod {
 
 // cloud: non-empty, with color and radius. Non-finite points must not be present.
 Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options = {});
+
+// The same, keeping its memory from one build to the next: a caller that builds every
+// frame allocates (and page-faults) nothing once the sizes have settled.
+class LodBuilder {
+ public:
+  LodBuilder();
+  ~LodBuilder();
+  LodBuilder(const LodBuilder&) = delete;
+  LodBuilder& operator=(const LodBuilder&) = delete;
+  // Valid until the next build.
+  const Lod& build(const PointCloud& cloud, const LodBuildOptions& options = {});
+  struct Scratch;
+
+ private:
+  friend Lod build_lod(const PointCloud&, const LodBuildOptions&);
+  std::unique_ptr<Scratch> s_;
+  Lod lod_;
+};
 
 }  // namespace px

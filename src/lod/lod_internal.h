@@ -30,8 +30,9 @@ std::array<std::uint32_t, 3> unmorton(std::uint64_t code);
 
 // Which finest cell v falls in along one axis (PCL's formula: (v - min) / cell, truncated).
 std::uint32_t cell_key(float v, double min, double inv_cell, std::uint32_t max_key);
-// Sorts code (and index with it) on its low `bits` bits, stably.
-void radix_sort(std::vector<std::uint64_t>& code, std::vector<std::uint32_t>& index, int bits);
+// Sorts code (and index with it) on its low `bits` bits, stably; *_tmp are scratch.
+void radix_sort(std::vector<std::uint64_t>& code, std::vector<std::uint32_t>& index, int bits,
+                std::vector<std::uint64_t>& code_tmp, std::vector<std::uint32_t>& index_tmp);
 
 Ordered order_by_sort(const PointCloud& cloud, const Grid& g);
 Ordered order_by_octree(const PointCloud& cloud, const Grid& g);  // PCL (lod_octree.cpp)

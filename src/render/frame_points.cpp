@@ -15,7 +15,7 @@ float finest_useful_cell(const PointCloud& cloud, const Display& d, double toler
 }
 
 FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod,
-                         StageTimer& timer) {
+                         StageTimer& timer, LodBuilder* builder) {
   if (!lod.enabled || cloud.size() == 0) {
     all_ = timer.time("prepare", [&] { return prepare_splat_points(cloud, d, supersample); });
     view_points_ = std::make_unique<AllPoints>(all_);
@@ -27,7 +27,14 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
     build.finest_cell = finest_useful_cell(cloud, d, lod.view.tolerance_px);
     build.keep_input = false;
   }
-  lod_ = timer.time("lod", [&] { return build_lod(cloud, build); });
+  timer.time("lod", [&] {
+    if (builder) {
+      lod_ = &builder->build(cloud, build);
+    } else {
+      own_lod_ = build_lod(cloud, build);
+      lod_ = &*own_lod_;
+    }
+  });
   view_points_ = std::make_unique<LodViewPoints>(*lod_, d, supersample, lod.view);
 }
 

@@ -28,16 +28,20 @@ class FramePoints {
   // cloud: display-space, with radius and colour; kept by reference only while building.
   // Timed into timer as "lod" (the hierarchy) and "prepare" (full resolution only; LOD
   // levels are prepared by the first view that needs them, inside the splat stages).
-  FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod, StageTimer& timer);
+  // builder (optional): keeps the LOD's memory from frame to frame; the LOD it builds
+  // lives in it, until its next build.
+  FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod, StageTimer& timer,
+              LodBuilder* builder = nullptr);
   FramePoints(const FramePoints&) = delete;
   FramePoints& operator=(const FramePoints&) = delete;
 
   const ViewPoints& points() const { return *view_points_; }
-  const Lod* lod() const { return lod_ ? &*lod_ : nullptr; }
+  const Lod* lod() const { return lod_; }
 
  private:
   SplatPoints all_;
-  std::optional<Lod> lod_;
+  std::optional<Lod> own_lod_;
+  const Lod* lod_ = nullptr;
   std::unique_ptr<ViewPoints> view_points_;
 };
 

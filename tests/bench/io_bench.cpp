@@ -1,7 +1,9 @@
 // Reader throughput (items_per_second = points). Run one core: taskset -c 0 build/bin/px_io_bench
 // The dragon (tools/fetch-data.sh) is parsed as shipped (ASCII) and after write_ply turned it
 // into binary little-endian float xyz (+ uchar rgb); a synthetic 5 M point file has no data to fetch.
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -10,7 +12,9 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include "draco.h"
 #include "file_io.h"
+#include "las.h"
 #include "ply.h"
 
 namespace px {
@@ -113,7 +117,58 @@ void BM_ReadPlySynthetic5M(benchmark::State& state) {
   state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(points));
 }
 
+// Draco: the dragon written by write_draco (sequential encoding, order kept) at `bits`
+// position bits, decoded; bits_per_point = file bits / points.
+void BM_DracoDragon(benchmark::State& state) {
+  const int bits = int(state.range(0));
+  if (!dragon_cloud()) { state.SkipWithError("dragon unavailable (run tools/fetch-data.sh)"); return; }
+  const std::string path = temp_path("dragon" + std::to_string(bits) + ".drc");
+  std::vector<char> bytes;
+  if (Status w = write_draco(path, *dragon_cloud(), bits); !w.ok()) { state.SkipWithError(w.message().c_str()); return; }
+  if (auto r = read_file(path); r.ok()) bytes = std::move(r).value();
+  std::filesystem::remove(path);
+  std::size_t points = 0;
+  for (auto _ : state) {
+    StatusOr<PointCloud> r = parse_draco(bytes, "dragon.drc");
+    if (!r.ok()) { state.SkipWithError(r.status().message().c_str()); return; }
+    points = r.value().size();
+    benchmark::DoNotOptimize(r.value().x.data());
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(points));
+  state.counters["bits_per_point"] = 8.0 * double(bytes.size()) / double(std::max<std::size_t>(1, points));
+  state.counters["file_bytes"] = double(bytes.size());
+}
+
+// LAS 1.2, point format 3 (RGB), 2 M points, written here record by record.
+void BM_LasFormat3(benchmark::State& state) {
+  static const std::vector<char> bytes = [] {
+    const std::uint32_t n = 2'000'000, rec = 34, hs = 227;
+    std::vector<char> b(hs + std::size_t(n) * rec, 0);
+    auto put = [&](std::size_t at, const auto& v) { std::memcpy(b.data() + at, &v, sizeof v); };
+    std::memcpy(b.data(), "LASF", 4);
+    b[24] = 1; b[25] = 2;
+    put(94, std::uint16_t(hs)); put(96, hs); put(100, std::uint32_t(0)); b[104] = 3; put(105, std::uint16_t(rec)); put(107, n);
+    for (int k = 0; k < 3; ++k) { put(131 + 8 * k, 0.001); put(155 + 8 * k, k == 0 ? 500000.0 : k == 1 ? 4000000.0 : 0.0); }
+    for (std::uint32_t i = 0; i < n; ++i) {
+      const std::size_t at = hs + std::size_t(i) * rec;
+      put(at, std::int32_t(i % 10007)); put(at + 4, std::int32_t(i / 10007)); put(at + 8, std::int32_t(i % 311));
+      put(at + 28, std::uint16_t(i * 7)); put(at + 30, std::uint16_t(i * 13)); put(at + 32, std::uint16_t(i * 17));
+    }
+    return b;
+  }();
+  std::size_t points = 0;
+  for (auto _ : state) {
+    StatusOr<PointCloud> r = parse_las(bytes, "synthetic.las");
+    if (!r.ok()) { state.SkipWithError(r.status().message().c_str()); return; }
+    points = r.value().size();
+    benchmark::DoNotOptimize(r.value().x.data());
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(points));
+}
+
 BENCHMARK(BM_PlyDragonAscii)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DracoDragon)->Arg(11)->Arg(14)->Arg(16)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LasFormat3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlyDragonBinaryXyz)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlyDragonBinaryXyzRgb)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlySynthetic5MBinaryXyzRgb)->Unit(benchmark::kMillisecond);

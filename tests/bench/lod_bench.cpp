@@ -52,7 +52,8 @@ void BM_LodBuild(benchmark::State& state, LodMethod method, bool use_dragon) {
 }
 
 // What an animated frame costs: the levels coarser than the default tolerance at the
-// paper display, without the input level.
+// paper display, without the input level, by a builder that keeps its memory from frame to
+// frame (as bench and render do).
 void BM_LodPerFrame(benchmark::State& state, LodMethod method) {
   const PointCloud& c = scene();
   LodBuildOptions o;
@@ -60,10 +61,11 @@ void BM_LodPerFrame(benchmark::State& state, LodMethod method) {
   o.keep_input = false;
   o.finest_cell = finest_useful_cell(c, paper_display(), LodSettings{}.tolerance_px);
   std::size_t finest = 0;
+  LodBuilder builder;
   for (auto _ : state) {
-    Lod lod = build_lod(c, o);
+    const Lod& lod = builder.build(c, o);
     finest = lod.levels.front().size();
-    benchmark::DoNotOptimize(lod);
+    benchmark::DoNotOptimize(&lod);
   }
   state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(c.size()));
   state.counters["finest_level_points"] = double(finest);

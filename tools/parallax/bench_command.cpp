@@ -149,7 +149,7 @@ int run_bench(const BenchArgs& args) {
   std::size_t points = 0, splatted = 0;
   PreviousFrame prev, next;
   PointCloud moved;
-  std::unique_ptr<FramePoints> still_points;
+  LodBuilder lod_builder;  // its memory is reused frame after frame
   Image<Rgba8> eia;
   say(std::to_string(args.warmup) + " warm-up + " + std::to_string(args.frames) + " timed frames, " + args.method + ", " +
       src.describe() + (src.animated() ? " (animated)" : moving ? " (turned " + std::to_string(args.turn_deg) + " deg a frame)" : " (still)"));
@@ -171,7 +171,7 @@ int run_bench(const BenchArgs& args) {
     // A still scene on a still display re-splats nothing: its first frame is kept.
     const bool reuse = !animated && f > 0;
     if (!reuse) {
-      std::unique_ptr<FramePoints> fp = std::make_unique<FramePoints>(*cloud, d, S, lod, timer);
+      std::unique_ptr<FramePoints> fp = std::make_unique<FramePoints>(*cloud, d, S, lod, timer, &lod_builder);
       points = cloud->size();
       if (method == Method::Mvr) {
         RenderSettings rs;

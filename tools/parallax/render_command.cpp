@@ -131,6 +131,7 @@ int run_render(const RenderArgs& args) {
   // A still cloud is loaded, placed and given its level of detail once.
   const LodOptions lod = lod_options(args.lod, src.animated());
   std::unique_ptr<FramePoints> frame_points;
+  LodBuilder lod_builder;  // its memory is reused frame after frame
   nlohmann::json lod_report;
   ViewSet last_views;
   Image<Rgba8> last_eia;
@@ -158,7 +159,8 @@ int run_render(const RenderArgs& args) {
     timer.time("fit", [&] { apply_placement(cloud, placement); });
     points = cloud.size();
     dropped = cloud.dropped;
-    frame_points = std::make_unique<FramePoints>(cloud, d, args.supersample, lod, timer);
+    frame_points.reset();  // before the builder rebuilds what it points to
+    frame_points = std::make_unique<FramePoints>(cloud, d, args.supersample, lod, timer, &lod_builder);
     if (const Lod* l = frame_points->lod()) {
       lod_report = {{"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget},
                     {"method", lod_method_name(lod.method)}, {"depth", l->depth},
