@@ -4,6 +4,7 @@ project(parallax VERSION 0.1.0 LANGUAGES C CXX)
 
 option(PARALLAX_BUILD_TESTS "Build the test suite" ON)
 option(PARALLAX_WARNINGS_AS_ERRORS "Treat warnings in the project's own code as errors" OFF)
+option(PARALLAX_SANITIZE "Build the project's own code with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -36,6 +37,17 @@ add_library(parallax_warnings INTERFACE)
 target_compile_options(parallax_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wno-restrict  # GCC 12 false positive in std::string concatenation (GCC bug 105329)
   $<$<BOOL:${PARALLAX_WARNINGS_AS_ERRORS}>:-Werror>)
+# Sanitizers, on the same targets (every library, program and test of the project links
+# parallax_warnings; dependencies stay uninstrumented). float-cast-overflow is not part of
+# GCC's "undefined" group, and it is the check for pixel indices that would wrap. Any report
+# aborts the test (tools/test-sanitized.sh; suppressions for system libraries only live in
+# tools/sanitizers/).
+if(PARALLAX_SANITIZE)
+  set(PX_SANITIZE_FLAGS -fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer
+      -fno-sanitize-recover=undefined,float-cast-overflow)
+  target_compile_options(parallax_warnings INTERFACE ${PX_SANITIZE_FLAGS})
+  target_link_options(parallax_warnings INTERFACE ${PX_SANITIZE_FLAGS})
+endif()
 
 add_subdirectory(src)
 add_subdirectory(io)

@@ -31,6 +31,10 @@ px_test(scene_test scene/scene_test.cpp lod/neighbors_test.cpp)
 set(PX_TEST_LIBS px_lod px_render px_scene px_io px_eval)
 px_test(lod_test lod/lod_test.cpp)
 target_compile_definitions(lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
+# Hard cases for numerical stability, through every rendering path (docs/robustness.md).
+set(PX_TEST_LIBS px_render px_lod px_scene px_io px_eval px_warp TBB::tbb)
+px_test(hard_test hard/hard_support.cpp hard/georef_test.cpp hard/camera_plane_test.cpp hard/depth_test.cpp
+        hard/array_test.cpp hard/degenerate_test.cpp hard/property_test.cpp)
 
 # The program as a user runs it: exit codes, one-line errors, files written whole.
 add_test(NAME cli.errors_and_outputs

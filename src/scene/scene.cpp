@@ -14,10 +14,13 @@ Placement compute_placement(const PointCloud& cloud, const Display& d, FitMode m
   const Bounds b = bounds(cloud);
   const auto e = b.extent();
   // Fill 80% of the ZPP width or height, whichever binds; a flat or degenerate extent
-  // does not bind, and a single point keeps its size.
+  // does not bind, and a single point keeps its size. A cloud with depth only (a line along
+  // the view axis) fills 80% of the smaller side with its depth instead: at scale 1 it could
+  // reach through the near plane.
   double s = std::numeric_limits<double>::infinity();
   if (e[0] > 0) s = std::min(s, 0.8 * d.zpp_width_m() / e[0]);
   if (e[1] > 0) s = std::min(s, 0.8 * d.zpp_height_m() / e[1]);
+  if (std::isinf(s) && e[2] > 0) s = 0.8 * std::min(d.zpp_width_m(), d.zpp_height_m()) / e[2];
   p.scale = std::isinf(s) ? 1.0 : s;
   for (int k = 0; k < 3; ++k) p.centre[k] = cloud.origin[k] + 0.5 * (double(b.min[k]) + double(b.max[k]));
   return p;

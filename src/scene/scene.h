@@ -27,7 +27,8 @@ struct Placement {
 };
 
 // Auto: centre the cloud's bounding box on the ZPP and scale it uniformly (depth too) so it
-// fills 80% of the ZPP width or height, whichever binds. None: file coordinates are metres
+// fills 80% of the ZPP width or height, whichever binds (a cloud with depth only fills 80% of
+// the smaller side with its depth; a point keeps scale 1). None: file coordinates are metres
 // in display space, unchanged. Either way the cloud's origin becomes (0, 0, 0) and radii
 // scale with it.
 Placement fit_to_display(PointCloud& cloud, const Display& d, FitMode mode);

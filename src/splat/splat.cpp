@@ -39,15 +39,19 @@ SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int 
       m = D / z;
     }
     const double q = -Z * m;
-    const double u0 = cx + X * m * kx, v0 = cy - Y * m * ky;
-    if (!std::isfinite(u0) || !std::isfinite(v0) || !std::isfinite(q)) { cull(); continue; }
-    p.u0.push_back(float(u0));
-    p.v0.push_back(float(v0));
-    p.du.push_back(float(q * kx));
-    p.dv.push_back(float(-q * ky));
-    p.rx.push_back(float(cloud.radius[i] * m * kx));
-    p.ry.push_back(float(cloud.radius[i] * m * ky));
-    p.q.push_back(float(q));
+    const float f[7] = {float(cx + X * m * kx), float(cy - Y * m * ky), float(q * kx), float(-q * ky),
+                        float(cloud.radius[i] * m * kx), float(cloud.radius[i] * m * ky), float(q)};
+    // Every value finite as a float, or the point is culled: a NaN or infinite coordinate or
+    // radius, or one beyond float range in subpixels, would make a NaN position or an
+    // unbounded splat (docs/robustness.md).
+    if (!std::all_of(std::begin(f), std::end(f), [](float v) { return std::isfinite(v); })) { cull(); continue; }
+    p.u0.push_back(f[0]);
+    p.v0.push_back(f[1]);
+    p.du.push_back(f[2]);
+    p.dv.push_back(f[3]);
+    p.rx.push_back(f[4]);
+    p.ry.push_back(f[5]);
+    p.q.push_back(f[6]);
     p.color.push_back(cloud.color[i]);
   }
   return p;
@@ -81,10 +85,12 @@ void splat_points(const SplatPoints& pts, std::size_t begin, std::size_t end, do
     }
     // Centres (x + 0.5, y + 0.5) inside the ellipse, clipped to the target, plus the
     // containing subpixel (so thin ellipses never vanish between centres).
-    const int x0 = std::max(0, int(std::ceil(U - rx - 0.5f)));
-    const int x1 = std::min(W - 1, int(std::floor(U + rx - 0.5f)));
-    const int y0 = std::max(0, int(std::ceil(V - ry - 0.5f)));
-    const int y1 = std::min(H - 1, int(std::floor(V + ry - 0.5f)));
+    // Clipped in float before the conversion: an ellipse wider than the int range must cover
+    // the target, not overflow (and wrap) the bounds.
+    const int x0 = int(std::max(0.0f, std::ceil(U - rx - 0.5f)));
+    const int x1 = int(std::min(fW - 1.0f, std::floor(U + rx - 0.5f)));
+    const int y0 = int(std::max(0.0f, std::ceil(V - ry - 0.5f)));
+    const int y1 = int(std::min(fH - 1.0f, std::floor(V + ry - 0.5f)));
     const float irx2 = 1.0f / (rx * rx), iry2 = 1.0f / (ry * ry);
     for (int y = y0; y <= y1; ++y) {
       const float dy = float(y) + 0.5f - V;

@@ -17,6 +17,11 @@ inline int fast_floor(float x) {
   return i - (float(i) > x);
 }
 
+// x clamped to [-2, n + 2] before any conversion to int: a far surface's shift can exceed
+// the int range (a parallel array, a scene thousands of km deep), and callers only need to
+// know that such a position lies off the line.
+inline float on_line(float x, int n) { return std::clamp(x, -2.0f, float(n) + 2.0f); }
+
 // Per-channel linear blend in 8.8 fixed point, t in [0, 1].
 Rgba8 lerp_color(Rgba8 a, Rgba8 b, float t) {
   const std::uint32_t w = std::uint32_t(t * 256.0f + 0.5f), v = 256 - w;
@@ -43,7 +48,7 @@ void splat_line(const WarpSource& s, int n, float join_dq, float* tq, Rgba8* tc)
     const float qi = s.q[i];
     if (!(qi < kInf)) continue;
     if (s.paper) {
-      const int j = i + fast_floor(s.shift * qi);
+      const int j = i + fast_floor(std::clamp(s.shift * qi, -float(n) - 2.0f, float(n) + 2.0f));
       if (j >= 0 && j < n) write(j, qi, s.color[i]);
       continue;
     }
@@ -51,7 +56,7 @@ void splat_line(const WarpSource& s, int n, float join_dq, float* tq, Rgba8* tc)
     const bool join_left = i > 0 && joined(i - 1, i);
     const bool join_right = i + 1 < n && joined(i, i + 1);
     if (!join_left && !join_right) {  // an isolated sample: the one pixel whose centre it covers
-      const int j = fast_floor(x);
+      const int j = fast_floor(on_line(x, n));
       if (j >= 0 && j < n) write(j, qi, s.color[i]);
       continue;
     }
@@ -60,8 +65,8 @@ void splat_line(const WarpSource& s, int n, float join_dq, float* tq, Rgba8* tc)
     const float right = join_right ? x_next : x + 0.5f;
     if (!(right > left)) continue;  // folded over: hidden by its own surface
     // Centres j + 0.5 in [left, right): j from ceil(left - 0.5) to ceil(right - 0.5) - 1.
-    const int j0 = std::max(0, -fast_floor(0.5f - left));
-    const int j1 = std::min(n - 1, -fast_floor(0.5f - right) - 1);
+    const int j0 = std::max(0, -fast_floor(0.5f - on_line(left, n)));
+    const int j1 = std::min(n - 1, -fast_floor(0.5f - on_line(right, n)) - 1);
     if (!join_right) {
       for (int j = j0; j <= j1; ++j) write(j, qi, s.color[i]);
       continue;
