@@ -30,4 +30,11 @@ $px render --display $fig --method mdibr --frames 3 --save-view 8,4 --out out/fi
 $py tools/docs/figures.py methods docs/images/holes_frames.png view_8_4.png \
   "Default scene, frame 2, view (8, 4) of 9 x 9 at 480 x 270: MDIBR hole filling" \
   out/fig-holes/{mvr,noholes,first-frame,previous-frame}
-echo "wrote docs/images/{default_scene,geometry,methods_dragon,holes_frames}.png"
+
+# docs/robustness.md: two hard cases, as the tests render them (tests/hard/depth_test.cpp
+# writes the views when PX_ROBUSTNESS_FIGURES names a directory).
+rm -rf out/fig-robustness
+PX_ROBUSTNESS_FIGURES=out/fig-robustness build/bin/hard_test \
+  --gtest_filter='Depth.SurfacesOneMillimetreApart*:Depth.FromTheNearPlaneToTenKilometres' >/dev/null
+$py tools/docs/figures.py robustness out/fig-robustness docs/images/robustness/depth.png
+echo "wrote docs/images/{default_scene,geometry,methods_dragon,holes_frames}.png, docs/images/robustness/depth.png"

@@ -1,5 +1,7 @@
 #include "display/display.h"
 
+#include <climits>
+#include <cstdint>
 #include <fstream>
 #include <sstream>
 
@@ -14,15 +16,24 @@ Status validate(const Display& d) {
   auto bad = [](const std::string& what) { return Status::error("display: " + what); };
   if (d.panel_px_x <= 0 || d.panel_px_y <= 0) return bad("panel_px must be positive");
   if (d.lens_px_x <= 0 || d.lens_px_y <= 0) return bad("lens_px must be positive");
+  // Every pixel index, view count and image size then fits an int with room (and a render's
+  // images fit in memory: 1 GB per panel-sized image at the limit).
+  if (d.panel_px_x > kMaxPanelSide || d.panel_px_y > kMaxPanelSide ||
+      std::int64_t(d.panel_px_x) * d.panel_px_y > kMaxPanelPixels)
+    return bad("panel_px (" + std::to_string(d.panel_px_x) + "x" + std::to_string(d.panel_px_y) + ") is too large (at most " +
+               std::to_string(kMaxPanelSide) + " per side and " + std::to_string(kMaxPanelPixels) + " pixels)");
   if (d.lens_px_x > d.panel_px_x || d.lens_px_y > d.panel_px_y)
-    return bad("lens_px (" + std::to_string(d.lens_px_x) + "x" + std::to_string(d.lens_px_y) +
-               ") is larger than the panel (" + std::to_string(d.panel_px_x) + "x" +
-               std::to_string(d.panel_px_y) + ")");
+    return bad("lens_px (" + std::to_string(d.lens_px_x) + "x" + std::to_string(d.lens_px_y) + ", " +
+               std::to_string(std::int64_t(d.lens_px_x) * d.lens_px_y) + " views) is larger than the panel (" +
+               std::to_string(d.panel_px_x) + "x" + std::to_string(d.panel_px_y) + "): not one whole lens");
   if (!(d.fov_deg > 0.0) || !(d.fov_deg < 180.0)) return bad("fov_deg must be in (0, 180)");
   if (!(d.viewing_distance_m > 0.0)) return bad("viewing_distance_m must be positive (or null for infinite)");
   if (!d.infinite_distance() && d.viewing_distance_m <= 2 * kNearPlaneM)
     return bad("viewing_distance_m must exceed " + std::to_string(2 * kNearPlaneM) + " m");
   if (!(d.panel_width_m > 0.0) || std::isinf(d.panel_width_m)) return bad("panel_width_m must be positive and finite");
+  // Far below any display's pixel, and it keeps subsamples per metre a finite float.
+  if (d.pixel_pitch_m() < kMinPixelPitchM)
+    return bad("panel_width_m gives a pixel pitch under " + std::to_string(kMinPixelPitchM * 1e6) + " um");
   return ok_status();
 }
 
@@ -38,6 +49,10 @@ StatusOr<Display> parse_display_json(const std::string& text, const std::string&
     const json& v = j[key];
     if (!v.is_array() || v.size() != 2 || !v[0].is_number_integer() || !v[1].is_number_integer())
       return fail(std::string("\"") + key + "\" must be an array of two integers");
+    for (const json& e : v)  // get<int>() would wrap a larger one silently (2^32 + 5 -> 5)
+      if (e.is_number_unsigned() ? e.get<std::uint64_t>() > std::uint64_t(INT_MAX)
+                                 : (e.get<std::int64_t>() < INT_MIN || e.get<std::int64_t>() > INT_MAX))
+        return fail(std::string("\"") + key + "\" holds " + e.dump() + ", out of range");
     x = v[0].get<int>();
     y = v[1].get<int>();
     return ok_status();

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 
@@ -63,8 +64,13 @@ struct Display {
 // state the panel's size; we assume a 15.6-inch 4K panel with 90 um pixels: 0.3456 m wide.
 Display paper_display();
 
-// Rejects what cannot be rendered (non-positive sizes, fov >= 180 degrees, a lens larger
-// than the panel, ...), naming the field.
+// Rejects what cannot be rendered, naming the field: non-positive or non-finite sizes, a
+// panel over kMaxPanelSide per side or kMaxPanelPixels in all, a lens larger than the panel
+// (more views than pixels), fov outside (0, 180) degrees, D <= 2 x the near distance, a pixel
+// pitch under kMinPixelPitchM (docs/robustness.md).
+inline constexpr int kMaxPanelSide = 1 << 16;
+inline constexpr std::int64_t kMaxPanelPixels = std::int64_t(1) << 28;
+inline constexpr double kMinPixelPitchM = 1e-7;
 Status validate(const Display& d);
 
 // Loads "paper" or a JSON file shaped like report.json's "display" object:

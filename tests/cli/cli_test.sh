@@ -48,6 +48,76 @@ printf '{"panel_px": [240, 135], "lens_px": [5, 5], "fov_deg": 190, "viewing_dis
 expect_error wide_fov "wide.json: fov_deg must be in" render --display "$work/wide.json"
 expect_error unknown_option "--frobnicate" render --frobnicate --display "$work/small.json"
 
+# Bad display descriptions (docs/robustness.md): each a one-line error naming the field, a
+# non-zero exit, and nothing written.
+display() {  # display NAME JSON-BODY: writes $work/NAME.json
+  printf '{%s}' "$2" >"$work/$1.json"
+}
+ok='"fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.3456'
+display zero_panel '"panel_px": [0, 135], "lens_px": [5, 5], '"$ok"
+expect_error zero_panel "zero_panel.json: panel_px must be positive" render --display "$work/zero_panel.json"
+display negative_lens '"panel_px": [240, 135], "lens_px": [-5, 5], '"$ok"
+expect_error negative_lens "negative_lens.json: lens_px must be positive" render --display "$work/negative_lens.json"
+for w in 0 -0.3 1e-12; do
+  display "width_$w" '"panel_px": [240, 135], "lens_px": [5, 5], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": '"$w"
+done
+expect_error zero_width "width_0.json: panel_width_m must be positive" render --display "$work/width_0.json"
+expect_error negative_width "width_-0.3.json: panel_width_m must be positive" render --display "$work/width_-0.3.json"
+expect_error tiny_pitch "width_1e-12.json: panel_width_m gives a pixel pitch under" render --display "$work/width_1e-12.json"
+for f in 180 0 -10 360; do
+  display "fov_$f" '"panel_px": [240, 135], "lens_px": [5, 5], "fov_deg": '"$f"', "viewing_distance_m": 2, "panel_width_m": 0.3'
+  expect_error "fov_$f" "fov_$f.json: fov_deg must be in (0, 180)" render --display "$work/fov_$f.json"
+done
+for dist in 0 -2 0.02; do
+  display "distance_$dist" '"panel_px": [240, 135], "lens_px": [5, 5], "fov_deg": 40, "viewing_distance_m": '"$dist"', "panel_width_m": 0.3'
+  expect_error "distance_$dist" "distance_$dist.json: viewing_distance_m must" render --display "$work/distance_$dist.json"
+done
+display big_lens '"panel_px": [240, 135], "lens_px": [300, 5], '"$ok"
+expect_error big_lens "big_lens.json: lens_px (300x5, 1500 views) is larger than the panel (240x135)" render --display "$work/big_lens.json"
+display more_views '"panel_px": [40, 40], "lens_px": [80, 80], '"$ok"
+expect_error more_views_than_pixels "more_views.json: lens_px (80x80, 6400 views) is larger than the panel (40x40)" render --display "$work/more_views.json"
+display views_mismatch '"panel_px": [240, 135], "lens_px": [5, 5], "views": [6, 5], '"$ok"
+expect_error views_mismatch '"views" must equal "lens_px"' render --display "$work/views_mismatch.json"
+display huge_panel '"panel_px": [100000, 100000], "lens_px": [5, 5], '"$ok"
+expect_error huge_panel "huge_panel.json: panel_px (100000x100000) is too large" render --display "$work/huge_panel.json"
+display wrapping_int '"panel_px": [4294967536, 135], "lens_px": [5, 5], '"$ok"
+expect_error wrapping_int '"panel_px" holds 4294967536, out of range' render --display "$work/wrapping_int.json"
+display fractional '"panel_px": [240.5, 135], "lens_px": [5, 5], '"$ok"
+expect_error fractional '"panel_px" must be an array of two integers' render --display "$work/fractional.json"
+display no_fov '"panel_px": [240, 135], "lens_px": [5, 5], "viewing_distance_m": 2, "panel_width_m": 0.3'
+expect_error missing_fov 'missing "fov_deg"' render --display "$work/no_fov.json"
+printf '{"panel_px": [240, 135], ' >"$work/broken.json"
+expect_error broken_json "broken.json: not valid JSON" render --display "$work/broken.json"
+expect_error eval_bad_display "more_views.json: lens_px (80x80, 6400 views)" eval --display "$work/more_views.json"
+
+# Hard but valid camera arrays render by every method (a small cloud, so each run is short):
+# the EIA has the panel's size. The renders themselves are checked in tests/hard.
+awk 'BEGIN { print "ply\nformat ascii 1.0\nelement vertex 1600\nproperty float x\nproperty float y\nproperty float z\nend_header";
+             for (j = 0; j < 40; j++) for (i = 0; i < 40; i++) printf "%g %g %g\n", i / 40, j / 40, ((i - 20) ^ 2 + (j - 20) ^ 2 < 64) ? 0.2 : 0 }' >"$work/bump.ply"
+png_size() {  # png_size FILE: "W H" from the IHDR chunk
+  set -- $(od -An -tu1 -j16 -N8 "$1")
+  echo "$(( ($1 << 24) | ($2 << 16) | ($3 << 8) | $4 )) $(( ($5 << 24) | ($6 << 16) | ($7 << 8) | $8 ))"
+}
+good_display() {  # good_display NAME "PW PH" "LX LY" DISTANCE
+  local name=$1 panel=($2) lens=($3) dist=$4
+  display "$name" '"panel_px": ['"${panel[0]}, ${panel[1]}"'], "lens_px": ['"${lens[0]}, ${lens[1]}"'], "fov_deg": 40, "viewing_distance_m": '"$dist"', "panel_width_m": 0.1'
+  for m in mvr mdibr; do
+    "$px" render --input "$work/bump.ply" --display "$work/$name.json" --method $m --out "$work/out_$name-$m" --quiet 2>"$work/stderr"
+    check "$name $m renders ($(cat "$work/stderr"))" test $? -eq 0
+    check "$name $m EIA is ${panel[0]}x${panel[1]}" test "$(png_size "$work/out_$name-$m/eia.png")" = "${panel[0]} ${panel[1]}"
+  done
+}
+good_display views_1x1 "16 9" "1 1" 2
+good_display views_2x2 "32 18" "2 2" 2
+good_display views_1x80 "16 720" "1 80" 2
+good_display views_80x1 "1280 9" "80 1" 2
+good_display views_100x100 "400 300" "100 100" 2
+good_display parallel "160 90" "5 5" null
+good_display short_distance "160 90" "5 5" 0.3
+good_display unequal_pitch "216 80" "9 5" 2
+good_display partial_lenses "163 94" "5 5" 2
+check "a parallel array reports viewing_distance_m null" grep -q '"viewing_distance_m": null' "$work/out_parallel-mvr/report.json"
+
 # A good render: every promised file, complete, and the report's keys.
 out="$work/good"
 "$px" render --display "$work/small.json" --save-view 0,0 --save-view 4,4 --out "$out" --quiet 2>"$work/stderr"

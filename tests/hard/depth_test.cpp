@@ -44,6 +44,7 @@ TEST(Depth, SurfacesOneMillimetreApartAtThePanelResolveInEveryViewAndPath) {
     test::append(c, front_first ? back : front);
     const hard::Paths p = hard::render_paths(c, d, {.supersample = 4});
     hard::expect_sane(d, p, "1 mm");
+    if (front_first) hard::save_for_docs("one_mm", p, {{0, 0}, {2, 2}, {4, 4}});
     const double px = d.zpp_width_m() / d.lenses_x();
     std::size_t red = 0, blue = 0;
     for (const ViewSet* s : {&p.all.views, &p.lod.views, &p.warped.views})
@@ -84,6 +85,7 @@ TEST(Depth, FromTheNearPlaneToTenKilometres) {
   test::append(c, hard::flat(-1e-4, 1e-4, -1e-4, 1e-4, D - 0.02, 20, 20, kRed));  // 2 cm on the ZPP
   const hard::Paths p = hard::render_paths(c, d);
   hard::expect_sane(d, p, "deep");
+  hard::save_for_docs("deep", p, {{0, 0}, {2, 2}, {4, 4}});
   EXPECT_EQ(p.culled, 0u);
   EXPECT_NEAR(p.q_min, -198.0f, 0.1f);
   EXPECT_NEAR(p.q_max, 2.0 * 10000 / 10002, 1e-5);

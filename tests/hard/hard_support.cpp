@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
 
 #include <gtest/gtest.h>
 
 #include "eval/metrics.h"
+#include "png_io.h"
 #include "support/fixtures.h"
 
 namespace px::hard {
@@ -101,6 +104,20 @@ std::size_t views_unlike_first(const ViewSet& s) {
     n += !std::equal(x.begin(), x.end(), first.begin());
   }
   return n;
+}
+
+void save_for_docs(const std::string& name, const Paths& p, std::initializer_list<ViewId> views) {
+  const char* dir = std::getenv("PX_ROBUSTNESS_FIGURES");
+  if (!dir || !*dir) return;
+  std::filesystem::create_directories(dir);
+  for (const auto& [set, path] : {std::pair{&p.all.views, "mvr"}, std::pair{&p.lod.views, "lod"}, std::pair{&p.warped.views, "mdibr"}}) {
+    if (set->color.empty()) continue;
+    for (ViewId v : views) {
+      const std::string file = std::string(dir) + "/" + name + "_" + path + "_" + std::to_string(v.a) + "_" + std::to_string(v.b) + ".png";
+      const Status s = write_png(file, set->view(v), set->view_w, set->view_h);
+      EXPECT_TRUE(s.ok()) << s.message();
+    }
+  }
 }
 
 PointCloud flat(double x0, double x1, double y0, double y1, double z, int n_x, int n_y, Rgba8 c) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <initializer_list>
 #include <string>
 
 #include "core/point_cloud.h"
@@ -48,6 +49,10 @@ std::size_t differing_pixels(const ViewSet& a, const ViewSet& b);
 double min_view_ssim(const ViewSet& a, const ViewSet& b);
 // Views of a set that differ from view (0, 0).
 std::size_t views_unlike_first(const ViewSet& s);
+
+// When PX_ROBUSTNESS_FIGURES names a directory, writes views of each path there as
+// NAME_<mvr|lod|mdibr>_A_B.png for docs/robustness.md (tools/make-doc-figures.sh).
+void save_for_docs(const std::string& name, const Paths& p, std::initializer_list<ViewId> views);
 
 // A cloud with n_x x n_y points filling [x0, x1] x [y0, y1] at depth z, one colour,
 // radius 0.8 of the spacing (tests/support's plane, recoloured).

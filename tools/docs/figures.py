@@ -6,6 +6,8 @@
   figures.py methods OUT.png VIEW TITLE DIR...  one view by each method (DIR/<method>/VIEW)
                                            beside the first (the ground truth), with
                                            difference maps and SSIM (scikit-image)
+  figures.py robustness DIR OUT.png        hard cases (docs/robustness.md) from the views the
+                                           tests write with PX_ROBUSTNESS_FIGURES=DIR
 Run through tools/make-doc-figures.sh, which renders what the pictures show first.
 """
 import sys
@@ -127,6 +129,27 @@ def methods(out, view, title, dirs):
     fig.savefig(out, dpi=110)
 
 
+def robustness(d, out):
+    """Two hard cases of tests/hard/depth_test.cpp, three views by each path."""
+    cases = [("one_mm", "Surfaces 1 mm apart at the panel, seen from 2 m (red 0.5 mm in front, blue 0.5 mm behind)"),
+             ("deep", "From 2 cm off the camera plane (red speck) to 10 km (yellow 9 km, blue 10 km); green on the panel")]
+    paths = [("mvr", "MVR"), ("lod", "MVR, level of detail"), ("mdibr", "MDIBR")]
+    views = [(0, 0), (2, 2), (4, 4)]
+    fig, axes = plt.subplots(len(cases), len(paths) * len(views), figsize=(15, 3.5))
+    for r, (name, title) in enumerate(cases):
+        for p, (path, label) in enumerate(paths):
+            for v, (a, b) in enumerate(views):
+                ax = axes[r, p * len(views) + v]
+                ax.imshow(plt.imread(f"{d}/{name}_{path}_{a}_{b}.png"), interpolation="nearest")
+                ax.set_title(f"{label}\nview ({a}, {b})", fontsize=8)
+                ax.set_xticks([])
+                ax.set_yticks([])
+        axes[r, 0].set_ylabel(name, fontsize=9)
+        fig.text(0.5, 0.97 - r * 0.49, title, ha="center", fontsize=9.5)
+    fig.tight_layout(rect=(0, 0, 1, 0.95), h_pad=3)
+    fig.savefig(out, dpi=100)
+
+
 if __name__ == "__main__":
     if len(sys.argv) >= 3 and sys.argv[1] == "geometry":
         geometry(sys.argv[2])
@@ -134,5 +157,7 @@ if __name__ == "__main__":
         hero(sys.argv[2], sys.argv[3])
     elif len(sys.argv) >= 6 and sys.argv[1] == "methods":
         methods(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:])
+    elif len(sys.argv) >= 4 and sys.argv[1] == "robustness":
+        robustness(sys.argv[2], sys.argv[3])
     else:
         sys.exit(__doc__)

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -95,6 +96,9 @@ int run_eval(const EvalArgs& args) {
     char x = 0, extra = 0;
     if (std::sscanf(args.view_size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 1 || h < 1)
       return fail("--view-size " + args.view_size + ": expected WxH, e.g. 480x270");
+    if (std::int64_t(w) * d.lens_px_x > kMaxPanelSide * 16 || std::int64_t(h) * d.lens_px_y > kMaxPanelSide * 16)
+      return fail("--view-size " + args.view_size + ": too large for this display's " + std::to_string(d.lens_px_x) + "x" +
+                  std::to_string(d.lens_px_y) + " views");
     // The same physical display (the same ZPP rectangle, cameras and field of view) with
     // w x h lenses, so that every view is w x h pixels (the EIA is never built).
     d.panel_width_m = d.zpp_width_m();
