@@ -26,6 +26,7 @@ Paths render_paths(const PointCloud& cloud, const Display& d, const PathOptions&
   if (o.lod && cloud.size() > 0) {
     LodOptions lo;
     lo.view = o.lod_view;
+    lo.method = o.lod_method;
     const FramePoints fp(cloud, d, o.supersample, lo, t);
     p.lod = render_mvr(fp.points(), d, rs, t);
   }

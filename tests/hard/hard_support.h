@@ -30,6 +30,7 @@ struct PathOptions {
   Method method = Method::Mdibr;
   bool lod = true;             // build and render the level of detail too
   LodSettings lod_view{};      // its tolerance and budget
+  LodMethod lod_method = LodMethod::Octree;  // its builder (Hash: only the levels the display uses)
   const PreviousFrame* prev = nullptr;
 };
 
