@@ -64,6 +64,42 @@ TEST(Depth, SurfacesOneMillimetreApartAtThePanelResolveInEveryViewAndPath) {
   }
 }
 
+TEST(Depth, TheLodKeepsApartSurfacesFartherApartThanItsCells) {
+  // The level of detail averages the points of each cell (lod.h), so two surfaces closer than
+  // the chosen cell edge can share cells and blend. The chosen edge is at most tolerance_px
+  // view pixels, so surfaces farther apart than that never share a cell. At the paper
+  // display's pixel (0.3456 m / 48 = 7.2 mm), 1 mm is 0.139 view pixels. Expected: with a
+  // tolerance of 0.13 px the square is exactly red inside, wherever the octree's cells fall
+  // (three offsets); with the default 0.25 (cells of 1.56 mm here) the surfaces blend for
+  // some offsets (documented limit: docs/robustness.md), while MVR over every point and MDIBR
+  // stay exact.
+  Display d = test::small_display(48, 27, 5, 5);
+  d.panel_width_m = 0.3456;
+  const double px = d.zpp_width_m() / d.lenses_x();
+  std::size_t blended_at_default = 0;
+  for (double zb : {-0.0005, -0.0002, -0.0001}) {
+    PointCloud c = hard::flat(-0.2, 0.2, -0.15, 0.15, zb, 400, 300, kBlue);
+    test::append(c, hard::flat(-0.08, 0.08, -0.05, 0.05, zb + 0.001, 160, 100, kRed));
+    test::append(c, hard::flat(-0.2, -0.19, 0.1, 0.11, -0.1234, 20, 20, kGreen));  // moves the octree's cube
+    for (double tol : {0.13, 0.25}) {
+      const hard::Paths p = hard::render_paths(c, d, {.supersample = 4, .lod_view = {.tolerance_px = tol}});
+      for (const ViewSet* s : {&p.all.views, &p.lod.views, &p.warped.views})
+        for (int v = 0; v < d.view_count(); ++v) {
+          const ViewId id{v % 5, v / 5};
+          for (int y = 0; y < d.lenses_y(); ++y)
+            for (int x = 0; x < d.lenses_x(); ++x) {
+              const auto [xs, ys] = zpp_of_pixel(d, x, y);
+              if (std::max(std::fabs(xs) - 0.08, std::fabs(ys) - 0.05) > -px) continue;  // inside the square only
+              const Rgba8 got = hard::at(*s, id, x, y);
+              if (s == &p.lod.views && tol == 0.25) { blended_at_default += got != kRed; continue; }
+              ASSERT_EQ(got, kRed) << "zb " << zb << " tolerance " << tol << " view " << id.a << "," << id.b;
+            }
+        }
+    }
+  }
+  EXPECT_GT(blended_at_default, 0u);
+}
+
 TEST(Depth, FromTheNearPlaneToTenKilometres) {
   // D = 2 m, coordinates in metres (no fitting). A blue backdrop 10 km behind the panel and a
   // yellow band 9 km behind it (upper half, Y >= 0); a green square on the panel; a red speck
