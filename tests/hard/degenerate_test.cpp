@@ -175,7 +175,7 @@ TEST(Degenerate, ExtentRatioOfOneHundredMillion) {
   // Expected: the detail is representable in the cloud (offsets within 1 cm of the origin
   // carry float steps of 1e-9 m: its 100 x positions stay distinct, 1e-4 m apart), and still
   // after placement (scale 4.5e-6: 4.5e-10 m apart near the ZPP's centre, float steps there
-  // ~1e-16). The LOD builds: 2 x the median radius (the detail's spacing) asks for depth
+  // under 4e-15 m). The LOD builds: 2 x the median radius (the detail's spacing) asks for depth
   // log2(1e4 / 2.4e-4) = 26, clamped to kMaxDepth = 21 (cells of 4.8 mm), so the voxel levels
   // merge the detail into a few cells while level 0 keeps every point. On the display the
   // detail is 4.5e-8 m across, far under a subsample (1.6 mm): it draws one subsample of red

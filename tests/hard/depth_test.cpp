@@ -34,8 +34,8 @@ TEST(Depth, SurfacesOneMillimetreApartAtThePanelResolveInEveryViewAndPath) {
   // 2 m (q differs by 1e-3 m). Expected, in every view of MVR, LOD and MDIBR and whichever
   // surface comes first in the cloud: every pixel whose footprint lies inside the square's
   // projection is exactly red, every pixel wholly outside it exactly blue (the parallax
-  // between the two surfaces, 1e-3 m x slope, is under a tenth of a pixel: the square's
-  // outline is the same in every view to a pixel).
+  // between the two surfaces, 1e-3 m x slope, is under a fifth of a pixel from one corner
+  // view to the other: the square's outline is the same in every view to a pixel).
   const Display d = test::small_display(32, 18, 5, 5);
   const PointCloud back = hard::flat(-0.07, 0.07, -0.05, 0.05, -0.0005, 280, 200, kBlue);
   const PointCloud front = hard::flat(-0.02, 0.02, -0.015, 0.015, 0.0005, 120, 90, kRed);
