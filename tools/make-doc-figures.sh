@@ -39,4 +39,11 @@ rm -rf out/fig-lod/every-point && mv out/fig-lod/lod-0 out/fig-lod/every-point
 $py tools/docs/figures.py methods docs/images/lod_dragon.png view_40_40.png \
   "Stanford dragon, view (40, 40) of the paper display (48 x 27): level of detail at 0.25, 0.5, 1 px" \
   out/fig-lod/{every-point,lod-0.25,lod-0.5,lod-1}
-echo "wrote docs/images/{default_scene,geometry,methods_dragon,holes_frames,lod_dragon}.png"
+
+# docs/robustness.md: two hard cases, as the tests render them (tests/hard/depth_test.cpp
+# writes the views when PX_ROBUSTNESS_FIGURES names a directory).
+rm -rf out/fig-robustness
+PX_ROBUSTNESS_FIGURES=out/fig-robustness build/bin/hard_test \
+  --gtest_filter='Depth.SurfacesOneMillimetreApart*:Depth.FromTheNearPlaneToTenKilometres' >/dev/null
+$py tools/docs/figures.py robustness out/fig-robustness docs/images/robustness/depth.png
+echo "wrote docs/images/{default_scene,geometry,methods_dragon,holes_frames,lod_dragon}.png, docs/images/robustness/depth.png"
