@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <limits>
 
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
@@ -124,6 +125,7 @@ Grid make_grid(const PointCloud& cloud, float finest_cell) {
 
 struct CellSum {
   std::uint64_t code = 0;
+  float front = -std::numeric_limits<float>::infinity();  // largest z (nearest the viewer) summed
   double x = 0, y = 0, z = 0;
   double radius = 0;  // sum of the input radii
   std::uint64_t r = 0, g = 0, b = 0, n = 0;
@@ -169,9 +171,11 @@ void make_level(const std::vector<CellSum>& cells, int depth, double cell_edge, 
 // most: float keeps them to 1e-6 of the cell) keep a slot at 40 bytes.
 struct HashCell {
   std::uint64_t code;
+  float front;  // largest z of the cell's points
   float x, y, z, radius;
   std::uint32_t r, g, b, n;
 };
+constexpr float kNoFront = -std::numeric_limits<float>::infinity();
 
 // Open addressing over Morton codes, for the hashing builder.
 class CellTable {
@@ -180,7 +184,7 @@ class CellTable {
   explicit CellTable(std::size_t capacity_pow2 = 1 << 14) { reset(capacity_pow2); }
   // Empty, keeping the capacity the last build grew to (no rehashing the next frame).
   void clear() {
-    std::fill(slots_.begin(), slots_.end(), HashCell{kEmpty, 0, 0, 0, 0, 0, 0, 0, 0});
+    std::fill(slots_.begin(), slots_.end(), HashCell{kEmpty, kNoFront, 0, 0, 0, 0, 0, 0, 0, 0});
     used_ = 0;
   }
   HashCell& at(std::uint64_t code) {
@@ -190,8 +194,15 @@ class CellTable {
     if (slots_[i].code == kEmpty) { slots_[i].code = code; ++used_; }
     return slots_[i];
   }
+  // The cell of code, which must be present (no insertion: safe to share between threads).
+  const HashCell& find(std::uint64_t code) const {
+    std::size_t i = slot(code);
+    while (slots_[i].code != code) i = (i + 1) & mask_;
+    return slots_[i];
+  }
   void add(const HashCell& c) {
     HashCell& t = at(c.code);
+    t.front = std::max(t.front, c.front);
     t.x += c.x; t.y += c.y; t.z += c.z; t.radius += c.radius;
     t.r += c.r; t.g += c.g; t.b += c.b; t.n += c.n;
   }
@@ -201,7 +212,7 @@ class CellTable {
  private:
   std::size_t slot(std::uint64_t code) const { return std::size_t((code * 0x9E3779B97F4A7C15ull) >> shift_); }
   void reset(std::size_t capacity) {
-    slots_.assign(capacity, HashCell{kEmpty, 0, 0, 0, 0, 0, 0, 0, 0});
+    slots_.assign(capacity, HashCell{kEmpty, kNoFront, 0, 0, 0, 0, 0, 0, 0, 0});
     mask_ = capacity - 1;
     shift_ = 64 - std::countr_zero(capacity);
     used_ = 0;
@@ -224,6 +235,7 @@ struct LodBuilder::Scratch {
   std::vector<CellTable> tables;
   std::vector<std::uint64_t> code, code_tmp;
   std::vector<std::uint32_t> slot, index_tmp;
+  std::vector<std::uint64_t> point_code;  // hashing: each point's cell
   std::vector<CellSum> cells, coarser;
 };
 
@@ -240,6 +252,9 @@ void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder:
   const std::size_t blocks = std::min<std::size_t>(std::size_t(tbb::this_task_arena::max_concurrency()),
                                                    std::max<std::size_t>(1, n / 65536));
   if (s.tables.size() < blocks) s.tables.resize(blocks);
+  // Pass 1: each cell's front (largest z) in the block's table, merged into table 0.
+  const float slab = float(kLodFrontSlab * g.cell());
+  s.point_code.resize(n);
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
     CellTable& table = s.tables[t];
     table.clear();
@@ -249,7 +264,30 @@ void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder:
       const std::uint64_t code = lod_detail::morton(lod_detail::cell_key(cloud.x[i], g.min[0], inv, max_key),
                                                     lod_detail::cell_key(cloud.y[i], g.min[1], inv, max_key),
                                                     lod_detail::cell_key(cloud.z[i], g.min[2], inv, max_key));
+      s.point_code[i] = code;
       if (code != last) { c = &table.at(code); last = code; }
+      c->front = std::max(c->front, cloud.z[i]);
+    }
+  });
+  for (std::size_t t = 1; t < blocks; ++t)
+    for (const HashCell& c : s.tables[t].slots())
+      if (c.code != CellTable::kEmpty) { HashCell& a = s.tables[0].at(c.code); a.front = std::max(a.front, c.front); }
+  // Pass 2: the sums of the points within the front slab of their cell (table 0's fronts are
+  // read-only now, shared by the blocks).
+  const CellTable& fronts = s.tables[0];
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
+    CellTable& table = s.tables[t];
+    std::uint64_t last = CellTable::kEmpty;
+    HashCell* c = nullptr;
+    float cut = 0;
+    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) {
+      const std::uint64_t code = s.point_code[i];
+      if (code != last) {
+        c = &table.at(code);
+        cut = fronts.find(code).front - slab;
+        last = code;
+      }
+      if (cloud.z[i] < cut) continue;
       c->x += cloud.x[i]; c->y += cloud.y[i]; c->z += cloud.z[i];
       c->radius += cloud.radius[i];
       c->r += red(cloud.color[i]); c->g += green(cloud.color[i]); c->b += blue(cloud.color[i]);
@@ -270,7 +308,7 @@ void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder:
   s.cells.resize(s.code.size());
   for (std::size_t i = 0; i < s.code.size(); ++i) {
     const HashCell& h = slots[s.slot[i]];
-    s.cells[i] = CellSum{h.code, h.x, h.y, h.z, h.radius, h.r, h.g, h.b, h.n};
+    s.cells[i] = CellSum{h.code, h.front, h.x, h.y, h.z, h.radius, h.r, h.g, h.b, h.n};
   }
   const int chunk_shift = 3 * (g.depth - kChunkDepth);
   const double cell = g.cell();
@@ -297,22 +335,33 @@ void cells_from_order(const PointCloud& cloud, const Grid& g, const Ordered& o, 
   const std::size_t n = cloud.size();
   cells.clear();
   const int chunk_shift = 3 * (g.depth - kChunkDepth);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t j = o.index[i];
-    if (i == 0 || o.code[i] != o.code[i - 1]) cells.push_back(CellSum{o.code[i]});
-    if (i == 0 || (o.code[i] >> chunk_shift) != (o.code[i - 1] >> chunk_shift)) {
-      Bounds b;
-      b.min = b.max = {cloud.x[j], cloud.y[j], cloud.z[j]};
-      lod.chunk_bounds.push_back(b);
+  const float slab = float(kLodFrontSlab * g.cell());
+  for (std::size_t i0 = 0; i0 < n;) {
+    std::size_t i1 = i0 + 1;
+    while (i1 < n && o.code[i1] == o.code[i0]) ++i1;
+    CellSum c{o.code[i0]};
+    for (std::size_t i = i0; i < i1; ++i) {  // chunk bounds over every point; the cell's front
+      const std::uint32_t j = o.index[i];
+      if (i == 0 || (o.code[i] >> chunk_shift) != (o.code[i - 1] >> chunk_shift)) {
+        Bounds b;
+        b.min = b.max = {cloud.x[j], cloud.y[j], cloud.z[j]};
+        lod.chunk_bounds.push_back(b);
+      }
+      Bounds& b = lod.chunk_bounds.back();
+      const float v[3] = {cloud.x[j], cloud.y[j], cloud.z[j]};
+      for (int k = 0; k < 3; ++k) { b.min[k] = std::min(b.min[k], v[k]); b.max[k] = std::max(b.max[k], v[k]); }
+      c.front = std::max(c.front, v[2]);
     }
-    Bounds& b = lod.chunk_bounds.back();
-    const float v[3] = {cloud.x[j], cloud.y[j], cloud.z[j]};
-    for (int k = 0; k < 3; ++k) { b.min[k] = std::min(b.min[k], v[k]); b.max[k] = std::max(b.max[k], v[k]); }
-    CellSum& c = cells.back();
-    c.x += v[0]; c.y += v[1]; c.z += v[2];
-    c.radius += cloud.radius[j];
-    c.r += red(cloud.color[j]); c.g += green(cloud.color[j]); c.b += blue(cloud.color[j]);
-    ++c.n;
+    for (std::size_t i = i0; i < i1; ++i) {  // the points within the front slab
+      const std::uint32_t j = o.index[i];
+      if (cloud.z[j] < c.front - slab) continue;
+      c.x += cloud.x[j]; c.y += cloud.y[j]; c.z += cloud.z[j];
+      c.radius += cloud.radius[j];
+      c.r += red(cloud.color[j]); c.g += green(cloud.color[j]); c.b += blue(cloud.color[j]);
+      ++c.n;
+    }
+    cells.push_back(c);
+    i0 = i1;
   }
   if (!keep_input) return;
   LodLevel l0;
@@ -382,11 +431,19 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
       make_level(cells, depth, g.side / double(std::uint64_t(1) << depth), cloud, lod.levels.back());
     }
     if (depth == kChunkDepth) break;
+    // The parent of a run of children: the children whose front lies within its front slab.
     coarser.clear();
-    for (const CellSum& c : cells) {
-      const std::uint64_t parent = c.code >> 3;
-      if (coarser.empty() || coarser.back().code != parent) coarser.push_back(CellSum{parent});
-      coarser.back().add(c);
+    const float slab = float(kLodFrontSlab * g.side / double(std::uint64_t(1) << (depth - 1)));
+    for (std::size_t k0 = 0; k0 < cells.size();) {
+      const std::uint64_t parent = cells[k0].code >> 3;
+      std::size_t k1 = k0 + 1;
+      while (k1 < cells.size() && (cells[k1].code >> 3) == parent) ++k1;
+      CellSum p{parent};
+      for (std::size_t k = k0; k < k1; ++k) p.front = std::max(p.front, cells[k].front);
+      for (std::size_t k = k0; k < k1; ++k)
+        if (cells[k].front >= p.front - slab) p.add(cells[k]);
+      coarser.push_back(p);
+      k0 = k1;
     }
     cells.swap(coarser);
   }

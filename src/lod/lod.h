@@ -3,7 +3,8 @@
 // The cloud's bounding cube is split as an octree of depth B (cells of edge h = side / 2^B
 // at the finest depth). Level 0 is the input itself (its own radii); level l >= 1 holds one
 // point per occupied cell at depth B + 1 - l: the mean position and colour of the input
-// points inside it, with a splat radius from the cell edge. Every level is stored in Morton
+// points inside it (those in its front slab, kLodFrontSlab), with a splat radius from the
+// cell edge. Every level is stored in Morton
 // order of its cells, so the points under any octree node are one contiguous range; the
 // nodes at a fixed shallow depth (the chunks, at most 16^3) are what views cull.
 //
@@ -39,9 +40,18 @@ struct LodBuildOptions {
 };
 
 // Splat radius of a voxel level's points, in cell edges: the representatives of a surface
-// lie about one cell apart, irregularly; 0.75 of the edge covers the gaps between them
-// (tests/lod/lod_test.cpp checks coverage against the full cloud).
-inline constexpr float kLodRadiusPerCell = 0.75f;
+// lie about one cell apart, irregularly. 0.75 left gaps through which a surface 1 mm behind
+// showed in 0.2% of pixels at the paper display; 1.0 closes every gap but widens
+// silhouettes (dragon, 48 x 27: SSIM 0.9926 against 0.9966 at 0.85); 0.85 leaves a gap of
+// one subsample in under 1% of those pixels (tests/hard/depth_test.cpp,
+// tests/lod/lod_test.cpp).
+inline constexpr float kLodRadiusPerCell = 0.85f;
+// A cell's representative averages only its points within this many cell edges of the
+// cell's front (its largest z, nearest the viewer: every camera of the array looks from
+// +Z), so two surfaces closer than a cell do not blend into a colour neither has: the front
+// one, which every view sees, wins. A tilted surface's representative moves towards the
+// front by at most a quarter cell (tests/hard/depth_test.cpp).
+inline constexpr float kLodFrontSlab = 0.5f;
 inline constexpr int kMaxDepth = 21;    // 63-bit Morton codes
 inline constexpr int kChunkDepth = 4;   // chunks: the octree nodes at this depth (<= 4096)
 const char* lod_method_name(LodMethod m);  // "octree", "sort", "hash"

@@ -65,18 +65,18 @@ TEST(Depth, SurfacesOneMillimetreApartAtThePanelResolveInEveryViewAndPath) {
 }
 
 TEST(Depth, TheLodKeepsApartSurfacesFartherApartThanItsCells) {
-  // The level of detail averages the points of each cell (lod.h), so two surfaces closer than
-  // the chosen cell edge can share cells and blend. The chosen edge is at most tolerance_px
-  // view pixels, so surfaces farther apart than that never share a cell. At the paper
-  // display's pixel (0.3456 m / 48 = 7.2 mm), 1 mm is 0.139 view pixels. Expected: with a
-  // tolerance of 0.13 px the square is exactly red inside, wherever the octree's cells fall
-  // (three offsets); with the default 0.25 (cells of 1.56 mm here) the surfaces blend for
-  // some offsets (documented limit: docs/robustness.md), while MVR over every point and MDIBR
-  // stay exact.
+  // The level of detail averages the points of each cell, but only those within half a cell
+  // of the cell's front (kLodFrontSlab, lod.h), so two surfaces closer than a cell do not
+  // blend: the front one wins. At the paper display's pixel (0.3456 m / 48 = 7.2 mm), 1 mm
+  // is 0.139 view pixels. Expected, wherever the octree's cells fall (three offsets): with a
+  // tolerance of 0.13 px the square is exactly red inside; with the default 0.25 (cells of
+  // 1.56 mm here, so both surfaces share cells) every pixel is still red but for at most one
+  // of its 16 subsamples, where the back surface shows through a gap between the level's
+  // splats, in under 1% of the pixels; MVR over every point and MDIBR stay exact.
   Display d = test::small_display(48, 27, 5, 5);
   d.panel_width_m = 0.3456;
   const double px = d.zpp_width_m() / d.lenses_x();
-  std::size_t blended_at_default = 0;
+  std::size_t checked = 0, leaked = 0;
   for (double zb : {-0.0005, -0.0002, -0.0001}) {
     PointCloud c = hard::flat(-0.2, 0.2, -0.15, 0.15, zb, 400, 300, kBlue);
     test::append(c, hard::flat(-0.08, 0.08, -0.05, 0.05, zb + 0.001, 160, 100, kRed));
@@ -91,13 +91,21 @@ TEST(Depth, TheLodKeepsApartSurfacesFartherApartThanItsCells) {
               const auto [xs, ys] = zpp_of_pixel(d, x, y);
               if (std::max(std::fabs(xs) - 0.08, std::fabs(ys) - 0.05) > -px) continue;  // inside the square only
               const Rgba8 got = hard::at(*s, id, x, y);
-              if (s == &p.lod.views && tol == 0.25) { blended_at_default += got != kRed; continue; }
+              if (s == &p.lod.views && tol == 0.25) {
+                // One blue subsample of 16 moves red by (250 - 20) / 16 = 14.4 (16 with rounding).
+                ++checked;
+                leaked += got != kRed;
+                ASSERT_GE(red(got), 250 - 16) << "zb " << zb << " view " << id.a << "," << id.b;
+                ASSERT_LE(blue(got), 20 + 16) << "zb " << zb << " view " << id.a << "," << id.b;
+                continue;
+              }
               ASSERT_EQ(got, kRed) << "zb " << zb << " tolerance " << tol << " view " << id.a << "," << id.b;
             }
         }
     }
   }
-  EXPECT_GT(blended_at_default, 0u);
+  ASSERT_GT(checked, 0u);
+  EXPECT_LT(double(leaked), 0.01 * double(checked)) << leaked << " of " << checked;
 }
 
 TEST(Depth, FromTheNearPlaneToTenKilometres) {
