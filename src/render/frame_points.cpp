@@ -23,7 +23,7 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
   }
   LodBuildOptions build;
   build.method = lod.method;
-  if (lod.method == LodMethod::Hash) {
+  if (lod.per_frame || lod.method == LodMethod::Hash) {
     build.finest_cell = finest_useful_cell(cloud, d, lod.view.tolerance_px);
     build.keep_input = false;
   }

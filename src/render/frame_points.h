@@ -17,10 +17,11 @@ namespace px {
 struct LodOptions {
   bool enabled = true;
   LodSettings view;  // tolerance and budget per view
-  // Octree or Sort: the whole hierarchy (a still cloud, built once). Hash: only the levels
-  // the display can use (coarser than the tolerance at the scene's nearest point), for
-  // point sets that change every frame.
   LodMethod method = LodMethod::Octree;
+  // false: the whole hierarchy (a still cloud, built once). true: only the levels the
+  // display can use (coarser than the tolerance at the scene's nearest point), for point
+  // sets that change every frame. Hash always builds this way.
+  bool per_frame = false;
 };
 
 class FramePoints {

@@ -10,8 +10,9 @@ void add_lod_options(CLI::App* cmd, LodArgs& args) {
   cmd->add_option("--lod-budget", args.budget, "Most points one view may splat (coarser levels beyond it; 0: none)")
       ->capture_default_str();
   cmd->add_option("--lod-method", args.method,
-                  "LOD builder: octree (PCL's octree, whole hierarchy), sort (radix sort, whole hierarchy), hash (only "
-                  "the levels the display shows), auto (octree for a still cloud, hash for frames that change)")
+                  "LOD builder: octree (PCL's octree), sort (radix sort), hash (hashed cells); a still cloud gets the "
+                  "whole hierarchy, frames that change (and hash) only the levels the display shows; auto: octree for a "
+                  "still cloud, sort for frames that change")
       ->check(CLI::IsMember({"auto", "octree", "sort", "hash"}))->capture_default_str();
 }
 
@@ -20,8 +21,11 @@ LodOptions lod_options(const LodArgs& args, bool animated) {
   o.enabled = args.tolerance > 0;
   o.view.tolerance_px = args.tolerance;
   o.view.budget = args.budget;
-  if (args.method == "auto") o.method = animated ? LodMethod::Hash : LodMethod::Octree;
+  // A still cloud gets PCL's octree, once; frames that change the radix sort (the fastest
+  // per-frame builder measured: tests/bench/lod_bench.cpp), only the levels the display shows.
+  if (args.method == "auto") o.method = animated ? LodMethod::Sort : LodMethod::Octree;
   else o.method = args.method == "sort" ? LodMethod::Sort : args.method == "hash" ? LodMethod::Hash : LodMethod::Octree;
+  o.per_frame = animated || o.method == LodMethod::Hash;
   return o;
 }
 
