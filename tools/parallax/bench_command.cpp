@@ -121,7 +121,7 @@ int run_bench(const BenchArgs& args) {
   const Display& d = display.value();
   Method method;
   if (!parse_method(args.method, method))
-    return fail("--method " + args.method + ": unknown method (available: mvr, mdibr, mdibr-noholes, dibr, mdibr-paper)");
+    return fail(unknown_method("--method", args.method));
   StatusOr<SceneSource> source = SceneSource::open(args.input);
   if (!source.ok()) return fail(source.status().message());
   const SceneSource& src = source.value();

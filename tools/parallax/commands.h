@@ -19,5 +19,7 @@ Run add_bench(CLI::App& app);
 
 // Prints "parallax: <message>" on one line to stderr and returns the exit code 1.
 int fail(const std::string& message);
+// "OPTION NAME: unknown method (available: ...)", for a name parse_method() refused.
+std::string unknown_method(const std::string& option, const std::string& name);
 
 }  // namespace px::cli

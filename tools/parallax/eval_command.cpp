@@ -109,7 +109,7 @@ int run_eval(const EvalArgs& args) {
   for (const std::string& m : split(args.methods)) {
     Method mm;
     if (!parse_method(m, mm))
-      return fail("--methods " + m + ": unknown method (available: mvr, mdibr, mdibr-noholes, dibr, mdibr-paper)");
+      return fail(unknown_method("--methods", m));
     methods.emplace_back(m, mm);
   }
   std::vector<int> sweep;

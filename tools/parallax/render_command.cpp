@@ -30,6 +30,10 @@ int fail(const std::string& message) {
   return 1;
 }
 
+std::string unknown_method(const std::string& option, const std::string& name) {
+  return option + " " + name + ": unknown method (available: mvr, mdibr, mdibr-noholes, dibr, mdibr-paper)";
+}
+
 namespace {
 
 struct RenderArgs {
@@ -97,7 +101,7 @@ int run_render(const RenderArgs& args) {
   const Display& d = display.value();
   Method method;
   if (!parse_method(args.method, method))
-    return fail("--method " + args.method + ": unknown method (available: mvr, mdibr, mdibr-noholes, dibr, mdibr-paper)");
+    return fail(unknown_method("--method", args.method));
   std::vector<ViewId> saved;
   for (const std::string& s : args.save_views) {
     auto v = parse_view(s, d);
