@@ -11,9 +11,10 @@
 // Three builders give the same levels: LodMethod::Octree orders the points with PCL's
 // octree (OctreePointCloudPointVector, depth-first leaf order); LodMethod::Sort computes the
 // Morton codes itself and radix-sorts the points; LodMethod::Hash (no level 0) never moves
-// the points: it sums them into hashed cells in input order and sorts only the cells. It
-// is what per-frame point sets (animation, streaming) use: PCL's octree costs about a
-// second per million points (tests/bench/lod_bench.cpp measures all three).
+// the points: it sums them into hashed cells in input order and sorts only the cells. Point
+// sets that change every frame (animation, streaming) use Sort without level 0, the fastest
+// measured: PCL's octree costs about half a second per million points for the whole
+// hierarchy here (tests/bench/lod_bench.cpp measures all three).
 #pragma once
 
 #include <array>
