@@ -143,34 +143,35 @@ int run_render(const RenderArgs& args) {
     const auto tf = std::chrono::steady_clock::now();
     StageTimer timer;
     if (!frame_points || src.animated()) {
-    StatusOr<PointCloud> loaded = src.frame(first + f, timer);
-    if (!loaded.ok()) return fail(loaded.status().message());
-    PointCloud cloud = std::move(loaded).value();
-    if (f == 0) {
-      // Placed by the sequence's frame 0, whatever --first-frame: frame f always lands in
-      // the same place.
-      file_origin = cloud.origin;
-      const FitMode mode = args.fit == "none" ? FitMode::None : FitMode::Auto;
-      if (first == 0) {
-        placement = compute_placement(cloud, d, mode);
-      } else {
-        StageTimer unused;
-        StatusOr<PointCloud> zero = src.frame(0, unused);
-        if (!zero.ok()) return fail(zero.status().message());
-        placement = compute_placement(zero.value(), d, mode);
+      StatusOr<PointCloud> loaded = src.frame(first + f, timer);
+      if (!loaded.ok()) return fail(loaded.status().message());
+      PointCloud cloud = std::move(loaded).value();
+      if (f == 0) {
+        // Placed by the sequence's frame 0, whatever --first-frame: frame f always lands in
+        // the same place.
+        file_origin = cloud.origin;
+        const FitMode mode = args.fit == "none" ? FitMode::None : FitMode::Auto;
+        if (first == 0) {
+          placement = compute_placement(cloud, d, mode);
+        } else {
+          StageTimer unused;
+          StatusOr<PointCloud> zero = src.frame(0, unused);
+          if (!zero.ok()) return fail(zero.status().message());
+          placement = compute_placement(zero.value(), d, mode);
+        }
       }
-    }
-    timer.time("fit", [&] { apply_placement(cloud, placement); });
-    points = cloud.size();
-    dropped = cloud.dropped;
-    frame_points.reset();  // before the builder rebuilds what it points to
-    frame_points = std::make_unique<FramePoints>(cloud, d, args.supersample, lod, timer, &lod_builder);
-    if (const Lod* l = frame_points->lod()) {
-      lod_report = {{"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget},
-                    {"method", lod_method_name(lod.method)}, {"depth", l->depth},
-                    {"chunks", l->chunk_count()}, {"levels", nlohmann::json::array()}};
-      for (const LodLevel& lv : l->levels) lod_report["levels"].push_back({{"cell_m", lv.cell}, {"points", lv.size()}});
-    }
+      timer.time("fit", [&] { apply_placement(cloud, placement); });
+      points = cloud.size();
+      dropped = cloud.dropped;
+      frame_points.reset();  // before the builder rebuilds what it points to
+      frame_points = std::make_unique<FramePoints>(cloud, d, args.supersample, lod, timer, &lod_builder);
+      if (const Lod* l = frame_points->lod()) {
+        lod_report = {{"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget},
+                      {"method", lod_method_name(lod.method)}, {"depth", l->depth},
+                      {"chunks", l->chunk_count()}, {"levels", nlohmann::json::array()}};
+        for (const LodLevel& lv : l->levels)
+          lod_report["levels"].push_back({{"cell_m", lv.cell}, {"points", lv.size()}});
+      }
     }
     const ViewPoints& view_points = frame_points->points();
     if (method == Method::Mvr) {
