@@ -402,8 +402,6 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
   PX_ASSERT(options.method != LodMethod::Hash || !options.keep_input);
   const Grid g = make_grid(cloud, options.finest_cell);
   Lod& lod = lod_;
-  lod.cube_min = {g.min[0], g.min[1], g.min[2]};
-  lod.cube_side = g.side;
   lod.depth = g.depth;
   lod.chunk_bounds.clear();
   // Levels are rebuilt in place (their arrays keep their capacity); level 0 is a copy.

@@ -41,11 +41,10 @@ struct LodBuildOptions {
 };
 
 // Splat radius of a voxel level's points, in cell edges: the representatives of a surface
-// lie about one cell apart, irregularly. 0.75 left gaps through which a surface 1 mm behind
-// showed in 0.2% of pixels at the paper display; 1.0 closes every gap but widens
-// silhouettes (dragon, 48 x 27: SSIM 0.9926 against 0.9966 at 0.85); 0.85 leaves a gap of
-// one subsample in under 1% of those pixels (tests/hard/depth_test.cpp,
-// tests/lod/lod_test.cpp).
+// lie about one cell apart, irregularly. In the 1 mm case of tests/hard/depth_test.cpp
+// (paper display), 0.75 left gaps through which the surface behind showed in 736 of about
+// 18,000 pixels, 0.85 in 39 (one subsample of 16 each), 1.0 in none; but 1.0 widens
+// silhouettes (dragon, 48 x 27, 100 views: MVR SSIM 0.9926 against 0.9966 at 0.85).
 inline constexpr float kLodRadiusPerCell = 0.85f;
 // A cell's representative averages only its points within this many cell edges of the
 // cell's front (its largest z, nearest the viewer: every camera of the array looks from
@@ -71,9 +70,7 @@ struct Lod {
   // Bounds of the input points in each chunk: tight (Octree, Sort) or the union of the
   // chunk's occupied finest cells (Hash).
   std::vector<Bounds> chunk_bounds;
-  std::array<double, 3> cube_min{0, 0, 0};  // octree cube, in the cloud's offsets
-  double cube_side = 0.0;
-  int depth = 0;  // B
+  int depth = 0;  // B: the finest cells are the cloud's bounding cube / 2^B
   std::size_t chunk_count() const { return chunk_bounds.size(); }
 };
 

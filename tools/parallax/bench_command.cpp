@@ -100,15 +100,13 @@ Floor measure_floor(std::size_t eia_bytes, std::size_t reference_bytes, std::siz
 }
 
 // A still cloud turned by `deg` about the display's vertical axis: the motion bench
-// applies each frame so that every timed frame does the whole work.
+// applies each frame so that every timed frame does the whole work. What the turn leaves
+// alone (y, colour, radius) is copied on the first frame only.
 void turn(const PointCloud& in, double deg, PointCloud& out) {
   const float c = float(std::cos(deg * M_PI / 180.0)), s = float(std::sin(deg * M_PI / 180.0));
-  out.origin = in.origin;
-  out.color = in.color;
-  out.radius = in.radius;
-  out.x.resize(in.size());
-  out.y = in.y;
-  out.z.resize(in.size());
+  if (out.size() != in.size()) {
+    out = in;
+  }
   for (std::size_t i = 0; i < in.size(); ++i) {
     out.x[i] = c * in.x[i] + s * in.z[i];
     out.z[i] = -s * in.x[i] + c * in.z[i];

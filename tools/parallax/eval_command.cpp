@@ -168,13 +168,15 @@ int run_eval(const EvalArgs& args) {
   RenderSettings rs;
   rs.supersample = args.supersample;
   SplatPoints gt_pts;  // kept to re-render the worst views' ground truth at the end
+  std::optional<AllPoints> gt_points;
   {
     say("ground truth (mvr, every point, " + std::to_string(args.supersample) + "x" + std::to_string(args.supersample) +
         " supersampled)");
     const auto t0 = std::chrono::steady_clock::now();
     gt_pts = gt.timer.time("prepare", [&] { return prepare_splat_points(cloud, d, rs.supersample); });
+    gt_points.emplace(gt_pts);
     gt.timer.time("splat", [&] {
-      gt.points_splatted = render_mvr_selected(AllPoints(gt_pts), d, rs, views, [&](ViewId v, std::span<const Rgba8> c) {
+      gt.points_splatted = render_mvr_selected(*gt_points, d, rs, views, [&](ViewId v, std::span<const Rgba8> c) {
         const std::vector<float> y = luma(c);
         std::copy(y.begin(), y.end(), truth.begin() + std::ptrdiff_t(index[std::size_t(v.b) * d.views_x() + v.a] * view_px));
       });
@@ -331,7 +333,7 @@ int run_eval(const EvalArgs& args) {
       if (s.ok()) s = write_png(out + "views/" + r.name + tag, r.worst_color, vw, vh);
       if (s.ok()) {
         const ViewId one[1] = {w};
-        render_mvr_selected(AllPoints(gt_pts), d, rs, one, [&](ViewId, std::span<const Rgba8> c) { s = write_png(out + "views/mvr" + tag, c, vw, vh); });
+        render_mvr_selected(*gt_points, d, rs, one, [&](ViewId, std::span<const Rgba8> c) { s = write_png(out + "views/mvr" + tag, c, vw, vh); });
       }
       if (!s.ok()) return fail(s.message());
       j["worst_view"] = {w.a, w.b};
