@@ -16,10 +16,14 @@ set(PX_TEST_LIBS px_display glm::glm)
 px_test(display_test display/display_test.cpp)
 set(PX_TEST_LIBS px_interleave)
 px_test(interleave_test interleave/interleave_test.cpp)
+set(PX_TEST_LIBS px_warp)
+px_test(warp_test warp/warp_test.cpp)
 set(PX_TEST_LIBS px_splat px_scene)
 px_test(splat_test splat/splat_test.cpp)
 set(PX_TEST_LIBS px_render px_scene px_io px_eval TBB::tbb)
 px_test(render_test render/mvr_test.cpp render/mdibr_test.cpp render/dragon_test.cpp)
+# Its own program: it replaces operator new to count allocations.
+px_test(stream_test render/stream_test.cpp)
 # Real data fetched by tools/fetch-data.sh (git-ignored cache).
 target_compile_definitions(render_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
 # The Draco tests also encode meshes and other bitstreams with libdraco itself; the PCD

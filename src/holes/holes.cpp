@@ -90,11 +90,14 @@ HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const 
   // between two surfaces.
   const float same = 4 * ctx.depth_tol;
   auto one_surface = [&](float a, float b) { return a > -kInf && b > -kInf && a < ctx.q_background && b < ctx.q_background && std::fabs(a - b) <= same; };
+  // Rows with a hole, so that the row pass (strided in this layout) visits only those.
+  std::vector<std::uint8_t>& row_has_hole = scratch.row_has_hole;
+  row_has_hole.assign(std::size_t(H), 0);
   for (int x = 0; x < W; ++x) {
     for (int y = 0; y < H;) {
       if (!hole_mask[at(x, y)]) { ++y; continue; }
       const int y0 = y;
-      while (y < H && hole_mask[at(x, y)]) ++y;
+      while (y < H && hole_mask[at(x, y)]) row_has_hole[std::size_t(y++)] = 1;
       const float qu = y0 > 0 ? t.q[at(x, y0 - 1)] : -kInf, qd = y < H ? t.q[at(x, y)] : -kInf;
       const bool up_far = qu >= qd;
       const float qf = up_far ? qu : qd;
@@ -106,6 +109,7 @@ HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const 
 
   HoleStats st;
   for (int y = 0; y < H; ++y) {
+    if (!row_has_hole[std::size_t(y)]) continue;
     for (int x = 0; x < W;) {
       if (!hole_mask[at(x, y)]) { ++x; continue; }
       const int x0 = x;

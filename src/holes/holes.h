@@ -57,6 +57,7 @@ struct HoleScratch {
   std::vector<float> vertical_q;   // farthest bound of each hole along its column
   std::vector<Rgba8> vertical_c;
   std::vector<std::uint8_t> vertical_one_surface;
+  std::vector<std::uint8_t> row_has_hole;
 };
 
 // target: the view (camera slopes sx, sy) column-major (lines = columns), S subpixels per

@@ -5,8 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <map>
-#include <mutex>
+#include <optional>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -29,12 +28,10 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 // A reference: row-major, q_background where nothing was splatted.
 using Ref = ReferenceView;
 
-// Returns the number of points splatted.
+// Returns the number of points splatted. t and sel are scratch, kept between frames.
 std::size_t splat_reference(const ViewPoints& points, int w, int h, double sx, double sy, Rgba8 background, float q_bg,
-                            Ref& out) {
-  SplatTarget t;
+                            SplatTarget& t, ViewSelection& sel, Ref& out) {
   t.reset(w, h, background);
-  ViewSelection sel;
   points.select(sx, sy, sel);
   for (const auto& [b, e] : sel.ranges) splat_points(*sel.pts, b, e, sx, sy, t);
   out.sx = sx;
@@ -53,22 +50,72 @@ void warp_pass(const LineImage& a, float shift_a, const LineImage* b, float shif
                WarpScratch& scratch, LineImage& out) {
   out.resize(a.lines, a.length);
   for (int l = 0; l < a.lines; ++l) {
-    const WarpSource sa{a.q_line(l), a.c_line(l), shift_a, paper};
-    const WarpSource sb = b ? WarpSource{b->q_line(l), b->c_line(l), shift_b, paper} : WarpSource{};
+    const WarpSource sa{a.q_line(l), a.c_line(l), shift_a, paper, a.joins_line(l)};
+    const WarpSource sb = b ? WarpSource{b->q_line(l), b->c_line(l), shift_b, paper, b->joins_line(l)} : WarpSource{};
     warp_lines(sa, sb, weight_b, a.length, join, scratch, out.q_line(l), out.c_line(l));
   }
 }
 
+// Columns of views per task: their views of one row are finished one after another, so
+// the EIA pixels they write (adjacent under every lens) share cache lines.
+constexpr int kColumnBlock = 8;
+
 struct ThreadState {
   WarpScratch scratch;
-  LineImage row_major, top, bottom, target;
+  LineImage row_major, target;
+  std::vector<LineImage> top, bottom;  // one per column of the block
   HoleScratch holes;
   std::vector<Rgba8> color;
   std::vector<float> depth;
   WarpStats stats;
 };
 
+// Box filter S x S of a filled target (column-major: sample (x, y) at x * H + y) into the
+// view's colour and depth (row-major, L_x x L_y): the depth is the farthest surface under
+// the pixel, +inf where it shows only background, NaN where a hole was filled with a surface.
+void resolve_warped(const LineImage& target, const std::vector<std::uint8_t>& hole_mask, int S, int Lx, int Ly, float q_bg,
+                    std::vector<Rgba8>& color, std::vector<float>& depth) {
+  const std::size_t H = std::size_t(target.length);
+  color.resize(std::size_t(Lx) * Ly);
+  depth.resize(color.size());
+  const unsigned n = unsigned(S * S), half = n / 2;
+  for (int l = 0; l < Lx; ++l)
+    for (int m = 0; m < Ly; ++m) {
+      unsigned r = 0, g = 0, bl = 0;
+      float far = -kInf;
+      bool hole = false;
+      for (int x = l * S; x < (l + 1) * S; ++x) {
+        const std::size_t k0 = std::size_t(x) * H + std::size_t(m) * S;
+        for (std::size_t k = k0; k < k0 + std::size_t(S); ++k) {
+          const Rgba8 c = target.color[k];
+          r += red(c); g += green(c); bl += blue(c);
+          const float q = target.q[k];
+          const bool surface = q < q_bg;  // not background
+          hole |= hole_mask[k] && surface;
+          far = surface ? std::max(far, q) : far;
+        }
+      }
+      color[std::size_t(m) * Lx + l] = pack_rgba(std::uint8_t((r + half) / n), std::uint8_t((g + half) / n), std::uint8_t((bl + half) / n));
+      depth[std::size_t(m) * Lx + l] = hole ? std::numeric_limits<float>::quiet_NaN() : far > -kInf ? far : kInf;
+    }
+}
+
 }  // namespace
+
+struct WarpWorkspace::Impl {
+  tbb::enumerable_thread_specific<ThreadState> threads;
+  std::vector<SplatTarget> targets;
+  std::vector<ViewSelection> selections;
+  std::vector<Ref> refs;  // this frame's, when the caller keeps none
+  std::vector<ViewId> all_views;
+  std::vector<std::pair<int, std::vector<int>>> columns;
+  std::vector<int> column_slot;
+};
+
+WarpWorkspace::WarpWorkspace() : impl_(std::make_unique<Impl>()) {}
+WarpWorkspace::~WarpWorkspace() = default;
+WarpWorkspace::WarpWorkspace(WarpWorkspace&&) noexcept = default;
+WarpWorkspace& WarpWorkspace::operator=(WarpWorkspace&&) noexcept = default;
 
 const char* method_name(Method m) {
   switch (m) {
@@ -89,8 +136,10 @@ bool parse_method(const std::string& s, Method& out) {
 
 WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
                               std::span<const ViewId> views_in, const PreviousFrame& prev, const ViewSink& sink,
-                              StageTimer& timer, std::vector<ReferenceView>* refs_out) {
+                              StageTimer& timer, std::vector<ReferenceView>* refs_out, WarpWorkspace* workspace) {
   PX_ASSERT(method != Method::Mvr);
+  std::optional<WarpWorkspace> local;
+  WarpWorkspace::Impl& ws = workspace ? workspace->impl() : local.emplace().impl();
   const int S = settings.ref_scale;
   PX_ASSERT(points.supersample() == S);
   const int nx = d.views_x(), ny = d.views_y(), Lx = d.lenses_x(), Ly = d.lenses_y();
@@ -103,29 +152,49 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method
   const auto [qmin, qmax] = points.depth_range();
   const float q_bg = qmax + std::max(0.1f * (qmax - qmin), 4.0f * join);
 
-  std::vector<ViewId> all;
   std::span<const ViewId> views = views_in;
   if (views.empty()) {
-    all.reserve(std::size_t(nx) * ny);
+    ws.all_views.clear();
     for (int b = 0; b < ny; ++b)
-      for (int a = 0; a < nx; ++a) all.push_back({a, b});
-    views = all;
+      for (int a = 0; a < nx; ++a) ws.all_views.push_back({a, b});
+    views = ws.all_views;
   }
-  std::map<int, std::vector<int>> rows_of_column;
-  for (ViewId v : views) rows_of_column[v.a].push_back(v.b);
-  std::vector<std::pair<int, std::vector<int>>> columns(rows_of_column.begin(), rows_of_column.end());
+  // Columns of views, ascending, each with its rows (kept between frames: no allocation).
+  std::vector<std::pair<int, std::vector<int>>>& columns = ws.columns;
+  for (auto& c : columns) c.second.clear();
+  {
+    std::vector<int>& slot = ws.column_slot;
+    slot.assign(std::size_t(nx), -1);
+    std::size_t used = 0;
+    for (ViewId v : views) slot[std::size_t(v.a)] = 0;
+    for (int a = 0; a < nx; ++a) {
+      if (slot[std::size_t(a)] < 0) continue;
+      if (used == columns.size()) columns.emplace_back();
+      columns[used].first = a;
+      slot[std::size_t(a)] = int(used++);
+    }
+    columns.resize(used);
+    for (ViewId v : views) columns[std::size_t(slot[std::size_t(v.a)])].second.push_back(v.b);
+  }
 
-  // References.
+  // References, splatted into the caller's storage when it keeps them (the previous frame's
+  // buffers come back that way, so a stream of frames reuses them).
   const auto t_ref = std::chrono::steady_clock::now();
   const bool single = method == Method::Dibr;
   const bool paper = method == Method::MdibrPaper;
-  std::vector<Ref> refs(single ? 1 : 4);
-  std::vector<std::size_t> splatted(refs.size());
+  std::vector<Ref>& refs = refs_out ? *refs_out : ws.refs;
+  const std::size_t n_refs = single ? 1 : 4;
+  refs.resize(n_refs);
+  ws.targets.resize(n_refs);
+  ws.selections.resize(n_refs);
+  std::array<std::size_t, 4> splatted{};
   const std::array<std::array<double, 2>, 4> corners = {{{d.slope_x(0), d.slope_y(0)}, {d.slope_x(nx - 1), d.slope_y(0)},
                                                          {d.slope_x(0), d.slope_y(ny - 1)}, {d.slope_x(nx - 1), d.slope_y(ny - 1)}}};
-  tbb::parallel_for(0, int(refs.size()), [&](int r) {
-    const double sx = single ? 0.0 : corners[std::size_t(r)][0], sy = single ? 0.0 : corners[std::size_t(r)][1];
-    splatted[std::size_t(r)] = splat_reference(points, W, H, sx, sy, settings.background, q_bg, refs[std::size_t(r)]);
+  tbb::parallel_for(0, int(n_refs), [&](int r) {
+    const std::size_t i = std::size_t(r);
+    const double sx = single ? 0.0 : corners[i][0], sy = single ? 0.0 : corners[i][1];
+    splatted[i] = splat_reference(points, W, H, sx, sy, settings.background, q_bg, ws.targets[i], ws.selections[i], refs[i]);
+    mark_joins(refs[i].image, join);  // once; every column warps each reference
   });
   WarpStats total;
   for (std::size_t n : splatted) total.points_splatted += n;
@@ -137,75 +206,70 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method
   const std::size_t view_px = std::size_t(Lx) * Ly;
   if (!prev.empty()) PX_ASSERT(prev.depth.size() == view_px * std::size_t(nx) * ny);
 
-  tbb::enumerable_thread_specific<ThreadState> tls;
+  for (ThreadState& ts : ws.threads) ts.stats = WarpStats{};
   const auto t_warp = std::chrono::steady_clock::now();
-  tbb::parallel_for(std::size_t(0), columns.size(), [&](std::size_t ci) {
-    ThreadState& ts = tls.local();
-    const int a = columns[ci].first;
-    const double sx = d.slope_x(a);
+  const std::size_t n_blocks = (columns.size() + kColumnBlock - 1) / kColumnBlock;
+  tbb::parallel_for(std::size_t(0), n_blocks, [&](std::size_t block) {
+    ThreadState& ts = ws.threads.local();
+    const std::size_t c0 = block * kColumnBlock, c1 = std::min(columns.size(), c0 + kColumnBlock);
+    ts.top.resize(kColumnBlock);
+    ts.bottom.resize(kColumnBlock);
     // Horizontal pass (rows of the references), then transpose so columns are lines.
     auto t0 = std::chrono::steady_clock::now();
-    auto horizontal = [&](const Ref& l, const Ref* r, LineImage& out) {
-      const float wb = r && r->sx != l.sx ? float((sx - l.sx) / (r->sx - l.sx)) : 0.0f;
-      warp_pass(l.image, float((sx - l.sx) * kx), r ? &r->image : nullptr, r ? float((sx - r->sx) * kx) : 0.0f, wb, join, paper,
-                ts.scratch, ts.row_major);
-      transpose(ts.row_major, out);
-    };
-    if (single) {
-      horizontal(refs[0], nullptr, ts.top);
-    } else {
-      horizontal(refs[0], &refs[1], ts.top);
-      horizontal(refs[2], &refs[3], ts.bottom);
-    }
-    const double sy_top = single ? 0.0 : d.slope_y(0), sy_bottom = single ? 0.0 : d.slope_y(ny - 1);
-    ts.stats.ms_horizontal += ms_since(t0);
-    for (int b : columns[ci].second) {
-      const double sy = d.slope_y(b);
-      // Vertical pass: v moves by -(s_y - s_y,src) q k_y (rows grow downwards).
-      t0 = std::chrono::steady_clock::now();
-      const float wb = !single && sy_bottom != sy_top ? float((sy - sy_top) / (sy_bottom - sy_top)) : 0.0f;
-      warp_pass(ts.top, float(-(sy - sy_top) * ky), single ? nullptr : &ts.bottom, float(-(sy - sy_bottom) * ky), wb, join, paper,
-                ts.scratch, ts.target);
-      ts.stats.ms_vertical += ms_since(t0);
-      t0 = std::chrono::steady_clock::now();
-      const std::span<const float> prev_view =
-          prev.empty() ? std::span<const float>() : std::span<const float>(prev.depth.data() + (std::size_t(b) * nx + a) * view_px, view_px);
-      if (fill_holes_on) {
-        ts.stats.holes.add(fill_holes(ts.target, sx, sy, S, prev_view, Lx, Ly, fill, ts.holes));
+    std::size_t rows = 0;
+    for (std::size_t c = c0; c < c1; ++c) {
+      const double sx = d.slope_x(columns[c].first);
+      auto horizontal = [&](const Ref& l, const Ref* r, LineImage& out) {
+        const float wb = r && r->sx != l.sx ? float((sx - l.sx) / (r->sx - l.sx)) : 0.0f;
+        warp_pass(l.image, float((sx - l.sx) * kx), r ? &r->image : nullptr, r ? float((sx - r->sx) * kx) : 0.0f, wb, join,
+                  paper, ts.scratch, ts.row_major);
+        transpose(ts.row_major, out);
+        mark_joins(out, join);  // once; every view of the column warps it
+      };
+      if (single) {
+        horizontal(refs[0], nullptr, ts.top[c - c0]);
       } else {
-        ts.holes.mask.assign(ts.target.q.size(), 0);
-        for (std::size_t k = 0; k < ts.target.q.size(); ++k)
-          if (!(ts.target.q[k] < kInf)) { ts.target.color[k] = settings.background; ts.holes.mask[k] = 1; ++ts.stats.holes.holes; }
+        horizontal(refs[0], &refs[1], ts.top[c - c0]);
+        horizontal(refs[2], &refs[3], ts.bottom[c - c0]);
       }
-      ts.stats.ms_fill += ms_since(t0);
-      // Box filter S x S (the target is column-major: sample (x, y) at x * H + y).
-      t0 = std::chrono::steady_clock::now();
-      ts.color.resize(view_px);
-      ts.depth.resize(view_px);
-      const unsigned n = unsigned(S * S), half = n / 2;
-      for (int m = 0; m < Ly; ++m)
-        for (int l = 0; l < Lx; ++l) {
-          unsigned r = 0, g = 0, bl = 0;
-          float far = -kInf;
-          bool hole = false;
-          for (int x = l * S; x < (l + 1) * S; ++x)
-            for (int y = m * S; y < (m + 1) * S; ++y) {
-              const std::size_t k = std::size_t(x) * H + std::size_t(y);
-              const Rgba8 c = ts.target.color[k];
-              r += red(c); g += green(c); bl += blue(c);
-              hole |= ts.holes.mask[k] && ts.target.q[k] < q_bg;  // a filled surface, not background
-              if (ts.target.q[k] < q_bg) far = std::max(far, ts.target.q[k]);
-            }
-          ts.color[std::size_t(m) * Lx + l] =
-              pack_rgba(std::uint8_t((r + half) / n), std::uint8_t((g + half) / n), std::uint8_t((bl + half) / n));
-          ts.depth[std::size_t(m) * Lx + l] = hole ? std::numeric_limits<float>::quiet_NaN() : far > -kInf ? far : kInf;
+      rows = std::max(rows, columns[c].second.size());
+    }
+    ts.stats.ms_horizontal += ms_since(t0);
+    const double sy_top = single ? 0.0 : d.slope_y(0), sy_bottom = single ? 0.0 : d.slope_y(ny - 1);
+    // Row by row over the block's columns.
+    for (std::size_t k = 0; k < rows; ++k) {
+      for (std::size_t c = c0; c < c1; ++c) {
+        if (k >= columns[c].second.size()) continue;
+        const int a = columns[c].first, b = columns[c].second[k];
+        const double sx = d.slope_x(a), sy = d.slope_y(b);
+        const LineImage& top = ts.top[c - c0];
+        const LineImage& bottom = ts.bottom[c - c0];
+        // Vertical pass: v moves by -(s_y - s_y,src) q k_y (rows grow downwards).
+        t0 = std::chrono::steady_clock::now();
+        const float wb = !single && sy_bottom != sy_top ? float((sy - sy_top) / (sy_bottom - sy_top)) : 0.0f;
+        warp_pass(top, float(-(sy - sy_top) * ky), single ? nullptr : &bottom, float(-(sy - sy_bottom) * ky), wb, join, paper,
+                  ts.scratch, ts.target);
+        ts.stats.ms_vertical += ms_since(t0);
+        t0 = std::chrono::steady_clock::now();
+        const std::span<const float> prev_view =
+            prev.empty() ? std::span<const float>() : std::span<const float>(prev.depth.data() + (std::size_t(b) * nx + a) * view_px, view_px);
+        if (fill_holes_on) {
+          ts.stats.holes.add(fill_holes(ts.target, sx, sy, S, prev_view, Lx, Ly, fill, ts.holes));
+        } else {
+          ts.holes.mask.assign(ts.target.q.size(), 0);
+          for (std::size_t i = 0; i < ts.target.q.size(); ++i)
+            if (!(ts.target.q[i] < kInf)) { ts.target.color[i] = settings.background; ts.holes.mask[i] = 1; ++ts.stats.holes.holes; }
         }
-      ts.stats.ms_resolve += ms_since(t0);
-      sink({a, b}, ts.color, ts.depth);
+        ts.stats.ms_fill += ms_since(t0);
+        t0 = std::chrono::steady_clock::now();
+        resolve_warped(ts.target, ts.holes.mask, S, Lx, Ly, q_bg, ts.color, ts.depth);
+        ts.stats.ms_resolve += ms_since(t0);
+        sink({a, b}, ts.color, ts.depth);
+      }
     }
   });
   const double wall = ms_since(t_warp);
-  for (const ThreadState& ts : tls) {
+  for (const ThreadState& ts : ws.threads) {
     total.holes.add(ts.stats.holes);
     total.ms_horizontal += ts.stats.ms_horizontal;
     total.ms_vertical += ts.stats.ms_vertical;
@@ -222,24 +286,44 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method
   timer.add("warp_vertical", total.ms_vertical);
   timer.add("fill_holes", total.ms_fill);
   timer.add("resolve", total.ms_resolve);
-  if (refs_out) *refs_out = std::move(refs);
   return total;
+}
+
+void render_warped_frame(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
+                         const PreviousFrame& prev, PreviousFrame* next, StageTimer& timer, bool keep_views,
+                         WarpWorkspace& workspace, WarpedFrame& f) {
+  const int Lx = d.lenses_x(), Ly = d.lenses_y(), nx = d.views_x();
+  const std::size_t view_px = std::size_t(Lx) * Ly;
+  if (keep_views) {
+    if (f.views.nx != nx || f.views.ny != d.views_y() || f.views.view_w != Lx || f.views.view_h != Ly) f.views = ViewSet(d);
+  } else {
+    f.views = ViewSet();
+  }
+  if (next) next->depth.resize(view_px * std::size_t(d.view_count()));
+  // Each view goes straight under its lenses: the EIA is written once, in place. Pixels
+  // under no whole lens (right of and below the last) stay background.
+  if (f.eia.width != d.panel_px_x || f.eia.height != d.panel_px_y) f.eia = Image<Rgba8>(d.panel_px_x, d.panel_px_y, settings.background);
+  timer.time("interleave", [&] {
+    const int lens_w = Lx * d.lens_px_x, lens_h = Ly * d.lens_px_y;
+    for (int y = 0; y < f.eia.height; ++y)
+      for (int x = y < lens_h ? lens_w : 0; x < f.eia.width; ++x) f.eia.at(x, y) = settings.background;
+  });
+  const auto sink = [&](ViewId v, std::span<const Rgba8> color, std::span<const float> depth) {
+    interleave_view(d, v, color, f.eia);
+    if (keep_views) std::copy(color.begin(), color.end(), f.views.view(v).begin());
+    if (next) std::copy(depth.begin(), depth.end(), next->depth.begin() + std::ptrdiff_t((std::size_t(v.b) * nx + v.a) * view_px));
+  };
+  // (by reference: a std::function holding the lambda itself would allocate every frame)
+  f.stats = render_warped_views(points, d, method, settings, {}, prev, std::ref(sink), timer, next ? &next->refs : nullptr,
+                                &workspace);
+  f.points_splatted = f.stats.points_splatted;
 }
 
 WarpedFrame render_warped_frame(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
                                 const PreviousFrame& prev, PreviousFrame* next, StageTimer& timer) {
   WarpedFrame f;
-  f.views = ViewSet(d);
-  const std::size_t view_px = f.views.view_pixels();
-  if (next) next->depth.assign(view_px * std::size_t(d.view_count()), kInf);
-  f.stats = render_warped_views(points, d, method, settings, {}, prev,
-                                [&](ViewId v, std::span<const Rgba8> color, std::span<const float> depth) {
-                                  std::copy(color.begin(), color.end(), f.views.view(v).begin());
-                                  if (next) std::copy(depth.begin(), depth.end(), next->depth.begin() + std::ptrdiff_t((std::size_t(v.b) * d.views_x() + v.a) * view_px));
-                                },
-                                timer, next ? &next->refs : nullptr);
-  f.points_splatted = f.stats.points_splatted;
-  f.eia = timer.time("interleave", [&] { return interleave(d, f.views, settings.background); });
+  WarpWorkspace ws;
+  render_warped_frame(points, d, method, settings, prev, next, timer, true, ws, f);
   return f;
 }
 

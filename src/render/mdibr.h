@@ -11,6 +11,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -59,23 +60,51 @@ struct WarpStats {
 // from worker threads, for different views concurrently.
 using ViewSink = std::function<void(ViewId, std::span<const Rgba8> color, std::span<const float> depth)>;
 
+// What a stream of warped frames keeps from one frame to the next, so that frames after the
+// first allocate nothing: per-thread warp, hole-filling and filter scratch, the reference
+// splat targets. One per stream; not for two frames at once.
+class WarpWorkspace {
+ public:
+  WarpWorkspace();
+  ~WarpWorkspace();
+  WarpWorkspace(WarpWorkspace&&) noexcept;
+  WarpWorkspace& operator=(WarpWorkspace&&) noexcept;
+  struct Impl;
+  Impl& impl() { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 // Renders the given views (all views when `views` is empty) by a warping method (not Mvr).
 // points: prepared with settings.ref_scale (AllPoints, or LodViewPoints). prev: the previous frame's
 // depths and references, or empty on a first frame; refs_out (if not null) receives this
-// frame's references. Stage times (wall clock, split by the threads' time
-// per stage) go to timer as "references", "warp_horizontal", "warp_vertical",
-// "fill_holes", "resolve".
+// frame's references (splatted into its buffers, which it may keep from an earlier frame).
+// Stage times (wall clock, split by the threads' time per stage) go to timer as
+// "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve".
+// Views are finished in blocks of adjacent columns, row after row within a block.
+// workspace: scratch kept between calls (null: a temporary one).
 WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
                               std::span<const ViewId> views, const PreviousFrame& prev, const ViewSink& sink,
-                              StageTimer& timer, std::vector<ReferenceView>* refs_out = nullptr);
+                              StageTimer& timer, std::vector<ReferenceView>* refs_out = nullptr,
+                              WarpWorkspace* workspace = nullptr);
 
-// A whole warped frame into a ViewSet and EIA; next receives this frame's depths.
+// A whole warped frame: the EIA (and the ViewSet when kept); next receives this frame's
+// depths and references.
 struct WarpedFrame {
-  ViewSet views;
+  ViewSet views;  // empty unless kept
   Image<Rgba8> eia;
   WarpStats stats;
   std::size_t points_splatted = 0;  // over the references
 };
+// Every finished view is written straight under its lenses (the stage "interleave" is
+// only the margin outside whole lenses), so without keep_views no view is stored beyond
+// the one each thread is filtering. f and workspace are reused from frame to frame: in a
+// steady stream (same display) nothing is allocated.
+void render_warped_frame(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
+                         const PreviousFrame& prev, PreviousFrame* next, StageTimer& timer, bool keep_views,
+                         WarpWorkspace& workspace, WarpedFrame& f);
+// The same with the views kept, into a new frame.
 WarpedFrame render_warped_frame(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
                                 const PreviousFrame& prev, PreviousFrame* next, StageTimer& timer);
 

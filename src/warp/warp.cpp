@@ -35,49 +35,80 @@ Rgba8 lerp_color(Rgba8 a, Rgba8 b, float t) {
 // its right neighbour (interpolated), else half a pixel each side. Traversal follows the
 // occlusion-compatible order (left to right for a positive shift: later samples land
 // nearer), and ties go to the later sample, so the result is the same as a painter's pass.
-void splat_line(const WarpSource& s, int n, float join_dq, float* tq, Rgba8* tc) {
-  auto joined = [&](int i, int j) {
-    return s.q[i] < kInf && s.q[j] < kInf && std::fabs(s.q[i] - s.q[j]) <= join_dq;
-  };
-  auto write = [&](int j, float qv, Rgba8 cv) {
-    if (qv <= tq[j]) { tq[j] = qv; tc[j] = cv; }
-  };
+//
+// The warped positions x_i and the first pixel centre at or after each, ceil(x_i - 0.5),
+// are computed for the whole line first (a loop that vectorizes); a sample joined on both
+// sides, the common case, then only reads them.
+void paper_line(const WarpSource& s, int n, float* tq, Rgba8* tc) {
   const bool forward = s.shift >= 0.0f;
   for (int k = 0; k < n; ++k) {
     const int i = forward ? k : n - 1 - k;
     const float qi = s.q[i];
     if (!(qi < kInf)) continue;
-    if (s.paper) {
-      const int j = i + fast_floor(std::clamp(s.shift * qi, -float(n) - 2.0f, float(n) + 2.0f));
-      if (j >= 0 && j < n) write(j, qi, s.color[i]);
-      continue;
-    }
-    const float x = float(i) + 0.5f + s.shift * qi;
-    const bool join_left = i > 0 && joined(i - 1, i);
-    const bool join_right = i + 1 < n && joined(i, i + 1);
-    if (!join_left && !join_right) {  // an isolated sample: the one pixel whose centre it covers
+    const int j = i + fast_floor(std::clamp(s.shift * qi, -float(n) - 2.0f, float(n) + 2.0f));
+    if (j >= 0 && j < n && qi <= tq[j]) { tq[j] = qi; tc[j] = s.color[i]; }
+  }
+}
+
+// Centres j + 0.5 at or after y: ceil(y - 0.5), with y clamped to the line first.
+inline int first_centre(float y, int n) { return -fast_floor(0.5f - on_line(y, n)); }
+
+void splat_line(const WarpSource& s, const std::uint8_t* joins, int n, WarpScratch& scratch, float* tq, Rgba8* tc) {
+  scratch.x.resize(std::size_t(n));
+  scratch.first.resize(std::size_t(n));
+  float* X = scratch.x.data();
+  int* C = scratch.first.data();
+  const float* q = s.q;
+  const float shift = s.shift;
+  for (int i = 0; i < n; ++i) {
+    const float qi = std::fabs(q[i]) < kInf ? q[i] : 0.0f;  // non-finite samples are skipped below
+    X[i] = float(i) + 0.5f + shift * qi;
+    C[i] = first_centre(X[i], n);
+  }
+  const bool forward = shift >= 0.0f;
+  const int step = forward ? 1 : -1;
+  for (int i = forward ? 0 : n - 1; i >= 0 && i < n; i += step) {
+    const float qi = q[i];
+    if (!(std::fabs(qi) < kInf)) continue;
+    const bool join_left = joins[i], join_right = joins[i + 1];
+    const float x = X[i];
+    const Rgba8 ci = s.color[i];
+    if (join_right) {
+      const float x_next = X[i + 1];
+      if (!(x_next > (join_left ? x : x - 0.5f))) continue;  // folded over: hidden by its own surface
+      const int j0 = std::max(0, join_left ? C[i] : first_centre(x - 0.5f, n));
+      const int j1 = std::min(n - 1, C[i + 1] - 1);
+      const float inv_span = 1.0f / (x_next - x), dq = q[i + 1] - qi;
+      const Rgba8 cn = s.color[i + 1];
+      for (int j = j0; j <= j1; ++j) {
+        const float t = std::clamp((float(j) + 0.5f - x) * inv_span, 0.0f, 1.0f);
+        const float qv = qi + dq * t;
+        if (qv <= tq[j]) { tq[j] = qv; tc[j] = t > 0.0f ? lerp_color(ci, cn, t) : ci; }
+      }
+    } else if (join_left) {
+      if (!(x + 0.5f > x)) continue;
+      const int j0 = std::max(0, C[i]);
+      const int j1 = std::min(n - 1, first_centre(x + 0.5f, n) - 1);
+      for (int j = j0; j <= j1; ++j)
+        if (qi <= tq[j]) { tq[j] = qi; tc[j] = ci; }
+    } else {  // an isolated sample: the one pixel whose centre it covers
       const int j = fast_floor(on_line(x, n));
-      if (j >= 0 && j < n) write(j, qi, s.color[i]);
-      continue;
-    }
-    const float x_next = join_right ? float(i) + 1.5f + s.shift * s.q[i + 1] : 0.0f;
-    const float left = join_left ? x : x - 0.5f;
-    const float right = join_right ? x_next : x + 0.5f;
-    if (!(right > left)) continue;  // folded over: hidden by its own surface
-    // Centres j + 0.5 in [left, right): j from ceil(left - 0.5) to ceil(right - 0.5) - 1.
-    const int j0 = std::max(0, -fast_floor(0.5f - on_line(left, n)));
-    const int j1 = std::min(n - 1, -fast_floor(0.5f - on_line(right, n)) - 1);
-    if (!join_right) {
-      for (int j = j0; j <= j1; ++j) write(j, qi, s.color[i]);
-      continue;
-    }
-    const float inv_span = 1.0f / (x_next - x), dq = s.q[i + 1] - qi;
-    for (int j = j0; j <= j1; ++j) {
-      const float t = std::clamp((float(j) + 0.5f - x) * inv_span, 0.0f, 1.0f);
-      const float qv = qi + dq * t;
-      if (qv <= tq[j]) { tq[j] = qv; tc[j] = t > 0.0f ? lerp_color(s.color[i], s.color[i + 1], t) : s.color[i]; }
+      if (j >= 0 && j < n && qi <= tq[j]) { tq[j] = qi; tc[j] = ci; }
     }
   }
+}
+
+// The source's joins, or marked into scratch when it has none.
+const std::uint8_t* joins_of(const WarpSource& s, int n, float join_dq, std::vector<std::uint8_t>& scratch) {
+  if (s.joins) return s.joins;
+  scratch.resize(std::size_t(n) + 1);
+  mark_joins(s.q, n, join_dq, scratch.data());
+  return scratch.data();
+}
+
+void warp_source(const WarpSource& s, int n, float join_dq, WarpScratch& scratch, float* tq, Rgba8* tc) {
+  if (s.paper) paper_line(s, n, tq, tc);
+  else splat_line(s, joins_of(s, n, join_dq, scratch.joins), n, scratch, tq, tc);
 }
 
 }  // namespace
@@ -87,7 +118,7 @@ void warp_lines(const WarpSource& a, const WarpSource& b, float weight_b, int n,
   PX_ASSERT(a.q && a.color);
   if (!b.q) {
     std::fill(out_q, out_q + n, kInf);
-    splat_line(a, n, join_dq, out_q, out_color);
+    warp_source(a, n, join_dq, scratch, out_q, out_color);
     return;
   }
   // a straight into the output, b into scratch, then merged in place.
@@ -95,8 +126,8 @@ void warp_lines(const WarpSource& a, const WarpSource& b, float weight_b, int n,
   scratch.cb.resize(std::size_t(n));
   std::fill(out_q, out_q + n, kInf);
   std::fill(scratch.qb.begin(), scratch.qb.end(), kInf);
-  splat_line(a, n, join_dq, out_q, out_color);
-  splat_line(b, n, join_dq, scratch.qb.data(), scratch.cb.data());
+  warp_source(a, n, join_dq, scratch, out_q, out_color);
+  warp_source(b, n, join_dq, scratch, scratch.qb.data(), scratch.cb.data());
   for (int j = 0; j < n; ++j) {
     const float qa = out_q[j], qb = scratch.qb[j];
     // A target that coincides with a source is that source wherever it has a sample (the
@@ -112,6 +143,18 @@ void warp_lines(const WarpSource& a, const WarpSource& b, float weight_b, int n,
       out_color[j] = scratch.cb[j];
     }
   }
+}
+
+void mark_joins(const float* q, int n, float join_dq, std::uint8_t* joins) {
+  joins[0] = 0;
+  for (int i = 1; i < n; ++i) joins[i] = q[i - 1] < kInf && q[i] < kInf && std::fabs(q[i] - q[i - 1]) <= join_dq;
+  joins[n] = 0;
+}
+
+void mark_joins(LineImage& img, float join_dq) {
+  const std::size_t stride = std::size_t(img.length) + 1;
+  img.joins.resize(std::size_t(img.lines) * stride);
+  for (int l = 0; l < img.lines; ++l) mark_joins(img.q_line(l), img.length, join_dq, img.joins.data() + std::size_t(l) * stride);
 }
 
 void transpose(const LineImage& src, LineImage& dst) {

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "core/point_cloud.h"
@@ -25,33 +26,50 @@ struct LineImage {
   int lines = 0, length = 0;  // number of lines, samples per line
   std::vector<float> q;
   std::vector<Rgba8> color;
+  // Optional, from mark_joins: (length + 1) flags a line, joins_line(l)[i] = 1 where samples
+  // i - 1 and i of line l are one surface. A source warped to many targets marks them once.
+  std::vector<std::uint8_t> joins;
 
   void resize(int n_lines, int line_length) {
     lines = n_lines;
     length = line_length;
     q.resize(std::size_t(lines) * length);
     color.resize(q.size());
+    joins.clear();  // stale once the samples change
   }
   float* q_line(int l) { return q.data() + std::size_t(l) * length; }
   const float* q_line(int l) const { return q.data() + std::size_t(l) * length; }
   Rgba8* c_line(int l) { return color.data() + std::size_t(l) * length; }
   const Rgba8* c_line(int l) const { return color.data() + std::size_t(l) * length; }
+  const std::uint8_t* joins_line(int l) const {
+    return joins.empty() ? nullptr : joins.data() + std::size_t(l) * (std::size_t(length) + 1);
+  }
 };
+
+// Which neighbouring samples of a line are one surface: both finite, depths within join_dq.
+// joins has n + 1 entries: joins[i] for samples i - 1 and i (joins[0] = joins[n] = 0).
+void mark_joins(const float* q, int n, float join_dq, std::uint8_t* joins);
+// Marks every line of img (fills img.joins).
+void mark_joins(LineImage& img, float join_dq);
 
 // One source of a 1-D warp: a line of n samples and its shift, subpixels per metre of q.
 // paper: the paper's eq. (4) instead, for comparison: the shift truncated to whole
 // subpixels with floor() and every sample written to one pixel, nothing joined.
+// joins: the line's mark_joins flags (n + 1 entries), or null to mark them per call.
 struct WarpSource {
   const float* q = nullptr;
   const Rgba8* color = nullptr;
   float shift = 0.0f;
   bool paper = false;
+  const std::uint8_t* joins = nullptr;
 };
 
 // Scratch for warp_lines (one target line); reused across calls, allocates once.
 struct WarpScratch {
-  std::vector<float> qb;
+  std::vector<float> qb, x;
   std::vector<Rgba8> cb;
+  std::vector<int> first;
+  std::vector<std::uint8_t> joins;
 };
 
 // Warps source a (and b, when b.q is not null) into a target line of n samples:

@@ -148,7 +148,9 @@ int run_bench(const BenchArgs& args) {
   PreviousFrame prev, next;
   PointCloud moved;
   LodBuilder lod_builder;  // its memory is reused frame after frame
-  Image<Rgba8> eia;
+  WarpWorkspace workspace;  // likewise the warp's scratch and the frame itself
+  WarpedFrame warped;
+  std::size_t eia_bytes = 0;
   say(std::to_string(args.warmup) + " warm-up + " + std::to_string(args.frames) + " timed frames, " + args.method + ", " +
       src.describe() + (src.animated() ? " (animated)" : moving ? " (turned " + std::to_string(args.turn_deg) + " deg a frame)" : " (still)"));
   for (int f = 0; f < total_frames; ++f) {
@@ -176,14 +178,14 @@ int run_bench(const BenchArgs& args) {
         rs.supersample = S;
         Frame fr = render_mvr(fp->points(), d, rs, timer);
         splatted = fr.points_splatted;
-        eia = std::move(fr.eia);
+        eia_bytes = fr.eia.data.size() * sizeof(Rgba8);
       } else {
         WarpSettings ws;
         ws.ref_scale = S;
-        WarpedFrame fr = render_warped_frame(fp->points(), d, method, ws, prev, &next, timer);
+        render_warped_frame(fp->points(), d, method, ws, prev, &next, timer, false, workspace, warped);
         std::swap(prev, next);
-        splatted = fr.points_splatted;
-        eia = std::move(fr.eia);
+        splatted = warped.points_splatted;
+        eia_bytes = warped.eia.data.size() * sizeof(Rgba8);
       }
     }
     const double ms = ms_since(t0);
@@ -197,7 +199,7 @@ int run_bench(const BenchArgs& args) {
   const std::size_t refs = method == Method::Mvr ? 0 : (method == Method::Dibr ? 1 : 4);
   const std::size_t ref_bytes = refs * std::size_t(d.lenses_x() * S) * std::size_t(d.lenses_y() * S) * 8;
   const std::size_t point_bytes = (method == Method::Mvr ? splatted / std::max<std::size_t>(1, d.view_count()) : splatted / std::max<std::size_t>(1, refs)) * 32;
-  const Floor fl = measure_floor(eia.data.size() * sizeof(Rgba8), ref_bytes, point_bytes);
+  const Floor fl = measure_floor(eia_bytes, ref_bytes, point_bytes);
 
   const double med = median(frame_ms);
   nlohmann::json j;

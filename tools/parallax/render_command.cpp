@@ -137,8 +137,14 @@ int run_render(const RenderArgs& args) {
   std::unique_ptr<FramePoints> frame_points;
   LodBuilder lod_builder;  // its memory is reused frame after frame
   nlohmann::json lod_report;
+  // MVR's last frame, or the warped frames' (reused frame after frame: a stream of warped
+  // frames allocates nothing after its first; views kept only when some are saved).
   ViewSet last_views;
   Image<Rgba8> last_eia;
+  WarpWorkspace workspace;
+  WarpedFrame warped;
+  const ViewSet* views_out = &last_views;
+  const Image<Rgba8>* eia_out = &last_eia;
   for (std::size_t f = 0; f < frames; ++f) {
     const auto tf = std::chrono::steady_clock::now();
     StageTimer timer;
@@ -186,17 +192,17 @@ int run_render(const RenderArgs& args) {
     } else {
       WarpSettings settings;
       settings.ref_scale = args.supersample;
-      WarpedFrame frame = render_warped_frame(view_points, d, method, settings, prev, &next, timer);
+      render_warped_frame(view_points, d, method, settings, prev, &next, timer, !saved.empty(), workspace, warped);
       std::swap(prev, next);
-      holes.add(frame.stats.holes);
-      splatted = frame.points_splatted;
-      last_views = std::move(frame.views);
-      last_eia = std::move(frame.eia);
+      holes.add(warped.stats.holes);
+      splatted = warped.points_splatted;
+      views_out = &warped.views;
+      eia_out = &warped.eia;
     }
     if (args.save_frames) {
       char name[48];
       std::snprintf(name, sizeof name, "frames/eia_%04zu.png", first + f);
-      Status s = timer.time("write", [&] { return write_png(out + name, last_eia); });
+      Status s = timer.time("write", [&] { return write_png(out + name, *eia_out); });
       if (!s.ok()) return fail(s.message());
     }
     const double frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tf).count();
@@ -207,8 +213,8 @@ int run_render(const RenderArgs& args) {
   }
 
   Status written = total.time("write", [&]() -> Status {
-    PX_RETURN_IF_ERROR(write_png(out + "eia.png", last_eia));
-    return write_views(out, last_views, saved);
+    PX_RETURN_IF_ERROR(write_png(out + "eia.png", *eia_out));
+    return write_views(out, *views_out, saved);
   });
   if (!written.ok()) return fail(written.message());
 
