@@ -72,8 +72,16 @@ HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const 
     return dist(a) < dist(b);
   });
   auto at = [&](int x, int y) { return std::size_t(x) * H + std::size_t(y); };
-  std::size_t n_holes = 0;
-  for (std::size_t k = 0; k < t.q.size(); ++k) n_holes += hole_mask[k] = !(t.q[k] < kInf);
+  // (raw pointers: through the vectors every byte stored would reload their bounds)
+  std::uint8_t* const mask = hole_mask.data();
+  const float* const tq = t.q.data();
+  const std::size_t size = t.q.size();
+  unsigned n_holes = 0;
+  for (std::size_t k = 0; k < size; ++k) {
+    const std::uint8_t h = !(tq[k] < kInf);
+    mask[k] = h;
+    n_holes += h;
+  }
   if (n_holes == 0) return {};
 
   // The farthest surface bounding each hole along its column (contiguous: the target is
@@ -93,11 +101,13 @@ HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const 
   // Rows with a hole, so that the row pass (strided in this layout) visits only those.
   std::vector<std::uint8_t>& row_has_hole = scratch.row_has_hole;
   row_has_hole.assign(std::size_t(H), 0);
+  std::uint8_t* const rows_with_holes = row_has_hole.data();
   for (int x = 0; x < W; ++x) {
+    const std::uint8_t* const column = mask + at(x, 0);
     for (int y = 0; y < H;) {
-      if (!hole_mask[at(x, y)]) { ++y; continue; }
+      if (!column[y]) { ++y; continue; }
       const int y0 = y;
-      while (y < H && hole_mask[at(x, y)]) row_has_hole[std::size_t(y++)] = 1;
+      while (y < H && column[y]) rows_with_holes[y++] = 1;
       const float qu = y0 > 0 ? t.q[at(x, y0 - 1)] : -kInf, qd = y < H ? t.q[at(x, y)] : -kInf;
       const bool up_far = qu >= qd;
       const float qf = up_far ? qu : qd;

@@ -22,13 +22,16 @@ inline int fast_floor(float x) {
 // know that such a position lies off the line.
 inline float on_line(float x, int n) { return std::clamp(x, -2.0f, float(n) + 2.0f); }
 
-// Per-channel linear blend in 8.8 fixed point, t in [0, 1].
-Rgba8 lerp_color(Rgba8 a, Rgba8 b, float t) {
-  const std::uint32_t w = std::uint32_t(t * 256.0f + 0.5f), v = 256 - w;
+// Per-channel linear blend in 8.8 fixed point: w in [0, 256] is b's weight.
+inline Rgba8 lerp_fixed(Rgba8 a, Rgba8 b, std::uint32_t w) {
+  const std::uint32_t v = 256 - w;
   const std::uint32_t rb = (((a & 0x00ff00ffu) * v + (b & 0x00ff00ffu) * w + 0x00800080u) >> 8) & 0x00ff00ffu;
   const std::uint32_t g = ((((a >> 8) & 0xffu) * v + ((b >> 8) & 0xffu) * w + 0x80u) >> 8) & 0xffu;
   return rb | (g << 8) | 0xff000000u;
 }
+
+// The same with t in [0, 1].
+inline Rgba8 lerp_color(Rgba8 a, Rgba8 b, float t) { return lerp_fixed(a, b, std::uint32_t(t * 256.0f + 0.5f)); }
 
 // Forward-warps one source line into (tq, tc) with a depth test. Sample i owns the target
 // pixel centres in [left_i, right_i): from its warped position x_i to x_{i+1} when joined to
@@ -128,20 +131,30 @@ void warp_lines(const WarpSource& a, const WarpSource& b, float weight_b, int n,
   std::fill(scratch.qb.begin(), scratch.qb.end(), kInf);
   warp_source(a, n, join_dq, scratch, out_q, out_color);
   warp_source(b, n, join_dq, scratch, scratch.qb.data(), scratch.cb.data());
+  // A target that coincides with a source is that source wherever it has a sample (the
+  // other's warped samples are only approximations of it there). In between, one surface
+  // seen by both blends towards the nearer source; otherwise the nearer sample wins.
+  const float* const qb = scratch.qb.data();
+  const Rgba8* const cb = scratch.cb.data();
+  if (weight_b <= 0.0f) {
+    for (int j = 0; j < n; ++j)
+      if (!(out_q[j] < kInf) && qb[j] < kInf) { out_q[j] = qb[j]; out_color[j] = cb[j]; }
+    return;
+  }
+  if (weight_b >= 1.0f) {
+    for (int j = 0; j < n; ++j)
+      if (qb[j] < kInf) { out_q[j] = qb[j]; out_color[j] = cb[j]; }
+    return;
+  }
+  const std::uint32_t w = std::uint32_t(weight_b * 256.0f + 0.5f);  // as lerp_color rounds it
   for (int j = 0; j < n; ++j) {
-    const float qa = out_q[j], qb = scratch.qb[j];
-    // A target that coincides with a source is that source wherever it has a sample (the
-    // other's warped samples are only approximations of it there).
-    if (weight_b <= 0.0f && qa < kInf) continue;
-    if (weight_b >= 1.0f && qb < kInf) { out_q[j] = qb; out_color[j] = scratch.cb[j]; continue; }
-    if (qa < kInf && qb < kInf && std::fabs(qa - qb) <= join_dq) {
-      // One surface seen by both: blend towards the nearer source.
-      out_q[j] = qa + (qb - qa) * weight_b;
-      out_color[j] = lerp_color(out_color[j], scratch.cb[j], weight_b);
-    } else if (qb < qa) {
-      out_q[j] = qb;
-      out_color[j] = scratch.cb[j];
-    }
+    const float qa = out_q[j], qbj = qb[j];
+    const bool same = qa < kInf && qbj < kInf && std::fabs(qa - qbj) <= join_dq;
+    const bool take_b = !same && qbj < qa;
+    const float blended = qa + (qbj - qa) * weight_b;
+    out_q[j] = same ? blended : take_b ? qbj : qa;
+    const Rgba8 ca = out_color[j];
+    out_color[j] = same ? lerp_fixed(ca, cb[j], w) : take_b ? cb[j] : ca;
   }
 }
 
