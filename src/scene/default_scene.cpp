@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 
 #include "scene/scene.h"
@@ -17,6 +18,30 @@ struct Builder {
 // Radius that closes the gaps of a sampling with spacing h (grid: >= h / sqrt 2).
 constexpr double kCover = 0.8;
 
+// How finely each part is sampled: the default scene at scale 1, every count per axis
+// scaled by `scale` (per surface by its square), rounded, at least 1.
+struct Sampling {
+  int backdrop_x = 800, backdrop_y = 450;  // grid
+  int sphere = 300000;                     // Fibonacci points
+  int torus_u = 600, torus_v = 400;        // around the ring, around the tube
+  int cube = 60, cube_border = 3;          // per cube face side; the dark edge band
+
+  explicit Sampling(double scale) {
+    const auto axis = [&](int n) { return std::max(1, int(std::lround(n * scale))); };
+    backdrop_x = axis(backdrop_x);
+    backdrop_y = axis(backdrop_y);
+    sphere = std::max(1, int(std::lround(sphere * scale * scale)));
+    torus_u = axis(torus_u);
+    torus_v = axis(torus_v);
+    cube = axis(cube);
+    cube_border = axis(cube_border);
+  }
+  std::size_t points() const {
+    return std::size_t(backdrop_x) * backdrop_y + std::size_t(sphere) + std::size_t(torus_u) * torus_v +
+           5 * 6 * std::size_t(cube) * cube;
+  }
+};
+
 Rgba8 hue(double t) {  // t in [0, 1): a saturated colour wheel
   auto ch = [&](double o) {
     double v = std::fabs(std::fmod(t * 6.0 + o, 6.0) - 3.0) - 1.0;
@@ -25,20 +50,20 @@ Rgba8 hue(double t) {  // t in [0, 1): a saturated colour wheel
   return pack_rgba(ch(0.0), ch(4.0), ch(2.0));
 }
 
-void backdrop(Builder& s) {  // 800 x 450 grid at z = -0.3: checker tiles with a gradient
-  const int nx = 800, ny = 450;
+void backdrop(Builder& s, const Sampling& n) {  // 800 x 450 grid at z = -0.3: checker tiles with a gradient
+  const int nx = n.backdrop_x, ny = n.backdrop_y;
   const double w = 1.0, h = 0.5625, hx = w / nx;
   for (int j = 0; j < ny; ++j)
     for (int i = 0; i < nx; ++i) {
       const double x = -w / 2 + (i + 0.5) * hx, y = -h / 2 + (j + 0.5) * hx;
-      const bool dark = ((i / 50) + (j / 50)) % 2;
+      const bool dark = ((i * 16 / nx) + (j * 16 / nx)) % 2;  // 16 tiles across: 50 samples at scale 1
       const std::uint8_t g = std::uint8_t(60 + 120 * j / ny);
       s.add(x, y, -0.30, dark ? pack_rgba(30, 40, std::uint8_t(g / 2 + 40)) : pack_rgba(200, g, 90), kCover * hx);
     }
 }
 
-void sphere(Builder& s, double time) {  // Fibonacci sphere, striped like a beach ball
-  const int n = 300000;
+void sphere(Builder& s, const Sampling& sampling, double time) {  // Fibonacci sphere, striped like a beach ball
+  const int n = sampling.sphere;
   const double R = 0.14, cx = -0.18, cy = 0.03, cz = 0.16 + 0.08 * std::sin(time * 1.3);
   const double golden = M_PI * (3.0 - std::sqrt(5.0)), h = std::sqrt(4 * M_PI * R * R / n);
   for (int i = 0; i < n; ++i) {
@@ -51,8 +76,8 @@ void sphere(Builder& s, double time) {  // Fibonacci sphere, striped like a beac
   }
 }
 
-void torus(Builder& s, double time) {  // through the ZPP, its ring tilted towards the viewer
-  const int nu = 600, nv = 400;
+void torus(Builder& s, const Sampling& sampling, double time) {  // through the ZPP, its ring tilted towards the viewer
+  const int nu = sampling.torus_u, nv = sampling.torus_v;
   const double R = 0.13, r = 0.04, cx = 0.2, cy = 0.02, tilt = 1.1, spin = 0.4 * time;
   for (int i = 0; i < nu; ++i) {
     const double u = 2 * M_PI * i / nu;
@@ -67,8 +92,8 @@ void torus(Builder& s, double time) {  // through the ZPP, its ring tilted towar
   }
 }
 
-void cubes(Builder& s, double time) {  // five cubes from the front (left) to the back (right)
-  const int n = 60;
+void cubes(Builder& s, const Sampling& sampling, double time) {  // five cubes from the front (left) to the back (right)
+  const int n = sampling.cube, e = sampling.cube_border;
   const double side = 0.07, hx = side / n;
   for (int c = 0; c < 5; ++c) {
     const double cx = -0.4 + 0.2 * c + 0.03 * std::sin(time + c), cy = -0.2, cz = 0.25 - 0.125 * c;
@@ -83,7 +108,7 @@ void cubes(Builder& s, double time) {  // five cubes from the front (left) to th
           p[axis] = o;
           p[(axis + 1) % 3] = a;
           p[(axis + 2) % 3] = b;
-          const bool edge = i < 3 || j < 3 || i >= n - 3 || j >= n - 3;
+          const bool edge = i < e || j < e || i >= n - e || j >= n - e;
           s.add(cx + p[0], cy + p[1], cz + p[2], edge ? dark : col, kCover * hx);
         }
   }
@@ -91,13 +116,19 @@ void cubes(Builder& s, double time) {  // five cubes from the front (left) to th
 
 }  // namespace
 
-PointCloud default_scene(double time) {
+PointCloud default_scene(double time) { return default_scene(time, kDefaultScenePoints); }
+
+PointCloud default_scene(double time, std::size_t points) {
+  // sqrt(1,008,000 / 1,008,000) is exactly 1: the default counts, the default scene.
+  const Sampling n(std::sqrt(double(points) / double(kDefaultScenePoints)));
   Builder s;
-  s.cloud.reserve(1008000);
-  backdrop(s);
-  sphere(s, time);
-  torus(s, time);
-  cubes(s, time);
+  s.cloud.reserve(n.points());
+  s.cloud.color.reserve(n.points());
+  s.cloud.radius.reserve(n.points());
+  backdrop(s, n);
+  sphere(s, n, time);
+  torus(s, n, time);
+  cubes(s, n, time);
   s.cloud.has_file_color = true;
   return std::move(s.cloud);
 }

@@ -1,5 +1,6 @@
 #include "scene/scene.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -35,6 +36,49 @@ TEST(DefaultScene, IsDeterministicAndAnimates) {
   EXPECT_EQ(a.color, b.color);
   EXPECT_EQ(a.size(), later.size());
   EXPECT_NE(a.z, later.z);
+}
+
+float median_radius(const PointCloud& c) {
+  std::vector<float> r = c.radius;
+  std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
+  return r[r.size() / 2];
+}
+
+TEST(DefaultScene, ItsOwnSizeIsTheDefaultSceneExactly) {
+  EXPECT_EQ(kDefaultScenePoints, 1008000u);
+  for (double t : {0.0, 0.7}) {
+    const PointCloud a = default_scene(t), b = default_scene(t, kDefaultScenePoints);
+    EXPECT_EQ(a.size(), 1008000u);
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.y, b.y);
+    EXPECT_EQ(a.z, b.z);
+    EXPECT_EQ(a.color, b.color);
+    EXPECT_EQ(a.radius, b.radius);
+    EXPECT_TRUE(b.has_file_color);
+  }
+}
+
+TEST(DefaultScene, ScalesToAboutNPointsWithRadiiFromTheSpacing) {
+  const PointCloud base = default_scene(0.5);
+  const Bounds bb = bounds(base);
+  const float r0 = median_radius(base);
+  for (std::size_t n : {std::size_t(10000), std::size_t(100000), std::size_t(2000000), std::size_t(5000000)}) {
+    SCOPED_TRACE(n);
+    const PointCloud c = default_scene(0.5, n);
+    EXPECT_NEAR(double(c.size()), double(n), 0.01 * double(n));
+    ASSERT_EQ(c.color.size(), c.size());
+    ASSERT_EQ(c.radius.size(), c.size());
+    for (float r : c.radius) ASSERT_GT(r, 0.0f);
+    // The same scene: the same box (within a sample of the coarser sampling), radii scaled
+    // by the spacing, 1 / sqrt(n / default) (so the surfaces stay closed).
+    const double scale = std::sqrt(double(n) / double(kDefaultScenePoints));
+    const Bounds b = bounds(c);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(b.min[k], bb.min[k], 0.004 / std::min(1.0, scale));
+      EXPECT_NEAR(b.max[k], bb.max[k], 0.004 / std::min(1.0, scale));
+    }
+    EXPECT_NEAR(median_radius(c) * scale / r0, 1.0, 0.03);
+  }
 }
 
 TEST(Fit, AutoCentresOnTheZppAndFills80PercentWithoutFlattening) {
