@@ -18,23 +18,27 @@ struct Builder {
 // Radius that closes the gaps of a sampling with spacing h (grid: >= h / sqrt 2).
 constexpr double kCover = 0.8;
 
-// How finely each part is sampled: the default scene at scale 1, every count per axis
-// scaled by `scale` (per surface by its square), rounded, at least 1.
+// How finely each part is sampled for `points` in all: every count per axis scaled by
+// sqrt(points / 1,008,000), rounded, at least 1; the sphere (any count is a Fibonacci
+// sphere) takes up what the rounding left, so the total is `points` exactly. At
+// 1,008,000 the scale is exactly 1: the default counts.
 struct Sampling {
   int backdrop_x = 800, backdrop_y = 450;  // grid
   int sphere = 300000;                     // Fibonacci points
   int torus_u = 600, torus_v = 400;        // around the ring, around the tube
   int cube = 60, cube_border = 3;          // per cube face side; the dark edge band
 
-  explicit Sampling(double scale) {
+  explicit Sampling(std::size_t points) {
+    const double scale = std::sqrt(double(points) / double(kDefaultScenePoints));
     const auto axis = [&](int n) { return std::max(1, int(std::lround(n * scale))); };
     backdrop_x = axis(backdrop_x);
     backdrop_y = axis(backdrop_y);
-    sphere = std::max(1, int(std::lround(sphere * scale * scale)));
     torus_u = axis(torus_u);
     torus_v = axis(torus_v);
     cube = axis(cube);
     cube_border = axis(cube_border);
+    const std::size_t others = std::size_t(backdrop_x) * backdrop_y + std::size_t(torus_u) * torus_v + 5 * 6 * std::size_t(cube) * cube;
+    sphere = points > others ? int(points - others) : 1;
   }
   std::size_t points() const {
     return std::size_t(backdrop_x) * backdrop_y + std::size_t(sphere) + std::size_t(torus_u) * torus_v +
@@ -119,8 +123,7 @@ void cubes(Builder& s, const Sampling& sampling, double time) {  // five cubes f
 PointCloud default_scene(double time) { return default_scene(time, kDefaultScenePoints); }
 
 PointCloud default_scene(double time, std::size_t points) {
-  // sqrt(1,008,000 / 1,008,000) is exactly 1: the default counts, the default scene.
-  const Sampling n(std::sqrt(double(points) / double(kDefaultScenePoints)));
+  const Sampling n(points);
   Builder s;
   s.cloud.reserve(n.points());
   s.cloud.color.reserve(n.points());

@@ -18,10 +18,10 @@ namespace px {
 // sphere moves in depth, the torus turns, the cubes slide across; time 0 is the still scene.
 PointCloud default_scene(double time = 0.0);
 
-// The same scene with about `points` points (within 1% from 10,000 up, 2% from 1,000):
-// every part's samples per axis are scaled by sqrt(points / 1,008,000), rounded, and its
-// radii follow from its spacing as above, so the surfaces stay closed. kDefaultScenePoints
-// gives exactly the scene above, bit for bit.
+// The same scene with `points` points (exactly, from 1,000 up): every part's samples per
+// axis are scaled by sqrt(points / 1,008,000), rounded (the sphere's count takes up the
+// rounding), and its radii follow from its spacing as above, so the surfaces stay closed.
+// kDefaultScenePoints gives exactly the scene above, bit for bit.
 inline constexpr std::size_t kDefaultScenePoints = 1008000;
 PointCloud default_scene(double time, std::size_t points);
 

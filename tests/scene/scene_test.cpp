@@ -58,14 +58,14 @@ TEST(DefaultScene, ItsOwnSizeIsTheDefaultSceneExactly) {
   }
 }
 
-TEST(DefaultScene, ScalesToAboutNPointsWithRadiiFromTheSpacing) {
+TEST(DefaultScene, ScalesToNPointsWithRadiiFromTheSpacing) {
   const PointCloud base = default_scene(0.5);
   const Bounds bb = bounds(base);
   const float r0 = median_radius(base);
   for (std::size_t n : {std::size_t(10000), std::size_t(100000), std::size_t(2000000), std::size_t(5000000)}) {
     SCOPED_TRACE(n);
     const PointCloud c = default_scene(0.5, n);
-    EXPECT_NEAR(double(c.size()), double(n), 0.01 * double(n));
+    EXPECT_EQ(c.size(), n);  // exactly: the sphere takes up the other parts' rounding
     ASSERT_EQ(c.color.size(), c.size());
     ASSERT_EQ(c.radius.size(), c.size());
     for (float r : c.radius) ASSERT_GT(r, 0.0f);
