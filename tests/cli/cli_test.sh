@@ -298,5 +298,21 @@ check "bench --method splat fails with one line" sh -c "test \$(wc -l <'$work/st
 "$px" bench --frames 0 >/dev/null 2>"$work/stderr"
 check "bench --frames 0 fails" sh -c "grep -q 'frames' '$work/stderr'"
 
+# --scene-points: the default scene at N points (not with --input).
+"$px" bench --display "$work/small.json" --scene-points 20000 --frames 3 --warmup 0 --json "$work/scaled.json" >"$work/stdout" 2>"$work/stderr"
+check "bench --scene-points exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+points=$(tr -d ' \n' <"$work/scaled.json" | grep -o '"points":[0-9]*' | cut -d: -f2)
+check "bench --scene-points 20000 makes 20000 points (got $points)" test "${points:-0}" -eq 20000
+check "bench names the scaled scene" grep -q '"input": "default scene, scaled to 20000 points"' "$work/scaled.json"
+"$px" render --display "$work/small.json" --scene-points 20000 --out "$work/scaledrender" --quiet 2>"$work/stderr"
+check "render --scene-points exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+check "render --scene-points report names the scaled scene" grep -q '"input": "default scene, scaled to 20000 points"' "$work/scaledrender/report.json"
+expect_error scene_points_low "--scene-points: Value 999 not in range" render --display "$work/small.json" --scene-points 999
+expect_error scene_points_word "--scene-points" render --display "$work/small.json" --scene-points many
+expect_error scene_points_input "--scene-points is for the default scene only, not with --input" render --display "$work/small.json" --input "$work/geo.ply" --scene-points 20000
+expect_error eval_scene_points_input "--scene-points is for the default scene only" eval --display "$work/small.json" --input "$work/geo.ply" --scene-points 20000
+"$px" bench --display "$work/small.json" --input "$work/geo.ply" --scene-points 20000 --frames 1 >/dev/null 2>"$work/stderr"
+check "bench --scene-points with --input fails with one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'scene-points is for the default scene only' '$work/stderr'"
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

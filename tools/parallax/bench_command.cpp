@@ -31,6 +31,7 @@ namespace {
 struct BenchArgs {
   std::string input, display = "paper", method = "mdibr", json;
   int frames = 30, warmup = 3, ref_scale = 4;
+  std::size_t scene_points = 0;  // the default scene's size; 0: its own
   double turn_deg = 0.2;
   bool still = false, quiet = false;
   LodArgs lod;
@@ -120,7 +121,7 @@ int run_bench(const BenchArgs& args) {
   Method method;
   if (!parse_method(args.method, method))
     return fail(unknown_method("--method", args.method));
-  StatusOr<SceneSource> source = SceneSource::open(args.input);
+  StatusOr<SceneSource> source = SceneSource::open(args.input, args.scene_points);
   if (!source.ok()) return fail(source.status().message());
   const SceneSource& src = source.value();
   const bool moving = !args.still;
@@ -257,6 +258,7 @@ Run add_bench(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* cmd = app.add_subcommand("bench", "Time whole frames (per stage) against the machine's floor; JSON with --json");
   cmd->add_option("--input", args->input, "Point cloud or sequence (as for render); default: the animated default scene");
+  add_scene_points_option(cmd, args->scene_points);
   cmd->add_option("--display", args->display, "Display: preset 'paper' or a JSON file")->capture_default_str();
   cmd->add_option("--method", args->method, "mvr, mdibr, mdibr-noholes, dibr, mdibr-paper")->capture_default_str();
   cmd->add_option("--frames", args->frames, "Timed frames")->check(CLI::Range(1, 100000))->capture_default_str();

@@ -35,6 +35,7 @@ struct EvalArgs {
   std::string input, display = "paper", view_size, views_sample = "all", methods = "mdibr,mdibr-noholes,dibr";
   std::string out = "out/eval", fit = "auto", sweep = "1,2,3,4", lod_sweep;
   int supersample = 4, ref_scale = 4;
+  std::size_t scene_points = 0;  // the default scene's size; 0: its own
   bool quiet = false;
   LodArgs lod;
 };
@@ -137,7 +138,7 @@ int run_eval(const EvalArgs& args) {
                   d.lenses_x(), d.lenses_y(), need_gb);
     return fail(msg);
   }
-  StatusOr<SceneSource> source = SceneSource::open(args.input);
+  StatusOr<SceneSource> source = SceneSource::open(args.input, args.scene_points);
   if (!source.ok()) return fail(source.status().message());
   std::error_code ec;
   std::filesystem::create_directories(args.out + "/views", ec);
@@ -369,6 +370,7 @@ Run add_eval(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand("eval", "Score each method against the MVR ground truth (SSIM, PSNR), with pictures");
   cmd->add_option("--input", args->input, "Point cloud (PLY, Draco .drc, PCD, LAS); default: the default scene");
+  add_scene_points_option(cmd, args->scene_points);
   cmd->add_option("--display", args->display, "Display: preset 'paper' or a JSON file")->capture_default_str();
   cmd->add_option("--view-size", args->view_size, "Per-view size WxH (the paper compares at 480x270); default: the display's");
   cmd->add_option("--views-sample", args->views_sample, "all, or N: an evenly spread sqrt(N) x sqrt(N) sample of the grid")

@@ -38,6 +38,7 @@ namespace {
 
 struct RenderArgs {
   std::string input;  // empty: the default scene
+  std::size_t scene_points = 0;  // the default scene's size; 0: its own
   std::string display = "paper";
   std::string method = "mvr";
   std::string fit = "auto";
@@ -109,7 +110,7 @@ int run_render(const RenderArgs& args) {
                         " and 0 <= B < " + std::to_string(d.views_y()));
     saved.push_back(*v);
   }
-  StatusOr<SceneSource> source = SceneSource::open(args.input);
+  StatusOr<SceneSource> source = SceneSource::open(args.input, args.scene_points);
   if (!source.ok()) return fail(source.status().message());
   const SceneSource& src = source.value();
   const std::size_t first = std::size_t(args.first_frame);
@@ -256,6 +257,7 @@ Run add_render(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render", "Render a point cloud (or the default scene) into an EIA");
   cmd->add_option("--input", args->input,
                   "Point cloud (PLY, Draco .drc, PCD, LAS), or a directory / glob of them, one per frame; default: the animated default scene");
+  add_scene_points_option(cmd, args->scene_points);
   cmd->add_option("--display", args->display, "Display: preset 'paper' or a JSON file")->capture_default_str();
   cmd->add_option("--method", args->method,
                   "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 reference), mdibr-paper (floor shifts, no joining)")

@@ -18,8 +18,11 @@ bool is_cloud_file(const std::filesystem::path& p) {
 
 }  // namespace
 
-StatusOr<SceneSource> SceneSource::open(const std::string& input) {
+StatusOr<SceneSource> SceneSource::open(const std::string& input, std::size_t scene_points) {
   SceneSource s;
+  if (scene_points != 0 && !input.empty())
+    return Status::error("--scene-points is for the default scene only, not with --input " + input);
+  s.scene_points_ = scene_points;
   if (input.empty()) return s;
   std::error_code ec;
   if (std::filesystem::is_directory(input, ec)) {
@@ -45,7 +48,8 @@ StatusOr<SceneSource> SceneSource::open(const std::string& input) {
 StatusOr<PointCloud> SceneSource::frame(std::size_t f, StageTimer& timer) const {
   PointCloud cloud;
   if (files_.empty()) {
-    cloud = timer.time("scene", [&] { return default_scene(double(f) / kFramesPerSecond); });
+    const std::size_t n = scene_points_ ? scene_points_ : kDefaultScenePoints;
+    cloud = timer.time("scene", [&] { return default_scene(double(f) / kFramesPerSecond, n); });
   } else {
     const std::string& path = files_[single_ ? 0 : f];
     StatusOr<LoadedCloud> loaded = timer.time("load", [&] { return read_cloud(path); });
@@ -57,9 +61,19 @@ StatusOr<PointCloud> SceneSource::frame(std::size_t f, StageTimer& timer) const 
 }
 
 std::string SceneSource::describe() const {
-  if (files_.empty()) return "default scene";
+  if (files_.empty())
+    return scene_points_ && scene_points_ != kDefaultScenePoints
+               ? "default scene, scaled to " + std::to_string(scene_points_) + " points"
+               : "default scene";
   if (single_) return files_[0];
   return std::to_string(files_.size()) + " files from " + files_.front();
+}
+
+void add_scene_points_option(CLI::App* cmd, std::size_t& scene_points) {
+  cmd->add_option("--scene-points", scene_points,
+                  "The default scene with N points (every part sampled more or less densely; default " +
+                      std::to_string(kDefaultScenePoints) + "); not with --input")
+      ->check(CLI::Range(kMinScenePoints, kMaxScenePoints));
 }
 
 }  // namespace px::cli
