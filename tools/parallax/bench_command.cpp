@@ -67,6 +67,32 @@ double peak_rss_mb() {
   return double(u.ru_maxrss) / 1024.0;  // kilobytes on Linux
 }
 
+// The resident set now (MB, as peak_rss_mb): /proc/self/statm's second field, in pages.
+double current_rss_mb() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (!f) return 0.0;
+  unsigned long long size = 0, resident = 0;
+  const int got = std::fscanf(f, "%llu %llu", &size, &resident);
+  std::fclose(f);
+  return got == 2 ? double(resident) * double(::sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0) : 0.0;
+}
+
+// The resident set after every timed frame: first, last, max, and one sample every
+// `every` frames (at most about 100 samples however many frames), to show it does not grow.
+struct RssTrack {
+  int every = 1;
+  double first = 0, last = 0, max = 0;
+  std::vector<double> samples;
+  explicit RssTrack(int frames) : every(std::max(1, (frames + 99) / 100)) {}
+  void after_frame(int timed_index) {
+    const double mb = current_rss_mb();
+    if (timed_index == 0) first = mb;
+    last = mb;
+    max = std::max(max, mb);
+    if (timed_index % every == 0) samples.push_back(mb);
+  }
+};
+
 // The floor: the least time one frame can take on this machine, as plain memory copies of
 // the bytes it must touch once each: the EIA written, the references read, the splatted
 // points read. Median of several runs, single-threaded (a copy of this size is limited by
@@ -152,6 +178,7 @@ int run_bench(const BenchArgs& args) {
   WarpWorkspace workspace;  // likewise the warp's scratch and the frame itself
   WarpedFrame warped;
   std::size_t eia_bytes = 0;
+  RssTrack rss(args.frames);
   say(std::to_string(args.warmup) + " warm-up + " + std::to_string(args.frames) + " timed frames, " + args.method + ", " +
       src.describe() + (src.animated() ? " (animated)" : moving ? " (turned " + std::to_string(args.turn_deg) + " deg a frame)" : " (still)"));
   for (int f = 0; f < total_frames; ++f) {
@@ -193,6 +220,7 @@ int run_bench(const BenchArgs& args) {
     if (f >= args.warmup) {
       frame_ms.push_back(ms);
       for (const auto& [name, t] : timer.stages()) stage_ms[name].push_back(t);
+      rss.after_frame(f - args.warmup);  // after the frame's time is taken
     }
     if (!args.quiet && ::isatty(2)) std::fprintf(stderr, "\rframe %d / %d: %.1f ms   %s", f + 1, total_frames, ms, f + 1 == total_frames ? "\n" : "");
   }
@@ -233,6 +261,7 @@ int run_bench(const BenchArgs& args) {
   j["points"] = points;
   j["points_splatted"] = splatted;
   j["peak_rss_mb"] = peak_rss_mb();
+  j["rss_mb"] = {{"first", rss.first}, {"last", rss.last}, {"max", rss.max}, {"every", rss.every}, {"samples", rss.samples}};
   j["threads"] = tbb::this_task_arena::max_concurrency();
   j["machine"] = {{"cpu", cpu_model()}, {"cores", std::thread::hardware_concurrency()}};
   if (!args.json.empty()) {
@@ -247,6 +276,8 @@ int run_bench(const BenchArgs& args) {
     std::printf("%s, %s: %.2f ms median per frame (p10 %.2f, p90 %.2f) = %.1f fps; floor %.2f ms (x%.1f); %zu points, %zu splatted, peak %.0f MB\n",
                 args.method.c_str(), src.describe().c_str(), med, j["frame_ms_p10"].get<double>(), j["frame_ms_p90"].get<double>(),
                 j["fps"].get<double>(), fl.ms, j["frame_over_floor"].get<double>(), points, splatted, j["peak_rss_mb"].get<double>());
+    std::printf("resident memory: %.0f MB after the first timed frame, %.0f MB after the last (%d frames)\n", rss.first, rss.last,
+                args.frames);
     for (const auto& [name, v] : stage_ms) std::printf("  %-16s %9.2f ms\n", name.c_str(), median(v));
   }
   return 0;
