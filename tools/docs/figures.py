@@ -8,8 +8,16 @@
                                            difference maps and SSIM (scikit-image)
   figures.py robustness DIR OUT.png        hard cases (docs/robustness.md) from the views the
                                            tests write with PX_ROBUSTNESS_FIGURES=DIR
-Run through tools/make-doc-figures.sh, which renders what the pictures show first.
+  figures.py scaling DIR OUT.png           frame time against points, EIA pixels and views
+                                           (log-log, median with p10-p90 bars, the floor),
+                                           from the bench JSON of tools/bench-scaling.sh
+  figures.py scaling-table DIR             the same as Markdown tables on stdout
+Run through tools/make-doc-figures.sh, which renders what the pictures show first (the
+scaling ones through tools/bench-scaling.sh).
 """
+import glob
+import json
+import os
 import sys
 import numpy as np
 import matplotlib
@@ -150,6 +158,119 @@ def robustness(d, out):
     fig.savefig(out, dpi=100)
 
 
+# The three sweeps of tools/bench-scaling.sh: file prefix, x of each case, axis label, tick label.
+SWEEPS = [
+    ("points", lambda j: j["points"], "points in the scene (EIA 3840 x 2160, 80 x 80 views)",
+     lambda j: f"{j['points'] / 1e6:g}M" if j["points"] >= 1e6 else f"{j['points'] / 1e3:g}k"),
+    ("eia", lambda j: j["display"]["panel_px"][0] * j["display"]["panel_px"][1], "EIA pixels (80 x 80 views, default scene)",
+     lambda j: "{} x {}".format(*j["display"]["panel_px"])),
+    ("grid", lambda j: j["display"]["views"][0] * j["display"]["views"][1], "views (EIA 3840 x 2160, default scene)",
+     lambda j: "{} x {}".format(*j["display"]["views"])),
+]
+
+
+def scaling_cases(d):
+    """{sweep: [(name, json), ...] sorted by the sweep's x}; memory.json (or None)."""
+    sweeps = {}
+    for prefix, x, _, _ in SWEEPS:
+        cases = []
+        for path in glob.glob(f"{d}/{prefix}-*.json"):
+            with open(path) as f:
+                cases.append((os.path.basename(path)[:-5], json.load(f)))
+        sweeps[prefix] = sorted(cases, key=lambda c: x(c[1]))
+    memory = None
+    if os.path.exists(f"{d}/memory.json"):
+        with open(f"{d}/memory.json") as f:
+            memory = json.load(f)
+    if not any(sweeps.values()):
+        sys.exit(f"figures.py: no points-*.json, eia-*.json or grid-*.json in {d} (run tools/bench-scaling.sh)")
+    return sweeps, memory
+
+
+def scaling(d, out):
+    sweeps, memory = scaling_cases(d)
+    panels = len(SWEEPS) + (memory is not None)
+    fig, axes = plt.subplots(1, panels, figsize=(4.6 * panels, 4.4))
+    any_case = next(j for cases in sweeps.values() for _, j in cases)
+    for ax, (prefix, x, label, tick) in zip(axes, SWEEPS):
+        cases = [j for _, j in sweeps[prefix]]
+        if not cases:
+            ax.set_title(f"(no {prefix}-*.json)", fontsize=10)
+            continue
+        xs = np.array([x(j) for j in cases], dtype=float)
+        med = np.array([j["frame_ms_median"] for j in cases])
+        err = np.array([[m - j["frame_ms_p10"], j["frame_ms_p90"] - m] for m, j in zip(med, cases)]).T
+        # The growth as a power of x: the least-squares slope in log-log (1: proportional).
+        slope = np.polyfit(np.log(xs), np.log(med), 1)[0] if len(xs) > 1 else float("nan")
+        ax.errorbar(xs, med, yerr=err, fmt="o-", color="tab:blue", capsize=3,
+                    label=f"frame, median (p10-p90): $\\propto x^{{{slope:.2f}}}$")
+        ax.plot(xs, [j["floor_ms"] for j in cases], "s--", color="tab:gray", label="floor (memcpy of the bytes)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xticks(xs)
+        ax.set_xticklabels([tick(j) for j in cases], fontsize=8, rotation=20)
+        ax.minorticks_off()
+        ax.set_xlabel(label, fontsize=9)
+        ax.set_ylabel("ms per frame", fontsize=9)
+        ax.grid(True, which="major", alpha=0.3)
+        ax.set_title("frame time against " + {"points": "points", "eia": "EIA pixels", "grid": "views"}[prefix], fontsize=10)
+        ax.legend(fontsize=7.5, loc="center left")
+    if memory is not None:
+        ax = axes[-1]
+        r = memory["rss_mb"]
+        frames = np.arange(len(r["samples"])) * r["every"] + 1
+        ax.plot(frames, r["samples"], "-", color="tab:green", label="resident memory")
+        ax.axhline(memory["peak_rss_mb"], color="tab:red", ls="--", lw=1, label=f"peak {memory['peak_rss_mb']:.0f} MB")
+        ax.set_ylim(0, memory["peak_rss_mb"] * 1.15)
+        ax.set_xlabel("timed frame", fontsize=9)
+        ax.set_ylabel("MB", fontsize=9)
+        ax.set_title(f"memory over {memory['frames']} frames (EIA {memory['display']['panel_px'][0]} x "
+                     f"{memory['display']['panel_px'][1]})", fontsize=10)
+        ax.legend(fontsize=7.5, loc="lower right")
+    fig.suptitle(f"parallax bench: {any_case['method']}, reference scale {any_case['ref_scale']}, {any_case['frames']} timed "
+                 f"frame(s) after {any_case['warmup']} warm-up, {any_case['threads']} threads, {any_case['machine']['cpu']}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+
+
+def scaling_table(d):
+    sweeps, memory = scaling_cases(d)
+
+    def ms(v):
+        return f"{v:,.0f}" if v >= 100 else f"{v:.1f}" if v >= 10 else f"{v:.2f}"
+
+    any_case = next(j for cases in sweeps.values() for _, j in cases)
+    print(f"`parallax bench` ({any_case['method']}, reference scale {any_case['ref_scale']}, "
+          f"{any_case['frames']} timed frame(s) after {any_case['warmup']} warm-up; {any_case['threads']} threads, "
+          f"{any_case['machine']['cpu']})")
+    titles = {"points": "Points (paper display: EIA 3840 x 2160, 80 x 80 views)",
+              "eia": "EIA size (default scene, 80 x 80 views)",
+              "grid": "View grid (default scene, EIA 3840 x 2160)"}
+    for prefix, _, _, _ in SWEEPS:
+        if not sweeps[prefix]:
+            continue
+        print(f"\n{titles[prefix]}:\n")
+        print("| case | points | EIA | views | frame ms median (p10-p90) | fps | floor ms | frame / floor | "
+              "points splatted | peak RSS MB | RSS MB first / last | main stages (ms) |")
+        print("| --- | ---: | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | --- | --- |")
+        for name, j in sweeps[prefix]:
+            disp = j["display"]
+            stages = sorted(j["stages"].items(), key=lambda kv: -kv[1])[:3]
+            rss = j.get("rss_mb")
+            print(f"| {name} | {j['points']:,} | {disp['panel_px'][0]} x {disp['panel_px'][1]} | "
+                  f"{disp['views'][0]} x {disp['views'][1]} | {ms(j['frame_ms_median'])} "
+                  f"({ms(j['frame_ms_p10'])}-{ms(j['frame_ms_p90'])}) | {j['fps']:.2f} | {ms(j['floor_ms'])} | "
+                  f"{j['frame_over_floor']:,.0f} x | {j['points_splatted']:,} | {j['peak_rss_mb']:,.0f} | "
+                  + (f"{rss['first']:,.0f} / {rss['last']:,.0f}" if rss else "-") + " | "
+                  + ", ".join(f"{k} {ms(v)}" for k, v in stages) + " |")
+    if memory is not None:
+        r = memory["rss_mb"]
+        print(f"\nResident memory over {memory['frames']} frames ({memory['input']}, EIA "
+              f"{memory['display']['panel_px'][0]} x {memory['display']['panel_px'][1]}): {r['first']:,.0f} MB after the "
+              f"first, {r['last']:,.0f} MB after the last, at most {r['max']:,.0f} MB (sampled every {r['every']} frames); "
+              f"peak {memory['peak_rss_mb']:,.0f} MB.")
+
+
 if __name__ == "__main__":
     if len(sys.argv) >= 3 and sys.argv[1] == "geometry":
         geometry(sys.argv[2])
@@ -159,5 +280,9 @@ if __name__ == "__main__":
         methods(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "robustness":
         robustness(sys.argv[2], sys.argv[3])
+    elif len(sys.argv) >= 4 and sys.argv[1] == "scaling":
+        scaling(sys.argv[2], sys.argv[3])
+    elif len(sys.argv) >= 3 and sys.argv[1] == "scaling-table":
+        scaling_table(sys.argv[2])
     else:
         sys.exit(__doc__)
