@@ -201,7 +201,7 @@ def scaling(d, out):
         med = np.array([j["frame_ms_median"] for j in cases])
         err = np.array([[m - j["frame_ms_p10"], j["frame_ms_p90"] - m] for m, j in zip(med, cases)]).T
         # The growth as a power of x: the least-squares slope in log-log (1: proportional).
-        slope = np.polyfit(np.log(xs), np.log(med), 1)[0] if len(xs) > 1 else float("nan")
+        slope = np.polyfit(np.log(xs), np.log(med), 1)[0] if len(np.unique(xs)) > 1 else float("nan")
         ax.errorbar(xs, med, yerr=err, fmt="o-", color="tab:blue", capsize=3,
                     label=f"frame, median (p10-p90): $\\propto x^{{{slope:.2f}}}$")
         ax.plot(xs, [j["floor_ms"] for j in cases], "s--", color="tab:gray", label="floor (memcpy of the bytes)")
