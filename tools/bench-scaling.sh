@@ -55,7 +55,7 @@ run_case() {
   local t0=$SECONDS n=$frames w=$warmup
   if [ "$name" = memory ]; then n=$memory_frames; w=0; fi
   cases_done=$((cases_done + 1))
-  echo "bench-scaling: [$cases_done/$cases_total] $name: $n frames after $w warm-up ($*)" >&2
+  echo "bench-scaling: [$cases_done/$cases_total] $name: $n frame(s) after $w warm-up ($*)" >&2
   if ! "$px" bench --frames "$n" --warmup "$w" --json "$out/$name.json" "$@" ${extra[@]+"${extra[@]}"} >"$out/$name.txt"; then
     echo "bench-scaling: $name failed (bench $*)" >&2
     exit 1
@@ -69,7 +69,7 @@ copy_case() {  # copy_case FROM TO: the same case in another sweep
   echo "bench-scaling: [$cases_done/$cases_total] $2: the same case as $1 (copied)" >&2
 }
 
-echo "bench-scaling: $px, $frames timed frames after $warmup warm-up per case, into $out" >&2
+echo "bench-scaling: $px, $frames timed frame(s) after $warmup warm-up per case, into $out" >&2
 rm -f "$out"/points-*.json "$out"/eia-*.json "$out"/grid-*.json "$out"/memory.json
 for n in 100000 1008000 2000000 5000000; do
   run_case "points-$n" --display paper --scene-points "$n"

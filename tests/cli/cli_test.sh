@@ -304,11 +304,11 @@ check "bench --scene-points exits 0 ($(cat "$work/stderr"))" test $? -eq 0
 points=$(tr -d ' \n' <"$work/scaled.json" | grep -o '"points":[0-9]*' | cut -d: -f2)
 check "bench --scene-points 20000 makes 20000 points (got $points)" test "${points:-0}" -eq 20000
 check "bench names the scaled scene" grep -q '"input": "default scene, scaled to 20000 points"' "$work/scaled.json"
-for key in first last max every samples; do
+for key in first last max every samples peak_frames; do
   check "bench JSON rss_mb has $key" sh -c "tr -d ' \n' <'$work/scaled.json' | grep -q '\"rss_mb\":{[^}]*\"$key\":'"
 done
 check "bench JSON rss_mb has one sample a frame for 3 frames" sh -c "tr -d ' \n' <'$work/scaled.json' | grep -q '\"samples\":\[[0-9.]*,[0-9.]*,[0-9.]*\]'"
-check "bench prints resident memory" grep -q "^resident memory: [0-9]* MB after the first timed frame, [0-9]* MB after the last (3 frames)" "$work/stdout"
+check "bench prints resident memory" grep -q "^resident memory: [0-9]* MB after the first timed frame, [0-9]* MB after the last (3 frames); peak [0-9]* MB before the floor" "$work/stdout"
 display tiny '"panel_px": [40, 20], "lens_px": [2, 2], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.1'
 "$px" bench --display "$work/tiny.json" --scene-points 1000 --frames 250 --warmup 0 --quiet --json "$work/long.json" 2>"$work/stderr"
 check "bench over 250 frames exits 0 ($(cat "$work/stderr"))" test $? -eq 0

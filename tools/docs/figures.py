@@ -220,8 +220,9 @@ def scaling(d, out):
         r = memory["rss_mb"]
         frames = np.arange(len(r["samples"])) * r["every"] + 1
         ax.plot(frames, r["samples"], "-", color="tab:green", label="resident memory")
-        ax.axhline(memory["peak_rss_mb"], color="tab:red", ls="--", lw=1, label=f"peak {memory['peak_rss_mb']:.0f} MB")
-        ax.set_ylim(0, memory["peak_rss_mb"] * 1.15)
+        top = r.get("peak_frames", memory["peak_rss_mb"])  # before the floor's buffers
+        ax.axhline(top, color="tab:red", ls="--", lw=1, label=f"peak {top:.0f} MB")
+        ax.set_ylim(0, top * 1.15)
         ax.set_xlabel("timed frame", fontsize=9)
         ax.set_ylabel("MB", fontsize=9)
         ax.set_title(f"memory over {memory['frames']} frames (EIA {memory['display']['panel_px'][0]} x "
@@ -238,6 +239,9 @@ def scaling_table(d):
 
     def ms(v):
         return f"{v:,.0f}" if v >= 100 else f"{v:.1f}" if v >= 10 else f"{v:.2f}"
+
+    def peak(j):  # the frames' peak, before the floor's buffers (older JSON: peak_rss_mb)
+        return j.get("rss_mb", {}).get("peak_frames", j["peak_rss_mb"])
 
     any_case = next(j for cases in sweeps.values() for _, j in cases)
     print(f"`parallax bench` ({any_case['method']}, reference scale {any_case['ref_scale']}, "
@@ -260,15 +264,18 @@ def scaling_table(d):
             print(f"| {name} | {j['points']:,} | {disp['panel_px'][0]} x {disp['panel_px'][1]} | "
                   f"{disp['views'][0]} x {disp['views'][1]} | {ms(j['frame_ms_median'])} "
                   f"({ms(j['frame_ms_p10'])}-{ms(j['frame_ms_p90'])}) | {j['fps']:.2f} | {ms(j['floor_ms'])} | "
-                  f"{j['frame_over_floor']:,.0f} x | {j['points_splatted']:,} | {j['peak_rss_mb']:,.0f} | "
+                  f"{j['frame_over_floor']:,.0f} x | {j['points_splatted']:,} | {peak(j):,.0f} | "
                   + (f"{rss['first']:,.0f} / {rss['last']:,.0f}" if rss else "-") + " | "
                   + ", ".join(f"{k} {ms(v)}" for k, v in stages) + " |")
+    print("\nPeak RSS: the most resident memory up to the last frame (warm-up included), before bench measures "
+          "the floor (bench's peak_rss_mb, taken after it, adds the floor's two buffers); RSS first / last: after the "
+          "first and the last timed frame.")
     if memory is not None:
         r = memory["rss_mb"]
         print(f"\nResident memory over {memory['frames']} frames ({memory['input']}, EIA "
               f"{memory['display']['panel_px'][0]} x {memory['display']['panel_px'][1]}): {r['first']:,.0f} MB after the "
               f"first, {r['last']:,.0f} MB after the last, at most {r['max']:,.0f} MB (sampled every {r['every']} frames); "
-              f"peak {memory['peak_rss_mb']:,.0f} MB.")
+              f"peak {peak(memory):,.0f} MB.")
 
 
 if __name__ == "__main__":
