@@ -37,13 +37,12 @@ struct Sampling {
     torus_v = axis(torus_v);
     cube = axis(cube);
     cube_border = axis(cube_border);
-    const std::size_t others = std::size_t(backdrop_x) * backdrop_y + std::size_t(torus_u) * torus_v + 5 * 6 * std::size_t(cube) * cube;
-    sphere = points > others ? int(points - others) : 1;
+    sphere = points > others() ? int(points - others()) : 1;
   }
-  std::size_t points() const {
-    return std::size_t(backdrop_x) * backdrop_y + std::size_t(sphere) + std::size_t(torus_u) * torus_v +
-           5 * 6 * std::size_t(cube) * cube;
+  std::size_t others() const {  // all but the sphere
+    return std::size_t(backdrop_x) * backdrop_y + std::size_t(torus_u) * torus_v + 5 * 6 * std::size_t(cube) * cube;
   }
+  std::size_t points() const { return others() + std::size_t(sphere); }
 };
 
 Rgba8 hue(double t) {  // t in [0, 1): a saturated colour wheel
