@@ -20,7 +20,9 @@
 namespace px {
 
 struct LodSettings {
-  double tolerance_px = 0.25;  // projected cell edge, view pixels (not subpixels)
+  // Projected cell edge, view pixels (not subpixels). 0.125 (half a subpixel of the 4 x 4
+  // supersampled target): docs/io-lod.md and docs/performance.md give the measurements.
+  double tolerance_px = 0.125;
   std::size_t budget = 0;      // most points a view splats; 0: no budget
 };
 

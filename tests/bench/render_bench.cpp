@@ -58,13 +58,18 @@ LineImage reference(double sx, double sy, bool columns) {
 
 // One pass for one target view: every line of two sources warped and merged, as
 // mdibr.cpp does (horizontal: rows of UL + UR; vertical: columns of V_u + V_d).
+// (The vertical sources here are references, not horizontally warped views: the same
+// kind of content.)
 void BM_WarpPass(benchmark::State& state, bool vertical) {
   const Display d = paper_display();
   const double s0 = vertical ? d.slope_y(0) : d.slope_x(0), s1 = vertical ? d.slope_y(79) : d.slope_x(79);
-  const LineImage a = vertical ? reference(d.slope_x(20), d.slope_y(0), true) : reference(d.slope_x(0), d.slope_y(0), false);
-  const LineImage b = vertical ? reference(d.slope_x(20), d.slope_y(79), true) : reference(d.slope_x(79), d.slope_y(0), false);
+  LineImage a = vertical ? reference(d.slope_x(20), d.slope_y(0), true) : reference(d.slope_x(0), d.slope_y(0), false);
+  LineImage b = vertical ? reference(d.slope_x(20), d.slope_y(79), true) : reference(d.slope_x(79), d.slope_y(0), false);
   const float k = float((vertical ? d.lenses_y() : d.lenses_x()) * kS / (vertical ? d.zpp_height_m() : d.zpp_width_m()));
   const float join = 3.0f * float(d.zpp_width_m() / (d.lenses_x() * kS));
+  // Marked once, as the frame marks each source it warps to many targets.
+  mark_joins(a, join);
+  mark_joins(b, join);
   LineImage out;
   out.resize(a.lines, a.length);
   WarpScratch scratch;
@@ -75,8 +80,8 @@ void BM_WarpPass(benchmark::State& state, bool vertical) {
     // Vertical: v grows downwards while s_y grows upwards (dv = -q k).
     const float sign = vertical ? -1.0f : 1.0f;
     for (int l = 0; l < a.lines; ++l) {
-      const WarpSource sa{a.q_line(l), a.c_line(l), sign * float(s - s0) * k, false};
-      const WarpSource sb{b.q_line(l), b.c_line(l), sign * float(s - s1) * k, false};
+      const WarpSource sa{a.q_line(l), a.c_line(l), sign * float(s - s0) * k, false, a.joins_line(l)};
+      const WarpSource sb{b.q_line(l), b.c_line(l), sign * float(s - s1) * k, false, b.joins_line(l)};
       warp_lines(sa, sb, w, a.length, join, scratch, out.q_line(l), out.c_line(l));
     }
     benchmark::DoNotOptimize(out.q.data());

@@ -287,7 +287,7 @@ check "report.json has lod null when it is off" grep -q '"lod": null' "$work/nol
 # bench: JSON with the agreed keys; bad options are one-line errors.
 "$px" bench --display "$work/small.json" --frames 2 --warmup 1 --json "$work/bench.json" --quiet 2>"$work/stderr"
 check "bench exits 0 ($(cat "$work/stderr"))" test $? -eq 0
-for key in frame_ms_median fps floor_ms stages points_splatted peak_rss_mb threads machine; do
+for key in frame_ms_median fps floor_ms stages points_splatted peak_rss_mb peak_rss_mb_with_floor threads machine; do
   check "bench JSON has $key" grep -q "\"$key\"" "$work/bench.json"
 done
 "$px" bench --display "$work/small.json" --method mvr --frames 2 --warmup 0 --input "$work/geo.ply" --still --quiet --json "$work/still.json"
@@ -304,11 +304,11 @@ check "bench --scene-points exits 0 ($(cat "$work/stderr"))" test $? -eq 0
 points=$(tr -d ' \n' <"$work/scaled.json" | grep -o '"points":[0-9]*' | cut -d: -f2)
 check "bench --scene-points 20000 makes 20000 points (got $points)" test "${points:-0}" -eq 20000
 check "bench names the scaled scene" grep -q '"input": "default scene, scaled to 20000 points"' "$work/scaled.json"
-for key in first last max every samples peak_frames; do
+for key in first last max every samples; do
   check "bench JSON rss_mb has $key" sh -c "tr -d ' \n' <'$work/scaled.json' | grep -q '\"rss_mb\":{[^}]*\"$key\":'"
 done
 check "bench JSON rss_mb has one sample a frame for 3 frames" sh -c "tr -d ' \n' <'$work/scaled.json' | grep -q '\"samples\":\[[0-9.]*,[0-9.]*,[0-9.]*\]'"
-check "bench prints resident memory" grep -q "^resident memory: [0-9]* MB after the first timed frame, [0-9]* MB after the last (3 frames); peak [0-9]* MB before the floor" "$work/stdout"
+check "bench prints resident memory" grep -q "^resident memory: [0-9]* MB after the first timed frame, [0-9]* MB after the last (3 frames)$" "$work/stdout"
 display tiny '"panel_px": [40, 20], "lens_px": [2, 2], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.1'
 "$px" bench --display "$work/tiny.json" --scene-points 1000 --frames 250 --warmup 0 --quiet --json "$work/long.json" 2>"$work/stderr"
 check "bench over 250 frames exits 0 ($(cat "$work/stderr"))" test $? -eq 0

@@ -220,7 +220,7 @@ def scaling(d, out):
         r = memory["rss_mb"]
         frames = np.arange(len(r["samples"])) * r["every"] + 1
         ax.plot(frames, r["samples"], "-", color="tab:green", label="resident memory")
-        top = r.get("peak_frames", memory["peak_rss_mb"])  # before the floor's buffers
+        top = memory["peak_rss_mb"]
         ax.axhline(top, color="tab:red", ls="--", lw=1, label=f"peak {top:.0f} MB")
         ax.set_ylim(0, top * 1.15)
         ax.set_xlabel("timed frame", fontsize=9)
@@ -240,8 +240,8 @@ def scaling_table(d):
     def ms(v):
         return f"{v:,.0f}" if v >= 100 else f"{v:.1f}" if v >= 10 else f"{v:.2f}"
 
-    def peak(j):  # the frames' peak, before the floor's buffers (older JSON: peak_rss_mb)
-        return j.get("rss_mb", {}).get("peak_frames", j["peak_rss_mb"])
+    def peak(j):  # the frames' peak (bench takes it before it measures the floor)
+        return j["peak_rss_mb"]
 
     any_case = next(j for cases in sweeps.values() for _, j in cases)
     print(f"`parallax bench` ({any_case['method']}, reference scale {any_case['ref_scale']}, "
@@ -267,9 +267,8 @@ def scaling_table(d):
                   f"{j['frame_over_floor']:,.0f} x | {j['points_splatted']:,} | {peak(j):,.0f} | "
                   + (f"{rss['first']:,.0f} / {rss['last']:,.0f}" if rss else "-") + " | "
                   + ", ".join(f"{k} {ms(v)}" for k, v in stages) + " |")
-    print("\nPeak RSS: the most resident memory up to the last frame (warm-up included), before bench measures "
-          "the floor (bench's peak_rss_mb, taken after it, adds the floor's two buffers); RSS first / last: after the "
-          "first and the last timed frame.")
+    print("\nPeak RSS: bench's peak_rss_mb, the most resident memory up to the last frame (warm-up included; "
+          "taken before the floor's buffers); RSS first / last: after the first and the last timed frame.")
     if memory is not None:
         r = memory["rss_mb"]
         print(f"\nResident memory over {memory['frames']} frames ({memory['input']}, EIA "

@@ -228,8 +228,7 @@ int run_bench(const BenchArgs& args) {
   const std::size_t refs = method == Method::Mvr ? 0 : (method == Method::Dibr ? 1 : 4);
   const std::size_t ref_bytes = refs * std::size_t(d.lenses_x() * S) * std::size_t(d.lenses_y() * S) * 8;
   const std::size_t point_bytes = (method == Method::Mvr ? splatted / std::max<std::size_t>(1, d.view_count()) : splatted / std::max<std::size_t>(1, refs)) * 32;
-  // The frames' own peak, before the floor's two buffers (2 x the bytes above) raise it:
-  // peak_rss_mb, taken at the end, includes them.
+  // The frames' own peak, before the floor's two buffers (2 x the bytes above) raise it.
   const double peak_frames = peak_rss_mb();
   const Floor fl = measure_floor(eia_bytes, ref_bytes, point_bytes);
 
@@ -263,9 +262,9 @@ int run_bench(const BenchArgs& args) {
   j["stages_p10_p90"] = spread;
   j["points"] = points;
   j["points_splatted"] = splatted;
-  j["peak_rss_mb"] = peak_rss_mb();
-  j["rss_mb"] = {{"first", rss.first}, {"last", rss.last}, {"max", rss.max}, {"every", rss.every}, {"samples", rss.samples},
-                 {"peak_frames", peak_frames}};
+  j["peak_rss_mb"] = peak_frames;
+  j["peak_rss_mb_with_floor"] = peak_rss_mb();
+  j["rss_mb"] = {{"first", rss.first}, {"last", rss.last}, {"max", rss.max}, {"every", rss.every}, {"samples", rss.samples}};
   j["threads"] = tbb::this_task_arena::max_concurrency();
   j["machine"] = {{"cpu", cpu_model()}, {"cores", std::thread::hardware_concurrency()}};
   if (!args.json.empty()) {
@@ -280,8 +279,8 @@ int run_bench(const BenchArgs& args) {
     std::printf("%s, %s: %.2f ms median per frame (p10 %.2f, p90 %.2f) = %.1f fps; floor %.2f ms (x%.1f); %zu points, %zu splatted, peak %.0f MB\n",
                 args.method.c_str(), src.describe().c_str(), med, j["frame_ms_p10"].get<double>(), j["frame_ms_p90"].get<double>(),
                 j["fps"].get<double>(), fl.ms, j["frame_over_floor"].get<double>(), points, splatted, j["peak_rss_mb"].get<double>());
-    std::printf("resident memory: %.0f MB after the first timed frame, %.0f MB after the last (%d frames); peak %.0f MB before the floor\n",
-                rss.first, rss.last, args.frames, peak_frames);
+    std::printf("resident memory: %.0f MB after the first timed frame, %.0f MB after the last (%d frames)\n", rss.first, rss.last,
+                args.frames);
     for (const auto& [name, v] : stage_ms) std::printf("  %-16s %9.2f ms\n", name.c_str(), median(v));
   }
   return 0;
