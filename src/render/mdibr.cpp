@@ -263,8 +263,8 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method
         ts.stats.ms_fill += ms_since(t0);
         t0 = std::chrono::steady_clock::now();
         resolve_warped(ts.target, ts.holes.mask, S, Lx, Ly, q_bg, ts.color, ts.depth);
+        sink({a, b}, ts.color, ts.depth);  // (a frame's sink writes the view under its lenses)
         ts.stats.ms_resolve += ms_since(t0);
-        sink({a, b}, ts.color, ts.depth);
       }
     }
   });

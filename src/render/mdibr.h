@@ -81,7 +81,8 @@ class WarpWorkspace {
 // depths and references, or empty on a first frame; refs_out (if not null) receives this
 // frame's references (splatted into its buffers, which it may keep from an earlier frame).
 // Stage times (wall clock, split by the threads' time per stage) go to timer as
-// "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve".
+// "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve" (the box
+// filter and the sink).
 // Views are finished in blocks of adjacent columns, row after row within a block.
 // workspace: scratch kept between calls (null: a temporary one).
 WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "warp/warp.h"
+#include "warp/warp_internal.h"
 
 namespace px {
 namespace {
@@ -78,7 +79,9 @@ Line random_line(std::mt19937& rng, int n) {
   return l;
 }
 
-TEST(Warp, MatchesTheRuleBitForBit) {
+using WarpFn = void (*)(const WarpSource&, const WarpSource&, float, int, float, WarpScratch&, float*, Rgba8*);
+
+void check_against_rule(WarpFn warp_lines) {
   std::mt19937 rng(7);
   WarpScratch scratch;
   for (int trial = 0; trial < 3000; ++trial) {
@@ -131,6 +134,18 @@ TEST(Warp, MatchesTheRuleBitForBit) {
       }
     }
   }
+}
+
+// warp_lines (whichever build this CPU runs) and each build on its own.
+TEST(Warp, MatchesTheRuleBitForBit) { check_against_rule(&px::warp_lines); }
+TEST(Warp, BaselineBuildMatchesTheRule) { check_against_rule(&warp_isa::base::warp_lines_isa); }
+TEST(Warp, X86_64_V4BuildMatchesTheRule) {
+#if PX_WARP_HAVE_V4
+  if (!warp_isa::have_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512)";
+  check_against_rule(&warp_isa::v4::warp_lines_isa);
+#else
+  GTEST_SKIP() << "built without the x86-64-v4 kernel";
+#endif
 }
 
 TEST(Warp, MarkJoins) {

@@ -1,0 +1,2 @@
+#define PX_WARP_ISA base
+#include "warp/warp_kernel.inc"
