@@ -6,6 +6,7 @@ set_source_files_properties(warp_kernel_base.cpp warp_kernel_v4.cpp PROPERTIES C
 # A second build for x86-64-v4 (AVX-512; GCC's target pragma), chosen at run time by CPU:
 # about 18% faster a warp pass here (docs/performance.md).
 include(CheckCXXSourceCompiles)
+set(CMAKE_REQUIRED_FLAGS -Werror)  # a compiler that ignores the pragma (clang) fails the check
 check_cxx_source_compiles([=[
 #pragma GCC push_options
 #pragma GCC target("arch=x86-64-v4")
@@ -13,6 +14,7 @@ static int twice(int x) { return 2 * x; }
 #pragma GCC pop_options
 int main() { __builtin_cpu_init(); return __builtin_cpu_supports("x86-64-v4") ? twice(0) : 0; }
 ]=] PX_COMPILER_HAS_X86_64_V4)
+unset(CMAKE_REQUIRED_FLAGS)
 if(PX_COMPILER_HAS_X86_64_V4)
   target_sources(px_warp PRIVATE warp_kernel_v4.cpp)
   target_compile_definitions(px_warp PUBLIC PX_WARP_HAVE_V4=1)

@@ -28,12 +28,21 @@ void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 namespace px {
 namespace {
 
+// The default scene on a small display, prepared for the warping methods.
+struct Scene {
+  Display d = test::small_display(24, 14, 9, 7);
+  SplatPoints pts;
+  Scene() {
+    PointCloud c = default_scene(0.4);
+    fit_to_display(c, d, FitMode::Auto);
+    pts = prepare_splat_points(c, d, WarpSettings{}.ref_scale);
+  }
+};
+
 TEST(WarpStream, DirectEiaEqualsInterleavedViews) {
-  const Display d = test::small_display(24, 14, 9, 7);
-  PointCloud c = default_scene(0.4);
-  fit_to_display(c, d, FitMode::Auto);
-  const SplatPoints pts = prepare_splat_points(c, d, WarpSettings{}.ref_scale);
-  const AllPoints all(pts);
+  const Scene scene;
+  const Display& d = scene.d;
+  const AllPoints all(scene.pts);
   for (Method m : {Method::Mdibr, Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper}) {
     StageTimer t;
     WarpWorkspace ws;
@@ -56,11 +65,9 @@ TEST(WarpStream, DirectEiaEqualsInterleavedViews) {
 }
 
 TEST(WarpStream, SteadyFramesAllocateNothing) {
-  const Display d = test::small_display(24, 14, 9, 7);
-  PointCloud c = default_scene(0.4);
-  fit_to_display(c, d, FitMode::Auto);
-  const SplatPoints pts = prepare_splat_points(c, d, WarpSettings{}.ref_scale);
-  const AllPoints all(pts);
+  const Scene scene;
+  const Display& d = scene.d;
+  const AllPoints all(scene.pts);
   StageTimer t;
   WarpWorkspace ws;
   WarpedFrame f;
