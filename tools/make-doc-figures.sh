@@ -40,10 +40,24 @@ $py tools/docs/figures.py methods docs/images/lod_dragon.png view_40_40.png \
   "Stanford dragon, view (40, 40) of the paper display (48 x 27): level of detail at 0.25, 0.5, 1 px" \
   out/fig-lod/{every-point,lod-0.25,lod-0.5,lod-1}
 
+# docs/performance.md: the benchmarked settings at the paper display's own view size
+# (48 x 27): MDIBR and MVR from the level of detail beside MVR from every point (the ground
+# truth), in the view where eval found MDIBR worst, for the default scene and the dragon.
+for scene in default dragon; do
+  if [ $scene = default ]; then in=(); v=23,60; else in=(--input .cache/data/dragon_vrip.ply); v=45,75; fi
+  $px render "${in[@]}" --method mvr --lod-tolerance 0 --save-view $v --out out/fig-perf/$scene/mvr --quiet
+  $px render "${in[@]}" --method mvr --save-view $v --out out/fig-perf/$scene/mvr-lod --quiet
+  $px render "${in[@]}" --method mdibr --save-view $v --out out/fig-perf/$scene/mdibr --quiet
+  $px render "${in[@]}" --method mdibr-noholes --save-view $v --out out/fig-perf/$scene/mdibr-noholes --quiet
+  $py tools/docs/figures.py methods docs/images/perf/${scene}48_view.png view_${v/,/_}.png \
+    "$scene, view ($v) of the paper display (48 x 27), one frame: the benchmarked settings" \
+    out/fig-perf/$scene/{mvr,mvr-lod,mdibr,mdibr-noholes}
+done
+
 # docs/robustness.md: two hard cases, as the tests render them (tests/hard/depth_test.cpp
 # writes the views when PX_ROBUSTNESS_FIGURES names a directory).
 rm -rf out/fig-robustness
 PX_ROBUSTNESS_FIGURES=out/fig-robustness build/bin/hard_test \
   --gtest_filter='Depth.SurfacesOneMillimetreApart*:Depth.FromTheNearPlaneToTenKilometres' >/dev/null
 $py tools/docs/figures.py robustness out/fig-robustness docs/images/robustness/depth.png
-echo "wrote docs/images/{default_scene,geometry,methods_dragon,holes_frames,lod_dragon}.png, docs/images/robustness/depth.png"
+echo "wrote docs/images/{default_scene,geometry,methods_dragon,holes_frames,lod_dragon}.png, docs/images/perf/{default,dragon}48_view.png, docs/images/robustness/depth.png"
