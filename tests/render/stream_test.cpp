@@ -16,7 +16,9 @@ namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 
-// Every C++ allocation in this test program is counted.
+// Every C++ allocation in this test program is counted. (GCC, inlining these into the
+// sanitized build's callers, takes the free() of memory from this operator new for a
+// mismatch: tests/CMakeLists.txt turns that warning off for this program.)
 void* operator new(std::size_t n) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(n ? n : 1)) return p;
