@@ -316,7 +316,6 @@ void render_warped_frame(const ViewPoints& points, const Display& d, Method meth
   // (by reference: a std::function holding the lambda itself would allocate every frame)
   f.stats = render_warped_views(points, d, method, settings, {}, prev, std::ref(sink), timer, next ? &next->refs : nullptr,
                                 &workspace);
-  f.points_splatted = f.stats.points_splatted;
 }
 
 WarpedFrame render_warped_frame(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,

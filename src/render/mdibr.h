@@ -95,8 +95,7 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method
 struct WarpedFrame {
   ViewSet views;  // empty unless kept
   Image<Rgba8> eia;
-  WarpStats stats;
-  std::size_t points_splatted = 0;  // over the references
+  WarpStats stats;  // stats.points_splatted: over the references
 };
 // Every finished view is written straight under its lenses (the stage "interleave" is
 // only the margin outside whole lenses), so without keep_views no view is stored beyond

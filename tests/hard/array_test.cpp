@@ -22,6 +22,13 @@ namespace {
 const Rgba8 kWhite = pack_rgba(255, 255, 255);
 
 // A white patch of parallax depth q centred on the ZPP's centre, fx x fy of the ZPP's size.
+// A plane 1 cm behind the panel and a white square 2 cm in front of it: depth for the warp.
+PointCloud plane_and_square() {
+  PointCloud c = test::plane(-0.06, 0.06, -0.04, 0.04, -0.01, 200, 150);
+  test::append(c, hard::flat(-0.01, 0.01, -0.01, 0.01, 0.02, 40, 40, kWhite));
+  return c;
+}
+
 PointCloud patch_at_q(const Display& d, double q, double fx, double fy, int n = 80) {
   const double D = d.viewing_distance_m;
   const double Z = d.infinite_distance() ? -q : -q * D / (D - q);
@@ -117,8 +124,7 @@ TEST(CameraArray, OneByOneViewIsTheEiaItself) {
   // One view: the EIA is that view, pixel for pixel, and MDIBR's four references are all the
   // view itself (weights 0): equal to MVR for any scene, here one with depth.
   const Display d = test::small_display(16, 9, 1, 1);
-  PointCloud c = test::plane(-0.06, 0.06, -0.04, 0.04, -0.01, 200, 150);
-  test::append(c, hard::flat(-0.01, 0.01, -0.01, 0.01, 0.02, 40, 40, kWhite));
+  const PointCloud c = plane_and_square();
   const hard::Paths p = hard::render_paths(c, d);
   hard::expect_sane(d, p, "1x1");
   EXPECT_EQ(p.all.eia.data, p.all.views.color);
@@ -128,8 +134,7 @@ TEST(CameraArray, OneByOneViewIsTheEiaItself) {
 
 TEST(CameraArray, TwoByTwoViewsAreTheFourReferences) {
   const Display d = test::small_display(16, 9, 2, 2);
-  PointCloud c = test::plane(-0.06, 0.06, -0.04, 0.04, -0.01, 200, 150);
-  test::append(c, hard::flat(-0.01, 0.01, -0.01, 0.01, 0.02, 40, 40, kWhite));
+  const PointCloud c = plane_and_square();
   const hard::Paths p = hard::render_paths(c, d);
   hard::expect_sane(d, p, "2x2");
   EXPECT_EQ(p.warped.views.color, p.all.views.color);
@@ -177,8 +182,7 @@ TEST(CameraArray, PartialLensesAtTheEdgeAreBackgroundAndChangeNoView) {
   ASSERT_EQ(partial.lenses_x(), 16);
   ASSERT_EQ(partial.lenses_y(), 9);
   ASSERT_DOUBLE_EQ(partial.zpp_width_m(), whole.zpp_width_m());
-  PointCloud c = test::plane(-0.06, 0.06, -0.04, 0.04, -0.01, 200, 150);
-  test::append(c, hard::flat(-0.01, 0.01, -0.01, 0.01, 0.02, 40, 40, kWhite));
+  const PointCloud c = plane_and_square();
   const hard::Paths a = hard::render_paths(c, whole), b = hard::render_paths(c, partial);
   hard::expect_sane(partial, b, "partial lenses");
   EXPECT_EQ(b.all.views.color, a.all.views.color);

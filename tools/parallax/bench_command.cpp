@@ -212,7 +212,7 @@ int run_bench(const BenchArgs& args) {
         ws.ref_scale = S;
         render_warped_frame(fp->points(), d, method, ws, prev, &next, timer, false, workspace, warped);
         std::swap(prev, next);
-        splatted = warped.points_splatted;
+        splatted = warped.stats.points_splatted;
         eia_bytes = warped.eia.data.size() * sizeof(Rgba8);
       }
     }

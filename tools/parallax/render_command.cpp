@@ -196,7 +196,7 @@ int run_render(const RenderArgs& args) {
       render_warped_frame(view_points, d, method, settings, prev, &next, timer, !saved.empty(), workspace, warped);
       std::swap(prev, next);
       holes.add(warped.stats.holes);
-      splatted = warped.points_splatted;
+      splatted = warped.stats.points_splatted;
       views_out = &warped.views;
       eia_out = &warped.eia;
     }
