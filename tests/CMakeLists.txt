@@ -49,3 +49,9 @@ px_test(hard_test hard/hard_support.cpp hard/georef_test.cpp hard/camera_plane_t
 add_test(NAME cli.errors_and_outputs
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:parallax>)
 set_tests_properties(cli.errors_and_outputs PROPERTIES TIMEOUT 300)
+
+# Golden pixels: small renders of every method hashed against tests/golden/golden.sha256,
+# so that a change meant to move code changes no pixel (golden_test.sh --update rewrites it).
+add_test(NAME golden.pixels
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_test.sh $<TARGET_FILE:parallax>)
+set_tests_properties(golden.pixels PROPERTIES TIMEOUT 300)
