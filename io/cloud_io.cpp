@@ -1,16 +1,17 @@
-#include "cloud_io.h"
+#include "io/cloud_io.h"
 
 #include <algorithm>
 #include <cctype>
 #include <cstring>
 #include <filesystem>
+#include <optional>
 #include <string_view>
 
-#include "draco.h"
-#include "file_io.h"
-#include "las.h"
-#include "pcd.h"
-#include "ply.h"
+#include "io/draco.h"
+#include "io/file_io.h"
+#include "io/las.h"
+#include "io/pcd.h"
+#include "io/ply.h"
 
 namespace px {
 namespace {
@@ -21,6 +22,17 @@ std::string lower_extension(const std::string& path) {
   return ext;
 }
 
+// The format table: each format's name and file extension (lower case).
+struct FormatEntry {
+  CloudFormat format;
+  const char* name;
+  const char* extension;
+};
+constexpr FormatEntry kFormats[] = {{CloudFormat::Ply, "ply", ".ply"},
+                                    {CloudFormat::Draco, "draco", ".drc"},
+                                    {CloudFormat::Pcd, "pcd", ".pcd"},
+                                    {CloudFormat::Las, "las", ".las"}};
+
 bool starts_with(std::span<const char> head, std::string_view magic) {
   return head.size() >= magic.size() && std::memcmp(head.data(), magic.data(), magic.size()) == 0;
 }
@@ -28,24 +40,29 @@ bool starts_with(std::span<const char> head, std::string_view magic) {
 }  // namespace
 
 const char* format_name(CloudFormat f) {
-  switch (f) {
-    case CloudFormat::Ply: return "ply";
-    case CloudFormat::Draco: return "draco";
-    case CloudFormat::Pcd: return "pcd";
-    case CloudFormat::Las: return "las";
-  }
+  for (const FormatEntry& e : kFormats)
+    if (e.format == f) return e.name;
   return "?";
+}
+
+std::optional<CloudFormat> format_from_extension(const std::string& path) {
+  const std::string ext = lower_extension(path);
+  for (const FormatEntry& e : kFormats)
+    if (ext == e.extension) return e.format;
+  return std::nullopt;
+}
+
+std::string cloud_extensions() {
+  std::string s;
+  for (const FormatEntry& e : kFormats) s += (s.empty() ? "" : ", ") + std::string(e.extension);
+  return s;
 }
 
 StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::string& name) {
   if (starts_with(head, "ply")) return CloudFormat::Ply;
   if (starts_with(head, "DRACO")) return CloudFormat::Draco;
   if (starts_with(head, "LASF")) return CloudFormat::Las;
-  const std::string ext = lower_extension(name);
-  if (ext == ".ply") return CloudFormat::Ply;
-  if (ext == ".drc") return CloudFormat::Draco;
-  if (ext == ".pcd") return CloudFormat::Pcd;
-  if (ext == ".las") return CloudFormat::Las;
+  if (const std::optional<CloudFormat> f = format_from_extension(name)) return *f;
   // PCD has no fixed magic: a comment line or its first header keyword.
   if (starts_with(head, "# .PCD") || starts_with(head, "VERSION") || starts_with(head, "FIELDS"))
     return CloudFormat::Pcd;

@@ -3,6 +3,7 @@
 // called directly; this is what the commands use.
 #pragma once
 
+#include <optional>
 #include <span>
 #include <string>
 
@@ -13,6 +14,9 @@ namespace px {
 
 enum class CloudFormat { Ply, Draco, Pcd, Las };
 const char* format_name(CloudFormat f);  // "ply", "draco", "pcd", "las"
+// The format a file name's extension names (any case: .ply, .drc, .pcd, .las), if any.
+std::optional<CloudFormat> format_from_extension(const std::string& path);
+std::string cloud_extensions();  // ".ply, .drc, .pcd, .las"
 
 // The format of bytes (magic first, then the name's extension); an error names the file.
 StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::string& name);

@@ -1,5 +1,5 @@
 // The only translation unit that includes Draco's headers: the rest of Parallax sees draco.h.
-#include "draco.h"
+#include "io/draco.h"
 
 #include <algorithm>
 #include <cmath>
@@ -21,7 +21,7 @@
 #include <draco/metadata/metadata_decoder.h>
 #include <draco/point_cloud/point_cloud_builder.h>
 
-#include "file_io.h"
+#include "io/file_io.h"
 
 namespace px {
 namespace {

@@ -1,4 +1,4 @@
-#include "las.h"
+#include "io/las.h"
 
 #include <bit>
 #include <cmath>

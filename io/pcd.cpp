@@ -1,4 +1,4 @@
-#include "pcd.h"
+#include "io/pcd.h"
 
 #include <cctype>
 #include <charconv>

@@ -1,4 +1,4 @@
-#include "ply.h"
+#include "io/ply.h"
 
 #include <algorithm>
 #include <bit>
@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-#include "file_io.h"
+#include "io/file_io.h"
 
 namespace px {
 namespace {

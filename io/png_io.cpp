@@ -1,4 +1,4 @@
-#include "png_io.h"
+#include "io/png_io.h"
 
 #include <algorithm>
 #include <csetjmp>
@@ -7,7 +7,7 @@
 
 #include <png.h>
 
-#include "file_io.h"
+#include "io/file_io.h"
 
 namespace px {
 

@@ -145,4 +145,17 @@ glm::dmat4 view_projection(const Display& d, ViewId view, double near_m, double 
   return m;
 }
 
+StatusOr<Display> with_view_size(const Display& d, int w, int h) {
+  const std::string size = std::to_string(w) + "x" + std::to_string(h);
+  if (w < 1 || h < 1) return Status::error(size + ": expected positive WxH, e.g. 480x270");
+  if (std::int64_t(w) * d.lens_px_x > kMaxPanelSide * 16 || std::int64_t(h) * d.lens_px_y > kMaxPanelSide * 16)
+    return Status::error(size + ": too large for this display's " + std::to_string(d.lens_px_x) + "x" +
+                         std::to_string(d.lens_px_y) + " views");
+  Display out = d;
+  out.panel_width_m = d.zpp_width_m();
+  out.panel_px_x = w * d.lens_px_x;
+  out.panel_px_y = h * d.lens_px_y;
+  return out;
+}
+
 }  // namespace px

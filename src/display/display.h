@@ -1,4 +1,4 @@
-// The integral-imaging display and its virtual camera array (shared/design/mdibr.md, sec. 1, 6).
+// The integral-imaging display and its virtual camera array (docs/geometry.md sec. 1-2, 5).
 //
 // World units are metres. The lens array lies in the plane Z = 0 (the zero-parallax plane,
 // ZPP), centred on the origin, X right, Y up, the viewer on +Z. Camera (a, b) of the
@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
@@ -26,11 +27,27 @@
 
 namespace px {
 
-// Index of a view in the camera grid: a column from the left, b row from the top.
+// A view of the camera grid: a column from the left, b row from the top. Views of a grid
+// nx wide are stored row after row: index(nx) = b * nx + a (ViewSet, a frame's depths, eval's
+// per-view lists).
 struct ViewId {
   int a = 0, b = 0;
   friend bool operator==(ViewId, ViewId) = default;
+  std::size_t index(int nx) const { return std::size_t(b) * std::size_t(nx) + std::size_t(a); }
+  static ViewId at(std::size_t index, int nx) { return {int(index % std::size_t(nx)), int(index / std::size_t(nx))}; }
 };
+
+// A lens of the array: l column from the left, m row from the top. It is pixel (l, m) of
+// every view; the EIA pixels under it are [l r_x, (l + 1) r_x) x [m r_y, (m + 1) r_y).
+struct LensId {
+  int l = 0, m = 0;
+  friend bool operator==(LensId, LensId) = default;
+};
+
+// The four corner views MDIBR takes as references, in the order a frame stores them.
+enum class Corner { TopLeft = 0, TopRight = 1, BottomLeft = 2, BottomRight = 3 };
+inline constexpr Corner kCorners[4] = {Corner::TopLeft, Corner::TopRight, Corner::BottomLeft, Corner::BottomRight};
+inline constexpr std::size_t index_of(Corner c) { return std::size_t(c); }
 
 struct Display {
   int panel_px_x = 3840, panel_px_y = 2160;  // EIA resolution
@@ -55,9 +72,14 @@ struct Display {
   double tan_half_fov_y() const { return tan_half_fov_x() * lens_px_y / lens_px_x; }
 
   // Camera slope s = t / D: the camera sits at (s_x D, s_y D, D). For D = infinity the
-  // camera is parallel, looking along (s_x, s_y, -1) (mdibr.md sec. 2).
+  // camera is parallel, looking along (s_x, s_y, -1) (docs/geometry.md sec. 2).
   double slope_x(int a) const { return tan_half_fov_x() * (2.0 * (a + 0.5) / views_x() - 1.0); }
   double slope_y(int b) const { return tan_half_fov_y() * (1.0 - 2.0 * (b + 0.5) / views_y()); }
+  ViewId corner(Corner c) const {
+    const bool right = c == Corner::TopRight || c == Corner::BottomRight;
+    const bool bottom = c == Corner::BottomLeft || c == Corner::BottomRight;
+    return {right ? views_x() - 1 : 0, bottom ? views_y() - 1 : 0};
+  }
 };
 
 // The paper's Table 1 (3840 x 2160, 80 x 80 views, 40 degrees, 2 m). The paper does not
@@ -80,7 +102,12 @@ StatusOr<Display> load_display(const std::string& preset_or_path);
 StatusOr<Display> parse_display_json(const std::string& text, const std::string& source);
 std::string display_to_json(const Display& d);  // the object above, one line
 
-// A point's projection into view (a, b), the closed form of mdibr.md sec. 1-2.
+// The same physical display (the same ZPP rectangle, cameras and field of view) with w x h
+// lenses, so that every view is w x h pixels (eval's --view-size; the EIA is never built).
+// An error ("WxH: ...") when the size is not positive or too large for the lens pitch.
+StatusOr<Display> with_view_size(const Display& d, int w, int h);
+
+// A point's projection into view (a, b), the closed form of docs/geometry.md sec. 3.
 // m = D / (D - Z) is the magnification onto the ZPP (1 for D = infinity) and
 // q = -Z m = D (1 - D / z) the parallax depth: 0 on the ZPP, negative in front, monotonic
 // (smaller q = nearer). Screen x_s = X m + s_x q; u = (x_s / W + 0.5) L_x (pixels from the

@@ -1,4 +1,4 @@
-// Hole filling for warped views (paper Fig. 5; shared/design/mdibr.md sec. 5).
+// Hole filling for warped views (paper Fig. 5; docs/mdibr.md sec. 1, step 4, and sec. 2).
 //
 // A hole is a target subpixel that no reference sample reached. For each hole:
 //  1. previous frame: take the depth this view had there at frame f-1 (if the previous
@@ -26,13 +26,6 @@
 #include "warp/warp.h"
 
 namespace px {
-
-// A reference view: row-major LineImage (lines = rows) at the targets' subpixel
-// resolution, and its camera slopes.
-struct ReferenceView {
-  LineImage image;
-  double sx = 0, sy = 0;
-};
 
 struct HoleFillContext {
   std::span<const ReferenceView> refs;       // this frame's

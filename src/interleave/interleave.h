@@ -1,5 +1,5 @@
 // The elemental image array: every view's pixels interleaved under the lenses
-// (paper eq. 5-7; shared/design/mdibr.md sec. 6).
+// (paper eq. 5-7; docs/geometry.md sec. 5).
 //
 // EIA pixel (i, j), rows from the top:
 //   lens  l = i / r_x,   view column a = r_x - 1 - (i mod r_x)   (a lens inverts its image)

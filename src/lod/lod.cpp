@@ -454,4 +454,12 @@ Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options) {
   return std::move(builder.lod_);
 }
 
+LodShape shape_of(const Lod& lod) {
+  LodShape s;
+  s.depth = lod.depth;
+  s.chunks = lod.chunk_count();
+  for (const LodLevel& lv : lod.levels) s.levels.emplace_back(lv.cell, lv.size());
+  return s;
+}
+
 }  // namespace px

@@ -21,6 +21,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <utility>
 #include <vector>
 
 #include "core/point_cloud.h"
@@ -73,6 +74,15 @@ struct Lod {
   int depth = 0;  // B: the finest cells are the cloud's bounding cube / 2^B
   std::size_t chunk_count() const { return chunk_bounds.size(); }
 };
+
+// A level of detail in numbers, for reports: its depth, chunks, and each level's cell edge
+// (0 for level 0) and point count.
+struct LodShape {
+  int depth = 0;
+  std::size_t chunks = 0;
+  std::vector<std::pair<float, std::size_t>> levels;
+};
+LodShape shape_of(const Lod& lod);
 
 // cloud: non-empty, with color and radius. Non-finite points must not be present.
 Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options = {});

@@ -131,4 +131,23 @@ void LodViewPoints::select(double sx, double sy, ViewSelection& out) const {
   }
 }
 
+LodOptions lod_policy(const LodSettings& view, std::optional<LodMethod> method, bool animated) {
+  LodOptions o;
+  o.enabled = view.tolerance_px > 0;
+  o.view = view;
+  o.method = method ? *method : animated ? LodMethod::Sort : LodMethod::Octree;
+  o.per_frame = animated || o.method == LodMethod::Hash;
+  return o;
+}
+
+float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px) {
+  double m_max = 1.0;
+  if (!d.infinite_distance()) {
+    const double z_max = std::min(double(bounds(cloud).max[2]), d.viewing_distance_m - kNearPlaneM);
+    m_max = d.viewing_distance_m / (d.viewing_distance_m - z_max);
+  }
+  const double view_px_per_m = d.lenses_x() / d.zpp_width_m();
+  return float(tolerance_px / (m_max * view_px_per_m));
+}
+
 }  // namespace px

@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <vector>
 
 #include "display/display.h"
@@ -25,6 +26,29 @@ struct LodSettings {
   double tolerance_px = 0.125;
   std::size_t budget = 0;      // most points a view splats; 0: no budget
 };
+
+// How a stream of frames builds and uses its level of detail.
+struct LodOptions {
+  bool enabled = true;
+  LodSettings view;  // tolerance and budget per view
+  LodMethod method = LodMethod::Octree;
+  // false: the whole hierarchy (a still cloud, built once). true: only the levels the
+  // display can use (coarser than the tolerance at the scene's nearest point), for point
+  // sets that change every frame. Hash always builds this way.
+  bool per_frame = false;
+};
+
+// The policy: the level of detail is on when the tolerance is positive; the builder is the
+// one asked for, or (none asked) PCL's octree for a still cloud, built once, and the radix
+// sort for points that change every frame (the fastest per-frame builder measured:
+// tests/bench/lod_bench.cpp). Points that change, and Hash, get only the levels the display
+// shows.
+LodOptions lod_policy(const LodSettings& view, std::optional<LodMethod> method, bool animated);
+
+// The finest cell edge a display can show of a cloud at this tolerance: tolerance_px view
+// pixels at the cloud's nearest point (largest magnification). The octree's cells are that
+// or the next smaller power of two of its cube, the level every view would choose.
+float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px);
 
 class LodViewPoints final : public ViewPoints {
  public:

@@ -4,16 +4,6 @@
 
 namespace px {
 
-float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px) {
-  double m_max = 1.0;
-  if (!d.infinite_distance()) {
-    const double z_max = std::min(double(bounds(cloud).max[2]), d.viewing_distance_m - kNearPlaneM);
-    m_max = d.viewing_distance_m / (d.viewing_distance_m - z_max);
-  }
-  const double view_px_per_m = d.lenses_x() / d.zpp_width_m();
-  return float(tolerance_px / (m_max * view_px_per_m));
-}
-
 FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod,
                          StageTimer& timer, LodBuilder* builder) {
   if (!lod.enabled || cloud.size() == 0) {

@@ -1,5 +1,6 @@
 // The points of one frame as the renderers splat them: the display-space cloud prepared
-// whole, or its level of detail (lod/lod.h) with each view's own selection.
+// whole, or its level of detail (lod/lod.h) with each view's own selection, built by the
+// stream's LodOptions (lod/lod_view.h). FrameRenderer keeps one per frame.
 #pragma once
 
 #include <memory>
@@ -13,16 +14,6 @@
 #include "splat/view_points.h"
 
 namespace px {
-
-struct LodOptions {
-  bool enabled = true;
-  LodSettings view;  // tolerance and budget per view
-  LodMethod method = LodMethod::Octree;
-  // false: the whole hierarchy (a still cloud, built once). true: only the levels the
-  // display can use (coarser than the tolerance at the scene's nearest point), for point
-  // sets that change every frame. Hash always builds this way.
-  bool per_frame = false;
-};
 
 class FramePoints {
  public:
@@ -45,10 +36,5 @@ class FramePoints {
   const Lod* lod_ = nullptr;
   std::unique_ptr<ViewPoints> view_points_;
 };
-
-// The finest cell edge a display can show of a cloud at this tolerance: tolerance_px view
-// pixels at the cloud's nearest point (largest magnification). The octree's cells are that
-// or the next smaller power of two of its cube, the level every view would choose.
-float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px);
 
 }  // namespace px

@@ -21,10 +21,6 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // bound decides when two references see the same surface.
 constexpr float kSurfaceSlope = 3.0f;
 
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
 // A reference: row-major, q_background where nothing was splatted.
 using Ref = ReferenceView;
 
@@ -68,6 +64,7 @@ struct ThreadState {
   std::vector<Rgba8> color;
   std::vector<float> depth;
   WarpStats stats;
+  double ms_horizontal = 0, ms_vertical = 0, ms_fill = 0, ms_resolve = 0;
 };
 
 // Box filter S x S of a filled target (column-major: sample (x, y) at x * H + y) into the
@@ -117,30 +114,14 @@ WarpWorkspace::~WarpWorkspace() = default;
 WarpWorkspace::WarpWorkspace(WarpWorkspace&&) noexcept = default;
 WarpWorkspace& WarpWorkspace::operator=(WarpWorkspace&&) noexcept = default;
 
-const char* method_name(Method m) {
-  switch (m) {
-    case Method::Mvr: return "mvr";
-    case Method::Mdibr: return "mdibr";
-    case Method::MdibrNoHoles: return "mdibr-noholes";
-    case Method::Dibr: return "dibr";
-    case Method::MdibrPaper: return "mdibr-paper";
-  }
-  return "?";
-}
-
-bool parse_method(const std::string& s, Method& out) {
-  for (Method m : {Method::Mvr, Method::Mdibr, Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper})
-    if (s == method_name(m)) { out = m; return true; }
-  return false;
-}
-
-WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
+WarpStats render_warped_views(const ViewPoints& points, const Display& d, const RenderSettings& settings,
                               std::span<const ViewId> views_in, const PreviousFrame& prev, const ViewSink& sink,
                               StageTimer& timer, std::vector<ReferenceView>* refs_out, WarpWorkspace* workspace) {
-  PX_ASSERT(method != Method::Mvr);
+  const Method method = settings.method;
+  PX_ASSERT(warps(method));
   std::optional<WarpWorkspace> local;
   WarpWorkspace::Impl& ws = workspace ? workspace->impl() : local.emplace().impl();
-  const int S = settings.ref_scale;
+  const int S = settings.supersample;
   PX_ASSERT(points.supersample() == S);
   const int nx = d.views_x(), ny = d.views_y(), Lx = d.lenses_x(), Ly = d.lenses_y();
   const int W = Lx * S, H = Ly * S;
@@ -183,30 +164,31 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method
   const bool single = method == Method::Dibr;
   const bool paper = method == Method::MdibrPaper;
   std::vector<Ref>& refs = refs_out ? *refs_out : ws.refs;
-  const std::size_t n_refs = single ? 1 : 4;
+  const std::size_t n_refs = reference_count(method);
   refs.resize(n_refs);
   ws.targets.resize(n_refs);
   ws.selections.resize(n_refs);
   std::array<std::size_t, 4> splatted{};
-  const std::array<std::array<double, 2>, 4> corners = {{{d.slope_x(0), d.slope_y(0)}, {d.slope_x(nx - 1), d.slope_y(0)},
-                                                         {d.slope_x(0), d.slope_y(ny - 1)}, {d.slope_x(nx - 1), d.slope_y(ny - 1)}}};
   tbb::parallel_for(0, int(n_refs), [&](int r) {
     const std::size_t i = std::size_t(r);
-    const double sx = single ? 0.0 : corners[i][0], sy = single ? 0.0 : corners[i][1];
+    const ViewId corner = d.corner(kCorners[i]);
+    const double sx = single ? 0.0 : d.slope_x(corner.a), sy = single ? 0.0 : d.slope_y(corner.b);
     splatted[i] = splat_reference(points, W, H, sx, sy, settings.background, q_bg, ws.targets[i], ws.selections[i], refs[i]);
     mark_joins(refs[i].image, join);  // once; every column warps each reference
   });
   WarpStats total;
   for (std::size_t n : splatted) total.points_splatted += n;
-  total.ms_references = ms_since(t_ref);
-  timer.add("references", total.ms_references);
+  timer.add("references", ms_since(t_ref));
 
   HoleFillContext fill{refs, prev.refs, kx, ky, join, q_bg, settings.background};
   const bool fill_holes_on = method != Method::MdibrNoHoles;
   const std::size_t view_px = std::size_t(Lx) * Ly;
   if (!prev.empty()) PX_ASSERT(prev.depth.size() == view_px * std::size_t(nx) * ny);
 
-  for (ThreadState& ts : ws.threads) ts.stats = WarpStats{};
+  for (ThreadState& ts : ws.threads) {
+    ts.stats = WarpStats{};
+    ts.ms_horizontal = ts.ms_vertical = ts.ms_fill = ts.ms_resolve = 0;
+  }
   const auto t_warp = std::chrono::steady_clock::now();
   const std::size_t n_blocks = (columns.size() + kColumnBlock - 1) / kColumnBlock;
   tbb::parallel_for(std::size_t(0), n_blocks, [&](std::size_t block) {
@@ -229,13 +211,14 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method
       if (single) {
         horizontal(refs[0], nullptr, ts.top[c - c0]);
       } else {
-        horizontal(refs[0], &refs[1], ts.top[c - c0]);
-        horizontal(refs[2], &refs[3], ts.bottom[c - c0]);
+        horizontal(refs[index_of(Corner::TopLeft)], &refs[index_of(Corner::TopRight)], ts.top[c - c0]);
+        horizontal(refs[index_of(Corner::BottomLeft)], &refs[index_of(Corner::BottomRight)], ts.bottom[c - c0]);
       }
       rows = std::max(rows, columns[c].second.size());
     }
-    ts.stats.ms_horizontal += ms_since(t0);
-    const double sy_top = single ? 0.0 : d.slope_y(0), sy_bottom = single ? 0.0 : d.slope_y(ny - 1);
+    ts.ms_horizontal += ms_since(t0);
+    const double sy_top = single ? 0.0 : d.slope_y(d.corner(Corner::TopLeft).b);
+    const double sy_bottom = single ? 0.0 : d.slope_y(d.corner(Corner::BottomLeft).b);
     // Row by row over the block's columns.
     for (std::size_t k = 0; k < rows; ++k) {
       for (std::size_t c = c0; c < c1; ++c) {
@@ -249,10 +232,10 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method
         const float wb = !single && sy_bottom != sy_top ? float((sy - sy_top) / (sy_bottom - sy_top)) : 0.0f;
         warp_pass(top, float(-(sy - sy_top) * ky), single ? nullptr : &bottom, float(-(sy - sy_bottom) * ky), wb, join, paper,
                   ts.scratch, ts.target);
-        ts.stats.ms_vertical += ms_since(t0);
+        ts.ms_vertical += ms_since(t0);
         t0 = std::chrono::steady_clock::now();
         const std::span<const float> prev_view =
-            prev.empty() ? std::span<const float>() : std::span<const float>(prev.depth.data() + (std::size_t(b) * nx + a) * view_px, view_px);
+            prev.empty() ? std::span<const float>() : std::span<const float>(prev.depth.data() + ViewId{a, b}.index(nx) * view_px, view_px);
         if (fill_holes_on) {
           ts.stats.holes.add(fill_holes(ts.target, sx, sy, S, prev_view, Lx, Ly, fill, ts.holes));
         } else {
@@ -260,70 +243,30 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, Method
           for (std::size_t i = 0; i < ts.target.q.size(); ++i)
             if (!(ts.target.q[i] < kInf)) { ts.target.color[i] = settings.background; ts.holes.mask[i] = 1; ++ts.stats.holes.holes; }
         }
-        ts.stats.ms_fill += ms_since(t0);
+        ts.ms_fill += ms_since(t0);
         t0 = std::chrono::steady_clock::now();
         resolve_warped(ts.target, ts.holes.mask, S, Lx, Ly, q_bg, ts.color, ts.depth);
         sink({a, b}, ts.color, ts.depth);  // (a frame's sink writes the view under its lenses)
-        ts.stats.ms_resolve += ms_since(t0);
+        ts.ms_resolve += ms_since(t0);
       }
     }
   });
   const double wall = ms_since(t_warp);
+  double ms_horizontal = 0, ms_vertical = 0, ms_fill = 0, ms_resolve = 0;
   for (const ThreadState& ts : ws.threads) {
     total.holes.add(ts.stats.holes);
-    total.ms_horizontal += ts.stats.ms_horizontal;
-    total.ms_vertical += ts.stats.ms_vertical;
-    total.ms_fill += ts.stats.ms_fill;
-    total.ms_resolve += ts.stats.ms_resolve;
+    ms_horizontal += ts.ms_horizontal;
+    ms_vertical += ts.ms_vertical;
+    ms_fill += ts.ms_fill;
+    ms_resolve += ts.ms_resolve;
   }
-  const double cpu = total.ms_horizontal + total.ms_vertical + total.ms_fill + total.ms_resolve;
+  const double cpu = ms_horizontal + ms_vertical + ms_fill + ms_resolve;
   const double scale = cpu > 0 ? wall / cpu : 0.0;  // threads' time -> share of the wall time
-  total.ms_horizontal *= scale;
-  total.ms_vertical *= scale;
-  total.ms_fill *= scale;
-  total.ms_resolve *= scale;
-  timer.add("warp_horizontal", total.ms_horizontal);
-  timer.add("warp_vertical", total.ms_vertical);
-  timer.add("fill_holes", total.ms_fill);
-  timer.add("resolve", total.ms_resolve);
+  timer.add("warp_horizontal", ms_horizontal * scale);
+  timer.add("warp_vertical", ms_vertical * scale);
+  timer.add("fill_holes", ms_fill * scale);
+  timer.add("resolve", ms_resolve * scale);
   return total;
-}
-
-void render_warped_frame(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
-                         const PreviousFrame& prev, PreviousFrame* next, StageTimer& timer, bool keep_views,
-                         WarpWorkspace& workspace, WarpedFrame& f) {
-  const int Lx = d.lenses_x(), Ly = d.lenses_y(), nx = d.views_x();
-  const std::size_t view_px = std::size_t(Lx) * Ly;
-  if (keep_views) {
-    if (f.views.nx != nx || f.views.ny != d.views_y() || f.views.view_w != Lx || f.views.view_h != Ly) f.views = ViewSet(d);
-  } else {
-    f.views = ViewSet();
-  }
-  if (next) next->depth.resize(view_px * std::size_t(d.view_count()));
-  // Each view goes straight under its lenses: the EIA is written once, in place. Pixels
-  // under no whole lens (right of and below the last) stay background.
-  if (f.eia.width != d.panel_px_x || f.eia.height != d.panel_px_y) f.eia = Image<Rgba8>(d.panel_px_x, d.panel_px_y, settings.background);
-  timer.time("interleave", [&] {
-    const int lens_w = Lx * d.lens_px_x, lens_h = Ly * d.lens_px_y;
-    for (int y = 0; y < f.eia.height; ++y)
-      for (int x = y < lens_h ? lens_w : 0; x < f.eia.width; ++x) f.eia.at(x, y) = settings.background;
-  });
-  const auto sink = [&](ViewId v, std::span<const Rgba8> color, std::span<const float> depth) {
-    interleave_view(d, v, color, f.eia);
-    if (keep_views) std::copy(color.begin(), color.end(), f.views.view(v).begin());
-    if (next) std::copy(depth.begin(), depth.end(), next->depth.begin() + std::ptrdiff_t((std::size_t(v.b) * nx + v.a) * view_px));
-  };
-  // (by reference: a std::function holding the lambda itself would allocate every frame)
-  f.stats = render_warped_views(points, d, method, settings, {}, prev, std::ref(sink), timer, next ? &next->refs : nullptr,
-                                &workspace);
-}
-
-WarpedFrame render_warped_frame(const ViewPoints& points, const Display& d, Method method, const WarpSettings& settings,
-                                const PreviousFrame& prev, PreviousFrame* next, StageTimer& timer) {
-  WarpedFrame f;
-  WarpWorkspace ws;
-  render_warped_frame(points, d, method, settings, prev, next, timer, true, ws, f);
-  return f;
 }
 
 }  // namespace px

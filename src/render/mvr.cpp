@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <optional>
 #include <vector>
 
 #include <tbb/enumerable_thread_specific.h>
@@ -16,29 +17,43 @@ namespace {
 constexpr int kBatch = 8;
 constexpr std::size_t kChunk = 2048;
 
+struct Scratch {
+  std::vector<SplatTarget> targets = std::vector<SplatTarget>(kBatch);
+  std::vector<ViewSelection> selection = std::vector<ViewSelection>(kBatch);
+  std::vector<std::size_t> cursor = std::vector<std::size_t>(kBatch);
+  std::vector<Rgba8> color;
+};
+
 }  // namespace
 
-std::size_t render_mvr_selected(const ViewPoints& points, const Display& d, const RenderSettings& settings,
-                         std::span<const ViewId> views,
-                         const std::function<void(ViewId, std::span<const Rgba8>)>& sink, const Progress& progress) {
+struct MvrWorkspace::Impl {
+  tbb::enumerable_thread_specific<Scratch> scratch;
+  std::vector<std::pair<std::size_t, std::size_t>> batches;
+};
+
+MvrWorkspace::MvrWorkspace() : impl_(std::make_unique<Impl>()) {}
+MvrWorkspace::~MvrWorkspace() = default;
+MvrWorkspace::MvrWorkspace(MvrWorkspace&&) noexcept = default;
+MvrWorkspace& MvrWorkspace::operator=(MvrWorkspace&&) noexcept = default;
+
+std::size_t render_mvr_views(const ViewPoints& points, const Display& d, const RenderSettings& settings,
+                             std::span<const ViewId> views, const ColorSink& sink, MvrWorkspace* workspace,
+                             const Progress& progress) {
+  std::optional<MvrWorkspace> local;
+  MvrWorkspace::Impl& ws = workspace ? workspace->impl() : local.emplace().impl();
   const int S = settings.supersample;
   PX_ASSERT(points.supersample() == S);
   const int sw = d.lenses_x() * S, sh = d.lenses_y() * S;
   // Batches: runs of up to kBatch consecutive list entries in one view row.
-  std::vector<std::pair<std::size_t, std::size_t>> batches;
+  std::vector<std::pair<std::size_t, std::size_t>>& batches = ws.batches;
+  batches.clear();
   for (std::size_t i = 0; i < views.size();) {
     std::size_t j = i + 1;
     while (j < views.size() && j - i < std::size_t(kBatch) && views[j].b == views[i].b) ++j;
     batches.emplace_back(i, j);
     i = j;
   }
-  struct Scratch {
-    std::vector<SplatTarget> targets = std::vector<SplatTarget>(kBatch);
-    std::vector<ViewSelection> selection = std::vector<ViewSelection>(kBatch);
-    std::vector<std::size_t> cursor = std::vector<std::size_t>(kBatch);
-    std::vector<Rgba8> color;
-  };
-  tbb::enumerable_thread_specific<Scratch> scratch;
+  tbb::enumerable_thread_specific<Scratch>& scratch = ws.scratch;
   std::atomic<std::size_t> done{0}, splatted{0};
   tbb::parallel_for(std::size_t(0), batches.size(), [&](std::size_t task) {
     const auto [i0, i1] = batches[task];
@@ -78,28 +93,6 @@ std::size_t render_mvr_selected(const ViewPoints& points, const Display& d, cons
     if (progress) progress(now, views.size());
   });
   return splatted;
-}
-
-ViewSet render_mvr_views(const ViewPoints& points, const Display& d, const RenderSettings& settings,
-                         const Progress& progress, std::size_t* splatted) {
-  ViewSet views(d);
-  std::vector<ViewId> all;
-  all.reserve(std::size_t(d.view_count()));
-  for (int b = 0; b < d.views_y(); ++b)
-    for (int a = 0; a < d.views_x(); ++a) all.push_back({a, b});
-  const std::size_t n = render_mvr_selected(points, d, settings, all, [&](ViewId v, std::span<const Rgba8> c) {
-    std::copy(c.begin(), c.end(), views.view(v).begin());
-  }, progress);
-  if (splatted) *splatted = n;
-  return views;
-}
-
-Frame render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& settings,
-                 StageTimer& timer, const Progress& progress) {
-  Frame f;
-  f.views = timer.time("splat", [&] { return render_mvr_views(points, d, settings, progress, &f.points_splatted); });
-  f.eia = timer.time("interleave", [&] { return interleave(d, f.views, settings.background); });
-  return f;
 }
 
 }  // namespace px

@@ -1,50 +1,50 @@
 // MVR (multiple viewpoint rendering): every view of the grid splatted directly from the
-// points, then interleaved into the EIA. The ground truth every other method is scored by.
+// points, the ground truth every other method is scored by. FrameRenderer
+// (frame_renderer.h) runs it for a stream of frames; this is the stage itself, for one list
+// of views.
 #pragma once
 
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <span>
 
-#include "core/image.h"
 #include "core/point_cloud.h"
-#include "core/stage_timer.h"
 #include "display/display.h"
-#include "interleave/interleave.h"
+#include "render/render_settings.h"
 #include "splat/splat.h"
 #include "splat/view_points.h"
 
 namespace px {
 
-struct RenderSettings {
-  int supersample = 4;                    // S: each view pixel averages S x S subsamples
-  Rgba8 background = pack_rgba(0, 0, 0);  // where no surface is, and under no whole lens
-};
-
 // Called from the rendering threads with the number of views finished so far.
 using Progress = std::function<void(std::size_t done, std::size_t total)>;
+// Receives each finished view (L_x * L_y colours, row-major). Called from worker threads,
+// for different views concurrently.
+using ColorSink = std::function<void(ViewId, std::span<const Rgba8> color)>;
 
-// Splats all views of the grid (in parallel, deterministic: the same output whatever the
-// thread count). points prepared with settings.supersample (AllPoints, LodViewPoints).
-// splatted (if not null) receives the points splatted, summed over the views.
-ViewSet render_mvr_views(const ViewPoints& points, const Display& d, const RenderSettings& settings,
-                         const Progress& progress = {}, std::size_t* splatted = nullptr);
+// What MVR keeps from one call to the next (per-thread splat targets and selections), so
+// that a stream of frames allocates nothing once it has settled. One per stream; not for
+// two calls at once.
+class MvrWorkspace {
+ public:
+  MvrWorkspace();
+  ~MvrWorkspace();
+  MvrWorkspace(MvrWorkspace&&) noexcept;
+  MvrWorkspace& operator=(MvrWorkspace&&) noexcept;
+  struct Impl;
+  Impl& impl() { return *impl_; }
 
-// The same for a list of views, each handed to sink(view, L_x * L_y colours) from a worker
-// thread as it is finished (views of one row are splatted in batches). Returns the points
-// splatted, summed over the views.
-std::size_t render_mvr_selected(const ViewPoints& points, const Display& d, const RenderSettings& settings,
-                         std::span<const ViewId> views,
-                         const std::function<void(ViewId, std::span<const Rgba8>)>& sink, const Progress& progress = {});
-
-struct Frame {
-  ViewSet views;
-  Image<Rgba8> eia;
-  std::size_t points_splatted = 0;  // summed over the views
+ private:
+  std::unique_ptr<Impl> impl_;
 };
 
-// The whole MVR frame; stages timed into timer as "splat" and "interleave".
-Frame render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& settings,
-                 StageTimer& timer, const Progress& progress = {});
+// Splats the listed views (in parallel; deterministic: the same output whatever the thread
+// count), each handed to sink as it is finished (views of one row are splatted in batches).
+// points: prepared with settings.supersample (AllPoints, LodViewPoints). Returns the points
+// splatted, summed over the views. workspace: scratch kept between calls (null: a temporary one).
+std::size_t render_mvr_views(const ViewPoints& points, const Display& d, const RenderSettings& settings,
+                             std::span<const ViewId> views, const ColorSink& sink, MvrWorkspace* workspace = nullptr,
+                             const Progress& progress = {});
 
 }  // namespace px

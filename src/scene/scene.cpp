@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "lod/neighbors.h"
+#include "scene/neighbors.h"
 
 namespace px {
 

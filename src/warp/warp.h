@@ -1,5 +1,5 @@
 // 3D image warping between views of the camera array, in two separable 1-D passes
-// (shared/design/mdibr.md sec. 4). A sample of parallax depth q moves by exactly
+// (docs/mdibr.md sec. 1, steps 2-3, and sec. 2). A sample of parallax depth q moves by exactly
 // (s_target - s_source) q k subpixels along its row (k = subpixels per metre on the ZPP),
 // so a horizontal pass changes s_x only and a vertical pass s_y only: exact, no floor().
 //
@@ -44,6 +44,13 @@ struct LineImage {
   const std::uint8_t* joins_line(int l) const {
     return joins.empty() ? nullptr : joins.data() + std::size_t(l) * (std::size_t(length) + 1);
   }
+};
+
+// A reference view: a LineImage row-major (lines = rows) at the targets' subpixel
+// resolution, and its camera slopes. MDIBR keeps four, in Corner order (display.h).
+struct ReferenceView {
+  LineImage image;
+  double sx = 0, sy = 0;
 };
 
 // Which neighbouring samples of a line are one surface: both finite, depths within join_dq.

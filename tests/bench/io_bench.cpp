@@ -12,10 +12,10 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
-#include "draco.h"
-#include "file_io.h"
-#include "las.h"
-#include "ply.h"
+#include "io/draco.h"
+#include "io/file_io.h"
+#include "io/las.h"
+#include "io/ply.h"
 
 namespace px {
 namespace {

@@ -7,7 +7,7 @@
 
 #include "display/display.h"
 #include "lod/lod.h"
-#include "ply.h"
+#include "io/ply.h"
 #include "render/frame_points.h"
 #include "scene/scene.h"
 

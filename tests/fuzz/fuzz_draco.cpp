@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <span>
 
-#include "draco.h"
+#include "io/draco.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const px::StatusOr<px::PointCloud> r =

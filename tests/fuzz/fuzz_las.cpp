@@ -5,7 +5,7 @@
 #include <span>
 
 #include "core/status.h"
-#include "las.h"
+#include "io/las.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::span<const char> bytes(reinterpret_cast<const char*>(data), size);

@@ -6,7 +6,7 @@
 #include <span>
 
 #include "core/status.h"
-#include "pcd.h"
+#include "io/pcd.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::span<const char> bytes(reinterpret_cast<const char*>(data), size);

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <span>
 
-#include "ply.h"
+#include "io/ply.h"
 
 namespace {
 

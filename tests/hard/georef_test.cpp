@@ -18,7 +18,7 @@
 #include <gtest/gtest.h>
 
 #include "hard/hard_support.h"
-#include "ply.h"
+#include "io/ply.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"
 

@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "eval/metrics.h"
-#include "png_io.h"
+#include "io/png_io.h"
 #include "support/fixtures.h"
 
 namespace px::hard {

@@ -1,4 +1,4 @@
-#include "draco.h"
+#include "io/draco.h"
 
 #include <algorithm>
 #include <array>
@@ -13,8 +13,8 @@
 #include <draco/point_cloud/point_cloud_builder.h>
 #include <gtest/gtest.h>
 
-#include "cloud_io.h"
-#include "file_io.h"
+#include "io/cloud_io.h"
+#include "io/file_io.h"
 
 namespace px {
 namespace {

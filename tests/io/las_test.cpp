@@ -1,4 +1,4 @@
-#include "las.h"
+#include "io/las.h"
 
 #include <cmath>
 #include <cstdint>
@@ -9,8 +9,8 @@
 
 #include <gtest/gtest.h>
 
-#include "cloud_io.h"
-#include "file_io.h"
+#include "io/cloud_io.h"
+#include "io/file_io.h"
 
 namespace px {
 namespace {

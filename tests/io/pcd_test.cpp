@@ -1,4 +1,4 @@
-#include "pcd.h"
+#include "io/pcd.h"
 
 #include <bit>
 #include <cmath>
@@ -14,8 +14,8 @@
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
 
-#include "cloud_io.h"
-#include "file_io.h"
+#include "io/cloud_io.h"
+#include "io/file_io.h"
 
 namespace px {
 namespace {

@@ -1,4 +1,4 @@
-#include "ply.h"
+#include "io/ply.h"
 
 #include <algorithm>
 #include <bit>

@@ -1,4 +1,4 @@
-#include "png_io.h"
+#include "io/png_io.h"
 
 #include <filesystem>
 

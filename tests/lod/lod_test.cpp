@@ -9,7 +9,7 @@
 
 #include "eval/metrics.h"
 #include "lod/lod_view.h"
-#include "ply.h"
+#include "io/ply.h"
 #include "render/mvr.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "ply.h"
+#include "io/ply.h"
 #include "render/mvr.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"

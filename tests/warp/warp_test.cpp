@@ -28,7 +28,7 @@ Rgba8 lerp(Rgba8 a, Rgba8 b, float t) {
   return rb | (g << 8) | 0xff000000u;
 }
 
-// The rule, sample by sample (shared/design/mdibr.md sec. 4 and warp.h).
+// The rule, sample by sample (docs/mdibr.md sec. 1 and warp.h).
 void reference_line(const float* q, const Rgba8* c, float shift, int n, float join_dq, float* tq, Rgba8* tc) {
   auto joined = [&](int i, int j) { return q[i] < kInf && q[j] < kInf && std::fabs(q[i] - q[j]) <= join_dq; };
   auto write = [&](int j, float qv, Rgba8 cv) { if (qv <= tq[j]) { tq[j] = qv; tc[j] = cv; } };

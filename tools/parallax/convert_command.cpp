@@ -4,7 +4,7 @@
 #include <filesystem>
 #include <string>
 
-#include "cloud_io.h"
+#include "io/cloud_io.h"
 #include "commands.h"
 
 namespace px::cli {

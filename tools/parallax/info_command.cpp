@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "cloud_io.h"
+#include "io/cloud_io.h"
 
 namespace px::cli {
 namespace {

@@ -1,54 +1,25 @@
-#include <algorithm>
-#include <array>
+// parallax render: frames of a point cloud (or the default scene) into EIA PNGs and a report.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-#include <unistd.h>
-
 #include "commands.h"
-#include "core/stage_timer.h"
-#include "display/display.h"
-#include "file_io.h"
-#include "lod_options.h"
-#include "png_io.h"
-#include "render/frame_points.h"
-#include "render/mdibr.h"
-#include "render/mvr.h"
-#include "scene/scene.h"
-#include "scene_source.h"
+#include "io/png_io.h"
 
 namespace px::cli {
-
-int fail(const std::string& message) {
-  std::fprintf(stderr, "parallax: %s\n", message.c_str());
-  return 1;
-}
-
-std::string unknown_method(const std::string& option, const std::string& name) {
-  return option + " " + name + ": unknown method (available: mvr, mdibr, mdibr-noholes, dibr, mdibr-paper)";
-}
-
 namespace {
 
 struct RenderArgs {
-  std::string input;  // empty: the default scene
-  std::size_t scene_points = 0;  // the default scene's size; 0: its own
-  std::string display = "paper";
-  std::string method = "mvr";
-  std::string fit = "auto";
+  InputArgs input;
+  std::string display = "paper", method = "mvr", fit = "auto", out = "out";
   std::vector<std::string> save_views;
-  std::string out = "out";
   int supersample = 4;
   int frames = 0;  // 0: one frame, or every file of a sequence
   int first_frame = 0;
-  bool save_frames = false;
-  bool quiet = false;
+  bool save_frames = false, quiet = false;
   LodArgs lod;
 };
 
@@ -60,192 +31,94 @@ std::optional<ViewId> parse_view(const std::string& s, const Display& d) {
   return ViewId{a, b};
 }
 
-// A progress line on a terminal, rewritten in place; nothing when stderr is not a terminal.
-class ProgressLine {
- public:
-  explicit ProgressLine(bool enabled) : enabled_(enabled && ::isatty(2)) {}
-  void operator()(const std::string& what, std::size_t done, std::size_t total) {
-    if (!enabled_) return;
-    std::lock_guard lock(mutex_);
-    const int pct = int(100 * done / total);
-    if (pct == last_ && what == last_what_) return;
-    last_ = pct;
-    last_what_ = what;
-    std::fprintf(stderr, "\r%s: %zu / %zu (%d%%)   %s", what.c_str(), done, total, pct, done == total ? "\n" : "");
-    std::fflush(stderr);
-  }
-
- private:
-  bool enabled_;
-  std::mutex mutex_;
-  int last_ = -1;
-  std::string last_what_;
-};
-
-nlohmann::json stages_json(const StageTimer& t) {
-  nlohmann::json s = nlohmann::json::object();
-  for (const auto& [name, ms] : t.stages()) s[name] = ms;
-  return s;
-}
-
-Status write_views(const std::string& out, const ViewSet& views, const std::vector<ViewId>& saved) {
-  for (ViewId v : saved)
-    PX_RETURN_IF_ERROR(write_png(out + "view_" + std::to_string(v.a) + "_" + std::to_string(v.b) + ".png", views.view(v),
-                                 views.view_w, views.view_h));
-  return ok_status();
-}
-
 int run_render(const RenderArgs& args) {
   const auto t0 = std::chrono::steady_clock::now();
-  StatusOr<Display> display = load_display(args.display);
-  if (!display.ok()) return fail(display.status().message());
-  const Display& d = display.value();
-  Method method;
-  if (!parse_method(args.method, method))
-    return fail(unknown_method("--method", args.method));
+  PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
+  PX_ASSIGN_OR_FAIL(const Method method, method_option("--method", args.method));
   std::vector<ViewId> saved;
   for (const std::string& s : args.save_views) {
-    auto v = parse_view(s, d);
+    const std::optional<ViewId> v = parse_view(s, d);
     if (!v) return fail("--save-view " + s + ": expected A,B with 0 <= A < " + std::to_string(d.views_x()) +
                         " and 0 <= B < " + std::to_string(d.views_y()));
     saved.push_back(*v);
   }
-  StatusOr<SceneSource> source = SceneSource::open(args.input, args.scene_points);
-  if (!source.ok()) return fail(source.status().message());
-  const SceneSource& src = source.value();
-  const std::size_t first = std::size_t(args.first_frame);
-  std::size_t frames = args.frames > 0 ? std::size_t(args.frames)
-                                       : std::max<std::size_t>(1, src.frame_count() > first ? src.frame_count() - first : 1);
-  if (src.frame_count() > 0 && first + frames > src.frame_count())
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
+  const std::size_t first = std::size_t(args.first_frame), count = source->frame_count();
+  const std::size_t frames = args.frames > 0 ? std::size_t(args.frames) : count > first ? count - first : 1;
+  if (count > 0 && first + frames > count)
     return fail("--frames " + std::to_string(frames) + " from --first-frame " + std::to_string(first) + ": the sequence has only " +
-                std::to_string(src.frame_count()) + " files");
+                std::to_string(count) + " files");
   std::error_code ec;
   std::filesystem::create_directories(args.out + (args.save_frames ? "/frames" : ""), ec);
   if (ec || !std::filesystem::is_directory(args.out))
     return fail(args.out + ": cannot create the output directory" + (ec ? ": " + ec.message() : std::string()));
   const std::string out = args.out + "/";
 
-  StageTimer total;
+  FramePlacer placer(*source, d, args.fit == "none" ? FitMode::None : FitMode::Auto);
+  RenderSettings settings;
+  settings.method = method;
+  settings.supersample = args.supersample;
+  settings.lod = lod_options(args.lod, placer.animated());
+  FrameRenderer renderer(d, settings, !saved.empty());
   ProgressLine progress(!args.quiet);
-  nlohmann::json frame_reports = nlohmann::json::array();
-  Placement placement;
-  std::array<double, 3> file_origin{0, 0, 0};
-  std::size_t points = 0, dropped = 0, splatted = 0;
-  PreviousFrame prev, next;
+  if (frames == 1) renderer.set_progress([&](std::size_t done, std::size_t all) { progress("rendering views", done, all); });
+  StageTimer total;
   HoleStats holes;
-  // A still cloud is loaded, placed and given its level of detail once.
-  const LodOptions lod = lod_options(args.lod, src.animated());
-  std::unique_ptr<FramePoints> frame_points;
-  LodBuilder lod_builder;  // its memory is reused frame after frame
-  nlohmann::json lod_report;
-  // MVR's last frame, or the warped frames' (reused frame after frame: a stream of warped
-  // frames allocates nothing after its first; views kept only when some are saved).
-  ViewSet last_views;
-  Image<Rgba8> last_eia;
-  WarpWorkspace workspace;
-  WarpedFrame warped;
-  const ViewSet* views_out = &last_views;
-  const Image<Rgba8>* eia_out = &last_eia;
+  nlohmann::json frame_reports = nlohmann::json::array(), lod_report = lod_json(settings.lod, std::nullopt);
   for (std::size_t f = 0; f < frames; ++f) {
     const auto tf = std::chrono::steady_clock::now();
-    StageTimer timer;
-    if (!frame_points || src.animated()) {
-      StatusOr<PointCloud> loaded = src.frame(first + f, timer);
-      if (!loaded.ok()) return fail(loaded.status().message());
-      PointCloud cloud = std::move(loaded).value();
-      if (f == 0) {
-        // Placed by the sequence's frame 0, whatever --first-frame: frame f always lands in
-        // the same place.
-        file_origin = cloud.origin;
-        const FitMode mode = args.fit == "none" ? FitMode::None : FitMode::Auto;
-        if (first == 0) {
-          placement = compute_placement(cloud, d, mode);
-        } else {
-          StageTimer unused;
-          StatusOr<PointCloud> zero = src.frame(0, unused);
-          if (!zero.ok()) return fail(zero.status().message());
-          placement = compute_placement(zero.value(), d, mode);
-        }
-      }
-      timer.time("fit", [&] { apply_placement(cloud, placement); });
-      points = cloud.size();
-      dropped = cloud.dropped;
-      frame_points.reset();  // before the builder rebuilds what it points to
-      frame_points = std::make_unique<FramePoints>(cloud, d, args.supersample, lod, timer, &lod_builder);
-      if (const Lod* l = frame_points->lod()) {
-        lod_report = {{"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget},
-                      {"method", lod_method_name(lod.method)}, {"depth", l->depth},
-                      {"chunks", l->chunk_count()}, {"levels", nlohmann::json::array()}};
-        for (const LodLevel& lv : l->levels)
-          lod_report["levels"].push_back({{"cell_m", lv.cell}, {"points", lv.size()}});
-      }
-    }
-    const ViewPoints& view_points = frame_points->points();
-    if (method == Method::Mvr) {
-      RenderSettings settings;
-      settings.supersample = args.supersample;
-      Frame frame = render_mvr(view_points, d, settings, timer, [&](std::size_t done, std::size_t all) {
-        if (frames == 1) progress("rendering views", done, all);
-      });
-      splatted = frame.points_splatted;
-      last_views = std::move(frame.views);
-      last_eia = std::move(frame.eia);
-    } else {
-      WarpSettings settings;
-      settings.ref_scale = args.supersample;
-      render_warped_frame(view_points, d, method, settings, prev, &next, timer, !saved.empty(), workspace, warped);
-      std::swap(prev, next);
-      holes.add(warped.stats.holes);
-      splatted = warped.stats.points_splatted;
-      views_out = &warped.views;
-      eia_out = &warped.eia;
-    }
+    PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(first + f));
+    const FrameReport& r = renderer.render(*frame->cloud, frame->changed, &frame->stages);
+    if (r.holes) holes.add(*r.holes);
+    if (r.lod && frame->changed) lod_report = lod_json(settings.lod, shape_of(*r.lod));
+    total.add(r.stages);
+    nlohmann::json j = frame_json(r);
     if (args.save_frames) {
       char name[48];
       std::snprintf(name, sizeof name, "frames/eia_%04zu.png", first + f);
-      Status s = timer.time("write", [&] { return write_png(out + name, *eia_out); });
+      const auto tw = std::chrono::steady_clock::now();
+      const Status s = write_png(out + name, renderer.eia());
       if (!s.ok()) return fail(s.message());
+      j["stages"]["write"] = ms_since(tw);
+      total.add("write", ms_since(tw));
     }
-    const double frame_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tf).count();
-    frame_reports.push_back({{"frame", first + f}, {"ms", frame_ms}, {"points", points}, {"points_splatted", splatted},
-                             {"stages", stages_json(timer)}});
-    for (const auto& [name, ms] : timer.stages()) total.add(name, ms);
+    j["frame"] = first + f;
+    j["wall_ms"] = ms_since(tf);  // the source's stages, the renderer's and the write
+    frame_reports.push_back(std::move(j));
     if (frames > 1) progress("rendering frames", f + 1, frames);
   }
 
-  Status written = total.time("write", [&]() -> Status {
-    PX_RETURN_IF_ERROR(write_png(out + "eia.png", *eia_out));
-    return write_views(out, *views_out, saved);
+  const Status written = total.time("write", [&]() -> Status {
+    PX_RETURN_IF_ERROR(write_png(out + "eia.png", renderer.eia()));
+    const ViewSet& views = renderer.views();
+    for (ViewId v : saved)
+      PX_RETURN_IF_ERROR(write_png(out + "view_" + std::to_string(v.a) + "_" + std::to_string(v.b) + ".png", views.view(v),
+                                   views.view_w, views.view_h));
+    return ok_status();
   });
   if (!written.ok()) return fail(written.message());
 
+  const FrameReport& last = renderer.report();
   nlohmann::json report;
-  report["display"] = nlohmann::json::parse(display_to_json(d));
-  report["input"] = src.describe();
-  report["points"] = points;
-  report["points_dropped"] = dropped;
-  report["points_splatted"] = splatted;  // last frame, summed over the splatted views
-  report["lod"] = lod.enabled ? lod_report : nlohmann::json(nullptr);
-  report["origin"] = file_origin;
-  report["fit"] = {{"mode", args.fit}, {"centre", placement.centre}, {"scale", placement.scale}};
+  report["display"] = display_json(d);
+  report["input"] = source->describe();
+  report["points"] = last.points;
+  report["points_dropped"] = placer.dropped();
+  report["points_splatted"] = last.points_splatted;  // last frame, summed over the splatted views
+  report["lod"] = lod_report;
+  report["origin"] = placer.file_origin();
+  report["fit"] = {{"mode", args.fit}, {"centre", placer.placement().centre}, {"scale", placer.placement().scale}};
   report["method"] = args.method;
   report["supersample"] = args.supersample;
   report["frames"] = frames;
   report["stages"] = stages_json(total);
   report["frame_reports"] = frame_reports;
-  if (method != Method::Mvr)
-    report["holes"] = {{"subpixels", holes.holes}, {"from_previous_frame", holes.from_previous}, {"from_background_side", holes.from_side},
-                       {"background", holes.background}, {"copied", holes.copied}};
-  report["total_ms"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  Status rs = write_file_atomic(out + "report.json", [&](std::FILE* f) {
-    const std::string text = report.dump(2) + "\n";
-    std::fwrite(text.data(), 1, text.size(), f);
-    return ok_status();
-  });
-  if (!rs.ok()) return fail(rs.message());
+  if (warps(method)) report["holes"] = holes_json(holes);
+  report["total_ms"] = ms_since(t0);
+  if (const Status s = write_text(out + "report.json", report.dump(2) + "\n"); !s.ok()) return fail(s.message());
   if (!args.quiet)
     std::printf("parallax render: %s, %zu points, %zu frame(s) of %d views of %dx%d, EIA %dx%d in %.1f s -> %seia.png\n",
-                args.method.c_str(), points, frames, d.view_count(), d.lenses_x(), d.lenses_y(), d.panel_px_x, d.panel_px_y,
+                args.method.c_str(), last.points, frames, d.view_count(), d.lenses_x(), d.lenses_y(), d.panel_px_x, d.panel_px_y,
                 report["total_ms"].get<double>() / 1000.0, out.c_str());
   return 0;
 }
@@ -255,10 +128,9 @@ int run_render(const RenderArgs& args) {
 Run add_render(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand("render", "Render a point cloud (or the default scene) into an EIA");
-  cmd->add_option("--input", args->input,
-                  "Point cloud (PLY, Draco .drc, PCD, LAS), or a directory / glob of them, one per frame; default: the animated default scene");
-  add_scene_points_option(cmd, args->scene_points);
-  cmd->add_option("--display", args->display, "Display: preset 'paper' or a JSON file")->capture_default_str();
+  add_input_options(cmd, args->input,
+                    "Point cloud (PLY, Draco .drc, PCD, LAS), or a directory / glob of them, one per frame; default: the animated default scene");
+  add_display_option(cmd, args->display);
   cmd->add_option("--method", args->method,
                   "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 reference), mdibr-paper (floor shifts, no joining)")
       ->capture_default_str();

@@ -1,4 +1,4 @@
-#include "lod/neighbors.h"
+#include "scene/neighbors.h"
 
 #include <algorithm>
 #include <cmath>

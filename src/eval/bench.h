@@ -1,0 +1,56 @@
+// Timing whole frames of a stream (`parallax bench`): frame and stage times after a warm-up,
+// resident memory after every frame, and the floor this machine sets for moving the bytes a
+// frame must touch, measured in the same run (docs/performance.md).
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "render/frame_renderer.h"
+#include "source/frame_source.h"
+
+namespace px {
+
+// The resident set after every timed frame: first, last, max, and one sample every `every`
+// frames (at most about 100 samples however many frames), to show it does not grow.
+struct RssTrack {
+  int every = 1;
+  double first = 0, last = 0, max = 0;
+  std::vector<double> samples;
+};
+
+// The floor: the least time one frame can take on this machine, as plain memory copies of the
+// bytes it must touch once each: the EIA written, the references read, the splatted points
+// read. Median of several runs, single-threaded (a copy of this size is limited by memory
+// bandwidth, which one core nearly saturates here; measured, not assumed: the two-thread
+// figure is kept too).
+struct Floor {
+  double ms = 0, ms_two_threads = 0;
+  std::size_t eia_bytes = 0, reference_bytes = 0, point_bytes = 0;
+};
+
+struct BenchResult {
+  std::vector<double> frame_ms;                         // each timed frame, source stages included
+  std::map<std::string, std::vector<double>> stage_ms;  // each stage's time in each timed frame
+  std::size_t points = 0, points_splatted = 0;          // the last rendered frame's
+  RssTrack rss;
+  double peak_rss_mb = 0;             // the frames' own peak, before the floor's buffers
+  double peak_rss_mb_with_floor = 0;  // after them
+  Floor floor;
+};
+
+// Renders warmup + frames frames of `frames` with `renderer`, timing each from the source's
+// frame to the finished EIA. A still frame after the first (nothing changed) is not rendered
+// again: that is the shortcut a still scene on a still display takes. progress: after every
+// frame (its number from 1, the total, its milliseconds).
+StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer, int warmup, int timed,
+                                   const std::function<void(int, int, double)>& progress = {});
+
+Floor measure_floor(std::size_t eia_bytes, std::size_t reference_bytes, std::size_t point_bytes);
+std::string cpu_model();  // /proc/cpuinfo's model name, or "unknown"
+
+}  // namespace px

@@ -1,0 +1,180 @@
+#include "eval/evaluation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include <tbb/parallel_for.h>
+
+#include "core/stats.h"
+#include "eval/chart.h"
+#include "eval/metrics.h"
+
+namespace px {
+namespace {
+
+double mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0.0 : s / double(v.size());
+}
+
+}  // namespace
+
+std::vector<ViewId> sample_views(const Display& d, std::size_t n) {
+  std::vector<ViewId> v;
+  if (n == 0) {
+    for (int b = 0; b < d.views_y(); ++b)
+      for (int a = 0; a < d.views_x(); ++a) v.push_back({a, b});
+    return v;
+  }
+  const int k = std::max(1, int(std::lround(std::sqrt(double(n)))));
+  const int kx = std::min(k, d.views_x()), ky = std::min(k, d.views_y());
+  auto pick = [](int i, int k_, int n_) { return k_ == 1 ? n_ / 2 : int(std::lround(double(i) * (n_ - 1) / (k_ - 1))); };
+  for (int j = 0; j < ky; ++j)
+    for (int i = 0; i < kx; ++i) v.push_back({pick(i, kx, d.views_x()), pick(j, ky, d.views_y())});
+  return v;
+}
+
+std::vector<EvalCase> eval_cases(std::span<const Method> methods, int ref_scale, int truth_supersample,
+                                 std::span<const int> scales, std::span<const double> tolerances, const LodOptions& lod) {
+  std::vector<EvalCase> cases;
+  auto add = [&](std::string name, Method m, int scale, bool sweep) {
+    EvalCase c;
+    c.name = std::move(name);
+    c.settings.method = m;
+    c.settings.supersample = scale;
+    c.settings.lod = lod;
+    c.sweep = sweep;
+    cases.push_back(std::move(c));
+  };
+  for (Method m : methods)  // views/mvr_A_B.png is the ground truth's: MVR with the LOD is "mvr-lod"
+    add(warps(m) ? method_name(m) : "mvr-lod", m, warps(m) ? ref_scale : truth_supersample, false);
+  for (int s : scales)
+    if (s != ref_scale) add("mdibr@" + std::to_string(s), Method::Mdibr, s, true);
+  for (double t : tolerances)
+    for (Method m : {Method::Mvr, Method::Mdibr}) {
+      char name[48];
+      std::snprintf(name, sizeof name, "%s@lod%g", method_name(m), t);
+      add(name, m, warps(m) ? ref_scale : truth_supersample, true);
+      cases.back().settings.lod.enabled = true;
+      cases.back().settings.lod.view.tolerance_px = t;
+    }
+  return cases;
+}
+
+Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
+                    const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say) {
+  PX_ASSERT(truth.method == Method::Mvr);
+  truth.lod.enabled = false;
+  Evaluation e;
+  e.views = std::move(views);
+  e.view_w = d.lenses_x();
+  e.view_h = d.lenses_y();
+  e.nx = d.views_x();
+  e.ny = d.views_y();
+  e.points = cloud.size();
+  e.truth = truth;
+  const std::size_t view_px = std::size_t(e.view_w) * e.view_h;
+  // Where each view's pixels go in the per-view buffers.
+  std::vector<std::size_t> slot(std::size_t(d.view_count()), 0);
+  for (std::size_t i = 0; i < e.views.size(); ++i) slot[e.views[i].index(e.nx)] = i;
+  const auto note = [&](const std::string& s) { if (say) say(s); };
+
+  // Ground truth: MVR over every point, kept as luma for the evaluated views.
+  note("ground truth (mvr, every point, " + std::to_string(truth.supersample) + "x" + std::to_string(truth.supersample) +
+       " supersampled)");
+  std::vector<float> truth_luma(e.views.size() * view_px);
+  FrameRenderer truth_renderer(d, truth);
+  const FrameReport& tr = truth_renderer.render_views(cloud, e.views, [&](ViewId v, std::span<const Rgba8> c) {
+    const std::vector<float> y = luma(c);
+    std::copy(y.begin(), y.end(), truth_luma.begin() + std::ptrdiff_t(slot[v.index(e.nx)] * view_px));
+  });
+  e.truth_ms = tr.ms;
+  e.truth_splatted = tr.points_splatted;
+
+  std::vector<Rgba8> colors(e.views.size() * view_px);
+  for (const EvalCase& c : cases) {
+    const LodOptions& lod = c.settings.lod;
+    note(c.name + " (" + (warps(c.settings.method) ? "reference scale " : "supersample ") + std::to_string(c.settings.supersample) +
+         (lod.enabled ? ", lod tolerance " + std::to_string(lod.view.tolerance_px) + " px" : std::string(", every point")) + ")");
+    CaseResult r;
+    r.c = c;
+    FrameRenderer renderer(d, c.settings);
+    const FrameReport& rep = renderer.render_views(cloud, e.views, [&](ViewId v, std::span<const Rgba8> col) {
+      std::copy(col.begin(), col.end(), colors.begin() + std::ptrdiff_t(slot[v.index(e.nx)] * view_px));
+    });
+    const double build_ms = rep.stages.ms("lod");
+    r.frame_ms = rep.ms - build_ms;
+    if (rep.lod && !e.lod) {
+      e.lod = shape_of(*rep.lod);
+      e.lod_build_ms = build_ms;
+    }
+    r.points_splatted = rep.points_splatted;
+    r.stages = rep.stages;
+    r.holes = rep.holes;
+    r.ssim.assign(e.views.size(), 0.0);
+    r.psnr.assign(e.views.size(), 0.0);
+    tbb::parallel_for(std::size_t(0), e.views.size(), [&](std::size_t i) {
+      const std::span<const float> t(truth_luma.data() + i * view_px, view_px);
+      const std::vector<float> y = luma(std::span<const Rgba8>(colors.data() + i * view_px, view_px));
+      r.ssim[i] = ssim(t, y, e.view_w, e.view_h);
+      r.psnr[i] = psnr(t, y);
+    });
+    r.ssim_mean = mean(r.ssim);
+    r.psnr_mean = mean(r.psnr);
+    r.ssim_min = *std::min_element(r.ssim.begin(), r.ssim.end());
+    r.psnr_min = *std::min_element(r.psnr.begin(), r.psnr.end());
+    r.ssim_p5 = percentile(r.ssim, 0.05);
+    r.worst = std::size_t(std::min_element(r.ssim.begin(), r.ssim.end()) - r.ssim.begin());
+    if (!c.sweep) {
+      r.worst_color.assign(colors.begin() + std::ptrdiff_t(r.worst * view_px), colors.begin() + std::ptrdiff_t((r.worst + 1) * view_px));
+      const ViewId one[1] = {e.views[r.worst]};
+      truth_renderer.render_views(cloud, one, [&](ViewId, std::span<const Rgba8> col) { r.worst_truth.assign(col.begin(), col.end()); },
+                                  false);
+    }
+    e.cases.push_back(std::move(r));
+  }
+  return e;
+}
+
+double heat_map_floor(const Evaluation& e) {
+  double lo = 1.0;
+  for (const CaseResult& r : e.cases) lo = std::min(lo, r.ssim_min);
+  lo = std::floor(lo * 100.0) / 100.0;
+  return lo >= 1.0 ? 0.99 : lo;
+}
+
+Image<Rgba8> ssim_heat_map(const Evaluation& e, const CaseResult& r, double lo) {
+  std::vector<double> grid(std::size_t(e.nx) * e.ny, std::nan(""));
+  for (std::size_t i = 0; i < e.views.size(); ++i) grid[e.views[i].index(e.nx)] = r.ssim[i];
+  char title[128];
+  std::snprintf(title, sizeof title, "SSIM %s: mean %.4f, min %.4f", r.c.name.c_str(), r.ssim_mean, r.ssim_min);
+  return heat_map(grid, e.nx, e.ny, lo, 1.0, title);
+}
+
+Image<Rgba8> speed_vs_error_chart(const Evaluation& e) {
+  std::vector<ChartPoint> chart{{e.truth_ms, 1.0, "MVR", 0}};
+  for (std::size_t i = 0; i < e.cases.size(); ++i) {
+    const CaseResult& r = e.cases[i];
+    chart.push_back({r.frame_ms, r.ssim_mean, r.c.name, r.c.sweep ? 4 : int(i % 3) + 1});
+  }
+  char title[160];
+  std::snprintf(title, sizeof title, "SPEED AGAINST ERROR, %zu VIEWS OF %dX%d", e.views.size(), e.view_w, e.view_h);
+  return scatter_plot(chart, title, "MS PER FRAME (LOG)", "MEAN SSIM");
+}
+
+std::string speed_vs_error_csv(const Evaluation& e) {
+  std::string csv = "method,ref_scale,lod_tolerance_px,frame_ms,points_splatted,ssim_mean,ssim_min,psnr_mean\nmvr," +
+                    std::to_string(e.truth.supersample) + ",0," + std::to_string(e.truth_ms) + "," +
+                    std::to_string(e.truth_splatted) + ",1,1,100\n";
+  for (const CaseResult& r : e.cases) {
+    const double tol = r.c.settings.lod.enabled ? r.c.settings.lod.view.tolerance_px : 0.0;
+    csv += r.c.name + "," + std::to_string(r.c.settings.supersample) + "," + std::to_string(tol) + "," +
+           std::to_string(r.frame_ms) + "," + std::to_string(r.points_splatted) + "," + std::to_string(r.ssim_mean) + "," +
+           std::to_string(r.ssim_min) + "," + std::to_string(r.psnr_mean) + "\n";
+  }
+  return csv;
+}
+
+}  // namespace px

@@ -1,0 +1,134 @@
+#include "render/frame_renderer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <functional>
+#include <vector>
+
+#include "render/frame_points.h"
+#include "render/mdibr.h"
+
+namespace px {
+
+struct FrameRenderer::Impl {
+  Display d;
+  RenderSettings settings;
+  bool keep_views = false;
+  Progress progress;
+  std::vector<ViewId> all_views;
+  LodBuilder lod_builder;  // its memory is reused frame after frame
+  std::unique_ptr<FramePoints> points;
+  MvrWorkspace mvr;
+  WarpWorkspace warp;
+  PreviousFrame prev, next;
+  Image<Rgba8> eia;
+  ViewSet views;
+  FrameReport report;
+
+  // The frame's points, built again only when they changed.
+  void prepare(const PointCloud& cloud, bool changed) {
+    if (points && !changed) return;
+    points.reset();  // before the builder rebuilds what it points to
+    points = std::make_unique<FramePoints>(cloud, d, settings.supersample, settings.lod, report.stages, &lod_builder);
+  }
+
+  void start(const PointCloud& cloud, bool changed, const StageTimer* source_stages) {
+    report.stages.clear();
+    if (source_stages) report.stages.add(*source_stages);
+    prepare(cloud, changed);
+    report.points = cloud.size();
+    report.lod = points->lod();
+    report.holes.reset();
+  }
+};
+
+FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.d = d;
+  m.settings = settings;
+  m.keep_views = keep_views;
+  m.all_views.reserve(std::size_t(d.view_count()));
+  for (int b = 0; b < d.views_y(); ++b)
+    for (int a = 0; a < d.views_x(); ++a) m.all_views.push_back({a, b});
+}
+
+FrameRenderer::~FrameRenderer() = default;
+
+const FrameReport& FrameRenderer::render(const PointCloud& cloud, bool changed, const StageTimer* source_stages) {
+  Impl& m = *impl_;
+  const auto t0 = std::chrono::steady_clock::now();
+  m.start(cloud, changed, source_stages);
+  const Display& d = m.d;
+  const RenderSettings& s = m.settings;
+  const int Lx = d.lenses_x(), Ly = d.lenses_y(), nx = d.views_x();
+  const std::size_t view_px = std::size_t(Lx) * Ly;
+  if (m.keep_views && (m.views.nx != nx || m.views.ny != d.views_y() || m.views.view_w != Lx || m.views.view_h != Ly))
+    m.views = ViewSet(d);
+  if (m.eia.width != d.panel_px_x || m.eia.height != d.panel_px_y) m.eia = Image<Rgba8>(d.panel_px_x, d.panel_px_y, s.background);
+  // Pixels under no whole lens (right of and below the last) are background; every other
+  // pixel is written by its view.
+  m.report.stages.time("interleave", [&] {
+    const int lens_w = Lx * d.lens_px_x, lens_h = Ly * d.lens_px_y;
+    for (int y = 0; y < m.eia.height; ++y)
+      for (int x = y < lens_h ? lens_w : 0; x < m.eia.width; ++x) m.eia.at(x, y) = s.background;
+  });
+  const auto write_view = [&](ViewId v, std::span<const Rgba8> color) {
+    interleave_view(d, v, color, m.eia);
+    if (m.keep_views) std::copy(color.begin(), color.end(), m.views.view(v).begin());
+  };
+  // (sinks by reference: a std::function holding the lambda itself would allocate every frame)
+  if (!warps(s.method)) {
+    m.report.points_splatted = m.report.stages.time(
+        "splat", [&] { return render_mvr_views(m.points->points(), d, s, m.all_views, std::ref(write_view), &m.mvr, m.progress); });
+  } else {
+    m.next.depth.resize(view_px * std::size_t(d.view_count()));
+    const auto sink = [&](ViewId v, std::span<const Rgba8> color, std::span<const float> depth) {
+      write_view(v, color);
+      std::copy(depth.begin(), depth.end(), m.next.depth.begin() + std::ptrdiff_t(v.index(nx) * view_px));
+    };
+    const WarpStats st =
+        render_warped_views(m.points->points(), d, s, {}, m.prev, std::ref(sink), m.report.stages, &m.next.refs, &m.warp);
+    std::swap(m.prev, m.next);
+    m.report.holes = st.holes;
+    m.report.points_splatted = st.points_splatted;
+  }
+  m.report.ms = ms_since(t0);
+  return m.report;
+}
+
+const FrameReport& FrameRenderer::render_views(const PointCloud& cloud, std::span<const ViewId> views, const ColorSink& sink,
+                                               bool changed) {
+  Impl& m = *impl_;
+  const auto t0 = std::chrono::steady_clock::now();
+  m.start(cloud, changed, nullptr);
+  if (!warps(m.settings.method)) {
+    m.report.points_splatted = m.report.stages.time(
+        "splat", [&] { return render_mvr_views(m.points->points(), m.d, m.settings, views, sink, &m.mvr, m.progress); });
+  } else {
+    static const PreviousFrame kFirstFrame;
+    const WarpStats st = render_warped_views(
+        m.points->points(), m.d, m.settings, views, kFirstFrame,
+        [&](ViewId v, std::span<const Rgba8> color, std::span<const float>) { sink(v, color); }, m.report.stages, nullptr, &m.warp);
+    m.report.holes = st.holes;
+    m.report.points_splatted = st.points_splatted;
+  }
+  m.report.ms = ms_since(t0);
+  return m.report;
+}
+
+void FrameRenderer::set_progress(Progress progress) { impl_->progress = std::move(progress); }
+
+void FrameRenderer::reset() {
+  impl_->prev = PreviousFrame{};
+  impl_->next = PreviousFrame{};
+}
+
+const Display& FrameRenderer::display() const { return impl_->d; }
+const RenderSettings& FrameRenderer::settings() const { return impl_->settings; }
+const Image<Rgba8>& FrameRenderer::eia() const { return impl_->eia; }
+const ViewSet& FrameRenderer::views() const { return impl_->views; }
+const FrameReport& FrameRenderer::report() const { return impl_->report; }
+std::span<const ReferenceView> FrameRenderer::references() const { return impl_->prev.refs; }
+
+}  // namespace px

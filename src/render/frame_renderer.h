@@ -1,0 +1,85 @@
+// The frame renderer: one object per stream of frames, for every consumer of frames (the
+// commands, a window, a network client). It owns what a stream keeps from frame to frame
+// (the display, the settings, the level-of-detail builder, the stages' workspaces, the
+// previous frame that hole filling reads, the EIA and, when asked, the views) and renders
+// one frame from a frame's points by the method the settings name (docs/architecture.md).
+//
+//   FrameSource (source/) -> display-space points -> FrameRenderer::render() -> EIA (+ views)
+//
+// Whatever the method, every finished view is written straight under its lenses (the EIA is
+// written once, in place; the stage "interleave" is only the margin under no whole lens), and
+// a steady stream (same display, a still cloud) allocates nothing after its first frames.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <span>
+
+#include "core/image.h"
+#include "core/point_cloud.h"
+#include "core/stage_timer.h"
+#include "display/display.h"
+#include "holes/holes.h"
+#include "interleave/interleave.h"
+#include "lod/lod.h"
+#include "render/mvr.h"
+#include "render/render_settings.h"
+#include "warp/warp.h"
+
+namespace px {
+
+// What one frame did, the same for every method: render, bench and eval write their JSON
+// from it with the same keys.
+struct FrameReport {
+  std::size_t points = 0;           // in the frame's cloud
+  std::size_t points_splatted = 0;  // summed over the views (MVR) or the references (warping)
+  // The stages that made the frame's points (as the caller passed them), then the
+  // renderer's: "lod" or "prepare", "interleave", then "splat" (MVR) or "references",
+  // "warp_horizontal", "warp_vertical", "fill_holes", "resolve" (warping methods).
+  StageTimer stages;
+  std::optional<HoleStats> holes;  // the warping methods'
+  const Lod* lod = nullptr;        // the level of detail splatted (null: every point); until the next frame
+  double ms = 0;                   // the renderer's own wall time, without the caller's stages
+};
+
+class FrameRenderer {
+ public:
+  // keep_views: also keep every view of each frame (views()), e.g. to save some.
+  FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views = false);
+  ~FrameRenderer();
+  FrameRenderer(const FrameRenderer&) = delete;
+  FrameRenderer& operator=(const FrameRenderer&) = delete;
+
+  // Renders the stream's next frame from display-space points with radius and colour: the
+  // EIA, every view when kept, and what the next frame's hole filling needs. changed:
+  // false when cloud holds the same points as the previous frame (a still cloud): its level
+  // of detail and prepared points are reused. source_stages: how the points were made
+  // (load, fit, ...), put first in the report. The cloud is read only during the call.
+  const FrameReport& render(const PointCloud& cloud, bool changed = true, const StageTimer* source_stages = nullptr);
+
+  // Renders only `views` of one frame, each handed to sink from a worker thread as it is
+  // finished, as a first frame: no EIA, and the stream's previous frame is neither used nor
+  // replaced. For evaluation over a sample of the grid.
+  const FrameReport& render_views(const PointCloud& cloud, std::span<const ViewId> views, const ColorSink& sink,
+                                  bool changed = true);
+
+  // Views finished so far in a frame (MVR; called from worker threads).
+  void set_progress(Progress progress);
+  // The next frame is a first frame: nothing to fill holes from.
+  void reset();
+
+  const Display& display() const;
+  const RenderSettings& settings() const;
+  const Image<Rgba8>& eia() const;
+  const ViewSet& views() const;  // empty unless kept
+  const FrameReport& report() const;
+  // The last frame's references (warping methods; Corner order, or the one of dibr).
+  std::span<const ReferenceView> references() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace px

@@ -1,0 +1,32 @@
+#include "render/method.h"
+
+namespace px {
+
+const char* method_name(Method m) {
+  switch (m) {
+    case Method::Mvr: return "mvr";
+    case Method::Mdibr: return "mdibr";
+    case Method::MdibrNoHoles: return "mdibr-noholes";
+    case Method::Dibr: return "dibr";
+    case Method::MdibrPaper: return "mdibr-paper";
+  }
+  return "?";
+}
+
+std::optional<Method> parse_method(const std::string& name) {
+  for (Method m : kMethods)
+    if (name == method_name(m)) return m;
+  return std::nullopt;
+}
+
+std::string method_names() {
+  std::string s;
+  for (Method m : kMethods) s += (s.empty() ? "" : ", ") + std::string(method_name(m));
+  return s;
+}
+
+std::size_t reference_count(Method m) {
+  return m == Method::Mvr ? 0 : m == Method::Dibr ? 1 : 4;
+}
+
+}  // namespace px

@@ -1,0 +1,133 @@
+#include "source/frame_source.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include <glob.h>
+
+#include "io/cloud_io.h"
+
+namespace px {
+namespace {
+
+class DefaultSceneSource final : public FrameSource {
+ public:
+  explicit DefaultSceneSource(std::size_t points) : points_(points ? points : kDefaultScenePoints) {}
+  std::size_t frame_count() const override { return 0; }
+  bool animated() const override { return true; }
+  std::string describe() const override {
+    return points_ != kDefaultScenePoints ? "default scene, scaled to " + std::to_string(points_) + " points" : "default scene";
+  }
+  StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override {
+    PointCloud cloud = timer.time("scene", [&] { return default_scene(double(f) / kFramesPerSecond, points_); });
+    timer.time("attributes", [&] { complete_attributes(cloud); });
+    return cloud;
+  }
+
+ private:
+  std::size_t points_;
+};
+
+// One file (still) or an ordered list of files (one a frame, looping).
+class FileSource final : public FrameSource {
+ public:
+  FileSource(std::vector<std::string> files, bool still) : files_(std::move(files)), still_(still) {}
+  std::size_t frame_count() const override { return still_ ? 0 : files_.size(); }
+  bool animated() const override { return !still_; }
+  std::string describe() const override {
+    return still_ ? files_[0] : std::to_string(files_.size()) + " files from " + files_.front();
+  }
+  StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override {
+    const std::string& path = files_[still_ ? 0 : f % files_.size()];
+    StatusOr<LoadedCloud> loaded = timer.time("load", [&] { return read_cloud(path); });
+    if (!loaded.ok()) return loaded.status();
+    PointCloud cloud = std::move(loaded).value().cloud;
+    timer.time("attributes", [&] { complete_attributes(cloud); });
+    return cloud;
+  }
+
+ private:
+  std::vector<std::string> files_;
+  bool still_;
+};
+
+// A still cloud turned by `deg` about the display's vertical axis. What the turn leaves
+// alone (y, colour, radius) is copied on the first frame only.
+void turn(const PointCloud& in, double deg, PointCloud& out) {
+  const float c = float(std::cos(deg * M_PI / 180.0)), s = float(std::sin(deg * M_PI / 180.0));
+  if (out.size() != in.size()) out = in;
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    out.x[i] = c * in.x[i] + s * in.z[i];
+    out.z[i] = -s * in.x[i] + c * in.z[i];
+  }
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& input, std::size_t scene_points) {
+  if (scene_points != 0 && !input.empty())
+    return Status::error("--scene-points is for the default scene only, not with --input " + input);
+  if (input.empty()) return std::unique_ptr<FrameSource>(std::make_unique<DefaultSceneSource>(scene_points));
+  std::vector<std::string> files;
+  std::error_code ec;
+  if (std::filesystem::is_directory(input, ec)) {
+    for (const auto& e : std::filesystem::directory_iterator(input, ec))
+      if (e.is_regular_file() && format_from_extension(e.path().string())) files.push_back(e.path().string());
+    if (ec) return Status::error(input + ": cannot list the directory: " + ec.message());
+    if (files.empty()) return Status::error(input + ": the directory holds no point-cloud files (" + cloud_extensions() + ")");
+  } else if (input.find_first_of("*?[") != std::string::npos) {
+    glob_t g{};
+    const int rc = ::glob(input.c_str(), 0, nullptr, &g);
+    for (std::size_t i = 0; rc == 0 && i < g.gl_pathc; ++i) files.push_back(g.gl_pathv[i]);
+    globfree(&g);
+    if (files.empty()) return Status::error(input + ": no file matches the pattern");
+  } else {
+    return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::vector<std::string>{input}, true));
+  }
+  std::sort(files.begin(), files.end());
+  return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::move(files), false));
+}
+
+FramePlacer::FramePlacer(FrameSource& source, const Display& d, FitMode fit, std::optional<double> turn_deg)
+    : source_(source), display_(d), fit_(fit), turn_deg_(turn_deg) {}
+
+StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
+  frame_.stages.clear();
+  StageTimer& timer = frame_.stages;
+  const bool still = !source_.animated();
+  if (!placed_ || !still) {
+    StatusOr<PointCloud> loaded = source_.load(f, timer);
+    if (!loaded.ok()) return loaded.status();
+    PointCloud& cloud = still ? still_ : cloud_;
+    cloud = std::move(loaded).value();
+    if (!placed_) {
+      // Placed by the source's frame 0, whatever frame comes first.
+      if (f == 0 || still) {
+        placement_ = compute_placement(cloud, display_, fit_);
+        file_origin_ = cloud.origin;
+      } else {
+        StageTimer unused;
+        StatusOr<PointCloud> zero = source_.load(0, unused);
+        if (!zero.ok()) return zero.status();
+        placement_ = compute_placement(zero.value(), display_, fit_);
+        file_origin_ = zero.value().origin;
+      }
+      placed_ = true;
+    }
+    dropped_ = cloud.dropped;
+    timer.time("fit", [&] { apply_placement(cloud, placement_); });
+    frame_.changed = true;
+  } else {
+    frame_.changed = false;
+  }
+  frame_.cloud = still ? &still_ : &cloud_;
+  if (still && turn_deg_) {
+    timer.time("motion", [&] { turn(still_, *turn_deg_ * double(f), cloud_); });
+    frame_.cloud = &cloud_;
+    frame_.changed = true;
+  }
+  return &frame_;
+}
+
+}  // namespace px

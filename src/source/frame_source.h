@@ -1,0 +1,88 @@
+// Where a stream's points come from, frame after frame: the animated default scene, a still
+// file, a file sequence (a directory or a glob, one file a frame), and later a network stream
+// (docs/architecture.md). A FrameSource gives each frame in file coordinates; FramePlacer puts
+// frames into the display, with one placement for the whole stream.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/point_cloud.h"
+#include "core/stage_timer.h"
+#include "core/status.h"
+#include "display/display.h"
+#include "scene/scene.h"
+
+namespace px {
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  // Frames it holds: the file count of a sequence; 0 when unbounded (the default scene
+  // animates for ever, a still file is the same every frame).
+  virtual std::size_t frame_count() const = 0;
+  // Whether the points change from frame to frame (false: a still file).
+  virtual bool animated() const = 0;
+  // One line for reports: "default scene", the file, "N files from FIRST".
+  virtual std::string describe() const = 0;
+  // Frame f (time f / kFramesPerSecond of the default scene; file f mod the count of a
+  // sequence; the file itself for a still file) in file coordinates, with radius and colour
+  // completed (scene/scene.h complete_attributes). Timed as "scene" or "load", "attributes".
+  virtual StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) = 0;
+
+  static constexpr double kFramesPerSecond = 30.0;
+};
+
+// input: "" for the default scene, a file, a directory or a glob pattern (the files of a
+// directory are those whose extension io/cloud_io.h reads; frames in name order).
+// scene_points: the default scene with this many points (0: its own 1,008,000); an error with
+// an input, which has its own points.
+StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& input, std::size_t scene_points = 0);
+
+// The default scene's point counts that --scene-points accepts.
+inline constexpr std::size_t kMinScenePoints = 1000, kMaxScenePoints = 50000000;
+
+// One frame in display space, as FramePlacer delivers it.
+struct PlacedFrame {
+  const PointCloud* cloud = nullptr;  // valid until the next call
+  bool changed = true;                // false: the same points as the previous frame
+  StageTimer stages;                  // how it was made: scene|load, attributes, fit, motion
+};
+
+// A source's frames put into the display: the placement (--fit) is decided once per stream,
+// from the source's frame 0 whatever frame comes first, so frame f always lands in the same
+// place and the motion between frames shows. A still file is loaded and placed once; with a
+// turn it is turned by f x turn_deg about the display's vertical axis at frame f (bench's
+// motion, so that every frame does the whole work).
+class FramePlacer {
+ public:
+  FramePlacer(FrameSource& source, const Display& d, FitMode fit, std::optional<double> turn_deg = std::nullopt);
+
+  StatusOr<PlacedFrame*> frame(std::size_t f);
+
+  // Whether frames change (an animated source, or a turning one): the level of detail's policy.
+  bool animated() const { return source_.animated() || turn_deg_.has_value(); }
+  const FrameSource& source() const { return source_; }
+  // Valid once a frame was asked for.
+  const Placement& placement() const { return placement_; }
+  std::array<double, 3> file_origin() const { return file_origin_; }  // the placing frame's origin
+  std::size_t dropped() const { return dropped_; }                     // the last frame's
+
+ private:
+  FrameSource& source_;
+  Display display_;
+  FitMode fit_;
+  std::optional<double> turn_deg_;
+  bool placed_ = false;
+  Placement placement_;
+  std::array<double, 3> file_origin_{0, 0, 0};
+  std::size_t dropped_ = 0;
+  PointCloud still_;  // a still source, placed
+  PointCloud cloud_;  // the frame handed out (a moving source's, or the turned still one)
+  PlacedFrame frame_;
+};
+
+}  // namespace px

@@ -1,0 +1,111 @@
+#include "options.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+
+#include "io/file_io.h"
+#include "scene/scene.h"
+
+namespace px::cli {
+
+int fail(const std::string& message) {
+  std::fprintf(stderr, "parallax: %s\n", message.c_str());
+  return 1;
+}
+
+void add_input_options(CLI::App* cmd, InputArgs& args, const std::string& input_help) {
+  cmd->add_option("--input", args.input, input_help);
+  cmd->add_option("--scene-points", args.scene_points,
+                  "The default scene with N points (every part sampled more or less densely; default " +
+                      std::to_string(kDefaultScenePoints) + "); not with --input")
+      ->check(CLI::Range(kMinScenePoints, kMaxScenePoints));
+}
+
+StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args) {
+  return open_frame_source(args.input, args.scene_points);
+}
+
+void add_display_option(CLI::App* cmd, std::string& display) {
+  cmd->add_option("--display", display, "Display: preset 'paper' or a JSON file")->capture_default_str();
+}
+
+StatusOr<Method> method_option(const std::string& option, const std::string& name) {
+  if (const std::optional<Method> m = parse_method(name)) return *m;
+  return Status::error(option + " " + name + ": unknown method (available: " + method_names() + ")");
+}
+
+void add_lod_options(CLI::App* cmd, LodArgs& args) {
+  cmd->add_option("--lod-tolerance", args.tolerance,
+                  "Level of detail: splat the coarsest level whose cells project to at most this many view pixels "
+                  "(0: off, every point in every view)")
+      ->check(CLI::Range(0.0, 64.0))->capture_default_str();
+  cmd->add_option("--lod-budget", args.budget, "Most points one view may splat (coarser levels beyond it; 0: none)")
+      ->capture_default_str();
+  cmd->add_option("--lod-method", args.method,
+                  "LOD builder: octree (PCL's octree), sort (radix sort), hash (hashed cells); a still cloud gets the "
+                  "whole hierarchy, frames that change (and hash) only the levels the display shows; auto: octree for a "
+                  "still cloud, sort for frames that change")
+      ->check(CLI::IsMember({"auto", "octree", "sort", "hash"}))->capture_default_str();
+}
+
+LodOptions lod_options(const LodArgs& args, bool animated) {
+  std::optional<LodMethod> method;
+  if (args.method == "octree") method = LodMethod::Octree;
+  if (args.method == "sort") method = LodMethod::Sort;
+  if (args.method == "hash") method = LodMethod::Hash;
+  return lod_policy(LodSettings{args.tolerance, args.budget}, method, animated);
+}
+
+ProgressLine::ProgressLine(bool enabled) : enabled_(enabled && ::isatty(2)) {}
+
+void ProgressLine::operator()(const std::string& what, std::size_t done, std::size_t total) {
+  if (!enabled_) return;
+  std::lock_guard lock(mutex_);
+  const int pct = int(100 * done / total);
+  if (pct == last_ && what == last_what_) return;
+  last_ = pct;
+  last_what_ = what;
+  std::fprintf(stderr, "\r%s: %zu / %zu (%d%%)   %s", what.c_str(), done, total, pct, done == total ? "\n" : "");
+  std::fflush(stderr);
+}
+
+nlohmann::json stages_json(const StageTimer& t) {
+  nlohmann::json s = nlohmann::json::object();
+  for (const auto& [name, ms] : t.stages()) s[name] = ms;
+  return s;
+}
+
+nlohmann::json holes_json(const HoleStats& h) {
+  return {{"subpixels", h.holes}, {"from_previous_frame", h.from_previous}, {"from_background_side", h.from_side},
+          {"background", h.background}, {"copied", h.copied}};
+}
+
+nlohmann::json lod_json(const LodOptions& lod, const std::optional<LodShape>& shape) {
+  if (!lod.enabled) return nullptr;
+  nlohmann::json j = {{"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget}, {"method", lod_method_name(lod.method)}};
+  if (shape) {
+    j["depth"] = shape->depth;
+    j["chunks"] = shape->chunks;
+    j["levels"] = nlohmann::json::array();
+    for (const auto& [cell, points] : shape->levels) j["levels"].push_back({{"cell_m", cell}, {"points", points}});
+  }
+  return j;
+}
+
+nlohmann::json frame_json(const FrameReport& r) {
+  nlohmann::json j = {{"ms", r.ms}, {"points", r.points}, {"points_splatted", r.points_splatted}, {"stages", stages_json(r.stages)}};
+  if (r.holes) j["holes"] = holes_json(*r.holes);
+  return j;
+}
+
+nlohmann::json display_json(const Display& d) { return nlohmann::json::parse(display_to_json(d)); }
+
+Status write_text(const std::string& path, const std::string& text) {
+  return write_file_atomic(path, [&](std::FILE* f) {
+    std::fwrite(text.data(), 1, text.size(), f);
+    return ok_status();
+  });
+}
+
+}  // namespace px::cli

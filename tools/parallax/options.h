@@ -1,0 +1,81 @@
+// What the commands share: their common options (the input, the display, the method, the
+// level of detail), one-line errors, progress on a terminal, and the JSON they write from the
+// library's reports (report.json, bench's and eval's JSON use the same keys).
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include "core/stage_timer.h"
+#include "core/status.h"
+#include "display/display.h"
+#include "holes/holes.h"
+#include "lod/lod.h"
+#include "render/frame_renderer.h"
+#include "source/frame_source.h"
+
+namespace px::cli {
+
+// Prints "parallax: <message>" on one line to stderr and returns the exit code 1.
+int fail(const std::string& message);
+// lhs = the value of a StatusOr expression, or return fail(its message) from the command.
+#define PX_ASSIGN_OR_FAIL(lhs, expr) PX_ASSIGN_OR_FAIL_IMPL_(PX_CONCAT_(px_or_fail_, __LINE__), lhs, expr)
+#define PX_ASSIGN_OR_FAIL_IMPL_(tmp, lhs, expr) \
+  auto tmp = (expr);                              \
+  if (!tmp.ok()) return ::px::cli::fail(tmp.status().message()); \
+  lhs = std::move(tmp).value()
+
+// --input and --scene-points (render, eval, bench).
+struct InputArgs {
+  std::string input;             // empty: the default scene
+  std::size_t scene_points = 0;  // the default scene's size; 0: its own
+};
+void add_input_options(CLI::App* cmd, InputArgs& args, const std::string& input_help);
+StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args);
+
+// --display paper|FILE.
+void add_display_option(CLI::App* cmd, std::string& display);
+// A method's name; the error names the option ("--method magic: unknown method (available: ...)").
+StatusOr<Method> method_option(const std::string& option, const std::string& name);
+
+// --lod-tolerance, --lod-budget, --lod-method.
+struct LodArgs {
+  double tolerance = LodSettings{}.tolerance_px;  // 0: off (every point, every view)
+  std::size_t budget = 0;
+  std::string method = "auto";
+};
+void add_lod_options(CLI::App* cmd, LodArgs& args);
+// animated: the points change every frame (auto picks the sort builder then).
+LodOptions lod_options(const LodArgs& args, bool animated);
+
+// A progress line on a terminal, rewritten in place; nothing when stderr is not a terminal.
+class ProgressLine {
+ public:
+  explicit ProgressLine(bool enabled);
+  void operator()(const std::string& what, std::size_t done, std::size_t total);
+
+ private:
+  bool enabled_;
+  std::mutex mutex_;
+  int last_ = -1;
+  std::string last_what_;
+};
+
+// The JSON of the library's reports.
+nlohmann::json stages_json(const StageTimer& t);
+nlohmann::json holes_json(const HoleStats& h);
+// tolerance, budget, builder, and (with a level of detail) its depth, chunks and levels.
+nlohmann::json lod_json(const LodOptions& lod, const std::optional<LodShape>& shape);
+// ms, points, points_splatted, stages, holes (warping methods).
+nlohmann::json frame_json(const FrameReport& r);
+nlohmann::json display_json(const Display& d);
+// Writes text (JSON, CSV) whole or not at all.
+Status write_text(const std::string& path, const std::string& text);
+
+}  // namespace px::cli
