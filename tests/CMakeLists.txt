@@ -3,7 +3,7 @@ include(GoogleTest)
 
 add_library(px_test_support STATIC support/fixtures.cpp)
 target_include_directories(px_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(px_test_support PUBLIC px_display px_core GTest::gtest PRIVATE parallax_warnings)
+target_link_libraries(px_test_support PUBLIC px_render px_display px_core GTest::gtest PRIVATE parallax_warnings)
 
 # One test program per stage, mirroring src/ and io/.
 function(px_test name)

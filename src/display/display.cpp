@@ -158,4 +158,12 @@ StatusOr<Display> with_view_size(const Display& d, int w, int h) {
   return out;
 }
 
+std::vector<ViewId> all_views(const Display& d) {
+  std::vector<ViewId> v;
+  v.reserve(std::size_t(d.view_count()));
+  for (int b = 0; b < d.views_y(); ++b)
+    for (int a = 0; a < d.views_x(); ++a) v.push_back({a, b});
+  return v;
+}
+
 }  // namespace px

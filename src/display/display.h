@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <glm/glm.hpp>
 
@@ -81,6 +82,9 @@ struct Display {
     return {right ? views_x() - 1 : 0, bottom ? views_y() - 1 : 0};
   }
 };
+
+// Every view of the grid, row after row (index order).
+std::vector<ViewId> all_views(const Display& d);
 
 // The paper's Table 1 (3840 x 2160, 80 x 80 views, 40 degrees, 2 m). The paper does not
 // state the panel's size; we assume a 15.6-inch 4K panel with 90 um pixels: 0.3456 m wide.

@@ -22,12 +22,8 @@ double mean(const std::vector<double>& v) {
 }  // namespace
 
 std::vector<ViewId> sample_views(const Display& d, std::size_t n) {
+  if (n == 0) return all_views(d);
   std::vector<ViewId> v;
-  if (n == 0) {
-    for (int b = 0; b < d.views_y(); ++b)
-      for (int a = 0; a < d.views_x(); ++a) v.push_back({a, b});
-    return v;
-  }
   const int k = std::max(1, int(std::lround(std::sqrt(double(n)))));
   const int kx = std::min(k, d.views_x()), ky = std::min(k, d.views_y());
   auto pick = [](int i, int k_, int n_) { return k_ == 1 ? n_ / 2 : int(std::lround(double(i) * (n_ - 1) / (k_ - 1))); };

@@ -48,9 +48,7 @@ FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, b
   m.d = d;
   m.settings = settings;
   m.keep_views = keep_views;
-  m.all_views.reserve(std::size_t(d.view_count()));
-  for (int b = 0; b < d.views_y(); ++b)
-    for (int a = 0; a < d.views_x(); ++a) m.all_views.push_back({a, b});
+  m.all_views = all_views(d);
 }
 
 FrameRenderer::~FrameRenderer() = default;
@@ -130,5 +128,6 @@ const Image<Rgba8>& FrameRenderer::eia() const { return impl_->eia; }
 const ViewSet& FrameRenderer::views() const { return impl_->views; }
 const FrameReport& FrameRenderer::report() const { return impl_->report; }
 std::span<const ReferenceView> FrameRenderer::references() const { return impl_->prev.refs; }
+std::span<const float> FrameRenderer::view_depths() const { return impl_->prev.depth; }
 
 }  // namespace px

@@ -74,8 +74,11 @@ class FrameRenderer {
   const Image<Rgba8>& eia() const;
   const ViewSet& views() const;  // empty unless kept
   const FrameReport& report() const;
-  // The last frame's references (warping methods; Corner order, or the one of dibr).
+  // What the last frame left for the next one's hole filling (warping methods): its
+  // references (Corner order, or dibr's one) and every view's depth at view resolution (view
+  // v at [v.index(nx) * L_x * L_y]; +inf: background only, NaN: a filled hole).
   std::span<const ReferenceView> references() const;
+  std::span<const float> view_depths() const;
 
  private:
   struct Impl;

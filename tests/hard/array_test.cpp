@@ -129,7 +129,7 @@ TEST(CameraArray, OneByOneViewIsTheEiaItself) {
   hard::expect_sane(d, p, "1x1");
   EXPECT_EQ(p.all.eia.data, p.all.views.color);
   EXPECT_EQ(p.warped.views.color, p.all.views.color);
-  EXPECT_EQ(p.warped.stats.holes.holes, 0u);
+  EXPECT_EQ(p.warped.holes->holes, 0u);
 }
 
 TEST(CameraArray, TwoByTwoViewsAreTheFourReferences) {

@@ -101,7 +101,7 @@ TEST(CameraPlane, PointJustInFrontOfTheNearPlaneFillsOnlyTheViewItIsInFrontOf) {
   for (const ViewSet* s : {&b.all.views, &b.lod.views, &b.warped.views})
     for (Rgba8 px : s->view({0, 0})) ASSERT_EQ(px, kRed);
   for (int v = 1; v < d.view_count(); ++v) {
-    const ViewId id{v % d.views_x(), v / d.views_x()};
+    const ViewId id = ViewId::at(std::size_t(v), d.views_x());
     const auto x = b.all.views.view(id), y = a.all.views.view(id);
     EXPECT_TRUE(std::equal(x.begin(), x.end(), y.begin())) << "mvr view " << id.a << "," << id.b;
     for (Rgba8 px : b.warped.views.view(id)) ASSERT_NE(px, kRed) << "mdibr view " << id.a << "," << id.b;

@@ -49,7 +49,7 @@ TEST(Depth, SurfacesOneMillimetreApartAtThePanelResolveInEveryViewAndPath) {
     std::size_t red = 0, blue = 0;
     for (const ViewSet* s : {&p.all.views, &p.lod.views, &p.warped.views})
       for (int v = 0; v < d.view_count(); ++v) {
-        const ViewId id{v % d.views_x(), v / d.views_x()};
+        const ViewId id = ViewId::at(std::size_t(v), d.views_x());
         for (int y = 0; y < d.lenses_y(); ++y)
           for (int x = 0; x < d.lenses_x(); ++x) {
             const auto [xs, ys] = zpp_of_pixel(d, x, y);
@@ -137,7 +137,7 @@ TEST(Depth, FromTheNearPlaneToTenKilometres) {
   std::size_t checked[4] = {0, 0, 0, 0};
   for (const ViewSet* s : {&p.all.views, &p.lod.views})
     for (int v = 0; v < d.view_count(); ++v) {
-      const ViewId id{v % d.views_x(), v / d.views_x()};
+      const ViewId id = ViewId::at(std::size_t(v), d.views_x());
       const double tx = d.slope_x(id.a) * D, ty = d.slope_y(id.b) * D;
       for (int y = 0; y < d.lenses_y(); ++y)
         for (int x = 0; x < d.lenses_x(); ++x) {
@@ -161,7 +161,7 @@ TEST(Depth, FromTheNearPlaneToTenKilometres) {
   for (int k = 1; k < 4; ++k) EXPECT_GT(checked[k], 20u);
   for (int v = 0; v < d.view_count(); ++v)
     EXPECT_EQ(hard::at(p.warped.views, {v % 5, v / 5}, 8, 4), kGreen) << "mdibr view " << v;
-  EXPECT_GT(p.warped.stats.holes.holes, 0u);
+  EXPECT_GT(p.warped.holes->holes, 0u);
 }
 
 TEST(Depth, SurfacesCloserThanTheFloatStepOfQTieByColourInEveryPath) {

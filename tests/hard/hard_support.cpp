@@ -13,27 +13,45 @@
 
 namespace px::hard {
 
+namespace {
+
+PathFrame copy_out(const FrameRenderer& r) {
+  PathFrame f;
+  f.views = r.views();
+  f.eia = r.eia();
+  f.holes = r.report().holes;
+  f.depth.assign(r.view_depths().begin(), r.view_depths().end());
+  f.refs.assign(r.references().begin(), r.references().end());
+  return f;
+}
+
+}  // namespace
+
 Paths render_paths(const PointCloud& cloud, const Display& d, const PathOptions& o) {
   Paths p;
-  StageTimer t;
   RenderSettings rs;
   rs.supersample = o.supersample;
+  rs.lod.enabled = false;
   const SplatPoints pts = prepare_splat_points(cloud, d, o.supersample);
   p.culled = pts.culled;
-  const AllPoints all(pts);
-  std::tie(p.q_min, p.q_max) = all.depth_range();
-  p.all = render_mvr(all, d, rs, t);
-  if (o.lod && cloud.size() > 0) {
-    LodOptions lo;
-    lo.view = o.lod_view;
-    lo.method = o.lod_method;
-    const FramePoints fp(cloud, d, o.supersample, lo, t);
-    p.lod = render_mvr(fp.points(), d, rs, t);
+  std::tie(p.q_min, p.q_max) = AllPoints(pts).depth_range();
+  {
+    FrameRenderer all(d, rs, true);
+    all.render(cloud);
+    p.all = copy_out(all);
   }
-  WarpSettings ws;
-  ws.ref_scale = o.supersample;
-  static const PreviousFrame none;
-  p.warped = render_warped_frame(all, d, o.method, ws, o.prev ? *o.prev : none, &p.next, t);
+  if (o.lod && cloud.size() > 0) {
+    RenderSettings lr = rs;
+    lr.lod = LodOptions{true, o.lod_view, o.lod_method, false};
+    FrameRenderer lod(d, lr, true);
+    lod.render(cloud);
+    p.lod = copy_out(lod);
+  }
+  RenderSettings ws = rs;
+  ws.method = o.method;
+  p.stream = o.stream ? o.stream : std::make_shared<FrameRenderer>(d, ws, true);
+  p.stream->render(cloud);
+  p.warped = copy_out(*p.stream);
   // Every splat value finite (culled points are not stored).
   for (std::size_t i = 0; i < pts.size(); ++i) {
     const float v[] = {pts.u0[i], pts.v0[i], pts.du[i], pts.dv[i], pts.rx[i], pts.ry[i], pts.q[i]};
@@ -68,15 +86,16 @@ void expect_sane(const Display& d, const Paths& p, const std::string& what) {
   expect_round_trip(d, p.all.eia, p.all.views, what + " (mvr)");
   if (!p.lod.views.color.empty()) expect_round_trip(d, p.lod.eia, p.lod.views, what + " (lod)");
   expect_round_trip(d, p.warped.eia, p.warped.views, what + " (warped)");
-  for (const ReferenceView& r : p.next.refs)
+  for (const ReferenceView& r : p.warped.refs)
     for (float q : r.image.q) ASSERT_TRUE(std::isfinite(q)) << what << ": reference depth " << q;
   std::size_t nan = 0;
-  for (float q : p.next.depth) {
+  for (float q : p.warped.depth) {
     if (std::isnan(q)) ++nan;
     else ASSERT_TRUE(std::isfinite(q) || q == INFINITY) << what << ": view depth " << q;
   }
   // A view pixel is marked NaN only when one of its subpixels was a filled hole.
-  EXPECT_LE(nan, p.warped.stats.holes.holes) << what;
+  ASSERT_TRUE(p.warped.holes.has_value()) << what;
+  EXPECT_LE(nan, p.warped.holes->holes) << what;
   for (const ViewSet* s : {&p.all.views, &p.lod.views, &p.warped.views})
     for (Rgba8 c : s->color) ASSERT_EQ(c >> 24, 255u) << what << ": a pixel that is not opaque";
 }
@@ -91,7 +110,7 @@ std::size_t differing_pixels(const ViewSet& a, const ViewSet& b) {
 double min_view_ssim(const ViewSet& a, const ViewSet& b) {
   double worst = 1.0;
   for (int v = 0; v < a.nx * a.ny; ++v) {
-    const ViewId id{v % a.nx, v / a.nx};
+    const ViewId id = ViewId::at(std::size_t(v), a.nx);
     worst = std::min(worst, ssim(luma(a.view(id)), luma(b.view(id)), a.view_w, a.view_h));
   }
   return worst;
@@ -101,7 +120,7 @@ std::size_t views_unlike_first(const ViewSet& s) {
   std::size_t n = 0;
   const auto first = s.view({0, 0});
   for (int v = 1; v < s.nx * s.ny; ++v) {
-    const auto x = s.view({v % s.nx, v / s.nx});
+    const auto x = s.view(ViewId::at(std::size_t(v), s.nx));
     n += !std::equal(x.begin(), x.end(), first.begin());
   }
   return n;

@@ -4,25 +4,32 @@
 
 #include <cstddef>
 #include <initializer_list>
+#include <memory>
+#include <optional>
+#include <vector>
 #include <string>
 
 #include "core/point_cloud.h"
 #include "display/display.h"
-#include "render/frame_points.h"
-#include "render/mdibr.h"
-#include "render/mvr.h"
+#include "render/frame_renderer.h"
 
 namespace px::hard {
 
-// One frame of a display-space cloud (radius and colour filled) by every path:
-// MVR over every point (AllPoints), MVR over the level of detail (FramePoints: build_lod with
-// the octree builder + LodViewPoints, as `parallax render` does), and a warping method.
+// One frame of a display-space cloud (radius and colour filled) by every path, each through
+// the frame renderer: MVR over every point, MVR over the level of detail (as `parallax
+// render` builds it: the octree builder unless asked otherwise), and a warping method.
+struct PathFrame {
+  ViewSet views;
+  Image<Rgba8> eia;
+  std::optional<HoleStats> holes;
+  std::vector<float> depth;          // warped: every view's depth (FrameRenderer::view_depths)
+  std::vector<ReferenceView> refs;   // warped: the frame's references
+};
 struct Paths {
-  Frame all, lod;
-  WarpedFrame warped;
-  PreviousFrame next;        // the warped frame's depths and references
-  std::size_t culled = 0;    // points prepare_splat_points dropped (AllPoints)
-  float q_min = 0, q_max = 0;  // AllPoints' depth range
+  PathFrame all, lod, warped;
+  std::shared_ptr<FrameRenderer> stream;  // the warped path's renderer, to render a next frame with
+  std::size_t culled = 0;    // points prepare_splat_points dropped (every point)
+  float q_min = 0, q_max = 0;  // every point's depth range
 };
 
 struct PathOptions {
@@ -31,7 +38,7 @@ struct PathOptions {
   bool lod = true;             // build and render the level of detail too
   LodSettings lod_view{};      // its tolerance and budget
   LodMethod lod_method = LodMethod::Octree;  // its builder (Hash: only the levels the display uses)
-  const PreviousFrame* prev = nullptr;
+  std::shared_ptr<FrameRenderer> stream{};   // the warped path continues this stream (null: a first frame)
 };
 
 Paths render_paths(const PointCloud& cloud, const Display& d, const PathOptions& o = {});

@@ -96,7 +96,7 @@ TEST(Property, RandomScenesAndDisplaysGiveSaneImagesAndDepthsInEveryPath) {
                              " lod " + lod_method_name(o.lod_method);
     const hard::Paths p0 = hard::render_paths(f0, d, o);
     hard::expect_sane(d, p0, what + " frame 0");
-    o.prev = &p0.next;
+    o.stream = p0.stream;
     const hard::Paths p1 = hard::render_paths(f1, d, o);
     hard::expect_sane(d, p1, what + " frame 1");
     if (testing::Test::HasFatalFailure()) return;
@@ -170,7 +170,7 @@ TEST(Property, APlaneWarpsExactlyOnRandomDisplays) {
     const Rgba8 colour = pack_rgba(90, 180, 45);
     const hard::Paths u = hard::render_paths(hard::flat(-hx, hx, -hy, hy, Z, nx, ny, colour), d, {.lod = false});
     hard::expect_sane(d, u, what);
-    EXPECT_EQ(u.warped.stats.holes.holes, 0u) << what;
+    EXPECT_EQ(u.warped.holes->holes, 0u) << what;
     for (Rgba8 c : u.warped.views.color) ASSERT_EQ(c, colour) << what;
     PointCloud tex = hard::flat(-hx, hx, -hy, hy, Z, nx, ny, colour);
     for (std::size_t i = 0; i < tex.size(); ++i) {
@@ -180,7 +180,7 @@ TEST(Property, APlaneWarpsExactlyOnRandomDisplays) {
     }
     const hard::Paths t = hard::render_paths(tex, d, {.lod = false});
     for (int v = 0; v < d.view_count(); ++v) {
-      const ViewId id{v % d.views_x(), v / d.views_x()};
+      const ViewId id = ViewId::at(std::size_t(v), d.views_x());
       const std::vector<float> x = luma(t.all.views.view(id)), y = luma(t.warped.views.view(id));
       double err = 0;
       for (std::size_t i = 0; i < x.size(); ++i) err += std::fabs(x[i] - y[i]);

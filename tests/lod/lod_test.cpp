@@ -153,12 +153,7 @@ TEST(Lod, DegenerateCloudsBuild) {
 }
 
 // The views of a display rendered by MVR from a selection of points.
-ViewSet render(const ViewPoints& p, const Display& d) {
-  StageTimer t;
-  RenderSettings s;
-  s.supersample = p.supersample();
-  return render_mvr(p, d, s, t).views;
-}
+ViewSet render(const ViewPoints& p, const Display& d) { return test::mvr_views(p, d); }
 
 TEST(LodView, CullingNeverChangesTheImage) {
   // A tolerance so fine that every view takes level 0: then the only difference from
@@ -245,8 +240,8 @@ TEST(LodView, DragonAtThePaperDisplayKeepsSsimWithFewerPoints) {
       out[i].assign(px.begin(), px.end());
     };
   };
-  const std::size_t n_full = render_mvr_selected(AllPoints(all), d, rs, views, keep(full));
-  const std::size_t n_lod = render_mvr_selected(lv, d, rs, views, keep(lodded));
+  const std::size_t n_full = render_mvr_views(AllPoints(all), d, rs, views, keep(full));
+  const std::size_t n_lod = render_mvr_views(lv, d, rs, views, keep(lodded));
   EXPECT_GE(double(n_full) / double(n_lod), 3.0);
   for (std::size_t i = 0; i < views.size(); ++i)
     EXPECT_GE(ssim(luma(full[i]), luma(lodded[i]), d.lenses_x(), d.lenses_y()), 0.99) << views[i].a << "," << views[i].b;

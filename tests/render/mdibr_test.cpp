@@ -1,28 +1,19 @@
-#include "render/mdibr.h"
+#include "render/frame_renderer.h"
 
 #include <cmath>
 
 #include <gtest/gtest.h>
 
 #include "eval/metrics.h"
-#include "render/mvr.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"
 
 namespace px {
 namespace {
 
-ViewSet mvr(const PointCloud& c, const Display& d) {
-  StageTimer t;
-  const SplatPoints pts = prepare_splat_points(c, d, RenderSettings{}.supersample);
-  return render_mvr(AllPoints(pts), d, RenderSettings{}, t).views;
-}
+ViewSet mvr(const PointCloud& c, const Display& d) { return test::render_frame(c, d).views; }
 
-WarpedFrame warped(const PointCloud& c, const Display& d, Method m, const PreviousFrame& prev = {}, PreviousFrame* next = nullptr) {
-  StageTimer t;
-  const SplatPoints pts = prepare_splat_points(c, d, WarpSettings{}.ref_scale);
-  return render_warped_frame(AllPoints(pts), d, m, WarpSettings{}, prev, next, t);
-}
+test::RenderedFrame warped(const PointCloud& c, const Display& d, Method m) { return test::render_frame(c, d, m); }
 
 double view_ssim(const ViewSet& a, const ViewSet& b, ViewId v) {
   return ssim(luma(a.view(v)), luma(b.view(v)), a.view_w, a.view_h);
@@ -43,12 +34,12 @@ TEST(Mdibr, FrontoParallelPlaneOffTheZppEqualsMvrInEveryView) {
     c.color[i] = pack_rgba(std::uint8_t(128 + 100 * std::sin(u)), std::uint8_t(128 + 100 * std::cos(v)), std::uint8_t(128 + 60 * std::sin(u + v)));
   }
   const ViewSet truth = mvr(c, d);
-  const WarpedFrame f = warped(c, d, Method::Mdibr);
+  const test::RenderedFrame f = warped(c, d, Method::Mdibr);
   double worst = 1.0;
   for (int b = 0; b < d.views_y(); ++b)
     for (int a = 0; a < d.views_x(); ++a) worst = std::min(worst, view_ssim(truth, f.views, {a, b}));
   EXPECT_GT(worst, 0.999);
-  EXPECT_EQ(f.stats.holes.holes, 0u);
+  EXPECT_EQ(f.holes->holes, 0u);
 }
 
 TEST(Mdibr, ATargetThatIsAReferenceReproducesIt) {
@@ -56,7 +47,7 @@ TEST(Mdibr, ATargetThatIsAReferenceReproducesIt) {
   PointCloud c = test::plane(-0.06, 0.06, -0.04, 0.04, -0.01, 300, 200);
   test::append(c, coloured_plane(0.012, 0.012, 0.012, 60, pack_rgba(255, 0, 0)));
   const ViewSet truth = mvr(c, d);
-  const WarpedFrame f = warped(c, d, Method::MdibrNoHoles);
+  const test::RenderedFrame f = warped(c, d, Method::MdibrNoHoles);
   for (ViewId v : {ViewId{0, 0}, ViewId{4, 0}, ViewId{0, 4}, ViewId{4, 4}}) {
     const auto a = truth.view(v), b = f.views.view(v);
     EXPECT_TRUE(std::equal(a.begin(), a.end(), b.begin())) << v.a << "," << v.b;
@@ -69,7 +60,7 @@ TEST(Mdibr, NearObjectKeepsOccludingAndTheDisocclusionShowsTheFarSurface) {
   PointCloud c = coloured_plane(0.09, 0.06, -0.02, 500, pack_rgba(230, 200, 40));
   test::append(c, coloured_plane(0.01, 0.01, 0.02, 120, pack_rgba(220, 20, 20)));
   const ViewSet truth = mvr(c, d);
-  const WarpedFrame f = warped(c, d, Method::Mdibr);
+  const test::RenderedFrame f = warped(c, d, Method::Mdibr);
   for (int b = 0; b < d.views_y(); ++b)
     for (int a = 0; a < d.views_x(); ++a) {
       const auto v = f.views.view({a, b});
@@ -99,7 +90,7 @@ TEST(Mdibr, BeatsSingleReferenceDibrOnOcclusions) {
     c.z[i] = float(0.01 + 0.01 * double(k));
   }
   const ViewSet truth = mvr(c, d);
-  const WarpedFrame m = warped(c, d, Method::Mdibr), s = warped(c, d, Method::Dibr);
+  const test::RenderedFrame m = warped(c, d, Method::Mdibr), s = warped(c, d, Method::Dibr);
   int better = 0, total = 0;
   double sm = 0, ss = 0, worst_m = 1, worst_s = 1;
   for (int b = 0; b < d.views_y(); ++b)
@@ -133,15 +124,19 @@ TEST(Mdibr, HoleFillingUsesThePreviousFrame) {
     test::append(c, post);
     return c;
   };
-  PreviousFrame p0, unused;
-  warped(scene(-0.03), d, Method::Dibr, {}, &p0);
-  ASSERT_FALSE(p0.empty());
-  ASSERT_EQ(p0.refs.size(), 1u);
+  RenderSettings settings;
+  settings.method = Method::Dibr;
+  settings.lod.enabled = false;
+  FrameRenderer stream(d, settings, true);
+  stream.render(scene(-0.03));
+  ASSERT_FALSE(stream.view_depths().empty());
+  ASSERT_EQ(stream.references().size(), 1u);
   const PointCloud c1 = scene(0.0);
   const ViewSet truth = mvr(c1, d);
-  const WarpedFrame with_prev = warped(c1, d, Method::Dibr, p0, &unused);
-  const WarpedFrame first = warped(c1, d, Method::Dibr);
-  EXPECT_GT(with_prev.stats.holes.from_previous, 100u);
+  stream.render(c1);
+  const test::RenderedFrame with_prev = test::copy_frame(stream);
+  const test::RenderedFrame first = warped(c1, d, Method::Dibr);
+  EXPECT_GT(with_prev.holes->from_previous, 100u);
   double e_prev = 0, e_first = 0;
   for (ViewId v : {ViewId{0, 4}, ViewId{8, 4}, ViewId{1, 1}, ViewId{7, 7}}) {
     e_prev += 1.0 - view_ssim(truth, with_prev.views, v);

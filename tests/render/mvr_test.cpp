@@ -1,4 +1,4 @@
-#include "render/mvr.h"
+#include "render/frame_renderer.h"
 
 #include <cmath>
 #include <random>
@@ -12,12 +12,8 @@
 namespace px {
 namespace {
 
-Frame render(const PointCloud& c, const Display& d, int supersample = 4) {
-  StageTimer timer;
-  RenderSettings s;
-  s.supersample = supersample;
-  const SplatPoints pts = prepare_splat_points(c, d, supersample);
-  return render_mvr(AllPoints(pts), d, s, timer);
+test::RenderedFrame render(const PointCloud& c, const Display& d, int supersample = 4) {
+  return test::render_frame(c, d, Method::Mvr, supersample);
 }
 
 // Intensity-weighted centroid (pixels, centre of pixel (0,0) at (0.5, 0.5)) of a view.
@@ -40,7 +36,7 @@ PointCloud white_patch(double cx, double cy, double z, double size, int n) {
 
 TEST(Mvr, PlaneOnTheZeroParallaxPlaneLooksTheSameInEveryView) {
   const Display d = test::small_display(16, 9, 5, 5);
-  const Frame f = render(test::plane(-0.03, 0.035, -0.02, 0.021, 0.0, 300, 200), d);
+  const test::RenderedFrame f = render(test::plane(-0.03, 0.035, -0.02, 0.021, 0.0, 300, 200), d);
   const auto ref = f.views.view({0, 0});
   std::size_t lit = 0;
   for (Rgba8 c : ref) lit += c != pack_rgba(0, 0, 0);
@@ -64,7 +60,7 @@ TEST(Mvr, PatchAtKnownDepthMovesByTheFormulaBetweenViews) {
     EXPECT_NEAR(ds, 0.647058, 1e-6);
     const double q = 4.0 * d.zpp_width_m() / (ds * d.lenses_x());
     const double Z = std::isinf(D) ? -q : -q * D / (D - q);
-    const Frame f = render(white_patch(0.004, 0.003, Z, 0.012, 120), d, 8);
+    const test::RenderedFrame f = render(white_patch(0.004, 0.003, Z, 0.012, 120), d, 8);
     const auto c0 = centroid(f.views.view({0, 4}), f.views.view_w), c8 = centroid(f.views.view({8, 4}), f.views.view_w);
     EXPECT_NEAR(c8.first - c0.first, 4.0, 1e-3) << "D = " << D;  // behind the panel: moves with the camera
     EXPECT_NEAR(c8.second - c0.second, 0.0, 1e-3);
@@ -82,7 +78,7 @@ TEST(Mvr, NearSurfaceOccludesFarSurfaceInEveryView) {
   PointCloud near = test::plane(-0.01, 0.01, -0.01, 0.01, 0.01, 100, 100, false);
   for (Rgba8& col : near.color) col = pack_rgba(255, 0, 0);
   test::append(c, near);
-  const Frame f = render(c, d);
+  const test::RenderedFrame f = render(c, d);
   for (int b = 0; b < d.views_y(); ++b)
     for (int a = 0; a < d.views_x(); ++a) {
       const Projection p = project(d, {a, b}, 0.0, 0.0, 0.01);  // the near square's centre
@@ -100,7 +96,7 @@ TEST(Mvr, EdgesAreAntiAliased) {
   PointCloud c = test::plane(-0.04, edge, -0.02, 0.02, 0.0, 800, 400, false);
   for (Rgba8& col : c.color) col = pack_rgba(255, 255, 255);
   for (float& r : c.radius) r = 0.0f;  // no overshoot past the edge: point samples only
-  const Frame f = render(c, d, 4);
+  const test::RenderedFrame f = render(c, d, 4);
   const auto v = f.views.view({1, 1});
   const int row = 4;
   EXPECT_EQ(red(v[std::size_t(row) * 16 + 9]), 255);
@@ -123,7 +119,7 @@ PointCloud random_scene(std::uint32_t seed, std::size_t n) {
 TEST(Mvr, EveryViewReadBackOutOfTheEiaEqualsTheRenderedView) {
   Display d = test::small_display(12, 9, 8, 6);
   d.panel_px_x += 5;  // partial lens column too
-  const Frame f = render(random_scene(5, 20000), d);
+  const test::RenderedFrame f = render(random_scene(5, 20000), d);
   ASSERT_EQ(f.eia.width, d.panel_px_x);
   std::vector<Rgba8> back(f.views.view_pixels());
   for (int b = 0; b < d.views_y(); ++b)
@@ -140,8 +136,8 @@ TEST(Mvr, EveryViewReadBackOutOfTheEiaEqualsTheRenderedView) {
 TEST(Mvr, OutputDoesNotDependOnThreadCountOrPointOrder) {
   const Display d = test::small_display(16, 9, 6, 6);
   PointCloud c = random_scene(11, 30000);
-  const Frame many = render(c, d);
-  Frame one;
+  const test::RenderedFrame many = render(c, d);
+  test::RenderedFrame one;
   {
     tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
     one = render(c, d);
@@ -161,7 +157,7 @@ TEST(Mvr, DefaultSceneHasParallaxAndFillsTheViews) {
   const Display d = test::small_display(48, 27, 4, 4);
   PointCloud c = default_scene();
   fit_to_display(c, d, FitMode::Auto);
-  const Frame f = render(c, d, 2);
+  const test::RenderedFrame f = render(c, d, 2);
   const auto left = f.views.view({0, 2}), right = f.views.view({3, 2});
   EXPECT_FALSE(std::equal(left.begin(), left.end(), right.begin()));
   std::size_t lit = 0;

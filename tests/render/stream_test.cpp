@@ -1,6 +1,6 @@
-// A stream of warped frames as bench and render run it: views written straight under
-// their lenses give the EIA that interleaving the stored views gives, and once the
-// workspace, the frame and the previous frame have their memory, frames allocate nothing.
+// A stream of frames as render, bench and a window run it, through the frame renderer:
+// views written straight under their lenses give the EIA that interleaving the stored views
+// gives, and once the renderer has its memory, frames of a still cloud allocate nothing.
 #include <atomic>
 #include <cstdlib>
 #include <new>
@@ -8,85 +8,93 @@
 #include <gtest/gtest.h>
 
 #include "interleave/interleave.h"
-#include "render/mdibr.h"
+#include "render/frame_renderer.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"
 
 namespace {
 std::atomic<long> g_allocations{0};
+
+void* counted(std::size_t n, std::size_t align) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  void* p = align > alignof(std::max_align_t) ? std::aligned_alloc(align, (n + align - 1) / align * align) : std::malloc(n ? n : 1);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
 }  // namespace
 
-// Every C++ allocation in this test program is counted. (GCC, inlining these into the
+// Every C++ allocation in this test program is counted, aligned ones too (TBB's and
+// over-aligned types' go through the align_val_t forms). (GCC, inlining these into the
 // sanitized build's callers, takes the free() of memory from this operator new for a
 // mismatch: tests/CMakeLists.txt turns that warning off for this program.)
-void* operator new(std::size_t n) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(n ? n : 1)) return p;
-  throw std::bad_alloc();
-}
+void* operator new(std::size_t n) { return counted(n, 0); }
+void* operator new[](std::size_t n) { return counted(n, 0); }
+void* operator new(std::size_t n, std::align_val_t a) { return counted(n, std::size_t(a)); }
+void* operator new[](std::size_t n, std::align_val_t a) { return counted(n, std::size_t(a)); }
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace px {
 namespace {
 
-// The default scene on a small display, prepared for the warping methods.
+// The default scene on a small display.
 struct Scene {
   Display d = test::small_display(24, 14, 9, 7);
-  SplatPoints pts;
-  Scene() {
-    PointCloud c = default_scene(0.4);
-    fit_to_display(c, d, FitMode::Auto);
-    pts = prepare_splat_points(c, d, WarpSettings{}.ref_scale);
-  }
+  PointCloud cloud = default_scene(0.4);
+  Scene() { fit_to_display(cloud, d, FitMode::Auto); }
 };
 
-TEST(WarpStream, DirectEiaEqualsInterleavedViews) {
+RenderSettings settings(Method m, bool lod) {
+  RenderSettings s;
+  s.method = m;
+  s.lod.enabled = lod;
+  return s;
+}
+
+TEST(FrameStream, DirectEiaEqualsInterleavedViews) {
   const Scene scene;
   const Display& d = scene.d;
-  const AllPoints all(scene.pts);
-  for (Method m : {Method::Mdibr, Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper}) {
-    StageTimer t;
-    WarpWorkspace ws;
-    WarpedFrame f;
-    PreviousFrame prev, next;
+  for (Method m : kMethods) {
+    FrameRenderer kept(d, settings(m, true), true), plain(d, settings(m, true));
     for (int frame = 0; frame < 2; ++frame) {
-      render_warped_frame(all, d, m, WarpSettings{}, prev, &next, t, true, ws, f);
-      EXPECT_EQ(f.eia.data, interleave(d, f.views, WarpSettings{}.background).data) << method_name(m) << " frame " << frame;
-      std::swap(prev, next);
+      kept.render(scene.cloud, frame == 0);
+      plain.render(scene.cloud, frame == 0);
+      EXPECT_EQ(kept.eia().data, interleave(d, kept.views(), kept.settings().background).data) << method_name(m) << " frame " << frame;
+      // Without the views kept, the same EIA.
+      EXPECT_TRUE(plain.views().color.empty());
+      EXPECT_EQ(plain.eia().data, kept.eia().data) << method_name(m) << " frame " << frame;
     }
-    // Without the views kept, the same EIA.
-    WarpedFrame g;
-    PreviousFrame unused;
-    WarpWorkspace ws2;
-    render_warped_frame(all, d, m, WarpSettings{}, PreviousFrame{}, &unused, t, false, ws2, g);
-    WarpedFrame h = render_warped_frame(all, d, m, WarpSettings{}, PreviousFrame{}, nullptr, t);
-    EXPECT_TRUE(g.views.color.empty());
-    EXPECT_EQ(g.eia.data, h.eia.data) << method_name(m);
   }
 }
 
-TEST(WarpStream, SteadyFramesAllocateNothing) {
+TEST(FrameStream, SteadyFramesOfAStillCloudAllocateNothing) {
   const Scene scene;
-  const Display& d = scene.d;
-  const AllPoints all(scene.pts);
-  StageTimer t;
-  WarpWorkspace ws;
-  WarpedFrame f;
-  PreviousFrame prev, next;
-  auto frame = [&] {
-    render_warped_frame(all, d, Method::Mdibr, WarpSettings{}, prev, &next, t, false, ws, f);
-    std::swap(prev, next);
-  };
-  // Each thread's scratch and both previous-frame buffers get their memory in the first
-  // frames (TBB may run a frame's blocks on one thread, so a few).
-  for (int i = 0; i < 4; ++i) frame();
+  for (Method m : {Method::Mdibr, Method::Mvr})
+    for (bool lod : {false, true}) {
+      FrameRenderer r(scene.d, settings(m, lod));
+      // Each thread's scratch and both previous-frame buffers get their memory in the first
+      // frames (TBB may run a frame's blocks on one thread, so a few).
+      for (int i = 0; i < 4; ++i) r.render(scene.cloud, i == 0);
+      const long before = g_allocations.load();
+      for (int i = 0; i < 3; ++i) r.render(scene.cloud, false);
+      EXPECT_EQ(g_allocations.load() - before, 0) << method_name(m) << (lod ? " with the level of detail" : "");
+    }
+  // The counter sees allocations, plain and aligned (the checks above can fail).
   const long before = g_allocations.load();
-  for (int i = 0; i < 3; ++i) frame();
-  EXPECT_EQ(g_allocations.load() - before, 0);
-  // The counter sees allocations (the check above can fail).
-  WarpedFrame fresh = render_warped_frame(all, d, Method::Mdibr, WarpSettings{}, prev, nullptr, t);
+  FrameRenderer fresh(scene.d, settings(Method::Mdibr, false));
+  fresh.render(scene.cloud);
   EXPECT_GT(g_allocations.load() - before, 0);
+  const long aligned = g_allocations.load();
+  delete new std::max_align_t[2];
+  struct alignas(64) Line { char c[64]; };
+  delete new Line;
+  EXPECT_EQ(g_allocations.load() - aligned, 2);
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 #include "support/fixtures.h"
 
+#include <algorithm>
+
 namespace px::test {
 
 Display small_display(int lenses_x, int lenses_y, int rx, int ry, double distance_m) {
@@ -34,6 +36,28 @@ void append(PointCloud& a, const PointCloud& b) {
   a.z.insert(a.z.end(), b.z.begin(), b.z.end());
   a.color.insert(a.color.end(), b.color.begin(), b.color.end());
   a.radius.insert(a.radius.end(), b.radius.begin(), b.radius.end());
+}
+
+RenderedFrame copy_frame(const FrameRenderer& r) { return {r.views(), r.eia(), r.report().holes}; }
+
+RenderedFrame render_frame(const PointCloud& cloud, const Display& d, Method m, int supersample) {
+  RenderSettings s;
+  s.method = m;
+  s.supersample = supersample;
+  s.lod.enabled = false;
+  FrameRenderer r(d, s, true);
+  r.render(cloud);
+  return copy_frame(r);
+}
+
+ViewSet mvr_views(const ViewPoints& points, const Display& d) {
+  RenderSettings s;
+  s.supersample = points.supersample();
+  ViewSet views(d);
+  render_mvr_views(points, d, s, all_views(d), [&](ViewId v, std::span<const Rgba8> c) {
+    std::copy(c.begin(), c.end(), views.view(v).begin());
+  });
+  return views;
 }
 
 }  // namespace px::test

@@ -2,9 +2,12 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 
 #include "core/point_cloud.h"
 #include "display/display.h"
+#include "render/frame_renderer.h"
+#include "splat/view_points.h"
 
 namespace px::test {
 
@@ -15,6 +18,18 @@ Display small_display(int lenses_x, int lenses_y, int rx, int ry, double distanc
 // A fronto-parallel rectangle at depth z, n_x x n_y grid points spanning [x0, x1] x [y0, y1],
 // radius 0.8 spacing, colour from colour_at(i, j) or a checker pattern.
 PointCloud plane(double x0, double x1, double y0, double y1, double z, int n_x, int n_y, bool checker = true);
+
+// One frame through the frame renderer, its views kept.
+struct RenderedFrame {
+  ViewSet views;
+  Image<Rgba8> eia;
+  std::optional<HoleStats> holes;
+};
+RenderedFrame copy_frame(const FrameRenderer& r);
+// The first frame of cloud by method m at supersample S, every point (no level of detail).
+RenderedFrame render_frame(const PointCloud& cloud, const Display& d, Method m = Method::Mvr, int supersample = 4);
+// Every view of the grid splatted by MVR from a prepared point selection.
+ViewSet mvr_views(const ViewPoints& points, const Display& d);
 
 // Concatenates b onto a (both in the same frame, origin 0).
 void append(PointCloud& a, const PointCloud& b);
