@@ -13,6 +13,49 @@ check() {  # check NAME CONDITION-COMMAND...
   if "$@"; then pass=$((pass + 1)); else echo "FAIL: $name" >&2; failures=$((failures + 1)); fi
 }
 
+# exits_0 NAME: right after a command, checks that it exited 0 (its stderr, in $work/stderr
+# where the command wrote it, goes into the failure message). The status is taken before
+# anything else runs: a command substitution in a check's name would reset $? to 0.
+exits_0() {
+  local rc=$?
+  check "$1 exits 0 (got $rc: $(cat "$work/stderr" 2>/dev/null))" test "$rc" -eq 0
+}
+# exits_1 NAME: the same for a command that must fail with exit status 1 (a one-line error,
+# not a crash or a sanitizer's abort).
+exits_1() {
+  local rc=$?
+  check "$1 exits 1 (got $rc)" test "$rc" -eq 1
+}
+# exits_error NAME: the command failed with an error status of its own, 1..127 (CLI11's
+# option errors are 105-109), not a signal (128 + N: a crash, a sanitizer's abort).
+exits_error() {
+  local rc=$?
+  check "$1 fails with an error status (got $rc)" test "$rc" -ge 1 -a "$rc" -le 127
+}
+
+# Self-test: a failing command fails its check, a succeeding one passes, whatever the
+# check's name expands to; and exits_1 and exits_error tell a crash (134, an abort) from an
+# error.
+self_test() {
+  local before_f=$failures before_p=$pass
+  echo "self-test stderr" >"$work/stderr"
+  sh -c 'exit 3'; exits_0 "self-test: exit 3" 2>/dev/null
+  false; exits_0 "self-test: false" 2>/dev/null
+  { sh -c 'kill -ABRT $$'; exits_1 "self-test: abort" 2>/dev/null; } 2>/dev/null
+  { sh -c 'kill -ABRT $$'; exits_error "self-test: abort" 2>/dev/null; } 2>/dev/null
+  true; exits_error "self-test: exit 0" 2>/dev/null
+  true; exits_0 "self-test: true"
+  sh -c 'exit 1'; exits_1 "self-test: exit 1"
+  sh -c 'exit 105'; exits_error "self-test: exit 105"
+  local f=$((failures - before_f)) p=$((pass - before_p))
+  failures=$before_f pass=$before_p
+  if [ "$f" -ne 5 ] || [ "$p" -ne 3 ]; then
+    echo "FAIL: self-test: exits_0/exits_1/exits_error counted $f failures and $p passes (want 5 and 3)" >&2
+    exit 1
+  fi
+}
+self_test
+
 # expect_error NAME PATTERN ARGS...: non-zero exit, exactly one line on stderr matching
 # PATTERN, and no file in the output directory.
 expect_error() {
@@ -28,7 +71,9 @@ expect_error() {
 
 check "--help exits 0" "$px" --help >/dev/null
 check "render --help exits 0" "$px" render --help >/dev/null
-"$px" render --help | grep -q -- "--save-view" || { echo "FAIL: render --help lists --save-view" >&2; failures=$((failures + 1)); }
+"$px" render --help >"$work/help.txt" 2>"$work/stderr"
+exits_0 "render --help (to a file)"
+check "render --help lists --save-view" grep -q -- "--save-view" "$work/help.txt"
 
 # A small display so a render takes well under a second.
 cat >"$work/small.json" <<JSON
@@ -103,7 +148,7 @@ good_display() {  # good_display NAME "PW PH" "LX LY" DISTANCE
   display "$name" '"panel_px": ['"${panel[0]}, ${panel[1]}"'], "lens_px": ['"${lens[0]}, ${lens[1]}"'], "fov_deg": 40, "viewing_distance_m": '"$dist"', "panel_width_m": 0.1'
   for m in mvr mdibr; do
     "$px" render --input "$work/bump.ply" --display "$work/$name.json" --method $m --out "$work/out_$name-$m" --quiet 2>"$work/stderr"
-    check "$name $m renders ($(cat "$work/stderr"))" test $? -eq 0
+    exits_0 "$name $m renders"
     check "$name $m EIA is ${panel[0]}x${panel[1]}" test "$(png_size "$work/out_$name-$m/eia.png")" = "${panel[0]} ${panel[1]}"
   done
 }
@@ -121,7 +166,7 @@ check "a parallel array reports viewing_distance_m null" grep -q '"viewing_dista
 # A good render: every promised file, complete, and the report's keys.
 out="$work/good"
 "$px" render --display "$work/small.json" --save-view 0,0 --save-view 4,4 --out "$out" --quiet 2>"$work/stderr"
-check "good render exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "good render"
 for f in eia.png view_0_0.png view_4_4.png report.json; do check "good render wrote $f" test -s "$out/$f"; done
 check "no temporary files left" test -z "$(ls "$out" | grep tmp)"
 for key in '"panel_px"' '"lens_px"' '"views"' '"fov_deg"' '"viewing_distance_m"' '"panel_width_m"' '"points"' '"method"' '"stages"' '"splat"'; do
@@ -133,7 +178,7 @@ check "view_0_0.png is 48x27" test "$(od -An -tu1 -j16 -N8 "$out/view_0_0.png" |
 # Warped methods over frames, a sequence of files, and the evaluation.
 out="$work/frames"
 "$px" render --display "$work/small.json" --method mdibr --frames 2 --save-frames --out "$out" --quiet 2>"$work/stderr"
-check "mdibr frames exit 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "mdibr frames"
 check "frame 0 written" test -s "$out/frames/eia_0000.png"
 check "frame 1 written" test -s "$out/frames/eia_0001.png"
 check "report has per-frame timings" grep -q '"frame_reports"' "$out/report.json"
@@ -143,16 +188,17 @@ for i in 0 1 2; do
   printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 %s\n1 0 0\n0 1 0\n' "0.$i" >"$work/seq/f$i.ply"
 done
 "$px" render --display "$work/small.json" --method dibr --input "$work/seq" --out "$work/seqout" --quiet 2>"$work/stderr"
-check "sequence renders ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "sequence renders"
 check "a directory is three frames" grep -q '"frames": 3' "$work/seqout/report.json"
 "$px" render --display "$work/small.json" --input "$work/seq/f*.ply" --frames 2 --out "$work/globout" --quiet 2>"$work/stderr"
-check "a glob is a sequence ($(cat "$work/stderr"))" grep -q '"frames": 2' "$work/globout/report.json"
+exits_0 "a glob of files renders"
+check "a glob is a sequence" grep -q '"frames": 2' "$work/globout/report.json"
 expect_error long_sequence "the sequence has only 3 files" render --display "$work/small.json" --input "$work/seq" --frames 5
 
 check "eval --help exits 0" "$px" eval --help >/dev/null
 ev="$work/eval"
 "$px" eval --display "$work/small.json" --views-sample 4 --sweep 2 --out "$ev" --quiet 2>"$work/stderr"
-check "eval exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "eval"
 for f in quality.json speed_vs_error.csv speed_vs_error.png ssim_mdibr.png ssim_dibr.png ssim_mdibr-noholes.png; do
   check "eval wrote $f" test -s "$ev/$f"
 done
@@ -163,7 +209,7 @@ check "eval dumped worst views and their ground truth" test "$(ls "$ev/views" | 
 check "csv has the sweep" grep -q '^mdibr@2,' "$ev/speed_vs_error.csv"
 # --view-size samples the same physical display more finely: same panel width, more lenses.
 "$px" eval --view-size 96x54 --views-sample 1 --methods dibr --sweep "" --out "$work/eval96" --quiet 2>"$work/stderr"
-check "eval at 96x54 exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "eval at 96x54"
 check "eval keeps the panel's physical width" grep -q '"panel_width_m": 0.3456' "$work/eval96/quality.json"
 check "eval views are 96 lenses wide (panel 96 x 80 px)" grep -q '7680' "$work/eval96/quality.json"
 expect_error eval_size "--view-size 10: expected WxH" eval --display "$work/small.json" --view-size 10
@@ -174,34 +220,43 @@ expect_error eval_sample "--views-sample 0" eval --display "$work/small.json" --
 # info: what a file holds, in the file's own coordinates.
 printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n500000.5 4000000.25 10 1 2 3\n500002.5 4000001.25 12 4 5 6\nnan 0 0 7 8 9\n' >"$work/geo.ply"
 "$px" info --json "$work/geo.ply" >"$work/info.json" 2>"$work/stderr"
-check "info exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "info"
 for key in '"format": "ply"' '"points": 2' '"has_color": true' '"dropped": 1' '"bbox_min"' '"bbox_max"' '"origin"'; do
   check "info --json has $key" grep -q "$key" "$work/info.json"
 done
 check "info bbox is in file coordinates" grep -q '500002.5' "$work/info.json"
-check "info prints a summary" sh -c "'$px' info '$work/geo.ply' | grep -q '2 points'"
+"$px" info "$work/geo.ply" >"$work/stdout" 2>"$work/stderr"
+exits_0 "info (summary)"
+check "info prints a summary" grep -q '2 points' "$work/stdout"
 "$px" info /nonexistent.ply >/dev/null 2>"$work/stderr"
+exits_1 "info on a missing file"
 check "info on a missing file fails with one line" test "$(wc -l <"$work/stderr")" -eq 1
 
 # convert: by OUT's extension; a PLY -> Draco -> PLY round trip keeps the points; on any
 # error exit 1, one line, and OUT not created.
 check "convert --help exits 0" "$px" convert --help >/dev/null
-check "convert --help gives the default quantization" sh -c "'$px' convert --help | grep -q 'default 14'"
+"$px" convert --help >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert --help (to a file)"
+check "convert --help gives the default quantization" grep -q 'default 14' "$work/stdout"
 "$px" convert "$work/geo.ply" "$work/geo.drc" --quant-bits 16 >"$work/stdout" 2>"$work/stderr"
-check "convert ply->drc exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "convert ply->drc"
 check "convert prints one summary line" test "$(wc -l <"$work/stdout")" -eq 1
 check "convert summary has points, bytes and bits per point" grep -q "2 points, [0-9]* bytes.*bits per point" "$work/stdout"
 check "convert wrote no temporary file" test -z "$(ls "$work" | grep tmp-)"
 "$px" info --json "$work/geo.drc" >"$work/info_drc.json" 2>"$work/stderr"
-check "info on a .drc exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "info on a .drc"
 for key in '"format": "draco"' '"points": 2' '"has_color": true'; do
   check "info --json on .drc has $key" grep -q "$key" "$work/info_drc.json"
 done
-check "info prints a .drc summary" sh -c "'$px' info '$work/geo.drc' | grep -q 'draco, 2 points'"
+"$px" info "$work/geo.drc" >"$work/stdout" 2>"$work/stderr"
+exits_0 "info on a .drc (summary)"
+check "info prints a .drc summary" grep -q 'draco, 2 points' "$work/stdout"
 "$px" convert "$work/geo.drc" "$work/back.ply" --quiet >"$work/stdout" 2>"$work/stderr"
-check "convert drc->ply exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "convert drc->ply"
 check "convert --quiet prints nothing" test ! -s "$work/stdout"
-check "drc->ply keeps 2 points" sh -c "'$px' info --json '$work/back.ply' | grep -q '\"points\": 2'"
+"$px" info --json "$work/back.ply" >"$work/stdout" 2>"$work/stderr"
+exits_0 "info on the round-tripped .ply"
+check "drc->ply keeps 2 points" grep -q '"points": 2' "$work/stdout"
 
 convert_error() {  # convert_error NAME PATTERN OUT ARGS...: exit 1, one line matching PATTERN, OUT absent
   local name=$1 pattern=$2 out=$3; shift 3
@@ -224,9 +279,11 @@ head -c 40 "$work/geo.drc" >"$work/cut.drc"
 convert_error truncated_draco "cut.drc: " "$work/c.ply" "$work/cut.drc" "$work/c.ply"
 cp "$work/geo.ply" "$work/geo_copy.ply"
 "$px" convert "$work/geo.ply" "$work/./geo.ply" >"$work/stdout" 2>"$work/stderr"
-check "convert refuses OUT == IN (exit $?)" grep -q "is the input file" "$work/stderr"
+exits_1 "convert OUT == IN"
+check "convert refuses OUT == IN" grep -q "is the input file" "$work/stderr"
 check "convert OUT == IN leaves the input alone" cmp -s "$work/geo.ply" "$work/geo_copy.ply"
 "$px" info "$work/cut.drc" >/dev/null 2>"$work/stderr"
+exits_1 "info on a truncated .drc"
 check "info on a truncated .drc fails with one line naming it" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'cut.drc: ' '$work/stderr'"
 
 # expect_info_error NAME FILE PATTERN: info fails with one line on stderr matching PATTERN.
@@ -253,7 +310,7 @@ las_file() {  # las_file FORMAT_BYTE: LAS 1.2, point format 2 (RGB), scale 0.001
 las_file 2 >"$work/survey.las"
 check "the hand-built LAS is 279 bytes" test "$(wc -c <"$work/survey.las")" -eq 279
 "$px" info --json "$work/survey.las" >"$work/las.json" 2>"$work/stderr"
-check "info on LAS exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "info on LAS"
 for key in '"format": "las"' '"points": 2' '"has_color": true' '"dropped": 0'; do
   check "LAS info --json has $key" grep -q "$key" "$work/las.json"
 done
@@ -266,7 +323,7 @@ expect_info_error las_laz "$work/packed.las" "packed.las: byte 104: LAZ (compres
 # PCD (ASCII): doubles, a packed uint32 rgb and one invalid (NaN) point.
 printf '# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgb\nSIZE 8 8 8 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n500000.5 4000000.25 10 16711680\nnan nan nan 0\n500002.5 4000001.25 12 65280\n' >"$work/scan.pcd"
 "$px" info --json "$work/scan.pcd" >"$work/pcd.json" 2>"$work/stderr"
-check "info on PCD exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "info on PCD"
 for key in '"format": "pcd"' '"points": 2' '"has_color": true' '"dropped": 1'; do
   check "PCD info --json has $key" grep -q "$key" "$work/pcd.json"
 done
@@ -279,28 +336,31 @@ expect_error lod_tolerance "lod-tolerance" render --display "$work/small.json" -
 expect_error lod_method "lod-method" render --display "$work/small.json" --lod-method voxels
 expect_error lod_sweep "--lod-sweep x: expected tolerances" eval --display "$work/small.json" --lod-sweep x
 "$px" render --display "$work/small.json" --input "$work/geo.ply" --lod-tolerance 0.5 --out "$work/lodout" --quiet 2>"$work/stderr"
-check "render with a level of detail exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "render with a level of detail"
 check "report.json describes the level of detail" grep -q '"tolerance_px": 0.5' "$work/lodout/report.json"
-"$px" render --display "$work/small.json" --input "$work/geo.ply" --lod-tolerance 0 --out "$work/nolod" --quiet
+"$px" render --display "$work/small.json" --input "$work/geo.ply" --lod-tolerance 0 --out "$work/nolod" --quiet 2>"$work/stderr"
+exits_0 "render with the level of detail off"
 check "report.json has lod null when it is off" grep -q '"lod": null' "$work/nolod/report.json"
 
 # bench: JSON with the agreed keys; bad options are one-line errors.
 "$px" bench --display "$work/small.json" --frames 2 --warmup 1 --json "$work/bench.json" --quiet 2>"$work/stderr"
-check "bench exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "bench"
 for key in frame_ms_median fps floor_ms stages points_splatted peak_rss_mb peak_rss_mb_with_floor threads machine; do
   check "bench JSON has $key" grep -q "\"$key\"" "$work/bench.json"
 done
-"$px" bench --display "$work/small.json" --method mvr --frames 2 --warmup 0 --input "$work/geo.ply" --still --quiet --json "$work/still.json"
-check "bench --still on a file exits 0" test $? -eq 0
+"$px" bench --display "$work/small.json" --method mvr --frames 2 --warmup 0 --input "$work/geo.ply" --still --quiet --json "$work/still.json" 2>"$work/stderr"
+exits_0 "bench --still on a file"
 check "bench --still says still" grep -q '"motion": "still"' "$work/still.json"
 "$px" bench --method splat --frames 1 >/dev/null 2>"$work/stderr"
+exits_1 "bench --method splat"
 check "bench --method splat fails with one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'unknown method' '$work/stderr'"
 "$px" bench --frames 0 >/dev/null 2>"$work/stderr"
+exits_error "bench --frames 0"
 check "bench --frames 0 fails" sh -c "grep -q 'frames' '$work/stderr'"
 
 # --scene-points: the default scene at N points (not with --input); resident memory over the frames.
 "$px" bench --display "$work/small.json" --scene-points 20000 --frames 3 --warmup 0 --json "$work/scaled.json" >"$work/stdout" 2>"$work/stderr"
-check "bench --scene-points exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "bench --scene-points"
 points=$(tr -d ' \n' <"$work/scaled.json" | grep -o '"points":[0-9]*' | cut -d: -f2)
 check "bench --scene-points 20000 makes 20000 points (got $points)" test "${points:-0}" -eq 20000
 check "bench names the scaled scene" grep -q '"input": "default scene, scaled to 20000 points"' "$work/scaled.json"
@@ -311,18 +371,19 @@ check "bench JSON rss_mb has one sample a frame for 3 frames" sh -c "tr -d ' \n'
 check "bench prints resident memory" grep -q "^resident memory: [0-9]* MB after the first timed frame, [0-9]* MB after the last (3 frames)$" "$work/stdout"
 display tiny '"panel_px": [40, 20], "lens_px": [2, 2], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.1'
 "$px" bench --display "$work/tiny.json" --scene-points 1000 --frames 250 --warmup 0 --quiet --json "$work/long.json" 2>"$work/stderr"
-check "bench over 250 frames exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "bench over 250 frames"
 check "bench over 250 frames samples every 3rd frame" sh -c "tr -d ' \n' <'$work/long.json' | grep -q '\"every\":3,'"
 samples=$(tr -d ' \n' <"$work/long.json" | grep -o '"samples":\[[^]]*\]' | tr -cd , | wc -c)
 check "bench over 250 frames keeps 84 samples (got $((samples + 1)))" test "$((samples + 1))" -eq 84
 "$px" render --display "$work/small.json" --scene-points 20000 --out "$work/scaledrender" --quiet 2>"$work/stderr"
-check "render --scene-points exits 0 ($(cat "$work/stderr"))" test $? -eq 0
+exits_0 "render --scene-points"
 check "render --scene-points report names the scaled scene" grep -q '"input": "default scene, scaled to 20000 points"' "$work/scaledrender/report.json"
 expect_error scene_points_low "--scene-points: Value 999 not in range" render --display "$work/small.json" --scene-points 999
 expect_error scene_points_word "--scene-points" render --display "$work/small.json" --scene-points many
 expect_error scene_points_input "--scene-points is for the default scene only, not with --input" render --display "$work/small.json" --input "$work/geo.ply" --scene-points 20000
 expect_error eval_scene_points_input "--scene-points is for the default scene only" eval --display "$work/small.json" --input "$work/geo.ply" --scene-points 20000
 "$px" bench --display "$work/small.json" --input "$work/geo.ply" --scene-points 20000 --frames 1 >/dev/null 2>"$work/stderr"
+exits_1 "bench --scene-points with --input"
 check "bench --scene-points with --input fails with one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'scene-points is for the default scene only' '$work/stderr'"
 
 echo "cli: $pass passed, $failures failed"
