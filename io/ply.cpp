@@ -467,6 +467,31 @@ class AsciiReader {
     return ok_status();
   }
 
+  // After an element's last entry: the rest of its line is blank and ends with a line end
+  // (without one, the last number may have been cut short).
+  Status line_end(const Element& e) {
+    while (p_ < end_ && (*p_ == ' ' || *p_ == '\t' || *p_ == '\r')) ++p_;
+    if (p_ < end_ && *p_ == '\n') return ok_status();
+    if (p_ >= end_)
+      return fail("file ends inside " + e.name + " " + std::to_string(e.count - 1) + " of " + std::to_string(e.count) +
+                  " (no line end: truncated)");
+    return fail("garbage after " + e.name + " " + std::to_string(e.count - 1));
+  }
+
+  // An element that is not read: its e.count entries, one a line, must all be there.
+  Status count_lines(const Element& e) {
+    if (p_ < end_ && *p_ == '\n') { ++p_; ++line_; }  // the end of the line before
+    for (std::uint64_t i = 0; i < e.count; ++i) {
+      const void* nl = std::memchr(p_, '\n', std::size_t(end_ - p_));
+      if (!nl)
+        return fail("file ends inside " + e.name + " " + std::to_string(i) + " of " + std::to_string(e.count) + " (truncated)");
+      p_ = static_cast<const char*>(nl) + 1;
+      ++line_;
+      if (i % kChunkRows == 0) progress_.at(p_);
+    }
+    return ok_status();
+  }
+
  private:
   Status fail(const std::string& what) { return Status::error(name_ + ": line " + std::to_string(line_) + ": " + what); }
 
@@ -527,20 +552,29 @@ StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& n
   if (h.format == Format::Ascii) {
     PointSink sink(cloud, layout->r >= 0);
     AsciiReader r(bytes, h.body_offset, h.body_line, name, progress);
+    // A truncated body is an error: the vertex element is parsed, its last entry must end its
+    // line, and each later element (faces, ...), not needed, must still be there: one line an
+    // entry, counted (not parsed).
+    bool vertex_done = false;
     for (const auto& e : h.elements) {
       const bool is_vertex = &e == vertex;
+      if (vertex_done) { PX_RETURN_IF_ERROR(r.count_lines(e)); continue; }
       PX_RETURN_IF_ERROR(r.read_element(e, is_vertex ? &*layout : nullptr, is_vertex ? &sink : nullptr,
                                         is_vertex ? &cloud : nullptr));
-      if (is_vertex) break;  // later elements (faces, ...) are not needed
+      if (is_vertex) {
+        PX_RETURN_IF_ERROR(r.line_end(e));
+        vertex_done = true;
+      }
     }
   } else {
     const bool swap = (h.format == Format::BinaryBE) == (std::endian::native == std::endian::little);
     BinaryReader r(bytes, h.body_offset, swap, name, progress);
+    // A truncated body is an error: elements after the vertices (faces, ...), not needed,
+    // are skipped over, and must be there whole too.
     for (const auto& e : h.elements) {
       if (&e != vertex) { PX_RETURN_IF_ERROR(r.skip(e)); continue; }
       // read_vertices checks count * stride against the remaining bytes before reserving.
       PX_RETURN_IF_ERROR(r.read_vertices(e, *layout, cloud));
-      break;
     }
   }
   if (cloud.size() == 0)

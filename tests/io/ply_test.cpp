@@ -143,9 +143,11 @@ TEST(PlyWrite, RoundTripsThroughRead) {
   for (std::size_t i = 0; i < 100; ++i) {
     double w[3];
     world(r.value(), i, w);
-    EXPECT_NEAR(w[0], c.x[i], 1e-5);
-    EXPECT_NEAR(w[1], c.y[i], 1e-5);
-    EXPECT_NEAR(w[2], c.z[i], 1e-5);
+    // Exact: every coordinate is a float (quarters, halves, integers), written as a float
+    // and read back as the same float.
+    EXPECT_EQ(w[0], double(c.x[i])) << i;
+    EXPECT_EQ(w[1], double(c.y[i])) << i;
+    EXPECT_EQ(w[2], double(c.z[i])) << i;
     EXPECT_EQ(r.value().color[i], c.color[i]);
   }
   std::filesystem::remove(path);
@@ -333,16 +335,21 @@ TEST(PlyRead, ReadPlyMapsAndReportsProgress) {
   EXPECT_NE(dir.status().message().find("is a directory"), std::string::npos);
 }
 
-TEST(PlyRead, EveryPrefixOfAValidFileIsSafe) {
-  // Untrusted bytes are safe on every prefix (meshoptimizer's decodeIndexMemorySafe idea):
-  // each truncation either parses (a prefix may end on a record boundary) or errors.
+TEST(PlyRead, EveryPrefixOfAValidFileIsAnError) {
+  // Untrusted bytes are safe on every prefix (meshoptimizer's decodeIndexMemorySafe idea),
+  // and a truncated body is an error, as in LAS, Draco and PCD: every element the header
+  // declares must be there whole (faces after the vertices too, though they are not read),
+  // and an ASCII body's last entry must end its line (else its last number may be cut short:
+  // "12" read as "1").
   for (const std::string& full : {binary_ply(false, true), binary_ply(true, false),
                                   std::string("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n1 2 3 4 5 6\n7 8 9 10 11 12\n")}) {
     for (std::size_t n = 0; n < full.size(); ++n) {
       std::vector<char> prefix(full.begin(), full.begin() + std::ptrdiff_t(n));  // exact-size buffer for ASan
       StatusOr<PointCloud> r = parse_ply(prefix, "prefix.ply");
-      if (r.ok()) EXPECT_GT(r.value().size(), 0u);
-      else EXPECT_FALSE(r.status().message().empty());
+      ASSERT_FALSE(r.ok()) << "a prefix of " << n << " of " << full.size() << " bytes parsed";
+      const std::string& m = r.status().message();
+      EXPECT_EQ(m.rfind("prefix.ply: ", 0), 0u) << m;
+      EXPECT_EQ(m.find('\n'), std::string::npos) << m;
     }
     EXPECT_TRUE(parse_ply(bytes_of(full), "full.ply").ok());
   }
