@@ -5,6 +5,7 @@
 // reads a previous frame. And a plane warps exactly: in the 1-D warp (integer shifts move a
 // constant-depth line sample for sample), and whole frames (a uniform plane covers every
 // warped view with its colour alone; a textured one matches MVR).
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdlib>
@@ -150,7 +151,7 @@ TEST(Property, APlaneWarpsExactlyOnRandomDisplays) {
   // textured one (periods of ~10 view pixels) matches MVR to a mean luma error under 3 levels
   // in every view: linear interpolation between reference samples against MVR's splats (the
   // worst over 2,000 random displays was 2.0, a 7 x 9-pixel view).
-  const int n = cases(60) / 2;
+  const int n = std::max(1, cases(60) / 2);  // PX_HARD_CASES=1 still runs one
   for (int k = 0; k < n; ++k) {
     std::mt19937 rng(5000 + unsigned(k));
     const Display d = random_display(rng);

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include <draco/compression/encode.h>
 #include <draco/core/encoder_buffer.h>
@@ -152,8 +153,18 @@ TEST(DracoWrite, RoundTripKeepsCountOrderAndColourWithinTheQuantizationStep) {
     ASSERT_EQ(out.size(), in.size());
     EXPECT_TRUE(out.has_file_color);
     ASSERT_EQ(out.color.size(), in.size());
-    // Draco quantizes over the largest extent in 2^bits - 1 steps; the point keeps its index.
-    const double step = extent / std::ldexp(1.0, bits);
+    // Draco quantizes over the largest extent in 2^bits - 1 steps and rounds to the nearest
+    // one: no coordinate moves more than half a step, plus the float rounding of the
+    // coordinates (Draco's positions are floats; the world coordinates here lie near 10:
+    // one float ulp of the largest, 1e-6, 3% of a step at 16 bits); the point keeps its index.
+    const double step = extent / (std::ldexp(1.0, bits) - 1);
+    double max_abs = 0;
+    for (std::size_t i = 0; i < in.size(); ++i) {
+      double a[3];
+      world(in, i, a);
+      for (double v : a) max_abs = std::max(max_abs, std::abs(v));
+    }
+    const double half_step = step / 2 + max_abs * std::numeric_limits<float>::epsilon();
     double worst = 0;
     for (std::size_t i = 0; i < in.size(); ++i) {
       double a[3], b[3];
@@ -162,7 +173,7 @@ TEST(DracoWrite, RoundTripKeepsCountOrderAndColourWithinTheQuantizationStep) {
       for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(a[k] - b[k]));
       ASSERT_EQ(out.color[i], in.color[i]) << "point " << i << " at " << bits << " bits";
     }
-    EXPECT_LE(worst, step) << bits << " bits";
+    EXPECT_LE(worst, half_step) << bits << " bits: worst " << worst / step << " of a step";
     EXPECT_GT(worst, step / 100) << bits << " bits: positions were not quantized?";
   }
 }

@@ -28,13 +28,19 @@ TEST(Neighborhoods, GridSpacingAndTiltedPlaneNormals) {
 }
 
 TEST(Neighborhoods, CoincidentPointsFallBackToTheMedianSpacing) {
+  // Two lines far apart, 20 points 1 apart and 10 points 0.1 apart, and ten copies of one
+  // point. Mean spacings of 4 neighbours: line A 2.5, 1.75, 1.5 x 16, 1.75, 2.5; line B
+  // 0.25, 0.175, 0.15 x 6, 0.175, 0.25. Sorted, the 30 positive spacings have 1.5 at index
+  // 15 (the median), unlike their minimum (0.15), mean (1.14) or maximum (2.5).
   PointCloud c;
   for (int i = 0; i < 20; ++i) c.push(float(i), 0, 0);
+  for (int i = 0; i < 10; ++i) c.push(0.1f * float(i), 50, 0);
   for (int i = 0; i < 10; ++i) c.push(100, 100, 100);  // ten copies of one point
   const Neighborhoods n = estimate_neighborhoods(c, 4, false);
   EXPECT_TRUE(n.normal.empty());
-  EXPECT_GT(n.spacing.back(), 0.0f);
   EXPECT_NEAR(n.spacing[10], 1.5f, 1e-5);  // neighbours at 1, 1, 2, 2
+  EXPECT_NEAR(n.spacing[25], 0.15f, 1e-6);  // neighbours at 0.1, 0.1, 0.2, 0.2
+  for (std::size_t i = 30; i < 40; ++i) EXPECT_EQ(n.spacing[i], 1.5f) << i;
 }
 
 }  // namespace

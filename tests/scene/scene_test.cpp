@@ -117,10 +117,12 @@ TEST(Shading, LitSideIsBrighterAndHeightSetsTheHue) {
   PointCloud c;
   c.push(0, 0, 0); c.push(0, 0, 0); c.push(0, 1, 0);
   const float k = 1.0f / std::sqrt(1.0125f);
-  shade_by_shape(c, {{-0.35f * k, 0.5f * k, 0.8f * k}, {0.35f * k, -0.5f * k, 0.8f * k}, {-0.35f * k, 0.5f * k, 0.8f * k}});
-  auto lum = [](Rgba8 v) { return red(v) + green(v) + blue(v); };
-  EXPECT_GT(lum(c.color[0]), 2 * lum(c.color[1]));  // facing the light vs. away from it
+  // Point 0 faces the light, point 1 away from it (the opposite normal).
+  shade_by_shape(c, {{-0.35f * k, 0.5f * k, 0.8f * k}, {0.35f * k, -0.5f * k, -0.8f * k}, {-0.35f * k, 0.5f * k, 0.8f * k}});
   EXPECT_EQ(c.color[0], pack_rgba(68, 1, 84));       // bottom of the ramp, fully lit
+  // Facing away: the ambient term alone, 0.2 of the ramp's bottom (68, 1, 84) x 0.2 =
+  // (13.6, 0.2, 16.8), rounded.
+  EXPECT_EQ(c.color[1], pack_rgba(14, 0, 17));
   EXPECT_EQ(c.color[2], pack_rgba(253, 231, 37));    // top of the ramp
 }
 
