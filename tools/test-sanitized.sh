@@ -16,4 +16,4 @@ export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
 # Every test runs as in the normal suite (the slowest, the command-line checks, takes under
 # 30 s here); PX_HARD_CASES can lower or raise the number of random cases of
 # tests/hard/property_test.cpp (60 by default).
-ctest --test-dir build-asan --output-on-failure -j"$(nproc)"
+ctest --test-dir build-asan --output-on-failure -j"$(nproc)" --output-junit ctest-junit.xml
