@@ -14,7 +14,7 @@
 
 #include <gtest/gtest.h>
 
-#include "file_io.h"
+#include "io/file_io.h"
 
 namespace px {
 namespace {

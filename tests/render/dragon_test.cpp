@@ -17,7 +17,7 @@ namespace {
 const std::string kDragon = std::string(PX_DATA_DIR) + "/dragon_vrip.ply";
 
 TEST(Dragon, LoadsWithItsVertexCountAndBounds) {
-  if (!std::filesystem::exists(kDragon)) GTEST_SKIP() << kDragon << " missing: run tools/fetch-data.sh";
+  ASSERT_TRUE(std::filesystem::exists(kDragon)) << kDragon << " missing: run tools/fetch-data.sh";
   StatusOr<PointCloud> r = read_ply(kDragon);
   ASSERT_TRUE(r.ok()) << r.status().message();
   const PointCloud& c = r.value();
@@ -38,7 +38,7 @@ TEST(Dragon, GroundTruthViewsHaveNoPinHoles) {
   // are covered by one surface (depths within 5 mm; the fitted dragon is 0.12 m deep);
   // a gap between two surfaces at different depths is real. Splats sized from k-NN
   // spacing leave no pin-hole.
-  if (!std::filesystem::exists(kDragon)) GTEST_SKIP() << kDragon << " missing: run tools/fetch-data.sh";
+  ASSERT_TRUE(std::filesystem::exists(kDragon)) << kDragon << " missing: run tools/fetch-data.sh";
   PointCloud c = read_ply(kDragon).value();
   complete_attributes(c);
   Display d = test::small_display(480, 270, 3, 3);

@@ -157,3 +157,38 @@ TEST(Warp, MarkJoins) {
 
 }  // namespace
 }  // namespace px
+
+namespace {
+
+TEST(Warp, PaperModeTruncatesTheShiftToWholeSubpixels) {
+  // mdibr-paper's warp (paper eq. 4): sample i of depth q lands on pixel i + floor(shift q),
+  // one pixel per sample, nothing joined; the exact warp puts it at i + 0.5 + shift q and
+  // fills between joined samples instead.
+  const int n = 16;
+  std::vector<float> q(n, 0.5f);
+  std::vector<px::Rgba8> c(n);
+  for (int i = 0; i < n; ++i) c[std::size_t(i)] = px::pack_rgba(std::uint8_t(10 * i), 0, 0);
+  px::WarpScratch scratch;
+  std::vector<float> out_q(n);
+  std::vector<px::Rgba8> out_c(n);
+  for (const float shift : {5.4f, -4.6f}) {  // shift q = 2.7 and -2.3: floor 2 and -3
+    const int m = int(std::floor(shift * 0.5f));
+    px::warp_lines({q.data(), c.data(), shift, true}, px::WarpSource{}, 0.0f, n, 1.0f, scratch, out_q.data(), out_c.data());
+    for (int j = 0; j < n; ++j) {
+      const int i = j - m;
+      if (i >= 0 && i < n) {
+        EXPECT_EQ(out_c[std::size_t(j)], c[std::size_t(i)]) << "shift " << shift << " pixel " << j;
+        EXPECT_EQ(out_q[std::size_t(j)], 0.5f);
+      } else {
+        EXPECT_EQ(out_q[std::size_t(j)], px::kInf) << "shift " << shift << " pixel " << j << " is reached by no sample";
+      }
+    }
+    // The exact warp differs: it interpolates between the samples that straddle each centre.
+    std::vector<float> exact_q(n);
+    std::vector<px::Rgba8> exact_c(n);
+    px::warp_lines({q.data(), c.data(), shift, false}, px::WarpSource{}, 0.0f, n, 1.0f, scratch, exact_q.data(), exact_c.data());
+    EXPECT_NE(exact_c, out_c) << "shift " << shift;
+  }
+}
+
+}  // namespace

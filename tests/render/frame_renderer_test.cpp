@@ -1,0 +1,120 @@
+// The frame renderer as its consumers use it: views of a sample equal the whole frame's, the
+// level of detail under MDIBR (what `render --method mdibr` runs), streams of frames.
+#include "render/frame_renderer.h"
+
+#include <algorithm>
+
+#include <gtest/gtest.h>
+
+#include "eval/metrics.h"
+#include "scene/scene.h"
+#include "support/fixtures.h"
+
+namespace px {
+namespace {
+
+PointCloud small_scene(double time = 0.0, std::size_t points = 60000) {
+  return default_scene(time, points);
+}
+
+RenderSettings settings(Method m, bool lod) {
+  RenderSettings s;
+  s.method = m;
+  s.lod.enabled = lod;
+  return s;
+}
+
+double mean_ssim(const ViewSet& a, const ViewSet& b) {
+  double sum = 0;
+  for (int v = 0; v < a.nx * a.ny; ++v) {
+    const ViewId id = ViewId::at(std::size_t(v), a.nx);
+    sum += ssim(luma(a.view(id)), luma(b.view(id)), a.view_w, a.view_h);
+  }
+  return sum / double(a.nx * a.ny);
+}
+
+TEST(FrameRenderer, ViewsRenderedAloneEqualTheWholeFramesViews) {
+  // What eval renders (a sample of the grid, as a first frame) is what a frame shows there.
+  const Display d = test::small_display(24, 14, 7, 5);
+  PointCloud c = small_scene();
+  fit_to_display(c, d, FitMode::Auto);
+  const std::vector<ViewId> sample = {{0, 0}, {6, 4}, {3, 2}, {5, 0}, {1, 3}};
+  for (Method m : kMethods) {
+    FrameRenderer whole(d, settings(m, true), true), alone(d, settings(m, true));
+    whole.render(c);
+    std::size_t seen = 0;
+    alone.render_views(c, sample, [&](ViewId v, std::span<const Rgba8> px) {
+      const auto w = whole.views().view(v);
+      EXPECT_TRUE(std::equal(px.begin(), px.end(), w.begin())) << method_name(m) << " view " << v.a << "," << v.b;
+      ++seen;
+    });
+    EXPECT_EQ(seen, sample.size());
+    EXPECT_TRUE(alone.eia().data.empty()) << "render_views builds no EIA";
+    EXPECT_EQ(alone.report().holes.has_value(), warps(m));
+  }
+}
+
+TEST(FrameRenderer, MdibrOverTheLevelOfDetailKeepsCloseToTheGroundTruthWithFewerPoints) {
+  // `parallax render --method mdibr` warps references splatted from the level of detail.
+  const Display d = test::small_display(48, 27, 6, 6);
+  PointCloud c = default_scene(0.0);
+  fit_to_display(c, d, FitMode::Auto);
+  FrameRenderer truth(d, settings(Method::Mvr, false), true), lod(d, settings(Method::Mdibr, true), true),
+      all(d, settings(Method::Mdibr, false), true);
+  truth.render(c);
+  const FrameReport& rl = lod.render(c);
+  ASSERT_NE(rl.lod, nullptr);
+  EXPECT_GT(rl.stages.ms("lod"), 0.0);
+  const FrameReport& ra = all.render(c);
+  EXPECT_EQ(ra.lod, nullptr);
+  EXPECT_LT(lod.report().points_splatted * 2, all.report().points_splatted);
+  const double with_lod = mean_ssim(truth.views(), lod.views()), without = mean_ssim(truth.views(), all.views());
+  EXPECT_GT(with_lod, 0.95);
+  EXPECT_GT(with_lod, without - 0.01);
+}
+
+TEST(FrameRenderer, FramesOfAnAnimationDifferAndAStillCloudRepeats) {
+  const Display d = test::small_display(24, 14, 5, 5);
+  PointCloud f0 = small_scene(0.0), f1 = small_scene(1.0 / 30.0);
+  const Placement p = compute_placement(f0, d, FitMode::Auto);
+  apply_placement(f0, p);
+  apply_placement(f1, p);
+  for (Method m : {Method::Mvr, Method::Mdibr}) {
+    FrameRenderer r(d, settings(m, true));
+    r.render(f0);
+    const std::vector<Rgba8> e0 = r.eia().data;
+    r.render(f1);
+    EXPECT_NE(r.eia().data, e0) << method_name(m);
+    // The same points again, unchanged: the same frame (the warped one fills from a frame of
+    // the same points, so its holes are filled alike).
+    FrameRenderer still(d, settings(m, true));
+    still.render(f0);
+    still.render(f0, false);
+    const FrameReport& again = still.render(f0, false);
+    EXPECT_EQ(again.stages.ms("lod"), 0.0) << "nothing rebuilt";
+    if (m == Method::Mvr) {
+      EXPECT_EQ(still.eia().data, e0);
+    }
+  }
+}
+
+TEST(FrameRenderer, ResetMakesTheNextFrameAFirstFrame) {
+  const Display d = test::small_display(24, 14, 5, 5);
+  PointCloud f0 = small_scene(0.0), f1 = small_scene(0.5);
+  const Placement p = compute_placement(f0, d, FitMode::Auto);
+  apply_placement(f0, p);
+  apply_placement(f1, p);
+  FrameRenderer stream(d, settings(Method::Mdibr, true)), fresh(d, settings(Method::Mdibr, true));
+  stream.render(f0);
+  stream.render(f1);
+  ASSERT_GT(stream.report().holes->from_previous, 0u);
+  fresh.render(f1);
+  EXPECT_NE(stream.eia().data, fresh.eia().data);
+  stream.reset();
+  stream.render(f1);
+  EXPECT_EQ(stream.report().holes->from_previous, 0u);
+  EXPECT_EQ(stream.eia().data, fresh.eia().data);
+}
+
+}  // namespace
+}  // namespace px
