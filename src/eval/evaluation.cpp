@@ -32,6 +32,15 @@ std::vector<ViewId> sample_views(const Display& d, std::size_t n) {
   return v;
 }
 
+Status evaluation_fits(const Display& d, std::size_t views) {
+  const double need_gb = double(views) * d.lenses_x() * d.lenses_y() * 8.0 / (1 << 30);
+  if (need_gb <= 12.0) return ok_status();
+  char msg[160];
+  std::snprintf(msg, sizeof msg, "%zu views of %dx%d need %.0f GB to evaluate (at most 12): use --views-sample", views, d.lenses_x(),
+                d.lenses_y(), need_gb);
+  return Status::error(msg);
+}
+
 std::vector<EvalCase> eval_cases(std::span<const Method> methods, int ref_scale, int truth_supersample,
                                  std::span<const int> scales, std::span<const double> tolerances, const LodOptions& lod) {
   std::vector<EvalCase> cases;

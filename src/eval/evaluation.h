@@ -13,6 +13,7 @@
 
 #include "core/image.h"
 #include "core/point_cloud.h"
+#include "core/status.h"
 #include "display/display.h"
 #include "lod/lod.h"
 #include "render/frame_renderer.h"
@@ -23,6 +24,10 @@ namespace px {
 // All views (n = 0), or an evenly spread k x k sample of the grid, corners included,
 // k = round(sqrt(n)) (at most the grid's size per axis), row after row.
 std::vector<ViewId> sample_views(const Display& d, std::size_t n);
+
+// An evaluation holds the ground truth's luma and one case's colours for every evaluated
+// view: an error (naming --views-sample) when that is over 12 GB.
+Status evaluation_fits(const Display& d, std::size_t views);
 
 // One rendering scored against the ground truth.
 struct EvalCase {

@@ -89,6 +89,15 @@ StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& inpu
   return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::move(files), false));
 }
 
+StatusOr<std::size_t> frames_to_render(const FrameSource& source, std::size_t first, std::size_t requested) {
+  const std::size_t count = source.frame_count();
+  const std::size_t frames = requested > 0 ? requested : count > first ? count - first : 1;
+  if (count > 0 && first + frames > count)
+    return Status::error("--frames " + std::to_string(frames) + " from --first-frame " + std::to_string(first) +
+                         ": the sequence has only " + std::to_string(count) + " files");
+  return frames;
+}
+
 FramePlacer::FramePlacer(FrameSource& source, const Display& d, FitMode fit, std::optional<double> turn_deg)
     : source_(source), display_(d), fit_(fit), turn_deg_(turn_deg) {}
 

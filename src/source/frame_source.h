@@ -42,6 +42,10 @@ class FrameSource {
 // an input, which has its own points.
 StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& input, std::size_t scene_points = 0);
 
+// How many frames to render from `first`: `requested` (0: every file of a sequence from
+// first on, else one); an error when a sequence holds fewer.
+StatusOr<std::size_t> frames_to_render(const FrameSource& source, std::size_t first, std::size_t requested);
+
 // The default scene's point counts that --scene-points accepts.
 inline constexpr std::size_t kMinScenePoints = 1000, kMaxScenePoints = 50000000;
 

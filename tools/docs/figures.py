@@ -228,7 +228,7 @@ def scaling(d, out):
         ax.set_title(f"memory over {memory['frames']} frames (EIA {memory['display']['panel_px'][0]} x "
                      f"{memory['display']['panel_px'][1]})", fontsize=10)
         ax.legend(fontsize=7.5, loc="lower right")
-    fig.suptitle(f"parallax bench: {any_case['method']}, reference scale {any_case['ref_scale']}, {any_case['frames']} timed "
+    fig.suptitle(f"parallax bench: {any_case['method']}, supersample {any_case.get('supersample', any_case.get('ref_scale'))}, {any_case['frames']} timed "
                  f"frame(s) after {any_case['warmup']} warm-up, {any_case['threads']} threads, {any_case['machine']['cpu']}", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -244,7 +244,7 @@ def scaling_table(d):
         return j["peak_rss_mb"]
 
     any_case = next(j for cases in sweeps.values() for _, j in cases)
-    print(f"`parallax bench` ({any_case['method']}, reference scale {any_case['ref_scale']}, "
+    print(f"`parallax bench` ({any_case['method']}, supersample {any_case.get('supersample', any_case.get('ref_scale'))}, "
           f"{any_case['frames']} timed frame(s) after {any_case['warmup']} warm-up; {any_case['threads']} threads, "
           f"{any_case['machine']['cpu']})")
     titles = {"points": "Points (paper display: EIA 3840 x 2160, 80 x 80 views)",

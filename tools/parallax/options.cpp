@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
+#include <sstream>
 
 #include "io/file_io.h"
 #include "scene/scene.h"
@@ -33,6 +35,44 @@ void add_display_option(CLI::App* cmd, std::string& display) {
 StatusOr<Method> method_option(const std::string& option, const std::string& name) {
   if (const std::optional<Method> m = parse_method(name)) return *m;
   return Status::error(option + " " + name + ": unknown method (available: " + method_names() + ")");
+}
+
+std::optional<ViewId> parse_view(const std::string& s, const Display& d) {
+  int a = -1, b = -1;
+  char comma = 0, extra = 0;
+  if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &comma, &b, &extra) != 3 || comma != ',') return std::nullopt;
+  if (a < 0 || b < 0 || a >= d.views_x() || b >= d.views_y()) return std::nullopt;
+  return ViewId{a, b};
+}
+
+std::vector<std::string> split_list(const std::string& value) {
+  std::vector<std::string> out;
+  std::stringstream ss(value);
+  for (std::string item; std::getline(ss, item, ',');)
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+StatusOr<std::vector<double>> number_list(const std::string& option, const std::string& value, double lo, double hi,
+                                          bool integers, bool open_lo, const std::string& what) {
+  std::vector<double> out;
+  for (const std::string& t : split_list(value)) {
+    char* end = nullptr;
+    const double v = integers ? double(std::strtol(t.c_str(), &end, 10)) : std::strtod(t.c_str(), &end);
+    if (!end || *end || !(open_lo ? v > lo : v >= lo) || !(v <= hi)) return Status::error(option + " " + t + ": expected " + what);
+    out.push_back(v);
+  }
+  return out;
+}
+
+StatusOr<Display> view_size_option(const Display& d, const std::string& wxh) {
+  int w = 0, h = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(wxh.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 1 || h < 1)
+    return Status::error("--view-size " + wxh + ": expected WxH, e.g. 480x270");
+  StatusOr<Display> resized = with_view_size(d, w, h);
+  if (!resized.ok()) return Status::error("--view-size " + resized.status().message());
+  return resized;
 }
 
 void add_lod_options(CLI::App* cmd, LodArgs& args) {
@@ -100,6 +140,37 @@ nlohmann::json frame_json(const FrameReport& r) {
 }
 
 nlohmann::json display_json(const Display& d) { return nlohmann::json::parse(display_to_json(d)); }
+
+nlohmann::json evaluation_json(const Evaluation& e, const Display& d, const LodOptions& lod, const std::string& input) {
+  nlohmann::json q;
+  q["display"] = display_json(d);
+  q["view_size"] = {e.view_w, e.view_h};
+  q["views_evaluated"] = e.views.size();
+  q["input"] = input;
+  q["points"] = e.points;
+  q["ground_truth"] = {{"method", "mvr"}, {"supersample", e.truth.supersample}, {"frame_ms", e.truth_ms},
+                       {"points_splatted", e.truth_splatted}, {"lod", false}};
+  if (e.lod) {
+    q["lod"] = lod_json(lod, e.lod);
+    q["lod"]["build_ms"] = e.lod_build_ms;
+  }
+  q["methods"] = nlohmann::json::object();
+  for (const CaseResult& r : e.cases) {
+    nlohmann::json j = {{"ssim_mean", r.ssim_mean}, {"ssim_min", r.ssim_min}, {"ssim_p5", r.ssim_p5}, {"psnr_mean", r.psnr_mean},
+                        {"psnr_min", r.psnr_min}, {"frame_ms", r.frame_ms}, {"supersample", r.c.settings.supersample},
+                        {"lod_tolerance_px", r.c.settings.lod.enabled ? r.c.settings.lod.view.tolerance_px : 0.0},
+                        {"points_splatted", r.points_splatted}, {"stages", stages_json(r.stages)}};
+    if (r.holes) j["holes"] = holes_json(*r.holes);
+    if (!r.c.sweep) {
+      j["views"] = nlohmann::json::array();
+      for (std::size_t i = 0; i < e.views.size(); ++i)
+        j["views"].push_back({{"a", e.views[i].a}, {"b", e.views[i].b}, {"ssim", r.ssim[i]}, {"psnr", r.psnr[i]}});
+      j["worst_view"] = {e.views[r.worst].a, e.views[r.worst].b};
+    }
+    q["methods"][r.c.name] = std::move(j);
+  }
+  return q;
+}
 
 Status write_text(const std::string& path, const std::string& text) {
   return write_file_atomic(path, [&](std::FILE* f) {

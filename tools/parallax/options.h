@@ -8,6 +8,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -15,6 +16,7 @@
 #include "core/stage_timer.h"
 #include "core/status.h"
 #include "display/display.h"
+#include "eval/evaluation.h"
 #include "holes/holes.h"
 #include "lod/lod.h"
 #include "render/frame_renderer.h"
@@ -43,6 +45,17 @@ StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args);
 void add_display_option(CLI::App* cmd, std::string& display);
 // A method's name; the error names the option ("--method magic: unknown method (available: ...)").
 StatusOr<Method> method_option(const std::string& option, const std::string& name);
+
+// "A,B" (A the column from the left, B the row from the top) within the display's grid.
+std::optional<ViewId> parse_view(const std::string& s, const Display& d);
+
+// The non-empty items of a comma-separated option value, each a number (whole, with
+// integers) in [lo, hi] (lo excluded with open_lo); an error "OPTION ITEM: expected WHAT".
+StatusOr<std::vector<double>> number_list(const std::string& option, const std::string& value, double lo, double hi,
+                                          bool integers, bool open_lo, const std::string& what);
+std::vector<std::string> split_list(const std::string& value);
+// --view-size WxH: the display resampled to w x h views (display.h with_view_size).
+StatusOr<Display> view_size_option(const Display& d, const std::string& wxh);
 
 // --lod-tolerance, --lod-budget, --lod-method.
 struct LodArgs {
@@ -75,6 +88,8 @@ nlohmann::json lod_json(const LodOptions& lod, const std::optional<LodShape>& sh
 // ms, points, points_splatted, stages, holes (warping methods).
 nlohmann::json frame_json(const FrameReport& r);
 nlohmann::json display_json(const Display& d);
+// quality.json: the display, the views, the ground truth, the level of detail and every case.
+nlohmann::json evaluation_json(const Evaluation& e, const Display& d, const LodOptions& lod, const std::string& input);
 // Writes text (JSON, CSV) whole or not at all.
 Status write_text(const std::string& path, const std::string& text);
 

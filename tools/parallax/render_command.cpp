@@ -23,14 +23,6 @@ struct RenderArgs {
   LodArgs lod;
 };
 
-std::optional<ViewId> parse_view(const std::string& s, const Display& d) {
-  int a = -1, b = -1;
-  char comma = 0, extra = 0;
-  if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &comma, &b, &extra) != 3 || comma != ',') return std::nullopt;
-  if (a < 0 || b < 0 || a >= d.views_x() || b >= d.views_y()) return std::nullopt;
-  return ViewId{a, b};
-}
-
 int run_render(const RenderArgs& args) {
   const auto t0 = std::chrono::steady_clock::now();
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
@@ -43,11 +35,8 @@ int run_render(const RenderArgs& args) {
     saved.push_back(*v);
   }
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
-  const std::size_t first = std::size_t(args.first_frame), count = source->frame_count();
-  const std::size_t frames = args.frames > 0 ? std::size_t(args.frames) : count > first ? count - first : 1;
-  if (count > 0 && first + frames > count)
-    return fail("--frames " + std::to_string(frames) + " from --first-frame " + std::to_string(first) + ": the sequence has only " +
-                std::to_string(count) + " files");
+  const std::size_t first = std::size_t(args.first_frame);
+  PX_ASSIGN_OR_FAIL(const std::size_t frames, frames_to_render(*source, first, std::size_t(args.frames)));
   std::error_code ec;
   std::filesystem::create_directories(args.out + (args.save_frames ? "/frames" : ""), ec);
   if (ec || !std::filesystem::is_directory(args.out))
