@@ -12,6 +12,7 @@ fig=docs/displays/figure-9x9-480x270.json  # 9 x 9 views of 480 x 270 over the p
 $px render --out out/docs-default --save-view 0,0 --save-view 40,40 --save-view 79,79 --quiet
 $py tools/docs/figures.py hero out/docs-default docs/images/default_scene.png
 $py tools/docs/figures.py geometry docs/images/geometry.png
+$py tools/docs/architecture.py docs/images/architecture.png
 
 # docs/mdibr.md: one dragon view (3, 5) by every method.
 for m in mvr mdibr mdibr-paper mdibr-noholes dibr; do
