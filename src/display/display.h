@@ -45,6 +45,12 @@ struct LensId {
   friend bool operator==(LensId, LensId) = default;
 };
 
+// The EIA pixel under `lens` that shows view v (a lens inverts its image: docs/geometry.md
+// sec. 5): x = l r_x + r_x - 1 - a, y = m r_y + r_y - 1 - b.
+struct EiaPixel {
+  int x = 0, y = 0;
+};
+
 // The four corner views MDIBR takes as references, in the order a frame stores them.
 enum class Corner { TopLeft = 0, TopRight = 1, BottomLeft = 2, BottomRight = 3 };
 inline constexpr Corner kCorners[4] = {Corner::TopLeft, Corner::TopRight, Corner::BottomLeft, Corner::BottomRight};
@@ -76,6 +82,9 @@ struct Display {
   // camera is parallel, looking along (s_x, s_y, -1) (docs/geometry.md sec. 2).
   double slope_x(int a) const { return tan_half_fov_x() * (2.0 * (a + 0.5) / views_x() - 1.0); }
   double slope_y(int b) const { return tan_half_fov_y() * (1.0 - 2.0 * (b + 0.5) / views_y()); }
+  EiaPixel eia_pixel(LensId lens, ViewId v) const {
+    return {lens.l * lens_px_x + lens_px_x - 1 - v.a, lens.m * lens_px_y + lens_px_y - 1 - v.b};
+  }
   ViewId corner(Corner c) const {
     const bool right = c == Corner::TopRight || c == Corner::BottomRight;
     const bool bottom = c == Corner::BottomLeft || c == Corner::BottomRight;

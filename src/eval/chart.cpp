@@ -6,6 +6,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include "display/display.h"
+
 namespace px {
 namespace {
 
@@ -98,7 +100,7 @@ Image<Rgba8> heat_map(const std::vector<double>& values, int nx, int ny, double 
   draw_text(img, gx, 16, title, kBlack, 2);
   for (int b = 0; b < ny; ++b)
     for (int a = 0; a < nx; ++a) {
-      const double v = values[std::size_t(b) * nx + a];
+      const double v = values[ViewId{a, b}.index(nx)];
       const Rgba8 c = std::isnan(v) ? pack_rgba(225, 225, 225) : ramp_color(hi > lo ? (v - lo) / (hi - lo) : 1.0);
       fill_rect(img, gx + a * cell, gy + b * cell, cell, cell, c);
     }

@@ -7,12 +7,12 @@
 namespace px {
 
 void interleave_view(const Display& d, ViewId v, std::span<const Rgba8> view, Image<Rgba8>& eia) {
-  const int Lx = d.lenses_x(), Ly = d.lenses_y(), rx = d.lens_px_x, ry = d.lens_px_y;
+  const int Lx = d.lenses_x(), Ly = d.lenses_y(), rx = d.lens_px_x;
   PX_ASSERT(view.size() == std::size_t(Lx) * Ly);
   PX_ASSERT(eia.width == d.panel_px_x && eia.height == d.panel_px_y);
-  const int k = rx - 1 - v.a, n = ry - 1 - v.b;  // offset of this view under every lens
   for (int m = 0; m < Ly; ++m) {
-    Rgba8* row = &eia.at(k, m * ry + n);
+    const EiaPixel first = d.eia_pixel({0, m}, v);  // lens l's pixel is l r_x further along the row
+    Rgba8* row = &eia.at(first.x, first.y);
     const Rgba8* src = view.data() + std::size_t(m) * Lx;
     for (int l = 0; l < Lx; ++l) row[std::size_t(l) * rx] = src[l];
   }
@@ -29,11 +29,13 @@ Image<Rgba8> interleave(const Display& d, const ViewSet& views, Rgba8 background
 }
 
 void extract_view(const Display& d, const Image<Rgba8>& eia, ViewId v, std::span<Rgba8> out) {
-  const int Lx = d.lenses_x(), Ly = d.lenses_y(), rx = d.lens_px_x, ry = d.lens_px_y;
+  const int Lx = d.lenses_x(), Ly = d.lenses_y();
   PX_ASSERT(out.size() == std::size_t(Lx) * Ly);
-  const int k = rx - 1 - v.a, n = ry - 1 - v.b;
   for (int m = 0; m < Ly; ++m)
-    for (int l = 0; l < Lx; ++l) out[std::size_t(m) * Lx + l] = eia.at(l * rx + k, m * ry + n);
+    for (int l = 0; l < Lx; ++l) {
+      const EiaPixel p = d.eia_pixel({l, m}, v);
+      out[std::size_t(m) * Lx + l] = eia.at(p.x, p.y);
+    }
 }
 
 }  // namespace px

@@ -24,7 +24,7 @@
 namespace px {
 
 // All views of the grid, each L_x x L_y pixels, stored view after view:
-// pixel (l, m) of view (a, b) is color[((b * nx + a) * L_y + m) * L_x + l].
+// pixel (l, m) of view v is color[(v.index(nx) * L_y + m) * L_x + l].
 struct ViewSet {
   int view_w = 0, view_h = 0, nx = 0, ny = 0;
   std::vector<Rgba8> color;
@@ -34,8 +34,8 @@ struct ViewSet {
       : view_w(d.lenses_x()), view_h(d.lenses_y()), nx(d.views_x()), ny(d.views_y()),
         color(std::size_t(view_w) * view_h * nx * ny, fill) {}
   std::size_t view_pixels() const { return std::size_t(view_w) * view_h; }
-  std::span<Rgba8> view(ViewId v) { return {color.data() + (std::size_t(v.b) * nx + v.a) * view_pixels(), view_pixels()}; }
-  std::span<const Rgba8> view(ViewId v) const { return {color.data() + (std::size_t(v.b) * nx + v.a) * view_pixels(), view_pixels()}; }
+  std::span<Rgba8> view(ViewId v) { return {color.data() + v.index(nx) * view_pixels(), view_pixels()}; }
+  std::span<const Rgba8> view(ViewId v) const { return {color.data() + v.index(nx) * view_pixels(), view_pixels()}; }
 };
 
 // Writes view v (L_x * L_y pixels, row-major) into its pixels of eia (panel-sized).

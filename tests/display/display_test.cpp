@@ -197,3 +197,34 @@ TEST(DisplayJson, BadDescriptionsNameTheField) {
 
 }  // namespace
 }  // namespace px
+
+namespace px {
+namespace {
+
+TEST(Display, IndexTypesAndTheCornerOrder) {
+  Display d;
+  d.panel_px_x = 6;
+  d.panel_px_y = 6;
+  d.lens_px_x = 3;
+  d.lens_px_y = 3;  // 2 x 2 lenses of 3 x 3 pixels (interleave.h's example)
+  // Views are stored row after row.
+  EXPECT_EQ((ViewId{2, 1}).index(3), 5u);
+  EXPECT_EQ(ViewId::at(5, 3), (ViewId{2, 1}));
+  for (std::size_t i = 0; i < 9; ++i) EXPECT_EQ(ViewId::at(i, 3).index(3), i);
+  // A lens inverts its image: under lens (1, 0), pixel i = 3 shows view a = 2, i = 5 view a = 0.
+  EXPECT_EQ(d.eia_pixel({1, 0}, {2, 2}).x, 3);
+  EXPECT_EQ(d.eia_pixel({1, 0}, {0, 2}).x, 5);
+  EXPECT_EQ(d.eia_pixel({0, 1}, {0, 0}).y, 5);
+  EXPECT_EQ(d.eia_pixel({0, 1}, {0, 2}).y, 3);
+  // The corners MDIBR splats, in the order a frame stores them.
+  EXPECT_EQ(d.corner(Corner::TopLeft), (ViewId{0, 0}));
+  EXPECT_EQ(d.corner(Corner::TopRight), (ViewId{2, 0}));
+  EXPECT_EQ(d.corner(Corner::BottomLeft), (ViewId{0, 2}));
+  EXPECT_EQ(d.corner(Corner::BottomRight), (ViewId{2, 2}));
+  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(index_of(kCorners[i]), i);
+  EXPECT_EQ(all_views(d).size(), 9u);
+  EXPECT_EQ(all_views(d)[4], (ViewId{1, 1}));
+}
+
+}  // namespace
+}  // namespace px
