@@ -160,12 +160,25 @@ TEST(CameraArray, HundredByHundredViews) {
   const Display d = test::small_display(4, 3, 100, 100);
   ASSERT_EQ(d.view_count(), 10000);
   expect_zpp_plane_identical(d, "100x100", 2, 80);
-  // A scene with depth: MDIBR's 9,996 warped views stay close to MVR.
+  // A scene with depth: MDIBR's 9,996 warped views stay close to MVR (below).
   PointCloud c = test::plane(-0.08, 0.08, -0.06, 0.06, -0.005, 80, 60);
   test::append(c, hard::flat(-0.01, 0.01, -0.01, 0.01, 0.005, 20, 20, kWhite));
   const hard::Paths p = hard::render_paths(c, d, {.lod = false});
   hard::expect_sane(d, p, "100x100 depth");
   EXPECT_GT(hard::views_unlike_first(p.all.views), 100u);
+  // Close, pixel by pixel (views of 4 x 3 are too small for SSIM's window): the mean error of
+  // a channel under 10 of 255 (6.7 measured) and no pixel off by more than 80 (58 measured).
+  double sum = 0, worst = 0;
+  for (std::size_t i = 0; i < p.all.views.color.size(); ++i) {
+    const Rgba8 t = p.all.views.color[i], w = p.warped.views.color[i];
+    for (const auto& [x, y] : {std::pair{red(t), red(w)}, std::pair{green(t), green(w)}, std::pair{blue(t), blue(w)}}) {
+      const double e = std::fabs(double(x) - double(y));
+      sum += e;
+      worst = std::max(worst, e);
+    }
+  }
+  EXPECT_LT(sum / (3.0 * double(p.all.views.color.size())), 10.0);
+  EXPECT_LE(worst, 80.0);
 }
 
 TEST(CameraArray, PartialLensesAtTheEdgeAreBackgroundAndChangeNoView) {
