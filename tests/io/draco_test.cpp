@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +14,8 @@
 #include <draco/mesh/triangle_soup_mesh_builder.h>
 #include <draco/point_cloud/point_cloud_builder.h>
 #include <gtest/gtest.h>
+#include <sys/resource.h>
+#include <unistd.h>
 
 #include "io/cloud_io.h"
 #include "io/file_io.h"
@@ -385,6 +388,8 @@ TEST(DracoMalformed, HeaderErrors) {
 }
 
 TEST(DracoMalformed, DeclaredCountsAreCheckedBeforeLibdracoAllocates) {
+  // The messages' figures (bytes per point, the 256 MiB cap) are io/draco.cpp's own rule;
+  // RejectedWithinBoundedMemory below checks the property without them.
   // 2^31 - 1 points of one float xyz attribute from 23 bytes: libdraco alone zeroes 8 GB
   // over a minute before std::bad_alloc.
   // decoders 1, attributes 1, POSITION float32 x 3, id 0, decoder type 1.
@@ -406,6 +411,30 @@ TEST(DracoMalformed, DeclaredCountsAreCheckedBeforeLibdracoAllocates) {
   kd.replace(27, 4, le32(0xfffffff0));
   expect_error(kd, "bad.drc: byte 27: the kd-tree holds 4294967280 points but the header declares 100 (corrupt)");
 }
+
+#if !defined(__SANITIZE_ADDRESS__)  // AddressSanitizer's allocator aborts on an 8 GB request by itself
+// In a death-test child (a fresh process): parse, and exit 0 when the result is an error
+// naming the file and the process's peak resident memory grew by under 64 MiB. A reader
+// that let libdraco allocate would zero gigabytes: the alarm ends it after 20 s.
+[[noreturn]] void parse_in_bounded_memory(const std::string& bytes) {
+  ::alarm(20);
+  rusage before{}, after{};
+  ::getrusage(RUSAGE_SELF, &before);
+  StatusOr<PointCloud> r = parse_draco(bytes_of(bytes), "huge.drc");
+  ::getrusage(RUSAGE_SELF, &after);
+  const bool named = !r.ok() && r.status().message().rfind("huge.drc: ", 0) == 0;
+  std::_Exit(named && after.ru_maxrss - before.ru_maxrss < 64 * 1024 ? 0 : 3);  // kB
+}
+
+TEST(DracoMalformed, RejectedBeforeAllocating) {
+  // The property, not the rule's numbers: a 23-byte file declaring 2^31 - 1 points is an
+  // error naming the file, and nothing near what the count would take (8 GB in libdraco
+  // alone) is ever touched.
+  GTEST_FLAG_SET(death_test_style, "threadsafe");  // the child re-runs from main: its peak is its own
+  const std::string points = header(2, 2, 0, 0) + le32(0x7fffffff) + std::string("\1\1\0\x09\3\0\0\1", 8);
+  EXPECT_EXIT(parse_in_bounded_memory(points), testing::ExitedWithCode(0), "");
+}
+#endif
 
 TEST(DracoMalformed, EveryPrefixOfSmallFilesIsAnError) {
   const std::string files[] = {encode_cloud(make_cloud(40, true), 11), encode_grid_mesh(draco::MESH_EDGEBREAKER_ENCODING),
