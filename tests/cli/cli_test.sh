@@ -348,6 +348,12 @@ exits_0 "bench"
 for key in frame_ms_median fps floor_ms stages points_splatted peak_rss_mb peak_rss_mb_with_floor threads machine; do
   check "bench JSON has $key" grep -q "\"$key\"" "$work/bench.json"
 done
+"$px" bench --display "$work/small.json" --frames 2 --warmup 0 --threads 1,2 --json "$work/threads.json" --quiet 2>"$work/stderr"
+exits_0 "bench --threads 1,2"
+check "bench --threads 1,2 reports both counts" python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not ([t['threads'] for t in j['by_threads']] == [1, 2] and j['threads'] == 2 and all(t['frame_ms_median'] > 0 for t in j['by_threads'])))" "$work/threads.json"
+"$px" bench --threads 0 --frames 1 >/dev/null 2>"$work/stderr"
+exits_error "bench --threads 0"
+check "bench --threads 0 names the option" grep -q -- '--threads' "$work/stderr"
 "$px" bench --display "$work/small.json" --method mvr --frames 2 --warmup 0 --input "$work/geo.ply" --still --quiet --json "$work/still.json" 2>"$work/stderr"
 exits_0 "bench --still on a file"
 check "bench --still says still" grep -q '"motion": "still"' "$work/still.json"

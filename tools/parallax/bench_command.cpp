@@ -2,9 +2,11 @@
 // machine sets for moving the bytes a frame must touch, measured in the same run.
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <thread>
 
+#include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
 #include "commands.h"
@@ -20,6 +22,7 @@ struct BenchArgs {
   int frames = 30, warmup = 3, supersample = 4;
   double turn_deg = 0.2;
   bool still = false, quiet = false;
+  std::vector<int> threads;  // empty: the machine's
   LodArgs lod;
 };
 
@@ -35,7 +38,6 @@ int run_bench(const BenchArgs& args) {
   settings.method = method;
   settings.supersample = args.supersample;
   settings.lod = lod_options(args.lod, placer.animated());
-  FrameRenderer renderer(d, settings);
   const std::string motion = source->animated() ? "animated scene"
                              : !args.still      ? "turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
                                                 : "still";
@@ -43,10 +45,22 @@ int run_bench(const BenchArgs& args) {
     std::fprintf(stderr, "parallax bench: %d warm-up + %d timed frames, %s, %s (%s)\n", args.warmup, args.frames, args.method.c_str(),
                  source->describe().c_str(), motion.c_str());
   const bool tty = !args.quiet && ::isatty(2);
-  PX_ASSIGN_OR_FAIL(const BenchResult b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
-    if (tty) std::fprintf(stderr, "\rframe %d / %d: %.1f ms   %s", f, total, ms, f == total ? "\n" : "");
-  }));
-
+  // One stream per thread count, each from frame 0 (TBB limited to that many threads; the
+  // placement is the first run's).
+  const std::vector<int> counts = args.threads.empty() ? std::vector<int>{tbb::this_task_arena::max_concurrency()} : args.threads;
+  BenchResult b;
+  nlohmann::json by_threads = nlohmann::json::array();
+  for (const int n : counts) {
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
+    FrameRenderer renderer(d, settings);
+    PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
+      if (tty) std::fprintf(stderr, "\rframe %d / %d (%d threads): %.1f ms   %s", f, total, n, ms, f == total ? "\n" : "");
+    }));
+    by_threads.push_back({{"threads", n}, {"frame_ms_median", median(b.frame_ms)}, {"frame_ms_p10", percentile(b.frame_ms, 0.1)},
+                          {"frame_ms_p90", percentile(b.frame_ms, 0.9)}, {"fps", 1000.0 / std::max(1e-9, median(b.frame_ms))}});
+    if (!args.quiet && counts.size() > 1)
+      std::printf("%d thread(s): %.2f ms median per frame = %.1f fps\n", n, median(b.frame_ms), by_threads.back()["fps"].get<double>());
+  }
   const double med = median(b.frame_ms);
   nlohmann::json j;
   j["input"] = source->describe();
@@ -79,7 +93,8 @@ int run_bench(const BenchArgs& args) {
   j["peak_rss_mb"] = b.peak_rss_mb;
   j["peak_rss_mb_with_floor"] = b.peak_rss_mb_with_floor;
   j["rss_mb"] = {{"first", b.rss.first}, {"last", b.rss.last}, {"max", b.rss.max}, {"every", b.rss.every}, {"samples", b.rss.samples}};
-  j["threads"] = tbb::this_task_arena::max_concurrency();
+  j["threads"] = counts.back();  // the figures above are the last count's; every count's in by_threads
+  j["by_threads"] = by_threads;
   j["machine"] = {{"cpu", cpu_model()}, {"cores", std::thread::hardware_concurrency()}};
   if (!args.json.empty())
     if (const Status s = write_text(args.json, j.dump(2) + "\n"); !s.ok()) return fail(s.message());
@@ -109,6 +124,9 @@ Run add_bench(CLI::App& app) {
   cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
       ->check(CLI::Range(-45.0, 45.0))->capture_default_str();
   cmd->add_flag("--still", args->still, "A still file stays still: frames after the first re-splat nothing (the shortcut timed)");
+  cmd->add_option("--threads", args->threads,
+                  "Thread counts, comma-separated: the bench runs once for each, in this order (default: the machine's)")
+      ->delimiter(',')->check(CLI::Range(1, 1024));
   cmd->add_option("--json", args->json, "Write the results as JSON to this file");
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
   add_lod_options(cmd, args->lod);
