@@ -342,6 +342,31 @@ check "report.json describes the level of detail" grep -q '"tolerance_px": 0.5' 
 exits_0 "render with the level of detail off"
 check "report.json has lod null when it is off" grep -q '"lod": null' "$work/nolod/report.json"
 
+# view: a window under Xvfb (Mesa's llvmpipe); its EIA mode after N frames is render's EIA of
+# frame N, pixel for pixel (the window is the EIA's size, drawn at scale 1).
+for m in mvr mdibr; do
+  xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --display "$work/small.json" --scene-points 20000 --method "$m" --frames 3 \
+    --screenshot "$work/view_$m.png" >/dev/null 2>"$work/stderr"
+  exits_0 "view --frames 3 --screenshot ($m)"
+  "$px" render --display "$work/small.json" --scene-points 20000 --method "$m" --frames 3 --out "$work/view_render_$m" --quiet 2>"$work/stderr"
+  exits_0 "render --frames 3 to compare with view ($m)"
+  check "view's screenshot is render's EIA ($m)" cmp -s "$work/view_$m.png" "$work/view_render_$m/eia.png"
+done
+xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --display "$work/small.json" --scene-points 20000 --frames 1 --mode references \
+  --screenshot "$work/view_refs.png" >/dev/null 2>"$work/stderr"
+exits_0 "view --mode references"
+check "the references screenshot is not the EIA" sh -c "! cmp -s '$work/view_refs.png' '$work/view_mdibr.png'"
+(unset DISPLAY WAYLAND_DISPLAY; "$px" view --display "$work/small.json" --frames 1 --screenshot "$work/none.png" >/dev/null 2>"$work/stderr")
+exits_1 "view without a display"
+check "view without a display says so in one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'cannot open a window' '$work/stderr'"
+check "view without a display writes no screenshot" test ! -e "$work/none.png"
+"$px" view --backend gl --frames 1 >/dev/null 2>"$work/stderr"
+exits_1 "view --backend gl"
+check "view --backend gl says what is missing" grep -q -- "--backend gl: only the cpu backend" "$work/stderr"
+"$px" view --display "$work/small.json" --view 9,0 --frames 1 >/dev/null 2>"$work/stderr"
+exits_1 "view --view out of the grid"
+check "view --view names the option" grep -q -- "--view 9,0" "$work/stderr"
+
 # bench: JSON with the agreed keys; bad options are one-line errors.
 "$px" bench --display "$work/small.json" --frames 2 --warmup 1 --json "$work/bench.json" --quiet 2>"$work/stderr"
 exits_0 "bench"

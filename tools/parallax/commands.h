@@ -19,5 +19,6 @@ Run add_eval(CLI::App& app);
 Run add_info(CLI::App& app);
 Run add_convert(CLI::App& app);
 Run add_bench(CLI::App& app);
+Run add_view(CLI::App& app);
 
 }  // namespace px::cli

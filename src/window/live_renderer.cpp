@@ -1,0 +1,124 @@
+#include "window/live_renderer.h"
+
+#include <chrono>
+#include <cmath>
+
+namespace px {
+
+void apply_pose(const PointCloud& in, const ViewPose& pose, PointCloud& out) {
+  if (out.size() != in.size()) out = in;
+  const double cy = std::cos(pose.yaw_deg * M_PI / 180), sy = std::sin(pose.yaw_deg * M_PI / 180);
+  const double cp = std::cos(pose.pitch_deg * M_PI / 180), sp = std::sin(pose.pitch_deg * M_PI / 180);
+  // Turned about the cloud's bounding-box centre.
+  const Bounds b = in.size() ? bounds(in) : Bounds{};
+  const double c[3] = {0.5 * (b.min[0] + b.max[0]), 0.5 * (b.min[1] + b.max[1]), 0.5 * (b.min[2] + b.max[2])};
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const double x = in.x[i] - c[0], y = in.y[i] - c[1], z = in.z[i] - c[2];
+    const double x1 = cy * x + sy * z, z1 = -sy * x + cy * z;  // yaw about Y
+    const double y2 = cp * y - sp * z1, z2 = sp * y + cp * z1;  // pitch about X
+    out.x[i] = float(x1 + c[0] + pose.offset[0]);
+    out.y[i] = float(y2 + c[1] + pose.offset[1]);
+    out.z[i] = float(z2 + c[2] + pose.offset[2]);
+  }
+  for (std::size_t i = 0; i < in.radius.size(); ++i) out.radius[i] = float(in.radius[i] * pose.splat_scale);
+}
+
+LiveRenderer::LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings,
+                           std::size_t max_frames)
+    : source_(source), display_(d), fit_(fit), max_frames_(max_frames), settings_(settings) {
+  thread_ = std::thread([this] { run(); });
+}
+
+LiveRenderer::~LiveRenderer() { stop(); }
+
+void LiveRenderer::stop() {
+  stop_ = true;
+  if (thread_.joinable()) thread_.join();
+}
+
+void LiveRenderer::set_pose(const ViewPose& pose) {
+  std::lock_guard lock(mutex_);
+  pose_ = pose;
+}
+
+void LiveRenderer::set_settings(const RenderSettings& settings) {
+  std::lock_guard lock(mutex_);
+  settings_ = settings;
+  ++settings_serial_;
+}
+
+RenderSettings LiveRenderer::settings() const {
+  std::lock_guard lock(mutex_);
+  return settings_;
+}
+
+bool LiveRenderer::newest(LiveFrame& out) const {
+  std::lock_guard lock(mutex_);
+  if (newest_.serial <= out.serial) return false;
+  out = newest_;
+  return true;
+}
+
+Status LiveRenderer::error() const {
+  std::lock_guard lock(mutex_);
+  return error_;
+}
+
+void LiveRenderer::run() {
+  FramePlacer placer(source_, display_, fit_);
+  std::unique_ptr<FrameRenderer> renderer;
+  std::size_t serial = 0, used_settings = SIZE_MAX;
+  ViewPose used_pose;
+  PointCloud posed;
+  LiveFrame frame;
+  for (std::size_t f = 0; !stop_ && (max_frames_ == 0 || f < max_frames_); ++f) {
+    const auto t0 = std::chrono::steady_clock::now();
+    RenderSettings settings;
+    ViewPose pose;
+    std::size_t settings_serial;
+    {
+      std::lock_guard lock(mutex_);
+      settings = settings_;
+      pose = pose_;
+      settings_serial = settings_serial_;
+    }
+    bool fresh = false;
+    if (!renderer || settings_serial != used_settings) {
+      renderer = std::make_unique<FrameRenderer>(display_, settings);
+      used_settings = settings_serial;
+      fresh = true;
+    }
+    StatusOr<PlacedFrame*> got = placer.frame(f);
+    if (!got.ok()) {
+      std::lock_guard lock(mutex_);
+      error_ = got.status();
+      break;
+    }
+    const PlacedFrame& pf = *got.value();
+    const bool moved = !(pose == used_pose);
+    used_pose = pose;
+    const PointCloud* cloud = pf.cloud;
+    if (!pose.identity()) {
+      if (pf.changed || moved || fresh) apply_pose(*pf.cloud, pose, posed);
+      cloud = &posed;
+    }
+    const FrameReport& r = renderer->render(*cloud, pf.changed || moved || fresh, &pf.stages);
+    frame.serial = ++serial;
+    frame.eia = renderer->eia();
+    frame.references.clear();
+    for (const ReferenceView& ref : renderer->references()) {
+      Image<Rgba8> img(ref.image.length, ref.image.lines);
+      std::copy(ref.image.color.begin(), ref.image.color.end(), img.data.begin());
+      frame.references.push_back(std::move(img));
+    }
+    frame.report = r;
+    frame.report.lod = nullptr;  // the renderer's, not the copy's to keep
+    frame.method = settings.method;
+    frame.frame_ms = ms_since(t0);
+    std::lock_guard lock(mutex_);
+    std::swap(newest_, frame);
+  }
+  finished_ = true;
+}
+
+}  // namespace px

@@ -1,0 +1,86 @@
+// Frames rendered continuously on a thread of their own, for a window: the newest finished
+// frame is always there to show, whatever the window is doing, and what the user changes
+// (the cloud's pose, the splat size, the method, the level of detail) applies from the next
+// frame on.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <condition_variable>
+#include <cstddef>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "core/image.h"
+#include "core/status.h"
+#include "display/display.h"
+#include "render/frame_renderer.h"
+#include "source/frame_source.h"
+
+namespace px {
+
+// How the user has moved the cloud in front of the panel (display space, metres): turned
+// by yaw about the vertical axis and pitch about the horizontal one, through the cloud's
+// centre, then moved by offset; splats scaled by splat_scale.
+struct ViewPose {
+  double yaw_deg = 0, pitch_deg = 0;
+  std::array<double, 3> offset{0, 0, 0};
+  double splat_scale = 1.0;
+  bool identity() const {
+    return yaw_deg == 0 && pitch_deg == 0 && offset == std::array<double, 3>{0, 0, 0} && splat_scale == 1.0;
+  }
+  friend bool operator==(const ViewPose&, const ViewPose&) = default;
+};
+
+// The cloud moved by the pose (a copy; radii scaled).
+void apply_pose(const PointCloud& in, const ViewPose& pose, PointCloud& out);
+
+// A finished frame, as the window takes it.
+struct LiveFrame {
+  std::size_t serial = 0;     // frames finished so far (1 for the first)
+  Image<Rgba8> eia;
+  std::vector<Image<Rgba8>> references;  // the warping methods' (colour), Corner order
+  FrameReport report;
+  double frame_ms = 0;        // source, pose and render
+  Method method = Method::Mvr;
+};
+
+class LiveRenderer {
+ public:
+  // max_frames: stop after this many (0: until stop()).
+  LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings, std::size_t max_frames = 0);
+  ~LiveRenderer();  // stops the thread
+  LiveRenderer(const LiveRenderer&) = delete;
+  LiveRenderer& operator=(const LiveRenderer&) = delete;
+
+  void set_pose(const ViewPose& pose);
+  // A new method or level-of-detail tolerance: a new stream from the next frame.
+  void set_settings(const RenderSettings& settings);
+  RenderSettings settings() const;
+  // Copies the newest frame into out when it is newer than out.serial; true if it did.
+  bool newest(LiveFrame& out) const;
+  // The error that stopped the thread (a frame that could not be loaded), or ok.
+  Status error() const;
+  bool finished() const { return finished_; }
+  void stop();
+
+ private:
+  void run();
+
+  FrameSource& source_;
+  Display display_;
+  FitMode fit_;
+  std::size_t max_frames_;
+  mutable std::mutex mutex_;
+  RenderSettings settings_;
+  ViewPose pose_;
+  std::size_t settings_serial_ = 0;
+  LiveFrame newest_;
+  Status error_ = ok_status();
+  std::atomic<bool> stop_{false}, finished_{false};
+  std::thread thread_;
+};
+
+}  // namespace px

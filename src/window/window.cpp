@@ -1,0 +1,194 @@
+#include "window/window.h"
+
+#include <epoxy/gl.h>
+
+#include <GLFW/glfw3.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "window/shaders.h"
+
+namespace px {
+namespace {
+
+std::string g_glfw_error;
+
+void glfw_error(int, const char* description) { g_glfw_error = description ? description : "unknown error"; }
+
+// Compiles shaders/NAME; an error names the shader and repeats the driver's log (which
+// gives the line as 0(LINE) or 0:LINE).
+StatusOr<GLuint> compile(const char* name, GLenum type) {
+  const char* source = shader_source(name);
+  if (!source) return Status::error(std::string("shader ") + name + " is not built into the program");
+  const GLuint s = glCreateShader(type);
+  glShaderSource(s, 1, &source, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[2048] = {0};
+    glGetShaderInfoLog(s, sizeof log, nullptr, log);
+    std::string text(log);
+    std::replace(text.begin(), text.end(), '\n', ' ');
+    glDeleteShader(s);
+    return Status::error(std::string("shaders/") + name + ": " + text);
+  }
+  return s;
+}
+
+}  // namespace
+
+struct Window::Impl {
+  GLFWwindow* window = nullptr;
+  GLuint program = 0, texture = 0, vao = 0;
+  int tex_w = 0, tex_h = 0;
+  double last_x = 0, last_y = 0;
+  int monitor_w = 0, monitor_h = 0;
+};
+
+Window::Window() : impl_(std::make_unique<Impl>()) {}
+
+Window::~Window() {
+  if (impl_->window) {
+    glfwMakeContextCurrent(impl_->window);
+    if (impl_->program) glDeleteProgram(impl_->program);
+    if (impl_->texture) glDeleteTextures(1, &impl_->texture);
+    if (impl_->vao) glDeleteVertexArrays(1, &impl_->vao);
+    glfwDestroyWindow(impl_->window);
+  }
+  glfwTerminate();
+}
+
+StatusOr<std::unique_ptr<Window>> Window::open(const WindowOptions& o) {
+  glfwSetErrorCallback(glfw_error);
+  if (!glfwInit())
+    return Status::error("cannot open a window: " + g_glfw_error + " (no display? set DISPLAY, or run under xvfb-run)");
+  std::unique_ptr<Window> w(new Window());
+  Impl& m = *w->impl_;
+  GLFWmonitor* monitor = nullptr;
+  int count = 0;
+  GLFWmonitor** monitors = glfwGetMonitors(&count);
+  if (o.fullscreen) {
+    if (o.monitor < 0 || o.monitor >= count)
+      return Status::error("--monitor " + std::to_string(o.monitor) + ": there are " + std::to_string(count) + " monitor(s)");
+    monitor = monitors[o.monitor];
+  }
+  if (count > 0) {
+    const GLFWvidmode* mode = glfwGetVideoMode(monitor ? monitor : monitors[0]);
+    m.monitor_w = mode->width;
+    m.monitor_h = mode->height;
+  }
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+  int width = o.width, height = o.height;
+  if (monitor) {
+    const GLFWvidmode* mode = glfwGetVideoMode(monitor);
+    width = mode->width;
+    height = mode->height;
+  }
+  m.window = glfwCreateWindow(width, height, o.title.c_str(), monitor, nullptr);
+  if (!m.window) return Status::error("cannot open a window with OpenGL 3.3 core: " + g_glfw_error);
+  glfwMakeContextCurrent(m.window);
+  glfwSwapInterval(1);
+  glfwSetWindowUserPointer(m.window, w.get());
+  glfwSetKeyCallback(m.window, [](GLFWwindow* win, int key, int, int action, int mods) {
+    auto* self = static_cast<Window*>(glfwGetWindowUserPointer(win));
+    if ((action == GLFW_PRESS || action == GLFW_REPEAT) && self->on_key) self->on_key(key, mods);
+  });
+  glfwSetCursorPosCallback(m.window, [](GLFWwindow* win, double x, double y) {
+    auto* self = static_cast<Window*>(glfwGetWindowUserPointer(win));
+    Impl& im = *self->impl_;
+    const double dx = x - im.last_x, dy = y - im.last_y;
+    im.last_x = x;
+    im.last_y = y;
+    const bool left = glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_LEFT) == GLFW_PRESS;
+    const bool right = glfwGetMouseButton(win, GLFW_MOUSE_BUTTON_RIGHT) == GLFW_PRESS;
+    if ((left || right) && self->on_drag) self->on_drag(dx, dy, right ? 1 : 0);
+  });
+  glfwSetScrollCallback(m.window, [](GLFWwindow* win, double, double dy) {
+    auto* self = static_cast<Window*>(glfwGetWindowUserPointer(win));
+    if (self->on_scroll) self->on_scroll(dy);
+  });
+  PX_ASSIGN_OR_RETURN(const GLuint vs, compile("present.vert", GL_VERTEX_SHADER));
+  PX_ASSIGN_OR_RETURN(const GLuint fs, compile("present.frag", GL_FRAGMENT_SHADER));
+  m.program = glCreateProgram();
+  glAttachShader(m.program, vs);
+  glAttachShader(m.program, fs);
+  glLinkProgram(m.program);
+  glDeleteShader(vs);
+  glDeleteShader(fs);
+  GLint linked = 0;
+  glGetProgramiv(m.program, GL_LINK_STATUS, &linked);
+  if (!linked) return Status::error("shaders present.vert + present.frag do not link");
+  glGenVertexArrays(1, &m.vao);
+  glGenTextures(1, &m.texture);
+  glBindTexture(GL_TEXTURE_2D, m.texture);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+  glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  return w;
+}
+
+bool Window::should_close() const { return glfwWindowShouldClose(impl_->window); }
+void Window::close() { glfwSetWindowShouldClose(impl_->window, GLFW_TRUE); }
+void Window::poll(double timeout_s) {
+  if (timeout_s > 0) glfwWaitEventsTimeout(timeout_s);
+  else glfwPollEvents();
+}
+void Window::set_title(const std::string& title) { glfwSetWindowTitle(impl_->window, title.c_str()); }
+
+std::pair<int, int> Window::framebuffer_size() const {
+  int w = 0, h = 0;
+  glfwGetFramebufferSize(impl_->window, &w, &h);
+  return {w, h};
+}
+
+std::pair<int, int> Window::monitor_size() const { return {impl_->monitor_w, impl_->monitor_h}; }
+
+void Window::show(const Image<Rgba8>& image, bool upload) {
+  Impl& m = *impl_;
+  const auto [fw, fh] = framebuffer_size();
+  glViewport(0, 0, fw, fh);
+  glClearColor(0.1f, 0.1f, 0.1f, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT);
+  if (fw <= 0 || fh <= 0 || image.width <= 0 || image.height <= 0) return;  // minimised, or nothing yet
+  glBindTexture(GL_TEXTURE_2D, m.texture);
+  if (upload || m.tex_w != image.width || m.tex_h != image.height) {
+    // Rgba8 is R in the lowest byte: RGBA bytes in memory on this little-endian machine.
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, image.width, image.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, image.data.data());
+    m.tex_w = image.width;
+    m.tex_h = image.height;
+  }
+  const double fit = std::min(double(fw) / image.width, double(fh) / image.height);
+  const double scale = fit >= 1.0 ? std::floor(fit) : fit;
+  const double ox = std::floor((fw - image.width * scale) / 2), oy = std::floor((fh - image.height * scale) / 2);
+  glUseProgram(m.program);
+  glUniform1i(glGetUniformLocation(m.program, "image"), 0);
+  glUniform2f(glGetUniformLocation(m.program, "origin"), float(ox), float(oy));
+  glUniform1f(glGetUniformLocation(m.program, "scale"), float(scale));
+  glUniform1f(glGetUniformLocation(m.program, "window_height"), float(fh));
+  glUniform4f(glGetUniformLocation(m.program, "outside"), 0.1f, 0.1f, 0.1f, 1.0f);
+  glActiveTexture(GL_TEXTURE0);
+  glBindVertexArray(m.vao);
+  glDrawArrays(GL_TRIANGLES, 0, 3);
+  glFinish();
+}
+
+void Window::swap() { glfwSwapBuffers(impl_->window); }
+
+Image<Rgba8> Window::read_pixels() const {
+  const auto [fw, fh] = framebuffer_size();
+  Image<Rgba8> flipped(fw, fh), out(fw, fh);
+  glReadBuffer(GL_BACK);
+  glReadPixels(0, 0, fw, fh, GL_RGBA, GL_UNSIGNED_BYTE, flipped.data.data());
+  for (int y = 0; y < fh; ++y)
+    std::copy_n(&flipped.at(0, fh - 1 - y), fw, &out.at(0, y));
+  return out;
+}
+
+}  // namespace px

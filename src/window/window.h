@@ -1,0 +1,61 @@
+// A window that shows images (GLFW, OpenGL 3.3 core through libepoxy): the EIA pixel for
+// pixel when the window is its size, scaled otherwise. Input arrives through the callbacks
+// during poll(). One per process, used from the thread that opened it.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+
+#include "core/image.h"
+#include "core/point_cloud.h"
+#include "core/status.h"
+
+namespace px {
+
+struct WindowOptions {
+  int width = 1280, height = 720;  // the window's size when not full-screen
+  std::string title = "parallax";
+  int monitor = 0;                 // which monitor (glfwGetMonitors order) for full-screen
+  bool fullscreen = false;         // full-screen at the monitor's current video mode
+};
+
+class Window {
+ public:
+  // Fails with one line saying what is missing (no display, no OpenGL 3.3, a shader error
+  // naming the shader and line, no such monitor).
+  static StatusOr<std::unique_ptr<Window>> open(const WindowOptions& options);
+  ~Window();
+  Window(const Window&) = delete;
+  Window& operator=(const Window&) = delete;
+
+  bool should_close() const;
+  void close();
+  // Handles input for up to timeout_s seconds (0: what is pending), calling the callbacks.
+  void poll(double timeout_s);
+  void set_title(const std::string& title);
+  // Draws image centred: at the largest whole scale that fits (1: pixel for pixel), or
+  // shrunk to fit when it is larger than the window (nearest texel). upload: image changed
+  // since the last call.
+  void show(const Image<Rgba8>& image, bool upload);
+  // What show() drew (before swap()), rows from the top.
+  Image<Rgba8> read_pixels() const;
+  // Puts what show() drew on screen.
+  void swap();
+  std::pair<int, int> framebuffer_size() const;
+  // The monitor's size in pixels (full-screen) or the window's.
+  std::pair<int, int> monitor_size() const;
+
+  std::function<void(int key, int mods)> on_key;
+  std::function<void(double dx, double dy, int button)> on_drag;  // button 0 left, 1 right
+  std::function<void(double dy)> on_scroll;
+
+  struct Impl;
+
+ private:
+  Window();
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace px

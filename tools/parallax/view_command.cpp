@@ -1,0 +1,193 @@
+// parallax view: a window that renders frames continuously and shows them (docs/viewer.md):
+// the EIA, one view of the grid, or the references; the cloud orbited, panned and moved in
+// depth with the mouse. --frames N --screenshot FILE renders N frames, saves what the window
+// shows and exits (tests, and users with no panel).
+#include <GLFW/glfw3.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <ctime>
+
+#include "commands.h"
+#include "interleave/interleave.h"
+#include "io/png_io.h"
+#include "window/live_renderer.h"
+#include "window/window.h"
+
+namespace px::cli {
+namespace {
+
+struct ViewArgs {
+  InputArgs input;
+  std::string display = "paper", method = "mdibr", backend = "cpu", mode = "eia", view = "", screenshot;
+  int supersample = 4, monitor = 0, frames = 0;
+  bool fullscreen = false;
+  LodArgs lod;
+};
+
+enum class Mode { Eia, View, References };
+constexpr const char* kModeNames[] = {"EIA", "view", "references"};
+constexpr const char* kKeys =
+    "keys: 1 EIA, 2 one view (arrows choose it), 3 the references; drag: orbit, right-drag: pan, scroll: depth; "
+    "R reset; P screenshot; + / - splat size; [ / ] level-of-detail tolerance; M next method; H these keys; Q or Esc quit";
+
+// What the window shows in a mode: the EIA, view v read back out of it, or the references in a row.
+Image<Rgba8> compose(Mode mode, const LiveFrame& f, const Display& d, ViewId v) {
+  if (f.serial == 0) return {};  // nothing rendered yet
+  if (mode == Mode::View) {
+    Image<Rgba8> img(d.lenses_x(), d.lenses_y());
+    extract_view(d, f.eia, v, img.data);
+    return img;
+  }
+  if (mode == Mode::References && !f.references.empty()) {  // 2 x 2 for the four corners, as they sit
+    const int cols = f.references.size() == 4 ? 2 : int(f.references.size()), gap = 2;
+    const int rw = f.references[0].width, rh = f.references[0].height;
+    const int rows = (int(f.references.size()) + cols - 1) / cols;
+    Image<Rgba8> img(cols * rw + (cols - 1) * gap, rows * rh + (rows - 1) * gap, pack_rgba(40, 40, 40));
+    for (std::size_t i = 0; i < f.references.size(); ++i) {
+      const int x0 = int(i) % cols * (rw + gap), y0 = int(i) / cols * (rh + gap);
+      for (int y = 0; y < rh; ++y) std::copy_n(&f.references[i].at(0, y), rw, &img.at(x0, y0 + y));
+    }
+    return img;
+  }
+  return f.eia;
+}
+
+std::string title(Mode mode, const LiveFrame& f, double fps, const RenderSettings& s) {
+  char head[160];
+  std::snprintf(head, sizeof head, "parallax view: %s | %s | %.1f fps | frame %.0f ms | %.2f M splatted | lod %.3g px |",
+                kModeNames[int(mode)], method_name(f.method), fps, f.frame_ms, double(f.report.points_splatted) / 1e6,
+                s.lod.enabled ? s.lod.view.tolerance_px : 0.0);
+  std::string t = head;
+  for (const auto& [name, ms] : f.report.stages.stages())
+    if (ms >= 1.0) t += " " + name + " " + std::to_string(int(ms + 0.5));
+  return t;
+}
+
+int run_view(const ViewArgs& args) {
+  PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
+  PX_ASSIGN_OR_FAIL(const Method method, method_option("--method", args.method));
+  if (args.backend != "cpu") return fail("--backend " + args.backend + ": only the cpu backend is built (the GL backend is to come)");
+  const Mode first_mode = args.mode == "view" ? Mode::View : args.mode == "references" ? Mode::References : Mode::Eia;
+  ViewId view{d.views_x() / 2, d.views_y() / 2};
+  if (!args.view.empty()) {
+    const std::optional<ViewId> v = parse_view(args.view, d);
+    if (!v) return fail("--view " + args.view + ": expected A,B within the " + std::to_string(d.views_x()) + "x" + std::to_string(d.views_y()) + " views");
+    view = *v;
+  }
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
+  RenderSettings settings;
+  settings.method = method;
+  settings.supersample = args.supersample;
+  settings.lod = lod_options(args.lod, true);  // the pose changes the points: per-frame levels
+  // The window at the EIA's size where it fits a common monitor, else halved until it does.
+  WindowOptions wo;
+  wo.width = d.panel_px_x;
+  wo.height = d.panel_px_y;
+  while (wo.width > 1600 || wo.height > 1000) wo.width /= 2, wo.height /= 2;
+  wo.fullscreen = args.fullscreen;
+  wo.monitor = args.monitor;
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<Window> window, Window::open(wo));
+  const auto [mw, mh] = window->monitor_size();
+  if (args.fullscreen && (mw != d.panel_px_x || mh != d.panel_px_y))
+    std::fprintf(stderr, "parallax view: monitor %d is %dx%d but the EIA is %dx%d: shown scaled, not pixel for pixel\n", args.monitor,
+                 mw, mh, d.panel_px_x, d.panel_px_y);
+  LiveRenderer live(*source, d, FitMode::Auto, settings, std::size_t(args.frames));
+  Mode mode = first_mode;
+  ViewPose pose;
+  LiveFrame frame;
+  bool dirty = true;
+  const double zpp = d.zpp_width_m();
+  window->on_drag = [&](double dx, double dy, int button) {
+    const double m_per_px = zpp / std::max(1, window->framebuffer_size().first);
+    if (button == 0) pose.yaw_deg += 0.3 * dx, pose.pitch_deg += 0.3 * dy;
+    else pose.offset[0] += dx * m_per_px, pose.offset[1] -= dy * m_per_px;
+    live.set_pose(pose);
+  };
+  window->on_scroll = [&](double dy) {
+    pose.offset[2] += dy * 0.02 * zpp;  // towards the viewer, through the zero-parallax plane
+    live.set_pose(pose);
+  };
+  window->on_key = [&](int key, int) {
+    RenderSettings s = live.settings();
+    switch (key) {
+      case GLFW_KEY_Q: case GLFW_KEY_ESCAPE: window->close(); break;
+      case GLFW_KEY_1: mode = Mode::Eia; break;
+      case GLFW_KEY_2: mode = Mode::View; break;
+      case GLFW_KEY_3: mode = Mode::References; break;
+      case GLFW_KEY_H: std::printf("%s\n", kKeys); break;
+      case GLFW_KEY_R: pose = ViewPose{}; live.set_pose(pose); break;
+      case GLFW_KEY_EQUAL: case GLFW_KEY_KP_ADD: pose.splat_scale *= 1.25; live.set_pose(pose); break;
+      case GLFW_KEY_MINUS: case GLFW_KEY_KP_SUBTRACT: pose.splat_scale /= 1.25; live.set_pose(pose); break;
+      case GLFW_KEY_LEFT_BRACKET: case GLFW_KEY_RIGHT_BRACKET:
+        s.lod.enabled = true;
+        s.lod.view.tolerance_px = std::clamp(s.lod.view.tolerance_px * (key == GLFW_KEY_RIGHT_BRACKET ? 2.0 : 0.5), 1.0 / 64, 64.0);
+        live.set_settings(s);
+        break;
+      case GLFW_KEY_M: s.method = kMethods[(std::size_t(s.method) + 1) % std::size(kMethods)]; live.set_settings(s); break;
+      case GLFW_KEY_LEFT: view.a = std::max(0, view.a - 1); break;
+      case GLFW_KEY_RIGHT: view.a = std::min(d.views_x() - 1, view.a + 1); break;
+      case GLFW_KEY_UP: view.b = std::max(0, view.b - 1); break;
+      case GLFW_KEY_DOWN: view.b = std::min(d.views_y() - 1, view.b + 1); break;
+      case GLFW_KEY_P: {
+        char name[64];
+        const std::time_t now = std::time(nullptr);
+        std::strftime(name, sizeof name, "parallax-%Y%m%d-%H%M%S.png", std::localtime(&now));
+        const Status st = write_png(name, window->read_pixels());
+        std::fprintf(stderr, "parallax view: %s\n", st.ok() ? (std::string("saved ") + name).c_str() : st.message().c_str());
+        break;
+      }
+      default: return;
+    }
+    dirty = true;
+  };
+  if (args.screenshot.empty()) std::printf("%s\n", kKeys);
+  double fps = 0, last_title = 0;
+  std::size_t last_serial = 0;
+  while (!window->should_close()) {
+    window->poll(0.005);
+    const bool got = live.newest(frame);
+    if (got) {
+      const double now = glfwGetTime();
+      fps = 0.8 * fps + 0.2 * (now > last_title ? double(frame.serial - last_serial) / std::max(1e-3, now - last_title) : 0);
+      if (now - last_title > 0.5) {
+        window->set_title(title(mode, frame, fps, live.settings()));
+        last_title = now;
+        last_serial = frame.serial;
+      }
+    }
+    if (got || dirty) window->show(compose(mode, frame, d, view), true);
+    if (!args.screenshot.empty() && frame.serial == std::size_t(args.frames) && frame.serial > 0) {
+      const Status st = write_png(args.screenshot, window->read_pixels());
+      if (!st.ok()) return fail(st.message());
+      return 0;
+    }
+    if (got || dirty) window->swap();
+    dirty = false;
+    if (live.finished() && !live.error().ok()) return fail(live.error().message());
+  }
+  return 0;
+}
+
+}  // namespace
+
+Run add_view(CLI::App& app) {
+  auto args = std::make_shared<ViewArgs>();
+  CLI::App* cmd = app.add_subcommand("view", "A window that renders frames continuously (the EIA, a view, the references); H lists the keys");
+  add_input_options(cmd, args->input, "Point cloud or sequence (as for render); default: the animated default scene");
+  add_display_option(cmd, args->display);
+  cmd->add_option("--method", args->method, method_names())->capture_default_str();
+  cmd->add_option("--backend", args->backend, "cpu (the GL backend is to come)")->capture_default_str();
+  cmd->add_option("--supersample,--ref-scale", args->supersample, "S x S subsamples per view pixel")->check(CLI::Range(1, 16))->capture_default_str();
+  cmd->add_option("--monitor", args->monitor, "Monitor for --fullscreen (0: the primary)")->check(CLI::Range(0, 64))->capture_default_str();
+  cmd->add_flag("--fullscreen", args->fullscreen, "Full-screen at the monitor's resolution: the EIA pixel for pixel when it is the panel's");
+  cmd->add_option("--mode", args->mode, "What to show first: eia, view, references")
+      ->check(CLI::IsMember({"eia", "view", "references"}))->capture_default_str();
+  cmd->add_option("--view", args->view, "The view the view mode shows first, A,B (default: the centre)");
+  cmd->add_option("--frames", args->frames, "Render this many frames, then stop (with --screenshot: save and exit)")->check(CLI::Range(1, 1000000));
+  cmd->add_option("--screenshot", args->screenshot, "After --frames N frames, save what the window shows as PNG and exit")->needs("--frames");
+  add_lod_options(cmd, args->lod);
+  return [args] { return run_view(*args); };
+}
+
+}  // namespace px::cli
