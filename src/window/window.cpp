@@ -58,7 +58,9 @@ Window::~Window() {
     if (impl_->vao) glDeleteVertexArrays(1, &impl_->vao);
     glfwDestroyWindow(impl_->window);
   }
-  glfwTerminate();
+  // No glfwTerminate(): it unloads the GL driver (Mesa's is dlopen()ed), and what the driver
+  // keeps for the process would then show as leaks of an unknown module under LeakSanitizer.
+  // One window per process, so the process's exit releases the rest.
 }
 
 StatusOr<std::unique_ptr<Window>> Window::open(const WindowOptions& o) {
