@@ -10,3 +10,4 @@ add_subdirectory(interleave)  # px_interleave: views <-> EIA
 add_subdirectory(render)      # px_render: the frame renderer: whole frames by MVR, MDIBR and the baselines
 add_subdirectory(source)      # px_source: frame sources (default scene, files, sequences) and placement
 add_subdirectory(eval)        # px_eval: SSIM, PSNR, evaluations and their pictures, bench
+add_subdirectory(viewer)      # px_viewer: what a viewer sees through the lenses (preview), Looking Glass quilts

@@ -392,5 +392,49 @@ expect_error eval_scene_points_input "--scene-points is for the default scene on
 exits_1 "bench --scene-points with --input"
 check "bench --scene-points with --input fails with one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'scene-points is for the default scene only' '$work/stderr'"
 
+# preview: what an eye sees through the lenses of an EIA. At viewpoint (A, B) on Z = D it is
+# view A,B exactly (the same PNG bytes as render's --save-view); nearer, other views.
+good="$work/good"
+eye_at() {  # eye_at A B: viewpoint (A, B) of small.json (5 x 5 views, 40 degrees, D = 2 m)
+  python3 -c "import math,sys; t=math.tan(math.radians(20)); a,b=map(int,sys.argv[1:]); print('%.12f,%.12f,2' % (2*t*(2*(a+0.5)/5-1), 2*t*(1-2*(b+0.5)/5)))" "$1" "$2"
+}
+check "preview --help lists --eye" sh -c "'$px' preview --help | grep -q -- '--eye'"
+check "preview --help lists --scale" sh -c "'$px' preview --help | grep -q -- '--scale'"
+for v in "0 0" "4 4"; do
+  set -- $v
+  "$px" preview --eia "$good/eia.png" --display "$work/small.json" --eye "$(eye_at $1 $2)" --scale 1 --out "$work/preview_$1_$2.png" >/dev/null 2>"$work/stderr"
+  exits_0 "preview at viewpoint $1,$2"
+  check "preview at viewpoint $1,$2 is view_$1_$2.png byte for byte" cmp -s "$work/preview_$1_$2.png" "$good/view_$1_$2.png"
+done
+"$px" preview --eia "$good/eia.png" --display "$work/small.json" --eye 0,0,0.5 --scale 3 --out "$work/near.png" >/dev/null 2>"$work/stderr"
+exits_0 "preview from 0.5 m"
+check "preview --scale 3 is 144x81" test "$(png_size "$work/near.png")" = "144 81"
+"$px" preview --eia "$good/eia.png" --display "$work/small.json" --eye 0,0,0.5 --scale 1 --out "$work/near1.png" >/dev/null 2>"$work/stderr"
+check "preview from 0.5 m differs from every rendered view" sh -c "! cmp -s '$work/near1.png' '$good/view_0_0.png' && ! cmp -s '$work/near1.png' '$good/view_4_4.png'"
+expect_error preview_missing_eia "/nonexistent/eia.png" preview --eia /nonexistent/eia.png --display "$work/small.json" --eye 0,0,2
+expect_error preview_wrong_size "eia.png: the EIA is 240x135 pixels but the display's panel is 3840x2160 (--display paper)" preview --eia "$good/eia.png" --display paper --eye 0,0,2
+expect_error preview_eye_behind "--eye 0,0,-1: expected X,Y,Z in metres with Z > 0" preview --eia "$good/eia.png" --display "$work/small.json" --eye 0,0,-1
+expect_error preview_eye_two "--eye 0,2: expected X,Y,Z" preview --eia "$good/eia.png" --display "$work/small.json" --eye 0,2
+expect_error preview_eye_word "--eye near: expected X,Y,Z in metres" preview --eia "$good/eia.png" --display "$work/small.json" --eye near,0,2
+expect_error preview_no_eye "--eye is required" preview --eia "$good/eia.png" --display "$work/small.json"
+
+# quilt: a Looking Glass quilt, view 0 (the leftmost camera) bottom left, named NAME_qsCxRaASPECT.png.
+check "quilt --help lists --columns" sh -c "'$px' quilt --help | grep -q -- '--columns'"
+check "quilt --help lists --cone" sh -c "'$px' quilt --help | grep -q -- '--cone'"
+"$px" quilt --scene-points 20000 --views 6 --columns 4 --view-size 30x20 --out "$work/quilt" >/dev/null 2>"$work/stderr"
+exits_0 "quilt of 6 views"
+check "quilt wrote scene_qs4x2a1.5.png only" test "$(ls "$work/quilt")" = "scene_qs4x2a1.5.png"
+check "quilt is 120x40" test "$(png_size "$work/quilt/scene_qs4x2a1.5.png")" = "120 40"
+"$px" quilt --input "$work/geo.ply" --views 2 --columns 1 --view-size 8x8 --out "$work/quilt_geo" >/dev/null 2>"$work/stderr"
+exits_0 "quilt of a file"
+check "quilt of geo.ply is named geo_qs1x2a1.png" test -s "$work/quilt_geo/geo_qs1x2a1.png"
+expect_error quilt_columns_over_views "--columns 9: more columns than views (8)" quilt --views 8 --columns 9 --view-size 4x4
+expect_error quilt_zero_views "--views: Value 0 not in range" quilt --views 0
+expect_error quilt_zero_columns "--columns: Value 0 not in range" quilt --columns 0
+expect_error quilt_views_word "--views" quilt --views many
+expect_error quilt_view_size "--view-size 420: expected WxH" quilt --view-size 420
+expect_error quilt_too_wide "--views 1000 of --view-size 420x560: views x view width = 420000 pixels" quilt --views 1000 --columns 10
+expect_error quilt_missing_input "/nonexistent/cloud.ply: cannot open" quilt --input /nonexistent/cloud.ply --views 2 --columns 1 --view-size 4x4
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

@@ -19,5 +19,7 @@ Run add_eval(CLI::App& app);
 Run add_info(CLI::App& app);
 Run add_convert(CLI::App& app);
 Run add_bench(CLI::App& app);
+Run add_preview(CLI::App& app);
+Run add_quilt(CLI::App& app);
 
 }  // namespace px::cli

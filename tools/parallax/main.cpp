@@ -15,6 +15,8 @@ int main(int argc, char** argv) {
   px::cli::Run info = px::cli::add_info(app);
   px::cli::Run convert = px::cli::add_convert(app);
   px::cli::Run bench = px::cli::add_bench(app);
+  px::cli::Run preview = px::cli::add_preview(app);
+  px::cli::Run quilt = px::cli::add_quilt(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -26,6 +28,8 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("info")) return info();
     if (app.got_subcommand("convert")) return convert();
     if (app.got_subcommand("bench")) return bench();
+    if (app.got_subcommand("preview")) return preview();
+    if (app.got_subcommand("quilt")) return quilt();
   } catch (const std::exception& e) {  // a bug or an exhausted resource: still one line
     return px::cli::fail(std::string("unexpected error: ") + e.what());
   }
