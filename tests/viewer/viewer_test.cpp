@@ -89,8 +89,9 @@ TEST(Preview, EdgeViewWithinHalfAViewBlackBeyondTheZone) {
   // One and a half views left: outside the viewing zone, every lens black (or the colour given).
   const Eye beyond{edge.x - 3 * half_view * D, edge.y, D};
   EXPECT_FALSE(view_through_lens(d, {0, 0}, beyond).inside);
-  for (Rgba8 c : preview(d, eia, beyond).value().data) EXPECT_EQ(c, pack_rgba(0, 0, 0));
-  for (Rgba8 c : preview(d, eia, beyond, 42).value().data) EXPECT_EQ(c, 42u);
+  const Image<Rgba8> black = preview(d, eia, beyond).value(), coloured = preview(d, eia, beyond, 42).value();
+  EXPECT_EQ(black.data, std::vector<Rgba8>(black.size(), pack_rgba(0, 0, 0)));
+  EXPECT_EQ(coloured.data, std::vector<Rgba8>(coloured.size(), 42u));
 }
 
 TEST(Preview, RejectsAnEiaOfTheWrongSizeAndAnEyeBehindThePanel) {
@@ -169,7 +170,7 @@ TEST(Quilt, RenderedCamerasRunLeftToRightFromTheBottomLeftTile) {
   EXPECT_EQ(d.views_y(), 1);
   EXPECT_EQ(d.lenses_x(), 40);
   EXPECT_EQ(d.lenses_y(), 30);
-  const PointCloud square = test::plane(-0.01, 0.01, -0.01, 0.01, 0.3, 20, 20, false);
+  const PointCloud square = test::plane(-0.01, 0.01, -0.005, 0.005, 0.02, 20, 20, false);
   const test::RenderedFrame f = test::render_frame(square, d);
   ASSERT_GT(centroid_x(f.views, 0), 20.5);
   ASSERT_LT(centroid_x(f.views, 5), 18.5);

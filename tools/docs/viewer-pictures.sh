@@ -14,8 +14,8 @@ mkdir -p "$img" "$work"
 $py tools/docs/viewer.py model "$img/model.png"
 
 # The paper display's EIAs (3840 x 2160, 80 x 80 views of 48 x 27).
-$px render --out "$work/default" --quiet
-$px render --input .cache/data/dragon_vrip.ply --out "$work/dragon" --quiet
+[ -s "$work/default/eia.png" ] || $px render --out "$work/default" --quiet
+[ -s "$work/dragon/eia.png" ] || $px render --input .cache/data/dragon_vrip.ply --out "$work/dragon" --quiet
 
 for scene in default dragon; do
   # Sideways at the viewing distance D = 2 m: the viewing zone is |X| <= D tan 20 deg = 0.728 m.
@@ -39,8 +39,4 @@ for scene in default dragon; do
   $py tools/docs/viewer.py sweep "$img/sweep_z_$scene.png" "$work/sweep_z_$scene.gif" "${items[@]}"
 done
 
-# A Looking Glass Portrait quilt of the dragon (the defaults), shown 640 pixels wide with
-# each tile's view number.
-$px quilt --input .cache/data/dragon_vrip.ply --out "$work/quilt"
-$py tools/docs/viewer.py quilt "$work/quilt/dragon_vrip_qs8x6a0.75.png" 8 6 "$img/quilt_dragon.png"
 ls -l "$img"

@@ -77,7 +77,7 @@ def model(out):
 def sweep(out_png, out_gif, items):
     frames, labels = [], []
     for item in items:
-        label, path = item.split("=", 1)
+        label, path = item.rsplit("=", 1)
         frames.append(Image.open(path).convert("RGB"))
         labels.append(label)
     fw, fh = frames[0].size
