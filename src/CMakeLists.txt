@@ -11,3 +11,4 @@ add_subdirectory(render)      # px_render: the frame renderer: whole frames by M
 add_subdirectory(source)      # px_source: frame sources (default scene, files, sequences) and placement
 add_subdirectory(eval)        # px_eval: SSIM, PSNR, evaluations and their pictures, bench
 add_subdirectory(window)      # px_window: the window (GLFW, OpenGL) and frames rendered live for it
+add_subdirectory(viewer)      # px_viewer: what a viewer sees through the lenses (preview), Looking Glass quilts

@@ -20,5 +20,7 @@ Run add_info(CLI::App& app);
 Run add_convert(CLI::App& app);
 Run add_bench(CLI::App& app);
 Run add_view(CLI::App& app);
+Run add_preview(CLI::App& app);
+Run add_quilt(CLI::App& app);
 
 }  // namespace px::cli
