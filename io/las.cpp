@@ -122,13 +122,10 @@ StatusOr<Header> parse_header(std::span<const char> b, const std::string& name) 
   return h;
 }
 
-enum class Color { Rgb, Intensity };
-
-// One pass over the records: positions, and colour as 16-bit RGB scaled to 8 bits (Rgb) or
-// the raw intensity (Intensity, converted to grey once its maximum is known). Returns the
-// bitwise OR of every colour value read, which tells 8-bit-stored RGB and the maximum
-// intensity's scale apart.
-template <Color kColor>
+// One pass over the records: positions, the intensity (every format has it) and, when
+// kRgb, colour as 16-bit RGB scaled to 8 bits. Returns the bitwise OR of every colour value
+// read, which tells 8-bit-stored RGB apart.
+template <bool kRgb>
 std::uint32_t read_points(const char* rec, const Header& h, PointCloud& c) {
   const std::size_t n = std::size_t(h.count), stride = h.record_length, rgb_at = kRgbAt[h.format];
   const double sx = h.scale[0], sy = h.scale[1], sz = h.scale[2], ox = h.offset[0], oy = h.offset[1], oz = h.offset[2];
@@ -136,21 +133,19 @@ std::uint32_t read_points(const char* rec, const Header& h, PointCloud& c) {
   float* X = c.x.data();
   float* Y = c.y.data();
   float* Z = c.z.data();
+  float* I = c.intensity.data();
   Rgba8* C = c.color.data();
   std::uint32_t seen = 0;
   for (std::size_t i = 0; i < n; ++i, rec += stride) {
     X[i] = float(double(load<std::int32_t>(rec)) * sx + ox - x0);
     Y[i] = float(double(load<std::int32_t>(rec + 4)) * sy + oy - y0);
     Z[i] = float(double(load<std::int32_t>(rec + 8)) * sz + oz - z0);
-    if constexpr (kColor == Color::Rgb) {
+    I[i] = float(load<std::uint16_t>(rec + kIntensityAt));
+    if constexpr (kRgb) {
       const std::uint16_t r = load<std::uint16_t>(rec + rgb_at), g = load<std::uint16_t>(rec + rgb_at + 2),
                           b = load<std::uint16_t>(rec + rgb_at + 4);
       seen |= std::uint32_t(r | g | b);
       C[i] = pack_rgba(std::uint8_t(r >> 8), std::uint8_t(g >> 8), std::uint8_t(b >> 8));
-    } else {
-      const std::uint16_t v = load<std::uint16_t>(rec + kIntensityAt);
-      seen = v > seen ? v : seen;
-      C[i] = v;
     }
   }
   return seen;
@@ -169,9 +164,11 @@ StatusOr<PointCloud> parse_las(std::span<const char> bytes, const std::string& n
   c.x.resize(n);
   c.y.resize(n);
   c.z.resize(n);
-  c.color.resize(n);
+  c.intensity.resize(n);
+  c.up = Axis::Z;  // LAS coordinates are easting, northing, elevation
   if (kRgbAt[h.format] != 0) {
-    const std::uint32_t seen = read_points<Color::Rgb>(rec, h, c);
+    c.color.resize(n);
+    const std::uint32_t seen = read_points<true>(rec, h, c);
     // LAS colour is 16-bit, but many writers store 8-bit values unscaled: if no value
     // exceeds 255, the file is 8-bit and its values are used as they are.
     if (seen <= 255) {
@@ -182,22 +179,9 @@ StatusOr<PointCloud> parse_las(std::span<const char> bytes, const std::string& n
                                std::uint8_t(load<std::uint16_t>(p + 4)));
       }
     }
-    c.has_file_color = true;  // the file has RGB (even if all black)
+    c.has_file_color = true;  // the file has RGB (even if all black: scene/color.h ignores a constant one)
   } else {
-    const std::uint32_t max_intensity = read_points<Color::Intensity>(rec, h, c);
-    // Formats 0 and 1 have no RGB: intensity becomes grey, normalised by the file's brightest
-    // point. A file whose intensity is zero everywhere has no colour at all (has_file_color
-    // stays false, so a shading rule colours it).
-    if (max_intensity == 0) {
-      c.color.clear();
-      c.color.shrink_to_fit();
-    } else {
-      for (Rgba8& v : c.color) {
-        const auto g = std::uint8_t((v * 255 + max_intensity / 2) / max_intensity);
-        v = pack_rgba(g, g, g);
-      }
-      c.has_file_color = true;
-    }
+    read_points<false>(rec, h, c);  // formats 0 and 1: no RGB; the intensity stays its own attribute
   }
   return c;
 }

@@ -5,8 +5,9 @@
 // once: a georeferenced survey keeps its millimetres. Records longer than the format's
 // minimum (extra bytes) are accepted and the extra bytes skipped. Colour: formats 2 and 3
 // carry RGB (16-bit nominally; files that store 8-bit values are detected and kept as
-// is); formats 0 and 1 have none, so their intensity becomes a grey level scaled by the
-// file's brightest point. LAZ (compressed LAS) is recognised and refused.
+// is); formats 0 and 1 have none. Every format's intensity is kept as it is (0..65535) in
+// PointCloud::intensity, not turned into colour (scene/color.h decides how to colour), and
+// the cloud's up axis is Z. LAZ (compressed LAS) is recognised and refused.
 //
 // The bytes are untrusted: every header value is checked, and the point count against the
 // bytes that follow the point data offset, before anything is allocated. Errors name the

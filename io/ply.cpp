@@ -187,7 +187,17 @@ std::uint8_t to_channel(double v, Type t) {
 // Where the vertex element keeps what we need.
 struct VertexLayout {
   int x = -1, y = -1, z = -1, r = -1, g = -1, b = -1;  // property indices
+  int intensity = -1;                                   // "intensity" or "scalar_intensity", any case
 };
+
+bool is_intensity(std::string_view n) {
+  auto iequal = [](std::string_view a, std::string_view b) {
+    return a.size() == b.size() && std::equal(a.begin(), a.end(), b.begin(), [](char p, char q) {
+             return (p >= 'A' && p <= 'Z' ? char(p - 'A' + 'a') : p) == q;
+           });
+  };
+  return iequal(n, "intensity") || iequal(n, "scalar_intensity");
+}
 
 std::optional<VertexLayout> find_layout(const Element& e) {
   VertexLayout l;
@@ -200,6 +210,7 @@ std::optional<VertexLayout> find_layout(const Element& e) {
     else if (n == "red" || n == "r" || n == "diffuse_red") l.r = i;
     else if (n == "green" || n == "g" || n == "diffuse_green") l.g = i;
     else if (n == "blue" || n == "b" || n == "diffuse_blue") l.b = i;
+    else if (l.intensity < 0 && is_intensity(n)) l.intensity = i;
   }
   if (l.x < 0 || l.y < 0 || l.z < 0) return std::nullopt;
   if (l.r < 0 || l.g < 0 || l.b < 0) l.r = l.g = l.b = -1;
@@ -222,8 +233,8 @@ constexpr std::size_t kChunkRows = 1 << 16;  // rows between Progress reports
 // those whose offsets are not finite floats.
 class PointSink {
  public:
-  PointSink(PointCloud& c, bool color) : cloud_(c), color_(color) {}
-  void add(double x, double y, double z, Rgba8 col) {
+  PointSink(PointCloud& c, bool color, bool intensity) : cloud_(c), color_(color), intensity_(intensity) {}
+  void add(double x, double y, double z, Rgba8 col, double intensity) {
     if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) { ++cloud_.dropped; return; }
     if (!have_origin_) { cloud_.origin = {x, y, z}; have_origin_ = true; }
     const float fx = float(x - cloud_.origin[0]), fy = float(y - cloud_.origin[1]), fz = float(z - cloud_.origin[2]);
@@ -231,10 +242,11 @@ class PointSink {
     if (!std::isfinite(fx) || !std::isfinite(fy) || !std::isfinite(fz)) { ++cloud_.dropped; return; }
     cloud_.push(fx, fy, fz);
     if (color_) cloud_.color.push_back(col);
+    if (intensity_) cloud_.intensity.push_back(float(intensity));
   }
  private:
   PointCloud& cloud_;
-  bool color_;
+  bool color_, intensity_;
   bool have_origin_ = false;
 };
 
@@ -334,9 +346,9 @@ class BinaryReader {
     PX_RETURN_IF_ERROR(check_rows(e, stride));  // from here count rows of stride bytes exist
     const std::size_t count = std::size_t(e.count);
     const auto& P = e.props;
-    const bool color = l.r >= 0;
+    const bool color = l.r >= 0, intensity = l.intensity >= 0;
     auto is = [&](int k, Type t) { return P[std::size_t(k)].type == t; };
-    if (!swap_ && is(l.x, Type::Float32) && is(l.y, Type::Float32) && is(l.z, Type::Float32) &&
+    if (!swap_ && !intensity && is(l.x, Type::Float32) && is(l.y, Type::Float32) && is(l.z, Type::Float32) &&
         (!color || (is(l.r, Type::UInt8) && is(l.g, Type::UInt8) && is(l.b, Type::UInt8)))) {
       const std::size_t off[6] = {offset[std::size_t(l.x)], offset[std::size_t(l.y)], offset[std::size_t(l.z)],
                                   color ? offset[std::size_t(l.r)] : 0, color ? offset[std::size_t(l.g)] : 0,
@@ -347,7 +359,8 @@ class BinaryReader {
       return ok_status();
     }
     reserve_points(cloud, count, color);
-    PointSink sink(cloud, color);
+    if (intensity) cloud.intensity.reserve(count);
+    PointSink sink(cloud, color, intensity);
     for (std::uint64_t i = 0; i < count; ++i, pos_ += stride) {
       const char* row = b_.data() + pos_;
       Rgba8 c = 0;
@@ -356,7 +369,8 @@ class BinaryReader {
                       to_channel(load_value(row + offset[l.g], P[l.g].type, swap_), P[l.g].type),
                       to_channel(load_value(row + offset[l.b], P[l.b].type, swap_), P[l.b].type));
       sink.add(load_value(row + offset[l.x], P[l.x].type, swap_), load_value(row + offset[l.y], P[l.y].type, swap_),
-               load_value(row + offset[l.z], P[l.z].type, swap_), c);
+               load_value(row + offset[l.z], P[l.z].type, swap_), c,
+               intensity ? load_value(row + offset[l.intensity], P[l.intensity].type, swap_) : 0.0);
       if (i % kChunkRows == 0) progress_.at(row);
     }
     return ok_status();
@@ -440,7 +454,10 @@ class AsciiReader {
       return Status::error(name_ + ": line " + std::to_string(line_) + ": element \"" + e.name + "\" declares " +
                            std::to_string(e.count) + " entries but only " + std::to_string(remain) +
                            " bytes remain (file truncated?)");
-    if (cloud) reserve_points(*cloud, std::size_t(e.count), l->r >= 0);
+    if (cloud) {
+      reserve_points(*cloud, std::size_t(e.count), l->r >= 0);
+      if (l->intensity >= 0) cloud->intensity.reserve(std::size_t(e.count));
+    }
     std::vector<double> row(e.props.size());
     for (std::uint64_t i = 0; i < e.count; ++i) {
       for (std::size_t k = 0; k < e.props.size(); ++k) {
@@ -460,7 +477,7 @@ class AsciiReader {
         if (l->r >= 0)
           c = pack_rgba(to_channel(row[l->r], e.props[l->r].type), to_channel(row[l->g], e.props[l->g].type),
                         to_channel(row[l->b], e.props[l->b].type));
-        sink->add(row[l->x], row[l->y], row[l->z], c);
+        sink->add(row[l->x], row[l->y], row[l->z], c, l->intensity >= 0 ? row[l->intensity] : 0.0);
       }
       if (i % kChunkRows == 0) progress_.at(p_);
     }
@@ -550,7 +567,7 @@ StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& n
   PointCloud cloud;
   const Progress progress(bytes.data(), consumed);
   if (h.format == Format::Ascii) {
-    PointSink sink(cloud, layout->r >= 0);
+    PointSink sink(cloud, layout->r >= 0, layout->intensity >= 0);
     AsciiReader r(bytes, h.body_offset, h.body_line, name, progress);
     // A truncated body is an error: the vertex element is parsed, its last entry must end its
     // line, and each later element (faces, ...), not needed, must still be there: one line an
@@ -590,17 +607,20 @@ StatusOr<PointCloud> read_ply(const std::string& path) {
 
 Status write_ply(const std::string& path, const PointCloud& cloud) {
   const bool color = cloud.color.size() == cloud.size();
+  const bool intensity = cloud.intensity.size() == cloud.size() && cloud.size() > 0;
   return write_file_atomic(path, [&](std::FILE* f) -> Status {
     std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by parallax\nelement vertex " +
                          std::to_string(cloud.size()) + "\nproperty float x\nproperty float y\nproperty float z\n";
     if (color) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+    if (intensity) header += "property float intensity\n";
     header += "end_header\n";
     std::fwrite(header.data(), 1, header.size(), f);
-    std::vector<char> row(color ? 15 : 12);
+    std::vector<char> row((color ? 15 : 12) + (intensity ? 4 : 0));
     for (std::size_t i = 0; i < cloud.size(); ++i) {
       const float p[3] = {float(cloud.origin[0] + cloud.x[i]), float(cloud.origin[1] + cloud.y[i]), float(cloud.origin[2] + cloud.z[i])};
       std::memcpy(row.data(), p, 12);  // x86/ARM are little-endian; asserted below
       if (color) { row[12] = char(red(cloud.color[i])); row[13] = char(green(cloud.color[i])); row[14] = char(blue(cloud.color[i])); }
+      if (intensity) std::memcpy(row.data() + (color ? 15 : 12), &cloud.intensity[i], 4);
       std::fwrite(row.data(), 1, row.size(), f);
     }
     static_assert(std::endian::native == std::endian::little, "write_ply assumes a little-endian host");

@@ -1,13 +1,15 @@
 // PLY point clouds (ASCII, binary little- and big-endian).
 //
 // Reads the "vertex" element's x, y, z (any numeric type, any property order) and its
-// colour when present (red/green/blue, r/g/b or diffuse_*, as uchar, ushort or float);
-// other properties and elements (faces, cameras, ...) are skipped. Positions are read in
+// colour when present (red/green/blue, r/g/b or diffuse_*, as uchar, ushort or float) and
+// its intensity when present ("intensity" or "scalar_intensity", any case, any numeric type:
+// PointCloud::intensity, values as stored); other properties and elements (faces, cameras, ...) are skipped. Positions are read in
 // double precision and stored as float offsets from the first finite point (the origin),
 // rounded once: georeferenced coordinates keep a float ulp of the scan's extent (0.06 mm
 // for a 1 km scan), however far from zero they lie. Points with
 // a NaN or infinite coordinate, or an offset beyond float range, are dropped and counted
-// (PointCloud::dropped).
+// (PointCloud::dropped). The up axis is Y (PointCloud::up): PLY has no common convention
+// for naming another in its header, so `--up` says so for a Z-up PLY.
 //
 // Speed (tests/bench/io_bench.cpp): the usual binary layout (float x y z, uchar colour, host
 // byte order) has its own loop, and ASCII numbers a fast exact scanner (std::from_chars for

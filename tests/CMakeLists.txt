@@ -40,7 +40,7 @@ target_compile_definitions(io_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.c
 set(PX_TEST_LIBS px_eval)
 px_test(eval_test eval/metrics_test.cpp)
 set(PX_TEST_LIBS px_scene)
-px_test(scene_test scene/scene_test.cpp scene/neighbors_test.cpp)
+px_test(scene_test scene/scene_test.cpp scene/neighbors_test.cpp scene/color_test.cpp)
 set(PX_TEST_LIBS px_lod px_render px_scene px_io px_eval)
 px_test(lod_test lod/lod_test.cpp)
 target_compile_definitions(lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")

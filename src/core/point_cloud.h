@@ -19,12 +19,18 @@ constexpr std::uint8_t red(Rgba8 c) { return std::uint8_t(c); }
 constexpr std::uint8_t green(Rgba8 c) { return std::uint8_t(c >> 8); }
 constexpr std::uint8_t blue(Rgba8 c) { return std::uint8_t(c >> 16); }
 
+// A coordinate axis of a file: the one a scan's format says is up (LAS: Z; PLY and most
+// meshes: Y).
+enum class Axis : std::uint8_t { X = 0, Y = 1, Z = 2 };
+
 struct PointCloud {
   std::array<double, 3> origin{0, 0, 0};  // metres; world = origin + (x, y, z)
   std::vector<float> x, y, z;             // offsets from origin, metres
   std::vector<Rgba8> color;               // empty until coloured
   std::vector<float> radius;              // splat radius in metres; empty until estimated
+  std::vector<float> intensity;           // the file's per-point intensity (LAS, PLY's intensity); empty if none
   bool has_file_color = false;            // colour came from the file (not a shading rule)
+  Axis up = Axis::Y;                      // the file format's up axis (LAS: Z); scene/color.h turns it to y
   std::size_t dropped = 0;                // points read but dropped (NaN or infinite)
 
   std::size_t size() const { return x.size(); }

@@ -57,7 +57,9 @@ inline constexpr int kSpacingNeighbors = 8;
 // from the surface's shape (colour ramp by height times Lambert shading from estimated
 // normals, light from the upper left front). Computed once per cloud, before placement,
 // so every method renders the same colours. Needs at least 2 points for the k-NN; a single
-// point gets radius 0 (one subpixel).
+// point gets radius 0 (one subpixel). The frame sources use the colour policy instead
+// (scene/color.h: complete_attributes(cloud, mode), apply_color_policy), which also ignores a
+// constant colour and can colour by intensity or normal.
 void complete_attributes(PointCloud& cloud);
 
 // The shape-shading rule alone: height ramp (bounding-box y, bottom to top) times

@@ -13,7 +13,8 @@ namespace {
 
 class DefaultSceneSource final : public FrameSource {
  public:
-  explicit DefaultSceneSource(std::size_t points) : points_(points ? points : kDefaultScenePoints) {}
+  DefaultSceneSource(std::size_t points, const ColorPolicy& policy)
+      : FrameSource(policy), points_(points ? points : kDefaultScenePoints) {}
   std::size_t frame_count() const override { return 0; }
   bool animated() const override { return true; }
   std::string describe() const override {
@@ -21,7 +22,7 @@ class DefaultSceneSource final : public FrameSource {
   }
   StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override {
     PointCloud cloud = timer.time("scene", [&] { return default_scene(double(f) / kFramesPerSecond, points_); });
-    timer.time("attributes", [&] { complete_attributes(cloud); });
+    PX_RETURN_IF_ERROR(complete(cloud, "the default scene", timer));
     return cloud;
   }
 
@@ -32,7 +33,8 @@ class DefaultSceneSource final : public FrameSource {
 // One file (still) or an ordered list of files (one a frame, looping).
 class FileSource final : public FrameSource {
  public:
-  FileSource(std::vector<std::string> files, bool still) : files_(std::move(files)), still_(still) {}
+  FileSource(std::vector<std::string> files, bool still, const ColorPolicy& policy)
+      : FrameSource(policy), files_(std::move(files)), still_(still) {}
   std::size_t frame_count() const override { return still_ ? 0 : files_.size(); }
   bool animated() const override { return !still_; }
   std::string describe() const override {
@@ -43,7 +45,7 @@ class FileSource final : public FrameSource {
     StatusOr<LoadedCloud> loaded = timer.time("load", [&] { return read_cloud(path); });
     if (!loaded.ok()) return loaded.status();
     PointCloud cloud = std::move(loaded).value().cloud;
-    timer.time("attributes", [&] { complete_attributes(cloud); });
+    PX_RETURN_IF_ERROR(complete(cloud, path, timer));
     return cloud;
   }
 
@@ -65,10 +67,18 @@ void turn(const PointCloud& in, double deg, PointCloud& out) {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& input, std::size_t scene_points) {
+Status FrameSource::complete(PointCloud& cloud, const std::string& what, StageTimer& timer) {
+  StatusOr<ColorUse> use = timer.time("attributes", [&] { return apply_color_policy(cloud, policy_); });
+  if (!use.ok()) return Status::error(what + ": " + use.status().message());
+  color_use_ = use.value();
+  return ok_status();
+}
+
+StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& input, std::size_t scene_points,
+                                                         const ColorPolicy& policy) {
   if (scene_points != 0 && !input.empty())
     return Status::error("--scene-points is for the default scene only, not with --input " + input);
-  if (input.empty()) return std::unique_ptr<FrameSource>(std::make_unique<DefaultSceneSource>(scene_points));
+  if (input.empty()) return std::unique_ptr<FrameSource>(std::make_unique<DefaultSceneSource>(scene_points, policy));
   std::vector<std::string> files;
   std::error_code ec;
   if (std::filesystem::is_directory(input, ec)) {
@@ -83,10 +93,10 @@ StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& inpu
     globfree(&g);
     if (files.empty()) return Status::error(input + ": no file matches the pattern");
   } else {
-    return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::vector<std::string>{input}, true));
+    return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::vector<std::string>{input}, true, policy));
   }
   std::sort(files.begin(), files.end());
-  return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::move(files), false));
+  return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::move(files), false, policy));
 }
 
 StatusOr<std::size_t> frames_to_render(const FrameSource& source, std::size_t first, std::size_t requested) {

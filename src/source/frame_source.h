@@ -14,6 +14,7 @@
 #include "core/stage_timer.h"
 #include "core/status.h"
 #include "display/display.h"
+#include "scene/color.h"
 #include "scene/scene.h"
 
 namespace px {
@@ -29,18 +30,33 @@ class FrameSource {
   // One line for reports: "default scene", the file, "N files from FIRST".
   virtual std::string describe() const = 0;
   // Frame f (time f / kFramesPerSecond of the default scene; file f mod the count of a
-  // sequence; the file itself for a still file) in file coordinates, with radius and colour
-  // completed (scene/scene.h complete_attributes). Timed as "scene" or "load", "attributes".
+  // sequence; the file itself for a still file) in file coordinates turned so that the up
+  // axis is y, with radius and colour completed by the source's colour policy
+  // (scene/color.h apply_color_policy). Timed as "scene" or "load", "attributes".
   virtual StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) = 0;
+  // What the policy did to the last frame loaded: the colour mode (auto resolved) and the up axis.
+  const ColorUse& color_use() const { return color_use_; }
+  const ColorPolicy& color_policy() const { return policy_; }
 
   static constexpr double kFramesPerSecond = 30.0;
+
+ protected:
+  explicit FrameSource(const ColorPolicy& policy) : policy_(policy) {}
+  // Turns and colours a loaded frame by the policy; an error names `what` (the file).
+  Status complete(PointCloud& cloud, const std::string& what, StageTimer& timer);
+
+ private:
+  ColorPolicy policy_;
+  ColorUse color_use_;
 };
 
 // input: "" for the default scene, a file, a directory or a glob pattern (the files of a
 // directory are those whose extension io/cloud_io.h reads; frames in name order).
 // scene_points: the default scene with this many points (0: its own 1,008,000); an error with
-// an input, which has its own points.
-StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& input, std::size_t scene_points = 0);
+// an input, which has its own points. policy: how every frame is coloured and which way is up
+// (scene/color.h; the default: auto colour, the format's up axis).
+StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& input, std::size_t scene_points = 0,
+                                                         const ColorPolicy& policy = {});
 
 // How many frames to render from `first`: `requested` (0: every file of a sequence from
 // first on, else one); an error when a sequence holds fewer.

@@ -320,6 +320,63 @@ check "LAS origin is the first point" test "$(tr -d ' \n' <"$work/las.json" | gr
 las_file 130 >"$work/packed.las"  # format 2 with LASzip's compression bit
 expect_info_error las_laz "$work/packed.las" "packed.las: byte 104: LAZ (compressed) is not supported"
 
+# Colour and up axis (docs/io-lod.md): an aerial scan as LAS point format 0 (no RGB), a 6 x 6
+# grid of 1 m with the elevation rising 0.5 m a column, intensity INTENSITY x the point's
+# index (0: all zero, as many LAS files have).
+las0_file() {  # las0_file INTENSITY
+  local i j
+  printf 'LASF'; zeros 20; le 1 1; le 1 2; zeros 68
+  le 2 227; le 4 227; le 4 0; le 1 0; le 2 20; le 4 36; zeros 20
+  le 8 0x3f50624dd2f1a9fc; le 8 0x3f50624dd2f1a9fc; le 8 0x3f50624dd2f1a9fc  # scale 0.001
+  le 8 0x411e848000000000; le 8 0x414e848000000000; le 8 0                   # offset 500000 4000000 0
+  zeros 48
+  for ((i = 0; i < 6; i++)); do for ((j = 0; j < 6; j++)); do
+    le 4 $((i * 1000)); le 4 $((j * 1000)); le 4 $((i * 500)); le 2 $(($1 * (6 * i + j))); zeros 6
+  done; done
+}
+las0_file 0 >"$work/terrain.las"
+check "the hand-built format 0 LAS is 947 bytes" test "$(wc -c <"$work/terrain.las")" -eq 947
+"$px" info --json "$work/terrain.las" >"$work/terrain.json" 2>"$work/stderr"
+exits_0 "info on a format 0 LAS"
+for key in '"has_color": false' '"color": "none"' '"intensity": "constant 0: ignored"' '"up": "z"' '"auto_color": "elevation"'; do
+  check "format 0 LAS info --json has $key" grep -q "$key" "$work/terrain.json"
+done
+"$px" info "$work/terrain.las" >"$work/stdout" 2>"$work/stderr"
+exits_0 "info on a format 0 LAS (summary)"
+check "info says the zero intensity is ignored" grep -q '^  intensity constant 0: ignored$' "$work/stdout"
+check "info says auto colours it by elevation" grep -q 'colours it by elevation' "$work/stdout"
+printf 'ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n0 0 0 0 0 0\n1 0 0 0 0 0\n0 1 0 0 0 0\n' >"$work/black.ply"
+"$px" info --json "$work/black.ply" >"$work/black.json" 2>"$work/stderr"
+exits_0 "info on an all-black PLY"
+for key in '"color": "constant (0,0,0): ignored"' '"up": "y"' '"auto_color": "elevation"'; do
+  check "all-black PLY info --json has $key" grep -q "$key" "$work/black.json"
+done
+"$px" render --display "$work/small.json" --input "$work/terrain.las" --out "$work/terrain" --quiet 2>"$work/stderr"
+exits_0 "render a format 0 LAS"
+check "report.json: auto coloured the zero-intensity LAS by elevation along z" python3 -c "import json,sys; c=json.load(open(sys.argv[1]))['color']; sys.exit(c != {'mode': 'elevation', 'requested': 'auto', 'up': 'z'})" "$work/terrain/report.json"
+# The fit sees the turned cloud: x 5 m across, the 2.5 m elevation on the display's vertical.
+check "report.json: the fit centre is in the turned axes (elevation second)" python3 -c "import json,sys; f=json.load(open(sys.argv[1]))['fit']['centre']; sys.exit(not (abs(f[0] - 500002.5) < 1e-6 and abs(f[1] - 1.25) < 1e-6 and abs(f[2] + 4000002.5) < 1e-6))" "$work/terrain/report.json"
+"$px" render --display "$work/small.json" --input "$work/terrain.las" --up y --color normal --out "$work/terrain_y" --quiet 2>"$work/stderr"
+exits_0 "render a LAS with --up y --color normal"
+check "report.json: --up y --color normal" python3 -c "import json,sys; c=json.load(open(sys.argv[1]))['color']; sys.exit(c != {'mode': 'normal', 'requested': 'normal', 'up': 'y'})" "$work/terrain_y/report.json"
+check "--up y and --up auto render different EIAs" sh -c "! cmp -s '$work/terrain/eia.png' '$work/terrain_y/eia.png'"
+las0_file 100 >"$work/bright.las"
+"$px" render --display "$work/small.json" --input "$work/bright.las" --out "$work/bright" --quiet 2>"$work/stderr"
+exits_0 "render a LAS with intensity"
+check "report.json: auto coloured the LAS by its intensity" grep -q '"mode": "intensity"' "$work/bright/report.json"
+expect_error color_rgb_none "terrain.las: colour mode rgb needs colour, and the cloud's colour is none" render --display "$work/small.json" --input "$work/terrain.las" --color rgb
+expect_error color_rgb_black "black.ply: colour mode rgb needs colour, and the cloud's colour is constant (0,0,0): ignored" render --display "$work/small.json" --input "$work/black.ply" --color rgb
+expect_error color_intensity_zero "terrain.las: colour mode intensity needs an intensity, and the cloud's intensity is constant 0: ignored" render --display "$work/small.json" --input "$work/terrain.las" --color intensity
+expect_error bad_up "--up" render --display "$work/small.json" --up w
+expect_error bad_color "--color" render --display "$work/small.json" --color hue
+expect_error eval_bad_up "--up" eval --display "$work/small.json" --up w
+"$px" bench --display "$work/small.json" --input "$work/terrain.las" --up w --frames 1 >/dev/null 2>"$work/stderr"
+exits_error "bench --up w"
+check "bench --up w names the option" grep -q -- '--up' "$work/stderr"
+"$px" bench --display "$work/small.json" --input "$work/terrain.las" --color normal --frames 1 --warmup 0 --quiet --json "$work/terrain_bench.json" 2>"$work/stderr"
+exits_0 "bench --color normal on a LAS"
+check "bench JSON says the colour and up axis" python3 -c "import json,sys; c=json.load(open(sys.argv[1]))['color']; sys.exit(c != {'mode': 'normal', 'requested': 'normal', 'up': 'z'})" "$work/terrain_bench.json"
+
 # PCD (ASCII): doubles, a packed uint32 rgb and one invalid (NaN) point.
 printf '# .PCD v0.7\nVERSION 0.7\nFIELDS x y z rgb\nSIZE 8 8 8 4\nTYPE F F F U\nCOUNT 1 1 1 1\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n500000.5 4000000.25 10 16711680\nnan nan nan 0\n500002.5 4000001.25 12 65280\n' >"$work/scan.pcd"
 "$px" info --json "$work/scan.pcd" >"$work/pcd.json" 2>"$work/stderr"

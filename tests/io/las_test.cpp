@@ -115,17 +115,19 @@ TEST(LasRead, AllLegacyFormatsAndVersionsWithExtraBytes) {
             const std::int32_t v = k == 0 ? p.x : k == 1 ? p.y : p.z;
             EXPECT_NEAR(world(c, k, i), v * 0.001 + spec.offset[k], 4e-6) << what << " point " << i << " axis " << k;
           }
-        ASSERT_TRUE(c.has_file_color) << what;
-        ASSERT_EQ(c.color.size(), c.size());
+        EXPECT_EQ(c.up, Axis::Z) << what;
+        // Every format's intensity is its own attribute, as stored (not grey colour).
+        ASSERT_EQ(c.intensity.size(), c.size()) << what;
+        for (std::size_t i = 0; i < c.size(); ++i) EXPECT_EQ(c.intensity[i], float(spec.points[i].intensity)) << what << " " << i;
         if (format >= 2) {  // 16-bit RGB to 8 bits
+          ASSERT_TRUE(c.has_file_color) << what;
+          ASSERT_EQ(c.color.size(), c.size());
           EXPECT_EQ(c.color[0], pack_rgba(255, 0, 128)) << what;
           EXPECT_EQ(c.color[1], pack_rgba(10, 20, 30)) << what;
           EXPECT_EQ(c.color[3], pack_rgba(2, 4, 255)) << what;
-        } else {  // intensity as grey, the brightest point white
-          EXPECT_EQ(c.color[0], pack_rgba(0, 0, 0)) << what;  // 100 / 65535
-          EXPECT_EQ(c.color[1], pack_rgba(8, 8, 8)) << what;  // 2000 / 65535 * 255 = 7.8
-          EXPECT_EQ(c.color[2], pack_rgba(0, 0, 0)) << what;
-          EXPECT_EQ(c.color[3], pack_rgba(255, 255, 255)) << what;
+        } else {  // no RGB: no colour
+          EXPECT_FALSE(c.has_file_color) << what;
+          EXPECT_TRUE(c.color.empty()) << what;
         }
       }
 }
@@ -178,7 +180,7 @@ TEST(LasRead, EightBitColourIsDetected) {
   EXPECT_EQ(r.value().color[2], pack_rgba(1, 0, 0));
 }
 
-TEST(LasRead, ZeroIntensityMeansNoColour) {
+TEST(LasRead, ZeroIntensityIsKeptAndGivesNoColour) {
   LasSpec spec;
   spec.format = 0;
   spec.points = {{0, 0, 0}, {5, 5, 5}};
@@ -186,6 +188,7 @@ TEST(LasRead, ZeroIntensityMeansNoColour) {
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_FALSE(r.value().has_file_color);
   EXPECT_TRUE(r.value().color.empty());
+  EXPECT_EQ(r.value().intensity, (std::vector<float>{0.0f, 0.0f}));
   // RGB formats have colour even when it is black.
   spec.format = 2;
   r = parse_las(bytes_of(write_las(spec)), "black.las");

@@ -157,6 +157,50 @@ struct BadCase {
   std::string name, bytes, expect;
 };
 
+TEST(PlyRead, IntensityIsItsOwnAttribute) {
+  // ASCII, "intensity" (float) beside colour.
+  const std::string ascii =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "property float intensity\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n"
+      "0 0 0 0.25 1 2 3\n1 0 0 7 4 5 6\nnan 0 0 9 0 0 0\n";
+  StatusOr<PointCloud> r = parse_ply(bytes_of(ascii), "i.ply");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r.value().intensity, (std::vector<float>{0.25f, 7.0f}));  // the NaN point's is dropped with it
+  EXPECT_EQ(r.value().color[1], pack_rgba(4, 5, 6));
+  EXPECT_EQ(r.value().up, Axis::Y);
+  // Binary float x y z with CloudCompare's "scalar_Intensity" (ushort): the general path, not
+  // the float-rows one, which has no intensity.
+  std::string bin =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
+      "property ushort scalar_Intensity\nend_header\n";
+  for (int i = 0; i < 2; ++i) {
+    const float p[3] = {float(i), 2.0f, 3.0f};
+    const std::uint16_t v = std::uint16_t(1000 * (i + 1));
+    bin.append(reinterpret_cast<const char*>(p), 12);
+    bin.append(reinterpret_cast<const char*>(&v), 2);
+  }
+  r = parse_ply(bytes_of(bin), "b.ply");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r.value().intensity, (std::vector<float>{1000.0f, 2000.0f}));
+  EXPECT_EQ(r.value().x, (std::vector<float>{0.0f, 1.0f}));
+  EXPECT_FALSE(r.value().has_file_color);
+  // Without the property: none.
+  r = parse_ply(bytes_of(std::string("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                                     "property float z\nend_header\n1 2 3\n")),
+                "n.ply");
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(r.value().intensity.empty());
+  // write_ply keeps it.
+  PointCloud c = r.value();
+  c.intensity = {42.5f};
+  const std::string path = temp_path("intensity.ply");
+  ASSERT_TRUE(write_ply(path, c).ok());
+  StatusOr<PointCloud> back = read_ply(path);
+  std::filesystem::remove(path);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back.value().intensity, (std::vector<float>{42.5f}));
+}
+
 TEST(PlyRead, BadInputGivesOneLineErrorsNamingFileAndPlace) {
   const std::string head = "ply\nformat binary_little_endian 1.0\nelement vertex 1000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
   const std::string ahead = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n";

@@ -64,6 +64,7 @@ int run_bench(const BenchArgs& args) {
   const double med = median(b.frame_ms);
   nlohmann::json j;
   j["input"] = source->describe();
+  j["color"] = color_json(*source);
   j["display"] = display_json(d);
   j["method"] = args.method;
   j["supersample"] = args.supersample;

@@ -73,7 +73,9 @@ int run_eval(const EvalArgs& args) {
     if (s.ok()) s = write_png(out + "views/" + r.c.name + tag, r.worst_color, e.view_w, e.view_h);
     if (s.ok()) s = write_png(out + "views/mvr" + tag, r.worst_truth, e.view_w, e.view_h);
   }
-  if (s.ok()) s = write_text(out + "quality.json", evaluation_json(e, d, lod, source->describe()).dump(2) + "\n");
+  nlohmann::json quality = evaluation_json(e, d, lod, source->describe());
+  quality["color"] = color_json(*source);
+  if (s.ok()) s = write_text(out + "quality.json", quality.dump(2) + "\n");
   if (s.ok()) s = write_text(out + "speed_vs_error.csv", speed_vs_error_csv(e));
   if (s.ok()) s = write_png(out + "speed_vs_error.png", speed_vs_error_chart(e));
   if (!s.ok()) return fail(s.message());

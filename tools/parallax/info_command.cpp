@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "io/cloud_io.h"
+#include "scene/color.h"
 
 namespace px::cli {
 namespace {
@@ -33,6 +34,10 @@ int run_info(const InfoArgs& args) {
     j["points"] = c.size();
     j["dropped"] = c.dropped;
     j["has_color"] = c.has_file_color;
+    j["color"] = describe_color_channel(c);
+    j["intensity"] = describe_intensity_channel(c);
+    j["up"] = axis_name(c.up);
+    j["auto_color"] = color_mode_name(choose_color(c, ColorMode::Auto).value());
     j["bbox_min"] = lo;
     j["bbox_max"] = hi;
     j["origin"] = c.origin;
@@ -43,6 +48,9 @@ int run_info(const InfoArgs& args) {
               c.has_file_color ? "with colour" : "no colour");
   std::printf("  bbox min  %.6f %.6f %.6f\n  bbox max  %.6f %.6f %.6f\n  origin    %.6f %.6f %.6f\n", lo[0], lo[1], lo[2],
               hi[0], hi[1], hi[2], c.origin[0], c.origin[1], c.origin[2]);
+  std::printf("  colour    %s\n  intensity %s\n  up        %s (--up auto)\n  --color auto colours it by %s\n",
+              describe_color_channel(c).c_str(), describe_intensity_channel(c).c_str(), axis_name(c.up),
+              color_mode_name(choose_color(c, ColorMode::Auto).value()));
   return 0;
 }
 
@@ -52,7 +60,7 @@ Run add_info(CLI::App& app) {
   auto args = std::make_shared<InfoArgs>();
   CLI::App* cmd = app.add_subcommand("info", "Describe a point-cloud file: format, points, colour, bounding box, origin");
   cmd->add_option("FILE", args->file, "Point cloud (PLY, Draco .drc, PCD, LAS)")->required();
-  cmd->add_flag("--json", args->json, "Print a JSON object (format, points, has_color, bbox_min, bbox_max, origin, dropped)");
+  cmd->add_flag("--json", args->json, "Print a JSON object (format, points, has_color, color, intensity, up, auto_color, bbox_min, bbox_max, origin, dropped)");
   return [args] { return run_info(*args); };
 }
 

@@ -22,10 +22,42 @@ void add_input_options(CLI::App* cmd, InputArgs& args, const std::string& input_
                   "The default scene with N points (every part sampled more or less densely; default " +
                       std::to_string(kDefaultScenePoints) + "); not with --input")
       ->check(CLI::Range(kMinScenePoints, kMaxScenePoints));
+  add_color_options(cmd, args.color);
+}
+
+void add_color_options(CLI::App* cmd, ColorArgs& args) {
+  cmd->add_option("--color", args.color,
+                  "Colour: rgb (the file's), intensity (grey, 1st-99th percentile), elevation (height ramp along the up "
+                  "axis, shaded), normal (the estimated normal as RGB); auto: rgb where the file has colour, else "
+                  "intensity, else elevation (a channel constant over the cloud counts as none)")
+      ->check(CLI::IsMember({"auto", "rgb", "elevation", "intensity", "normal"}))->capture_default_str();
+  cmd->add_option("--up", args.up,
+                  "The cloud's up axis, turned to the display's vertical (right-handed) for the fit and the elevation "
+                  "colours; auto: the format's (z for LAS, y for PLY and the others)")
+      ->check(CLI::IsMember({"auto", "x", "y", "z"}))->capture_default_str();
+}
+
+StatusOr<ColorPolicy> color_policy(const ColorArgs& args) {
+  ColorPolicy p;
+  const std::optional<ColorMode> mode = parse_color_mode(args.color);
+  if (!mode) return Status::error("--color " + args.color + ": expected auto, rgb, elevation, intensity or normal");
+  p.mode = *mode;
+  if (args.up != "auto") {
+    p.up = parse_axis(args.up);
+    if (!p.up) return Status::error("--up " + args.up + ": expected auto, x, y or z");
+  }
+  return p;
+}
+
+nlohmann::json color_json(const FrameSource& source) {
+  return {{"mode", color_mode_name(source.color_use().mode)},
+          {"requested", color_mode_name(source.color_policy().mode)},
+          {"up", axis_name(source.color_use().up)}};
 }
 
 StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args) {
-  return open_frame_source(args.input, args.scene_points);
+  PX_ASSIGN_OR_RETURN(const ColorPolicy policy, color_policy(args.color));
+  return open_frame_source(args.input, args.scene_points, policy);
 }
 
 void add_display_option(CLI::App* cmd, std::string& display) {

@@ -33,10 +33,22 @@ int fail(const std::string& message);
   if (!tmp.ok()) return ::px::cli::fail(tmp.status().message()); \
   lhs = std::move(tmp).value()
 
-// --input and --scene-points (render, eval, bench).
+// --color and --up: the source's colour policy (scene/color.h), added by add_input_options.
+struct ColorArgs {
+  std::string color = "auto";  // auto, rgb, elevation, intensity, normal
+  std::string up = "auto";     // auto (the format's: z for LAS, else y), x, y, z
+};
+void add_color_options(CLI::App* cmd, ColorArgs& args);
+StatusOr<ColorPolicy> color_policy(const ColorArgs& args);
+// {"mode": the mode used (auto resolved), "requested": --color, "up": the axis turned to y},
+// of the source's last frame: report.json, bench's JSON and quality.json.
+nlohmann::json color_json(const FrameSource& source);
+
+// --input and --scene-points (render, eval, bench), and the colour options.
 struct InputArgs {
   std::string input;             // empty: the default scene
   std::size_t scene_points = 0;  // the default scene's size; 0: its own
+  ColorArgs color;
 };
 void add_input_options(CLI::App* cmd, InputArgs& args, const std::string& input_help);
 StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args);

@@ -97,6 +97,7 @@ int run_render(const RenderArgs& args) {
   report["lod"] = lod_report;
   report["origin"] = placer.file_origin();
   report["fit"] = {{"mode", args.fit}, {"centre", placer.placement().centre}, {"scale", placer.placement().scale}};
+  report["color"] = color_json(*source);
   report["method"] = args.method;
   report["supersample"] = args.supersample;
   report["frames"] = frames;

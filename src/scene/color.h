@@ -1,0 +1,83 @@
+// How a cloud is coloured and which way is up, decided once per frame by the frame source
+// (source/frame_source.h), so every consumer (render, eval, bench, a window) gets the same
+// colours. docs/io-lod.md "Colour and up axis" has the rules with the commands.
+//
+// Up: scans come Z-up (LAS, most LiDAR) or Y-up (PLY, most meshes); PointCloud::up is the
+// file format's (io sets Z for LAS), and a policy may name another. The cloud is turned so
+// its up axis is the display's vertical axis y, by a right-handed rotation (orient_up), before
+// anything else: the fit, the normals and the elevation ramp all see the turned cloud.
+//
+// Colour: auto takes the file's RGB where it has real colour, else its intensity, else
+// elevation shading (shade_by_shape: a height ramp along up times Lambert shading). A channel
+// that is the same for every point (all-zero RGB or intensity is common in LAS files) counts
+// as none, so auto falls through it, and asking for it by name is an error.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/point_cloud.h"
+#include "core/status.h"
+
+namespace px {
+
+enum class ColorMode { Auto, Rgb, Elevation, Intensity, Normal };
+const char* color_mode_name(ColorMode m);  // "auto", "rgb", "elevation", "intensity", "normal"
+std::optional<ColorMode> parse_color_mode(std::string_view name);
+const char* axis_name(Axis a);  // "x", "y", "z"
+std::optional<Axis> parse_axis(std::string_view name);
+
+struct ColorPolicy {
+  ColorMode mode = ColorMode::Auto;
+  std::optional<Axis> up;  // empty: the file format's (PointCloud::up)
+};
+
+// What a policy did to a cloud: the colour mode auto resolved to, and the up axis turned to y.
+struct ColorUse {
+  ColorMode mode = ColorMode::Elevation;
+  Axis up = Axis::Y;
+};
+
+// A per-point channel: absent (None), the same value at every point of a cloud of two or more
+// (Constant: counts as none), or real (Varies).
+enum class Channel { None, Constant, Varies };
+Channel color_channel(const PointCloud& c);      // PointCloud::color (RGB; alpha not compared)
+Channel intensity_channel(const PointCloud& c);  // PointCloud::intensity
+// One line each for `parallax info` and errors: "varies", "constant (0,0,0): ignored", "none";
+// the intensity's "varies (MIN..MAX)", "constant 0: ignored", "none".
+std::string describe_color_channel(const PointCloud& c);
+std::string describe_intensity_channel(const PointCloud& c);
+
+// The colour mode that colours c: auto resolved as above, a named mode as it is; rgb or
+// intensity without that channel (absent or constant) is an error saying which.
+StatusOr<ColorMode> choose_color(const PointCloud& c, ColorMode requested);
+
+// Turns the cloud (offsets, origin) so that `up` becomes +y, right-handed, exactly (axes are
+// swapped and negated, nothing rounded): z up maps (x, y, z) to (x, z, -y) (a rotation of
+// -90 degrees about x: east stays right, north goes away from the viewer, on -z); x up maps
+// (x, y, z) to (-y, x, z) (+90 degrees about z); y up changes nothing.
+void orient_up(PointCloud& c, Axis up);
+
+// Intensity as grey: its 1st to 99th percentile mapped to 0..255 (clamped), or its whole
+// range where those coincide. Needs PointCloud::intensity.
+void shade_by_intensity(PointCloud& c);
+// The estimated normal n as the colour (n + 1) / 2 (normals face the viewer, +z, so blue
+// is at least half).
+void shade_by_normal(PointCloud& c, const std::vector<std::array<float, 3>>& normals);
+
+// Radius where missing (scene.h complete_attributes' rule) and colour by the chosen mode:
+// rgb keeps the cloud's colour, elevation is shade_by_shape (along y), intensity
+// shade_by_intensity, normal shade_by_normal. Returns the mode used. A cloud of one point
+// gets radius 0 and, for elevation or normal, grey. The normals face the viewer (+z), or with
+// face_up up (+y): a turned scan (a Z-up terrain) is a surface seen from above, edge-on to the
+// viewer, where facing +z would flip its normals from point to point.
+StatusOr<ColorMode> complete_attributes(PointCloud& c, ColorMode mode, bool face_up = false);
+
+// The whole policy: orient_up (policy.up, else c.up), then complete_attributes(policy.mode),
+// the normals facing up when the cloud was turned (up x or z).
+StatusOr<ColorUse> apply_color_policy(PointCloud& c, const ColorPolicy& policy);
+
+}  // namespace px
