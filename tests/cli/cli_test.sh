@@ -367,12 +367,12 @@ check "report.json: auto coloured the LAS by its intensity" grep -q '"mode": "in
 expect_error color_rgb_none "terrain.las: colour mode rgb needs colour, and the cloud's colour is none" render --display "$work/small.json" --input "$work/terrain.las" --color rgb
 expect_error color_rgb_black "black.ply: colour mode rgb needs colour, and the cloud's colour is constant (0,0,0): ignored" render --display "$work/small.json" --input "$work/black.ply" --color rgb
 expect_error color_intensity_zero "terrain.las: colour mode intensity needs an intensity, and the cloud's intensity is constant 0: ignored" render --display "$work/small.json" --input "$work/terrain.las" --color intensity
-expect_error bad_up "--up" render --display "$work/small.json" --up w
-expect_error bad_color "--color" render --display "$work/small.json" --color hue
-expect_error eval_bad_up "--up" eval --display "$work/small.json" --up w
+expect_error bad_up "--up: w not in {auto,x,y,z}" render --display "$work/small.json" --up w
+expect_error bad_color "--color: hue not in {auto,rgb,elevation,intensity,normal}" render --display "$work/small.json" --color hue
+expect_error eval_bad_up "--up: w not in" eval --display "$work/small.json" --up w
 "$px" bench --display "$work/small.json" --input "$work/terrain.las" --up w --frames 1 >/dev/null 2>"$work/stderr"
 exits_error "bench --up w"
-check "bench --up w names the option" grep -q -- '--up' "$work/stderr"
+check "bench --up w names the option" grep -q -- '--up: w not in' "$work/stderr"
 "$px" bench --display "$work/small.json" --input "$work/terrain.las" --color normal --frames 1 --warmup 0 --quiet --json "$work/terrain_bench.json" 2>"$work/stderr"
 exits_0 "bench --color normal on a LAS"
 check "bench JSON says the colour and up axis" python3 -c "import json,sys; c=json.load(open(sys.argv[1]))['color']; sys.exit(c != {'mode': 'normal', 'requested': 'normal', 'up': 'z'})" "$work/terrain_bench.json"
