@@ -3,6 +3,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <string>
+#include <vector>
+
+#include "render/frame_renderer.h"
 
 namespace px {
 
@@ -23,19 +26,43 @@ StatusOr<QuiltLayout> quilt_layout(int views, int columns, int view_w, int view_
 }
 
 StatusOr<Display> quilt_display(const QuiltLayout& q, double cone_deg, double viewing_distance_m, double zpp_width_m) {
-  if (std::int64_t(q.view_w) * q.views > kMaxPanelSide)
-    return Status::error("views x view width = " + std::to_string(std::int64_t(q.view_w) * q.views) +
-                         " pixels: the cameras' panel may be at most " + std::to_string(kMaxPanelSide) + " wide");
+  if (std::int64_t(q.view_w) * q.views > kMaxPanelSide || std::int64_t(q.view_h) * q.views > kMaxPanelSide)
+    return Status::error("views x view size = " + std::to_string(std::int64_t(q.view_w) * q.views) + "x" +
+                         std::to_string(std::int64_t(q.view_h) * q.views) + " pixels: the cameras' panel may be at most " +
+                         std::to_string(kMaxPanelSide) + " per side");
   Display d;
   d.lens_px_x = q.views;
-  d.lens_px_y = 1;
+  d.lens_px_y = q.views;
   d.panel_px_x = q.view_w * q.views;
-  d.panel_px_y = q.view_h;
+  d.panel_px_y = q.view_h * q.views;
   d.fov_deg = cone_deg;
   d.viewing_distance_m = viewing_distance_m;
   d.panel_width_m = zpp_width_m;
-  PX_RETURN_IF_ERROR(validate(d));
+  // Validated as one row of it: the same fov, distance, pitch and lens checks, without the
+  // total pixel count (nothing the size of its panel is ever allocated).
+  Display row = d;
+  row.lens_px_y = 1;
+  row.panel_px_y = q.view_h;
+  PX_RETURN_IF_ERROR(validate(row));
   return d;
+}
+
+int quilt_row(const QuiltLayout& q) { return q.views / 2; }
+
+Image<Rgba8> render_quilt(const QuiltLayout& q, const Display& d, const PointCloud& cloud, const RenderSettings& settings) {
+  ViewSet cameras;
+  cameras.view_w = q.view_w;
+  cameras.view_h = q.view_h;
+  cameras.nx = q.views;
+  cameras.ny = 1;
+  cameras.color.resize(cameras.view_pixels() * std::size_t(q.views));
+  std::vector<ViewId> row;
+  for (int a = 0; a < q.views; ++a) row.push_back({a, quilt_row(q)});
+  FrameRenderer renderer(d, settings);
+  renderer.render_views(cloud, row, [&](ViewId v, std::span<const Rgba8> c) {
+    std::copy(c.begin(), c.end(), cameras.view({v.a, 0}).begin());
+  });
+  return tile_quilt(q, cameras);
 }
 
 TileOrigin tile_origin(const QuiltLayout& q, int view) {

@@ -413,6 +413,14 @@ xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --display "$work/small.json" 
   --screenshot "$work/view_refs.png" >/dev/null 2>"$work/stderr"
 exits_0 "view --mode references"
 check "the references screenshot is not the EIA" sh -c "! cmp -s '$work/view_refs.png' '$work/view_mdibr.png'"
+# The simulated viewer mode is `preview` of the frame's EIA, scaled to the window (48 x 27 lenses x 5).
+xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --display "$work/small.json" --scene-points 20000 --method mdibr --frames 1 --mode viewer \
+  --eye 0.05,-0.02,1.5 --screenshot "$work/view_eye.png" >/dev/null 2>"$work/stderr"
+exits_0 "view --mode viewer --eye"
+"$px" render --display "$work/small.json" --scene-points 20000 --method mdibr --out "$work/view_eye_render" --quiet 2>"$work/stderr"
+"$px" preview --eia "$work/view_eye_render/eia.png" --display "$work/small.json" --eye 0.05,-0.02,1.5 --scale 5 --out "$work/view_eye_preview.png" >/dev/null 2>"$work/stderr"
+exits_0 "preview of the same frame"
+check "view's simulated viewer is preview's picture" cmp -s "$work/view_eye.png" "$work/view_eye_preview.png"
 (unset DISPLAY WAYLAND_DISPLAY; "$px" view --display "$work/small.json" --frames 1 --screenshot "$work/none.png" >/dev/null 2>"$work/stderr")
 exits_1 "view without a display"
 check "view without a display says so in one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'cannot open a window' '$work/stderr'"
@@ -497,7 +505,7 @@ expect_error preview_missing_eia "/nonexistent/eia.png" preview --eia /nonexiste
 expect_error preview_wrong_size "eia.png: the EIA is 240x135 pixels but the display's panel is 3840x2160 (--display paper)" preview --eia "$good/eia.png" --display paper --eye 0,0,2
 expect_error preview_eye_behind "--eye 0,0,-1: expected X,Y,Z in metres with Z > 0" preview --eia "$good/eia.png" --display "$work/small.json" --eye 0,0,-1
 expect_error preview_eye_two "--eye 0,2: expected X,Y,Z" preview --eia "$good/eia.png" --display "$work/small.json" --eye 0,2
-expect_error preview_eye_word "--eye near: expected X,Y,Z in metres" preview --eia "$good/eia.png" --display "$work/small.json" --eye near,0,2
+expect_error preview_eye_word "--eye near,0,2: expected X,Y,Z in metres" preview --eia "$good/eia.png" --display "$work/small.json" --eye near,0,2
 expect_error preview_no_eye "--eye is required" preview --eia "$good/eia.png" --display "$work/small.json"
 
 # quilt: a Looking Glass quilt, view 0 (the leftmost camera) bottom left, named NAME_qsCxRaASPECT.png.
@@ -515,7 +523,7 @@ expect_error quilt_zero_views "--views: Value 0 not in range" quilt --views 0
 expect_error quilt_zero_columns "--columns: Value 0 not in range" quilt --columns 0
 expect_error quilt_views_word "--views" quilt --views many
 expect_error quilt_view_size "--view-size 420: expected WxH" quilt --view-size 420
-expect_error quilt_too_wide "--views 1000 of --view-size 420x560: views x view width = 420000 pixels" quilt --views 1000 --columns 10
+expect_error quilt_too_wide "--views 1000 of --view-size 420x560: views x view size = 420000x560000 pixels" quilt --views 1000 --columns 10
 expect_error quilt_missing_input "/nonexistent/cloud.ply: cannot open" quilt --input /nonexistent/cloud.ply --views 2 --columns 1 --view-size 4x4
 
 echo "cli: $pass passed, $failures failed"

@@ -152,12 +152,13 @@ TEST(Quilt, RowsRoundUpUnusedTilesBlackAndTheAspectInTheName) {
 }
 
 // The column of the centroid of non-background pixels in view v.
-double centroid_x(const ViewSet& views, int v) {
+// Mean x of the lit pixels of the quilt tile of view v.
+double centroid_x(const Image<Rgba8>& quilt, const QuiltLayout& q, int v) {
+  const TileOrigin o = tile_origin(q, v);
   double sum = 0, n = 0;
-  const auto px = views.view({v, 0});
-  for (int y = 0; y < views.view_h; ++y)
-    for (int x = 0; x < views.view_w; ++x)
-      if (px[std::size_t(y) * views.view_w + x] != pack_rgba(0, 0, 0)) sum += x, n += 1;
+  for (int y = 0; y < q.view_h; ++y)
+    for (int x = 0; x < q.view_w; ++x)
+      if (quilt.at(o.x + x, o.y + y) != pack_rgba(0, 0, 0)) sum += x, n += 1;
   return n > 0 ? sum / n : NAN;
 }
 
@@ -167,18 +168,29 @@ TEST(Quilt, RenderedCamerasRunLeftToRightFromTheBottomLeftTile) {
   const QuiltLayout q = quilt_layout(6, 3, 40, 30).value();
   const Display d = quilt_display(q, 40.0, 2.0, 0.1).value();
   EXPECT_EQ(d.views_x(), 6);
-  EXPECT_EQ(d.views_y(), 1);
   EXPECT_EQ(d.lenses_x(), 40);
   EXPECT_EQ(d.lenses_y(), 30);
+  // Square view pixels: the ZPP has the views' aspect.
+  EXPECT_DOUBLE_EQ(d.zpp_width_m() / d.zpp_height_m(), 40.0 / 30.0);
+  RenderSettings s;
+  s.lod.enabled = false;
   const PointCloud square = test::plane(-0.01, 0.01, -0.005, 0.005, 0.02, 20, 20, false);
-  const test::RenderedFrame f = test::render_frame(square, d);
-  ASSERT_GT(centroid_x(f.views, 0), 20.5);
-  ASSERT_LT(centroid_x(f.views, 5), 18.5);
-  for (int v = 1; v < 6; ++v) EXPECT_LT(centroid_x(f.views, v), centroid_x(f.views, v - 1)) << "view " << v;
-  const Image<Rgba8> quilt = tile_quilt(q, f.views);
-  const auto v0 = f.views.view({0, 0});
-  for (int y = 0; y < 30; ++y)
-    for (int x = 0; x < 40; ++x) ASSERT_EQ(quilt.at(x, 30 + y), v0[std::size_t(y) * 40 + x]);
+  const Image<Rgba8> quilt = render_quilt(q, d, square, s);
+  ASSERT_EQ(quilt.width, 120);
+  ASSERT_EQ(quilt.height, 60);
+  ASSERT_GT(centroid_x(quilt, q, 0), 20.5);
+  ASSERT_LT(centroid_x(quilt, q, 5), 18.5);
+  for (int v = 1; v < 6; ++v) EXPECT_LT(centroid_x(quilt, q, v), centroid_x(quilt, q, v - 1)) << "view " << v;
+  // The square is square in every view (4 x 2 cm seen as 2:1, not squeezed N times).
+  const TileOrigin o = tile_origin(q, 2);
+  int x0 = 99, x1 = -1, y0 = 99, y1 = -1;
+  for (int y = 0; y < q.view_h; ++y)
+    for (int x = 0; x < q.view_w; ++x)
+      if (quilt.at(o.x + x, o.y + y) != pack_rgba(0, 0, 0)) x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+  EXPECT_NEAR(double(x1 - x0 + 1) / double(y1 - y0 + 1), 2.0, 0.35);
+  // The cameras' row: slope 0 for an odd count.
+  const QuiltLayout odd = quilt_layout(5, 5, 40, 30).value();
+  EXPECT_EQ(quilt_display(odd, 40.0, 2.0, 0.1).value().slope_y(quilt_row(odd)), 0.0);
   EXPECT_FALSE(quilt_display(quilt_layout(2000, 8, 420, 560).value(), 40.0, 2.0, 0.1).ok());
 }
 

@@ -97,6 +97,13 @@ StatusOr<std::vector<double>> number_list(const std::string& option, const std::
   return out;
 }
 
+StatusOr<Eye> eye_option(const std::string& xyz) {
+  const StatusOr<std::vector<double>> v = number_list("--eye", xyz, -1e6, 1e6, false, false, "X,Y,Z in metres");
+  if (!v.ok() || v.value().size() != 3 || !(v.value()[2] > 0))
+    return Status::error("--eye " + xyz + ": expected X,Y,Z in metres with Z > 0 (the viewer's side of the panel)");
+  return Eye{v.value()[0], v.value()[1], v.value()[2]};
+}
+
 StatusOr<Display> view_size_option(const Display& d, const std::string& wxh) {
   int w = 0, h = 0;
   char x = 0, extra = 0;

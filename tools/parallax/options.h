@@ -21,6 +21,7 @@
 #include "lod/lod.h"
 #include "render/frame_renderer.h"
 #include "source/frame_source.h"
+#include "viewer/preview.h"
 
 namespace px::cli {
 
@@ -66,6 +67,8 @@ std::optional<ViewId> parse_view(const std::string& s, const Display& d);
 StatusOr<std::vector<double>> number_list(const std::string& option, const std::string& value, double lo, double hi,
                                           bool integers, bool open_lo, const std::string& what);
 std::vector<std::string> split_list(const std::string& value);
+// --eye X,Y,Z: a viewer's eye in the display frame (metres), Z > 0.
+StatusOr<Eye> eye_option(const std::string& xyz);
 // --view-size WxH: the display resampled to w x h views (display.h with_view_size).
 StatusOr<Display> view_size_option(const Display& d, const std::string& wxh);
 

@@ -16,15 +16,12 @@ struct PreviewArgs {
 
 int run_preview(const PreviewArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
-  PX_ASSIGN_OR_FAIL(const std::vector<double> xyz,
-                    number_list("--eye", args.eye, -1e6, 1e6, false, false, "X,Y,Z in metres"));
-  if (xyz.size() != 3 || !(xyz[2] > 0))
-    return fail("--eye " + args.eye + ": expected X,Y,Z in metres with Z > 0 (the viewer's side of the panel)");
+  PX_ASSIGN_OR_FAIL(const Eye eye, eye_option(args.eye));
   PX_ASSIGN_OR_FAIL(const Image<Rgba8> eia, read_png(args.eia));
-  const StatusOr<Image<Rgba8>> seen = preview(d, eia, {xyz[0], xyz[1], xyz[2]});
+  const StatusOr<Image<Rgba8>> seen = preview(d, eia, eye);
   if (!seen.ok()) return fail(args.eia + ": " + seen.status().message() + " (--display " + args.display + ")");
   if (const Status s = write_png(args.out, scale_up(seen.value(), args.scale)); !s.ok()) return fail(s.message());
-  std::printf("parallax preview: eye at (%g, %g, %g) m, %dx%d lenses x %d -> %s\n", xyz[0], xyz[1], xyz[2], d.lenses_x(),
+  std::printf("parallax preview: eye at (%g, %g, %g) m, %dx%d lenses x %d -> %s\n", eye.x, eye.y, eye.z, d.lenses_x(),
               d.lenses_y(), args.scale, args.out.c_str());
   return 0;
 }

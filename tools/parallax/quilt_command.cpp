@@ -42,8 +42,7 @@ int run_quilt(const QuiltArgs& args) {
   PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(0));
   RenderSettings settings;  // MVR: every camera splatted
   settings.lod = lod_options(LodArgs{}, placer.animated());
-  FrameRenderer renderer(d, settings, /*keep_views=*/true);
-  renderer.render(*frame->cloud, true, &frame->stages);
+  const Image<Rgba8> quilt = render_quilt(q, d, *frame->cloud, settings);
 
   std::error_code ec;
   std::filesystem::create_directories(args.out, ec);
@@ -51,7 +50,7 @@ int run_quilt(const QuiltArgs& args) {
     return fail(args.out + ": cannot create the output directory" + (ec ? ": " + ec.message() : std::string()));
   const std::string name = args.input.input.empty() ? "scene" : std::filesystem::path(args.input.input).stem().string();
   const std::string path = args.out + "/" + quilt_file_name(name, q);
-  if (const Status s = write_png(path, tile_quilt(q, renderer.views())); !s.ok()) return fail(s.message());
+  if (const Status s = write_png(path, quilt); !s.ok()) return fail(s.message());
   std::printf("parallax quilt: %d views of %dx%d, %d x %d tiles, cone %g deg, cameras at %.3f m -> %s\n", q.views, w, h,
               q.columns, q.rows, args.cone, distance_m, path.c_str());
   return 0;

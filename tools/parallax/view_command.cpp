@@ -5,6 +5,7 @@
 #include <GLFW/glfw3.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <ctime>
 
@@ -12,6 +13,7 @@
 #include "interleave/interleave.h"
 #include "io/png_io.h"
 #include "window/live_renderer.h"
+#include "viewer/preview.h"
 #include "window/window.h"
 
 namespace px::cli {
@@ -19,21 +21,26 @@ namespace {
 
 struct ViewArgs {
   InputArgs input;
-  std::string display = "paper", method = "mdibr", backend = "cpu", mode = "eia", view = "", screenshot;
+  std::string display = "paper", method = "mdibr", backend = "cpu", mode = "eia", view = "", eye = "", screenshot;
   int supersample = 4, monitor = 0, frames = 0;
   bool fullscreen = false;
   LodArgs lod;
 };
 
-enum class Mode { Eia, View, References };
-constexpr const char* kModeNames[] = {"EIA", "view", "references"};
+enum class Mode { Eia, View, References, Viewer };
+constexpr const char* kModeNames[] = {"EIA", "view", "references", "simulated viewer"};
 constexpr const char* kKeys =
-    "keys: 1 EIA, 2 one view (arrows choose it), 3 the references; drag: orbit, right-drag: pan, scroll: depth; "
-    "R reset; P screenshot; + / - splat size; [ / ] level-of-detail tolerance; M next method; H these keys; Q or Esc quit";
+    "keys: 1 EIA, 2 one view (arrows choose it), 3 the references, 4 the simulated viewer (drag or arrows move the eye, "
+    "scroll its distance); drag: orbit, right-drag: pan, scroll: depth; R reset; P screenshot; + / - splat size; "
+    "[ / ] level-of-detail tolerance; M next method; H these keys; Q or Esc quit";
 
 // What the window shows in a mode: the EIA, view v read back out of it, or the references in a row.
-Image<Rgba8> compose(Mode mode, const LiveFrame& f, const Display& d, ViewId v) {
+Image<Rgba8> compose(Mode mode, const LiveFrame& f, const Display& d, ViewId v, const Eye& eye) {
   if (f.serial == 0) return {};  // nothing rendered yet
+  if (mode == Mode::Viewer) {
+    StatusOr<Image<Rgba8>> seen = preview(d, f.eia, eye);
+    return seen.ok() ? std::move(seen).value() : Image<Rgba8>{};
+  }
   if (mode == Mode::View) {
     Image<Rgba8> img(d.lenses_x(), d.lenses_y());
     extract_view(d, f.eia, v, img.data);
@@ -68,7 +75,10 @@ int run_view(const ViewArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
   PX_ASSIGN_OR_FAIL(const Method method, method_option("--method", args.method));
   if (args.backend != "cpu") return fail("--backend " + args.backend + ": only the cpu backend is built (the GL backend is to come)");
-  const Mode first_mode = args.mode == "view" ? Mode::View : args.mode == "references" ? Mode::References : Mode::Eia;
+  const Mode first_mode = args.mode == "view"         ? Mode::View
+                          : args.mode == "references" ? Mode::References
+                          : args.mode == "viewer"     ? Mode::Viewer
+                                                      : Mode::Eia;
   ViewId view{d.views_x() / 2, d.views_y() / 2};
   if (!args.view.empty()) {
     const std::optional<ViewId> v = parse_view(args.view, d);
@@ -95,16 +105,32 @@ int run_view(const ViewArgs& args) {
   LiveRenderer live(*source, d, FitMode::Auto, settings, std::size_t(args.frames));
   Mode mode = first_mode;
   ViewPose pose;
+  // The simulated viewer's eye: at the centre viewpoint (on the axis, 2 m for a parallel array).
+  const Eye home{0, 0, d.infinite_distance() ? 2.0 : d.viewing_distance_m};
+  Eye eye = home;
+  if (!args.eye.empty()) {
+    PX_ASSIGN_OR_FAIL(eye, eye_option(args.eye));
+  }
   LiveFrame frame;
   bool dirty = true;
   const double zpp = d.zpp_width_m();
   window->on_drag = [&](double dx, double dy, int button) {
     const double m_per_px = zpp / std::max(1, window->framebuffer_size().first);
+    if (mode == Mode::Viewer) {  // the eye, a window's width for the panel's
+      eye.x += dx * m_per_px * 2, eye.y -= dy * m_per_px * 2;
+      dirty = true;
+      return;
+    }
     if (button == 0) pose.yaw_deg += 0.3 * dx, pose.pitch_deg += 0.3 * dy;
     else pose.offset[0] += dx * m_per_px, pose.offset[1] -= dy * m_per_px;
     live.set_pose(pose);
   };
   window->on_scroll = [&](double dy) {
+    if (mode == Mode::Viewer) {
+      eye.z = std::max(0.05 * home.z, eye.z * (dy > 0 ? 0.9 : 1.1));
+      dirty = true;
+      return;
+    }
     pose.offset[2] += dy * 0.02 * zpp;  // towards the viewer, through the zero-parallax plane
     live.set_pose(pose);
   };
@@ -115,8 +141,9 @@ int run_view(const ViewArgs& args) {
       case GLFW_KEY_1: mode = Mode::Eia; break;
       case GLFW_KEY_2: mode = Mode::View; break;
       case GLFW_KEY_3: mode = Mode::References; break;
+      case GLFW_KEY_4: mode = Mode::Viewer; break;
       case GLFW_KEY_H: std::printf("%s\n", kKeys); break;
-      case GLFW_KEY_R: pose = ViewPose{}; live.set_pose(pose); break;
+      case GLFW_KEY_R: pose = ViewPose{}, eye = home; live.set_pose(pose); break;
       case GLFW_KEY_EQUAL: case GLFW_KEY_KP_ADD: pose.splat_scale *= 1.25; live.set_pose(pose); break;
       case GLFW_KEY_MINUS: case GLFW_KEY_KP_SUBTRACT: pose.splat_scale /= 1.25; live.set_pose(pose); break;
       case GLFW_KEY_LEFT_BRACKET: case GLFW_KEY_RIGHT_BRACKET:
@@ -125,10 +152,16 @@ int run_view(const ViewArgs& args) {
         live.set_settings(s);
         break;
       case GLFW_KEY_M: s.method = kMethods[(std::size_t(s.method) + 1) % std::size(kMethods)]; live.set_settings(s); break;
-      case GLFW_KEY_LEFT: view.a = std::max(0, view.a - 1); break;
-      case GLFW_KEY_RIGHT: view.a = std::min(d.views_x() - 1, view.a + 1); break;
-      case GLFW_KEY_UP: view.b = std::max(0, view.b - 1); break;
-      case GLFW_KEY_DOWN: view.b = std::min(d.views_y() - 1, view.b + 1); break;
+      case GLFW_KEY_LEFT: case GLFW_KEY_RIGHT: case GLFW_KEY_UP: case GLFW_KEY_DOWN: {
+        const int dx = key == GLFW_KEY_LEFT ? -1 : key == GLFW_KEY_RIGHT ? 1 : 0, dy = key == GLFW_KEY_UP ? -1 : key == GLFW_KEY_DOWN ? 1 : 0;
+        if (mode == Mode::Viewer) {  // the eye by a tenth of the panel's width
+          eye.x += 0.1 * zpp * dx, eye.y -= 0.1 * zpp * dy;
+        } else {
+          view.a = std::clamp(view.a + dx, 0, d.views_x() - 1);
+          view.b = std::clamp(view.b + dy, 0, d.views_y() - 1);
+        }
+        break;
+      }
       case GLFW_KEY_P: {
         char name[64];
         const std::time_t now = std::time(nullptr);
@@ -156,7 +189,7 @@ int run_view(const ViewArgs& args) {
         last_serial = frame.serial;
       }
     }
-    if (got || dirty) window->show(compose(mode, frame, d, view), true);
+    if (got || dirty) window->show(compose(mode, frame, d, view, eye), true);
     if (!args.screenshot.empty() && frame.serial == std::size_t(args.frames) && frame.serial > 0) {
       const Status st = write_png(args.screenshot, window->read_pixels());
       if (!st.ok()) return fail(st.message());
@@ -181,8 +214,9 @@ Run add_view(CLI::App& app) {
   cmd->add_option("--supersample,--ref-scale", args->supersample, "S x S subsamples per view pixel")->check(CLI::Range(1, 16))->capture_default_str();
   cmd->add_option("--monitor", args->monitor, "Monitor for --fullscreen (0: the primary)")->check(CLI::Range(0, 64))->capture_default_str();
   cmd->add_flag("--fullscreen", args->fullscreen, "Full-screen at the monitor's resolution: the EIA pixel for pixel when it is the panel's");
-  cmd->add_option("--mode", args->mode, "What to show first: eia, view, references")
-      ->check(CLI::IsMember({"eia", "view", "references"}))->capture_default_str();
+  cmd->add_option("--mode", args->mode, "What to show first: eia, view, references, viewer (the simulated viewer)")
+      ->check(CLI::IsMember({"eia", "view", "references", "viewer"}))->capture_default_str();
+  cmd->add_option("--eye", args->eye, "The simulated viewer's eye X,Y,Z (metres; default: the centre viewpoint)");
   cmd->add_option("--view", args->view, "The view the view mode shows first, A,B (default: the centre)");
   cmd->add_option("--frames", args->frames, "Render this many frames, then stop (with --screenshot: save and exit)")->check(CLI::Range(1, 1000000));
   cmd->add_option("--screenshot", args->screenshot, "After --frames N frames, save what the window shows as PNG and exit")->needs("--frames");
