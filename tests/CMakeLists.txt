@@ -30,6 +30,8 @@ px_test(stream_test render/stream_test.cpp)
 target_compile_options(stream_test PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
 set(PX_TEST_LIBS px_source px_io)
 px_test(source_test source/frame_source_test.cpp)
+set(PX_TEST_LIBS px_window px_source px_io)
+px_test(window_test window/live_renderer_test.cpp)
 # Real data fetched by tools/fetch-data.sh (git-ignored cache).
 target_compile_definitions(render_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
 # The Draco tests also encode meshes and other bitstreams with libdraco itself; the PCD

@@ -37,6 +37,8 @@ class FrameSource {
   // What the policy did to the last frame loaded: the colour mode (auto resolved) and the up axis.
   const ColorUse& color_use() const { return color_use_; }
   const ColorPolicy& color_policy() const { return policy_; }
+  // The colour and up axis of the frames loaded from now on (a viewer's colour key).
+  void set_color_policy(const ColorPolicy& policy) { policy_ = policy; }
 
   static constexpr double kFramesPerSecond = 30.0;
 

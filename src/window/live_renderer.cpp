@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <utility>
 
 namespace px {
 
@@ -25,7 +26,8 @@ void apply_pose(const PointCloud& in, const ViewPose& pose, PointCloud& out) {
 
 LiveRenderer::LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings,
                            std::size_t max_frames)
-    : source_(source), display_(d), fit_(fit), max_frames_(max_frames), settings_(settings) {
+    : source_(source), display_(d), fit_(fit), max_frames_(max_frames), settings_(settings),
+      color_mode_(source.color_policy().mode) {
   thread_ = std::thread([this] { run(); });
 }
 
@@ -52,6 +54,22 @@ RenderSettings LiveRenderer::settings() const {
   return settings_;
 }
 
+void LiveRenderer::set_color_mode(ColorMode mode) {
+  std::lock_guard lock(mutex_);
+  color_mode_ = mode;
+  ++color_serial_;
+}
+
+ColorMode LiveRenderer::color_mode() const {
+  std::lock_guard lock(mutex_);
+  return color_mode_;
+}
+
+std::string LiveRenderer::take_notice() {
+  std::lock_guard lock(mutex_);
+  return std::exchange(notice_, std::string());
+}
+
 bool LiveRenderer::newest(LiveFrame& out) const {
   std::lock_guard lock(mutex_);
   if (newest_.serial <= out.serial) return false;
@@ -65,9 +83,10 @@ Status LiveRenderer::error() const {
 }
 
 void LiveRenderer::run() {
-  FramePlacer placer(source_, display_, fit_);
+  auto placer = std::make_unique<FramePlacer>(source_, display_, fit_);
   std::unique_ptr<FrameRenderer> renderer;
-  std::size_t serial = 0, used_settings = SIZE_MAX;
+  std::size_t serial = 0, used_settings = SIZE_MAX, used_color = 0;
+  ColorPolicy good_color = source_.color_policy();
   ViewPose used_pose;
   PointCloud posed;
   LiveFrame frame;
@@ -75,25 +94,46 @@ void LiveRenderer::run() {
     const auto t0 = std::chrono::steady_clock::now();
     RenderSettings settings;
     ViewPose pose;
-    std::size_t settings_serial;
+    std::size_t settings_serial, color_serial;
+    ColorMode color_mode;
     {
       std::lock_guard lock(mutex_);
       settings = settings_;
       pose = pose_;
       settings_serial = settings_serial_;
+      color_serial = color_serial_;
+      color_mode = color_mode_;
     }
     bool fresh = false;
-    if (!renderer || settings_serial != used_settings) {
+    if (color_serial != used_color) {  // reload and re-place: the colours are made by the source
+      used_color = color_serial;
+      ColorPolicy p = good_color;
+      p.mode = color_mode;
+      source_.set_color_policy(p);
+      placer = std::make_unique<FramePlacer>(source_, display_, fit_);
+      renderer.reset();
+    }
+    if (!renderer || settings_serial != used_settings) {  // (the source's colours reloaded too)
       renderer = std::make_unique<FrameRenderer>(display_, settings);
       used_settings = settings_serial;
       fresh = true;
     }
-    StatusOr<PlacedFrame*> got = placer.frame(f);
+    StatusOr<PlacedFrame*> got = placer->frame(f);
+    if (!got.ok() && source_.color_policy().mode != good_color.mode) {  // that colour is not there: keep the last
+      source_.set_color_policy(good_color);
+      placer = std::make_unique<FramePlacer>(source_, display_, fit_);
+      std::lock_guard lock(mutex_);
+      notice_ = got.status().message() + "; colour stays " + color_mode_name(good_color.mode);
+      color_mode_ = good_color.mode;
+      --f;
+      continue;
+    }
     if (!got.ok()) {
       std::lock_guard lock(mutex_);
       error_ = got.status();
       break;
     }
+    good_color = source_.color_policy();
     const PlacedFrame& pf = *got.value();
     const bool moved = !(pose == used_pose);
     used_pose = pose;

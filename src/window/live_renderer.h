@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -59,6 +60,12 @@ class LiveRenderer {
   // A new method or level-of-detail tolerance: a new stream from the next frame.
   void set_settings(const RenderSettings& settings);
   RenderSettings settings() const;
+  // Frames from the next on coloured by `mode` (the source reloaded). When its frame cannot
+  // be coloured so (no such channel), the previous mode stays and notice() says why.
+  void set_color_mode(ColorMode mode);
+  ColorMode color_mode() const;
+  // What the renderer has to tell since the last call (empty: nothing).
+  std::string take_notice();
   // Copies the newest frame into out when it is newer than out.serial; true if it did.
   bool newest(LiveFrame& out) const;
   // The error that stopped the thread (a frame that could not be loaded), or ok.
@@ -77,6 +84,9 @@ class LiveRenderer {
   RenderSettings settings_;
   ViewPose pose_;
   std::size_t settings_serial_ = 0;
+  ColorMode color_mode_ = ColorMode::Auto;
+  std::size_t color_serial_ = 0;
+  std::string notice_;
   LiveFrame newest_;
   Status error_ = ok_status();
   std::atomic<bool> stop_{false}, finished_{false};

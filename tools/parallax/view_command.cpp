@@ -32,7 +32,8 @@ constexpr const char* kModeNames[] = {"EIA", "view", "references", "simulated vi
 constexpr const char* kKeys =
     "keys: 1 EIA, 2 one view (arrows choose it), 3 the references, 4 the simulated viewer (drag or arrows move the eye, "
     "scroll its distance); drag: orbit, right-drag: pan, scroll: depth; R reset; P screenshot; + / - splat size; "
-    "[ / ] level-of-detail tolerance; M next method; H these keys; Q or Esc quit";
+    "[ / ] level-of-detail tolerance; M next method; C next colouring (auto, rgb, elevation, intensity, normal); H these keys; "
+    "Q or Esc quit";
 
 // What the window shows in a mode: the EIA, view v read back out of it, or the references in a row.
 Image<Rgba8> compose(Mode mode, const LiveFrame& f, const Display& d, ViewId v, const Eye& eye) {
@@ -152,6 +153,12 @@ int run_view(const ViewArgs& args) {
         live.set_settings(s);
         break;
       case GLFW_KEY_M: s.method = kMethods[(std::size_t(s.method) + 1) % std::size(kMethods)]; live.set_settings(s); break;
+      case GLFW_KEY_C: {
+        const ColorMode next = ColorMode((int(live.color_mode()) + 1) % 5);  // ColorMode's five, in order
+        std::fprintf(stderr, "parallax view: colour %s\n", color_mode_name(next));
+        live.set_color_mode(next);
+        break;
+      }
       case GLFW_KEY_LEFT: case GLFW_KEY_RIGHT: case GLFW_KEY_UP: case GLFW_KEY_DOWN: {
         const int dx = key == GLFW_KEY_LEFT ? -1 : key == GLFW_KEY_RIGHT ? 1 : 0, dy = key == GLFW_KEY_UP ? -1 : key == GLFW_KEY_DOWN ? 1 : 0;
         if (mode == Mode::Viewer) {  // the eye by a tenth of the panel's width
@@ -198,6 +205,7 @@ int run_view(const ViewArgs& args) {
     if (got || dirty) window->swap();
     dirty = false;
     if (live.finished() && !live.error().ok()) return fail(live.error().message());
+    if (const std::string n = live.take_notice(); !n.empty()) std::fprintf(stderr, "parallax view: %s\n", n.c_str());
   }
   return 0;
 }
