@@ -59,6 +59,19 @@ echo "check-fresh: cloned $(git -C "$root" rev-parse --short HEAD)" >&2
 in_root() { chroot "$chroot_dir" /usr/bin/env -i HOME=/root PATH=/usr/sbin:/usr/bin:/sbin:/bin LANG=C.UTF-8 bash -c "$1"; }
 # What the README says must be there before the two commands: git (root: no sudo needed).
 in_root 'apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends git >/dev/null'
+# This site's TLS trust, as its machines have it: CA certificates it added under
+# /usr/local/share/ca-certificates (a TLS-inspecting proxy's, say) and npm told to use the
+# system bundle (/etc/npmrc, /usr/etc/npmrc). Without them a bare root behind such a proxy
+# cannot reach the npm registry (npm pack fails, and so do the tests on fetched data).
+if ls /usr/local/share/ca-certificates/*.crt >/dev/null 2>&1; then
+  mkdir -p "$chroot_dir/usr/local/share/ca-certificates"
+  cp /usr/local/share/ca-certificates/*.crt "$chroot_dir/usr/local/share/ca-certificates/"
+  in_root 'DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends ca-certificates >/dev/null && update-ca-certificates >/dev/null'
+  echo "check-fresh: the host's own CA certificates copied in: $(cd /usr/local/share/ca-certificates && echo *.crt)" >&2
+fi
+for rc_file in /etc/npmrc /usr/etc/npmrc; do
+  [ -f "$rc_file" ] && mkdir -p "$chroot_dir$(dirname "$rc_file")" && cp "$rc_file" "$chroot_dir$rc_file"
+done
 
 run_step() {  # run_step NAME COMMAND: runs it in the clone, logs it, prints its time
   local name=$1 cmd=$2 t rc=0
