@@ -104,12 +104,18 @@ StatusOr<Eye> eye_option(const std::string& xyz) {
   return Eye{v.value()[0], v.value()[1], v.value()[2]};
 }
 
-StatusOr<Display> view_size_option(const Display& d, const std::string& wxh) {
+std::optional<std::pair<int, int>> parse_size(const std::string& wxh) {
   int w = 0, h = 0;
   char x = 0, extra = 0;
   if (std::sscanf(wxh.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 1 || h < 1)
-    return Status::error("--view-size " + wxh + ": expected WxH, e.g. 480x270");
-  StatusOr<Display> resized = with_view_size(d, w, h);
+    return std::nullopt;
+  return std::pair{w, h};
+}
+
+StatusOr<Display> view_size_option(const Display& d, const std::string& wxh) {
+  const std::optional<std::pair<int, int>> size = parse_size(wxh);
+  if (!size) return Status::error("--view-size " + wxh + ": expected WxH, e.g. 480x270");
+  StatusOr<Display> resized = with_view_size(d, size->first, size->second);
   if (!resized.ok()) return Status::error("--view-size " + resized.status().message());
   return resized;
 }

@@ -7,6 +7,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,8 @@ StatusOr<std::vector<double>> number_list(const std::string& option, const std::
 std::vector<std::string> split_list(const std::string& value);
 // --eye X,Y,Z: a viewer's eye in the display frame (metres), Z > 0.
 StatusOr<Eye> eye_option(const std::string& xyz);
+// "WxH" with both positive (any case of x), or nothing.
+std::optional<std::pair<int, int>> parse_size(const std::string& wxh);
 // --view-size WxH: the display resampled to w x h views (display.h with_view_size).
 StatusOr<Display> view_size_option(const Display& d, const std::string& wxh);
 

@@ -24,10 +24,9 @@ struct QuiltArgs {
 constexpr double kZppWidthM = 0.12, kVerticalFovDeg = 14.0;
 
 int run_quilt(const QuiltArgs& args) {
-  int w = 0, h = 0;
-  char x = 0, extra = 0;
-  if (std::sscanf(args.view_size.c_str(), "%d%c%d%c", &w, &x, &h, &extra) != 3 || (x != 'x' && x != 'X') || w < 1 || h < 1)
-    return fail("--view-size " + args.view_size + ": expected WxH, e.g. 420x560");
+  const std::optional<std::pair<int, int>> size = parse_size(args.view_size);
+  if (!size) return fail("--view-size " + args.view_size + ": expected WxH, e.g. 420x560");
+  const auto [w, h] = *size;
   const StatusOr<QuiltLayout> layout = quilt_layout(args.views, args.columns, w, h);
   if (!layout.ok()) return fail("--" + layout.status().message());
   const QuiltLayout& q = layout.value();
