@@ -41,27 +41,47 @@ Status evaluation_fits(const Display& d, std::size_t views) {
   return Status::error(msg);
 }
 
-std::vector<EvalCase> eval_cases(std::span<const Method> methods, int ref_scale, int truth_supersample,
+std::optional<EvalMethod> parse_eval_method(const std::string& name) {
+  constexpr std::string_view kFast = "-fast";
+  const bool fast = name.size() > kFast.size() && name.ends_with(kFast);
+  const std::optional<Method> m = parse_method(fast ? name.substr(0, name.size() - kFast.size()) : name);
+  if (!m || (fast && !warps(*m))) return std::nullopt;
+  return EvalMethod{*m, fast ? WarpQuality::Fast : WarpQuality::High};
+}
+
+std::string eval_method_name(const EvalMethod& m) {
+  return std::string(method_name(m.method)) + (m.quality == WarpQuality::Fast ? "-fast" : "");
+}
+
+std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, int ref_scale, int truth_supersample,
                                  std::span<const int> scales, std::span<const double> tolerances, const LodOptions& lod) {
   std::vector<EvalCase> cases;
-  auto add = [&](std::string name, Method m, int scale, bool sweep) {
+  auto add = [&](std::string name, EvalMethod m, int scale, bool sweep) {
     EvalCase c;
     c.name = std::move(name);
-    c.settings.method = m;
+    c.settings.method = m.method;
+    c.settings.quality = m.quality;
     c.settings.supersample = scale;
     c.settings.lod = lod;
     c.sweep = sweep;
     cases.push_back(std::move(c));
   };
-  for (Method m : methods)  // views/mvr_A_B.png is the ground truth's: MVR with the LOD is "mvr-lod"
-    add(warps(m) ? method_name(m) : "mvr-lod", m, warps(m) ? ref_scale : truth_supersample, false);
-  for (int s : scales)
-    if (s != ref_scale) add("mdibr@" + std::to_string(s), Method::Mdibr, s, true);
+  bool fast = false;
+  for (const EvalMethod& m : methods) {  // views/mvr_A_B.png is the ground truth's: MVR with the LOD is "mvr-lod"
+    const bool w = warps(m.method);
+    add(w ? eval_method_name(m) : "mvr-lod", m, w ? ref_scale : truth_supersample, false);
+    fast |= m.method == Method::Mdibr && m.quality == WarpQuality::Fast;
+  }
+  for (int s : scales) {
+    if (s == ref_scale) continue;
+    add("mdibr@" + std::to_string(s), {}, s, true);
+    if (fast && s > 1) add("mdibr-fast@" + std::to_string(s), {Method::Mdibr, WarpQuality::Fast}, s, true);
+  }
   for (double t : tolerances)
     for (Method m : {Method::Mvr, Method::Mdibr}) {
       char name[48];
       std::snprintf(name, sizeof name, "%s@lod%g", method_name(m), t);
-      add(name, m, warps(m) ? ref_scale : truth_supersample, true);
+      add(name, {m}, warps(m) ? ref_scale : truth_supersample, true);
       cases.back().settings.lod.enabled = true;
       cases.back().settings.lod.view.tolerance_px = t;
     }

@@ -10,6 +10,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include "warp/area_warp.h"
 #include "warp/warp.h"
 
 namespace px {
@@ -20,6 +21,10 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // many pixel footprints (a surface inclined up to ~72 degrees to the panel); the same
 // bound decides when two references see the same surface.
 constexpr float kSurfaceSlope = 3.0f;
+// The area warp: a view pixel less covered than this is a hole (partly: what covers it stays
+// in front of the filling). Measured on the default scene and the dragon (docs/performance.md):
+// 0.99 scores 0.005-0.009 SSIM above 0.5 (which would stretch a half-covered pixel's colour).
+constexpr float kCovered = 0.99f;
 
 // A reference: row-major, q_background where nothing was splatted.
 using Ref = ReferenceView;
@@ -41,6 +46,45 @@ std::size_t splat_reference(const ViewPoints& points, int w, int h, double sx, d
   return sel.points();
 }
 
+// The reference at view resolution from one splatted f x finer (hole filling's and the next
+// frame's): colours box-filtered f x f, the depth the median of the f x f (the surface under
+// most of the pixel).
+void downsample_reference(const Ref& fine, int f, Ref& out) {
+  const int w = fine.image.length / f, h = fine.image.lines / f;
+  out.sx = fine.sx;
+  out.sy = fine.sy;
+  out.image.resize(h, w);
+  const unsigned n = unsigned(f * f), half = n / 2;
+  std::array<float, 256> qs;
+  PX_ASSERT(n <= qs.size());
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      unsigned r = 0, g = 0, bl = 0, m = 0;
+      for (int yy = y * f; yy < (y + 1) * f; ++yy)
+        for (int xx = x * f; xx < (x + 1) * f; ++xx) {
+          const std::size_t k = std::size_t(yy) * fine.image.length + std::size_t(xx);
+          const Rgba8 c = fine.image.color[k];
+          r += red(c); g += green(c); bl += blue(c);
+          qs[m++] = fine.image.q[k];
+        }
+      std::nth_element(qs.begin(), qs.begin() + m / 2, qs.begin() + m);
+      const std::size_t k = std::size_t(y) * w + std::size_t(x);
+      out.image.q[k] = qs[m / 2];
+      out.image.color[k] = pack_rgba(std::uint8_t((r + half) / n), std::uint8_t((g + half) / n), std::uint8_t((bl + half) / n));
+    }
+}
+
+// A reference as the area warp's source: colours premultiplied (fully covered).
+void to_coverage(const LineImage& ref, float join_dq, CoverageImage& out) {
+  out.resize(ref.lines, ref.length);
+  for (std::size_t k = 0; k < ref.q.size(); ++k) {
+    const Rgba8 c = ref.color[k];
+    out.q[k] = ref.q[k];
+    out.color[k] = {float(red(c)), float(green(c)), float(blue(c)), 1.0f};
+  }
+  prepare_lines(out, join_dq);
+}
+
 // One pass over all lines of the sources: out line l = warp of a line l and b line l.
 void warp_pass(const LineImage& a, float shift_a, const LineImage* b, float shift_b, float weight_b, float join, bool paper,
                WarpScratch& scratch, LineImage& out) {
@@ -60,6 +104,10 @@ struct ThreadState {
   WarpScratch scratch;
   LineImage row_major, target;
   std::vector<LineImage> top, bottom;  // one per column of the block
+  AreaScratch area;
+  CoverageImage area_rows, area_front, area_back, area_view;
+  struct Layers { CoverageImage front, back; };
+  std::vector<Layers> area_top, area_bottom;  // one per column of the block
   HoleScratch holes;
   std::vector<Rgba8> color;
   std::vector<float> depth;
@@ -104,6 +152,8 @@ struct WarpWorkspace::Impl {
   std::vector<SplatTarget> targets;
   std::vector<ViewSelection> selections;
   std::vector<Ref> refs;  // this frame's, when the caller keeps none
+  std::vector<Ref> fine;  // the area warp's references, R x finer than the views
+  std::vector<CoverageImage> fine_cover;
   std::vector<ViewId> all_views;
   std::vector<std::pair<int, std::vector<int>>> columns;
   std::vector<int> column_slot;
@@ -121,8 +171,13 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   PX_ASSERT(warps(method));
   std::optional<WarpWorkspace> local;
   WarpWorkspace::Impl& ws = workspace ? workspace->impl() : local.emplace().impl();
-  const int S = settings.supersample;
-  PX_ASSERT(points.supersample() == S);
+  // The references are splatted at R x the view size; the warp runs at S x: S = R (high
+  // quality: supersampled warp, box filter), or S = 1 (fast: the area warp from references
+  // R x finer, render_settings.h).
+  const int R = settings.supersample;
+  PX_ASSERT(points.supersample() == R);
+  const bool area = settings.quality == WarpQuality::Fast && R > 1;
+  const int S = area ? 1 : R;
   const int nx = d.views_x(), ny = d.views_y(), Lx = d.lenses_x(), Ly = d.lenses_y();
   const int W = Lx * S, H = Ly * S;
   const float kx = float(W / d.zpp_width_m()), ky = float(H / d.zpp_height_m());
@@ -167,12 +222,23 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   const std::size_t n_refs = reference_count(method);
   refs.resize(n_refs);
   ws.targets.resize(n_refs);
+  if (area) {
+    ws.fine.resize(n_refs);
+    ws.fine_cover.resize(n_refs);
+  }
   ws.selections.resize(n_refs);
   std::array<std::size_t, 4> splatted{};
   tbb::parallel_for(0, int(n_refs), [&](int r) {
     const std::size_t i = std::size_t(r);
     const ViewId corner = d.corner(kCorners[i]);
     const double sx = single ? 0.0 : d.slope_x(corner.a), sy = single ? 0.0 : d.slope_y(corner.b);
+    if (area) {
+      Ref& fine = ws.fine[i];
+      splatted[i] = splat_reference(points, W * R, H * R, sx, sy, settings.background, q_bg, ws.targets[i], ws.selections[i], fine);
+      downsample_reference(fine, R, refs[i]);
+      to_coverage(fine.image, join / float(R), ws.fine_cover[i]);  // joins at the finer footprint
+      return;
+    }
     splatted[i] = splat_reference(points, W, H, sx, sy, settings.background, q_bg, ws.targets[i], ws.selections[i], refs[i]);
     mark_joins(refs[i].image, join);  // once; every column warps each reference
   });
@@ -190,8 +256,119 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
     ts.ms_horizontal = ts.ms_vertical = ts.ms_fill = ts.ms_resolve = 0;
   }
   const auto t_warp = std::chrono::steady_clock::now();
+  const double sy_top = single ? 0.0 : d.slope_y(d.corner(Corner::TopLeft).b);
+  const double sy_bottom = single ? 0.0 : d.slope_y(d.corner(Corner::BottomLeft).b);
+  // The area warp: rows of the R x finer references to view-resolution columns (R samples
+  // per pixel along y still), then each column to the view's L_y pixels.
+  const auto area_block = [&](std::size_t block) {
+    ThreadState& ts = ws.threads.local();
+    const std::size_t c0 = block * kColumnBlock, c1 = std::min(columns.size(), c0 + kColumnBlock);
+    ts.area_top.resize(kColumnBlock);
+    ts.area_bottom.resize(kColumnBlock);
+    auto t0 = std::chrono::steady_clock::now();
+    std::size_t rows = 0;
+    const float join_fine = join / float(R);
+    for (std::size_t c = c0; c < c1; ++c) {
+      const double sx = d.slope_x(columns[c].first);
+      // Warped at the references' resolution, then split into view pixels of two layers
+      // (so that an edge pixel's two surfaces move apart in the vertical pass).
+      auto horizontal = [&](std::size_t l, const std::size_t* r, ThreadState::Layers& out) {
+        const CoverageImage& a = ws.fine_cover[l];
+        const CoverageImage* b = r ? &ws.fine_cover[*r] : nullptr;
+        const double lsx = refs[l].sx, rsx = r ? refs[*r].sx : 0.0;
+        const float wb = r && rsx != lsx ? float((sx - lsx) / (rsx - lsx)) : 0.0f;
+        ts.area_rows.resize(a.lines, a.length);
+        ts.area_front.resize(a.lines, Lx);
+        ts.area_back.resize(a.lines, Lx);
+        const float fine_kx = kx * float(R);
+        for (int y = 0; y < a.lines; ++y) {
+          const AreaSource sa{a.line(y), {}, float((sx - lsx) * fine_kx)};
+          const AreaSource sb = b ? AreaSource{b->line(y), {}, float((sx - rsx) * fine_kx)} : AreaSource{};
+          area_warp_lines(sa, sb, wb, a.length, 1, join_fine, ts.area, ts.area_rows.q_line(y), ts.area_rows.c_line(y));
+          split_layers(ts.area_rows.q_line(y), ts.area_rows.c_line(y), Lx, R, join, ts.area_front.q_line(y), ts.area_front.c_line(y),
+                       ts.area_back.q_line(y), ts.area_back.c_line(y));
+        }
+        transpose(ts.area_front, out.front);
+        transpose(ts.area_back, out.back);
+        prepare_lines(out.front, join_fine);  // once; every view of the column warps them
+        prepare_lines(out.back, join_fine);
+      };
+      const std::size_t tr = index_of(Corner::TopRight), br = index_of(Corner::BottomRight);
+      if (single) {
+        horizontal(0, nullptr, ts.area_top[c - c0]);
+      } else {
+        horizontal(index_of(Corner::TopLeft), &tr, ts.area_top[c - c0]);
+        horizontal(index_of(Corner::BottomLeft), &br, ts.area_bottom[c - c0]);
+      }
+      rows = std::max(rows, columns[c].second.size());
+    }
+    ts.ms_horizontal += ms_since(t0);
+    for (std::size_t k = 0; k < rows; ++k) {
+      for (std::size_t c = c0; c < c1; ++c) {
+        if (k >= columns[c].second.size()) continue;
+        const int a = columns[c].first, b = columns[c].second[k];
+        const double sx = d.slope_x(a), sy = d.slope_y(b);
+        const ThreadState::Layers& top = ts.area_top[c - c0];
+        const ThreadState::Layers& bottom = ts.area_bottom[c - c0];
+        t0 = std::chrono::steady_clock::now();
+        const float wb = !single && sy_bottom != sy_top ? float((sy - sy_top) / (sy_bottom - sy_top)) : 0.0f;
+        ts.area_view.resize(Lx, Ly);
+        for (int x = 0; x < Lx; ++x) {
+          const AreaSource st{top.front.line(x), top.back.line(x), float(-(sy - sy_top) * ky)};
+          const AreaSource sb = single ? AreaSource{} : AreaSource{bottom.front.line(x), bottom.back.line(x), float(-(sy - sy_bottom) * ky)};
+          area_warp_lines(st, sb, wb, Ly, R, join, ts.area, ts.area_view.q_line(x), ts.area_view.c_line(x));
+        }
+        ts.ms_vertical += ms_since(t0);
+        t0 = std::chrono::steady_clock::now();
+        // Pixels not wholly covered are holes: hole filling finds what their uncovered part
+        // shows (below: laid under what covers the rest).
+        LineImage& target = ts.target;
+        target.resize(Lx, Ly);
+        const std::size_t npx = target.q.size();
+        for (std::size_t i = 0; i < npx; ++i) {
+          const Premul p = ts.area_view.color[i];
+          if (p.a < kCovered) { target.q[i] = kInf; continue; }
+          const float inv = 1.0f / p.a;
+          target.q[i] = ts.area_view.q[i];
+          target.color[i] = pack_rgba(std::uint8_t(std::min(255.0f, p.r * inv + 0.5f)), std::uint8_t(std::min(255.0f, p.g * inv + 0.5f)),
+                                      std::uint8_t(std::min(255.0f, p.b * inv + 0.5f)));
+        }
+        const std::span<const float> prev_view =
+            prev.empty() ? std::span<const float>() : std::span<const float>(prev.depth.data() + ViewId{a, b}.index(nx) * view_px, view_px);
+        if (fill_holes_on) {
+          ts.stats.holes.add(fill_holes(target, sx, sy, 1, prev_view, Lx, Ly, fill, ts.holes));
+        } else {
+          ts.holes.mask.assign(npx, 0);
+          for (std::size_t i = 0; i < npx; ++i)
+            if (!(target.q[i] < kInf)) { target.color[i] = settings.background; target.q[i] = q_bg; ts.holes.mask[i] = 1; ++ts.stats.holes.holes; }
+        }
+        ts.ms_fill += ms_since(t0);
+        t0 = std::chrono::steady_clock::now();
+        ts.color.resize(npx);
+        ts.depth.resize(npx);
+        for (int x = 0; x < Lx; ++x)
+          for (int y = 0; y < Ly; ++y) {
+            const std::size_t i = std::size_t(x) * Ly + std::size_t(y), o = std::size_t(y) * Lx + std::size_t(x);
+            Rgba8 out = target.color[i];
+            if (ts.holes.mask[i]) {  // what covers part of it, over the filling
+              const Premul p = ts.area_view.color[i];
+              const float rest = 1.0f - p.a;
+              out = pack_rgba(std::uint8_t(std::min(255.0f, p.r + rest * float(red(out)) + 0.5f)),
+                            std::uint8_t(std::min(255.0f, p.g + rest * float(green(out)) + 0.5f)),
+                            std::uint8_t(std::min(255.0f, p.b + rest * float(blue(out)) + 0.5f)));
+            }
+            ts.color[o] = out;
+            const float q = target.q[i];
+            ts.depth[o] = !(q < q_bg) ? kInf : ts.holes.mask[i] ? std::numeric_limits<float>::quiet_NaN() : q;
+          }
+        sink({a, b}, ts.color, ts.depth);
+        ts.ms_resolve += ms_since(t0);
+      }
+    }
+  };
   const std::size_t n_blocks = (columns.size() + kColumnBlock - 1) / kColumnBlock;
   tbb::parallel_for(std::size_t(0), n_blocks, [&](std::size_t block) {
+    if (area) return area_block(block);
     ThreadState& ts = ws.threads.local();
     const std::size_t c0 = block * kColumnBlock, c1 = std::min(columns.size(), c0 + kColumnBlock);
     ts.top.resize(kColumnBlock);
@@ -217,8 +394,6 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
       rows = std::max(rows, columns[c].second.size());
     }
     ts.ms_horizontal += ms_since(t0);
-    const double sy_top = single ? 0.0 : d.slope_y(d.corner(Corner::TopLeft).b);
-    const double sy_bottom = single ? 0.0 : d.slope_y(d.corner(Corner::BottomLeft).b);
     // Row by row over the block's columns.
     for (std::size_t k = 0; k < rows; ++k) {
       for (std::size_t c = c0; c < c1; ++c) {

@@ -1,4 +1,5 @@
 #include "render/method.h"
+#include "render/render_settings.h"
 
 namespace px {
 
@@ -23,6 +24,14 @@ std::string method_names() {
   std::string s;
   for (Method m : kMethods) s += (s.empty() ? "" : ", ") + std::string(method_name(m));
   return s;
+}
+
+const char* quality_name(WarpQuality q) { return q == WarpQuality::Fast ? "fast" : "high"; }
+
+std::optional<WarpQuality> parse_quality(const std::string& name) {
+  for (WarpQuality q : {WarpQuality::High, WarpQuality::Fast})
+    if (name == quality_name(q)) return q;
+  return std::nullopt;
 }
 
 std::size_t reference_count(Method m) {

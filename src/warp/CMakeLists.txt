@@ -1,4 +1,4 @@
-add_library(px_warp warp.cpp warp_kernel_base.cpp)
+add_library(px_warp warp.cpp area_warp.cpp warp_kernel_base.cpp)
 target_link_libraries(px_warp PUBLIC px_core PRIVATE parallax_warnings)
 # Both builds of the kernel without contraction into FMA, so they round alike and give the
 # same pixels (tests/warp/warp_test.cpp).

@@ -3,6 +3,7 @@
 #include "render/frame_renderer.h"
 
 #include <algorithm>
+#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -71,6 +72,33 @@ TEST(FrameRenderer, MdibrOverTheLevelOfDetailKeepsCloseToTheGroundTruthWithFewer
   const double with_lod = mean_ssim(truth.views(), lod.views()), without = mean_ssim(truth.views(), all.views());
   EXPECT_GT(with_lod, 0.95);
   EXPECT_GT(with_lod, without - 0.01);
+}
+
+TEST(FrameRenderer, FastQualityWinsBackWithCoverageWhatWarpingAtViewResolutionLoses) {
+  // Fast: references 4 x finer, both passes at the views' own resolution with area weights.
+  // Point-sampled at view resolution (S = 1) the same warp loses most of the accuracy.
+  const Display d = test::small_display(48, 27, 6, 6);
+  PointCloud c = default_scene(0.0);
+  fit_to_display(c, d, FitMode::Auto);
+  RenderSettings fast = settings(Method::Mdibr, true), coarse = fast;
+  fast.quality = WarpQuality::Fast;
+  coarse.supersample = 1;
+  FrameRenderer truth(d, settings(Method::Mvr, false), true), high(d, settings(Method::Mdibr, true), true), fr(d, fast, true),
+      cr(d, coarse, true);
+  truth.render(c);
+  high.render(c);
+  const FrameReport& r = fr.render(c);
+  cr.render(c);
+  EXPECT_GT(r.stages.ms("warp_vertical"), 0.0);
+  const double s_high = mean_ssim(truth.views(), high.views()), s_fast = mean_ssim(truth.views(), fr.views()),
+               s_coarse = mean_ssim(truth.views(), cr.views());
+  std::printf("mean SSIM: high %.4f, fast %.4f, point-sampled at view resolution %.4f\n", s_high, s_fast, s_coarse);
+  EXPECT_NE(fr.eia().data, high.eia().data);  // (the quality is not ignored)
+  EXPECT_GT(s_fast, s_coarse + 0.2);
+  EXPECT_GT(s_fast, s_high - 0.02);
+  // At a reference's own position the fast warp is that reference, box-filtered: MVR's view.
+  const ViewId corner = d.corner(Corner::TopLeft);
+  EXPECT_GT(ssim(luma(truth.views().view(corner)), luma(fr.views().view(corner)), d.lenses_x(), d.lenses_y()), 0.99);
 }
 
 TEST(FrameRenderer, FramesOfAnAnimationDifferAndAStillCloudRepeats) {

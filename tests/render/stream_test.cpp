@@ -4,6 +4,8 @@
 #include <atomic>
 #include <cstdlib>
 #include <new>
+#include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -50,40 +52,45 @@ struct Scene {
   Scene() { fit_to_display(cloud, d, FitMode::Auto); }
 };
 
-RenderSettings settings(Method m, bool lod) {
+RenderSettings settings(Method m, bool lod, WarpQuality quality = WarpQuality::High) {
   RenderSettings s;
   s.method = m;
   s.lod.enabled = lod;
+  s.quality = quality;
   return s;
 }
 
 TEST(FrameStream, DirectEiaEqualsInterleavedViews) {
   const Scene scene;
   const Display& d = scene.d;
-  for (Method m : kMethods) {
-    FrameRenderer kept(d, settings(m, true), true), plain(d, settings(m, true));
-    for (int frame = 0; frame < 2; ++frame) {
-      kept.render(scene.cloud, frame == 0);
-      plain.render(scene.cloud, frame == 0);
-      EXPECT_EQ(kept.eia().data, interleave(d, kept.views(), kept.settings().background).data) << method_name(m) << " frame " << frame;
-      // Without the views kept, the same EIA.
-      EXPECT_TRUE(plain.views().color.empty());
-      EXPECT_EQ(plain.eia().data, kept.eia().data) << method_name(m) << " frame " << frame;
+  for (WarpQuality quality : {WarpQuality::High, WarpQuality::Fast})
+    for (Method m : kMethods) {
+      if (quality == WarpQuality::Fast && !warps(m)) continue;
+      const std::string name = std::string(method_name(m)) + " " + quality_name(quality);
+      FrameRenderer kept(d, settings(m, true, quality), true), plain(d, settings(m, true, quality));
+      for (int frame = 0; frame < 2; ++frame) {
+        kept.render(scene.cloud, frame == 0);
+        plain.render(scene.cloud, frame == 0);
+        EXPECT_EQ(kept.eia().data, interleave(d, kept.views(), kept.settings().background).data) << name << " frame " << frame;
+        // Without the views kept, the same EIA.
+        EXPECT_TRUE(plain.views().color.empty());
+        EXPECT_EQ(plain.eia().data, kept.eia().data) << name << " frame " << frame;
+      }
     }
-  }
 }
 
 TEST(FrameStream, SteadyFramesOfAStillCloudAllocateNothing) {
   const Scene scene;
-  for (Method m : {Method::Mdibr, Method::Mvr})
+  for (const auto& [m, quality] : {std::pair{Method::Mdibr, WarpQuality::High}, std::pair{Method::Mdibr, WarpQuality::Fast},
+                                   std::pair{Method::Mvr, WarpQuality::High}})
     for (bool lod : {false, true}) {
-      FrameRenderer r(scene.d, settings(m, lod));
+      FrameRenderer r(scene.d, settings(m, lod, quality));
       // Each thread's scratch and both previous-frame buffers get their memory in the first
       // frames (TBB may run a frame's blocks on one thread, so a few).
       for (int i = 0; i < 4; ++i) r.render(scene.cloud, i == 0);
       const long before = g_allocations.load();
       for (int i = 0; i < 3; ++i) r.render(scene.cloud, false);
-      EXPECT_EQ(g_allocations.load() - before, 0) << method_name(m) << (lod ? " with the level of detail" : "");
+      EXPECT_EQ(g_allocations.load() - before, 0) << method_name(m) << " " << quality_name(quality) << (lod ? " with the level of detail" : "");
     }
   // The counter sees allocations, plain and aligned (the checks above can fail).
   const long before = g_allocations.load();

@@ -18,6 +18,7 @@ namespace {
 
 struct BenchArgs {
   InputArgs input;
+  std::string quality = "high";
   std::string display = "paper", method = "mdibr", json;
   int frames = 30, warmup = 3, supersample = 4;
   double turn_deg = 0.2;
@@ -37,6 +38,7 @@ int run_bench(const BenchArgs& args) {
   RenderSettings settings;
   settings.method = method;
   settings.supersample = args.supersample;
+  settings.quality = quality_of(args.quality);
   settings.lod = lod_options(args.lod, placer.animated());
   const std::string motion = source->animated() ? "animated scene"
                              : !args.still      ? "turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
@@ -68,6 +70,7 @@ int run_bench(const BenchArgs& args) {
   j["display"] = display_json(d);
   j["method"] = args.method;
   j["supersample"] = args.supersample;
+  j["quality"] = args.quality;
   j["motion"] = motion;
   j["lod"] = lod_json(settings.lod, std::nullopt);
   j["frames"] = args.frames;
@@ -122,6 +125,7 @@ Run add_bench(CLI::App& app) {
   cmd->add_option("--warmup", args->warmup, "Untimed frames first")->check(CLI::Range(0, 1000))->capture_default_str();
   cmd->add_option("--supersample,--ref-scale", args->supersample, "S: references (or MVR's subsamples) at S x the view size")
       ->check(CLI::Range(1, 16))->capture_default_str();
+  add_quality_option(cmd, args->quality);
   cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
       ->check(CLI::Range(-45.0, 45.0))->capture_default_str();
   cmd->add_flag("--still", args->still, "A still file stays still: frames after the first re-splat nothing (the shortcut timed)");

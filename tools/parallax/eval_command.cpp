@@ -13,7 +13,7 @@ namespace {
 
 struct EvalArgs {
   InputArgs input;
-  std::string display = "paper", view_size, views_sample = "all", methods = "mdibr,mdibr-noholes,dibr";
+  std::string display = "paper", view_size, views_sample = "all", methods = "mdibr,mdibr-fast,mdibr-noholes,dibr";
   std::string out = "out/eval", fit = "auto", sweep = "1,2,3,4", lod_sweep;
   int supersample = 4, ref_scale = 4;
   bool quiet = false;
@@ -25,10 +25,11 @@ int run_eval(const EvalArgs& args) {
   if (!args.view_size.empty()) {
     PX_ASSIGN_OR_FAIL(d, view_size_option(d, args.view_size));
   }
-  std::vector<Method> methods;
+  std::vector<EvalMethod> methods;
   for (const std::string& m : split_list(args.methods)) {
-    PX_ASSIGN_OR_FAIL(const Method mm, method_option("--methods", m));
-    methods.push_back(mm);
+    const std::optional<EvalMethod> mm = parse_eval_method(m);
+    if (!mm) return fail("--methods " + m + ": unknown method (available: " + method_names() + ", and a warping method with -fast)");
+    methods.push_back(*mm);
   }
   PX_ASSIGN_OR_FAIL(const std::vector<double> scale_list, number_list("--sweep", args.sweep, 1, 16, true, false, "reference scales 1..16"));
   const std::vector<int> scales(scale_list.begin(), scale_list.end());
@@ -98,8 +99,8 @@ Run add_eval(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--methods", args->methods,
                   "Comma-separated: mvr (with the level of detail; the ground truth always splats every point), mdibr, "
-                  "mdibr-noholes, dibr, mdibr-paper")->capture_default_str();
-  cmd->add_option("--ref-scale", args->ref_scale, "Reference (and warp) resolution, x the view size")
+                  "mdibr-noholes, dibr, mdibr-paper; NAME-fast for a warping method at --quality fast (render --help)")->capture_default_str();
+  cmd->add_option("--ref-scale", args->ref_scale, "Reference resolution, x the view size (and the warp's, at high quality)")
       ->check(CLI::Range(1, 16))->capture_default_str();
   cmd->add_option("--sweep", args->sweep, "Reference scales for MDIBR's speed/quality sweep (empty: none)")->capture_default_str();
   cmd->add_option("--supersample", args->supersample, "Ground truth: S x S subsamples per pixel")

@@ -69,6 +69,15 @@ StatusOr<Method> method_option(const std::string& option, const std::string& nam
   return Status::error(option + " " + name + ": unknown method (available: " + method_names() + ")");
 }
 
+void add_quality_option(CLI::App* cmd, std::string& value) {
+  cmd->add_option("--quality", value,
+                  "Warping methods: high (references and warp at S x the view size, box-filtered S x S) or fast (references at S x, "
+                  "warped at the view size with exact area weights: S x fewer samples a pass; docs/performance.md)")
+      ->check(CLI::IsMember({"high", "fast"}))->capture_default_str();
+}
+
+WarpQuality quality_of(const std::string& value) { return parse_quality(value).value_or(WarpQuality::High); }
+
 std::optional<ViewId> parse_view(const std::string& s, const Display& d) {
   int a = -1, b = -1;
   char comma = 0, extra = 0;

@@ -59,6 +59,9 @@ StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args);
 void add_display_option(CLI::App* cmd, std::string& display);
 // A method's name; the error names the option ("--method magic: unknown method (available: ...)").
 StatusOr<Method> method_option(const std::string& option, const std::string& name);
+// --quality high|fast (render_settings.h WarpQuality) into value; quality_of reads it back.
+void add_quality_option(CLI::App* cmd, std::string& value);
+WarpQuality quality_of(const std::string& value);
 
 // "A,B" (A the column from the left, B the row from the top) within the display's grid.
 std::optional<ViewId> parse_view(const std::string& s, const Display& d);

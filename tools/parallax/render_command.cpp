@@ -14,6 +14,7 @@ namespace {
 
 struct RenderArgs {
   InputArgs input;
+  std::string quality = "high";
   std::string display = "paper", method = "mvr", fit = "auto", out = "out";
   std::vector<std::string> save_views;
   int supersample = 4;
@@ -47,6 +48,7 @@ int run_render(const RenderArgs& args) {
   RenderSettings settings;
   settings.method = method;
   settings.supersample = args.supersample;
+  settings.quality = quality_of(args.quality);
   settings.lod = lod_options(args.lod, placer.animated());
   FrameRenderer renderer(d, settings, !saved.empty());
   ProgressLine progress(!args.quiet);
@@ -100,6 +102,7 @@ int run_render(const RenderArgs& args) {
   report["color"] = color_json(*source);
   report["method"] = args.method;
   report["supersample"] = args.supersample;
+  report["quality"] = args.quality;
   report["frames"] = frames;
   report["stages"] = stages_json(total);
   report["frame_reports"] = frame_reports;
@@ -132,6 +135,7 @@ Run add_render(CLI::App& app) {
   cmd->add_option("--supersample,--ref-scale", args->supersample,
                   "Anti-aliasing: S x S subsamples per view pixel (for warping methods: references and warps at S x the view size)")
       ->check(CLI::Range(1, 16))->capture_default_str();
+  add_quality_option(cmd, args->quality);
   cmd->add_option("--frames", args->frames, "Frames to render (default: 1, or every file of a sequence); frame f fills holes from f-1")
       ->check(CLI::Range(1, 1000000));
   cmd->add_flag("--save-frames", args->save_frames, "Write every frame's EIA as frames/eia_NNNN.png");

@@ -21,6 +21,7 @@ namespace {
 
 struct ViewArgs {
   InputArgs input;
+  std::string quality = "high";
   std::string display = "paper", method = "mdibr", backend = "cpu", mode = "eia", view = "", eye = "", screenshot;
   int supersample = 4, monitor = 0, frames = 0;
   bool fullscreen = false;
@@ -90,6 +91,7 @@ int run_view(const ViewArgs& args) {
   RenderSettings settings;
   settings.method = method;
   settings.supersample = args.supersample;
+  settings.quality = quality_of(args.quality);
   settings.lod = lod_options(args.lod, true);  // the pose changes the points: per-frame levels
   // The window at the EIA's size where it fits a common monitor, else halved until it does.
   WindowOptions wo;
@@ -220,6 +222,7 @@ Run add_view(CLI::App& app) {
   cmd->add_option("--method", args->method, method_names())->capture_default_str();
   cmd->add_option("--backend", args->backend, "cpu (the GL backend is to come)")->capture_default_str();
   cmd->add_option("--supersample,--ref-scale", args->supersample, "S x S subsamples per view pixel")->check(CLI::Range(1, 16))->capture_default_str();
+  add_quality_option(cmd, args->quality);
   cmd->add_option("--monitor", args->monitor, "Monitor for --fullscreen (0: the primary)")->check(CLI::Range(0, 64))->capture_default_str();
   cmd->add_flag("--fullscreen", args->fullscreen, "Full-screen at the monitor's resolution: the EIA pixel for pixel when it is the panel's");
   cmd->add_option("--mode", args->mode, "What to show first: eia, view, references, viewer (the simulated viewer)")

@@ -1,0 +1,100 @@
+// The 1-D warp at view resolution with exact area weights (docs/performance.md, "Fast
+// quality: the area warp"). A source line has f samples per target pixel (the references
+// are splatted f times finer than the views); every source sample owns an interval of the
+// line: between the midpoints of its warped position and its neighbours' where they are one
+// surface (joined, warp.h mark_joins), else 1/f pixel wide. Warped, each interval adds its
+// colour to the target pixels it overlaps, weighted by the overlap, so a target pixel is the
+// box filter of what lands in it: the anti-aliasing that the S x S supersampled warp gets
+// from its subsamples, from S x fewer samples in each pass.
+//
+// Visibility: surfaces (runs of joined samples) are visited in the occlusion-compatible
+// order (along the shift: later ones land nearer), and each surface's share of a pixel is
+// laid over what is already there, hiding the part of it that it overlaps (exact for one
+// interval per pixel, which a line's pixel holds unless three surfaces meet in it). What no
+// interval covers stays uncovered: the pixel's coverage (alpha) is below 1.
+
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace px {
+
+// A premultiplied colour with its coverage: r, g, b in [0, 255] x a, a in [0, 1].
+struct Premul {
+  float r = 0, g = 0, b = 0, a = 0;
+};
+
+// One line of n samples as a warp source: depths, premultiplied colours and joins (n + 1
+// flags, warp.h mark_joins). [first, end) holds every finite sample (end < 0: the whole
+// line), so that a line that is mostly empty (a back layer) costs only its samples.
+struct AreaLine {
+  const float* q = nullptr;
+  const Premul* color = nullptr;
+  const std::uint8_t* joins = nullptr;
+  int first = 0, end = -1;
+};
+
+// A line image of premultiplied colours and depths; q = +infinity where nothing is. Row-major
+// or column-major as LineImage (warp.h).
+struct CoverageImage {
+  int lines = 0, length = 0;
+  std::vector<float> q;
+  std::vector<Premul> color;
+  // From prepare_lines:
+  std::vector<std::uint8_t> joins;  // (length + 1) a line
+  std::vector<int> finite;          // each line's [first, end) of finite samples
+
+  void resize(int n_lines, int line_length) {
+    lines = n_lines;
+    length = line_length;
+    q.resize(std::size_t(lines) * length);
+    color.resize(q.size());
+    joins.clear();
+    finite.clear();
+  }
+  float* q_line(int l) { return q.data() + std::size_t(l) * length; }
+  const float* q_line(int l) const { return q.data() + std::size_t(l) * length; }
+  Premul* c_line(int l) { return color.data() + std::size_t(l) * length; }
+  const Premul* c_line(int l) const { return color.data() + std::size_t(l) * length; }
+  // Line l as a warp source (after prepare_lines).
+  AreaLine line(int l) const;
+};
+
+// Marks every line's joins (depths within join_dq) and finite range: what every warp of
+// the lines shares.
+void prepare_lines(CoverageImage& img, float join_dq);
+// Transposes src (lines x length) into dst (length x lines).
+void transpose(const CoverageImage& src, CoverageImage& dst);
+
+// One source of n = f x (target length) samples and its shift in target pixels per metre
+// of q: a line, and optionally the line of what lies beside it where a pixel holds two
+// surfaces (an edge across the line: split_layers), which moves by its own depth.
+struct AreaSource {
+  AreaLine front, back;
+  float shift = 0;
+};
+
+// Groups of f samples of a line (f <= 16) into one pixel each, in two layers: the nearest
+// surface (samples within join_dq of the nearest) in front, the rest behind (q = +inf
+// where there is none). Colours and coverage are the group's mean, so front + back is the
+// box filter of the group.
+void split_layers(const float* q, const Premul* color, int n_pixels, int f, float join_dq, float* front_q, Premul* front_c,
+                  float* back_q, Premul* back_c);
+
+// Per-thread scratch (reused; allocates once).
+struct AreaScratch {
+  std::vector<float> x, l, r, lo, hi, qb, q2;
+  std::vector<Premul> cb, c2;
+};
+
+// Warps `a` (and `b`, when b.front.q is not null) into a target line of n pixels, f source
+// samples a pixel: out_q (the depth of the surface that covers most of the pixel, +inf
+// where nothing does) and out_color. weight_b in [0, 1] is b's share where both sources
+// see one surface (depths within join_dq), as warp_lines (warp.h); elsewhere the nearer
+// source's coverage is laid over the farther's.
+void area_warp_lines(const AreaSource& a, const AreaSource& b, float weight_b, int n, int f, float join_dq,
+                     AreaScratch& scratch, float* out_q, Premul* out_color);
+
+}  // namespace px
