@@ -22,8 +22,9 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // bound decides when two references see the same surface.
 constexpr float kSurfaceSlope = 3.0f;
 // The area warp: a view pixel less covered than this is a hole (partly: what covers it stays
-// in front of the filling). Measured on the default scene and the dragon (docs/performance.md):
-// 0.99 scores 0.005-0.009 SSIM above 0.5 (which would stretch a half-covered pixel's colour).
+// in front of the filling). On 256 views at 48 x 27 (docs/performance.md) 0.99 scores
+// 0.0044 (default scene) and 0.0051 (dragon) SSIM above 0.5, which would stretch a half-
+// covered pixel's colour over the whole; 0.95 and 0.999 score within 0.0007 of 0.99.
 constexpr float kCovered = 0.99f;
 
 // A reference: row-major, q_background where nothing was splatted.
@@ -74,16 +75,6 @@ void downsample_reference(const Ref& fine, int f, Ref& out) {
     }
 }
 
-// A reference as the area warp's source: colours premultiplied (fully covered).
-void to_coverage(const LineImage& ref, float join_dq, CoverageImage& out) {
-  out.resize(ref.lines, ref.length);
-  for (std::size_t k = 0; k < ref.q.size(); ++k) {
-    const Rgba8 c = ref.color[k];
-    out.q[k] = ref.q[k];
-    out.color[k] = {float(red(c)), float(green(c)), float(blue(c)), 1.0f};
-  }
-  prepare_lines(out, join_dq);
-}
 
 // One pass over all lines of the sources: out line l = warp of a line l and b line l.
 void warp_pass(const LineImage& a, float shift_a, const LineImage* b, float shift_b, float weight_b, float join, bool paper,
@@ -105,7 +96,8 @@ struct ThreadState {
   LineImage row_major, target;
   std::vector<LineImage> top, bottom;  // one per column of the block
   AreaScratch area;
-  CoverageImage area_rows, area_front, area_back, area_view;
+  CoverageImage area_front, area_back, area_view;
+  std::vector<Premul> premul;
   struct Layers { CoverageImage front, back; };
   std::vector<Layers> area_top, area_bottom;  // one per column of the block
   HoleScratch holes;
@@ -153,7 +145,6 @@ struct WarpWorkspace::Impl {
   std::vector<ViewSelection> selections;
   std::vector<Ref> refs;  // this frame's, when the caller keeps none
   std::vector<Ref> fine;  // the area warp's references, R x finer than the views
-  std::vector<CoverageImage> fine_cover;
   std::vector<ViewId> all_views;
   std::vector<std::pair<int, std::vector<int>>> columns;
   std::vector<int> column_slot;
@@ -176,7 +167,7 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   // R x finer, render_settings.h).
   const int R = settings.supersample;
   PX_ASSERT(points.supersample() == R);
-  const bool area = settings.quality == WarpQuality::Fast && R > 1;
+  const bool area = settings.quality == WarpQuality::Fast && R > 1 && method != Method::MdibrPaper;  // (the paper point-samples)
   const int S = area ? 1 : R;
   const int nx = d.views_x(), ny = d.views_y(), Lx = d.lenses_x(), Ly = d.lenses_y();
   const int W = Lx * S, H = Ly * S;
@@ -224,7 +215,6 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   ws.targets.resize(n_refs);
   if (area) {
     ws.fine.resize(n_refs);
-    ws.fine_cover.resize(n_refs);
   }
   ws.selections.resize(n_refs);
   std::array<std::size_t, 4> splatted{};
@@ -236,7 +226,7 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
       Ref& fine = ws.fine[i];
       splatted[i] = splat_reference(points, W * R, H * R, sx, sy, settings.background, q_bg, ws.targets[i], ws.selections[i], fine);
       downsample_reference(fine, R, refs[i]);
-      to_coverage(fine.image, join / float(R), ws.fine_cover[i]);  // joins at the finer footprint
+      mark_joins(fine.image, join / float(R));  // at the finer footprint; once, as below
       return;
     }
     splatted[i] = splat_reference(points, W, H, sx, sy, settings.background, q_bg, ws.targets[i], ws.selections[i], refs[i]);
@@ -270,35 +260,36 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
     const float join_fine = join / float(R);
     for (std::size_t c = c0; c < c1; ++c) {
       const double sx = d.slope_x(columns[c].first);
-      // Warped at the references' resolution, then split into view pixels of two layers
-      // (so that an edge pixel's two surfaces move apart in the vertical pass).
-      auto horizontal = [&](std::size_t l, const std::size_t* r, ThreadState::Layers& out) {
-        const CoverageImage& a = ws.fine_cover[l];
-        const CoverageImage* b = r ? &ws.fine_cover[*r] : nullptr;
-        const double lsx = refs[l].sx, rsx = r ? refs[*r].sx : 0.0;
-        const float wb = r && rsx != lsx ? float((sx - lsx) / (rsx - lsx)) : 0.0f;
-        ts.area_rows.resize(a.lines, a.length);
-        ts.area_front.resize(a.lines, Lx);
-        ts.area_back.resize(a.lines, Lx);
+      // Warped at the references' resolution (the supersampled warp's horizontal pass), then
+      // split into view pixels of two layers, so that an edge pixel's two surfaces move
+      // apart in the vertical pass.
+      auto horizontal = [&](const Ref& a, const Ref* b, ThreadState::Layers& out) {
+        const float wb = b && b->sx != a.sx ? float((sx - a.sx) / (b->sx - a.sx)) : 0.0f;
         const float fine_kx = kx * float(R);
-        for (int y = 0; y < a.lines; ++y) {
-          const AreaSource sa{a.line(y), {}, float((sx - lsx) * fine_kx)};
-          const AreaSource sb = b ? AreaSource{b->line(y), {}, float((sx - rsx) * fine_kx)} : AreaSource{};
-          area_warp_lines(sa, sb, wb, a.length, 1, join_fine, ts.area, ts.area_rows.q_line(y), ts.area_rows.c_line(y));
-          split_layers(ts.area_rows.q_line(y), ts.area_rows.c_line(y), Lx, R, join, ts.area_front.q_line(y), ts.area_front.c_line(y),
-                       ts.area_back.q_line(y), ts.area_back.c_line(y));
+        warp_pass(a.image, float((sx - a.sx) * fine_kx), b ? &b->image : nullptr, b ? float((sx - b->sx) * fine_kx) : 0.0f, wb,
+                  join_fine, paper, ts.scratch, ts.row_major);
+        const int rows_fine = ts.row_major.lines, n_fine = ts.row_major.length;
+        ts.area_front.resize(rows_fine, Lx);
+        ts.area_back.resize(rows_fine, Lx);
+        ts.premul.resize(std::size_t(n_fine));
+        for (int y = 0; y < rows_fine; ++y) {
+          const float* q = ts.row_major.q_line(y);
+          const Rgba8* rgb = ts.row_major.c_line(y);
+          for (int i = 0; i < n_fine; ++i)  // a hole (q = +inf) covers nothing
+            ts.premul[std::size_t(i)] = q[i] < kInf ? Premul{float(red(rgb[i])), float(green(rgb[i])), float(blue(rgb[i])), 1.0f} : Premul{};
+          split_layers(q, ts.premul.data(), Lx, R, join, ts.area_front.q_line(y), ts.area_front.c_line(y), ts.area_back.q_line(y),
+                       ts.area_back.c_line(y));
         }
         transpose(ts.area_front, out.front);
         transpose(ts.area_back, out.back);
         prepare_lines(out.front, join_fine);  // once; every view of the column warps them
         prepare_lines(out.back, join_fine);
       };
-      const std::size_t tr = index_of(Corner::TopRight), br = index_of(Corner::BottomRight);
       if (single) {
-        horizontal(0, nullptr, ts.area_top[c - c0]);
+        horizontal(ws.fine[0], nullptr, ts.area_top[c - c0]);
       } else {
-        horizontal(index_of(Corner::TopLeft), &tr, ts.area_top[c - c0]);
-        horizontal(index_of(Corner::BottomLeft), &br, ts.area_bottom[c - c0]);
+        horizontal(ws.fine[index_of(Corner::TopLeft)], &ws.fine[index_of(Corner::TopRight)], ts.area_top[c - c0]);
+        horizontal(ws.fine[index_of(Corner::BottomLeft)], &ws.fine[index_of(Corner::BottomRight)], ts.area_bottom[c - c0]);
       }
       rows = std::max(rows, columns[c].second.size());
     }

@@ -132,7 +132,7 @@ inline void over(Premul cn, float qn, Premul cf, float qf, Premul& out, float& o
 // front's first where that would exceed full coverage.
 void area_warp_source(const AreaSource& s, int n, int f, AreaScratch& scratch, float* tq, Premul* tc) {
   area_warp_line(s.front, s.shift, n, f, scratch, tq, tc);
-  if (!s.back.q) return;
+  if (!s.back.q || (s.back.end >= 0 && s.back.first >= s.back.end)) return;  // (most lines have no edge pixel)
   scratch.q2.assign(std::size_t(n), kInf);
   scratch.c2.assign(std::size_t(n), Premul{});
   area_warp_line(s.back, s.shift, n, f, scratch, scratch.q2.data(), scratch.c2.data());
