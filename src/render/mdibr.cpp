@@ -96,8 +96,9 @@ struct ThreadState {
   LineImage row_major, target;
   std::vector<LineImage> top, bottom;  // one per column of the block
   AreaScratch area;
-  CoverageImage area_front, area_back, area_view;
-  std::vector<Premul> premul;
+  CoverageImage area_front, area_back;
+  std::vector<Premul> premul, view_c;  // view_c, view_q: a warped view, column-major
+  std::vector<float> view_q;
   struct Layers { CoverageImage front, back; };
   std::vector<Layers> area_top, area_bottom;  // one per column of the block
   HoleScratch holes;
@@ -303,11 +304,12 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
         const ThreadState::Layers& bottom = ts.area_bottom[c - c0];
         t0 = std::chrono::steady_clock::now();
         const float wb = !single && sy_bottom != sy_top ? float((sy - sy_top) / (sy_bottom - sy_top)) : 0.0f;
-        ts.area_view.resize(Lx, Ly);
+        ts.view_q.resize(std::size_t(Lx) * Ly);
+        ts.view_c.resize(ts.view_q.size());
         for (int x = 0; x < Lx; ++x) {
           const AreaSource st{top.front.line(x), top.back.line(x), float(-(sy - sy_top) * ky)};
           const AreaSource sb = single ? AreaSource{} : AreaSource{bottom.front.line(x), bottom.back.line(x), float(-(sy - sy_bottom) * ky)};
-          area_warp_lines(st, sb, wb, Ly, R, join, ts.area, ts.area_view.q_line(x), ts.area_view.c_line(x));
+          area_warp_lines(st, sb, wb, Ly, R, join, ts.area, ts.view_q.data() + std::size_t(x) * Ly, ts.view_c.data() + std::size_t(x) * Ly);
         }
         ts.ms_vertical += ms_since(t0);
         t0 = std::chrono::steady_clock::now();
@@ -317,10 +319,10 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
         target.resize(Lx, Ly);
         const std::size_t npx = target.q.size();
         for (std::size_t i = 0; i < npx; ++i) {
-          const Premul p = ts.area_view.color[i];
+          const Premul p = ts.view_c[i];
           if (p.a < kCovered) { target.q[i] = kInf; continue; }
           const float inv = 1.0f / p.a;
-          target.q[i] = ts.area_view.q[i];
+          target.q[i] = ts.view_q[i];
           target.color[i] = pack_rgba(std::uint8_t(std::min(255.0f, p.r * inv + 0.5f)), std::uint8_t(std::min(255.0f, p.g * inv + 0.5f)),
                                       std::uint8_t(std::min(255.0f, p.b * inv + 0.5f)));
         }
@@ -342,7 +344,7 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
             const std::size_t i = std::size_t(x) * Ly + std::size_t(y), o = std::size_t(y) * Lx + std::size_t(x);
             Rgba8 out = target.color[i];
             if (ts.holes.mask[i]) {  // what covers part of it, over the filling
-              const Premul p = ts.area_view.color[i];
+              const Premul p = ts.view_c[i];
               const float rest = 1.0f - p.a;
               out = pack_rgba(std::uint8_t(std::min(255.0f, p.r + rest * float(red(out)) + 0.5f)),
                             std::uint8_t(std::min(255.0f, p.g + rest * float(green(out)) + 0.5f)),

@@ -98,7 +98,7 @@ void area_warp_line(const AreaLine& s, float shift, int n, int f, AreaScratch& s
     if (!(std::fabs(qi) < kInf)) continue;
     const float L = Lb[i], R = Rb[i];
     if (!(R > L)) continue;  // folded over (hidden by its own surface) or off the line
-    const Premul c = s.color[i];
+    const Premul c = unpack(s.color[i]);
     const int j0 = int(L), j1 = std::min(n - 1, int(std::ceil(R)) - 1);  // (one pixel, mostly)
     for (int k = 0; k <= j1 - j0; ++k) {
       const int j = forward ? j0 + k : j1 - k;  // pixels in the order of the traversal
@@ -214,8 +214,8 @@ void area_warp_lines(const AreaSource& a, const AreaSource& b, float weight_b, i
   }
 }
 
-void split_layers(const float* q, const Premul* color, int n_pixels, int f, float join_dq, float* front_q, Premul* front_c,
-                  float* back_q, Premul* back_c) {
+void split_layers(const float* q, const Premul* color, int n_pixels, int f, float join_dq, float* front_q,
+                  PackedPremul* front_c, float* back_q, PackedPremul* back_c) {
   const float inv_f = 1.0f / float(f);
   for (int j = 0; j < n_pixels; ++j) {
     const float* gq = q + std::size_t(j) * f;
@@ -233,10 +233,12 @@ void split_layers(const float* q, const Premul* color, int n_pixels, int f, floa
       t = {t.r + c.r, t.g + c.g, t.b + c.b, t.a + c.a};
       (front ? fqw : bqw) += gq[k] * c.a;
     }
-    front_c[j] = fc.a > kSliver ? scaled(fc, inv_f) : Premul{};
-    front_q[j] = fc.a > kSliver ? fqw / fc.a : kInf;
-    back_c[j] = bc.a > kSliver ? scaled(bc, inv_f) : Premul{};
-    back_q[j] = bc.a > kSliver ? bqw / bc.a : kInf;
+    // (a layer that rounds to no coverage is none)
+    const PackedPremul fp = pack(scaled(fc, inv_f)), bp = pack(scaled(bc, inv_f));
+    front_c[j] = fp >> 24 ? fp : 0;
+    front_q[j] = fp >> 24 ? fqw / fc.a : kInf;
+    back_c[j] = bp >> 24 ? bp : 0;
+    back_q[j] = bp >> 24 ? bqw / bc.a : kInf;
   }
 }
 

@@ -26,12 +26,24 @@ struct Premul {
   float r = 0, g = 0, b = 0, a = 0;
 };
 
+// The same in 8 bits a channel, as the warp's sources store it (r, g, b, a x 255 from the
+// low byte up): a quarter of the memory, so that the lines a block of views warps stay in
+// the core's cache (docs/performance.md).
+using PackedPremul = std::uint32_t;
+inline PackedPremul pack(const Premul& c) {
+  const auto byte = [](float v) { return PackedPremul(v <= 0.0f ? 0.0f : v >= 255.0f ? 255.0f : v + 0.5f); };
+  return byte(c.r) | byte(c.g) << 8 | byte(c.b) << 16 | byte(c.a * 255.0f) << 24;
+}
+inline Premul unpack(PackedPremul c) {
+  return {float(c & 0xffu), float((c >> 8) & 0xffu), float((c >> 16) & 0xffu), float(c >> 24) * (1.0f / 255.0f)};
+}
+
 // One line of n samples as a warp source: depths, premultiplied colours and joins (n + 1
 // flags, warp.h mark_joins). [first, end) holds every finite sample (end < 0: the whole
 // line), so that a line that is mostly empty (a back layer) costs only its samples.
 struct AreaLine {
   const float* q = nullptr;
-  const Premul* color = nullptr;
+  const PackedPremul* color = nullptr;
   const std::uint8_t* joins = nullptr;
   int first = 0, end = -1;
 };
@@ -41,7 +53,7 @@ struct AreaLine {
 struct CoverageImage {
   int lines = 0, length = 0;
   std::vector<float> q;
-  std::vector<Premul> color;
+  std::vector<PackedPremul> color;
   // From prepare_lines:
   std::vector<std::uint8_t> joins;  // (length + 1) a line
   std::vector<int> finite;          // each line's [first, end) of finite samples
@@ -56,8 +68,8 @@ struct CoverageImage {
   }
   float* q_line(int l) { return q.data() + std::size_t(l) * length; }
   const float* q_line(int l) const { return q.data() + std::size_t(l) * length; }
-  Premul* c_line(int l) { return color.data() + std::size_t(l) * length; }
-  const Premul* c_line(int l) const { return color.data() + std::size_t(l) * length; }
+  PackedPremul* c_line(int l) { return color.data() + std::size_t(l) * length; }
+  const PackedPremul* c_line(int l) const { return color.data() + std::size_t(l) * length; }
   // Line l as a warp source (after prepare_lines).
   AreaLine line(int l) const;
 };
@@ -80,8 +92,8 @@ struct AreaSource {
 // surface (samples within join_dq of the nearest) in front, the rest behind (q = +inf
 // where there is none). Colours and coverage are the group's mean, so front + back is the
 // box filter of the group.
-void split_layers(const float* q, const Premul* color, int n_pixels, int f, float join_dq, float* front_q, Premul* front_c,
-                  float* back_q, Premul* back_c);
+void split_layers(const float* q, const Premul* color, int n_pixels, int f, float join_dq, float* front_q,
+                  PackedPremul* front_c, float* back_q, PackedPremul* back_c);
 
 // Per-thread scratch (reused; allocates once).
 struct AreaScratch {

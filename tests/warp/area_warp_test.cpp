@@ -22,7 +22,7 @@ constexpr Premul kRed{255, 0, 0, 1}, kBlue{0, 0, 255, 1};
 struct Line {
   CoverageImage img;
   Line(int n, int f) { img.resize(1, n * f); }
-  void set(int i, float q, Premul c) { img.q[std::size_t(i)] = q; img.color[std::size_t(i)] = c; }
+  void set(int i, float q, Premul c) { img.q[std::size_t(i)] = q; img.color[std::size_t(i)] = pack(c); }
   AreaSource source(float shift, float join_dq = 0.01f) {
     prepare_lines(img, join_dq);
     return {img.line(0), {}, shift};
@@ -134,11 +134,12 @@ TEST(AreaWarp, FaintLayerHidesOnlyWhatItCovers) {
   // its whole extent.
   const int n = 4, f = 4;
   Line line(n, f);
-  for (int i = 0; i < n * f; ++i) line.set(i, i < 8 ? 2.0f : 1.0f, i < 8 ? kRed : Premul{0, 0, 2.55f, 0.01f});
+  const float faint = 3.0f / 255.0f;  // (as 8 bits store it)
+  for (int i = 0; i < n * f; ++i) line.set(i, i < 8 ? 2.0f : 1.0f, i < 8 ? kRed : Premul{0, 0, 3.0f, faint});
   const Out o = warp(line.source(1.0f), n, f);  // far: [0, 2) -> [2, 4); near: [2, 4) -> [3, 5)
   EXPECT_NEAR(o.c[2].r, 255.0f, 1e-3f);
-  EXPECT_NEAR(o.c[3].r, 255.0f * 0.99f, 0.01f);
-  EXPECT_NEAR(o.c[3].b, 2.55f, 0.01f);
+  EXPECT_NEAR(o.c[3].r, 255.0f * (1.0f - faint), 0.01f);
+  EXPECT_NEAR(o.c[3].b, 3.0f, 0.01f);
   EXPECT_NEAR(o.c[3].a, 1.0f, 1e-4f);
 }
 
@@ -147,17 +148,18 @@ TEST(AreaWarp, SplitLayersKeepsTheBoxFilterAndPutsTheNearestInFront) {
   const float q[8] = {1, 1, 2, 2, 2, 2, 2, kInf};
   const Premul c[8] = {kRed, kRed, kBlue, kBlue, kBlue, kBlue, kBlue, {}};
   float fq[2], bq[2];
-  Premul fc[2], bc[2];
-  split_layers(q, c, 2, f, 0.01f, fq, fc, bq, bc);
+  PackedPremul fpc[2], bpc[2];
+  split_layers(q, c, 2, f, 0.01f, fq, fpc, bq, bpc);
+  const Premul fc[2] = {unpack(fpc[0]), unpack(fpc[1])}, bc[2] = {unpack(bpc[0]), unpack(bpc[1])};
   EXPECT_FLOAT_EQ(fq[0], 1.0f);
-  EXPECT_NEAR(fc[0].r, 255.0f * 0.5f, 1e-3f);
-  EXPECT_NEAR(fc[0].a, 0.5f, 1e-6f);
+  EXPECT_NEAR(fc[0].r, 255.0f * 0.5f, 0.5f);  // (8 bits)
+  EXPECT_NEAR(fc[0].a, 0.5f, 0.51f / 255.0f);
   EXPECT_FLOAT_EQ(bq[0], 2.0f);
-  EXPECT_NEAR(bc[0].b, 255.0f * 0.5f, 1e-3f);
-  EXPECT_NEAR(bc[0].a, 0.5f, 1e-6f);
+  EXPECT_NEAR(bc[0].b, 255.0f * 0.5f, 0.5f);
+  EXPECT_NEAR(bc[0].a, 0.5f, 0.51f / 255.0f);
   // One surface and an empty sample: all in front, 3/4 covered, no back layer.
   EXPECT_FLOAT_EQ(fq[1], 2.0f);
-  EXPECT_NEAR(fc[1].a, 0.75f, 1e-6f);
+  EXPECT_NEAR(fc[1].a, 0.75f, 0.51f / 255.0f);
   EXPECT_EQ(bq[1], kInf);
   EXPECT_EQ(bc[1].a, 0.0f);
 }
@@ -171,23 +173,23 @@ TEST(AreaWarp, EdgeLayersMoveApartAndAddUp) {
   back.resize(1, n);
   for (int i = 0; i < n; ++i) {
     front.q[std::size_t(i)] = 1.0f;
-    front.color[std::size_t(i)] = {127.5f, 0, 0, 0.5f};
+    front.color[std::size_t(i)] = pack({128, 0, 0, 128.0f / 255.0f});
     back.q[std::size_t(i)] = 2.0f;
-    back.color[std::size_t(i)] = {0, 0, 127.5f, 0.5f};
+    back.color[std::size_t(i)] = pack({0, 0, 127, 127.0f / 255.0f});
   }
   prepare_lines(front, 0.01f);
   prepare_lines(back, 0.01f);
   Out o = warp({front.line(0), back.line(0), 0.0f}, n, f);
   for (int j = 0; j < n; ++j) {
     EXPECT_NEAR(o.c[std::size_t(j)].a, 1.0f, 1e-5f);
-    EXPECT_NEAR(o.c[std::size_t(j)].r, 127.5f, 1e-3f);
-    EXPECT_NEAR(o.c[std::size_t(j)].b, 127.5f, 1e-3f);
+    EXPECT_NEAR(o.c[std::size_t(j)].r, 128.0f, 1e-3f);
+    EXPECT_NEAR(o.c[std::size_t(j)].b, 127.0f, 1e-3f);
   }
   o = warp({front.line(0), back.line(0), 1.0f}, n, f);  // red 1 px right, blue 2 px right
   EXPECT_NEAR(o.c[0].a, 0.0f, 1e-6f);
-  EXPECT_NEAR(o.c[1].r, 127.5f, 1e-3f);
+  EXPECT_NEAR(o.c[1].r, 128.0f, 1e-3f);
   EXPECT_NEAR(o.c[1].b, 0.0f, 1e-3f);
-  EXPECT_NEAR(o.c[2].b, 127.5f, 1e-3f);
+  EXPECT_NEAR(o.c[2].b, 127.0f, 1e-3f);
 }
 
 }  // namespace
