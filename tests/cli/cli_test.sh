@@ -207,6 +207,18 @@ for key in '"ssim_mean"' '"ssim_min"' '"ssim_p5"' '"psnr_mean"' '"psnr_min"' '"f
 done
 check "eval dumped worst views and their ground truth" test "$(ls "$ev/views" | grep -c '^mvr_')" -ge 1
 check "csv has the sweep" grep -q '^mdibr@2,' "$ev/speed_vs_error.csv"
+# Both qualities by default: mdibr (high) and mdibr-fast, each with its heat map and sweep.
+check "eval wrote ssim_mdibr-fast.png" test -s "$ev/ssim_mdibr-fast.png"
+check "quality.json scores mdibr-fast" grep -q '"mdibr-fast"' "$ev/quality.json"
+check "csv has the fast sweep" grep -q '^mdibr-fast@2,' "$ev/speed_vs_error.csv"
+expect_error eval_bad_fast "--methods mvr-fast: unknown method" eval --display "$work/small.json" --methods mvr-fast
+# --quality: fast renders (and says so in report.json), a wrong value is one line.
+"$px" render --display "$work/small.json" --method mdibr --quality fast --save-view 2,2 --out "$work/fast" --quiet 2>"$work/stderr"
+exits_0 "render --quality fast"
+check "report.json says quality fast" grep -q '"quality": "fast"' "$work/fast/report.json"
+"$px" render --display "$work/small.json" --method mdibr --save-view 2,2 --out "$work/high" --quiet 2>"$work/stderr"
+check "fast and high give different views" sh -c '! cmp -s "$1" "$2"' _ "$work/fast/view_2_2.png" "$work/high/view_2_2.png"
+expect_error bad_quality "--quality" render --display "$work/small.json" --quality best
 # --view-size samples the same physical display more finely: same panel width, more lenses.
 "$px" eval --view-size 96x54 --views-sample 1 --methods dibr --sweep "" --out "$work/eval96" --quiet 2>"$work/stderr"
 exits_0 "eval at 96x54"
