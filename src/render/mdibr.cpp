@@ -314,12 +314,25 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
         ts.ms_vertical += ms_since(t0);
         t0 = std::chrono::steady_clock::now();
         // Pixels not wholly covered are holes: hole filling finds what their uncovered part
-        // shows (below: laid under what covers the rest).
+        // shows (below: laid under what covers the rest). On 256 views this and the rule for
+        // the background plane score 0.0004 (default scene, minimum +0.019) and 0.0022
+        // (dragon) above filling every partly covered pixel (docs/performance.md).
         LineImage& target = ts.target;
         target.resize(Lx, Ly);
         const std::size_t npx = target.q.size();
         for (std::size_t i = 0; i < npx; ++i) {
           const Premul p = ts.view_c[i];
+          if (p.a >= 0.5f && p.a < kCovered && !(ts.view_q[i] < q_bg)) {
+            // Mostly the background plane: the rest is background too (hole filling would
+            // see a gap bounded by the surface beside it, and copy that surface in).
+            const float rest = 1.0f - p.a;
+            const Rgba8 bg = settings.background;
+            target.q[i] = ts.view_q[i];
+            target.color[i] = pack_rgba(std::uint8_t(std::min(255.0f, p.r + rest * float(red(bg)) + 0.5f)),
+                                        std::uint8_t(std::min(255.0f, p.g + rest * float(green(bg)) + 0.5f)),
+                                        std::uint8_t(std::min(255.0f, p.b + rest * float(blue(bg)) + 0.5f)));
+            continue;
+          }
           if (p.a < kCovered) { target.q[i] = kInf; continue; }
           const float inv = 1.0f / p.a;
           target.q[i] = ts.view_q[i];
