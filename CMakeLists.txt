@@ -33,6 +33,8 @@ find_package(draco CONFIG REQUIRED)   # Debian libdraco-dev: draco::draco (share
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
+find_package(cppzmq CONFIG REQUIRED)  # Debian cppzmq-dev: cppzmq (header-only, links libzmq3-dev's libzmq)
+find_package(ZLIB REQUIRED)            # the stream's CRC-32
 
 # Warnings for the project's own targets only.
 add_library(parallax_warnings INTERFACE)
