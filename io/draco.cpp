@@ -34,6 +34,9 @@ constexpr std::uint64_t kAllocFloor = std::uint64_t(256) << 20;
 constexpr std::uint64_t kAllocPerFileByte = 1024;
 // Rough bytes libdraco holds per edgebreaker face (corner table, traversal) and vertex.
 constexpr std::uint64_t kBytesPerFace = 64, kBytesPerVertex = 32;
+// The attribute metadata entry that marks a GENERIC float attribute as the splat radius.
+constexpr const char* kRadiusKey = "name";
+constexpr const char* kRadiusName = "radius";
 
 std::string megabytes(std::uint64_t bytes) { return std::to_string((bytes + (1 << 20) - 1) >> 20) + " MiB"; }
 
@@ -78,6 +81,12 @@ class HeaderCheck {
  private:
   std::uint64_t limit() const { return std::max(kAllocFloor, kAllocPerFileByte * std::uint64_t(bytes_.size())); }
   std::size_t at() const { return std::size_t(buf_.decoded_size()); }
+
+ public:
+  // A point cloud's declared point count, once run() passed (0 for a mesh).
+  std::uint64_t points() const { return points_; }
+
+ private:
   Status fail(std::size_t byte, const std::string& what) const {
     return Status::error(name_ + ": byte " + std::to_string(byte) + ": " + what);
   }
@@ -98,6 +107,7 @@ class HeaderCheck {
     std::int32_t points = 0;
     if (!buf_.Decode(&points)) return truncated("the point count");
     if (points < 0) return fail(points_at, "negative point count " + std::to_string(points));
+    points_ = std::uint64_t(points);
     // Attribute descriptors of every attribute decoder, then the data. Each attribute holds
     // its values and, while decoding, as many int32 (the portable form); each decoder a
     // point-id sequence.
@@ -171,6 +181,7 @@ class HeaderCheck {
   const std::string& name_;
   draco::DecoderBuffer buf_;
   std::uint16_t version_ = 0;
+  std::uint64_t points_ = 0;
   bool mesh_ = false;
 };
 
@@ -243,10 +254,16 @@ StatusOr<PointCloud> to_cloud(const draco::PointCloud& pc, const std::string& na
                       col->data_type() == draco::DT_FLOAT32 || col->data_type() == draco::DT_FLOAT64) &&
                      AttributeView(*col, n).valid();
   const AttributeView colors(color ? *col : *pos, n);
+  const int rad_id = pc.GetAttributeIdByMetadataEntry(kRadiusKey, kRadiusName);
+  const draco::PointAttribute* rad = rad_id >= 0 ? pc.attribute(rad_id) : nullptr;
+  const bool radius = rad && rad->num_components() == 1 && rad->data_type() == draco::DT_FLOAT32 &&
+                      AttributeView(*rad, n).valid();
+  const AttributeView radii(radius ? *rad : *pos, n);
 
   PointCloud cloud;
   cloud.reserve(n);
   if (color) cloud.color.reserve(n);
+  if (radius) cloud.radius.reserve(n);
   bool have_origin = false;
   for (std::size_t i = 0; i < n; ++i) {
     double p[3];
@@ -261,6 +278,11 @@ StatusOr<PointCloud> to_cloud(const draco::PointCloud& pc, const std::string& na
       const draco::DataType t = col->data_type();
       cloud.color.push_back(pack_rgba(channel(c[0], t), channel(c[1], t), channel(c[2], t)));
     }
+    if (radius) {
+      double r = 0;
+      radii.get(i, 1, &r);
+      cloud.radius.push_back(std::isfinite(r) && r > 0 ? float(r) : 0.0f);
+    }
   }
   if (cloud.size() == 0)
     return Status::error(name + ": all " + std::to_string(cloud.dropped) + " points have NaN or infinite coordinates");
@@ -270,8 +292,12 @@ StatusOr<PointCloud> to_cloud(const draco::PointCloud& pc, const std::string& na
 
 }  // namespace
 
-StatusOr<PointCloud> parse_draco(std::span<const char> bytes, const std::string& name) {
-  PX_RETURN_IF_ERROR(HeaderCheck(bytes, name).run());
+StatusOr<PointCloud> parse_draco(std::span<const char> bytes, const std::string& name, std::size_t expect_points) {
+  HeaderCheck check(bytes, name);
+  PX_RETURN_IF_ERROR(check.run());
+  if (expect_points != 0 && check.points() != expect_points)
+    return Status::error(name + ": the Draco data holds " + std::to_string(check.points()) + " points, not the " +
+                         std::to_string(expect_points) + " declared");
   try {
     draco::DecoderBuffer buffer;
     buffer.Init(bytes.data(), bytes.size());
@@ -291,20 +317,26 @@ StatusOr<PointCloud> read_draco(const std::string& path) {
   return parse_draco(bytes, path);
 }
 
-Status write_draco(const std::string& path, const PointCloud& cloud, int quant_bits) {
-  if (quant_bits < 1 || quant_bits > 30)
-    return Status::error(path + ": Draco quantization bits must be 1..30 (got " + std::to_string(quant_bits) + ")");
+StatusOr<std::vector<char>> encode_draco(const PointCloud& cloud, const DracoEncoding& e, const std::string& name) {
+  if (e.quant_bits < 1 || e.quant_bits > 30)
+    return Status::error(name + ": Draco quantization bits must be 1..30 (got " + std::to_string(e.quant_bits) + ")");
+  if (e.speed < 0 || e.speed > 10)
+    return Status::error(name + ": Draco encoder speed must be 0..10 (got " + std::to_string(e.speed) + ")");
+  if (e.radius && (e.radius_bits < 1 || e.radius_bits > 30))
+    return Status::error(name + ": Draco radius quantization bits must be 1..30 (got " + std::to_string(e.radius_bits) + ")");
   const std::size_t n = cloud.size();
-  if (n == 0) return Status::error(path + ": cannot write a cloud with zero points");
+  if (n == 0) return Status::error(name + ": cannot write a cloud with zero points");
   if (n > std::size_t(std::numeric_limits<std::int32_t>::max()))
-    return Status::error(path + ": " + std::to_string(n) + " points is more than a Draco file holds");
+    return Status::error(name + ": " + std::to_string(n) + " points is more than a Draco file holds");
   const bool color = cloud.color.size() == n;
+  const bool radius = e.radius && cloud.radius.size() == n;
   draco::EncoderBuffer out;
   try {
     draco::PointCloudBuilder builder;
     builder.Start(std::uint32_t(n));
     const int pos = builder.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
     const int col = color ? builder.AddAttribute(draco::GeometryAttribute::COLOR, 3, draco::DT_UINT8) : -1;
+    const int rad = radius ? builder.AddAttribute(draco::GeometryAttribute::GENERIC, 1, draco::DT_FLOAT32) : -1;
     for (std::size_t i = 0; i < n; ++i) {
       const draco::PointIndex p{std::uint32_t(i)};
       const float xyz[3] = {float(cloud.origin[0] + cloud.x[i]), float(cloud.origin[1] + cloud.y[i]),
@@ -314,19 +346,35 @@ Status write_draco(const std::string& path, const PointCloud& cloud, int quant_b
         const std::uint8_t rgb[3] = {red(cloud.color[i]), green(cloud.color[i]), blue(cloud.color[i])};
         builder.SetAttributeValueForPoint(col, p, rgb);
       }
+      if (radius) builder.SetAttributeValueForPoint(rad, p, &cloud.radius[i]);
     }
-    const std::unique_ptr<draco::PointCloud> pc = builder.Finalize(false);  // no deduplication: keep every point
+    std::unique_ptr<draco::PointCloud> pc = builder.Finalize(false);  // no deduplication: keep every point
+    if (radius) {
+      // Named by metadata, so that a reader takes this GENERIC attribute (and no other) as radii.
+      auto meta = std::make_unique<draco::AttributeMetadata>();
+      meta->AddEntryString(kRadiusKey, kRadiusName);
+      pc->AddAttributeMetadata(rad, std::move(meta));
+    }
     draco::Encoder encoder;
     // Sequential coding keeps the point order (the kd-tree coder reorders the points).
     encoder.SetEncodingMethod(draco::POINT_CLOUD_SEQUENTIAL_ENCODING);
-    encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, quant_bits);
+    encoder.SetSpeedOptions(e.speed, e.speed);
+    encoder.SetAttributeQuantization(draco::GeometryAttribute::POSITION, e.quant_bits);
+    if (radius) encoder.SetAttributeQuantization(draco::GeometryAttribute::GENERIC, e.radius_bits);
     const draco::Status s = encoder.EncodePointCloudToBuffer(*pc, &out);
-    if (!s.ok()) return Status::error(path + ": Draco cannot encode the cloud: " + s.error_msg_string());
-  } catch (const std::exception& e) {
-    return Status::error(path + ": encoding failed: " + e.what());
+    if (!s.ok()) return Status::error(name + ": Draco cannot encode the cloud: " + s.error_msg_string());
+  } catch (const std::exception& ex) {
+    return Status::error(name + ": encoding failed: " + ex.what());
   }
+  return std::vector<char>(out.data(), out.data() + out.size());
+}
+
+Status write_draco(const std::string& path, const PointCloud& cloud, int quant_bits) {
+  DracoEncoding e;
+  e.quant_bits = quant_bits;
+  PX_ASSIGN_OR_RETURN(const std::vector<char> bytes, encode_draco(cloud, e, path));
   return write_file_atomic(path, [&](std::FILE* f) -> Status {
-    std::fwrite(out.data(), 1, out.size(), f);  // write_file_atomic checks the stream
+    std::fwrite(bytes.data(), 1, bytes.size(), f);  // write_file_atomic checks the stream
     return ok_status();
   });
 }

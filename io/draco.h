@@ -16,6 +16,7 @@
 
 #include <span>
 #include <string>
+#include <vector>
 
 #include "core/point_cloud.h"
 #include "core/status.h"
@@ -23,8 +24,26 @@
 namespace px {
 
 StatusOr<PointCloud> read_draco(const std::string& path);
-// The same from memory; name is used in error messages.
-StatusOr<PointCloud> parse_draco(std::span<const char> bytes, const std::string& name);
+// The same from memory; name is used in error messages. expect_points: when not 0, the
+// point count the Draco header must declare (checked before libdraco allocates anything:
+// a stream's frame header and its payload must agree). A GENERIC float attribute named
+// "radius" by its metadata (encode_draco writes it) becomes the cloud's radius.
+StatusOr<PointCloud> parse_draco(std::span<const char> bytes, const std::string& name, std::size_t expect_points = 0);
+
+// How encode_draco compresses. quant_bits: POSITION quantized to 1..30 bits over the cloud's
+// largest extent. speed: libdraco's 0 (smallest, slowest) to 10 (fastest); for sequential
+// point clouds it picks the prediction and entropy coder. radius: also write the per-point
+// radius (when the cloud has one) as a GENERIC float quantized to radius_bits over its range.
+struct DracoEncoding {
+  int quant_bits = 16;
+  int speed = 5;  // libdraco's default
+  bool radius = false;
+  int radius_bits = 8;
+};
+
+// A Draco point cloud in memory (what write_draco writes, with the encoding's options);
+// name is used in error messages.
+StatusOr<std::vector<char>> encode_draco(const PointCloud& cloud, const DracoEncoding& encoding, const std::string& name);
 
 // A Draco point cloud: POSITION as float (world = origin + offset, rounded to float: use a
 // small origin) quantized to quant_bits (1..30) over the cloud's largest extent, and, when
