@@ -9,6 +9,7 @@ add_subdirectory(holes)       # px_holes: hole filling from the previous frame
 add_subdirectory(interleave)  # px_interleave: views <-> EIA
 add_subdirectory(render)      # px_render: the frame renderer: whole frames by MVR, MDIBR and the baselines
 add_subdirectory(source)      # px_source: frame sources (default scene, files, sequences) and placement
+add_subdirectory(stream)      # px_stream: frames over ZeroMQ, Draco-compressed: the message, publisher, subscriber, stream source
 add_subdirectory(eval)        # px_eval: SSIM, PSNR, evaluations and their pictures, bench
 add_subdirectory(window)      # px_window: the window (GLFW, OpenGL) and frames rendered live for it
 add_subdirectory(viewer)      # px_viewer: what a viewer sees through the lenses (preview), Looking Glass quilts

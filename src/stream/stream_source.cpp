@@ -1,0 +1,58 @@
+#include "stream/stream_source.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "stream/frame_codec.h"
+
+namespace px {
+namespace {
+
+std::chrono::milliseconds to_ms(double s) { return std::chrono::milliseconds(std::int64_t(std::ceil(s * 1000.0))); }
+
+std::string seconds(double s) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%g s", s);
+  return b;
+}
+
+}  // namespace
+
+StreamSource::StreamSource(std::unique_ptr<Subscriber> subscriber, const StreamSourceOptions& options, const ColorPolicy& policy)
+    : FrameSource(policy), subscriber_(std::move(subscriber)), options_(options) {}
+
+StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
+  const bool first = !last_;
+  const double wait_s = first ? options_.connect_timeout_s : options_.stall_timeout_s;
+  std::optional<Subscriber::Frame> f =
+      timer.time("receive", [&] { return subscriber_->take_newer(generation_, to_ms(wait_s)); });
+  PointCloud cloud;
+  if (f) {
+    generation_ = f->generation;
+    last_ = std::move(f->message);
+    cloud = std::move(f->cloud);
+  } else if (first) {
+    const StreamStats s = subscriber_->stats();
+    std::string why = s.corrupt > 0 ? std::to_string(s.corrupt) + " message(s) rejected, the last: " + s.last_error
+                      : s.connects > 0 ? "connected, but nothing was sent"
+                                       : "no publisher answered";
+    return Status::error("--connect " + options_.endpoint + ": no frame within " + seconds(wait_s) + " (" + why + ")");
+  } else {
+    // Stalled: the last good frame again, decoded from its message (a frame's decoded points
+    // are handed on, not kept: the message is a tenth of their size).
+    ++stalls_;
+    StatusOr<DecodedFrame> again = timer.time("decode", [&] { return decode_frame(*last_, last_->size()); });
+    if (!again.ok()) return again.status();  // it decoded before: a bug, but still a message
+    cloud = std::move(again.value().cloud);
+  }
+  PX_RETURN_IF_ERROR(complete(cloud, describe(), timer));
+  return cloud;
+}
+
+StatusOr<std::unique_ptr<StreamSource>> open_stream_source(const StreamSourceOptions& options, const ColorPolicy& policy) {
+  if (!(options.connect_timeout_s > 0)) return Status::error("--connect-timeout must be positive");
+  PX_ASSIGN_OR_RETURN(std::unique_ptr<Subscriber> sub, Subscriber::connect(options.endpoint, options.subscriber));
+  return std::make_unique<StreamSource>(std::move(sub), options, policy);
+}
+
+}  // namespace px

@@ -1,0 +1,47 @@
+// The network stream as one more frame source (source/frame_source.h): load(f) is the newest
+// frame the subscriber decoded since the last load, so a renderer that falls behind skips
+// frames instead of lagging. When the stream stalls, corrupts or stops, the last good frame
+// is rendered again (counted as a stall) after waiting stall_timeout for a newer one.
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include "source/frame_source.h"
+#include "stream/subscriber.h"
+
+namespace px {
+
+struct StreamSourceOptions {
+  std::string endpoint;          // --connect tcp://HOST:PORT
+  double connect_timeout_s = 10; // --connect-timeout: the first frame must come within it
+  double stall_timeout_s = 1;    // later frames: how long to wait for a newer one
+  SubscriberOptions subscriber;  // --max-frame-mb
+};
+
+class StreamSource final : public FrameSource {
+ public:
+  StreamSource(std::unique_ptr<Subscriber> subscriber, const StreamSourceOptions& options, const ColorPolicy& policy);
+  std::size_t frame_count() const override { return 0; }
+  bool animated() const override { return true; }
+  std::string describe() const override { return "stream " + options_.endpoint; }
+  // Timed as "receive" (the wait for a frame), "decode" (only when the last good frame is
+  // decoded again) and "attributes". The error: no frame at all within connect_timeout.
+  StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override;
+
+  StreamStats stats() const { return subscriber_->stats(); }
+  std::uint64_t stalls() const { return stalls_; }  // loads that got the last good frame again
+
+ private:
+  std::unique_ptr<Subscriber> subscriber_;
+  StreamSourceOptions options_;
+  std::uint64_t generation_ = 0;
+  std::shared_ptr<const std::vector<char>> last_;  // the last good frame's message
+  std::uint64_t stalls_ = 0;
+};
+
+// Connects (in the background: this never waits) and returns the source; an error for a
+// malformed endpoint or option.
+StatusOr<std::unique_ptr<StreamSource>> open_stream_source(const StreamSourceOptions& options, const ColorPolicy& policy = {});
+
+}  // namespace px

@@ -1,0 +1,176 @@
+#include "stream/subscriber.h"
+
+#include <atomic>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+#include <zmq.hpp>
+
+#include "stream/frame_codec.h"
+
+namespace px {
+namespace {
+
+double ms_between(std::int64_t from_us, std::int64_t to_us) { return double(to_us - from_us) / 1000.0; }
+
+// Counts the socket's TCP connections made and lost. ZeroMQ drops a peer that sends a
+// message over ZMQ_MAXMSGSIZE as a protocol error, and after a protocol error it does not
+// reconnect by itself (libzmq 4.3 session_base_t::engine_error): so every loss is followed
+// by connecting again (`lost`).
+class ConnectionMonitor : public zmq::monitor_t {
+ public:
+  std::uint64_t connects = 0, disconnects = 0;
+  bool lost = false;
+  void on_event_connected(const zmq_event_t&, const char*) override { ++connects; }
+  void on_event_disconnected(const zmq_event_t&, const char*) override {
+    ++disconnects;
+    lost = true;
+  }
+};
+
+std::atomic<int> monitor_ids{0};
+
+}  // namespace
+
+struct Subscriber::Impl {
+  SubscriberOptions options;
+  std::string endpoint;
+  zmq::context_t context{1};
+  zmq::socket_t socket{context, zmq::socket_type::sub};
+  ConnectionMonitor monitor;
+  std::atomic<bool> stop{false};
+  std::thread thread;
+
+  mutable std::mutex mutex;  // guards what follows
+  std::condition_variable arrived;
+  StreamStats stats;
+  std::optional<Frame> slot;
+  std::uint64_t generation = 0;
+  std::optional<std::uint64_t> last_sequence;
+
+  void run();
+  void count_sequence(std::uint64_t s);
+  void decode(zmq::message_t& m);
+};
+
+void Subscriber::Impl::count_sequence(std::uint64_t s) {
+  if (last_sequence && s > *last_sequence) stats.dropped += s - *last_sequence - 1;
+  else if (last_sequence) ++stats.restarts;  // went back (or repeated): a new publisher run
+  last_sequence = s;
+}
+
+void Subscriber::Impl::decode(zmq::message_t& m) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto message = std::make_shared<std::vector<char>>(m.data<char>(), m.data<char>() + m.size());
+  m.rebuild();  // ZeroMQ's copy is not needed any more
+  StatusOr<DecodedFrame> f = decode_frame(*message, options.max_frame_bytes);
+  const std::int64_t now = now_us();
+  const double decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::lock_guard lock(mutex);
+  if (!f.ok()) {
+    ++stats.corrupt;
+    --stats.received;  // its header and CRC were good, its Draco data not
+    stats.last_error = f.status().message();
+    return;
+  }
+  ++stats.decoded;
+  stats.payload_bytes += message->size() - kFrameHeaderBytes;
+  stats.points += f.value().header.point_count;
+  stats.latency_ms.push_back(ms_between(f.value().header.send_time_us, now));
+  stats.decode_ms.push_back(decode_ms);
+  if (stats.first_us == 0) stats.first_us = now;
+  stats.last_us = now;
+  if (slot) ++stats.superseded;
+  slot = Frame{++generation, f.value().header, std::move(f.value().cloud), std::move(message)};
+  arrived.notify_all();
+}
+
+void Subscriber::Impl::run() {
+  zmq::pollitem_t item{socket.handle(), 0, ZMQ_POLLIN, 0};
+  while (!stop.load()) {
+    while (monitor.check_event(0)) {}
+    if (monitor.lost) {
+      monitor.lost = false;
+      // A fresh connection in place of the lost one (disconnect fails where ZeroMQ already
+      // dropped it; connecting again cannot fail: the endpoint connected before).
+      try { socket.disconnect(endpoint); } catch (const zmq::error_t&) {}
+      try { socket.connect(endpoint); } catch (const zmq::error_t&) {}
+    }
+    {
+      std::lock_guard lock(mutex);
+      stats.connects = monitor.connects;
+      stats.disconnects = monitor.disconnects;
+    }
+    // A short poll so that stopping never waits long.
+    if (zmq::poll(&item, 1, std::chrono::milliseconds(50)) <= 0) continue;
+    // Drain: check every queued message, keep only the newest good one.
+    zmq::message_t newest, m;
+    bool have = false;
+    while (socket.recv(m, zmq::recv_flags::dontwait)) {
+      StatusOr<FrameView> v = parse_frame_message(std::span<const char>(m.data<char>(), m.size()), options.max_frame_bytes);
+      std::lock_guard lock(mutex);
+      ++stats.messages;
+      if (!v.ok()) {
+        ++stats.corrupt;
+        stats.last_error = v.status().message();
+        continue;
+      }
+      count_sequence(v.value().header.sequence);
+      ++stats.received;
+      if (have) ++stats.superseded;
+      newest.swap(m);
+      have = true;
+    }
+    if (have) decode(newest);
+  }
+}
+
+Subscriber::Subscriber(std::unique_ptr<Impl> impl, std::string endpoint) : impl_(std::move(impl)), endpoint_(std::move(endpoint)) {
+  impl_->thread = std::thread([this] { impl_->run(); });
+}
+
+Subscriber::~Subscriber() {
+  impl_->stop = true;
+  impl_->thread.join();
+  // The members close in reverse order: the monitor, the socket (LINGER 0: nothing to wait
+  // for), the context.
+}
+
+StatusOr<std::unique_ptr<Subscriber>> Subscriber::connect(const std::string& endpoint, const SubscriberOptions& options) {
+  auto impl = std::make_unique<Impl>();
+  impl->options = options;
+  impl->endpoint = endpoint;
+  try {
+    impl->socket.set(zmq::sockopt::linger, 0);
+    impl->socket.set(zmq::sockopt::rcvhwm, kReceiveHighWaterMark);
+    // ZeroMQ drops (and disconnects) a peer whose message is larger, before buffering it.
+    impl->socket.set(zmq::sockopt::maxmsgsize, std::int64_t(options.max_frame_bytes + kFrameHeaderBytes));
+    impl->socket.set(zmq::sockopt::reconnect_ivl, 100);
+    impl->socket.set(zmq::sockopt::reconnect_ivl_max, 1000);
+    impl->socket.set(zmq::sockopt::subscribe, "");
+    impl->monitor.init(impl->socket, "inproc://px-subscriber-monitor-" + std::to_string(monitor_ids++),
+                       ZMQ_EVENT_CONNECTED | ZMQ_EVENT_DISCONNECTED);
+    impl->socket.connect(endpoint);
+  } catch (const zmq::error_t& e) {
+    return Status::error("--connect " + endpoint + ": " + e.what());
+  }
+  return std::unique_ptr<Subscriber>(new Subscriber(std::move(impl), endpoint));
+}
+
+std::optional<Subscriber::Frame> Subscriber::take_newer(std::uint64_t generation, std::chrono::milliseconds timeout) {
+  std::unique_lock lock(impl_->mutex);
+  const auto ready = [&] { return impl_->slot && impl_->slot->generation > generation; };
+  if (!impl_->arrived.wait_for(lock, timeout, ready)) return std::nullopt;
+  std::optional<Frame> f = std::move(impl_->slot);
+  impl_->slot.reset();
+  ++impl_->stats.taken;
+  return f;
+}
+
+StreamStats Subscriber::stats() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->stats;
+}
+
+}  // namespace px

@@ -1,0 +1,82 @@
+// The receiving end of a stream: a ZeroMQ SUB socket read by a thread of its own, beside
+// whatever consumes the frames (a renderer). That thread drains every message queued, checks
+// each (frame_message.h: header and CRC; bad ones are counted and dropped), decodes only the
+// newest good one and puts it in a one-frame slot: the latest frame wins, a slow consumer
+// skips stale frames instead of queueing them, and memory stays bounded (ZeroMQ's receive
+// queue of kReceiveHighWaterMark messages of at most max_frame_bytes each, ZMQ_MAXMSGSIZE,
+// plus one message being checked, one frame decoded and the last good message).
+//
+// The socket reconnects by itself: a publisher that stops and starts again on the same
+// endpoint is picked up (its sequence starting over counts as a restart, not a gap).
+#pragma once
+
+#include <chrono>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/point_cloud.h"
+#include "core/status.h"
+#include "stream/frame_message.h"
+
+namespace px {
+
+struct SubscriberOptions {
+  std::size_t max_frame_bytes = std::size_t(256) << 20;  // --max-frame-mb: a frame's payload limit
+};
+
+// What the subscriber saw, since it connected.
+struct StreamStats {
+  std::uint64_t messages = 0;    // every message taken off the socket
+  std::uint64_t received = 0;    // good frames (decoded, or superseded by a newer one unchecked by Draco)
+  std::uint64_t decoded = 0;     // frames decoded into the slot
+  std::uint64_t corrupt = 0;     // messages rejected (header, CRC, Draco)
+  std::uint64_t dropped = 0;     // frames never seen: gaps in the sequence numbers
+  std::uint64_t superseded = 0;  // good frames a newer one replaced before the consumer took them
+  std::uint64_t taken = 0;       // frames the consumer took
+  std::uint64_t restarts = 0;    // the sequence went back: a publisher restarted
+  std::uint64_t connects = 0, disconnects = 0;  // TCP connections to the publisher made and lost
+  std::uint64_t payload_bytes = 0, points = 0;  // summed over decoded frames
+  std::vector<double> latency_ms;  // per decoded frame: send time to decoded (publisher's clock)
+  std::vector<double> decode_ms;   // per decoded frame
+  std::int64_t first_us = 0, last_us = 0;  // when the first and last good frames were decoded
+  std::string last_error;          // the last rejected message's reason
+};
+
+class Subscriber {
+ public:
+  // endpoint: the publisher's, "tcp://HOST:PORT" or ipc://. Connecting never waits: ZeroMQ
+  // connects (and reconnects) in the background; the error is a malformed endpoint.
+  static StatusOr<std::unique_ptr<Subscriber>> connect(const std::string& endpoint, const SubscriberOptions& options = {});
+  ~Subscriber();  // stops the thread and closes the socket without lingering
+  Subscriber(const Subscriber&) = delete;
+  Subscriber& operator=(const Subscriber&) = delete;
+
+  // A frame handed to the consumer: its header, its points (moved out of the slot) and the
+  // message it came from (kept to decode again: the last good frame, should the stream stall).
+  struct Frame {
+    std::uint64_t generation = 0;  // 1, 2, ... per decoded frame of this subscriber
+    FrameHeader header;
+    PointCloud cloud;
+    std::shared_ptr<const std::vector<char>> message;
+  };
+  // The newest frame decoded after `generation` (0: any), waiting up to `timeout` for one;
+  // nothing if none came.
+  std::optional<Frame> take_newer(std::uint64_t generation, std::chrono::milliseconds timeout);
+
+  StreamStats stats() const;
+  const std::string& endpoint() const { return endpoint_; }
+
+  static constexpr int kReceiveHighWaterMark = 2;  // messages ZeroMQ queues for this subscriber
+
+ private:
+  struct Impl;
+  Subscriber(std::unique_ptr<Impl> impl, std::string endpoint);
+  std::unique_ptr<Impl> impl_;
+  std::string endpoint_;
+};
+
+}  // namespace px
