@@ -14,12 +14,12 @@
 
 namespace px {
 
-// The encoder's settings. Defaults chosen by measurement on the default scene
-// (docs/streaming.md "Speed against error"): 11 bits is where the rendered EIA stops
-// improving on the paper display, and speed 10 encodes and decodes fastest at a few
-// percent more bytes.
+// The encoder's settings, chosen by measurement (docs/streaming.md "Speed against error",
+// 200k points of the default scene on the paper display): 12 bits renders an EIA of SSIM
+// 0.995 against the unquantized frame (11: 0.990, 14: 0.999) at 22.5 bits a point; speed 10
+// encodes fastest and its frames are only 0.5% larger than speed 0's.
 struct FrameEncoding {
-  int quant_bits = 11;   // POSITION bits over the frame's largest extent, 1..30
+  int quant_bits = 12;   // POSITION bits over the frame's largest extent, 1..30
   int speed = 10;        // libdraco's 0 (smallest) .. 10 (fastest)
   int radius_bits = 8;   // the radius, over its range
 };

@@ -526,5 +526,78 @@ expect_error quilt_view_size "--view-size 420: expected WxH" quilt --view-size 4
 expect_error quilt_too_wide "--views 1000 of --view-size 420x560: views x view size = 420000x560000 pixels" quilt --views 1000 --columns 10
 expect_error quilt_missing_input "/nonexistent/cloud.ply: cannot open" quilt --input /nonexistent/cloud.ply --views 2 --columns 1 --view-size 4x4
 
+# The stream (docs/streaming.md): serve and render/bench --connect on loopback, real ZeroMQ.
+free_port() { python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])'; }
+check "serve --help lists --bind" sh -c "'$px' serve --help | grep -q -- '--bind'"
+check "render --help lists --connect-timeout" sh -c "'$px' render --help | grep -q -- '--connect-timeout'"
+check "bench --help lists --max-frame-mb" sh -c "'$px' bench --help | grep -q -- '--max-frame-mb'"
+port=$(free_port)
+# No publisher: one line and exit 1 once the timeout is over, never a hang (timeout 60 would say 124).
+started=$(date +%s)
+timeout 60 "$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 1 --out "$work/out_nostream" >/dev/null 2>"$work/stderr"
+exits_1 "render --connect with no publisher"
+check "no publisher: one line (got: $(cat "$work/stderr"))" test "$(wc -l <"$work/stderr")" -eq 1
+check "no publisher: the message says so (got: $(cat "$work/stderr"))" grep -q "no frame within 1 s (no publisher answered)" "$work/stderr"
+check "no publisher: gave up well within 60 s" test $(($(date +%s) - started)) -lt 30
+check "no publisher: nothing written" test -z "$(ls -A "$work/out_nostream" 2>/dev/null)"
+expect_error connect_and_input "--connect takes its frames from the stream: not with --input" render --connect "tcp://127.0.0.1:$port" --input "$work/geo.ply"
+expect_error connect_first_frame "--first-frame is for files" render --connect "tcp://127.0.0.1:$port" --first-frame 2
+expect_error connect_malformed "--connect nonsense: Invalid argument" render --connect nonsense
+expect_error connect_timeout_zero "--connect-timeout: Value 0 not in range" render --connect "tcp://127.0.0.1:$port" --connect-timeout 0
+"$px" serve --bind nonsense --frames 1 >/dev/null 2>"$work/stderr"
+exits_1 "serve --bind nonsense"
+check "serve --bind nonsense: one line naming it (got: $(cat "$work/stderr"))" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q -- '--bind nonsense: cannot bind' '$work/stderr'"
+"$px" serve --quant-bits 0 --frames 1 >/dev/null 2>"$work/stderr"
+exits_error "serve --quant-bits 0"
+"$px" serve --input /nonexistent/cloud.ply --frames 1 >/dev/null 2>"$work/stderr"
+exits_1 "serve of a missing file"
+"$px" serve --scene-points 5000 --bind "tcp://127.0.0.1:$port" --frames 3 --fps 0 >"$work/serve.txt" 2>"$work/stderr"
+exits_0 "serve of 3 frames with nobody listening"
+check "serve says what it sent (got: $(cat "$work/serve.txt"))" grep -q "parallax serve: 3 frames sent" "$work/serve.txt"
+
+# A served stream rendered: report.json's "stream" counts what came.
+"$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>"$work/serve_err" &
+serve_pid=$!
+"$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$work/small.json" --frames 3 --save-frames \
+  --out "$work/out_stream" --quiet >/dev/null 2>"$work/stderr"
+exits_0 "render --connect of a served stream"
+"$px" bench --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$work/small.json" --frames 2 --warmup 0 \
+  --json "$work/bench_stream.json" --quiet >/dev/null 2>"$work/stderr"
+exits_0 "bench --connect of a served stream"
+kill "$serve_pid"; wait "$serve_pid" 2>/dev/null
+stream_ok() {  # stream_ok FILE: received >= 1, nothing corrupt, a latency and bytes per point
+  python3 - "$1" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))["stream"]
+ok = s["received"] >= 1 and s["corrupt"] == 0 and s["latency_ms"]["median"] > 0 and s["latency_ms"]["p99"] >= s["latency_ms"]["median"] \
+    and s["bytes_per_point"] > 0 and {"dropped"} <= s.keys()
+sys.exit(0 if ok else 1)
+PY
+}
+check "render --connect: report.json has the stream's counts ($(grep -A3 '"stream"' "$work/out_stream/report.json" | tr -d '\n '))" stream_ok "$work/out_stream/report.json"
+check "render --connect: 3 frames written" test -s "$work/out_stream/frames/eia_0002.png"
+check "bench --connect: its JSON has the stream's counts" stream_ok "$work/bench_stream.json"
+check "serve stopped by SIGTERM quietly (got: $(cat "$work/serve_err"))" test ! -s "$work/serve_err"
+
+# An independent peer (Debian's python3-zmq: /usr/bin/python3, whatever python3 is first on
+# the PATH) that sends only bad messages: each rejected, then the one-line error names why.
+peer_port=$(free_port)
+/usr/bin/python3 - "$peer_port" <<'PY' &
+import os, sys, time, zmq
+s = zmq.Context().socket(zmq.PUB)
+s.setsockopt(zmq.LINGER, 0)
+s.bind("tcp://127.0.0.1:%s" % sys.argv[1])
+end = time.time() + 60
+while time.time() < end:
+    s.send(os.urandom(500))                     # random bytes
+    s.send(b"NOPE" + bytes(36) + b"payload")    # wrong magic
+    time.sleep(0.02)
+PY
+peer_pid=$!
+timeout 60 "$px" render --connect "tcp://127.0.0.1:$peer_port" --connect-timeout 3 --out "$work/out_badpeer" >/dev/null 2>"$work/stderr"
+exits_1 "render --connect to a peer sending garbage"
+check "garbage peer: one line naming the rejection (got: $(cat "$work/stderr"))" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'message(s) rejected, the last: frame message: ' '$work/stderr'"
+kill "$peer_pid"; wait "$peer_pid" 2>/dev/null
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

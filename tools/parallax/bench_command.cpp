@@ -96,6 +96,7 @@ int run_bench(const BenchArgs& args) {
   j["rss_mb"] = {{"first", b.rss.first}, {"last", b.rss.last}, {"max", b.rss.max}, {"every", b.rss.every}, {"samples", b.rss.samples}};
   j["threads"] = counts.back();  // the figures above are the last count's; every count's in by_threads
   j["by_threads"] = by_threads;
+  if (nlohmann::json stream = stream_json(*source); !stream.is_null()) j["stream"] = stream;
   j["machine"] = {{"cpu", cpu_model()}, {"cores", std::thread::hardware_concurrency()}};
   if (!args.json.empty())
     if (const Status s = write_text(args.json, j.dump(2) + "\n"); !s.ok()) return fail(s.message());
@@ -116,6 +117,7 @@ Run add_bench(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* cmd = app.add_subcommand("bench", "Time whole frames (per stage) against the machine's floor; JSON with --json");
   add_input_options(cmd, args->input, "Point cloud or sequence (as for render); default: the animated default scene");
+  add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
   cmd->add_option("--method", args->method, method_names())->capture_default_str();
   cmd->add_option("--frames", args->frames, "Timed frames")->check(CLI::Range(1, 100000))->capture_default_str();

@@ -22,5 +22,6 @@ Run add_bench(CLI::App& app);
 Run add_view(CLI::App& app);
 Run add_preview(CLI::App& app);
 Run add_quilt(CLI::App& app);
+Run add_serve(CLI::App& app);
 
 }  // namespace px::cli

@@ -6,8 +6,10 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "core/stats.h"
 #include "io/file_io.h"
 #include "scene/scene.h"
+#include "stream/stream_source.h"
 
 namespace px::cli {
 
@@ -55,9 +57,51 @@ nlohmann::json color_json(const FrameSource& source) {
           {"up", axis_name(source.color_use().up)}};
 }
 
+void add_connect_options(CLI::App* cmd, ConnectArgs& args) {
+  cmd->add_option("--connect", args.endpoint,
+                  "Render the frames a `parallax serve` publishes at this endpoint (tcp://HOST:PORT), newest first; not with --input");
+  cmd->add_option("--connect-timeout", args.timeout_s, "Seconds to wait for the first frame from --connect before giving up")
+      ->check(CLI::Range(0.001, 86400.0))->capture_default_str();
+  cmd->add_option("--max-frame-mb", args.max_frame_mb,
+                  "Largest frame accepted from --connect, MiB (larger messages are refused before they are buffered)")
+      ->check(CLI::Range(0.001, 4095.0))->capture_default_str();
+}
+
 StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args) {
   PX_ASSIGN_OR_RETURN(const ColorPolicy policy, color_policy(args.color));
-  return open_frame_source(args.input, args.scene_points, policy);
+  if (args.connect.endpoint.empty()) return open_frame_source(args.input, args.scene_points, policy);
+  if (!args.input.empty() || args.scene_points != 0)
+    return Status::error("--connect takes its frames from the stream: not with --input or --scene-points");
+  StreamSourceOptions o;
+  o.endpoint = args.connect.endpoint;
+  o.connect_timeout_s = args.connect.timeout_s;
+  o.subscriber.max_frame_bytes = std::size_t(args.connect.max_frame_mb * 1048576.0);
+  PX_ASSIGN_OR_RETURN(std::unique_ptr<StreamSource> stream, open_stream_source(o, policy));
+  return std::unique_ptr<FrameSource>(std::move(stream));
+}
+
+nlohmann::json stream_json(const FrameSource& source) {
+  const auto* stream = dynamic_cast<const StreamSource*>(&source);
+  if (!stream) return nullptr;
+  const StreamStats s = stream->stats();
+  const double span_s = double(s.last_us - s.first_us) / 1e6;
+  return {{"endpoint", stream->describe()},
+          {"received", s.received},
+          {"corrupt", s.corrupt},
+          {"dropped", s.dropped},
+          {"latency_ms", {{"median", median(s.latency_ms)}, {"p99", percentile(s.latency_ms, 0.99)}}},
+          {"bytes_per_point", s.points ? double(s.payload_bytes) / double(s.points) : 0.0},
+          {"messages", s.messages},
+          {"decoded", s.decoded},
+          {"superseded", s.superseded},
+          {"taken", s.taken},
+          {"stalls", stream->stalls()},
+          {"restarts", s.restarts},
+          {"connects", s.connects},
+          {"disconnects", s.disconnects},
+          {"decode_ms", {{"median", median(s.decode_ms)}, {"p99", percentile(s.decode_ms, 0.99)}}},
+          {"decoded_fps", s.decoded > 1 && span_s > 0 ? double(s.decoded - 1) / span_s : 0.0},
+          {"last_error", s.last_error}};
 }
 
 void add_display_option(CLI::App* cmd, std::string& display) {

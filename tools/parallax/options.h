@@ -46,14 +46,29 @@ StatusOr<ColorPolicy> color_policy(const ColorArgs& args);
 // of the source's last frame: report.json, bench's JSON and quality.json.
 nlohmann::json color_json(const FrameSource& source);
 
+// --connect, --connect-timeout and --max-frame-mb (render, bench): frames from a stream
+// (docs/streaming.md) instead of --input.
+struct ConnectArgs {
+  std::string endpoint;        // empty: not connected
+  double timeout_s = 10;
+  double max_frame_mb = 256;
+};
+void add_connect_options(CLI::App* cmd, ConnectArgs& args);
+
 // --input and --scene-points (render, eval, bench), and the colour options.
 struct InputArgs {
   std::string input;             // empty: the default scene
   std::size_t scene_points = 0;  // the default scene's size; 0: its own
   ColorArgs color;
+  ConnectArgs connect;           // set by add_connect_options, where a command has them
 };
 void add_input_options(CLI::App* cmd, InputArgs& args, const std::string& input_help);
+// The default scene, a file, a sequence, or (--connect) the stream.
 StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args);
+// report.json's and bench's "stream": what a connected source received, or null for others:
+// received, corrupt, dropped, latency_ms {median, p99}, bytes_per_point, and the rest of
+// stream/subscriber.h's StreamStats.
+nlohmann::json stream_json(const FrameSource& source);
 
 // --display paper|FILE.
 void add_display_option(CLI::App* cmd, std::string& display);

@@ -34,6 +34,8 @@ int run_render(const RenderArgs& args) {
                         " and 0 <= B < " + std::to_string(d.views_y()));
     saved.push_back(*v);
   }
+  if (!args.input.connect.endpoint.empty() && args.first_frame != 0)
+    return fail("--first-frame is for files and the default scene: a stream starts with the frame that arrives");
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   const std::size_t first = std::size_t(args.first_frame);
   PX_ASSIGN_OR_FAIL(const std::size_t frames, frames_to_render(*source, first, std::size_t(args.frames)));
@@ -104,6 +106,7 @@ int run_render(const RenderArgs& args) {
   report["stages"] = stages_json(total);
   report["frame_reports"] = frame_reports;
   if (warps(method)) report["holes"] = holes_json(holes);
+  if (nlohmann::json stream = stream_json(*source); !stream.is_null()) report["stream"] = stream;
   report["total_ms"] = ms_since(t0);
   if (const Status s = write_text(out + "report.json", report.dump(2) + "\n"); !s.ok()) return fail(s.message());
   if (!args.quiet)
@@ -120,6 +123,7 @@ Run add_render(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("render", "Render a point cloud (or the default scene) into an EIA");
   add_input_options(cmd, args->input,
                     "Point cloud (PLY, Draco .drc, PCD, LAS), or a directory / glob of them, one per frame; default: the animated default scene");
+  add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
   cmd->add_option("--method", args->method,
                   "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 reference), mdibr-paper (floor shifts, no joining)")
