@@ -12,3 +12,6 @@ set(PX_BENCH_LIBS px_lod px_render px_scene px_io)
 px_bench(px_lod_bench lod_bench.cpp)           # level-of-detail builders
 set(PX_BENCH_LIBS px_splat px_warp px_interleave px_scene)
 px_bench(px_render_bench render_bench.cpp)     # splatter, warp passes, interleave
+# Not a Google Benchmark: the stream's table of bits, milliseconds and SSIM (docs/streaming.md).
+add_executable(px_stream_sweep stream_sweep.cpp)
+target_link_libraries(px_stream_sweep PRIVATE px_stream px_render px_eval px_source parallax_warnings)
