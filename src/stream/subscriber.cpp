@@ -77,6 +77,7 @@ void Subscriber::Impl::decode(zmq::message_t& m) {
   ++stats.decoded;
   stats.payload_bytes += message->size() - kFrameHeaderBytes;
   stats.points += f.value().header.point_count;
+  stats.last_sequence = f.value().header.sequence;
   stats.latency_ms.push_back(ms_between(f.value().header.send_time_us, now));
   stats.decode_ms.push_back(decode_ms);
   if (stats.first_us == 0) stats.first_us = now;

@@ -40,6 +40,7 @@ struct StreamStats {
   std::uint64_t restarts = 0;    // the sequence went back: a publisher restarted
   std::uint64_t connects = 0, disconnects = 0;  // TCP connections to the publisher made and lost
   std::uint64_t payload_bytes = 0, points = 0;  // summed over decoded frames
+  std::uint64_t last_sequence = 0;               // the last decoded frame's
   std::vector<double> latency_ms;  // per decoded frame: send time to decoded (publisher's clock)
   std::vector<double> decode_ms;   // per decoded frame
   std::int64_t first_us = 0, last_us = 0;  // when the first and last good frames were decoded

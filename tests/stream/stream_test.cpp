@@ -58,15 +58,16 @@ bool wait_until(const std::function<bool()>& done) {
   return true;
 }
 
-// Sends frames of n points, sequence numbers counting up, every 10 ms until stopped: a
+// Sends frames of n points, sequence numbers counting up, every period until stopped: a
 // subscriber joining at any time gets one (PUB drops what is sent before it is connected).
 class Repeater {
  public:
-  Repeater(Publisher& p, std::size_t n, std::uint64_t first_sequence = 0) : n_(n), sequence_(first_sequence) {
-    thread_ = std::thread([this, &p] {
+  Repeater(Publisher& p, std::size_t n, std::uint64_t first_sequence = 0, std::chrono::milliseconds period = 10ms)
+      : n_(n), sequence_(first_sequence) {
+    thread_ = std::thread([this, &p, period] {
       while (!stop_) {
         (void)p.send(good_message(n_, sequence_++));
-        std::this_thread::sleep_for(10ms);
+        std::this_thread::sleep_for(period);
       }
     });
   }
@@ -199,7 +200,7 @@ TEST(FrameMessage, RandomBytesAreRejected) {
       std::memcpy(m.data(), "PXF1", 4);
       m[4] = 1, m[5] = 0, m[6] = 40, m[7] = 0;
     }
-    EXPECT_FALSE(decode_frame(m, 1 << 20).ok());
+    EXPECT_FALSE(parse_frame_message(m, 1 << 20).ok());
   }
 }
 
@@ -396,23 +397,21 @@ TEST(StreamLoopback, ASlowConsumerGetsTheNewestFrameNotAQueue) {
     gen = f->generation;
     next = r.next_sequence();
   }
-  // A burst of 100 frames while the consumer is busy elsewhere; then frames go on.
+  // A burst of 100 frames while the consumer is busy elsewhere; then frames go on, and the
+  // consumer comes back once the subscriber has decoded one sent after the burst.
   const std::uint64_t burst_end = next + 100;
   for (std::uint64_t s = next; s < burst_end; ++s) ASSERT_TRUE(pub->send(good_message(100, s)).ok());
   Repeater r(*pub, 100, burst_end);
+  ASSERT_TRUE(wait_until([&] { return sub.value()->stats().last_sequence >= burst_end; }));
   std::optional<Subscriber::Frame> f = sub.value()->take_newer(gen, kDeadline);
   ASSERT_TRUE(f);
-  while (f->header.sequence < burst_end) {  // a frame of the burst, decoded before the rest came
-    std::optional<Subscriber::Frame> g = sub.value()->take_newer(f->generation, kDeadline);
-    ASSERT_TRUE(g);
-    f = std::move(g);
-  }
   r.stop();
+  // It gets a frame from after the burst, not the burst's first: every frame of the burst
+  // was superseded unseen, or never queued (a gap in the sequence: ZeroMQ's high-water mark).
+  EXPECT_GE(f->header.sequence, burst_end);
   const StreamStats s = sub.value()->stats();
-  // The consumer took a few frames; every other frame of the burst was skipped: superseded
-  // unseen, or never queued (a gap in the sequence, ZeroMQ's high-water mark).
-  EXPECT_LE(s.taken, 10u);
-  EXPECT_GE(s.superseded + s.dropped, 100u - (s.taken - 1));
+  EXPECT_EQ(s.taken, 2u);
+  EXPECT_GE(s.superseded + s.dropped, 100u);
   EXPECT_EQ(s.corrupt, 0u);
   EXPECT_EQ(s.restarts, 0u);
 }
@@ -426,7 +425,7 @@ TEST(StreamLoopback, FourSubscribersAtOnce) {
     ASSERT_TRUE(s.ok());
     subs.push_back(std::move(s).value());
   }
-  Repeater r(*pub, 250);
+  Repeater r(*pub, 250, 0, 30ms);
   std::vector<std::thread> consumers;
   std::vector<int> frames(4, 0);
   for (int i = 0; i < 4; ++i)
@@ -441,8 +440,12 @@ TEST(StreamLoopback, FourSubscribersAtOnce) {
     });
   for (std::thread& t : consumers) t.join();
   for (int i = 0; i < 4; ++i) {
+    const StreamStats s = subs[i]->stats();
     EXPECT_EQ(frames[i], 5) << "subscriber " << i;
-    EXPECT_EQ(subs[i]->stats().corrupt, 0u);
+    EXPECT_EQ(s.corrupt, 0u);
+    // Every subscriber gets the frames (fan-out): frames shared out among the four would leave
+    // each a gap of three after every frame.
+    EXPECT_LT(s.dropped, s.received) << "subscriber " << i;
   }
 }
 
