@@ -77,16 +77,12 @@ class HeaderCheck {
     if (method == 1) return check_edgebreaker();
     return ok_status();  // sequential meshes: libdraco checks the face count against the bytes itself
   }
-
- private:
-  std::uint64_t limit() const { return std::max(kAllocFloor, kAllocPerFileByte * std::uint64_t(bytes_.size())); }
-  std::size_t at() const { return std::size_t(buf_.decoded_size()); }
-
- public:
   // A point cloud's declared point count, once run() passed (0 for a mesh).
   std::uint64_t points() const { return points_; }
 
  private:
+  std::uint64_t limit() const { return std::max(kAllocFloor, kAllocPerFileByte * std::uint64_t(bytes_.size())); }
+  std::size_t at() const { return std::size_t(buf_.decoded_size()); }
   Status fail(std::size_t byte, const std::string& what) const {
     return Status::error(name_ + ": byte " + std::to_string(byte) + ": " + what);
   }

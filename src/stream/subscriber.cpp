@@ -14,6 +14,12 @@ namespace {
 
 double ms_between(std::int64_t from_us, std::int64_t to_us) { return double(to_us - from_us) / 1000.0; }
 
+// The n-th sample (from 1) into a ring of StreamStats::kMaxSamples.
+void sample(std::vector<double>& ring, std::uint64_t n, double v) {
+  if (ring.size() < StreamStats::kMaxSamples) ring.push_back(v);
+  else ring[(n - 1) % StreamStats::kMaxSamples] = v;
+}
+
 // Counts the socket's TCP connections made and lost. ZeroMQ drops a peer that sends a
 // message over ZMQ_MAXMSGSIZE as a protocol error, and after a protocol error it does not
 // reconnect by itself (libzmq 4.3 session_base_t::engine_error): so every loss is followed
@@ -78,8 +84,8 @@ void Subscriber::Impl::decode(zmq::message_t& m) {
   stats.payload_bytes += message->size() - kFrameHeaderBytes;
   stats.points += f.value().header.point_count;
   stats.last_sequence = f.value().header.sequence;
-  stats.latency_ms.push_back(ms_between(f.value().header.send_time_us, now));
-  stats.decode_ms.push_back(decode_ms);
+  sample(stats.latency_ms, stats.decoded, ms_between(f.value().header.send_time_us, now));
+  sample(stats.decode_ms, stats.decoded, decode_ms);
   if (stats.first_us == 0) stats.first_us = now;
   stats.last_us = now;
   if (slot) ++stats.superseded;

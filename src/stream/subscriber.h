@@ -41,8 +41,11 @@ struct StreamStats {
   std::uint64_t connects = 0, disconnects = 0;  // TCP connections to the publisher made and lost
   std::uint64_t payload_bytes = 0, points = 0;  // summed over decoded frames
   std::uint64_t last_sequence = 0;               // the last decoded frame's
-  std::vector<double> latency_ms;  // per decoded frame: send time to decoded (publisher's clock)
-  std::vector<double> decode_ms;   // per decoded frame
+  // Per decoded frame, the last kMaxSamples of them (a ring, so a stream that runs for days
+  // stays bounded): send time to decoded (the publisher's clock), and the decode itself.
+  std::vector<double> latency_ms;
+  std::vector<double> decode_ms;
+  static constexpr std::size_t kMaxSamples = 65536;
   std::int64_t first_us = 0, last_us = 0;  // when the first and last good frames were decoded
   std::string last_error;          // the last rejected message's reason
 };

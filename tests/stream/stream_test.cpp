@@ -283,24 +283,37 @@ TEST(StreamLoopback, BadMessagesAreCountedAndTheLastGoodFrameKept) {
   put_u32(lying, 24, 1000000000);
   fix_crc(lying);
   bad.push_back(lying);
+  // PUB drops a message past the high-water mark (frames of the repeater may still be on
+  // their way): each bad message is sent again every 2 s until it has been counted.
   for (const std::vector<char>& m : bad) {
-    const std::uint64_t before = source.stats().messages;
-    ASSERT_TRUE(pub->send(m).ok());
-    ASSERT_TRUE(wait_until([&] { return source.stats().messages > before; }));
+    const std::uint64_t before = source.stats().corrupt;
+    const auto end = std::chrono::steady_clock::now() + kDeadline;
+    bool counted = false;
+    while (!counted && std::chrono::steady_clock::now() < end) {
+      ASSERT_TRUE(pub->send(m).ok());
+      const auto retry = std::chrono::steady_clock::now() + 2s;
+      while (!(counted = source.stats().corrupt > before) && std::chrono::steady_clock::now() < retry)
+        std::this_thread::sleep_for(5ms);
+    }
+    ASSERT_TRUE(counted) << "message " << (&m - bad.data());
   }
   StreamStats s = source.stats();
-  EXPECT_EQ(s.corrupt, bad.size()) << s.last_error;
-  // Nothing good came: the source gives the last good frame again, counted as a stall.
-  StatusOr<PointCloud> kept = source.load(1, timer);
+  EXPECT_GE(s.corrupt, bad.size()) << s.last_error;
+  EXPECT_EQ(s.messages, s.received + s.corrupt);  // every message good or counted as corrupt
+  // Nothing good came after them: the source gives the last good frame again, counted as a
+  // stall (once the repeater's last frames, if any were still on their way, are taken).
+  StatusOr<PointCloud> kept = Status::error("not loaded");
+  for (int k = 0; k < 20 && source.stalls() == 0; ++k) kept = source.load(1, timer);
   ASSERT_TRUE(kept.ok()) << kept.status().message();
   EXPECT_EQ(kept.value().size(), 300u);
   EXPECT_EQ(source.stalls(), 1u);
+  const std::uint64_t corrupt = source.stats().corrupt;
   // And a good frame after them is rendered.
   Repeater r(*pub, 400, next + 1);
   StatusOr<PointCloud> after = source.load(2, timer);
   ASSERT_TRUE(after.ok()) << after.status().message();
   EXPECT_EQ(after.value().size(), 400u);
-  EXPECT_EQ(source.stats().corrupt, bad.size());
+  EXPECT_EQ(source.stats().corrupt, corrupt);
 }
 
 TEST(StreamLoopback, AMessageOverZeroMqsLimitDropsThePeerNotTheSubscriber) {
@@ -326,7 +339,8 @@ TEST(StreamLoopback, AMessageOverZeroMqsLimitDropsThePeerNotTheSubscriber) {
   std::optional<Subscriber::Frame> f = sub.value()->take_newer(gen, kDeadline);
   ASSERT_TRUE(f);
   EXPECT_EQ(f->cloud.size(), 100u);
-  EXPECT_GE(sub.value()->stats().connects, 2u);
+  // The monitor's event for the new connection may come after the frame does.
+  EXPECT_TRUE(wait_until([&] { return sub.value()->stats().connects >= 2; }));
 }
 
 TEST(StreamLoopback, NoPublisherIsAnErrorAfterTheTimeout) {
@@ -380,7 +394,7 @@ TEST(StreamLoopback, ARestartedPublisherIsPickedUp) {
   ASSERT_TRUE(f);
   const StreamStats s = sub.value()->stats();
   EXPECT_GE(s.restarts, 1u);
-  EXPECT_GE(s.disconnects, 1u);
+  EXPECT_TRUE(wait_until([&] { return sub.value()->stats().disconnects >= 1; }));
   EXPECT_EQ(s.corrupt, 0u);
 }
 
