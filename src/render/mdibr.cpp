@@ -108,6 +108,14 @@ struct ThreadState {
   double ms_horizontal = 0, ms_vertical = 0, ms_fill = 0, ms_resolve = 0;
 };
 
+// A premultiplied colour laid over an opaque one.
+Rgba8 over(const Premul& p, Rgba8 under) {
+  const float rest = 1.0f - p.a;
+  return pack_rgba(std::uint8_t(std::min(255.0f, p.r + rest * float(red(under)) + 0.5f)),
+                   std::uint8_t(std::min(255.0f, p.g + rest * float(green(under)) + 0.5f)),
+                   std::uint8_t(std::min(255.0f, p.b + rest * float(blue(under)) + 0.5f)));
+}
+
 // Box filter S x S of a filled target (column-major: sample (x, y) at x * H + y) into the
 // view's colour and depth (row-major, L_x x L_y): the depth is the farthest surface under
 // the pixel, +inf where it shows only background, NaN where a hole was filled with a surface.
@@ -249,154 +257,116 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   const auto t_warp = std::chrono::steady_clock::now();
   const double sy_top = single ? 0.0 : d.slope_y(d.corner(Corner::TopLeft).b);
   const double sy_bottom = single ? 0.0 : d.slope_y(d.corner(Corner::BottomLeft).b);
-  // The area warp: rows of the R x finer references to view-resolution columns (R samples
-  // per pixel along y still), then each column to the view's L_y pixels.
-  const auto area_block = [&](std::size_t block) {
-    ThreadState& ts = ws.threads.local();
-    const std::size_t c0 = block * kColumnBlock, c1 = std::min(columns.size(), c0 + kColumnBlock);
-    ts.area_top.resize(kColumnBlock);
-    ts.area_bottom.resize(kColumnBlock);
-    auto t0 = std::chrono::steady_clock::now();
-    std::size_t rows = 0;
-    const float join_fine = join / float(R);
-    for (std::size_t c = c0; c < c1; ++c) {
-      const double sx = d.slope_x(columns[c].first);
-      // Warped at the references' resolution (the supersampled warp's horizontal pass), then
-      // split into view pixels of two layers, so that an edge pixel's two surfaces move
-      // apart in the vertical pass.
-      auto horizontal = [&](const Ref& a, const Ref* b, ThreadState::Layers& out) {
-        const float wb = b && b->sx != a.sx ? float((sx - a.sx) / (b->sx - a.sx)) : 0.0f;
-        const float fine_kx = kx * float(R);
-        warp_pass(a.image, float((sx - a.sx) * fine_kx), b ? &b->image : nullptr, b ? float((sx - b->sx) * fine_kx) : 0.0f, wb,
-                  join_fine, paper, ts.scratch, ts.row_major);
-        const int rows_fine = ts.row_major.lines, n_fine = ts.row_major.length;
-        ts.area_front.resize(rows_fine, Lx);
-        ts.area_back.resize(rows_fine, Lx);
-        ts.premul.resize(std::size_t(n_fine));
-        for (int y = 0; y < rows_fine; ++y) {
-          const float* q = ts.row_major.q_line(y);
-          const Rgba8* rgb = ts.row_major.c_line(y);
-          for (int i = 0; i < n_fine; ++i)  // a hole (q = +inf) covers nothing
-            ts.premul[std::size_t(i)] = q[i] < kInf ? Premul{float(red(rgb[i])), float(green(rgb[i])), float(blue(rgb[i])), 1.0f} : Premul{};
-          split_layers(q, ts.premul.data(), Lx, R, join, ts.area_front.q_line(y), ts.area_front.c_line(y), ts.area_back.q_line(y),
-                       ts.area_back.c_line(y));
-        }
-        transpose(ts.area_front, out.front);
-        transpose(ts.area_back, out.back);
-        prepare_lines(out.front, join_fine);  // once; every view of the column warps them
-        prepare_lines(out.back, join_fine);
-      };
-      if (single) {
-        horizontal(ws.fine[0], nullptr, ts.area_top[c - c0]);
-      } else {
-        horizontal(ws.fine[index_of(Corner::TopLeft)], &ws.fine[index_of(Corner::TopRight)], ts.area_top[c - c0]);
-        horizontal(ws.fine[index_of(Corner::BottomLeft)], &ws.fine[index_of(Corner::BottomRight)], ts.area_bottom[c - c0]);
+  const float join_fine = join / float(R);  // the area warp's: at the references' footprint
+  const std::size_t tl = index_of(Corner::TopLeft), tr = index_of(Corner::TopRight);
+  const std::size_t bl = index_of(Corner::BottomLeft), br = index_of(Corner::BottomRight);
+
+  // Horizontal pass of column slot `slot` (view column slope sx): the references' rows warped
+  // to the column (top pair and bottom pair, or dibr's one), transposed so columns are lines.
+  // High: at S x the view size. Fast (area): at the references' resolution, then split into
+  // view pixels of two layers, so that an edge pixel's two surfaces move apart in the
+  // vertical pass.
+  const auto horizontal = [&](ThreadState& ts, std::size_t slot, double sx) {
+    const auto pass = [&](std::size_t l, const std::size_t* r, bool top) {
+      const Ref& ra = area ? ws.fine[l] : refs[l];
+      const Ref* rb = r ? (area ? &ws.fine[*r] : &refs[*r]) : nullptr;
+      const float wb = rb && rb->sx != ra.sx ? float((sx - ra.sx) / (rb->sx - ra.sx)) : 0.0f;
+      const float k = area ? kx * float(R) : kx;
+      warp_pass(ra.image, float((sx - ra.sx) * k), rb ? &rb->image : nullptr, rb ? float((sx - rb->sx) * k) : 0.0f, wb,
+                area ? join_fine : join, paper, ts.scratch, ts.row_major);
+      if (!area) {
+        LineImage& out = (top ? ts.top : ts.bottom)[slot];
+        transpose(ts.row_major, out);
+        mark_joins(out, join);  // once; every view of the column warps it
+        return;
       }
-      rows = std::max(rows, columns[c].second.size());
+      ThreadState::Layers& out = (top ? ts.area_top : ts.area_bottom)[slot];
+      const int rows_fine = ts.row_major.lines, n_fine = ts.row_major.length;
+      ts.area_front.resize(rows_fine, Lx);
+      ts.area_back.resize(rows_fine, Lx);
+      ts.premul.resize(std::size_t(n_fine));
+      for (int y = 0; y < rows_fine; ++y) {
+        const float* q = ts.row_major.q_line(y);
+        const Rgba8* rgb = ts.row_major.c_line(y);
+        for (int i = 0; i < n_fine; ++i)  // a hole (q = +inf) covers nothing
+          ts.premul[std::size_t(i)] = q[i] < kInf ? Premul{float(red(rgb[i])), float(green(rgb[i])), float(blue(rgb[i])), 1.0f} : Premul{};
+        split_layers(q, ts.premul.data(), Lx, R, join, ts.area_front.q_line(y), ts.area_front.c_line(y), ts.area_back.q_line(y),
+                     ts.area_back.c_line(y));
+      }
+      transpose(ts.area_front, out.front);
+      transpose(ts.area_back, out.back);
+      prepare_lines(out.front, join_fine);  // once; every view of the column warps them
+      prepare_lines(out.back, join_fine);
+    };
+    if (single) {
+      pass(0, nullptr, true);
+    } else {
+      pass(tl, &tr, true);
+      pass(bl, &br, false);
     }
-    ts.ms_horizontal += ms_since(t0);
-    for (std::size_t k = 0; k < rows; ++k) {
-      for (std::size_t c = c0; c < c1; ++c) {
-        if (k >= columns[c].second.size()) continue;
-        const int a = columns[c].first, b = columns[c].second[k];
-        const double sx = d.slope_x(a), sy = d.slope_y(b);
-        const ThreadState::Layers& top = ts.area_top[c - c0];
-        const ThreadState::Layers& bottom = ts.area_bottom[c - c0];
-        t0 = std::chrono::steady_clock::now();
-        const float wb = !single && sy_bottom != sy_top ? float((sy - sy_top) / (sy_bottom - sy_top)) : 0.0f;
-        ts.view_q.resize(std::size_t(Lx) * Ly);
-        ts.view_c.resize(ts.view_q.size());
-        for (int x = 0; x < Lx; ++x) {
-          const AreaSource st{top.front.line(x), top.back.line(x), float(-(sy - sy_top) * ky)};
-          const AreaSource sb = single ? AreaSource{} : AreaSource{bottom.front.line(x), bottom.back.line(x), float(-(sy - sy_bottom) * ky)};
-          area_warp_lines(st, sb, wb, Ly, R, join, ts.area, ts.view_q.data() + std::size_t(x) * Ly, ts.view_c.data() + std::size_t(x) * Ly);
-        }
-        ts.ms_vertical += ms_since(t0);
-        t0 = std::chrono::steady_clock::now();
-        // Pixels not wholly covered are holes: hole filling finds what their uncovered part
-        // shows (below: laid under what covers the rest). On 256 views this and the rule for
-        // the background plane score 0.0004 (default scene, minimum +0.019) and 0.0022
-        // (dragon) above filling every partly covered pixel (docs/performance.md).
-        LineImage& target = ts.target;
-        target.resize(Lx, Ly);
-        const std::size_t npx = target.q.size();
-        for (std::size_t i = 0; i < npx; ++i) {
-          const Premul p = ts.view_c[i];
-          if (p.a >= 0.5f && p.a < kCovered && !(ts.view_q[i] < q_bg)) {
-            // Mostly the background plane: the rest is background too (hole filling would
-            // see a gap bounded by the surface beside it, and copy that surface in).
-            const float rest = 1.0f - p.a;
-            const Rgba8 bg = settings.background;
-            target.q[i] = ts.view_q[i];
-            target.color[i] = pack_rgba(std::uint8_t(std::min(255.0f, p.r + rest * float(red(bg)) + 0.5f)),
-                                        std::uint8_t(std::min(255.0f, p.g + rest * float(green(bg)) + 0.5f)),
-                                        std::uint8_t(std::min(255.0f, p.b + rest * float(blue(bg)) + 0.5f)));
-            continue;
-          }
-          if (p.a < kCovered) { target.q[i] = kInf; continue; }
-          const float inv = 1.0f / p.a;
-          target.q[i] = ts.view_q[i];
-          target.color[i] = pack_rgba(std::uint8_t(std::min(255.0f, p.r * inv + 0.5f)), std::uint8_t(std::min(255.0f, p.g * inv + 0.5f)),
-                                      std::uint8_t(std::min(255.0f, p.b * inv + 0.5f)));
-        }
-        const std::span<const float> prev_view =
-            prev.empty() ? std::span<const float>() : std::span<const float>(prev.depth.data() + ViewId{a, b}.index(nx) * view_px, view_px);
-        if (fill_holes_on) {
-          ts.stats.holes.add(fill_holes(target, sx, sy, 1, prev_view, Lx, Ly, fill, ts.holes));
-        } else {
-          ts.holes.mask.assign(npx, 0);
-          for (std::size_t i = 0; i < npx; ++i)
-            if (!(target.q[i] < kInf)) { target.color[i] = settings.background; target.q[i] = q_bg; ts.holes.mask[i] = 1; ++ts.stats.holes.holes; }
-        }
-        ts.ms_fill += ms_since(t0);
-        t0 = std::chrono::steady_clock::now();
-        ts.color.resize(npx);
-        ts.depth.resize(npx);
-        for (int x = 0; x < Lx; ++x)
-          for (int y = 0; y < Ly; ++y) {
-            const std::size_t i = std::size_t(x) * Ly + std::size_t(y), o = std::size_t(y) * Lx + std::size_t(x);
-            Rgba8 out = target.color[i];
-            if (ts.holes.mask[i]) {  // what covers part of it, over the filling
-              const Premul p = ts.view_c[i];
-              const float rest = 1.0f - p.a;
-              out = pack_rgba(std::uint8_t(std::min(255.0f, p.r + rest * float(red(out)) + 0.5f)),
-                            std::uint8_t(std::min(255.0f, p.g + rest * float(green(out)) + 0.5f)),
-                            std::uint8_t(std::min(255.0f, p.b + rest * float(blue(out)) + 0.5f)));
-            }
-            ts.color[o] = out;
-            const float q = target.q[i];
-            ts.depth[o] = !(q < q_bg) ? kInf : ts.holes.mask[i] ? std::numeric_limits<float>::quiet_NaN() : q;
-          }
-        sink({a, b}, ts.color, ts.depth);
-        ts.ms_resolve += ms_since(t0);
+  };
+
+  // The area warp's vertical pass of one view into ts.target at view resolution: each column
+  // of the top (and bottom) layers to the view's L_y pixels, then coverage to holes.
+  const auto area_vertical = [&](ThreadState& ts, std::size_t slot, double sy, float wb) {
+    const ThreadState::Layers& top = ts.area_top[slot];
+    const ThreadState::Layers& bottom = ts.area_bottom[slot];
+    ts.view_q.resize(view_px);
+    ts.view_c.resize(view_px);
+    for (int x = 0; x < Lx; ++x) {
+      const AreaSource st{top.front.line(x), top.back.line(x), float(-(sy - sy_top) * ky)};
+      const AreaSource sb = single ? AreaSource{} : AreaSource{bottom.front.line(x), bottom.back.line(x), float(-(sy - sy_bottom) * ky)};
+      area_warp_lines(st, sb, wb, Ly, R, join, ts.area, ts.view_q.data() + std::size_t(x) * Ly, ts.view_c.data() + std::size_t(x) * Ly);
+    }
+    // Pixels not wholly covered are holes: hole filling finds what their uncovered part
+    // shows (area_resolve: laid under what covers the rest). On 256 views this and the rule
+    // for the background plane score 0.0004 (default scene, minimum +0.019) and 0.0022
+    // (dragon) above filling every partly covered pixel (docs/performance.md).
+    LineImage& target = ts.target;
+    target.resize(Lx, Ly);
+    for (std::size_t i = 0; i < view_px; ++i) {
+      const Premul p = ts.view_c[i];
+      if (p.a >= 0.5f && p.a < kCovered && !(ts.view_q[i] < q_bg)) {
+        // Mostly the background plane: the rest is background too (hole filling would see a
+        // gap bounded by the surface beside it, and copy that surface in).
+        target.q[i] = ts.view_q[i];
+        target.color[i] = over(p, settings.background);
+      } else if (p.a < kCovered) {
+        target.q[i] = kInf;
+      } else {
+        target.q[i] = ts.view_q[i];
+        target.color[i] = over(Premul{p.r / p.a, p.g / p.a, p.b / p.a, 1.0f}, 0);
       }
     }
   };
+
+  // The area warp's view from its filled target: what covers a hole's pixel over what the
+  // filling found; the depth as resolve_warped gives it.
+  const auto area_resolve = [&](ThreadState& ts) {
+    ts.color.resize(view_px);
+    ts.depth.resize(view_px);
+    for (int x = 0; x < Lx; ++x)
+      for (int y = 0; y < Ly; ++y) {
+        const std::size_t i = std::size_t(x) * Ly + std::size_t(y), o = std::size_t(y) * Lx + std::size_t(x);
+        const bool hole = ts.holes.mask[i];
+        ts.color[o] = hole ? over(ts.view_c[i], ts.target.color[i]) : ts.target.color[i];
+        const float q = ts.target.q[i];
+        ts.depth[o] = !(q < q_bg) ? kInf : hole ? std::numeric_limits<float>::quiet_NaN() : q;
+      }
+  };
+
   const std::size_t n_blocks = (columns.size() + kColumnBlock - 1) / kColumnBlock;
   tbb::parallel_for(std::size_t(0), n_blocks, [&](std::size_t block) {
-    if (area) return area_block(block);
     ThreadState& ts = ws.threads.local();
     const std::size_t c0 = block * kColumnBlock, c1 = std::min(columns.size(), c0 + kColumnBlock);
     ts.top.resize(kColumnBlock);
     ts.bottom.resize(kColumnBlock);
-    // Horizontal pass (rows of the references), then transpose so columns are lines.
+    ts.area_top.resize(kColumnBlock);
+    ts.area_bottom.resize(kColumnBlock);
     auto t0 = std::chrono::steady_clock::now();
     std::size_t rows = 0;
     for (std::size_t c = c0; c < c1; ++c) {
-      const double sx = d.slope_x(columns[c].first);
-      auto horizontal = [&](const Ref& l, const Ref* r, LineImage& out) {
-        const float wb = r && r->sx != l.sx ? float((sx - l.sx) / (r->sx - l.sx)) : 0.0f;
-        warp_pass(l.image, float((sx - l.sx) * kx), r ? &r->image : nullptr, r ? float((sx - r->sx) * kx) : 0.0f, wb, join,
-                  paper, ts.scratch, ts.row_major);
-        transpose(ts.row_major, out);
-        mark_joins(out, join);  // once; every view of the column warps it
-      };
-      if (single) {
-        horizontal(refs[0], nullptr, ts.top[c - c0]);
-      } else {
-        horizontal(refs[index_of(Corner::TopLeft)], &refs[index_of(Corner::TopRight)], ts.top[c - c0]);
-        horizontal(refs[index_of(Corner::BottomLeft)], &refs[index_of(Corner::BottomRight)], ts.bottom[c - c0]);
-      }
+      horizontal(ts, c - c0, d.slope_x(columns[c].first));
       rows = std::max(rows, columns[c].second.size());
     }
     ts.ms_horizontal += ms_since(t0);
@@ -406,13 +376,15 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
         if (k >= columns[c].second.size()) continue;
         const int a = columns[c].first, b = columns[c].second[k];
         const double sx = d.slope_x(a), sy = d.slope_y(b);
-        const LineImage& top = ts.top[c - c0];
-        const LineImage& bottom = ts.bottom[c - c0];
         // Vertical pass: v moves by -(s_y - s_y,src) q k_y (rows grow downwards).
         t0 = std::chrono::steady_clock::now();
         const float wb = !single && sy_bottom != sy_top ? float((sy - sy_top) / (sy_bottom - sy_top)) : 0.0f;
-        warp_pass(top, float(-(sy - sy_top) * ky), single ? nullptr : &bottom, float(-(sy - sy_bottom) * ky), wb, join, paper,
-                  ts.scratch, ts.target);
+        if (area) {
+          area_vertical(ts, c - c0, sy, wb);
+        } else {
+          warp_pass(ts.top[c - c0], float(-(sy - sy_top) * ky), single ? nullptr : &ts.bottom[c - c0], float(-(sy - sy_bottom) * ky),
+                    wb, join, paper, ts.scratch, ts.target);
+        }
         ts.ms_vertical += ms_since(t0);
         t0 = std::chrono::steady_clock::now();
         const std::span<const float> prev_view =
@@ -426,7 +398,8 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
         }
         ts.ms_fill += ms_since(t0);
         t0 = std::chrono::steady_clock::now();
-        resolve_warped(ts.target, ts.holes.mask, S, Lx, Ly, q_bg, ts.color, ts.depth);
+        if (area) area_resolve(ts);
+        else resolve_warped(ts.target, ts.holes.mask, S, Lx, Ly, q_bg, ts.color, ts.depth);
         sink({a, b}, ts.color, ts.depth);  // (a frame's sink writes the view under its lenses)
         ts.ms_resolve += ms_since(t0);
       }
