@@ -75,7 +75,6 @@ void downsample_reference(const Ref& fine, int f, Ref& out) {
     }
 }
 
-
 // One pass over all lines of the sources: out line l = warp of a line l and b line l.
 void warp_pass(const LineImage& a, float shift_a, const LineImage* b, float shift_b, float weight_b, float join, bool paper,
                WarpScratch& scratch, LineImage& out) {
@@ -183,6 +182,7 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   const float kx = float(W / d.zpp_width_m()), ky = float(H / d.zpp_height_m());
   // A subpixel's footprint on the ZPP, metres: the unit of the surface-joining bound.
   const float join = kSurfaceSlope * float(std::max(d.zpp_width_m() / W, d.zpp_height_m() / H));
+  const float join_fine = join / float(R);  // the area warp's: at the references' footprint
 
   // The background plane: just behind the farthest point, so that it warps like a surface.
   const auto [qmin, qmax] = points.depth_range();
@@ -222,9 +222,7 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   const std::size_t n_refs = reference_count(method);
   refs.resize(n_refs);
   ws.targets.resize(n_refs);
-  if (area) {
-    ws.fine.resize(n_refs);
-  }
+  if (area) ws.fine.resize(n_refs);
   ws.selections.resize(n_refs);
   std::array<std::size_t, 4> splatted{};
   tbb::parallel_for(0, int(n_refs), [&](int r) {
@@ -235,7 +233,7 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
       Ref& fine = ws.fine[i];
       splatted[i] = splat_reference(points, W * R, H * R, sx, sy, settings.background, q_bg, ws.targets[i], ws.selections[i], fine);
       downsample_reference(fine, R, refs[i]);
-      mark_joins(fine.image, join / float(R));  // at the finer footprint; once, as below
+      mark_joins(fine.image, join_fine);  // once, as below
       return;
     }
     splatted[i] = splat_reference(points, W, H, sx, sy, settings.background, q_bg, ws.targets[i], ws.selections[i], refs[i]);
@@ -257,7 +255,6 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   const auto t_warp = std::chrono::steady_clock::now();
   const double sy_top = single ? 0.0 : d.slope_y(d.corner(Corner::TopLeft).b);
   const double sy_bottom = single ? 0.0 : d.slope_y(d.corner(Corner::BottomLeft).b);
-  const float join_fine = join / float(R);  // the area warp's: at the references' footprint
   const std::size_t tl = index_of(Corner::TopLeft), tr = index_of(Corner::TopRight);
   const std::size_t bl = index_of(Corner::BottomLeft), br = index_of(Corner::BottomRight);
 

@@ -9,6 +9,10 @@
 //   per view (a, b):    vertical pass    V_u(a) + V_d(a) -> V(a, b); fill holes;
 //                       box-filter S x S -> the view (anti-aliased like MVR)
 // Columns run in parallel; only two intermediate images per column are ever held.
+// At fast quality (render_settings.h) the passes run at the view's own resolution instead,
+// with exact area weights from the references (warp/area_warp.h), and there is no box
+// filter: the intermediate images hold S samples per pixel along the columns only, in two
+// layers.
 #pragma once
 
 #include <cstddef>

@@ -11,7 +11,7 @@
 
 namespace px {
 
-// How the warping methods anti-alias (docs/performance.md, "Fast: the area warp").
+// How the warping methods anti-alias (docs/performance.md, "Fast quality: the area warp").
 enum class WarpQuality {
   // References splatted and warped at S x the view size, each view box-filtered S x S: the
   // accurate setting (S = 4: 16 subpixels warped per view pixel).

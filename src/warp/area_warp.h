@@ -12,7 +12,6 @@
 // laid over what is already there, hiding the part of it that it overlaps (exact for one
 // interval per pixel, which a line's pixel holds unless three surfaces meet in it). What no
 // interval covers stays uncovered: the pixel's coverage (alpha) is below 1.
-
 #pragma once
 
 #include <cstddef>
