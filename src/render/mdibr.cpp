@@ -22,9 +22,9 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // bound decides when two references see the same surface.
 constexpr float kSurfaceSlope = 3.0f;
 // The area warp: a view pixel less covered than this is a hole (partly: what covers it stays
-// in front of the filling). On 256 views at 48 x 27 (docs/performance.md) 0.99 scores
-// 0.0044 (default scene) and 0.0051 (dragon) SSIM above 0.5, which would stretch a half-
-// covered pixel's colour over the whole; 0.95 and 0.999 score within 0.0007 of 0.99.
+// in front of the filling). On 256 views at 48 x 27, before the background plane's rule
+// below, 0.99 scored 0.0044 (default scene) and 0.0051 (dragon) SSIM above 0.5, which
+// stretches a half-covered pixel's colour over the whole; 0.95 and 0.999 within 0.0007.
 constexpr float kCovered = 0.99f;
 
 // A reference: row-major, q_background where nothing was splatted.
