@@ -589,6 +589,18 @@ PY
 check "render --connect: report.json has the stream's counts ($(grep -A3 '"stream"' "$work/out_stream/report.json" | tr -d '\n '))" stream_ok "$work/out_stream/report.json"
 check "render --connect: 3 frames written" test -s "$work/out_stream/frames/eia_0002.png"
 check "bench --connect: its JSON has the stream's counts" stream_ok "$work/bench_stream.json"
+# The window on a stream (xvfb, as the view checks above): frames come, the screenshot is taken.
+"$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>/dev/null &
+serve_pid=$!
+timeout 120 xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --connect "tcp://127.0.0.1:$port" --connect-timeout 60 \
+  --display "$work/small.json" --method mdibr --frames 2 --screenshot "$work/view_stream.png" >/dev/null 2>"$work/stderr"
+exits_0 "view --connect of a served stream"
+kill "$serve_pid"; wait "$serve_pid" 2>/dev/null
+check "view --connect wrote its screenshot" test -s "$work/view_stream.png"
+timeout 60 xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --connect "tcp://127.0.0.1:$port" --connect-timeout 1 \
+  --display "$work/small.json" --frames 1 >/dev/null 2>"$work/stderr"
+exits_1 "view --connect with no publisher"
+check "view --connect with no publisher: one line naming it (got: $(cat "$work/stderr"))" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'no frame within 1 s' '$work/stderr'"
 check "serve stopped by SIGTERM quietly (got: $(cat "$work/serve_err"))" test ! -s "$work/serve_err"
 
 # An independent peer (Debian's python3-zmq: /usr/bin/python3, whatever python3 is first on

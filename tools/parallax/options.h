@@ -46,7 +46,7 @@ StatusOr<ColorPolicy> color_policy(const ColorArgs& args);
 // of the source's last frame: report.json, bench's JSON and quality.json.
 nlohmann::json color_json(const FrameSource& source);
 
-// --connect, --connect-timeout and --max-frame-mb (render, bench): frames from a stream
+// --connect, --connect-timeout and --max-frame-mb (render, bench, view): frames from a stream
 // (docs/streaming.md) instead of --input.
 struct ConnectArgs {
   std::string endpoint;        // empty: not connected

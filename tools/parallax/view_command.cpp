@@ -218,6 +218,7 @@ Run add_view(CLI::App& app) {
   auto args = std::make_shared<ViewArgs>();
   CLI::App* cmd = app.add_subcommand("view", "A window that renders frames continuously (the EIA, a view, the references); H lists the keys");
   add_input_options(cmd, args->input, "Point cloud or sequence (as for render); default: the animated default scene");
+  add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
   cmd->add_option("--method", args->method, method_names())->capture_default_str();
   cmd->add_option("--backend", args->backend, "cpu (the GL backend is to come)")->capture_default_str();
