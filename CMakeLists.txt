@@ -35,6 +35,10 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(cppzmq CONFIG REQUIRED)  # Debian cppzmq-dev: cppzmq (header-only, links libzmq3-dev's libzmq)
 find_package(ZLIB REQUIRED)            # the stream's CRC-32
+# Debian libopenvdb-dev ships its find module outside CMake's path (its Imath message about a
+# missing Python library is harmless).
+list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)
+find_package(OpenVDB REQUIRED)         # .vdb point files (io/vdb.cpp), the stream's accumulation grid
 
 # Warnings for the project's own targets only.
 add_library(parallax_warnings INTERFACE)

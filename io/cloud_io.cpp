@@ -12,6 +12,7 @@
 #include "io/las.h"
 #include "io/pcd.h"
 #include "io/ply.h"
+#include "io/vdb.h"
 
 namespace px {
 namespace {
@@ -31,7 +32,8 @@ struct FormatEntry {
 constexpr FormatEntry kFormats[] = {{CloudFormat::Ply, "ply", ".ply"},
                                     {CloudFormat::Draco, "draco", ".drc"},
                                     {CloudFormat::Pcd, "pcd", ".pcd"},
-                                    {CloudFormat::Las, "las", ".las"}};
+                                    {CloudFormat::Las, "las", ".las"},
+                                    {CloudFormat::Vdb, "vdb", ".vdb"}};
 
 bool starts_with(std::span<const char> head, std::string_view magic) {
   return head.size() >= magic.size() && std::memcmp(head.data(), magic.data(), magic.size()) == 0;
@@ -62,11 +64,13 @@ StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::strin
   if (starts_with(head, "ply")) return CloudFormat::Ply;
   if (starts_with(head, "DRACO")) return CloudFormat::Draco;
   if (starts_with(head, "LASF")) return CloudFormat::Las;
+  // OpenVDB's magic, 0x56444220 as a little-endian 64-bit integer.
+  if (starts_with(head, std::string_view(" BDV\0\0\0\0", 8))) return CloudFormat::Vdb;
   if (const std::optional<CloudFormat> f = format_from_extension(name)) return *f;
   // PCD has no fixed magic: a comment line or its first header keyword.
   if (starts_with(head, "# .PCD") || starts_with(head, "VERSION") || starts_with(head, "FIELDS"))
     return CloudFormat::Pcd;
-  return Status::error(name + ": not a point-cloud format parallax reads (PLY, Draco .drc, PCD, LAS)");
+  return Status::error(name + ": not a point-cloud format parallax reads (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb)");
 }
 
 StatusOr<LoadedCloud> read_cloud(const std::string& path) {
@@ -84,6 +88,7 @@ StatusOr<LoadedCloud> read_cloud(const std::string& path) {
     case CloudFormat::Draco: { PX_ASSIGN_OR_RETURN(out.cloud, parse_draco(bytes, path)); break; }
     case CloudFormat::Pcd: { PX_ASSIGN_OR_RETURN(out.cloud, parse_pcd(bytes, path)); break; }
     case CloudFormat::Las: { PX_ASSIGN_OR_RETURN(out.cloud, parse_las(bytes, path)); break; }
+    case CloudFormat::Vdb: { PX_ASSIGN_OR_RETURN(out.cloud, parse_vdb(bytes, path)); break; }
   }
   return out;
 }
@@ -92,7 +97,8 @@ Status write_cloud(const std::string& path, const PointCloud& cloud, const Write
   const std::string ext = lower_extension(path);
   if (ext == ".ply") return write_ply(path, cloud);
   if (ext == ".drc") return write_draco(path, cloud, options.quant_bits);
-  return Status::error(path + ": cannot write this format (use .ply or .drc)");
+  if (ext == ".vdb") return write_vdb(path, cloud);
+  return Status::error(path + ": cannot write this format (use .ply, .drc or .vdb)");
 }
 
 }  // namespace px

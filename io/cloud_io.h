@@ -12,11 +12,11 @@
 
 namespace px {
 
-enum class CloudFormat { Ply, Draco, Pcd, Las };
-const char* format_name(CloudFormat f);  // "ply", "draco", "pcd", "las"
-// The format a file name's extension names (any case: .ply, .drc, .pcd, .las), if any.
+enum class CloudFormat { Ply, Draco, Pcd, Las, Vdb };
+const char* format_name(CloudFormat f);  // "ply", "draco", "pcd", "las", "vdb"
+// The format a file name's extension names (any case: .ply, .drc, .pcd, .las, .vdb), if any.
 std::optional<CloudFormat> format_from_extension(const std::string& path);
-std::string cloud_extensions();  // ".ply, .drc, .pcd, .las"
+std::string cloud_extensions();  // ".ply, .drc, .pcd, .las, .vdb"
 
 // The format of bytes (magic first, then the name's extension); an error names the file.
 StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::string& name);
@@ -29,9 +29,10 @@ struct LoadedCloud {
 StatusOr<LoadedCloud> read_cloud(const std::string& path);
 
 struct WriteOptions {
-  int quant_bits = 14;  // Draco position quantization, 1..30 (ignored for PLY)
+  int quant_bits = 14;  // Draco position quantization, 1..30 (ignored for PLY and VDB)
 };
-// Writes by the extension of path: .ply (binary little-endian) or .drc (Draco point cloud).
+// Writes by the extension of path: .ply (binary little-endian), .drc (Draco point cloud) or
+// .vdb (an OpenVDB PointDataGrid: point order becomes voxel order, io/vdb.h).
 Status write_cloud(const std::string& path, const PointCloud& cloud, const WriteOptions& options = {});
 
 }  // namespace px

@@ -29,8 +29,8 @@ px_test(render_test render/mvr_test.cpp render/mdibr_test.cpp render/dragon_test
 # its operator delete, which GCC's -Wmismatched-new-delete misreads once inlined).
 px_test(stream_test render/stream_test.cpp)
 target_compile_options(stream_test PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
-set(PX_TEST_LIBS px_source px_io)
-px_test(source_test source/frame_source_test.cpp)
+set(PX_TEST_LIBS px_source px_io px_lod)
+px_test(source_test source/frame_source_test.cpp source/accumulator_test.cpp)
 set(PX_TEST_LIBS px_window px_source px_io)
 px_test(window_test window/live_renderer_test.cpp)
 # Real data fetched by tools/fetch-data.sh (git-ignored cache).
@@ -40,6 +40,9 @@ target_compile_definitions(render_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR
 set(PX_TEST_LIBS px_io draco::draco pcl_io)
 px_test(io_test io/ply_test.cpp io/png_test.cpp io/draco_test.cpp io/las_test.cpp io/pcd_test.cpp)
 target_compile_definitions(io_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
+# Its own program: OpenVDB's headers cost a minute a file; the tests write with OpenVDB itself.
+set(PX_TEST_LIBS px_io OpenVDB::openvdb)
+px_test(vdb_test io/vdb_test.cpp)
 set(PX_TEST_LIBS px_eval)
 px_test(eval_test eval/metrics_test.cpp)
 set(PX_TEST_LIBS px_scene)

@@ -7,6 +7,7 @@
 #include <glob.h>
 
 #include "io/cloud_io.h"
+#include "lod/lod_view.h"
 
 namespace px {
 namespace {
@@ -111,6 +112,11 @@ StatusOr<std::size_t> frames_to_render(const FrameSource& source, std::size_t fi
 FramePlacer::FramePlacer(FrameSource& source, const Display& d, FitMode fit, std::optional<double> turn_deg)
     : source_(source), display_(d), fit_(fit), turn_deg_(turn_deg) {}
 
+std::optional<AccumulatorStats> FramePlacer::accumulation_stats() const {
+  if (!accumulator_) return std::nullopt;
+  return accumulator_->stats();
+}
+
 StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
   frame_.stages.clear();
   StageTimer& timer = frame_.stages;
@@ -137,6 +143,19 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
     dropped_ = cloud.dropped;
     timer.time("fit", [&] { apply_placement(cloud, placement_); });
     frame_.changed = true;
+    if (!still && source_.accumulation()) {
+      const AccumulateOptions& a = *source_.accumulation();
+      timer.time("accumulate", [&] {
+        if (!accumulator_) {
+          const float cell = a.cell > 0 ? a.cell : finest_useful_cell(cloud, display_, LodSettings{}.tolerance_px);
+          accumulator_ = std::make_unique<VoxelAccumulator>(cell, a.seconds, a.max_voxels);
+        }
+        accumulator_->add(cloud, source_.time_s(f));
+        accumulator_->extract(accumulated_);
+      });
+      frame_.cloud = &accumulated_;
+      return &frame_;
+    }
   } else {
     frame_.changed = false;
   }

@@ -16,6 +16,7 @@
 #include "display/display.h"
 #include "scene/color.h"
 #include "scene/scene.h"
+#include "source/accumulator.h"
 
 namespace px {
 
@@ -39,6 +40,12 @@ class FrameSource {
   const ColorPolicy& color_policy() const { return policy_; }
   // The colour and up axis of the frames loaded from now on (a viewer's colour key).
   void set_color_policy(const ColorPolicy& policy) { policy_ = policy; }
+  // When frame f was seen, in seconds: f / kFramesPerSecond, or a stream's send time.
+  virtual double time_s(std::size_t f) const { return double(f) / kFramesPerSecond; }
+  // --accumulate: every FramePlacer of this source keeps what its recent frames saw
+  // (source/accumulator.h) and hands out the scene built so far; nothing: each frame alone.
+  void set_accumulation(const std::optional<AccumulateOptions>& a) { accumulation_ = a; }
+  const std::optional<AccumulateOptions>& accumulation() const { return accumulation_; }
 
   static constexpr double kFramesPerSecond = 30.0;
 
@@ -50,6 +57,7 @@ class FrameSource {
  private:
   ColorPolicy policy_;
   ColorUse color_use_;
+  std::optional<AccumulateOptions> accumulation_;
 };
 
 // input: "" for the default scene, a file, a directory or a glob pattern (the files of a
@@ -78,7 +86,10 @@ struct PlacedFrame {
 // from the source's frame 0 whatever frame comes first, so frame f always lands in the same
 // place and the motion between frames shows. A still file is loaded and placed once; with a
 // turn it is turned by f x turn_deg about the display's vertical axis at frame f (bench's
-// motion, so that every frame does the whole work).
+// motion, so that every frame does the whole work). A moving source with an accumulation
+// adds each placed frame to a voxel grid in display space (cells of the display's finest
+// useful cell unless the accumulation sets one) and hands out the grid's voxels instead,
+// timed as "accumulate".
 class FramePlacer {
  public:
   FramePlacer(FrameSource& source, const Display& d, FitMode fit, std::optional<double> turn_deg = std::nullopt);
@@ -92,6 +103,8 @@ class FramePlacer {
   const Placement& placement() const { return placement_; }
   std::array<double, 3> file_origin() const { return file_origin_; }  // the placing frame's origin
   std::size_t dropped() const { return dropped_; }                     // the last frame's
+  // The accumulation's state after the last frame, when there is one.
+  std::optional<AccumulatorStats> accumulation_stats() const;
 
  private:
   FrameSource& source_;
@@ -104,6 +117,8 @@ class FramePlacer {
   std::size_t dropped_ = 0;
   PointCloud still_;  // a still source, placed
   PointCloud cloud_;  // the frame handed out (a moving source's, or the turned still one)
+  std::unique_ptr<VoxelAccumulator> accumulator_;
+  PointCloud accumulated_;  // its voxels, handed out instead of cloud_
   PlacedFrame frame_;
 };
 

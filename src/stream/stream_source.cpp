@@ -29,6 +29,7 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
   PointCloud cloud;
   if (f) {
     generation_ = f->generation;
+    last_send_us_ = f->header.send_time_us;
     last_ = std::move(f->message);
     cloud = std::move(f->cloud);
   } else if (first) {

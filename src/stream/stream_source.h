@@ -28,6 +28,8 @@ class StreamSource final : public FrameSource {
   // Timed as "receive" (the wait for a frame), "decode" (only when the last good frame is
   // decoded again) and "attributes". The error: no frame at all within connect_timeout.
   StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override;
+  // The publisher's send time of the last frame loaded (a stall's is its frame's).
+  double time_s(std::size_t) const override { return double(last_send_us_) / 1e6; }
 
   StreamStats stats() const { return subscriber_->stats(); }
   std::uint64_t stalls() const { return stalls_; }  // loads that got the last good frame again
@@ -38,6 +40,7 @@ class StreamSource final : public FrameSource {
   std::uint64_t generation_ = 0;
   std::shared_ptr<const std::vector<char>> last_;  // the last good frame's message
   std::uint64_t stalls_ = 0;
+  std::int64_t last_send_us_ = 0;
 };
 
 // Connects (in the background: this never waits) and returns the source; an error for a

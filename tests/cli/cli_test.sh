@@ -282,7 +282,7 @@ convert_error() {  # convert_error NAME PATTERN OUT ARGS...: exit 1, one line ma
 }
 convert_error quant_high "--quant-bits 31: must be 1..30" "$work/q.drc" "$work/geo.ply" "$work/q.drc" --quant-bits 31
 convert_error quant_zero "--quant-bits 0: must be 1..30" "$work/q.drc" "$work/geo.ply" "$work/q.drc" --quant-bits 0
-convert_error unknown_ext "out.xyz: cannot write this format (use .ply or .drc)" "$work/out.xyz" "$work/geo.ply" "$work/out.xyz"
+convert_error unknown_ext "out.xyz: cannot write this format (use .ply, .drc or .vdb)" "$work/out.xyz" "$work/geo.ply" "$work/out.xyz"
 convert_error missing_in "/nonexistent/in.ply: cannot open" "$work/m.drc" /nonexistent/in.ply "$work/m.drc"
 convert_error not_a_cloud "text.ply: not a PLY file" "$work/t.drc" "$work/text.ply" "$work/t.drc"
 printf 'DRACO\002\002\000\000\000\000garbage' >"$work/bad.drc"
@@ -297,6 +297,36 @@ check "convert OUT == IN leaves the input alone" cmp -s "$work/geo.ply" "$work/g
 "$px" info "$work/cut.drc" >/dev/null 2>"$work/stderr"
 exits_1 "info on a truncated .drc"
 check "info on a truncated .drc fails with one line naming it" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'cut.drc: ' '$work/stderr'"
+
+# OpenVDB points (.vdb), the fifth format: PLY -> VDB -> PLY keeps the points (as a set: VDB
+# orders them by voxel), info names it, render reads it, and a cut or flipped file is one line.
+"$px" convert "$work/geo.ply" "$work/geo.vdb" >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert ply->vdb"
+check "convert ply->vdb prints one summary line" grep -q "(ply) -> .*geo.vdb: 2 points" "$work/stdout"
+"$px" info --json "$work/geo.vdb" >"$work/info_vdb.json" 2>"$work/stderr"
+exits_0 "info on a .vdb"
+for key in '"format": "vdb"' '"points": 2' '"has_color": true'; do
+  check "info --json on .vdb has $key" grep -q "$key" "$work/info_vdb.json"
+done
+"$px" convert "$work/geo.vdb" "$work/back_vdb.ply" --quiet >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert vdb->ply"
+"$px" info --json "$work/back_vdb.ply" >"$work/stdout" 2>"$work/stderr"
+check "vdb->ply keeps 2 points" grep -q '"points": 2' "$work/stdout"
+"$px" render --input "$work/geo.vdb" --display "$work/small.json" --out "$work/vdb_render" --quiet >"$work/stdout" 2>"$work/stderr"
+exits_0 "render --input a .vdb"
+check "render of a .vdb wrote the EIA" test -s "$work/vdb_render/eia.png"
+head -c 300 "$work/geo.vdb" >"$work/cut.vdb"
+convert_error truncated_vdb "cut.vdb: " "$work/cv.ply" "$work/cut.vdb" "$work/cv.ply"
+python3 - "$work/geo.vdb" "$work/flipped.vdb" <<'PY'
+import sys
+b = bytearray(open(sys.argv[1], 'rb').read())
+for i in range(200, len(b), 97): b[i] ^= 0xFF
+open(sys.argv[2], 'wb').write(b)
+PY
+"$px" info "$work/flipped.vdb" >/dev/null 2>"$work/stderr"
+rc=$?
+check "info on a bit-flipped .vdb: no crash (exit 0 or 1, got $rc)" test "$rc" -le 1
+check "info on a bit-flipped .vdb: at most one line on stderr" test "$(wc -l <"$work/stderr")" -le 1
 
 # expect_info_error NAME FILE PATTERN: info fails with one line on stderr matching PATTERN.
 expect_info_error() {
@@ -589,6 +619,20 @@ PY
 check "render --connect: report.json has the stream's counts ($(grep -A3 '"stream"' "$work/out_stream/report.json" | tr -d '\n '))" stream_ok "$work/out_stream/report.json"
 check "render --connect: 3 frames written" test -s "$work/out_stream/frames/eia_0002.png"
 check "bench --connect: its JSON has the stream's counts" stream_ok "$work/bench_stream.json"
+# --accumulate: the stream's frames kept in a voxel grid; report.json says what it holds.
+"$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>/dev/null &
+serve_pid=$!
+"$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$work/small.json" --frames 3 --accumulate 2 \
+  --out "$work/out_accumulate" --quiet >/dev/null 2>"$work/stderr"
+exits_0 "render --connect --accumulate"
+kill "$serve_pid"; wait "$serve_pid" 2>/dev/null
+check "render --accumulate: report.json's accumulate holds voxels from 3 frames" python3 -c "
+import json, sys
+a = json.load(open('$work/out_accumulate/report.json'))['accumulate']
+sys.exit(0 if a['frames'] == 3 and a['voxels'] > 100 and a['cell'] > 0 and a['seconds'] == 2 else 1)"
+expect_error accumulate_still "--accumulate: .* is one still file" render --input "$work/geo.ply" --accumulate 1 \
+  --display "$work/small.json"
+expect_error accumulate_negative "--accumulate: Value -1 not in range" render --connect tcp://127.0.0.1:1 --accumulate -1
 # The window on a stream (xvfb, as the view checks above): frames come, the screenshot is taken.
 "$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>/dev/null &
 serve_pid=$!

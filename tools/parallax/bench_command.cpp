@@ -100,6 +100,7 @@ int run_bench(const BenchArgs& args) {
   j["threads"] = counts.back();  // the figures above are the last count's; every count's in by_threads
   j["by_threads"] = by_threads;
   if (nlohmann::json stream = stream_json(*source); !stream.is_null()) j["stream"] = stream;
+  if (nlohmann::json a = accumulation_json(placer); !a.is_null()) j["accumulate"] = a;
   j["machine"] = {{"cpu", cpu_model()}, {"cores", std::thread::hardware_concurrency()}};
   if (!args.json.empty())
     if (const Status s = write_text(args.json, j.dump(2) + "\n"); !s.ok()) return fail(s.message());

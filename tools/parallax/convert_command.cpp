@@ -31,7 +31,8 @@ bool same_file(const std::string& a, const std::string& b) {
 int run_convert(const ConvertArgs& args) {
   // Everything that does not need the input is checked before reading it.
   const std::string ext = lower_extension(args.out);
-  if (ext != ".ply" && ext != ".drc") return fail(args.out + ": cannot write this format (use .ply or .drc)");
+  if (ext != ".ply" && ext != ".drc" && ext != ".vdb")
+    return fail(args.out + ": cannot write this format (use .ply, .drc or .vdb)");
   if (args.quant_bits < 1 || args.quant_bits > 30)
     return fail("--quant-bits " + std::to_string(args.quant_bits) + ": must be 1..30");
   if (same_file(args.in, args.out)) return fail(args.out + ": is the input file; write to another path");
@@ -65,8 +66,9 @@ int run_convert(const ConvertArgs& args) {
 Run add_convert(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand("convert", "Convert a point cloud to another format, chosen by OUT's extension");
-  cmd->add_option("IN", args->in, "Point cloud to read (PLY, Draco .drc, PCD, LAS)")->required();
-  cmd->add_option("OUT", args->out, "File to write: .ply (binary little-endian) or .drc (Draco, sequential, keeps order)")
+  cmd->add_option("IN", args->in, "Point cloud to read (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb)")->required();
+  cmd->add_option("OUT", args->out, "File to write: .ply (binary little-endian), .drc (Draco, sequential, keeps order) or .vdb "
+                  "(an OpenVDB PointDataGrid, as Houdini reads them; points in voxel order)")
       ->required();
   cmd->add_option("--quant-bits", args->quant_bits,
                   "Draco position quantization, 1..30 bits over the largest extent (default 14; "

@@ -92,7 +92,7 @@ int run_eval(const EvalArgs& args) {
 Run add_eval(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand("eval", "Score each method against the MVR ground truth (SSIM, PSNR), with pictures");
-  add_input_options(cmd, args->input, "Point cloud (PLY, Draco .drc, PCD, LAS); default: the default scene");
+  add_input_options(cmd, args->input, "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb); default: the default scene");
   add_display_option(cmd, args->display);
   cmd->add_option("--view-size", args->view_size, "Per-view size WxH (the paper compares at 480x270); default: the display's");
   cmd->add_option("--views-sample", args->views_sample, "all, or N: an evenly spread sqrt(N) x sqrt(N) sample of the grid")

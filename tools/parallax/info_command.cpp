@@ -59,7 +59,7 @@ int run_info(const InfoArgs& args) {
 Run add_info(CLI::App& app) {
   auto args = std::make_shared<InfoArgs>();
   CLI::App* cmd = app.add_subcommand("info", "Describe a point-cloud file: format, points, colour, bounding box, origin");
-  cmd->add_option("FILE", args->file, "Point cloud (PLY, Draco .drc, PCD, LAS)")->required();
+  cmd->add_option("FILE", args->file, "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb)")->required();
   cmd->add_flag("--json", args->json, "Print a JSON object (format, points, has_color, color, intensity, up, auto_color, bbox_min, bbox_max, origin, dropped)");
   return [args] { return run_info(*args); };
 }

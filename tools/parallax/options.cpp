@@ -65,10 +65,15 @@ void add_connect_options(CLI::App* cmd, ConnectArgs& args) {
   cmd->add_option("--max-frame-mb", args.max_frame_mb,
                   "Largest frame accepted from --connect, MiB (larger messages are refused before they are buffered)")
       ->check(CLI::Range(0.001, 4095.0))->capture_default_str();
+  cmd->add_option("--accumulate", args.accumulate_s,
+                  "Keep what the frames of the last SECONDS saw in a sparse voxel grid (OpenVDB; cells of the display's "
+                  "finest useful size) and render the scene built so far: a LiDAR stream's sweeps (also a sequence, --input DIR)")
+      ->check(CLI::Range(0.0, 1e6));
 }
 
-StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args) {
-  PX_ASSIGN_OR_RETURN(const ColorPolicy policy, color_policy(args.color));
+namespace {
+
+StatusOr<std::unique_ptr<FrameSource>> open_any_source(const InputArgs& args, const ColorPolicy& policy) {
   if (args.connect.endpoint.empty()) return open_frame_source(args.input, args.scene_points, policy);
   if (!args.input.empty() || args.scene_points != 0)
     return Status::error("--connect takes its frames from the stream: not with --input or --scene-points");
@@ -78,6 +83,33 @@ StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args) {
   o.subscriber.max_frame_bytes = std::size_t(args.connect.max_frame_mb * 1048576.0);
   PX_ASSIGN_OR_RETURN(std::unique_ptr<StreamSource> stream, open_stream_source(o, policy));
   return std::unique_ptr<FrameSource>(std::move(stream));
+}
+
+}  // namespace
+
+StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args) {
+  PX_ASSIGN_OR_RETURN(const ColorPolicy policy, color_policy(args.color));
+  PX_ASSIGN_OR_RETURN(std::unique_ptr<FrameSource> source, open_any_source(args, policy));
+  if (args.connect.accumulate_s) {
+    if (!source->animated())
+      return Status::error("--accumulate: " + source->describe() + " is one still file; it takes a stream (--connect) or a sequence");
+    AccumulateOptions a;
+    a.seconds = *args.connect.accumulate_s;
+    source->set_accumulation(a);
+  }
+  return source;
+}
+
+nlohmann::json accumulation_json(const FramePlacer& placer) {
+  const std::optional<AccumulatorStats> a = placer.accumulation_stats();
+  if (!a) return nullptr;
+  return {{"seconds", placer.source().accumulation()->seconds},
+          {"cell", a->cell},
+          {"voxels", a->voxels},
+          {"frames", a->frames},
+          {"expired", a->expired},
+          {"evicted", a->evicted},
+          {"memory_mb", double(a->memory_bytes) / 1048576.0}};
 }
 
 nlohmann::json stream_json(const FrameSource& source) {

@@ -46,12 +46,13 @@ StatusOr<ColorPolicy> color_policy(const ColorArgs& args);
 // of the source's last frame: report.json, bench's JSON and quality.json.
 nlohmann::json color_json(const FrameSource& source);
 
-// --connect, --connect-timeout and --max-frame-mb (render, bench, view): frames from a stream
-// (docs/streaming.md) instead of --input.
+// --connect, --connect-timeout, --max-frame-mb and --accumulate (render, bench, view): frames
+// from a stream (docs/streaming.md) instead of --input, and what recent ones saw kept.
 struct ConnectArgs {
   std::string endpoint;        // empty: not connected
   double timeout_s = 10;
   double max_frame_mb = 256;
+  std::optional<double> accumulate_s;  // --accumulate (any moving source, not only a stream)
 };
 void add_connect_options(CLI::App* cmd, ConnectArgs& args);
 
@@ -69,6 +70,9 @@ StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args);
 // received, corrupt, dropped, latency_ms {median, p99}, bytes_per_point, and the rest of
 // stream/subscriber.h's StreamStats.
 nlohmann::json stream_json(const FrameSource& source);
+// report.json's "accumulate": the voxel grid's state after the last frame (seconds, cell,
+// voxels, frames, expired, evicted, memory_mb), or null without --accumulate.
+nlohmann::json accumulation_json(const FramePlacer& placer);
 
 // --display paper|FILE.
 void add_display_option(CLI::App* cmd, std::string& display);

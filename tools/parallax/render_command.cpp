@@ -110,6 +110,7 @@ int run_render(const RenderArgs& args) {
   report["frame_reports"] = frame_reports;
   if (warps(method)) report["holes"] = holes_json(holes);
   if (nlohmann::json stream = stream_json(*source); !stream.is_null()) report["stream"] = stream;
+  if (nlohmann::json a = accumulation_json(placer); !a.is_null()) report["accumulate"] = a;
   report["total_ms"] = ms_since(t0);
   if (const Status s = write_text(out + "report.json", report.dump(2) + "\n"); !s.ok()) return fail(s.message());
   if (!args.quiet)
@@ -125,7 +126,7 @@ Run add_render(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand("render", "Render a point cloud (or the default scene) into an EIA");
   add_input_options(cmd, args->input,
-                    "Point cloud (PLY, Draco .drc, PCD, LAS), or a directory / glob of them, one per frame; default: the animated default scene");
+                    "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb), or a directory / glob of them, one per frame; default: the animated default scene");
   add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
   cmd->add_option("--method", args->method,
