@@ -66,4 +66,4 @@ add_test(NAME golden.pixels
 set_tests_properties(golden.pixels PROPERTIES TIMEOUT 300)
 # The network stream on loopback (real ZeroMQ, real Draco; tests/stream).
 set(PX_TEST_LIBS px_stream px_source)
-px_test(streaming_test stream/stream_test.cpp)
+px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp)

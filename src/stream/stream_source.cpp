@@ -33,8 +33,17 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
     cloud = std::move(f->cloud);
   } else if (first) {
     const StreamStats s = subscriber_->stats();
+    const bool keys = options_.subscriber.curve.has_value();
+    // With keys, a connection that never delivers is most often a key the publisher does
+    // not take (or a server.pub that is not its): say so, whatever libzmq reported.
+    const std::string auth = keys ? "; authentication may be the cause: is --curve-keys' server.pub the publisher's, and this "
+                                    "client's key in its clients/?"
+                                  : "";
+    const std::string failed_auth = keys ? auth : "; does the publisher use --curve-keys?";
     std::string why = s.corrupt > 0 ? std::to_string(s.corrupt) + " message(s) rejected, the last: " + s.last_error
-                      : s.connects > 0 ? "connected, but nothing was sent"
+                      : s.handshake_failures > 0 ? std::to_string(s.handshake_failures) + " handshake(s) failed, the last: " +
+                                                        s.last_handshake_error + failed_auth
+                      : s.connects > 0 ? "connected, but nothing was sent" + auth
                                        : "no publisher answered";
     return Status::error("--connect " + options_.endpoint + ": no frame within " + seconds(wait_s) + " (" + why + ")");
   } else {

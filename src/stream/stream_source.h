@@ -16,7 +16,7 @@ struct StreamSourceOptions {
   std::string endpoint;          // --connect tcp://HOST:PORT
   double connect_timeout_s = 10; // --connect-timeout: the first frame must come within it
   double stall_timeout_s = 1;    // later frames: how long to wait for a newer one
-  SubscriberOptions subscriber;  // --max-frame-mb
+  SubscriberOptions subscriber;  // --max-frame-mb, --curve-keys
 };
 
 class StreamSource final : public FrameSource {

@@ -24,15 +24,45 @@ void sample(std::vector<double>& ring, std::uint64_t n, double v) {
 // message over ZMQ_MAXMSGSIZE as a protocol error, and after a protocol error it does not
 // reconnect by itself (libzmq 4.3 session_base_t::engine_error): so every loss is followed
 // by connecting again (`lost`).
+//
+// It also counts the handshakes, where CURVE fails: a refused key (the publisher's ZAP
+// handler answers 400), a server key that is not the publisher's (the publisher cannot open
+// this client's HELLO and hangs up), one side without CURVE (a mechanism mismatch).
 class ConnectionMonitor : public zmq::monitor_t {
  public:
-  std::uint64_t connects = 0, disconnects = 0;
+  std::uint64_t connects = 0, disconnects = 0, handshakes = 0, handshake_failures = 0;
+  std::string last_handshake_error;
   bool lost = false;
+  bool failed_handshake = false;  // since the last loss
   void on_event_connected(const zmq_event_t&, const char*) override { ++connects; }
   void on_event_disconnected(const zmq_event_t&, const char*) override {
     ++disconnects;
     lost = true;
   }
+  void on_event_handshake_succeeded(const zmq_event_t&, const char*) override { ++handshakes; }
+  void on_event_handshake_failed_auth(const zmq_event_t& e, const char*) override {
+    failed("the publisher refused this client's key (ZAP status " + std::to_string(e.value) + ")", true);
+  }
+  void on_event_handshake_failed_protocol(const zmq_event_t& e, const char*) override {
+    if (e.value == ZMQ_PROTOCOL_ERROR_ZMTP_MECHANISM_MISMATCH) failed("security mismatch: only one side uses CURVE (--curve-keys)", true);
+    else if (e.value == ZMQ_PROTOCOL_ERROR_ZMTP_CRYPTOGRAPHIC) failed("CURVE handshake failed: the keys do not match", true);
+    else failed("handshake failed: ZMTP protocol error " + std::to_string(e.value), true);
+  }
+  // The peer hung up mid-handshake: what a wrong server key gets, and (depending on which
+  // side reads the other's greeting first) a CURVE mismatch.
+  void on_event_handshake_failed_no_detail(const zmq_event_t& e, const char*) override {
+    failed(std::string("handshake failed: ") + zmq_strerror(int(e.value)), false);
+  }
+
+ private:
+  // A specific reason is kept over a later unspecific one, which would say less.
+  void failed(std::string why, bool specific) {
+    ++handshake_failures;
+    failed_handshake = true;
+    if (specific || !specific_) last_handshake_error = std::move(why);
+    specific_ = specific_ || specific;
+  }
+  bool specific_ = false;
 };
 
 std::atomic<int> monitor_ids{0};
@@ -95,19 +125,30 @@ void Subscriber::Impl::decode(zmq::message_t& m) {
 
 void Subscriber::Impl::run() {
   zmq::pollitem_t item{socket.handle(), 0, ZMQ_POLLIN, 0};
+  std::optional<std::chrono::steady_clock::time_point> reconnect_at;
   while (!stop.load()) {
     while (monitor.check_event(0)) {}
     if (monitor.lost) {
       monitor.lost = false;
       // A fresh connection in place of the lost one (disconnect fails where ZeroMQ already
-      // dropped it; connecting again cannot fail: the endpoint connected before).
+      // dropped it; connecting again cannot fail: the endpoint connected before). After a
+      // failed handshake, not before a second: the TCP connect succeeds at once, so nothing
+      // else would slow a client with the wrong keys.
       try { socket.disconnect(endpoint); } catch (const zmq::error_t&) {}
+      reconnect_at = std::chrono::steady_clock::now() + (monitor.failed_handshake ? std::chrono::seconds(1) : std::chrono::seconds(0));
+      monitor.failed_handshake = false;
+    }
+    if (reconnect_at && std::chrono::steady_clock::now() >= *reconnect_at) {
+      reconnect_at.reset();
       try { socket.connect(endpoint); } catch (const zmq::error_t&) {}
     }
     {
       std::lock_guard lock(mutex);
       stats.connects = monitor.connects;
       stats.disconnects = monitor.disconnects;
+      stats.handshakes = monitor.handshakes;
+      stats.handshake_failures = monitor.handshake_failures;
+      stats.last_handshake_error = monitor.last_handshake_error;
     }
     // A short poll so that stopping never waits long.
     if (zmq::poll(&item, 1, std::chrono::milliseconds(50)) <= 0) continue;
@@ -156,8 +197,16 @@ StatusOr<std::unique_ptr<Subscriber>> Subscriber::connect(const std::string& end
     impl->socket.set(zmq::sockopt::reconnect_ivl, 100);
     impl->socket.set(zmq::sockopt::reconnect_ivl_max, 1000);
     impl->socket.set(zmq::sockopt::subscribe, "");
+    if (options.curve) {
+      PX_RETURN_IF_ERROR(require_curve());
+      impl->socket.set(zmq::sockopt::curve_serverkey, options.curve->server_public.z85);
+      impl->socket.set(zmq::sockopt::curve_publickey, options.curve->client.public_key.z85);
+      impl->socket.set(zmq::sockopt::curve_secretkey, options.curve->client.secret_key.z85);
+    }
     impl->monitor.init(impl->socket, "inproc://px-subscriber-monitor-" + std::to_string(monitor_ids++),
-                       ZMQ_EVENT_CONNECTED | ZMQ_EVENT_DISCONNECTED);
+                       ZMQ_EVENT_CONNECTED | ZMQ_EVENT_DISCONNECTED | ZMQ_EVENT_HANDSHAKE_SUCCEEDED |
+                           ZMQ_EVENT_HANDSHAKE_FAILED_NO_DETAIL | ZMQ_EVENT_HANDSHAKE_FAILED_PROTOCOL |
+                           ZMQ_EVENT_HANDSHAKE_FAILED_AUTH);
     impl->socket.connect(endpoint);
   } catch (const zmq::error_t& e) {
     return Status::error("--connect " + endpoint + ": " + e.what());

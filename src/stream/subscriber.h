@@ -8,6 +8,11 @@
 //
 // The socket reconnects by itself: a publisher that stops and starts again on the same
 // endpoint is picked up (its sequence starting over counts as a restart, not a gap).
+//
+// With CURVE keys (curve_keys.h) the socket is a CURVE client of a publisher with
+// --curve-keys: the link is encrypted, and the handshake fails (counted, and retried once a
+// second) where the server's public key is not the publisher's, this client's key is not
+// authorized there, or only one side uses CURVE.
 #pragma once
 
 #include <chrono>
@@ -20,12 +25,14 @@
 
 #include "core/point_cloud.h"
 #include "core/status.h"
+#include "stream/curve_keys.h"
 #include "stream/frame_message.h"
 
 namespace px {
 
 struct SubscriberOptions {
   std::size_t max_frame_bytes = std::size_t(256) << 20;  // --max-frame-mb: a frame's payload limit
+  std::optional<CurveClientKeys> curve;                   // --curve-keys DIR: a CURVE client
 };
 
 // What the subscriber saw, since it connected.
@@ -39,6 +46,9 @@ struct StreamStats {
   std::uint64_t taken = 0;       // frames the consumer took
   std::uint64_t restarts = 0;    // the sequence went back: a publisher restarted
   std::uint64_t connects = 0, disconnects = 0;  // TCP connections to the publisher made and lost
+  std::uint64_t handshakes = 0;                 // ZMTP handshakes completed (with CURVE: authenticated)
+  std::uint64_t handshake_failures = 0;         // refused, or failed (keys, a CURVE mismatch)
+  std::string last_handshake_error;             // why the last one failed
   std::uint64_t payload_bytes = 0, points = 0;  // summed over decoded frames
   std::uint64_t last_sequence = 0;               // the last decoded frame's
   // Per decoded frame, the last kMaxSamples of them (a ring, so a stream that runs for days
