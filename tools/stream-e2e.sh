@@ -2,7 +2,8 @@
 # The stream end to end on this machine (docs/streaming.md): `parallax serve` and
 # `parallax render --connect` on loopback, sharing the cores, for one frame size. The client
 # renders a small display (8 x 8 views of 60 x 33, MDIBR) so that rendering is not what limits it.
-# Usage: tools/stream-e2e.sh PARALLAX POINTS [FPS] [FRAMES] [serve options...]
+# Usage: [CURVE=1] tools/stream-e2e.sh PARALLAX POINTS [FPS] [FRAMES] [serve options...]
+# (CURVE=1: the stream encrypted and authenticated, keys made by `parallax keygen` for the run).
 # Prints one Markdown table row: points, fps asked, fps sent, fps decoded, latency median
 # and p99, decode ms, bytes per point, frames received / dropped / superseded, render ms.
 set -euo pipefail
@@ -10,12 +11,17 @@ px=$1 points=$2 fps=${3:-30} frames=${4:-100}
 shift $(( $# < 4 ? $# : 4 ))
 work=$(mktemp -d)
 port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-"$px" serve --scene-points "$points" --bind "tcp://127.0.0.1:$port" --fps "$fps" "$@" >"$work/serve.txt" 2>/dev/null &
+server_keys=() client_keys=()
+if [ "${CURVE:-0}" = 1 ]; then
+  "$px" keygen --out "$work/keys" --name panel >/dev/null
+  server_keys=(--curve-keys "$work/keys") client_keys=(--curve-keys "$work/keys/panel")
+fi
+"$px" serve --scene-points "$points" --bind "tcp://127.0.0.1:$port" --fps "$fps" "${server_keys[@]}" "$@" >"$work/serve.txt" 2>/dev/null &
 serve=$!
 trap 'kill $serve 2>/dev/null || true; rm -rf "$work"' EXIT
 echo '{"panel_px": [480, 270], "lens_px": [8, 8], "fov_deg": 40, "viewing_distance_m": 2.0, "panel_width_m": 0.3456}' >"$work/small.json"
 "$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$work/small.json" \
-  --method mdibr --frames "$frames" --out "$work/out" --quiet
+  --method mdibr --frames "$frames" --out "$work/out" --quiet "${client_keys[@]}"
 kill -TERM "$serve"
 wait "$serve" || true
 /usr/bin/python3 - "$work/out/report.json" "$work/serve.txt" "$points" "$fps" <<'PY'

@@ -31,6 +31,7 @@ class StreamSource final : public FrameSource {
 
   StreamStats stats() const { return subscriber_->stats(); }
   std::uint64_t stalls() const { return stalls_; }  // loads that got the last good frame again
+  bool encrypted() const { return options_.subscriber.curve.has_value(); }  // a CURVE client
 
  private:
   std::unique_ptr<Subscriber> subscriber_;

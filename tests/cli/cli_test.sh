@@ -603,6 +603,79 @@ exits_1 "view --connect with no publisher"
 check "view --connect with no publisher: one line naming it (got: $(cat "$work/stderr"))" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'no frame within 1 s' '$work/stderr'"
 check "serve stopped by SIGTERM quietly (got: $(cat "$work/serve_err"))" test ! -s "$work/serve_err"
 
+# CURVE (docs/streaming.md, "Security"): keygen's folder, serve --curve-keys and a panel
+# with its keys; a panel with another folder's keys, or none, ends with the timeout's line.
+check "keygen --help lists --name" sh -c "'$px' keygen --help | grep -q -- '--name'"
+check "serve --help lists --curve-keys" sh -c "'$px' serve --help | grep -q -- '--curve-keys'"
+check "render --help lists --curve-keys" sh -c "'$px' render --help | grep -q -- '--curve-keys'"
+"$px" keygen --out "$work/keys" --name panel1 >"$work/keygen.txt" 2>"$work/stderr"
+exits_0 "keygen --out --name"
+check "keygen made the layout" test -s "$work/keys/server.key" -a -s "$work/keys/server.pub" -a -s "$work/keys/clients/panel1.pub" \
+  -a -s "$work/keys/panel1/client.key" -a -s "$work/keys/panel1/server.pub"
+check "keygen: secret keys are 0600 (got $(stat -c %a "$work/keys/server.key") $(stat -c %a "$work/keys/panel1/client.key"))" \
+  test "$(stat -c %a "$work/keys/server.key")$(stat -c %a "$work/keys/panel1/client.key")" = 600600
+check "keygen says what it wrote" grep -q "wrote $work/keys/server.key" "$work/keygen.txt"
+cp "$work/keys/server.key" "$work/server.key.before"
+"$px" keygen --out "$work/keys" >/dev/null 2>"$work/stderr"
+exits_1 "keygen over an existing server key"
+check "keygen over an existing server key: one line naming it (got: $(cat "$work/stderr"))" \
+  sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q -- '$work/keys/server.key: exists: not overwritten' '$work/stderr'"
+check "keygen over an existing server key: the key is kept" cmp -s "$work/keys/server.key" "$work/server.key.before"
+"$px" keygen --out "$work/keys" --name panel1 >/dev/null 2>"$work/stderr"
+exits_1 "keygen of an existing client"
+"$px" keygen --out "$work/keys" --name 'a/b' >/dev/null 2>"$work/stderr"
+exits_1 "keygen --name a/b"
+"$px" keygen --out "$work/other" --name stranger >/dev/null 2>"$work/stderr"
+exits_0 "keygen of a second folder"
+"$px" serve --curve-keys "$work/nokeys" --frames 1 >/dev/null 2>"$work/stderr"
+exits_1 "serve --curve-keys of a missing folder"
+check "serve --curve-keys of a missing folder: one line naming the file (got: $(cat "$work/stderr"))" \
+  sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q -- '--curve-keys: $work/nokeys/server.key: cannot read' '$work/stderr'"
+printf 'public-key = "tooshort"\n' >"$work/keys/clients/bad.pub"
+"$px" serve --curve-keys "$work/keys" --frames 1 >/dev/null 2>"$work/stderr"
+exits_1 "serve with a malformed client key"
+check "malformed client key: one line naming the file and line (got: $(cat "$work/stderr"))" \
+  sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q -- '$work/keys/clients/bad.pub: line 1: public-key: 8 characters' '$work/stderr'"
+rm "$work/keys/clients/bad.pub"
+expect_error curve_keys_without_connect "--curve-keys $work/keys/panel1: only with --connect" render --curve-keys "$work/keys/panel1"
+expect_error curve_server_folder_to_client "this is the server's key folder" render --connect "tcp://127.0.0.1:$port" --curve-keys "$work/keys"
+curve_port=$(free_port)
+"$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$curve_port" --fps 20 \
+  --curve-keys "$work/keys" >"$work/serve_curve.txt" 2>"$work/serve_curve_err" &
+serve_pid=$!
+"$px" render --connect "tcp://127.0.0.1:$curve_port" --curve-keys "$work/keys/panel1" --connect-timeout 60 \
+  --display "$work/small.json" --frames 2 --out "$work/out_curve" --quiet >/dev/null 2>"$work/stderr"
+exits_0 "render --connect --curve-keys of an encrypted stream"
+check "render --connect --curve-keys: report.json says encrypted" \
+  /usr/bin/python3 -c "import json,sys; s=json.load(open(sys.argv[1]))['stream']; sys.exit(0 if s['encrypted'] and s['received'] >= 1 and s['handshakes'] >= 1 else 1)" \
+  "$work/out_curve/report.json"
+# unauthorized: the right server.pub, a client key not in clients/; wrongserver: another
+# folder's keys; plaintext: no keys.
+mkdir -p "$work/unauthorized" && cp "$work/other/stranger/client.key" "$work/keys/panel1/server.pub" "$work/unauthorized/"
+for who in unauthorized wrongserver plaintext; do
+  case $who in
+    unauthorized) keys=(--curve-keys "$work/unauthorized") ;;
+    wrongserver) keys=(--curve-keys "$work/other/stranger") ;;
+    plaintext) keys=() ;;
+  esac
+  started=$(date +%s)
+  timeout 60 "$px" render --connect "tcp://127.0.0.1:$curve_port" "${keys[@]}" --connect-timeout 3 --display "$work/small.json" \
+    --frames 1 --out "$work/out_curve_$who" >/dev/null 2>"$work/stderr_$who"
+  exits_1 "render --connect of an encrypted stream, $who"
+  check "$who: one line, the timeout's, with the handshake's failure (got: $(cat "$work/stderr_$who"))" \
+    sh -c "test \$(wc -l <'$work/stderr_$who') -eq 1 && grep -q 'no frame within 3 s (.* handshake(s) failed' '$work/stderr_$who'"
+  check "$who: gave up well within 60 s" test $(($(date +%s) - started)) -lt 30
+  check "$who: nothing written" test -z "$(ls -A "$work/out_curve_$who" 2>/dev/null)"
+done
+check "unauthorized: the publisher refused the key" grep -q "the publisher refused this client's key (ZAP status 400)" "$work/stderr_unauthorized"
+check "unauthorized, wrongserver: authentication may be the cause" \
+  sh -c "grep -q 'authentication may be the cause' '$work/stderr_unauthorized' && grep -q 'authentication may be the cause' '$work/stderr_wrongserver'"
+check "plaintext: asks whether the publisher uses --curve-keys" grep -q "does the publisher use --curve-keys?" "$work/stderr_plaintext"
+kill "$serve_pid"; wait "$serve_pid" 2>/dev/null
+check "serve --curve-keys says it is encrypted (got: $(cat "$work/serve_curve_err" | head -1))" grep -q "encrypted (CURVE), 1 client key(s) authorized" "$work/serve_curve_err"
+check "serve --curve-keys counts the clients let in and refused (got: $(cat "$work/serve_curve.txt"))" \
+  grep -q "1 client(s) let in, [1-9][0-9]* refused (the last: .* from 127.0.0.1)" "$work/serve_curve.txt"
+
 # An independent peer (Debian's python3-zmq: /usr/bin/python3, whatever python3 is first on
 # the PATH) that sends only bad messages: each rejected, then the one-line error names why.
 peer_port=$(free_port)

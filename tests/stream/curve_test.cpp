@@ -178,7 +178,7 @@ TEST(CurveKeys, KeygenWritesAllOrNothing) {
 TEST(CurveKeys, MalformedFilesAreNamed) {
   TempDir dir;
   ASSERT_TRUE(keygen(dir.str(), "panel").ok());
-  const std::string good_pub = read_public_key(dir / "server.pub").value().z85;
+  const std::string good_pub = "rq:rM>}U?@Lns47E1%kR.o@n%FcmmsL/@{H8]yf7";  // zmq_curve(7)'s: no '=' in it, for the bare-key case
   struct Case {
     std::string text, expected;
   };

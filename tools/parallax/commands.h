@@ -23,5 +23,6 @@ Run add_view(CLI::App& app);
 Run add_preview(CLI::App& app);
 Run add_quilt(CLI::App& app);
 Run add_serve(CLI::App& app);
+Run add_keygen(CLI::App& app);
 
 }  // namespace px::cli

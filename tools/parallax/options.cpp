@@ -9,6 +9,7 @@
 #include "core/stats.h"
 #include "io/file_io.h"
 #include "scene/scene.h"
+#include "stream/curve_keys.h"
 #include "stream/stream_source.h"
 
 namespace px::cli {
@@ -65,10 +66,19 @@ void add_connect_options(CLI::App* cmd, ConnectArgs& args) {
   cmd->add_option("--max-frame-mb", args.max_frame_mb,
                   "Largest frame accepted from --connect, MiB (larger messages are refused before they are buffered)")
       ->check(CLI::Range(0.001, 4095.0))->capture_default_str();
+  add_curve_keys_option(cmd, args.curve_keys,
+                        "With --connect: a CURVE client of a `serve --curve-keys` (encrypted, authenticated): this panel's key "
+                        "folder from `parallax keygen --name NAME` (DIR/NAME: client.key, server.pub)");
+}
+
+void add_curve_keys_option(CLI::App* cmd, std::string& dir, const std::string& help) {
+  cmd->add_option("--curve-keys", dir, help)->type_name("DIR");
 }
 
 StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args) {
   PX_ASSIGN_OR_RETURN(const ColorPolicy policy, color_policy(args.color));
+  if (args.connect.endpoint.empty() && !args.connect.curve_keys.empty())
+    return Status::error("--curve-keys " + args.connect.curve_keys + ": only with --connect (the stream's keys)");
   if (args.connect.endpoint.empty()) return open_frame_source(args.input, args.scene_points, policy);
   if (!args.input.empty() || args.scene_points != 0)
     return Status::error("--connect takes its frames from the stream: not with --input or --scene-points");
@@ -76,6 +86,11 @@ StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args) {
   o.endpoint = args.connect.endpoint;
   o.connect_timeout_s = args.connect.timeout_s;
   o.subscriber.max_frame_bytes = std::size_t(args.connect.max_frame_mb * 1048576.0);
+  if (!args.connect.curve_keys.empty()) {
+    StatusOr<CurveClientKeys> keys = read_client_keys(args.connect.curve_keys);
+    if (!keys.ok()) return Status::error("--curve-keys: " + keys.status().message());
+    o.subscriber.curve = std::move(keys).value();
+  }
   PX_ASSIGN_OR_RETURN(std::unique_ptr<StreamSource> stream, open_stream_source(o, policy));
   return std::unique_ptr<FrameSource>(std::move(stream));
 }
@@ -99,6 +114,9 @@ nlohmann::json stream_json(const FrameSource& source) {
           {"restarts", s.restarts},
           {"connects", s.connects},
           {"disconnects", s.disconnects},
+          {"encrypted", stream->encrypted()},
+          {"handshakes", s.handshakes},
+          {"handshake_failures", s.handshake_failures},
           {"decode_ms", {{"median", median(s.decode_ms)}, {"p99", percentile(s.decode_ms, 0.99)}}},
           {"decoded_fps", s.decoded > 1 && span_s > 0 ? double(s.decoded - 1) / span_s : 0.0},
           {"last_error", s.last_error}};

@@ -46,14 +46,18 @@ StatusOr<ColorPolicy> color_policy(const ColorArgs& args);
 // of the source's last frame: report.json, bench's JSON and quality.json.
 nlohmann::json color_json(const FrameSource& source);
 
-// --connect, --connect-timeout and --max-frame-mb (render, bench, view): frames from a stream
-// (docs/streaming.md) instead of --input.
+// --connect, --connect-timeout, --max-frame-mb and --curve-keys (render, bench, view): frames
+// from a stream (docs/streaming.md) instead of --input.
 struct ConnectArgs {
   std::string endpoint;        // empty: not connected
   double timeout_s = 10;
   double max_frame_mb = 256;
+  std::string curve_keys;      // a client's key folder (DIR/NAME of keygen); empty: plaintext
 };
 void add_connect_options(CLI::App* cmd, ConnectArgs& args);
+// --curve-keys DIR, the server's (serve) or a client's (add_connect_options) key folder
+// (stream/curve_keys.h); help says which.
+void add_curve_keys_option(CLI::App* cmd, std::string& dir, const std::string& help);
 
 // --input and --scene-points (render, eval, bench), and the colour options.
 struct InputArgs {

@@ -1,5 +1,6 @@
 // parallax serve: frames (a file turned, a sequence looping, the animated default scene)
-// Draco-compressed and published over ZeroMQ for `render --connect` and `bench --connect`.
+// Draco-compressed and published over ZeroMQ for `render --connect` and `bench --connect`,
+// encrypted and authenticated with --curve-keys.
 #include <unistd.h>
 
 #include <atomic>
@@ -17,7 +18,7 @@ namespace {
 
 struct ServeArgs {
   InputArgs input;
-  std::string display = "paper", bind = "tcp://127.0.0.1:5555";
+  std::string display = "paper", bind = "tcp://127.0.0.1:5555", curve_keys;
   bool display_aware = false;  // --display given: send only what that display shows
   double fps = 30, turn_deg = 0.2, tolerance = DisplayAware{}.tolerance_px, cell_fraction = DisplayAware{}.cell_fraction;
   int frames = 0, quant_bits = FrameEncoding{}.quant_bits, speed = FrameEncoding{}.speed;
@@ -38,13 +39,21 @@ int run_serve(const ServeArgs& args) {
   o.encoding.quant_bits = args.quant_bits;
   o.encoding.speed = args.speed;
   if (args.display_aware) o.display_aware = DisplayAware{d, args.tolerance, args.cell_fraction};
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<Publisher> publisher, Publisher::bind(args.bind));
+  PublisherOptions po;
+  if (!args.curve_keys.empty()) {
+    StatusOr<CurveServerKeys> keys = read_server_keys(args.curve_keys);
+    if (!keys.ok()) return fail("--curve-keys: " + keys.status().message());
+    po.curve = std::move(keys).value();
+  }
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<Publisher> publisher, Publisher::bind(args.bind, po));
   std::signal(SIGINT, request_stop);
   std::signal(SIGTERM, request_stop);
+  const std::string security = po.curve ? ", encrypted (CURVE), " + std::to_string(po.curve->clients.size()) + " client key(s) authorized"
+                                        : ", unencrypted";
   if (!args.quiet)
-    std::fprintf(stderr, "parallax serve: %s on %s at %g fps%s (Ctrl-C stops)\n", source->describe().c_str(),
+    std::fprintf(stderr, "parallax serve: %s on %s at %g fps%s%s (Ctrl-C stops)\n", source->describe().c_str(),
                  publisher->endpoint().c_str(), args.fps,
-                 args.display_aware ? (", what display " + args.display + " shows").c_str() : "");
+                 args.display_aware ? (", what display " + args.display + " shows").c_str() : "", security.c_str());
   const bool tty = ::isatty(2);
   double next_report_s = 0;
   ServeProgress last;
@@ -57,9 +66,13 @@ int run_serve(const ServeArgs& args) {
                  p.quant_bits, p.bytes_per_point(), p.encode_ms, tty ? "   " : "\n");
   }, stop_requested);
   if (!s.ok()) return fail(s.message());
+  const AuthStats auth = publisher->auth_stats();
+  const std::string clients = po.curve ? ", " + std::to_string(auth.accepted) + " client(s) let in, " + std::to_string(auth.refused) +
+                                             " refused" + (auth.refused ? " (the last: " + auth.last_refused + ")" : "")
+                                       : "";
   if (!args.quiet)
-    std::printf("%sparallax serve: %zu frames sent in %.1f s (%.1f fps), %.2f bytes/point\n", tty ? "\n" : "", last.sent,
-                last.seconds, last.seconds > 0 ? double(last.sent - 1) / last.seconds : 0.0, last.bytes_per_point());
+    std::printf("%sparallax serve: %zu frames sent in %.1f s (%.1f fps), %.2f bytes/point%s\n", tty ? "\n" : "", last.sent,
+                last.seconds, last.seconds > 0 ? double(last.sent - 1) / last.seconds : 0.0, last.bytes_per_point(), clients.c_str());
   return 0;
 }
 
@@ -88,6 +101,9 @@ Run add_serve(CLI::App& app) {
       ->check(CLI::Range(0.001, 100.0))->capture_default_str();
   cmd->add_option("--cell-fraction", args->cell_fraction, "With --display: the quantization step, in cells of that level")
       ->check(CLI::Range(0.01, 1.0))->capture_default_str();
+  add_curve_keys_option(cmd, args->curve_keys,
+                        "Encrypt the stream (CURVE) and let in only the clients whose keys are in DIR/clients/*.pub; DIR is "
+                        "`parallax keygen`'s folder (server.key, clients/). Default: unencrypted, unauthenticated");
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
   return [args, display] {
     args->display_aware = display->count() > 0;
