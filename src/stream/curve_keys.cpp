@@ -239,7 +239,8 @@ StatusOr<CurveServerKeys> read_server_keys(const std::string& dir) {
 StatusOr<CurveClientKeys> read_client_keys(const std::string& dir) {
   const fs::path root(dir);
   CurveClientKeys keys;
-  if (!fs::exists(root / "client.key") && fs::exists(root / "server.key"))
+  std::error_code ec;
+  if (!fs::exists(root / "client.key", ec) && fs::exists(root / "server.key", ec))
     return Status::error((root / "client.key").string() +
                          ": missing; this is the server's key folder: a client takes its own, DIR/NAME from parallax keygen --name NAME");
   PX_ASSIGN_OR_RETURN(keys.client, read_key_pair((root / "client.key").string()));
