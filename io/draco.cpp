@@ -7,6 +7,7 @@
 #include <exception>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <draco/compression/config/compression_shared.h>
@@ -72,13 +73,19 @@ class HeaderCheck {
       draco::GeometryMetadata metadata;  // bounded by the bytes: libdraco checks every count in it
       draco::MetadataDecoder decoder;
       if (!decoder.DecodeGeometryMetadata(&buf_, &metadata)) return fail(11, "corrupt or truncated Draco metadata");
+      if (const draco::AttributeMetadata* r = metadata.GetAttributeMetadataByStringEntry(kRadiusKey, kRadiusName))
+        radius_id_ = r->att_unique_id();
     }
+    layout_.mesh = mesh_;
+    layout_.sequential = method == 0;
     if (!mesh_) return check_point_cloud(method == 1);
     if (method == 1) return check_edgebreaker();
     return ok_status();  // sequential meshes: libdraco checks the face count against the bytes itself
   }
   // A point cloud's declared point count, once run() passed (0 for a mesh).
   std::uint64_t points() const { return points_; }
+  // What run() saw of the header: the points and the attributes it declares.
+  const DracoLayout& layout() const { return layout_; }
 
  private:
   std::uint64_t limit() const { return std::max(kAllocFloor, kAllocPerFileByte * std::uint64_t(bytes_.size())); }
@@ -104,6 +111,7 @@ class HeaderCheck {
     if (!buf_.Decode(&points)) return truncated("the point count");
     if (points < 0) return fail(points_at, "negative point count " + std::to_string(points));
     points_ = std::uint64_t(points);
+    layout_.points = points_;
     // Attribute descriptors of every attribute decoder, then the data. Each attribute holds
     // its values and, while decoding, as many int32 (the portable form); each decoder a
     // point-id sequence.
@@ -124,6 +132,7 @@ class HeaderCheck {
         if (!(version_ < DRACO_BITSTREAM_VERSION(1, 3) ? buf_.Decode(&old_id) : draco::DecodeVarint(&id, &buf_)))
           return truncated("the attribute descriptors");
         if (desc[1] == draco::DT_INVALID || desc[1] >= draco::DT_TYPES_COUNT) return ok_status();  // libdraco says
+        note_attribute(desc, version_ < DRACO_BITSTREAM_VERSION(1, 3) ? old_id : id);
         per_point += std::uint64_t(desc[2]) * std::uint64_t(draco::DataTypeLength(draco::DataType(desc[1])) + 4);
       }
       if (!kd_tree) {  // one decoder type byte per attribute
@@ -173,8 +182,20 @@ class HeaderCheck {
     return ok_status();
   }
 
+  // The attributes a stream frame carries (frame_codec.h), as encode_draco writes them.
+  void note_attribute(const std::uint8_t desc[4], std::uint32_t unique_id) {
+    const auto type = draco::GeometryAttribute::Type(desc[0]);
+    const auto data = draco::DataType(desc[1]);
+    if (type == draco::GeometryAttribute::POSITION && data == draco::DT_FLOAT32 && desc[2] == 3) layout_.position = true;
+    if (type == draco::GeometryAttribute::COLOR && data == draco::DT_UINT8 && desc[2] == 3) layout_.color = true;
+    if (type == draco::GeometryAttribute::GENERIC && data == draco::DT_FLOAT32 && desc[2] == 1 && radius_id_ == unique_id)
+      layout_.radius = true;
+  }
+
   std::span<const char> bytes_;
   const std::string& name_;
+  DracoLayout layout_;
+  std::optional<std::uint32_t> radius_id_;  // the attribute the metadata names as the radius
   draco::DecoderBuffer buf_;
   std::uint16_t version_ = 0;
   std::uint64_t points_ = 0;
@@ -234,6 +255,61 @@ std::uint8_t channel(double v, draco::DataType t) {
   return c >= 255.0 ? 255 : std::uint8_t(std::lround(c));
 }
 
+// The layout encode_draco writes (a stream frame): float POSITION, uint8 COLOR, float radius,
+// each point its own value (identity mapping). Read straight from the attribute buffers, with
+// none of the general loop's per-value type dispatch: that loop took about a third of a
+// 200k-point frame's decode. False (out left empty) where the layout differs or a point is
+// not finite; the general loop then reads it.
+bool to_cloud_fast(const draco::PointAttribute& pos, const draco::PointAttribute* col, const draco::PointAttribute* rad,
+                   std::size_t n, PointCloud& out) {
+  const auto direct = [n](const draco::PointAttribute* a, draco::DataType t, int min_components) {
+    return !a || (a->data_type() == t && a->num_components() >= min_components && a->is_mapping_identity() &&
+                  a->size() >= n);
+  };
+  if (!direct(&pos, draco::DT_FLOAT32, 3) || !direct(col, draco::DT_UINT8, 3) || !direct(rad, draco::DT_FLOAT32, 1))
+    return false;
+  const auto base = [](const draco::PointAttribute* a) { return a->buffer()->data() + a->byte_offset(); };
+  const std::uint8_t* p = base(&pos);
+  const std::int64_t ps = pos.byte_stride();
+  float first[3];
+  std::memcpy(first, p, sizeof first);
+  if (!std::isfinite(first[0]) || !std::isfinite(first[1]) || !std::isfinite(first[2])) return false;
+  out.origin = {first[0], first[1], first[2]};
+  out.x.resize(n);
+  out.y.resize(n);
+  out.z.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    float v[3];
+    std::memcpy(v, p + ps * std::int64_t(i), sizeof v);
+    if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) {
+      out = PointCloud{};
+      return false;
+    }
+    // As the general loop computes it: the offset in double, rounded to float.
+    out.x[i] = float(double(v[0]) - out.origin[0]);
+    out.y[i] = float(double(v[1]) - out.origin[1]);
+    out.z[i] = float(double(v[2]) - out.origin[2]);
+  }
+  if (col) {
+    const std::uint8_t* c = base(col);
+    const std::int64_t cs = col->byte_stride();
+    out.color.resize(n);
+    for (std::size_t i = 0; i < n; ++i, c += cs) out.color[i] = pack_rgba(c[0], c[1], c[2]);
+  }
+  if (rad) {
+    const std::uint8_t* r = base(rad);
+    const std::int64_t rs = rad->byte_stride();
+    out.radius.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      float v;
+      std::memcpy(&v, r + rs * std::int64_t(i), sizeof v);
+      out.radius[i] = std::isfinite(v) && v > 0 ? v : 0.0f;
+    }
+  }
+  out.has_file_color = col != nullptr;
+  return true;
+}
+
 StatusOr<PointCloud> to_cloud(const draco::PointCloud& pc, const std::string& name) {
   const std::size_t n = pc.num_points();
   const draco::PointAttribute* pos = pc.GetNamedAttribute(draco::GeometryAttribute::POSITION);
@@ -257,6 +333,7 @@ StatusOr<PointCloud> to_cloud(const draco::PointCloud& pc, const std::string& na
   const AttributeView radii(radius ? *rad : *pos, n);
 
   PointCloud cloud;
+  if (to_cloud_fast(*pos, color ? col : nullptr, radius ? rad : nullptr, n, cloud)) return cloud;
   cloud.reserve(n);
   if (color) cloud.color.reserve(n);
   if (radius) cloud.radius.reserve(n);
@@ -306,6 +383,12 @@ StatusOr<PointCloud> parse_draco(std::span<const char> bytes, const std::string&
   } catch (const std::exception& e) {  // std::bad_alloc from inside libdraco
     return Status::error(name + ": decoding failed: " + e.what());
   }
+}
+
+StatusOr<DracoLayout> inspect_draco(std::span<const char> bytes, const std::string& name) {
+  HeaderCheck check(bytes, name);
+  PX_RETURN_IF_ERROR(check.run());
+  return check.layout();
 }
 
 StatusOr<PointCloud> read_draco(const std::string& path) {

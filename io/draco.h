@@ -30,6 +30,19 @@ StatusOr<PointCloud> read_draco(const std::string& path);
 // "radius" by its metadata (encode_draco writes it) becomes the cloud's radius.
 StatusOr<PointCloud> parse_draco(std::span<const char> bytes, const std::string& name, std::size_t expect_points = 0);
 
+// What a Draco file declares in its header, read without decoding it (the checks parse_draco
+// makes first, the same errors): the point count and whether it carries the attributes
+// encode_draco writes for a stream frame: POSITION float x 3, COLOR uint8 x 3 and the GENERIC
+// float radius its metadata names. Takes microseconds whatever the points (a stream serving
+// files encoded beforehand checks each with it).
+struct DracoLayout {
+  std::size_t points = 0;   // a point cloud's (0 for a mesh)
+  bool mesh = false;
+  bool sequential = false;  // sequential coding (point order kept), not the kd-tree
+  bool position = false, color = false, radius = false;
+};
+StatusOr<DracoLayout> inspect_draco(std::span<const char> bytes, const std::string& name);
+
 // How encode_draco compresses. quant_bits: POSITION quantized to 1..30 bits over the cloud's
 // largest extent. speed: libdraco's 0 (smallest, slowest) to 10 (fastest); for sequential
 // point clouds it picks the prediction and entropy coder. radius: also write the per-point

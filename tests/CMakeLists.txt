@@ -67,3 +67,5 @@ set_tests_properties(golden.pixels PROPERTIES TIMEOUT 300)
 # The network stream on loopback (real ZeroMQ, real Draco; tests/stream).
 set(PX_TEST_LIBS px_stream px_source)
 px_test(streaming_test stream/stream_test.cpp)
+set(PX_TEST_LIBS px_stream px_source px_io)
+px_test(pre_encoded_test stream/pre_encoded_test.cpp)

@@ -2,30 +2,45 @@
 # The stream end to end on this machine (docs/streaming.md): `parallax serve` and
 # `parallax render --connect` on loopback, sharing the cores, for one frame size. The client
 # renders a small display (8 x 8 views of 60 x 33, MDIBR) so that rendering is not what limits it.
-# Usage: tools/stream-e2e.sh PARALLAX POINTS [FPS] [FRAMES] [serve options...]
-# Prints one Markdown table row: points, fps asked, fps sent, fps decoded, latency median
-# and p99, decode ms, bytes per point, frames received / dropped / superseded, render ms.
+# Usage: tools/stream-e2e.sh PARALLAX POINTS [FPS] [FRAMES] [--pre-encoded R] [serve options...]
+# --pre-encoded R: first records R frames of the scene (`serve --record`, with the serve
+# options, not timed), then serves them as they are (`serve --pre-encoded`, looping) instead
+# of making and encoding each frame live.
+# Prints one Markdown table row: points, source (live or pre-encoded), fps asked, fps sent,
+# fps decoded, latency median and p99, decode ms, bytes per point, frames received / dropped /
+# superseded, render ms.
 set -euo pipefail
 px=$1 points=$2 fps=${3:-30} frames=${4:-100}
 shift $(( $# < 4 ? $# : 4 ))
+record=0
+if [[ ${1:-} == --pre-encoded ]]; then record=$2; shift 2; fi
 work=$(mktemp -d)
+serve=
+trap '[[ -n $serve ]] && kill $serve 2>/dev/null; rm -rf "$work"' EXIT
 port=$(/usr/bin/python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-"$px" serve --scene-points "$points" --bind "tcp://127.0.0.1:$port" --fps "$fps" "$@" >"$work/serve.txt" 2>/dev/null &
+if (( record > 0 )); then
+  "$px" serve --scene-points "$points" --record "$work/rec" --frames "$record" --quiet "$@"
+  "$px" serve --input "$work/rec" --pre-encoded --bind "tcp://127.0.0.1:$port" --fps "$fps" >"$work/serve.txt" 2>/dev/null &
+  source=pre-encoded
+else
+  "$px" serve --scene-points "$points" --bind "tcp://127.0.0.1:$port" --fps "$fps" "$@" >"$work/serve.txt" 2>/dev/null &
+  source=live
+fi
 serve=$!
-trap 'kill $serve 2>/dev/null || true; rm -rf "$work"' EXIT
 echo '{"panel_px": [480, 270], "lens_px": [8, 8], "fov_deg": 40, "viewing_distance_m": 2.0, "panel_width_m": 0.3456}' >"$work/small.json"
 "$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$work/small.json" \
   --method mdibr --frames "$frames" --out "$work/out" --quiet
 kill -TERM "$serve"
 wait "$serve" || true
-/usr/bin/python3 - "$work/out/report.json" "$work/serve.txt" "$points" "$fps" <<'PY'
+serve=
+/usr/bin/python3 - "$work/out/report.json" "$work/serve.txt" "$points" "$source" "$fps" <<'PY'
 import json, re, statistics, sys
 r = json.load(open(sys.argv[1]))
 s = r["stream"]
 sent = re.search(r"\(([\d.]+) fps\)", open(sys.argv[2]).read())
 render = statistics.median(f["ms"] for f in r["frame_reports"])
-print("| %s | %s | %s | %.1f | %.0f | %.0f | %.1f | %.2f | %d / %d / %d | %.0f |" % (
-    sys.argv[3], sys.argv[4], sent.group(1) if sent else "?", s["decoded_fps"], s["latency_ms"]["median"],
+print("| %s | %s | %s | %s | %.1f | %.0f | %.0f | %.1f | %.2f | %d / %d / %d | %.0f |" % (
+    sys.argv[3], sys.argv[4], sys.argv[5], sent.group(1) if sent else "?", s["decoded_fps"], s["latency_ms"]["median"],
     s["latency_ms"]["p99"], s["decode_ms"]["median"], s["bytes_per_point"], s["received"], s["dropped"],
     s["superseded"], render))
 PY

@@ -79,6 +79,11 @@ StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& inpu
   if (scene_points != 0 && !input.empty())
     return Status::error("--scene-points is for the default scene only, not with --input " + input);
   if (input.empty()) return std::unique_ptr<FrameSource>(std::make_unique<DefaultSceneSource>(scene_points, policy));
+  PX_ASSIGN_OR_RETURN(FrameFiles f, frame_files(input));
+  return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::move(f.files), !f.sequence, policy));
+}
+
+StatusOr<FrameFiles> frame_files(const std::string& input) {
   std::vector<std::string> files;
   std::error_code ec;
   if (std::filesystem::is_directory(input, ec)) {
@@ -93,10 +98,10 @@ StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& inpu
     globfree(&g);
     if (files.empty()) return Status::error(input + ": no file matches the pattern");
   } else {
-    return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::vector<std::string>{input}, true, policy));
+    return FrameFiles{{input}, false};
   }
   std::sort(files.begin(), files.end());
-  return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::move(files), false, policy));
+  return FrameFiles{std::move(files), true};
 }
 
 StatusOr<std::size_t> frames_to_render(const FrameSource& source, std::size_t first, std::size_t requested) {

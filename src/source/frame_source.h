@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/point_cloud.h"
 #include "core/stage_timer.h"
@@ -59,6 +60,15 @@ class FrameSource {
 // (scene/color.h; the default: auto colour, the format's up axis).
 StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& input, std::size_t scene_points = 0,
                                                          const ColorPolicy& policy = {});
+
+// The files of an input that is a file, a directory or a glob, as open_frame_source reads
+// them: a directory's files whose extension io/cloud_io.h reads, or a glob's matches, in name
+// order (sequence: true); else the file itself. An error when a directory or glob has none.
+struct FrameFiles {
+  std::vector<std::string> files;
+  bool sequence = false;
+};
+StatusOr<FrameFiles> frame_files(const std::string& input);
 
 // How many frames to render from `first`: `requested` (0: every file of a sequence from
 // first on, else one); an error when a sequence holds fewer.

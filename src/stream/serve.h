@@ -7,12 +7,21 @@
 // every view would choose at the scene's nearest point) and positions quantized to
 // `cell_fraction` of that cell, so the bytes follow what the panel shows, not what the
 // scanner captured.
+//
+// Pre-encoded: a sequence recorded once (`serve --record DIR`: each frame's Draco payload as
+// DIR/frame_NNNNNN.drc) and served later (`serve --input DIR --pre-encoded`) as the bytes of
+// its files under a fresh header, nothing decoded or encoded: the server's cost per frame
+// becomes reading a file and a CRC, and the client decodes what it would have got live.
 #pragma once
 
 #include <atomic>
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <optional>
+#include <span>
+#include <string>
+#include <vector>
 
 #include "display/display.h"
 #include "lod/lod.h"
@@ -57,9 +66,61 @@ struct DisplayLevel {
 };
 DisplayLevel display_level(const PointCloud& placed, const DisplayAware& aware, LodBuilder& builder);
 
+// Where served messages go (a publisher, or a recording); the error stops serving.
+using MessageSink = std::function<Status(std::span<const char> message)>;
+using ServeCallback = std::function<void(const ServeProgress&)>;
+
 // Serves until options.frames are sent or *stop becomes true. An error when a frame cannot
 // be made or encoded, or the socket fails.
-Status serve(FramePlacer& frames, Publisher& publisher, const ServeOptions& options,
-             const std::function<void(const ServeProgress&)>& progress, const std::atomic<bool>& stop);
+Status serve(FramePlacer& frames, Publisher& publisher, const ServeOptions& options, const ServeCallback& progress,
+             const std::atomic<bool>& stop);
+Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& options, const ServeCallback& progress,
+             const std::atomic<bool>& stop);
+
+// Draco files encoded for the stream beforehand, served as they are (--pre-encoded). Each
+// file must be a point cloud carrying what encode_frame writes (POSITION float x 3, COLOR
+// uint8 x 3, the radius), checked from its Draco header alone (io/draco.h inspect_draco) when
+// it is read for a frame; its points are never decoded here.
+class EncodedFrames {
+ public:
+  // input: a .drc file (sent again and again), a directory of them or a glob (looping, in
+  // name order). An error when there is none or one is not a .drc file.
+  static StatusOr<EncodedFrames> open(const std::string& input);
+  std::size_t size() const { return files_.size(); }
+  const std::string& file(std::size_t f) const { return files_[f % files_.size()]; }
+  // Frame f (the file f mod size()) as message `sequence`, sent now, and its points; an error
+  // names the file that cannot be read or is not a stream frame.
+  struct Message {
+    std::vector<char> bytes;
+    std::size_t points = 0;
+  };
+  StatusOr<Message> message(std::size_t f, std::uint64_t sequence) const;
+
+ private:
+  std::vector<std::string> files_;
+};
+Status serve(const EncodedFrames& frames, const MessageSink& sink, const ServeOptions& options, const ServeCallback& progress,
+             const std::atomic<bool>& stop);
+
+// A recording (--record DIR): each message's payload written to DIR/frame_NNNNNN.drc, the
+// frames numbered from 0 in the order sent. The files go to a directory beside DIR, renamed
+// to DIR by finish(), so that DIR holds a whole recording or none: DIR must not exist or be
+// empty. Destroyed without finish(), what was written is removed.
+class Recording {
+ public:
+  static StatusOr<std::unique_ptr<Recording>> start(const std::string& dir);
+  ~Recording();
+  Recording(const Recording&) = delete;
+  Recording& operator=(const Recording&) = delete;
+  Status write(std::span<const char> message);
+  Status finish();
+  std::size_t frames() const { return frames_; }
+
+ private:
+  Recording(std::string dir, std::string work) : dir_(std::move(dir)), work_(std::move(work)) {}
+  std::string dir_, work_;
+  std::size_t frames_ = 0;
+  bool finished_ = false;
+};
 
 }  // namespace px

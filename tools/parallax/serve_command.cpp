@@ -1,11 +1,13 @@
 // parallax serve: frames (a file turned, a sequence looping, the animated default scene)
-// Draco-compressed and published over ZeroMQ for `render --connect` and `bench --connect`.
+// Draco-compressed and published over ZeroMQ for `render --connect` and `bench --connect`;
+// or recorded to files (--record DIR) and served later as they are (--pre-encoded).
 #include <unistd.h>
 
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 #include "commands.h"
@@ -22,6 +24,8 @@ struct ServeArgs {
   double fps = 30, turn_deg = 0.2, tolerance = DisplayAware{}.tolerance_px, cell_fraction = DisplayAware{}.cell_fraction;
   int frames = 0, quant_bits = FrameEncoding{}.quant_bits, speed = FrameEncoding{}.speed;
   bool quiet = false;
+  std::string record;        // --record DIR: write the frames there instead of publishing them
+  bool pre_encoded = false;  // --pre-encoded: --input's .drc files sent as they are
 };
 
 std::atomic<bool> stop_requested{false};
@@ -29,37 +33,64 @@ extern "C" void request_stop(int) { stop_requested = true; }
 
 int run_serve(const ServeArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
+  std::unique_ptr<FrameSource> source;
+  std::optional<EncodedFrames> encoded;
+  if (args.pre_encoded) {
+    if (args.input.input.empty()) return fail("--pre-encoded needs --input: the .drc files --record wrote");
+    PX_ASSIGN_OR_FAIL(EncodedFrames e, EncodedFrames::open(args.input.input));
+    encoded = std::move(e);
+  } else {
+    PX_ASSIGN_OR_FAIL(source, open_source(args.input));
+  }
+  if (!args.record.empty() && args.frames == 0) return fail("--record needs --frames: how many frames to record");
   // As bench moves its frames: a still file turns about the vertical axis, a sequence loops.
-  FramePlacer placer(*source, d, FitMode::Auto, args.turn_deg);
+  std::optional<FramePlacer> placer;
+  if (source) placer.emplace(*source, d, FitMode::Auto, args.turn_deg);
+  const std::string what = source ? source->describe() : std::to_string(encoded->size()) + " pre-encoded frames of " +
+                                                             args.input.input;
   ServeOptions o;
   o.frames = std::size_t(args.frames);
   o.fps = args.fps;
   o.encoding.quant_bits = args.quant_bits;
   o.encoding.speed = args.speed;
   if (args.display_aware) o.display_aware = DisplayAware{d, args.tolerance, args.cell_fraction};
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<Publisher> publisher, Publisher::bind(args.bind));
+  std::unique_ptr<Publisher> publisher;
+  std::unique_ptr<Recording> recording;
+  MessageSink sink;
+  if (args.record.empty()) {
+    PX_ASSIGN_OR_FAIL(publisher, Publisher::bind(args.bind));
+    sink = [&](std::span<const char> m) { return publisher->send(m); };
+  } else {
+    PX_ASSIGN_OR_FAIL(recording, Recording::start(args.record));
+    sink = [&](std::span<const char> m) { return recording->write(m); };
+    o.fps = 0;  // a recording is made as fast as frames are
+  }
   std::signal(SIGINT, request_stop);
   std::signal(SIGTERM, request_stop);
+  char rate[32];
+  std::snprintf(rate, sizeof rate, " at %g fps", args.fps);
+  const std::string where = publisher ? "on " + publisher->endpoint() + rate : "recorded to " + args.record;
   if (!args.quiet)
-    std::fprintf(stderr, "parallax serve: %s on %s at %g fps%s (Ctrl-C stops)\n", source->describe().c_str(),
-                 publisher->endpoint().c_str(), args.fps,
+    std::fprintf(stderr, "parallax serve: %s %s%s (Ctrl-C stops)\n", what.c_str(), where.c_str(),
                  args.display_aware ? (", what display " + args.display + " shows").c_str() : "");
   const bool tty = ::isatty(2);
   double next_report_s = 0;
   ServeProgress last;
-  const Status s = serve(placer, *publisher, o, [&](const ServeProgress& p) {
+  const auto report = [&](const ServeProgress& p) {
     last = p;
     if (args.quiet || p.seconds < next_report_s) return;
     next_report_s = p.seconds + 1.0;
     std::fprintf(stderr, "%s%zu frames sent, %.1f fps, %zu of %zu points at %d bits, %.2f bytes/point, encode %.1f ms%s",
                  tty ? "\r" : "", p.sent, p.seconds > 0 ? double(p.sent - 1) / p.seconds : 0.0, p.points_sent, p.points,
                  p.quant_bits, p.bytes_per_point(), p.encode_ms, tty ? "   " : "\n");
-  }, stop_requested);
+  };
+  Status s = placer ? serve(*placer, sink, o, report, stop_requested) : serve(*encoded, sink, o, report, stop_requested);
+  if (s.ok() && recording) s = recording->finish();
   if (!s.ok()) return fail(s.message());
   if (!args.quiet)
-    std::printf("%sparallax serve: %zu frames sent in %.1f s (%.1f fps), %.2f bytes/point\n", tty ? "\n" : "", last.sent,
-                last.seconds, last.seconds > 0 ? double(last.sent - 1) / last.seconds : 0.0, last.bytes_per_point());
+    std::printf("%sparallax serve: %zu frames %s in %.1f s (%.1f fps), %.2f bytes/point\n", tty ? "\n" : "", last.sent,
+                recording ? ("recorded to " + args.record).c_str() : "sent", last.seconds,
+                last.seconds > 0 ? double(last.sent - 1) / last.seconds : 0.0, last.bytes_per_point());
   return 0;
 }
 
@@ -89,6 +120,15 @@ Run add_serve(CLI::App& app) {
   cmd->add_option("--cell-fraction", args->cell_fraction, "With --display: the quantization step, in cells of that level")
       ->check(CLI::Range(0.01, 1.0))->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
+  CLI::Option* record = cmd->add_option("--record", args->record,
+                                        "Write the frames, as the stream's Draco payloads, to DIR/frame_NNNNNN.drc (a new or empty "
+                                        "directory) instead of publishing them; needs --frames");
+  CLI::Option* pre = cmd->add_flag("--pre-encoded", args->pre_encoded,
+                                   "--input is .drc frames --record wrote: send their bytes as they are, nothing decoded or "
+                                   "encoded (frames are as recorded: no --display, --quant-bits, --turn, ...)");
+  pre->excludes(record)->excludes(display);
+  for (const char* o : {"--scene-points", "--quant-bits", "--speed", "--turn", "--lod-tolerance", "--cell-fraction", "--color", "--up"})
+    if (CLI::Option* other = cmd->get_option_no_throw(o)) pre->excludes(other);
   return [args, display] {
     args->display_aware = display->count() > 0;
     return run_serve(*args);
