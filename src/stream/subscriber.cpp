@@ -46,16 +46,19 @@ struct Subscriber::Impl {
   zmq::socket_t socket{context, zmq::socket_type::sub};
   ConnectionMonitor monitor;
   std::atomic<bool> stop{false};
-  std::thread thread;
+  std::thread thread, decoder;
 
   mutable std::mutex mutex;  // guards what follows
   std::condition_variable arrived;
+  std::condition_variable queued;     // a message for the decoder, or stop
+  std::optional<zmq::message_t> pending;  // the newest good message, not yet decoded
   StreamStats stats;
   std::optional<Frame> slot;
   std::uint64_t generation = 0;
   std::optional<std::uint64_t> last_sequence;
 
   void run();
+  void decode_loop();
   void count_sequence(std::uint64_t s);
   void decode(zmq::message_t& m);
 };
@@ -129,17 +132,44 @@ void Subscriber::Impl::run() {
       newest.swap(m);
       have = true;
     }
-    if (have) decode(newest);
+    if (have) {
+      // To the decoder, replacing one it has not started on: receiving goes on while it
+      // decodes, so ZeroMQ's queue and the TCP buffers behind it never fill with stale frames.
+      std::lock_guard lock(mutex);
+      if (pending) ++stats.superseded;
+      pending = std::move(newest);
+      queued.notify_one();
+    }
+  }
+}
+
+void Subscriber::Impl::decode_loop() {
+  for (;;) {
+    zmq::message_t m;
+    {
+      std::unique_lock lock(mutex);
+      queued.wait(lock, [&] { return pending || stop.load(); });
+      if (stop.load()) return;
+      m = std::move(*pending);
+      pending.reset();
+    }
+    decode(m);
   }
 }
 
 Subscriber::Subscriber(std::unique_ptr<Impl> impl, std::string endpoint) : impl_(std::move(impl)), endpoint_(std::move(endpoint)) {
   impl_->thread = std::thread([this] { impl_->run(); });
+  impl_->decoder = std::thread([this] { impl_->decode_loop(); });
 }
 
 Subscriber::~Subscriber() {
-  impl_->stop = true;
+  {
+    std::lock_guard lock(impl_->mutex);
+    impl_->stop = true;
+  }
+  impl_->queued.notify_all();
   impl_->thread.join();
+  impl_->decoder.join();
   // The members close in reverse order: the monitor, the socket (LINGER 0: nothing to wait
   // for), the context.
 }

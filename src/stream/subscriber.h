@@ -1,10 +1,12 @@
 // The receiving end of a stream: a ZeroMQ SUB socket read by a thread of its own, beside
 // whatever consumes the frames (a renderer). That thread drains every message queued, checks
-// each (frame_message.h: header and CRC; bad ones are counted and dropped), decodes only the
-// newest good one and puts it in a one-frame slot: the latest frame wins, a slow consumer
-// skips stale frames instead of queueing them, and memory stays bounded (ZeroMQ's receive
-// queue of kReceiveHighWaterMark messages of at most max_frame_bytes each, ZMQ_MAXMSGSIZE,
-// plus one message being checked, one frame decoded and the last good message).
+// each (frame_message.h: header and CRC; bad ones are counted and dropped) and hands the
+// newest good one to a decoding thread, which puts it, decoded, in a one-frame slot: the
+// latest frame wins, a slow consumer skips stale frames instead of queueing them, receiving
+// goes on while a frame decodes (so no stale frames wait in ZeroMQ's queue or the TCP buffers
+// behind it), and memory stays bounded (ZeroMQ's receive queue of kReceiveHighWaterMark
+// messages of at most max_frame_bytes each, ZMQ_MAXMSGSIZE, plus one message being checked,
+// one waiting for the decoder, one being decoded, one frame decoded and the last good message).
 //
 // The socket reconnects by itself: a publisher that stops and starts again on the same
 // endpoint is picked up (its sequence starting over counts as a restart, not a gap).
