@@ -589,6 +589,39 @@ PY
 check "render --connect: report.json has the stream's counts ($(grep -A3 '"stream"' "$work/out_stream/report.json" | tr -d '\n '))" stream_ok "$work/out_stream/report.json"
 check "render --connect: 3 frames written" test -s "$work/out_stream/frames/eia_0002.png"
 check "bench --connect: its JSON has the stream's counts" stream_ok "$work/bench_stream.json"
+# Pre-encoded sequences: recorded once (--record), served as their bytes (--pre-encoded).
+"$px" serve --scene-points 5000 --display "$work/small.json" --record "$work/rec" --frames 3 >"$work/serve.txt" 2>"$work/stderr"
+exits_0 "serve --record of 3 frames"
+check "serve --record says what it recorded (got: $(cat "$work/serve.txt"))" grep -q "3 frames recorded to $work/rec" "$work/serve.txt"
+check "serve --record wrote frame_000000..2.drc and nothing else (got: $(ls "$work/rec" | tr '\n' ' '))" \
+  test "$(ls "$work/rec" | tr '\n' ' ')" = "frame_000000.drc frame_000001.drc frame_000002.drc "
+check "a recorded frame is a Draco file info reads" sh -c "'$px' info '$work/rec/frame_000002.drc' | grep -qi draco"
+serve_fails() {  # serve_fails NAME PATTERN ARGS...: exit 1, one line on stderr matching PATTERN
+  local name=$1 pattern=$2; shift 2
+  "$px" serve "$@" >/dev/null 2>"$work/stderr"
+  local rc=$?
+  check "$name: exit code 1 (got $rc)" test "$rc" -eq 1
+  check "$name: one line matching '$pattern' (got: $(cat "$work/stderr"))" \
+    sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q -- '$pattern' '$work/stderr'"
+}
+serve_fails record_again "--record $work/rec: exists and is not an empty directory" --scene-points 5000 --record "$work/rec" --frames 1
+serve_fails record_no_frames "--record needs --frames" --scene-points 5000 --record "$work/rec_none"
+check "record_no_frames: nothing written" test ! -e "$work/rec_none"
+serve_fails pre_no_input "--pre-encoded needs --input" --pre-encoded --frames 1
+serve_fails pre_ply "geo.ply: --pre-encoded sends Draco frames as they are; this is not a .drc file" --input "$work/geo.ply" --pre-encoded --frames 1
+"$px" convert "$work/geo.ply" "$work/plain.drc" >/dev/null 2>&1
+serve_fails pre_plain_drc "plain.drc: not a stream frame (no radius attribute" --input "$work/plain.drc" --pre-encoded --frames 1 --fps 0 \
+  --bind "tcp://127.0.0.1:$port"
+"$px" serve --input "$work/rec" --pre-encoded --quant-bits 10 --frames 1 >/dev/null 2>"$work/stderr"
+exits_error "serve --pre-encoded with --quant-bits (frames are as recorded)"
+"$px" serve --input "$work/rec" --pre-encoded --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>"$work/serve_err" &
+serve_pid=$!
+"$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$work/small.json" --frames 3 \
+  --out "$work/out_pre" --quiet >/dev/null 2>"$work/stderr"
+exits_0 "render --connect of a pre-encoded stream"
+kill "$serve_pid"; wait "$serve_pid" 2>/dev/null
+check "render --connect of a pre-encoded stream: report.json has the stream's counts" stream_ok "$work/out_pre/report.json"
+check "serve --pre-encoded stopped by SIGTERM quietly (got: $(cat "$work/serve_err"))" test ! -s "$work/serve_err"
 # The window on a stream (xvfb, as the view checks above): frames come, the screenshot is taken.
 "$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>/dev/null &
 serve_pid=$!
