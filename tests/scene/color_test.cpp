@@ -130,12 +130,7 @@ TEST(ColorPolicy, YUpLeavesTheDefaultSceneAsItWas) {
   ASSERT_TRUE(use.ok()) << use.status().message();
   EXPECT_EQ(use.value().mode, ColorMode::Rgb);
   EXPECT_EQ(use.value().up, Axis::Y);
-  EXPECT_EQ(after.origin, before.origin);
-  EXPECT_EQ(after.x, before.x);
-  EXPECT_EQ(after.y, before.y);
-  EXPECT_EQ(after.z, before.z);
-  EXPECT_EQ(after.color, before.color);
-  EXPECT_EQ(after.radius, before.radius);
+  test::expect_same_cloud(after, before);
 }
 
 TEST(ColorPolicy, ElevationRunsAlongTheChosenUpAxis) {

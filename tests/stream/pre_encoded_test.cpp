@@ -15,6 +15,7 @@
 #include "io/draco.h"
 #include "stream/frame_codec.h"
 #include "stream/serve.h"
+#include "support/fixtures.h"
 
 namespace px {
 namespace {
@@ -47,12 +48,7 @@ void expect_same_points(const PointCloud& a, const PointCloud& b) {
   ASSERT_EQ(a.size(), b.size());
   ASSERT_EQ(a.color.size(), a.size());
   ASSERT_EQ(a.radius.size(), a.size());
-  EXPECT_EQ(a.origin, b.origin);
-  EXPECT_EQ(a.x, b.x);
-  EXPECT_EQ(a.y, b.y);
-  EXPECT_EQ(a.z, b.z);
-  EXPECT_EQ(a.color, b.color);
-  EXPECT_EQ(a.radius, b.radius);
+  test::expect_same_cloud(a, b);
 }
 
 TEST(PreEncoded, RecordedFramesAreTheLiveBytesAndDecodeToTheSamePoints) {

@@ -1,5 +1,7 @@
 #include "support/fixtures.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 
 namespace px::test {
@@ -58,6 +60,15 @@ ViewSet mvr_views(const ViewPoints& points, const Display& d) {
     std::copy(c.begin(), c.end(), views.view(v).begin());
   });
   return views;
+}
+
+void expect_same_cloud(const PointCloud& a, const PointCloud& b) {
+  EXPECT_EQ(a.origin, b.origin);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.y, b.y);
+  EXPECT_EQ(a.z, b.z);
+  EXPECT_EQ(a.color, b.color);
+  EXPECT_EQ(a.radius, b.radius);
 }
 
 }  // namespace px::test

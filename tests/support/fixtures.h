@@ -34,4 +34,7 @@ ViewSet mvr_views(const ViewPoints& points, const Display& d);
 // Concatenates b onto a (both in the same frame, origin 0).
 void append(PointCloud& a, const PointCloud& b);
 
+// gtest expectations that b is a, exactly: origin, positions, colours and radii.
+void expect_same_cloud(const PointCloud& a, const PointCloud& b);
+
 }  // namespace px::test
