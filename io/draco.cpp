@@ -257,8 +257,8 @@ std::uint8_t channel(double v, draco::DataType t) {
 
 // The layout encode_draco writes (a stream frame): float POSITION, uint8 COLOR, float radius,
 // each point its own value (identity mapping). Read straight from the attribute buffers, with
-// none of the general loop's per-value type dispatch: that loop took about a third of a
-// 200k-point frame's decode. False (out left empty) where the layout differs or a point is
+// none of the general loop's per-value type dispatch and index mapping (every frame a client
+// decodes takes this path). False (out left empty) where the layout differs or a point is
 // not finite; the general loop then reads it.
 bool to_cloud_fast(const draco::PointAttribute& pos, const draco::PointAttribute* col, const draco::PointAttribute* rad,
                    std::size_t n, PointCloud& out) {
