@@ -610,7 +610,7 @@ check "record_no_frames: nothing written" test ! -e "$work/rec_none"
 serve_fails pre_no_input "--pre-encoded needs --input" --pre-encoded --frames 1
 serve_fails pre_ply "geo.ply: --pre-encoded sends Draco frames as they are; this is not a .drc file" --input "$work/geo.ply" --pre-encoded --frames 1
 "$px" convert "$work/geo.ply" "$work/plain.drc" >/dev/null 2>&1
-serve_fails pre_plain_drc "plain.drc: not a stream frame (no radius attribute" --input "$work/plain.drc" --pre-encoded --frames 1 --fps 0 \
+serve_fails pre_plain_drc "plain.drc: not a stream frame (no radius attribute" --input "$work/plain.drc" --pre-encoded --frames 1 --fps 0 --quiet \
   --bind "tcp://127.0.0.1:$port"
 "$px" serve --input "$work/rec" --pre-encoded --quant-bits 10 --frames 1 >/dev/null 2>"$work/stderr"
 exits_error "serve --pre-encoded with --quant-bits (frames are as recorded)"
