@@ -17,7 +17,7 @@ namespace px {
 
 struct AccumulateOptions {
   double seconds = 0;                        // a voxel unseen for longer is dropped
-  float cell = 0;                            // voxel edge in display metres; 0: the display's finest useful cell
+  float cell = 0;  // voxel edge in display metres; 0: the display's finest useful cell or the points' spacing (FramePlacer)
   std::size_t max_voxels = std::size_t(4) << 20;  // about 250 MB at most (voxels, tree and output)
 };
 

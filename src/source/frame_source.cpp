@@ -66,6 +66,17 @@ void turn(const PointCloud& in, double deg, PointCloud& out) {
   }
 }
 
+// The voxel edge of an accumulation: the display's finest useful cell, or the frame's median
+// splat radius (about its point spacing) where that is coarser, since a cell finer than the
+// points holds one point each and an OpenVDB leaf (8 x 8 x 8 voxels, 2 KiB) little more.
+float accumulation_cell(const PointCloud& frame, const Display& d) {
+  const float finest = finest_useful_cell(frame, d, LodSettings{}.tolerance_px);
+  if (frame.radius.empty()) return finest;
+  std::vector<float> r(frame.radius);
+  std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
+  return std::max(finest, r[r.size() / 2]);
+}
+
 }  // namespace
 
 Status FrameSource::complete(PointCloud& cloud, const std::string& what, StageTimer& timer) {
@@ -152,7 +163,7 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
       const AccumulateOptions& a = *source_.accumulation();
       timer.time("accumulate", [&] {
         if (!accumulator_) {
-          const float cell = a.cell > 0 ? a.cell : finest_useful_cell(cloud, display_, LodSettings{}.tolerance_px);
+          const float cell = a.cell > 0 ? a.cell : accumulation_cell(cloud, display_);
           accumulator_ = std::make_unique<VoxelAccumulator>(cell, a.seconds, a.max_voxels);
         }
         accumulator_->add(cloud, source_.time_s(f));

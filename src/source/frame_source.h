@@ -98,8 +98,8 @@ struct PlacedFrame {
 // turn it is turned by f x turn_deg about the display's vertical axis at frame f (bench's
 // motion, so that every frame does the whole work). A moving source with an accumulation
 // adds each placed frame to a voxel grid in display space (cells of the display's finest
-// useful cell unless the accumulation sets one) and hands out the grid's voxels instead,
-// timed as "accumulate".
+// useful cell, or of the first frame's median splat radius where that is coarser, unless the
+// accumulation sets one) and hands out the grid's voxels instead, timed as "accumulate".
 class FramePlacer {
  public:
   FramePlacer(FrameSource& source, const Display& d, FitMode fit, std::optional<double> turn_deg = std::nullopt);
