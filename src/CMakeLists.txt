@@ -12,4 +12,5 @@ add_subdirectory(source)      # px_source: frame sources (default scene, files, 
 add_subdirectory(stream)      # px_stream: frames over ZeroMQ, Draco-compressed: the message, publisher, subscriber, stream source
 add_subdirectory(eval)        # px_eval: SSIM, PSNR, evaluations and their pictures, bench
 add_subdirectory(window)      # px_window: the window (GLFW, OpenGL) and frames rendered live for it
+add_subdirectory(gl)          # px_gl: the GL backend: headless EGL context, compute shaders, MVR on the GPU
 add_subdirectory(viewer)      # px_viewer: what a viewer sees through the lenses (preview), Looking Glass quilts

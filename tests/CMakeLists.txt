@@ -67,3 +67,7 @@ set_tests_properties(golden.pixels PROPERTIES TIMEOUT 300)
 # The network stream on loopback (real ZeroMQ, real Draco; tests/stream).
 set(PX_TEST_LIBS px_stream px_source)
 px_test(streaming_test stream/stream_test.cpp)
+# The GL backend against the CPU (tests/gl; docs/gpu.md): headless EGL, llvmpipe in CI.
+set(PX_TEST_LIBS px_gl px_render px_scene px_io px_eval)
+px_test(gl_test gl/gl_test.cpp)
+target_compile_definitions(gl_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")

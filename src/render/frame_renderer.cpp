@@ -21,7 +21,9 @@ struct FrameRenderer::Impl {
   MvrWorkspace mvr;
   WarpWorkspace warp;
   PreviousFrame prev, next;
+  std::unique_ptr<FrameBackend> backend;
   Image<Rgba8> eia;
+  bool eia_on_device = false;  // the backend holds a newer EIA than eia
   ViewSet views;
   FrameReport report;
 
@@ -42,9 +44,12 @@ struct FrameRenderer::Impl {
   }
 };
 
-FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views)
+FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views,
+                             std::unique_ptr<FrameBackend> backend)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
+  PX_ASSERT(!backend || backend->supports(settings.method));
+  m.backend = std::move(backend);
   m.d = d;
   m.settings = settings;
   m.keep_views = keep_views;
@@ -63,6 +68,17 @@ const FrameReport& FrameRenderer::render(const PointCloud& cloud, bool changed, 
   const std::size_t view_px = std::size_t(Lx) * Ly;
   if (m.keep_views && (m.views.nx != nx || m.views.ny != d.views_y() || m.views.view_w != Lx || m.views.view_h != Ly))
     m.views = ViewSet(d);
+  if (m.backend) {
+    // The backend interleaves on its device (its EIA's margin is the background); views are
+    // read back only when kept.
+    const auto keep = [&](ViewId v, std::span<const Rgba8> color) { std::copy(color.begin(), color.end(), m.views.view(v).begin()); };
+    const ColorSink sink = std::ref(keep);
+    m.report.points_splatted =
+        m.backend->render_mvr(m.points->points(), d, s, m.all_views, true, m.keep_views ? &sink : nullptr, m.report.stages);
+    m.eia_on_device = true;
+    m.report.ms = ms_since(t0);
+    return m.report;
+  }
   if (m.eia.width != d.panel_px_x || m.eia.height != d.panel_px_y) m.eia = Image<Rgba8>(d.panel_px_x, d.panel_px_y, s.background);
   // Pixels under no whole lens (right of and below the last) are background; every other
   // pixel is written by its view.
@@ -100,7 +116,9 @@ const FrameReport& FrameRenderer::render_views(const PointCloud& cloud, std::spa
   Impl& m = *impl_;
   const auto t0 = std::chrono::steady_clock::now();
   m.start(cloud, changed, nullptr);
-  if (!warps(m.settings.method)) {
+  if (m.backend) {
+    m.report.points_splatted = m.backend->render_mvr(m.points->points(), m.d, m.settings, views, false, &sink, m.report.stages);
+  } else if (!warps(m.settings.method)) {
     m.report.points_splatted = m.report.stages.time(
         "splat", [&] { return render_mvr_views(m.points->points(), m.d, m.settings, views, sink, &m.mvr, m.progress); });
   } else {
@@ -124,7 +142,15 @@ void FrameRenderer::reset() {
 
 const Display& FrameRenderer::display() const { return impl_->d; }
 const RenderSettings& FrameRenderer::settings() const { return impl_->settings; }
-const Image<Rgba8>& FrameRenderer::eia() const { return impl_->eia; }
+const Image<Rgba8>& FrameRenderer::eia() const {
+  Impl& m = *impl_;
+  if (m.eia_on_device) {
+    if (m.eia.width != m.d.panel_px_x || m.eia.height != m.d.panel_px_y) m.eia = Image<Rgba8>(m.d.panel_px_x, m.d.panel_px_y);
+    m.backend->read_eia(m.eia);
+    m.eia_on_device = false;
+  }
+  return m.eia;
+}
 const ViewSet& FrameRenderer::views() const { return impl_->views; }
 const FrameReport& FrameRenderer::report() const { return impl_->report; }
 std::span<const ReferenceView> FrameRenderer::references() const { return impl_->prev.refs; }

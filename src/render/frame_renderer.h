@@ -23,6 +23,7 @@
 #include "holes/holes.h"
 #include "interleave/interleave.h"
 #include "lod/lod.h"
+#include "render/frame_backend.h"
 #include "render/mvr.h"
 #include "render/render_settings.h"
 #include "warp/warp.h"
@@ -46,7 +47,10 @@ struct FrameReport {
 class FrameRenderer {
  public:
   // keep_views: also keep every view of each frame (views()), e.g. to save some.
-  FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views = false);
+  // backend: where the stages run (null: here, on the CPU); it must support the method
+  // (FrameBackend::supports). With one, the EIA stays on its device until eia() reads it.
+  FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views = false,
+                std::unique_ptr<FrameBackend> backend = nullptr);
   ~FrameRenderer();
   FrameRenderer(const FrameRenderer&) = delete;
   FrameRenderer& operator=(const FrameRenderer&) = delete;
@@ -71,6 +75,8 @@ class FrameRenderer {
 
   const Display& display() const;
   const RenderSettings& settings() const;
+  // The last frame's EIA (with a backend: read back from its device on the first call after
+  // a frame).
   const Image<Rgba8>& eia() const;
   const ViewSet& views() const;  // empty unless kept
   const FrameReport& report() const;

@@ -1,0 +1,14 @@
+# The GL backend (docs/gpu.md): a headless OpenGL 4.5 context through EGL, the compute
+# shaders of shaders/*.comp built in, and MVR's stages on the GPU behind FrameBackend.
+# EGL and GL come through libepoxy, which loads them only when a context is created, so
+# linking this does not make the CPU backend need a GL driver.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+set(PX_COMPUTE_SHADERS ${PROJECT_SOURCE_DIR}/shaders/splat.comp ${PROJECT_SOURCE_DIR}/shaders/resolve.comp
+    ${PROJECT_SOURCE_DIR}/shaders/interleave.comp)
+add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp "-DINPUTS=${PX_COMPUTE_SHADERS}"
+          -DHEADER=gl/shaders.h -DFUNCTION=compute_shader_source -P ${PROJECT_SOURCE_DIR}/shaders/embed.cmake
+  DEPENDS ${PX_COMPUTE_SHADERS} ${PROJECT_SOURCE_DIR}/shaders/embed.cmake VERBATIM)
+add_library(px_gl context.cpp program.cpp gl_backend.cpp ${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp)
+target_link_libraries(px_gl PUBLIC px_render PRIVATE PkgConfig::EPOXY TBB::tbb parallax_warnings)

@@ -1,0 +1,145 @@
+#include "gl/context.h"
+
+#include <cstdlib>
+#include <cstring>
+#include <string_view>
+#include <vector>
+
+#include <epoxy/egl.h>
+#include <epoxy/gl.h>
+
+namespace px {
+namespace {
+
+bool has_extension(const char* list, std::string_view name) {
+  if (!list) return false;
+  std::string_view all(list);
+  for (std::size_t pos = 0; (pos = all.find(name, pos)) != std::string_view::npos; pos += name.size()) {
+    const bool starts = pos == 0 || all[pos - 1] == ' ';
+    const bool ends = pos + name.size() == all.size() || all[pos + name.size()] == ' ';
+    if (starts && ends) return true;
+  }
+  return false;
+}
+
+bool has_gl_extension(std::string_view name) {
+  GLint n = 0;
+  glGetIntegerv(GL_NUM_EXTENSIONS, &n);
+  for (GLint i = 0; i < n; ++i) {
+    const char* e = reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, GLuint(i)));
+    if (e && name == e) return true;
+  }
+  return false;
+}
+
+std::string egl_error() {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "EGL error 0x%04x", unsigned(eglGetError()));
+  return buf;
+}
+
+// An initialised display on the first platform that gives one, or why none did.
+StatusOr<EGLDisplay> open_display(std::string& platform) {
+  const char* only = std::getenv("PARALLAX_GL_PLATFORM");
+  const std::string want = only ? only : "";
+  if (!want.empty() && want != "device" && want != "surfaceless")
+    return Status::error("PARALLAX_GL_PLATFORM=" + want + ": expected device or surfaceless");
+  // Client extensions (EGL 1.5 / EGL_EXT_client_extensions): the platforms this EGL offers.
+  const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+  if (!client) return Status::error("GL backend: EGL has no client extensions (EGL_EXT_client_extensions), so no headless platform");
+  std::string tried;
+  if ((want.empty() || want == "device") && has_extension(client, "EGL_EXT_platform_device") &&
+      has_extension(client, "EGL_EXT_device_enumeration")) {
+    tried += " EGL_EXT_platform_device";
+    EGLDeviceEXT devices[16];
+    EGLint count = 0;
+    if (eglQueryDevicesEXT(16, devices, &count)) {
+      for (EGLint i = 0; i < count; ++i) {
+        // Mesa lists its software device too; a device without a DRM node or NVIDIA's is
+        // still usable, the first that initialises wins.
+        EGLDisplay dpy = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devices[i], nullptr);
+        EGLint maj = 0, min = 0;
+        if (dpy != EGL_NO_DISPLAY && eglInitialize(dpy, &maj, &min)) {
+          platform = "device";
+          return dpy;
+        }
+      }
+    }
+  }
+  if ((want.empty() || want == "surfaceless") && has_extension(client, "EGL_MESA_platform_surfaceless")) {
+    tried += " EGL_MESA_platform_surfaceless";
+    EGLDisplay dpy = eglGetPlatformDisplayEXT(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    EGLint maj = 0, min = 0;
+    if (dpy != EGL_NO_DISPLAY && eglInitialize(dpy, &maj, &min)) {
+      platform = "surfaceless";
+      return dpy;
+    }
+  }
+  if (tried.empty())
+    return Status::error(std::string("GL backend: EGL offers no headless platform") +
+                         (want.empty() ? "" : " allowed by PARALLAX_GL_PLATFORM=" + want) +
+                         " (neither EGL_EXT_platform_device nor EGL_MESA_platform_surfaceless)");
+  return Status::error("GL backend: no EGL display could be initialised (tried" + tried + "): " + egl_error());
+}
+
+}  // namespace
+
+StatusOr<std::shared_ptr<GlContext>> GlContext::create() {
+  // libepoxy loads libEGL on the first EGL call; without it there is nothing to call.
+  if (!epoxy_has_egl())
+    return Status::error("GL backend: no EGL library (libEGL.so.1) could be loaded; install the GL driver (Mesa: libegl1, libgl1-mesa-dri)");
+  std::shared_ptr<GlContext> ctx(new GlContext());
+  PX_ASSIGN_OR_RETURN(EGLDisplay dpy, open_display(ctx->info_.platform));
+  ctx->display_ = dpy;
+  const char* ext = eglQueryString(dpy, EGL_EXTENSIONS);
+  if (!has_extension(ext, "EGL_KHR_surfaceless_context"))
+    return Status::error("GL backend: the EGL display has no EGL_KHR_surfaceless_context (a context without a surface)");
+  if (!eglBindAPI(EGL_OPENGL_API)) return Status::error("GL backend: EGL cannot bind desktop OpenGL: " + egl_error());
+  // No config where EGL_KHR_no_config_context allows it (Mesa's surfaceless and device
+  // displays list none for desktop GL), else the first OpenGL one.
+  EGLConfig config = EGL_NO_CONFIG_KHR;
+  if (!has_extension(ext, "EGL_KHR_no_config_context")) {
+    const EGLint config_attribs[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_NONE};
+    EGLint configs = 0;
+    if (!eglChooseConfig(dpy, config_attribs, &config, 1, &configs) || configs < 1)
+      return Status::error("GL backend: the EGL display has neither EGL_KHR_no_config_context nor an OpenGL config: " + egl_error());
+  }
+  const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
+                            EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
+  EGLContext c = eglCreateContext(dpy, config, EGL_NO_CONTEXT, attribs);
+  if (c == EGL_NO_CONTEXT)
+    return Status::error("GL backend: the driver gives no OpenGL 4.5 core context (" + egl_error() + "); OpenGL 4.5 with compute shaders is needed");
+  ctx->context_ = c;
+  if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, c))
+    return Status::error("GL backend: the OpenGL context cannot be made current without a surface: " + egl_error());
+  GlInfo& info = ctx->info_;
+  const auto str = [](GLenum e) {
+    const GLubyte* s = glGetString(e);
+    return s ? std::string(reinterpret_cast<const char*>(s)) : std::string("unknown");
+  };
+  info.renderer = str(GL_RENDERER);
+  info.version = str(GL_VERSION);
+  glGetIntegerv(GL_MAJOR_VERSION, &info.major);
+  glGetIntegerv(GL_MINOR_VERSION, &info.minor);
+  if (info.major * 10 + info.minor < 45)
+    return Status::error("GL backend: " + info.renderer + " gives OpenGL " + info.version + "; 4.5 (core, with compute shaders) is needed");
+  const char* no64 = std::getenv("PARALLAX_GL_NO_INT64");
+  info.atomic_int64 = !(no64 && std::strcmp(no64, "1") == 0) && has_gl_extension("GL_NV_shader_atomic_int64") &&
+                      has_gl_extension("GL_ARB_gpu_shader_int64");
+  return ctx;
+}
+
+GlContext::~GlContext() {
+  if (!display_) return;
+  eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  if (context_) eglDestroyContext(display_, context_);
+  eglTerminate(display_);
+  eglReleaseThread();
+}
+
+std::string GlContext::describe() const {
+  return info_.renderer + ", OpenGL " + info_.version + ", EGL " + info_.platform + ", " +
+         (info_.atomic_int64 ? "64-bit atomics (one splat pass)" : "32-bit atomics (splat depth pass + colour pass)");
+}
+
+}  // namespace px

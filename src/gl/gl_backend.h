@@ -1,0 +1,33 @@
+// The GL backend of the frame renderer (--backend gl; docs/gpu.md): MVR's splat, box-filter
+// resolve and interleave as OpenGL 4.5 compute shaders (shaders/*.comp). The frame renderer
+// still builds the level of detail and each view's selection; the backend uploads the points
+// the views select once per frame into persistent buffers, splats batches of views, resolves
+// and interleaves them into an EIA that stays on the GPU until read back.
+//
+// The splat's fast path is chosen at creation from the context: one 64-bit depth|colour
+// atomicMin pass where GL_NV_shader_atomic_int64 exists, else a 32-bit depth atomicMin pass
+// and a colour pass (llvmpipe). Both give splat_points()'s "nearest wins, then the smaller
+// colour" result.
+#pragma once
+
+#include <memory>
+
+#include "core/image.h"
+#include "core/status.h"
+#include "display/display.h"
+#include "gl/context.h"
+#include "interleave/interleave.h"
+#include "render/frame_backend.h"
+
+namespace px {
+
+// Compiles the shaders (an error names the shader and line). Everything runs on the thread
+// that created ctx.
+StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx);
+
+// The interleave stage alone: every view of `views` (the whole grid) under its lenses on the
+// GPU, the margin `background`, read back (the same shader render_mvr runs; for its test).
+StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views,
+                                     Rgba8 background);
+
+}  // namespace px

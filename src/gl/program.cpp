@@ -1,0 +1,101 @@
+#include "gl/program.h"
+
+#include <regex>
+#include <sstream>
+
+#include <epoxy/gl.h>
+
+#include "gl/shaders.h"
+
+namespace px {
+
+GlProgram::~GlProgram() {
+  if (id_) glDeleteProgram(id_);
+}
+
+GlProgram& GlProgram::operator=(GlProgram&& o) noexcept {
+  if (this != &o) {
+    if (id_) glDeleteProgram(id_);
+    id_ = o.id_;
+    o.id_ = 0;
+  }
+  return *this;
+}
+
+int GlProgram::uniform(const char* name) const {
+  const GLint loc = glGetUniformLocation(id_, name);
+  if (loc < 0) panic(__FILE__, __LINE__, name);
+  return loc;
+}
+
+std::string map_shader_log(const std::string& name, const std::string& log, int inserted) {
+  // Mesa: "0:12(5): error: ..."; NVIDIA: "0(12) : error C1008: ...". The source string is 0
+  // (one string per shader).
+  static const std::regex mesa(R"(^\s*0:(\d+)\((\d+)\):\s*(.*)$)");
+  static const std::regex nvidia(R"(^\s*0\((\d+)\)\s*:\s*(.*)$)");
+  const auto file_line = [&](int driver_line) {
+    // Line 1 is the file's #version; the inserted defines follow it.
+    const int line = driver_line <= 1 ? driver_line : std::max(1, driver_line - inserted);
+    return "shaders/" + name + ":" + std::to_string(line);
+  };
+  std::istringstream in(log);
+  std::string line, out;
+  while (std::getline(in, line)) {
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    std::smatch m;
+    std::string mapped;
+    if (std::regex_match(line, m, mesa)) mapped = file_line(std::stoi(m[1])) + ":" + m[2].str() + ": " + m[3].str();
+    else if (std::regex_match(line, m, nvidia)) mapped = file_line(std::stoi(m[1])) + ": " + m[2].str();
+    else mapped = "shaders/" + name + ": " + line;
+    if (!mapped.empty() && mapped.back() == '\r') mapped.pop_back();
+    if (!out.empty()) out += "; ";
+    out += mapped;
+  }
+  return out.empty() ? "shaders/" + name + ": failed with no message from the driver" : out;
+}
+
+StatusOr<GlProgram> compile_compute(const std::string& name, const std::string& source, const std::vector<std::string>& defines) {
+  const std::size_t eol = source.find('\n');
+  if (source.rfind("#version", 0) != 0 || eol == std::string::npos)
+    return Status::error("shaders/" + name + ":1: the first line must be #version");
+  std::string text = source.substr(0, eol + 1);
+  for (const std::string& d : defines) {
+    if (d.rfind("GL_", 0) == 0) text += "#extension " + d + " : require\n";
+    else text += "#define " + d + "\n";
+  }
+  text += source.substr(eol + 1);
+  const GLuint shader = glCreateShader(GL_COMPUTE_SHADER);
+  const char* src = text.c_str();
+  glShaderSource(shader, 1, &src, nullptr);
+  glCompileShader(shader);
+  GLint ok = 0;
+  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+  const auto log_of = [](GLuint obj, bool program) {
+    GLint n = 0;
+    program ? glGetProgramiv(obj, GL_INFO_LOG_LENGTH, &n) : glGetShaderiv(obj, GL_INFO_LOG_LENGTH, &n);
+    std::string log(std::size_t(std::max(n, 1)), '\0');
+    program ? glGetProgramInfoLog(obj, n, nullptr, log.data()) : glGetShaderInfoLog(obj, n, nullptr, log.data());
+    log.resize(log.find('\0') == std::string::npos ? log.size() : log.find('\0'));
+    return log;
+  };
+  if (!ok) {
+    const std::string log = log_of(shader, false);
+    glDeleteShader(shader);
+    return Status::error("GL backend: shader does not compile: " + map_shader_log(name, log, int(defines.size())));
+  }
+  GlProgram program(glCreateProgram());
+  glAttachShader(program.id(), shader);
+  glLinkProgram(program.id());
+  glDeleteShader(shader);  // freed with the program
+  glGetProgramiv(program.id(), GL_LINK_STATUS, &ok);
+  if (!ok) return Status::error("GL backend: shaders/" + name + " does not link: " + map_shader_log(name, log_of(program.id(), true), int(defines.size())));
+  return program;
+}
+
+StatusOr<GlProgram> compile_builtin(const std::string& name, const std::vector<std::string>& defines) {
+  const char* source = compute_shader_source(name.c_str());
+  if (!source) return Status::error("GL backend: no built-in shader shaders/" + name);
+  return compile_compute(name, source, defines);
+}
+
+}  // namespace px

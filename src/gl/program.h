@@ -1,0 +1,44 @@
+// Compute programs from the shaders built into the program (gl/shaders.h). Needs a current
+// GlContext (gl/context.h). No GL header here: programs are plain GL names.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+
+namespace px {
+
+// A linked compute program; deleted with the object. Move-only.
+class GlProgram {
+ public:
+  GlProgram() = default;
+  explicit GlProgram(unsigned id) : id_(id) {}
+  ~GlProgram();
+  GlProgram(GlProgram&& o) noexcept : id_(o.id_) { o.id_ = 0; }
+  GlProgram& operator=(GlProgram&& o) noexcept;
+  GlProgram(const GlProgram&) = delete;
+  GlProgram& operator=(const GlProgram&) = delete;
+  unsigned id() const { return id_; }
+  // The location of a uniform; a name the program lacks is a bug (aborts).
+  int uniform(const char* name) const;
+
+ private:
+  unsigned id_ = 0;
+};
+
+// Compiles and links `source` (the text of shaders/NAME: its first line `#version 450`) with
+// `#define D` for each of defines inserted after that line. An error is one line per driver
+// message, the driver's "0:LINE(COL)" or "0(LINE)" rewritten as "shaders/NAME:LINE" of the
+// file (the inserted lines taken off).
+StatusOr<GlProgram> compile_compute(const std::string& name, const std::string& source,
+                                    const std::vector<std::string>& defines = {});
+
+// The same for the built-in shaders/NAME.
+StatusOr<GlProgram> compile_builtin(const std::string& name, const std::vector<std::string>& defines = {});
+
+// The driver's log with its line numbers mapped back to shaders/NAME (for compile_compute;
+// exposed for its test): `inserted` lines came after the file's first line.
+std::string map_shader_log(const std::string& name, const std::string& log, int inserted);
+
+}  // namespace px

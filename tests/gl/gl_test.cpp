@@ -1,0 +1,254 @@
+// The GL backend against the CPU reference (docs/gpu.md). Runs on whatever GL the machine
+// has (Mesa llvmpipe here and in CI): a test that cannot get a context fails, it does not
+// skip. Integer stages must equal the CPU's exactly; the splat every view at SSIM >= 0.999.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+
+#include "eval/metrics.h"
+#include "gl/context.h"
+#include "gl/gl_backend.h"
+#include "gl/program.h"
+#include "gl/shaders.h"
+#include "interleave/interleave.h"
+#include "io/ply.h"
+#include "render/frame_renderer.h"
+#include "scene/scene.h"
+#include "support/fixtures.h"
+
+namespace px {
+namespace {
+
+// One context for the whole program (GlContext: one per process).
+std::shared_ptr<GlContext> context() {
+  static StatusOr<std::shared_ptr<GlContext>> ctx = GlContext::create();
+  if (!ctx.ok()) ADD_FAILURE() << ctx.status().message();
+  return ctx.ok() ? ctx.value() : nullptr;
+}
+
+TEST(GlContext, Headless45WithItsRendererAndAtomics) {
+  const auto ctx = context();
+  ASSERT_NE(ctx, nullptr);
+  const GlInfo& i = ctx->info();
+  EXPECT_GE(i.major * 10 + i.minor, 45);
+  EXPECT_FALSE(i.renderer.empty());
+  EXPECT_TRUE(i.platform == "device" || i.platform == "surfaceless") << i.platform;
+  std::printf("GL: %s\n", ctx->describe().c_str());
+}
+
+TEST(GlContext, BelowFourFiveIsOneLineSayingSo) {
+  // Mesa caps the version it gives at MESA_GL_VERSION_OVERRIDE, read per context: a driver
+  // with only 3.3. In a child process, so the one context of this program is not disturbed;
+  // re-executed rather than forked (llvmpipe's threads would not survive a fork).
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        setenv("MESA_GL_VERSION_OVERRIDE", "3.3", 1);
+        const auto c = GlContext::create();
+        if (c.ok()) std::exit(0);
+        std::fprintf(stderr, "%s\n", c.status().message().c_str());
+        std::exit(3);
+      },
+      testing::ExitedWithCode(3), "GL backend: .*OpenGL 4.5 .*needed");
+}
+
+TEST(GlContext, UnknownPlatformIsNamed) {
+  setenv("PARALLAX_GL_PLATFORM", "wayland", 1);
+  const auto c = GlContext::create();
+  unsetenv("PARALLAX_GL_PLATFORM");
+  ASSERT_FALSE(c.ok());
+  EXPECT_EQ(c.status().message(), "PARALLAX_GL_PLATFORM=wayland: expected device or surfaceless");
+}
+
+TEST(GlProgram, CompileErrorNamesTheShaderFileAndLine) {
+  ASSERT_NE(context(), nullptr);
+  // Line 5 of the file uses an undeclared name; three lines are inserted after #version.
+  const std::string src = "#version 450\nlayout(local_size_x = 1) in;\n\nvoid main() {\n  float x = no_such_thing;\n}\n";
+  const auto p = compile_compute("broken.comp", src, {"A", "B", "C"});
+  ASSERT_FALSE(p.ok());
+  const std::string& m = p.status().message();
+  EXPECT_NE(m.find("shaders/broken.comp:5:"), std::string::npos) << m;
+  EXPECT_NE(m.find("no_such_thing"), std::string::npos) << m;
+  EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  EXPECT_TRUE(compile_compute("ok.comp", "#version 450\nlayout(local_size_x = 1) in;\nvoid main() {}\n", {"A"}).ok());
+}
+
+TEST(GlProgram, DriverLogLinesMapToTheFile) {
+  // Mesa's and NVIDIA's formats; two inserted lines taken off (line 1 is #version itself).
+  EXPECT_EQ(map_shader_log("s.comp", "0:12(5): error: `x' undeclared\n", 2), "shaders/s.comp:10:5: error: `x' undeclared");
+  EXPECT_EQ(map_shader_log("s.comp", "0(7) : error C1008: undefined variable \"x\"\n", 2),
+            "shaders/s.comp:5: error C1008: undefined variable \"x\"");
+  EXPECT_EQ(map_shader_log("s.comp", "0:1(10): error: bad version\n", 2), "shaders/s.comp:1:10: error: bad version");
+}
+
+TEST(GlProgram, EveryBuiltInShaderCompilesInEveryVariant) {
+  const auto ctx = context();
+  ASSERT_NE(ctx, nullptr);
+  for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp"}) ASSERT_NE(compute_shader_source(name), nullptr) << name;
+  EXPECT_EQ(compute_shader_source("nothing.comp"), nullptr);
+  for (const auto& [name, defines] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+           {"splat.comp", {"DEPTH_PASS"}}, {"splat.comp", {"COLOR_PASS"}}, {"resolve.comp", {}}, {"interleave.comp", {}}}) {
+    const auto p = compile_builtin(name, defines);
+    EXPECT_TRUE(p.ok()) << name << ": " << p.status().message();
+  }
+  if (ctx->info().atomic_int64) {
+    EXPECT_TRUE(compile_builtin("splat.comp", {"GL_ARB_gpu_shader_int64", "GL_NV_shader_atomic_int64", "KEY64"}).ok());
+    EXPECT_TRUE(compile_builtin("resolve.comp", {"GL_ARB_gpu_shader_int64", "KEY64"}).ok());
+  }
+}
+
+// Every view random colours: the interleave is a permutation, so any misplaced pixel shows.
+ViewSet random_views(const Display& d, unsigned seed) {
+  ViewSet v(d);
+  std::mt19937 rng(seed);
+  for (Rgba8& c : v.color) c = Rgba8(rng());
+  return v;
+}
+
+TEST(GlInterleave, EqualsTheCpuExactly) {
+  const auto ctx = context();
+  ASSERT_NE(ctx, nullptr);
+  // Whole lenses, then a panel with a margin under no whole lens (right and below), then the
+  // paper display itself (80 x 80 views of 48 x 27).
+  Display margin = test::small_display(7, 5, 4, 3);
+  margin.panel_px_x += 3;
+  margin.panel_px_y += 2;
+  for (const Display& d : {test::small_display(6, 4, 3, 3), margin, paper_display()}) {
+    const ViewSet v = random_views(d, 7);
+    const Rgba8 bg = pack_rgba(9, 8, 7);
+    const StatusOr<Image<Rgba8>> gpu = gl_interleave(ctx, d, v, bg);
+    ASSERT_TRUE(gpu.ok()) << gpu.status().message();
+    const Image<Rgba8> cpu = interleave(d, v, bg);
+    ASSERT_EQ(gpu.value().width, cpu.width);
+    ASSERT_EQ(gpu.value().height, cpu.height);
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < cpu.data.size(); ++i) differ += cpu.data[i] != gpu.value().data[i];
+    EXPECT_EQ(differ, 0u) << d.panel_px_x << " x " << d.panel_px_y;
+  }
+}
+
+// The CPU's and the GL backend's frames of one stream: every view's SSIM, the worst, the
+// views that are bit-identical, and the EIAs interleaved from them.
+struct Comparison {
+  double worst = 1.0;
+  std::size_t identical = 0, views = 0;
+  bool eia_equal_where_views_are = true;
+};
+
+Comparison compare_frames(const std::vector<PointCloud>& frames, const Display& d, const RenderSettings& s) {
+  Comparison out;
+  auto backend = make_gl_backend(context());
+  EXPECT_TRUE(backend.ok()) << backend.status().message();
+  if (!backend.ok()) return out;
+  FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());
+  for (const PointCloud& c : frames) {
+    const FrameReport& rc = cpu.render(c);
+    const std::size_t splatted = rc.points_splatted;
+    const FrameReport& rg = gpu.render(c);
+    EXPECT_EQ(rg.points_splatted, splatted);
+    EXPECT_GT(rg.stages.ms("splat"), 0.0);
+    for (int b = 0; b < d.views_y(); ++b)
+      for (int a = 0; a < d.views_x(); ++a) {
+        const auto x = cpu.views().view({a, b}), y = gpu.views().view({a, b});
+        const double v = ssim(luma(x), luma(y), d.lenses_x(), d.lenses_y());
+        out.worst = std::min(out.worst, v);
+        out.identical += std::equal(x.begin(), x.end(), y.begin());
+        ++out.views;
+      }
+    // The GPU's EIA is the CPU's interleave of the GPU's own views: its interleave and
+    // margin exact whatever the splat's last bits.
+    const Image<Rgba8> expect = interleave(d, gpu.views(), s.background);
+    out.eia_equal_where_views_are = out.eia_equal_where_views_are && expect.data == gpu.eia().data;
+  }
+  return out;
+}
+
+RenderSettings mvr_settings(bool lod) {
+  RenderSettings s;
+  s.method = Method::Mvr;
+  s.lod.enabled = lod;
+  s.background = pack_rgba(10, 20, 30);
+  return s;
+}
+
+void expect_close(const Comparison& c, const char* what) {
+  EXPECT_GE(c.worst, 0.999) << what;
+  EXPECT_TRUE(c.eia_equal_where_views_are) << what;
+  // llvmpipe's float arithmetic is IEEE single precision without fused multiply-adds where
+  // the shader says `precise`, as the CPU's: every view bit for bit. (A GPU's division may
+  // differ in the last bit, so elsewhere only the SSIM bound holds.)
+  if (context()->info().renderer.rfind("llvmpipe", 0) == 0) EXPECT_EQ(c.identical, c.views) << what;
+  std::printf("%s: %zu views, worst SSIM %.6f, %zu bit-identical\n", what, c.views, c.worst, c.identical);
+}
+
+Display small_paper_like() {
+  // 40 x 24 lenses of 6 x 5 pixels: 30 views of 40 x 24 pixels, a margin right and below.
+  Display d = test::small_display(40, 24, 6, 5);
+  d.panel_px_x += 4;
+  d.panel_px_y += 3;
+  return d;
+}
+
+TEST(GlMvr, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  std::vector<PointCloud> frames;
+  for (double t : {0.0, 0.5}) {
+    PointCloud c = default_scene(t, 30000);
+    fit_to_display(c, d, FitMode::Auto);
+    frames.push_back(std::move(c));
+  }
+  expect_close(compare_frames(frames, d, mvr_settings(false)), "default scene, every point");
+  expect_close(compare_frames(frames, d, mvr_settings(true)), "default scene, level of detail");
+}
+
+TEST(GlMvr, PlaneAndOcclusionMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  // A checker plane behind the ZPP, and in front of it a smaller plane that hides part of it
+  // differently in every view.
+  PointCloud back = test::plane(-0.04, 0.04, -0.025, 0.025, -0.03, 120, 80);
+  expect_close(compare_frames({back}, d, mvr_settings(false)), "plane");
+  PointCloud both = back;
+  test::append(both, test::plane(-0.015, 0.02, -0.01, 0.012, 0.02, 50, 30, false));
+  expect_close(compare_frames({both}, d, mvr_settings(false)), "occlusion");
+}
+
+TEST(GlMvr, DragonMatchesTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const std::string file = std::string(PX_DATA_DIR) + "/dragon_vrip.ply";
+  ASSERT_TRUE(std::filesystem::exists(file)) << file << " missing: run tools/fetch-data.sh";
+  StatusOr<PointCloud> r = read_ply(file);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  PointCloud c = std::move(r).value();
+  complete_attributes(c);
+  const Display d = small_paper_like();
+  fit_to_display(c, d, FitMode::Auto);
+  expect_close(compare_frames({c}, d, mvr_settings(true)), "dragon, level of detail");
+}
+
+TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c = default_scene(0.0, 20000);
+  fit_to_display(c, d, FitMode::Auto);
+  const RenderSettings s = mvr_settings(false);
+  auto backend = make_gl_backend(context());
+  ASSERT_TRUE(backend.ok()) << backend.status().message();
+  FrameRenderer cpu(d, s), gpu(d, s, false, std::move(backend).value());
+  const std::vector<ViewId> views = {{0, 0}, {5, 3}, {29, 29}};
+  std::vector<std::vector<Rgba8>> got(views.size()), want(views.size());
+  const auto index = [&](ViewId v) { return std::size_t(std::find(views.begin(), views.end(), v) - views.begin()); };
+  cpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { want[index(v)].assign(col.begin(), col.end()); });
+  gpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { got[index(v)].assign(col.begin(), col.end()); });
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    ASSERT_EQ(got[i].size(), want[i].size()) << i;
+    EXPECT_GE(ssim(luma(want[i]), luma(got[i]), d.lenses_x(), d.lenses_y()), 0.999) << i;
+  }
+}
+
+}  // namespace
+}  // namespace px
