@@ -89,7 +89,8 @@ std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, int ref_sc
 }
 
 Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
-                    const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say) {
+                    const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say,
+                    const BackendFactory& backend) {
   PX_ASSERT(truth.method == Method::Mvr);
   truth.lod.enabled = false;
   Evaluation e;
@@ -110,7 +111,8 @@ Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewI
   note("ground truth (mvr, every point, " + std::to_string(truth.supersample) + "x" + std::to_string(truth.supersample) +
        " supersampled)");
   std::vector<float> truth_luma(e.views.size() * view_px);
-  FrameRenderer truth_renderer(d, truth);
+  const auto backend_for = [&](const RenderSettings& s) { return backend ? backend(s) : nullptr; };
+  FrameRenderer truth_renderer(d, truth, false, backend_for(truth));
   const FrameReport& tr = truth_renderer.render_views(cloud, e.views, [&](ViewId v, std::span<const Rgba8> c) {
     const std::vector<float> y = luma(c);
     std::copy(y.begin(), y.end(), truth_luma.begin() + std::ptrdiff_t(slot[v.index(e.nx)] * view_px));
@@ -125,7 +127,7 @@ Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewI
          (lod.enabled ? ", lod tolerance " + std::to_string(lod.view.tolerance_px) + " px" : std::string(", every point")) + ")");
     CaseResult r;
     r.c = c;
-    FrameRenderer renderer(d, c.settings);
+    FrameRenderer renderer(d, c.settings, false, backend_for(c.settings));
     const FrameReport& rep = renderer.render_views(cloud, e.views, [&](ViewId v, std::span<const Rgba8> col) {
       std::copy(col.begin(), col.end(), colors.begin() + std::ptrdiff_t(slot[v.index(e.nx)] * view_px));
     });

@@ -82,8 +82,10 @@ struct Evaluation {
 // Renders the ground truth (truth.method must be MVR; its level of detail is turned off) and
 // every case on cloud (display space, radius and colour), holding the ground truth's luma
 // and one case's colours for every evaluated view at a time. say: progress, one line a step.
+// backend: each renderer's, the ground truth's included (empty: all on the CPU).
 Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
-                    const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say = {});
+                    const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say = {},
+                    const BackendFactory& backend = {});
 
 // The lower end of the heat maps' colour scale: the worst SSIM of every case, rounded down to
 // a hundredth (0.99 when every view is perfect), so all maps share one scale.

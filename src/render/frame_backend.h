@@ -6,6 +6,8 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
+#include <memory>
 #include <span>
 
 #include "core/image.h"
@@ -35,5 +37,9 @@ class FrameBackend {
   // The EIA of the last render_mvr with to_eia, read back into eia (panel-sized).
   virtual void read_eia(Image<Rgba8>& eia) = 0;
 };
+
+// Makes a backend for a frame renderer of settings.method (null: the CPU). For consumers
+// that make several renderers (evaluate()); it is asked only for methods it was checked for.
+using BackendFactory = std::function<std::unique_ptr<FrameBackend>(const RenderSettings&)>;
 
 }  // namespace px

@@ -623,5 +623,44 @@ exits_1 "render --connect to a peer sending garbage"
 check "garbage peer: one line naming the rejection (got: $(cat "$work/stderr"))" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'message(s) rejected, the last: frame message: ' '$work/stderr'"
 kill "$peer_pid"; wait "$peer_pid" 2>/dev/null
 
+# The GL backend (docs/gpu.md): headless EGL, llvmpipe here and in CI. MVR's EIA equals the
+# CPU's byte for byte on llvmpipe (IEEE floats, no fused multiply-adds where the shaders say
+# precise); the methods not ported yet, and no GL driver at all, are one-line errors.
+"$px" render --backend gl --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl" --quiet 2>"$work/stderr"
+exits_0 "render --backend gl"
+"$px" render --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_cpu" --quiet 2>"$work/stderr"
+exits_0 "render --backend cpu (to compare)"
+check "render --backend gl: the EIA is the CPU's byte for byte" cmp -s "$work/gl/eia.png" "$work/gl_cpu/eia.png"
+check "render --backend gl: view 2,3 is the CPU's byte for byte" cmp -s "$work/gl/view_2_3.png" "$work/gl_cpu/view_2_3.png"
+check "render --backend gl: report.json names the backend and its renderer" \
+  python3 -c "import json,sys; b=json.load(open(sys.argv[1]))['backend']; sys.exit(not (b['name']=='gl' and b['renderer'] and b['egl_platform'] in ('device','surfaceless')))" "$work/gl/report.json"
+check "render --backend cpu: report.json says cpu" \
+  python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['backend'] != {'name': 'cpu'})" "$work/gl_cpu/report.json"
+expect_error gl_mdibr "^parallax: --backend gl: method mdibr is not ported to the GL backend yet (ported: mvr)$" \
+  render --backend gl --method mdibr --display "$work/small.json"
+"$px" bench --backend gl --display "$work/small.json" --frames 1 >/dev/null 2>"$work/stderr"
+exits_1 "bench --backend gl with its default method (mdibr)"
+check "bench --backend gl, mdibr: one line saying it is not ported (got: $(cat "$work/stderr"))" \
+  sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'method mdibr is not ported' '$work/stderr'"
+expect_error gl_eval_warping "method mdibr is not ported to the GL backend yet (ported: mvr) (eval case mdibr)" eval --backend gl --display "$work/small.json"
+expect_error gl_eval_sweep "eval case mdibr@1; --sweep '' and --lod-sweep '' leave the sweeps out" eval --backend gl --methods mvr --display "$work/small.json"
+expect_error bad_backend "--backend: vulkan not in" render --backend vulkan --display "$work/small.json"
+# No GL driver: glvnd finds no vendor library, so EGL offers no platform.
+__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json "$px" render --backend gl --display "$work/small.json" --out "$work/out_nogl" >/dev/null 2>"$work/stderr"
+exits_1 "render --backend gl without a GL driver"
+check "no GL driver: one line naming what is missing (got: $(cat "$work/stderr"))" \
+  sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q '^parallax: GL backend: EGL offers no headless platform' '$work/stderr'"
+check "no GL driver: nothing written" test -z "$(ls -A "$work/out_nogl" 2>/dev/null)"
+__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json "$px" render --scene-points 5000 --display "$work/small.json" --out "$work/out_nogl_cpu" --quiet 2>"$work/stderr"
+exits_0 "render --backend cpu without a GL driver (the CPU never needs GL)"
+"$px" bench --backend gl --method mvr --scene-points 5000 --display "$work/small.json" --frames 2 --warmup 1 --quiet --json "$work/gl_bench.json" 2>"$work/stderr"
+exits_0 "bench --backend gl --method mvr"
+check "bench --backend gl: JSON names the backend, frames timed with the GPU's stages" \
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not (j['backend']['name']=='gl' and j['fps'] > 0 and 'splat' in j['stages']))" "$work/gl_bench.json"
+"$px" eval --backend gl --methods mvr --sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval" --quiet 2>"$work/stderr"
+exits_0 "eval --backend gl --methods mvr"
+check "eval --backend gl: quality.json names the backend" \
+  python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['backend']['name'] != 'gl')" "$work/gl_eval/quality.json"
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

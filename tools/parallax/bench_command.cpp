@@ -19,7 +19,7 @@ namespace {
 struct BenchArgs {
   InputArgs input;
   std::string quality = "high";
-  std::string display = "paper", method = "mdibr", json;
+  std::string display = "paper", method = "mdibr", json, backend = "cpu";
   int frames = 30, warmup = 3, supersample = 4;
   double turn_deg = 0.2;
   bool still = false, quiet = false;
@@ -30,6 +30,7 @@ struct BenchArgs {
 int run_bench(const BenchArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
   PX_ASSIGN_OR_FAIL(const Method method, method_option("--method", args.method));
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, make_backend(args.backend, method));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   // A file sequence has frames of its own; a still file is turned (unless --still); the
   // default scene animates.
@@ -54,7 +55,11 @@ int run_bench(const BenchArgs& args) {
   nlohmann::json by_threads = nlohmann::json::array();
   for (const int n : counts) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
-    FrameRenderer renderer(d, settings);
+    std::unique_ptr<FrameBackend> backend = std::move(first_backend);
+    if (!backend) {
+      PX_ASSIGN_OR_FAIL(backend, make_backend(args.backend, method));
+    }
+    FrameRenderer renderer(d, settings, false, std::move(backend));
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
       if (tty) std::fprintf(stderr, "\rframe %d / %d (%d threads): %.1f ms   %s", f, total, n, ms, f == total ? "\n" : "");
     }));
@@ -69,6 +74,7 @@ int run_bench(const BenchArgs& args) {
   j["color"] = color_json(*source);
   j["display"] = display_json(d);
   j["method"] = args.method;
+  j["backend"] = backend_json(args.backend);
   j["supersample"] = args.supersample;
   j["quality"] = args.quality;
   j["motion"] = motion;
@@ -123,6 +129,7 @@ Run add_bench(CLI::App& app) {
   add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
   cmd->add_option("--method", args->method, method_names())->capture_default_str();
+  add_backend_option(cmd, args->backend);
   cmd->add_option("--frames", args->frames, "Timed frames")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--warmup", args->warmup, "Untimed frames first")->check(CLI::Range(0, 1000))->capture_default_str();
   cmd->add_option("--supersample,--ref-scale", args->supersample, "S: references (or MVR's subsamples) at S x the view size")

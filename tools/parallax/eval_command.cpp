@@ -13,6 +13,7 @@ namespace {
 
 struct EvalArgs {
   InputArgs input;
+  std::string backend = "cpu";
   std::string display = "paper", view_size, views_sample = "all", methods = "mdibr,mdibr-fast,mdibr-noholes,dibr";
   std::string out = "out/eval", fit = "auto", sweep = "1,2,3,4", lod_sweep;
   int supersample = 4, ref_scale = 4;
@@ -42,6 +43,17 @@ int run_eval(const EvalArgs& args) {
   }
   std::vector<ViewId> views = sample_views(d, std::size_t(sample[0]));
   if (const Status fits = evaluation_fits(d, views.size()); !fits.ok()) return fail(fits.message());
+  const LodOptions lod = lod_options(args.lod, false);
+  const std::vector<EvalCase> cases = eval_cases(methods, args.ref_scale, args.supersample, scales, tolerances, lod);
+  // The ground truth (MVR) and every case on the backend, checked before anything is loaded.
+  for (const Method m : {Method::Mvr}) {
+    PX_ASSIGN_OR_FAIL(const std::unique_ptr<FrameBackend> b, make_backend(args.backend, m));
+  }
+  for (const EvalCase& c : cases) {
+    const StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(args.backend, c.settings.method);
+    if (!b.ok())
+      return fail(b.status().message() + " (eval case " + c.name + (c.sweep ? "; --sweep '' and --lod-sweep '' leave the sweeps out)" : ")"));
+  }
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   std::error_code ec;
   std::filesystem::create_directories(args.out + "/views", ec);
@@ -59,9 +71,11 @@ int run_eval(const EvalArgs& args) {
       "x" + std::to_string(d.lenses_y()));
   RenderSettings truth;
   truth.supersample = args.supersample;
-  const LodOptions lod = lod_options(args.lod, false);
-  const Evaluation e = evaluate(*frame->cloud, d, std::move(views), truth,
-                                eval_cases(methods, args.ref_scale, args.supersample, scales, tolerances, lod), say);
+  const Evaluation e = evaluate(*frame->cloud, d, std::move(views), truth, cases, say, [&](const RenderSettings& s) {
+    StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(args.backend, s.method);
+    PX_ASSERT(b.ok());  // every case's method was checked before
+    return std::move(b).value();
+  });
 
   const double lo = heat_map_floor(e);
   Status s = ok_status();
@@ -76,6 +90,7 @@ int run_eval(const EvalArgs& args) {
   }
   nlohmann::json quality = evaluation_json(e, d, lod, source->describe());
   quality["color"] = color_json(*source);
+  quality["backend"] = backend_json(args.backend);
   if (s.ok()) s = write_text(out + "quality.json", quality.dump(2) + "\n");
   if (s.ok()) s = write_text(out + "speed_vs_error.csv", speed_vs_error_csv(e));
   if (s.ok()) s = write_png(out + "speed_vs_error.png", speed_vs_error_chart(e));
@@ -94,6 +109,7 @@ Run add_eval(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("eval", "Score each method against the MVR ground truth (SSIM, PSNR), with pictures");
   add_input_options(cmd, args->input, "Point cloud (PLY, Draco .drc, PCD, LAS); default: the default scene");
   add_display_option(cmd, args->display);
+  add_backend_option(cmd, args->backend);
   cmd->add_option("--view-size", args->view_size, "Per-view size WxH (the paper compares at 480x270); default: the display's");
   cmd->add_option("--views-sample", args->views_sample, "all, or N: an evenly spread sqrt(N) x sqrt(N) sample of the grid")
       ->capture_default_str();

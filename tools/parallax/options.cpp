@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "core/stats.h"
+#include "gl/context.h"
+#include "gl/gl_backend.h"
 #include "io/file_io.h"
 #include "scene/scene.h"
 #include "stream/stream_source.h"
@@ -111,6 +113,44 @@ void add_display_option(CLI::App* cmd, std::string& display) {
 StatusOr<Method> method_option(const std::string& option, const std::string& name) {
   if (const std::optional<Method> m = parse_method(name)) return *m;
   return Status::error(option + " " + name + ": unknown method (available: " + method_names() + ")");
+}
+
+void add_backend_option(CLI::App* cmd, std::string& backend) {
+  cmd->add_option("--backend", backend,
+                  "cpu, or gl: OpenGL 4.5 compute shaders through headless EGL (docs/gpu.md; the mvr method so far)")
+      ->check(CLI::IsMember({"cpu", "gl"}))->capture_default_str();
+}
+
+namespace {
+// The process's one GL context, made by the first make_backend("gl", ...).
+std::shared_ptr<GlContext>& gl_context() {
+  static std::shared_ptr<GlContext> ctx;
+  return ctx;
+}
+}  // namespace
+
+StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method) {
+  if (name == "cpu") return std::unique_ptr<FrameBackend>();
+  if (name != "gl") return Status::error("--backend " + name + ": expected cpu or gl");
+  if (method != Method::Mvr)
+    return Status::error(std::string("--backend gl: method ") + method_name(method) + " is not ported to the GL backend yet (ported: mvr)");
+  std::shared_ptr<GlContext>& ctx = gl_context();
+  if (!ctx) {
+    PX_ASSIGN_OR_RETURN(ctx, GlContext::create());
+  }
+  return make_gl_backend(ctx);
+}
+
+nlohmann::json backend_json(const std::string& name) {
+  nlohmann::json j{{"name", name}};
+  if (const std::shared_ptr<GlContext>& ctx = gl_context(); name == "gl" && ctx) {
+    const GlInfo& i = ctx->info();
+    j["renderer"] = i.renderer;
+    j["version"] = i.version;
+    j["egl_platform"] = i.platform;
+    j["atomic_int64"] = i.atomic_int64;
+  }
+  return j;
 }
 
 void add_quality_option(CLI::App* cmd, std::string& value) {

@@ -15,7 +15,7 @@ namespace {
 struct RenderArgs {
   InputArgs input;
   std::string quality = "high";
-  std::string display = "paper", method = "mvr", fit = "auto", out = "out";
+  std::string display = "paper", method = "mvr", fit = "auto", out = "out", backend = "cpu";
   std::vector<std::string> save_views;
   int supersample = 4;
   int frames = 0;  // 0: one frame, or every file of a sequence
@@ -37,6 +37,7 @@ int run_render(const RenderArgs& args) {
   }
   if (!args.input.connect.endpoint.empty() && args.first_frame != 0)
     return fail("--first-frame is for files and the default scene: a stream starts with the frame that arrives");
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> backend, make_backend(args.backend, method));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   const std::size_t first = std::size_t(args.first_frame);
   PX_ASSIGN_OR_FAIL(const std::size_t frames, frames_to_render(*source, first, std::size_t(args.frames)));
@@ -52,7 +53,7 @@ int run_render(const RenderArgs& args) {
   settings.supersample = args.supersample;
   settings.quality = quality_of(args.quality);
   settings.lod = lod_options(args.lod, placer.animated());
-  FrameRenderer renderer(d, settings, !saved.empty());
+  FrameRenderer renderer(d, settings, !saved.empty(), std::move(backend));
   ProgressLine progress(!args.quiet);
   if (frames == 1) renderer.set_progress([&](std::size_t done, std::size_t all) { progress("rendering views", done, all); });
   StageTimer total;
@@ -103,6 +104,7 @@ int run_render(const RenderArgs& args) {
   report["fit"] = {{"mode", args.fit}, {"centre", placer.placement().centre}, {"scale", placer.placement().scale}};
   report["color"] = color_json(*source);
   report["method"] = args.method;
+  report["backend"] = backend_json(args.backend);
   report["supersample"] = args.supersample;
   report["quality"] = args.quality;
   report["frames"] = frames;
@@ -128,6 +130,7 @@ Run add_render(CLI::App& app) {
                     "Point cloud (PLY, Draco .drc, PCD, LAS), or a directory / glob of them, one per frame; default: the animated default scene");
   add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
+  add_backend_option(cmd, args->backend);
   cmd->add_option("--method", args->method,
                   "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 reference), mdibr-paper (floor shifts, no joining)")
       ->capture_default_str();
