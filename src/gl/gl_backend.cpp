@@ -88,7 +88,7 @@ class GlBackend final : public FrameBackend {
   bool supports(Method m) const override { return m == Method::Mvr; }
 
   std::size_t render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& s, std::span<const ViewId> views,
-                         bool to_eia, const ColorSink* sink, StageTimer& stages) override {
+                         bool to_eia, const ColorSink* sink, StageTimer& stages, const Progress& progress) override {
     const int S = s.supersample;
     PX_ASSERT(points.supersample() == S);
     const int Lx = d.lenses_x(), Ly = d.lenses_y(), sw = Lx * S, sh = Ly * S;
@@ -162,6 +162,10 @@ class GlBackend final : public FrameBackend {
             (*sink)(views[i], std::span<const Rgba8>(readback_.data() + (i - first) * view_px, view_px));
         }
         first = last;
+        if (progress) {
+          glFinish();  // a batch is done when the GPU has done it
+          progress(last, views.size());
+        }
       }
       glFinish();  // the frame's time is the GPU's work, not its submission
     });

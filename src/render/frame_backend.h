@@ -29,11 +29,12 @@ class FrameBackend {
   // MVR of `views` (render_mvr_views' contract: points prepared with settings.supersample).
   // to_eia: each view is written under its lenses into the backend's EIA (panel-sized; the
   // pixels under no whole lens are the background). sink (may be null): each view's colours
-  // read back (L_x * L_y, row-major), on the calling thread. Stages timed into stages.
-  // Returns the points splatted, summed over the views.
+  // read back (L_x * L_y, row-major), on the calling thread. Stages timed into stages;
+  // progress (may be empty) after each batch of views. Returns the points splatted, summed
+  // over the views.
   virtual std::size_t render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& settings,
                                  std::span<const ViewId> views, bool to_eia, const ColorSink* sink,
-                                 StageTimer& stages) = 0;
+                                 StageTimer& stages, const Progress& progress) = 0;
   // The EIA of the last render_mvr with to_eia, read back into eia (panel-sized).
   virtual void read_eia(Image<Rgba8>& eia) = 0;
 };

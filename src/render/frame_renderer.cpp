@@ -74,7 +74,8 @@ const FrameReport& FrameRenderer::render(const PointCloud& cloud, bool changed, 
     const auto keep = [&](ViewId v, std::span<const Rgba8> color) { std::copy(color.begin(), color.end(), m.views.view(v).begin()); };
     const ColorSink sink = std::ref(keep);
     m.report.points_splatted =
-        m.backend->render_mvr(m.points->points(), d, s, m.all_views, true, m.keep_views ? &sink : nullptr, m.report.stages);
+        m.backend->render_mvr(m.points->points(), d, s, m.all_views, true, m.keep_views ? &sink : nullptr, m.report.stages,
+                                                     m.progress);
     m.eia_on_device = true;
     m.report.ms = ms_since(t0);
     return m.report;
@@ -117,7 +118,7 @@ const FrameReport& FrameRenderer::render_views(const PointCloud& cloud, std::spa
   const auto t0 = std::chrono::steady_clock::now();
   m.start(cloud, changed, nullptr);
   if (m.backend) {
-    m.report.points_splatted = m.backend->render_mvr(m.points->points(), m.d, m.settings, views, false, &sink, m.report.stages);
+    m.report.points_splatted = m.backend->render_mvr(m.points->points(), m.d, m.settings, views, false, &sink, m.report.stages, m.progress);
   } else if (!warps(m.settings.method)) {
     m.report.points_splatted = m.report.stages.time(
         "splat", [&] { return render_mvr_views(m.points->points(), m.d, m.settings, views, sink, &m.mvr, m.progress); });

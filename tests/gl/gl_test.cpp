@@ -180,7 +180,9 @@ void expect_close(const Comparison& c, const char* what) {
   // llvmpipe's float arithmetic is IEEE single precision without fused multiply-adds where
   // the shader says `precise`, as the CPU's: every view bit for bit. (A GPU's division may
   // differ in the last bit, so elsewhere only the SSIM bound holds.)
-  if (context()->info().renderer.rfind("llvmpipe", 0) == 0) EXPECT_EQ(c.identical, c.views) << what;
+  if (context()->info().renderer.rfind("llvmpipe", 0) == 0) {
+    EXPECT_EQ(c.identical, c.views) << what;
+  }
   std::printf("%s: %zu views, worst SSIM %.6f, %zu bit-identical\n", what, c.views, c.worst, c.identical);
 }
 
