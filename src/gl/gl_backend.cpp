@@ -80,7 +80,23 @@ class GlBackend final : public FrameBackend {
     PX_ASSIGN_OR_RETURN(interleave_, compile_builtin("interleave.comp"));
     GLint64 block = 0;
     glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &block);
-    batch_bytes_ = std::min<std::size_t>(kBatchBytes, std::size_t(std::max<GLint64>(block, 1 << 20)));
+    max_block_ = std::size_t(std::max<GLint64>(block, 1 << 20));
+    batch_bytes_ = std::min(kBatchBytes, max_block_);
+    return ok_status();
+  }
+
+  // Whether frames of d at supersample S fit the storage blocks.
+  Status fits(const Display& d, int S) const {
+    const auto mib = [](std::size_t b) { return std::to_string((b + (1 << 20) - 1) >> 20) + " MiB"; };
+    const std::size_t view = std::size_t(d.lenses_x()) * S * std::size_t(d.lenses_y()) * S * (int64_ ? 8 : 4);
+    if (view > max_block_)
+      return Status::error("GL backend: one view's supersampled target (" + std::to_string(d.lenses_x() * S) + " x " +
+                           std::to_string(d.lenses_y() * S) + " subsamples, " + mib(view) +
+                           ") exceeds the driver's largest storage block (" + mib(max_block_) + "); lower --supersample");
+    const std::size_t eia = std::size_t(d.panel_px_x) * d.panel_px_y * 4;
+    if (eia > max_block_)
+      return Status::error("GL backend: the EIA (" + std::to_string(d.panel_px_x) + " x " + std::to_string(d.panel_px_y) + ", " +
+                           mib(eia) + ") exceeds the driver's largest storage block (" + mib(max_block_) + ")");
     return ok_status();
   }
 
@@ -114,6 +130,8 @@ class GlBackend final : public FrameBackend {
         sets_.emplace_back(p, total);
         total += p->size();
       }
+      if (total * 4 > max_block_)
+        panic(__FILE__, __LINE__, "GL backend: the frame's points exceed the driver's largest storage block (not split yet)");
       for (auto& b : points_) b.reserve(total * 4);
       for (const auto& [p, base] : sets_) {
         const std::vector<float>* arrays[7] = {&p->u0, &p->v0, &p->du, &p->dv, &p->rx, &p->ry, &p->q};
@@ -282,7 +300,7 @@ class GlBackend final : public FrameBackend {
 
   std::shared_ptr<GlContext> ctx_;
   bool int64_ = false;
-  std::size_t batch_bytes_ = kBatchBytes;
+  std::size_t batch_bytes_ = kBatchBytes, max_block_ = kBatchBytes;
   GlProgram splat_, splat_color_, resolve_, interleave_;
   std::array<Buffer, 8> points_;
   Buffer segments_buf_, slopes_buf_, keys_, color_, views_, ids_buf_, eia_;
@@ -299,15 +317,17 @@ class GlBackend final : public FrameBackend {
 
 }  // namespace
 
-StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx) {
+StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample) {
   auto b = std::make_unique<GlBackend>(std::move(ctx));
   PX_RETURN_IF_ERROR(b->init());
+  PX_RETURN_IF_ERROR(b->fits(d, supersample));
   return std::unique_ptr<FrameBackend>(std::move(b));
 }
 
 StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views, Rgba8 background) {
   GlBackend b(std::move(ctx));
   PX_RETURN_IF_ERROR(b.init());
+  PX_RETURN_IF_ERROR(b.fits(d, 1));
   return b.interleave_all(d, views, background);
 }
 

@@ -21,9 +21,12 @@
 
 namespace px {
 
-// Compiles the shaders (an error names the shader and line). Everything runs on the thread
-// that created ctx.
-StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx);
+// Compiles the shaders (an error names the shader and line) for frames of display d at
+// supersample S: an error when one view's supersampled target or the EIA would exceed the
+// driver's largest storage block (GL_MAX_SHADER_STORAGE_BLOCK_SIZE). Everything runs on the
+// thread that created ctx. A frame whose selected points exceed that block (4 bytes a point
+// per array: 33.5 million points on llvmpipe's 128 MiB) is not split yet: it aborts.
+StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample);
 
 // The interleave stage alone: every view of `views` (the whole grid) under its lenses on the
 // GPU, the margin `background`, read back (the same shader render_mvr runs; for its test).

@@ -100,6 +100,19 @@ TEST(GlProgram, EveryBuiltInShaderCompilesInEveryVariant) {
   }
 }
 
+TEST(GlBackend, ADisplayBeyondTheDriversBuffersIsOneLineSayingSo) {
+  ASSERT_NE(context(), nullptr);
+  // 3000 x 3000 one-pixel lenses at S = 16: one view's target is 48,000 x 48,000 subsamples
+  // (8.6 GiB at 4 bytes), beyond any driver's largest storage block.
+  const Display d = test::small_display(3000, 3000, 1, 1);
+  const auto b = make_gl_backend(context(), d, 16);
+  ASSERT_FALSE(b.ok());
+  const std::string& m = b.status().message();
+  EXPECT_NE(m.find("GL backend: one view's supersampled target (48000 x 48000 subsamples"), std::string::npos) << m;
+  EXPECT_NE(m.find("exceeds the driver's largest storage block"), std::string::npos) << m;
+  EXPECT_TRUE(make_gl_backend(context(), d, 1).ok());  // 3000 x 3000 x 4 bytes: 34 MiB
+}
+
 // Every view random colours: the interleave is a permutation, so any misplaced pixel shows.
 ViewSet random_views(const Display& d, unsigned seed) {
   ViewSet v(d);
@@ -140,7 +153,7 @@ struct Comparison {
 
 Comparison compare_frames(const std::vector<PointCloud>& frames, const Display& d, const RenderSettings& s) {
   Comparison out;
-  auto backend = make_gl_backend(context());
+  auto backend = make_gl_backend(context(), d, s.supersample);
   EXPECT_TRUE(backend.ok()) << backend.status().message();
   if (!backend.ok()) return out;
   FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());
@@ -238,7 +251,7 @@ TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {
   PointCloud c = default_scene(0.0, 20000);
   fit_to_display(c, d, FitMode::Auto);
   const RenderSettings s = mvr_settings(false);
-  auto backend = make_gl_backend(context());
+  auto backend = make_gl_backend(context(), d, s.supersample);
   ASSERT_TRUE(backend.ok()) << backend.status().message();
   FrameRenderer cpu(d, s), gpu(d, s, false, std::move(backend).value());
   const std::vector<ViewId> views = {{0, 0}, {5, 3}, {29, 29}};

@@ -129,7 +129,7 @@ std::shared_ptr<GlContext>& gl_context() {
 }
 }  // namespace
 
-StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method) {
+StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample) {
   if (name == "cpu") return std::unique_ptr<FrameBackend>();
   if (name != "gl") return Status::error("--backend " + name + ": expected cpu or gl");
   if (method != Method::Mvr)
@@ -138,7 +138,7 @@ StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Me
   if (!ctx) {
     PX_ASSIGN_OR_RETURN(ctx, GlContext::create());
   }
-  return make_gl_backend(ctx);
+  return make_gl_backend(ctx, d, supersample);
 }
 
 nlohmann::json backend_json(const std::string& name) {

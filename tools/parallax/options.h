@@ -76,11 +76,12 @@ void add_display_option(CLI::App* cmd, std::string& display);
 StatusOr<Method> method_option(const std::string& option, const std::string& name);
 // --backend cpu|gl (render, bench, eval): where the frame's stages run (docs/gpu.md).
 void add_backend_option(CLI::App* cmd, std::string& backend);
-// A frame renderer's backend for `method` on backend `name`: null for cpu (which never
-// touches GL); for gl, the GL context (made on the first call, on this thread, kept for
-// the process) and the shaders compiled, or one line saying what is missing or that the
-// method is not ported to gl yet. Checked before the context is made.
-StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method);
+// A frame renderer's backend for `method` on backend `name`, frames of d at supersample S:
+// null for cpu (which never touches GL); for gl, the GL context (made on the first call, on
+// this thread, kept for the process) and the shaders compiled, or one line saying what is
+// missing, that the method is not ported to gl yet (checked before the context is made), or
+// that the display's buffers exceed the driver's limits.
+StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample);
 // {"name": "cpu"}, or for gl also the renderer, version, EGL platform and whether the splat
 // uses 64-bit atomics: report.json, bench's JSON and quality.json. After make_backend.
 nlohmann::json backend_json(const std::string& name);
