@@ -61,6 +61,9 @@ GLuint groups(std::size_t n, std::size_t size) { return GLuint((n + size - 1) / 
 constexpr std::size_t kBatchBytes = std::size_t(256) << 20;
 // Items (point, view) per splat dispatch stay below 2^31, counted in uint.
 constexpr std::size_t kMaxItems = std::size_t(1) << 31;
+// Views per batch: the resolve and interleave dispatch one workgroup layer per view, and
+// every driver allows at least 65,535 workgroups along z.
+constexpr std::size_t kMaxSlots = 65535;
 
 class GlBackend final : public FrameBackend {
  public:
@@ -130,7 +133,7 @@ class GlBackend final : public FrameBackend {
         sets_.emplace_back(p, total);
         total += p->size();
       }
-      if (total * 4 > max_block_)
+      if (total * 4 > max_block_ || total > std::numeric_limits<std::uint32_t>::max())
         panic(__FILE__, __LINE__, "GL backend: the frame's points exceed the driver's largest storage block (not split yet)");
       for (auto& b : points_) b.reserve(total * 4);
       for (const auto& [p, base] : sets_) {
@@ -141,9 +144,8 @@ class GlBackend final : public FrameBackend {
     });
 
     stages.time("splat", [&] {
-      const std::size_t per_view = sub_px * (int64_ ? 8 : 8);  // 64-bit keys, or depth + colour
-      const std::size_t most = std::max<std::size_t>(1, batch_bytes_ / per_view);
-      const std::size_t slots = std::min(most, views.size());
+      const std::size_t per_view = sub_px * 8;  // 64-bit keys, or 32-bit depth + colour
+      const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / per_view), views.size(), kMaxSlots});
       keys_.reserve(slots * sub_px * (int64_ ? 8 : 4));
       if (!int64_) color_.reserve(slots * sub_px * 4);
       views_.reserve(slots * view_px * 4);
@@ -200,7 +202,7 @@ class GlBackend final : public FrameBackend {
     PX_ASSERT(v.nx == d.views_x() && v.ny == d.views_y() && v.view_w == d.lenses_x() && v.view_h == d.lenses_y());
     prepare_eia(d, background);
     const std::size_t view_px = v.view_pixels(), count = std::size_t(v.nx) * v.ny;
-    const std::size_t slots = std::min(count, std::max<std::size_t>(1, batch_bytes_ / (view_px * 4)));
+    const std::size_t slots = std::min({count, std::max<std::size_t>(1, batch_bytes_ / (view_px * 4)), kMaxSlots});
     views_.reserve(slots * view_px * 4);
     for (std::size_t first = 0; first < count; first += slots) {
       const std::size_t n = std::min(slots, count - first);
