@@ -1,6 +1,6 @@
 #include "gl/program.h"
 
-#include <regex>
+#include <cctype>
 #include <sstream>
 
 #include <epoxy/gl.h>
@@ -28,26 +28,50 @@ int GlProgram::uniform(const char* name) const {
   return loc;
 }
 
+namespace {
+
+// Digits at s[i...], advancing i; -1 when there are none.
+int read_number(const std::string& s, std::size_t& i) {
+  const std::size_t start = i;
+  int n = 0;
+  while (i < s.size() && std::isdigit(static_cast<unsigned char>(s[i])) && i - start < 9) n = n * 10 + (s[i++] - '0');
+  return i == start ? -1 : n;
+}
+
+bool skip(const std::string& s, std::size_t& i, char c) {
+  if (i >= s.size() || s[i] != c) return false;
+  ++i;
+  return true;
+}
+
+}  // namespace
+
 std::string map_shader_log(const std::string& name, const std::string& log, int inserted) {
   // Mesa: "0:12(5): error: ..."; NVIDIA: "0(12) : error C1008: ...". The source string is 0
   // (one string per shader).
-  static const std::regex mesa(R"(^\s*0:(\d+)\((\d+)\):\s*(.*)$)");
-  static const std::regex nvidia(R"(^\s*0\((\d+)\)\s*:\s*(.*)$)");
   const auto file_line = [&](int driver_line) {
-    // Line 1 is the file's #version; the inserted defines follow it.
+    // Line 1 is the file's #version; the inserted lines follow it.
     const int line = driver_line <= 1 ? driver_line : std::max(1, driver_line - inserted);
     return "shaders/" + name + ":" + std::to_string(line);
   };
   std::istringstream in(log);
   std::string line, out;
   while (std::getline(in, line)) {
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    std::smatch m;
-    std::string mapped;
-    if (std::regex_match(line, m, mesa)) mapped = file_line(std::stoi(m[1])) + ":" + m[2].str() + ": " + m[3].str();
-    else if (std::regex_match(line, m, nvidia)) mapped = file_line(std::stoi(m[1])) + ": " + m[2].str();
-    else mapped = "shaders/" + name + ": " + line;
-    if (!mapped.empty() && mapped.back() == '\r') mapped.pop_back();
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::size_t i = line.find_first_not_of(" \t");
+    if (i == std::string::npos) continue;
+    std::string mapped = "shaders/" + name + ": " + line.substr(i);
+    if (skip(line, i, '0')) {
+      std::size_t j = i;
+      int at = -1, col = -1;
+      if (skip(line, j, ':') && (at = read_number(line, j)) >= 0 && skip(line, j, '(') && (col = read_number(line, j)) >= 0 &&
+          skip(line, j, ')') && skip(line, j, ':')) {
+        mapped = file_line(at) + ":" + std::to_string(col) + ":" + line.substr(j);  // Mesa
+      } else if (j = i; skip(line, j, '(') && (at = read_number(line, j)) >= 0 && skip(line, j, ')')) {
+        while (j < line.size() && line[j] == ' ') ++j;
+        if (skip(line, j, ':')) mapped = file_line(at) + ":" + line.substr(j);  // NVIDIA
+      }
+    }
     if (!out.empty()) out += "; ";
     out += mapped;
   }
