@@ -72,3 +72,7 @@ set(PX_TEST_LIBS px_stream px_source)
 px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp)
 set(PX_TEST_LIBS px_stream px_source px_io)
 px_test(pre_encoded_test stream/pre_encoded_test.cpp)
+# The GL backend against the CPU (tests/gl; docs/gpu.md): headless EGL, llvmpipe in CI.
+set(PX_TEST_LIBS px_gl px_render px_scene px_io px_eval)
+px_test(gl_test gl/gl_test.cpp)
+target_compile_definitions(gl_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
