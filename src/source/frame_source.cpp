@@ -159,7 +159,7 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
     dropped_ = cloud.dropped;
     timer.time("fit", [&] { apply_placement(cloud, placement_); });
     frame_.changed = true;
-    if (!still && source_.accumulation()) {
+    if (!still && source_.accumulation() && (accumulator_ || cloud.size() > 0)) {  // the cell needs points
       const AccumulateOptions& a = *source_.accumulation();
       timer.time("accumulate", [&] {
         if (!accumulator_) {

@@ -6,10 +6,13 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <mutex>
 #include <random>
 #include <thread>
+
+#include <unistd.h>
 
 #include "stream/frame_codec.h"
 #include "stream/frame_message.h"
@@ -364,6 +367,73 @@ TEST(StreamLoopback, ASlowConsumerGetsTheNewestFrameNotAQueue) {
   EXPECT_GE(s.superseded + s.dropped, 100u);
   EXPECT_EQ(s.corrupt, 0u);
   EXPECT_EQ(s.restarts, 0u);
+}
+
+// Resident memory, KiB (/proc/self/statm's resident pages).
+long resident_kib() {
+  long pages = 0, resident = 0;
+  if (std::FILE* f = std::fopen("/proc/self/statm", "r")) {
+    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(f);
+  }
+  return resident * (::sysconf(_SC_PAGESIZE) / 1024);
+}
+
+// 10,000 frames through one subscriber taken by a consumer as fast as it goes: every frame
+// accounted for (received or dropped at the high-water mark), none corrupt, and resident
+// memory flat from the first thousand frames on: less than 1 MiB more (the rings of latency
+// and decode samples, 2 x 8 bytes a frame, may grow; keeping the 600-byte messages would
+// take 5 MB). Under AddressSanitizer, whose
+// quarantine holds freed memory, only the counts are checked.
+TEST(StreamLoopback, ASoakOfTenThousandFramesKeepsMemoryFlat) {
+  std::unique_ptr<Publisher> pub = publisher();
+  ASSERT_TRUE(pub);
+  StatusOr<std::unique_ptr<Subscriber>> sub = Subscriber::connect(pub->endpoint());
+  ASSERT_TRUE(sub.ok());
+  std::uint64_t first = 0;
+  {
+    Repeater r(*pub, 200);  // until connected: PUB drops what is sent before
+    ASSERT_TRUE(sub.value()->take_newer(0, kDeadline));
+    first = r.next_sequence();
+  }
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> taken{0};
+  std::thread consumer([&] {
+    std::uint64_t gen = 0;
+    while (!stop)
+      if (std::optional<Subscriber::Frame> f = sub.value()->take_newer(gen, 20ms)) {
+        gen = f->generation;
+        ++taken;
+      }
+  });
+  constexpr std::uint64_t kFrames = 10000;
+  long at_1000 = 0;
+  for (std::uint64_t k = 0; k < kFrames; ++k) {
+    ASSERT_TRUE(pub->send(good_message(200, first + k)).ok());
+    std::this_thread::sleep_for(200us);
+    if (k == 1000) at_1000 = resident_kib();
+  }
+  // Frames after the soak until one arrives: any of the soak's lost at the high-water mark
+  // then show as a gap before it.
+  const std::uint64_t after = first + kFrames;
+  bool done = false;
+  {
+    Repeater r(*pub, 200, after);
+    done = wait_until([&] { return sub.value()->stats().last_sequence >= after; });
+  }
+  stop = true;
+  consumer.join();
+  const long at_end = resident_kib();
+  const StreamStats s = sub.value()->stats();
+  EXPECT_TRUE(done) << "no frame after the soak arrived; last decoded " << s.last_sequence;
+  EXPECT_EQ(s.corrupt, 0u);
+  EXPECT_GE(s.received + s.dropped, kFrames);
+  EXPECT_GT(taken.load(), kFrames / 10);
+#ifndef __SANITIZE_ADDRESS__
+  EXPECT_LT(at_end - at_1000, 1024) << "resident memory grew from " << at_1000 << " KiB to " << at_end << " KiB";
+#endif
+  std::printf("soak: %llu frames received, %llu dropped, %llu taken; resident %ld -> %ld KiB\n",
+              (unsigned long long)s.received, (unsigned long long)s.dropped, (unsigned long long)taken.load(), at_1000, at_end);
 }
 
 TEST(StreamLoopback, FourSubscribersAtOnce) {
