@@ -180,7 +180,7 @@ TEST_F(VdbFiles, AFileWithoutPointGridsOrNotOpenVdbIsAOneLineError) {
 
 // Cuts of a valid file, and bytes flipped all through it: an error naming the file or (a
 // flip in data that nothing checks, such as a colour) a cloud; never a crash. Each parse
-// forks (20-100 ms on a loaded machine), so the file is cut at 40 places and flipped at
+// forks (15 ms idle, up to 150 ms on a loaded machine), so the file is cut at 40 places and flipped at
 // 80, evenly through it.
 TEST_F(VdbFiles, EveryPrefixAndByteFlipOfAValidFileFailsCleanly) {
   ASSERT_TRUE(write_vdb(path("small.vdb"), scan(60, 3)).ok());
