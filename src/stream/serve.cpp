@@ -10,6 +10,7 @@
 #include <system_error>
 #include <thread>
 
+#include "io/cloud_io.h"
 #include "io/draco.h"
 #include "io/file_io.h"
 #include "lod/lod_view.h"
@@ -94,8 +95,7 @@ Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& o
 StatusOr<EncodedFrames> EncodedFrames::open(const std::string& input) {
   PX_ASSIGN_OR_RETURN(FrameFiles f, frame_files(input));
   for (const std::string& file : f.files) {
-    const std::string ext = std::filesystem::path(file).extension().string();
-    if (ext != ".drc" && ext != ".DRC")
+    if (format_from_extension(file) != CloudFormat::Draco)
       return Status::error(file + ": --pre-encoded sends Draco frames as they are; this is not a .drc file");
   }
   EncodedFrames e;
