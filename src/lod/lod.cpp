@@ -127,8 +127,9 @@ struct CellSum {
   std::uint64_t code = 0;
   float front = -std::numeric_limits<float>::infinity();  // largest z (nearest the viewer) summed
   double x = 0, y = 0, z = 0;
-  double radius = 0;  // sum of the input radii
+  double radius = 0;  // sum of the input radii (0 for input without radii)
   std::uint64_t r = 0, g = 0, b = 0, n = 0;
+  std::uint64_t all = 0;  // every input point in the cell, in its front slab or not
   void add(const CellSum& o) {
     x += o.x; y += o.y; z += o.z; radius += o.radius;
     r += o.r; g += o.g; b += o.b; n += o.n;
@@ -174,6 +175,7 @@ struct HashCell {
   float front;  // largest z of the cell's points
   float x, y, z, radius;
   std::uint32_t r, g, b, n;
+  std::uint32_t all;  // every point of the cell (pass 1)
 };
 constexpr float kNoFront = -std::numeric_limits<float>::infinity();
 
@@ -184,7 +186,7 @@ class CellTable {
   explicit CellTable(std::size_t capacity_pow2 = 1 << 14) { reset(capacity_pow2); }
   // Empty, keeping the capacity the last build grew to (no rehashing the next frame).
   void clear() {
-    std::fill(slots_.begin(), slots_.end(), HashCell{kEmpty, kNoFront, 0, 0, 0, 0, 0, 0, 0, 0});
+    std::fill(slots_.begin(), slots_.end(), HashCell{kEmpty, kNoFront, 0, 0, 0, 0, 0, 0, 0, 0, 0});
     used_ = 0;
   }
   HashCell& at(std::uint64_t code) {
@@ -200,19 +202,22 @@ class CellTable {
     while (slots_[i].code != code) i = (i + 1) & mask_;
     return slots_[i];
   }
+  HashCell& find_mutable(std::uint64_t code) { return const_cast<HashCell&>(find(code)); }
   void add(const HashCell& c) {
     HashCell& t = at(c.code);
     t.front = std::max(t.front, c.front);
     t.x += c.x; t.y += c.y; t.z += c.z; t.radius += c.radius;
     t.r += c.r; t.g += c.g; t.b += c.b; t.n += c.n;
+    t.all += c.all;
   }
   const std::vector<HashCell>& slots() const { return slots_; }
+  std::vector<HashCell>& slots() { return slots_; }
   std::size_t used() const { return used_; }
 
  private:
   std::size_t slot(std::uint64_t code) const { return std::size_t((code * 0x9E3779B97F4A7C15ull) >> shift_); }
   void reset(std::size_t capacity) {
-    slots_.assign(capacity, HashCell{kEmpty, kNoFront, 0, 0, 0, 0, 0, 0, 0, 0});
+    slots_.assign(capacity, HashCell{kEmpty, kNoFront, 0, 0, 0, 0, 0, 0, 0, 0, 0});
     mask_ = capacity - 1;
     shift_ = 64 - std::countr_zero(capacity);
     used_ = 0;
@@ -235,8 +240,9 @@ struct LodBuilder::Scratch {
   std::vector<CellTable> tables;
   std::vector<std::uint64_t> code, code_tmp;
   std::vector<std::uint32_t> slot, index_tmp;
-  std::vector<std::uint64_t> point_code;  // hashing: each point's cell
   std::vector<CellSum> cells, coarser;
+  std::vector<std::uint64_t> chunk_points;  // input points per chunk (input without radii)
+  std::vector<std::vector<std::uint32_t>> block_chunk_count;  // cells_by_chunks
 };
 
 namespace {
@@ -252,44 +258,60 @@ void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder:
   const std::size_t blocks = std::min<std::size_t>(std::size_t(tbb::this_task_arena::max_concurrency()),
                                                    std::max<std::size_t>(1, n / 65536));
   if (s.tables.size() < blocks) s.tables.resize(blocks);
-  // Pass 1: each cell's front (largest z) in the block's table, merged into table 0.
+  // Pass 1: each cell's front (largest z) and point count in the block's table, merged into
+  // table 0. The codes are computed again in pass 2 rather than kept (8 bytes a point).
   const float slab = float(kLodFrontSlab * g.cell());
-  s.point_code.resize(n);
+  const auto code_of = [&](std::size_t i) {
+    return lod_detail::morton(lod_detail::cell_key(cloud.x[i], g.min[0], inv, max_key),
+                              lod_detail::cell_key(cloud.y[i], g.min[1], inv, max_key),
+                              lod_detail::cell_key(cloud.z[i], g.min[2], inv, max_key));
+  };
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
     CellTable& table = s.tables[t];
     table.clear();
     std::uint64_t last = CellTable::kEmpty;
     HashCell* c = nullptr;
     for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) {
-      const std::uint64_t code = lod_detail::morton(lod_detail::cell_key(cloud.x[i], g.min[0], inv, max_key),
-                                                    lod_detail::cell_key(cloud.y[i], g.min[1], inv, max_key),
-                                                    lod_detail::cell_key(cloud.z[i], g.min[2], inv, max_key));
-      s.point_code[i] = code;
+      const std::uint64_t code = code_of(i);
       if (code != last) { c = &table.at(code); last = code; }
       c->front = std::max(c->front, cloud.z[i]);
+      ++c->all;
     }
   });
   for (std::size_t t = 1; t < blocks; ++t)
     for (const HashCell& c : s.tables[t].slots())
-      if (c.code != CellTable::kEmpty) { HashCell& a = s.tables[0].at(c.code); a.front = std::max(a.front, c.front); }
-  // Pass 2: the sums of the points within the front slab of their cell (table 0's fronts are
-  // read-only now, shared by the blocks).
+      if (c.code != CellTable::kEmpty) {
+        HashCell& a = s.tables[0].at(c.code);
+        a.front = std::max(a.front, c.front);
+        a.all += c.all;
+      }
+  // Each block's cells get the merged fronts (their counts are in table 0 now), so that pass 2
+  // finds a point's cell and its front in one probe of its own table.
   const CellTable& fronts = s.tables[0];
+  tbb::parallel_for(std::size_t(1), std::max<std::size_t>(blocks, 1), [&](std::size_t t) {
+    for (HashCell& c : s.tables[t].slots())
+      if (c.code != CellTable::kEmpty) {
+        c.front = fronts.find(c.code).front;
+        c.all = 0;
+      }
+  });
+  // Pass 2: the sums of the points within the front slab of their cell.
+  const bool has_radius = !cloud.radius.empty();
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
     CellTable& table = s.tables[t];
     std::uint64_t last = CellTable::kEmpty;
     HashCell* c = nullptr;
     float cut = 0;
     for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) {
-      const std::uint64_t code = s.point_code[i];
+      const std::uint64_t code = code_of(i);
       if (code != last) {
-        c = &table.at(code);
-        cut = fronts.find(code).front - slab;
+        c = &table.find_mutable(code);
+        cut = c->front - slab;
         last = code;
       }
       if (cloud.z[i] < cut) continue;
       c->x += cloud.x[i]; c->y += cloud.y[i]; c->z += cloud.z[i];
-      c->radius += cloud.radius[i];
+      if (has_radius) c->radius += cloud.radius[i];
       c->r += red(cloud.color[i]); c->g += green(cloud.color[i]); c->b += blue(cloud.color[i]);
       ++c->n;
     }
@@ -308,7 +330,7 @@ void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder:
   s.cells.resize(s.code.size());
   for (std::size_t i = 0; i < s.code.size(); ++i) {
     const HashCell& h = slots[s.slot[i]];
-    s.cells[i] = CellSum{h.code, h.front, h.x, h.y, h.z, h.radius, h.r, h.g, h.b, h.n};
+    s.cells[i] = CellSum{h.code, h.front, h.x, h.y, h.z, h.radius, h.r, h.g, h.b, h.n, h.all};
   }
   const int chunk_shift = 3 * (g.depth - kChunkDepth);
   const double cell = g.cell();
@@ -328,41 +350,112 @@ void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder:
   }
 }
 
-// Finest cells from the points in Morton order (Octree, Sort); chunk bounds are tight;
-// level 0 (the input reordered) when asked for.
-void cells_from_order(const PointCloud& cloud, const Grid& g, const Ordered& o, bool keep_input, Lod& lod,
-                      std::vector<CellSum>& cells) {
-  const std::size_t n = cloud.size();
-  cells.clear();
+// The cells of points in Morton order (index[i] with code[i], i < n), appended to cells, and
+// the bounds of each chunk's points (a bound pushed to chunk_bounds where the chunk changes).
+void cells_of_run(const PointCloud& cloud, const std::uint32_t* index, const std::uint64_t* code, std::size_t n,
+                  const Grid& g, std::vector<CellSum>& cells, std::vector<Bounds>& chunk_bounds) {
   const int chunk_shift = 3 * (g.depth - kChunkDepth);
   const float slab = float(kLodFrontSlab * g.cell());
+  const bool has_radius = !cloud.radius.empty();
   for (std::size_t i0 = 0; i0 < n;) {
     std::size_t i1 = i0 + 1;
-    while (i1 < n && o.code[i1] == o.code[i0]) ++i1;
-    CellSum c{o.code[i0]};
+    while (i1 < n && code[i1] == code[i0]) ++i1;
+    CellSum c{code[i0]};
     for (std::size_t i = i0; i < i1; ++i) {  // chunk bounds over every point; the cell's front
-      const std::uint32_t j = o.index[i];
-      if (i == 0 || (o.code[i] >> chunk_shift) != (o.code[i - 1] >> chunk_shift)) {
+      const std::uint32_t j = index[i];
+      if (i == 0 || (code[i] >> chunk_shift) != (code[i - 1] >> chunk_shift)) {
         Bounds b;
         b.min = b.max = {cloud.x[j], cloud.y[j], cloud.z[j]};
-        lod.chunk_bounds.push_back(b);
+        chunk_bounds.push_back(b);
       }
-      Bounds& b = lod.chunk_bounds.back();
+      Bounds& b = chunk_bounds.back();
       const float v[3] = {cloud.x[j], cloud.y[j], cloud.z[j]};
       for (int k = 0; k < 3; ++k) { b.min[k] = std::min(b.min[k], v[k]); b.max[k] = std::max(b.max[k], v[k]); }
       c.front = std::max(c.front, v[2]);
     }
+    c.all = i1 - i0;
     for (std::size_t i = i0; i < i1; ++i) {  // the points within the front slab
-      const std::uint32_t j = o.index[i];
+      const std::uint32_t j = index[i];
       if (cloud.z[j] < c.front - slab) continue;
       c.x += cloud.x[j]; c.y += cloud.y[j]; c.z += cloud.z[j];
-      c.radius += cloud.radius[j];
+      if (has_radius) c.radius += cloud.radius[j];
       c.r += red(cloud.color[j]); c.g += green(cloud.color[j]); c.b += blue(cloud.color[j]);
       ++c.n;
     }
     cells.push_back(c);
     i0 = i1;
   }
+}
+
+// Finest cells by chunks, for Sort without level 0: a counting sort of the points' indices by
+// chunk, then each chunk's points radix-sorted on their own codes, the chunks in parallel.
+// The same cells and tight chunk bounds as sorting every point (cells_from_order, input order
+// kept within a cell), with 4 bytes a point of scratch instead of 24, and each chunk's sort
+// in cache.
+void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder::Scratch& s) {
+  const std::size_t n = cloud.size();
+  const double inv = 1.0 / g.cell();
+  const std::uint32_t max_key = std::uint32_t((std::uint64_t(1) << g.depth) - 1);
+  const int low = g.depth - kChunkDepth;  // key bits below a chunk, per axis
+  constexpr std::size_t kChunks = std::size_t(1) << (3 * kChunkDepth);
+  const auto code_of = [&](std::size_t i) {
+    return lod_detail::morton(lod_detail::cell_key(cloud.x[i], g.min[0], inv, max_key),
+                              lod_detail::cell_key(cloud.y[i], g.min[1], inv, max_key),
+                              lod_detail::cell_key(cloud.z[i], g.min[2], inv, max_key));
+  };
+  // Per block of points, its count in each chunk; the offsets block after block within a chunk
+  // keep the sort stable.
+  const std::size_t blocks = std::min<std::size_t>(std::size_t(tbb::this_task_arena::max_concurrency()),
+                                                   std::max<std::size_t>(1, n / 65536));
+  std::vector<std::vector<std::uint32_t>>& count = s.block_chunk_count;
+  count.assign(blocks, std::vector<std::uint32_t>(kChunks, 0));
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
+    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) ++count[t][code_of(i) >> (3 * low)];
+  });
+  std::vector<std::size_t> begin(kChunks + 1, 0);
+  std::size_t sum = 0;
+  for (std::size_t k = 0; k < kChunks; ++k) {
+    begin[k] = sum;
+    for (std::size_t t = 0; t < blocks; ++t) {
+      const std::uint32_t c = count[t][k];
+      count[t][k] = std::uint32_t(sum);
+      sum += c;
+    }
+  }
+  begin[kChunks] = sum;
+  s.slot.resize(n);
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
+    std::vector<std::uint32_t>& at = count[t];
+    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) s.slot[at[code_of(i) >> (3 * low)]++] = std::uint32_t(i);
+  });
+  std::vector<std::size_t> occupied;
+  for (std::size_t k = 0; k < kChunks; ++k)
+    if (begin[k + 1] > begin[k]) occupied.push_back(k);
+  std::vector<std::vector<CellSum>> chunk_cells(occupied.size());
+  std::vector<std::vector<Bounds>> chunk_box(occupied.size());
+  tbb::parallel_for(std::size_t(0), occupied.size(), [&](std::size_t c) {
+    const std::size_t k = occupied[c], b = begin[k], m = begin[k + 1] - b;
+    std::vector<std::uint64_t> code(m), code_tmp;
+    std::vector<std::uint32_t> index(s.slot.begin() + std::ptrdiff_t(b), s.slot.begin() + std::ptrdiff_t(b + m)), index_tmp;
+    for (std::size_t i = 0; i < m; ++i) code[i] = code_of(index[i]);
+    lod_detail::radix_sort(code, index, 3 * low, code_tmp, index_tmp);
+    cells_of_run(cloud, index.data(), code.data(), m, g, chunk_cells[c], chunk_box[c]);
+  });
+  s.cells.clear();
+  for (std::size_t c = 0; c < occupied.size(); ++c) {
+    s.cells.insert(s.cells.end(), chunk_cells[c].begin(), chunk_cells[c].end());
+    lod.chunk_bounds.push_back(chunk_box[c].front());
+  }
+}
+
+// Finest cells from the points in Morton order (Octree, Sort); chunk bounds are tight;
+// level 0 (the input reordered) when asked for.
+void cells_from_order(const PointCloud& cloud, const Grid& g, const Ordered& o, bool keep_input, Lod& lod,
+                      std::vector<CellSum>& cells) {
+  const std::size_t n = cloud.size();
+  const int chunk_shift = 3 * (g.depth - kChunkDepth);
+  cells.clear();
+  cells_of_run(cloud, o.index.data(), o.code.data(), n, g, cells, lod.chunk_bounds);
   if (!keep_input) return;
   LodLevel l0;
   PointCloud& p = l0.points;
@@ -382,7 +475,55 @@ void cells_from_order(const PointCloud& cloud, const Grid& g, const Ordered& o, 
   lod.levels.push_back(std::move(l0));
 }
 
+// The input points of each chunk, from the finest cells (in Morton order).
+void chunk_totals(const std::vector<CellSum>& cells, int chunk_shift, std::vector<std::uint64_t>& out) {
+  out.clear();
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    if (i == 0 || (cells[i].code >> chunk_shift) != (cells[i - 1].code >> chunk_shift)) out.push_back(0);
+    out.back() += cells[i].all;
+  }
+}
+
+// Input without radii: each chunk's point spacing from its occupancy (occupancy_spacing's
+// rule, at the finest level whose cells hold kSpacingCellPoints points on average) is the
+// least radius of its points at every level, so a chunk sampled more sparsely than the
+// finest cells stays closed. Dense chunks are unchanged (the spacing is below a cell).
+void apply_spacing_floors(const std::vector<std::uint64_t>& chunk_points, Lod& lod) {
+  for (std::size_t k = 0; k < chunk_points.size(); ++k) {
+    float spacing = 0;
+    for (const LodLevel& lv : lod.levels) {
+      const std::size_t cells = lv.chunk_begin[k + 1] - lv.chunk_begin[k];
+      spacing = spacing_of_occupancy(lv.cell, double(chunk_points[k]) / double(cells));
+      if (double(chunk_points[k]) >= kSpacingCellPoints * double(cells)) break;
+    }
+    const float floor = kLodRadiusPerSpacing * spacing;
+    for (LodLevel& lv : lod.levels) {
+      if (floor <= kLodRadiusPerCell * lv.cell) continue;
+      for (std::uint32_t i = lv.chunk_begin[k]; i < lv.chunk_begin[k + 1]; ++i)
+        lv.points.radius[i] = std::max(lv.points.radius[i], floor);
+      lv.chunk_max_radius[k] = std::max(lv.chunk_max_radius[k], floor);
+    }
+  }
+}
+
 }  // namespace
+
+float spacing_of_occupancy(double cell, double points_per_cell) {
+  return float(kOccupancySpacing * cell / std::sqrt(std::max(points_per_cell, 1.0)));
+}
+
+float occupancy_spacing(const PointCloud& cloud, double cell) {
+  PX_ASSERT(cloud.size() > 0 && cell > 0);
+  const Bounds b = bounds(cloud);
+  const double inv = 1.0 / cell;
+  const std::uint32_t max_key = (1u << kMaxDepth) - 1;
+  CellTable table;  // only the counts matter: n in each slot
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    ++table.at(lod_detail::morton(lod_detail::cell_key(cloud.x[i], b.min[0], inv, max_key),
+                                  lod_detail::cell_key(cloud.y[i], b.min[1], inv, max_key),
+                                  lod_detail::cell_key(cloud.z[i], b.min[2], inv, max_key))).n;
+  return spacing_of_occupancy(cell, double(cloud.size()) / double(table.used()));
+}
 
 const char* lod_method_name(LodMethod m) {
   switch (m) {
@@ -397,7 +538,10 @@ LodBuilder::LodBuilder() : s_(std::make_unique<Scratch>()) {}
 LodBuilder::~LodBuilder() = default;
 
 const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& options) {
-  PX_ASSERT(cloud.size() > 0 && cloud.color.size() == cloud.size() && cloud.radius.size() == cloud.size());
+  // Without radii (none estimated: lod.h), level 0 cannot be splatted and is not built.
+  const bool has_radius = cloud.radius.size() == cloud.size();
+  PX_ASSERT(cloud.size() > 0 && cloud.color.size() == cloud.size() && (has_radius || cloud.radius.empty()));
+  PX_ASSERT(has_radius || !options.keep_input);
   PX_ASSERT(cloud.size() < (std::size_t(1) << 32));
   PX_ASSERT(options.method != LodMethod::Hash || !options.keep_input);
   const Grid g = make_grid(cloud, options.finest_cell);
@@ -410,12 +554,17 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
   std::vector<CellSum>& cells = s_->cells;
   if (options.method == LodMethod::Hash) {
     cells_by_hash(cloud, g, lod, *s_);
+  } else if (options.method == LodMethod::Sort && !options.keep_input) {
+    cells_by_chunks(cloud, g, lod, *s_);
   } else {
     const Ordered o = options.method == LodMethod::Octree ? lod_detail::order_by_octree(cloud, g)
                                                           : lod_detail::order_by_sort(cloud, g);
     cells_from_order(cloud, g, o, options.keep_input, lod, cells);
   }
   std::size_t reuse = options.keep_input ? 1 : 0;
+  lod.method = options.method;
+  std::vector<std::uint64_t>& chunk_points = s_->chunk_points;
+  if (!has_radius) chunk_totals(cells, 3 * (g.depth - kChunkDepth), chunk_points);
 
   // Depth B, B - 1, ..., the chunk depth: each level's cells merge runs of the finer one's.
   // A level that merges less than a tenth of the points of the finer one kept is skipped:
@@ -437,7 +586,10 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
       std::size_t k1 = k0 + 1;
       while (k1 < cells.size() && (cells[k1].code >> 3) == parent) ++k1;
       CellSum p{parent};
-      for (std::size_t k = k0; k < k1; ++k) p.front = std::max(p.front, cells[k].front);
+      for (std::size_t k = k0; k < k1; ++k) {
+        p.front = std::max(p.front, cells[k].front);
+        p.all += cells[k].all;
+      }
       for (std::size_t k = k0; k < k1; ++k)
         if (cells[k].front >= p.front - slab) p.add(cells[k]);
       coarser.push_back(p);
@@ -445,6 +597,7 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
     }
     cells.swap(coarser);
   }
+  if (!has_radius) apply_spacing_floors(chunk_points, lod);
   return lod;
 }
 
@@ -456,6 +609,7 @@ Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options) {
 
 LodShape shape_of(const Lod& lod) {
   LodShape s;
+  s.method = lod.method;
   s.depth = lod.depth;
   s.chunks = lod.chunk_count();
   for (const LodLevel& lv : lod.levels) s.levels.emplace_back(lv.cell, lv.size());

@@ -53,6 +53,17 @@ inline constexpr float kLodRadiusPerCell = 0.85f;
 // one, which every view sees, wins. A tilted surface's representative moves towards the
 // front by at most a quarter cell (tests/hard/depth_test.cpp).
 inline constexpr float kLodFrontSlab = 0.5f;
+// Input without radii (none estimated: FramePlacer leaves them to the level of detail where
+// no view splats the input itself) gets no level 0, and its voxel levels' radii from the
+// octree's own cells: a chunk's spacing s from its occupancy (a surface sampled at spacing s
+// puts about (h / s)^2 points in a cell of edge h, so s = kOccupancySpacing h / sqrt(points
+// per occupied cell), the mean 8-NN distance of a uniform sample), taken at the finest
+// level whose cells hold kSpacingCellPoints points on average, is the least radius of its
+// points at every level (kLodRadiusPerSpacing s, as scene.h's kRadiusPerSpacing).
+// docs/large-scans.md compares it with exact k-NN radii.
+inline constexpr double kOccupancySpacing = 1.113;
+inline constexpr double kSpacingCellPoints = 8.0;
+inline constexpr float kLodRadiusPerSpacing = 1.0f;
 inline constexpr int kMaxDepth = 21;    // 63-bit Morton codes
 inline constexpr int kChunkDepth = 4;   // chunks: the octree nodes at this depth (<= 4096)
 const char* lod_method_name(LodMethod m);  // "octree", "sort", "hash"
@@ -72,19 +83,30 @@ struct Lod {
   // chunk's occupied finest cells (Hash).
   std::vector<Bounds> chunk_bounds;
   int depth = 0;  // B: the finest cells are the cloud's bounding cube / 2^B
+  LodMethod method = LodMethod::Sort;  // the builder that made it
   std::size_t chunk_count() const { return chunk_bounds.size(); }
 };
 
 // A level of detail in numbers, for reports: its depth, chunks, and each level's cell edge
 // (0 for level 0) and point count.
 struct LodShape {
+  LodMethod method = LodMethod::Sort;
   int depth = 0;
   std::size_t chunks = 0;
   std::vector<std::pair<float, std::size_t>> levels;
 };
 LodShape shape_of(const Lod& lod);
 
-// cloud: non-empty, with color and radius. Non-finite points must not be present.
+// The spacing of points that fill cells of edge `cell` with points_per_cell on average
+// (the rule above).
+float spacing_of_occupancy(double cell, double points_per_cell);
+// The spacing of a cloud by that rule, from its occupancy of cells of edge `cell` (one pass,
+// a hash of the occupied cells): a quick measure of how densely it is sampled. Non-empty
+// cloud, cell > 0.
+float occupancy_spacing(const PointCloud& cloud, double cell);
+
+// cloud: non-empty, with colour, and radius unless options.keep_input is false (radii then
+// come from the cells, as above). Non-finite points must not be present.
 Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options = {});
 
 // The same, keeping its memory from one build to the next: a caller that builds every

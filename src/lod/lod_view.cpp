@@ -137,7 +137,14 @@ LodOptions lod_policy(const LodSettings& view, std::optional<LodMethod> method, 
   o.view = view;
   o.method = method ? *method : animated ? LodMethod::Sort : LodMethod::Octree;
   o.per_frame = animated || o.method == LodMethod::Hash;
+  o.method_asked = method.has_value();
   return o;
+}
+
+bool needs_point_radii(const PointCloud& cloud, const Display& d, double tolerance_px) {
+  if (cloud.size() < 2) return true;
+  const double finest = finest_useful_cell(cloud, d, tolerance_px);
+  return occupancy_spacing(cloud, 8.0 * finest) > kSparseSpacing * finest;
 }
 
 float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px) {

@@ -36,6 +36,7 @@ struct LodOptions {
   // display can use (coarser than the tolerance at the scene's nearest point), for point
   // sets that change every frame. Hash always builds this way.
   bool per_frame = false;
+  bool method_asked = false;  // method was chosen by the user, not by the policy
 };
 
 // The policy: the level of detail is on when the tolerance is positive; the builder is the
@@ -44,6 +45,14 @@ struct LodOptions {
 // tests/bench/lod_bench.cpp). Points that change, and Hash, get only the levels the display
 // shows.
 LodOptions lod_policy(const LodSettings& view, std::optional<LodMethod> method, bool animated);
+
+// Whether a display-space cloud without radii needs its own, per point (exact k-NN): when it
+// is sampled so sparsely (occupancy_spacing, lod.h, over cells 8 x the finest useful one)
+// that the level of detail's finest cells would hold single points (spacing above
+// kSparseSpacing finest cells), so that views would splat the input. Clouds of fewer than 2
+// points: true.
+inline constexpr double kSparseSpacing = 0.7;
+bool needs_point_radii(const PointCloud& cloud, const Display& d, double tolerance_px);
 
 // The finest cell edge a display can show of a cloud at this tolerance: tolerance_px view
 // pixels at the cloud's nearest point (largest magnification). The octree's cells are that

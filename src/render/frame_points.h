@@ -17,7 +17,9 @@ namespace px {
 
 class FramePoints {
  public:
-  // cloud: display-space, with radius and colour; kept by reference only while building.
+  // cloud: display-space, with colour, and radius unless the level of detail is enabled
+  // (then only the levels the display shows are built, lod.h); kept by reference only while
+  // building.
   // Timed into timer as "lod" (the hierarchy) and "prepare" (full resolution only; LOD
   // levels are prepared by the first view that needs them, inside the splat stages).
   // builder (optional): keeps the LOD's memory from frame to frame; the LOD it builds

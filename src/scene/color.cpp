@@ -155,10 +155,10 @@ void shade_by_normal(PointCloud& c, const std::vector<std::array<float, 3>>& nor
   for (std::size_t i = 0; i < c.size(); ++i) c.color[i] = pack_rgba(ch(normals[i][0]), ch(normals[i][1]), ch(normals[i][2]));
 }
 
-StatusOr<ColorMode> complete_attributes(PointCloud& c, ColorMode requested, bool face_up) {
+StatusOr<ColorMode> complete_attributes(PointCloud& c, ColorMode requested, bool face_up, bool want_radius) {
   PX_ASSIGN_OR_RETURN(const ColorMode mode, choose_color(c, requested));
-  const bool need_radius = c.radius.size() != c.size();
   const bool need_normals = mode == ColorMode::Elevation || mode == ColorMode::Normal;
+  const bool need_radius = c.radius.size() != c.size() && (want_radius || need_normals);
   if (c.size() < 2) {
     if (need_radius) c.radius.assign(c.size(), 0.0f);
     if (need_normals) c.color.assign(c.size(), pack_rgba(200, 200, 200));
@@ -186,7 +186,7 @@ StatusOr<ColorUse> apply_color_policy(PointCloud& c, const ColorPolicy& policy) 
   use.up = policy.up.value_or(c.up);
   orient_up(c, use.up);
   c.up = Axis::Y;  // turned: applying the policy again with the file's up changes nothing
-  PX_ASSIGN_OR_RETURN(use.mode, complete_attributes(c, policy.mode, use.up != Axis::Y));
+  PX_ASSIGN_OR_RETURN(use.mode, complete_attributes(c, policy.mode, use.up != Axis::Y, policy.radius));
   return use;
 }
 

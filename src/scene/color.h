@@ -33,6 +33,9 @@ std::optional<Axis> parse_axis(std::string_view name);
 struct ColorPolicy {
   ColorMode mode = ColorMode::Auto;
   std::optional<Axis> up;  // empty: the file format's (PointCloud::up)
+  // false: missing radii are left missing (FramePlacer::defer_radii: the level of detail
+  // decides where they are needed), unless the colour mode estimates normals anyway.
+  bool radius = true;
 };
 
 // What a policy did to a cloud: the colour mode auto resolved to, and the up axis turned to y.
@@ -74,7 +77,9 @@ void shade_by_normal(PointCloud& c, const std::vector<std::array<float, 3>>& nor
 // gets radius 0 and, for elevation or normal, grey. The normals face the viewer (+z), or with
 // face_up up (+y): a turned scan (a Z-up terrain) is a surface seen from above, edge-on to the
 // viewer, where facing +z would flip its normals from point to point.
-StatusOr<ColorMode> complete_attributes(PointCloud& c, ColorMode mode, bool face_up = false);
+// want_radius false: radii are estimated only with normals (elevation, normal), which cost
+// the same k-NN search.
+StatusOr<ColorMode> complete_attributes(PointCloud& c, ColorMode mode, bool face_up = false, bool want_radius = true);
 
 // The whole policy: orient_up (policy.up, else c.up), then complete_attributes(policy.mode),
 // the normals facing up when the cloud was turned (up x or z).

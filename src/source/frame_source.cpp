@@ -128,6 +128,14 @@ StatusOr<std::size_t> frames_to_render(const FrameSource& source, std::size_t fi
 FramePlacer::FramePlacer(FrameSource& source, const Display& d, FitMode fit, std::optional<double> turn_deg)
     : source_(source), display_(d), fit_(fit), turn_deg_(turn_deg) {}
 
+void FramePlacer::defer_radii(double lod_tolerance_px) {
+  PX_ASSERT(lod_tolerance_px > 0);
+  defer_tolerance_ = lod_tolerance_px;
+  ColorPolicy p = source_.color_policy();
+  p.radius = false;
+  source_.set_color_policy(p);
+}
+
 std::optional<AccumulatorStats> FramePlacer::accumulation_stats() const {
   if (!accumulator_) return std::nullopt;
   return accumulator_->stats();
@@ -158,6 +166,10 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
     }
     dropped_ = cloud.dropped;
     timer.time("fit", [&] { apply_placement(cloud, placement_); });
+    if (defer_tolerance_ && cloud.radius.size() != cloud.size())
+      timer.time("radii", [&] {
+        if (needs_point_radii(cloud, display_, *defer_tolerance_)) complete_attributes(cloud);
+      });
     frame_.changed = true;
     if (!still && source_.accumulation() && (accumulator_ || cloud.size() > 0)) {  // the cell needs points
       const AccumulateOptions& a = *source_.accumulation();

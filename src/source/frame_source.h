@@ -115,6 +115,14 @@ class FramePlacer {
   std::size_t dropped() const { return dropped_; }                     // the last frame's
   // The accumulation's state after the last frame, when there is one.
   std::optional<AccumulatorStats> accumulation_stats() const;
+  // Radii only where a view splats the input (--radii auto): the source leaves missing radii
+  // missing, and each placed frame gets exact k-NN radii (scene.h) only when it is sampled
+  // too sparsely for a level of detail at this tolerance to stand for it (lod_view.h
+  // needs_point_radii), timed as "radii"; otherwise the level of detail makes them from its
+  // cells. The renderer's LodOptions must be enabled. Call before the first frame.
+  void defer_radii(double lod_tolerance_px);
+  // Whether the last frame was handed out without radii.
+  bool radii_deferred() const { return frame_.cloud && frame_.cloud->radius.empty() && frame_.cloud->size() > 0; }
 
  private:
   FrameSource& source_;
@@ -125,6 +133,7 @@ class FramePlacer {
   Placement placement_;
   std::array<double, 3> file_origin_{0, 0, 0};
   std::size_t dropped_ = 0;
+  std::optional<double> defer_tolerance_;  // defer_radii's
   PointCloud still_;  // a still source, placed
   PointCloud cloud_;  // the frame handed out (a moving source's, or the turned still one)
   std::unique_ptr<VoxelAccumulator> accumulator_;

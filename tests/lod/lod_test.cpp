@@ -85,6 +85,83 @@ TEST(Lod, HashingBuildsTheSameVoxelLevelsAsSorting) {
     }
 }
 
+TEST(Lod, SortingByChunksBuildsWhatTheOctreeOrderBuilds) {
+  // Sort without level 0 sorts chunk by chunk, the chunks in parallel: the same cells, means
+  // (summed in the same order), radii and tight chunk bounds as PCL's order of every point.
+  const PointCloud c = random_cloud(300000, 11);
+  LodBuildOptions o;
+  o.keep_input = false;
+  o.finest_cell = 0.0015f;
+  o.method = LodMethod::Octree;
+  const Lod a = build_lod(c, o);
+  o.method = LodMethod::Sort;
+  const Lod b = build_lod(c, o);
+  EXPECT_EQ(b.method, LodMethod::Sort);
+  EXPECT_EQ(a.depth, b.depth);
+  ASSERT_EQ(a.levels.size(), b.levels.size());
+  ASSERT_GE(a.levels.size(), 3u);
+  for (std::size_t l = 0; l < a.levels.size(); ++l) expect_same(a.levels[l], b.levels[l]);
+  ASSERT_EQ(a.chunk_count(), b.chunk_count());
+  for (std::size_t k = 0; k < a.chunk_count(); ++k) {
+    EXPECT_EQ(a.chunk_bounds[k].min, b.chunk_bounds[k].min) << k;
+    EXPECT_EQ(a.chunk_bounds[k].max, b.chunk_bounds[k].max) << k;
+  }
+}
+
+// n points scattered uniformly over the square [x0, x0 + side] x [0, side] at z = 0, no radii.
+void add_plane(PointCloud& c, std::size_t n, float x0, float side, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, side);
+  for (std::size_t i = 0; i < n; ++i) {
+    c.push(x0 + u(rng), u(rng), 0.0f);
+    c.color.push_back(pack_rgba(200, 100, 50));
+  }
+}
+
+TEST(Lod, OccupancyGivesTheSpacingOfASurface) {
+  // The rule of lod.h against the exact mean 8-NN distance, on planes of 100 k points over
+  // 1 m (spacing about 3.5 mm) and 0.25 m, at cells of 2 to 8 times the spacing.
+  for (const float side : {1.0f, 0.25f}) {
+    PointCloud c;
+    add_plane(c, 100000, 0.0f, side, 3);
+    complete_attributes(c);  // exact k-NN radii (kRadiusPerSpacing = 1: the spacing)
+    std::vector<float> r(c.radius);
+    std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());
+    const float exact = r[r.size() / 2];
+    for (const double cells : {2.0, 4.0, 8.0}) {
+      const float s = occupancy_spacing(c, cells * exact);
+      EXPECT_NEAR(s / exact, 1.0, 0.2) << "side " << side << ", cell " << cells << " spacings";
+    }
+  }
+}
+
+TEST(Lod, WithoutRadiiEachChunkIsClosedAtItsOwnSpacing) {
+  // No radii: no level 0, and a chunk sampled more sparsely than the finest cells gets its
+  // spacing as the least radius; a dense chunk keeps the cells' own 0.85 cell edges.
+  PointCloud c;
+  add_plane(c, 200000, 0.0f, 0.5f, 5);   // dense: spacing about 1.2 mm
+  add_plane(c, 2000, 0.5f, 0.5f, 6);     // sparse: about 12 mm
+  for (LodMethod m : {LodMethod::Sort, LodMethod::Hash, LodMethod::Octree}) {
+    LodBuildOptions o;
+    o.method = m;
+    o.keep_input = false;
+    o.finest_cell = 0.004f;
+    const Lod lod = build_lod(c, o);
+    const LodLevel& finest = lod.levels.front();
+    ASSERT_GT(finest.cell, 0.0f) << lod_method_name(m);
+    float dense_max = 0, sparse_min = 1e9f;
+    for (std::size_t i = 0; i < finest.size(); ++i) {
+      if (finest.points.y[i] > 0.45f) continue;  // a float draw can land on the edge (0.5): a lone point
+      if (finest.points.x[i] < 0.45f) dense_max = std::max(dense_max, finest.points.radius[i]);
+      if (finest.points.x[i] > 0.55f) sparse_min = std::min(sparse_min, finest.points.radius[i]);
+    }
+    EXPECT_FLOAT_EQ(dense_max, kLodRadiusPerCell * finest.cell) << lod_method_name(m);
+    // 2,000 points over 0.25 m^2: mean 8-NN distance 1.113 / sqrt(8000 / m^2) = 12.4 mm.
+    EXPECT_GT(sparse_min, 0.009f) << lod_method_name(m);
+    EXPECT_LT(sparse_min, 0.017f) << lod_method_name(m);
+  }
+}
+
 TEST(Lod, LevelsAreCellMeansAndShrink) {
   // Eight points in the corners of one finest cell of a cube [0, 1]^3 (B forced to 4 by
   // a cell of 1/16): their mean and mean colour; a ninth point far away.

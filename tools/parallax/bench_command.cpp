@@ -41,6 +41,7 @@ int run_bench(const BenchArgs& args) {
   settings.supersample = args.supersample;
   settings.quality = quality_of(args.quality);
   settings.lod = lod_options(args.lod, placer.animated());
+  apply_radii_option(args.lod, settings.lod, placer);
   const std::string motion = source->animated() ? "animated scene"
                              : !args.still      ? "turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
                                                 : "still";
@@ -144,7 +145,7 @@ Run add_bench(CLI::App& app) {
       ->delimiter(',')->check(CLI::Range(1, 1024));
   cmd->add_option("--json", args->json, "Write the results as JSON to this file");
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
-  add_lod_options(cmd, args->lod);
+  add_lod_options(cmd, args->lod, true);
   return [args] { return run_bench(*args); };
 }
 

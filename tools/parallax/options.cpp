@@ -263,7 +263,13 @@ StatusOr<Display> view_size_option(const Display& d, const std::string& wxh) {
   return resized;
 }
 
-void add_lod_options(CLI::App* cmd, LodArgs& args) {
+void add_lod_options(CLI::App* cmd, LodArgs& args, bool with_radii) {
+  if (with_radii)
+    cmd->add_option("--radii", args.radii,
+                    "Splat radii of a file without them: auto (exact k-NN spacing only where views would splat the input "
+                    "points; elsewhere from the level of detail's cells: docs/large-scans.md) or knn (k-NN for every "
+                    "point, as before; the whole hierarchy)")
+        ->check(CLI::IsMember({"auto", "knn"}))->capture_default_str();
   cmd->add_option("--lod-tolerance", args.tolerance,
                   "Level of detail: splat the coarsest level whose cells project to at most this many view pixels "
                   "(0: off, every point in every view)")
@@ -283,6 +289,10 @@ LodOptions lod_options(const LodArgs& args, bool animated) {
   if (args.method == "sort") method = LodMethod::Sort;
   if (args.method == "hash") method = LodMethod::Hash;
   return lod_policy(LodSettings{args.tolerance, args.budget}, method, animated);
+}
+
+void apply_radii_option(const LodArgs& args, const LodOptions& lod, FramePlacer& placer) {
+  if (args.radii == "auto" && lod.enabled) placer.defer_radii(lod.view.tolerance_px);
 }
 
 ProgressLine::ProgressLine(bool enabled) : enabled_(enabled && ::isatty(2)) {}
@@ -313,6 +323,7 @@ nlohmann::json lod_json(const LodOptions& lod, const std::optional<LodShape>& sh
   if (!lod.enabled) return nullptr;
   nlohmann::json j = {{"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget}, {"method", lod_method_name(lod.method)}};
   if (shape) {
+    j["method"] = lod_method_name(shape->method);  // the builder used (radii deferred: hash)
     j["depth"] = shape->depth;
     j["chunks"] = shape->chunks;
     j["levels"] = nlohmann::json::array();

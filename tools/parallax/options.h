@@ -118,8 +118,13 @@ struct LodArgs {
   double tolerance = LodSettings{}.tolerance_px;  // 0: off (every point, every view)
   std::size_t budget = 0;
   std::string method = "auto";
+  std::string radii = "auto";  // --radii (render, bench)
 };
-void add_lod_options(CLI::App* cmd, LodArgs& args);
+// with_radii: also --radii (where the frames are rendered, not evaluated against every point).
+void add_lod_options(CLI::App* cmd, LodArgs& args, bool with_radii = false);
+// --radii auto (with the level of detail on): the placer estimates per-point radii only where
+// views would splat the input (FramePlacer::defer_radii).
+void apply_radii_option(const LodArgs& args, const LodOptions& lod, FramePlacer& placer);
 // animated: the points change every frame (auto picks the sort builder then).
 LodOptions lod_options(const LodArgs& args, bool animated);
 

@@ -53,6 +53,7 @@ int run_render(const RenderArgs& args) {
   settings.supersample = args.supersample;
   settings.quality = quality_of(args.quality);
   settings.lod = lod_options(args.lod, placer.animated());
+  apply_radii_option(args.lod, settings.lod, placer);
   FrameRenderer renderer(d, settings, !saved.empty(), std::move(backend));
   ProgressLine progress(!args.quiet);
   if (frames == 1) renderer.set_progress([&](std::size_t done, std::size_t all) { progress("rendering views", done, all); });
@@ -150,7 +151,7 @@ Run add_render(CLI::App& app) {
   cmd->add_option("--first-frame", args->first_frame, "Start at this frame (time F / 30 s of the default scene, or file F)")
       ->check(CLI::Range(0, 1000000));
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
-  add_lod_options(cmd, args->lod);
+  add_lod_options(cmd, args->lod, true);
   return [args] { return run_render(*args); };
 }
 
