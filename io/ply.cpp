@@ -335,6 +335,8 @@ class BinaryReader {
     return ok_status();
   }
 
+  std::size_t position() const { return pos_; }
+
   Status read_vertices(const Element& e, const VertexLayout& l, PointCloud& cloud) {
     std::vector<std::size_t> offset(e.props.size());
     std::size_t stride = 0;
@@ -603,6 +605,44 @@ StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& n
 StatusOr<PointCloud> read_ply(const std::string& path) {
   PX_ASSIGN_OR_RETURN(MappedFile file, MappedFile::open(path));
   return parse_ply(file.bytes(), path, [&](std::size_t offset) { file.release_before(offset); });
+}
+
+Status read_ply_blocks(const std::string& path, std::size_t block_points, const PlyBlockFn& block,
+                       std::size_t* total_points) {
+  PX_ASSERT(block_points > 0);
+  PX_ASSIGN_OR_RETURN(MappedFile file, MappedFile::open(path));
+  const std::span<const char> bytes = file.bytes();
+  PX_ASSIGN_OR_RETURN(Header h, parse_header(bytes, path));
+  if (h.format == Format::Ascii) return Status::error(path + ": an ASCII PLY; reading in blocks takes binary PLY (parallax convert makes one)");
+  const Element* vertex = nullptr;
+  for (const auto& e : h.elements) if (e.name == "vertex") { vertex = &e; break; }
+  if (!vertex) return Status::error(path + ": no \"vertex\" element in the header");
+  auto layout = find_layout(*vertex);
+  if (!layout) return Status::error(path + ": line " + std::to_string(vertex->header_line) + ": vertex element lacks an x, y or z property");
+  if (vertex->count == 0) return Status::error(path + ": the file has zero points");
+  if (total_points) *total_points = std::size_t(vertex->count);
+  const bool swap = (h.format == Format::BinaryBE) == (std::endian::native == std::endian::little);
+  const ConsumedFn release = [&](std::size_t offset) { file.release_before(offset); };
+  const Progress progress(bytes.data(), release);
+  BinaryReader skipper(bytes, h.body_offset, swap, path, progress);
+  for (const auto& e : h.elements) {  // the elements before the vertices, skipped
+    if (&e == vertex) break;
+    PX_RETURN_IF_ERROR(skipper.skip(e));
+  }
+  std::size_t pos = skipper.position();
+  for (std::uint64_t done = 0; done < vertex->count;) {
+    Element part = *vertex;
+    part.count = std::min<std::uint64_t>(block_points, vertex->count - done);
+    BinaryReader r(bytes, pos, swap, path, progress);
+    PointCloud cloud;
+    PX_RETURN_IF_ERROR(r.read_vertices(part, *layout, cloud));
+    cloud.has_file_color = layout->r >= 0;
+    PX_RETURN_IF_ERROR(block(cloud));
+    done += part.count;
+    pos = r.position();
+    file.release_before(pos);
+  }
+  return ok_status();
 }
 
 Status write_ply(const std::string& path, const PointCloud& cloud) {

@@ -41,6 +41,16 @@ using ConsumedFn = std::function<void(std::size_t offset)>;
 // above (read_ply releases those pages of the mapping).
 StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name, const ConsumedFn& consumed = {});
 
+// The vertices of a binary PLY in blocks of at most block_points, in file order, each handed
+// to `block` (a cloud of its own: its origin is its first point; has_file_color and up as
+// read_ply's), the mapped pages released as the read passes them: memory is one block's,
+// however large the file, for a level of detail built out of core. total_points, when set,
+// is told the vertex count before the first block. ASCII PLY is refused (an error naming
+// the file); a block's error stops the read and is returned.
+using PlyBlockFn = std::function<Status(PointCloud& block)>;
+Status read_ply_blocks(const std::string& path, std::size_t block_points, const PlyBlockFn& block,
+                       std::size_t* total_points = nullptr);
+
 // Binary little-endian PLY: float x y z (world = origin + offset, rounded to float: use a
 // small origin) and, when the cloud has colour, uchar red green blue. Whole or not at all.
 Status write_ply(const std::string& path, const PointCloud& cloud);

@@ -101,8 +101,7 @@ namespace {
 using lod_detail::Grid;
 using lod_detail::Ordered;
 
-Grid make_grid(const PointCloud& cloud, float finest_cell) {
-  const Bounds b = bounds(cloud);
+Grid make_grid(const Bounds& b, double cell) {
   const auto e = b.extent();
   Grid g;
   double side = std::max({double(e[0]), double(e[1]), double(e[2])});
@@ -111,16 +110,20 @@ Grid make_grid(const PointCloud& cloud, float finest_cell) {
   side = std::max(side * (1.0 + 1e-6), 1e-6);
   for (int k = 0; k < 3; ++k) g.min[k] = double(b.min[k]);
   g.side = side;
+  int depth = kMaxDepth;
+  if (cell > 0) depth = int(std::ceil(std::log2(side / cell)));
+  g.depth = std::clamp(depth, kChunkDepth, kMaxDepth);
+  return g;
+}
+
+Grid make_grid(const PointCloud& cloud, float finest_cell) {
   double cell = finest_cell;
   if (!(cell > 0)) {
     std::vector<float> r(cloud.radius);
     std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
     cell = 2.0 * r[r.size() / 2];
   }
-  int depth = kMaxDepth;
-  if (cell > 0) depth = int(std::ceil(std::log2(side / cell)));
-  g.depth = std::clamp(depth, kChunkDepth, kMaxDepth);
-  return g;
+  return make_grid(bounds(cloud), cell);
 }
 
 struct CellSum {
@@ -249,6 +252,10 @@ namespace {
 
 // Finest cells by hashing, in Morton order, into s.cells; chunk bounds are the union of
 // their cells.
+// relative: the table's position sums are offsets from each cell's low corner (the streaming
+// builder's, so that a float sum of thousands of points keeps its precision).
+void cells_of_table(const CellTable& all, const Grid& g, Lod& lod, LodBuilder::Scratch& s, bool relative = false);
+
 void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder::Scratch& s) {
   const std::size_t n = cloud.size();
   const double inv = 1.0 / g.cell();
@@ -320,6 +327,12 @@ void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder:
   for (std::size_t t = 1; t < blocks; ++t)
     for (const HashCell& c : s.tables[t].slots())
       if (c.code != CellTable::kEmpty) all.add(c);
+  cells_of_table(all, g, lod, s);
+}
+
+// The finest cells of a table in Morton order, into s.cells; chunk bounds are the union of
+// their cells.
+void cells_of_table(const CellTable& all, const Grid& g, Lod& lod, LodBuilder::Scratch& s, bool relative) {
   // Radix sort of (code, slot) over the 3B bits, then the cells in that order.
   s.code.clear();
   s.slot.clear();
@@ -331,6 +344,12 @@ void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder:
   for (std::size_t i = 0; i < s.code.size(); ++i) {
     const HashCell& h = slots[s.slot[i]];
     s.cells[i] = CellSum{h.code, h.front, h.x, h.y, h.z, h.radius, h.r, h.g, h.b, h.n, h.all};
+    if (relative) {
+      const auto k = lod_detail::unmorton(h.code);
+      s.cells[i].x += double(h.n) * (g.min[0] + double(k[0]) * g.cell());
+      s.cells[i].y += double(h.n) * (g.min[1] + double(k[1]) * g.cell());
+      s.cells[i].z += double(h.n) * (g.min[2] + double(k[2]) * g.cell());
+    }
   }
   const int chunk_shift = 3 * (g.depth - kChunkDepth);
   const double cell = g.cell();
@@ -506,6 +525,9 @@ void apply_spacing_floors(const std::vector<std::uint64_t>& chunk_points, Lod& l
   }
 }
 
+void fold_levels(const Grid& g, const PointCloud& input, std::size_t reuse, bool has_radius, std::vector<LodLevel>& old,
+                 Lod& lod, LodBuilder::Scratch& s);
+
 }  // namespace
 
 float spacing_of_occupancy(double cell, double points_per_cell) {
@@ -561,21 +583,32 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
                                                           : lod_detail::order_by_sort(cloud, g);
     cells_from_order(cloud, g, o, options.keep_input, lod, cells);
   }
-  std::size_t reuse = options.keep_input ? 1 : 0;
   lod.method = options.method;
-  std::vector<std::uint64_t>& chunk_points = s_->chunk_points;
+  fold_levels(g, cloud, options.keep_input ? 1 : 0, has_radius, old, lod, *s_);
+  return lod;
+}
+
+namespace {
+
+// From the finest cells (s.cells) up: every level after level 0 (reuse: the levels already
+// made, 0 or 1), their arrays taken from `old` where it has them; the spacing floors when
+// the input had no radii. input: for the levels' origin and has_file_color.
+void fold_levels(const Grid& g, const PointCloud& input, std::size_t reuse, bool has_radius, std::vector<LodLevel>& old,
+                 Lod& lod, LodBuilder::Scratch& s) {
+  std::vector<CellSum>& cells = s.cells;
+  std::vector<std::uint64_t>& chunk_points = s.chunk_points;
   if (!has_radius) chunk_totals(cells, 3 * (g.depth - kChunkDepth), chunk_points);
 
   // Depth B, B - 1, ..., the chunk depth: each level's cells merge runs of the finer one's.
   // A level that merges less than a tenth of the points of the finer one kept is skipped:
   // it would cost memory and splat nearly as many points (deep, sparse octrees).
-  std::vector<CellSum>& coarser = s_->coarser;
+  std::vector<CellSum>& coarser = s.coarser;
   for (int depth = g.depth;; --depth) {
     const std::size_t finer = lod.levels.empty() ? 0 : lod.levels.back().size();
     if (depth == kChunkDepth || lod.levels.empty() || double(cells.size()) < 0.9 * double(finer)) {
       lod.levels.push_back(reuse < old.size() ? std::move(old[reuse]) : LodLevel{});
       ++reuse;
-      make_level(cells, depth, g.side / double(std::uint64_t(1) << depth), cloud, lod.levels.back());
+      make_level(cells, depth, g.side / double(std::uint64_t(1) << depth), input, lod.levels.back());
     }
     if (depth == kChunkDepth) break;
     // The parent of a run of children: the children whose front lies within its front slab.
@@ -598,13 +631,93 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
     cells.swap(coarser);
   }
   if (!has_radius) apply_spacing_floors(chunk_points, lod);
-  return lod;
 }
+
+}  // namespace
 
 Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options) {
   LodBuilder builder;
   builder.build(cloud, options);
   return std::move(builder.lod_);
+}
+
+struct StreamingLodBuilder::State {
+  Grid grid;
+  CellTable table;
+  PointCloud level_input;  // origin 0, has_file_color: what the levels copy from their input
+  LodBuilder::Scratch scratch;
+};
+
+StreamingLodBuilder::StreamingLodBuilder(const Bounds& bounds, float finest_cell, bool has_file_color)
+    : s_(std::make_unique<State>()) {
+  PX_ASSERT(finest_cell > 0);
+  s_->grid = make_grid(bounds, finest_cell);
+  s_->level_input.has_file_color = has_file_color;
+}
+
+StreamingLodBuilder::~StreamingLodBuilder() = default;
+
+std::size_t StreamingLodBuilder::cells() const { return s_->table.used(); }
+double StreamingLodBuilder::finest_cell() const { return s_->grid.cell(); }
+
+namespace {
+
+// The finest cell of each point of a block, as cells_by_hash computes them.
+template <typename Fn>
+void for_each_code(const PointCloud& b, const Grid& g, Fn&& fn) {
+  const double inv = 1.0 / g.cell();
+  const std::uint32_t max_key = std::uint32_t((std::uint64_t(1) << g.depth) - 1);
+  for (std::size_t i = 0; i < b.size(); ++i)
+    fn(i, lod_detail::morton(lod_detail::cell_key(b.x[i], g.min[0], inv, max_key), lod_detail::cell_key(b.y[i], g.min[1], inv, max_key),
+                             lod_detail::cell_key(b.z[i], g.min[2], inv, max_key)));
+}
+
+}  // namespace
+
+void StreamingLodBuilder::add_fronts(const PointCloud& b) {
+  CellTable& table = s_->table;
+  std::uint64_t last = CellTable::kEmpty;
+  HashCell* c = nullptr;
+  for_each_code(b, s_->grid, [&](std::size_t i, std::uint64_t code) {
+    if (code != last) { c = &table.at(code); last = code; }
+    c->front = std::max(c->front, b.z[i]);
+    ++c->all;
+  });
+  points_ += b.size();
+}
+
+void StreamingLodBuilder::add_sums(const PointCloud& b) {
+  PX_ASSERT(b.color.size() == b.size());
+  const float slab = float(kLodFrontSlab * s_->grid.cell());
+  CellTable& table = s_->table;
+  std::uint64_t last = CellTable::kEmpty;
+  HashCell* c = nullptr;
+  float cut = 0;
+  const Grid& g = s_->grid;
+  float corner[3] = {0, 0, 0};
+  for_each_code(b, g, [&](std::size_t i, std::uint64_t code) {
+    if (code != last) {
+      c = &table.find_mutable(code);  // every point was in the first pass
+      cut = c->front - slab;
+      last = code;
+      const auto k = lod_detail::unmorton(code);
+      for (int a = 0; a < 3; ++a) corner[a] = float(g.min[a] + double(k[std::size_t(a)]) * g.cell());
+    }
+    if (b.z[i] < cut) return;
+    c->x += b.x[i] - corner[0]; c->y += b.y[i] - corner[1]; c->z += b.z[i] - corner[2];
+    c->r += red(b.color[i]); c->g += green(b.color[i]); c->b += blue(b.color[i]);
+    ++c->n;
+  });
+}
+
+Lod StreamingLodBuilder::finish() {
+  Lod lod;
+  lod.depth = s_->grid.depth;
+  lod.method = LodMethod::Hash;
+  cells_of_table(s_->table, s_->grid, lod, s_->scratch, true);
+  std::vector<LodLevel> old;
+  fold_levels(s_->grid, s_->level_input, 0, false, old, lod, s_->scratch);
+  return lod;
 }
 
 LodShape shape_of(const Lod& lod) {

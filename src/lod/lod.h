@@ -127,4 +127,30 @@ class LodBuilder {
   Lod lod_;
 };
 
+// A level of detail of points handed in blocks, never all in memory (out of core:
+// source/large_scan.h): the hash builder's cells from two passes over the same blocks
+// (add_fronts for every block, then add_sums for every block again), in memory only the
+// cells. The levels from finest_cell up, no level 0, radii from the cells (the floors above;
+// blocks' radii are ignored). Blocks: display-space points (origin 0) with colour, inside
+// `bounds`.
+class StreamingLodBuilder {
+ public:
+  StreamingLodBuilder(const Bounds& bounds, float finest_cell, bool has_file_color);
+  ~StreamingLodBuilder();
+  StreamingLodBuilder(const StreamingLodBuilder&) = delete;
+  StreamingLodBuilder& operator=(const StreamingLodBuilder&) = delete;
+  void add_fronts(const PointCloud& block);
+  void add_sums(const PointCloud& block);
+  // After the first pass: the points and the occupied finest cells so far.
+  std::size_t points() const { return points_; }
+  std::size_t cells() const;
+  double finest_cell() const;
+  Lod finish();
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+  std::size_t points_ = 0;
+};
+
 }  // namespace px

@@ -162,6 +162,47 @@ TEST(Lod, WithoutRadiiEachChunkIsClosedAtItsOwnSpacing) {
   }
 }
 
+TEST(Lod, StreamingInBlocksBuildsWhatHashingBuilds) {
+  // Out of core: the points handed in blocks, twice, build the levels of the hashing builder
+  // from the whole cloud (the same cells, means equal to float rounding), radii from the cells.
+  PointCloud c;
+  add_plane(c, 150000, 0.0f, 0.5f, 8);
+  add_plane(c, 3000, 0.5f, 0.5f, 9);
+  LodBuildOptions o;
+  o.method = LodMethod::Hash;
+  o.keep_input = false;
+  o.finest_cell = 0.004f;
+  const Lod a = build_lod(c, o);
+  StreamingLodBuilder s(bounds(c), o.finest_cell, false);
+  const std::size_t block = 7000;
+  auto slice = [&](std::size_t b) {
+    PointCloud p;
+    for (std::size_t i = b; i < std::min(c.size(), b + block); ++i) {
+      p.push(c.x[i], c.y[i], c.z[i]);
+      p.color.push_back(c.color[i]);
+    }
+    return p;
+  };
+  for (std::size_t b = 0; b < c.size(); b += block) s.add_fronts(slice(b));
+  EXPECT_EQ(s.points(), c.size());
+  EXPECT_EQ(s.cells(), a.levels.front().size());
+  for (std::size_t b = 0; b < c.size(); b += block) s.add_sums(slice(b));
+  const Lod b = s.finish();
+  EXPECT_EQ(a.depth, b.depth);
+  ASSERT_EQ(a.levels.size(), b.levels.size());
+  for (std::size_t l = 0; l < a.levels.size(); ++l) {
+    const LodLevel &x = a.levels[l], &y = b.levels[l];
+    ASSERT_EQ(x.size(), y.size()) << l;
+    EXPECT_EQ(x.chunk_begin, y.chunk_begin);
+    EXPECT_EQ(x.points.color, y.points.color);
+    EXPECT_EQ(x.points.radius, y.points.radius);
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      ASSERT_NEAR(x.points.x[i], y.points.x[i], 1e-6f);
+      ASSERT_NEAR(x.points.y[i], y.points.y[i], 1e-6f);
+    }
+  }
+}
+
 TEST(Lod, LevelsAreCellMeansAndShrink) {
   // Eight points in the corners of one finest cell of a cube [0, 1]^3 (B forced to 4 by
   // a cell of 1/16): their mean and mean colour; a ninth point far away.
