@@ -148,9 +148,13 @@ bool needs_point_radii(const PointCloud& cloud, const Display& d, double toleran
 }
 
 float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px) {
+  return finest_useful_cell(double(bounds(cloud).max[2]), d, tolerance_px);
+}
+
+float finest_useful_cell(double nearest_z, const Display& d, double tolerance_px) {
   double m_max = 1.0;
   if (!d.infinite_distance()) {
-    const double z_max = std::min(double(bounds(cloud).max[2]), d.viewing_distance_m - kNearPlaneM);
+    const double z_max = std::min(nearest_z, d.viewing_distance_m - kNearPlaneM);
     m_max = d.viewing_distance_m / (d.viewing_distance_m - z_max);
   }
   const double view_px_per_m = d.lenses_x() / d.zpp_width_m();

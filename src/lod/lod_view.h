@@ -58,6 +58,7 @@ bool needs_point_radii(const PointCloud& cloud, const Display& d, double toleran
 // pixels at the cloud's nearest point (largest magnification). The octree's cells are that
 // or the next smaller power of two of its cube, the level every view would choose.
 float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px);
+float finest_useful_cell(double z_max, const Display& d, double tolerance_px);  // from the nearest point's z
 
 class LodViewPoints final : public ViewPoints {
  public:

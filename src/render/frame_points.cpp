@@ -34,4 +34,8 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
   view_points_ = std::make_unique<LodViewPoints>(*lod_, d, supersample, lod.view);
 }
 
+FramePoints::FramePoints(const Lod& lod, const Display& d, int supersample, const LodOptions& options) : lod_(&lod) {
+  view_points_ = std::make_unique<LodViewPoints>(lod, d, supersample, options.view);
+}
+
 }  // namespace px

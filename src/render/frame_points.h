@@ -26,6 +26,8 @@ class FramePoints {
   // lives in it, until its next build.
   FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod, StageTimer& timer,
               LodBuilder* builder = nullptr);
+  // From a level of detail built elsewhere (lod outlives this).
+  FramePoints(const Lod& lod, const Display& d, int supersample, const LodOptions& options);
   FramePoints(const FramePoints&) = delete;
   FramePoints& operator=(const FramePoints&) = delete;
 

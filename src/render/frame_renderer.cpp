@@ -59,9 +59,29 @@ FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, b
 FrameRenderer::~FrameRenderer() = default;
 
 const FrameReport& FrameRenderer::render(const PointCloud& cloud, bool changed, const StageTimer* source_stages) {
-  Impl& m = *impl_;
   const auto t0 = std::chrono::steady_clock::now();
-  m.start(cloud, changed, source_stages);
+  impl_->start(cloud, changed, source_stages);
+  return render_started(t0);
+}
+
+const FrameReport& FrameRenderer::render(const Lod& lod, std::size_t input_points, const StageTimer* source_stages) {
+  Impl& m = *impl_;
+  PX_ASSERT(m.settings.lod.enabled);
+  const auto t0 = std::chrono::steady_clock::now();
+  m.report.stages.clear();
+  if (source_stages) m.report.stages.add(*source_stages);
+  if (!m.points || m.points->lod() != &lod) {
+    m.points.reset();
+    m.points = std::make_unique<FramePoints>(lod, m.d, m.settings.supersample, m.settings.lod);
+  }
+  m.report.points = input_points;
+  m.report.lod = &lod;
+  m.report.holes.reset();
+  return render_started(t0);
+}
+
+const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time_point t0) {
+  Impl& m = *impl_;
   const Display& d = m.d;
   const RenderSettings& s = m.settings;
   const int Lx = d.lenses_x(), Ly = d.lenses_y(), nx = d.views_x();

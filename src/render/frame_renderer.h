@@ -11,6 +11,7 @@
 // a steady stream (same display, a still cloud) allocates nothing after its first frames.
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <memory>
 #include <optional>
@@ -61,6 +62,10 @@ class FrameRenderer {
   // of detail and prepared points are reused. source_stages: how the points were made
   // (load, fit, ...), put first in the report. The cloud is read only during the call.
   const FrameReport& render(const PointCloud& cloud, bool changed = true, const StageTimer* source_stages = nullptr);
+  // The same from a level of detail built elsewhere (out of core, or read from a cache:
+  // source/large_scan.h), which must outlive the renderer's use of it; input_points: the
+  // points it was built from, for the report. The settings' level of detail must be enabled.
+  const FrameReport& render(const Lod& lod, std::size_t input_points, const StageTimer* source_stages = nullptr);
 
   // Renders only `views` of one frame, each handed to sink from a worker thread as it is
   // finished, as a first frame: no EIA, and the stream's previous frame is neither used nor
@@ -87,6 +92,7 @@ class FrameRenderer {
   std::span<const float> view_depths() const;
 
  private:
+  const FrameReport& render_started(std::chrono::steady_clock::time_point t0);  // after the points are set
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

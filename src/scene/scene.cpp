@@ -2,10 +2,27 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "scene/neighbors.h"
 
 namespace px {
+
+namespace {
+
+// Fill 80% of the ZPP width or height, whichever binds; a flat or degenerate extent does not
+// bind, and a single point keeps its size. A cloud with depth only (a line along the view
+// axis) fills 80% of the smaller side with its depth instead: at scale 1 it could reach
+// through the near plane.
+double fit_scale(const std::array<double, 3>& e, const Display& d) {
+  double s = std::numeric_limits<double>::infinity();
+  if (e[0] > 0) s = std::min(s, 0.8 * d.zpp_width_m() / e[0]);
+  if (e[1] > 0) s = std::min(s, 0.8 * d.zpp_height_m() / e[1]);
+  if (std::isinf(s) && e[2] > 0) s = 0.8 * std::min(d.zpp_width_m(), d.zpp_height_m()) / e[2];
+  return std::isinf(s) ? 1.0 : s;
+}
+
+}  // namespace
 
 Placement compute_placement(const PointCloud& cloud, const Display& d, FitMode mode) {
   Placement p;
@@ -13,16 +30,16 @@ Placement compute_placement(const PointCloud& cloud, const Display& d, FitMode m
   if (mode == FitMode::None) return p;  // centre 0, scale 1: file coordinates are metres
   const Bounds b = bounds(cloud);
   const auto e = b.extent();
-  // Fill 80% of the ZPP width or height, whichever binds; a flat or degenerate extent
-  // does not bind, and a single point keeps its size. A cloud with depth only (a line along
-  // the view axis) fills 80% of the smaller side with its depth instead: at scale 1 it could
-  // reach through the near plane.
-  double s = std::numeric_limits<double>::infinity();
-  if (e[0] > 0) s = std::min(s, 0.8 * d.zpp_width_m() / e[0]);
-  if (e[1] > 0) s = std::min(s, 0.8 * d.zpp_height_m() / e[1]);
-  if (std::isinf(s) && e[2] > 0) s = 0.8 * std::min(d.zpp_width_m(), d.zpp_height_m()) / e[2];
-  p.scale = std::isinf(s) ? 1.0 : s;
+  p.scale = fit_scale({double(e[0]), double(e[1]), double(e[2])}, d);
   for (int k = 0; k < 3; ++k) p.centre[k] = cloud.origin[k] + 0.5 * (double(b.min[k]) + double(b.max[k]));
+  return p;
+}
+
+Placement compute_placement(const std::array<double, 3>& min, const std::array<double, 3>& max, const Display& d, FitMode mode) {
+  Placement p;
+  if (mode == FitMode::None) return p;
+  p.scale = fit_scale({max[0] - min[0], max[1] - min[1], max[2] - min[2]}, d);
+  for (int k = 0; k < 3; ++k) p.centre[k] = 0.5 * (min[k] + max[k]);
   return p;
 }
 

@@ -43,6 +43,9 @@ Placement fit_to_display(PointCloud& cloud, const Display& d, FitMode mode);
 // The placement fit_to_display would use, without applying it; and applying one (so that
 // every frame of a sequence keeps the first frame's placement and its motion shows).
 Placement compute_placement(const PointCloud& cloud, const Display& d, FitMode mode);
+// The same from a cloud's bounds in file coordinates (origin included; min <= max), for one
+// that is never all in memory (source/large_scan.h).
+Placement compute_placement(const std::array<double, 3>& min, const std::array<double, 3>& max, const Display& d, FitMode mode);
 void apply_placement(PointCloud& cloud, const Placement& p);
 
 // Splat radius from neighbour spacing: radius = kRadiusPerSpacing * mean 8-NN distance.

@@ -7,7 +7,9 @@
 #include <vector>
 
 #include "commands.h"
+#include "io/cloud_io.h"
 #include "io/png_io.h"
+#include "source/large_scan.h"
 
 namespace px::cli {
 namespace {
@@ -22,7 +24,28 @@ struct RenderArgs {
   int first_frame = 0;
   bool save_frames = false, quiet = false;
   LodArgs lod;
+  std::string lod_cache;  // --lod-cache DIR
 };
+
+// --lod-cache: the still binary PLY's level of detail, from the cache or built out of core.
+StatusOr<LargeScan> large_scan(const RenderArgs& args, const Display& d, const LodOptions& lod, ProgressLine& progress) {
+  if (!args.input.connect.endpoint.empty() || args.input.input.empty())
+    return Status::error("--lod-cache " + args.lod_cache + ": takes a still file (--input FILE.ply)");
+  PX_ASSIGN_OR_RETURN(const FrameFiles files, frame_files(args.input.input));
+  if (files.sequence || format_from_extension(args.input.input) != CloudFormat::Ply)
+    return Status::error("--lod-cache " + args.lod_cache + ": takes one binary PLY file, not " + args.input.input);
+  if (!lod.enabled) return Status::error("--lod-cache needs the level of detail (--lod-tolerance above 0)");
+  if (args.input.connect.accumulate_s) return Status::error("--lod-cache: not with --accumulate (a still file)");
+  LargeScanOptions o;
+  o.cache_dir = args.lod_cache;
+  o.fit = args.fit == "none" ? FitMode::None : FitMode::Auto;
+  PX_ASSIGN_OR_RETURN(o.policy, color_policy(args.input.color));
+  o.tolerance_px = lod.view.tolerance_px;
+  o.progress = [&](const std::string& pass, std::size_t done, std::size_t total) {
+    progress("reading " + args.input.input + " (" + pass + ")", done, total);
+  };
+  return open_large_scan(args.input.input, d, o);
+}
 
 int run_render(const RenderArgs& args) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -54,18 +77,31 @@ int run_render(const RenderArgs& args) {
   settings.quality = quality_of(args.quality);
   settings.lod = lod_options(args.lod, placer.animated());
   apply_radii_option(args.lod, settings.lod, placer);
-  FrameRenderer renderer(d, settings, !saved.empty(), std::move(backend));
   ProgressLine progress(!args.quiet);
+  std::optional<LargeScan> scan;
+  if (!args.lod_cache.empty()) {
+    PX_ASSIGN_OR_FAIL(LargeScan s, large_scan(args, d, settings.lod, progress));
+    if (!s.cache_note.empty() && !args.quiet) std::fprintf(stderr, "parallax render: %s\n", s.cache_note.c_str());
+    scan = std::move(s);
+  }
+  FrameRenderer renderer(d, settings, !saved.empty(), std::move(backend));
   if (frames == 1) renderer.set_progress([&](std::size_t done, std::size_t all) { progress("rendering views", done, all); });
   StageTimer total;
   HoleStats holes;
   nlohmann::json frame_reports = nlohmann::json::array(), lod_report = lod_json(settings.lod, std::nullopt);
   for (std::size_t f = 0; f < frames; ++f) {
     const auto tf = std::chrono::steady_clock::now();
-    PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(first + f));
-    const FrameReport& r = renderer.render(*frame->cloud, frame->changed, &frame->stages);
+    const FrameReport* rp = nullptr;
+    if (scan) {
+      rp = &renderer.render(scan->lod, scan->points, f == 0 ? &scan->stages : nullptr);
+      if (f == 0) lod_report = lod_json(settings.lod, shape_of(scan->lod));
+    } else {
+      PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(first + f));
+      rp = &renderer.render(*frame->cloud, frame->changed, &frame->stages);
+      if (rp->lod && frame->changed) lod_report = lod_json(settings.lod, shape_of(*rp->lod));
+    }
+    const FrameReport& r = *rp;
     if (r.holes) holes.add(*r.holes);
-    if (r.lod && frame->changed) lod_report = lod_json(settings.lod, shape_of(*r.lod));
     total.add(r.stages);
     nlohmann::json j = frame_json(r);
     if (args.save_frames) {
@@ -98,12 +134,17 @@ int run_render(const RenderArgs& args) {
   report["display"] = display_json(d);
   report["input"] = source->describe();
   report["points"] = last.points;
-  report["points_dropped"] = placer.dropped();
+  report["points_dropped"] = scan ? scan->dropped : placer.dropped();
   report["points_splatted"] = last.points_splatted;  // last frame, summed over the splatted views
   report["lod"] = lod_report;
-  report["origin"] = placer.file_origin();
-  report["fit"] = {{"mode", args.fit}, {"centre", placer.placement().centre}, {"scale", placer.placement().scale}};
-  report["color"] = color_json(*source);
+  const Placement& placement = scan ? scan->placement : placer.placement();
+  if (!scan) report["origin"] = placer.file_origin();
+  report["fit"] = {{"mode", args.fit}, {"centre", placement.centre}, {"scale", placement.scale}};
+  report["color"] = scan ? nlohmann::json{{"mode", color_mode_name(scan->color.mode)}, {"requested", args.input.color.color},
+                                          {"up", axis_name(scan->color.up)}}
+                         : color_json(*source);
+  if (scan)
+    report["lod_cache"] = {{"path", scan->cache_path}, {"hit", scan->from_cache}, {"note", scan->cache_note}};
   report["method"] = args.method;
   report["backend"] = backend_json(args.backend);
   report["supersample"] = args.supersample;
@@ -152,6 +193,11 @@ Run add_render(CLI::App& app) {
       ->check(CLI::Range(0, 1000000));
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
   add_lod_options(cmd, args->lod, true);
+  cmd->add_option("--lod-cache", args->lod_cache,
+                  "A still binary PLY's level of detail built out of core (a block of points at a time, in bounded memory: "
+                  "scans larger than memory) and kept in DIR; later runs with the same file and display read it instead "
+                  "(rebuilt when the file changes). Colour: the file's (rgb). docs/large-scans.md")
+      ->type_name("DIR");
   return [args] { return run_render(*args); };
 }
 
