@@ -1,0 +1,244 @@
+#!/usr/bin/env bash
+# The GPU measurements of issue 13, made to run from the bundle tools/gpu-bundle.sh makes, on a
+# bare, offline GPU machine (docs/gpu.md, "Running on a GPU machine"):
+#
+#   ./gpu-bench.sh [--quick] [--out DIR] [--budget SECONDS] [--frames N] [--only CASE,...]
+#                  [--no-llvmpipe] [--parallax PROGRAM]
+#
+# First a probe (a tiny `bench --backend gl`) makes an OpenGL 4.5 context and prints the GPU
+# and driver (GL_RENDERER, GL_VERSION, the EGL platform, nvidia-smi where there is one); no
+# context is one line on stderr and exit 1. Where the machine gives no GL and the bundle holds
+# llvmpipe (llvmpipe/*.deb, gpu-bundle.sh --llvmpipe), those are unpacked and used instead
+# (--no-llvmpipe: not). Then `bench` for each case, in this order, each under a timeout and
+# all within the budget (default 450 s: about 8 minutes with the probe on a GPU):
+#
+#   case          display                                  points
+#   paper-dragon  paper (3840 x 2160, 80 x 80 views)       the dragon (437,645), turning
+#   paper-1m      paper                                    the default scene (1,008,000)
+#   8k100-1m      7680 x 4320, 100 x 100 views of 76 x 43  the default scene
+#   8k100-5m      the same                                 the default scene at 5,000,000
+#
+# MVR on the GL backend for all four, the CPU backend once (paper-1m), then MDIBR on the GL
+# backend for all four: where the backend rejects a method the case is recorded as
+# "unsupported" with its message. --quick: the same cases on two small displays (384 x 216
+# with 8 x 8 views, 640 x 360 with 10 x 10) with 20,000 to 100,000 points and 2 frames, for
+# llvmpipe (tools/gpu-bundle-test.sh). --frames N: N timed frames in every case. --only:
+# just these cases (e.g. --only paper-1m,8k100-1m).
+#
+# Writes DIR/gpu-bench.json (DIR: --out, default ./gpu-bench-results): the bundle, the
+# machine, the GPU, and every run with its status (ok, unsupported, failed, timeout, skipped),
+# its wall time, frame time and fps and bench's whole JSON; bench's output per case in
+# DIR/logs/. Exit 0 when no case failed or timed out, else 1 (the JSON is written either way).
+set -euo pipefail
+export LC_ALL=C
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+die() { echo "gpu-bench: $*" >&2; exit 1; }
+usage="usage: gpu-bench.sh [--quick] [--out DIR] [--budget SECONDS] [--frames N] [--only CASE,...] [--no-llvmpipe] [--parallax PROGRAM]"
+quick=0 out=$PWD/gpu-bench-results budget= frames= only= use_llvmpipe=1 px=
+while [ $# -gt 0 ]; do
+  case $1 in
+    --quick) quick=1 ;;
+    --no-llvmpipe) use_llvmpipe=0 ;;
+    --out | --budget | --frames | --only | --parallax)
+      [ $# -ge 2 ] || die "$1 needs a value ($usage)"
+      case $1 in --out) out=$2 ;; --budget) budget=$2 ;; --frames) frames=$2 ;; --only) only=$2 ;; --parallax) px=$2 ;; esac
+      shift ;;
+    -h | --help) echo "$usage"; exit 0 ;;
+    *) die "unknown argument $1 ($usage)" ;;
+  esac
+  shift
+done
+budget=${budget:-450}
+case $budget in '' | *[!0-9]* | 0) die "--budget $budget: expected a positive number of seconds" ;; esac
+case $frames in '') ;; *[!0-9]* | 0) die "--frames $frames: expected a positive integer" ;; esac
+all_cases="paper-dragon paper-1m 8k100-1m 8k100-5m"
+for c in ${only//,/ }; do
+  [[ " $all_cases " == *" $c "* ]] || die "--only $c: unknown case (cases: ${all_cases// /, })"
+done
+for tool in timeout sed grep; do command -v $tool >/dev/null || die "$tool not found"; done
+
+# In the bundle: its launcher, data and displays; in a checkout: build/bin/parallax (or
+# --parallax), .cache/data and docs/displays.
+if [ -x "$here/parallax" ] && [ -d "$here/share" ]; then
+  bundle=$here
+  px=${px:-$here/parallax}
+  data=$here/share/data displays=$here/share/displays
+else
+  bundle=
+  px=${px:-$here/../build/bin/parallax}
+  data=$here/../.cache/data displays=$here/../docs/displays
+fi
+[ -x "$px" ] || die "$px: no such program (--parallax PROGRAM)"
+mkdir -p "$out/logs" || die "cannot create $out/logs"
+out=$(cd "$out" && pwd)
+logs=$out/logs
+rm -f "$logs"/*.json "$logs"/*.txt "$logs"/*.err "$out/gpu-bench.json"
+deadline=$((SECONDS + budget))
+started=$(date -u +%Y-%m-%dT%H:%M:%SZ)
+
+json_str() {  # json_str TEXT: TEXT as a JSON string
+  local s
+  s=$(printf '%s' "$1" | tr -d '\000-\010\013\014\016-\037')
+  s=${s//\\/\\\\} s=${s//\"/\\\"} s=${s//$'\t'/\\t} s=${s//$'\n'/\\n} s=${s//$'\r'/}
+  printf '"%s"' "$s"
+}
+json_field() {  # json_field FILE KEY: a top-level number, string or boolean of bench's JSON (dumped with indent 2)
+  sed -n "s/^  \"$2\": \(.*\),\{0,1\}\$/\1/p" "$1" | sed 's/,$//' | head -n 1
+}
+
+display_json() {  # display_json FILE W H LX LY
+  printf '{"panel_px": [%d, %d], "lens_px": [%d, %d], "fov_deg": 40, "viewing_distance_m": 2.0, "panel_width_m": 0.3456}\n' \
+    "$2" "$3" "$4" "$5" >"$out/$1"
+}
+display_json probe.json 160 90 8 8
+if [ $quick = 1 ]; then
+  display_json quick-small.json 384 216 8 8
+  display_json quick-big.json 640 360 10 10
+fi
+
+probe() {  # probe: a first GL context, 1 frame on a tiny display; its JSON names the renderer
+  local rc=0
+  timeout -k 5 90 "$px" bench --backend gl --method mvr --display "$out/probe.json" --scene-points 2000 --frames 1 --warmup 0 \
+    --quiet --json "$logs/probe.json" >/dev/null 2>"$logs/probe.err" || rc=$?
+  if [ $rc = 124 ] || [ $rc = 137 ]; then echo "the GL probe (bench --backend gl on a tiny display) did not finish in 90 s" >"$logs/probe.err"; fi
+  [ $rc = 0 ] && [ -s "$logs/probe.json" ]
+}
+llvmpipe=false
+if ! probe; then
+  first=$(tail -n 1 "$logs/probe.err")
+  debs=()
+  [ -n "$bundle" ] && [ $use_llvmpipe = 1 ] && debs=("$bundle"/llvmpipe/*.deb) && [ -e "${debs[0]}" ] || debs=()
+  [ ${#debs[@]} -gt 0 ] || die "no OpenGL 4.5 context: ${first:-the probe failed without a message}"
+  command -v dpkg-deb >/dev/null || die "no OpenGL 4.5 context (${first}), and dpkg-deb, which unpacks the bundled llvmpipe, is not here"
+  echo "gpu-bench: the machine gives no GL (${first}); using the bundle's llvmpipe" >&2
+  if [ ! -e "$bundle/llvmpipe/root/usr/share/glvnd/egl_vendor.d/50_mesa.json" ]; then
+    rm -rf "$bundle/llvmpipe/root.part"
+    for d in "${debs[@]}"; do dpkg-deb -x "$d" "$bundle/llvmpipe/root.part" || die "dpkg-deb -x $d failed"; done
+    mv "$bundle/llvmpipe/root.part" "$bundle/llvmpipe/root"
+  fi
+  export PARALLAX_BUNDLE_LLVMPIPE=1
+  llvmpipe=true
+  probe || die "no OpenGL 4.5 context, not even from the bundled llvmpipe: $(tail -n 1 "$logs/probe.err")"
+fi
+backend=$(sed -n '/"backend": {/,/}/p' "$logs/probe.json")
+field() { echo "$backend" | sed -n "s/^ *\"$1\": \(.*\)\$/\1/p" | sed 's/,$//' | head -n 1; }
+renderer=$(field renderer) version=$(field version) platform=$(field egl_platform) int64=$(field atomic_int64)
+smi=null
+if command -v nvidia-smi >/dev/null; then
+  timeout 30 nvidia-smi >"$out/nvidia-smi.txt" 2>&1 || true
+  q=$(timeout 30 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm,power.limit --format=csv,noheader 2>&1 || true)
+  smi=$(json_str "$q")
+  echo "gpu-bench: nvidia-smi: $q" >&2
+fi
+unquote() { local s=${1#\"}; echo "${s%\"}"; }
+echo "gpu-bench: GL_RENDERER $(unquote "$renderer"), GL_VERSION $(unquote "$version"), EGL platform $(unquote "$platform"), 64-bit atomics $int64" >&2
+
+runs=$out/runs.part
+: >"$runs"
+failures=()
+selected() { [ -z "$only" ] || [[ ",$only," == *",$1,"* ]]; }
+run_case() {  # run_case CASE BACKEND METHOD TIMEOUT BENCH-ARGS...
+  local name=$1 be=$2 method=$3 limit=$4 rc=0 status err= t0=$SECONDS tag
+  shift 4
+  selected "$name" || return 0
+  tag=$be-$method-$name
+  local left=$((deadline - SECONDS))
+  if [ $left -lt 20 ]; then
+    status=skipped err="the time budget (--budget $budget s) was spent"
+  else
+    [ "$limit" -le $left ] || limit=$left
+    echo "gpu-bench: [$tag] at most $limit s: bench --backend $be --method $method $*" >&2
+    timeout -k 5 "$limit" "$px" bench --backend "$be" --method "$method" "$@" --json "$logs/$tag.json" \
+      >"$logs/$tag.txt" 2>"$logs/$tag.err" || rc=$?
+    if [ $rc = 0 ] && [ -s "$logs/$tag.json" ]; then
+      status=ok
+    elif [ $rc = 124 ] || [ $rc = 137 ]; then
+      status=timeout err="did not finish in $limit s"
+    else
+      err=$(tail -n 1 "$logs/$tag.err")
+      if [[ $err == *"not ported to the GL backend"* ]]; then status=unsupported; else status=failed; fi
+      [ -n "$err" ] || err="exit status $rc"
+    fi
+  fi
+  local fps=null ms=null
+  if [ $status = ok ]; then
+    fps=$(json_field "$logs/$tag.json" fps) ms=$(json_field "$logs/$tag.json" frame_ms_median)
+    echo "gpu-bench: [$tag] ok: $(printf '%.2f ms a frame, %.1f fps' "$ms" "$fps") ($((SECONDS - t0)) s)" >&2
+  else
+    echo "gpu-bench: [$tag] $status${err:+: $err}" >&2
+    case $status in failed | timeout) failures+=("$tag") ;; esac
+  fi
+  [ -s "$runs" ] && printf ',\n' >>"$runs"
+  {
+    printf '  {"case": "%s", "backend": "%s", "method": "%s", "status": "%s", "wall_s": %d, "frame_ms_median": %s, "fps": %s,\n' \
+      "$name" "$be" "$method" "$status" $((SECONDS - t0)) "${ms:-null}" "${fps:-null}"
+    printf '   "args": %s, "error": %s,\n   "bench": ' "$(json_str "$*")" "$([ -n "$err" ] && json_str "$err" || echo null)"
+    if [ $status = ok ]; then sed 's/^/   /' "$logs/$tag.json" | sed '1s/^   //'; else printf 'null\n'; fi
+    printf '  }'
+  } >>"$runs"
+  if [ $status = ok ]; then
+    SUMMARY+=("$(printf '%-14s %-4s %-6s %-11s %10.2f %10.1f' "$name" "$be" "$method" "$status" "$ms" "$fps")")
+  else
+    SUMMARY+=("$(printf '%-14s %-4s %-6s %-11s %10s %10s' "$name" "$be" "$method" "$status" - -)")
+  fi
+}
+SUMMARY=()
+
+dragon=$data/dragon_vrip.ply
+[ -s "$dragon" ] || die "$dragon is missing (tools/fetch-data.sh fetches it into a checkout; the bundle carries it)"
+if [ $quick = 1 ]; then
+  small=(--display "$out/quick-small.json") big=(--display "$out/quick-big.json")
+  p1=(--scene-points 20000) p5=(--scene-points 100000) pbig=(--scene-points 20000)
+  fd=(--frames "${frames:-2}" --warmup 1) f1=("${fd[@]}") f8=("${fd[@]}") fcpu=("${fd[@]}")
+else
+  small=(--display paper) big=(--display "$displays/gpu-7680x4320-100x100-partial.json")
+  p1=() p5=(--scene-points 5000000) pbig=()
+  fd=(--frames "${frames:-60}" --warmup 5) f1=(--frames "${frames:-30}" --warmup 3) f8=(--frames "${frames:-10}" --warmup 2)
+  fcpu=(--frames "${frames:-3}" --warmup 1)
+fi
+[ -e "${big[1]}" ] || [ "${big[1]}" = paper ] || die "${big[1]} is missing"
+cases() {  # cases BACKEND METHOD
+  run_case paper-dragon "$1" "$2" 90 "${small[@]}" --input "$dragon" "${fd[@]}"
+  run_case paper-1m "$1" "$2" 90 "${small[@]}" ${p1[@]+"${p1[@]}"} "${f1[@]}"
+  run_case 8k100-1m "$1" "$2" 120 "${big[@]}" ${pbig[@]+"${pbig[@]}"} "${f8[@]}"
+  run_case 8k100-5m "$1" "$2" 150 "${big[@]}" "${p5[@]}" "${f8[@]}"
+}
+cases gl mvr
+run_case paper-1m cpu mvr 90 "${small[@]}" ${p1[@]+"${p1[@]}"} "${fcpu[@]}"
+cases gl mdibr
+
+# The machine and how the bundle ran on it.
+cpu=$(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -n 1)
+mem=$(sed -n 's/^MemTotal: *\([0-9]*\) kB/\1/p' /proc/meminfo 2>/dev/null)
+env_json='{"bundle": false}'
+if [ -n "$bundle" ]; then
+  # shellcheck source=gpu-bundle/env.sh
+  . "$bundle/lib/bundle-env.sh"
+  px_bundle_env "$bundle"
+  env_json=$(printf '{"bundle": true, "glibc": "%s", "glvnd": "%s", "llvmpipe": %s}' "$PX_BUNDLE_GLIBC" "$PX_BUNDLE_GLVND" "$llvmpipe")
+fi
+{
+  printf '{\n "tool": "gpu-bench.sh", "quick": %s, "started": "%s", "finished": "%s", "seconds": %d, "budget_s": %d,\n' \
+    "$([ $quick = 1 ] && echo true || echo false)" "$started" "$(date -u +%Y-%m-%dT%H:%M:%SZ)" "$SECONDS" "$budget"
+  printf ' "bundle": '
+  if [ -n "$bundle" ] && [ -s "$bundle/bundle.json" ]; then cat "$bundle/bundle.json"; else printf 'null\n'; fi
+  printf ' ,"machine": {"uname": %s, "os": %s, "cpu": %s, "cores": %s, "mem_kb": %s, "glibc": %s, "libraries": %s},\n' \
+    "$(json_str "$(uname -srm)")" "$(json_str "$( (. /etc/os-release 2>/dev/null && echo "${PRETTY_NAME:-}") || true)")" \
+    "$(json_str "$cpu")" "$(nproc 2>/dev/null || echo null)" "${mem:-null}" "$(json_str "$(getconf GNU_LIBC_VERSION 2>/dev/null || true)")" "$env_json"
+  printf ' "gpu": {"gl_renderer": %s, "gl_version": %s, "egl_platform": %s, "atomic_int64": %s, "nvidia_smi": %s},\n' \
+    "${renderer:-null}" "${version:-null}" "${platform:-null}" "${int64:-null}" "$smi"
+  printf ' "runs": [\n'
+  cat "$runs"
+  printf '\n ]\n}\n'
+} >"$out/gpu-bench.json.part"
+mv "$out/gpu-bench.json.part" "$out/gpu-bench.json"
+rm -f "$runs"
+
+echo "gpu-bench: $(unquote "$renderer") ($(unquote "$version"))$([ $llvmpipe = true ] && echo ", the bundle's llvmpipe")"
+printf '%-14s %-4s %-6s %-11s %10s %10s\n' case back method status "ms/frame" fps
+printf '%s\n' "${SUMMARY[@]}"
+echo "gpu-bench: $out/gpu-bench.json ($SECONDS s)"
+if [ ${#failures[@]} -gt 0 ]; then
+  echo "gpu-bench: ${#failures[@]} case(s) failed or timed out: ${failures[*]} (each in the JSON, bench's output in $logs)" >&2
+  exit 1
+fi
