@@ -103,9 +103,36 @@ probe() {  # probe: a first GL context, 1 frame on a tiny display; its JSON name
   if [ $rc = 124 ] || [ $rc = 137 ]; then echo "the GL probe (bench --backend gl on a tiny display) did not finish in 90 s" >"$logs/probe.err"; fi
   [ $rc = 0 ] && [ -s "$logs/probe.json" ]
 }
-llvmpipe=false
-if ! probe; then
+# nvidia-smi first, quietly: its files help where no context can be made.
+smi=null q=
+if command -v nvidia-smi >/dev/null; then
+  timeout 30 nvidia-smi >"$out/nvidia-smi.txt" 2>&1 || true
+  q=$(timeout 30 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm,power.limit --format=csv,noheader 2>&1 || true)
+  smi=$(json_str "$q")
+fi
+# Where the probe fails: first a vendor library glvnd was not told about (a machine or
+# container given NVIDIA's libEGL_nvidia.so.0 without its /usr/share/glvnd/egl_vendor.d file),
+# through a vendor file written here; then the bundle's llvmpipe, where it has one.
+if [ -n "$bundle" ]; then . "$bundle/lib/bundle-env.sh"; else . "$here/gpu-bundle/env.sh"; fi
+llvmpipe=false egl_vendor=system have_gl=1
+probe || have_gl=0
+first=
+if [ $have_gl = 0 ]; then
   first=$(tail -n 1 "$logs/probe.err")
+  # (Not where __EGL_VENDOR_LIBRARY_FILENAMES already names the vendor files to use.)
+  for vendor in libEGL_nvidia.so.0 libEGL_mesa.so.0; do
+    [ -z "${__EGL_VENDOR_LIBRARY_FILENAMES:-}" ] && px_bundle_has_lib $vendor || continue
+    vfile=$out/egl_vendor_${vendor%%.*}.json
+    printf '{"file_format_version": "1.0.0", "ICD": {"library_path": "%s"}}\n' $vendor >"$vfile"
+    if __EGL_VENDOR_LIBRARY_FILENAMES=$vfile probe; then
+      export __EGL_VENDOR_LIBRARY_FILENAMES=$vfile
+      egl_vendor="$vendor, through a vendor file written by gpu-bench.sh" have_gl=1
+      echo "gpu-bench: no GL context at first ($first); $vendor gives one through the vendor file $vfile" >&2
+      break
+    fi
+  done
+fi
+if [ $have_gl = 0 ]; then
   debs=()
   [ -n "$bundle" ] && [ $use_llvmpipe = 1 ] && debs=("$bundle"/llvmpipe/*.deb) && [ -e "${debs[0]}" ] || debs=()
   [ ${#debs[@]} -gt 0 ] || die "no OpenGL 4.5 context: ${first:-the probe failed without a message}"
@@ -117,19 +144,13 @@ if ! probe; then
     mv "$bundle/llvmpipe/root.part" "$bundle/llvmpipe/root"
   fi
   export PARALLAX_BUNDLE_LLVMPIPE=1
-  llvmpipe=true
+  llvmpipe=true egl_vendor="the bundle's llvmpipe"
   probe || die "no OpenGL 4.5 context, not even from the bundled llvmpipe: $(tail -n 1 "$logs/probe.err")"
 fi
 backend=$(sed -n '/"backend": {/,/}/p' "$logs/probe.json")
 field() { echo "$backend" | sed -n "s/^ *\"$1\": \(.*\)\$/\1/p" | sed 's/,$//' | head -n 1; }
 renderer=$(field renderer) version=$(field version) platform=$(field egl_platform) int64=$(field atomic_int64)
-smi=null
-if command -v nvidia-smi >/dev/null; then
-  timeout 30 nvidia-smi >"$out/nvidia-smi.txt" 2>&1 || true
-  q=$(timeout 30 nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm,power.limit --format=csv,noheader 2>&1 || true)
-  smi=$(json_str "$q")
-  echo "gpu-bench: nvidia-smi: $q" >&2
-fi
+[ -z "$q" ] || echo "gpu-bench: nvidia-smi: $q" >&2
 unquote() { local s=${1#\"}; echo "${s%\"}"; }
 echo "gpu-bench: GL_RENDERER $(unquote "$renderer"), GL_VERSION $(unquote "$version"), EGL platform $(unquote "$platform"), 64-bit atomics $int64" >&2
 
@@ -185,7 +206,7 @@ run_case() {  # run_case CASE BACKEND METHOD TIMEOUT BENCH-ARGS...
 SUMMARY=()
 
 dragon=$data/dragon_vrip.ply
-[ -s "$dragon" ] || die "$dragon is missing (tools/fetch-data.sh fetches it into a checkout; the bundle carries it)"
+[ -s "$dragon" ] || ! selected paper-dragon || die "$dragon is missing (tools/fetch-data.sh fetches it into a checkout; the bundle carries it)"
 if [ $quick = 1 ]; then
   small=(--display "$out/quick-small.json") big=(--display "$out/quick-big.json")
   p1=(--scene-points 20000) p5=(--scene-points 100000) pbig=(--scene-points 20000)
@@ -212,8 +233,6 @@ cpu=$(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -
 mem=$(sed -n 's/^MemTotal: *\([0-9]*\) kB/\1/p' /proc/meminfo 2>/dev/null)
 env_json='{"bundle": false}'
 if [ -n "$bundle" ]; then
-  # shellcheck source=gpu-bundle/env.sh
-  . "$bundle/lib/bundle-env.sh"
   px_bundle_env "$bundle"
   env_json=$(printf '{"bundle": true, "glibc": "%s", "glvnd": "%s", "llvmpipe": %s}' "$PX_BUNDLE_GLIBC" "$PX_BUNDLE_GLVND" "$llvmpipe")
 fi
@@ -225,8 +244,8 @@ fi
   printf ' ,"machine": {"uname": %s, "os": %s, "cpu": %s, "cores": %s, "mem_kb": %s, "glibc": %s, "libraries": %s},\n' \
     "$(json_str "$(uname -srm)")" "$(json_str "$( (. /etc/os-release 2>/dev/null && echo "${PRETTY_NAME:-}") || true)")" \
     "$(json_str "$cpu")" "$(nproc 2>/dev/null || echo null)" "${mem:-null}" "$(json_str "$(getconf GNU_LIBC_VERSION 2>/dev/null || true)")" "$env_json"
-  printf ' "gpu": {"gl_renderer": %s, "gl_version": %s, "egl_platform": %s, "atomic_int64": %s, "nvidia_smi": %s},\n' \
-    "${renderer:-null}" "${version:-null}" "${platform:-null}" "${int64:-null}" "$smi"
+  printf ' "gpu": {"gl_renderer": %s, "gl_version": %s, "egl_platform": %s, "atomic_int64": %s, "egl_vendor": %s, "nvidia_smi": %s},\n' \
+    "${renderer:-null}" "${version:-null}" "${platform:-null}" "${int64:-null}" "$(json_str "$egl_vendor")" "$smi"
   printf ' "runs": [\n'
   cat "$runs"
   printf '\n ]\n}\n'

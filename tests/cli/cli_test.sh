@@ -812,5 +812,31 @@ exits_0 "eval --backend gl --methods mvr"
 check "eval --backend gl: quality.json names the backend" \
   python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['backend']['name'] != 'gl')" "$work/gl_eval/quality.json"
 
+# tools/gpu-bench.sh (docs/gpu.md, "Running on a GPU machine") from the checkout, on this
+# machine's GL: the quick paper-1m case, one JSON; without a 4.5 context one line and no JSON.
+gpubench=$(cd "$(dirname "$0")/../.." && pwd)/tools/gpu-bench.sh
+bash "$gpubench" --parallax "$px" --quick --only paper-1m --out "$work/gpubench" >/dev/null 2>"$work/stderr"
+exits_0 "gpu-bench.sh --quick --only paper-1m"
+check "gpu-bench.sh: one JSON with the renderer, the GL and CPU runs timed, MDIBR ok or unsupported" python3 -c "
+import json, sys
+j = json.load(open(sys.argv[1]))
+runs = {(r['backend'], r['method']): r for r in j['runs']}
+gl, cpu, mdibr = runs[('gl', 'mvr')], runs[('cpu', 'mvr')], runs[('gl', 'mdibr')]
+ok = j['quick'] and j['gpu']['gl_renderer'] == gl['bench']['backend']['renderer'] and len(j['runs']) == 3
+ok = ok and all(r['status'] == 'ok' and r['case'] == 'paper-1m' and r['fps'] == r['bench']['fps'] > 0 and r['bench']['frames'] == 2
+                and r['bench']['display']['panel_px'] == [384, 216] and r['bench']['points'] == 20000 for r in (gl, cpu))
+ok = ok and gl['bench']['backend']['name'] == 'gl' and cpu['bench']['backend']['name'] == 'cpu'
+ok = ok and (mdibr['status'] == 'ok' or (mdibr['status'] == 'unsupported' and 'not ported' in mdibr['error'] and mdibr['bench'] is None))
+sys.exit(not ok)" "$work/gpubench/gpu-bench.json"
+MESA_GL_VERSION_OVERRIDE=3.3 bash "$gpubench" --parallax "$px" --quick --out "$work/gpubench_nogl" >/dev/null 2>"$work/stderr"
+exits_1 "gpu-bench.sh without an OpenGL 4.5 context"
+check "gpu-bench.sh without a 4.5 context: one line saying so (got: $(cat "$work/stderr"))" \
+  sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q '^gpu-bench: no OpenGL 4.5 context: .*OpenGL 4.5' '$work/stderr'"
+check "gpu-bench.sh without a 4.5 context: no JSON" test ! -e "$work/gpubench_nogl/gpu-bench.json"
+bash "$gpubench" --parallax "$px" --only paper-2m --out "$work/gpubench_bad" >/dev/null 2>"$work/stderr"
+exits_1 "gpu-bench.sh --only with an unknown case"
+check "gpu-bench.sh --only paper-2m: one line naming the case (got: $(cat "$work/stderr"))" \
+  sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q '^gpu-bench: --only paper-2m: unknown case' '$work/stderr'"
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

@@ -62,7 +62,8 @@ px_bundle_env() {
   local mesa=$dir/llvmpipe/root
   if [ "${PARALLAX_BUNDLE_LLVMPIPE:-0}" = 1 ] && [ -e "$mesa/usr/share/glvnd/egl_vendor.d/50_mesa.json" ]; then
     PX_BUNDLE_LLVMPIPE=1
-    PX_BUNDLE_LIBPATH=$PX_BUNDLE_LIBPATH:$mesa/usr/lib/x86_64-linux-gnu
+    # Debian 12's packages install into both /usr/lib and /lib (libexpat1: /lib only).
+    PX_BUNDLE_LIBPATH=$PX_BUNDLE_LIBPATH:$mesa/usr/lib/x86_64-linux-gnu:$mesa/lib/x86_64-linux-gnu
     export __EGL_VENDOR_LIBRARY_FILENAMES=$mesa/usr/share/glvnd/egl_vendor.d/50_mesa.json
     export LIBGL_DRIVERS_PATH=$mesa/usr/lib/x86_64-linux-gnu/dri
   fi
