@@ -2,8 +2,8 @@
 # The GPU measurements of issue 13, made to run from the bundle tools/gpu-bundle.sh makes, on a
 # bare, offline GPU machine (docs/gpu.md, "Running on a GPU machine"):
 #
-#   ./gpu-bench.sh [--quick] [--out DIR] [--budget SECONDS] [--frames N] [--only CASE,...]
-#                  [--no-llvmpipe] [--parallax PROGRAM]
+#   ./gpu-bench.sh [--quick] [--out DIR] [--budget SECONDS] [--frames N] [--timeout SECONDS]
+#                  [--only CASE,...] [--no-llvmpipe] [--parallax PROGRAM]
 #
 # First a probe (a tiny `bench --backend gl`) makes an OpenGL 4.5 context and prints the GPU
 # and driver (GL_RENDERER, GL_VERSION, the EGL platform, nvidia-smi where there is one); no
@@ -22,8 +22,10 @@
 # backend for all four: where the backend rejects a method the case is recorded as
 # "unsupported" with its message. --quick: the same cases on two small displays (384 x 216
 # with 8 x 8 views, 640 x 360 with 10 x 10) with 20,000 to 100,000 points and 2 frames, for
-# llvmpipe (tools/gpu-bundle-test.sh). --frames N: N timed frames in every case. --only:
-# just these cases (e.g. --only paper-1m,8k100-1m).
+# llvmpipe (tools/gpu-bundle-test.sh). --frames N: N timed frames in every case. --timeout S:
+# S seconds for every case (default 90 to 150 by case). A run that times out is run once more
+# with 2 frames and no warm-up where the budget leaves time (its "note" says so). --only: just
+# these cases (e.g. --only paper-1m,8k100-1m).
 #
 # Writes DIR/gpu-bench.json (DIR: --out, default ./gpu-bench-results): the bundle, the
 # machine, the GPU, and every run with its status (ok, unsupported, failed, timeout, skipped),
@@ -33,15 +35,15 @@ set -euo pipefail
 export LC_ALL=C
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 die() { echo "gpu-bench: $*" >&2; exit 1; }
-usage="usage: gpu-bench.sh [--quick] [--out DIR] [--budget SECONDS] [--frames N] [--only CASE,...] [--no-llvmpipe] [--parallax PROGRAM]"
-quick=0 out=$PWD/gpu-bench-results budget= frames= only= use_llvmpipe=1 px=
+usage="usage: gpu-bench.sh [--quick] [--out DIR] [--budget SECONDS] [--frames N] [--timeout SECONDS] [--only CASE,...] [--no-llvmpipe] [--parallax PROGRAM]"
+quick=0 out=$PWD/gpu-bench-results budget= frames= case_timeout= only= use_llvmpipe=1 px=
 while [ $# -gt 0 ]; do
   case $1 in
     --quick) quick=1 ;;
     --no-llvmpipe) use_llvmpipe=0 ;;
-    --out | --budget | --frames | --only | --parallax)
+    --out | --budget | --frames | --timeout | --only | --parallax)
       [ $# -ge 2 ] || die "$1 needs a value ($usage)"
-      case $1 in --out) out=$2 ;; --budget) budget=$2 ;; --frames) frames=$2 ;; --only) only=$2 ;; --parallax) px=$2 ;; esac
+      case $1 in --out) out=$2 ;; --budget) budget=$2 ;; --frames) frames=$2 ;; --timeout) case_timeout=$2 ;; --only) only=$2 ;; --parallax) px=$2 ;; esac
       shift ;;
     -h | --help) echo "$usage"; exit 0 ;;
     *) die "unknown argument $1 ($usage)" ;;
@@ -51,6 +53,7 @@ done
 budget=${budget:-450}
 case $budget in '' | *[!0-9]* | 0) die "--budget $budget: expected a positive number of seconds" ;; esac
 case $frames in '') ;; *[!0-9]* | 0) die "--frames $frames: expected a positive integer" ;; esac
+case $case_timeout in '') ;; *[!0-9]* | 0) die "--timeout $case_timeout: expected a positive number of seconds" ;; esac
 all_cases="paper-dragon paper-1m 8k100-1m 8k100-5m"
 for c in ${only//,/ }; do
   [[ " $all_cases " == *" $c "* ]] || die "--only $c: unknown case (cases: ${all_cases// /, })"
@@ -158,29 +161,43 @@ runs=$out/runs.part
 : >"$runs"
 failures=()
 selected() { [ -z "$only" ] || [[ ",$only," == *",$1,"* ]]; }
-run_case() {  # run_case CASE BACKEND METHOD TIMEOUT BENCH-ARGS...
-  local name=$1 be=$2 method=$3 limit=$4 rc=0 status err= t0=$SECONDS tag
-  shift 4
+run_case() {  # run_case CASE BACKEND METHOD TIMEOUT FRAMES WARMUP BENCH-ARGS...
+  local name=$1 be=$2 method=$3 limit=${case_timeout:-$4} n=$5 w=$6 rc status err= note= again= t0=$SECONDS tag left
+  local args=("${@:7}")
   selected "$name" || return 0
   tag=$be-$method-$name
-  local left=$((deadline - SECONDS))
-  if [ $left -lt 20 ]; then
-    status=skipped err="the time budget (--budget $budget s) was spent"
-  else
+  # A run that times out is tried once more with 2 frames and no warm-up where the budget
+  # leaves time: a slow frame's time is still worth more than none.
+  while :; do
+    left=$((deadline - SECONDS)) rc=0 err=
+    if [ $left -lt 20 ]; then
+      if [ -n "$note" ]; then
+        status=timeout err="$again, and the time budget (--budget $budget s) left no time to run 2 frames" note= n=$5 w=$6
+      else status=skipped err="the time budget (--budget $budget s) was spent"; fi
+      break
+    fi
     [ "$limit" -le $left ] || limit=$left
-    echo "gpu-bench: [$tag] at most $limit s: bench --backend $be --method $method $*" >&2
-    timeout -k 5 "$limit" "$px" bench --backend "$be" --method "$method" "$@" --json "$logs/$tag.json" \
+    echo "gpu-bench: [$tag] at most $limit s: bench --backend $be --method $method ${args[*]} --frames $n --warmup $w" >&2
+    timeout -k 5 "$limit" "$px" bench --backend "$be" --method "$method" "${args[@]}" --frames "$n" --warmup "$w" --json "$logs/$tag.json" \
       >"$logs/$tag.txt" 2>"$logs/$tag.err" || rc=$?
     if [ $rc = 0 ] && [ -s "$logs/$tag.json" ]; then
       status=ok
     elif [ $rc = 124 ] || [ $rc = 137 ]; then
-      status=timeout err="did not finish in $limit s"
+      status=timeout err="$n frames after $w did not finish in $limit s${again:+ (before that: $again)}"
+      if [ -z "$note" ] && [ "$n" -gt 2 ]; then
+        again="$n frames after $w did not finish in $limit s"
+        note="$again; these are 2 frames after none, run again"
+        echo "gpu-bench: [$tag] $n frames after $w did not finish in $limit s: once more with 2 frames" >&2
+        n=2 w=0
+        continue
+      fi
     else
       err=$(tail -n 1 "$logs/$tag.err")
       if [[ $err == *"not ported to the GL backend"* ]]; then status=unsupported; else status=failed; fi
       [ -n "$err" ] || err="exit status $rc"
     fi
-  fi
+    break
+  done
   local fps=null ms=null
   if [ $status = ok ]; then
     fps=$(json_field "$logs/$tag.json" fps) ms=$(json_field "$logs/$tag.json" frame_ms_median)
@@ -193,7 +210,8 @@ run_case() {  # run_case CASE BACKEND METHOD TIMEOUT BENCH-ARGS...
   {
     printf '  {"case": "%s", "backend": "%s", "method": "%s", "status": "%s", "wall_s": %d, "frame_ms_median": %s, "fps": %s,\n' \
       "$name" "$be" "$method" "$status" $((SECONDS - t0)) "${ms:-null}" "${fps:-null}"
-    printf '   "args": %s, "error": %s,\n   "bench": ' "$(json_str "$*")" "$([ -n "$err" ] && json_str "$err" || echo null)"
+    printf '   "args": %s, "error": %s, "note": %s,\n   "bench": ' "$(json_str "${args[*]} --frames $n --warmup $w")" \
+      "$([ -n "$err" ] && json_str "$err" || echo null)" "$([ -n "$note" ] && json_str "$note" || echo null)"
     if [ $status = ok ]; then sed 's/^/   /' "$logs/$tag.json" | sed '1s/^   //'; else printf 'null\n'; fi
     printf '  }'
   } >>"$runs"
@@ -210,22 +228,21 @@ dragon=$data/dragon_vrip.ply
 if [ $quick = 1 ]; then
   small=(--display "$out/quick-small.json") big=(--display "$out/quick-big.json")
   p1=(--scene-points 20000) p5=(--scene-points 100000) pbig=(--scene-points 20000)
-  fd=(--frames "${frames:-2}" --warmup 1) f1=("${fd[@]}") f8=("${fd[@]}") fcpu=("${fd[@]}")
+  fd=("${frames:-2}" 1) f1=("${frames:-2}" 1) f8=("${frames:-2}" 1) fcpu=("${frames:-2}" 1)
 else
   small=(--display paper) big=(--display "$displays/gpu-7680x4320-100x100-partial.json")
   p1=() p5=(--scene-points 5000000) pbig=()
-  fd=(--frames "${frames:-60}" --warmup 5) f1=(--frames "${frames:-30}" --warmup 3) f8=(--frames "${frames:-10}" --warmup 2)
-  fcpu=(--frames "${frames:-3}" --warmup 1)
+  fd=("${frames:-60}" 5) f1=("${frames:-30}" 3) f8=("${frames:-10}" 2) fcpu=("${frames:-3}" 1)
 fi
-[ -e "${big[1]}" ] || [ "${big[1]}" = paper ] || die "${big[1]} is missing"
+[ -e "${big[1]}" ] || die "${big[1]} is missing"
 cases() {  # cases BACKEND METHOD
-  run_case paper-dragon "$1" "$2" 90 "${small[@]}" --input "$dragon" "${fd[@]}"
-  run_case paper-1m "$1" "$2" 90 "${small[@]}" ${p1[@]+"${p1[@]}"} "${f1[@]}"
-  run_case 8k100-1m "$1" "$2" 120 "${big[@]}" ${pbig[@]+"${pbig[@]}"} "${f8[@]}"
-  run_case 8k100-5m "$1" "$2" 150 "${big[@]}" "${p5[@]}" "${f8[@]}"
+  run_case paper-dragon "$1" "$2" 90 "${fd[@]}" "${small[@]}" --input "$dragon"
+  run_case paper-1m "$1" "$2" 90 "${f1[@]}" "${small[@]}" ${p1[@]+"${p1[@]}"}
+  run_case 8k100-1m "$1" "$2" 120 "${f8[@]}" "${big[@]}" ${pbig[@]+"${pbig[@]}"}
+  run_case 8k100-5m "$1" "$2" 150 "${f8[@]}" "${big[@]}" "${p5[@]}"
 }
 cases gl mvr
-run_case paper-1m cpu mvr 90 "${small[@]}" ${p1[@]+"${p1[@]}"} "${fcpu[@]}"
+run_case paper-1m cpu mvr 90 "${fcpu[@]}" "${small[@]}" ${p1[@]+"${p1[@]}"}
 cases gl mdibr
 
 # The machine and how the bundle ran on it.
