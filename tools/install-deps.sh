@@ -14,6 +14,7 @@ packages=(
   libpng-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-skimage python3-matplotlib
+  debootstrap  # tools/gpu-bundle-test.sh makes its clean Debian root with it
 )
 # tools/fetch-data.sh fetches the test data with `npm pack`: Debian's npm, unless an npm is
 # already there (a Node.js from elsewhere, such as NodeSource's nodejs, bundles its own npm and
