@@ -138,6 +138,17 @@ fi
 if [ $have_gl = 0 ]; then
   debs=()
   [ -n "$bundle" ] && [ $use_llvmpipe = 1 ] && debs=("$bundle"/llvmpipe/*.deb) && [ -e "${debs[0]}" ] || debs=()
+  # glvnd says nothing of a vendor library it could not load: ldd says why, with the bundle's
+  # libraries first as the program has them (a library missing, or too old a version).
+  why=
+  for vendor in libEGL_nvidia.so.0 libEGL_mesa.so.0; do
+    vpath=$(px_bundle_find_lib $vendor) || continue
+    (if [ -n "$bundle" ] && px_bundle_env "$bundle"; then export LD_LIBRARY_PATH=$PX_BUNDLE_LIBPATH; fi
+     ldd "$vpath") >"$logs/ldd-${vendor%%.*}.txt" 2>&1 || true
+    miss=$(grep -m 1 'not found' "$logs/ldd-${vendor%%.*}.txt" | sed 's/^[[:space:]]*//') || true
+    [ -z "$miss" ] || why="$why; $vpath: $miss"
+  done
+  first="$first$why"
   [ ${#debs[@]} -gt 0 ] || die "no OpenGL 4.5 context: ${first:-the probe failed without a message}"
   command -v dpkg-deb >/dev/null || die "no OpenGL 4.5 context (${first}), and dpkg-deb, which unpacks the bundled llvmpipe, is not here"
   echo "gpu-bench: the machine gives no GL (${first}); using the bundle's llvmpipe" >&2

@@ -18,16 +18,19 @@
 # Overrides: PARALLAX_BUNDLE_GLIBC=host|bundle, PARALLAX_BUNDLE_GLVND=host|bundle.
 # Returns 1, with one line on stderr, where an override is not one of these.
 
-px_bundle_has_lib() {  # px_bundle_has_lib SONAME: the machine's dynamic loader would find it
-  local name=$1 ldconfig d
+px_bundle_find_lib() {  # px_bundle_find_lib SONAME: prints where the machine's dynamic loader would find it, or fails
+  local name=$1 ldconfig d p
   for ldconfig in /sbin/ldconfig /usr/sbin/ldconfig; do
-    if [ -x "$ldconfig" ] && "$ldconfig" -p 2>/dev/null | grep -q "^[[:space:]]*$name "; then return 0; fi
+    [ -x "$ldconfig" ] || continue
+    p=$("$ldconfig" -p 2>/dev/null | awk -v n="$name" '$1 == n && /x86-64/ {print $NF; exit}')
+    if [ -n "$p" ] && [ -e "$p" ]; then echo "$p"; return 0; fi
   done
   for d in /lib/x86_64-linux-gnu /usr/lib/x86_64-linux-gnu /lib64 /usr/lib64 /lib /usr/lib /usr/local/lib; do
-    [ -e "$d/$name" ] && return 0
+    if [ -e "$d/$name" ]; then echo "$d/$name"; return 0; fi
   done
   return 1
 }
+px_bundle_has_lib() { px_bundle_find_lib "$1" >/dev/null; }  # px_bundle_has_lib SONAME
 
 px_bundle_env() {
   local dir=$1 needed host
