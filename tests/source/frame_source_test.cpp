@@ -1,6 +1,8 @@
 // Frame sources and their placement: what `render`, `bench` and `eval` read frames from.
 #include "source/frame_source.h"
 
+#include "lod/lod_view.h"
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -136,6 +138,35 @@ TEST(FramePlacer, AStillFileIsLoadedOnceAndTurnsWhenAsked) {
     EXPECT_FLOAT_EQ(t2->cloud->x[i], c * first.x[i] + s * first.z[i]);
     EXPECT_FLOAT_EQ(t2->cloud->z[i], -s * first.x[i] + c * first.z[i]);
     EXPECT_EQ(t2->cloud->y[i], first.y[i]);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(FramePlacer, DeferredRadiiAreEstimatedOnlyForASparseCloud) {
+  // --radii auto: a cloud dense for the display keeps no radii (the level of detail makes
+  // them from its cells); one so sparse that views would splat its points gets exact k-NN
+  // radii, as without deferral.
+  const fs::path dir = scratch_dir("radii");
+  const Display d = paper_display();
+  for (const int n : {600, 24}) {  // n x n points over the same square: dense, then sparse
+    PointCloud c = test::plane(-0.1, 0.1, -0.1, 0.1, 0.0, n, n);
+    c.radius.clear();
+    const std::string file = (dir / ("p" + std::to_string(n) + ".ply")).string();
+    ASSERT_TRUE(write_cloud(file, c).ok());
+    auto source = open_frame_source(file).value();
+    FramePlacer placer(*source, d, FitMode::Auto);
+    placer.defer_radii(LodSettings{}.tolerance_px);
+    const PlacedFrame* f = placer.frame(0).value();
+    EXPECT_GE(f->stages.ms("radii"), 0.0);
+    EXPECT_EQ(f->stages.stages().front().first, "load");
+    if (n == 600) {
+      EXPECT_TRUE(f->cloud->radius.empty());
+      EXPECT_TRUE(placer.radii_deferred());
+    } else {
+      ASSERT_EQ(f->cloud->radius.size(), f->cloud->size());
+      EXPECT_FALSE(placer.radii_deferred());
+      EXPECT_GT(f->cloud->radius[0], 0.0f);
+    }
   }
   fs::remove_all(dir);
 }
