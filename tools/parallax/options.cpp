@@ -302,9 +302,17 @@ void ProgressLine::operator()(const std::string& what, std::size_t done, std::si
   std::lock_guard lock(mutex_);
   const int pct = int(100 * done / total);
   if (pct == last_ && what == last_what_) return;
+  if (what != last_what_) started_ = std::chrono::steady_clock::now();
   last_ = pct;
   last_what_ = what;
-  std::fprintf(stderr, "\r%s: %zu / %zu (%d%%)   %s", what.c_str(), done, total, pct, done == total ? "\n" : "");
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  char rate[32] = "";
+  if (s > 0.2) {
+    const double r = double(done) / s;
+    if (r >= 1e6) std::snprintf(rate, sizeof rate, ", %.1f M/s", r / 1e6);
+    else std::snprintf(rate, sizeof rate, ", %.0f/s", r);
+  }
+  std::fprintf(stderr, "\r%s: %zu / %zu (%d%%%s)   %s", what.c_str(), done, total, pct, rate, done == total ? "\n" : "");
   std::fflush(stderr);
 }
 

@@ -3,6 +3,7 @@
 // library's reports (report.json, bench's and eval's JSON use the same keys).
 #pragma once
 
+#include <chrono>
 #include <cstddef>
 #include <memory>
 #include <mutex>
@@ -129,6 +130,8 @@ void apply_radii_option(const LodArgs& args, const LodOptions& lod, FramePlacer&
 LodOptions lod_options(const LodArgs& args, bool animated);
 
 // A progress line on a terminal, rewritten in place; nothing when stderr is not a terminal.
+// "what: done / total (pct%, rate/s)" on stderr when it is a terminal, redrawn as the
+// percentage changes; the rate (items per second since `what` began) once it has run 0.2 s.
 class ProgressLine {
  public:
   explicit ProgressLine(bool enabled);
@@ -139,6 +142,7 @@ class ProgressLine {
   std::mutex mutex_;
   int last_ = -1;
   std::string last_what_;
+  std::chrono::steady_clock::time_point started_;
 };
 
 // The JSON of the library's reports.
