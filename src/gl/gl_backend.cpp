@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -10,6 +11,8 @@
 #include <tbb/parallel_for.h>
 
 #include "gl/program.h"
+#include "holes/holes.h"
+#include "render/mdibr.h"
 #include "splat/splat.h"
 
 namespace px {
@@ -81,6 +84,15 @@ class GlBackend final : public FrameBackend {
       PX_ASSIGN_OR_RETURN(resolve_, compile_builtin("resolve.comp"));
     }
     PX_ASSIGN_OR_RETURN(interleave_, compile_builtin("interleave.comp"));
+    if (int64_) {
+      PX_ASSIGN_OR_RETURN(reference_, compile_builtin("reference.comp", {"GL_ARB_gpu_shader_int64", "KEY64"}));
+    } else {
+      PX_ASSIGN_OR_RETURN(reference_, compile_builtin("reference.comp"));
+    }
+    PX_ASSIGN_OR_RETURN(warp_, compile_builtin("warp.comp"));
+    PX_ASSIGN_OR_RETURN(holes_, compile_builtin("holes.comp"));
+    PX_ASSIGN_OR_RETURN(no_holes_, compile_builtin("holes.comp", {"NO_HOLES"}));
+    PX_ASSIGN_OR_RETURN(warp_resolve_, compile_builtin("warp_resolve.comp"));
     GLint64 block = 0;
     glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &block);
     max_block_ = std::size_t(std::max<GLint64>(block, 1 << 20));
@@ -88,9 +100,22 @@ class GlBackend final : public FrameBackend {
     return ok_status();
   }
 
-  // Whether frames of d at supersample S fit the storage blocks.
-  Status fits(const Display& d, int S) const {
+  // Whether frames of d at supersample S by method m fit the storage blocks.
+  Status fits(const Display& d, int S, Method m) const {
     const auto mib = [](std::size_t b) { return std::to_string((b + (1 << 20) - 1) >> 20) + " MiB"; };
+    if (warps(m)) {
+      // The four references in one array, and every view's depth kept for the next frame.
+      const std::size_t refs = 4 * std::size_t(d.lenses_x()) * S * std::size_t(d.lenses_y()) * S * 4;
+      const std::size_t depths = std::size_t(d.view_count()) * std::size_t(d.lenses_x()) * d.lenses_y() * 4;
+      if (refs > max_block_)
+        return Status::error("GL backend: the four references (" + std::to_string(d.lenses_x() * S) + " x " +
+                             std::to_string(d.lenses_y() * S) + " subsamples each, " + mib(refs) +
+                             ") exceed the driver's largest storage block (" + mib(max_block_) + "); lower --supersample");
+      if (depths > max_block_)
+        return Status::error("GL backend: every view's depth for hole filling (" + std::to_string(d.view_count()) + " views of " +
+                             std::to_string(d.lenses_x()) + " x " + std::to_string(d.lenses_y()) + ", " + mib(depths) +
+                             ") exceeds the driver's largest storage block (" + mib(max_block_) + ")");
+    }
     const std::size_t view = std::size_t(d.lenses_x()) * S * std::size_t(d.lenses_y()) * S * (int64_ ? 8 : 4);
     if (view > max_block_)
       return Status::error("GL backend: one view's supersampled target (" + std::to_string(d.lenses_x() * S) + " x " +
@@ -104,7 +129,7 @@ class GlBackend final : public FrameBackend {
   }
 
   const char* name() const override { return "gl"; }
-  bool supports(Method m) const override { return m == Method::Mvr; }
+  bool supports(const RenderSettings& s) const override { return !uses_area_warp(s); }
 
   std::size_t render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& s, std::span<const ViewId> views,
                          bool to_eia, const ColorSink* sink, StageTimer& stages, const Progress& progress) override {
@@ -113,35 +138,9 @@ class GlBackend final : public FrameBackend {
     const int Lx = d.lenses_x(), Ly = d.lenses_y(), sw = Lx * S, sh = Ly * S;
     const std::size_t view_px = std::size_t(Lx) * Ly, sub_px = std::size_t(sw) * sh;
 
-    // Each view's points (the level of detail's choice runs on the CPU, as for the CPU backend).
-    std::size_t splatted = 0;
-    stages.time("select", [&] {
-      if (selections_.size() < views.size()) selections_.resize(views.size());
-      tbb::parallel_for(std::size_t(0), views.size(), [&](std::size_t i) {
-        points.select(d.slope_x(views[i].a), d.slope_y(views[i].b), selections_[i]);
-      });
-      for (std::size_t i = 0; i < views.size(); ++i) splatted += selections_[i].points();
-    });
-
-    // Every point set a view selected, uploaded once into the point buffers.
-    stages.time("upload", [&] {
-      sets_.clear();
-      std::size_t total = 0;
-      for (std::size_t i = 0; i < views.size(); ++i) {
-        const SplatPoints* p = selections_[i].pts;
-        if (!p || std::any_of(sets_.begin(), sets_.end(), [&](const auto& e) { return e.first == p; })) continue;
-        sets_.emplace_back(p, total);
-        total += p->size();
-      }
-      if (total * 4 > max_block_ || total > std::numeric_limits<std::uint32_t>::max())
-        panic(__FILE__, __LINE__, "GL backend: the frame's points exceed the driver's largest storage block (not split yet)");
-      for (auto& b : points_) b.reserve(total * 4);
-      for (const auto& [p, base] : sets_) {
-        const std::vector<float>* arrays[7] = {&p->u0, &p->v0, &p->du, &p->dv, &p->rx, &p->ry, &p->q};
-        for (int k = 0; k < 7; ++k) points_[std::size_t(k)].upload(*arrays[k], base);
-        points_[7].upload(p->color, base);
-      }
-    });
+    cameras_.clear();
+    for (const ViewId v : views) cameras_.push_back({d.slope_x(v.a), d.slope_y(v.b)});
+    const std::size_t splatted = select_and_upload(points, stages);
 
     stages.time("splat", [&] {
       const std::size_t per_view = sub_px * 8;  // 64-bit keys, or 32-bit depth + colour
@@ -158,23 +157,13 @@ class GlBackend final : public FrameBackend {
         ids_.clear();
         std::size_t items = 0, last = first;
         while (last < views.size() && last - first < slots) {
-          const ViewSelection& sel = selections_[last];
-          const std::size_t n = sel.points();
-          if (items + n >= kMaxItems && last > first) break;
-          const std::uint32_t slot = std::uint32_t(last - first);
-          if (sel.pts) {
-            const std::size_t base = base_of(sel.pts);
-            for (const auto& [b, e] : sel.ranges)
-              if (e > b) {
-                segments_.push_back({slot, std::uint32_t(base + b), std::uint32_t(e - b), std::uint32_t(items)});
-                items += e - b;
-              }
-          }
-          slopes_.push_back({float(d.slope_x(views[last].a)), float(d.slope_y(views[last].b))});
+          if (items + selections_[last].points() >= kMaxItems && last > first) break;
+          add_segments(last, std::uint32_t(last - first), items);
           ids_.push_back({views[last].a, views[last].b});
           ++last;
         }
-        splat_batch(s, sw, sh, Lx, Ly, last - first, items);
+        splat_batch(s, sw, sh, last - first, items);
+        resolve_batch(s, Lx, Ly, last - first);
         if (to_eia) interleave_batch(d, last - first);
         if (sink) {
           glGetNamedBufferSubData(views_.id, 0, GLsizeiptr((last - first) * view_px * 4), readback_.data());
@@ -190,6 +179,250 @@ class GlBackend final : public FrameBackend {
       glFinish();  // the frame's time is the GPU's work, not its submission
     });
     return splatted;
+  }
+
+  WarpStats render_warped(const ViewPoints& points, const Display& d, const RenderSettings& s, std::span<const ViewId> views,
+                          bool to_eia, const ColorSink* sink, bool use_previous, bool keep, StageTimer& stages,
+                          const Progress& progress) override {
+    PX_ASSERT(warps(s.method) && !uses_area_warp(s));
+    const int S = s.supersample;
+    PX_ASSERT(points.supersample() == S);
+    const bool single = s.method == Method::Dibr, paper = s.method == Method::MdibrPaper;
+    const int nx = d.views_x(), Lx = d.lenses_x(), Ly = d.lenses_y();
+    PX_ASSERT(!keep || views.size() == std::size_t(d.view_count()));
+    const WarpGeometry g = warp_geometry(points, d, S);
+    const int W = g.W, H = g.H;
+    const std::size_t sub = std::size_t(W) * H, view_px = std::size_t(Lx) * Ly;
+    const std::size_t n_refs = reference_count(s.method);
+    const int next = 1 - prev_;  // this frame's references and depths; prev_: the previous frame's
+    const bool has_prev = use_previous && have_prev_;
+
+    // The references: the corner views (dibr: the grid's centre), splatted like MVR's views.
+    cameras_.clear();
+    ref_slopes_.resize(n_refs);
+    for (std::size_t i = 0; i < n_refs; ++i) {
+      const ViewId corner = d.corner(kCorners[i]);
+      cameras_.push_back({single ? 0.0 : d.slope_x(corner.a), single ? 0.0 : d.slope_y(corner.b)});
+      ref_slopes_[i].sx = cameras_[i][0];
+      ref_slopes_[i].sy = cameras_[i][1];
+    }
+    WarpStats st;
+    st.points_splatted = select_and_upload(points, stages);
+    for (Buffer* b : {&ref_q_[0], &ref_c_[0], &ref_q_[1], &ref_c_[1]}) b->reserve(n_refs * sub * 4);
+    for (Buffer& b : depth_) b.reserve(std::size_t(d.view_count()) * view_px * 4);
+    stages.time("references", [&] {
+      segments_.clear();
+      slopes_.clear();
+      std::size_t items = 0;
+      for (std::size_t i = 0; i < n_refs; ++i) add_segments(i, std::uint32_t(i), items);
+      keys_.reserve(n_refs * sub * (int64_ ? 8 : 4));
+      if (!int64_) color_.reserve(n_refs * sub * 4);
+      splat_batch(s, W, H, n_refs, items);
+      keys_.bind(kKeys);
+      if (!int64_) color_.bind(kColor);
+      ref_q_[next].bind(0);
+      ref_c_[next].bind(1);
+      const GLuint p = reference_.id();
+      glUseProgram(p);
+      glProgramUniform1ui(p, reference_.uniform("u_count"), GLuint(n_refs * sub));
+      glProgramUniform1f(p, reference_.uniform("u_q_bg"), g.q_background);
+      if (!int64_) {
+        glProgramUniform1ui(p, reference_.uniform("u_empty"), depth_key(std::numeric_limits<float>::infinity()));
+        glProgramUniform1ui(p, reference_.uniform("u_background"), s.background);
+      }
+      glDispatchCompute(groups(n_refs * sub, 64), 1, 1);
+      glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+      glFinish();
+    });
+
+    // Columns of views, ascending, each with its rows (as mdibr.cpp walks them).
+    std::vector<int> slot(std::size_t(nx), -1);
+    for (const ViewId v : views) slot[std::size_t(v.a)] = 0;
+    std::size_t used = 0;
+    for (int a = 0; a < nx; ++a) {
+      if (slot[std::size_t(a)] < 0) continue;
+      if (used == columns_.size()) columns_.emplace_back();
+      columns_[used].first = a;
+      columns_[used].second.clear();
+      slot[std::size_t(a)] = int(used++);
+    }
+    columns_.resize(used);
+    for (const ViewId v : views) columns_[std::size_t(slot[std::size_t(v.a)])].second.push_back(v.b);
+
+    // A batch: as many views' targets (and filled copies) as fit the block, and as many
+    // columns' horizontal pairs.
+    const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / (sub * 4)), views.size(), kMaxSlots});
+    const std::size_t column_fit =
+        std::min({std::max<std::size_t>(1, batch_bytes_ / (2 * sub * 4)), kMaxSlots / 2, std::max<std::size_t>(1, used)});
+    for (Buffer* b : {&t_q_, &t_c_, &f_q_, &f_c_}) b->reserve(slots * sub * 4);
+    for (Buffer* b : {&h_q_, &h_c_, &h_tq_, &h_tc_}) b->reserve(column_fit * 2 * sub * 4);
+    views_.reserve(slots * view_px * 4);
+    stats_buf_.reserve(5 * 4);
+    const std::uint32_t zero = 0;
+    glClearNamedBufferSubData(stats_buf_.id, GL_R32UI, 0, 5 * 4, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    if (to_eia) prepare_eia(d, s.background);
+    if (sink) readback_.resize(slots * view_px);
+
+    const double sy_top = cameras_[index_of(Corner::TopLeft) % n_refs][1];
+    const double sy_bottom = cameras_[index_of(Corner::BottomLeft) % n_refs][1];
+    const std::size_t pairs[2][2] = {{index_of(Corner::TopLeft), index_of(Corner::TopRight)},
+                                     {index_of(Corner::BottomLeft), index_of(Corner::BottomRight)}};
+    double ms_h = 0, ms_v = 0, ms_f = 0, ms_r = 0;
+    std::size_t done = 0;
+    for (std::size_t c0 = 0; c0 < used; c0 += column_fit) {
+      const std::size_t c1 = std::min(used, c0 + column_fit);
+      // Horizontal pass: each column's top pair (and bottom pair) of references to the column.
+      auto t0 = std::chrono::steady_clock::now();
+      jobs_.clear();
+      for (std::size_t c = c0; c < c1; ++c) {
+        const double sx = d.slope_x(columns_[c].first);
+        for (std::size_t p = 0; p < (single ? 1u : 2u); ++p) {
+          const std::size_t ra = single ? 0 : pairs[p][0], rb = single ? 0 : pairs[p][1];
+          const PassSources ps = pass_sources(sx, cameras_[ra][0], !single, cameras_[rb][0], g.kx, false);
+          jobs_.push_back({std::uint32_t(ra * sub), std::uint32_t(rb * sub), std::uint32_t(((c - c0) * 2 + p) * sub), !single,
+                           ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
+        }
+      }
+      run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, H, W, 1, GLuint(H), g.join, paper);
+      glFinish();
+      ms_h += ms_since(t0);
+
+      batch_views_.clear();
+      for (std::size_t c = c0; c < c1; ++c)
+        for (const int b : columns_[c].second) batch_views_.push_back({columns_[c].first, b});
+      for (std::size_t first = 0; first < batch_views_.size(); first += slots) {
+        const std::size_t n = std::min(slots, batch_views_.size() - first);
+        // Vertical pass: each view from its column's top and bottom intermediate.
+        t0 = std::chrono::steady_clock::now();
+        jobs_.clear();
+        view_info_.clear();
+        ids_.clear();
+        for (std::size_t i = 0; i < n; ++i) {
+          const ViewId v = batch_views_[first + i];
+          const std::size_t column = std::size_t(slot[std::size_t(v.a)]) - c0;
+          const double sx = d.slope_x(v.a), sy = d.slope_y(v.b);
+          const PassSources ps = pass_sources(sy, sy_top, !single, sy_bottom, g.ky, true);
+          jobs_.push_back({std::uint32_t(column * 2 * sub), std::uint32_t((column * 2 + 1) * sub), std::uint32_t(i * sub), !single,
+                           ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
+          ViewInfo info{};
+          for (std::size_t r = 0; r < n_refs; ++r) {
+            info.dsx[r] = float(sx - cameras_[r][0]);
+            info.dsy[r] = float(sy - cameras_[r][1]);
+          }
+          std::array<int, 4> order;
+          const std::size_t k = nearest_references(ref_slopes_, sx, sy, order);
+          for (std::size_t r = 0; r < k; ++r) info.order |= std::uint32_t(order[r]) << (2 * r);
+          info.index = std::uint32_t(v.index(nx));
+          info.column = std::uint32_t(column);
+          view_info_.push_back(info);
+          ids_.push_back({v.a, v.b});
+        }
+        // (the filled targets are the merge's scratch until hole filling writes them)
+        run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, W, H, GLuint(H), 1, g.join, paper);
+        glFinish();
+        ms_v += ms_since(t0);
+
+        t0 = std::chrono::steady_clock::now();
+        view_info_buf_.reserve(view_info_.size() * sizeof(ViewInfo));
+        view_info_buf_.upload(view_info_);
+        fill_batch(s, g, S, Lx, Ly, n_refs, n, has_prev, next);
+        glFinish();
+        ms_f += ms_since(t0);
+
+        t0 = std::chrono::steady_clock::now();
+        t_q_.bind(0);
+        f_q_.bind(2);
+        f_c_.bind(3);
+        view_info_buf_.bind(9);
+        depth_[next].bind(11);
+        views_.bind(kViews);
+        const GLuint r = warp_resolve_.id();
+        glUseProgram(r);
+        glProgramUniform2i(r, warp_resolve_.uniform("u_view"), Lx, Ly);
+        glProgramUniform1i(r, warp_resolve_.uniform("u_s"), S);
+        glProgramUniform1f(r, warp_resolve_.uniform("u_q_bg"), g.q_background);
+        glDispatchCompute(groups(std::size_t(Lx), 8), groups(std::size_t(Ly), 8), GLuint(n));
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+        if (to_eia) interleave_batch(d, n);
+        if (sink) {
+          glGetNamedBufferSubData(views_.id, 0, GLsizeiptr(n * view_px * 4), readback_.data());
+          for (std::size_t i = 0; i < n; ++i)
+            (*sink)(batch_views_[first + i], std::span<const Rgba8>(readback_.data() + i * view_px, view_px));
+        }
+        glFinish();
+        ms_r += ms_since(t0);
+        done += n;
+        if (progress) progress(done, views.size());
+      }
+    }
+    stages.add("warp_horizontal", ms_h);
+    stages.add("warp_vertical", ms_v);
+    stages.add("fill_holes", ms_f);
+    stages.add("resolve", ms_r);
+    std::uint32_t counts[5];
+    glGetNamedBufferSubData(stats_buf_.id, 0, sizeof(counts), counts);
+    st.holes = HoleStats{counts[0], counts[1], counts[2], counts[3], counts[4]};
+    if (keep) {
+      prev_ = next;
+      have_prev_ = true;
+    }
+    return st;
+  }
+
+ private:
+  // One warp.comp dispatch over jobs_: a job a line of `lines` lines of n samples, from the
+  // sources (sq, sc) into (oq, oc), source b's warp in (tq, tc) before the merge.
+  void run_warp(Buffer& sq, Buffer& sc, Buffer& oq, Buffer& oc, Buffer& tq, Buffer& tc, int lines, int n, GLuint out_line,
+                GLuint out_step, float join, bool paper) {
+    if (jobs_.empty()) return;
+    jobs_buf_.reserve(jobs_.size() * sizeof(Job));
+    jobs_buf_.upload(jobs_);
+    Buffer* bound[7] = {&sq, &sc, &oq, &oc, &tq, &tc, &jobs_buf_};
+    for (GLuint k = 0; k < 7; ++k) bound[k]->bind(k);
+    const GLuint p = warp_.id();
+    glUseProgram(p);
+    glProgramUniform1i(p, warp_.uniform("u_lines"), lines);
+    glProgramUniform1i(p, warp_.uniform("u_n"), n);
+    glProgramUniform1ui(p, warp_.uniform("u_out_line"), out_line);
+    glProgramUniform1ui(p, warp_.uniform("u_out_step"), out_step);
+    glProgramUniform1f(p, warp_.uniform("u_join"), join);
+    glProgramUniform1i(p, warp_.uniform("u_paper"), paper ? 1 : 0);
+    glDispatchCompute(groups(std::size_t(lines), 64), GLuint(jobs_.size()), 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+  }
+
+  // holes.comp over a batch of n warped targets (t_q_, t_c_) into the filled ones (f_q_, f_c_).
+  void fill_batch(const RenderSettings& s, const WarpGeometry& g, int S, int Lx, int Ly, std::size_t n_refs, std::size_t n,
+                  bool has_prev, int next) {
+    Buffer* bound[11] = {&t_q_, &t_c_, &f_q_, &f_c_, &ref_q_[next], &ref_c_[next], &ref_q_[prev_], &ref_c_[prev_],
+                         &depth_[prev_], &view_info_buf_, &stats_buf_};
+    for (GLuint k = 0; k < 11; ++k) bound[k]->bind(k);
+    const bool fill = s.method != Method::MdibrNoHoles;
+    const GlProgram& prog = fill ? holes_ : no_holes_;
+    const GLuint p = prog.id();
+    glUseProgram(p);
+    glProgramUniform2i(p, prog.uniform("u_size"), g.W, g.H);
+    glProgramUniform1ui(p, prog.uniform("u_background"), s.background);
+    if (fill) {
+      glProgramUniform2i(p, prog.uniform("u_view"), Lx, Ly);
+      glProgramUniform1i(p, prog.uniform("u_s"), S);
+      glProgramUniform1i(p, prog.uniform("u_refs"), int(n_refs));
+      glProgramUniform1i(p, prog.uniform("u_has_prev"), has_prev ? 1 : 0);
+      glProgramUniform2f(p, prog.uniform("u_k"), g.kx, g.ky);
+      glProgramUniform1f(p, prog.uniform("u_tol"), g.join);
+      glProgramUniform1f(p, prog.uniform("u_q_bg"), g.q_background);
+    }
+    glDispatchCompute(groups(std::size_t(g.W) * g.H, 64), GLuint(n), 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+  }
+
+ public:
+
+  void read_view_depths(const Display& d, std::vector<float>& depth) override {
+    PX_ASSERT(have_prev_);
+    depth.resize(std::size_t(d.view_count()) * std::size_t(d.lenses_x()) * d.lenses_y());
+    PX_ASSERT(depth.size() * 4 <= depth_[prev_].capacity);
+    glGetNamedBufferSubData(depth_[prev_].id, 0, GLsizeiptr(depth.size() * 4), depth.data());
   }
 
   void read_eia(Image<Rgba8>& eia) override {
@@ -238,7 +471,55 @@ class GlBackend final : public FrameBackend {
     }
   }
 
-  void splat_batch(const RenderSettings& s, int sw, int sh, int Lx, int Ly, std::size_t slots, std::size_t items) {
+  // Each camera's points (the level of detail's choice runs on the CPU, as for the CPU
+  // backend) into selections_, then every point set one selected uploaded once into the
+  // point buffers. Returns the points selected, summed over the cameras.
+  std::size_t select_and_upload(const ViewPoints& points, StageTimer& stages) {
+    std::size_t splatted = 0;
+    stages.time("select", [&] {
+      if (selections_.size() < cameras_.size()) selections_.resize(cameras_.size());
+      tbb::parallel_for(std::size_t(0), cameras_.size(),
+                        [&](std::size_t i) { points.select(cameras_[i][0], cameras_[i][1], selections_[i]); });
+      for (std::size_t i = 0; i < cameras_.size(); ++i) splatted += selections_[i].points();
+    });
+    stages.time("upload", [&] {
+      sets_.clear();
+      std::size_t total = 0;
+      for (std::size_t i = 0; i < cameras_.size(); ++i) {
+        const SplatPoints* p = selections_[i].pts;
+        if (!p || std::any_of(sets_.begin(), sets_.end(), [&](const auto& e) { return e.first == p; })) continue;
+        sets_.emplace_back(p, total);
+        total += p->size();
+      }
+      if (total * 4 > max_block_ || total > std::numeric_limits<std::uint32_t>::max())
+        panic(__FILE__, __LINE__, "GL backend: the frame's points exceed the driver's largest storage block (not split yet)");
+      for (auto& b : points_) b.reserve(total * 4);
+      for (const auto& [p, base] : sets_) {
+        const std::vector<float>* arrays[7] = {&p->u0, &p->v0, &p->du, &p->dv, &p->rx, &p->ry, &p->q};
+        for (int k = 0; k < 7; ++k) points_[std::size_t(k)].upload(*arrays[k], base);
+        points_[7].upload(p->color, base);
+      }
+    });
+    return splatted;
+  }
+
+  // Camera i's selected ranges as segments of batch slot `slot`, its slopes after them;
+  // items counts the batch's (point, view) items.
+  void add_segments(std::size_t i, std::uint32_t slot, std::size_t& items) {
+    const ViewSelection& sel = selections_[i];
+    if (sel.pts) {
+      const std::size_t base = base_of(sel.pts);
+      for (const auto& [b, e] : sel.ranges)
+        if (e > b) {
+          segments_.push_back({slot, std::uint32_t(base + b), std::uint32_t(e - b), std::uint32_t(items)});
+          items += e - b;
+        }
+    }
+    slopes_.push_back({float(cameras_[i][0]), float(cameras_[i][1])});
+  }
+
+  // Clears a batch of supersampled targets and splats its segments into them.
+  void splat_batch(const RenderSettings& s, int sw, int sh, std::size_t slots, std::size_t items) {
     const std::size_t sub = slots * std::size_t(sw) * sh;
     const std::uint32_t empty = depth_key(std::numeric_limits<float>::infinity());
     if (int64_) {
@@ -270,6 +551,11 @@ class GlBackend final : public FrameBackend {
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
       }
     }
+  }
+
+  // MVR's box filter of a splatted batch into views_.
+  void resolve_batch(const RenderSettings& s, int Lx, int Ly, std::size_t slots) {
+    const std::uint32_t empty = depth_key(std::numeric_limits<float>::infinity());
     keys_.bind(kKeys);
     if (!int64_) color_.bind(kColor);
     views_.bind(kViews);
@@ -304,6 +590,18 @@ class GlBackend final : public FrameBackend {
   bool int64_ = false;
   std::size_t batch_bytes_ = kBatchBytes, max_block_ = kBatchBytes;
   GlProgram splat_, splat_color_, resolve_, interleave_;
+  GlProgram reference_, warp_, holes_, no_holes_, warp_resolve_;
+  // The warping methods': the references (this frame's and the previous frame's: the two
+  // swap when a frame is kept), the horizontal pass's column pairs and their merge scratch,
+  // a batch of targets and their filled copies (the vertical pass's merge scratch first),
+  // every view's depth (the previous frame's and this one's), the jobs, the views, the hole
+  // counts.
+  std::array<Buffer, 2> ref_q_, ref_c_, depth_;
+  int prev_ = 0;             // ref_q_[prev_], depth_[prev_]: the previous frame's
+  bool have_prev_ = false;   // a frame was kept
+  Buffer h_q_, h_c_, h_tq_, h_tc_, t_q_, t_c_, f_q_, f_c_, jobs_buf_, view_info_buf_, stats_buf_;
+  std::vector<std::array<double, 2>> cameras_;  // per frame: the slopes splatted
+  std::vector<ReferenceView> ref_slopes_;       // the references' slopes alone (no images), for their order
   std::array<Buffer, 8> points_;
   Buffer segments_buf_, slopes_buf_, keys_, color_, views_, ids_buf_, eia_;
   Rgba8 eia_background_ = 0;
@@ -315,21 +613,35 @@ class GlBackend final : public FrameBackend {
   std::vector<std::array<float, 2>> slopes_;
   std::vector<std::array<std::int32_t, 2>> ids_;
   std::vector<Rgba8> readback_;
+  // The warping methods' per-frame tables.
+  struct Job {  // warp.comp's
+    std::uint32_t a, b, out, has_b;
+    float shift_a, shift_b, weight_b, pad;
+  };
+  struct ViewInfo {  // holes.comp's and warp_resolve.comp's
+    float dsx[4], dsy[4];
+    std::uint32_t index, order, column, pad;
+  };
+  std::vector<Job> jobs_;
+  std::vector<ViewInfo> view_info_;
+  std::vector<std::pair<int, std::vector<int>>> columns_;
+  std::vector<ViewId> batch_views_;
 };
 
 }  // namespace
 
-StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample) {
+StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample,
+                                                        Method method) {
   auto b = std::make_unique<GlBackend>(std::move(ctx));
   PX_RETURN_IF_ERROR(b->init());
-  PX_RETURN_IF_ERROR(b->fits(d, supersample));
+  PX_RETURN_IF_ERROR(b->fits(d, supersample, method));
   return std::unique_ptr<FrameBackend>(std::move(b));
 }
 
 StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views, Rgba8 background) {
   GlBackend b(std::move(ctx));
   PX_RETURN_IF_ERROR(b.init());
-  PX_RETURN_IF_ERROR(b.fits(d, 1));
+  PX_RETURN_IF_ERROR(b.fits(d, 1, Method::Mvr));
   return b.interleave_all(d, views, background);
 }
 

@@ -26,7 +26,10 @@ namespace px {
 // driver's largest storage block (GL_MAX_SHADER_STORAGE_BLOCK_SIZE). Everything runs on the
 // thread that created ctx. A frame whose selected points exceed that block (4 bytes a point
 // per array: 33.5 million points on llvmpipe's 128 MiB) is not split yet: it aborts.
-StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample);
+// method: a warping method also needs its four references and every view's depth (kept for
+// the next frame's hole filling) within that block.
+StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample,
+                                                        Method method = Method::Mvr);
 
 // The interleave stage alone: every view of `views` (the whole grid) under its lenses on the
 // GPU, the margin `background`, read back (the same shader render_mvr runs; for its test).

@@ -57,20 +57,25 @@ float previous_depth(std::span<const float> prev, int w, int h, int px_x, int px
 
 }  // namespace
 
+std::size_t nearest_references(std::span<const ReferenceView> refs, double sx, double sy, std::array<int, 4>& order) {
+  order = {0, 1, 2, 3};
+  const std::size_t n = std::min<std::size_t>(4, refs.size());
+  std::sort(order.begin(), order.begin() + std::ptrdiff_t(n), [&](int a, int b) {
+    const auto dist = [&](int r) { return std::hypot(refs[std::size_t(r)].sx - sx, refs[std::size_t(r)].sy - sy); };
+    return dist(a) < dist(b);
+  });
+  return n;
+}
+
 HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const float> prev, int view_w, int view_h,
                      const HoleFillContext& ctx, HoleScratch& scratch) {
   std::vector<std::uint8_t>& hole_mask = scratch.mask;
   const int W = t.lines, H = t.length;  // column-major: line = column x, sample = row y
   hole_mask.resize(t.q.size());
-  // References nearest to this view first.
-  std::array<int, 4> order_buf{0, 1, 2, 3};
-  const std::size_t nref = std::min<std::size_t>(4, ctx.refs.size());
-  std::span<int> order(order_buf.data(), nref);
-  std::sort(order.begin(), order.end(), [&](int a, int b) {
-    const auto dist = [&](int r) { return std::hypot(ctx.refs[std::size_t(r)].sx - sx, ctx.refs[std::size_t(r)].sy - sy); };
-    // (the previous frame's references sit at the same slopes, so one order serves both)
-    return dist(a) < dist(b);
-  });
+  // References nearest to this view first (the previous frame's references sit at the same
+  // slopes, so one order serves both).
+  std::array<int, 4> order_buf;
+  const std::span<int> order(order_buf.data(), nearest_references(ctx.refs, sx, sy, order_buf));
   auto at = [&](int x, int y) { return std::size_t(x) * H + std::size_t(y); };
   // (raw pointers: through the vectors every byte stored would reload their bounds)
   std::uint8_t* const mask = hole_mask.data();

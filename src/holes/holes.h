@@ -16,6 +16,7 @@
 // like any surface, so gaps between objects in front of nothing stay background.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -52,6 +53,10 @@ struct HoleScratch {
   std::vector<std::uint8_t> vertical_one_surface;
   std::vector<std::uint8_t> row_has_hole;
 };
+
+// The order fill_holes tries the references in for a view at slopes (sx, sy): nearest first
+// (ties in index order). Returns how many of order's entries are used (at most 4).
+std::size_t nearest_references(std::span<const ReferenceView> refs, double sx, double sy, std::array<int, 4>& order);
 
 // target: the view (camera slopes sx, sy) column-major (lines = columns), S subpixels per
 // view pixel. prev_depth: this view's depth at frame f-1 (view_w x view_h pixels, +inf where

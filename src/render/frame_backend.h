@@ -9,11 +9,13 @@
 #include <functional>
 #include <memory>
 #include <span>
+#include <vector>
 
 #include "core/image.h"
 #include "core/stage_timer.h"
 #include "display/display.h"
 #include "interleave/interleave.h"
+#include "render/mdibr.h"
 #include "render/mvr.h"
 #include "render/render_settings.h"
 #include "splat/view_points.h"
@@ -24,7 +26,9 @@ class FrameBackend {
  public:
   virtual ~FrameBackend() = default;
   virtual const char* name() const = 0;  // as --backend names it: "gl"
-  virtual bool supports(Method m) const = 0;
+  // Whether it renders frames of these settings (the method, and for the warping methods
+  // their quality).
+  virtual bool supports(const RenderSettings& settings) const = 0;
 
   // MVR of `views` (render_mvr_views' contract: points prepared with settings.supersample).
   // to_eia: each view is written under its lenses into the backend's EIA (panel-sized; the
@@ -35,12 +39,24 @@ class FrameBackend {
   virtual std::size_t render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& settings,
                                  std::span<const ViewId> views, bool to_eia, const ColorSink* sink,
                                  StageTimer& stages, const Progress& progress) = 0;
-  // The EIA of the last render_mvr with to_eia, read back into eia (panel-sized).
+  // A warping method (render_warped_views' contract at high quality): the references, both
+  // passes, hole filling and the box filter on the device; to_eia, sink and progress as for
+  // render_mvr. use_previous: fill holes from the previous frame the backend kept (the last
+  // call with keep); keep: this frame becomes that previous frame (its references and every
+  // view's depth stay on the device; views must then be the whole grid). Returns the holes
+  // and the points splatted into the references.
+  virtual WarpStats render_warped(const ViewPoints& points, const Display& d, const RenderSettings& settings,
+                                  std::span<const ViewId> views, bool to_eia, const ColorSink* sink, bool use_previous,
+                                  bool keep, StageTimer& stages, const Progress& progress) = 0;
+  // Every view's depth of the frame last kept by render_warped (PreviousFrame::depth's
+  // layout), read back into depth (resized).
+  virtual void read_view_depths(const Display& d, std::vector<float>& depth) = 0;
+  // The EIA of the last render with to_eia, read back into eia (panel-sized).
   virtual void read_eia(Image<Rgba8>& eia) = 0;
 };
 
-// Makes a backend for a frame renderer of settings.method (null: the CPU). For consumers
-// that make several renderers (evaluate()); it is asked only for methods it was checked for.
+// Makes a backend for a frame renderer of settings (null: the CPU). For consumers that make
+// several renderers (evaluate()); it is asked only for settings it was checked for.
 using BackendFactory = std::function<std::unique_ptr<FrameBackend>(const RenderSettings&)>;
 
 }  // namespace px

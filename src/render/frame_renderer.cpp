@@ -22,8 +22,10 @@ struct FrameRenderer::Impl {
   WarpWorkspace warp;
   PreviousFrame prev, next;
   std::unique_ptr<FrameBackend> backend;
+  bool backend_prev = false;  // the backend keeps a previous frame to fill holes from
   Image<Rgba8> eia;
   bool eia_on_device = false;  // the backend holds a newer EIA than eia
+  bool depth_on_device = false;  // and newer view depths than prev.depth
   ViewSet views;
   FrameReport report;
 
@@ -48,7 +50,7 @@ FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, b
                              std::unique_ptr<FrameBackend> backend)
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
-  PX_ASSERT(!backend || backend->supports(settings.method));
+  PX_ASSERT(!backend || backend->supports(settings));
   m.backend = std::move(backend);
   m.d = d;
   m.settings = settings;
@@ -73,9 +75,17 @@ const FrameReport& FrameRenderer::render(const PointCloud& cloud, bool changed, 
     // read back only when kept.
     const auto keep = [&](ViewId v, std::span<const Rgba8> color) { std::copy(color.begin(), color.end(), m.views.view(v).begin()); };
     const ColorSink sink = std::ref(keep);
-    m.report.points_splatted =
-        m.backend->render_mvr(m.points->points(), d, s, m.all_views, true, m.keep_views ? &sink : nullptr, m.report.stages,
-                                                     m.progress);
+    const ColorSink* kept = m.keep_views ? &sink : nullptr;
+    if (!warps(s.method)) {
+      m.report.points_splatted = m.backend->render_mvr(m.points->points(), d, s, m.all_views, true, kept, m.report.stages, m.progress);
+    } else {
+      const WarpStats st = m.backend->render_warped(m.points->points(), d, s, m.all_views, true, kept, m.backend_prev, true,
+                                                    m.report.stages, m.progress);
+      m.backend_prev = true;
+      m.depth_on_device = true;
+      m.report.holes = st.holes;
+      m.report.points_splatted = st.points_splatted;
+    }
     m.eia_on_device = true;
     m.report.ms = ms_since(t0);
     return m.report;
@@ -117,8 +127,13 @@ const FrameReport& FrameRenderer::render_views(const PointCloud& cloud, std::spa
   Impl& m = *impl_;
   const auto t0 = std::chrono::steady_clock::now();
   m.start(cloud, changed, nullptr);
-  if (m.backend) {
+  if (m.backend && !warps(m.settings.method)) {
     m.report.points_splatted = m.backend->render_mvr(m.points->points(), m.d, m.settings, views, false, &sink, m.report.stages, m.progress);
+  } else if (m.backend) {
+    const WarpStats st =
+        m.backend->render_warped(m.points->points(), m.d, m.settings, views, false, &sink, false, false, m.report.stages, m.progress);
+    m.report.holes = st.holes;
+    m.report.points_splatted = st.points_splatted;
   } else if (!warps(m.settings.method)) {
     m.report.points_splatted = m.report.stages.time(
         "splat", [&] { return render_mvr_views(m.points->points(), m.d, m.settings, views, sink, &m.mvr, m.progress); });
@@ -139,6 +154,8 @@ void FrameRenderer::set_progress(Progress progress) { impl_->progress = std::mov
 void FrameRenderer::reset() {
   impl_->prev = PreviousFrame{};
   impl_->next = PreviousFrame{};
+  impl_->backend_prev = false;
+  impl_->depth_on_device = false;
 }
 
 const Display& FrameRenderer::display() const { return impl_->d; }
@@ -155,6 +172,13 @@ const Image<Rgba8>& FrameRenderer::eia() const {
 const ViewSet& FrameRenderer::views() const { return impl_->views; }
 const FrameReport& FrameRenderer::report() const { return impl_->report; }
 std::span<const ReferenceView> FrameRenderer::references() const { return impl_->prev.refs; }
-std::span<const float> FrameRenderer::view_depths() const { return impl_->prev.depth; }
+std::span<const float> FrameRenderer::view_depths() const {
+  Impl& m = *impl_;
+  if (m.depth_on_device) {
+    m.backend->read_view_depths(m.d, m.prev.depth);
+    m.depth_on_device = false;
+  }
+  return m.prev.depth;
+}
 
 }  // namespace px

@@ -82,7 +82,9 @@ class FrameRenderer {
   const FrameReport& report() const;
   // What the last frame left for the next one's hole filling (warping methods): its
   // references (Corner order, or dibr's one) and every view's depth at view resolution (view
-  // v at [v.index(nx) * L_x * L_y]; +inf: background only, NaN: a filled hole).
+  // v at [v.index(nx) * L_x * L_y]; +inf: background only, NaN: a filled hole). With a
+  // backend the references stay on its device (empty here) and the depths are read back
+  // on the first call after a frame.
   std::span<const ReferenceView> references() const;
   std::span<const float> view_depths() const;
 

@@ -147,6 +147,35 @@ void resolve_warped(const LineImage& target, const std::vector<std::uint8_t>& ho
 
 }  // namespace
 
+bool uses_area_warp(const RenderSettings& s) {
+  return warps(s.method) && s.quality == WarpQuality::Fast && s.supersample > 1 && s.method != Method::MdibrPaper;
+}
+
+WarpGeometry warp_geometry(const ViewPoints& points, const Display& d, int S) {
+  WarpGeometry g;
+  g.W = d.lenses_x() * S;
+  g.H = d.lenses_y() * S;
+  g.kx = float(g.W / d.zpp_width_m());
+  g.ky = float(g.H / d.zpp_height_m());
+  // A subpixel's footprint on the ZPP, metres: the unit of the surface-joining bound.
+  g.join = kSurfaceSlope * float(std::max(d.zpp_width_m() / g.W, d.zpp_height_m() / g.H));
+  const auto [qmin, qmax] = points.depth_range();
+  g.q_background = qmax + std::max(0.1f * (qmax - qmin), 4.0f * g.join);
+  return g;
+}
+
+PassSources pass_sources(double s, double s_a, bool has_b, double s_b, float k, bool vertical) {
+  // v moves by -(s_y - s_y,src) q k_y: the negation is exact, so float(-(x k)) = -float(x k).
+  const float sign = vertical ? -1.0f : 1.0f;
+  PassSources p;
+  p.shift_a = sign * float((s - s_a) * k);
+  if (has_b) {
+    p.shift_b = sign * float((s - s_b) * k);
+    p.weight_b = s_b != s_a ? float((s - s_a) / (s_b - s_a)) : 0.0f;
+  }
+  return p;
+}
+
 struct WarpWorkspace::Impl {
   tbb::enumerable_thread_specific<ThreadState> threads;
   std::vector<SplatTarget> targets;
@@ -175,18 +204,15 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   // R x finer, render_settings.h).
   const int R = settings.supersample;
   PX_ASSERT(points.supersample() == R);
-  const bool area = settings.quality == WarpQuality::Fast && R > 1 && method != Method::MdibrPaper;  // (the paper point-samples)
+  const bool area = uses_area_warp(settings);
   const int S = area ? 1 : R;
   const int nx = d.views_x(), ny = d.views_y(), Lx = d.lenses_x(), Ly = d.lenses_y();
-  const int W = Lx * S, H = Ly * S;
-  const float kx = float(W / d.zpp_width_m()), ky = float(H / d.zpp_height_m());
-  // A subpixel's footprint on the ZPP, metres: the unit of the surface-joining bound.
-  const float join = kSurfaceSlope * float(std::max(d.zpp_width_m() / W, d.zpp_height_m() / H));
+  const WarpGeometry g = warp_geometry(points, d, S);
+  const int W = g.W, H = g.H;
+  const float kx = g.kx, ky = g.ky, join = g.join;
   const float join_fine = join / float(R);  // the area warp's: at the references' footprint
-
   // The background plane: just behind the farthest point, so that it warps like a surface.
-  const auto [qmin, qmax] = points.depth_range();
-  const float q_bg = qmax + std::max(0.1f * (qmax - qmin), 4.0f * join);
+  const float q_bg = g.q_background;
 
   std::span<const ViewId> views = views_in;
   if (views.empty()) {
@@ -267,10 +293,9 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
     const auto pass = [&](std::size_t l, const std::size_t* r, bool top) {
       const Ref& ra = area ? ws.fine[l] : refs[l];
       const Ref* rb = r ? (area ? &ws.fine[*r] : &refs[*r]) : nullptr;
-      const float wb = rb && rb->sx != ra.sx ? float((sx - ra.sx) / (rb->sx - ra.sx)) : 0.0f;
-      const float k = area ? kx * float(R) : kx;
-      warp_pass(ra.image, float((sx - ra.sx) * k), rb ? &rb->image : nullptr, rb ? float((sx - rb->sx) * k) : 0.0f, wb,
-                area ? join_fine : join, paper, ts.scratch, ts.row_major);
+      const PassSources p = pass_sources(sx, ra.sx, rb != nullptr, rb ? rb->sx : 0.0, area ? kx * float(R) : kx, false);
+      warp_pass(ra.image, p.shift_a, rb ? &rb->image : nullptr, p.shift_b, p.weight_b, area ? join_fine : join, paper, ts.scratch,
+                ts.row_major);
       if (!area) {
         LineImage& out = (top ? ts.top : ts.bottom)[slot];
         transpose(ts.row_major, out);
@@ -375,12 +400,12 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
         const double sx = d.slope_x(a), sy = d.slope_y(b);
         // Vertical pass: v moves by -(s_y - s_y,src) q k_y (rows grow downwards).
         t0 = std::chrono::steady_clock::now();
-        const float wb = !single && sy_bottom != sy_top ? float((sy - sy_top) / (sy_bottom - sy_top)) : 0.0f;
+        const PassSources p = pass_sources(sy, sy_top, !single, sy_bottom, ky, true);
         if (area) {
-          area_vertical(ts, c - c0, sy, wb);
+          area_vertical(ts, c - c0, sy, p.weight_b);
         } else {
-          warp_pass(ts.top[c - c0], float(-(sy - sy_top) * ky), single ? nullptr : &ts.bottom[c - c0], float(-(sy - sy_bottom) * ky),
-                    wb, join, paper, ts.scratch, ts.target);
+          warp_pass(ts.top[c - c0], p.shift_a, single ? nullptr : &ts.bottom[c - c0], p.shift_b, p.weight_b, join, paper, ts.scratch,
+                    ts.target);
         }
         ts.ms_vertical += ms_since(t0);
         t0 = std::chrono::steady_clock::now();

@@ -65,6 +65,29 @@ class WarpWorkspace {
   std::unique_ptr<Impl> impl_;
 };
 
+// Whether settings warp by the area warp (fast quality at a reference scale above 1, any
+// warping method but mdibr-paper, which point-samples): the GL backend warps only the other way.
+bool uses_area_warp(const RenderSettings& settings);
+
+// The numbers a warping method's frame is warped with at S x the view size (high quality),
+// one source for the CPU stages and the GL backend (src/gl), so both warp alike.
+struct WarpGeometry {
+  int W = 0, H = 0;        // the references and targets, subpixels: L_x S x L_y S
+  float kx = 0, ky = 0;    // subpixels per metre on the ZPP
+  float join = 0;          // neighbouring samples within this depth are one surface (metres)
+  float q_background = 0;  // the background plane: just behind the farthest point
+};
+WarpGeometry warp_geometry(const ViewPoints& points, const Display& d, int S);
+
+// A pass's sources for a target at slope s (s_x for the horizontal pass, s_y for the
+// vertical): source a at slope s_a, b (when has_b) at s_b; k subpixels per metre, flipped
+// (-k: rows grow downwards while s_y falls) for the vertical pass. weight_b: b's share
+// where both see one surface, 0 without b or where a and b coincide.
+struct PassSources {
+  float shift_a = 0, shift_b = 0, weight_b = 0;
+};
+PassSources pass_sources(double s, double s_a, bool has_b, double s_b, float k, bool vertical);
+
 // Renders the given views (all views when `views` is empty) by settings.method, a warping
 // method (not Mvr). points: prepared with settings.supersample (AllPoints, or
 // LodViewPoints). prev: the previous frame's depths and references, or empty on a first

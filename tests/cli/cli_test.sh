@@ -775,7 +775,7 @@ kill "$peer_pid"; wait "$peer_pid" 2>/dev/null
 
 # The GL backend (docs/gpu.md): headless EGL, llvmpipe here and in CI. MVR's EIA equals the
 # CPU's byte for byte on llvmpipe (IEEE floats, no fused multiply-adds where the shaders say
-# precise); the methods not ported yet, and no GL driver at all, are one-line errors.
+# precise); no GL driver at all is a one-line error.
 "$px" render --backend gl --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl" --quiet 2>"$work/stderr"
 exits_0 "render --backend gl"
 "$px" render --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_cpu" --quiet 2>"$work/stderr"
@@ -786,14 +786,25 @@ check "render --backend gl: report.json names the backend and its renderer" \
   python3 -c "import json,sys; b=json.load(open(sys.argv[1]))['backend']; sys.exit(not (b['name']=='gl' and b['renderer'] and b['egl_platform'] in ('device','surfaceless')))" "$work/gl/report.json"
 check "render --backend cpu: report.json says cpu" \
   python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['backend'] != {'name': 'cpu'})" "$work/gl_cpu/report.json"
-expect_error gl_mdibr "^parallax: --backend gl: method mdibr is not ported to the GL backend yet (ported: mvr)$" \
-  render --backend gl --method mdibr --display "$work/small.json"
-"$px" bench --backend gl --display "$work/small.json" --frames 1 >/dev/null 2>"$work/stderr"
-exits_1 "bench --backend gl with its default method (mdibr)"
-check "bench --backend gl, mdibr: one line saying it is not ported (got: $(cat "$work/stderr"))" \
-  sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'method mdibr is not ported' '$work/stderr'"
-expect_error gl_eval_warping "method mdibr is not ported to the GL backend yet (ported: mvr) (eval case mdibr)" eval --backend gl --display "$work/small.json"
-expect_error gl_eval_sweep "eval case mdibr@1; --sweep '' and --lod-sweep '' leave the sweeps out" eval --backend gl --methods mvr --display "$work/small.json"
+# MDIBR on the GPU (references, both warping passes, hole filling from the previous frame
+# kept there, the box filter): its EIA and views the CPU's byte for byte on llvmpipe, also on
+# a later frame of the animation; the area warp (--quality fast) is a one-line error.
+"$px" render --backend gl --method mdibr --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr" --quiet 2>"$work/stderr"
+exits_0 "render --backend gl --method mdibr"
+"$px" render --method mdibr --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr_cpu" --quiet 2>"$work/stderr"
+exits_0 "render --method mdibr on the cpu (to compare)"
+check "render --backend gl --method mdibr: frame 2's EIA is the CPU's byte for byte" cmp -s "$work/gl_mdibr/eia.png" "$work/gl_mdibr_cpu/eia.png"
+check "render --backend gl --method mdibr: view 2,3 is the CPU's byte for byte" cmp -s "$work/gl_mdibr/view_2_3.png" "$work/gl_mdibr_cpu/view_2_3.png"
+check "render --backend gl --method mdibr: report.json's holes are the CPU's, some from the previous frame" \
+  python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['holes']; b=json.load(open(sys.argv[2]))['holes']; sys.exit(not (a == b and a['from_previous'] > 0))" "$work/gl_mdibr/report.json" "$work/gl_mdibr_cpu/report.json"
+expect_error gl_fast "^parallax: --backend gl: method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high)$" \
+  render --backend gl --method mdibr --quality fast --display "$work/small.json"
+"$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_mdibr_bench.json" 2>"$work/stderr"
+exits_0 "bench --backend gl with its default method (mdibr)"
+check "bench --backend gl, mdibr: JSON names the backend, the warping stages timed" \
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and j['fps'] > 0 and all(k in s for k in ('references','warp_horizontal','warp_vertical','fill_holes','resolve'))))" "$work/gl_mdibr_bench.json"
+expect_error gl_eval_fast "method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high) (eval case mdibr-fast)" \
+  eval --backend gl --methods mdibr-fast --display "$work/small.json"
 expect_error bad_backend "--backend: vulkan not in" render --backend vulkan --display "$work/small.json"
 # No GL driver: glvnd finds no vendor library, so EGL offers no platform.
 __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json "$px" render --backend gl --display "$work/small.json" --out "$work/out_nogl" >/dev/null 2>"$work/stderr"
@@ -807,8 +818,8 @@ exits_0 "render --backend cpu without a GL driver (the CPU never needs GL)"
 exits_0 "bench --backend gl --method mvr"
 check "bench --backend gl: JSON names the backend, frames timed with the GPU's stages" \
   python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not (j['backend']['name']=='gl' and j['fps'] > 0 and 'splat' in j['stages']))" "$work/gl_bench.json"
-"$px" eval --backend gl --methods mvr --sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval" --quiet 2>"$work/stderr"
-exits_0 "eval --backend gl --methods mvr"
+"$px" eval --backend gl --methods mvr,mdibr --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval" --quiet 2>"$work/stderr"
+exits_0 "eval --backend gl --methods mvr,mdibr"
 check "eval --backend gl: quality.json names the backend" \
   python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['backend']['name'] != 'gl')" "$work/gl_eval/quality.json"
 

@@ -3,6 +3,8 @@
 // skip. Integer stages must equal the CPU's exactly; the splat every view at SSIM >= 0.999.
 #include <gtest/gtest.h>
 
+#include <bit>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -87,16 +89,19 @@ TEST(GlProgram, DriverLogLinesMapToTheFile) {
 TEST(GlProgram, EveryBuiltInShaderCompilesInEveryVariant) {
   const auto ctx = context();
   ASSERT_NE(ctx, nullptr);
-  for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp"}) ASSERT_NE(compute_shader_source(name), nullptr) << name;
+  for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp", "reference.comp", "warp.comp", "holes.comp", "warp_resolve.comp"})
+    ASSERT_NE(compute_shader_source(name), nullptr) << name;
   EXPECT_EQ(compute_shader_source("nothing.comp"), nullptr);
   for (const auto& [name, defines] : std::vector<std::pair<std::string, std::vector<std::string>>>{
-           {"splat.comp", {"DEPTH_PASS"}}, {"splat.comp", {"COLOR_PASS"}}, {"resolve.comp", {}}, {"interleave.comp", {}}}) {
+           {"splat.comp", {"DEPTH_PASS"}}, {"splat.comp", {"COLOR_PASS"}}, {"resolve.comp", {}}, {"interleave.comp", {}},
+           {"reference.comp", {}}, {"warp.comp", {}}, {"holes.comp", {}}, {"holes.comp", {"NO_HOLES"}}, {"warp_resolve.comp", {}}}) {
     const auto p = compile_builtin(name, defines);
     EXPECT_TRUE(p.ok()) << name << ": " << p.status().message();
   }
   if (ctx->info().atomic_int64) {
     EXPECT_TRUE(compile_builtin("splat.comp", {"GL_ARB_gpu_shader_int64", "GL_NV_shader_atomic_int64", "KEY64"}).ok());
     EXPECT_TRUE(compile_builtin("resolve.comp", {"GL_ARB_gpu_shader_int64", "KEY64"}).ok());
+    EXPECT_TRUE(compile_builtin("reference.comp", {"GL_ARB_gpu_shader_int64", "KEY64"}).ok());
   }
 }
 
@@ -149,20 +154,38 @@ struct Comparison {
   double worst = 1.0;
   std::size_t identical = 0, views = 0;
   bool eia_equal_where_views_are = true;
+  // The warping methods: every frame's hole counts the same on both backends; the holes
+  // filled from the previous frame, summed over the frames.
+  bool holes_equal = true;
+  std::size_t from_previous = 0;
+  std::size_t depths_differ = 0;  // view pixels whose depth for the next frame differs
 };
 
 Comparison compare_frames(const std::vector<PointCloud>& frames, const Display& d, const RenderSettings& s) {
   Comparison out;
-  auto backend = make_gl_backend(context(), d, s.supersample);
+  auto backend = make_gl_backend(context(), d, s.supersample, s.method);
   EXPECT_TRUE(backend.ok()) << backend.status().message();
   if (!backend.ok()) return out;
   FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());
   for (const PointCloud& c : frames) {
     const FrameReport& rc = cpu.render(c);
     const std::size_t splatted = rc.points_splatted;
+    const std::optional<HoleStats> holes = rc.holes;
     const FrameReport& rg = gpu.render(c);
     EXPECT_EQ(rg.points_splatted, splatted);
-    EXPECT_GT(rg.stages.ms("splat"), 0.0);
+    EXPECT_GT(rg.stages.ms(warps(s.method) ? "warp_vertical" : "splat"), 0.0);
+    EXPECT_EQ(rg.holes.has_value(), holes.has_value());
+    if (holes && rg.holes) {
+      const HoleStats& a = *holes;
+      const HoleStats& b = *rg.holes;
+      const bool equal = a.holes == b.holes && a.from_previous == b.from_previous && a.from_side == b.from_side &&
+                         a.background == b.background && a.copied == b.copied;
+      if (!equal)
+        std::printf("holes cpu %zu/%zu/%zu/%zu/%zu gl %zu/%zu/%zu/%zu/%zu\n", a.holes, a.from_previous, a.from_side, a.background,
+                    a.copied, b.holes, b.from_previous, b.from_side, b.background, b.copied);
+      out.holes_equal = out.holes_equal && equal;
+      out.from_previous += b.from_previous;
+    }
     for (int b = 0; b < d.views_y(); ++b)
       for (int a = 0; a < d.views_x(); ++a) {
         const auto x = cpu.views().view({a, b}), y = gpu.views().view({a, b});
@@ -171,6 +194,15 @@ Comparison compare_frames(const std::vector<PointCloud>& frames, const Display& 
         out.identical += std::equal(x.begin(), x.end(), y.begin());
         ++out.views;
       }
+    if (warps(s.method)) {
+      // Every view's depth, which the next frame's hole filling reads.
+      const std::span<const float> a = cpu.view_depths(), b = gpu.view_depths();
+      EXPECT_EQ(a.size(), b.size());
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+        differ += std::bit_cast<std::uint32_t>(a[i]) != std::bit_cast<std::uint32_t>(b[i]) && !(std::isnan(a[i]) && std::isnan(b[i]));
+      out.depths_differ += differ;
+    }
     // The GPU's EIA is the CPU's interleave of the GPU's own views: its interleave and
     // margin exact whatever the splat's last bits.
     const Image<Rgba8> expect = interleave(d, gpu.views(), s.background);
@@ -190,13 +222,16 @@ RenderSettings mvr_settings(bool lod) {
 void expect_close(const Comparison& c, const char* what) {
   EXPECT_GE(c.worst, 0.999) << what;
   EXPECT_TRUE(c.eia_equal_where_views_are) << what;
+  EXPECT_TRUE(c.holes_equal) << what;
   // llvmpipe's float arithmetic is IEEE single precision without fused multiply-adds where
   // the shader says `precise`, as the CPU's: every view bit for bit. (A GPU's division may
   // differ in the last bit, so elsewhere only the SSIM bound holds.)
   if (context()->info().renderer.rfind("llvmpipe", 0) == 0) {
     EXPECT_EQ(c.identical, c.views) << what;
+    EXPECT_EQ(c.depths_differ, 0u) << what;  // (the warping methods': what the next frame fills holes from)
   }
-  std::printf("%s: %zu views, worst SSIM %.6f, %zu bit-identical\n", what, c.views, c.worst, c.identical);
+  std::printf("%s: %zu views, worst SSIM %.6f, %zu bit-identical, %zu depths differ\n", what, c.views, c.worst, c.identical,
+              c.depths_differ);
 }
 
 Display small_paper_like() {
@@ -263,6 +298,105 @@ TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {
     ASSERT_EQ(got[i].size(), want[i].size()) << i;
     EXPECT_GE(ssim(luma(want[i]), luma(got[i]), d.lenses_x(), d.lenses_y()), 0.999) << i;
   }
+}
+
+RenderSettings warp_settings(Method m, bool lod) {
+  RenderSettings s = mvr_settings(lod);
+  s.method = m;
+  return s;
+}
+
+// MDIBR (the four corner references, both warping passes, hole filling, the box filter) on
+// both backends. The second frame of the animation fills holes from the first, kept on the
+// GPU: some must come from there.
+TEST(GlMdibr, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  std::vector<PointCloud> frames;
+  for (double t : {0.0, 0.5}) {
+    PointCloud c = default_scene(t, 30000);
+    fit_to_display(c, d, FitMode::Auto);
+    frames.push_back(std::move(c));
+  }
+  const Comparison every = compare_frames(frames, d, warp_settings(Method::Mdibr, false));
+  expect_close(every, "mdibr, default scene, every point");
+  EXPECT_GT(every.from_previous, 0u);
+  const Comparison lod = compare_frames(frames, d, warp_settings(Method::Mdibr, true));
+  expect_close(lod, "mdibr, default scene, level of detail");
+  EXPECT_GT(lod.from_previous, 0u);
+}
+
+TEST(GlMdibr, PlaneAndOcclusionMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud back = test::plane(-0.04, 0.04, -0.025, 0.025, -0.03, 120, 80);
+  expect_close(compare_frames({back}, d, warp_settings(Method::Mdibr, false)), "mdibr, plane");
+  // The smaller plane in front disoccludes a different part of the back one in every view:
+  // holes the passes open, filled from the references by the first-frame rule.
+  PointCloud both = back;
+  test::append(both, test::plane(-0.015, 0.02, -0.01, 0.012, 0.02, 50, 30, false));
+  expect_close(compare_frames({both, both}, d, warp_settings(Method::Mdibr, false)), "mdibr, occlusion (two frames)");
+}
+
+TEST(GlMdibr, DragonMatchesTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const std::string file = std::string(PX_DATA_DIR) + "/dragon_vrip.ply";
+  ASSERT_TRUE(std::filesystem::exists(file)) << file << " missing: run tools/fetch-data.sh";
+  StatusOr<PointCloud> r = read_ply(file);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  PointCloud c = std::move(r).value();
+  complete_attributes(c);
+  const Display d = small_paper_like();
+  fit_to_display(c, d, FitMode::Auto);
+  expect_close(compare_frames({c}, d, warp_settings(Method::Mdibr, true)), "mdibr, dragon, level of detail");
+}
+
+// The other warping methods share the stages: without hole filling, one reference (dibr),
+// the paper's truncated warp.
+TEST(GlMdibr, OtherWarpingMethodsMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  std::vector<PointCloud> frames;
+  for (double t : {0.0, 0.5}) {
+    PointCloud c = default_scene(t, 20000);
+    fit_to_display(c, d, FitMode::Auto);
+    frames.push_back(std::move(c));
+  }
+  for (const Method m : {Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper})
+    expect_close(compare_frames(frames, d, warp_settings(m, false)), method_name(m));
+}
+
+TEST(GlMdibr, EvaluationSinkGetsEveryAskedView) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c = default_scene(0.0, 20000);
+  fit_to_display(c, d, FitMode::Auto);
+  const RenderSettings s = warp_settings(Method::Mdibr, false);
+  auto backend = make_gl_backend(context(), d, s.supersample, s.method);
+  ASSERT_TRUE(backend.ok()) << backend.status().message();
+  FrameRenderer cpu(d, s), gpu(d, s, false, std::move(backend).value());
+  const std::vector<ViewId> views = {{0, 0}, {5, 3}, {2, 4}};
+  std::vector<std::vector<Rgba8>> got(views.size()), want(views.size());
+  const auto index = [&](ViewId v) { return std::size_t(std::find(views.begin(), views.end(), v) - views.begin()); };
+  cpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { want[index(v)].assign(col.begin(), col.end()); });
+  gpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { got[index(v)].assign(col.begin(), col.end()); });
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    ASSERT_EQ(got[i].size(), want[i].size()) << i;
+    EXPECT_GE(ssim(luma(want[i]), luma(got[i]), d.lenses_x(), d.lenses_y()), 0.999) << i;
+  }
+}
+
+TEST(GlMdibr, FastQualityIsNotClaimed) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  auto backend = make_gl_backend(context(), d, 4, Method::Mdibr);
+  ASSERT_TRUE(backend.ok()) << backend.status().message();
+  RenderSettings s = warp_settings(Method::Mdibr, false);
+  EXPECT_TRUE(backend.value()->supports(s));
+  s.quality = WarpQuality::Fast;
+  EXPECT_FALSE(backend.value()->supports(s));  // the area warp stays on the CPU
+  s.method = Method::MdibrPaper;                 // (which point-samples: no area warp)
+  EXPECT_TRUE(backend.value()->supports(s));
 }
 
 }  // namespace

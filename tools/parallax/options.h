@@ -87,9 +87,10 @@ void add_backend_option(CLI::App* cmd, std::string& backend);
 // A frame renderer's backend for `method` on backend `name`, frames of d at supersample S:
 // null for cpu (which never touches GL); for gl, the GL context (made on the first call, on
 // this thread, kept for the process) and the shaders compiled, or one line saying what is
-// missing, that the method is not ported to gl yet (checked before the context is made), or
-// that the display's buffers exceed the driver's limits.
-StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample);
+// missing, that the method at this quality is not ported to gl yet (the area warp; checked
+// before the context is made), or that the display's buffers exceed the driver's limits.
+StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample,
+                                                     WarpQuality quality = WarpQuality::High);
 // {"name": "cpu"}, or for gl also the renderer, version, EGL platform and whether the splat
 // uses 64-bit atomics: report.json, bench's JSON and quality.json. After make_backend.
 nlohmann::json backend_json(const std::string& name);
