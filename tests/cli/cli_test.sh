@@ -796,7 +796,7 @@ exits_0 "render --method mdibr on the cpu (to compare)"
 check "render --backend gl --method mdibr: frame 2's EIA is the CPU's byte for byte" cmp -s "$work/gl_mdibr/eia.png" "$work/gl_mdibr_cpu/eia.png"
 check "render --backend gl --method mdibr: view 2,3 is the CPU's byte for byte" cmp -s "$work/gl_mdibr/view_2_3.png" "$work/gl_mdibr_cpu/view_2_3.png"
 check "render --backend gl --method mdibr: report.json's holes are the CPU's, some from the previous frame" \
-  python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['holes']; b=json.load(open(sys.argv[2]))['holes']; sys.exit(not (a == b and a['from_previous'] > 0))" "$work/gl_mdibr/report.json" "$work/gl_mdibr_cpu/report.json"
+  python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['holes']; b=json.load(open(sys.argv[2]))['holes']; sys.exit(not (a == b and a['from_previous_frame'] > 0))" "$work/gl_mdibr/report.json" "$work/gl_mdibr_cpu/report.json"
 expect_error gl_fast "^parallax: --backend gl: method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high)$" \
   render --backend gl --method mdibr --quality fast --display "$work/small.json"
 "$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_mdibr_bench.json" 2>"$work/stderr"
