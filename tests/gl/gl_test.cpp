@@ -242,54 +242,43 @@ Display small_paper_like() {
   return d;
 }
 
-TEST(GlMvr, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
-  ASSERT_NE(context(), nullptr);
-  const Display d = small_paper_like();
+// Two frames of the animated default scene (a first and a later one of one stream).
+std::vector<PointCloud> default_frames(const Display& d, std::size_t points) {
   std::vector<PointCloud> frames;
   for (double t : {0.0, 0.5}) {
-    PointCloud c = default_scene(t, 30000);
+    PointCloud c = default_scene(t, points);
     fit_to_display(c, d, FitMode::Auto);
     frames.push_back(std::move(c));
   }
-  expect_close(compare_frames(frames, d, mvr_settings(false)), "default scene, every point");
-  expect_close(compare_frames(frames, d, mvr_settings(true)), "default scene, level of detail");
+  return frames;
 }
 
-TEST(GlMvr, PlaneAndOcclusionMatchTheCpu) {
-  ASSERT_NE(context(), nullptr);
-  const Display d = small_paper_like();
-  // A checker plane behind the ZPP, and in front of it a smaller plane that hides part of it
-  // differently in every view.
-  PointCloud back = test::plane(-0.04, 0.04, -0.025, 0.025, -0.03, 120, 80);
-  expect_close(compare_frames({back}, d, mvr_settings(false)), "plane");
-  PointCloud both = back;
-  test::append(both, test::plane(-0.015, 0.02, -0.01, 0.012, 0.02, 50, 30, false));
-  expect_close(compare_frames({both}, d, mvr_settings(false)), "occlusion");
+// A checker plane behind the ZPP; with_front: and in front of it a smaller plane that hides
+// part of it differently in every view.
+PointCloud planes(bool with_front) {
+  PointCloud c = test::plane(-0.04, 0.04, -0.025, 0.025, -0.03, 120, 80);
+  if (with_front) test::append(c, test::plane(-0.015, 0.02, -0.01, 0.012, 0.02, 50, 30, false));
+  return c;
 }
 
-TEST(GlMvr, DragonMatchesTheCpu) {
-  ASSERT_NE(context(), nullptr);
+void load_dragon(const Display& d, PointCloud& out) {
   const std::string file = std::string(PX_DATA_DIR) + "/dragon_vrip.ply";
   ASSERT_TRUE(std::filesystem::exists(file)) << file << " missing: run tools/fetch-data.sh";
   StatusOr<PointCloud> r = read_ply(file);
   ASSERT_TRUE(r.ok()) << r.status().message();
-  PointCloud c = std::move(r).value();
-  complete_attributes(c);
-  const Display d = small_paper_like();
-  fit_to_display(c, d, FitMode::Auto);
-  expect_close(compare_frames({c}, d, mvr_settings(true)), "dragon, level of detail");
+  out = std::move(r).value();
+  complete_attributes(out);
+  fit_to_display(out, d, FitMode::Auto);
 }
 
-TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {
-  ASSERT_NE(context(), nullptr);
+// eval's path (render_views: a sample of views, each handed to a sink, as a first frame).
+void expect_sink_matches(const RenderSettings& s, const std::vector<ViewId>& views) {
   const Display d = small_paper_like();
   PointCloud c = default_scene(0.0, 20000);
   fit_to_display(c, d, FitMode::Auto);
-  const RenderSettings s = mvr_settings(false);
-  auto backend = make_gl_backend(context(), d, s.supersample);
+  auto backend = make_gl_backend(context(), d, s.supersample, s.method);
   ASSERT_TRUE(backend.ok()) << backend.status().message();
   FrameRenderer cpu(d, s), gpu(d, s, false, std::move(backend).value());
-  const std::vector<ViewId> views = {{0, 0}, {5, 3}, {29, 29}};
   std::vector<std::vector<Rgba8>> got(views.size()), want(views.size());
   const auto index = [&](ViewId v) { return std::size_t(std::find(views.begin(), views.end(), v) - views.begin()); };
   cpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { want[index(v)].assign(col.begin(), col.end()); });
@@ -298,6 +287,34 @@ TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {
     ASSERT_EQ(got[i].size(), want[i].size()) << i;
     EXPECT_GE(ssim(luma(want[i]), luma(got[i]), d.lenses_x(), d.lenses_y()), 0.999) << i;
   }
+}
+
+TEST(GlMvr, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  const std::vector<PointCloud> frames = default_frames(d, 30000);
+  expect_close(compare_frames(frames, d, mvr_settings(false)), "default scene, every point");
+  expect_close(compare_frames(frames, d, mvr_settings(true)), "default scene, level of detail");
+}
+
+TEST(GlMvr, PlaneAndOcclusionMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  expect_close(compare_frames({planes(false)}, d, mvr_settings(false)), "plane");
+  expect_close(compare_frames({planes(true)}, d, mvr_settings(false)), "occlusion");
+}
+
+TEST(GlMvr, DragonMatchesTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c;
+  ASSERT_NO_FATAL_FAILURE(load_dragon(d, c));
+  expect_close(compare_frames({c}, d, mvr_settings(true)), "dragon, level of detail");
+}
+
+TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {
+  ASSERT_NE(context(), nullptr);
+  expect_sink_matches(mvr_settings(false), {{0, 0}, {5, 3}, {29, 29}});
 }
 
 RenderSettings warp_settings(Method m, bool lod) {
@@ -312,12 +329,7 @@ RenderSettings warp_settings(Method m, bool lod) {
 TEST(GlMdibr, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
   ASSERT_NE(context(), nullptr);
   const Display d = small_paper_like();
-  std::vector<PointCloud> frames;
-  for (double t : {0.0, 0.5}) {
-    PointCloud c = default_scene(t, 30000);
-    fit_to_display(c, d, FitMode::Auto);
-    frames.push_back(std::move(c));
-  }
+  const std::vector<PointCloud> frames = default_frames(d, 30000);
   const Comparison every = compare_frames(frames, d, warp_settings(Method::Mdibr, false));
   expect_close(every, "mdibr, default scene, every point");
   EXPECT_GT(every.from_previous, 0u);
@@ -329,25 +341,18 @@ TEST(GlMdibr, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
 TEST(GlMdibr, PlaneAndOcclusionMatchTheCpu) {
   ASSERT_NE(context(), nullptr);
   const Display d = small_paper_like();
-  PointCloud back = test::plane(-0.04, 0.04, -0.025, 0.025, -0.03, 120, 80);
-  expect_close(compare_frames({back}, d, warp_settings(Method::Mdibr, false)), "mdibr, plane");
-  // The smaller plane in front disoccludes a different part of the back one in every view:
-  // holes the passes open, filled from the references by the first-frame rule.
-  PointCloud both = back;
-  test::append(both, test::plane(-0.015, 0.02, -0.01, 0.012, 0.02, 50, 30, false));
+  expect_close(compare_frames({planes(false)}, d, warp_settings(Method::Mdibr, false)), "mdibr, plane");
+  // The front plane disoccludes a different part of the back one in every view: holes the
+  // passes open, filled by the first-frame rule, then from the previous frame.
+  const PointCloud both = planes(true);
   expect_close(compare_frames({both, both}, d, warp_settings(Method::Mdibr, false)), "mdibr, occlusion (two frames)");
 }
 
 TEST(GlMdibr, DragonMatchesTheCpu) {
   ASSERT_NE(context(), nullptr);
-  const std::string file = std::string(PX_DATA_DIR) + "/dragon_vrip.ply";
-  ASSERT_TRUE(std::filesystem::exists(file)) << file << " missing: run tools/fetch-data.sh";
-  StatusOr<PointCloud> r = read_ply(file);
-  ASSERT_TRUE(r.ok()) << r.status().message();
-  PointCloud c = std::move(r).value();
-  complete_attributes(c);
   const Display d = small_paper_like();
-  fit_to_display(c, d, FitMode::Auto);
+  PointCloud c;
+  ASSERT_NO_FATAL_FAILURE(load_dragon(d, c));
   expect_close(compare_frames({c}, d, warp_settings(Method::Mdibr, true)), "mdibr, dragon, level of detail");
 }
 
@@ -356,34 +361,14 @@ TEST(GlMdibr, DragonMatchesTheCpu) {
 TEST(GlMdibr, OtherWarpingMethodsMatchTheCpu) {
   ASSERT_NE(context(), nullptr);
   const Display d = small_paper_like();
-  std::vector<PointCloud> frames;
-  for (double t : {0.0, 0.5}) {
-    PointCloud c = default_scene(t, 20000);
-    fit_to_display(c, d, FitMode::Auto);
-    frames.push_back(std::move(c));
-  }
+  const std::vector<PointCloud> frames = default_frames(d, 20000);
   for (const Method m : {Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper})
     expect_close(compare_frames(frames, d, warp_settings(m, false)), method_name(m));
 }
 
 TEST(GlMdibr, EvaluationSinkGetsEveryAskedView) {
   ASSERT_NE(context(), nullptr);
-  const Display d = small_paper_like();
-  PointCloud c = default_scene(0.0, 20000);
-  fit_to_display(c, d, FitMode::Auto);
-  const RenderSettings s = warp_settings(Method::Mdibr, false);
-  auto backend = make_gl_backend(context(), d, s.supersample, s.method);
-  ASSERT_TRUE(backend.ok()) << backend.status().message();
-  FrameRenderer cpu(d, s), gpu(d, s, false, std::move(backend).value());
-  const std::vector<ViewId> views = {{0, 0}, {5, 3}, {2, 4}};
-  std::vector<std::vector<Rgba8>> got(views.size()), want(views.size());
-  const auto index = [&](ViewId v) { return std::size_t(std::find(views.begin(), views.end(), v) - views.begin()); };
-  cpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { want[index(v)].assign(col.begin(), col.end()); });
-  gpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { got[index(v)].assign(col.begin(), col.end()); });
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    ASSERT_EQ(got[i].size(), want[i].size()) << i;
-    EXPECT_GE(ssim(luma(want[i]), luma(got[i]), d.lenses_x(), d.lenses_y()), 0.999) << i;
-  }
+  expect_sink_matches(warp_settings(Method::Mdibr, false), {{0, 0}, {5, 3}, {2, 4}});
 }
 
 TEST(GlMdibr, FastQualityIsNotClaimed) {
