@@ -657,7 +657,15 @@ StreamingLodBuilder::StreamingLodBuilder(const Bounds& bounds, float finest_cell
 
 StreamingLodBuilder::~StreamingLodBuilder() = default;
 
-std::size_t StreamingLodBuilder::cells() const { return s_->table.used(); }
+std::size_t StreamingLodBuilder::cells(int coarser) const {
+  if (coarser == 0) return s_->table.used();
+  std::vector<std::uint64_t> parents;
+  parents.reserve(s_->table.used());
+  for (const HashCell& c : s_->table.slots())
+    if (c.code != CellTable::kEmpty) parents.push_back(c.code >> (3 * coarser));
+  std::sort(parents.begin(), parents.end());
+  return std::size_t(std::unique(parents.begin(), parents.end()) - parents.begin());
+}
 double StreamingLodBuilder::finest_cell() const { return s_->grid.cell(); }
 
 namespace {

@@ -141,9 +141,10 @@ class StreamingLodBuilder {
   StreamingLodBuilder& operator=(const StreamingLodBuilder&) = delete;
   void add_fronts(const PointCloud& block);
   void add_sums(const PointCloud& block);
-  // After the first pass: the points and the occupied finest cells so far.
+  // After the first pass: the points and the occupied finest cells so far; and the occupied
+  // cells `coarser` levels up (edge finest_cell() * 2^coarser).
   std::size_t points() const { return points_; }
-  std::size_t cells() const;
+  std::size_t cells(int coarser = 0) const;
   double finest_cell() const;
   Lod finish();
 

@@ -230,10 +230,10 @@ StatusOr<LargeScan> open_large_scan(const std::string& path, const Display& d, c
     return Status::error("--lod-cache builds out of core from a file's own colour (rgb), not --color " +
                          std::string(color_mode_name(o.policy.mode)));
   PX_ASSIGN_OR_RETURN(const FileStamp stamp, stamp_of(path));
+  // The folder is made only when there is a cache to write: a failed build leaves nothing.
   std::error_code ec;
-  std::filesystem::create_directories(o.cache_dir, ec);
-  if (ec || !std::filesystem::is_directory(o.cache_dir))
-    return Status::error(o.cache_dir + ": cannot create the level-of-detail cache folder" + (ec ? ": " + ec.message() : std::string()));
+  if (std::filesystem::exists(o.cache_dir, ec) && !std::filesystem::is_directory(o.cache_dir, ec))
+    return Status::error(o.cache_dir + ": cannot create the level-of-detail cache folder: a file is in the way");
   const std::string key = cache_key(path, d, o);
   char hash[17];
   std::snprintf(hash, sizeof hash, "%016llx", static_cast<unsigned long long>(fnv1a(key)));
@@ -316,12 +316,13 @@ StatusOr<LargeScan> open_large_scan(const std::string& path, const Display& d, c
     });
   };
   PX_RETURN_IF_ERROR(pass("cells", false));
-  // lod_view.h needs_point_radii's rule at the finest cells: fewer than (1.113 / 0.7)^2
-  // points a cell means views would splat the points themselves, which need radii.
-  const double per_cell = double(builder.points()) / double(builder.cells());
-  if (spacing_of_occupancy(builder.finest_cell(), per_cell) > kSparseSpacing * builder.finest_cell())
-    return Status::error(path + ": sampled too sparsely for a level of detail at this display (" +
-                         std::to_string(per_cell).substr(0, 4) + " points per finest cell): its views show the points "
+  // lod_view.h needs_point_radii's rule, over cells 8 x the finest: sampled more sparsely
+  // than that, views would splat the points themselves, which need radii of their own.
+  const double coarse = 8.0 * builder.finest_cell();
+  const double spacing = spacing_of_occupancy(coarse, double(builder.points()) / double(builder.cells(3)));
+  if (spacing > kSparseSpacing * finest)
+    return Status::error(path + ": sampled too sparsely for a level of detail at this display (spacing " +
+                         std::to_string(spacing / finest).substr(0, 4) + " finest cells): its views show the points "
                          "themselves; render it without --lod-cache");
   PX_RETURN_IF_ERROR(pass("sums", true));
   scan.lod = builder.finish();
@@ -330,7 +331,12 @@ StatusOr<LargeScan> open_large_scan(const std::string& path, const Display& d, c
   head.color = scan.color;
   head.points = scan.points;
   head.dropped = scan.dropped;
-  PX_RETURN_IF_ERROR(scan.stages.time("cache write", [&] { return write_cache(scan.cache_path, key, head, scan.lod); }));
+  PX_RETURN_IF_ERROR(scan.stages.time("cache write", [&]() -> Status {
+    std::filesystem::create_directories(o.cache_dir, ec);
+    if (ec || !std::filesystem::is_directory(o.cache_dir))
+      return Status::error(o.cache_dir + ": cannot create the level-of-detail cache folder" + (ec ? ": " + ec.message() : std::string()));
+    return write_cache(scan.cache_path, key, head, scan.lod);
+  }));
   return scan;
 }
 

@@ -849,5 +849,51 @@ exits_1 "gpu-bench.sh --only with an unknown case"
 check "gpu-bench.sh --only paper-2m: one line naming the case (got: $(cat "$work/stderr"))" \
   sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q '^gpu-bench: --only paper-2m: unknown case' '$work/stderr'"
 
+# Large scans: radii only where views splat the input (--radii), and --lod-cache (a still
+# PLY's level of detail built out of core and cached; docs/large-scans.md).
+python3 - "$work/sheet.ply" <<'PY'
+import random, struct, sys
+random.seed(3)
+n = 120000
+with open(sys.argv[1], "wb") as f:
+    f.write(("ply\nformat binary_little_endian 1.0\nelement vertex %d\nproperty float x\nproperty float y\n"
+             "property float z\nproperty uchar red\nproperty uchar green\nproperty uchar blue\nend_header\n" % n).encode())
+    f.write(b"".join(struct.pack("<fffBBB", random.uniform(0, 4), random.uniform(0, 3), 0.1 * random.random(),
+                                 random.randrange(256), 120, 40) for _ in range(n)))
+PY
+"$px" render --input "$work/sheet.ply" --display "$work/small.json" --method mvr --out "$work/out_radii_auto" --quiet 2>"$work/stderr"
+exits_0 "render --radii auto (the default)"
+"$px" render --input "$work/sheet.ply" --display "$work/small.json" --method mvr --radii knn --out "$work/out_radii_knn" --quiet 2>"$work/stderr"
+exits_0 "render --radii knn"
+check "--radii auto: a dense sheet gets no k-NN radii, no level 0, the sort builder; knn: the octree's whole hierarchy" python3 -c "
+import json, sys
+a = json.load(open('$work/out_radii_auto/report.json')); k = json.load(open('$work/out_radii_knn/report.json'))
+ok = a['stages']['radii'] < k['stages']['attributes'] and a['lod']['levels'][0]['cell_m'] > 0 and a['lod']['method'] == 'sort'
+ok = ok and k['lod']['levels'][0]['cell_m'] == 0 and k['lod']['method'] == 'octree' and 'radii' not in k['stages']
+sys.exit(not ok)"
+expect_error radii_bad "--radii: voxels not in {auto,knn}" render --input "$work/sheet.ply" --radii voxels
+"$px" render --input "$work/sheet.ply" --display "$work/small.json" --method mvr --lod-cache "$work/lodcache" --out "$work/out_cache1" --quiet 2>"$work/stderr"
+exits_0 "render --lod-cache (built)"
+"$px" render --input "$work/sheet.ply" --display "$work/small.json" --method mvr --lod-cache "$work/lodcache" --out "$work/out_cache2" --quiet 2>"$work/stderr"
+exits_0 "render --lod-cache (read)"
+check "--lod-cache: one cache file; the first run builds it, the second reads it, the same EIA" python3 -c "
+import json, sys, os
+a = json.load(open('$work/out_cache1/report.json'))['lod_cache']; b = json.load(open('$work/out_cache2/report.json'))['lod_cache']
+files = os.listdir('$work/lodcache')
+ok = not a['hit'] and b['hit'] and a['path'] == b['path'] and len(files) == 1 and files[0].endswith('.pxlod')
+ok = ok and open('$work/out_cache1/eia.png', 'rb').read() == open('$work/out_cache2/eia.png', 'rb').read()
+sys.exit(not ok)"
+touch -d '2020-01-01' "$work/sheet.ply"
+"$px" render --input "$work/sheet.ply" --display "$work/small.json" --method mvr --lod-cache "$work/lodcache" --out "$work/out_cache3" 2>"$work/stderr" >/dev/null
+exits_0 "render --lod-cache after the file changed"
+check "--lod-cache: a changed file is rebuilt and said so (got: $(cat "$work/stderr"))" grep -q "the file changed since" "$work/stderr"
+expect_error lod_cache_sequence "--lod-cache .*: takes one binary PLY file" render --input "$work/rec" --lod-cache "$work/lodcache2"
+expect_error lod_cache_scene "--lod-cache .*: takes a still file" render --lod-cache "$work/lodcache2"
+expect_error lod_cache_ascii "an ASCII PLY; reading in blocks takes binary PLY" render --input "$work/geo.ply" --lod-cache "$work/lodcache2"
+expect_error lod_cache_no_lod "--lod-cache needs the level of detail" render --input "$work/sheet.ply" --lod-cache "$work/lodcache2" --lod-tolerance 0
+expect_error lod_cache_color "--lod-cache builds out of core from a file's own colour (rgb), not --color elevation" \
+  render --input "$work/sheet.ply" --lod-cache "$work/lodcache2" --color elevation
+check "--lod-cache errors leave no cache folder behind" test ! -e "$work/lodcache2"
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

@@ -45,6 +45,7 @@ LargeScanOptions options(const fs::path& cache) {
   o.cache_dir = cache.string();
   o.policy.up = Axis::Z;
   o.block_points = 4096;  // many blocks
+  o.tolerance_px = 0.5;     // cells coarse enough for a few hundred thousand points
   return o;
 }
 
@@ -67,7 +68,8 @@ TEST(LargeScan, OutOfCoreBuildsTheLevelsOfTheWholeCloudInMemory) {
   const PointCloud c = terrain(200000, 1);
   ASSERT_TRUE(write_ply((dir / "t.ply").string(), c).ok());
   const Display d = paper_display();
-  StatusOr<LargeScan> scan = open_large_scan((dir / "t.ply").string(), d, options(dir / "cache"));
+  const LargeScanOptions opt = options(dir / "cache");
+  StatusOr<LargeScan> scan = open_large_scan((dir / "t.ply").string(), d, opt);
   ASSERT_TRUE(scan.ok()) << scan.status().message();
   EXPECT_FALSE(scan.value().from_cache);
   EXPECT_EQ(scan.value().points, c.size());
@@ -78,7 +80,7 @@ TEST(LargeScan, OutOfCoreBuildsTheLevelsOfTheWholeCloudInMemory) {
   LodBuildOptions o;
   o.method = LodMethod::Hash;
   o.keep_input = false;
-  o.finest_cell = finest_useful_cell(placed, d, LodSettings{}.tolerance_px);
+  o.finest_cell = finest_useful_cell(placed, d, opt.tolerance_px);
   const Lod ref = build_lod(placed, o);
   const Lod& lod = scan.value().lod;
   ASSERT_EQ(lod.levels.size(), ref.levels.size());
