@@ -5,16 +5,38 @@
 #include "core/status.h"
 
 namespace px {
+namespace {
+
+// The least and greatest of v, 16 lanes at a time (a plain loop the compiler vectorises;
+// std::minmax_element's branches do not, and a 30 M point scan asks for its bounds often).
+// Values are finite (the readers drop the rest), so the order of the comparisons is free.
+void min_max(const std::vector<float>& v, float& lo, float& hi) {
+  constexpr std::size_t kLanes = 16;
+  float l[kLanes], h[kLanes];
+  std::fill(l, l + kLanes, v[0]);
+  std::fill(h, h + kLanes, v[0]);
+  const std::size_t n = v.size(), whole = n - n % kLanes;
+  const float* p = v.data();
+  for (std::size_t i = 0; i < whole; i += kLanes)
+    for (std::size_t k = 0; k < kLanes; ++k) {
+      l[k] = p[i + k] < l[k] ? p[i + k] : l[k];
+      h[k] = p[i + k] > h[k] ? p[i + k] : h[k];
+    }
+  for (std::size_t i = whole; i < n; ++i) {
+    l[0] = std::min(l[0], p[i]);
+    h[0] = std::max(h[0], p[i]);
+  }
+  lo = *std::min_element(l, l + kLanes);
+  hi = *std::max_element(h, h + kLanes);
+}
+
+}  // namespace
 
 Bounds bounds(const PointCloud& cloud) {
   PX_ASSERT(cloud.size() > 0);
   Bounds b;
   const std::vector<float>* axes[3] = {&cloud.x, &cloud.y, &cloud.z};
-  for (int k = 0; k < 3; ++k) {
-    auto [lo, hi] = std::minmax_element(axes[k]->begin(), axes[k]->end());
-    b.min[k] = *lo;
-    b.max[k] = *hi;
-  }
+  for (int k = 0; k < 3; ++k) min_max(*axes[k], b.min[k], b.max[k]);
   return b;
 }
 

@@ -15,16 +15,6 @@ namespace px {
 namespace lod_detail {
 namespace {
 
-std::uint64_t spread3(std::uint32_t v) {  // 21 bits -> every third of 63
-  std::uint64_t x = v & 0x1fffffu;
-  x = (x | x << 32) & 0x1f00000000ffffull;
-  x = (x | x << 16) & 0x1f0000ff0000ffull;
-  x = (x | x << 8) & 0x100f00f00f00f00full;
-  x = (x | x << 4) & 0x10c30c30c30c30c3ull;
-  x = (x | x << 2) & 0x1249249249249249ull;
-  return x;
-}
-
 std::uint32_t compact3(std::uint64_t x) {  // inverse of spread3
   x &= 0x1249249249249249ull;
   x = (x ^ (x >> 2)) & 0x10c30c30c30c30c3ull;
@@ -36,15 +26,6 @@ std::uint32_t compact3(std::uint64_t x) {  // inverse of spread3
 }
 
 }  // namespace
-
-std::uint32_t cell_key(float v, double min, double inv_cell, std::uint32_t max_key) {
-  const double k = (double(v) - min) * inv_cell;
-  return k <= 0 ? 0u : std::min(max_key, std::uint32_t(k));
-}
-
-std::uint64_t morton(std::uint32_t kx, std::uint32_t ky, std::uint32_t kz) {
-  return spread3(kx) << 2 | spread3(ky) << 1 | spread3(kz);
-}
 
 std::array<std::uint32_t, 3> unmorton(std::uint64_t code) {
   return {compact3(code >> 2), compact3(code >> 1), compact3(code)};
@@ -246,6 +227,8 @@ struct LodBuilder::Scratch {
   std::vector<CellSum> cells, coarser;
   std::vector<std::uint64_t> chunk_points;  // input points per chunk (input without radii)
   std::vector<std::vector<std::uint32_t>> block_chunk_count;  // cells_by_chunks
+  std::unique_ptr<std::uint32_t[]> chunk_order;               // its points in chunk order
+  std::size_t chunk_order_capacity = 0;
 };
 
 namespace {
@@ -442,10 +425,15 @@ void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilde
     }
   }
   begin[kChunks] = sum;
-  s.slot.resize(n);
+  // Every entry is written below: no zeroing of n entries first.
+  if (s.chunk_order_capacity < n) {
+    s.chunk_order.reset(new std::uint32_t[n]);
+    s.chunk_order_capacity = n;
+  }
+  std::uint32_t* order = s.chunk_order.get();
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
     std::vector<std::uint32_t>& at = count[t];
-    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) s.slot[at[code_of(i) >> (3 * low)]++] = std::uint32_t(i);
+    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) order[at[code_of(i) >> (3 * low)]++] = std::uint32_t(i);
   });
   std::vector<std::size_t> occupied;
   for (std::size_t k = 0; k < kChunks; ++k)
@@ -455,7 +443,7 @@ void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilde
   tbb::parallel_for(std::size_t(0), occupied.size(), [&](std::size_t c) {
     const std::size_t k = occupied[c], b = begin[k], m = begin[k + 1] - b;
     std::vector<std::uint64_t> code(m), code_tmp;
-    std::vector<std::uint32_t> index(s.slot.begin() + std::ptrdiff_t(b), s.slot.begin() + std::ptrdiff_t(b + m)), index_tmp;
+    std::vector<std::uint32_t> index(order + b, order + b + m), index_tmp;
     for (std::size_t i = 0; i < m; ++i) code[i] = code_of(index[i]);
     lod_detail::radix_sort(code, index, 3 * low, code_tmp, index_tmp);
     cells_of_run(cloud, index.data(), code.data(), m, g, chunk_cells[c], chunk_box[c]);
@@ -539,11 +527,15 @@ float occupancy_spacing(const PointCloud& cloud, double cell) {
   const Bounds b = bounds(cloud);
   const double inv = 1.0 / cell;
   const std::uint32_t max_key = (1u << kMaxDepth) - 1;
-  CellTable table;  // only the counts matter: n in each slot
-  for (std::size_t i = 0; i < cloud.size(); ++i)
-    ++table.at(lod_detail::morton(lod_detail::cell_key(cloud.x[i], b.min[0], inv, max_key),
-                                  lod_detail::cell_key(cloud.y[i], b.min[1], inv, max_key),
-                                  lod_detail::cell_key(cloud.z[i], b.min[2], inv, max_key))).n;
+  // At most 4 M points looked at, evenly spread: a cloud dense enough to matter puts
+  // hundreds in each cell, so a sample occupies the same cells (a much sparser one, fewer:
+  // it looks denser than it is, but still sparse).
+  const std::size_t stride = std::max<std::size_t>(1, cloud.size() / (std::size_t(4) << 20));
+  CellTable table;
+  for (std::size_t i = 0; i < cloud.size(); i += stride)
+    table.at(lod_detail::morton(lod_detail::cell_key(cloud.x[i], b.min[0], inv, max_key),
+                                lod_detail::cell_key(cloud.y[i], b.min[1], inv, max_key),
+                                lod_detail::cell_key(cloud.z[i], b.min[2], inv, max_key)));
   return spacing_of_occupancy(cell, double(cloud.size()) / double(table.used()));
 }
 
@@ -557,6 +549,8 @@ const char* lod_method_name(LodMethod m) {
 }
 
 LodBuilder::LodBuilder() : s_(std::make_unique<Scratch>()) {}
+
+void LodBuilder::release_scratch() { *s_ = Scratch{}; }
 LodBuilder::~LodBuilder() = default;
 
 const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& options) {

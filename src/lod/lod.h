@@ -119,6 +119,9 @@ class LodBuilder {
   LodBuilder& operator=(const LodBuilder&) = delete;
   // Valid until the next build.
   const Lod& build(const PointCloud& cloud, const LodBuildOptions& options = {});
+  // Frees what the builds keep for the next one (a still cloud, built once: for a 30 M point
+  // scan the sort's 4 bytes a point), keeping the level of detail.
+  void release_scratch();
   struct Scratch;
 
  private:

@@ -24,12 +24,28 @@ struct Ordered {
   std::vector<std::uint64_t> code;
 };
 
-// x bits of the key spread to every third bit, from bit 2 (y from 1, z from 0).
-std::uint64_t morton(std::uint32_t kx, std::uint32_t ky, std::uint32_t kz);
+inline std::uint64_t spread3(std::uint32_t v) {  // 21 bits -> every third of 63
+  std::uint64_t x = v & 0x1fffffu;
+  x = (x | x << 32) & 0x1f00000000ffffull;
+  x = (x | x << 16) & 0x1f0000ff0000ffull;
+  x = (x | x << 8) & 0x100f00f00f00f00full;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ull;
+  x = (x | x << 2) & 0x1249249249249249ull;
+  return x;
+}
+
+// x bits of the key spread to every third bit, from bit 2 (y from 1, z from 0). Inline: the
+// builders compute one for every point.
+inline std::uint64_t morton(std::uint32_t kx, std::uint32_t ky, std::uint32_t kz) {
+  return spread3(kx) << 2 | spread3(ky) << 1 | spread3(kz);
+}
 std::array<std::uint32_t, 3> unmorton(std::uint64_t code);
 
 // Which finest cell v falls in along one axis (PCL's formula: (v - min) / cell, truncated).
-std::uint32_t cell_key(float v, double min, double inv_cell, std::uint32_t max_key);
+inline std::uint32_t cell_key(float v, double min, double inv_cell, std::uint32_t max_key) {
+  const double k = (double(v) - min) * inv_cell;
+  return k <= 0 ? 0u : k < double(max_key) ? std::uint32_t(k) : max_key;
+}
 // Sorts code (and index with it) on its low `bits` bits, stably; *_tmp are scratch.
 void radix_sort(std::vector<std::uint64_t>& code, std::vector<std::uint32_t>& index, int bits,
                 std::vector<std::uint64_t>& code_tmp, std::vector<std::uint32_t>& index_tmp);

@@ -26,6 +26,7 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
   timer.time("lod", [&] {
     if (builder) {
       lod_ = &builder->build(cloud, build);
+      if (!lod.per_frame) builder->release_scratch();  // built once
     } else {
       own_lod_ = build_lod(cloud, build);
       lod_ = &*own_lod_;
