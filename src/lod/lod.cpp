@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include <sys/mman.h>
+
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -78,6 +80,16 @@ Ordered order_by_sort(const PointCloud& cloud, const Grid& g) {
 }  // namespace lod_detail
 
 namespace {
+
+// Asks the kernel to back a large fresh array with 2 MiB pages (io/file_io.h's reserve_points
+// does the same for clouds): first-touch faults are most of what filling it costs under a
+// hypervisor. A hint: ignored where transparent huge pages are off.
+void huge_pages(void* p, std::size_t bytes) {
+  constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20;
+  const std::uintptr_t a = (reinterpret_cast<std::uintptr_t>(p) + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t b = (reinterpret_cast<std::uintptr_t>(p) + bytes) & ~(kHuge - 1);
+  if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_HUGEPAGE);
+}
 
 using lod_detail::Grid;
 using lod_detail::Ordered;
@@ -229,6 +241,7 @@ struct LodBuilder::Scratch {
   std::vector<std::vector<std::uint32_t>> block_chunk_count;  // cells_by_chunks
   std::unique_ptr<std::uint32_t[]> chunk_order;               // its points in chunk order
   std::size_t chunk_order_capacity = 0;
+  bool once = false;  // build_lod's: nothing is kept for another build
 };
 
 namespace {
@@ -405,6 +418,16 @@ void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilde
                               lod_detail::cell_key(cloud.y[i], g.min[1], inv, max_key),
                               lod_detail::cell_key(cloud.z[i], g.min[2], inv, max_key));
   };
+  // A point's chunk: the top kChunkDepth bits of its keys, interleaved (the top 12 bits of
+  // its code), without spreading all 3 x B bits.
+  const auto chunk_of = [&](std::size_t i) {
+    const std::uint32_t kx = lod_detail::cell_key(cloud.x[i], g.min[0], inv, max_key) >> low;
+    const std::uint32_t ky = lod_detail::cell_key(cloud.y[i], g.min[1], inv, max_key) >> low;
+    const std::uint32_t kz = lod_detail::cell_key(cloud.z[i], g.min[2], inv, max_key) >> low;
+    static constexpr std::uint32_t kSpread4[16] = {0x000, 0x001, 0x008, 0x009, 0x040, 0x041, 0x048, 0x049,
+                                                   0x200, 0x201, 0x208, 0x209, 0x240, 0x241, 0x248, 0x249};
+    return kSpread4[kx] << 2 | kSpread4[ky] << 1 | kSpread4[kz];
+  };
   // Per block of points, its count in each chunk; the offsets block after block within a chunk
   // keep the sort stable.
   const std::size_t blocks = std::min<std::size_t>(std::size_t(tbb::this_task_arena::max_concurrency()),
@@ -412,7 +435,7 @@ void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilde
   std::vector<std::vector<std::uint32_t>>& count = s.block_chunk_count;
   count.assign(blocks, std::vector<std::uint32_t>(kChunks, 0));
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
-    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) ++count[t][code_of(i) >> (3 * low)];
+    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) ++count[t][chunk_of(i)];
   });
   std::vector<std::size_t> begin(kChunks + 1, 0);
   std::size_t sum = 0;
@@ -425,32 +448,54 @@ void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilde
     }
   }
   begin[kChunks] = sum;
-  // Every entry is written below: no zeroing of n entries first.
-  if (s.chunk_order_capacity < n) {
-    s.chunk_order.reset(new std::uint32_t[n]);
-    s.chunk_order_capacity = n;
+  std::vector<std::size_t> occupied;
+  std::size_t largest = 0;
+  for (std::size_t k = 0; k < kChunks; ++k)
+    if (begin[k + 1] > begin[k]) {
+      occupied.push_back(k);
+      largest = std::max(largest, begin[k + 1] - begin[k]);
+    }
+  // The chunks in groups of consecutive ones, each group's points ordered and sorted before
+  // the next: a build done once (a still scan) holds a quarter of the order at a time for
+  // three more passes over the keys; one kept from frame to frame, all of it in one pass.
+  const std::size_t cap = s.once ? std::max(largest, n / 4 + 1) : n;
+  if (s.chunk_order_capacity < cap) {  // every entry is written before it is read: not zeroed
+    s.chunk_order.reset(new std::uint32_t[cap]);
+    s.chunk_order_capacity = cap;
+    huge_pages(s.chunk_order.get(), cap * sizeof(std::uint32_t));
   }
   std::uint32_t* order = s.chunk_order.get();
-  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
-    std::vector<std::uint32_t>& at = count[t];
-    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) order[at[code_of(i) >> (3 * low)]++] = std::uint32_t(i);
-  });
-  std::vector<std::size_t> occupied;
-  for (std::size_t k = 0; k < kChunks; ++k)
-    if (begin[k + 1] > begin[k]) occupied.push_back(k);
   std::vector<std::vector<CellSum>> chunk_cells(occupied.size());
   std::vector<std::vector<Bounds>> chunk_box(occupied.size());
-  tbb::parallel_for(std::size_t(0), occupied.size(), [&](std::size_t c) {
-    const std::size_t k = occupied[c], b = begin[k], m = begin[k + 1] - b;
-    std::vector<std::uint64_t> code(m), code_tmp;
-    std::vector<std::uint32_t> index(order + b, order + b + m), index_tmp;
-    for (std::size_t i = 0; i < m; ++i) code[i] = code_of(index[i]);
-    lod_detail::radix_sort(code, index, 3 * low, code_tmp, index_tmp);
-    cells_of_run(cloud, index.data(), code.data(), m, g, chunk_cells[c], chunk_box[c]);
-  });
+  for (std::size_t c0 = 0; c0 < occupied.size();) {
+    std::size_t c1 = c0 + 1;
+    while (c1 < occupied.size() && begin[occupied[c1] + 1] - begin[occupied[c0]] <= cap) ++c1;
+    const std::size_t k0 = occupied[c0], k1 = occupied[c1 - 1] + 1, base = begin[k0];
+    tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
+      std::vector<std::uint32_t>& at = count[t];
+      for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) {
+        const std::uint32_t k = chunk_of(i);
+        if (k >= k0 && k < k1) order[at[k]++ - base] = std::uint32_t(i);
+      }
+    });
+    tbb::parallel_for(c0, c1, [&](std::size_t c) {
+      const std::size_t k = occupied[c], b = begin[k] - base, m = begin[k + 1] - begin[k];
+      std::vector<std::uint64_t> code(m), code_tmp;
+      std::vector<std::uint32_t> index(order + b, order + b + m), index_tmp;
+      for (std::size_t i = 0; i < m; ++i) code[i] = code_of(index[i]);
+      lod_detail::radix_sort(code, index, 3 * low, code_tmp, index_tmp);
+      cells_of_run(cloud, index.data(), code.data(), m, g, chunk_cells[c], chunk_box[c]);
+    });
+    c0 = c1;
+  }
+  if (s.once) {  // no next build to keep it for: freed before the levels are made
+    s.chunk_order.reset();
+    s.chunk_order_capacity = 0;
+  }
   s.cells.clear();
   for (std::size_t c = 0; c < occupied.size(); ++c) {
     s.cells.insert(s.cells.end(), chunk_cells[c].begin(), chunk_cells[c].end());
+    std::vector<CellSum>().swap(chunk_cells[c]);
     lod.chunk_bounds.push_back(chunk_box[c].front());
   }
 }
@@ -631,6 +676,7 @@ void fold_levels(const Grid& g, const PointCloud& input, std::size_t reuse, bool
 
 Lod build_lod(const PointCloud& cloud, const LodBuildOptions& options) {
   LodBuilder builder;
+  builder.s_->once = true;
   builder.build(cloud, options);
   return std::move(builder.lod_);
 }

@@ -4,13 +4,7 @@
 
 namespace px {
 
-FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod,
-                         StageTimer& timer, LodBuilder* builder) {
-  if (!lod.enabled || cloud.size() == 0) {
-    all_ = timer.time("prepare", [&] { return prepare_splat_points(cloud, d, supersample); });
-    view_points_ = std::make_unique<AllPoints>(all_);
-    return;
-  }
+LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodOptions& lod) {
   LodBuildOptions build;
   build.method = lod.method;
   if (cloud.radius.empty()) {
@@ -23,6 +17,17 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
     build.finest_cell = finest_useful_cell(cloud, d, lod.view.tolerance_px);
     build.keep_input = false;
   }
+  return build;
+}
+
+FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod,
+                         StageTimer& timer, LodBuilder* builder) {
+  if (!lod.enabled || cloud.size() == 0) {
+    all_ = timer.time("prepare", [&] { return prepare_splat_points(cloud, d, supersample); });
+    view_points_ = std::make_unique<AllPoints>(all_);
+    return;
+  }
+  const LodBuildOptions build = lod_build_options(cloud, d, lod);
   timer.time("lod", [&] {
     if (builder) {
       lod_ = &builder->build(cloud, build);

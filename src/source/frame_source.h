@@ -121,6 +121,9 @@ class FramePlacer {
   // needs_point_radii), timed as "radii"; otherwise the level of detail makes them from its
   // cells. The renderer's LodOptions must be enabled. Call before the first frame.
   void defer_radii(double lod_tolerance_px);
+  // A still source whose frame is no longer needed as points (its level of detail is built
+  // and holds no level 0): the placed cloud is freed; no frame may be asked for after this.
+  void release_still() { still_ = PointCloud{}; }
   // Whether the last frame was handed out without radii.
   bool radii_deferred() const { return frame_.cloud && frame_.cloud->radius.empty() && frame_.cloud->size() > 0; }
 

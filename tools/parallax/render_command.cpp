@@ -9,6 +9,7 @@
 #include "commands.h"
 #include "io/cloud_io.h"
 #include "io/png_io.h"
+#include "render/frame_points.h"
 #include "source/large_scan.h"
 
 namespace px::cli {
@@ -88,6 +89,8 @@ int run_render(const RenderArgs& args) {
   if (frames == 1) renderer.set_progress([&](std::size_t done, std::size_t all) { progress("rendering views", done, all); });
   StageTimer total;
   HoleStats holes;
+  std::optional<Lod> still_lod;  // a still cloud's, built once when the points can go
+  std::size_t still_points = 0;
   nlohmann::json frame_reports = nlohmann::json::array(), lod_report = lod_json(settings.lod, std::nullopt);
   for (std::size_t f = 0; f < frames; ++f) {
     const auto tf = std::chrono::steady_clock::now();
@@ -95,10 +98,23 @@ int run_render(const RenderArgs& args) {
     if (scan) {
       rp = &renderer.render(scan->lod, scan->points, f == 0 ? &scan->stages : nullptr);
       if (f == 0) lod_report = lod_json(settings.lod, shape_of(scan->lod));
+    } else if (still_lod) {
+      rp = &renderer.render(*still_lod, still_points);
     } else {
       PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(first + f));
-      rp = &renderer.render(*frame->cloud, frame->changed, &frame->stages);
-      if (rp->lod && frame->changed) lod_report = lod_json(settings.lod, shape_of(*rp->lod));
+      if (!placer.animated() && placer.radii_deferred()) {
+        // A still cloud without radii: its level of detail (no level 0) is all the frames need,
+        // so the points are freed before the first frame is rendered (peak memory).
+        StageTimer stages = frame->stages;
+        still_lod = stages.time("lod", [&] { return build_lod(*frame->cloud, lod_build_options(*frame->cloud, d, settings.lod)); });
+        still_points = frame->cloud->size();
+        placer.release_still();
+        rp = &renderer.render(*still_lod, still_points, &stages);
+        lod_report = lod_json(settings.lod, shape_of(*still_lod));
+      } else {
+        rp = &renderer.render(*frame->cloud, frame->changed, &frame->stages);
+        if (rp->lod && frame->changed) lod_report = lod_json(settings.lod, shape_of(*rp->lod));
+      }
     }
     const FrameReport& r = *rp;
     if (r.holes) holes.add(*r.holes);
