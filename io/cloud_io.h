@@ -3,6 +3,7 @@
 // called directly; this is what the commands use.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -26,7 +27,9 @@ struct LoadedCloud {
   PointCloud cloud;
 };
 
-StatusOr<LoadedCloud> read_cloud(const std::string& path);
+// points_read: told now and then how many points have been read (PLY; the other formats
+// say nothing).
+StatusOr<LoadedCloud> read_cloud(const std::string& path, const std::function<void(std::size_t, std::size_t)>& points_read = {});
 
 struct WriteOptions {
   int quant_bits = 14;  // Draco position quantization, 1..30 (ignored for PLY and VDB)

@@ -220,11 +220,13 @@ std::optional<VertexLayout> find_layout(const Element& e) {
 // Told now and then how far the parse has got (ConsumedFn in ply.h); cheap when empty.
 class Progress {
  public:
-  Progress(const char* base, const ConsumedFn& fn) : base_(base), fn_(fn) {}
+  Progress(const char* base, const ConsumedFn& fn, const PointsReadFn* points = nullptr) : base_(base), fn_(fn), points_(points) {}
   void at(const char* p) const { if (fn_) fn_(std::size_t(p - base_)); }
+  void vertices(std::size_t done, std::size_t total) const { if (points_ && *points_) (*points_)(done, total); }
  private:
   const char* base_;
   const ConsumedFn& fn_;
+  const PointsReadFn* points_;
 };
 
 constexpr std::size_t kChunkRows = 1 << 16;  // rows between Progress reports
@@ -295,6 +297,7 @@ void read_float_rows(const char* row, std::size_t count, std::size_t stride, con
       kept += std::size_t(int(std::isfinite(fx)) & int(std::isfinite(fy)) & int(std::isfinite(fz)));
     }
     progress.at(row);
+    progress.vertices(i, count);
   }
   c.dropped = count - kept;
   c.x.resize(kept);
@@ -373,8 +376,12 @@ class BinaryReader {
       sink.add(load_value(row + offset[l.x], P[l.x].type, swap_), load_value(row + offset[l.y], P[l.y].type, swap_),
                load_value(row + offset[l.z], P[l.z].type, swap_), c,
                intensity ? load_value(row + offset[l.intensity], P[l.intensity].type, swap_) : 0.0);
-      if (i % kChunkRows == 0) progress_.at(row);
+      if (i % kChunkRows == 0) {
+        progress_.at(row);
+        progress_.vertices(i, count);
+      }
     }
+    progress_.vertices(count, count);
     return ok_status();
   }
 
@@ -480,6 +487,7 @@ class AsciiReader {
           c = pack_rgba(to_channel(row[l->r], e.props[l->r].type), to_channel(row[l->g], e.props[l->g].type),
                         to_channel(row[l->b], e.props[l->b].type));
         sink->add(row[l->x], row[l->y], row[l->z], c, l->intensity >= 0 ? row[l->intensity] : 0.0);
+        if (i % kChunkRows == 0) progress_.vertices(std::size_t(i), std::size_t(e.count));
       }
       if (i % kChunkRows == 0) progress_.at(p_);
     }
@@ -557,7 +565,8 @@ class AsciiReader {
 
 }  // namespace
 
-StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name, const ConsumedFn& consumed) {
+StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name, const ConsumedFn& consumed,
+                               const PointsReadFn& points_read) {
   PX_ASSIGN_OR_RETURN(Header h, parse_header(bytes, name));
   const Element* vertex = nullptr;
   for (const auto& e : h.elements) if (e.name == "vertex") { vertex = &e; break; }
@@ -567,7 +576,7 @@ StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& n
   if (vertex->count == 0) return Status::error(name + ": the file has zero points");
 
   PointCloud cloud;
-  const Progress progress(bytes.data(), consumed);
+  const Progress progress(bytes.data(), consumed, &points_read);
   if (h.format == Format::Ascii) {
     PointSink sink(cloud, layout->r >= 0, layout->intensity >= 0);
     AsciiReader r(bytes, h.body_offset, h.body_line, name, progress);

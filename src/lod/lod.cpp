@@ -407,7 +407,8 @@ void cells_of_run(const PointCloud& cloud, const std::uint32_t* index, const std
 // The same cells and tight chunk bounds as sorting every point (cells_from_order, input order
 // kept within a cell), with 4 bytes a point of scratch instead of 24, and each chunk's sort
 // in cache.
-void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder::Scratch& s) {
+void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder::Scratch& s,
+                     const std::function<void(std::size_t, std::size_t)>& progress) {
   const std::size_t n = cloud.size();
   const double inv = 1.0 / g.cell();
   const std::uint32_t max_key = std::uint32_t((std::uint64_t(1) << g.depth) - 1);
@@ -486,6 +487,7 @@ void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilde
       lod_detail::radix_sort(code, index, 3 * low, code_tmp, index_tmp);
       cells_of_run(cloud, index.data(), code.data(), m, g, chunk_cells[c], chunk_box[c]);
     });
+    if (progress) progress(begin[k1], n);
     c0 = c1;
   }
   if (s.once) {  // no next build to keep it for: freed before the levels are made
@@ -616,7 +618,7 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
   if (options.method == LodMethod::Hash) {
     cells_by_hash(cloud, g, lod, *s_);
   } else if (options.method == LodMethod::Sort && !options.keep_input) {
-    cells_by_chunks(cloud, g, lod, *s_);
+    cells_by_chunks(cloud, g, lod, *s_, options.progress);
   } else {
     const Ordered o = options.method == LodMethod::Octree ? lod_detail::order_by_octree(cloud, g)
                                                           : lod_detail::order_by_sort(cloud, g);

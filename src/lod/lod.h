@@ -20,6 +20,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -39,6 +40,8 @@ struct LodBuildOptions {
   // false: no level 0 (the input points), only the voxel levels; the input is not copied.
   // Per-frame sets whose views never need full resolution skip it. Hash needs false.
   bool keep_input = true;
+  // Told now and then how many of the points are in their cells (the sort without level 0).
+  std::function<void(std::size_t done, std::size_t total)> progress;
 };
 
 // Splat radius of a voxel level's points, in cell edges: the representatives of a surface

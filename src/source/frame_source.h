@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -47,11 +48,15 @@ class FrameSource {
   // (source/accumulator.h) and hands out the scene built so far; nothing: each frame alone.
   void set_accumulation(const std::optional<AccumulateOptions>& a) { accumulation_ = a; }
   const std::optional<AccumulateOptions>& accumulation() const { return accumulation_; }
+  // Told now and then while a file is read: ("reading FILE", points done, points in it).
+  using Progress = std::function<void(const std::string& what, std::size_t done, std::size_t total)>;
+  void set_progress(Progress p) { progress_ = std::move(p); }
 
   static constexpr double kFramesPerSecond = 30.0;
 
  protected:
   explicit FrameSource(const ColorPolicy& policy) : policy_(policy) {}
+  Progress progress_;
   // Turns and colours a loaded frame by the policy; an error names `what` (the file).
   Status complete(PointCloud& cloud, const std::string& what, StageTimer& timer);
 

@@ -191,7 +191,9 @@ TEST(Degenerate, ExtentRatioOfOneHundredMillion) {
   EXPECT_EQ(placed_x.size(), 100u);
   for (float r : p.radius) ASSERT_TRUE(std::isfinite(r) && r >= 0.0f);
 
-  const Lod lod = build_lod(p, {.method = LodMethod::Sort});
+  LodBuildOptions sort;
+  sort.method = LodMethod::Sort;
+  const Lod lod = build_lod(p, sort);
   EXPECT_EQ(lod.depth, kMaxDepth);
   EXPECT_EQ(lod.levels.front().size(), p.size());
   for (const LodLevel& l : lod.levels)

@@ -79,6 +79,7 @@ int run_render(const RenderArgs& args) {
   settings.lod = lod_options(args.lod, placer.animated());
   apply_radii_option(args.lod, settings.lod, placer);
   ProgressLine progress(!args.quiet);
+  source->set_progress([&](const std::string& what, std::size_t done, std::size_t all) { progress(what, done, all); });
   std::optional<LargeScan> scan;
   if (!args.lod_cache.empty()) {
     PX_ASSIGN_OR_FAIL(LargeScan s, large_scan(args, d, settings.lod, progress));
@@ -106,7 +107,9 @@ int run_render(const RenderArgs& args) {
         // A still cloud without radii: its level of detail (no level 0) is all the frames need,
         // so the points are freed before the first frame is rendered (peak memory).
         StageTimer stages = frame->stages;
-        still_lod = stages.time("lod", [&] { return build_lod(*frame->cloud, lod_build_options(*frame->cloud, d, settings.lod)); });
+        LodBuildOptions build = lod_build_options(*frame->cloud, d, settings.lod);
+        build.progress = [&](std::size_t done, std::size_t all) { progress("building the level of detail", done, all); };
+        still_lod = stages.time("lod", [&] { return build_lod(*frame->cloud, build); });
         still_points = frame->cloud->size();
         placer.release_still();
         rp = &renderer.render(*still_lod, still_points, &stages);
