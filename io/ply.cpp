@@ -563,17 +563,30 @@ class AsciiReader {
   const Progress& progress_;
 };
 
+// The header's vertex element and where its x, y, z (and colour, intensity) are; errors: none,
+// no coordinates, no points.
+struct VertexElement {
+  const Element* element = nullptr;
+  VertexLayout layout;
+};
+StatusOr<VertexElement> vertex_element(const Header& h, const std::string& name) {
+  const Element* vertex = nullptr;
+  for (const auto& e : h.elements) if (e.name == "vertex") { vertex = &e; break; }
+  if (!vertex) return Status::error(name + ": no \"vertex\" element in the header");
+  const std::optional<VertexLayout> layout = find_layout(*vertex);
+  if (!layout) return Status::error(name + ": line " + std::to_string(vertex->header_line) + ": vertex element lacks an x, y or z property");
+  if (vertex->count == 0) return Status::error(name + ": the file has zero points");
+  return VertexElement{vertex, *layout};
+}
+
 }  // namespace
 
 StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name, const ConsumedFn& consumed,
                                const PointsReadFn& points_read) {
   PX_ASSIGN_OR_RETURN(Header h, parse_header(bytes, name));
-  const Element* vertex = nullptr;
-  for (const auto& e : h.elements) if (e.name == "vertex") { vertex = &e; break; }
-  if (!vertex) return Status::error(name + ": no \"vertex\" element in the header");
-  auto layout = find_layout(*vertex);
-  if (!layout) return Status::error(name + ": line " + std::to_string(vertex->header_line) + ": vertex element lacks an x, y or z property");
-  if (vertex->count == 0) return Status::error(name + ": the file has zero points");
+  PX_ASSIGN_OR_RETURN(const VertexElement v, vertex_element(h, name));
+  const Element* vertex = v.element;
+  const VertexLayout* layout = &v.layout;
 
   PointCloud cloud;
   const Progress progress(bytes.data(), consumed, &points_read);
@@ -623,12 +636,9 @@ Status read_ply_blocks(const std::string& path, std::size_t block_points, const 
   const std::span<const char> bytes = file.bytes();
   PX_ASSIGN_OR_RETURN(Header h, parse_header(bytes, path));
   if (h.format == Format::Ascii) return Status::error(path + ": an ASCII PLY; reading in blocks takes binary PLY (parallax convert makes one)");
-  const Element* vertex = nullptr;
-  for (const auto& e : h.elements) if (e.name == "vertex") { vertex = &e; break; }
-  if (!vertex) return Status::error(path + ": no \"vertex\" element in the header");
-  auto layout = find_layout(*vertex);
-  if (!layout) return Status::error(path + ": line " + std::to_string(vertex->header_line) + ": vertex element lacks an x, y or z property");
-  if (vertex->count == 0) return Status::error(path + ": the file has zero points");
+  PX_ASSIGN_OR_RETURN(const VertexElement v, vertex_element(h, path));
+  const Element* vertex = v.element;
+  const VertexLayout* layout = &v.layout;
   if (total_points) *total_points = std::size_t(vertex->count);
   const bool swap = (h.format == Format::BinaryBE) == (std::endian::native == std::endian::little);
   const ConsumedFn release = [&](std::size_t offset) { file.release_before(offset); };
