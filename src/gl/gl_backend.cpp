@@ -1,6 +1,7 @@
 #include "gl/gl_backend.h"
 
 #include <algorithm>
+#include <stdexcept>
 #include <array>
 #include <chrono>
 #include <cstdint>
@@ -29,6 +30,9 @@ enum Binding : GLuint {
   kIds = 13,
   kEia = 14,
 };
+
+// Bytes as whole MiB, rounded up, for messages.
+std::string mib(std::size_t b) { return std::to_string((b + (1 << 20) - 1) >> 20) + " MiB"; }
 
 // A shader storage buffer that only grows; its contents are lost when it does.
 struct Buffer {
@@ -102,7 +106,6 @@ class GlBackend final : public FrameBackend {
 
   // Whether frames of d at supersample S by method m fit the storage blocks.
   Status fits(const Display& d, int S, Method m) const {
-    const auto mib = [](std::size_t b) { return std::to_string((b + (1 << 20) - 1) >> 20) + " MiB"; };
     if (warps(m)) {
       // The four references in one array, and every view's depth kept for the next frame.
       const std::size_t refs = 4 * std::size_t(d.lenses_x()) * S * std::size_t(d.lenses_y()) * S * 4;
@@ -491,8 +494,12 @@ class GlBackend final : public FrameBackend {
         sets_.emplace_back(p, total);
         total += p->size();
       }
+      // Not split into several blocks yet: an exhausted resource, one line through main's
+      // handler (the backend cannot go on with this frame).
       if (total * 4 > max_block_ || total > std::numeric_limits<std::uint32_t>::max())
-        panic(__FILE__, __LINE__, "GL backend: the frame's points exceed the driver's largest storage block (not split yet)");
+        throw std::length_error("--backend gl: the frame's " + std::to_string(total) + " selected points (" + mib(total * 4) +
+                                " an attribute) exceed the driver's largest storage block (" + mib(max_block_) +
+                                "); raise --lod-tolerance or use --backend cpu");
       for (auto& b : points_) b.reserve(total * 4);
       for (const auto& [p, base] : sets_) {
         const std::vector<float>* arrays[7] = {&p->u0, &p->v0, &p->du, &p->dv, &p->rx, &p->ry, &p->q};
