@@ -52,6 +52,20 @@ terrain() {  # terrain N: the file of N points, made once
   echo "$f"
 }
 
+# record VARIANT N DIR: the record of the render in DIR (timed into $out/time.txt) appended;
+# cg_peak, when set, is the cgroup's peak.
+record() {
+  local wall peak
+  read -r wall peak <"$out/time.txt"
+  /usr/bin/python3 - "$3/report.json" "$1" "$2" "$wall" "$peak" "${cg_peak:-0}" >>"$records" <<'PY'
+import json, sys
+r = json.load(open(sys.argv[1]))
+print(json.dumps({"variant": sys.argv[2], "points": int(sys.argv[3]), "wall_s": float(sys.argv[4]),
+                  "peak_kib": int(sys.argv[5]), "cgroup_peak_bytes": int(sys.argv[6]), "total_ms": r["total_ms"],
+                  "stages": r["stages"], "lod": r["lod"], "lod_cache": r.get("lod_cache")}))
+PY
+}
+
 # run VARIANT N PROGRAM ARGS...: one render, timed, its record appended.
 run() {
   local variant=$1 n=$2 prog=$3; shift 3
@@ -59,14 +73,7 @@ run() {
   rm -rf "$dir"
   echo "large-scan-bench: $variant, $n points" >&2
   /usr/bin/time -f "%e %M" -o "$out/time.txt" "$prog" render "$@" --up z --method mdibr --out "$dir" --quiet
-  read -r wall peak <"$out/time.txt"
-  /usr/bin/python3 - "$dir/report.json" "$variant" "$n" "$wall" "$peak" "${cg_peak:-0}" >>"$records" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1]))
-print(json.dumps({"variant": sys.argv[2], "points": int(sys.argv[3]), "wall_s": float(sys.argv[4]),
-                  "peak_kib": int(sys.argv[5]), "cgroup_peak_bytes": int(sys.argv[6]), "total_ms": r["total_ms"],
-                  "stages": r["stages"], "lod": r["lod"], "lod_cache": r.get("lod_cache")}))
-PY
+  record "$variant" "$n" "$dir"
 }
 
 for n in "${sizes[@]}"; do
@@ -91,15 +98,8 @@ if [ -w "$cgroot" ]; then
     rm -rf "$dir"
     sh -c "echo \$\$ >'$cg/tasks' && exec /usr/bin/time -f '%e %M' -o '$out/time.txt' '$px' render --input '$f' --up z \
       --method mdibr --lod-cache '$out/lod-cache' --out '$dir' --quiet"
-    read -r wall peak <"$out/time.txt"
     cg_peak=$(cat "$cg/memory.max_usage_in_bytes")
-    /usr/bin/python3 - "$dir/report.json" "$variant" "$ooc" "$wall" "$peak" "$cg_peak" >>"$records" <<'PY'
-import json, sys
-r = json.load(open(sys.argv[1]))
-print(json.dumps({"variant": sys.argv[2], "points": int(sys.argv[3]), "wall_s": float(sys.argv[4]),
-                  "peak_kib": int(sys.argv[5]), "cgroup_peak_bytes": int(sys.argv[6]), "total_ms": r["total_ms"],
-                  "stages": r["stages"], "lod": r["lod"], "lod_cache": r.get("lod_cache")}))
-PY
+    record "$variant" "$ooc" "$dir"
   done
   # The in-memory path in the same limit, for contrast (expected: killed for memory).
   echo "large-scan-bench: in memory, $ooc points, memory limit $memory_mb MiB" >&2
