@@ -60,6 +60,22 @@ bool fetch_from(bool previous, View V, int x, int y, float q, float tol, out uin
   }
   return false;
 }
+// sees_beyond(): whether a reference (nearest first) holds something farther than q + tol
+// on this subsample's ray at depth q: then no surface at q lies on the ray (a gap, not a
+// crack); seen_q and seen_c get what it shows there.
+bool sees_beyond(View V, int x, int y, float q, float tol, out float seen_q, out uint seen_c) {
+  const int W = u_size.x, H = u_size.y;
+  for (int n = 0; n < u_refs; ++n) {
+    const int r = int((V.order >> (2 * n)) & 3u);
+    precise float xr = float(x) + 0.5 - V.dsx[r] * q * u_k.x;
+    precise float yr = float(y) + 0.5 + V.dsy[r] * q * u_k.y;
+    if (!(xr >= 0.0 && yr >= 0.0 && xr < float(W) && yr < float(H))) continue;
+    const uint k = uint(r) * uint(W * H) + uint(int(yr) * W + int(xr));
+    precise float far_bound = q + tol;
+    if (ref_q[k] > far_bound) { seen_q = ref_q[k]; seen_c = ref_c[k]; return true; }
+  }
+  return false;
+}
 bool fetch(View V, int x, int y, float q, float tol, bool use_previous, out uint c) {
   return fetch_from(false, V, x, y, q, tol, c) || (use_previous && fetch_from(true, V, x, y, q, tol, c));
 }
@@ -126,6 +142,7 @@ void fill(uint slot, int x, int y) {
   const float q_row = left_far ? ql : qr;
   const uint c_row = left_far ? cl : cr;
   uint c = 0u;
+  float q_far = 0.0;
   if (u_has_prev != 0) {
     const float p = previous_depth(V.index * uint(u_view.x * u_view.y), x / u_s, y / u_s);
     if (is_plus_inf(p)) { f_q[k] = u_q_bg; f_c[k] = u_background; count(3); return; }
@@ -143,6 +160,12 @@ void fill(uint slot, int x, int y) {
     count(2);
   } else if (!enclosed || fetch(V, x, y, u_q_bg, 0.0, false, c)) {
     f_q[k] = u_q_bg; f_c[k] = u_background; count(3); return;
+  } else if (sees_beyond(V, x, y, q_side, 4.0 * u_tol, q_far, c)) {
+    // A reference sees past the surface on the ray: a gap between two parts of it.
+    if (!(q_far < u_q_bg)) { f_q[k] = u_q_bg; f_c[k] = u_background; count(3); return; }
+    uint seen = 0u;
+    if (fetch(V, x, y, q_far, 4.0 * u_tol, false, seen)) c = seen;
+    f_q[k] = q_far; f_c[k] = c; count(2); return;
   } else {
     c = c_side;
     count(4);

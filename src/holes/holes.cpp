@@ -38,6 +38,28 @@ bool fetch(const HoleFillContext& ctx, std::span<const int> order, double sx, do
          (use_previous && fetch_from(ctx.prev_refs, order, ctx, sx, sy, x, y, q, tol, out));
 }
 
+// Whether a reference sees past depth q along the ray of target subpixel (x, y): the first
+// reference (nearest first) whose pixel on that ray lies in its frame and holds something
+// farther than q + tol. Then no surface at q lies on the ray (a gap between two parts of a
+// surface, not a crack in it): seen_q and seen_c get what that reference shows there.
+bool sees_beyond(const HoleFillContext& ctx, std::span<const int> order, double sx, double sy, int x, int y, float q,
+                 float tol, float& seen_q, Rgba8& seen_c) {
+  for (int r : order) {
+    if (std::size_t(r) >= ctx.refs.size()) continue;
+    const ReferenceView& ref = ctx.refs[std::size_t(r)];
+    const float xr = float(x) + 0.5f - float(sx - ref.sx) * q * ctx.kx;
+    const float yr = float(y) + 0.5f + float(sy - ref.sy) * q * ctx.ky;
+    if (!(xr >= 0.0f && yr >= 0.0f && xr < float(ref.image.length) && yr < float(ref.image.lines))) continue;
+    const std::size_t k = std::size_t(int(yr)) * ref.image.length + std::size_t(int(xr));
+    if (ref.image.q[k] > q + tol) {
+      seen_q = ref.image.q[k];
+      seen_c = ref.image.color[k];
+      return true;
+    }
+  }
+  return false;
+}
+
 // The previous frame's depth at view pixel (px, py): itself, or the mean of its non-hole
 // neighbours where it was a hole; NaN when neither is usable.
 float previous_depth(std::span<const float> prev, int w, int h, int px_x, int px_y) {
@@ -163,6 +185,15 @@ HoleStats fill_holes(LineImage& t, double sx, double sy, int S, std::span<const 
           ++st.from_side;
         } else if (!enclosed || fetch(ctx, order, sx, sy, xx, y, ctx.q_background, 0.0f, c)) {
           t.q[k] = ctx.q_background; t.color[k] = ctx.background; ++st.background; continue;
+        } else if (float q_far; sees_beyond(ctx, order, sx, sy, xx, y, q_side, 4 * ctx.depth_tol, q_far, c)) {
+          // A reference sees past the surface along the ray: a gap between two parts of it
+          // (the dragon's coils), which shows what lies behind, not a crack.
+          if (!(q_far < ctx.q_background)) { t.q[k] = ctx.q_background; t.color[k] = ctx.background; ++st.background; continue; }
+          fetch(ctx, order, sx, sy, xx, y, q_far, 4 * ctx.depth_tol, c);  // (else what that reference showed)
+          t.q[k] = q_far;
+          t.color[k] = c;
+          ++st.from_side;
+          continue;
         } else {
           c = c_side;
           ++st.copied;

@@ -10,8 +10,11 @@
 //  2. first frame (or nothing usable in the previous one): the gap is a disocclusion, so
 //     it belongs to the farthest of the surfaces that bound it along its row and its
 //     column (the two warping passes open gaps in both directions); take that
-//     depth and backward-warp as above (copying that side's colour when no reference sees
-//     it); a gap bounded by background (or only by the image edges) is background.
+//     depth and backward-warp as above; when no reference sees it, a gap bounded by that
+//     one surface on both sides is a crack in it (that side's colour is copied) unless a
+//     reference sees past the surface along the ray: then it is a gap between two parts of
+//     the surface (a dragon's coils) and shows what that reference sees behind; a gap
+//     bounded by background (or only by the image edges) is background.
 // "Background" is a plane just behind the scene (q = q_background) that the warp carries
 // like any surface, so gaps between objects in front of nothing stay background.
 #pragma once

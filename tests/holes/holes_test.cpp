@@ -158,15 +158,16 @@ TEST(Holes, FirstFrameTakesTheFarthestBoundingSurfaceOfTheRow) {
 
 TEST(Holes, FirstFrameFarthestOfRowAndColumn) {
   // A 3 x 3 view, the centre a hole: left/right q 1, above/below q 5 (farther): the column's
-  // surface wins; no reference sees it and the gap lies inside that one surface (5 and 5),
-  // so its colour is copied.
+  // surface wins; no reference sees it (the reference's pixel on the ray holds something
+  // nearer, q 0.5) and the gap lies inside that one surface (5 and 5), so its colour is copied.
   Target t(3, 3);
   t.set(0, 1, 1.0f, kNear);
   t.set(2, 1, 1.0f, kNear);
   t.set(1, 0, 5.0f, kFar);
   t.set(1, 2, 5.0f, kFar);
   t.hole(1, 1);
-  const std::vector<ReferenceView> refs{reference(3, 3, 0, 0)};
+  std::vector<ReferenceView> refs{reference(3, 3, 0, 0)};
+  see(refs[0], 1, 1, 0.5f, kOther);
   HoleScratch s;
   const HoleStats st = fill(t, 0, 0, {}, context(refs), s);
   EXPECT_EQ(st.copied, 1u);
@@ -187,16 +188,51 @@ TEST(Holes, FirstFrameGapBetweenTwoSurfacesNoReferenceSeesIsBackground) {
   EXPECT_EQ(st.background, 1u);
   EXPECT_EQ(t.q(1, 0), 10.0f);
   EXPECT_EQ(t.c(1, 0), kBackground);
-  // The same gap inside one surface (q 3 and 3.2, within 4 x 0.1) is a crack: copied from the
-  // farther bound.
+  // The same gap inside one surface (q 3 and 3.2, within 4 x 0.1), where the reference's
+  // pixel on the ray holds something nearer (q 0.5: it cannot see the surface there) is a
+  // crack: copied from the farther bound.
   Target u(3, 1);
   u.set(0, 0, 3.2f, kNear);
   u.hole(1, 0);
   u.set(2, 0, 3.0f, kFar);
+  std::vector<ReferenceView> occluded{reference(3, 1, 0, 0)};
+  see(occluded[0], 1, 0, 0.5f, kOther);
   HoleScratch s2;
-  EXPECT_EQ(fill(u, 0, 0, {}, context(refs), s2).copied, 1u);
+  EXPECT_EQ(fill(u, 0, 0, {}, context(occluded), s2).copied, 1u);
   EXPECT_EQ(u.q(1, 0), 3.2f);
   EXPECT_EQ(u.c(1, 0), kNear);
+}
+
+TEST(Holes, FirstFrameGapInsideOneSurfaceThatAReferenceSeesPastShowsWhatLiesBehind) {
+  // Bounds q 3.2 and 3 (one surface), and no reference sees q 3.2 on the ray: but the
+  // reference's pixel there holds q 6, farther than the surface: a surface at 3.2 would
+  // have hidden it, so the gap lies between two parts of the surface (a dragon's coils) and
+  // shows what is behind: q 6 and the colour a reference sees at that depth (view at sx 0.1:
+  // q 6 is 3 subpixels left of q 0, q 3.2 1.6; the reference is 6 wide, the hole at x 4).
+  Target t(6, 1);
+  t.set(3, 0, 3.2f, kNear);
+  t.hole(4, 0);
+  t.set(5, 0, 3.0f, kFar);
+  std::vector<ReferenceView> refs{reference(6, 1, 0, 0)};
+  see(refs[0], 2, 0, 6.0f, kOther);  // what the ray at q 3.2 meets: farther
+  see(refs[0], 1, 0, 6.0f, kSeen);   // the ray at q 6: the surface behind, seen
+  HoleScratch s;
+  HoleStats st = fill(t, 0.1, 0, {}, context(refs), s);
+  EXPECT_EQ(st.copied, 0u);
+  EXPECT_EQ(st.from_side, 1u);
+  EXPECT_EQ(t.q(4, 0), 6.0f);
+  EXPECT_EQ(t.c(4, 0), kSeen);
+  // Seen past to the background (q 10 or beyond, the reference's q 50): background.
+  Target u(6, 1);
+  u.set(3, 0, 3.2f, kNear);
+  u.hole(4, 0);
+  u.set(5, 0, 3.0f, kFar);
+  const std::vector<ReferenceView> empty{reference(6, 1, 0, 0)};
+  HoleScratch s2;
+  st = fill(u, 0.1, 0, {}, context(empty), s2);
+  EXPECT_EQ(st.copied, 0u);
+  EXPECT_EQ(st.background, 1u);
+  EXPECT_EQ(u.c(4, 0), kBackground);
 }
 
 TEST(Holes, FirstFrameBackgroundBoundsAndImageEdgesGiveBackground) {
