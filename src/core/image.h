@@ -18,4 +18,12 @@ struct Image {
   std::size_t size() const { return data.size(); }
 };
 
+// Pixels an image carries beyond a view's frame on each side (a guard band): an image of a
+// W x H view with a margin is (W + 2 x) x (H + 2 y), and its pixel (u + x, v + y) is the
+// view's (u, v). MDIBR's references carry one: what their corner views do not frame but the
+// views between them do (the top of a backdrop that the top references crop, seen from below).
+struct Margin {
+  int x = 0, y = 0;
+};
+
 }  // namespace px

@@ -482,7 +482,7 @@ class GlBackend final : public FrameBackend {
     stages.time("select", [&] {
       if (selections_.size() < cameras_.size()) selections_.resize(cameras_.size());
       tbb::parallel_for(std::size_t(0), cameras_.size(),
-                        [&](std::size_t i) { points.select(cameras_[i][0], cameras_[i][1], selections_[i]); });
+                        [&](std::size_t i) { points.select(cameras_[i][0], cameras_[i][1], {}, selections_[i]); });
       for (std::size_t i = 0; i < cameras_.size(); ++i) splatted += selections_[i].points();
     });
     stages.time("upload", [&] {

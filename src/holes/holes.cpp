@@ -12,18 +12,27 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
+// The pixel k of reference ref on the ray of target subpixel (x, y) of a view at slopes
+// (sx, sy) at depth q: u_ref = u - (s - s_ref) q k (v likewise, sign flipped because rows
+// grow downwards while s_y falls), in the reference's image (its margin included); false
+// where the ray leaves it.
+bool ray_pixel(const ReferenceView& ref, const HoleFillContext& ctx, double sx, double sy, int x, int y, float q, std::size_t& k) {
+  const float xr = float(x) + 0.5f - float(sx - ref.sx) * q * ctx.kx + float(ref.margin.x);
+  const float yr = float(y) + 0.5f + float(sy - ref.sy) * q * ctx.ky + float(ref.margin.y);
+  if (!(xr >= 0.0f && yr >= 0.0f && xr < float(ref.image.length) && yr < float(ref.image.lines))) return false;
+  k = std::size_t(int(yr)) * ref.image.length + std::size_t(int(xr));
+  return true;
+}
+
 // Colour of target subpixel (x, y) of a view at slopes (sx, sy) if its surface has depth q
-// and some reference sees that surface: u_ref = u - (s - s_ref) q k (v likewise, sign
-// flipped because rows grow downwards while s_y falls).
+// and some reference sees that surface.
 bool fetch_from(std::span<const ReferenceView> refs, std::span<const int> order, const HoleFillContext& ctx, double sx,
                 double sy, int x, int y, float q, float tol, Rgba8& out) {
   for (int r : order) {
     if (std::size_t(r) >= refs.size()) continue;
     const ReferenceView& ref = refs[std::size_t(r)];
-    const float xr = float(x) + 0.5f - float(sx - ref.sx) * q * ctx.kx;
-    const float yr = float(y) + 0.5f + float(sy - ref.sy) * q * ctx.ky;
-    if (!(xr >= 0.0f && yr >= 0.0f && xr < float(ref.image.length) && yr < float(ref.image.lines))) continue;
-    const std::size_t k = std::size_t(int(yr)) * ref.image.length + std::size_t(int(xr));
+    std::size_t k;
+    if (!ray_pixel(ref, ctx, sx, sy, x, y, q, k)) continue;
     if (std::fabs(ref.image.q[k] - q) <= tol) { out = ref.image.color[k]; return true; }
   }
   return false;
@@ -47,10 +56,8 @@ bool sees_beyond(const HoleFillContext& ctx, std::span<const int> order, double 
   for (int r : order) {
     if (std::size_t(r) >= ctx.refs.size()) continue;
     const ReferenceView& ref = ctx.refs[std::size_t(r)];
-    const float xr = float(x) + 0.5f - float(sx - ref.sx) * q * ctx.kx;
-    const float yr = float(y) + 0.5f + float(sy - ref.sy) * q * ctx.ky;
-    if (!(xr >= 0.0f && yr >= 0.0f && xr < float(ref.image.length) && yr < float(ref.image.lines))) continue;
-    const std::size_t k = std::size_t(int(yr)) * ref.image.length + std::size_t(int(xr));
+    std::size_t k;
+    if (!ray_pixel(ref, ctx, sx, sy, x, y, q, k)) continue;
     if (ref.image.q[k] > q + tol) {
       seen_q = ref.image.q[k];
       seen_c = ref.image.color[k];

@@ -71,7 +71,7 @@ LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, 
 
 LodViewPoints::~LodViewPoints() = default;
 
-bool LodViewPoints::visible(std::size_t k, int level, float sx, float sy) const {
+bool LodViewPoints::visible(std::size_t k, int level, float sx, float sy, Margin margin) const {
   const ChunkReach& r = reach_[k];
   if (r.behind) return false;
   const float rad = radius_px_[std::size_t(level)][k];
@@ -80,16 +80,17 @@ bool LodViewPoints::visible(std::size_t k, int level, float sx, float sy) const 
   const float u_hi = r.u0_max + std::max(sx * r.du_min, sx * r.du_max) + rad;
   const float v_lo = r.v0_min + std::min(sy * r.dv_min, sy * r.dv_max) - rad;
   const float v_hi = r.v0_max + std::max(sy * r.dv_min, sy * r.dv_max) + rad;
-  return u_hi >= 0.0f && v_hi >= 0.0f && u_lo < W && v_lo < H;
+  const float mx = float(margin.x), my = float(margin.y);
+  return u_hi >= -mx && v_hi >= -my && u_lo < W + mx && v_lo < H + my;
 }
 
-LodViewPoints::Choice LodViewPoints::choose(double sx, double sy) const {
+LodViewPoints::Choice LodViewPoints::choose(double sx, double sy, Margin margin) const {
   const float fsx = float(sx), fsy = float(sy);
   const int levels = int(lod_.levels.size());
   // Nearest visible chunk (culled with the finest level's radii: geometry only).
   float m_max = 0.0f;
   for (std::size_t k = 0; k < lod_.chunk_count(); ++k)
-    if (visible(k, 0, fsx, fsy)) m_max = std::max(m_max, reach_[k].m_max);
+    if (visible(k, 0, fsx, fsy, margin)) m_max = std::max(m_max, reach_[k].m_max);
   Choice c;
   if (m_max == 0.0f) return c;  // nothing in view
   for (int l = levels - 1; l >= 0; --l) {
@@ -100,7 +101,7 @@ LodViewPoints::Choice LodViewPoints::choose(double sx, double sy) const {
     const LodLevel& lv = lod_.levels[std::size_t(l)];
     std::size_t n = 0;
     for (std::size_t k = 0; k < lod_.chunk_count(); ++k)
-      if (visible(k, l, fsx, fsy)) n += lv.chunk_begin[k + 1] - lv.chunk_begin[k];
+      if (visible(k, l, fsx, fsy, margin)) n += lv.chunk_begin[k + 1] - lv.chunk_begin[k];
     return n;
   };
   c.points = count(c.level);
@@ -116,15 +117,15 @@ const SplatPoints& LodViewPoints::prepared(int level) const {
   return p.pts;
 }
 
-void LodViewPoints::select(double sx, double sy, ViewSelection& out) const {
+void LodViewPoints::select(double sx, double sy, Margin margin, ViewSelection& out) const {
   out.clear();
-  const Choice c = choose(sx, sy);
+  const Choice c = choose(sx, sy, margin);
   out.level = c.level;
   if (c.points == 0) return;  // nothing in view: no level needs preparing
   out.pts = &prepared(c.level);
   const LodLevel& lv = lod_.levels[std::size_t(c.level)];
   for (std::size_t k = 0; k < lod_.chunk_count(); ++k) {
-    if (!visible(k, c.level, float(sx), float(sy))) continue;
+    if (!visible(k, c.level, float(sx), float(sy), margin)) continue;
     const std::size_t b = lv.chunk_begin[k], e = lv.chunk_begin[k + 1];
     if (!out.ranges.empty() && out.ranges.back().second == b) out.ranges.back().second = e;
     else out.ranges.emplace_back(b, e);

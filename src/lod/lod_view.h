@@ -67,7 +67,7 @@ class LodViewPoints final : public ViewPoints {
   LodViewPoints(const Lod& lod, const Display& d, int supersample, const LodSettings& settings);
   ~LodViewPoints() override;
   int supersample() const override { return supersample_; }
-  void select(double sx, double sy, ViewSelection& out) const override;
+  void select(double sx, double sy, Margin margin, ViewSelection& out) const override;
   std::pair<float, float> depth_range() const override { return range_; }
 
   // The level chosen for a view and its point count, without preparing anything.
@@ -75,12 +75,12 @@ class LodViewPoints final : public ViewPoints {
     int level = 0;
     std::size_t points = 0;
   };
-  Choice choose(double sx, double sy) const;
+  Choice choose(double sx, double sy, Margin margin = {}) const;
 
  private:
   struct ChunkReach;  // a chunk's subpixel extent as a function of the camera slope
   struct Prepared;
-  bool visible(std::size_t chunk, int level, float sx, float sy) const;
+  bool visible(std::size_t chunk, int level, float sx, float sy, Margin margin) const;
   const SplatPoints& prepared(int level) const;
 
   const Lod& lod_;

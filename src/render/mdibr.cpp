@@ -31,13 +31,15 @@ constexpr float kCovered = 0.99f;
 using Ref = ReferenceView;
 
 // Returns the number of points splatted. t and sel are scratch, kept between frames.
-std::size_t splat_reference(const ViewPoints& points, int w, int h, double sx, double sy, Rgba8 background, float q_bg,
-                            SplatTarget& t, ViewSelection& sel, Ref& out) {
+// w x h: the view's frame and the margin around it (subpixels).
+std::size_t splat_reference(const ViewPoints& points, int w, int h, Margin margin, double sx, double sy, Rgba8 background,
+                            float q_bg, SplatTarget& t, ViewSelection& sel, Ref& out) {
   t.reset(w, h, background);
-  points.select(sx, sy, sel);
-  for (const auto& [b, e] : sel.ranges) splat_points(*sel.pts, b, e, sx, sy, t);
+  points.select(sx, sy, margin, sel);
+  for (const auto& [b, e] : sel.ranges) splat_points(*sel.pts, b, e, sx, sy, t, margin);
   out.sx = sx;
   out.sy = sy;
+  out.margin = margin;
   out.image.resize(h, w);
   for (std::size_t k = 0; k < t.key.data.size(); ++k) {
     const float q = key_depth(t.key.data[k]);
@@ -54,6 +56,7 @@ void downsample_reference(const Ref& fine, int f, Ref& out) {
   const int w = fine.image.length / f, h = fine.image.lines / f;
   out.sx = fine.sx;
   out.sy = fine.sy;
+  out.margin = {fine.margin.x / f, fine.margin.y / f};
   out.image.resize(h, w);
   const unsigned n = unsigned(f * f), half = n / 2;
   std::array<float, 256> qs;
@@ -75,14 +78,16 @@ void downsample_reference(const Ref& fine, int f, Ref& out) {
     }
 }
 
-// One pass over all lines of the sources: out line l = warp of a line l and b line l.
-void warp_pass(const LineImage& a, float shift_a, const LineImage* b, float shift_b, float weight_b, float join, bool paper,
-               WarpScratch& scratch, LineImage& out) {
-  out.resize(a.lines, a.length);
+// One pass over all lines of the sources: out line l (n samples) = warp of a line l and b
+// line l, whose sample `origin` lands on the target's first (their margin).
+void warp_pass(const LineImage& a, float shift_a, const LineImage* b, float shift_b, float weight_b, int n, int origin, float join,
+               bool paper, WarpScratch& scratch, LineImage& out) {
+  out.resize(a.lines, n);
   for (int l = 0; l < a.lines; ++l) {
-    const WarpSource sa{a.q_line(l), a.c_line(l), shift_a, paper, a.joins_line(l)};
-    const WarpSource sb = b ? WarpSource{b->q_line(l), b->c_line(l), shift_b, paper, b->joins_line(l)} : WarpSource{};
-    warp_lines(sa, sb, weight_b, a.length, join, scratch, out.q_line(l), out.c_line(l));
+    const WarpSource sa{a.q_line(l), a.c_line(l), shift_a, paper, a.joins_line(l), a.length, origin};
+    const WarpSource sb =
+        b ? WarpSource{b->q_line(l), b->c_line(l), shift_b, paper, b->joins_line(l), b->length, origin} : WarpSource{};
+    warp_lines(sa, sb, weight_b, n, join, scratch, out.q_line(l), out.c_line(l));
   }
 }
 
@@ -162,6 +167,18 @@ WarpGeometry warp_geometry(const ViewPoints& points, const Display& d, int S) {
   const auto [qmin, qmax] = points.depth_range();
   g.q_background = qmax + std::max(0.1f * (qmax - qmin), 4.0f * g.join);
   return g;
+}
+
+Margin reference_margin(const ViewPoints& points, const Display& d) {
+  const auto [qmin, qmax] = points.depth_range();
+  const double q = std::max(std::fabs(double(qmin)), std::fabs(double(qmax)));
+  // The farthest any point moves across the grid, view pixels (each axis), capped.
+  const auto margin = [&](double baseline, double px_per_m, int view) {
+    const double shift = q * baseline * px_per_m;
+    return std::isfinite(shift) ? int(std::min(std::ceil(shift), double(view / 4))) : view / 4;
+  };
+  return {margin(std::fabs(d.slope_x(d.views_x() - 1) - d.slope_x(0)), d.lenses_x() / d.zpp_width_m(), d.lenses_x()),
+          margin(std::fabs(d.slope_y(d.views_y() - 1) - d.slope_y(0)), d.lenses_y() / d.zpp_height_m(), d.lenses_y())};
 }
 
 PassSources pass_sources(double s, double s_a, bool has_b, double s_b, float k, bool vertical) {
@@ -250,6 +267,8 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   ws.targets.resize(n_refs);
   if (area) ws.fine.resize(n_refs);
   ws.selections.resize(n_refs);
+  // Their margin (guard band), view pixels each side; dibr's one reference is the centre view.
+  const Margin mv = settings.guard_band && !single ? reference_margin(points, d) : Margin{};
   std::array<std::size_t, 4> splatted{};
   tbb::parallel_for(0, int(n_refs), [&](int r) {
     const std::size_t i = std::size_t(r);
@@ -257,12 +276,14 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
     const double sx = single ? 0.0 : d.slope_x(corner.a), sy = single ? 0.0 : d.slope_y(corner.b);
     if (area) {
       Ref& fine = ws.fine[i];
-      splatted[i] = splat_reference(points, W * R, H * R, sx, sy, settings.background, q_bg, ws.targets[i], ws.selections[i], fine);
+      splatted[i] = splat_reference(points, (Lx + 2 * mv.x) * R, (Ly + 2 * mv.y) * R, {mv.x * R, mv.y * R}, sx, sy,
+                                    settings.background, q_bg, ws.targets[i], ws.selections[i], fine);
       downsample_reference(fine, R, refs[i]);
       mark_joins(fine.image, join_fine);  // once, as below
       return;
     }
-    splatted[i] = splat_reference(points, W, H, sx, sy, settings.background, q_bg, ws.targets[i], ws.selections[i], refs[i]);
+    splatted[i] = splat_reference(points, W + 2 * mv.x * S, H + 2 * mv.y * S, {mv.x * S, mv.y * S}, sx, sy, settings.background,
+                                  q_bg, ws.targets[i], ws.selections[i], refs[i]);
     mark_joins(refs[i].image, join);  // once; every column warps each reference
   });
   WarpStats total;
@@ -294,8 +315,10 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
       const Ref& ra = area ? ws.fine[l] : refs[l];
       const Ref* rb = r ? (area ? &ws.fine[*r] : &refs[*r]) : nullptr;
       const PassSources p = pass_sources(sx, ra.sx, rb != nullptr, rb ? rb->sx : 0.0, area ? kx * float(R) : kx, false);
-      warp_pass(ra.image, p.shift_a, rb ? &rb->image : nullptr, p.shift_b, p.weight_b, area ? join_fine : join, paper, ts.scratch,
-                ts.row_major);
+      // Every row, the margin's too (the vertical pass brings them onto the view); each to
+      // the view's width.
+      warp_pass(ra.image, p.shift_a, rb ? &rb->image : nullptr, p.shift_b, p.weight_b, area ? Lx * R : W, ra.margin.x,
+                area ? join_fine : join, paper, ts.scratch, ts.row_major);
       if (!area) {
         LineImage& out = (top ? ts.top : ts.bottom)[slot];
         transpose(ts.row_major, out);
@@ -336,8 +359,13 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
     ts.view_q.resize(view_px);
     ts.view_c.resize(view_px);
     for (int x = 0; x < Lx; ++x) {
-      const AreaSource st{top.front.line(x), top.back.line(x), float(-(sy - sy_top) * ky)};
-      const AreaSource sb = single ? AreaSource{} : AreaSource{bottom.front.line(x), bottom.back.line(x), float(-(sy - sy_bottom) * ky)};
+      const auto line = [&](const CoverageImage& img) {
+        AreaLine l = img.line(x);
+        l.origin = float(mv.y);  // the references' margin, view pixels
+        return l;
+      };
+      const AreaSource st{line(top.front), line(top.back), float(-(sy - sy_top) * ky)};
+      const AreaSource sb = single ? AreaSource{} : AreaSource{line(bottom.front), line(bottom.back), float(-(sy - sy_bottom) * ky)};
       area_warp_lines(st, sb, wb, Ly, R, join, ts.area, ts.view_q.data() + std::size_t(x) * Ly, ts.view_c.data() + std::size_t(x) * Ly);
     }
     // Pixels not wholly covered are holes: hole filling finds what their uncovered part
@@ -404,8 +432,8 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
         if (area) {
           area_vertical(ts, c - c0, sy, p.weight_b);
         } else {
-          warp_pass(ts.top[c - c0], p.shift_a, single ? nullptr : &ts.bottom[c - c0], p.shift_b, p.weight_b, join, paper, ts.scratch,
-                    ts.target);
+          warp_pass(ts.top[c - c0], p.shift_a, single ? nullptr : &ts.bottom[c - c0], p.shift_b, p.weight_b, H, mv.y * S, join, paper,
+                    ts.scratch, ts.target);
         }
         ts.ms_vertical += ms_since(t0);
         t0 = std::chrono::steady_clock::now();

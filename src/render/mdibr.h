@@ -79,6 +79,13 @@ struct WarpGeometry {
 };
 WarpGeometry warp_geometry(const ViewPoints& points, const Display& d, int S);
 
+// View pixels each reference carries beyond its view's frame on each side (its guard band):
+// as far as the farthest (or nearest) point moves between the first and the last view of
+// the grid, at most a quarter of the view each way. Without it, what a top reference's frame
+// crops (the top of a backdrop) reaches the views below only from the bottom references, and
+// is lost where something hides it there.
+Margin reference_margin(const ViewPoints& points, const Display& d);
+
 // A pass's sources for a target at slope s (s_x for the horizontal pass, s_y for the
 // vertical): source a at slope s_a, b (when has_b) at s_b; k subpixels per metre, flipped
 // (-k: rows grow downwards while s_y falls) for the vertical pass. weight_b: b's share

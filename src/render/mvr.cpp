@@ -63,7 +63,7 @@ std::size_t render_mvr_views(const ViewPoints& points, const Display& d, const R
     std::size_t lo = SIZE_MAX, hi = 0;
     for (std::size_t i = 0; i < n; ++i) {
       s.targets[i].reset(sw, sh, settings.background);
-      points.select(d.slope_x(views[i0 + i].a), sy, s.selection[i]);
+      points.select(d.slope_x(views[i0 + i].a), sy, {}, s.selection[i]);
       s.cursor[i] = 0;
       splatted += s.selection[i].points();
       if (!s.selection[i].ranges.empty()) {

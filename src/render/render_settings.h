@@ -32,6 +32,10 @@ struct RenderSettings {
   Rgba8 background = pack_rgba(0, 0, 0);  // where no surface is, and under no whole lens
   LodOptions lod;                          // on by default (lod_view.h)
   WarpQuality quality = WarpQuality::High;  // the warping methods' (MVR always supersamples)
+  // The warping methods' references carry a margin beyond their views' frame (mdibr.h
+  // reference_margin): the parts of the scene their corner views crop but the views between
+  // them show. Off: references frame exactly their corner views (the GL backend's, today).
+  bool guard_band = true;
 };
 
 }  // namespace px

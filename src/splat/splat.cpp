@@ -64,14 +64,15 @@ void SplatTarget::reset(int w, int h, Rgba8 background) {
 }
 
 void splat_points(const SplatPoints& pts, std::size_t begin, std::size_t end, double sx, double sy,
-                  SplatTarget& target) {
+                  SplatTarget& target, Margin margin) {
   const int W = target.key.width, H = target.key.height;
   const float fsx = float(sx), fsy = float(sy);
   const float fW = float(W), fH = float(H);
+  const float mx = float(margin.x), my = float(margin.y);
   std::uint64_t* keys = target.key.data.data();
   for (std::size_t i = begin; i < end; ++i) {
-    const float U = pts.u0[i] + fsx * pts.du[i];
-    const float V = pts.v0[i] + fsy * pts.dv[i];
+    const float U = pts.u0[i] + fsx * pts.du[i] + mx;
+    const float V = pts.v0[i] + fsy * pts.dv[i] + my;
     const float rx = pts.rx[i], ry = pts.ry[i];
     if (!(U + rx >= 0.0f && V + ry >= 0.0f && U - rx < fW && V - ry < fH)) continue;
     const std::uint64_t key = (std::uint64_t(depth_key(pts.q[i])) << 32) | pts.color[i];
@@ -143,7 +144,7 @@ AllPoints::AllPoints(const SplatPoints& pts) : pts_(pts) {
   }
 }
 
-void AllPoints::select(double, double, ViewSelection& out) const {
+void AllPoints::select(double, double, Margin, ViewSelection& out) const {
   out.clear();
   out.pts = &pts_;
   if (pts_.size() > 0) out.ranges.emplace_back(0, pts_.size());

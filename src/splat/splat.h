@@ -62,8 +62,9 @@ inline Rgba8 key_color(std::uint64_t key) { return Rgba8(key); }
 // Splats points [begin, end) as seen from the camera with slopes (sx, sy). A point covers
 // the subpixel that contains it and every subpixel whose centre lies inside its ellipse;
 // nearest (smallest q) wins; output does not depend on point order among equal depths.
+// With a margin (subpixels), the target frames the view and the margin around it.
 void splat_points(const SplatPoints& pts, std::size_t begin, std::size_t end, double sx, double sy,
-                  SplatTarget& target);
+                  SplatTarget& target, Margin margin = {});
 
 // Box-filters the S x S subsamples of target into one view: out_color holds L_x * L_y
 // pixels (uncovered subsamples count as the background of reset()).

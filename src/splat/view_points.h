@@ -28,8 +28,9 @@ class ViewPoints {
  public:
   virtual ~ViewPoints() = default;
   virtual int supersample() const = 0;
-  // The points the camera with slopes (sx, sy) splats. Thread-safe.
-  virtual void select(double sx, double sy, ViewSelection& out) const = 0;
+  // The points the camera with slopes (sx, sy) splats into its frame and a margin around it
+  // (subpixels). Thread-safe.
+  virtual void select(double sx, double sy, Margin margin, ViewSelection& out) const = 0;
   // Range of parallax depth q over every point (the same in every view).
   virtual std::pair<float, float> depth_range() const = 0;
 };
@@ -39,7 +40,7 @@ class AllPoints final : public ViewPoints {
  public:
   explicit AllPoints(const SplatPoints& pts);
   int supersample() const override { return pts_.supersample; }
-  void select(double sx, double sy, ViewSelection& out) const override;
+  void select(double sx, double sy, Margin margin, ViewSelection& out) const override;
   std::pair<float, float> depth_range() const override { return range_; }
 
  private:

@@ -56,11 +56,12 @@ inline void lay_over(const Piece& p, float* tq, Premul* tc, float* lo, float* hi
 // Warps one line into (tq, tc), which start empty: every sample's interval added to the
 // pixels it overlaps, one piece per surface and pixel, laid over what is there.
 void area_warp_line(const AreaLine& s, float shift, int n, int f, AreaScratch& scratch, float* tq, Premul* tc) {
-  const int first = s.first, end = s.end < 0 ? n * f : s.end;  // its finite samples lie in [first, end)
+  const int length = s.length > 0 ? s.length : n * f;
+  const int first = s.first, end = s.end < 0 ? length : s.end;  // its finite samples lie in [first, end)
   if (first >= end) return;
   scratch.lo.assign(std::size_t(n), 0.0f);
   scratch.hi.assign(std::size_t(n), 0.0f);
-  scratch.x.resize(std::size_t(n) * f);
+  scratch.x.resize(std::size_t(length));
   scratch.l.resize(scratch.x.size());
   scratch.r.resize(scratch.x.size());
   float* const X = scratch.x.data();
@@ -77,7 +78,7 @@ void area_warp_line(const AreaLine& s, float shift, int n, int f, AreaScratch& s
   // vectorize).
   for (int i = first; i < end; ++i) {
     const float qi = std::fabs(q[i]) < kInf ? q[i] : 0.0f;  // non-finite samples are skipped below
-    X[i] = std::clamp((float(i) + 0.5f) * inv_f + shift * qi, -2.0f, fn + 2.0f);
+    X[i] = std::clamp(((float(i) + 0.5f) * inv_f - s.origin) + shift * qi, -2.0f, fn + 2.0f);
   }
   for (int i = first; i < end; ++i) {
     const float x = X[i];
@@ -152,7 +153,7 @@ void area_warp_source(const AreaSource& s, int n, int f, AreaScratch& scratch, f
 
 AreaLine CoverageImage::line(int l) const {
   return {q_line(l), c_line(l), joins.data() + std::size_t(l) * (std::size_t(length) + 1), finite[std::size_t(l) * 2],
-          finite[std::size_t(l) * 2 + 1]};
+          finite[std::size_t(l) * 2 + 1], length};
 }
 
 void prepare_lines(CoverageImage& img, float join_dq) {

@@ -37,14 +37,18 @@ inline Premul unpack(PackedPremul c) {
   return {float(c & 0xffu), float((c >> 8) & 0xffu), float((c >> 16) & 0xffu), float(c >> 24) * (1.0f / 255.0f)};
 }
 
-// One line of n samples as a warp source: depths, premultiplied colours and joins (n + 1
+// One line of samples as a warp source: depths, premultiplied colours and joins (length + 1
 // flags, warp.h mark_joins). [first, end) holds every finite sample (end < 0: the whole
 // line), so that a line that is mostly empty (a back layer) costs only its samples.
+// length: the line's samples (0: f x the target's pixels); origin: target pixels the line
+// starts before the target (a reference's margin, warp.h Margin).
 struct AreaLine {
   const float* q = nullptr;
   const PackedPremul* color = nullptr;
   const std::uint8_t* joins = nullptr;
   int first = 0, end = -1;
+  int length = 0;
+  float origin = 0.0f;
 };
 
 // A line image of premultiplied colours and depths; q = +infinity where nothing is. Row-major

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/image.h"
 #include "core/point_cloud.h"
 
 namespace px {
@@ -47,10 +48,13 @@ struct LineImage {
 };
 
 // A reference view: a LineImage row-major (lines = rows) at the targets' subpixel
-// resolution, and its camera slopes. MDIBR keeps four, in Corner order (display.h).
+// resolution, and its camera slopes. MDIBR keeps four, in Corner order (display.h). With a
+// margin, the image is (W + 2 margin.x) x (H + 2 margin.y) and its pixel
+// (u + margin.x, v + margin.y) is the view's subpixel (u, v).
 struct ReferenceView {
   LineImage image;
   double sx = 0, sy = 0;
+  Margin margin;
 };
 
 // Which neighbouring samples of a line are one surface: both finite, depths within join_dq.
@@ -62,13 +66,17 @@ void mark_joins(LineImage& img, float join_dq);
 // One source of a 1-D warp: a line of n samples and its shift, subpixels per metre of q.
 // paper: the paper's eq. (4) instead, for comparison: the shift truncated to whole
 // subpixels with floor() and every sample written to one pixel, nothing joined.
-// joins: the line's mark_joins flags (n + 1 entries), or null to mark them per call.
+// joins: the line's mark_joins flags (length + 1 entries), or null to mark them per call.
+// length: the source's samples (0: as many as the target's); sample i lands at target
+// position i - origin (+ its shift): a reference's margin, the samples beyond the target's
+// ends that a shift can bring onto it.
 struct WarpSource {
   const float* q = nullptr;
   const Rgba8* color = nullptr;
   float shift = 0.0f;
   bool paper = false;
   const std::uint8_t* joins = nullptr;
+  int length = 0, origin = 0;
 };
 
 // Scratch for warp_lines (one target line); reused across calls, allocates once.

@@ -52,13 +52,13 @@ inline Rgba8 lerp_color(Rgba8 a, Rgba8 b, float t) { return lerp_fixed(a, b, std
 // The warped positions x_i and the first pixel centre at or after each, ceil(x_i - 0.5),
 // are computed for the whole line first (a loop that vectorizes); a sample joined on both
 // sides, the common case, then only reads them.
-void paper_line(const WarpSource& s, int n, float* tq, Rgba8* tc) {
+void paper_line(const WarpSource& s, int m, int n, float* tq, Rgba8* tc) {
   const bool forward = s.shift >= 0.0f;
-  for (int k = 0; k < n; ++k) {
-    const int i = forward ? k : n - 1 - k;
+  for (int k = 0; k < m; ++k) {
+    const int i = forward ? k : m - 1 - k;
     const float qi = s.q[i];
     if (!(qi < kInf)) continue;
-    const int j = i + fast_floor(std::clamp(s.shift * qi, -float(n) - 2.0f, float(n) + 2.0f));
+    const int j = i - s.origin + fast_floor(std::clamp(s.shift * qi, -float(m) - 2.0f, float(m) + 2.0f));
     if (j >= 0 && j < n && qi <= tq[j]) { tq[j] = qi; tc[j] = s.color[i]; }
   }
 }
@@ -66,21 +66,24 @@ void paper_line(const WarpSource& s, int n, float* tq, Rgba8* tc) {
 // Centres j + 0.5 at or after y: ceil(y - 0.5), with y clamped to the line first.
 inline int first_centre(float y, int n) { return -fast_floor(0.5f - on_line(y, n)); }
 
-void splat_line(const WarpSource& s, const std::uint8_t* joins, int n, WarpScratch& scratch, float* tq, Rgba8* tc) {
-  scratch.x.resize(std::size_t(n));
-  scratch.first.resize(std::size_t(n));
+// m source samples into n target pixels (m > n: the source's margin, origin samples before
+// the target's first).
+void splat_line(const WarpSource& s, const std::uint8_t* joins, int m, int n, WarpScratch& scratch, float* tq, Rgba8* tc) {
+  scratch.x.resize(std::size_t(m));
+  scratch.first.resize(std::size_t(m));
   float* X = scratch.x.data();
   int* C = scratch.first.data();
   const float* q = s.q;
   const float shift = s.shift;
-  for (int i = 0; i < n; ++i) {
+  const float start = 0.5f - float(s.origin);
+  for (int i = 0; i < m; ++i) {
     const float qi = std::fabs(q[i]) < kInf ? q[i] : 0.0f;  // non-finite samples are skipped below
-    X[i] = float(i) + 0.5f + shift * qi;
+    X[i] = float(i) + start + shift * qi;
     C[i] = first_centre(X[i], n);
   }
   const bool forward = shift >= 0.0f;
   const int step = forward ? 1 : -1;
-  for (int i = forward ? 0 : n - 1; i >= 0 && i < n; i += step) {
+  for (int i = forward ? 0 : m - 1; i >= 0 && i < m; i += step) {
     const float qi = q[i];
     if (!(std::fabs(qi) < kInf)) continue;
     const bool join_left = joins[i], join_right = joins[i + 1];
@@ -120,8 +123,9 @@ const std::uint8_t* joins_of(const WarpSource& s, int n, float join_dq, std::vec
 }
 
 void warp_source(const WarpSource& s, int n, float join_dq, WarpScratch& scratch, float* tq, Rgba8* tc) {
-  if (s.paper) paper_line(s, n, tq, tc);
-  else splat_line(s, joins_of(s, n, join_dq, scratch.joins), n, scratch, tq, tc);
+  const int m = s.length > 0 ? s.length : n;
+  if (s.paper) paper_line(s, m, n, tq, tc);
+  else splat_line(s, joins_of(s, m, join_dq, scratch.joins), m, n, scratch, tq, tc);
 }
 
 }  // namespace

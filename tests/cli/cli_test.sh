@@ -791,8 +791,8 @@ check "render --backend cpu: report.json says cpu" \
 # a later frame of the animation; the area warp (--quality fast) is a one-line error.
 "$px" render --backend gl --method mdibr --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr" --quiet 2>"$work/stderr"
 exits_0 "render --backend gl --method mdibr"
-"$px" render --method mdibr --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr_cpu" --quiet 2>"$work/stderr"
-exits_0 "render --method mdibr on the cpu (to compare)"
+"$px" render --method mdibr --guard-band off --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr_cpu" --quiet 2>"$work/stderr"
+exits_0 "render --method mdibr on the cpu, without the guard band, as the GL backend (to compare)"
 check "render --backend gl --method mdibr: frame 2's EIA is the CPU's byte for byte" cmp -s "$work/gl_mdibr/eia.png" "$work/gl_mdibr_cpu/eia.png"
 check "render --backend gl --method mdibr: view 2,3 is the CPU's byte for byte" cmp -s "$work/gl_mdibr/view_2_3.png" "$work/gl_mdibr_cpu/view_2_3.png"
 check "render --backend gl --method mdibr: report.json's holes are the CPU's, some from the previous frame" \

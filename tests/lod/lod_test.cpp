@@ -287,7 +287,7 @@ TEST(LodView, CullingNeverChangesTheImage) {
   EXPECT_EQ(a.color, b.color);
   // And something was culled: the corner view does not see the whole cloud.
   ViewSelection sel;
-  lv.select(d.slope_x(0), d.slope_y(0), sel);
+  lv.select(d.slope_x(0), d.slope_y(0), {}, sel);
   EXPECT_EQ(sel.level, 0);
   EXPECT_LT(sel.points(), c.size());
   EXPECT_GT(sel.points(), 0u);
@@ -328,7 +328,7 @@ TEST(LodView, HonoursThePointBudget) {
     EXPECT_LE(ch.points, ls.budget);
     EXPECT_GT(ch.level, 0);
     ViewSelection sel;
-    lv.select(d.slope_x(a), d.slope_y(1), sel);
+    lv.select(d.slope_x(a), d.slope_y(1), {}, sel);
     EXPECT_EQ(sel.points(), ch.points);
   }
   // A budget below the coarsest level: the coarsest level.

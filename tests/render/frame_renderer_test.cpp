@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include "eval/metrics.h"
+#include "render/mdibr.h"
+#include "splat/view_points.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"
 
@@ -99,6 +101,36 @@ TEST(FrameRenderer, FastQualityWinsBackWithCoverageWhatWarpingAtViewResolutionLo
   // At a reference's own position the fast warp is that reference, box-filtered: MVR's view.
   const ViewId corner = d.corner(Corner::TopLeft);
   EXPECT_GT(ssim(luma(truth.views().view(corner)), luma(fr.views().view(corner)), d.lenses_x(), d.lenses_y()), 0.99);
+}
+
+TEST(FrameRenderer, TheGuardBandCarriesWhatTheCornerViewsCrop) {
+  // The default scene's backdrop reaches above the top views' frame, and the cubes hide its
+  // top edge from the bottom views: without a margin the views between lose it to holes.
+  const Display d = test::small_display(48, 27, 6, 6);
+  PointCloud c = default_scene(0.0);
+  fit_to_display(c, d, FitMode::Auto);
+  FrameRenderer truth(d, settings(Method::Mvr, false), true);
+  truth.render(c);
+  for (const WarpQuality q : {WarpQuality::High, WarpQuality::Fast}) {
+    RenderSettings on = settings(Method::Mdibr, true), off = on;
+    on.quality = off.quality = q;
+    off.guard_band = false;
+    FrameRenderer with(d, on, true), without(d, off, true);
+    const FrameReport& r_on = with.render(c);
+    const FrameReport& r_off = without.render(c);
+    const double s_on = mean_ssim(truth.views(), with.views()), s_off = mean_ssim(truth.views(), without.views());
+    std::printf("%s: mean SSIM with the guard band %.4f, without %.4f; holes %zu, %zu\n", quality_name(q), s_on, s_off,
+                r_on.holes->holes, r_off.holes->holes);
+    EXPECT_GT(s_on, s_off + 0.0015);
+    ASSERT_TRUE(r_on.holes && r_off.holes);
+    EXPECT_LT(r_on.holes->holes * 2, r_off.holes->holes);
+  }
+  // As far as the farthest point moves across the grid, at most a quarter of the view.
+  const SplatPoints pts = prepare_splat_points(c, d, 4);
+  const Margin m = reference_margin(AllPoints(pts), d);
+  EXPECT_GT(m.y, 0);
+  EXPECT_LE(m.x, d.lenses_x() / 4);
+  EXPECT_LE(m.y, d.lenses_y() / 4);
 }
 
 TEST(FrameRenderer, FramesOfAnAnimationDifferAndAStillCloudRepeats) {

@@ -60,6 +60,24 @@ TEST(AreaWarp, StepEdgeIsTheBoxFilterOfTheShiftedEdge) {
   }
 }
 
+TEST(AreaWarp, ALineWithAMarginBringsItOntoTheTarget) {
+  // A line of (n + 2 o) f samples starting o pixels before the target (a reference's margin):
+  // a surface in the margin, shifted by o pixels, covers the target's first pixels.
+  const int n = 6, f = 4, o = 2;
+  Line line(n + 2 * o, f);
+  for (int i = 0; i < (n + 2 * o) * f; ++i) line.set(i, 1.0f, i < o * f ? kRed : kBlue);  // red: the top margin
+  AreaSource s = line.source(0.0f);
+  s.front.origin = float(o);
+  const Out still = warp(s, n, f);
+  s.shift = float(o);
+  const Out moved = warp(s, n, f);
+  for (int j = 0; j < n; ++j) {
+    EXPECT_NEAR(still.c[std::size_t(j)].b, 255.0f, 1e-3f) << "pixel " << j;  // the margin stays off the target
+    EXPECT_NEAR(moved.c[std::size_t(j)].r, j < o ? 255.0f : 0.0f, 1e-3f) << "pixel " << j;
+    EXPECT_NEAR(moved.c[std::size_t(j)].a, 1.0f, 1e-5f) << "pixel " << j;
+  }
+}
+
 TEST(AreaWarp, NearSurfaceHidesFarInBothDirections) {
   // The far surface (q = 2) moves twice as far as the near one (q = 1): placed on the side
   // it moves away from, it slides under the near one, whichever way the shift goes.

@@ -160,6 +160,28 @@ TEST(Warp, MarkJoins) {
 
 namespace {
 
+TEST(Warp, ASourceWithAMarginBringsItOntoTheTarget) {
+  // A source of n + 2 o samples whose sample o is the target's first (a reference's margin):
+  // unshifted, the target is its middle n; shifted by o pixels, its first n, the margin's
+  // samples included; nothing beyond the source reaches the target.
+  const int n = 8, o = 3, m = n + 2 * o;
+  std::vector<float> q(m, 1.0f);
+  std::vector<px::Rgba8> c(m);
+  for (int i = 0; i < m; ++i) c[std::size_t(i)] = px::pack_rgba(std::uint8_t(10 * i), 0, 0);
+  px::WarpScratch scratch;
+  std::vector<float> out_q(n);
+  std::vector<px::Rgba8> out_c(n);
+  for (const bool paper : {false, true})
+    for (const float shift : {0.0f, float(o), -float(o)}) {
+      px::WarpSource s{q.data(), c.data(), shift, paper};
+      s.length = m;
+      s.origin = o;
+      px::warp_lines(s, px::WarpSource{}, 0.0f, n, 0.5f, scratch, out_q.data(), out_c.data());
+      for (int j = 0; j < n; ++j)
+        EXPECT_EQ(out_c[std::size_t(j)], c[std::size_t(j + o - int(shift))]) << "shift " << shift << " paper " << paper << " pixel " << j;
+    }
+}
+
 TEST(Warp, PaperModeTruncatesTheShiftToWholeSubpixels) {
   // mdibr-paper's warp (paper eq. 4): sample i of depth q lands on pixel i + floor(shift q),
   // one pixel per sample, nothing joined; the exact warp puts it at i + 0.5 + shift q and

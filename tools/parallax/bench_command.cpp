@@ -19,6 +19,7 @@ namespace {
 struct BenchArgs {
   InputArgs input;
   std::string quality = "high";
+  std::string guard_band = "on";
   std::string display = "paper", method = "mdibr", json, backend = "cpu";
   int frames = 30, warmup = 3, supersample = 4;
   double turn_deg = 0.2;
@@ -40,6 +41,7 @@ int run_bench(const BenchArgs& args) {
   settings.method = method;
   settings.supersample = args.supersample;
   settings.quality = quality_of(args.quality);
+  settings.guard_band = args.guard_band == "on";
   settings.lod = lod_options(args.lod, placer.animated());
   apply_radii_option(args.lod, settings.lod, placer);
   const std::string motion = source->animated() ? "animated scene"
@@ -137,6 +139,7 @@ Run add_bench(CLI::App& app) {
   cmd->add_option("--supersample,--ref-scale", args->supersample, "S: references (or MVR's subsamples) at S x the view size")
       ->check(CLI::Range(1, 16))->capture_default_str();
   add_quality_option(cmd, args->quality);
+  add_guard_band_option(cmd, args->guard_band);
   cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
       ->check(CLI::Range(-45.0, 45.0))->capture_default_str();
   cmd->add_flag("--still", args->still, "A still file stays still: frames after the first re-splat nothing (the shortcut timed)");

@@ -218,6 +218,13 @@ void add_quality_option(CLI::App* cmd, std::string& value) {
 
 WarpQuality quality_of(const std::string& value) { return parse_quality(value).value_or(WarpQuality::High); }
 
+void add_guard_band_option(CLI::App* cmd, std::string& value) {
+  cmd->add_option("--guard-band", value,
+                  "Warping methods: on (the references carry a margin beyond their corner views' frame, what the views between "
+                  "them see; docs/performance.md) or off (as the GL backend renders)")
+      ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
+}
+
 std::optional<ViewId> parse_view(const std::string& s, const Display& d) {
   int a = -1, b = -1;
   char comma = 0, extra = 0;

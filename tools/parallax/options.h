@@ -99,6 +99,8 @@ nlohmann::json backend_json(const std::string& name);
 // --quality high|fast (render_settings.h WarpQuality) into value; quality_of reads it back.
 void add_quality_option(CLI::App* cmd, std::string& value);
 WarpQuality quality_of(const std::string& value);
+// --guard-band on|off (RenderSettings::guard_band) into value.
+void add_guard_band_option(CLI::App* cmd, std::string& value);
 
 // "A,B" (A the column from the left, B the row from the top) within the display's grid.
 std::optional<ViewId> parse_view(const std::string& s, const Display& d);

@@ -18,6 +18,7 @@ namespace {
 struct RenderArgs {
   InputArgs input;
   std::string quality = "high";
+  std::string guard_band = "on";
   std::string display = "paper", method = "mvr", fit = "auto", out = "out", backend = "cpu";
   std::vector<std::string> save_views;
   int supersample = 4;
@@ -76,6 +77,7 @@ int run_render(const RenderArgs& args) {
   settings.method = method;
   settings.supersample = args.supersample;
   settings.quality = quality_of(args.quality);
+  settings.guard_band = args.guard_band == "on";
   settings.lod = lod_options(args.lod, placer.animated());
   apply_radii_option(args.lod, settings.lod, placer);
   ProgressLine progress(!args.quiet);
@@ -205,6 +207,7 @@ Run add_render(CLI::App& app) {
                   "Anti-aliasing: S x S subsamples per view pixel (for warping methods: references and warps at S x the view size)")
       ->check(CLI::Range(1, 16))->capture_default_str();
   add_quality_option(cmd, args->quality);
+  add_guard_band_option(cmd, args->guard_band);
   cmd->add_option("--frames", args->frames, "Frames to render (default: 1, or every file of a sequence); frame f fills holes from f-1")
       ->check(CLI::Range(1, 1000000));
   cmd->add_flag("--save-frames", args->save_frames, "Write every frame's EIA as frames/eia_NNNN.png");
