@@ -6,6 +6,7 @@
 
 #include "core/status.h"
 #include "warp/warp.h"
+#include "warp/warp_internal.h"
 
 namespace px {
 namespace {
@@ -211,6 +212,22 @@ void area_warp_lines(const AreaSource& a, const AreaSource& b, float weight_b, i
     const bool a_near = weight_b <= 0.0f ? true : weight_b >= 1.0f ? false : qa <= qb;
     if (a_near) over(ca, qa, cb, qb, out_color[j], out_q[j]);
     else over(cb, qb, ca, qa, out_color[j], out_q[j]);
+  }
+}
+
+void area_warp_views(const AreaSource& a, const AreaSource& b, const float* shift_a, const float* shift_b, const float* weight_b,
+                     int views, int n, int f, float join_dq, AreaViewsScratch& scratch, float* const* out_q,
+                     Premul* const* out_color) {
+  PX_ASSERT(views >= 1 && views <= kAreaViews);
+#if PX_WARP_HAVE_V4
+  if (warp_isa::have_v4())
+    return warp_isa::v4::area_warp_views_isa(a, b, shift_a, shift_b, weight_b, views, n, f, join_dq, scratch.lanes, out_q, out_color);
+#endif
+  for (int v = 0; v < views; ++v) {  // the plain fallback: one view after another
+    AreaSource sa = a, sb = b;
+    sa.shift = shift_a[v];
+    if (b.front.q) sb.shift = shift_b[v];
+    area_warp_lines(sa, sb, b.front.q ? weight_b[v] : 0.0f, n, f, join_dq, scratch.scalar, out_q[v], out_color[v]);
   }
 }
 

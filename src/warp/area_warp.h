@@ -108,4 +108,25 @@ struct AreaScratch {
 void area_warp_lines(const AreaSource& a, const AreaSource& b, float weight_b, int n, int f, float join_dq,
                      AreaScratch& scratch, float* out_q, Premul* out_color);
 
+// The views of one grid column warp the same sources in the vertical pass, with the same joins
+// and traversal; only each view's shifts and weight_b differ. area_warp_views warps up to
+// kAreaViews of them at once (x86-64-v4: one AVX-512 lane a view, warp_internal.h), giving bit
+// for bit what area_warp_lines gives each view (tests/warp/area_warp_test.cpp); without
+// AVX-512 it is that loop.
+constexpr int kAreaViews = 16;
+
+// Per-thread scratch of area_warp_views (reused; allocates once).
+struct AreaViewsScratch {
+  std::vector<float> lanes;  // the lane-major lines of the vector kernel
+  AreaScratch scalar;        // the plain fallback's
+};
+
+// Warps sources a and b (their `shift` unused) for views v < views (1..kAreaViews) with shifts
+// shift_a[v], shift_b[v] and weight_b[v] into out_q[v] and out_color[v] (n pixels each), as
+// area_warp_lines(a with shift_a[v], b with shift_b[v], weight_b[v], ...) does. b.front.q null:
+// a alone (shift_b and weight_b unused).
+void area_warp_views(const AreaSource& a, const AreaSource& b, const float* shift_a, const float* shift_b, const float* weight_b,
+                     int views, int n, int f, float join_dq, AreaViewsScratch& scratch, float* const* out_q,
+                     Premul* const* out_color);
+
 }  // namespace px

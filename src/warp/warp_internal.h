@@ -3,6 +3,9 @@
 // warp_lines() uses when the CPU has it. Declared here so the tests can run both.
 #pragma once
 
+#include <vector>
+
+#include "warp/area_warp.h"
 #include "warp/warp.h"
 
 namespace px::warp_isa {
@@ -15,6 +18,15 @@ void warp_lines_isa(const WarpSource& a, const WarpSource& b, float weight_b, in
 namespace v4 {
 void warp_lines_isa(const WarpSource& a, const WarpSource& b, float weight_b, int n, float join_dq, WarpScratch& scratch,
                     float* out_q, Rgba8* out_color);
+}
+#endif
+// The area warp of up to kAreaViews views at once (area_warp.h area_warp_views), one AVX-512
+// lane a view: what area_warp_lines gives each view, bit for bit.
+#if PX_WARP_HAVE_V4
+namespace v4 {
+void area_warp_views_isa(const AreaSource& a, const AreaSource& b, const float* shift_a, const float* shift_b,
+                         const float* weight_b, int views, int n, int f, float join_dq, std::vector<float>& lanes,
+                         float* const* out_q, Premul* const* out_color);
 }
 #endif
 // Whether this CPU runs the x86-64-v4 build (false where it was not compiled).

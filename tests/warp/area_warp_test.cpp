@@ -4,13 +4,16 @@
 // sums to one over a stretched or compressed surface.
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "warp/area_warp.h"
+#include "warp/warp_internal.h"
 
 namespace px {
 namespace {
@@ -190,6 +193,200 @@ TEST(AreaWarp, EdgeLayersMoveApartAndAddUp) {
   EXPECT_NEAR(o.c[1].r, 128.0f, 1e-3f);
   EXPECT_NEAR(o.c[1].b, 0.0f, 1e-3f);
   EXPECT_NEAR(o.c[2].b, 127.0f, 1e-3f);
+}
+
+// ---- area_warp_views: the views of a column at once, against area_warp_lines view by view ----
+
+// A random line of n x f samples as the references give them: surfaces (runs whose depth
+// steps by less than the join bound, flat, inclined or folding back), jumps between them,
+// empty runs, colours of full or partial coverage; `sparse` leaves most samples empty (a back
+// layer: edge pixels only).
+void random_line(std::mt19937& rng, int n, int f, bool sparse, CoverageImage& img) {
+  const int len = n * f;
+  img.resize(1, len);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  int i = 0;
+  while (i < len) {
+    const int run = 1 + int(u(rng) * float(3 * f));
+    const float kind = u(rng);
+    const float q0 = -1.0f + 4.0f * u(rng);
+    const float slope = kind < 0.3f ? 0.0f : (u(rng) - 0.5f) * 0.018f;  // |step| < join (0.01)
+    const bool empty = sparse ? u(rng) < 0.8f : kind > 0.9f;
+    const bool partial = u(rng) < 0.3f;
+    for (int k = 0; k < run && i < len; ++k, ++i) {
+      img.q[std::size_t(i)] = empty ? kInf : q0 + slope * float(k);
+      const float a = partial ? 0.05f + 0.9f * u(rng) : 1.0f;
+      img.color[std::size_t(i)] = empty ? 0u : pack({255.0f * a * u(rng), 255.0f * a * u(rng), 255.0f * a * u(rng), a});
+    }
+  }
+  prepare_lines(img, 0.01f);
+}
+
+struct ViewsCase {
+  int n = 27, f = 4, views = kAreaViews;
+  bool two_sources = true, back_layers = true;
+  std::vector<float> shift_a, shift_b, weight_b;
+};
+
+using ViewsKernel = void (*)(const AreaSource&, const AreaSource&, const float*, const float*, const float*, int, int, int, float,
+                             AreaViewsScratch&, float* const*, Premul* const*);
+
+void views_kernel_v4(const AreaSource& a, const AreaSource& b, const float* sa, const float* sb, const float* wb, int views, int n,
+                     int f, float dq, AreaViewsScratch& scratch, float* const* oq, Premul* const* oc) {
+#if PX_WARP_HAVE_V4
+  warp_isa::v4::area_warp_views_isa(a, b, sa, sb, wb, views, n, f, dq, scratch.lanes, oq, oc);
+#else
+  (void)a, (void)b, (void)sa, (void)sb, (void)wb, (void)views, (void)n, (void)f, (void)dq, (void)scratch, (void)oq, (void)oc;
+#endif
+}
+
+// Every view of `kernel`'s result equals area_warp_lines' for that view, bit for bit (depth
+// and all four channels, every pixel). Returns the pixels compared that some surface covers.
+int expect_views_match(ViewsKernel kernel, const ViewsCase& c, const CoverageImage& af, const CoverageImage& ab, const CoverageImage& bf,
+                       const CoverageImage& bb, const std::string& what) {
+  const AreaSource a{af.line(0), c.back_layers ? ab.line(0) : AreaLine{}, 0.0f};
+  const AreaSource b = c.two_sources ? AreaSource{bf.line(0), c.back_layers ? bb.line(0) : AreaLine{}, 0.0f} : AreaSource{};
+  const std::size_t n = std::size_t(c.n);
+  std::vector<float> got_q(n * kAreaViews, -7.0f);
+  std::vector<Premul> got_c(n * kAreaViews, Premul{-7, -7, -7, -7});
+  std::vector<float*> oq;
+  std::vector<Premul*> oc;
+  for (int v = 0; v < c.views; ++v) {
+    oq.push_back(got_q.data() + std::size_t(v) * n);
+    oc.push_back(got_c.data() + std::size_t(v) * n);
+  }
+  AreaViewsScratch scratch;
+  kernel(a, b, c.shift_a.data(), c.shift_b.data(), c.weight_b.data(), c.views, c.n, c.f, 0.01f, scratch, oq.data(), oc.data());
+  int covered = 0;
+  AreaScratch plain;
+  std::vector<float> want_q(n);
+  std::vector<Premul> want_c(n);
+  for (int v = 0; v < c.views; ++v) {
+    AreaSource sa = a, sb = b;
+    sa.shift = c.shift_a[std::size_t(v)];
+    sb.shift = c.shift_b[std::size_t(v)];
+    area_warp_lines(sa, sb, c.weight_b[std::size_t(v)], c.n, c.f, 0.01f, plain, want_q.data(), want_c.data());
+    for (std::size_t j = 0; j < n; ++j) {
+      const float* g = &got_c[std::size_t(v) * n + j].r;
+      const float* w = &want_c[j].r;
+      EXPECT_EQ(std::memcmp(&got_q[std::size_t(v) * n + j], &want_q[j], sizeof(float)), 0)
+          << what << " view " << v << " pixel " << j << ": q " << got_q[std::size_t(v) * n + j] << " want " << want_q[j];
+      for (int ch = 0; ch < 4; ++ch)
+        EXPECT_EQ(std::memcmp(g + ch, w + ch, sizeof(float)), 0)
+            << what << " view " << v << " pixel " << j << " channel " << ch << ": " << g[ch] << " want " << w[ch];
+      covered += want_c[j].a > 0.0f;
+    }
+    if (::testing::Test::HasFailure()) return covered;  // (one view's report is enough)
+  }
+  return covered;
+}
+
+// Shifts of one column's views: views v = 0.. of rows below source a's row (a's shifts
+// negative, b's positive), from `start` rows away, `step` pixels a metre a row.
+ViewsCase column_case(std::mt19937& rng, int views, float start, float step) {
+  ViewsCase c;
+  c.views = views;
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  const float rows = 80.0f;
+  for (int v = 0; v < kAreaViews; ++v) {
+    const float b = start + float(v);
+    c.shift_a.push_back(-b * step);
+    c.shift_b.push_back((rows - 1.0f - b) * step);
+    c.weight_b.push_back(v % 5 == 0 ? float(v % 2) : u(rng));  // weights 0 and 1 included
+  }
+  return c;
+}
+
+void check_views_kernel(ViewsKernel kernel) {
+  std::mt19937 rng(12);
+  int covered = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    std::uniform_real_distribution<float> u(0.0f, 1.0f);
+    const int views = 1 + trial % kAreaViews;
+    ViewsCase c = column_case(rng, views, float(trial % 70), 0.02f + 0.4f * u(rng));
+    c.n = trial % 7 == 0 ? 1 + trial % 5 : 27;
+    c.f = trial % 3 == 0 ? 1 : 4;
+    c.two_sources = trial % 4 != 0;
+    c.back_layers = trial % 3 != 1;
+    CoverageImage af, ab, bf, bb;
+    random_line(rng, c.n, c.f, false, af);
+    random_line(rng, c.n, c.f, true, ab);
+    random_line(rng, c.n, c.f, false, bf);
+    random_line(rng, c.n, c.f, true, bb);
+    covered += expect_views_match(kernel, c, af, ab, bf, bb, "trial " + std::to_string(trial));
+    if (::testing::Test::HasFailure()) return;
+  }
+  EXPECT_GT(covered, 20000);  // (what the lines cover: the comparison is not of empty pixels)
+}
+
+#if PX_WARP_HAVE_V4
+#define PX_NEEDS_V4() \
+  if (!warp_isa::have_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512)"
+#else
+#define PX_NEEDS_V4() GTEST_SKIP() << "built without the x86-64-v4 kernel"
+#endif
+
+// Random columns of views: surfaces, folds, jumps, empty runs, partial coverage, back layers,
+// one or two sources, 1 to 16 views, f = 1 and 4, lines of 1 to 27 pixels.
+TEST(AreaWarpViews, VectorKernelIsTheScalarKernelBitForBit) {
+  PX_NEEDS_V4();
+  check_views_kernel(&views_kernel_v4);
+}
+
+// What mdibr calls (the vector kernel where the CPU has it, else the plain loop).
+TEST(AreaWarpViews, DispatchIsTheScalarKernelBitForBit) { check_views_kernel(&area_warp_views); }
+
+// Both traversal directions in one call: the source's own row (shift 0 and -0: forward) among
+// views on either side of it, and shifts of both signs in every lane order.
+TEST(AreaWarpViews, BothTraversalDirectionsInOneCall) {
+  PX_NEEDS_V4();
+  std::mt19937 rng(7);
+  for (int trial = 0; trial < 60; ++trial) {
+    ViewsCase c = column_case(rng, kAreaViews, 0.0f, 0.3f);
+    std::uniform_real_distribution<float> u(-1.5f, 1.5f);
+    for (int v = 0; v < kAreaViews; ++v) {
+      c.shift_a[std::size_t(v)] = v == 3 ? 0.0f : v == 9 ? -0.0f : u(rng);
+      c.shift_b[std::size_t(v)] = v == 5 ? -0.0f : u(rng);
+    }
+    CoverageImage af, ab, bf, bb;
+    random_line(rng, c.n, c.f, false, af);
+    random_line(rng, c.n, c.f, true, ab);
+    random_line(rng, c.n, c.f, false, bf);
+    random_line(rng, c.n, c.f, true, bb);
+    expect_views_match(&views_kernel_v4, c, af, ab, bf, bb, "trial " + std::to_string(trial));
+    if (HasFailure()) return;
+  }
+}
+
+// Empty lines (a source, a layer or both with no sample), samples only at the line's ends,
+// and shifts that move everything off the line or onto its ends.
+TEST(AreaWarpViews, EmptyLinesAndLinesAtTheEdges) {
+  PX_NEEDS_V4();
+  std::mt19937 rng(3);
+  const int n = 27, f = 4;
+  CoverageImage empty, ends, full, sparse;
+  empty.resize(1, n * f);
+  std::fill(empty.q.begin(), empty.q.end(), kInf);
+  std::fill(empty.color.begin(), empty.color.end(), 0u);
+  prepare_lines(empty, 0.01f);
+  ends = empty;
+  for (int i : {0, 1, 2, n * f - 3, n * f - 2, n * f - 1}) {
+    ends.q[std::size_t(i)] = i < 3 ? 0.5f : 2.0f;
+    ends.color[std::size_t(i)] = pack({200, 100, 50, 1});
+  }
+  prepare_lines(ends, 0.01f);
+  random_line(rng, n, f, false, full);
+  random_line(rng, n, f, true, sparse);
+  for (float step : {0.01f, 0.5f, 3.0f, 1e6f}) {
+    const ViewsCase c = column_case(rng, kAreaViews, 0.0f, step);
+    const std::string s = " step " + std::to_string(step);
+    expect_views_match(&views_kernel_v4, c, empty, empty, empty, empty, "all empty" + s);
+    expect_views_match(&views_kernel_v4, c, full, empty, empty, sparse, "b's front empty" + s);
+    expect_views_match(&views_kernel_v4, c, empty, sparse, full, empty, "a's front empty" + s);
+    expect_views_match(&views_kernel_v4, c, ends, ends, full, sparse, "ends" + s);
+    expect_views_match(&views_kernel_v4, c, ends, empty, ends, ends, "ends, both" + s);
+    if (HasFailure()) return;
+  }
 }
 
 }  // namespace
