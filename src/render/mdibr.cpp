@@ -94,9 +94,9 @@ struct ThreadState {
   WarpScratch scratch;
   LineImage row_major, target;
   std::vector<LineImage> top, bottom;  // one per column of the block
-  AreaScratch area;
+  AreaViewsScratch area;
   CoverageImage area_front, area_back;
-  std::vector<Premul> premul, view_c;  // view_c, view_q: a warped view, column-major
+  std::vector<Premul> premul, view_c;  // view_c, view_q: warped views, column-major (area_view)
   std::vector<float> view_q;
   struct Layers { CoverageImage front, back; };
   std::vector<Layers> area_top, area_bottom;  // one per column of the block
@@ -328,18 +328,43 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
     }
   };
 
-  // The area warp's vertical pass of one view into ts.target at view resolution: each column
-  // of the top (and bottom) layers to the view's L_y pixels, then coverage to holes.
-  const auto area_vertical = [&](ThreadState& ts, std::size_t slot, double sy, float wb) {
+  // The area warp's vertical pass of views [k0, k1) of column slot `slot` (rows[k]: their
+  // rows) at view resolution, all at once: they warp the same top and bottom layers, only
+  // their shifts and weights differ (area_warp_views: one AVX-512 lane a view). Each column of
+  // the layers to the views' L_y pixels; view k - k0 lands in ts.view_q/view_c at area_view.
+  const auto area_view = [&](std::size_t slot, std::size_t v) { return (slot * kAreaViews + v) * view_px; };
+  const auto area_vertical_views = [&](ThreadState& ts, std::size_t slot, const std::vector<int>& rows, std::size_t k0,
+                                       std::size_t k1) {
     const ThreadState::Layers& top = ts.area_top[slot];
     const ThreadState::Layers& bottom = ts.area_bottom[slot];
-    ts.view_q.resize(view_px);
-    ts.view_c.resize(view_px);
-    for (int x = 0; x < Lx; ++x) {
-      const AreaSource st{top.front.line(x), top.back.line(x), float(-(sy - sy_top) * ky)};
-      const AreaSource sb = single ? AreaSource{} : AreaSource{bottom.front.line(x), bottom.back.line(x), float(-(sy - sy_bottom) * ky)};
-      area_warp_lines(st, sb, wb, Ly, R, join, ts.area, ts.view_q.data() + std::size_t(x) * Ly, ts.view_c.data() + std::size_t(x) * Ly);
+    const int n_views = int(k1 - k0);
+    std::array<float, kAreaViews> shift_top{}, shift_bottom{}, weight_b{};
+    for (int v = 0; v < n_views; ++v) {
+      const double sy = d.slope_y(rows[k0 + std::size_t(v)]);
+      shift_top[std::size_t(v)] = float(-(sy - sy_top) * ky);
+      shift_bottom[std::size_t(v)] = single ? 0.0f : float(-(sy - sy_bottom) * ky);
+      weight_b[std::size_t(v)] = pass_sources(sy, sy_top, !single, sy_bottom, ky, true).weight_b;
     }
+    std::array<float*, kAreaViews> out_q{};
+    std::array<Premul*, kAreaViews> out_c{};
+    for (int x = 0; x < Lx; ++x) {
+      for (int v = 0; v < n_views; ++v) {
+        const std::size_t o = area_view(slot, std::size_t(v)) + std::size_t(x) * Ly;
+        out_q[std::size_t(v)] = ts.view_q.data() + o;
+        out_c[std::size_t(v)] = ts.view_c.data() + o;
+      }
+      const AreaSource st{top.front.line(x), top.back.line(x), 0.0f};
+      const AreaSource sb = single ? AreaSource{} : AreaSource{bottom.front.line(x), bottom.back.line(x), 0.0f};
+      area_warp_views(st, sb, shift_top.data(), shift_bottom.data(), weight_b.data(), n_views, Ly, R, join, ts.area, out_q.data(),
+                      out_c.data());
+    }
+  };
+
+  // One view of the area warp's vertical pass (warped at `view`, area_view) into ts.target:
+  // coverage to holes.
+  const auto area_vertical = [&](ThreadState& ts, std::size_t view) {
+    const float* const view_q = ts.view_q.data() + view;
+    const Premul* const view_c = ts.view_c.data() + view;
     // Pixels not wholly covered are holes: hole filling finds what their uncovered part
     // shows (area_resolve: laid under what covers the rest). On 256 views this and the rule
     // for the background plane score 0.0004 (default scene, minimum +0.019) and 0.0022
@@ -347,16 +372,16 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
     LineImage& target = ts.target;
     target.resize(Lx, Ly);
     for (std::size_t i = 0; i < view_px; ++i) {
-      const Premul p = ts.view_c[i];
-      if (p.a >= 0.5f && p.a < kCovered && !(ts.view_q[i] < q_bg)) {
+      const Premul p = view_c[i];
+      if (p.a >= 0.5f && p.a < kCovered && !(view_q[i] < q_bg)) {
         // Mostly the background plane: the rest is background too (hole filling would see a
         // gap bounded by the surface beside it, and copy that surface in).
-        target.q[i] = ts.view_q[i];
+        target.q[i] = view_q[i];
         target.color[i] = over(p, settings.background);
       } else if (p.a < kCovered) {
         target.q[i] = kInf;
       } else {
-        target.q[i] = ts.view_q[i];
+        target.q[i] = view_q[i];
         target.color[i] = over(Premul{p.r / p.a, p.g / p.a, p.b / p.a, 1.0f}, 0);
       }
     }
@@ -364,14 +389,15 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
 
   // The area warp's view from its filled target: what covers a hole's pixel over what the
   // filling found; the depth as resolve_warped gives it.
-  const auto area_resolve = [&](ThreadState& ts) {
+  const auto area_resolve = [&](ThreadState& ts, std::size_t view) {
+    const Premul* const view_c = ts.view_c.data() + view;
     ts.color.resize(view_px);
     ts.depth.resize(view_px);
     for (int x = 0; x < Lx; ++x)
       for (int y = 0; y < Ly; ++y) {
         const std::size_t i = std::size_t(x) * Ly + std::size_t(y), o = std::size_t(y) * Lx + std::size_t(x);
         const bool hole = ts.holes.mask[i];
-        ts.color[o] = hole ? over(ts.view_c[i], ts.target.color[i]) : ts.target.color[i];
+        ts.color[o] = hole ? over(view_c[i], ts.target.color[i]) : ts.target.color[i];
         const float q = ts.target.q[i];
         ts.depth[o] = !(q < q_bg) ? kInf : hole ? std::numeric_limits<float>::quiet_NaN() : q;
       }
@@ -392,38 +418,53 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
       rows = std::max(rows, columns[c].second.size());
     }
     ts.ms_horizontal += ms_since(t0);
-    // Row by row over the block's columns.
-    for (std::size_t k = 0; k < rows; ++k) {
-      for (std::size_t c = c0; c < c1; ++c) {
-        if (k >= columns[c].second.size()) continue;
-        const int a = columns[c].first, b = columns[c].second[k];
-        const double sx = d.slope_x(a), sy = d.slope_y(b);
-        // Vertical pass: v moves by -(s_y - s_y,src) q k_y (rows grow downwards).
+    // Row by row over the block's columns. The area warp warps each column's views kAreaViews
+    // rows at a time (they share the sources), then finishes them row by row as high does.
+    const std::size_t group = area ? std::size_t(kAreaViews) : std::max<std::size_t>(rows, 1);
+    if (area) {
+      ts.view_q.resize(std::size_t(kColumnBlock) * kAreaViews * view_px);
+      ts.view_c.resize(ts.view_q.size());
+    }
+    for (std::size_t k0 = 0; k0 < rows; k0 += group) {
+      const std::size_t k1 = std::min(rows, k0 + group);
+      if (area) {
         t0 = std::chrono::steady_clock::now();
-        const PassSources p = pass_sources(sy, sy_top, !single, sy_bottom, ky, true);
-        if (area) {
-          area_vertical(ts, c - c0, sy, p.weight_b);
-        } else {
-          warp_pass(ts.top[c - c0], p.shift_a, single ? nullptr : &ts.bottom[c - c0], p.shift_b, p.weight_b, join, paper, ts.scratch,
-                    ts.target);
-        }
+        for (std::size_t c = c0; c < c1; ++c)
+          if (k0 < columns[c].second.size()) area_vertical_views(ts, c - c0, columns[c].second, k0, std::min(k1, columns[c].second.size()));
         ts.ms_vertical += ms_since(t0);
-        t0 = std::chrono::steady_clock::now();
-        const std::span<const float> prev_view =
-            prev.empty() ? std::span<const float>() : std::span<const float>(prev.depth.data() + ViewId{a, b}.index(nx) * view_px, view_px);
-        if (fill_holes_on) {
-          ts.stats.holes.add(fill_holes(ts.target, sx, sy, S, prev_view, Lx, Ly, fill, ts.holes));
-        } else {
-          ts.holes.mask.assign(ts.target.q.size(), 0);
-          for (std::size_t i = 0; i < ts.target.q.size(); ++i)
-            if (!(ts.target.q[i] < kInf)) { ts.target.color[i] = settings.background; ts.holes.mask[i] = 1; ++ts.stats.holes.holes; }
+      }
+      for (std::size_t k = k0; k < k1; ++k) {
+        for (std::size_t c = c0; c < c1; ++c) {
+          if (k >= columns[c].second.size()) continue;
+          const int a = columns[c].first, b = columns[c].second[k];
+          const double sx = d.slope_x(a), sy = d.slope_y(b);
+          // Vertical pass: v moves by -(s_y - s_y,src) q k_y (rows grow downwards).
+          t0 = std::chrono::steady_clock::now();
+          const PassSources p = pass_sources(sy, sy_top, !single, sy_bottom, ky, true);
+          if (area) {
+            area_vertical(ts, area_view(c - c0, k - k0));
+          } else {
+            warp_pass(ts.top[c - c0], p.shift_a, single ? nullptr : &ts.bottom[c - c0], p.shift_b, p.weight_b, join, paper, ts.scratch,
+                      ts.target);
+          }
+          ts.ms_vertical += ms_since(t0);
+          t0 = std::chrono::steady_clock::now();
+          const std::span<const float> prev_view =
+              prev.empty() ? std::span<const float>() : std::span<const float>(prev.depth.data() + ViewId{a, b}.index(nx) * view_px, view_px);
+          if (fill_holes_on) {
+            ts.stats.holes.add(fill_holes(ts.target, sx, sy, S, prev_view, Lx, Ly, fill, ts.holes));
+          } else {
+            ts.holes.mask.assign(ts.target.q.size(), 0);
+            for (std::size_t i = 0; i < ts.target.q.size(); ++i)
+              if (!(ts.target.q[i] < kInf)) { ts.target.color[i] = settings.background; ts.holes.mask[i] = 1; ++ts.stats.holes.holes; }
+          }
+          ts.ms_fill += ms_since(t0);
+          t0 = std::chrono::steady_clock::now();
+          if (area) area_resolve(ts, area_view(c - c0, k - k0));
+          else resolve_warped(ts.target, ts.holes.mask, S, Lx, Ly, q_bg, ts.color, ts.depth);
+          sink({a, b}, ts.color, ts.depth);  // (a frame's sink writes the view under its lenses)
+          ts.ms_resolve += ms_since(t0);
         }
-        ts.ms_fill += ms_since(t0);
-        t0 = std::chrono::steady_clock::now();
-        if (area) area_resolve(ts);
-        else resolve_warped(ts.target, ts.holes.mask, S, Lx, Ly, q_bg, ts.color, ts.depth);
-        sink({a, b}, ts.color, ts.depth);  // (a frame's sink writes the view under its lenses)
-        ts.ms_resolve += ms_since(t0);
       }
     }
   });

@@ -6,9 +6,9 @@
 // source but the source's own row, which runs as a second pass of its own lanes). What differs
 // per lane is where a sample lands: its interval [L, R), the pixels it overlaps, and when a
 // lane's piece (one surface's share of one pixel) is complete and laid over that lane's target
-// pixel, which is a gather and a scatter of the lane's pixel state. The targets are
-// lane-major (field[j * 16 + lane]), so the merges of layers and sources are plain vector
-// loads and stores.
+// pixel: a gather of the lane's pixel state where something lies there already (a bit a
+// pixel tells), stores lane by lane. The targets are lane-major (field[j * 16 + lane]), so
+// the merges of layers and sources are plain vector loads and stores.
 //
 // Every lane does the scalar kernel's IEEE operations in its order (no FMA:
 // -ffp-contract=off; min and max with the operands in the order that makes _mm512_min_ps and
@@ -32,6 +32,9 @@
 
 namespace px::warp_isa::v4 {
 namespace {
+
+
+
 
 constexpr int kLanes = 16;
 static_assert(kLanes == kAreaViews);
@@ -68,16 +71,29 @@ struct Pieces {
   __mmask16 has;  // lanes with j >= 0
 };
 
-// lay_over (area_warp.cpp) in the lanes of m.
-inline void lay_over(const Pieces& p, __mmask16 m, const Target& t) {
+// lay_over (area_warp.cpp) in the lanes of m. occ: each lane's pixels that hold something
+// (bit j), where use_occ (lines of up to 32 pixels); else the pixel's extent tells (hi > lo).
+inline void lay_over(const Pieces& p, __mmask16 m, const Target& t, __m512i& occ, bool use_occ) {
   m &= _mm512_cmp_ps_mask(p.a, _mm512_set1_ps(kSliver), _CMP_GT_OQ);
   if (!m) return;
   const __m512i idx = _mm512_add_epi32(_mm512_slli_epi32(p.j, 4), _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15));
   const __m512 zero = _mm512_setzero_ps();
   const __m512 q = _mm512_div_ps(p.qw, p.a);
-  const __m512 tlo = _mm512_mask_i32gather_ps(zero, m, idx, t.lo, 4);
-  const __m512 thi = _mm512_mask_i32gather_ps(zero, m, idx, t.hi, 4);
-  const __mmask16 occupied = m & _mm512_cmp_ps_mask(thi, tlo, _CMP_GT_OQ);
+  __m512 tlo = zero, thi = zero;
+  __mmask16 occupied;
+  if (use_occ) {
+    const __m512i bit = _mm512_sllv_epi32(_mm512_set1_epi32(1), p.j);
+    occupied = _mm512_mask_test_epi32_mask(m, occ, bit);
+    occ = _mm512_mask_or_epi32(occ, m, occ, bit);
+    if (occupied) {
+      tlo = _mm512_mask_i32gather_ps(zero, occupied, idx, t.lo, 4);
+      thi = _mm512_mask_i32gather_ps(zero, occupied, idx, t.hi, 4);
+    }
+  } else {
+    tlo = _mm512_mask_i32gather_ps(zero, m, idx, t.lo, 4);
+    thi = _mm512_mask_i32gather_ps(zero, m, idx, t.hi, 4);
+    occupied = m & _mm512_cmp_ps_mask(thi, tlo, _CMP_GT_OQ);
+  }
   __m512 r = p.r, g = p.g, b = p.b, a = p.a, tq = q, lo = p.lo, hi = p.hi;
   if (occupied) {
     const __m512 overlap = std_max(zero, _mm512_sub_ps(std_min(p.hi, thi), std_max(p.lo, tlo)));
@@ -101,13 +117,23 @@ inline void lay_over(const Pieces& p, __mmask16 m, const Target& t) {
     lo = _mm512_mask_mov_ps(lo, occupied, std_min(tlo, p.lo));
     hi = _mm512_mask_mov_ps(hi, occupied, std_max(thi, p.hi));
   }
-  _mm512_mask_i32scatter_ps(t.r, m, idx, r, 4);
-  _mm512_mask_i32scatter_ps(t.g, m, idx, g, 4);
-  _mm512_mask_i32scatter_ps(t.b, m, idx, b, 4);
-  _mm512_mask_i32scatter_ps(t.a, m, idx, a, 4);
-  _mm512_mask_i32scatter_ps(t.q, m, idx, tq, 4);
-  _mm512_mask_i32scatter_ps(t.lo, m, idx, lo, 4);
-  _mm512_mask_i32scatter_ps(t.hi, m, idx, hi, 4);
+  // Stored lane by lane: for the few lanes a piece ends in at once, seven scatters measured
+  // slower here (a column of 80 views: 3.6 against 2.8 ms, docs/performance.md).
+  alignas(64) float buf[7][kLanes];
+  alignas(64) int jj[kLanes];
+  _mm512_store_ps(buf[0], r);
+  _mm512_store_ps(buf[1], g);
+  _mm512_store_ps(buf[2], b);
+  _mm512_store_ps(buf[3], a);
+  _mm512_store_ps(buf[4], tq);
+  _mm512_store_ps(buf[5], lo);
+  _mm512_store_ps(buf[6], hi);
+  _mm512_store_si512(jj, idx);
+  for (unsigned bits = m; bits; bits &= bits - 1) {
+    const int l = __builtin_ctz(bits), o = jj[l];
+    t.r[o] = buf[0][l]; t.g[o] = buf[1][l]; t.b[o] = buf[2][l]; t.a[o] = buf[3][l];
+    t.q[o] = buf[4][l]; t.lo[o] = buf[5][l]; t.hi[o] = buf[6][l];
+  }
 }
 
 // area_warp_line (area_warp.cpp) in the lanes of `active`, which all traverse one way, into t
@@ -128,6 +154,10 @@ void warp_line(const AreaLine& s, __m512 shift, __mmask16 active, bool forward, 
   const auto X_at = [&](int i) { return _mm512_loadu_ps(X + std::size_t(i) * kLanes); };
   const __m512 vhalf = _mm512_set1_ps(half), vpoint5 = _mm512_set1_ps(0.5f), zero = _mm512_setzero_ps(), vfn = _mm512_set1_ps(fn);
   const __m512i nm1 = _mm512_set1_epi32(n - 1), one = _mm512_set1_epi32(1);
+  // Which pixels of each lane hold something (bit j; lines of up to 32 pixels, else the
+  // state's own extent tells: empty where hi <= lo).
+  const bool use_occ = n <= 32;
+  __m512i occ = _mm512_setzero_si512();
   Pieces p;
   p.j = _mm512_set1_epi32(-1);
   p.r = p.g = p.b = p.a = p.lo = p.hi = p.qw = zero;
@@ -135,7 +165,7 @@ void warp_line(const AreaLine& s, __m512 shift, __mmask16 active, bool forward, 
   const int step = forward ? 1 : -1;
   for (int i = forward ? first : end - 1; i >= first && i < end; i += step) {
     if (p.has && !joins[forward ? i : i + 1]) {  // a new surface: lay the last one's pieces
-      lay_over(p, p.has, t);
+      lay_over(p, p.has, t, occ, use_occ);
       p.j = _mm512_set1_epi32(-1);
       p.has = 0;
     }
@@ -164,7 +194,7 @@ void warp_line(const AreaLine& s, __m512 shift, __mmask16 active, bool forward, 
       m &= _mm512_cmp_ps_mask(o, zero, _CMP_GT_OQ);
       if (!m) continue;
       const __mmask16 fresh = m & _mm512_cmp_epi32_mask(j, p.j, _MM_CMPINT_NE);
-      if (fresh & p.has) lay_over(p, fresh & p.has, t);
+      if (fresh & p.has) lay_over(p, fresh & p.has, t, occ, use_occ);
       if (fresh) {  // p = Piece{j, {}, l, h, 0}
         p.j = _mm512_mask_mov_epi32(p.j, fresh, j);
         p.r = _mm512_mask_mov_ps(p.r, fresh, zero);
@@ -185,7 +215,7 @@ void warp_line(const AreaLine& s, __m512 shift, __mmask16 active, bool forward, 
       p.hi = _mm512_mask_mov_ps(p.hi, m, std_max(p.hi, h));
     }
   }
-  if (p.has) lay_over(p, p.has, t);
+  if (p.has) lay_over(p, p.has, t, occ, use_occ);
 }
 
 // area_warp_source (area_warp.cpp): front, then the back layer added where it brings coverage,

@@ -304,7 +304,7 @@ void check_views_kernel(ViewsKernel kernel) {
     std::uniform_real_distribution<float> u(0.0f, 1.0f);
     const int views = 1 + trial % kAreaViews;
     ViewsCase c = column_case(rng, views, float(trial % 70), 0.02f + 0.4f * u(rng));
-    c.n = trial % 7 == 0 ? 1 + trial % 5 : 27;
+    c.n = trial % 7 == 0 ? 1 + trial % 5 : trial % 11 == 0 ? 40 : 27;  // (over 32 pixels: no occupancy bits)
     c.f = trial % 3 == 0 ? 1 : 4;
     c.two_sources = trial % 4 != 0;
     c.back_layers = trial % 3 != 1;
@@ -327,7 +327,7 @@ void check_views_kernel(ViewsKernel kernel) {
 #endif
 
 // Random columns of views: surfaces, folds, jumps, empty runs, partial coverage, back layers,
-// one or two sources, 1 to 16 views, f = 1 and 4, lines of 1 to 27 pixels.
+// one or two sources, 1 to 16 views, f = 1 and 4, lines of 1 to 40 pixels.
 TEST(AreaWarpViews, VectorKernelIsTheScalarKernelBitForBit) {
   PX_NEEDS_V4();
   check_views_kernel(&views_kernel_v4);
