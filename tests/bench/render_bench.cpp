@@ -1,7 +1,11 @@
 // The frame's kernels at the paper display (48 x 27 views, S = 4: 192 x 108 subpixels):
-// the splatter (points per second), each 1-D warping pass (views per second) and the
-// interleave (bytes per second, beside a memcpy of the same bytes).
+// the splatter (points per second), each 1-D warping pass (views per second), the fast
+// quality's vertical pass (views per second, 16 at once and one by one) and the interleave
+// (bytes per second, beside a memcpy of the same bytes).
+#include <array>
+#include <cmath>
 #include <cstring>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 
@@ -9,6 +13,7 @@
 #include "interleave/interleave.h"
 #include "scene/scene.h"
 #include "splat/splat.h"
+#include "warp/area_warp.h"
 #include "warp/warp.h"
 
 namespace px {
@@ -91,6 +96,75 @@ void BM_WarpPass(benchmark::State& state, bool vertical) {
   state.counters["subpixels_per_view"] = double(a.lines) * a.length;
 }
 
+// The fast quality's vertical pass of one grid column (80 views x 48 lines, two sources with
+// their two layers, as mdibr.cpp makes them: each reference row cut into view pixels of two
+// layers, split_layers, then columns), 16 views at once (area_warp_views) or one by one
+// (area_warp_lines).
+void BM_AreaVertical(benchmark::State& state, bool lanes) {
+  const Display d = paper_display();
+  const int Lx = d.lenses_x(), Ly = d.lenses_y();
+  const float join = 3.0f * float(d.zpp_width_m() / (Lx * kS)), join_fine = join / float(kS);
+  const float ky = float(Ly / d.zpp_height_m());
+  struct Layers { CoverageImage front, back; };
+  const auto layers = [&](double sy) {
+    const LineImage rows = reference(d.slope_x(20), sy, false);
+    CoverageImage f, b;
+    f.resize(rows.lines, Lx);
+    b.resize(rows.lines, Lx);
+    std::vector<Premul> premul(std::size_t(rows.length));
+    for (int y = 0; y < rows.lines; ++y) {
+      const float* q = rows.q_line(y);
+      const Rgba8* c = rows.c_line(y);
+      for (int i = 0; i < rows.length; ++i)
+        premul[std::size_t(i)] = std::isfinite(q[i]) ? Premul{float(red(c[i])), float(green(c[i])), float(blue(c[i])), 1.0f} : Premul{};
+      split_layers(q, premul.data(), Lx, kS, join, f.q_line(y), f.c_line(y), b.q_line(y), b.c_line(y));
+    }
+    Layers out;
+    transpose(f, out.front);
+    transpose(b, out.back);
+    prepare_lines(out.front, join_fine);
+    prepare_lines(out.back, join_fine);
+    return out;
+  };
+  const double sy_top = d.slope_y(0), sy_bottom = d.slope_y(d.views_y() - 1);
+  const Layers top = layers(sy_top), bottom = layers(sy_bottom);
+  std::vector<float> out_q(std::size_t(kAreaViews) * Ly);
+  std::vector<Premul> out_c(out_q.size());
+  std::array<float*, kAreaViews> oq{};
+  std::array<Premul*, kAreaViews> oc{};
+  for (int v = 0; v < kAreaViews; ++v) {
+    oq[std::size_t(v)] = out_q.data() + std::size_t(v) * Ly;
+    oc[std::size_t(v)] = out_c.data() + std::size_t(v) * Ly;
+  }
+  AreaViewsScratch scratch;
+  std::array<float, kAreaViews> sa{}, sb{}, wb{};
+  for (auto _ : state) {
+    for (int b0 = 0; b0 < d.views_y(); b0 += kAreaViews) {
+      const int views = std::min(kAreaViews, d.views_y() - b0);
+      for (int v = 0; v < views; ++v) {
+        const double sy = d.slope_y(b0 + v);
+        sa[std::size_t(v)] = float(-(sy - sy_top) * ky);
+        sb[std::size_t(v)] = float(-(sy - sy_bottom) * ky);
+        wb[std::size_t(v)] = float((sy - sy_top) / (sy_bottom - sy_top));
+      }
+      for (int x = 0; x < Lx; ++x) {
+        AreaSource st{top.front.line(x), top.back.line(x), 0.0f}, sbt{bottom.front.line(x), bottom.back.line(x), 0.0f};
+        if (lanes) {
+          area_warp_views(st, sbt, sa.data(), sb.data(), wb.data(), views, Ly, kS, join, scratch, oq.data(), oc.data());
+          continue;
+        }
+        for (int v = 0; v < views; ++v) {
+          st.shift = sa[std::size_t(v)];
+          sbt.shift = sb[std::size_t(v)];
+          area_warp_lines(st, sbt, wb[std::size_t(v)], Ly, kS, join, scratch.scalar, oq[std::size_t(v)], oc[std::size_t(v)]);
+        }
+      }
+      benchmark::DoNotOptimize(out_q.data());
+    }
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * d.views_y());  // views
+}
+
 void BM_Interleave(benchmark::State& state) {
   const Display d = paper_display();
   ViewSet views(d, pack_rgba(10, 20, 30));
@@ -116,6 +190,8 @@ void BM_MemcpyEia(benchmark::State& state) {
 BENCHMARK(BM_Splat)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_WarpPass, horizontal, false)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_WarpPass, vertical, true)->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_AreaVertical, views_16_at_once, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_AreaVertical, views_one_by_one, false)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Interleave)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MemcpyEia)->Unit(benchmark::kMillisecond);
 
