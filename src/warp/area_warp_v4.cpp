@@ -218,6 +218,26 @@ void warp_line(const AreaLine& s, __m512 shift, __mmask16 active, bool forward, 
   if (p.has) lay_over(p, p.has, t, occ, use_occ);
 }
 
+// Pixel j of two lane-major targets: t, what is there, and u, what comes over or beside it;
+// `brings`: the lanes where u has coverage, split into `only` (t has none) and `both`.
+struct PixelPair {
+  __m512 tr, tg, tb, ta, tq, ur, ug, ub, ua, uq;
+  __mmask16 brings, only, both;
+};
+inline bool load_pair(const Target& t, const Target& u, int j, PixelPair& p) {
+  const std::size_t o = std::size_t(j) * kLanes;
+  const __m512 sliver = _mm512_set1_ps(kSliver);
+  p.ua = _mm512_loadu_ps(u.a + o);
+  p.brings = _mm512_cmp_ps_mask(p.ua, sliver, _CMP_GT_OQ);
+  if (!p.brings) return false;
+  p.ta = _mm512_loadu_ps(t.a + o);
+  p.only = p.brings & ~_mm512_cmp_ps_mask(p.ta, sliver, _CMP_GT_OQ);
+  p.both = p.brings & ~p.only;
+  p.tr = _mm512_loadu_ps(t.r + o), p.tg = _mm512_loadu_ps(t.g + o), p.tb = _mm512_loadu_ps(t.b + o), p.tq = _mm512_loadu_ps(t.q + o);
+  p.ur = _mm512_loadu_ps(u.r + o), p.ug = _mm512_loadu_ps(u.g + o), p.ub = _mm512_loadu_ps(u.b + o), p.uq = _mm512_loadu_ps(u.q + o);
+  return true;
+}
+
 // area_warp_source (area_warp.cpp): front, then the back layer added where it brings coverage,
 // the front's first where both would exceed full coverage. t2: scratch target.
 void warp_source(const AreaSource& s, __m512 shift, __mmask16 lanes, int n, int f, float* X, const Target& t, const Target& t2) {
@@ -228,28 +248,23 @@ void warp_source(const AreaSource& s, __m512 shift, __mmask16 lanes, int n, int 
   t2.clear(n);
   warp_line(s.back, shift, fwd, true, n, f, X, t2);
   warp_line(s.back, shift, bwd, false, n, f, X, t2);
-  const __m512 sliver = _mm512_set1_ps(kSliver), one = _mm512_set1_ps(1.0f);
+  const __m512 one = _mm512_set1_ps(1.0f);
+  PixelPair p;
   for (int j = 0; j < n; ++j) {
+    if (!load_pair(t, t2, j, p)) continue;
     const std::size_t o = std::size_t(j) * kLanes;
-    const __m512 ba = _mm512_loadu_ps(t2.a + o);
-    const __mmask16 back = _mm512_cmp_ps_mask(ba, sliver, _CMP_GT_OQ);
-    if (!back) continue;
-    const __m512 fa = _mm512_loadu_ps(t.a + o);
-    const __mmask16 only = back & ~_mm512_cmp_ps_mask(fa, sliver, _CMP_GT_OQ), both = back & ~only;
-    const __m512 br = _mm512_loadu_ps(t2.r + o), bg = _mm512_loadu_ps(t2.g + o), bb = _mm512_loadu_ps(t2.b + o);
-    const __m512 bq = _mm512_loadu_ps(t2.q + o);
-    const __m512 k = std_min(one, _mm512_div_ps(_mm512_sub_ps(one, fa), ba));
-    const __m512 add_a = _mm512_mul_ps(ba, k);
-    const __m512 r = _mm512_mask_mov_ps(_mm512_add_ps(_mm512_loadu_ps(t.r + o), _mm512_mul_ps(br, k)), only, br);
-    const __m512 g = _mm512_mask_mov_ps(_mm512_add_ps(_mm512_loadu_ps(t.g + o), _mm512_mul_ps(bg, k)), only, bg);
-    const __m512 b = _mm512_mask_mov_ps(_mm512_add_ps(_mm512_loadu_ps(t.b + o), _mm512_mul_ps(bb, k)), only, bb);
-    const __m512 a = _mm512_mask_mov_ps(_mm512_add_ps(fa, add_a), only, ba);
-    const __mmask16 take_q = only | (both & _mm512_cmp_ps_mask(add_a, fa, _CMP_GT_OQ));
-    _mm512_mask_storeu_ps(t.r + o, back, r);
-    _mm512_mask_storeu_ps(t.g + o, back, g);
-    _mm512_mask_storeu_ps(t.b + o, back, b);
-    _mm512_mask_storeu_ps(t.a + o, back, a);
-    _mm512_mask_storeu_ps(t.q + o, take_q, bq);
+    const __m512 k = std_min(one, _mm512_div_ps(_mm512_sub_ps(one, p.ta), p.ua));
+    const __m512 add_a = _mm512_mul_ps(p.ua, k);
+    const __m512 r = _mm512_mask_mov_ps(_mm512_add_ps(p.tr, _mm512_mul_ps(p.ur, k)), p.only, p.ur);
+    const __m512 g = _mm512_mask_mov_ps(_mm512_add_ps(p.tg, _mm512_mul_ps(p.ug, k)), p.only, p.ug);
+    const __m512 b = _mm512_mask_mov_ps(_mm512_add_ps(p.tb, _mm512_mul_ps(p.ub, k)), p.only, p.ub);
+    const __m512 a = _mm512_mask_mov_ps(_mm512_add_ps(p.ta, add_a), p.only, p.ua);
+    const __mmask16 take_q = p.only | (p.both & _mm512_cmp_ps_mask(add_a, p.ta, _CMP_GT_OQ));
+    _mm512_mask_storeu_ps(t.r + o, p.brings, r);
+    _mm512_mask_storeu_ps(t.g + o, p.brings, g);
+    _mm512_mask_storeu_ps(t.b + o, p.brings, b);
+    _mm512_mask_storeu_ps(t.a + o, p.brings, a);
+    _mm512_mask_storeu_ps(t.q + o, take_q, p.uq);
   }
 }
 
@@ -277,19 +292,16 @@ void area_warp_views_isa(const AreaSource& a, const AreaSource& b, const float* 
     warp_source(b, _mm512_maskz_loadu_ps(used, shift_b), used, n, f, X, tb, t2);
     // One surface seen by both: the colours blend towards the nearer source; otherwise the
     // nearer is laid over the farther (area_warp_lines).
-    const __m512 one = _mm512_set1_ps(1.0f), sliver = _mm512_set1_ps(kSliver), dq = _mm512_set1_ps(join_dq);
+    const __m512 one = _mm512_set1_ps(1.0f), dq = _mm512_set1_ps(join_dq);
     const __m512 wa = _mm512_sub_ps(one, wb);
     const __mmask16 b_only_source = _mm512_cmp_ps_mask(wb, one, _CMP_GE_OQ), a_only_source = _mm512_cmp_ps_mask(wb, zero, _CMP_LE_OQ);
+    PixelPair pp;
     for (int j = 0; j < n; ++j) {
+      if (!load_pair(ta, tb, j, pp)) continue;
       const std::size_t o = std::size_t(j) * kLanes;
-      const __m512 cba = _mm512_loadu_ps(tb.a + o);
-      const __mmask16 has_b = _mm512_cmp_ps_mask(cba, sliver, _CMP_GT_OQ);
-      if (!has_b) continue;
-      const __m512 caa = _mm512_loadu_ps(ta.a + o);
-      const __mmask16 only_b = has_b & ~_mm512_cmp_ps_mask(caa, sliver, _CMP_GT_OQ), both = has_b & ~only_b;
-      const __m512 car = _mm512_loadu_ps(ta.r + o), cag = _mm512_loadu_ps(ta.g + o), cab = _mm512_loadu_ps(ta.b + o);
-      const __m512 cbr = _mm512_loadu_ps(tb.r + o), cbg = _mm512_loadu_ps(tb.g + o), cbb = _mm512_loadu_ps(tb.b + o);
-      const __m512 qa = _mm512_loadu_ps(ta.q + o), qb = _mm512_loadu_ps(tb.q + o);
+      const __mmask16 has_b = pp.brings, only_b = pp.only, both = pp.both;
+      const __m512 caa = pp.ta, car = pp.tr, cag = pp.tg, cab = pp.tb, qa = pp.tq;
+      const __m512 cba = pp.ua, cbr = pp.ur, cbg = pp.ug, cbb = pp.ub, qb = pp.uq;
       const __mmask16 same = both & _mm512_cmp_ps_mask(_mm512_abs_ps(_mm512_sub_ps(qa, qb)), dq, _CMP_LE_OQ), other = both & ~same;
       // Blend (same surface).
       const __m512 cover = std_max(caa, cba);
