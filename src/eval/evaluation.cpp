@@ -41,19 +41,24 @@ Status evaluation_fits(const Display& d, std::size_t views) {
   return Status::error(msg);
 }
 
-std::optional<EvalMethod> parse_eval_method(const std::string& name) {
-  constexpr std::string_view kFast = "-fast";
-  const bool fast = name.size() > kFast.size() && name.ends_with(kFast);
-  const std::optional<Method> m = parse_method(fast ? name.substr(0, name.size() - kFast.size()) : name);
-  if (!m || (fast && !warps(*m))) return std::nullopt;
-  return EvalMethod{*m, fast ? WarpQuality::Fast : WarpQuality::High};
+std::optional<EvalMethod> parse_eval_method(const std::string& name, WarpQuality plain) {
+  for (const WarpQuality q : {WarpQuality::High, WarpQuality::Fast}) {
+    const std::string suffix = std::string("-") + quality_name(q);
+    if (name.size() <= suffix.size() || !name.ends_with(suffix)) continue;
+    const std::optional<Method> m = parse_method(name.substr(0, name.size() - suffix.size()));
+    if (!m || !warps(*m)) return std::nullopt;
+    return EvalMethod{*m, q};
+  }
+  const std::optional<Method> m = parse_method(name);
+  if (!m) return std::nullopt;
+  return EvalMethod{*m, warps(*m) ? plain : WarpQuality::High};
 }
 
-std::string eval_method_name(const EvalMethod& m) {
-  return std::string(method_name(m.method)) + (m.quality == WarpQuality::Fast ? "-fast" : "");
+std::string eval_method_name(const EvalMethod& m, WarpQuality plain) {
+  return std::string(method_name(m.method)) + (warps(m.method) && m.quality != plain ? std::string("-") + quality_name(m.quality) : "");
 }
 
-std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, int ref_scale, int truth_supersample,
+std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, WarpQuality plain, int ref_scale, int truth_supersample,
                                  std::span<const int> scales, std::span<const double> tolerances, const LodOptions& lod) {
   std::vector<EvalCase> cases;
   auto add = [&](std::string name, EvalMethod m, int scale, bool sweep) {
@@ -66,22 +71,24 @@ std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, int ref_sc
     c.sweep = sweep;
     cases.push_back(std::move(c));
   };
-  bool fast = false;
+  const WarpQuality other = plain == WarpQuality::Fast ? WarpQuality::High : WarpQuality::Fast;
+  bool both = false;
   for (const EvalMethod& m : methods) {  // views/mvr_A_B.png is the ground truth's: MVR with the LOD is "mvr-lod"
     const bool w = warps(m.method);
-    add(w ? eval_method_name(m) : "mvr-lod", m, w ? ref_scale : truth_supersample, false);
-    fast |= m.method == Method::Mdibr && m.quality == WarpQuality::Fast;
+    add(w ? eval_method_name(m, plain) : "mvr-lod", m, w ? ref_scale : truth_supersample, false);
+    both |= m.method == Method::Mdibr && m.quality == other;
   }
   for (int s : scales) {
     if (s == ref_scale) continue;
-    add("mdibr@" + std::to_string(s), {}, s, true);
-    if (fast && s > 1) add("mdibr-fast@" + std::to_string(s), {Method::Mdibr, WarpQuality::Fast}, s, true);
+    add("mdibr@" + std::to_string(s), {Method::Mdibr, plain}, s, true);
+    if (both && s > 1)  // (at S = 1 both qualities are one warp)
+      add(eval_method_name({Method::Mdibr, other}, plain) + "@" + std::to_string(s), {Method::Mdibr, other}, s, true);
   }
   for (double t : tolerances)
     for (Method m : {Method::Mvr, Method::Mdibr}) {
       char name[48];
       std::snprintf(name, sizeof name, "%s@lod%g", method_name(m), t);
-      add(name, {m}, warps(m) ? ref_scale : truth_supersample, true);
+      add(name, {m, warps(m) ? plain : WarpQuality::High}, warps(m) ? ref_scale : truth_supersample, true);
       cases.back().settings.lod.enabled = true;
       cases.back().settings.lod.view.tolerance_px = t;
     }

@@ -31,27 +31,27 @@ Status evaluation_fits(const Display& d, std::size_t views);
 
 // One rendering scored against the ground truth.
 struct EvalCase {
-  std::string name;  // "mdibr", "mvr-lod" (MVR over the level of detail), "mdibr-fast", "mdibr@2", "mdibr-fast@2", "mvr@lod0.5"
+  std::string name;  // "mdibr", "mvr-lod" (MVR over the level of detail), "mdibr-high", "mdibr@2", "mdibr-high@2", "mvr@lod0.5"
   RenderSettings settings;
   bool sweep = false;  // a point of a sweep: summary scores only (no per-view list or pictures)
 };
 
 // The cases `parallax eval` scores: each method (and quality) at its scale (MVR over the level of detail
 // as "mvr-lod", at the ground truth's supersampling; the others at ref_scale), MDIBR at each
-// reference scale of `scales` (other than ref_scale) as "mdibr@S" (and "mdibr-fast@S" when
-// mdibr-fast is among the methods), and MVR and MDIBR at each
+// reference scale of `scales` (other than ref_scale) as "mdibr@S" (and "mdibr-high@S" or
+// "mdibr-fast@S" when MDIBR at the other quality is among the methods), and MVR and MDIBR at each
 // LOD tolerance of `tolerances` as "mvr@lodT" / "mdibr@lodT". lod: the policy of every case
 // (its tolerance replaced in the LOD sweep).
-// A method as eval names it: "mdibr", or "mdibr-fast" for a warping method at fast quality
-// (render_settings.h WarpQuality).
+// A method as eval names it: "mdibr" at the run's own quality (`plain`: the live setting by
+// default, render_settings.h WarpQuality), "mdibr-high" or "mdibr-fast" at a named one.
 struct EvalMethod {
   Method method = Method::Mdibr;
   WarpQuality quality = WarpQuality::High;
 };
-std::optional<EvalMethod> parse_eval_method(const std::string& name);
-std::string eval_method_name(const EvalMethod& m);
+std::optional<EvalMethod> parse_eval_method(const std::string& name, WarpQuality plain);
+std::string eval_method_name(const EvalMethod& m, WarpQuality plain);
 
-std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, int ref_scale, int truth_supersample,
+std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, WarpQuality plain, int ref_scale, int truth_supersample,
                                  std::span<const int> scales, std::span<const double> tolerances, const LodOptions& lod);
 
 struct CaseResult {

@@ -207,17 +207,22 @@ for key in '"ssim_mean"' '"ssim_min"' '"ssim_p5"' '"psnr_mean"' '"psnr_min"' '"f
 done
 check "eval dumped worst views and their ground truth" test "$(ls "$ev/views" | grep -c '^mvr_')" -ge 1
 check "csv has the sweep" grep -q '^mdibr@2,' "$ev/speed_vs_error.csv"
-# Both qualities by default: mdibr (high) and mdibr-fast, each with its heat map and sweep.
-check "eval wrote ssim_mdibr-fast.png" test -s "$ev/ssim_mdibr-fast.png"
-check "quality.json scores mdibr-fast" grep -q '"mdibr-fast"' "$ev/quality.json"
-check "csv has the fast sweep" grep -q '^mdibr-fast@2,' "$ev/speed_vs_error.csv"
+# Both qualities by default: mdibr (the live setting, fast) and mdibr-high, each with its heat
+# map and sweep.
+check "eval wrote ssim_mdibr-high.png" test -s "$ev/ssim_mdibr-high.png"
+check "quality.json scores mdibr-high" grep -q '"mdibr-high"' "$ev/quality.json"
+check "csv has the high sweep" grep -q '^mdibr-high@2,' "$ev/speed_vs_error.csv"
 expect_error eval_bad_fast "--methods mvr-fast: unknown method" eval --display "$work/small.json" --methods mvr-fast
-# --quality: fast renders (and says so in report.json), a wrong value is one line.
-"$px" render --display "$work/small.json" --method mdibr --quality fast --save-view 2,2 --out "$work/fast" --quiet 2>"$work/stderr"
-exits_0 "render --quality fast"
+expect_error eval_bad_high "--methods mvr-high: unknown method" eval --display "$work/small.json" --methods mvr-high
+# --quality: fast by default (and report.json says so), high by name, a wrong value is one line.
+"$px" render --display "$work/small.json" --method mdibr --save-view 2,2 --out "$work/fast" --quiet 2>"$work/stderr"
+exits_0 "render (fast by default)"
 check "report.json says quality fast" grep -q '"quality": "fast"' "$work/fast/report.json"
-"$px" render --display "$work/small.json" --method mdibr --save-view 2,2 --out "$work/high" --quiet 2>"$work/stderr"
+"$px" render --display "$work/small.json" --method mdibr --quality high --save-view 2,2 --out "$work/high" --quiet 2>"$work/stderr"
+check "report.json says quality high" grep -q '"quality": "high"' "$work/high/report.json"
 check "fast and high give different views" sh -c '! cmp -s "$1" "$2"' _ "$work/fast/view_2_2.png" "$work/high/view_2_2.png"
+"$px" render --display "$work/small.json" --method mdibr --quality fast --save-view 2,2 --out "$work/fast2" --quiet 2>"$work/stderr"
+check "--quality fast is the default" cmp -s "$work/fast/view_2_2.png" "$work/fast2/view_2_2.png"
 expect_error bad_quality "--quality" render --display "$work/small.json" --quality best
 # --view-size samples the same physical display more finely: same panel width, more lenses.
 "$px" eval --view-size 96x54 --views-sample 1 --methods dibr --sweep "" --out "$work/eval96" --quiet 2>"$work/stderr"
@@ -791,7 +796,7 @@ check "render --backend cpu: report.json says cpu" \
 # a later frame of the animation; the area warp (--quality fast) is a one-line error.
 "$px" render --backend gl --method mdibr --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr" --quiet 2>"$work/stderr"
 exits_0 "render --backend gl --method mdibr"
-"$px" render --method mdibr --guard-band off --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr_cpu" --quiet 2>"$work/stderr"
+"$px" render --method mdibr --quality high --guard-band off --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr_cpu" --quiet 2>"$work/stderr"
 exits_0 "render --method mdibr on the cpu, without the guard band, as the GL backend (to compare)"
 check "render --backend gl --method mdibr: frame 2's EIA is the CPU's byte for byte" cmp -s "$work/gl_mdibr/eia.png" "$work/gl_mdibr_cpu/eia.png"
 check "render --backend gl --method mdibr: view 2,3 is the CPU's byte for byte" cmp -s "$work/gl_mdibr/view_2_3.png" "$work/gl_mdibr_cpu/view_2_3.png"

@@ -3,7 +3,7 @@
 # tests/golden/golden.sha256, so that a change meant to move code changes no pixel.
 #   golden_test.sh PARALLAX            compare (the ctest "golden.pixels")
 #   golden_test.sh PARALLAX --update   rewrite golden.sha256 (only for a change meant to move pixels)
-# Covered: each method on the animated default scene (frames 0-2, so hole filling from the
+# Covered (at --quality high unless named): each method on the animated default scene (frames 0-2, so hole filling from the
 # previous frame, and --save-view), a file sequence (three PLY files, one a frame), a still
 # file rendered twice, --first-frame, every point (--lod-tolerance 0), --fit none, and
 # eval's per-method scores, heat maps and worst views. What is hashed is the PNG files and
@@ -39,7 +39,9 @@ done
 
 run() {  # run NAME ARGS...: a render into $work/NAME
   local name=$1; shift
-  if ! "$px" render --quiet --display "$work/display.json" --out "$work/$name" "$@" 2>"$work/stderr"; then
+  local quality=(--quality high)
+  case " $* " in *" --quality "*) quality=() ;; esac
+  if ! "$px" render --quiet --display "$work/display.json" "${quality[@]}" --out "$work/$name" "$@" 2>"$work/stderr"; then
     echo "FAIL: $name: parallax render $* failed: $(cat "$work/stderr")" >&2
     exit 1
   fi
@@ -56,8 +58,12 @@ run still_mvr_fit_none --input "$work/seq/frame_1.ply" --method mvr --fit none
 run first_frame "${small[@]}" --method mdibr --first-frame 4 --frames 2 --save-frames
 run every_point "${small[@]}" --method mdibr --lod-tolerance 0 --frames 2 --save-frames --save-view 4,4
 run supersample2 "${small[@]}" --method mvr --supersample 2 --save-view 1,1
+# Fast quality (the live setting, render's default; every other case pins high).
+for m in mdibr dibr; do
+  run "scene_${m}_fast" "${small[@]}" --method "$m" --quality fast --frames 3 --save-frames --save-view 3,5
+done
 
-if ! "$px" eval --quiet --display "$work/display.json" "${small[@]}" --views-sample 16 --methods mvr,mdibr,mdibr-noholes,dibr,mdibr-paper \
+if ! "$px" eval --quiet --display "$work/display.json" "${small[@]}" --quality high --views-sample 16 --methods mvr,mdibr,mdibr-noholes,dibr,mdibr-paper \
     --sweep 1,2 --out "$work/eval" 2>"$work/stderr"; then
   echo "FAIL: eval failed: $(cat "$work/stderr")" >&2
   exit 1

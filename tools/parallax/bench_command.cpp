@@ -18,7 +18,7 @@ namespace {
 
 struct BenchArgs {
   InputArgs input;
-  std::string quality = "high";
+  std::string quality = "auto";
   std::string guard_band = "on";
   std::string display = "paper", method = "mdibr", json, backend = "cpu";
   int frames = 30, warmup = 3, supersample = 4;
@@ -31,7 +31,7 @@ struct BenchArgs {
 int run_bench(const BenchArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
   PX_ASSIGN_OR_FAIL(const Method method, method_option("--method", args.method));
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, make_backend(args.backend, method, d, args.supersample, quality_of(args.quality)));
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, make_backend(args.backend, method, d, args.supersample, quality_of(args.quality, args.backend)));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   // A file sequence has frames of its own; a still file is turned (unless --still); the
   // default scene animates.
@@ -40,7 +40,7 @@ int run_bench(const BenchArgs& args) {
   RenderSettings settings;
   settings.method = method;
   settings.supersample = args.supersample;
-  settings.quality = quality_of(args.quality);
+  settings.quality = quality_of(args.quality, args.backend);
   settings.guard_band = args.guard_band == "on";
   settings.lod = lod_options(args.lod, placer.animated());
   apply_radii_option(args.lod, settings.lod, placer);
@@ -60,7 +60,7 @@ int run_bench(const BenchArgs& args) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
     std::unique_ptr<FrameBackend> backend = std::move(first_backend);
     if (!backend) {
-      PX_ASSIGN_OR_FAIL(backend, make_backend(args.backend, method, d, args.supersample, quality_of(args.quality)));
+      PX_ASSIGN_OR_FAIL(backend, make_backend(args.backend, method, d, args.supersample, quality_of(args.quality, args.backend)));
     }
     FrameRenderer renderer(d, settings, false, std::move(backend));
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
@@ -79,7 +79,7 @@ int run_bench(const BenchArgs& args) {
   j["method"] = args.method;
   j["backend"] = backend_json(args.backend);
   j["supersample"] = args.supersample;
-  j["quality"] = args.quality;
+  j["quality"] = quality_name(quality_of(args.quality, args.backend));
   j["motion"] = motion;
   j["lod"] = lod_json(settings.lod, std::nullopt);
   j["frames"] = args.frames;

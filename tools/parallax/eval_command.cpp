@@ -13,8 +13,8 @@ namespace {
 
 struct EvalArgs {
   InputArgs input;
-  std::string backend = "cpu";
-  std::string display = "paper", view_size, views_sample = "all", methods = "mdibr,mdibr-fast,mdibr-noholes,dibr";
+  std::string backend = "cpu", quality = "auto";
+  std::string display = "paper", view_size, views_sample = "all", methods = "mdibr,mdibr-high,mdibr-noholes,dibr";
   std::string out = "out/eval", fit = "auto", sweep = "1,2,3,4", lod_sweep;
   int supersample = 4, ref_scale = 4;
   bool quiet = false;
@@ -26,10 +26,12 @@ int run_eval(const EvalArgs& args) {
   if (!args.view_size.empty()) {
     PX_ASSIGN_OR_FAIL(d, view_size_option(d, args.view_size));
   }
+  const WarpQuality plain = quality_of(args.quality, args.backend);
   std::vector<EvalMethod> methods;
   for (const std::string& m : split_list(args.methods)) {
-    const std::optional<EvalMethod> mm = parse_eval_method(m);
-    if (!mm) return fail("--methods " + m + ": unknown method (available: " + method_names() + ", and a warping method with -fast)");
+    const std::optional<EvalMethod> mm = parse_eval_method(m, plain);
+    if (!mm)
+      return fail("--methods " + m + ": unknown method (available: " + method_names() + ", and a warping method with -high or -fast)");
     methods.push_back(*mm);
   }
   PX_ASSIGN_OR_FAIL(const std::vector<double> scale_list, number_list("--sweep", args.sweep, 1, 16, true, false, "reference scales 1..16"));
@@ -44,7 +46,7 @@ int run_eval(const EvalArgs& args) {
   std::vector<ViewId> views = sample_views(d, std::size_t(sample[0]));
   if (const Status fits = evaluation_fits(d, views.size()); !fits.ok()) return fail(fits.message());
   const LodOptions lod = lod_options(args.lod, false);
-  const std::vector<EvalCase> cases = eval_cases(methods, args.ref_scale, args.supersample, scales, tolerances, lod);
+  const std::vector<EvalCase> cases = eval_cases(methods, plain, args.ref_scale, args.supersample, scales, tolerances, lod);
   // The ground truth (MVR) and every case on the backend, checked before anything is loaded.
   for (const Method m : {Method::Mvr}) {
     PX_ASSIGN_OR_FAIL(const std::unique_ptr<FrameBackend> b, make_backend(args.backend, m, d, args.supersample));
@@ -115,7 +117,9 @@ Run add_eval(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--methods", args->methods,
                   "Comma-separated: mvr (with the level of detail; the ground truth always splats every point), mdibr, "
-                  "mdibr-noholes, dibr, mdibr-paper; NAME-fast for a warping method at --quality fast (render --help)")->capture_default_str();
+                  "mdibr-noholes, dibr, mdibr-paper (a warping method at --quality); NAME-high or NAME-fast at that quality "
+                  "(render --help)")->capture_default_str();
+  add_quality_option(cmd, args->quality);
   cmd->add_option("--ref-scale", args->ref_scale, "Reference resolution, x the view size (and the warp's, at high quality)")
       ->check(CLI::Range(1, 16))->capture_default_str();
   cmd->add_option("--sweep", args->sweep, "Reference scales for MDIBR's speed/quality sweep (empty: none)")->capture_default_str();

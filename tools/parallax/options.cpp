@@ -211,12 +211,16 @@ nlohmann::json backend_json(const std::string& name) {
 
 void add_quality_option(CLI::App* cmd, std::string& value) {
   cmd->add_option("--quality", value,
-                  "Warping methods: high (references and warp at S x the view size, box-filtered S x S) or fast (references at S x, "
-                  "warped at the view size with exact area weights: S x fewer samples a pass; docs/performance.md)")
-      ->check(CLI::IsMember({"high", "fast"}))->capture_default_str();
+                  "Warping methods: fast (references at S x the view size, warped at the view size with exact area weights: S x "
+                  "fewer samples a pass; the live setting), high (references and warp at S x the view size, box-filtered S x S: "
+                  "the accurate one) or auto (fast on the cpu backend, high on gl; docs/performance.md)")
+      ->check(CLI::IsMember({"auto", "high", "fast"}))->capture_default_str();
 }
 
-WarpQuality quality_of(const std::string& value) { return parse_quality(value).value_or(WarpQuality::High); }
+WarpQuality quality_of(const std::string& value, const std::string& backend) {
+  if (value == "auto") return backend == "gl" ? WarpQuality::High : WarpQuality::Fast;
+  return parse_quality(value).value_or(WarpQuality::High);
+}
 
 void add_guard_band_option(CLI::App* cmd, std::string& value) {
   cmd->add_option("--guard-band", value,

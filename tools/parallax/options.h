@@ -96,9 +96,10 @@ StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Me
 // uses 64-bit atomics: report.json, bench's JSON and quality.json. After make_backend.
 nlohmann::json backend_json(const std::string& name);
 
-// --quality high|fast (render_settings.h WarpQuality) into value; quality_of reads it back.
+// --quality auto|high|fast (render_settings.h WarpQuality) into value; quality_of reads it
+// back: auto is the live setting, fast on the cpu backend, high on gl (which has only that).
 void add_quality_option(CLI::App* cmd, std::string& value);
-WarpQuality quality_of(const std::string& value);
+WarpQuality quality_of(const std::string& value, const std::string& backend);
 // --guard-band on|off (RenderSettings::guard_band) into value.
 void add_guard_band_option(CLI::App* cmd, std::string& value);
 

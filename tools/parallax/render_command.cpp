@@ -17,7 +17,7 @@ namespace {
 
 struct RenderArgs {
   InputArgs input;
-  std::string quality = "high";
+  std::string quality = "auto";
   std::string guard_band = "on";
   std::string display = "paper", method = "mvr", fit = "auto", out = "out", backend = "cpu";
   std::vector<std::string> save_views;
@@ -62,7 +62,7 @@ int run_render(const RenderArgs& args) {
   }
   if (!args.input.connect.endpoint.empty() && args.first_frame != 0)
     return fail("--first-frame is for files and the default scene: a stream starts with the frame that arrives");
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> backend, make_backend(args.backend, method, d, args.supersample, quality_of(args.quality)));
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> backend, make_backend(args.backend, method, d, args.supersample, quality_of(args.quality, args.backend)));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   const std::size_t first = std::size_t(args.first_frame);
   PX_ASSIGN_OR_FAIL(const std::size_t frames, frames_to_render(*source, first, std::size_t(args.frames)));
@@ -76,7 +76,7 @@ int run_render(const RenderArgs& args) {
   RenderSettings settings;
   settings.method = method;
   settings.supersample = args.supersample;
-  settings.quality = quality_of(args.quality);
+  settings.quality = quality_of(args.quality, args.backend);
   settings.guard_band = args.guard_band == "on";
   settings.lod = lod_options(args.lod, placer.animated());
   apply_radii_option(args.lod, settings.lod, placer);
@@ -169,7 +169,7 @@ int run_render(const RenderArgs& args) {
   report["method"] = args.method;
   report["backend"] = backend_json(args.backend);
   report["supersample"] = args.supersample;
-  report["quality"] = args.quality;
+  report["quality"] = quality_name(quality_of(args.quality, args.backend));
   report["frames"] = frames;
   report["stages"] = stages_json(total);
   report["frame_reports"] = frame_reports;

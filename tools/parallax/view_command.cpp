@@ -21,7 +21,7 @@ namespace {
 
 struct ViewArgs {
   InputArgs input;
-  std::string quality = "high";
+  std::string quality = "auto";
   std::string display = "paper", method = "mdibr", backend = "cpu", mode = "eia", view = "", eye = "", screenshot;
   int supersample = 4, monitor = 0, frames = 0;
   bool fullscreen = false;
@@ -91,7 +91,7 @@ int run_view(const ViewArgs& args) {
   RenderSettings settings;
   settings.method = method;
   settings.supersample = args.supersample;
-  settings.quality = quality_of(args.quality);
+  settings.quality = quality_of(args.quality, args.backend);
   settings.lod = lod_options(args.lod, true);  // the pose changes the points: per-frame levels
   // The window at the EIA's size where it fits a common monitor, else halved until it does.
   WindowOptions wo;
