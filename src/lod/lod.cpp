@@ -7,6 +7,7 @@
 
 #include <sys/mman.h>
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -132,34 +133,78 @@ struct CellSum {
   }
 };
 
-// The level's points from its cells (codes at depth `depth`) and its chunk ranges.
-void make_level(const std::vector<CellSum>& cells, int depth, double cell_edge, const PointCloud& input, LodLevel& level) {
+// A voxel level's point from its cell: the mean of the points summed (those in the cell's
+// front slab), with the radius from the cell edge (a cell holding one sparse point keeps that
+// point's own radius).
+struct LevelPoint {
+  float x, y, z;
+  Rgba8 color;
+  float radius;
+};
+inline LevelPoint level_point(const CellSum& c, double cell_edge) {
+  const double inv = 1.0 / double(c.n);
+  return {float(c.x * inv), float(c.y * inv), float(c.z * inv),
+          pack_rgba(std::uint8_t((double(c.r) * inv) + 0.5), std::uint8_t((double(c.g) * inv) + 0.5),
+                    std::uint8_t((double(c.b) * inv) + 0.5)),
+          float(std::max(kLodRadiusPerCell * cell_edge, c.radius * inv))};
+}
+
+// The parents of cells[0..n) (Morton order, codes one depth finer) into out (room for n),
+// in Morton order: each the children whose front lies within slab of the parent's front.
+// Returns how many.
+std::size_t merge_children(const CellSum* cells, std::size_t n, float slab, CellSum* out) {
+  std::size_t count = 0;
+  for (std::size_t k0 = 0; k0 < n;) {
+    const std::uint64_t parent = cells[k0].code >> 3;
+    std::size_t k1 = k0 + 1;
+    while (k1 < n && (cells[k1].code >> 3) == parent) ++k1;
+    CellSum& p = out[count++];
+    p = CellSum{parent};
+    for (std::size_t k = k0; k < k1; ++k) {
+      p.front = std::max(p.front, cells[k].front);
+      p.all += cells[k].all;
+    }
+    for (std::size_t k = k0; k < k1; ++k)
+      if (cells[k].front >= p.front - slab) p.add(cells[k]);
+    k0 = k1;
+  }
+  return count;
+}
+
+// The front slab of the cells at `depth`.
+float front_slab(const Grid& g, int depth) { return float(kLodFrontSlab * g.side / double(std::uint64_t(1) << depth)); }
+
+// Empties a level for its points to be written again, keeping its arrays' memory.
+void clear_level(const PointCloud& input, double cell_edge, LodLevel& level) {
   level.cell = float(cell_edge);
   PointCloud& p = level.points;
   p.origin = input.origin;
   p.has_file_color = input.has_file_color;
-  for (auto* v : {&p.x, &p.y, &p.z, &p.radius}) v->clear();
-  p.color.clear();
   level.chunk_begin.clear();
   level.chunk_max_radius.clear();
+}
+
+// The level's points from its cells (codes at depth `depth`) and its chunk ranges.
+void make_level(const std::vector<CellSum>& cells, int depth, double cell_edge, const PointCloud& input, LodLevel& level) {
+  clear_level(input, cell_edge, level);
+  PointCloud& p = level.points;
+  for (auto* v : {&p.x, &p.y, &p.z, &p.radius}) v->clear();
+  p.color.clear();
   p.reserve(cells.size());
   p.color.reserve(cells.size());
   p.radius.reserve(cells.size());
   const int shift = 3 * (depth - kChunkDepth);
   for (std::size_t i = 0; i < cells.size(); ++i) {
     const CellSum& c = cells[i];
-    const double inv = 1.0 / double(c.n);
-    p.push(float(c.x * inv), float(c.y * inv), float(c.z * inv));
-    p.color.push_back(pack_rgba(std::uint8_t((double(c.r) * inv) + 0.5), std::uint8_t((double(c.g) * inv) + 0.5),
-                                std::uint8_t((double(c.b) * inv) + 0.5)));
-    // A cell holding one sparse point keeps that point's own radius.
-    const float radius = float(std::max(kLodRadiusPerCell * cell_edge, c.radius * inv));
-    p.radius.push_back(radius);
+    const LevelPoint q = level_point(c, cell_edge);
+    p.push(q.x, q.y, q.z);
+    p.color.push_back(q.color);
+    p.radius.push_back(q.radius);
     if (i == 0 || (c.code >> shift) != (cells[i - 1].code >> shift)) {
       level.chunk_begin.push_back(std::uint32_t(i));
-      level.chunk_max_radius.push_back(radius);
+      level.chunk_max_radius.push_back(q.radius);
     }
-    level.chunk_max_radius.back() = std::max(level.chunk_max_radius.back(), radius);
+    level.chunk_max_radius.back() = std::max(level.chunk_max_radius.back(), q.radius);
   }
   level.chunk_begin.push_back(std::uint32_t(cells.size()));
 }
@@ -229,6 +274,63 @@ class CellTable {
   int shift_ = 64;
 };
 
+// A point as the counting sort moves it: its payload travels with it, so a chunk reads its
+// points in order from one array instead of gathering them from five; key: its finest cell's
+// code within the chunk where that fits 32 bits (the table's index).
+struct ChunkPoint {
+  float x, y, z;
+  Rgba8 color;
+  float radius;  // 0 for input without radii
+  std::uint32_t key;
+};
+
+// Octrees whose chunks are at most this many levels deep build their finest cells by table
+// (2^18 cells: a 32 KiB bitmap and 1 MiB of slots, touched only where occupied).
+constexpr int kTableDepth = 6;
+
+// Bits 0-9 of v to every third bit (0, 3, ..., 27), as lod_detail::spread3 in 32 bits; and bits 0-3.
+inline std::uint32_t spread10(std::uint32_t v) {
+  v &= 0x3ffu;
+  v = (v | v << 16) & 0x030000ffu;
+  v = (v | v << 8) & 0x0300f00fu;
+  v = (v | v << 4) & 0x030c30c3u;
+  v = (v | v << 2) & 0x09249249u;
+  return v;
+}
+inline std::uint32_t spread4(std::uint32_t v) {
+  v = (v | v << 4) & 0x0c3u;
+  return (v | v << 2) & 0x249u;
+}
+
+// A chunk's levels as its own build leaves them, before they are laid out.
+struct ChunkLevels {
+  std::vector<LevelPoint> points;   // every depth's points, the finest first
+  std::vector<std::uint32_t> begin; // depth d's: [begin[B - d], begin[B - d + 1])
+  std::vector<float> max_radius;    // per depth, the finest first
+  Bounds bounds;                    // of the chunk's input points
+};
+
+// One thread's scratch for building chunks.
+struct ChunkWork {
+  std::vector<std::uint64_t> occupied, summary;  // the table's bitmap, a bit a cell; a bit per word of it
+  std::vector<std::uint32_t> slot;               // cell code -> its entry in sums (where occupied)
+  std::vector<std::uint32_t> cell_of;            // per point of the chunk: its entry in sums
+  std::vector<CellSum> sums, cells, coarser;     // sums: in the order met; cells: Morton order
+  std::vector<std::uint64_t> code, code_tmp;     // the sort's (octrees too deep for the table)
+  std::vector<std::uint32_t> index, index_tmp;
+};
+
+// What the sort by chunks keeps from one build to the next.
+struct ChunkScratch {
+  std::vector<std::vector<std::uint32_t>> block_count;  // per block of input points, per chunk
+  std::vector<std::size_t> begin;                       // per chunk: its first point in chunk order
+  std::vector<std::size_t> occupied;                    // the chunks with points
+  std::unique_ptr<ChunkPoint[]> order;                  // points in chunk order
+  std::size_t order_capacity = 0;
+  std::vector<ChunkLevels> chunks;                      // per occupied chunk
+  tbb::enumerable_thread_specific<ChunkWork> work;
+};
+
 }  // namespace
 
 // What a builder keeps from one build to the next.
@@ -238,9 +340,7 @@ struct LodBuilder::Scratch {
   std::vector<std::uint32_t> slot, index_tmp;
   std::vector<CellSum> cells, coarser;
   std::vector<std::uint64_t> chunk_points;  // input points per chunk (input without radii)
-  std::vector<std::vector<std::uint32_t>> block_chunk_count;  // cells_by_chunks
-  std::unique_ptr<std::uint32_t[]> chunk_order;               // its points in chunk order
-  std::size_t chunk_order_capacity = 0;
+  ChunkScratch chunks;  // levels_by_chunks
   bool once = false;  // build_lod's: nothing is kept for another build
 };
 
@@ -402,43 +502,196 @@ void cells_of_run(const PointCloud& cloud, const std::uint32_t* index, const std
   }
 }
 
-// Finest cells by chunks, for Sort without level 0: a counting sort of the points' indices by
-// chunk, then each chunk's points radix-sorted on their own codes, the chunks in parallel.
-// The same cells and tight chunk bounds as sorting every point (cells_from_order, input order
-// kept within a cell), with 4 bytes a point of scratch instead of 24, and each chunk's sort
-// in cache.
-void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder::Scratch& s,
-                     const std::function<void(std::size_t, std::size_t)>& progress) {
-  const std::size_t n = cloud.size();
+// The sort by chunks (Sort without level 0: frames that change, a still scan whose radii come
+// from its cells). A counting sort moves every point, with its payload, into chunk order
+// (two streaming passes over the input: the counts, then the moves, stable); each chunk then
+// builds all its levels on its own, in cache, the chunks in parallel: every cell of every
+// level lies in one chunk. Its finest cells come from a table indexed by the cell's code
+// within the chunk (a bit per cell says it is occupied, so they are read back in Morton
+// order without sorting; the points are visited in input order, so each cell sums them in
+// the order the sort of every point would), or, for octrees too deep for a table, from a
+// radix sort of the chunk's points. The levels are then laid out from the chunks' counts.
+// The same levels and tight chunk bounds as sorting every point (cells_from_order), bit for
+// bit.
+
+// The finest cells of one chunk's points (p[0..m), input order) into w.cells[0..return) in
+// Morton order (codes within the chunk), and the points' bounds.
+std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g, ChunkWork& w, Bounds& box) {
+  const int low = g.depth - kChunkDepth;
+  const float slab = float(kLodFrontSlab * g.cell());
+  if (w.cells.size() < m) w.cells.resize(m);  // a chunk has at most as many cells as points
+  CellSum* cells = w.cells.data();
+  std::size_t count = 0;
+  float lo[3] = {p[0].x, p[0].y, p[0].z}, hi[3] = {p[0].x, p[0].y, p[0].z};
+  for (std::size_t i = 0; i < m; ++i) {
+    lo[0] = std::min(lo[0], p[i].x); hi[0] = std::max(hi[0], p[i].x);
+    lo[1] = std::min(lo[1], p[i].y); hi[1] = std::max(hi[1], p[i].y);
+    lo[2] = std::min(lo[2], p[i].z); hi[2] = std::max(hi[2], p[i].z);
+  }
+  box.min = {lo[0], lo[1], lo[2]};
+  box.max = {hi[0], hi[1], hi[2]};
+  // A cell's sums: the points within its front slab, in input order.
+  const auto add = [](CellSum& s, const ChunkPoint& q) {
+    s.x += q.x; s.y += q.y; s.z += q.z;
+    s.radius += q.radius;  // 0 without radii: the sum stays 0
+    s.r += red(q.color); s.g += green(q.color); s.b += blue(q.color);
+    ++s.n;
+  };
+  if (low <= kTableDepth) {
+    const std::size_t words = std::max<std::size_t>(1, (std::size_t(1) << (3 * low)) >> 6);
+    if (w.occupied.size() < words) {  // all clear between chunks: each word is cleared as it is read
+      w.occupied.assign(words, 0);
+      w.summary.assign((words + 63) / 64, 0);
+      w.slot.resize(std::size_t(1) << (3 * low));
+    }
+    if (w.cell_of.size() < m) w.cell_of.resize(m);
+    if (w.sums.size() < m) w.sums.resize(m);
+    std::uint64_t* occupied = w.occupied.data();
+    std::uint64_t* summary = w.summary.data();
+    std::uint32_t* slot = w.slot.data();
+    std::uint32_t* cell_of = w.cell_of.data();
+    CellSum* sums = w.sums.data();
+    std::uint32_t met = 0;
+    for (std::size_t i = 0; i < m; ++i) {  // each cell's front and count
+      const std::uint32_t c = p[i].key;
+      const std::uint64_t bit = std::uint64_t(1) << (c & 63);
+      if (occupied[c >> 6] & bit) {
+        CellSum& s = sums[cell_of[i] = slot[c]];
+        s.front = std::max(s.front, p[i].z);
+        ++s.all;
+      } else {
+        occupied[c >> 6] |= bit;
+        summary[c >> 12] |= std::uint64_t(1) << ((c >> 6) & 63);
+        cell_of[i] = slot[c] = met;
+        CellSum& s = sums[met++];
+        s = CellSum{c};
+        s.front = p[i].z;
+        s.all = 1;
+      }
+    }
+    for (std::size_t i = 0; i < m; ++i) {
+      CellSum& s = sums[cell_of[i]];
+      if (p[i].z >= s.front - slab) add(s, p[i]);
+    }
+    for (std::size_t sw = 0; sw < (words + 63) / 64; ++sw) {  // the occupied cells in code order
+      for (std::uint64_t sb = summary[sw]; sb; sb &= sb - 1) {
+        const std::size_t word = sw * 64 + std::size_t(std::countr_zero(sb));
+        for (std::uint64_t b = occupied[word]; b; b &= b - 1) cells[count++] = sums[slot[word * 64 + std::size_t(std::countr_zero(b))]];
+        occupied[word] = 0;
+      }
+      summary[sw] = 0;
+    }
+    return count;
+  }
+  // Too deep for a table: a radix sort of the codes (stable), then runs of equal codes.
   const double inv = 1.0 / g.cell();
-  const std::uint32_t max_key = std::uint32_t((std::uint64_t(1) << g.depth) - 1);
+  const std::uint32_t max_key = std::uint32_t((std::uint64_t(1) << g.depth) - 1), mask = (1u << low) - 1;
+  w.code.resize(m);
+  w.index.resize(m);
+  for (std::size_t i = 0; i < m; ++i) {
+    w.code[i] = lod_detail::morton(lod_detail::cell_key(p[i].x, g.min[0], inv, max_key) & mask,
+                                   lod_detail::cell_key(p[i].y, g.min[1], inv, max_key) & mask,
+                                   lod_detail::cell_key(p[i].z, g.min[2], inv, max_key) & mask);
+    w.index[i] = std::uint32_t(i);
+  }
+  lod_detail::radix_sort(w.code, w.index, 3 * low, w.code_tmp, w.index_tmp);
+  for (std::size_t i0 = 0; i0 < m;) {
+    std::size_t i1 = i0 + 1;
+    while (i1 < m && w.code[i1] == w.code[i0]) ++i1;
+    CellSum& c = cells[count++];
+    c = CellSum{w.code[i0]};
+    for (std::size_t i = i0; i < i1; ++i) c.front = std::max(c.front, p[w.index[i]].z);
+    c.all = i1 - i0;
+    for (std::size_t i = i0; i < i1; ++i)
+      if (p[w.index[i]].z >= c.front - slab) add(c, p[w.index[i]]);
+    i0 = i1;
+  }
+  return count;
+}
+
+// One chunk's levels, from its finest depth B to the chunk depth (one cell), into out.
+void build_chunk(const ChunkPoint* p, std::size_t m, const Grid& g, ChunkWork& w, ChunkLevels& out) {
+  std::size_t cells = chunk_finest_cells(p, m, g, w, out.bounds);
+  if (w.coarser.size() < cells) w.coarser.resize(cells);
+  out.begin.clear();
+  out.max_radius.clear();
+  std::size_t at = 0;
+  for (int depth = g.depth;; --depth) {
+    const double edge = g.side / double(std::uint64_t(1) << depth);
+    out.begin.push_back(std::uint32_t(at));
+    if (out.points.size() < at + cells) out.points.resize(std::max(at + cells, 2 * out.points.size()));
+    float max_radius = 0;
+    for (std::size_t i = 0; i < cells; ++i) {
+      const LevelPoint q = level_point(w.cells[i], edge);
+      out.points[at++] = q;
+      max_radius = std::max(max_radius, q.radius);
+    }
+    out.max_radius.push_back(max_radius);
+    if (depth == kChunkDepth) break;
+    cells = merge_children(w.cells.data(), cells, front_slab(g, depth - 1), w.coarser.data());
+    w.cells.swap(w.coarser);
+  }
+  out.begin.push_back(std::uint32_t(at));
+}
+
+// The chunks of points [i, i + m) (m <= kKeyBatch) and, where the octree is at most
+// kTableDepth levels deeper than the chunks (the whole code fits 30 bits), their finest
+// cells' codes within the chunk: plain loops over a batch, which the compiler vectorises.
+constexpr std::size_t kKeyBatch = 256;
+struct ChunkKeys {
+  std::uint32_t chunk[kKeyBatch], key[kKeyBatch];
+  std::uint32_t axis[3][kKeyBatch];
+};
+void chunk_keys(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k) {
+  const double inv = 1.0 / g.cell(), top = double((std::uint64_t(1) << g.depth) - 1);
+  const float* v[3] = {cloud.x.data() + i, cloud.y.data() + i, cloud.z.data() + i};
+  for (int a = 0; a < 3; ++a) {  // lod_detail::cell_key (clamped first, then truncated: the same for finite input)
+    const double lo = g.min[a];
+    std::uint32_t* out = k.axis[a];
+    for (std::size_t j = 0; j < m; ++j) out[j] = std::uint32_t(std::int32_t(std::min(std::max((double(v[a][j]) - lo) * inv, 0.0), top)));
+  }
+  const int low = g.depth - kChunkDepth;
+  if (low <= kTableDepth) {  // the whole 3 x B bit code: its top 12 bits the chunk, the rest the key
+    const int shift = 3 * low;
+    const std::uint32_t mask = (1u << shift) - 1;
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::uint32_t c = spread10(k.axis[0][j]) << 2 | spread10(k.axis[1][j]) << 1 | spread10(k.axis[2][j]);
+      k.chunk[j] = c >> shift;
+      k.key[j] = c & mask;
+    }
+    return;
+  }
+  for (std::size_t j = 0; j < m; ++j) {  // only the chunk: the chunk's sort computes its codes
+    k.chunk[j] = spread4(k.axis[0][j] >> low) << 2 | spread4(k.axis[1][j] >> low) << 1 | spread4(k.axis[2][j] >> low);
+    k.key[j] = 0;
+  }
+}
+
+// All voxel levels by chunks (above), into lod (levels from `old`'s arrays where it has them)
+// and s.chunk_points (each chunk's input points).
+void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLevel>& old, Lod& lod,
+                      LodBuilder::Scratch& s, const std::function<void(std::size_t, std::size_t)>& progress) {
+  const std::size_t n = cloud.size();
   const int low = g.depth - kChunkDepth;  // key bits below a chunk, per axis
   constexpr std::size_t kChunks = std::size_t(1) << (3 * kChunkDepth);
-  const auto code_of = [&](std::size_t i) {
-    return lod_detail::morton(lod_detail::cell_key(cloud.x[i], g.min[0], inv, max_key),
-                              lod_detail::cell_key(cloud.y[i], g.min[1], inv, max_key),
-                              lod_detail::cell_key(cloud.z[i], g.min[2], inv, max_key));
-  };
-  // A point's chunk: the top kChunkDepth bits of its keys, interleaved (the top 12 bits of
-  // its code), without spreading all 3 x B bits.
-  const auto chunk_of = [&](std::size_t i) {
-    const std::uint32_t kx = lod_detail::cell_key(cloud.x[i], g.min[0], inv, max_key) >> low;
-    const std::uint32_t ky = lod_detail::cell_key(cloud.y[i], g.min[1], inv, max_key) >> low;
-    const std::uint32_t kz = lod_detail::cell_key(cloud.z[i], g.min[2], inv, max_key) >> low;
-    static constexpr std::uint32_t kSpread4[16] = {0x000, 0x001, 0x008, 0x009, 0x040, 0x041, 0x048, 0x049,
-                                                   0x200, 0x201, 0x208, 0x209, 0x240, 0x241, 0x248, 0x249};
-    return kSpread4[kx] << 2 | kSpread4[ky] << 1 | kSpread4[kz];
-  };
+  ChunkScratch& cs = s.chunks;
   // Per block of points, its count in each chunk; the offsets block after block within a chunk
   // keep the sort stable.
   const std::size_t blocks = std::min<std::size_t>(std::size_t(tbb::this_task_arena::max_concurrency()),
                                                    std::max<std::size_t>(1, n / 65536));
-  std::vector<std::vector<std::uint32_t>>& count = s.block_chunk_count;
-  count.assign(blocks, std::vector<std::uint32_t>(kChunks, 0));
+  std::vector<std::vector<std::uint32_t>>& count = cs.block_count;
+  count.resize(blocks);
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
-    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) ++count[t][chunk_of(i)];
+    count[t].assign(kChunks, 0);
+    ChunkKeys k;
+    for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; i += kKeyBatch) {
+      const std::size_t m = std::min(kKeyBatch, end - i);
+      chunk_keys(cloud, i, m, g, k);
+      for (std::size_t j = 0; j < m; ++j) ++count[t][k.chunk[j]];
+    }
   });
-  std::vector<std::size_t> begin(kChunks + 1, 0);
+  std::vector<std::size_t>& begin = cs.begin;
+  begin.assign(kChunks + 1, 0);
   std::size_t sum = 0;
   for (std::size_t k = 0; k < kChunks; ++k) {
     begin[k] = sum;
@@ -449,57 +702,110 @@ void cells_by_chunks(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilde
     }
   }
   begin[kChunks] = sum;
-  std::vector<std::size_t> occupied;
+  std::vector<std::size_t>& occupied = cs.occupied;
+  occupied.clear();
   std::size_t largest = 0;
   for (std::size_t k = 0; k < kChunks; ++k)
     if (begin[k + 1] > begin[k]) {
       occupied.push_back(k);
       largest = std::max(largest, begin[k + 1] - begin[k]);
     }
-  // The chunks in groups of consecutive ones, each group's points ordered and sorted before
-  // the next: a build done once (a still scan) holds a quarter of the order at a time for
-  // three more passes over the keys; one kept from frame to frame, all of it in one pass.
-  const std::size_t cap = s.once ? std::max(largest, n / 4 + 1) : n;
-  if (s.chunk_order_capacity < cap) {  // every entry is written before it is read: not zeroed
-    s.chunk_order.reset(new std::uint32_t[cap]);
-    s.chunk_order_capacity = cap;
-    huge_pages(s.chunk_order.get(), cap * sizeof(std::uint32_t));
+  // The chunks in groups of consecutive ones, each group's points moved and built before the
+  // next: a build done once (a still scan) holds a sixth of the points at a time (4 bytes a
+  // point), for more passes over the keys; one kept from frame to frame, all of them at once.
+  const std::size_t cap = s.once ? std::max(largest, n / 6 + 1) : n;
+  if (cs.order_capacity < cap) {  // every entry is written before it is read: not zeroed
+    cs.order.reset(new ChunkPoint[cap]);
+    cs.order_capacity = cap;
+    huge_pages(cs.order.get(), cap * sizeof(ChunkPoint));
   }
-  std::uint32_t* order = s.chunk_order.get();
-  std::vector<std::vector<CellSum>> chunk_cells(occupied.size());
-  std::vector<std::vector<Bounds>> chunk_box(occupied.size());
+  ChunkPoint* order = cs.order.get();
+  if (cs.chunks.size() < occupied.size()) cs.chunks.resize(occupied.size());
+  const bool has_radius = !cloud.radius.empty();
   for (std::size_t c0 = 0; c0 < occupied.size();) {
     std::size_t c1 = c0 + 1;
     while (c1 < occupied.size() && begin[occupied[c1] + 1] - begin[occupied[c0]] <= cap) ++c1;
     const std::size_t k0 = occupied[c0], k1 = occupied[c1 - 1] + 1, base = begin[k0];
     tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
-      std::vector<std::uint32_t>& at = count[t];
-      for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; ++i) {
-        const std::uint32_t k = chunk_of(i);
-        if (k >= k0 && k < k1) order[at[k]++ - base] = std::uint32_t(i);
+      std::uint32_t* at = count[t].data();
+      ChunkKeys k;
+      for (std::size_t i0 = n * t / blocks, end = n * (t + 1) / blocks; i0 < end; i0 += kKeyBatch) {
+        const std::size_t m = std::min(kKeyBatch, end - i0);
+        chunk_keys(cloud, i0, m, g, k);
+        for (std::size_t j = 0; j < m; ++j) {
+          const std::uint32_t c = k.chunk[j];
+          if (c < k0 || c >= k1) continue;
+          const std::size_t i = i0 + j;
+          ChunkPoint& q = order[at[c]++ - base];
+          q.x = cloud.x[i]; q.y = cloud.y[i]; q.z = cloud.z[i];
+          q.color = cloud.color[i];
+          q.radius = has_radius ? cloud.radius[i] : 0.0f;
+          q.key = k.key[j];
+        }
       }
     });
     tbb::parallel_for(c0, c1, [&](std::size_t c) {
-      const std::size_t k = occupied[c], b = begin[k] - base, m = begin[k + 1] - begin[k];
-      std::vector<std::uint64_t> code(m), code_tmp;
-      std::vector<std::uint32_t> index(order + b, order + b + m), index_tmp;
-      for (std::size_t i = 0; i < m; ++i) code[i] = code_of(index[i]);
-      lod_detail::radix_sort(code, index, 3 * low, code_tmp, index_tmp);
-      cells_of_run(cloud, index.data(), code.data(), m, g, chunk_cells[c], chunk_box[c]);
+      const std::size_t k = occupied[c];
+      build_chunk(order + (begin[k] - base), begin[k + 1] - begin[k], g, cs.work.local(), cs.chunks[c]);
     });
     if (progress) progress(begin[k1], n);
     c0 = c1;
   }
-  if (s.once) {  // no next build to keep it for: freed before the levels are made
-    s.chunk_order.reset();
-    s.chunk_order_capacity = 0;
+  if (s.once) {  // no next build to keep it for: freed before the levels are laid out
+    cs.order.reset();
+    cs.order_capacity = 0;
+    cs.work.clear();
   }
-  s.cells.clear();
-  for (std::size_t c = 0; c < occupied.size(); ++c) {
-    s.cells.insert(s.cells.end(), chunk_cells[c].begin(), chunk_cells[c].end());
-    std::vector<CellSum>().swap(chunk_cells[c]);
-    lod.chunk_bounds.push_back(chunk_box[c].front());
+  // The levels: every depth from B to the chunk depth, less those that merge less than a tenth
+  // of the points of the finer one kept (fold_levels' rule); each chunk's points copied to its
+  // place in each.
+  const std::vector<ChunkLevels>& chunks = cs.chunks;
+  const std::size_t chunk_count = occupied.size(), depths = std::size_t(low) + 1;
+  std::vector<std::size_t> kept;  // depth index (B - d) of each level, finest first
+  for (std::size_t l = 0, finer = 0; l < depths; ++l) {
+    std::size_t points = 0;
+    for (std::size_t c = 0; c < chunk_count; ++c) points += chunks[c].begin[l + 1] - chunks[c].begin[l];
+    if (l + 1 == depths || kept.empty() || double(points) < 0.9 * double(finer)) {
+      kept.push_back(l);
+      finer = points;
+    }
   }
+  for (std::size_t j = 0; j < kept.size(); ++j) {
+    const std::size_t l = kept[j];
+    lod.levels.push_back(j < old.size() ? std::move(old[j]) : LodLevel{});
+    LodLevel& level = lod.levels.back();
+    clear_level(cloud, g.side / double(std::uint64_t(1) << (g.depth - int(l))), level);
+    level.chunk_begin.resize(chunk_count + 1);
+    level.chunk_max_radius.resize(chunk_count);
+    std::uint32_t at = 0;
+    for (std::size_t c = 0; c < chunk_count; ++c) {
+      level.chunk_begin[c] = at;
+      level.chunk_max_radius[c] = chunks[c].max_radius[l];
+      at += chunks[c].begin[l + 1] - chunks[c].begin[l];
+    }
+    level.chunk_begin[chunk_count] = at;
+    PointCloud& p = level.points;
+    for (auto* v : {&p.x, &p.y, &p.z, &p.radius}) v->resize(at);
+    p.color.resize(at);
+  }
+  tbb::parallel_for(std::size_t(0), chunk_count, [&](std::size_t c) {
+    for (std::size_t j = 0; j < kept.size(); ++j) {
+      const std::size_t l = kept[j];
+      PointCloud& p = lod.levels[j].points;
+      const std::size_t to = lod.levels[j].chunk_begin[c];
+      const LevelPoint* q = chunks[c].points.data() + chunks[c].begin[l];
+      for (std::size_t i = 0, m = chunks[c].begin[l + 1] - chunks[c].begin[l]; i < m; ++i) {
+        p.x[to + i] = q[i].x; p.y[to + i] = q[i].y; p.z[to + i] = q[i].z;
+        p.color[to + i] = q[i].color; p.radius[to + i] = q[i].radius;
+      }
+    }
+  });
+  s.chunk_points.resize(chunk_count);
+  for (std::size_t c = 0; c < chunk_count; ++c) {
+    lod.chunk_bounds.push_back(chunks[c].bounds);
+    s.chunk_points[c] = begin[occupied[c] + 1] - begin[occupied[c]];
+  }
+  if (s.once) cs.chunks.clear();
 }
 
 // Finest cells from the points in Morton order (Octree, Sort); chunk bounds are tight;
@@ -618,7 +924,10 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
   if (options.method == LodMethod::Hash) {
     cells_by_hash(cloud, g, lod, *s_);
   } else if (options.method == LodMethod::Sort && !options.keep_input) {
-    cells_by_chunks(cloud, g, lod, *s_, options.progress);
+    levels_by_chunks(cloud, g, old, lod, *s_, options.progress);  // every level, not only the finest cells
+    lod.method = options.method;
+    if (!has_radius) apply_spacing_floors(s_->chunk_points, lod);
+    return lod;
   } else {
     const Ordered o = options.method == LodMethod::Octree ? lod_detail::order_by_octree(cloud, g)
                                                           : lod_detail::order_by_sort(cloud, g);
@@ -653,22 +962,8 @@ void fold_levels(const Grid& g, const PointCloud& input, std::size_t reuse, bool
     }
     if (depth == kChunkDepth) break;
     // The parent of a run of children: the children whose front lies within its front slab.
-    coarser.clear();
-    const float slab = float(kLodFrontSlab * g.side / double(std::uint64_t(1) << (depth - 1)));
-    for (std::size_t k0 = 0; k0 < cells.size();) {
-      const std::uint64_t parent = cells[k0].code >> 3;
-      std::size_t k1 = k0 + 1;
-      while (k1 < cells.size() && (cells[k1].code >> 3) == parent) ++k1;
-      CellSum p{parent};
-      for (std::size_t k = k0; k < k1; ++k) {
-        p.front = std::max(p.front, cells[k].front);
-        p.all += cells[k].all;
-      }
-      for (std::size_t k = k0; k < k1; ++k)
-        if (cells[k].front >= p.front - slab) p.add(cells[k]);
-      coarser.push_back(p);
-      k0 = k1;
-    }
+    coarser.resize(cells.size());
+    coarser.resize(merge_children(cells.data(), cells.size(), front_slab(g, depth - 1), coarser.data()));
     cells.swap(coarser);
   }
   if (!has_radius) apply_spacing_floors(chunk_points, lod);
