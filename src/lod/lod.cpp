@@ -92,7 +92,10 @@ void huge_pages(void* p, std::size_t bytes) {
   if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_HUGEPAGE);
 }
 
+using lod_detail::ChunkKeys;
 using lod_detail::Grid;
+using lod_detail::kKeyBatch;
+using lod_detail::kTableDepth;
 using lod_detail::Ordered;
 
 Grid make_grid(const Bounds& b, double cell) {
@@ -141,11 +144,13 @@ struct LevelPoint {
   Rgba8 color;
   float radius;
 };
+// (The counts converted as signed: the same values, without the x86-64 baseline's branches
+// for unsigned 64-bit conversions.)
 inline LevelPoint level_point(const CellSum& c, double cell_edge) {
-  const double inv = 1.0 / double(c.n);
+  const auto f = [](std::uint64_t v) { return double(std::int64_t(v)); };
+  const double inv = 1.0 / f(c.n);
   return {float(c.x * inv), float(c.y * inv), float(c.z * inv),
-          pack_rgba(std::uint8_t((double(c.r) * inv) + 0.5), std::uint8_t((double(c.g) * inv) + 0.5),
-                    std::uint8_t((double(c.b) * inv) + 0.5)),
+          pack_rgba(std::uint8_t((f(c.r) * inv) + 0.5), std::uint8_t((f(c.g) * inv) + 0.5), std::uint8_t((f(c.b) * inv) + 0.5)),
           float(std::max(kLodRadiusPerCell * cell_edge, c.radius * inv))};
 }
 
@@ -284,24 +289,6 @@ struct ChunkPoint {
   std::uint32_t key;
 };
 
-// Octrees whose chunks are at most this many levels deep build their finest cells by table
-// (2^18 cells: a 32 KiB bitmap and 1 MiB of slots, touched only where occupied).
-constexpr int kTableDepth = 6;
-
-// Bits 0-9 of v to every third bit (0, 3, ..., 27), as lod_detail::spread3 in 32 bits; and bits 0-3.
-inline std::uint32_t spread10(std::uint32_t v) {
-  v &= 0x3ffu;
-  v = (v | v << 16) & 0x030000ffu;
-  v = (v | v << 8) & 0x0300f00fu;
-  v = (v | v << 4) & 0x030c30c3u;
-  v = (v | v << 2) & 0x09249249u;
-  return v;
-}
-inline std::uint32_t spread4(std::uint32_t v) {
-  v = (v | v << 4) & 0x0c3u;
-  return (v | v << 2) & 0x249u;
-}
-
 // A chunk's levels as its own build leaves them, before they are laid out.
 struct ChunkLevels {
   std::vector<LevelPoint> points;   // every depth's points, the finest first
@@ -313,9 +300,11 @@ struct ChunkLevels {
 // One thread's scratch for building chunks.
 struct ChunkWork {
   std::vector<std::uint64_t> occupied, summary;  // the table's bitmap, a bit a cell; a bit per word of it
-  std::vector<std::uint32_t> slot;               // cell code -> its entry in sums (where occupied)
-  std::vector<std::uint32_t> cell_of;            // per point of the chunk: its entry in sums
-  std::vector<CellSum> sums, cells, coarser;     // sums: in the order met; cells: Morton order
+  std::vector<std::uint32_t> slot;               // cell code -> its entry, then its place in cells (where occupied)
+  std::vector<std::uint32_t> cell_of;            // per point of the chunk: its cell's entry (numbered as met)
+  std::vector<float> front;                      // per entry: the cell's front
+  std::vector<std::uint32_t> all;                // per entry: the cell's points
+  std::vector<CellSum> cells, coarser;           // Morton order
   std::vector<std::uint64_t> code, code_tmp;     // the sort's (octrees too deep for the table)
   std::vector<std::uint32_t> index, index_tmp;
 };
@@ -523,13 +512,6 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
   CellSum* cells = w.cells.data();
   std::size_t count = 0;
   float lo[3] = {p[0].x, p[0].y, p[0].z}, hi[3] = {p[0].x, p[0].y, p[0].z};
-  for (std::size_t i = 0; i < m; ++i) {
-    lo[0] = std::min(lo[0], p[i].x); hi[0] = std::max(hi[0], p[i].x);
-    lo[1] = std::min(lo[1], p[i].y); hi[1] = std::max(hi[1], p[i].y);
-    lo[2] = std::min(lo[2], p[i].z); hi[2] = std::max(hi[2], p[i].z);
-  }
-  box.min = {lo[0], lo[1], lo[2]};
-  box.max = {hi[0], hi[1], hi[2]};
   // A cell's sums: the points within its front slab, in input order.
   const auto add = [](CellSum& s, const ChunkPoint& q) {
     s.x += q.x; s.y += q.y; s.z += q.z;
@@ -544,42 +526,57 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
       w.summary.assign((words + 63) / 64, 0);
       w.slot.resize(std::size_t(1) << (3 * low));
     }
-    if (w.cell_of.size() < m) w.cell_of.resize(m);
-    if (w.sums.size() < m) w.sums.resize(m);
+    if (w.cell_of.size() < m) {
+      w.cell_of.resize(m);
+      w.front.resize(m);
+      w.all.resize(m);
+    }
     std::uint64_t* occupied = w.occupied.data();
     std::uint64_t* summary = w.summary.data();
     std::uint32_t* slot = w.slot.data();
     std::uint32_t* cell_of = w.cell_of.data();
-    CellSum* sums = w.sums.data();
+    float* front = w.front.data();
+    std::uint32_t* all = w.all.data();
+    // Each cell's front and count, its entry numbered as first met; without branches (two
+    // points in three find their cell already met, unpredictably).
     std::uint32_t met = 0;
-    for (std::size_t i = 0; i < m; ++i) {  // each cell's front and count
-      const std::uint32_t c = p[i].key;
-      const std::uint64_t bit = std::uint64_t(1) << (c & 63);
-      if (occupied[c >> 6] & bit) {
-        CellSum& s = sums[cell_of[i] = slot[c]];
-        s.front = std::max(s.front, p[i].z);
-        ++s.all;
-      } else {
-        occupied[c >> 6] |= bit;
-        summary[c >> 12] |= std::uint64_t(1) << ((c >> 6) & 63);
-        cell_of[i] = slot[c] = met;
-        CellSum& s = sums[met++];
-        s = CellSum{c};
-        s.front = p[i].z;
-        s.all = 1;
-      }
-    }
     for (std::size_t i = 0; i < m; ++i) {
-      CellSum& s = sums[cell_of[i]];
-      if (p[i].z >= s.front - slab) add(s, p[i]);
+      const std::uint32_t c = p[i].key;
+      const bool seen = (occupied[c >> 6] >> (c & 63)) & 1;
+      occupied[c >> 6] |= std::uint64_t(1) << (c & 63);
+      summary[c >> 12] |= std::uint64_t(1) << ((c >> 6) & 63);
+      const std::uint32_t e = seen ? slot[c] : met;
+      slot[c] = e;
+      met += !seen;
+      cell_of[i] = e;
+      front[e] = seen ? std::max(front[e], p[i].z) : p[i].z;
+      all[e] = (seen ? all[e] : 0) + 1;
+      lo[0] = std::min(lo[0], p[i].x); hi[0] = std::max(hi[0], p[i].x);
+      lo[1] = std::min(lo[1], p[i].y); hi[1] = std::max(hi[1], p[i].y);
+      lo[2] = std::min(lo[2], p[i].z); hi[2] = std::max(hi[2], p[i].z);
     }
-    for (std::size_t sw = 0; sw < (words + 63) / 64; ++sw) {  // the occupied cells in code order
+    box.min = {lo[0], lo[1], lo[2]};
+    box.max = {hi[0], hi[1], hi[2]};
+    // The occupied cells in code order (Morton order): each entry's place in it.
+    for (std::size_t sw = 0; sw < (words + 63) / 64; ++sw) {
       for (std::uint64_t sb = summary[sw]; sb; sb &= sb - 1) {
         const std::size_t word = sw * 64 + std::size_t(std::countr_zero(sb));
-        for (std::uint64_t b = occupied[word]; b; b &= b - 1) cells[count++] = sums[slot[word * 64 + std::size_t(std::countr_zero(b))]];
+        for (std::uint64_t b = occupied[word]; b; b &= b - 1) {
+          const std::size_t code = word * 64 + std::size_t(std::countr_zero(b));
+          const std::uint32_t e = slot[code];
+          slot[code] = std::uint32_t(count);  // now the cell's place
+          CellSum& s = cells[count++];
+          s = CellSum{code};
+          s.front = front[e];
+          s.all = all[e];
+        }
         occupied[word] = 0;
       }
       summary[sw] = 0;
+    }
+    for (std::size_t i = 0; i < m; ++i) {  // the sums, in input order
+      CellSum& s = cells[slot[p[i].key]];
+      if (p[i].z >= s.front - slab) add(s, p[i]);
     }
     return count;
   }
@@ -595,6 +592,13 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
     w.index[i] = std::uint32_t(i);
   }
   lod_detail::radix_sort(w.code, w.index, 3 * low, w.code_tmp, w.index_tmp);
+  for (std::size_t i = 0; i < m; ++i) {
+    lo[0] = std::min(lo[0], p[i].x); hi[0] = std::max(hi[0], p[i].x);
+    lo[1] = std::min(lo[1], p[i].y); hi[1] = std::max(hi[1], p[i].y);
+    lo[2] = std::min(lo[2], p[i].z); hi[2] = std::max(hi[2], p[i].z);
+  }
+  box.min = {lo[0], lo[1], lo[2]};
+  box.max = {hi[0], hi[1], hi[2]};
   for (std::size_t i0 = 0; i0 < m;) {
     std::size_t i1 = i0 + 1;
     while (i1 < m && w.code[i1] == w.code[i0]) ++i1;
@@ -634,18 +638,19 @@ void build_chunk(const ChunkPoint* p, std::size_t m, const Grid& g, ChunkWork& w
   out.begin.push_back(std::uint32_t(at));
 }
 
-// The chunks of points [i, i + m) (m <= kKeyBatch) and, where the octree is at most
-// kTableDepth levels deeper than the chunks (the whole code fits 30 bits), their finest
-// cells' codes within the chunk: plain loops over a batch, which the compiler vectorises.
-constexpr std::size_t kKeyBatch = 256;
-struct ChunkKeys {
-  std::uint32_t chunk[kKeyBatch], key[kKeyBatch];
-  std::uint32_t axis[3][kKeyBatch];
-};
-void chunk_keys(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k) {
+}  // namespace
+
+namespace lod_detail {
+namespace {
+
+// chunk_keys' body, compiled into each build below: lanes of doubles and 32-bit integers,
+// the same IEEE and integer operations in every build (a difference and a product: nothing
+// to contract), so every build gives the same keys (tests/lod/lod_test.cpp).
+[[gnu::always_inline]] inline void chunk_keys_body(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g,
+                                                   ChunkKeys& k) {
   const double inv = 1.0 / g.cell(), top = double((std::uint64_t(1) << g.depth) - 1);
   const float* v[3] = {cloud.x.data() + i, cloud.y.data() + i, cloud.z.data() + i};
-  for (int a = 0; a < 3; ++a) {  // lod_detail::cell_key (clamped first, then truncated: the same for finite input)
+  for (int a = 0; a < 3; ++a) {  // cell_key, clamped first and then truncated: the same for finite input
     const double lo = g.min[a];
     std::uint32_t* out = k.axis[a];
     for (std::size_t j = 0; j < m; ++j) out[j] = std::uint32_t(std::int32_t(std::min(std::max((double(v[a][j]) - lo) * inv, 0.0), top)));
@@ -667,6 +672,33 @@ void chunk_keys(const PointCloud& cloud, std::size_t i, std::size_t m, const Gri
   }
 }
 
+}  // namespace
+
+void chunk_keys_base(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k) {
+  chunk_keys_body(cloud, i, m, g, k);
+}
+#if PX_LOD_HAVE_V4
+[[gnu::target("arch=x86-64-v4")]] void chunk_keys_v4(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g,
+                                                     ChunkKeys& k) {
+  chunk_keys_body(cloud, i, m, g, k);
+}
+#endif
+bool have_v4() {
+#if PX_LOD_HAVE_V4
+  static const bool yes = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("x86-64-v4") > 0;
+  }();
+  return yes;
+#else
+  return false;
+#endif
+}
+
+}  // namespace lod_detail
+
+namespace {
+
 // All voxel levels by chunks (above), into lod (levels from `old`'s arrays where it has them)
 // and s.chunk_points (each chunk's input points).
 void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLevel>& old, Lod& lod,
@@ -684,6 +716,7 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
     count[t].assign(kChunks, 0);
     ChunkKeys k;
+    const auto chunk_keys = lod_detail::have_v4() ? lod_detail::chunk_keys_v4 : lod_detail::chunk_keys_base;
     for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; i += kKeyBatch) {
       const std::size_t m = std::min(kKeyBatch, end - i);
       chunk_keys(cloud, i, m, g, k);
@@ -729,6 +762,7 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
     tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
       std::uint32_t* at = count[t].data();
       ChunkKeys k;
+      const auto chunk_keys = lod_detail::have_v4() ? lod_detail::chunk_keys_v4 : lod_detail::chunk_keys_base;
       for (std::size_t i0 = n * t / blocks, end = n * (t + 1) / blocks; i0 < end; i0 += kKeyBatch) {
         const std::size_t m = std::min(kKeyBatch, end - i0);
         chunk_keys(cloud, i0, m, g, k);

@@ -3,10 +3,12 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
 #include "core/point_cloud.h"
+#include "lod/lod.h"
 
 namespace px::lod_detail {
 
@@ -49,6 +51,48 @@ inline std::uint32_t cell_key(float v, double min, double inv_cell, std::uint32_
 // Sorts code (and index with it) on its low `bits` bits, stably; *_tmp are scratch.
 void radix_sort(std::vector<std::uint64_t>& code, std::vector<std::uint32_t>& index, int bits,
                 std::vector<std::uint64_t>& code_tmp, std::vector<std::uint32_t>& index_tmp);
+
+// The sort by chunks (lod.cpp). Chunks at most kTableDepth levels above the finest cells
+// (the whole code in 30 bits) build their finest cells from a table indexed by the cell's
+// code within the chunk (2^18 cells at most: a 32 KiB bitmap, 1 MiB of slots touched only
+// where occupied); deeper octrees sort each chunk's codes.
+inline constexpr int kTableDepth = 6;
+
+// Bits 0-9 of v to every third bit (0, 3, ..., 27), as spread3 in 32 bits; bits 0-3 likewise.
+inline std::uint32_t spread10(std::uint32_t v) {
+  v &= 0x3ffu;
+  v = (v | v << 16) & 0x030000ffu;
+  v = (v | v << 8) & 0x0300f00fu;
+  v = (v | v << 4) & 0x030c30c3u;
+  v = (v | v << 2) & 0x09249249u;
+  return v;
+}
+inline std::uint32_t spread4(std::uint32_t v) {
+  v = (v | v << 4) & 0x0c3u;
+  return (v | v << 2) & 0x249u;
+}
+
+// Points [i, i + m) of cloud (m <= kKeyBatch) in g: each point's chunk (the top 3 x kChunkDepth
+// bits of its code) and, where g.depth - kChunkDepth <= kTableDepth, its finest cell's code
+// within the chunk (else 0); axis: its cell_key along each axis. Finite coordinates.
+inline constexpr std::size_t kKeyBatch = 256;
+struct ChunkKeys {
+  std::uint32_t chunk[kKeyBatch], key[kKeyBatch];
+  std::uint32_t axis[3][kKeyBatch];
+};
+// Two builds of the same loops, the same keys: the x86-64 baseline's and, where GCC can
+// target it, x86-64-v4's (AVX-512, eight doubles a vector), which the builder uses where
+// have_v4() says the CPU has it.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define PX_LOD_HAVE_V4 1
+#else
+#define PX_LOD_HAVE_V4 0
+#endif
+void chunk_keys_base(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
+#if PX_LOD_HAVE_V4
+void chunk_keys_v4(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
+#endif
+bool have_v4();
 
 Ordered order_by_sort(const PointCloud& cloud, const Grid& g);
 Ordered order_by_octree(const PointCloud& cloud, const Grid& g);  // PCL (lod_octree.cpp)
