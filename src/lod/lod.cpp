@@ -300,10 +300,11 @@ struct ChunkLevels {
 // One thread's scratch for building chunks.
 struct ChunkWork {
   std::vector<std::uint64_t> occupied, summary;  // the table's bitmap, a bit a cell; a bit per word of it
-  std::vector<std::uint32_t> slot;               // cell code -> its entry, then its place in cells (where occupied)
-  std::vector<std::uint32_t> cell_of;            // per point of the chunk: its cell's entry (numbered as met)
-  std::vector<float> front;                      // per entry: the cell's front
-  std::vector<std::uint32_t> all;                // per entry: the cell's points
+  struct Slot {                                  // per cell code (valid where occupied)
+    float front;                                 // the cell's front
+    std::uint32_t all, place;                    // its points; its place in cells
+  };
+  std::vector<Slot> slot;
   std::vector<CellSum> cells, coarser;           // Morton order
   std::vector<std::uint64_t> code, code_tmp;     // the sort's (octrees too deep for the table)
   std::vector<std::uint32_t> index, index_tmp;
@@ -526,31 +527,19 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
       w.summary.assign((words + 63) / 64, 0);
       w.slot.resize(std::size_t(1) << (3 * low));
     }
-    if (w.cell_of.size() < m) {
-      w.cell_of.resize(m);
-      w.front.resize(m);
-      w.all.resize(m);
-    }
     std::uint64_t* occupied = w.occupied.data();
     std::uint64_t* summary = w.summary.data();
-    std::uint32_t* slot = w.slot.data();
-    std::uint32_t* cell_of = w.cell_of.data();
-    float* front = w.front.data();
-    std::uint32_t* all = w.all.data();
-    // Each cell's front and count, its entry numbered as first met; without branches (two
-    // points in three find their cell already met, unpredictably).
-    std::uint32_t met = 0;
+    ChunkWork::Slot* slot = w.slot.data();
+    // Each cell's front and count, without branches (two points in three find their cell
+    // already met, unpredictably).
     for (std::size_t i = 0; i < m; ++i) {
       const std::uint32_t c = p[i].key;
       const bool seen = (occupied[c >> 6] >> (c & 63)) & 1;
       occupied[c >> 6] |= std::uint64_t(1) << (c & 63);
       summary[c >> 12] |= std::uint64_t(1) << ((c >> 6) & 63);
-      const std::uint32_t e = seen ? slot[c] : met;
-      slot[c] = e;
-      met += !seen;
-      cell_of[i] = e;
-      front[e] = seen ? std::max(front[e], p[i].z) : p[i].z;
-      all[e] = (seen ? all[e] : 0) + 1;
+      ChunkWork::Slot& t = slot[c];
+      t.front = seen ? std::max(t.front, p[i].z) : p[i].z;
+      t.all = seen ? t.all + 1 : 1;
       lo[0] = std::min(lo[0], p[i].x); hi[0] = std::max(hi[0], p[i].x);
       lo[1] = std::min(lo[1], p[i].y); hi[1] = std::max(hi[1], p[i].y);
       lo[2] = std::min(lo[2], p[i].z); hi[2] = std::max(hi[2], p[i].z);
@@ -563,19 +552,19 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
         const std::size_t word = sw * 64 + std::size_t(std::countr_zero(sb));
         for (std::uint64_t b = occupied[word]; b; b &= b - 1) {
           const std::size_t code = word * 64 + std::size_t(std::countr_zero(b));
-          const std::uint32_t e = slot[code];
-          slot[code] = std::uint32_t(count);  // now the cell's place
+          ChunkWork::Slot& t = slot[code];
+          t.place = std::uint32_t(count);
           CellSum& s = cells[count++];
           s = CellSum{code};
-          s.front = front[e];
-          s.all = all[e];
+          s.front = t.front;
+          s.all = t.all;
         }
         occupied[word] = 0;
       }
       summary[sw] = 0;
     }
     for (std::size_t i = 0; i < m; ++i) {  // the sums, in input order
-      CellSum& s = cells[slot[p[i].key]];
+      CellSum& s = cells[slot[p[i].key].place];
       if (p[i].z >= s.front - slab) add(s, p[i]);
     }
     return count;
@@ -720,7 +709,19 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
     for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; i += kKeyBatch) {
       const std::size_t m = std::min(kKeyBatch, end - i);
       chunk_keys(cloud, i, m, g, k);
-      for (std::size_t j = 0; j < m; ++j) ++count[t][k.chunk[j]];
+      // Runs of points in one chunk counted in a register: one increment in memory after the
+      // next would wait for the last.
+      std::uint32_t* c = count[t].data();
+      std::uint32_t chunk = k.chunk[0], run = 0;
+      for (std::size_t j = 0; j < m; ++j) {
+        if (k.chunk[j] != chunk) {
+          c[chunk] += run;
+          chunk = k.chunk[j];
+          run = 0;
+        }
+        ++run;
+      }
+      c[chunk] += run;
     }
   });
   std::vector<std::size_t>& begin = cs.begin;
@@ -766,16 +767,24 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
       for (std::size_t i0 = n * t / blocks, end = n * (t + 1) / blocks; i0 < end; i0 += kKeyBatch) {
         const std::size_t m = std::min(kKeyBatch, end - i0);
         chunk_keys(cloud, i0, m, g, k);
+        // The run's next place kept in a register, as the counts were.
+        std::uint32_t chunk = k.chunk[0], next = at[chunk];
         for (std::size_t j = 0; j < m; ++j) {
           const std::uint32_t c = k.chunk[j];
+          if (c != chunk) {
+            at[chunk] = next;
+            chunk = c;
+            next = at[c];
+          }
           if (c < k0 || c >= k1) continue;
           const std::size_t i = i0 + j;
-          ChunkPoint& q = order[at[c]++ - base];
+          ChunkPoint& q = order[next++ - base];
           q.x = cloud.x[i]; q.y = cloud.y[i]; q.z = cloud.z[i];
           q.color = cloud.color[i];
           q.radius = has_radius ? cloud.radius[i] : 0.0f;
           q.key = k.key[j];
         }
+        at[chunk] = next;
       }
     });
     tbb::parallel_for(c0, c1, [&](std::size_t c) {
