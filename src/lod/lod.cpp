@@ -297,14 +297,21 @@ struct ChunkLevels {
   Bounds bounds;                    // of the chunk's input points
 };
 
+// A finest cell as a chunk's table sums it: one cache line (a CellSum spans two). Its counts
+// fit 32 bits in a chunk of fewer than kFineSumPoints points (255 a colour channel a point).
+struct alignas(64) FineSum {
+  float front;
+  std::uint32_t all;
+  std::uint32_t r = 0, g = 0, b = 0, n = 0;
+  double x = 0, y = 0, z = 0, radius = 0;
+};
+constexpr std::size_t kFineSumPoints = std::size_t(1) << 24;
+
 // One thread's scratch for building chunks.
 struct ChunkWork {
   std::vector<std::uint64_t> occupied, summary;  // the table's bitmap, a bit a cell; a bit per word of it
-  struct Slot {                                  // per cell code (valid where occupied)
-    float front;                                 // the cell's front
-    std::uint32_t all, place;                    // its points; its place in cells
-  };
-  std::vector<Slot> slot;
+  std::vector<std::uint32_t> slot;               // per cell code: its entry in fine (where occupied)
+  std::vector<FineSum> fine;                     // the finest cells as met
   std::vector<CellSum> cells, coarser;           // Morton order
   std::vector<std::uint64_t> code, code_tmp;     // the sort's (octrees too deep for the table)
   std::vector<std::uint32_t> index, index_tmp;
@@ -520,52 +527,66 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
     s.r += red(q.color); s.g += green(q.color); s.b += blue(q.color);
     ++s.n;
   };
-  if (low <= kTableDepth) {
+  if (low <= kTableDepth && m < kFineSumPoints) {
     const std::size_t words = std::max<std::size_t>(1, (std::size_t(1) << (3 * low)) >> 6);
     if (w.occupied.size() < words) {  // all clear between chunks: each word is cleared as it is read
       w.occupied.assign(words, 0);
       w.summary.assign((words + 63) / 64, 0);
       w.slot.resize(std::size_t(1) << (3 * low));
     }
+    if (w.fine.size() < m) w.fine.resize(m);
     std::uint64_t* occupied = w.occupied.data();
     std::uint64_t* summary = w.summary.data();
-    ChunkWork::Slot* slot = w.slot.data();
-    // Each cell's front and count, without branches (two points in three find their cell
-    // already met, unpredictably).
+    std::uint32_t* slot = w.slot.data();
+    FineSum* fine = w.fine.data();
+    // Each cell's front and count, its entry numbered as met.
+    std::uint32_t met = 0;
     for (std::size_t i = 0; i < m; ++i) {
-      const std::uint32_t c = p[i].key;
-      const bool seen = (occupied[c >> 6] >> (c & 63)) & 1;
-      occupied[c >> 6] |= std::uint64_t(1) << (c & 63);
+      const ChunkPoint& q = p[i];
+      const std::uint32_t c = q.key;
+      lo[0] = std::min(lo[0], q.x); hi[0] = std::max(hi[0], q.x);
+      lo[1] = std::min(lo[1], q.y); hi[1] = std::max(hi[1], q.y);
+      lo[2] = std::min(lo[2], q.z); hi[2] = std::max(hi[2], q.z);
+      const std::uint64_t bit = std::uint64_t(1) << (c & 63);
+      if (occupied[c >> 6] & bit) {
+        FineSum& f = fine[slot[c]];
+        f.front = std::max(f.front, q.z);
+        ++f.all;
+        continue;
+      }
+      occupied[c >> 6] |= bit;
       summary[c >> 12] |= std::uint64_t(1) << ((c >> 6) & 63);
-      ChunkWork::Slot& t = slot[c];
-      t.front = seen ? std::max(t.front, p[i].z) : p[i].z;
-      t.all = seen ? t.all + 1 : 1;
-      lo[0] = std::min(lo[0], p[i].x); hi[0] = std::max(hi[0], p[i].x);
-      lo[1] = std::min(lo[1], p[i].y); hi[1] = std::max(hi[1], p[i].y);
-      lo[2] = std::min(lo[2], p[i].z); hi[2] = std::max(hi[2], p[i].z);
+      slot[c] = met;
+      fine[met++] = FineSum{q.z, 1};
     }
     box.min = {lo[0], lo[1], lo[2]};
     box.max = {hi[0], hi[1], hi[2]};
-    // The occupied cells in code order (Morton order): each entry's place in it.
+    for (std::size_t i = 0; i < m; ++i) {  // the sums of the points within their cell's front slab, in input order
+      const ChunkPoint& q = p[i];
+      FineSum& f = fine[slot[q.key]];
+      if (q.z < f.front - slab) continue;
+      f.x += q.x; f.y += q.y; f.z += q.z;
+      f.radius += q.radius;  // 0 without radii: the sum stays 0
+      f.r += red(q.color); f.g += green(q.color); f.b += blue(q.color);
+      ++f.n;
+    }
+    // The occupied cells in code order (Morton order).
     for (std::size_t sw = 0; sw < (words + 63) / 64; ++sw) {
       for (std::uint64_t sb = summary[sw]; sb; sb &= sb - 1) {
         const std::size_t word = sw * 64 + std::size_t(std::countr_zero(sb));
         for (std::uint64_t b = occupied[word]; b; b &= b - 1) {
           const std::size_t code = word * 64 + std::size_t(std::countr_zero(b));
-          ChunkWork::Slot& t = slot[code];
-          t.place = std::uint32_t(count);
+          const FineSum& f = fine[slot[code]];
           CellSum& s = cells[count++];
-          s = CellSum{code};
-          s.front = t.front;
-          s.all = t.all;
+          s.code = code;
+          s.front = f.front;
+          s.x = f.x; s.y = f.y; s.z = f.z; s.radius = f.radius;
+          s.r = f.r; s.g = f.g; s.b = f.b; s.n = f.n;
+          s.all = f.all;
         }
         occupied[word] = 0;
       }
       summary[sw] = 0;
-    }
-    for (std::size_t i = 0; i < m; ++i) {  // the sums, in input order
-      CellSum& s = cells[slot[p[i].key].place];
-      if (p[i].z >= s.front - slab) add(s, p[i]);
     }
     return count;
   }

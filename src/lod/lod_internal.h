@@ -54,7 +54,7 @@ void radix_sort(std::vector<std::uint64_t>& code, std::vector<std::uint32_t>& in
 
 // The sort by chunks (lod.cpp). Chunks at most kTableDepth levels above the finest cells
 // (the whole code in 30 bits) build their finest cells from a table indexed by the cell's
-// code within the chunk (2^18 cells at most: a 32 KiB bitmap, 3 MiB of slots touched only
+// code within the chunk (2^18 cells at most: a 32 KiB bitmap, 1 MiB of slots touched only
 // where occupied); deeper octrees sort each chunk's codes.
 inline constexpr int kTableDepth = 6;
 
