@@ -45,5 +45,7 @@ struct Bounds {
 
 // Bounding box of the offsets (not of origin + offsets). Cloud must be non-empty.
 Bounds bounds(const PointCloud& cloud);
+// The same over points [begin, end) (begin < end <= size()).
+Bounds bounds(const PointCloud& cloud, std::size_t begin, std::size_t end);
 
 }  // namespace px

@@ -113,6 +113,24 @@ Grid make_grid(const Bounds& b, double cell) {
   return g;
 }
 
+// bounds(cloud), blocks of points in parallel (a frame's builds ask for them every time).
+Bounds bounds_in_parallel(const PointCloud& cloud) {
+  constexpr std::size_t kMostBlocks = 64;
+  const std::size_t n = cloud.size();
+  const std::size_t blocks = std::min({kMostBlocks, std::size_t(tbb::this_task_arena::max_concurrency()),
+                                       std::max<std::size_t>(1, n / 262144)});
+  if (blocks == 1) return bounds(cloud);
+  std::array<Bounds, kMostBlocks> part;
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) { part[t] = bounds(cloud, n * t / blocks, n * (t + 1) / blocks); });
+  Bounds b = part[0];
+  for (std::size_t t = 1; t < blocks; ++t)
+    for (int k = 0; k < 3; ++k) {
+      b.min[k] = std::min(b.min[k], part[t].min[k]);
+      b.max[k] = std::max(b.max[k], part[t].max[k]);
+    }
+  return b;
+}
+
 Grid make_grid(const PointCloud& cloud, float finest_cell) {
   double cell = finest_cell;
   if (!(cell > 0)) {
@@ -120,7 +138,7 @@ Grid make_grid(const PointCloud& cloud, float finest_cell) {
     std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
     cell = 2.0 * r[r.size() / 2];
   }
-  return make_grid(bounds(cloud), cell);
+  return make_grid(bounds_in_parallel(cloud), cell);
 }
 
 struct CellSum {
@@ -516,7 +534,10 @@ void cells_of_run(const PointCloud& cloud, const std::uint32_t* index, const std
 std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g, ChunkWork& w, Bounds& box) {
   const int low = g.depth - kChunkDepth;
   const float slab = float(kLodFrontSlab * g.cell());
-  if (w.cells.size() < m) w.cells.resize(m);  // a chunk has at most as many cells as points
+  // A chunk has at most as many cells as points. Both arrays only ever grow (they are
+  // swapped level after level).
+  if (w.cells.size() < m) w.cells.resize(m);
+  if (w.coarser.size() < m) w.coarser.resize(m);
   CellSum* cells = w.cells.data();
   std::size_t count = 0;
   float lo[3] = {p[0].x, p[0].y, p[0].z}, hi[3] = {p[0].x, p[0].y, p[0].z};
@@ -626,7 +647,6 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
 // One chunk's levels, from its finest depth B to the chunk depth (one cell), into out.
 void build_chunk(const ChunkPoint* p, std::size_t m, const Grid& g, ChunkWork& w, ChunkLevels& out) {
   std::size_t cells = chunk_finest_cells(p, m, g, w, out.bounds);
-  if (w.coarser.size() < cells) w.coarser.resize(cells);
   out.begin.clear();
   out.max_radius.clear();
   std::size_t at = 0;
@@ -724,26 +744,27 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
   std::vector<std::vector<std::uint32_t>>& count = cs.block_count;
   count.resize(blocks);
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
-    count[t].assign(kChunks, 0);
+    count[t].assign(4 * kChunks, 0);
     ChunkKeys k;
     const auto chunk_keys = lod_detail::have_v4() ? lod_detail::chunk_keys_v4 : lod_detail::chunk_keys_base;
     for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; i += kKeyBatch) {
       const std::size_t m = std::min(kKeyBatch, end - i);
       chunk_keys(cloud, i, m, g, k);
-      // Runs of points in one chunk counted in a register: one increment in memory after the
-      // next would wait for the last.
+      // Four counts a chunk, a point in four to each: an increment in memory right after
+      // another of the same count would wait for it (consecutive points share a chunk often,
+      // in runs too short and irregular to count in a register).
       std::uint32_t* c = count[t].data();
-      std::uint32_t chunk = k.chunk[0], run = 0;
-      for (std::size_t j = 0; j < m; ++j) {
-        if (k.chunk[j] != chunk) {
-          c[chunk] += run;
-          chunk = k.chunk[j];
-          run = 0;
-        }
-        ++run;
+      std::size_t j = 0;
+      for (; j + 4 <= m; j += 4) {
+        ++c[k.chunk[j]];
+        ++c[kChunks + k.chunk[j + 1]];
+        ++c[2 * kChunks + k.chunk[j + 2]];
+        ++c[3 * kChunks + k.chunk[j + 3]];
       }
-      c[chunk] += run;
+      for (; j < m; ++j) ++c[k.chunk[j]];
     }
+    for (std::size_t q = 0; q < kChunks; ++q)
+      count[t][q] += count[t][kChunks + q] + count[t][2 * kChunks + q] + count[t][3 * kChunks + q];
   });
   std::vector<std::size_t>& begin = cs.begin;
   begin.assign(kChunks + 1, 0);
@@ -788,24 +809,22 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
       for (std::size_t i0 = n * t / blocks, end = n * (t + 1) / blocks; i0 < end; i0 += kKeyBatch) {
         const std::size_t m = std::min(kKeyBatch, end - i0);
         chunk_keys(cloud, i0, m, g, k);
-        // The run's next place kept in a register, as the counts were.
-        std::uint32_t chunk = k.chunk[0], next = at[chunk];
+        // Each point's place first (the increments wait on each other where consecutive points
+        // share a chunk), then the moves, which do not.
+        std::uint32_t place[kKeyBatch];
         for (std::size_t j = 0; j < m; ++j) {
           const std::uint32_t c = k.chunk[j];
-          if (c != chunk) {
-            at[chunk] = next;
-            chunk = c;
-            next = at[c];
-          }
-          if (c < k0 || c >= k1) continue;
+          place[j] = c >= k0 && c < k1 ? at[c]++ : ~0u;
+        }
+        for (std::size_t j = 0; j < m; ++j) {
+          if (place[j] == ~0u) continue;
           const std::size_t i = i0 + j;
-          ChunkPoint& q = order[next++ - base];
+          ChunkPoint& q = order[place[j] - base];
           q.x = cloud.x[i]; q.y = cloud.y[i]; q.z = cloud.z[i];
           q.color = cloud.color[i];
           q.radius = has_radius ? cloud.radius[i] : 0.0f;
           q.key = k.key[j];
         }
-        at[chunk] = next;
       }
     });
     tbb::parallel_for(c0, c1, [&](std::size_t c) {
