@@ -356,6 +356,7 @@ struct LodBuilder::Scratch {
   std::vector<CellSum> cells, coarser;
   std::vector<std::uint64_t> chunk_points;  // input points per chunk (input without radii)
   ChunkScratch chunks;  // levels_by_chunks
+  std::vector<LodLevel> old_levels;  // the last build's levels, while the next is built from their arrays
   bool once = false;  // build_lod's: nothing is kept for another build
 };
 
@@ -844,16 +845,17 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
   // place in each.
   const std::vector<ChunkLevels>& chunks = cs.chunks;
   const std::size_t chunk_count = occupied.size(), depths = std::size_t(low) + 1;
-  std::vector<std::size_t> kept;  // depth index (B - d) of each level, finest first
+  std::array<std::size_t, kMaxDepth + 1> kept;  // depth index (B - d) of each level, finest first
+  std::size_t levels = 0;
   for (std::size_t l = 0, finer = 0; l < depths; ++l) {
     std::size_t points = 0;
     for (std::size_t c = 0; c < chunk_count; ++c) points += chunks[c].begin[l + 1] - chunks[c].begin[l];
-    if (l + 1 == depths || kept.empty() || double(points) < 0.9 * double(finer)) {
-      kept.push_back(l);
+    if (l + 1 == depths || levels == 0 || double(points) < 0.9 * double(finer)) {
+      kept[levels++] = l;
       finer = points;
     }
   }
-  for (std::size_t j = 0; j < kept.size(); ++j) {
+  for (std::size_t j = 0; j < levels; ++j) {
     const std::size_t l = kept[j];
     lod.levels.push_back(j < old.size() ? std::move(old[j]) : LodLevel{});
     LodLevel& level = lod.levels.back();
@@ -872,7 +874,7 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
     p.color.resize(at);
   }
   tbb::parallel_for(std::size_t(0), chunk_count, [&](std::size_t c) {
-    for (std::size_t j = 0; j < kept.size(); ++j) {
+    for (std::size_t j = 0; j < levels; ++j) {
       const std::size_t l = kept[j];
       PointCloud& p = lod.levels[j].points;
       const std::size_t to = lod.levels[j].chunk_begin[c];
@@ -1000,8 +1002,10 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
   Lod& lod = lod_;
   lod.depth = g.depth;
   lod.chunk_bounds.clear();
-  // Levels are rebuilt in place (their arrays keep their capacity); level 0 is a copy.
-  std::vector<LodLevel> old = std::move(lod.levels);
+  // Levels are rebuilt in place (their arrays keep their capacity, and so does the array of
+  // them: swapped with the one kept in scratch); level 0 is a copy.
+  std::vector<LodLevel>& old = s_->old_levels;
+  old.swap(lod.levels);
   lod.levels.clear();
   std::vector<CellSum>& cells = s_->cells;
   if (options.method == LodMethod::Hash) {

@@ -10,8 +10,9 @@
 //
 // Three builders give the same levels: LodMethod::Octree orders the points with PCL's
 // octree (OctreePointCloudPointVector, depth-first leaf order); LodMethod::Sort computes the
-// Morton codes itself and radix-sorts the points (without level 0: chunk by chunk, after a
-// counting sort by chunk, the chunks in parallel); LodMethod::Hash (no level 0) never moves
+// Morton codes itself and radix-sorts the points (without level 0: a counting sort moves the
+// points by chunk, then every level of a chunk is built from its points alone, the chunks in
+// parallel); LodMethod::Hash (no level 0) never moves
 // the points: it sums them into hashed cells in input order and sorts only the cells. Point
 // sets that change every frame (animation, streaming) use Sort without level 0, the fastest
 // measured: PCL's octree costs about half a second per million points for the whole

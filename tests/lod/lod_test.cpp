@@ -4,10 +4,13 @@
 #include <cmath>
 #include <filesystem>
 #include <random>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "eval/metrics.h"
+#include "lod/lod_internal.h"
 #include "lod/lod_view.h"
 #include "io/ply.h"
 #include "render/mvr.h"
@@ -105,6 +108,120 @@ TEST(Lod, SortingByChunksBuildsWhatTheOctreeOrderBuilds) {
   for (std::size_t k = 0; k < a.chunk_count(); ++k) {
     EXPECT_EQ(a.chunk_bounds[k].min, b.chunk_bounds[k].min) << k;
     EXPECT_EQ(a.chunk_bounds[k].max, b.chunk_bounds[k].max) << k;
+  }
+}
+
+// Everything the level-of-detail builders promise alike: the levels (cells, points, chunk
+// ranges and radii) and the tight chunk bounds, bit for bit.
+void expect_same_lod(const Lod& a, const Lod& b, const std::string& what) {
+  SCOPED_TRACE(what);
+  EXPECT_EQ(a.depth, b.depth);
+  ASSERT_EQ(a.levels.size(), b.levels.size());
+  for (std::size_t l = 0; l < a.levels.size(); ++l) {
+    expect_same(a.levels[l], b.levels[l]);
+    EXPECT_EQ(a.levels[l].chunk_max_radius, b.levels[l].chunk_max_radius) << l;
+  }
+  ASSERT_EQ(a.chunk_count(), b.chunk_count());
+  for (std::size_t k = 0; k < a.chunk_count(); ++k) {
+    EXPECT_EQ(a.chunk_bounds[k].min, b.chunk_bounds[k].min) << k;
+    EXPECT_EQ(a.chunk_bounds[k].max, b.chunk_bounds[k].max) << k;
+  }
+}
+
+TEST(Lod, SortingByChunksMatchesTheOctreeOrderAtEveryDepth) {
+  // The sort by chunks builds a chunk's finest cells from a table of cell codes where the
+  // octree is at most lod_detail::kTableDepth levels below the chunks (10 deep), else by
+  // sorting the chunk's codes; build_lod (done once) moves a sixth of the points at a time,
+  // a LodBuilder all of them, and keeps its memory for the next build. Each way, with radii
+  // and without, what PCL's order of every point gives.
+  PointCloud with = random_cloud(60000, 13, 0.05f);
+  // Points on cell edges and in one cell many times over (the order within a cell counts).
+  for (int i = 0; i < 2000; ++i) {
+    with.push(-0.05f + 0.0001f * float(i % 17), 0.02f, 0.01f * float(i % 3));
+    with.color.push_back(pack_rgba(std::uint8_t(i), std::uint8_t(3 * i), std::uint8_t(7 * i)));
+    with.radius.push_back(0.001f * float(1 + i % 5));
+  }
+  // And a dense cluster: dozens of points a finest cell at every depth, at different z (each
+  // cell's front slab leaves some out).
+  std::mt19937 rng(19);
+  std::uniform_real_distribution<float> near(0.01f, 0.013f);
+  for (int i = 0; i < 4000; ++i) {
+    with.push(near(rng), near(rng), near(rng));
+    with.color.push_back(pack_rgba(std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng())));
+    with.radius.push_back(0.0005f);
+  }
+  PointCloud without = with;
+  without.radius.clear();
+  const PointCloud other = random_cloud(40000, 17, 0.05f);  // built between, so that scratch is reused
+  for (const float cell : {0.0015f, 0.0001f, 0.00003f}) {  // depth 7 and 10 (tables), 12 (sorts)
+    for (const PointCloud* c : {&with, &without}) {
+      const std::string what = "finest cell " + std::to_string(cell) + (c->radius.empty() ? ", no radii" : ", radii");
+      LodBuildOptions o;
+      o.keep_input = false;
+      o.finest_cell = cell;
+      o.method = LodMethod::Octree;
+      const Lod octree = build_lod(*c, o);
+      ASSERT_GE(octree.levels.size(), 3u);
+      EXPECT_EQ(octree.depth, cell > 0.001f ? 7 : cell > 0.00005f ? 10 : 12);
+      o.method = LodMethod::Sort;
+      expect_same_lod(octree, build_lod(*c, o), what + ", build_lod");
+      LodBuilder builder;
+      builder.build(*c, o);
+      LodBuildOptions other_o = o;
+      other_o.finest_cell = 2 * cell;
+      builder.build(other, other_o);
+      expect_same_lod(octree, builder.build(*c, o), what + ", a builder's third build");
+    }
+  }
+}
+
+TEST(Lod, ChunkKeysOfEveryBuildAreTheCellKeys) {
+  // The batch of chunks and in-chunk codes (both builds: the baseline's and x86-64-v4's where
+  // this CPU has it) against cell_key and morton one point at a time: inside, on cell edges
+  // and a hair either side, below the cube and beyond it.
+  lod_detail::Grid g;
+  g.min[0] = -1.0; g.min[1] = 0.25; g.min[2] = 3.0;
+  g.side = 2.0;
+  PointCloud c;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-0.1f, 2.1f);
+  for (int depth : {4, 9, 10, 11, 14}) {
+    g.depth = depth;
+    c = PointCloud{};
+    const double cell = g.cell();
+    for (std::size_t i = 0; i < lod_detail::kKeyBatch; ++i) {
+      float v[3];
+      for (int a = 0; a < 3; ++a) {
+        const double k = double(rng() % (2u << depth)) * 0.5;  // cell edges and middles
+        const float edge = float(g.min[a] + std::min(k, double((1u << depth) - 1) + 0.5) * cell);
+        v[a] = i % 4 == 0 ? edge : i % 4 == 1 ? std::nextafter(edge, -1e9f) : i % 4 == 2 ? std::nextafter(edge, 1e9f)
+                                                                                         : float(g.min[a]) + u(rng);
+      }
+      c.push(v[0], v[1], v[2]);
+    }
+    std::vector<void (*)(const PointCloud&, std::size_t, std::size_t, const lod_detail::Grid&, lod_detail::ChunkKeys&)> builds{
+        lod_detail::chunk_keys_base};
+#if PX_LOD_HAVE_V4
+    if (lod_detail::have_v4()) builds.push_back(lod_detail::chunk_keys_v4);
+#endif
+    const double inv = 1.0 / cell;
+    const std::uint32_t max_key = (1u << depth) - 1;
+    const int low = depth - kChunkDepth;
+    for (auto build : builds) {
+      lod_detail::ChunkKeys k;
+      build(c, 0, c.size(), g, k);
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        const std::uint32_t kx = lod_detail::cell_key(c.x[i], g.min[0], inv, max_key),
+                            ky = lod_detail::cell_key(c.y[i], g.min[1], inv, max_key),
+                            kz = lod_detail::cell_key(c.z[i], g.min[2], inv, max_key);
+        ASSERT_EQ(k.axis[0][i], kx) << depth << " " << i;
+        ASSERT_EQ(k.axis[1][i], ky) << depth << " " << i;
+        ASSERT_EQ(k.axis[2][i], kz) << depth << " " << i;
+        const std::uint64_t code = lod_detail::morton(kx, ky, kz);
+        ASSERT_EQ(k.chunk[i], code >> (3 * low)) << depth << " " << i;
+        ASSERT_EQ(k.key[i], low <= lod_detail::kTableDepth ? code & ((std::uint64_t(1) << (3 * low)) - 1) : 0u) << depth << " " << i;
+      }
+    }
   }
 }
 

@@ -8,8 +8,11 @@
 #include <utility>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include "interleave/interleave.h"
+#include "lod/lod.h"
+#include "lod/lod_view.h"
 #include "render/frame_renderer.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"
@@ -102,6 +105,34 @@ TEST(FrameStream, SteadyFramesOfAStillCloudAllocateNothing) {
   struct alignas(64) Line { char c[64]; };
   delete new Line;
   EXPECT_EQ(g_allocations.load() - aligned, 2);
+}
+
+TEST(FrameStream, PerFrameLevelsOfDetailAllocateNothingOnceWarm) {
+  // An animated cloud's levels, rebuilt every frame by one builder (the sort by chunks, no
+  // level 0, as bench and render build them): once it has met the frames' sizes, a build
+  // allocates nothing. One thread, so that which thread builds which chunk (each thread's
+  // scratch grows to the largest chunk it has met) is the same from frame to frame.
+  tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+  const Display d = paper_display();
+  PointCloud a = default_scene(0.0, 60000), b = default_scene(0.5, 60000);
+  fit_to_display(a, d, FitMode::Auto);
+  fit_to_display(b, d, FitMode::Auto);
+  LodBuildOptions o;
+  o.keep_input = false;
+  o.finest_cell = finest_useful_cell(a, d, LodSettings{}.tolerance_px);
+  LodBuilder builder;
+  for (int i = 0; i < 2; ++i) {
+    builder.build(a, o);
+    builder.build(b, o);
+  }
+  const long before = g_allocations.load();
+  std::size_t points = 0;
+  for (int i = 0; i < 2; ++i) {
+    points += builder.build(a, o).levels.front().size();
+    points += builder.build(b, o).levels.front().size();
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_GT(points, 0u);
 }
 
 }  // namespace
