@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "core/cpu.h"
 #include "core/status.h"
 #include "lod/lod_internal.h"
 
@@ -714,17 +715,7 @@ void chunk_keys_base(const PointCloud& cloud, std::size_t i, std::size_t m, cons
   chunk_keys_body(cloud, i, m, g, k);
 }
 #endif
-bool have_v4() {
-#if PX_LOD_HAVE_V4
-  static const bool yes = [] {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("x86-64-v4") > 0;
-  }();
-  return yes;
-#else
-  return false;
-#endif
-}
+bool have_v4() { return PX_LOD_HAVE_V4 && cpu_has_x86_64_v4(); }
 
 }  // namespace lod_detail
 
