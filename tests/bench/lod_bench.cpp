@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
 
 #include "display/display.h"
 #include "lod/lod.h"
@@ -71,6 +72,14 @@ void BM_LodPerFrame(benchmark::State& state, LodMethod method) {
   state.counters["finest_level_points"] = double(finest);
 }
 
+// The same on one thread (TBB limited to one): all the work of a frame's build, which the
+// CPU time measures on a machine busy with other work, where the wall clock of two threads
+// measures the other work too.
+void BM_LodPerFrameOneThread(benchmark::State& state, LodMethod method) {
+  tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
+  BM_LodPerFrame(state, method);
+}
+
 BENCHMARK_CAPTURE(BM_LodBuild, dragon_octree, LodMethod::Octree, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodBuild, dragon_sort, LodMethod::Sort, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodBuild, scene_octree, LodMethod::Octree, false)->Unit(benchmark::kMillisecond);
@@ -78,6 +87,7 @@ BENCHMARK_CAPTURE(BM_LodBuild, scene_sort, LodMethod::Sort, false)->Unit(benchma
 BENCHMARK_CAPTURE(BM_LodPerFrame, scene_octree, LodMethod::Octree)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodPerFrame, scene_sort, LodMethod::Sort)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodPerFrame, scene_hash, LodMethod::Hash)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LodPerFrameOneThread, scene_sort, LodMethod::Sort)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace px
