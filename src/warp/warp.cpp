@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/cpu.h"
 #include "core/status.h"
 #include "warp/warp_internal.h"
 
@@ -18,11 +19,7 @@ namespace warp_isa {
 
 bool have_v4() {
 #if PX_WARP_HAVE_V4
-  static const bool yes = [] {
-    __builtin_cpu_init();
-    return __builtin_cpu_supports("x86-64-v4") > 0;
-  }();
-  return yes;
+  return cpu_has_x86_64_v4();
 #else
   return false;
 #endif

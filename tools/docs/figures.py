@@ -12,6 +12,10 @@
                                            (log-log, median with p10-p90 bars, the floor),
                                            from the bench JSON of tools/bench-scaling.sh
   figures.py scaling-table DIR             the same as Markdown tables on stdout
+  figures.py banding OUT.png LABEL=METHOD:quality.json...  mean SSIM of each column and
+                                           row of views, one curve a METHOD of an eval run
+                                           (the same renders scored against ground truths
+                                           supersampled 4 x 4 and 8 x 8: the banding)
 Run through tools/make-doc-figures.sh, which renders what the pictures show first (the
 scaling ones through tools/bench-scaling.sh).
 """
@@ -277,6 +281,27 @@ def scaling_table(d):
               f"peak {peak(memory):,.0f} MB.")
 
 
+def banding(out, runs):
+    fig, axes = plt.subplots(1, 2, figsize=(12, 3.8))
+    for run in runs:
+        label, rest = run.split("=", 1)
+        method, path = rest.split(":", 1)
+        j = json.load(open(path))
+        nx, ny = j["display"]["views"]
+        s = np.zeros((ny, nx))
+        for v in j["methods"][method]["views"]:
+            s[v["b"], v["a"]] = v["ssim"]
+        axes[0].plot(range(nx), s.mean(axis=0), label=f"{label} (mean {s.mean():.4f})")
+        axes[1].plot(range(ny), s.mean(axis=1), label=label)
+    for ax, what in zip(axes, ["column of views a", "row of views b"]):
+        ax.set_xlabel(what)
+        ax.set_ylabel(f"mean SSIM of the {what.split()[0]}")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+
+
 if __name__ == "__main__":
     if len(sys.argv) >= 3 and sys.argv[1] == "geometry":
         geometry(sys.argv[2])
@@ -290,5 +315,7 @@ if __name__ == "__main__":
         scaling(sys.argv[2], sys.argv[3])
     elif len(sys.argv) >= 3 and sys.argv[1] == "scaling-table":
         scaling_table(sys.argv[2])
+    elif len(sys.argv) >= 4 and sys.argv[1] == "banding":
+        banding(sys.argv[2], sys.argv[3:])
     else:
         sys.exit(__doc__)
