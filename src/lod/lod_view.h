@@ -2,8 +2,8 @@
 //
 // Every camera of the array shares the ZPP as its image plane, so a point's magnification
 // m = D / (D - Z) is the same in every view: a cell of edge h projects to h m L_x / W_zpp
-// view pixels. Per view: the chunks outside its frustum (its part of the ZPP, widened by
-// the splat radius) are culled; of the rest, the coarsest level whose cells project to at
+// view pixels. Per view: the chunks outside its frustum (its part of the ZPP and the margin a
+// reference carries, widened by the splat radius) are culled; of the rest, the coarsest level whose cells project to at
 // most `tolerance_px` view pixels at the nearest visible chunk is chosen; with a point
 // budget, coarser levels are taken until the view's points fit it (or none is coarser).
 #pragma once

@@ -12,6 +12,9 @@
                                            (log-log, median with p10-p90 bars, the floor),
                                            from the bench JSON of tools/bench-scaling.sh
   figures.py scaling-table DIR             the same as Markdown tables on stdout
+  figures.py frontier OUT.png LABEL=speed_vs_error.csv...  ms a frame against mean SSIM of
+                                           eval's cases, fast and high joined over their
+                                           reference scales, one panel a scene
   figures.py banding OUT.png LABEL=METHOD:quality.json...  mean SSIM of each column and
                                            row of views, one curve a METHOD of an eval run
                                            (the same renders scored against ground truths
@@ -281,6 +284,37 @@ def scaling_table(d):
               f"peak {peak(memory):,.0f} MB.")
 
 
+def frontier(out, runs):
+    import csv
+    fig, axes = plt.subplots(1, len(runs), figsize=(6.2 * len(runs), 4.6), squeeze=False)
+    for ax, run in zip(axes[0], runs):
+        label, path = run.split("=", 1)
+        rows = list(csv.DictReader(open(path)))
+        families = {"fast (the live default)": "mdibr", "high (the accurate setting)": "mdibr-high"}
+        for name, base in families.items():
+            pts = sorted((int(r["ref_scale"]), float(r["frame_ms"]), float(r["ssim_mean"]))
+                         for r in rows if r["method"] == base or r["method"].startswith(base + "@"))
+            if not pts:
+                continue
+            ax.plot([p[1] for p in pts], [p[2] for p in pts], "o-", label=name)
+            for sc, ms, ss in pts:
+                ax.annotate(f"S={sc}", (ms, ss), textcoords="offset points", xytext=(4, -10), fontsize=7)
+        for r in rows:
+            if r["method"] in ("dibr", "mdibr-noholes"):
+                ax.plot(float(r["frame_ms"]), float(r["ssim_mean"]), "s", label=r["method"])
+        ax.axhline(0.98, color="grey", ls="--", lw=0.8)
+        ax.axvline(1000.0 / 30.0, color="grey", ls=":", lw=0.8)
+        ax.text(1000.0 / 30.0, ax.get_ylim()[0], " 30 fps", fontsize=7, va="bottom")
+        ax.set_xscale("log")
+        ax.set_xlabel("ms a frame (eval: without scene and level of detail)")
+        ax.set_ylabel("mean SSIM, all views at 48 x 27")
+        ax.set_title(label)
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+
+
 def banding(out, runs):
     fig, axes = plt.subplots(1, 2, figsize=(12, 3.8))
     for run in runs:
@@ -315,6 +349,8 @@ if __name__ == "__main__":
         scaling(sys.argv[2], sys.argv[3])
     elif len(sys.argv) >= 3 and sys.argv[1] == "scaling-table":
         scaling_table(sys.argv[2])
+    elif len(sys.argv) >= 4 and sys.argv[1] == "frontier":
+        frontier(sys.argv[2], sys.argv[3:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "banding":
         banding(sys.argv[2], sys.argv[3:])
     else:
