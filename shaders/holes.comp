@@ -12,7 +12,7 @@ layout(std430, binding = 0) readonly buffer TargetQ { float t_q[]; };
 layout(std430, binding = 1) readonly buffer TargetC { uint t_c[]; };
 layout(std430, binding = 2) writeonly buffer FilledQ { float f_q[]; };
 layout(std430, binding = 3) writeonly buffer FilledC { uint f_c[]; };
-layout(std430, binding = 4) readonly buffer RefQ { float ref_q[]; };        // this frame's references, W x H row-major each
+layout(std430, binding = 4) readonly buffer RefQ { float ref_q[]; };        // this frame's references, row-major each (u_ref)
 layout(std430, binding = 5) readonly buffer RefC { uint ref_c[]; };
 layout(std430, binding = 6) readonly buffer PrevRefQ { float prev_ref_q[]; };
 layout(std430, binding = 7) readonly buffer PrevRefC { uint prev_ref_c[]; };
@@ -25,6 +25,8 @@ layout(std430, binding = 9) readonly buffer Views { View view[]; };
 layout(std430, binding = 10) buffer Stats { uint stats[]; };  // holes, from_previous, from_side, background, copied
 
 uniform ivec2 u_size;    // W, H: the target in subsamples
+uniform ivec4 u_ref;     // this frame's references: width, height, and the margin x, y (subsamples)
+uniform ivec4 u_prev_ref;  // the previous frame's (its margin may differ)
 uniform ivec2 u_view;    // L_x, L_y
 uniform int u_s;         // S
 uniform int u_refs;      // references (4, dibr's 1)
@@ -46,14 +48,22 @@ bool is_plus_inf(float v) { return floatBitsToUint(v) == 0x7f800000u; }
 void count(int i) { atomicAdd(s_stats[i], 1u); }
 
 // fetch_from(): the colour where a reference sees depth q along this subsample's ray.
+// ray_pixel(): the reference's pixel on the ray of subsample (x, y) at depth q (its margin
+// included, ref: width, height, margin x, y); false where the ray leaves the reference.
+bool ray_pixel(ivec4 ref, View V, int r, int x, int y, float q, out uint k) {
+  precise float xr = float(x) + 0.5 - V.dsx[r] * q * u_k.x + float(ref.z);
+  precise float yr = float(y) + 0.5 + V.dsy[r] * q * u_k.y + float(ref.w);
+  if (!(xr >= 0.0 && yr >= 0.0 && xr < float(ref.x) && yr < float(ref.y))) return false;
+  k = uint(r) * uint(ref.x * ref.y) + uint(int(yr) * ref.x + int(xr));
+  return true;
+}
+
 bool fetch_from(bool previous, View V, int x, int y, float q, float tol, out uint c) {
-  const int W = u_size.x, H = u_size.y;
+  const ivec4 ref = previous ? u_prev_ref : u_ref;
   for (int n = 0; n < u_refs; ++n) {
     const int r = int((V.order >> (2 * n)) & 3u);
-    precise float xr = float(x) + 0.5 - V.dsx[r] * q * u_k.x;
-    precise float yr = float(y) + 0.5 + V.dsy[r] * q * u_k.y;
-    if (!(xr >= 0.0 && yr >= 0.0 && xr < float(W) && yr < float(H))) continue;
-    const uint k = uint(r) * uint(W * H) + uint(int(yr) * W + int(xr));
+    uint k;
+    if (!ray_pixel(ref, V, r, x, y, q, k)) continue;
     const float rq = previous ? prev_ref_q[k] : ref_q[k];
     precise float d = abs(rq - q);
     if (d <= tol) { c = previous ? prev_ref_c[k] : ref_c[k]; return true; }
@@ -64,13 +74,10 @@ bool fetch_from(bool previous, View V, int x, int y, float q, float tol, out uin
 // on this subsample's ray at depth q: then no surface at q lies on the ray (a gap, not a
 // crack); seen_q and seen_c get what it shows there.
 bool sees_beyond(View V, int x, int y, float q, float tol, out float seen_q, out uint seen_c) {
-  const int W = u_size.x, H = u_size.y;
   for (int n = 0; n < u_refs; ++n) {
     const int r = int((V.order >> (2 * n)) & 3u);
-    precise float xr = float(x) + 0.5 - V.dsx[r] * q * u_k.x;
-    precise float yr = float(y) + 0.5 + V.dsy[r] * q * u_k.y;
-    if (!(xr >= 0.0 && yr >= 0.0 && xr < float(W) && yr < float(H))) continue;
-    const uint k = uint(r) * uint(W * H) + uint(int(yr) * W + int(xr));
+    uint k;
+    if (!ray_pixel(u_ref, V, r, x, y, q, k)) continue;
     precise float far_bound = q + tol;
     if (ref_q[k] > far_bound) { seen_q = ref_q[k]; seen_c = ref_c[k]; return true; }
   }

@@ -35,7 +35,8 @@ layout(std430, binding = 11) buffer Color { uint color_out[]; };
 
 uniform uint u_segments;  // segments in the batch
 uniform uint u_items;     // items in the batch (points summed over its views)
-uniform ivec2 u_size;     // the supersampled view, subpixels
+uniform ivec2 u_size;     // the supersampled view, subpixels (a reference's margin included)
+uniform vec2 u_offset;    // where the view's frame starts in it: a reference's margin, subpixels (splat_points' margin)
 
 // q as an unsigned key that sorts like the float (splat.h depth_key).
 uint depth_key(float v) {
@@ -58,8 +59,8 @@ void splat(uint i, uint slot) {
   // bits, which no compiler can assume away.
   if ((floatBitsToUint(u0[i]) & 0x7fffffffu) > 0x7f800000u) return;
   const vec2 s = slope[slot];
-  precise float U = u0[i] + s.x * du[i];
-  precise float V = v0[i] + s.y * dv[i];
+  precise float U = u0[i] + s.x * du[i] + u_offset.x;
+  precise float V = v0[i] + s.y * dv[i] + u_offset.y;
   const float r_x = rx[i], r_y = ry[i];
   const float fW = float(u_size.x), fH = float(u_size.y);
   precise float right = U + r_x, bottom = V + r_y, left = U - r_x, top = V - r_y;

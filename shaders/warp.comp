@@ -2,7 +2,9 @@
 // The 1-D warp of MDIBR (src/warp/warp_kernel.inc on the GPU): one invocation per line,
 // walking it in the CPU's order, so the painter's ties, the joins and every float
 // operation (`precise`: no fused multiply-add) are the CPU's. A job warps source a (and b)
-// into a target line and merges them as warp_lines() does; lines are contiguous in the
+// into a target line and merges them as warp_lines() does; a source line may be longer than
+// the target's (the references' margin: u_origin of its samples lie before the target's
+// first, WarpSource.origin); lines are contiguous in the
 // sources, and the target's samples are u_out_step apart (the horizontal pass writes its
 // output transposed: columns are its lines, as mdibr.cpp's transpose() leaves them).
 //   horizontal pass: a job per (view column, reference pair), a line per reference row;
@@ -22,7 +24,9 @@ struct Job {
 layout(std430, binding = 6) readonly buffer Jobs { Job job[]; };
 
 uniform int u_lines;      // lines per job
-uniform int u_n;          // samples per line
+uniform int u_m;          // source samples per line (more than u_n: a reference's margin)
+uniform int u_n;          // target samples per line
+uniform int u_origin;     // source sample u_origin lands on the target's first (the margin)
 uniform uint u_out_line;  // output: offset of line l is l * u_out_line, sample j at j * u_out_step
 uniform uint u_out_step;
 uniform float u_join;     // surface-joining bound (warp.h mark_joins)
@@ -65,7 +69,8 @@ bool joined(uint s, int i, int n) {
 float warped(uint s, int i, float shift) {
   const float q = src_q[s + uint(i)];
   const float qi = abs(q) < kInf ? q : 0.0;
-  precise float x = float(i) + 0.5 + shift * qi;
+  precise float start = 0.5 - float(u_origin);
+  precise float x = float(i) + start + shift * qi;
   return x;
 }
 
@@ -74,26 +79,26 @@ void put(bool tmp, uint k, float q, uint c) {
   if (tmp) { tmp_q[k] = q; tmp_c[k] = c; } else { out_q[k] = q; out_c[k] = c; }
 }
 
-// paper_line / splat_line of the source line at s into the target line at o.
-void warp_source(uint s, float shift, int n, bool tmp, uint o) {
+// paper_line / splat_line of the source line at s (m samples) into the target line at o (n).
+void warp_source(uint s, float shift, int m, int n, bool tmp, uint o) {
   const uint st = u_out_step;
   const bool forward = shift >= 0.0;
   if (u_paper != 0) {
-    for (int k = 0; k < n; ++k) {
-      const int i = forward ? k : n - 1 - k;
+    for (int k = 0; k < m; ++k) {
+      const int i = forward ? k : m - 1 - k;
       const float qi = src_q[s + uint(i)];
       if (!(qi < kInf)) continue;
       precise float d = shift * qi;
-      const int j = i + fast_floor(clampf(d, -float(n) - 2.0, float(n) + 2.0));
+      const int j = i - u_origin + fast_floor(clampf(d, -float(m) - 2.0, float(m) + 2.0));
       if (j >= 0 && j < n && qi <= target_q(tmp, o + uint(j) * st)) put(tmp, o + uint(j) * st, qi, src_c[s + uint(i)]);
     }
     return;
   }
-  for (int k = 0; k < n; ++k) {
-    const int i = forward ? k : n - 1 - k;
+  for (int k = 0; k < m; ++k) {
+    const int i = forward ? k : m - 1 - k;
     const float qi = src_q[s + uint(i)];
     if (!(abs(qi) < kInf)) continue;
-    const bool join_left = joined(s, i, n), join_right = joined(s, i + 1, n);
+    const bool join_left = joined(s, i, m), join_right = joined(s, i + 1, m);
     const float x = warped(s, i, shift);
     const uint ci = src_c[s + uint(i)];
     if (join_right) {
@@ -132,13 +137,13 @@ void main() {
   const int l = int(gl_GlobalInvocationID.x);
   if (l >= u_lines) return;
   const Job J = job[gl_WorkGroupID.y];
-  const int n = u_n;
-  const uint sa = J.a + uint(l * n), sb = J.b + uint(l * n), o = J.dst + uint(l) * u_out_line, st = u_out_step;
+  const int m = u_m, n = u_n;
+  const uint sa = J.a + uint(l * m), sb = J.b + uint(l * m), o = J.dst + uint(l) * u_out_line, st = u_out_step;
   for (int j = 0; j < n; ++j) out_q[o + uint(j) * st] = kInf;
-  warp_source(sa, J.shift_a, n, false, o);
+  warp_source(sa, J.shift_a, m, n, false, o);
   if (J.has_b == 0u) return;
   for (int j = 0; j < n; ++j) tmp_q[o + uint(j) * st] = kInf;
-  warp_source(sb, J.shift_b, n, true, o);
+  warp_source(sb, J.shift_b, m, n, true, o);
   // The merge (warp_lines): a target that coincides with a source is that source wherever it
   // has a sample; in between one surface seen by both blends towards the nearer source.
   const float wb = J.weight_b;

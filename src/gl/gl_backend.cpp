@@ -107,12 +107,14 @@ class GlBackend final : public FrameBackend {
   // Whether frames of d at supersample S by method m fit the storage blocks.
   Status fits(const Display& d, int S, Method m) const {
     if (warps(m)) {
-      // The four references in one array, and every view's depth kept for the next frame.
-      const std::size_t refs = 4 * std::size_t(d.lenses_x()) * S * std::size_t(d.lenses_y()) * S * 4;
+      // The four references in one array (with the largest guard band, a quarter of the view
+      // each side: reference_margin), and every view's depth kept for the next frame.
+      const int rw = (d.lenses_x() + 2 * (d.lenses_x() / 4)) * S, rh = (d.lenses_y() + 2 * (d.lenses_y() / 4)) * S;
+      const std::size_t refs = 4 * std::size_t(rw) * std::size_t(rh) * 4;
       const std::size_t depths = std::size_t(d.view_count()) * std::size_t(d.lenses_x()) * d.lenses_y() * 4;
       if (refs > max_block_)
-        return Status::error("GL backend: the four references (" + std::to_string(d.lenses_x() * S) + " x " +
-                             std::to_string(d.lenses_y() * S) + " subsamples each, " + mib(refs) +
+        return Status::error("GL backend: the four references (up to " + std::to_string(rw) + " x " + std::to_string(rh) +
+                             " subsamples each with their guard band, " + mib(refs) +
                              ") exceed the driver's largest storage block (" + mib(max_block_) + "); lower --supersample");
       if (depths > max_block_)
         return Status::error("GL backend: every view's depth for hole filling (" + std::to_string(d.view_count()) + " views of " +
@@ -143,7 +145,7 @@ class GlBackend final : public FrameBackend {
 
     cameras_.clear();
     for (const ViewId v : views) cameras_.push_back({d.slope_x(v.a), d.slope_y(v.b)});
-    const std::size_t splatted = select_and_upload(points, stages);
+    const std::size_t splatted = select_and_upload(points, {}, stages);
 
     stages.time("splat", [&] {
       const std::size_t per_view = sub_px * 8;  // 64-bit keys, or 32-bit depth + colour
@@ -165,7 +167,7 @@ class GlBackend final : public FrameBackend {
           ids_.push_back({views[last].a, views[last].b});
           ++last;
         }
-        splat_batch(s, sw, sh, last - first, items);
+        splat_batch(s, sw, sh, {}, last - first, items);
         resolve_batch(s, Lx, Ly, last - first);
         if (to_eia) interleave_batch(d, last - first);
         if (sink) {
@@ -195,7 +197,13 @@ class GlBackend final : public FrameBackend {
     PX_ASSERT(!keep || views.size() == std::size_t(d.view_count()));
     const WarpGeometry g = warp_geometry(points, d, S);
     const int W = g.W, H = g.H;
+    // The references' guard band (reference_margin; dibr's one reference at the centre has
+    // none), subsamples: each is RW x RH, its view's frame at (margin.x, margin.y).
+    const Margin mv = s.guard_band && !single ? reference_margin(points, d) : Margin{};
+    const Margin margin{mv.x * S, mv.y * S};
+    const int RW = W + 2 * margin.x, RH = H + 2 * margin.y;
     const std::size_t sub = std::size_t(W) * H, view_px = std::size_t(Lx) * Ly;
+    const std::size_t ref_sub = std::size_t(RW) * RH, mid_sub = std::size_t(W) * RH;  // a reference, an intermediate
     const std::size_t n_refs = reference_count(s.method);
     const int next = 1 - prev_;  // this frame's references and depths; prev_: the previous frame's
     const bool has_prev = use_previous && have_prev_;
@@ -210,30 +218,34 @@ class GlBackend final : public FrameBackend {
       ref_slopes_[i].sy = cameras_[i][1];
     }
     WarpStats st;
-    st.points_splatted = select_and_upload(points, stages);
-    for (Buffer* b : {&ref_q_[0], &ref_c_[0], &ref_q_[1], &ref_c_[1]}) b->reserve(n_refs * sub * 4);
+    st.points_splatted = select_and_upload(points, margin, stages);
+    // (growing loses a buffer's contents: the previous frame's keep theirs, as they are not
+    // this frame's)
+    for (Buffer* b : {&ref_q_[next], &ref_c_[next]}) b->reserve(n_refs * ref_sub * 4);
+    for (Buffer* b : {&ref_q_[prev_], &ref_c_[prev_]}) b->reserve(1);  // (bound for hole filling, read only with a previous frame)
+    ref_dims_[next] = {RW, RH, margin.x, margin.y};
     for (Buffer& b : depth_) b.reserve(std::size_t(d.view_count()) * view_px * 4);
     stages.time("references", [&] {
       segments_.clear();
       slopes_.clear();
       std::size_t items = 0;
       for (std::size_t i = 0; i < n_refs; ++i) add_segments(i, std::uint32_t(i), items);
-      keys_.reserve(n_refs * sub * (int64_ ? 8 : 4));
-      if (!int64_) color_.reserve(n_refs * sub * 4);
-      splat_batch(s, W, H, n_refs, items);
+      keys_.reserve(n_refs * ref_sub * (int64_ ? 8 : 4));
+      if (!int64_) color_.reserve(n_refs * ref_sub * 4);
+      splat_batch(s, RW, RH, margin, n_refs, items);
       keys_.bind(kKeys);
       if (!int64_) color_.bind(kColor);
       ref_q_[next].bind(0);
       ref_c_[next].bind(1);
       const GLuint p = reference_.id();
       glUseProgram(p);
-      glProgramUniform1ui(p, reference_.uniform("u_count"), GLuint(n_refs * sub));
+      glProgramUniform1ui(p, reference_.uniform("u_count"), GLuint(n_refs * ref_sub));
       glProgramUniform1f(p, reference_.uniform("u_q_bg"), g.q_background);
       if (!int64_) {
         glProgramUniform1ui(p, reference_.uniform("u_empty"), depth_key(std::numeric_limits<float>::infinity()));
         glProgramUniform1ui(p, reference_.uniform("u_background"), s.background);
       }
-      glDispatchCompute(groups(n_refs * sub, 64), 1, 1);
+      glDispatchCompute(groups(n_refs * ref_sub, 64), 1, 1);
       glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
       glFinish();
     });
@@ -256,9 +268,9 @@ class GlBackend final : public FrameBackend {
     // columns' horizontal pairs.
     const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / (sub * 4)), views.size(), kMaxSlots});
     const std::size_t column_fit =
-        std::min({std::max<std::size_t>(1, batch_bytes_ / (2 * sub * 4)), kMaxSlots / 2, std::max<std::size_t>(1, used)});
+        std::min({std::max<std::size_t>(1, batch_bytes_ / (2 * mid_sub * 4)), kMaxSlots / 2, std::max<std::size_t>(1, used)});
     for (Buffer* b : {&t_q_, &t_c_, &f_q_, &f_c_}) b->reserve(slots * sub * 4);
-    for (Buffer* b : {&h_q_, &h_c_, &h_tq_, &h_tc_}) b->reserve(column_fit * 2 * sub * 4);
+    for (Buffer* b : {&h_q_, &h_c_, &h_tq_, &h_tc_}) b->reserve(column_fit * 2 * mid_sub * 4);
     views_.reserve(slots * view_px * 4);
     stats_buf_.reserve(5 * 4);
     const std::uint32_t zero = 0;
@@ -282,11 +294,13 @@ class GlBackend final : public FrameBackend {
         for (std::size_t p = 0; p < (single ? 1u : 2u); ++p) {
           const std::size_t ra = single ? 0 : pairs[p][0], rb = single ? 0 : pairs[p][1];
           const PassSources ps = pass_sources(sx, cameras_[ra][0], !single, cameras_[rb][0], g.kx, false);
-          jobs_.push_back({std::uint32_t(ra * sub), std::uint32_t(rb * sub), std::uint32_t(((c - c0) * 2 + p) * sub), !single,
-                           ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
+          jobs_.push_back({std::uint32_t(ra * ref_sub), std::uint32_t(rb * ref_sub), std::uint32_t(((c - c0) * 2 + p) * mid_sub),
+                           !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
         }
       }
-      run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, H, W, 1, GLuint(H), g.join, paper);
+      // Every reference row, the margin's too (the vertical pass brings them onto the view),
+      // each to the view's width; written transposed: W columns of RH.
+      run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, RH, RW, W, margin.x, 1, GLuint(RH), g.join, paper);
       glFinish();
       ms_h += ms_since(t0);
 
@@ -305,8 +319,8 @@ class GlBackend final : public FrameBackend {
           const std::size_t column = std::size_t(slot[std::size_t(v.a)]) - c0;
           const double sx = d.slope_x(v.a), sy = d.slope_y(v.b);
           const PassSources ps = pass_sources(sy, sy_top, !single, sy_bottom, g.ky, true);
-          jobs_.push_back({std::uint32_t(column * 2 * sub), std::uint32_t((column * 2 + 1) * sub), std::uint32_t(i * sub), !single,
-                           ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
+          jobs_.push_back({std::uint32_t(column * 2 * mid_sub), std::uint32_t((column * 2 + 1) * mid_sub), std::uint32_t(i * sub),
+                           !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
           ViewInfo info{};
           for (std::size_t r = 0; r < n_refs; ++r) {
             info.dsx[r] = float(sx - cameras_[r][0]);
@@ -321,7 +335,7 @@ class GlBackend final : public FrameBackend {
           ids_.push_back({v.a, v.b});
         }
         // (the filled targets are the merge's scratch until hole filling writes them)
-        run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, W, H, GLuint(H), 1, g.join, paper);
+        run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, W, RH, H, margin.y, GLuint(H), 1, g.join, paper);
         glFinish();
         ms_v += ms_since(t0);
 
@@ -373,10 +387,11 @@ class GlBackend final : public FrameBackend {
   }
 
  private:
-  // One warp.comp dispatch over jobs_: a job a line of `lines` lines of n samples, from the
-  // sources (sq, sc) into (oq, oc), source b's warp in (tq, tc) before the merge.
-  void run_warp(Buffer& sq, Buffer& sc, Buffer& oq, Buffer& oc, Buffer& tq, Buffer& tc, int lines, int n, GLuint out_line,
-                GLuint out_step, float join, bool paper) {
+  // One warp.comp dispatch over jobs_: a job `lines` lines of m source samples into n target
+  // samples (source sample `origin` on the target's first), from the sources (sq, sc) into
+  // (oq, oc), source b's warp in (tq, tc) before the merge.
+  void run_warp(Buffer& sq, Buffer& sc, Buffer& oq, Buffer& oc, Buffer& tq, Buffer& tc, int lines, int m, int n, int origin,
+                GLuint out_line, GLuint out_step, float join, bool paper) {
     if (jobs_.empty()) return;
     jobs_buf_.reserve(jobs_.size() * sizeof(Job));
     jobs_buf_.upload(jobs_);
@@ -385,7 +400,9 @@ class GlBackend final : public FrameBackend {
     const GLuint p = warp_.id();
     glUseProgram(p);
     glProgramUniform1i(p, warp_.uniform("u_lines"), lines);
+    glProgramUniform1i(p, warp_.uniform("u_m"), m);
     glProgramUniform1i(p, warp_.uniform("u_n"), n);
+    glProgramUniform1i(p, warp_.uniform("u_origin"), origin);
     glProgramUniform1ui(p, warp_.uniform("u_out_line"), out_line);
     glProgramUniform1ui(p, warp_.uniform("u_out_step"), out_step);
     glProgramUniform1f(p, warp_.uniform("u_join"), join);
@@ -410,6 +427,8 @@ class GlBackend final : public FrameBackend {
       glProgramUniform2i(p, prog.uniform("u_view"), Lx, Ly);
       glProgramUniform1i(p, prog.uniform("u_s"), S);
       glProgramUniform1i(p, prog.uniform("u_refs"), int(n_refs));
+      glProgramUniform4iv(p, prog.uniform("u_ref"), 1, ref_dims_[next].data());
+      glProgramUniform4iv(p, prog.uniform("u_prev_ref"), 1, ref_dims_[prev_].data());
       glProgramUniform1i(p, prog.uniform("u_has_prev"), has_prev ? 1 : 0);
       glProgramUniform2f(p, prog.uniform("u_k"), g.kx, g.ky);
       glProgramUniform1f(p, prog.uniform("u_tol"), g.join);
@@ -477,12 +496,12 @@ class GlBackend final : public FrameBackend {
   // Each camera's points (the level of detail's choice runs on the CPU, as for the CPU
   // backend) into selections_, then every point set one selected uploaded once into the
   // point buffers. Returns the points selected, summed over the cameras.
-  std::size_t select_and_upload(const ViewPoints& points, StageTimer& stages) {
+  std::size_t select_and_upload(const ViewPoints& points, Margin margin, StageTimer& stages) {
     std::size_t splatted = 0;
     stages.time("select", [&] {
       if (selections_.size() < cameras_.size()) selections_.resize(cameras_.size());
       tbb::parallel_for(std::size_t(0), cameras_.size(),
-                        [&](std::size_t i) { points.select(cameras_[i][0], cameras_[i][1], {}, selections_[i]); });
+                        [&](std::size_t i) { points.select(cameras_[i][0], cameras_[i][1], margin, selections_[i]); });
       for (std::size_t i = 0; i < cameras_.size(); ++i) splatted += selections_[i].points();
     });
     stages.time("upload", [&] {
@@ -525,8 +544,9 @@ class GlBackend final : public FrameBackend {
     slopes_.push_back({float(cameras_[i][0]), float(cameras_[i][1])});
   }
 
-  // Clears a batch of supersampled targets and splats its segments into them.
-  void splat_batch(const RenderSettings& s, int sw, int sh, std::size_t slots, std::size_t items) {
+  // Clears a batch of supersampled targets (sw x sh, the view's frame at `margin`) and splats
+  // its segments into them.
+  void splat_batch(const RenderSettings& s, int sw, int sh, Margin margin, std::size_t slots, std::size_t items) {
     const std::size_t sub = slots * std::size_t(sw) * sh;
     const std::uint32_t empty = depth_key(std::numeric_limits<float>::infinity());
     if (int64_) {
@@ -554,6 +574,7 @@ class GlBackend final : public FrameBackend {
         glProgramUniform1ui(p->id(), p->uniform("u_segments"), GLuint(segments_.size()));
         glProgramUniform1ui(p->id(), p->uniform("u_items"), GLuint(items));
         glProgramUniform2i(p->id(), p->uniform("u_size"), sw, sh);
+        glProgramUniform2f(p->id(), p->uniform("u_offset"), float(margin.x), float(margin.y));
         glDispatchCompute(g, 1, 1);
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
       }
@@ -604,6 +625,7 @@ class GlBackend final : public FrameBackend {
   // every view's depth (the previous frame's and this one's), the jobs, the views, the hole
   // counts.
   std::array<Buffer, 2> ref_q_, ref_c_, depth_;
+  std::array<std::array<GLint, 4>, 2> ref_dims_{};  // each pair's width, height, margin x, y (subsamples)
   int prev_ = 0;             // ref_q_[prev_], depth_[prev_]: the previous frame's
   bool have_prev_ = false;   // a frame was kept
   Buffer h_q_, h_c_, h_tq_, h_tc_, t_q_, t_c_, f_q_, f_c_, jobs_buf_, view_info_buf_, stats_buf_;

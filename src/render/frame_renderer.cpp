@@ -54,7 +54,6 @@ FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, b
   m.backend = std::move(backend);
   m.d = d;
   m.settings = settings;
-  if (m.backend) m.settings.guard_band = false;  // (the GL backend's references frame their corner views only)
   m.keep_views = keep_views;
   m.all_views = all_views(d);
 }

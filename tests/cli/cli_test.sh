@@ -797,12 +797,20 @@ check "render --backend cpu: report.json says cpu" \
 # a later frame of the animation; the area warp (--quality fast) is a one-line error.
 "$px" render --backend gl --method mdibr --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr" --quiet 2>"$work/stderr"
 exits_0 "render --backend gl --method mdibr"
-"$px" render --method mdibr --quality high --guard-band off --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr_cpu" --quiet 2>"$work/stderr"
-exits_0 "render --method mdibr on the cpu, without the guard band, as the GL backend (to compare)"
+"$px" render --method mdibr --quality high --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr_cpu" --quiet 2>"$work/stderr"
+exits_0 "render --method mdibr --quality high on the cpu (the GL backend's default quality; the guard band on for both)"
 check "render --backend gl --method mdibr: frame 2's EIA is the CPU's byte for byte" cmp -s "$work/gl_mdibr/eia.png" "$work/gl_mdibr_cpu/eia.png"
 check "render --backend gl --method mdibr: view 2,3 is the CPU's byte for byte" cmp -s "$work/gl_mdibr/view_2_3.png" "$work/gl_mdibr_cpu/view_2_3.png"
 check "render --backend gl --method mdibr: report.json's holes are the CPU's, some from the previous frame" \
   python3 -c "import json,sys; a=json.load(open(sys.argv[1]))['holes']; b=json.load(open(sys.argv[2]))['holes']; sys.exit(not (a == b and a['from_previous_frame'] > 0))" "$work/gl_mdibr/report.json" "$work/gl_mdibr_cpu/report.json"
+"$px" render --backend gl --method mdibr --guard-band off --scene-points 5000 --display "$work/small.json" --out "$work/gl_mdibr_off" --quiet 2>"$work/stderr"
+exits_0 "render --backend gl --method mdibr --guard-band off"
+"$px" render --method mdibr --quality high --guard-band off --scene-points 5000 --display "$work/small.json" --out "$work/gl_mdibr_off_cpu" --quiet 2>"$work/stderr"
+exits_0 "render --method mdibr --quality high --guard-band off on the cpu"
+check "--guard-band off: the GL backend's EIA is the CPU's byte for byte" cmp -s "$work/gl_mdibr_off/eia.png" "$work/gl_mdibr_off_cpu/eia.png"
+"$px" render --backend gl --method mdibr --scene-points 5000 --display "$work/small.json" --out "$work/gl_mdibr_on" --quiet 2>"$work/stderr"
+exits_0 "render --backend gl --method mdibr, one frame (the guard band on)"
+check "--guard-band on and off differ on the GL backend" bash -c '! cmp -s "$1" "$2"' _ "$work/gl_mdibr_off/eia.png" "$work/gl_mdibr_on/eia.png"
 expect_error gl_fast "^parallax: --backend gl: method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high)$" \
   render --backend gl --method mdibr --quality fast --display "$work/small.json"
 "$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_mdibr_bench.json" 2>"$work/stderr"

@@ -320,7 +320,7 @@ TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {
 RenderSettings warp_settings(Method m, bool lod) {
   RenderSettings s = mvr_settings(lod);
   s.method = m;
-  s.guard_band = false;  // the GL backend's references frame their corner views only (FrameRenderer)
+  s.guard_band = true;  // (the default: the references carry their margin on both backends)
   return s;
 }
 

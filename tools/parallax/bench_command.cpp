@@ -80,7 +80,7 @@ int run_bench(const BenchArgs& args) {
   j["backend"] = backend_json(args.backend);
   j["supersample"] = args.supersample;
   j["quality"] = quality_name(quality_of(args.quality, args.backend));
-  j["guard_band"] = args.guard_band == "on" && args.backend == "cpu";  // (the GL backend's references have none)
+  j["guard_band"] = args.guard_band == "on";
   j["motion"] = motion;
   j["lod"] = lod_json(settings.lod, std::nullopt);
   j["frames"] = args.frames;

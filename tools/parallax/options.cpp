@@ -225,7 +225,7 @@ WarpQuality quality_of(const std::string& value, const std::string& backend) {
 void add_guard_band_option(CLI::App* cmd, std::string& value) {
   cmd->add_option("--guard-band", value,
                   "Warping methods: on (the references carry a margin beyond their corner views' frame, what the views between "
-                  "them see; docs/performance.md) or off (as the GL backend renders)")
+                  "them see; docs/performance.md) or off (the corner views' frame only), on either backend")
       ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
 }
 

@@ -170,7 +170,7 @@ int run_render(const RenderArgs& args) {
   report["backend"] = backend_json(args.backend);
   report["supersample"] = args.supersample;
   report["quality"] = quality_name(quality_of(args.quality, args.backend));
-  report["guard_band"] = args.guard_band == "on" && args.backend == "cpu";  // (the GL backend's references have none)
+  report["guard_band"] = args.guard_band == "on";
   report["frames"] = frames;
   report["stages"] = stages_json(total);
   report["frame_reports"] = frame_reports;
