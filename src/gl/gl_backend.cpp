@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <stdexcept>
 #include <array>
-#include <chrono>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -62,6 +61,52 @@ struct Buffer {
 };
 
 GLuint groups(std::size_t n, std::size_t size) { return GLuint((n + size - 1) / size); }
+
+// Stage times on the GPU's own clock: a timestamp query (GL_TIMESTAMP, core since 3.3) where
+// the frame's GPU work starts and where each stage's commands end, read once the frame is
+// done. Stages need no glFinish between them (each would drain the GPU's queue and leave it
+// idle while the next stage's commands are made); a stage's time is the GPU's time from the
+// previous mark to its own, so the stages add up to the frame's GPU time.
+class GpuStageClock {
+ public:
+  GpuStageClock() = default;
+  GpuStageClock(const GpuStageClock&) = delete;
+  GpuStageClock& operator=(const GpuStageClock&) = delete;
+  ~GpuStageClock() {
+    if (!queries_.empty()) glDeleteQueries(GLsizei(queries_.size()), queries_.data());
+  }
+  void start() {
+    used_ = 0;
+    stages_.clear();
+    stamp();
+  }
+  // The commands issued since the last mark were stage `name`'s.
+  void mark(const char* name) {
+    stamp();
+    stages_.push_back(name);
+  }
+  // Waits for the last mark and adds every stage's time to timer (milliseconds).
+  void finish(StageTimer& timer) {
+    times_.resize(used_);
+    for (std::size_t i = 0; i < used_; ++i) glGetQueryObjectui64v(queries_[i], GL_QUERY_RESULT, &times_[i]);
+    for (std::size_t i = 0; i < stages_.size(); ++i)
+      timer.add(stages_[i], double(times_[i + 1] >= times_[i] ? times_[i + 1] - times_[i] : 0) * 1e-6);
+  }
+
+ private:
+  void stamp() {
+    if (used_ == queries_.size()) {
+      GLuint q = 0;
+      glGenQueries(1, &q);
+      queries_.push_back(q);
+    }
+    glQueryCounter(queries_[used_++], GL_TIMESTAMP);
+  }
+  std::vector<GLuint> queries_;  // kept between frames
+  std::size_t used_ = 0;
+  std::vector<const char*> stages_;
+  std::vector<GLuint64> times_;
+};
 
 // At most this many subsample bytes per batch of views (and no more than the driver's
 // largest storage block): 256 MiB.
@@ -147,7 +192,8 @@ class GlBackend final : public FrameBackend {
     for (const ViewId v : views) cameras_.push_back({d.slope_x(v.a), d.slope_y(v.b)});
     const std::size_t splatted = select_and_upload(points, {}, stages);
 
-    stages.time("splat", [&] {
+    {
+      clock_.start();
       const std::size_t per_view = sub_px * 8;  // 64-bit keys, or 32-bit depth + colour
       const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / per_view), views.size(), kMaxSlots});
       keys_.reserve(slots * sub_px * (int64_ ? 8 : 4));
@@ -181,8 +227,10 @@ class GlBackend final : public FrameBackend {
           progress(last, views.size());
         }
       }
+      clock_.mark("splat");
       glFinish();  // the frame's time is the GPU's work, not its submission
-    });
+      clock_.finish(stages);
+    }
     return splatted;
   }
 
@@ -225,7 +273,8 @@ class GlBackend final : public FrameBackend {
     for (Buffer* b : {&ref_q_[prev_], &ref_c_[prev_]}) b->reserve(1);  // (bound for hole filling, read only with a previous frame)
     ref_dims_[next] = {RW, RH, margin.x, margin.y};
     for (Buffer& b : depth_) b.reserve(std::size_t(d.view_count()) * view_px * 4);
-    stages.time("references", [&] {
+    clock_.start();
+    {
       segments_.clear();
       slopes_.clear();
       std::size_t items = 0;
@@ -247,8 +296,8 @@ class GlBackend final : public FrameBackend {
       }
       glDispatchCompute(groups(n_refs * ref_sub, 64), 1, 1);
       glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
-      glFinish();
-    });
+      clock_.mark("references");
+    }
 
     // Columns of views, ascending, each with its rows (as mdibr.cpp walks them).
     std::vector<int> slot(std::size_t(nx), -1);
@@ -282,12 +331,10 @@ class GlBackend final : public FrameBackend {
     const double sy_bottom = cameras_[index_of(Corner::BottomLeft) % n_refs][1];
     const std::size_t pairs[2][2] = {{index_of(Corner::TopLeft), index_of(Corner::TopRight)},
                                      {index_of(Corner::BottomLeft), index_of(Corner::BottomRight)}};
-    double ms_h = 0, ms_v = 0, ms_f = 0, ms_r = 0;
     std::size_t done = 0;
     for (std::size_t c0 = 0; c0 < used; c0 += column_fit) {
       const std::size_t c1 = std::min(used, c0 + column_fit);
       // Horizontal pass: each column's top pair (and bottom pair) of references to the column.
-      auto t0 = std::chrono::steady_clock::now();
       jobs_.clear();
       for (std::size_t c = c0; c < c1; ++c) {
         const double sx = d.slope_x(columns_[c].first);
@@ -301,8 +348,7 @@ class GlBackend final : public FrameBackend {
       // Every reference row, the margin's too (the vertical pass brings them onto the view),
       // each to the view's width; written transposed: W columns of RH.
       run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, RH, RW, W, margin.x, 1, GLuint(RH), g.join, paper);
-      glFinish();
-      ms_h += ms_since(t0);
+      clock_.mark("warp_horizontal");
 
       batch_views_.clear();
       for (std::size_t c = c0; c < c1; ++c)
@@ -310,7 +356,6 @@ class GlBackend final : public FrameBackend {
       for (std::size_t first = 0; first < batch_views_.size(); first += slots) {
         const std::size_t n = std::min(slots, batch_views_.size() - first);
         // Vertical pass: each view from its column's top and bottom intermediate.
-        t0 = std::chrono::steady_clock::now();
         jobs_.clear();
         view_info_.clear();
         ids_.clear();
@@ -336,17 +381,13 @@ class GlBackend final : public FrameBackend {
         }
         // (the filled targets are the merge's scratch until hole filling writes them)
         run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, W, RH, H, margin.y, GLuint(H), 1, g.join, paper);
-        glFinish();
-        ms_v += ms_since(t0);
+        clock_.mark("warp_vertical");
 
-        t0 = std::chrono::steady_clock::now();
         view_info_buf_.reserve(view_info_.size() * sizeof(ViewInfo));
         view_info_buf_.upload(view_info_);
         fill_batch(s, g, S, Lx, Ly, n_refs, n, has_prev, next);
-        glFinish();
-        ms_f += ms_since(t0);
+        clock_.mark("fill_holes");
 
-        t0 = std::chrono::steady_clock::now();
         t_q_.bind(0);
         f_q_.bind(2);
         f_c_.bind(3);
@@ -366,16 +407,16 @@ class GlBackend final : public FrameBackend {
           for (std::size_t i = 0; i < n; ++i)
             (*sink)(batch_views_[first + i], std::span<const Rgba8>(readback_.data() + i * view_px, view_px));
         }
-        glFinish();
-        ms_r += ms_since(t0);
+        clock_.mark("resolve");
         done += n;
-        if (progress) progress(done, views.size());
+        if (progress) {
+          glFinish();  // a batch is done when the GPU has done it
+          progress(done, views.size());
+        }
       }
     }
-    stages.add("warp_horizontal", ms_h);
-    stages.add("warp_vertical", ms_v);
-    stages.add("fill_holes", ms_f);
-    stages.add("resolve", ms_r);
+    glFinish();  // the frame's time is the GPU's work, not its submission
+    clock_.finish(stages);
     std::uint32_t counts[5];
     glGetNamedBufferSubData(stats_buf_.id, 0, sizeof(counts), counts);
     st.holes = HoleStats{counts[0], counts[1], counts[2], counts[3], counts[4]};
@@ -615,6 +656,7 @@ class GlBackend final : public FrameBackend {
   }
 
   std::shared_ptr<GlContext> ctx_;
+  GpuStageClock clock_;
   bool int64_ = false;
   std::size_t batch_bytes_ = kBatchBytes, max_block_ = kBatchBytes;
   GlProgram splat_, splat_color_, resolve_, interleave_;

@@ -815,8 +815,8 @@ expect_error gl_fast "^parallax: --backend gl: method mdibr at --quality fast (t
   render --backend gl --method mdibr --quality fast --display "$work/small.json"
 "$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_mdibr_bench.json" 2>"$work/stderr"
 exits_0 "bench --backend gl with its default method (mdibr)"
-check "bench --backend gl, mdibr: JSON names the backend, the warping stages timed" \
-  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and j['fps'] > 0 and all(k in s for k in ('references','warp_horizontal','warp_vertical','fill_holes','resolve'))))" "$work/gl_mdibr_bench.json"
+check "bench --backend gl, mdibr: JSON names the backend, the warping stages timed on the GPU's clock" \
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and j['backend']['stage_clock']=='gl_timestamp' and j['fps'] > 0 and all(s.get(k, 0) > 0 for k in ('references','warp_horizontal','warp_vertical','fill_holes','resolve'))))" "$work/gl_mdibr_bench.json"
 expect_error gl_eval_fast "method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high) (eval case mdibr-fast)" \
   eval --backend gl --methods mdibr-fast --display "$work/small.json"
 expect_error bad_backend "--backend: vulkan not in" render --backend vulkan --display "$work/small.json"

@@ -317,6 +317,36 @@ TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {
   expect_sink_matches(mvr_settings(false), {{0, 0}, {5, 3}, {29, 29}});
 }
 
+// The stages the GPU runs are timed on its clock (timestamp queries, no glFinish between
+// them): each one there, none longer than the frame, and together most of it (on llvmpipe the
+// GPU's work is the frame's), in milliseconds.
+TEST(GlBackend, StagesAreTimedOnTheGpusClock) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c = default_scene(0.0, 20000);
+  fit_to_display(c, d, FitMode::Auto);
+  for (const Method m : {Method::Mvr, Method::Mdibr}) {
+    RenderSettings s = mvr_settings(false);
+    s.method = m;
+    auto backend = make_gl_backend(context(), d, s.supersample, m);
+    ASSERT_TRUE(backend.ok()) << backend.status().message();
+    FrameRenderer gpu(d, s, false, std::move(backend).value());
+    for (int frame = 0; frame < 2; ++frame) {
+      const FrameReport& r = gpu.render(c);
+      const std::vector<std::string> names = warps(m) ? std::vector<std::string>{"references", "warp_horizontal", "warp_vertical",
+                                                                                 "fill_holes", "resolve"}
+                                                      : std::vector<std::string>{"splat"};
+      double sum = 0;
+      for (const std::string& n : names) {
+        EXPECT_GT(r.stages.ms(n), 0.0) << n;
+        sum += r.stages.ms(n);
+      }
+      EXPECT_LE(sum, r.ms + 1.0) << method_name(m) << ": the GPU's stages " << sum << " ms, the frame " << r.ms << " ms";
+      EXPECT_GE(sum, 0.25 * r.ms) << method_name(m) << ": the GPU's stages " << sum << " ms, the frame " << r.ms << " ms";
+    }
+  }
+}
+
 RenderSettings warp_settings(Method m, bool lod) {
   RenderSettings s = mvr_settings(lod);
   s.method = m;

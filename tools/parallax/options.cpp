@@ -205,6 +205,7 @@ nlohmann::json backend_json(const std::string& name) {
     j["version"] = i.version;
     j["egl_platform"] = i.platform;
     j["atomic_int64"] = i.atomic_int64;
+    j["stage_clock"] = "gl_timestamp";  // the stages the GPU runs are timed by its timestamp queries (gl_backend.cpp)
   }
   return j;
 }
