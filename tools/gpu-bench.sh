@@ -54,7 +54,7 @@ budget=${budget:-450}
 case $budget in '' | *[!0-9]* | 0) die "--budget $budget: expected a positive number of seconds" ;; esac
 case $frames in '') ;; *[!0-9]* | 0) die "--frames $frames: expected a positive integer" ;; esac
 case $case_timeout in '') ;; *[!0-9]* | 0) die "--timeout $case_timeout: expected a positive number of seconds" ;; esac
-all_cases="paper-dragon paper-1m 8k100-1m 8k100-5m"
+all_cases="agreement paper-dragon paper-1m 8k100-1m 8k100-5m"
 for c in ${only//,/ }; do
   [[ " $all_cases " == *" $c "* ]] || die "--only $c: unknown case (cases: ${all_cases// /, })"
 done
@@ -117,8 +117,18 @@ fi
 # container given NVIDIA's libEGL_nvidia.so.0 without its /usr/share/glvnd/egl_vendor.d file),
 # through a vendor file written here; then the bundle's llvmpipe, where it has one.
 if [ -n "$bundle" ]; then . "$bundle/lib/bundle-env.sh"; else . "$here/gpu-bundle/env.sh"; fi
-llvmpipe=false egl_vendor=system have_gl=1
+llvmpipe=false egl_vendor=system have_gl=1 int64_fallback=
 probe || have_gl=0
+# The 64-bit splat (GL_NV_shader_atomic_int64) has run on no GPU of ours yet: where its shaders
+# do not compile, every run takes the 32-bit path rather than none (the JSON says why).
+if [ $have_gl = 0 ] && grep -q "shader does not compile" "$logs/probe.err" && [ -z "${PARALLAX_GL_NO_INT64:-}" ]; then
+  first=$(tail -n 1 "$logs/probe.err")
+  if PARALLAX_GL_NO_INT64=1 probe; then
+    export PARALLAX_GL_NO_INT64=1
+    have_gl=1 int64_fallback="the 64-bit splat did not compile ($first): every run takes the 32-bit path"
+    echo "gpu-bench: $int64_fallback" >&2
+  fi
+fi
 first=
 if [ $have_gl = 0 ]; then
   first=$(tail -n 1 "$logs/probe.err")
@@ -238,11 +248,11 @@ dragon=$data/dragon_vrip.ply
 [ -s "$dragon" ] || ! selected paper-dragon || die "$dragon is missing (tools/fetch-data.sh fetches it into a checkout; the bundle carries it)"
 if [ $quick = 1 ]; then
   small=(--display "$out/quick-small.json") big=(--display "$out/quick-big.json")
-  p1=(--scene-points 20000) p5=(--scene-points 100000) pbig=(--scene-points 20000)
+  p1=(--scene-points 20000) p5=(--scene-points 100000) pbig=(--scene-points 20000) pagree=(--scene-points 20000)
   fd=("${frames:-2}" 1) f1=("${frames:-2}" 1) f8=("${frames:-2}" 1) fcpu=("${frames:-2}" 1)
 else
   small=(--display paper) big=(--display "$displays/gpu-7680x4320-100x100-partial.json")
-  p1=() p5=(--scene-points 5000000) pbig=()
+  p1=() p5=(--scene-points 5000000) pbig=() pagree=(--scene-points 200000)
   fd=("${frames:-60}" 5) f1=("${frames:-30}" 3) f8=("${frames:-10}" 2) fcpu=("${frames:-3}" 1)
 fi
 [ -e "${big[1]}" ] || die "${big[1]} is missing"
@@ -252,6 +262,50 @@ cases() {  # cases BACKEND METHOD
   run_case 8k100-1m "$1" "$2" 120 "${f8[@]}" "${big[@]}" ${pbig[@]+"${pbig[@]}"}
   run_case 8k100-5m "$1" "$2" 150 "${f8[@]}" "${big[@]}" "${p5[@]}"
 }
+# Agreement first: the GPU's pictures against the CPU's, every view (parallax compare), the
+# 64-bit and the 32-bit splat where both run: 2 frames of the default scene, so the second
+# fills holes from the first kept on the GPU.
+agree=$out/agreement.part
+: >"$agree"
+agree_case() {  # agree_case METHOD QUALITY: render on the CPU once, on the GL backend by each splat path, compare
+  local method=$1 quality=$2 dir=$out/agreement/$1-$2 path env rc err status t0
+  local args=("${small[@]}" "${pagree[@]}" --frames 2 --method "$method" --quality "$quality" --quiet)
+  rm -rf "$dir" && mkdir -p "$dir"
+  rc=0
+  timeout -k 5 60 "$px" render --backend cpu "${args[@]}" --out "$dir/cpu" >/dev/null 2>"$logs/agree-$method-$quality-cpu.err" || rc=$?
+  for path in int64 32bit; do
+    if [ $path = int64 ]; then
+      { [ "$int64" = true ] && [ -z "${PARALLAX_GL_NO_INT64:-}" ]; } || continue  # (where the 64-bit splat runs)
+      env=()
+    else
+      env=(PARALLAX_GL_NO_INT64=1)
+    fi
+    t0=$SECONDS status=ok err=
+    if [ $rc != 0 ]; then
+      status=failed err="the CPU's render: $(tail -n 1 "$logs/agree-$method-$quality-cpu.err")"
+    elif ! env ${env[@]+"${env[@]}"} timeout -k 5 60 "$px" render --backend gl "${args[@]}" --out "$dir/gl-$path" >/dev/null \
+        2>"$logs/agree-$method-$quality-$path.err"; then
+      status=failed err="the GL render: $(tail -n 1 "$logs/agree-$method-$quality-$path.err")"
+    elif ! "$px" compare "$dir/cpu/eia.png" "$dir/gl-$path/eia.png" "${small[@]}" --min-ssim 0.999 --json "$dir/compare-$path.json" \
+        >"$logs/agree-$method-$quality-$path.txt" 2>"$logs/agree-$method-$quality-$path.err"; then
+      status=failed err=$(tail -n 1 "$logs/agree-$method-$quality-$path.err")
+      [ -s "$dir/compare-$path.json" ] || err="compare: ${err:-no result}"
+    fi
+    echo "gpu-bench: [agreement $method $quality, $path splat] $status: $(cat "$logs/agree-$method-$quality-$path.txt" 2>/dev/null)${err:+ $err}" >&2
+    [ $status = ok ] || failures+=("agreement-$method-$quality-$path")
+    [ -s "$agree" ] && printf ',\n' >>"$agree"
+    {
+      printf '  {"method": "%s", "quality": "%s", "splat": "%s", "status": "%s", "wall_s": %d, "error": %s, "compare": ' \
+        "$method" "$quality" "$path" "$status" $((SECONDS - t0)) "$([ -n "$err" ] && json_str "$err" || echo null)"
+      if [ -s "$dir/compare-$path.json" ]; then sed 's/^/   /' "$dir/compare-$path.json" | sed '1s/^   //'; else printf 'null\n'; fi
+      printf '  }'
+    } >>"$agree"
+  done
+}
+if selected agreement; then
+  agree_case mvr high
+  agree_case mdibr high
+fi
 cases gl mvr
 run_case paper-1m cpu mvr 90 "${fcpu[@]}" "${small[@]}" ${p1[@]+"${p1[@]}"}
 cases gl mdibr
@@ -272,14 +326,18 @@ fi
   printf ' ,"machine": {"uname": %s, "os": %s, "cpu": %s, "cores": %s, "mem_kb": %s, "glibc": %s, "libraries": %s},\n' \
     "$(json_str "$(uname -srm)")" "$(json_str "$( (. /etc/os-release 2>/dev/null && echo "${PRETTY_NAME:-}") || true)")" \
     "$(json_str "$cpu")" "$(nproc 2>/dev/null || echo null)" "${mem:-null}" "$(json_str "$(getconf GNU_LIBC_VERSION 2>/dev/null || true)")" "$env_json"
-  printf ' "gpu": {"gl_renderer": %s, "gl_version": %s, "egl_platform": %s, "atomic_int64": %s, "egl_vendor": %s, "nvidia_smi": %s},\n' \
-    "${renderer:-null}" "${version:-null}" "${platform:-null}" "${int64:-null}" "$(json_str "$egl_vendor")" "$smi"
+  printf ' "gpu": {"gl_renderer": %s, "gl_version": %s, "egl_platform": %s, "atomic_int64": %s, "int64_fallback": %s, "egl_vendor": %s, "nvidia_smi": %s},\n' \
+    "${renderer:-null}" "${version:-null}" "${platform:-null}" "${int64:-null}" "$([ -n "$int64_fallback" ] && json_str "$int64_fallback" || echo null)" \
+    "$(json_str "$egl_vendor")" "$smi"
+  printf ' "agreement": [\n'
+  cat "$agree"
+  printf '\n ],\n'
   printf ' "runs": [\n'
   cat "$runs"
   printf '\n ]\n}\n'
 } >"$out/gpu-bench.json.part"
 mv "$out/gpu-bench.json.part" "$out/gpu-bench.json"
-rm -f "$runs"
+rm -f "$runs" "$agree"
 
 echo "gpu-bench: $(unquote "$renderer") ($(unquote "$version"))$([ $llvmpipe = true ] && echo ", the bundle's llvmpipe")"
 printf '%-14s %-4s %-6s %-11s %10s %10s\n' case back method status "ms/frame" fps

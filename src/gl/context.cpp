@@ -123,9 +123,16 @@ StatusOr<std::shared_ptr<GlContext>> GlContext::create() {
   glGetIntegerv(GL_MINOR_VERSION, &info.minor);
   if (info.major * 10 + info.minor < 45)
     return Status::error("GL backend: " + info.renderer + " gives OpenGL " + info.version + "; 4.5 (core, with compute shaders) is needed");
-  const char* no64 = std::getenv("PARALLAX_GL_NO_INT64");
-  info.atomic_int64 = !(no64 && std::strcmp(no64, "1") == 0) && has_gl_extension("GL_NV_shader_atomic_int64") &&
-                      has_gl_extension("GL_ARB_gpu_shader_int64");
+  // PARALLAX_GL_NO_INT64=1: the 32-bit path even where 64-bit atomics exist; else
+  // PARALLAX_GL_INT64_FORCE=1: the 64-bit path even where the driver lists neither extension
+  // (its shaders then fail to compile where it has none: how gpu-bench.sh's fallback is tested).
+  const auto env_is_1 = [](const char* name) {
+    const char* v = std::getenv(name);
+    return v && std::strcmp(v, "1") == 0;
+  };
+  info.atomic_int64 = !env_is_1("PARALLAX_GL_NO_INT64") &&
+                      (env_is_1("PARALLAX_GL_INT64_FORCE") ||
+                       (has_gl_extension("GL_NV_shader_atomic_int64") && has_gl_extension("GL_ARB_gpu_shader_int64")));
   return ctx;
 }
 

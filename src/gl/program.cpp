@@ -105,7 +105,10 @@ StatusOr<GlProgram> compile_compute(const std::string& name, const std::string& 
   if (!ok) {
     const std::string log = log_of(shader, false);
     glDeleteShader(shader);
-    return Status::error("GL backend: shader does not compile: " + map_shader_log(name, log, int(defines.size())));
+    std::string variant;  // (the lines inserted after #version, which a driver may blame)
+    for (const std::string& d : defines) variant += (variant.empty() ? " (with " : ", ") + d;
+    if (!variant.empty()) variant += ")";
+    return Status::error("GL backend: shader does not compile" + variant + ": " + map_shader_log(name, log, int(defines.size())));
   }
   GlProgram program(glCreateProgram());
   glAttachShader(program.id(), shader);

@@ -811,6 +811,24 @@ check "--guard-band off: the GL backend's EIA is the CPU's byte for byte" cmp -s
 "$px" render --backend gl --method mdibr --scene-points 5000 --display "$work/small.json" --out "$work/gl_mdibr_on" --quiet 2>"$work/stderr"
 exits_0 "render --backend gl --method mdibr, one frame (the guard band on)"
 check "--guard-band on and off differ on the GL backend" bash -c '! cmp -s "$1" "$2"' _ "$work/gl_mdibr_off/eia.png" "$work/gl_mdibr_on/eia.png"
+# compare: two EIAs view by view (what gpu-bench.sh checks the GPU's pictures with).
+"$px" compare "$work/gl_mdibr_cpu/eia.png" "$work/gl_mdibr/eia.png" --display "$work/small.json" --min-ssim 0.999 --json "$work/cmp.json" >"$work/stdout" 2>"$work/stderr"
+exits_0 "compare: the GL backend's EIA against the CPU's, view by view"
+check "compare: every view identical, in the JSON and the summary line" \
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not (j['views'] == j['identical'] > 1 and j['ssim_min'] == 1.0))" "$work/cmp.json"
+check "compare: the summary line" grep -q "views: SSIM mean 1.000000, min 1.000000 (view 0,0); PSNR mean .* identical" "$work/stdout"
+"$px" compare "$work/gl_mdibr_off/eia.png" "$work/gl_mdibr_on/eia.png" --display "$work/small.json" --min-ssim 0.9999 >"$work/stdout" 2>"$work/stderr"
+exits_1 "compare --min-ssim below the worst view"
+check "compare --min-ssim: one line naming the worst view" grep -q "^parallax: compare: SSIM 0\.[0-9]* (view [0-9]*,[0-9]*) is below --min-ssim 0.999900$" "$work/stderr"
+"$px" compare "$work/gl_mdibr_on/eia.png" "$work/gl_mdibr_on/eia.png" --display paper >"$work/stdout" 2>"$work/stderr"
+exits_1 "compare: an EIA of another display"
+check "compare: another display's EIA named" grep -q "^parallax: compare: .*eia.png is [0-9]* x [0-9]*, not an EIA of --display paper (3840 x 2160)$" "$work/stderr"
+"$px" compare "$work/gl_mdibr_on/eia.png" "$work/gl_mdibr/view_2_3.png" >"$work/stdout" 2>"$work/stderr"
+exits_1 "compare: pictures of two sizes"
+check "compare: two sizes named" grep -q "^parallax: compare: .* is [0-9]* x [0-9]*, .*view_2_3.png is [0-9]* x [0-9]*: not the same size$" "$work/stderr"
+"$px" compare "$work/gl_mdibr_on/eia.png" "$work/nothing.png" >"$work/stdout" 2>"$work/stderr"
+exits_1 "compare: a missing file"
+check "compare: the missing file named in one line" test "$(wc -l <"$work/stderr")" -eq 1 -a -n "$(grep nothing.png "$work/stderr")"
 expect_error gl_fast "^parallax: --backend gl: method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high)$" \
   render --backend gl --method mdibr --quality fast --display "$work/small.json"
 "$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_mdibr_bench.json" 2>"$work/stderr"
@@ -840,8 +858,8 @@ check "eval --backend gl: quality.json names the backend" \
 # tools/gpu-bench.sh (docs/gpu.md, "Running on a GPU machine") from the checkout, on this
 # machine's GL: the quick paper-1m case, one JSON; without a 4.5 context one line and no JSON.
 gpubench=$(cd "$(dirname "$0")/../.." && pwd)/tools/gpu-bench.sh
-bash "$gpubench" --parallax "$px" --quick --only paper-1m --out "$work/gpubench" >/dev/null 2>"$work/stderr"
-exits_0 "gpu-bench.sh --quick --only paper-1m"
+bash "$gpubench" --parallax "$px" --quick --only paper-1m,agreement --out "$work/gpubench" >/dev/null 2>"$work/stderr"
+exits_0 "gpu-bench.sh --quick --only paper-1m,agreement"
 check "gpu-bench.sh: one JSON with the renderer, the GL and CPU runs timed, MDIBR ok or unsupported" python3 -c "
 import json, sys
 j = json.load(open(sys.argv[1]))
@@ -853,6 +871,24 @@ ok = ok and all(r['status'] == 'ok' and r['case'] == 'paper-1m' and r['fps'] == 
 ok = ok and gl['bench']['backend']['name'] == 'gl' and cpu['bench']['backend']['name'] == 'cpu'
 ok = ok and (mdibr['status'] == 'ok' or (mdibr['status'] == 'unsupported' and 'not ported' in mdibr['error'] and mdibr['bench'] is None))
 sys.exit(not ok)" "$work/gpubench/gpu-bench.json"
+check "gpu-bench.sh: the agreement of the GPU's pictures with the CPU's, every view identical on llvmpipe" python3 -c "
+import json, sys
+j = json.load(open(sys.argv[1]))
+a = {(r['method'], r['quality'], r['splat']): r for r in j['agreement']}
+ok = set(a) == {('mvr', 'high', '32bit'), ('mdibr', 'high', '32bit')} and j['gpu']['int64_fallback'] is None
+ok = ok and all(r['status'] == 'ok' and r['error'] is None and r['compare']['views'] == 64 == r['compare']['identical'] for r in a.values())
+sys.exit(not ok)" "$work/gpubench/gpu-bench.json"
+# Where the 64-bit splat does not compile (forced on llvmpipe, which lacks the extensions), every
+# run takes the 32-bit path, and the JSON says why.
+PARALLAX_GL_INT64_FORCE=1 bash "$gpubench" --parallax "$px" --quick --only paper-1m --out "$work/gpubench64" >/dev/null 2>"$work/stderr"
+exits_0 "gpu-bench.sh with a 64-bit splat that does not compile"
+check "gpu-bench.sh: the 64-bit splat's failure recorded, the runs on the 32-bit path" python3 -c "
+import json, sys
+j = json.load(open(sys.argv[1]))
+f = j['gpu']['int64_fallback'] or ''
+ok = 'did not compile' in f and 'GL_NV_shader_atomic_int64' in f and j['agreement'] == []
+ok = ok and len(j['runs']) == 3 and all(r['status'] == 'ok' and r['bench']['backend'].get('atomic_int64', False) is False for r in j['runs'])
+sys.exit(not ok)" "$work/gpubench64/gpu-bench.json"
 MESA_GL_VERSION_OVERRIDE=3.3 bash "$gpubench" --parallax "$px" --quick --out "$work/gpubench_nogl" >/dev/null 2>"$work/stderr"
 exits_1 "gpu-bench.sh without an OpenGL 4.5 context"
 check "gpu-bench.sh without a 4.5 context: one line saying so (got: $(cat "$work/stderr"))" \

@@ -57,6 +57,29 @@ TEST(GlContext, BelowFourFiveIsOneLineSayingSo) {
       testing::ExitedWithCode(3), "GL backend: .*OpenGL 4.5 .*needed");
 }
 
+// PARALLAX_GL_INT64_FORCE=1 takes the 64-bit splat whatever the driver lists: where it has
+// neither extension (llvmpipe) its shaders fail in one line naming the shader and the variant,
+// which is what gpu-bench.sh falls back from; where it has them, the backend is made.
+TEST(GlContext, ForcedInt64PathCompilesOrSaysWhichShader) {
+  const auto ctx = context();
+  ASSERT_NE(ctx, nullptr);
+  const bool has_int64 = ctx->info().atomic_int64;
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        setenv("PARALLAX_GL_INT64_FORCE", "1", 1);
+        const auto c = GlContext::create();
+        if (!c.ok() || !c.value()->info().atomic_int64) std::exit(4);
+        const auto b = make_gl_backend(c.value(), test::small_display(8, 6, 2, 2), 2);
+        if (b.ok()) std::exit(has_int64 ? 3 : 5);
+        std::fprintf(stderr, "%s\n", b.status().message().c_str());
+        std::exit(has_int64 ? 5 : 3);
+      },
+      testing::ExitedWithCode(3),
+      has_int64 ? "" : "^GL backend: shader does not compile \\(with GL_ARB_gpu_shader_int64, GL_NV_shader_atomic_int64, KEY64\\): "
+                       "shaders/splat.comp:[0-9]+:[0-9]+: .*GL_NV_shader_atomic_int64[^\n]*\n$");
+}
+
 TEST(GlContext, UnknownPlatformIsNamed) {
   setenv("PARALLAX_GL_PLATFORM", "wayland", 1);
   const auto c = GlContext::create();

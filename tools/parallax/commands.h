@@ -24,5 +24,6 @@ Run add_preview(CLI::App& app);
 Run add_quilt(CLI::App& app);
 Run add_serve(CLI::App& app);
 Run add_keygen(CLI::App& app);
+Run add_compare(CLI::App& app);
 
 }  // namespace px::cli

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   px::cli::Run quilt = px::cli::add_quilt(app);
   px::cli::Run serve = px::cli::add_serve(app);
   px::cli::Run keygen = px::cli::add_keygen(app);
+  px::cli::Run compare = px::cli::add_compare(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -36,6 +37,7 @@ int main(int argc, char** argv) {
     if (app.got_subcommand("quilt")) return quilt();
     if (app.got_subcommand("serve")) return serve();
     if (app.got_subcommand("keygen")) return keygen();
+    if (app.got_subcommand("compare")) return compare();
   } catch (const std::exception& e) {  // a bug or an exhausted resource: still one line
     return px::cli::fail(std::string("unexpected error: ") + e.what());
   }
