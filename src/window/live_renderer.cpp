@@ -25,8 +25,8 @@ void apply_pose(const PointCloud& in, const ViewPose& pose, PointCloud& out) {
 }
 
 LiveRenderer::LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings,
-                           std::size_t max_frames)
-    : source_(source), display_(d), fit_(fit), max_frames_(max_frames), settings_(settings),
+                           std::size_t max_frames, LiveBackendFactory backend)
+    : source_(source), display_(d), fit_(fit), max_frames_(max_frames), backend_(std::move(backend)), settings_(settings),
       color_mode_(source.color_policy().mode) {
   thread_ = std::thread([this] { run(); });
 }
@@ -114,7 +114,18 @@ void LiveRenderer::run() {
       renderer.reset();
     }
     if (!renderer || settings_serial != used_settings) {  // (the source's colours reloaded too)
-      renderer = std::make_unique<FrameRenderer>(display_, settings);
+      renderer.reset();  // (its device buffers go before the next backend's are made)
+      std::unique_ptr<FrameBackend> backend;
+      if (backend_) {
+        StatusOr<std::unique_ptr<FrameBackend>> made = backend_(settings);
+        if (!made.ok()) {
+          std::lock_guard lock(mutex_);
+          error_ = made.status();
+          break;
+        }
+        backend = std::move(made).value();
+      }
+      renderer = std::make_unique<FrameRenderer>(display_, settings, false, std::move(backend));
       used_settings = settings_serial;
       fresh = true;
     }

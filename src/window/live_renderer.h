@@ -8,6 +8,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -17,6 +18,7 @@
 #include "core/image.h"
 #include "core/status.h"
 #include "display/display.h"
+#include "render/frame_backend.h"
 #include "render/frame_renderer.h"
 #include "source/frame_source.h"
 
@@ -48,10 +50,16 @@ struct LiveFrame {
   Method method = Method::Mvr;
 };
 
+// Makes the backend the frames of settings render on, on the renderer's own thread (a GL
+// backend's context is made current there); null: the CPU. An error stops the renderer.
+using LiveBackendFactory = std::function<StatusOr<std::unique_ptr<FrameBackend>>(const RenderSettings&)>;
+
 class LiveRenderer {
  public:
-  // max_frames: stop after this many (0: until stop()).
-  LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings, std::size_t max_frames = 0);
+  // max_frames: stop after this many (0: until stop()). backend: where the frames render
+  // (empty: the CPU); the EIA of each frame is read back from it for the window.
+  LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings, std::size_t max_frames = 0,
+               LiveBackendFactory backend = {});
   ~LiveRenderer();  // stops the thread
   LiveRenderer(const LiveRenderer&) = delete;
   LiveRenderer& operator=(const LiveRenderer&) = delete;
@@ -80,6 +88,7 @@ class LiveRenderer {
   Display display_;
   FitMode fit_;
   std::size_t max_frames_;
+  LiveBackendFactory backend_;
   mutable std::mutex mutex_;
   RenderSettings settings_;
   ViewPose pose_;

@@ -473,9 +473,26 @@ check "view's simulated viewer is preview's picture" cmp -s "$work/view_eye.png"
 exits_1 "view without a display"
 check "view without a display says so in one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'cannot open a window' '$work/stderr'"
 check "view without a display writes no screenshot" test ! -e "$work/none.png"
-"$px" view --backend gl --frames 1 >/dev/null 2>"$work/stderr"
-exits_1 "view --backend gl"
-check "view --backend gl says what is missing" grep -q -- "--backend gl: only the cpu backend" "$work/stderr"
+# view --backend gl: the frames rendered on the GPU (headless EGL on the renderer's thread, the
+# window's own context beside it), each EIA read back for the window: render --backend gl's.
+for m in mvr mdibr; do
+  xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --backend gl --display "$work/small.json" --scene-points 20000 --method "$m" --frames 3 \
+    --screenshot "$work/view_gl_$m.png" >/dev/null 2>"$work/stderr"
+  exits_0 "view --backend gl --frames 3 --screenshot ($m)"
+  "$px" render --backend gl --display "$work/small.json" --scene-points 20000 --method "$m" --frames 3 --out "$work/view_gl_render_$m" --quiet 2>"$work/stderr"
+  exits_0 "render --backend gl --frames 3 to compare with view ($m)"
+  check "view --backend gl's screenshot is render --backend gl's EIA ($m)" cmp -s "$work/view_gl_$m.png" "$work/view_gl_render_$m/eia.png"
+done
+xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --backend gl --display "$work/small.json" --scene-points 20000 --frames 1 --mode references \
+  --screenshot "$work/view_gl_refs.png" >/dev/null 2>"$work/stderr"
+exits_0 "view --backend gl --mode references"
+check "view --backend gl --mode references says the references stay on the GPU" grep -q "keeps the references on the GPU: the EIA is shown" "$work/stderr"
+MESA_GL_VERSION_OVERRIDE=3.3 xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --backend gl --display "$work/small.json" --scene-points 20000 --frames 1 \
+  --screenshot "$work/view_gl_33.png" >/dev/null 2>"$work/stderr"
+exits_1 "view --backend gl with OpenGL 3.3 only"
+check "view --backend gl with OpenGL 3.3 only: one line naming 4.5 (got: $(cat "$work/stderr"))" \
+  sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q '^parallax: GL backend: .*OpenGL 4.5' '$work/stderr'"
+check "view --backend gl with OpenGL 3.3 only: no screenshot" test ! -e "$work/view_gl_33.png"
 "$px" view --display "$work/small.json" --view 9,0 --frames 1 >/dev/null 2>"$work/stderr"
 exits_1 "view --view out of the grid"
 check "view --view names the option" grep -q -- "--view 9,0" "$work/stderr"

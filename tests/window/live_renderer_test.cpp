@@ -51,6 +51,38 @@ TEST(LiveRenderer, RendersWhatTheFrameRendererRendersAndStops) {
   EXPECT_EQ(last.references.size(), 4u);
 }
 
+// The backend factory runs on the renderer's thread for every new stream: its error stops the
+// renderer with that error, and a factory that gives the CPU renders as without one.
+TEST(LiveRenderer, ABackendFactorysErrorStopsItAndTheCpuRendersAsWithout) {
+  const Display d = test::small_display(24, 14, 5, 5);
+  auto source = open_frame_source("", 20000).value();
+  std::thread::id made_on;
+  LiveRenderer failing(*source, d, FitMode::Auto, mdibr(), 3, [&](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
+    made_on = std::this_thread::get_id();
+    return Status::error(std::string("no backend for ") + method_name(s.method));
+  });
+  while (!failing.finished()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_EQ(failing.error().message(), "no backend for mdibr");
+  EXPECT_NE(made_on, std::this_thread::get_id());
+  EXPECT_NE(made_on, std::thread::id());
+  LiveFrame none;
+  EXPECT_FALSE(failing.newest(none));
+
+  auto again = open_frame_source("", 20000).value();
+  int made = 0;
+  LiveRenderer cpu(*again, d, FitMode::Auto, mdibr(), 2, [&](const RenderSettings&) -> StatusOr<std::unique_ptr<FrameBackend>> {
+    ++made;
+    return std::unique_ptr<FrameBackend>();
+  });
+  while (!cpu.finished()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_TRUE(cpu.error().ok());
+  EXPECT_EQ(made, 1);  // once per stream, not per frame
+  auto plain_source = open_frame_source("", 20000).value();
+  LiveRenderer plain(*plain_source, d, FitMode::Auto, mdibr(), 2);
+  while (!plain.finished()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_EQ(wait_for(cpu, 0).eia.data, wait_for(plain, 0).eia.data);
+}
+
 TEST(LiveRenderer, APoseMovesTheCloudAndAColourKeyReloadsTheSource) {
   const Display d = test::small_display(24, 14, 5, 5);
   const std::string file = (std::filesystem::temp_directory_path() / ("px_live_" + std::to_string(::getpid()) + ".ply")).string();

@@ -76,7 +76,6 @@ std::string title(Mode mode, const LiveFrame& f, double fps, const RenderSetting
 int run_view(const ViewArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
   PX_ASSIGN_OR_FAIL(const Method method, method_option("--method", args.method));
-  if (args.backend != "cpu") return fail("--backend " + args.backend + ": only the cpu backend is built (the GL backend is to come)");
   const Mode first_mode = args.mode == "view"         ? Mode::View
                           : args.mode == "references" ? Mode::References
                           : args.mode == "viewer"     ? Mode::Viewer
@@ -105,7 +104,16 @@ int run_view(const ViewArgs& args) {
   if (args.fullscreen && (mw != d.panel_px_x || mh != d.panel_px_y))
     std::fprintf(stderr, "parallax view: monitor %d is %dx%d but the EIA is %dx%d: shown scaled, not pixel for pixel\n", args.monitor,
                  mw, mh, d.panel_px_x, d.panel_px_y);
-  LiveRenderer live(*source, d, FitMode::Auto, settings, std::size_t(args.frames));
+  // The GL backend renders on the renderer's thread, its context made there (headless EGL, as
+  // for render); each frame's EIA is read back for the window.
+  LiveBackendFactory backend;
+  if (args.backend == "gl")
+    backend = [&d](const RenderSettings& s) { return make_backend("gl", s.method, d, s.supersample, s.quality); };
+  const auto no_references = [&] {
+    if (args.backend == "gl") std::fprintf(stderr, "parallax view: --backend gl keeps the references on the GPU: the EIA is shown\n");
+  };
+  if (first_mode == Mode::References) no_references();
+  LiveRenderer live(*source, d, FitMode::Auto, settings, std::size_t(args.frames), std::move(backend));
   Mode mode = first_mode;
   ViewPose pose;
   // The simulated viewer's eye: at the centre viewpoint (on the axis, 2 m for a parallel array).
@@ -143,7 +151,7 @@ int run_view(const ViewArgs& args) {
       case GLFW_KEY_Q: case GLFW_KEY_ESCAPE: window->close(); break;
       case GLFW_KEY_1: mode = Mode::Eia; break;
       case GLFW_KEY_2: mode = Mode::View; break;
-      case GLFW_KEY_3: mode = Mode::References; break;
+      case GLFW_KEY_3: mode = Mode::References; no_references(); break;
       case GLFW_KEY_4: mode = Mode::Viewer; break;
       case GLFW_KEY_H: std::printf("%s\n", kKeys); break;
       case GLFW_KEY_R: pose = ViewPose{}, eye = home; live.set_pose(pose); break;
@@ -221,7 +229,7 @@ Run add_view(CLI::App& app) {
   add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
   cmd->add_option("--method", args->method, method_names())->capture_default_str();
-  cmd->add_option("--backend", args->backend, "cpu (the GL backend is to come)")->capture_default_str();
+  add_backend_option(cmd, args->backend);
   cmd->add_option("--supersample,--ref-scale", args->supersample, "S x S subsamples per view pixel")->check(CLI::Range(1, 16))->capture_default_str();
   add_quality_option(cmd, args->quality);
   cmd->add_option("--monitor", args->monitor, "Monitor for --fullscreen (0: the primary)")->check(CLI::Range(0, 64))->capture_default_str();
