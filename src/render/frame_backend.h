@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 #include <span>
+#include <string_view>
 #include <vector>
 
 #include "core/image.h"
@@ -21,6 +22,15 @@
 #include "splat/view_points.h"
 
 namespace px {
+
+// The stages a backend runs on its device, each timed on the device's clock (gl_backend.cpp:
+// timestamp queries): with a backend, a frame's other stages (the source's, "lod", "select",
+// "upload", "interleave") are the CPU's. bench sums these as the device's time a frame.
+inline bool device_stage(std::string_view stage) {
+  for (std::string_view s : {"splat", "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve"})
+    if (stage == s) return true;
+  return false;
+}
 
 class FrameBackend {
  public:

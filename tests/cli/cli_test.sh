@@ -503,6 +503,7 @@ exits_0 "bench"
 for key in frame_ms_median fps floor_ms stages points_splatted peak_rss_mb peak_rss_mb_with_floor threads machine; do
   check "bench JSON has $key" grep -q "\"$key\"" "$work/bench.json"
 done
+check "bench JSON on the cpu: no device time" python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not (j['device_ms_median'] is None and j['device_fps'] is None))" "$work/bench.json"
 "$px" bench --display "$work/small.json" --frames 2 --warmup 0 --threads 1,2 --json "$work/threads.json" --quiet 2>"$work/stderr"
 exits_0 "bench --threads 1,2"
 check "bench --threads 1,2 reports both counts" python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not ([t['threads'] for t in j['by_threads']] == [1, 2] and j['threads'] == 2 and all(t['frame_ms_median'] > 0 for t in j['by_threads'])))" "$work/threads.json"
@@ -851,7 +852,7 @@ expect_error gl_fast "^parallax: --backend gl: method mdibr at --quality fast (t
 "$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_mdibr_bench.json" 2>"$work/stderr"
 exits_0 "bench --backend gl with its default method (mdibr)"
 check "bench --backend gl, mdibr: JSON names the backend, the warping stages timed on the GPU's clock" \
-  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and j['backend']['stage_clock']=='gl_timestamp' and j['fps'] > 0 and all(s.get(k, 0) > 0 for k in ('references','warp_horizontal','warp_vertical','fill_holes','resolve'))))" "$work/gl_mdibr_bench.json"
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and j['backend']['stage_clock']=='gl_timestamp' and j['fps'] > 0 and 0 < j['device_ms_median'] <= j['frame_ms_median'] and j['device_fps'] > 0 and all(s.get(k, 0) > 0 for k in ('references','warp_horizontal','warp_vertical','fill_holes','resolve'))))" "$work/gl_mdibr_bench.json"
 expect_error gl_eval_fast "method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high) (eval case mdibr-fast)" \
   eval --backend gl --methods mdibr-fast --display "$work/small.json"
 expect_error bad_backend "--backend: vulkan not in" render --backend vulkan --display "$work/small.json"

@@ -102,6 +102,20 @@ int run_bench(const BenchArgs& args) {
   }
   j["stages"] = st;
   j["stages_p10_p90"] = spread;
+  // With a backend: its device's time a frame (the stages it runs, on its clock), and what that
+  // alone would allow; the rest of a frame is the CPU's (the source, the level of detail, the
+  // selection, the upload).
+  std::vector<double> device_ms;
+  if (args.backend != "cpu")
+    for (std::size_t f = 0; f < b.frame_ms.size(); ++f) {
+      double sum = 0;
+      for (const auto& [name, v] : b.stage_ms)
+        if (device_stage(name) && f < v.size()) sum += v[f];
+      device_ms.push_back(sum);
+    }
+  const double device_med = device_ms.empty() ? 0.0 : median(device_ms);
+  j["device_ms_median"] = device_ms.empty() ? nlohmann::json() : nlohmann::json(device_med);
+  j["device_fps"] = device_med > 0 ? nlohmann::json(1000.0 / device_med) : nlohmann::json();
   j["points"] = b.points;
   j["points_splatted"] = b.points_splatted;
   j["peak_rss_mb"] = b.peak_rss_mb;
@@ -120,6 +134,9 @@ int run_bench(const BenchArgs& args) {
                 j["fps"].get<double>(), b.floor.ms, j["frame_over_floor"].get<double>(), b.points, b.points_splatted, b.peak_rss_mb);
     std::printf("resident memory: %.0f MB after the first timed frame, %.0f MB after the last (%d frames)\n", b.rss.first, b.rss.last,
                 args.frames);
+    if (device_med > 0)
+      std::printf("on the device (%s): %.2f ms median per frame = %.1f fps; the CPU's stages the rest (%.2f ms)\n", args.backend.c_str(),
+                  device_med, 1000.0 / device_med, med - device_med);
     for (const auto& [name, v] : b.stage_ms) std::printf("  %-16s %9.2f ms\n", name.c_str(), median(v));
   }
   return 0;
