@@ -97,6 +97,10 @@ class GlBackend final : public FrameBackend {
     PX_ASSIGN_OR_RETURN(holes_, compile_builtin("holes.comp"));
     PX_ASSIGN_OR_RETURN(no_holes_, compile_builtin("holes.comp", {"NO_HOLES"}));
     PX_ASSIGN_OR_RETURN(warp_resolve_, compile_builtin("warp_resolve.comp"));
+    PX_ASSIGN_OR_RETURN(area_downsample_, compile_builtin("area_downsample.comp"));
+    PX_ASSIGN_OR_RETURN(area_split_, compile_builtin("area_split.comp"));
+    PX_ASSIGN_OR_RETURN(area_warp_, compile_builtin("area_warp.comp"));
+    PX_ASSIGN_OR_RETURN(area_resolve_, compile_builtin("area_resolve.comp"));
     GLint64 block = 0;
     glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &block);
     max_block_ = std::size_t(std::max<GLint64>(block, 1 << 20));
@@ -134,7 +138,7 @@ class GlBackend final : public FrameBackend {
   }
 
   const char* name() const override { return "gl"; }
-  bool supports(const RenderSettings& s) const override { return !uses_area_warp(s); }
+  bool supports(const RenderSettings&) const override { return true; }  // (every method, either quality)
 
   std::size_t render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& s, std::span<const ViewId> views,
                          bool to_eia, const ColorSink* sink, StageTimer& stages, const Progress& progress) override {
@@ -189,9 +193,12 @@ class GlBackend final : public FrameBackend {
   WarpStats render_warped(const ViewPoints& points, const Display& d, const RenderSettings& s, std::span<const ViewId> views,
                           bool to_eia, const ColorSink* sink, bool use_previous, bool keep, StageTimer& stages,
                           const Progress& progress) override {
-    PX_ASSERT(warps(s.method) && !uses_area_warp(s));
-    const int S = s.supersample;
-    PX_ASSERT(points.supersample() == S);
+    PX_ASSERT(warps(s.method));
+    // The references are splatted at R x the view size; the warp runs at S x: S = R (high
+    // quality), or S = 1 (fast: the area warp, from references R x finer; mdibr.cpp).
+    const bool area = uses_area_warp(s);
+    const int R = s.supersample, S = area ? 1 : R;
+    PX_ASSERT(points.supersample() == R);
     const bool single = s.method == Method::Dibr, paper = s.method == Method::MdibrPaper;
     const int nx = d.views_x(), Lx = d.lenses_x(), Ly = d.lenses_y();
     PX_ASSERT(!keep || views.size() == std::size_t(d.view_count()));
@@ -202,8 +209,16 @@ class GlBackend final : public FrameBackend {
     const Margin mv = s.guard_band && !single ? reference_margin(points, d) : Margin{};
     const Margin margin{mv.x * S, mv.y * S};
     const int RW = W + 2 * margin.x, RH = H + 2 * margin.y;
+    // What is splatted, at R x: SW x SH with the margin splat_margin (high: the references;
+    // fast: their fine versions, downsampled to RW x RH); the horizontal pass's rows are FW
+    // wide (high: W).
+    const Margin splat_margin{mv.x * R, mv.y * R};
+    const int SW = (Lx + 2 * mv.x) * R, SH = (Ly + 2 * mv.y) * R, FW = Lx * R;
     const std::size_t sub = std::size_t(W) * H, view_px = std::size_t(Lx) * Ly;
-    const std::size_t ref_sub = std::size_t(RW) * RH, mid_sub = std::size_t(W) * RH;  // a reference, an intermediate
+    const std::size_t ref_sub = std::size_t(RW) * RH, splat_sub = std::size_t(SW) * SH;  // a reference, splatted
+    const std::size_t mid_sub = std::size_t(FW) * SH;   // an intermediate
+    const std::size_t layer_sub = std::size_t(Lx) * SH;  // the area warp's: one layer of an intermediate
+    const float join_fine = g.join / float(R);           // the area warp's: at the fine references' footprint
     const std::size_t n_refs = reference_count(s.method);
     const int next = 1 - prev_;  // this frame's references and depths; prev_: the previous frame's
     const bool has_prev = use_previous && have_prev_;
@@ -218,35 +233,40 @@ class GlBackend final : public FrameBackend {
       ref_slopes_[i].sy = cameras_[i][1];
     }
     WarpStats st;
-    st.points_splatted = select_and_upload(points, margin, stages);
+    st.points_splatted = select_and_upload(points, splat_margin, stages);
     // (growing loses a buffer's contents: the previous frame's keep theirs, as they are not
     // this frame's)
     for (Buffer* b : {&ref_q_[next], &ref_c_[next]}) b->reserve(n_refs * ref_sub * 4);
     for (Buffer* b : {&ref_q_[prev_], &ref_c_[prev_]}) b->reserve(1);  // (bound for hole filling, read only with a previous frame)
     ref_dims_[next] = {RW, RH, margin.x, margin.y};
+    if (area)
+      for (Buffer* b : {&fine_q_, &fine_c_}) b->reserve(n_refs * splat_sub * 4);
+    Buffer& splat_q = area ? fine_q_ : ref_q_[next];
+    Buffer& splat_c = area ? fine_c_ : ref_c_[next];
     for (Buffer& b : depth_) b.reserve(std::size_t(d.view_count()) * view_px * 4);
     stages.time("references", [&] {
       segments_.clear();
       slopes_.clear();
       std::size_t items = 0;
       for (std::size_t i = 0; i < n_refs; ++i) add_segments(i, std::uint32_t(i), items);
-      keys_.reserve(n_refs * ref_sub * (int64_ ? 8 : 4));
-      if (!int64_) color_.reserve(n_refs * ref_sub * 4);
-      splat_batch(s, RW, RH, margin, n_refs, items);
+      keys_.reserve(n_refs * splat_sub * (int64_ ? 8 : 4));
+      if (!int64_) color_.reserve(n_refs * splat_sub * 4);
+      splat_batch(s, SW, SH, splat_margin, n_refs, items);
       keys_.bind(kKeys);
       if (!int64_) color_.bind(kColor);
-      ref_q_[next].bind(0);
-      ref_c_[next].bind(1);
+      splat_q.bind(0);
+      splat_c.bind(1);
       const GLuint p = reference_.id();
       glUseProgram(p);
-      glProgramUniform1ui(p, reference_.uniform("u_count"), GLuint(n_refs * ref_sub));
+      glProgramUniform1ui(p, reference_.uniform("u_count"), GLuint(n_refs * splat_sub));
       glProgramUniform1f(p, reference_.uniform("u_q_bg"), g.q_background);
       if (!int64_) {
         glProgramUniform1ui(p, reference_.uniform("u_empty"), depth_key(std::numeric_limits<float>::infinity()));
         glProgramUniform1ui(p, reference_.uniform("u_background"), s.background);
       }
-      glDispatchCompute(groups(n_refs * ref_sub, 64), 1, 1);
+      glDispatchCompute(groups(n_refs * splat_sub, 64), 1, 1);
       glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+      if (area) downsample_references(RW, RH, R, n_refs, next);
       glFinish();
     });
 
@@ -266,11 +286,22 @@ class GlBackend final : public FrameBackend {
 
     // A batch: as many views' targets (and filled copies) as fit the block, and as many
     // columns' horizontal pairs.
-    const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / (sub * 4)), views.size(), kMaxSlots});
+    const std::size_t per_px = area ? sizeof(AreaScratch) : 4;  // (the area warp's largest per-pixel buffer)
+    const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / (sub * per_px)), views.size(), kMaxSlots});
     const std::size_t column_fit =
         std::min({std::max<std::size_t>(1, batch_bytes_ / (2 * mid_sub * 4)), kMaxSlots / 2, std::max<std::size_t>(1, used)});
     for (Buffer* b : {&t_q_, &t_c_, &f_q_, &f_c_}) b->reserve(slots * sub * 4);
     for (Buffer* b : {&h_q_, &h_c_, &h_tq_, &h_tc_}) b->reserve(column_fit * 2 * mid_sub * 4);
+    if (area) {
+      for (Buffer* b : {&layer_q_, &layer_c_}) b->reserve(column_fit * 4 * layer_sub * 4);
+      area_q_.reserve(slots * sub * 4);
+      area_c_.reserve(slots * sub * 16);
+      area_scratch_.reserve(slots * sub * sizeof(AreaScratch));
+    }
+    // The horizontal pass's shifts (the area warp's rows are R x finer) and the intermediates'
+    // spacing (the area warp's: two layers a reference pair).
+    const float kx_h = area ? g.kx * float(R) : g.kx;
+    const std::size_t pair_stride = area ? 2 * layer_sub : mid_sub;
     views_.reserve(slots * view_px * 4);
     stats_buf_.reserve(5 * 4);
     const std::uint32_t zero = 0;
@@ -293,14 +324,20 @@ class GlBackend final : public FrameBackend {
         const double sx = d.slope_x(columns_[c].first);
         for (std::size_t p = 0; p < (single ? 1u : 2u); ++p) {
           const std::size_t ra = single ? 0 : pairs[p][0], rb = single ? 0 : pairs[p][1];
-          const PassSources ps = pass_sources(sx, cameras_[ra][0], !single, cameras_[rb][0], g.kx, false);
-          jobs_.push_back({std::uint32_t(ra * ref_sub), std::uint32_t(rb * ref_sub), std::uint32_t(((c - c0) * 2 + p) * mid_sub),
+          const PassSources ps = pass_sources(sx, cameras_[ra][0], !single, cameras_[rb][0], kx_h, false);
+          jobs_.push_back({std::uint32_t(ra * splat_sub), std::uint32_t(rb * splat_sub), std::uint32_t(((c - c0) * 2 + p) * mid_sub),
                            !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
         }
       }
       // Every reference row, the margin's too (the vertical pass brings them onto the view),
-      // each to the view's width; written transposed: W columns of RH.
-      run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, RH, RW, W, margin.x, 1, GLuint(RH), g.join, paper);
+      // each to the view's width; written transposed: W columns of RH. The area warp's: FW
+      // wide rows, then split into two layers of view pixels, transposed.
+      if (area) {
+        run_warp(splat_q, splat_c, h_q_, h_c_, h_tq_, h_tc_, SH, SW, FW, splat_margin.x, GLuint(FW), 1, join_fine, false);
+        split_layers_batch(c1 - c0, single, SH, Lx, R, g.join, mid_sub);
+      } else {
+        run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, RH, RW, W, margin.x, 1, GLuint(RH), g.join, paper);
+      }
       glFinish();
       ms_h += ms_since(t0);
 
@@ -319,7 +356,7 @@ class GlBackend final : public FrameBackend {
           const std::size_t column = std::size_t(slot[std::size_t(v.a)]) - c0;
           const double sx = d.slope_x(v.a), sy = d.slope_y(v.b);
           const PassSources ps = pass_sources(sy, sy_top, !single, sy_bottom, g.ky, true);
-          jobs_.push_back({std::uint32_t(column * 2 * mid_sub), std::uint32_t((column * 2 + 1) * mid_sub), std::uint32_t(i * sub),
+          jobs_.push_back({std::uint32_t(column * 2 * pair_stride), std::uint32_t((column * 2 + 1) * pair_stride), std::uint32_t(i * sub),
                            !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
           ViewInfo info{};
           for (std::size_t r = 0; r < n_refs; ++r) {
@@ -335,7 +372,8 @@ class GlBackend final : public FrameBackend {
           ids_.push_back({v.a, v.b});
         }
         // (the filled targets are the merge's scratch until hole filling writes them)
-        run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, W, RH, H, margin.y, GLuint(H), 1, g.join, paper);
+        if (area) area_warp_batch(s, g, Lx, Ly, SH, layer_sub, R, float(mv.y), join_fine);
+        else run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, W, RH, H, margin.y, GLuint(H), 1, g.join, paper);
         glFinish();
         ms_v += ms_since(t0);
 
@@ -347,19 +385,7 @@ class GlBackend final : public FrameBackend {
         ms_f += ms_since(t0);
 
         t0 = std::chrono::steady_clock::now();
-        t_q_.bind(0);
-        f_q_.bind(2);
-        f_c_.bind(3);
-        view_info_buf_.bind(9);
-        depth_[next].bind(11);
-        views_.bind(kViews);
-        const GLuint r = warp_resolve_.id();
-        glUseProgram(r);
-        glProgramUniform2i(r, warp_resolve_.uniform("u_view"), Lx, Ly);
-        glProgramUniform1i(r, warp_resolve_.uniform("u_s"), S);
-        glProgramUniform1f(r, warp_resolve_.uniform("u_q_bg"), g.q_background);
-        glDispatchCompute(groups(std::size_t(Lx), 8), groups(std::size_t(Ly), 8), GLuint(n));
-        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+        resolve_warped_batch(area, g, S, Lx, Ly, n, next);
         if (to_eia) interleave_batch(d, n);
         if (sink) {
           glGetNamedBufferSubData(views_.id, 0, GLsizeiptr(n * view_px * 4), readback_.data());
@@ -435,6 +461,87 @@ class GlBackend final : public FrameBackend {
       glProgramUniform1f(p, prog.uniform("u_q_bg"), g.q_background);
     }
     glDispatchCompute(groups(std::size_t(g.W) * g.H, 64), GLuint(n), 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+  }
+
+  // warp_resolve.comp (area: the area warp's area_resolve.comp) over a batch of n filled
+  // targets: the views (views_) and their depths for the next frame (depth_[next]).
+  void resolve_warped_batch(bool area, const WarpGeometry& g, int S, int Lx, int Ly, std::size_t n, int next) {
+    const GlProgram& prog = area ? area_resolve_ : warp_resolve_;
+    t_q_.bind(0);
+    f_q_.bind(2);
+    f_c_.bind(3);
+    area_c_.bind(4);  // (area_resolve's: the warp's premultiplied colours)
+    view_info_buf_.bind(9);
+    depth_[next].bind(11);
+    views_.bind(kViews);
+    const GLuint r = prog.id();
+    glUseProgram(r);
+    glProgramUniform2i(r, prog.uniform("u_view"), Lx, Ly);
+    if (!area) glProgramUniform1i(r, prog.uniform("u_s"), S);
+    glProgramUniform1f(r, prog.uniform("u_q_bg"), g.q_background);
+    glDispatchCompute(groups(std::size_t(Lx), 8), groups(std::size_t(Ly), 8), GLuint(n));
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+  }
+
+  // The area warp's references at view resolution (area_downsample.comp): fine_q_/fine_c_, f x
+  // finer, into ref_q_[next]/ref_c_[next], n_refs of w x h (their margin included).
+  void downsample_references(int w, int h, int f, std::size_t n_refs, int next) {
+    Buffer* bound[4] = {&fine_q_, &fine_c_, &ref_q_[next], &ref_c_[next]};
+    for (GLuint k = 0; k < 4; ++k) bound[k]->bind(k);
+    const GLuint p = area_downsample_.id();
+    const std::size_t count = n_refs * std::size_t(w) * h;
+    glUseProgram(p);
+    glProgramUniform2i(p, area_downsample_.uniform("u_size"), w, h);
+    glProgramUniform1i(p, area_downsample_.uniform("u_f"), f);
+    glProgramUniform1ui(p, area_downsample_.uniform("u_count"), GLuint(count));
+    glDispatchCompute(groups(count, 64), 1, 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+  }
+
+  // The area warp's layers (area_split.comp) of a batch of `columns` columns' horizontal pass
+  // (h_q_/h_c_: a reference pair's rows mid_sub apart, `rows` of pixels x f) into layer_q_ /
+  // layer_c_ (a pair's two layers 2 x pixels x rows apart); dibr: the top pair alone.
+  void split_layers_batch(std::size_t columns, bool single, int rows, int pixels, int f, float join, std::size_t mid_sub) {
+    Buffer* bound[4] = {&h_q_, &h_c_, &layer_q_, &layer_c_};
+    for (GLuint k = 0; k < 4; ++k) bound[k]->bind(k);
+    const GLuint p = area_split_.id();
+    glUseProgram(p);
+    glProgramUniform1i(p, area_split_.uniform("u_rows"), rows);
+    glProgramUniform1i(p, area_split_.uniform("u_pixels"), pixels);
+    glProgramUniform1i(p, area_split_.uniform("u_f"), f);
+    glProgramUniform1f(p, area_split_.uniform("u_join"), join);
+    glProgramUniform1ui(p, area_split_.uniform("u_pair_step"), single ? 2u : 1u);
+    PX_ASSERT(mid_sub == std::size_t(rows) * pixels * f);
+    glDispatchCompute(groups(std::size_t(rows) * pixels, 64), GLuint(columns * (single ? 1 : 2)), 1);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+  }
+
+  // The area warp's vertical pass and coverage rule (area_warp.comp) over jobs_, a job a view:
+  // its column's layers (layer_q_/layer_c_, lines of `len` samples, layer_sub from front to
+  // back) into the views' premultiplied warp (area_q_/area_c_) and the targets hole filling
+  // reads (t_q_/t_c_).
+  void area_warp_batch(const RenderSettings& s, const WarpGeometry& g, int Lx, int Ly, int len, std::size_t layer_sub, int f,
+                       float origin, float join_fine) {
+    if (jobs_.empty()) return;
+    jobs_buf_.reserve(jobs_.size() * sizeof(Job));
+    jobs_buf_.upload(jobs_);
+    Buffer* bound[8] = {&layer_q_, &layer_c_, &area_q_, &area_c_, &area_scratch_, &jobs_buf_, &t_q_, &t_c_};
+    for (GLuint k = 0; k < 8; ++k) bound[k]->bind(k);
+    const GlProgram& prog = area_warp_;
+    const GLuint p = prog.id();
+    glUseProgram(p);
+    glProgramUniform1i(p, prog.uniform("u_lines"), Lx);
+    glProgramUniform1i(p, prog.uniform("u_len"), len);
+    glProgramUniform1ui(p, prog.uniform("u_layer"), GLuint(layer_sub));
+    glProgramUniform1i(p, prog.uniform("u_n"), Ly);
+    glProgramUniform1i(p, prog.uniform("u_f"), f);
+    glProgramUniform1f(p, prog.uniform("u_origin"), origin);
+    glProgramUniform1f(p, prog.uniform("u_join"), g.join);
+    glProgramUniform1f(p, prog.uniform("u_join_fine"), join_fine);
+    glProgramUniform1f(p, prog.uniform("u_q_bg"), g.q_background);
+    glProgramUniform1ui(p, prog.uniform("u_background"), s.background);
+    glDispatchCompute(groups(std::size_t(Lx), 64), GLuint(jobs_.size()), 1);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
   }
 
@@ -619,6 +726,7 @@ class GlBackend final : public FrameBackend {
   std::size_t batch_bytes_ = kBatchBytes, max_block_ = kBatchBytes;
   GlProgram splat_, splat_color_, resolve_, interleave_;
   GlProgram reference_, warp_, holes_, no_holes_, warp_resolve_;
+  GlProgram area_downsample_, area_split_, area_warp_, area_resolve_;
   // The warping methods': the references (this frame's and the previous frame's: the two
   // swap when a frame is kept), the horizontal pass's column pairs and their merge scratch,
   // a batch of targets and their filled copies (the vertical pass's merge scratch first),
@@ -629,6 +737,10 @@ class GlBackend final : public FrameBackend {
   int prev_ = 0;             // ref_q_[prev_], depth_[prev_]: the previous frame's
   bool have_prev_ = false;   // a frame was kept
   Buffer h_q_, h_c_, h_tq_, h_tc_, t_q_, t_c_, f_q_, f_c_, jobs_buf_, view_info_buf_, stats_buf_;
+  // The area warp's (fast quality): the references splatted R x finer than the views (the
+  // view-resolution ones above are downsampled from them), the horizontal pass's layers, a
+  // batch of views' premultiplied warps and their per-pixel scratch (area_warp.comp).
+  Buffer fine_q_, fine_c_, layer_q_, layer_c_, area_q_, area_c_, area_scratch_;
   std::vector<std::array<double, 2>> cameras_;  // per frame: the slopes splatted
   std::vector<ReferenceView> ref_slopes_;       // the references' slopes alone (no images), for their order
   std::array<Buffer, 8> points_;
@@ -646,6 +758,10 @@ class GlBackend final : public FrameBackend {
   struct Job {  // warp.comp's
     std::uint32_t a, b, out, has_b;
     float shift_a, shift_b, weight_b, pad;
+  };
+  struct AreaScratch {  // area_warp.comp's, a target pixel's
+    float c2[4], cb[4];
+    float q2, qb, lo, hi;
   };
   struct ViewInfo {  // holes.comp's and warp_resolve.comp's
     float dsx[4], dsy[4];

@@ -89,12 +89,14 @@ TEST(GlProgram, DriverLogLinesMapToTheFile) {
 TEST(GlProgram, EveryBuiltInShaderCompilesInEveryVariant) {
   const auto ctx = context();
   ASSERT_NE(ctx, nullptr);
-  for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp", "reference.comp", "warp.comp", "holes.comp", "warp_resolve.comp"})
+  for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp", "reference.comp", "warp.comp", "holes.comp", "warp_resolve.comp",
+                           "area_downsample.comp", "area_split.comp", "area_warp.comp", "area_resolve.comp"})
     ASSERT_NE(compute_shader_source(name), nullptr) << name;
   EXPECT_EQ(compute_shader_source("nothing.comp"), nullptr);
   for (const auto& [name, defines] : std::vector<std::pair<std::string, std::vector<std::string>>>{
            {"splat.comp", {"DEPTH_PASS"}}, {"splat.comp", {"COLOR_PASS"}}, {"resolve.comp", {}}, {"interleave.comp", {}},
-           {"reference.comp", {}}, {"warp.comp", {}}, {"holes.comp", {}}, {"holes.comp", {"NO_HOLES"}}, {"warp_resolve.comp", {}}}) {
+           {"reference.comp", {}}, {"warp.comp", {}}, {"holes.comp", {}}, {"holes.comp", {"NO_HOLES"}}, {"warp_resolve.comp", {}},
+           {"area_downsample.comp", {}}, {"area_split.comp", {}}, {"area_warp.comp", {}}, {"area_resolve.comp", {}}}) {
     const auto p = compile_builtin(name, defines);
     EXPECT_TRUE(p.ok()) << name << ": " << p.status().message();
   }
@@ -372,17 +374,75 @@ TEST(GlMdibr, EvaluationSinkGetsEveryAskedView) {
   expect_sink_matches(warp_settings(Method::Mdibr, false), {{0, 0}, {5, 3}, {2, 4}});
 }
 
-TEST(GlMdibr, FastQualityIsNotClaimed) {
+// Fast quality (the area warp: references R x finer, both passes at the view's resolution
+// with area weights, the coverage rule, hole filling from downsampled references) on both
+// backends, as high above.
+RenderSettings fast_settings(Method m, bool lod) {
+  RenderSettings s = warp_settings(m, lod);
+  s.quality = WarpQuality::Fast;
+  return s;
+}
+
+TEST(GlMdibrFast, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
   ASSERT_NE(context(), nullptr);
   const Display d = small_paper_like();
-  auto backend = make_gl_backend(context(), d, 4, Method::Mdibr);
-  ASSERT_TRUE(backend.ok()) << backend.status().message();
-  RenderSettings s = warp_settings(Method::Mdibr, false);
-  EXPECT_TRUE(backend.value()->supports(s));
-  s.quality = WarpQuality::Fast;
-  EXPECT_FALSE(backend.value()->supports(s));  // the area warp stays on the CPU
-  s.method = Method::MdibrPaper;                 // (which point-samples: no area warp)
-  EXPECT_TRUE(backend.value()->supports(s));
+  const std::vector<PointCloud> frames = default_frames(d, 30000);
+  const RenderSettings s = fast_settings(Method::Mdibr, false);
+  ASSERT_TRUE(uses_area_warp(s));
+  const Comparison every = compare_frames(frames, d, s);
+  expect_close(every, "mdibr fast, default scene, every point");
+  EXPECT_GT(every.from_previous, 0u);
+  const Comparison lod = compare_frames(frames, d, fast_settings(Method::Mdibr, true));
+  expect_close(lod, "mdibr fast, default scene, level of detail");
+  EXPECT_GT(lod.from_previous, 0u);
+}
+
+TEST(GlMdibrFast, PlaneAndOcclusionMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  expect_close(compare_frames({planes(false)}, d, fast_settings(Method::Mdibr, false)), "mdibr fast, plane");
+  const PointCloud both = planes(true);
+  expect_close(compare_frames({both, both}, d, fast_settings(Method::Mdibr, false)), "mdibr fast, occlusion (two frames)");
+}
+
+TEST(GlMdibrFast, DragonMatchesTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c;
+  ASSERT_NO_FATAL_FAILURE(load_dragon(d, c));
+  expect_close(compare_frames({c}, d, fast_settings(Method::Mdibr, true)), "mdibr fast, dragon, level of detail");
+}
+
+// Without hole filling, and dibr's one reference (no guard band, no bottom pair).
+// (mdibr-paper point-samples: it never uses the area warp.)
+TEST(GlMdibrFast, OtherWarpingMethodsMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  const std::vector<PointCloud> frames = default_frames(d, 20000);
+  for (const Method m : {Method::MdibrNoHoles, Method::Dibr}) {
+    ASSERT_TRUE(uses_area_warp(fast_settings(m, false))) << method_name(m);
+    expect_close(compare_frames(frames, d, fast_settings(m, false)), method_name(m));
+  }
+  EXPECT_FALSE(uses_area_warp(fast_settings(Method::MdibrPaper, false)));
+}
+
+TEST(GlMdibrFast, EvaluationSinkGetsEveryAskedView) {
+  ASSERT_NE(context(), nullptr);
+  expect_sink_matches(fast_settings(Method::Mdibr, false), {{0, 0}, {5, 3}, {2, 4}});
+}
+
+// The guard band off (the references at their corner views' frame alone) and another
+// supersample: the fine references' sizes and margins change with both.
+TEST(GlMdibrFast, GuardBandOffAndSupersampleTwoMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  const std::vector<PointCloud> frames = default_frames(d, 20000);
+  RenderSettings s = fast_settings(Method::Mdibr, false);
+  s.guard_band = false;
+  expect_close(compare_frames(frames, d, s), "mdibr fast, guard band off");
+  s.guard_band = true;
+  s.supersample = 2;
+  expect_close(compare_frames(frames, d, s), "mdibr fast, supersample 2");
 }
 
 }  // namespace

@@ -31,7 +31,7 @@ struct BenchArgs {
 int run_bench(const BenchArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
   PX_ASSIGN_OR_FAIL(const Method method, method_option("--method", args.method));
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, make_backend(args.backend, method, d, args.supersample, quality_of(args.quality, args.backend)));
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, make_backend(args.backend, method, d, args.supersample));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   // A file sequence has frames of its own; a still file is turned (unless --still); the
   // default scene animates.
@@ -60,7 +60,7 @@ int run_bench(const BenchArgs& args) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
     std::unique_ptr<FrameBackend> backend = std::move(first_backend);
     if (!backend) {
-      PX_ASSIGN_OR_FAIL(backend, make_backend(args.backend, method, d, args.supersample, quality_of(args.quality, args.backend)));
+      PX_ASSIGN_OR_FAIL(backend, make_backend(args.backend, method, d, args.supersample));
     }
     FrameRenderer renderer(d, settings, false, std::move(backend));
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {

@@ -52,7 +52,7 @@ int run_eval(const EvalArgs& args) {
     PX_ASSIGN_OR_FAIL(const std::unique_ptr<FrameBackend> b, make_backend(args.backend, m, d, args.supersample));
   }
   for (const EvalCase& c : cases) {
-    const StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(args.backend, c.settings.method, d, c.settings.supersample, c.settings.quality);
+    const StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(args.backend, c.settings.method, d, c.settings.supersample);
     if (!b.ok())
       return fail(b.status().message() + " (eval case " + c.name + (c.sweep ? "; --sweep '' and --lod-sweep '' leave the sweeps out)" : ")"));
   }
@@ -74,7 +74,7 @@ int run_eval(const EvalArgs& args) {
   RenderSettings truth;
   truth.supersample = args.supersample;
   const Evaluation e = evaluate(*frame->cloud, d, std::move(views), truth, cases, say, [&](const RenderSettings& s) {
-    StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(args.backend, s.method, d, s.supersample, s.quality);
+    StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(args.backend, s.method, d, s.supersample);
     PX_ASSERT(b.ok());  // every case's method was checked before
     return std::move(b).value();
   });

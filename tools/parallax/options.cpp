@@ -167,7 +167,7 @@ StatusOr<Method> method_option(const std::string& option, const std::string& nam
 
 void add_backend_option(CLI::App* cmd, std::string& backend) {
   cmd->add_option("--backend", backend,
-                  "cpu, or gl: OpenGL 4.5 compute shaders through headless EGL (docs/gpu.md; every method, --quality high)")
+                  "cpu, or gl: OpenGL 4.5 compute shaders through headless EGL (docs/gpu.md; every method, either --quality)")
       ->check(CLI::IsMember({"cpu", "gl"}))->capture_default_str();
 }
 
@@ -179,17 +179,9 @@ std::shared_ptr<GlContext>& gl_context() {
 }
 }  // namespace
 
-StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample,
-                                                     WarpQuality quality) {
+StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample) {
   if (name == "cpu") return std::unique_ptr<FrameBackend>();
   if (name != "gl") return Status::error("--backend " + name + ": expected cpu or gl");
-  RenderSettings s;
-  s.method = method;
-  s.supersample = supersample;
-  s.quality = quality;
-  if (uses_area_warp(s))
-    return Status::error(std::string("--backend gl: method ") + method_name(method) +
-                         " at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high)");
   std::shared_ptr<GlContext>& ctx = gl_context();
   if (!ctx) {
     PX_ASSIGN_OR_RETURN(ctx, GlContext::create());

@@ -88,16 +88,15 @@ void add_backend_option(CLI::App* cmd, std::string& backend);
 // A frame renderer's backend for `method` on backend `name`, frames of d at supersample S:
 // null for cpu (which never touches GL); for gl, the GL context (made on the first call, on
 // this thread, kept for the process) and the shaders compiled, or one line saying what is
-// missing, that the method at this quality is not ported to gl yet (the area warp; checked
-// before the context is made), or that the display's buffers exceed the driver's limits.
-StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample,
-                                                     WarpQuality quality = WarpQuality::High);
+// missing, or that the display's buffers exceed the driver's limits.
+StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample);
 // {"name": "cpu"}, or for gl also the renderer, version, EGL platform and whether the splat
 // uses 64-bit atomics: report.json, bench's JSON and quality.json. After make_backend.
 nlohmann::json backend_json(const std::string& name);
 
 // --quality auto|high|fast (render_settings.h WarpQuality) into value; quality_of reads it
-// back: auto is the live setting, fast on the cpu backend, high on gl (which has only that).
+// back: auto is the live setting, fast on the cpu backend, high on gl (its accurate one; an
+// explicit fast runs the area warp there too).
 void add_quality_option(CLI::App* cmd, std::string& value);
 WarpQuality quality_of(const std::string& value, const std::string& backend);
 // --guard-band on|off (RenderSettings::guard_band) into value.

@@ -62,7 +62,7 @@ int run_render(const RenderArgs& args) {
   }
   if (!args.input.connect.endpoint.empty() && args.first_frame != 0)
     return fail("--first-frame is for files and the default scene: a stream starts with the frame that arrives");
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> backend, make_backend(args.backend, method, d, args.supersample, quality_of(args.quality, args.backend)));
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> backend, make_backend(args.backend, method, d, args.supersample));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   const std::size_t first = std::size_t(args.first_frame);
   PX_ASSIGN_OR_FAIL(const std::size_t frames, frames_to_render(*source, first, std::size_t(args.frames)));
