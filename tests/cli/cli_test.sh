@@ -794,7 +794,7 @@ check "render --backend cpu: report.json says cpu" \
   python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['backend'] != {'name': 'cpu'})" "$work/gl_cpu/report.json"
 # MDIBR on the GPU (references, both warping passes, hole filling from the previous frame
 # kept there, the box filter): its EIA and views the CPU's byte for byte on llvmpipe, also on
-# a later frame of the animation; the area warp (--quality fast) is a one-line error.
+# a later frame of the animation; and so is the area warp (--quality fast).
 "$px" render --backend gl --method mdibr --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr" --quiet 2>"$work/stderr"
 exits_0 "render --backend gl --method mdibr"
 "$px" render --method mdibr --quality high --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr_cpu" --quiet 2>"$work/stderr"
@@ -811,14 +811,26 @@ check "--guard-band off: the GL backend's EIA is the CPU's byte for byte" cmp -s
 "$px" render --backend gl --method mdibr --scene-points 5000 --display "$work/small.json" --out "$work/gl_mdibr_on" --quiet 2>"$work/stderr"
 exits_0 "render --backend gl --method mdibr, one frame (the guard band on)"
 check "--guard-band on and off differ on the GL backend" bash -c '! cmp -s "$1" "$2"' _ "$work/gl_mdibr_off/eia.png" "$work/gl_mdibr_on/eia.png"
-expect_error gl_fast "^parallax: --backend gl: method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high)$" \
-  render --backend gl --method mdibr --quality fast --display "$work/small.json"
+"$px" render --backend gl --method mdibr --quality fast --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_fast" --quiet 2>"$work/stderr"
+exits_0 "render --backend gl --method mdibr --quality fast"
+"$px" render --method mdibr --quality fast --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_fast_cpu" --quiet 2>"$work/stderr"
+exits_0 "render --method mdibr --quality fast (to compare)"
+check "render --backend gl --quality fast: frame 2's EIA is the CPU's byte for byte" cmp -s "$work/gl_fast/eia.png" "$work/gl_fast_cpu/eia.png"
+check "render --backend gl --quality fast: view 2,3 is the CPU's byte for byte" cmp -s "$work/gl_fast/view_2_3.png" "$work/gl_fast_cpu/view_2_3.png"
+check "render --backend gl --quality fast: report.json says fast, its holes the CPU's, some from the previous frame" \
+  python3 -c "import json,sys; a=json.load(open(sys.argv[1])); b=json.load(open(sys.argv[2])); sys.exit(not (a['quality'] == 'fast' and a['holes'] == b['holes'] and a['holes']['from_previous_frame'] > 0))" "$work/gl_fast/report.json" "$work/gl_fast_cpu/report.json"
+check "--quality fast and high differ on the GL backend" bash -c '! cmp -s "$1" "$2"' _ "$work/gl_fast/eia.png" "$work/gl_mdibr/eia.png"
 "$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_mdibr_bench.json" 2>"$work/stderr"
 exits_0 "bench --backend gl with its default method (mdibr)"
 check "bench --backend gl, mdibr: JSON names the backend, the warping stages timed" \
   python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and j['fps'] > 0 and all(k in s for k in ('references','warp_horizontal','warp_vertical','fill_holes','resolve'))))" "$work/gl_mdibr_bench.json"
-expect_error gl_eval_fast "method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high) (eval case mdibr-fast)" \
-  eval --backend gl --methods mdibr-fast --display "$work/small.json"
+"$px" eval --backend gl --methods mdibr-fast --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_fast" --quiet 2>"$work/stderr"
+exits_0 "eval --backend gl --methods mdibr-fast"
+# (--quality high: the CPU's plain quality, so that the fast case is named mdibr-fast as on gl)
+"$px" eval --methods mdibr-fast --quality high --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_fast_cpu" --quiet 2>"$work/stderr"
+exits_0 "eval --methods mdibr-fast (to compare)"
+check "eval --backend gl --methods mdibr-fast: the CPU's SSIM and PSNR" \
+  python3 -c "import json,sys; a,b=(json.load(open(f))['methods']['mdibr-fast'] for f in sys.argv[1:]); sys.exit(not all(a[k] == b[k] for k in ('ssim_mean','ssim_min','psnr_mean','holes')))" "$work/gl_eval_fast/quality.json" "$work/gl_eval_fast_cpu/quality.json"
 expect_error bad_backend "--backend: vulkan not in" render --backend vulkan --display "$work/small.json"
 # No GL driver: glvnd finds no vendor library, so EGL offers no platform.
 __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json "$px" render --backend gl --display "$work/small.json" --out "$work/out_nogl" >/dev/null 2>"$work/stderr"
