@@ -66,11 +66,11 @@ class WarpWorkspace {
 };
 
 // Whether settings warp by the area warp (fast quality at a reference scale above 1, any
-// warping method but mdibr-paper, which point-samples): the GL backend warps only the other way.
+// warping method but mdibr-paper, which point-samples), on either backend.
 bool uses_area_warp(const RenderSettings& settings);
 
-// The numbers a warping method's frame is warped with at S x the view size (high quality),
-// one source for the CPU stages and the GL backend (src/gl), so both warp alike.
+// The numbers a warping method's frame is warped with at S x the view size (high quality; the
+// area warp: S = 1), one source for the CPU stages and the GL backend (src/gl), so both warp alike.
 struct WarpGeometry {
   int W = 0, H = 0;        // the references and targets, subpixels: L_x S x L_y S
   float kx = 0, ky = 0;    // subpixels per metre on the ZPP
