@@ -5,6 +5,7 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <initializer_list>
 #include <limits>
 #include <vector>
 
@@ -62,6 +63,12 @@ struct Buffer {
 };
 
 GLuint groups(std::size_t n, std::size_t size) { return GLuint((n + size - 1) / size); }
+
+// Binds buffers to the shader storage bindings 0, 1, ... in their order.
+void bind_in_order(std::initializer_list<const Buffer*> buffers) {
+  GLuint k = 0;
+  for (const Buffer* b : buffers) b->bind(k++);
+}
 
 // At most this many subsample bytes per batch of views (and no more than the driver's
 // largest storage block): 256 MiB.
@@ -421,8 +428,7 @@ class GlBackend final : public FrameBackend {
     if (jobs_.empty()) return;
     jobs_buf_.reserve(jobs_.size() * sizeof(Job));
     jobs_buf_.upload(jobs_);
-    Buffer* bound[7] = {&sq, &sc, &oq, &oc, &tq, &tc, &jobs_buf_};
-    for (GLuint k = 0; k < 7; ++k) bound[k]->bind(k);
+    bind_in_order({&sq, &sc, &oq, &oc, &tq, &tc, &jobs_buf_});
     const GLuint p = warp_.id();
     glUseProgram(p);
     glProgramUniform1i(p, warp_.uniform("u_lines"), lines);
@@ -487,8 +493,7 @@ class GlBackend final : public FrameBackend {
   // The area warp's references at view resolution (area_downsample.comp): fine_q_/fine_c_, f x
   // finer, into ref_q_[next]/ref_c_[next], n_refs of w x h (their margin included).
   void downsample_references(int w, int h, int f, std::size_t n_refs, int next) {
-    Buffer* bound[4] = {&fine_q_, &fine_c_, &ref_q_[next], &ref_c_[next]};
-    for (GLuint k = 0; k < 4; ++k) bound[k]->bind(k);
+    bind_in_order({&fine_q_, &fine_c_, &ref_q_[next], &ref_c_[next]});
     const GLuint p = area_downsample_.id();
     const std::size_t count = n_refs * std::size_t(w) * h;
     glUseProgram(p);
@@ -503,8 +508,7 @@ class GlBackend final : public FrameBackend {
   // (h_q_/h_c_: a reference pair's rows mid_sub apart, `rows` of pixels x f) into layer_q_ /
   // layer_c_ (a pair's two layers 2 x pixels x rows apart); dibr: the top pair alone.
   void split_layers_batch(std::size_t columns, bool single, int rows, int pixels, int f, float join, std::size_t mid_sub) {
-    Buffer* bound[4] = {&h_q_, &h_c_, &layer_q_, &layer_c_};
-    for (GLuint k = 0; k < 4; ++k) bound[k]->bind(k);
+    bind_in_order({&h_q_, &h_c_, &layer_q_, &layer_c_});
     const GLuint p = area_split_.id();
     glUseProgram(p);
     glProgramUniform1i(p, area_split_.uniform("u_rows"), rows);
@@ -526,8 +530,7 @@ class GlBackend final : public FrameBackend {
     if (jobs_.empty()) return;
     jobs_buf_.reserve(jobs_.size() * sizeof(Job));
     jobs_buf_.upload(jobs_);
-    Buffer* bound[8] = {&layer_q_, &layer_c_, &area_q_, &area_c_, &area_scratch_, &jobs_buf_, &t_q_, &t_c_};
-    for (GLuint k = 0; k < 8; ++k) bound[k]->bind(k);
+    bind_in_order({&layer_q_, &layer_c_, &area_q_, &area_c_, &area_scratch_, &jobs_buf_, &t_q_, &t_c_});
     const GlProgram& prog = area_warp_;
     const GLuint p = prog.id();
     glUseProgram(p);

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <random>
+#include <string>
 
 #include "eval/metrics.h"
 #include "gl/context.h"
@@ -319,44 +320,45 @@ TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {
   expect_sink_matches(mvr_settings(false), {{0, 0}, {5, 3}, {29, 29}});
 }
 
-RenderSettings warp_settings(Method m, bool lod) {
+RenderSettings warp_settings(Method m, bool lod, WarpQuality q = WarpQuality::High) {
   RenderSettings s = mvr_settings(lod);
   s.method = m;
+  s.quality = q;
   s.guard_band = true;  // (the default: the references carry their margin on both backends)
   return s;
 }
 
-// MDIBR (the four corner references, both warping passes, hole filling, the box filter) on
-// both backends. The second frame of the animation fills holes from the first, kept on the
-// GPU: some must come from there.
-TEST(GlMdibr, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
-  ASSERT_NE(context(), nullptr);
+// MDIBR (the four corner references, both warping passes, hole filling, the box filter; at
+// fast quality the area warp) on both backends at quality q. The second frame of the
+// animation fills holes from the first, kept on the GPU: some must come from there.
+void expect_default_scene_matches(WarpQuality q) {
   const Display d = small_paper_like();
   const std::vector<PointCloud> frames = default_frames(d, 30000);
-  const Comparison every = compare_frames(frames, d, warp_settings(Method::Mdibr, false));
-  expect_close(every, "mdibr, default scene, every point");
+  const std::string name = std::string("mdibr ") + quality_name(q);
+  const Comparison every = compare_frames(frames, d, warp_settings(Method::Mdibr, false, q));
+  expect_close(every, (name + ", default scene, every point").c_str());
   EXPECT_GT(every.from_previous, 0u);
-  const Comparison lod = compare_frames(frames, d, warp_settings(Method::Mdibr, true));
-  expect_close(lod, "mdibr, default scene, level of detail");
+  const Comparison lod = compare_frames(frames, d, warp_settings(Method::Mdibr, true, q));
+  expect_close(lod, (name + ", default scene, level of detail").c_str());
   EXPECT_GT(lod.from_previous, 0u);
 }
 
-TEST(GlMdibr, PlaneAndOcclusionMatchTheCpu) {
-  ASSERT_NE(context(), nullptr);
+void expect_planes_match(WarpQuality q) {
   const Display d = small_paper_like();
-  expect_close(compare_frames({planes(false)}, d, warp_settings(Method::Mdibr, false)), "mdibr, plane");
+  const std::string name = std::string("mdibr ") + quality_name(q);
+  expect_close(compare_frames({planes(false)}, d, warp_settings(Method::Mdibr, false, q)), (name + ", plane").c_str());
   // The front plane disoccludes a different part of the back one in every view: holes the
   // passes open, filled by the first-frame rule, then from the previous frame.
   const PointCloud both = planes(true);
-  expect_close(compare_frames({both, both}, d, warp_settings(Method::Mdibr, false)), "mdibr, occlusion (two frames)");
+  expect_close(compare_frames({both, both}, d, warp_settings(Method::Mdibr, false, q)), (name + ", occlusion (two frames)").c_str());
 }
 
-TEST(GlMdibr, DragonMatchesTheCpu) {
-  ASSERT_NE(context(), nullptr);
+void expect_dragon_matches(WarpQuality q) {
   const Display d = small_paper_like();
   PointCloud c;
   ASSERT_NO_FATAL_FAILURE(load_dragon(d, c));
-  expect_close(compare_frames({c}, d, warp_settings(Method::Mdibr, true)), "mdibr, dragon, level of detail");
+  expect_close(compare_frames({c}, d, warp_settings(Method::Mdibr, true, q)),
+               (std::string("mdibr ") + quality_name(q) + ", dragon, level of detail").c_str());
 }
 
 // The other warping methods share the stages: without hole filling, one reference (dibr),
@@ -374,44 +376,29 @@ TEST(GlMdibr, EvaluationSinkGetsEveryAskedView) {
   expect_sink_matches(warp_settings(Method::Mdibr, false), {{0, 0}, {5, 3}, {2, 4}});
 }
 
-// Fast quality (the area warp: references R x finer, both passes at the view's resolution
-// with area weights, the coverage rule, hole filling from downsampled references) on both
-// backends, as high above.
-RenderSettings fast_settings(Method m, bool lod) {
-  RenderSettings s = warp_settings(m, lod);
-  s.quality = WarpQuality::Fast;
-  return s;
+// Both qualities, high and fast (the area warp: references R x finer, both passes at the
+// view's resolution with area weights, the coverage rule, hole filling from downsampled
+// references), through the same comparisons.
+class GlMdibrQuality : public testing::TestWithParam<WarpQuality> {};
+
+TEST_P(GlMdibrQuality, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  ASSERT_EQ(uses_area_warp(warp_settings(Method::Mdibr, false, GetParam())), GetParam() == WarpQuality::Fast);
+  expect_default_scene_matches(GetParam());
 }
 
-TEST(GlMdibrFast, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
+TEST_P(GlMdibrQuality, PlaneAndOcclusionMatchTheCpu) {
   ASSERT_NE(context(), nullptr);
-  const Display d = small_paper_like();
-  const std::vector<PointCloud> frames = default_frames(d, 30000);
-  const RenderSettings s = fast_settings(Method::Mdibr, false);
-  ASSERT_TRUE(uses_area_warp(s));
-  const Comparison every = compare_frames(frames, d, s);
-  expect_close(every, "mdibr fast, default scene, every point");
-  EXPECT_GT(every.from_previous, 0u);
-  const Comparison lod = compare_frames(frames, d, fast_settings(Method::Mdibr, true));
-  expect_close(lod, "mdibr fast, default scene, level of detail");
-  EXPECT_GT(lod.from_previous, 0u);
+  expect_planes_match(GetParam());
 }
 
-TEST(GlMdibrFast, PlaneAndOcclusionMatchTheCpu) {
+TEST_P(GlMdibrQuality, DragonMatchesTheCpu) {
   ASSERT_NE(context(), nullptr);
-  const Display d = small_paper_like();
-  expect_close(compare_frames({planes(false)}, d, fast_settings(Method::Mdibr, false)), "mdibr fast, plane");
-  const PointCloud both = planes(true);
-  expect_close(compare_frames({both, both}, d, fast_settings(Method::Mdibr, false)), "mdibr fast, occlusion (two frames)");
+  expect_dragon_matches(GetParam());
 }
 
-TEST(GlMdibrFast, DragonMatchesTheCpu) {
-  ASSERT_NE(context(), nullptr);
-  const Display d = small_paper_like();
-  PointCloud c;
-  ASSERT_NO_FATAL_FAILURE(load_dragon(d, c));
-  expect_close(compare_frames({c}, d, fast_settings(Method::Mdibr, true)), "mdibr fast, dragon, level of detail");
-}
+INSTANTIATE_TEST_SUITE_P(, GlMdibrQuality, testing::Values(WarpQuality::High, WarpQuality::Fast),
+                         [](const testing::TestParamInfo<WarpQuality>& i) { return std::string(quality_name(i.param)); });
 
 // Without hole filling, and dibr's one reference (no guard band, no bottom pair).
 // (mdibr-paper point-samples: it never uses the area warp.)
@@ -420,15 +407,15 @@ TEST(GlMdibrFast, OtherWarpingMethodsMatchTheCpu) {
   const Display d = small_paper_like();
   const std::vector<PointCloud> frames = default_frames(d, 20000);
   for (const Method m : {Method::MdibrNoHoles, Method::Dibr}) {
-    ASSERT_TRUE(uses_area_warp(fast_settings(m, false))) << method_name(m);
-    expect_close(compare_frames(frames, d, fast_settings(m, false)), method_name(m));
+    ASSERT_TRUE(uses_area_warp(warp_settings(m, false, WarpQuality::Fast))) << method_name(m);
+    expect_close(compare_frames(frames, d, warp_settings(m, false, WarpQuality::Fast)), method_name(m));
   }
-  EXPECT_FALSE(uses_area_warp(fast_settings(Method::MdibrPaper, false)));
+  EXPECT_FALSE(uses_area_warp(warp_settings(Method::MdibrPaper, false, WarpQuality::Fast)));
 }
 
 TEST(GlMdibrFast, EvaluationSinkGetsEveryAskedView) {
   ASSERT_NE(context(), nullptr);
-  expect_sink_matches(fast_settings(Method::Mdibr, false), {{0, 0}, {5, 3}, {2, 4}});
+  expect_sink_matches(warp_settings(Method::Mdibr, false, WarpQuality::Fast), {{0, 0}, {5, 3}, {2, 4}});
 }
 
 // The guard band off (the references at their corner views' frame alone) and another
@@ -437,7 +424,7 @@ TEST(GlMdibrFast, GuardBandOffAndSupersampleTwoMatchTheCpu) {
   ASSERT_NE(context(), nullptr);
   const Display d = small_paper_like();
   const std::vector<PointCloud> frames = default_frames(d, 20000);
-  RenderSettings s = fast_settings(Method::Mdibr, false);
+  RenderSettings s = warp_settings(Method::Mdibr, false, WarpQuality::Fast);
   s.guard_band = false;
   expect_close(compare_frames(frames, d, s), "mdibr fast, guard band off");
   s.guard_band = true;
