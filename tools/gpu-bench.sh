@@ -182,11 +182,12 @@ runs=$out/runs.part
 : >"$runs"
 failures=()
 selected() { [ -z "$only" ] || [[ ",$only," == *",$1,"* ]]; }
-run_case() {  # run_case CASE BACKEND METHOD TIMEOUT FRAMES WARMUP BENCH-ARGS...
-  local name=$1 be=$2 method=$3 limit=${case_timeout:-$4} n=$5 w=$6 rc status err= note= again= t0=$SECONDS tag left
-  local args=("${@:7}")
+run_case() {  # run_case CASE BACKEND METHOD[:QUALITY] TIMEOUT FRAMES WARMUP BENCH-ARGS...
+  local name=$1 be=$2 method=${3%%:*} quality=auto limit=${case_timeout:-$4} n=$5 w=$6 rc status err= note= again= t0=$SECONDS tag left
+  [[ $3 != *:* ]] || quality=${3#*:}
+  local args=(--quality "$quality" "${@:7}")
   selected "$name" || return 0
-  tag=$be-$method-$name
+  tag=$be-$method-$quality-$name
   # A run that times out is tried once more with 2 frames and no warm-up where the budget
   # leaves time: a slow frame's time is still worth more than none.
   while :; do
@@ -219,9 +220,9 @@ run_case() {  # run_case CASE BACKEND METHOD TIMEOUT FRAMES WARMUP BENCH-ARGS...
     fi
     break
   done
-  local fps=null ms=null
+  local fps=null ms=null dfps=null
   if [ $status = ok ]; then
-    fps=$(json_field "$logs/$tag.json" fps) ms=$(json_field "$logs/$tag.json" frame_ms_median)
+    fps=$(json_field "$logs/$tag.json" fps) ms=$(json_field "$logs/$tag.json" frame_ms_median) dfps=$(json_field "$logs/$tag.json" device_fps)
     echo "gpu-bench: [$tag] ok: $(printf '%.2f ms a frame, %.1f fps' "$ms" "$fps") ($((SECONDS - t0)) s)" >&2
   else
     echo "gpu-bench: [$tag] $status${err:+: $err}" >&2
@@ -229,17 +230,18 @@ run_case() {  # run_case CASE BACKEND METHOD TIMEOUT FRAMES WARMUP BENCH-ARGS...
   fi
   [ -s "$runs" ] && printf ',\n' >>"$runs"
   {
-    printf '  {"case": "%s", "backend": "%s", "method": "%s", "status": "%s", "wall_s": %d, "frame_ms_median": %s, "fps": %s,\n' \
-      "$name" "$be" "$method" "$status" $((SECONDS - t0)) "${ms:-null}" "${fps:-null}"
+    printf '  {"case": "%s", "backend": "%s", "method": "%s", "quality": "%s", "status": "%s", "wall_s": %d, "frame_ms_median": %s, "fps": %s, "device_fps": %s,\n' \
+      "$name" "$be" "$method" "$quality" "$status" $((SECONDS - t0)) "${ms:-null}" "${fps:-null}" "${dfps:-null}"
     printf '   "args": %s, "error": %s, "note": %s,\n   "bench": ' "$(json_str "${args[*]} --frames $n --warmup $w")" \
       "$([ -n "$err" ] && json_str "$err" || echo null)" "$([ -n "$note" ] && json_str "$note" || echo null)"
     if [ $status = ok ]; then sed 's/^/   /' "$logs/$tag.json" | sed '1s/^   //'; else printf 'null\n'; fi
     printf '  }'
   } >>"$runs"
   if [ $status = ok ]; then
-    SUMMARY+=("$(printf '%-14s %-4s %-6s %-11s %10.2f %10.1f' "$name" "$be" "$method" "$status" "$ms" "$fps")")
+    SUMMARY+=("$(printf '%-14s %-4s %-6s %-5s %-11s %10.2f %10.1f %10s' "$name" "$be" "$method" "$quality" "$status" "$ms" "$fps" \
+      "$([ "${dfps:-null}" = null ] && echo - || printf '%.1f' "$dfps")")")
   else
-    SUMMARY+=("$(printf '%-14s %-4s %-6s %-11s %10s %10s' "$name" "$be" "$method" "$status" - -)")
+    SUMMARY+=("$(printf '%-14s %-4s %-6s %-5s %-11s %10s %10s %10s' "$name" "$be" "$method" "$quality" "$status" - - -)")
   fi
 }
 SUMMARY=()
@@ -305,10 +307,12 @@ agree_case() {  # agree_case METHOD QUALITY: render on the CPU once, on the GL b
 if selected agreement; then
   agree_case mvr high
   agree_case mdibr high
+  agree_case mdibr fast
 fi
 cases gl mvr
 run_case paper-1m cpu mvr 90 "${fcpu[@]}" "${small[@]}" ${p1[@]+"${p1[@]}"}
-cases gl mdibr
+cases gl mdibr:high
+cases gl mdibr:fast
 
 # The machine and how the bundle ran on it.
 cpu=$(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo 2>/dev/null | head -n 1)
@@ -340,7 +344,7 @@ mv "$out/gpu-bench.json.part" "$out/gpu-bench.json"
 rm -f "$runs" "$agree"
 
 echo "gpu-bench: $(unquote "$renderer") ($(unquote "$version"))$([ $llvmpipe = true ] && echo ", the bundle's llvmpipe")"
-printf '%-14s %-4s %-6s %-11s %10s %10s\n' case back method status "ms/frame" fps
+printf '%-14s %-4s %-6s %-5s %-11s %10s %10s %10s\n' case back method qual status "ms/frame" fps "GPU fps"
 printf '%s\n' "${SUMMARY[@]}"
 echo "gpu-bench: $out/gpu-bench.json ($SECONDS s)"
 if [ ${#failures[@]} -gt 0 ]; then

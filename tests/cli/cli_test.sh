@@ -812,7 +812,7 @@ check "render --backend cpu: report.json says cpu" \
   python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['backend'] != {'name': 'cpu'})" "$work/gl_cpu/report.json"
 # MDIBR on the GPU (references, both warping passes, hole filling from the previous frame
 # kept there, the box filter): its EIA and views the CPU's byte for byte on llvmpipe, also on
-# a later frame of the animation; the area warp (--quality fast) is a one-line error.
+# a later frame of the animation; and so is the area warp (--quality fast).
 "$px" render --backend gl --method mdibr --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr" --quiet 2>"$work/stderr"
 exits_0 "render --backend gl --method mdibr"
 "$px" render --method mdibr --quality high --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_mdibr_cpu" --quiet 2>"$work/stderr"
@@ -847,14 +847,28 @@ check "compare: two sizes named" grep -q "^parallax: compare: .* is [0-9]* x [0-
 "$px" compare "$work/gl_mdibr_on/eia.png" "$work/nothing.png" >"$work/stdout" 2>"$work/stderr"
 exits_1 "compare: a missing file"
 check "compare: the missing file named in one line" test "$(wc -l <"$work/stderr")" -eq 1 -a -n "$(grep nothing.png "$work/stderr")"
-expect_error gl_fast "^parallax: --backend gl: method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high)$" \
-  render --backend gl --method mdibr --quality fast --display "$work/small.json"
+"$px" render --backend gl --method mdibr --quality fast --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_fast" --quiet 2>"$work/stderr"
+exits_0 "render --backend gl --method mdibr --quality fast"
+"$px" render --method mdibr --quality fast --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_fast_cpu" --quiet 2>"$work/stderr"
+exits_0 "render --method mdibr --quality fast (to compare)"
+check "render --backend gl --quality fast: frame 2's EIA is the CPU's byte for byte" cmp -s "$work/gl_fast/eia.png" "$work/gl_fast_cpu/eia.png"
+check "render --backend gl --quality fast: view 2,3 is the CPU's byte for byte" cmp -s "$work/gl_fast/view_2_3.png" "$work/gl_fast_cpu/view_2_3.png"
+check "render --backend gl --quality fast: report.json says fast, its holes the CPU's, some from the previous frame" \
+  python3 -c "import json,sys; a=json.load(open(sys.argv[1])); b=json.load(open(sys.argv[2])); sys.exit(not (a['quality'] == 'fast' and a['holes'] == b['holes'] and a['holes']['from_previous_frame'] > 0))" "$work/gl_fast/report.json" "$work/gl_fast_cpu/report.json"
+check "--quality fast and high differ on the GL backend" bash -c '! cmp -s "$1" "$2"' _ "$work/gl_fast/eia.png" "$work/gl_mdibr/eia.png"
+"$px" compare "$work/gl_fast_cpu/eia.png" "$work/gl_fast/eia.png" --display "$work/small.json" --min-ssim 0.999 >"$work/stdout" 2>"$work/stderr"
+exits_0 "compare: the GL backend's fast EIA against the CPU's, every view within 0.999"
 "$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_mdibr_bench.json" 2>"$work/stderr"
 exits_0 "bench --backend gl with its default method (mdibr)"
 check "bench --backend gl, mdibr: JSON names the backend, the warping stages timed on the GPU's clock" \
   python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and j['backend']['stage_clock']=='gl_timestamp' and j['fps'] > 0 and 0 < j['device_ms_median'] <= j['frame_ms_median'] and j['device_fps'] > 0 and all(s.get(k, 0) > 0 for k in ('references','warp_horizontal','warp_vertical','fill_holes','resolve'))))" "$work/gl_mdibr_bench.json"
-expect_error gl_eval_fast "method mdibr at --quality fast (the area warp) is not ported to the GL backend yet (ported: every method at --quality high) (eval case mdibr-fast)" \
-  eval --backend gl --methods mdibr-fast --display "$work/small.json"
+"$px" eval --backend gl --methods mdibr-fast --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_fast" --quiet 2>"$work/stderr"
+exits_0 "eval --backend gl --methods mdibr-fast"
+# (--quality high: the CPU's plain quality, so that the fast case is named mdibr-fast as on gl)
+"$px" eval --methods mdibr-fast --quality high --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_fast_cpu" --quiet 2>"$work/stderr"
+exits_0 "eval --methods mdibr-fast (to compare)"
+check "eval --backend gl --methods mdibr-fast: the CPU's SSIM and PSNR" \
+  python3 -c "import json,sys; a,b=(json.load(open(f))['methods']['mdibr-fast'] for f in sys.argv[1:]); sys.exit(not all(a[k] == b[k] for k in ('ssim_mean','ssim_min','psnr_mean','holes')))" "$work/gl_eval_fast/quality.json" "$work/gl_eval_fast_cpu/quality.json"
 expect_error bad_backend "--backend: vulkan not in" render --backend vulkan --display "$work/small.json"
 # No GL driver: glvnd finds no vendor library, so EGL offers no platform.
 __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json "$px" render --backend gl --display "$work/small.json" --out "$work/out_nogl" >/dev/null 2>"$work/stderr"
@@ -878,22 +892,23 @@ check "eval --backend gl: quality.json names the backend" \
 gpubench=$(cd "$(dirname "$0")/../.." && pwd)/tools/gpu-bench.sh
 bash "$gpubench" --parallax "$px" --quick --only paper-1m,agreement --out "$work/gpubench" >/dev/null 2>"$work/stderr"
 exits_0 "gpu-bench.sh --quick --only paper-1m,agreement"
-check "gpu-bench.sh: one JSON with the renderer, the GL and CPU runs timed, MDIBR ok or unsupported" python3 -c "
+check "gpu-bench.sh: one JSON with the renderer, the GL and CPU runs timed, MDIBR at high and fast, with the device time" python3 -c "
 import json, sys
 j = json.load(open(sys.argv[1]))
-runs = {(r['backend'], r['method']): r for r in j['runs']}
-gl, cpu, mdibr = runs[('gl', 'mvr')], runs[('cpu', 'mvr')], runs[('gl', 'mdibr')]
-ok = j['quick'] and j['gpu']['gl_renderer'] == gl['bench']['backend']['renderer'] and len(j['runs']) == 3
+runs = {(r['backend'], r['method'], r['quality']): r for r in j['runs']}
+gl, cpu, mdibr, fast = runs[('gl', 'mvr', 'auto')], runs[('cpu', 'mvr', 'auto')], runs[('gl', 'mdibr', 'high')], runs[('gl', 'mdibr', 'fast')]
+ok = j['quick'] and j['gpu']['gl_renderer'] == gl['bench']['backend']['renderer'] and len(j['runs']) == 4
+ok = ok and all(r['status'] == 'ok' and r['bench']['quality'] == q and r['device_fps'] == r['bench']['device_fps'] > 0 for r, q in ((mdibr, 'high'), (fast, 'fast')))
+ok = ok and cpu['device_fps'] is None
 ok = ok and all(r['status'] == 'ok' and r['case'] == 'paper-1m' and r['fps'] == r['bench']['fps'] > 0 and r['bench']['frames'] == 2
                 and r['bench']['display']['panel_px'] == [384, 216] and r['bench']['points'] == 20000 for r in (gl, cpu))
 ok = ok and gl['bench']['backend']['name'] == 'gl' and cpu['bench']['backend']['name'] == 'cpu'
-ok = ok and (mdibr['status'] == 'ok' or (mdibr['status'] == 'unsupported' and 'not ported' in mdibr['error'] and mdibr['bench'] is None))
 sys.exit(not ok)" "$work/gpubench/gpu-bench.json"
 check "gpu-bench.sh: the agreement of the GPU's pictures with the CPU's, every view identical on llvmpipe" python3 -c "
 import json, sys
 j = json.load(open(sys.argv[1]))
 a = {(r['method'], r['quality'], r['splat']): r for r in j['agreement']}
-ok = set(a) == {('mvr', 'high', '32bit'), ('mdibr', 'high', '32bit')} and j['gpu']['int64_fallback'] is None
+ok = set(a) == {('mvr', 'high', '32bit'), ('mdibr', 'high', '32bit'), ('mdibr', 'fast', '32bit')} and j['gpu']['int64_fallback'] is None
 ok = ok and all(r['status'] == 'ok' and r['error'] is None and r['compare']['views'] == 64 == r['compare']['identical'] for r in a.values())
 sys.exit(not ok)" "$work/gpubench/gpu-bench.json"
 # Where the 64-bit splat does not compile (forced on llvmpipe, which lacks the extensions), every
@@ -905,7 +920,7 @@ import json, sys
 j = json.load(open(sys.argv[1]))
 f = j['gpu']['int64_fallback'] or ''
 ok = 'did not compile' in f and 'GL_NV_shader_atomic_int64' in f and j['agreement'] == []
-ok = ok and len(j['runs']) == 3 and all(r['status'] == 'ok' and r['bench']['backend'].get('atomic_int64', False) is False for r in j['runs'])
+ok = ok and len(j['runs']) == 4 and all(r['status'] == 'ok' and r['bench']['backend'].get('atomic_int64', False) is False for r in j['runs'])
 sys.exit(not ok)" "$work/gpubench64/gpu-bench.json"
 MESA_GL_VERSION_OVERRIDE=3.3 bash "$gpubench" --parallax "$px" --quick --out "$work/gpubench_nogl" >/dev/null 2>"$work/stderr"
 exits_1 "gpu-bench.sh without an OpenGL 4.5 context"

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <random>
+#include <string>
 
 #include "eval/metrics.h"
 #include "gl/context.h"
@@ -112,12 +113,14 @@ TEST(GlProgram, DriverLogLinesMapToTheFile) {
 TEST(GlProgram, EveryBuiltInShaderCompilesInEveryVariant) {
   const auto ctx = context();
   ASSERT_NE(ctx, nullptr);
-  for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp", "reference.comp", "warp.comp", "holes.comp", "warp_resolve.comp"})
+  for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp", "reference.comp", "warp.comp", "holes.comp", "warp_resolve.comp",
+                           "area_downsample.comp", "area_split.comp", "area_warp.comp", "area_resolve.comp"})
     ASSERT_NE(compute_shader_source(name), nullptr) << name;
   EXPECT_EQ(compute_shader_source("nothing.comp"), nullptr);
   for (const auto& [name, defines] : std::vector<std::pair<std::string, std::vector<std::string>>>{
            {"splat.comp", {"DEPTH_PASS"}}, {"splat.comp", {"COLOR_PASS"}}, {"resolve.comp", {}}, {"interleave.comp", {}},
-           {"reference.comp", {}}, {"warp.comp", {}}, {"holes.comp", {}}, {"holes.comp", {"NO_HOLES"}}, {"warp_resolve.comp", {}}}) {
+           {"reference.comp", {}}, {"warp.comp", {}}, {"holes.comp", {}}, {"holes.comp", {"NO_HOLES"}}, {"warp_resolve.comp", {}},
+           {"area_downsample.comp", {}}, {"area_split.comp", {}}, {"area_warp.comp", {}}, {"area_resolve.comp", {}}}) {
     const auto p = compile_builtin(name, defines);
     EXPECT_TRUE(p.ok()) << name << ": " << p.status().message();
   }
@@ -348,9 +351,10 @@ TEST(GlBackend, StagesAreTimedOnTheGpusClock) {
   const Display d = small_paper_like();
   PointCloud c = default_scene(0.0, 20000);
   fit_to_display(c, d, FitMode::Auto);
-  for (const Method m : {Method::Mvr, Method::Mdibr}) {
+  for (const auto& [m, q] : {std::pair{Method::Mvr, WarpQuality::High}, {Method::Mdibr, WarpQuality::High}, {Method::Mdibr, WarpQuality::Fast}}) {
     RenderSettings s = mvr_settings(false);
     s.method = m;
+    s.quality = q;
     auto backend = make_gl_backend(context(), d, s.supersample, m);
     ASSERT_TRUE(backend.ok()) << backend.status().message();
     FrameRenderer gpu(d, s, false, std::move(backend).value());
@@ -370,44 +374,45 @@ TEST(GlBackend, StagesAreTimedOnTheGpusClock) {
   }
 }
 
-RenderSettings warp_settings(Method m, bool lod) {
+RenderSettings warp_settings(Method m, bool lod, WarpQuality q = WarpQuality::High) {
   RenderSettings s = mvr_settings(lod);
   s.method = m;
+  s.quality = q;
   s.guard_band = true;  // (the default: the references carry their margin on both backends)
   return s;
 }
 
-// MDIBR (the four corner references, both warping passes, hole filling, the box filter) on
-// both backends. The second frame of the animation fills holes from the first, kept on the
-// GPU: some must come from there.
-TEST(GlMdibr, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
-  ASSERT_NE(context(), nullptr);
+// MDIBR (the four corner references, both warping passes, hole filling, the box filter; at
+// fast quality the area warp) on both backends at quality q. The second frame of the
+// animation fills holes from the first, kept on the GPU: some must come from there.
+void expect_default_scene_matches(WarpQuality q) {
   const Display d = small_paper_like();
   const std::vector<PointCloud> frames = default_frames(d, 30000);
-  const Comparison every = compare_frames(frames, d, warp_settings(Method::Mdibr, false));
-  expect_close(every, "mdibr, default scene, every point");
+  const std::string name = std::string("mdibr ") + quality_name(q);
+  const Comparison every = compare_frames(frames, d, warp_settings(Method::Mdibr, false, q));
+  expect_close(every, (name + ", default scene, every point").c_str());
   EXPECT_GT(every.from_previous, 0u);
-  const Comparison lod = compare_frames(frames, d, warp_settings(Method::Mdibr, true));
-  expect_close(lod, "mdibr, default scene, level of detail");
+  const Comparison lod = compare_frames(frames, d, warp_settings(Method::Mdibr, true, q));
+  expect_close(lod, (name + ", default scene, level of detail").c_str());
   EXPECT_GT(lod.from_previous, 0u);
 }
 
-TEST(GlMdibr, PlaneAndOcclusionMatchTheCpu) {
-  ASSERT_NE(context(), nullptr);
+void expect_planes_match(WarpQuality q) {
   const Display d = small_paper_like();
-  expect_close(compare_frames({planes(false)}, d, warp_settings(Method::Mdibr, false)), "mdibr, plane");
+  const std::string name = std::string("mdibr ") + quality_name(q);
+  expect_close(compare_frames({planes(false)}, d, warp_settings(Method::Mdibr, false, q)), (name + ", plane").c_str());
   // The front plane disoccludes a different part of the back one in every view: holes the
   // passes open, filled by the first-frame rule, then from the previous frame.
   const PointCloud both = planes(true);
-  expect_close(compare_frames({both, both}, d, warp_settings(Method::Mdibr, false)), "mdibr, occlusion (two frames)");
+  expect_close(compare_frames({both, both}, d, warp_settings(Method::Mdibr, false, q)), (name + ", occlusion (two frames)").c_str());
 }
 
-TEST(GlMdibr, DragonMatchesTheCpu) {
-  ASSERT_NE(context(), nullptr);
+void expect_dragon_matches(WarpQuality q) {
   const Display d = small_paper_like();
   PointCloud c;
   ASSERT_NO_FATAL_FAILURE(load_dragon(d, c));
-  expect_close(compare_frames({c}, d, warp_settings(Method::Mdibr, true)), "mdibr, dragon, level of detail");
+  expect_close(compare_frames({c}, d, warp_settings(Method::Mdibr, true, q)),
+               (std::string("mdibr ") + quality_name(q) + ", dragon, level of detail").c_str());
 }
 
 // The other warping methods share the stages: without hole filling, one reference (dibr),
@@ -425,17 +430,60 @@ TEST(GlMdibr, EvaluationSinkGetsEveryAskedView) {
   expect_sink_matches(warp_settings(Method::Mdibr, false), {{0, 0}, {5, 3}, {2, 4}});
 }
 
-TEST(GlMdibr, FastQualityIsNotClaimed) {
+// Both qualities, high and fast (the area warp: references R x finer, both passes at the
+// view's resolution with area weights, the coverage rule, hole filling from downsampled
+// references), through the same comparisons.
+class GlMdibrQuality : public testing::TestWithParam<WarpQuality> {};
+
+TEST_P(GlMdibrQuality, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  ASSERT_EQ(uses_area_warp(warp_settings(Method::Mdibr, false, GetParam())), GetParam() == WarpQuality::Fast);
+  expect_default_scene_matches(GetParam());
+}
+
+TEST_P(GlMdibrQuality, PlaneAndOcclusionMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  expect_planes_match(GetParam());
+}
+
+TEST_P(GlMdibrQuality, DragonMatchesTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  expect_dragon_matches(GetParam());
+}
+
+INSTANTIATE_TEST_SUITE_P(, GlMdibrQuality, testing::Values(WarpQuality::High, WarpQuality::Fast),
+                         [](const testing::TestParamInfo<WarpQuality>& i) { return std::string(quality_name(i.param)); });
+
+// Without hole filling, and dibr's one reference (no guard band, no bottom pair).
+// (mdibr-paper point-samples: it never uses the area warp.)
+TEST(GlMdibrFast, OtherWarpingMethodsMatchTheCpu) {
   ASSERT_NE(context(), nullptr);
   const Display d = small_paper_like();
-  auto backend = make_gl_backend(context(), d, 4, Method::Mdibr);
-  ASSERT_TRUE(backend.ok()) << backend.status().message();
-  RenderSettings s = warp_settings(Method::Mdibr, false);
-  EXPECT_TRUE(backend.value()->supports(s));
-  s.quality = WarpQuality::Fast;
-  EXPECT_FALSE(backend.value()->supports(s));  // the area warp stays on the CPU
-  s.method = Method::MdibrPaper;                 // (which point-samples: no area warp)
-  EXPECT_TRUE(backend.value()->supports(s));
+  const std::vector<PointCloud> frames = default_frames(d, 20000);
+  for (const Method m : {Method::MdibrNoHoles, Method::Dibr}) {
+    ASSERT_TRUE(uses_area_warp(warp_settings(m, false, WarpQuality::Fast))) << method_name(m);
+    expect_close(compare_frames(frames, d, warp_settings(m, false, WarpQuality::Fast)), method_name(m));
+  }
+  EXPECT_FALSE(uses_area_warp(warp_settings(Method::MdibrPaper, false, WarpQuality::Fast)));
+}
+
+TEST(GlMdibrFast, EvaluationSinkGetsEveryAskedView) {
+  ASSERT_NE(context(), nullptr);
+  expect_sink_matches(warp_settings(Method::Mdibr, false, WarpQuality::Fast), {{0, 0}, {5, 3}, {2, 4}});
+}
+
+// The guard band off (the references at their corner views' frame alone) and another
+// supersample: the fine references' sizes and margins change with both.
+TEST(GlMdibrFast, GuardBandOffAndSupersampleTwoMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  const std::vector<PointCloud> frames = default_frames(d, 20000);
+  RenderSettings s = warp_settings(Method::Mdibr, false, WarpQuality::Fast);
+  s.guard_band = false;
+  expect_close(compare_frames(frames, d, s), "mdibr fast, guard band off");
+  s.guard_band = true;
+  s.supersample = 2;
+  expect_close(compare_frames(frames, d, s), "mdibr fast, supersample 2");
 }
 
 }  // namespace

@@ -108,7 +108,7 @@ int run_view(const ViewArgs& args) {
   // for render); each frame's EIA is read back for the window.
   LiveBackendFactory backend;
   if (args.backend == "gl")
-    backend = [&d](const RenderSettings& s) { return make_backend("gl", s.method, d, s.supersample, s.quality); };
+    backend = [&d](const RenderSettings& s) { return make_backend("gl", s.method, d, s.supersample); };
   const auto no_references = [&] {
     if (args.backend == "gl") std::fprintf(stderr, "parallax view: --backend gl keeps the references on the GPU: the EIA is shown\n");
   };
