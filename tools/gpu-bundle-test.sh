@@ -84,15 +84,17 @@ import json, sys
 j = json.load(open(sys.argv[1]))
 assert j["quick"] and "llvmpipe" in j["gpu"]["gl_renderer"], j["gpu"]
 assert j["machine"]["libraries"] == {"bundle": True, "glibc": "host", "glvnd": "bundle", "llvmpipe": True}, j["machine"]
-runs = {(r["backend"], r["method"], r["case"]): r for r in j["runs"]}
+runs = {(r["backend"], r["method"], r["quality"], r["case"]): r for r in j["runs"]}
 for case in ("paper-dragon", "paper-1m", "8k100-1m", "8k100-5m"):
-    r = runs[("gl", "mvr", case)]
-    assert r["status"] == "ok" and r["fps"] > 0 and r["bench"]["backend"]["name"] == "gl", r
-    assert runs[("gl", "mdibr", case)]["status"] in ("ok", "unsupported"), runs[("gl", "mdibr", case)]
-assert runs[("cpu", "mvr", "paper-1m")]["status"] == "ok"
-assert runs[("gl", "mvr", "paper-dragon")]["bench"]["points"] == 437645
+    for key in (("gl", "mvr", "auto"), ("gl", "mdibr", "high"), ("gl", "mdibr", "fast")):
+        r = runs[key + (case,)]
+        assert r["status"] == "ok" and r["fps"] > 0 and r["device_fps"] > 0 and r["bench"]["backend"]["name"] == "gl", r
+assert runs[("cpu", "mvr", "auto", "paper-1m")]["status"] == "ok"
+assert runs[("gl", "mvr", "auto", "paper-dragon")]["bench"]["points"] == 437645
+agree = j["agreement"]
+assert len(agree) == 3 and all(a["status"] == "ok" and a["compare"]["ssim_min"] >= 0.999 for a in agree), agree
 PY
-echo "gpu-bundle-test: 2. ok: every case ran, $out/gpu-bench.json" >&2
+echo "gpu-bundle-test: 2. ok: every case ran, the GPU's pictures the CPU's, $out/gpu-bench.json" >&2
 
 echo "gpu-bundle-test: 3. the program under the bundled glibc" >&2
 inroot "PARALLAX_BUNDLE_GLIBC=bundle PARALLAX_BUNDLE_LLVMPIPE=1 LD_DEBUG=libs parallax-gpu/parallax render --backend gl \
