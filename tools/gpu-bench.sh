@@ -283,11 +283,12 @@ agree_case() {  # agree_case METHOD QUALITY: render on the CPU once, on the GL b
       env=(PARALLAX_GL_NO_INT64=1)
     fi
     t0=$SECONDS status=ok err=
+    local grc=0
     if [ $rc != 0 ]; then
-      status=failed err="the CPU's render: $(tail -n 1 "$logs/agree-$method-$quality-cpu.err")"
-    elif ! env ${env[@]+"${env[@]}"} timeout -k 5 60 "$px" render --backend gl "${args[@]}" --out "$dir/gl-$path" >/dev/null \
-        2>"$logs/agree-$method-$quality-$path.err"; then
-      status=failed err="the GL render: $(tail -n 1 "$logs/agree-$method-$quality-$path.err")"
+      status=failed err="the CPU's render: $([ $rc = 124 ] || [ $rc = 137 ] && echo "did not finish in 60 s" || tail -n 1 "$logs/agree-$method-$quality-cpu.err")"
+    elif env ${env[@]+"${env[@]}"} timeout -k 5 60 "$px" render --backend gl "${args[@]}" --out "$dir/gl-$path" >/dev/null \
+        2>"$logs/agree-$method-$quality-$path.err" || grc=$?; [ $grc != 0 ]; then
+      status=failed err="the GL render: $([ $grc = 124 ] || [ $grc = 137 ] && echo "did not finish in 60 s" || tail -n 1 "$logs/agree-$method-$quality-$path.err")"
     elif ! "$px" compare "$dir/cpu/eia.png" "$dir/gl-$path/eia.png" "${small[@]}" --min-ssim 0.999 --json "$dir/compare-$path.json" \
         >"$logs/agree-$method-$quality-$path.txt" 2>"$logs/agree-$method-$quality-$path.err"; then
       status=failed err=$(tail -n 1 "$logs/agree-$method-$quality-$path.err")
