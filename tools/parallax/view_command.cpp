@@ -10,6 +10,8 @@
 #include <ctime>
 
 #include "commands.h"
+#include "gl/context.h"
+#include "gl/gl_backend.h"
 #include "interleave/interleave.h"
 #include "io/png_io.h"
 #include "window/live_renderer.h"
@@ -104,11 +106,15 @@ int run_view(const ViewArgs& args) {
   if (args.fullscreen && (mw != d.panel_px_x || mh != d.panel_px_y))
     std::fprintf(stderr, "parallax view: monitor %d is %dx%d but the EIA is %dx%d: shown scaled, not pixel for pixel\n", args.monitor,
                  mw, mh, d.panel_px_x, d.panel_px_y);
-  // The GL backend renders on the renderer's thread, its context made there (headless EGL, as
-  // for render); each frame's EIA is read back for the window.
+  // The GL backend renders on the renderer's thread: its headless EGL context is made there
+  // with each backend and, held by it alone, goes with it on that thread (a context current
+  // on a thread that has ended is never freed). Each frame's EIA is read back for the window.
   LiveBackendFactory backend;
   if (args.backend == "gl")
-    backend = [&d](const RenderSettings& s) { return make_backend("gl", s.method, d, s.supersample); };
+    backend = [&d](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
+      PX_ASSIGN_OR_RETURN(std::shared_ptr<GlContext> ctx, GlContext::create());
+      return make_gl_backend(std::move(ctx), d, s.supersample, s.method);
+    };
   const auto no_references = [&] {
     if (args.backend == "gl") std::fprintf(stderr, "parallax view: --backend gl keeps the references on the GPU: the EIA is shown\n");
   };
