@@ -342,7 +342,7 @@ class GlBackend final : public FrameBackend {
 
     // A batch: as many views' targets (and filled copies) as fit the block, and as many
     // columns' horizontal pairs.
-    const std::size_t per_px = area ? sizeof(AreaScratch) : 4;  // (the area warp's largest per-pixel buffer)
+    const std::size_t per_px = area ? sizeof(AreaPixelScratch) : 4;  // (the area warp's largest per-pixel buffer)
     const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / (sub * per_px)), views.size(), kMaxSlots});
     const std::size_t column_fit =
         std::min({std::max<std::size_t>(1, batch_bytes_ / (2 * mid_sub * 4)), kMaxSlots / 2, std::max<std::size_t>(1, used)});
@@ -352,7 +352,7 @@ class GlBackend final : public FrameBackend {
       for (Buffer* b : {&layer_q_, &layer_c_}) b->reserve(column_fit * 4 * layer_sub * 4);
       area_q_.reserve(slots * sub * 4);
       area_c_.reserve(slots * sub * 16);
-      area_scratch_.reserve(slots * sub * sizeof(AreaScratch));
+      area_scratch_.reserve(slots * sub * sizeof(AreaPixelScratch));
     }
     // The horizontal pass's shifts (the area warp's rows are R x finer) and the intermediates'
     // spacing (the area warp's: two layers a reference pair).
@@ -518,7 +518,7 @@ class GlBackend final : public FrameBackend {
     t_q_.bind(0);
     f_q_.bind(2);
     f_c_.bind(3);
-    area_c_.bind(4);  // (area_resolve's: the warp's premultiplied colours)
+    if (area) area_c_.bind(4);  // (area_resolve's: the warp's premultiplied colours)
     view_info_buf_.bind(9);
     depth_[next].bind(11);
     views_.bind(kViews);
@@ -804,7 +804,7 @@ class GlBackend final : public FrameBackend {
     std::uint32_t a, b, out, has_b;
     float shift_a, shift_b, weight_b, pad;
   };
-  struct AreaScratch {  // area_warp.comp's, a target pixel's
+  struct AreaPixelScratch {  // area_warp.comp's, a target pixel's (not warp/area_warp.h's AreaScratch)
     float c2[4], cb[4];
     float q2, qb, lo, hi;
   };

@@ -90,8 +90,9 @@ void add_backend_option(CLI::App* cmd, std::string& backend);
 // this thread, kept for the process) and the shaders compiled, or one line saying what is
 // missing, or that the display's buffers exceed the driver's limits.
 StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample);
-// {"name": "cpu"}, or for gl also the renderer, version, EGL platform and whether the splat
-// uses 64-bit atomics: report.json, bench's JSON and quality.json. After make_backend.
+// {"name": "cpu"}, or for gl also the renderer, version, EGL platform, whether the splat
+// uses 64-bit atomics and how its stages are timed ("stage_clock"): report.json, bench's JSON
+// and quality.json. After make_backend.
 nlohmann::json backend_json(const std::string& name);
 
 // --quality auto|high|fast (render_settings.h WarpQuality) into value; quality_of reads it
