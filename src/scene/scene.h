@@ -4,6 +4,7 @@
 
 #include <array>
 #include <cstddef>
+#include <vector>
 
 #include "core/point_cloud.h"
 #include "core/status.h"
@@ -24,6 +25,27 @@ PointCloud default_scene(double time = 0.0);
 // kDefaultScenePoints gives exactly the scene above, bit for bit.
 inline constexpr std::size_t kDefaultScenePoints = 1008000;
 PointCloud default_scene(double time, std::size_t points);
+
+// The default scene frame after frame: its shapes, colours and radii are made once, here
+// (the sphere's and the torus's trigonometry, about 70 ms for the default size); a frame
+// only moves the parts (the sphere in depth, the torus about its axis, the cubes across),
+// bit for bit what default_scene(time, points) gives.
+class DefaultScene {
+ public:
+  explicit DefaultScene(std::size_t points = kDefaultScenePoints);
+  std::size_t size() const { return rest_.size(); }
+  PointCloud at(double time) const;
+  // The same into out, whose buffers (those of an earlier frame) are reused.
+  void at(double time, PointCloud& out) const;
+
+ private:
+  PointCloud rest_;  // the scene at time 0
+  std::size_t sphere_begin_ = 0, torus_begin_ = 0, cubes_begin_ = 0;  // where each part's points start
+  std::vector<double> sphere_dz_;  // each sphere point's depth about the sphere's centre
+  int torus_u_ = 0;                // samples around the ring; the tube's are the tables below
+  std::vector<double> torus_ring_, torus_z_;  // per sample around the tube: its distance from the axis, its height
+  std::vector<double> cube_dx_;    // one cube's samples: x about its centre (every cube alike)
+};
 
 enum class FitMode { Auto, None };
 

@@ -22,13 +22,20 @@ class DefaultSceneSource final : public FrameSource {
     return points_ != kDefaultScenePoints ? "default scene, scaled to " + std::to_string(points_) + " points" : "default scene";
   }
   StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override {
-    PointCloud cloud = timer.time("scene", [&] { return default_scene(double(f) / kFramesPerSecond, points_); });
+    PointCloud cloud = timer.time("scene", [&] {  // the first frame makes the shapes, every frame moves them
+      if (!scene_) scene_.emplace(points_);
+      scene_->at(double(f) / kFramesPerSecond, spare_);
+      return std::move(spare_);
+    });
     PX_RETURN_IF_ERROR(complete(cloud, "the default scene", timer));
     return cloud;
   }
+  void recycle(PointCloud&& spent) override { spare_ = std::move(spent); }
 
  private:
   std::size_t points_;
+  std::optional<DefaultScene> scene_;
+  PointCloud spare_;  // the buffers of a frame handed back
 };
 
 // One file (still) or an ordered list of files (one a frame, looping).
@@ -149,6 +156,7 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
   StageTimer& timer = frame_.stages;
   const bool still = !source_.animated();
   if (!placed_ || !still) {
+    if (!still) source_.recycle(std::move(cloud_));  // the frame handed out last time is done with
     StatusOr<PointCloud> loaded = source_.load(f, timer);
     if (!loaded.ok()) return loaded.status();
     PointCloud& cloud = still ? still_ : cloud_;

@@ -37,6 +37,9 @@ class FrameSource {
   // axis is y, with radius and colour completed by the source's colour policy
   // (scene/color.h apply_color_policy). Timed as "scene" or "load", "attributes".
   virtual StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) = 0;
+  // A frame no longer needed, its buffers for the next load to fill: a source that makes its
+  // frames (the default scene) then allocates nothing a frame. Others leave it as it is.
+  virtual void recycle(PointCloud&& spent) { static_cast<void>(spent); }
   // What the policy did to the last frame loaded: the colour mode (auto resolved) and the up axis.
   const ColorUse& color_use() const { return color_use_; }
   const ColorPolicy& color_policy() const { return policy_; }

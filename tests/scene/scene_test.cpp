@@ -38,6 +38,66 @@ TEST(DefaultScene, IsDeterministicAndAnimates) {
   EXPECT_NE(a.z, later.z);
 }
 
+// The default size's parts, in the order they are made: backdrop 800 x 450, sphere 300,000,
+// torus 600 x 400, five cubes of 6 x 60 x 60.
+constexpr std::size_t kSphere = 360000, kTorus = 660000, kCubes = 900000, kCube = 21600;
+
+TEST(DefaultScene, AFrameMovesOnlyTheMovingPartsAsWholes) {
+  const DefaultScene scene;
+  ASSERT_EQ(scene.size(), kDefaultScenePoints);
+  const PointCloud a = scene.at(0.0), b = scene.at(1.3);
+  EXPECT_EQ(a.color, b.color);
+  EXPECT_EQ(a.radius, b.radius);
+  for (std::size_t i = 0; i < kSphere; ++i) {  // the backdrop stays
+    ASSERT_EQ(a.x[i], b.x[i]);
+    ASSERT_EQ(a.y[i], b.y[i]);
+    ASSERT_EQ(a.z[i], b.z[i]);
+  }
+  const double dz = 0.08 * std::sin(1.3 * 1.3);  // the sphere moves in depth, all of it, and stays a sphere
+  for (std::size_t i = kSphere; i < kTorus; ++i) {
+    ASSERT_EQ(a.x[i], b.x[i]);
+    ASSERT_EQ(a.y[i], b.y[i]);
+    ASSERT_NEAR(b.z[i] - a.z[i], dz, 1e-6) << i;
+    ASSERT_NEAR(std::hypot(b.x[i] + 0.18, b.y[i] - 0.03, b.z[i] - (0.16 + dz)), 0.14, 1e-6) << i;
+  }
+  std::size_t torus_moved = 0;  // the torus turns about its axis: still the same tube (radii 0.13, 0.04)
+  const double ct = std::cos(1.1), st = std::sin(1.1);
+  for (std::size_t i = kTorus; i < kCubes; ++i) {
+    const double x = b.x[i] - 0.2, yt = b.y[i] - 0.02, zt = b.z[i];
+    const double y = yt * ct + zt * st, z = -yt * st + zt * ct;  // its tilt undone
+    ASSERT_NEAR(std::hypot(std::hypot(x, y) - 0.13, z), 0.04, 1e-6) << i;
+    torus_moved += a.x[i] != b.x[i];
+  }
+  EXPECT_GT(torus_moved, (kCubes - kTorus) * 9 / 10);
+  for (std::size_t c = 0; c < 5; ++c) {  // each cube slides across, a cube still (side 0.07, 60 samples)
+    const double dx = 0.03 * (std::sin(1.3 + double(c)) - std::sin(double(c)));
+    const std::size_t first = kCubes + c * kCube;
+    for (std::size_t i = first; i < first + kCube; ++i) {
+      ASSERT_NEAR(b.x[i] - a.x[i], dx, 1e-6) << i;
+      ASSERT_EQ(a.y[i], b.y[i]);
+      ASSERT_EQ(a.z[i], b.z[i]);
+    }
+    const auto [lo, hi] = std::minmax_element(b.x.begin() + std::ptrdiff_t(first), b.x.begin() + std::ptrdiff_t(first + kCube));
+    EXPECT_NEAR(*hi - *lo, 0.07, 1e-6) << c;  // the faces at x = +-0.035
+  }
+}
+
+TEST(DefaultScene, AFrameIntoAnEarlierFramesBuffersIsTheFrameAlone) {
+  const DefaultScene scene(20000);
+  PointCloud out = scene.at(2.0);
+  for (float& x : out.x) x += 1.0f;  // what a placement does to a frame
+  out.intensity.assign(out.size(), 0.5f);
+  for (double t : {0.4, 0.1, 3.0}) {
+    scene.at(t, out);
+    const PointCloud fresh = DefaultScene(20000).at(t);
+    EXPECT_EQ(out.x, fresh.x);
+    EXPECT_EQ(out.y, fresh.y);
+    EXPECT_EQ(out.z, fresh.z);
+    EXPECT_EQ(out.color, fresh.color);
+    EXPECT_TRUE(out.intensity.empty());
+  }
+}
+
 float median_radius(const PointCloud& c) {
   std::vector<float> r = c.radius;
   std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());

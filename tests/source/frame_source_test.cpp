@@ -186,5 +186,23 @@ TEST(FramePlacer, FramesOfTheDefaultSceneDifferWhereItMoves) {
   EXPECT_LT(moved, f0.size());
 }
 
+TEST(FramePlacer, EachFrameOfTheDefaultSceneIsItselfThoughMadeInTheLastOnesBuffers) {
+  const Display d = test::small_display(24, 14, 5, 5);
+  auto source = open_frame_source("", 20000).value();
+  FramePlacer placer(*source, d, FitMode::Auto);
+  for (std::size_t f : {0, 3, 1, 5, 5}) {
+    SCOPED_TRACE(f);
+    const PointCloud& got = *placer.frame(f).value()->cloud;  // placed in place, then handed back
+    auto alone_source = open_frame_source("", 20000).value();
+    FramePlacer alone(*alone_source, d, FitMode::Auto);
+    const PointCloud& want = *alone.frame(f).value()->cloud;
+    EXPECT_EQ(got.x, want.x);
+    EXPECT_EQ(got.y, want.y);
+    EXPECT_EQ(got.z, want.z);
+    EXPECT_EQ(got.color, want.color);
+    EXPECT_EQ(got.radius, want.radius);
+  }
+}
+
 }  // namespace
 }  // namespace px
