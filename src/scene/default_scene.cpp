@@ -72,7 +72,7 @@ struct Sphere {
   double R = 0.14, cx = -0.18, cy = 0.03;
   static double centre_z(double time) { return 0.16 + 0.08 * std::sin(time * 1.3); }
 };
-// Point i of an n-point Fibonacci sphere of radius 1: its height y and angle phi.
+// Point i of an n-point Fibonacci sphere of radius 1 about its centre: its height y, its depth z.
 double sphere_unit_y(int i, int n) { return 1.0 - 2.0 * (i + 0.5) / n; }
 double sphere_unit_z(int i, int n) {
   const double golden = M_PI * (3.0 - std::sqrt(5.0)), y = sphere_unit_y(i, n);
