@@ -27,9 +27,9 @@ inline constexpr std::size_t kDefaultScenePoints = 1008000;
 PointCloud default_scene(double time, std::size_t points);
 
 // The default scene frame after frame: its shapes, colours and radii are made once, here
-// (the sphere's and the torus's trigonometry); a frame
-// only moves the parts (the sphere in depth, the torus about its axis, the cubes across),
-// bit for bit what default_scene(time, points) gives.
+// (the sphere's and the torus's trigonometry); a frame only moves the parts (the sphere in
+// depth, the torus about its axis, the cubes across), bit for bit what
+// default_scene(time, points) gives.
 class DefaultScene {
  public:
   explicit DefaultScene(std::size_t points = kDefaultScenePoints);
