@@ -1,6 +1,6 @@
 #include <algorithm>
-#include <array>
 #include <cmath>
+#include <vector>
 
 #include "scene/scene.h"
 
@@ -66,31 +66,27 @@ void backdrop(Builder& s, const Sampling& n) {  // 800 x 450 grid at z = -0.3: c
     }
 }
 
-// The moving parts' shapes and motions, shared by the generators (the scene at time 0) and
-// DefaultScene::at (which moves them to any time).
+// The moving parts. Each generator adds its part's points with what never moves (colour,
+// radius, the coordinates its motion leaves alone) and fills the table DefaultScene::at moves
+// them by; the moving coordinates are left 0 for at() to write.
 struct Sphere {
   double R = 0.14, cx = -0.18, cy = 0.03;
   static double centre_z(double time) { return 0.16 + 0.08 * std::sin(time * 1.3); }
 };
-// Point i of an n-point Fibonacci sphere of radius 1 about its centre: its height y, its depth z.
-double sphere_unit_y(int i, int n) { return 1.0 - 2.0 * (i + 0.5) / n; }
-double sphere_unit_z(int i, int n) {
-  const double golden = M_PI * (3.0 - std::sqrt(5.0)), y = sphere_unit_y(i, n);
-  return std::sqrt(1.0 - y * y) * std::sin(golden * i);
-}
 
-void sphere(Builder& s, const Sampling& sampling, double time) {  // Fibonacci sphere, striped like a beach ball
+void sphere(Builder& s, const Sampling& sampling, std::vector<double>& dz) {  // Fibonacci sphere, striped like a beach ball
   const int n = sampling.sphere;
   const Sphere sp;
-  const double cz = Sphere::centre_z(time);
   const double golden = M_PI * (3.0 - std::sqrt(5.0)), h = std::sqrt(4 * M_PI * sp.R * sp.R / n);
+  dz.resize(std::size_t(n));
   for (int i = 0; i < n; ++i) {
-    const double y = sphere_unit_y(i, n), r = std::sqrt(1.0 - y * y), phi = golden * i;
+    const double y = 1.0 - 2.0 * (i + 0.5) / n, r = std::sqrt(1.0 - y * y), phi = golden * i;
     const double x = r * std::cos(phi), z = r * std::sin(phi);
     const double lon = std::atan2(z, x) + M_PI;
     const int stripe = int(lon / (2 * M_PI) * 8) % 8;
     const Rgba8 c = std::fabs(y) > 0.92 ? pack_rgba(240, 240, 240) : hue(stripe / 8.0);
-    s.add(sp.cx + sp.R * x, sp.cy + sp.R * y, cz + sp.R * z, c, kCover * h);
+    dz[std::size_t(i)] = sp.R * z;  // depth about the centre, which moves
+    s.add(sp.cx + sp.R * x, sp.cy + sp.R * y, 0.0, c, kCover * h);
   }
 }
 
@@ -99,55 +95,50 @@ struct Torus {  // through the ZPP, its ring tilted towards the viewer, turning 
   static double spin(double time) { return 0.4 * time; }
 };
 
-void torus(Builder& s, const Sampling& sampling, double time) {
+// nu x nv samples: around the ring (i), around the tube (j); per j its distance from the axis
+// and its height, which the turn keeps.
+void torus(Builder& s, const Sampling& sampling, std::vector<double>& ring, std::vector<double>& height) {
   const int nu = sampling.torus_u, nv = sampling.torus_v;
   const Torus to;
-  const double spin = Torus::spin(time);
-  for (int i = 0; i < nu; ++i) {
-    const double u = 2 * M_PI * i / nu;
-    for (int j = 0; j < nv; ++j) {
-      const double v = 2 * M_PI * j / nv;
-      const double ring = to.R + to.r * std::cos(v);
-      double x = ring * std::cos(u + spin), y = ring * std::sin(u + spin), z = to.r * std::sin(v);
-      const double yt = y * std::cos(to.tilt) - z * std::sin(to.tilt), zt = y * std::sin(to.tilt) + z * std::cos(to.tilt);
-      const double h = std::fmax(2 * M_PI * ring / nu, 2 * M_PI * to.r / nv);
-      s.add(to.cx + x, to.cy + yt, zt, hue(double(i) / nu), kCover * h);
-    }
+  ring.resize(std::size_t(nv));
+  height.resize(std::size_t(nv));
+  for (int j = 0; j < nv; ++j) {
+    const double v = 2 * M_PI * j / nv;
+    ring[std::size_t(j)] = to.R + to.r * std::cos(v);
+    height[std::size_t(j)] = to.r * std::sin(v);
   }
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) {
+      const double h = std::fmax(2 * M_PI * ring[std::size_t(j)] / nu, 2 * M_PI * to.r / nv);
+      s.add(0.0, 0.0, 0.0, hue(double(i) / nu), kCover * h);
+    }
 }
 
 constexpr int kCubes = 5;
-constexpr double kCubeSide = 0.07;
 double cube_centre_x(int c, double time) { return -0.4 + 0.2 * c + 0.03 * std::sin(time + c); }
-// Sample (f, i, j) of a cube's faces, in the generator's order, as a point about its centre.
-std::array<double, 3> cube_offset(int f, int i, int j, int n) {
-  const double hx = kCubeSide / n;
-  const double a = -kCubeSide / 2 + (i + 0.5) * hx, b = -kCubeSide / 2 + (j + 0.5) * hx, o = kCubeSide / 2 * (f % 2 ? 1 : -1);
-  std::array<double, 3> p;
-  const int axis = f / 2;
-  p[std::size_t(axis)] = o;
-  p[std::size_t((axis + 1) % 3)] = a;
-  p[std::size_t((axis + 2) % 3)] = b;
-  return p;
-}
-double cube_offset_x(std::size_t k, int n) {  // sample k = (f * n + i) * n + j
-  const std::size_t nn = std::size_t(n);
-  return cube_offset(int(k / (nn * nn)), int(k / nn % nn), int(k % nn), n)[0];
-}
 
-void cubes(Builder& s, const Sampling& sampling, double time) {  // five cubes from the front (left) to the back (right)
+// Five cubes from the front (left) to the back (right), sliding across; dx: one cube's
+// samples' x about its centre (every cube alike).
+void cubes(Builder& s, const Sampling& sampling, std::vector<double>& dx) {
   const int n = sampling.cube, e = sampling.cube_border;
-  const double hx = kCubeSide / n;
+  const double side = 0.07, hx = side / n;
+  dx.clear();
   for (int c = 0; c < kCubes; ++c) {
-    const double cx = cube_centre_x(c, time), cy = -0.2, cz = 0.25 - 0.125 * c;
+    const double cy = -0.2, cz = 0.25 - 0.125 * c;
     const Rgba8 col = hue(0.1 + 0.18 * c);
     const Rgba8 dark = pack_rgba(red(col) / 2, green(col) / 2, blue(col) / 2);
     for (int f = 0; f < 6; ++f)
       for (int i = 0; i < n; ++i)
         for (int j = 0; j < n; ++j) {
-          const std::array<double, 3> p = cube_offset(f, i, j, n);
+          const double a = -side / 2 + (i + 0.5) * hx, b = -side / 2 + (j + 0.5) * hx, o = side / 2 * (f % 2 ? 1 : -1);
+          double p[3];
+          const int axis = f / 2;
+          p[axis] = o;
+          p[(axis + 1) % 3] = a;
+          p[(axis + 2) % 3] = b;
           const bool edge = i < e || j < e || i >= n - e || j >= n - e;
-          s.add(cx + p[0], cy + p[1], cz + p[2], edge ? dark : col, kCover * hx);
+          if (c == 0) dx.push_back(p[0]);
+          s.add(0.0, cy + p[1], cz + p[2], edge ? dark : col, kCover * hx);
         }
   }
 }
@@ -162,29 +153,15 @@ DefaultScene::DefaultScene(std::size_t points) {
   s.cloud.radius.reserve(n.points());
   backdrop(s, n);
   sphere_begin_ = s.cloud.size();
-  sphere(s, n, 0.0);
+  sphere(s, n, sphere_dz_);
   torus_begin_ = s.cloud.size();
-  torus(s, n, 0.0);
+  torus_u_ = n.torus_u;
+  torus(s, n, torus_ring_, torus_z_);
   cubes_begin_ = s.cloud.size();
-  cubes(s, n, 0.0);
+  cubes(s, n, cube_dx_);
   s.cloud.has_file_color = true;
   rest_ = std::move(s.cloud);
-
-  // What a frame needs to move the parts again exactly as the generators above place them.
-  const Sphere sp;
-  sphere_dz_.resize(torus_begin_ - sphere_begin_);
-  for (std::size_t k = 0; k < sphere_dz_.size(); ++k) sphere_dz_[k] = sp.R * sphere_unit_z(int(k), n.sphere);
-  const Torus to;
-  torus_u_ = n.torus_u;
-  torus_ring_.resize(std::size_t(n.torus_v));
-  torus_z_.resize(std::size_t(n.torus_v));
-  for (int j = 0; j < n.torus_v; ++j) {
-    const double v = 2 * M_PI * j / n.torus_v;
-    torus_ring_[std::size_t(j)] = to.R + to.r * std::cos(v);
-    torus_z_[std::size_t(j)] = to.r * std::sin(v);
-  }
-  cube_dx_.resize((rest_.size() - cubes_begin_) / kCubes);
-  for (std::size_t k = 0; k < cube_dx_.size(); ++k) cube_dx_[k] = cube_offset_x(k, n.cube);
+  at(0.0, rest_);  // the moving coordinates at time 0 (at's copy of rest_ into itself is a no-op)
 }
 
 void DefaultScene::at(double time, PointCloud& out) const {
