@@ -2,8 +2,12 @@
 
 #include <cstdlib>
 #include <cstring>
+#include <string>
 #include <string_view>
 #include <vector>
+
+#include <dlfcn.h>
+#include <link.h>
 
 #include <epoxy/egl.h>
 #include <epoxy/gl.h>
@@ -82,6 +86,30 @@ StatusOr<EGLDisplay> open_display(std::string& platform) {
   return Status::error("GL backend: no EGL display could be initialised (tried" + tried + "): " + egl_error());
 }
 
+// Keeps every Mesa DRI driver that eglInitialize loaded (swrast_dri.so for llvmpipe, the
+// *_dri.so of a hardware driver) mapped until the process ends, as the driver of a process's
+// first display is in most GL programs. Without it eglTerminate unloads the driver, and with
+// it the only pointer to memory the driver keeps for the process's life: Mesa 22.3's CPU
+// topology (util_cpu_caps.L3_affinity_mask, 128 bytes a L3 cache, allocated only on AMD Zen
+// processors and never freed). LeakSanitizer then reports that block as a direct leak at exit,
+// from a module it can no longer name: "<unknown module>", or whichever library was mapped at
+// that address later (libpcl_io on one machine). Pinned, the block stays reachable from the
+// driver's data, and a second context does not load the driver (and LLVM) again. NVIDIA's
+// EGL has no DRI driver; nothing is pinned there.
+void keep_dri_drivers_loaded() {
+  std::vector<std::string> drivers;
+  dl_iterate_phdr(
+      [](dl_phdr_info* info, std::size_t, void* out) {
+        const std::string_view name = info->dlpi_name ? info->dlpi_name : "";
+        if (name.ends_with("_dri.so")) static_cast<std::vector<std::string>*>(out)->emplace_back(name);
+        return 0;
+      },
+      &drivers);
+  // Outside dl_iterate_phdr, which holds the loader's lock. RTLD_NOLOAD: only the library
+  // already loaded, promoted to RTLD_NODELETE; the handle is never closed, on purpose.
+  for (const std::string& d : drivers) dlopen(d.c_str(), RTLD_LAZY | RTLD_NOLOAD | RTLD_NODELETE);
+}
+
 }  // namespace
 
 StatusOr<std::shared_ptr<GlContext>> GlContext::create() {
@@ -91,6 +119,7 @@ StatusOr<std::shared_ptr<GlContext>> GlContext::create() {
   std::shared_ptr<GlContext> ctx(new GlContext());
   PX_ASSIGN_OR_RETURN(EGLDisplay dpy, open_display(ctx->info_.platform));
   ctx->display_ = dpy;
+  keep_dri_drivers_loaded();
   const char* ext = eglQueryString(dpy, EGL_EXTENSIONS);
   if (!has_extension(ext, "EGL_KHR_surfaceless_context"))
     return Status::error("GL backend: the EGL display has no EGL_KHR_surfaceless_context (a context without a surface)");

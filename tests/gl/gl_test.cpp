@@ -3,6 +3,8 @@
 // skip. Integer stages must equal the CPU's exactly; the splat every view at SSIM >= 0.999.
 #include <gtest/gtest.h>
 
+#include <link.h>
+
 #include <bit>
 #include <cmath>
 #include <cstdio>
@@ -10,6 +12,7 @@
 #include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "eval/metrics.h"
 #include "gl/context.h"
@@ -87,6 +90,43 @@ TEST(GlContext, UnknownPlatformIsNamed) {
   unsetenv("PARALLAX_GL_PLATFORM");
   ASSERT_FALSE(c.ok());
   EXPECT_EQ(c.status().message(), "PARALLAX_GL_PLATFORM=wayland: expected device or surfaceless");
+}
+
+// The DRI drivers (Mesa's *_dri.so) that loaded stay loaded once their context is gone:
+// eglTerminate would unload them, and with them the only pointer to what Mesa keeps for the
+// process's life (its CPU topology on AMD Zen processors), which LeakSanitizer then reports as
+// a leak from an unnamed module (context.cpp, keep_dri_drivers_loaded). Checked on every
+// machine, Zen or not, in a child process with a context of its own.
+TEST(GlContext, MesasDriverStaysLoadedAfterItsContextIsGone) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        const auto drivers = [] {
+          std::vector<std::string> names;
+          dl_iterate_phdr(
+              [](dl_phdr_info* info, std::size_t, void* out) {
+                const std::string name = info->dlpi_name ? info->dlpi_name : "";
+                if (name.ends_with("_dri.so")) static_cast<std::vector<std::string>*>(out)->push_back(name);
+                return 0;
+              },
+              &names);
+          return names;
+        };
+        std::vector<std::string> loaded;
+        bool llvmpipe = false;
+        {
+          auto c = GlContext::create();
+          if (!c.ok()) std::exit(4);
+          llvmpipe = c.value()->info().renderer.starts_with("llvmpipe");
+          loaded = drivers();
+        }
+        const std::vector<std::string> after = drivers();
+        std::fprintf(stderr, "drivers: %zu loaded, %zu after the context\n", loaded.size(), after.size());
+        // llvmpipe comes in swrast_dri.so; NVIDIA's EGL loads no DRI driver, nothing to keep.
+        if (llvmpipe && loaded.empty()) std::exit(6);
+        std::exit(after == loaded ? 3 : 5);
+      },
+      testing::ExitedWithCode(3), "drivers: [0-9]+ loaded, [0-9]+ after the context");
 }
 
 TEST(GlProgram, CompileErrorNamesTheShaderFileAndLine) {
