@@ -13,7 +13,7 @@
 
 #include "gl/program.h"
 #include "holes/holes.h"
-#include "render/mdibr.h"
+#include "render/warp_plan.h"
 #include "splat/splat.h"
 
 namespace px {
@@ -192,8 +192,15 @@ class GlBackend final : public FrameBackend {
   const char* name() const override { return "gl"; }
   bool supports(const RenderSettings&) const override { return true; }  // (every method, either quality)
 
-  std::size_t render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& s, std::span<const ViewId> views,
-                         bool to_eia, const ColorSink* sink, StageTimer& stages, const Progress& progress) override {
+  std::size_t render_mvr(const FrameJob& job) override {
+    const ViewPoints& points = job.points;
+    const Display& d = job.d;
+    const RenderSettings& s = job.settings;
+    const std::span<const ViewId> views = job.views;
+    const bool to_eia = job.to_eia;
+    const ColorSink* const sink = job.sink;
+    StageTimer& stages = job.stages;
+    const Progress& progress = job.progress;
     const int S = s.supersample;
     PX_ASSERT(points.supersample() == S);
     const int Lx = d.lenses_x(), Ly = d.lenses_y(), sw = Lx * S, sh = Ly * S;
@@ -245,47 +252,47 @@ class GlBackend final : public FrameBackend {
     return splatted;
   }
 
-  WarpStats render_warped(const ViewPoints& points, const Display& d, const RenderSettings& s, std::span<const ViewId> views,
-                          bool to_eia, const ColorSink* sink, bool use_previous, bool keep, StageTimer& stages,
-                          const Progress& progress) override {
-    PX_ASSERT(warps(s.method));
-    // The references are splatted at R x the view size; the warp runs at S x: S = R (high
-    // quality), or S = 1 (fast: the area warp, from references R x finer; mdibr.cpp).
-    const bool area = uses_area_warp(s);
-    const int R = s.supersample, S = area ? 1 : R;
+  WarpStats render_warped(const FrameJob& job) override {
+    PX_ASSERT(job.plan && warps(job.settings.method));
+    // Everything the frame is warped with comes from the plan (warp_plan.h), as the CPU's does.
+    const WarpPlan& plan = *job.plan;
+    const ViewPoints& points = job.points;
+    const Display& d = job.d;
+    const RenderSettings& s = job.settings;
+    const std::span<const ViewId> views = job.views;
+    const bool to_eia = job.to_eia;
+    const ColorSink* const sink = job.sink;
+    StageTimer& stages = job.stages;
+    const Progress& progress = job.progress;
+    const bool area = plan.area, single = plan.single, paper = plan.paper;
+    const int R = plan.R, S = plan.S;
     PX_ASSERT(points.supersample() == R);
-    const bool single = s.method == Method::Dibr, paper = s.method == Method::MdibrPaper;
-    const int nx = d.views_x(), Lx = d.lenses_x(), Ly = d.lenses_y();
-    PX_ASSERT(!keep || views.size() == std::size_t(d.view_count()));
-    const WarpGeometry g = warp_geometry(points, d, S);
+    const int Lx = d.lenses_x(), Ly = d.lenses_y();
+    PX_ASSERT(!job.keep || views.size() == std::size_t(d.view_count()));
+    const WarpGeometry& g = plan.g;
     const int W = g.W, H = g.H;
-    // The references' guard band (reference_margin; dibr's one reference at the centre has
-    // none), subsamples: each is RW x RH, its view's frame at (margin.x, margin.y).
-    const Margin mv = s.guard_band && !single ? reference_margin(points, d) : Margin{};
-    const Margin margin{mv.x * S, mv.y * S};
-    const int RW = W + 2 * margin.x, RH = H + 2 * margin.y;
-    // What is splatted, at R x: SW x SH with the margin splat_margin (high: the references;
-    // fast: their fine versions, downsampled to RW x RH); the horizontal pass's rows are FW
-    // wide (high: W).
-    const Margin splat_margin{mv.x * R, mv.y * R};
-    const int SW = (Lx + 2 * mv.x) * R, SH = (Ly + 2 * mv.y) * R, FW = Lx * R;
+    // The references' guard band (dibr's one reference at the centre has none), subsamples:
+    // each is RW x RH, its view's frame at (margin.x, margin.y). What is splatted, at R x:
+    // SW x SH with the margin splat_margin (high: the references; fast: their fine versions,
+    // downsampled to RW x RH); the horizontal pass's rows are FW wide (high: W).
+    const Margin mv = plan.guard, margin = plan.margin, splat_margin = plan.splat_margin;
+    const int RW = plan.ref_w, RH = plan.ref_h, SW = plan.splat_w, SH = plan.splat_h, FW = plan.row_w;
     const std::size_t sub = std::size_t(W) * H, view_px = std::size_t(Lx) * Ly;
     const std::size_t ref_sub = std::size_t(RW) * RH, splat_sub = std::size_t(SW) * SH;  // a reference, splatted
     const std::size_t mid_sub = std::size_t(FW) * SH;   // an intermediate
     const std::size_t layer_sub = std::size_t(Lx) * SH;  // the area warp's: one layer of an intermediate
-    const float join_fine = g.join / float(R);           // the area warp's: at the fine references' footprint
-    const std::size_t n_refs = reference_count(s.method);
+    const float join_fine = plan.join_fine;              // the area warp's: at the fine references' footprint
+    const std::size_t n_refs = plan.n_refs;
     const int next = 1 - prev_;  // this frame's references and depths; prev_: the previous frame's
-    const bool has_prev = use_previous && have_prev_;
+    const bool has_prev = job.use_previous && have_prev_;
 
     // The references: the corner views (dibr: the grid's centre), splatted like MVR's views.
     cameras_.clear();
     ref_slopes_.resize(n_refs);
     for (std::size_t i = 0; i < n_refs; ++i) {
-      const ViewId corner = d.corner(kCorners[i]);
-      cameras_.push_back({single ? 0.0 : d.slope_x(corner.a), single ? 0.0 : d.slope_y(corner.b)});
-      ref_slopes_[i].sx = cameras_[i][0];
-      ref_slopes_[i].sy = cameras_[i][1];
+      cameras_.push_back({plan.refs[i].sx, plan.refs[i].sy});
+      ref_slopes_[i].sx = plan.refs[i].sx;
+      ref_slopes_[i].sy = plan.refs[i].sy;
     }
     WarpStats st;
     st.points_splatted = select_and_upload(points, splat_margin, stages);
@@ -327,18 +334,10 @@ class GlBackend final : public FrameBackend {
     }
 
     // Columns of views, ascending, each with its rows (as mdibr.cpp walks them).
-    std::vector<int> slot(std::size_t(nx), -1);
-    for (const ViewId v : views) slot[std::size_t(v.a)] = 0;
-    std::size_t used = 0;
-    for (int a = 0; a < nx; ++a) {
-      if (slot[std::size_t(a)] < 0) continue;
-      if (used == columns_.size()) columns_.emplace_back();
-      columns_[used].first = a;
-      columns_[used].second.clear();
-      slot[std::size_t(a)] = int(used++);
-    }
-    columns_.resize(used);
-    for (const ViewId v : views) columns_[std::size_t(slot[std::size_t(v.a)])].second.push_back(v.b);
+    columns_.assign(views, d.views_x());
+    const auto& columns = columns_.columns;
+    const std::vector<int>& slot = columns_.slot;
+    const std::size_t used = columns.size();
 
     // A batch: as many views' targets (and filled copies) as fit the block, and as many
     // columns' horizontal pairs.
@@ -354,9 +353,7 @@ class GlBackend final : public FrameBackend {
       area_c_.reserve(slots * sub * 16);
       area_scratch_.reserve(slots * sub * sizeof(AreaPixelScratch));
     }
-    // The horizontal pass's shifts (the area warp's rows are R x finer) and the intermediates'
-    // spacing (the area warp's: two layers a reference pair).
-    const float kx_h = area ? g.kx * float(R) : g.kx;
+    // The intermediates' spacing (the area warp's: two layers a reference pair).
     const std::size_t pair_stride = area ? 2 * layer_sub : mid_sub;
     views_.reserve(slots * view_px * 4);
     stats_buf_.reserve(5 * 4);
@@ -365,8 +362,6 @@ class GlBackend final : public FrameBackend {
     if (to_eia) prepare_eia(d, s.background);
     if (sink) readback_.resize(slots * view_px);
 
-    const double sy_top = cameras_[index_of(Corner::TopLeft) % n_refs][1];
-    const double sy_bottom = cameras_[index_of(Corner::BottomLeft) % n_refs][1];
     const std::size_t pairs[2][2] = {{index_of(Corner::TopLeft), index_of(Corner::TopRight)},
                                      {index_of(Corner::BottomLeft), index_of(Corner::BottomRight)}};
     std::size_t done = 0;
@@ -375,10 +370,10 @@ class GlBackend final : public FrameBackend {
       // Horizontal pass: each column's top pair (and bottom pair) of references to the column.
       jobs_.clear();
       for (std::size_t c = c0; c < c1; ++c) {
-        const double sx = d.slope_x(columns_[c].first);
+        const double sx = d.slope_x(columns[c].first);
         for (std::size_t p = 0; p < (single ? 1u : 2u); ++p) {
           const std::size_t ra = single ? 0 : pairs[p][0], rb = single ? 0 : pairs[p][1];
-          const PassSources ps = pass_sources(sx, cameras_[ra][0], !single, cameras_[rb][0], kx_h, false);
+          const PassSources ps = plan.horizontal(sx, p == 0);
           jobs_.push_back({std::uint32_t(ra * splat_sub), std::uint32_t(rb * splat_sub), std::uint32_t(((c - c0) * 2 + p) * mid_sub),
                            !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
         }
@@ -396,7 +391,7 @@ class GlBackend final : public FrameBackend {
 
       batch_views_.clear();
       for (std::size_t c = c0; c < c1; ++c)
-        for (const int b : columns_[c].second) batch_views_.push_back({columns_[c].first, b});
+        for (const int b : columns[c].second) batch_views_.push_back({columns[c].first, b});
       for (std::size_t first = 0; first < batch_views_.size(); first += slots) {
         const std::size_t n = std::min(slots, batch_views_.size() - first);
         // Vertical pass: each view from its column's top and bottom intermediate.
@@ -407,7 +402,7 @@ class GlBackend final : public FrameBackend {
           const ViewId v = batch_views_[first + i];
           const std::size_t column = std::size_t(slot[std::size_t(v.a)]) - c0;
           const double sx = d.slope_x(v.a), sy = d.slope_y(v.b);
-          const PassSources ps = pass_sources(sy, sy_top, !single, sy_bottom, g.ky, true);
+          const PassSources ps = plan.vertical(sy);
           jobs_.push_back({std::uint32_t(column * 2 * pair_stride), std::uint32_t((column * 2 + 1) * pair_stride), std::uint32_t(i * sub),
                            !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
           ViewInfo info{};
@@ -418,7 +413,7 @@ class GlBackend final : public FrameBackend {
           std::array<int, 4> order;
           const std::size_t k = nearest_references(ref_slopes_, sx, sy, order);
           for (std::size_t r = 0; r < k; ++r) info.order |= std::uint32_t(order[r]) << (2 * r);
-          info.index = std::uint32_t(v.index(nx));
+          info.index = std::uint32_t(v.index(d.views_x()));
           info.column = std::uint32_t(column);
           view_info_.push_back(info);
           ids_.push_back({v.a, v.b});
@@ -453,7 +448,7 @@ class GlBackend final : public FrameBackend {
     std::uint32_t counts[5];
     glGetNamedBufferSubData(stats_buf_.id, 0, sizeof(counts), counts);
     st.holes = HoleStats{counts[0], counts[1], counts[2], counts[3], counts[4]};
-    if (keep) {
+    if (job.keep) {
       prev_ = next;
       have_prev_ = true;
     }
@@ -814,7 +809,7 @@ class GlBackend final : public FrameBackend {
   };
   std::vector<Job> jobs_;
   std::vector<ViewInfo> view_info_;
-  std::vector<std::pair<int, std::vector<int>>> columns_;
+  ViewColumns columns_;
   std::vector<ViewId> batch_views_;
 };
 

@@ -16,9 +16,9 @@
 #include "core/stage_timer.h"
 #include "display/display.h"
 #include "interleave/interleave.h"
-#include "render/mdibr.h"
-#include "render/mvr.h"
 #include "render/render_settings.h"
+#include "render/sinks.h"
+#include "render/warp_plan.h"
 #include "splat/view_points.h"
 
 namespace px {
@@ -32,6 +32,28 @@ inline bool device_stage(std::string_view stage) {
   return false;
 }
 
+// One call of a backend: the frame's points and the views to render from them, where the
+// results go, and (a warping method) the plan the frontend made for them.
+struct FrameJob {
+  const ViewPoints& points;  // prepared with settings.supersample
+  const Display& d;
+  const RenderSettings& settings;
+  std::span<const ViewId> views;
+  // Each view written under its lenses into the backend's EIA (panel-sized; the pixels under
+  // no whole lens are the background).
+  bool to_eia = false;
+  const ColorSink* sink = nullptr;  // each view's colours read back, on the calling thread; or none
+  StageTimer& stages;               // the device's stages, timed on its clock
+  const Progress& progress;         // after each batch of views (may be empty)
+  // A warping method's: plan_warp(points, d, settings). use_previous: fill holes from the
+  // previous frame the backend kept (the last call with keep); keep: this frame becomes that
+  // previous frame (its references and every view's depth stay on the device; views must then
+  // be the whole grid).
+  const WarpPlan* plan = nullptr;
+  bool use_previous = false;
+  bool keep = false;
+};
+
 class FrameBackend {
  public:
   virtual ~FrameBackend() = default;
@@ -40,24 +62,13 @@ class FrameBackend {
   // their quality).
   virtual bool supports(const RenderSettings& settings) const = 0;
 
-  // MVR of `views` (render_mvr_views' contract: points prepared with settings.supersample).
-  // to_eia: each view is written under its lenses into the backend's EIA (panel-sized; the
-  // pixels under no whole lens are the background). sink (may be null): each view's colours
-  // read back (L_x * L_y, row-major), on the calling thread. Stages timed into stages;
-  // progress (may be empty) after each batch of views. Returns the points splatted, summed
-  // over the views.
-  virtual std::size_t render_mvr(const ViewPoints& points, const Display& d, const RenderSettings& settings,
-                                 std::span<const ViewId> views, bool to_eia, const ColorSink* sink,
-                                 StageTimer& stages, const Progress& progress) = 0;
-  // A warping method (render_warped_views' contract at high quality): the references, both
-  // passes, hole filling and the box filter on the device; to_eia, sink and progress as for
-  // render_mvr. use_previous: fill holes from the previous frame the backend kept (the last
-  // call with keep); keep: this frame becomes that previous frame (its references and every
-  // view's depth stay on the device; views must then be the whole grid). Returns the holes
-  // and the points splatted into the references.
-  virtual WarpStats render_warped(const ViewPoints& points, const Display& d, const RenderSettings& settings,
-                                  std::span<const ViewId> views, bool to_eia, const ColorSink* sink, bool use_previous,
-                                  bool keep, StageTimer& stages, const Progress& progress) = 0;
+  // MVR of job.views (render_mvr_views' contract). Returns the points splatted, summed over
+  // the views.
+  virtual std::size_t render_mvr(const FrameJob& job) = 0;
+  // A warping method by *job.plan (render_warped_views' contract): the references, both
+  // passes, hole filling and the resolve on the device. Returns the holes and the points
+  // splatted into the references.
+  virtual WarpStats render_warped(const FrameJob& job) = 0;
   // Every view's depth of the frame last kept by render_warped (PreviousFrame::depth's
   // layout), read back into depth (resized).
   virtual void read_view_depths(const Display& d, std::vector<float>& depth) = 0;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "render/frame_points.h"
@@ -96,11 +97,16 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
     const auto keep = [&](ViewId v, std::span<const Rgba8> color) { std::copy(color.begin(), color.end(), m.views.view(v).begin()); };
     const ColorSink sink = std::ref(keep);
     const ColorSink* kept = m.keep_views ? &sink : nullptr;
+    FrameJob job{.points = m.points->points(), .d = d, .settings = s, .views = m.all_views, .to_eia = true, .sink = kept,
+                 .stages = m.report.stages, .progress = m.progress};
     if (!warps(s.method)) {
-      m.report.points_splatted = m.backend->render_mvr(m.points->points(), d, s, m.all_views, true, kept, m.report.stages, m.progress);
+      m.report.points_splatted = m.backend->render_mvr(job);
     } else {
-      const WarpStats st = m.backend->render_warped(m.points->points(), d, s, m.all_views, true, kept, m.backend_prev, true,
-                                                    m.report.stages, m.progress);
+      const WarpPlan plan = plan_warp(job.points, d, s);
+      job.plan = &plan;
+      job.use_previous = m.backend_prev;
+      job.keep = true;
+      const WarpStats st = m.backend->render_warped(job);
       m.backend_prev = true;
       m.depth_on_device = true;
       m.report.holes = st.holes;
@@ -132,8 +138,9 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
       write_view(v, color);
       std::copy(depth.begin(), depth.end(), m.next.depth.begin() + std::ptrdiff_t(v.index(nx) * view_px));
     };
+    const WarpPlan plan = plan_warp(m.points->points(), d, s);
     const WarpStats st =
-        render_warped_views(m.points->points(), d, s, {}, m.prev, std::ref(sink), m.report.stages, &m.next.refs, &m.warp);
+        render_warped_views(m.points->points(), d, s, plan, {}, m.prev, std::ref(sink), m.report.stages, &m.next.refs, &m.warp);
     std::swap(m.prev, m.next);
     m.report.holes = st.holes;
     m.report.points_splatted = st.points_splatted;
@@ -147,20 +154,26 @@ const FrameReport& FrameRenderer::render_views(const PointCloud& cloud, std::spa
   Impl& m = *impl_;
   const auto t0 = std::chrono::steady_clock::now();
   m.start(cloud, changed, nullptr);
-  if (m.backend && !warps(m.settings.method)) {
-    m.report.points_splatted = m.backend->render_mvr(m.points->points(), m.d, m.settings, views, false, &sink, m.report.stages, m.progress);
-  } else if (m.backend) {
-    const WarpStats st =
-        m.backend->render_warped(m.points->points(), m.d, m.settings, views, false, &sink, false, false, m.report.stages, m.progress);
-    m.report.holes = st.holes;
-    m.report.points_splatted = st.points_splatted;
-  } else if (!warps(m.settings.method)) {
+  const ViewPoints& points = m.points->points();
+  const std::optional<WarpPlan> plan =
+      warps(m.settings.method) ? std::optional<WarpPlan>(plan_warp(points, m.d, m.settings)) : std::nullopt;
+  if (m.backend) {
+    const FrameJob job{.points = points, .d = m.d, .settings = m.settings, .views = views, .sink = &sink, .stages = m.report.stages,
+                       .progress = m.progress, .plan = plan ? &*plan : nullptr};
+    if (!plan) {
+      m.report.points_splatted = m.backend->render_mvr(job);
+    } else {
+      const WarpStats st = m.backend->render_warped(job);
+      m.report.holes = st.holes;
+      m.report.points_splatted = st.points_splatted;
+    }
+  } else if (!plan) {
     m.report.points_splatted = m.report.stages.time(
-        "splat", [&] { return render_mvr_views(m.points->points(), m.d, m.settings, views, sink, &m.mvr, m.progress); });
+        "splat", [&] { return render_mvr_views(points, m.d, m.settings, views, sink, &m.mvr, m.progress); });
   } else {
     static const PreviousFrame kFirstFrame;
     const WarpStats st = render_warped_views(
-        m.points->points(), m.d, m.settings, views, kFirstFrame,
+        points, m.d, m.settings, *plan, views, kFirstFrame,
         [&](ViewId v, std::span<const Rgba8> color, std::span<const float>) { sink(v, color); }, m.report.stages, nullptr, &m.warp);
     m.report.holes = st.holes;
     m.report.points_splatted = st.points_splatted;

@@ -17,10 +17,6 @@ namespace px {
 namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
-// Neighbouring samples belong to one surface when their depths differ by at most this
-// many pixel footprints (a surface inclined up to ~72 degrees to the panel); the same
-// bound decides when two references see the same surface.
-constexpr float kSurfaceSlope = 3.0f;
 // The area warp: a view pixel less covered than this is a hole (partly: what covers it stays
 // in front of the filling). On 256 views at 48 x 27, before the background plane's rule
 // below, 0.99 scored 0.0044 (default scene) and 0.0051 (dragon) SSIM above 0.5, which
@@ -152,47 +148,6 @@ void resolve_warped(const LineImage& target, const std::vector<std::uint8_t>& ho
 
 }  // namespace
 
-bool uses_area_warp(const RenderSettings& s) {
-  return warps(s.method) && s.quality == WarpQuality::Fast && s.supersample > 1 && s.method != Method::MdibrPaper;
-}
-
-WarpGeometry warp_geometry(const ViewPoints& points, const Display& d, int S) {
-  WarpGeometry g;
-  g.W = d.lenses_x() * S;
-  g.H = d.lenses_y() * S;
-  g.kx = float(g.W / d.zpp_width_m());
-  g.ky = float(g.H / d.zpp_height_m());
-  // A subpixel's footprint on the ZPP, metres: the unit of the surface-joining bound.
-  g.join = kSurfaceSlope * float(std::max(d.zpp_width_m() / g.W, d.zpp_height_m() / g.H));
-  const auto [qmin, qmax] = points.depth_range();
-  g.q_background = qmax + std::max(0.1f * (qmax - qmin), 4.0f * g.join);
-  return g;
-}
-
-Margin reference_margin(const ViewPoints& points, const Display& d) {
-  const auto [qmin, qmax] = points.depth_range();
-  const double q = std::max(std::fabs(double(qmin)), std::fabs(double(qmax)));
-  // The farthest any point moves across the grid, view pixels (each axis), capped.
-  const auto margin = [&](double baseline, double px_per_m, int view) {
-    const double shift = q * baseline * px_per_m;
-    return std::isfinite(shift) ? int(std::min(std::ceil(shift), double(view / 4))) : view / 4;
-  };
-  return {margin(std::fabs(d.slope_x(d.views_x() - 1) - d.slope_x(0)), d.lenses_x() / d.zpp_width_m(), d.lenses_x()),
-          margin(std::fabs(d.slope_y(d.views_y() - 1) - d.slope_y(0)), d.lenses_y() / d.zpp_height_m(), d.lenses_y())};
-}
-
-PassSources pass_sources(double s, double s_a, bool has_b, double s_b, float k, bool vertical) {
-  // v moves by -(s_y - s_y,src) q k_y: the negation is exact, so float(-(x k)) = -float(x k).
-  const float sign = vertical ? -1.0f : 1.0f;
-  PassSources p;
-  p.shift_a = sign * float((s - s_a) * k);
-  if (has_b) {
-    p.shift_b = sign * float((s - s_b) * k);
-    p.weight_b = s_b != s_a ? float((s - s_a) / (s_b - s_a)) : 0.0f;
-  }
-  return p;
-}
-
 struct WarpWorkspace::Impl {
   tbb::enumerable_thread_specific<ThreadState> threads;
   std::vector<SplatTarget> targets;
@@ -200,8 +155,7 @@ struct WarpWorkspace::Impl {
   std::vector<Ref> refs;  // this frame's, when the caller keeps none
   std::vector<Ref> fine;  // the area warp's references, R x finer than the views
   std::vector<ViewId> all_views;
-  std::vector<std::pair<int, std::vector<int>>> columns;
-  std::vector<int> column_slot;
+  ViewColumns columns;
 };
 
 WarpWorkspace::WarpWorkspace() : impl_(std::make_unique<Impl>()) {}
@@ -209,288 +163,99 @@ WarpWorkspace::~WarpWorkspace() = default;
 WarpWorkspace::WarpWorkspace(WarpWorkspace&&) noexcept = default;
 WarpWorkspace& WarpWorkspace::operator=(WarpWorkspace&&) noexcept = default;
 
-WarpStats render_warped_views(const ViewPoints& points, const Display& d, const RenderSettings& settings,
-                              std::span<const ViewId> views_in, const PreviousFrame& prev, const ViewSink& sink,
-                              StageTimer& timer, std::vector<ReferenceView>* refs_out, WarpWorkspace* workspace) {
-  const Method method = settings.method;
-  PX_ASSERT(warps(method));
-  std::optional<WarpWorkspace> local;
-  WarpWorkspace::Impl& ws = workspace ? workspace->impl() : local.emplace().impl();
-  // The references are splatted at R x the view size; the warp runs at S x: S = R (high
-  // quality: supersampled warp, box filter), or S = 1 (fast: the area warp from references
-  // R x finer, render_settings.h).
-  const int R = settings.supersample;
-  PX_ASSERT(points.supersample() == R);
-  const bool area = uses_area_warp(settings);
-  const int S = area ? 1 : R;
-  const int nx = d.views_x(), ny = d.views_y(), Lx = d.lenses_x(), Ly = d.lenses_y();
-  const WarpGeometry g = warp_geometry(points, d, S);
-  const int W = g.W, H = g.H;
-  const float kx = g.kx, ky = g.ky, join = g.join;
-  const float join_fine = join / float(R);  // the area warp's: at the references' footprint
-  // The background plane: just behind the farthest point, so that it warps like a surface.
-  const float q_bg = g.q_background;
+namespace {
 
-  std::span<const ViewId> views = views_in;
-  if (views.empty()) {
-    ws.all_views.clear();
-    for (int b = 0; b < ny; ++b)
-      for (int a = 0; a < nx; ++a) ws.all_views.push_back({a, b});
-    views = ws.all_views;
-  }
-  // Columns of views, ascending, each with its rows (kept between frames: no allocation).
-  std::vector<std::pair<int, std::vector<int>>>& columns = ws.columns;
-  for (auto& c : columns) c.second.clear();
-  {
-    std::vector<int>& slot = ws.column_slot;
-    slot.assign(std::size_t(nx), -1);
-    std::size_t used = 0;
-    for (ViewId v : views) slot[std::size_t(v.a)] = 0;
-    for (int a = 0; a < nx; ++a) {
-      if (slot[std::size_t(a)] < 0) continue;
-      if (used == columns.size()) columns.emplace_back();
-      columns[used].first = a;
-      slot[std::size_t(a)] = int(used++);
-    }
-    columns.resize(used);
-    for (ViewId v : views) columns[std::size_t(slot[std::size_t(v.a)])].second.push_back(v.b);
-  }
+// A frame of a warping method as both qualities run it: the plan, the views by column, the
+// references (the caller's storage when it keeps them), the previous frame and the sink.
+struct WarpRun {
+  const ViewPoints& points;
+  const Display& d;
+  const RenderSettings& settings;
+  const WarpPlan& plan;
+  const PreviousFrame& prev;
+  const ViewSink& sink;
+  WarpWorkspace::Impl& ws;
+  std::vector<Ref>& refs;
+  std::size_t view_px;  // L_x L_y
+};
+
+// The frame's walk, shared by both qualities (Path: HighPath or AreaPath, what differs): the
+// references splatted in parallel, then blocks of adjacent view columns in parallel, each
+// column's horizontal pass once, then its views row by row: vertical pass, hole filling,
+// resolve, the sink. Stage times (the threads' time per stage, scaled to the wall clock) go to
+// timer.
+template <class Path>
+WarpStats warp_frame(const WarpRun& run, Path& path, StageTimer& timer) {
+  const WarpPlan& plan = run.plan;
+  const Display& d = run.d;
+  WarpWorkspace::Impl& ws = run.ws;
+  const auto& columns = ws.columns.columns;
+  const int nx = d.views_x();
 
   // References, splatted into the caller's storage when it keeps them (the previous frame's
   // buffers come back that way, so a stream of frames reuses them).
   const auto t_ref = std::chrono::steady_clock::now();
-  const bool single = method == Method::Dibr;
-  const bool paper = method == Method::MdibrPaper;
-  std::vector<Ref>& refs = refs_out ? *refs_out : ws.refs;
-  const std::size_t n_refs = reference_count(method);
-  refs.resize(n_refs);
-  ws.targets.resize(n_refs);
-  if (area) ws.fine.resize(n_refs);
-  ws.selections.resize(n_refs);
-  // Their margin (guard band), view pixels each side; dibr's one reference is the centre view.
-  const Margin mv = settings.guard_band && !single ? reference_margin(points, d) : Margin{};
+  run.refs.resize(plan.n_refs);
+  ws.targets.resize(plan.n_refs);
+  ws.selections.resize(plan.n_refs);
+  path.prepare_references();
   std::array<std::size_t, 4> splatted{};
-  tbb::parallel_for(0, int(n_refs), [&](int r) {
-    const std::size_t i = std::size_t(r);
-    const ViewId corner = d.corner(kCorners[i]);
-    const double sx = single ? 0.0 : d.slope_x(corner.a), sy = single ? 0.0 : d.slope_y(corner.b);
-    if (area) {
-      Ref& fine = ws.fine[i];
-      splatted[i] = splat_reference(points, (Lx + 2 * mv.x) * R, (Ly + 2 * mv.y) * R, {mv.x * R, mv.y * R}, sx, sy,
-                                    settings.background, q_bg, ws.targets[i], ws.selections[i], fine);
-      downsample_reference(fine, R, refs[i]);
-      mark_joins(fine.image, join_fine);  // once, as below
-      return;
-    }
-    splatted[i] = splat_reference(points, W + 2 * mv.x * S, H + 2 * mv.y * S, {mv.x * S, mv.y * S}, sx, sy, settings.background,
-                                  q_bg, ws.targets[i], ws.selections[i], refs[i]);
-    mark_joins(refs[i].image, join);  // once; every column warps each reference
-  });
+  tbb::parallel_for(0, int(plan.n_refs), [&](int r) { splatted[std::size_t(r)] = path.splat_reference(std::size_t(r)); });
   WarpStats total;
   for (std::size_t n : splatted) total.points_splatted += n;
   timer.add("references", ms_since(t_ref));
 
-  HoleFillContext fill{refs, prev.refs, kx, ky, join, q_bg, settings.background};
-  const bool fill_holes_on = method != Method::MdibrNoHoles;
-  const std::size_t view_px = std::size_t(Lx) * Ly;
-  if (!prev.empty()) PX_ASSERT(prev.depth.size() == view_px * std::size_t(nx) * ny);
-
+  HoleFillContext fill{run.refs, run.prev.refs, plan.g.kx, plan.g.ky, plan.g.join, plan.g.q_background, run.settings.background};
+  if (!run.prev.empty()) PX_ASSERT(run.prev.depth.size() == run.view_px * std::size_t(nx) * d.views_y());
   for (ThreadState& ts : ws.threads) {
     ts.stats = WarpStats{};
     ts.ms_horizontal = ts.ms_vertical = ts.ms_fill = ts.ms_resolve = 0;
   }
   const auto t_warp = std::chrono::steady_clock::now();
-  const double sy_top = single ? 0.0 : d.slope_y(d.corner(Corner::TopLeft).b);
-  const double sy_bottom = single ? 0.0 : d.slope_y(d.corner(Corner::BottomLeft).b);
-  const std::size_t tl = index_of(Corner::TopLeft), tr = index_of(Corner::TopRight);
-  const std::size_t bl = index_of(Corner::BottomLeft), br = index_of(Corner::BottomRight);
-
-  // Horizontal pass of column slot `slot` (view column slope sx): the references' rows warped
-  // to the column (top pair and bottom pair, or dibr's one), transposed so columns are lines.
-  // High: at S x the view size. Fast (area): at the references' resolution, then split into
-  // view pixels of two layers, so that an edge pixel's two surfaces move apart in the
-  // vertical pass.
-  const auto horizontal = [&](ThreadState& ts, std::size_t slot, double sx) {
-    const auto pass = [&](std::size_t l, const std::size_t* r, bool top) {
-      const Ref& ra = area ? ws.fine[l] : refs[l];
-      const Ref* rb = r ? (area ? &ws.fine[*r] : &refs[*r]) : nullptr;
-      const PassSources p = pass_sources(sx, ra.sx, rb != nullptr, rb ? rb->sx : 0.0, area ? kx * float(R) : kx, false);
-      // Every row, the margin's too (the vertical pass brings them onto the view); each to
-      // the view's width.
-      warp_pass(ra.image, p.shift_a, rb ? &rb->image : nullptr, p.shift_b, p.weight_b, area ? Lx * R : W, ra.margin.x,
-                area ? join_fine : join, paper, ts.scratch, ts.row_major);
-      if (!area) {
-        LineImage& out = (top ? ts.top : ts.bottom)[slot];
-        transpose(ts.row_major, out);
-        mark_joins(out, join);  // once; every view of the column warps it
-        return;
-      }
-      ThreadState::Layers& out = (top ? ts.area_top : ts.area_bottom)[slot];
-      const int rows_fine = ts.row_major.lines, n_fine = ts.row_major.length;
-      ts.area_front.resize(rows_fine, Lx);
-      ts.area_back.resize(rows_fine, Lx);
-      ts.premul.resize(std::size_t(n_fine));
-      for (int y = 0; y < rows_fine; ++y) {
-        const float* q = ts.row_major.q_line(y);
-        const Rgba8* rgb = ts.row_major.c_line(y);
-        for (int i = 0; i < n_fine; ++i)  // a hole (q = +inf) covers nothing
-          ts.premul[std::size_t(i)] = q[i] < kInf ? Premul{float(red(rgb[i])), float(green(rgb[i])), float(blue(rgb[i])), 1.0f} : Premul{};
-        split_layers(q, ts.premul.data(), Lx, R, join, ts.area_front.q_line(y), ts.area_front.c_line(y), ts.area_back.q_line(y),
-                     ts.area_back.c_line(y));
-      }
-      transpose(ts.area_front, out.front);
-      transpose(ts.area_back, out.back);
-      prepare_lines(out.front, join_fine);  // once; every view of the column warps them
-      prepare_lines(out.back, join_fine);
-    };
-    if (single) {
-      pass(0, nullptr, true);
-    } else {
-      pass(tl, &tr, true);
-      pass(bl, &br, false);
-    }
-  };
-
-  // The area warp's vertical pass of views [k0, k1) of column slot `slot` (rows[k]: their
-  // rows) at view resolution, all at once: they warp the same top and bottom layers, only
-  // their shifts and weights differ (area_warp_views: one AVX-512 lane a view). Each column of
-  // the layers to the views' L_y pixels; view k - k0 lands in ts.view_q/view_c at area_view.
-  const auto area_view = [&](std::size_t slot, std::size_t v) { return (slot * kAreaViews + v) * view_px; };
-  const auto area_vertical_views = [&](ThreadState& ts, std::size_t slot, const std::vector<int>& rows, std::size_t k0,
-                                       std::size_t k1) {
-    const ThreadState::Layers& top = ts.area_top[slot];
-    const ThreadState::Layers& bottom = ts.area_bottom[slot];
-    const int n_views = int(k1 - k0);
-    std::array<float, kAreaViews> shift_top{}, shift_bottom{}, weight_b{};
-    for (int v = 0; v < n_views; ++v) {
-      const double sy = d.slope_y(rows[k0 + std::size_t(v)]);
-      shift_top[std::size_t(v)] = float(-(sy - sy_top) * ky);
-      shift_bottom[std::size_t(v)] = single ? 0.0f : float(-(sy - sy_bottom) * ky);
-      weight_b[std::size_t(v)] = pass_sources(sy, sy_top, !single, sy_bottom, ky, true).weight_b;
-    }
-    std::array<float*, kAreaViews> out_q{};
-    std::array<Premul*, kAreaViews> out_c{};
-    for (int x = 0; x < Lx; ++x) {
-      for (int v = 0; v < n_views; ++v) {
-        const std::size_t o = area_view(slot, std::size_t(v)) + std::size_t(x) * Ly;
-        out_q[std::size_t(v)] = ts.view_q.data() + o;
-        out_c[std::size_t(v)] = ts.view_c.data() + o;
-      }
-      const auto line = [&](const CoverageImage& img) {
-        AreaLine l = img.line(x);
-        l.origin = float(mv.y);  // the references' margin, view pixels
-        return l;
-      };
-      const AreaSource st{line(top.front), line(top.back), 0.0f};
-      const AreaSource sb = single ? AreaSource{} : AreaSource{line(bottom.front), line(bottom.back), 0.0f};
-      area_warp_views(st, sb, shift_top.data(), shift_bottom.data(), weight_b.data(), n_views, Ly, R, join, ts.area, out_q.data(),
-                      out_c.data());
-    }
-  };
-
-  // One view of the area warp's vertical pass (warped at `view`, area_view) into ts.target:
-  // coverage to holes.
-  const auto area_vertical = [&](ThreadState& ts, std::size_t view) {
-    const float* const view_q = ts.view_q.data() + view;
-    const Premul* const view_c = ts.view_c.data() + view;
-    // Pixels not wholly covered are holes: hole filling finds what their uncovered part
-    // shows (area_resolve: laid under what covers the rest). On 256 views this and the rule
-    // for the background plane score 0.0004 (default scene, minimum +0.019) and 0.0022
-    // (dragon) above filling every partly covered pixel (docs/performance.md).
-    LineImage& target = ts.target;
-    target.resize(Lx, Ly);
-    for (std::size_t i = 0; i < view_px; ++i) {
-      const Premul p = view_c[i];
-      if (p.a >= 0.5f && p.a < kCovered && !(view_q[i] < q_bg)) {
-        // Mostly the background plane: the rest is background too (hole filling would see a
-        // gap bounded by the surface beside it, and copy that surface in).
-        target.q[i] = view_q[i];
-        target.color[i] = over(p, settings.background);
-      } else if (p.a < kCovered) {
-        target.q[i] = kInf;
-      } else {
-        target.q[i] = view_q[i];
-        target.color[i] = over(Premul{p.r / p.a, p.g / p.a, p.b / p.a, 1.0f}, 0);
-      }
-    }
-  };
-
-  // The area warp's view from its filled target: what covers a hole's pixel over what the
-  // filling found; the depth as resolve_warped gives it.
-  const auto area_resolve = [&](ThreadState& ts, std::size_t view) {
-    const Premul* const view_c = ts.view_c.data() + view;
-    ts.color.resize(view_px);
-    ts.depth.resize(view_px);
-    for (int x = 0; x < Lx; ++x)
-      for (int y = 0; y < Ly; ++y) {
-        const std::size_t i = std::size_t(x) * Ly + std::size_t(y), o = std::size_t(y) * Lx + std::size_t(x);
-        const bool hole = ts.holes.mask[i];
-        ts.color[o] = hole ? over(view_c[i], ts.target.color[i]) : ts.target.color[i];
-        const float q = ts.target.q[i];
-        ts.depth[o] = !(q < q_bg) ? kInf : hole ? std::numeric_limits<float>::quiet_NaN() : q;
-      }
-  };
-
   const std::size_t n_blocks = (columns.size() + kColumnBlock - 1) / kColumnBlock;
   tbb::parallel_for(std::size_t(0), n_blocks, [&](std::size_t block) {
     ThreadState& ts = ws.threads.local();
     const std::size_t c0 = block * kColumnBlock, c1 = std::min(columns.size(), c0 + kColumnBlock);
-    ts.top.resize(kColumnBlock);
-    ts.bottom.resize(kColumnBlock);
-    ts.area_top.resize(kColumnBlock);
-    ts.area_bottom.resize(kColumnBlock);
+    path.start_block(ts);
     auto t0 = std::chrono::steady_clock::now();
     std::size_t rows = 0;
     for (std::size_t c = c0; c < c1; ++c) {
-      horizontal(ts, c - c0, d.slope_x(columns[c].first));
+      path.horizontal(ts, c - c0, d.slope_x(columns[c].first));
       rows = std::max(rows, columns[c].second.size());
     }
     ts.ms_horizontal += ms_since(t0);
-    // Row by row over the block's columns. The area warp warps each column's views kAreaViews
-    // rows at a time (they share the sources), then finishes them row by row as high does.
-    const std::size_t group = area ? std::size_t(kAreaViews) : std::max<std::size_t>(rows, 1);
-    if (area) {
-      ts.view_q.resize(std::size_t(kColumnBlock) * kAreaViews * view_px);
-      ts.view_c.resize(ts.view_q.size());
-    }
+    // Row by row over the block's columns, `group` rows at a time (the area warp's vertical
+    // pass warps a column's views kAreaViews rows at once; they share the sources).
+    const std::size_t group = path.group(rows);
     for (std::size_t k0 = 0; k0 < rows; k0 += group) {
       const std::size_t k1 = std::min(rows, k0 + group);
-      if (area) {
-        t0 = std::chrono::steady_clock::now();
-        for (std::size_t c = c0; c < c1; ++c)
-          if (k0 < columns[c].second.size()) area_vertical_views(ts, c - c0, columns[c].second, k0, std::min(k1, columns[c].second.size()));
-        ts.ms_vertical += ms_since(t0);
-      }
+      t0 = std::chrono::steady_clock::now();
+      for (std::size_t c = c0; c < c1; ++c)
+        if (k0 < columns[c].second.size()) path.vertical_group(ts, c - c0, columns[c].second, k0, std::min(k1, columns[c].second.size()));
+      ts.ms_vertical += ms_since(t0);
       for (std::size_t k = k0; k < k1; ++k) {
         for (std::size_t c = c0; c < c1; ++c) {
           if (k >= columns[c].second.size()) continue;
           const int a = columns[c].first, b = columns[c].second[k];
           const double sx = d.slope_x(a), sy = d.slope_y(b);
-          // Vertical pass: v moves by -(s_y - s_y,src) q k_y (rows grow downwards).
           t0 = std::chrono::steady_clock::now();
-          const PassSources p = pass_sources(sy, sy_top, !single, sy_bottom, ky, true);
-          if (area) {
-            area_vertical(ts, area_view(c - c0, k - k0));
-          } else {
-            warp_pass(ts.top[c - c0], p.shift_a, single ? nullptr : &ts.bottom[c - c0], p.shift_b, p.weight_b, H, mv.y * S, join,
-                      paper, ts.scratch, ts.target);
-          }
+          path.vertical(ts, c - c0, k - k0, sy);
           ts.ms_vertical += ms_since(t0);
           t0 = std::chrono::steady_clock::now();
           const std::span<const float> prev_view =
-              prev.empty() ? std::span<const float>() : std::span<const float>(prev.depth.data() + ViewId{a, b}.index(nx) * view_px, view_px);
-          if (fill_holes_on) {
-            ts.stats.holes.add(fill_holes(ts.target, sx, sy, S, prev_view, Lx, Ly, fill, ts.holes));
+              run.prev.empty() ? std::span<const float>()
+                               : std::span<const float>(run.prev.depth.data() + ViewId{a, b}.index(nx) * run.view_px, run.view_px);
+          if (plan.fill_holes) {
+            ts.stats.holes.add(fill_holes(ts.target, sx, sy, plan.S, prev_view, d.lenses_x(), d.lenses_y(), fill, ts.holes));
           } else {
             ts.holes.mask.assign(ts.target.q.size(), 0);
             for (std::size_t i = 0; i < ts.target.q.size(); ++i)
-              if (!(ts.target.q[i] < kInf)) { ts.target.color[i] = settings.background; ts.holes.mask[i] = 1; ++ts.stats.holes.holes; }
+              if (!(ts.target.q[i] < kInf)) { ts.target.color[i] = run.settings.background; ts.holes.mask[i] = 1; ++ts.stats.holes.holes; }
           }
           ts.ms_fill += ms_since(t0);
           t0 = std::chrono::steady_clock::now();
-          if (area) area_resolve(ts, area_view(c - c0, k - k0));
-          else resolve_warped(ts.target, ts.holes.mask, S, Lx, Ly, q_bg, ts.color, ts.depth);
-          sink({a, b}, ts.color, ts.depth);  // (a frame's sink writes the view under its lenses)
+          path.resolve(ts, c - c0, k - k0);
+          run.sink({a, b}, ts.color, ts.depth);  // (a frame's sink writes the view under its lenses)
           ts.ms_resolve += ms_since(t0);
         }
       }
@@ -512,6 +277,235 @@ WarpStats render_warped_views(const ViewPoints& points, const Display& d, const 
   timer.add("fill_holes", ms_fill * scale);
   timer.add("resolve", ms_resolve * scale);
   return total;
+}
+
+// High quality: references splatted and warped at S x the view size, each view box-filtered
+// S x S.
+struct HighPath {
+  const WarpRun& run;
+
+  void prepare_references() {}
+  std::size_t splat_reference(std::size_t i) {
+    const WarpPlan& p = run.plan;
+    Ref& ref = run.refs[i];
+    const std::size_t n = ::px::splat_reference(run.points, p.splat_w, p.splat_h, p.splat_margin, p.refs[i].sx, p.refs[i].sy,
+                                                run.settings.background, p.g.q_background, run.ws.targets[i], run.ws.selections[i], ref);
+    mark_joins(ref.image, p.g.join);  // once; every column warps each reference
+    return n;
+  }
+  void start_block(ThreadState& ts) {
+    ts.top.resize(kColumnBlock);
+    ts.bottom.resize(kColumnBlock);
+  }
+  // The references' rows warped to the column at slope sx (top pair and bottom pair, or
+  // dibr's one), every row, the margin's too (the vertical pass brings them onto the view),
+  // each to the view's width; transposed so columns are lines.
+  void horizontal(ThreadState& ts, std::size_t slot, double sx) {
+    const WarpPlan& p = run.plan;
+    const auto pass = [&](std::size_t l, const std::size_t* r, bool top) {
+      const Ref& ra = run.refs[l];
+      const Ref* rb = r ? &run.refs[*r] : nullptr;
+      const PassSources ps = p.horizontal(sx, top);
+      warp_pass(ra.image, ps.shift_a, rb ? &rb->image : nullptr, ps.shift_b, ps.weight_b, p.row_w, ra.margin.x, p.g.join, p.paper,
+                ts.scratch, ts.row_major);
+      LineImage& out = (top ? ts.top : ts.bottom)[slot];
+      transpose(ts.row_major, out);
+      mark_joins(out, p.g.join);  // once; every view of the column warps it
+    };
+    if (p.single) {
+      pass(0, nullptr, true);
+    } else {
+      const std::size_t tr = index_of(Corner::TopRight), br = index_of(Corner::BottomRight);
+      pass(index_of(Corner::TopLeft), &tr, true);
+      pass(index_of(Corner::BottomLeft), &br, false);
+    }
+  }
+  std::size_t group(std::size_t rows) const { return std::max<std::size_t>(rows, 1); }
+  void vertical_group(ThreadState&, std::size_t, const std::vector<int>&, std::size_t, std::size_t) {}
+  // Vertical pass: v moves by -(s_y - s_y,src) q k_y (rows grow downwards).
+  void vertical(ThreadState& ts, std::size_t slot, std::size_t, double sy) {
+    const WarpPlan& p = run.plan;
+    const PassSources ps = p.vertical(sy);
+    warp_pass(ts.top[slot], ps.shift_a, p.single ? nullptr : &ts.bottom[slot], ps.shift_b, ps.weight_b, p.g.H, p.margin.y, p.g.join,
+              p.paper, ts.scratch, ts.target);
+  }
+  void resolve(ThreadState& ts, std::size_t, std::size_t) {
+    resolve_warped(ts.target, ts.holes.mask, run.plan.S, run.d.lenses_x(), run.d.lenses_y(), run.plan.g.q_background, ts.color,
+                   ts.depth);
+  }
+};
+
+// Fast quality, the area warp: references splatted R x finer than the views and warped at the
+// view's own resolution with exact area weights; the horizontal pass at the references'
+// resolution, then split into view pixels of two layers, so that an edge pixel's two surfaces
+// move apart in the vertical pass; no box filter.
+struct AreaPath {
+  const WarpRun& run;
+
+  void prepare_references() { run.ws.fine.resize(run.plan.n_refs); }
+  std::size_t splat_reference(std::size_t i) {
+    const WarpPlan& p = run.plan;
+    Ref& fine = run.ws.fine[i];
+    const std::size_t n = ::px::splat_reference(run.points, p.splat_w, p.splat_h, p.splat_margin, p.refs[i].sx, p.refs[i].sy,
+                                                run.settings.background, p.g.q_background, run.ws.targets[i], run.ws.selections[i], fine);
+    downsample_reference(fine, p.R, run.refs[i]);
+    mark_joins(fine.image, p.join_fine);  // once, as high does
+    return n;
+  }
+  void start_block(ThreadState& ts) {
+    ts.area_top.resize(kColumnBlock);
+    ts.area_bottom.resize(kColumnBlock);
+    ts.view_q.resize(std::size_t(kColumnBlock) * kAreaViews * run.view_px);
+    ts.view_c.resize(ts.view_q.size());
+  }
+  void horizontal(ThreadState& ts, std::size_t slot, double sx) {
+    const WarpPlan& p = run.plan;
+    const int Lx = run.d.lenses_x();
+    const auto pass = [&](std::size_t l, const std::size_t* r, bool top) {
+      const Ref& ra = run.ws.fine[l];
+      const Ref* rb = r ? &run.ws.fine[*r] : nullptr;
+      const PassSources ps = p.horizontal(sx, top);
+      warp_pass(ra.image, ps.shift_a, rb ? &rb->image : nullptr, ps.shift_b, ps.weight_b, p.row_w, ra.margin.x, p.join_fine, p.paper,
+                ts.scratch, ts.row_major);
+      ThreadState::Layers& out = (top ? ts.area_top : ts.area_bottom)[slot];
+      const int rows_fine = ts.row_major.lines, n_fine = ts.row_major.length;
+      ts.area_front.resize(rows_fine, Lx);
+      ts.area_back.resize(rows_fine, Lx);
+      ts.premul.resize(std::size_t(n_fine));
+      for (int y = 0; y < rows_fine; ++y) {
+        const float* q = ts.row_major.q_line(y);
+        const Rgba8* rgb = ts.row_major.c_line(y);
+        for (int i = 0; i < n_fine; ++i)  // a hole (q = +inf) covers nothing
+          ts.premul[std::size_t(i)] = q[i] < kInf ? Premul{float(red(rgb[i])), float(green(rgb[i])), float(blue(rgb[i])), 1.0f} : Premul{};
+        split_layers(q, ts.premul.data(), Lx, p.R, p.g.join, ts.area_front.q_line(y), ts.area_front.c_line(y), ts.area_back.q_line(y),
+                     ts.area_back.c_line(y));
+      }
+      transpose(ts.area_front, out.front);
+      transpose(ts.area_back, out.back);
+      prepare_lines(out.front, p.join_fine);  // once; every view of the column warps them
+      prepare_lines(out.back, p.join_fine);
+    };
+    if (p.single) {
+      pass(0, nullptr, true);
+    } else {
+      const std::size_t tr = index_of(Corner::TopRight), br = index_of(Corner::BottomRight);
+      pass(index_of(Corner::TopLeft), &tr, true);
+      pass(index_of(Corner::BottomLeft), &br, false);
+    }
+  }
+  std::size_t group(std::size_t) const { return std::size_t(kAreaViews); }
+  // Where view v of the group of column slot `slot` is warped to (ts.view_q / view_c).
+  std::size_t view_at(std::size_t slot, std::size_t v) const { return (slot * kAreaViews + v) * run.view_px; }
+  // The vertical pass of views [k0, k1) of column slot `slot` (rows[k]: their rows) at view
+  // resolution, all at once: they warp the same top and bottom layers, only their shifts and
+  // weights differ (area_warp_views: one AVX-512 lane a view). Each column of the layers to
+  // the views' L_y pixels; view k - k0 lands at view_at.
+  void vertical_group(ThreadState& ts, std::size_t slot, const std::vector<int>& rows, std::size_t k0, std::size_t k1) {
+    const WarpPlan& p = run.plan;
+    const int Lx = run.d.lenses_x(), Ly = run.d.lenses_y();
+    const ThreadState::Layers& top = ts.area_top[slot];
+    const ThreadState::Layers& bottom = ts.area_bottom[slot];
+    const int n_views = int(k1 - k0);
+    std::array<float, kAreaViews> shift_top{}, shift_bottom{}, weight_b{};
+    for (int v = 0; v < n_views; ++v) {
+      const double sy = run.d.slope_y(rows[k0 + std::size_t(v)]);
+      shift_top[std::size_t(v)] = float(-(sy - p.sy_top) * p.g.ky);
+      shift_bottom[std::size_t(v)] = p.single ? 0.0f : float(-(sy - p.sy_bottom) * p.g.ky);
+      weight_b[std::size_t(v)] = p.vertical(sy).weight_b;
+    }
+    std::array<float*, kAreaViews> out_q{};
+    std::array<Premul*, kAreaViews> out_c{};
+    for (int x = 0; x < Lx; ++x) {
+      for (int v = 0; v < n_views; ++v) {
+        const std::size_t o = view_at(slot, std::size_t(v)) + std::size_t(x) * Ly;
+        out_q[std::size_t(v)] = ts.view_q.data() + o;
+        out_c[std::size_t(v)] = ts.view_c.data() + o;
+      }
+      const auto line = [&](const CoverageImage& img) {
+        AreaLine l = img.line(x);
+        l.origin = float(p.guard.y);  // the references' margin, view pixels
+        return l;
+      };
+      const AreaSource st{line(top.front), line(top.back), 0.0f};
+      const AreaSource sb = p.single ? AreaSource{} : AreaSource{line(bottom.front), line(bottom.back), 0.0f};
+      area_warp_views(st, sb, shift_top.data(), shift_bottom.data(), weight_b.data(), n_views, Ly, p.R, p.g.join, ts.area, out_q.data(),
+                      out_c.data());
+    }
+  }
+  // One view of the group (warped by vertical_group) into ts.target: coverage to holes.
+  void vertical(ThreadState& ts, std::size_t slot, std::size_t v, double) {
+    const std::size_t view = view_at(slot, v);
+    const float q_bg = run.plan.g.q_background;
+    const float* const view_q = ts.view_q.data() + view;
+    const Premul* const view_c = ts.view_c.data() + view;
+    // Pixels not wholly covered are holes: hole filling finds what their uncovered part
+    // shows (resolve: laid under what covers the rest). On 256 views this and the rule for
+    // the background plane score 0.0004 (default scene, minimum +0.019) and 0.0022 (dragon)
+    // above filling every partly covered pixel (docs/performance.md).
+    LineImage& target = ts.target;
+    target.resize(run.d.lenses_x(), run.d.lenses_y());
+    for (std::size_t i = 0; i < run.view_px; ++i) {
+      const Premul c = view_c[i];
+      if (c.a >= 0.5f && c.a < kCovered && !(view_q[i] < q_bg)) {
+        // Mostly the background plane: the rest is background too (hole filling would see a
+        // gap bounded by the surface beside it, and copy that surface in).
+        target.q[i] = view_q[i];
+        target.color[i] = over(c, run.settings.background);
+      } else if (c.a < kCovered) {
+        target.q[i] = kInf;
+      } else {
+        target.q[i] = view_q[i];
+        target.color[i] = over(Premul{c.r / c.a, c.g / c.a, c.b / c.a, 1.0f}, 0);
+      }
+    }
+  }
+  // The view from its filled target: what covers a hole's pixel over what the filling found;
+  // the depth as resolve_warped gives it.
+  void resolve(ThreadState& ts, std::size_t slot, std::size_t v) {
+    const float q_bg = run.plan.g.q_background;
+    const Premul* const view_c = ts.view_c.data() + view_at(slot, v);
+    const int Lx = run.d.lenses_x(), Ly = run.d.lenses_y();
+    ts.color.resize(run.view_px);
+    ts.depth.resize(run.view_px);
+    for (int x = 0; x < Lx; ++x)
+      for (int y = 0; y < Ly; ++y) {
+        const std::size_t i = std::size_t(x) * Ly + std::size_t(y), o = std::size_t(y) * Lx + std::size_t(x);
+        const bool hole = ts.holes.mask[i];
+        ts.color[o] = hole ? over(view_c[i], ts.target.color[i]) : ts.target.color[i];
+        const float q = ts.target.q[i];
+        ts.depth[o] = !(q < q_bg) ? kInf : hole ? std::numeric_limits<float>::quiet_NaN() : q;
+      }
+  }
+};
+
+WarpStats warp_views_high(const WarpRun& run, StageTimer& timer) {
+  HighPath path{run};
+  return warp_frame(run, path, timer);
+}
+
+WarpStats warp_views_fast(const WarpRun& run, StageTimer& timer) {
+  AreaPath path{run};
+  return warp_frame(run, path, timer);
+}
+
+}  // namespace
+
+WarpStats render_warped_views(const ViewPoints& points, const Display& d, const RenderSettings& settings, const WarpPlan& plan,
+                              std::span<const ViewId> views, const PreviousFrame& prev, const ViewSink& sink, StageTimer& timer,
+                              std::vector<ReferenceView>* refs_out, WarpWorkspace* workspace) {
+  PX_ASSERT(warps(settings.method) && plan.method == settings.method);
+  PX_ASSERT(points.supersample() == plan.R);
+  std::optional<WarpWorkspace> local;
+  WarpWorkspace::Impl& ws = workspace ? workspace->impl() : local.emplace().impl();
+  if (views.empty()) {
+    ws.all_views.clear();
+    for (int b = 0; b < d.views_y(); ++b)
+      for (int a = 0; a < d.views_x(); ++a) ws.all_views.push_back({a, b});
+    views = ws.all_views;
+  }
+  ws.columns.assign(views, d.views_x());  // (kept between frames: no allocation)
+  const WarpRun run{points, d, settings, plan, prev, sink, ws, refs_out ? *refs_out : ws.refs, std::size_t(d.lenses_x()) * d.lenses_y()};
+  return plan.area ? warp_views_fast(run, timer) : warp_views_high(run, timer);
 }
 
 }  // namespace px

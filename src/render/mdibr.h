@@ -25,6 +25,7 @@
 #include "display/display.h"
 #include "holes/holes.h"
 #include "render/render_settings.h"
+#include "render/warp_plan.h"
 #include "splat/splat.h"
 #include "splat/view_points.h"
 
@@ -38,11 +39,6 @@ struct PreviousFrame {
   std::vector<float> depth;
   std::vector<ReferenceView> refs;
   bool empty() const { return depth.empty(); }
-};
-
-struct WarpStats {
-  HoleStats holes;
-  std::size_t points_splatted = 0;  // over the references
 };
 
 // Receives each finished view (L_x * L_y colour and depth as in PreviousFrame). Called
@@ -65,46 +61,17 @@ class WarpWorkspace {
   std::unique_ptr<Impl> impl_;
 };
 
-// Whether settings warp by the area warp (fast quality at a reference scale above 1, any
-// warping method but mdibr-paper, which point-samples), on either backend.
-bool uses_area_warp(const RenderSettings& settings);
-
-// The numbers a warping method's frame is warped with at S x the view size (high quality; the
-// area warp: S = 1), one source for the CPU stages and the GL backend (src/gl), so both warp alike.
-struct WarpGeometry {
-  int W = 0, H = 0;        // the references and targets, subpixels: L_x S x L_y S
-  float kx = 0, ky = 0;    // subpixels per metre on the ZPP
-  float join = 0;          // neighbouring samples within this depth are one surface (metres)
-  float q_background = 0;  // the background plane: just behind the farthest point
-};
-WarpGeometry warp_geometry(const ViewPoints& points, const Display& d, int S);
-
-// View pixels each reference carries beyond its view's frame on each side (its guard band):
-// as far as the farthest (or nearest) point moves between the first and the last view of
-// the grid, at most a quarter of the view each way. Without it, what a top reference's frame
-// crops (the top of a backdrop) reaches the views below only from the bottom references, and
-// is lost where something hides it there.
-Margin reference_margin(const ViewPoints& points, const Display& d);
-
-// A pass's sources for a target at slope s (s_x for the horizontal pass, s_y for the
-// vertical): source a at slope s_a, b (when has_b) at s_b; k subpixels per metre, flipped
-// (-k: rows grow downwards while s_y falls) for the vertical pass. weight_b: b's share
-// where both see one surface, 0 without b or where a and b coincide.
-struct PassSources {
-  float shift_a = 0, shift_b = 0, weight_b = 0;
-};
-PassSources pass_sources(double s, double s_a, bool has_b, double s_b, float k, bool vertical);
-
 // Renders the given views (all views when `views` is empty) by settings.method, a warping
-// method (not Mvr). points: prepared with settings.supersample (AllPoints, or
-// LodViewPoints). prev: the previous frame's depths and references, or empty on a first
+// method (not Mvr), as plan (plan_warp(points, d, settings)) has it: at high quality or by
+// the area warp, two paths over the one walk. points: prepared with settings.supersample
+// (AllPoints, or LodViewPoints). prev: the previous frame's depths and references, or empty on a first
 // frame; refs_out (if not null) receives this frame's references (splatted into its
 // buffers, which it may keep from an earlier frame). Stage times (wall clock, split by the
 // threads' time per stage) go to timer as "references", "warp_horizontal", "warp_vertical",
 // "fill_holes", "resolve" (the box filter and the sink). Views are finished in blocks of
 // adjacent columns, row after row within a block. workspace: scratch kept between calls
 // (null: a temporary one).
-WarpStats render_warped_views(const ViewPoints& points, const Display& d, const RenderSettings& settings,
+WarpStats render_warped_views(const ViewPoints& points, const Display& d, const RenderSettings& settings, const WarpPlan& plan,
                               std::span<const ViewId> views, const PreviousFrame& prev, const ViewSink& sink,
                               StageTimer& timer, std::vector<ReferenceView>* refs_out = nullptr,
                               WarpWorkspace* workspace = nullptr);

@@ -12,16 +12,11 @@
 #include "core/point_cloud.h"
 #include "display/display.h"
 #include "render/render_settings.h"
+#include "render/sinks.h"
 #include "splat/splat.h"
 #include "splat/view_points.h"
 
 namespace px {
-
-// Called from the rendering threads with the number of views finished so far.
-using Progress = std::function<void(std::size_t done, std::size_t total)>;
-// Receives each finished view (L_x * L_y colours, row-major). Called from worker threads,
-// for different views concurrently.
-using ColorSink = std::function<void(ViewId, std::span<const Rgba8> color)>;
 
 // What MVR keeps from one call to the next (per-thread splat targets and selections), so
 // that a stream of frames allocates nothing once it has settled. One per stream; not for

@@ -1,0 +1,20 @@
+// What a frame's stages hand back as they go, on either backend: progress, and each finished
+// view's colours.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <span>
+
+#include "core/point_cloud.h"
+#include "display/display.h"
+
+namespace px {
+
+// Called from the rendering threads with the number of views finished so far.
+using Progress = std::function<void(std::size_t done, std::size_t total)>;
+// Receives each finished view (L_x * L_y colours, row-major). Called from worker threads,
+// for different views concurrently.
+using ColorSink = std::function<void(ViewId, std::span<const Rgba8> color)>;
+
+}  // namespace px
