@@ -622,7 +622,7 @@ exits_0 "serve of 3 frames with nobody listening"
 check "serve says what it sent (got: $(cat "$work/serve.txt"))" grep -q "parallax serve: 3 frames sent" "$work/serve.txt"
 
 # A served stream rendered: report.json's "stream" counts what came.
-"$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>"$work/serve_err" &
+"$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>"$work/serve_plain_err" &
 serve_pid=$!
 "$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$work/small.json" --frames 3 --save-frames \
   --out "$work/out_stream" --quiet >/dev/null 2>"$work/stderr"
@@ -631,6 +631,7 @@ exits_0 "render --connect of a served stream"
   --json "$work/bench_stream.json" --quiet >/dev/null 2>"$work/stderr"
 exits_0 "bench --connect of a served stream"
 kill "$serve_pid"; wait "$serve_pid" 2>/dev/null
+check "serve stopped by SIGTERM quietly (got: $(cat "$work/serve_plain_err"))" test ! -s "$work/serve_plain_err"
 stream_ok() {  # stream_ok FILE: received >= 1, nothing corrupt, a latency and bytes per point
   python3 - "$1" <<'PY'
 import json, sys
@@ -644,12 +645,13 @@ check "render --connect: report.json has the stream's counts ($(grep -A3 '"strea
 check "render --connect: 3 frames written" test -s "$work/out_stream/frames/eia_0002.png"
 check "bench --connect: its JSON has the stream's counts" stream_ok "$work/bench_stream.json"
 # --accumulate: the stream's frames kept in a voxel grid; report.json says what it holds.
-"$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>/dev/null &
+"$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>"$work/serve_accumulate_err" &
 serve_pid=$!
 "$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$work/small.json" --frames 3 --accumulate 2 \
   --out "$work/out_accumulate" --quiet >/dev/null 2>"$work/stderr"
 exits_0 "render --connect --accumulate"
 kill "$serve_pid"; wait "$serve_pid" 2>/dev/null
+check "serve for --accumulate stopped by SIGTERM quietly (got: $(cat "$work/serve_accumulate_err"))" test ! -s "$work/serve_accumulate_err"
 check "render --accumulate: report.json's accumulate holds voxels from 3 frames" python3 -c "
 import json, sys
 a = json.load(open('$work/out_accumulate/report.json'))['accumulate']
@@ -682,27 +684,27 @@ serve_fails pre_plain_drc "plain.drc: not a stream frame (no radius attribute" -
   --bind "tcp://127.0.0.1:$port"
 "$px" serve --input "$work/rec" --pre-encoded --quant-bits 10 --frames 1 >/dev/null 2>"$work/stderr"
 exits_error "serve --pre-encoded with --quant-bits (frames are as recorded)"
-"$px" serve --input "$work/rec" --pre-encoded --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>"$work/serve_err" &
+"$px" serve --input "$work/rec" --pre-encoded --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>"$work/serve_pre_err" &
 serve_pid=$!
 "$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$work/small.json" --frames 3 \
   --out "$work/out_pre" --quiet >/dev/null 2>"$work/stderr"
 exits_0 "render --connect of a pre-encoded stream"
 kill "$serve_pid"; wait "$serve_pid" 2>/dev/null
 check "render --connect of a pre-encoded stream: report.json has the stream's counts" stream_ok "$work/out_pre/report.json"
-check "serve --pre-encoded stopped by SIGTERM quietly (got: $(cat "$work/serve_err"))" test ! -s "$work/serve_err"
+check "serve --pre-encoded stopped by SIGTERM quietly (got: $(cat "$work/serve_pre_err"))" test ! -s "$work/serve_pre_err"
 # The window on a stream (xvfb, as the view checks above): frames come, the screenshot is taken.
-"$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>/dev/null &
+"$px" serve --scene-points 20000 --display "$work/small.json" --bind "tcp://127.0.0.1:$port" --fps 20 --quiet 2>"$work/serve_view_err" &
 serve_pid=$!
 timeout 120 xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --connect "tcp://127.0.0.1:$port" --connect-timeout 60 \
   --display "$work/small.json" --method mdibr --frames 2 --screenshot "$work/view_stream.png" >/dev/null 2>"$work/stderr"
 exits_0 "view --connect of a served stream"
 kill "$serve_pid"; wait "$serve_pid" 2>/dev/null
+check "serve for view --connect stopped by SIGTERM quietly (got: $(cat "$work/serve_view_err"))" test ! -s "$work/serve_view_err"
 check "view --connect wrote its screenshot" test -s "$work/view_stream.png"
 timeout 60 xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --connect "tcp://127.0.0.1:$port" --connect-timeout 1 \
   --display "$work/small.json" --frames 1 >/dev/null 2>"$work/stderr"
 exits_1 "view --connect with no publisher"
 check "view --connect with no publisher: one line naming it (got: $(cat "$work/stderr"))" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'no frame within 1 s' '$work/stderr'"
-check "serve stopped by SIGTERM quietly (got: $(cat "$work/serve_err"))" test ! -s "$work/serve_err"
 
 # CURVE (docs/streaming.md, "Security"): keygen's folder, serve --curve-keys and a panel
 # with its keys; a panel with another folder's keys, or none, ends with the timeout's line.
