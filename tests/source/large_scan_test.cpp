@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -118,16 +119,29 @@ TEST(LargeScan, TheSecondRunReadsTheCacheAndAChangedFileRebuildsIt) {
   EXPECT_FALSE(third.value().from_cache);
   EXPECT_NE(third.value().cache_path, first.value().cache_path);
 
-  // The file rewritten (new size and time): rebuilt, and said so.
+  // Each stamp on its own rebuilds it, and says so; the rebuilt cache is then read.
+  const auto rebuilt = [&](const char* what, std::size_t points) {
+    StatusOr<LargeScan> changed = open_large_scan(file, d, o);
+    ASSERT_TRUE(changed.ok()) << what;
+    EXPECT_FALSE(changed.value().from_cache) << what;
+    EXPECT_NE(changed.value().cache_note.find("changed"), std::string::npos) << what << ": " << changed.value().cache_note;
+    EXPECT_EQ(changed.value().points, points) << what;
+    StatusOr<LargeScan> again = open_large_scan(file, d, o);
+    ASSERT_TRUE(again.ok()) << what;
+    EXPECT_TRUE(again.value().from_cache) << what;
+  };
+  // The same bytes, a new modification time (touched, or copied over with the same size).
+  const auto size = fs::file_size(file);
+  fs::last_write_time(file, fs::last_write_time(file) + std::chrono::seconds(1));
+  rebuilt("a new modification time", 200000);
+  // Another size, the old modification time (rewritten within the file system's clock tick,
+  // or its time set back).
+  const fs::file_time_type time = fs::last_write_time(file);
   ASSERT_TRUE(write_ply(file, terrain(200001, 3)).ok());
-  StatusOr<LargeScan> changed = open_large_scan(file, d, o);
-  ASSERT_TRUE(changed.ok());
-  EXPECT_FALSE(changed.value().from_cache);
-  EXPECT_NE(changed.value().cache_note.find("changed"), std::string::npos) << changed.value().cache_note;
-  EXPECT_EQ(changed.value().points, 200001u);
-  StatusOr<LargeScan> again = open_large_scan(file, d, o);
-  ASSERT_TRUE(again.ok());
-  EXPECT_TRUE(again.value().from_cache);
+  fs::last_write_time(file, time);
+  ASSERT_NE(fs::file_size(file), size);
+  ASSERT_EQ(fs::last_write_time(file), time);
+  rebuilt("a new size", 200001);
 }
 
 TEST(LargeScan, ADamagedCacheIsRebuiltNeverTrusted) {
