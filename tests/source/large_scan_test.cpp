@@ -86,10 +86,11 @@ TEST(LargeScan, OutOfCoreBuildsTheLevelsOfTheWholeCloudInMemory) {
   const Lod& lod = scan.value().lod;
   ASSERT_EQ(lod.levels.size(), ref.levels.size());
   for (std::size_t l = 0; l < ref.levels.size(); ++l) {
-    // The out-of-core grid comes from bounds in double: a cell edge may differ in its last
-    // float bit, moving a point or two across a cell boundary.
-    const double n = double(ref.levels[l].size());
-    EXPECT_NEAR(double(lod.levels[l].size()), n, 1e-3 * n + 2) << l;
+    // Equal cell for cell (measured: 15,669, 4,044, 1,016 and 251 cells at both): the
+    // out-of-core grid's bounds, placed in double from the blocks', round to the placed
+    // cloud's float bounds. A grid 5e-8 m off in x alone moves points across cell edges: 5
+    // cells fewer at level 0, 1 more at levels 1 and 2.
+    EXPECT_EQ(lod.levels[l].size(), ref.levels[l].size()) << l;
   }
   EXPECT_GT(lod.levels.front().cell, 0.0f);  // no level 0
 }
