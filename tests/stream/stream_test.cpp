@@ -255,6 +255,70 @@ TEST(StreamLoopback, BadMessagesAreCountedAndTheLastGoodFrameKept) {
   EXPECT_EQ(source.stats().corrupt, corrupt);
 }
 
+// A message whose header and CRC are good but whose Draco payload is not passes every check
+// before the decoder: the decoder counts it corrupt (not received), and the last good frame
+// stays the one rendered.
+TEST(StreamLoopback, AGoodHeaderOverBadDracoIsCorruptAndTheLastGoodFrameKept) {
+  std::unique_ptr<Publisher> pub = publisher();
+  ASSERT_TRUE(pub);
+  StatusOr<std::unique_ptr<StreamSource>> opened = open_stream_source(source_options(pub->endpoint()));
+  ASSERT_TRUE(opened.ok()) << opened.status().message();
+  StreamSource& source = *opened.value();
+  StageTimer timer;
+  std::uint64_t next = 0;
+  PointCloud first;
+  {
+    Repeater r(*pub, 300);
+    StatusOr<PointCloud> got = source.load(0, timer);
+    ASSERT_TRUE(got.ok()) << got.status().message();
+    first = std::move(got).value();
+    next = r.next_sequence();
+  }
+  // The repeater's last frames, if any were still on their way, taken: then a stall.
+  for (int k = 0; k < 20 && source.stalls() == 0; ++k) ASSERT_TRUE(source.load(1, timer).ok());
+  ASSERT_EQ(source.stalls(), 1u);
+  const std::vector<char> good = good_message(300, next);
+  const std::size_t payload = good.size() - kFrameHeaderBytes;
+  std::vector<std::vector<char>> bad;
+  bad.push_back(good);
+  bad.back()[kFrameHeaderBytes] = 'X';  // "DRACO" -> "XRACO"
+  fix_crc(bad.back());
+  bad.push_back(std::vector<char>(good.begin(), good.begin() + std::ptrdiff_t(kFrameHeaderBytes + payload / 2)));  // Draco cut
+  put_u32(bad.back(), 28, std::uint32_t(payload / 2));
+  fix_crc(bad.back());
+  for (const std::vector<char>& m : bad) {
+    const std::size_t i = std::size_t(&m - bad.data());
+    ASSERT_TRUE(parse_frame_message(m, 1 << 20).ok()) << i << ": the header and CRC are good";
+    ASSERT_FALSE(decode_frame(m, 1 << 20).ok()) << i << ": the Draco payload is not";
+    const StreamStats before = source.stats();
+    const auto end = std::chrono::steady_clock::now() + kDeadline;
+    bool counted = false;
+    while (!counted && std::chrono::steady_clock::now() < end) {  // sent again every 2 s until counted (PUB may drop it)
+      ASSERT_TRUE(pub->send(m).ok());
+      const auto retry = std::chrono::steady_clock::now() + 2s;
+      while (!(counted = source.stats().corrupt > before.corrupt) && std::chrono::steady_clock::now() < retry)
+        std::this_thread::sleep_for(5ms);
+    }
+    ASSERT_TRUE(counted) << i;
+    const StreamStats s = source.stats();
+    // Every message taken since was this one, each counted corrupt by the decoder: received
+    // on its good header, then taken back; nothing decoded.
+    EXPECT_GE(s.messages, before.messages + 1) << i;
+    EXPECT_EQ(s.corrupt - before.corrupt, s.messages - before.messages) << i;
+    EXPECT_EQ(s.received, before.received) << i;
+    EXPECT_EQ(s.decoded, before.decoded) << i;
+    EXPECT_EQ(s.messages, s.received + s.corrupt) << i;
+    EXPECT_NE(s.last_error.find("frame " + std::to_string(next) + ": "), std::string::npos) << s.last_error;
+    EXPECT_NE(s.last_error.find("Draco"), std::string::npos) << s.last_error;
+    // The source renders the last good frame again.
+    StatusOr<PointCloud> kept = source.load(2 + i, timer);
+    ASSERT_TRUE(kept.ok()) << kept.status().message();
+    EXPECT_EQ(source.stalls(), 2u + i);
+    EXPECT_EQ(kept.value().x, first.x) << i;
+    EXPECT_EQ(kept.value().color, first.color) << i;
+  }
+}
+
 TEST(StreamLoopback, AMessageOverZeroMqsLimitDropsThePeerNotTheSubscriber) {
   std::unique_ptr<Publisher> pub = publisher();
   ASSERT_TRUE(pub);
