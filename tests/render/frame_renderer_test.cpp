@@ -3,6 +3,7 @@
 #include "render/frame_renderer.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include <gtest/gtest.h>
@@ -131,6 +132,56 @@ TEST(FrameRenderer, TheGuardBandCarriesWhatTheCornerViewsCrop) {
   EXPECT_GT(m.y, 0);
   EXPECT_LE(m.x, d.lenses_x() / 4);
   EXPECT_LE(m.y, d.lenses_y() / 4);
+}
+
+TEST(FrameRenderer, TheGuardBandIsAsWideAsTheFarthestPointMovesAcrossTheGrid) {
+  // 40 x 30 lenses of 5 x 3 views, 0.1 m wide: 0.5 mm pixels, view pixels 2.5 mm wide
+  // (400 a metre) and 1.5 mm tall (666.7 a metre); 40 degrees, D = 2 m. From the first view
+  // of the grid to the last the camera slope moves by tan 20 deg x 8/5 = 0.58235 across and
+  // tan 20 deg x 3/5 x 4/3 = 0.29118 down, a point at parallax depth q = -Z D / (D - Z) by
+  // |q| times that in metres on the ZPP. The margin: that of the point farthest from the
+  // ZPP, in whole view pixels (rounded up), at most a quarter view (10 x 7).
+  const Display d = test::small_display(40, 30, 5, 3);
+  struct Case {
+    double near_z, far_z;
+    int x, y;
+  };
+  const Case cases[] = {
+      // q = -0.030457 (the near plane): 7.09 and 5.91 pixels.
+      {0.03, -0.01, 8, 6},
+      // q = 0.035363 (the far plane): 8.24 and 6.86 pixels.
+      {0.03, -0.036, 9, 7},
+      // q = 0.076923: 17.9 and 14.9 pixels, capped.
+      {0.03, -0.08, 10, 7},
+  };
+  for (const Case& k : cases) {
+    PointCloud c = test::plane(-0.01, 0.01, -0.008, 0.008, k.near_z, 20, 16);
+    const PointCloud far = test::plane(-0.04, 0.04, -0.03, 0.03, k.far_z, 40, 30);
+    for (std::size_t i = 0; i < far.size(); ++i) {
+      c.push(far.x[i], far.y[i], far.z[i]);
+      c.color.push_back(far.color[i]);
+      c.radius.push_back(far.radius[i]);
+    }
+    const SplatPoints pts = prepare_splat_points(c, d, 4);
+    const Margin m = reference_margin(AllPoints(pts), d);
+    EXPECT_EQ(m.x, k.x) << "far plane at " << k.far_z;
+    EXPECT_EQ(m.y, k.y) << "far plane at " << k.far_z;
+    // The same from the projection: the farthest point's move between the corner views.
+    const double z = std::fabs(k.far_z) * (2.0 - k.near_z) > std::fabs(k.near_z) * (2.0 - k.far_z) ? k.far_z : k.near_z;
+    const Projection first = project(d, {0, 0}, 0, 0, z), last = project(d, {d.views_x() - 1, d.views_y() - 1}, 0, 0, z);
+    EXPECT_EQ(m.x, std::min(int(std::ceil(std::fabs(last.u - first.u))), d.lenses_x() / 4)) << k.far_z;
+    EXPECT_EQ(m.y, std::min(int(std::ceil(std::fabs(last.v - first.v))), d.lenses_y() / 4)) << k.far_z;
+    // And the references carry it, S x finer, on each side of their view.
+    FrameRenderer r(d, settings(Method::Mdibr, false));
+    r.render(c);
+    ASSERT_EQ(r.references().size(), 4u);
+    for (const ReferenceView& ref : r.references()) {
+      EXPECT_EQ(ref.margin.x, 4 * k.x) << k.far_z;
+      EXPECT_EQ(ref.margin.y, 4 * k.y) << k.far_z;
+      EXPECT_EQ(ref.image.length, 4 * (d.lenses_x() + 2 * k.x)) << k.far_z;
+      EXPECT_EQ(ref.image.lines, 4 * (d.lenses_y() + 2 * k.y)) << k.far_z;
+    }
+  }
 }
 
 TEST(FrameRenderer, FramesOfAnAnimationDifferAndAStillCloudRepeats) {
