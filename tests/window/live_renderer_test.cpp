@@ -1,16 +1,25 @@
 // Frames rendered live for a window (no GL needed): the newest frame is what the stream
-// renders, the pose moves the cloud, and a colour key reloads the source.
+// renders, the pose moves the cloud, a colour key reloads the source, and the settings keys
+// (M, [ and ]) start a new stream.
 #include "window/live_renderer.h"
 
+#include <GLFW/glfw3.h>
+
 #include <chrono>
+#include <condition_variable>
 #include <filesystem>
+#include <limits>
+#include <mutex>
+#include <optional>
 #include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include "io/cloud_io.h"
 #include "support/fixtures.h"
+#include "window/keys.h"
 
 namespace px {
 namespace {
@@ -118,6 +127,133 @@ TEST(LiveRenderer, APoseMovesTheCloudAndAColourKeyReloadsTheSource) {
   EXPECT_TRUE(live.error().ok());
   live.stop();
   std::filesystem::remove(file);
+}
+
+// The default scene of 20,000 points, each frame loaded only once the test allows it. When
+// load(f) is waiting, the renderer has taken its settings for frame f: a setting changed then
+// reaches frame f + 1 on, so the test knows which frames each setting rendered.
+class SteppedScene final : public FrameSource {
+ public:
+  SteppedScene() : FrameSource(ColorPolicy{}), scene_(open_frame_source("", 20000).value()) {}
+  std::size_t frame_count() const override { return 0; }
+  bool animated() const override { return true; }
+  std::string describe() const override { return "the default scene, stepped"; }
+  StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override {
+    {
+      std::unique_lock lock(mutex_);
+      waiting_ = f;
+      changed_.notify_all();
+      changed_.wait(lock, [&] { return f < allowed_; });
+      waiting_.reset();
+    }
+    return scene_->load(f, timer);
+  }
+  void recycle(PointCloud&& spent) override { scene_->recycle(std::move(spent)); }
+  // Waits (at most 60 s) until load(f) waits; true if it does.
+  bool wait_asked(std::size_t f) {
+    std::unique_lock lock(mutex_);
+    return changed_.wait_for(lock, std::chrono::seconds(60), [&] { return waiting_ == f; });
+  }
+  void allow(std::size_t f) {  // frames up to f
+    std::lock_guard lock(mutex_);
+    allowed_ = std::max(allowed_, f + 1);
+    changed_.notify_all();
+  }
+
+ private:
+  std::unique_ptr<FrameSource> scene_;
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::optional<std::size_t> waiting_;
+  std::size_t allowed_ = 0;
+};
+
+// The EIAs of frames first..last of the default scene (20,000 points) by one FrameRenderer
+// made with settings at frame first, as the live renderer renders a stream.
+std::vector<std::vector<Rgba8>> rendered(const Display& d, const RenderSettings& settings, std::size_t first, std::size_t last) {
+  auto source = open_frame_source("", 20000).value();
+  FramePlacer placer(*source, d, FitMode::Auto);
+  FrameRenderer r(d, settings);
+  std::vector<std::vector<Rgba8>> out;
+  for (std::size_t f = first; f <= last; ++f) {
+    PlacedFrame* p = placer.frame(f).value();
+    r.render(*p->cloud, p->changed);
+    out.push_back(r.eia().data);
+  }
+  return out;
+}
+
+TEST(LiveRenderer, TheSettingsKeysStartANewStreamFromTheNextFrame) {
+  const Display d = test::small_display(24, 14, 5, 5);
+  SteppedScene source;
+  LiveRenderer live(source, d, FitMode::Auto, mdibr(), 8);
+  struct OpenOnExit {  // before live's destructor joins its thread, whatever failed
+    SteppedScene& s;
+    ~OpenOnExit() { s.allow(std::numeric_limits<std::size_t>::max() - 1); }
+  } open{source};
+  std::vector<LiveFrame> frames;  // frames[f]: frame f
+  const auto step = [&](std::size_t f) {
+    source.allow(f);
+    frames.push_back(wait_for(live, f));
+    return frames.back().serial == f + 1;
+  };
+  const auto key = [&](int k) {  // what the window's key does
+    const std::optional<RenderSettings> s = settings_after_key(live.settings(), k);
+    ASSERT_TRUE(s.has_value());
+    live.set_settings(*s);
+  };
+  ASSERT_TRUE(step(0) && step(1));
+  ASSERT_TRUE(source.wait_asked(2));
+  key(GLFW_KEY_M);  // mdibr -> mdibr-noholes, from frame 3
+  ASSERT_TRUE(step(2) && step(3) && step(4));
+  ASSERT_TRUE(source.wait_asked(5));
+  key(GLFW_KEY_RIGHT_BRACKET);  // the tolerance doubled, from frame 6
+  ASSERT_TRUE(step(5) && step(6) && step(7));
+  live.stop();
+  ASSERT_TRUE(live.error().ok()) << live.error().message();
+
+  RenderSettings noholes = mdibr();
+  noholes.method = Method::MdibrNoHoles;
+  RenderSettings coarser = noholes;
+  coarser.lod.view.tolerance_px = 2 * mdibr().lod.view.tolerance_px;
+  EXPECT_EQ(live.settings().method, Method::MdibrNoHoles);
+  EXPECT_EQ(live.settings().lod.view.tolerance_px, coarser.lod.view.tolerance_px);
+  // Frames 0-2: the first stream; 3-5: a renderer made at frame 3 with the new method; 6-7:
+  // one made at frame 6 with the new tolerance.
+  const std::vector<std::vector<Rgba8>> first = rendered(d, mdibr(), 0, 2), second = rendered(d, noholes, 3, 5),
+                                        third = rendered(d, coarser, 6, 7);
+  for (std::size_t f = 0; f < 8; ++f) {
+    const std::vector<Rgba8>& want = f < 3 ? first[f] : f < 6 ? second[f - 3] : third[f - 6];
+    EXPECT_TRUE(frames[f].eia.data == want) << "frame " << f;  // (not EXPECT_EQ: it would print every pixel)
+    EXPECT_EQ(frames[f].method, f < 3 ? Method::Mdibr : Method::MdibrNoHoles) << "frame " << f;
+  }
+  // Each change shows: the old settings would have rendered other frames.
+  EXPECT_FALSE(rendered(d, mdibr(), 0, 3).back() == frames[3].eia.data);
+  EXPECT_FALSE(rendered(d, noholes, 3, 6).back() == frames[6].eia.data);
+}
+
+TEST(LiveRenderer, SettingsKeysCycleTheMethodAndScaleTheTolerance) {
+  RenderSettings s;
+  s.lod.enabled = false;
+  s.lod.view.tolerance_px = 0.5;
+  std::vector<Method> seen;
+  for (std::size_t i = 0; i < std::size(kMethods); ++i) {
+    s = settings_after_key(s, GLFW_KEY_M).value();
+    seen.push_back(s.method);
+  }
+  EXPECT_EQ(seen, (std::vector<Method>{Method::Mdibr, Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper, Method::Mvr}));
+  EXPECT_FALSE(s.lod.enabled);  // M leaves the level of detail alone
+  s = settings_after_key(s, GLFW_KEY_RIGHT_BRACKET).value();
+  EXPECT_TRUE(s.lod.enabled);  // [ and ] turn it on
+  EXPECT_EQ(s.lod.view.tolerance_px, 1.0);
+  s = settings_after_key(settings_after_key(s, GLFW_KEY_LEFT_BRACKET).value(), GLFW_KEY_LEFT_BRACKET).value();
+  EXPECT_EQ(s.lod.view.tolerance_px, 0.25);
+  EXPECT_EQ(s.method, Method::Mvr);
+  for (int i = 0; i < 20; ++i) s = settings_after_key(s, GLFW_KEY_LEFT_BRACKET).value();
+  EXPECT_EQ(s.lod.view.tolerance_px, 1.0 / 64);
+  for (int i = 0; i < 20; ++i) s = settings_after_key(s, GLFW_KEY_RIGHT_BRACKET).value();
+  EXPECT_EQ(s.lod.view.tolerance_px, 64.0);
+  for (const int other : {GLFW_KEY_C, GLFW_KEY_1, GLFW_KEY_R, GLFW_KEY_EQUAL}) EXPECT_FALSE(settings_after_key(s, other).has_value()) << other;
 }
 
 TEST(LiveRenderer, ApplyPoseTurnsAboutTheCentreAndScalesSplats) {

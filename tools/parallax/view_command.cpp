@@ -14,6 +14,7 @@
 #include "gl/gl_backend.h"
 #include "interleave/interleave.h"
 #include "io/png_io.h"
+#include "window/keys.h"
 #include "window/live_renderer.h"
 #include "viewer/preview.h"
 #include "window/window.h"
@@ -152,7 +153,6 @@ int run_view(const ViewArgs& args) {
     live.set_pose(pose);
   };
   window->on_key = [&](int key, int) {
-    RenderSettings s = live.settings();
     switch (key) {
       case GLFW_KEY_Q: case GLFW_KEY_ESCAPE: window->close(); break;
       case GLFW_KEY_1: mode = Mode::Eia; break;
@@ -163,12 +163,9 @@ int run_view(const ViewArgs& args) {
       case GLFW_KEY_R: pose = ViewPose{}, eye = home; live.set_pose(pose); break;
       case GLFW_KEY_EQUAL: case GLFW_KEY_KP_ADD: pose.splat_scale *= 1.25; live.set_pose(pose); break;
       case GLFW_KEY_MINUS: case GLFW_KEY_KP_SUBTRACT: pose.splat_scale /= 1.25; live.set_pose(pose); break;
-      case GLFW_KEY_LEFT_BRACKET: case GLFW_KEY_RIGHT_BRACKET:
-        s.lod.enabled = true;
-        s.lod.view.tolerance_px = std::clamp(s.lod.view.tolerance_px * (key == GLFW_KEY_RIGHT_BRACKET ? 2.0 : 0.5), 1.0 / 64, 64.0);
-        live.set_settings(s);
+      case GLFW_KEY_LEFT_BRACKET: case GLFW_KEY_RIGHT_BRACKET: case GLFW_KEY_M:
+        live.set_settings(*settings_after_key(live.settings(), key));
         break;
-      case GLFW_KEY_M: s.method = kMethods[(std::size_t(s.method) + 1) % std::size(kMethods)]; live.set_settings(s); break;
       case GLFW_KEY_C: {
         const ColorMode next = ColorMode((int(live.color_mode()) + 1) % 5);  // ColorMode's five, in order
         std::fprintf(stderr, "parallax view: colour %s\n", color_mode_name(next));
