@@ -247,7 +247,9 @@ TEST(Lod, OccupancyGivesTheSpacingOfASurface) {
     const float exact = r[r.size() / 2];
     for (const double cells : {2.0, 4.0, 8.0}) {
       const float s = occupancy_spacing(c, cells * exact);
-      EXPECT_NEAR(s / exact, 1.0, 0.2) << "side " << side << ", cell " << cells << " spacings";
+      // Measured 0.9% (cells of 2 spacings) and 1.4% (4 and 8) above on both planes: 2.5%
+      // leaves room for another sample, not for a rule a few percent off.
+      EXPECT_NEAR(s / exact, 1.0, 0.025) << "side " << side << ", cell " << cells << " spacings";
     }
   }
 }
