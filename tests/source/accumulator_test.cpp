@@ -2,8 +2,11 @@
 #include "source/accumulator.h"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <random>
+#include <set>
 #include <tuple>
 
 #include <unistd.h>
@@ -128,8 +131,24 @@ TEST(FramePlacer, AnAccumulatingSequenceShowsWhatItsRecentFramesSaw) {
   ASSERT_FALSE(xs.empty());
   EXPECT_GE(*std::min_element(xs.begin(), xs.end()), 1.99f);
   EXPECT_LE(*std::max_element(xs.begin(), xs.end()), 4.0f);
-  EXPECT_GT(std::count_if(xs.begin(), xs.end(), [](float x) { return x < 3.0f; }), 10);
-  EXPECT_GT(std::count_if(xs.begin(), xs.end(), [](float x) { return x > 3.0f; }), 10);
+  // Every cell sweeps 2 and 3 saw, one voxel each, the cells they share (at x = 3) showing
+  // sweep 3's points, the newest; nothing of sweep 1. Measured: 3,257 voxels left of x = 3
+  // (the cells only sweep 2 saw, of its 3,296) and 3,279 right (all of sweep 3's), at cells of
+  // 57.3 mm: the cells are counted here from the same points.
+  const double inv = 1.0 / double(placer.accumulation_stats()->cell);  // cells as the grid keys them
+  std::set<std::array<long, 3>> third, either;  // the cells sweep 3 saw, and those either saw
+  for (int k = 2; k <= 3; ++k) {
+    const PointCloud sweep = box(float(k), 1.0f, 5000, 0, unsigned(k));  // as written above
+    for (std::size_t i = 0; i < sweep.size(); ++i) {
+      const std::array<long, 3> key{long(std::floor(sweep.x[i] * inv)), long(std::floor(sweep.y[i] * inv)),
+                                    long(std::floor(sweep.z[i] * inv))};
+      if (k == 3) third.insert(key);
+      either.insert(key);
+    }
+  }
+  EXPECT_EQ(xs.size(), either.size());
+  EXPECT_EQ(std::size_t(std::count_if(xs.begin(), xs.end(), [](float x) { return x < 3.0f; })), either.size() - third.size());
+  EXPECT_EQ(std::size_t(std::count_if(xs.begin(), xs.end(), [](float x) { return x > 3.0f; })), third.size());
   EXPECT_GT(sizes[1], sizes[0] * 3 / 2);
   const std::optional<AccumulatorStats> s = placer.accumulation_stats();
   ASSERT_TRUE(s.has_value());
