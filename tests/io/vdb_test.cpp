@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <tuple>
 #include <vector>
@@ -75,9 +76,21 @@ TEST_F(VdbFiles, RoundTripKeepsEveryPointItsColourIntensityAndUpAxisInWorldSpace
   ASSERT_EQ(c.size(), in.size());
   EXPECT_TRUE(c.has_file_color);
   EXPECT_EQ(c.up, Axis::Z);
-  // The origin is a point of the cloud (the first one read), so offsets stay small.
-  EXPECT_LT(std::abs(c.origin[0] - in.origin[0]), 200.0);
   const std::vector<WorldPoint> a = world_points(in), b = world_points(c);
+  // The origin is a point of the cloud (the first one read, at offset 0), so offsets stay
+  // within the tile's 100 m. Measured: the origin 9e-8 m from a point of the input (2.05 m
+  // from its own origin in x), offsets up to 97.9 m.
+  EXPECT_EQ(c.x[0], 0.0f);
+  EXPECT_EQ(c.y[0], 0.0f);
+  EXPECT_EQ(c.z[0], 0.0f);
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const WorldPoint& p : a)
+    nearest = std::min(nearest, std::max({std::abs(std::get<0>(p) - c.origin[0]), std::abs(std::get<1>(p) - c.origin[1]),
+                                          std::abs(std::get<2>(p) - c.origin[2])}));
+  EXPECT_LT(nearest, 2e-5);  // as every point below
+  float offset = 0;
+  for (std::size_t i = 0; i < c.size(); ++i) offset = std::max({offset, std::abs(c.x[i]), std::abs(c.y[i]), std::abs(c.z[i])});
+  EXPECT_LE(offset, 100.0f);
   for (std::size_t i = 0; i < a.size(); ++i) {
     // Float offsets of up to 100 m carry about 8 um; the voxel offsets far less.
     EXPECT_NEAR(std::get<0>(a[i]), std::get<0>(b[i]), 2e-5) << i;
