@@ -369,7 +369,12 @@ TEST(GlBackend, StagesAreTimedOnTheGpusClock) {
         sum += r.stages.ms(n);
       }
       EXPECT_LE(sum, r.ms + 1.0) << method_name(m) << ": the GPU's stages " << sum << " ms, the frame " << r.ms << " ms";
-      EXPECT_GE(sum, 0.25 * r.ms) << method_name(m) << ": the GPU's stages " << sum << " ms, the frame " << r.ms << " ms";
+      // On llvmpipe the GPU's work is the frame's: measured 0.96 to 0.998 of it (each method,
+      // both frames, on a loaded machine; 0.90 at the least seen elsewhere), so at least 0.8
+      // (a clock at half speed gives 0.5). On a GPU the CPU's part of a frame of a few
+      // milliseconds weighs more, unmeasured: a quarter.
+      const double least = context()->info().renderer.rfind("llvmpipe", 0) == 0 ? 0.8 : 0.25;
+      EXPECT_GE(sum, least * r.ms) << method_name(m) << ": the GPU's stages " << sum << " ms, the frame " << r.ms << " ms";
     }
   }
 }
