@@ -67,6 +67,20 @@ set_tests_properties(cli.errors_and_outputs PROPERTIES TIMEOUT 300)
 add_test(NAME golden.pixels
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_test.sh $<TARGET_FILE:parallax>)
 set_tests_properties(golden.pixels PROPERTIES TIMEOUT 300)
+# The kernels built twice (core/cpu.h: warp, area warp, LOD keys) take their x86-64-v4 builds
+# on a CPU with AVX-512, so the baseline builds that every other CPU runs would go untested
+# here: the warp and LOD programs and the golden pixels once more with PARALLAX_ISA=baseline.
+# In the plain build only: the sanitized suite calls each baseline build directly already
+# (Warp.BaselineBuildMatchesTheRule, AreaWarpViews.BaselineBuild..., Lod.ChunkKeysOfEveryBuild...).
+if(NOT PARALLAX_SANITIZE)
+  foreach(program warp_test area_warp_test lod_test)
+    add_test(NAME isa_baseline.${program} COMMAND ${program})
+  endforeach()
+  add_test(NAME isa_baseline.golden.pixels
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_test.sh $<TARGET_FILE:parallax>)
+  set_tests_properties(isa_baseline.warp_test isa_baseline.area_warp_test isa_baseline.lod_test isa_baseline.golden.pixels
+                       PROPERTIES ENVIRONMENT PARALLAX_ISA=baseline TIMEOUT 300)
+endif()
 # The network stream on loopback (real ZeroMQ, real Draco; tests/stream).
 set(PX_TEST_LIBS px_stream px_source)
 px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp)

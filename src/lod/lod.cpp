@@ -715,7 +715,7 @@ void chunk_keys_base(const PointCloud& cloud, std::size_t i, std::size_t m, cons
   chunk_keys_body(cloud, i, m, g, k);
 }
 #endif
-bool have_v4() { return PX_LOD_HAVE_V4 && cpu_has_x86_64_v4(); }
+bool have_v4() { return PX_LOD_HAVE_V4 && use_x86_64_v4(); }
 
 }  // namespace lod_detail
 

@@ -82,7 +82,7 @@ struct ChunkKeys {
 };
 // Two builds of the same loops, the same keys: the x86-64 baseline's and, where GCC can
 // target it, x86-64-v4's (AVX-512, eight doubles a vector), which the builder uses where
-// have_v4() says the CPU has it.
+// have_v4() says (core/cpu.h use_x86_64_v4(): the CPU runs it and PARALLAX_ISA allows it).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
 #define PX_LOD_HAVE_V4 1
 #else

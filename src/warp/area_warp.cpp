@@ -216,6 +216,21 @@ void area_warp_lines(const AreaSource& a, const AreaSource& b, float weight_b, i
   }
 }
 
+namespace warp_isa::base {
+
+void area_warp_views_isa(const AreaSource& a, const AreaSource& b, const float* shift_a, const float* shift_b,
+                         const float* weight_b, int views, int n, int f, float join_dq, AreaScratch& scratch,
+                         float* const* out_q, Premul* const* out_color) {
+  for (int v = 0; v < views; ++v) {  // the plain fallback: one view after another
+    AreaSource sa = a, sb = b;
+    sa.shift = shift_a[v];
+    if (b.front.q) sb.shift = shift_b[v];
+    area_warp_lines(sa, sb, b.front.q ? weight_b[v] : 0.0f, n, f, join_dq, scratch, out_q[v], out_color[v]);
+  }
+}
+
+}  // namespace warp_isa::base
+
 void area_warp_views(const AreaSource& a, const AreaSource& b, const float* shift_a, const float* shift_b, const float* weight_b,
                      int views, int n, int f, float join_dq, AreaViewsScratch& scratch, float* const* out_q,
                      Premul* const* out_color) {
@@ -224,12 +239,7 @@ void area_warp_views(const AreaSource& a, const AreaSource& b, const float* shif
   if (warp_isa::have_v4())
     return warp_isa::v4::area_warp_views_isa(a, b, shift_a, shift_b, weight_b, views, n, f, join_dq, scratch.lanes, out_q, out_color);
 #endif
-  for (int v = 0; v < views; ++v) {  // the plain fallback: one view after another
-    AreaSource sa = a, sb = b;
-    sa.shift = shift_a[v];
-    if (b.front.q) sb.shift = shift_b[v];
-    area_warp_lines(sa, sb, b.front.q ? weight_b[v] : 0.0f, n, f, join_dq, scratch.scalar, out_q[v], out_color[v]);
-  }
+  warp_isa::base::area_warp_views_isa(a, b, shift_a, shift_b, weight_b, views, n, f, join_dq, scratch.scalar, out_q, out_color);
 }
 
 void split_layers(const float* q, const Premul* color, int n_pixels, int f, float join_dq, float* front_q,

@@ -19,7 +19,7 @@ namespace warp_isa {
 
 bool have_v4() {
 #if PX_WARP_HAVE_V4
-  return cpu_has_x86_64_v4();
+  return use_x86_64_v4();
 #else
   return false;
 #endif

@@ -20,8 +20,14 @@ void warp_lines_isa(const WarpSource& a, const WarpSource& b, float weight_b, in
                     float* out_q, Rgba8* out_color);
 }
 #endif
-// The area warp of up to kAreaViews views at once (area_warp.h area_warp_views), one AVX-512
-// lane a view: what area_warp_lines gives each view, bit for bit.
+// The area warp of up to kAreaViews views at once (area_warp.h area_warp_views). The
+// baseline's: area_warp_lines for one view after another (the fallback). x86-64-v4's: one
+// AVX-512 lane a view, what area_warp_lines gives each view, bit for bit.
+namespace base {
+void area_warp_views_isa(const AreaSource& a, const AreaSource& b, const float* shift_a, const float* shift_b,
+                         const float* weight_b, int views, int n, int f, float join_dq, AreaScratch& scratch,
+                         float* const* out_q, Premul* const* out_color);
+}
 #if PX_WARP_HAVE_V4
 namespace v4 {
 void area_warp_views_isa(const AreaSource& a, const AreaSource& b, const float* shift_a, const float* shift_b,
@@ -29,7 +35,8 @@ void area_warp_views_isa(const AreaSource& a, const AreaSource& b, const float* 
                          float* const* out_q, Premul* const* out_color);
 }
 #endif
-// Whether this CPU runs the x86-64-v4 build (false where it was not compiled).
+// Whether the dispatch takes the x86-64-v4 build: compiled, and core/cpu.h use_x86_64_v4()
+// (the CPU runs it, PARALLAX_ISA allows it).
 bool have_v4();
 
 }  // namespace px::warp_isa

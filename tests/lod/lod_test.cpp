@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <random>
 #include <string>
@@ -9,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/cpu.h"
 #include "eval/metrics.h"
 #include "lod/lod_internal.h"
 #include "lod/lod_view.h"
@@ -175,6 +178,14 @@ TEST(Lod, SortingByChunksMatchesTheOctreeOrderAtEveryDepth) {
   }
 }
 
+// The builder takes x86-64-v4's chunk keys only where this CPU has them and PARALLAX_ISA
+// allows it: never under baseline (the second run, isa_baseline.lod_test).
+TEST(Lod, ChunkKeysDispatchFollowsParallaxIsa) {
+  const char* isa = std::getenv("PARALLAX_ISA");
+  const bool baseline = isa && std::strcmp(isa, "baseline") == 0;
+  EXPECT_EQ(lod_detail::have_v4(), PX_LOD_HAVE_V4 && cpu_has_x86_64_v4() && !baseline) << "PARALLAX_ISA=" << (isa ? isa : "");
+}
+
 TEST(Lod, ChunkKeysOfEveryBuildAreTheCellKeys) {
   // The batch of chunks and in-chunk codes (both builds: the baseline's and x86-64-v4's where
   // this CPU has it) against cell_key and morton one point at a time: inside, on cell edges
@@ -202,7 +213,7 @@ TEST(Lod, ChunkKeysOfEveryBuildAreTheCellKeys) {
     std::vector<void (*)(const PointCloud&, std::size_t, std::size_t, const lod_detail::Grid&, lod_detail::ChunkKeys&)> builds{
         lod_detail::chunk_keys_base};
 #if PX_LOD_HAVE_V4
-    if (lod_detail::have_v4()) builds.push_back(lod_detail::chunk_keys_v4);
+    if (cpu_has_x86_64_v4()) builds.push_back(lod_detail::chunk_keys_v4);
 #endif
     const double inv = 1.0 / cell;
     const std::uint32_t max_key = (1u << depth) - 1;

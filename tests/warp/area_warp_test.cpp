@@ -12,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/cpu.h"
 #include "warp/area_warp.h"
 #include "warp/warp_internal.h"
 
@@ -259,6 +260,11 @@ void views_kernel_v4(const AreaSource& a, const AreaSource& b, const float* sa, 
 #endif
 }
 
+void views_kernel_base(const AreaSource& a, const AreaSource& b, const float* sa, const float* sb, const float* wb, int views,
+                       int n, int f, float dq, AreaViewsScratch& scratch, float* const* oq, Premul* const* oc) {
+  warp_isa::base::area_warp_views_isa(a, b, sa, sb, wb, views, n, f, dq, scratch.scalar, oq, oc);
+}
+
 // Every view of `kernel`'s result equals area_warp_lines' for that view, bit for bit (depth
 // and all four channels, every pixel). Returns the pixels compared that some surface covers.
 int expect_views_match(ViewsKernel kernel, const ViewsCase& c, const CoverageImage& af, const CoverageImage& ab, const CoverageImage& bf,
@@ -347,7 +353,7 @@ void check_views_kernel(ViewsKernel kernel) {
 
 #if PX_WARP_HAVE_V4
 #define PX_NEEDS_V4() \
-  if (!warp_isa::have_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512)"
+  if (!cpu_has_x86_64_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512)"
 #else
 #define PX_NEEDS_V4() GTEST_SKIP() << "built without the x86-64-v4 kernel"
 #endif
@@ -359,7 +365,13 @@ TEST(AreaWarpViews, VectorKernelIsTheScalarKernelBitForBit) {
   check_views_kernel(&views_kernel_v4);
 }
 
-// What mdibr calls (the vector kernel where the CPU has it, else the plain loop).
+// The plain loop, what every CPU without AVX-512 runs, called on its own (so it runs on one
+// that has AVX-512 too).
+TEST(AreaWarpViews, BaselineBuildIsTheScalarKernelBitForBit) { check_views_kernel(&views_kernel_base); }
+
+// What mdibr calls: the vector kernel where the CPU has it, else the plain loop; the plain
+// loop under PARALLAX_ISA=baseline too, as tools/test.sh runs this program once more
+// (ctest's isa_baseline.area_warp_test).
 TEST(AreaWarpViews, DispatchIsTheScalarKernelBitForBit) { check_views_kernel(&area_warp_views); }
 
 // Both traversal directions in one call: the source's own row (shift 0 and -0: forward) among

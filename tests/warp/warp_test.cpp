@@ -3,6 +3,7 @@
 // same, with and without precomputed joins, in both traversal directions.
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -10,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/cpu.h"
 #include "warp/warp.h"
 #include "warp/warp_internal.h"
 
@@ -136,16 +138,26 @@ void check_against_rule(WarpFn warp_lines) {
   }
 }
 
-// warp_lines (whichever build this CPU runs) and each build on its own.
+// warp_lines (the build the dispatch takes: x86-64-v4's where this CPU has it, the baseline's
+// under PARALLAX_ISA=baseline, as tools/test.sh runs this program once more) and each build on
+// its own.
 TEST(Warp, MatchesTheRuleBitForBit) { check_against_rule(&px::warp_lines); }
 TEST(Warp, BaselineBuildMatchesTheRule) { check_against_rule(&warp_isa::base::warp_lines_isa); }
 TEST(Warp, X86_64_V4BuildMatchesTheRule) {
 #if PX_WARP_HAVE_V4
-  if (!warp_isa::have_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512)";
+  if (!cpu_has_x86_64_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512)";
   check_against_rule(&warp_isa::v4::warp_lines_isa);
 #else
   GTEST_SKIP() << "built without the x86-64-v4 kernel";
 #endif
+}
+
+// The dispatch (warp_lines, area_warp_views) takes x86-64-v4's build only where this CPU has
+// it and PARALLAX_ISA allows it: never under baseline (the second run, isa_baseline.warp_test).
+TEST(Warp, DispatchFollowsParallaxIsa) {
+  const char* isa = std::getenv("PARALLAX_ISA");
+  const bool baseline = isa && std::strcmp(isa, "baseline") == 0;
+  EXPECT_EQ(warp_isa::have_v4(), PX_WARP_HAVE_V4 && cpu_has_x86_64_v4() && !baseline) << "PARALLAX_ISA=" << (isa ? isa : "");
 }
 
 TEST(Warp, MarkJoins) {

@@ -1,8 +1,10 @@
 // parallax: renders point clouds into elemental image arrays for integral-imaging displays.
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 
 #include "commands.h"
+#include "core/cpu.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"parallax: point clouds to elemental image arrays for integral-imaging (light-field) displays"};
@@ -26,6 +28,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
+  // PARALLAX_ISA (core/cpu.h) checked before any work: a value it does not know is an error
+  // here, not at the first kernel.
+  if (const auto isa = px::parse_isa_setting(std::getenv("PARALLAX_ISA")); !isa.ok()) return px::cli::fail(isa.status().message());
   try {
     if (app.got_subcommand("render")) return render();
     if (app.got_subcommand("eval")) return eval();
