@@ -13,6 +13,7 @@ packages=(
   xvfb xauth
   libpng-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  glslang-tools  # glslangValidator: every shader variant checked offline (tests/gl/glslang_test.sh)
   python3-skimage python3-matplotlib
   debootstrap  # tools/gpu-bundle-test.sh makes its clean Debian root with it
   time  # /usr/bin/time: peak memory in tools/large-scan-bench.sh

@@ -110,7 +110,9 @@ TEST(GlProgram, DriverLogLinesMapToTheFile) {
   EXPECT_EQ(map_shader_log("s.comp", "0:1(10): error: bad version\n", 2), "shaders/s.comp:1:10: error: bad version");
 }
 
-TEST(GlProgram, EveryBuiltInShaderCompilesInEveryVariant) {
+// The variants every driver with OpenGL 4.5 compiles: all but the 64-bit splat's (below).
+// tests/gl/glslang_test.sh (ctest gl.shaders_validate_offline) checks all 16 offline.
+TEST(GlProgram, EveryBuiltInShaderCompilesInEvery32BitVariant) {
   const auto ctx = context();
   ASSERT_NE(ctx, nullptr);
   for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp", "reference.comp", "warp.comp", "holes.comp", "warp_resolve.comp",
@@ -124,10 +126,21 @@ TEST(GlProgram, EveryBuiltInShaderCompilesInEveryVariant) {
     const auto p = compile_builtin(name, defines);
     EXPECT_TRUE(p.ok()) << name << ": " << p.status().message();
   }
-  if (ctx->info().atomic_int64) {
-    EXPECT_TRUE(compile_builtin("splat.comp", {"GL_ARB_gpu_shader_int64", "GL_NV_shader_atomic_int64", "KEY64"}).ok());
-    EXPECT_TRUE(compile_builtin("resolve.comp", {"GL_ARB_gpu_shader_int64", "KEY64"}).ok());
-    EXPECT_TRUE(compile_builtin("reference.comp", {"GL_ARB_gpu_shader_int64", "KEY64"}).ok());
+}
+
+// The 64-bit splat's variants (KEY64), on a driver with 64-bit atomics only (llvmpipe has none).
+TEST(GlProgram, The64BitVariantsCompileWhereTheDriverHasInt64Atomics) {
+  const auto ctx = context();
+  ASSERT_NE(ctx, nullptr);
+  if (!ctx->info().atomic_int64)
+    GTEST_SKIP() << ctx->info().renderer << " has no 64-bit atomics (GL_NV_shader_atomic_int64 + GL_ARB_gpu_shader_int64); "
+                 << "gl.shaders_validate_offline checks these variants";
+  for (const auto& [name, defines] : std::vector<std::pair<std::string, std::vector<std::string>>>{
+           {"splat.comp", {"GL_ARB_gpu_shader_int64", "GL_NV_shader_atomic_int64", "KEY64"}},
+           {"resolve.comp", {"GL_ARB_gpu_shader_int64", "KEY64"}},
+           {"reference.comp", {"GL_ARB_gpu_shader_int64", "KEY64"}}}) {
+    const auto p = compile_builtin(name, defines);
+    EXPECT_TRUE(p.ok()) << name << ": " << p.status().message();
   }
 }
 

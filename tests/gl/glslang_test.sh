@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# Every variant of every built-in compute shader that src/gl/gl_backend.cpp compiles, the
+# 64-bit splat's (KEY64) included, checked offline by glslang's reference compiler as
+# OpenGL 4.5 GLSL: the GL tests compile only what the driver can (llvmpipe has no 64-bit
+# atomics, so 3 of the 16 variants never reach it there). Each variant's text is made as
+# src/gl/program.cpp compile_compute makes it: the #version line, then "#extension X :
+# require" for each GL_X and "#define D" for each other name, then the rest of the file.
+# One rewrite first: glslang 12 (Debian 12's) does not fold the bit casts, so it refuses
+# `const float kInf = uintBitsToFloat(0x7f800000u);` at global scope ("global const
+# initializers must be constant"), which GLSL 4.50 allows (a built-in function of constant
+# arguments is a constant expression; Mesa takes it; glslang folds them from its pull request
+# 4373): such a line is checked as `#define kInf uintBitsToFloat(0x7f800000u)`.
+#   glslang_test.sh SHADER_DIR    (ctest "gl.shaders_validate_offline"; needs glslangValidator,
+#                                  Debian's glslang-tools, which tools/install-deps.sh installs)
+set -u
+dir=$1
+validator=$(command -v glslangValidator) || {
+  echo "FAIL: no glslangValidator (Debian's glslang-tools: tools/install-deps.sh installs it)" >&2
+  exit 1
+}
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+failures=0 checked=0
+
+# The variants gl_backend.cpp's init() compiles: NAME DEFINES... (keep in step with it).
+variants=(
+  "splat.comp GL_ARB_gpu_shader_int64 GL_NV_shader_atomic_int64 KEY64"
+  "resolve.comp GL_ARB_gpu_shader_int64 KEY64"
+  "reference.comp GL_ARB_gpu_shader_int64 KEY64"
+  "splat.comp DEPTH_PASS"
+  "splat.comp COLOR_PASS"
+  "resolve.comp"
+  "reference.comp"
+  "interleave.comp"
+  "warp.comp"
+  "holes.comp"
+  "holes.comp NO_HOLES"
+  "warp_resolve.comp"
+  "area_downsample.comp"
+  "area_split.comp"
+  "area_warp.comp"
+  "area_resolve.comp"
+)
+
+for v in "${variants[@]}"; do
+  read -r name defines <<<"$v"
+  src=$dir/$name
+  out=$work/$checked.comp
+  {
+    head -n 1 "$src"
+    for d in $defines; do
+      case $d in GL_*) echo "#extension $d : require" ;; *) echo "#define $d" ;; esac
+    done
+    tail -n +2 "$src" | sed -E 's/^const (float|u?int) ([A-Za-z0-9_]+) = ((u?int|float)BitsTo(Float|Uint|Int)\(.*\));/#define \2 \3/'
+  } >"$out"
+  checked=$((checked + 1))
+  if ! log=$("$validator" "$out" 2>&1); then
+    echo "FAIL: shaders/$name${defines:+ (with $defines)}: $(echo "$log" | grep -v "^$out\$" | tr '\n' ' ')" >&2
+    failures=$((failures + 1))
+  fi
+done
+
+# Every shader in the folder is in the list (a new one is not left out).
+for f in "$dir"/*.comp; do
+  base=$(basename "$f")
+  printf '%s\n' "${variants[@]}" | grep -q "^$base\b" || {
+    echo "FAIL: shaders/$base is not in glslang_test.sh's variants" >&2
+    failures=$((failures + 1))
+  }
+done
+
+echo "glslang_test: $checked variants checked, $failures failed ($("$validator" --version 2>/dev/null | head -n 1))"
+[ "$failures" -eq 0 ]
