@@ -717,6 +717,13 @@ void chunk_keys_base(const PointCloud& cloud, std::size_t i, std::size_t m, cons
 #endif
 bool have_v4() { return PX_LOD_HAVE_V4 && use_x86_64_v4(); }
 
+ChunkKeysBuild chunk_keys_build() {
+#if PX_LOD_HAVE_V4
+  if (have_v4()) return chunk_keys_v4;
+#endif
+  return chunk_keys_base;
+}
+
 }  // namespace lod_detail
 
 namespace {
@@ -738,7 +745,7 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
     count[t].assign(4 * kChunks, 0);
     ChunkKeys k;
-    const auto chunk_keys = lod_detail::have_v4() ? lod_detail::chunk_keys_v4 : lod_detail::chunk_keys_base;
+    const lod_detail::ChunkKeysBuild chunk_keys = lod_detail::chunk_keys_build();
     for (std::size_t i = n * t / blocks, end = n * (t + 1) / blocks; i < end; i += kKeyBatch) {
       const std::size_t m = std::min(kKeyBatch, end - i);
       chunk_keys(cloud, i, m, g, k);
@@ -797,7 +804,7 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
     tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t t) {
       std::uint32_t* at = count[t].data();
       ChunkKeys k;
-      const auto chunk_keys = lod_detail::have_v4() ? lod_detail::chunk_keys_v4 : lod_detail::chunk_keys_base;
+      const lod_detail::ChunkKeysBuild chunk_keys = lod_detail::chunk_keys_build();
       for (std::size_t i0 = n * t / blocks, end = n * (t + 1) / blocks; i0 < end; i0 += kKeyBatch) {
         const std::size_t m = std::min(kKeyBatch, end - i0);
         chunk_keys(cloud, i0, m, g, k);

@@ -93,6 +93,10 @@ void chunk_keys_base(const PointCloud& cloud, std::size_t i, std::size_t m, cons
 void chunk_keys_v4(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
 #endif
 bool have_v4();
+// The build the builder takes: chunk_keys_v4 where have_v4(), else chunk_keys_base (the only
+// one where the compiler cannot target x86-64-v4, clang's fuzz build among them).
+using ChunkKeysBuild = void (*)(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
+ChunkKeysBuild chunk_keys_build();
 
 Ordered order_by_sort(const PointCloud& cloud, const Grid& g);
 Ordered order_by_octree(const PointCloud& cloud, const Grid& g);  // PCL (lod_octree.cpp)

@@ -183,7 +183,13 @@ TEST(Lod, SortingByChunksMatchesTheOctreeOrderAtEveryDepth) {
 TEST(Lod, ChunkKeysDispatchFollowsParallaxIsa) {
   const char* isa = std::getenv("PARALLAX_ISA");
   const bool baseline = isa && std::strcmp(isa, "baseline") == 0;
-  EXPECT_EQ(lod_detail::have_v4(), PX_LOD_HAVE_V4 && cpu_has_x86_64_v4() && !baseline) << "PARALLAX_ISA=" << (isa ? isa : "");
+  const bool v4 = PX_LOD_HAVE_V4 && cpu_has_x86_64_v4() && !baseline;
+  EXPECT_EQ(lod_detail::have_v4(), v4) << "PARALLAX_ISA=" << (isa ? isa : "");
+#if PX_LOD_HAVE_V4
+  EXPECT_EQ(lod_detail::chunk_keys_build(), v4 ? &lod_detail::chunk_keys_v4 : &lod_detail::chunk_keys_base);
+#else
+  EXPECT_EQ(lod_detail::chunk_keys_build(), &lod_detail::chunk_keys_base);
+#endif
 }
 
 TEST(Lod, ChunkKeysOfEveryBuildAreTheCellKeys) {
