@@ -4,7 +4,7 @@ project(parallax VERSION 0.1.0 LANGUAGES C CXX)
 
 option(PARALLAX_BUILD_TESTS "Build the test suite" ON)
 option(PARALLAX_WARNINGS_AS_ERRORS "Treat warnings in the project's own code as errors" OFF)
-option(PARALLAX_FUZZ "Build only px_io and the libFuzzer targets in tests/fuzz (needs clang; see docs/fuzzing.md)" OFF)
+option(PARALLAX_FUZZ "Build only the readers' libraries and the libFuzzer targets in tests/fuzz (needs clang; see docs/fuzzing.md)" OFF)
 option(PARALLAX_SANITIZE "Build the project's own code with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -58,13 +58,21 @@ if(PARALLAX_SANITIZE)
 endif()
 
 if(PARALLAX_FUZZ)
-  # The readers and what they link, instrumented for coverage and sanitized; no renderer.
+  # The readers and what they link, instrumented for coverage and sanitized: io's, the
+  # stream's (frame messages, CURVE key files) and the sources' (the .pxlod cache) with the
+  # stages those use (display, splat, LOD, scene); no renderer.
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "PARALLAX_FUZZ needs clang (CC=clang CXX=clang++); tools/fuzz.sh sets it up")
   endif()
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
   add_subdirectory(src/core)
+  add_subdirectory(src/display)
+  add_subdirectory(src/splat)
+  add_subdirectory(src/lod)
+  add_subdirectory(src/scene)
+  add_subdirectory(src/source)
+  add_subdirectory(src/stream)
   add_subdirectory(io)
   add_subdirectory(tests/fuzz)
   return()

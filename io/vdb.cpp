@@ -22,6 +22,7 @@
 #include <openvdb/points/PointDataGrid.h>
 
 #include "io/file_io.h"
+#include "io/vdb_internal.h"
 
 namespace px {
 namespace {
@@ -222,38 +223,33 @@ struct Reply {
   double origin[3] = {0, 0, 0};
 };
 
-[[noreturn]] void child(int fd, std::span<const char> bytes, const std::string& name) {
-  // libopenvdb's own warnings about a corrupt file are not for the user: the parent's one
-  // line says what was wrong.
-  if (const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC); null >= 0) ::dup2(null, STDERR_FILENO);
-  // TBB's worker threads stayed in the parent: this process parses on its own thread.
-  const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
-  const StatusOr<PointCloud> parsed = parse_here(bytes, name);
+}  // namespace
+
+namespace vdb_detail {
+
+bool send_reply(int fd, const StatusOr<PointCloud>& parsed) {
   Reply r;
-  bool sent = true;
   if (!parsed.ok()) {
     const std::string& m = parsed.status().message();
     r.message_bytes = m.size();
-    sent = write_all(fd, &r, sizeof r) && write_all(fd, m.data(), m.size());
-  } else {
-    const PointCloud& c = parsed.value();
-    r.ok = 1;
-    r.up = std::uint8_t(c.up);
-    r.has_file_color = c.has_file_color;
-    r.color = !c.color.empty();
-    r.intensity = !c.intensity.empty();
-    r.points = c.size();
-    r.dropped = c.dropped;
-    std::copy(c.origin.begin(), c.origin.end(), r.origin);
-    const std::size_t n = c.size();
-    sent = write_all(fd, &r, sizeof r) && write_all(fd, c.x.data(), n * 4) && write_all(fd, c.y.data(), n * 4) &&
-           write_all(fd, c.z.data(), n * 4) && (!r.color || write_all(fd, c.color.data(), n * 4)) &&
-           (!r.intensity || write_all(fd, c.intensity.data(), n * 4));
+    return write_all(fd, &r, sizeof r) && write_all(fd, m.data(), m.size());
   }
-  ::_exit(sent ? 0 : 1);  // no atexit handlers, no flushing the parent's stdio buffers twice
+  const PointCloud& c = parsed.value();
+  r.ok = 1;
+  r.up = std::uint8_t(c.up);
+  r.has_file_color = c.has_file_color;
+  r.color = !c.color.empty();
+  r.intensity = !c.intensity.empty();
+  r.points = c.size();
+  r.dropped = c.dropped;
+  std::copy(c.origin.begin(), c.origin.end(), r.origin);
+  const std::size_t n = c.size();
+  return write_all(fd, &r, sizeof r) && write_all(fd, c.x.data(), n * 4) && write_all(fd, c.y.data(), n * 4) &&
+         write_all(fd, c.z.data(), n * 4) && (!r.color || write_all(fd, c.color.data(), n * 4)) &&
+         (!r.intensity || write_all(fd, c.intensity.data(), n * 4));
 }
 
-StatusOr<PointCloud> receive(int fd) {
+StatusOr<PointCloud> receive_reply(int fd) {
   Reply r;
   if (!read_all(fd, &r, sizeof r)) return Status::error("");
   if (!r.ok) {
@@ -278,6 +274,20 @@ StatusOr<PointCloud> receive(int fd) {
   return c;
 }
 
+}  // namespace vdb_detail
+
+namespace {
+
+[[noreturn]] void child(int fd, std::span<const char> bytes, const std::string& name) {
+  // libopenvdb's own warnings about a corrupt file are not for the user: the parent's one
+  // line says what was wrong.
+  if (const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC); null >= 0) ::dup2(null, STDERR_FILENO);
+  // TBB's worker threads stayed in the parent: this process parses on its own thread.
+  const tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+  const bool sent = vdb_detail::send_reply(fd, parse_here(bytes, name));
+  ::_exit(sent ? 0 : 1);  // no atexit handlers, no flushing the parent's stdio buffers twice
+}
+
 }  // namespace
 
 StatusOr<PointCloud> parse_vdb(std::span<const char> bytes, const std::string& name) {
@@ -297,7 +307,7 @@ StatusOr<PointCloud> parse_vdb(std::span<const char> bytes, const std::string& n
     child(fds[1], bytes, name);
   }
   ::close(fds[1]);
-  StatusOr<PointCloud> got = receive(fds[0]);
+  StatusOr<PointCloud> got = vdb_detail::receive_reply(fds[0]);
   ::close(fds[0]);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs one libFuzzer target for SECONDS (default 60): tools/fuzz.sh TARGET [SECONDS]
-# TARGET is a tests/fuzz/fuzz_TARGET.cpp (ply, draco, las, pcd, ...; "fuzz_ply" works too).
-# Builds px_io and the target only, with clang and ASan/UBSan, into build-fuzz; keeps the
+# TARGET is a tests/fuzz/fuzz_TARGET.cpp (ply, draco, las, pcd, frame, curve_keys, pxlod,
+# vdb_reply; "fuzz_ply" works too). Builds the target and the libraries it reads with (px_io;
+# px_stream, px_source and theirs), with clang and ASan/UBSan, into build-fuzz; keeps the
 # corpus in .cache/fuzz/TARGET (seeded here, grown by every run) and writes what it finds
 # to .cache/fuzz/artifacts/TARGET/. Exits non-zero on a finding (crash, leak, timeout, OOM).
 set -euo pipefail
@@ -19,7 +20,9 @@ build=$root/build-fuzz
 # -O2 with assertions on (no NDEBUG): a failed assert is a finding too.
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -DPARALLAX_FUZZ=ON -DPARALLAX_BUILD_TESTS=OFF \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O2 -g" >/dev/null
-cmake --build "$build" --target "fuzz_$target" -j2 -- --no-print-directory | grep -vE '^\[ *[0-9]+%\] (Building|Linking|Built)' || true
+# The formats only the project writes are seeded by px_fuzz_seeds (tests/fuzz/make_seeds.cpp).
+case $target in frame|curve_keys|pxlod|vdb_reply) seeded=px_fuzz_seeds ;; *) seeded= ;; esac
+cmake --build "$build" --target "fuzz_$target" $seeded -j2 -- --no-print-directory | grep -vE '^\[ *[0-9]+%\] (Building|Linking|Built)' || true
 fuzzer=$build/bin/fuzz_$target
 test -x "$fuzzer"
 
@@ -52,6 +55,8 @@ EOF
 fi
 # Small valid LAS and PCD files, every point format and encoding.
 case $target in las|pcd) python3 "$root/tests/fuzz/seeds.py" "$corpus" "$target" ;; esac
+# Frames, key files, caches and replies made by the project's own writers.
+[ -n "$seeded" ] && "$build/bin/px_fuzz_seeds" "$target" "$corpus"
 # Real files of the target's format from the data cache: whole when small, else their
 # first 64 KiB (headers and the first records, without slowing every mutation).
 case $target in

@@ -15,9 +15,13 @@
 #include "io/file_io.h"
 #include "io/ply.h"
 #include "lod/lod_view.h"
+#include "source/large_scan_internal.h"
 
 namespace px {
 namespace {
+
+using large_scan_detail::CacheHead;
+using large_scan_detail::FileStamp;
 
 constexpr char kMagic[8] = {'P', 'X', 'L', 'O', 'D', '\0', '\1', '\0'};  // format 1
 
@@ -25,11 +29,6 @@ std::uint64_t fnv1a(std::span<const char> bytes, std::uint64_t h = 0xcbf29ce4842
   for (const char c : bytes) h = (h ^ std::uint8_t(c)) * 0x100000001b3ull;
   return h;
 }
-
-struct FileStamp {
-  std::uint64_t size = 0;
-  std::int64_t mtime_ns = 0;
-};
 
 StatusOr<FileStamp> stamp_of(const std::string& path) {
   struct stat st {};
@@ -121,16 +120,11 @@ bool read_lod(Reader& r, Lod& lod) {
   return true;
 }
 
-// What the cache file of a key holds besides the level of detail.
-struct CacheHead {
-  FileStamp stamp;
-  Placement placement;
-  ColorUse color;
-  std::uint64_t points = 0, dropped = 0;
-  bool has_file_color = true;
-};
+}  // namespace
 
-Status write_cache(const std::string& path, const std::string& key, const CacheHead& h, const Lod& lod) {
+namespace large_scan_detail {
+
+std::vector<char> cache_bytes(const std::string& key, const CacheHead& h, const Lod& lod) {
   Writer w;
   w.append(kMagic, sizeof kMagic);
   w.put(std::uint64_t(key.size()));
@@ -146,34 +140,11 @@ Status write_cache(const std::string& path, const std::string& key, const CacheH
   w.put(std::uint32_t(h.has_file_color));
   write_lod(w, lod);
   w.put(fnv1a(w.bytes));
-  const std::string tmp = path + ".tmp";
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) return Status::error(tmp + ": cannot write the level-of-detail cache: " + std::strerror(errno));
-  const bool ok = std::fwrite(w.bytes.data(), 1, w.bytes.size(), f) == w.bytes.size();
-  if (std::fclose(f) != 0 || !ok) {
-    std::remove(tmp.c_str());
-    return Status::error(tmp + ": writing the level-of-detail cache failed (disk full?)");
-  }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    return Status::error(path + ": cannot put the level-of-detail cache in place: " + ec.message());
-  }
-  return ok_status();
+  return std::move(w.bytes);
 }
 
-// The cache of key, or why it cannot be used ("" in note: there is none).
-std::optional<Lod> read_cache(const std::string& path, const std::string& key, const FileStamp& stamp, CacheHead& h,
-                              std::string& note) {
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) return std::nullopt;
-  StatusOr<MappedFile> file = MappedFile::open(path);
-  if (!file.ok()) {
-    note = file.status().message();
-    return std::nullopt;
-  }
-  const std::span<const char> b = file.value().bytes();
+std::optional<Lod> parse_cache(std::span<const char> b, const std::string& path, const std::string& key, const FileStamp& stamp,
+                               CacheHead& h, std::string& note) {
   const auto damaged = [&](const std::string& what) {
     note = path + ": " + what + "; rebuilt";
     return std::nullopt;
@@ -209,6 +180,42 @@ std::optional<Lod> read_cache(const std::string& path, const std::string& key, c
   if (!read_lod(r, lod) || r.pos() != b.size() - sizeof sum) return damaged("damaged (levels)");
   for (LodLevel& lv : lod.levels) lv.points.has_file_color = h.has_file_color;
   return lod;
+}
+
+}  // namespace large_scan_detail
+
+namespace {
+
+Status write_cache(const std::string& path, const std::string& key, const CacheHead& h, const Lod& lod) {
+  const std::vector<char> bytes = large_scan_detail::cache_bytes(key, h, lod);
+  const std::string tmp = path + ".tmp";
+  std::FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) return Status::error(tmp + ": cannot write the level-of-detail cache: " + std::strerror(errno));
+  const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
+  if (std::fclose(f) != 0 || !ok) {
+    std::remove(tmp.c_str());
+    return Status::error(tmp + ": writing the level-of-detail cache failed (disk full?)");
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    return Status::error(path + ": cannot put the level-of-detail cache in place: " + ec.message());
+  }
+  return ok_status();
+}
+
+// The cache of key, or why it cannot be used ("" in note: there is none).
+std::optional<Lod> read_cache(const std::string& path, const std::string& key, const FileStamp& stamp, CacheHead& h,
+                              std::string& note) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return std::nullopt;
+  StatusOr<MappedFile> file = MappedFile::open(path);
+  if (!file.ok()) {
+    note = file.status().message();
+    return std::nullopt;
+  }
+  return large_scan_detail::parse_cache(file.value().bytes(), path, key, stamp, h, note);
 }
 
 std::string cache_key(const std::string& path, const Display& d, const LargeScanOptions& o) {

@@ -40,13 +40,9 @@ struct KeyLines {
   std::optional<CurveKey> public_key, secret_key;
 };
 
-StatusOr<KeyLines> read_key_lines(const std::string& path) {
-  std::error_code ec;
-  const std::uintmax_t size = fs::file_size(path, ec);
-  if (ec) return Status::error(path + ": cannot read: " + ec.message());
-  if (size > kMaxKeyFileBytes) return Status::error(path + ": " + std::to_string(size) + " bytes: not a key file");
-  std::ifstream in(path);
-  if (!in) return Status::error(path + ": cannot read: " + std::strerror(errno));
+StatusOr<KeyLines> parse_key_lines(const std::string& text, const std::string& path) {
+  if (text.size() > kMaxKeyFileBytes) return Status::error(path + ": " + std::to_string(text.size()) + " bytes: not a key file");
+  std::istringstream in(text);
   KeyLines keys;
   std::string line;
   for (int n = 1; std::getline(in, line); ++n) {
@@ -65,8 +61,20 @@ StatusOr<KeyLines> read_key_lines(const std::string& path) {
     if (!bytes.ok()) return Status::error(where + name + ": " + bytes.status().message());
     *slot = CurveKey{value};
   }
-  if (in.bad()) return Status::error(path + ": read failed");
   return keys;
+}
+
+StatusOr<std::string> read_key_file(const std::string& path) {
+  std::error_code ec;
+  const std::uintmax_t size = fs::file_size(path, ec);
+  if (ec) return Status::error(path + ": cannot read: " + ec.message());
+  if (size > kMaxKeyFileBytes) return Status::error(path + ": " + std::to_string(size) + " bytes: not a key file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::error(path + ": cannot read: " + std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return Status::error(path + ": read failed");
+  return text.str();
 }
 
 StatusOr<CurveKey> public_of(const CurveKey& secret) {
@@ -198,21 +206,32 @@ std::string encode_z85_key(const std::array<std::uint8_t, 32>& key) {
   return z85;
 }
 
-StatusOr<CurveKey> read_public_key(const std::string& path) {
-  PX_ASSIGN_OR_RETURN(const KeyLines k, read_key_lines(path));
+StatusOr<CurveKey> parse_public_key(const std::string& text, const std::string& path) {
+  PX_ASSIGN_OR_RETURN(const KeyLines k, parse_key_lines(text, path));
   if (k.secret_key) return Status::error(path + ": holds a secret key: only public keys belong here (keep the .key file private)");
   if (!k.public_key) return Status::error(path + ": no public-key line");
   return *k.public_key;
 }
 
-StatusOr<CurveKeyPair> read_key_pair(const std::string& path) {
+StatusOr<CurveKeyPair> parse_key_pair(const std::string& text, const std::string& path) {
   PX_RETURN_IF_ERROR(require_curve());
-  PX_ASSIGN_OR_RETURN(const KeyLines k, read_key_lines(path));
+  PX_ASSIGN_OR_RETURN(const KeyLines k, parse_key_lines(text, path));
   if (!k.secret_key) return Status::error(path + ": no secret-key line (a .pub file where a .key belongs?)");
   PX_ASSIGN_OR_RETURN(const CurveKey derived, public_of(*k.secret_key));
   if (k.public_key && !(*k.public_key == derived))
     return Status::error(path + ": its public-key is not the secret key's (the file was edited or mixed up)");
   return CurveKeyPair{derived, *k.secret_key};
+}
+
+StatusOr<CurveKey> read_public_key(const std::string& path) {
+  PX_ASSIGN_OR_RETURN(const std::string text, read_key_file(path));
+  return parse_public_key(text, path);
+}
+
+StatusOr<CurveKeyPair> read_key_pair(const std::string& path) {
+  PX_RETURN_IF_ERROR(require_curve());
+  PX_ASSIGN_OR_RETURN(const std::string text, read_key_file(path));
+  return parse_key_pair(text, path);
 }
 
 StatusOr<CurveServerKeys> read_server_keys(const std::string& dir) {

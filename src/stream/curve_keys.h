@@ -75,6 +75,9 @@ std::string encode_z85_key(const std::array<std::uint8_t, 32>& key);
 StatusOr<CurveKey> read_public_key(const std::string& path);
 // Reads a .key file: both lines, the public key checked against the secret's.
 StatusOr<CurveKeyPair> read_key_pair(const std::string& path);
+// The same from a key file's text (at most 64 KiB; untrusted); path names it in the errors.
+StatusOr<CurveKey> parse_public_key(const std::string& text, const std::string& path);
+StatusOr<CurveKeyPair> parse_key_pair(const std::string& text, const std::string& path);
 
 // DIR/server.key and every DIR/clients/*.pub (at least one: with none, no client could ever
 // connect). Errors name the file.
