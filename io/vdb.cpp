@@ -263,12 +263,21 @@ StatusOr<PointCloud> receive_reply(int fd) {
   c.up = Axis(std::min<std::uint8_t>(r.up, 2));
   c.has_file_color = r.has_file_color;
   c.dropped = r.dropped;
+  // The count is the child's word, and a child that libopenvdb left corrupt may say anything
+  // (fuzz_vdb_reply): x comes in a block at a time, so what is allocated is what arrived;
+  // the other arrays, each as long as x, once x is in.
   const std::size_t n = r.points;
+  constexpr std::size_t kBlock = std::size_t(1) << 16;  // points, 256 KiB of x
+  while (c.x.size() < n) {
+    const std::size_t at = c.x.size(), m = std::min(kBlock, n - at);
+    c.x.resize(at + m);
+    if (!read_all(fd, c.x.data() + at, m * 4)) return Status::error("");
+  }
   reserve_points(c, n, r.color);
-  c.x.resize(n); c.y.resize(n); c.z.resize(n);
+  c.y.resize(n); c.z.resize(n);
   if (r.color) c.color.resize(n);
   if (r.intensity) c.intensity.resize(n);
-  if (!read_all(fd, c.x.data(), n * 4) || !read_all(fd, c.y.data(), n * 4) || !read_all(fd, c.z.data(), n * 4) ||
+  if (!read_all(fd, c.y.data(), n * 4) || !read_all(fd, c.z.data(), n * 4) ||
       (r.color && !read_all(fd, c.color.data(), n * 4)) || (r.intensity && !read_all(fd, c.intensity.data(), n * 4)))
     return Status::error("");
   return c;

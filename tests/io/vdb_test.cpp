@@ -1,9 +1,13 @@
 #include "io/vdb.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <random>
 #include <tuple>
@@ -17,6 +21,7 @@
 
 #include "io/cloud_io.h"
 #include "io/file_io.h"
+#include "io/vdb_internal.h"
 
 namespace px {
 namespace {
@@ -225,6 +230,70 @@ TEST_F(VdbFiles, AFailedWriteLeavesNothingBehind) {
   std::size_t files = 0;
   for ([[maybe_unused]] const auto& e : fs::directory_iterator(dir_)) ++files;
   EXPECT_EQ(files, 1u);  // no temporary left
+}
+
+// The parent's side of the child's reply (io/vdb_internal.h), fed bytes through a pipe.
+StatusOr<PointCloud> receive(const std::vector<char>& bytes) {
+  int fds[2];
+  EXPECT_EQ(::pipe(fds), 0);
+  EXPECT_EQ(::write(fds[1], bytes.data(), bytes.size()), ssize_t(bytes.size()));  // (under the pipe's 64 KiB)
+  ::close(fds[1]);
+  StatusOr<PointCloud> r = vdb_detail::receive_reply(fds[0]);
+  ::close(fds[0]);
+  return r;
+}
+
+TEST(VdbReply, ACloudAndAnErrorComeBackAsSent) {
+  PointCloud c = scan(3, 7);
+  c.origin = {5.0, -6.0, 7.5};
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  ASSERT_TRUE(vdb_detail::send_reply(fds[1], c));
+  ASSERT_TRUE(vdb_detail::send_reply(fds[1], Status::error("x.vdb: no PointDataGrid")));
+  ::close(fds[1]);
+  const StatusOr<PointCloud> got = vdb_detail::receive_reply(fds[0]);
+  ASSERT_TRUE(got.ok());
+  EXPECT_EQ(got.value().origin, c.origin);
+  EXPECT_EQ(got.value().x, c.x);
+  EXPECT_EQ(got.value().z, c.z);
+  EXPECT_EQ(got.value().color, c.color);
+  const StatusOr<PointCloud> error = vdb_detail::receive_reply(fds[0]);
+  ::close(fds[0]);
+  ASSERT_FALSE(error.ok());
+  EXPECT_EQ(error.status().message(), "x.vdb: no PointDataGrid");
+}
+
+// fuzz_vdb_reply's first finding (docs/fuzzing.md): a reply whose head says 0x23 << 48 points
+// with no point behind it made the parent reserve and populate its arrays for that count
+// (std::bad_alloc out of parse_vdb; a count of some billions would have been gigabytes
+// faulted in before the read failed). What a corrupt child says it sends must arrive before
+// it is allocated: this is the reduced input, and a head that promises 2^20 + 1 points (16 of
+// the blocks x is read in, and a point) and sends 1,000. Each is an error with no message
+// (parse_vdb then names the file).
+TEST(VdbReply, ACountTheBytesDoNotBackIsRefusedWithoutAllocatingIt) {
+  std::vector<char> finding(68, '\0');
+  finding[0] = 1;  // ok
+  finding[1] = 1;  // up
+  finding[14] = 0x23;  // the point count's seventh byte
+  const StatusOr<PointCloud> r = receive(finding);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message(), "");
+
+  PointCloud few = scan(1000, 100);
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  ASSERT_TRUE(vdb_detail::send_reply(fds[1], few));
+  ::close(fds[1]);
+  std::vector<char> bytes(1 << 16);
+  const ssize_t n = ::read(fds[0], bytes.data(), bytes.size());
+  ::close(fds[0]);
+  ASSERT_GT(n, 16);
+  bytes.resize(std::size_t(n));
+  const std::uint64_t promised = (std::uint64_t(1) << 20) + 1;
+  std::memcpy(bytes.data() + 8, &promised, sizeof promised);  // the head's point count (after five bytes and padding)
+  const StatusOr<PointCloud> short_reply = receive(bytes);
+  ASSERT_FALSE(short_reply.ok());
+  EXPECT_EQ(short_reply.status().message(), "");
 }
 
 }  // namespace
