@@ -184,8 +184,9 @@ class HeaderCheck {
 
   // The attributes a stream frame carries (frame_codec.h), as encode_draco writes them.
   void note_attribute(const std::uint8_t desc[4], std::uint32_t unique_id) {
-    const auto type = draco::GeometryAttribute::Type(desc[0]);
-    const auto data = draco::DataType(desc[1]);
+    // Compared as the file's bytes: a byte outside the enums' ranges is no value of theirs,
+    // and converting it to one is undefined (UBSan's invalid enum load: fuzz_frame).
+    const int type = desc[0], data = desc[1];
     if (type == draco::GeometryAttribute::POSITION && data == draco::DT_FLOAT32 && desc[2] == 3) layout_.position = true;
     if (type == draco::GeometryAttribute::COLOR && data == draco::DT_UINT8 && desc[2] == 3) layout_.color = true;
     if (type == draco::GeometryAttribute::GENERIC && data == draco::DT_FLOAT32 && desc[2] == 1 && radius_id_ == unique_id)

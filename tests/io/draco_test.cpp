@@ -472,6 +472,21 @@ TEST(DracoMalformed, FlippedBytesNeverCrash) {
   EXPECT_GT(decoded, 0);  // flips in the coordinate data decode to other coordinates
 }
 
+// fuzz_frame's first finding (docs/fuzzing.md): an attribute whose type byte (0x31 here) is
+// no draco::GeometryAttribute::Type was converted to that enum before it was compared, in the
+// header check parse_draco and inspect_draco share: undefined behaviour (clang's UBSan: an
+// invalid enum load; GCC's does not look there). The bytes as the fuzzer reduced them, the
+// payload of a frame of 500 points with two attributes declared and one given.
+TEST(DracoMalformed, AnAttributeTypeByteBeyondDracosTypes) {
+  const std::string drc("DRACO\x02\x03\x00\x00\x00\x00\xf4\x01\x00\x00\x01\x02\x31\x01\x00\x00\x00", 22);
+  const StatusOr<PointCloud> r = parse_draco(bytes_of(drc), "odd.drc", 500);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().message().rfind("odd.drc: ", 0), 0u) << r.status().message();
+  const StatusOr<DracoLayout> l = inspect_draco(bytes_of(drc), "odd.drc");
+  ASSERT_FALSE(l.ok());
+  EXPECT_EQ(l.status().message(), r.status().message());
+}
+
 TEST(DracoMalformed, NoPositionAttribute) {
   draco::PointCloudBuilder builder;
   builder.Start(2);
