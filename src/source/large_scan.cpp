@@ -63,6 +63,7 @@ class Reader {
   }
   bool take(void* p, std::size_t n) {
     if (n > b_.size() - pos_) return false;
+    if (n == 0) return true;  // (an empty array's data() may be null, which memcpy must not get)
     std::memcpy(p, b_.data() + pos_, n);
     pos_ += n;
     return true;

@@ -10,6 +10,7 @@
 
 #include "io/ply.h"
 #include "lod/lod_view.h"
+#include "source/large_scan_internal.h"
 #include "support/fixtures.h"
 
 namespace px {
@@ -191,6 +192,31 @@ TEST(LargeScan, ErrorsNameTheFileAndWhatIsWrong) {
   LargeScanOptions intensity = o;
   intensity.policy.mode = ColorMode::Intensity;
   EXPECT_NE(error_of((dir / "sparse.ply").string(), intensity).find("--color intensity"), std::string::npos);
+}
+
+// fuzz_pxlod's first finding (docs/fuzzing.md): an array of no elements in a cache (a level
+// without points, a level of detail without chunks) was copied with memcpy from a null
+// data(), which is undefined (UBSan: null pointer passed as argument 1). Such a cache reads
+// back, and its views find nothing to draw.
+TEST(LargeScan, ACacheWithEmptyArraysReadsBack) {
+  Lod lod;
+  lod.depth = kChunkDepth;
+  lod.levels.resize(1);
+  lod.levels[0].cell = 0.5f;
+  lod.levels[0].chunk_begin = {0};
+  large_scan_detail::CacheHead h;
+  h.stamp = {10, 20};
+  const std::vector<char> bytes = large_scan_detail::cache_bytes("key", h, lod);
+  large_scan_detail::CacheHead got;
+  std::string note;
+  const std::optional<Lod> read = large_scan_detail::parse_cache(bytes, "empty.pxlod", "key", h.stamp, got, note);
+  ASSERT_TRUE(read.has_value()) << note;
+  EXPECT_EQ(read->chunk_count(), 0u);
+  ASSERT_EQ(read->levels.size(), 1u);
+  EXPECT_EQ(read->levels[0].size(), 0u);
+  EXPECT_EQ(read->levels[0].chunk_begin, std::vector<std::uint32_t>{0});
+  const LodViewPoints views(*read, test::small_display(8, 6, 4, 4), 1, LodSettings{});
+  EXPECT_EQ(views.choose(0.0, 0.0).points, 0u);
 }
 
 }  // namespace
