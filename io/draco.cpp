@@ -290,6 +290,10 @@ bool to_cloud_fast(const draco::PointAttribute& pos, const draco::PointAttribute
     out.x[i] = float(double(v[0]) - out.origin[0]);
     out.y[i] = float(double(v[1]) - out.origin[1]);
     out.z[i] = float(double(v[2]) - out.origin[2]);
+    if (!std::isfinite(out.x[i]) || !std::isfinite(out.y[i]) || !std::isfinite(out.z[i])) {
+      out = PointCloud{};  // (beyond float's range from the first point: the general loop drops it)
+      return false;
+    }
   }
   if (col) {
     const std::uint8_t* c = base(col);
@@ -345,7 +349,11 @@ StatusOr<PointCloud> to_cloud(const draco::PointCloud& pc, const std::string& na
       return Status::error(name + ": point " + std::to_string(i) + " has no position (corrupt file?)");
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) { ++cloud.dropped; continue; }
     if (!have_origin) { cloud.origin = {p[0], p[1], p[2]}; have_origin = true; }
-    cloud.push(float(p[0] - cloud.origin[0]), float(p[1] - cloud.origin[1]), float(p[2] - cloud.origin[2]));
+    const float fx = float(p[0] - cloud.origin[0]), fy = float(p[1] - cloud.origin[1]), fz = float(p[2] - cloud.origin[2]);
+    // Finite, but beyond float range from the origin (3e38 m): stored it would be an infinity
+    // (as ply.cpp; fuzz_frame).
+    if (!std::isfinite(fx) || !std::isfinite(fy) || !std::isfinite(fz)) { ++cloud.dropped; continue; }
+    cloud.push(fx, fy, fz);
     if (color) {
       double c[3] = {0, 0, 0};
       colors.get(i, 3, c);

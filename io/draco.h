@@ -3,8 +3,8 @@
 // Reading decodes every bitstream libdraco decodes (point clouds up to 2.3, meshes up to
 // 2.2; sequential, kd-tree and edgebreaker), a mesh giving its vertices as the points. The
 // POSITION attribute (any component type) is read in double and stored as float offsets
-// from the first finite point, as ply.h does; points with a NaN or infinite coordinate are
-// dropped and counted. A COLOR attribute with 3 or 4 components of uint8, uint16 or float
+// from the first finite point, as ply.h does; points with a NaN or infinite coordinate, or
+// so far from the first that an offset is beyond float's range, are dropped and counted. A COLOR attribute with 3 or 4 components of uint8, uint16 or float
 // (0..1) becomes the cloud's file colour; other colour types are ignored.
 //
 // The bytes are untrusted and libdraco allocates what a header declares before it reads

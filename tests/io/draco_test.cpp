@@ -307,6 +307,39 @@ TEST(DracoRead, AnyPositionTypeColourTypesAndNanPointsDropped) {
   EXPECT_EQ(r.value().color[1], pack_rgba(255, 10, 0));
 }
 
+// fuzz_frame's second finding (docs/fuzzing.md): finite float positions of opposite signs near
+// float's limits, whose offset from the first point (3e38 - -3e38) is beyond float's range,
+// were stored as infinities. Dropped and counted now, as ply.cpp does, on the fast path
+// (float positions alone) and the general one (with uint16 colour).
+TEST(DracoRead, APointBeyondFloatRangeFromTheFirstIsDropped) {
+  for (const bool color : {false, true}) {
+    draco::PointCloudBuilder b;
+    b.Start(3);
+    const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
+    const int col = color ? b.AddAttribute(draco::GeometryAttribute::COLOR, 3, draco::DT_UINT16) : -1;
+    const float q[3][3] = {{3e38f, 0, 0}, {-3e38f, 0, 0}, {1, 2, 3}};
+    const std::uint16_t c16[3] = {65535, 0, 0};
+    for (std::uint32_t i = 0; i < 3; ++i) {
+      b.SetAttributeValueForPoint(pos, draco::PointIndex{i}, q[i]);
+      if (color) b.SetAttributeValueForPoint(col, draco::PointIndex{i}, c16);
+    }
+    auto pc = b.Finalize(false);
+    draco::Encoder enc;
+    enc.SetEncodingMethod(draco::POINT_CLOUD_SEQUENTIAL_ENCODING);
+    draco::EncoderBuffer buf;
+    ASSERT_TRUE(enc.EncodePointCloudToBuffer(*pc, &buf).ok());
+    const StatusOr<PointCloud> r = parse_draco(bytes_of(to_string(buf)), "far.drc");
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    const PointCloud& c = r.value();
+    ASSERT_EQ(c.size(), 2u) << "colour " << color;
+    EXPECT_EQ(c.dropped, 1u);
+    for (std::size_t i = 0; i < c.size(); ++i)
+      EXPECT_TRUE(std::isfinite(c.x[i]) && std::isfinite(c.y[i]) && std::isfinite(c.z[i])) << i;
+    EXPECT_EQ(c.origin[0], double(3e38f));
+    EXPECT_EQ(c.y[1], 2.0f);
+  }
+}
+
 // A 6 x 5 grid of vertices (30) as 40 triangles, encoded as a Draco mesh.
 std::string encode_grid_mesh(int method) {
   constexpr int W = 6, H = 5;
