@@ -184,8 +184,9 @@ class HeaderCheck {
 
   // The attributes a stream frame carries (frame_codec.h), as encode_draco writes them.
   void note_attribute(const std::uint8_t desc[4], std::uint32_t unique_id) {
-    const auto type = draco::GeometryAttribute::Type(desc[0]);
-    const auto data = draco::DataType(desc[1]);
+    // Compared as the file's bytes: a byte outside the enums' ranges is no value of theirs,
+    // and converting it to one is undefined (UBSan's invalid enum load: fuzz_frame).
+    const int type = desc[0], data = desc[1];
     if (type == draco::GeometryAttribute::POSITION && data == draco::DT_FLOAT32 && desc[2] == 3) layout_.position = true;
     if (type == draco::GeometryAttribute::COLOR && data == draco::DT_UINT8 && desc[2] == 3) layout_.color = true;
     if (type == draco::GeometryAttribute::GENERIC && data == draco::DT_FLOAT32 && desc[2] == 1 && radius_id_ == unique_id)
@@ -289,6 +290,10 @@ bool to_cloud_fast(const draco::PointAttribute& pos, const draco::PointAttribute
     out.x[i] = float(double(v[0]) - out.origin[0]);
     out.y[i] = float(double(v[1]) - out.origin[1]);
     out.z[i] = float(double(v[2]) - out.origin[2]);
+    if (!std::isfinite(out.x[i]) || !std::isfinite(out.y[i]) || !std::isfinite(out.z[i])) {
+      out = PointCloud{};  // (beyond float's range from the first point: the general loop drops it)
+      return false;
+    }
   }
   if (col) {
     const std::uint8_t* c = base(col);
@@ -344,7 +349,11 @@ StatusOr<PointCloud> to_cloud(const draco::PointCloud& pc, const std::string& na
       return Status::error(name + ": point " + std::to_string(i) + " has no position (corrupt file?)");
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) { ++cloud.dropped; continue; }
     if (!have_origin) { cloud.origin = {p[0], p[1], p[2]}; have_origin = true; }
-    cloud.push(float(p[0] - cloud.origin[0]), float(p[1] - cloud.origin[1]), float(p[2] - cloud.origin[2]));
+    const float fx = float(p[0] - cloud.origin[0]), fy = float(p[1] - cloud.origin[1]), fz = float(p[2] - cloud.origin[2]);
+    // Finite, but beyond float range from the origin (3e38 m): stored it would be an infinity
+    // (as ply.cpp; fuzz_frame).
+    if (!std::isfinite(fx) || !std::isfinite(fy) || !std::isfinite(fz)) { ++cloud.dropped; continue; }
+    cloud.push(fx, fy, fz);
     if (color) {
       double c[3] = {0, 0, 0};
       colors.get(i, 3, c);
