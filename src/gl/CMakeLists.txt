@@ -1,5 +1,6 @@
 # The GL backend (docs/gpu.md): a headless OpenGL 4.5 context through EGL, the compute
-# shaders of shaders/*.comp built in, and MVR's stages on the GPU behind FrameBackend.
+# shaders of shaders/*.comp built in, the GL plumbing (buffers, dispatches, timestamp
+# queries) and every method's stages on the GPU behind FrameBackend.
 # EGL and GL come through libepoxy, which loads them only when a context is created, so
 # linking this does not make the CPU backend need a GL driver.
 find_package(PkgConfig REQUIRED)
@@ -13,5 +14,5 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.c
   COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp "-DINPUTS=${PX_COMPUTE_SHADERS}"
           -DHEADER=gl/shaders.h -DFUNCTION=compute_shader_source -P ${PROJECT_SOURCE_DIR}/shaders/embed.cmake
   DEPENDS ${PX_COMPUTE_SHADERS} ${PROJECT_SOURCE_DIR}/shaders/embed.cmake VERBATIM)
-add_library(px_gl context.cpp program.cpp gl_backend.cpp ${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp)
+add_library(px_gl context.cpp program.cpp resources.cpp gl_backend.cpp ${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp)
 target_link_libraries(px_gl PUBLIC px_render PRIVATE PkgConfig::EPOXY TBB::tbb parallax_warnings)

@@ -1,17 +1,21 @@
+// The GL backend's stages: what each frame runs on the GPU, in the order it runs (render_mvr,
+// render_warped), over the plumbing of gl/resources.h (buffers, dispatches, the stage clock)
+// and gl/program.h (programs and their uniforms). No GL call is made here directly.
 #include "gl/gl_backend.h"
 
 #include <algorithm>
-#include <stdexcept>
 #include <array>
 #include <cstdint>
 #include <initializer_list>
 #include <limits>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
-#include <epoxy/gl.h>
 #include <tbb/parallel_for.h>
 
 #include "gl/program.h"
+#include "gl/resources.h"
 #include "holes/holes.h"
 #include "render/warp_plan.h"
 #include "splat/splat.h"
@@ -20,7 +24,7 @@ namespace px {
 namespace {
 
 // Buffer bindings, as the shaders declare them.
-enum Binding : GLuint {
+enum Binding : unsigned {
   kPoints = 0,  // 0..7: u0 v0 du dv rx ry q colour
   kSegments = 8,
   kSlopes = 9,
@@ -33,87 +37,6 @@ enum Binding : GLuint {
 
 // Bytes as whole MiB, rounded up, for messages.
 std::string mib(std::size_t b) { return std::to_string((b + (1 << 20) - 1) >> 20) + " MiB"; }
-
-// A shader storage buffer that only grows; its contents are lost when it does.
-struct Buffer {
-  GLuint id = 0;
-  std::size_t capacity = 0;
-  Buffer() = default;
-  Buffer(const Buffer&) = delete;
-  Buffer& operator=(const Buffer&) = delete;
-  ~Buffer() {
-    if (id) glDeleteBuffers(1, &id);
-  }
-  // Returns true when the storage was made anew.
-  bool reserve(std::size_t bytes) {
-    bytes = std::max<std::size_t>(bytes, 16);
-    if (id && bytes <= capacity) return false;
-    if (id) glDeleteBuffers(1, &id);
-    glCreateBuffers(1, &id);
-    glNamedBufferData(id, GLsizeiptr(bytes), nullptr, GL_DYNAMIC_DRAW);
-    capacity = bytes;
-    return true;
-  }
-  template <typename T>
-  void upload(const std::vector<T>& v, std::size_t offset_elems = 0) {
-    if (!v.empty()) glNamedBufferSubData(id, GLintptr(offset_elems * sizeof(T)), GLsizeiptr(v.size() * sizeof(T)), v.data());
-  }
-  void bind(GLuint binding) const { glBindBufferBase(GL_SHADER_STORAGE_BUFFER, binding, id); }
-};
-
-GLuint groups(std::size_t n, std::size_t size) { return GLuint((n + size - 1) / size); }
-
-// Stage times on the GPU's own clock: a timestamp query (GL_TIMESTAMP, core since 3.3) where
-// the frame's GPU work starts and where each stage's commands end, read once the frame is
-// done. Stages need no glFinish between them (each would drain the GPU's queue and leave it
-// idle while the next stage's commands are made); a stage's time is the GPU's time from the
-// previous mark to its own, so the stages add up to the frame's GPU time.
-class GpuStageClock {
- public:
-  GpuStageClock() = default;
-  GpuStageClock(const GpuStageClock&) = delete;
-  GpuStageClock& operator=(const GpuStageClock&) = delete;
-  ~GpuStageClock() {
-    if (!queries_.empty()) glDeleteQueries(GLsizei(queries_.size()), queries_.data());
-  }
-  void start() {
-    used_ = 0;
-    stages_.clear();
-    stamp();
-  }
-  // The commands issued since the last mark were stage `name`'s.
-  void mark(const char* name) {
-    stamp();
-    stages_.push_back(name);
-  }
-  // Waits for the last mark and adds every stage's time to timer (milliseconds).
-  void finish(StageTimer& timer) {
-    times_.resize(used_);
-    for (std::size_t i = 0; i < used_; ++i) glGetQueryObjectui64v(queries_[i], GL_QUERY_RESULT, &times_[i]);
-    for (std::size_t i = 0; i < stages_.size(); ++i)
-      timer.add(stages_[i], double(times_[i + 1] >= times_[i] ? times_[i + 1] - times_[i] : 0) * 1e-6);
-  }
-
- private:
-  void stamp() {
-    if (used_ == queries_.size()) {
-      GLuint q = 0;
-      glGenQueries(1, &q);
-      queries_.push_back(q);
-    }
-    glQueryCounter(queries_[used_++], GL_TIMESTAMP);
-  }
-  std::vector<GLuint> queries_;  // kept between frames
-  std::size_t used_ = 0;
-  std::vector<const char*> stages_;
-  std::vector<GLuint64> times_;
-};
-
-// Binds buffers to the shader storage bindings 0, 1, ... in their order.
-void bind_in_order(std::initializer_list<const Buffer*> buffers) {
-  GLuint k = 0;
-  for (const Buffer* b : buffers) b->bind(k++);
-}
 
 // At most this many subsample bytes per batch of views (and no more than the driver's
 // largest storage block): 256 MiB.
@@ -153,9 +76,7 @@ class GlBackend final : public FrameBackend {
     PX_ASSIGN_OR_RETURN(area_split_, compile_builtin("area_split.comp"));
     PX_ASSIGN_OR_RETURN(area_warp_, compile_builtin("area_warp.comp"));
     PX_ASSIGN_OR_RETURN(area_resolve_, compile_builtin("area_resolve.comp"));
-    GLint64 block = 0;
-    glGetInteger64v(GL_MAX_SHADER_STORAGE_BLOCK_SIZE, &block);
-    max_block_ = std::size_t(std::max<GLint64>(block, 1 << 20));
+    max_block_ = std::size_t(std::max<std::int64_t>(max_storage_block(), 1 << 20));
     batch_bytes_ = std::min(kBatchBytes, max_block_);
     return ok_status();
   }
@@ -235,18 +156,18 @@ class GlBackend final : public FrameBackend {
         resolve_batch(s, Lx, Ly, last - first);
         if (to_eia) interleave_batch(d, last - first);
         if (sink) {
-          glGetNamedBufferSubData(views_.id, 0, GLsizeiptr((last - first) * view_px * 4), readback_.data());
+          views_.read(readback_.data(), (last - first) * view_px * 4);
           for (std::size_t i = first; i < last; ++i)
             (*sink)(views[i], std::span<const Rgba8>(readback_.data() + (i - first) * view_px, view_px));
         }
         first = last;
         if (progress) {
-          glFinish();  // a batch is done when the GPU has done it
+          gpu_finish();  // a batch is done when the GPU has done it
           progress(last, views.size());
         }
       }
       clock_.mark("splat");
-      glFinish();  // the frame's time is the GPU's work, not its submission
+      gpu_finish();  // the frame's time is the GPU's work, not its submission
       clock_.finish(stages);
     }
     return splatted;
@@ -298,14 +219,14 @@ class GlBackend final : public FrameBackend {
     st.points_splatted = select_and_upload(points, splat_margin, stages);
     // (growing loses a buffer's contents: the previous frame's keep theirs, as they are not
     // this frame's)
-    for (Buffer* b : {&ref_q_[next], &ref_c_[next]}) b->reserve(n_refs * ref_sub * 4);
-    for (Buffer* b : {&ref_q_[prev_], &ref_c_[prev_]}) b->reserve(1);  // (bound for hole filling, read only with a previous frame)
+    for (GlBuffer* b : {&ref_q_[next], &ref_c_[next]}) b->reserve(n_refs * ref_sub * 4);
+    for (GlBuffer* b : {&ref_q_[prev_], &ref_c_[prev_]}) b->reserve(1);  // (bound for hole filling, read only with a previous frame)
     ref_dims_[next] = {RW, RH, margin.x, margin.y};
     if (area)
-      for (Buffer* b : {&fine_q_, &fine_c_}) b->reserve(n_refs * splat_sub * 4);
-    Buffer& splat_q = area ? fine_q_ : ref_q_[next];
-    Buffer& splat_c = area ? fine_c_ : ref_c_[next];
-    for (Buffer& b : depth_) b.reserve(std::size_t(d.view_count()) * view_px * 4);
+      for (GlBuffer* b : {&fine_q_, &fine_c_}) b->reserve(n_refs * splat_sub * 4);
+    GlBuffer& splat_q = area ? fine_q_ : ref_q_[next];
+    GlBuffer& splat_c = area ? fine_c_ : ref_c_[next];
+    for (GlBuffer& b : depth_) b.reserve(std::size_t(d.view_count()) * view_px * 4);
     clock_.start();
     {
       segments_.clear();
@@ -319,16 +240,14 @@ class GlBackend final : public FrameBackend {
       if (!int64_) color_.bind(kColor);
       splat_q.bind(0);
       splat_c.bind(1);
-      const GLuint p = reference_.id();
-      glUseProgram(p);
-      glProgramUniform1ui(p, reference_.uniform("u_count"), GLuint(n_refs * splat_sub));
-      glProgramUniform1f(p, reference_.uniform("u_q_bg"), g.q_background);
+      reference_.use();
+      reference_.set("u_count", unsigned(n_refs * splat_sub));
+      reference_.set("u_q_bg", g.q_background);
       if (!int64_) {
-        glProgramUniform1ui(p, reference_.uniform("u_empty"), depth_key(std::numeric_limits<float>::infinity()));
-        glProgramUniform1ui(p, reference_.uniform("u_background"), s.background);
+        reference_.set("u_empty", depth_key(std::numeric_limits<float>::infinity()));
+        reference_.set("u_background", s.background);
       }
-      glDispatchCompute(groups(n_refs * splat_sub, 64), 1, 1);
-      glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+      dispatch(groups(n_refs * splat_sub, 64), 1, 1);
       if (area) downsample_references(RW, RH, R, n_refs, next);
       clock_.mark("references");
     }
@@ -345,10 +264,10 @@ class GlBackend final : public FrameBackend {
     const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / (sub * per_px)), views.size(), kMaxSlots});
     const std::size_t column_fit =
         std::min({std::max<std::size_t>(1, batch_bytes_ / (2 * mid_sub * 4)), kMaxSlots / 2, std::max<std::size_t>(1, used)});
-    for (Buffer* b : {&t_q_, &t_c_, &f_q_, &f_c_}) b->reserve(slots * sub * 4);
-    for (Buffer* b : {&h_q_, &h_c_, &h_tq_, &h_tc_}) b->reserve(column_fit * 2 * mid_sub * 4);
+    for (GlBuffer* b : {&t_q_, &t_c_, &f_q_, &f_c_}) b->reserve(slots * sub * 4);
+    for (GlBuffer* b : {&h_q_, &h_c_, &h_tq_, &h_tc_}) b->reserve(column_fit * 2 * mid_sub * 4);
     if (area) {
-      for (Buffer* b : {&layer_q_, &layer_c_}) b->reserve(column_fit * 4 * layer_sub * 4);
+      for (GlBuffer* b : {&layer_q_, &layer_c_}) b->reserve(column_fit * 4 * layer_sub * 4);
       area_q_.reserve(slots * sub * 4);
       area_c_.reserve(slots * sub * 16);
       area_scratch_.reserve(slots * sub * sizeof(AreaPixelScratch));
@@ -357,8 +276,7 @@ class GlBackend final : public FrameBackend {
     const std::size_t pair_stride = area ? 2 * layer_sub : mid_sub;
     views_.reserve(slots * view_px * 4);
     stats_buf_.reserve(5 * 4);
-    const std::uint32_t zero = 0;
-    glClearNamedBufferSubData(stats_buf_.id, GL_R32UI, 0, 5 * 4, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    stats_buf_.fill(0, 5 * 4);
     if (to_eia) prepare_eia(d, s.background);
     if (sink) readback_.resize(slots * view_px);
 
@@ -382,10 +300,10 @@ class GlBackend final : public FrameBackend {
       // each to the view's width; written transposed: W columns of RH. The area warp's: FW
       // wide rows, then split into two layers of view pixels, transposed.
       if (area) {
-        run_warp(splat_q, splat_c, h_q_, h_c_, h_tq_, h_tc_, SH, SW, FW, splat_margin.x, GLuint(FW), 1, join_fine, false);
+        run_warp(splat_q, splat_c, h_q_, h_c_, h_tq_, h_tc_, SH, SW, FW, splat_margin.x, unsigned(FW), 1, join_fine, false);
         split_layers_batch(c1 - c0, single, SH, Lx, R, g.join, mid_sub);
       } else {
-        run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, RH, RW, W, margin.x, 1, GLuint(RH), g.join, paper);
+        run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, RH, RW, W, margin.x, 1, unsigned(RH), g.join, paper);
       }
       clock_.mark("warp_horizontal");
 
@@ -420,7 +338,7 @@ class GlBackend final : public FrameBackend {
         }
         // (the filled targets are the merge's scratch until hole filling writes them)
         if (area) area_warp_batch(s, g, Lx, Ly, SH, layer_sub, R, float(mv.y), join_fine);
-        else run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, W, RH, H, margin.y, GLuint(H), 1, g.join, paper);
+        else run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, W, RH, H, margin.y, unsigned(H), 1, g.join, paper);
         clock_.mark("warp_vertical");
 
         view_info_buf_.reserve(view_info_.size() * sizeof(ViewInfo));
@@ -431,22 +349,22 @@ class GlBackend final : public FrameBackend {
         resolve_warped_batch(area, g, S, Lx, Ly, n, next);
         if (to_eia) interleave_batch(d, n);
         if (sink) {
-          glGetNamedBufferSubData(views_.id, 0, GLsizeiptr(n * view_px * 4), readback_.data());
+          views_.read(readback_.data(), n * view_px * 4);
           for (std::size_t i = 0; i < n; ++i)
             (*sink)(batch_views_[first + i], std::span<const Rgba8>(readback_.data() + i * view_px, view_px));
         }
         clock_.mark("resolve");
         done += n;
         if (progress) {
-          glFinish();  // a batch is done when the GPU has done it
+          gpu_finish();  // a batch is done when the GPU has done it
           progress(done, views.size());
         }
       }
     }
-    glFinish();  // the frame's time is the GPU's work, not its submission
+    gpu_finish();  // the frame's time is the GPU's work, not its submission
     clock_.finish(stages);
     std::uint32_t counts[5];
-    glGetNamedBufferSubData(stats_buf_.id, 0, sizeof(counts), counts);
+    stats_buf_.read(counts, sizeof(counts));
     st.holes = HoleStats{counts[0], counts[1], counts[2], counts[3], counts[4]};
     if (job.keep) {
       prev_ = next;
@@ -459,51 +377,47 @@ class GlBackend final : public FrameBackend {
   // One warp.comp dispatch over jobs_: a job `lines` lines of m source samples into n target
   // samples (source sample `origin` on the target's first), from the sources (sq, sc) into
   // (oq, oc), source b's warp in (tq, tc) before the merge.
-  void run_warp(Buffer& sq, Buffer& sc, Buffer& oq, Buffer& oc, Buffer& tq, Buffer& tc, int lines, int m, int n, int origin,
-                GLuint out_line, GLuint out_step, float join, bool paper) {
+  void run_warp(GlBuffer& sq, GlBuffer& sc, GlBuffer& oq, GlBuffer& oc, GlBuffer& tq, GlBuffer& tc, int lines, int m, int n,
+                int origin, unsigned out_line, unsigned out_step, float join, bool paper) {
     if (jobs_.empty()) return;
     jobs_buf_.reserve(jobs_.size() * sizeof(Job));
     jobs_buf_.upload(jobs_);
     bind_in_order({&sq, &sc, &oq, &oc, &tq, &tc, &jobs_buf_});
-    const GLuint p = warp_.id();
-    glUseProgram(p);
-    glProgramUniform1i(p, warp_.uniform("u_lines"), lines);
-    glProgramUniform1i(p, warp_.uniform("u_m"), m);
-    glProgramUniform1i(p, warp_.uniform("u_n"), n);
-    glProgramUniform1i(p, warp_.uniform("u_origin"), origin);
-    glProgramUniform1ui(p, warp_.uniform("u_out_line"), out_line);
-    glProgramUniform1ui(p, warp_.uniform("u_out_step"), out_step);
-    glProgramUniform1f(p, warp_.uniform("u_join"), join);
-    glProgramUniform1i(p, warp_.uniform("u_paper"), paper ? 1 : 0);
-    glDispatchCompute(groups(std::size_t(lines), 64), GLuint(jobs_.size()), 1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    warp_.use();
+    warp_.set("u_lines", lines);
+    warp_.set("u_m", m);
+    warp_.set("u_n", n);
+    warp_.set("u_origin", origin);
+    warp_.set("u_out_line", out_line);
+    warp_.set("u_out_step", out_step);
+    warp_.set("u_join", join);
+    warp_.set("u_paper", paper ? 1 : 0);
+    dispatch(groups(std::size_t(lines), 64), unsigned(jobs_.size()), 1);
   }
 
   // holes.comp over a batch of n warped targets (t_q_, t_c_) into the filled ones (f_q_, f_c_).
   void fill_batch(const RenderSettings& s, const WarpGeometry& g, int S, int Lx, int Ly, std::size_t n_refs, std::size_t n,
                   bool has_prev, int next) {
-    Buffer* bound[11] = {&t_q_, &t_c_, &f_q_, &f_c_, &ref_q_[next], &ref_c_[next], &ref_q_[prev_], &ref_c_[prev_],
-                         &depth_[prev_], &view_info_buf_, &stats_buf_};
-    for (GLuint k = 0; k < 11; ++k) bound[k]->bind(k);
+    GlBuffer* bound[11] = {&t_q_, &t_c_, &f_q_, &f_c_, &ref_q_[next], &ref_c_[next], &ref_q_[prev_], &ref_c_[prev_],
+                           &depth_[prev_], &view_info_buf_, &stats_buf_};
+    for (unsigned k = 0; k < 11; ++k) bound[k]->bind(k);
     const bool fill = s.method != Method::MdibrNoHoles;
     const GlProgram& prog = fill ? holes_ : no_holes_;
-    const GLuint p = prog.id();
-    glUseProgram(p);
-    glProgramUniform2i(p, prog.uniform("u_size"), g.W, g.H);
-    glProgramUniform1ui(p, prog.uniform("u_background"), s.background);
+    prog.use();
+    prog.set("u_size", g.W, g.H);
+    prog.set("u_background", s.background);
     if (fill) {
-      glProgramUniform2i(p, prog.uniform("u_view"), Lx, Ly);
-      glProgramUniform1i(p, prog.uniform("u_s"), S);
-      glProgramUniform1i(p, prog.uniform("u_refs"), int(n_refs));
-      glProgramUniform4iv(p, prog.uniform("u_ref"), 1, ref_dims_[next].data());
-      glProgramUniform4iv(p, prog.uniform("u_prev_ref"), 1, ref_dims_[prev_].data());
-      glProgramUniform1i(p, prog.uniform("u_has_prev"), has_prev ? 1 : 0);
-      glProgramUniform2f(p, prog.uniform("u_k"), g.kx, g.ky);
-      glProgramUniform1f(p, prog.uniform("u_tol"), g.join);
-      glProgramUniform1f(p, prog.uniform("u_q_bg"), g.q_background);
+      prog.set("u_view", Lx, Ly);
+      prog.set("u_s", S);
+      prog.set("u_refs", int(n_refs));
+      prog.set("u_ref", ref_dims_[next]);
+      prog.set("u_prev_ref", ref_dims_[prev_]);
+      prog.set("u_has_prev", has_prev ? 1 : 0);
+      prog.set("u_k", g.kx, g.ky);
+      prog.set("u_tol", g.join);
+      prog.set("u_q_bg", g.q_background);
     }
-    glDispatchCompute(groups(std::size_t(g.W) * g.H, 64), GLuint(n), 1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    dispatch(groups(std::size_t(g.W) * g.H, 64), unsigned(n), 1);
   }
 
   // warp_resolve.comp (area: the area warp's area_resolve.comp) over a batch of n filled
@@ -517,27 +431,23 @@ class GlBackend final : public FrameBackend {
     view_info_buf_.bind(9);
     depth_[next].bind(11);
     views_.bind(kViews);
-    const GLuint r = prog.id();
-    glUseProgram(r);
-    glProgramUniform2i(r, prog.uniform("u_view"), Lx, Ly);
-    if (!area) glProgramUniform1i(r, prog.uniform("u_s"), S);
-    glProgramUniform1f(r, prog.uniform("u_q_bg"), g.q_background);
-    glDispatchCompute(groups(std::size_t(Lx), 8), groups(std::size_t(Ly), 8), GLuint(n));
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    prog.use();
+    prog.set("u_view", Lx, Ly);
+    if (!area) prog.set("u_s", S);
+    prog.set("u_q_bg", g.q_background);
+    dispatch(groups(std::size_t(Lx), 8), groups(std::size_t(Ly), 8), unsigned(n), Visible::ToCopies);
   }
 
   // The area warp's references at view resolution (area_downsample.comp): fine_q_/fine_c_, f x
   // finer, into ref_q_[next]/ref_c_[next], n_refs of w x h (their margin included).
   void downsample_references(int w, int h, int f, std::size_t n_refs, int next) {
     bind_in_order({&fine_q_, &fine_c_, &ref_q_[next], &ref_c_[next]});
-    const GLuint p = area_downsample_.id();
     const std::size_t count = n_refs * std::size_t(w) * h;
-    glUseProgram(p);
-    glProgramUniform2i(p, area_downsample_.uniform("u_size"), w, h);
-    glProgramUniform1i(p, area_downsample_.uniform("u_f"), f);
-    glProgramUniform1ui(p, area_downsample_.uniform("u_count"), GLuint(count));
-    glDispatchCompute(groups(count, 64), 1, 1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    area_downsample_.use();
+    area_downsample_.set("u_size", w, h);
+    area_downsample_.set("u_f", f);
+    area_downsample_.set("u_count", unsigned(count));
+    dispatch(groups(count, 64), 1, 1);
   }
 
   // The area warp's layers (area_split.comp) of a batch of `columns` columns' horizontal pass
@@ -545,16 +455,14 @@ class GlBackend final : public FrameBackend {
   // layer_c_ (a pair's two layers 2 x pixels x rows apart); dibr: the top pair alone.
   void split_layers_batch(std::size_t columns, bool single, int rows, int pixels, int f, float join, std::size_t mid_sub) {
     bind_in_order({&h_q_, &h_c_, &layer_q_, &layer_c_});
-    const GLuint p = area_split_.id();
-    glUseProgram(p);
-    glProgramUniform1i(p, area_split_.uniform("u_rows"), rows);
-    glProgramUniform1i(p, area_split_.uniform("u_pixels"), pixels);
-    glProgramUniform1i(p, area_split_.uniform("u_f"), f);
-    glProgramUniform1f(p, area_split_.uniform("u_join"), join);
-    glProgramUniform1ui(p, area_split_.uniform("u_pair_step"), single ? 2u : 1u);
+    area_split_.use();
+    area_split_.set("u_rows", rows);
+    area_split_.set("u_pixels", pixels);
+    area_split_.set("u_f", f);
+    area_split_.set("u_join", join);
+    area_split_.set("u_pair_step", single ? 2u : 1u);
     PX_ASSERT(mid_sub == std::size_t(rows) * pixels * f);
-    glDispatchCompute(groups(std::size_t(rows) * pixels, 64), GLuint(columns * (single ? 1 : 2)), 1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    dispatch(groups(std::size_t(rows) * pixels, 64), unsigned(columns * (single ? 1 : 2)), 1);
   }
 
   // The area warp's vertical pass and coverage rule (area_warp.comp) over jobs_, a job a view:
@@ -568,20 +476,18 @@ class GlBackend final : public FrameBackend {
     jobs_buf_.upload(jobs_);
     bind_in_order({&layer_q_, &layer_c_, &area_q_, &area_c_, &area_scratch_, &jobs_buf_, &t_q_, &t_c_});
     const GlProgram& prog = area_warp_;
-    const GLuint p = prog.id();
-    glUseProgram(p);
-    glProgramUniform1i(p, prog.uniform("u_lines"), Lx);
-    glProgramUniform1i(p, prog.uniform("u_len"), len);
-    glProgramUniform1ui(p, prog.uniform("u_layer"), GLuint(layer_sub));
-    glProgramUniform1i(p, prog.uniform("u_n"), Ly);
-    glProgramUniform1i(p, prog.uniform("u_f"), f);
-    glProgramUniform1f(p, prog.uniform("u_origin"), origin);
-    glProgramUniform1f(p, prog.uniform("u_join"), g.join);
-    glProgramUniform1f(p, prog.uniform("u_join_fine"), join_fine);
-    glProgramUniform1f(p, prog.uniform("u_q_bg"), g.q_background);
-    glProgramUniform1ui(p, prog.uniform("u_background"), s.background);
-    glDispatchCompute(groups(std::size_t(Lx), 64), GLuint(jobs_.size()), 1);
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    prog.use();
+    prog.set("u_lines", Lx);
+    prog.set("u_len", len);
+    prog.set("u_layer", unsigned(layer_sub));
+    prog.set("u_n", Ly);
+    prog.set("u_f", f);
+    prog.set("u_origin", origin);
+    prog.set("u_join", g.join);
+    prog.set("u_join_fine", join_fine);
+    prog.set("u_q_bg", g.q_background);
+    prog.set("u_background", s.background);
+    dispatch(groups(std::size_t(Lx), 64), unsigned(jobs_.size()), 1);
   }
 
  public:
@@ -589,13 +495,13 @@ class GlBackend final : public FrameBackend {
   void read_view_depths(const Display& d, std::vector<float>& depth) override {
     PX_ASSERT(have_prev_);
     depth.resize(std::size_t(d.view_count()) * std::size_t(d.lenses_x()) * d.lenses_y());
-    PX_ASSERT(depth.size() * 4 <= depth_[prev_].capacity);
-    glGetNamedBufferSubData(depth_[prev_].id, 0, GLsizeiptr(depth.size() * 4), depth.data());
+    PX_ASSERT(depth.size() * 4 <= depth_[prev_].capacity());
+    depth_[prev_].read(depth.data(), depth.size() * 4);
   }
 
   void read_eia(Image<Rgba8>& eia) override {
-    PX_ASSERT(eia.data.size() * 4 <= eia_.capacity);
-    glGetNamedBufferSubData(eia_.id, 0, GLsizeiptr(eia.data.size() * 4), eia.data.data());
+    PX_ASSERT(eia.data.size() * 4 <= eia_.capacity());
+    eia_.read(eia.data.data(), eia.data.size() * 4);
   }
 
   // The interleave alone (gl_interleave): every view uploaded in batches and interleaved.
@@ -607,7 +513,7 @@ class GlBackend final : public FrameBackend {
     views_.reserve(slots * view_px * 4);
     for (std::size_t first = 0; first < count; first += slots) {
       const std::size_t n = std::min(slots, count - first);
-      glNamedBufferSubData(views_.id, 0, GLsizeiptr(n * view_px * 4), v.color.data() + first * view_px);
+      views_.write(v.color.data() + first * view_px, n * view_px * 4);
       ids_.clear();
       for (std::size_t i = first; i < first + n; ++i) {
         const ViewId id = ViewId::at(i, v.nx);
@@ -633,7 +539,7 @@ class GlBackend final : public FrameBackend {
     // The margin under no whole lens is never written by a view: cleared when the buffer is
     // made or the background changes, not every frame.
     if (eia_.reserve(px * 4) || eia_background_ != background || eia_px_ != px) {
-      glClearNamedBufferSubData(eia_.id, GL_R32UI, 0, GLsizeiptr(px * 4), GL_RED_INTEGER, GL_UNSIGNED_INT, &background);
+      eia_.fill(background, px * 4);
       eia_background_ = background;
       eia_px_ = px;
     }
@@ -696,33 +602,30 @@ class GlBackend final : public FrameBackend {
     const std::size_t sub = slots * std::size_t(sw) * sh;
     const std::uint32_t empty = depth_key(std::numeric_limits<float>::infinity());
     if (int64_) {
-      const std::uint32_t pattern[2] = {s.background, empty};  // little-endian uint64: colour low, depth high
-      glClearNamedBufferSubData(keys_.id, GL_RG32UI, 0, GLsizeiptr(sub * 8), GL_RG_INTEGER, GL_UNSIGNED_INT, pattern);
+      keys_.fill(s.background, empty, sub * 8);  // colour low, depth high
     } else {
-      const std::uint32_t none = 0xffffffffu;
-      glClearNamedBufferSubData(keys_.id, GL_R32UI, 0, GLsizeiptr(sub * 4), GL_RED_INTEGER, GL_UNSIGNED_INT, &empty);
-      glClearNamedBufferSubData(color_.id, GL_R32UI, 0, GLsizeiptr(sub * 4), GL_RED_INTEGER, GL_UNSIGNED_INT, &none);
+      keys_.fill(empty, sub * 4);
+      color_.fill(0xffffffffu, sub * 4);  // no colour yet: above every colour for the colour pass's atomicMin
     }
     if (items > 0) {
       segments_buf_.reserve(segments_.size() * sizeof(segments_[0]));
       segments_buf_.upload(segments_);
       slopes_buf_.reserve(slopes_.size() * sizeof(slopes_[0]));
       slopes_buf_.upload(slopes_);
-      for (GLuint k = 0; k < 8; ++k) points_[k].bind(kPoints + k);
+      for (unsigned k = 0; k < 8; ++k) points_[k].bind(kPoints + k);
       segments_buf_.bind(kSegments);
       slopes_buf_.bind(kSlopes);
       keys_.bind(kKeys);
       if (!int64_) color_.bind(kColor);
-      const GLuint g = std::min<GLuint>(groups(items, 64), 65535);
+      const unsigned g = std::min<unsigned>(groups(items, 64), 65535);
       for (const GlProgram* p : {&splat_, &splat_color_}) {
         if (!p->id()) continue;
-        glUseProgram(p->id());
-        glProgramUniform1ui(p->id(), p->uniform("u_segments"), GLuint(segments_.size()));
-        glProgramUniform1ui(p->id(), p->uniform("u_items"), GLuint(items));
-        glProgramUniform2i(p->id(), p->uniform("u_size"), sw, sh);
-        glProgramUniform2f(p->id(), p->uniform("u_offset"), float(margin.x), float(margin.y));
-        glDispatchCompute(g, 1, 1);
-        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+        p->use();
+        p->set("u_segments", unsigned(segments_.size()));
+        p->set("u_items", unsigned(items));
+        p->set("u_size", sw, sh);
+        p->set("u_offset", float(margin.x), float(margin.y));
+        dispatch(g, 1, 1);
       }
     }
   }
@@ -733,16 +636,14 @@ class GlBackend final : public FrameBackend {
     keys_.bind(kKeys);
     if (!int64_) color_.bind(kColor);
     views_.bind(kViews);
-    const GLuint r = resolve_.id();
-    glUseProgram(r);
-    glProgramUniform2i(r, resolve_.uniform("u_view"), Lx, Ly);
-    glProgramUniform1i(r, resolve_.uniform("u_s"), s.supersample);
+    resolve_.use();
+    resolve_.set("u_view", Lx, Ly);
+    resolve_.set("u_s", s.supersample);
     if (!int64_) {
-      glProgramUniform1ui(r, resolve_.uniform("u_empty"), empty);
-      glProgramUniform1ui(r, resolve_.uniform("u_background"), s.background);
+      resolve_.set("u_empty", empty);
+      resolve_.set("u_background", s.background);
     }
-    glDispatchCompute(groups(std::size_t(Lx), 8), groups(std::size_t(Ly), 8), GLuint(slots));
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    dispatch(groups(std::size_t(Lx), 8), groups(std::size_t(Ly), 8), unsigned(slots), Visible::ToCopies);
   }
 
   void interleave_batch(const Display& d, std::size_t slots) {
@@ -751,13 +652,11 @@ class GlBackend final : public FrameBackend {
     views_.bind(kViews);
     ids_buf_.bind(kIds);
     eia_.bind(kEia);
-    const GLuint p = interleave_.id();
-    glUseProgram(p);
-    glProgramUniform2i(p, interleave_.uniform("u_view"), d.lenses_x(), d.lenses_y());
-    glProgramUniform2i(p, interleave_.uniform("u_lens"), d.lens_px_x, d.lens_px_y);
-    glProgramUniform1i(p, interleave_.uniform("u_panel_w"), d.panel_px_x);
-    glDispatchCompute(groups(std::size_t(d.lenses_x()), 8), groups(std::size_t(d.lenses_y()), 8), GLuint(slots));
-    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    interleave_.use();
+    interleave_.set("u_view", d.lenses_x(), d.lenses_y());
+    interleave_.set("u_lens", d.lens_px_x, d.lens_px_y);
+    interleave_.set("u_panel_w", d.panel_px_x);
+    dispatch(groups(std::size_t(d.lenses_x()), 8), groups(std::size_t(d.lenses_y()), 8), unsigned(slots), Visible::ToCopies);
   }
 
   std::shared_ptr<GlContext> ctx_;
@@ -772,19 +671,19 @@ class GlBackend final : public FrameBackend {
   // a batch of targets and their filled copies (the vertical pass's merge scratch first),
   // every view's depth (the previous frame's and this one's), the jobs, the views, the hole
   // counts.
-  std::array<Buffer, 2> ref_q_, ref_c_, depth_;
-  std::array<std::array<GLint, 4>, 2> ref_dims_{};  // each pair's width, height, margin x, y (subsamples)
+  std::array<GlBuffer, 2> ref_q_, ref_c_, depth_;
+  std::array<std::array<int, 4>, 2> ref_dims_{};  // each pair's width, height, margin x, y (subsamples)
   int prev_ = 0;             // ref_q_[prev_], depth_[prev_]: the previous frame's
   bool have_prev_ = false;   // a frame was kept
-  Buffer h_q_, h_c_, h_tq_, h_tc_, t_q_, t_c_, f_q_, f_c_, jobs_buf_, view_info_buf_, stats_buf_;
+  GlBuffer h_q_, h_c_, h_tq_, h_tc_, t_q_, t_c_, f_q_, f_c_, jobs_buf_, view_info_buf_, stats_buf_;
   // The area warp's (fast quality): the references splatted R x finer than the views (the
   // view-resolution ones above are downsampled from them), the horizontal pass's layers, a
   // batch of views' premultiplied warps and their per-pixel scratch (area_warp.comp).
-  Buffer fine_q_, fine_c_, layer_q_, layer_c_, area_q_, area_c_, area_scratch_;
+  GlBuffer fine_q_, fine_c_, layer_q_, layer_c_, area_q_, area_c_, area_scratch_;
   std::vector<std::array<double, 2>> cameras_;  // per frame: the slopes splatted
   std::vector<ReferenceView> ref_slopes_;       // the references' slopes alone (no images), for their order
-  std::array<Buffer, 8> points_;
-  Buffer segments_buf_, slopes_buf_, keys_, color_, views_, ids_buf_, eia_;
+  std::array<GlBuffer, 8> points_;
+  GlBuffer segments_buf_, slopes_buf_, keys_, color_, views_, ids_buf_, eia_;
   Rgba8 eia_background_ = 0;
   std::size_t eia_px_ = 0;
   // Per frame, kept for their memory.

@@ -1,8 +1,10 @@
-// The GL backend of the frame renderer (--backend gl; docs/gpu.md): MVR's splat, box-filter
-// resolve and interleave as OpenGL 4.5 compute shaders (shaders/*.comp). The frame renderer
-// still builds the level of detail and each view's selection; the backend uploads the points
-// the views select once per frame into persistent buffers, splats batches of views, resolves
-// and interleaves them into an EIA that stays on the GPU until read back.
+// The GL backend of the frame renderer (--backend gl; docs/gpu.md): every method's stages as
+// OpenGL 4.5 compute shaders (shaders/*.comp): MVR's splat, box-filter resolve and interleave,
+// and the warping methods' references, two warp passes (the area warp's at fast quality),
+// hole filling and resolve, by the plan the frontend made (render/warp_plan.h). The frame
+// renderer still builds the level of detail and each view's selection; the backend uploads the
+// points the views select once per frame into persistent buffers, renders batches of views and
+// interleaves them into an EIA that stays on the GPU until read back.
 //
 // The splat's fast path is chosen at creation from the context: one 64-bit depth|colour
 // atomicMin pass where GL_NV_shader_atomic_int64 exists, else a 32-bit depth atomicMin pass
@@ -25,9 +27,10 @@ namespace px {
 // supersample S: an error when one view's supersampled target or the EIA would exceed the
 // driver's largest storage block (GL_MAX_SHADER_STORAGE_BLOCK_SIZE). Everything runs on the
 // thread that created ctx. A frame whose selected points exceed that block (4 bytes a point
-// per array: 33.5 million points on llvmpipe's 128 MiB) is not split yet: it aborts.
-// method: a warping method also needs its four references and every view's depth (kept for
-// the next frame's hole filling) within that block.
+// per array: 33.5 million points on llvmpipe's 128 MiB) is not split yet: rendering it throws
+// std::length_error (one line through main's handler). method: a warping method also needs its
+// four references (with the largest guard band) and every view's depth (kept for the next
+// frame's hole filling) within that block.
 StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample,
                                                         Method method = Method::Mvr);
 

@@ -28,6 +28,15 @@ int GlProgram::uniform(const char* name) const {
   return loc;
 }
 
+void GlProgram::use() const { glUseProgram(id_); }
+
+void GlProgram::set(const char* name, int v) const { glProgramUniform1i(id_, uniform(name), v); }
+void GlProgram::set(const char* name, unsigned v) const { glProgramUniform1ui(id_, uniform(name), v); }
+void GlProgram::set(const char* name, float v) const { glProgramUniform1f(id_, uniform(name), v); }
+void GlProgram::set(const char* name, int x, int y) const { glProgramUniform2i(id_, uniform(name), x, y); }
+void GlProgram::set(const char* name, float x, float y) const { glProgramUniform2f(id_, uniform(name), x, y); }
+void GlProgram::set(const char* name, const std::array<int, 4>& v) const { glProgramUniform4iv(id_, uniform(name), 1, v.data()); }
+
 namespace {
 
 // Digits at s[i...], advancing i; -1 when there are none.

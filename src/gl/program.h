@@ -2,6 +2,7 @@
 // GlContext (gl/context.h). No GL header here: programs are plain GL names.
 #pragma once
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -20,8 +21,21 @@ class GlProgram {
   GlProgram(const GlProgram&) = delete;
   GlProgram& operator=(const GlProgram&) = delete;
   unsigned id() const { return id_; }
+  // Makes it the program that dispatch() runs (glUseProgram).
+  void use() const;
   // The location of a uniform; a name the program lacks is a bug (aborts).
   int uniform(const char* name) const;
+  // Sets uniform `name` (glProgramUniform*: the program need not be in use) of the GLSL type
+  // int, uint, float, ivec2, vec2 or ivec4. Any other C++ type does not compile (no silent
+  // conversion picks another glProgramUniform).
+  void set(const char* name, int v) const;
+  void set(const char* name, unsigned v) const;
+  void set(const char* name, float v) const;
+  void set(const char* name, int x, int y) const;
+  void set(const char* name, float x, float y) const;
+  void set(const char* name, const std::array<int, 4>& v) const;
+  template <typename T>
+  void set(const char* name, T v) const = delete;
 
  private:
   unsigned id_ = 0;

@@ -23,8 +23,8 @@
 
 namespace px {
 
-// The stages a backend runs on its device, each timed on the device's clock (gl_backend.cpp:
-// timestamp queries): with a backend, a frame's other stages (the source's, "lod", "select",
+// The stages a backend runs on its device, each timed on the device's clock (gl/resources.h's
+// GpuStageClock: timestamp queries): with a backend, a frame's other stages (the source's, "lod", "select",
 // "upload", "interleave") are the CPU's. bench sums these as the device's time a frame.
 inline bool device_stage(std::string_view stage) {
   for (std::string_view s : {"splat", "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve"})
