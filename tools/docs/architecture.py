@@ -28,19 +28,21 @@ def arrow(x0, y0, x1, y1, label=""):
         ax.text((x0 + x1) / 2, (y0 + y1) / 2 + 0.12, label, ha="center", fontsize=8, color="#333333")
 
 
-src, rend, out_c, later = "#dbe9f6", "#fde9c9", "#dff0d8", "#f2f2f2"
+src, rend, out_c, gpu = "#dbe9f6", "#fde9c9", "#dff0d8", "#efe3f6"
 box(0.2, 3.3, 2.6, 2.6, "FrameSource", ["src/source", "default scene (animated)", "still file", "file sequence (dir, glob)",
-                                        "io/: PLY, Draco, PCD, LAS", "scene/: radii, colours"], src)
-box(0.2, 0.5, 2.6, 2.3, "network stream", ["(the streaming issue)", "latest frame wins", "one more FrameSource"], later, dashed=True)
+                                        "io/: PLY, Draco, PCD, LAS, VDB", "scene/: radii, colours"], src)
+box(0.2, 0.5, 2.6, 2.3, "network stream", ["src/stream: StreamSource", "(serve -> --connect)", "the newest frame wins",
+                                           "one more FrameSource"], src)
 box(3.4, 3.3, 2.2, 2.6, "FramePlacer", ["placement (--fit) once", "per stream, from frame 0", "a still file loaded once,",
                                         "turned for bench", "-> display-space points"], src)
 box(6.2, 2.3, 3.0, 3.6, "FrameRenderer", ["src/render/frame_renderer.h", "owns, frame to frame:", "display, RenderSettings",
                                           "(method, S, LOD policy), LOD builder", "workspaces, previous frame (holes)",
-                                          "EIA, views if kept", "MVR: splat every view; MDIBR: refs ->",
-                                          "2 warps -> holes -> box filter;", "views written under their lenses"], rend)
-box(9.8, 4.2, 2.0, 1.7, "commands", ["render: PNG, report", "bench: frame times", "eval: SSIM, pictures"], out_c)
-box(9.8, 2.3, 2.0, 1.6, "window", ["(the viewer issue)", "shows the newest EIA"], later, dashed=True)
-box(6.2, 0.2, 3.0, 1.5, "GL backend", ["(the GPU issue) the same stages as", "compute shaders; EIA stays a texture"], later, dashed=True)
+                                          "EIA, views if kept", "MVR: splat every view; warping:",
+                                          "plan_warp once (WarpPlan), run", "here or by the backend (FrameJob);",
+                                          "views written under their lenses"], rend)
+box(9.8, 4.2, 2.0, 1.7, "commands", ["render: PNG, report", "bench: frame times", "eval: SSIM, pictures", "quilt, serve, ..."], out_c)
+box(9.8, 2.3, 2.0, 1.6, "window", ["parallax view:", "LiveRenderer's thread;", "shows the newest EIA"], out_c)
+box(6.2, 0.2, 3.0, 1.5, "GL backend", ["src/gl: every method's stages as", "compute shaders, by the same plan;", "EIA stays on the GPU"], gpu)
 arrow(2.8, 4.6, 3.4, 4.6, "clouds")
 arrow(2.8, 1.6, 3.4, 3.6)
 arrow(5.6, 4.6, 6.2, 4.6, "points")
