@@ -1,8 +1,10 @@
 // A second implementation of the frame's stages behind FrameRenderer (the GPU: src/gl,
 // docs/gpu.md). The frame renderer keeps everything else (the level of detail, each view's
-// selection of points, the report); a backend splats, resolves and interleaves on its own
-// device and keeps the EIA there, read back only when asked. This header needs no GL: the
-// CPU backend is FrameRenderer itself and never creates one.
+// selection of points, the warp plan, the report); a backend runs every method's stages (MVR's
+// splat and resolve; the warping methods' references, passes, hole filling and resolve, by
+// the plan) and the interleave on its own device and keeps the EIA there, read back only when
+// asked. This header needs no GL: the CPU backend is FrameRenderer itself and never creates
+// one.
 #pragma once
 
 #include <cstddef>
@@ -23,9 +25,10 @@
 
 namespace px {
 
-// The stages a backend runs on its device, each timed on the device's clock (gl/resources.h's
-// GpuStageClock: timestamp queries): with a backend, a frame's other stages (the source's, "lod", "select",
-// "upload", "interleave") are the CPU's. bench sums these as the device's time a frame.
+// The stages a backend runs on its device, each timed on the device's clock (gl/resources.h
+// GpuStageClock: timestamp queries): with a backend, a frame's other stages (the source's,
+// "lod", "select", "upload", "interleave") are the CPU's. bench sums these as the device's
+// time a frame.
 inline bool device_stage(std::string_view stage) {
   for (std::string_view s : {"splat", "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve"})
     if (stage == s) return true;

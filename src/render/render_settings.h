@@ -32,9 +32,9 @@ struct RenderSettings {
   Rgba8 background = pack_rgba(0, 0, 0);  // where no surface is, and under no whole lens
   LodOptions lod;                          // on by default (lod_view.h)
   WarpQuality quality = WarpQuality::High;  // the warping methods' (MVR always supersamples)
-  // The warping methods' references carry a margin beyond their views' frame (mdibr.h
+  // The warping methods' references carry a margin beyond their views' frame (warp_plan.h
   // reference_margin): the parts of the scene their corner views crop but the views between
-  // them show. Off: references frame exactly their corner views (the GL backend's, today).
+  // them show, on either backend. Off: references frame exactly their corner views.
   bool guard_band = true;
 };
 
