@@ -252,7 +252,7 @@ class GlBackend final : public FrameBackend {
       clock_.mark("references");
     }
 
-    // Columns of views, ascending, each with its rows (as mdibr.cpp walks them).
+    // Columns of views, ascending, each with its rows (ViewColumns: as the CPU's stages walk them).
     columns_.assign(views, d.views_x());
     const auto& columns = columns_.columns;
     const std::vector<int>& slot = columns_.slot;

@@ -73,7 +73,8 @@ class FrameRenderer {
   const FrameReport& render_views(const PointCloud& cloud, std::span<const ViewId> views, const ColorSink& sink,
                                   bool changed = true);
 
-  // Views finished so far in a frame (MVR; called from worker threads).
+  // Views finished so far in a frame: MVR's on the CPU (called from worker threads), every
+  // method's with a backend (after each batch of views, on the calling thread).
   void set_progress(Progress progress);
   // The next frame is a first frame: nothing to fill holes from.
   void reset();

@@ -1,7 +1,8 @@
-// MDIBR's frame stages: the reference views splatted with colour and depth, two separable
-// 1-D warping passes to every view of the grid, hole filling, the box filter
-// (docs/mdibr.md sec. 1). FrameRenderer (frame_renderer.h) runs them for a stream of frames;
-// this is the stage itself, for one list of views.
+// The warping methods' frame stages on the CPU (MDIBR and its baselines: method.h): the
+// reference views splatted with colour and depth, two separable 1-D warping passes to every
+// view of the grid, hole filling, the box filter (docs/mdibr.md sec. 1), as the frame's
+// WarpPlan (warp_plan.h) has them. FrameRenderer (frame_renderer.h) runs them for a stream
+// of frames; this is the stage itself, for one list of views.
 //
 // Per frame:  the references (S x S subsamples per view pixel; Corner order, or one at the
 //   grid's centre for dibr) ->

@@ -11,10 +11,11 @@
 
 namespace px {
 
-// Called from the rendering threads with the number of views finished so far.
+// Called with the number of views finished so far: from the CPU's rendering threads, or by
+// a backend on the calling thread.
 using Progress = std::function<void(std::size_t done, std::size_t total)>;
-// Receives each finished view (L_x * L_y colours, row-major). Called from worker threads,
-// for different views concurrently.
+// Receives each finished view (L_x * L_y colours, row-major). Called from the CPU's worker
+// threads, for different views concurrently, or by a backend on the calling thread.
 using ColorSink = std::function<void(ViewId, std::span<const Rgba8> color)>;
 
 }  // namespace px
