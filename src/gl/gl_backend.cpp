@@ -220,7 +220,8 @@ class GlBackend final : public FrameBackend {
     // (growing loses a buffer's contents: the previous frame's keep theirs, as they are not
     // this frame's)
     for (GlBuffer* b : {&ref_q_[next], &ref_c_[next]}) b->reserve(n_refs * ref_sub * 4);
-    for (GlBuffer* b : {&ref_q_[prev_], &ref_c_[prev_]}) b->reserve(1);  // (bound for hole filling, read only with a previous frame)
+    // (the previous frame's are bound for hole filling, read only when there is one)
+    for (GlBuffer* b : {&ref_q_[prev_], &ref_c_[prev_]}) b->reserve(1);
     ref_dims_[next] = {RW, RH, margin.x, margin.y};
     if (area)
       for (GlBuffer* b : {&fine_q_, &fine_c_}) b->reserve(n_refs * splat_sub * 4);
@@ -292,8 +293,8 @@ class GlBackend final : public FrameBackend {
         for (std::size_t p = 0; p < (single ? 1u : 2u); ++p) {
           const std::size_t ra = single ? 0 : pairs[p][0], rb = single ? 0 : pairs[p][1];
           const PassSources ps = plan.horizontal(sx, p == 0);
-          jobs_.push_back({std::uint32_t(ra * splat_sub), std::uint32_t(rb * splat_sub), std::uint32_t(((c - c0) * 2 + p) * mid_sub),
-                           !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
+          jobs_.push_back({std::uint32_t(ra * splat_sub), std::uint32_t(rb * splat_sub),
+                           std::uint32_t(((c - c0) * 2 + p) * mid_sub), !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
         }
       }
       // Every reference row, the margin's too (the vertical pass brings them onto the view),
@@ -321,8 +322,8 @@ class GlBackend final : public FrameBackend {
           const std::size_t column = std::size_t(slot[std::size_t(v.a)]) - c0;
           const double sx = d.slope_x(v.a), sy = d.slope_y(v.b);
           const PassSources ps = plan.vertical(sy);
-          jobs_.push_back({std::uint32_t(column * 2 * pair_stride), std::uint32_t((column * 2 + 1) * pair_stride), std::uint32_t(i * sub),
-                           !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
+          jobs_.push_back({std::uint32_t(column * 2 * pair_stride), std::uint32_t((column * 2 + 1) * pair_stride),
+                           std::uint32_t(i * sub), !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
           ViewInfo info{};
           for (std::size_t r = 0; r < n_refs; ++r) {
             info.dsx[r] = float(sx - cameras_[r][0]);
@@ -491,7 +492,6 @@ class GlBackend final : public FrameBackend {
   }
 
  public:
-
   void read_view_depths(const Display& d, std::vector<float>& depth) override {
     PX_ASSERT(have_prev_);
     depth.resize(std::size_t(d.view_count()) * std::size_t(d.lenses_x()) * d.lenses_y());

@@ -36,7 +36,6 @@ StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContex
 
 // The interleave stage alone: every view of `views` (the whole grid) under its lenses on the
 // GPU, the margin `background`, read back (the same shader render_mvr runs; for its test).
-StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views,
-                                     Rgba8 background);
+StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views, Rgba8 background);
 
 }  // namespace px

@@ -124,7 +124,9 @@ StatusOr<GlProgram> compile_compute(const std::string& name, const std::string& 
   glLinkProgram(program.id());
   glDeleteShader(shader);  // freed with the program
   glGetProgramiv(program.id(), GL_LINK_STATUS, &ok);
-  if (!ok) return Status::error("GL backend: shaders/" + name + " does not link: " + map_shader_log(name, log_of(program.id(), true), int(defines.size())));
+  if (!ok)
+    return Status::error("GL backend: shaders/" + name +
+                         " does not link: " + map_shader_log(name, log_of(program.id(), true), int(defines.size())));
   return program;
 }
 
