@@ -28,6 +28,15 @@ int GlProgram::uniform(const char* name) const {
   return loc;
 }
 
+void GlProgram::use() const { glUseProgram(id_); }
+
+void GlProgram::set(const char* name, int v) const { glProgramUniform1i(id_, uniform(name), v); }
+void GlProgram::set(const char* name, unsigned v) const { glProgramUniform1ui(id_, uniform(name), v); }
+void GlProgram::set(const char* name, float v) const { glProgramUniform1f(id_, uniform(name), v); }
+void GlProgram::set(const char* name, int x, int y) const { glProgramUniform2i(id_, uniform(name), x, y); }
+void GlProgram::set(const char* name, float x, float y) const { glProgramUniform2f(id_, uniform(name), x, y); }
+void GlProgram::set(const char* name, const std::array<int, 4>& v) const { glProgramUniform4iv(id_, uniform(name), 1, v.data()); }
+
 namespace {
 
 // Digits at s[i...], advancing i; -1 when there are none.
@@ -115,7 +124,9 @@ StatusOr<GlProgram> compile_compute(const std::string& name, const std::string& 
   glLinkProgram(program.id());
   glDeleteShader(shader);  // freed with the program
   glGetProgramiv(program.id(), GL_LINK_STATUS, &ok);
-  if (!ok) return Status::error("GL backend: shaders/" + name + " does not link: " + map_shader_log(name, log_of(program.id(), true), int(defines.size())));
+  if (!ok)
+    return Status::error("GL backend: shaders/" + name +
+                         " does not link: " + map_shader_log(name, log_of(program.id(), true), int(defines.size())));
   return program;
 }
 
