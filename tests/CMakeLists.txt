@@ -94,3 +94,5 @@ target_compile_definitions(gl_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.c
 # reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 13 of 16).
 add_test(NAME gl.shaders_validate_offline
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gl/glslang_test.sh ${PROJECT_SOURCE_DIR}/shaders)
+# docs/cli.md is every command's --help (tools/docs/cli.sh): stale when an option changes.
+add_test(NAME docs.cli_is_current COMMAND bash ${PROJECT_SOURCE_DIR}/tools/docs/cli.sh $<TARGET_FILE:parallax> --check)
