@@ -1,10 +1,17 @@
-// Shared by the two LOD builders (lod.cpp, lod_octree.cpp): the octree's cube and the
-// Morton order of the points in its finest cells.
+// Shared by the LOD's builders (lod.cpp, which chooses one; lod_octree.cpp, lod_sort.cpp,
+// lod_hash.cpp, lod_streaming.cpp): the octree's cube and the Morton order of the points in its
+// finest cells, the cells' sums and the levels folded from them (lod_cells.cpp), the hash
+// builder's table, and each builder's entry point.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <limits>
+#include <memory>
 #include <vector>
 
 #include "core/point_cloud.h"
@@ -52,7 +59,7 @@ inline std::uint32_t cell_key(float v, double min, double inv_cell, std::uint32_
 void radix_sort(std::vector<std::uint64_t>& code, std::vector<std::uint32_t>& index, int bits,
                 std::vector<std::uint64_t>& code_tmp, std::vector<std::uint32_t>& index_tmp);
 
-// The sort by chunks (lod.cpp). Chunks at most kTableDepth levels above the finest cells
+// The sort by chunks (lod_sort.cpp). Chunks at most kTableDepth levels above the finest cells
 // (the whole code in 30 bits) build their finest cells from a table indexed by the cell's
 // code within the chunk (2^18 cells at most: a 32 KiB bitmap, 1 MiB of slots touched only
 // where occupied); deeper octrees sort each chunk's codes.
@@ -80,25 +87,208 @@ struct ChunkKeys {
   std::uint32_t chunk[kKeyBatch], key[kKeyBatch];
   std::uint32_t axis[3][kKeyBatch];
 };
-// Two builds of the same loops, the same keys: the x86-64 baseline's and, where GCC can
-// target it, x86-64-v4's (AVX-512, eight doubles a vector), which the builder uses where
+// Two builds of the same loops (lod_chunk_keys.inc), as the warp kernel's: the x86-64
+// baseline's and, where the compiler can target it (PX_LOD_HAVE_V4, from CMake's check in
+// src/core), x86-64-v4's (AVX-512, eight doubles a vector), which the builder takes where
 // have_v4() says (core/cpu.h use_x86_64_v4(): the CPU runs it and PARALLAX_ISA allows it).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define PX_LOD_HAVE_V4 1
-#else
-#define PX_LOD_HAVE_V4 0
-#endif
-void chunk_keys_base(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
+namespace base {
+void chunk_keys(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
+}
 #if PX_LOD_HAVE_V4
-void chunk_keys_v4(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
+namespace v4 {
+void chunk_keys(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
+}
 #endif
 bool have_v4();
-// The build the builder takes: chunk_keys_v4 where have_v4(), else chunk_keys_base (the only
+// The build the builder takes: v4::chunk_keys where have_v4(), else base::chunk_keys (the only
 // one where the compiler cannot target x86-64-v4, clang's fuzz build among them).
 using ChunkKeysBuild = void (*)(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
 ChunkKeysBuild chunk_keys_build();
 
-Ordered order_by_sort(const PointCloud& cloud, const Grid& g);
+// The cube of bounds b with finest cells of edge `cell` (at most), its depth clamped to
+// [kChunkDepth, kMaxDepth]; a cloud's, from its bounds and finest_cell (0: twice the median
+// radius, lod.h).
+Grid make_grid(const Bounds& b, double cell);
+Grid make_grid(const PointCloud& cloud, float finest_cell);
+
+struct CellSum {
+  std::uint64_t code = 0;
+  float front = -std::numeric_limits<float>::infinity();  // largest z (nearest the viewer) summed
+  double x = 0, y = 0, z = 0;
+  double radius = 0;  // sum of the input radii (0 for input without radii)
+  std::uint64_t r = 0, g = 0, b = 0, n = 0;
+  std::uint64_t all = 0;  // every input point in the cell, in its front slab or not
+  void add(const CellSum& o) {
+    x += o.x;
+    y += o.y;
+    z += o.z;
+    radius += o.radius;
+    r += o.r;
+    g += o.g;
+    b += o.b;
+    n += o.n;
+  }
+};
+
+// A voxel level's point from its cell: the mean of the points summed (those in the cell's
+// front slab), with the radius from the cell edge (a cell holding one sparse point keeps that
+// point's own radius).
+struct LevelPoint {
+  float x, y, z;
+  Rgba8 color;
+  float radius;
+};
+// (The counts converted as signed: the same values, without the x86-64 baseline's branches
+// for unsigned 64-bit conversions.)
+inline LevelPoint level_point(const CellSum& c, double cell_edge) {
+  const auto f = [](std::uint64_t v) { return double(std::int64_t(v)); };
+  const double inv = 1.0 / f(c.n);
+  return {float(c.x * inv), float(c.y * inv), float(c.z * inv),
+          pack_rgba(std::uint8_t((f(c.r) * inv) + 0.5), std::uint8_t((f(c.g) * inv) + 0.5), std::uint8_t((f(c.b) * inv) + 0.5)),
+          float(std::max(kLodRadiusPerCell * cell_edge, c.radius * inv))};
+}
+
+// The parents of cells[0..n) (Morton order, codes one depth finer) into out (room for n),
+// in Morton order: each the children whose front lies within slab of the parent's front.
+// Returns how many.
+std::size_t merge_children(const CellSum* cells, std::size_t n, float slab, CellSum* out);
+
+// The front slab of the cells at `depth`.
+inline float front_slab(const Grid& g, int depth) { return float(kLodFrontSlab * g.side / double(std::uint64_t(1) << depth)); }
+
+// Empties a level for its points to be written again, keeping its arrays' memory.
+void clear_level(const PointCloud& input, double cell_edge, LodLevel& level);
+
+// A hashed cell: float sums (a cell of the per-frame builder holds a few dozen points at
+// most: float keeps them to 1e-6 of the cell) keep a slot at 40 bytes.
+struct HashCell {
+  std::uint64_t code;
+  float front;  // largest z of the cell's points
+  float x, y, z, radius;
+  std::uint32_t r, g, b, n;
+  std::uint32_t all;  // every point of the cell (pass 1)
+};
+constexpr float kNoFront = -std::numeric_limits<float>::infinity();
+
+// Open addressing over Morton codes, for the hashing builder.
+class CellTable {
+ public:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t(0);
+  explicit CellTable(std::size_t capacity_pow2 = 1 << 14) { reset(capacity_pow2); }
+  // Empty, keeping the capacity the last build grew to (no rehashing the next frame).
+  void clear() {
+    std::fill(slots_.begin(), slots_.end(), HashCell{kEmpty, kNoFront, 0, 0, 0, 0, 0, 0, 0, 0, 0});
+    used_ = 0;
+  }
+  HashCell& at(std::uint64_t code) {
+    if (2 * (used_ + 1) > slots_.size()) grow();
+    std::size_t i = slot(code);
+    while (slots_[i].code != code && slots_[i].code != kEmpty) i = (i + 1) & mask_;
+    if (slots_[i].code == kEmpty) {
+      slots_[i].code = code;
+      ++used_;
+    }
+    return slots_[i];
+  }
+  // The cell of code, which must be present (no insertion: safe to share between threads).
+  const HashCell& find(std::uint64_t code) const {
+    std::size_t i = slot(code);
+    while (slots_[i].code != code) i = (i + 1) & mask_;
+    return slots_[i];
+  }
+  HashCell& find_mutable(std::uint64_t code) { return const_cast<HashCell&>(find(code)); }
+  void add(const HashCell& c) {
+    HashCell& t = at(c.code);
+    t.front = std::max(t.front, c.front);
+    t.x += c.x;
+    t.y += c.y;
+    t.z += c.z;
+    t.radius += c.radius;
+    t.r += c.r;
+    t.g += c.g;
+    t.b += c.b;
+    t.n += c.n;
+    t.all += c.all;
+  }
+  const std::vector<HashCell>& slots() const { return slots_; }
+  std::vector<HashCell>& slots() { return slots_; }
+  std::size_t used() const { return used_; }
+
+ private:
+  std::size_t slot(std::uint64_t code) const { return std::size_t((code * 0x9E3779B97F4A7C15ull) >> shift_); }
+  void reset(std::size_t capacity) {
+    slots_.assign(capacity, HashCell{kEmpty, kNoFront, 0, 0, 0, 0, 0, 0, 0, 0, 0});
+    mask_ = capacity - 1;
+    shift_ = 64 - std::countr_zero(capacity);
+    used_ = 0;
+  }
+  void grow() {
+    std::vector<HashCell> old = std::move(slots_);
+    reset(old.size() * 2);
+    for (const HashCell& c : old)
+      if (c.code != kEmpty) add(c);
+  }
+  std::vector<HashCell> slots_;
+  std::size_t mask_ = 0, used_ = 0;
+  int shift_ = 64;
+};
+
+// The sort by chunks' scratch (lod_sort.cpp), made by its first build.
+struct ChunkScratch;
+struct ChunkScratchFree {
+  void operator()(ChunkScratch* s) const;
+};
+
+}  // namespace px::lod_detail
+
+namespace px {
+
+// What a builder keeps from one build to the next.
+struct LodBuilder::Scratch {
+  std::vector<lod_detail::CellTable> tables;
+  std::vector<std::uint64_t> code, code_tmp;
+  std::vector<std::uint32_t> slot, index_tmp;
+  std::vector<lod_detail::CellSum> cells, coarser;
+  std::vector<std::uint64_t> chunk_points;  // input points per chunk (input without radii)
+  // levels_by_chunks' (lod_sort.cpp), made by its first build.
+  std::unique_ptr<lod_detail::ChunkScratch, lod_detail::ChunkScratchFree> chunks;
+  std::vector<LodLevel> old_levels;  // the last build's levels, while the next is built from their arrays
+  bool once = false;                 // build_lod's: nothing is kept for another build
+};
+
+}  // namespace px
+
+namespace px::lod_detail {
+
+// The builders' steps, as LodBuilder::build (lod.cpp) calls them: an order of the points, or
+// the finest cells with lod's chunk bounds and then fold_levels; levels_by_chunks builds every
+// level itself.
+Ordered order_by_sort(const PointCloud& cloud, const Grid& g);    // lod_sort.cpp
 Ordered order_by_octree(const PointCloud& cloud, const Grid& g);  // PCL (lod_octree.cpp)
+// Finest cells from the points in Morton order (Octree, Sort; lod_cells.cpp), into cells;
+// chunk bounds are tight; level 0 (the input reordered) when keep_input.
+void cells_from_order(const PointCloud& cloud, const Grid& g, const Ordered& o, bool keep_input, Lod& lod,
+                      std::vector<CellSum>& cells);
+// Finest cells by hashing (Hash; lod_hash.cpp); chunk bounds are the union of their cells.
+void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder::Scratch& s);
+// The finest cells of a table in Morton order, into s.cells; chunk bounds are the union of
+// their cells (lod_hash.cpp). relative: the table's position sums are offsets from each cell's
+// low corner (the streaming builder's, so that a float sum of thousands of points keeps its
+// precision).
+void cells_of_table(const CellTable& all, const Grid& g, Lod& lod, LodBuilder::Scratch& s, bool relative = false);
+// All voxel levels by chunks (Sort without level 0; lod_sort.cpp), into lod (levels from
+// `old`'s arrays where it has them) and s.chunk_points (each chunk's input points); progress:
+// after each group of chunks, the points placed so far.
+void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLevel>& old, Lod& lod, LodBuilder::Scratch& s,
+                      const std::function<void(std::size_t, std::size_t)>& progress);
+
+// From the finest cells (s.cells) up: every level after level 0 (reuse: the levels already
+// made, 0 or 1), their arrays taken from `old` where it has them; the spacing floors when
+// the input had no radii. input: for the levels' origin and has_file_color (lod_cells.cpp).
+void fold_levels(const Grid& g, const PointCloud& input, std::size_t reuse, bool has_radius, std::vector<LodLevel>& old, Lod& lod,
+                 LodBuilder::Scratch& s);
+// Input without radii: each chunk's point spacing from its occupancy is the least radius of
+// its points at every level (lod.h; lod_cells.cpp).
+void apply_spacing_floors(const std::vector<std::uint64_t>& chunk_points, Lod& lod);
 
 }  // namespace px::lod_detail

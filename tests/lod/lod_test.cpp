@@ -186,9 +186,9 @@ TEST(Lod, ChunkKeysDispatchFollowsParallaxIsa) {
   const bool v4 = PX_LOD_HAVE_V4 && cpu_has_x86_64_v4() && !baseline;
   EXPECT_EQ(lod_detail::have_v4(), v4) << "PARALLAX_ISA=" << (isa ? isa : "");
 #if PX_LOD_HAVE_V4
-  EXPECT_EQ(lod_detail::chunk_keys_build(), v4 ? &lod_detail::chunk_keys_v4 : &lod_detail::chunk_keys_base);
+  EXPECT_EQ(lod_detail::chunk_keys_build(), v4 ? &lod_detail::v4::chunk_keys : &lod_detail::base::chunk_keys);
 #else
-  EXPECT_EQ(lod_detail::chunk_keys_build(), &lod_detail::chunk_keys_base);
+  EXPECT_EQ(lod_detail::chunk_keys_build(), &lod_detail::base::chunk_keys);
 #endif
 }
 
@@ -217,9 +217,9 @@ TEST(Lod, ChunkKeysOfEveryBuildAreTheCellKeys) {
       c.push(v[0], v[1], v[2]);
     }
     std::vector<void (*)(const PointCloud&, std::size_t, std::size_t, const lod_detail::Grid&, lod_detail::ChunkKeys&)> builds{
-        lod_detail::chunk_keys_base};
+        lod_detail::base::chunk_keys};
 #if PX_LOD_HAVE_V4
-    if (cpu_has_x86_64_v4()) builds.push_back(lod_detail::chunk_keys_v4);
+    if (cpu_has_x86_64_v4()) builds.push_back(lod_detail::v4::chunk_keys);
 #endif
     const double inv = 1.0 / cell;
     const std::uint32_t max_key = (1u << depth) - 1;
