@@ -73,7 +73,7 @@ StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::strin
   return Status::error(name + ": not a point-cloud format parallax reads (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb)");
 }
 
-StatusOr<LoadedCloud> read_cloud(const std::string& path, const std::function<void(std::size_t, std::size_t)>& points_read) {
+StatusOr<LoadedCloud> read_cloud(const std::string& path, const Progress& points_read) {
   // Mapped, not read: the readers pass through the bytes once, and peak memory stays the cloud's.
   PX_ASSIGN_OR_RETURN(MappedFile file, MappedFile::open(path));
   const std::span<const char> bytes = file.bytes();

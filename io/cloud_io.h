@@ -3,12 +3,12 @@
 // called directly; this is what the commands use.
 #pragma once
 
-#include <functional>
 #include <optional>
 #include <span>
 #include <string>
 
 #include "core/point_cloud.h"
+#include "core/progress.h"
 #include "core/status.h"
 
 namespace px {
@@ -29,7 +29,7 @@ struct LoadedCloud {
 
 // points_read: told now and then how many points have been read (PLY; the other formats
 // say nothing).
-StatusOr<LoadedCloud> read_cloud(const std::string& path, const std::function<void(std::size_t, std::size_t)>& points_read = {});
+StatusOr<LoadedCloud> read_cloud(const std::string& path, const Progress& points_read = {});
 
 struct WriteOptions {
   int quant_bits = 14;  // Draco position quantization, 1..30 (ignored for PLY and VDB)

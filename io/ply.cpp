@@ -217,19 +217,20 @@ std::optional<VertexLayout> find_layout(const Element& e) {
   return l;
 }
 
-// Told now and then how far the parse has got (ConsumedFn in ply.h); cheap when empty.
-class Progress {
+// Told now and then how far the parse has got (ConsumedFn and points_read in ply.h); cheap when empty.
+class ParseProgress {
  public:
-  Progress(const char* base, const ConsumedFn& fn, const PointsReadFn* points = nullptr) : base_(base), fn_(fn), points_(points) {}
+  ParseProgress(const char* base, const ConsumedFn& fn, const Progress* points = nullptr)
+      : base_(base), fn_(fn), points_(points) {}
   void at(const char* p) const { if (fn_) fn_(std::size_t(p - base_)); }
   void vertices(std::size_t done, std::size_t total) const { if (points_ && *points_) (*points_)(done, total); }
  private:
   const char* base_;
   const ConsumedFn& fn_;
-  const PointsReadFn* points_;
+  const Progress* points_;
 };
 
-constexpr std::size_t kChunkRows = 1 << 16;  // rows between Progress reports
+constexpr std::size_t kChunkRows = 1 << 16;  // rows between ParseProgress reports
 
 // Collects points, keeping offsets from the first finite point in float; drops (and counts)
 // those whose offsets are not finite floats.
@@ -263,8 +264,8 @@ float load_f32(const char* p) {
 // subtraction of the origin, one rounding, non-finite offsets dropped), with no per-value
 // type dispatch or per-point capacity checks. count rows of stride bytes are known to exist.
 template <bool kColor>
-void read_float_rows(const char* row, std::size_t count, std::size_t stride, const std::size_t (&off)[6],
-                     PointCloud& c, const Progress& progress) {
+void read_float_rows(const char* row, std::size_t count, std::size_t stride, const std::size_t (&off)[6], PointCloud& c,
+                     const ParseProgress& progress) {
   reserve_points(c, count, kColor);  // the caller checked count against the bytes
   c.x.resize(count);                 // shrunk to what is kept below
   c.y.resize(count);
@@ -308,7 +309,7 @@ void read_float_rows(const char* row, std::size_t count, std::size_t stride, con
 
 class BinaryReader {
  public:
-  BinaryReader(std::span<const char> b, std::size_t pos, bool swap, const std::string& name, const Progress& progress)
+  BinaryReader(std::span<const char> b, std::size_t pos, bool swap, const std::string& name, const ParseProgress& progress)
       : b_(b), pos_(pos), swap_(swap), name_(name), progress_(progress) {}
 
   // Skips one whole element's data (lists make its size data-dependent).
@@ -405,7 +406,7 @@ class BinaryReader {
   std::size_t pos_;
   bool swap_;
   const std::string& name_;
-  const Progress& progress_;
+  const ParseProgress& progress_;
 };
 
 // isspace() of the "C" locale, inline.
@@ -450,7 +451,7 @@ const char* scan_simple_number(const char* p, const char* end, double& v) {
 
 class AsciiReader {
  public:
-  AsciiReader(std::span<const char> b, std::size_t pos, int line, const std::string& name, const Progress& progress)
+  AsciiReader(std::span<const char> b, std::size_t pos, int line, const std::string& name, const ParseProgress& progress)
       : p_(b.data() + pos), end_(b.data() + b.size()), line_(line), name_(name), progress_(progress) {}
 
   // cloud, when given, is reserved for the element's entries once the bytes can back them.
@@ -560,7 +561,7 @@ class AsciiReader {
   const char* end_;
   int line_;
   const std::string& name_;
-  const Progress& progress_;
+  const ParseProgress& progress_;
 };
 
 // The header's vertex element and where its x, y, z (and colour, intensity) are; errors: none,
@@ -582,14 +583,14 @@ StatusOr<VertexElement> vertex_element(const Header& h, const std::string& name)
 }  // namespace
 
 StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name, const ConsumedFn& consumed,
-                               const PointsReadFn& points_read) {
+                               const Progress& points_read) {
   PX_ASSIGN_OR_RETURN(Header h, parse_header(bytes, name));
   PX_ASSIGN_OR_RETURN(const VertexElement v, vertex_element(h, name));
   const Element* vertex = v.element;
   const VertexLayout* layout = &v.layout;
 
   PointCloud cloud;
-  const Progress progress(bytes.data(), consumed, &points_read);
+  const ParseProgress progress(bytes.data(), consumed, &points_read);
   if (h.format == Format::Ascii) {
     PointSink sink(cloud, layout->r >= 0, layout->intensity >= 0);
     AsciiReader r(bytes, h.body_offset, h.body_line, name, progress);
@@ -642,7 +643,7 @@ Status read_ply_blocks(const std::string& path, std::size_t block_points, const 
   if (total_points) *total_points = std::size_t(vertex->count);
   const bool swap = (h.format == Format::BinaryBE) == (std::endian::native == std::endian::little);
   const ConsumedFn release = [&](std::size_t offset) { file.release_before(offset); };
-  const Progress progress(bytes.data(), release);
+  const ParseProgress progress(bytes.data(), release);
   BinaryReader skipper(bytes, h.body_offset, swap, path, progress);
   for (const auto& e : h.elements) {  // the elements before the vertices, skipped
     if (&e == vertex) break;

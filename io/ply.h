@@ -26,6 +26,7 @@
 #include <string>
 
 #include "core/point_cloud.h"
+#include "core/progress.h"
 #include "core/status.h"
 
 namespace px {
@@ -37,13 +38,11 @@ StatusOr<PointCloud> read_ply(const std::string& path);
 // Told, now and then, an offset into the bytes below which the parse will not read again.
 using ConsumedFn = std::function<void(std::size_t offset)>;
 
-// Told, now and then, how many of the vertices have been read (progress lines).
-using PointsReadFn = std::function<void(std::size_t done, std::size_t total)>;
-
 // The same from memory; name is used in error messages. consumed, when set, is called as
-// above (read_ply releases those pages of the mapping); points_read, as its name says.
+// above (read_ply releases those pages of the mapping); points_read, when set, with the
+// vertices read of the vertex count (core/progress.h).
 StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& name, const ConsumedFn& consumed = {},
-                               const PointsReadFn& points_read = {});
+                               const Progress& points_read = {});
 
 // The vertices of a binary PLY in blocks of at most block_points, in file order, each handed
 // to `block` (a cloud of its own: its origin is its first point; has_file_color and up as

@@ -22,12 +22,12 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <utility>
 #include <vector>
 
 #include "core/point_cloud.h"
+#include "core/progress.h"
 
 namespace px {
 
@@ -43,7 +43,7 @@ struct LodBuildOptions {
   // Per-frame sets whose views never need full resolution skip it. Hash needs false.
   bool keep_input = true;
   // Told now and then how many of the points are in their cells (the sort without level 0).
-  std::function<void(std::size_t done, std::size_t total)> progress;
+  Progress progress;
 };
 
 // Splat radius of a voxel level's points, in cell edges: the representatives of a surface

@@ -9,12 +9,12 @@
 #include <bit>
 #include <cstddef>
 #include <cstdint>
-#include <functional>
 #include <limits>
 #include <memory>
 #include <vector>
 
 #include "core/point_cloud.h"
+#include "core/progress.h"
 #include "lod/lod.h"
 
 namespace px::lod_detail {
@@ -280,7 +280,7 @@ void cells_of_table(const CellTable& all, const Grid& g, Lod& lod, LodBuilder::S
 // `old`'s arrays where it has them) and s.chunk_points (each chunk's input points); progress:
 // after each group of chunks, the points placed so far.
 void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLevel>& old, Lod& lod, LodBuilder::Scratch& s,
-                      const std::function<void(std::size_t, std::size_t)>& progress);
+                      const Progress& progress);
 
 // From the finest cells (s.cells) up: every level after level 0 (reuse: the levels already
 // made, 0 or 1), their arrays taken from `old` where it has them; the spacing floors when

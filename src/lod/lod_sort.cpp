@@ -293,7 +293,7 @@ ChunkKeysBuild chunk_keys_build() {
 
 // All voxel levels by chunks (above).
 void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLevel>& old, Lod& lod, LodBuilder::Scratch& s,
-                      const std::function<void(std::size_t, std::size_t)>& progress) {
+                      const Progress& progress) {
   const std::size_t n = cloud.size();
   const int low = g.depth - kChunkDepth;  // key bits below a chunk, per axis
   constexpr std::size_t kChunks = std::size_t(1) << (3 * kChunkDepth);

@@ -50,10 +50,8 @@ class FileSource final : public FrameSource {
   }
   StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override {
     const std::string& path = files_[still_ ? 0 : f % files_.size()];
-    StatusOr<LoadedCloud> loaded = timer.time("load", [&] {
-      if (!progress_) return read_cloud(path);
-      return read_cloud(path, [&](std::size_t done, std::size_t total) { progress_("reading " + path, done, total); });
-    });
+    StatusOr<LoadedCloud> loaded =
+        timer.time("load", [&] { return read_cloud(path, progress_of(progress_, "reading " + path)); });
     if (!loaded.ok()) return loaded.status();
     PointCloud cloud = std::move(loaded).value().cloud;
     PX_RETURN_IF_ERROR(complete(cloud, path, timer));

@@ -6,13 +6,13 @@
 
 #include <array>
 #include <cstddef>
-#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "core/point_cloud.h"
+#include "core/progress.h"
 #include "core/stage_timer.h"
 #include "core/status.h"
 #include "display/display.h"
@@ -52,14 +52,13 @@ class FrameSource {
   void set_accumulation(const std::optional<AccumulateOptions>& a) { accumulation_ = a; }
   const std::optional<AccumulateOptions>& accumulation() const { return accumulation_; }
   // Told now and then while a file is read: ("reading FILE", points done, points in it).
-  using Progress = std::function<void(const std::string& what, std::size_t done, std::size_t total)>;
-  void set_progress(Progress p) { progress_ = std::move(p); }
+  void set_progress(StageProgress p) { progress_ = std::move(p); }
 
   static constexpr double kFramesPerSecond = 30.0;
 
  protected:
   explicit FrameSource(const ColorPolicy& policy) : policy_(policy) {}
-  Progress progress_;
+  StageProgress progress_;
   // Turns and colours a loaded frame by the policy; an error names `what` (the file).
   Status complete(PointCloud& cloud, const std::string& what, StageTimer& timer);
 

@@ -18,9 +18,9 @@
 
 #include <array>
 #include <cstddef>
-#include <functional>
 #include <string>
 
+#include "core/progress.h"
 #include "core/stage_timer.h"
 #include "core/status.h"
 #include "display/display.h"
@@ -37,7 +37,7 @@ struct LargeScanOptions {
   double tolerance_px = 0.125;
   std::size_t block_points = std::size_t(1) << 20;
   // Called now and then with a pass's name, the points it has done and the file's total.
-  std::function<void(const std::string& pass, std::size_t done, std::size_t total)> progress;
+  StageProgress progress;
 };
 
 struct LargeScan {
