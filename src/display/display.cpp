@@ -1,5 +1,6 @@
 #include "display/display.h"
 
+#include <algorithm>
 #include <climits>
 #include <cstdint>
 #include <fstream>
@@ -44,6 +45,12 @@ StatusOr<Display> parse_display_json(const std::string& text, const std::string&
   if (!j.is_object()) return Status::error(source + ": expected a JSON object");
   Display d;
   auto fail = [&](const std::string& what) { return Status::error(source + ": " + what); };
+  // Every key display_to_json writes is known (so a report's "display" reads back); any other
+  // is an error naming it, not a setting silently ignored (a misspelt "fov" say).
+  static constexpr const char* kKeys[] = {"panel_px", "lens_px", "views", "lenses", "fov_deg", "viewing_distance_m", "panel_width_m"};
+  for (const auto& [key, value] : j.items())
+    if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys))
+      return fail("unknown key \"" + key + "\" (known: panel_px, lens_px, views, lenses, fov_deg, viewing_distance_m, panel_width_m)");
   auto read_pair = [&](const char* key, int& x, int& y, bool required) -> Status {
     if (!j.contains(key)) return required ? fail(std::string("missing \"") + key + "\"") : ok_status();
     const json& v = j[key];
@@ -69,6 +76,11 @@ StatusOr<Display> parse_display_json(const std::string& text, const std::string&
   PX_RETURN_IF_ERROR(read_pair("views", vx, vy, false));
   if (vx != d.lens_px_x || vy != d.lens_px_y)
     return fail("\"views\" must equal \"lens_px\" (one view per pixel under a lens)");
+  int lx = 0, ly = 0;  // written by display_to_json: the whole lenses panel_px and lens_px make
+  PX_RETURN_IF_ERROR(read_pair("lenses", lx, ly, false));
+  if (j.contains("lenses") && d.lens_px_x > 0 && d.lens_px_y > 0 && (lx != d.lenses_x() || ly != d.lenses_y()))
+    return fail("\"lenses\" must be the whole lenses \"panel_px\" and \"lens_px\" make (" + std::to_string(d.lenses_x()) + ", " +
+                std::to_string(d.lenses_y()) + ")");
   PX_RETURN_IF_ERROR(read_number("fov_deg", d.fov_deg));
   if (!j.contains("viewing_distance_m")) return fail("missing \"viewing_distance_m\" (a number, or null for infinite)");
   if (j["viewing_distance_m"].is_null()) d.viewing_distance_m = std::numeric_limits<double>::infinity();

@@ -184,6 +184,8 @@ TEST(DisplayJson, BadDescriptionsNameTheField) {
       {R"({"panel_px": [3840, 2160], "lens_px": [80, 80], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0})", "panel_width_m"},
       {R"({"panel_px": [3840.5, 2160], "lens_px": [80, 80], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.35})", "two integers"},
       {R"({"panel_px": [3840, 2160], "lens_px": [80, 80], "fov_deg": "wide", "viewing_distance_m": 2, "panel_width_m": 0.35})", "\"fov_deg\" must be a number"},
+      {R"({"panel_px": [3840, 2160], "lens_px": [80, 80], "fov": 40, "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.35})", "unknown key \"fov\""},
+      {R"({"panel_px": [3840, 2160], "lens_px": [80, 80], "lenses": [40, 27], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.35})", "\"lenses\" must be"},
   };
   for (const Case& c : cases) {
     StatusOr<Display> r = parse_display_json(c.json, "d.json");
