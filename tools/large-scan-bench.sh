@@ -78,7 +78,7 @@ run() {
 
 for n in "${sizes[@]}"; do
   f=$(terrain "$n")
-  run after "$n" "$px" --input "$f"
+  run after "$n" "$px" --input "$f" --radii auto
   if [ -n "$before" ] && [ "$n" -le "$before_max" ]; then run before "$n" "$before" --input "$f"; fi
 done
 
@@ -104,7 +104,7 @@ if [ -w "$cgroot" ]; then
   # The in-memory path in the same limit, for contrast (expected: killed for memory).
   echo "large-scan-bench: in memory, $ooc points, memory limit $memory_mb MiB" >&2
   set +e
-  sh -c "echo \$\$ >'$cg/tasks' && exec '$px' render --input '$f' --up z --method mdibr --out '$out/inmem-limited' --quiet" 2>/dev/null
+  sh -c "echo \$\$ >'$cg/tasks' && exec '$px' render --input '$f' --up z --method mdibr --radii auto --out '$out/inmem-limited' --quiet" 2>/dev/null
   rc=$?
   set -e
   echo "{\"variant\": \"in-memory-limited\", \"points\": $ooc, \"exit_status\": $rc, \"memory_limit_mib\": $memory_mb}" >>"$records"

@@ -9,7 +9,7 @@ py=/usr/bin/python3
 fig=docs/displays/figure-9x9-480x270.json  # 9 x 9 views of 480 x 270 over the paper's 40 degrees
 
 # README: the default scene's EIA and three of its views.
-$px render --out out/docs-default --save-view 0,0 --save-view 40,40 --save-view 79,79 --quiet
+$px render --method mvr --out out/docs-default --save-view 0,0 --save-view 40,40 --save-view 79,79 --quiet
 $py tools/docs/figures.py hero out/docs-default docs/images/default_scene.png
 $py tools/docs/figures.py geometry docs/images/geometry.png
 $py tools/docs/architecture.py docs/images/architecture.png

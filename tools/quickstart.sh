@@ -5,4 +5,4 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 bash tools/build.sh build Release
-build/bin/parallax render --out out --save-view 0,0 --save-view 40,40 --save-view 79,0 --save-view 79,79 "$@"
+build/bin/parallax render --method mvr --out out --save-view 0,0 --save-view 40,40 --save-view 79,0 --save-view 79,79 "$@"

@@ -9,6 +9,7 @@
 #include "core/stats.h"
 #include "eval/chart.h"
 #include "eval/metrics.h"
+#include "scene/scene.h"
 
 namespace px {
 namespace {
@@ -36,7 +37,7 @@ Status evaluation_fits(const Display& d, std::size_t views) {
   const double need_gb = double(views) * d.lenses_x() * d.lenses_y() * 8.0 / (1 << 30);
   if (need_gb <= 12.0) return ok_status();
   char msg[160];
-  std::snprintf(msg, sizeof msg, "%zu views of %dx%d need %.0f GB to evaluate (at most 12): use --views-sample", views, d.lenses_x(),
+  std::snprintf(msg, sizeof msg, "%zu views of %dx%d need %.0f GB to evaluate (at most 12): evaluate a sample", views, d.lenses_x(),
                 d.lenses_y(), need_gb);
   return Status::error(msg);
 }
@@ -97,7 +98,7 @@ std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, WarpQualit
 
 Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
                     const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say,
-                    const BackendFactory& backend) {
+                    const BackendFactory& backend, const EvalViewSink& on_view) {
   PX_ASSERT(truth.method == Method::Mvr);
   truth.lod.enabled = false;
   Evaluation e;
@@ -117,10 +118,19 @@ Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewI
   // Ground truth: MVR over every point, kept as luma for the evaluated views.
   note("ground truth (mvr, every point, " + std::to_string(truth.supersample) + "x" + std::to_string(truth.supersample) +
        " supersampled)");
+  // The ground truth splats every point at a radius of its own: a cloud whose radii the level
+  // of detail makes (FramePlacer::defer_radii) gets exact k-NN radii for it (scene.h).
+  std::optional<PointCloud> with_radii;
+  if (cloud.radius.size() != cloud.size()) {
+    with_radii = cloud;
+    with_radii->radius.clear();
+    complete_attributes(*with_radii);
+  }
+  const PointCloud& truth_cloud = with_radii ? *with_radii : cloud;
   std::vector<float> truth_luma(e.views.size() * view_px);
   const auto backend_for = [&](const RenderSettings& s) { return backend ? backend(s) : nullptr; };
   FrameRenderer truth_renderer(d, truth, false, backend_for(truth));
-  const FrameReport& tr = truth_renderer.render_views(cloud, e.views, [&](ViewId v, std::span<const Rgba8> c) {
+  const FrameReport& tr = truth_renderer.render_views(truth_cloud, e.views, [&](ViewId v, std::span<const Rgba8> c) {
     const std::vector<float> y = luma(c);
     std::copy(y.begin(), y.end(), truth_luma.begin() + std::ptrdiff_t(slot[v.index(e.nx)] * view_px));
   });
@@ -138,6 +148,9 @@ Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewI
     const FrameReport& rep = renderer.render_views(cloud, e.views, [&](ViewId v, std::span<const Rgba8> col) {
       std::copy(col.begin(), col.end(), colors.begin() + std::ptrdiff_t(slot[v.index(e.nx)] * view_px));
     });
+    if (on_view && !c.sweep)
+      for (std::size_t i = 0; i < e.views.size(); ++i)
+        on_view(c, e.views[i], std::span<const Rgba8>(colors.data() + i * view_px, view_px));
     const double build_ms = rep.stages.ms("lod");
     r.frame_ms = rep.ms - build_ms;
     if (rep.lod && !e.lod) {
@@ -164,7 +177,7 @@ Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewI
     if (!c.sweep) {
       r.worst_color.assign(colors.begin() + std::ptrdiff_t(r.worst * view_px), colors.begin() + std::ptrdiff_t((r.worst + 1) * view_px));
       const ViewId one[1] = {e.views[r.worst]};
-      truth_renderer.render_views(cloud, one, [&](ViewId, std::span<const Rgba8> col) { r.worst_truth.assign(col.begin(), col.end()); },
+      truth_renderer.render_views(truth_cloud, one, [&](ViewId, std::span<const Rgba8> col) { r.worst_truth.assign(col.begin(), col.end()); },
                                   false);
     }
     e.cases.push_back(std::move(r));

@@ -26,7 +26,7 @@ namespace px {
 std::vector<ViewId> sample_views(const Display& d, std::size_t n);
 
 // An evaluation holds the ground truth's luma and one case's colours for every evaluated
-// view: an error (naming --views-sample) when that is over 12 GB.
+// view: an error (saying to evaluate a sample) when that is over 12 GB.
 Status evaluation_fits(const Display& d, std::size_t views);
 
 // One rendering scored against the ground truth.
@@ -79,13 +79,18 @@ struct Evaluation {
   std::optional<LodShape> lod;
 };
 
+// A case's colours of one evaluated view, as rendered (eval --save-view).
+using EvalViewSink = std::function<void(const EvalCase&, ViewId, std::span<const Rgba8>)>;
+
 // Renders the ground truth (truth.method must be MVR; its level of detail is turned off) and
-// every case on cloud (display space, radius and colour), holding the ground truth's luma
-// and one case's colours for every evaluated view at a time. say: progress, one line a step.
-// backend: each renderer's, the ground truth's included (empty: all on the CPU).
+// every case on cloud (display space, colour; radii where the level of detail does not make
+// them: the ground truth estimates its own where cloud has none), holding the ground truth's
+// luma and one case's colours for every evaluated view at a time. say: progress, one line a
+// step. backend: each renderer's, the ground truth's included (empty: all on the CPU).
+// on_view: every view of every case that is not a sweep's, once rendered.
 Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
                     const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say = {},
-                    const BackendFactory& backend = {});
+                    const BackendFactory& backend = {}, const EvalViewSink& on_view = {});
 
 // The lower end of the heat maps' colour scale: the worst SSIM of every case, rounded down to
 // a hundredth (0.99 when every view is perfect), so all maps share one scale.

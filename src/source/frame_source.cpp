@@ -99,7 +99,7 @@ Status FrameSource::complete(PointCloud& cloud, const std::string& what, StageTi
 StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& input, std::size_t scene_points,
                                                          const ColorPolicy& policy) {
   if (scene_points != 0 && !input.empty())
-    return Status::error("--scene-points is for the default scene only, not with --input " + input);
+    return Status::error("a point count is for the default scene only, not for " + input);
   if (input.empty()) return std::unique_ptr<FrameSource>(std::make_unique<DefaultSceneSource>(scene_points, policy));
   PX_ASSIGN_OR_RETURN(FrameFiles f, frame_files(input));
   return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::move(f.files), !f.sequence, policy));
@@ -130,13 +130,18 @@ StatusOr<std::size_t> frames_to_render(const FrameSource& source, std::size_t fi
   const std::size_t count = source.frame_count();
   const std::size_t frames = requested > 0 ? requested : count > first ? count - first : 1;
   if (count > 0 && first + frames > count)
-    return Status::error("--frames " + std::to_string(frames) + " from --first-frame " + std::to_string(first) +
+    return Status::error(std::to_string(frames) + " frames from frame " + std::to_string(first) +
                          ": the sequence has only " + std::to_string(count) + " files");
   return frames;
 }
 
 FramePlacer::FramePlacer(FrameSource& source, const Display& d, FitMode fit, std::optional<double> turn_deg)
     : source_(source), display_(d), fit_(fit), turn_deg_(turn_deg) {}
+
+FramePlacer::FramePlacer(FrameSource& source, const Display& d, const PlacerSettings& settings)
+    : FramePlacer(source, d, settings.fit, settings.turn_deg) {
+  if (settings.defer_radii_px) defer_radii(*settings.defer_radii_px);
+}
 
 void FramePlacer::defer_radii(double lod_tolerance_px) {
   PX_ASSERT(lod_tolerance_px > 0);

@@ -100,6 +100,14 @@ struct PlacedFrame {
   StageTimer stages;                  // how it was made: scene|load, attributes, fit, motion
 };
 
+// How a FramePlacer places a stream's frames: the fit, a still file's turn a frame, and (set)
+// radii deferred at that level-of-detail tolerance (FramePlacer::defer_radii).
+struct PlacerSettings {
+  FitMode fit = FitMode::Auto;
+  std::optional<double> turn_deg;
+  std::optional<double> defer_radii_px;
+};
+
 // A source's frames put into the display: the placement (--fit) is decided once per stream,
 // from the source's frame 0 whatever frame comes first, so frame f always lands in the same
 // place and the motion between frames shows. A still file is loaded and placed once; with a
@@ -111,6 +119,7 @@ struct PlacedFrame {
 class FramePlacer {
  public:
   FramePlacer(FrameSource& source, const Display& d, FitMode fit, std::optional<double> turn_deg = std::nullopt);
+  FramePlacer(FrameSource& source, const Display& d, const PlacerSettings& settings);
 
   StatusOr<PlacedFrame*> frame(std::size_t f);
 

@@ -227,7 +227,7 @@ std::string cache_key(const std::string& path, const Display& d, const LargeScan
 
 StatusOr<LargeScan> open_large_scan(const std::string& path, const Display& d, const LargeScanOptions& o) {
   if (o.policy.mode != ColorMode::Auto && o.policy.mode != ColorMode::Rgb)
-    return Status::error("--lod-cache builds out of core from a file's own colour (rgb), not --color " +
+    return Status::error("the out-of-core level of detail is coloured by the file's own colour (rgb), not by " +
                          std::string(color_mode_name(o.policy.mode)));
   PX_ASSIGN_OR_RETURN(const FileStamp stamp, stamp_of(path));
   // The folder is made only when there is a cache to write: a failed build leaves nothing.
@@ -289,8 +289,8 @@ StatusOr<LargeScan> open_large_scan(const std::string& path, const Display& d, c
   }));
   if (scan.points == 0) return Status::error(path + ": all " + std::to_string(scan.dropped) + " points have NaN or infinite coordinates");
   if (!has_color || !varies)
-    return Status::error(path + ": --lod-cache builds out of core from a file's own colour (rgb), and its colour is " +
-                         std::string(has_color ? "constant" : "missing") + "; render it without --lod-cache");
+    return Status::error(path + ": the out-of-core level of detail is coloured by the file's own colour (rgb), and its "
+                         "colour is " + std::string(has_color ? "constant" : "missing") + "; render it in memory");
   scan.color = ColorUse{ColorMode::Rgb, up};
   scan.placement = compute_placement(lo, hi, d, o.fit);
   Bounds placed;
@@ -323,7 +323,7 @@ StatusOr<LargeScan> open_large_scan(const std::string& path, const Display& d, c
   if (spacing > kSparseSpacing * finest)
     return Status::error(path + ": sampled too sparsely for a level of detail at this display (spacing " +
                          std::to_string(spacing / finest).substr(0, 4) + " finest cells): its views show the points "
-                         "themselves; render it without --lod-cache");
+                         "themselves; render it in memory");
   PX_RETURN_IF_ERROR(pass("sums", true));
   scan.lod = builder.finish();
   head.stamp = stamp;

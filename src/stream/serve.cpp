@@ -143,15 +143,15 @@ StatusOr<std::unique_ptr<Recording>> Recording::start(const std::string& dir) {
   namespace fs = std::filesystem;
   std::error_code ec;
   if (fs::exists(dir, ec) && !(fs::is_directory(dir, ec) && fs::is_empty(dir, ec)))
-    return Status::error("--record " + dir + ": exists and is not an empty directory (a recording goes to a new one)");
+    return Status::error(dir + ": exists and is not an empty directory (a recording goes to a new one)");
   const fs::path target = fs::path(dir).lexically_normal();
   const fs::path parent = target.has_parent_path() ? target.parent_path() : fs::path(".");
   fs::create_directories(parent, ec);
-  if (ec) return Status::error("--record " + dir + ": cannot create " + parent.string() + ": " + ec.message());
+  if (ec) return Status::error(dir + ": cannot create " + parent.string() + ": " + ec.message());
   const fs::path work = parent / ("." + target.filename().string() + ".recording-" + std::to_string(::getpid()));
   fs::remove_all(work, ec);
   if (!fs::create_directory(work, ec) || ec)
-    return Status::error("--record " + dir + ": cannot create " + work.string() + ": " + ec.message());
+    return Status::error(dir + ": cannot create " + work.string() + ": " + ec.message());
   return std::unique_ptr<Recording>(new Recording(dir, work.string()));
 }
 
@@ -178,7 +178,7 @@ Status Recording::finish() {
   std::error_code ec;
   if (fs::exists(dir_, ec)) fs::remove(dir_, ec);  // empty, as start() checked
   fs::rename(work_, dir_, ec);
-  if (ec) return Status::error("--record " + dir_ + ": cannot rename " + work_ + " to it: " + ec.message());
+  if (ec) return Status::error(dir_ + ": cannot rename " + work_ + " to it: " + ec.message());
   finished_ = true;
   return ok_status();
 }

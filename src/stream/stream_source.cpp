@@ -60,7 +60,7 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
 }
 
 StatusOr<std::unique_ptr<StreamSource>> open_stream_source(const StreamSourceOptions& options, const ColorPolicy& policy) {
-  if (!(options.connect_timeout_s > 0)) return Status::error("--connect-timeout must be positive");
+  if (!(options.connect_timeout_s > 0)) return Status::error("the connect timeout must be positive");
   PX_ASSIGN_OR_RETURN(std::unique_ptr<Subscriber> sub, Subscriber::connect(options.endpoint, options.subscriber));
   return std::make_unique<StreamSource>(std::move(sub), options, policy);
 }

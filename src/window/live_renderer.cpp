@@ -24,9 +24,9 @@ void apply_pose(const PointCloud& in, const ViewPose& pose, PointCloud& out) {
   for (std::size_t i = 0; i < in.radius.size(); ++i) out.radius[i] = float(in.radius[i] * pose.splat_scale);
 }
 
-LiveRenderer::LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings,
+LiveRenderer::LiveRenderer(FrameSource& source, const Display& d, const PlacerSettings& placer, const RenderSettings& settings,
                            std::size_t max_frames, LiveBackendFactory backend)
-    : source_(source), display_(d), fit_(fit), max_frames_(max_frames), backend_(std::move(backend)), settings_(settings),
+    : source_(source), display_(d), placer_(placer), max_frames_(max_frames), backend_(std::move(backend)), settings_(settings),
       color_mode_(source.color_policy().mode) {
   thread_ = std::thread([this] { run(); });
 }
@@ -83,9 +83,10 @@ Status LiveRenderer::error() const {
 }
 
 void LiveRenderer::run() {
-  auto placer = std::make_unique<FramePlacer>(source_, display_, fit_);
+  auto placer = std::make_unique<FramePlacer>(source_, display_, placer_);
   std::unique_ptr<FrameRenderer> renderer;
   std::size_t serial = 0, used_settings = SIZE_MAX, used_color = 0;
+  bool used_posed_levels = false;
   ColorPolicy good_color = source_.color_policy();
   ViewPose used_pose;
   PointCloud posed;
@@ -104,16 +105,20 @@ void LiveRenderer::run() {
       color_serial = color_serial_;
       color_mode = color_mode_;
     }
+    // Posed, a still cloud's points change with the pose: per-frame levels (lod_view.h lod_policy).
+    const bool posed_levels = !pose.identity() && settings.lod.enabled && !settings.lod.per_frame;
+    if (posed_levels)
+      settings.lod = lod_policy(settings.lod.view, settings.lod.method_asked ? std::optional(settings.lod.method) : std::nullopt, true);
     bool fresh = false;
     if (color_serial != used_color) {  // reload and re-place: the colours are made by the source
       used_color = color_serial;
       ColorPolicy p = good_color;
       p.mode = color_mode;
       source_.set_color_policy(p);
-      placer = std::make_unique<FramePlacer>(source_, display_, fit_);
+      placer = std::make_unique<FramePlacer>(source_, display_, placer_);
       renderer.reset();
     }
-    if (!renderer || settings_serial != used_settings) {  // (the source's colours reloaded too)
+    if (!renderer || settings_serial != used_settings || posed_levels != used_posed_levels) {  // (the source's colours reloaded too)
       renderer.reset();  // (its device buffers go before the next backend's are made)
       std::unique_ptr<FrameBackend> backend;
       if (backend_) {
@@ -127,12 +132,13 @@ void LiveRenderer::run() {
       }
       renderer = std::make_unique<FrameRenderer>(display_, settings, false, std::move(backend));
       used_settings = settings_serial;
+      used_posed_levels = posed_levels;
       fresh = true;
     }
     StatusOr<PlacedFrame*> got = placer->frame(f);
     if (!got.ok() && source_.color_policy().mode != good_color.mode) {  // that colour is not there: keep the last
       source_.set_color_policy(good_color);
-      placer = std::make_unique<FramePlacer>(source_, display_, fit_);
+      placer = std::make_unique<FramePlacer>(source_, display_, placer_);
       std::lock_guard lock(mutex_);
       notice_ = got.status().message() + "; colour stays " + color_mode_name(good_color.mode);
       color_mode_ = good_color.mode;

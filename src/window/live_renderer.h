@@ -58,8 +58,14 @@ class LiveRenderer {
  public:
   // max_frames: stop after this many (0: until stop()). backend: where the frames render
   // (empty: the CPU); the EIA of each frame is read back from it for the window.
+  // placer: how the frames are placed (fit, --radii auto's deferral), as for render and bench.
+  // A still cloud's level of detail is built once, as render builds it, while the pose is the
+  // identity; moved, the posed points change every frame and get per-frame levels.
+  LiveRenderer(FrameSource& source, const Display& d, const PlacerSettings& placer, const RenderSettings& settings,
+               std::size_t max_frames = 0, LiveBackendFactory backend = {});
   LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings, std::size_t max_frames = 0,
-               LiveBackendFactory backend = {});
+               LiveBackendFactory backend = {})
+      : LiveRenderer(source, d, PlacerSettings{fit, std::nullopt, std::nullopt}, settings, max_frames, std::move(backend)) {}
   ~LiveRenderer();  // stops the thread
   LiveRenderer(const LiveRenderer&) = delete;
   LiveRenderer& operator=(const LiveRenderer&) = delete;
@@ -86,7 +92,7 @@ class LiveRenderer {
 
   FrameSource& source_;
   Display display_;
-  FitMode fit_;
+  PlacerSettings placer_;
   std::size_t max_frames_;
   LiveBackendFactory backend_;
   mutable std::mutex mutex_;

@@ -87,7 +87,7 @@ expect_error not_ply "text.ply: not a PLY file" render --input "$work/text.ply" 
 expect_error truncated "trunc.ply: byte [0-9]*: element \"vertex\" declares 1000 entries.*truncated" render --input "$work/trunc.ply" --display "$work/small.json"
 expect_error bad_fit "fit" render --fit sideways --display "$work/small.json"
 expect_error bad_view "--save-view 5,0" render --save-view 5,0 --display "$work/small.json"
-expect_error bad_method "unknown method" render --method magic --display "$work/small.json"
+expect_error bad_method "--method: magic not in {mvr,mdibr," render --method magic --display "$work/small.json"
 expect_error bad_display "cannot open display description" render --display "$work/none.json"
 printf '{"panel_px": [240, 135], "lens_px": [5, 5], "fov_deg": 190, "viewing_distance_m": 2, "panel_width_m": 0.3}' >"$work/wide.json"
 expect_error wide_fov "wide.json: fov_deg must be in" render --display "$work/wide.json"
@@ -165,7 +165,7 @@ check "a parallel array reports viewing_distance_m null" grep -q '"viewing_dista
 
 # A good render: every promised file, complete, and the report's keys.
 out="$work/good"
-"$px" render --display "$work/small.json" --save-view 0,0 --save-view 4,4 --out "$out" --quiet 2>"$work/stderr"
+"$px" render --display "$work/small.json" --method mvr --save-view 0,0 --save-view 4,4 --out "$out" --quiet 2>"$work/stderr"
 exits_0 "good render"
 for f in eia.png view_0_0.png view_4_4.png report.json; do check "good render wrote $f" test -s "$out/$f"; done
 check "no temporary files left" test -z "$(ls "$out" | grep tmp)"
@@ -231,7 +231,7 @@ exits_0 "eval at 96x54"
 check "eval keeps the panel's physical width" grep -q '"panel_width_m": 0.3456' "$work/eval96/quality.json"
 check "eval views are 96 lenses wide (panel 96 x 80 px)" grep -q '7680' "$work/eval96/quality.json"
 expect_error eval_size "--view-size 10: expected WxH" eval --display "$work/small.json" --view-size 10
-expect_error eval_memory "use --views-sample" eval --view-size 1920x1080
+expect_error eval_memory "--views-sample all: .*evaluate a sample" eval --view-size 1920x1080
 expect_error eval_method "unknown method" eval --display "$work/small.json" --methods splat
 expect_error eval_sample "--views-sample 0" eval --display "$work/small.json" --views-sample 0
 
@@ -514,8 +514,8 @@ check "bench --threads 0 names the option" grep -q -- '--threads' "$work/stderr"
 exits_0 "bench --still on a file"
 check "bench --still says still" grep -q '"motion": "still"' "$work/still.json"
 "$px" bench --method splat --frames 1 >/dev/null 2>"$work/stderr"
-exits_1 "bench --method splat"
-check "bench --method splat fails with one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'unknown method' '$work/stderr'"
+exits_error "bench --method splat"
+check "bench --method splat fails with one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q -- '--method: splat not in' '$work/stderr'"
 "$px" bench --frames 0 >/dev/null 2>"$work/stderr"
 exits_error "bench --frames 0"
 check "bench --frames 0 fails" sh -c "grep -q 'frames' '$work/stderr'"
@@ -800,9 +800,9 @@ kill "$peer_pid"; wait "$peer_pid" 2>/dev/null
 # The GL backend (docs/gpu.md): headless EGL, llvmpipe here and in CI. MVR's EIA equals the
 # CPU's byte for byte on llvmpipe (IEEE floats, no fused multiply-adds where the shaders say
 # precise); no GL driver at all is a one-line error.
-"$px" render --backend gl --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl" --quiet 2>"$work/stderr"
+"$px" render --backend gl --method mvr --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl" --quiet 2>"$work/stderr"
 exits_0 "render --backend gl"
-"$px" render --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_cpu" --quiet 2>"$work/stderr"
+"$px" render --method mvr --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_cpu" --quiet 2>"$work/stderr"
 exits_0 "render --backend cpu (to compare)"
 check "render --backend gl: the EIA is the CPU's byte for byte" cmp -s "$work/gl/eia.png" "$work/gl_cpu/eia.png"
 check "render --backend gl: view 2,3 is the CPU's byte for byte" cmp -s "$work/gl/view_2_3.png" "$work/gl_cpu/view_2_3.png"
@@ -944,10 +944,14 @@ with open(sys.argv[1], "wb") as f:
     f.write(b"".join(struct.pack("<fffBBB", random.uniform(0, 4), random.uniform(0, 3), 0.1 * random.random(),
                                  random.randrange(256), 120, 40) for _ in range(n)))
 PY
-"$px" render --input "$work/sheet.ply" --display "$work/small.json" --method mvr --out "$work/out_radii_auto" --quiet 2>"$work/stderr"
-exits_0 "render --radii auto (the default)"
+"$px" render --input "$work/sheet.ply" --display "$work/small.json" --method mvr --radii auto --out "$work/out_radii_auto" --quiet 2>"$work/stderr"
+exits_0 "render --radii auto"
+"$px" render --input "$work/sheet.ply" --display "$work/small.json" --method mvr --out "$work/out_radii_default" --quiet 2>"$work/stderr"
+exits_0 "render (radii by default)"
+
 "$px" render --input "$work/sheet.ply" --display "$work/small.json" --method mvr --radii knn --out "$work/out_radii_knn" --quiet 2>"$work/stderr"
 exits_0 "render --radii knn"
+check "--radii knn is the default (docs/results.md)" cmp -s "$work/out_radii_default/eia.png" "$work/out_radii_knn/eia.png"
 check "--radii auto: a dense sheet gets no k-NN radii, no level 0, the sort builder; knn: the octree's whole hierarchy" python3 -c "
 import json, sys
 a = json.load(open('$work/out_radii_auto/report.json')); k = json.load(open('$work/out_radii_knn/report.json'))
@@ -977,6 +981,52 @@ expect_error lod_cache_no_lod "--lod-cache needs the level of detail" render --i
 expect_error lod_cache_color "--lod-cache builds out of core from a file's own colour (rgb), not --color elevation" \
   render --input "$work/sheet.ply" --lod-cache "$work/lodcache2" --color elevation
 check "--lod-cache errors leave no cache folder behind" test ! -e "$work/lodcache2"
+
+# One set of render options (issue 25): each command takes the options that apply to it and
+# refuses, in one line, what it cannot honour; enums are checked where they are parsed.
+one_line() {  # one_line NAME PATTERN: after a command that must fail: an error status, one line matching PATTERN
+  local rc=$?
+  check "$1 fails (got $rc)" test "$rc" -ge 1 -a "$rc" -le 127
+  check "$1: one line matching '$2' (got: $(cat "$work/stderr"))" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q -- '$2' '$work/stderr'"
+}
+"$px" quilt --backend gl --out "$work/quilt_gl" >/dev/null 2>"$work/stderr"
+one_line "quilt --backend (MVR on the CPU)" "not expected: .*--backend"
+"$px" bench --display "$work/small.json" --scene-points 5000 --still --frames 1 --quiet 2>"$work/stderr"
+one_line "bench --still on the animated default scene" "--still: .* has frames of its own"
+"$px" bench --display "$work/small.json" --input "$work/sheet.ply" --still --turn 1 --frames 1 --quiet 2>"$work/stderr"
+one_line "bench --still with --turn" "--turn turns a still file; --still keeps it still"
+"$px" serve --lod-tolerance 0.5 --frames 1 --quiet 2>"$work/stderr"
+one_line "serve --lod-tolerance without --display" "--lod-tolerance: the display-aware level of detail, only with --display"
+expect_error lod_cache_knn "--lod-cache: not with --radii knn" render --input "$work/sheet.ply" --lod-cache "$work/lodcache3" --radii knn
+expect_error guard_band_enum "--guard-band: maybe not in {on,off}" view --guard-band maybe
+expect_error radii_enum "--radii: exact not in {auto,knn}" eval --radii exact
+expect_error eval_ref_scale_range "not in range 1 to 16" eval --ref-scale 17
+"$px" view --display "$work/small.json" --guard-band off --radii knn --fit none --lod-method octree --help >/dev/null 2>"$work/stderr"
+exits_0 "view takes --guard-band, --radii, --fit and --lod-method"
+# A display JSON: an unknown key is an error naming it; the display report.json writes reads back.
+echo '{"panel_px": [240, 135], "lens_px": [5, 5], "fov": 40, "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.3456}' >"$work/typo.json"
+expect_error display_unknown_key 'unknown key "fov"' render --display "$work/typo.json"
+python3 -c "import json, sys; json.dump(json.load(open(sys.argv[1]))['display'], open(sys.argv[2], 'w'))" "$work/good/report.json" "$work/back.json"
+"$px" render --display "$work/back.json" --scene-points 5000 --out "$work/display_back" --quiet 2>"$work/stderr"
+exits_0 "a report's display (views, lenses) reads back"
+echo '{"panel_px": [240, 135], "lens_px": [5, 5], "lenses": [40, 27], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.3456}' >"$work/lenses.json"
+expect_error display_lenses '"lenses" must be the whole lenses' render --display "$work/lenses.json"
+# eval's two scales apart: --truth-supersample (the ground truth), --supersample / --ref-scale (the methods).
+"$px" eval --display "$work/small.json" --scene-points 5000 --methods mdibr --sweep '' --views-sample 1 --truth-supersample 2 --ref-scale 3 \
+  --save-view 1,1 --out "$work/eval_scales" --quiet 2>"$work/stderr"
+exits_0 "eval --truth-supersample 2 --ref-scale 3 --save-view 1,1"
+check "eval's ground truth at --truth-supersample" python3 -c "import json, sys; q = json.load(open(sys.argv[1])); sys.exit(not (q['ground_truth']['supersample'] == 2 and q['methods']['mdibr']['supersample'] == 3))" "$work/eval_scales/quality.json"
+check "eval --save-view wrote saved/mdibr/view_1_1.png" test -s "$work/eval_scales/saved/mdibr/view_1_1.png"
+"$px" bench --display "$work/small.json" --scene-points 5000 --frames 1 --warmup 0 --quiet --save-eia "$work/bench_eia.png" 2>"$work/stderr"
+exits_0 "bench --save-eia"
+check "bench --save-eia wrote the EIA" test -s "$work/bench_eia.png"
+# --json [FILE]: one meaning; no FILE prints it (info's old --json FILE spelling still reads FILE).
+"$px" bench --display "$work/small.json" --scene-points 5000 --frames 1 --warmup 0 --json >"$work/bench_stdout.json" 2>"$work/stderr"
+exits_0 "bench --json (no file)"
+check "bench --json alone prints the JSON, only" python3 -c "import json, sys; json.load(open(sys.argv[1]))" "$work/bench_stdout.json"
+"$px" info "$work/geo.ply" --json "$work/info_file.json" >"$work/stdout" 2>"$work/stderr"
+exits_0 "info FILE --json OUT"
+check "info --json OUT writes the file, prints nothing" sh -c "grep -q '\"points\": 2' '$work/info_file.json' && test ! -s '$work/stdout'"
 
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

@@ -3,7 +3,7 @@
 # tests/golden/golden.sha256, so that a change meant to move code changes no pixel.
 #   golden_test.sh PARALLAX            compare (the ctest "golden.pixels")
 #   golden_test.sh PARALLAX --update   rewrite golden.sha256 (only for a change meant to move pixels)
-# Covered (at --quality high unless named): each method on the animated default scene (frames 0-2, so hole filling from the
+# Covered (at --quality high and --radii auto unless named): each method on the animated default scene (frames 0-2, so hole filling from the
 # previous frame, and --save-view), a file sequence (three PLY files, one a frame), a still
 # file rendered twice, --first-frame, every point (--lod-tolerance 0), --fit none, and
 # eval's per-method scores, heat maps and worst views. What is hashed is the PNG files and
@@ -39,9 +39,10 @@ done
 
 run() {  # run NAME ARGS...: a render into $work/NAME
   local name=$1; shift
-  local quality=(--quality high)
+  local quality=(--quality high) radii=(--radii auto)
   case " $* " in *" --quality "*) quality=() ;; esac
-  if ! "$px" render --quiet --display "$work/display.json" "${quality[@]}" --out "$work/$name" "$@" 2>"$work/stderr"; then
+  case " $* " in *" --radii "*) radii=() ;; esac
+  if ! "$px" render --quiet --display "$work/display.json" "${quality[@]}" "${radii[@]}" --out "$work/$name" "$@" 2>"$work/stderr"; then
     echo "FAIL: $name: parallax render $* failed: $(cat "$work/stderr")" >&2
     exit 1
   fi

@@ -76,7 +76,7 @@ TEST(FrameSource, ErrorsNameTheInputAndWhatIsWrong) {
   EXPECT_NE(s.status().message().find("no file matches the pattern"), std::string::npos);
   s = open_frame_source("scan.ply", 5000);
   ASSERT_FALSE(s.ok());
-  EXPECT_EQ(s.status().message(), "--scene-points is for the default scene only, not with --input scan.ply");
+  EXPECT_EQ(s.status().message(), "a point count is for the default scene only, not for scan.ply");
   // A file that does not exist is opened lazily: its first frame is the error.
   s = open_frame_source((dir / "missing.ply").string());
   ASSERT_TRUE(s.ok());

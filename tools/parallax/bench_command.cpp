@@ -12,43 +12,42 @@
 #include "commands.h"
 #include "core/stats.h"
 #include "eval/bench.h"
+#include "io/png_io.h"
 
 namespace px::cli {
 namespace {
 
 struct BenchArgs {
   InputArgs input;
-  std::string quality = "auto";
-  std::string guard_band = "on";
-  std::string display = "paper", method = "mdibr", json, backend = "cpu";
-  int frames = 30, warmup = 3, supersample = 4;
+  RenderOptions render;
+  std::string display = "paper", save_eia;
+  JsonOut json;
+  int frames = 30, warmup = 3;
   double turn_deg = 0.2;
-  bool still = false, quiet = false;
+  bool still = false, quiet = false, turn_given = false;
   std::vector<int> threads;  // empty: the machine's
-  LodArgs lod;
 };
 
 int run_bench(const BenchArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
-  PX_ASSIGN_OR_FAIL(const Method method, method_option("--method", args.method));
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, make_backend(args.backend, method, d, args.supersample));
+  const Method method = args.render.method;
+  if (args.still && args.turn_given) return fail("--turn turns a still file; --still keeps it still: not both");
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, make_backend(args.render.backend, method, d, args.render.supersample));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
+  if (source->animated() && (args.still || args.turn_given))
+    return fail(std::string(args.still ? "--still" : "--turn") + ": " + source->describe() +
+                " has frames of its own (they are benched as they come); it is for a still file");
   // A file sequence has frames of its own; a still file is turned (unless --still); the
   // default scene animates.
-  const std::optional<double> turn = args.still ? std::nullopt : std::optional<double>(args.turn_deg);
-  FramePlacer placer(*source, d, FitMode::Auto, turn);
-  RenderSettings settings;
-  settings.method = method;
-  settings.supersample = args.supersample;
-  settings.quality = quality_of(args.quality, args.backend);
-  settings.guard_band = args.guard_band == "on";
-  settings.lod = lod_options(args.lod, placer.animated());
-  apply_radii_option(args.lod, settings.lod, placer);
+  const std::optional<double> turn = args.still || source->animated() ? std::nullopt : std::optional<double>(args.turn_deg);
+  const FrameSettings fs = frame_settings(args.render, *source, turn);
+  const RenderSettings& settings = fs.render;
+  FramePlacer placer(*source, d, fs.placer);
   const std::string motion = source->animated() ? "animated scene"
                              : !args.still      ? "turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
                                                 : "still";
   if (!args.quiet)
-    std::fprintf(stderr, "parallax bench: %d warm-up + %d timed frames, %s, %s (%s)\n", args.warmup, args.frames, args.method.c_str(),
+    std::fprintf(stderr, "parallax bench: %d warm-up + %d timed frames, %s, %s (%s)\n", args.warmup, args.frames, method_name(method),
                  source->describe().c_str(), motion.c_str());
   const bool tty = !args.quiet && ::isatty(2);
   // One stream per thread count, each from frame 0 (TBB limited to that many threads; the
@@ -60,12 +59,14 @@ int run_bench(const BenchArgs& args) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
     std::unique_ptr<FrameBackend> backend = std::move(first_backend);
     if (!backend) {
-      PX_ASSIGN_OR_FAIL(backend, make_backend(args.backend, method, d, args.supersample));
+      PX_ASSIGN_OR_FAIL(backend, make_backend(args.render.backend, method, d, args.render.supersample));
     }
     FrameRenderer renderer(d, settings, false, std::move(backend));
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
       if (tty) std::fprintf(stderr, "\rframe %d / %d (%d threads): %.1f ms   %s", f, total, n, ms, f == total ? "\n" : "");
     }));
+    if (!args.save_eia.empty() && n == counts.back())  // the last frame of the last run
+      if (const Status s = write_png(args.save_eia, renderer.eia()); !s.ok()) return fail(s.message());
     by_threads.push_back({{"threads", n}, {"frame_ms_median", median(b.frame_ms)}, {"frame_ms_p10", percentile(b.frame_ms, 0.1)},
                           {"frame_ms_p90", percentile(b.frame_ms, 0.9)}, {"fps", 1000.0 / std::max(1e-9, median(b.frame_ms))}});
     if (!args.quiet && counts.size() > 1)
@@ -76,11 +77,11 @@ int run_bench(const BenchArgs& args) {
   j["input"] = source->describe();
   j["color"] = color_json(*source);
   j["display"] = display_json(d);
-  j["method"] = args.method;
-  j["backend"] = backend_json(args.backend);
-  j["supersample"] = args.supersample;
-  j["quality"] = quality_name(quality_of(args.quality, args.backend));
-  j["guard_band"] = args.guard_band == "on";
+  j["method"] = method_name(method);
+  j["backend"] = backend_json(args.render.backend);
+  j["supersample"] = settings.supersample;
+  j["quality"] = quality_name(settings.quality);
+  j["guard_band"] = settings.guard_band;
   j["motion"] = motion;
   j["lod"] = lod_json(settings.lod, std::nullopt);
   j["frames"] = args.frames;
@@ -106,7 +107,7 @@ int run_bench(const BenchArgs& args) {
   // alone would allow; the rest of a frame is the CPU's (the source, the level of detail, the
   // selection, the upload).
   std::vector<double> device_ms;
-  if (args.backend != "cpu")
+  if (args.render.backend != Backend::Cpu)
     for (std::size_t f = 0; f < b.frame_ms.size(); ++f) {
       double sum = 0;
       for (const auto& [name, v] : b.stage_ms)
@@ -126,16 +127,15 @@ int run_bench(const BenchArgs& args) {
   if (nlohmann::json stream = stream_json(*source); !stream.is_null()) j["stream"] = stream;
   if (nlohmann::json a = accumulation_json(placer); !a.is_null()) j["accumulate"] = a;
   j["machine"] = {{"cpu", cpu_model()}, {"cores", std::thread::hardware_concurrency()}};
-  if (!args.json.empty())
-    if (const Status s = write_text(args.json, j.dump(2) + "\n"); !s.ok()) return fail(s.message());
-  if (!args.quiet) {
+  if (const Status s = write_json(args.json, j); !s.ok()) return fail(s.message());
+  if (!args.quiet && !args.json.to_stdout()) {
     std::printf("%s, %s: %.2f ms median per frame (p10 %.2f, p90 %.2f) = %.1f fps; floor %.2f ms (x%.1f); %zu points, %zu splatted, peak %.0f MB\n",
-                args.method.c_str(), source->describe().c_str(), med, j["frame_ms_p10"].get<double>(), j["frame_ms_p90"].get<double>(),
+                method_name(method), source->describe().c_str(), med, j["frame_ms_p10"].get<double>(), j["frame_ms_p90"].get<double>(),
                 j["fps"].get<double>(), b.floor.ms, j["frame_over_floor"].get<double>(), b.points, b.points_splatted, b.peak_rss_mb);
     std::printf("resident memory: %.0f MB after the first timed frame, %.0f MB after the last (%d frames)\n", b.rss.first, b.rss.last,
                 args.frames);
     if (device_med > 0)
-      std::printf("on the device (%s): %.2f ms median per frame = %.1f fps; the CPU's stages the rest (%.2f ms)\n", args.backend.c_str(),
+      std::printf("on the device (%s): %.2f ms median per frame = %.1f fps; the CPU's stages the rest (%.2f ms)\n", backend_name(args.render.backend),
                   device_med, 1000.0 / device_med, med - device_med);
     for (const auto& [name, v] : b.stage_ms) std::printf("  %-16s %9.2f ms\n", name.c_str(), median(v));
   }
@@ -150,24 +150,23 @@ Run add_bench(CLI::App& app) {
   add_input_options(cmd, args->input, "Point cloud or sequence (as for render); default: the animated default scene");
   add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
-  cmd->add_option("--method", args->method, method_names())->capture_default_str();
-  add_backend_option(cmd, args->backend);
+  add_render_options(cmd, args->render);
   cmd->add_option("--frames", args->frames, "Timed frames")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--warmup", args->warmup, "Untimed frames first")->check(CLI::Range(0, 1000))->capture_default_str();
-  cmd->add_option("--supersample,--ref-scale", args->supersample, "S: references (or MVR's subsamples) at S x the view size")
-      ->check(CLI::Range(1, 16))->capture_default_str();
-  add_quality_option(cmd, args->quality);
-  add_guard_band_option(cmd, args->guard_band);
-  cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
+  CLI::Option* turn = cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
       ->check(CLI::Range(-45.0, 45.0))->capture_default_str();
   cmd->add_flag("--still", args->still, "A still file stays still: frames after the first re-splat nothing (the shortcut timed)");
   cmd->add_option("--threads", args->threads,
                   "Thread counts, comma-separated: the bench runs once for each, in this order (default: the machine's)")
       ->delimiter(',')->check(CLI::Range(1, 1024));
-  cmd->add_option("--json", args->json, "Write the results as JSON to this file");
+  add_json_option(cmd, args->json, "the results");
+  cmd->add_option("--save-eia", args->save_eia, "Write the last frame's EIA (of the last --threads run) as PNG to this file")
+      ->type_name("FILE");
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
-  add_lod_options(cmd, args->lod, true);
-  return [args] { return run_bench(*args); };
+  return [args, turn] {
+    args->turn_given = turn->count() > 0;
+    return run_bench(*args);
+  };
 }
 
 }  // namespace px::cli

@@ -18,7 +18,7 @@ namespace {
 struct CompareArgs {
   std::string a, b;
   std::string display;  // empty: whole pictures
-  std::string json;
+  JsonOut json;
   double min_ssim = 0;  // 0: no bound
 };
 
@@ -78,10 +78,10 @@ int run_compare(const CompareArgs& args) {
   j["ssim_mean"] = sum_ssim / double(n);
   j["ssim_min"] = worst;
   j["psnr_mean"] = sum_psnr / double(n);
-  if (!args.json.empty())
-    if (const Status s = write_text(args.json, j.dump(2) + "\n"); !s.ok()) return fail(s.message());
+  if (const Status s = write_json(args.json, j); !s.ok()) return fail(s.message());
   const std::string where = worst_view ? " (view " + std::to_string(worst_view->a) + "," + std::to_string(worst_view->b) + ")" : "";
-  std::printf("%zu %s: SSIM mean %.6f, min %.6f%s; PSNR mean %.2f dB; %zu identical\n", n, args.display.empty() ? "picture" : "views",
+  if (!args.json.to_stdout())
+    std::printf("%zu %s: SSIM mean %.6f, min %.6f%s; PSNR mean %.2f dB; %zu identical\n", n, args.display.empty() ? "picture" : "views",
               sum_ssim / double(n), worst, where.c_str(), sum_psnr / double(n), identical);
   if (args.min_ssim > 0 && worst < args.min_ssim)
     return fail("compare: SSIM " + std::to_string(worst) + where + " is below --min-ssim " + std::to_string(args.min_ssim));
@@ -97,7 +97,7 @@ Run add_compare(CLI::App& app) {
   cmd->add_option("A", args->a, "A PNG (the reference)")->required();
   cmd->add_option("B", args->b, "A PNG of the same size")->required();
   cmd->add_option("--display", args->display, "Both are EIAs of this display (preset 'paper' or a JSON file): score every view");
-  cmd->add_option("--json", args->json, "Write the scores as JSON to this file (views, identical, ssim_mean, ssim_min, psnr_mean, worst_view)");
+  add_json_option(cmd, args->json, "the scores (views, identical, ssim_mean, ssim_min, psnr_mean, worst_view)");
   cmd->add_option("--min-ssim", args->min_ssim, "Exit 1 with one line when the worst SSIM is below this")
       ->check(CLI::Range(0.0, 1.0));
   return [args] { return run_compare(*args); };

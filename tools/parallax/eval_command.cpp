@@ -1,6 +1,7 @@
 // parallax eval: every method against the MVR ground truth, view by view (SSIM, PSNR),
 // with heat maps, the worst views beside their ground truth, and speed against error
 // (src/eval/evaluation.h does the work).
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 
@@ -13,12 +14,12 @@ namespace {
 
 struct EvalArgs {
   InputArgs input;
-  std::string backend = "cpu", quality = "auto";
+  RenderOptions render;  // the methods' (the ground truth: MVR at --truth-supersample, every point)
   std::string display = "paper", view_size, views_sample = "all", methods = "mdibr,mdibr-high,mdibr-noholes,dibr";
-  std::string out = "out/eval", fit = "auto", sweep = "1,2,3,4", lod_sweep;
-  int supersample = 4, ref_scale = 4;
+  std::string out = "out/eval", sweep = "1,2,3,4", lod_sweep;
+  std::vector<std::string> save_views;
+  int truth_supersample = 4;
   bool quiet = false;
-  LodArgs lod;
 };
 
 int run_eval(const EvalArgs& args) {
@@ -26,7 +27,8 @@ int run_eval(const EvalArgs& args) {
   if (!args.view_size.empty()) {
     PX_ASSIGN_OR_FAIL(d, view_size_option(d, args.view_size));
   }
-  const WarpQuality plain = quality_of(args.quality, args.backend);
+  const WarpQuality plain = quality_of(args.render.quality, args.render.backend);
+  const Backend backend = args.render.backend;
   std::vector<EvalMethod> methods;
   for (const std::string& m : split_list(args.methods)) {
     const std::optional<EvalMethod> mm = parse_eval_method(m, plain);
@@ -44,19 +46,30 @@ int run_eval(const EvalArgs& args) {
     if (sample.size() != 1) return fail("--views-sample " + args.views_sample + ": expected all or a positive count");
   }
   std::vector<ViewId> views = sample_views(d, std::size_t(sample[0]));
-  if (const Status fits = evaluation_fits(d, views.size()); !fits.ok()) return fail(fits.message());
-  const LodOptions lod = lod_options(args.lod, false);
-  const std::vector<EvalCase> cases = eval_cases(methods, plain, args.ref_scale, args.supersample, scales, tolerances, lod);
+  std::vector<ViewId> saved;
+  for (const std::string& v : args.save_views) {
+    const std::optional<ViewId> id = parse_view(v, d);
+    if (!id) return fail("--save-view " + v + ": expected A,B with 0 <= A < " + std::to_string(d.views_x()) +
+                         " and 0 <= B < " + std::to_string(d.views_y()));
+    saved.push_back(*id);
+    if (std::find(views.begin(), views.end(), *id) == views.end()) views.push_back(*id);  // evaluated too
+  }
+  if (const Status fits = evaluation_fits(d, views.size()); !fits.ok()) return fail("--views-sample " + args.views_sample + ": " + fits.message());
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
+  // One frame (frame 0), with the level of detail's policy and the radii render gives it.
+  const FrameSettings fs = frame_settings(args.render, *source);
+  const LodOptions& lod = fs.render.lod;
+  std::vector<EvalCase> cases = eval_cases(methods, plain, args.render.supersample, args.render.supersample, scales, tolerances, lod);
+  for (EvalCase& c : cases) c.settings.guard_band = args.render.guard_band;
   // The ground truth (MVR) and every case on the backend, checked before anything is loaded.
   for (const Method m : {Method::Mvr}) {
-    PX_ASSIGN_OR_FAIL(const std::unique_ptr<FrameBackend> b, make_backend(args.backend, m, d, args.supersample));
+    PX_ASSIGN_OR_FAIL(const std::unique_ptr<FrameBackend> b, make_backend(backend, m, d, args.truth_supersample));
   }
   for (const EvalCase& c : cases) {
-    const StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(args.backend, c.settings.method, d, c.settings.supersample);
+    const StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(backend, c.settings.method, d, c.settings.supersample);
     if (!b.ok())
       return fail(b.status().message() + " (eval case " + c.name + (c.sweep ? "; --sweep '' and --lod-sweep '' leave the sweeps out)" : ")"));
   }
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   std::error_code ec;
   std::filesystem::create_directories(args.out + "/views", ec);
   if (ec) return fail(args.out + ": cannot create the output directory: " + ec.message());
@@ -66,21 +79,27 @@ int run_eval(const EvalArgs& args) {
   const std::string out = args.out + "/";
   const auto say = [&](const std::string& s) { if (!args.quiet) std::fprintf(stderr, "parallax eval: %s\n", s.c_str()); };
 
-  // One frame (frame 0), still: the level of detail is built once, as for a still file.
-  FramePlacer placer(*source, d, args.fit == "none" ? FitMode::None : FitMode::Auto);
+  FramePlacer placer(*source, d, fs.placer);
   PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(0));
   say(std::to_string(frame->cloud->size()) + " points, " + std::to_string(views.size()) + " views of " + std::to_string(d.lenses_x()) +
       "x" + std::to_string(d.lenses_y()));
   RenderSettings truth;
-  truth.supersample = args.supersample;
-  const Evaluation e = evaluate(*frame->cloud, d, std::move(views), truth, cases, say, [&](const RenderSettings& s) {
-    StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(args.backend, s.method, d, s.supersample);
+  truth.supersample = args.truth_supersample;
+  Status s = ok_status();
+  if (!saved.empty()) std::filesystem::create_directories(args.out + "/saved", ec);
+  const auto save = [&](const EvalCase& c, ViewId v, std::span<const Rgba8> colors) {
+    if (!s.ok() || std::find(saved.begin(), saved.end(), v) == saved.end()) return;
+    const std::string dir = args.out + "/saved/" + c.name;
+    std::filesystem::create_directories(dir, ec);
+    s = write_png(dir + "/view_" + std::to_string(v.a) + "_" + std::to_string(v.b) + ".png", colors, d.lenses_x(), d.lenses_y());
+  };
+  const Evaluation e = evaluate(*frame->cloud, d, std::move(views), truth, cases, say, [&](const RenderSettings& rs) {
+    StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(backend, rs.method, d, rs.supersample);
     PX_ASSERT(b.ok());  // every case's method was checked before
     return std::move(b).value();
-  });
+  }, save);
 
   const double lo = heat_map_floor(e);
-  Status s = ok_status();
   for (const CaseResult& r : e.cases) {
     if (r.c.sweep || !s.ok()) continue;
     // Heat map, and the worst view beside its ground truth.
@@ -92,7 +111,8 @@ int run_eval(const EvalArgs& args) {
   }
   nlohmann::json quality = evaluation_json(e, d, lod, source->describe());
   quality["color"] = color_json(*source);
-  quality["backend"] = backend_json(args.backend);
+  quality["backend"] = backend_json(backend);
+  quality["guard_band"] = args.render.guard_band;
   if (s.ok()) s = write_text(out + "quality.json", quality.dump(2) + "\n");
   if (s.ok()) s = write_text(out + "speed_vs_error.csv", speed_vs_error_csv(e));
   if (s.ok()) s = write_png(out + "speed_vs_error.png", speed_vs_error_chart(e));
@@ -111,7 +131,7 @@ Run add_eval(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("eval", "Score each method against the MVR ground truth (SSIM, PSNR), with pictures");
   add_input_options(cmd, args->input, "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb); default: the default scene");
   add_display_option(cmd, args->display);
-  add_backend_option(cmd, args->backend);
+  add_render_options(cmd, args->render, kAllRenderOptions & ~kMethodOption);
   cmd->add_option("--view-size", args->view_size, "Per-view size WxH (the paper compares at 480x270); default: the display's");
   cmd->add_option("--views-sample", args->views_sample, "all, or N: an evenly spread sqrt(N) x sqrt(N) sample of the grid")
       ->capture_default_str();
@@ -119,19 +139,18 @@ Run add_eval(CLI::App& app) {
                   "Comma-separated: mvr (with the level of detail; the ground truth always splats every point), mdibr, "
                   "mdibr-noholes, dibr, mdibr-paper (a warping method at --quality); NAME-high or NAME-fast at that quality "
                   "(render --help)")->capture_default_str();
-  add_quality_option(cmd, args->quality);
-  cmd->add_option("--ref-scale", args->ref_scale, "Reference resolution, x the view size (and the warp's, at high quality)")
-      ->check(CLI::Range(1, 16))->capture_default_str();
   cmd->add_option("--sweep", args->sweep, "Reference scales for MDIBR's speed/quality sweep (empty: none)")->capture_default_str();
-  cmd->add_option("--supersample", args->supersample, "Ground truth: S x S subsamples per pixel")
+  cmd->add_option("--truth-supersample", args->truth_supersample,
+                  "The ground truth (MVR over every point, per-point radii): S x S subsamples per pixel")
       ->check(CLI::Range(1, 16))->capture_default_str();
-  cmd->add_option("--fit", args->fit, "auto or none, as for render")->check(CLI::IsMember({"auto", "none"}))->capture_default_str();
+  cmd->add_option("--save-view", args->save_views,
+                  "Also evaluate view A,B and write each method's as saved/METHOD/view_A_B.png (as render --save-view writes it)")
+      ->delimiter(' ');
   cmd->add_option("--out", args->out, "Output directory")->capture_default_str();
   cmd->add_option("--lod-sweep", args->lod_sweep,
                   "LOD tolerances (view pixels) to score mvr and mdibr at, against the full-resolution ground truth")
       ->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
-  add_lod_options(cmd, args->lod);
   return [args] { return run_eval(*args); };
 }
 

@@ -1,5 +1,6 @@
 // parallax info: what a point-cloud file holds, without rendering it.
 #include <cstdio>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
@@ -12,10 +13,13 @@ namespace {
 
 struct InfoArgs {
   std::string file;
-  bool json = false;
+  JsonOut json;
 };
 
-int run_info(const InfoArgs& args) {
+int run_info(InfoArgs args) {
+  // The old spelling, info --json FILE: the file, printed.
+  if (args.file.empty() && args.json.wanted() && !args.json.to_stdout()) args.file = std::exchange(args.json.path, std::string());
+  if (args.file.empty()) return fail("info: FILE, the point cloud to describe, is required");
   StatusOr<LoadedCloud> loaded = read_cloud(args.file);
   if (!loaded.ok()) return fail(loaded.status().message());
   const PointCloud& c = loaded.value().cloud;
@@ -27,7 +31,7 @@ int run_info(const InfoArgs& args) {
     lo[k] = c.origin[k] + double(b.min[k]);
     hi[k] = c.origin[k] + double(b.max[k]);
   }
-  if (args.json) {
+  if (args.json.wanted()) {
     nlohmann::json j;
     j["file"] = args.file;
     j["format"] = format;
@@ -41,7 +45,7 @@ int run_info(const InfoArgs& args) {
     j["bbox_min"] = lo;
     j["bbox_max"] = hi;
     j["origin"] = c.origin;
-    std::printf("%s\n", j.dump(2).c_str());
+    if (const Status s = write_json(args.json, j); !s.ok()) return fail(s.message());
     return 0;
   }
   std::printf("%s: %s, %zu points (%zu dropped as NaN or infinite), %s\n", args.file.c_str(), format, c.size(), c.dropped,
@@ -59,8 +63,9 @@ int run_info(const InfoArgs& args) {
 Run add_info(CLI::App& app) {
   auto args = std::make_shared<InfoArgs>();
   CLI::App* cmd = app.add_subcommand("info", "Describe a point-cloud file: format, points, colour, bounding box, origin");
-  cmd->add_option("FILE", args->file, "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb)")->required();
-  cmd->add_flag("--json", args->json, "Print a JSON object (format, points, has_color, color, intensity, up, auto_color, bbox_min, bbox_max, origin, dropped)");
+  cmd->add_option("FILE", args->file, "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb)");
+  add_json_option(cmd, args->json,
+                  "what it holds (format, points, has_color, color, intensity, up, auto_color, bbox_min, bbox_max, origin, dropped)");
   return [args] { return run_info(*args); };
 }
 

@@ -31,26 +31,21 @@ void add_input_options(CLI::App* cmd, InputArgs& args, const std::string& input_
 }
 
 void add_color_options(CLI::App* cmd, ColorArgs& args) {
-  cmd->add_option("--color", args.color,
-                  "Colour: rgb (the file's), intensity (grey, 1st-99th percentile), elevation (height ramp along the up "
-                  "axis, shaded), normal (the estimated normal as RGB); auto: rgb where the file has colour, else "
-                  "intensity, else elevation (a channel constant over the cloud counts as none)")
-      ->check(CLI::IsMember({"auto", "rgb", "elevation", "intensity", "normal"}))->capture_default_str();
-  cmd->add_option("--up", args.up,
-                  "The cloud's up axis, turned to the display's vertical (right-handed) for the fit and the elevation "
-                  "colours; auto: the format's (z for LAS, y for PLY and the others)")
-      ->check(CLI::IsMember({"auto", "x", "y", "z"}))->capture_default_str();
+  add_enum_option<ColorMode>(cmd, "--color", args.color,
+                             {{"auto", ColorMode::Auto}, {"rgb", ColorMode::Rgb}, {"elevation", ColorMode::Elevation},
+                              {"intensity", ColorMode::Intensity}, {"normal", ColorMode::Normal}},
+                             "Colour: rgb (the file's), intensity (grey, 1st-99th percentile), elevation (height ramp along the up "
+                             "axis, shaded), normal (the estimated normal as RGB); auto: rgb where the file has colour, else "
+                             "intensity, else elevation (a channel constant over the cloud counts as none)");
+  add_enum_option<UpAxis>(cmd, "--up", args.up, {{"auto", UpAxis::Auto}, {"x", UpAxis::X}, {"y", UpAxis::Y}, {"z", UpAxis::Z}},
+                          "The cloud's up axis, turned to the display's vertical (right-handed) for the fit and the elevation "
+                          "colours; auto: the format's (z for LAS, y for PLY and the others)");
 }
 
-StatusOr<ColorPolicy> color_policy(const ColorArgs& args) {
+ColorPolicy color_policy(const ColorArgs& args) {
   ColorPolicy p;
-  const std::optional<ColorMode> mode = parse_color_mode(args.color);
-  if (!mode) return Status::error("--color " + args.color + ": expected auto, rgb, elevation, intensity or normal");
-  p.mode = *mode;
-  if (args.up != "auto") {
-    p.up = parse_axis(args.up);
-    if (!p.up) return Status::error("--up " + args.up + ": expected auto, x, y or z");
-  }
+  p.mode = args.color;
+  if (args.up != UpAxis::Auto) p.up = Axis(int(args.up) - 1);
   return p;
 }
 
@@ -86,6 +81,8 @@ namespace {
 StatusOr<std::unique_ptr<FrameSource>> open_any_source(const InputArgs& args, const ColorPolicy& policy) {
   if (args.connect.endpoint.empty() && !args.connect.curve_keys.empty())
     return Status::error("--curve-keys " + args.connect.curve_keys + ": only with --connect (the stream's keys)");
+  if (args.scene_points != 0 && !args.input.empty())
+    return Status::error("--scene-points is for the default scene only, not with --input " + args.input);
   if (args.connect.endpoint.empty()) return open_frame_source(args.input, args.scene_points, policy);
   if (!args.input.empty() || args.scene_points != 0)
     return Status::error("--connect takes its frames from the stream: not with --input or --scene-points");
@@ -98,14 +95,16 @@ StatusOr<std::unique_ptr<FrameSource>> open_any_source(const InputArgs& args, co
     if (!keys.ok()) return Status::error("--curve-keys: " + keys.status().message());
     o.subscriber.curve = std::move(keys).value();
   }
-  PX_ASSIGN_OR_RETURN(std::unique_ptr<StreamSource> stream, open_stream_source(o, policy));
+  StatusOr<std::unique_ptr<StreamSource>> opened = open_stream_source(o, policy);
+  if (!opened.ok()) return Status::error("--connect " + args.connect.endpoint + ": " + opened.status().message());
+  std::unique_ptr<StreamSource> stream = std::move(opened).value();
   return std::unique_ptr<FrameSource>(std::move(stream));
 }
 
 }  // namespace
 
 StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args) {
-  PX_ASSIGN_OR_RETURN(const ColorPolicy policy, color_policy(args.color));
+  const ColorPolicy policy = color_policy(args.color);
   PX_ASSIGN_OR_RETURN(std::unique_ptr<FrameSource> source, open_any_source(args, policy));
   if (args.connect.accumulate_s) {
     if (!source->animated())
@@ -160,28 +159,104 @@ void add_display_option(CLI::App* cmd, std::string& display) {
   cmd->add_option("--display", display, "Display: preset 'paper' or a JSON file")->capture_default_str();
 }
 
-StatusOr<Method> method_option(const std::string& option, const std::string& name) {
-  if (const std::optional<Method> m = parse_method(name)) return *m;
-  return Status::error(option + " " + name + ": unknown method (available: " + method_names() + ")");
+const char* backend_name(Backend b) { return b == Backend::Gl ? "gl" : "cpu"; }
+
+WarpQuality quality_of(QualityChoice q, Backend b) {
+  if (q == QualityChoice::Auto) return b == Backend::Gl ? WarpQuality::High : WarpQuality::Fast;
+  return q == QualityChoice::Fast ? WarpQuality::Fast : WarpQuality::High;
 }
 
-void add_backend_option(CLI::App* cmd, std::string& backend) {
-  cmd->add_option("--backend", backend,
-                  "cpu, or gl: OpenGL 4.5 compute shaders through headless EGL (docs/gpu.md; every method, either --quality)")
-      ->check(CLI::IsMember({"cpu", "gl"}))->capture_default_str();
+void add_lod_tolerance_option(CLI::App* cmd, double& tolerance) {
+  cmd->add_option("--lod-tolerance", tolerance,
+                  "Level of detail: splat the coarsest level whose cells project to at most this many view pixels "
+                  "(0: off, every point in every view)")
+      ->check(CLI::Range(0.0, 64.0))->capture_default_str();
+}
+
+void add_render_options(CLI::App* cmd, RenderOptions& o, unsigned groups) {
+  if (groups & kMethodOption) {
+    std::vector<std::pair<std::string, Method>> names;
+    for (const Method m : kMethods) names.emplace_back(method_name(m), m);
+    add_enum_option(cmd, "--method", o.method, names,
+                    "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 "
+                    "reference), mdibr-paper (floor shifts, no joining)");
+  }
+  if (groups & kBackendOption)
+    add_enum_option<Backend>(cmd, "--backend", o.backend, {{"cpu", Backend::Cpu}, {"gl", Backend::Gl}},
+                             "cpu, or gl: OpenGL 4.5 compute shaders through headless EGL (docs/gpu.md; every method, either "
+                             "--quality)");
+  if (groups & kSupersampleOption)
+    cmd->add_option("--supersample,--ref-scale", o.supersample,
+                    "Anti-aliasing: S x S subsamples per view pixel (for warping methods: references at S x the view size, "
+                    "and the warp too at --quality high)")
+        ->check(CLI::Range(1, 16))->capture_default_str();
+  if (groups & kQualityOption)
+    add_enum_option<QualityChoice>(
+        cmd, "--quality", o.quality, {{"auto", QualityChoice::Auto}, {"high", QualityChoice::High}, {"fast", QualityChoice::Fast}},
+        "Warping methods: fast (references at S x the view size, warped at the view size with exact area weights: S x "
+        "fewer samples a pass; the live setting), high (references and warp at S x the view size, box-filtered S x S: "
+        "the accurate one) or auto (fast on the cpu backend, high on gl; docs/performance.md)");
+  if (groups & kGuardBandOption)
+    add_enum_option<bool>(cmd, "--guard-band", o.guard_band, {{"on", true}, {"off", false}},
+                          "Warping methods: on (the references carry a margin beyond their corner views' frame, what the views "
+                          "between them see; docs/performance.md) or off (the corner views' frame only), on either backend");
+  if (groups & kRadiiOption)
+    o.radii_given = add_enum_option<RadiiPolicy>(cmd, "--radii", o.radii, {{"auto", RadiiPolicy::Auto}, {"knn", RadiiPolicy::Knn}},
+                                 "Splat radii of a file without them: knn (exact k-NN spacing for every point; the whole "
+                                 "hierarchy) or auto (k-NN only where views would splat the input points, elsewhere from the "
+                                 "level of detail's cells: less time and memory for large scans, docs/large-scans.md; with the "
+                                 "level of detail off, knn)");
+  if (groups & kLodOptions) {
+    add_lod_tolerance_option(cmd, o.lod_tolerance);
+    cmd->add_option("--lod-budget", o.lod_budget, "Most points one view may splat (coarser levels beyond it; 0: none)")
+        ->capture_default_str();
+    add_enum_option<LodBuilderChoice>(
+        cmd, "--lod-method", o.lod_method,
+        {{"auto", LodBuilderChoice::Auto}, {"octree", LodBuilderChoice::Octree}, {"sort", LodBuilderChoice::Sort},
+         {"hash", LodBuilderChoice::Hash}},
+        "LOD builder: octree (PCL's octree), sort (radix sort), hash (hashed cells); a still cloud gets the whole hierarchy, "
+        "frames that change (and hash) only the levels the display shows; auto: octree for a still cloud, sort for frames "
+        "that change (and for a still file whose radii the level of detail makes: --radii auto)");
+  }
+  if (groups & kFitOption)
+    add_enum_option<FitMode>(cmd, "--fit", o.fit, {{"auto", FitMode::Auto}, {"none", FitMode::None}},
+                             "auto: fit the cloud into the display volume; none: coordinates are metres");
+}
+
+FrameSettings frame_settings(const RenderOptions& o, bool animated, std::optional<double> turn_deg) {
+  FrameSettings f;
+  RenderSettings& s = f.render;
+  s.method = o.method;
+  s.supersample = o.supersample;
+  s.quality = quality_of(o.quality, o.backend);
+  s.guard_band = o.guard_band;
+  std::optional<LodMethod> builder;
+  if (o.lod_method == LodBuilderChoice::Octree) builder = LodMethod::Octree;
+  if (o.lod_method == LodBuilderChoice::Sort) builder = LodMethod::Sort;
+  if (o.lod_method == LodBuilderChoice::Hash) builder = LodMethod::Hash;
+  s.lod = lod_policy(LodSettings{o.lod_tolerance, o.lod_budget}, builder, animated);
+  f.placer.fit = o.fit;
+  f.placer.turn_deg = turn_deg;
+  // --radii auto (with the level of detail on): the placer estimates per-point radii only where
+  // views would splat the input (FramePlacer::defer_radii).
+  if (o.radii == RadiiPolicy::Auto && s.lod.enabled) f.placer.defer_radii_px = s.lod.view.tolerance_px;
+  return f;
+}
+
+FrameSettings frame_settings(const RenderOptions& o, const FrameSource& source, std::optional<double> turn_deg) {
+  return frame_settings(o, source.animated() || turn_deg.has_value(), turn_deg);
 }
 
 namespace {
-// The process's one GL context, made by the first make_backend("gl", ...).
+// The process's one GL context, made by the first make_backend(Backend::Gl, ...).
 std::shared_ptr<GlContext>& gl_context() {
   static std::shared_ptr<GlContext> ctx;
   return ctx;
 }
 }  // namespace
 
-StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample) {
-  if (name == "cpu") return std::unique_ptr<FrameBackend>();
-  if (name != "gl") return Status::error("--backend " + name + ": expected cpu or gl");
+StatusOr<std::unique_ptr<FrameBackend>> make_backend(Backend b, Method method, const Display& d, int supersample) {
+  if (b == Backend::Cpu) return std::unique_ptr<FrameBackend>();
   std::shared_ptr<GlContext>& ctx = gl_context();
   if (!ctx) {
     PX_ASSIGN_OR_RETURN(ctx, GlContext::create());
@@ -189,9 +264,9 @@ StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Me
   return make_gl_backend(ctx, d, supersample, method);
 }
 
-nlohmann::json backend_json(const std::string& name) {
-  nlohmann::json j{{"name", name}};
-  if (const std::shared_ptr<GlContext>& ctx = gl_context(); name == "gl" && ctx) {
+nlohmann::json backend_json(Backend b) {
+  nlohmann::json j{{"name", backend_name(b)}};
+  if (const std::shared_ptr<GlContext>& ctx = gl_context(); b == Backend::Gl && ctx) {
     const GlInfo& i = ctx->info();
     j["renderer"] = i.renderer;
     j["version"] = i.version;
@@ -200,26 +275,6 @@ nlohmann::json backend_json(const std::string& name) {
     j["stage_clock"] = "gl_timestamp";  // the stages the GPU runs are timed by its timestamp queries (gl_backend.cpp)
   }
   return j;
-}
-
-void add_quality_option(CLI::App* cmd, std::string& value) {
-  cmd->add_option("--quality", value,
-                  "Warping methods: fast (references at S x the view size, warped at the view size with exact area weights: S x "
-                  "fewer samples a pass; the live setting), high (references and warp at S x the view size, box-filtered S x S: "
-                  "the accurate one) or auto (fast on the cpu backend, high on gl; docs/performance.md)")
-      ->check(CLI::IsMember({"auto", "high", "fast"}))->capture_default_str();
-}
-
-WarpQuality quality_of(const std::string& value, const std::string& backend) {
-  if (value == "auto") return backend == "gl" ? WarpQuality::High : WarpQuality::Fast;
-  return parse_quality(value).value_or(WarpQuality::High);
-}
-
-void add_guard_band_option(CLI::App* cmd, std::string& value) {
-  cmd->add_option("--guard-band", value,
-                  "Warping methods: on (the references carry a margin beyond their corner views' frame, what the views between "
-                  "them see; docs/performance.md) or off (the corner views' frame only), on either backend")
-      ->check(CLI::IsMember({"on", "off"}))->capture_default_str();
 }
 
 std::optional<ViewId> parse_view(const std::string& s, const Display& d) {
@@ -271,38 +326,6 @@ StatusOr<Display> view_size_option(const Display& d, const std::string& wxh) {
   StatusOr<Display> resized = with_view_size(d, size->first, size->second);
   if (!resized.ok()) return Status::error("--view-size " + resized.status().message());
   return resized;
-}
-
-void add_lod_options(CLI::App* cmd, LodArgs& args, bool with_radii) {
-  if (with_radii)
-    cmd->add_option("--radii", args.radii,
-                    "Splat radii of a file without them: auto (exact k-NN spacing only where views would splat the input "
-                    "points; elsewhere from the level of detail's cells: docs/large-scans.md) or knn (k-NN for every "
-                    "point, as before; the whole hierarchy)")
-        ->check(CLI::IsMember({"auto", "knn"}))->capture_default_str();
-  cmd->add_option("--lod-tolerance", args.tolerance,
-                  "Level of detail: splat the coarsest level whose cells project to at most this many view pixels "
-                  "(0: off, every point in every view)")
-      ->check(CLI::Range(0.0, 64.0))->capture_default_str();
-  cmd->add_option("--lod-budget", args.budget, "Most points one view may splat (coarser levels beyond it; 0: none)")
-      ->capture_default_str();
-  cmd->add_option("--lod-method", args.method,
-                  "LOD builder: octree (PCL's octree), sort (radix sort), hash (hashed cells); a still cloud gets the "
-                  "whole hierarchy, frames that change (and hash) only the levels the display shows; auto: octree for a "
-                  "still cloud, sort for frames that change")
-      ->check(CLI::IsMember({"auto", "octree", "sort", "hash"}))->capture_default_str();
-}
-
-LodOptions lod_options(const LodArgs& args, bool animated) {
-  std::optional<LodMethod> method;
-  if (args.method == "octree") method = LodMethod::Octree;
-  if (args.method == "sort") method = LodMethod::Sort;
-  if (args.method == "hash") method = LodMethod::Hash;
-  return lod_policy(LodSettings{args.tolerance, args.budget}, method, animated);
-}
-
-void apply_radii_option(const LodArgs& args, const LodOptions& lod, FramePlacer& placer) {
-  if (args.radii == "auto" && lod.enabled) placer.defer_radii(lod.view.tolerance_px);
 }
 
 ProgressLine::ProgressLine(bool enabled) : enabled_(enabled && ::isatty(2)) {}
@@ -394,6 +417,21 @@ Status write_text(const std::string& path, const std::string& text) {
     std::fwrite(text.data(), 1, text.size(), f);
     return ok_status();
   });
+}
+
+void add_json_option(CLI::App* cmd, JsonOut& out, const std::string& what) {
+  out.option = cmd->add_option("--json", out.path, "Write " + what + " as JSON to FILE; with no FILE (or -), print it instead of the summary")
+                   ->expected(0, 1)
+                   ->type_name("[FILE]");
+}
+
+Status write_json(const JsonOut& out, const nlohmann::json& j) {
+  if (!out.wanted()) return ok_status();
+  if (out.to_stdout()) {
+    std::printf("%s\n", j.dump(2).c_str());
+    return ok_status();
+  }
+  return write_text(out.path, j.dump(2) + "\n");
 }
 
 }  // namespace px::cli

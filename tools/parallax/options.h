@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <memory>
 #include <mutex>
+#include <map>
 #include <optional>
 #include <utility>
 #include <string>
@@ -36,15 +37,34 @@ int fail(const std::string& message);
   if (!tmp.ok()) return ::px::cli::fail(tmp.status().message()); \
   lhs = std::move(tmp).value()
 
+// An enum option: its names mapped to the values at the edge (CLI11's CheckedTransformer; an
+// unknown name is one line listing the names), its default shown by name.
+template <class T>
+CLI::Option* add_enum_option(CLI::App* cmd, const std::string& name, T& value, const std::vector<std::pair<std::string, T>>& names,
+                             const std::string& help) {
+  std::vector<std::string> keys;
+  std::string shown;
+  for (const auto& [n, v] : names) {
+    keys.push_back(n);
+    if (v == value && shown.empty()) shown = n;
+  }
+  // (a transform runs before those added earlier: the names are checked first, for the
+  // message "--NAME: VALUE not in {...}")
+  return cmd->add_option(name, value, help)
+      ->transform(CLI::CheckedTransformer(std::map<std::string, T>(names.begin(), names.end())).description(""))
+      ->transform(CLI::IsMember(keys))
+      ->default_str(shown)
+      ->type_name("ENUM");
+}
+
 // --color and --up: the source's colour policy (scene/color.h), added by add_input_options.
+enum class UpAxis { Auto, X, Y, Z };  // auto: the format's (z for LAS, else y)
 struct ColorArgs {
-  std::string color = "auto";  // auto, rgb, elevation, intensity, normal
-  std::string up = "auto";     // auto (the format's: z for LAS, else y), x, y, z
+  ColorMode color = ColorMode::Auto;
+  UpAxis up = UpAxis::Auto;
 };
 void add_color_options(CLI::App* cmd, ColorArgs& args);
-StatusOr<ColorPolicy> color_policy(const ColorArgs& args);
-// {"mode": the mode used (auto resolved), "requested": --color, "up": the axis turned to y},
-// of the source's last frame: report.json, bench's JSON and quality.json.
+ColorPolicy color_policy(const ColorArgs& args);
 nlohmann::json color_json(const FrameSource& source);
 
 // --connect, --connect-timeout, --max-frame-mb, --curve-keys and --accumulate (render, bench,
@@ -81,27 +101,75 @@ nlohmann::json accumulation_json(const FramePlacer& placer);
 
 // --display paper|FILE.
 void add_display_option(CLI::App* cmd, std::string& display);
-// A method's name; the error names the option ("--method magic: unknown method (available: ...)").
-StatusOr<Method> method_option(const std::string& option, const std::string& name);
-// --backend cpu|gl (render, bench, eval): where the frame's stages run (docs/gpu.md).
-void add_backend_option(CLI::App* cmd, std::string& backend);
-// A frame renderer's backend for `method` on backend `name`, frames of d at supersample S:
-// null for cpu (which never touches GL); for gl, the GL context (made on the first call, on
-// this thread, kept for the process) and the shaders compiled, or one line saying what is
-// missing, or that the display's buffers exceed the driver's limits.
-StatusOr<std::unique_ptr<FrameBackend>> make_backend(const std::string& name, Method method, const Display& d, int supersample);
+
+// --backend cpu|gl: where the frame's stages run (docs/gpu.md).
+enum class Backend { Cpu, Gl };
+const char* backend_name(Backend b);  // "cpu", "gl"
+// --quality auto|high|fast (render_settings.h WarpQuality): auto is the live setting, fast on
+// the cpu backend, high on gl (its accurate one; an explicit fast runs the area warp there too).
+enum class QualityChoice { Auto, High, Fast };
+WarpQuality quality_of(QualityChoice q, Backend b);
+// --radii auto|knn: splat radii of a file without them (docs/large-scans.md).
+enum class RadiiPolicy { Auto, Knn };
+// --lod-method auto|octree|sort|hash.
+enum class LodBuilderChoice { Auto, Octree, Sort, Hash };
+
+// The render options, declared once for every command that renders or chooses levels of
+// detail (render, view, bench, eval, quilt; serve's --lod-tolerance), and turned into the
+// library's settings by one function (frame_settings), so that each applies them the same
+// way. A command offers the groups that apply to it (RenderOptionGroup); one it does not
+// offer is refused by the parser in one line.
+struct RenderOptions {
+  Method method = Method::Mdibr;               // --method
+  Backend backend = Backend::Cpu;              // --backend
+  QualityChoice quality = QualityChoice::Auto;  // --quality
+  int supersample = 4;                         // --supersample / --ref-scale
+  bool guard_band = true;                      // --guard-band on|off
+  RadiiPolicy radii = RadiiPolicy::Knn;        // --radii (knn scored better: README)
+  double lod_tolerance = LodSettings{}.tolerance_px;  // --lod-tolerance (0: off)
+  std::size_t lod_budget = 0;                  // --lod-budget (0: none)
+  LodBuilderChoice lod_method = LodBuilderChoice::Auto;  // --lod-method
+  FitMode fit = FitMode::Auto;                 // --fit
+  const CLI::Option* radii_given = nullptr;    // --radii's, set by add_render_options (count(): given)
+  bool radii_asked() const { return radii_given && radii_given->count() > 0; }
+};
+enum RenderOptionGroup : unsigned {
+  kMethodOption = 1,       // --method
+  kBackendOption = 2,      // --backend
+  kQualityOption = 4,      // --quality
+  kSupersampleOption = 8,  // --supersample, --ref-scale
+  kGuardBandOption = 16,   // --guard-band
+  kRadiiOption = 32,       // --radii
+  kLodOptions = 64,        // --lod-tolerance, --lod-budget, --lod-method
+  kFitOption = 128,        // --fit
+  kAllRenderOptions = 255,
+};
+void add_render_options(CLI::App* cmd, RenderOptions& o, unsigned groups = kAllRenderOptions);
+// --lod-tolerance alone (serve's display-aware level of detail; add_render_options' too): one
+// range, one meaning.
+void add_lod_tolerance_option(CLI::App* cmd, double& tolerance);
+
+// What frames of a source are rendered and placed with: the settings (the quality's auto
+// resolved on the backend; the level of detail's policy for frames that change or not) and
+// the placer's (the fit, the turn, and --radii auto's deferral where the level of detail is on).
+struct FrameSettings {
+  RenderSettings render;
+  PlacerSettings placer;
+};
+// turn_deg: a still source turned a frame (bench, serve); animated: frames change (the source
+// animates, or it turns).
+FrameSettings frame_settings(const RenderOptions& o, bool animated, std::optional<double> turn_deg = std::nullopt);
+FrameSettings frame_settings(const RenderOptions& o, const FrameSource& source, std::optional<double> turn_deg = std::nullopt);
+
+// A frame renderer's backend for `method` on backend b, frames of d at supersample S: null for
+// cpu (which never touches GL); for gl, the GL context (made on the first call, on this
+// thread, kept for the process) and the shaders compiled, or one line saying what is missing,
+// or that the display's buffers exceed the driver's limits.
+StatusOr<std::unique_ptr<FrameBackend>> make_backend(Backend b, Method method, const Display& d, int supersample);
 // {"name": "cpu"}, or for gl also the renderer, version, EGL platform, whether the splat
 // uses 64-bit atomics and how its stages are timed ("stage_clock"): report.json, bench's JSON
 // and quality.json. After make_backend.
-nlohmann::json backend_json(const std::string& name);
-
-// --quality auto|high|fast (render_settings.h WarpQuality) into value; quality_of reads it
-// back: auto is the live setting, fast on the cpu backend, high on gl (its accurate one; an
-// explicit fast runs the area warp there too).
-void add_quality_option(CLI::App* cmd, std::string& value);
-WarpQuality quality_of(const std::string& value, const std::string& backend);
-// --guard-band on|off (RenderSettings::guard_band) into value.
-void add_guard_band_option(CLI::App* cmd, std::string& value);
+nlohmann::json backend_json(Backend b);
 
 // "A,B" (A the column from the left, B the row from the top) within the display's grid.
 std::optional<ViewId> parse_view(const std::string& s, const Display& d);
@@ -117,21 +185,6 @@ StatusOr<Eye> eye_option(const std::string& xyz);
 std::optional<std::pair<int, int>> parse_size(const std::string& wxh);
 // --view-size WxH: the display resampled to w x h views (display.h with_view_size).
 StatusOr<Display> view_size_option(const Display& d, const std::string& wxh);
-
-// --lod-tolerance, --lod-budget, --lod-method.
-struct LodArgs {
-  double tolerance = LodSettings{}.tolerance_px;  // 0: off (every point, every view)
-  std::size_t budget = 0;
-  std::string method = "auto";
-  std::string radii = "auto";  // --radii (render, bench)
-};
-// with_radii: also --radii (where the frames are rendered, not evaluated against every point).
-void add_lod_options(CLI::App* cmd, LodArgs& args, bool with_radii = false);
-// --radii auto (with the level of detail on): the placer estimates per-point radii only where
-// views would splat the input (FramePlacer::defer_radii).
-void apply_radii_option(const LodArgs& args, const LodOptions& lod, FramePlacer& placer);
-// animated: the points change every frame (auto picks the sort builder then).
-LodOptions lod_options(const LodArgs& args, bool animated);
 
 // A progress line on a terminal, rewritten in place; nothing when stderr is not a terminal.
 // "what: done / total (pct%, rate/s)" on stderr when it is a terminal, redrawn as the
@@ -161,5 +214,17 @@ nlohmann::json display_json(const Display& d);
 nlohmann::json evaluation_json(const Evaluation& e, const Display& d, const LodOptions& lod, const std::string& input);
 // Writes text (JSON, CSV) whole or not at all.
 Status write_text(const std::string& path, const std::string& text);
+
+// --json [FILE] (info, bench, compare: one meaning): the command's JSON written to FILE, or
+// printed on stdout with no FILE or with -, in place of the summary.
+struct JsonOut {
+  std::string path;
+  CLI::Option* option = nullptr;
+  bool wanted() const { return option && option->count() > 0; }
+  bool to_stdout() const { return wanted() && (path.empty() || path == "-"); }
+};
+void add_json_option(CLI::App* cmd, JsonOut& out, const std::string& what);
+// Nothing unless wanted(); an error names the file.
+Status write_json(const JsonOut& out, const nlohmann::json& j);
 
 }  // namespace px::cli

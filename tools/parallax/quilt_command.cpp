@@ -14,6 +14,7 @@ namespace {
 // Looking Glass Portrait: 48 views in 8 x 6 tiles of 420 x 560 (a 3360 x 3360 quilt), 40 degrees.
 struct QuiltArgs {
   InputArgs input;
+  RenderOptions render;  // MVR: every camera splatted
   int views = 48, columns = 8;
   std::string view_size = "420x560", out = "out";
   double cone = 40.0;
@@ -37,11 +38,12 @@ int run_quilt(const QuiltArgs& args) {
                                  display.status().message());
   const Display& d = display.value();
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
-  FramePlacer placer(*source, d, FitMode::Auto);
+  RenderOptions o = args.render;
+  o.method = Method::Mvr;
+  const FrameSettings fs = frame_settings(o, *source);
+  FramePlacer placer(*source, d, fs.placer);
   PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(0));
-  RenderSettings settings;  // MVR: every camera splatted
-  settings.lod = lod_options(LodArgs{}, placer.animated());
-  const Image<Rgba8> quilt = render_quilt(q, d, *frame->cloud, settings);
+  const Image<Rgba8> quilt = render_quilt(q, d, *frame->cloud, fs.render);
 
   std::error_code ec;
   std::filesystem::create_directories(args.out, ec);
@@ -70,6 +72,8 @@ Run add_quilt(CLI::App& app) {
       ->check(CLI::Range(1.0, 120.0))->capture_default_str();
   cmd->add_option("--out", args->out, "Output directory (NAME_qsCxRaASPECT.png, NAME the input's stem or 'scene')")
       ->capture_default_str();
+  // Every camera splatted (MVR) on the CPU: no --method, --backend, --quality or --guard-band.
+  add_render_options(cmd, args->render, kSupersampleOption | kRadiiOption | kLodOptions | kFitOption);
   return [args] { return run_quilt(*args); };
 }
 

@@ -17,15 +17,12 @@ namespace {
 
 struct RenderArgs {
   InputArgs input;
-  std::string quality = "auto";
-  std::string guard_band = "on";
-  std::string display = "paper", method = "mvr", fit = "auto", out = "out", backend = "cpu";
+  RenderOptions render;
+  std::string display = "paper", out = "out";
   std::vector<std::string> save_views;
-  int supersample = 4;
   int frames = 0;  // 0: one frame, or every file of a sequence
   int first_frame = 0;
   bool save_frames = false, quiet = false;
-  LodArgs lod;
   std::string lod_cache;  // --lod-cache DIR
 };
 
@@ -38,21 +35,29 @@ StatusOr<LargeScan> large_scan(const RenderArgs& args, const Display& d, const L
     return Status::error("--lod-cache " + args.lod_cache + ": takes one binary PLY file, not " + args.input.input);
   if (!lod.enabled) return Status::error("--lod-cache needs the level of detail (--lod-tolerance above 0)");
   if (args.input.connect.accumulate_s) return Status::error("--lod-cache: not with --accumulate (a still file)");
+  if (const ColorMode c = args.input.color.color; c != ColorMode::Auto && c != ColorMode::Rgb)
+    return Status::error("--lod-cache builds out of core from a file's own colour (rgb), not --color " + std::string(color_mode_name(c)));
+  if (args.render.radii_asked() && args.render.radii == RadiiPolicy::Knn)
+    return Status::error("--lod-cache: not with --radii knn (the cache's levels make their radii from their cells)");
+  if (args.render.lod_method != LodBuilderChoice::Auto)
+    return Status::error("--lod-cache: not with --lod-method (the cache is built out of core by its own builder)");
   LargeScanOptions o;
   o.cache_dir = args.lod_cache;
-  o.fit = args.fit == "none" ? FitMode::None : FitMode::Auto;
-  PX_ASSIGN_OR_RETURN(o.policy, color_policy(args.input.color));
+  o.fit = args.render.fit;
+  o.policy = color_policy(args.input.color);
   o.tolerance_px = lod.view.tolerance_px;
   o.progress = [&](const std::string& pass, std::size_t done, std::size_t total) {
     progress("reading " + args.input.input + " (" + pass + ")", done, total);
   };
-  return open_large_scan(args.input.input, d, o);
+  StatusOr<LargeScan> scan = open_large_scan(args.input.input, d, o);
+  if (!scan.ok()) return Status::error("--lod-cache: " + scan.status().message());
+  return scan;
 }
 
 int run_render(const RenderArgs& args) {
   const auto t0 = std::chrono::steady_clock::now();
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
-  PX_ASSIGN_OR_FAIL(const Method method, method_option("--method", args.method));
+  const Method method = args.render.method;
   std::vector<ViewId> saved;
   for (const std::string& s : args.save_views) {
     const std::optional<ViewId> v = parse_view(s, d);
@@ -62,24 +67,21 @@ int run_render(const RenderArgs& args) {
   }
   if (!args.input.connect.endpoint.empty() && args.first_frame != 0)
     return fail("--first-frame is for files and the default scene: a stream starts with the frame that arrives");
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> backend, make_backend(args.backend, method, d, args.supersample));
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> backend, make_backend(args.render.backend, method, d, args.render.supersample));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   const std::size_t first = std::size_t(args.first_frame);
-  PX_ASSIGN_OR_FAIL(const std::size_t frames, frames_to_render(*source, first, std::size_t(args.frames)));
+  const StatusOr<std::size_t> counted = frames_to_render(*source, first, std::size_t(args.frames));
+  if (!counted.ok()) return fail("--frames / --first-frame: " + counted.status().message());
+  const std::size_t frames = counted.value();
   std::error_code ec;
   std::filesystem::create_directories(args.out + (args.save_frames ? "/frames" : ""), ec);
   if (ec || !std::filesystem::is_directory(args.out))
     return fail(args.out + ": cannot create the output directory" + (ec ? ": " + ec.message() : std::string()));
   const std::string out = args.out + "/";
 
-  FramePlacer placer(*source, d, args.fit == "none" ? FitMode::None : FitMode::Auto);
-  RenderSettings settings;
-  settings.method = method;
-  settings.supersample = args.supersample;
-  settings.quality = quality_of(args.quality, args.backend);
-  settings.guard_band = args.guard_band == "on";
-  settings.lod = lod_options(args.lod, placer.animated());
-  apply_radii_option(args.lod, settings.lod, placer);
+  const FrameSettings fs = frame_settings(args.render, *source);
+  const RenderSettings& settings = fs.render;
+  FramePlacer placer(*source, d, fs.placer);
   ProgressLine progress(!args.quiet);
   source->set_progress([&](const std::string& what, std::size_t done, std::size_t all) { progress(what, done, all); });
   std::optional<LargeScan> scan;
@@ -160,17 +162,17 @@ int run_render(const RenderArgs& args) {
   report["lod"] = lod_report;
   const Placement& placement = scan ? scan->placement : placer.placement();
   if (!scan) report["origin"] = placer.file_origin();
-  report["fit"] = {{"mode", args.fit}, {"centre", placement.centre}, {"scale", placement.scale}};
-  report["color"] = scan ? nlohmann::json{{"mode", color_mode_name(scan->color.mode)}, {"requested", args.input.color.color},
+  report["fit"] = {{"mode", args.render.fit == FitMode::None ? "none" : "auto"}, {"centre", placement.centre}, {"scale", placement.scale}};
+  report["color"] = scan ? nlohmann::json{{"mode", color_mode_name(scan->color.mode)}, {"requested", color_mode_name(args.input.color.color)},
                                           {"up", axis_name(scan->color.up)}}
                          : color_json(*source);
   if (scan)
     report["lod_cache"] = {{"path", scan->cache_path}, {"hit", scan->from_cache}, {"note", scan->cache_note}};
-  report["method"] = args.method;
-  report["backend"] = backend_json(args.backend);
-  report["supersample"] = args.supersample;
-  report["quality"] = quality_name(quality_of(args.quality, args.backend));
-  report["guard_band"] = args.guard_band == "on";
+  report["method"] = method_name(method);
+  report["backend"] = backend_json(args.render.backend);
+  report["supersample"] = settings.supersample;
+  report["quality"] = quality_name(settings.quality);
+  report["guard_band"] = settings.guard_band;
   report["frames"] = frames;
   report["stages"] = stages_json(total);
   report["frame_reports"] = frame_reports;
@@ -181,7 +183,7 @@ int run_render(const RenderArgs& args) {
   if (const Status s = write_text(out + "report.json", report.dump(2) + "\n"); !s.ok()) return fail(s.message());
   if (!args.quiet)
     std::printf("parallax render: %s, %zu points, %zu frame(s) of %d views of %dx%d, EIA %dx%d in %.1f s -> %seia.png\n",
-                args.method.c_str(), last.points, frames, d.view_count(), d.lenses_x(), d.lenses_y(), d.panel_px_x, d.panel_px_y,
+                method_name(method), last.points, frames, d.view_count(), d.lenses_x(), d.lenses_y(), d.panel_px_x, d.panel_px_y,
                 report["total_ms"].get<double>() / 1000.0, out.c_str());
   return 0;
 }
@@ -195,27 +197,16 @@ Run add_render(CLI::App& app) {
                     "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb), or a directory / glob of them, one per frame; default: the animated default scene");
   add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
-  add_backend_option(cmd, args->backend);
-  cmd->add_option("--method", args->method,
-                  "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 reference), mdibr-paper (floor shifts, no joining)")
-      ->capture_default_str();
-  cmd->add_option("--fit", args->fit, "auto: fit the cloud into the display volume; none: coordinates are metres")
-      ->check(CLI::IsMember({"auto", "none"}))->capture_default_str();
+  add_render_options(cmd, args->render);
   cmd->add_option("--save-view", args->save_views, "Also write view A,B (A column from the left, B row from the top) as view_A_B.png")
       ->delimiter(' ');
   cmd->add_option("--out", args->out, "Output directory (eia.png, view_A_B.png, report.json)")->capture_default_str();
-  cmd->add_option("--supersample,--ref-scale", args->supersample,
-                  "Anti-aliasing: S x S subsamples per view pixel (for warping methods: references and warps at S x the view size)")
-      ->check(CLI::Range(1, 16))->capture_default_str();
-  add_quality_option(cmd, args->quality);
-  add_guard_band_option(cmd, args->guard_band);
   cmd->add_option("--frames", args->frames, "Frames to render (default: 1, or every file of a sequence); frame f fills holes from f-1")
       ->check(CLI::Range(1, 1000000));
   cmd->add_flag("--save-frames", args->save_frames, "Write every frame's EIA as frames/eia_NNNN.png");
   cmd->add_option("--first-frame", args->first_frame, "Start at this frame (time F / 30 s of the default scene, or file F)")
       ->check(CLI::Range(0, 1000000));
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
-  add_lod_options(cmd, args->lod, true);
   cmd->add_option("--lod-cache", args->lod_cache,
                   "A still binary PLY's level of detail built out of core (a block of points at a time, in bounded memory: "
                   "scans larger than memory) and kept in DIR; later runs with the same file and display read it instead "

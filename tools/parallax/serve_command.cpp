@@ -22,6 +22,7 @@ struct ServeArgs {
   InputArgs input;
   std::string display = "paper", bind = "tcp://127.0.0.1:5555", curve_keys;
   bool display_aware = false;  // --display given: send only what that display shows
+  std::string display_only;    // --lod-tolerance or --cell-fraction, given without --display
   double fps = 30, turn_deg = 0.2, tolerance = DisplayAware{}.tolerance_px, cell_fraction = DisplayAware{}.cell_fraction;
   int frames = 0, quant_bits = FrameEncoding{}.quant_bits, speed = FrameEncoding{}.speed;
   bool quiet = false;
@@ -33,6 +34,8 @@ std::atomic<bool> stop_requested{false};
 extern "C" void request_stop(int) { stop_requested = true; }
 
 int run_serve(const ServeArgs& args) {
+  if (!args.display_only.empty())
+    return fail(args.display_only + ": the display-aware level of detail, only with --display (the display it is chosen for)");
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
   std::unique_ptr<FrameSource> source;
   std::optional<EncodedFrames> encoded;
@@ -54,7 +57,7 @@ int run_serve(const ServeArgs& args) {
   o.fps = args.fps;
   o.encoding.quant_bits = args.quant_bits;
   o.encoding.speed = args.speed;
-  if (args.display_aware) o.display_aware = DisplayAware{d, args.tolerance, args.cell_fraction};
+  if (args.display_aware && args.tolerance > 0) o.display_aware = DisplayAware{d, args.tolerance, args.cell_fraction};
   PublisherOptions po;
   if (!args.curve_keys.empty()) {
     StatusOr<CurveServerKeys> keys = read_server_keys(args.curve_keys);
@@ -68,7 +71,9 @@ int run_serve(const ServeArgs& args) {
     PX_ASSIGN_OR_FAIL(publisher, Publisher::bind(args.bind, po));
     sink = [&](std::span<const char> m) { return publisher->send(m); };
   } else {
-    PX_ASSIGN_OR_FAIL(recording, Recording::start(args.record));
+    StatusOr<std::unique_ptr<Recording>> started = Recording::start(args.record);
+    if (!started.ok()) return fail("--record " + started.status().message());
+    recording = std::move(started).value();
     sink = [&](std::span<const char> m) { return recording->write(m); };
     o.fps = 0;  // a recording is made as fast as frames are
   }
@@ -82,7 +87,7 @@ int run_serve(const ServeArgs& args) {
   const std::string where = publisher ? "on " + publisher->endpoint() + rate : "recorded to " + args.record;
   if (!args.quiet)
     std::fprintf(stderr, "parallax serve: %s %s%s%s (Ctrl-C stops)\n", what.c_str(), where.c_str(),
-                 args.display_aware ? (", what display " + args.display + " shows").c_str() : "", security.c_str());
+                 o.display_aware ? (", what display " + args.display + " shows").c_str() : "", security.c_str());
   const bool tty = ::isatty(2);
   double next_report_s = 0;
   ServeProgress last;
@@ -95,7 +100,8 @@ int run_serve(const ServeArgs& args) {
                  p.quant_bits, p.bytes_per_point(), p.encode_ms, tty ? "   " : "\n");
   };
   Status s = placer ? serve(*placer, sink, o, report, stop_requested) : serve(*encoded, sink, o, report, stop_requested);
-  if (s.ok() && recording) s = recording->finish();
+  if (s.ok() && recording)
+    if (const Status done = recording->finish(); !done.ok()) s = Status::error("--record " + done.message());
   if (!s.ok()) return fail(s.message());
   const AuthStats auth = publisher ? publisher->auth_stats() : AuthStats{};
   const std::string clients = publisher && po.curve ? ", " + std::to_string(auth.accepted) + " client(s) let in, " + std::to_string(auth.refused) +
@@ -129,8 +135,7 @@ Run add_serve(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
       ->check(CLI::Range(-45.0, 45.0))->capture_default_str();
-  cmd->add_option("--lod-tolerance", args->tolerance, "With --display: the projected cell edge the level is chosen for, view pixels")
-      ->check(CLI::Range(0.001, 100.0))->capture_default_str();
+  add_lod_tolerance_option(cmd, args->tolerance);  // render's, one range: with --display, the level sent (0: every point)
   cmd->add_option("--cell-fraction", args->cell_fraction, "With --display: the quantization step, in cells of that level")
       ->check(CLI::Range(0.01, 1.0))->capture_default_str();
   add_curve_keys_option(cmd, args->curve_keys,
@@ -146,8 +151,10 @@ Run add_serve(CLI::App& app) {
   pre->excludes(record)->excludes(display);
   for (const char* o : {"--scene-points", "--quant-bits", "--speed", "--turn", "--lod-tolerance", "--cell-fraction", "--color", "--up"})
     if (CLI::Option* other = cmd->get_option_no_throw(o)) pre->excludes(other);
-  return [args, display] {
+  return [args, display, cmd] {
     args->display_aware = display->count() > 0;
+    for (const char* name : {"--lod-tolerance", "--cell-fraction"})
+      if (!args->display_aware && cmd->get_option(name)->count() > 0 && args->display_only.empty()) args->display_only = name;
     return run_serve(*args);
   };
 }

@@ -21,16 +21,17 @@
 namespace px::cli {
 namespace {
 
+enum class Mode { Eia, View, References, Viewer };
+
 struct ViewArgs {
   InputArgs input;
-  std::string quality = "auto";
-  std::string display = "paper", method = "mdibr", backend = "cpu", mode = "eia", view = "", eye = "", screenshot;
-  int supersample = 4, monitor = 0, frames = 0;
+  RenderOptions render;
+  std::string display = "paper", view = "", eye = "", screenshot;
+  Mode mode = Mode::Eia;
+  int monitor = 0, frames = 0;
   bool fullscreen = false;
-  LodArgs lod;
 };
 
-enum class Mode { Eia, View, References, Viewer };
 constexpr const char* kModeNames[] = {"EIA", "view", "references", "simulated viewer"};
 constexpr const char* kKeys =
     "keys: 1 EIA, 2 one view (arrows choose it), 3 the references, 4 the simulated viewer (drag or arrows move the eye, "
@@ -77,11 +78,8 @@ std::string title(Mode mode, const LiveFrame& f, double fps, const RenderSetting
 
 int run_view(const ViewArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
-  PX_ASSIGN_OR_FAIL(const Method method, method_option("--method", args.method));
-  const Mode first_mode = args.mode == "view"         ? Mode::View
-                          : args.mode == "references" ? Mode::References
-                          : args.mode == "viewer"     ? Mode::Viewer
-                                                      : Mode::Eia;
+  const Mode first_mode = args.mode;
+  const Backend backend_kind = args.render.backend;
   ViewId view{d.views_x() / 2, d.views_y() / 2};
   if (!args.view.empty()) {
     const std::optional<ViewId> v = parse_view(args.view, d);
@@ -89,11 +87,10 @@ int run_view(const ViewArgs& args) {
     view = *v;
   }
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
-  RenderSettings settings;
-  settings.method = method;
-  settings.supersample = args.supersample;
-  settings.quality = quality_of(args.quality, args.backend);
-  settings.lod = lod_options(args.lod, true);  // the pose changes the points: per-frame levels
+  // As render applies them (a still file's level of detail built once; LiveRenderer turns to
+  // per-frame levels while the cloud is posed).
+  const FrameSettings fs = frame_settings(args.render, *source);
+  const RenderSettings& settings = fs.render;
   // The window at the EIA's size where it fits a common monitor, else halved until it does.
   WindowOptions wo;
   wo.width = d.panel_px_x;
@@ -110,16 +107,16 @@ int run_view(const ViewArgs& args) {
   // with each backend and, held by it alone, goes with it on that thread (a context current
   // on a thread that has ended is never freed). Each frame's EIA is read back for the window.
   LiveBackendFactory backend;
-  if (args.backend == "gl")
+  if (backend_kind == Backend::Gl)
     backend = [&d](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
       PX_ASSIGN_OR_RETURN(std::shared_ptr<GlContext> ctx, GlContext::create());
       return make_gl_backend(std::move(ctx), d, s.supersample, s.method);
     };
   const auto no_references = [&] {
-    if (args.backend == "gl") std::fprintf(stderr, "parallax view: --backend gl keeps the references on the GPU: the EIA is shown\n");
+    if (backend_kind == Backend::Gl) std::fprintf(stderr, "parallax view: --backend gl keeps the references on the GPU: the EIA is shown\n");
   };
   if (first_mode == Mode::References) no_references();
-  LiveRenderer live(*source, d, FitMode::Auto, settings, std::size_t(args.frames), std::move(backend));
+  LiveRenderer live(*source, d, fs.placer, settings, std::size_t(args.frames), std::move(backend));
   Mode mode = first_mode;
   ViewPose pose;
   // The simulated viewer's eye: at the centre viewpoint (on the axis, 2 m for a parallel array).
@@ -234,19 +231,16 @@ Run add_view(CLI::App& app) {
   add_input_options(cmd, args->input, "Point cloud or sequence (as for render); default: the animated default scene");
   add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
-  cmd->add_option("--method", args->method, method_names())->capture_default_str();
-  add_backend_option(cmd, args->backend);
-  cmd->add_option("--supersample,--ref-scale", args->supersample, "S x S subsamples per view pixel")->check(CLI::Range(1, 16))->capture_default_str();
-  add_quality_option(cmd, args->quality);
+  add_render_options(cmd, args->render);
   cmd->add_option("--monitor", args->monitor, "Monitor for --fullscreen (0: the primary)")->check(CLI::Range(0, 64))->capture_default_str();
   cmd->add_flag("--fullscreen", args->fullscreen, "Full-screen at the monitor's resolution: the EIA pixel for pixel when it is the panel's");
-  cmd->add_option("--mode", args->mode, "What to show first: eia, view, references, viewer (the simulated viewer)")
-      ->check(CLI::IsMember({"eia", "view", "references", "viewer"}))->capture_default_str();
+  add_enum_option<Mode>(cmd, "--mode", args->mode,
+                        {{"eia", Mode::Eia}, {"view", Mode::View}, {"references", Mode::References}, {"viewer", Mode::Viewer}},
+                        "What to show first: eia, view, references, viewer (the simulated viewer)");
   cmd->add_option("--eye", args->eye, "The simulated viewer's eye X,Y,Z (metres; default: the centre viewpoint)");
   cmd->add_option("--view", args->view, "The view the view mode shows first, A,B (default: the centre)");
   cmd->add_option("--frames", args->frames, "Render this many frames, then stop (with --screenshot: save and exit)")->check(CLI::Range(1, 1000000));
   cmd->add_option("--screenshot", args->screenshot, "After --frames N frames, save what the window shows as PNG and exit")->needs("--frames");
-  add_lod_options(cmd, args->lod);
   return [args] { return run_view(*args); };
 }
 
