@@ -67,6 +67,10 @@ set_tests_properties(cli.errors_and_outputs PROPERTIES TIMEOUT 300)
 add_test(NAME golden.pixels
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_test.sh $<TARGET_FILE:parallax>)
 set_tests_properties(golden.pixels PROPERTIES TIMEOUT 300)
+# The same input and options through render, view, eval and bench: the same pictures, byte for byte.
+add_test(NAME equality.commands
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/equality/equality_test.sh $<TARGET_FILE:parallax>)
+set_tests_properties(equality.commands PROPERTIES TIMEOUT 300)
 # The network stream on loopback (real ZeroMQ, real Draco; tests/stream).
 set(PX_TEST_LIBS px_stream px_source)
 px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp)
