@@ -17,16 +17,19 @@ failures=0
 cat >"$work/display.json" <<JSON
 {"panel_px": [192, 108], "lens_px": [8, 8], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.3456}
 JSON
-# A wavy coloured sheet in front of a plane, ASCII PLY without radii, dense enough for this
-# display that --radii auto leaves the radii to the level of detail's cells (no level 0).
+# A wavy coloured sheet in front of a plane, 80,000 random points, ASCII PLY without radii:
+# dense enough for this display that --radii auto leaves the radii to the level of detail's
+# cells (no level 0), sparse enough that its pictures differ from --radii knn's (every view).
 awk 'BEGIN {
-  print "ply"; print "format ascii 1.0"; print "element vertex 192000"
+  srand(3)
+  print "ply"; print "format ascii 1.0"; print "element vertex 80000"
   print "property float x"; print "property float y"; print "property float z"
   print "property uchar red"; print "property uchar green"; print "property uchar blue"; print "end_header"
-  for (i = 0; i < 400; i++) for (j = 0; j < 240; j++) {
-    x = i / 400.0; y = j / 400.0
-    printf "%.6f %.6f %.6f %d %d %d\n", x, y, 0.15 * sin(6 * x + 0.4) + 0.1, (i * 2) % 256, (j * 3) % 256, 128
-    printf "%.6f %.6f %.6f %d %d %d\n", x, y, -0.1, ((int(i / 6) + int(j / 6)) % 2) * 200 + 30, 60, 60
+  for (k = 0; k < 40000; k++) {
+    x = rand(); y = 0.6 * rand()
+    printf "%.6f %.6f %.6f %d %d %d\n", x, y, 0.15 * sin(6 * x + 0.4) + 0.1, int(x * 500) % 256, int(y * 700) % 256, 128
+    x = rand(); y = 0.6 * rand()
+    printf "%.6f %.6f %.6f %d %d %d\n", x, y, -0.1, ((int(x * 30) + int(y * 30)) % 2) * 200 + 30, 60, 60
   }
 }' >"$work/sheet.ply"
 
@@ -59,12 +62,16 @@ case_() {
   local common=("${base[@]}" --method "$method") still=()
   case " ${input[*]} " in *" --input "*) still=(--still) ;; esac
   mkdir -p "$d"
-  # Frame 0: render's EIA and view 3,5; eval's view 3,5 (MVR with the level of detail: mvr-lod).
-  ran "$name: render" "$px" render --quiet "${common[@]}" --save-view 3,5 --out "$d/render1" || return
-  ran "$name: eval" "$px" eval --quiet "${base[@]}" --methods "$method" --sweep '' --views-sample 1 --save-view 3,5 --out "$d/eval" || return
-  local case_name=$method
+  # Frame 0: render's EIA and views 3,5 and 4,4 (where the guard band shows); eval's (MVR with
+  # the level of detail: mvr-lod).
+  ran "$name: render" "$px" render --quiet "${common[@]}" --save-view 3,5 --save-view 4,4 --out "$d/render1" || return
+  ran "$name: eval" "$px" eval --quiet "${base[@]}" --methods "$method" --sweep '' --views-sample 1 --save-view 3,5 --save-view 4,4 \
+    --out "$d/eval" || return
+  local case_name=$method v
   [ "$method" = mvr ] && case_name=mvr-lod
-  same "$name: eval's view 3,5 is render's" "$d/render1/view_3_5.png" "$d/eval/saved/$case_name/view_3_5.png"
+  for v in 3_5 4_4; do
+    same "$name: eval's view $v is render's" "$d/render1/view_$v.png" "$d/eval/saved/$case_name/view_$v.png"
+  done
   # Two frames (the second fills holes from the first): render, view's screenshot, bench's last.
   ran "$name: render --frames 2" "$px" render --quiet "${common[@]}" --frames 2 --out "$d/render2" || return
   if ran "$name: view" xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view "${common[@]}" --frames 2 --screenshot "$d/view.png"; then
@@ -90,12 +97,13 @@ case_ file_mvr mvr "${file[@]}" --
 case_ file_options mdibr "${file[@]}" -- --quality high --radii knn --guard-band off --lod-method octree --supersample 3
 case_ file_radii_auto mdibr "${file[@]}" -- --radii auto
 case_ file_radii_auto_fast mdibr "${file[@]}" -- --radii auto --quality fast
-# (and that case is the one the issue found: render's radii from the cells, no level 0)
+# (and that case is the one the issue found: render's radii from the cells, no level 0, a
+# picture other than knn's, which every command must follow)
 if python3 -c "import json, sys; r = json.load(open(sys.argv[1])); sys.exit(not (r['lod']['levels'][0]['cell_m'] > 0))" \
-    "$work/file_radii_auto/render1/report.json"; then
+    "$work/file_radii_auto/render1/report.json" && ! cmp -s "$work/file_radii_auto/render1/eia.png" "$work/file_mdibr_fast/render1/eia.png"; then
   pass=$((pass + 1))
 else
-  echo "FAIL: file_radii_auto: the file got radii of its own (level 0): the case does not test the cells' radii" >&2
+  echo "FAIL: file_radii_auto: the file got radii of its own (level 0), or auto's picture is knn's: the case does not test the cells' radii" >&2
   failures=$((failures + 1))
 fi
 

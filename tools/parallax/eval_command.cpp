@@ -86,7 +86,7 @@ int run_eval(const EvalArgs& args) {
   RenderSettings truth;
   truth.supersample = args.truth_supersample;
   Status s = ok_status();
-  if (!saved.empty()) std::filesystem::create_directories(args.out + "/saved", ec);
+  std::filesystem::remove_all(args.out + "/saved", ec);  // an earlier run's saved views are not this run's
   const auto save = [&](const EvalCase& c, ViewId v, std::span<const Rgba8> colors) {
     if (!s.ok() || std::find(saved.begin(), saved.end(), v) == saved.end()) return;
     const std::string dir = args.out + "/saved/" + c.name;
