@@ -54,7 +54,7 @@ int run_bench(const BenchArgs& args) {
   // placement is the first run's).
   const std::vector<int> counts = args.threads.empty() ? std::vector<int>{tbb::this_task_arena::max_concurrency()} : args.threads;
   BenchResult b;
-  nlohmann::json by_threads = nlohmann::json::array();
+  nlohmann::json by_threads = nlohmann::json::array(), lod_report = lod_json(settings.lod, std::nullopt);
   for (const int n : counts) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
     std::unique_ptr<FrameBackend> backend = std::move(first_backend);
@@ -65,6 +65,7 @@ int run_bench(const BenchArgs& args) {
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
       if (tty) std::fprintf(stderr, "\rframe %d / %d (%d threads): %.1f ms   %s", f, total, n, ms, f == total ? "\n" : "");
     }));
+    if (const Lod* lod = renderer.report().lod) lod_report = lod_json(settings.lod, shape_of(*lod));  // the builder used, its levels
     if (!args.save_eia.empty() && n == counts.back())  // the last frame of the last run
       if (const Status s = write_png(args.save_eia, renderer.eia()); !s.ok()) return fail(s.message());
     by_threads.push_back({{"threads", n}, {"frame_ms_median", median(b.frame_ms)}, {"frame_ms_p10", percentile(b.frame_ms, 0.1)},
@@ -83,7 +84,7 @@ int run_bench(const BenchArgs& args) {
   j["quality"] = quality_name(settings.quality);
   j["guard_band"] = settings.guard_band;
   j["motion"] = motion;
-  j["lod"] = lod_json(settings.lod, std::nullopt);
+  j["lod"] = lod_report;
   j["frames"] = args.frames;
   j["warmup"] = args.warmup;
   j["frame_ms_median"] = med;

@@ -20,6 +20,7 @@ namespace {
 
 struct ServeArgs {
   InputArgs input;
+  RenderOptions render;  // --fit (render's; the frames are placed for the display before they are sent)
   std::string display = "paper", bind = "tcp://127.0.0.1:5555", curve_keys;
   bool display_aware = false;  // --display given: send only what that display shows
   std::string display_only;    // --lod-tolerance or --cell-fraction, given without --display
@@ -49,7 +50,7 @@ int run_serve(const ServeArgs& args) {
   if (!args.record.empty() && args.frames == 0) return fail("--record needs --frames: how many frames to record");
   // As bench moves its frames: a still file turns about the vertical axis, a sequence loops.
   std::optional<FramePlacer> placer;
-  if (source) placer.emplace(*source, d, FitMode::Auto, args.turn_deg);
+  if (source) placer.emplace(*source, d, args.render.fit, args.turn_deg);
   const std::string what = source ? source->describe() : std::to_string(encoded->size()) + " pre-encoded frames of " +
                                                              args.input.input;
   ServeOptions o;
@@ -135,7 +136,8 @@ Run add_serve(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
       ->check(CLI::Range(-45.0, 45.0))->capture_default_str();
-  add_lod_tolerance_option(cmd, args->tolerance);  // render's, one range: with --display, the level sent (0: every point)
+  add_lod_tolerance_option(cmd, args->tolerance);
+  add_render_options(cmd, args->render, kFitOption);  // render's, one range: with --display, the level sent (0: every point)
   cmd->add_option("--cell-fraction", args->cell_fraction, "With --display: the quantization step, in cells of that level")
       ->check(CLI::Range(0.01, 1.0))->capture_default_str();
   add_curve_keys_option(cmd, args->curve_keys,
@@ -149,7 +151,7 @@ Run add_serve(CLI::App& app) {
                                    "--input is .drc frames --record wrote: send their bytes as they are, nothing decoded or "
                                    "encoded (frames are as recorded: no --display, --quant-bits, --turn, ...)");
   pre->excludes(record)->excludes(display);
-  for (const char* o : {"--scene-points", "--quant-bits", "--speed", "--turn", "--lod-tolerance", "--cell-fraction", "--color", "--up"})
+  for (const char* o : {"--scene-points", "--quant-bits", "--speed", "--turn", "--lod-tolerance", "--cell-fraction", "--color", "--up", "--fit"})
     if (CLI::Option* other = cmd->get_option_no_throw(o)) pre->excludes(other);
   return [args, display, cmd] {
     args->display_aware = display->count() > 0;
