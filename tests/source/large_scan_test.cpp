@@ -190,7 +190,7 @@ TEST(LargeScan, ErrorsNameTheFileAndWhatIsWrong) {
   EXPECT_NE(error_of((dir / "sparse.ply").string(), bad).find("cache folder"), std::string::npos);
   LargeScanOptions intensity = o;
   intensity.policy.mode = ColorMode::Intensity;
-  EXPECT_NE(error_of((dir / "sparse.ply").string(), intensity).find("--color intensity"), std::string::npos);
+  EXPECT_NE(error_of((dir / "sparse.ply").string(), intensity).find("not by intensity"), std::string::npos);
 }
 
 }  // namespace
