@@ -171,7 +171,7 @@ class GlBackend final : public FrameBackend {
       if (refs > max_block_)
         return Status::error("GL backend: the four references (up to " + std::to_string(rw) + " x " + std::to_string(rh) +
                              " subsamples each with their guard band, " + mib(refs) +
-                             ") exceed the driver's largest storage block (" + mib(max_block_) + "); lower --supersample");
+                             ") exceed the driver's largest storage block (" + mib(max_block_) + "); lower the supersampling");
       if (depths > max_block_)
         return Status::error("GL backend: every view's depth for hole filling (" + std::to_string(d.view_count()) + " views of " +
                              std::to_string(d.lenses_x()) + " x " + std::to_string(d.lenses_y()) + ", " + mib(depths) +
@@ -181,7 +181,7 @@ class GlBackend final : public FrameBackend {
     if (view > max_block_)
       return Status::error("GL backend: one view's supersampled target (" + std::to_string(d.lenses_x() * S) + " x " +
                            std::to_string(d.lenses_y() * S) + " subsamples, " + mib(view) +
-                           ") exceeds the driver's largest storage block (" + mib(max_block_) + "); lower --supersample");
+                           ") exceeds the driver's largest storage block (" + mib(max_block_) + "); lower the supersampling");
     const std::size_t eia = std::size_t(d.panel_px_x) * d.panel_px_y * 4;
     if (eia > max_block_)
       return Status::error("GL backend: the EIA (" + std::to_string(d.panel_px_x) + " x " + std::to_string(d.panel_px_y) + ", " +
@@ -667,9 +667,9 @@ class GlBackend final : public FrameBackend {
       // Not split into several blocks yet: an exhausted resource, one line through main's
       // handler (the backend cannot go on with this frame).
       if (total * 4 > max_block_ || total > std::numeric_limits<std::uint32_t>::max())
-        throw std::length_error("--backend gl: the frame's " + std::to_string(total) + " selected points (" + mib(total * 4) +
+        throw std::length_error("GL backend: the frame's " + std::to_string(total) + " selected points (" + mib(total * 4) +
                                 " an attribute) exceed the driver's largest storage block (" + mib(max_block_) +
-                                "); raise --lod-tolerance or use --backend cpu");
+                                "); a coarser level of detail splats fewer, the CPU any number");
       for (auto& b : points_) b.reserve(total * 4);
       for (const auto& [p, base] : sets_) {
         const std::vector<float>* arrays[7] = {&p->u0, &p->v0, &p->du, &p->dv, &p->rx, &p->ry, &p->q};

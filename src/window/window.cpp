@@ -74,7 +74,7 @@ StatusOr<std::unique_ptr<Window>> Window::open(const WindowOptions& o) {
   GLFWmonitor** monitors = glfwGetMonitors(&count);
   if (o.fullscreen) {
     if (o.monitor < 0 || o.monitor >= count)
-      return Status::error("--monitor " + std::to_string(o.monitor) + ": there are " + std::to_string(count) + " monitor(s)");
+      return Status::error("monitor " + std::to_string(o.monitor) + ": there are " + std::to_string(count) + " monitor(s)");
     monitor = monitors[o.monitor];
   }
   if (count > 0) {

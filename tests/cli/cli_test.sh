@@ -523,7 +523,7 @@ check "bench --frames 0 fails" sh -c "grep -q 'frames' '$work/stderr'"
 # --scene-points: the default scene at N points (not with --input); resident memory over the frames.
 "$px" bench --display "$work/small.json" --scene-points 20000 --frames 3 --warmup 0 --json "$work/scaled.json" >"$work/stdout" 2>"$work/stderr"
 exits_0 "bench --scene-points"
-points=$(tr -d ' \n' <"$work/scaled.json" | grep -o '"points":[0-9]*' | cut -d: -f2)
+points=$(python3 -c "import json, sys; print(json.load(open(sys.argv[1]))['points'])" "$work/scaled.json")
 check "bench --scene-points 20000 makes 20000 points (got $points)" test "${points:-0}" -eq 20000
 check "bench names the scaled scene" grep -q '"input": "default scene, scaled to 20000 points"' "$work/scaled.json"
 for key in first last max every samples; do
@@ -1001,6 +1001,9 @@ expect_error lod_cache_knn "--lod-cache: not with --radii knn" render --input "$
 expect_error guard_band_enum "--guard-band: maybe not in {on,off}" view --guard-band maybe
 expect_error radii_enum "--radii: exact not in {auto,knn}" eval --radii exact
 expect_error eval_ref_scale_range "not in range 1 to 16" eval --ref-scale 17
+xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --display "$work/small.json" --scene-points 2000 --fullscreen --monitor 5 --frames 1 \
+  --screenshot "$work/monitor5.png" >/dev/null 2>"$work/stderr"
+one_line "view --monitor beyond the monitors" "--monitor 5: there are 1 monitor(s)"
 "$px" view --display "$work/small.json" --guard-band off --radii knn --fit none --lod-method octree --help >/dev/null 2>"$work/stderr"
 exits_0 "view takes --guard-band, --radii, --fit and --lod-method"
 # A display JSON: an unknown key is an error naming it; the display report.json writes reads back.

@@ -261,7 +261,10 @@ StatusOr<std::unique_ptr<FrameBackend>> make_backend(Backend b, Method method, c
   if (!ctx) {
     PX_ASSIGN_OR_RETURN(ctx, GlContext::create());
   }
-  return make_gl_backend(ctx, d, supersample, method);
+  StatusOr<std::unique_ptr<FrameBackend>> made = make_gl_backend(ctx, d, supersample, method);
+  if (!made.ok())  // the backend's words (a buffer the driver cannot hold); the options that sized it
+    return Status::error("--backend gl --supersample " + std::to_string(supersample) + ": " + made.status().message());
+  return made;
 }
 
 nlohmann::json backend_json(Backend b) {

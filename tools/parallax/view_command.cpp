@@ -98,7 +98,10 @@ int run_view(const ViewArgs& args) {
   while (wo.width > 1600 || wo.height > 1000) wo.width /= 2, wo.height /= 2;
   wo.fullscreen = args.fullscreen;
   wo.monitor = args.monitor;
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<Window> window, Window::open(wo));
+  StatusOr<std::unique_ptr<Window>> opened = Window::open(wo);
+  if (!opened.ok())  // the window's words; a monitor it does not have is --monitor's
+    return fail((args.fullscreen && opened.status().message().starts_with("monitor ") ? "--" : "") + opened.status().message());
+  std::unique_ptr<Window> window = std::move(opened).value();
   const auto [mw, mh] = window->monitor_size();
   if (args.fullscreen && (mw != d.panel_px_x || mh != d.panel_px_y))
     std::fprintf(stderr, "parallax view: monitor %d is %dx%d but the EIA is %dx%d: shown scaled, not pixel for pixel\n", args.monitor,
