@@ -87,6 +87,7 @@ void LiveRenderer::run() {
   std::unique_ptr<FrameRenderer> renderer;
   std::size_t serial = 0, used_settings = SIZE_MAX, used_color = 0;
   bool used_posed_levels = false;
+  double used_scale = 1.0;
   ColorPolicy good_color = source_.color_policy();
   ViewPose used_pose;
   PointCloud posed;
@@ -155,6 +156,11 @@ void LiveRenderer::run() {
     const bool moved = !(pose == used_pose);
     used_pose = pose;
     const PointCloud* cloud = pf.cloud;
+    if (moved && pose.splat_scale != used_scale && pf.cloud->radius.empty() && pf.cloud->size() > 0) {
+      std::lock_guard lock(mutex_);  // said, not silently ignored
+      notice_ = "the splat size stays: the level of detail's cells make these radii (--radii auto), not the points";
+    }
+    used_scale = pose.splat_scale;
     if (!pose.identity()) {
       if (pf.changed || moved || fresh) apply_pose(*pf.cloud, pose, posed);
       cloud = &posed;
