@@ -81,6 +81,10 @@ if(NOT PARALLAX_SANITIZE)
   set_tests_properties(isa_baseline.warp_test isa_baseline.area_warp_test isa_baseline.lod_test isa_baseline.golden.pixels
                        PROPERTIES ENVIRONMENT PARALLAX_ISA=baseline TIMEOUT 300)
 endif()
+# The same input and options through render, view, eval and bench: the same pictures, byte for byte.
+add_test(NAME equality.commands
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/equality/equality_test.sh $<TARGET_FILE:parallax>)
+set_tests_properties(equality.commands PROPERTIES TIMEOUT 300)
 # The network stream on loopback (real ZeroMQ, real Draco; tests/stream).
 set(PX_TEST_LIBS px_stream px_source)
 px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp)

@@ -206,7 +206,7 @@ TEST(LargeScan, ErrorsNameTheFileAndWhatIsWrong) {
   EXPECT_NE(error_of((dir / "sparse.ply").string(), bad).find("cache folder"), std::string::npos);
   LargeScanOptions intensity = o;
   intensity.policy.mode = ColorMode::Intensity;
-  EXPECT_NE(error_of((dir / "sparse.ply").string(), intensity).find("--color intensity"), std::string::npos);
+  EXPECT_NE(error_of((dir / "sparse.ply").string(), intensity).find("not by intensity"), std::string::npos);
 }
 
 // fuzz_pxlod's first finding (docs/fuzzing.md): an array of no elements in a cache (a level
