@@ -279,6 +279,20 @@ WarpStats warp_frame(const WarpRun& run, Path& path, StageTimer& timer) {
   return total;
 }
 
+// Calls pass(a, b, top) for the top pair of references and the bottom pair (b: the pair's
+// right-hand reference), or for dibr's one reference alone (b null): the horizontal pass's
+// sources, on either path.
+template <class Pass>
+void each_reference_pair(bool single, const Pass& pass) {
+  if (single) {
+    pass(std::size_t(0), nullptr, true);
+    return;
+  }
+  const std::size_t tr = index_of(Corner::TopRight), br = index_of(Corner::BottomRight);
+  pass(index_of(Corner::TopLeft), &tr, true);
+  pass(index_of(Corner::BottomLeft), &br, false);
+}
+
 // High quality: references splatted and warped at S x the view size, each view box-filtered
 // S x S.
 struct HighPath {
@@ -312,13 +326,7 @@ struct HighPath {
       transpose(ts.row_major, out);
       mark_joins(out, p.g.join);  // once; every view of the column warps it
     };
-    if (p.single) {
-      pass(0, nullptr, true);
-    } else {
-      const std::size_t tr = index_of(Corner::TopRight), br = index_of(Corner::BottomRight);
-      pass(index_of(Corner::TopLeft), &tr, true);
-      pass(index_of(Corner::BottomLeft), &br, false);
-    }
+    each_reference_pair(p.single, pass);
   }
   std::size_t group(std::size_t rows) const { return std::max<std::size_t>(rows, 1); }
   void vertical_group(ThreadState&, std::size_t, const std::vector<int>&, std::size_t, std::size_t) {}
@@ -385,13 +393,7 @@ struct AreaPath {
       prepare_lines(out.front, p.join_fine);  // once; every view of the column warps them
       prepare_lines(out.back, p.join_fine);
     };
-    if (p.single) {
-      pass(0, nullptr, true);
-    } else {
-      const std::size_t tr = index_of(Corner::TopRight), br = index_of(Corner::BottomRight);
-      pass(index_of(Corner::TopLeft), &tr, true);
-      pass(index_of(Corner::BottomLeft), &br, false);
-    }
+    each_reference_pair(p.single, pass);
   }
   std::size_t group(std::size_t) const { return std::size_t(kAreaViews); }
   // Where view v of the group of column slot `slot` is warped to (ts.view_q / view_c).
