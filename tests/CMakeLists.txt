@@ -60,7 +60,9 @@ px_test(hard_test hard/hard_support.cpp hard/georef_test.cpp hard/camera_plane_t
 # The program as a user runs it: exit codes, one-line errors, files written whole.
 add_test(NAME cli.errors_and_outputs
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/cli_test.sh $<TARGET_FILE:parallax>)
-set_tests_properties(cli.errors_and_outputs PROPERTIES TIMEOUT 300)
+# Its 830 checks took 57 s (Release) and up to 272 s (ASan, with another full build on the two
+# cores) in this project's runs: the bound is for a hang, not for a loaded machine.
+set_tests_properties(cli.errors_and_outputs PROPERTIES TIMEOUT 900)
 
 # Golden pixels: small renders of every method hashed against tests/golden/golden.sha256,
 # so that a change meant to move code changes no pixel (golden_test.sh --update rewrites it).
@@ -84,7 +86,7 @@ endif()
 # The same input and options through render, view, eval and bench: the same pictures, byte for byte.
 add_test(NAME equality.commands
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/equality/equality_test.sh $<TARGET_FILE:parallax>)
-set_tests_properties(equality.commands PROPERTIES TIMEOUT 300)
+set_tests_properties(equality.commands PROPERTIES TIMEOUT 600)  # (9-65 s measured, as the cli checks)
 # The network stream on loopback (real ZeroMQ, real Draco; tests/stream).
 set(PX_TEST_LIBS px_stream px_source)
 px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp)

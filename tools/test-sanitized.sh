@@ -13,7 +13,7 @@ supp="$root/tools/sanitizers"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:suppressions=$supp/ubsan.supp"
 export LSAN_OPTIONS="suppressions=$supp/lsan.supp:print_suppressions=0"
-# Every test runs as in the normal suite (the slowest, the command-line checks, takes under
-# 30 s here); PX_HARD_CASES can lower or raise the number of random cases of
+# Every test runs as in the normal suite (the slowest, the command-line checks, took up to
+# 272 s here, with another full build on the two cores); PX_HARD_CASES can lower or raise the number of random cases of
 # tests/hard/property_test.cpp (60 by default).
 ctest --test-dir build-asan --output-on-failure -j"$(nproc)" --output-junit ctest-junit.xml

@@ -1,4 +1,4 @@
-// What the window's settings keys do to the live renderer's settings (README: the window's
+// What the window's settings keys do to the live renderer's settings (docs/usage.md: the window's
 // keys), apart from the window so that a test drives them without one.
 #pragma once
 
