@@ -96,7 +96,7 @@ std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, WarpQualit
   return cases;
 }
 
-Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
+StatusOr<Evaluation> evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
                     const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say,
                     const BackendFactory& backend, const EvalViewSink& on_view) {
   PX_ASSERT(truth.method == Method::Mvr);
@@ -128,8 +128,12 @@ Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewI
   }
   const PointCloud& truth_cloud = with_radii ? *with_radii : cloud;
   std::vector<float> truth_luma(e.views.size() * view_px);
-  const auto backend_for = [&](const RenderSettings& s) { return backend ? backend(s) : nullptr; };
-  FrameRenderer truth_renderer(d, truth, false, backend_for(truth));
+  const auto backend_for = [&](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
+    if (!backend) return std::unique_ptr<FrameBackend>();
+    return backend(s);
+  };
+  PX_ASSIGN_OR_RETURN(std::unique_ptr<FrameBackend> truth_backend, backend_for(truth));
+  FrameRenderer truth_renderer(d, truth, false, std::move(truth_backend));
   const FrameReport& tr = truth_renderer.render_views(truth_cloud, e.views, [&](ViewId v, std::span<const Rgba8> c) {
     const std::vector<float> y = luma(c);
     std::copy(y.begin(), y.end(), truth_luma.begin() + std::ptrdiff_t(slot[v.index(e.nx)] * view_px));
@@ -144,7 +148,8 @@ Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewI
          (lod.enabled ? ", lod tolerance " + std::to_string(lod.view.tolerance_px) + " px" : std::string(", every point")) + ")");
     CaseResult r;
     r.c = c;
-    FrameRenderer renderer(d, c.settings, false, backend_for(c.settings));
+    PX_ASSIGN_OR_RETURN(std::unique_ptr<FrameBackend> case_backend, backend_for(c.settings));
+    FrameRenderer renderer(d, c.settings, false, std::move(case_backend));
     const FrameReport& rep = renderer.render_views(cloud, e.views, [&](ViewId v, std::span<const Rgba8> col) {
       std::copy(col.begin(), col.end(), colors.begin() + std::ptrdiff_t(slot[v.index(e.nx)] * view_px));
     });

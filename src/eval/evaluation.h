@@ -87,8 +87,9 @@ using EvalViewSink = std::function<void(const EvalCase&, ViewId, std::span<const
 // them: the ground truth estimates its own where cloud has none), holding the ground truth's
 // luma and one case's colours for every evaluated view at a time. say: progress, one line a
 // step. backend: each renderer's, the ground truth's included (empty: all on the CPU).
-// on_view: every view of every case that is not a sweep's, once rendered.
-Evaluation evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
+// on_view: every view of every case that is not a sweep's, once rendered. An error: the
+// backend factory's, for the first renderer it could not make.
+StatusOr<Evaluation> evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
                     const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say = {},
                     const BackendFactory& backend = {}, const EvalViewSink& on_view = {});
 

@@ -79,8 +79,9 @@ class FrameBackend {
   virtual void read_eia(Image<Rgba8>& eia) = 0;
 };
 
-// Makes a backend for a frame renderer of settings (null: the CPU). For consumers that make
-// several renderers (evaluate()); it is asked only for settings it was checked for.
-using BackendFactory = std::function<std::unique_ptr<FrameBackend>(const RenderSettings&)>;
+// Makes the backend a frame renderer of settings renders on (null: the CPU), or says in one
+// line why it cannot (no GL 4.5, buffers beyond the driver's limits). For every consumer that
+// makes renderers: evaluate() (several), LiveRenderer (on its own thread), the commands.
+using BackendFactory = std::function<StatusOr<std::unique_ptr<FrameBackend>>(const RenderSettings&)>;
 
 }  // namespace px

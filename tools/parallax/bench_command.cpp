@@ -32,7 +32,9 @@ int run_bench(const BenchArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
   const Method method = args.render.method;
   if (args.still && args.turn_given) return fail("--turn turns a still file; --still keeps it still: not both");
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, make_backend(args.render.backend, method, d, args.render.supersample));
+  // The backend before the input is read (it needs only the method and the supersample).
+  const BackendFactory backends = backend_factory(args.render.backend, d);
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, backends(frame_settings(args.render, false).render));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   if (source->animated() && (args.still || args.turn_given))
     return fail(std::string(args.still ? "--still" : "--turn") + ": " + source->describe() +
@@ -59,7 +61,7 @@ int run_bench(const BenchArgs& args) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
     std::unique_ptr<FrameBackend> backend = std::move(first_backend);
     if (!backend) {
-      PX_ASSIGN_OR_FAIL(backend, make_backend(args.render.backend, method, d, args.render.supersample));
+      PX_ASSIGN_OR_FAIL(backend, backends(settings));
     }
     FrameRenderer renderer(d, settings, false, std::move(backend));
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
@@ -74,15 +76,7 @@ int run_bench(const BenchArgs& args) {
       std::printf("%d thread(s): %.2f ms median per frame = %.1f fps\n", n, median(b.frame_ms), by_threads.back()["fps"].get<double>());
   }
   const double med = median(b.frame_ms);
-  nlohmann::json j;
-  j["input"] = source->describe();
-  j["color"] = color_json(*source);
-  j["display"] = display_json(d);
-  j["method"] = method_name(method);
-  j["backend"] = backend_json(args.render.backend);
-  j["supersample"] = settings.supersample;
-  j["quality"] = quality_name(settings.quality);
-  j["guard_band"] = settings.guard_band;
+  nlohmann::json j = run_json(*source, d, settings, args.render.backend);
   j["motion"] = motion;
   j["lod"] = lod_report;
   j["frames"] = args.frames;

@@ -1,6 +1,6 @@
 // Subcommands of the parallax program. Each adds its options to the app and returns the
 // function that runs it; they only parse arguments, call the libraries and write files
-// (options.h: what they share).
+// (options.h: the options they share; backends.h, report_json.h, progress_line.h).
 #pragma once
 
 #include <functional>
@@ -8,7 +8,10 @@
 
 #include <CLI/CLI.hpp>
 
+#include "backends.h"
 #include "options.h"
+#include "progress_line.h"
+#include "report_json.h"
 
 namespace px::cli {
 

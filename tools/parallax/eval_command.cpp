@@ -46,14 +46,9 @@ int run_eval(const EvalArgs& args) {
     if (sample.size() != 1) return fail("--views-sample " + args.views_sample + ": expected all or a positive count");
   }
   std::vector<ViewId> views = sample_views(d, std::size_t(sample[0]));
-  std::vector<ViewId> saved;
-  for (const std::string& v : args.save_views) {
-    const std::optional<ViewId> id = parse_view(v, d);
-    if (!id) return fail("--save-view " + v + ": expected A,B with 0 <= A < " + std::to_string(d.views_x()) +
-                         " and 0 <= B < " + std::to_string(d.views_y()));
-    saved.push_back(*id);
-    if (std::find(views.begin(), views.end(), *id) == views.end()) views.push_back(*id);  // evaluated too
-  }
+  PX_ASSIGN_OR_FAIL(const std::vector<ViewId> saved, view_options("--save-view", args.save_views, d));
+  for (const ViewId id : saved)
+    if (std::find(views.begin(), views.end(), id) == views.end()) views.push_back(id);  // evaluated too
   if (const Status fits = evaluation_fits(d, views.size()); !fits.ok()) return fail("--views-sample " + args.views_sample + ": " + fits.message());
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   // One frame (frame 0), with the level of detail's policy and the radii render gives it.
@@ -62,11 +57,14 @@ int run_eval(const EvalArgs& args) {
   std::vector<EvalCase> cases = eval_cases(methods, plain, args.render.supersample, args.render.supersample, scales, tolerances, lod);
   for (EvalCase& c : cases) c.settings.guard_band = args.render.guard_band;
   // The ground truth (MVR) and every case on the backend, checked before anything is loaded.
-  for (const Method m : {Method::Mvr}) {
-    PX_ASSIGN_OR_FAIL(const std::unique_ptr<FrameBackend> b, make_backend(backend, m, d, args.truth_supersample));
+  const BackendFactory backends = backend_factory(backend, d);
+  RenderSettings truth;
+  truth.supersample = args.truth_supersample;
+  {
+    PX_ASSIGN_OR_FAIL(const std::unique_ptr<FrameBackend> b, backends(truth));
   }
   for (const EvalCase& c : cases) {
-    const StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(backend, c.settings.method, d, c.settings.supersample);
+    const StatusOr<std::unique_ptr<FrameBackend>> b = backends(c.settings);
     if (!b.ok())
       return fail(b.status().message() + " (eval case " + c.name + (c.sweep ? "; --sweep '' and --lod-sweep '' leave the sweeps out)" : ")"));
   }
@@ -83,8 +81,6 @@ int run_eval(const EvalArgs& args) {
   PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(0));
   say(std::to_string(frame->cloud->size()) + " points, " + std::to_string(views.size()) + " views of " + std::to_string(d.lenses_x()) +
       "x" + std::to_string(d.lenses_y()));
-  RenderSettings truth;
-  truth.supersample = args.truth_supersample;
   Status s = ok_status();
   std::filesystem::remove_all(args.out + "/saved", ec);  // an earlier run's saved views are not this run's
   const auto save = [&](const EvalCase& c, ViewId v, std::span<const Rgba8> colors) {
@@ -93,11 +89,7 @@ int run_eval(const EvalArgs& args) {
     std::filesystem::create_directories(dir, ec);
     s = write_png(dir + "/view_" + std::to_string(v.a) + "_" + std::to_string(v.b) + ".png", colors, d.lenses_x(), d.lenses_y());
   };
-  const Evaluation e = evaluate(*frame->cloud, d, std::move(views), truth, cases, say, [&](const RenderSettings& rs) {
-    StatusOr<std::unique_ptr<FrameBackend>> b = make_backend(backend, rs.method, d, rs.supersample);
-    PX_ASSERT(b.ok());  // every case's method was checked before
-    return std::move(b).value();
-  }, save);
+  PX_ASSIGN_OR_FAIL(const Evaluation e, evaluate(*frame->cloud, d, std::move(views), truth, cases, say, backends, save));
 
   const double lo = heat_map_floor(e);
   for (const CaseResult& r : e.cases) {

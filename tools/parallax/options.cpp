@@ -1,15 +1,9 @@
 #include "options.h"
 
-#include <unistd.h>
-
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
 
-#include "core/stats.h"
-#include "gl/context.h"
-#include "gl/gl_backend.h"
-#include "io/file_io.h"
 #include "scene/scene.h"
 #include "stream/curve_keys.h"
 #include "stream/stream_source.h"
@@ -47,12 +41,6 @@ ColorPolicy color_policy(const ColorArgs& args) {
   p.mode = args.color;
   if (args.up != UpAxis::Auto) p.up = Axis(int(args.up) - 1);
   return p;
-}
-
-nlohmann::json color_json(const FrameSource& source) {
-  return {{"mode", color_mode_name(source.color_use().mode)},
-          {"requested", color_mode_name(source.color_policy().mode)},
-          {"up", axis_name(source.color_use().up)}};
 }
 
 void add_connect_options(CLI::App* cmd, ConnectArgs& args) {
@@ -114,45 +102,6 @@ StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args) {
     source->set_accumulation(a);
   }
   return source;
-}
-
-nlohmann::json accumulation_json(const FramePlacer& placer) {
-  const std::optional<AccumulatorStats> a = placer.accumulation_stats();
-  if (!a) return nullptr;
-  return {{"seconds", placer.source().accumulation()->seconds},
-          {"cell", a->cell},
-          {"voxels", a->voxels},
-          {"frames", a->frames},
-          {"expired", a->expired},
-          {"evicted", a->evicted},
-          {"memory_mb", double(a->memory_bytes) / 1048576.0}};
-}
-
-nlohmann::json stream_json(const FrameSource& source) {
-  const auto* stream = dynamic_cast<const StreamSource*>(&source);
-  if (!stream) return nullptr;
-  const StreamStats s = stream->stats();
-  const double span_s = double(s.last_us - s.first_us) / 1e6;
-  return {{"endpoint", stream->describe()},
-          {"received", s.received},
-          {"corrupt", s.corrupt},
-          {"dropped", s.dropped},
-          {"latency_ms", {{"median", median(s.latency_ms)}, {"p99", percentile(s.latency_ms, 0.99)}}},
-          {"bytes_per_point", s.points ? double(s.payload_bytes) / double(s.points) : 0.0},
-          {"messages", s.messages},
-          {"decoded", s.decoded},
-          {"superseded", s.superseded},
-          {"taken", s.taken},
-          {"stalls", stream->stalls()},
-          {"restarts", s.restarts},
-          {"connects", s.connects},
-          {"disconnects", s.disconnects},
-          {"encrypted", stream->encrypted()},
-          {"handshakes", s.handshakes},
-          {"handshake_failures", s.handshake_failures},
-          {"decode_ms", {{"median", median(s.decode_ms)}, {"p99", percentile(s.decode_ms, 0.99)}}},
-          {"decoded_fps", s.decoded > 1 && span_s > 0 ? double(s.decoded - 1) / span_s : 0.0},
-          {"last_error", s.last_error}};
 }
 
 void add_display_option(CLI::App* cmd, std::string& display) {
@@ -247,45 +196,27 @@ FrameSettings frame_settings(const RenderOptions& o, const FrameSource& source, 
   return frame_settings(o, source.animated() || turn_deg.has_value(), turn_deg);
 }
 
-namespace {
-// The process's one GL context, made by the first make_backend(Backend::Gl, ...).
-std::shared_ptr<GlContext>& gl_context() {
-  static std::shared_ptr<GlContext> ctx;
-  return ctx;
-}
-}  // namespace
-
-StatusOr<std::unique_ptr<FrameBackend>> make_backend(Backend b, Method method, const Display& d, int supersample) {
-  if (b == Backend::Cpu) return std::unique_ptr<FrameBackend>();
-  std::shared_ptr<GlContext>& ctx = gl_context();
-  if (!ctx) {
-    PX_ASSIGN_OR_RETURN(ctx, GlContext::create());
-  }
-  StatusOr<std::unique_ptr<FrameBackend>> made = make_gl_backend(ctx, d, supersample, method);
-  if (!made.ok())  // the backend's words (a buffer the driver cannot hold); the options that sized it
-    return Status::error("--backend gl --supersample " + std::to_string(supersample) + ": " + made.status().message());
-  return made;
-}
-
-nlohmann::json backend_json(Backend b) {
-  nlohmann::json j{{"name", backend_name(b)}};
-  if (const std::shared_ptr<GlContext>& ctx = gl_context(); b == Backend::Gl && ctx) {
-    const GlInfo& i = ctx->info();
-    j["renderer"] = i.renderer;
-    j["version"] = i.version;
-    j["egl_platform"] = i.platform;
-    j["atomic_int64"] = i.atomic_int64;
-    j["stage_clock"] = "gl_timestamp";  // the stages the GPU runs are timed by its timestamp queries (gl_backend.cpp)
-  }
-  return j;
-}
-
 std::optional<ViewId> parse_view(const std::string& s, const Display& d) {
   int a = -1, b = -1;
   char comma = 0, extra = 0;
   if (std::sscanf(s.c_str(), "%d%c%d%c", &a, &comma, &b, &extra) != 3 || comma != ',') return std::nullopt;
   if (a < 0 || b < 0 || a >= d.views_x() || b >= d.views_y()) return std::nullopt;
   return ViewId{a, b};
+}
+
+StatusOr<ViewId> view_option(const std::string& option, const std::string& value, const Display& d) {
+  if (const std::optional<ViewId> v = parse_view(value, d)) return *v;
+  return Status::error(option + " " + value + ": expected A,B with 0 <= A < " + std::to_string(d.views_x()) + " and 0 <= B < " +
+                       std::to_string(d.views_y()));
+}
+
+StatusOr<std::vector<ViewId>> view_options(const std::string& option, const std::vector<std::string>& values, const Display& d) {
+  std::vector<ViewId> views;
+  for (const std::string& v : values) {
+    PX_ASSIGN_OR_RETURN(const ViewId id, view_option(option, v, d));
+    views.push_back(id);
+  }
+  return views;
 }
 
 std::vector<std::string> split_list(const std::string& value) {
@@ -329,112 +260,6 @@ StatusOr<Display> view_size_option(const Display& d, const std::string& wxh) {
   StatusOr<Display> resized = with_view_size(d, size->first, size->second);
   if (!resized.ok()) return Status::error("--view-size " + resized.status().message());
   return resized;
-}
-
-ProgressLine::ProgressLine(bool enabled) : enabled_(enabled && ::isatty(2)) {}
-
-void ProgressLine::operator()(const std::string& what, std::size_t done, std::size_t total) {
-  if (!enabled_) return;
-  std::lock_guard lock(mutex_);
-  const int pct = int(100 * done / total);
-  if (pct == last_ && what == last_what_) return;
-  if (what != last_what_) started_ = std::chrono::steady_clock::now();
-  last_ = pct;
-  last_what_ = what;
-  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
-  char rate[32] = "";
-  if (s > 0.2) {
-    const double r = double(done) / s;
-    if (r >= 1e6) std::snprintf(rate, sizeof rate, ", %.1f M/s", r / 1e6);
-    else std::snprintf(rate, sizeof rate, ", %.0f/s", r);
-  }
-  std::fprintf(stderr, "\r%s: %zu / %zu (%d%%%s)   %s", what.c_str(), done, total, pct, rate, done == total ? "\n" : "");
-  std::fflush(stderr);
-}
-
-nlohmann::json stages_json(const StageTimer& t) {
-  nlohmann::json s = nlohmann::json::object();
-  for (const auto& [name, ms] : t.stages()) s[name] = ms;
-  return s;
-}
-
-nlohmann::json holes_json(const HoleStats& h) {
-  return {{"subpixels", h.holes}, {"from_previous_frame", h.from_previous}, {"from_background_side", h.from_side},
-          {"background", h.background}, {"copied", h.copied}};
-}
-
-nlohmann::json lod_json(const LodOptions& lod, const std::optional<LodShape>& shape) {
-  if (!lod.enabled) return nullptr;
-  nlohmann::json j = {{"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget}, {"method", lod_method_name(lod.method)}};
-  if (shape) {
-    j["method"] = lod_method_name(shape->method);  // the builder used (radii deferred: hash)
-    j["depth"] = shape->depth;
-    j["chunks"] = shape->chunks;
-    j["levels"] = nlohmann::json::array();
-    for (const auto& [cell, points] : shape->levels) j["levels"].push_back({{"cell_m", cell}, {"points", points}});
-  }
-  return j;
-}
-
-nlohmann::json frame_json(const FrameReport& r) {
-  nlohmann::json j = {{"ms", r.ms}, {"points", r.points}, {"points_splatted", r.points_splatted}, {"stages", stages_json(r.stages)}};
-  if (r.holes) j["holes"] = holes_json(*r.holes);
-  return j;
-}
-
-nlohmann::json display_json(const Display& d) { return nlohmann::json::parse(display_to_json(d)); }
-
-nlohmann::json evaluation_json(const Evaluation& e, const Display& d, const LodOptions& lod, const std::string& input) {
-  nlohmann::json q;
-  q["display"] = display_json(d);
-  q["view_size"] = {e.view_w, e.view_h};
-  q["views_evaluated"] = e.views.size();
-  q["input"] = input;
-  q["points"] = e.points;
-  q["ground_truth"] = {{"method", "mvr"}, {"supersample", e.truth.supersample}, {"frame_ms", e.truth_ms},
-                       {"points_splatted", e.truth_splatted}, {"lod", false}};
-  if (e.lod) {
-    q["lod"] = lod_json(lod, e.lod);
-    q["lod"]["build_ms"] = e.lod_build_ms;
-  }
-  q["methods"] = nlohmann::json::object();
-  for (const CaseResult& r : e.cases) {
-    nlohmann::json j = {{"ssim_mean", r.ssim_mean}, {"ssim_min", r.ssim_min}, {"ssim_p5", r.ssim_p5}, {"psnr_mean", r.psnr_mean},
-                        {"psnr_min", r.psnr_min}, {"frame_ms", r.frame_ms}, {"supersample", r.c.settings.supersample},
-                        {"lod_tolerance_px", r.c.settings.lod.enabled ? r.c.settings.lod.view.tolerance_px : 0.0},
-                        {"points_splatted", r.points_splatted}, {"stages", stages_json(r.stages)}};
-    if (r.holes) j["holes"] = holes_json(*r.holes);
-    if (!r.c.sweep) {
-      j["views"] = nlohmann::json::array();
-      for (std::size_t i = 0; i < e.views.size(); ++i)
-        j["views"].push_back({{"a", e.views[i].a}, {"b", e.views[i].b}, {"ssim", r.ssim[i]}, {"psnr", r.psnr[i]}});
-      j["worst_view"] = {e.views[r.worst].a, e.views[r.worst].b};
-    }
-    q["methods"][r.c.name] = std::move(j);
-  }
-  return q;
-}
-
-Status write_text(const std::string& path, const std::string& text) {
-  return write_file_atomic(path, [&](std::FILE* f) {
-    std::fwrite(text.data(), 1, text.size(), f);
-    return ok_status();
-  });
-}
-
-void add_json_option(CLI::App* cmd, JsonOut& out, const std::string& what) {
-  out.option = cmd->add_option("--json", out.path, "Write " + what + " as JSON to FILE; with no FILE (or -), print it instead of the summary")
-                   ->expected(0, 1)
-                   ->type_name("[FILE]");
-}
-
-Status write_json(const JsonOut& out, const nlohmann::json& j) {
-  if (!out.wanted()) return ok_status();
-  if (out.to_stdout()) {
-    std::printf("%s\n", j.dump(2).c_str());
-    return ok_status();
-  }
-  return write_text(out.path, j.dump(2) + "\n");
 }
 
 }  // namespace px::cli

@@ -1,12 +1,11 @@
 // What the commands share: their common options (the input, the display, the method, the
-// level of detail), one-line errors, progress on a terminal, and the JSON they write from the
-// library's reports (report.json, bench's and eval's JSON use the same keys).
+// level of detail), each declared once and turned into the library's settings by one
+// function, and one-line errors. Beside it: backends.h (where frames render),
+// report_json.h (the JSON of the library's reports), progress_line.h (progress on a terminal).
 #pragma once
 
-#include <chrono>
 #include <cstddef>
 #include <memory>
-#include <mutex>
 #include <map>
 #include <optional>
 #include <utility>
@@ -14,13 +13,8 @@
 #include <vector>
 
 #include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
-
-#include "core/stage_timer.h"
 #include "core/status.h"
 #include "display/display.h"
-#include "eval/evaluation.h"
-#include "holes/holes.h"
 #include "lod/lod.h"
 #include "render/frame_renderer.h"
 #include "source/frame_source.h"
@@ -65,7 +59,6 @@ struct ColorArgs {
 };
 void add_color_options(CLI::App* cmd, ColorArgs& args);
 ColorPolicy color_policy(const ColorArgs& args);
-nlohmann::json color_json(const FrameSource& source);
 
 // --connect, --connect-timeout, --max-frame-mb, --curve-keys and --accumulate (render, bench,
 // view): frames from a stream (docs/streaming.md) instead of --input, and what recent ones saw kept.
@@ -91,14 +84,6 @@ struct InputArgs {
 void add_input_options(CLI::App* cmd, InputArgs& args, const std::string& input_help);
 // The default scene, a file, a sequence, or (--connect) the stream.
 StatusOr<std::unique_ptr<FrameSource>> open_source(const InputArgs& args);
-// report.json's and bench's "stream": what a connected source received, or null for others:
-// received, corrupt, dropped, latency_ms {median, p99}, bytes_per_point, and the rest of
-// stream/subscriber.h's StreamStats.
-nlohmann::json stream_json(const FrameSource& source);
-// report.json's "accumulate": the voxel grid's state after the last frame (seconds, cell,
-// voxels, frames, expired, evicted, memory_mb), or null without --accumulate.
-nlohmann::json accumulation_json(const FramePlacer& placer);
-
 // --display paper|FILE.
 void add_display_option(CLI::App* cmd, std::string& display);
 
@@ -161,18 +146,12 @@ struct FrameSettings {
 FrameSettings frame_settings(const RenderOptions& o, bool animated, std::optional<double> turn_deg = std::nullopt);
 FrameSettings frame_settings(const RenderOptions& o, const FrameSource& source, std::optional<double> turn_deg = std::nullopt);
 
-// A frame renderer's backend for `method` on backend b, frames of d at supersample S: null for
-// cpu (which never touches GL); for gl, the GL context (made on the first call, on this
-// thread, kept for the process) and the shaders compiled, or one line saying what is missing,
-// or that the display's buffers exceed the driver's limits.
-StatusOr<std::unique_ptr<FrameBackend>> make_backend(Backend b, Method method, const Display& d, int supersample);
-// {"name": "cpu"}, or for gl also the renderer, version, EGL platform, whether the splat
-// uses 64-bit atomics and how its stages are timed ("stage_clock"): report.json, bench's JSON
-// and quality.json. After make_backend.
-nlohmann::json backend_json(Backend b);
-
 // "A,B" (A the column from the left, B the row from the top) within the display's grid.
 std::optional<ViewId> parse_view(const std::string& s, const Display& d);
+// The same for an option's value (--view, --save-view), or "OPTION VALUE: expected A,B with
+// 0 <= A < NX and 0 <= B < NY"; and for each of its values.
+StatusOr<ViewId> view_option(const std::string& option, const std::string& value, const Display& d);
+StatusOr<std::vector<ViewId>> view_options(const std::string& option, const std::vector<std::string>& values, const Display& d);
 
 // The non-empty items of a comma-separated option value, each a number (whole, with
 // integers) in [lo, hi] (lo excluded with open_lo); an error "OPTION ITEM: expected WHAT".
@@ -185,46 +164,5 @@ StatusOr<Eye> eye_option(const std::string& xyz);
 std::optional<std::pair<int, int>> parse_size(const std::string& wxh);
 // --view-size WxH: the display resampled to w x h views (display.h with_view_size).
 StatusOr<Display> view_size_option(const Display& d, const std::string& wxh);
-
-// A progress line on a terminal, rewritten in place; nothing when stderr is not a terminal.
-// "what: done / total (pct%, rate/s)" on stderr when it is a terminal, redrawn as the
-// percentage changes; the rate (items per second since `what` began) once it has run 0.2 s.
-class ProgressLine {
- public:
-  explicit ProgressLine(bool enabled);
-  void operator()(const std::string& what, std::size_t done, std::size_t total);
-
- private:
-  bool enabled_;
-  std::mutex mutex_;
-  int last_ = -1;
-  std::string last_what_;
-  std::chrono::steady_clock::time_point started_;
-};
-
-// The JSON of the library's reports.
-nlohmann::json stages_json(const StageTimer& t);
-nlohmann::json holes_json(const HoleStats& h);
-// tolerance, budget, builder, and (with a level of detail) its depth, chunks and levels.
-nlohmann::json lod_json(const LodOptions& lod, const std::optional<LodShape>& shape);
-// ms, points, points_splatted, stages, holes (warping methods).
-nlohmann::json frame_json(const FrameReport& r);
-nlohmann::json display_json(const Display& d);
-// quality.json: the display, the views, the ground truth, the level of detail and every case.
-nlohmann::json evaluation_json(const Evaluation& e, const Display& d, const LodOptions& lod, const std::string& input);
-// Writes text (JSON, CSV) whole or not at all.
-Status write_text(const std::string& path, const std::string& text);
-
-// --json [FILE] (info, bench, compare: one meaning): the command's JSON written to FILE, or
-// printed on stdout with no FILE or with -, in place of the summary.
-struct JsonOut {
-  std::string path;
-  CLI::Option* option = nullptr;
-  bool wanted() const { return option && option->count() > 0; }
-  bool to_stdout() const { return wanted() && (path.empty() || path == "-"); }
-};
-void add_json_option(CLI::App* cmd, JsonOut& out, const std::string& what);
-// Nothing unless wanted(); an error names the file.
-Status write_json(const JsonOut& out, const nlohmann::json& j);
 
 }  // namespace px::cli

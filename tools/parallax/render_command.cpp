@@ -10,7 +10,7 @@
 #include "io/cloud_io.h"
 #include "io/png_io.h"
 #include "render/frame_points.h"
-#include "source/large_scan.h"
+#include "lod_cache.h"
 
 namespace px::cli {
 namespace {
@@ -26,48 +26,15 @@ struct RenderArgs {
   std::string lod_cache;  // --lod-cache DIR
 };
 
-// --lod-cache: the still binary PLY's level of detail, from the cache or built out of core.
-StatusOr<LargeScan> large_scan(const RenderArgs& args, const Display& d, const LodOptions& lod, ProgressLine& progress) {
-  if (!args.input.connect.endpoint.empty() || args.input.input.empty())
-    return Status::error("--lod-cache " + args.lod_cache + ": takes a still file (--input FILE.ply)");
-  PX_ASSIGN_OR_RETURN(const FrameFiles files, frame_files(args.input.input));
-  if (files.sequence || format_from_extension(args.input.input) != CloudFormat::Ply)
-    return Status::error("--lod-cache " + args.lod_cache + ": takes one binary PLY file, not " + args.input.input);
-  if (!lod.enabled) return Status::error("--lod-cache needs the level of detail (--lod-tolerance above 0)");
-  if (args.input.connect.accumulate_s) return Status::error("--lod-cache: not with --accumulate (a still file)");
-  if (const ColorMode c = args.input.color.color; c != ColorMode::Auto && c != ColorMode::Rgb)
-    return Status::error("--lod-cache builds out of core from a file's own colour (rgb), not --color " + std::string(color_mode_name(c)));
-  if (args.render.radii_asked() && args.render.radii == RadiiPolicy::Knn)
-    return Status::error("--lod-cache: not with --radii knn (the cache's levels make their radii from their cells)");
-  if (args.render.lod_method != LodBuilderChoice::Auto)
-    return Status::error("--lod-cache: not with --lod-method (the cache is built out of core by its own builder)");
-  LargeScanOptions o;
-  o.cache_dir = args.lod_cache;
-  o.fit = args.render.fit;
-  o.policy = color_policy(args.input.color);
-  o.tolerance_px = lod.view.tolerance_px;
-  o.progress = [&](const std::string& pass, std::size_t done, std::size_t total) {
-    progress("reading " + args.input.input + " (" + pass + ")", done, total);
-  };
-  StatusOr<LargeScan> scan = open_large_scan(args.input.input, d, o);
-  if (!scan.ok()) return Status::error("--lod-cache: " + scan.status().message());
-  return scan;
-}
-
 int run_render(const RenderArgs& args) {
   const auto t0 = std::chrono::steady_clock::now();
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
   const Method method = args.render.method;
-  std::vector<ViewId> saved;
-  for (const std::string& s : args.save_views) {
-    const std::optional<ViewId> v = parse_view(s, d);
-    if (!v) return fail("--save-view " + s + ": expected A,B with 0 <= A < " + std::to_string(d.views_x()) +
-                        " and 0 <= B < " + std::to_string(d.views_y()));
-    saved.push_back(*v);
-  }
+  PX_ASSIGN_OR_FAIL(const std::vector<ViewId> saved, view_options("--save-view", args.save_views, d));
   if (!args.input.connect.endpoint.empty() && args.first_frame != 0)
     return fail("--first-frame is for files and the default scene: a stream starts with the frame that arrives");
-  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> backend, make_backend(args.render.backend, method, d, args.render.supersample));
+  // The backend before the input is read (it needs only the method and the supersample).
+  PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> backend, backend_factory(args.render.backend, d)(frame_settings(args.render, false).render));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   const std::size_t first = std::size_t(args.first_frame);
   const StatusOr<std::size_t> counted = frames_to_render(*source, first, std::size_t(args.frames));
@@ -86,7 +53,7 @@ int run_render(const RenderArgs& args) {
   source->set_progress([&](const std::string& what, std::size_t done, std::size_t all) { progress(what, done, all); });
   std::optional<LargeScan> scan;
   if (!args.lod_cache.empty()) {
-    PX_ASSIGN_OR_FAIL(LargeScan s, large_scan(args, d, settings.lod, progress));
+    PX_ASSIGN_OR_FAIL(LargeScan s, open_lod_cache(args.lod_cache, args.input, args.render, d, settings.lod, progress));
     if (!s.cache_note.empty() && !args.quiet) std::fprintf(stderr, "parallax render: %s\n", s.cache_note.c_str());
     scan = std::move(s);
   }
@@ -153,9 +120,7 @@ int run_render(const RenderArgs& args) {
   if (!written.ok()) return fail(written.message());
 
   const FrameReport& last = renderer.report();
-  nlohmann::json report;
-  report["display"] = display_json(d);
-  report["input"] = source->describe();
+  nlohmann::json report = run_json(*source, d, settings, args.render.backend);
   report["points"] = last.points;
   report["points_dropped"] = scan ? scan->dropped : placer.dropped();
   report["points_splatted"] = last.points_splatted;  // last frame, summed over the splatted views
@@ -163,16 +128,11 @@ int run_render(const RenderArgs& args) {
   const Placement& placement = scan ? scan->placement : placer.placement();
   if (!scan) report["origin"] = placer.file_origin();
   report["fit"] = {{"mode", args.render.fit == FitMode::None ? "none" : "auto"}, {"centre", placement.centre}, {"scale", placement.scale}};
-  report["color"] = scan ? nlohmann::json{{"mode", color_mode_name(scan->color.mode)}, {"requested", color_mode_name(args.input.color.color)},
-                                          {"up", axis_name(scan->color.up)}}
-                         : color_json(*source);
-  if (scan)
+  if (scan) {  // (read out of core: the colour its blocks were given)
+    report["color"] = {{"mode", color_mode_name(scan->color.mode)}, {"requested", color_mode_name(args.input.color.color)},
+                       {"up", axis_name(scan->color.up)}};
     report["lod_cache"] = {{"path", scan->cache_path}, {"hit", scan->from_cache}, {"note", scan->cache_note}};
-  report["method"] = method_name(method);
-  report["backend"] = backend_json(args.render.backend);
-  report["supersample"] = settings.supersample;
-  report["quality"] = quality_name(settings.quality);
-  report["guard_band"] = settings.guard_band;
+  }
   report["frames"] = frames;
   report["stages"] = stages_json(total);
   report["frame_reports"] = frame_reports;
