@@ -17,8 +17,9 @@ struct LodViewPoints::Prepared {
   SplatPoints pts;
 };
 
-LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, const LodSettings& settings)
-    : lod_(lod), display_(d), supersample_(supersample), settings_(settings) {
+LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, const LodSettings& settings,
+                             const PointPose& pose)
+    : lod_(lod), display_(d), supersample_(supersample), settings_(settings), pose_(pose) {
   view_px_per_m_ = d.lenses_x() / d.zpp_width_m();
   const double S = supersample;
   const double kx = d.lenses_x() * S / d.zpp_width_m(), ky = d.lenses_y() * S / d.zpp_height_m();
@@ -26,6 +27,7 @@ LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, 
   const bool parallel = d.infinite_distance();
   const double D = d.viewing_distance_m;
   reach_.resize(lod.chunk_count());
+  const bool posed = !pose.identity();
   bool any = false;
   for (std::size_t k = 0; k < lod.chunk_count(); ++k) {
     const Bounds& b = lod.chunk_bounds[k];
@@ -34,9 +36,14 @@ LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, 
     r.u0_max = r.v0_max = r.du_max = r.dv_max = -INFINITY;
     r.m_max = 0.0f;
     int in_front = 0;
+    // The chunk's box under the pose: its eight corners moved (a rigid motion keeps it a
+    // convex box, and u, v, du and dv, linear-fractional in the position, take their extremes
+    // at its corners).
     for (int c = 0; c < 8; ++c) {
-      const double X = (c & 1) ? b.max[0] : b.min[0], Y = (c & 2) ? b.max[1] : b.min[1];
-      double Z = (c & 4) ? b.max[2] : b.min[2];
+      const double x = (c & 1) ? b.max[0] : b.min[0], y = (c & 2) ? b.max[1] : b.min[1], z = (c & 4) ? b.max[2] : b.min[2];
+      const std::array<double, 3> p = posed ? pose.apply(x, y, z) : std::array<double, 3>{x, y, z};
+      const double X = p[0], Y = p[1];
+      double Z = p[2];
       double m = 1.0;
       if (!parallel) {
         // Corners behind the near plane are moved onto it: what lies behind is culled.
@@ -63,7 +70,7 @@ LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, 
   for (std::size_t l = 0; l < lod.levels.size(); ++l) {
     radius_px_[l].resize(lod.chunk_count());
     for (std::size_t k = 0; k < lod.chunk_count(); ++k)
-      radius_px_[l][k] = float(lod.levels[l].chunk_max_radius[k] * reach_[k].m_max * std::max(kx, ky)) + 1.0f;
+      radius_px_[l][k] = float(lod.levels[l].chunk_max_radius[k] * reach_[k].m_max * std::max(kx, ky) * pose.splat_scale) + 1.0f;
   }
   prepared_.resize(lod.levels.size());
   for (auto& p : prepared_) p = std::make_unique<Prepared>();
@@ -112,7 +119,7 @@ LodViewPoints::Choice LodViewPoints::choose(double sx, double sy, Margin margin)
 const SplatPoints& LodViewPoints::prepared(int level) const {
   Prepared& p = *prepared_[std::size_t(level)];
   std::call_once(p.once, [&] {
-    p.pts = prepare_splat_points(lod_.levels[std::size_t(level)].points, display_, supersample_, /*keep_indices=*/true);
+    p.pts = prepare_splat_points(lod_.levels[std::size_t(level)].points, display_, supersample_, /*keep_indices=*/true, pose_);
   });
   return p.pts;
 }

@@ -63,8 +63,12 @@ float finest_useful_cell(double z_max, const Display& d, double tolerance_px);  
 class LodViewPoints final : public ViewPoints {
  public:
   // lod must outlive this. Levels are prepared for splatting (prepare_splat_points) the
-  // first time a view selects them.
-  LodViewPoints(const Lod& lod, const Display& d, int supersample, const LodSettings& settings);
+  // first time a view selects them. pose: the camera's motion (splat.h PointPose): the
+  // chunks are culled and the levels chosen and prepared as the posed points lie, so that a
+  // hierarchy built once serves every pose. (Its finest level is the finest it was built
+  // with: a pose that brings a cloud built to the display's finest useful cell nearer than
+  // it was splats that level, a little coarser than the tolerance.)
+  LodViewPoints(const Lod& lod, const Display& d, int supersample, const LodSettings& settings, const PointPose& pose = {});
   ~LodViewPoints() override;
   int supersample() const override { return supersample_; }
   void select(double sx, double sy, Margin margin, ViewSelection& out) const override;
@@ -87,6 +91,7 @@ class LodViewPoints final : public ViewPoints {
   Display display_;
   int supersample_;
   LodSettings settings_;
+  PointPose pose_;
   double view_px_per_m_;
   std::vector<ChunkReach> reach_;
   std::vector<std::vector<float>> radius_px_;  // [level][chunk], subpixels at the chunk's nearest

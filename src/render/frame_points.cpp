@@ -21,10 +21,10 @@ LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, con
 }
 
 FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod,
-                         StageTimer& timer, LodBuilder* builder) {
+                         StageTimer& timer, LodBuilder* builder, const PointPose& pose)
+    : d_(d), supersample_(supersample), view_(lod.view), pose_(pose) {
   if (!lod.enabled || cloud.size() == 0) {
-    all_ = timer.time("prepare", [&] { return prepare_splat_points(cloud, d, supersample); });
-    view_points_ = std::make_unique<AllPoints>(all_);
+    set_pose(cloud, pose, timer);
     return;
   }
   const LodBuildOptions build = lod_build_options(cloud, d, lod);
@@ -37,11 +37,23 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
       lod_ = &*own_lod_;
     }
   });
-  view_points_ = std::make_unique<LodViewPoints>(*lod_, d, supersample, lod.view);
+  view_points_ = std::make_unique<LodViewPoints>(*lod_, d, supersample, lod.view, pose);
 }
 
-FramePoints::FramePoints(const Lod& lod, const Display& d, int supersample, const LodOptions& options) : lod_(&lod) {
+FramePoints::FramePoints(const Lod& lod, const Display& d, int supersample, const LodOptions& options)
+    : d_(d), supersample_(supersample), view_(options.view), lod_(&lod) {
   view_points_ = std::make_unique<LodViewPoints>(lod, d, supersample, options.view);
+}
+
+void FramePoints::set_pose(const PointCloud& cloud, const PointPose& pose, StageTimer& timer) {
+  pose_ = pose;
+  view_points_.reset();  // (before what it points to is replaced)
+  if (lod_) {
+    view_points_ = std::make_unique<LodViewPoints>(*lod_, d_, supersample_, view_, pose);
+    return;
+  }
+  all_ = timer.time("prepare", [&] { return prepare_splat_points(cloud, d_, supersample_, false, pose); });
+  view_points_ = std::make_unique<AllPoints>(all_);
 }
 
 }  // namespace px

@@ -28,9 +28,9 @@ class FramePoints {
   // Timed into timer as "lod" (the hierarchy) and "prepare" (full resolution only; LOD
   // levels are prepared by the first view that needs them, inside the splat stages).
   // builder (optional): keeps the LOD's memory from frame to frame; the LOD it builds
-  // lives in it, until its next build.
+  // lives in it, until its next build. pose: how the camera sees the points (splat.h).
   FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod, StageTimer& timer,
-              LodBuilder* builder = nullptr);
+              LodBuilder* builder = nullptr, const PointPose& pose = {});
   // From a level of detail built elsewhere (lod outlives this).
   FramePoints(const Lod& lod, const Display& d, int supersample, const LodOptions& options);
   FramePoints(const FramePoints&) = delete;
@@ -38,8 +38,18 @@ class FramePoints {
 
   const ViewPoints& points() const { return *view_points_; }
   const Lod* lod() const { return lod_; }
+  const PointPose& pose() const { return pose_; }
+
+  // The same points seen under another pose (the camera moved): the level of detail is kept,
+  // its levels prepared again as views select them; without one, cloud (the points this was
+  // made from) is prepared again, timed as "prepare".
+  void set_pose(const PointCloud& cloud, const PointPose& pose, StageTimer& timer);
 
  private:
+  Display d_;
+  int supersample_ = 1;
+  LodSettings view_;
+  PointPose pose_;
   SplatPoints all_;
   std::optional<Lod> own_lod_;
   const Lod* lod_ = nullptr;

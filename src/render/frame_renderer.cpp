@@ -30,17 +30,20 @@ struct FrameRenderer::Impl {
   ViewSet views;
   FrameReport report;
 
-  // The frame's points, built again only when they changed.
-  void prepare(const PointCloud& cloud, bool changed) {
-    if (points && !changed) return;
+  // The frame's points, built again only when they changed; prepared again when the pose did.
+  void prepare(const PointCloud& cloud, bool changed, const PointPose& pose) {
+    if (points && !changed) {
+      if (!(points->pose() == pose)) points->set_pose(cloud, pose, report.stages);
+      return;
+    }
     points.reset();  // before the builder rebuilds what it points to
-    points = std::make_unique<FramePoints>(cloud, d, settings.supersample, settings.lod, report.stages, &lod_builder);
+    points = std::make_unique<FramePoints>(cloud, d, settings.supersample, settings.lod, report.stages, &lod_builder, pose);
   }
 
-  void start(const PointCloud& cloud, bool changed, const StageTimer* source_stages) {
+  void start(const PointCloud& cloud, bool changed, const StageTimer* source_stages, const PointPose& pose = {}) {
     report.stages.clear();
     if (source_stages) report.stages.add(*source_stages);
-    prepare(cloud, changed);
+    prepare(cloud, changed, pose);
     report.points = cloud.size();
     report.lod = points->lod();
     report.holes.reset();
@@ -61,9 +64,10 @@ FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, b
 
 FrameRenderer::~FrameRenderer() = default;
 
-const FrameReport& FrameRenderer::render(const PointCloud& cloud, bool changed, const StageTimer* source_stages) {
+const FrameReport& FrameRenderer::render(const PointCloud& cloud, bool changed, const StageTimer* source_stages,
+                                         const PointPose& pose) {
   const auto t0 = std::chrono::steady_clock::now();
-  impl_->start(cloud, changed, source_stages);
+  impl_->start(cloud, changed, source_stages, pose);
   return render_started(t0);
 }
 

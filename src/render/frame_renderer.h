@@ -61,7 +61,10 @@ class FrameRenderer {
   // false when cloud holds the same points as the previous frame (a still cloud): its level
   // of detail and prepared points are reused. source_stages: how the points were made
   // (load, fit, ...), put first in the report. The cloud is read only during the call.
-  const FrameReport& render(const PointCloud& cloud, bool changed = true, const StageTimer* source_stages = nullptr);
+  // pose: the camera's motion (splat.h PointPose): a still cloud seen under a new pose keeps
+  // its level of detail (changed false), only its points are prepared again.
+  const FrameReport& render(const PointCloud& cloud, bool changed = true, const StageTimer* source_stages = nullptr,
+                            const PointPose& pose = {});
   // The same from a level of detail built elsewhere (out of core, or read from a cache:
   // source/large_scan.h), which must outlive the renderer's use of it; input_points: the
   // points it was built from, for the report. The settings' level of detail must be enabled.

@@ -9,7 +9,8 @@
 
 namespace px {
 
-SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int supersample, bool keep_indices) {
+SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int supersample, bool keep_indices,
+                                 const PointPose& pose) {
   PX_ASSERT(supersample >= 1);
   PX_ASSERT(cloud.color.size() == cloud.size() && cloud.radius.size() == cloud.size());
   SplatPoints p;
@@ -30,8 +31,14 @@ SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int 
     for (auto* v : {&p.u0, &p.v0, &p.du, &p.dv, &p.rx, &p.ry, &p.q}) v->push_back(std::numeric_limits<float>::quiet_NaN());
     p.color.push_back(0);
   };
+  const bool posed = !pose.identity();
   for (std::size_t i = 0; i < n; ++i) {
-    const double X = cloud.x[i], Y = cloud.y[i], Z = cloud.z[i];
+    double X = cloud.x[i], Y = cloud.y[i], Z = cloud.z[i];
+    if (posed) {  // (in double, once: the same as the unposed path for the identity)
+      const std::array<double, 3> moved = pose.apply(X, Y, Z);
+      X = moved[0], Y = moved[1], Z = moved[2];
+    }
+    const double radius = double(cloud.radius[i]) * pose.splat_scale;
     double m = 1.0;
     if (!parallel) {
       const double z = D - Z;
@@ -40,7 +47,7 @@ SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int 
     }
     const double q = -Z * m;
     const float f[7] = {float(cx + X * m * kx), float(cy - Y * m * ky), float(q * kx), float(-q * ky),
-                        float(cloud.radius[i] * m * kx), float(cloud.radius[i] * m * ky), float(q)};
+                        float(radius * m * kx), float(radius * m * ky), float(q)};
     // Every value finite as a float, or the point is culled: a NaN or infinite coordinate or
     // radius, or one beyond float range in subpixels, would make a NaN position or an
     // unbounded splat (docs/robustness.md).

@@ -8,6 +8,7 @@
 // depth test per point and view.
 #pragma once
 
+#include <array>
 #include <bit>
 #include <cstddef>
 #include <cstdint>
@@ -34,10 +35,26 @@ struct SplatPoints {
   std::size_t size() const { return u0.size(); }
 };
 
+// A rigid motion of display-space points and a scale of their splats, applied as the points
+// are prepared: the camera moves, while the cloud and its level of detail stay as they are
+// (the window's orbit, pan and depth keep one hierarchy for a still scan). A point p goes to
+// R p + t (metres); radii are multiplied by splat_scale.
+struct PointPose {
+  std::array<double, 9> r{1, 0, 0, 0, 1, 0, 0, 0, 1};  // R, row-major
+  std::array<double, 3> t{0, 0, 0};
+  double splat_scale = 1.0;
+  std::array<double, 3> apply(double x, double y, double z) const {
+    return {r[0] * x + r[1] * y + r[2] * z + t[0], r[3] * x + r[4] * y + r[5] * z + t[1], r[6] * x + r[7] * y + r[8] * z + t[2]};
+  }
+  bool identity() const { return *this == PointPose{}; }
+  friend bool operator==(const PointPose&, const PointPose&) = default;
+};
+
 // cloud: display-space positions (origin ignored: offsets are metres from the ZPP centre),
-// with radius and color filled. supersample S >= 1. keep_indices: culled points stay in
-// place (u0 = NaN, never splatted), so entry i is point i of the cloud.
-SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int supersample, bool keep_indices = false);
+// with radius and color filled, seen under pose. supersample S >= 1. keep_indices: culled
+// points stay in place (u0 = NaN, never splatted), so entry i is point i of the cloud.
+SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int supersample, bool keep_indices = false,
+                                 const PointPose& pose = {});
 
 // The supersampled colour + depth target of one view (scratch owned by the caller).
 // Each subsample is one 64-bit key: the depth q as an order-preserving uint32 in the high

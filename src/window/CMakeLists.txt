@@ -8,5 +8,5 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp
   COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp "-DINPUTS=${PX_SHADERS}"
           -P ${PROJECT_SOURCE_DIR}/shaders/embed.cmake
   DEPENDS ${PX_SHADERS} ${PROJECT_SOURCE_DIR}/shaders/embed.cmake VERBATIM)
-add_library(px_window window.cpp live_renderer.cpp keys.cpp ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp)
-target_link_libraries(px_window PUBLIC px_render px_source PRIVATE glfw PkgConfig::EPOXY Threads::Threads parallax_warnings)
+add_library(px_window window.cpp live_renderer.cpp keys.cpp screen.cpp ${CMAKE_CURRENT_BINARY_DIR}/shaders_embedded.cpp)
+target_link_libraries(px_window PUBLIC px_render px_source px_viewer PRIVATE glfw PkgConfig::EPOXY Threads::Threads parallax_warnings)

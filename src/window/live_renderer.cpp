@@ -6,26 +6,22 @@
 
 namespace px {
 
-void apply_pose(const PointCloud& in, const ViewPose& pose, PointCloud& out) {
-  if (out.size() != in.size()) out = in;
+PointPose point_pose(const ViewPose& pose, const std::array<double, 3>& c) {
+  PointPose p;
+  if (pose.identity()) return p;  // exactly, for the unposed frames' pixels
   const double cy = std::cos(pose.yaw_deg * M_PI / 180), sy = std::sin(pose.yaw_deg * M_PI / 180);
   const double cp = std::cos(pose.pitch_deg * M_PI / 180), sp = std::sin(pose.pitch_deg * M_PI / 180);
-  // Turned about the cloud's bounding-box centre.
-  const Bounds b = in.size() ? bounds(in) : Bounds{};
-  const double c[3] = {0.5 * (b.min[0] + b.max[0]), 0.5 * (b.min[1] + b.max[1]), 0.5 * (b.min[2] + b.max[2])};
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    const double x = in.x[i] - c[0], y = in.y[i] - c[1], z = in.z[i] - c[2];
-    const double x1 = cy * x + sy * z, z1 = -sy * x + cy * z;  // yaw about Y
-    const double y2 = cp * y - sp * z1, z2 = sp * y + cp * z1;  // pitch about X
-    out.x[i] = float(x1 + c[0] + pose.offset[0]);
-    out.y[i] = float(y2 + c[1] + pose.offset[1]);
-    out.z[i] = float(z2 + c[2] + pose.offset[2]);
-  }
-  for (std::size_t i = 0; i < in.radius.size(); ++i) out.radius[i] = float(in.radius[i] * pose.splat_scale);
+  // R = pitch about X after yaw about Y: x' = cy x + sy z, z1 = -sy x + cy z; y' = cp y - sp z1, z' = sp y + cp z1.
+  p.r = {cy, 0, sy, sp * sy, cp, -sp * cy, -cp * sy, sp, cp * cy};
+  // About the centre, then moved: R (x - c) + c + offset.
+  const std::array<double, 3> rc = p.apply(c[0], c[1], c[2]);
+  for (int k = 0; k < 3; ++k) p.t[std::size_t(k)] = c[std::size_t(k)] - rc[std::size_t(k)] + pose.offset[std::size_t(k)];
+  p.splat_scale = pose.splat_scale;
+  return p;
 }
 
 LiveRenderer::LiveRenderer(FrameSource& source, const Display& d, const PlacerSettings& placer, const RenderSettings& settings,
-                           std::size_t max_frames, LiveBackendFactory backend)
+                           std::size_t max_frames, BackendFactory backend)
     : source_(source), display_(d), placer_(placer), max_frames_(max_frames), backend_(std::move(backend)), settings_(settings),
       color_mode_(source.color_policy().mode) {
   thread_ = std::thread([this] { run(); });
@@ -86,11 +82,8 @@ void LiveRenderer::run() {
   auto placer = std::make_unique<FramePlacer>(source_, display_, placer_);
   std::unique_ptr<FrameRenderer> renderer;
   std::size_t serial = 0, used_settings = SIZE_MAX, used_color = 0;
-  bool used_posed_levels = false;
-  double used_scale = 1.0;
   ColorPolicy good_color = source_.color_policy();
-  ViewPose used_pose;
-  PointCloud posed;
+  std::array<double, 3> centre{0, 0, 0};  // the still cloud's bounding-box centre, which the pose turns about
   LiveFrame frame;
   for (std::size_t f = 0; !stop_ && (max_frames_ == 0 || f < max_frames_); ++f) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -106,10 +99,6 @@ void LiveRenderer::run() {
       color_serial = color_serial_;
       color_mode = color_mode_;
     }
-    // Posed, a still cloud's points change with the pose: per-frame levels (lod_view.h lod_policy).
-    const bool posed_levels = !pose.identity() && settings.lod.enabled && !settings.lod.per_frame;
-    if (posed_levels)
-      settings.lod = lod_policy(settings.lod.view, settings.lod.method_asked ? std::optional(settings.lod.method) : std::nullopt, true);
     bool fresh = false;
     if (color_serial != used_color) {  // reload and re-place: the colours are made by the source
       used_color = color_serial;
@@ -119,7 +108,7 @@ void LiveRenderer::run() {
       placer = std::make_unique<FramePlacer>(source_, display_, placer_);
       renderer.reset();
     }
-    if (!renderer || settings_serial != used_settings || posed_levels != used_posed_levels) {  // (the source's colours reloaded too)
+    if (!renderer || settings_serial != used_settings) {  // (the source's colours reloaded too)
       renderer.reset();  // (its device buffers go before the next backend's are made)
       std::unique_ptr<FrameBackend> backend;
       if (backend_) {
@@ -133,7 +122,6 @@ void LiveRenderer::run() {
       }
       renderer = std::make_unique<FrameRenderer>(display_, settings, false, std::move(backend));
       used_settings = settings_serial;
-      used_posed_levels = posed_levels;
       fresh = true;
     }
     StatusOr<PlacedFrame*> got = placer->frame(f);
@@ -153,19 +141,13 @@ void LiveRenderer::run() {
     }
     good_color = source_.color_policy();
     const PlacedFrame& pf = *got.value();
-    const bool moved = !(pose == used_pose);
-    used_pose = pose;
-    const PointCloud* cloud = pf.cloud;
-    if (moved && pose.splat_scale != used_scale && pf.cloud->radius.empty() && pf.cloud->size() > 0) {
-      std::lock_guard lock(mutex_);  // said, not silently ignored
-      notice_ = "the splat size stays: the level of detail's cells make these radii (--radii auto), not the points";
+    const bool changed = pf.changed || fresh;
+    if (changed && pf.cloud->size() > 0) {
+      const Bounds b = bounds(*pf.cloud);
+      for (int k = 0; k < 3; ++k) centre[std::size_t(k)] = 0.5 * (double(b.min[std::size_t(k)]) + b.max[std::size_t(k)]);
     }
-    used_scale = pose.splat_scale;
-    if (!pose.identity()) {
-      if (pf.changed || moved || fresh) apply_pose(*pf.cloud, pose, posed);
-      cloud = &posed;
-    }
-    const FrameReport& r = renderer->render(*cloud, pf.changed || moved || fresh, &pf.stages);
+    // The pose moves the camera: a still cloud keeps its level of detail.
+    const FrameReport& r = renderer->render(*pf.cloud, changed, &pf.stages, point_pose(pose, centre));
     frame.serial = ++serial;
     frame.eia = renderer->eia();
     frame.references.clear();

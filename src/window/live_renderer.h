@@ -37,8 +37,9 @@ struct ViewPose {
   friend bool operator==(const ViewPose&, const ViewPose&) = default;
 };
 
-// The cloud moved by the pose (a copy; radii scaled).
-void apply_pose(const PointCloud& in, const ViewPose& pose, PointCloud& out);
+// The pose as the camera's motion (splat.h PointPose) for a cloud whose bounding box has this
+// centre: turned about it, then moved by the offset; splats scaled.
+PointPose point_pose(const ViewPose& pose, const std::array<double, 3>& centre);
 
 // A finished frame, as the window takes it.
 struct LiveFrame {
@@ -50,21 +51,18 @@ struct LiveFrame {
   Method method = Method::Mvr;
 };
 
-// Makes the backend the frames of settings render on, on the renderer's own thread (a GL
-// backend's context is made current there); null: the CPU. An error stops the renderer.
-using LiveBackendFactory = std::function<StatusOr<std::unique_ptr<FrameBackend>>(const RenderSettings&)>;
-
 class LiveRenderer {
  public:
   // max_frames: stop after this many (0: until stop()). backend: where the frames render
-  // (empty: the CPU); the EIA of each frame is read back from it for the window.
+  // (empty: the CPU), called on the renderer's own thread (a GL backend's context is made
+  // current there; an error stops the renderer); the EIA of each frame is read back from it.
   // placer: how the frames are placed (fit, --radii auto's deferral), as for render and bench.
-  // A still cloud's level of detail is built once, as render builds it, while the pose is the
-  // identity; moved, the posed points change every frame and get per-frame levels.
+  // A still cloud's level of detail is built once, as render builds it, whatever the pose:
+  // the pose moves the camera (PointPose), not the points.
   LiveRenderer(FrameSource& source, const Display& d, const PlacerSettings& placer, const RenderSettings& settings,
-               std::size_t max_frames = 0, LiveBackendFactory backend = {});
+               std::size_t max_frames = 0, BackendFactory backend = {});
   LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings, std::size_t max_frames = 0,
-               LiveBackendFactory backend = {})
+               BackendFactory backend = {})
       : LiveRenderer(source, d, PlacerSettings{fit, std::nullopt, std::nullopt}, settings, max_frames, std::move(backend)) {}
   ~LiveRenderer();  // stops the thread
   LiveRenderer(const LiveRenderer&) = delete;
@@ -94,7 +92,7 @@ class LiveRenderer {
   Display display_;
   PlacerSettings placer_;
   std::size_t max_frames_;
-  LiveBackendFactory backend_;
+  BackendFactory backend_;
   mutable std::mutex mutex_;
   RenderSettings settings_;
   ViewPose pose_;

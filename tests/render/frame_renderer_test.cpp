@@ -209,6 +209,53 @@ TEST(FrameRenderer, FramesOfAnAnimationDifferAndAStillCloudRepeats) {
   }
 }
 
+TEST(FrameRenderer, APoseIsTheCameraMovedAndAStillCloudKeepsItsLevelOfDetail) {
+  const Display d = test::small_display(24, 14, 5, 5);
+  PointCloud c = small_scene();
+  fit_to_display(c, d, FitMode::Auto);
+  // A quarter turn about the vertical axis, exact in float (x' = z, z' = -x), splats doubled.
+  PointPose quarter;
+  quarter.r = {0, 0, 1, 0, 1, 0, -1, 0, 0};
+  quarter.splat_scale = 2;
+  PointCloud turned = c;
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    turned.x[i] = c.z[i];
+    turned.z[i] = -c.x[i];
+    turned.radius[i] = 2 * c.radius[i];
+  }
+  for (const Method m : {Method::Mvr, Method::Mdibr}) {
+    // Every point: the turned camera's picture is the turned points', byte for byte, whether
+    // posed from the first frame or after one unposed frame.
+    FrameRenderer posed(d, settings(m, false)), moved(d, settings(m, false)), direct(d, settings(m, false));
+    posed.render(c, true, nullptr, quarter);
+    moved.render(c);
+    moved.reset();  // (a first frame again, as direct's is)
+    moved.render(c, false, nullptr, quarter);
+    direct.render(turned);
+    EXPECT_EQ(posed.eia().data, direct.eia().data) << method_name(m);
+    EXPECT_EQ(moved.eia().data, direct.eia().data) << method_name(m);
+  }
+  // With the level of detail: one hierarchy for every pose, culled and chosen as the posed
+  // points lie (close to what the turned points' own hierarchy shows).
+  FrameRenderer still(d, settings(Method::Mdibr, true), true), own(d, settings(Method::Mdibr, true), true);
+  const Lod* lod = still.render(c).lod;
+  ASSERT_NE(lod, nullptr);
+  const std::vector<Rgba8> unposed = still.eia().data;
+  still.reset();
+  const FrameReport& r = still.render(c, false, nullptr, quarter);
+  EXPECT_EQ(r.lod, lod);
+  EXPECT_EQ(r.stages.ms("lod"), 0.0) << "the hierarchy is not built again";
+  EXPECT_NE(still.eia().data, unposed);
+  own.render(turned);
+  // (A quarter turn maps the octree's cubes onto the turned points' own: 1.0 measured; 0.9977
+  // with the chunks culled and the levels chosen where the unposed points lie.)
+  EXPECT_GT(mean_ssim(still.views(), own.views()), 0.9995);
+  PointPose nearer = quarter;
+  nearer.t = {0.0, 0.0, 0.004};
+  EXPECT_EQ(still.render(c, false, nullptr, nearer).lod, lod);
+  EXPECT_EQ(still.report().stages.ms("lod"), 0.0);
+}
+
 TEST(FrameRenderer, ResetMakesTheNextFrameAFirstFrame) {
   const Display d = test::small_display(24, 14, 5, 5);
   PointCloud f0 = small_scene(0.0), f1 = small_scene(0.5);

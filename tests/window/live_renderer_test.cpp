@@ -1,5 +1,5 @@
 // Frames rendered live for a window (no GL needed): the newest frame is what the stream
-// renders, the pose moves the cloud, a colour key reloads the source, and the settings keys
+// renders, the pose moves the camera, a colour key reloads the source, and the settings keys
 // (M, [ and ]) start a new stream.
 #include "window/live_renderer.h"
 
@@ -108,6 +108,9 @@ TEST(LiveRenderer, APoseMovesTheCloudAndAColourKeyReloadsTheSource) {
   LiveFrame moved = wait_for(live, first.serial);
   moved = wait_for(live, moved.serial);  // certainly rendered with the pose
   EXPECT_NE(moved.eia.data, first.eia.data);
+  // The pose moved the camera, not the points: the still file's level of detail was built once.
+  ASSERT_GT(first.report.stages.ms("lod"), 0.0);
+  EXPECT_EQ(moved.report.stages.ms("lod"), 0.0);
   live.set_pose(ViewPose{});
   live.set_color_mode(ColorMode::Normal);
   LiveFrame normal = wait_for(live, moved.serial);
@@ -256,19 +259,27 @@ TEST(LiveRenderer, SettingsKeysCycleTheMethodAndScaleTheTolerance) {
   for (const int other : {GLFW_KEY_C, GLFW_KEY_1, GLFW_KEY_R, GLFW_KEY_EQUAL}) EXPECT_FALSE(settings_after_key(s, other).has_value()) << other;
 }
 
-TEST(LiveRenderer, ApplyPoseTurnsAboutTheCentreAndScalesSplats) {
-  PointCloud c = test::plane(-0.02, 0.02, -0.01, 0.01, 0.0, 5, 3);
-  PointCloud out;
+TEST(LiveRenderer, APoseTurnsAboutTheCentreThenMovesAndScalesSplats) {
+  const std::array<double, 3> centre{0.01, 0.0, 0.0};
   ViewPose p;
   p.yaw_deg = 90;
   p.offset = {0.0, 0.0, 0.01};
   p.splat_scale = 2.0;
-  apply_pose(c, p, out);
-  // x -> -z about the centre (0, 0, 0), then 1 cm towards the viewer.
-  EXPECT_NEAR(out.z[0], -c.x[0] + 0.01f, 1e-6f);
-  EXPECT_NEAR(out.x[0], 0.0f, 1e-6f);
-  EXPECT_EQ(out.y[0], c.y[0]);
-  EXPECT_EQ(out.radius[0], 2.0f * c.radius[0]);
+  const PointPose yaw = point_pose(p, centre);
+  // 1 cm right of the centre: x -> -z about the centre, then 1 cm towards the viewer.
+  const std::array<double, 3> a = yaw.apply(0.02, 0.005, 0.0);
+  EXPECT_NEAR(a[0], 0.01, 1e-12);
+  EXPECT_NEAR(a[1], 0.005, 1e-12);
+  EXPECT_NEAR(a[2], 0.0, 1e-12);
+  EXPECT_EQ(yaw.splat_scale, 2.0);
+  // Pitch tips the top towards the viewer: y -> z about the centre.
+  ViewPose tip;
+  tip.pitch_deg = 90;
+  const std::array<double, 3> b = point_pose(tip, centre).apply(0.01, 0.01, 0.0);
+  EXPECT_NEAR(b[0], 0.01, 1e-12);
+  EXPECT_NEAR(b[1], 0.0, 1e-12);
+  EXPECT_NEAR(b[2], 0.01, 1e-12);
+  EXPECT_TRUE(point_pose(ViewPose{}, centre).identity());  // the unposed frames' pixels, exactly
 }
 
 }  // namespace

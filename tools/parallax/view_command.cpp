@@ -5,24 +5,20 @@
 #include <GLFW/glfw3.h>
 
 #include <algorithm>
-#include <cmath>
 #include <cstdio>
 #include <ctime>
 
 #include "commands.h"
-#include "gl/context.h"
-#include "gl/gl_backend.h"
-#include "interleave/interleave.h"
 #include "io/png_io.h"
 #include "window/keys.h"
 #include "window/live_renderer.h"
-#include "viewer/preview.h"
+#include "window/screen.h"
 #include "window/window.h"
 
 namespace px::cli {
 namespace {
 
-enum class Mode { Eia, View, References, Viewer };
+using Mode = ScreenMode;
 
 struct ViewArgs {
   InputArgs input;
@@ -33,49 +29,11 @@ struct ViewArgs {
   bool fullscreen = false;
 };
 
-constexpr const char* kModeNames[] = {"EIA", "view", "references", "simulated viewer"};
 constexpr const char* kKeys =
     "keys: 1 EIA, 2 one view (arrows choose it), 3 the references, 4 the simulated viewer (drag or arrows move the eye, "
     "scroll its distance); drag: orbit, right-drag: pan, scroll: depth; R reset; P screenshot; + / - splat size; "
     "[ / ] level-of-detail tolerance; M next method; C next colouring (auto, rgb, elevation, intensity, normal); H these keys; "
     "Q or Esc quit";
-
-// What the window shows in a mode: the EIA, view v read back out of it, or the references in a row.
-Image<Rgba8> compose(Mode mode, const LiveFrame& f, const Display& d, ViewId v, const Eye& eye) {
-  if (f.serial == 0) return {};  // nothing rendered yet
-  if (mode == Mode::Viewer) {
-    StatusOr<Image<Rgba8>> seen = preview(d, f.eia, eye);
-    return seen.ok() ? std::move(seen).value() : Image<Rgba8>{};
-  }
-  if (mode == Mode::View) {
-    Image<Rgba8> img(d.lenses_x(), d.lenses_y());
-    extract_view(d, f.eia, v, img.data);
-    return img;
-  }
-  if (mode == Mode::References && !f.references.empty()) {  // 2 x 2 for the four corners, as they sit
-    const int cols = f.references.size() == 4 ? 2 : int(f.references.size()), gap = 2;
-    const int rw = f.references[0].width, rh = f.references[0].height;
-    const int rows = (int(f.references.size()) + cols - 1) / cols;
-    Image<Rgba8> img(cols * rw + (cols - 1) * gap, rows * rh + (rows - 1) * gap, pack_rgba(40, 40, 40));
-    for (std::size_t i = 0; i < f.references.size(); ++i) {
-      const int x0 = int(i) % cols * (rw + gap), y0 = int(i) / cols * (rh + gap);
-      for (int y = 0; y < rh; ++y) std::copy_n(&f.references[i].at(0, y), rw, &img.at(x0, y0 + y));
-    }
-    return img;
-  }
-  return f.eia;
-}
-
-std::string title(Mode mode, const LiveFrame& f, double fps, const RenderSettings& s) {
-  char head[160];
-  std::snprintf(head, sizeof head, "parallax view: %s | %s | %.1f fps | frame %.0f ms | %.2f M splatted | lod %.3g px |",
-                kModeNames[int(mode)], method_name(f.method), fps, f.frame_ms, double(f.report.points_splatted) / 1e6,
-                s.lod.enabled ? s.lod.view.tolerance_px : 0.0);
-  std::string t = head;
-  for (const auto& [name, ms] : f.report.stages.stages())
-    if (ms >= 1.0) t += " " + name + " " + std::to_string(int(ms + 0.5));
-  return t;
-}
 
 int run_view(const ViewArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
@@ -83,9 +41,7 @@ int run_view(const ViewArgs& args) {
   const Backend backend_kind = args.render.backend;
   ViewId view{d.views_x() / 2, d.views_y() / 2};
   if (!args.view.empty()) {
-    const std::optional<ViewId> v = parse_view(args.view, d);
-    if (!v) return fail("--view " + args.view + ": expected A,B within the " + std::to_string(d.views_x()) + "x" + std::to_string(d.views_y()) + " views");
-    view = *v;
+    PX_ASSIGN_OR_FAIL(view, view_option("--view", args.view, d));
   }
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   // As render applies them (a still file's level of detail built once; LiveRenderer turns to
@@ -107,15 +63,9 @@ int run_view(const ViewArgs& args) {
   if (args.fullscreen && (mw != d.panel_px_x || mh != d.panel_px_y))
     std::fprintf(stderr, "parallax view: monitor %d is %dx%d but the EIA is %dx%d: shown scaled, not pixel for pixel\n", args.monitor,
                  mw, mh, d.panel_px_x, d.panel_px_y);
-  // The GL backend renders on the renderer's thread: its headless EGL context is made there
-  // with each backend and, held by it alone, goes with it on that thread (a context current
-  // on a thread that has ended is never freed). Each frame's EIA is read back for the window.
-  LiveBackendFactory backend;
-  if (backend_kind == Backend::Gl)
-    backend = [&d](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
-      PX_ASSIGN_OR_RETURN(std::shared_ptr<GlContext> ctx, GlContext::create());
-      return make_gl_backend(std::move(ctx), d, s.supersample, s.method);
-    };
+  // The GL backend renders on the renderer's thread, in a context of its own made there.
+  // Each frame's EIA is read back for the window.
+  BackendFactory backend = backend_factory(backend_kind, d, GlContextUse::kPerBackend);
   const auto no_references = [&] {
     if (backend_kind == Backend::Gl) std::fprintf(stderr, "parallax view: --backend gl keeps the references on the GPU: the EIA is shown\n");
   };
@@ -204,12 +154,12 @@ int run_view(const ViewArgs& args) {
       const double now = glfwGetTime();
       fps = 0.8 * fps + 0.2 * (now > last_title ? double(frame.serial - last_serial) / std::max(1e-3, now - last_title) : 0);
       if (now - last_title > 0.5) {
-        window->set_title(title(mode, frame, fps, live.settings()));
+        window->set_title(screen_title(mode, frame, fps, live.settings()));
         last_title = now;
         last_serial = frame.serial;
       }
     }
-    if (got || dirty) window->show(compose(mode, frame, d, view, eye), true);
+    if (got || dirty) window->show(compose_screen(mode, frame, d, view, eye), true);
     if (!args.screenshot.empty() && frame.serial == std::size_t(args.frames) && frame.serial > 0) {
       const Status st = write_png(args.screenshot, window->read_pixels());
       if (!st.ok()) return fail(st.message());
