@@ -1,6 +1,8 @@
 // Level-of-detail build speed: PCL's octree against the radix-sort builder on the same
 // cloud (the whole hierarchy), and the per-frame path (only the levels the paper display
 // can show) on the default million-point scene. items_per_second = input points.
+#include <array>
+#include <cmath>
 #include <filesystem>
 
 #include <benchmark/benchmark.h>
@@ -80,6 +82,47 @@ void BM_LodPerFrameOneThread(benchmark::State& state, LodMethod method) {
   BM_LodPerFrame(state, method);
 }
 
+// A still scan turned in the window, a degree a frame: the points' part of a frame (the level
+// of detail, the centre view's selection and the preparation of the level it chose), with the
+// turn as the camera's motion (PointPose: the hierarchy built once, before the loop) against
+// the turned points as a new cloud each frame (their per-frame levels, as the window did
+// before). items_per_second = the scan's points.
+void BM_TurnedStill(benchmark::State& state, bool camera) {
+  const PointCloud& c = dragon();
+  if (c.size() == 0) { state.SkipWithError("dragon missing: run tools/fetch-data.sh"); return; }
+  const Display d = paper_display();
+  const LodSettings view{};
+  StageTimer timer;
+  LodBuilder builder;
+  FramePoints still(c, d, 4, lod_policy(view, std::nullopt, false), timer, &builder);
+  PointCloud turned = c;
+  LodBuilder per_frame_builder;
+  ViewSelection sel;
+  double deg = 0;
+  for (auto _ : state) {
+    deg += 1.0;
+    PointPose pose;
+    const double co = std::cos(deg * M_PI / 180), si = std::sin(deg * M_PI / 180);
+    pose.r = {co, 0, si, 0, 1, 0, -si, 0, co};
+    if (camera) {
+      still.set_pose(c, pose, timer);
+      still.points().select(0, 0, {}, sel);
+    } else {
+      for (std::size_t i = 0; i < c.size(); ++i) {
+        const std::array<double, 3> p = pose.apply(c.x[i], c.y[i], c.z[i]);
+        turned.x[i] = float(p[0]), turned.y[i] = float(p[1]), turned.z[i] = float(p[2]);
+      }
+      FramePoints moved(turned, d, 4, lod_policy(view, std::nullopt, true), timer, &per_frame_builder);
+      moved.points().select(0, 0, {}, sel);
+    }
+    benchmark::DoNotOptimize(sel.ranges.data());
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(c.size()));
+  state.counters["level"] = double(sel.level);
+}
+
+BENCHMARK_CAPTURE(BM_TurnedStill, dragon_camera_pose, true)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_TurnedStill, dragon_points_moved, false)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodBuild, dragon_octree, LodMethod::Octree, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodBuild, dragon_sort, LodMethod::Sort, true)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodBuild, scene_octree, LodMethod::Octree, false)->Unit(benchmark::kMillisecond);
