@@ -35,6 +35,18 @@ Status validate(const Display& d) {
   // Far below any display's pixel, and it keeps subsamples per metre a finite float.
   if (d.pixel_pitch_m() < kMinPixelPitchM)
     return bad("panel_width_m gives a pixel pitch under " + std::to_string(kMinPixelPitchM * 1e6) + " um");
+  const Tile& t = d.tile;
+  if (t.of_x < 1 || t.of_y < 1 || t.of_x > kMaxWallPanels || t.of_y > kMaxWallPanels)
+    return bad("tile \"of\" [" + std::to_string(t.of_x) + ", " + std::to_string(t.of_y) + "] must be 1 to " +
+               std::to_string(kMaxWallPanels) + " panels a side");
+  if (t.at_x < 0 || t.at_y < 0 || t.at_x >= t.of_x || t.at_y >= t.of_y)
+    return bad("tile \"at\" [" + std::to_string(t.at_x) + ", " + std::to_string(t.at_y) + "] is outside its " +
+               std::to_string(t.of_x) + " x " + std::to_string(t.of_y) + " wall (columns 0.." + std::to_string(t.of_x - 1) +
+               ", rows 0.." + std::to_string(t.of_y - 1) + ")");
+  if (!t.alone() && (d.panel_px_x % d.lens_px_x != 0 || d.panel_px_y % d.lens_px_y != 0))
+    return bad("a tile's panel_px (" + std::to_string(d.panel_px_x) + "x" + std::to_string(d.panel_px_y) +
+               ") must hold whole lenses of lens_px (" + std::to_string(d.lens_px_x) + "x" + std::to_string(d.lens_px_y) +
+               "), or the wall's lens grid breaks at its borders");
   return ok_status();
 }
 
@@ -47,23 +59,24 @@ StatusOr<Display> parse_display_json(const std::string& text, const std::string&
   auto fail = [&](const std::string& what) { return Status::error(source + ": " + what); };
   // Every key display_to_json writes is known (so a report's "display" reads back); any other
   // is an error naming it, not a setting silently ignored (a misspelt "fov" say).
-  static constexpr const char* kKeys[] = {"panel_px", "lens_px", "views", "lenses", "fov_deg", "viewing_distance_m", "panel_width_m"};
+  static constexpr const char* kKeys[] = {"panel_px", "lens_px", "views", "lenses", "fov_deg", "viewing_distance_m", "panel_width_m", "tile"};
   for (const auto& [key, value] : j.items())
     if (std::find(std::begin(kKeys), std::end(kKeys), key) == std::end(kKeys))
-      return fail("unknown key \"" + key + "\" (known: panel_px, lens_px, views, lenses, fov_deg, viewing_distance_m, panel_width_m)");
-  auto read_pair = [&](const char* key, int& x, int& y, bool required) -> Status {
-    if (!j.contains(key)) return required ? fail(std::string("missing \"") + key + "\"") : ok_status();
-    const json& v = j[key];
+      return fail("unknown key \"" + key + "\" (known: panel_px, lens_px, views, lenses, fov_deg, viewing_distance_m, panel_width_m, tile)");
+  auto read_pair_in = [&](const json& o, const std::string& key, int& x, int& y, bool required) -> Status {
+    if (!o.contains(key)) return required ? fail("missing \"" + key + "\"") : ok_status();
+    const json& v = o[key];
     if (!v.is_array() || v.size() != 2 || !v[0].is_number_integer() || !v[1].is_number_integer())
-      return fail(std::string("\"") + key + "\" must be an array of two integers");
+      return fail("\"" + key + "\" must be an array of two integers");
     for (const json& e : v)  // get<int>() would wrap a larger one silently (2^32 + 5 -> 5)
       if (e.is_number_unsigned() ? e.get<std::uint64_t>() > std::uint64_t(INT_MAX)
                                  : (e.get<std::int64_t>() < INT_MIN || e.get<std::int64_t>() > INT_MAX))
-        return fail(std::string("\"") + key + "\" holds " + e.dump() + ", out of range");
+        return fail("\"" + key + "\" holds " + e.dump() + ", out of range");
     x = v[0].get<int>();
     y = v[1].get<int>();
     return ok_status();
   };
+  auto read_pair = [&](const char* key, int& x, int& y, bool required) { return read_pair_in(j, key, x, y, required); };
   auto read_number = [&](const char* key, double& out) -> Status {
     if (!j.contains(key)) return fail(std::string("missing \"") + key + "\"");
     if (!j[key].is_number()) return fail(std::string("\"") + key + "\" must be a number");
@@ -86,6 +99,14 @@ StatusOr<Display> parse_display_json(const std::string& text, const std::string&
   if (j["viewing_distance_m"].is_null()) d.viewing_distance_m = std::numeric_limits<double>::infinity();
   else PX_RETURN_IF_ERROR(read_number("viewing_distance_m", d.viewing_distance_m));
   PX_RETURN_IF_ERROR(read_number("panel_width_m", d.panel_width_m));
+  if (j.contains("tile")) {
+    const json& t = j["tile"];
+    if (!t.is_object()) return fail("\"tile\" must be an object {\"of\": [C, R], \"at\": [c, r]}");
+    for (const auto& [key, value] : t.items())
+      if (key != "of" && key != "at") return fail("unknown key \"tile." + key + "\" (known: of, at)");
+    PX_RETURN_IF_ERROR(read_pair_in(t, "of", d.tile.of_x, d.tile.of_y, true));
+    PX_RETURN_IF_ERROR(read_pair_in(t, "at", d.tile.at_x, d.tile.at_y, true));
+  }
   Status s = validate(d);
   if (!s.ok()) return fail(s.message().substr(std::string("display: ").size()));
   return d;
@@ -109,6 +130,7 @@ std::string display_to_json(const Display& d) {
   j["fov_deg"] = d.fov_deg;
   j["viewing_distance_m"] = d.infinite_distance() ? nlohmann::json(nullptr) : nlohmann::json(d.viewing_distance_m);
   j["panel_width_m"] = d.panel_width_m;
+  if (!d.tile.alone()) j["tile"] = {{"of", {d.tile.of_x, d.tile.of_y}}, {"at", {d.tile.at_x, d.tile.at_y}}};
   return j.dump();
 }
 
@@ -128,8 +150,8 @@ Projection project(const Display& d, ViewId view, double X, double Y, double Z) 
   }
   const double xs = X * p.m + d.slope_x(view.a) * p.q;
   const double ys = Y * p.m + d.slope_y(view.b) * p.q;
-  p.u = (xs / d.zpp_width_m() + 0.5) * d.lenses_x();
-  p.v = (0.5 - ys / d.zpp_height_m()) * d.lenses_y();
+  p.u = ((xs - d.tile_x_m()) / d.zpp_width_m() + 0.5) * d.lenses_x();
+  p.v = (0.5 - (ys - d.tile_y_m()) / d.zpp_height_m()) * d.lenses_y();
   return p;
 }
 
@@ -141,16 +163,21 @@ glm::dmat4 view_projection(const Display& d, ViewId view, double near_m, double 
     // scaled to the near plane (paper eq. 2 after the shear of eq. 1).
     const double D = d.viewing_distance_m;
     const double tx = sx * D, ty = sy * D, k = near_m / D;
-    glm::dmat4 proj = glm::frustum((-W / 2 - tx) * k, (W / 2 - tx) * k, (-H / 2 - ty) * k,
-                                   (H / 2 - ty) * k, near_m, far_m);
+    // (A tile's rectangle is its part of the wall's ZPP, centred at (ox, oy).)
+    const double ox = d.tile_x_m(), oy = d.tile_y_m();
+    glm::dmat4 proj = glm::frustum((ox - W / 2 - tx) * k, (ox + W / 2 - tx) * k, (oy - H / 2 - ty) * k,
+                                   (oy + H / 2 - ty) * k, near_m, far_m);
     return proj * glm::translate(glm::dmat4(1.0), glm::dvec3(-tx, -ty, -D));
   }
-  // Parallel array: x_s = X - sx Z, y_s = Y - sy Z; depth -Z mapped from [near, far] to [-1, 1].
+  // Parallel array: x_s = X - sx Z, y_s = Y - sy Z; depth -Z mapped from [near, far] to [-1, 1];
+  // a tile's x_s and y_s about its centre.
   glm::dmat4 m(0.0);  // column-major: m[col][row]
   m[0][0] = 2.0 / W;
   m[2][0] = -2.0 * sx / W;
+  m[3][0] = -2.0 * d.tile_x_m() / W;
   m[1][1] = 2.0 / H;
   m[2][1] = -2.0 * sy / H;
+  m[3][1] = -2.0 * d.tile_y_m() / H;
   m[2][2] = -2.0 / (far_m - near_m);
   m[3][2] = -(far_m + near_m) / (far_m - near_m);
   m[3][3] = 1.0;

@@ -23,7 +23,7 @@ LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, 
   view_px_per_m_ = d.lenses_x() / d.zpp_width_m();
   const double S = supersample;
   const double kx = d.lenses_x() * S / d.zpp_width_m(), ky = d.lenses_y() * S / d.zpp_height_m();
-  const double cx = 0.5 * d.lenses_x() * S, cy = 0.5 * d.lenses_y() * S;
+  const double cx = 0.5 * d.lenses_x() * S - d.tile_x_m() * kx, cy = 0.5 * d.lenses_y() * S + d.tile_y_m() * ky;  // (splat.cpp's)
   const bool parallel = d.infinite_distance();
   const double D = d.viewing_distance_m;
   reach_.resize(lod.chunk_count());

@@ -10,15 +10,15 @@ namespace px {
 
 namespace {
 
-// Fill 80% of the ZPP width or height, whichever binds; a flat or degenerate extent does not
+// Fill 80% of the ZPP width or height (the wall's, for a tile), whichever binds; a flat or degenerate extent does not
 // bind, and a single point keeps its size. A cloud with depth only (a line along the view
 // axis) fills 80% of the smaller side with its depth instead: at scale 1 it could reach
 // through the near plane.
 double fit_scale(const std::array<double, 3>& e, const Display& d) {
   double s = std::numeric_limits<double>::infinity();
-  if (e[0] > 0) s = std::min(s, 0.8 * d.zpp_width_m() / e[0]);
-  if (e[1] > 0) s = std::min(s, 0.8 * d.zpp_height_m() / e[1]);
-  if (std::isinf(s) && e[2] > 0) s = 0.8 * std::min(d.zpp_width_m(), d.zpp_height_m()) / e[2];
+  if (e[0] > 0) s = std::min(s, 0.8 * d.wall_width_m() / e[0]);
+  if (e[1] > 0) s = std::min(s, 0.8 * d.wall_height_m() / e[1]);
+  if (std::isinf(s) && e[2] > 0) s = 0.8 * std::min(d.wall_width_m(), d.wall_height_m()) / e[2];
   return std::isinf(s) ? 1.0 : s;
 }
 

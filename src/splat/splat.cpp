@@ -22,7 +22,8 @@ SplatPoints prepare_splat_points(const PointCloud& cloud, const Display& d, int 
   const double S = supersample;
   const double kx = d.lenses_x() * S / d.zpp_width_m();   // subpixels per metre on the ZPP
   const double ky = d.lenses_y() * S / d.zpp_height_m();
-  const double cx = 0.5 * d.lenses_x() * S, cy = 0.5 * d.lenses_y() * S;
+  // The view's centre, subpixels; a tile's views are their part of the wall's (display.h).
+  const double cx = 0.5 * d.lenses_x() * S - d.tile_x_m() * kx, cy = 0.5 * d.lenses_y() * S + d.tile_y_m() * ky;
   const bool parallel = d.infinite_distance();
   const double D = d.viewing_distance_m;
   const auto cull = [&] {

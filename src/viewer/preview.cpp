@@ -28,8 +28,8 @@ Rgba8 mix(Rgba8 c00, Rgba8 c10, Rgba8 c01, Rgba8 c11, double fa, double fb) {
 }  // namespace
 
 ViewPosition view_through_lens(const Display& d, LensId lens, Eye eye) {
-  const double cx = ((lens.l + 0.5) / d.lenses_x() - 0.5) * d.zpp_width_m();
-  const double cy = (0.5 - (lens.m + 0.5) / d.lenses_y()) * d.zpp_height_m();
+  const double cx = ((lens.l + 0.5) / d.lenses_x() - 0.5) * d.zpp_width_m() + d.tile_x_m();  // (in the wall's ZPP)
+  const double cy = (0.5 - (lens.m + 0.5) / d.lenses_y()) * d.zpp_height_m() + d.tile_y_m();
   const double inv_d = d.infinite_distance() ? 0.0 : 1.0 / d.viewing_distance_m;
   const double sx = cx * inv_d + (eye.x - cx) / eye.z;
   const double sy = cy * inv_d + (eye.y - cy) / eye.z;

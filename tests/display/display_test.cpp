@@ -167,6 +167,28 @@ TEST(DisplayJson, RoundTripsThroughReportFormat) {
   EXPECT_TRUE(parse_display_json(text, "mem").value().infinite_distance());
 }
 
+TEST(DisplayJson, ATileRoundTripsAndLiesInItsWall) {
+  Display d = test::small_display(12, 9, 8, 6, 1.5);
+  d.tile = {3, 2, 2, 1};  // the bottom right panel of a 3 x 2 wall
+  StatusOr<Display> back = parse_display_json(display_to_json(d), "mem");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back.value().tile, d.tile);
+  EXPECT_DOUBLE_EQ(d.wall_width_m(), 3 * d.zpp_width_m());
+  EXPECT_DOUBLE_EQ(d.tile_x_m(), d.zpp_width_m());     // one panel right of the wall's centre
+  EXPECT_DOUBLE_EQ(d.tile_y_m(), -0.5 * d.zpp_height_m());  // half a panel below it
+  EXPECT_EQ(display_to_json(test::small_display(12, 9, 8, 6)).find("tile"), std::string::npos) << "a panel alone says nothing";
+  // A point projects into a tile's view where the wall's view has it, less the tile's lenses.
+  Display wall = test::small_display(36, 18, 8, 6, 1.5);
+  wall.panel_width_m = 3 * 0.1;
+  const ViewId v{5, 2};
+  const Projection pw = project(wall, v, 0.07, -0.02, 0.01), pt = project(d, v, 0.07, -0.02, 0.01);
+  EXPECT_NEAR(pt.u, pw.u - 2 * 12, 1e-9);
+  EXPECT_NEAR(pt.v, pw.v - 9, 1e-9);
+  const glm::dvec4 clip = view_projection(d, v, 0.01, 100) * glm::dvec4(0.07, -0.02, 0.01, 1);
+  EXPECT_NEAR((clip.x / clip.w + 1) / 2 * d.lenses_x(), pt.u, 1e-9);
+  EXPECT_NEAR((1 - clip.y / clip.w) / 2 * d.lenses_y(), pt.v, 1e-9);
+}
+
 TEST(DisplayJson, BadDescriptionsNameTheField) {
   const std::string good = R"("panel_px": [3840, 2160], "lens_px": [80, 80], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.35)";
   EXPECT_TRUE(parse_display_json("{" + good + "}", "d.json").ok());
@@ -186,6 +208,14 @@ TEST(DisplayJson, BadDescriptionsNameTheField) {
       {R"({"panel_px": [3840, 2160], "lens_px": [80, 80], "fov_deg": "wide", "viewing_distance_m": 2, "panel_width_m": 0.35})", "\"fov_deg\" must be a number"},
       {R"({"panel_px": [3840, 2160], "lens_px": [80, 80], "fov": 40, "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.35})", "unknown key \"fov\""},
       {R"({"panel_px": [3840, 2160], "lens_px": [80, 80], "lenses": [40, 27], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.35})", "\"lenses\" must be"},
+      // A panel of a wall: at inside of, whole lenses, both pairs, nothing else.
+      {"{" + good + R"(, "tile": {"of": [2, 1], "at": [2, 0]}})", "tile \"at\" [2, 0] is outside its 2 x 1 wall"},
+      {"{" + good + R"(, "tile": {"of": [2, 2], "at": [0, -1]}})", "is outside its 2 x 2 wall"},
+      {"{" + good + R"(, "tile": {"of": [0, 1], "at": [0, 0]}})", "tile \"of\" [0, 1] must be 1 to"},
+      {"{" + good + R"(, "tile": {"of": [2, 1]}})", "missing \"at\""},
+      {"{" + good + R"(, "tile": {"of": [2, 1], "at": [1, 0], "gap": 1}})", "unknown key \"tile.gap\""},
+      {"{" + good + R"(, "tile": [2, 1]})", "\"tile\" must be an object"},
+      {R"({"panel_px": [3850, 2160], "lens_px": [80, 80], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.35, "tile": {"of": [2, 1], "at": [1, 0]}})", "must hold whole lenses"},
   };
   for (const Case& c : cases) {
     StatusOr<Display> r = parse_display_json(c.json, "d.json");

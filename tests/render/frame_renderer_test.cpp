@@ -256,6 +256,50 @@ TEST(FrameRenderer, APoseIsTheCameraMovedAndAStillCloudKeepsItsLevelOfDetail) {
   EXPECT_EQ(still.report().stages.ms("lod"), 0.0);
 }
 
+// A wall of panels: each panel renders its tile of the wall (tiles hold whole lenses), fitted
+// and seen by the wall's cameras, so the tiles are the wall's EIA cut into parts.
+TEST(FrameRenderer, TheTilesOfAWallAreItsEiaCutIntoParts) {
+  for (const auto& [cols, rows] : {std::pair{2, 1}, std::pair{2, 2}}) {
+    Display wall = test::small_display(24 * cols, 14 * rows, 5, 5);
+    wall.panel_width_m = 0.1 * cols;
+    PointCloud c = small_scene();
+    const double wall_scale = fit_to_display(c, wall, FitMode::Auto).scale;
+    FrameRenderer whole(wall, settings(Method::Mvr, false)), whole_mdibr(wall, settings(Method::Mdibr, false));
+    whole.render(c);
+    whole_mdibr.render(c);
+    const Image<Rgba8>& truth = whole.eia();
+    for (int r = 0; r < rows; ++r)
+      for (int col = 0; col < cols; ++col) {
+        Display tile = test::small_display(24, 14, 5, 5);
+        tile.tile = {cols, rows, col, r};
+        PointCloud t = small_scene();
+        EXPECT_EQ(fit_to_display(t, tile, FitMode::Auto).scale, wall_scale) << "fitted to the wall";
+        // The tile's pixels of the wall's EIAs (MVR's, MDIBR's).
+        Image<Rgba8> part(tile.panel_px_x, tile.panel_px_y), mpart(tile.panel_px_x, tile.panel_px_y);
+        for (int y = 0; y < part.height; ++y)
+          for (int x = 0; x < part.width; ++x) {
+            part.at(x, y) = truth.at(col * part.width + x, r * part.height + y);
+            mpart.at(x, y) = whole_mdibr.eia().at(col * part.width + x, r * part.height + y);
+          }
+        FrameRenderer mvr(tile, settings(Method::Mvr, false)), mdibr(tile, settings(Method::Mdibr, false));
+        mvr.render(t);
+        mdibr.render(t);
+        const std::string which = std::to_string(cols) + "x" + std::to_string(rows) + " tile " + std::to_string(col) + "," + std::to_string(r);
+        std::size_t same = 0;
+        for (std::size_t i = 0; i < part.data.size(); ++i) same += part.data[i] == mvr.eia().data[i];
+        EXPECT_GE(double(same), 0.999 * double(part.data.size())) << which << ": MVR's pixels, but where float rounding differs";
+        EXPECT_GE(ssim(luma(part.data), luma(mvr.eia().data), part.width, part.height), 0.999) << which;
+        // MDIBR's tile (references for the tile's frustum) is the wall's MDIBR there, and scores
+        // against the wall's MVR what the wall's own MDIBR scores (0.979-0.991 on this scene, whose
+        // torus and cubes hide backdrop from all four corners: measured; the tiles 0.976-0.991).
+        EXPECT_GE(ssim(luma(mpart.data), luma(mdibr.eia().data), part.width, part.height), 0.995) << which << ": MDIBR against the wall's";
+        EXPECT_GE(ssim(luma(part.data), luma(mdibr.eia().data), part.width, part.height),
+                  ssim(luma(part.data), luma(mpart.data), part.width, part.height) - 0.005)
+            << which << ": MDIBR's tile against the wall's MVR";
+      }
+  }
+}
+
 TEST(FrameRenderer, ResetMakesTheNextFrameAFirstFrame) {
   const Display d = test::small_display(24, 14, 5, 5);
   PointCloud f0 = small_scene(0.0), f1 = small_scene(0.5);
