@@ -124,6 +124,8 @@ expect_error big_lens "big_lens.json: lens_px (300x5, 1500 views) is larger than
 display more_views '"panel_px": [40, 40], "lens_px": [80, 80], '"$ok"
 expect_error more_views_than_pixels "more_views.json: lens_px (80x80, 6400 views) is larger than the panel (40x40)" render --display "$work/more_views.json"
 display views_mismatch '"panel_px": [240, 135], "lens_px": [5, 5], "views": [6, 5], '"$ok"
+display tile_outside '"panel_px": [240, 135], "lens_px": [5, 5], "tile": {"of": [2, 1], "at": [2, 0]}, '"$ok"
+expect_error tile_outside 'tile_outside.json: tile "at" \[2, 0\] is outside its 2 x 1 wall' render --display "$work/tile_outside.json"
 expect_error views_mismatch '"views" must equal "lens_px"' render --display "$work/views_mismatch.json"
 display huge_panel '"panel_px": [100000, 100000], "lens_px": [5, 5], '"$ok"
 expect_error huge_panel "huge_panel.json: panel_px (100000x100000) is too large" render --display "$work/huge_panel.json"
