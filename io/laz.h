@@ -71,6 +71,10 @@ class LazDecoder {
   std::uint32_t chunk_size_ = 0;
   std::vector<LazItem> items_;
   std::vector<LazChunk> chunks_;
+  // The record's items as the chunk decoders take them (io/laz_internal.h's RecordLayout).
+  bool gps_ = false, v4_ = false;
+  int color_ = 0;                 // 0: none, 1: RGB, 2: RGB and NIR
+  std::size_t extra_ = 0;         // extra bytes
 };
 
 }  // namespace px
