@@ -192,7 +192,7 @@ StatusOr<LazDecoder> LazDecoder::open(std::span<const char> file, const LasFacts
   const std::uint32_t n = load<std::uint32_t>(file.data() + t + 4);
   if (table_version != 0) return fail(t, "chunk table version " + std::to_string(table_version) + " (only 0 is known)");
   const bool variable = d.chunk_size_ == kVariableChunks;
-  const std::uint64_t fixed_chunks = variable ? 0 : (facts.count + d.chunk_size_ - 1) / d.chunk_size_;
+  const std::uint64_t fixed_chunks = variable ? 0 : facts.count / d.chunk_size_ + (facts.count % d.chunk_size_ != 0);
   if (!variable && n != fixed_chunks)
     return fail(t + 4, "the chunk table lists " + std::to_string(n) + " chunks, but " + std::to_string(facts.count) +
                            " points in chunks of " + std::to_string(d.chunk_size_) + " make " + std::to_string(fixed_chunks));
