@@ -280,6 +280,14 @@ TEST(LazMalformed, ALayerRunningOffItsBytesIsAnError) {
   expect_one_line_error(db.value().decode(c, out), "e.laz", "layer sizes add up to");
 }
 
+TEST(LazMalformed, AChunkTableCutInsideItsEntries) {
+  const std::vector<char> file = read_file(kData + "/PDAL/test/data/laz/autzen_trim.laz");
+  std::int64_t table;
+  std::memcpy(&table, file.data() + test::read_las_facts(file)->data_offset, 8);
+  const std::vector<char> cut(file.begin(), file.begin() + table + 8 + 3);  // the coder needs 4 bytes to start
+  expect_one_line_error(decode_all(cut, "t.laz").status(), "t.laz", "ends inside its entries");
+}
+
 // Every prefix of a valid file is an error (the chunk table is at the end, or its offset is),
 // the rule tests/io/las_test.cpp's EveryPrefixOfAValidFileFailsCleanly keeps for LAS, or, when
 // it keeps every byte the decoders read (bytes may follow the chunk table: COPC's EVLRs, or
