@@ -24,6 +24,11 @@ constexpr std::size_t kVlrHeader = 54;        // reserved, user id [16], record 
 constexpr std::size_t kLaszipVlrFixed = 34;   // the LASzip VLR's fields before its item list
 constexpr std::uint16_t kLaszipRecordId = 22204;
 constexpr std::uint32_t kVariableChunks = 0xFFFFFFFFu;
+// LASzip's adaptive models keep every symbol's count at 1 or more out of at most 2^15 (bits:
+// 2^13), so a record after a chunk's first costs at least about 0.008 bits (POINT10 and POINT14
+// alone, every field unchanged): some 1,000 records a byte. A chunk that claims more than twice
+// that is refused, so that the points a file declares are backed by its bytes.
+constexpr std::uint64_t kMaxPointsPerByte = 2048;
 
 const char* item_name(std::uint16_t type) {
   switch (type) {
@@ -224,6 +229,9 @@ StatusOr<LazDecoder> LazDecoder::open(std::span<const char> file, const LasFacts
       return fail(t, "chunk " + std::to_string(i) + " of the chunk table (" + std::to_string(c.bytes) + " bytes at byte " +
                          std::to_string(c.offset) + ") lies outside the compressed points, which end at the table (byte " +
                          std::to_string(t) + ")");
+    if (c.points > 1 + kMaxPointsPerByte * c.bytes)
+      return fail(t, "chunk " + std::to_string(i) + " claims " + std::to_string(c.points) + " points in " + std::to_string(c.bytes) +
+                         " bytes, more than LASzip can code (" + std::to_string(kMaxPointsPerByte) + " a byte)");
     if (c.points > facts.count - first)
       return fail(t, "the chunk table's point counts pass the header's " + std::to_string(facts.count) + " points at chunk " +
                          std::to_string(i));
@@ -243,6 +251,10 @@ Status LazDecoder::decode(const LazChunk& chunk, std::span<char> out) const {
   if (chunk.offset > file_.size() || chunk.bytes > file_.size() - chunk.offset)
     return chunk_error(name_, chunk.offset, "the chunk's " + std::to_string(chunk.bytes) + " bytes run past the end of the file (" +
                                                 std::to_string(file_.size()) + " bytes; truncated?)");
+  if (chunk.points > 1 + kMaxPointsPerByte * chunk.bytes)
+    return chunk_error(name_, chunk.offset, "a chunk of " + std::to_string(chunk.bytes) + " bytes cannot hold " +
+                                                std::to_string(chunk.points) + " points (LASzip codes at most " +
+                                                std::to_string(kMaxPointsPerByte) + " a byte)");
   laz::RecordLayout layout;
   layout.layered = compressor_ == 3;
   layout.gps = gps_;

@@ -48,7 +48,10 @@ struct LazChunk {
 
 class LazDecoder {
  public:
-  // Reads the LASzip VLR and the chunk table. name is used in error messages.
+  // Reads the LASzip VLR and the chunk table. name is used in error messages. On success
+  // the chunks lie inside the file, one after the other from data_offset + 8, and hold
+  // facts.count points in all, at most 1 + 2048 a compressed byte each (what LASzip's models
+  // can code at best, doubled): so the caller may allocate facts.count records.
   static StatusOr<LazDecoder> open(std::span<const char> file, const LasFacts& facts, const std::string& name);
 
   const std::vector<LazChunk>& chunks() const { return chunks_; }

@@ -375,6 +375,7 @@ template <int kColor, bool kBytes, bool kV4>
 void decode_records(State& s, std::uint8_t* out, std::uint64_t points, std::size_t stride) {
   constexpr std::size_t kBytesAt = 30 + (kColor == 0 ? 0 : kColor == 1 ? 6 : 8);
   for (std::uint64_t i = 1; i < points; ++i) {
+    if ((i & 1023) == 0 && s.point.dec[kXY].overrun()) return;  // corrupt: stop early (the caller reports it)
     std::uint8_t* rec = out + i * stride;
     const std::uint32_t context = s.point.decode(s.arena, rec);
     if constexpr (kColor == 1) s.rgb.decode<kV4>(context, s.arena, rec + 30);

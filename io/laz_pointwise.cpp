@@ -207,6 +207,7 @@ template <bool kGps, bool kRgb, bool kBytes>
 void decode_records(State& s, ArithmeticDecoder& d, std::uint8_t* out, std::uint64_t points, std::size_t stride) {
   constexpr std::size_t kRgbAt = kGps ? 28 : 20, kBytesAt = kRgbAt + (kRgb ? 6 : 0);
   for (std::uint64_t i = 1; i < points; ++i) {
+    if ((i & 1023) == 0 && d.overrun()) return;  // corrupt: stop early (the caller reports it)
     std::uint8_t* rec = out + i * stride;
     s.point.decode(d, s.arena, rec);
     if constexpr (kGps) s.gps.decode(d, rec + 20);

@@ -232,6 +232,15 @@ TEST(LazMalformed, APointCountThatDisagreesWithTheChunkTable) {
   expect_one_line_error(decode_all(copc, "c.laz").status(), "c.laz", "hold 1065 points, the header says 1066");
 }
 
+TEST(LazMalformed, MorePointsThanAChunksBytesCanCodeAreRefusedBeforeAllocating) {
+  std::vector<char> file = read_file(kData + "/laz-perf/cpp/test/raw-sets/point10-1.0.laz");  // 1 point, its only VLR LASzip's
+  const auto f = test::read_las_facts(file);
+  const std::uint32_t billion = 1000000000;
+  std::memcpy(file.data() + 107, &billion, 4);                        // the header's count
+  std::memcpy(file.data() + f->header_size + 54 + 12, &billion, 4);  // the VLR's chunk size: one chunk
+  expect_one_line_error(decode_all(file, "t.laz").status(), "t.laz", "claims 1000000000 points in");
+}
+
 TEST(LazMalformed, ATruncatedChunkIsAnErrorNotARead) {
   const std::vector<char> file = read_file(kData + "/PDAL/test/data/laz/autzen_trim.laz");
   const auto facts = test::read_las_facts(file);
@@ -245,8 +254,14 @@ TEST(LazMalformed, ATruncatedChunkIsAnErrorNotARead) {
     SCOPED_TRACE(keep);
     LazChunk cut = whole;
     cut.bytes = keep;
-    expect_one_line_error(d.value().decode(cut, out), "t.laz", keep < 34 ? "shorter than its first" : "ends before its 50000 points");
+    expect_one_line_error(d.value().decode(cut, out), "t.laz", keep < 34 ? "cannot hold 50000 points" : "ends before its 50000 points");
   }
+  // Shorter than the raw first record (34 bytes here), for a count the bytes could hold.
+  LazChunk tiny = whole;
+  tiny.bytes = 20;
+  tiny.points = 3;
+  std::vector<char> three(3 * facts->record_length);
+  expect_one_line_error(d.value().decode(tiny, three), "t.laz", "shorter than its first 34-byte record");
   // A chunk said to run past the end of the file.
   LazChunk past = whole;
   past.bytes = file.size();
