@@ -36,8 +36,14 @@ void SymbolModel::init(std::uint32_t n, Arena& arena) {
     last_symbol = n - 1;
     std::uint32_t words = 2 * n;
     if (n > 16) {
+      // LASzip's table has 2^b entries for the least b >= 3 with n <= 2^(b+2); ours has four
+      // times as many. The table only brackets the symbol (the distribution decides it, so the
+      // symbols are the same), and a finer one leaves the bisection less to do: a tenth faster
+      // (laz_records, CPU time, autzen_trim 3.05 -> 3.36 M points/s, the format-8 survey 3.12
+      // -> 3.42 M), a fifth fewer branch mispredictions (callgrind).
       std::uint32_t table_bits = 3;
       while (n > (1u << (table_bits + 2))) ++table_bits;
+      table_bits += 2;
       table_size = 1u << table_bits;
       table_shift = kSymShift - table_bits;
       words += table_size + 2;

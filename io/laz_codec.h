@@ -46,9 +46,10 @@ struct BitModel {
 };
 
 // Adaptive model of `symbols` symbols (2 to 2048): counts, the cumulative distribution in 15
-// bits and, above 16 symbols, a decoder table of 2^table_bits entries that brackets the symbol
-// of a given distribution value. Updated every update_cycle symbols ((n + 6) / 2 at first,
-// growing by 5/4 up to 8 (n + 6)); counts halved when their total passes 2^15.
+// bits and, above 16 symbols, a decoder table of 2^table_bits entries (1 to 2 a symbol) that
+// brackets the symbol of a given distribution value. Updated every update_cycle symbols
+// ((n + 6) / 2 at first, growing by 5/4 up to 8 (n + 6)); counts halved when their total
+// passes 2^15.
 struct SymbolModel {
   std::uint32_t* distribution = nullptr;  // symbols words; then the counts; then the table (or none)
   std::uint32_t* counts = nullptr;

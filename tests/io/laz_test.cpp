@@ -124,8 +124,8 @@ TEST(LazRead, EveryFileTheOracleReadDecodesToItsSha256) {
     EXPECT_EQ(sha256(got.value()), want);
     ++checked;
   }
-  // Formats 0-3 (items v2), 7 and 8 (v3), three COPC files of 1, 5 and 65 nodes, an empty file.
-  EXPECT_GE(checked, 26);
+  // Formats 0-3 (items v2), 7 and 8 (v3), COPC files of 1, 5 and 65 nodes, an empty file.
+  EXPECT_EQ(checked, 27);
 }
 
 TEST(LazRead, TheFormat8SurveyHasItsChunksAndItems) {
