@@ -20,8 +20,8 @@ T load(const char* p) {
   return v;
 }
 
-constexpr std::size_t kVlrHeader = 54;        // reserved, user id [16], record id, length, description [32]
-constexpr std::size_t kLaszipVlrFixed = 34;   // the LASzip VLR's fields before its item list
+constexpr std::size_t kVlrHeader = 54;       // reserved, user id [16], record id, length, description [32]
+constexpr std::size_t kLaszipVlrFixed = 34;  // the LASzip VLR's fields before its item list
 constexpr std::uint16_t kLaszipRecordId = 22204;
 constexpr std::uint32_t kVariableChunks = 0xFFFFFFFFu;
 // LASzip's adaptive models keep every symbol's count at 1 or more out of at most 2^15 (bits:
@@ -32,17 +32,28 @@ constexpr std::uint64_t kMaxPointsPerByte = 2048;
 
 const char* item_name(std::uint16_t type) {
   switch (type) {
-    case laz::kByte: return "BYTE";
-    case laz::kPoint10: return "POINT10";
-    case laz::kGpsTime11: return "GPSTIME11";
-    case laz::kRgb12: return "RGB12";
-    case laz::kWavepacket13: return "WAVEPACKET13";
-    case laz::kPoint14: return "POINT14";
-    case laz::kRgb14: return "RGB14";
-    case laz::kRgbNir14: return "RGBNIR14";
-    case laz::kWavepacket14: return "WAVEPACKET14";
-    case laz::kByte14: return "BYTE14";
-    default: return nullptr;
+    case laz::kByte:
+      return "BYTE";
+    case laz::kPoint10:
+      return "POINT10";
+    case laz::kGpsTime11:
+      return "GPSTIME11";
+    case laz::kRgb12:
+      return "RGB12";
+    case laz::kWavepacket13:
+      return "WAVEPACKET13";
+    case laz::kPoint14:
+      return "POINT14";
+    case laz::kRgb14:
+      return "RGB14";
+    case laz::kRgbNir14:
+      return "RGBNIR14";
+    case laz::kWavepacket14:
+      return "WAVEPACKET14";
+    case laz::kByte14:
+      return "BYTE14";
+    default:
+      return nullptr;
   }
 }
 
@@ -163,10 +174,12 @@ StatusOr<LazDecoder> LazDecoder::open(std::span<const char> file, const LasFacts
     if (it.type != want[i] || it.size != want_size[i])
       return bad_items("item " + std::to_string(i) + " should be " + item_name(want[i]) + ":" + std::to_string(want_size[i]));
     if (!layered && it.version != 2)
-      return bad_items(std::string(item_name(it.type)) + " version " + std::to_string(it.version) + " (only version 2 is supported)");
+      return bad_items(std::string(item_name(it.type)) + " version " + std::to_string(it.version) +
+                       " (only version 2 is supported)");
     if (layered) {
       if (it.version != 3 && it.version != 4)
-        return bad_items(std::string(item_name(it.type)) + " version " + std::to_string(it.version) + " (versions 3 and 4 are supported)");
+        return bad_items(std::string(item_name(it.type)) + " version " + std::to_string(it.version) +
+                         " (versions 3 and 4 are supported)");
       // POINT14 decodes the same in both; RGB, NIR and extra bytes must agree.
       if (i > 0 && layered_version && it.version != layered_version)
         return bad_items("RGB/NIR and extra-byte items of different versions");
@@ -183,7 +196,8 @@ StatusOr<LazDecoder> LazDecoder::open(std::span<const char> file, const LasFacts
   std::int64_t table = load<std::int64_t>(file.data() + facts.data_offset);
   std::uint64_t table_from = facts.data_offset;
   if (table == -1) {
-    if (size < chunks_start + 8) return fail(size, "the chunk table offset should be in the file's last 8 bytes, but the file ends first");
+    if (size < chunks_start + 8)
+      return fail(size, "the chunk table offset should be in the file's last 8 bytes, but the file ends first");
     table_from = size - 8;
     table = load<std::int64_t>(file.data() + table_from);
   }
@@ -220,7 +234,8 @@ StatusOr<LazDecoder> LazDecoder::open(std::span<const char> file, const LasFacts
     LazChunk& c = d.chunks_[i];
     if (variable) last_count = std::uint32_t(ic.decode(dec, std::int32_t(last_count), 0));
     last_bytes = std::uint32_t(ic.decode(dec, std::int32_t(last_bytes), 1));
-    if (dec.overrun()) return fail(size, "the chunk table at byte " + std::to_string(t) + " ends inside its entries (truncated?)");
+    if (dec.overrun())
+      return fail(size, "the chunk table at byte " + std::to_string(t) + " ends inside its entries (truncated?)");
     c.offset = offset;
     c.bytes = last_bytes;
     c.first_point = first;
@@ -230,8 +245,9 @@ StatusOr<LazDecoder> LazDecoder::open(std::span<const char> file, const LasFacts
                          std::to_string(c.offset) + ") lies outside the compressed points, which end at the table (byte " +
                          std::to_string(t) + ")");
     if (c.points > 1 + kMaxPointsPerByte * c.bytes)
-      return fail(t, "chunk " + std::to_string(i) + " claims " + std::to_string(c.points) + " points in " + std::to_string(c.bytes) +
-                         " bytes, more than LASzip can code (" + std::to_string(kMaxPointsPerByte) + " a byte)");
+      return fail(t, "chunk " + std::to_string(i) + " claims " + std::to_string(c.points) + " points in " +
+                         std::to_string(c.bytes) + " bytes, more than LASzip can code (" + std::to_string(kMaxPointsPerByte) +
+                         " a byte)");
     if (c.points > facts.count - first)
       return fail(t, "the chunk table's point counts pass the header's " + std::to_string(facts.count) + " points at chunk " +
                          std::to_string(i));
@@ -239,22 +255,25 @@ StatusOr<LazDecoder> LazDecoder::open(std::span<const char> file, const LasFacts
     first += c.points;
   }
   if (first != facts.count)
-    return fail(t, "the chunk table's chunks hold " + std::to_string(first) + " points, the header says " + std::to_string(facts.count));
+    return fail(
+        t, "the chunk table's chunks hold " + std::to_string(first) + " points, the header says " + std::to_string(facts.count));
   return d;
 }
 
 Status LazDecoder::decode(const LazChunk& chunk, std::span<char> out) const {
   const std::size_t R = facts_.record_length;
   if (chunk.points > out.size() / R || out.size() != chunk.points * R)
-    return chunk_error(name_, chunk.offset, "the output holds " + std::to_string(out.size()) + " bytes, not the chunk's " +
-                                                std::to_string(chunk.points) + " records of " + std::to_string(R));
+    return chunk_error(name_, chunk.offset,
+                       "the output holds " + std::to_string(out.size()) + " bytes, not the chunk's " +
+                           std::to_string(chunk.points) + " records of " + std::to_string(R));
   if (chunk.offset > file_.size() || chunk.bytes > file_.size() - chunk.offset)
-    return chunk_error(name_, chunk.offset, "the chunk's " + std::to_string(chunk.bytes) + " bytes run past the end of the file (" +
-                                                std::to_string(file_.size()) + " bytes; truncated?)");
+    return chunk_error(name_, chunk.offset,
+                       "the chunk's " + std::to_string(chunk.bytes) + " bytes run past the end of the file (" +
+                           std::to_string(file_.size()) + " bytes; truncated?)");
   if (chunk.points > 1 + kMaxPointsPerByte * chunk.bytes)
-    return chunk_error(name_, chunk.offset, "a chunk of " + std::to_string(chunk.bytes) + " bytes cannot hold " +
-                                                std::to_string(chunk.points) + " points (LASzip codes at most " +
-                                                std::to_string(kMaxPointsPerByte) + " a byte)");
+    return chunk_error(name_, chunk.offset,
+                       "a chunk of " + std::to_string(chunk.bytes) + " bytes cannot hold " + std::to_string(chunk.points) +
+                           " points (LASzip codes at most " + std::to_string(kMaxPointsPerByte) + " a byte)");
   laz::RecordLayout layout;
   layout.layered = compressor_ == 3;
   layout.gps = gps_;

@@ -25,12 +25,12 @@ namespace px {
 
 // What the LAS public header says, as io/las.cpp has read and checked it.
 struct LasFacts {
-  std::size_t header_size = 0;       // bytes of the public header (VLRs follow)
-  std::uint32_t vlr_count = 0;       // VLRs after the header
-  std::size_t data_offset = 0;       // the point data (here: the compressed stream) starts here
-  std::uint64_t count = 0;           // points in the file
-  int format = 0;                    // point data format, the compression bits (6 and 7) cleared
-  std::size_t record_length = 0;     // bytes of one uncompressed record
+  std::size_t header_size = 0;    // bytes of the public header (VLRs follow)
+  std::uint32_t vlr_count = 0;    // VLRs after the header
+  std::size_t data_offset = 0;    // the point data (here: the compressed stream) starts here
+  std::uint64_t count = 0;        // points in the file
+  int format = 0;                 // point data format, the compression bits (6 and 7) cleared
+  std::size_t record_length = 0;  // bytes of one uncompressed record
 };
 
 // One compressed item of a record (LASzip's item list): POINT10, GPSTIME11, RGB12, BYTE, ...
@@ -56,7 +56,7 @@ class LazDecoder {
 
   const std::vector<LazChunk>& chunks() const { return chunks_; }
   const std::vector<LazItem>& items() const { return items_; }
-  int compressor() const { return compressor_; }        // 2: point-wise chunked (items v2), 3: layered (v3, v4)
+  int compressor() const { return compressor_; }            // 2: point-wise chunked (items v2), 3: layered (v3, v4)
   std::uint32_t chunk_size() const { return chunk_size_; }  // points a chunk; 0xFFFFFFFF: variable
 
   // Decodes chunk i into out, which holds chunks()[i].points * record_length bytes: the
@@ -76,8 +76,8 @@ class LazDecoder {
   std::vector<LazChunk> chunks_;
   // The record's items as the chunk decoders take them (io/laz_internal.h's RecordLayout).
   bool gps_ = false, v4_ = false;
-  int color_ = 0;                 // 0: none, 1: RGB, 2: RGB and NIR
-  std::size_t extra_ = 0;         // extra bytes
+  int color_ = 0;          // 0: none, 1: RGB, 2: RGB and NIR
+  std::size_t extra_ = 0;  // extra bytes
 };
 
 }  // namespace px

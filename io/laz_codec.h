@@ -22,9 +22,9 @@ namespace px::laz {
 
 constexpr std::uint32_t kMinLength = 0x01000000u;  // renormalise below this interval length
 constexpr std::uint32_t kMaxLength = 0xFFFFFFFFu;
-constexpr std::uint32_t kBitShift = 13;            // bit models: length bits dropped before the product
+constexpr std::uint32_t kBitShift = 13;  // bit models: length bits dropped before the product
 constexpr std::uint32_t kBitMaxCount = 1u << kBitShift;
-constexpr std::uint32_t kSymShift = 15;            // symbol models: the same
+constexpr std::uint32_t kSymShift = 15;  // symbol models: the same
 constexpr std::uint32_t kSymMaxCount = 1u << kSymShift;
 
 // Storage for the models of one chunk's decoding: bump-allocated words, freed together.

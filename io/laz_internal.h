@@ -27,11 +27,11 @@ enum ItemType : std::uint16_t {
 // One record's items, in record order, as the decoders support them: point-wise
 // POINT10 [GPSTIME11] [RGB12] [BYTE], or layered POINT14 [RGB14 | RGBNIR14] [BYTE14].
 struct RecordLayout {
-  bool layered = false;          // compressor 3 (items v3/v4); else compressor 2 (items v2)
-  bool gps = false;              // point-wise: GPSTIME11 after POINT10
-  int color = 0;                 // 0: none; 1: RGB (RGB12 or RGB14); 2: RGB and NIR (RGBNIR14)
-  std::size_t extra = 0;         // extra bytes (BYTE or BYTE14) at the record's end
-  bool v4 = false;               // layered items of version 4 (the context switch of RGB/NIR/BYTE fixed)
+  bool layered = false;   // compressor 3 (items v3/v4); else compressor 2 (items v2)
+  bool gps = false;       // point-wise: GPSTIME11 after POINT10
+  int color = 0;          // 0: none; 1: RGB (RGB12 or RGB14); 2: RGB and NIR (RGBNIR14)
+  std::size_t extra = 0;  // extra bytes (BYTE or BYTE14) at the record's end
+  bool v4 = false;        // layered items of version 4 (the context switch of RGB/NIR/BYTE fixed)
   std::size_t record_length = 0;
 };
 

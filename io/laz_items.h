@@ -14,9 +14,9 @@ namespace px::laz {
 // predicts the next time, or that a new sequence starts (high 32 bits coded against the
 // current one's, low 32 bits raw), or that another sequence continues.
 struct GpsTimeState {
-  static constexpr std::uint32_t kMulti = 500;   // multipliers 1..499 coded directly, 500 saturates
+  static constexpr std::uint32_t kMulti = 500;  // multipliers 1..499 coded directly, 500 saturates
   std::uint64_t time[4] = {0, 0, 0, 0};
-  std::uint32_t delta[4] = {0, 0, 0, 0};     // the int32 delta of each sequence
+  std::uint32_t delta[4] = {0, 0, 0, 0};    // the int32 delta of each sequence
   std::uint32_t extreme[4] = {0, 0, 0, 0};  // how often in a row the delta was outside the coded range
   std::uint32_t last = 0, next = 0;
   SymbolModel multi, zero;

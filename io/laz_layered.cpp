@@ -56,7 +56,7 @@ enum Layer { kXY, kZ, kClass, kFlags, kIntensity, kAngle, kUser, kSource, kGps, 
 struct Fields {
   std::int32_t x = 0, y = 0, z = 0;
   std::uint16_t intensity = 0, source = 0;
-  std::uint8_t ret = 0, count = 0;              // return number and number of returns (4 bits each)
+  std::uint8_t ret = 0, count = 0;  // return number and number of returns (4 bits each)
   std::uint8_t class_flags = 0, channel = 0, direction = 0, edge = 0;
   std::uint8_t classification = 0, user = 0;
   std::int16_t angle = 0;
@@ -174,7 +174,8 @@ struct Point14 {
     ArithmeticDecoder& xy = dec[kXY];
     Point14Channel* c = &ch[current];
     const Fields& prev = c->last;
-    const std::uint32_t lpr = (prev.ret == 1) | (std::uint32_t(prev.ret >= prev.count) << 1) | (std::uint32_t(prev.gps_changed) << 2);
+    const std::uint32_t lpr =
+        (prev.ret == 1) | (std::uint32_t(prev.ret >= prev.count) << 1) | (std::uint32_t(prev.gps_changed) << 2);
     const std::uint32_t cv = xy.decode_symbol(c->changed[lpr]);
     std::uint32_t context = 0;
     if (cv & 64) {
@@ -194,8 +195,12 @@ struct Point14 {
       f.count = std::uint8_t(n);
     }
     switch (cv & 3) {
-      case 1: r = (r + 1) & 15; break;
-      case 2: r = (r + 15) & 15; break;
+      case 1:
+        r = (r + 1) & 15;
+        break;
+      case 2:
+        r = (r + 15) & 15;
+        break;
       case 3:
         if (gps_changed) {
           SymbolModel& m = c->return_model[r];
@@ -205,7 +210,8 @@ struct Point14 {
           r = (r + xy.decode_symbol(c->return_gps_same) + 2) & 15;
         }
         break;
-      default: break;
+      default:
+        break;
     }
     f.ret = std::uint8_t(r);
     const std::uint32_t m = kReturnMap6[n][r], l = level8(n, r);
@@ -307,7 +313,8 @@ struct Color14 : ChannelSwitch<ColorChannel> {
   template <bool kV4>
   void decode(std::uint32_t context, Arena& a, std::uint8_t* out) {
     std::uint16_t(*last)[4];
-    ColorChannel& c = enter<kV4>(context, last, [&](ColorChannel& fresh, const std::uint16_t(&from)[4]) { make(fresh, from, a); });
+    ColorChannel& c =
+        enter<kV4>(context, last, [&](ColorChannel& fresh, const std::uint16_t(&from)[4]) { make(fresh, from, a); });
     std::uint16_t v[4];
     if (has_rgb) {
       decode_rgb(rgb_dec, c.rgb, *last, v);
@@ -320,7 +327,8 @@ struct Color14 : ChannelSwitch<ColorChannel> {
         const std::uint32_t sym = nir_dec.decode_symbol(c.nir_used);
         const std::uint16_t l = (*last)[3];
         std::uint32_t nir = (sym & 1) ? fold8(std::int32_t(nir_dec.decode_symbol(c.nir_diff[0])) + (l & 255)) : (l & 255);
-        nir |= (sym & 2) ? std::uint32_t(fold8(std::int32_t(nir_dec.decode_symbol(c.nir_diff[1])) + (l >> 8))) << 8 : (l & 0xFF00);
+        nir |=
+            (sym & 2) ? std::uint32_t(fold8(std::int32_t(nir_dec.decode_symbol(c.nir_diff[1])) + (l >> 8))) << 8 : (l & 0xFF00);
         v[3] = std::uint16_t(nir);
         (*last)[3] = v[3];
       } else {
@@ -354,7 +362,8 @@ struct Bytes14 : ChannelSwitch<ByteChannel> {
   template <bool kV4>
   void decode(std::uint32_t context, Arena& a, std::uint8_t* out) {
     std::vector<std::uint8_t>* last;
-    ByteChannel& c = enter<kV4>(context, last, [&](ByteChannel& fresh, const std::vector<std::uint8_t>& from) { make(fresh, from, a); });
+    ByteChannel& c =
+        enter<kV4>(context, last, [&](ByteChannel& fresh, const std::vector<std::uint8_t>& from) { make(fresh, from, a); });
     std::uint8_t* l = last->data();
     for (std::size_t i = 0; i < count; ++i) {
       if (has[i]) l[i] = std::uint8_t(l[i] + dec[i].decode_symbol(c.models[i]));
@@ -384,12 +393,6 @@ void decode_records(State& s, std::uint8_t* out, std::uint64_t points, std::size
   }
 }
 
-template <int kColor, bool kBytes>
-void decode_records(State& s, bool v4, std::uint8_t* out, std::uint64_t points, std::size_t stride) {
-  if (v4) decode_records<kColor, kBytes, true>(s, out, points, stride);
-  else decode_records<kColor, kBytes, false>(s, out, points, stride);
-}
-
 }  // namespace
 
 Status decode_layered(const RecordLayout& layout, const ChunkInput& chunk, std::uint8_t* out, const std::string& name) {
@@ -398,15 +401,16 @@ Status decode_layered(const RecordLayout& layout, const ChunkInput& chunk, std::
   const std::size_t layers = kPointLayers + std::size_t(layout.color) + layout.extra;
   const std::size_t head = R + 4 + 4 * layers;
   if (chunk.bytes < head)
-    return chunk_error(name, chunk.offset, "chunk of " + std::to_string(chunk.bytes) + " bytes is shorter than its first record and " +
-                                               std::to_string(layers) + " layer sizes (" + std::to_string(head) +
-                                               " bytes; truncated?)");
+    return chunk_error(name, chunk.offset,
+                       "chunk of " + std::to_string(chunk.bytes) + " bytes is shorter than its first record and " +
+                           std::to_string(layers) + " layer sizes (" + std::to_string(head) + " bytes; truncated?)");
   std::memcpy(out, chunk.data, R);
   const std::uint8_t* p = chunk.data + R;
   const std::uint32_t count = load<std::uint32_t>(p);
   if (count != chunk.points)
-    return chunk_error(name, chunk.offset + R, "chunk says it holds " + std::to_string(count) + " points, the chunk table " +
-                                                   std::to_string(chunk.points));
+    return chunk_error(
+        name, chunk.offset + R,
+        "chunk says it holds " + std::to_string(count) + " points, the chunk table " + std::to_string(chunk.points));
   std::vector<std::uint32_t> sizes(layers);
   std::uint64_t total = 0;
   for (std::size_t i = 0; i < layers; ++i) total += sizes[i] = load<std::uint32_t>(p + 4 + 4 * i);
@@ -425,7 +429,9 @@ Status decode_layered(const RecordLayout& layout, const ChunkInput& chunk, std::
   };
   Point14& pt = s->point;
   for (std::size_t i = 0; i < kPointLayers; ++i) pt.has[i] = start(pt.dec[i], i);
-  if (!pt.has[kXY]) return chunk_error(name, chunk.offset + R + 4, "the chunk's XY layer is empty but it holds " + std::to_string(chunk.points) + " points");
+  if (!pt.has[kXY])
+    return chunk_error(name, chunk.offset + R + 4,
+                       "the chunk's XY layer is empty but it holds " + std::to_string(chunk.points) + " points");
   Fields first;
   first.read(chunk.data);
   pt.current = first.channel;
@@ -453,15 +459,14 @@ Status decode_layered(const RecordLayout& layout, const ChunkInput& chunk, std::
     b.make(b.ch[b.current], std::vector<std::uint8_t>(eb, eb + b.count), s->arena);
   }
 
-  const bool eb = layout.extra != 0;
-  switch (layout.color * 2 + (eb ? 1 : 0)) {
-    case 0: decode_records<0, false>(*s, layout.v4, out, chunk.points, R); break;
-    case 1: decode_records<0, true>(*s, layout.v4, out, chunk.points, R); break;
-    case 2: decode_records<1, false>(*s, layout.v4, out, chunk.points, R); break;
-    case 3: decode_records<1, true>(*s, layout.v4, out, chunk.points, R); break;
-    case 4: decode_records<2, false>(*s, layout.v4, out, chunk.points, R); break;
-    default: decode_records<2, true>(*s, layout.v4, out, chunk.points, R); break;
-  }
+  // One loop per item combination, chosen once a chunk.
+  using Loop = void (*)(State&, std::uint8_t*, std::uint64_t, std::size_t);
+  static constexpr Loop kLoops[2][6] = {
+      {decode_records<0, false, false>, decode_records<0, true, false>, decode_records<1, false, false>,
+       decode_records<1, true, false>, decode_records<2, false, false>, decode_records<2, true, false>},
+      {decode_records<0, false, true>, decode_records<0, true, true>, decode_records<1, false, true>,
+       decode_records<1, true, true>, decode_records<2, false, true>, decode_records<2, true, true>}};
+  kLoops[layout.v4][layout.color * 2 + (layout.extra ? 1 : 0)](*s, out, chunk.points, R);
 
   // Every layer's decoder must have stayed within its bytes.
   const std::uint8_t* lp = chunk.data + head;

@@ -13,14 +13,14 @@ namespace {
 
 // Context of the return number r and the number of returns n (3 bits each): valid pairs
 // map to 0..14, the rest to other contexts (files that count from 0, or mix the two up).
-constexpr std::uint8_t kReturnMap[8][8] = {
-    {15, 14, 13, 12, 11, 10, 9, 8}, {14, 0, 1, 3, 6, 10, 10, 9},     {13, 1, 2, 4, 7, 11, 11, 10},
-    {12, 3, 4, 5, 8, 12, 12, 11},   {11, 6, 7, 8, 9, 13, 13, 12},    {10, 10, 11, 12, 13, 14, 14, 13},
-    {9, 10, 11, 12, 13, 14, 15, 14}, {8, 9, 10, 11, 12, 13, 14, 15}};
+constexpr std::uint8_t kReturnMap[8][8] = {{15, 14, 13, 12, 11, 10, 9, 8},  {14, 0, 1, 3, 6, 10, 10, 9},
+                                           {13, 1, 2, 4, 7, 11, 11, 10},    {12, 3, 4, 5, 8, 12, 12, 11},
+                                           {11, 6, 7, 8, 9, 13, 13, 12},    {10, 10, 11, 12, 13, 14, 14, 13},
+                                           {9, 10, 11, 12, 13, 14, 15, 14}, {8, 9, 10, 11, 12, 13, 14, 15}};
 // |n - r|: how far into the pulse (the z prediction's context).
-constexpr std::uint8_t kReturnLevel[8][8] = {
-    {0, 1, 2, 3, 4, 5, 6, 7}, {1, 0, 1, 2, 3, 4, 5, 6}, {2, 1, 0, 1, 2, 3, 4, 5}, {3, 2, 1, 0, 1, 2, 3, 4},
-    {4, 3, 2, 1, 0, 1, 2, 3}, {5, 4, 3, 2, 1, 0, 1, 2}, {6, 5, 4, 3, 2, 1, 0, 1}, {7, 6, 5, 4, 3, 2, 1, 0}};
+constexpr std::uint8_t kReturnLevel[8][8] = {{0, 1, 2, 3, 4, 5, 6, 7}, {1, 0, 1, 2, 3, 4, 5, 6}, {2, 1, 0, 1, 2, 3, 4, 5},
+                                             {3, 2, 1, 0, 1, 2, 3, 4}, {4, 3, 2, 1, 0, 1, 2, 3}, {5, 4, 3, 2, 1, 0, 1, 2},
+                                             {6, 5, 4, 3, 2, 1, 0, 1}, {7, 6, 5, 4, 3, 2, 1, 0}};
 
 template <typename T>
 T load(const std::uint8_t* p) {
@@ -222,8 +222,9 @@ Status decode_pointwise(const RecordLayout& layout, const ChunkInput& chunk, std
   const std::size_t R = layout.record_length;
   if (chunk.points == 0) return ok_status();
   if (chunk.bytes < R)
-    return chunk_error(name, chunk.offset, "chunk of " + std::to_string(chunk.bytes) + " bytes is shorter than its first " +
-                                               std::to_string(R) + "-byte record (truncated?)");
+    return chunk_error(name, chunk.offset,
+                       "chunk of " + std::to_string(chunk.bytes) + " bytes is shorter than its first " + std::to_string(R) +
+                           "-byte record (truncated?)");
   std::memcpy(out, chunk.data, R);  // the first record is stored raw
   if (chunk.points == 1) return ok_status();
 
@@ -237,17 +238,13 @@ Status decode_pointwise(const RecordLayout& layout, const ChunkInput& chunk, std
 
   ArithmeticDecoder d;
   d.init(chunk.data + R, chunk.data + chunk.bytes);
-  const int combo = (layout.gps ? 4 : 0) | (layout.color ? 2 : 0) | (layout.extra ? 1 : 0);
-  switch (combo) {
-    case 0: decode_records<false, false, false>(*s, d, out, chunk.points, R); break;
-    case 1: decode_records<false, false, true>(*s, d, out, chunk.points, R); break;
-    case 2: decode_records<false, true, false>(*s, d, out, chunk.points, R); break;
-    case 3: decode_records<false, true, true>(*s, d, out, chunk.points, R); break;
-    case 4: decode_records<true, false, false>(*s, d, out, chunk.points, R); break;
-    case 5: decode_records<true, false, true>(*s, d, out, chunk.points, R); break;
-    case 6: decode_records<true, true, false>(*s, d, out, chunk.points, R); break;
-    default: decode_records<true, true, true>(*s, d, out, chunk.points, R); break;
-  }
+  // One loop per item combination, chosen once a chunk.
+  using Loop = void (*)(State&, ArithmeticDecoder&, std::uint8_t*, std::uint64_t, std::size_t);
+  static constexpr Loop kLoops[8] = {decode_records<false, false, false>, decode_records<false, false, true>,
+                                     decode_records<false, true, false>,  decode_records<false, true, true>,
+                                     decode_records<true, false, false>,  decode_records<true, false, true>,
+                                     decode_records<true, true, false>,   decode_records<true, true, true>};
+  kLoops[(layout.gps ? 4 : 0) | (layout.color ? 2 : 0) | (layout.extra ? 1 : 0)](*s, d, out, chunk.points, R);
   if (d.overrun())
     return chunk_error(name, chunk.offset + chunk.bytes,
                        "the compressed chunk at byte " + std::to_string(chunk.offset) + " ends before its " +

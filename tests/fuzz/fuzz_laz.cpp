@@ -9,9 +9,9 @@
 #include <span>
 #include <vector>
 
+#include "../support/las_facts.h"
 #include "core/status.h"
 #include "io/laz.h"
-#include "../support/las_facts.h"
 
 namespace {
 

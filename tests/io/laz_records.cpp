@@ -100,9 +100,11 @@ int main(int argc, char** argv) {
   const double wall = median(walls), cpu = median(cpus);
   px::test::Sha256 sha;
   if (hash) sha.add(records.data(), records.size());
-  std::printf("format %d record %zu points %llu chunks %zu sha256 %s seconds %.4f points/s %.0f cpu_seconds %.4f points/cpu_s %.0f threads %d\n",
-              facts->format, R, static_cast<unsigned long long>(facts->count), chunks.size(), hash ? sha.hex().c_str() : "-", wall,
-              wall > 0 ? double(facts->count) / wall : 0.0, cpu, cpu > 0 ? double(facts->count) / cpu : 0.0, threads);
+  std::printf(
+      "format %d record %zu points %llu chunks %zu sha256 %s seconds %.4f points/s %.0f cpu_seconds %.4f points/cpu_s %.0f "
+      "threads %d\n",
+      facts->format, R, static_cast<unsigned long long>(facts->count), chunks.size(), hash ? sha.hex().c_str() : "-", wall,
+      wall > 0 ? double(facts->count) / wall : 0.0, cpu, cpu > 0 ? double(facts->count) / cpu : 0.0, threads);
   if (!out_path.empty()) std::ofstream(out_path, std::ios::binary).write(records.data(), std::streamsize(records.size()));
   return 0;
 }

@@ -5,8 +5,6 @@
 // byte offset, on files made bad in each way the issue lists.
 #include "io/laz.h"
 
-#include <gtest/gtest.h>
-
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -14,6 +12,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "support/las_facts.h"
 #include "support/sha256.h"
@@ -217,7 +217,7 @@ TEST(LazMalformed, AChunkTableOffsetOutsideTheFile) {
 
 TEST(LazMalformed, APointCountThatDisagreesWithTheChunkTable) {
   std::vector<char> file = read_file(kData + "/PDAL/test/data/laz/autzen_trim.laz");  // 110,000 points, chunks of 50,000
-  const std::uint32_t more = 160000;  // four chunks' worth, the table lists three
+  const std::uint32_t more = 160000;                                                  // four chunks' worth, the table lists three
   std::memcpy(file.data() + 107, &more, 4);
   expect_one_line_error(decode_all(file, "t.laz").status(), "t.laz", "lists 3 chunks, but 160000 points");
   const std::uint32_t fewer = 40000;
@@ -236,7 +236,7 @@ TEST(LazMalformed, MorePointsThanAChunksBytesCanCodeAreRefusedBeforeAllocating) 
   std::vector<char> file = read_file(kData + "/laz-perf/cpp/test/raw-sets/point10-1.0.laz");  // 1 point, its only VLR LASzip's
   const auto f = test::read_las_facts(file);
   const std::uint32_t billion = 1000000000;
-  std::memcpy(file.data() + 107, &billion, 4);                        // the header's count
+  std::memcpy(file.data() + 107, &billion, 4);                       // the header's count
   std::memcpy(file.data() + f->header_size + 54 + 12, &billion, 4);  // the VLR's chunk size: one chunk
   expect_one_line_error(decode_all(file, "t.laz").status(), "t.laz", "claims 1000000000 points in");
 }
@@ -249,12 +249,13 @@ TEST(LazMalformed, ATruncatedChunkIsAnErrorNotARead) {
   const LazChunk whole = d.value().chunks()[1];
   std::vector<char> out(std::size_t(whole.points) * facts->record_length);
   // The chunk's bytes cut short: the decoder is bounded by the chunk's size, not the file's.
-  for (std::uint64_t keep : {std::uint64_t(0), std::uint64_t(10), std::uint64_t(34), std::uint64_t(40), whole.bytes / 2,
-                             whole.bytes - 40}) {
+  for (std::uint64_t keep :
+       {std::uint64_t(0), std::uint64_t(10), std::uint64_t(34), std::uint64_t(40), whole.bytes / 2, whole.bytes - 40}) {
     SCOPED_TRACE(keep);
     LazChunk cut = whole;
     cut.bytes = keep;
-    expect_one_line_error(d.value().decode(cut, out), "t.laz", keep < 34 ? "cannot hold 50000 points" : "ends before its 50000 points");
+    expect_one_line_error(d.value().decode(cut, out), "t.laz",
+                          keep < 34 ? "cannot hold 50000 points" : "ends before its 50000 points");
   }
   // Shorter than the raw first record (34 bytes here), for a count the bytes could hold.
   LazChunk tiny = whole;

@@ -14,8 +14,16 @@ namespace px::test {
 
 inline std::optional<LasFacts> read_las_facts(std::span<const char> b) {
   if (b.size() < 227 || std::memcmp(b.data(), "LASF", 4) != 0) return std::nullopt;
-  auto u16 = [&](std::size_t at) { std::uint16_t v; std::memcpy(&v, b.data() + at, 2); return v; };
-  auto u32 = [&](std::size_t at) { std::uint32_t v; std::memcpy(&v, b.data() + at, 4); return v; };
+  auto u16 = [&](std::size_t at) {
+    std::uint16_t v;
+    std::memcpy(&v, b.data() + at, 2);
+    return v;
+  };
+  auto u32 = [&](std::size_t at) {
+    std::uint32_t v;
+    std::memcpy(&v, b.data() + at, 4);
+    return v;
+  };
   LasFacts f;
   f.header_size = u16(94);
   f.data_offset = u32(96);
