@@ -13,6 +13,7 @@ namespace px::test {
 class Sha256 {
  public:
   void add(const void* data, std::size_t n) {
+    if (n == 0) return;  // data may be null then (an empty vector's)
     const auto* p = static_cast<const std::uint8_t*>(data);
     bytes_ += n;
     if (fill_) {
