@@ -7,10 +7,18 @@
 // uncompressed LAS file holds for those points, record for record, so the LAS reader
 // (io/las.cpp) converts both the same way.
 //
+// What it decodes: LASzip 2 and later, point formats 0-3 (compressor 2: point-wise chunks,
+// items POINT10, GPSTIME11, RGB12 and BYTE of version 2) and 6-8 (compressor 3: layered
+// chunks, POINT14, RGB14, RGBNIR14 and BYTE14 of version 3 or 4), extra bytes, fixed and
+// variable chunk sizes (COPC), the chunk table's offset at the stream's start or in the
+// file's last 8 bytes. Refused with a one-line error: LASzip 1.x (compressor 1, items v1),
+// the waveform formats 4, 5, 9 and 10, an item list that is not the point format's, a file
+// whose writer stopped before its chunk table. docs/io-lod.md ("LAZ") has the details.
+//
 // The bytes are untrusted: the VLR, the chunk table and every chunk are checked against the
 // file and the header before anything is allocated; a decoder that runs off its chunk's
 // bytes is an error, never a read outside the file. Errors name the file and the byte
-// offset of what was wrong.
+// offset of what was wrong ("scan.laz: byte 18203: ..."), one line.
 #pragma once
 
 #include <cstddef>
@@ -48,10 +56,12 @@ struct LazChunk {
 
 class LazDecoder {
  public:
-  // Reads the LASzip VLR and the chunk table. name is used in error messages. On success
-  // the chunks lie inside the file, one after the other from data_offset + 8, and hold
-  // facts.count points in all, at most 1 + 2048 a compressed byte each (what LASzip's models
-  // can code at best, doubled): so the caller may allocate facts.count records.
+  // Reads the LASzip VLR and the chunk table. file is the whole file (it must outlive the
+  // decoder, which keeps the span); name is used in error messages. On success the chunks
+  // lie inside the file, one after the other from data_offset + 8, and hold facts.count
+  // points in all, at most 1 + 2048 a compressed byte each (what LASzip's models can code at
+  // best, doubled): so the caller may allocate facts.count records. A file of 0 points has
+  // no chunks (its table is not read).
   static StatusOr<LazDecoder> open(std::span<const char> file, const LasFacts& facts, const std::string& name);
 
   const std::vector<LazChunk>& chunks() const { return chunks_; }
@@ -59,11 +69,14 @@ class LazDecoder {
   int compressor() const { return compressor_; }            // 2: point-wise chunked (items v2), 3: layered (v3, v4)
   std::uint32_t chunk_size() const { return chunk_size_; }  // points a chunk; 0xFFFFFFFF: variable
 
-  // Decodes chunk i into out, which holds chunks()[i].points * record_length bytes: the
-  // records as an uncompressed LAS file holds them. Const and thread-safe: chunks decode
-  // concurrently, each with its own scratch.
+  // Decodes chunk i (< chunks().size()) into out, which holds exactly chunks()[i].points *
+  // record_length bytes: the records as an uncompressed LAS file holds them. Const and
+  // thread-safe: chunks decode concurrently. Each call allocates its models (under a
+  // megabyte, nothing per point); out is written whole on success, and may be partly
+  // written when it fails.
   Status decode(std::size_t i, std::span<char> out) const { return decode(chunks_[i], out); }
-  // The same for a chunk found elsewhere (a COPC hierarchy's node: offset, bytes, points).
+  // The same for a chunk found elsewhere (a COPC hierarchy's node: offset, bytes, points),
+  // checked against the file first.
   Status decode(const LazChunk& chunk, std::span<char> out) const;
 
  private:
