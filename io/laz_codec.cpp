@@ -90,7 +90,7 @@ void SymbolModel::update() {
   until_update = update_cycle;
 }
 
-void IntegerDecoder::init(std::uint32_t bits, std::uint32_t contexts, Arena& arena, std::uint32_t bits_high) {
+void IntegerCoder::init(std::uint32_t bits, std::uint32_t contexts, Arena& arena, std::uint32_t bits_high) {
   PX_ASSERT(bits >= 1 && bits <= 32 && contexts >= 1 && contexts <= kMaxContexts);
   arena_ = &arena;
   bits_high_ = bits_high;
@@ -104,8 +104,6 @@ void IntegerDecoder::init(std::uint32_t bits, std::uint32_t contexts, Arena& are
     corr_min_ = INT32_MIN;
   }
   k_ = 0;
-  // Models are made on first use (a chunk of a few points touches few of them); a model's
-  // state depends only on the symbols it decoded, so this decodes as making them all here.
   for (auto& m : bits_) m = SymbolModel{};
   for (auto& m : correctors_) m = SymbolModel{};
   corrector0_ = BitModel{};

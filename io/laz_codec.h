@@ -176,48 +176,31 @@ class ArithmeticDecoder {
   bool overrun_ = false;
 };
 
-// LASzip's integer decompressor: a value is its prediction plus a corrector c. The corrector's
+// LASzip's integer compressor: a value is its prediction plus a corrector c. The corrector's
 // magnitude class k (c in [-(2^k - 1), -2^(k-1)] or [2^(k-1) + 1, 2^k], or c in {0, 1} for
 // k = 0) is a symbol of one of `contexts` models; the offset within the class is a symbol of
 // a per-k model (k <= bits_high), or that model's high bits plus k - bits_high raw bits.
-// Results wrap into the value's range (2^bits; 32 bits wraps as uint32).
-class IntegerDecoder {
+// Results wrap into the value's range (2^bits; 32 bits wraps as uint32). IntegerCoder holds
+// the models both directions share; IntegerDecoder and (io/laz_writer.cpp) IntegerEncoder code.
+class IntegerCoder {
  public:
   static constexpr std::uint32_t kMaxContexts = 32;
   void init(std::uint32_t bits, std::uint32_t contexts, Arena& arena, std::uint32_t bits_high = 8);
-
-  std::int32_t decode(ArithmeticDecoder& dec, std::int32_t pred, std::uint32_t context) {
-    std::uint32_t real = std::uint32_t(pred) + std::uint32_t(corrector(dec, context));
-    if (range_ != 0) {
-      if (std::int32_t(real) < 0) real += range_;
-      else if (real >= range_) real -= range_;
-    }
-    return std::int32_t(real);
-  }
   // The last corrector's class k, which the next field's context uses.
   std::uint32_t k() const { return k_; }
 
- private:
-  std::int32_t corrector(ArithmeticDecoder& dec, std::uint32_t context) {
-    SymbolModel& mk = bits_[context];
-    if (!mk.ready()) mk.init(corr_bits_ + 1, *arena_);
-    k_ = dec.decode_symbol(mk);
-    if (k_ == 0) return std::int32_t(dec.decode_bit(corrector0_));
-    if (k_ >= 32) return corr_min_;
-    SymbolModel& mc = correctors_[k_];
-    std::uint32_t c;
-    if (k_ <= bits_high_) {
-      if (!mc.ready()) mc.init(1u << k_, *arena_);
-      c = dec.decode_symbol(mc);
-    } else {
-      if (!mc.ready()) mc.init(1u << bits_high_, *arena_);
-      const std::uint32_t low_bits = k_ - bits_high_;
-      c = dec.decode_symbol(mc) << low_bits;
-      c |= dec.read_bits(low_bits);
-    }
-    // Back from [0, 2^k) to the two halves of the class.
-    if (c >= (1u << (k_ - 1))) return std::int32_t(c + 1);
-    return std::int32_t(c - ((1u << k_) - 1));
+ protected:
+  // Models are made on first use (a chunk of a few points touches few of them); a model's
+  // state depends only on the symbols it coded, so this codes as making them all up front.
+  SymbolModel& class_model(std::uint32_t context) {
+    SymbolModel& m = bits_[context];
+    if (!m.ready()) m.init(corr_bits_ + 1, *arena_);
+    return m;
+  }
+  SymbolModel& corrector_model(std::uint32_t k) {  // 1 <= k < 32
+    SymbolModel& m = correctors_[k];
+    if (!m.ready()) m.init(1u << (k <= bits_high_ ? k : bits_high_), *arena_);
+    return m;
   }
 
   Arena* arena_ = nullptr;
@@ -226,6 +209,36 @@ class IntegerDecoder {
   SymbolModel bits_[kMaxContexts];
   BitModel corrector0_;
   SymbolModel correctors_[33];  // [1, corr_bits]
+};
+
+class IntegerDecoder : public IntegerCoder {
+ public:
+  std::int32_t decode(ArithmeticDecoder& dec, std::int32_t pred, std::uint32_t context) {
+    std::uint32_t real = std::uint32_t(pred) + std::uint32_t(corrector(dec, context));
+    if (range_ != 0) {
+      if (std::int32_t(real) < 0) real += range_;
+      else if (real >= range_) real -= range_;
+    }
+    return std::int32_t(real);
+  }
+
+ private:
+  std::int32_t corrector(ArithmeticDecoder& dec, std::uint32_t context) {
+    k_ = dec.decode_symbol(class_model(context));
+    if (k_ == 0) return std::int32_t(dec.decode_bit(corrector0_));
+    if (k_ >= 32) return corr_min_;
+    std::uint32_t c;
+    if (k_ <= bits_high_) {
+      c = dec.decode_symbol(corrector_model(k_));
+    } else {
+      const std::uint32_t low_bits = k_ - bits_high_;
+      c = dec.decode_symbol(corrector_model(k_)) << low_bits;
+      c |= dec.read_bits(low_bits);
+    }
+    // Back from [0, 2^k) to the two halves of the class.
+    if (c >= (1u << (k_ - 1))) return std::int32_t(c + 1);
+    return std::int32_t(c - ((1u << k_) - 1));
+  }
 };
 
 // The median of the last five values, kept sorted with the side the next value enters

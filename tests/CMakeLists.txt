@@ -111,3 +111,6 @@ target_compile_definitions(laz_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DI
 add_executable(laz_records io/laz_records.cpp)
 target_include_directories(laz_records PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(laz_records PRIVATE px_io Threads::Threads parallax_warnings)
+add_executable(las_to_laz io/las_to_laz.cpp)
+target_include_directories(las_to_laz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(las_to_laz PRIVATE px_io parallax_warnings)

@@ -15,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include "io/laz_writer.h"
 #include "support/las_facts.h"
 #include "support/sha256.h"
 
@@ -333,6 +334,65 @@ TEST(LazMalformed, EveryPrefixOfAValidFileFailsCleanly) {
       }
     }
   }
+}
+
+TEST(LazWrite, EveryLasTwinRoundTripsThroughTheWriter) {
+  int checked = 0;
+  for (const auto& row : manifest()) {
+    if (row.at("compressed") != "False" || row.at("pf").size() != 1 || row.at("pf")[0] > '3') continue;
+    SCOPED_TRACE(row.at("path"));
+    const std::vector<char> las = read_file(kData + "/" + row.at("path"));
+    const auto f = test::read_las_facts(las);
+    ASSERT_TRUE(f.has_value());
+    const std::span<const char> records(las.data() + f->data_offset, std::size_t(f->count) * f->record_length);
+    for (std::uint32_t chunk : {50000u, 1000u, 1u}) {
+      SCOPED_TRACE(chunk);
+      StatusOr<std::vector<char>> laz = test::las_to_laz(las, chunk);
+      ASSERT_TRUE(laz.ok()) << laz.status().message();
+      StatusOr<std::vector<char>> back = decode_all(laz.value(), "w.laz");
+      ASSERT_TRUE(back.ok()) << back.status().message();
+      ASSERT_EQ(back.value().size(), records.size());
+      EXPECT_EQ(std::memcmp(back.value().data(), records.data(), records.size()), 0);
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);  // formats 0-3, LAS 1.0-1.4, extra bytes, the 110,000-point autzen_trim
+}
+
+TEST(LazWrite, ItsChunksAreByteForByteThoseLaszipWrote) {
+  // Each LAZ file with a .las twin, written by LASzip 2.0 to 3.4 (and laz-perf, liblas,
+  // PDAL through LASzip): its twin through our writer, in the file's chunk size, gives the same
+  // compressed chunks, byte for byte (the encoder makes LASzip's choices).
+  int checked = 0;
+  for (const auto& row : manifest()) {
+    const std::string twins = row.at("bit_identical_las_twin");
+    if (twins.empty()) continue;
+    SCOPED_TRACE(row.at("path"));
+    std::vector<char> las;
+    std::stringstream ss(twins);
+    for (std::string twin; las.empty() && std::getline(ss, twin, ',');) las = read_file(kData + "/" + twin);
+    const std::vector<char> theirs = read_file(kData + "/" + row.at("path"));
+    StatusOr<std::vector<char>> ours = test::las_to_laz(las, std::uint32_t(std::stoul(row.at("chunk_size"))));
+    ASSERT_TRUE(ours.ok()) << ours.status().message();
+    auto chunks = [](const std::vector<char>& file) {  // from the first chunk to the table
+      const auto f = test::read_las_facts(file);
+      std::int64_t table;
+      std::memcpy(&table, file.data() + f->data_offset, 8);
+      return std::vector<char>(file.begin() + std::ptrdiff_t(f->data_offset + 8), file.begin() + table);
+    };
+    EXPECT_EQ(chunks(ours.value()), chunks(theirs));
+    ++checked;
+  }
+  EXPECT_EQ(checked, 17);
+}
+
+TEST(LazWrite, WhatItCannotWriteIsAnError) {
+  std::vector<char> records(30 * 4);
+  EXPECT_FALSE(encode_laz(records, 6, 30, 1000).ok());                                    // layered formats: not yet
+  EXPECT_FALSE(encode_laz(records, 1, 27, 1000).ok());                                    // shorter than format 1's 28 bytes
+  EXPECT_FALSE(encode_laz(records, 0, 20, 1000, 0).ok());                                 // chunks of no points
+  EXPECT_FALSE(encode_laz(std::span<const char>(records.data(), 25), 0, 20, 1000).ok());  // not whole records
+  EXPECT_TRUE(encode_laz({}, 0, 20, 1000).ok());                                          // no points: no chunks
 }
 
 }  // namespace

@@ -1,0 +1,36 @@
+// LAZ out: LAS point records compressed as LASzip does, for writers of LAZ files (`convert`).
+// The mirror of io/laz.h's decoder, sharing its models (io/laz_codec.h): what encode_laz
+// writes, LazDecoder (and LASzip, laz-perf) read back to the same records, byte for byte.
+//
+// Supported so far: point formats 0-3 with LASzip's point-wise chunked compression
+// (compressor 2, items POINT10, GPSTIME11, RGB12 and BYTE of version 2). The layered items
+// of formats 6-8 are not written yet (an error says so).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "core/status.h"
+
+namespace px {
+
+struct LazOutput {
+  std::vector<char> vlr;     // the LASzip VLR, its 54-byte VLR header included: add it to the file's VLRs
+  std::vector<char> points;  // the point data: the chunk table's offset, the chunks, the chunk table
+};
+
+// The bytes of the LASzip VLR encode_laz writes for this format and record length (its
+// 54-byte VLR header included): what the point data moves by.
+std::size_t laszip_vlr_bytes(int format, std::size_t record_length);
+
+// Compresses records (count * record_length bytes of point format `format`, as a LAS file
+// holds them) in chunks of chunk_size points. data_offset is where the point data will start
+// in the written file (the chunk table's offset is absolute). The file that holds the result
+// sets its point format's bit 7 (format | 0x80), counts one more VLR and starts its point
+// data after it.
+StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::size_t record_length, std::uint64_t data_offset,
+                               std::uint32_t chunk_size = 50000);
+
+}  // namespace px
