@@ -3,11 +3,96 @@
 #pragma once
 
 #include <cstdint>
+#include <cstring>
 
 #include "io/laz_codec.h"
 #include "io/laz_internal.h"
 
 namespace px::laz {
+
+// Little-endian loads and stores of record fields (the host is little-endian: io/las.cpp).
+template <typename T>
+T load_le(const std::uint8_t* p) {
+  T v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+template <typename T>
+void store_le(std::uint8_t* p, T v) {
+  std::memcpy(p, &v, sizeof v);
+}
+
+// Context of the return number r and the number of returns n (3 bits each): valid pairs
+// map to 0..14, the rest to other contexts (files that count from 0, or mix the two up).
+constexpr std::uint8_t kReturnMap[8][8] = {{15, 14, 13, 12, 11, 10, 9, 8},  {14, 0, 1, 3, 6, 10, 10, 9},
+                                           {13, 1, 2, 4, 7, 11, 11, 10},    {12, 3, 4, 5, 8, 12, 12, 11},
+                                           {11, 6, 7, 8, 9, 13, 13, 12},    {10, 10, 11, 12, 13, 14, 14, 13},
+                                           {9, 10, 11, 12, 13, 14, 15, 14}, {8, 9, 10, 11, 12, 13, 14, 15}};
+// |n - r|: how far into the pulse (the z prediction's context).
+constexpr std::uint8_t kReturnLevel[8][8] = {{0, 1, 2, 3, 4, 5, 6, 7}, {1, 0, 1, 2, 3, 4, 5, 6}, {2, 1, 0, 1, 2, 3, 4, 5},
+                                             {3, 2, 1, 0, 1, 2, 3, 4}, {4, 3, 2, 1, 0, 1, 2, 3}, {5, 4, 3, 2, 1, 0, 1, 2},
+                                             {6, 5, 4, 3, 2, 1, 0, 1}, {7, 6, 5, 4, 3, 2, 1, 0}};
+
+// POINT14's return contexts (4 bits each): the return map folded to 6 contexts, and
+// min(|n - r|, 7).
+constexpr std::uint8_t kReturnMap6[16][16] = {
+    {0, 1, 2, 3, 4, 5, 3, 4, 4, 5, 5, 5, 5, 5, 5, 5}, {1, 0, 1, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3},
+    {2, 1, 2, 4, 4, 4, 4, 4, 4, 4, 4, 3, 3, 3, 3, 3}, {3, 3, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4},
+    {4, 3, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4}, {5, 3, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4},
+    {3, 3, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4}, {4, 3, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4},
+    {4, 3, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4}, {5, 3, 4, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4},
+    {5, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4}, {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 4, 4, 4},
+    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 4, 4}, {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 4},
+    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5}, {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5}};
+// min(|n - r|, 7)
+constexpr std::uint8_t level8(std::uint32_t n, std::uint32_t r) {
+  const std::uint32_t d = n > r ? n - r : r - n;
+  return std::uint8_t(d < 7 ? d : 7);
+}
+
+// The fields of a POINT14 record (30 bytes) that predictions read.
+struct Fields {
+  std::int32_t x = 0, y = 0, z = 0;
+  std::uint16_t intensity = 0, source = 0;
+  std::uint8_t ret = 0, count = 0;  // return number and number of returns (4 bits each)
+  std::uint8_t class_flags = 0, channel = 0, direction = 0, edge = 0;
+  std::uint8_t classification = 0, user = 0;
+  std::int16_t angle = 0;
+  std::uint64_t gps = 0;  // the double's bits
+  bool gps_changed = false;
+
+  void read(const std::uint8_t* p) {
+    x = load_le<std::int32_t>(p);
+    y = load_le<std::int32_t>(p + 4);
+    z = load_le<std::int32_t>(p + 8);
+    intensity = load_le<std::uint16_t>(p + 12);
+    ret = p[14] & 15;
+    count = p[14] >> 4;
+    class_flags = p[15] & 15;
+    channel = (p[15] >> 4) & 3;
+    direction = (p[15] >> 6) & 1;
+    edge = p[15] >> 7;
+    classification = p[16];
+    user = p[17];
+    angle = load_le<std::int16_t>(p + 18);
+    source = load_le<std::uint16_t>(p + 20);
+    gps = load_le<std::uint64_t>(p + 22);
+    gps_changed = false;
+  }
+  void write(std::uint8_t* p) const {
+    store_le(p, x);
+    store_le(p + 4, y);
+    store_le(p + 8, z);
+    store_le(p + 12, intensity);
+    p[14] = std::uint8_t(ret | (count << 4));
+    p[15] = std::uint8_t(class_flags | (channel << 4) | (direction << 6) | (edge << 7));
+    p[16] = classification;
+    p[17] = user;
+    store_le(p + 18, angle);
+    store_le(p + 20, source);
+    store_le(p + 22, gps);
+  }
+};
 
 // GPS times are read as int64 (the double's bits). Up to four sequences (merged flight
 // lines) each keep their last time and delta; a symbol says which multiple of the delta
@@ -29,6 +114,7 @@ struct GpsTimeState {
     zero.init(zero_symbols, arena);
     ic.init(32, 9, arena);
   }
+  void init_layered(std::uint64_t first, Arena& arena) { init(first, 515, 5, arena); }  // POINT14's numbering
   void count_extreme(std::int32_t d) {
     if (++extreme[last] > 3) {
       delta[last] = std::uint32_t(d);
@@ -123,5 +209,81 @@ inline void decode_rgb(ArithmeticDecoder& d, RgbModels& m, const std::uint16_t* 
   rgb[1] = std::uint16_t(g);
   rgb[2] = std::uint16_t(b);
 }
+
+// POINT14's layers, in chunk order.
+enum Layer { kXY, kZ, kClass, kFlags, kIntensity, kAngle, kUser, kSource, kGps, kPointLayers };
+
+// One scanner channel's context of POINT14, for either direction (Integer: IntegerDecoder or
+// IntegerEncoder; Gps: GpsTimeState or GpsTimeEncoder): the last point of the channel, the
+// predictions' history and the models. A channel first seen in a chunk starts from the
+// previous point of any channel.
+template <typename Integer, typename Gps>
+struct Point14Context {
+  bool used = false;
+  Fields last;
+  std::uint16_t last_intensity[8] = {};
+  std::int32_t last_z[8] = {};
+  Median5 dx_median[12], dy_median[12];
+  SymbolModel changed[8], channel_model, return_gps_same, count_model[16], return_model[16];
+  SymbolModel class_model[64], flag_model[64], user_model[64];
+  Integer ic_dx, ic_dy, ic_z, ic_intensity, ic_angle, ic_source;
+  Gps gps;
+
+  void init(const Fields& from, Arena& a) {
+    for (auto& m : changed) m.init(128, a);
+    channel_model.init(3, a);
+    return_gps_same.init(13, a);
+    ic_dx.init(32, 2, a);
+    ic_dy.init(32, 22, a);
+    ic_z.init(32, 20, a);
+    ic_intensity.init(16, 4, a);
+    ic_angle.init(16, 2, a);
+    ic_source.init(16, 1, a);
+    gps.init_layered(from.gps, a);
+    for (auto& v : last_z) v = from.z;
+    for (auto& v : last_intensity) v = from.intensity;
+    last = from;
+    last.gps_changed = false;
+    used = true;
+  }
+};
+
+// RGB, NIR and extra bytes keep last values per scanner channel; this is the context for a
+// record whose POINT14 passed `context` (the channel it switched to, else 0). A channel new in
+// the chunk starts from the current one's last values; on a switch to a channel seen before,
+// v3 keeps predicting from (and updating) the current one's, v4 uses the channel's own. last
+// is set to the values to predict from; init(channel, from) makes a new channel.
+template <typename Channel, typename Last, typename Init>
+Channel& switch_channel(Channel (&ch)[4], std::uint32_t& current, std::uint32_t context, bool v4, Last*& last, Init&& init) {
+  last = &ch[current].last;
+  if (current != context) {
+    current = context;
+    if (!ch[current].used) {
+      init(ch[current], *last);
+      last = &ch[current].last;
+    } else if (v4) {
+      last = &ch[current].last;
+    }
+  }
+  return ch[current];
+}
+
+// One scanner channel's RGB (and NIR) context, either direction: last values and models.
+struct ColorContext {
+  bool used = false;
+  std::uint16_t last[4] = {0, 0, 0, 0};  // R, G, B, NIR
+  RgbModels rgb;
+  SymbolModel nir_used, nir_diff[2];
+  void init(const std::uint16_t (&from)[4], bool nir, Arena& a) {
+    rgb.init(a);
+    if (nir) {
+      nir_used.init(4, a);
+      nir_diff[0].init(256, a);
+      nir_diff[1].init(256, a);
+    }
+    std::memcpy(last, from, sizeof last);
+    used = true;
+  }
+};
 
 }  // namespace px::laz

@@ -24,108 +24,7 @@
 namespace px::laz {
 namespace {
 
-constexpr std::uint8_t kReturnMap6[16][16] = {
-    {0, 1, 2, 3, 4, 5, 3, 4, 4, 5, 5, 5, 5, 5, 5, 5}, {1, 0, 1, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3},
-    {2, 1, 2, 4, 4, 4, 4, 4, 4, 4, 4, 3, 3, 3, 3, 3}, {3, 3, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4},
-    {4, 3, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4}, {5, 3, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4},
-    {3, 3, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4}, {4, 3, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4},
-    {4, 3, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4}, {5, 3, 4, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4},
-    {5, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4}, {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 4, 4, 4},
-    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 4, 4}, {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 4},
-    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5}, {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5}};
-// min(|n - r|, 7)
-constexpr std::uint8_t level8(std::uint32_t n, std::uint32_t r) {
-  const std::uint32_t d = n > r ? n - r : r - n;
-  return std::uint8_t(d < 7 ? d : 7);
-}
-
-template <typename T>
-T load(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-template <typename T>
-void store(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof v);
-}
-
-enum Layer { kXY, kZ, kClass, kFlags, kIntensity, kAngle, kUser, kSource, kGps, kPointLayers };
-
-// The fields of a POINT14 record (30 bytes) that predictions read.
-struct Fields {
-  std::int32_t x = 0, y = 0, z = 0;
-  std::uint16_t intensity = 0, source = 0;
-  std::uint8_t ret = 0, count = 0;  // return number and number of returns (4 bits each)
-  std::uint8_t class_flags = 0, channel = 0, direction = 0, edge = 0;
-  std::uint8_t classification = 0, user = 0;
-  std::int16_t angle = 0;
-  std::uint64_t gps = 0;  // the double's bits
-  bool gps_changed = false;
-
-  void read(const std::uint8_t* p) {
-    x = load<std::int32_t>(p);
-    y = load<std::int32_t>(p + 4);
-    z = load<std::int32_t>(p + 8);
-    intensity = load<std::uint16_t>(p + 12);
-    ret = p[14] & 15;
-    count = p[14] >> 4;
-    class_flags = p[15] & 15;
-    channel = (p[15] >> 4) & 3;
-    direction = (p[15] >> 6) & 1;
-    edge = p[15] >> 7;
-    classification = p[16];
-    user = p[17];
-    angle = load<std::int16_t>(p + 18);
-    source = load<std::uint16_t>(p + 20);
-    gps = load<std::uint64_t>(p + 22);
-    gps_changed = false;
-  }
-  void write(std::uint8_t* p) const {
-    store(p, x);
-    store(p + 4, y);
-    store(p + 8, z);
-    store(p + 12, intensity);
-    p[14] = std::uint8_t(ret | (count << 4));
-    p[15] = std::uint8_t(class_flags | (channel << 4) | (direction << 6) | (edge << 7));
-    p[16] = classification;
-    p[17] = user;
-    store(p + 18, angle);
-    store(p + 20, source);
-    store(p + 22, gps);
-  }
-};
-
-// One scanner channel's context of POINT14.
-struct Point14Channel {
-  bool used = false;
-  Fields last;
-  std::uint16_t last_intensity[8] = {};
-  std::int32_t last_z[8] = {};
-  Median5 dx_median[12], dy_median[12];
-  SymbolModel changed[8], channel_model, return_gps_same, count_model[16], return_model[16];
-  SymbolModel class_model[64], flag_model[64], user_model[64];
-  IntegerDecoder ic_dx, ic_dy, ic_z, ic_intensity, ic_angle, ic_source;
-  GpsTimeState gps;
-
-  void init(const Fields& from, Arena& a) {
-    for (auto& m : changed) m.init(128, a);
-    channel_model.init(3, a);
-    return_gps_same.init(13, a);
-    ic_dx.init(32, 2, a);
-    ic_dy.init(32, 22, a);
-    ic_z.init(32, 20, a);
-    ic_intensity.init(16, 4, a);
-    ic_angle.init(16, 2, a);
-    ic_source.init(16, 1, a);
-    gps.init(from.gps, 515, 5, a);
-    for (auto& v : last_z) v = from.z;
-    for (auto& v : last_intensity) v = from.intensity;
-    last = from;
-    last.gps_changed = false;
-    used = true;
-  }
-};
+using Point14Channel = Point14Context<IntegerDecoder, GpsTimeState>;
 
 struct Point14 {
   static constexpr std::uint32_t kCodeFull = 511;  // multipliers 0-510, new sequence, 512-514: switch
@@ -272,26 +171,11 @@ struct ChannelSwitch {
   // The context for a record of channel `context`; `last` is where its last values are.
   template <bool kV4, typename Init>
   Channel& enter(std::uint32_t context, decltype(Channel::last)*& last, Init&& init) {
-    last = &ch[current].last;
-    if (current != context) {
-      current = context;
-      if (!ch[current].used) {
-        init(ch[current], *last);
-        last = &ch[current].last;
-      } else if (kV4) {
-        last = &ch[current].last;
-      }
-    }
-    return ch[current];
+    return switch_channel(ch, current, context, kV4, last, init);
   }
 };
 
-struct ColorChannel {
-  bool used = false;
-  std::uint16_t last[4] = {0, 0, 0, 0};  // R, G, B, NIR
-  RgbModels rgb;
-  SymbolModel nir_used, nir_diff[2];
-};
+using ColorChannel = ColorContext;
 
 // RGB14 (6 bytes) or RGBNIR14 (8 bytes).
 template <bool kNir>
@@ -299,16 +183,7 @@ struct Color14 : ChannelSwitch<ColorChannel> {
   ArithmeticDecoder rgb_dec, nir_dec;
   bool has_rgb = false, has_nir = false;
 
-  static void make(ColorChannel& c, const std::uint16_t (&from)[4], Arena& a) {
-    c.rgb.init(a);
-    if (kNir) {
-      c.nir_used.init(4, a);
-      c.nir_diff[0].init(256, a);
-      c.nir_diff[1].init(256, a);
-    }
-    std::memcpy(c.last, from, sizeof c.last);
-    c.used = true;
-  }
+  static void make(ColorChannel& c, const std::uint16_t (&from)[4], Arena& a) { c.init(from, kNir, a); }
 
   template <bool kV4>
   void decode(std::uint32_t context, Arena& a, std::uint8_t* out) {
@@ -406,14 +281,14 @@ Status decode_layered(const RecordLayout& layout, const ChunkInput& chunk, std::
                            std::to_string(layers) + " layer sizes (" + std::to_string(head) + " bytes; truncated?)");
   std::memcpy(out, chunk.data, R);
   const std::uint8_t* p = chunk.data + R;
-  const std::uint32_t count = load<std::uint32_t>(p);
+  const std::uint32_t count = load_le<std::uint32_t>(p);
   if (count != chunk.points)
     return chunk_error(
         name, chunk.offset + R,
         "chunk says it holds " + std::to_string(count) + " points, the chunk table " + std::to_string(chunk.points));
   std::vector<std::uint32_t> sizes(layers);
   std::uint64_t total = 0;
-  for (std::size_t i = 0; i < layers; ++i) total += sizes[i] = load<std::uint32_t>(p + 4 + 4 * i);
+  for (std::size_t i = 0; i < layers; ++i) total += sizes[i] = load_le<std::uint32_t>(p + 4 + 4 * i);
   if (total > chunk.bytes - head)
     return chunk_error(name, chunk.offset + R + 4,
                        "layer sizes add up to " + std::to_string(total) + " bytes but the chunk has " +

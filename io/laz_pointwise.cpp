@@ -11,28 +11,6 @@
 namespace px::laz {
 namespace {
 
-// Context of the return number r and the number of returns n (3 bits each): valid pairs
-// map to 0..14, the rest to other contexts (files that count from 0, or mix the two up).
-constexpr std::uint8_t kReturnMap[8][8] = {{15, 14, 13, 12, 11, 10, 9, 8},  {14, 0, 1, 3, 6, 10, 10, 9},
-                                           {13, 1, 2, 4, 7, 11, 11, 10},    {12, 3, 4, 5, 8, 12, 12, 11},
-                                           {11, 6, 7, 8, 9, 13, 13, 12},    {10, 10, 11, 12, 13, 14, 14, 13},
-                                           {9, 10, 11, 12, 13, 14, 15, 14}, {8, 9, 10, 11, 12, 13, 14, 15}};
-// |n - r|: how far into the pulse (the z prediction's context).
-constexpr std::uint8_t kReturnLevel[8][8] = {{0, 1, 2, 3, 4, 5, 6, 7}, {1, 0, 1, 2, 3, 4, 5, 6}, {2, 1, 0, 1, 2, 3, 4, 5},
-                                             {3, 2, 1, 0, 1, 2, 3, 4}, {4, 3, 2, 1, 0, 1, 2, 3}, {5, 4, 3, 2, 1, 0, 1, 2},
-                                             {6, 5, 4, 3, 2, 1, 0, 1}, {7, 6, 5, 4, 3, 2, 1, 0}};
-
-template <typename T>
-T load(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-template <typename T>
-void store(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof v);
-}
-
 // POINT10 (20 bytes: x, y, z, intensity, return bits, classification, scan angle rank, user
 // data, point source ID). A symbol says which of the non-coordinate fields changed; x and y
 // are predicted by the median of the last five differences of the same return context, z
@@ -48,15 +26,15 @@ struct Point10 {
   IntegerDecoder ic_intensity, ic_source, ic_dx, ic_dy, ic_z;
 
   void init(const std::uint8_t* raw, Arena& a) {
-    x = load<std::int32_t>(raw);
-    y = load<std::int32_t>(raw + 4);
-    z = load<std::int32_t>(raw + 8);
+    x = load_le<std::int32_t>(raw);
+    y = load_le<std::int32_t>(raw + 4);
+    z = load_le<std::int32_t>(raw + 8);
     intensity = 0;  // LASzip predicts the second point's intensity from 0, not from the first's
     bits = raw[14];
     classification = raw[15];
     angle = raw[16];
     user = raw[17];
-    source = load<std::uint16_t>(raw + 18);
+    source = load_le<std::uint16_t>(raw + 18);
     changed.init(64, a);
     angle_model[0].init(256, a);
     angle_model[1].init(256, a);
@@ -107,15 +85,15 @@ struct Point10 {
     z = ic_z.decode(d, last_z[l], single + (k < 18 ? k & ~1u : 18));
     last_z[l] = z;
 
-    store(out, x);
-    store(out + 4, y);
-    store(out + 8, z);
-    store(out + 12, intensity);
+    store_le(out, x);
+    store_le(out + 4, y);
+    store_le(out + 8, z);
+    store_le(out + 12, intensity);
     out[14] = bits;
     out[15] = classification;
     out[16] = angle;
     out[17] = user;
-    store(out + 18, source);
+    store_le(out + 18, source);
   }
 };
 
@@ -125,7 +103,7 @@ struct Point10 {
 struct GpsTime11 {
   static constexpr std::uint32_t kUnchanged = 511, kCodeFull = 512;
   GpsTimeState s;
-  void init(const std::uint8_t* raw, Arena& a) { s.init(load<std::uint64_t>(raw), 516, 6, a); }
+  void init(const std::uint8_t* raw, Arena& a) { s.init(load_le<std::uint64_t>(raw), 516, 6, a); }
   void decode(ArithmeticDecoder& d, std::uint8_t* out) {
     for (;;) {
       if (s.delta[s.last] == 0) {
@@ -153,7 +131,7 @@ struct GpsTime11 {
       }
       break;
     }
-    store(out, s.time[s.last]);
+    store_le(out, s.time[s.last]);
   }
 };
 

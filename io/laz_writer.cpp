@@ -10,151 +10,19 @@
 #include <string>
 
 #include "io/laz_codec.h"
+#include "io/laz_encoder.h"
 #include "io/laz_internal.h"
+#include "io/laz_items.h"
 
 namespace px {
 namespace laz {
 namespace {
 
 template <typename T>
-T load(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-template <typename T>
 void put(std::vector<char>& out, T v) {
   const auto* p = reinterpret_cast<const char*>(&v);
   out.insert(out.end(), p, p + sizeof v);
 }
-
-// The range encoder: the interval [base, base + length) narrows with each symbol; its top
-// bytes go out as they settle, a carry running back through the bytes already out.
-class ArithmeticEncoder {
- public:
-  explicit ArithmeticEncoder(std::vector<std::uint8_t>& out) : out_(out), start_(out.size()) {}
-
-  void encode_bit(BitModel& m, std::uint32_t sym) {
-    const std::uint32_t x = m.bit_0_prob * (length_ >> kBitShift);
-    if (sym == 0) {
-      length_ = x;
-      ++m.bit_0_count;
-    } else {
-      add(x);
-      length_ -= x;
-    }
-    if (length_ < kMinLength) renormalise();
-    if (--m.until_update == 0) m.update();
-  }
-  void encode_symbol(SymbolModel& m, std::uint32_t sym) {
-    std::uint32_t x;
-    if (sym == m.last_symbol) {
-      x = m.distribution[sym] * (length_ >> kSymShift);
-      add(x);
-      length_ -= x;
-    } else {
-      x = m.distribution[sym] * (length_ >>= kSymShift);
-      add(x);
-      length_ = m.distribution[sym + 1] * length_ - x;
-    }
-    if (length_ < kMinLength) renormalise();
-    ++m.counts[sym];
-    if (--m.until_update == 0) m.update();
-  }
-  void write_bits(std::uint32_t bits, std::uint32_t sym) {  // 1 to 32 bits, the low 16 first above 19
-    if (bits > 19) {
-      write_raw(16, sym & 0xFFFF);
-      sym >>= 16;
-      bits -= 16;
-    }
-    write_raw(bits, sym);
-  }
-  void write_int(std::uint32_t v) {
-    write_raw(16, v & 0xFFFF);
-    write_raw(16, v >> 16);
-  }
-  // Settles the interval in one or two more bytes, then the zero bytes the decoder reads ahead.
-  void done() {
-    bool another_byte = true;
-    if (length_ > 2 * kMinLength) {
-      add(kMinLength);
-      length_ = kMinLength >> 1;
-    } else {
-      add(kMinLength >> 1);
-      length_ = kMinLength >> 9;
-      another_byte = false;
-    }
-    renormalise();
-    out_.push_back(0);
-    out_.push_back(0);
-    if (another_byte) out_.push_back(0);
-  }
-
- private:
-  void write_raw(std::uint32_t bits, std::uint32_t sym) {
-    add(sym * (length_ >>= bits));
-    if (length_ < kMinLength) renormalise();
-  }
-  void add(std::uint32_t x) {
-    const std::uint32_t before = base_;
-    base_ += x;
-    if (base_ < before) {  // carry
-      std::size_t i = out_.size();
-      while (i > start_ && out_[i - 1] == 0xFF) out_[--i] = 0;
-      PX_ASSERT(i > start_);  // base + length never passes 2^32 beyond the first byte
-      ++out_[i - 1];
-    }
-  }
-  void renormalise() {
-    do {
-      out_.push_back(std::uint8_t(base_ >> 24));
-      base_ <<= 8;
-    } while ((length_ <<= 8) < kMinLength);
-  }
-
-  std::vector<std::uint8_t>& out_;
-  std::size_t start_;
-  std::uint32_t base_ = 0, length_ = kMaxLength;
-};
-
-class IntegerEncoder : public IntegerCoder {
- public:
-  void encode(ArithmeticEncoder& enc, std::int32_t pred, std::int32_t real, std::uint32_t context) {
-    std::int32_t corr = std::int32_t(std::uint32_t(real) - std::uint32_t(pred));
-    if (range_ != 0) {
-      const std::int32_t corr_max = corr_min_ + std::int32_t(range_) - 1;
-      if (corr < corr_min_) corr += std::int32_t(range_);
-      else if (corr > corr_max) corr -= std::int32_t(range_);
-    }
-    // The class k: the bit length of |c| (c <= 0) or c - 1 (c > 0).
-    std::uint32_t c1 = corr <= 0 ? 0u - std::uint32_t(corr) : std::uint32_t(corr) - 1;
-    k_ = 0;
-    while (c1) {
-      c1 >>= 1;
-      ++k_;
-    }
-    enc.encode_symbol(class_model(context), k_);
-    if (k_ == 0) {
-      enc.encode_bit(corrector0_, std::uint32_t(corr));
-      return;
-    }
-    if (k_ >= 32) return;  // corr_min itself
-    std::uint32_t c = corr < 0 ? std::uint32_t(corr) + ((1u << k_) - 1) : std::uint32_t(corr) - 1;
-    if (k_ <= bits_high_) {
-      enc.encode_symbol(corrector_model(k_), c);
-    } else {
-      const std::uint32_t low_bits = k_ - bits_high_;
-      enc.encode_symbol(corrector_model(k_), c >> low_bits);
-      enc.write_bits(low_bits, c & ((1u << low_bits) - 1));
-    }
-  }
-};
-
-constexpr std::uint8_t kReturnMap[8][8] = {{15, 14, 13, 12, 11, 10, 9, 8},  {14, 0, 1, 3, 6, 10, 10, 9},
-                                           {13, 1, 2, 4, 7, 11, 11, 10},    {12, 3, 4, 5, 8, 12, 12, 11},
-                                           {11, 6, 7, 8, 9, 13, 13, 12},    {10, 10, 11, 12, 13, 14, 14, 13},
-                                           {9, 10, 11, 12, 13, 14, 15, 14}, {8, 9, 10, 11, 12, 13, 14, 15}};
-constexpr std::uint8_t level(std::uint32_t n, std::uint32_t r) { return std::uint8_t(n > r ? n - r : r - n); }
 
 // POINT10 v2 (io/laz_pointwise.cpp's Point10, the other way).
 struct Point10Encoder {
@@ -168,14 +36,14 @@ struct Point10Encoder {
   IntegerEncoder ic_intensity, ic_source, ic_dx, ic_dy, ic_z;
 
   void init(const std::uint8_t* raw, Arena& a) {
-    x = load<std::int32_t>(raw);
-    y = load<std::int32_t>(raw + 4);
-    z = load<std::int32_t>(raw + 8);
+    x = load_le<std::int32_t>(raw);
+    y = load_le<std::int32_t>(raw + 4);
+    z = load_le<std::int32_t>(raw + 8);
     bits = raw[14];
     classification = raw[15];
     angle = raw[16];
     user = raw[17];
-    source = load<std::uint16_t>(raw + 18);
+    source = load_le<std::uint16_t>(raw + 18);
     changed.init(64, a);
     angle_model[0].init(256, a);
     angle_model[1].init(256, a);
@@ -192,10 +60,10 @@ struct Point10Encoder {
   }
 
   void encode(ArithmeticEncoder& e, Arena& a, const std::uint8_t* p) {
-    const std::int32_t px = load<std::int32_t>(p), py = load<std::int32_t>(p + 4), pz = load<std::int32_t>(p + 8);
-    const std::uint16_t intensity = load<std::uint16_t>(p + 12), psrc = load<std::uint16_t>(p + 18);
+    const std::int32_t px = load_le<std::int32_t>(p), py = load_le<std::int32_t>(p + 4), pz = load_le<std::int32_t>(p + 8);
+    const std::uint16_t intensity = load_le<std::uint16_t>(p + 12), psrc = load_le<std::uint16_t>(p + 18);
     const std::uint8_t pbits = p[14], pclass = p[15], pangle = p[16], puser = p[17];
-    const std::uint32_t r = pbits & 7, n = (pbits >> 3) & 7, m = kReturnMap[n][r], l = level(n, r);
+    const std::uint32_t r = pbits & 7, n = (pbits >> 3) & 7, m = kReturnMap[n][r], l = kReturnLevel[n][r];
     const std::uint32_t cv = (std::uint32_t(pbits != bits) << 5) | (std::uint32_t(intensity != last_intensity[m]) << 4) |
                              (std::uint32_t(pclass != classification) << 3) | (std::uint32_t(pangle != angle) << 2) |
                              (std::uint32_t(puser != user) << 1) | std::uint32_t(psrc != source);
@@ -224,159 +92,25 @@ struct Point10Encoder {
   }
 };
 
-// GPSTIME11 v2: the decoder's sequences, chosen here (io/laz_items.h's GpsTimeState, the
-// other way).
+// GPSTIME11 v2.
 struct GpsTime11Encoder {
-  static constexpr std::int32_t kMulti = 500, kMultiMinus = -10, kUnchanged = 511, kCodeFull = 512;
-  std::uint64_t time[4] = {0, 0, 0, 0};
-  std::int32_t delta[4] = {0, 0, 0, 0};
-  std::int32_t extreme[4] = {0, 0, 0, 0};
-  std::uint32_t last = 0, next = 0;
-  SymbolModel multi_model, zero_model;
-  IntegerEncoder ic;
-
-  void init(const std::uint8_t* raw, Arena& a) {
-    time[0] = load<std::uint64_t>(raw);
-    multi_model.init(516, a);
-    zero_model.init(6, a);
-    ic.init(32, 9, a);
-  }
-  // The int64 difference, if it fits in 32 bits.
-  static bool small(std::uint64_t a, std::uint64_t b, std::int32_t& d) {
-    const std::int64_t diff = std::int64_t(a - b);
-    d = std::int32_t(diff);
-    return diff == std::int64_t(d);
-  }
-  void count_extreme(std::int32_t d) {
-    if (++extreme[last] > 3) {
-      delta[last] = d;
-      extreme[last] = 0;
-    }
-  }
-  void new_sequence(ArithmeticEncoder& e, std::uint64_t t) {
-    ic.encode(e, std::int32_t(time[last] >> 32), std::int32_t(t >> 32), 8);
-    e.write_int(std::uint32_t(t));
-    next = (next + 1) & 3;
-    last = next;
-    delta[last] = 0;
-    extreme[last] = 0;
-    time[last] = t;
-  }
-  void encode(ArithmeticEncoder& e, const std::uint8_t* p) {
-    const std::uint64_t t = load<std::uint64_t>(p);
-    for (;;) {
-      std::int32_t d;
-      if (delta[last] == 0) {
-        if (t == time[last]) {
-          e.encode_symbol(zero_model, 0);
-        } else if (small(t, time[last], d)) {
-          e.encode_symbol(zero_model, 1);
-          ic.encode(e, 0, d, 0);
-          delta[last] = d;
-          extreme[last] = 0;
-          time[last] = t;
-        } else {
-          std::uint32_t i = 1;
-          for (std::int32_t other; i < 4 && !small(t, time[(last + i) & 3], other);) ++i;
-          if (i < 4) {  // it continues another sequence
-            e.encode_symbol(zero_model, i + 2);
-            last = (last + i) & 3;
-            continue;
-          }
-          e.encode_symbol(zero_model, 2);
-          new_sequence(e, t);
-        }
-        return;
-      }
-      if (t == time[last]) {
-        e.encode_symbol(multi_model, kUnchanged);
-        return;
-      }
-      if (small(t, time[last], d)) {
-        const std::int32_t D = delta[last];
-        const float ratio = float(d) / float(D), rounded = ratio >= 0 ? ratio + 0.5f : ratio - 0.5f;
-        const std::int32_t multi = rounded >= 1e6f ? 1000000 : rounded <= -1e6f ? -1000000 : std::int32_t(rounded);
-        auto times = [](std::int32_t m, std::int32_t v) { return std::int32_t(std::uint32_t(m) * std::uint32_t(v)); };
-        if (multi == 1) {
-          e.encode_symbol(multi_model, 1);
-          ic.encode(e, D, d, 1);
-          extreme[last] = 0;
-        } else if (multi > 0 && multi < kMulti) {
-          e.encode_symbol(multi_model, std::uint32_t(multi));
-          ic.encode(e, times(multi, D), d, multi < 10 ? 2 : 3);
-        } else if (multi >= kMulti) {
-          e.encode_symbol(multi_model, kMulti);
-          ic.encode(e, times(kMulti, D), d, 4);
-          count_extreme(d);
-        } else if (multi < 0 && multi > kMultiMinus) {
-          e.encode_symbol(multi_model, std::uint32_t(kMulti - multi));
-          ic.encode(e, times(multi, D), d, 5);
-        } else if (multi < 0) {
-          e.encode_symbol(multi_model, std::uint32_t(kMulti - kMultiMinus));
-          ic.encode(e, times(kMultiMinus, D), d, 6);
-          count_extreme(d);
-        } else {
-          e.encode_symbol(multi_model, 0);
-          ic.encode(e, 0, d, 7);
-          count_extreme(d);
-        }
-        time[last] = t;
-        return;
-      }
-      std::uint32_t i = 1;
-      for (std::int32_t other; i < 4 && !small(t, time[(last + i) & 3], other);) ++i;
-      if (i < 4) {
-        e.encode_symbol(multi_model, std::uint32_t(kCodeFull) + i);
-        last = (last + i) & 3;
-        continue;
-      }
-      e.encode_symbol(multi_model, kCodeFull);
-      new_sequence(e, t);
-      return;
-    }
-  }
+  GpsTimeEncoder s;
+  void init(const std::uint8_t* raw, Arena& a) { s.init(load_le<std::uint64_t>(raw), true, a); }
+  void encode(ArithmeticEncoder& e, const std::uint8_t* p) { s.encode(e, load_le<std::uint64_t>(p)); }
 };
 
-// RGB12 v2 (io/laz_items.h's decode_rgb, the other way).
+// RGB12 v2.
 struct Rgb12Encoder {
   std::uint16_t last[3] = {0, 0, 0};
-  SymbolModel used, diff[6];
+  RgbModels models;
   void init(const std::uint8_t* raw, Arena& a) {
     std::memcpy(last, raw, 6);
-    used.init(128, a);
-    for (auto& m : diff) m.init(256, a);
+    models.init(a);
   }
   void encode(ArithmeticEncoder& e, const std::uint8_t* p) {
     std::uint16_t c[3];
     std::memcpy(c, p, 6);
-    auto changed = [](std::uint32_t a, std::uint32_t b, std::uint32_t mask) { return std::uint32_t(((a ^ b) & mask) != 0); };
-    const std::uint32_t grey =
-        changed(c[0], c[1], 0x00FF) | changed(c[0], c[2], 0x00FF) | changed(c[0], c[1], 0xFF00) | changed(c[0], c[2], 0xFF00);
-    const std::uint32_t sym = changed(last[0], c[0], 0x00FF) | (changed(last[0], c[0], 0xFF00) << 1) |
-                              (changed(last[1], c[1], 0x00FF) << 2) | (changed(last[1], c[1], 0xFF00) << 3) |
-                              (changed(last[2], c[2], 0x00FF) << 4) | (changed(last[2], c[2], 0xFF00) << 5) | (grey << 6);
-    e.encode_symbol(used, sym);
-    std::int32_t diff_l = 0, diff_h = 0;
-    if (sym & 1) {
-      diff_l = std::int32_t(c[0] & 255) - (last[0] & 255);
-      e.encode_symbol(diff[0], std::uint8_t(diff_l));
-    }
-    if (sym & 2) {
-      diff_h = std::int32_t(c[0] >> 8) - (last[0] >> 8);
-      e.encode_symbol(diff[1], std::uint8_t(diff_h));
-    }
-    if (sym & 64) {
-      if (sym & 4) e.encode_symbol(diff[2], std::uint8_t(std::int32_t(c[1] & 255) - clamp8(diff_l + (last[1] & 255))));
-      if (sym & 16) {
-        diff_l = (diff_l + std::int32_t(c[1] & 255) - (last[1] & 255)) / 2;
-        e.encode_symbol(diff[4], std::uint8_t(std::int32_t(c[2] & 255) - clamp8(diff_l + (last[2] & 255))));
-      }
-      if (sym & 8) e.encode_symbol(diff[3], std::uint8_t(std::int32_t(c[1] >> 8) - clamp8(diff_h + (last[1] >> 8))));
-      if (sym & 32) {
-        diff_h = (diff_h + std::int32_t(c[1] >> 8) - (last[1] >> 8)) / 2;
-        e.encode_symbol(diff[5], std::uint8_t(std::int32_t(c[2] >> 8) - clamp8(diff_h + (last[2] >> 8))));
-      }
-    }
+    encode_rgb(e, models, last, c);
     std::memcpy(last, c, 6);
   }
 };
@@ -428,29 +162,39 @@ void encode_chunk(const std::uint8_t* rec, std::uint64_t points, std::size_t R, 
 
 namespace {
 
-// The items of a point-wise record (type, size, version, each), and the extra bytes.
-std::vector<std::uint16_t> items_of(int format, std::size_t record_length) {
-  static constexpr std::size_t kBase[4] = {20, 28, 26, 34};
+constexpr std::size_t kBase[11] = {20, 28, 26, 34, 0, 0, 30, 36, 38, 0, 0};  // formats 0-3, 6-8
+
+bool writable(int format) { return (format >= 0 && format <= 3) || (format >= 6 && format <= 8); }
+
+// The items of a record (type, size, version, each), in record order.
+std::vector<std::uint16_t> items_of(int format, std::size_t record_length, std::uint16_t version) {
   const std::size_t extra = record_length - kBase[format];
-  std::vector<std::uint16_t> items = {laz::kPoint10, 20, 2};
-  if (format == 1 || format == 3) items.insert(items.end(), {laz::kGpsTime11, 8, 2});
-  if (format >= 2) items.insert(items.end(), {laz::kRgb12, 6, 2});
-  if (extra) items.insert(items.end(), {laz::kByte, std::uint16_t(extra), 2});
+  std::vector<std::uint16_t> items;
+  if (format <= 3) {
+    items = {laz::kPoint10, 20, version};
+    if (format == 1 || format == 3) items.insert(items.end(), {laz::kGpsTime11, 8, version});
+    if (format >= 2) items.insert(items.end(), {laz::kRgb12, 6, version});
+    if (extra) items.insert(items.end(), {laz::kByte, std::uint16_t(extra), version});
+  } else {
+    items = {laz::kPoint14, 30, version};
+    if (format == 7) items.insert(items.end(), {laz::kRgb14, 6, version});
+    if (format == 8) items.insert(items.end(), {laz::kRgbNir14, 8, version});
+    if (extra) items.insert(items.end(), {laz::kByte14, std::uint16_t(extra), version});
+  }
   return items;
 }
 
 }  // namespace
 
 std::size_t laszip_vlr_bytes(int format, std::size_t record_length) {
-  if (format < 0 || format > 3) return 0;
-  return 54 + 34 + 2 * items_of(format, record_length).size();
+  if (!writable(format) || record_length < kBase[format]) return 0;
+  return 54 + 34 + 2 * items_of(format, record_length, 0).size();
 }
 
 StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::size_t record_length, std::uint64_t data_offset,
-                               std::uint32_t chunk_size) {
-  static constexpr std::size_t kBase[4] = {20, 28, 26, 34};
-  if (format < 0 || format > 3)
-    return Status::error("LAZ writer: point format " + std::to_string(format) + " is not written yet (formats 0-3 only)");
+                               std::uint32_t chunk_size, int item_version) {
+  if (!writable(format))
+    return Status::error("LAZ writer: point format " + std::to_string(format) + " is not written (formats 0-3 and 6-8)");
   if (record_length < kBase[format] || record_length > 0xFFFF)
     return Status::error("LAZ writer: record length " + std::to_string(record_length) + " does not fit point format " +
                          std::to_string(format));
@@ -458,14 +202,20 @@ StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::s
     return Status::error("LAZ writer: " + std::to_string(records.size()) + " bytes are not whole records of " +
                          std::to_string(record_length));
   if (chunk_size == 0 || chunk_size == 0xFFFFFFFFu) return Status::error("LAZ writer: chunk size must be 1 to 2^32 - 2 points");
-  const bool gps = format == 1 || format == 3, rgb = format >= 2;
+  const bool layered = format >= 6;
+  if (item_version == 0) item_version = layered ? 3 : 2;
+  if (layered ? (item_version != 3 && item_version != 4) : item_version != 2)
+    return Status::error("LAZ writer: items version " + std::to_string(item_version) + " for point format " +
+                         std::to_string(format) + " (2 for formats 0-3; 3 or 4 for 6-8)");
+  const bool gps = format == 1 || format == 3, rgb = format == 2 || format == 3;
+  const int color = format == 7 ? 1 : format == 8 ? 2 : 0;
   const std::size_t extra = record_length - kBase[format];
   const std::uint64_t count = records.size() / record_length;
 
   LazOutput o;
   // The LASzip VLR: its header, then compressor, coder, version, options, chunk size, the
   // special EVLRs (none), the items.
-  const std::vector<std::uint16_t> items = items_of(format, record_length);
+  const std::vector<std::uint16_t> items = items_of(format, record_length, std::uint16_t(item_version));
   const std::uint16_t payload = std::uint16_t(34 + 2 * items.size());
   laz::put<std::uint16_t>(o.vlr, 0);
   char user[16] = "laszip encoded";
@@ -474,8 +224,8 @@ StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::s
   laz::put<std::uint16_t>(o.vlr, payload);
   char description[32] = "Parallax LAZ writer";
   o.vlr.insert(o.vlr.end(), description, description + 32);
-  laz::put<std::uint16_t>(o.vlr, 2);  // point-wise chunked
-  laz::put<std::uint16_t>(o.vlr, 0);  // arithmetic coder
+  laz::put<std::uint16_t>(o.vlr, layered ? 3 : 2);  // layered chunked, or point-wise chunked
+  laz::put<std::uint16_t>(o.vlr, 0);                // arithmetic coder
   o.vlr.push_back(3), o.vlr.push_back(4);
   laz::put<std::uint16_t>(o.vlr, 3);  // the LASzip version whose format this is: 3.4 r3
   laz::put<std::uint32_t>(o.vlr, 0);
@@ -491,8 +241,10 @@ StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::s
   const auto* rec = reinterpret_cast<const std::uint8_t*>(records.data());
   for (std::uint64_t first = 0; first < count; first += chunk_size) {
     const std::size_t before = stream.size();
-    laz::encode_chunk(rec + first * record_length, std::min<std::uint64_t>(chunk_size, count - first), record_length, gps, rgb,
-                      extra, stream);
+    const std::uint64_t points = std::min<std::uint64_t>(chunk_size, count - first);
+    if (layered)
+      laz::encode_layered_chunk(rec + first * record_length, points, record_length, color, extra, item_version == 4, stream);
+    else laz::encode_chunk(rec + first * record_length, points, record_length, gps, rgb, extra, stream);
     if (stream.size() - before > 0xFFFFFFFFu) return Status::error("LAZ writer: a chunk of more than 4 GiB");
     sizes.push_back(std::uint32_t(stream.size() - before));
   }

@@ -2,9 +2,10 @@
 // The mirror of io/laz.h's decoder, sharing its models (io/laz_codec.h): what encode_laz
 // writes, LazDecoder (and LASzip, laz-perf) read back to the same records, byte for byte.
 //
-// Supported so far: point formats 0-3 with LASzip's point-wise chunked compression
-// (compressor 2, items POINT10, GPSTIME11, RGB12 and BYTE of version 2). The layered items
-// of formats 6-8 are not written yet (an error says so).
+// Point formats 0-3 with LASzip's point-wise chunked compression (compressor 2, items
+// POINT10, GPSTIME11, RGB12 and BYTE of version 2) and 6-8 with its layered chunked
+// compression (compressor 3, POINT14, RGB14, RGBNIR14 and BYTE14 of version 3, LASzip's and
+// laz-perf's default, or 4). Fixed chunk sizes; the waveform formats 4, 5, 9, 10 are refused.
 #pragma once
 
 #include <cstddef>
@@ -30,7 +31,8 @@ std::size_t laszip_vlr_bytes(int format, std::size_t record_length);
 // in the written file (the chunk table's offset is absolute). The file that holds the result
 // sets its point format's bit 7 (format | 0x80), counts one more VLR and starts its point
 // data after it.
+// item_version: 0 for the default (2 for formats 0-3, 3 for 6-8), or 4 for formats 6-8.
 StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::size_t record_length, std::uint64_t data_offset,
-                               std::uint32_t chunk_size = 50000);
+                               std::uint32_t chunk_size = 50000, int item_version = 0);
 
 }  // namespace px

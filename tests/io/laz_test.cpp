@@ -386,9 +386,51 @@ TEST(LazWrite, ItsChunksAreByteForByteThoseLaszipWrote) {
   EXPECT_EQ(checked, 17);
 }
 
+TEST(LazWrite, EveryLayeredFileRoundTripsAsItemsV3AndV4) {
+  // The layered files in the data (formats 7 and 8, extra bytes, the COPC files: the two
+  // tindex ones switch scanner channel, where v3 and v4 differ), decoded, written again
+  // as items v3 and v4 in chunks of 50,000 and 1,000 points, and decoded again. Format 6:
+  // the format-7 records with their colour cut out.
+  int checked = 0;
+  for (const auto& row : manifest()) {
+    if (row.at("laz_compressor") != "3") continue;
+    SCOPED_TRACE(row.at("path"));
+    const std::vector<char> file = read_file(kData + "/" + row.at("path"));
+    const auto f = test::read_las_facts(file);
+    StatusOr<std::vector<char>> records = decode_all(file, row.at("path"));
+    ASSERT_TRUE(records.ok()) << records.status().message();
+    std::vector<std::pair<int, std::vector<char>>> sets = {{f->format, records.value()}};
+    if (f->format == 7) {
+      std::vector<char> six;
+      for (std::size_t i = 0; i < f->count; ++i) {
+        const char* r = records.value().data() + i * f->record_length;
+        six.insert(six.end(), r, r + 30);
+        six.insert(six.end(), r + 36, r + f->record_length);
+      }
+      sets.push_back({6, six});
+    }
+    for (const auto& [format, recs] : sets) {
+      const std::size_t R = recs.size() / f->count;
+      for (int version : {3, 4}) {
+        for (std::uint32_t chunk : {50000u, 1000u}) {
+          SCOPED_TRACE(std::to_string(format) + " v" + std::to_string(version) + " chunk " + std::to_string(chunk));
+          StatusOr<std::vector<char>> laz = test::laz14_of_records(file, recs, format, R, chunk, version);
+          ASSERT_TRUE(laz.ok()) << laz.status().message();
+          StatusOr<std::vector<char>> back = decode_all(laz.value(), "w.laz");
+          ASSERT_TRUE(back.ok()) << back.status().message();
+          EXPECT_TRUE(back.value() == recs);
+        }
+      }
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 6);  // the format-8 survey, ellipsoid-1.4 and four COPC files
+}
+
 TEST(LazWrite, WhatItCannotWriteIsAnError) {
   std::vector<char> records(30 * 4);
-  EXPECT_FALSE(encode_laz(records, 6, 30, 1000).ok());                                    // layered formats: not yet
+  EXPECT_FALSE(encode_laz(records, 5, 30, 1000).ok());                                    // waveforms
+  EXPECT_FALSE(encode_laz(records, 6, 30, 1000, 50000, 2).ok());                          // layered formats: items v3 or v4
   EXPECT_FALSE(encode_laz(records, 1, 27, 1000).ok());                                    // shorter than format 1's 28 bytes
   EXPECT_FALSE(encode_laz(records, 0, 20, 1000, 0).ok());                                 // chunks of no points
   EXPECT_FALSE(encode_laz(std::span<const char>(records.data(), 25), 0, 20, 1000).ok());  // not whole records

@@ -97,4 +97,30 @@ inline StatusOr<std::vector<char>> las_to_laz(const std::vector<char>& las, std:
   return out;
 }
 
+// A LAS 1.4 LAZ file holding records (count * record_length bytes of point format `format`):
+// the 375-byte header of `like` (a LAS 1.4 file: its scale, offset and bounds), no VLR but
+// the LASzip VLR, no EVLRs, the points compressed by encode_laz.
+inline StatusOr<std::vector<char>> laz14_of_records(const std::vector<char>& like, std::span<const char> records, int format,
+                                                    std::size_t record_length, std::uint32_t chunk_size, int item_version) {
+  if (like.size() < 375 || std::uint8_t(like[25]) != 4) return Status::error("laz14_of_records: not a LAS 1.4 header");
+  const std::uint64_t data_offset = 375 + laszip_vlr_bytes(format, record_length);
+  PX_ASSIGN_OR_RETURN(LazOutput z, encode_laz(records, format, record_length, data_offset, chunk_size, item_version));
+  std::vector<char> out(like.begin(), like.begin() + 375);
+  const std::uint16_t header = 375, length = std::uint16_t(record_length);
+  const std::uint32_t offset = std::uint32_t(data_offset), vlrs = 1, legacy = 0, evlrs = 0;
+  const std::uint64_t count = records.size() / record_length, evlr_start = 0;
+  std::memcpy(out.data() + 94, &header, 2);
+  std::memcpy(out.data() + 96, &offset, 4);
+  std::memcpy(out.data() + 100, &vlrs, 4);
+  out[104] = char(format | 0x80);
+  std::memcpy(out.data() + 105, &length, 2);
+  std::memcpy(out.data() + 107, &legacy, 4);
+  std::memcpy(out.data() + 235, &evlr_start, 8);
+  std::memcpy(out.data() + 243, &evlrs, 4);
+  std::memcpy(out.data() + 247, &count, 8);
+  out.insert(out.end(), z.vlr.begin(), z.vlr.end());
+  out.insert(out.end(), z.points.begin(), z.points.end());
+  return out;
+}
+
 }  // namespace px::test
