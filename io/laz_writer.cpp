@@ -1,0 +1,268 @@
+// LASzip's encoder for point formats 0-3 (compressor 2, items v2): the range encoder, the
+// integer compressor, the POINT10, GPSTIME11, RGB12 and BYTE item encoders, the chunks, the
+// chunk table and the LASzip VLR. Each item encoder mirrors its decoder in
+// io/laz_pointwise.cpp and keeps the same state, so that a round trip is exact.
+#include "io/laz_writer.h"
+
+#include <algorithm>
+#include <cstring>
+#include <memory>
+#include <string>
+
+#include "io/laz_codec.h"
+#include "io/laz_encoder.h"
+#include "io/laz_internal.h"
+#include "io/laz_items.h"
+
+namespace px {
+namespace laz {
+namespace {
+
+template <typename T>
+void put(std::vector<char>& out, T v) {
+  const auto* p = reinterpret_cast<const char*>(&v);
+  out.insert(out.end(), p, p + sizeof v);
+}
+
+// POINT10 v2 (io/laz_pointwise.cpp's Point10, the other way).
+struct Point10Encoder {
+  std::int32_t x = 0, y = 0, z = 0;
+  std::uint16_t source = 0;
+  std::uint8_t bits = 0, classification = 0, angle = 0, user = 0;
+  std::uint16_t last_intensity[16] = {};
+  Median5 dx_median[16], dy_median[16];
+  std::int32_t last_z[8] = {};
+  SymbolModel changed, angle_model[2], bits_model[256], class_model[256], user_model[256];
+  IntegerEncoder ic_intensity, ic_source, ic_dx, ic_dy, ic_z;
+
+  void init(const std::uint8_t* raw, Arena& a) {
+    x = load_le<std::int32_t>(raw);
+    y = load_le<std::int32_t>(raw + 4);
+    z = load_le<std::int32_t>(raw + 8);
+    bits = raw[14];
+    classification = raw[15];
+    angle = raw[16];
+    user = raw[17];
+    source = load_le<std::uint16_t>(raw + 18);
+    changed.init(64, a);
+    angle_model[0].init(256, a);
+    angle_model[1].init(256, a);
+    ic_intensity.init(16, 4, a);
+    ic_source.init(16, 1, a);
+    ic_dx.init(32, 2, a);
+    ic_dy.init(32, 22, a);
+    ic_z.init(32, 20, a);
+  }
+
+  static SymbolModel& lazy(SymbolModel& m, Arena& a) {
+    if (!m.ready()) m.init(256, a);
+    return m;
+  }
+
+  void encode(ArithmeticEncoder& e, Arena& a, const std::uint8_t* p) {
+    const std::int32_t px = load_le<std::int32_t>(p), py = load_le<std::int32_t>(p + 4), pz = load_le<std::int32_t>(p + 8);
+    const std::uint16_t intensity = load_le<std::uint16_t>(p + 12), psrc = load_le<std::uint16_t>(p + 18);
+    const std::uint8_t pbits = p[14], pclass = p[15], pangle = p[16], puser = p[17];
+    const std::uint32_t r = pbits & 7, n = (pbits >> 3) & 7, m = kReturnMap[n][r], l = kReturnLevel[n][r];
+    const std::uint32_t cv = (std::uint32_t(pbits != bits) << 5) | (std::uint32_t(intensity != last_intensity[m]) << 4) |
+                             (std::uint32_t(pclass != classification) << 3) | (std::uint32_t(pangle != angle) << 2) |
+                             (std::uint32_t(puser != user) << 1) | std::uint32_t(psrc != source);
+    e.encode_symbol(changed, cv);
+    if (cv & 32) e.encode_symbol(lazy(bits_model[bits], a), pbits);
+    if (cv & 16) {
+      ic_intensity.encode(e, last_intensity[m], intensity, m < 3 ? m : 3);
+      last_intensity[m] = intensity;
+    }
+    if (cv & 8) e.encode_symbol(lazy(class_model[classification], a), pclass);
+    if (cv & 4) e.encode_symbol(angle_model[(pbits >> 6) & 1], std::uint8_t(pangle - angle));
+    if (cv & 2) e.encode_symbol(lazy(user_model[user], a), puser);
+    if (cv & 1) ic_source.encode(e, source, psrc, 0);
+    const std::uint32_t single = n == 1;
+    std::int32_t diff = std::int32_t(std::uint32_t(px) - std::uint32_t(x));
+    ic_dx.encode(e, dx_median[m].get(), diff, single);
+    dx_median[m].add(diff);
+    std::uint32_t k = ic_dx.k();
+    diff = std::int32_t(std::uint32_t(py) - std::uint32_t(y));
+    ic_dy.encode(e, dy_median[m].get(), diff, single + (k < 20 ? k & ~1u : 20));
+    dy_median[m].add(diff);
+    k = (ic_dx.k() + ic_dy.k()) / 2;
+    ic_z.encode(e, last_z[l], pz, single + (k < 18 ? k & ~1u : 18));
+    last_z[l] = pz;
+    x = px, y = py, z = pz, source = psrc, bits = pbits, classification = pclass, angle = pangle, user = puser;
+  }
+};
+
+// GPSTIME11 v2.
+struct GpsTime11Encoder {
+  GpsTimeEncoder s;
+  void init(const std::uint8_t* raw, Arena& a) { s.init(load_le<std::uint64_t>(raw), true, a); }
+  void encode(ArithmeticEncoder& e, const std::uint8_t* p) { s.encode(e, load_le<std::uint64_t>(p)); }
+};
+
+// RGB12 v2.
+struct Rgb12Encoder {
+  std::uint16_t last[3] = {0, 0, 0};
+  RgbModels models;
+  void init(const std::uint8_t* raw, Arena& a) {
+    std::memcpy(last, raw, 6);
+    models.init(a);
+  }
+  void encode(ArithmeticEncoder& e, const std::uint8_t* p) {
+    std::uint16_t c[3];
+    std::memcpy(c, p, 6);
+    encode_rgb(e, models, last, c);
+    std::memcpy(last, c, 6);
+  }
+};
+
+// BYTE v2: each extra byte's difference to the last point's.
+struct BytesEncoder {
+  std::vector<std::uint8_t> last;
+  std::vector<SymbolModel> models;
+  void init(const std::uint8_t* raw, std::size_t n, Arena& a) {
+    last.assign(raw, raw + n);
+    models.assign(n, SymbolModel{});
+    for (auto& m : models) m.init(256, a);
+  }
+  void encode(ArithmeticEncoder& e, const std::uint8_t* p) {
+    for (std::size_t i = 0; i < last.size(); ++i) {
+      e.encode_symbol(models[i], std::uint8_t(p[i] - last[i]));
+      last[i] = p[i];
+    }
+  }
+};
+
+// One chunk: its first record raw, then every other record's items in one coded stream.
+void encode_chunk(const std::uint8_t* rec, std::uint64_t points, std::size_t R, bool gps, bool rgb, std::size_t extra,
+                  std::vector<std::uint8_t>& out) {
+  out.insert(out.end(), rec, rec + R);
+  auto arena = std::make_unique<Arena>();
+  auto point = std::make_unique<Point10Encoder>();
+  GpsTime11Encoder time;
+  Rgb12Encoder color;
+  BytesEncoder bytes;
+  const std::size_t rgb_at = gps ? 28 : 20, bytes_at = rgb_at + (rgb ? 6 : 0);
+  point->init(rec, *arena);
+  if (gps) time.init(rec + 20, *arena);
+  if (rgb) color.init(rec + rgb_at, *arena);
+  if (extra) bytes.init(rec + bytes_at, extra, *arena);
+  ArithmeticEncoder e(out);
+  for (std::uint64_t i = 1; i < points; ++i) {
+    const std::uint8_t* p = rec + i * R;
+    point->encode(e, *arena, p);
+    if (gps) time.encode(e, p + 20);
+    if (rgb) color.encode(e, p + rgb_at);
+    if (extra) bytes.encode(e, p + bytes_at);
+  }
+  e.done();
+}
+
+}  // namespace
+}  // namespace laz
+
+namespace {
+
+constexpr std::size_t kBase[11] = {20, 28, 26, 34, 0, 0, 30, 36, 38, 0, 0};  // formats 0-3, 6-8
+
+bool writable(int format) { return (format >= 0 && format <= 3) || (format >= 6 && format <= 8); }
+
+// The items of a record (type, size, version, each), in record order.
+std::vector<std::uint16_t> items_of(int format, std::size_t record_length, std::uint16_t version) {
+  const std::size_t extra = record_length - kBase[format];
+  std::vector<std::uint16_t> items;
+  if (format <= 3) {
+    items = {laz::kPoint10, 20, version};
+    if (format == 1 || format == 3) items.insert(items.end(), {laz::kGpsTime11, 8, version});
+    if (format >= 2) items.insert(items.end(), {laz::kRgb12, 6, version});
+    if (extra) items.insert(items.end(), {laz::kByte, std::uint16_t(extra), version});
+  } else {
+    items = {laz::kPoint14, 30, version};
+    if (format == 7) items.insert(items.end(), {laz::kRgb14, 6, version});
+    if (format == 8) items.insert(items.end(), {laz::kRgbNir14, 8, version});
+    if (extra) items.insert(items.end(), {laz::kByte14, std::uint16_t(extra), version});
+  }
+  return items;
+}
+
+}  // namespace
+
+std::size_t laszip_vlr_bytes(int format, std::size_t record_length) {
+  if (!writable(format) || record_length < kBase[format]) return 0;
+  return 54 + 34 + 2 * items_of(format, record_length, 0).size();
+}
+
+StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::size_t record_length, std::uint64_t data_offset,
+                               std::uint32_t chunk_size, int item_version) {
+  if (!writable(format))
+    return Status::error("LAZ writer: point format " + std::to_string(format) + " is not written (formats 0-3 and 6-8)");
+  if (record_length < kBase[format] || record_length > 0xFFFF)
+    return Status::error("LAZ writer: record length " + std::to_string(record_length) + " does not fit point format " +
+                         std::to_string(format));
+  if (records.size() % record_length != 0)
+    return Status::error("LAZ writer: " + std::to_string(records.size()) + " bytes are not whole records of " +
+                         std::to_string(record_length));
+  if (chunk_size == 0 || chunk_size == 0xFFFFFFFFu) return Status::error("LAZ writer: chunk size must be 1 to 2^32 - 2 points");
+  const bool layered = format >= 6;
+  if (item_version == 0) item_version = layered ? 3 : 2;
+  if (layered ? (item_version != 3 && item_version != 4) : item_version != 2)
+    return Status::error("LAZ writer: items version " + std::to_string(item_version) + " for point format " +
+                         std::to_string(format) + " (2 for formats 0-3; 3 or 4 for 6-8)");
+  const bool gps = format == 1 || format == 3, rgb = format == 2 || format == 3;
+  const int color = format == 7 ? 1 : format == 8 ? 2 : 0;
+  const std::size_t extra = record_length - kBase[format];
+  const std::uint64_t count = records.size() / record_length;
+
+  LazOutput o;
+  // The LASzip VLR: its header, then compressor, coder, version, options, chunk size, the
+  // special EVLRs (none), the items.
+  const std::vector<std::uint16_t> items = items_of(format, record_length, std::uint16_t(item_version));
+  const std::uint16_t payload = std::uint16_t(34 + 2 * items.size());
+  laz::put<std::uint16_t>(o.vlr, 0);
+  char user[16] = "laszip encoded";
+  o.vlr.insert(o.vlr.end(), user, user + 16);
+  laz::put<std::uint16_t>(o.vlr, 22204);
+  laz::put<std::uint16_t>(o.vlr, payload);
+  char description[32] = "Parallax LAZ writer";
+  o.vlr.insert(o.vlr.end(), description, description + 32);
+  laz::put<std::uint16_t>(o.vlr, layered ? 3 : 2);  // layered chunked, or point-wise chunked
+  laz::put<std::uint16_t>(o.vlr, 0);                // arithmetic coder
+  o.vlr.push_back(3), o.vlr.push_back(4);
+  laz::put<std::uint16_t>(o.vlr, 3);  // the LASzip version whose format this is: 3.4 r3
+  laz::put<std::uint32_t>(o.vlr, 0);
+  laz::put<std::uint32_t>(o.vlr, chunk_size);
+  laz::put<std::int64_t>(o.vlr, -1);
+  laz::put<std::int64_t>(o.vlr, -1);
+  laz::put<std::uint16_t>(o.vlr, std::uint16_t(items.size() / 3));
+  for (std::uint16_t v : items) laz::put(o.vlr, v);
+
+  // The chunks, then the table of their sizes (coded against the previous size).
+  std::vector<std::uint8_t> stream;
+  std::vector<std::uint32_t> sizes;
+  const auto* rec = reinterpret_cast<const std::uint8_t*>(records.data());
+  for (std::uint64_t first = 0; first < count; first += chunk_size) {
+    const std::size_t before = stream.size();
+    const std::uint64_t points = std::min<std::uint64_t>(chunk_size, count - first);
+    if (layered)
+      laz::encode_layered_chunk(rec + first * record_length, points, record_length, color, extra, item_version == 4, stream);
+    else laz::encode_chunk(rec + first * record_length, points, record_length, gps, rgb, extra, stream);
+    if (stream.size() - before > 0xFFFFFFFFu) return Status::error("LAZ writer: a chunk of more than 4 GiB");
+    sizes.push_back(std::uint32_t(stream.size() - before));
+  }
+  laz::put<std::int64_t>(o.points, std::int64_t(data_offset + 8 + stream.size()));
+  o.points.insert(o.points.end(), stream.begin(), stream.end());
+  laz::put<std::uint32_t>(o.points, 0);
+  laz::put<std::uint32_t>(o.points, std::uint32_t(sizes.size()));
+  if (!sizes.empty()) {
+    std::vector<std::uint8_t> table;
+    laz::Arena arena;
+    laz::ArithmeticEncoder e(table);
+    laz::IntegerEncoder ic;
+    ic.init(32, 2, arena);
+    for (std::size_t i = 0; i < sizes.size(); ++i) ic.encode(e, i ? std::int32_t(sizes[i - 1]) : 0, std::int32_t(sizes[i]), 1);
+    e.done();
+    o.points.insert(o.points.end(), table.begin(), table.end());
+  }
+  return o;
+}
+
+}  // namespace px
