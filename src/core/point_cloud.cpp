@@ -31,6 +31,38 @@ void min_max(const float* p, std::size_t n, float& lo, float& hi) {
 
 }  // namespace
 
+namespace {
+
+template <typename T>
+void compact(std::vector<T>& v, std::span<const std::uint8_t> keep) {
+  if (v.empty()) return;
+  PX_ASSERT(v.size() == keep.size());
+  std::size_t to = 0;
+  for (std::size_t i = 0; i < keep.size(); ++i)
+    if (keep[i]) v[to++] = v[i];
+  v.resize(to);
+}
+
+}  // namespace
+
+std::size_t keep_points(PointCloud& c, std::span<const std::uint8_t> keep) {
+  PX_ASSERT(keep.size() == c.size());
+  for (auto* v : {&c.x, &c.y, &c.z, &c.radius, &c.intensity, &c.scan_angle}) compact(*v, keep);
+  for (auto* v : {&c.classification, &c.class_flags, &c.return_number, &c.return_count}) compact(*v, keep);
+  compact(c.color, keep);
+  compact(c.gps_time, keep);
+  compact(c.color16, keep);
+  return c.size();
+}
+
+void clear_file_columns(PointCloud& c) {
+  for (auto* v : {&c.intensity, &c.scan_angle}) v->clear();
+  for (auto* v : {&c.classification, &c.class_flags, &c.return_number, &c.return_count}) v->clear();
+  c.gps_time.clear();
+  c.color16.clear();
+  c.quantization.reset();
+}
+
 Bounds bounds(const PointCloud& cloud) { return bounds(cloud, 0, cloud.size()); }
 
 Bounds bounds(const PointCloud& cloud, std::size_t begin, std::size_t end) {

@@ -1,10 +1,25 @@
 // A point set as structure of arrays. Positions are float offsets in metres from a
 // double-precision origin, so georeferenced scans (hundreds of km) keep millimetre detail.
+//
+// Besides position, colour and radius (what a view splats), a cloud carries what its file
+// said about each point, each column empty when the file has none (nothing is paid for an
+// absent one): intensity, and LiDAR's (LAS) classification, return number and count, scan
+// angle, GPS time and 16-bit colour, and the file's quantisation. Who keeps them:
+//  - the readers fill them, and copying a cloud (FramePlacer's turn) keeps them;
+//  - keep_points filters every column alike (--classes, scene/color.h);
+//  - what is made of points rather than copied from them holds position, colour and radius
+//    only: the level-of-detail levels (lod/lod.h, level 0 included: it is reordered for
+//    splatting), the accumulated voxels (source/accumulator.h) and the network stream's
+//    frames (stream/frame_codec.h);
+//  - turning or placing a cloud (orient_up, apply_placement) drops the quantisation, which
+//    describes the file's own coordinates.
 #pragma once
 
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
+#include <span>
 #include <vector>
 
 namespace px {
@@ -23,13 +38,40 @@ constexpr std::uint8_t blue(Rgba8 c) { return std::uint8_t(c >> 16); }
 // meshes: Y).
 enum class Axis : std::uint8_t { X = 0, Y = 1, Z = 2 };
 
+// A colour as the file stored it, 16 bits a channel (LAS RGB).
+struct Rgb16 {
+  std::uint16_t r = 0, g = 0, b = 0;
+  bool operator==(const Rgb16&) const = default;
+};
+
+// How the file stored coordinates: world = integer * scale + offset per axis (LAS), so a
+// writer can keep the file's resolution and its integers exactly.
+struct Quantization {
+  std::array<double, 3> scale{1, 1, 1}, offset{0, 0, 0};
+  bool operator==(const Quantization&) const = default;
+};
+
+// Per-point classification flags (LAS): bit 0 synthetic, 1 key-point, 2 withheld, 3 overlap
+// (LAS 1.4 formats 6-10 only).
+enum ClassFlag : std::uint8_t { kSynthetic = 1, kKeyPoint = 2, kWithheld = 4, kOverlap = 8 };
+
 struct PointCloud {
   std::array<double, 3> origin{0, 0, 0};  // metres; world = origin + (x, y, z)
   std::vector<float> x, y, z;             // offsets from origin, metres
   std::vector<Rgba8> color;               // empty until coloured
   std::vector<float> radius;              // splat radius in metres; empty until estimated
   std::vector<float> intensity;           // the file's per-point intensity (LAS, PLY's intensity); empty if none
+  // LiDAR's columns (LAS), each empty when the file has none.
+  std::vector<std::uint8_t> classification;  // the ASPRS class (LAS 1.4 table 17: 2 ground, 6 building, ...)
+  std::vector<std::uint8_t> class_flags;     // ClassFlag bits
+  std::vector<std::uint8_t> return_number;   // 1-based pulse return (0 in files that leave it unset)
+  std::vector<std::uint8_t> return_count;    // returns of its pulse
+  std::vector<float> scan_angle;             // degrees off nadir, as the file gives it (legacy: whole degrees)
+  std::vector<double> gps_time;              // the file's GPS time (seconds; week or adjusted standard time)
+  std::vector<Rgb16> color16;                // the file's colour as stored (16-bit), where it has RGB
+  std::optional<Quantization> quantization;  // the file's coordinates' (LAS); empty once turned or placed
   bool has_file_color = false;            // colour came from the file (not a shading rule)
+  bool categorical_color = false;         // colour is a palette of classes (scene/color.h): not to be averaged
   Axis up = Axis::Y;                      // the file format's up axis (LAS: Z); scene/color.h turns it to y
   std::size_t dropped = 0;                // points read but dropped (NaN or infinite)
 
@@ -37,6 +79,13 @@ struct PointCloud {
   void reserve(std::size_t n) { x.reserve(n); y.reserve(n); z.reserve(n); }
   void push(float px_, float py_, float pz_) { x.push_back(px_); y.push_back(py_); z.push_back(pz_); }
 };
+
+// Keeps the points i with keep[i] != 0, in order, in every column that has them (keep.size()
+// == size()). Returns how many remain.
+std::size_t keep_points(PointCloud& cloud, std::span<const std::uint8_t> keep);
+// Empties what the file said beyond position and colour (intensity, the LiDAR columns, the
+// quantisation), keeping the memory: for a cloud made of other points (accumulated voxels).
+void clear_file_columns(PointCloud& cloud);
 
 struct Bounds {
   std::array<float, 3> min{0, 0, 0}, max{0, 0, 0};

@@ -53,6 +53,7 @@ void apply_placement(PointCloud& cloud, const Placement& p) {
   }
   for (float& r : cloud.radius) r = float(r * p.scale);
   cloud.origin = {0, 0, 0};
+  cloud.quantization.reset();  // the file's coordinates' (core/point_cloud.h)
 }
 
 Placement fit_to_display(PointCloud& cloud, const Display& d, FitMode mode) {

@@ -138,7 +138,7 @@ void VoxelAccumulator::extract(PointCloud& out) const {
   out.origin = {0, 0, 0};
   for (auto* v : {&out.x, &out.y, &out.z, &out.radius}) v->clear();
   out.color.clear();
-  out.intensity.clear();
+  clear_file_columns(out);  // a voxel is many points: their classes, returns and times are not kept
   out.reserve(m.alive);
   out.color.reserve(m.alive);
   out.radius.reserve(m.alive);
