@@ -1,6 +1,6 @@
 # io/: file formats. px_io reads and writes point clouds (cloud_io.h: PLY, Draco, PCD, LAS, OpenVDB points) and images (PNG).
 add_library(px_io file_io.cpp cloud_io.cpp ply.cpp draco.cpp las.cpp pcd.cpp vdb.cpp png_io.cpp)
 target_include_directories(px_io PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(px_io PUBLIC px_core PRIVATE PNG::PNG draco::draco pcl_io OpenVDB::openvdb parallax_warnings)
+target_link_libraries(px_io PUBLIC px_core PRIVATE PNG::PNG draco::draco pcl_io OpenVDB::openvdb TBB::tbb parallax_warnings)
 # PCL is private: only pcd.cpp sees its headers (and draco.cpp Draco's, vdb.cpp OpenVDB's).
 target_include_directories(px_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})

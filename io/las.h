@@ -1,21 +1,37 @@
-// LAS point clouds (ASPRS LAS 1.0 to 1.4, point data formats 0 to 3), read without a library.
+// LAS point clouds (ASPRS LAS 1.0 to 1.4, point data formats 0 to 10), read without a library.
 //
 // Coordinates are the file's int32 X, Y, Z times the header's scale plus its offset, in
 // double precision, stored as float offsets from the first point (the origin), rounded
-// once: a georeferenced survey keeps its millimetres. Records longer than the format's
-// minimum (extra bytes) are accepted and the extra bytes skipped. Colour: formats 2 and 3
-// carry RGB (16-bit nominally; files that store 8-bit values are detected and kept as
-// is); formats 0 and 1 have none. Every format's intensity is kept as it is (0..65535) in
+// once: a georeferenced survey keeps its millimetres; the scale and offset are kept as the
+// cloud's quantization. Records longer than the format's minimum (extra bytes) are accepted
+// and the extra bytes skipped; so are formats 4, 5, 9 and 10's wave packet descriptors (the
+// waveforms themselves are not read). Colour: formats 2, 3, 5, 7, 8 and 10 carry RGB, kept as
+// stored in PointCloud::color16 and as 8 bits in PointCloud::color (the high byte; files that
+// store 8-bit values in the 16-bit fields are detected and kept as they are); format 8 and
+// 10's NIR is skipped. Every format's intensity is kept as it is (0..65535) in
 // PointCloud::intensity, not turned into colour (scene/color.h decides how to colour), and
-// the cloud's up axis is Z. LAZ (compressed LAS) is recognised and refused.
+// the cloud's up axis is Z.
 //
-// The bytes are untrusted: every header value is checked, and the point count against the
-// bytes that follow the point data offset, before anything is allocated. Errors name the
-// file and the byte offset of the offending header field.
+// The LiDAR columns (core/point_cloud.h), from each record:
+//   format     classification          flags                   returns        scan angle
+//   0-5        byte 15, bits 0-4       bits 5-7 of byte 15     byte 14, 3+3   int8 byte 16, degrees
+//   6-10       byte 16, all 8 bits     bits 0-3 of byte 15     byte 14, 4+4   int16 at 18, x 0.006 degrees
+// and GPS time (double) at byte 20 (formats 1, 3, 4, 5) or 22 (6-10).
+//
+// LAZ (the records compressed by LASzip, io/laz.h) is read through LazDecoder when the
+// program is built with it, its chunks decoded in parallel; otherwise refused.
+//
+// The bytes are untrusted: every header value is checked, the point count against the bytes
+// that follow the point data offset and the VLRs against the header, before anything is
+// allocated. Errors name the file and the byte offset of the offending field.
 #pragma once
 
+#include <array>
+#include <cstddef>
+#include <cstdint>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "core/point_cloud.h"
 #include "core/status.h"
@@ -24,5 +40,51 @@ namespace px {
 
 // name is used in error messages.
 StatusOr<PointCloud> parse_las(std::span<const char> bytes, const std::string& name);
+
+// A variable-length record (VLR, after the header) or an extended one (EVLR, LAS 1.4, after
+// the points), as the file lists it.
+struct LasVlr {
+  std::string user_id;       // "LASF_Projection", "LASF_Spec", "laszip encoded", ...
+  std::uint16_t record_id = 0;
+  std::string description;
+  std::size_t data_offset = 0;  // its payload's first byte in the file
+  std::size_t data_bytes = 0;
+  bool extended = false;
+};
+
+// One field of the extra bytes VLR (LASF_Spec, record 4; LAS 1.4 R15 table 24).
+struct LasExtraField {
+  std::string name, description;
+  int data_type = 0;       // 0: untyped bytes; 1..10: uint8, int8, uint16, int16, uint32, int32, uint64, int64, float, double
+  std::size_t bytes = 0;   // bytes it takes in each record
+};
+
+// What the public header and the VLRs say, as a LAS user reads them (`parallax info`).
+struct LasHeaderInfo {
+  int version_major = 1, version_minor = 0;
+  int format = 0;                 // point data format, LAZ's compression bits cleared
+  bool compressed = false;        // LAZ
+  std::size_t record_length = 0;  // bytes of one (uncompressed) record
+  std::uint64_t count = 0;
+  std::array<std::uint64_t, 15> points_by_return{};  // as the header says (legacy: the first 5)
+  Quantization quantization;
+  std::array<double, 3> min{}, max{};  // the header's bounds, file coordinates
+  std::string system_id, software;
+  std::vector<LasVlr> vlrs;             // VLRs then EVLRs, in file order
+  std::vector<LasExtraField> extra;     // from the extra bytes VLR, in record order
+  std::size_t extra_bytes = 0;          // bytes a record holds beyond its format's minimum
+  // The CRS VLR's description: "WKT: NAME" (record 2112: the first quoted name of the WKT)
+  // or "GeoTIFF keys: NAME=VALUE, ..." (record 34735: key ids named, values not looked up),
+  // or empty when the file has neither.
+  std::string crs;
+};
+
+// Reads and checks the header and the VLRs (both kinds): a VLR running past the point data
+// (or an EVLR past the file) is an error naming its byte offset.
+StatusOr<LasHeaderInfo> read_las_header(std::span<const char> bytes, const std::string& name);
+
+// The ASPRS LAS 1.4 class name of code c (table 17): "ground", "high vegetation", ...;
+// "reserved" for 19..63 and "user defined" for 64..255.
+const char* las_class_name(int c);
 
 }  // namespace px

@@ -4,7 +4,9 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <sstream>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -18,14 +20,18 @@ namespace {
 struct LasPoint {
   std::int32_t x = 0, y = 0, z = 0;
   std::uint16_t intensity = 0, r = 0, g = 0, b = 0;
+  std::uint8_t cls = 0, flags = 0, ret = 1, rets = 1;  // flags: synthetic, key-point, withheld, overlap (bits 0-3)
+  std::int16_t angle = 0;                              // legacy: whole degrees (int8); 6-10: units of 0.006 degrees
+  double gps = 0;
 };
 
 // What a LAS file holds, written by write_las below as the ASPRS spec lays it out.
 struct LasSpec {
   int minor = 2;               // LAS 1.minor
-  int format = 0;              // point data format 0..3 (more to test refusals)
+  int format = 0;              // point data format 0..10 (more to test refusals)
   int extra = 0;               // extra bytes per record
-  int vlr_bytes = 0;           // bytes between the header and the points (VLRs; not parsed)
+  int vlr_bytes = 0;           // bytes between the header and the points after the VLRs (not parsed)
+  std::string vlrs;            // whole VLRs (vlr() below), counted in the header
   bool legacy_count = true;    // 1.4: also fill the 32-bit count
   double scale[3] = {0.001, 0.001, 0.001};
   double offset[3] = {500000.0, 4000000.0, 0.0};
@@ -37,18 +43,32 @@ void put_at(std::string& s, std::size_t at, T v) {
   std::memcpy(s.data() + at, &v, sizeof v);
 }
 
-constexpr int kMinRecord[4] = {20, 28, 26, 34};
+// Each format's minimum record, GPS time's and RGB's byte (0: none), as the ASPRS spec lays
+// them out (LAS 1.4 R15 tables 7-17).
+constexpr int kMinRecord[11] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
+constexpr int kGpsAt[11] = {0, 20, 0, 20, 20, 20, 22, 22, 22, 22, 22};
+constexpr int kRgbAt[11] = {0, 0, 20, 28, 0, 28, 0, 30, 30, 0, 30};
 
 std::string write_las(const LasSpec& spec) {
   const std::size_t header = spec.minor >= 4 ? 375 : spec.minor == 3 ? 235 : 227;
-  const std::size_t record = std::size_t(kMinRecord[spec.format & 3] + spec.extra);
-  std::string s(header + std::size_t(spec.vlr_bytes), '\0');
+  const int f = spec.format <= 10 ? spec.format : spec.format & 3;
+  const std::size_t record = std::size_t(kMinRecord[f] + spec.extra);
+  std::string s(header, '\0');
+  s += spec.vlrs;
+  s += std::string(std::size_t(spec.vlr_bytes), '\0');
   std::memcpy(s.data(), "LASF", 4);
   s[24] = 1;
   s[25] = char(spec.minor);
   std::memcpy(s.data() + 26, "parallax test", 13);
   put_at<std::uint16_t>(s, 94, std::uint16_t(header));
   put_at<std::uint32_t>(s, 96, std::uint32_t(s.size()));
+  std::uint32_t vlr_count = 0;
+  for (std::size_t at = 0; at < spec.vlrs.size(); ++vlr_count) {
+    std::uint16_t length;
+    std::memcpy(&length, spec.vlrs.data() + at + 20, 2);
+    at += 54 + length;
+  }
+  put_at<std::uint32_t>(s, 100, vlr_count);
   s[104] = char(spec.format);
   put_at<std::uint16_t>(s, 105, std::uint16_t(record));
   const auto n = std::uint32_t(spec.points.size());
@@ -64,9 +84,18 @@ std::string write_las(const LasSpec& spec) {
     put_at(rec, 4, p.y);
     put_at(rec, 8, p.z);
     put_at(rec, 12, p.intensity);
-    if (spec.format == 1 || spec.format == 3) put_at(rec, 20, 12345.678);  // GPS time
-    const std::size_t rgb = spec.format == 2 ? 20 : 28;
-    if (spec.format == 2 || spec.format == 3) {
+    if (f <= 5) {  // legacy: returns 3 + 3 bits (scan direction, edge: set, to be ignored), class 5 bits + 3 flags
+      rec[14] = char(p.ret | p.rets << 3 | 0xC0);
+      rec[15] = char(p.cls | (p.flags & 7) << 5);
+      rec[16] = char(std::int8_t(p.angle));
+    } else {  // 1.4: returns 4 + 4 bits, 4 flags then channel, direction, edge; the class a whole byte
+      rec[14] = char(p.ret | p.rets << 4);
+      rec[15] = char(p.flags | 0xF0);
+      rec[16] = char(p.cls);
+      put_at(rec, 18, p.angle);
+    }
+    if (kGpsAt[f]) put_at(rec, std::size_t(kGpsAt[f]), p.gps);
+    if (const std::size_t rgb = std::size_t(kRgbAt[f])) {
       put_at(rec, rgb, p.r);
       put_at(rec, rgb + 2, p.g);
       put_at(rec, rgb + 4, p.b);
@@ -78,6 +107,27 @@ std::string write_las(const LasSpec& spec) {
 
 std::span<const char> bytes_of(const std::string& s) { return {s.data(), s.size()}; }
 
+// A VLR as LAS 1.4 R15 table 15 lays it out: reserved, user id (16), record id, length
+// after the header, description (32), then the payload.
+std::string vlr(const std::string& user, std::uint16_t record, const std::string& payload, const std::string& description = "") {
+  std::string v(54, '\0');
+  std::memcpy(v.data() + 2, user.data(), std::min<std::size_t>(16, user.size()));
+  put_at(v, 18, record);
+  put_at(v, 20, std::uint16_t(payload.size()));
+  std::memcpy(v.data() + 22, description.data(), std::min<std::size_t>(32, description.size()));
+  return v + payload;
+}
+
+// One field of the extra bytes VLR (192 bytes: type at 2, options at 3, name at 4, description at 160).
+std::string extra_field(int type, const std::string& name, const std::string& description, int options = 0) {
+  std::string f(192, '\0');
+  f[2] = char(type);
+  f[3] = char(options);
+  std::memcpy(f.data() + 4, name.data(), name.size());
+  std::memcpy(f.data() + 160, description.data(), description.size());
+  return f;
+}
+
 double world(const PointCloud& c, int axis, std::size_t i) {
   const std::vector<float>& v = axis == 0 ? c.x : axis == 1 ? c.y : c.z;
   return c.origin[std::size_t(axis)] + double(v[i]);
@@ -85,16 +135,17 @@ double world(const PointCloud& c, int axis, std::size_t i) {
 
 // A small survey patch, 40 m across, with millimetre detail.
 std::vector<LasPoint> survey_points() {
-  return {{1234, 5678, 101001, 100, 65535, 0, 32768},
-          {-17891, 23457, 99999, 2000, 256 * 10, 256 * 20, 256 * 30},
-          {22222, -9876, 120345, 0, 0, 65535, 0},
-          {1, 2, 3, 65535, 512, 1024, 65280}};
+  return {{1234, 5678, 101001, 100, 65535, 0, 32768, 2, 0, 1, 1, -12, 1000.25},
+          {-17891, 23457, 99999, 2000, 256 * 10, 256 * 20, 256 * 30, 5, 1, 1, 3, 0, 1000.5},
+          {22222, -9876, 120345, 0, 0, 65535, 0, 31, 7, 2, 3, 45, 1001.0},
+          {1, 2, 3, 65535, 512, 1024, 65280, 6, 4, 3, 3, 90, 123456789.125}};
 }
 
-TEST(LasRead, AllLegacyFormatsAndVersionsWithExtraBytes) {
+TEST(LasRead, AllFormatsAndVersionsWithExtraBytes) {
   for (int minor : {2, 3, 4})
-    for (int format : {0, 1, 2, 3})
+    for (int format = 0; format <= 10; ++format)
       for (int extra : {0, 7}) {
+        if (format > 5 && minor < 4) continue;  // formats 6-10 are LAS 1.4's
         LasSpec spec;
         spec.minor = minor;
         spec.format = format;
@@ -119,16 +170,43 @@ TEST(LasRead, AllLegacyFormatsAndVersionsWithExtraBytes) {
         // Every format's intensity is its own attribute, as stored (not grey colour).
         ASSERT_EQ(c.intensity.size(), c.size()) << what;
         for (std::size_t i = 0; i < c.size(); ++i) EXPECT_EQ(c.intensity[i], float(spec.points[i].intensity)) << what << " " << i;
-        if (format >= 2) {  // 16-bit RGB to 8 bits
+        if (kRgbAt[format]) {  // 16-bit RGB kept, and to 8 bits
           ASSERT_TRUE(c.has_file_color) << what;
           ASSERT_EQ(c.color.size(), c.size());
           EXPECT_EQ(c.color[0], pack_rgba(255, 0, 128)) << what;
           EXPECT_EQ(c.color[1], pack_rgba(10, 20, 30)) << what;
           EXPECT_EQ(c.color[3], pack_rgba(2, 4, 255)) << what;
+          ASSERT_EQ(c.color16.size(), c.size()) << what;
+          EXPECT_EQ(c.color16[3], (Rgb16{512, 1024, 65280})) << what;
         } else {  // no RGB: no colour
           EXPECT_FALSE(c.has_file_color) << what;
           EXPECT_TRUE(c.color.empty()) << what;
+          EXPECT_TRUE(c.color16.empty()) << what;
         }
+        // The LiDAR columns.
+        ASSERT_EQ(c.classification.size(), c.size()) << what;
+        ASSERT_EQ(c.class_flags.size(), c.size()) << what;
+        ASSERT_EQ(c.return_number.size(), c.size()) << what;
+        ASSERT_EQ(c.return_count.size(), c.size()) << what;
+        ASSERT_EQ(c.scan_angle.size(), c.size()) << what;
+        const bool legacy = format <= 5;
+        for (std::size_t i = 0; i < c.size(); ++i) {
+          const LasPoint& p = spec.points[i];
+          EXPECT_EQ(c.classification[i], p.cls) << what << " " << i;
+          EXPECT_EQ(c.class_flags[i], legacy ? p.flags & 7 : p.flags) << what << " " << i;
+          EXPECT_EQ(c.return_number[i], p.ret) << what << " " << i;
+          EXPECT_EQ(c.return_count[i], p.rets) << what << " " << i;
+          EXPECT_FLOAT_EQ(c.scan_angle[i], legacy ? float(p.angle) : float(p.angle) * 0.006f) << what << " " << i;
+        }
+        if (kGpsAt[format]) {
+          ASSERT_EQ(c.gps_time.size(), c.size()) << what;
+          for (std::size_t i = 0; i < c.size(); ++i) EXPECT_EQ(c.gps_time[i], spec.points[i].gps) << what << " " << i;
+        } else {
+          EXPECT_TRUE(c.gps_time.empty()) << what;
+        }
+        ASSERT_TRUE(c.quantization.has_value()) << what;
+        EXPECT_EQ(c.quantization->scale, (std::array<double, 3>{0.001, 0.001, 0.001})) << what;
+        EXPECT_EQ(c.quantization->offset, (std::array<double, 3>{500000.0, 4000000.0, 0.0})) << what;
       }
 }
 
@@ -242,9 +320,11 @@ TEST(LasRead, MalformedFilesGiveOneLineErrors) {
       {with<std::uint16_t>(good.substr(0, 300), 94, 400), "bad.las: byte 94: header size 400 is past the end of the file (300 bytes; truncated?)"},
       {with<std::uint32_t>(good, 96, 100000), "bad.las: byte 96: offset to point data 100000 is past the end of the file (307 bytes; truncated?)"},
       {with<std::uint32_t>(good, 96, 100), "bad.las: byte 96: offset to point data 100 lies inside the 227-byte header"},
-      {with<std::uint8_t>(good, 104, 5), "bad.las: byte 104: point data format 5 is not supported (only 0, 1, 2 and 3)"},
-      {with<std::uint8_t>(good, 104, 0x80 | 3), "bad.las: byte 104: LAZ (compressed) is not supported; decompress it to LAS first (laszip)"},
-      {with<std::uint8_t>(good, 104, 0xC0 | 7), "bad.las: byte 104: LAZ (compressed) is not supported; decompress it to LAS first (laszip)"},
+      {with<std::uint8_t>(good, 104, 11), "bad.las: byte 104: point data format 11 is not supported (0 to 10)"},
+      {with<std::uint8_t>(good, 104, 5), "bad.las: byte 105: point record length 20 is smaller than format 5's 63 bytes"},
+      {with<std::uint8_t>(good14, 104, 8), "bad.las: byte 105: point record length 20 is smaller than format 8's 38 bytes"},
+      {with<std::uint8_t>(good, 104, 0x80 | 0), "bad.las: byte 104: LAZ (compressed) is not supported; decompress it to LAS first (laszip)"},
+      {with<std::uint16_t>(with<std::uint8_t>(good, 104, 0xC0 | 7), 105, 36), "bad.las: byte 104: LAZ (compressed) is not supported; decompress it to LAS first (laszip)"},
       {with<std::uint16_t>(good, 105, 19), "bad.las: byte 105: point record length 19 is smaller than format 0's 20 bytes"},
       {with<std::uint16_t>(with<std::uint8_t>(good, 104, 3), 105, 26), "bad.las: byte 105: point record length 26 is smaller than format 3's 34 bytes"},
       {with<std::uint32_t>(good, 107, 5), "bad.las: byte 107: header declares 5 points of 20 bytes but only 80 bytes follow the point data offset (file truncated?)"},
@@ -266,6 +346,198 @@ TEST(LasRead, MalformedFilesGiveOneLineErrors) {
   }
   ASSERT_TRUE(parse_las(bytes_of(good), "good.las").ok());
   ASSERT_TRUE(parse_las(bytes_of(good14), "good.las").ok());
+}
+
+TEST(LasRead, HeaderVlrsExtraBytesAndCrs) {
+  LasSpec spec;
+  spec.minor = 4;
+  spec.format = 7;
+  spec.extra = 7;  // a float "height" (4), a uint16 "echo width" (2) and an untyped byte
+  spec.points = survey_points();
+  const std::string wkt = "PROJCS[\"NAD83(2011) / UTM zone 10N\",GEOGCS[\"NAD83(2011)\"]]";
+  spec.vlrs = vlr("LASF_Projection", 2112, wkt + '\0', "OGC WKT") +
+              vlr("LASF_Spec", 4, extra_field(9, "height", "above ground") + extra_field(3, "echo width", "ns") + extra_field(0, "flags", "", 1));
+  std::string file = write_las(spec);
+  StatusOr<LasHeaderInfo> h = read_las_header(bytes_of(file), "v.las");
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  EXPECT_EQ(h.value().version_minor, 4);
+  EXPECT_EQ(h.value().format, 7);
+  EXPECT_FALSE(h.value().compressed);
+  EXPECT_EQ(h.value().record_length, 43u);
+  EXPECT_EQ(h.value().extra_bytes, 7u);
+  EXPECT_EQ(h.value().count, 4u);
+  EXPECT_EQ(h.value().software, "");
+  EXPECT_EQ(h.value().system_id, "parallax test");
+  ASSERT_EQ(h.value().vlrs.size(), 2u);
+  EXPECT_EQ(h.value().vlrs[0].user_id, "LASF_Projection");
+  EXPECT_EQ(h.value().vlrs[0].record_id, 2112);
+  EXPECT_EQ(h.value().vlrs[0].description, "OGC WKT");
+  EXPECT_EQ(h.value().vlrs[0].data_offset, 375u + 54u);
+  EXPECT_EQ(h.value().crs, "WKT: NAD83(2011) / UTM zone 10N");
+  ASSERT_EQ(h.value().extra.size(), 3u);
+  EXPECT_EQ(h.value().extra[0].name, "height");
+  EXPECT_EQ(h.value().extra[0].description, "above ground");
+  EXPECT_EQ(h.value().extra[0].bytes, 4u);
+  EXPECT_EQ(h.value().extra[1].name, "echo width");
+  EXPECT_EQ(h.value().extra[1].bytes, 2u);
+  EXPECT_EQ(h.value().extra[2].bytes, 1u);
+  EXPECT_TRUE(parse_las(bytes_of(file), "v.las").ok());
+
+  // GeoTIFF keys: named, their inline values shown, not looked up.
+  std::string keys(8 * 4, '\0');
+  const std::uint16_t dir[16] = {1, 1, 0, 3, 1024, 0, 1, 1, 3072, 0, 1, 32610, 4099, 0, 1, 9001};
+  std::memcpy(keys.data(), dir, sizeof dir);
+  spec.vlrs = vlr("LASF_Projection", 34735, keys);
+  h = read_las_header(bytes_of(write_las(spec)), "g.las");
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  EXPECT_EQ(h.value().crs, "GeoTIFF keys: GTModelTypeGeoKey=1, ProjectedCSTypeGeoKey=32610, VerticalUnitsGeoKey=9001");
+  spec.vlrs.clear();
+  h = read_las_header(bytes_of(write_las(spec)), "n.las");
+  ASSERT_TRUE(h.ok());
+  EXPECT_EQ(h.value().crs, "");
+
+  // VLRs that do not fit, an extra bytes VLR describing more than the records hold.
+  spec.vlrs = vlr("LASF_Projection", 2112, wkt);
+  file = write_las(spec);
+  const std::string long_vlr = with<std::uint16_t>(file, 375 + 20, 5000);
+  EXPECT_EQ(parse_las(bytes_of(long_vlr), "bad.las").status().message(),
+            "bad.las: byte 395: VLR 1's 5000 bytes run past the point data at byte " + std::to_string(375 + 54 + wkt.size()));
+  const std::string many = with<std::uint32_t>(file, 100, 2);
+  EXPECT_EQ(parse_las(bytes_of(many), "bad.las").status().message(),
+            "bad.las: byte " + std::to_string(375 + 54 + wkt.size()) + ": VLR 2 of 2 does not fit before the point data at byte " +
+                std::to_string(375 + 54 + wkt.size()));
+  spec.vlrs = vlr("LASF_Spec", 4, extra_field(10, "too wide", ""));  // a double: 8 bytes, the records have 7
+  EXPECT_EQ(parse_las(bytes_of(write_las(spec)), "bad.las").status().message(),
+            "bad.las: byte 429: the extra bytes VLR describes 8 bytes a record, but records have 7 beyond point data format 7's");
+  spec.vlrs = vlr("LASF_Spec", 4, extra_field(31, "odd", ""));
+  EXPECT_EQ(parse_las(bytes_of(write_las(spec)), "bad.las").status().message(),
+            "bad.las: byte 431: extra bytes field \"odd\" has data type 31 (0 to 30 exist)");
+}
+
+TEST(LasRead, EvlrsAfterThePoints) {
+  LasSpec spec;
+  spec.minor = 4;
+  spec.format = 6;
+  spec.points = survey_points();
+  std::string file = write_las(spec);
+  const std::size_t evlr_at = file.size();
+  const std::string wkt = "COMPD_CS[\"NAD83 + NAVD88 height\"]";
+  std::string e(60, '\0');
+  std::memcpy(e.data() + 2, "LASF_Projection", 15);
+  put_at(e, 18, std::uint16_t(2112));
+  put_at(e, 20, std::uint64_t(wkt.size()));
+  file += e + wkt;
+  put_at(file, 235, std::uint64_t(evlr_at));
+  put_at(file, 243, std::uint32_t(1));
+  StatusOr<LasHeaderInfo> h = read_las_header(bytes_of(file), "e.las");
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  ASSERT_EQ(h.value().vlrs.size(), 1u);
+  EXPECT_TRUE(h.value().vlrs[0].extended);
+  EXPECT_EQ(h.value().crs, "WKT: NAD83 + NAVD88 height");
+  EXPECT_EQ(parse_las(bytes_of(file.substr(0, file.size() - 1)), "e.las").status().message(),
+            "e.las: byte " + std::to_string(evlr_at + 20) + ": EVLR 1's " + std::to_string(wkt.size()) +
+                " bytes run past the end of the file (" + std::to_string(file.size() - 1) + " bytes; truncated?)");
+  EXPECT_EQ(parse_las(bytes_of(with<std::uint64_t>(file, 235, 100)), "e.las").status().message(),
+            "e.las: byte 235: the first EVLR's offset 100 is outside the point data's end and the file's (" + std::to_string(file.size()) +
+                " bytes)");
+}
+
+TEST(LasRead, ClassNames) {
+  EXPECT_STREQ(las_class_name(2), "ground");
+  EXPECT_STREQ(las_class_name(6), "building");
+  EXPECT_STREQ(las_class_name(7), "low point (noise)");
+  EXPECT_STREQ(las_class_name(18), "high noise");
+  EXPECT_STREQ(las_class_name(40), "reserved");
+  EXPECT_STREQ(las_class_name(200), "user defined");
+}
+
+// Real files written by other tools (../shared/data/laz, its MANIFEST.tsv).
+const std::string kLaz = PX_LAZ_DATA_DIR;
+
+StatusOr<PointCloud> read_shared(const std::string& rel) {
+  StatusOr<std::vector<char>> bytes = read_file(kLaz + "/" + rel);
+  if (!bytes.ok()) return bytes.status();
+  return parse_las(bytes.value(), rel);
+}
+
+TEST(LasRead, AutzenTrimAsPdalWroteIt) {
+  // autzen_trim.las: LAS 1.2 format 3, 110,000 points, written by PDAL 1.0.0, feet.
+  const std::string rel = "PDAL/test/data/las/autzen_trim.las";
+  if (!std::filesystem::exists(kLaz + "/" + rel)) FAIL() << kLaz << "/" << rel << " missing (../shared/data/laz)";
+  StatusOr<PointCloud> r = read_shared(rel);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const PointCloud& c = r.value();
+  ASSERT_EQ(c.size(), 110000u);
+  EXPECT_TRUE(c.has_file_color);
+  ASSERT_EQ(c.gps_time.size(), c.size());
+  ASSERT_EQ(c.color16.size(), c.size());
+  StatusOr<std::vector<char>> bytes = read_file(kLaz + "/" + rel);
+  ASSERT_TRUE(bytes.ok());
+  StatusOr<LasHeaderInfo> h = read_las_header(bytes.value(), rel);
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  EXPECT_EQ(h.value().software, "PDAL 1.0.0 (9e8465)");
+  EXPECT_EQ(h.value().format, 3);
+  ASSERT_TRUE(c.quantization.has_value());
+  EXPECT_EQ(*c.quantization, h.value().quantization);
+  // The points lie within the header's bounds, and reach them on every axis.
+  for (int k = 0; k < 3; ++k) {
+    double lo = 1e300, hi = -1e300;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      lo = std::min(lo, world(c, k, i));
+      hi = std::max(hi, world(c, k, i));
+    }
+    EXPECT_NEAR(lo, h.value().min[std::size_t(k)], h.value().quantization.scale[std::size_t(k)]) << k;
+    EXPECT_NEAR(hi, h.value().max[std::size_t(k)], h.value().quantization.scale[std::size_t(k)]) << k;
+  }
+  // The header's points by return agree with the records' return numbers.
+  std::uint64_t by_return[8] = {};
+  for (const std::uint8_t n : c.return_number) ++by_return[n & 7];
+  for (int k = 1; k <= 5; ++k) EXPECT_EQ(by_return[k], h.value().points_by_return[std::size_t(k - 1)]) << "return " << k;
+  // A classified aerial survey: ground (2) among its classes, all within the legacy 0..31.
+  std::size_t ground = 0;
+  for (const std::uint8_t k : c.classification) {
+    EXPECT_LT(k, 32);
+    ground += k == 2;
+  }
+  EXPECT_GT(ground, 0u);
+  for (std::size_t i = 0; i < c.size(); ++i) ASSERT_LE(c.return_number[i], c.return_count[i]) << i;
+}
+
+TEST(LasRead, ExtraBytesVlrAsPdalWroteIt) {
+  // extrabytes.las: LAS 1.4 format 3 with 27 extra bytes a record, described by the extra bytes VLR.
+  const std::string rel = "PDAL/test/data/las/extrabytes.las";
+  StatusOr<std::vector<char>> bytes = read_file(kLaz + "/" + rel);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().message();
+  StatusOr<LasHeaderInfo> h = read_las_header(bytes.value(), rel);
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  EXPECT_EQ(h.value().extra_bytes, 27u);
+  std::size_t described = 0;
+  for (const LasExtraField& f : h.value().extra) described += f.bytes;
+  EXPECT_EQ(described, 27u);
+  ASSERT_FALSE(h.value().extra.empty());
+  StatusOr<PointCloud> r = parse_las(bytes.value(), rel);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r.value().size(), 1065u);
+}
+
+TEST(LasRead, EveryUncompressedSharedFileReads) {
+  // Every .las there, with the point count MANIFEST.tsv gives.
+  std::ifstream manifest(kLaz + "/MANIFEST.tsv");
+  ASSERT_TRUE(manifest) << kLaz << "/MANIFEST.tsv missing";
+  std::string line;
+  std::getline(manifest, line);
+  int files = 0;
+  while (std::getline(manifest, line)) {
+    std::vector<std::string> col;
+    std::stringstream row(line);
+    for (std::string f; std::getline(row, f, '\t');) col.push_back(f);
+    if (col.size() < 6 || col[4] != "False") continue;  // compressed: the LAZ decoder's
+    StatusOr<PointCloud> r = read_shared(col[0]);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    EXPECT_EQ(r.value().size(), std::stoul(col[5])) << col[0];
+    ++files;
+  }
+  EXPECT_GE(files, 10);
 }
 
 TEST(LasRead, EveryPrefixOfAValidFileFailsCleanly) {
