@@ -48,7 +48,10 @@ struct LazChunk {
 
 class LazDecoder {
  public:
-  // Reads the LASzip VLR and the chunk table. name is used in error messages.
+  // Reads the LASzip VLR and the chunk table. name is used in error messages. On success
+  // the chunks lie inside the file, one after the other from data_offset + 8, and hold
+  // facts.count points in all, at most 1 + 2048 a compressed byte each (what LASzip's models
+  // can code at best, doubled): so the caller may allocate facts.count records.
   static StatusOr<LazDecoder> open(std::span<const char> file, const LasFacts& facts, const std::string& name);
 
   const std::vector<LazChunk>& chunks() const { return chunks_; }
@@ -71,6 +74,10 @@ class LazDecoder {
   std::uint32_t chunk_size_ = 0;
   std::vector<LazItem> items_;
   std::vector<LazChunk> chunks_;
+  // The record's items as the chunk decoders take them (io/laz_internal.h's RecordLayout).
+  bool gps_ = false, v4_ = false;
+  int color_ = 0;                 // 0: none, 1: RGB, 2: RGB and NIR
+  std::size_t extra_ = 0;         // extra bytes
 };
 
 }  // namespace px
