@@ -33,6 +33,7 @@ constexpr FormatEntry kFormats[] = {{CloudFormat::Ply, "ply", ".ply"},
                                     {CloudFormat::Draco, "draco", ".drc"},
                                     {CloudFormat::Pcd, "pcd", ".pcd"},
                                     {CloudFormat::Las, "las", ".las"},
+                                    {CloudFormat::Las, "las", ".laz"},
                                     {CloudFormat::Vdb, "vdb", ".vdb"}};
 
 bool starts_with(std::span<const char> head, std::string_view magic) {
@@ -70,7 +71,7 @@ StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::strin
   // PCD has no fixed magic: a comment line or its first header keyword.
   if (starts_with(head, "# .PCD") || starts_with(head, "VERSION") || starts_with(head, "FIELDS"))
     return CloudFormat::Pcd;
-  return Status::error(name + ": not a point-cloud format parallax reads (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb)");
+  return Status::error(name + ": not a point-cloud format parallax reads (PLY, Draco .drc, PCD, LAS or LAZ, OpenVDB .vdb)");
 }
 
 StatusOr<LoadedCloud> read_cloud(const std::string& path, const Progress& points_read) {

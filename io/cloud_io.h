@@ -15,9 +15,9 @@ namespace px {
 
 enum class CloudFormat { Ply, Draco, Pcd, Las, Vdb };
 const char* format_name(CloudFormat f);  // "ply", "draco", "pcd", "las", "vdb"
-// The format a file name's extension names (any case: .ply, .drc, .pcd, .las, .vdb), if any.
+// The format a file name's extension names (any case: .ply, .drc, .pcd, .las, .laz, .vdb), if any.
 std::optional<CloudFormat> format_from_extension(const std::string& path);
-std::string cloud_extensions();  // ".ply, .drc, .pcd, .las, .vdb"
+std::string cloud_extensions();  // ".ply, .drc, .pcd, .las, .laz, .vdb"
 
 // The format of bytes (magic first, then the name's extension); an error names the file.
 StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::string& name);

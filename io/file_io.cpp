@@ -87,9 +87,15 @@ namespace {
 // faults, 24 ms populated; 80 MB in huge pages fills ~10x faster). Hints: errors are ignored.
 template <typename T>
 void prepare_pages(const std::vector<T>& v) {
+  px::prepare_pages(v.data(), v.capacity() * sizeof(T));
+}
+
+}  // namespace
+
+void prepare_pages(const void* data, std::size_t bytes) {
   constexpr std::uintptr_t kHuge = std::uintptr_t(2) << 20, kPage = 4096;
-  const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
-  const std::uintptr_t end = begin + v.capacity() * sizeof(T);
+  const auto begin = reinterpret_cast<std::uintptr_t>(data);
+  const std::uintptr_t end = begin + bytes;
   const std::uintptr_t a = (begin + kHuge - 1) & ~(kHuge - 1), b = end & ~(kHuge - 1);  // whole pages inside only
   if (b > a) ::madvise(reinterpret_cast<void*>(a), b - a, MADV_HUGEPAGE);
 #ifdef MADV_POPULATE_WRITE  // Linux 5.14
@@ -97,8 +103,6 @@ void prepare_pages(const std::vector<T>& v) {
   if (pb > pa) ::madvise(reinterpret_cast<void*>(pa), pb - pa, MADV_POPULATE_WRITE);
 #endif
 }
-
-}  // namespace
 
 void reserve_points(PointCloud& cloud, std::size_t n, bool color) {
   cloud.reserve(n);

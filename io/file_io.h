@@ -46,6 +46,8 @@ class MappedFile {
 // costs most (80 MB of points are 20,000 4 KiB faults, several microseconds each under a
 // hypervisor, more than the whole binary PLY parse). A hint: ignored where THP is off.
 void reserve_points(PointCloud& cloud, std::size_t n, bool color);
+// The same for any fresh array of `bytes` at data (a reader's other columns).
+void prepare_pages(const void* data, std::size_t bytes);
 
 // Writes path whole or not at all: write_body streams into a temporary file next to path
 // (same directory, so the rename is atomic), which is renamed over path only if write_body

@@ -11,9 +11,8 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
-#if PX_HAVE_LAZ
+#include "io/file_io.h"
 #include "io/laz.h"
-#endif
 
 namespace px {
 namespace {
@@ -318,22 +317,24 @@ StatusOr<Header> parse_header(std::span<const char> b, const std::string& name) 
   return h;
 }
 
+// n elements, their pages mapped in huge pages up front (file_io.h: fresh memory costs its
+// faults more than the conversion costs).
+template <typename T>
+void fresh(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+  prepare_pages(v.data(), n * sizeof(T));
+  v.resize(n);
+}
+
 // The cloud's columns for n points of format h's (empty ones stay empty).
 PointCloud make_cloud(const Header& h, std::size_t n) {
   PointCloud c;
-  c.x.resize(n);
-  c.y.resize(n);
-  c.z.resize(n);
-  c.intensity.resize(n);
-  c.classification.resize(n);
-  c.class_flags.resize(n);
-  c.return_number.resize(n);
-  c.return_count.resize(n);
-  c.scan_angle.resize(n);
-  if (h.layout->gps_at) c.gps_time.resize(n);
+  for (auto* v : {&c.x, &c.y, &c.z, &c.intensity, &c.scan_angle}) fresh(*v, n);
+  for (auto* v : {&c.classification, &c.class_flags, &c.return_number, &c.return_count}) fresh(*v, n);
+  if (h.layout->gps_at) fresh(c.gps_time, n);
   if (h.layout->rgb_at) {
-    c.color.resize(n);
-    c.color16.resize(n);
+    fresh(c.color, n);
+    fresh(c.color16, n);
     c.has_file_color = true;  // the file has RGB (even if all black: scene/color.h ignores a constant one)
   }
   c.up = Axis::Z;  // LAS coordinates are easting, northing, elevation
@@ -419,12 +420,14 @@ void finish_color(PointCloud& c, std::uint32_t seen) {
   });
 }
 
-#if PX_HAVE_LAZ
+LasFacts facts_of(const Header& h) {
+  return {h.header_size, h.vlr_count, h.data_offset, h.info.count, h.info.format, h.info.record_length};
+}
+
 // The compressed path: the chunks decoded in parallel, each into its thread's scratch of
 // uncompressed records, then converted into the cloud at its first point.
 StatusOr<PointCloud> parse_laz(std::span<const char> bytes, const Header& h, const std::string& name) {
-  const LasFacts facts{h.header_size, h.vlr_count, h.data_offset, h.info.count, h.info.format, h.info.record_length};
-  PX_ASSIGN_OR_RETURN(const LazDecoder laz, LazDecoder::open(bytes, facts, name));
+  PX_ASSIGN_OR_RETURN(const LazDecoder laz, LazDecoder::open(bytes, facts_of(h), name));
   const std::size_t n = std::size_t(h.info.count), stride = h.info.record_length;
   std::uint64_t listed = 0;
   for (const LazChunk& k : laz.chunks()) {
@@ -455,24 +458,22 @@ StatusOr<PointCloud> parse_laz(std::span<const char> bytes, const Header& h, con
   finish_color(c, seen.load());
   return c;
 }
-#endif
 
 }  // namespace
 
 StatusOr<LasHeaderInfo> read_las_header(std::span<const char> bytes, const std::string& name) {
   PX_ASSIGN_OR_RETURN(Header h, parse_header(bytes, name));
+  if (h.info.compressed) {
+    PX_ASSIGN_OR_RETURN(const LazDecoder laz, LazDecoder::open(bytes, facts_of(h), name));
+    h.info.laz_compressor = laz.compressor();
+    h.info.laz_chunks = laz.chunks().size();
+  }
   return std::move(h.info);
 }
 
 StatusOr<PointCloud> parse_las(std::span<const char> bytes, const std::string& name) {
   PX_ASSIGN_OR_RETURN(Header h, parse_header(bytes, name));
-  if (h.info.compressed) {
-#if PX_HAVE_LAZ
-    return parse_laz(bytes, h, name);
-#else
-    return error_at(name, kPointFormat, "LAZ (compressed) is not supported; decompress it to LAS first (laszip)");
-#endif
-  }
+  if (h.info.compressed) return parse_laz(bytes, h, name);
   const char* rec = bytes.data() + h.data_offset;
   const std::size_t n = std::size_t(h.info.count), stride = h.info.record_length;  // backed by the file: checked in parse_header
   PointCloud c = make_cloud(h, n);

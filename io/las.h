@@ -18,8 +18,9 @@
 //   6-10       byte 16, all 8 bits     bits 0-3 of byte 15     byte 14, 4+4   int16 at 18, x 0.006 degrees
 // and GPS time (double) at byte 20 (formats 1, 3, 4, 5) or 22 (6-10).
 //
-// LAZ (the records compressed by LASzip, io/laz.h) is read through LazDecoder when the
-// program is built with it, its chunks decoded in parallel; otherwise refused.
+// LAZ (the records compressed by LASzip, io/laz.h) is read through LazDecoder: its chunks
+// decoded in parallel, each into its thread's scratch of uncompressed records, which convert
+// as above into the cloud at the chunk's first point.
 //
 // The bytes are untrusted: every header value is checked, the point count against the bytes
 // that follow the point data offset and the VLRs against the header, before anything is
@@ -77,10 +78,14 @@ struct LasHeaderInfo {
   // or "GeoTIFF keys: NAME=VALUE, ..." (record 34735: key ids named, values not looked up),
   // or empty when the file has neither.
   std::string crs;
+  // LAZ: LASzip's compressor (2 point-wise chunked, 3 layered) and its chunks (io/laz.h).
+  int laz_compressor = 0;
+  std::size_t laz_chunks = 0;
 };
 
 // Reads and checks the header and the VLRs (both kinds): a VLR running past the point data
-// (or an EVLR past the file) is an error naming its byte offset.
+// (or an EVLR past the file) is an error naming its byte offset. LAZ: also the LASzip VLR and
+// the chunk table (LazDecoder::open), nothing decoded.
 StatusOr<LasHeaderInfo> read_las_header(std::span<const char> bytes, const std::string& name);
 
 // The ASPRS LAS 1.4 class name of code c (table 17): "ground", "high vegetation", ...;

@@ -323,8 +323,9 @@ TEST(LasRead, MalformedFilesGiveOneLineErrors) {
       {with<std::uint8_t>(good, 104, 11), "bad.las: byte 104: point data format 11 is not supported (0 to 10)"},
       {with<std::uint8_t>(good, 104, 5), "bad.las: byte 105: point record length 20 is smaller than format 5's 63 bytes"},
       {with<std::uint8_t>(good14, 104, 8), "bad.las: byte 105: point record length 20 is smaller than format 8's 38 bytes"},
-      {with<std::uint8_t>(good, 104, 0x80 | 0), "bad.las: byte 104: LAZ (compressed) is not supported; decompress it to LAS first (laszip)"},
-      {with<std::uint16_t>(with<std::uint8_t>(good, 104, 0xC0 | 7), 105, 36), "bad.las: byte 104: LAZ (compressed) is not supported; decompress it to LAS first (laszip)"},
+      // LAZ (bit 7 of the format, LASzip's mark) without the LASzip VLR (io/laz.cpp's error)
+      {with<std::uint8_t>(good, 104, 0x80 | 0), "bad.las: byte 227: no LASzip VLR (user id \"laszip encoded\", record 22204) among the file's 0 VLRs: not a LAZ file LASzip wrote"},
+      {with<std::uint16_t>(with<std::uint8_t>(good, 104, 0xC0 | 7), 105, 36), "bad.las: byte 227: no LASzip VLR (user id \"laszip encoded\", record 22204) among the file's 0 VLRs: not a LAZ file LASzip wrote"},
       {with<std::uint16_t>(good, 105, 19), "bad.las: byte 105: point record length 19 is smaller than format 0's 20 bytes"},
       {with<std::uint16_t>(with<std::uint8_t>(good, 104, 3), 105, 26), "bad.las: byte 105: point record length 26 is smaller than format 3's 34 bytes"},
       {with<std::uint32_t>(good, 107, 5), "bad.las: byte 107: header declares 5 points of 20 bytes but only 80 bytes follow the point data offset (file truncated?)"},
@@ -520,8 +521,8 @@ TEST(LasRead, ExtraBytesVlrAsPdalWroteIt) {
   EXPECT_EQ(r.value().size(), 1065u);
 }
 
-TEST(LasRead, EveryUncompressedSharedFileReads) {
-  // Every .las there, with the point count MANIFEST.tsv gives.
+TEST(LasRead, EverySharedFileReads) {
+  // Every LAS and LAZ file there that other readers read, with the point count MANIFEST.tsv gives.
   std::ifstream manifest(kLaz + "/MANIFEST.tsv");
   ASSERT_TRUE(manifest) << kLaz << "/MANIFEST.tsv missing";
   std::string line;
@@ -531,13 +532,82 @@ TEST(LasRead, EveryUncompressedSharedFileReads) {
     std::vector<std::string> col;
     std::stringstream row(line);
     for (std::string f; std::getline(row, f, '\t');) col.push_back(f);
-    if (col.size() < 6 || col[4] != "False") continue;  // compressed: the LAZ decoder's
+    if (col.size() < 6 || col[17].find("FAILS") != std::string::npos || col[5] == "0") continue;  // LASzip 1.x, the garbage tile, the empty file: errors
     StatusOr<PointCloud> r = read_shared(col[0]);
     ASSERT_TRUE(r.ok()) << r.status().message();
     EXPECT_EQ(r.value().size(), std::stoul(col[5])) << col[0];
     ++files;
   }
-  EXPECT_GE(files, 10);
+  EXPECT_GE(files, 35);
+}
+
+bool same_points(const PointCloud& a, const PointCloud& b) {
+  return a.origin == b.origin && a.x == b.x && a.y == b.y && a.z == b.z && a.color == b.color && a.color16 == b.color16 &&
+         a.intensity == b.intensity && a.classification == b.classification && a.class_flags == b.class_flags &&
+         a.return_number == b.return_number && a.return_count == b.return_count && a.scan_angle == b.scan_angle &&
+         a.gps_time == b.gps_time && a.quantization == b.quantization;
+}
+
+TEST(LasRead, LazReadsAsItsUncompressedTwin) {
+  // MANIFEST.tsv's bit-identical twins: the LAZ file's records are the LAS file's, so every column agrees.
+  const std::pair<const char*, const char*> twins[] = {
+      {"PDAL/test/data/laz/autzen_trim.laz", "PDAL/test/data/las/autzen_trim.las"},
+      {"laz-perf/cpp/test/raw-sets/1815.laz", "laz-perf/cpp/test/raw-sets/1815.las"},
+      {"laz-perf/cpp/test/raw-sets/point-color.las.laz", "laz-perf/cpp/test/raw-sets/point-color.las"},
+      {"laz-perf/cpp/test/raw-sets/extrabytes.laz", "PDAL/test/data/las/extrabytes.las"},
+  };
+  for (const auto& [laz, las] : twins) {
+    StatusOr<PointCloud> a = read_shared(laz), b = read_shared(las);
+    ASSERT_TRUE(a.ok()) << a.status().message();
+    ASSERT_TRUE(b.ok()) << b.status().message();
+    EXPECT_GT(a.value().size(), 1000u) << laz;
+    EXPECT_TRUE(same_points(a.value(), b.value())) << laz << " against " << las;
+  }
+  StatusOr<std::vector<char>> bytes = read_file(kLaz + "/PDAL/test/data/laz/autzen_trim.laz");
+  ASSERT_TRUE(bytes.ok());
+  StatusOr<LasHeaderInfo> h = read_las_header(bytes.value(), "autzen_trim.laz");
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  EXPECT_TRUE(h.value().compressed);
+  EXPECT_EQ(h.value().format, 3);
+  EXPECT_EQ(h.value().laz_compressor, 2);
+  EXPECT_EQ(h.value().laz_chunks, 3u);  // 110,000 points in chunks of 50,000
+}
+
+TEST(LasRead, LazFormat8WithThreeExtraByteFields) {
+  // A 697,721-point LAS 1.4 format 8 survey (RGB and NIR), layered items v3, 14 chunks, with
+  // 3 extra bytes a record described by two extra bytes VLRs ("several blocks"): a 2-byte
+  // "Deviation" and a 1-byte "confidence".
+  const std::string rel = "PDAL/test/data/laz/las_with_several_extra_byte_bloc.laz";
+  StatusOr<std::vector<char>> bytes = read_file(kLaz + "/" + rel);
+  ASSERT_TRUE(bytes.ok()) << bytes.status().message();
+  StatusOr<LasHeaderInfo> h = read_las_header(bytes.value(), rel);
+  ASSERT_TRUE(h.ok()) << h.status().message();
+  EXPECT_EQ(h.value().format, 8);
+  EXPECT_EQ(h.value().laz_compressor, 3);
+  EXPECT_EQ(h.value().laz_chunks, 14u);
+  EXPECT_EQ(h.value().extra_bytes, 3u);
+  ASSERT_EQ(h.value().extra.size(), 2u);
+  EXPECT_EQ(h.value().extra[0].name, "Deviation");
+  EXPECT_EQ(h.value().extra[0].bytes, 2u);
+  EXPECT_EQ(h.value().extra[1].name, "confidence");
+  EXPECT_EQ(h.value().extra[1].bytes, 1u);
+  EXPECT_EQ(h.value().crs, "WKT: RGF93 / Lambert-93");
+  StatusOr<PointCloud> r = parse_las(bytes.value(), rel);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const PointCloud& c = r.value();
+  ASSERT_EQ(c.size(), 697721u);
+  ASSERT_EQ(c.color16.size(), c.size());
+  ASSERT_EQ(c.gps_time.size(), c.size());
+  // The header's points by return (LAS 1.4's 15 counts) agree with the records' 4-bit return numbers.
+  std::uint64_t by_return[16] = {};
+  for (const std::uint8_t n : c.return_number) ++by_return[n];
+  for (int k = 1; k <= 15; ++k) EXPECT_EQ(by_return[k], h.value().points_by_return[std::size_t(k - 1)]) << "return " << k;
+  for (int k = 0; k < 3; ++k) {  // within the header's bounds
+    const auto [lo, hi] = std::minmax_element(k == 0 ? c.x.begin() : k == 1 ? c.y.begin() : c.z.begin(),
+                                              k == 0 ? c.x.end() : k == 1 ? c.y.end() : c.z.end());
+    EXPECT_NEAR(c.origin[std::size_t(k)] + *lo, h.value().min[std::size_t(k)], 0.01) << k;
+    EXPECT_NEAR(c.origin[std::size_t(k)] + *hi, h.value().max[std::size_t(k)], 0.01) << k;
+  }
 }
 
 TEST(LasRead, EveryPrefixOfAValidFileFailsCleanly) {

@@ -22,6 +22,8 @@ nlohmann::json las_json(const LasHeaderInfo& h, const PointCloud& c) {
   j["point_format"] = h.format;
   j["record_length"] = h.record_length;
   j["compression"] = h.compressed ? "laz" : "none";
+  j["laz_compressor"] = h.compressed ? nlohmann::json(h.laz_compressor) : nlohmann::json(nullptr);
+  j["chunks"] = h.compressed ? nlohmann::json(h.laz_chunks) : nlohmann::json(nullptr);
   j["points"] = h.count;
   j["scale"] = h.quantization.scale;
   j["offset"] = h.quantization.offset;
@@ -74,9 +76,13 @@ nlohmann::json las_json(const LasHeaderInfo& h, const PointCloud& c) {
 
 // The same as lines under the summary.
 void print_las(const nlohmann::json& j) {
+  std::string compression = "uncompressed";
+  if (j["compression"] == "laz")
+    compression = "LAZ (LASzip compressor " + std::to_string(j["laz_compressor"].get<int>()) + ", " +
+                  std::to_string(j["chunks"].get<std::size_t>()) + " chunks)";
   std::printf("  LAS %s, point format %d (%zu-byte records, %zu extra bytes), %s\n", j["version"].get<std::string>().c_str(),
               j["point_format"].get<int>(), j["record_length"].get<std::size_t>(), j["extra_bytes"].get<std::size_t>(),
-              j["compression"] == "laz" ? "LAZ (compressed)" : "uncompressed");
+              compression.c_str());
   std::printf("  software  %s (system: %s)\n", j["software"].get<std::string>().c_str(), j["system_id"].get<std::string>().c_str());
   const auto& s = j["scale"];
   const auto& o = j["offset"];
@@ -169,7 +175,7 @@ int run_info(InfoArgs args) {
 Run add_info(CLI::App& app) {
   auto args = std::make_shared<InfoArgs>();
   CLI::App* cmd = app.add_subcommand("info", "Describe a point-cloud file: format, points, colour, bounding box, origin");
-  cmd->add_option("FILE", args->file, "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb)");
+  cmd->add_option("FILE", args->file, "Point cloud (PLY, Draco .drc, PCD, LAS or LAZ, OpenVDB .vdb)");
   add_json_option(cmd, args->json,
                   "what it holds (format, points, has_color, color, intensity, up, auto_color, bbox_min, bbox_max, origin, dropped; "
                   "las: a LAS file's version, point_format, compression, scale, offset, classes, returns, gps_time, "
