@@ -81,6 +81,7 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
     levels_by_chunks(cloud, g, old, lod, *s_, options.progress);  // every level, not only the finest cells
     lod.method = options.method;
     if (!has_radius) apply_spacing_floors(s_->chunk_points, lod);
+    if (cloud.categorical_color) lod_detail::vote_colors(cloud, g, lod);
     return lod;
   } else {
     const Ordered o = options.method == LodMethod::Octree ? lod_detail::order_by_octree(cloud, g)
@@ -89,6 +90,7 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
   }
   lod.method = options.method;
   fold_levels(g, cloud, options.keep_input ? 1 : 0, has_radius, old, lod, *s_);
+  if (cloud.categorical_color) lod_detail::vote_colors(cloud, g, lod);
   return lod;
 }
 

@@ -4,7 +4,9 @@
 // at the finest depth). Level 0 is the input itself (its own radii); level l >= 1 holds one
 // point per occupied cell at depth B + 1 - l: the mean position and colour of the input
 // points inside it (those in its front slab, kLodFrontSlab), with a splat radius from the
-// cell edge. Every level is stored in Morton
+// cell edge. A palette of classes (PointCloud::categorical_color: colour by LAS class or
+// return) is not averaged, as ground and vegetation would make mud: a cell takes the most
+// common colour of its points (LodBuilder; the streaming builder reads PLY, which has none). Every level is stored in Morton
 // order of its cells, so the points under any octree node are one contiguous range; the
 // nodes at a fixed shallow depth (the chunks, at most 16^3) are what views cull.
 //

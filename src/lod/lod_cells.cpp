@@ -8,6 +8,7 @@
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "core/status.h"
 #include "lod/lod_internal.h"
 
 namespace px::lod_detail {
@@ -269,6 +270,36 @@ void apply_spacing_floors(const std::vector<std::uint64_t>& chunk_points, Lod& l
         lv.points.radius[i] = std::max(lv.points.radius[i], floor);
       lv.chunk_max_radius[k] = std::max(lv.chunk_max_radius[k], floor);
     }
+  }
+}
+
+void vote_colors(const PointCloud& cloud, const Grid& g, Lod& lod) {
+  const Ordered o = order_by_sort(cloud, g);  // the points in Morton order of their finest cells
+  const std::size_t n = cloud.size();
+  std::vector<std::pair<Rgba8, std::uint32_t>> tally;  // a cell's colours and their counts (a palette: a few)
+  for (LodLevel& lv : lod.levels) {
+    if (lv.cell == 0.0f) continue;  // level 0: the points themselves
+    const int depth = int(std::lround(std::log2(g.side / double(lv.cell))));
+    const int shift = 3 * (g.depth - depth);
+    std::size_t cell = 0;
+    for (std::size_t i0 = 0; i0 < n;) {
+      const std::uint64_t code = o.code[i0] >> shift;
+      tally.clear();
+      std::size_t i1 = i0;
+      for (; i1 < n && (o.code[i1] >> shift) == code; ++i1) {
+        const Rgba8 c = cloud.color[o.index[i1]];
+        auto it = std::find_if(tally.begin(), tally.end(), [&](const auto& t) { return t.first == c; });
+        if (it == tally.end()) tally.emplace_back(c, 1);
+        else ++it->second;
+      }
+      auto best = tally.begin();
+      for (auto it = tally.begin(); it != tally.end(); ++it)
+        if (it->second > best->second || (it->second == best->second && it->first < best->first)) best = it;
+      PX_ASSERT(cell < lv.size());  // one level point a cell, in Morton order (lod.h)
+      lv.points.color[cell++] = best->first;
+      i0 = i1;
+    }
+    PX_ASSERT(cell == lv.size());
   }
 }
 

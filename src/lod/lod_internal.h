@@ -287,6 +287,11 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
 // the input had no radii. input: for the levels' origin and has_file_color (lod_cells.cpp).
 void fold_levels(const Grid& g, const PointCloud& input, std::size_t reuse, bool has_radius, std::vector<LodLevel>& old, Lod& lod,
                  LodBuilder::Scratch& s);
+// A categorical colour (PointCloud::categorical_color, a palette of classes): each voxel
+// level's point takes the most common colour of the input points in its cell (all of them,
+// not only its front slab; ties to the smaller Rgba8) instead of their mean (lod.h;
+// lod_cells.cpp). The cells are those of g, so every builder's levels get the same colours.
+void vote_colors(const PointCloud& cloud, const Grid& g, Lod& lod);
 // Input without radii: each chunk's point spacing from its occupancy is the least radius of
 // its points at every level (lod.h; lod_cells.cpp).
 void apply_spacing_floors(const std::vector<std::uint64_t>& chunk_points, Lod& lod);

@@ -10,7 +10,14 @@
 // Colour: auto takes the file's RGB where it has real colour, else its intensity, else
 // elevation shading (shade_by_shape: a height ramp along up times Lambert shading). A channel
 // that is the same for every point (all-zero RGB or intensity is common in LAS files) counts
-// as none, so auto falls through it, and asking for it by name is an error.
+// as none, so auto falls through it, and asking for it by name is an error. LiDAR's own
+// colourings are asked for by name: classification (the ASPRS class in Potree's colours,
+// kClassColors) and return (first, intermediate, last or single return of its pulse); both
+// are palettes, so the cloud is marked categorical_color and a level of detail gives each
+// cell its points' most common colour rather than their mean (lod/lod.h).
+//
+// Classes: a policy may keep only some classes, or drop some (--classes, --drop-classes),
+// before anything else; the points of the others are removed from every column.
 #pragma once
 
 #include <array>
@@ -24,8 +31,9 @@
 
 namespace px {
 
-enum class ColorMode { Auto, Rgb, Elevation, Intensity, Normal };
-const char* color_mode_name(ColorMode m);  // "auto", "rgb", "elevation", "intensity", "normal"
+enum class ColorMode { Auto, Rgb, Elevation, Intensity, Normal, Classification, Return };
+// "auto", "rgb", "elevation", "intensity", "normal", "classification", "return"
+const char* color_mode_name(ColorMode m);
 std::optional<ColorMode> parse_color_mode(std::string_view name);
 const char* axis_name(Axis a);  // "x", "y", "z"
 std::optional<Axis> parse_axis(std::string_view name);
@@ -33,6 +41,9 @@ std::optional<Axis> parse_axis(std::string_view name);
 struct ColorPolicy {
   ColorMode mode = ColorMode::Auto;
   std::optional<Axis> up;  // empty: the file format's (PointCloud::up)
+  // Class codes (0..255) whose points are kept (empty: every class) and those removed; either
+  // needs PointCloud::classification.
+  std::vector<std::uint8_t> classes{}, drop_classes{};
   // false: missing radii are left missing (FramePlacer::defer_radii: the level of detail
   // decides where they are needed), unless the colour mode estimates normals anyway.
   bool radius = true;
@@ -55,8 +66,28 @@ std::string describe_color_channel(const PointCloud& c);
 std::string describe_intensity_channel(const PointCloud& c);
 
 // The colour mode that colours c: auto resolved as above, a named mode as it is; rgb or
-// intensity without that channel (absent or constant) is an error saying which.
+// intensity without that channel (absent or constant), classification or return without
+// the LAS column, is an error saying which.
 StatusOr<ColorMode> choose_color(const PointCloud& c, ColorMode requested);
+
+// Potree's classification colours (its ClassificationScheme DEFAULT, to 8 bits) for the ASPRS
+// LAS 1.4 classes: 0 and 1 grey, 2 ground brown, 3/4/5 low/medium/high vegetation in three
+// greens, 6 building orange, 7 low noise magenta, 9 water blue, 10, 11 and 13 to 22 yellow;
+// every other code (8 and 12 reserved, 23..255) Potree's default teal.
+Rgba8 class_color(std::uint8_t c);
+// The return colours: single (the pulse's only return), first of several, intermediate, last
+// of several; unset (a return number or count of 0, or a number past the count) grey.
+enum class ReturnKind { Single, First, Intermediate, Last, Unset };
+ReturnKind return_kind(std::uint8_t number, std::uint8_t count);
+Rgba8 return_color(ReturnKind k);
+// PointCloud::classification and return_number / return_count as those colours.
+void shade_by_class(PointCloud& c);
+void shade_by_return(PointCloud& c);
+
+// Keeps the points whose class is in keep (all when keep is empty) and not in drop, in every
+// column (core/point_cloud.h keep_points). An error when the cloud has no classification, or
+// when no point remains (naming the classes present).
+Status filter_classes(PointCloud& c, const std::vector<std::uint8_t>& keep, const std::vector<std::uint8_t>& drop);
 
 // Turns the cloud (offsets, origin) so that `up` becomes +y, right-handed, exactly (axes are
 // swapped and negated, nothing rounded): z up maps (x, y, z) to (x, z, -y) (a rotation of
@@ -73,7 +104,8 @@ void shade_by_normal(PointCloud& c, const std::vector<std::array<float, 3>>& nor
 
 // Radius where missing (scene.h complete_attributes' rule) and colour by the chosen mode:
 // rgb keeps the cloud's colour, elevation is shade_by_shape (along y), intensity
-// shade_by_intensity, normal shade_by_normal. Returns the mode used. A cloud of one point
+// shade_by_intensity, normal shade_by_normal, classification shade_by_class, return
+// shade_by_return (these two set categorical_color). Returns the mode used. A cloud of one point
 // gets radius 0 and, for elevation or normal, grey. The normals face the viewer (+z), or with
 // face_up up (+y): a turned scan (a Z-up terrain) is a surface seen from above, edge-on to the
 // viewer, where facing +z would flip its normals from point to point.
@@ -81,8 +113,9 @@ void shade_by_normal(PointCloud& c, const std::vector<std::array<float, 3>>& nor
 // the same k-NN search.
 StatusOr<ColorMode> complete_attributes(PointCloud& c, ColorMode mode, bool face_up = false, bool want_radius = true);
 
-// The whole policy: orient_up (policy.up, else c.up), then complete_attributes(policy.mode),
-// the normals facing up when the cloud was turned (up x or z).
+// The whole policy: filter_classes (where the policy names classes), orient_up (policy.up,
+// else c.up), then complete_attributes(policy.mode), the normals facing up when the cloud
+// was turned (up x or z).
 StatusOr<ColorUse> apply_color_policy(PointCloud& c, const ColorPolicy& policy);
 
 }  // namespace px

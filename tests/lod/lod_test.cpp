@@ -17,6 +17,7 @@
 #include "lod/lod_view.h"
 #include "io/ply.h"
 #include "render/mvr.h"
+#include "scene/color.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"
 
@@ -364,6 +365,60 @@ TEST(Lod, LevelsAreCellMeansAndShrink) {
   EXPECT_EQ(blue(l1.points.color[0]), 200);
   EXPECT_EQ(l1.points.color[1], pack_rgba(255, 0, 0));
   EXPECT_NEAR(l1.points.radius[0], kLodRadiusPerCell * l1.cell, 1e-6f);
+}
+
+TEST(Lod, ClassColoursTakeTheirCellsMajority) {
+  // A ground surface (class colour brown) with vegetation (green) scattered through it, one
+  // point in four: averaged, a coarse cell would be a brown-green neither class has; voted,
+  // every cell that holds mostly ground is ground's brown exactly, in every builder.
+  const Rgba8 ground = class_color(2), veg = class_color(5);
+  PointCloud c = random_cloud(400000, 7);  // about 100 points in each of the coarsest level's 16^3 cells
+  for (std::size_t i = 0; i < c.size(); ++i) c.color[i] = i % 4 == 3 ? veg : ground;
+  c.categorical_color = true;
+  struct Case { LodMethod method; bool keep_input; };
+  for (const Case k : {Case{LodMethod::Octree, true}, Case{LodMethod::Sort, true}, Case{LodMethod::Sort, false}, Case{LodMethod::Hash, false}}) {
+    LodBuildOptions o;
+    o.method = k.method;
+    o.keep_input = k.keep_input;
+    const Lod lod = build_lod(c, o);
+    ASSERT_GE(lod.levels.size(), 3u);
+    const LodLevel& coarsest = lod.levels.back();
+    ASSERT_GT(coarsest.points.size(), 100u);
+    for (const LodLevel& lv : lod.levels) {
+      if (lv.cell == 0.0f) {  // level 0: the points themselves, their own colours
+        EXPECT_EQ(std::count(lv.points.color.begin(), lv.points.color.end(), veg), std::ptrdiff_t(c.size() / 4));
+        continue;
+      }
+      for (const Rgba8 col : lv.points.color) ASSERT_TRUE(col == ground || col == veg) << lod_method_name(k.method);
+    }
+    // The coarsest cells hold about 100 points, three in four of them ground.
+    EXPECT_EQ(std::count(coarsest.points.color.begin(), coarsest.points.color.end(), ground), std::ptrdiff_t(coarsest.size()))
+        << lod_method_name(k.method);
+  }
+  // Not a palette: the mean, as before.
+  c.categorical_color = false;
+  const Lod mean = build_lod(c);
+  const Rgba8 m = mean.levels.back().points.color[0];
+  EXPECT_NE(m, ground);
+  EXPECT_NE(m, veg);
+}
+
+TEST(Lod, ClassVoteTiesGoToTheSmallerColour) {
+  // Two points in one finest cell, two colours: the tie goes to the smaller Rgba8.
+  PointCloud c;
+  c.push(0.01f, 0.01f, 0.01f);
+  c.push(0.02f, 0.02f, 0.02f);
+  c.push(1.0f, 1.0f, 1.0f);
+  c.color = {pack_rgba(200, 0, 0), pack_rgba(100, 0, 0), pack_rgba(0, 0, 9)};
+  c.radius.assign(c.size(), 0.001f);
+  c.categorical_color = true;
+  LodBuildOptions o;
+  o.finest_cell = 1.0f / 16;
+  const Lod lod = build_lod(c, o);
+  ASSERT_EQ(lod.levels.size(), 2u);
+  ASSERT_EQ(lod.levels[1].size(), 2u);
+  EXPECT_EQ(lod.levels[1].points.color[0], pack_rgba(100, 0, 0));
+  EXPECT_EQ(lod.levels[1].points.color[1], pack_rgba(0, 0, 9));
 }
 
 TEST(Lod, ChunksPartitionEveryLevelAndBoundTheirPoints) {

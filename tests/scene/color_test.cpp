@@ -1,6 +1,7 @@
 // The colour and up-axis policy (scene/color.h).
 #include "scene/color.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 
@@ -94,6 +95,100 @@ std::array<std::array<float, 3>, 3> basis_images(Axis up) {
   std::array<std::array<float, 3>, 3> m{};
   for (std::size_t i = 0; i < 3; ++i) m[i] = {c.x[i], c.y[i], c.z[i]};
   return m;
+}
+
+// A terrain with LiDAR's columns: class 2 (ground) on the left half, 5 (high vegetation) and
+// 7 (noise) on the right; returns single on the left, first/intermediate/last on the right.
+PointCloud classified_terrain() {
+  PointCloud c = terrain(10);
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    const bool left = c.x[i] < 0.5f;
+    c.classification.push_back(left ? 2 : i % 2 ? 5 : 7);
+    c.return_number.push_back(left ? 1 : std::uint8_t(i % 3 + 1));
+    c.return_count.push_back(left ? 1 : 3);
+    c.gps_time.push_back(double(i));
+    c.intensity.push_back(float(i));
+  }
+  return c;
+}
+
+TEST(ColorPolicy, ClassesInPotreesColours) {
+  EXPECT_EQ(class_color(2), pack_rgba(161, 82, 46));   // ground: Potree's (0.63, 0.32, 0.18)
+  EXPECT_EQ(class_color(3), pack_rgba(0, 255, 0));     // low vegetation
+  EXPECT_EQ(class_color(5), pack_rgba(0, 153, 0));     // high vegetation (0.6)
+  EXPECT_EQ(class_color(6), pack_rgba(255, 168, 0));   // building (1, 0.66, 0)
+  EXPECT_EQ(class_color(9), pack_rgba(0, 0, 255));     // water
+  EXPECT_EQ(class_color(1), pack_rgba(128, 128, 128)); // unclassified
+  EXPECT_EQ(class_color(8), pack_rgba(77, 153, 153));  // reserved: Potree's default (0.3, 0.6, 0.6)
+  EXPECT_EQ(class_color(200), pack_rgba(77, 153, 153));
+  PointCloud c = classified_terrain();
+  const StatusOr<ColorMode> m = complete_attributes(c, ColorMode::Classification);
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  EXPECT_EQ(m.value(), ColorMode::Classification);
+  EXPECT_TRUE(c.categorical_color);
+  for (std::size_t i = 0; i < c.size(); ++i) EXPECT_EQ(c.color[i], class_color(c.classification[i])) << i;
+  // Another mode leaves the palette behind.
+  ASSERT_TRUE(complete_attributes(c, ColorMode::Intensity).ok());
+  EXPECT_FALSE(c.categorical_color);
+  // Auto does not pick classes (rgb, then intensity, then elevation, as before).
+  EXPECT_EQ(choose_color(classified_terrain(), ColorMode::Auto).value(), ColorMode::Intensity);
+  PointCloud plain = terrain(4);
+  EXPECT_EQ(choose_color(plain, ColorMode::Classification).status().message(),
+            "colour mode classification needs LAS classes, and the cloud has none (auto would colour it by elevation)");
+  EXPECT_EQ(choose_color(plain, ColorMode::Return).status().message(),
+            "colour mode return needs LAS return numbers, and the cloud has none (auto would colour it by elevation)");
+}
+
+TEST(ColorPolicy, ReturnsInFourColours) {
+  EXPECT_EQ(return_kind(1, 1), ReturnKind::Single);
+  EXPECT_EQ(return_kind(1, 3), ReturnKind::First);
+  EXPECT_EQ(return_kind(2, 3), ReturnKind::Intermediate);
+  EXPECT_EQ(return_kind(3, 3), ReturnKind::Last);
+  EXPECT_EQ(return_kind(0, 0), ReturnKind::Unset);
+  EXPECT_EQ(return_kind(4, 3), ReturnKind::Unset);
+  const Rgba8 kinds[4] = {return_color(ReturnKind::Single), return_color(ReturnKind::First),
+                          return_color(ReturnKind::Intermediate), return_color(ReturnKind::Last)};
+  for (int a = 0; a < 4; ++a)
+    for (int b = a + 1; b < 4; ++b) EXPECT_NE(kinds[a], kinds[b]);
+  PointCloud c = classified_terrain();
+  ASSERT_TRUE(complete_attributes(c, ColorMode::Return).ok());
+  EXPECT_TRUE(c.categorical_color);
+  for (std::size_t i = 0; i < c.size(); ++i)
+    EXPECT_EQ(c.color[i], return_color(return_kind(c.return_number[i], c.return_count[i]))) << i;
+}
+
+TEST(ColorPolicy, ClassesKeptAndDroppedInEveryColumn) {
+  PointCloud c = classified_terrain();
+  const std::size_t n = c.size();
+  ColorPolicy p;
+  p.mode = ColorMode::Classification;
+  p.drop_classes = {7, 18};
+  PointCloud dropped = c;
+  ASSERT_TRUE(apply_color_policy(dropped, p).ok());
+  std::size_t noise = 0;
+  for (const std::uint8_t k : c.classification) noise += k == 7;
+  ASSERT_GT(noise, 0u);
+  EXPECT_EQ(dropped.size(), n - noise);
+  for (auto* v : {&dropped.classification, &dropped.return_number, &dropped.return_count})
+    EXPECT_EQ(v->size(), dropped.size());
+  EXPECT_EQ(dropped.gps_time.size(), dropped.size());
+  EXPECT_EQ(dropped.intensity.size(), dropped.size());
+  EXPECT_EQ(std::count(dropped.classification.begin(), dropped.classification.end(), 7), 0);
+  // The points kept are the ones they were: gps_time numbered them.
+  for (std::size_t i = 0; i < dropped.size(); ++i) EXPECT_NE(c.classification[std::size_t(dropped.gps_time[i])], 7) << i;
+  p.drop_classes.clear();
+  p.classes = {2, 6};
+  PointCloud kept = c;
+  ASSERT_TRUE(apply_color_policy(kept, p).ok());
+  EXPECT_EQ(std::count(kept.classification.begin(), kept.classification.end(), 2), std::ptrdiff_t(kept.size()));
+  EXPECT_EQ(kept.size(), n / 2);
+  for (const Rgba8 col : kept.color) EXPECT_EQ(col, class_color(2));
+  p.classes = {6};
+  PointCloud none = c;
+  EXPECT_EQ(apply_color_policy(none, p).status().message(), "no point is left of the classes kept (the cloud's classes: 2, 5, 7)");
+  PointCloud plain = terrain(4);
+  EXPECT_EQ(apply_color_policy(plain, p).status().message(),
+            "classes are kept or dropped by the LAS classification, and the cloud has none");
 }
 
 TEST(ColorPolicy, UpRotationIsRightHandedAndPutsUpOnY) {
