@@ -133,20 +133,29 @@ Rgba8 class_color(std::uint8_t c) {
   // 0.6 -> 153, 0.66 -> 168, 0.3 -> 77.
   constexpr Rgba8 kGrey = pack_rgba(128, 128, 128), kYellow = pack_rgba(255, 255, 0), kDefault = pack_rgba(77, 153, 153);
   static constexpr Rgba8 kTable[23] = {
-      kGrey,                     // 0 never classified
-      kGrey,                     // 1 unclassified
-      pack_rgba(161, 82, 46),    // 2 ground
-      pack_rgba(0, 255, 0),      // 3 low vegetation
-      pack_rgba(0, 204, 0),      // 4 medium vegetation
-      pack_rgba(0, 153, 0),      // 5 high vegetation
-      pack_rgba(255, 168, 0),    // 6 building
-      pack_rgba(255, 0, 255),    // 7 low point (noise)
-      kDefault,                  // 8 reserved
-      pack_rgba(0, 0, 255),      // 9 water
-      kYellow, kYellow,          // 10 rail, 11 road surface
-      kDefault,                  // 12 reserved
-      kYellow, kYellow, kYellow, kYellow, kYellow, kYellow,  // 13-18 wires, tower, connector, bridge deck, high noise
-      kYellow, kYellow, kYellow, kYellow,                    // 19-22 (LAS 1.4 R15's overhead structure, ignored ground, snow, temporal exclusion)
+      kGrey,                   // 0 never classified
+      kGrey,                   // 1 unclassified
+      pack_rgba(161, 82, 46),  // 2 ground
+      pack_rgba(0, 255, 0),    // 3 low vegetation
+      pack_rgba(0, 204, 0),    // 4 medium vegetation
+      pack_rgba(0, 153, 0),    // 5 high vegetation
+      pack_rgba(255, 168, 0),  // 6 building
+      pack_rgba(255, 0, 255),  // 7 low point (noise)
+      kDefault,                // 8 reserved
+      pack_rgba(0, 0, 255),    // 9 water
+      kYellow,                 // 10 rail
+      kYellow,                 // 11 road surface
+      kDefault,                // 12 reserved
+      kYellow,                 // 13 wire guard (shield)
+      kYellow,                 // 14 wire conductor (phase)
+      kYellow,                 // 15 transmission tower
+      kYellow,                 // 16 wire-structure connector
+      kYellow,                 // 17 bridge deck
+      kYellow,                 // 18 high noise
+      kYellow,                 // 19 overhead structure (LAS 1.4 R15)
+      kYellow,                 // 20 ignored ground
+      kYellow,                 // 21 snow
+      kYellow,                 // 22 temporal exclusion
   };
   return c < 23 ? kTable[c] : kDefault;
 }
@@ -164,7 +173,7 @@ Rgba8 return_color(ReturnKind k) {
     case ReturnKind::First: return pack_rgba(220, 40, 40);         // red
     case ReturnKind::Intermediate: return pack_rgba(40, 190, 70);  // green
     case ReturnKind::Last: return pack_rgba(40, 100, 240);         // blue
-    case ReturnKind::Unset: return pack_rgba(128, 128, 128);
+    case ReturnKind::Unset: return pack_rgba(128, 128, 128);         // grey
   }
   return pack_rgba(128, 128, 128);
 }

@@ -27,10 +27,22 @@ void add_input_options(CLI::App* cmd, InputArgs& args, const std::string& input_
 void add_color_options(CLI::App* cmd, ColorArgs& args) {
   add_enum_option<ColorMode>(cmd, "--color", args.color,
                              {{"auto", ColorMode::Auto}, {"rgb", ColorMode::Rgb}, {"elevation", ColorMode::Elevation},
-                              {"intensity", ColorMode::Intensity}, {"normal", ColorMode::Normal}},
+                              {"intensity", ColorMode::Intensity}, {"normal", ColorMode::Normal},
+                              {"classification", ColorMode::Classification}, {"return", ColorMode::Return}},
                              "Colour: rgb (the file's), intensity (grey, 1st-99th percentile), elevation (height ramp along the up "
-                             "axis, shaded), normal (the estimated normal as RGB); auto: rgb where the file has colour, else "
-                             "intensity, else elevation (a channel constant over the cloud counts as none)");
+                             "axis, shaded), normal (the estimated normal as RGB), classification (LAS: the ASPRS class in "
+                             "Potree's colours, docs/io-lod.md), return (LAS: single, first, intermediate, last); auto: rgb where "
+                             "the file has colour, else intensity, else elevation (a channel constant over the cloud counts as none)");
+  cmd->add_option("--classes", args.classes,
+                  "Keep only the points of these LAS classes (comma-separated codes 0-255: 2 ground, 6 building, ...)")
+      ->delimiter(',')
+      ->check(CLI::Range(0, 255))
+      ->type_name("LIST");
+  cmd->add_option("--drop-classes", args.drop_classes,
+                  "Remove the points of these LAS classes (comma-separated codes 0-255: 7 and 18 are noise)")
+      ->delimiter(',')
+      ->check(CLI::Range(0, 255))
+      ->type_name("LIST");
   add_enum_option<UpAxis>(cmd, "--up", args.up, {{"auto", UpAxis::Auto}, {"x", UpAxis::X}, {"y", UpAxis::Y}, {"z", UpAxis::Z}},
                           "The cloud's up axis, turned to the display's vertical (right-handed) for the fit and the elevation "
                           "colours; auto: the format's (z for LAS, y for PLY and the others)");
@@ -40,6 +52,8 @@ ColorPolicy color_policy(const ColorArgs& args) {
   ColorPolicy p;
   p.mode = args.color;
   if (args.up != UpAxis::Auto) p.up = Axis(int(args.up) - 1);
+  for (const int k : args.classes) p.classes.push_back(std::uint8_t(k));
+  for (const int k : args.drop_classes) p.drop_classes.push_back(std::uint8_t(k));
   return p;
 }
 

@@ -51,11 +51,14 @@ CLI::Option* add_enum_option(CLI::App* cmd, const std::string& name, T& value, c
       ->type_name("ENUM");
 }
 
-// --color and --up: the source's colour policy (scene/color.h), added by add_input_options.
+// --color, --up, --classes and --drop-classes: the source's colour policy (scene/color.h), added by
+// add_input_options.
 enum class UpAxis { Auto, X, Y, Z };  // auto: the format's (z for LAS, else y)
+// --classes and --drop-classes: the LAS classes kept or removed before colouring.
 struct ColorArgs {
   ColorMode color = ColorMode::Auto;
   UpAxis up = UpAxis::Auto;
+  std::vector<int> classes, drop_classes;  // 0..255 each, checked by the parser
 };
 void add_color_options(CLI::App* cmd, ColorArgs& args);
 ColorPolicy color_policy(const ColorArgs& args);
