@@ -367,8 +367,8 @@ done
 check "LAS bbox is in the file's coordinates" test "$(tr -d ' \n' <"$work/las.json" | grep -o '"bbox_max":\[[^]]*\]')" = '"bbox_max":[500003.5,4000000.5,12.5]'
 check "LAS bbox min" test "$(tr -d ' \n' <"$work/las.json" | grep -o '"bbox_min":\[[^]]*\]')" = '"bbox_min":[500001.25,3999999.75,10.0]'
 check "LAS origin is the first point" test "$(tr -d ' \n' <"$work/las.json" | grep -o '"origin":\[[^]]*\]')" = '"origin":[500001.25,4000000.5,10.0]'
-las_file 130 >"$work/packed.las"  # format 2 with LASzip's compression bit
-expect_info_error las_laz "$work/packed.las" "packed.las: byte 104: LAZ (compressed) is not supported"
+las_file 130 >"$work/packed.las"  # format 2 with LASzip's compression bit, but no LASzip VLR
+expect_info_error las_laz "$work/packed.las" "packed.las: byte 227: no LASzip VLR"
 
 # Colour and up axis (docs/io-lod.md): an aerial scan as LAS point format 0 (no RGB), a 6 x 6
 # grid of 1 m with the elevation rising 0.5 m a column, intensity INTENSITY x the point's
@@ -1034,6 +1034,42 @@ check "bench --json alone prints the JSON, only" python3 -c "import json, sys; j
 "$px" info "$work/geo.ply" --json "$work/info_file.json" >"$work/stdout" 2>"$work/stderr"
 exits_0 "info FILE --json OUT"
 check "info --json OUT writes the file, prints nothing" sh -c "grep -q '\"points\": 2' '$work/info_file.json' && test ! -s '$work/stdout'"
+
+# LAS and LAZ as LiDAR users meet them (../shared/data/laz, files written by other tools): info
+# shows the header, classes, returns, extra-byte fields and CRS; render colours by class or
+# return and keeps or drops classes; a wrong class list is one line naming the flag.
+laz_dir="$(cd "$(dirname "$0")/../.." && pwd)/../shared/data/laz"
+autzen="$laz_dir/PDAL/test/data/laz/autzen_trim.laz"
+extra="$laz_dir/PDAL/test/data/laz/las_with_several_extra_byte_bloc.laz"
+"$px" info "$autzen" >"$work/stdout" 2>"$work/stderr"
+exits_0 "info on autzen_trim.laz"
+check "info autzen_trim.laz: LAZ, its compressor and chunks" grep -q 'LAS 1.2, point format 3 (34-byte records, 0 extra bytes), LAZ (LASzip compressor 2, 3 chunks)' "$work/stdout"
+check "info autzen_trim.laz: the classes with their counts" grep -q '1 unclassified: 83893; 2 ground: 26107;' "$work/stdout"
+check "info autzen_trim.laz: the returns" grep -q 'returns   single 90221, first 9036, intermediate 1728, last 9015' "$work/stdout"
+check "info autzen_trim.laz: the CRS's name" grep -q 'crs       WKT: NAD_1983_HARN_Lambert_Conformal_Conic' "$work/stdout"
+"$px" info --json "$extra" >"$work/info_laz.json" 2>"$work/stderr"
+exits_0 "info --json on las_with_several_extra_byte_bloc.laz"
+check "info --json: format 8, 14 chunks, the extra-byte fields by name, the CRS, GPS time" python3 -c "
+import json, sys
+j = json.load(open(sys.argv[1]))['las']
+ok = (j['point_format'] == 8 and j['chunks'] == 14 and j['compression'] == 'laz' and j['version'] == '1.4'
+      and [f['name'] for f in j['extra_fields']] == ['Deviation', 'confidence'] and j['crs'] == 'WKT: RGF93 / Lambert-93'
+      and {c['class']: c['points'] for c in j['classes']}[2] == 683023 and j['gps_time']['min'] < j['gps_time']['max']
+      and j['scale'] == [0.01, 0.01, 0.01])
+sys.exit(not ok)" "$work/info_laz.json"
+"$px" render --input "$autzen" --display "$work/small.json" --color classification --out "$work/out_classes" --quiet 2>"$work/stderr"
+exits_0 "render autzen_trim.laz --color classification"
+check "render --color classification: report.json says so" python3 -c "import json, sys; sys.exit(json.load(open(sys.argv[1]))['color']['mode'] != 'classification')" "$work/out_classes/report.json"
+"$px" render --input "$autzen" --display "$work/small.json" --classes 2 --out "$work/out_ground" --quiet 2>"$work/stderr"
+exits_0 "render --classes 2"
+check "render --classes 2: the ground's 26107 points only" python3 -c "import json, sys; sys.exit(json.load(open(sys.argv[1]))['frame_reports'][0]['points'] != 26107)" "$work/out_ground/report.json"
+"$px" render --input "$extra" --display "$work/small.json" --color return --drop-classes 7,18,65 --out "$work/out_return" --quiet 2>"$work/stderr"
+exits_0 "render las_with_several_extra_byte_bloc.laz --color return --drop-classes 7,18,65"
+check "render --drop-classes 7,18,65: the 10 points of class 65 gone" python3 -c "import json, sys; sys.exit(json.load(open(sys.argv[1]))['frame_reports'][0]['points'] != 697711)" "$work/out_return/report.json"
+expect_error drop_classes_range "--drop-classes: Value 300 not in range 0 to 255" render --input "$autzen" --display "$work/small.json" --drop-classes 7,300
+expect_error classes_none_left "no point is left of the classes kept (the cloud's classes: 1, 2)" render --input "$autzen" --display "$work/small.json" --classes 6
+expect_error classes_without_las "geo.ply: classes are kept or dropped by the LAS classification, and the cloud has none" render --input "$work/geo.ply" --display "$work/small.json" --classes 2
+expect_error color_classification_ply "geo.ply: colour mode classification needs LAS classes" render --input "$work/geo.ply" --display "$work/small.json" --color classification
 
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]
