@@ -665,22 +665,45 @@ Status read_ply_blocks(const std::string& path, std::size_t block_points, const 
   return ok_status();
 }
 
-Status write_ply(const std::string& path, const PointCloud& cloud) {
+PositionPrecision position_precision(const PointCloud& cloud, double resolution) {
+  PositionPrecision p;
+  float largest = 0.0f;  // |offset|
+  const std::vector<float>* axes[3] = {&cloud.x, &cloud.y, &cloud.z};
+  for (int k = 0; k < 3; ++k)
+    for (float v : *axes[k]) {
+      largest = std::max(largest, std::abs(v));
+      const double w = cloud.origin[k] + double(v);
+      p.float32_error = std::max(p.float32_error, std::abs(double(float(w)) - w));
+    }
+  p.resolution = resolution > 0 ? resolution : double(std::nextafter(largest, std::numeric_limits<float>::infinity()) - largest);
+  return p;
+}
+
+Status write_ply(const std::string& path, const PointCloud& cloud, double resolution) {
   const bool color = cloud.color.size() == cloud.size();
   const bool intensity = cloud.intensity.size() == cloud.size() && cloud.size() > 0;
+  const bool as_float = position_precision(cloud, resolution).float32_holds();
+  const std::size_t xyz_bytes = as_float ? 12 : 24;
   return write_file_atomic(path, [&](std::FILE* f) -> Status {
+    const std::string type = as_float ? "float" : "double";
     std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by parallax\nelement vertex " +
-                         std::to_string(cloud.size()) + "\nproperty float x\nproperty float y\nproperty float z\n";
+                         std::to_string(cloud.size()) + "\nproperty " + type + " x\nproperty " + type + " y\nproperty " + type + " z\n";
     if (color) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
     if (intensity) header += "property float intensity\n";
     header += "end_header\n";
     std::fwrite(header.data(), 1, header.size(), f);
-    std::vector<char> row((color ? 15 : 12) + (intensity ? 4 : 0));
+    std::vector<char> row(xyz_bytes + (color ? 3 : 0) + (intensity ? 4 : 0));
     for (std::size_t i = 0; i < cloud.size(); ++i) {
-      const float p[3] = {float(cloud.origin[0] + cloud.x[i]), float(cloud.origin[1] + cloud.y[i]), float(cloud.origin[2] + cloud.z[i])};
-      std::memcpy(row.data(), p, 12);  // x86/ARM are little-endian; asserted below
-      if (color) { row[12] = char(red(cloud.color[i])); row[13] = char(green(cloud.color[i])); row[14] = char(blue(cloud.color[i])); }
-      if (intensity) std::memcpy(row.data() + (color ? 15 : 12), &cloud.intensity[i], 4);
+      const double w[3] = {cloud.origin[0] + cloud.x[i], cloud.origin[1] + cloud.y[i], cloud.origin[2] + cloud.z[i]};
+      if (as_float) {
+        const float p[3] = {float(w[0]), float(w[1]), float(w[2])};
+        std::memcpy(row.data(), p, 12);  // x86/ARM are little-endian; asserted below
+      } else {
+        std::memcpy(row.data(), w, 24);
+      }
+      char* rest = row.data() + xyz_bytes;
+      if (color) { rest[0] = char(red(cloud.color[i])); rest[1] = char(green(cloud.color[i])); rest[2] = char(blue(cloud.color[i])); rest += 3; }
+      if (intensity) std::memcpy(rest, &cloud.intensity[i], 4);
       std::fwrite(row.data(), 1, row.size(), f);
     }
     static_assert(std::endian::native == std::endian::little, "write_ply assumes a little-endian host");

@@ -54,8 +54,24 @@ using PlyBlockFn = std::function<Status(PointCloud& block)>;
 Status read_ply_blocks(const std::string& path, std::size_t block_points, const PlyBlockFn& block,
                        std::size_t* total_points = nullptr);
 
-// Binary little-endian PLY: float x y z (world = origin + offset, rounded to float: use a
-// small origin) and, when the cloud has colour, uchar red green blue. Whole or not at all.
-Status write_ply(const std::string& path, const PointCloud& cloud);
+// How well float32 holds a cloud's world coordinates (origin + offset, in double), for a
+// writer that would store them as float: float32_error is the largest rounding of any
+// point's x, y or z (cloud units); resolution is the input's own, the caller's (a LAS
+// file's scale) where it is given (> 0), else the float offsets' (the float step at the
+// cloud's largest offset, onto which the reader rounded them). float32 holds the cloud when
+// it moves no coordinate by more than half of that: a cloud near the origin, never a
+// georeferenced one (float32 keeps 7 digits: 0.03 ft at autzen's eastings near 637,000 ft).
+struct PositionPrecision {
+  double float32_error = 0;
+  double resolution = 0;
+  bool float32_holds() const { return float32_error <= 0.5 * resolution; }
+};
+PositionPrecision position_precision(const PointCloud& cloud, double resolution = 0);
+
+// Binary little-endian PLY: x y z as float where float32 holds the world coordinates
+// (position_precision, with resolution as there), else as double (24 bytes a point instead
+// of 12), so a conversion moves no point by more than the input resolves; and, when the
+// cloud has them, uchar red green blue and float intensity. Whole or not at all.
+Status write_ply(const std::string& path, const PointCloud& cloud, double resolution = 0);
 
 }  // namespace px

@@ -39,7 +39,8 @@ target_compile_definitions(render_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR
 # tests write their files with PCL's own writer.
 set(PX_TEST_LIBS px_io draco::draco pcl_io)
 px_test(io_test io/ply_test.cpp io/png_test.cpp io/draco_test.cpp io/las_test.cpp io/pcd_test.cpp)
-target_compile_definitions(io_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
+target_compile_definitions(io_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data"
+                           PX_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 # Its own program: OpenVDB's headers cost a minute a file; the tests write with OpenVDB itself.
 set(PX_TEST_LIBS px_io OpenVDB::openvdb)
 px_test(vdb_test io/vdb_test.cpp)

@@ -367,6 +367,27 @@ done
 check "LAS bbox is in the file's coordinates" test "$(tr -d ' \n' <"$work/las.json" | grep -o '"bbox_max":\[[^]]*\]')" = '"bbox_max":[500003.5,4000000.5,12.5]'
 check "LAS bbox min" test "$(tr -d ' \n' <"$work/las.json" | grep -o '"bbox_min":\[[^]]*\]')" = '"bbox_min":[500001.25,3999999.75,10.0]'
 check "LAS origin is the first point" test "$(tr -d ' \n' <"$work/las.json" | grep -o '"origin":\[[^]]*\]')" = '"origin":[500001.25,4000000.5,10.0]'
+# convert keeps a georeferenced scan's resolution (docs/io-lod.md): the same survey with its
+# first point at 500001.251 (float32 holds 500001.25 or 500001.28125 there) is written as
+# double x, y, z and reads back to the millimetre; a cloud near the origin stays float.
+{ head -c 227 "$work/survey.las"; le 4 1251; tail -c +232 "$work/survey.las"; } >"$work/survey_mm.las"
+"$px" convert "$work/survey_mm.las" "$work/survey_mm.ply" >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert las->ply"
+check "convert las->ply says nothing on stderr (got: $(cat "$work/stderr"))" test ! -s "$work/stderr"
+check "convert writes a georeferenced PLY as doubles" grep -aq "property double x" "$work/survey_mm.ply"
+"$px" info --json "$work/survey_mm.ply" >"$work/survey_mm.json" 2>"$work/stderr"
+exits_0 "info on the converted PLY"
+check "the converted PLY keeps the millimetre (got: $(tr -d ' \n' <"$work/survey_mm.json" | grep -o '"bbox_min":\[[^]]*\]'))" \
+  test "$(tr -d ' \n' <"$work/survey_mm.json" | grep -o '"bbox_min":\[[^,]*')" = '"bbox_min":[500001.251'
+printf 'ply\nformat ascii 1.0\nelement vertex 2\nproperty double x\nproperty double y\nproperty double z\nend_header\n0.5 1.25 -2\n0.75 1.5 -2.125\n' >"$work/local.ply"
+"$px" convert "$work/local.ply" "$work/near_origin.ply" --quiet 2>"$work/stderr"
+exits_0 "convert ply->ply"
+check "convert keeps float coordinates where float32 holds them" grep -aq "property float x" "$work/near_origin.ply"
+"$px" convert "$work/survey_mm.las" "$work/survey_mm.drc" --quiet >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert las->drc"
+check "convert to Draco says on stderr what its quantisation moves (got: $(cat "$work/stderr"))" \
+  grep -q "survey_mm.drc: Draco moves points by up to .* where the input resolves" "$work/stderr"
+check "convert's Draco note is one line" test "$(wc -l <"$work/stderr")" -eq 1
 las_file 130 >"$work/packed.las"  # format 2 with LASzip's compression bit
 expect_info_error las_laz "$work/packed.las" "packed.las: byte 104: LAZ (compressed) is not supported"
 

@@ -14,6 +14,8 @@
 
 #include <gtest/gtest.h>
 
+#include "io/las.h"
+
 namespace px {
 namespace {
 
@@ -199,6 +201,79 @@ TEST(PlyRead, IntensityIsItsOwnAttribute) {
   std::filesystem::remove(path);
   ASSERT_TRUE(back.ok()) << back.status().message();
   EXPECT_EQ(back.value().intensity, (std::vector<float>{42.5f}));
+}
+
+// A georeferenced cloud (eastings near 637,000, as autzen's, in feet): float32 would move its
+// points by up to 1/32 (its step there is 1/16), far beyond the 0.01 its coordinates resolve,
+// so the writer writes doubles; the same points near the origin stay float.
+TEST(PlyWrite, GeoreferencedCoordinatesAreWrittenAsDoubles) {
+  PointCloud geo;
+  geo.origin = {637012.34, 851987.65, 412.5};
+  for (int i = 0; i < 1000; ++i) geo.push(0.01f * float(i % 97), 0.01f * float(i / 97), 0.01f * float(i % 13));
+  const PositionPrecision p = position_precision(geo);
+  EXPECT_GT(p.float32_error, 0.01);   // float32 at 637,000: steps of 1/16
+  EXPECT_LT(p.resolution, 1e-6);      // the offsets' own step, at 0.96
+  EXPECT_FALSE(p.float32_holds());
+  EXPECT_FALSE(position_precision(geo, 0.01).float32_holds());  // a LAS scale of 0.01: still too coarse
+  EXPECT_TRUE(position_precision(geo, 0.1).float32_holds());    // 0.1: float32's 1/32 is within half of it
+
+  const std::string path = temp_path("geo.ply");
+  ASSERT_TRUE(write_ply(path, geo).ok());
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(bytes.find("property double x\nproperty double y\nproperty double z\n"), std::string::npos);
+  StatusOr<PointCloud> r = read_ply(path);
+  std::filesystem::remove(path);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_EQ(r.value().size(), geo.size());
+  double worst = 0;
+  for (std::size_t i = 0; i < geo.size(); ++i) {
+    double a[3], b[3];
+    world(geo, i, a);
+    world(r.value(), i, b);
+    for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(a[k] - b[k]));
+  }
+  EXPECT_LT(worst, 1e-6);  // the reader's float offsets from the first point: about 1e-7 at 0.96
+
+  PointCloud local = geo;
+  local.origin = {0, 0, 0};
+  EXPECT_TRUE(position_precision(local).float32_holds());
+  ASSERT_TRUE(write_ply(path, local).ok());
+  std::ifstream in_local(path, std::ios::binary);
+  const std::string local_bytes((std::istreambuf_iterator<char>(in_local)), std::istreambuf_iterator<char>());
+  std::filesystem::remove(path);
+  EXPECT_NE(local_bytes.find("property float x\nproperty float y\nproperty float z\n"), std::string::npos);
+  EXPECT_EQ(local_bytes.size(), local_bytes.find("end_header\n") + 11 + 12 * local.size());
+}
+
+// PDAL's autzen_trim.las (110,000 points, feet, eastings near 637,000, scale 0.01) through
+// PLY and back: every point within half the LAS scale of the LAS reader's (float32 would move
+// them by up to 0.03 ft).
+TEST(PlyWrite, AutzenThroughPlyKeepsHalfTheLasScale) {
+  const std::string las = PX_SHARED_DATA_DIR "/laz/PDAL/test/data/las/autzen_trim.las";
+  if (!std::filesystem::exists(las)) GTEST_SKIP() << las << " is absent (the shared LiDAR data beside the checkout)";
+  std::ifstream in(las, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  ASSERT_GT(bytes.size(), 179u);
+  double scale[3];
+  std::memcpy(scale, bytes.data() + 131, 24);  // the LAS header's x, y, z scale factors
+  StatusOr<PointCloud> original = parse_las(bytes_of(bytes), las);
+  ASSERT_TRUE(original.ok()) << original.status().message();
+  ASSERT_EQ(original.value().size(), 110000u);
+  const std::string path = temp_path("autzen.ply");
+  ASSERT_TRUE(write_ply(path, original.value()).ok());
+  StatusOr<PointCloud> back = read_ply(path);
+  std::filesystem::remove(path);
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  ASSERT_EQ(back.value().size(), original.value().size());
+  double worst[3] = {0, 0, 0};
+  for (std::size_t i = 0; i < back.value().size(); ++i) {
+    double a[3], b[3];
+    world(original.value(), i, a);
+    world(back.value(), i, b);
+    for (int k = 0; k < 3; ++k) worst[k] = std::max(worst[k], std::abs(a[k] - b[k]));
+  }
+  for (int k = 0; k < 3; ++k) EXPECT_LE(worst[k], 0.5 * scale[k]) << "axis " << k;
 }
 
 TEST(PlyRead, BadInputGivesOneLineErrorsNamingFileAndPlace) {

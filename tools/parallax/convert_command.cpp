@@ -1,10 +1,13 @@
 // parallax convert: one point-cloud file to another format, by the output's extension.
+#include <algorithm>
 #include <cctype>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <string>
 
 #include "io/cloud_io.h"
+#include "io/ply.h"
 #include "commands.h"
 
 namespace px::cli {
@@ -26,6 +29,24 @@ bool same_file(const std::string& a, const std::string& b) {
   std::error_code ec;
   if (std::filesystem::equivalent(a, b, ec)) return true;  // both exist: hard links, ./x and x, ...
   return std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
+}
+
+// Draco stores positions as float32, quantised to quant_bits over the cloud's largest extent
+// (libdraco's step: extent / (2^bits - 1), half of it at worst): one line on stderr (with
+// --quiet too) where that moves points by more than half the input's resolution
+// (position_precision: nearly always), with the error the file has.
+void draco_precision_note(const ConvertArgs& args, const PointCloud& cloud) {
+  if (cloud.size() == 0) return;
+  const PositionPrecision p = position_precision(cloud);
+  const auto e = bounds(cloud).extent();
+  const double extent = std::max({double(e[0]), double(e[1]), double(e[2])});
+  const double quantisation = 0.5 * extent / double((std::uint64_t(1) << args.quant_bits) - 1);
+  const double error = quantisation + p.float32_error;
+  if (error <= 0.5 * p.resolution) return;
+  std::fprintf(stderr,
+               "parallax convert: %s: Draco moves points by up to %.3g (the input's units; %d-bit positions: %.3g, float32 "
+               "at these coordinates: %.3g) where the input resolves %.3g; --quant-bits sets the bits, a .ply keeps them\n",
+               args.out.c_str(), error, args.quant_bits, quantisation, p.float32_error, p.resolution);
 }
 
 int run_convert(const ConvertArgs& args) {
@@ -57,7 +78,11 @@ int run_convert(const ConvertArgs& args) {
     }
     std::printf("parallax convert: %s (%s) -> %s: %zu points, %ju bytes%s\n", args.in.c_str(),
                 format_name(loaded.value().format), args.out.c_str(), cloud.size(), bytes, detail.c_str());
+    std::fflush(stdout);  // the summary before the note below, where both go to one terminal
   }
+  // PLY and .vdb keep what the input resolves (ply.h: doubles where float32 cannot hold the
+  // coordinates; .vdb: the origin in the transform, in double); Draco cannot, and says so.
+  if (ext == ".drc") draco_precision_note(args, cloud);
   return 0;
 }
 
@@ -67,7 +92,7 @@ Run add_convert(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand("convert", "Convert a point cloud to another format, chosen by OUT's extension");
   cmd->add_option("IN", args->in, "Point cloud to read (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb)")->required();
-  cmd->add_option("OUT", args->out, "File to write: .ply (binary little-endian), .drc (Draco, sequential, keeps order) or .vdb "
+  cmd->add_option("OUT", args->out, "File to write: .ply (binary little-endian; double coordinates where float32 cannot hold the input's, as for a georeferenced scan), .drc (Draco, sequential, keeps order) or .vdb "
                   "(an OpenVDB PointDataGrid, as Houdini reads them; points in voxel order)")
       ->required();
   cmd->add_option("--quant-bits", args->quant_bits,
