@@ -13,7 +13,7 @@ namespace px {
 
 Neighborhoods estimate_neighborhoods(const PointCloud& cloud, int k, bool want_normals) {
   const std::size_t n = cloud.size();
-  PX_ASSERT(n >= 2 && k >= 1);
+  PX_ASSERT(n >= 2 && k >= 1 && k < kMaxNeighbors);
   const int kk = int(std::min<std::size_t>(std::size_t(k) + 1, n));  // +1: the point itself
 
   std::vector<float> xyz(n * 3);
@@ -44,16 +44,36 @@ Neighborhoods estimate_neighborhoods(const PointCloud& cloud, int k, bool want_n
     index.knnSearch(query, mi, md, kk, params);
     tbb::parallel_for(std::size_t(0), bn, [&](std::size_t j) {
       const std::size_t i = b0 + j;
-      double sum = 0.0;
-      int count = 0;
       // The first k results other than the point itself (with duplicates, the point
       // may not be among its own kk nearest).
+      std::size_t nbr[kMaxNeighbors];
+      int count = 0;
+      double sum = 0.0;
       for (int t = 0; t < kk && count < kk - 1; ++t) {
         if (std::size_t(idx[j * kk + t]) == i) continue;
+        nbr[count++] = std::size_t(idx[j * kk + t]);
         sum += std::sqrt(double(dist[j * kk + t]));
-        ++count;
       }
       out.spacing[i] = count ? float(sum / count) : 0.0f;
+      // The neighbourhood's own spread, without the point: the median distance between two
+      // of its k neighbours. An isolated point (a floater, a noise return) is far from all of
+      // them while they lie close together: its spacing, the size of its distance to the
+      // cloud, is bounded by what they support (neighbors.h). The median, not the mean: a
+      // second floater among the neighbours is in k - 1 of the k (k - 1) / 2 pairs.
+      float pair[kMaxNeighbors * (kMaxNeighbors - 1) / 2];
+      int pairs = 0;
+      for (int a = 0; a < count; ++a)
+        for (int b = a + 1; b < count; ++b) {
+          const float* p = &xyz[3 * nbr[a]];
+          const float* q = &xyz[3 * nbr[b]];
+          const float dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
+          pair[pairs++] = std::sqrt(dx * dx + dy * dy + dz * dz);
+        }
+      if (pairs > 0) {
+        const int median = (pairs - 1) / 2;
+        std::nth_element(pair, pair + median, pair + pairs);
+        if (pair[median] > 0.0f) out.spacing[i] = std::min(out.spacing[i], float(kMaxSpacingPerSpread * pair[median]));
+      }
       if (!want_normals) return;
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
       for (int t = 0; t < kk; ++t) mean += Eigen::Map<const Eigen::Vector3f>(&xyz[3 * std::size_t(idx[j * kk + t])]).cast<double>();

@@ -1,6 +1,8 @@
 #include "scene/neighbors.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -41,6 +43,31 @@ TEST(Neighborhoods, CoincidentPointsFallBackToTheMedianSpacing) {
   EXPECT_NEAR(n.spacing[10], 1.5f, 1e-5);  // neighbours at 1, 1, 2, 2
   EXPECT_NEAR(n.spacing[25], 0.15f, 1e-6);  // neighbours at 0.1, 0.1, 0.2, 0.2
   for (std::size_t i = 30; i < 40; ++i) EXPECT_EQ(n.spacing[i], 1.5f) << i;
+}
+
+TEST(Neighborhoods, AnIsolatedPointIsBoundedByItsNeighbourhoodsSpread) {
+  // A 21 x 21 grid, spacing h = 0.01, at z = 0, and one point 50 h above its centre. Its 8
+  // nearest: the foot F, the 4 axis neighbours A of F (h from F) and 3 of its 4 diagonal
+  // neighbours D (ties: any 3), all about 0.5 away. Their 28 pair distances: h x 10 (F-A,
+  // A-D), sqrt 2 h x 7 (F-D, adjacent A-A), 2 h x 4, sqrt 5 h x 6, 2 sqrt 2 h x 1; the 14th
+  // smallest (the median) is sqrt 2 h, so the floater's spacing is 2 sqrt 2 h, not 0.5.
+  PointCloud c;
+  for (int j = 0; j <= 20; ++j)
+    for (int i = 0; i <= 20; ++i) c.push(0.01f * float(i), 0.01f * float(j), 0.0f);
+  c.push(0.1f, 0.1f, 0.5f);
+  const Neighborhoods n = estimate_neighborhoods(c, 8, false);
+  const std::size_t floater = c.size() - 1;
+  EXPECT_NEAR(n.spacing[floater], kMaxSpacingPerSpread * std::sqrt(2.0) * 0.01, 1e-6);
+  // The grid itself, corners and edges included, keeps its mean 8-NN distances (brute force).
+  for (std::size_t p = 0; p < floater; ++p) {
+    std::vector<double> d;
+    for (std::size_t q = 0; q < floater; ++q)
+      if (q != p) d.push_back(std::hypot(double(c.x[p] - c.x[q]), double(c.y[p] - c.y[q])));
+    std::partial_sort(d.begin(), d.begin() + 8, d.end());
+    double mean = 0;
+    for (int t = 0; t < 8; ++t) mean += d[std::size_t(t)] / 8;
+    ASSERT_NEAR(n.spacing[p], mean, 1e-6) << p;
+  }
 }
 
 }  // namespace
