@@ -64,7 +64,11 @@ inline constexpr float kLodFrontSlab = 0.5f;
 // puts about (h / s)^2 points in a cell of edge h, so s = kOccupancySpacing h / sqrt(points
 // per occupied cell), the mean 8-NN distance of a uniform sample), taken at the finest
 // level whose cells hold kSpacingCellPoints points on average, is the least radius of its
-// points at every level (kLodRadiusPerSpacing s, as scene.h's kRadiusPerSpacing).
+// points at every level (kLodRadiusPerSpacing s, as scene.h's kRadiusPerSpacing). A chunk
+// of fewer than kSpacingCellPoints points (noise returns, floaters: the chunk level is one
+// cell a chunk) gets no floor, its points the cells' radii: with 1.113 chunk edges / sqrt(points)
+// they were discs wider than the scan's features (autzen_trim at 24 x 14: SSIM 0.91 against
+// the k-NN truth before, 0.98 after; docs/io-lod.md "Isolated points").
 // docs/large-scans.md compares it with exact k-NN radii.
 inline constexpr double kOccupancySpacing = 1.113;
 inline constexpr double kSpacingCellPoints = 8.0;

@@ -253,14 +253,20 @@ void chunk_totals(const std::vector<CellSum>& cells, int chunk_shift, std::vecto
 // Input without radii: each chunk's point spacing from its occupancy (occupancy_spacing's
 // rule, at the finest level whose cells hold kSpacingCellPoints points on average) is the
 // least radius of its points at every level, so a chunk sampled more sparsely than the
-// finest cells stays closed. Dense chunks are unchanged (the spacing is below a cell).
+// finest cells stays closed. Dense chunks are unchanged (the spacing is below a cell); a
+// chunk of fewer points than that gets none.
 void apply_spacing_floors(const std::vector<std::uint64_t>& chunk_points, Lod& lod) {
   for (std::size_t k = 0; k < chunk_points.size(); ++k) {
+    // A chunk of fewer than kSpacingCellPoints points (the chunk level is one cell a chunk)
+    // has no spacing to measure: a few isolated points (noise returns, floaters), which
+    // would otherwise get 1.113 chunk edges / sqrt(points), discs wider than the cloud's
+    // features. They keep the cells' radii.
     float spacing = 0;
     for (const LodLevel& lv : lod.levels) {
       const std::size_t cells = lv.chunk_begin[k + 1] - lv.chunk_begin[k];
+      if (double(chunk_points[k]) < kSpacingCellPoints * double(cells)) continue;
       spacing = spacing_of_occupancy(lv.cell, double(chunk_points[k]) / double(cells));
-      if (double(chunk_points[k]) >= kSpacingCellPoints * double(cells)) break;
+      break;
     }
     const float floor = kLodRadiusPerSpacing * spacing;
     for (LodLevel& lv : lod.levels) {

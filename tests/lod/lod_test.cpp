@@ -298,6 +298,36 @@ TEST(Lod, WithoutRadiiEachChunkIsClosedAtItsOwnSpacing) {
   }
 }
 
+TEST(Lod, WithoutRadiiLonePointsGetNoFloor) {
+  // The dense plane of the test above and 6 points 0.2 to 0.7 above it, each alone in its
+  // chunk (edge 1 / 16 of the cloud's cube; noise returns, floaters): fewer than
+  // kSpacingCellPoints points have no spacing to measure, so their radii are the cells' 0.85
+  // cell edges at every level. (They were 1.113 chunk edges, 0.07: 20 times the finest
+  // cells' 0.0034, giant discs over the plane.)
+  PointCloud c;
+  add_plane(c, 200000, 0.0f, 1.0f, 5);
+  for (int i = 0; i < 6; ++i) {
+    c.push(0.1f + 0.15f * float(i), 0.5f, 0.2f + 0.1f * float(i));
+    c.color.push_back(pack_rgba(255, 255, 255));
+  }
+  for (LodMethod m : {LodMethod::Sort, LodMethod::Hash, LodMethod::Octree}) {
+    LodBuildOptions o;
+    o.method = m;
+    o.keep_input = false;
+    o.finest_cell = 0.004f;
+    const Lod lod = build_lod(c, o);
+    for (const LodLevel& lv : lod.levels) {
+      std::size_t lone = 0;
+      for (std::size_t i = 0; i < lv.size(); ++i) {
+        if (lv.points.z[i] < 0.1f) continue;
+        ++lone;
+        EXPECT_FLOAT_EQ(lv.points.radius[i], kLodRadiusPerCell * lv.cell) << lod_method_name(m) << " cell " << lv.cell;
+      }
+      EXPECT_EQ(lone, 6u) << lod_method_name(m) << " cell " << lv.cell;
+    }
+  }
+}
+
 TEST(Lod, StreamingInBlocksBuildsWhatHashingBuilds) {
   // Out of core: the points handed in blocks, twice, build the levels of the hashing builder
   // from the whole cloud (the same cells, means equal to float rounding), radii from the cells.
