@@ -6,6 +6,8 @@
   figures.py methods OUT.png VIEW TITLE DIR...  one view by each method (DIR/<method>/VIEW)
                                            beside the first (the ground truth), with
                                            difference maps and SSIM (scikit-image)
+  figures.py side-by-side OUT.png VIEW TITLE LABEL=DIR...  one view from each DIR (DIR/VIEW),
+                                           side by side under its LABEL (before and after)
   figures.py robustness DIR OUT.png        hard cases (docs/robustness.md) from the views the
                                            tests write with PX_ROBUSTNESS_FIGURES=DIR
   figures.py scaling DIR OUT.png           frame time against points, EIA pixels and views
@@ -139,6 +141,19 @@ def methods(out, view, title, dirs):
             axes[1, k].set_title(f"|{name} - {names[0]}| (x4)", fontsize=8)
         axes[0, k].axis("off")
         axes[1, k].axis("off")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+
+
+def side_by_side(out, view, title, runs):
+    labels = [r.rsplit("=", 1)[0] for r in runs]
+    imgs = [plt.imread(f"{r.rsplit('=', 1)[1]}/{view}")[..., :3] for r in runs]
+    fig, axes = plt.subplots(1, len(imgs), figsize=(4.4 * len(imgs), 2.9))
+    for ax, label, im in zip(np.atleast_1d(axes), labels, imgs):
+        ax.imshow(im, interpolation="nearest")
+        ax.set_title(label, fontsize=9)
+        ax.axis("off")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -343,6 +358,8 @@ if __name__ == "__main__":
         hero(sys.argv[2], sys.argv[3])
     elif len(sys.argv) >= 6 and sys.argv[1] == "methods":
         methods(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:])
+    elif len(sys.argv) >= 6 and sys.argv[1] == "side-by-side":
+        side_by_side(sys.argv[2], sys.argv[3], sys.argv[4], sys.argv[5:])
     elif len(sys.argv) >= 4 and sys.argv[1] == "robustness":
         robustness(sys.argv[2], sys.argv[3])
     elif len(sys.argv) >= 4 and sys.argv[1] == "scaling":
