@@ -60,19 +60,24 @@ Neighborhoods estimate_neighborhoods(const PointCloud& cloud, int k, bool want_n
       // them while they lie close together: its spacing, the size of its distance to the
       // cloud, is bounded by what they support (neighbors.h). The median, not the mean: a
       // second floater among the neighbours is in k - 1 of the k (k - 1) / 2 pairs.
+      // Squared distances (the same median, one root); the median is only sought where more
+      // than half the pairs are closer than spacing / kMaxSpacingPerSpread, where it bounds
+      // the spacing (a surface point has a handful: its spacing is 0.7 of the spread).
       float pair[kMaxNeighbors * (kMaxNeighbors - 1) / 2];
-      int pairs = 0;
+      int pairs = 0, close = 0;
+      const float bound = out.spacing[i] / kMaxSpacingPerSpread;
       for (int a = 0; a < count; ++a)
         for (int b = a + 1; b < count; ++b) {
           const float* p = &xyz[3 * nbr[a]];
           const float* q = &xyz[3 * nbr[b]];
           const float dx = p[0] - q[0], dy = p[1] - q[1], dz = p[2] - q[2];
-          pair[pairs++] = std::sqrt(dx * dx + dy * dy + dz * dz);
+          pair[pairs] = dx * dx + dy * dy + dz * dz;
+          close += pair[pairs++] < bound * bound;
         }
-      if (pairs > 0) {
-        const int median = (pairs - 1) / 2;
+      const int median = (pairs - 1) / 2;
+      if (pairs > 0 && close > median) {
         std::nth_element(pair, pair + median, pair + pairs);
-        if (pair[median] > 0.0f) out.spacing[i] = std::min(out.spacing[i], float(kMaxSpacingPerSpread * pair[median]));
+        if (pair[median] > 0.0f) out.spacing[i] = std::min(out.spacing[i], kMaxSpacingPerSpread * std::sqrt(pair[median]));
       }
       if (!want_normals) return;
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
