@@ -7,9 +7,10 @@
 # --pre-encoded R: first records R frames of the scene (`serve --record`, with the serve
 # options, not timed), then serves them as they are (`serve --pre-encoded`, looping) instead
 # of making and encoding each frame live.
-# Prints one Markdown table row: points, source (live or pre-encoded), fps asked, fps sent,
-# fps decoded, latency median and p99, decode ms, bytes per point, frames received / dropped /
-# superseded, render ms.
+# Prints one Markdown table row: points made, points sent (fewer with --display), source (live
+# or pre-encoded), fps asked, fps sent, fps decoded, latency median and p99, decode ms, bytes
+# per point sent, frames received / dropped / superseded / incomplete, render ms, the server's
+# encode ms (median a frame), and the load average (1 minute) at the end.
 set -euo pipefail
 px=$1 points=$2 fps=${3:-30} frames=${4:-100}
 shift $(( $# < 4 ? $# : 4 ))
@@ -39,14 +40,16 @@ echo '{"panel_px": [480, 270], "lens_px": [8, 8], "fov_deg": 40, "viewing_distan
 kill -TERM "$serve"
 wait "$serve" || true
 serve=
-/usr/bin/python3 - "$work/out/report.json" "$work/serve.txt" "$points" "$source" "$fps" <<'PY'
+/usr/bin/python3 - "$work/out/report.json" "$work/serve.txt" "$points" "$source" "$fps" "$(cut -d' ' -f1 /proc/loadavg)" <<'PY'
 import json, re, statistics, sys
 r = json.load(open(sys.argv[1]))
 s = r["stream"]
-sent = re.search(r"\(([\d.]+) fps\)", open(sys.argv[2]).read())
+serve = open(sys.argv[2]).read()
+sent = re.search(r"\(([\d.]+) fps\)", serve)
+made = re.search(r"([\d.]+) points made, ([\d.]+) sent, .*encode ([\d.]+) ms", serve)
 render = statistics.median(f["ms"] for f in r["frame_reports"])
-print("| %s | %s | %s | %s | %.1f | %.0f | %.0f | %.1f | %.2f | %d / %d / %d | %.0f |" % (
-    sys.argv[3], sys.argv[4], sys.argv[5], sent.group(1) if sent else "?", s["decoded_fps"], s["latency_ms"]["median"],
-    s["latency_ms"]["p99"], s["decode_ms"]["median"], s["bytes_per_point"], s["received"], s["dropped"],
-    s["superseded"], render))
+print("| %s | %s | %s | %s | %s | %.1f | %.0f | %.0f | %.1f | %.2f | %d / %d / %d / %s | %.0f | %s | %s |" % (
+    sys.argv[3], made.group(2) if made else "?", sys.argv[4], sys.argv[5], sent.group(1) if sent else "?", s["decoded_fps"],
+    s["latency_ms"]["median"], s["latency_ms"]["p99"], s["decode_ms"]["median"], s["bytes_per_point"], s["received"],
+    s["dropped"], s["superseded"], s.get("incomplete", "-"), render, made.group(3) if made else "?", sys.argv[6]))
 PY

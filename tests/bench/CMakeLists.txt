@@ -15,3 +15,6 @@ px_bench(px_render_bench render_bench.cpp)     # splatter, warp passes, interlea
 # Not a Google Benchmark: the stream's table of bits, milliseconds and SSIM (docs/streaming.md).
 add_executable(px_stream_sweep stream_sweep.cpp)
 target_link_libraries(px_stream_sweep PRIVATE px_stream px_render px_eval px_source parallax_warnings)
+# Not a Google Benchmark either: where a live stream's time goes, stage by stage (docs/streaming.md).
+add_executable(px_stream_stages stream_stages.cpp)
+target_link_libraries(px_stream_stages PRIVATE px_stream px_source px_lod px_io parallax_warnings)

@@ -10,8 +10,10 @@
 #include <cstdio>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "commands.h"
+#include "core/stats.h"
 #include "stream/publisher.h"
 #include "stream/serve.h"
 
@@ -92,8 +94,14 @@ int run_serve(const ServeArgs& args) {
   const bool tty = ::isatty(2);
   double next_report_s = 0;
   ServeProgress last;
+  std::vector<double> make_ms, reduce_ms, encode_ms, points, points_sent;  // per frame, for the summary's medians
   const auto report = [&](const ServeProgress& p) {
     last = p;
+    make_ms.push_back(p.make_ms);
+    reduce_ms.push_back(p.reduce_ms);
+    encode_ms.push_back(p.encode_ms);
+    points.push_back(double(p.points));
+    points_sent.push_back(double(p.points_sent));
     if (args.quiet || p.seconds < next_report_s) return;
     next_report_s = p.seconds + 1.0;
     std::fprintf(stderr, "%s%zu frames sent, %.1f fps, %zu of %zu points at %d bits, %.2f bytes/point, encode %.1f ms%s",
@@ -109,9 +117,11 @@ int run_serve(const ServeArgs& args) {
                                              " refused" + (auth.refused ? " (the last: " + auth.last_refused + ")" : "")
                                        : "";
   if (!args.quiet)
-    std::printf("%sparallax serve: %zu frames %s in %.1f s (%.1f fps), %.2f bytes/point%s\n", tty ? "\n" : "", last.sent,
-                recording ? ("recorded to " + args.record).c_str() : "sent", last.seconds,
-                last.seconds > 0 ? double(last.sent - 1) / last.seconds : 0.0, last.bytes_per_point(), clients.c_str());
+    std::printf("%sparallax serve: %zu frames %s in %.1f s (%.1f fps), %.2f bytes/point%s; medians a frame: %.0f points made, "
+                "%.0f sent, make %.1f ms, level of detail %.1f ms, encode %.1f ms\n",
+                tty ? "\n" : "", last.sent, recording ? ("recorded to " + args.record).c_str() : "sent", last.seconds,
+                last.seconds > 0 ? double(last.sent - 1) / last.seconds : 0.0, last.bytes_per_point(), clients.c_str(),
+                median(points), median(points_sent), median(make_ms), median(reduce_ms), median(encode_ms));
   return 0;
 }
 
