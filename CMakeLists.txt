@@ -35,6 +35,8 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(cppzmq CONFIG REQUIRED)  # Debian cppzmq-dev: cppzmq (header-only, links libzmq3-dev's libzmq)
 find_package(ZLIB REQUIRED)            # the stream's CRC-32
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # Debian libzstd-dev: the stream's second payload codec
 # Debian libopenvdb-dev ships its find module outside CMake's path (its Imath message about a
 # missing Python library is harmless).
 list(APPEND CMAKE_MODULE_PATH /usr/lib/x86_64-linux-gnu/cmake/OpenVDB)

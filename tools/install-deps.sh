@@ -8,7 +8,7 @@ packages=(
   build-essential cmake pkg-config ccache
   libpcl-dev libopenvdb-dev libtbb-dev libflann-dev
   libdraco-dev draco
-  libzmq3-dev cppzmq-dev python3-zmq
+  libzmq3-dev cppzmq-dev python3-zmq libzstd-dev
   libglfw3-dev libglm-dev libepoxy-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri
   xvfb xauth
   libpng-dev libcli11-dev nlohmann-json3-dev

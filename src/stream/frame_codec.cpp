@@ -1,10 +1,251 @@
 #include "stream/frame_codec.h"
 
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <memory>
+#include <optional>
 #include <string>
+
+#include <tbb/parallel_for.h>
+#include <zstd.h>
 
 #include "io/draco.h"
 
 namespace px {
+namespace {
+
+constexpr int kGrid = 16;                  // split_frame's cells a side: the level of detail's chunks (lod.h kChunkDepth)
+constexpr std::size_t kZstdFixedBytes = 32;  // the zstd payload's fields before the zstd frame
+constexpr std::size_t kMinRawBytesPerPoint = 7, kMaxRawBytesPerPoint = 19;  // 3 varints of 1..5 bytes, 4 bytes
+
+void put(char* p, std::uint64_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) p[i] = char(std::uint8_t(v >> (8 * i)));
+}
+std::uint64_t get(const char* p, int bytes) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < bytes; ++i) v |= std::uint64_t(std::uint8_t(p[i])) << (8 * i);
+  return v;
+}
+void put_f32(char* p, float v) { put(p, std::bit_cast<std::uint32_t>(v), 4); }
+float get_f32(const char* p) { return std::bit_cast<float>(std::uint32_t(get(p, 4))); }
+
+// Morton code of a cell of the kGrid^3 grid (4 bits an axis).
+std::uint32_t morton_cell(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
+  std::uint32_t m = 0;
+  for (int b = 0; b < 4; ++b)
+    m |= (((x >> b) & 1u) << (3 * b)) | (((y >> b) & 1u) << (3 * b + 1)) | (((z >> b) & 1u) << (3 * b + 2));
+  return m;
+}
+
+// Points [begin, end) of `from` as a cloud of their own (offsets from `from`'s origin, origin 0).
+PointCloud slice(const PointCloud& from, std::size_t begin, std::size_t end) {
+  PointCloud c;
+  c.x.assign(from.x.begin() + std::ptrdiff_t(begin), from.x.begin() + std::ptrdiff_t(end));
+  c.y.assign(from.y.begin() + std::ptrdiff_t(begin), from.y.begin() + std::ptrdiff_t(end));
+  c.z.assign(from.z.begin() + std::ptrdiff_t(begin), from.z.begin() + std::ptrdiff_t(end));
+  c.color.assign(from.color.begin() + std::ptrdiff_t(begin), from.color.begin() + std::ptrdiff_t(end));
+  c.radius.assign(from.radius.begin() + std::ptrdiff_t(begin), from.radius.begin() + std::ptrdiff_t(end));
+  c.has_file_color = true;
+  return c;
+}
+
+// --- The zstd codec (the layout: frame_codec.h) ---
+
+struct ZstdContexts {
+  struct FreeC {
+    void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
+  };
+  struct FreeD {
+    void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
+  };
+  std::unique_ptr<ZSTD_CCtx, FreeC> c{ZSTD_createCCtx()};
+  std::unique_ptr<ZSTD_DCtx, FreeD> d{ZSTD_createDCtx()};
+};
+ZstdContexts& zstd_contexts() {
+  thread_local ZstdContexts z;  // one a thread: the chunks' encoders and decoders run on TBB's
+  return z;
+}
+
+void put_varint(std::vector<char>& out, std::uint32_t v) {
+  while (v >= 0x80) {
+    out.push_back(char(std::uint8_t(v | 0x80)));
+    v >>= 7;
+  }
+  out.push_back(char(std::uint8_t(v)));
+}
+std::uint32_t zigzag(std::int64_t d) { return std::uint32_t((d << 1) ^ (d >> 63)); }
+std::int64_t unzigzag(std::uint32_t u) { return std::int64_t(u >> 1) ^ -std::int64_t(u & 1); }
+
+StatusOr<std::vector<char>> encode_zstd(const PointCloud& frame, std::size_t begin, std::size_t end, double frame_step,
+                                        const FrameEncoding& e, const std::string& name) {
+  const std::size_t n = end - begin;
+  const double step = double(float(frame_step));  // as the decoder reads it
+  const Bounds b = bounds(frame, begin, end);
+  float rmin = frame.radius[begin], rmax = rmin;
+  for (std::size_t i = begin; i < end; ++i) rmin = std::min(rmin, frame.radius[i]), rmax = std::max(rmax, frame.radius[i]);
+  const int rlevels = (1 << e.radius_bits) - 1;
+  const float rstep = rmax > rmin ? (rmax - rmin) / float(rlevels) : 0.0f;
+  std::vector<char> raw;
+  raw.reserve(n * 8);
+  const std::array<const std::vector<float>*, 3> axes = {&frame.x, &frame.y, &frame.z};
+  for (std::size_t a = 0; a < 3; ++a) {
+    const std::vector<float>& v = *axes[a];
+    const double lo = b.min[a];
+    std::int64_t last = 0;
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::int64_t q = std::llround((double(v[i]) - lo) / step);
+      put_varint(raw, zigzag(q - last));
+      last = q;
+    }
+  }
+  const std::size_t planes = raw.size();
+  raw.resize(planes + 4 * n);
+  char* r = raw.data() + planes;
+  std::array<std::uint8_t, 4> last{0, 0, 0, 0};
+  for (std::size_t i = begin; i < end; ++i) {
+    const Rgba8 c = frame.color[i];
+    const std::uint8_t rq = rstep > 0 ? std::uint8_t(std::lround((frame.radius[i] - rmin) / rstep)) : 0;
+    const std::array<std::uint8_t, 4> v{red(c), green(c), blue(c), rq};
+    for (std::size_t k = 0; k < 4; ++k) {
+      r[k * n + (i - begin)] = char(std::uint8_t(v[k] - last[k]));
+      last[k] = v[k];
+    }
+  }
+  std::vector<char> out(kZstdFixedBytes + ZSTD_compressBound(raw.size()));
+  ZstdContexts& z = zstd_contexts();
+  const std::size_t packed =
+      ZSTD_compressCCtx(z.c.get(), out.data() + kZstdFixedBytes, out.size() - kZstdFixedBytes, raw.data(), raw.size(), e.zstd_level);
+  if (ZSTD_isError(packed)) return Status::error(name + ": zstd: " + ZSTD_getErrorName(packed));
+  char* p = out.data();
+  for (std::size_t a = 0; a < 3; ++a) put_f32(p + 4 * a, b.min[a]);
+  put_f32(p + 12, float(step));
+  put_f32(p + 16, rmin);
+  put_f32(p + 20, rstep);
+  put(p + 24, raw.size(), 4);
+  put(p + 28, packed, 4);
+  // Zero bytes after a frame that compressed beyond a payload's declared density (a chunk of
+  // identical points), so that the message's own bound on points a byte holds.
+  out.resize(std::max(kZstdFixedBytes + packed, (n + kMaxPointsPerPayloadByte - 1) / kMaxPointsPerPayloadByte));
+  return out;
+}
+
+// Decodes into points [at, at + n) of `out`, offsets from the frame's origin.
+Status decode_zstd(std::span<const char> payload, std::size_t n, PointCloud& out, std::size_t at, const std::string& name) {
+  const auto bad = [&](const std::string& what) { return Status::error(name + ": zstd payload: " + what); };
+  if (payload.size() < kZstdFixedBytes) return bad(std::to_string(payload.size()) + " bytes, shorter than its 32-byte header");
+  const char* p = payload.data();
+  std::array<float, 3> lo;
+  for (std::size_t a = 0; a < 3; ++a) lo[a] = get_f32(p + 4 * a);
+  const float step = get_f32(p + 12), rmin = get_f32(p + 16), rstep = get_f32(p + 20);
+  const std::size_t raw_bytes = get(p + 24, 4), packed = get(p + 28, 4);
+  // A quantised coordinate is below 2^31 (30 bits over the frame and the chunk's place in it):
+  // its position must stay finite as a float, as must the largest radius.
+  constexpr double kMaxSteps = 2147483648.0;
+  for (const float l : lo)
+    if (!std::isfinite(l) || std::abs(double(l)) + kMaxSteps * double(step) > 1e30) return bad("chunk_min or step out of range");
+  if (!(step > 0) || !std::isfinite(step)) return bad("step not positive");
+  if (!(rmin >= 0) || !(rstep >= 0) || !(double(rmin) + 255.0 * double(rstep) < 1e30)) return bad("radius range out of range");
+  if (raw_bytes < kMinRawBytesPerPoint * n || raw_bytes > kMaxRawBytesPerPoint * n)
+    return bad("raw_bytes " + std::to_string(raw_bytes) + " for " + std::to_string(n) + " points (7 to 19 a point)");
+  if (packed > payload.size() - kZstdFixedBytes)
+    return bad("zstd_bytes " + std::to_string(packed) + " but " + std::to_string(payload.size() - kZstdFixedBytes) + " follow");
+  for (std::size_t i = kZstdFixedBytes + packed; i < payload.size(); ++i)
+    if (payload[i] != 0) return bad("padding after the zstd frame not 0");
+  const unsigned long long declared = ZSTD_getFrameContentSize(p + kZstdFixedBytes, packed);
+  if (declared != raw_bytes) return bad("the zstd frame does not declare raw_bytes " + std::to_string(raw_bytes));
+  std::vector<char> raw(raw_bytes);
+  ZstdContexts& z = zstd_contexts();
+  const std::size_t got = ZSTD_decompressDCtx(z.d.get(), raw.data(), raw.size(), p + kZstdFixedBytes, packed);
+  if (ZSTD_isError(got)) return bad(std::string("zstd: ") + ZSTD_getErrorName(got));
+  if (got != raw_bytes) return bad("zstd gave " + std::to_string(got) + " bytes, not raw_bytes " + std::to_string(raw_bytes));
+  const std::size_t planes = raw_bytes - 4 * n;
+  std::size_t k = 0;
+  const std::array<std::vector<float>*, 3> axes = {&out.x, &out.y, &out.z};
+  for (std::size_t a = 0; a < 3; ++a) {
+    float* v = axes[a]->data() + at;
+    std::int64_t q = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint32_t u = 0;
+      for (int shift = 0;; shift += 7) {
+        if (k >= planes || shift > 28) return bad("a delta runs past its plane, or over 5 bytes");
+        const std::uint8_t c = std::uint8_t(raw[k++]);
+        u |= std::uint32_t(c & 0x7f) << shift;
+        if (!(c & 0x80)) break;
+      }
+      q += unzigzag(u);
+      if (q < 0 || double(q) >= kMaxSteps) return bad("a coordinate outside the chunk's range");
+      v[i] = float(double(lo[a]) + double(q) * double(step));
+    }
+  }
+  if (k != planes) return bad(std::to_string(planes - k) + " bytes left after the positions");
+  const char* r = raw.data() + planes;
+  std::array<std::uint8_t, 4> last{0, 0, 0, 0};
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t c = 0; c < 4; ++c) last[c] = std::uint8_t(last[c] + std::uint8_t(r[c * n + i]));
+    out.color[at + i] = pack_rgba(last[0], last[1], last[2]);
+    out.radius[at + i] = rmin + float(last[3]) * rstep;
+  }
+  return ok_status();
+}
+
+// --- Draco chunks ---
+
+StatusOr<std::vector<char>> encode_draco_chunk(const PointCloud& frame, std::size_t begin, std::size_t end, double step,
+                                               const FrameEncoding& e, const std::string& name) {
+  const PointCloud c = slice(frame, begin, end);
+  const std::array<float, 3> ext = bounds(c).extent();
+  const double range = std::max({double(ext[0]), double(ext[1]), double(ext[2])});
+  DracoEncoding d;
+  // Draco quantises over the chunk's own extent: the bits that make its step the frame's or finer.
+  d.quant_bits = std::clamp(int(std::ceil(std::log2(range / step + 1.0))), 1, 30);
+  d.speed = e.speed;
+  d.radius = true;
+  d.radius_bits = e.radius_bits;
+  return encode_draco(c, d, name);
+}
+
+Status decode_draco_chunk(std::span<const char> payload, std::size_t n, PointCloud& out, std::size_t at, const std::string& name) {
+  PX_ASSIGN_OR_RETURN(const PointCloud c, parse_draco(payload, name, n));
+  if (c.size() != n || c.color.size() != n || c.radius.size() != n)
+    return Status::error(name + ": decoded " + std::to_string(c.size()) + " points with colour and radius, header says " +
+                         std::to_string(n));
+  for (std::size_t i = 0; i < n; ++i) {
+    out.x[at + i] = float(c.origin[0] + double(c.x[i]));
+    out.y[at + i] = float(c.origin[1] + double(c.y[i]));
+    out.z[at + i] = float(c.origin[2] + double(c.z[i]));
+  }
+  std::copy(c.color.begin(), c.color.end(), out.color.begin() + std::ptrdiff_t(at));
+  std::copy(c.radius.begin(), c.radius.end(), out.radius.begin() + std::ptrdiff_t(at));
+  return ok_status();
+}
+
+// The first error of a parallel loop.
+class FirstError {
+ public:
+  void set(Status s) {
+    if (s.ok() || failed_.exchange(true)) return;
+    status_ = std::move(s);
+  }
+  Status get() const { return failed_.load() ? status_ : ok_status(); }
+
+ private:
+  std::atomic<bool> failed_{false};
+  Status status_ = ok_status();
+};
+
+}  // namespace
+
+double frame_step(const Bounds& b, int quant_bits) {
+  const std::array<float, 3> e = b.extent();
+  const double range = std::max({double(e[0]), double(e[1]), double(e[2])});
+  const double step = range / double((std::uint64_t(1) << quant_bits) - 1);
+  return step > 0 ? step : 1e-6;  // a frame of one point, or all in one place
+}
 
 StatusOr<std::vector<char>> encode_frame(const PointCloud& cloud, std::uint64_t sequence, const FrameEncoding& e) {
   if (cloud.size() > kMaxFramePoints)
@@ -23,14 +264,152 @@ StatusOr<std::vector<char>> encode_frame(const PointCloud& cloud, std::uint64_t 
   return make_frame_message(h, payload);
 }
 
+FrameChunks split_frame(const PointCloud& cloud, std::size_t chunk_points) {
+  const std::size_t n = cloud.size();
+  PX_ASSERT(n > 0 && cloud.color.size() == n && cloud.radius.size() == n);
+  const Bounds b = bounds(cloud);
+  const std::array<float, 3> e = b.extent();
+  const float side = std::max({e[0], e[1], e[2]});
+  const float scale = side > 0 ? float(kGrid) / side : 0.0f;
+  const auto cell_of = [&](float v, std::size_t a) {
+    return std::uint32_t(std::clamp(int((v - b.min[a]) * scale), 0, kGrid - 1));
+  };
+  // A counting sort by cell: the cells' Morton order, each cell's points in their order.
+  std::vector<std::uint16_t> cell(n);
+  std::vector<std::uint32_t> start(kGrid * kGrid * kGrid + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    cell[i] = std::uint16_t(morton_cell(cell_of(cloud.x[i], 0), cell_of(cloud.y[i], 1), cell_of(cloud.z[i], 2)));
+    ++start[cell[i] + 1];
+  }
+  for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  FrameChunks out;
+  PointCloud& p = out.points;
+  p.origin = cloud.origin;
+  p.has_file_color = true;
+  p.x.resize(n), p.y.resize(n), p.z.resize(n), p.color.resize(n), p.radius.resize(n);
+  std::vector<std::uint32_t> at(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t j = at[cell[i]]++;
+    p.x[j] = cloud.x[i], p.y[j] = cloud.y[i], p.z[j] = cloud.z[i], p.color[j] = cloud.color[i], p.radius[j] = cloud.radius[i];
+  }
+  // Runs of cells of about n / chunks points each, cut where a cell ends.
+  const std::size_t chunks = std::clamp<std::size_t>((n + std::max<std::size_t>(chunk_points, 1) - 1) / std::max<std::size_t>(chunk_points, 1),
+                                                     1, kMaxChunks);
+  out.begin.push_back(0);
+  for (std::size_t c = 1; c < start.size() - 1; ++c) {
+    const std::size_t next = out.begin.size();  // the chunk being filled ends at or after next * n / chunks
+    if (next < chunks && start[c] > out.begin.back() && start[c] < n && std::uint64_t(start[c]) * chunks >= std::uint64_t(next) * n)
+      out.begin.push_back(start[c]);
+  }
+  out.begin.push_back(std::uint32_t(n));
+  return out;
+}
+
+StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const FrameEncoding& e) {
+  const PointCloud& p = chunks.points;
+  const std::string name = "frame " + std::to_string(sequence);
+  if (p.size() == 0 || p.size() > kMaxFramePoints)
+    return Status::error(name + ": " + std::to_string(p.size()) + " points; a frame holds 1 to " + std::to_string(kMaxFramePoints));
+  if (chunks.size() == 0 || chunks.size() > kMaxChunks)
+    return Status::error(name + ": " + std::to_string(chunks.size()) + " chunks; a frame has 1 to " + std::to_string(kMaxChunks));
+  if (e.quant_bits < 1 || e.quant_bits > 30) return Status::error(name + ": quantization bits must be 1..30");
+  if (e.radius_bits < 1 || e.radius_bits > 8) return Status::error(name + ": radius bits must be 1..8");
+  FrameHeader h;
+  h.version = kChunkVersion;
+  h.sequence = sequence;
+  h.chunk_count = std::uint16_t(chunks.size());
+  h.frame_points = std::uint32_t(p.size());
+  h.codec = e.codec;
+  h.origin = p.origin;
+  h.bounds = bounds(p);
+  const double step = frame_step(h.bounds, e.quant_bits);
+  FrameMessages out(chunks.size());
+  std::vector<std::vector<char>> payloads(chunks.size());
+  FirstError error;
+  tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) {
+    const std::size_t begin = chunks.begin[k], end = chunks.begin[k + 1];
+    const std::string chunk = name + " chunk " + std::to_string(k);
+    StatusOr<std::vector<char>> payload = e.codec == PayloadCodec::Zstd ? encode_zstd(p, begin, end, step, e, chunk)
+                                                                         : encode_draco_chunk(p, begin, end, step, e, chunk);
+    if (!payload.ok()) return error.set(payload.status());
+    payloads[k] = std::move(payload).value();
+  });
+  PX_RETURN_IF_ERROR(error.get());
+  h.send_time_us = now_us();  // one send time for the frame, after the encode
+  for (std::size_t k = 0; k < chunks.size(); ++k) {
+    h.chunk_index = std::uint16_t(k);
+    h.point_count = chunks.begin[k + 1] - chunks.begin[k];
+    out[k] = make_chunk_message(h, payloads[k]);
+  }
+  return out;
+}
+
+namespace {
+
+StatusOr<DecodedFrame> decode_messages(std::span<const std::span<const char>> messages, std::size_t max_payload_bytes) {
+  if (messages.empty()) return Status::error("frame message: no messages");
+  PX_ASSIGN_OR_RETURN(const FrameView first, parse_frame_message(messages.front(), max_payload_bytes));
+  const FrameHeader& h = first.header;
+  const std::string name = "frame " + std::to_string(h.sequence);
+  if (h.version == kFrameVersion) {
+    if (messages.size() != 1) return Status::error(name + ": a version 1 frame is one message, not " + std::to_string(messages.size()));
+    PX_ASSIGN_OR_RETURN(PointCloud cloud, parse_draco(first.payload, name, h.point_count));
+    if (cloud.size() + cloud.dropped != h.point_count)
+      return Status::error(name + ": decoded " + std::to_string(cloud.size() + cloud.dropped) + " points, header says " +
+                           std::to_string(h.point_count));
+    return DecodedFrame{h, std::move(cloud)};
+  }
+  if (messages.size() != h.chunk_count)
+    return Status::error(name + ": " + std::to_string(messages.size()) + " of its " + std::to_string(h.chunk_count) + " chunks");
+  // Every chunk checked, and against the first, before anything is decoded.
+  std::vector<std::optional<FrameView>> views(h.chunk_count);
+  std::size_t payload_bytes = 0;
+  for (const std::span<const char> m : messages) {
+    PX_ASSIGN_OR_RETURN(FrameView v, parse_frame_message(m, max_payload_bytes));
+    const FrameHeader& c = v.header;
+    if (c.version != kChunkVersion || c.sequence != h.sequence || c.send_time_us != h.send_time_us || c.chunk_count != h.chunk_count ||
+        c.frame_points != h.frame_points || c.codec != h.codec || c.origin != h.origin || c.bounds.min != h.bounds.min ||
+        c.bounds.max != h.bounds.max)
+      return Status::error(name + ": chunk " + std::to_string(c.chunk_index) + " does not agree with the frame's other chunks");
+    if (views[c.chunk_index]) return Status::error(name + ": chunk " + std::to_string(c.chunk_index) + " twice");
+    payload_bytes += c.payload_bytes;
+    if (payload_bytes > max_payload_bytes)
+      return Status::error(name + ": its chunks' payloads are over the limit of " + std::to_string(max_payload_bytes) + " bytes");
+    views[c.chunk_index] = v;
+  }
+  std::vector<std::size_t> at(h.chunk_count + 1, 0);
+  for (std::size_t k = 0; k < h.chunk_count; ++k) at[k + 1] = at[k] + views[k]->header.point_count;
+  if (at.back() != h.frame_points)
+    return Status::error(name + ": its chunks hold " + std::to_string(at.back()) + " points, frame_points says " +
+                         std::to_string(h.frame_points));
+  PointCloud cloud;
+  cloud.origin = h.origin;
+  cloud.has_file_color = true;
+  const std::size_t n = h.frame_points;
+  cloud.x.resize(n), cloud.y.resize(n), cloud.z.resize(n), cloud.color.resize(n), cloud.radius.resize(n);
+  FirstError error;
+  tbb::parallel_for(std::size_t(0), std::size_t(h.chunk_count), [&](std::size_t k) {
+    const std::string chunk = name + " chunk " + std::to_string(k);
+    const std::size_t points = views[k]->header.point_count;
+    error.set(h.codec == PayloadCodec::Zstd ? decode_zstd(views[k]->payload, points, cloud, at[k], chunk)
+                                            : decode_draco_chunk(views[k]->payload, points, cloud, at[k], chunk));
+  });
+  PX_RETURN_IF_ERROR(error.get());
+  DecodedFrame out{h, std::move(cloud)};
+  out.header.point_count = h.frame_points;
+  out.header.payload_bytes = std::uint32_t(std::min<std::size_t>(payload_bytes, 0xffffffffu));
+  return out;
+}
+
+}  // namespace
+
+StatusOr<DecodedFrame> decode_frame(std::span<const std::vector<char>> messages, std::size_t max_payload_bytes) {
+  std::vector<std::span<const char>> spans(messages.begin(), messages.end());
+  return decode_messages(spans, max_payload_bytes);
+}
+
 StatusOr<DecodedFrame> decode_frame(std::span<const char> message, std::size_t max_payload_bytes) {
-  PX_ASSIGN_OR_RETURN(const FrameView v, parse_frame_message(message, max_payload_bytes));
-  const std::string name = "frame " + std::to_string(v.header.sequence);
-  PX_ASSIGN_OR_RETURN(PointCloud cloud, parse_draco(v.payload, name, v.header.point_count));
-  if (cloud.size() + cloud.dropped != v.header.point_count)
-    return Status::error(name + ": decoded " + std::to_string(cloud.size() + cloud.dropped) + " points, header says " +
-                         std::to_string(v.header.point_count));
-  return DecodedFrame{v.header, std::move(cloud)};
+  return decode_messages(std::span<const std::span<const char>>(&message, 1), max_payload_bytes);
 }
 
 }  // namespace px

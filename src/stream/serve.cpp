@@ -80,13 +80,30 @@ Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& o
       cloud = &level.points;
       e.quant_bits = level.quant_bits;
     }
-    t = Clock::now();
-    PX_ASSIGN_OR_RETURN(const std::vector<char> message, encode_frame(*cloud, f, e));
-    p.encode_ms = ms_since(t);
-    PX_RETURN_IF_ERROR(sink(message));
+    FrameMessages messages;
+    p.split_ms = 0;
+    if (e.chunk_points == 0) {  // version 1: one Draco message
+      t = Clock::now();
+      PX_ASSIGN_OR_RETURN(std::vector<char> message, encode_frame(*cloud, f, e));
+      p.encode_ms = ms_since(t);
+      messages.push_back(std::move(message));
+    } else {
+      t = Clock::now();
+      const FrameChunks chunks = split_frame(*cloud, e.chunk_points);
+      p.split_ms = ms_since(t);
+      t = Clock::now();
+      PX_ASSIGN_OR_RETURN(messages, encode_chunks(chunks, f, e));
+      p.encode_ms = ms_since(t);
+    }
+    p.message_bytes = p.payload_bytes = 0;
+    for (const std::vector<char>& m : messages) {
+      PX_RETURN_IF_ERROR(sink(m));
+      p.message_bytes += m.size();
+      p.payload_bytes += m.size() - (e.chunk_points == 0 ? kFrameHeaderBytes : kChunkHeaderBytes);
+    }
+    p.chunks = messages.size();
     p.points = frame->cloud->size();
     p.points_sent = cloud->size();
-    p.message_bytes = message.size();
     p.quant_bits = e.quant_bits;
     return ok_status();
   });
@@ -130,10 +147,12 @@ Status serve(const EncodedFrames& frames, const MessageSink& sink, const ServeOp
     const auto t = Clock::now();
     PX_ASSIGN_OR_RETURN(const EncodedFrames::Message m, frames.message(f, f));
     p.make_ms = ms_since(t);  // read, checked and framed: nothing encoded
-    p.reduce_ms = p.encode_ms = 0;
+    p.reduce_ms = p.split_ms = p.encode_ms = 0;
     PX_RETURN_IF_ERROR(sink(m.bytes));
     p.points = p.points_sent = m.points;
     p.message_bytes = m.bytes.size();
+    p.payload_bytes = m.bytes.size() - kFrameHeaderBytes;
+    p.chunks = 1;
     p.quant_bits = 0;  // as recorded
     return ok_status();
   });
@@ -164,7 +183,10 @@ Recording::~Recording() {
 Status Recording::write(std::span<const char> message) {
   char name[32];
   std::snprintf(name, sizeof name, "frame_%06zu.drc", frames_);
-  const std::span<const char> payload = message.subspan(kFrameHeaderBytes);
+  PX_ASSIGN_OR_RETURN(const FrameView v, parse_frame_message(message, message.size()));
+  if (v.header.version != kFrameVersion)
+    return Status::error("a recording holds version 1 frames (one Draco file each), not chunks: --chunk-points 0");
+  const std::span<const char> payload = v.payload;
   PX_RETURN_IF_ERROR(write_file_atomic((std::filesystem::path(work_) / name).string(), [&](std::FILE* f) -> Status {
     std::fwrite(payload.data(), 1, payload.size(), f);  // write_file_atomic checks the stream
     return ok_status();

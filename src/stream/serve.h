@@ -1,6 +1,7 @@
 // Serving a stream (`parallax serve`): each frame of a FramePlacer (frames placed in the
 // display; a still file turned, a sequence looping, the default scene animating) encoded
-// (frame_codec.h) and published, paced to a frame rate.
+// (frame_codec.h: split into chunks encoded in parallel, a version 2 message each; or, with
+// chunk_points 0, one version 1 Draco message) and published, paced to a frame rate.
 //
 // Display-aware: with a display, only the level of detail that display can show is sent:
 // the voxel level whose cells are finest_useful_cell (lod/lod_view.h, the coarsest level
@@ -48,12 +49,15 @@ struct ServeOptions {
 struct ServeProgress {
   std::size_t sent = 0;
   double seconds = 0;             // since the first frame
-  std::size_t points = 0;         // the last frame's points in the display
+  std::size_t points = 0;         // the last frame's points in the display (made)
   std::size_t points_sent = 0;    // and as sent (fewer with a display-aware level)
-  std::size_t message_bytes = 0;  // the last message
+  std::size_t message_bytes = 0;  // the last frame's messages, headers included
+  std::size_t payload_bytes = 0;  // and their payloads
+  std::size_t chunks = 0;         // the last frame's messages
   int quant_bits = 0;             // the last frame's
-  double make_ms = 0, reduce_ms = 0, encode_ms = 0;  // the last frame's: source, level of detail, Draco
-  double bytes_per_point() const { return points_sent ? double(message_bytes - kFrameHeaderBytes) / double(points_sent) : 0; }
+  // The last frame's: source, level of detail, split into chunks, encode (quantising included).
+  double make_ms = 0, reduce_ms = 0, split_ms = 0, encode_ms = 0;
+  double bytes_per_point() const { return points_sent ? double(payload_bytes) / double(points_sent) : 0; }
 };
 
 // The level of detail a display can show of a placed cloud, and the quantization bits for a

@@ -30,7 +30,7 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
   if (f) {
     generation_ = f->generation;
     last_send_us_ = f->header.send_time_us;
-    last_ = std::move(f->message);
+    last_ = std::move(f->messages);
     cloud = std::move(f->cloud);
   } else if (first) {
     const StreamStats s = subscriber_->stats();
@@ -48,10 +48,11 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
                                        : "no publisher answered";
     return Status::error("--connect " + options_.endpoint + ": no frame within " + seconds(wait_s) + " (" + why + ")");
   } else {
-    // Stalled: the last good frame again, decoded from its message (a frame's decoded points
-    // are handed on, not kept: the message is a tenth of their size).
+    // Stalled: the last good frame again, decoded from its messages (a frame's decoded points
+    // are handed on, not kept: the messages are a tenth of their size).
     ++stalls_;
-    StatusOr<DecodedFrame> again = timer.time("decode", [&] { return decode_frame(*last_, last_->size()); });
+    StatusOr<DecodedFrame> again =
+        timer.time("decode", [&] { return decode_frame(*last_, options_.subscriber.max_frame_bytes); });
     if (!again.ok()) return again.status();  // it decoded before: a bug, but still a message
     cloud = std::move(again.value().cloud);
   }

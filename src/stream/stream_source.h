@@ -39,7 +39,7 @@ class StreamSource final : public FrameSource {
   std::unique_ptr<Subscriber> subscriber_;
   StreamSourceOptions options_;
   std::uint64_t generation_ = 0;
-  std::shared_ptr<const std::vector<char>> last_;  // the last good frame's message
+  std::shared_ptr<const std::vector<std::vector<char>>> last_;  // the last good frame's messages
   std::uint64_t stalls_ = 0;
   std::int64_t last_send_us_ = 0;
 };

@@ -7,6 +7,7 @@
 
 #include <zmq.hpp>
 
+#include "stream/frame_assembler.h"
 #include "stream/frame_codec.h"
 
 namespace px {
@@ -81,7 +82,7 @@ struct Subscriber::Impl {
   mutable std::mutex mutex;  // guards what follows
   std::condition_variable arrived;
   std::condition_variable queued;     // a message for the decoder, or stop
-  std::optional<zmq::message_t> pending;  // the newest good message, not yet decoded
+  std::optional<FrameMessages> pending;  // the newest whole frame, not yet decoded
   StreamStats stats;
   std::optional<Frame> slot;
   std::uint64_t generation = 0;
@@ -90,7 +91,7 @@ struct Subscriber::Impl {
   void run();
   void decode_loop();
   void count_sequence(std::uint64_t s);
-  void decode(zmq::message_t& m);
+  void decode(FrameMessages& f);
 };
 
 void Subscriber::Impl::count_sequence(std::uint64_t s) {
@@ -99,22 +100,22 @@ void Subscriber::Impl::count_sequence(std::uint64_t s) {
   last_sequence = s;
 }
 
-void Subscriber::Impl::decode(zmq::message_t& m) {
+void Subscriber::Impl::decode(FrameMessages& frame) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto message = std::make_shared<std::vector<char>>(m.data<char>(), m.data<char>() + m.size());
-  m.rebuild();  // ZeroMQ's copy is not needed any more
-  StatusOr<DecodedFrame> f = decode_frame(*message, options.max_frame_bytes);
+  auto messages = std::make_shared<FrameMessages>(std::move(frame));
+  StatusOr<DecodedFrame> f = decode_frame(*messages, options.max_frame_bytes);
   const std::int64_t now = now_us();
   const double decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::lock_guard lock(mutex);
   if (!f.ok()) {
     ++stats.corrupt;
-    --stats.received;  // its header and CRC were good, its Draco data not
+    ++stats.incomplete;
+    --stats.received;  // its headers and CRCs were good, a payload not
     stats.last_error = f.status().message();
     return;
   }
   ++stats.decoded;
-  stats.payload_bytes += message->size() - kFrameHeaderBytes;
+  stats.payload_bytes += f.value().header.payload_bytes;
   stats.points += f.value().header.point_count;
   stats.last_sequence = f.value().header.sequence;
   sample(stats.latency_ms, stats.decoded, ms_between(f.value().header.send_time_us, now));
@@ -122,12 +123,13 @@ void Subscriber::Impl::decode(zmq::message_t& m) {
   if (stats.first_us == 0) stats.first_us = now;
   stats.last_us = now;
   if (slot) ++stats.superseded;
-  slot = Frame{++generation, f.value().header, std::move(f.value().cloud), std::move(message)};
+  slot = Frame{++generation, f.value().header, std::move(f.value().cloud), std::move(messages)};
   arrived.notify_all();
 }
 
 void Subscriber::Impl::run() {
   zmq::pollitem_t item{socket.handle(), 0, ZMQ_POLLIN, 0};
+  FrameAssembler assembler(options.max_frame_bytes);
   std::optional<std::chrono::steady_clock::time_point> reconnect_at;
   while (!stop.load()) {
     while (monitor.check_event(0)) {}
@@ -155,11 +157,14 @@ void Subscriber::Impl::run() {
     }
     // A short poll so that stopping never waits long.
     if (zmq::poll(&item, 1, std::chrono::milliseconds(50)) <= 0) continue;
-    // Drain: check every queued message, keep only the newest good one.
-    zmq::message_t newest, m;
-    bool have = false;
+    // Drain: check every queued message, gather chunks into frames, keep only the newest whole one.
+    std::optional<FrameMessages> newest;
+    zmq::message_t m;
     while (socket.recv(m, zmq::recv_flags::dontwait)) {
-      StatusOr<FrameView> v = parse_frame_message(std::span<const char>(m.data<char>(), m.size()), options.max_frame_bytes);
+      const std::span<const char> bytes(m.data<char>(), m.size());
+      StatusOr<FrameView> v = parse_frame_message(bytes, options.max_frame_bytes);
+      FrameAssembler::Added a;
+      if (v.ok()) a = assembler.add(v.value().header, bytes);  // outside the lock: it copies the message
       std::lock_guard lock(mutex);
       ++stats.messages;
       if (!v.ok()) {
@@ -167,13 +172,18 @@ void Subscriber::Impl::run() {
         stats.last_error = v.status().message();
         continue;
       }
-      count_sequence(v.value().header.sequence);
+      if (a.abandoned) ++stats.incomplete;
+      if (a.started) count_sequence(v.value().header.sequence);
+      if (!a.refused.empty()) {
+        ++stats.corrupt;
+        stats.last_error = a.refused;
+      }
+      if (!a.whole) continue;
       ++stats.received;
-      if (have) ++stats.superseded;
-      newest.swap(m);
-      have = true;
+      if (newest) ++stats.superseded;
+      newest = std::move(a.whole);
     }
-    if (have) {
+    if (newest) {
       // To the decoder, replacing one it has not started on: receiving goes on while it
       // decodes, so ZeroMQ's queue and the TCP buffers behind it never fill with stale frames.
       std::lock_guard lock(mutex);
@@ -186,15 +196,15 @@ void Subscriber::Impl::run() {
 
 void Subscriber::Impl::decode_loop() {
   for (;;) {
-    zmq::message_t m;
+    FrameMessages f;
     {
       std::unique_lock lock(mutex);
       queued.wait(lock, [&] { return pending || stop.load(); });
       if (stop.load()) return;
-      m = std::move(*pending);
+      f = std::move(*pending);
       pending.reset();
     }
-    decode(m);
+    decode(f);
   }
 }
 
@@ -223,7 +233,7 @@ StatusOr<std::unique_ptr<Subscriber>> Subscriber::connect(const std::string& end
     impl->socket.set(zmq::sockopt::linger, 0);
     impl->socket.set(zmq::sockopt::rcvhwm, kReceiveHighWaterMark);
     // ZeroMQ drops (and disconnects) a peer whose message is larger, before buffering it.
-    impl->socket.set(zmq::sockopt::maxmsgsize, std::int64_t(options.max_frame_bytes + kFrameHeaderBytes));
+    impl->socket.set(zmq::sockopt::maxmsgsize, std::int64_t(options.max_frame_bytes + kMaxHeaderBytes));
     impl->socket.set(zmq::sockopt::reconnect_ivl, 100);
     impl->socket.set(zmq::sockopt::reconnect_ivl_max, 1000);
     impl->socket.set(zmq::sockopt::subscribe, "");

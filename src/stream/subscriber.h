@@ -1,12 +1,17 @@
 // The receiving end of a stream: a ZeroMQ SUB socket read by a thread of its own, beside
 // whatever consumes the frames (a renderer). That thread drains every message queued, checks
-// each (frame_message.h: header and CRC; bad ones are counted and dropped) and hands the
-// newest good one to a decoding thread, which puts it, decoded, in a one-frame slot: the
+// each (frame_message.h: header and CRC; bad ones are counted and dropped), gathers a version
+// 2 frame's chunks (frame_assembler.h: a frame with a chunk missing or refused is counted
+// incomplete and never shown, so the panel keeps the last complete frame) and hands the
+// newest whole frame to a decoding thread (its chunks decoded in parallel, frame_codec.h),
+// which puts it, decoded, in a one-frame slot: the
 // latest frame wins, a slow consumer skips stale frames instead of queueing them, receiving
 // goes on while a frame decodes (so no stale frames wait in ZeroMQ's queue or the TCP buffers
 // behind it), and memory stays bounded (ZeroMQ's receive queue of kReceiveHighWaterMark
 // messages of at most max_frame_bytes each, ZMQ_MAXMSGSIZE, plus one message being checked,
-// one waiting for the decoder, one being decoded, one frame decoded and the last good message).
+// one frame's messages being assembled, one waiting for the decoder, one being decoded, one
+// frame decoded and the last good frame's messages; a frame's payloads together are at most
+// max_frame_bytes).
 //
 // The socket reconnects by itself: a publisher that stops and starts again on the same
 // endpoint is picked up (its sequence starting over counts as a restart, not a gap).
@@ -39,10 +44,11 @@ struct SubscriberOptions {
 
 // What the subscriber saw, since it connected.
 struct StreamStats {
-  std::uint64_t messages = 0;    // every message taken off the socket
-  std::uint64_t received = 0;    // good frames (decoded, or superseded by a newer one unchecked by Draco)
+  std::uint64_t messages = 0;    // every message taken off the socket (a version 2 frame's: one a chunk)
+  std::uint64_t received = 0;    // good whole frames (decoded, or superseded by a newer one before decoding)
   std::uint64_t decoded = 0;     // frames decoded into the slot
-  std::uint64_t corrupt = 0;     // messages rejected (header, CRC, Draco)
+  std::uint64_t corrupt = 0;     // messages rejected (header, CRC, a chunk its frame refused, the payload)
+  std::uint64_t incomplete = 0;  // frames begun but not shown: a chunk missing, refused or undecodable
   std::uint64_t dropped = 0;     // frames never seen: gaps in the sequence numbers
   std::uint64_t superseded = 0;  // good frames a newer one replaced before the consumer took them
   std::uint64_t taken = 0;       // frames the consumer took
@@ -72,12 +78,12 @@ class Subscriber {
   Subscriber& operator=(const Subscriber&) = delete;
 
   // A frame handed to the consumer: its header, its points (moved out of the slot) and the
-  // message it came from (kept to decode again: the last good frame, should the stream stall).
+  // messages it came from (kept to decode again: the last good frame, should the stream stall).
   struct Frame {
     std::uint64_t generation = 0;  // 1, 2, ... per decoded frame of this subscriber
-    FrameHeader header;
+    FrameHeader header;            // the first chunk's, point_count and payload_bytes the frame's
     PointCloud cloud;
-    std::shared_ptr<const std::vector<char>> message;
+    std::shared_ptr<const std::vector<std::vector<char>>> messages;
   };
   // The newest frame decoded after `generation` (0: any), waiting up to `timeout` for one;
   // nothing if none came.

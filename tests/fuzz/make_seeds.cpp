@@ -54,6 +54,21 @@ int frame(const fs::path& dir) {
     const auto m = px::encode_frame(sheet(n), std::uint64_t(seq++), e);
     if (!m.ok() || !write(dir / ("seed_frame_" + std::to_string(n) + ".pxf"), m.value())) return 1;
   }
+  // Version 2: a frame's chunks one after another in one file (fuzz_frame.cpp splits them),
+  // in both codecs, of one chunk and of several.
+  for (const px::PayloadCodec codec : {px::PayloadCodec::Zstd, px::PayloadCodec::Draco}) {
+    for (const std::size_t chunk_points : {std::size_t(1000), std::size_t(150)}) {
+      px::FrameEncoding e;
+      e.codec = codec;
+      e.chunk_points = chunk_points;
+      const auto m = px::encode_chunks(px::split_frame(sheet(500), chunk_points), std::uint64_t(seq++), e);
+      if (!m.ok()) return 1;
+      std::vector<char> all;
+      for (const std::vector<char>& chunk : m.value()) all.insert(all.end(), chunk.begin(), chunk.end());
+      if (!write(dir / ("seed_chunks_" + std::string(px::codec_name(codec)) + "_" + std::to_string(m.value().size()) + ".pxf"), all))
+        return 1;
+    }
+  }
   return 0;
 }
 

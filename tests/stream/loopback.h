@@ -38,8 +38,8 @@ inline PointCloud cloud_of(std::size_t n) {
 
 inline std::vector<char> good_message(std::size_t n, std::uint64_t sequence) { return encode_frame(cloud_of(n), sequence, {}).value(); }
 
-inline bool wait_until(const std::function<bool()>& done) {
-  const auto end = std::chrono::steady_clock::now() + kDeadline;
+inline bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds deadline = kDeadline) {
+  const auto end = std::chrono::steady_clock::now() + deadline;
   while (!done()) {
     if (std::chrono::steady_clock::now() > end) return false;
     std::this_thread::sleep_for(5ms);

@@ -106,9 +106,9 @@ TEST(FrameMessage, EachBadFieldIsNamed) {
   fix_crc(m);
   EXPECT_NE(message(m).find("magic"), std::string::npos) << message(m);
   m = good;
-  m[4] = 2;  // version 2
+  m[4] = 3;  // version 3 (2 is a chunk's: its header is longer)
   fix_crc(m);
-  EXPECT_NE(message(m).find("version 2"), std::string::npos) << message(m);
+  EXPECT_NE(message(m).find("version 3"), std::string::npos) << message(m);
   m = good;
   put_u32(m, 32, 4);  // a flag this reader does not know
   fix_crc(m);

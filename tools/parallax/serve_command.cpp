@@ -28,6 +28,10 @@ struct ServeArgs {
   std::string display_only;    // --lod-tolerance or --cell-fraction, given without --display
   double fps = 30, turn_deg = 0.2, tolerance = DisplayAware{}.tolerance_px, cell_fraction = DisplayAware{}.cell_fraction;
   int frames = 0, quant_bits = FrameEncoding{}.quant_bits, speed = FrameEncoding{}.speed;
+  std::string codec = codec_name(FrameEncoding{}.codec);  // --codec draco|zstd
+  int zstd_level = FrameEncoding{}.zstd_level;
+  std::size_t chunk_points = FrameEncoding{}.chunk_points;  // 0: version 1, one Draco message a frame
+  bool codec_given = false, chunks_given = false;
   bool quiet = false;
   std::string record;        // --record DIR: write the frames there instead of publishing them
   bool pre_encoded = false;  // --pre-encoded: --input's .drc files sent as they are
@@ -60,6 +64,19 @@ int run_serve(const ServeArgs& args) {
   o.fps = args.fps;
   o.encoding.quant_bits = args.quant_bits;
   o.encoding.speed = args.speed;
+  o.encoding.codec = args.codec == "draco" ? PayloadCodec::Draco : PayloadCodec::Zstd;
+  o.encoding.zstd_level = args.zstd_level;
+  o.encoding.chunk_points = args.chunk_points;
+  // Version 1 frames (--chunk-points 0, and a recording: one Draco file each, which --pre-encoded
+  // sends as they are) are Draco.
+  if (!args.record.empty() && ((args.codec_given && args.codec != "draco") || (args.chunks_given && args.chunk_points != 0)))
+    return fail("--record writes version 1 frames (one Draco file each): not with --codec zstd or --chunk-points");
+  if (args.chunks_given && args.chunk_points == 0 && args.codec_given && args.codec != "draco")
+    return fail("--chunk-points 0 sends version 1 frames, which are Draco: not with --codec zstd");
+  if (!args.record.empty() || (args.chunks_given && args.chunk_points == 0)) {
+    o.encoding.codec = PayloadCodec::Draco;
+    o.encoding.chunk_points = 0;
+  }
   if (args.display_aware && args.tolerance > 0) o.display_aware = DisplayAware{d, args.tolerance, args.cell_fraction};
   PublisherOptions po;
   if (!args.curve_keys.empty()) {
@@ -94,19 +111,20 @@ int run_serve(const ServeArgs& args) {
   const bool tty = ::isatty(2);
   double next_report_s = 0;
   ServeProgress last;
-  std::vector<double> make_ms, reduce_ms, encode_ms, points, points_sent;  // per frame, for the summary's medians
+  std::vector<double> make_ms, reduce_ms, split_ms, encode_ms, points, points_sent;  // per frame, for the summary's medians
   const auto report = [&](const ServeProgress& p) {
     last = p;
     make_ms.push_back(p.make_ms);
     reduce_ms.push_back(p.reduce_ms);
+    split_ms.push_back(p.split_ms);
     encode_ms.push_back(p.encode_ms);
     points.push_back(double(p.points));
     points_sent.push_back(double(p.points_sent));
     if (args.quiet || p.seconds < next_report_s) return;
     next_report_s = p.seconds + 1.0;
-    std::fprintf(stderr, "%s%zu frames sent, %.1f fps, %zu of %zu points at %d bits, %.2f bytes/point, encode %.1f ms%s",
+    std::fprintf(stderr, "%s%zu frames sent, %.1f fps, %zu of %zu points at %d bits in %zu message(s), %.2f bytes/point, encode %.1f ms%s",
                  tty ? "\r" : "", p.sent, p.seconds > 0 ? double(p.sent - 1) / p.seconds : 0.0, p.points_sent, p.points,
-                 p.quant_bits, p.bytes_per_point(), p.encode_ms, tty ? "   " : "\n");
+                 p.quant_bits, p.chunks, p.bytes_per_point(), p.encode_ms, tty ? "   " : "\n");
   };
   Status s = placer ? serve(*placer, sink, o, report, stop_requested) : serve(*encoded, sink, o, report, stop_requested);
   if (s.ok() && recording)
@@ -118,10 +136,10 @@ int run_serve(const ServeArgs& args) {
                                        : "";
   if (!args.quiet)
     std::printf("%sparallax serve: %zu frames %s in %.1f s (%.1f fps), %.2f bytes/point%s; medians a frame: %.0f points made, "
-                "%.0f sent, make %.1f ms, level of detail %.1f ms, encode %.1f ms\n",
+                "%.0f sent, make %.1f ms, level of detail %.1f ms, split %.1f ms, encode %.1f ms\n",
                 tty ? "\n" : "", last.sent, recording ? ("recorded to " + args.record).c_str() : "sent", last.seconds,
                 last.seconds > 0 ? double(last.sent - 1) / last.seconds : 0.0, last.bytes_per_point(), clients.c_str(),
-                median(points), median(points_sent), median(make_ms), median(reduce_ms), median(encode_ms));
+                median(points), median(points_sent), median(make_ms), median(reduce_ms), median(split_ms), median(encode_ms));
   return 0;
 }
 
@@ -144,6 +162,16 @@ Run add_serve(CLI::App& app) {
       ->check(CLI::Range(1, 30))->capture_default_str();
   cmd->add_option("--speed", args->speed, "Draco encoder speed, 0 (smallest) .. 10 (fastest)")->check(CLI::Range(0, 10))
       ->capture_default_str();
+  cmd->add_option("--codec", args->codec,
+                  "Each chunk's payload: zstd (quantised, delta-coded positions, colour and radius, compressed by zstd) or "
+                  "draco")
+      ->check(CLI::IsMember({"draco", "zstd"}))->capture_default_str();
+  cmd->add_option("--zstd-level", args->zstd_level, "zstd's compression level, -7 (fastest) .. 19 (smallest)")
+      ->check(CLI::Range(-7, 19))->capture_default_str();
+  cmd->add_option("--chunk-points", args->chunk_points,
+                  "Split each frame into spatial chunks of about this many points, each its own message, encoded and "
+                  "decoded in parallel (format version 2); 0: one version 1 Draco message a frame, as older panels read")
+      ->check(CLI::Range(std::size_t(0), std::size_t(kMaxFramePoints)))->capture_default_str();
   cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
       ->check(CLI::Range(-45.0, 45.0))->capture_default_str();
   add_lod_tolerance_option(cmd, args->tolerance);
@@ -161,10 +189,13 @@ Run add_serve(CLI::App& app) {
                                    "--input is .drc frames --record wrote: send their bytes as they are, nothing decoded or "
                                    "encoded (frames are as recorded: no --display, --quant-bits, --turn, ...)");
   pre->excludes(record)->excludes(display);
-  for (const char* o : {"--scene-points", "--quant-bits", "--speed", "--turn", "--lod-tolerance", "--cell-fraction", "--color", "--up", "--fit"})
+  for (const char* o : {"--scene-points", "--quant-bits", "--speed", "--codec", "--zstd-level", "--chunk-points", "--turn",
+                        "--lod-tolerance", "--cell-fraction", "--color", "--up", "--fit"})
     if (CLI::Option* other = cmd->get_option_no_throw(o)) pre->excludes(other);
   return [args, display, cmd] {
     args->display_aware = display->count() > 0;
+    args->codec_given = cmd->get_option("--codec")->count() > 0;
+    args->chunks_given = cmd->get_option("--chunk-points")->count() > 0;
     for (const char* name : {"--lod-tolerance", "--cell-fraction"})
       if (!args->display_aware && cmd->get_option(name)->count() > 0 && args->display_only.empty()) args->display_only = name;
     return run_serve(*args);

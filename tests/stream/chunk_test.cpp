@@ -1,0 +1,433 @@
+// Version 2 of the stream: frames split into chunks (frame_message.h, frame_codec.h), the
+// zstd codec beside Draco, the chunks gathered into frames (frame_assembler.h), and on
+// loopback (real ZeroMQ, real Draco, real zstd) a frame with a chunk missing or corrupt
+// counted incomplete while the panel keeps the last complete frame.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <set>
+#include <thread>
+#include <tuple>
+
+#include "stream/frame_assembler.h"
+#include "stream/frame_codec.h"
+#include "stream/frame_message.h"
+#include "stream/loopback.h"
+#include "stream/subscriber.h"
+
+namespace px {
+namespace {
+
+using namespace loopback;
+using namespace std::chrono_literals;
+
+void put_u(std::vector<char>& m, std::size_t at, std::uint64_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) m[at + std::size_t(i)] = char(std::uint8_t(v >> (8 * i)));
+}
+// A version 2 message's CRC rewritten after a field was changed on purpose (and payload_bytes
+// made its length's), so that the field's own check is what must reject it.
+void fix_chunk(std::vector<char>& m) {
+  put_u(m, 28, m.size() - kChunkHeaderBytes, 4);
+  const std::span<const char> all(m);
+  put_u(m, 96, crc32_of(all.subspan(kChunkHeaderBytes), crc32_of(all.first(96))), 4);
+}
+
+// n points of a wavy, tilted sheet (not a grid: no run of equal deltas), coloured and with
+// radii that vary, 0.3 m across.
+PointCloud sheet(std::size_t n, unsigned seed = 1) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 0.3f);
+  PointCloud c;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float x = u(rng), y = u(rng) * 0.6f;
+    c.push(x, y, 0.05f + 0.02f * std::sin(30.0f * x) + 0.1f * y);
+    c.color.push_back(pack_rgba(std::uint8_t(x * 800), std::uint8_t(y * 1200), std::uint8_t(i % 256)));
+    c.radius.push_back(0.0005f + 0.001f * float(rng() % 100) / 99.0f);
+  }
+  c.has_file_color = true;
+  return c;
+}
+
+FrameEncoding encoding(PayloadCodec codec, std::size_t chunk_points) {
+  FrameEncoding e;
+  e.codec = codec;
+  e.chunk_points = chunk_points;
+  return e;
+}
+
+FrameMessages chunked(const PointCloud& c, std::uint64_t sequence, const FrameEncoding& e) {
+  return encode_chunks(split_frame(c, e.chunk_points), sequence, e).value();
+}
+
+// --- The header ---
+
+TEST(ChunkMessage, HeaderRoundTripAtItsOffsets) {
+  const char payload[] = "0123456789abcdef";
+  FrameHeader h;
+  h.sequence = 0x0102030405060708ull;
+  h.send_time_us = 1765800000123456;
+  h.point_count = 3;
+  h.chunk_index = 2;
+  h.chunk_count = 5;
+  h.frame_points = 11;
+  h.codec = PayloadCodec::Zstd;
+  h.origin = {1.5, -2.25, 1e6};
+  h.bounds.min = {-1, -2, -3};
+  h.bounds.max = {1, 2, 3};
+  const std::vector<char> m = make_chunk_message(h, std::span<const char>(payload, 16));
+  ASSERT_EQ(m.size(), kChunkHeaderBytes + 16);
+  // Where a version 1 reader looks: the magic, then version 2, which it rejects.
+  EXPECT_EQ(std::memcmp(m.data(), "PXF1", 4), 0);
+  EXPECT_EQ(m[4], 2);
+  EXPECT_EQ(m[5], 0);
+  EXPECT_EQ(m[6], 100);
+  EXPECT_EQ(m[36], 2);  // chunk_index
+  EXPECT_EQ(m[38], 5);  // chunk_count
+  EXPECT_EQ(m[40], 11);  // frame_points
+  EXPECT_EQ(m[44], 2);  // codec: zstd
+  double origin_x;
+  std::memcpy(&origin_x, m.data() + 48, 8);
+  EXPECT_EQ(origin_x, 1.5);
+  StatusOr<FrameView> v = parse_frame_message(m, 1 << 20);
+  ASSERT_TRUE(v.ok()) << v.status().message();
+  const FrameHeader& r = v.value().header;
+  EXPECT_EQ(r.version, 2);
+  EXPECT_EQ(r.sequence, h.sequence);
+  EXPECT_EQ(r.send_time_us, h.send_time_us);
+  EXPECT_EQ(r.point_count, 3u);
+  EXPECT_EQ(r.payload_bytes, 16u);
+  EXPECT_EQ(r.chunk_index, 2);
+  EXPECT_EQ(r.chunk_count, 5);
+  EXPECT_EQ(r.frame_points, 11u);
+  EXPECT_EQ(r.codec, PayloadCodec::Zstd);
+  EXPECT_EQ(r.origin, h.origin);
+  EXPECT_EQ(r.bounds.min, h.bounds.min);
+  EXPECT_EQ(r.bounds.max, h.bounds.max);
+  EXPECT_EQ(std::string(v.value().payload.data(), 16), "0123456789abcdef");
+}
+
+TEST(ChunkMessage, EveryHeaderBitFlipAndPrefixIsRejected) {
+  const FrameMessages f = chunked(sheet(3000), 4, encoding(PayloadCodec::Zstd, 1000));
+  ASSERT_GE(f.size(), 2u);
+  const std::vector<char>& m = f[1];
+  for (std::size_t bit = 0; bit < 8 * kChunkHeaderBytes; ++bit) {
+    std::vector<char> b = m;
+    b[bit / 8] = char(b[bit / 8] ^ (1 << (bit % 8)));
+    EXPECT_FALSE(parse_frame_message(b, 1 << 20).ok()) << "bit " << bit;
+  }
+  for (std::size_t n = 0; n < m.size(); ++n)
+    EXPECT_FALSE(parse_frame_message(std::span<const char>(m.data(), n), 1 << 20).ok()) << n << " bytes";
+}
+
+TEST(ChunkMessage, EachBadFieldIsNamed) {
+  const std::vector<char> good = chunked(sheet(3000), 4, encoding(PayloadCodec::Zstd, 1000))[0];
+  const auto message = [&](std::size_t at, std::uint64_t v, int bytes) {
+    std::vector<char> m = good;
+    put_u(m, at, v, bytes);
+    fix_chunk(m);
+    StatusOr<FrameView> r = parse_frame_message(m, 1 << 20);
+    return r.ok() ? std::string("accepted") : r.status().message();
+  };
+  EXPECT_NE(message(4, 3, 2).find("format version 3"), std::string::npos) << message(4, 3, 2);
+  EXPECT_NE(message(6, 40, 2).find("header_bytes 40"), std::string::npos);
+  EXPECT_NE(message(44, 3, 1).find("codec 3"), std::string::npos);
+  EXPECT_NE(message(45, 1, 1).find("reserved"), std::string::npos);
+  EXPECT_NE(message(38, 0, 2).find("chunk_count 0"), std::string::npos);
+  EXPECT_NE(message(38, kMaxChunks + 1, 2).find("chunk_count"), std::string::npos);
+  EXPECT_NE(message(36, 3, 2).find("chunk_index 3 of chunk_count 3"), std::string::npos) << message(36, 3, 2);
+  EXPECT_NE(message(40, 1, 4).find("frame_points 1"), std::string::npos);
+  EXPECT_NE(message(40, kMaxFramePoints + 1, 4).find("frame_points"), std::string::npos);
+  EXPECT_NE(message(48, 0x7ff8000000000000ull, 8).find("origin"), std::string::npos);  // a NaN
+  EXPECT_NE(message(72, 0x7f800000u, 4).find("bounds"), std::string::npos);             // min x infinite
+  EXPECT_NE(message(84, 0xc2c80000u, 4).find("bounds"), std::string::npos);             // max x -100, below min
+}
+
+// --- Chunks and codecs ---
+
+TEST(SplitFrame, ChunksAreRunsOfCellsHoldingEveryPointOnce) {
+  const PointCloud c = sheet(20000);
+  for (const std::size_t chunk_points : {std::size_t(1), std::size_t(2500), std::size_t(6000), std::size_t(100000)}) {
+    const FrameChunks f = split_frame(c, chunk_points);
+    ASSERT_EQ(f.begin.front(), 0u);
+    ASSERT_EQ(f.begin.back(), c.size());
+    EXPECT_LE(f.size(), std::max<std::size_t>(1, (c.size() + chunk_points - 1) / chunk_points)) << chunk_points;
+    EXPECT_LE(f.size(), kMaxChunks);
+    for (std::size_t k = 0; k < f.size(); ++k) EXPECT_LT(f.begin[k], f.begin[k + 1]) << "chunk " << k << " empty";
+    if (chunk_points == 2500) {
+      EXPECT_GE(f.size(), 4u);  // the sheet spreads over many cells
+    }
+    // A permutation: every point once, with its colour and radius.
+    std::multiset<std::tuple<float, float, float, Rgba8, float>> in, out;
+    for (std::size_t i = 0; i < c.size(); ++i) in.emplace(c.x[i], c.y[i], c.z[i], c.color[i], c.radius[i]);
+    const PointCloud& p = f.points;
+    for (std::size_t i = 0; i < p.size(); ++i) out.emplace(p.x[i], p.y[i], p.z[i], p.color[i], p.radius[i]);
+    EXPECT_TRUE(in == out) << chunk_points;
+  }
+  // Spatial blocks: two chunks' bounding boxes overlap in a sliver at most (cells are disjoint).
+  const FrameChunks f = split_frame(c, 2500);
+  const Bounds a = bounds(f.points, f.begin[0], f.begin[1]), b = bounds(f.points, f.begin[f.size() - 1], f.begin[f.size()]);
+  const bool apart = a.max[0] <= b.min[0] || b.max[0] <= a.min[0] || a.max[1] <= b.min[1] || b.max[1] <= a.min[1] ||
+                     a.max[2] <= b.min[2] || b.max[2] <= a.min[2];
+  EXPECT_TRUE(apart) << "the first and last chunks of a 16^3 Morton order should not overlap";
+}
+
+TEST(ChunkCodec, BothCodecsRoundTripWithinHalfAStepInChunkOrder) {
+  const PointCloud c = sheet(20000);
+  for (const PayloadCodec codec : {PayloadCodec::Zstd, PayloadCodec::Draco}) {
+    FrameEncoding e = encoding(codec, 3000);
+    e.quant_bits = 11;
+    const FrameChunks f = split_frame(c, e.chunk_points);
+    const FrameMessages m = encode_chunks(f, 9, e).value();
+    ASSERT_EQ(m.size(), f.size());
+    StatusOr<DecodedFrame> d = decode_frame(m, 1 << 24);
+    ASSERT_TRUE(d.ok()) << d.status().message();
+    EXPECT_EQ(d.value().header.sequence, 9u);
+    EXPECT_EQ(d.value().header.point_count, c.size());
+    const PointCloud& out = d.value().cloud;
+    ASSERT_EQ(out.size(), c.size());
+    ASSERT_EQ(out.color.size(), c.size());
+    ASSERT_EQ(out.radius.size(), c.size());
+    const double step = frame_step(bounds(c), e.quant_bits);
+    const double half = step / 2 + 1e-6, radius_half = 0.001 / 255.0 / 2.0 + 1e-7;
+    double worst = 0;
+    const PointCloud& p = f.points;
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      const double dx = out.origin[0] + out.x[i] - p.x[i], dy = out.origin[1] + out.y[i] - p.y[i],
+                   dz = out.origin[2] + out.z[i] - p.z[i];
+      worst = std::max({worst, std::abs(dx), std::abs(dy), std::abs(dz)});
+      ASSERT_EQ(out.color[i] & 0xffffff, p.color[i] & 0xffffff) << codec_name(codec) << " point " << i;
+      ASSERT_NEAR(out.radius[i], p.radius[i], radius_half) << codec_name(codec) << " point " << i;
+    }
+    EXPECT_LE(worst, half) << codec_name(codec) << ": the step is " << step;
+    EXPECT_GT(worst, step / 100) << codec_name(codec) << ": quantised, not lossless";
+    // The chunks in another order give the same frame.
+    FrameMessages shuffled = m;
+    std::reverse(shuffled.begin(), shuffled.end());
+    StatusOr<DecodedFrame> again = decode_frame(shuffled, 1 << 24);
+    ASSERT_TRUE(again.ok()) << again.status().message();
+    EXPECT_EQ(again.value().cloud.x, out.x);
+  }
+}
+
+TEST(ChunkCodec, AFrameOfOnePlaceDecodes) {
+  PointCloud c;
+  for (int i = 0; i < 5000; ++i) {
+    c.push(0.1f, 0.2f, 0.3f);
+    c.color.push_back(pack_rgba(10, 20, 30));
+    c.radius.push_back(0.001f);
+  }
+  c.has_file_color = true;
+  // (Draco's frame of one place is smaller than kMaxPointsPerPayloadByte allows, as in
+  // version 1; zstd's is padded to it.)
+  for (const PayloadCodec codec : {PayloadCodec::Zstd}) {
+    const FrameMessages m = chunked(c, 1, encoding(codec, 1000));
+    StatusOr<DecodedFrame> d = decode_frame(m, 1 << 24);
+    ASSERT_TRUE(d.ok()) << codec_name(codec) << ": " << d.status().message();
+    ASSERT_EQ(d.value().cloud.size(), c.size());
+    EXPECT_NEAR(d.value().cloud.origin[1] + d.value().cloud.y[4999], 0.2, 1e-6);
+  }
+}
+
+TEST(ChunkCodec, AFrameWithAChunkMissingTwiceOrDisagreeingIsAnError) {
+  const FrameMessages m = chunked(sheet(8000), 3, encoding(PayloadCodec::Zstd, 2000));
+  ASSERT_GE(m.size(), 3u);
+  const auto error = [](const FrameMessages& f) {
+    StatusOr<DecodedFrame> d = decode_frame(f, 1 << 24);
+    return d.ok() ? std::string("decoded") : d.status().message();
+  };
+  FrameMessages missing(m.begin(), m.end() - 1);
+  EXPECT_NE(error(missing).find("of its"), std::string::npos) << error(missing);
+  FrameMessages twice = m;
+  twice[1] = twice[0];
+  EXPECT_NE(error(twice).find("twice"), std::string::npos) << error(twice);
+  FrameMessages other = m;
+  put_u(other[2], 8, 4, 8);  // another frame's sequence
+  fix_chunk(other[2]);
+  EXPECT_NE(error(other).find("does not agree"), std::string::npos) << error(other);
+  FrameMessages points = m;
+  put_u(points[1], 24, parse_frame_message(points[1], 1 << 24).value().header.point_count - 1, 4);
+  fix_chunk(points[1]);
+  EXPECT_NE(error(points).find("frame_points says"), std::string::npos) << error(points);
+  EXPECT_NE(error(m).find("decoded"), std::string::npos) << error(m);
+  // Together over --max-frame-mb, though each chunk is under it.
+  const std::size_t largest = std::max_element(m.begin(), m.end(), [](auto& a, auto& b) { return a.size() < b.size(); })->size();
+  StatusOr<DecodedFrame> limited = decode_frame(m, largest);
+  ASSERT_FALSE(limited.ok());
+  EXPECT_NE(limited.status().message().find("over the limit"), std::string::npos) << limited.status().message();
+}
+
+// A good header and CRC over a payload that lies: each is an error naming the chunk, never a
+// crash or a large allocation (bounded by the message: at most 19 bytes a point decompressed).
+TEST(ChunkCodec, HostileZstdPayloadsAreErrors) {
+  const FrameMessages good = chunked(sheet(4000), 5, encoding(PayloadCodec::Zstd, 100000));
+  ASSERT_EQ(good.size(), 1u);
+  const std::vector<char>& m = good[0];
+  const auto error = [](std::vector<char> b) {
+    fix_chunk(b);
+    StatusOr<DecodedFrame> d = decode_frame(b, 1 << 24);
+    return d.ok() ? std::string("decoded") : d.status().message();
+  };
+  const std::size_t p = kChunkHeaderBytes;
+  const auto with = [&](std::size_t at, std::uint64_t v, int bytes) {
+    std::vector<char> b = m;
+    put_u(b, p + at, v, bytes);
+    return error(b);
+  };
+  EXPECT_NE(with(12, 0, 4).find("step not positive"), std::string::npos) << with(12, 0, 4);
+  EXPECT_NE(with(12, 0x7f800000u, 4).find("out of range"), std::string::npos);  // an infinite step
+  EXPECT_NE(with(0, 0x7fc00000u, 4).find("out of range"), std::string::npos);   // a NaN chunk_min
+  EXPECT_NE(with(16, 0xbf800000u, 4).find("radius"), std::string::npos);        // radius_min -1
+  EXPECT_NE(with(24, 0xffffffffu, 4).find("(7 to 19 a point)"), std::string::npos);  // 4 GB decompressed: never allocated
+  EXPECT_NE(with(24, 7 * 4000 + 1, 4).find("does not declare raw_bytes"), std::string::npos);
+  EXPECT_NE(with(28, 0xffffff, 4).find("zstd_bytes"), std::string::npos);
+  std::vector<char> padded = m;
+  padded.push_back(1);
+  EXPECT_NE(error(padded).find("padding"), std::string::npos) << error(padded);
+  // Every prefix of the payload, and random bytes in place of the zstd frame.
+  for (std::size_t n = p; n < m.size(); n += std::max<std::size_t>(1, (m.size() - p) / 300))
+    EXPECT_NE(error(std::vector<char>(m.begin(), m.begin() + std::ptrdiff_t(n))), "decoded") << n;
+  std::mt19937 rng(29);
+  for (int k = 0; k < 200; ++k) {
+    std::vector<char> b = m;
+    for (std::size_t i = p + 32 + rng() % 64; i < b.size(); i += 1 + rng() % 97) b[i] = char(rng());
+    const std::string e = error(b);
+    EXPECT_TRUE(e == "decoded" || e.find("frame 5 chunk 0") != std::string::npos) << e;
+  }
+}
+
+// --- Gathering chunks into frames ---
+
+TEST(FrameAssembler, WholeFramesAndIncompleteOnes) {
+  const FrameMessages a = chunked(sheet(6000, 1), 10, encoding(PayloadCodec::Zstd, 2000));
+  const FrameMessages b = chunked(sheet(6000, 2), 11, encoding(PayloadCodec::Zstd, 2000));
+  ASSERT_GE(a.size(), 3u);
+  FrameAssembler asm_(1 << 24);
+  const auto add = [&](const std::vector<char>& m) { return asm_.add(parse_frame_message(m, 1 << 24).value().header, m); };
+  // Frame 10 whole, its chunks in any order.
+  for (std::size_t k = a.size(); k-- > 0;) {
+    FrameAssembler::Added r = add(a[k]);
+    EXPECT_EQ(r.started, k + 1 == a.size()) << k;
+    EXPECT_FALSE(r.abandoned);
+    EXPECT_TRUE(r.refused.empty()) << r.refused;
+    ASSERT_EQ(r.whole.has_value(), k == 0) << k;
+    if (r.whole) {
+      EXPECT_EQ(decode_frame(*r.whole, 1 << 24).value().cloud.size(), 6000u);
+    }
+  }
+  // Frame 11 without its last chunk: given up when a version 1 frame comes, which is whole.
+  for (std::size_t k = 0; k + 1 < b.size(); ++k) EXPECT_FALSE(add(b[k]).whole);
+  FrameAssembler::Added r = add(good_message(100, 12));
+  EXPECT_TRUE(r.started);
+  EXPECT_TRUE(r.abandoned);
+  ASSERT_TRUE(r.whole);
+  EXPECT_EQ(r.whole->size(), 1u);
+  // Frame 10 again with a chunk twice: refused, and the frame given up at the next one.
+  EXPECT_FALSE(add(a[0]).abandoned);
+  r = add(a[0]);
+  EXPECT_NE(r.refused.find("twice"), std::string::npos) << r.refused;
+  for (std::size_t k = 1; k < a.size(); ++k) {
+    r = add(a[k]);
+    EXPECT_FALSE(r.whole) << "a frame with a refused chunk is never whole";
+    EXPECT_FALSE(r.refused.empty());
+  }
+  r = add(b[0]);
+  EXPECT_TRUE(r.abandoned);
+  // A chunk that disagrees with its frame's first (another send time), and the limit on a
+  // frame's payloads together.
+  std::vector<char> late = b[1];
+  put_u(late, 16, 1, 8);
+  fix_chunk(late);
+  r = add(late);
+  EXPECT_NE(r.refused.find("does not agree"), std::string::npos) << r.refused;
+  FrameAssembler small(a[0].size() + a[1].size() - 2 * kChunkHeaderBytes);
+  EXPECT_TRUE(small.add(parse_frame_message(a[0], 1 << 24).value().header, a[0]).refused.empty());
+  EXPECT_TRUE(small.add(parse_frame_message(a[1], 1 << 24).value().header, a[1]).refused.empty());
+  r = small.add(parse_frame_message(a[2], 1 << 24).value().header, a[2]);
+  EXPECT_NE(r.refused.find("over the limit"), std::string::npos) << r.refused;
+}
+
+// --- On loopback ---
+
+// Sends each message and waits until the subscriber has taken it off the socket, one message
+// on its way at a time. PUB still drops one now and then (seen here: one chunk in a run, the
+// same one each time; the other loopback tests resend too): a message not taken within 3 s
+// is sent once more (a duplicate, had the first been only slow, is refused as "twice" and
+// fails the counts below: it cannot make the test pass).
+void send_each(Publisher& pub, const Subscriber& sub, const FrameMessages& messages) {
+  for (const std::vector<char>& m : messages) {
+    const std::uint64_t before = sub.stats().messages;
+    ASSERT_TRUE(pub.send(m).ok());
+    const bool quick = wait_until([&] { return sub.stats().messages > before; }, 3s);
+    if (!quick) {
+      ASSERT_TRUE(pub.send(m).ok());
+    }
+    ASSERT_TRUE(wait_until([&] { return sub.stats().messages > before; })) << "message " << (&m - messages.data()) << " of "
+                                                                          << messages.size() << ": " << sub.stats().last_error;
+  }
+}
+
+// Frames of chunks in both codecs, and the choice for a frame with a chunk missing or
+// corrupt: it is counted incomplete and never shown; the panel keeps the last complete
+// frame until a complete one comes.
+TEST(ChunkLoopback, AnIncompleteFrameIsCountedAndTheLastCompleteFrameKept) {
+  std::unique_ptr<Publisher> pub = publisher();
+  ASSERT_TRUE(pub);
+  SubscriberOptions o;
+  o.max_frame_bytes = 1 << 22;
+  StatusOr<std::unique_ptr<Subscriber>> connected = Subscriber::connect(pub->endpoint(), o);
+  ASSERT_TRUE(connected.ok());
+  Subscriber& sub = *connected.value();
+  std::uint64_t next = 0, generation = 0;
+  {
+    Repeater r(*pub, 200);  // until the subscriber is connected
+    std::optional<Subscriber::Frame> f = sub.take_newer(0, kDeadline);
+    ASSERT_TRUE(f);
+    generation = f->generation;
+    r.stop();
+    next = r.next_sequence();
+  }
+  // The repeater's last frames, if any were on their way, taken.
+  while (std::optional<Subscriber::Frame> f = sub.take_newer(generation, 500ms)) generation = f->generation;
+
+  const PointCloud one = sheet(9000, 3), two = sheet(9000, 4), three = sheet(9000, 5);
+  const FrameMessages complete = chunked(one, next, encoding(PayloadCodec::Zstd, 3000));
+  ASSERT_GE(complete.size(), 3u);
+  send_each(*pub, sub, complete);
+  std::optional<Subscriber::Frame> shown = sub.take_newer(generation, kDeadline);
+  ASSERT_TRUE(shown);
+  EXPECT_EQ(shown->header.sequence, next);
+  EXPECT_EQ(shown->cloud.x, decode_frame(complete, 1 << 22).value().cloud.x);
+  generation = shown->generation;
+  const StreamStats before = sub.stats();  // after a complete frame of chunks (and any gap before it)
+  // Frame next + 1 without its chunk 1, frame next + 2 (Draco) with chunk 0's payload corrupt
+  // (a bit the CRC catches), frame next + 3 whose zstd payload is bad under a good CRC.
+  FrameMessages missing = chunked(two, next + 1, encoding(PayloadCodec::Zstd, 3000));
+  missing.erase(missing.begin() + 1);
+  FrameMessages corrupt = chunked(two, next + 2, encoding(PayloadCodec::Draco, 3000));
+  corrupt[0][kChunkHeaderBytes + 10] ^= 0x04;
+  FrameMessages undecodable = chunked(two, next + 3, encoding(PayloadCodec::Zstd, 3000));
+  put_u(undecodable[1], kChunkHeaderBytes + 12, 0, 4);  // step 0
+  fix_chunk(undecodable[1]);
+  send_each(*pub, sub, missing);
+  send_each(*pub, sub, corrupt);
+  send_each(*pub, sub, undecodable);
+  // Then a complete frame; the three before it were never shown.
+  const FrameMessages last = chunked(three, next + 4, encoding(PayloadCodec::Draco, 3000));
+  send_each(*pub, sub, last);
+  shown = sub.take_newer(generation, kDeadline);
+  ASSERT_TRUE(shown);
+  EXPECT_EQ(shown->header.sequence, next + 4);
+  EXPECT_EQ(shown->cloud.size(), three.size());
+  const StreamStats s = sub.stats();
+  EXPECT_EQ(s.incomplete - before.incomplete, 3u) << s.last_error;
+  EXPECT_EQ(s.corrupt - before.corrupt, 2u) << s.last_error;  // the CRC, and the zstd payload
+  EXPECT_EQ(s.decoded - before.decoded, 1u);                  // the complete one only
+  EXPECT_EQ(s.dropped, before.dropped);                       // every frame was begun: none dropped
+  EXPECT_EQ(s.messages - before.messages, missing.size() + corrupt.size() + undecodable.size() + last.size());
+}
+
+}  // namespace
+}  // namespace px
