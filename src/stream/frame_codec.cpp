@@ -11,6 +11,7 @@
 #include <optional>
 #include <string>
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <zstd.h>
 
@@ -274,24 +275,29 @@ FrameChunks split_frame(const PointCloud& cloud, std::size_t chunk_points) {
   const auto cell_of = [&](float v, std::size_t a) {
     return std::uint32_t(std::clamp(int((v - b.min[a]) * scale), 0, kGrid - 1));
   };
-  // A counting sort by cell: the cells' Morton order, each cell's points in their order.
+  // A counting sort by cell: the cells' Morton order, each cell's points in their order. The
+  // cells and the gather run on every core; the count and the order (4 bytes a point) on one.
   std::vector<std::uint16_t> cell(n);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t i = r.begin(); i < r.end(); ++i)
+      cell[i] = std::uint16_t(morton_cell(cell_of(cloud.x[i], 0), cell_of(cloud.y[i], 1), cell_of(cloud.z[i], 2)));
+  });
   std::vector<std::uint32_t> start(kGrid * kGrid * kGrid + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    cell[i] = std::uint16_t(morton_cell(cell_of(cloud.x[i], 0), cell_of(cloud.y[i], 1), cell_of(cloud.z[i], 2)));
-    ++start[cell[i] + 1];
-  }
+  for (std::size_t i = 0; i < n; ++i) ++start[cell[i] + 1];
   for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
+  std::vector<std::uint32_t> order(n), at(start.begin(), start.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) order[at[cell[i]]++] = std::uint32_t(i);
   FrameChunks out;
   PointCloud& p = out.points;
   p.origin = cloud.origin;
   p.has_file_color = true;
   p.x.resize(n), p.y.resize(n), p.z.resize(n), p.color.resize(n), p.radius.resize(n);
-  std::vector<std::uint32_t> at(start.begin(), start.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::uint32_t j = at[cell[i]]++;
-    p.x[j] = cloud.x[i], p.y[j] = cloud.y[i], p.z[j] = cloud.z[i], p.color[j] = cloud.color[i], p.radius[j] = cloud.radius[i];
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t j = r.begin(); j < r.end(); ++j) {
+      const std::uint32_t i = order[j];
+      p.x[j] = cloud.x[i], p.y[j] = cloud.y[i], p.z[j] = cloud.z[i], p.color[j] = cloud.color[i], p.radius[j] = cloud.radius[i];
+    }
+  });
   // Runs of cells of about n / chunks points each, cut where a cell ends.
   const std::size_t chunks = std::clamp<std::size_t>((n + std::max<std::size_t>(chunk_points, 1) - 1) / std::max<std::size_t>(chunk_points, 1),
                                                      1, kMaxChunks);

@@ -51,7 +51,10 @@ class Publisher {
   bool encrypted() const;
   AuthStats auth_stats() const;
 
-  static constexpr int kSendHighWaterMark = 4;  // messages queued per subscriber
+  // Messages queued per subscriber: 4 frames of 64 chunks (4M points at the default
+  // --chunk-points), for a frame's chunks go out in one burst and a queue of 4 messages
+  // dropped most of a 16-chunk frame's (measured: no 1M-point frame arrived whole).
+  static constexpr int kSendHighWaterMark = 256;
 
  private:
   struct Impl;

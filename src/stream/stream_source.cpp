@@ -42,6 +42,7 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
                                   : "";
     const std::string failed_auth = keys ? auth : "; does the publisher use --curve-keys?";
     std::string why = s.corrupt > 0 ? std::to_string(s.corrupt) + " message(s) rejected, the last: " + s.last_error
+                      : s.incomplete > 0 ? std::to_string(s.incomplete) + " frame(s) incomplete (a chunk missing)"
                       : s.handshake_failures > 0 ? std::to_string(s.handshake_failures) + " handshake(s) failed, the last: " +
                                                         s.last_handshake_error + failed_auth
                       : s.connects > 0 ? "connected, but nothing was sent" + auth

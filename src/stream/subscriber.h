@@ -92,7 +92,9 @@ class Subscriber {
   StreamStats stats() const;
   const std::string& endpoint() const { return endpoint_; }
 
-  static constexpr int kReceiveHighWaterMark = 2;  // messages ZeroMQ queues for this subscriber
+  // Messages ZeroMQ queues for this subscriber: one frame of 64 chunks (the receiving thread
+  // drains them as they come; a frame's chunks come in a burst).
+  static constexpr int kReceiveHighWaterMark = 64;
 
  private:
   struct Impl;

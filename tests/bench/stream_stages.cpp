@@ -3,10 +3,19 @@
 // `serve` and a panel run per frame, medians over --frames frames: making the frame (the
 // scene animated and placed), the display-aware level of detail, Draco's encode (quantising
 // included: libdraco does both in one call), the message (header, copy and CRC), and on the
-// panel the message's checks (CRC) and Draco's decode. Not a test: it prints a Markdown
-// table row per --points. Usage:
+// panel the message's checks (CRC) and Draco's decode. Then, with --codecs, every codec and
+// setting (version 1's Draco; version 2's chunks of Draco or zstd at each level; each on the
+// frame and on the display-aware level): encode and decode ms (the chunks in parallel on
+// every core, as serve and the panel run them; version 2's split into chunks apart), payload
+// bytes a point sent, and the position
+// error against the quantisation step (max and RMS over the coordinates, the decoded points
+// against the points sent, in the order sent). Not a test: it prints Markdown tables.
+// Usage:
 //   px_stream_stages [--points 200000,500000,1000000] [--frames R] [--display paper|FILE]
+//                    [--codecs] [--zstd-levels -5,1,3] [--speeds 0,10]
+#include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
@@ -22,6 +31,25 @@
 
 namespace px {
 namespace {
+
+struct Error {
+  double max = 0, rms = 0;  // in steps
+};
+// The decoded points against those sent (the same order), per coordinate.
+Error error_of(const PointCloud& sent, const PointCloud& got, double step) {
+  Error e;
+  double sum = 0;
+  const std::array<const std::vector<float>*, 3> a = {&sent.x, &sent.y, &sent.z}, b = {&got.x, &got.y, &got.z};
+  for (std::size_t k = 0; k < 3; ++k)
+    for (std::size_t i = 0; i < sent.size(); ++i) {
+      const double d = (got.origin[k] + double((*b[k])[i])) - (sent.origin[k] + double((*a[k])[i]));
+      e.max = std::max(e.max, std::abs(d));
+      sum += d * d;
+    }
+  e.max /= step;
+  e.rms = std::sqrt(sum / double(3 * sent.size())) / step;
+  return e;
+}
 
 std::vector<long> longs(const char* s) {
   std::vector<long> v;
@@ -39,13 +67,101 @@ double ms_of(const std::function<void()>& f) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
 }
 
+// One row: the codec's encode and decode (medians over the frames), bytes a point sent, and
+// the error of the last frame.
+void codec_table(const std::vector<long>& sizes, int frames, const Display& d, const std::vector<long>& zstd_levels,
+                 const std::vector<long>& speeds) {
+  std::printf("\nEvery codec, %d frames each, medians; encode and decode with the chunks in parallel\n\n", frames);
+  std::printf("| points made | points sent | codec | chunks | split ms | encode ms | decode ms | bytes/point sent | max error (steps) | "
+              "RMS error (steps) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  for (const long n : sizes) {
+    StatusOr<std::unique_ptr<FrameSource>> source = open_frame_source("", std::size_t(n));
+    if (!source.ok()) return;
+    FramePlacer placer(*source.value(), d, FitMode::Auto);
+    LodBuilder builder;
+    const DisplayAware aware{d, DisplayAware{}.tolerance_px, DisplayAware{}.cell_fraction};
+    std::vector<PointCloud> made, level;
+    std::vector<int> level_bits;
+    for (int f = 0; f < frames; ++f) {
+      made.push_back(*placer.frame(std::size_t(f)).value()->cloud);
+      DisplayLevel l = display_level(made.back(), aware, builder);
+      level.push_back(std::move(l.points));
+      level_bits.push_back(l.quant_bits);
+    }
+    struct Setting {
+      std::string name;
+      FrameEncoding e;
+    };
+    std::vector<Setting> settings;
+    for (const long speed : speeds) {
+      FrameEncoding e;
+      e.speed = int(speed);
+      e.codec = PayloadCodec::Draco;
+      e.chunk_points = 0;
+      settings.push_back({"Draco, version 1 (one message), speed " + std::to_string(speed), e});
+      e.chunk_points = FrameEncoding{}.chunk_points;
+      settings.push_back({"Draco chunks, speed " + std::to_string(speed), e});
+    }
+    for (const long level_z : zstd_levels) {
+      FrameEncoding e;
+      e.codec = PayloadCodec::Zstd;
+      e.zstd_level = int(level_z);
+      settings.push_back({"zstd chunks, level " + std::to_string(level_z), e});
+    }
+    for (const bool aware_level : {false, true}) {
+      for (const Setting& s : settings) {
+        std::vector<double> split, enc, dec;
+        std::size_t bytes = 0, sent = 0, chunks = 0;
+        Error err;
+        for (int f = 0; f < frames; ++f) {
+          FrameEncoding e = s.e;
+          const PointCloud& cloud = aware_level ? level[std::size_t(f)] : made[std::size_t(f)];
+          if (aware_level) e.quant_bits = level_bits[std::size_t(f)];
+          FrameMessages m;
+          PointCloud order;  // the points as sent, in the order sent
+          if (e.chunk_points == 0) {
+            enc.push_back(ms_of([&] { m = {encode_frame(cloud, 0, e).value()}; }));
+            order = cloud;
+          } else {
+            FrameChunks c;
+            split.push_back(ms_of([&] { c = split_frame(cloud, e.chunk_points); }));
+            enc.push_back(ms_of([&] { m = encode_chunks(c, 0, e).value(); }));
+            order = std::move(c.points);
+          }
+          DecodedFrame out;
+          dec.push_back(ms_of([&] { out = decode_frame(m, std::size_t(1) << 30).value(); }));
+          bytes = 0;
+          for (const std::vector<char>& one : m) bytes += one.size() - (e.chunk_points == 0 ? kFrameHeaderBytes : kChunkHeaderBytes);
+          sent = cloud.size();
+          chunks = m.size();
+          err = error_of(order, out.cloud, frame_step(bounds(cloud), e.quant_bits));
+        }
+        std::printf("| %ld | %zu | %s%s | %zu | %s | %.1f | %.1f | %.2f | %.3f | %.3f |\n", n, sent, s.name.c_str(),
+                    aware_level ? ", display-aware" : "", chunks, split.empty() ? "-" : std::to_string(median(split)).substr(0, 5).c_str(),
+                    median(enc), median(dec), double(bytes) / double(sent), err.max, err.rms);
+        std::fflush(stdout);
+      }
+    }
+  }
+}
+
 int run(int argc, char** argv) {
   std::vector<long> sizes = {200000, 500000, 1000000};
   std::string display = "paper";
   int frames = 5;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  bool codecs = false;
+  std::vector<long> zstd_levels = {-5, 1, 3}, speeds = {0, 10};
+  for (int i = 1; i < argc; i += 2) {
     const std::string a = argv[i];
-    if (a == "--points") sizes = longs(argv[i + 1]);
+    if (a == "--codecs") {
+      codecs = true;
+      --i;
+      continue;
+    }
+    if (i + 1 >= argc) { std::fprintf(stderr, "px_stream_stages: %s needs a value\n", a.c_str()); return 2; }
+    if (a == "--zstd-levels") zstd_levels = longs(argv[i + 1]);
+    else if (a == "--speeds") speeds = longs(argv[i + 1]);
+    else if (a == "--points") sizes = longs(argv[i + 1]);
     else if (a == "--frames") frames = std::atoi(argv[i + 1]);
     else if (a == "--display") display = argv[i + 1];
     else { std::fprintf(stderr, "px_stream_stages: unknown option %s\n", a.c_str()); return 2; }
@@ -93,6 +209,7 @@ int run(int argc, char** argv) {
                 median(decode_level));
     std::fflush(stdout);
   }
+  if (codecs) codec_table(sizes, frames, d.value(), zstd_levels, speeds);
   return 0;
 }
 

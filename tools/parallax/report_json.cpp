@@ -47,6 +47,7 @@ nlohmann::json stream_json(const FrameSource& source) {
           {"received", s.received},
           {"corrupt", s.corrupt},
           {"dropped", s.dropped},
+          {"incomplete", s.incomplete},
           {"latency_ms", {{"median", median(s.latency_ms)}, {"p99", percentile(s.latency_ms, 0.99)}}},
           {"bytes_per_point", s.points ? double(s.payload_bytes) / double(s.points) : 0.0},
           {"messages", s.messages},

@@ -1,5 +1,5 @@
 // parallax serve: frames (a file turned, a sequence looping, the animated default scene)
-// Draco-compressed and published over ZeroMQ for `render --connect` and `bench --connect`,
+// compressed (in chunks of zstd or Draco payloads) and published over ZeroMQ for `render --connect` and `bench --connect`,
 // encrypted and authenticated with --curve-keys; or recorded to files (--record DIR) and
 // served later as they are (--pre-encoded).
 #include <unistd.h>
@@ -147,7 +147,7 @@ int run_serve(const ServeArgs& args) {
 
 Run add_serve(CLI::App& app) {
   auto args = std::make_shared<ServeArgs>();
-  CLI::App* cmd = app.add_subcommand("serve", "Publish frames, Draco-compressed, over ZeroMQ for render/bench --connect");
+  CLI::App* cmd = app.add_subcommand("serve", "Publish frames, compressed (zstd or Draco, in chunks), over ZeroMQ for render/bench --connect");
   add_input_options(cmd, args->input,
                     "Point cloud (turned a little every frame), or a directory / glob of them (looping); default: the animated default scene");
   CLI::Option* display = cmd->add_option("--display", args->display,
