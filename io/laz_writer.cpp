@@ -1,7 +1,8 @@
-// LASzip's encoder for point formats 0-3 (compressor 2, items v2): the range encoder, the
-// integer compressor, the POINT10, GPSTIME11, RGB12 and BYTE item encoders, the chunks, the
-// chunk table and the LASzip VLR. Each item encoder mirrors its decoder in
-// io/laz_pointwise.cpp and keeps the same state, so that a round trip is exact.
+// encode_laz: the LASzip VLR, the chunks, the chunk table; and the point-wise chunks of
+// formats 0-3 (compressor 2, items v2): the POINT10, GPSTIME11, RGB12 and BYTE encoders, each
+// mirroring its decoder in io/laz_pointwise.cpp with the same state, so that a round trip is
+// exact. The layered chunks of formats 6-8 are io/laz_writer_layered.cpp's; the range encoder
+// and the integer compressor io/laz_encoder.h's.
 #include "io/laz_writer.h"
 
 #include <algorithm>

@@ -102,9 +102,9 @@ add_test(NAME gl.shaders_validate_offline
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gl/glslang_test.sh ${PROJECT_SOURCE_DIR}/shaders)
 # docs/cli.md is every command's --help (tools/docs/cli.sh): stale when an option changes.
 add_test(NAME docs.cli_is_current COMMAND bash ${PROJECT_SOURCE_DIR}/tools/docs/cli.sh $<TARGET_FILE:parallax> --check)
-# LAZ (io/laz.h): every LAZ file of ../shared/data/laz (MANIFEST.tsv) decoded to its .las twin's
-# records and to the laz-perf oracle's sha256; laz_records decodes one file (a test and timing
-# tool: tests/io/laz_records.cpp).
+# LAZ (io/laz.h, io/laz_writer.h): every LAZ file of ../shared/data/laz (MANIFEST.tsv) decoded to
+# its .las twin's records and to the laz-perf oracle's sha256, and written back. Test tools:
+# laz_records decodes one file and times it, las_to_laz writes LAZ files of our own.
 set(PX_TEST_LIBS px_io)
 px_test(laz_test io/laz_test.cpp)
 target_compile_definitions(laz_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
