@@ -190,7 +190,8 @@ TEST(LazRead, AChunkTableOffsetAtTheFilesEndReadsTheSame) {
 TEST(LazRead, LaszipOneIsAOneLineErrorNamingIt) {
   const std::string name = "simple-laszip-compressor-version-1.2r0.laz";
   StatusOr<std::vector<char>> r = decode_all(read_file(kData + "/PDAL/test/data/laz/" + name), name);
-  expect_one_line_error(r.status(), name, "compressor 1");
+  expect_one_line_error(r.status(), name,
+                        "LASzip 1.2 r0 point-wise compression (compressor 1, items v1, LASzip 1.x) is not supported");
 }
 
 TEST(LazRead, TheGarbageHeaderTileIsAOneLineError) {
