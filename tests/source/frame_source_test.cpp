@@ -70,7 +70,7 @@ TEST(FrameSource, ErrorsNameTheInputAndWhatIsWrong) {
   std::ofstream(dir / "readme.md") << "#\n";
   StatusOr<std::unique_ptr<FrameSource>> s = open_frame_source(dir.string());
   ASSERT_FALSE(s.ok());
-  EXPECT_EQ(s.status().message(), dir.string() + ": the directory holds no point-cloud files (.ply, .drc, .pcd, .las, .vdb)");
+  EXPECT_EQ(s.status().message(), dir.string() + ": the directory holds no point-cloud files (.ply, .drc, .pcd, .las, .laz, .vdb)");
   s = open_frame_source((dir / "*.las").string());
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.status().message().find("no file matches the pattern"), std::string::npos);
