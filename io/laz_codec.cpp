@@ -36,8 +36,14 @@ void SymbolModel::init(std::uint32_t n, Arena& arena) {
     last_symbol = n - 1;
     std::uint32_t words = 2 * n;
     if (n > 16) {
+      // LASzip's table has 2^b entries for the least b >= 3 with n <= 2^(b+2); ours has four
+      // times as many. The table only brackets the symbol (the distribution decides it, so the
+      // symbols are the same), and a finer one leaves the bisection less to do: a tenth faster
+      // (laz_records, CPU time, autzen_trim 3.05 -> 3.36 M points/s, the format-8 survey 3.12
+      // -> 3.42 M), a fifth fewer branch mispredictions (callgrind).
       std::uint32_t table_bits = 3;
       while (n > (1u << (table_bits + 2))) ++table_bits;
+      table_bits += 2;
       table_size = 1u << table_bits;
       table_shift = kSymShift - table_bits;
       words += table_size + 2;
@@ -84,7 +90,7 @@ void SymbolModel::update() {
   until_update = update_cycle;
 }
 
-void IntegerDecoder::init(std::uint32_t bits, std::uint32_t contexts, Arena& arena, std::uint32_t bits_high) {
+void IntegerCoder::init(std::uint32_t bits, std::uint32_t contexts, Arena& arena, std::uint32_t bits_high) {
   PX_ASSERT(bits >= 1 && bits <= 32 && contexts >= 1 && contexts <= kMaxContexts);
   arena_ = &arena;
   bits_high_ = bits_high;
@@ -98,8 +104,6 @@ void IntegerDecoder::init(std::uint32_t bits, std::uint32_t contexts, Arena& are
     corr_min_ = INT32_MIN;
   }
   k_ = 0;
-  // Models are made on first use (a chunk of a few points touches few of them); a model's
-  // state depends only on the symbols it decoded, so this decodes as making them all here.
   for (auto& m : bits_) m = SymbolModel{};
   for (auto& m : correctors_) m = SymbolModel{};
   corrector0_ = BitModel{};

@@ -24,108 +24,7 @@
 namespace px::laz {
 namespace {
 
-constexpr std::uint8_t kReturnMap6[16][16] = {
-    {0, 1, 2, 3, 4, 5, 3, 4, 4, 5, 5, 5, 5, 5, 5, 5}, {1, 0, 1, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3},
-    {2, 1, 2, 4, 4, 4, 4, 4, 4, 4, 4, 3, 3, 3, 3, 3}, {3, 3, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4},
-    {4, 3, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4}, {5, 3, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4},
-    {3, 3, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4, 4}, {4, 3, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4, 4},
-    {4, 3, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4, 4}, {5, 3, 4, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4, 4},
-    {5, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 4, 4, 4, 4, 4}, {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 4, 4, 4},
-    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 4, 4}, {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5, 4},
-    {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5, 5}, {5, 3, 3, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 4, 5, 5}};
-// min(|n - r|, 7)
-constexpr std::uint8_t level8(std::uint32_t n, std::uint32_t r) {
-  const std::uint32_t d = n > r ? n - r : r - n;
-  return std::uint8_t(d < 7 ? d : 7);
-}
-
-template <typename T>
-T load(const std::uint8_t* p) {
-  T v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-template <typename T>
-void store(std::uint8_t* p, T v) {
-  std::memcpy(p, &v, sizeof v);
-}
-
-enum Layer { kXY, kZ, kClass, kFlags, kIntensity, kAngle, kUser, kSource, kGps, kPointLayers };
-
-// The fields of a POINT14 record (30 bytes) that predictions read.
-struct Fields {
-  std::int32_t x = 0, y = 0, z = 0;
-  std::uint16_t intensity = 0, source = 0;
-  std::uint8_t ret = 0, count = 0;              // return number and number of returns (4 bits each)
-  std::uint8_t class_flags = 0, channel = 0, direction = 0, edge = 0;
-  std::uint8_t classification = 0, user = 0;
-  std::int16_t angle = 0;
-  std::uint64_t gps = 0;  // the double's bits
-  bool gps_changed = false;
-
-  void read(const std::uint8_t* p) {
-    x = load<std::int32_t>(p);
-    y = load<std::int32_t>(p + 4);
-    z = load<std::int32_t>(p + 8);
-    intensity = load<std::uint16_t>(p + 12);
-    ret = p[14] & 15;
-    count = p[14] >> 4;
-    class_flags = p[15] & 15;
-    channel = (p[15] >> 4) & 3;
-    direction = (p[15] >> 6) & 1;
-    edge = p[15] >> 7;
-    classification = p[16];
-    user = p[17];
-    angle = load<std::int16_t>(p + 18);
-    source = load<std::uint16_t>(p + 20);
-    gps = load<std::uint64_t>(p + 22);
-    gps_changed = false;
-  }
-  void write(std::uint8_t* p) const {
-    store(p, x);
-    store(p + 4, y);
-    store(p + 8, z);
-    store(p + 12, intensity);
-    p[14] = std::uint8_t(ret | (count << 4));
-    p[15] = std::uint8_t(class_flags | (channel << 4) | (direction << 6) | (edge << 7));
-    p[16] = classification;
-    p[17] = user;
-    store(p + 18, angle);
-    store(p + 20, source);
-    store(p + 22, gps);
-  }
-};
-
-// One scanner channel's context of POINT14.
-struct Point14Channel {
-  bool used = false;
-  Fields last;
-  std::uint16_t last_intensity[8] = {};
-  std::int32_t last_z[8] = {};
-  Median5 dx_median[12], dy_median[12];
-  SymbolModel changed[8], channel_model, return_gps_same, count_model[16], return_model[16];
-  SymbolModel class_model[64], flag_model[64], user_model[64];
-  IntegerDecoder ic_dx, ic_dy, ic_z, ic_intensity, ic_angle, ic_source;
-  GpsTimeState gps;
-
-  void init(const Fields& from, Arena& a) {
-    for (auto& m : changed) m.init(128, a);
-    channel_model.init(3, a);
-    return_gps_same.init(13, a);
-    ic_dx.init(32, 2, a);
-    ic_dy.init(32, 22, a);
-    ic_z.init(32, 20, a);
-    ic_intensity.init(16, 4, a);
-    ic_angle.init(16, 2, a);
-    ic_source.init(16, 1, a);
-    gps.init(from.gps, 515, 5, a);
-    for (auto& v : last_z) v = from.z;
-    for (auto& v : last_intensity) v = from.intensity;
-    last = from;
-    last.gps_changed = false;
-    used = true;
-  }
-};
+using Point14Channel = Point14Context<IntegerDecoder, GpsTimeState>;
 
 struct Point14 {
   static constexpr std::uint32_t kCodeFull = 511;  // multipliers 0-510, new sequence, 512-514: switch
@@ -174,7 +73,8 @@ struct Point14 {
     ArithmeticDecoder& xy = dec[kXY];
     Point14Channel* c = &ch[current];
     const Fields& prev = c->last;
-    const std::uint32_t lpr = (prev.ret == 1) | (std::uint32_t(prev.ret >= prev.count) << 1) | (std::uint32_t(prev.gps_changed) << 2);
+    const std::uint32_t lpr =
+        (prev.ret == 1) | (std::uint32_t(prev.ret >= prev.count) << 1) | (std::uint32_t(prev.gps_changed) << 2);
     const std::uint32_t cv = xy.decode_symbol(c->changed[lpr]);
     std::uint32_t context = 0;
     if (cv & 64) {
@@ -194,8 +94,12 @@ struct Point14 {
       f.count = std::uint8_t(n);
     }
     switch (cv & 3) {
-      case 1: r = (r + 1) & 15; break;
-      case 2: r = (r + 15) & 15; break;
+      case 1:
+        r = (r + 1) & 15;
+        break;
+      case 2:
+        r = (r + 15) & 15;
+        break;
       case 3:
         if (gps_changed) {
           SymbolModel& m = c->return_model[r];
@@ -205,7 +109,8 @@ struct Point14 {
           r = (r + xy.decode_symbol(c->return_gps_same) + 2) & 15;
         }
         break;
-      default: break;
+      default:
+        break;
     }
     f.ret = std::uint8_t(r);
     const std::uint32_t m = kReturnMap6[n][r], l = level8(n, r);
@@ -266,26 +171,11 @@ struct ChannelSwitch {
   // The context for a record of channel `context`; `last` is where its last values are.
   template <bool kV4, typename Init>
   Channel& enter(std::uint32_t context, decltype(Channel::last)*& last, Init&& init) {
-    last = &ch[current].last;
-    if (current != context) {
-      current = context;
-      if (!ch[current].used) {
-        init(ch[current], *last);
-        last = &ch[current].last;
-      } else if (kV4) {
-        last = &ch[current].last;
-      }
-    }
-    return ch[current];
+    return switch_channel(ch, current, context, kV4, last, init);
   }
 };
 
-struct ColorChannel {
-  bool used = false;
-  std::uint16_t last[4] = {0, 0, 0, 0};  // R, G, B, NIR
-  RgbModels rgb;
-  SymbolModel nir_used, nir_diff[2];
-};
+using ColorChannel = ColorContext;
 
 // RGB14 (6 bytes) or RGBNIR14 (8 bytes).
 template <bool kNir>
@@ -293,21 +183,13 @@ struct Color14 : ChannelSwitch<ColorChannel> {
   ArithmeticDecoder rgb_dec, nir_dec;
   bool has_rgb = false, has_nir = false;
 
-  static void make(ColorChannel& c, const std::uint16_t (&from)[4], Arena& a) {
-    c.rgb.init(a);
-    if (kNir) {
-      c.nir_used.init(4, a);
-      c.nir_diff[0].init(256, a);
-      c.nir_diff[1].init(256, a);
-    }
-    std::memcpy(c.last, from, sizeof c.last);
-    c.used = true;
-  }
+  static void make(ColorChannel& c, const std::uint16_t (&from)[4], Arena& a) { c.init(from, kNir, a); }
 
   template <bool kV4>
   void decode(std::uint32_t context, Arena& a, std::uint8_t* out) {
     std::uint16_t(*last)[4];
-    ColorChannel& c = enter<kV4>(context, last, [&](ColorChannel& fresh, const std::uint16_t(&from)[4]) { make(fresh, from, a); });
+    ColorChannel& c =
+        enter<kV4>(context, last, [&](ColorChannel& fresh, const std::uint16_t(&from)[4]) { make(fresh, from, a); });
     std::uint16_t v[4];
     if (has_rgb) {
       decode_rgb(rgb_dec, c.rgb, *last, v);
@@ -320,7 +202,8 @@ struct Color14 : ChannelSwitch<ColorChannel> {
         const std::uint32_t sym = nir_dec.decode_symbol(c.nir_used);
         const std::uint16_t l = (*last)[3];
         std::uint32_t nir = (sym & 1) ? fold8(std::int32_t(nir_dec.decode_symbol(c.nir_diff[0])) + (l & 255)) : (l & 255);
-        nir |= (sym & 2) ? std::uint32_t(fold8(std::int32_t(nir_dec.decode_symbol(c.nir_diff[1])) + (l >> 8))) << 8 : (l & 0xFF00);
+        nir |=
+            (sym & 2) ? std::uint32_t(fold8(std::int32_t(nir_dec.decode_symbol(c.nir_diff[1])) + (l >> 8))) << 8 : (l & 0xFF00);
         v[3] = std::uint16_t(nir);
         (*last)[3] = v[3];
       } else {
@@ -354,7 +237,8 @@ struct Bytes14 : ChannelSwitch<ByteChannel> {
   template <bool kV4>
   void decode(std::uint32_t context, Arena& a, std::uint8_t* out) {
     std::vector<std::uint8_t>* last;
-    ByteChannel& c = enter<kV4>(context, last, [&](ByteChannel& fresh, const std::vector<std::uint8_t>& from) { make(fresh, from, a); });
+    ByteChannel& c =
+        enter<kV4>(context, last, [&](ByteChannel& fresh, const std::vector<std::uint8_t>& from) { make(fresh, from, a); });
     std::uint8_t* l = last->data();
     for (std::size_t i = 0; i < count; ++i) {
       if (has[i]) l[i] = std::uint8_t(l[i] + dec[i].decode_symbol(c.models[i]));
@@ -384,12 +268,6 @@ void decode_records(State& s, std::uint8_t* out, std::uint64_t points, std::size
   }
 }
 
-template <int kColor, bool kBytes>
-void decode_records(State& s, bool v4, std::uint8_t* out, std::uint64_t points, std::size_t stride) {
-  if (v4) decode_records<kColor, kBytes, true>(s, out, points, stride);
-  else decode_records<kColor, kBytes, false>(s, out, points, stride);
-}
-
 }  // namespace
 
 Status decode_layered(const RecordLayout& layout, const ChunkInput& chunk, std::uint8_t* out, const std::string& name) {
@@ -398,18 +276,19 @@ Status decode_layered(const RecordLayout& layout, const ChunkInput& chunk, std::
   const std::size_t layers = kPointLayers + std::size_t(layout.color) + layout.extra;
   const std::size_t head = R + 4 + 4 * layers;
   if (chunk.bytes < head)
-    return chunk_error(name, chunk.offset, "chunk of " + std::to_string(chunk.bytes) + " bytes is shorter than its first record and " +
-                                               std::to_string(layers) + " layer sizes (" + std::to_string(head) +
-                                               " bytes; truncated?)");
+    return chunk_error(name, chunk.offset,
+                       "chunk of " + std::to_string(chunk.bytes) + " bytes is shorter than its first record and " +
+                           std::to_string(layers) + " layer sizes (" + std::to_string(head) + " bytes; truncated?)");
   std::memcpy(out, chunk.data, R);
   const std::uint8_t* p = chunk.data + R;
-  const std::uint32_t count = load<std::uint32_t>(p);
+  const std::uint32_t count = load_le<std::uint32_t>(p);
   if (count != chunk.points)
-    return chunk_error(name, chunk.offset + R, "chunk says it holds " + std::to_string(count) + " points, the chunk table " +
-                                                   std::to_string(chunk.points));
+    return chunk_error(
+        name, chunk.offset + R,
+        "chunk says it holds " + std::to_string(count) + " points, the chunk table " + std::to_string(chunk.points));
   std::vector<std::uint32_t> sizes(layers);
   std::uint64_t total = 0;
-  for (std::size_t i = 0; i < layers; ++i) total += sizes[i] = load<std::uint32_t>(p + 4 + 4 * i);
+  for (std::size_t i = 0; i < layers; ++i) total += sizes[i] = load_le<std::uint32_t>(p + 4 + 4 * i);
   if (total > chunk.bytes - head)
     return chunk_error(name, chunk.offset + R + 4,
                        "layer sizes add up to " + std::to_string(total) + " bytes but the chunk has " +
@@ -425,7 +304,9 @@ Status decode_layered(const RecordLayout& layout, const ChunkInput& chunk, std::
   };
   Point14& pt = s->point;
   for (std::size_t i = 0; i < kPointLayers; ++i) pt.has[i] = start(pt.dec[i], i);
-  if (!pt.has[kXY]) return chunk_error(name, chunk.offset + R + 4, "the chunk's XY layer is empty but it holds " + std::to_string(chunk.points) + " points");
+  if (!pt.has[kXY])
+    return chunk_error(name, chunk.offset + R + 4,
+                       "the chunk's XY layer is empty but it holds " + std::to_string(chunk.points) + " points");
   Fields first;
   first.read(chunk.data);
   pt.current = first.channel;
@@ -453,15 +334,14 @@ Status decode_layered(const RecordLayout& layout, const ChunkInput& chunk, std::
     b.make(b.ch[b.current], std::vector<std::uint8_t>(eb, eb + b.count), s->arena);
   }
 
-  const bool eb = layout.extra != 0;
-  switch (layout.color * 2 + (eb ? 1 : 0)) {
-    case 0: decode_records<0, false>(*s, layout.v4, out, chunk.points, R); break;
-    case 1: decode_records<0, true>(*s, layout.v4, out, chunk.points, R); break;
-    case 2: decode_records<1, false>(*s, layout.v4, out, chunk.points, R); break;
-    case 3: decode_records<1, true>(*s, layout.v4, out, chunk.points, R); break;
-    case 4: decode_records<2, false>(*s, layout.v4, out, chunk.points, R); break;
-    default: decode_records<2, true>(*s, layout.v4, out, chunk.points, R); break;
-  }
+  // One loop per item combination, chosen once a chunk.
+  using Loop = void (*)(State&, std::uint8_t*, std::uint64_t, std::size_t);
+  static constexpr Loop kLoops[2][6] = {
+      {decode_records<0, false, false>, decode_records<0, true, false>, decode_records<1, false, false>,
+       decode_records<1, true, false>, decode_records<2, false, false>, decode_records<2, true, false>},
+      {decode_records<0, false, true>, decode_records<0, true, true>, decode_records<1, false, true>,
+       decode_records<1, true, true>, decode_records<2, false, true>, decode_records<2, true, true>}};
+  kLoops[layout.v4][layout.color * 2 + (layout.extra ? 1 : 0)](*s, out, chunk.points, R);
 
   // Every layer's decoder must have stayed within its bytes.
   const std::uint8_t* lp = chunk.data + head;

@@ -39,7 +39,9 @@ target_compile_definitions(render_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR
 # tests write their files with PCL's own writer.
 set(PX_TEST_LIBS px_io draco::draco pcl_io)
 px_test(io_test io/ply_test.cpp io/png_test.cpp io/draco_test.cpp io/las_test.cpp io/pcd_test.cpp)
-target_compile_definitions(io_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data" PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
+target_compile_definitions(io_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data"
+                           PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz"
+                           PX_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 # Its own program: OpenVDB's headers cost a minute a file; the tests write with OpenVDB itself.
 set(PX_TEST_LIBS px_io OpenVDB::openvdb)
 px_test(vdb_test io/vdb_test.cpp)
@@ -89,7 +91,7 @@ add_test(NAME equality.commands
 set_tests_properties(equality.commands PROPERTIES TIMEOUT 600)  # (9-65 s measured, as the cli checks)
 # The network stream on loopback (real ZeroMQ, real Draco; tests/stream).
 set(PX_TEST_LIBS px_stream px_source)
-px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp)
+px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp stream/chunk_test.cpp)
 set(PX_TEST_LIBS px_stream px_source px_io)
 px_test(pre_encoded_test stream/pre_encoded_test.cpp)
 # The GL backend against the CPU (tests/gl; docs/gpu.md): headless EGL, llvmpipe in CI.
@@ -111,3 +113,6 @@ target_compile_definitions(laz_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DI
 add_executable(laz_records io/laz_records.cpp)
 target_include_directories(laz_records PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(laz_records PRIVATE px_io Threads::Threads parallax_warnings)
+add_executable(las_to_laz io/las_to_laz.cpp)
+target_include_directories(las_to_laz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(las_to_laz PRIVATE px_io parallax_warnings)

@@ -5,8 +5,6 @@
 // byte offset, on files made bad in each way the issue lists.
 #include "io/laz.h"
 
-#include <gtest/gtest.h>
-
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -15,6 +13,9 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
+
+#include "io/laz_writer.h"
 #include "support/las_facts.h"
 #include "support/sha256.h"
 
@@ -124,8 +125,8 @@ TEST(LazRead, EveryFileTheOracleReadDecodesToItsSha256) {
     EXPECT_EQ(sha256(got.value()), want);
     ++checked;
   }
-  // Formats 0-3 (items v2), 7 and 8 (v3), three COPC files of 1, 5 and 65 nodes, an empty file.
-  EXPECT_GE(checked, 26);
+  // Formats 0-3 (items v2), 7 and 8 (v3), COPC files of 1, 5 and 65 nodes, an empty file.
+  EXPECT_EQ(checked, 27);
 }
 
 TEST(LazRead, TheFormat8SurveyHasItsChunksAndItems) {
@@ -217,7 +218,7 @@ TEST(LazMalformed, AChunkTableOffsetOutsideTheFile) {
 
 TEST(LazMalformed, APointCountThatDisagreesWithTheChunkTable) {
   std::vector<char> file = read_file(kData + "/PDAL/test/data/laz/autzen_trim.laz");  // 110,000 points, chunks of 50,000
-  const std::uint32_t more = 160000;  // four chunks' worth, the table lists three
+  const std::uint32_t more = 160000;                                                  // four chunks' worth, the table lists three
   std::memcpy(file.data() + 107, &more, 4);
   expect_one_line_error(decode_all(file, "t.laz").status(), "t.laz", "lists 3 chunks, but 160000 points");
   const std::uint32_t fewer = 40000;
@@ -236,7 +237,7 @@ TEST(LazMalformed, MorePointsThanAChunksBytesCanCodeAreRefusedBeforeAllocating) 
   std::vector<char> file = read_file(kData + "/laz-perf/cpp/test/raw-sets/point10-1.0.laz");  // 1 point, its only VLR LASzip's
   const auto f = test::read_las_facts(file);
   const std::uint32_t billion = 1000000000;
-  std::memcpy(file.data() + 107, &billion, 4);                        // the header's count
+  std::memcpy(file.data() + 107, &billion, 4);                       // the header's count
   std::memcpy(file.data() + f->header_size + 54 + 12, &billion, 4);  // the VLR's chunk size: one chunk
   expect_one_line_error(decode_all(file, "t.laz").status(), "t.laz", "claims 1000000000 points in");
 }
@@ -249,12 +250,13 @@ TEST(LazMalformed, ATruncatedChunkIsAnErrorNotARead) {
   const LazChunk whole = d.value().chunks()[1];
   std::vector<char> out(std::size_t(whole.points) * facts->record_length);
   // The chunk's bytes cut short: the decoder is bounded by the chunk's size, not the file's.
-  for (std::uint64_t keep : {std::uint64_t(0), std::uint64_t(10), std::uint64_t(34), std::uint64_t(40), whole.bytes / 2,
-                             whole.bytes - 40}) {
+  for (std::uint64_t keep :
+       {std::uint64_t(0), std::uint64_t(10), std::uint64_t(34), std::uint64_t(40), whole.bytes / 2, whole.bytes - 40}) {
     SCOPED_TRACE(keep);
     LazChunk cut = whole;
     cut.bytes = keep;
-    expect_one_line_error(d.value().decode(cut, out), "t.laz", keep < 34 ? "cannot hold 50000 points" : "ends before its 50000 points");
+    expect_one_line_error(d.value().decode(cut, out), "t.laz",
+                          keep < 34 ? "cannot hold 50000 points" : "ends before its 50000 points");
   }
   // Shorter than the raw first record (34 bytes here), for a count the bytes could hold.
   LazChunk tiny = whole;
@@ -332,6 +334,107 @@ TEST(LazMalformed, EveryPrefixOfAValidFileFailsCleanly) {
       }
     }
   }
+}
+
+TEST(LazWrite, EveryLasTwinRoundTripsThroughTheWriter) {
+  int checked = 0;
+  for (const auto& row : manifest()) {
+    if (row.at("compressed") != "False" || row.at("pf").size() != 1 || row.at("pf")[0] > '3') continue;
+    SCOPED_TRACE(row.at("path"));
+    const std::vector<char> las = read_file(kData + "/" + row.at("path"));
+    const auto f = test::read_las_facts(las);
+    ASSERT_TRUE(f.has_value());
+    const std::span<const char> records(las.data() + f->data_offset, std::size_t(f->count) * f->record_length);
+    for (std::uint32_t chunk : {50000u, 1000u, 1u}) {
+      SCOPED_TRACE(chunk);
+      StatusOr<std::vector<char>> laz = test::las_to_laz(las, chunk);
+      ASSERT_TRUE(laz.ok()) << laz.status().message();
+      StatusOr<std::vector<char>> back = decode_all(laz.value(), "w.laz");
+      ASSERT_TRUE(back.ok()) << back.status().message();
+      ASSERT_EQ(back.value().size(), records.size());
+      EXPECT_EQ(std::memcmp(back.value().data(), records.data(), records.size()), 0);
+    }
+    ++checked;
+  }
+  EXPECT_GE(checked, 10);  // formats 0-3, LAS 1.0-1.4, extra bytes, the 110,000-point autzen_trim
+}
+
+TEST(LazWrite, ItsChunksAreByteForByteThoseLaszipWrote) {
+  // Each LAZ file with a .las twin, written by LASzip 2.0 to 3.4 (and laz-perf, liblas,
+  // PDAL through LASzip): its twin through our writer, in the file's chunk size, gives the same
+  // compressed chunks, byte for byte (the encoder makes LASzip's choices).
+  int checked = 0;
+  for (const auto& row : manifest()) {
+    const std::string twins = row.at("bit_identical_las_twin");
+    if (twins.empty()) continue;
+    SCOPED_TRACE(row.at("path"));
+    std::vector<char> las;
+    std::stringstream ss(twins);
+    for (std::string twin; las.empty() && std::getline(ss, twin, ',');) las = read_file(kData + "/" + twin);
+    const std::vector<char> theirs = read_file(kData + "/" + row.at("path"));
+    StatusOr<std::vector<char>> ours = test::las_to_laz(las, std::uint32_t(std::stoul(row.at("chunk_size"))));
+    ASSERT_TRUE(ours.ok()) << ours.status().message();
+    auto chunks = [](const std::vector<char>& file) {  // from the first chunk to the table
+      const auto f = test::read_las_facts(file);
+      std::int64_t table;
+      std::memcpy(&table, file.data() + f->data_offset, 8);
+      return std::vector<char>(file.begin() + std::ptrdiff_t(f->data_offset + 8), file.begin() + table);
+    };
+    EXPECT_EQ(chunks(ours.value()), chunks(theirs));
+    ++checked;
+  }
+  EXPECT_EQ(checked, 17);
+}
+
+TEST(LazWrite, EveryLayeredFileRoundTripsAsItemsV3AndV4) {
+  // The layered files in the data (formats 7 and 8, extra bytes, the COPC files: the two
+  // tindex ones switch scanner channel, where v3 and v4 differ), decoded, written again
+  // as items v3 and v4 in chunks of 50,000 and 1,000 points, and decoded again. Format 6:
+  // the format-7 records with their colour cut out.
+  int checked = 0;
+  for (const auto& row : manifest()) {
+    if (row.at("laz_compressor") != "3") continue;
+    SCOPED_TRACE(row.at("path"));
+    const std::vector<char> file = read_file(kData + "/" + row.at("path"));
+    const auto f = test::read_las_facts(file);
+    StatusOr<std::vector<char>> records = decode_all(file, row.at("path"));
+    ASSERT_TRUE(records.ok()) << records.status().message();
+    std::vector<std::pair<int, std::vector<char>>> sets = {{f->format, records.value()}};
+    if (f->format == 7) {
+      std::vector<char> six;
+      for (std::size_t i = 0; i < f->count; ++i) {
+        const char* r = records.value().data() + i * f->record_length;
+        six.insert(six.end(), r, r + 30);
+        six.insert(six.end(), r + 36, r + f->record_length);
+      }
+      sets.push_back({6, six});
+    }
+    for (const auto& [format, recs] : sets) {
+      const std::size_t R = recs.size() / f->count;
+      for (int version : {3, 4}) {
+        for (std::uint32_t chunk : {50000u, 1000u}) {
+          SCOPED_TRACE(std::to_string(format) + " v" + std::to_string(version) + " chunk " + std::to_string(chunk));
+          StatusOr<std::vector<char>> laz = test::laz14_of_records(file, recs, format, R, chunk, version);
+          ASSERT_TRUE(laz.ok()) << laz.status().message();
+          StatusOr<std::vector<char>> back = decode_all(laz.value(), "w.laz");
+          ASSERT_TRUE(back.ok()) << back.status().message();
+          EXPECT_TRUE(back.value() == recs);
+        }
+      }
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 6);  // the format-8 survey, ellipsoid-1.4 and four COPC files
+}
+
+TEST(LazWrite, WhatItCannotWriteIsAnError) {
+  std::vector<char> records(30 * 4);
+  EXPECT_FALSE(encode_laz(records, 5, 30, 1000).ok());                                    // waveforms
+  EXPECT_FALSE(encode_laz(records, 6, 30, 1000, 50000, 2).ok());                          // layered formats: items v3 or v4
+  EXPECT_FALSE(encode_laz(records, 1, 27, 1000).ok());                                    // shorter than format 1's 28 bytes
+  EXPECT_FALSE(encode_laz(records, 0, 20, 1000, 0).ok());                                 // chunks of no points
+  EXPECT_FALSE(encode_laz(std::span<const char>(records.data(), 25), 0, 20, 1000).ok());  // not whole records
+  EXPECT_TRUE(encode_laz({}, 0, 20, 1000).ok());                                          // no points: no chunks
 }
 
 }  // namespace
