@@ -442,17 +442,22 @@ StatusOr<PointCloud> parse_laz(std::span<const char> bytes, const Header& h, con
   tbb::enumerable_thread_specific<std::vector<char>> scratch;
   std::atomic<std::uint32_t> seen{0};
   std::vector<Status> failed(laz.chunks().size());
+  std::size_t first = 0;  // the first chunk with points (there is one: the header counts some)
+  while (laz.chunks()[first].points == 0) ++first;
   auto run = [&](std::size_t i) {
     const LazChunk& k = laz.chunks()[i];
     std::vector<char>& records = scratch.local();
     records.resize(std::size_t(k.points) * stride);
     failed[i] = laz.decode(i, records);
     if (!failed[i].ok()) return;
-    if (i == 0) set_origin(records.data(), c);
+    if (i == first) set_origin(records.data(), c);
     seen.fetch_or(kConvert[h.info.format](records.data(), std::size_t(k.points), stride, c, std::size_t(k.first_point)));
   };
-  run(0);  // first: the origin is its first point
-  tbb::parallel_for(std::size_t(1), laz.chunks().size(), run);
+  run(first);  // alone: the origin is its first point
+  if (!failed[first].ok()) return failed[first];
+  tbb::parallel_for(std::size_t(0), laz.chunks().size(), [&](std::size_t i) {
+    if (i != first) run(i);
+  });
   for (Status& s : failed)
     if (!s.ok()) return s;
   finish_color(c, seen.load());

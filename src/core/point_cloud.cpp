@@ -63,6 +63,13 @@ void clear_file_columns(PointCloud& c) {
   c.quantization.reset();
 }
 
+void release_lidar_columns(PointCloud& c) {
+  for (auto* v : {&c.classification, &c.class_flags, &c.return_number, &c.return_count}) std::vector<std::uint8_t>().swap(*v);
+  std::vector<float>().swap(c.scan_angle);
+  std::vector<double>().swap(c.gps_time);
+  std::vector<Rgb16>().swap(c.color16);
+}
+
 Bounds bounds(const PointCloud& cloud) { return bounds(cloud, 0, cloud.size()); }
 
 Bounds bounds(const PointCloud& cloud, std::size_t begin, std::size_t end) {

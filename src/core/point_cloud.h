@@ -5,8 +5,11 @@
 // said about each point, each column empty when the file has none (nothing is paid for an
 // absent one): intensity, and LiDAR's (LAS) classification, return number and count, scan
 // angle, GPS time and 16-bit colour, and the file's quantisation. Who keeps them:
-//  - the readers fill them, and copying a cloud (FramePlacer's turn) keeps them;
+//  - the readers fill them, and copying a cloud keeps them;
 //  - keep_points filters every column alike (--classes, scene/color.h);
+//  - a frame source frees the LiDAR columns once its colour policy has used them (--classes,
+//    --color classification or return): a frame's consumers need position, colour and radius,
+//    and a large survey's columns cost 26 bytes a point;
 //  - what is made of points rather than copied from them holds position, colour and radius
 //    only: the level-of-detail levels (lod/lod.h, level 0 included: it is reordered for
 //    splatting), the accumulated voxels (source/accumulator.h) and the network stream's
@@ -86,6 +89,9 @@ std::size_t keep_points(PointCloud& cloud, std::span<const std::uint8_t> keep);
 // Empties what the file said beyond position and colour (intensity, the LiDAR columns, the
 // quantisation), keeping the memory: for a cloud made of other points (accumulated voxels).
 void clear_file_columns(PointCloud& cloud);
+// Frees the LiDAR columns (classification, its flags, returns, scan angle, GPS time, 16-bit
+// colour): what a frame source does once the colour policy has used them (source/frame_source.h).
+void release_lidar_columns(PointCloud& cloud);
 
 struct Bounds {
   std::array<float, 3> min{0, 0, 0}, max{0, 0, 0};

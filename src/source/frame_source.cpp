@@ -91,6 +91,7 @@ Status FrameSource::complete(PointCloud& cloud, const std::string& what, StageTi
   StatusOr<ColorUse> use = timer.time("attributes", [&] { return apply_color_policy(cloud, policy_); });
   if (!use.ok()) return Status::error(what + ": " + use.status().message());
   color_use_ = use.value();
+  release_lidar_columns(cloud);  // used by the policy; no consumer of a frame reads them (core/point_cloud.h)
   return ok_status();
 }
 

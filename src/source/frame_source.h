@@ -35,7 +35,8 @@ class FrameSource {
   // Frame f (time f / kFramesPerSecond of the default scene; file f mod the count of a
   // sequence; the file itself for a still file) in file coordinates turned so that the up
   // axis is y, with radius and colour completed by the source's colour policy
-  // (scene/color.h apply_color_policy). Timed as "scene" or "load", "attributes".
+  // (scene/color.h apply_color_policy), the LiDAR columns freed once the policy has used them
+  // (core/point_cloud.h). Timed as "scene" or "load", "attributes".
   virtual StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) = 0;
   // A frame no longer needed, its buffers for the next load to fill: a source that makes its
   // frames (the default scene) then allocates nothing a frame. Others leave it as it is.

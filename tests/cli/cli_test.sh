@@ -441,7 +441,7 @@ expect_error color_rgb_none "terrain.las: colour mode rgb needs colour, and the 
 expect_error color_rgb_black "black.ply: colour mode rgb needs colour, and the cloud's colour is constant (0,0,0): ignored" render --display "$work/small.json" --input "$work/black.ply" --color rgb
 expect_error color_intensity_zero "terrain.las: colour mode intensity needs an intensity, and the cloud's intensity is constant 0: ignored" render --display "$work/small.json" --input "$work/terrain.las" --color intensity
 expect_error bad_up "--up: w not in {auto,x,y,z}" render --display "$work/small.json" --up w
-expect_error bad_color "--color: hue not in {auto,rgb,elevation,intensity,normal}" render --display "$work/small.json" --color hue
+expect_error bad_color "--color: hue not in {auto,rgb,elevation,intensity,normal,classification,return}" render --display "$work/small.json" --color hue
 expect_error eval_bad_up "--up: w not in" eval --display "$work/small.json" --up w
 "$px" bench --display "$work/small.json" --input "$work/terrain.las" --up w --frames 1 >/dev/null 2>"$work/stderr"
 exits_error "bench --up w"

@@ -617,6 +617,7 @@ TEST(LasRead, EveryPrefixOfAValidFileFailsCleanly) {
     spec.format = 3;
     spec.extra = 3;
     spec.points = survey_points();
+    spec.vlrs = vlr("LASF_Projection", 2112, "PROJCS[\"x\"]") + vlr("LASF_Spec", 4, extra_field(0, "pad", "", 3));
     const std::string full = write_las(spec);
     for (std::size_t n = 0; n < full.size(); ++n) {
       std::vector<char> prefix(full.begin(), full.begin() + std::ptrdiff_t(n));  // exact-size buffer for ASan
@@ -628,6 +629,21 @@ TEST(LasRead, EveryPrefixOfAValidFileFailsCleanly) {
     }
     EXPECT_TRUE(parse_las(bytes_of(full), "full.las").ok());
   }
+  // A LAZ file (LAS 1.2, format 3, 1065 points, one chunk) cut anywhere before its chunk
+  // table (at byte 18512 of 18558): the header's, the VLRs' or the chunk's error, one line
+  // each. (Cut inside the table after its first 14 bytes, it still decodes: io/laz.cpp's.)
+  StatusOr<std::vector<char>> laz = read_file(kLaz + "/laz-perf/cpp/test/raw-sets/point-color-time.las.laz");
+  ASSERT_TRUE(laz.ok()) << laz.status().message();
+  ASSERT_EQ(laz.value().size(), 18558u);
+  for (std::size_t n = 0; n < 18512 + 14; n += n < 2000 ? 1 : 7) {
+    std::vector<char> prefix(laz.value().begin(), laz.value().begin() + std::ptrdiff_t(n));
+    StatusOr<PointCloud> r = parse_las(prefix, "prefix.laz");
+    ASSERT_FALSE(r.ok()) << n;
+    const std::string& m = r.status().message();
+    EXPECT_EQ(m.rfind("prefix.laz: byte ", 0), 0u) << m;
+    EXPECT_EQ(m.find('\n'), std::string::npos) << m;
+  }
+  EXPECT_TRUE(parse_las(laz.value(), "full.laz").ok());
 }
 
 }  // namespace
