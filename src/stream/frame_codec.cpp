@@ -316,6 +316,12 @@ StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t s
   const std::string name = "frame " + std::to_string(sequence);
   if (p.size() == 0 || p.size() > kMaxFramePoints)
     return Status::error(name + ": " + std::to_string(p.size()) + " points; a frame holds 1 to " + std::to_string(kMaxFramePoints));
+  if (p.color.size() != p.size() || p.radius.size() != p.size())
+    return Status::error(name + ": a frame needs colour and radius for every point");
+  if (chunks.begin.empty() || chunks.begin.front() != 0 || chunks.begin.back() != p.size() ||
+      !std::is_sorted(chunks.begin.begin(), chunks.begin.end()) ||
+      std::adjacent_find(chunks.begin.begin(), chunks.begin.end()) != chunks.begin.end())
+    return Status::error(name + ": chunks must be non-empty runs from 0 to the frame's points");
   if (chunks.size() == 0 || chunks.size() > kMaxChunks)
     return Status::error(name + ": " + std::to_string(chunks.size()) + " chunks; a frame has 1 to " + std::to_string(kMaxChunks));
   if (e.quant_bits < 1 || e.quant_bits > 30) return Status::error(name + ": quantization bits must be 1..30");
