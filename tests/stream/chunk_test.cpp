@@ -12,10 +12,13 @@
 #include <thread>
 #include <tuple>
 
+#include <unistd.h>
+
 #include "stream/frame_assembler.h"
 #include "stream/frame_codec.h"
 #include "stream/frame_message.h"
 #include "stream/loopback.h"
+#include "stream/serve.h"
 #include "stream/subscriber.h"
 
 namespace px {
@@ -347,6 +350,56 @@ TEST(FrameAssembler, WholeFramesAndIncompleteOnes) {
   EXPECT_TRUE(small.add(parse_frame_message(a[1], 1 << 24).value().header, a[1]).refused.empty());
   r = small.add(parse_frame_message(a[2], 1 << 24).value().header, a[2]);
   EXPECT_NE(r.refused.find("over the limit"), std::string::npos) << r.refused;
+}
+
+// --- Serving ---
+
+// serve() sends each frame as its chunks (version 2, by default zstd), which decode to the
+// frame's points; --chunk-points 0 sends version 1; a recording refuses chunks.
+TEST(ChunkServe, FramesGoOutAsTheirChunks) {
+  StatusOr<std::unique_ptr<FrameSource>> source = open_frame_source("", 40000);
+  ASSERT_TRUE(source.ok()) << source.status().message();
+  const Display d = load_display("paper").value();
+  for (const std::size_t chunk_points : {std::size_t(10000), std::size_t(0)}) {
+    FramePlacer placer(*source.value(), d, FitMode::Auto);
+    std::vector<std::vector<char>> sent;
+    ServeOptions o;
+    o.frames = 2;
+    o.fps = 0;
+    o.encoding.chunk_points = chunk_points;
+    if (chunk_points == 0) o.encoding.codec = PayloadCodec::Draco;
+    std::vector<ServeProgress> progress;
+    const std::atomic<bool> stop{false};
+    const Status s = serve(
+        placer, [&](std::span<const char> m) { sent.emplace_back(m.begin(), m.end()); return ok_status(); }, o,
+        [&](const ServeProgress& p) { progress.push_back(p); }, stop);
+    ASSERT_TRUE(s.ok()) << s.message();
+    ASSERT_EQ(progress.size(), 2u);
+    std::size_t at = 0;
+    for (std::uint64_t f = 0; f < 2; ++f) {
+      const FrameMessages frame(sent.begin() + std::ptrdiff_t(at), sent.begin() + std::ptrdiff_t(at + progress[f].chunks));
+      at += progress[f].chunks;
+      StatusOr<DecodedFrame> decoded = decode_frame(frame, 1 << 24);
+      ASSERT_TRUE(decoded.ok()) << decoded.status().message();
+      EXPECT_EQ(decoded.value().header.sequence, f);
+      EXPECT_EQ(decoded.value().header.version, chunk_points ? kChunkVersion : kFrameVersion);
+      EXPECT_EQ(decoded.value().cloud.size(), progress[f].points);
+      if (chunk_points) {
+        EXPECT_GE(progress[f].chunks, 3u) << "40,000 points in chunks of about 10,000";
+        EXPECT_EQ(decoded.value().header.codec, PayloadCodec::Zstd);
+      } else {
+        EXPECT_EQ(progress[f].chunks, 1u);
+      }
+    }
+    EXPECT_EQ(at, sent.size());
+    if (!chunk_points) continue;
+    const std::string dir = ::testing::TempDir() + "px_chunk_serve_" + std::to_string(::getpid());
+    auto rec = Recording::start(dir);
+    ASSERT_TRUE(rec.ok()) << rec.status().message();
+    const Status refused = rec.value()->write(sent[0]);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_NE(refused.message().find("version 1"), std::string::npos) << refused.message();
+  }
 }
 
 // --- On loopback ---
