@@ -29,10 +29,10 @@ FrameAssembler::Added FrameAssembler::add(const FrameHeader& h, std::span<const 
       h.frame_points != f.frame_points || h.codec != f.codec || h.origin != f.origin || h.bounds.min != f.bounds.min ||
       h.bounds.max != f.bounds.max)
     a.refused = chunk + ": does not agree with the frame's first chunk";
-  else if (!chunks_[h.chunk_index].empty())
-    a.refused = chunk + ": twice";
+  else if (!chunks_[h.chunk_index].empty()) a.refused = chunk + ": twice";
   else if (payload_bytes_ + h.payload_bytes > max_frame_bytes_)
-    a.refused = chunk + ": the frame's chunks are over the limit of " + std::to_string(max_frame_bytes_) + " bytes (--max-frame-mb)";
+    a.refused =
+        chunk + ": the frame's chunks are over the limit of " + std::to_string(max_frame_bytes_) + " bytes (--max-frame-mb)";
   if (!a.refused.empty()) {
     bad_ = true;
     return a;

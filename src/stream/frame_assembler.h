@@ -29,9 +29,9 @@ class FrameAssembler {
   explicit FrameAssembler(std::size_t max_frame_bytes) : max_frame_bytes_(max_frame_bytes) {}
 
   struct Added {
-    bool started = false;       // the message began a frame (count its sequence)
-    bool abandoned = false;     // ... and the frame assembled before it was given up: incomplete
-    std::string refused;        // not empty: why the message was refused (its frame is incomplete)
+    bool started = false;                // the message began a frame (count its sequence)
+    bool abandoned = false;              // ... and the frame assembled before it was given up: incomplete
+    std::string refused;                 // not empty: why the message was refused (its frame is incomplete)
     std::optional<FrameMessages> whole;  // the frame this message completed, its chunks in chunk order
   };
   // header: parse_frame_message's for `message`.

@@ -80,7 +80,6 @@ struct FrameHeader {
   PayloadCodec codec = PayloadCodec::Draco;
   std::array<double, 3> origin{0, 0, 0};
   Bounds bounds;
-  std::size_t header_bytes() const { return version == kFrameVersion ? kFrameHeaderBytes : kChunkHeaderBytes; }
 };
 
 // The header followed by the payload, with its CRC: one message. payload.size() must fit u32.

@@ -72,8 +72,9 @@ double ms_of(const std::function<void()>& f) {
 void codec_table(const std::vector<long>& sizes, int frames, const Display& d, const std::vector<long>& zstd_levels,
                  const std::vector<long>& speeds) {
   std::printf("\nEvery codec, %d frames each, medians; encode and decode with the chunks in parallel\n\n", frames);
-  std::printf("| points made | points sent | codec | chunks | split ms | encode ms | decode ms | bytes/point sent | max error (steps) | "
-              "RMS error (steps) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| points made | points sent | codec | chunks | split ms | encode ms | decode ms | bytes/point sent | max error (steps) | "
+      "RMS error (steps) |\n|---|---|---|---|---|---|---|---|---|---|\n");
   for (const long n : sizes) {
     StatusOr<std::unique_ptr<FrameSource>> source = open_frame_source("", std::size_t(n));
     if (!source.ok()) return;
@@ -131,14 +132,16 @@ void codec_table(const std::vector<long>& sizes, int frames, const Display& d, c
           DecodedFrame out;
           dec.push_back(ms_of([&] { out = decode_frame(m, std::size_t(1) << 30).value(); }));
           bytes = 0;
-          for (const std::vector<char>& one : m) bytes += one.size() - (e.chunk_points == 0 ? kFrameHeaderBytes : kChunkHeaderBytes);
+          for (const std::vector<char>& one : m)
+            bytes += one.size() - (e.chunk_points == 0 ? kFrameHeaderBytes : kChunkHeaderBytes);
           sent = cloud.size();
           chunks = m.size();
           err = error_of(order, out.cloud, frame_step(bounds(cloud), e.quant_bits));
         }
         std::printf("| %ld | %zu | %s%s | %zu | %s | %.1f | %.1f | %.2f | %.3f | %.3f |\n", n, sent, s.name.c_str(),
-                    aware_level ? ", display-aware" : "", chunks, split.empty() ? "-" : std::to_string(median(split)).substr(0, 5).c_str(),
-                    median(enc), median(dec), double(bytes) / double(sent), err.max, err.rms);
+                    aware_level ? ", display-aware" : "", chunks,
+                    split.empty() ? "-" : std::to_string(median(split)).substr(0, 5).c_str(), median(enc), median(dec),
+                    double(bytes) / double(sent), err.max, err.rms);
         std::fflush(stdout);
       }
     }
@@ -158,23 +161,36 @@ int run(int argc, char** argv) {
       --i;
       continue;
     }
-    if (i + 1 >= argc) { std::fprintf(stderr, "px_stream_stages: %s needs a value\n", a.c_str()); return 2; }
+    if (i + 1 >= argc) {
+      std::fprintf(stderr, "px_stream_stages: %s needs a value\n", a.c_str());
+      return 2;
+    }
     if (a == "--zstd-levels") zstd_levels = longs(argv[i + 1]);
     else if (a == "--speeds") speeds = longs(argv[i + 1]);
     else if (a == "--points") sizes = longs(argv[i + 1]);
     else if (a == "--frames") frames = std::atoi(argv[i + 1]);
     else if (a == "--display") display = argv[i + 1];
-    else { std::fprintf(stderr, "px_stream_stages: unknown option %s\n", a.c_str()); return 2; }
+    else {
+      std::fprintf(stderr, "px_stream_stages: unknown option %s\n", a.c_str());
+      return 2;
+    }
   }
   StatusOr<Display> d = load_display(display);
-  if (!d.ok()) { std::fprintf(stderr, "px_stream_stages: %s\n", d.status().message().c_str()); return 1; }
+  if (!d.ok()) {
+    std::fprintf(stderr, "px_stream_stages: %s\n", d.status().message().c_str());
+    return 1;
+  }
   std::printf("Medians of %d frames of the animated default scene on %s; ms a frame\n\n", frames, display.c_str());
-  std::printf("| points made | make | level of detail | points in the level | Draco encode (quantising included) | message (copy, CRC) "
-              "| panel: check (CRC) | panel: Draco decode | Draco encode, level | Draco decode, level |\n");
+  std::printf(
+      "| points made | make | level of detail | points in the level | Draco encode (quantising included) | message (copy, CRC) "
+      "| panel: check (CRC) | panel: Draco decode | Draco encode, level | Draco decode, level |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
   for (const long n : sizes) {
     StatusOr<std::unique_ptr<FrameSource>> source = open_frame_source("", std::size_t(n));
-    if (!source.ok()) { std::fprintf(stderr, "px_stream_stages: %s\n", source.status().message().c_str()); return 1; }
+    if (!source.ok()) {
+      std::fprintf(stderr, "px_stream_stages: %s\n", source.status().message().c_str());
+      return 1;
+    }
     FramePlacer placer(*source.value(), d.value(), FitMode::Auto);
     LodBuilder builder;
     const DisplayAware aware{d.value(), DisplayAware{}.tolerance_px, DisplayAware{}.cell_fraction};

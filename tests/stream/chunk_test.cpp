@@ -2,8 +2,6 @@
 // zstd codec beside Draco, the chunks gathered into frames (frame_assembler.h), and on
 // loopback (real ZeroMQ, real Draco, real zstd) a frame with a chunk missing or corrupt
 // counted incomplete while the panel keeps the last complete frame.
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -12,6 +10,7 @@
 #include <thread>
 #include <tuple>
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include "stream/frame_assembler.h"
@@ -87,10 +86,10 @@ TEST(ChunkMessage, HeaderRoundTripAtItsOffsets) {
   EXPECT_EQ(m[4], 2);
   EXPECT_EQ(m[5], 0);
   EXPECT_EQ(m[6], 100);
-  EXPECT_EQ(m[36], 2);  // chunk_index
-  EXPECT_EQ(m[38], 5);  // chunk_count
+  EXPECT_EQ(m[36], 2);   // chunk_index
+  EXPECT_EQ(m[38], 5);   // chunk_count
   EXPECT_EQ(m[40], 11);  // frame_points
-  EXPECT_EQ(m[44], 2);  // codec: zstd
+  EXPECT_EQ(m[44], 2);   // codec: zstd
   double origin_x;
   std::memcpy(&origin_x, m.data() + 48, 8);
   EXPECT_EQ(origin_x, 1.5);
@@ -144,8 +143,8 @@ TEST(ChunkMessage, EachBadFieldIsNamed) {
   EXPECT_NE(message(40, 1, 4).find("frame_points 1"), std::string::npos);
   EXPECT_NE(message(40, kMaxFramePoints + 1, 4).find("frame_points"), std::string::npos);
   EXPECT_NE(message(48, 0x7ff8000000000000ull, 8).find("origin"), std::string::npos);  // a NaN
-  EXPECT_NE(message(72, 0x7f800000u, 4).find("bounds"), std::string::npos);             // min x infinite
-  EXPECT_NE(message(84, 0xc2c80000u, 4).find("bounds"), std::string::npos);             // max x -100, below min
+  EXPECT_NE(message(72, 0x7f800000u, 4).find("bounds"), std::string::npos);            // min x infinite
+  EXPECT_NE(message(84, 0xc2c80000u, 4).find("bounds"), std::string::npos);            // max x -100, below min
 }
 
 // --- Chunks and codecs ---
@@ -280,9 +279,9 @@ TEST(ChunkCodec, HostileZstdPayloadsAreErrors) {
     return error(b);
   };
   EXPECT_NE(with(12, 0, 4).find("step not positive"), std::string::npos) << with(12, 0, 4);
-  EXPECT_NE(with(12, 0x7f800000u, 4).find("out of range"), std::string::npos);  // an infinite step
-  EXPECT_NE(with(0, 0x7fc00000u, 4).find("out of range"), std::string::npos);   // a NaN chunk_min
-  EXPECT_NE(with(16, 0xbf800000u, 4).find("radius"), std::string::npos);        // radius_min -1
+  EXPECT_NE(with(12, 0x7f800000u, 4).find("out of range"), std::string::npos);       // an infinite step
+  EXPECT_NE(with(0, 0x7fc00000u, 4).find("out of range"), std::string::npos);        // a NaN chunk_min
+  EXPECT_NE(with(16, 0xbf800000u, 4).find("radius"), std::string::npos);             // radius_min -1
   EXPECT_NE(with(24, 0xffffffffu, 4).find("(7 to 19 a point)"), std::string::npos);  // 4 GB decompressed: never allocated
   EXPECT_NE(with(24, 7 * 4000 + 1, 4).find("does not declare raw_bytes"), std::string::npos);
   EXPECT_NE(with(28, 0xffffff, 4).find("zstd_bytes"), std::string::npos);
@@ -371,8 +370,12 @@ TEST(ChunkServe, FramesGoOutAsTheirChunks) {
     std::vector<ServeProgress> progress;
     const std::atomic<bool> stop{false};
     const Status s = serve(
-        placer, [&](std::span<const char> m) { sent.emplace_back(m.begin(), m.end()); return ok_status(); }, o,
-        [&](const ServeProgress& p) { progress.push_back(p); }, stop);
+        placer,
+        [&](std::span<const char> m) {
+          sent.emplace_back(m.begin(), m.end());
+          return ok_status();
+        },
+        o, [&](const ServeProgress& p) { progress.push_back(p); }, stop);
     ASSERT_TRUE(s.ok()) << s.message();
     ASSERT_EQ(progress.size(), 2u);
     std::size_t at = 0;
@@ -417,8 +420,8 @@ void send_each(Publisher& pub, const Subscriber& sub, const FrameMessages& messa
     if (!quick) {
       ASSERT_TRUE(pub.send(m).ok());
     }
-    ASSERT_TRUE(wait_until([&] { return sub.stats().messages > before; })) << "message " << (&m - messages.data()) << " of "
-                                                                          << messages.size() << ": " << sub.stats().last_error;
+    ASSERT_TRUE(wait_until([&] { return sub.stats().messages > before; }))
+        << "message " << (&m - messages.data()) << " of " << messages.size() << ": " << sub.stats().last_error;
   }
 }
 
