@@ -24,16 +24,8 @@ constexpr int kGrid = 16;                  // split_frame's cells a side: the le
 constexpr std::size_t kZstdFixedBytes = 32;  // the zstd payload's fields before the zstd frame
 constexpr std::size_t kMinRawBytesPerPoint = 7, kMaxRawBytesPerPoint = 19;  // 3 varints of 1..5 bytes, 4 bytes
 
-void put(char* p, std::uint64_t v, int bytes) {
-  for (int i = 0; i < bytes; ++i) p[i] = char(std::uint8_t(v >> (8 * i)));
-}
-std::uint64_t get(const char* p, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = 0; i < bytes; ++i) v |= std::uint64_t(std::uint8_t(p[i])) << (8 * i);
-  return v;
-}
-void put_f32(char* p, float v) { put(p, std::bit_cast<std::uint32_t>(v), 4); }
-float get_f32(const char* p) { return std::bit_cast<float>(std::uint32_t(get(p, 4))); }
+void put_f32(char* p, float v) { put_le(p, std::bit_cast<std::uint32_t>(v), 4); }
+float get_f32(const char* p) { return std::bit_cast<float>(std::uint32_t(get_le(p, 4))); }
 
 // Morton code of a cell of the kGrid^3 grid (4 bits an axis).
 std::uint32_t morton_cell(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
@@ -127,8 +119,8 @@ StatusOr<std::vector<char>> encode_zstd(const PointCloud& frame, std::size_t beg
   put_f32(p + 12, float(step));
   put_f32(p + 16, rmin);
   put_f32(p + 20, rstep);
-  put(p + 24, raw.size(), 4);
-  put(p + 28, packed, 4);
+  put_le(p + 24, raw.size(), 4);
+  put_le(p + 28, packed, 4);
   // Zero bytes after a frame that compressed beyond a payload's declared density (a chunk of
   // identical points), so that the message's own bound on points a byte holds.
   out.resize(std::max(kZstdFixedBytes + packed, (n + kMaxPointsPerPayloadByte - 1) / kMaxPointsPerPayloadByte));
@@ -143,7 +135,7 @@ Status decode_zstd(std::span<const char> payload, std::size_t n, PointCloud& out
   std::array<float, 3> lo;
   for (std::size_t a = 0; a < 3; ++a) lo[a] = get_f32(p + 4 * a);
   const float step = get_f32(p + 12), rmin = get_f32(p + 16), rstep = get_f32(p + 20);
-  const std::size_t raw_bytes = get(p + 24, 4), packed = get(p + 28, 4);
+  const std::size_t raw_bytes = get_le(p + 24, 4), packed = get_le(p + 28, 4);
   // A quantised coordinate is below 2^31 (30 bits over the frame and the chunk's place in it):
   // its position must stay finite as a float, as must the largest radius.
   constexpr double kMaxSteps = 2147483648.0;

@@ -14,26 +14,15 @@
 namespace px {
 namespace {
 
-// The CRC covers everything before it, then the payload: the header's last field.
-constexpr std::size_t kCrcAt = 36, kChunkCrcAt = 96;
-
-void put(char* p, std::uint64_t v, int bytes) {
-  for (int i = 0; i < bytes; ++i) p[i] = char(std::uint8_t(v >> (8 * i)));
-}
-std::uint64_t get(const char* p, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = 0; i < bytes; ++i) v |= std::uint64_t(std::uint8_t(p[i])) << (8 * i);
-  return v;
-}
-
+// The CRC is the header's last field: it covers everything before it, then the payload.
 std::uint32_t message_crc(std::span<const char> header, std::span<const char> payload) {
   return crc32_of(payload, crc32_of(header.first(header.size() - 4)));
 }
 
-void put_f64(char* p, double v) { put(p, std::bit_cast<std::uint64_t>(v), 8); }
-void put_f32(char* p, float v) { put(p, std::bit_cast<std::uint32_t>(v), 4); }
-double get_f64(const char* p) { return std::bit_cast<double>(get(p, 8)); }
-float get_f32(const char* p) { return std::bit_cast<float>(std::uint32_t(get(p, 4))); }
+void put_f64(char* p, double v) { put_le(p, std::bit_cast<std::uint64_t>(v), 8); }
+void put_f32(char* p, float v) { put_le(p, std::bit_cast<std::uint32_t>(v), 4); }
+double get_f64(const char* p) { return std::bit_cast<double>(get_le(p, 8)); }
+float get_f32(const char* p) { return std::bit_cast<float>(std::uint32_t(get_le(p, 4))); }
 
 // Bytes 0..35, the same in both versions; the payload after header_bytes, and the CRC last.
 std::vector<char> make_message(const FrameHeader& h, std::uint16_t version, std::size_t header_bytes,
@@ -42,21 +31,30 @@ std::vector<char> make_message(const FrameHeader& h, std::uint16_t version, std:
   std::vector<char> m(header_bytes + payload.size());
   char* p = m.data();
   std::memcpy(p, kFrameMagic, 4);
-  put(p + 4, version, 2);
-  put(p + 6, header_bytes, 2);
-  put(p + 8, h.sequence, 8);
-  put(p + 16, std::uint64_t(h.send_time_us), 8);
-  put(p + 24, h.point_count, 4);
-  put(p + 28, payload.size(), 4);
-  put(p + 32, 0, 4);
+  put_le(p + 4, version, 2);
+  put_le(p + 6, header_bytes, 2);
+  put_le(p + 8, h.sequence, 8);
+  put_le(p + 16, std::uint64_t(h.send_time_us), 8);
+  put_le(p + 24, h.point_count, 4);
+  put_le(p + 28, payload.size(), 4);
+  put_le(p + 32, 0, 4);
   if (fields) fields(p);
   if (!payload.empty()) std::memcpy(p + header_bytes, payload.data(), payload.size());
   const std::span<const char> all(m);
-  put(p + header_bytes - 4, message_crc(all.first(header_bytes), all.subspan(header_bytes)), 4);
+  put_le(p + header_bytes - 4, message_crc(all.first(header_bytes), all.subspan(header_bytes)), 4);
   return m;
 }
 
 }  // namespace
+
+void put_le(char* p, std::uint64_t v, int bytes) {
+  for (int i = 0; i < bytes; ++i) p[i] = char(std::uint8_t(v >> (8 * i)));
+}
+std::uint64_t get_le(const char* p, int bytes) {
+  std::uint64_t v = 0;
+  for (int i = 0; i < bytes; ++i) v |= std::uint64_t(std::uint8_t(p[i])) << (8 * i);
+  return v;
+}
 
 std::uint32_t crc32_of(std::span<const char> bytes, std::uint32_t crc) {
   // zlib takes uInt lengths: feed it in pieces below 4 GiB.
@@ -84,11 +82,11 @@ std::vector<char> make_frame_message(FrameHeader h, std::span<const char> payloa
 
 std::vector<char> make_chunk_message(FrameHeader h, std::span<const char> payload) {
   return make_message(h, kChunkVersion, kChunkHeaderBytes, payload, [&](char* p) {
-    put(p + 36, h.chunk_index, 2);
-    put(p + 38, h.chunk_count, 2);
-    put(p + 40, h.frame_points, 4);
-    put(p + 44, std::uint8_t(h.codec), 1);
-    put(p + 45, 0, 3);
+    put_le(p + 36, h.chunk_index, 2);
+    put_le(p + 38, h.chunk_count, 2);
+    put_le(p + 40, h.frame_points, 4);
+    put_le(p + 44, std::uint8_t(h.codec), 1);
+    put_le(p + 45, 0, 3);
     for (int a = 0; a < 3; ++a) {
       put_f64(p + 48 + 8 * a, h.origin[std::size_t(a)]);
       put_f32(p + 72 + 4 * a, h.bounds.min[std::size_t(a)]);
@@ -106,23 +104,23 @@ StatusOr<FrameView> parse_frame_message(std::span<const char> m, std::size_t max
   if (m.size() < 6) return truncated(kFrameHeaderBytes);
   const char* p = m.data();
   if (std::memcmp(p, kFrameMagic, 4) != 0) return bad("bad magic (not \"PXF1\": not a Parallax frame)");
-  const std::uint64_t version = get(p + 4, 2);
+  const std::uint64_t version = get_le(p + 4, 2);
   if (version != kFrameVersion && version != kChunkVersion)
     return bad("format version " + std::to_string(version) + " (this reader knows " + std::to_string(kFrameVersion) + " and " +
                std::to_string(kChunkVersion) + ")");
   const std::size_t header_bytes = version == kFrameVersion ? kFrameHeaderBytes : kChunkHeaderBytes;
   if (m.size() < header_bytes) return truncated(header_bytes);
-  if (const std::uint64_t hb = get(p + 6, 2); hb != header_bytes)
+  if (const std::uint64_t hb = get_le(p + 6, 2); hb != header_bytes)
     return bad("header_bytes " + std::to_string(hb) + " (expected " + std::to_string(header_bytes) + " for version " +
                std::to_string(version) + ")");
-  if (const std::uint64_t flags = get(p + 32, 4); flags != 0) return bad("unknown flags " + std::to_string(flags));
+  if (const std::uint64_t flags = get_le(p + 32, 4); flags != 0) return bad("unknown flags " + std::to_string(flags));
   FrameView v;
   FrameHeader& h = v.header;
   h.version = std::uint16_t(version);
-  h.sequence = get(p + 8, 8);
-  h.send_time_us = std::int64_t(get(p + 16, 8));
-  h.point_count = std::uint32_t(get(p + 24, 4));
-  h.payload_bytes = std::uint32_t(get(p + 28, 4));
+  h.sequence = get_le(p + 8, 8);
+  h.send_time_us = std::int64_t(get_le(p + 16, 8));
+  h.point_count = std::uint32_t(get_le(p + 24, 4));
+  h.payload_bytes = std::uint32_t(get_le(p + 28, 4));
   const std::size_t payload = m.size() - header_bytes;
   if (h.payload_bytes != payload)
     return bad("payload_bytes " + std::to_string(h.payload_bytes) + " but " + std::to_string(payload) +
@@ -131,7 +129,7 @@ StatusOr<FrameView> parse_frame_message(std::span<const char> m, std::size_t max
     return bad("payload of " + std::to_string(payload) + " bytes is over the limit of " + std::to_string(max_payload_bytes) +
                " (--max-frame-mb)");
   v.payload = m.subspan(header_bytes);
-  const std::uint32_t crc = std::uint32_t(get(p + header_bytes - 4, 4));
+  const std::uint32_t crc = std::uint32_t(get_le(p + header_bytes - 4, 4));
   if (const std::uint32_t c = message_crc(m.first(header_bytes), v.payload); c != crc)
     return bad("CRC mismatch (corrupt): header says " + std::to_string(crc) + ", bytes give " + std::to_string(c));
   if (h.point_count == 0) return bad("point_count 0");
@@ -143,18 +141,18 @@ StatusOr<FrameView> parse_frame_message(std::span<const char> m, std::size_t max
   h.frame_points = h.point_count;
   if (version == kFrameVersion) return v;
   // Version 2: the chunk's place in its frame, and the frame's.
-  const std::uint64_t codec = get(p + 44, 1);
+  const std::uint64_t codec = get_le(p + 44, 1);
   if (codec != std::uint64_t(PayloadCodec::Draco) && codec != std::uint64_t(PayloadCodec::Zstd))
     return bad("unknown codec " + std::to_string(codec) + " (1 Draco, 2 zstd)");
   h.codec = PayloadCodec(codec);
-  if (get(p + 45, 3) != 0) return bad("reserved bytes 45..47 not 0");
-  h.chunk_index = std::uint16_t(get(p + 36, 2));
-  h.chunk_count = std::uint16_t(get(p + 38, 2));
+  if (get_le(p + 45, 3) != 0) return bad("reserved bytes 45..47 not 0");
+  h.chunk_index = std::uint16_t(get_le(p + 36, 2));
+  h.chunk_count = std::uint16_t(get_le(p + 38, 2));
   if (h.chunk_count == 0 || h.chunk_count > kMaxChunks)
     return bad("chunk_count " + std::to_string(h.chunk_count) + " (1 to " + std::to_string(kMaxChunks) + ")");
   if (h.chunk_index >= h.chunk_count)
     return bad("chunk_index " + std::to_string(h.chunk_index) + " of chunk_count " + std::to_string(h.chunk_count));
-  h.frame_points = std::uint32_t(get(p + 40, 4));
+  h.frame_points = std::uint32_t(get_le(p + 40, 4));
   if (h.frame_points < h.point_count || h.frame_points > kMaxFramePoints)
     return bad("frame_points " + std::to_string(h.frame_points) + " (at least the chunk's " + std::to_string(h.point_count) +
                ", at most " + std::to_string(kMaxFramePoints) + ")");

@@ -101,6 +101,11 @@ struct FrameView {
 };
 StatusOr<FrameView> parse_frame_message(std::span<const char> message, std::size_t max_payload_bytes);
 
+// Little-endian fields, as the headers and payloads store them: the low `bytes` (1..8) of v
+// at p, and back.
+void put_le(char* p, std::uint64_t v, int bytes);
+std::uint64_t get_le(const char* p, int bytes);
+
 // zlib's CRC-32 of the bytes, continuing from `crc` (0 to start).
 std::uint32_t crc32_of(std::span<const char> bytes, std::uint32_t crc = 0);
 

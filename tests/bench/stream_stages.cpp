@@ -28,6 +28,7 @@
 #include "source/frame_source.h"
 #include "stream/frame_codec.h"
 #include "stream/serve.h"
+#include "stream_bench.h"
 
 namespace px {
 namespace {
@@ -51,21 +52,8 @@ Error error_of(const PointCloud& sent, const PointCloud& got, double step) {
   return e;
 }
 
-std::vector<long> longs(const char* s) {
-  std::vector<long> v;
-  for (const char* p = s; *p;) {
-    v.push_back(std::atol(p));
-    while (*p && *p != ',') ++p;
-    if (*p) ++p;
-  }
-  return v;
-}
-
-double ms_of(const std::function<void()>& f) {
-  const auto t = std::chrono::steady_clock::now();
-  f();
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
-}
+using bench::ms_of;
+constexpr auto longs = bench::numbers;
 
 // One row: the codec's encode and decode (medians over the frames), bytes a point sent, and
 // the error of the last frame.

@@ -20,24 +20,16 @@
 #include "stream/frame_codec.h"
 #include "scene/scene.h"
 #include "stream/serve.h"
+#include "stream_bench.h"
 
 namespace px {
 namespace {
 
-std::vector<int> ints(const char* s) {
-  std::vector<int> v;
-  for (const char* p = s; *p;) {
-    v.push_back(std::atoi(p));
-    while (*p && *p != ',') ++p;
-    if (*p) ++p;
-  }
-  return v;
-}
+using bench::ms_of;
 
-double ms_of(const std::function<void()>& f) {
-  const auto t = std::chrono::steady_clock::now();
-  f();
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+std::vector<int> ints(const char* s) {
+  const std::vector<long> n = bench::numbers(s);
+  return std::vector<int>(n.begin(), n.end());
 }
 
 std::vector<float> eia_luma(const Display& d, const RenderSettings& s, const PointCloud& cloud) {

@@ -67,11 +67,7 @@ FrameMessages chunked(const PointCloud& c, std::uint64_t sequence, const FrameEn
 // --- The header ---
 
 TEST(ChunkMessage, HeaderRoundTripAtItsOffsets) {
-  const char payload[] = "0123456789abcdef";
-  FrameHeader h;
-  h.sequence = 0x0102030405060708ull;
-  h.send_time_us = 1765800000123456;
-  h.point_count = 3;
+  FrameHeader h = round_trip_header();
   h.chunk_index = 2;
   h.chunk_count = 5;
   h.frame_points = 11;
@@ -79,7 +75,7 @@ TEST(ChunkMessage, HeaderRoundTripAtItsOffsets) {
   h.origin = {1.5, -2.25, 1e6};
   h.bounds.min = {-1, -2, -3};
   h.bounds.max = {1, 2, 3};
-  const std::vector<char> m = make_chunk_message(h, std::span<const char>(payload, 16));
+  const std::vector<char> m = make_chunk_message(h, std::span<const char>(kRoundTripPayload, 16));
   ASSERT_EQ(m.size(), kChunkHeaderBytes + 16);
   // Where a version 1 reader looks: the magic, then version 2, which it rejects.
   EXPECT_EQ(std::memcmp(m.data(), "PXF1", 4), 0);

@@ -36,6 +36,17 @@ inline PointCloud cloud_of(std::size_t n) {
   return c;
 }
 
+// A header of 3 points whose fields' bytes all differ (the header round trips), and the
+// 16-byte payload it goes with.
+inline FrameHeader round_trip_header() {
+  FrameHeader h;
+  h.sequence = 0x0102030405060708ull;
+  h.send_time_us = 1765800000123456;
+  h.point_count = 3;
+  return h;
+}
+inline constexpr char kRoundTripPayload[] = "0123456789abcdef";
+
 inline std::vector<char> good_message(std::size_t n, std::uint64_t sequence) { return encode_frame(cloud_of(n), sequence, {}).value(); }
 
 inline bool wait_until(const std::function<bool()>& done, std::chrono::milliseconds deadline = kDeadline) {

@@ -47,12 +47,8 @@ TEST(FrameMessage, Crc32IsZlibsIso3309) {
 }
 
 TEST(FrameMessage, HeaderRoundTrip) {
-  const char payload[] = "0123456789abcdef";
-  FrameHeader h;
-  h.sequence = 0x0102030405060708ull;
-  h.send_time_us = 1765800000123456;
-  h.point_count = 3;
-  const std::vector<char> m = make_frame_message(h, std::span<const char>(payload, 16));
+  const FrameHeader h = round_trip_header();
+  const std::vector<char> m = make_frame_message(h, std::span<const char>(kRoundTripPayload, 16));
   ASSERT_EQ(m.size(), kFrameHeaderBytes + 16);
   EXPECT_EQ(std::memcmp(m.data(), "PXF1", 4), 0);
   EXPECT_EQ(m[8], 0x08);  // little-endian: the sequence's lowest byte first
