@@ -64,13 +64,6 @@ ZstdContexts& zstd_contexts() {
   return z;
 }
 
-void put_varint(std::vector<char>& out, std::uint32_t v) {
-  while (v >= 0x80) {
-    out.push_back(char(std::uint8_t(v | 0x80)));
-    v >>= 7;
-  }
-  out.push_back(char(std::uint8_t(v)));
-}
 std::uint32_t zigzag(std::int64_t d) { return std::uint32_t((d << 1) ^ (d >> 63)); }
 std::int64_t unzigzag(std::uint32_t u) { return std::int64_t(u >> 1) ^ -std::int64_t(u & 1); }
 
@@ -83,26 +76,35 @@ StatusOr<std::vector<char>> encode_zstd(const PointCloud& frame, std::size_t beg
   for (std::size_t i = begin; i < end; ++i) rmin = std::min(rmin, frame.radius[i]), rmax = std::max(rmax, frame.radius[i]);
   const int rlevels = (1 << e.radius_bits) - 1;
   const float rstep = rmax > rmin ? (rmax - rmin) / float(rlevels) : 0.0f;
-  std::vector<char> raw;
-  raw.reserve(n * 8);
+  // Written through a pointer into room for the longest (5-byte varints): the encoder's own
+  // time was most of a chunk's before (std::llround and a push_back a byte, measured by perf).
+  std::vector<char> raw(kMaxRawBytesPerPoint * n);
+  char* w = raw.data();
+  const double inverse = 1.0 / step;
   const std::array<const std::vector<float>*, 3> axes = {&frame.x, &frame.y, &frame.z};
   for (std::size_t a = 0; a < 3; ++a) {
-    const std::vector<float>& v = *axes[a];
+    const float* v = axes[a]->data();
     const double lo = b.min[a];
     std::int64_t last = 0;
     for (std::size_t i = begin; i < end; ++i) {
-      const std::int64_t q = std::llround((double(v[i]) - lo) / step);
-      put_varint(raw, zigzag(q - last));
+      const std::int64_t q = std::int64_t((double(v[i]) - lo) * inverse + 0.5);  // v >= lo: rounds to nearest
+      std::uint32_t u = zigzag(q - last);
+      while (u >= 0x80) {
+        *w++ = char(std::uint8_t(u | 0x80));
+        u >>= 7;
+      }
+      *w++ = char(std::uint8_t(u));
       last = q;
     }
   }
-  const std::size_t planes = raw.size();
+  const std::size_t planes = std::size_t(w - raw.data());
   raw.resize(planes + 4 * n);
   char* r = raw.data() + planes;
+  const float rinverse = rstep > 0 ? 1.0f / rstep : 0.0f;
   std::array<std::uint8_t, 4> last{0, 0, 0, 0};
   for (std::size_t i = begin; i < end; ++i) {
     const Rgba8 c = frame.color[i];
-    const std::uint8_t rq = rstep > 0 ? std::uint8_t(std::lround((frame.radius[i] - rmin) / rstep)) : 0;
+    const auto rq = std::uint8_t(std::min(float(rlevels), (frame.radius[i] - rmin) * rinverse + 0.5f));
     const std::array<std::uint8_t, 4> v{red(c), green(c), blue(c), rq};
     for (std::size_t k = 0; k < 4; ++k) {
       r[k * n + (i - begin)] = char(std::uint8_t(v[k] - last[k]));
