@@ -5,8 +5,6 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
-#include <cstring>
-#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
