@@ -5,8 +5,6 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
-#include <cstring>
-#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -24,16 +22,8 @@ constexpr int kGrid = 16;                  // split_frame's cells a side: the le
 constexpr std::size_t kZstdFixedBytes = 32;  // the zstd payload's fields before the zstd frame
 constexpr std::size_t kMinRawBytesPerPoint = 7, kMaxRawBytesPerPoint = 19;  // 3 varints of 1..5 bytes, 4 bytes
 
-void put(char* p, std::uint64_t v, int bytes) {
-  for (int i = 0; i < bytes; ++i) p[i] = char(std::uint8_t(v >> (8 * i)));
-}
-std::uint64_t get(const char* p, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = 0; i < bytes; ++i) v |= std::uint64_t(std::uint8_t(p[i])) << (8 * i);
-  return v;
-}
-void put_f32(char* p, float v) { put(p, std::bit_cast<std::uint32_t>(v), 4); }
-float get_f32(const char* p) { return std::bit_cast<float>(std::uint32_t(get(p, 4))); }
+void put_f32(char* p, float v) { put_le(p, std::bit_cast<std::uint32_t>(v), 4); }
+float get_f32(const char* p) { return std::bit_cast<float>(std::uint32_t(get_le(p, 4))); }
 
 // Morton code of a cell of the kGrid^3 grid (4 bits an axis).
 std::uint32_t morton_cell(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
@@ -72,13 +62,6 @@ ZstdContexts& zstd_contexts() {
   return z;
 }
 
-void put_varint(std::vector<char>& out, std::uint32_t v) {
-  while (v >= 0x80) {
-    out.push_back(char(std::uint8_t(v | 0x80)));
-    v >>= 7;
-  }
-  out.push_back(char(std::uint8_t(v)));
-}
 std::uint32_t zigzag(std::int64_t d) { return std::uint32_t((d << 1) ^ (d >> 63)); }
 std::int64_t unzigzag(std::uint32_t u) { return std::int64_t(u >> 1) ^ -std::int64_t(u & 1); }
 
@@ -91,26 +74,35 @@ StatusOr<std::vector<char>> encode_zstd(const PointCloud& frame, std::size_t beg
   for (std::size_t i = begin; i < end; ++i) rmin = std::min(rmin, frame.radius[i]), rmax = std::max(rmax, frame.radius[i]);
   const int rlevels = (1 << e.radius_bits) - 1;
   const float rstep = rmax > rmin ? (rmax - rmin) / float(rlevels) : 0.0f;
-  std::vector<char> raw;
-  raw.reserve(n * 8);
+  // Written through a pointer into room for the longest (5-byte varints): the encoder's own
+  // time was most of a chunk's before (std::llround and a push_back a byte, measured by perf).
+  std::vector<char> raw(kMaxRawBytesPerPoint * n);
+  char* w = raw.data();
+  const double inverse = 1.0 / step;
   const std::array<const std::vector<float>*, 3> axes = {&frame.x, &frame.y, &frame.z};
   for (std::size_t a = 0; a < 3; ++a) {
-    const std::vector<float>& v = *axes[a];
+    const float* v = axes[a]->data();
     const double lo = b.min[a];
     std::int64_t last = 0;
     for (std::size_t i = begin; i < end; ++i) {
-      const std::int64_t q = std::llround((double(v[i]) - lo) / step);
-      put_varint(raw, zigzag(q - last));
+      const std::int64_t q = std::int64_t((double(v[i]) - lo) * inverse + 0.5);  // v >= lo: rounds to nearest
+      std::uint32_t u = zigzag(q - last);
+      while (u >= 0x80) {
+        *w++ = char(std::uint8_t(u | 0x80));
+        u >>= 7;
+      }
+      *w++ = char(std::uint8_t(u));
       last = q;
     }
   }
-  const std::size_t planes = raw.size();
+  const std::size_t planes = std::size_t(w - raw.data());
   raw.resize(planes + 4 * n);
   char* r = raw.data() + planes;
+  const float rinverse = rstep > 0 ? 1.0f / rstep : 0.0f;
   std::array<std::uint8_t, 4> last{0, 0, 0, 0};
   for (std::size_t i = begin; i < end; ++i) {
     const Rgba8 c = frame.color[i];
-    const std::uint8_t rq = rstep > 0 ? std::uint8_t(std::lround((frame.radius[i] - rmin) / rstep)) : 0;
+    const auto rq = std::uint8_t(std::min(float(rlevels), (frame.radius[i] - rmin) * rinverse + 0.5f));
     const std::array<std::uint8_t, 4> v{red(c), green(c), blue(c), rq};
     for (std::size_t k = 0; k < 4; ++k) {
       r[k * n + (i - begin)] = char(std::uint8_t(v[k] - last[k]));
@@ -127,8 +119,8 @@ StatusOr<std::vector<char>> encode_zstd(const PointCloud& frame, std::size_t beg
   put_f32(p + 12, float(step));
   put_f32(p + 16, rmin);
   put_f32(p + 20, rstep);
-  put(p + 24, raw.size(), 4);
-  put(p + 28, packed, 4);
+  put_le(p + 24, raw.size(), 4);
+  put_le(p + 28, packed, 4);
   // Zero bytes after a frame that compressed beyond a payload's declared density (a chunk of
   // identical points), so that the message's own bound on points a byte holds.
   out.resize(std::max(kZstdFixedBytes + packed, (n + kMaxPointsPerPayloadByte - 1) / kMaxPointsPerPayloadByte));
@@ -143,7 +135,7 @@ Status decode_zstd(std::span<const char> payload, std::size_t n, PointCloud& out
   std::array<float, 3> lo;
   for (std::size_t a = 0; a < 3; ++a) lo[a] = get_f32(p + 4 * a);
   const float step = get_f32(p + 12), rmin = get_f32(p + 16), rstep = get_f32(p + 20);
-  const std::size_t raw_bytes = get(p + 24, 4), packed = get(p + 28, 4);
+  const std::size_t raw_bytes = get_le(p + 24, 4), packed = get_le(p + 28, 4);
   // A quantised coordinate is below 2^31 (30 bits over the frame and the chunk's place in it):
   // its position must stay finite as a float, as must the largest radius.
   constexpr double kMaxSteps = 2147483648.0;
@@ -316,6 +308,12 @@ StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t s
   const std::string name = "frame " + std::to_string(sequence);
   if (p.size() == 0 || p.size() > kMaxFramePoints)
     return Status::error(name + ": " + std::to_string(p.size()) + " points; a frame holds 1 to " + std::to_string(kMaxFramePoints));
+  if (p.color.size() != p.size() || p.radius.size() != p.size())
+    return Status::error(name + ": a frame needs colour and radius for every point");
+  if (chunks.begin.empty() || chunks.begin.front() != 0 || chunks.begin.back() != p.size() ||
+      !std::is_sorted(chunks.begin.begin(), chunks.begin.end()) ||
+      std::adjacent_find(chunks.begin.begin(), chunks.begin.end()) != chunks.begin.end())
+    return Status::error(name + ": chunks must be non-empty runs from 0 to the frame's points");
   if (chunks.size() == 0 || chunks.size() > kMaxChunks)
     return Status::error(name + ": " + std::to_string(chunks.size()) + " chunks; a frame has 1 to " + std::to_string(kMaxChunks));
   if (e.quant_bits < 1 || e.quant_bits > 30) return Status::error(name + ": quantization bits must be 1..30");

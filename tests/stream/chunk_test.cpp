@@ -2,8 +2,6 @@
 // zstd codec beside Draco, the chunks gathered into frames (frame_assembler.h), and on
 // loopback (real ZeroMQ, real Draco, real zstd) a frame with a chunk missing or corrupt
 // counted incomplete while the panel keeps the last complete frame.
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -12,10 +10,14 @@
 #include <thread>
 #include <tuple>
 
+#include <gtest/gtest.h>
+#include <unistd.h>
+
 #include "stream/frame_assembler.h"
 #include "stream/frame_codec.h"
 #include "stream/frame_message.h"
 #include "stream/loopback.h"
+#include "stream/serve.h"
 #include "stream/subscriber.h"
 
 namespace px {
@@ -65,11 +67,7 @@ FrameMessages chunked(const PointCloud& c, std::uint64_t sequence, const FrameEn
 // --- The header ---
 
 TEST(ChunkMessage, HeaderRoundTripAtItsOffsets) {
-  const char payload[] = "0123456789abcdef";
-  FrameHeader h;
-  h.sequence = 0x0102030405060708ull;
-  h.send_time_us = 1765800000123456;
-  h.point_count = 3;
+  FrameHeader h = round_trip_header();
   h.chunk_index = 2;
   h.chunk_count = 5;
   h.frame_points = 11;
@@ -77,17 +75,17 @@ TEST(ChunkMessage, HeaderRoundTripAtItsOffsets) {
   h.origin = {1.5, -2.25, 1e6};
   h.bounds.min = {-1, -2, -3};
   h.bounds.max = {1, 2, 3};
-  const std::vector<char> m = make_chunk_message(h, std::span<const char>(payload, 16));
+  const std::vector<char> m = make_chunk_message(h, std::span<const char>(kRoundTripPayload, 16));
   ASSERT_EQ(m.size(), kChunkHeaderBytes + 16);
   // Where a version 1 reader looks: the magic, then version 2, which it rejects.
   EXPECT_EQ(std::memcmp(m.data(), "PXF1", 4), 0);
   EXPECT_EQ(m[4], 2);
   EXPECT_EQ(m[5], 0);
   EXPECT_EQ(m[6], 100);
-  EXPECT_EQ(m[36], 2);  // chunk_index
-  EXPECT_EQ(m[38], 5);  // chunk_count
+  EXPECT_EQ(m[36], 2);   // chunk_index
+  EXPECT_EQ(m[38], 5);   // chunk_count
   EXPECT_EQ(m[40], 11);  // frame_points
-  EXPECT_EQ(m[44], 2);  // codec: zstd
+  EXPECT_EQ(m[44], 2);   // codec: zstd
   double origin_x;
   std::memcpy(&origin_x, m.data() + 48, 8);
   EXPECT_EQ(origin_x, 1.5);
@@ -141,8 +139,8 @@ TEST(ChunkMessage, EachBadFieldIsNamed) {
   EXPECT_NE(message(40, 1, 4).find("frame_points 1"), std::string::npos);
   EXPECT_NE(message(40, kMaxFramePoints + 1, 4).find("frame_points"), std::string::npos);
   EXPECT_NE(message(48, 0x7ff8000000000000ull, 8).find("origin"), std::string::npos);  // a NaN
-  EXPECT_NE(message(72, 0x7f800000u, 4).find("bounds"), std::string::npos);             // min x infinite
-  EXPECT_NE(message(84, 0xc2c80000u, 4).find("bounds"), std::string::npos);             // max x -100, below min
+  EXPECT_NE(message(72, 0x7f800000u, 4).find("bounds"), std::string::npos);            // min x infinite
+  EXPECT_NE(message(84, 0xc2c80000u, 4).find("bounds"), std::string::npos);            // max x -100, below min
 }
 
 // --- Chunks and codecs ---
@@ -277,9 +275,9 @@ TEST(ChunkCodec, HostileZstdPayloadsAreErrors) {
     return error(b);
   };
   EXPECT_NE(with(12, 0, 4).find("step not positive"), std::string::npos) << with(12, 0, 4);
-  EXPECT_NE(with(12, 0x7f800000u, 4).find("out of range"), std::string::npos);  // an infinite step
-  EXPECT_NE(with(0, 0x7fc00000u, 4).find("out of range"), std::string::npos);   // a NaN chunk_min
-  EXPECT_NE(with(16, 0xbf800000u, 4).find("radius"), std::string::npos);        // radius_min -1
+  EXPECT_NE(with(12, 0x7f800000u, 4).find("out of range"), std::string::npos);       // an infinite step
+  EXPECT_NE(with(0, 0x7fc00000u, 4).find("out of range"), std::string::npos);        // a NaN chunk_min
+  EXPECT_NE(with(16, 0xbf800000u, 4).find("radius"), std::string::npos);             // radius_min -1
   EXPECT_NE(with(24, 0xffffffffu, 4).find("(7 to 19 a point)"), std::string::npos);  // 4 GB decompressed: never allocated
   EXPECT_NE(with(24, 7 * 4000 + 1, 4).find("does not declare raw_bytes"), std::string::npos);
   EXPECT_NE(with(28, 0xffffff, 4).find("zstd_bytes"), std::string::npos);
@@ -349,6 +347,60 @@ TEST(FrameAssembler, WholeFramesAndIncompleteOnes) {
   EXPECT_NE(r.refused.find("over the limit"), std::string::npos) << r.refused;
 }
 
+// --- Serving ---
+
+// serve() sends each frame as its chunks (version 2, by default zstd), which decode to the
+// frame's points; --chunk-points 0 sends version 1; a recording refuses chunks.
+TEST(ChunkServe, FramesGoOutAsTheirChunks) {
+  StatusOr<std::unique_ptr<FrameSource>> source = open_frame_source("", 40000);
+  ASSERT_TRUE(source.ok()) << source.status().message();
+  const Display d = load_display("paper").value();
+  for (const std::size_t chunk_points : {std::size_t(10000), std::size_t(0)}) {
+    FramePlacer placer(*source.value(), d, FitMode::Auto);
+    std::vector<std::vector<char>> sent;
+    ServeOptions o;
+    o.frames = 2;
+    o.fps = 0;
+    o.encoding.chunk_points = chunk_points;
+    if (chunk_points == 0) o.encoding.codec = PayloadCodec::Draco;
+    std::vector<ServeProgress> progress;
+    const std::atomic<bool> stop{false};
+    const Status s = serve(
+        placer,
+        [&](std::span<const char> m) {
+          sent.emplace_back(m.begin(), m.end());
+          return ok_status();
+        },
+        o, [&](const ServeProgress& p) { progress.push_back(p); }, stop);
+    ASSERT_TRUE(s.ok()) << s.message();
+    ASSERT_EQ(progress.size(), 2u);
+    std::size_t at = 0;
+    for (std::uint64_t f = 0; f < 2; ++f) {
+      const FrameMessages frame(sent.begin() + std::ptrdiff_t(at), sent.begin() + std::ptrdiff_t(at + progress[f].chunks));
+      at += progress[f].chunks;
+      StatusOr<DecodedFrame> decoded = decode_frame(frame, 1 << 24);
+      ASSERT_TRUE(decoded.ok()) << decoded.status().message();
+      EXPECT_EQ(decoded.value().header.sequence, f);
+      EXPECT_EQ(decoded.value().header.version, chunk_points ? kChunkVersion : kFrameVersion);
+      EXPECT_EQ(decoded.value().cloud.size(), progress[f].points);
+      if (chunk_points) {
+        EXPECT_GE(progress[f].chunks, 3u) << "40,000 points in chunks of about 10,000";
+        EXPECT_EQ(decoded.value().header.codec, PayloadCodec::Zstd);
+      } else {
+        EXPECT_EQ(progress[f].chunks, 1u);
+      }
+    }
+    EXPECT_EQ(at, sent.size());
+    if (!chunk_points) continue;
+    const std::string dir = ::testing::TempDir() + "px_chunk_serve_" + std::to_string(::getpid());
+    auto rec = Recording::start(dir);
+    ASSERT_TRUE(rec.ok()) << rec.status().message();
+    const Status refused = rec.value()->write(sent[0]);
+    ASSERT_FALSE(refused.ok());
+    EXPECT_NE(refused.message().find("version 1"), std::string::npos) << refused.message();
+  }
+}
+
 // --- On loopback ---
 
 // Sends each message and waits until the subscriber has taken it off the socket, one message
@@ -364,8 +416,8 @@ void send_each(Publisher& pub, const Subscriber& sub, const FrameMessages& messa
     if (!quick) {
       ASSERT_TRUE(pub.send(m).ok());
     }
-    ASSERT_TRUE(wait_until([&] { return sub.stats().messages > before; })) << "message " << (&m - messages.data()) << " of "
-                                                                          << messages.size() << ": " << sub.stats().last_error;
+    ASSERT_TRUE(wait_until([&] { return sub.stats().messages > before; }))
+        << "message " << (&m - messages.data()) << " of " << messages.size() << ": " << sub.stats().last_error;
   }
 }
 
