@@ -65,6 +65,27 @@ TEST(FrameSource, ASequenceListsTheFilesIoReadsInNameOrder) {
   fs::remove_all(dir);
 }
 
+TEST(FrameSource, AScanKeepsItsClassesByThePolicyAndFreesTheColumns) {
+  // autzen_trim.laz (../shared/data/laz): 26,107 ground points (class 2) of 110,000.
+  ColorPolicy p;
+  p.mode = ColorMode::Classification;
+  p.classes = {2};
+  StatusOr<std::unique_ptr<FrameSource>> s =
+      open_frame_source(std::string(PX_LAZ_DATA_DIR) + "/PDAL/test/data/laz/autzen_trim.laz", 0, p);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  StageTimer t;
+  StatusOr<PointCloud> c = s.value()->load(0, t);
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c.value().size(), 26107u);
+  EXPECT_TRUE(c.value().categorical_color);
+  for (const Rgba8 col : c.value().color) ASSERT_EQ(col, class_color(2));
+  // Used by the policy, then freed: a frame's consumers read position, colour and radius.
+  EXPECT_EQ(c.value().classification.capacity(), 0u);
+  EXPECT_EQ(c.value().gps_time.capacity(), 0u);
+  EXPECT_EQ(c.value().color16.capacity(), 0u);
+  EXPECT_EQ(s.value()->color_use().mode, ColorMode::Classification);
+}
+
 TEST(FrameSource, ErrorsNameTheInputAndWhatIsWrong) {
   const fs::path dir = scratch_dir("empty");
   std::ofstream(dir / "readme.md") << "#\n";
