@@ -404,10 +404,10 @@ TEST(ChunkServe, FramesGoOutAsTheirChunks) {
 // --- On loopback ---
 
 // Sends each message and waits until the subscriber has taken it off the socket, one message
-// on its way at a time. PUB still drops one now and then (seen here: one chunk in a run, the
-// same one each time; the other loopback tests resend too): a message not taken within 3 s
-// is sent once more (a duplicate, had the first been only slow, is refused as "twice" and
-// fails the counts below: it cannot make the test pass).
+// on its way at a time. With the subscriber's ZMQ_RCVHWM at 2 (before version 2 raised it)
+// PUB dropped one chunk a run, the same one each time; none since, but a message not taken
+// within 3 s is still sent once more (a duplicate, had the first been only slow, is refused
+// as "twice" and fails the counts below: it cannot make the test pass).
 void send_each(Publisher& pub, const Subscriber& sub, const FrameMessages& messages) {
   for (const std::vector<char>& m : messages) {
     const std::uint64_t before = sub.stats().messages;
