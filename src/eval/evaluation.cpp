@@ -60,7 +60,7 @@ std::string eval_method_name(const EvalMethod& m, WarpQuality plain) {
 }
 
 std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, WarpQuality plain, int ref_scale, int truth_supersample,
-                                 std::span<const int> scales, std::span<const double> tolerances, const LodOptions& lod) {
+                                 std::span<const int> scales, std::span<const double> tolerances, const LodPolicy& lod) {
   std::vector<EvalCase> cases;
   auto add = [&](std::string name, EvalMethod m, int scale, bool sweep) {
     EvalCase c;
@@ -143,7 +143,7 @@ StatusOr<Evaluation> evaluate(const PointCloud& cloud, const Display& d, std::ve
 
   std::vector<Rgba8> colors(e.views.size() * view_px);
   for (const EvalCase& c : cases) {
-    const LodOptions& lod = c.settings.lod;
+    const LodPolicy& lod = c.settings.lod;
     note(c.name + " (" + (warps(c.settings.method) ? "reference scale " : "supersample ") + std::to_string(c.settings.supersample) +
          (lod.enabled ? ", lod tolerance " + std::to_string(lod.view.tolerance_px) + " px" : std::string(", every point")) + ")");
     CaseResult r;

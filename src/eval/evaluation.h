@@ -52,7 +52,7 @@ std::optional<EvalMethod> parse_eval_method(const std::string& name, WarpQuality
 std::string eval_method_name(const EvalMethod& m, WarpQuality plain);
 
 std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, WarpQuality plain, int ref_scale, int truth_supersample,
-                                 std::span<const int> scales, std::span<const double> tolerances, const LodOptions& lod);
+                                 std::span<const int> scales, std::span<const double> tolerances, const LodPolicy& lod);
 
 struct CaseResult {
   EvalCase c;

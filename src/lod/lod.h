@@ -75,6 +75,11 @@ inline constexpr float kLodFrontSlab = 0.5f;
 inline constexpr double kOccupancySpacing = 1.113;
 inline constexpr double kSpacingCellPoints = 8.0;
 inline constexpr float kLodRadiusPerSpacing = 1.0f;
+// The default level-of-detail tolerance, view pixels: a cell may project to half a subpixel of
+// the 4 x 4 supersampled target (docs/io-lod.md and docs/performance.md give the measurements).
+// Every default of it (the views' LodSelection, the out-of-core build, serve's display-aware
+// level of detail, the commands' --lod-tolerance) is this one.
+inline constexpr double kLodTolerancePx = 0.125;
 inline constexpr int kMaxDepth = 21;    // 63-bit Morton codes
 inline constexpr int kChunkDepth = 4;   // chunks: the octree nodes at this depth (<= 4096)
 const char* lod_method_name(LodMethod m);  // "octree", "sort", "hash"

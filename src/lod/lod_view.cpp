@@ -17,7 +17,7 @@ struct LodViewPoints::Prepared {
   SplatPoints pts;
 };
 
-LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, const LodSettings& settings,
+LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, const LodSelection& settings,
                              const PointPose& pose)
     : lod_(lod), display_(d), supersample_(supersample), settings_(settings), pose_(pose) {
   view_px_per_m_ = d.lenses_x() / d.zpp_width_m();
@@ -139,8 +139,8 @@ void LodViewPoints::select(double sx, double sy, Margin margin, ViewSelection& o
   }
 }
 
-LodOptions lod_policy(const LodSettings& view, std::optional<LodMethod> method, bool animated) {
-  LodOptions o;
+LodPolicy lod_policy(const LodSelection& view, std::optional<LodMethod> method, bool animated) {
+  LodPolicy o;
   o.enabled = view.tolerance_px > 0;
   o.view = view;
   o.method = method ? *method : animated ? LodMethod::Sort : LodMethod::Octree;

@@ -20,17 +20,22 @@
 
 namespace px {
 
-struct LodSettings {
-  // Projected cell edge, view pixels (not subpixels). 0.125 (half a subpixel of the 4 x 4
-  // supersampled target): docs/io-lod.md and docs/performance.md give the measurements.
-  double tolerance_px = 0.125;
-  std::size_t budget = 0;      // most points a view splats; 0: no budget
+// The level of detail's four kinds of options, by who uses them: LodSelection (how each view
+// chooses its level), LodPolicy (whether a stream has a level of detail, which builder, the
+// whole hierarchy or per-frame levels, and its views' selection), LodBuildOptions (lod.h: what
+// one build makes), and the commands' RenderOptions (tools/parallax/options.h), which
+// frame_settings turns into a LodPolicy.
+
+// How a view chooses its level: the coarsest whose cells project to at most tolerance_px.
+struct LodSelection {
+  double tolerance_px = kLodTolerancePx;  // projected cell edge, view pixels (not subpixels)
+  std::size_t budget = 0;                 // most points a view splats; 0: no budget
 };
 
 // How a stream of frames builds and uses its level of detail.
-struct LodOptions {
+struct LodPolicy {
   bool enabled = true;
-  LodSettings view;  // tolerance and budget per view
+  LodSelection view;  // tolerance and budget per view
   LodMethod method = LodMethod::Octree;
   // false: the whole hierarchy (a still cloud, built once). true: only the levels the
   // display can use (coarser than the tolerance at the scene's nearest point), for point
@@ -44,7 +49,7 @@ struct LodOptions {
 // sort for points that change every frame (the fastest per-frame builder measured:
 // tests/bench/lod_bench.cpp). Points that change, and Hash, get only the levels the display
 // shows.
-LodOptions lod_policy(const LodSettings& view, std::optional<LodMethod> method, bool animated);
+LodPolicy lod_policy(const LodSelection& view, std::optional<LodMethod> method, bool animated);
 
 // Whether a display-space cloud without radii needs its own, per point (exact k-NN): when it
 // is sampled so sparsely (occupancy_spacing, lod.h, over cells 8 x the finest useful one)
@@ -68,7 +73,7 @@ class LodViewPoints final : public ViewPoints {
   // hierarchy built once serves every pose. (Its finest level is the finest it was built
   // with: a pose that brings a cloud built to the display's finest useful cell nearer than
   // it was splats that level, a little coarser than the tolerance.)
-  LodViewPoints(const Lod& lod, const Display& d, int supersample, const LodSettings& settings, const PointPose& pose = {});
+  LodViewPoints(const Lod& lod, const Display& d, int supersample, const LodSelection& settings, const PointPose& pose = {});
   ~LodViewPoints() override;
   int supersample() const override { return supersample_; }
   void select(double sx, double sy, Margin margin, ViewSelection& out) const override;
@@ -90,7 +95,7 @@ class LodViewPoints final : public ViewPoints {
   const Lod& lod_;
   Display display_;
   int supersample_;
-  LodSettings settings_;
+  LodSelection settings_;
   PointPose pose_;
   double view_px_per_m_;
   std::vector<ChunkReach> reach_;

@@ -4,7 +4,7 @@
 
 namespace px {
 
-LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodOptions& lod) {
+LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodPolicy& lod) {
   LodBuildOptions build;
   build.method = lod.method;
   if (cloud.radius.empty()) {
@@ -20,7 +20,7 @@ LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, con
   return build;
 }
 
-FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod,
+FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodPolicy& lod,
                          StageTimer& timer, LodBuilder* builder, const PointPose& pose)
     : d_(d), supersample_(supersample), view_(lod.view), pose_(pose) {
   if (!lod.enabled || cloud.size() == 0) {
@@ -40,7 +40,7 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
   view_points_ = std::make_unique<LodViewPoints>(*lod_, d, supersample, lod.view, pose);
 }
 
-FramePoints::FramePoints(const Lod& lod, const Display& d, int supersample, const LodOptions& options)
+FramePoints::FramePoints(const Lod& lod, const Display& d, int supersample, const LodPolicy& options)
     : d_(d), supersample_(supersample), view_(options.view), lod_(&lod) {
   view_points_ = std::make_unique<LodViewPoints>(lod, d, supersample, options.view);
 }

@@ -1,6 +1,6 @@
 // The points of one frame as the renderers splat them: the display-space cloud prepared
 // whole, or its level of detail (lod/lod.h) with each view's own selection, built by the
-// stream's LodOptions (lod/lod_view.h). FrameRenderer keeps one per frame.
+// stream's LodPolicy (lod/lod_view.h). FrameRenderer keeps one per frame.
 #pragma once
 
 #include <memory>
@@ -18,7 +18,7 @@ namespace px {
 // How a frame's level of detail is built from its display-space cloud by these options
 // (FramePoints' rule): the whole hierarchy for a still cloud with radii; only the levels the
 // display shows for frames that change, the hash builder, or a cloud without radii.
-LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodOptions& lod);
+LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodPolicy& lod);
 
 class FramePoints {
  public:
@@ -29,10 +29,10 @@ class FramePoints {
   // levels are prepared by the first view that needs them, inside the splat stages).
   // builder (optional): keeps the LOD's memory from frame to frame; the LOD it builds
   // lives in it, until its next build. pose: how the camera sees the points (splat.h).
-  FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodOptions& lod, StageTimer& timer,
+  FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodPolicy& lod, StageTimer& timer,
               LodBuilder* builder = nullptr, const PointPose& pose = {});
   // From a level of detail built elsewhere (lod outlives this).
-  FramePoints(const Lod& lod, const Display& d, int supersample, const LodOptions& options);
+  FramePoints(const Lod& lod, const Display& d, int supersample, const LodPolicy& options);
   FramePoints(const FramePoints&) = delete;
   FramePoints& operator=(const FramePoints&) = delete;
 
@@ -48,7 +48,7 @@ class FramePoints {
  private:
   Display d_;
   int supersample_ = 1;
-  LodSettings view_;
+  LodSelection view_;
   PointPose pose_;
   SplatPoints all_;
   std::optional<Lod> own_lod_;

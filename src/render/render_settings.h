@@ -30,7 +30,7 @@ struct RenderSettings {
   // S x S the same way.
   int supersample = 4;
   Rgba8 background = pack_rgba(0, 0, 0);  // where no surface is, and under no whole lens
-  LodOptions lod;                          // on by default (lod_view.h)
+  LodPolicy lod;                          // on by default (lod_view.h)
   WarpQuality quality = WarpQuality::High;  // the warping methods' (MVR always supersamples)
   // The warping methods' references carry a margin beyond their views' frame (warp_plan.h
   // reference_margin): the parts of the scene their corner views crop but the views between

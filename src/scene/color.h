@@ -32,6 +32,7 @@
 namespace px {
 
 enum class ColorMode { Auto, Rgb, Elevation, Intensity, Normal, Classification, Return };
+inline constexpr int kColorModes = 7;  // ColorMode's values, 0 to kColorModes - 1
 // "auto", "rgb", "elevation", "intensity", "normal", "classification", "return"
 const char* color_mode_name(ColorMode m);
 std::optional<ColorMode> parse_color_mode(std::string_view name);

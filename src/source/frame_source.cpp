@@ -78,7 +78,7 @@ void turn(const PointCloud& in, double deg, PointCloud& out) {
 // splat radius (about its point spacing) where that is coarser, since a cell finer than the
 // points holds one point each and an OpenVDB leaf (8 x 8 x 8 voxels, 2 KiB) little more.
 float accumulation_cell(const PointCloud& frame, const Display& d) {
-  const float finest = finest_useful_cell(frame, d, LodSettings{}.tolerance_px);
+  const float finest = finest_useful_cell(frame, d, kLodTolerancePx);
   if (frame.radius.empty()) return finest;
   std::vector<float> r(frame.radius);
   std::nth_element(r.begin(), r.begin() + std::ptrdiff_t(r.size() / 2), r.end());

@@ -136,7 +136,7 @@ class FramePlacer {
   // missing, and each placed frame gets exact k-NN radii (scene.h) only when it is sampled
   // too sparsely for a level of detail at this tolerance to stand for it (lod_view.h
   // needs_point_radii), timed as "radii"; otherwise the level of detail makes them from its
-  // cells. The renderer's LodOptions must be enabled. Call before the first frame.
+  // cells. The renderer's LodPolicy must be enabled. Call before the first frame.
   void defer_radii(double lod_tolerance_px);
   // A still source whose frame is no longer needed as points (its level of detail is built
   // and holds no level 0): the placed cloud is freed; no frame may be asked for after this.

@@ -34,7 +34,7 @@ struct LargeScanOptions {
   std::string cache_dir;
   FitMode fit = FitMode::Auto;
   ColorPolicy policy;  // rgb (the file's colour) only: auto must find colour that varies
-  double tolerance_px = 0.125;
+  double tolerance_px = kLodTolerancePx;
   std::size_t block_points = std::size_t(1) << 20;
   // Called now and then with a pass's name, the points it has done and the file's total.
   StageProgress progress;

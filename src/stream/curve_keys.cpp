@@ -173,7 +173,7 @@ Status require_curve() {
   int major = 0, minor = 0, patch = 0;
   zmq_version(&major, &minor, &patch);
   return Status::error("CURVE is not available in this libzmq (" + std::to_string(major) + "." + std::to_string(minor) + "." +
-                       std::to_string(patch) + ", built without libsodium or tweetnacl): --curve-keys needs it");
+                       std::to_string(patch) + ", built without libsodium or tweetnacl): encrypted streams need it");
 }
 
 StatusOr<CurveKeyPair> make_curve_keypair() {
@@ -270,7 +270,7 @@ StatusOr<CurveClientKeys> read_client_keys(const std::string& dir) {
 StatusOr<KeygenResult> keygen(const std::string& dir, const std::string& name) {
   PX_RETURN_IF_ERROR(require_curve());
   if (!name.empty() && !valid_name(name))
-    return Status::error("--name " + name + ": expected letters, digits, '.', '_' or '-' (at most 64, not starting with '.', not 'clients')");
+    return Status::error("client name " + name + ": expected letters, digits, '.', '_' or '-' (at most 64, not starting with '.', not 'clients')");
   const fs::path root(dir);
   const std::string server_key = (root / "server.key").string();
   KeygenResult result;

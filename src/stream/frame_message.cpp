@@ -127,7 +127,7 @@ StatusOr<FrameView> parse_frame_message(std::span<const char> m, std::size_t max
                " bytes follow the header (truncated or padded)");
   if (payload > max_payload_bytes)
     return bad("payload of " + std::to_string(payload) + " bytes is over the limit of " + std::to_string(max_payload_bytes) +
-               " (--max-frame-mb)");
+               " bytes (the subscriber's max_frame_bytes)");
   v.payload = m.subspan(header_bytes);
   const std::uint32_t crc = std::uint32_t(get_le(p + header_bytes - 4, 4));
   if (const std::uint32_t c = message_crc(m.first(header_bytes), v.payload); c != crc)

@@ -133,7 +133,7 @@ StatusOr<std::unique_ptr<Publisher>> Publisher::bind(const std::string& endpoint
     std::string bound = impl->socket.get(zmq::sockopt::last_endpoint);
     return std::unique_ptr<Publisher>(new Publisher(std::move(impl), std::move(bound)));
   } catch (const zmq::error_t& e) {
-    return Status::error("--bind " + endpoint + ": cannot bind: " + e.what());
+    return Status::error(endpoint + ": cannot bind: " + e.what());
   }
 }
 

@@ -113,7 +113,7 @@ StatusOr<EncodedFrames> EncodedFrames::open(const std::string& input) {
   PX_ASSIGN_OR_RETURN(FrameFiles f, frame_files(input));
   for (const std::string& file : f.files) {
     if (format_from_extension(file) != CloudFormat::Draco)
-      return Status::error(file + ": --pre-encoded sends Draco frames as they are; this is not a .drc file");
+      return Status::error(file + ": not a .drc file (pre-encoded frames are sent as they are: Draco payloads)");
   }
   EncodedFrames e;
   e.files_ = std::move(f.files);
@@ -125,7 +125,7 @@ StatusOr<EncodedFrames::Message> EncodedFrames::message(std::size_t f, std::uint
   PX_ASSIGN_OR_RETURN(const std::vector<char> payload, read_file(name));
   PX_ASSIGN_OR_RETURN(const DracoLayout l, inspect_draco(payload, name));
   const auto not_frame = [&](const std::string& why) {
-    return Status::error(name + ": not a stream frame (" + why + "; `parallax serve --record DIR` writes them)");
+    return Status::error(name + ": not a stream frame (" + why + "; a recording's frames are the stream's Draco payloads)");
   };
   if (l.mesh) return not_frame("a Draco mesh, not a point cloud");
   if (!l.position || !l.color || !l.radius)

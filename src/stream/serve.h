@@ -22,6 +22,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "display/display.h"
@@ -34,7 +35,7 @@ namespace px {
 
 struct DisplayAware {
   Display display;
-  double tolerance_px = 0.125;  // the renderer's default level-of-detail tolerance
+  double tolerance_px = kLodTolerancePx;  // the renderer's default level-of-detail tolerance
   double cell_fraction = 0.25;  // quantization step, in cells
 };
 
@@ -58,6 +59,17 @@ struct ServeProgress {
   // The last frame's: source, level of detail, split into chunks, encode (quantising included).
   double make_ms = 0, reduce_ms = 0, split_ms = 0, encode_ms = 0;
   double bytes_per_point() const { return points_sent ? double(payload_bytes) / double(points_sent) : 0; }
+};
+
+// Every frame's figures of a run, in the order sent, for its medians (serve's summary).
+struct ServeTally {
+  std::vector<double> points, points_sent, make_ms, reduce_ms, split_ms, encode_ms;
+  void add(const ServeProgress& p) {
+    for (auto [column, v] : {std::pair{&points, double(p.points)}, std::pair{&points_sent, double(p.points_sent)},
+                             std::pair{&make_ms, p.make_ms}, std::pair{&reduce_ms, p.reduce_ms}, std::pair{&split_ms, p.split_ms},
+                             std::pair{&encode_ms, p.encode_ms}})
+      column->push_back(v);
+  }
 };
 
 // The level of detail a display can show of a placed cloud, and the quantization bits for a

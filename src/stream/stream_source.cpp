@@ -37,17 +37,17 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
     const bool keys = options_.subscriber.curve.has_value();
     // With keys, a connection that never delivers is most often a key the publisher does
     // not take (or a server.pub that is not its): say so, whatever libzmq reported.
-    const std::string auth = keys ? "; authentication may be the cause: is --curve-keys' server.pub the publisher's, and this "
+    const std::string auth = keys ? "; authentication may be the cause: is the client's server.pub the publisher's, and this "
                                     "client's key in its clients/?"
                                   : "";
-    const std::string failed_auth = keys ? auth : "; does the publisher use --curve-keys?";
+    const std::string failed_auth = keys ? auth : "; does the publisher encrypt (CURVE keys)?";
     std::string why = s.corrupt > 0 ? std::to_string(s.corrupt) + " message(s) rejected, the last: " + s.last_error
                       : s.incomplete > 0 ? std::to_string(s.incomplete) + " frame(s) incomplete (a chunk missing)"
                       : s.handshake_failures > 0 ? std::to_string(s.handshake_failures) + " handshake(s) failed, the last: " +
                                                         s.last_handshake_error + failed_auth
                       : s.connects > 0 ? "connected, but nothing was sent" + auth
                                        : "no publisher answered";
-    return Status::error("--connect " + options_.endpoint + ": no frame within " + seconds(wait_s) + " (" + why + ")");
+    return Status::error(options_.endpoint + ": no frame within " + seconds(wait_s) + " (" + why + ")");
   } else {
     // Stalled: the last good frame again, decoded from its messages (a frame's decoded points
     // are handed on, not kept: the messages are a tenth of their size).

@@ -249,7 +249,7 @@ StatusOr<std::unique_ptr<Subscriber>> Subscriber::connect(const std::string& end
                            ZMQ_EVENT_HANDSHAKE_FAILED_AUTH);
     impl->socket.connect(endpoint);
   } catch (const zmq::error_t& e) {
-    return Status::error("--connect " + endpoint + ": " + e.what());
+    return Status::error(endpoint + ": cannot connect: " + e.what());
   }
   return std::unique_ptr<Subscriber>(new Subscriber(std::move(impl), endpoint));
 }

@@ -62,7 +62,7 @@ void BM_LodPerFrame(benchmark::State& state, LodMethod method) {
   LodBuildOptions o;
   o.method = method;
   o.keep_input = false;
-  o.finest_cell = finest_useful_cell(c, paper_display(), LodSettings{}.tolerance_px);
+  o.finest_cell = finest_useful_cell(c, paper_display(), kLodTolerancePx);
   std::size_t finest = 0;
   LodBuilder builder;
   for (auto _ : state) {
@@ -91,7 +91,7 @@ void BM_TurnedStill(benchmark::State& state, bool camera) {
   const PointCloud& c = dragon();
   if (c.size() == 0) { state.SkipWithError("dragon missing: run tools/fetch-data.sh"); return; }
   const Display d = paper_display();
-  const LodSettings view{};
+  const LodSelection view{};
   StageTimer timer;
   LodBuilder builder;
   FramePoints still(c, d, 4, lod_policy(view, std::nullopt, false), timer, &builder);

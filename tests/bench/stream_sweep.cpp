@@ -62,7 +62,7 @@ int run(int argc, char** argv) {
   const PointCloud& cloud = *frame.value()->cloud;
   RenderSettings settings;
   settings.method = *parse_method(method);
-  settings.lod = lod_policy(LodSettings{}, std::nullopt, true);  // as a stream renders: per frame
+  settings.lod = lod_policy(LodSelection{}, std::nullopt, true);  // as a stream renders: per frame
   const std::vector<float> reference = eia_luma(d.value(), settings, cloud);
   const int w = d.value().panel_px_x, h = d.value().panel_px_y;
 
@@ -97,7 +97,7 @@ int run(int argc, char** argv) {
   for (int b : bits) row(std::to_string(b), cloud, b);
   LodBuilder builder;
   for (double fraction : {0.5, 0.25}) {
-    DisplayAware aware{d.value(), LodSettings{}.tolerance_px, fraction};
+    DisplayAware aware{d.value(), kLodTolerancePx, fraction};
     DisplayLevel level;
     const double ms = ms_of([&] { level = display_level(cloud, aware, builder); });
     char label[160];

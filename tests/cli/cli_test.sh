@@ -633,7 +633,7 @@ check "no publisher: gave up well within 60 s" test $(($(date +%s) - started)) -
 check "no publisher: nothing written" test -z "$(ls -A "$work/out_nostream" 2>/dev/null)"
 expect_error connect_and_input "--connect takes its frames from the stream: not with --input" render --connect "tcp://127.0.0.1:$port" --input "$work/geo.ply"
 expect_error connect_first_frame "--first-frame is for files" render --connect "tcp://127.0.0.1:$port" --first-frame 2
-expect_error connect_malformed "--connect nonsense: Invalid argument" render --connect nonsense
+expect_error connect_malformed "--connect nonsense: cannot connect: Invalid argument" render --connect nonsense
 expect_error connect_timeout_zero "--connect-timeout: Value 0 not in range" render --connect "tcp://127.0.0.1:$port" --connect-timeout 0
 "$px" serve --bind nonsense --frames 1 >/dev/null 2>"$work/stderr"
 exits_1 "serve --bind nonsense"
@@ -703,7 +703,7 @@ serve_fails record_again "--record $work/rec: exists and is not an empty directo
 serve_fails record_no_frames "--record needs --frames" --scene-points 5000 --record "$work/rec_none"
 check "record_no_frames: nothing written" test ! -e "$work/rec_none"
 serve_fails pre_no_input "--pre-encoded needs --input" --pre-encoded --frames 1
-serve_fails pre_ply "geo.ply: --pre-encoded sends Draco frames as they are; this is not a .drc file" --input "$work/geo.ply" --pre-encoded --frames 1
+serve_fails pre_ply "--pre-encoded: .*geo.ply: not a .drc file (pre-encoded frames are sent as they are" --input "$work/geo.ply" --pre-encoded --frames 1
 "$px" convert "$work/geo.ply" "$work/plain.drc" >/dev/null 2>&1
 serve_fails pre_plain_drc "plain.drc: not a stream frame (no radius attribute" --input "$work/plain.drc" --pre-encoded --frames 1 --fps 0 --quiet \
   --bind "tcp://127.0.0.1:$port"
@@ -753,6 +753,7 @@ check "keygen over an existing server key: the key is kept" cmp -s "$work/keys/s
 exits_1 "keygen of an existing client"
 "$px" keygen --out "$work/keys" --name 'a/b' >/dev/null 2>"$work/stderr"
 exits_1 "keygen --name a/b"
+check "keygen --name a/b: the command names its flag (got: $(cat "$work/stderr"))" grep -q -- "--name a/b: expected letters" "$work/stderr"
 "$px" keygen --out "$work/other" --name stranger >/dev/null 2>"$work/stderr"
 exits_0 "keygen of a second folder"
 "$px" serve --curve-keys "$work/nokeys" --frames 1 >/dev/null 2>"$work/stderr"
@@ -798,7 +799,7 @@ done
 check "unauthorized: the publisher refused the key" grep -q "the publisher refused this client's key (ZAP status 400)" "$work/stderr_unauthorized"
 check "unauthorized, wrongserver: authentication may be the cause" \
   sh -c "grep -q 'authentication may be the cause' '$work/stderr_unauthorized' && grep -q 'authentication may be the cause' '$work/stderr_wrongserver'"
-check "plaintext: asks whether the publisher uses --curve-keys" grep -q "does the publisher use --curve-keys?" "$work/stderr_plaintext"
+check "plaintext: asks whether the publisher encrypts" grep -q "does the publisher encrypt (CURVE keys)?" "$work/stderr_plaintext"
 kill "$serve_pid"; wait "$serve_pid" 2>/dev/null
 check "serve --curve-keys says it is encrypted (got: $(cat "$work/serve_curve_err" | head -1))" grep -q "encrypted (CURVE), 1 client key(s) authorized" "$work/serve_curve_err"
 check "serve --curve-keys counts the clients let in and refused (got: $(cat "$work/serve_curve.txt"))" \

@@ -45,7 +45,7 @@ void read(std::span<const char> bytes) {
     if (lv.chunk_begin.size() != chunks + 1 || lv.chunk_max_radius.size() != chunks) __builtin_trap();
     if (lv.chunk_begin.front() != 0 || lv.chunk_begin.back() != n) __builtin_trap();
   }
-  const px::LodViewPoints views(*lod, display(), 1, px::LodSettings{});
+  const px::LodViewPoints views(*lod, display(), 1, px::LodSelection{});
   px::ViewSelection s;
   for (const auto& [sx, sy] : {std::pair{0.0, 0.0}, std::pair{-0.35, 0.2}, std::pair{0.35, -0.2}}) {
     views.select(sx, sy, px::Margin{}, s);

@@ -42,7 +42,7 @@ Paths render_paths(const PointCloud& cloud, const Display& d, const PathOptions&
   }
   if (o.lod && cloud.size() > 0) {
     RenderSettings lr = rs;
-    lr.lod = LodOptions{true, o.lod_view, o.lod_method, false};
+    lr.lod = LodPolicy{true, o.lod_view, o.lod_method, false};
     FrameRenderer lod(d, lr, true);
     lod.render(cloud);
     p.lod = copy_out(lod);

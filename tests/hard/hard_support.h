@@ -36,7 +36,7 @@ struct PathOptions {
   int supersample = 2;
   Method method = Method::Mdibr;
   bool lod = true;             // build and render the level of detail too
-  LodSettings lod_view{};      // its tolerance and budget
+  LodSelection lod_view{};      // its tolerance and budget
   LodMethod lod_method = LodMethod::Octree;  // its builder (Hash: only the levels the display uses)
   std::shared_ptr<FrameRenderer> stream{};   // the warped path continues this stream (null: a first frame)
 };

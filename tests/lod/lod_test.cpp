@@ -500,7 +500,7 @@ TEST(LodView, CullingNeverChangesTheImage) {
   PointCloud c = random_cloud(20000, 4, 0.08f);  // wider than the 0.1 m ZPP: parts outside
   const Display d = test::small_display(16, 9, 5, 5);
   const Lod lod = build_lod(c);
-  LodSettings ls;
+  LodSelection ls;
   ls.tolerance_px = 1e-6;
   const LodViewPoints lv(lod, d, 2, ls);
   const SplatPoints all = prepare_splat_points(c, d, 2);
@@ -520,7 +520,7 @@ TEST(LodView, ChoosesTheCoarsestLevelWithinTheTolerance) {
   const Lod lod = build_lod(c);
   const double px_per_m = d.lenses_x() / d.zpp_width_m();
   for (double tol : {0.05, 0.2, 0.5, 1.0, 3.0}) {
-    LodSettings ls;
+    LodSelection ls;
     ls.tolerance_px = tol;
     const LodViewPoints lv(lod, d, 1, ls);
     const auto ch = lv.choose(0.0, 0.0);
@@ -540,7 +540,7 @@ TEST(LodView, HonoursThePointBudget) {
   PointCloud c = random_cloud(50000, 6, 0.04f);
   const Display d = test::small_display(16, 9, 4, 4);
   const Lod lod = build_lod(c);
-  LodSettings ls;
+  LodSelection ls;
   ls.tolerance_px = 0.01;  // would take level 0
   ls.budget = 10000;
   const LodViewPoints lv(lod, d, 1, ls);
@@ -569,7 +569,7 @@ TEST(LodView, DragonAtThePaperDisplayKeepsSsimWithFewerPoints) {
   const Display d = paper_display();
   fit_to_display(c, d, FitMode::Auto);
   const Lod lod = build_lod(c);
-  const LodViewPoints lv(lod, d, 4, LodSettings{});
+  const LodViewPoints lv(lod, d, 4, LodSelection{});
   const SplatPoints all = prepare_splat_points(c, d, 4);
   const std::vector<ViewId> views = {{0, 0}, {79, 0}, {40, 40}, {0, 79}, {79, 79}, {20, 60}};
   RenderSettings rs;

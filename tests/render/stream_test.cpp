@@ -119,7 +119,7 @@ TEST(FrameStream, PerFrameLevelsOfDetailAllocateNothingOnceWarm) {
   fit_to_display(b, d, FitMode::Auto);
   LodBuildOptions o;
   o.keep_input = false;
-  o.finest_cell = finest_useful_cell(a, d, LodSettings{}.tolerance_px);
+  o.finest_cell = finest_useful_cell(a, d, kLodTolerancePx);
   LodBuilder builder;
   for (int i = 0; i < 2; ++i) {
     builder.build(a, o);

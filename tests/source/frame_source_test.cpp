@@ -176,7 +176,7 @@ TEST(FramePlacer, DeferredRadiiAreEstimatedOnlyForASparseCloud) {
     ASSERT_TRUE(write_cloud(file, c).ok());
     auto source = open_frame_source(file).value();
     FramePlacer placer(*source, d, FitMode::Auto);
-    placer.defer_radii(LodSettings{}.tolerance_px);
+    placer.defer_radii(kLodTolerancePx);
     const PlacedFrame* f = placer.frame(0).value();
     EXPECT_GE(f->stages.ms("radii"), 0.0);
     EXPECT_EQ(f->stages.stages().front().first, "load");

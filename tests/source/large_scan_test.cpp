@@ -230,7 +230,7 @@ TEST(LargeScan, ACacheWithEmptyArraysReadsBack) {
   ASSERT_EQ(read->levels.size(), 1u);
   EXPECT_EQ(read->levels[0].size(), 0u);
   EXPECT_EQ(read->levels[0].chunk_begin, std::vector<std::uint32_t>{0});
-  const LodViewPoints views(*read, test::small_display(8, 6, 4, 4), 1, LodSettings{});
+  const LodViewPoints views(*read, test::small_display(8, 6, 4, 4), 1, LodSelection{});
   EXPECT_EQ(views.choose(0.0, 0.0).points, 0u);
 }
 

@@ -159,7 +159,7 @@ TEST(CurveKeys, KeygenLayoutRoundTrips) {
   for (const std::string& bad : std::vector<std::string>{"clients", ".hidden", "a/b", "x y", std::string(65, 'n')}) {
     StatusOr<KeygenResult> named = keygen(dir.str(), bad);
     ASSERT_FALSE(named.ok()) << bad;
-    EXPECT_TRUE(contains(named.status().message(), "--name")) << named.status().message();
+    EXPECT_TRUE(contains(named.status().message(), "client name " + bad + ": expected")) << named.status().message();  // (keygen says --name)
   }
 }
 
@@ -285,7 +285,7 @@ void expect_nothing(Publisher& pub, const SubscriberOptions& client, const std::
   EXPECT_TRUE(contains(m, "handshake(s) failed, the last: " + why) || (may_hang_up && contains(m, "the last: handshake failed: ")))
       << m;
   EXPECT_EQ(contains(m, "authentication may be the cause"), client.curve.has_value()) << m;
-  EXPECT_EQ(contains(m, "does the publisher use --curve-keys?"), !client.curve.has_value()) << m;
+  EXPECT_EQ(contains(m, "does the publisher encrypt (CURVE keys)?"), !client.curve.has_value()) << m;
   EXPECT_FALSE(contains(m, "\n"));
 }
 

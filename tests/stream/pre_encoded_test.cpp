@@ -147,7 +147,7 @@ TEST(PreEncoded, FilesThatAreNotStreamFramesAreErrorsNamingTheFile) {
   std::ofstream(dir + "/b.ply") << "ply\n";
   StatusOr<EncodedFrames> opened = EncodedFrames::open(dir);
   ASSERT_FALSE(opened.ok());
-  EXPECT_NE(opened.status().message().find("b.ply: --pre-encoded sends Draco frames as they are"), std::string::npos)
+  EXPECT_NE(opened.status().message().find("b.ply: not a .drc file (pre-encoded frames are sent as they are"), std::string::npos)
       << opened.status().message();
   EXPECT_FALSE(EncodedFrames::open(dir + "/none_*.drc").ok());
   fs::remove_all(dir);

@@ -91,7 +91,7 @@ int run_convert(const ConvertArgs& args) {
 Run add_convert(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand("convert", "Convert a point cloud to another format, chosen by OUT's extension");
-  cmd->add_option("IN", args->in, "Point cloud to read (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb)")->required();
+  cmd->add_option("IN", args->in, "Point cloud to read (PLY, Draco .drc, PCD, LAS or LAZ, OpenVDB .vdb)")->required();
   cmd->add_option("OUT", args->out, "File to write: .ply (binary little-endian; double coordinates where float32 cannot hold the input's, as for a georeferenced scan), .drc (Draco, sequential, keeps order) or .vdb "
                   "(an OpenVDB PointDataGrid, as Houdini reads them; points in voxel order)")
       ->required();

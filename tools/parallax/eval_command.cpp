@@ -53,7 +53,7 @@ int run_eval(const EvalArgs& args) {
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   // One frame (frame 0), with the level of detail's policy and the radii render gives it.
   const FrameSettings fs = frame_settings(args.render, *source);
-  const LodOptions& lod = fs.render.lod;
+  const LodPolicy& lod = fs.render.lod;
   std::vector<EvalCase> cases = eval_cases(methods, plain, args.render.supersample, args.render.supersample, scales, tolerances, lod);
   for (EvalCase& c : cases) c.settings.guard_band = args.render.guard_band;
   // The ground truth (MVR) and every case on the backend, checked before anything is loaded.
@@ -121,7 +121,7 @@ int run_eval(const EvalArgs& args) {
 Run add_eval(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand("eval", "Score each method against the MVR ground truth (SSIM, PSNR), with pictures");
-  add_input_options(cmd, args->input, "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb); default: the default scene");
+  add_input_options(cmd, args->input, "Point cloud (PLY, Draco .drc, PCD, LAS or LAZ, OpenVDB .vdb); default: the default scene");
   add_display_option(cmd, args->display);
   add_render_options(cmd, args->render, kAllRenderOptions & ~kMethodOption);
   cmd->add_option("--view-size", args->view_size, "Per-view size WxH (the paper compares at 480x270); default: the display's");

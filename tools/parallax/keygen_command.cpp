@@ -13,7 +13,12 @@ struct KeygenArgs {
 };
 
 int run_keygen(const KeygenArgs& args) {
-  PX_ASSIGN_OR_FAIL(const KeygenResult made, keygen(args.out, args.name));
+  StatusOr<KeygenResult> keys = keygen(args.out, args.name);
+  if (!keys.ok()) {  // the library's words; a bad client name is --name's
+    const std::string& m = keys.status().message();
+    return fail(m.starts_with("client name ") ? "--name " + m.substr(std::string("client name ").size()) : m);
+  }
+  const KeygenResult& made = keys.value();
   for (const std::string& f : made.files) std::printf("wrote %s\n", f.c_str());
   if (made.server_made)
     std::printf("the server: parallax serve --curve-keys %s (keep %s/server.key on the server only)\n", args.out.c_str(), args.out.c_str());

@@ -6,7 +6,7 @@
 namespace px::cli {
 
 StatusOr<LargeScan> open_lod_cache(const std::string& dir, const InputArgs& input, const RenderOptions& render, const Display& d,
-                                   const LodOptions& lod, ProgressLine& progress) {
+                                   const LodPolicy& lod, ProgressLine& progress) {
   if (!input.connect.endpoint.empty() || input.input.empty())
     return Status::error("--lod-cache " + dir + ": takes a still file (--input FILE.ply)");
   PX_ASSIGN_OR_RETURN(const FrameFiles files, frame_files(input.input));

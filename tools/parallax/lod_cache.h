@@ -14,6 +14,6 @@ namespace px::cli {
 // must be left to the cache; lod: the level of detail's policy (its tolerance); progress: the
 // passes over the file.
 StatusOr<LargeScan> open_lod_cache(const std::string& dir, const InputArgs& input, const RenderOptions& render, const Display& d,
-                                   const LodOptions& lod, ProgressLine& progress);
+                                   const LodPolicy& lod, ProgressLine& progress);
 
 }  // namespace px::cli

@@ -98,7 +98,10 @@ StatusOr<std::unique_ptr<FrameSource>> open_any_source(const InputArgs& args, co
     o.subscriber.curve = std::move(keys).value();
   }
   StatusOr<std::unique_ptr<StreamSource>> opened = open_stream_source(o, policy);
-  if (!opened.ok()) return Status::error("--connect " + args.connect.endpoint + ": " + opened.status().message());
+  if (!opened.ok()) {  // the library's words, which may name the endpoint already
+    const std::string& m = opened.status().message();
+    return Status::error("--connect " + (m.starts_with(args.connect.endpoint + ":") ? m : args.connect.endpoint + ": " + m));
+  }
   std::unique_ptr<StreamSource> stream = std::move(opened).value();
   return std::unique_ptr<FrameSource>(std::move(stream));
 }
@@ -197,7 +200,7 @@ FrameSettings frame_settings(const RenderOptions& o, bool animated, std::optiona
   if (o.lod_method == LodBuilderChoice::Octree) builder = LodMethod::Octree;
   if (o.lod_method == LodBuilderChoice::Sort) builder = LodMethod::Sort;
   if (o.lod_method == LodBuilderChoice::Hash) builder = LodMethod::Hash;
-  s.lod = lod_policy(LodSettings{o.lod_tolerance, o.lod_budget}, builder, animated);
+  s.lod = lod_policy(LodSelection{o.lod_tolerance, o.lod_budget}, builder, animated);
   f.placer.fit = o.fit;
   f.placer.turn_deg = turn_deg;
   // --radii auto (with the level of detail on): the placer estimates per-point radii only where

@@ -114,7 +114,7 @@ struct RenderOptions {
   int supersample = 4;                         // --supersample / --ref-scale
   bool guard_band = true;                      // --guard-band on|off
   RadiiPolicy radii = RadiiPolicy::Knn;        // --radii (knn scored better: docs/results.md)
-  double lod_tolerance = LodSettings{}.tolerance_px;  // --lod-tolerance (0: off)
+  double lod_tolerance = kLodTolerancePx;      // --lod-tolerance (0: off)
   std::size_t lod_budget = 0;                  // --lod-budget (0: none)
   LodBuilderChoice lod_method = LodBuilderChoice::Auto;  // --lod-method
   FitMode fit = FitMode::Auto;                 // --fit

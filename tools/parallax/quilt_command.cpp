@@ -63,7 +63,7 @@ Run add_quilt(CLI::App& app) {
   auto args = std::make_shared<QuiltArgs>();
   CLI::App* cmd = app.add_subcommand(
       "quilt", "Render a horizontal camera array as a Looking Glass quilt (defaults: Looking Glass Portrait)");
-  add_input_options(cmd, args->input, "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb) or a sequence (its first frame); default: the default scene");
+  add_input_options(cmd, args->input, "Point cloud (PLY, Draco .drc, PCD, LAS or LAZ, OpenVDB .vdb) or a sequence (its first frame); default: the default scene");
   cmd->add_option("--views", args->views, "Cameras, left to right (the quilt's tiles)")->check(CLI::Range(1, 1000))->capture_default_str();
   cmd->add_option("--columns", args->columns, "Tiles per quilt row; rows = ceil(views / columns)")
       ->check(CLI::Range(1, 1000))->capture_default_str();

@@ -154,7 +154,7 @@ Run add_render(CLI::App& app) {
   auto args = std::make_shared<RenderArgs>();
   CLI::App* cmd = app.add_subcommand("render", "Render a point cloud (or the default scene) into an EIA");
   add_input_options(cmd, args->input,
-                    "Point cloud (PLY, Draco .drc, PCD, LAS, OpenVDB .vdb), or a directory / glob of them, one per frame; default: the animated default scene");
+                    "Point cloud (PLY, Draco .drc, PCD, LAS or LAZ, OpenVDB .vdb), or a directory / glob of them, one per frame; default: the animated default scene");
   add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
   add_render_options(cmd, args->render);

@@ -77,7 +77,7 @@ nlohmann::json holes_json(const HoleStats& h) {
           {"background", h.background}, {"copied", h.copied}};
 }
 
-nlohmann::json lod_json(const LodOptions& lod, const std::optional<LodShape>& shape) {
+nlohmann::json lod_json(const LodPolicy& lod, const std::optional<LodShape>& shape) {
   if (!lod.enabled) return nullptr;
   nlohmann::json j = {{"tolerance_px", lod.view.tolerance_px}, {"budget", lod.view.budget}, {"method", lod_method_name(lod.method)}};
   if (shape) {
@@ -98,7 +98,7 @@ nlohmann::json frame_json(const FrameReport& r) {
 
 nlohmann::json display_json(const Display& d) { return nlohmann::json::parse(display_to_json(d)); }
 
-nlohmann::json evaluation_json(const Evaluation& e, const Display& d, const LodOptions& lod, const std::string& input) {
+nlohmann::json evaluation_json(const Evaluation& e, const Display& d, const LodPolicy& lod, const std::string& input) {
   nlohmann::json q;
   q["display"] = display_json(d);
   q["view_size"] = {e.view_w, e.view_h};

@@ -40,12 +40,12 @@ nlohmann::json accumulation_json(const FramePlacer& placer);
 nlohmann::json stages_json(const StageTimer& t);
 nlohmann::json holes_json(const HoleStats& h);
 // tolerance, budget, builder, and (with a level of detail) its depth, chunks and levels.
-nlohmann::json lod_json(const LodOptions& lod, const std::optional<LodShape>& shape);
+nlohmann::json lod_json(const LodPolicy& lod, const std::optional<LodShape>& shape);
 // ms, points, points_splatted, stages, holes (warping methods).
 nlohmann::json frame_json(const FrameReport& r);
 nlohmann::json display_json(const Display& d);
 // quality.json: the display, the views, the ground truth, the level of detail and every case.
-nlohmann::json evaluation_json(const Evaluation& e, const Display& d, const LodOptions& lod, const std::string& input);
+nlohmann::json evaluation_json(const Evaluation& e, const Display& d, const LodPolicy& lod, const std::string& input);
 // Writes text (JSON, CSV) whole or not at all.
 Status write_text(const std::string& path, const std::string& text);
 

@@ -5,12 +5,10 @@
 #include <unistd.h>
 
 #include <atomic>
-#include <chrono>
 #include <csignal>
 #include <cstdio>
 #include <optional>
 #include <string>
-#include <vector>
 
 #include "commands.h"
 #include "core/stats.h"
@@ -31,8 +29,7 @@ struct ServeArgs {
   std::string codec = codec_name(FrameEncoding{}.codec);  // --codec draco|zstd
   int zstd_level = FrameEncoding{}.zstd_level;
   std::size_t chunk_points = FrameEncoding{}.chunk_points;  // 0: version 1, one Draco message a frame
-  bool codec_given = false, chunks_given = false;
-  bool quiet = false;
+  bool codec_given = false, chunks_given = false, quiet = false;
   std::string record;        // --record DIR: write the frames there instead of publishing them
   bool pre_encoded = false;  // --pre-encoded: --input's .drc files sent as they are
 };
@@ -48,8 +45,9 @@ int run_serve(const ServeArgs& args) {
   std::optional<EncodedFrames> encoded;
   if (args.pre_encoded) {
     if (args.input.input.empty()) return fail("--pre-encoded needs --input: the .drc files --record wrote");
-    PX_ASSIGN_OR_FAIL(EncodedFrames e, EncodedFrames::open(args.input.input));
-    encoded = std::move(e);
+    StatusOr<EncodedFrames> opened = EncodedFrames::open(args.input.input);
+    if (!opened.ok()) return fail("--pre-encoded: " + opened.status().message());
+    encoded = std::move(opened).value();
   } else {
     PX_ASSIGN_OR_FAIL(source, open_source(args.input));
   }
@@ -88,7 +86,9 @@ int run_serve(const ServeArgs& args) {
   std::unique_ptr<Recording> recording;
   MessageSink sink;
   if (args.record.empty()) {
-    PX_ASSIGN_OR_FAIL(publisher, Publisher::bind(args.bind, po));
+    StatusOr<std::unique_ptr<Publisher>> bound = Publisher::bind(args.bind, po);
+    if (!bound.ok()) return fail("--bind " + bound.status().message());  // (the library's words name the endpoint)
+    publisher = std::move(bound).value();
     sink = [&](std::span<const char> m) { return publisher->send(m); };
   } else {
     StatusOr<std::unique_ptr<Recording>> started = Recording::start(args.record);
@@ -111,15 +111,10 @@ int run_serve(const ServeArgs& args) {
   const bool tty = ::isatty(2);
   double next_report_s = 0;
   ServeProgress last;
-  std::vector<double> make_ms, reduce_ms, split_ms, encode_ms, points, points_sent;  // per frame, for the summary's medians
+  ServeTally tally;  // every frame's figures, for the summary's medians
   const auto report = [&](const ServeProgress& p) {
     last = p;
-    make_ms.push_back(p.make_ms);
-    reduce_ms.push_back(p.reduce_ms);
-    split_ms.push_back(p.split_ms);
-    encode_ms.push_back(p.encode_ms);
-    points.push_back(double(p.points));
-    points_sent.push_back(double(p.points_sent));
+    tally.add(p);
     if (args.quiet || p.seconds < next_report_s) return;
     next_report_s = p.seconds + 1.0;
     std::fprintf(stderr, "%s%zu frames sent, %.1f fps, %zu of %zu points at %d bits in %zu message(s), %.2f bytes/point, encode %.1f ms%s",
@@ -131,15 +126,15 @@ int run_serve(const ServeArgs& args) {
     if (const Status done = recording->finish(); !done.ok()) s = Status::error("--record " + done.message());
   if (!s.ok()) return fail(s.message());
   const AuthStats auth = publisher ? publisher->auth_stats() : AuthStats{};
-  const std::string clients = publisher && po.curve ? ", " + std::to_string(auth.accepted) + " client(s) let in, " + std::to_string(auth.refused) +
-                                             " refused" + (auth.refused ? " (the last: " + auth.last_refused + ")" : "")
-                                       : "";
+  const std::string clients = !publisher || !po.curve ? "" : ", " + std::to_string(auth.accepted) + " client(s) let in, " +
+      std::to_string(auth.refused) + " refused" + (auth.refused ? " (the last: " + auth.last_refused + ")" : "");
   if (!args.quiet)
     std::printf("%sparallax serve: %zu frames %s in %.1f s (%.1f fps), %.2f bytes/point%s; medians a frame: %.0f points made, "
                 "%.0f sent, make %.1f ms, level of detail %.1f ms, split %.1f ms, encode %.1f ms\n",
                 tty ? "\n" : "", last.sent, recording ? ("recorded to " + args.record).c_str() : "sent", last.seconds,
                 last.seconds > 0 ? double(last.sent - 1) / last.seconds : 0.0, last.bytes_per_point(), clients.c_str(),
-                median(points), median(points_sent), median(make_ms), median(reduce_ms), median(split_ms), median(encode_ms));
+                median(tally.points), median(tally.points_sent), median(tally.make_ms), median(tally.reduce_ms), median(tally.split_ms),
+                median(tally.encode_ms));
   return 0;
 }
 

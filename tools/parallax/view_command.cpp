@@ -32,7 +32,7 @@ struct ViewArgs {
 constexpr const char* kKeys =
     "keys: 1 EIA, 2 one view (arrows choose it), 3 the references, 4 the simulated viewer (drag or arrows move the eye, "
     "scroll its distance); drag: orbit, right-drag: pan, scroll: depth; R reset; P screenshot; + / - splat size; "
-    "[ / ] level-of-detail tolerance; M next method; C next colouring (auto, rgb, elevation, intensity, normal); H these keys; "
+    "[ / ] level-of-detail tolerance; M next method; C next colouring (auto, rgb, elevation, intensity, normal, classification, return); H these keys; "
     "Q or Esc quit";
 
 int run_view(const ViewArgs& args) {
@@ -117,7 +117,7 @@ int run_view(const ViewArgs& args) {
         live.set_settings(*settings_after_key(live.settings(), key));
         break;
       case GLFW_KEY_C: {
-        const ColorMode next = ColorMode((int(live.color_mode()) + 1) % 5);  // ColorMode's five, in order
+        const ColorMode next = ColorMode((int(live.color_mode()) + 1) % kColorModes);  // in ColorMode's order
         std::fprintf(stderr, "parallax view: colour %s\n", color_mode_name(next));
         live.set_color_mode(next);
         break;
