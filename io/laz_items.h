@@ -50,6 +50,41 @@ constexpr std::uint8_t level8(std::uint32_t n, std::uint32_t r) {
   return std::uint8_t(d < 7 ? d : 7);
 }
 
+// POINT10 v2's state, the decoder's (laz_pointwise.cpp Point10) and the encoder's (laz_writer.cpp
+// Point10Encoder): the last record's fields, the per-return predictors and the models. IC is
+// IntegerDecoder or IntegerEncoder. init: from a chunk's first record (20 raw bytes), the models
+// in a.
+template <class IC>
+struct Point10State {
+  std::int32_t x = 0, y = 0, z = 0;
+  std::uint16_t source = 0;
+  std::uint8_t bits = 0, classification = 0, angle = 0, user = 0;
+  std::uint16_t last_intensity[16] = {};
+  Median5 dx_median[16], dy_median[16];
+  std::int32_t last_z[8] = {};
+  SymbolModel changed, angle_model[2], bits_model[256], class_model[256], user_model[256];
+  IC ic_intensity, ic_source, ic_dx, ic_dy, ic_z;
+
+  void init(const std::uint8_t* raw, Arena& a) {
+    x = load_le<std::int32_t>(raw);
+    y = load_le<std::int32_t>(raw + 4);
+    z = load_le<std::int32_t>(raw + 8);
+    bits = raw[14];
+    classification = raw[15];
+    angle = raw[16];
+    user = raw[17];
+    source = load_le<std::uint16_t>(raw + 18);
+    changed.init(64, a);
+    angle_model[0].init(256, a);
+    angle_model[1].init(256, a);
+    ic_intensity.init(16, 4, a);
+    ic_source.init(16, 1, a);
+    ic_dx.init(32, 2, a);
+    ic_dy.init(32, 22, a);
+    ic_z.init(32, 20, a);
+  }
+};
+
 // The fields of a POINT14 record (30 bytes) that predictions read.
 struct Fields {
   std::int32_t x = 0, y = 0, z = 0;

@@ -15,34 +15,12 @@ namespace {
 // data, point source ID). A symbol says which of the non-coordinate fields changed; x and y
 // are predicted by the median of the last five differences of the same return context, z
 // by the last z of the same return level.
-struct Point10 {
-  std::int32_t x = 0, y = 0, z = 0;
-  std::uint16_t intensity = 0, source = 0;
-  std::uint8_t bits = 0, classification = 0, angle = 0, user = 0;
-  std::uint16_t last_intensity[16] = {};
-  Median5 dx_median[16], dy_median[16];
-  std::int32_t last_z[8] = {};
-  SymbolModel changed, angle_model[2], bits_model[256], class_model[256], user_model[256];
-  IntegerDecoder ic_intensity, ic_source, ic_dx, ic_dy, ic_z;
+struct Point10 : Point10State<IntegerDecoder> {
+  std::uint16_t intensity = 0;
 
   void init(const std::uint8_t* raw, Arena& a) {
-    x = load_le<std::int32_t>(raw);
-    y = load_le<std::int32_t>(raw + 4);
-    z = load_le<std::int32_t>(raw + 8);
+    Point10State::init(raw, a);
     intensity = 0;  // LASzip predicts the second point's intensity from 0, not from the first's
-    bits = raw[14];
-    classification = raw[15];
-    angle = raw[16];
-    user = raw[17];
-    source = load_le<std::uint16_t>(raw + 18);
-    changed.init(64, a);
-    angle_model[0].init(256, a);
-    angle_model[1].init(256, a);
-    ic_intensity.init(16, 4, a);
-    ic_source.init(16, 1, a);
-    ic_dx.init(32, 2, a);
-    ic_dy.init(32, 22, a);
-    ic_z.init(32, 20, a);
   }
 
   void decode(ArithmeticDecoder& d, Arena& a, std::uint8_t* out) {

@@ -26,34 +26,7 @@ void put(std::vector<char>& out, T v) {
 }
 
 // POINT10 v2 (io/laz_pointwise.cpp's Point10, the other way).
-struct Point10Encoder {
-  std::int32_t x = 0, y = 0, z = 0;
-  std::uint16_t source = 0;
-  std::uint8_t bits = 0, classification = 0, angle = 0, user = 0;
-  std::uint16_t last_intensity[16] = {};
-  Median5 dx_median[16], dy_median[16];
-  std::int32_t last_z[8] = {};
-  SymbolModel changed, angle_model[2], bits_model[256], class_model[256], user_model[256];
-  IntegerEncoder ic_intensity, ic_source, ic_dx, ic_dy, ic_z;
-
-  void init(const std::uint8_t* raw, Arena& a) {
-    x = load_le<std::int32_t>(raw);
-    y = load_le<std::int32_t>(raw + 4);
-    z = load_le<std::int32_t>(raw + 8);
-    bits = raw[14];
-    classification = raw[15];
-    angle = raw[16];
-    user = raw[17];
-    source = load_le<std::uint16_t>(raw + 18);
-    changed.init(64, a);
-    angle_model[0].init(256, a);
-    angle_model[1].init(256, a);
-    ic_intensity.init(16, 4, a);
-    ic_source.init(16, 1, a);
-    ic_dx.init(32, 2, a);
-    ic_dy.init(32, 22, a);
-    ic_z.init(32, 20, a);
-  }
+struct Point10Encoder : Point10State<IntegerEncoder> {
 
   static SymbolModel& lazy(SymbolModel& m, Arena& a) {
     if (!m.ready()) m.init(256, a);
