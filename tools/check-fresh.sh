@@ -2,7 +2,8 @@
 # Checks the README's Quick start on a bare machine: makes a clean Debian 12 root
 # (debootstrap --variant=minbase, from the mirror apt is configured with), installs only what
 # the README says must be there before the two commands (git; they run as root), clones this
-# repository into it (its committed HEAD), runs tools/quickstart.sh and tools/test.sh there
+# repository into it (its committed HEAD) with ../shared/data beside it as CI has it, runs
+# tools/quickstart.sh and tools/test.sh there
 # as root, and prints each one's time and the tests run and skipped. Removes the root and
 # its bind mounts when it ends, also on failure or interrupt.
 # Usage (as root): tools/check-fresh.sh [WORK_DIR]   (default: a new directory under /var/tmp;
@@ -55,6 +56,16 @@ cp /etc/resolv.conf "$chroot_dir/etc/resolv.conf"
 # The clone: this repository's committed HEAD, as a user would clone it (no caches, no build).
 git clone -q --no-local "$root" "$chroot_dir/src/parallax"
 echo "check-fresh: cloned $(git -C "$root" rev-parse --short HEAD)" >&2
+# The data made by others that CI keeps beside every checkout (../shared/data: the LAS, LAZ and
+# COPC files the tests read in place, never copied into the project), beside the clone as CI
+# has it, read-only.
+if [ -d "$root/../shared/data" ]; then
+  mkdir -p "$chroot_dir/src/shared/data"
+  mount --bind "$root/../shared/data" "$chroot_dir/src/shared/data"
+  mounted+=("$chroot_dir/src/shared/data")
+  mount -o remount,bind,ro "$chroot_dir/src/shared/data"
+  echo "check-fresh: ../shared/data bound beside the clone (read-only), as CI has it" >&2
+fi
 
 in_root() { chroot "$chroot_dir" /usr/bin/env -i HOME=/root PATH=/usr/sbin:/usr/bin:/sbin:/bin LANG=C.UTF-8 bash -c "$1"; }
 # What the README says must be there before the two commands: git (root: no sudo needed).
