@@ -86,6 +86,17 @@ if(NOT PARALLAX_SANITIZE)
   set_tests_properties(isa_baseline.warp_test isa_baseline.area_warp_test isa_baseline.lod_test isa_baseline.golden.pixels
                        PROPERTIES ENVIRONMENT PARALLAX_ISA=baseline TIMEOUT 300)
 endif()
+# The sanitized suite's own options: LeakSanitizer at the exit of a process whose live threads
+# hold a dlopen'd module's TLS (tests/sanitizers/dynamic_tls_at_exit.cpp: GCC 12's runtime
+# crashed there by chance, in the GL and window tests; tools/test-sanitized.sh's
+# intercept_tls_get_addr=0 is the cure, and this test fails without it).
+if(PARALLAX_SANITIZE)
+  add_library(px_dynamic_tls_module MODULE sanitizers/dynamic_tls_module.cpp)
+  target_link_libraries(px_dynamic_tls_module PRIVATE parallax_warnings)
+  add_executable(dynamic_tls_at_exit sanitizers/dynamic_tls_at_exit.cpp)
+  target_link_libraries(dynamic_tls_at_exit PRIVATE Threads::Threads ${CMAKE_DL_LIBS} parallax_warnings)
+  add_test(NAME sanitizers.dynamic_tls_at_exit COMMAND dynamic_tls_at_exit $<TARGET_FILE:px_dynamic_tls_module>)
+endif()
 # The same input and options through render, view, eval and bench: the same pictures, byte for byte.
 add_test(NAME equality.commands
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/equality/equality_test.sh $<TARGET_FILE:parallax>)
