@@ -35,6 +35,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(cppzmq CONFIG REQUIRED)  # Debian cppzmq-dev: cppzmq (header-only, links libzmq3-dev's libzmq)
 find_package(ZLIB REQUIRED)            # the stream's CRC-32
+find_package(CURL REQUIRED)            # Debian libcurl4-openssl-dev: HTTP range reads of remote files (io/http_file.cpp)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)  # Debian libzstd-dev: the stream's second payload codec
 # Debian libopenvdb-dev ships its find module outside CMake's path (its Imath message about a

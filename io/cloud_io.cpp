@@ -74,10 +74,38 @@ StatusOr<CloudFormat> detect_format(std::span<const char> head, const std::strin
   return Status::error(name + ": not a point-cloud format parallax reads (PLY, Draco .drc, PCD, LAS or LAZ, OpenVDB .vdb)");
 }
 
+InputFile::InputFile() = default;
+InputFile::InputFile(InputFile&&) noexcept = default;
+InputFile::~InputFile() = default;
+
+StatusOr<InputFile> InputFile::open(const std::string& path) {
+  InputFile f;
+  f.name_ = path;
+  if (is_http_url(path)) {
+    PX_ASSIGN_OR_RETURN(f.remote_, HttpFile::open(path));
+    PX_RETURN_IF_ERROR(f.remote_->fetch(ByteRange{0, f.remote_->size()}));
+  } else {
+    PX_ASSIGN_OR_RETURN(MappedFile mapped, MappedFile::open(path));
+    f.local_.emplace(std::move(mapped));
+  }
+  return f;
+}
+
+std::span<const char> InputFile::bytes() const { return remote_ ? remote_->bytes() : local_->bytes(); }
+
+void InputFile::release_before(std::size_t offset) {
+  if (local_) local_->release_before(offset);
+}
+
 StatusOr<LoadedCloud> read_cloud(const std::string& path, const Progress& points_read) {
   // Mapped, not read: the readers pass through the bytes once, and peak memory stays the cloud's.
-  PX_ASSIGN_OR_RETURN(MappedFile file, MappedFile::open(path));
+  PX_ASSIGN_OR_RETURN(InputFile file, InputFile::open(path));
+  return read_cloud(file, points_read);
+}
+
+StatusOr<LoadedCloud> read_cloud(InputFile& file, const Progress& points_read) {
   const std::span<const char> bytes = file.bytes();
+  const std::string& path = file.name();
   PX_ASSIGN_OR_RETURN(CloudFormat format, detect_format(bytes, path));
   LoadedCloud out;
   out.format = format;

@@ -3,6 +3,7 @@
 // called directly; this is what the commands use.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -10,6 +11,8 @@
 #include "core/point_cloud.h"
 #include "core/progress.h"
 #include "core/status.h"
+#include "io/file_io.h"
+#include "io/http_file.h"
 
 namespace px {
 
@@ -27,9 +30,29 @@ struct LoadedCloud {
   PointCloud cloud;
 };
 
+// A point-cloud file's bytes for its reader: a local file mapped (file_io.h's MappedFile), or a
+// remote one (http://, https://) fetched whole by range requests (http_file.h).
+class InputFile {
+ public:
+  static StatusOr<InputFile> open(const std::string& path);
+  InputFile(InputFile&&) noexcept;
+  ~InputFile();
+  const std::string& name() const { return name_; }
+  std::span<const char> bytes() const;
+  // The reader is done with the bytes before offset (a local file's pages go back to the kernel).
+  void release_before(std::size_t offset);
+
+ private:
+  InputFile();
+  std::string name_;
+  std::optional<MappedFile> local_;
+  std::unique_ptr<HttpFile> remote_;
+};
+
 // points_read: told now and then how many points have been read (PLY; the other formats
 // say nothing).
 StatusOr<LoadedCloud> read_cloud(const std::string& path, const Progress& points_read = {});
+StatusOr<LoadedCloud> read_cloud(InputFile& file, const Progress& points_read = {});
 
 struct WriteOptions {
   int quant_bits = 14;  // Draco position quantization, 1..30 (ignored for PLY and VDB)

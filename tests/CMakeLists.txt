@@ -122,6 +122,9 @@ add_test(NAME docs.cli_is_current COMMAND bash ${PROJECT_SOURCE_DIR}/tools/docs/
 set(PX_TEST_LIBS px_io)
 px_test(laz_test io/laz_test.cpp)
 target_compile_definitions(laz_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
+# HTTP range reads (io/http_file.h) against Debian's lighttpd, started by the test on a loopback port.
+px_test(http_file_test io/http_file_test.cpp)
+target_compile_definitions(http_file_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
 add_executable(laz_records io/laz_records.cpp)
 target_include_directories(laz_records PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(laz_records PRIVATE px_io Threads::Threads parallax_warnings)

@@ -12,6 +12,8 @@ packages=(
   libglfw3-dev libglm-dev libepoxy-dev libegl-dev libegl1-mesa-dev libgl1-mesa-dri
   xvfb xauth
   libpng-dev libcli11-dev nlohmann-json3-dev
+  libcurl4-openssl-dev  # HTTP range reads of remote COPC files (io/http_file.cpp)
+  lighttpd  # the web server tests/io/http_file_test.cpp starts on a loopback port (never as a service)
   libgtest-dev libgmock-dev libbenchmark-dev
   glslang-tools  # glslangValidator: every shader variant checked offline (tests/gl/glslang_test.sh)
   python3-skimage python3-matplotlib
@@ -43,4 +45,12 @@ sudo=""
 export DEBIAN_FRONTEND=noninteractive
 $sudo apt-get update -qq
 $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+# lighttpd is a test tool here (the tests start their own, on a loopback port); its package
+# enables the system's web server on port 80, and starts it where an init system runs. Put
+# back as it was: stopped and disabled.
+if [[ " ${missing[*]} " == *" lighttpd "* ]]; then
+  $sudo systemctl disable --now lighttpd >/dev/null 2>&1 || true
+  $sudo update-rc.d lighttpd disable >/dev/null 2>&1 || true
+  $sudo invoke-rc.d lighttpd stop >/dev/null 2>&1 || true
+fi
 echo "install-deps: done" >&2

@@ -7,6 +7,7 @@
 #include <glob.h>
 
 #include "io/cloud_io.h"
+#include "io/http_file.h"
 #include "lod/lod_view.h"
 
 namespace px {
@@ -107,6 +108,7 @@ StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& inpu
 StatusOr<FrameFiles> frame_files(const std::string& input) {
   std::vector<std::string> files;
   std::error_code ec;
+  if (is_http_url(input)) return FrameFiles{{input}, false};  // one remote file (a '?' in it is the URL's)
   if (std::filesystem::is_directory(input, ec)) {
     for (const auto& e : std::filesystem::directory_iterator(input, ec))
       if (e.is_regular_file() && format_from_extension(e.path().string())) files.push_back(e.path().string());

@@ -124,14 +124,15 @@ int run_info(InfoArgs args) {
   // The old spelling, info --json FILE: the file, printed.
   if (args.file.empty() && args.json.wanted() && !args.json.to_stdout()) args.file = std::exchange(args.json.path, std::string());
   if (args.file.empty()) return fail("info: FILE, the point cloud to describe, is required");
-  StatusOr<LoadedCloud> loaded = read_cloud(args.file);
+  StatusOr<InputFile> input = InputFile::open(args.file);  // local or remote: opened (fetched) once
+  if (!input.ok()) return fail(input.status().message());
+  StatusOr<LoadedCloud> loaded = read_cloud(input.value());
   if (!loaded.ok()) return fail(loaded.status().message());
   const PointCloud& c = loaded.value().cloud;
   const char* format = format_name(loaded.value().format);
   nlohmann::json las = nullptr;
   if (loaded.value().format == CloudFormat::Las) {  // the header and VLRs, read again (mapped: nothing copied)
-    PX_ASSIGN_OR_FAIL(const MappedFile file, MappedFile::open(args.file));
-    PX_ASSIGN_OR_FAIL(const LasHeaderInfo header, read_las_header(file.bytes(), args.file));
+    PX_ASSIGN_OR_FAIL(const LasHeaderInfo header, read_las_header(input.value().bytes(), args.file));
     las = las_json(header, c);
   }
   const Bounds b = bounds(c);
