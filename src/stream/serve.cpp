@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -109,20 +110,101 @@ Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& o
   });
 }
 
+namespace {
+
+bool has_extension(const std::string& file, const char* ext) {
+  std::string e = std::filesystem::path(file).extension().string();
+  for (char& c : e) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return e == ext;
+}
+
+// A .pxf file's messages: each the length its header says (header_bytes + payload_bytes),
+// checked as a panel checks it; then the frame's chunks against each other (the same
+// sequence, chunk count and frame points, every index once, points adding up).
+StatusOr<std::vector<FrameView>> split_recorded_frame(std::span<const char> bytes, const std::string& name) {
+  std::vector<FrameView> chunks;
+  std::size_t at = 0;
+  const auto bad = [&](const std::string& why) {
+    return Status::error(name + ": byte " + std::to_string(at) + ": " + why + " (a recording's .pxf frames are the stream's chunk messages)");
+  };
+  while (at < bytes.size()) {
+    if (bytes.size() - at < kChunkHeaderBytes) return bad("a chunk header cut short");
+    const std::size_t length = std::size_t(get_le(bytes.data() + at + 6, 2)) + std::size_t(get_le(bytes.data() + at + 28, 4));
+    if (length > bytes.size() - at) return bad("a chunk of " + std::to_string(length) + " bytes cut short");
+    StatusOr<FrameView> v = parse_frame_message(bytes.subspan(at, length), length);
+    if (!v.ok()) return bad(v.status().message());
+    if (v.value().header.version != kChunkVersion) return bad("a version " + std::to_string(v.value().header.version) + " message");
+    if (!chunks.empty()) {
+      const FrameHeader &a = chunks.front().header, &b = v.value().header;
+      if (b.sequence != a.sequence || b.chunk_count != a.chunk_count || b.frame_points != a.frame_points)
+        return bad("a chunk of another frame");
+    }
+    chunks.push_back(v.value());
+    at += length;
+  }
+  if (chunks.empty()) return bad("no chunk");
+  const FrameHeader& h = chunks.front().header;
+  std::vector<bool> seen(h.chunk_count, false);
+  std::uint64_t points = 0;
+  for (const FrameView& c : chunks) {
+    if (seen[c.header.chunk_index]) return Status::error(name + ": chunk " + std::to_string(c.header.chunk_index) + " twice");
+    seen[c.header.chunk_index] = true;
+    points += c.header.point_count;
+  }
+  if (chunks.size() != h.chunk_count)
+    return Status::error(name + ": " + std::to_string(chunks.size()) + " of the frame's " + std::to_string(h.chunk_count) + " chunks");
+  if (points != h.frame_points)
+    return Status::error(name + ": the chunks hold " + std::to_string(points) + " points; the frame says " + std::to_string(h.frame_points));
+  return chunks;
+}
+
+}  // namespace
+
 StatusOr<EncodedFrames> EncodedFrames::open(const std::string& input) {
-  PX_ASSIGN_OR_RETURN(FrameFiles f, frame_files(input));
-  for (const std::string& file : f.files) {
-    if (format_from_extension(file) != CloudFormat::Draco)
-      return Status::error(file + ": not a .drc file (pre-encoded frames are sent as they are: Draco payloads)");
+  std::vector<std::string> files;
+  std::error_code ec;
+  if (std::filesystem::is_directory(input, ec)) {  // a recording: its .pxf or .drc files (another cloud file is refused below)
+    for (const auto& e : std::filesystem::directory_iterator(input, ec))
+      if (e.is_regular_file() && (has_extension(e.path().string(), ".pxf") || format_from_extension(e.path().string())))
+        files.push_back(e.path().string());
+    if (ec) return Status::error(input + ": cannot list the directory: " + ec.message());
+    if (files.empty()) return Status::error(input + ": the directory holds no recorded frames (.pxf or .drc files)");
+    std::sort(files.begin(), files.end());
+  } else {
+    PX_ASSIGN_OR_RETURN(FrameFiles f, frame_files(input));
+    files = std::move(f.files);
   }
   EncodedFrames e;
-  e.files_ = std::move(f.files);
+  e.chunked_ = has_extension(files.front(), ".pxf");
+  for (const std::string& file : files) {
+    const bool pxf = has_extension(file, ".pxf");
+    if (!pxf && format_from_extension(file) != CloudFormat::Draco)
+      return Status::error(file + ": not a .pxf or .drc file (pre-encoded frames are sent as they are: a recording's frames)");
+    if (pxf != e.chunked_)
+      return Status::error(file + ": a " + (pxf ? ".pxf" : ".drc") + " frame among " + (e.chunked_ ? ".pxf" : ".drc") +
+                           " ones: a recording's frames are all of one version");
+  }
+  e.files_ = std::move(files);
   return e;
 }
 
 StatusOr<EncodedFrames::Message> EncodedFrames::message(std::size_t f, std::uint64_t sequence) const {
   const std::string& name = file(f);
   PX_ASSIGN_OR_RETURN(const std::vector<char> payload, read_file(name));
+  if (chunked_) {  // version 2: every chunk under a fresh sequence, send time and CRC
+    PX_ASSIGN_OR_RETURN(const std::vector<FrameView> chunks, split_recorded_frame(payload, name));
+    Message m;
+    const std::int64_t now = now_us();
+    for (const FrameView& c : chunks) {
+      FrameHeader h = c.header;
+      h.sequence = sequence;
+      h.send_time_us = now;
+      m.messages.push_back(make_chunk_message(h, c.payload));
+      m.payload_bytes += c.payload.size();
+    }
+    m.points = chunks.front().header.frame_points;
+    return m;
+  }
   PX_ASSIGN_OR_RETURN(const DracoLayout l, inspect_draco(payload, name));
   const auto not_frame = [&](const std::string& why) {
     return Status::error(name + ": not a stream frame (" + why + "; a recording's frames are the stream's Draco payloads)");
@@ -138,7 +220,11 @@ StatusOr<EncodedFrames::Message> EncodedFrames::message(std::size_t f, std::uint
   h.sequence = sequence;
   h.send_time_us = now_us();
   h.point_count = std::uint32_t(l.points);
-  return Message{make_frame_message(h, payload), l.points};
+  Message m;
+  m.messages.push_back(make_frame_message(h, payload));
+  m.points = l.points;
+  m.payload_bytes = payload.size();
+  return m;
 }
 
 Status serve(const EncodedFrames& frames, const MessageSink& sink, const ServeOptions& options, const ServeCallback& progress,
@@ -148,11 +234,14 @@ Status serve(const EncodedFrames& frames, const MessageSink& sink, const ServeOp
     PX_ASSIGN_OR_RETURN(const EncodedFrames::Message m, frames.message(f, f));
     p.make_ms = ms_since(t);  // read, checked and framed: nothing encoded
     p.reduce_ms = p.split_ms = p.encode_ms = 0;
-    PX_RETURN_IF_ERROR(sink(m.bytes));
+    p.message_bytes = 0;
+    for (const std::vector<char>& message : m.messages) {
+      PX_RETURN_IF_ERROR(sink(message));
+      p.message_bytes += message.size();
+    }
     p.points = p.points_sent = m.points;
-    p.message_bytes = m.bytes.size();
-    p.payload_bytes = m.bytes.size() - kFrameHeaderBytes;
-    p.chunks = 1;
+    p.payload_bytes = m.payload_bytes;
+    p.chunks = m.messages.size();
     p.quant_bits = 0;  // as recorded
     return ok_status();
   });
@@ -181,22 +270,55 @@ Recording::~Recording() {
 }
 
 Status Recording::write(std::span<const char> message) {
-  char name[32];
-  std::snprintf(name, sizeof name, "frame_%06zu.drc", frames_);
   PX_ASSIGN_OR_RETURN(const FrameView v, parse_frame_message(message, message.size()));
-  if (v.header.version != kFrameVersion)
-    return Status::error("a recording holds version 1 frames (one Draco file each), not chunks: --chunk-points 0");
-  const std::span<const char> payload = v.payload;
+  const FrameHeader& h = v.header;
+  if (version_ != 0 && h.version != version_)
+    return Status::error("a version " + std::to_string(h.version) + " message after version " + std::to_string(version_) +
+                         " ones: a recording's frames are all of one version");
+  version_ = h.version;
+  char name[32];
+  if (h.version == kFrameVersion) {
+    std::snprintf(name, sizeof name, "frame_%06zu.drc", frames_);
+    const std::span<const char> payload = v.payload;
+    PX_RETURN_IF_ERROR(write_file_atomic((std::filesystem::path(work_) / name).string(), [&](std::FILE* f) -> Status {
+      std::fwrite(payload.data(), 1, payload.size(), f);  // write_file_atomic checks the stream
+      return ok_status();
+    }));
+    ++frames_;
+    return ok_status();
+  }
+  // Version 2: the frame's chunks gathered, written once the last has come.
+  if (chunk_seen_.empty()) {
+    chunk_seen_.assign(h.chunk_count, false);
+    frame_sequence_ = h.sequence;
+    chunks_seen_ = 0;
+    frame_.clear();
+  } else if (h.sequence != frame_sequence_ || h.chunk_count != chunk_seen_.size()) {
+    return Status::error("frame " + std::to_string(h.sequence) + "'s chunk " + std::to_string(h.chunk_index) + " before frame " +
+                         std::to_string(frame_sequence_) + " was whole (" + std::to_string(chunks_seen_) + " of its " +
+                         std::to_string(chunk_seen_.size()) + " chunks)");
+  }
+  if (chunk_seen_[h.chunk_index])
+    return Status::error("frame " + std::to_string(h.sequence) + "'s chunk " + std::to_string(h.chunk_index) + " twice");
+  chunk_seen_[h.chunk_index] = true;
+  ++chunks_seen_;
+  frame_.insert(frame_.end(), message.begin(), message.end());
+  if (chunks_seen_ < chunk_seen_.size()) return ok_status();
+  std::snprintf(name, sizeof name, "frame_%06zu.pxf", frames_);
   PX_RETURN_IF_ERROR(write_file_atomic((std::filesystem::path(work_) / name).string(), [&](std::FILE* f) -> Status {
-    std::fwrite(payload.data(), 1, payload.size(), f);  // write_file_atomic checks the stream
+    std::fwrite(frame_.data(), 1, frame_.size(), f);
     return ok_status();
   }));
+  chunk_seen_.clear();
   ++frames_;
   return ok_status();
 }
 
 Status Recording::finish() {
   namespace fs = std::filesystem;
+  if (!chunk_seen_.empty())
+    return Status::error("the last frame (" + std::to_string(frame_sequence_) + ") came with " + std::to_string(chunks_seen_) +
+                         " of its " + std::to_string(chunk_seen_.size()) + " chunks: nothing recorded");
   std::error_code ec;
   if (fs::exists(dir_, ec)) fs::remove(dir_, ec);  // empty, as start() checked
   fs::rename(work_, dir_, ec);

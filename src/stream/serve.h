@@ -9,10 +9,13 @@
 // `cell_fraction` of that cell, so the bytes follow what the panel shows, not what the
 // scanner captured.
 //
-// Pre-encoded: a sequence recorded once (`serve --record DIR`: each frame's Draco payload as
-// DIR/frame_NNNNNN.drc) and served later (`serve --input DIR --pre-encoded`) as the bytes of
-// its files under a fresh header, nothing decoded or encoded: the server's cost per frame
-// becomes reading a file and a CRC, and the client decodes what it would have got live.
+// Pre-encoded: a sequence recorded once (`serve --record DIR`) and served later (`serve --input
+// DIR --pre-encoded`) as the bytes of its files under fresh headers, nothing decoded or
+// encoded: the server's cost per frame becomes reading a file and a CRC, and the client
+// decodes what it would have got live. A version 2 frame (chunks) is recorded as
+// DIR/frame_NNNNNN.pxf, its chunk messages as sent, one after another (each says its own
+// length: header_bytes + payload_bytes); a version 1 frame (`--chunk-points 0`) as
+// DIR/frame_NNNNNN.drc, its Draco payload.
 #pragma once
 
 #include <atomic>
@@ -93,35 +96,45 @@ Status serve(FramePlacer& frames, Publisher& publisher, const ServeOptions& opti
 Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& options, const ServeCallback& progress,
              const std::atomic<bool>& stop);
 
-// Draco files encoded for the stream beforehand, served as they are (--pre-encoded). Each
-// file must be a point cloud carrying what encode_frame writes (POSITION float x 3, COLOR
-// uint8 x 3, the radius), checked from its Draco header alone (io/draco.h inspect_draco) when
-// it is read for a frame; its points are never decoded here.
+// Frames encoded for the stream beforehand, served as they are (--pre-encoded): a recording's
+// .pxf files (version 2: each frame's chunk messages, every one checked as a panel checks it,
+// its CRC included, and the frame's chunks against each other) or .drc files (version 1: each
+// a point cloud carrying what encode_frame writes, POSITION float x 3, COLOR uint8 x 3, the
+// radius, checked from its Draco header alone, io/draco.h inspect_draco). Checked when read
+// for a frame; no point is ever decoded here.
 class EncodedFrames {
  public:
-  // input: a .drc file (sent again and again), a directory of them or a glob (looping, in
-  // name order). An error when there is none or one is not a .drc file.
+  // input: a .pxf or .drc file (sent again and again), a directory of them or a glob
+  // (looping, in name order), all of one kind. An error when there is none, or one is
+  // neither, or the kinds mix.
   static StatusOr<EncodedFrames> open(const std::string& input);
   std::size_t size() const { return files_.size(); }
   const std::string& file(std::size_t f) const { return files_[f % files_.size()]; }
-  // Frame f (the file f mod size()) as message `sequence`, sent now, and its points; an error
-  // names the file that cannot be read or is not a stream frame.
+  bool chunked() const { return chunked_; }  // .pxf: version 2
+  // Frame f (the file f mod size()) as frame `sequence`, sent now: its messages (one for
+  // version 1, a chunk's each for version 2) and points; an error names the file that
+  // cannot be read or is not a stream frame.
   struct Message {
-    std::vector<char> bytes;
+    std::vector<std::vector<char>> messages;
     std::size_t points = 0;
+    std::size_t payload_bytes = 0;
   };
   StatusOr<Message> message(std::size_t f, std::uint64_t sequence) const;
 
  private:
   std::vector<std::string> files_;
+  bool chunked_ = false;
 };
 Status serve(const EncodedFrames& frames, const MessageSink& sink, const ServeOptions& options, const ServeCallback& progress,
              const std::atomic<bool>& stop);
 
-// A recording (--record DIR): each message's payload written to DIR/frame_NNNNNN.drc, the
-// frames numbered from 0 in the order sent. The files go to a directory beside DIR, renamed
-// to DIR by finish(), so that DIR holds a whole recording or none: DIR must not exist or be
-// empty. Destroyed without finish(), what was written is removed.
+// A recording (--record DIR): each frame written to DIR, numbered from 0 in the order sent:
+// a version 2 frame's chunk messages, once every one of them has come, to frame_NNNNNN.pxf; a
+// version 1 message's payload to frame_NNNNNN.drc. The files go to a directory beside DIR,
+// renamed to DIR by finish(), so that DIR holds a whole recording or none: DIR must not exist
+// or be empty. A frame whose chunks do not come whole and in one run (another frame's
+// between them, one twice, the last frame cut short at finish()) is an error, as are
+// versions mixed. Destroyed without finish(), what was written is removed.
 class Recording {
  public:
   static StatusOr<std::unique_ptr<Recording>> start(const std::string& dir);
@@ -137,6 +150,11 @@ class Recording {
   std::string dir_, work_;
   std::size_t frames_ = 0;
   bool finished_ = false;
+  int version_ = 0;                // of the messages so far (0: none yet)
+  std::vector<char> frame_;        // the version 2 frame in progress: its chunk messages
+  std::vector<bool> chunk_seen_;   // its chunks come so far (empty: no frame in progress)
+  std::uint64_t frame_sequence_ = 0;
+  std::size_t chunks_seen_ = 0;
 };
 
 }  // namespace px

@@ -688,9 +688,13 @@ expect_error accumulate_negative "--accumulate: Value -1 not in range" render --
 "$px" serve --scene-points 5000 --display "$work/small.json" --record "$work/rec" --frames 3 >"$work/serve.txt" 2>"$work/stderr"
 exits_0 "serve --record of 3 frames"
 check "serve --record says what it recorded (got: $(cat "$work/serve.txt"))" grep -q "3 frames recorded to $work/rec" "$work/serve.txt"
-check "serve --record wrote frame_000000..2.drc and nothing else (got: $(ls "$work/rec" | tr '\n' ' '))" \
-  test "$(ls "$work/rec" | tr '\n' ' ')" = "frame_000000.drc frame_000001.drc frame_000002.drc "
-check "a recorded frame is a Draco file info reads" sh -c "'$px' info '$work/rec/frame_000002.drc' | grep -qi draco"
+check "serve --record wrote frame_000000..2.pxf (version 2: chunks) and nothing else (got: $(ls "$work/rec" | tr '\n' ' '))" \
+  test "$(ls "$work/rec" | tr '\n' ' ')" = "frame_000000.pxf frame_000001.pxf frame_000002.pxf "
+"$px" serve --scene-points 5000 --display "$work/small.json" --record "$work/rec_v1" --chunk-points 0 --frames 2 >/dev/null 2>"$work/stderr"
+exits_0 "serve --record --chunk-points 0 (version 1)"
+check "serve --record --chunk-points 0 wrote frame_000000..1.drc (got: $(ls "$work/rec_v1" | tr '\n' ' '))" \
+  test "$(ls "$work/rec_v1" | tr '\n' ' ')" = "frame_000000.drc frame_000001.drc "
+check "a recorded version 1 frame is a Draco file info reads" sh -c "'$px' info '$work/rec_v1/frame_000001.drc' | grep -qi draco"
 serve_fails() {  # serve_fails NAME PATTERN ARGS...: exit 1, one line on stderr matching PATTERN
   local name=$1 pattern=$2; shift 2
   "$px" serve "$@" >/dev/null 2>"$work/stderr"
@@ -703,7 +707,12 @@ serve_fails record_again "--record $work/rec: exists and is not an empty directo
 serve_fails record_no_frames "--record needs --frames" --scene-points 5000 --record "$work/rec_none"
 check "record_no_frames: nothing written" test ! -e "$work/rec_none"
 serve_fails pre_no_input "--pre-encoded needs --input" --pre-encoded --frames 1
-serve_fails pre_ply "--pre-encoded: .*geo.ply: not a .drc file (pre-encoded frames are sent as they are" --input "$work/geo.ply" --pre-encoded --frames 1
+serve_fails pre_ply "--pre-encoded: .*geo.ply: not a .pxf or .drc file (pre-encoded frames are sent as they are" --input "$work/geo.ply" --pre-encoded --frames 1
+mkdir -p "$work/rec_mixed" && cp "$work/rec/frame_000000.pxf" "$work/rec_v1/frame_000001.drc" "$work/rec_mixed/"
+serve_fails pre_mixed "--pre-encoded: .*frame_000001.drc: a .drc frame among .pxf ones" --input "$work/rec_mixed" --pre-encoded --frames 1
+head -c 150 "$work/rec/frame_000000.pxf" >"$work/cut.pxf"
+serve_fails pre_cut_pxf "cut.pxf: byte 0: a chunk of .* bytes cut short" --input "$work/cut.pxf" --pre-encoded --frames 1 --fps 0 --quiet \
+  --bind "tcp://127.0.0.1:$port"
 "$px" convert "$work/geo.ply" "$work/plain.drc" >/dev/null 2>&1
 serve_fails pre_plain_drc "plain.drc: not a stream frame (no radius attribute" --input "$work/plain.drc" --pre-encoded --frames 1 --fps 0 --quiet \
   --bind "tcp://127.0.0.1:$port"
@@ -1002,7 +1011,7 @@ touch -d '2020-01-01' "$work/sheet.ply"
 "$px" render --input "$work/sheet.ply" --display "$work/small.json" --method mvr --lod-cache "$work/lodcache" --out "$work/out_cache3" 2>"$work/stderr" >/dev/null
 exits_0 "render --lod-cache after the file changed"
 check "--lod-cache: a changed file is rebuilt and said so (got: $(cat "$work/stderr"))" grep -q "the file changed since" "$work/stderr"
-expect_error lod_cache_sequence "--lod-cache .*: takes one binary PLY file" render --input "$work/rec" --lod-cache "$work/lodcache2"
+expect_error lod_cache_sequence "--lod-cache .*: takes one binary PLY file" render --input "$work/rec_v1" --lod-cache "$work/lodcache2"
 expect_error lod_cache_scene "--lod-cache .*: takes a still file" render --lod-cache "$work/lodcache2"
 expect_error lod_cache_ascii "an ASCII PLY; reading in blocks takes binary PLY" render --input "$work/geo.ply" --lod-cache "$work/lodcache2"
 expect_error lod_cache_no_lod "--lod-cache needs the level of detail" render --input "$work/sheet.ply" --lod-cache "$work/lodcache2" --lod-tolerance 0

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <random>
 #include <set>
 #include <thread>
@@ -350,7 +351,8 @@ TEST(FrameAssembler, WholeFramesAndIncompleteOnes) {
 // --- Serving ---
 
 // serve() sends each frame as its chunks (version 2, by default zstd), which decode to the
-// frame's points; --chunk-points 0 sends version 1; a recording refuses chunks.
+// frame's points; --chunk-points 0 sends version 1; a recording keeps the chunks, and serves
+// them again as they were sent.
 TEST(ChunkServe, FramesGoOutAsTheirChunks) {
   StatusOr<std::unique_ptr<FrameSource>> source = open_frame_source("", 40000);
   ASSERT_TRUE(source.ok()) << source.status().message();
@@ -392,12 +394,52 @@ TEST(ChunkServe, FramesGoOutAsTheirChunks) {
     }
     EXPECT_EQ(at, sent.size());
     if (!chunk_points) continue;
+    // Recorded (--record: a .pxf file a frame) and served pre-encoded (--pre-encoded): the same
+    // chunk messages, under the new sequence, send time and CRC.
     const std::string dir = ::testing::TempDir() + "px_chunk_serve_" + std::to_string(::getpid());
-    auto rec = Recording::start(dir);
-    ASSERT_TRUE(rec.ok()) << rec.status().message();
-    const Status refused = rec.value()->write(sent[0]);
-    ASSERT_FALSE(refused.ok());
-    EXPECT_NE(refused.message().find("version 1"), std::string::npos) << refused.message();
+    std::filesystem::remove_all(dir);
+    {
+      auto rec = Recording::start(dir);
+      ASSERT_TRUE(rec.ok()) << rec.status().message();
+      for (const std::vector<char>& m : sent) ASSERT_TRUE(rec.value()->write(m).ok());
+      EXPECT_EQ(rec.value()->frames(), 2u);
+      ASSERT_TRUE(rec.value()->finish().ok());
+    }
+    StatusOr<EncodedFrames> frames = EncodedFrames::open(dir);
+    ASSERT_TRUE(frames.ok()) << frames.status().message();
+    ASSERT_EQ(frames.value().size(), 2u);
+    EXPECT_TRUE(frames.value().chunked());
+    at = 0;
+    for (std::uint64_t f = 0; f < 2; ++f) {
+      StatusOr<EncodedFrames::Message> m = frames.value().message(f, 70 + f);
+      ASSERT_TRUE(m.ok()) << m.status().message();
+      ASSERT_EQ(m.value().messages.size(), progress[f].chunks);
+      EXPECT_EQ(m.value().points, progress[f].points_sent);
+      for (const std::vector<char>& replayed : m.value().messages) {
+        const std::vector<char>& live = sent[at++];
+        const FrameView r = parse_frame_message(replayed, 1 << 24).value(), l = parse_frame_message(live, 1 << 24).value();
+        EXPECT_EQ(r.header.sequence, 70 + f);
+        EXPECT_EQ(r.header.chunk_index, l.header.chunk_index);
+        EXPECT_EQ(r.header.frame_points, l.header.frame_points);
+        EXPECT_TRUE(std::equal(r.payload.begin(), r.payload.end(), l.payload.begin(), l.payload.end()));
+        EXPECT_TRUE(std::equal(replayed.begin() + 24, replayed.begin() + 96, live.begin() + 24)) << "the fields after the send time";
+      }
+    }
+    // A frame whose chunks stop short, or come twice, is no recording.
+    const std::string cut = dir + "_cut";
+    std::filesystem::remove_all(cut);
+    {
+      auto rec = Recording::start(cut).value();
+      ASSERT_TRUE(rec->write(sent[0]).ok());
+      const Status twice = rec->write(sent[0]);
+      ASSERT_FALSE(twice.ok());
+      EXPECT_NE(twice.message().find("twice"), std::string::npos) << twice.message();
+      const Status finished = rec->finish();
+      ASSERT_FALSE(finished.ok());
+      EXPECT_NE(finished.message().find("chunks: nothing recorded"), std::string::npos) << finished.message();
+    }
+    EXPECT_FALSE(std::filesystem::exists(cut));
+    std::filesystem::remove_all(dir);
   }
 }
 

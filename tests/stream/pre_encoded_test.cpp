@@ -71,7 +71,8 @@ TEST(PreEncoded, RecordedFramesAreTheLiveBytesAndDecodeToTheSamePoints) {
     StatusOr<EncodedFrames::Message> m = frames.value().message(f, 40 + f);
     ASSERT_TRUE(m.ok()) << m.status().message();
     const std::vector<char>& l = live[f % 2];
-    const std::vector<char>& p = m.value().bytes;
+    ASSERT_EQ(m.value().messages.size(), 1u);
+    const std::vector<char>& p = m.value().messages[0];
     // The payload byte for byte; the header's fields but the send time (and so the CRC).
     ASSERT_EQ(p.size(), l.size());
     EXPECT_TRUE(std::equal(p.begin() + kFrameHeaderBytes, p.end(), l.begin() + kFrameHeaderBytes));
@@ -147,7 +148,7 @@ TEST(PreEncoded, FilesThatAreNotStreamFramesAreErrorsNamingTheFile) {
   std::ofstream(dir + "/b.ply") << "ply\n";
   StatusOr<EncodedFrames> opened = EncodedFrames::open(dir);
   ASSERT_FALSE(opened.ok());
-  EXPECT_NE(opened.status().message().find("b.ply: not a .drc file (pre-encoded frames are sent as they are"), std::string::npos)
+  EXPECT_NE(opened.status().message().find("b.ply: not a .pxf or .drc file (pre-encoded frames are sent as they are"), std::string::npos)
       << opened.status().message();
   EXPECT_FALSE(EncodedFrames::open(dir + "/none_*.drc").ok());
   fs::remove_all(dir);

@@ -44,7 +44,7 @@ int run_serve(const ServeArgs& args) {
   std::unique_ptr<FrameSource> source;
   std::optional<EncodedFrames> encoded;
   if (args.pre_encoded) {
-    if (args.input.input.empty()) return fail("--pre-encoded needs --input: the .drc files --record wrote");
+    if (args.input.input.empty()) return fail("--pre-encoded needs --input: the frames --record wrote (.pxf or .drc files)");
     StatusOr<EncodedFrames> opened = EncodedFrames::open(args.input.input);
     if (!opened.ok()) return fail("--pre-encoded: " + opened.status().message());
     encoded = std::move(opened).value();
@@ -65,13 +65,10 @@ int run_serve(const ServeArgs& args) {
   o.encoding.codec = args.codec == "draco" ? PayloadCodec::Draco : PayloadCodec::Zstd;
   o.encoding.zstd_level = args.zstd_level;
   o.encoding.chunk_points = args.chunk_points;
-  // Version 1 frames (--chunk-points 0, and a recording: one Draco file each, which --pre-encoded
-  // sends as they are) are Draco.
-  if (!args.record.empty() && ((args.codec_given && args.codec != "draco") || (args.chunks_given && args.chunk_points != 0)))
-    return fail("--record writes version 1 frames (one Draco file each): not with --codec zstd or --chunk-points");
+  // Version 1 frames (--chunk-points 0) are Draco. A recording keeps whichever version is sent.
   if (args.chunks_given && args.chunk_points == 0 && args.codec_given && args.codec != "draco")
     return fail("--chunk-points 0 sends version 1 frames, which are Draco: not with --codec zstd");
-  if (!args.record.empty() || (args.chunks_given && args.chunk_points == 0)) {
+  if (args.chunks_given && args.chunk_points == 0) {
     o.encoding.codec = PayloadCodec::Draco;
     o.encoding.chunk_points = 0;
   }
@@ -178,11 +175,12 @@ Run add_serve(CLI::App& app) {
                         "`parallax keygen`'s folder (server.key, clients/). Default: unencrypted, unauthenticated");
   cmd->add_flag("--quiet", args->quiet, "No progress or summary");
   CLI::Option* record = cmd->add_option("--record", args->record,
-                                        "Write the frames, as the stream's Draco payloads, to DIR/frame_NNNNNN.drc (a new or empty "
-                                        "directory) instead of publishing them; needs --frames");
+                                        "Write the frames to DIR (a new or empty directory) instead of publishing them, as sent: "
+                                        "frame_NNNNNN.pxf, each frame's chunk messages (--chunk-points 0: frame_NNNNNN.drc, its "
+                                        "Draco payload); needs --frames");
   CLI::Option* pre = cmd->add_flag("--pre-encoded", args->pre_encoded,
-                                   "--input is .drc frames --record wrote: send their bytes as they are, nothing decoded or "
-                                   "encoded (frames are as recorded: no --display, --quant-bits, --turn, ...)");
+                                   "--input is the frames --record wrote (.pxf or .drc): send their bytes as they are, nothing "
+                                   "decoded or encoded (frames are as recorded: no --display, --quant-bits, --turn, ...)");
   pre->excludes(record)->excludes(display);
   for (const char* o : {"--scene-points", "--quant-bits", "--speed", "--codec", "--zstd-level", "--chunk-points", "--turn",
                         "--lod-tolerance", "--cell-fraction", "--color", "--up", "--fit"})
