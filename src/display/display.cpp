@@ -43,6 +43,9 @@ Status validate(const Display& d) {
     return bad("tile \"at\" [" + std::to_string(t.at_x) + ", " + std::to_string(t.at_y) + "] is outside its " +
                std::to_string(t.of_x) + " x " + std::to_string(t.of_y) + " wall (columns 0.." + std::to_string(t.of_x - 1) +
                ", rows 0.." + std::to_string(t.of_y - 1) + ")");
+  for (const double g : {t.gap_x_m, t.gap_y_m})  // (a gap wider than ten panels is no bezel: a typo)
+    if (!(g >= 0.0) || !(g <= 10.0 * std::max(d.zpp_width_m(), d.zpp_height_m())))
+      return bad("tile \"gap_m\" " + std::to_string(g) + " must be 0 or more metres, and at most ten panels");
   if (!t.alone() && (d.panel_px_x % d.lens_px_x != 0 || d.panel_px_y % d.lens_px_y != 0))
     return bad("a tile's panel_px (" + std::to_string(d.panel_px_x) + "x" + std::to_string(d.panel_px_y) +
                ") must hold whole lenses of lens_px (" + std::to_string(d.lens_px_x) + "x" + std::to_string(d.lens_px_y) +
@@ -103,9 +106,20 @@ StatusOr<Display> parse_display_json(const std::string& text, const std::string&
     const json& t = j["tile"];
     if (!t.is_object()) return fail("\"tile\" must be an object {\"of\": [C, R], \"at\": [c, r]}");
     for (const auto& [key, value] : t.items())
-      if (key != "of" && key != "at") return fail("unknown key \"tile." + key + "\" (known: of, at)");
+      if (key != "of" && key != "at" && key != "gap_m") return fail("unknown key \"tile." + key + "\" (known: of, at, gap_m)");
     PX_RETURN_IF_ERROR(read_pair_in(t, "of", d.tile.of_x, d.tile.of_y, true));
     PX_RETURN_IF_ERROR(read_pair_in(t, "at", d.tile.at_x, d.tile.at_y, true));
+    if (t.contains("gap_m")) {  // one number for both, or [across, down]
+      const json& g = t["gap_m"];
+      if (g.is_number()) {
+        d.tile.gap_x_m = d.tile.gap_y_m = g.get<double>();
+      } else if (g.is_array() && g.size() == 2 && g[0].is_number() && g[1].is_number()) {
+        d.tile.gap_x_m = g[0].get<double>();
+        d.tile.gap_y_m = g[1].get<double>();
+      } else {
+        return fail("\"tile.gap_m\" must be a number or an array of two (metres between panels, across and down)");
+      }
+    }
   }
   Status s = validate(d);
   if (!s.ok()) return fail(s.message().substr(std::string("display: ").size()));
@@ -130,7 +144,10 @@ std::string display_to_json(const Display& d) {
   j["fov_deg"] = d.fov_deg;
   j["viewing_distance_m"] = d.infinite_distance() ? nlohmann::json(nullptr) : nlohmann::json(d.viewing_distance_m);
   j["panel_width_m"] = d.panel_width_m;
-  if (!d.tile.alone()) j["tile"] = {{"of", {d.tile.of_x, d.tile.of_y}}, {"at", {d.tile.at_x, d.tile.at_y}}};
+  if (!d.tile.alone()) {
+    j["tile"] = {{"of", {d.tile.of_x, d.tile.of_y}}, {"at", {d.tile.at_x, d.tile.at_y}}};
+    if (d.tile.gap_x_m != 0 || d.tile.gap_y_m != 0) j["tile"]["gap_m"] = {d.tile.gap_x_m, d.tile.gap_y_m};
+  }
   return j.dump();
 }
 

@@ -56,12 +56,14 @@ enum class Corner { TopLeft = 0, TopRight = 1, BottomLeft = 2, BottomRight = 3 }
 inline constexpr Corner kCorners[4] = {Corner::TopLeft, Corner::TopRight, Corner::BottomLeft, Corner::BottomRight};
 inline constexpr std::size_t index_of(Corner c) { return std::size_t(c); }
 
-// A panel's place in a wall of of_x x of_y identical panels edge to edge: column at_x from
-// the left, row at_y from the top. The wall's lens grid continues across the panels' borders,
-// so the viewing zone, the fit and every view's camera are the wall's, and each view of this
-// panel is its part (its lenses) of the wall's view. 1 x 1: a panel alone.
+// A panel's place in a wall of of_x x of_y identical panels: column at_x from the left, row
+// at_y from the top, gap_x_m and gap_y_m between neighbours' lens arrays (the bezels: 0, edge
+// to edge). The viewing zone, the fit and every view's camera are the wall's, so each view of
+// this panel is its part (its lenses) of the wall's view, and what falls in a gap is hidden,
+// as behind a window's frame. 1 x 1: a panel alone.
 struct Tile {
   int of_x = 1, of_y = 1, at_x = 0, at_y = 0;
+  double gap_x_m = 0.0, gap_y_m = 0.0;
   bool alone() const { return of_x == 1 && of_y == 1; }
   friend bool operator==(const Tile&, const Tile&) = default;
 };
@@ -84,13 +86,14 @@ struct Display {
   // The ZPP rectangle (the lens array), metres.
   double zpp_width_m() const { return double(lenses_x()) * lens_px_x * pixel_pitch_m(); }
   double zpp_height_m() const { return double(lenses_y()) * lens_px_y * pixel_pitch_m(); }
-  // The wall's ZPP rectangle (this panel's alone), metres: what a cloud is fitted into.
-  double wall_width_m() const { return zpp_width_m() * tile.of_x; }
-  double wall_height_m() const { return zpp_height_m() * tile.of_y; }
+  // The wall's ZPP rectangle, its gaps included (this panel's alone), metres: what a cloud is
+  // fitted into.
+  double wall_width_m() const { return zpp_width_m() * tile.of_x + tile.gap_x_m * (tile.of_x - 1); }
+  double wall_height_m() const { return zpp_height_m() * tile.of_y + tile.gap_y_m * (tile.of_y - 1); }
   // This panel's ZPP centre in the wall's (X right, Y up), metres; 0 for a panel alone. A
   // point projects to u = ((x_s - tile_x_m) / W + 0.5) L_x in this panel's views.
-  double tile_x_m() const { return (tile.at_x + 0.5 - 0.5 * tile.of_x) * zpp_width_m(); }
-  double tile_y_m() const { return (0.5 * tile.of_y - tile.at_y - 0.5) * zpp_height_m(); }
+  double tile_x_m() const { return (tile.at_x + 0.5 - 0.5 * tile.of_x) * (zpp_width_m() + tile.gap_x_m); }
+  double tile_y_m() const { return (0.5 * tile.of_y - tile.at_y - 0.5) * (zpp_height_m() + tile.gap_y_m); }
   // tan of the half field of view across the viewing zone, per axis. The vertical one
   // follows from the lens shape (same lens gap): tan(fov_y / 2) = tan(fov / 2) r_y / r_x.
   double tan_half_fov_x() const { return std::tan(fov_deg * M_PI / 360.0); }
@@ -132,7 +135,8 @@ Status validate(const Display& d);
 // Loads "paper" or a JSON file shaped like report.json's "display" object:
 // {"panel_px": [W, H], "lens_px": [x, y], "views": [nx, ny] (optional, must equal lens_px),
 //  "fov_deg": f, "viewing_distance_m": D or null (infinite), "panel_width_m": w,
-//  "tile": {"of": [C, R], "at": [c, r]} (optional: one panel of a wall, Tile)}.
+//  "tile": {"of": [C, R], "at": [c, r], "gap_m": G or [Gx, Gy]} (optional: one panel of a
+//  wall, Tile; gap_m optional, 0 by default)}.
 StatusOr<Display> load_display(const std::string& preset_or_path);
 StatusOr<Display> parse_display_json(const std::string& text, const std::string& source);
 std::string display_to_json(const Display& d);  // the object above, one line

@@ -189,6 +189,27 @@ TEST(DisplayJson, ATileRoundTripsAndLiesInItsWall) {
   EXPECT_NEAR((1 - clip.y / clip.w) / 2 * d.lenses_y(), pt.v, 1e-9);
 }
 
+// Bezels: a gap between the panels' lens arrays widens the wall and moves each panel's centre
+// by its gaps; what falls in a gap is no panel's (FrameRenderer.ABezelHidesWhatFallsBehindIt).
+TEST(DisplayJson, ATilesGapsWidenTheWallAndMoveItsPanels) {
+  Display d = test::small_display(12, 9, 8, 6, 1.5);
+  d.tile = {3, 2, 2, 1, 0.01, 0.02};
+  StatusOr<Display> back = parse_display_json(display_to_json(d), "mem");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back.value().tile, d.tile);
+  EXPECT_DOUBLE_EQ(d.wall_width_m(), 3 * d.zpp_width_m() + 2 * 0.01);
+  EXPECT_DOUBLE_EQ(d.wall_height_m(), 2 * d.zpp_height_m() + 0.02);
+  EXPECT_DOUBLE_EQ(d.tile_x_m(), d.zpp_width_m() + 0.01);             // a panel and a gap right of the centre
+  EXPECT_DOUBLE_EQ(d.tile_y_m(), -0.5 * (d.zpp_height_m() + 0.02));   // half of both below it
+  const std::string one = R"({"panel_px": [96, 54], "lens_px": [8, 6], "fov_deg": 40, "viewing_distance_m": 2,
+      "panel_width_m": 0.1, "tile": {"of": [2, 2], "at": [0, 1], "gap_m": 0.004}})";
+  StatusOr<Display> same = parse_display_json(one, "mem");
+  ASSERT_TRUE(same.ok()) << same.status().message();
+  EXPECT_EQ(same.value().tile.gap_x_m, 0.004);
+  EXPECT_EQ(same.value().tile.gap_y_m, 0.004);
+  EXPECT_EQ(display_to_json(test::small_display(12, 9, 8, 6)).find("gap_m"), std::string::npos);
+}
+
 TEST(DisplayJson, BadDescriptionsNameTheField) {
   const std::string good = R"("panel_px": [3840, 2160], "lens_px": [80, 80], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.35)";
   EXPECT_TRUE(parse_display_json("{" + good + "}", "d.json").ok());
@@ -215,6 +236,9 @@ TEST(DisplayJson, BadDescriptionsNameTheField) {
       {"{" + good + R"(, "tile": {"of": [2, 1]}})", "missing \"at\""},
       {"{" + good + R"(, "tile": {"of": [2, 1], "at": [1, 0], "gap": 1}})", "unknown key \"tile.gap\""},
       {"{" + good + R"(, "tile": [2, 1]})", "\"tile\" must be an object"},
+      {"{" + good + R"(, "tile": {"of": [2, 1], "at": [1, 0], "gap_m": -0.01}})", "tile \"gap_m\" -0.010000 must be 0 or more"},
+      {"{" + good + R"(, "tile": {"of": [2, 1], "at": [1, 0], "gap_m": 50}})", "at most ten panels"},
+      {"{" + good + R"(, "tile": {"of": [2, 1], "at": [1, 0], "gap_m": "1 cm"}})", "\"tile.gap_m\" must be a number or an array of two"},
       {R"({"panel_px": [3850, 2160], "lens_px": [80, 80], "fov_deg": 40, "viewing_distance_m": 2, "panel_width_m": 0.35, "tile": {"of": [2, 1], "at": [1, 0]}})", "must hold whole lenses"},
   };
   for (const Case& c : cases) {

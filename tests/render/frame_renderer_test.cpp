@@ -300,6 +300,31 @@ TEST(FrameRenderer, TheTilesOfAWallAreItsEiaCutIntoParts) {
   }
 }
 
+// Bezels: with a gap of whole lenses between two panels, each panel is the wall's EIA, as a
+// display spanning the gap would render it, less the gap's lens columns.
+TEST(FrameRenderer, ABezelHidesWhatFallsBehindIt) {
+  constexpr int kGapLenses = 3;
+  Display wide = test::small_display(2 * 24 + kGapLenses, 14, 5, 5);
+  wide.panel_width_m = 0.1 * (2 * 24 + kGapLenses) / 24.0;  // the tiles' pixel pitch
+  PointCloud c = small_scene();
+  const double wide_scale = fit_to_display(c, wide, FitMode::Auto).scale;
+  FrameRenderer whole(wide, settings(Method::Mvr, false));
+  whole.render(c);
+  for (int col = 0; col < 2; ++col) {
+    Display tile = test::small_display(24, 14, 5, 5);
+    tile.tile = {2, 1, col, 0, kGapLenses * 5 * tile.pixel_pitch_m(), 0.0};
+    PointCloud t = small_scene();
+    EXPECT_NEAR(fit_to_display(t, tile, FitMode::Auto).scale, wide_scale, 1e-12 * wide_scale) << "fitted to the wall, gap included";
+    FrameRenderer mvr(tile, settings(Method::Mvr, false));
+    mvr.render(t);
+    const int x0 = col * (24 + kGapLenses) * 5;  // the tile's first pixel column in the wide EIA
+    std::size_t same = 0, count = 0;
+    for (int y = 0; y < tile.panel_px_y; ++y)
+      for (int x = 0; x < tile.panel_px_x; ++x, ++count) same += mvr.eia().at(x, y) == whole.eia().at(x0 + x, y);
+    EXPECT_GE(double(same), 0.999 * double(count)) << "tile " << col << ": the wide display's pixels, but where float rounding differs";
+  }
+}
+
 TEST(FrameRenderer, ResetMakesTheNextFrameAFirstFrame) {
   const Display d = test::small_display(24, 14, 5, 5);
   PointCloud f0 = small_scene(0.0), f1 = small_scene(0.5);
