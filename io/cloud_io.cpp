@@ -7,6 +7,7 @@
 #include <optional>
 #include <string_view>
 
+#include "io/copc.h"
 #include "io/draco.h"
 #include "io/file_io.h"
 #include "io/las.h"
@@ -38,6 +39,14 @@ constexpr FormatEntry kFormats[] = {{CloudFormat::Ply, "ply", ".ply"},
 
 bool starts_with(std::span<const char> head, std::string_view magic) {
   return head.size() >= magic.size() && std::memcmp(head.data(), magic.data(), magic.size()) == 0;
+}
+
+// Every node of a COPC file through its hierarchy (io/copc.h: its pages checked), in file
+// order: the points the LAZ reader reads.
+StatusOr<PointCloud> read_copc(std::span<const char> bytes, const std::string& path) {
+  PX_ASSIGN_OR_RETURN(CopcReader copc, CopcReader::open(bytes, path));
+  PX_ASSIGN_OR_RETURN(const std::vector<CopcNode> nodes, copc.nodes());
+  return copc.read(nodes);
 }
 
 }  // namespace
@@ -88,7 +97,7 @@ StatusOr<LoadedCloud> read_cloud(const std::string& path, const Progress& points
     }
     case CloudFormat::Draco: { PX_ASSIGN_OR_RETURN(out.cloud, parse_draco(bytes, path)); break; }
     case CloudFormat::Pcd: { PX_ASSIGN_OR_RETURN(out.cloud, parse_pcd(bytes, path)); break; }
-    case CloudFormat::Las: { PX_ASSIGN_OR_RETURN(out.cloud, parse_las(bytes, path)); break; }
+    case CloudFormat::Las: { PX_ASSIGN_OR_RETURN(out.cloud, is_copc(bytes) ? read_copc(bytes, path) : parse_las(bytes, path)); break; }
     case CloudFormat::Vdb: { PX_ASSIGN_OR_RETURN(out.cloud, parse_vdb(bytes, path)); break; }
   }
   return out;

@@ -326,19 +326,20 @@ void fresh(std::vector<T>& v, std::size_t n) {
   v.resize(n);
 }
 
-// The cloud's columns for n points of format h's (empty ones stay empty).
-PointCloud make_cloud(const Header& h, std::size_t n) {
+// The cloud's columns for n points of format info.format's (empty ones stay empty).
+PointCloud make_cloud(const LasHeaderInfo& info, std::size_t n) {
+  const Layout& layout = kLayouts[info.format];
   PointCloud c;
   for (auto* v : {&c.x, &c.y, &c.z, &c.intensity, &c.scan_angle}) fresh(*v, n);
   for (auto* v : {&c.classification, &c.class_flags, &c.return_number, &c.return_count}) fresh(*v, n);
-  if (h.layout->gps_at) fresh(c.gps_time, n);
-  if (h.layout->rgb_at) {
+  if (layout.gps_at) fresh(c.gps_time, n);
+  if (layout.rgb_at) {
     fresh(c.color, n);
     fresh(c.color16, n);
     c.has_file_color = true;  // the file has RGB (even if all black: scene/color.h ignores a constant one)
   }
   c.up = Axis::Z;  // LAS coordinates are easting, northing, elevation
-  c.quantization = h.info.quantization;
+  c.quantization = info.quantization;
   return c;
 }
 
@@ -424,11 +425,10 @@ LasFacts facts_of(const Header& h) {
   return {h.header_size, h.vlr_count, h.data_offset, h.info.count, h.info.format, h.info.record_length};
 }
 
-// The compressed path: the chunks decoded in parallel, each into its thread's scratch of
-// uncompressed records, then converted into the cloud at its first point.
+// The compressed path: the chunk table's chunks, in file order (decode_laz_chunks).
 StatusOr<PointCloud> parse_laz(std::span<const char> bytes, const Header& h, const std::string& name) {
   PX_ASSIGN_OR_RETURN(const LazDecoder laz, LazDecoder::open(bytes, facts_of(h), name));
-  const std::size_t n = std::size_t(h.info.count), stride = h.info.record_length;
+  const std::size_t n = std::size_t(h.info.count);
   std::uint64_t listed = 0;
   for (const LazChunk& k : laz.chunks()) {
     if (k.first_point != listed || k.points > n - listed)
@@ -438,33 +438,52 @@ StatusOr<PointCloud> parse_laz(std::span<const char> bytes, const Header& h, con
   }
   if (listed != n)
     return error_at(name, h.data_offset, "the LAZ chunk table holds " + std::to_string(listed) + " points, the header " + std::to_string(n));
-  PointCloud c = make_cloud(h, n);
+  return decode_laz_chunks(h.info, laz, laz.chunks());
+}
+
+}  // namespace
+
+StatusOr<LasFile> open_las(std::span<const char> bytes, const std::string& name) {
+  PX_ASSIGN_OR_RETURN(Header h, parse_header(bytes, name));
+  const LasFacts facts = facts_of(h);
+  return LasFile{std::move(h.info), facts};
+}
+
+StatusOr<PointCloud> decode_laz_chunks(const LasHeaderInfo& header, const LazDecoder& laz, std::span<const LazChunk> chunks) {
+  const std::size_t stride = header.record_length;
+  std::size_t n = 0;
+  std::vector<std::size_t> first(chunks.size());  // each chunk's first point in the cloud
+  for (std::size_t i = 0; i < chunks.size(); ++i) {
+    PX_RETURN_IF_ERROR(laz.check(chunks[i]));  // inside the file, its points backed by its bytes: before allocating
+    first[i] = n;
+    n += std::size_t(chunks[i].points);
+  }
+  PointCloud c = make_cloud(header, n);
+  if (n == 0) return c;
   tbb::enumerable_thread_specific<std::vector<char>> scratch;
   std::atomic<std::uint32_t> seen{0};
-  std::vector<Status> failed(laz.chunks().size());
-  std::size_t first = 0;  // the first chunk with points (there is one: the header counts some)
-  while (laz.chunks()[first].points == 0) ++first;
+  std::vector<Status> failed(chunks.size());
+  std::size_t lead = 0;  // the first chunk with points
+  while (chunks[lead].points == 0) ++lead;
   auto run = [&](std::size_t i) {
-    const LazChunk& k = laz.chunks()[i];
+    const LazChunk& k = chunks[i];
     std::vector<char>& records = scratch.local();
     records.resize(std::size_t(k.points) * stride);
-    failed[i] = laz.decode(i, records);
+    failed[i] = laz.decode(k, records);
     if (!failed[i].ok()) return;
-    if (i == first) set_origin(records.data(), c);
-    seen.fetch_or(kConvert[h.info.format](records.data(), std::size_t(k.points), stride, c, std::size_t(k.first_point)));
+    if (i == lead) set_origin(records.data(), c);
+    seen.fetch_or(kConvert[header.format](records.data(), std::size_t(k.points), stride, c, first[i]));
   };
-  run(first);  // alone: the origin is its first point
-  if (!failed[first].ok()) return failed[first];
-  tbb::parallel_for(std::size_t(0), laz.chunks().size(), [&](std::size_t i) {
-    if (i != first) run(i);
+  run(lead);  // alone: the origin is its first point
+  if (!failed[lead].ok()) return failed[lead];
+  tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t i) {
+    if (i != lead) run(i);
   });
   for (Status& s : failed)
     if (!s.ok()) return s;
   finish_color(c, seen.load());
   return c;
 }
-
-}  // namespace
 
 StatusOr<LasHeaderInfo> read_las_header(std::span<const char> bytes, const std::string& name) {
   PX_ASSIGN_OR_RETURN(Header h, parse_header(bytes, name));
@@ -481,7 +500,7 @@ StatusOr<PointCloud> parse_las(std::span<const char> bytes, const std::string& n
   if (h.info.compressed) return parse_laz(bytes, h, name);
   const char* rec = bytes.data() + h.data_offset;
   const std::size_t n = std::size_t(h.info.count), stride = h.info.record_length;  // backed by the file: checked in parse_header
-  PointCloud c = make_cloud(h, n);
+  PointCloud c = make_cloud(h.info, n);
   set_origin(rec, c);
   // Blocks of records converted in parallel (each writes its own range of every column).
   constexpr std::size_t kBlock = 1 << 16;

@@ -36,6 +36,7 @@
 
 #include "core/point_cloud.h"
 #include "core/status.h"
+#include "io/laz.h"
 
 namespace px {
 
@@ -87,6 +88,21 @@ struct LasHeaderInfo {
 // (or an EVLR past the file) is an error naming its byte offset. LAZ: also the LASzip VLR and
 // the chunk table (LazDecoder::open), nothing decoded.
 StatusOr<LasHeaderInfo> read_las_header(std::span<const char> bytes, const std::string& name);
+
+// The header read and checked as read_las_header does (the LASzip VLR and chunk table not
+// read), with the facts a LazDecoder opens with: what io/copc.h starts from.
+struct LasFile {
+  LasHeaderInfo info;
+  LasFacts facts;
+};
+StatusOr<LasFile> open_las(std::span<const char> bytes, const std::string& name);
+
+// LAZ chunks (a COPC hierarchy's nodes, or the chunk table's), decoded by laz in parallel
+// and converted as parse_las converts records, into one cloud: the chunks' points one after
+// the other, in the order given (so every chunk of the table in its order is parse_las's
+// cloud exactly). The origin is the first point. Each chunk is checked against the file
+// (LazDecoder::check) before anything is allocated; errors are the decoder's, one line.
+StatusOr<PointCloud> decode_laz_chunks(const LasHeaderInfo& header, const LazDecoder& laz, std::span<const LazChunk> chunks);
 
 // The ASPRS LAS 1.4 class name of code c (table 17): "ground", "high vegetation", ...;
 // "reserved" for 19..63 and "user defined" for 64..255.

@@ -260,12 +260,7 @@ StatusOr<LazDecoder> LazDecoder::open(std::span<const char> file, const LasFacts
   return d;
 }
 
-Status LazDecoder::decode(const LazChunk& chunk, std::span<char> out) const {
-  const std::size_t R = facts_.record_length;
-  if (chunk.points > out.size() / R || out.size() != chunk.points * R)
-    return chunk_error(name_, chunk.offset,
-                       "the output holds " + std::to_string(out.size()) + " bytes, not the chunk's " +
-                           std::to_string(chunk.points) + " records of " + std::to_string(R));
+Status LazDecoder::check(const LazChunk& chunk) const {
   if (chunk.offset > file_.size() || chunk.bytes > file_.size() - chunk.offset)
     return chunk_error(name_, chunk.offset,
                        "the chunk's " + std::to_string(chunk.bytes) + " bytes run past the end of the file (" +
@@ -274,6 +269,16 @@ Status LazDecoder::decode(const LazChunk& chunk, std::span<char> out) const {
     return chunk_error(name_, chunk.offset,
                        "a chunk of " + std::to_string(chunk.bytes) + " bytes cannot hold " + std::to_string(chunk.points) +
                            " points (LASzip codes at most " + std::to_string(kMaxPointsPerByte) + " a byte)");
+  return ok_status();
+}
+
+Status LazDecoder::decode(const LazChunk& chunk, std::span<char> out) const {
+  const std::size_t R = facts_.record_length;
+  if (chunk.points > out.size() / R || out.size() != chunk.points * R)
+    return chunk_error(name_, chunk.offset,
+                       "the output holds " + std::to_string(out.size()) + " bytes, not the chunk's " +
+                           std::to_string(chunk.points) + " records of " + std::to_string(R));
+  PX_RETURN_IF_ERROR(check(chunk));
   laz::RecordLayout layout;
   layout.layered = compressor_ == 3;
   layout.gps = gps_;

@@ -76,8 +76,12 @@ class LazDecoder {
   // written when it fails.
   Status decode(std::size_t i, std::span<char> out) const { return decode(chunks_[i], out); }
   // The same for a chunk found elsewhere (a COPC hierarchy's node: offset, bytes, points),
-  // checked against the file first.
+  // checked against the file first (check).
   Status decode(const LazChunk& chunk, std::span<char> out) const;
+  // Whether a chunk found elsewhere lies inside the file and its bytes can hold its points
+  // (at most 1 + 2048 a byte, as open checks the table's): what decode checks before it
+  // reads, for a caller that allocates its records first.
+  Status check(const LazChunk& chunk) const;
 
  private:
   std::span<const char> file_;

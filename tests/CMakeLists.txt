@@ -109,7 +109,7 @@ add_test(NAME docs.cli_is_current COMMAND bash ${PROJECT_SOURCE_DIR}/tools/docs/
 # its .las twin's records and to the laz-perf oracle's sha256, and written back. Test tools:
 # laz_records decodes one file and times it, las_to_laz writes LAZ files of our own.
 set(PX_TEST_LIBS px_io)
-px_test(laz_test io/laz_test.cpp)
+px_test(laz_test io/laz_test.cpp io/copc_test.cpp)
 target_compile_definitions(laz_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
 add_executable(laz_records io/laz_records.cpp)
 target_include_directories(laz_records PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
