@@ -164,6 +164,11 @@ bool CopcReader::has_children(const CopcKey& k) const {
   return false;
 }
 
+std::uint32_t CopcReader::points(const CopcKey& k) const {
+  const auto it = entries_.find(k);
+  return it == entries_.end() || it->second.points < 0 ? 0 : std::uint32_t(it->second.points);
+}
+
 StatusOr<CopcNode> CopcReader::node_of(const CopcKey& k, const Entry& e) const {
   CopcNode n{k, e.offset, std::uint32_t(e.bytes), std::uint32_t(e.points), e.at};
   const std::string what = "node " + key_name(k) + " (" + std::to_string(n.points) + " points in " + std::to_string(n.bytes) +

@@ -103,6 +103,8 @@ class CopcReader {
   // pointers, which the page that lists k's entry lists too (a child is k's page's, or the
   // root of a page pointed to from it). Const: walks may run beside it, not pages being read.
   bool has_children(const CopcKey& k) const;
+  // The points of node k as its entry lists them (a node reached by a walk; 0 when none).
+  std::uint32_t points(const CopcKey& k) const;
 
   // Pages read so far and the nodes with points they list (of the hierarchy read so far).
   std::size_t pages_read() const { return pages_.size(); }

@@ -7,6 +7,8 @@
 #include <glob.h>
 
 #include "io/cloud_io.h"
+#include "io/copc.h"
+#include "io/file_io.h"
 #include "lod/lod_view.h"
 
 namespace px {
@@ -48,8 +50,23 @@ class FileSource final : public FrameSource {
   std::string describe() const override {
     return still_ ? files_[0] : std::to_string(files_.size()) + " files from " + files_.front();
   }
+  void show_on(const Display& d, FitMode fit, double tolerance_px) override {
+    if (still_) shown_ = Shown{d, fit, tolerance_px};
+  }
+  std::optional<CopcReadStats> copc_read() const override { return copc_; }
+  std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> placement_bounds() const override { return bounds_; }
+
   StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override {
     const std::string& path = files_[still_ ? 0 : f % files_.size()];
+    if (shown_) {
+      StatusOr<std::optional<PointCloud>> copc = timer.time("load", [&] { return load_copc_shown(path); });
+      if (!copc.ok()) return copc.status();
+      if (copc.value()) {
+        PointCloud cloud = std::move(*copc.value());
+        PX_RETURN_IF_ERROR(complete(cloud, path, timer));
+        return cloud;
+      }
+    }
     StatusOr<LoadedCloud> loaded =
         timer.time("load", [&] { return read_cloud(path, progress_of(progress_, "reading " + path)); });
     if (!loaded.ok()) return loaded.status();
@@ -59,8 +76,33 @@ class FileSource final : public FrameSource {
   }
 
  private:
+  // A COPC file's nodes that the display shows (nullopt: not a COPC file).
+  StatusOr<std::optional<PointCloud>> load_copc_shown(const std::string& path) {
+    if (format_from_extension(path) != CloudFormat::Las) return std::optional<PointCloud>();
+    PX_ASSIGN_OR_RETURN(MappedFile file, MappedFile::open(path));
+    if (!is_copc(file.bytes())) return std::optional<PointCloud>();
+    const Axis up = color_policy().up.value_or(Axis::Z);  // LAS is Z-up
+    PX_ASSIGN_OR_RETURN(CopcShown shown, read_copc_shown(file.bytes(), path, shown_->display, shown_->fit, up, shown_->tolerance_px));
+    copc_ = shown.stats;
+    bounds_ = turned_bounds(shown.min, shown.max, up);
+    const CopcReadStats& s = shown.stats;
+    if (progress_)
+      progress_("reading " + path + " (COPC: " + std::to_string(s.nodes_read) + " of " + std::to_string(s.nodes) + " nodes, " +
+                    std::to_string(s.points_read) + " of " + std::to_string(s.points) + " points)",
+                s.points_read, s.points_read);
+    return std::optional<PointCloud>(std::move(shown.cloud));
+  }
+
+  struct Shown {
+    Display display;
+    FitMode fit;
+    double tolerance_px;
+  };
   std::vector<std::string> files_;
   bool still_;
+  std::optional<Shown> shown_;
+  std::optional<CopcReadStats> copc_;
+  std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> bounds_;
 };
 
 // A still cloud turned by `deg` about the display's vertical axis. What the turn leaves
@@ -140,6 +182,7 @@ FramePlacer::FramePlacer(FrameSource& source, const Display& d, FitMode fit, std
 FramePlacer::FramePlacer(FrameSource& source, const Display& d, const PlacerSettings& settings)
     : FramePlacer(source, d, settings.fit, settings.turn_deg) {
   if (settings.defer_radii_px) defer_radii(*settings.defer_radii_px);
+  if (settings.show_tolerance_px && !settings.turn_deg) source.show_on(d, settings.fit, *settings.show_tolerance_px);
 }
 
 void FramePlacer::defer_radii(double lod_tolerance_px) {
@@ -167,7 +210,10 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
     cloud = std::move(loaded).value();
     if (!placed_) {
       // Placed by the source's frame 0, whatever frame comes first.
-      if (f == 0 || still) {
+      if (const auto b = source_.placement_bounds(); b && still) {
+        placement_ = compute_placement(b->first, b->second, display_, fit_);
+        file_origin_ = cloud.origin;
+      } else if (f == 0 || still) {
         placement_ = compute_placement(cloud, display_, fit_);
         file_origin_ = cloud.origin;
       } else {

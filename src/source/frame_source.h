@@ -19,6 +19,7 @@
 #include "scene/color.h"
 #include "scene/scene.h"
 #include "source/accumulator.h"
+#include "source/copc_view.h"
 
 namespace px {
 
@@ -54,6 +55,19 @@ class FrameSource {
   const std::optional<AccumulateOptions>& accumulation() const { return accumulation_; }
   // Told now and then while a file is read: ("reading FILE", points done, points in it).
   void set_progress(StageProgress p) { progress_ = std::move(p); }
+  // A still file to be shown on d, placed by fit, at this level-of-detail tolerance, with the
+  // camera where the display puts it (no pose, no turn): a COPC file then reads only the
+  // nodes that the display shows (source/copc_view.h), with radii from their spacing, and is
+  // placed by its header's bounds (placement_bounds). Other sources and formats ignore it.
+  virtual void show_on(const Display& d, FitMode fit, double tolerance_px) {
+    static_cast<void>(d), static_cast<void>(fit), static_cast<void>(tolerance_px);
+  }
+  // After a load: what a COPC file's read took of it (nodes, points, pages), if it was one
+  // read through show_on.
+  virtual std::optional<CopcReadStats> copc_read() const { return std::nullopt; }
+  // After a load: the bounds (the cloud's frame, turned, origin included) to place the frame
+  // by, when they are not the loaded points' own (a COPC file read in part: the whole file's).
+  virtual std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> placement_bounds() const { return std::nullopt; }
 
   static constexpr double kFramesPerSecond = 30.0;
 
@@ -106,6 +120,8 @@ struct PlacerSettings {
   FitMode fit = FitMode::Auto;
   std::optional<double> turn_deg;
   std::optional<double> defer_radii_px;
+  // A still source shown at this tolerance with no turn: FrameSource::show_on.
+  std::optional<double> show_tolerance_px;
 };
 
 // A source's frames put into the display: the placement (--fit) is decided once per stream,

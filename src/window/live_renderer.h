@@ -63,7 +63,7 @@ class LiveRenderer {
                std::size_t max_frames = 0, BackendFactory backend = {});
   LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings, std::size_t max_frames = 0,
                BackendFactory backend = {})
-      : LiveRenderer(source, d, PlacerSettings{fit, std::nullopt, std::nullopt}, settings, max_frames, std::move(backend)) {}
+      : LiveRenderer(source, d, PlacerSettings{fit, std::nullopt, std::nullopt, std::nullopt}, settings, max_frames, std::move(backend)) {}
   ~LiveRenderer();  // stops the thread
   LiveRenderer(const LiveRenderer&) = delete;
   LiveRenderer& operator=(const LiveRenderer&) = delete;

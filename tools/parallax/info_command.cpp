@@ -1,5 +1,6 @@
 // parallax info: what a point-cloud file holds, without rendering it.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <utility>
 
@@ -7,6 +8,7 @@
 
 #include "commands.h"
 #include "io/cloud_io.h"
+#include "io/copc.h"
 #include "io/file_io.h"
 #include "io/las.h"
 #include "scene/color.h"
@@ -108,6 +110,10 @@ void print_las(const nlohmann::json& j) {
       std::printf(" %s (type %d, %zu bytes);", f["name"].get<std::string>().c_str(), f["data_type"].get<int>(), f["bytes"].get<std::size_t>());
     std::printf("\n");
   }
+  if (const auto& k = j.value("copc", nlohmann::json()); !k.is_null())
+    std::printf("  copc      %zu nodes in %zu hierarchy pages, levels 0..%zu, spacing %g (root) .. %g, cube %g edge\n",
+                k["nodes"].get<std::size_t>(), k["pages"].get<std::size_t>(), k["depth"].get<std::size_t>(), k["spacing"].get<double>(),
+                std::ldexp(k["spacing"].get<double>(), -k["depth"].get<int>()), 2 * k["halfsize"].get<double>());
   std::printf("  crs       %s\n", j["crs"].is_null() ? "none" : j["crs"].get<std::string>().c_str());
   std::printf("  vlrs     ");
   for (const auto& v : j["vlrs"])
@@ -133,6 +139,16 @@ int run_info(InfoArgs args) {
     PX_ASSIGN_OR_FAIL(const MappedFile file, MappedFile::open(args.file));
     PX_ASSIGN_OR_FAIL(const LasHeaderInfo header, read_las_header(file.bytes(), args.file));
     las = las_json(header, c);
+    las["copc"] = nullptr;
+    if (is_copc(file.bytes())) {
+      PX_ASSIGN_OR_FAIL(CopcReader copc, CopcReader::open(file.bytes(), args.file));
+      PX_ASSIGN_OR_FAIL(const std::vector<CopcNode> nodes, copc.nodes());
+      std::vector<std::size_t> per_level(copc.deepest_level() + 1, 0);
+      for (const CopcNode& n : nodes) ++per_level[std::size_t(n.key.level)];
+      const CopcInfo& i = copc.info();
+      las["copc"] = {{"nodes", nodes.size()}, {"depth", copc.deepest_level()}, {"spacing", i.spacing}, {"pages", copc.pages_read()},
+                     {"nodes_per_level", per_level}, {"center", i.center}, {"halfsize", i.halfsize}};
+    }
   }
   const Bounds b = bounds(c);
   // The bounding box in the file's own coordinates: origin + offsets, in double.
@@ -179,7 +195,8 @@ Run add_info(CLI::App& app) {
   add_json_option(cmd, args->json,
                   "what it holds (format, points, has_color, color, intensity, up, auto_color, bbox_min, bbox_max, origin, dropped; "
                   "las: a LAS file's version, point_format, compression, scale, offset, classes, returns, gps_time, "
-                  "scan_angle, extra_fields, crs, vlrs, or null)");
+                  "scan_angle, extra_fields, crs, vlrs, copc (nodes, depth, spacing, pages, nodes_per_level, center, halfsize, "
+                  "or null), or null)");
   return [args] { return run_info(*args); };
 }
 

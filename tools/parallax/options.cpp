@@ -206,6 +206,8 @@ FrameSettings frame_settings(const RenderOptions& o, bool animated, std::optiona
   // --radii auto (with the level of detail on): the placer estimates per-point radii only where
   // views would splat the input (FramePlacer::defer_radii).
   if (o.radii == RadiiPolicy::Auto && s.lod.enabled) f.placer.defer_radii_px = s.lod.view.tolerance_px;
+  // A still file read for what the display shows at that tolerance (a COPC file's nodes).
+  if (s.lod.enabled && !animated) f.placer.show_tolerance_px = s.lod.view.tolerance_px;
   return f;
 }
 

@@ -10,14 +10,19 @@
 namespace px::cli {
 
 nlohmann::json run_json(const FrameSource& source, const Display& d, const RenderSettings& s, Backend b) {
-  return {{"input", source.describe()},
-          {"color", color_json(source)},
-          {"display", display_json(d)},
-          {"method", method_name(s.method)},
-          {"backend", backend_json(b)},
-          {"supersample", s.supersample},
-          {"quality", quality_name(s.quality)},
-          {"guard_band", s.guard_band}};
+  nlohmann::json j{{"input", source.describe()},
+                   {"color", color_json(source)},
+                   {"display", display_json(d)},
+                   {"method", method_name(s.method)},
+                   {"backend", backend_json(b)},
+                   {"supersample", s.supersample},
+                   {"quality", quality_name(s.quality)},
+                   {"guard_band", s.guard_band}};
+  if (const std::optional<CopcReadStats> c = source.copc_read())  // what a COPC file's read took of it
+    j["copc"] = {{"nodes_read", c->nodes_read}, {"nodes", c->nodes},           {"points_read", c->points_read},
+                 {"points", c->points},         {"pages_read", c->pages_read}, {"depth_read", c->depth_read},
+                 {"depth", c->depth},           {"spacing", c->spacing}};
+  return j;
 }
 
 nlohmann::json color_json(const FrameSource& source) {

@@ -46,7 +46,8 @@ int run_view(const ViewArgs& args) {
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   // As render applies them (a still file's level of detail built once; LiveRenderer turns to
   // per-frame levels while the cloud is posed).
-  const FrameSettings fs = frame_settings(args.render, *source);
+  FrameSettings fs = frame_settings(args.render, *source);
+  fs.placer.show_tolerance_px.reset();  // the pose moves: a COPC file is read whole (loading finer nodes as it moves: not yet)
   const RenderSettings& settings = fs.render;
   // The window at the EIA's size where it fits a common monitor, else halved until it does.
   WindowOptions wo;

@@ -1,0 +1,120 @@
+#include "source/copc_view.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "io/copc.h"
+#include "lod/lod.h"
+
+namespace px {
+namespace {
+
+// A key's place in display space: its cube's extent over every view, in view pixels.
+struct NodeReach {
+  bool visible = false;
+  double m_max = 0.0;  // the largest magnification of its corners (its nearest point)
+};
+
+class DisplayCull {
+ public:
+  DisplayCull(const Display& d, const Placement& p, Axis up) : d_(d), p_(p), up_(up) {
+    kx_ = d.lenses_x() / d.zpp_width_m();
+    ky_ = d.lenses_y() / d.zpp_height_m();
+    cx_ = 0.5 * d.lenses_x() - d.tile_x_m() * kx_;
+    cy_ = 0.5 * d.lenses_y() + d.tile_y_m() * ky_;
+    s_lo_ = std::min(d.slope_x(0), d.slope_x(d.views_x() - 1));
+    s_hi_ = std::max(d.slope_x(0), d.slope_x(d.views_x() - 1));
+    t_lo_ = std::min(d.slope_y(0), d.slope_y(d.views_y() - 1));
+    t_hi_ = std::max(d.slope_y(0), d.slope_y(d.views_y() - 1));
+  }
+  double px_per_m() const { return kx_; }  // view pixels a metre at the ZPP
+  double scale() const { return p_.scale; }
+
+  // The cube [lo, hi] (file coordinates), widened by radius_px view pixels and a quarter view.
+  NodeReach reach(const std::array<double, 3>& lo, const std::array<double, 3>& hi, double radius_m) const {
+    const auto [tlo, thi] = turned_bounds(lo, hi, up_);
+    const bool parallel = d_.infinite_distance();
+    const double D = d_.viewing_distance_m;
+    double u_lo = INFINITY, u_hi = -INFINITY, v_lo = INFINITY, v_hi = -INFINITY;
+    NodeReach r;
+    int in_front = 0;
+    for (int c = 0; c < 8; ++c) {
+      const double X = ((c & 1) ? thi[0] : tlo[0]) - p_.centre[0], Y = ((c & 2) ? thi[1] : tlo[1]) - p_.centre[1],
+                   Zf = ((c & 4) ? thi[2] : tlo[2]) - p_.centre[2];
+      double Z = Zf * p_.scale, m = 1.0;
+      if (!parallel) {
+        if (D - Z > kNearPlaneM) ++in_front;
+        Z = std::min(Z, D - kNearPlaneM);
+        m = D / (D - Z);
+      }
+      const double q = -Z * m;
+      const double u0 = cx_ + X * p_.scale * m * kx_, v0 = cy_ - Y * p_.scale * m * ky_;
+      const double du = q * kx_, dv = -q * ky_;
+      u_lo = std::min({u_lo, u0 + s_lo_ * du, u0 + s_hi_ * du});
+      u_hi = std::max({u_hi, u0 + s_lo_ * du, u0 + s_hi_ * du});
+      v_lo = std::min({v_lo, v0 + t_lo_ * dv, v0 + t_hi_ * dv});
+      v_hi = std::max({v_hi, v0 + t_lo_ * dv, v0 + t_hi_ * dv});
+      r.m_max = std::max(r.m_max, m);
+    }
+    if (!parallel && in_front == 0) return r;  // behind every camera
+    const double W = d_.lenses_x(), H = d_.lenses_y();
+    const double rad = radius_m * p_.scale * r.m_max * std::max(kx_, ky_);
+    const double mx = 0.25 * W + rad, my = 0.25 * H + rad;
+    r.visible = u_hi >= -mx && v_hi >= -my && u_lo < W + mx && v_lo < H + my;
+    return r;
+  }
+
+ private:
+  Display d_;
+  Placement p_;
+  Axis up_;
+  double kx_ = 0, ky_ = 0, cx_ = 0, cy_ = 0, s_lo_ = 0, s_hi_ = 0, t_lo_ = 0, t_hi_ = 0;
+};
+
+}  // namespace
+
+std::pair<std::array<double, 3>, std::array<double, 3>> turned_bounds(const std::array<double, 3>& min, const std::array<double, 3>& max,
+                                                                     Axis up) {
+  if (up == Axis::Z) return {{min[0], min[2], -max[1]}, {max[0], max[2], -min[1]}};  // (x, y, z) -> (x, z, -y)
+  if (up == Axis::X) return {{-max[1], min[0], min[2]}, {-min[1], max[0], max[2]}};  // (x, y, z) -> (-y, x, z)
+  return {min, max};
+}
+
+StatusOr<CopcShown> read_copc_shown(std::span<const char> file, const std::string& name, const Display& d, FitMode fit, Axis up,
+                                    double tolerance_px) {
+  PX_ASSIGN_OR_RETURN(CopcReader r, CopcReader::open(file, name));
+  CopcShown out;
+  out.min = r.header().min;
+  out.max = r.header().max;
+  const auto [tmin, tmax] = turned_bounds(out.min, out.max, up);
+  const DisplayCull cull(d, compute_placement(tmin, tmax, d, fit), up);
+  const double edge0 = 2.0 * r.info().halfsize;
+  // A node's sample spacing: its grid's, or where its points are too few to fill that grid
+  // (a sparse scan), theirs as a surface crossing its cube (lod.h's occupancy rule).
+  auto spacing = [&](const CopcKey& k, std::uint32_t points) {
+    return std::max(r.spacing(k.level), kOccupancySpacing * std::ldexp(edge0, -k.level) / std::sqrt(double(std::max(points, 1u))));
+  };
+  auto want = [&](const CopcKey& k) {
+    const auto [lo, hi] = r.cube(k);
+    const NodeReach reach = cull.reach(lo, hi, kLodRadiusPerCell * r.spacing(k.level));
+    if (!reach.visible) return false;
+    // The parent's sample is coarser than the tolerance at this child's nearest point.
+    const CopcKey parent{k.level - 1, k.x >> 1, k.y >> 1, k.z >> 1};
+    return spacing(parent, r.points(parent)) * cull.scale() * reach.m_max * cull.px_per_m() > tolerance_px;
+  };
+  PX_ASSIGN_OR_RETURN(const std::vector<CopcNode> nodes, r.select(want));
+  PX_ASSIGN_OR_RETURN(out.cloud, r.read(nodes));
+  CopcReadStats& s = out.stats;
+  s.nodes_read = nodes.size();
+  s.nodes = r.decoder().chunks().size();
+  s.points_read = out.cloud.size();
+  s.points = std::size_t(r.header().count);
+  s.pages_read = r.pages_read();
+  s.depth = int(r.deepest_level());
+  for (const CopcNode& n : nodes) s.depth_read = std::max(s.depth_read, int(n.key.level));
+  s.spacing = r.info().spacing;
+
+  return out;
+}
+
+}  // namespace px
