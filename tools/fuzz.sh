@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Runs one libFuzzer target for SECONDS (default 60): tools/fuzz.sh TARGET [SECONDS]
 # TARGET is a tests/fuzz/fuzz_TARGET.cpp (ply, draco, las, pcd, frame, curve_keys, pxlod,
-# vdb_reply, laz; "fuzz_ply" works too). Builds the target and the libraries it reads with (px_io;
+# vdb_reply, laz, copc; "fuzz_ply" works too). Builds the target and the libraries it reads with (px_io;
 # px_stream, px_source and theirs), with clang and ASan/UBSan, into build-fuzz; keeps the
 # corpus in .cache/fuzz/TARGET (seeded here, grown by every run) and writes what it finds
 # to .cache/fuzz/artifacts/TARGET/. Exits non-zero on a finding (crash, leak, timeout, OOM).
@@ -62,13 +62,15 @@ case $target in las|pcd) python3 "$root/tests/fuzz/seeds.py" "$corpus" "$target"
 case $target in
   draco) exts="drc" ;;
   las) exts="las laz" ;;
-  laz) exts="laz" ;;
+  laz|copc) exts="laz" ;;
   *) exts=$target ;;
 esac
 # laz: the LAZ files written by other tools in ../shared/data/laz (every compressor, item
 # version, point format and COPC file there), the small ones whole.
+# copc: the COPC files there (one of 65 nodes, levels 0-3; three of 1 and 5), whole.
 laz_dirs=
 [ "$target" = laz ] && laz_dirs=$(find "$root/../shared/data/laz" -name '*.laz' -size -256k 2>/dev/null | sort)
+[ "$target" = copc ] && laz_dirs=$(find "$root/../shared/data/laz" -name '*.copc.laz' 2>/dev/null | sort)
 for f in $laz_dirs; do cp "$f" "$corpus/seed_$(echo "${f#"$root/../shared/data/laz/"}" | tr / _)"; done
 for ext in $exts; do
   for f in "$root"/.cache/data/*."$ext"; do
