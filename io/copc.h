@@ -106,7 +106,7 @@ class CopcReader {
   // The points of node k as its entry lists them (a node reached by a walk; 0 when none).
   std::uint32_t points(const CopcKey& k) const;
 
-  // Pages read so far and the nodes with points they list (of the hierarchy read so far).
+  // The hierarchy pages read so far, and the deepest level their keys reach.
   std::size_t pages_read() const { return pages_.size(); }
   std::size_t deepest_level() const { return deepest_; }
 

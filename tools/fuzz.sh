@@ -72,6 +72,31 @@ laz_dirs=
 [ "$target" = laz ] && laz_dirs=$(find "$root/../shared/data/laz" -name '*.laz' -size -256k 2>/dev/null | sort)
 [ "$target" = copc ] && laz_dirs=$(find "$root/../shared/data/laz" -name '*.copc.laz' 2>/dev/null | sort)
 for f in $laz_dirs; do cp "$f" "$corpus/seed_$(echo "${f#"$root/../shared/data/laz/"}" | tr / _)"; done
+if [ "$target" = copc ]; then
+  # The 65-node file with its hierarchy in a page per level-1 key (the root page last), as
+  # tests/io/copc_test.cpp rewrites it: the data has no hierarchy of several pages.
+  python3 - "$root/../shared/data/laz/PDAL/test/data/copc/1.2-with-color.copc.laz" "$corpus/seed_paged.copc.laz" <<'PY'
+import struct, sys
+b = bytearray(open(sys.argv[1], 'rb').read())
+info = 375 + 54
+root, size = struct.unpack_from('<QQ', b, info + 40)
+entries = [struct.unpack_from('<4iQii', b, root + i) for i in range(0, size, 32)]
+out = b[:root]
+pages = {e[:4]: [] for e in entries if e[0] == 1}
+for e in entries:
+    if e[0] >= 1: pages[(1, e[1] >> (e[0] - 1), e[2] >> (e[0] - 1), e[3] >> (e[0] - 1))].append(e)
+top = [e for e in entries if e[0] == 0]
+for key, page in pages.items():
+    at = len(out)
+    for e in page: out += struct.pack('<4iQii', *e)
+    top.append(key + (at, len(out) - at, -1))
+at = len(out)
+for e in top: out += struct.pack('<4iQii', *e)
+struct.pack_into('<QQ', out, info + 40, at, len(out) - at)
+struct.pack_into('<Q', out, root - 60 + 20, len(out) - root)
+open(sys.argv[2], 'wb').write(out)
+PY
+fi
 for ext in $exts; do
   for f in "$root"/.cache/data/*."$ext"; do
     [ -f "$f" ] || continue

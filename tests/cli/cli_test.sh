@@ -1095,5 +1095,23 @@ expect_error classes_none_left "no point is left of the classes kept (the cloud'
 expect_error classes_without_las "geo.ply: classes are kept or dropped by the LAS classification, and the cloud has none" render --input "$work/geo.ply" --display "$work/small.json" --classes 2
 expect_error color_classification_ply "geo.ply: colour mode classification needs LAS classes" render --input "$work/geo.ply" --display "$work/small.json" --color classification
 
+# COPC read through its hierarchy: info's facts, a still render reading only the nodes the
+# display shows (report.json's copc against the file's), a hierarchy entry outside the file.
+ellipsoid="$laz_dir/copc.js/src/test/data/ellipsoid.copc.laz"
+"$px" info "$laz_dir/PDAL/test/data/copc/1.2-with-color.copc.laz" >"$work/stdout" 2>"$work/stderr"
+exits_0 "info on 1.2-with-color.copc.laz"
+check "info on a COPC file: its nodes, pages and levels" grep -q 'copc      65 nodes in 1 hierarchy pages, levels 0..3, spacing 36.2166' "$work/stdout"
+"$px" render --input "$ellipsoid" --display "$work/small.json" --lod-tolerance 64 --out "$work/out_copc" --quiet 2>"$work/stderr"
+exits_0 "render ellipsoid.copc.laz --lod-tolerance 64"
+check "render of a COPC file: the root node alone read, against the file's 5 nodes" python3 -c "import json, sys
+c = json.load(open(sys.argv[1]))['copc']
+sys.exit(not (c['nodes_read'] == 1 and c['nodes'] == 5 and c['points_read'] == 66272 and c['points'] == 100000))" "$work/out_copc/report.json"
+python3 -c "import struct, sys
+b = bytearray(open(sys.argv[1], 'rb').read())
+root = struct.unpack_from('<Q', b, 375 + 54 + 40)[0]
+struct.pack_into('<Q', b, root + 16, len(b) + 100)  # the root node's offset past the end
+open(sys.argv[2], 'wb').write(b)" "$ellipsoid" "$work/bad.copc.laz"
+expect_error copc_node_outside "bad.copc.laz: byte 630580: node 0-0-0-0 .* lies outside the file" render --input "$work/bad.copc.laz" --display "$work/small.json"
+
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]
