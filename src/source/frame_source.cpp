@@ -84,7 +84,10 @@ class FileSource final : public FrameSource {
     const Axis up = color_policy().up.value_or(Axis::Z);  // LAS is Z-up
     PX_ASSIGN_OR_RETURN(CopcShown shown, read_copc_shown(file.bytes(), path, shown_->display, shown_->fit, up, shown_->tolerance_px));
     copc_ = shown.stats;
-    bounds_ = turned_bounds(shown.min, shown.max, up);
+    // Placed by the header's bounds, the whole file's, where they are a box (else the points').
+    bool box = true;
+    for (int k = 0; k < 3; ++k) box = box && std::isfinite(shown.min[k]) && std::isfinite(shown.max[k]) && shown.min[k] <= shown.max[k];
+    if (box) bounds_ = turned_bounds(shown.min, shown.max, up);
     const CopcReadStats& s = shown.stats;
     if (progress_)
       progress_("reading " + path + " (COPC: " + std::to_string(s.nodes_read) + " of " + std::to_string(s.nodes) + " nodes, " +

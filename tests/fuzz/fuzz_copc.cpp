@@ -3,8 +3,9 @@
 // node (its pages read as it reaches them), the listing of every node, and the nodes decoded
 // into a cloud. Each call returns a value or a one-line error naming the file and a byte
 // offset; a listed node lies inside the file and has points; the nodes listed add up to the
-// header's points. Decoding is skipped past 4 M points (open bounds them by the file's bytes;
-// the fuzzer's memory limit is 2 GB).
+// header's points. Decoding is skipped past 16,384 points: the hierarchy is this target's
+// subject (fuzz_laz fuzzes the chunks' decoding), and the 100,000-point seed decoded whole
+// held the fuzzer to 12 runs a second.
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -46,7 +47,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   PX_ASSERT(points == r.value().header().count);
   if (walk.ok()) PX_ASSERT(walk.value().size() <= all.value().size());
-  if (points > (std::uint64_t(4) << 20)) return 0;
+  if (points > 16384) return 0;
   px::StatusOr<px::PointCloud> c = r.value().read(all.value());
   if (!c.ok()) check_error(c.status());
   else PX_ASSERT(c.value().size() == points);
