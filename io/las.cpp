@@ -450,6 +450,7 @@ StatusOr<LasFile> open_las(std::span<const char> bytes, const std::string& name)
 }
 
 StatusOr<PointCloud> decode_laz_chunks(const LasHeaderInfo& header, const LazDecoder& laz, std::span<const LazChunk> chunks) {
+  PX_ASSERT(header.format >= 0 && header.format < kFormats && header.record_length >= kLayouts[header.format].min_record);
   const std::size_t stride = header.record_length;
   std::size_t n = 0;
   std::vector<std::size_t> first(chunks.size());  // each chunk's first point in the cloud
