@@ -30,7 +30,7 @@ px_test(render_test render/mvr_test.cpp render/mdibr_test.cpp render/dragon_test
 px_test(stream_test render/stream_test.cpp)
 target_compile_options(stream_test PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
 set(PX_TEST_LIBS px_source px_io px_lod)
-px_test(source_test source/frame_source_test.cpp source/accumulator_test.cpp source/large_scan_test.cpp)
+px_test(source_test source/frame_source_test.cpp source/accumulator_test.cpp source/large_scan_test.cpp source/copc_view_test.cpp)
 target_compile_definitions(source_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
 set(PX_TEST_LIBS px_window px_source px_io)
 px_test(window_test window/live_renderer_test.cpp)
@@ -120,7 +120,7 @@ add_test(NAME docs.cli_is_current COMMAND bash ${PROJECT_SOURCE_DIR}/tools/docs/
 # its .las twin's records and to the laz-perf oracle's sha256, and written back. Test tools:
 # laz_records decodes one file and times it, las_to_laz writes LAZ files of our own.
 set(PX_TEST_LIBS px_io)
-px_test(laz_test io/laz_test.cpp)
+px_test(laz_test io/laz_test.cpp io/copc_test.cpp)
 target_compile_definitions(laz_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
 # HTTP range reads (io/http_file.h) against Debian's lighttpd, started by the test on a loopback port.
 px_test(http_file_test io/http_file_test.cpp)
