@@ -10,6 +10,7 @@
 #include "io/draco.h"
 #include "io/file_io.h"
 #include "io/las.h"
+#include "io/las_writer.h"
 #include "io/pcd.h"
 #include "io/ply.h"
 #include "io/vdb.h"
@@ -99,7 +100,12 @@ Status write_cloud(const std::string& path, const PointCloud& cloud, const Write
   if (ext == ".ply") return write_ply(path, cloud);
   if (ext == ".drc") return write_draco(path, cloud, options.quant_bits);
   if (ext == ".vdb") return write_vdb(path, cloud);
-  return Status::error(path + ": cannot write this format (use .ply, .drc or .vdb)");
+  if (ext == ".las" || ext == ".laz") {
+    LasWriteOptions las;
+    las.compress = ext == ".laz";
+    return write_las(path, cloud, las);
+  }
+  return Status::error(path + ": cannot write this format (use .ply, .drc, .vdb, .las or .laz)");
 }
 
 }  // namespace px

@@ -34,8 +34,9 @@ StatusOr<LoadedCloud> read_cloud(const std::string& path, const Progress& points
 struct WriteOptions {
   int quant_bits = 14;  // Draco position quantization, 1..30 (ignored for PLY and VDB)
 };
-// Writes by the extension of path: .ply (binary little-endian), .drc (Draco point cloud) or
-// .vdb (an OpenVDB PointDataGrid: point order becomes voxel order, io/vdb.h).
+// Writes by the extension of path: .ply (binary little-endian), .drc (Draco point cloud),
+// .vdb (an OpenVDB PointDataGrid: point order becomes voxel order, io/vdb.h), .las or .laz
+// (io/las_writer.h, no VLRs carried over: `convert` passes the input's CRS on).
 Status write_cloud(const std::string& path, const PointCloud& cloud, const WriteOptions& options = {});
 
 }  // namespace px

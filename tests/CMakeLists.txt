@@ -111,6 +111,11 @@ add_test(NAME docs.cli_is_current COMMAND bash ${PROJECT_SOURCE_DIR}/tools/docs/
 set(PX_TEST_LIBS px_io)
 px_test(laz_test io/laz_test.cpp)
 target_compile_definitions(laz_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
+# The LAS and LAZ writer (io/las_writer.h): the data's files round-trip; the laz-perf oracle
+# (node, npm laz-perf; skipped without them) reads what it writes.
+px_test(las_write_test io/las_write_test.cpp)
+target_compile_definitions(las_write_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz"
+                           PX_LAZ_ORACLE="${PROJECT_SOURCE_DIR}/../shared/checks/laz_oracle.cjs")
 add_executable(laz_records io/laz_records.cpp)
 target_include_directories(laz_records PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(laz_records PRIVATE px_io Threads::Threads parallax_warnings)

@@ -292,7 +292,7 @@ convert_error() {  # convert_error NAME PATTERN OUT ARGS...: exit 1, one line ma
 }
 convert_error quant_high "--quant-bits 31: must be 1..30" "$work/q.drc" "$work/geo.ply" "$work/q.drc" --quant-bits 31
 convert_error quant_zero "--quant-bits 0: must be 1..30" "$work/q.drc" "$work/geo.ply" "$work/q.drc" --quant-bits 0
-convert_error unknown_ext "out.xyz: cannot write this format (use .ply, .drc or .vdb)" "$work/out.xyz" "$work/geo.ply" "$work/out.xyz"
+convert_error unknown_ext "out.xyz: cannot write this format (use .ply, .drc, .vdb, .las or .laz)" "$work/out.xyz" "$work/geo.ply" "$work/out.xyz"
 convert_error missing_in "/nonexistent/in.ply: cannot open" "$work/m.drc" /nonexistent/in.ply "$work/m.drc"
 convert_error not_a_cloud "text.ply: not a PLY file" "$work/t.drc" "$work/text.ply" "$work/t.drc"
 printf 'DRACO\002\002\000\000\000\000garbage' >"$work/bad.drc"
@@ -390,6 +390,21 @@ exits_0 "convert las->drc"
 check "convert to Draco says on stderr what its quantisation moves (got: $(cat "$work/stderr"))" \
   grep -q "survey_mm.drc: Draco moves points by up to .* where the input resolves" "$work/stderr"
 check "convert's Draco note is one line" test "$(wc -l <"$work/stderr")" -eq 1
+# LAS and LAZ out (io/las_writer.h): the survey through LAZ and back to LAS keeps its records
+# byte for byte (its 52 bytes of records after the 227-byte header), its scale and format.
+"$px" convert "$work/survey_mm.las" "$work/survey_mm.laz" >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert las->laz"
+check "convert las->laz says nothing on stderr (got: $(cat "$work/stderr"))" test ! -s "$work/stderr"
+check "convert las->laz names the LAS version and format (got: $(cat "$work/stdout"))" grep -q "2 points, [0-9]* bytes, LAS 1.2 point format 2" "$work/stdout"
+"$px" info "$work/survey_mm.laz" >"$work/stdout" 2>"$work/stderr"
+check "the written LAZ is compressed, its scale kept" sh -c "grep -q 'LAZ (LASzip compressor 2, 1 chunks)' '$work/stdout' && grep -q 'scale     0.001 0.001 0.001' '$work/stdout'"
+"$px" convert "$work/survey_mm.laz" "$work/survey_back.las" --quiet >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert laz->las"
+check "las->laz->las keeps the records byte for byte" cmp -s <(tail -c 52 "$work/survey_mm.las") <(tail -c 52 "$work/survey_back.las")
+"$px" convert "$work/local.ply" "$work/local.las" >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert ply->las"
+check "convert ply->las says the scale it chose (got: $(cat "$work/stderr"))" grep -q "local.las: the input has no LAS scale and offset: positions written at scale 1e-08" "$work/stderr"
+convert_error las_unwritable "/nonexistent-dir/out.laz: cannot write" /nonexistent-dir/out.laz "$work/survey_mm.las" /nonexistent-dir/out.laz
 las_file 130 >"$work/packed.las"  # format 2 with LASzip's compression bit, but no LASzip VLR
 expect_info_error las_laz "$work/packed.las" "packed.las: byte 227: no LASzip VLR"
 

@@ -7,6 +7,9 @@
 #include <string>
 
 #include "io/cloud_io.h"
+#include "io/file_io.h"
+#include "io/las.h"
+#include "io/las_writer.h"
 #include "io/ply.h"
 #include "commands.h"
 
@@ -49,11 +52,38 @@ void draco_precision_note(const ConvertArgs& args, const PointCloud& cloud) {
                args.out.c_str(), error, args.quant_bits, quantisation, p.float32_error, p.resolution);
 }
 
+// LAS and LAZ out (io/las_writer.h): a LAS input's CRS VLRs and GPS-time kind are kept; what
+// the writer chose or could not hold exactly is said on stderr (with --quiet too), a line each.
+Status write_las_out(const ConvertArgs& args, const LoadedCloud& loaded, const std::string& ext, LasWritePlan& plan) {
+  LasWriteOptions options;
+  options.compress = ext == ".laz";
+  if (loaded.format == CloudFormat::Las) {
+    PX_ASSIGN_OR_RETURN(const MappedFile file, MappedFile::open(args.in));
+    PX_ASSIGN_OR_RETURN(const LasHeaderInfo info, read_las_header(file.bytes(), args.in));
+    LasKept kept = las_kept_vlrs(file.bytes(), info);
+    options.vlrs = std::move(kept.vlrs);
+    options.global_encoding = kept.global_encoding;
+  }
+  return write_las(args.out, loaded.cloud, options, &plan);
+}
+
+void las_notes(const ConvertArgs& args, const LasWritePlan& plan) {
+  if (plan.chose_quantization) {
+    const Quantization& q = plan.quantization;
+    std::fprintf(stderr,
+                 "parallax convert: %s: the input has no LAS scale and offset: positions written at scale %g (it resolves %.3g), "
+                 "offset %.17g %.17g %.17g (its first point)\n",
+                 args.out.c_str(), q.scale[0], plan.resolution, q.offset[0], q.offset[1], q.offset[2]);
+  }
+  for (const std::string& note : plan.notes) std::fprintf(stderr, "parallax convert: %s: %s\n", args.out.c_str(), note.c_str());
+}
+
 int run_convert(const ConvertArgs& args) {
   // Everything that does not need the input is checked before reading it.
   const std::string ext = lower_extension(args.out);
-  if (ext != ".ply" && ext != ".drc" && ext != ".vdb")
-    return fail(args.out + ": cannot write this format (use .ply, .drc or .vdb)");
+  const bool las = ext == ".las" || ext == ".laz";
+  if (ext != ".ply" && ext != ".drc" && ext != ".vdb" && !las)
+    return fail(args.out + ": cannot write this format (use .ply, .drc, .vdb, .las or .laz)");
   if (args.quant_bits < 1 || args.quant_bits > 30)
     return fail("--quant-bits " + std::to_string(args.quant_bits) + ": must be 1..30");
   if (same_file(args.in, args.out)) return fail(args.out + ": is the input file; write to another path");
@@ -61,9 +91,14 @@ int run_convert(const ConvertArgs& args) {
   StatusOr<LoadedCloud> loaded = read_cloud(args.in);
   if (!loaded.ok()) return fail(loaded.status().message());
   const PointCloud& cloud = loaded.value().cloud;
-  WriteOptions options;
-  options.quant_bits = args.quant_bits;
-  if (Status s = write_cloud(args.out, cloud, options); !s.ok()) return fail(s.message());
+  LasWritePlan plan;
+  if (las) {
+    if (Status s = write_las_out(args, loaded.value(), ext, plan); !s.ok()) return fail(s.message());
+  } else {
+    WriteOptions options;
+    options.quant_bits = args.quant_bits;
+    if (Status s = write_cloud(args.out, cloud, options); !s.ok()) return fail(s.message());
+  }
 
   if (!args.quiet) {
     std::error_code ec;
@@ -76,13 +111,15 @@ int run_convert(const ConvertArgs& args) {
                     args.quant_bits);
       detail += buf;
     }
+    if (las) detail += ", LAS 1." + std::to_string(plan.version_minor) + " point format " + std::to_string(plan.format);
     std::printf("parallax convert: %s (%s) -> %s: %zu points, %ju bytes%s\n", args.in.c_str(),
                 format_name(loaded.value().format), args.out.c_str(), cloud.size(), bytes, detail.c_str());
     std::fflush(stdout);  // the summary before the note below, where both go to one terminal
   }
-  // PLY and .vdb keep what the input resolves (ply.h: doubles where float32 cannot hold the
+  // PLY, .vdb and LAS keep what the input resolves (ply.h: doubles where float32 cannot hold the
   // coordinates; .vdb: the origin in the transform, in double); Draco cannot, and says so.
   if (ext == ".drc") draco_precision_note(args, cloud);
+  if (las) las_notes(args, plan);
   return 0;
 }
 
@@ -92,8 +129,10 @@ Run add_convert(CLI::App& app) {
   auto args = std::make_shared<ConvertArgs>();
   CLI::App* cmd = app.add_subcommand("convert", "Convert a point cloud to another format, chosen by OUT's extension");
   cmd->add_option("IN", args->in, "Point cloud to read (PLY, Draco .drc, PCD, LAS or LAZ, OpenVDB .vdb)")->required();
-  cmd->add_option("OUT", args->out, "File to write: .ply (binary little-endian; double coordinates where float32 cannot hold the input's, as for a georeferenced scan), .drc (Draco, sequential, keeps order) or .vdb "
-                  "(an OpenVDB PointDataGrid, as Houdini reads them; points in voxel order)")
+  cmd->add_option("OUT", args->out, "File to write: .ply (binary little-endian; double coordinates where float32 cannot hold the input's, as for a georeferenced scan), .drc (Draco, sequential, keeps order), .vdb "
+                  "(an OpenVDB PointDataGrid, as Houdini reads them; points in voxel order), .las or .laz (LAS 1.2 point format 0-3, "
+                  "or 1.4 format 6-7 where classes, returns or angles need it; a LAS input's scale, offset and CRS kept; .laz "
+                  "compressed as LASzip does)")
       ->required();
   cmd->add_option("--quant-bits", args->quant_bits,
                   "Draco position quantization, 1..30 bits over the largest extent (default 14; "
