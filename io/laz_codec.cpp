@@ -4,6 +4,14 @@
 
 namespace px::laz {
 
+// Models of more symbols than this decode through a table (LASzip: 16). Below 17 symbols
+// LASzip bisects with products, a branch a level the predictor mostly misses; the table
+// costs a division instead and brackets the symbol the same way (below): the same symbols,
+// 15% fewer mispredicted branches on autzen_trim (callgrind --branch-sim: 22.0 -> 18.8 a
+// point) and 1.5% fewer instructions; the format-8 survey's, whose layered items have few
+// small models, unchanged.
+constexpr std::uint32_t kTableAbove = 2;
+
 std::uint32_t* Arena::take(std::size_t words) {
   if (used_ + words > capacity_) {
     const std::size_t block = words > 16384 ? words : 16384;  // 64 KiB blocks: a chunk's models take a few
@@ -35,7 +43,7 @@ void SymbolModel::init(std::uint32_t n, Arena& arena) {
     symbols = n;
     last_symbol = n - 1;
     std::uint32_t words = 2 * n;
-    if (n > 16) {
+    if (n > kTableAbove) {
       // LASzip's table has 2^b entries for the least b >= 3 with n <= 2^(b+2); ours has four
       // times as many. The table only brackets the symbol (the distribution decides it, so the
       // symbols are the same), and a finer one leaves the bisection less to do: a tenth faster
@@ -50,7 +58,7 @@ void SymbolModel::init(std::uint32_t n, Arena& arena) {
     }
     distribution = arena.take(words);
     counts = distribution + n;
-    table = n > 16 ? counts + n : nullptr;
+    table = n > kTableAbove ? counts + n : nullptr;
   }
   PX_ASSERT(symbols == n);
   total_count = 0;

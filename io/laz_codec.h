@@ -20,6 +20,10 @@
 
 namespace px::laz {
 
+// The coder's per-symbol functions are inlined into each item's decoder: a call per symbol
+// cost a fifth of the decoding (GCC kept IntegerDecoder::decode out of line at -O2).
+#define PX_LAZ_INLINE [[gnu::always_inline]] inline
+
 constexpr std::uint32_t kMinLength = 0x01000000u;  // renormalise below this interval length
 constexpr std::uint32_t kMaxLength = 0xFFFFFFFFu;
 constexpr std::uint32_t kBitShift = 13;  // bit models: length bits dropped before the product
@@ -80,7 +84,7 @@ class ArithmeticDecoder {
   bool overrun() const { return overrun_; }
   const std::uint8_t* position() const { return p_; }
 
-  std::uint32_t decode_bit(BitModel& m) {
+  PX_LAZ_INLINE std::uint32_t decode_bit(BitModel& m) {
     const std::uint32_t x = m.bit_0_prob * (length_ >> kBitShift);
     std::uint32_t sym;
     if (value_ < x) {
@@ -92,12 +96,12 @@ class ArithmeticDecoder {
       value_ -= x;
       length_ -= x;
     }
-    if (length_ < kMinLength) renormalise();
+    settle();
     if (--m.until_update == 0) m.update();
     return sym;
   }
 
-  std::uint32_t decode_symbol(SymbolModel& m) {
+  PX_LAZ_INLINE std::uint32_t decode_symbol(SymbolModel& m) {
     std::uint32_t sym, x, y = length_;
     if (m.table) {
       // The table gives the symbols whose range may hold dv; bisection finishes.
@@ -131,7 +135,7 @@ class ArithmeticDecoder {
     }
     value_ -= x;
     length_ = y - x;
-    if (length_ < kMinLength) renormalise();
+    settle();
     ++m.counts[sym];
     if (--m.until_update == 0) m.update();
     return sym;
@@ -153,10 +157,10 @@ class ArithmeticDecoder {
   }
 
  private:
-  std::uint32_t read_raw(std::uint32_t bits) {  // 1 to 19 bits
+  PX_LAZ_INLINE std::uint32_t read_raw(std::uint32_t bits) {  // 1 to 19 bits
     const std::uint32_t sym = value_ / (length_ >>= bits);
     value_ -= length_ * sym;
-    if (length_ < kMinLength) renormalise();
+    settle();
     return sym;
   }
   std::uint8_t next() {
@@ -164,10 +168,16 @@ class ArithmeticDecoder {
     overrun_ = true;
     return 0;
   }
-  void renormalise() {
-    do {
-      value_ = (value_ << 8) | next();
-    } while ((length_ <<= 8) < kMinLength);
+  // After each symbol: length_ back to 2^24 or more, a byte at a time. (Tried, callgrind on
+  // autzen_trim: all bytes due in one load, 5% more instructions and as many mispredictions;
+  // the same without a branch on whether any are due, 14% fewer mispredictions but 22% more
+  // instructions; neither faster.)
+  PX_LAZ_INLINE void settle() {
+    if (length_ < kMinLength) {
+      do {
+        value_ = (value_ << 8) | next();
+      } while ((length_ <<= 8) < kMinLength);
+    }
   }
 
   const std::uint8_t* p_ = nullptr;
@@ -213,7 +223,7 @@ class IntegerCoder {
 
 class IntegerDecoder : public IntegerCoder {
  public:
-  std::int32_t decode(ArithmeticDecoder& dec, std::int32_t pred, std::uint32_t context) {
+  PX_LAZ_INLINE std::int32_t decode(ArithmeticDecoder& dec, std::int32_t pred, std::uint32_t context) {
     std::uint32_t real = std::uint32_t(pred) + std::uint32_t(corrector(dec, context));
     if (range_ != 0) {
       if (std::int32_t(real) < 0) real += range_;
@@ -223,7 +233,7 @@ class IntegerDecoder : public IntegerCoder {
   }
 
  private:
-  std::int32_t corrector(ArithmeticDecoder& dec, std::uint32_t context) {
+  PX_LAZ_INLINE std::int32_t corrector(ArithmeticDecoder& dec, std::uint32_t context) {
     k_ = dec.decode_symbol(class_model(context));
     if (k_ == 0) return std::int32_t(dec.decode_bit(corrector0_));
     if (k_ >= 32) return corr_min_;

@@ -10,6 +10,8 @@
 #include <memory>
 #include <string>
 
+#include <tbb/parallel_for.h>
+
 #include "io/laz_codec.h"
 #include "io/laz_encoder.h"
 #include "io/laz_internal.h"
@@ -209,21 +211,30 @@ StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::s
   laz::put<std::uint16_t>(o.vlr, std::uint16_t(items.size() / 3));
   for (std::uint16_t v : items) laz::put(o.vlr, v);
 
-  // The chunks, then the table of their sizes (coded against the previous size).
-  std::vector<std::uint8_t> stream;
-  std::vector<std::uint32_t> sizes;
+  // The chunks (independent: encoded in parallel, each into its own bytes), then the table of
+  // their sizes (coded against the previous size).
   const auto* rec = reinterpret_cast<const std::uint8_t*>(records.data());
-  for (std::uint64_t first = 0; first < count; first += chunk_size) {
-    const std::size_t before = stream.size();
-    const std::uint64_t points = std::min<std::uint64_t>(chunk_size, count - first);
+  const std::size_t chunks = std::size_t((count + chunk_size - 1) / chunk_size);
+  std::vector<std::vector<std::uint8_t>> coded(chunks);
+  tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
+    const std::uint64_t first = std::uint64_t(c) * chunk_size, points = std::min<std::uint64_t>(chunk_size, count - first);
     if (layered)
-      laz::encode_layered_chunk(rec + first * record_length, points, record_length, color, extra, item_version == 4, stream);
-    else laz::encode_chunk(rec + first * record_length, points, record_length, gps, rgb, extra, stream);
-    if (stream.size() - before > 0xFFFFFFFFu) return Status::error("LAZ writer: a chunk of more than 4 GiB");
-    sizes.push_back(std::uint32_t(stream.size() - before));
+      laz::encode_layered_chunk(rec + first * record_length, points, record_length, color, extra, item_version == 4, coded[c]);
+    else laz::encode_chunk(rec + first * record_length, points, record_length, gps, rgb, extra, coded[c]);
+  });
+  std::vector<std::uint32_t> sizes;
+  std::uint64_t stream = 0;
+  for (const std::vector<std::uint8_t>& c : coded) {
+    if (c.size() > 0xFFFFFFFFu) return Status::error("LAZ writer: a chunk of more than 4 GiB");
+    sizes.push_back(std::uint32_t(c.size()));
+    stream += c.size();
   }
-  laz::put<std::int64_t>(o.points, std::int64_t(data_offset + 8 + stream.size()));
-  o.points.insert(o.points.end(), stream.begin(), stream.end());
+  laz::put<std::int64_t>(o.points, std::int64_t(data_offset + 8 + stream));
+  o.points.reserve(std::size_t(stream) + 8 * chunks + 64);
+  for (std::vector<std::uint8_t>& c : coded) {
+    o.points.insert(o.points.end(), c.begin(), c.end());
+    std::vector<std::uint8_t>().swap(c);
+  }
   laz::put<std::uint32_t>(o.points, 0);
   laz::put<std::uint32_t>(o.points, std::uint32_t(sizes.size()));
   if (!sizes.empty()) {

@@ -8,6 +8,7 @@ endfunction()
 
 set(PX_BENCH_LIBS px_io)
 px_bench(px_io_bench io_bench.cpp)             # the readers
+target_compile_definitions(px_io_bench PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
 set(PX_BENCH_LIBS px_lod px_render px_scene px_io TBB::tbb)
 px_bench(px_lod_bench lod_bench.cpp)           # level-of-detail builders
 set(PX_BENCH_LIBS px_splat px_warp px_interleave px_scene)

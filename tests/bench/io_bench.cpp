@@ -15,6 +15,7 @@
 #include "io/draco.h"
 #include "io/file_io.h"
 #include "io/las.h"
+#include "io/las_writer.h"
 #include "io/ply.h"
 
 namespace px {
@@ -166,9 +167,60 @@ void BM_LasFormat3(benchmark::State& state) {
   state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(points));
 }
 
+// LAZ: a real scan of the shared data read, tiled east `tiles` times (each copy shifted by the
+// scan's width) to 10 M points, written by our own LAS writer as LAZ (chunks of 50,000) and
+// decoded by parse_las (chunks in parallel on TBB's threads, as `info` and `render` read it).
+// Made here, never committed. kind 0: autzen_trim.las x 91 (format 3, items v2: POINT10
+// GPSTIME11 RGB12), 10,010,000 points; kind 1: las_with_several_extra_byte_bloc.laz x 15
+// (format 8 read, written as 7, items v3: POINT14 RGB14), 10,465,815 points.
+const std::vector<char>& laz_file(int kind) {
+  static std::vector<char> files[2];
+  std::vector<char>& out = files[kind];
+  if (!out.empty()) return out;
+  const std::string name = kind == 0 ? "/PDAL/test/data/las/autzen_trim.las" : "/PDAL/test/data/laz/las_with_several_extra_byte_bloc.laz";
+  const std::size_t tiles = kind == 0 ? 91 : 15;
+  StatusOr<std::vector<char>> in = read_file(std::string(PX_LAZ_DATA_DIR) + name);
+  if (!in.ok()) return out;
+  StatusOr<PointCloud> one = parse_las(in.value(), name);
+  if (!one.ok()) return out;
+  const PointCloud& a = one.value();
+  PointCloud c = a;
+  const Bounds b = bounds(a);
+  const float width = std::ceil(b.extent()[0] + 1.0f);
+  auto tile = [&](auto& dst, const auto& src) {
+    dst.reserve(src.size() * tiles);
+    for (std::size_t t = 1; t < tiles; ++t) dst.insert(dst.end(), src.begin(), src.end());
+  };
+  tile(c.x, a.x), tile(c.y, a.y), tile(c.z, a.z), tile(c.intensity, a.intensity), tile(c.classification, a.classification);
+  tile(c.class_flags, a.class_flags), tile(c.return_number, a.return_number), tile(c.return_count, a.return_count);
+  tile(c.scan_angle, a.scan_angle), tile(c.gps_time, a.gps_time), tile(c.color16, a.color16), tile(c.color, a.color);
+  for (std::size_t t = 1; t < tiles; ++t)
+    for (std::size_t i = 0; i < a.size(); ++i) c.x[t * a.size() + i] += float(t) * width;
+  LasWriteOptions o;
+  o.compress = true;
+  StatusOr<std::vector<char>> laz = encode_las(c, o, "tiled.laz");
+  if (laz.ok()) out = std::move(laz).value();
+  return out;
+}
+
+void BM_LazDecode10M(benchmark::State& state) {
+  const std::vector<char>& bytes = laz_file(int(state.range(0)));
+  if (bytes.empty()) { state.SkipWithError("the shared LAZ data is missing (../shared/data/laz)"); return; }
+  std::size_t points = 0;
+  for (auto _ : state) {
+    StatusOr<PointCloud> r = parse_las(bytes, "tiled.laz");
+    if (!r.ok()) { state.SkipWithError(r.status().message().c_str()); return; }
+    points = r.value().size();
+    benchmark::DoNotOptimize(r.value().x.data());
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(points));
+  state.counters["file_bytes"] = double(bytes.size());
+}
+
 BENCHMARK(BM_PlyDragonAscii)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DracoDragon)->Arg(11)->Arg(14)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LasFormat3)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LazDecode10M)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PlyDragonBinaryXyz)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlyDragonBinaryXyzRgb)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlySynthetic5MBinaryXyzRgb)->Unit(benchmark::kMillisecond);
