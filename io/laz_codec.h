@@ -245,9 +245,10 @@ class IntegerDecoder : public IntegerCoder {
       c = dec.decode_symbol(corrector_model(k_)) << low_bits;
       c |= dec.read_bits(low_bits);
     }
-    // Back from [0, 2^k) to the two halves of the class.
-    if (c >= (1u << (k_ - 1))) return std::int32_t(c + 1);
-    return std::int32_t(c - ((1u << k_) - 1));
+    // Back from [0, 2^k) to the two halves of the class (a select, not a branch: which half is
+    // a coin toss the predictor missed 1.5 times a point).
+    const std::uint32_t size = 1u << k_, upper = 0u - std::uint32_t(c >= (size >> 1));  // all ones: c + 1
+    return std::int32_t(c - (size - 1) + (size & upper));
   }
 };
 
