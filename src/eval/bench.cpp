@@ -64,7 +64,8 @@ std::string cpu_model() {
 }
 
 StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer, int warmup, int timed,
-                                   const std::function<void(int, int, double)>& progress) {
+                                   const std::function<void(int, int, double)>& progress,
+                                   const std::function<PointPose(int)>& pose) {
   BenchResult b;
   b.rss.every = std::max(1, (timed + 99) / 100);
   const int total = warmup + timed;
@@ -74,8 +75,8 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
     if (!got.ok()) return got.status();
     const PlacedFrame& frame = *got.value();
     const StageTimer* stages = &frame.stages;
-    if (frame.changed || f == 0) {
-      const FrameReport& r = renderer.render(*frame.cloud, frame.changed, &frame.stages);
+    if (frame.changed || f == 0 || pose) {
+      const FrameReport& r = renderer.render(*frame.cloud, frame.changed, &frame.stages, pose ? pose(f) : PointPose{});
       b.points = r.points;
       b.points_splatted = r.points_splatted;
       stages = &r.stages;
@@ -83,7 +84,13 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
     const double ms = ms_since(t0);
     if (f >= warmup) {
       b.frame_ms.push_back(ms);
-      for (const auto& [name, t] : stages->stages()) b.stage_ms[name].push_back(t);
+      double device = 0, host = 0;
+      for (const auto& [name, t] : stages->stages()) {
+        b.stage_ms[name].push_back(t);
+        (device_stage(name) ? device : host) += t;
+      }
+      b.device_ms.push_back(device);
+      b.host_ms.push_back(host);
       // The resident set after the frame's time is taken.
       const int i = f - warmup;
       const double mb = current_rss_mb();

@@ -36,6 +36,11 @@ struct Floor {
 struct BenchResult {
   std::vector<double> frame_ms;                         // each timed frame, source stages included
   std::map<std::string, std::vector<double>> stage_ms;  // each stage's time in each timed frame
+  // Each timed frame's stages summed by where they ran with a backend (a GL frame;
+  // device_stage, frame_backend.h): the device's on its own clock, the host's (the source,
+  // the level of detail, the pose, the selection, the upload, the backend's tables) on the
+  // host's clock around each. (On the CPU every stage is the host's and device_ms is zeros.)
+  std::vector<double> device_ms, host_ms;
   std::size_t points = 0, points_splatted = 0;          // the last rendered frame's
   RssTrack rss;
   double peak_rss_mb = 0;             // the frames' own peak, before the floor's buffers
@@ -46,9 +51,12 @@ struct BenchResult {
 // Renders warmup + frames frames of `frames` with `renderer`, timing each from the source's
 // frame to the finished EIA. A still frame after the first (nothing changed) is not rendered
 // again: that is the shortcut a still scene on a still display takes. progress: after every
-// frame (its number from 1, the total, its milliseconds).
+// frame (its number from 1, the total, its milliseconds). pose (optional): the camera's pose
+// at frame f (splat.h PointPose: a still cloud seen turning, its level of detail kept), every
+// frame rendered under it.
 StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer, int warmup, int timed,
-                                   const std::function<void(int, int, double)>& progress = {});
+                                   const std::function<void(int, int, double)>& progress = {},
+                                   const std::function<PointPose(int)>& pose = {});
 
 Floor measure_floor(std::size_t eia_bytes, std::size_t reference_bytes, std::size_t point_bytes);
 std::string cpu_model();  // /proc/cpuinfo's model name, or "unknown"

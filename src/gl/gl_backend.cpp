@@ -4,6 +4,7 @@
 #include "gl/gl_backend.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <array>
 #include <cstdint>
 #include <initializer_list>
@@ -17,6 +18,7 @@
 #include "gl/program.h"
 #include "gl/resources.h"
 #include "holes/holes.h"
+#include "lod/lod_view.h"
 #include "render/warp_plan.h"
 #include "splat/splat.h"
 
@@ -47,6 +49,13 @@ constexpr std::size_t kMaxItems = std::size_t(1) << 31;
 // every driver allows at least 65,535 workgroups along z.
 constexpr std::size_t kMaxSlots = 65535;
 
+// A view's table for holes.comp and warp_resolve.comp: its slopes from each reference, its index,
+// the order hole filling tries the references in, its column in the batch.
+struct ViewInfo {
+  float dsx[4], dsy[4];
+  std::uint32_t index, order, column, pad;
+};
+
 class GlBackend final : public FrameBackend {
  public:
   explicit GlBackend(std::shared_ptr<GlContext> ctx) : ctx_(std::move(ctx)) {}
@@ -76,6 +85,9 @@ class GlBackend final : public FrameBackend {
     PX_ASSIGN_OR_RETURN(area_split_, compile_builtin("area_split.comp"));
     PX_ASSIGN_OR_RETURN(area_warp_, compile_builtin("area_warp.comp"));
     PX_ASSIGN_OR_RETURN(area_resolve_, compile_builtin("area_resolve.comp"));
+    PX_ASSIGN_OR_RETURN(prepare_, compile_builtin("prepare.comp"));
+    const char* each = std::getenv("PARALLAX_GL_UPLOAD_EACH_FRAME");
+    resident_ok_ = !(each && std::string(each) == "1");
     max_block_ = std::size_t(std::max<std::int64_t>(max_storage_block(), 1 << 20));
     batch_bytes_ = std::min(kBatchBytes, max_block_);
     return ok_status();
@@ -111,6 +123,7 @@ class GlBackend final : public FrameBackend {
   }
 
   const char* name() const override { return "gl"; }
+  std::uint64_t uploaded_point_bytes() const { return uploaded_bytes_; }
   bool supports(const RenderSettings&) const override { return true; }  // (every method, either quality)
 
   std::size_t render_mvr(const FrameJob& job) override {
@@ -129,10 +142,11 @@ class GlBackend final : public FrameBackend {
 
     cameras_.clear();
     for (const ViewId v : views) cameras_.push_back({d.slope_x(v.a), d.slope_y(v.b)});
-    const std::size_t splatted = select_and_upload(points, {}, stages);
+    const std::size_t splatted = select_and_upload(job, {}, stages);
 
     {
       clock_.start();
+      prepare_levels(job);
       const std::size_t per_view = sub_px * 8;  // 64-bit keys, or 32-bit depth + colour
       const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / per_view), views.size(), kMaxSlots});
       keys_.reserve(slots * sub_px * (int64_ ? 8 : 4));
@@ -146,12 +160,14 @@ class GlBackend final : public FrameBackend {
         slopes_.clear();
         ids_.clear();
         std::size_t items = 0, last = first;
-        while (last < views.size() && last - first < slots) {
-          if (items + selections_[last].points() >= kMaxItems && last > first) break;
-          add_segments(last, std::uint32_t(last - first), items);
-          ids_.push_back({views[last].a, views[last].b});
-          ++last;
-        }
+        stages.time("tables", [&] {
+          while (last < views.size() && last - first < slots) {
+            if (items + selections_[last].points() >= kMaxItems && last > first) break;
+            add_segments(last, std::uint32_t(last - first), items);
+            ids_.push_back({views[last].a, views[last].b});
+            ++last;
+          }
+        });
         splat_batch(s, sw, sh, {}, last - first, items);
         resolve_batch(s, Lx, Ly, last - first);
         if (to_eia) interleave_batch(d, last - first);
@@ -216,7 +232,7 @@ class GlBackend final : public FrameBackend {
       ref_slopes_[i].sy = plan.refs[i].sy;
     }
     WarpStats st;
-    st.points_splatted = select_and_upload(points, splat_margin, stages);
+    st.points_splatted = select_and_upload(job, splat_margin, stages);
     // (growing loses a buffer's contents: the previous frame's keep theirs, as they are not
     // this frame's)
     for (GlBuffer* b : {&ref_q_[next], &ref_c_[next]}) b->reserve(n_refs * ref_sub * 4);
@@ -229,6 +245,7 @@ class GlBackend final : public FrameBackend {
     GlBuffer& splat_c = area ? fine_c_ : ref_c_[next];
     for (GlBuffer& b : depth_) b.reserve(std::size_t(d.view_count()) * view_px * 4);
     clock_.start();
+    prepare_levels(job);
     {
       segments_.clear();
       slopes_.clear();
@@ -287,16 +304,18 @@ class GlBackend final : public FrameBackend {
     for (std::size_t c0 = 0; c0 < used; c0 += column_fit) {
       const std::size_t c1 = std::min(used, c0 + column_fit);
       // Horizontal pass: each column's top pair (and bottom pair) of references to the column.
-      jobs_.clear();
-      for (std::size_t c = c0; c < c1; ++c) {
-        const double sx = d.slope_x(columns[c].first);
-        for (std::size_t p = 0; p < (single ? 1u : 2u); ++p) {
-          const std::size_t ra = single ? 0 : pairs[p][0], rb = single ? 0 : pairs[p][1];
-          const PassSources ps = plan.horizontal(sx, p == 0);
-          jobs_.push_back({std::uint32_t(ra * splat_sub), std::uint32_t(rb * splat_sub),
-                           std::uint32_t(((c - c0) * 2 + p) * mid_sub), !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
+      stages.time("tables", [&] {
+        jobs_.clear();
+        for (std::size_t c = c0; c < c1; ++c) {
+          const double sx = d.slope_x(columns[c].first);
+          for (std::size_t p = 0; p < (single ? 1u : 2u); ++p) {
+            const std::size_t ra = single ? 0 : pairs[p][0], rb = single ? 0 : pairs[p][1];
+            const PassSources ps = plan.horizontal(sx, p == 0);
+            jobs_.push_back({std::uint32_t(ra * splat_sub), std::uint32_t(rb * splat_sub),
+                             std::uint32_t(((c - c0) * 2 + p) * mid_sub), !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
+          }
         }
-      }
+      });
       // Every reference row, the margin's too (the vertical pass brings them onto the view),
       // each to the view's width; written transposed: W columns of RH. The area warp's: FW
       // wide rows, then split into two layers of view pixels, transposed.
@@ -314,29 +333,22 @@ class GlBackend final : public FrameBackend {
       for (std::size_t first = 0; first < batch_views_.size(); first += slots) {
         const std::size_t n = std::min(slots, batch_views_.size() - first);
         // Vertical pass: each view from its column's top and bottom intermediate.
-        jobs_.clear();
-        view_info_.clear();
-        ids_.clear();
-        for (std::size_t i = 0; i < n; ++i) {
-          const ViewId v = batch_views_[first + i];
-          const std::size_t column = std::size_t(slot[std::size_t(v.a)]) - c0;
-          const double sx = d.slope_x(v.a), sy = d.slope_y(v.b);
-          const PassSources ps = plan.vertical(sy);
-          jobs_.push_back({std::uint32_t(column * 2 * pair_stride), std::uint32_t((column * 2 + 1) * pair_stride),
-                           std::uint32_t(i * sub), !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
-          ViewInfo info{};
-          for (std::size_t r = 0; r < n_refs; ++r) {
-            info.dsx[r] = float(sx - cameras_[r][0]);
-            info.dsy[r] = float(sy - cameras_[r][1]);
+        stages.time("tables", [&] {
+          jobs_.clear();
+          view_info_.clear();
+          ids_.clear();
+          for (std::size_t i = 0; i < n; ++i) {
+            const ViewId v = batch_views_[first + i];
+            const std::size_t column = std::size_t(slot[std::size_t(v.a)]) - c0;
+            const PassSources ps = plan.vertical(d.slope_y(v.b));
+            jobs_.push_back({std::uint32_t(column * 2 * pair_stride), std::uint32_t((column * 2 + 1) * pair_stride),
+                             std::uint32_t(i * sub), !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
+            ViewInfo info = view_info_of(d, v, n_refs);
+            info.column = std::uint32_t(column);
+            view_info_.push_back(info);
+            ids_.push_back({v.a, v.b});
           }
-          std::array<int, 4> order;
-          const std::size_t k = nearest_references(ref_slopes_, sx, sy, order);
-          for (std::size_t r = 0; r < k; ++r) info.order |= std::uint32_t(order[r]) << (2 * r);
-          info.index = std::uint32_t(v.index(d.views_x()));
-          info.column = std::uint32_t(column);
-          view_info_.push_back(info);
-          ids_.push_back({v.a, v.b});
-        }
+        });
         // (the filled targets are the merge's scratch until hole filling writes them)
         if (area) area_warp_batch(s, g, Lx, Ly, SH, layer_sub, R, float(mv.y), join_fine);
         else run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, W, RH, H, margin.y, unsigned(H), 1, g.join, paper);
@@ -375,6 +387,31 @@ class GlBackend final : public FrameBackend {
   }
 
  private:
+  // View v's slopes from each reference and the order hole filling tries them in
+  // (nearest_references), as holes.comp reads them (its column set by the caller): made for
+  // every view of the grid when the references' slopes are new, then looked up (they depend on
+  // the display alone, not on the frame).
+  ViewInfo view_info_of(const Display& d, ViewId v, std::size_t n_refs) {
+    if (info_cameras_ != cameras_ || view_info_all_.size() != std::size_t(d.view_count())) {
+      info_cameras_ = cameras_;
+      view_info_all_.assign(std::size_t(d.view_count()), ViewInfo{});
+      for (int b = 0; b < d.views_y(); ++b)
+        for (int a = 0; a < d.views_x(); ++a) {
+          const double sx = d.slope_x(a), sy = d.slope_y(b);
+          ViewInfo& info = view_info_all_[ViewId{a, b}.index(d.views_x())];
+          for (std::size_t r = 0; r < n_refs; ++r) {
+            info.dsx[r] = float(sx - cameras_[r][0]);
+            info.dsy[r] = float(sy - cameras_[r][1]);
+          }
+          std::array<int, 4> order;
+          const std::size_t k = nearest_references(ref_slopes_, sx, sy, order);
+          for (std::size_t r = 0; r < k; ++r) info.order |= std::uint32_t(order[r]) << (2 * r);
+          info.index = std::uint32_t(ViewId{a, b}.index(d.views_x()));
+        }
+    }
+    return view_info_all_[v.index(d.views_x())];
+  }
+
   // One warp.comp dispatch over jobs_: a job `lines` lines of m source samples into n target
   // samples (source sample `origin` on the target's first), from the sources (sq, sc) into
   // (oq, oc), source b's warp in (tq, tc) before the merge.
@@ -545,48 +582,157 @@ class GlBackend final : public FrameBackend {
     }
   }
 
-  // Each camera's points (the level of detail's choice runs on the CPU, as for the CPU
-  // backend) into selections_, then every point set one selected uploaded once into the
-  // point buffers. Returns the points selected, summed over the cameras.
-  std::size_t select_and_upload(const ViewPoints& points, Margin margin, StageTimer& stages) {
+  // Each camera's points (the level of detail's choice and culling run on the host, as for
+  // the CPU backend) into selections_, then what the GPU lacks of them uploaded. A level of
+  // detail (job.points a LodViewPoints of a versioned job) is kept on the GPU: its levels'
+  // display-space points uploaded once for a points_version (upload_lod), the levels the
+  // views chose prepared there under the frame's pose (prepare_levels), so a frame of a still
+  // cloud, turned or not, uploads no point. Other points (every point, prepared on the host)
+  // are uploaded when their version or pose is new: every point set a view selected, once.
+  // Returns the points selected, summed over the cameras.
+  std::size_t select_and_upload(const FrameJob& job, Margin margin, StageTimer& stages) {
+    const ViewPoints& points = job.points;
+    const auto* lod = resident_ok_ && job.points_version ? dynamic_cast<const LodViewPoints*>(&points) : nullptr;
+    frame_resident_ = lod != nullptr;
     std::size_t splatted = 0;
     stages.time("select", [&] {
       if (selections_.size() < cameras_.size()) selections_.resize(cameras_.size());
-      tbb::parallel_for(std::size_t(0), cameras_.size(),
-                        [&](std::size_t i) { points.select(cameras_[i][0], cameras_[i][1], margin, selections_[i]); });
+      tbb::parallel_for(std::size_t(0), cameras_.size(), [&](std::size_t i) {
+        if (lod) lod->select_ranges(cameras_[i][0], cameras_[i][1], margin, selections_[i]);
+        else points.select(cameras_[i][0], cameras_[i][1], margin, selections_[i]);
+      });
       for (std::size_t i = 0; i < cameras_.size(); ++i) splatted += selections_[i].points();
     });
     stages.time("upload", [&] {
-      sets_.clear();
-      std::size_t total = 0;
-      for (std::size_t i = 0; i < cameras_.size(); ++i) {
-        const SplatPoints* p = selections_[i].pts;
-        if (!p || std::any_of(sets_.begin(), sets_.end(), [&](const auto& e) { return e.first == p; })) continue;
-        sets_.emplace_back(p, total);
-        total += p->size();
-      }
-      // Not split into several blocks yet: an exhausted resource, one line through main's
-      // handler (the backend cannot go on with this frame).
-      if (total * 4 > max_block_ || total > std::numeric_limits<std::uint32_t>::max())
-        throw std::length_error("GL backend: the frame's " + std::to_string(total) + " selected points (" + mib(total * 4) +
-                                " an attribute) exceed the driver's largest storage block (" + mib(max_block_) +
-                                "); a coarser level of detail splats fewer, the CPU any number");
-      for (auto& b : points_) b.reserve(total * 4);
-      for (const auto& [p, base] : sets_) {
-        const std::vector<float>* arrays[7] = {&p->u0, &p->v0, &p->du, &p->dv, &p->rx, &p->ry, &p->q};
-        for (int k = 0; k < 7; ++k) points_[std::size_t(k)].upload(*arrays[k], base);
-        points_[7].upload(p->color, base);
-      }
+      if (lod) upload_lod(lod->lod(), job.points_version);
+      else upload_selected(job.points_version, job.pose);
     });
     return splatted;
+  }
+
+  // Not split into several blocks yet: an exhausted resource, one line through main's handler
+  // (the backend cannot go on with this frame).
+  void check_points(std::size_t total, const char* what) const {
+    if (total * 4 > max_block_ || total > std::numeric_limits<std::uint32_t>::max())
+      throw std::length_error(std::string("GL backend: the frame's ") + std::to_string(total) + " " + what + " (" +
+                              mib(total * 4) + " an attribute) exceed the driver's largest storage block (" + mib(max_block_) +
+                              "); a coarser level of detail splats fewer, the CPU any number");
+  }
+
+  // Every level of lod (x, y, z, radius into raw_, colour into points_[7]; level l from
+  // resident_.base[l] in each), unless it is already there for this version.
+  void upload_lod(const Lod& lod, std::uint64_t version) {
+    if (resident_.version == version && resident_.lod == &lod) return;
+    std::size_t total = 0;
+    resident_.base.clear();
+    for (const LodLevel& level : lod.levels) {
+      resident_.base.push_back(total);
+      total += level.points.size();
+    }
+    check_points(total, "level-of-detail points");
+    for (auto& b : raw_) b.reserve(total * 4);
+    for (auto& b : points_) b.reserve(total * 4);
+    for (std::size_t l = 0; l < lod.levels.size(); ++l) {
+      const PointCloud& c = lod.levels[l].points;
+      PX_ASSERT(c.radius.size() == c.size() && c.color.size() == c.size());
+      const std::size_t base = resident_.base[l];
+      raw_[0].upload(c.x, base);
+      raw_[1].upload(c.y, base);
+      raw_[2].upload(c.z, base);
+      raw_[3].upload(c.radius, base);
+      points_[7].upload(c.color, base);
+    }
+    uploaded_bytes_ += total * 20;
+    resident_.version = version;
+    resident_.lod = &lod;
+    resident_.prepared.assign(lod.levels.size(), 0);
+    uploaded_version_ = 0;  // (the point buffers no longer hold the other path's upload)
+  }
+
+  // Every point set a camera selected, each once, into the point buffers (sets_: each set's
+  // first index), unless the same sets of the same version under the same pose are there.
+  void upload_selected(std::uint64_t version, const PointPose& pose) {
+    sets_.clear();
+    std::size_t total = 0;
+    for (std::size_t i = 0; i < cameras_.size(); ++i) {
+      const SplatPoints* p = selections_[i].pts;
+      if (!p || std::any_of(sets_.begin(), sets_.end(), [&](const auto& e) { return e.first == p; })) continue;
+      sets_.emplace_back(p, total);
+      total += p->size();
+    }
+    resident_.version = 0;  // (the point buffers no longer hold a resident level of detail)
+    if (resident_ok_ && version && version == uploaded_version_ && pose == uploaded_pose_ && sets_ == uploaded_sets_ &&
+        total == uploaded_total_)
+      return;
+    check_points(total, "selected points");
+    for (auto& b : points_) b.reserve(total * 4);
+    for (const auto& [p, base] : sets_) {
+      const std::vector<float>* arrays[7] = {&p->u0, &p->v0, &p->du, &p->dv, &p->rx, &p->ry, &p->q};
+      for (int k = 0; k < 7; ++k) points_[std::size_t(k)].upload(*arrays[k], base);
+      points_[7].upload(p->color, base);
+    }
+    uploaded_bytes_ += total * 32;
+    uploaded_version_ = version;
+    uploaded_pose_ = pose;
+    uploaded_sets_ = sets_;
+    uploaded_total_ = total;
+  }
+
+  // The resident level of detail's levels this frame's cameras chose, prepared on the GPU
+  // under the job's pose (prepare.comp: prepare_splat_points()'s arithmetic) where they are
+  // not yet: each level once a pose. Timed as the GPU's stage "prepare_levels".
+  void prepare_levels(const FrameJob& job) {
+    if (!frame_resident_) return;
+    const Display& d = job.d;
+    const int supersample = job.points.supersample();
+    if (!(resident_.pose == job.pose) || resident_.supersample != supersample) {
+      std::fill(resident_.prepared.begin(), resident_.prepared.end(), 0);
+      resident_.pose = job.pose;
+      resident_.supersample = supersample;
+    }
+    bool set = false;
+    for (std::size_t i = 0; i < cameras_.size(); ++i) {
+      const ViewSelection& sel = selections_[i];
+      const std::size_t l = std::size_t(sel.level);
+      if (sel.ranges.empty() || resident_.prepared[l]) continue;
+      resident_.prepared[l] = 1;
+      const std::size_t count = resident_.lod->levels[l].points.size();
+      if (count == 0) continue;
+      if (!set) {
+        // prepare_splat_points()'s constants, the same expressions in double.
+        const PointPose& pose = job.pose;
+        const double S = supersample;
+        const double kx = d.lenses_x() * S / d.zpp_width_m();
+        const double ky = d.lenses_y() * S / d.zpp_height_m();
+        const double cx = 0.5 * d.lenses_x() * S - d.tile_x_m() * kx, cy = 0.5 * d.lenses_y() * S + d.tile_y_m() * ky;
+        const double k[2] = {kx, ky}, c[2] = {cx, cy};
+        bind_in_order({&points_[0], &points_[1], &points_[2], &points_[3], &points_[4], &points_[5], &points_[6], &raw_[0],
+                       &raw_[1], &raw_[2], &raw_[3]});
+        prepare_.use();
+        prepare_.set("u_posed", pose.identity() ? 0 : 1);
+        prepare_.set("u_r", std::span<const double>(pose.r));
+        prepare_.set("u_t", std::span<const double>(pose.t));
+        prepare_.set("u_splat_scale", pose.splat_scale);
+        prepare_.set("u_k", std::span<const double>(k));
+        prepare_.set("u_c", std::span<const double>(c));
+        prepare_.set("u_distance", d.viewing_distance_m);
+        prepare_.set("u_near", kNearPlaneM);
+        prepare_.set("u_parallel", d.infinite_distance() ? 1 : 0);
+        set = true;
+      }
+      prepare_.set("u_first", unsigned(resident_.base[l]));
+      prepare_.set("u_count", unsigned(count));
+      dispatch(groups(count, 64), 1, 1);
+    }
+    clock_.mark("prepare_levels");
   }
 
   // Camera i's selected ranges as segments of batch slot `slot`, its slopes after them;
   // items counts the batch's (point, view) items.
   void add_segments(std::size_t i, std::uint32_t slot, std::size_t& items) {
     const ViewSelection& sel = selections_[i];
-    if (sel.pts) {
-      const std::size_t base = base_of(sel.pts);
+    if (frame_resident_ ? !sel.ranges.empty() : sel.pts != nullptr) {
+      const std::size_t base = frame_resident_ ? resident_.base[std::size_t(sel.level)] : base_of(sel.pts);
       for (const auto& [b, e] : sel.ranges)
         if (e > b) {
           segments_.push_back({slot, std::uint32_t(base + b), std::uint32_t(e - b), std::uint32_t(items)});
@@ -665,7 +811,7 @@ class GlBackend final : public FrameBackend {
   std::size_t batch_bytes_ = kBatchBytes, max_block_ = kBatchBytes;
   GlProgram splat_, splat_color_, resolve_, interleave_;
   GlProgram reference_, warp_, holes_, no_holes_, warp_resolve_;
-  GlProgram area_downsample_, area_split_, area_warp_, area_resolve_;
+  GlProgram area_downsample_, area_split_, area_warp_, area_resolve_, prepare_;
   // The warping methods': the references (this frame's and the previous frame's: the two
   // swap when a frame is kept), the horizontal pass's column pairs and their merge scratch,
   // a batch of targets and their filled copies (the vertical pass's merge scratch first),
@@ -682,7 +828,29 @@ class GlBackend final : public FrameBackend {
   GlBuffer fine_q_, fine_c_, layer_q_, layer_c_, area_q_, area_c_, area_scratch_;
   std::vector<std::array<double, 2>> cameras_;  // per frame: the slopes splatted
   std::vector<ReferenceView> ref_slopes_;       // the references' slopes alone (no images), for their order
-  std::array<GlBuffer, 8> points_;
+  std::array<GlBuffer, 8> points_;  // the splat's: u0 v0 du dv rx ry q colour
+  // A level of detail kept on the GPU (select_and_upload): its levels' display-space x, y, z and
+  // radius (raw_; the colour in points_[7]), prepared into points_[0..6] per pose.
+  std::array<GlBuffer, 4> raw_;
+  struct Resident {
+    std::uint64_t version = 0;      // FrameJob::points_version uploaded; 0: none
+    const Lod* lod = nullptr;
+    std::vector<std::size_t> base;  // each level's first point in the buffers
+    std::vector<char> prepared;     // each level, under pose at supersample
+    PointPose pose;
+    int supersample = 0;
+  } resident_;
+  bool frame_resident_ = false;  // this frame's points are resident_'s
+  // PARALLAX_GL_UPLOAD_EACH_FRAME=1 makes this false: the levels prepared on the host and the
+  // selected points uploaded every frame (the path before the hierarchy was kept on the GPU,
+  // for comparing the two on one machine).
+  bool resident_ok_ = true;
+  // What the point buffers hold without a resident level of detail: its version, pose and sets.
+  std::uint64_t uploaded_version_ = 0;
+  PointPose uploaded_pose_;
+  std::vector<std::pair<const SplatPoints*, std::size_t>> uploaded_sets_;
+  std::size_t uploaded_total_ = 0;
+  std::uint64_t uploaded_bytes_ = 0;  // point data written to the GPU, since the backend was made
   GlBuffer segments_buf_, slopes_buf_, keys_, color_, views_, ids_buf_, eia_;
   Rgba8 eia_background_ = 0;
   std::size_t eia_px_ = 0;
@@ -702,12 +870,10 @@ class GlBackend final : public FrameBackend {
     float c2[4], cb[4];
     float q2, qb, lo, hi;
   };
-  struct ViewInfo {  // holes.comp's and warp_resolve.comp's
-    float dsx[4], dsy[4];
-    std::uint32_t index, order, column, pad;
-  };
   std::vector<Job> jobs_;
   std::vector<ViewInfo> view_info_;
+  std::vector<ViewInfo> view_info_all_;               // every view's (view_info_of), for these references:
+  std::vector<std::array<double, 2>> info_cameras_;  // their slopes
   ViewColumns columns_;
   std::vector<ViewId> batch_views_;
 };
@@ -720,6 +886,11 @@ StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContex
   PX_RETURN_IF_ERROR(b->init());
   PX_RETURN_IF_ERROR(b->fits(d, supersample, method));
   return std::unique_ptr<FrameBackend>(std::move(b));
+}
+
+std::uint64_t gl_point_bytes_uploaded(const FrameBackend& backend) {
+  PX_ASSERT(std::string_view(backend.name()) == "gl");
+  return static_cast<const GlBackend&>(backend).uploaded_point_bytes();
 }
 
 StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views, Rgba8 background) {

@@ -2,9 +2,10 @@
 // OpenGL 4.5 compute shaders (shaders/*.comp): MVR's splat, box-filter resolve and interleave,
 // and the warping methods' references, two warp passes (the area warp's at fast quality),
 // hole filling and resolve, by the plan the frontend made (render/warp_plan.h). The frame
-// renderer still builds the level of detail and each view's selection; the backend uploads the
-// points the views select once per frame into persistent buffers, renders batches of views and
-// interleaves them into an EIA that stays on the GPU until read back.
+// renderer still builds the level of detail and makes each view's selection; the backend keeps
+// a level of detail on the GPU (uploaded once, its levels prepared there under each frame's
+// pose), uploads other points only when they change, renders batches of views and interleaves
+// them into an EIA that stays on the GPU until read back.
 //
 // The splat's fast path is chosen at creation from the context: one 64-bit depth|colour
 // atomicMin pass where GL_NV_shader_atomic_int64 exists, else a 32-bit depth atomicMin pass
@@ -12,6 +13,7 @@
 // colour" result.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 
 #include "core/image.h"
@@ -33,6 +35,12 @@ namespace px {
 // frame's hole filling) within that block.
 StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample,
                                                         Method method = Method::Mvr);
+
+// The bytes of point data `backend` (made by make_gl_backend) has written to the GPU since it
+// was made: a level of detail's levels once, other points when their version or pose is new
+// (FrameJob::points_version). For the test that a still cloud's frames upload none after the
+// first.
+std::uint64_t gl_point_bytes_uploaded(const FrameBackend& backend);
 
 // The interleave stage alone: every view of `views` (the whole grid) under its lenses on the
 // GPU, the margin `background`, read back (the same shader render_mvr runs; for its test).

@@ -36,6 +36,10 @@ void GlProgram::set(const char* name, float v) const { glProgramUniform1f(id_, u
 void GlProgram::set(const char* name, int x, int y) const { glProgramUniform2i(id_, uniform(name), x, y); }
 void GlProgram::set(const char* name, float x, float y) const { glProgramUniform2f(id_, uniform(name), x, y); }
 void GlProgram::set(const char* name, const std::array<int, 4>& v) const { glProgramUniform4iv(id_, uniform(name), 1, v.data()); }
+void GlProgram::set(const char* name, double v) const { glProgramUniform1d(id_, uniform(name), v); }
+void GlProgram::set(const char* name, std::span<const double> v) const {
+  glProgramUniform1dv(id_, uniform(name), GLsizei(v.size()), v.data());
+}
 
 namespace {
 

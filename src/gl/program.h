@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -26,14 +27,16 @@ class GlProgram {
   // The location of a uniform; a name the program lacks is a bug (aborts).
   int uniform(const char* name) const;
   // Sets uniform `name` (glProgramUniform*: the program need not be in use) of the GLSL type
-  // int, uint, float, ivec2, vec2 or ivec4. Any other C++ type does not compile (no silent
-  // conversion picks another glProgramUniform).
+  // int, uint, float, ivec2, vec2, ivec4, double or an array of double. Any other C++ type
+  // does not compile (no silent conversion picks another glProgramUniform).
   void set(const char* name, int v) const;
   void set(const char* name, unsigned v) const;
   void set(const char* name, float v) const;
   void set(const char* name, int x, int y) const;
   void set(const char* name, float x, float y) const;
   void set(const char* name, const std::array<int, 4>& v) const;
+  void set(const char* name, double v) const;
+  void set(const char* name, std::span<const double> v) const;  // double name[v.size()]
   template <typename T>
   void set(const char* name, T v) const = delete;
 

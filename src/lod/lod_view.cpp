@@ -125,11 +125,15 @@ const SplatPoints& LodViewPoints::prepared(int level) const {
 }
 
 void LodViewPoints::select(double sx, double sy, Margin margin, ViewSelection& out) const {
+  select_ranges(sx, sy, margin, out);
+  if (!out.ranges.empty()) out.pts = &prepared(out.level);  // (nothing in view: no level needs preparing)
+}
+
+void LodViewPoints::select_ranges(double sx, double sy, Margin margin, ViewSelection& out) const {
   out.clear();
   const Choice c = choose(sx, sy, margin);
   out.level = c.level;
-  if (c.points == 0) return;  // nothing in view: no level needs preparing
-  out.pts = &prepared(c.level);
+  if (c.points == 0) return;
   const LodLevel& lv = lod_.levels[std::size_t(c.level)];
   for (std::size_t k = 0; k < lod_.chunk_count(); ++k) {
     if (!visible(k, c.level, float(sx), float(sy), margin)) continue;

@@ -85,6 +85,12 @@ class LodViewPoints final : public ViewPoints {
     std::size_t points = 0;
   };
   Choice choose(double sx, double sy, Margin margin = {}) const;
+  // select()'s level and ranges without preparing the level (out.pts stays null): for a
+  // backend that keeps the hierarchy on its device and prepares its levels there (the GL
+  // backend: docs/gpu.md). Thread-safe.
+  void select_ranges(double sx, double sy, Margin margin, ViewSelection& out) const;
+  const Lod& lod() const { return lod_; }
+  const PointPose& pose() const { return pose_; }
 
  private:
   struct ChunkReach;  // a chunk's subpixel extent as a function of the camera slope

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <span>
@@ -27,10 +28,10 @@ namespace px {
 
 // The stages a backend runs on its device, each timed on the device's clock (gl/resources.h
 // GpuStageClock: timestamp queries): with a backend, a frame's other stages (the source's,
-// "lod", "select", "upload", "interleave") are the CPU's. bench sums these as the device's
+// "lod", "pose", "select", "upload", "tables", "interleave") are the host's. bench sums these as the device's
 // time a frame.
 inline bool device_stage(std::string_view stage) {
-  for (std::string_view s : {"splat", "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve"})
+  for (std::string_view s : {"prepare_levels", "splat", "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve"})
     if (stage == s) return true;
   return false;
 }
@@ -55,6 +56,12 @@ struct FrameJob {
   const WarpPlan* plan = nullptr;
   bool use_previous = false;
   bool keep = false;
+  // Which points these are, whatever the pose: the same nonzero version as an earlier job's
+  // means the same cloud (or level of detail), so a backend may keep what it uploaded of it
+  // and apply only a new pose (0: never the same). pose: how the camera sees them (splat.h;
+  // job.points was prepared, or a level of detail's levels are to be, under it).
+  std::uint64_t points_version = 0;
+  PointPose pose;
 };
 
 class FrameBackend {

@@ -49,7 +49,8 @@ void FramePoints::set_pose(const PointCloud& cloud, const PointPose& pose, Stage
   pose_ = pose;
   view_points_.reset();  // (before what it points to is replaced)
   if (lod_) {
-    view_points_ = std::make_unique<LodViewPoints>(*lod_, d_, supersample_, view_, pose);
+    // (the chunks' reach under the pose: the host's work a frame of a turned still cloud)
+    timer.time("pose", [&] { view_points_ = std::make_unique<LodViewPoints>(*lod_, d_, supersample_, view_, pose); });
     return;
   }
   all_ = timer.time("prepare", [&] { return prepare_splat_points(cloud, d_, supersample_, false, pose); });

@@ -29,6 +29,7 @@ struct FrameRenderer::Impl {
   bool depth_on_device = false;  // and newer view depths than prev.depth
   ViewSet views;
   FrameReport report;
+  std::uint64_t points_version = 0;  // one more for each new FramePoints (a backend's FrameJob::points_version)
 
   // The frame's points, built again only when they changed; prepared again when the pose did.
   void prepare(const PointCloud& cloud, bool changed, const PointPose& pose) {
@@ -38,6 +39,7 @@ struct FrameRenderer::Impl {
     }
     points.reset();  // before the builder rebuilds what it points to
     points = std::make_unique<FramePoints>(cloud, d, settings.supersample, settings.lod, report.stages, &lod_builder, pose);
+    ++points_version;
   }
 
   void start(const PointCloud& cloud, bool changed, const StageTimer* source_stages, const PointPose& pose = {}) {
@@ -80,6 +82,7 @@ const FrameReport& FrameRenderer::render(const Lod& lod, std::size_t input_point
   if (!m.points || m.points->lod() != &lod) {
     m.points.reset();
     m.points = std::make_unique<FramePoints>(lod, m.d, m.settings.supersample, m.settings.lod);
+    ++m.points_version;
   }
   m.report.points = input_points;
   m.report.lod = &lod;
@@ -102,7 +105,8 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
     const ColorSink sink = std::ref(keep);
     const ColorSink* kept = m.keep_views ? &sink : nullptr;
     FrameJob job{.points = m.points->points(), .d = d, .settings = s, .views = m.all_views, .to_eia = true, .sink = kept,
-                 .stages = m.report.stages, .progress = m.progress};
+                 .stages = m.report.stages, .progress = m.progress, .points_version = m.points_version,
+                 .pose = m.points->pose()};
     if (!warps(s.method)) {
       m.report.points_splatted = m.backend->render_mvr(job);
     } else {
@@ -163,7 +167,8 @@ const FrameReport& FrameRenderer::render_views(const PointCloud& cloud, std::spa
       warps(m.settings.method) ? std::optional<WarpPlan>(plan_warp(points, m.d, m.settings)) : std::nullopt;
   if (m.backend) {
     const FrameJob job{.points = points, .d = m.d, .settings = m.settings, .views = views, .sink = &sink, .stages = m.report.stages,
-                       .progress = m.progress, .plan = plan ? &*plan : nullptr};
+                       .progress = m.progress, .plan = plan ? &*plan : nullptr, .points_version = m.points_version,
+                       .pose = m.points->pose()};
     if (!plan) {
       m.report.points_splatted = m.backend->render_mvr(job);
     } else {

@@ -156,13 +156,14 @@ TEST(GlProgram, EveryBuiltInShaderCompilesInEvery32BitVariant) {
   const auto ctx = context();
   ASSERT_NE(ctx, nullptr);
   for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp", "reference.comp", "warp.comp", "holes.comp", "warp_resolve.comp",
-                           "area_downsample.comp", "area_split.comp", "area_warp.comp", "area_resolve.comp"})
+                           "area_downsample.comp", "area_split.comp", "area_warp.comp", "area_resolve.comp", "prepare.comp"})
     ASSERT_NE(compute_shader_source(name), nullptr) << name;
   EXPECT_EQ(compute_shader_source("nothing.comp"), nullptr);
   for (const auto& [name, defines] : std::vector<std::pair<std::string, std::vector<std::string>>>{
            {"splat.comp", {"DEPTH_PASS"}}, {"splat.comp", {"COLOR_PASS"}}, {"resolve.comp", {}}, {"interleave.comp", {}},
            {"reference.comp", {}}, {"warp.comp", {}}, {"holes.comp", {}}, {"holes.comp", {"NO_HOLES"}}, {"warp_resolve.comp", {}},
-           {"area_downsample.comp", {}}, {"area_split.comp", {}}, {"area_warp.comp", {}}, {"area_resolve.comp", {}}}) {
+           {"area_downsample.comp", {}}, {"area_split.comp", {}}, {"area_warp.comp", {}}, {"area_resolve.comp", {}},
+           {"prepare.comp", {}}}) {
     const auto p = compile_builtin(name, defines);
     EXPECT_TRUE(p.ok()) << name << ": " << p.status().message();
   }
@@ -240,6 +241,47 @@ struct Comparison {
   std::size_t depths_differ = 0;  // view pixels whose depth for the next frame differs
 };
 
+// One frame both renderers rendered, compared into out: splatted and holes are the CPU's
+// report's (taken before the GPU rendered), rg the GPU's.
+void compare_rendered(FrameRenderer& cpu, FrameRenderer& gpu, std::size_t splatted, const std::optional<HoleStats>& holes,
+                      const FrameReport& rg, const Display& d, const RenderSettings& s, Comparison& out) {
+  EXPECT_EQ(rg.points_splatted, splatted);
+  EXPECT_GT(rg.stages.ms(warps(s.method) ? "warp_vertical" : "splat"), 0.0);
+  EXPECT_EQ(rg.holes.has_value(), holes.has_value());
+  if (holes && rg.holes) {
+    const HoleStats& a = *holes;
+    const HoleStats& b = *rg.holes;
+    const bool equal = a.holes == b.holes && a.from_previous == b.from_previous && a.from_side == b.from_side &&
+                       a.background == b.background && a.copied == b.copied;
+    if (!equal)
+      std::printf("holes cpu %zu/%zu/%zu/%zu/%zu gl %zu/%zu/%zu/%zu/%zu\n", a.holes, a.from_previous, a.from_side, a.background,
+                  a.copied, b.holes, b.from_previous, b.from_side, b.background, b.copied);
+    out.holes_equal = out.holes_equal && equal;
+    out.from_previous += b.from_previous;
+  }
+  for (int b = 0; b < d.views_y(); ++b)
+    for (int a = 0; a < d.views_x(); ++a) {
+      const auto x = cpu.views().view({a, b}), y = gpu.views().view({a, b});
+      const double v = ssim(luma(x), luma(y), d.lenses_x(), d.lenses_y());
+      out.worst = std::min(out.worst, v);
+      out.identical += std::equal(x.begin(), x.end(), y.begin());
+      ++out.views;
+    }
+  if (warps(s.method)) {
+    // Every view's depth, which the next frame's hole filling reads.
+    const std::span<const float> a = cpu.view_depths(), b = gpu.view_depths();
+    EXPECT_EQ(a.size(), b.size());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
+      differ += std::bit_cast<std::uint32_t>(a[i]) != std::bit_cast<std::uint32_t>(b[i]) && !(std::isnan(a[i]) && std::isnan(b[i]));
+    out.depths_differ += differ;
+  }
+  // The GPU's EIA is the CPU's interleave of the GPU's own views: its interleave and
+  // margin exact whatever the splat's last bits.
+  const Image<Rgba8> expect = interleave(d, gpu.views(), s.background);
+  out.eia_equal_where_views_are = out.eia_equal_where_views_are && expect.data == gpu.eia().data;
+}
+
 Comparison compare_frames(const std::vector<PointCloud>& frames, const Display& d, const RenderSettings& s) {
   Comparison out;
   auto backend = make_gl_backend(context(), d, s.supersample, s.method);
@@ -250,42 +292,30 @@ Comparison compare_frames(const std::vector<PointCloud>& frames, const Display& 
     const FrameReport& rc = cpu.render(c);
     const std::size_t splatted = rc.points_splatted;
     const std::optional<HoleStats> holes = rc.holes;
-    const FrameReport& rg = gpu.render(c);
-    EXPECT_EQ(rg.points_splatted, splatted);
-    EXPECT_GT(rg.stages.ms(warps(s.method) ? "warp_vertical" : "splat"), 0.0);
-    EXPECT_EQ(rg.holes.has_value(), holes.has_value());
-    if (holes && rg.holes) {
-      const HoleStats& a = *holes;
-      const HoleStats& b = *rg.holes;
-      const bool equal = a.holes == b.holes && a.from_previous == b.from_previous && a.from_side == b.from_side &&
-                         a.background == b.background && a.copied == b.copied;
-      if (!equal)
-        std::printf("holes cpu %zu/%zu/%zu/%zu/%zu gl %zu/%zu/%zu/%zu/%zu\n", a.holes, a.from_previous, a.from_side, a.background,
-                    a.copied, b.holes, b.from_previous, b.from_side, b.background, b.copied);
-      out.holes_equal = out.holes_equal && equal;
-      out.from_previous += b.from_previous;
-    }
-    for (int b = 0; b < d.views_y(); ++b)
-      for (int a = 0; a < d.views_x(); ++a) {
-        const auto x = cpu.views().view({a, b}), y = gpu.views().view({a, b});
-        const double v = ssim(luma(x), luma(y), d.lenses_x(), d.lenses_y());
-        out.worst = std::min(out.worst, v);
-        out.identical += std::equal(x.begin(), x.end(), y.begin());
-        ++out.views;
-      }
-    if (warps(s.method)) {
-      // Every view's depth, which the next frame's hole filling reads.
-      const std::span<const float> a = cpu.view_depths(), b = gpu.view_depths();
-      EXPECT_EQ(a.size(), b.size());
-      std::size_t differ = 0;
-      for (std::size_t i = 0; i < std::min(a.size(), b.size()); ++i)
-        differ += std::bit_cast<std::uint32_t>(a[i]) != std::bit_cast<std::uint32_t>(b[i]) && !(std::isnan(a[i]) && std::isnan(b[i]));
-      out.depths_differ += differ;
-    }
-    // The GPU's EIA is the CPU's interleave of the GPU's own views: its interleave and
-    // margin exact whatever the splat's last bits.
-    const Image<Rgba8> expect = interleave(d, gpu.views(), s.background);
-    out.eia_equal_where_views_are = out.eia_equal_where_views_are && expect.data == gpu.eia().data;
+    compare_rendered(cpu, gpu, splatted, holes, gpu.render(c), d, s, out);
+  }
+  return out;
+}
+
+// One still cloud seen under each pose in turn (the camera moving; a frame after the first
+// does not change the points), on both backends; uploads: the GL backend's bytes of point
+// data uploaded by each frame (gl_point_bytes_uploaded).
+Comparison compare_posed(const PointCloud& c, const std::vector<PointPose>& poses, const Display& d, const RenderSettings& s,
+                         std::vector<std::uint64_t>& uploads) {
+  Comparison out;
+  auto backend = make_gl_backend(context(), d, s.supersample, s.method);
+  EXPECT_TRUE(backend.ok()) << backend.status().message();
+  if (!backend.ok()) return out;
+  const FrameBackend* gl = backend.value().get();
+  FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());
+  std::uint64_t before = 0;
+  for (std::size_t f = 0; f < poses.size(); ++f) {
+    const FrameReport& rc = cpu.render(c, f == 0, nullptr, poses[f]);
+    const std::size_t splatted = rc.points_splatted;
+    const std::optional<HoleStats> holes = rc.holes;
+    compare_rendered(cpu, gpu, splatted, holes, gpu.render(c, f == 0, nullptr, poses[f]), d, s, out);
+    uploads.push_back(gl_point_bytes_uploaded(*gl) - before);
+    before = gl_point_bytes_uploaded(*gl);
   }
   return out;
 }
@@ -389,6 +419,55 @@ TEST(GlMvr, DragonMatchesTheCpu) {
   PointCloud c;
   ASSERT_NO_FATAL_FAILURE(load_dragon(d, c));
   expect_close(compare_frames({c}, d, mvr_settings(true)), "dragon, level of detail");
+}
+
+// The camera turning about a still cloud (bench --turn-camera, the window's orbit: splat.h
+// PointPose): the level of detail is built once and uploaded once, its levels prepared on the
+// GPU under each pose (prepare.comp), so a frame after the first uploads no point at all, and
+// every view is still the CPU's bit for bit (which prepares the levels on the host).
+std::vector<PointPose> turning_poses() {
+  std::vector<PointPose> poses(4);
+  for (std::size_t f = 1; f < poses.size(); ++f) {
+    const double a = 4.0 * double(f) * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
+    poses[f].r = {c, 0, s, 0, 1, 0, -s, 0, c};
+  }
+  poses[3].t = {0.002, -0.001, 0.004};  // and moved, nearer the viewer, with larger splats
+  poses[3].splat_scale = 1.25;
+  return poses;
+}
+
+TEST(GlStill, ATurnedCloudsLevelOfDetailIsUploadedOnceAndMatchesTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c;
+  ASSERT_NO_FATAL_FAILURE(load_dragon(d, c));
+  for (const Method m : {Method::Mvr, Method::Mdibr}) {
+    RenderSettings s = mvr_settings(true);
+    s.method = m;
+    std::vector<std::uint64_t> uploads;
+    const Comparison cmp = compare_posed(c, turning_poses(), d, s, uploads);
+    expect_close(cmp, m == Method::Mvr ? "dragon turned, mvr" : "dragon turned, mdibr");
+    ASSERT_EQ(uploads.size(), 4u);
+    // The first frame: every level's x, y, z, radius and colour (20 bytes a point).
+    EXPECT_GE(uploads[0], 20u * c.size());
+    for (std::size_t f = 1; f < uploads.size(); ++f) EXPECT_EQ(uploads[f], 0u) << "frame " << f;
+  }
+}
+
+// Without a level of detail the points are prepared on the host (the pose changes them), so
+// they are uploaded when the pose is new, and not again for the same still cloud and pose.
+TEST(GlStill, EveryPointIsUploadedOnlyWhenThePoseIsNew) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  std::vector<PointPose> poses = turning_poses();
+  poses.insert(poses.begin() + 1, poses[0]);  // the first pose twice
+  std::vector<std::uint64_t> uploads;
+  const PointCloud c = planes(true);
+  expect_close(compare_posed(c, poses, d, mvr_settings(false), uploads), "occlusion turned, every point");
+  ASSERT_EQ(uploads.size(), 5u);
+  EXPECT_EQ(uploads[0], 32u * c.size());  // all 8 arrays of every point (none culled)
+  EXPECT_EQ(uploads[1], 0u);
+  for (std::size_t f = 2; f < uploads.size(); ++f) EXPECT_GT(uploads[f], 0u) << "frame " << f;
 }
 
 TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {

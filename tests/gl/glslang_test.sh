@@ -40,6 +40,7 @@ variants=(
   "area_split.comp"
   "area_warp.comp"
   "area_resolve.comp"
+  "prepare.comp"
 )
 
 for v in "${variants[@]}"; do

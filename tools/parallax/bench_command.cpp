@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <thread>
 
@@ -24,7 +25,7 @@ struct BenchArgs {
   JsonOut json;
   int frames = 30, warmup = 3;
   double turn_deg = 0.2;
-  bool still = false, quiet = false, turn_given = false;
+  bool still = false, quiet = false, turn_given = false, turn_camera = false;
   std::vector<int> threads;  // empty: the machine's
 };
 
@@ -32,22 +33,38 @@ int run_bench(const BenchArgs& args) {
   PX_ASSIGN_OR_FAIL(const Display d, load_display(args.display));
   const Method method = args.render.method;
   if (args.still && args.turn_given) return fail("--turn turns a still file; --still keeps it still: not both");
+  if (args.still && args.turn_camera) return fail("--turn-camera turns the camera; --still keeps it still: not both");
   // The backend before the input is read (it needs only the method and the supersample).
   const BackendFactory backends = backend_factory(args.render.backend, d);
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, backends(frame_settings(args.render, false).render));
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
-  if (source->animated() && (args.still || args.turn_given))
-    return fail(std::string(args.still ? "--still" : "--turn") + ": " + source->describe() +
+  if (source->animated() && (args.still || args.turn_given || args.turn_camera))
+    return fail(std::string(args.still ? "--still" : args.turn_camera ? "--turn-camera" : "--turn") + ": " + source->describe() +
                 " has frames of its own (they are benched as they come); it is for a still file");
   // A file sequence has frames of its own; a still file is turned (unless --still); the
   // default scene animates.
-  const std::optional<double> turn = args.still || source->animated() ? std::nullopt : std::optional<double>(args.turn_deg);
+  // --turn-camera: the points stay (a still cloud, its level of detail built once) and the
+  // camera turns about them (a pose, as the window's orbit).
+  const bool camera = args.turn_camera && !source->animated();
+  const std::optional<double> turn =
+      args.still || camera || source->animated() ? std::nullopt : std::optional<double>(args.turn_deg);
   const FrameSettings fs = frame_settings(args.render, *source, turn);
   const RenderSettings& settings = fs.render;
   FramePlacer placer(*source, d, fs.placer);
   const std::string motion = source->animated() ? "animated scene"
+                             : camera           ? "the camera turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
                              : !args.still      ? "turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
                                                 : "still";
+  // The camera's pose at frame f: the points turned by f x turn_deg about the display's
+  // vertical axis, as --turn turns them (FramePlacer), applied as the camera's motion.
+  std::function<PointPose(int)> pose;
+  if (camera)
+    pose = [deg = args.turn_deg](int f) {
+      const double a = deg * double(f) * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
+      PointPose p;
+      p.r = {c, 0, s, 0, 1, 0, -s, 0, c};
+      return p;
+    };
   if (!args.quiet)
     std::fprintf(stderr, "parallax bench: %d warm-up + %d timed frames, %s, %s (%s)\n", args.warmup, args.frames, method_name(method),
                  source->describe().c_str(), motion.c_str());
@@ -66,7 +83,7 @@ int run_bench(const BenchArgs& args) {
     FrameRenderer renderer(d, settings, false, std::move(backend));
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
       if (tty) std::fprintf(stderr, "\rframe %d / %d (%d threads): %.1f ms   %s", f, total, n, ms, f == total ? "\n" : "");
-    }));
+    }, pose));
     if (const Lod* lod = renderer.report().lod) lod_report = lod_json(settings.lod, shape_of(*lod));  // the builder used, its levels
     if (!args.save_eia.empty() && n == counts.back())  // the last frame of the last run
       if (const Status s = write_png(args.save_eia, renderer.eia()); !s.ok()) return fail(s.message());
@@ -99,19 +116,19 @@ int run_bench(const BenchArgs& args) {
   j["stages"] = st;
   j["stages_p10_p90"] = spread;
   // With a backend: its device's time a frame (the stages it runs, on its clock), and what that
-  // alone would allow; the rest of a frame is the CPU's (the source, the level of detail, the
-  // selection, the upload).
-  std::vector<double> device_ms;
-  if (args.render.backend != Backend::Cpu)
-    for (std::size_t f = 0; f < b.frame_ms.size(); ++f) {
-      double sum = 0;
-      for (const auto& [name, v] : b.stage_ms)
-        if (device_stage(name) && f < v.size()) sum += v[f];
-      device_ms.push_back(sum);
-    }
-  const double device_med = device_ms.empty() ? 0.0 : median(device_ms);
-  j["device_ms_median"] = device_ms.empty() ? nlohmann::json() : nlohmann::json(device_med);
+  // alone would allow; and the host's own work a frame (its stages on the host's clock: the
+  // source, the level of detail, the pose, the selection, the upload, the backend's tables),
+  // each stage listed with the side it ran on.
+  const bool on_device = args.render.backend != Backend::Cpu;
+  const double device_med = on_device ? median(b.device_ms) : 0.0, host_med = on_device ? median(b.host_ms) : 0.0;
+  j["device_ms_median"] = on_device ? nlohmann::json(device_med) : nlohmann::json();
   j["device_fps"] = device_med > 0 ? nlohmann::json(1000.0 / device_med) : nlohmann::json();
+  j["host_ms_median"] = on_device ? nlohmann::json(host_med) : nlohmann::json();
+  j["host_ms_p10_p90"] = on_device ? nlohmann::json({percentile(b.host_ms, 0.1), percentile(b.host_ms, 0.9)}) : nlohmann::json();
+  nlohmann::json host_st = nlohmann::json::object(), device_st = nlohmann::json::object();
+  for (const auto& [name, v] : b.stage_ms) (on_device && device_stage(name) ? device_st : host_st)[name] = median(v);
+  j["stages_host"] = host_st;
+  j["stages_device"] = on_device ? device_st : nlohmann::json();
   j["points"] = b.points;
   j["points_splatted"] = b.points_splatted;
   j["peak_rss_mb"] = b.peak_rss_mb;
@@ -129,10 +146,21 @@ int run_bench(const BenchArgs& args) {
                 j["fps"].get<double>(), b.floor.ms, j["frame_over_floor"].get<double>(), b.points, b.points_splatted, b.peak_rss_mb);
     std::printf("resident memory: %.0f MB after the first timed frame, %.0f MB after the last (%d frames)\n", b.rss.first, b.rss.last,
                 args.frames);
-    if (device_med > 0)
-      std::printf("on the device (%s): %.2f ms median per frame = %.1f fps; the CPU's stages the rest (%.2f ms)\n", backend_name(args.render.backend),
-                  device_med, 1000.0 / device_med, med - device_med);
-    for (const auto& [name, v] : b.stage_ms) std::printf("  %-16s %9.2f ms\n", name.c_str(), median(v));
+    if (on_device) {
+      // (the frame's time in neither: what no stage timed, the median of each frame's)
+      std::vector<double> rest;
+      for (std::size_t f = 0; f < b.frame_ms.size(); ++f) rest.push_back(b.frame_ms[f] - b.device_ms[f] - b.host_ms[f]);
+      std::printf("on the device (%s): %.2f ms median per frame = %.1f fps; on the host: %.2f ms median (p10 %.2f, p90 %.2f); "
+                  "in no stage: %.2f ms\n", backend_name(args.render.backend), device_med, device_med > 0 ? 1000.0 / device_med : 0.0,
+                  host_med, percentile(b.host_ms, 0.1), percentile(b.host_ms, 0.9), median(rest));
+      for (const bool device : {false, true}) {
+        std::printf("  %s:\n", device ? "on the device" : "on the host");
+        for (const auto& [name, v] : b.stage_ms)
+          if (device_stage(name) == device) std::printf("    %-16s %9.3f ms\n", name.c_str(), median(v));
+      }
+    } else {
+      for (const auto& [name, v] : b.stage_ms) std::printf("  %-16s %9.2f ms\n", name.c_str(), median(v));
+    }
   }
   return 0;
 }
@@ -150,6 +178,9 @@ Run add_bench(CLI::App& app) {
   cmd->add_option("--warmup", args->warmup, "Untimed frames first")->check(CLI::Range(0, 1000))->capture_default_str();
   CLI::Option* turn = cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
       ->check(CLI::Range(-45.0, 45.0))->capture_default_str();
+  cmd->add_flag("--turn-camera", args->turn_camera,
+                "A still file's turn (--turn) moves the camera, not the points: the cloud and its level of detail stay as built "
+                "once, each frame seen under a new pose");
   cmd->add_flag("--still", args->still, "A still file stays still: frames after the first re-splat nothing (the shortcut timed)");
   cmd->add_option("--threads", args->threads,
                   "Thread counts, comma-separated: the bench runs once for each, in this order (default: the machine's)")
