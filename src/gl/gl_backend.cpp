@@ -593,6 +593,7 @@ class GlBackend final : public FrameBackend {
   std::size_t select_and_upload(const FrameJob& job, Margin margin, StageTimer& stages) {
     const ViewPoints& points = job.points;
     const auto* lod = resident_ok_ && job.points_version ? dynamic_cast<const LodViewPoints*>(&points) : nullptr;
+    if (lod && !fits_whole(lod->lod())) lod = nullptr;  // (then the levels the views chose, prepared on the host)
     frame_resident_ = lod != nullptr;
     std::size_t splatted = 0;
     stages.time("select", [&] {
@@ -604,10 +605,18 @@ class GlBackend final : public FrameBackend {
       for (std::size_t i = 0; i < cameras_.size(); ++i) splatted += selections_[i].points();
     });
     stages.time("upload", [&] {
-      if (lod) upload_lod(lod->lod(), job.points_version);
+      if (lod) upload_lod(lod->lod(), job.points_version, !job.settings.lod.per_frame);
       else upload_selected(job.points_version, job.pose);
     });
     return splatted;
+  }
+
+  // Whether every level of lod fits one storage block an array (a large scan's hierarchy may
+  // not, where the levels its views choose do).
+  bool fits_whole(const Lod& lod) const {
+    std::size_t total = 0;
+    for (const LodLevel& level : lod.levels) total += level.points.size();
+    return total * 4 <= max_block_ && total <= std::numeric_limits<std::uint32_t>::max();
   }
 
   // Not split into several blocks yet: an exhausted resource, one line through main's handler
@@ -619,20 +628,30 @@ class GlBackend final : public FrameBackend {
                               "); a coarser level of detail splats fewer, the CPU any number");
   }
 
-  // Every level of lod (x, y, z, radius into raw_, colour into points_[7]; level l from
-  // resident_.base[l] in each), unless it is already there for this version.
-  void upload_lod(const Lod& lod, std::uint64_t version) {
-    if (resident_.version == version && resident_.lod == &lod) return;
-    std::size_t total = 0;
-    resident_.base.clear();
-    for (const LodLevel& level : lod.levels) {
-      resident_.base.push_back(total);
-      total += level.points.size();
+  // The levels of lod (x, y, z, radius into raw_, colour into points_[7]; level l from
+  // resident_.base[l] in each) that are not there yet for this version: whole (a still
+  // cloud's hierarchy, built once: every level on its first frame, none after), or only those
+  // the cameras chose (points that change every frame: no level uploaded that no view splats).
+  void upload_lod(const Lod& lod, std::uint64_t version, bool whole) {
+    if (resident_.version != version || resident_.lod != &lod) {
+      std::size_t total = 0;
+      resident_.base.clear();
+      for (const LodLevel& level : lod.levels) {
+        resident_.base.push_back(total);
+        total += level.points.size();
+      }
+      check_points(total, "level-of-detail points");
+      for (auto& b : raw_) b.reserve(total * 4);
+      for (auto& b : points_) b.reserve(total * 4);
+      resident_.version = version;
+      resident_.lod = &lod;
+      resident_.uploaded.assign(lod.levels.size(), 0);
+      resident_.prepared.assign(lod.levels.size(), 0);
+      uploaded_version_ = 0;  // (the point buffers no longer hold the other path's upload)
     }
-    check_points(total, "level-of-detail points");
-    for (auto& b : raw_) b.reserve(total * 4);
-    for (auto& b : points_) b.reserve(total * 4);
-    for (std::size_t l = 0; l < lod.levels.size(); ++l) {
+    const auto upload = [&](std::size_t l) {
+      if (resident_.uploaded[l]) return;
+      resident_.uploaded[l] = 1;
       const PointCloud& c = lod.levels[l].points;
       PX_ASSERT(c.radius.size() == c.size() && c.color.size() == c.size());
       const std::size_t base = resident_.base[l];
@@ -641,12 +660,14 @@ class GlBackend final : public FrameBackend {
       raw_[2].upload(c.z, base);
       raw_[3].upload(c.radius, base);
       points_[7].upload(c.color, base);
+      uploaded_bytes_ += c.size() * 20;
+    };
+    if (whole) {
+      for (std::size_t l = 0; l < lod.levels.size(); ++l) upload(l);
+    } else {
+      for (std::size_t i = 0; i < cameras_.size(); ++i)
+        if (!selections_[i].ranges.empty()) upload(std::size_t(selections_[i].level));
     }
-    uploaded_bytes_ += total * 20;
-    resident_.version = version;
-    resident_.lod = &lod;
-    resident_.prepared.assign(lod.levels.size(), 0);
-    uploaded_version_ = 0;  // (the point buffers no longer hold the other path's upload)
   }
 
   // Every point set a camera selected, each once, into the point buffers (sets_: each set's
@@ -836,6 +857,7 @@ class GlBackend final : public FrameBackend {
     std::uint64_t version = 0;      // FrameJob::points_version uploaded; 0: none
     const Lod* lod = nullptr;
     std::vector<std::size_t> base;  // each level's first point in the buffers
+    std::vector<char> uploaded;     // each level
     std::vector<char> prepared;     // each level, under pose at supersample
     PointPose pose;
     int supersample = 0;

@@ -21,6 +21,7 @@
 #include "gl/shaders.h"
 #include "interleave/interleave.h"
 #include "io/ply.h"
+#include "lod/lod_view.h"
 #include "render/frame_renderer.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"
@@ -468,6 +469,49 @@ TEST(GlStill, EveryPointIsUploadedOnlyWhenThePoseIsNew) {
   EXPECT_EQ(uploads[0], 32u * c.size());  // all 8 arrays of every point (none culled)
   EXPECT_EQ(uploads[1], 0u);
   for (std::size_t f = 2; f < uploads.size(); ++f) EXPECT_GT(uploads[f], 0u) << "frame " << f;
+}
+
+// Points that change every frame (the animated scene: per-frame levels, only those the display
+// shows): each frame's level of detail is new, and only the levels its views chose are
+// uploaded, as display-space points (20 bytes a point), prepared on the GPU.
+TEST(GlStill, MovingPointsUploadOnlyTheLevelsTheViewsChose) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  RenderSettings s = mvr_settings(true);
+  s.lod.per_frame = true;
+  s.lod.method = LodMethod::Sort;
+  auto backend = make_gl_backend(context(), d, s.supersample, s.method);
+  ASSERT_TRUE(backend.ok()) << backend.status().message();
+  const FrameBackend* gl = backend.value().get();
+  FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());
+  Comparison cmp;
+  std::uint64_t before = 0;
+  for (const PointCloud& c : default_frames(d, 30000)) {
+    const FrameReport& rc = cpu.render(c);
+    const std::size_t splatted = rc.points_splatted;
+    const FrameReport& rg = gpu.render(c);
+    compare_rendered(cpu, gpu, splatted, std::nullopt, rg, d, s, cmp);
+    ASSERT_NE(rg.lod, nullptr);
+    // The levels some view chose (LodViewPoints::choose, as select_ranges chooses).
+    const LodViewPoints view(*rg.lod, d, s.supersample, s.lod.view);
+    std::vector<char> chosen(rg.lod->levels.size(), 0);
+    for (int b = 0; b < d.views_y(); ++b)
+      for (int a = 0; a < d.views_x(); ++a) {
+        const LodViewPoints::Choice ch = view.choose(d.slope_x(a), d.slope_y(b));
+        if (ch.points > 0) chosen[std::size_t(ch.level)] = 1;
+      }
+    std::uint64_t expect = 0, all = 0;
+    for (std::size_t l = 0; l < chosen.size(); ++l) {
+      all += 20 * rg.lod->levels[l].points.size();
+      if (chosen[l]) expect += 20 * rg.lod->levels[l].points.size();
+    }
+    const std::uint64_t got = gl_point_bytes_uploaded(*gl) - before;
+    before = gl_point_bytes_uploaded(*gl);
+    EXPECT_EQ(got, expect);
+    std::printf("moving points: %zu levels, %llu bytes uploaded of %llu\n", chosen.size(), (unsigned long long)got,
+                (unsigned long long)all);
+  }
+  expect_close(cmp, "default scene, per-frame levels");
 }
 
 TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {
