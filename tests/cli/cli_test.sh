@@ -528,7 +528,7 @@ exits_0 "bench"
 for key in frame_ms_median fps floor_ms stages points_splatted peak_rss_mb peak_rss_mb_with_floor threads machine; do
   check "bench JSON has $key" grep -q "\"$key\"" "$work/bench.json"
 done
-check "bench JSON on the cpu: no device time" python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not (j['device_ms_median'] is None and j['device_fps'] is None))" "$work/bench.json"
+check "bench JSON on the cpu: no device time" python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not (j['device_ms_median'] is None and j['device_fps'] is None and j['host_ms_median'] is None and j['stages_device'] is None))" "$work/bench.json"
 "$px" bench --display "$work/small.json" --frames 2 --warmup 0 --threads 1,2 --json "$work/threads.json" --quiet 2>"$work/stderr"
 exits_0 "bench --threads 1,2"
 check "bench --threads 1,2 reports both counts" python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not ([t['threads'] for t in j['by_threads']] == [1, 2] and j['threads'] == 2 and all(t['frame_ms_median'] > 0 for t in j['by_threads'])))" "$work/threads.json"
@@ -1023,6 +1023,20 @@ one_line "quilt --backend (MVR on the CPU)" "not expected: .*--backend"
 one_line "bench --still on the animated default scene" "--still: .* has frames of its own"
 "$px" bench --display "$work/small.json" --input "$work/sheet.ply" --still --turn 1 --frames 1 --quiet 2>"$work/stderr"
 one_line "bench --still with --turn" "--turn turns a still file; --still keeps it still"
+"$px" bench --display "$work/small.json" --input "$work/sheet.ply" --still --turn-camera --frames 1 --quiet 2>"$work/stderr"
+one_line "bench --still with --turn-camera" "--turn-camera turns the camera; --still keeps it still"
+"$px" bench --display "$work/small.json" --scene-points 5000 --turn-camera --frames 1 --quiet 2>"$work/stderr"
+one_line "bench --turn-camera on the animated default scene" "--turn-camera: .* has frames of its own"
+# The camera turning about a still file on the GL backend: the host's part of the frame from its
+# own stages, the levels prepared on the GPU, and the pictures the CPU backend's.
+"$px" bench --backend gl --display "$work/small.json" --input "$work/sheet.ply" --turn-camera --quality high --frames 3 --warmup 1 --quiet \
+  --json "$work/gl_camera_bench.json" --save-eia "$work/gl_camera.png" 2>"$work/stderr"
+exits_0 "bench --backend gl --turn-camera"
+check "bench --backend gl --turn-camera: host_ms_median the host's stages, prepare_levels on the GPU's clock, the camera turned" \
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); h=j['stages_host']; d=j['stages_device']; sys.exit(not (j['host_ms_median'] > 0 and j['host_ms_median'] + j['device_ms_median'] <= 1.05 * j['frame_ms_median'] and {'pose','select','upload','tables'} <= set(h) and {'prepare_levels','references','warp_vertical'} <= set(d) and 'camera turned' in j['motion']))" "$work/gl_camera_bench.json"
+"$px" bench --display "$work/small.json" --input "$work/sheet.ply" --turn-camera --quality high --frames 3 --warmup 1 --quiet --save-eia "$work/cpu_camera.png" 2>"$work/stderr"
+exits_0 "bench --turn-camera (the CPU backend)"
+check "bench --turn-camera: the GL backend's last EIA is the CPU's" cmp -s "$work/cpu_camera.png" "$work/gl_camera.png"
 "$px" serve --lod-tolerance 0.5 --frames 1 --quiet 2>"$work/stderr"
 one_line "serve --lod-tolerance without --display" "--lod-tolerance: the display-aware level of detail, only with --display"
 expect_error lod_cache_knn "--lod-cache: not with --radii knn" render --input "$work/sheet.ply" --lod-cache "$work/lodcache3" --radii knn
