@@ -368,12 +368,14 @@ TEST(LasWrite, TheCrsVlrsAndTheGpsTimeKindAreKept) {
 }
 
 // The oracle (npm laz-perf, ../shared/checks/laz_oracle.cjs) reads each LAZ file we write to
-// the records of the same cloud written uncompressed. It needs node and laz-perf@0.0.7
-// (NODE_PATH, else /tmp/lp/node_modules as ../shared/checks/README.md sets it up).
+// the records of the same cloud written uncompressed. It needs node and laz-perf@0.0.7, which
+// tools/fetch-data.sh installs into .cache/npm (NODE_PATH, if set, is used instead); without
+// them the test fails, naming that script.
 TEST(LasWrite, TheOracleReadsOurLazToOurRecords) {
-  std::string node_path = std::getenv("NODE_PATH") ? std::getenv("NODE_PATH") : "/tmp/lp/node_modules";
-  if (std::system("node --version >/dev/null 2>&1") != 0 || !std::filesystem::exists(node_path + "/laz-perf"))
-    GTEST_SKIP() << "node or npm laz-perf missing (" << node_path << "/laz-perf): see ../shared/checks/README.md";
+  const std::string node_path = std::getenv("NODE_PATH") ? std::getenv("NODE_PATH") : PX_LAZ_PERF_MODULES;
+  ASSERT_EQ(std::system("node --version >/dev/null 2>&1"), 0) << "node is missing: tools/install-deps.sh installs it (with npm)";
+  ASSERT_TRUE(std::filesystem::exists(node_path + "/laz-perf"))
+      << node_path << "/laz-perf is missing: run tools/fetch-data.sh (it installs npm laz-perf@0.0.7 there, test-only)";
   const std::string dir = temp_dir();
   std::vector<std::pair<PointCloud, std::string>> clouds;
   for (const char* path : {"laz-perf/cpp/test/raw-sets/point10.las", "laz-perf/cpp/test/raw-sets/point-time.las",
