@@ -24,7 +24,8 @@ px_test(holes_test holes/holes_test.cpp)
 set(PX_TEST_LIBS px_splat px_scene)
 px_test(splat_test splat/splat_test.cpp)
 set(PX_TEST_LIBS px_render px_scene px_io px_eval TBB::tbb)
-px_test(render_test render/mvr_test.cpp render/mdibr_test.cpp render/dragon_test.cpp render/frame_renderer_test.cpp)
+px_test(render_test render/mvr_test.cpp render/mdibr_test.cpp render/dragon_test.cpp render/frame_renderer_test.cpp
+        render/prr_test.cpp)
 # Its own program: it replaces operator new to count allocations (malloc inside, free in
 # its operator delete, which GCC's -Wmismatched-new-delete misreads once inlined).
 px_test(stream_test render/stream_test.cpp)

@@ -99,7 +99,8 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
   const int S = renderer.settings().supersample;
   const std::size_t refs = reference_count(renderer.settings().method);
   const std::size_t ref_bytes = refs * std::size_t(d.lenses_x() * S) * std::size_t(d.lenses_y() * S) * 8;
-  const std::size_t per = warps(renderer.settings().method) ? refs : std::size_t(d.view_count());
+  const Method method = renderer.settings().method;
+  const std::size_t per = warps(method) ? refs : method == Method::Prr ? 1 : std::size_t(d.view_count());  // (PRR bins once)
   const std::size_t point_bytes = b.points_splatted / std::max<std::size_t>(1, per) * 32;
   b.peak_rss_mb = peak_rss_mb();
   b.floor = measure_floor(renderer.eia().data.size() * sizeof(Rgba8), ref_bytes, point_bytes);

@@ -75,8 +75,7 @@ std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, WarpQualit
   const WarpQuality other = plain == WarpQuality::Fast ? WarpQuality::High : WarpQuality::Fast;
   bool both = false;
   for (const EvalMethod& m : methods) {  // views/mvr_A_B.png is the ground truth's: MVR with the LOD is "mvr-lod"
-    const bool w = warps(m.method);
-    add(w ? eval_method_name(m, plain) : "mvr-lod", m, w ? ref_scale : truth_supersample, false);
+    add(m.method != Method::Mvr ? eval_method_name(m, plain) : "mvr-lod", m, m.method != Method::Mvr ? ref_scale : truth_supersample, false);
     both |= m.method == Method::Mdibr && m.quality == other;
   }
   for (int s : scales) {

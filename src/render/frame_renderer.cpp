@@ -8,6 +8,7 @@
 
 #include "render/frame_points.h"
 #include "render/mdibr.h"
+#include "render/prr.h"
 
 namespace px {
 
@@ -21,6 +22,7 @@ struct FrameRenderer::Impl {
   std::unique_ptr<FramePoints> points;
   MvrWorkspace mvr;
   WarpWorkspace warp;
+  PrrWorkspace prr;  // the voxel-pixel table, kept while the display and the depth range allow
   PreviousFrame prev, next;
   std::unique_ptr<FrameBackend> backend;
   bool backend_prev = false;  // the backend keeps a previous frame to fill holes from
@@ -55,6 +57,7 @@ FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, b
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   PX_ASSERT(!backend || backend->supports(settings));
+  PX_ASSERT(!backend || settings.method != Method::Prr);  // (the CPU's alone)
   m.backend = std::move(backend);
   m.d = d;
   m.settings = settings;
@@ -133,7 +136,11 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
     if (m.keep_views) std::copy(color.begin(), color.end(), m.views.view(v).begin());
   };
   // (sinks by reference: a std::function holding the lambda itself would allocate every frame)
-  if (!warps(s.method)) {
+  if (s.method == Method::Prr) {
+    m.report.points_splatted = render_prr_eia(m.points->points(), d, s, {}, m.eia, m.report.stages, m.prr).points;
+    if (m.keep_views)
+      for (const ViewId v : m.all_views) extract_view(d, m.eia, v, m.views.view(v));
+  } else if (!warps(s.method)) {
     m.report.points_splatted = m.report.stages.time(
         "splat", [&] { return render_mvr_views(m.points->points(), d, s, m.all_views, std::ref(write_view), &m.mvr, m.progress); });
   } else {
@@ -171,6 +178,8 @@ const FrameReport& FrameRenderer::render_views(const PointCloud& cloud, std::spa
       m.report.holes = st.holes;
       m.report.points_splatted = st.points_splatted;
     }
+  } else if (m.settings.method == Method::Prr) {
+    m.report.points_splatted = render_prr_views(points, m.d, m.settings, {}, views, sink, m.report.stages, m.prr).points;
   } else if (!plan) {
     m.report.points_splatted = m.report.stages.time(
         "splat", [&] { return render_mvr_views(points, m.d, m.settings, views, sink, &m.mvr, m.progress); });

@@ -35,10 +35,11 @@ namespace px {
 // from it with the same keys.
 struct FrameReport {
   std::size_t points = 0;           // in the frame's cloud
-  std::size_t points_splatted = 0;  // summed over the views (MVR) or the references (warping)
+  std::size_t points_splatted = 0;  // summed over the views (MVR) or the references (warping); PRR: binned once
   // The stages that made the frame's points (as the caller passed them), then the
-  // renderer's: "lod" or "prepare", "interleave", then "splat" (MVR) or "references",
-  // "warp_horizontal", "warp_vertical", "fill_holes", "resolve" (warping methods).
+  // renderer's: "lod" or "prepare", "interleave", then "splat" (MVR), "references",
+  // "warp_horizontal", "warp_vertical", "fill_holes", "resolve" (warping methods), or "table"
+  // (when it is built), "voxels", "retrace" (PRR).
   StageTimer stages;
   std::optional<HoleStats> holes;  // the warping methods'
   const Lod* lod = nullptr;        // the level of detail splatted (null: every point); until the next frame

@@ -10,6 +10,7 @@ const char* method_name(Method m) {
     case Method::MdibrNoHoles: return "mdibr-noholes";
     case Method::Dibr: return "dibr";
     case Method::MdibrPaper: return "mdibr-paper";
+    case Method::Prr: return "prr";
   }
   return "?";
 }
@@ -35,7 +36,7 @@ std::optional<WarpQuality> parse_quality(const std::string& name) {
 }
 
 std::size_t reference_count(Method m) {
-  return m == Method::Mvr ? 0 : m == Method::Dibr ? 1 : 4;
+  return !warps(m) ? 0 : m == Method::Dibr ? 1 : 4;
 }
 
 }  // namespace px

@@ -244,7 +244,7 @@ TEST(LiveRenderer, SettingsKeysCycleTheMethodAndScaleTheTolerance) {
     s = settings_after_key(s, GLFW_KEY_M).value();
     seen.push_back(s.method);
   }
-  EXPECT_EQ(seen, (std::vector<Method>{Method::Mdibr, Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper, Method::Mvr}));
+  EXPECT_EQ(seen, (std::vector<Method>{Method::Mdibr, Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper, Method::Prr, Method::Mvr}));
   EXPECT_FALSE(s.lod.enabled);  // M leaves the level of detail alone
   s = settings_after_key(s, GLFW_KEY_RIGHT_BRACKET).value();
   EXPECT_TRUE(s.lod.enabled);  // [ and ] turn it on

@@ -16,6 +16,7 @@ std::shared_ptr<GlContext>& gl_context() {
 BackendFactory backend_factory(Backend b, const Display& d, GlContextUse use) {
   if (b == Backend::Cpu) return [](const RenderSettings&) { return StatusOr<std::unique_ptr<FrameBackend>>(std::unique_ptr<FrameBackend>()); };
   return [d, use](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
+    if (s.method == Method::Prr) return Status::error("--backend gl --method prr: prr runs on the cpu backend only");
     std::shared_ptr<GlContext> ctx;
     if (use == GlContextUse::kPerBackend) {
       PX_ASSIGN_OR_RETURN(ctx, GlContext::create());

@@ -130,7 +130,7 @@ Run add_eval(CLI::App& app) {
   cmd->add_option("--methods", args->methods,
                   "Comma-separated: mvr (with the level of detail; the ground truth always splats every point), mdibr, "
                   "mdibr-noholes, dibr, mdibr-paper (a warping method at --quality); NAME-high or NAME-fast at that quality "
-                  "(render --help)")->capture_default_str();
+                  "(render --help); prr (point retracing through the display's voxels)")->capture_default_str();
   cmd->add_option("--sweep", args->sweep, "Reference scales for MDIBR's speed/quality sweep (empty: none)")->capture_default_str();
   cmd->add_option("--truth-supersample", args->truth_supersample,
                   "The ground truth (MVR over every point, per-point radii): S x S subsamples per pixel")

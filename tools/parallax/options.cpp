@@ -145,7 +145,8 @@ void add_render_options(CLI::App* cmd, RenderOptions& o, unsigned groups) {
     for (const Method m : kMethods) names.emplace_back(method_name(m), m);
     add_enum_option(cmd, "--method", o.method, names,
                     "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 "
-                    "reference), mdibr-paper (floor shifts, no joining)");
+                    "reference), mdibr-paper (floor shifts, no joining), prr (point retracing: the points binned into the display's "
+                    "voxels, each voxel's EIA pixels from a table made once per display; cpu backend)");
   }
   if (groups & kBackendOption)
     add_enum_option<Backend>(cmd, "--backend", o.backend, {{"cpu", Backend::Cpu}, {"gl", Backend::Gl}},

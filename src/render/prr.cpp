@@ -1,0 +1,415 @@
+#include "render/prr.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_for.h>
+
+#include "interleave/interleave.h"
+#include "splat/splat.h"
+
+namespace px {
+namespace {
+
+// A pixel's key while a frame is written: the voxel's depth slab in the alpha byte, its colour
+// below, so that the nearest slab wins by an unsigned min (and, within a slab, the smaller
+// colour: no write order changes the result). kEmpty: nothing lit it (slabs stop at 253).
+constexpr std::uint32_t kEmpty = 0xffffffffu;
+static_assert(kPrrMaxSlabs <= 254);
+
+// An occupied voxel: its column (k nu + i) and row (k nv + j) in the table, and its key.
+struct Voxel {
+  std::uint32_t column = 0, row = 0, key = 0;
+};
+
+// A run of EIA columns a voxel column lights: [x, x + n).
+struct Run {
+  std::int32_t x = 0, n = 0;
+};
+
+// What a voxel accumulates from its points.
+struct Accum {
+  std::uint64_t nearest = ~std::uint64_t(0);  // depth_key(q) << 32 | colour, the smallest
+  std::uint32_t r = 0, g = 0, b = 0, n = 0;
+  std::uint32_t cell = 0;
+};
+
+double view_px_per_m_x(const Display& d) { return d.lenses_x() / d.zpp_width_m(); }
+double view_px_per_m_y(const Display& d) { return d.lenses_y() / d.zpp_height_m(); }
+
+bool same_display(const Display& a, const Display& b) {
+  return a.panel_px_x == b.panel_px_x && a.panel_px_y == b.panel_px_y && a.lens_px_x == b.lens_px_x &&
+         a.lens_px_y == b.lens_px_y && a.fov_deg == b.fov_deg && a.viewing_distance_m == b.viewing_distance_m &&
+         a.panel_width_m == b.panel_width_m && a.tile == b.tile;
+}
+
+// Whether grid `outer` holds every voxel of `inner` (same steps, on the same lattice).
+bool holds(const PrrGrid& outer, const PrrGrid& inner) {
+  if (outer.h != inner.h || outer.dq != inner.dq) return false;
+  const double eps = 1e-9;
+  return outer.u_origin <= inner.u_origin + eps && outer.v_origin <= inner.v_origin + eps &&
+         outer.q_origin <= inner.q_origin + eps * outer.dq &&
+         outer.u_origin + outer.nu * outer.h >= inner.u_origin + inner.nu * inner.h - eps &&
+         outer.v_origin + outer.nv * outer.h >= inner.v_origin + inner.nv * inner.h - eps &&
+         outer.q_origin + outer.nk * outer.dq >= inner.q_origin + inner.nk * inner.dq - eps * outer.dq;
+}
+
+// The smallest grid on the same lattice that holds both.
+PrrGrid grid_union(const PrrGrid& a, const PrrGrid& b) {
+  PrrGrid g = a;
+  const double u0 = std::min(a.u_origin, b.u_origin), v0 = std::min(a.v_origin, b.v_origin),
+               q0 = std::min(a.q_origin, b.q_origin);
+  const double u1 = std::max(a.u_origin + a.nu * a.h, b.u_origin + b.nu * b.h);
+  const double v1 = std::max(a.v_origin + a.nv * a.h, b.v_origin + b.nv * b.h);
+  const double q1 = std::max(a.q_origin + a.nk * a.dq, b.q_origin + b.nk * b.dq);
+  g.u_origin = u0;
+  g.v_origin = v0;
+  g.q_origin = q0;
+  g.nu = int(std::lround((u1 - u0) / a.h));
+  g.nv = int(std::lround((v1 - v0) / a.h));
+  g.nk = int(std::lround((q1 - q0) / a.dq));
+  return g;
+}
+
+}  // namespace
+
+PrrGrid prr_grid(const Display& d, double voxel_px, double q_min, double q_max) {
+  PX_ASSERT(voxel_px > 0);
+  PrrGrid g;
+  g.h = voxel_px;
+  if (!(q_min <= q_max) || !std::isfinite(q_min) || !std::isfinite(q_max)) q_min = q_max = 0;
+  const double kx = view_px_per_m_x(d), ky = view_px_per_m_y(d);
+  const double sx = std::fabs(d.slope_x(0)), sy = std::fabs(d.slope_y(0));  // the outermost views
+  // Every shift s dq k at most h; a single view (no shift) takes the whole range as one slab.
+  const double shift_per_m = std::max(sx * kx, sy * ky);
+  double dq = shift_per_m > 0 ? g.h / shift_per_m : std::max(q_max - q_min, 1e-3) * 2.0;
+  const auto slabs = [&] { return std::floor(q_max / dq) - std::floor(q_min / dq) + 1; };
+  while (slabs() > kPrrMaxSlabs) dq *= 2;  // (a deep range: coarser slabs, on a lattice still)
+  g.dq = dq;
+  const double k0 = std::floor(q_min / dq);
+  g.nk = int(slabs());
+  g.q_origin = k0 * dq;
+  // The farthest any voxel moves from its slope-0 place across the viewing zone, view pixels,
+  // and one voxel more: what any view can show lies within the frame widened by it.
+  const double q_far = std::max(std::fabs(g.q_origin), std::fabs(g.q_origin + g.nk * dq));
+  const double mx = q_far * sx * kx + g.h, my = q_far * sy * ky + g.h;
+  const double i0 = std::floor(-mx / g.h), i1 = std::ceil((d.lenses_x() + mx) / g.h);
+  const double j0 = std::floor(-my / g.h), j1 = std::ceil((d.lenses_y() + my) / g.h);
+  g.u_origin = i0 * g.h;
+  g.v_origin = j0 * g.h;
+  g.nu = int(i1 - i0);
+  g.nv = int(j1 - j0);
+  return g;
+}
+
+PrrSpan prr_columns(const Display& d, const PrrGrid& g, int i, int k, int a) {
+  const double q = g.q_origin + (k + 0.5) * g.dq;
+  const double u = g.u_origin + (i + 0.5) * g.h + d.slope_x(a) * q * view_px_per_m_x(d);
+  // Pixel l's centre l + 0.5 in [u - h/2, u + h/2).
+  const double lo = std::ceil(u - 0.5 * g.h - 0.5), hi = std::ceil(u + 0.5 * g.h - 0.5);
+  const double n = d.lenses_x();
+  return {std::int16_t(std::clamp(lo, 0.0, n)), std::int16_t(std::clamp(hi, 0.0, n))};
+}
+
+PrrSpan prr_rows(const Display& d, const PrrGrid& g, int j, int k, int b) {
+  const double q = g.q_origin + (k + 0.5) * g.dq;
+  const double v = g.v_origin + (j + 0.5) * g.h - d.slope_y(b) * q * view_px_per_m_y(d);
+  const double lo = std::ceil(v - 0.5 * g.h - 0.5), hi = std::ceil(v + 0.5 * g.h - 0.5);
+  const double n = d.lenses_y();
+  return {std::int16_t(std::clamp(lo, 0.0, n)), std::int16_t(std::clamp(hi, 0.0, n))};
+}
+
+struct PrrWorkspace::Impl {
+  // The table, for display `d` at S x S subsamples a view pixel: the voxels of `fine`, the same
+  // display with S x the lenses (its views are the subsampled views), and grid `grid`:
+  Display d, fine;
+  int S = 1;
+  PrrGrid grid;
+  bool built = false;
+  std::size_t builds = 0;
+  std::vector<PrrSpan> columns;  // [(k nu + i) nx + a]: the lens columns voxel column (i, k) lights in view column a
+  std::vector<PrrSpan> rows;     // [b (nk nv) + (k nv + j)]: the lens rows voxel row (j, k) lights in view row b
+  std::vector<Run> runs;         // per voxel column, the EIA columns it lights, ascending
+  std::vector<std::uint32_t> run_begin;  // voxel column c's runs: [run_begin[c], run_begin[c + 1])
+  // The frame's voxels:
+  std::vector<std::int32_t> slot;  // per cell of the grid: its Accum, or -1 (reset after each frame)
+  std::vector<Accum> accum;
+  std::vector<Voxel> voxels;
+  tbb::enumerable_thread_specific<std::vector<Rgba8>> keys;   // a task's subsampled EIA rows, or view
+  tbb::enumerable_thread_specific<std::vector<Rgba8>> color;  // a view, box-filtered
+  ViewSelection selection;
+  Image<Rgba8> eia;  // render_prr_views' EIA, when the panel is small enough to write whole
+
+  void build(const Display& display, int subsamples, const Display& fine_display, const PrrGrid& g, StageTimer& timer) {
+    timer.time("table", [&] {
+      const Display& f = fine_display;  // (the table's pixels: the subsampled display's)
+      grid = g;
+      const int nx = f.views_x(), ny = f.views_y(), rx = f.lens_px_x;
+      const std::size_t ncol = std::size_t(g.nk) * g.nu, nrow = std::size_t(g.nk) * g.nv;
+      columns.resize(ncol * nx);
+      rows.resize(nrow * ny);
+      tbb::parallel_for(std::size_t(0), ncol, [&](std::size_t c) {
+        const int k = int(c / g.nu), i = int(c % g.nu);
+        for (int a = 0; a < nx; ++a) columns[c * nx + a] = prr_columns(f, g, i, k, a);
+      });
+      tbb::parallel_for(std::size_t(0), nrow, [&](std::size_t r) {
+        const int k = int(r / g.nv), j = int(r % g.nv);
+        for (int b = 0; b < ny; ++b) rows[std::size_t(b) * nrow + r] = prr_rows(f, g, j, k, b);
+      });
+      // The EIA columns of each voxel column: pixel x = l r_x + r_x - 1 - a (display.h), merged
+      // into runs (the views of one lens are adjacent pixels).
+      runs.clear();
+      run_begin.assign(ncol + 1, 0);
+      std::vector<std::int32_t> xs;
+      for (std::size_t c = 0; c < ncol; ++c) {
+        xs.clear();
+        for (int a = 0; a < nx; ++a) {
+          const PrrSpan s = columns[c * nx + a];
+          for (int l = s.lo; l < s.hi; ++l) xs.push_back(l * rx + rx - 1 - a);
+        }
+        std::sort(xs.begin(), xs.end());
+        for (std::size_t t = 0; t < xs.size();) {
+          std::size_t e = t + 1;
+          while (e < xs.size() && xs[e] == xs[e - 1] + 1) ++e;
+          runs.push_back({xs[t], std::int32_t(e - t)});
+          t = e;
+        }
+        run_begin[c + 1] = std::uint32_t(runs.size());
+      }
+      slot.assign(std::size_t(g.nk) * g.nv * g.nu, -1);
+      d = display;
+      fine = fine_display;
+      S = subsamples;
+      built = true;
+      ++builds;
+    });
+  }
+
+  // The grid the frame needs, the cached one when it holds it (a new one, grown to hold
+  // the cached one too where it can, otherwise).
+  void prepare(const ViewPoints& points, const Display& display, int subsamples, double voxel_px, StageTimer& timer) {
+    PX_ASSERT(subsamples >= 1);
+    const bool same = built && S == subsamples && same_display(d, display);
+    const Display f = same ? fine : subsampled(display, subsamples);
+    const auto [q_min, q_max] = points.depth_range();
+    const PrrGrid need = prr_grid(f, voxel_px, q_min, q_max);
+    if (same && holds(grid, need)) return;
+    PrrGrid g = need;
+    if (same && grid.h == need.h && grid.dq == need.dq) {
+      const PrrGrid both = grid_union(grid, need);
+      if (both.nk <= kPrrMaxSlabs) g = both;
+    }
+    build(display, subsamples, f, g, timer);
+  }
+
+  // The display whose views are d's at S x S subsamples a pixel: S x the lenses on the same
+  // lens array (display.h with_view_size).
+  static Display subsampled(const Display& display, int subsamples) {
+    if (subsamples == 1) return display;
+    StatusOr<Display> f = with_view_size(display, display.lenses_x() * subsamples, display.lenses_y() * subsamples);
+    PX_ASSERT(f.ok());
+    return f.value();
+  }
+
+  // Bins the points the views can show into the grid's voxels, one key each.
+  std::size_t bin(const ViewPoints& points, const PrrOptions& options, StageTimer& timer) {
+    return timer.time("voxels", [&] {
+      const PrrGrid& g = grid;
+      // Grid units are the subsampled display's pixels, S a view pixel; the points' are R.
+      const double R = points.supersample();
+      const int lx = fine.lenses_x(), ly = fine.lenses_y();
+      const Margin margin{int(std::ceil(std::max(-g.u_origin, g.u_origin + g.nu * g.h - lx) * R / S)),
+                          int(std::ceil(std::max(-g.v_origin, g.v_origin + g.nv * g.h - ly) * R / S))};
+      points.select(0.0, 0.0, margin, selection);
+      accum.clear();
+      std::size_t binned = 0;
+      if (selection.pts) {
+        const SplatPoints& p = *selection.pts;
+        const double inv_s = S / R, inv_h = 1.0 / g.h, inv_dq = 1.0 / g.dq;
+        for (const auto& [begin, end] : selection.ranges)
+          for (std::size_t t = begin; t < end; ++t) {
+            const double fi = std::floor((p.u0[t] * inv_s - g.u_origin) * inv_h);
+            const double fj = std::floor((p.v0[t] * inv_s - g.v_origin) * inv_h);
+            const double fk = std::floor((p.q[t] - g.q_origin) * inv_dq);
+            if (!(fi >= 0 && fi < g.nu && fj >= 0 && fj < g.nv && fk >= 0 && fk < g.nk)) continue;
+            const std::uint32_t cell = (std::uint32_t(fk) * std::uint32_t(g.nv) + std::uint32_t(fj)) * std::uint32_t(g.nu) +
+                                       std::uint32_t(fi);
+            std::int32_t& s = slot[cell];
+            if (s < 0) {
+              s = std::int32_t(accum.size());
+              accum.push_back({});
+              accum.back().cell = cell;
+            }
+            Accum& acc = accum[std::size_t(s)];
+            const Rgba8 c = p.color[t];
+            acc.r += red(c);
+            acc.g += green(c);
+            acc.b += blue(c);
+            ++acc.n;
+            acc.nearest = std::min(acc.nearest, (std::uint64_t(depth_key(p.q[t])) << 32) | (c & 0xffffffu));
+            ++binned;
+          }
+      }
+      voxels.resize(accum.size());
+      const std::uint32_t nu = std::uint32_t(g.nu), nv = std::uint32_t(g.nv);
+      for (std::size_t t = 0; t < accum.size(); ++t) {
+        const Accum& acc = accum[t];
+        slot[acc.cell] = -1;  // (clear only what this frame wrote)
+        const std::uint32_t i = acc.cell % nu, j = (acc.cell / nu) % nv, k = acc.cell / (nu * nv);
+        std::uint32_t rgb = 0;
+        if (options.color == PrrColor::Nearest) {
+          rgb = std::uint32_t(acc.nearest) & 0xffffffu;
+        } else {
+          const std::uint32_t n = acc.n, half = n / 2;
+          rgb = ((acc.r + half) / n) | (((acc.g + half) / n) << 8) | (((acc.b + half) / n) << 16);
+        }
+        voxels[t] = {k * nu + i, k * nv + j, (k << 24) | rgb};
+      }
+      return binned;
+    });
+  }
+};
+
+PrrWorkspace::PrrWorkspace() : impl_(std::make_unique<Impl>()) {}
+PrrWorkspace::~PrrWorkspace() = default;
+PrrWorkspace::PrrWorkspace(PrrWorkspace&&) noexcept = default;
+PrrWorkspace& PrrWorkspace::operator=(PrrWorkspace&&) noexcept = default;
+const PrrGrid& PrrWorkspace::grid() const { return impl_->grid; }
+std::size_t PrrWorkspace::table_builds() const { return impl_->builds; }
+
+namespace {
+
+// A lit key as the colour it shows; background where nothing lit the pixel.
+inline Rgba8 shown(std::uint32_t key, Rgba8 background) { return key == kEmpty ? background : key | 0xff000000u; }
+
+// The box filter of S x S subsamples at keys[0], with the subsamples of one row `step` apart
+// and rows `stride` apart (background where nothing lit one), as MVR's resolve_view rounds it.
+inline Rgba8 box_filter(const Rgba8* keys, int S, std::size_t step, std::size_t stride, Rgba8 background) {
+  if (S == 1) return shown(*keys, background);
+  unsigned r = 0, g = 0, b = 0;
+  for (int sy = 0; sy < S; ++sy)
+    for (int sx = 0; sx < S; ++sx) {
+      const Rgba8 c = shown(keys[std::size_t(sy) * stride + std::size_t(sx) * step], background);
+      r += red(c);
+      g += green(c);
+      b += blue(c);
+    }
+  const unsigned n = unsigned(S * S), half = n / 2;
+  return pack_rgba(std::uint8_t((r + half) / n), std::uint8_t((g + half) / n), std::uint8_t((b + half) / n));
+}
+
+}  // namespace
+
+PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const RenderSettings& settings, const PrrOptions& options,
+                        Image<Rgba8>& eia, StageTimer& timer, PrrWorkspace& workspace) {
+  PX_ASSERT(eia.width == d.panel_px_x && eia.height == d.panel_px_y);
+  PrrWorkspace::Impl& w = workspace.impl();
+  w.prepare(points, d, settings.supersample, options.voxel_px, timer);
+  PrrStats st;
+  st.points = w.bin(points, options, timer);
+  st.voxels = w.voxels.size();
+  timer.time("retrace", [&] {
+    const PrrGrid& g = w.grid;
+    const int S = w.S, ly = d.lenses_y(), ry = d.lens_px_y, rx = d.lens_px_x;
+    const std::size_t lens_w = std::size_t(d.lenses_x()) * rx, stride = std::size_t(eia.width);
+    const std::size_t fine_w = lens_w * S, fine_rows = std::size_t(ly) * S;  // a task's subsampled rows
+    const std::size_t nrow = std::size_t(g.nk) * g.nv;
+    const Rgba8 background = settings.background;
+    // One task a view row b: the EIA rows m r_y + r_y - 1 - b (one under each lens row) are
+    // its alone. It lights its subsampled rows (one a subsampled lens row, each S x wider: the
+    // subsampled display's EIA rows of view row b), which stay in cache while every voxel
+    // lights its pixels there, then box-filters them into its EIA rows.
+    tbb::parallel_for(0, d.views_y(), [&](int b) {
+      std::vector<Rgba8>& keys = w.keys.local();
+      keys.assign(fine_w * fine_rows, kEmpty);
+      const PrrSpan* const spans = w.rows.data() + std::size_t(b) * nrow;
+      const Run* const runs = w.runs.data();
+      for (const Voxel& v : w.voxels) {
+        const PrrSpan s = spans[v.row];
+        for (int m = s.lo; m < s.hi; ++m) {
+          Rgba8* const row = keys.data() + std::size_t(m) * fine_w;
+          for (std::uint32_t r = w.run_begin[v.column]; r < w.run_begin[v.column + 1]; ++r) {
+            Rgba8* const p = row + runs[r].x;
+            for (std::int32_t x = 0; x < runs[r].n; ++x) p[x] = std::min(p[x], v.key);
+          }
+        }
+      }
+      // EIA pixel (l, view a) of lens row m: the subsamples at subsampled lens (l S + sx, m S + sy),
+      // the same view: x = (l S + sx) r_x + r_x - 1 - a.
+      for (int m = 0; m < ly; ++m) {
+        Rgba8* const out = eia.data.data() + std::size_t(m * ry + ry - 1 - b) * stride;
+        const Rgba8* const in = keys.data() + std::size_t(m) * S * fine_w;
+        if (S == 1) {
+          for (std::size_t x = 0; x < lens_w; ++x) out[x] = shown(in[x], background);
+          continue;
+        }
+        for (std::size_t x = 0; x < lens_w; ++x) {
+          const std::size_t l = x / std::size_t(rx), k = x % std::size_t(rx);
+          out[x] = box_filter(in + l * S * rx + k, S, std::size_t(rx), fine_w, background);
+        }
+      }
+    });
+  });
+  return st;
+}
+
+PrrStats render_prr_views(const ViewPoints& points, const Display& d, const RenderSettings& settings, const PrrOptions& options,
+                          std::span<const ViewId> views, const ColorSink& sink, StageTimer& timer, PrrWorkspace& workspace) {
+  PrrWorkspace::Impl& w = workspace.impl();
+  const int lx = d.lenses_x(), ly = d.lenses_y();
+  const std::size_t view_px = std::size_t(lx) * ly;
+  // A panel small enough to hold whole, for much of the grid, is written as a frame is, and
+  // the views read from it (what a viewer sees through the lenses): the frame's own work, for
+  // eval's timing.
+  if (std::int64_t(d.panel_px_x) * d.panel_px_y <= (std::int64_t(1) << 25) && views.size() * 8 >= std::size_t(d.view_count())) {
+    if (w.eia.width != d.panel_px_x || w.eia.height != d.panel_px_y) w.eia = Image<Rgba8>(d.panel_px_x, d.panel_px_y);
+    const PrrStats st = render_prr_eia(points, d, settings, options, w.eia, timer, workspace);
+    timer.time("retrace", [&] {
+      tbb::parallel_for(std::size_t(0), views.size(), [&](std::size_t t) {
+        std::vector<Rgba8>& out = w.color.local();
+        out.resize(view_px);
+        extract_view(d, w.eia, views[t], out);
+        sink(views[t], out);
+      });
+    });
+    return st;
+  }
+  w.prepare(points, d, settings.supersample, options.voxel_px, timer);
+  PrrStats st;
+  st.points = w.bin(points, options, timer);
+  st.voxels = w.voxels.size();
+  timer.time("retrace", [&] {
+    const PrrGrid& g = w.grid;
+    const int S = w.S, nx = d.views_x(), fw = lx * S;
+    const std::size_t nrow = std::size_t(g.nk) * g.nv;
+    tbb::parallel_for(std::size_t(0), views.size(), [&](std::size_t t) {
+      const ViewId v = views[t];
+      std::vector<Rgba8>& key = w.keys.local();
+      key.assign(view_px * S * S, kEmpty);  // the view at S x S subsamples a pixel
+      const PrrSpan* const spans = w.rows.data() + std::size_t(v.b) * nrow;
+      for (const Voxel& vox : w.voxels) {
+        const PrrSpan cs = w.columns[std::size_t(vox.column) * nx + v.a];
+        if (cs.lo == cs.hi) continue;
+        const PrrSpan rs = spans[vox.row];
+        for (int m = rs.lo; m < rs.hi; ++m)
+          for (int l = cs.lo; l < cs.hi; ++l) {
+            Rgba8& p = key[std::size_t(m) * fw + l];
+            p = std::min(p, vox.key);
+          }
+      }
+      std::vector<Rgba8>& out = w.color.local();
+      out.resize(view_px);
+      for (int m = 0; m < ly; ++m)
+        for (int l = 0; l < lx; ++l)
+          out[std::size_t(m) * lx + l] = box_filter(key.data() + (std::size_t(m) * fw + l) * S, S, 1, std::size_t(fw), settings.background);
+      sink(v, out);
+    });
+  });
+  return st;
+}
+
+}  // namespace px

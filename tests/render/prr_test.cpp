@@ -1,0 +1,192 @@
+// PRR (render/prr.h): the display's voxel grid from its optics, a plane at a known depth
+// lighting the pixels its projection predicts, the table kept across frames, the views of a
+// sample equal to the EIA's, the same EIA whatever the thread count, and the frame against
+// the MVR ground truth.
+#include "render/prr.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include "eval/metrics.h"
+#include "render/frame_renderer.h"
+#include "scene/scene.h"
+#include "support/fixtures.h"
+
+namespace px {
+namespace {
+
+RenderSettings prr_settings(bool lod = false) {
+  RenderSettings s;
+  s.method = Method::Prr;
+  s.lod.enabled = lod;
+  return s;
+}
+
+TEST(Prr, VoxelDepthStepIsTwoGapsPerLensPitchOfTheDisplay) {
+  // The paper display: pixel pitch p = 90 um, r_x = 80 views across 40 degrees, so the views'
+  // slope step is 2 tan(20 deg) / 80 = 0.0091 and the lens gap g = p / 0.0091 = 9.89 mm. A
+  // voxel one lens pitch wide (7.2 mm) is dq = 2 g r_x / (r_x - 1) = 20.03 mm deep: its depth
+  // shifts by exactly one lens pitch between the central and the outermost view.
+  const Display d = paper_display();
+  const double step = 2.0 * std::tan(20.0 * M_PI / 180.0) / 80.0, g = d.pixel_pitch_m() / step;
+  EXPECT_NEAR(g, 9.891e-3, 1e-6);
+  const PrrGrid grid = prr_grid(d, 1.0, -0.05, 0.07);
+  EXPECT_NEAR(grid.dq, 2.0 * g * 80.0 / 79.0, 1e-9);
+  EXPECT_NEAR(grid.dq, 0.02003, 1e-5);
+  // Slabs on the lattice of dq from the ZPP, holding the range: [-0.0601, 0.0801).
+  EXPECT_NEAR(grid.q_origin, -3 * grid.dq, 1e-12);
+  EXPECT_EQ(grid.nk, 7);
+  // Laterally, the views' 48 x 27 frame widened by the farthest shift (0.08 m: 4 lens pitches
+  // in the outermost views) and one voxel more.
+  // (5 voxels, or 6 where the shift's rounding reaches past 4 lens pitches.)
+  EXPECT_GE(grid.u_origin, -6.0);
+  EXPECT_LE(grid.u_origin, -5.0);
+  EXPECT_GE(grid.u_origin + grid.nu, 48 + 5);
+  EXPECT_LE(grid.u_origin + grid.nu, 48 + 6);
+  EXPECT_GE(grid.v_origin, -6.0);
+  EXPECT_LE(grid.v_origin, -5.0);
+  EXPECT_GE(grid.v_origin + grid.nv, 27 + 5);
+  EXPECT_LE(grid.v_origin + grid.nv, 27 + 6);
+  // Half the pitch: half the depth step.
+  EXPECT_NEAR(prr_grid(d, 0.5, -0.05, 0.07).dq, grid.dq / 2, 1e-12);
+  // A range deeper than kPrrMaxSlabs slabs: the step doubles until it fits.
+  const PrrGrid deep = prr_grid(d, 1.0, -3.0, 3.0);
+  EXPECT_LE(deep.nk, kPrrMaxSlabs);
+  EXPECT_NEAR(deep.dq, 2 * grid.dq, 1e-12);
+}
+
+TEST(Prr, PlaneAtAKnownDepthLightsThePixelsItsProjectionCovers) {
+  // A uniform plane 4 cm in front of the ZPP: between the outermost views it moves by 8.3
+  // view pixels. In every view, each pixel whose centre's ray meets the plane at least one
+  // voxel (one pixel) inside its edge shows the plane's colour; each whose ray passes at
+  // least one pixel outside shows the background. (The band between: the voxels' rounding.)
+  const Display d = test::small_display(32, 18, 8, 8);
+  const double Z = 0.04, X0 = -0.02, X1 = 0.015, Y0 = -0.01, Y1 = 0.012;
+  PointCloud c = test::plane(X0, X1, Y0, Y1, Z, 280, 176, false);
+  const Rgba8 color = c.color.front();
+  FrameRenderer r(d, prr_settings(), true);
+  r.render(c);
+  std::size_t inside = 0, outside = 0;
+  double u_first = 0, u_last = 0;  // the plane's left edge in the top row's outermost views
+  for (const ViewId v : all_views(d)) {
+    const Projection lo = project(d, v, X0, Y1, Z), hi = project(d, v, X1, Y0, Z);  // (v grows downwards)
+    if (v.b == 0 && v.a == 0) u_first = lo.u;
+    if (v.b == 0 && v.a == 7) u_last = lo.u;
+    const auto view = r.views().view(v);
+    for (int m = 0; m < d.lenses_y(); ++m)
+      for (int l = 0; l < d.lenses_x(); ++l) {
+        const double u = l + 0.5, w = m + 0.5;
+        const bool in = u > lo.u + 1 && u < hi.u - 1 && w > lo.v + 1 && w < hi.v - 1;
+        const bool out = u < lo.u - 1 || u > hi.u + 1 || w < lo.v - 1 || w > hi.v + 1;
+        const Rgba8 got = view[std::size_t(m) * d.lenses_x() + l];
+        if (in) {
+          ++inside;
+          EXPECT_EQ(got, color) << "view " << v.a << "," << v.b << " pixel " << l << "," << m;
+        } else if (out) {
+          ++outside;
+          EXPECT_EQ(got, r.settings().background) << "view " << v.a << "," << v.b << " pixel " << l << "," << m;
+        }
+      }
+  }
+  EXPECT_GT(std::fabs(u_last - u_first), 8.0);  // the plane does move across the views (by 8.3 pixels)
+  EXPECT_GT(inside, 64u * 30);
+  EXPECT_GT(outside, 64u * 400);
+}
+
+TEST(Prr, TableIsBuiltOncePerDisplayAndDepthRange) {
+  const Display d = test::small_display(32, 18, 8, 8);
+  PointCloud near = test::plane(-0.02, 0.02, -0.01, 0.01, 0.01, 100, 60, true);
+  PointCloud far = test::plane(-0.02, 0.02, -0.01, 0.01, -0.06, 100, 60, true);
+  FrameRenderer r(d, prr_settings());
+  r.render(near);
+  r.render(near, false);
+  // A frame whose points lie within the cached grid's depths keeps it.
+  PointCloud shallower = test::plane(-0.02, 0.02, -0.01, 0.01, 0.012, 100, 60, true);
+  r.render(shallower);
+  const double built_with_near = r.report().stages.ms("table");
+  EXPECT_EQ(built_with_near, 0.0) << "no table stage once it is built";
+  // Another depth range grows it, once.
+  r.render(far);
+  EXPECT_GT(r.report().stages.ms("table"), 0.0);
+  r.render(near);
+  EXPECT_EQ(r.report().stages.ms("table"), 0.0) << "the grown grid holds both";
+
+  // The workspace itself: one build for a stream of frames within one grid.
+  PrrWorkspace w;
+  Image<Rgba8> eia(d.panel_px_x, d.panel_px_y);
+  StageTimer t;
+  const SplatPoints pts = prepare_splat_points(near, d, 4);
+  const AllPoints all(pts);
+  for (int i = 0; i < 3; ++i) render_prr_eia(all, d, prr_settings(), {}, eia, t, w);
+  EXPECT_EQ(w.table_builds(), 1u);
+  EXPECT_GT(w.grid().nk, 0);
+}
+
+TEST(Prr, ViewsOfASampleEqualTheEiasViews) {
+  // render_prr_views writes a small sample view by view (its own kernel) and a large one
+  // through the EIA; both show what the EIA shows through the lenses.
+  const Display d = test::small_display(24, 14, 8, 8);
+  PointCloud c = default_scene(0.0, 60000);
+  fit_to_display(c, d, FitMode::Auto);
+  FrameRenderer whole(d, prr_settings(true), true);
+  whole.render(c);
+  for (const std::vector<ViewId>& sample :
+       {std::vector<ViewId>{{0, 0}, {7, 7}, {3, 5}, {6, 1}}, std::vector<ViewId>(all_views(d))}) {
+    FrameRenderer alone(d, prr_settings(true));
+    std::size_t seen = 0, lit = 0;
+    alone.render_views(c, sample, [&](ViewId v, std::span<const Rgba8> px) {
+      const auto want = whole.views().view(v);
+      EXPECT_TRUE(std::equal(px.begin(), px.end(), want.begin())) << "view " << v.a << "," << v.b << " of " << sample.size();
+      lit += std::size_t(std::count_if(px.begin(), px.end(), [&](Rgba8 p) { return p != whole.settings().background; }));
+      ++seen;
+    });
+    EXPECT_EQ(seen, sample.size());
+    EXPECT_GT(lit, seen * 100) << "the views show the scene";
+  }
+}
+
+TEST(Prr, TheSameEiaWhateverTheThreadCount) {
+  const Display d = test::small_display(48, 27, 8, 8);
+  PointCloud c = default_scene(0.3, 80000);
+  fit_to_display(c, d, FitMode::Auto);
+  const auto eia_with = [&](int threads) {
+    tbb::task_arena arena(threads);
+    return arena.execute([&] {
+      FrameRenderer r(d, prr_settings(true));
+      r.render(c);
+      return r.eia().data;
+    });
+  };
+  const std::vector<Rgba8> one = eia_with(1);
+  EXPECT_TRUE(one == eia_with(2));
+  EXPECT_TRUE(one == eia_with(5));
+}
+
+TEST(Prr, CloseToTheGroundTruthOnASmallDisplay) {
+  // The default scene on 6 x 6 views of 48 x 27 (as FrameRenderer's tests score MDIBR):
+  // PRR's views against MVR's anti-aliased ones.
+  const Display d = test::small_display(48, 27, 6, 6);
+  PointCloud c = default_scene(0.0);
+  fit_to_display(c, d, FitMode::Auto);
+  RenderSettings truth;
+  truth.lod.enabled = false;
+  FrameRenderer mvr(d, truth, true), prr(d, prr_settings(true), true);
+  mvr.render(c);
+  prr.render(c);
+  double sum = 0, worst = 1;
+  for (const ViewId v : all_views(d)) {
+    const double s = ssim(luma(mvr.views().view(v)), luma(prr.views().view(v)), d.lenses_x(), d.lenses_y());
+    sum += s;
+    worst = std::min(worst, s);
+  }
+  const double mean = sum / d.view_count();
+  std::printf("prr against mvr: mean SSIM %.4f, worst view %.4f\n", mean, worst);
+  EXPECT_GT(mean, 0.80);
+  EXPECT_GT(worst, 0.70);
+}
+
+}  // namespace
+}  // namespace px
