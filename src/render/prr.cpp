@@ -26,11 +26,6 @@ struct Voxel {
   std::uint32_t column = 0, row = 0, key = 0;
 };
 
-// A run of EIA columns a voxel column lights: [x, x + n).
-struct Run {
-  std::int32_t x = 0, n = 0;
-};
-
 // What a voxel accumulates from its points.
 struct Accum {
   std::uint64_t nearest = ~std::uint64_t(0);  // depth_key(q) << 32 | colour, the smallest
@@ -133,12 +128,14 @@ struct PrrWorkspace::Impl {
   std::size_t builds = 0;
   std::vector<PrrSpan> columns;  // [(k nu + i) nx + a]: the lens columns voxel column (i, k) lights in view column a
   std::vector<PrrSpan> rows;     // [b (nk nv) + (k nv + j)]: the lens rows voxel row (j, k) lights in view row b
-  std::vector<Run> runs;         // per voxel column, the EIA columns it lights, ascending
-  std::vector<std::uint32_t> run_begin;  // voxel column c's runs: [run_begin[c], run_begin[c + 1])
+  std::vector<std::int32_t> pixels;        // per voxel column, the EIA columns it lights, ascending
+  std::vector<std::uint32_t> pixel_begin;  // voxel column c's: [pixel_begin[c], pixel_begin[c + 1])
   // The frame's voxels:
   std::vector<std::int32_t> slot;  // per cell of the grid: its Accum, or -1 (reset after each frame)
   std::vector<Accum> accum;
-  std::vector<Voxel> voxels;
+  std::vector<Voxel> voxels, unsorted;    // the frame's, grouped by voxel row (k nv + j)
+  std::vector<std::uint32_t> row_begin;  // voxel row r's voxels: [row_begin[r], row_begin[r + 1])
+  std::vector<std::uint32_t> lit_rows;   // the voxel rows with a voxel, ascending
   tbb::enumerable_thread_specific<std::vector<Rgba8>> keys;   // a task's subsampled EIA rows, or view
   tbb::enumerable_thread_specific<std::vector<Rgba8>> color;  // a view, box-filtered
   ViewSelection selection;
@@ -160,10 +157,11 @@ struct PrrWorkspace::Impl {
         const int k = int(r / g.nv), j = int(r % g.nv);
         for (int b = 0; b < ny; ++b) rows[std::size_t(b) * nrow + r] = prr_rows(f, g, j, k, b);
       });
-      // The EIA columns of each voxel column: pixel x = l r_x + r_x - 1 - a (display.h), merged
-      // into runs (the views of one lens are adjacent pixels).
-      runs.clear();
-      run_begin.assign(ncol + 1, 0);
+      // The EIA columns of each voxel column: pixel x = l r_x + r_x - 1 - a (display.h), in
+      // ascending order (a voxel's pixels of one row are one pass over that row). (Runs of
+      // adjacent pixels were slower: at S = 4 a run holds 2-3 views.)
+      pixels.clear();
+      pixel_begin.assign(ncol + 1, 0);
       std::vector<std::int32_t> xs;
       for (std::size_t c = 0; c < ncol; ++c) {
         xs.clear();
@@ -172,13 +170,8 @@ struct PrrWorkspace::Impl {
           for (int l = s.lo; l < s.hi; ++l) xs.push_back(l * rx + rx - 1 - a);
         }
         std::sort(xs.begin(), xs.end());
-        for (std::size_t t = 0; t < xs.size();) {
-          std::size_t e = t + 1;
-          while (e < xs.size() && xs[e] == xs[e - 1] + 1) ++e;
-          runs.push_back({xs[t], std::int32_t(e - t)});
-          t = e;
-        }
-        run_begin[c + 1] = std::uint32_t(runs.size());
+        pixels.insert(pixels.end(), xs.begin(), xs.end());
+        pixel_begin[c + 1] = std::uint32_t(pixels.size());
       }
       slot.assign(std::size_t(g.nk) * g.nv * g.nu, -1);
       d = display;
@@ -254,7 +247,7 @@ struct PrrWorkspace::Impl {
             ++binned;
           }
       }
-      voxels.resize(accum.size());
+      unsorted.resize(accum.size());
       const std::uint32_t nu = std::uint32_t(g.nu), nv = std::uint32_t(g.nv);
       for (std::size_t t = 0; t < accum.size(); ++t) {
         const Accum& acc = accum[t];
@@ -267,8 +260,22 @@ struct PrrWorkspace::Impl {
           const std::uint32_t n = acc.n, half = n / 2;
           rgb = ((acc.r + half) / n) | (((acc.g + half) / n) << 8) | (((acc.b + half) / n) << 16);
         }
-        voxels[t] = {k * nu + i, k * nv + j, (k << 24) | rgb};
+        unsorted[t] = {k * nu + i, k * nv + j, (k << 24) | rgb};
       }
+      // Grouped by row (a counting sort): a task lighting a band of rows visits only the voxel
+      // rows that reach it.
+      const std::size_t nrow = std::size_t(g.nk) * g.nv;
+      row_begin.assign(nrow + 1, 0);
+      for (const Voxel& v : unsorted) ++row_begin[v.row + 1];
+      lit_rows.clear();
+      for (std::size_t r = 0; r < nrow; ++r) {
+        if (row_begin[r + 1] > 0) lit_rows.push_back(std::uint32_t(r));
+        row_begin[r + 1] += row_begin[r];
+      }
+      voxels.resize(unsorted.size());
+      for (const Voxel& v : unsorted) voxels[row_begin[v.row]++] = v;
+      for (std::size_t r = nrow; r > 0; --r) row_begin[r] = row_begin[r - 1];  // (back to each row's start)
+      row_begin[0] = 0;
       return binned;
     });
   }
@@ -302,6 +309,46 @@ inline Rgba8 box_filter(const Rgba8* keys, int S, std::size_t step, std::size_t 
   return pack_rgba(std::uint8_t((r + half) / n), std::uint8_t((g + half) / n), std::uint8_t((b + half) / n));
 }
 
+// The depth test at pixels row[x[0 .. n)]: each keeps the smaller key.
+inline void light(Rgba8* __restrict row, const std::int32_t* __restrict x, std::int32_t n, std::uint32_t key) {
+  for (std::int32_t t = 0; t < n; ++t) {
+    Rgba8& p = row[x[t]];
+    p = std::min(p, key);
+  }
+}
+
+// One lens row of the EIA from its S subsampled rows `in` (fine_w apart): the views of lens l
+// at in[(l S + sx) r_x + k], k = r_x - 1 - a, box-filtered as box_filter does, bit for bit.
+// The channels are summed two at a time (red and blue 16 bits apart: S <= 16).
+template <int kS>
+void filter_lens_row(const Rgba8* in, std::size_t fine_w, int rx, int lenses, Rgba8 background, Rgba8* out, int S = kS) {
+  if constexpr (kS > 0) S = kS;
+  PX_ASSERT(S >= 1 && S <= 16);
+  const unsigned n = unsigned(S * S), half = n / 2;
+  constexpr int kChunk = 64;  // views summed at once (the loops over them vectorize)
+  std::uint32_t rb[kChunk], g[kChunk];
+  for (int l = 0; l < lenses; ++l) {
+    const Rgba8* const base = in + std::size_t(l) * S * rx;
+    Rgba8* const o = out + std::size_t(l) * rx;
+    for (int k0 = 0; k0 < rx; k0 += kChunk) {
+      const int nk = std::min(kChunk, rx - k0);
+      std::fill(rb, rb + nk, 0u);
+      std::fill(g, g + nk, 0u);
+      for (int sy = 0; sy < S; ++sy)
+        for (int sx = 0; sx < S; ++sx) {
+          const Rgba8* const src = base + std::size_t(sy) * fine_w + std::size_t(sx) * rx + k0;
+          for (int k = 0; k < nk; ++k) {
+            const std::uint32_t c = src[k] == kEmpty ? background : src[k];
+            rb[k] += c & 0x00ff00ffu;
+            g[k] += (c >> 8) & 0xffu;
+          }
+        }
+      for (int k = 0; k < nk; ++k)
+        o[k0 + k] = ((rb[k] & 0xffffu) + half) / n | (((g[k] + half) / n) << 8) | ((((rb[k] >> 16) + half) / n) << 16) | 0xff000000u;
+    }
+  }
+}
+
 }  // namespace
 
 PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const RenderSettings& settings, const PrrOptions& options,
@@ -316,40 +363,49 @@ PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const Render
     const PrrGrid& g = w.grid;
     const int S = w.S, ly = d.lenses_y(), ry = d.lens_px_y, rx = d.lens_px_x;
     const std::size_t lens_w = std::size_t(d.lenses_x()) * rx, stride = std::size_t(eia.width);
-    const std::size_t fine_w = lens_w * S, fine_rows = std::size_t(ly) * S;  // a task's subsampled rows
+    const std::size_t fine_w = lens_w * S;  // a subsampled row
     const std::size_t nrow = std::size_t(g.nk) * g.nv;
     const Rgba8 background = settings.background;
-    // One task a view row b: the EIA rows m r_y + r_y - 1 - b (one under each lens row) are
-    // its alone. It lights its subsampled rows (one a subsampled lens row, each S x wider: the
-    // subsampled display's EIA rows of view row b), which stay in cache while every voxel
-    // lights its pixels there, then box-filters them into its EIA rows.
-    tbb::parallel_for(0, d.views_y(), [&](int b) {
+    // One task a view row b and band of lens rows [m0, m1): the EIA rows m r_y + r_y - 1 - b
+    // (one under each lens row) are its alone. It lights its subsampled rows (S a lens row,
+    // each S x wider: the subsampled display's EIA rows of view row b), a band small enough to
+    // stay in cache while every voxel that reaches it lights its pixels there, then
+    // box-filters them into its EIA rows.
+    const int band = std::clamp(int((std::size_t(1) << 19) / (fine_w * S * sizeof(Rgba8))), 1, ly);
+    const int bands = (ly + band - 1) / band;
+    tbb::parallel_for(0, d.views_y() * bands, [&](int task) {
+      const int b = task / bands, m0 = (task % bands) * band, m1 = std::min(ly, m0 + band);
+      const int f0 = m0 * S, f1 = m1 * S;
       std::vector<Rgba8>& keys = w.keys.local();
-      keys.assign(fine_w * fine_rows, kEmpty);
+      keys.assign(fine_w * std::size_t(f1 - f0), kEmpty);
       const PrrSpan* const spans = w.rows.data() + std::size_t(b) * nrow;
-      const Run* const runs = w.runs.data();
-      for (const Voxel& v : w.voxels) {
-        const PrrSpan s = spans[v.row];
-        for (int m = s.lo; m < s.hi; ++m) {
-          Rgba8* const row = keys.data() + std::size_t(m) * fine_w;
-          for (std::uint32_t r = w.run_begin[v.column]; r < w.run_begin[v.column + 1]; ++r) {
-            Rgba8* const p = row + runs[r].x;
-            for (std::int32_t x = 0; x < runs[r].n; ++x) p[x] = std::min(p[x], v.key);
-          }
+      const std::int32_t* const pixels = w.pixels.data();
+      for (const std::uint32_t r : w.lit_rows) {
+        const PrrSpan s = spans[r];
+        const int lo = std::max<int>(s.lo, f0), hi = std::min<int>(s.hi, f1);
+        if (lo >= hi) continue;
+        for (std::uint32_t t = w.row_begin[r]; t < w.row_begin[r + 1]; ++t) {
+          const Voxel& v = w.voxels[t];
+          const std::uint32_t key = v.key;  // (a local: the stores below cannot change it)
+          const std::int32_t* const x0 = pixels + w.pixel_begin[v.column];
+          const std::int32_t n = std::int32_t(w.pixel_begin[v.column + 1] - w.pixel_begin[v.column]);
+          for (int m = lo; m < hi; ++m) light(keys.data() + std::size_t(m - f0) * fine_w, x0, n, key);
         }
       }
       // EIA pixel (l, view a) of lens row m: the subsamples at subsampled lens (l S + sx, m S + sy),
       // the same view: x = (l S + sx) r_x + r_x - 1 - a.
-      for (int m = 0; m < ly; ++m) {
+      for (int m = m0; m < m1; ++m) {
         Rgba8* const out = eia.data.data() + std::size_t(m * ry + ry - 1 - b) * stride;
-        const Rgba8* const in = keys.data() + std::size_t(m) * S * fine_w;
+        const Rgba8* const in = keys.data() + std::size_t(m - m0) * S * fine_w;
         if (S == 1) {
           for (std::size_t x = 0; x < lens_w; ++x) out[x] = shown(in[x], background);
           continue;
         }
-        for (std::size_t x = 0; x < lens_w; ++x) {
-          const std::size_t l = x / std::size_t(rx), k = x % std::size_t(rx);
-          out[x] = box_filter(in + l * S * rx + k, S, std::size_t(rx), fine_w, background);
+        switch (S) {  // (S a constant: the sums' division is a shift and the views of a lens vectorize)
+          case 2: filter_lens_row<2>(in, fine_w, rx, d.lenses_x(), background, out); break;
+          case 3: filter_lens_row<3>(in, fine_w, rx, d.lenses_x(), background, out); break;
+          case 4: filter_lens_row<4>(in, fine_w, rx, d.lenses_x(), background, out); break;
+          default: filter_lens_row<0>(in, fine_w, rx, d.lenses_x(), background, out, S);
         }
       }
     });
