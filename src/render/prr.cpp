@@ -191,9 +191,13 @@ struct PrrWorkspace::Impl {
     const auto [q_min, q_max] = points.depth_range();
     const PrrGrid need = prr_grid(f, voxel_px, q_min, q_max);
     if (same && holds(grid, need)) return;
-    PrrGrid g = need;
-    if (same && grid.h == need.h && grid.dq == need.dq) {
-      const PrrGrid both = grid_union(grid, need);
+    // A new table holds a quarter of the range more on each side, so that a scene moving in
+    // depth grows it a few times, not every frame.
+    const double pad = 0.25 * (double(q_max) - double(q_min));
+    PrrGrid g = prr_grid(f, voxel_px, q_min - pad, q_max + pad);
+    if (g.dq != need.dq) g = need;  // (the padded range took coarser slabs)
+    if (same && grid.h == g.h && grid.dq == g.dq) {
+      const PrrGrid both = grid_union(grid, g);
       if (both.nk <= kPrrMaxSlabs) g = both;
     }
     build(display, subsamples, f, g, timer);

@@ -13,7 +13,9 @@
 //   voxel (i, j, k):  U0 in [u_origin + i h, + h),  V0 in [v_origin + j h, + h),
 //                     q  in [q_origin + k dq, + dq)
 //
-// lights, in view (a, b), the pixels whose centres lie within h / 2 of its centre's
+// (view pixels here; with S x S subsamples a view pixel, every "pixel" below is a subsample:
+// the voxels are those of the same display with S x the lenses) lights, in view (a, b), the
+// pixels whose centres lie within h / 2 of its centre's
 // projection (its centre plane, h x h: voxels that touch one another tile each view without
 // gaps or overlaps when their depths differ by at most one step and every shift s dq k is at
 // most h, which fixes dq): dq = h / (s_max k), s_max the outermost view's slope. In the
@@ -45,12 +47,16 @@ namespace px {
 // A voxel's colour from the points binned into it.
 enum class PrrColor {
   Average,  // the mean of its points' colours (a box prefilter, as the level of detail's cells)
-  Nearest,  // the colour of its point nearest the viewers (smallest q)
+  Nearest,  // the colour of its point nearest the viewers (smallest q; ties: the smaller colour)
 };
 
 struct PrrOptions {
-  double voxel_px = 1.0;  // h: the voxels' lateral pitch, view pixels (lens pitches) at slope 0
-  PrrColor color = PrrColor::Average;
+  // h: the voxels' lateral pitch in subsampled pixels (S a view pixel, settings.supersample).
+  double voxel_px = 1.0;
+  // Nearest, as measured (prr_test.cpp, AVoxelsNearestPointScoresAboveItsAverage): on the
+  // default scene's 6 x 6 views of 48 x 27, 0.9656 mean SSIM against MVR for 0.9583 averaged
+  // (an average mixes a slab's front surface with what lies behind it at silhouettes).
+  PrrColor color = PrrColor::Nearest;
 };
 
 // The display's voxel grid over a depth range: where voxel (0, 0, 0) begins, the steps, the

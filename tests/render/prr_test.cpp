@@ -165,9 +165,42 @@ TEST(Prr, TheSameEiaWhateverTheThreadCount) {
   EXPECT_TRUE(one == eia_with(5));
 }
 
+TEST(Prr, AVoxelsNearestPointScoresAboveItsAverage) {
+  // The voxel's colour rule, measured: its point nearest the viewers (the default) against
+  // the mean of its points (a box prefilter, as the level of detail's cells), every point
+  // binned, on the default scene's 6 x 6 views of 48 x 27, against MVR. The mean mixes a
+  // slab's front surface with what lies behind it within the slab.
+  const Display d = test::small_display(48, 27, 6, 6);
+  PointCloud c = default_scene(0.0);
+  fit_to_display(c, d, FitMode::Auto);
+  RenderSettings truth;
+  truth.lod.enabled = false;
+  FrameRenderer mvr(d, truth, true);
+  mvr.render(c);
+  const SplatPoints pts = prepare_splat_points(c, d, 4);
+  const AllPoints all(pts);
+  const std::vector<ViewId> views = all_views(d);
+  const auto score = [&](PrrColor rule) {
+    PrrOptions o;
+    o.color = rule;
+    PrrWorkspace w;
+    StageTimer t;
+    std::vector<double> s(views.size());
+    render_prr_views(all, d, prr_settings(), o, views, [&](ViewId v, std::span<const Rgba8> px) {
+      s[v.index(d.views_x())] = ssim(luma(mvr.views().view(v)), luma(px), d.lenses_x(), d.lenses_y());
+    }, t, w);
+    double sum = 0;
+    for (double x : s) sum += x;
+    return sum / double(s.size());
+  };
+  const double average = score(PrrColor::Average), nearest = score(PrrColor::Nearest);
+  std::printf("prr against mvr, voxel colour: average %.4f, nearest %.4f\n", average, nearest);
+  EXPECT_GT(nearest, average + 0.003);
+}
+
 TEST(Prr, CloseToTheGroundTruthOnASmallDisplay) {
   // The default scene on 6 x 6 views of 48 x 27 (as FrameRenderer's tests score MDIBR):
-  // PRR's views against MVR's anti-aliased ones.
+  // PRR's views (S = 4, the level of detail) against MVR's anti-aliased ones.
   const Display d = test::small_display(48, 27, 6, 6);
   PointCloud c = default_scene(0.0);
   fit_to_display(c, d, FitMode::Auto);
@@ -184,8 +217,9 @@ TEST(Prr, CloseToTheGroundTruthOnASmallDisplay) {
   }
   const double mean = sum / d.view_count();
   std::printf("prr against mvr: mean SSIM %.4f, worst view %.4f\n", mean, worst);
-  EXPECT_GT(mean, 0.80);
-  EXPECT_GT(worst, 0.70);
+  // Measured 0.9658 and 0.9388 (fast MDIBR on this display: 0.9660, frame_renderer_test).
+  EXPECT_GT(mean, 0.955);
+  EXPECT_GT(worst, 0.92);
 }
 
 }  // namespace
