@@ -227,28 +227,56 @@ struct PrrWorkspace::Impl {
       if (selection.pts) {
         const SplatPoints& p = *selection.pts;
         const double inv_s = S / R, inv_h = 1.0 / g.h, inv_dq = 1.0 / g.dq;
+        const auto add = [&](std::uint32_t cell, Rgba8 c, std::uint64_t nearest) {
+          std::int32_t& s = slot[cell];
+          if (s < 0) {
+            s = std::int32_t(accum.size());
+            accum.push_back({});
+            accum.back().cell = cell;
+          }
+          Accum& acc = accum[std::size_t(s)];
+          acc.r += red(c);
+          acc.g += green(c);
+          acc.b += blue(c);
+          ++acc.n;
+          acc.nearest = std::min(acc.nearest, nearest);
+        };
         for (const auto& [begin, end] : selection.ranges)
           for (std::size_t t = begin; t < end; ++t) {
-            const double fi = std::floor((p.u0[t] * inv_s - g.u_origin) * inv_h);
-            const double fj = std::floor((p.v0[t] * inv_s - g.v_origin) * inv_h);
+            // The point in voxel units of its slab; its splat's semi-axes likewise.
+            const double gu = (p.u0[t] * inv_s - g.u_origin) * inv_h, gv = (p.v0[t] * inv_s - g.v_origin) * inv_h;
             const double fk = std::floor((p.q[t] - g.q_origin) * inv_dq);
-            if (!(fi >= 0 && fi < g.nu && fj >= 0 && fj < g.nv && fk >= 0 && fk < g.nk)) continue;
-            const std::uint32_t cell = (std::uint32_t(fk) * std::uint32_t(g.nv) + std::uint32_t(fj)) * std::uint32_t(g.nu) +
-                                       std::uint32_t(fi);
-            std::int32_t& s = slot[cell];
-            if (s < 0) {
-              s = std::int32_t(accum.size());
-              accum.push_back({});
-              accum.back().cell = cell;
-            }
-            Accum& acc = accum[std::size_t(s)];
+            const double ru = p.rx[t] * inv_s * inv_h, rv = p.ry[t] * inv_s * inv_h;
+            if (!(fk >= 0 && fk < g.nk && gu + ru >= 0 && gv + rv >= 0 && gu - ru < g.nu && gv - rv < g.nv)) continue;
             const Rgba8 c = p.color[t];
-            acc.r += red(c);
-            acc.g += green(c);
-            acc.b += blue(c);
-            ++acc.n;
-            acc.nearest = std::min(acc.nearest, (std::uint64_t(depth_key(p.q[t])) << 32) | (c & 0xffffffu));
+            const std::uint64_t nearest = (std::uint64_t(depth_key(p.q[t])) << 32) | (c & 0xffffffu);
+            const std::uint32_t slab = std::uint32_t(fk) * std::uint32_t(g.nv);
+            const auto cell = [&](int i, int j) { return (slab + std::uint32_t(j)) * std::uint32_t(g.nu) + std::uint32_t(i); };
+            const bool inside = gu >= 0 && gv >= 0 && gu < g.nu && gv < g.nv;
+            const int ci = int(gu), cj = int(gv);  // (the containing voxel, when inside)
             ++binned;
+            if (ru < 0.5 && rv < 0.5) {  // no voxel centre but the containing one's within reach
+              if (inside) add(cell(ci, cj), c, nearest);
+              continue;
+            }
+            // A point as sparse as its voxels or sparser fills, as a splat does its subsamples
+            // (splat.h), the voxels of its slab whose centres lie inside its ellipse, and the
+            // one that contains it: a sparse scan's surfaces stay closed.
+            const int i0 = int(std::max(0.0, std::ceil(gu - ru - 0.5))), i1 = int(std::min(g.nu - 1.0, std::floor(gu + ru - 0.5)));
+            const int j0 = int(std::max(0.0, std::ceil(gv - rv - 0.5))), j1 = int(std::min(g.nv - 1.0, std::floor(gv + rv - 0.5)));
+            const double iru2 = 1.0 / (ru * ru), irv2 = 1.0 / (rv * rv);
+            bool own = false;
+            for (int j = j0; j <= j1; ++j) {
+              const double dv = j + 0.5 - gv, rem = 1.0 - dv * dv * irv2;
+              if (rem < 0) continue;
+              for (int i = i0; i <= i1; ++i) {
+                const double du = i + 0.5 - gu;
+                if (du * du * iru2 > rem) continue;
+                add(cell(i, j), c, nearest);
+                own |= i == ci && j == cj;
+              }
+            }
+            if (inside && !own) add(cell(ci, cj), c, nearest);
           }
       }
       unsorted.resize(accum.size());
