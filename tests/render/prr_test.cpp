@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
 #include "eval/metrics.h"
@@ -152,6 +153,8 @@ TEST(Prr, TheSameEiaWhateverTheThreadCount) {
   const Display d = test::small_display(48, 27, 8, 8);
   PointCloud c = default_scene(0.3, 80000);
   fit_to_display(c, d, FitMode::Auto);
+  // (More workers than this machine's cores, so that an arena of 5 does run 5 threads.)
+  tbb::global_control workers(tbb::global_control::max_allowed_parallelism, 8);
   const auto eia_with = [&](int threads) {
     tbb::task_arena arena(threads);
     return arena.execute([&] {

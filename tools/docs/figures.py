@@ -305,7 +305,8 @@ def frontier(out, runs):
     for ax, run in zip(axes[0], runs):
         label, path = run.split("=", 1)
         rows = list(csv.DictReader(open(path)))
-        families = {"fast (the live default)": "mdibr", "high (the accurate setting)": "mdibr-high"}
+        families = {"fast (the live default)": "mdibr", "high (the accurate setting)": "mdibr-high",
+                    "prr (point retracing)": "prr"}
         for name, base in families.items():
             pts = sorted((int(r["ref_scale"]), float(r["frame_ms"]), float(r["ssim_mean"]))
                          for r in rows if r["method"] == base or r["method"].startswith(base + "@"))
