@@ -101,21 +101,28 @@ PrrGrid prr_grid(const Display& d, double voxel_px, double q_min, double q_max) 
   return g;
 }
 
+namespace {
+
+// The pixels whose centres l + 0.5 lie in [edge(i), edge(i + 1)): the voxel's centre plane
+// projected. Each edge is computed by one expression, whichever voxel asks, so the voxels of a
+// slab tile a view exactly, also in the outermost views, where a slab moves its voxels by a
+// whole h and the edges fall on pixel centres. (Rounding each voxel's centre +- h / 2 on its
+// own could leave a pixel to neither neighbour or to both; the dragon's scores were the same.)
+PrrSpan lit_span(double origin, double h, int i, double shift, int n) {
+  const auto edge = [&](int e) { return std::ceil(origin + e * h + shift - 0.5); };
+  return {std::int16_t(std::clamp(edge(i), 0.0, double(n))), std::int16_t(std::clamp(edge(i + 1), 0.0, double(n)))};
+}
+
+}  // namespace
+
 PrrSpan prr_columns(const Display& d, const PrrGrid& g, int i, int k, int a) {
   const double q = g.q_origin + (k + 0.5) * g.dq;
-  const double u = g.u_origin + (i + 0.5) * g.h + d.slope_x(a) * q * view_px_per_m_x(d);
-  // Pixel l's centre l + 0.5 in [u - h/2, u + h/2).
-  const double lo = std::ceil(u - 0.5 * g.h - 0.5), hi = std::ceil(u + 0.5 * g.h - 0.5);
-  const double n = d.lenses_x();
-  return {std::int16_t(std::clamp(lo, 0.0, n)), std::int16_t(std::clamp(hi, 0.0, n))};
+  return lit_span(g.u_origin, g.h, i, d.slope_x(a) * q * view_px_per_m_x(d), d.lenses_x());
 }
 
 PrrSpan prr_rows(const Display& d, const PrrGrid& g, int j, int k, int b) {
   const double q = g.q_origin + (k + 0.5) * g.dq;
-  const double v = g.v_origin + (j + 0.5) * g.h - d.slope_y(b) * q * view_px_per_m_y(d);
-  const double lo = std::ceil(v - 0.5 * g.h - 0.5), hi = std::ceil(v + 0.5 * g.h - 0.5);
-  const double n = d.lenses_y();
-  return {std::int16_t(std::clamp(lo, 0.0, n)), std::int16_t(std::clamp(hi, 0.0, n))};
+  return lit_span(g.v_origin, g.h, j, -d.slope_y(b) * q * view_px_per_m_y(d), d.lenses_y());
 }
 
 struct PrrWorkspace::Impl {
