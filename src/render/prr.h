@@ -13,20 +13,21 @@
 //   voxel (i, j, k):  U0 in [u_origin + i h, + h),  V0 in [v_origin + j h, + h),
 //                     q  in [q_origin + k dq, + dq)
 //
-// (view pixels here; with S x S subsamples a view pixel, every "pixel" below is a subsample:
-// the voxels are those of the same display with S x the lenses) lights, in view (a, b), the
-// pixels whose centres lie within h / 2 of its centre's
-// projection (its centre plane, h x h: voxels that touch one another tile each view without
-// gaps or overlaps when their depths differ by at most one step and every shift s dq k is at
-// most h, which fixes dq): dq = h / (s_max k), s_max the outermost view's slope. In the
-// lens optics' terms (gap g = pixel pitch / the views' slope step) dq = 2 g h r_x / (r_x - 1):
-// about two gaps per lens pitch of h. The paper display: h = 1 lens pitch (7.2 mm),
-// g = 9.9 mm, dq = 20.0 mm of parallax depth.
+// lights, in view (a, b), the pixels whose centres lie within h / 2 of its centre's projection
+// (its centre plane, h x h: voxels that touch one another tile each view without gaps or
+// overlaps when their depths differ by at most one step and every shift s dq k is at most h,
+// which fixes dq): dq = h / (s_max k), s_max the outermost view's slope. In the lens optics'
+// terms (gap g = pixel pitch / the views' slope step) dq = 2 g h r_x / (r_x - 1): about two
+// gaps per lens pitch of h. The paper display: h = 1 lens pitch (7.2 mm), g = 9.9 mm, dq =
+// 20.0 mm of parallax depth. With S x S subsamples a view pixel (settings.supersample), every
+// pixel above is a subsample: the voxels are those of the same display with S x the lenses,
+// and each view pixel is the box filter of its S x S, as MVR's is.
 //
 // The pixel lists separate: the columns a voxel lights depend only on (i, k), the rows only on
 // (j, k); a frame's work is one pass over its points and, for every occupied voxel and view
-// row, a row of EIA pixels. Deterministic whatever the thread count: the depth test is a min
-// over keys (depth step, then colour), which no write order changes.
+// row, one subsample in each view column. Deterministic whatever the thread count: the depth
+// test is a min over keys (depth step, then colour), which no write order changes.
+// docs/performance.md ("Point retracing") has its speed and error against MDIBR.
 #pragma once
 
 #include <cstddef>
