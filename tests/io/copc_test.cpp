@@ -16,6 +16,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/fixtures.h"
+
 #include "io/cloud_io.h"
 #include "io/las.h"
 #include "support/sha256.h"
@@ -56,25 +58,6 @@ std::vector<CopcRow> copc_rows() {
     if (row["copc"] == "True") rows.push_back({row["path"], row["oracle_sha256_points"], std::size_t(std::stoul(row["copc_nodes"]))});
   }
   return rows;
-}
-
-void expect_same_points(const PointCloud& a, const PointCloud& b) {
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(a.origin, b.origin);
-  EXPECT_EQ(a.x, b.x);
-  EXPECT_EQ(a.y, b.y);
-  EXPECT_EQ(a.z, b.z);
-  EXPECT_EQ(a.intensity, b.intensity);
-  EXPECT_EQ(a.classification, b.classification);
-  EXPECT_EQ(a.class_flags, b.class_flags);
-  EXPECT_EQ(a.return_number, b.return_number);
-  EXPECT_EQ(a.return_count, b.return_count);
-  EXPECT_EQ(a.scan_angle, b.scan_angle);
-  EXPECT_EQ(a.gps_time, b.gps_time);
-  EXPECT_EQ(a.color.size(), b.color.size());
-  EXPECT_TRUE(a.color16.size() == b.color16.size() &&
-              std::memcmp(a.color16.data(), b.color16.data(), a.color16.size() * sizeof(Rgb16)) == 0);
-  EXPECT_TRUE(a.color.size() == b.color.size() && std::memcmp(a.color.data(), b.color.data(), a.color.size() * sizeof(Rgba8)) == 0);
 }
 
 // An error that starts with `start` ("c.laz", or "c.laz: byte 31604") and names a byte offset.
@@ -207,7 +190,7 @@ TEST(CopcRead, EveryFileThroughItsHierarchyIsTheLazReadersPointsAndTheOraclesRec
     StatusOr<PointCloud> copc = r.value().read(nodes.value());
     StatusOr<PointCloud> laz = parse_las(file, row.path);
     ASSERT_TRUE(copc.ok() && laz.ok());
-    expect_same_points(copc.value(), laz.value());
+    test::expect_same_lidar_cloud(copc.value(), laz.value());
     test::Sha256 sha;
     const std::vector<char> records = records_of(r.value(), nodes.value());
     sha.add(records.data(), records.size());
@@ -215,7 +198,7 @@ TEST(CopcRead, EveryFileThroughItsHierarchyIsTheLazReadersPointsAndTheOraclesRec
     // read_cloud takes the hierarchy's path for a COPC file.
     StatusOr<LoadedCloud> loaded = read_cloud(kData + "/" + row.path);
     ASSERT_TRUE(loaded.ok()) << loaded.status().message();
-    expect_same_points(loaded.value().cloud, laz.value());
+    test::expect_same_lidar_cloud(loaded.value().cloud, laz.value());
   }
 }
 
@@ -267,11 +250,11 @@ TEST(CopcRead, AHierarchyOfSeveralPagesRootLastListsTheSameNodes) {
   EXPECT_GT(pages, 9u);  // the root's, every level-1 key's and level-2 key's
   StatusOr<PointCloud> pa = one.value().read(a.value()), pb = many.value().read(b.value());
   ASSERT_TRUE(pa.ok() && pb.ok());
-  expect_same_points(pa.value(), pb.value());
+  test::expect_same_lidar_cloud(pa.value(), pb.value());
   // The LAS reader still reads it (the EVLR's new length), and read_cloud through the pages.
   StatusOr<PointCloud> las = parse_las(paged, "many.copc.laz");
   ASSERT_TRUE(las.ok()) << las.status().message();
-  expect_same_points(las.value(), pa.value());
+  test::expect_same_lidar_cloud(las.value(), pa.value());
 }
 
 TEST(CopcRead, AWalkReadsOnlyThePagesItReaches) {

@@ -18,6 +18,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "support/fixtures.h"
 #include <unistd.h>
 
 #include "io/las.h"
@@ -50,27 +52,6 @@ const char* const kLas[] = {"PDAL/test/data/apps/simple.las",        "PDAL/test/
 const char* const kLayered[] = {"PDAL/test/data/laz/las_with_several_extra_byte_bloc.laz", "copc.js/src/test/data/ellipsoid-1.4.laz",
                                 "PDAL/test/data/copc/1.2-with-color.copc.laz", "PDAL/test/data/tindex/autzen_clip_native.copc.laz"};
 
-// Every column the reader fills, compared exactly (floats bit for bit).
-void expect_same_cloud(const PointCloud& a, const PointCloud& b) {
-  ASSERT_EQ(a.size(), b.size());
-  EXPECT_EQ(a.origin, b.origin);
-  EXPECT_EQ(a.x, b.x);
-  EXPECT_EQ(a.y, b.y);
-  EXPECT_EQ(a.z, b.z);
-  EXPECT_EQ(a.intensity, b.intensity);
-  EXPECT_EQ(a.classification, b.classification);
-  EXPECT_EQ(a.class_flags, b.class_flags);
-  EXPECT_EQ(a.return_number, b.return_number);
-  EXPECT_EQ(a.return_count, b.return_count);
-  EXPECT_EQ(a.scan_angle, b.scan_angle);
-  EXPECT_EQ(a.gps_time, b.gps_time);
-  EXPECT_EQ(a.color16, b.color16);
-  EXPECT_EQ(a.color, b.color);
-  EXPECT_EQ(a.quantization, b.quantization);
-  EXPECT_EQ(a.has_file_color, b.has_file_color);
-  EXPECT_EQ(a.up, b.up);
-}
-
 StatusOr<PointCloud> reread(const std::vector<char>& bytes) { return parse_las(bytes, "written.las"); }
 
 TEST(LasWrite, EveryLasFileRoundTripsAsLasAndLaz) {
@@ -96,7 +77,7 @@ TEST(LasWrite, EveryLasFileRoundTripsAsLasAndLaz) {
       for (const std::string& note : plan.notes) EXPECT_NE(note.find("coarser than the scale 1e-05"), std::string::npos) << note;
       StatusOr<PointCloud> back = reread(out.value());
       ASSERT_TRUE(back.ok()) << back.status().message();
-      expect_same_cloud(cloud.value(), back.value());
+      test::expect_same_lidar_cloud(cloud.value(), back.value());
       StatusOr<LasHeaderInfo> h = read_las_header(out.value(), "out");
       ASSERT_TRUE(h.ok()) << h.status().message();
       EXPECT_EQ(h.value().compressed, compress);
@@ -176,7 +157,7 @@ TEST(LasWrite, LayeredFilesComeBackAsFormatsSixAndSevenTheSame) {
       EXPECT_EQ(plan.version_minor, 4);
       StatusOr<PointCloud> back = reread(out.value());
       ASSERT_TRUE(back.ok()) << back.status().message();
-      expect_same_cloud(cloud.value(), back.value());
+      test::expect_same_lidar_cloud(cloud.value(), back.value());
     }
   }
 }
@@ -222,7 +203,7 @@ TEST(LasWrite, TheFormatIsTheSmallestThatHoldsTheCloud) {
     EXPECT_EQ(out.value()[25], 2);
     StatusOr<PointCloud> back = reread(out.value());
     ASSERT_TRUE(back.ok());
-    expect_same_cloud(c, back.value());
+    test::expect_same_lidar_cloud(c, back.value());
     // Each value only formats 6-10 hold moves the cloud to them, and still round-trips.
     for (int need = 0; need < 5; ++need) {
       SCOPED_TRACE(need);
@@ -248,7 +229,7 @@ TEST(LasWrite, TheFormatIsTheSmallestThatHoldsTheCloud) {
         if (stepped != a) a = stepped, exact = false;
       }
       EXPECT_EQ(p.notes.size(), exact ? 0u : 1u);
-      expect_same_cloud(d, b.value());
+      test::expect_same_lidar_cloud(d, b.value());
     }
   }
 }

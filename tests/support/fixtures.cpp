@@ -71,4 +71,24 @@ void expect_same_cloud(const PointCloud& a, const PointCloud& b) {
   EXPECT_EQ(a.radius, b.radius);
 }
 
+void expect_same_lidar_cloud(const PointCloud& a, const PointCloud& b) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.origin, b.origin);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.y, b.y);
+  EXPECT_EQ(a.z, b.z);
+  EXPECT_EQ(a.intensity, b.intensity);
+  EXPECT_EQ(a.classification, b.classification);
+  EXPECT_EQ(a.class_flags, b.class_flags);
+  EXPECT_EQ(a.return_number, b.return_number);
+  EXPECT_EQ(a.return_count, b.return_count);
+  EXPECT_EQ(a.scan_angle, b.scan_angle);
+  EXPECT_EQ(a.gps_time, b.gps_time);
+  EXPECT_EQ(a.color16, b.color16);
+  EXPECT_EQ(a.color, b.color);
+  EXPECT_EQ(a.quantization, b.quantization);
+  EXPECT_EQ(a.has_file_color, b.has_file_color);
+  EXPECT_EQ(a.up, b.up);
+}
+
 }  // namespace px::test

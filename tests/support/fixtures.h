@@ -36,5 +36,8 @@ void append(PointCloud& a, const PointCloud& b);
 
 // gtest expectations that b is a, exactly: origin, positions, colours and radii.
 void expect_same_cloud(const PointCloud& a, const PointCloud& b);
+// The same for every column a LAS or LAZ reader fills (floats bit for bit): origin,
+// positions, intensity, the LiDAR columns, 16- and 8-bit colour, quantization, up axis.
+void expect_same_lidar_cloud(const PointCloud& a, const PointCloud& b);
 
 }  // namespace px::test
