@@ -126,11 +126,11 @@ target_compile_definitions(laz_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DI
 # HTTP range reads (io/http_file.h) against Debian's lighttpd, started by the test on a loopback port.
 px_test(http_file_test io/http_file_test.cpp)
 target_compile_definitions(http_file_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
-# The LAS and LAZ writer (io/las_writer.h): the data's files round-trip; the laz-perf oracle
-# (node, npm laz-perf@0.0.7 that tools/fetch-data.sh installs into .cache/npm) reads what it writes.
+# The LAS and LAZ writer (io/las_writer.h): the data's files round-trip; npm laz-perf@0.0.7
+# (tools/fetch-data.sh installs it into .cache/npm; io/laz_perf_read.cjs, run by node) reads what it writes.
 px_test(las_write_test io/las_write_test.cpp)
 target_compile_definitions(las_write_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz"
-                           PX_LAZ_ORACLE="${PROJECT_SOURCE_DIR}/../shared/checks/laz_oracle.cjs"
+                           PX_LAZ_ORACLE="${CMAKE_CURRENT_SOURCE_DIR}/io/laz_perf_read.cjs"
                            PX_LAZ_PERF_MODULES="${PROJECT_SOURCE_DIR}/.cache/npm/node_modules")
 add_executable(laz_records io/laz_records.cpp)
 target_include_directories(laz_records PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -34,7 +34,7 @@ fetch() {  # fetch PACKAGE@VERSION MEMBER OUTPUT
   mv "$cache/$out.part" "$cache/$out"
 }
 
-# npm laz-perf@0.0.7, test-only: ../shared/checks/laz_oracle.cjs's second reading of the LAZ
+# npm laz-perf@0.0.7, test-only: tests/io/laz_perf_read.cjs's second reading of the LAZ
 # files the writer makes (tests/io/las_write_test.cpp), installed into .cache/npm.
 install_oracle() {
   local dir="$root/.cache/npm"

@@ -348,8 +348,9 @@ TEST(LasWrite, TheCrsVlrsAndTheGpsTimeKindAreKept) {
   EXPECT_EQ(out.value()[6], 1);
 }
 
-// The oracle (npm laz-perf, ../shared/checks/laz_oracle.cjs) reads each LAZ file we write to
-// the records of the same cloud written uncompressed. It needs node and laz-perf@0.0.7, which
+// A second reader, npm laz-perf (tests/io/laz_perf_read.cjs, as ../shared/checks/laz_oracle.cjs
+// reads the data's files), reads each LAZ file we write to the records of the same cloud
+// written uncompressed. It needs node and laz-perf@0.0.7, which
 // tools/fetch-data.sh installs into .cache/npm (NODE_PATH, if set, is used instead); without
 // them the test fails, naming that script.
 TEST(LasWrite, TheOracleReadsOurLazToOurRecords) {
