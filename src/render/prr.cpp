@@ -219,6 +219,15 @@ struct PrrWorkspace::Impl {
     return f.value();
   }
 
+  // A frame's voxels: the grid it needs (prepare), its points binned (bin).
+  PrrStats voxelize(const ViewPoints& points, const Display& display, int subsamples, const PrrOptions& options, StageTimer& timer) {
+    prepare(points, display, subsamples, options.voxel_px, timer);
+    PrrStats st;
+    st.points = bin(points, options, timer);
+    st.voxels = voxels.size();
+    return st;
+  }
+
   // Bins the points the views can show into the grid's voxels, one key each.
   std::size_t bin(const ViewPoints& points, const PrrOptions& options, StageTimer& timer) {
     return timer.time("voxels", [&] {
@@ -394,10 +403,7 @@ PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const Render
                         Image<Rgba8>& eia, StageTimer& timer, PrrWorkspace& workspace) {
   PX_ASSERT(eia.width == d.panel_px_x && eia.height == d.panel_px_y);
   PrrWorkspace::Impl& w = workspace.impl();
-  w.prepare(points, d, settings.supersample, options.voxel_px, timer);
-  PrrStats st;
-  st.points = w.bin(points, options, timer);
-  st.voxels = w.voxels.size();
+  const PrrStats st = w.voxelize(points, d, settings.supersample, options, timer);
   timer.time("retrace", [&] {
     const PrrGrid& g = w.grid;
     const int S = w.S, ly = d.lenses_y(), ry = d.lens_px_y, rx = d.lens_px_x;
@@ -473,10 +479,7 @@ PrrStats render_prr_views(const ViewPoints& points, const Display& d, const Rend
     });
     return st;
   }
-  w.prepare(points, d, settings.supersample, options.voxel_px, timer);
-  PrrStats st;
-  st.points = w.bin(points, options, timer);
-  st.voxels = w.voxels.size();
+  const PrrStats st = w.voxelize(points, d, settings.supersample, options, timer);
   timer.time("retrace", [&] {
     const PrrGrid& g = w.grid;
     const int S = w.S, nx = d.views_x(), fw = lx * S;

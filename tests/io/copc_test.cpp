@@ -17,6 +17,7 @@
 #include <gtest/gtest.h>
 
 #include "support/fixtures.h"
+#include "support/manifest.h"
 
 #include "io/cloud_io.h"
 #include "io/las.h"
@@ -39,24 +40,9 @@ struct CopcRow {
   std::size_t nodes = 0;
 };
 std::vector<CopcRow> copc_rows() {
-  std::ifstream in(kData + "/MANIFEST.tsv");
-  std::string line;
-  std::vector<std::string> names;
-  auto split = [](const std::string& s) {
-    std::vector<std::string> v;
-    std::stringstream ss(s);
-    for (std::string f; std::getline(ss, f, '\t');) v.push_back(f);
-    return v;
-  };
   std::vector<CopcRow> rows;
-  if (!std::getline(in, line)) return rows;
-  names = split(line);
-  while (std::getline(in, line)) {
-    const auto v = split(line);
-    std::map<std::string, std::string> row;
-    for (std::size_t i = 0; i < names.size() && i < v.size(); ++i) row[names[i]] = v[i];
+  for (auto& row : test::laz_manifest(kData))
     if (row["copc"] == "True") rows.push_back({row["path"], row["oracle_sha256_points"], std::size_t(std::stoul(row["copc_nodes"]))});
-  }
   return rows;
 }
 

@@ -17,6 +17,7 @@
 
 #include "io/laz_writer.h"
 #include "support/las_facts.h"
+#include "support/manifest.h"
 #include "support/sha256.h"
 
 namespace px {
@@ -30,28 +31,7 @@ std::vector<char> read_file(const std::string& path) {
 }
 
 // MANIFEST.tsv's rows as column -> value.
-std::vector<std::map<std::string, std::string>> manifest() {
-  std::ifstream in(kData + "/MANIFEST.tsv");
-  std::vector<std::map<std::string, std::string>> rows;
-  std::string line;
-  std::vector<std::string> names;
-  auto split = [](const std::string& s) {
-    std::vector<std::string> v;
-    std::stringstream ss(s);
-    for (std::string f; std::getline(ss, f, '\t');) v.push_back(f);
-    if (!s.empty() && s.back() == '\t') v.push_back("");
-    return v;
-  };
-  if (!std::getline(in, line)) return rows;
-  names = split(line);
-  while (std::getline(in, line)) {
-    const auto v = split(line);
-    std::map<std::string, std::string> row;
-    for (std::size_t i = 0; i < names.size(); ++i) row[names[i]] = i < v.size() ? v[i] : "";
-    rows.push_back(row);
-  }
-  return rows;
-}
+std::vector<std::map<std::string, std::string>> manifest() { return test::laz_manifest(kData); }
 
 // Every chunk decoded in file order; the error of the first chunk that fails.
 StatusOr<std::vector<char>> decode_all(const std::vector<char>& file, const std::string& name) {
