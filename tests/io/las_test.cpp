@@ -630,12 +630,16 @@ TEST(LasRead, EveryPrefixOfAValidFileFailsCleanly) {
     EXPECT_TRUE(parse_las(bytes_of(full), "full.las").ok());
   }
   // A LAZ file (LAS 1.2, format 3, 1065 points, one chunk) cut anywhere before its chunk
-  // table (at byte 18512 of 18558): the header's, the VLRs' or the chunk's error, one line
-  // each. (Cut inside the table after its first 14 bytes, it still decodes: io/laz.cpp's.)
+  // table's end (the table starts at byte 18512; its version, count and arithmetic-coded entry
+  // with the coder's padding end at 18526): the header's, the VLRs', the chunk's or the table's
+  // error, one line each. Its last 32 bytes (18526-18557) are described by no field of a LAS
+  // 1.2 header (no EVLRs, no waveform data), so a reader cannot tell a file cut there from a
+  // whole one: every longer prefix reads to the whole file's points.
   StatusOr<std::vector<char>> laz = read_file(kLaz + "/laz-perf/cpp/test/raw-sets/point-color-time.las.laz");
   ASSERT_TRUE(laz.ok()) << laz.status().message();
   ASSERT_EQ(laz.value().size(), 18558u);
-  for (std::size_t n = 0; n < 18512 + 14; n += n < 2000 ? 1 : 7) {
+  constexpr std::size_t kTableEnd = 18526;
+  for (std::size_t n = 0; n < kTableEnd; n += n < 2000 || n >= 18500 ? 1 : 7) {
     std::vector<char> prefix(laz.value().begin(), laz.value().begin() + std::ptrdiff_t(n));
     StatusOr<PointCloud> r = parse_las(prefix, "prefix.laz");
     ASSERT_FALSE(r.ok()) << n;
@@ -643,7 +647,15 @@ TEST(LasRead, EveryPrefixOfAValidFileFailsCleanly) {
     EXPECT_EQ(m.rfind("prefix.laz: byte ", 0), 0u) << m;
     EXPECT_EQ(m.find('\n'), std::string::npos) << m;
   }
-  EXPECT_TRUE(parse_las(laz.value(), "full.laz").ok());
+  StatusOr<PointCloud> whole = parse_las(laz.value(), "full.laz");
+  ASSERT_TRUE(whole.ok()) << whole.status().message();
+  for (std::size_t n = kTableEnd; n <= laz.value().size(); ++n) {
+    std::vector<char> prefix(laz.value().begin(), laz.value().begin() + std::ptrdiff_t(n));
+    StatusOr<PointCloud> r = parse_las(prefix, "prefix.laz");
+    ASSERT_TRUE(r.ok()) << n << ": " << r.status().message();
+    ASSERT_EQ(r.value().size(), whole.value().size()) << n;
+    EXPECT_TRUE(r.value().x == whole.value().x && r.value().y == whole.value().y && r.value().z == whole.value().z) << n;
+  }
 }
 
 }  // namespace
