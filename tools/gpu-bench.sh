@@ -13,7 +13,7 @@
 # all within the budget (default 450 s: about 8 minutes with the probe on a GPU):
 #
 #   case          display                                  points
-#   paper-dragon  paper (3840 x 2160, 80 x 80 views)       the dragon (437,645), turning
+#   paper-dragon  paper (3840 x 2160, 80 x 80 views)       the dragon (437,645), the camera turning
 #   paper-1m      paper                                    the default scene (1,008,000)
 #   8k100-1m      7680 x 4320, 100 x 100 views of 76 x 43  the default scene
 #   8k100-5m      the same                                 the default scene at 5,000,000
@@ -259,7 +259,7 @@ else
 fi
 [ -e "${big[1]}" ] || die "${big[1]} is missing"
 cases() {  # cases BACKEND METHOD
-  run_case paper-dragon "$1" "$2" 90 "${fd[@]}" "${small[@]}" --input "$dragon"
+  run_case paper-dragon "$1" "$2" 90 "${fd[@]}" "${small[@]}" --input "$dragon" --turn-camera
   run_case paper-1m "$1" "$2" 90 "${f1[@]}" "${small[@]}" ${p1[@]+"${p1[@]}"}
   run_case 8k100-1m "$1" "$2" 120 "${f8[@]}" "${big[@]}" ${pbig[@]+"${pbig[@]}"}
   run_case 8k100-5m "$1" "$2" 150 "${f8[@]}" "${big[@]}" "${p5[@]}"
