@@ -107,6 +107,9 @@ set(PX_TEST_LIBS px_stream px_source)
 px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp stream/chunk_test.cpp)
 set(PX_TEST_LIBS px_stream px_source px_io)
 px_test(pre_encoded_test stream/pre_encoded_test.cpp)
+# A wall's panels on one stream, each dropping the chunks outside its tile, through the renderer.
+set(PX_TEST_LIBS px_stream px_source px_render px_lod px_eval)
+px_test(wall_test stream/wall_test.cpp)
 # The GL backend against the CPU (tests/gl; docs/gpu.md): headless EGL, llvmpipe in CI.
 set(PX_TEST_LIBS px_gl px_render px_scene px_io px_eval)
 px_test(gl_test gl/gl_test.cpp)

@@ -4,6 +4,11 @@
 # renders a small display (8 x 8 views of 60 x 33, MDIBR) so that rendering is not what limits it.
 # Usage: [CURVE=1] tools/stream-e2e.sh PARALLAX POINTS [FPS] [FRAMES] [--pre-encoded R] [serve options...]
 # (CURVE=1: the stream encrypted and authenticated, keys made by `parallax keygen` for the run).
+# WALL="C R c r": the panel is tile (c, r) of a C x R wall of those small displays: serve places
+# the frames for the wall (its --display) and the panel renders its tile; DROP=off makes the
+# panel decode every chunk (render --drop-chunks off) instead of dropping those outside its
+# tile's views. The row then ends with the chunks decoded and skipped and the points decoded,
+# each a frame (means over the frames decoded).
 # --pre-encoded R: first records R frames of the scene (`serve --record`, with the serve
 # options, not timed), then serves them as they are (`serve --pre-encoded`, looping) instead
 # of making and encoding each frame live.
@@ -25,22 +30,32 @@ if [ "${CURVE:-0}" = 1 ]; then
   "$px" keygen --out "$work/keys" --name panel >/dev/null
   server_keys=(--curve-keys "$work/keys") client_keys=(--curve-keys "$work/keys/panel")
 fi
+small='"panel_px": [480, 270], "lens_px": [8, 8], "fov_deg": 40, "viewing_distance_m": 2.0'
+echo "{$small, \"panel_width_m\": 0.3456}" >"$work/small.json"
+panel_display=$work/small.json wall_serve=() drop=()
+if [[ -n ${WALL:-} ]]; then
+  read -r cols rows col row <<<"$WALL"
+  wall=$(/usr/bin/python3 -c "print('\"panel_px\": [%d, %d], \"lens_px\": [8, 8], \"fov_deg\": 40, \"viewing_distance_m\": 2.0, \"panel_width_m\": %.4f' % (480 * $cols, 270 * $rows, 0.3456 * $cols))")
+  echo "{$wall}" >"$work/wall.json"
+  echo "{$small, \"panel_width_m\": 0.3456, \"tile\": {\"of\": [$cols, $rows], \"at\": [$col, $row]}}" >"$work/tile.json"
+  panel_display=$work/tile.json wall_serve=(--display "$work/wall.json")
+fi
+[[ -n ${DROP:-} ]] && drop=(--drop-chunks "$DROP")
 if (( record > 0 )); then
-  "$px" serve --scene-points "$points" --record "$work/rec" --frames "$record" --quiet "$@"
+  "$px" serve --scene-points "$points" --record "$work/rec" --frames "$record" --quiet "${wall_serve[@]}" "$@"
   "$px" serve --input "$work/rec" --pre-encoded --bind "tcp://127.0.0.1:$port" --fps "$fps" "${server_keys[@]}" >"$work/serve.txt" 2>/dev/null &
   source=pre-encoded
 else
-  "$px" serve --scene-points "$points" --bind "tcp://127.0.0.1:$port" --fps "$fps" "${server_keys[@]}" "$@" >"$work/serve.txt" 2>/dev/null &
+  "$px" serve --scene-points "$points" --bind "tcp://127.0.0.1:$port" --fps "$fps" "${server_keys[@]}" "${wall_serve[@]}" "$@" >"$work/serve.txt" 2>/dev/null &
   source=live
 fi
 serve=$!
-echo '{"panel_px": [480, 270], "lens_px": [8, 8], "fov_deg": 40, "viewing_distance_m": 2.0, "panel_width_m": 0.3456}' >"$work/small.json"
-"$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$work/small.json" \
-  --method mdibr --frames "$frames" --out "$work/out" --quiet "${client_keys[@]}"
+"$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$panel_display" \
+  --method mdibr --frames "$frames" --out "$work/out" --quiet "${client_keys[@]}" "${drop[@]}"
 kill -TERM "$serve"
 wait "$serve" || true
 serve=
-/usr/bin/python3 - "$work/out/report.json" "$work/serve.txt" "$points" "$source" "$fps" "$(cut -d' ' -f1 /proc/loadavg)" <<'PY'
+/usr/bin/python3 - "$work/out/report.json" "$work/serve.txt" "$points" "$source" "$fps" "$(cut -d' ' -f1 /proc/loadavg)" "${WALL:-}" <<'PY'
 import json, re, statistics, sys
 r = json.load(open(sys.argv[1]))
 s = r["stream"]
@@ -48,8 +63,12 @@ serve = open(sys.argv[2]).read()
 sent = re.search(r"\(([\d.]+) fps\)", serve)
 made = re.search(r"([\d.]+) points made, ([\d.]+) sent, .*encode ([\d.]+) ms", serve)
 render = statistics.median(f["ms"] for f in r["frame_reports"])
-print("| %s | %s | %s | %s | %s | %.1f | %.0f | %.0f | %.1f | %.2f | %d / %d / %d / %s | %.0f | %s | %s |" % (
+row = "| %s | %s | %s | %s | %s | %.1f | %.0f | %.0f | %.1f | %.2f | %d / %d / %d / %s | %.0f | %s | %s |" % (
     sys.argv[3], made.group(2) if made else "?", sys.argv[4], sys.argv[5], sent.group(1) if sent else "?", s["decoded_fps"],
     s["latency_ms"]["median"], s["latency_ms"]["p99"], s["decode_ms"]["median"], s["bytes_per_point"], s["received"],
-    s["dropped"], s["superseded"], s.get("incomplete", "-"), render, made.group(3) if made else "?", sys.argv[6]))
+    s["dropped"], s["superseded"], s.get("incomplete", "-"), render, made.group(3) if made else "?", sys.argv[6])
+if sys.argv[7]:  # a wall's tile: what the panel decoded a frame
+    n = max(1, s["decoded"])
+    row += " %.1f / %.1f | %.0f |" % (s["chunks_decoded"] / n, s["chunks_skipped"] / n, s["points_decoded"] / n)
+print(row)
 PY

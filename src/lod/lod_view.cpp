@@ -3,14 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "display/view_reach.h"
+
 namespace px {
 
-struct LodViewPoints::ChunkReach {
-  float u0_min, u0_max, du_min, du_max;  // u(s) = u0 + s du over the chunk's corners
-  float v0_min, v0_max, dv_min, dv_max;
-  float m_max;                           // largest magnification (nearest corner)
-  bool behind;                           // wholly behind the near plane
-};
+// A chunk's reach in the views (display/view_reach.h: the same as a panel's stream chunks').
+struct LodViewPoints::ChunkReach : BoxReach {};
 
 struct LodViewPoints::Prepared {
   std::once_flag once;
@@ -23,48 +21,19 @@ LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, 
   view_px_per_m_ = d.lenses_x() / d.zpp_width_m();
   const double S = supersample;
   const double kx = d.lenses_x() * S / d.zpp_width_m(), ky = d.lenses_y() * S / d.zpp_height_m();
-  const double cx = 0.5 * d.lenses_x() * S - d.tile_x_m() * kx, cy = 0.5 * d.lenses_y() * S + d.tile_y_m() * ky;  // (splat.cpp's)
-  const bool parallel = d.infinite_distance();
-  const double D = d.viewing_distance_m;
   reach_.resize(lod.chunk_count());
   const bool posed = !pose.identity();
-  bool any = false;
   for (std::size_t k = 0; k < lod.chunk_count(); ++k) {
     const Bounds& b = lod.chunk_bounds[k];
-    ChunkReach r{};
-    r.u0_min = r.v0_min = r.du_min = r.dv_min = INFINITY;
-    r.u0_max = r.v0_max = r.du_max = r.dv_max = -INFINITY;
-    r.m_max = 0.0f;
-    int in_front = 0;
-    // The chunk's box under the pose: its eight corners moved (a rigid motion keeps it a
-    // convex box, and u, v, du and dv, linear-fractional in the position, take their extremes
-    // at its corners).
+    // The chunk's box under the pose: its eight corners moved.
+    std::array<std::array<double, 3>, 8> corners;
     for (int c = 0; c < 8; ++c) {
       const double x = (c & 1) ? b.max[0] : b.min[0], y = (c & 2) ? b.max[1] : b.min[1], z = (c & 4) ? b.max[2] : b.min[2];
-      const std::array<double, 3> p = posed ? pose.apply(x, y, z) : std::array<double, 3>{x, y, z};
-      const double X = p[0], Y = p[1];
-      double Z = p[2];
-      double m = 1.0;
-      if (!parallel) {
-        // Corners behind the near plane are moved onto it: what lies behind is culled.
-        if (D - Z > kNearPlaneM) ++in_front;
-        Z = std::min(Z, D - kNearPlaneM);
-        m = D / (D - Z);
-      }
-      const double q = -Z * m;
-      const float u0 = float(cx + X * m * kx), v0 = float(cy - Y * m * ky);
-      const float du = float(q * kx), dv = float(-q * ky);
-      r.u0_min = std::min(r.u0_min, u0); r.u0_max = std::max(r.u0_max, u0);
-      r.v0_min = std::min(r.v0_min, v0); r.v0_max = std::max(r.v0_max, v0);
-      r.du_min = std::min(r.du_min, du); r.du_max = std::max(r.du_max, du);
-      r.dv_min = std::min(r.dv_min, dv); r.dv_max = std::max(r.dv_max, dv);
-      r.m_max = std::max(r.m_max, float(m));
-      const std::pair<float, float> qq{float(q), float(q)};
-      range_ = any ? std::pair{std::min(range_.first, qq.first), std::max(range_.second, qq.second)} : qq;
-      any = true;
+      corners[std::size_t(c)] = posed ? pose.apply(x, y, z) : std::array<double, 3>{x, y, z};
     }
-    r.behind = !parallel && in_front == 0;
-    reach_[k] = r;
+    reach_[k] = ChunkReach{box_reach(d, supersample, corners)};
+    const ChunkReach& r = reach_[k];
+    range_ = k > 0 ? std::pair{std::min(range_.first, r.q_min), std::max(range_.second, r.q_max)} : std::pair{r.q_min, r.q_max};
   }
   radius_px_.resize(lod.levels.size());
   for (std::size_t l = 0; l < lod.levels.size(); ++l) {
@@ -79,16 +48,7 @@ LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, 
 LodViewPoints::~LodViewPoints() = default;
 
 bool LodViewPoints::visible(std::size_t k, int level, float sx, float sy, Margin margin) const {
-  const ChunkReach& r = reach_[k];
-  if (r.behind) return false;
-  const float rad = radius_px_[std::size_t(level)][k];
-  const float W = float(display_.lenses_x() * supersample_), H = float(display_.lenses_y() * supersample_);
-  const float u_lo = r.u0_min + std::min(sx * r.du_min, sx * r.du_max) - rad;
-  const float u_hi = r.u0_max + std::max(sx * r.du_min, sx * r.du_max) + rad;
-  const float v_lo = r.v0_min + std::min(sy * r.dv_min, sy * r.dv_max) - rad;
-  const float v_hi = r.v0_max + std::max(sy * r.dv_min, sy * r.dv_max) + rad;
-  const float mx = float(margin.x), my = float(margin.y);
-  return u_hi >= -mx && v_hi >= -my && u_lo < W + mx && v_lo < H + my;
+  return reaches_view(reach_[k], display_, supersample_, sx, sy, radius_px_[std::size_t(level)][k], float(margin.x), float(margin.y));
 }
 
 LodViewPoints::Choice LodViewPoints::choose(double sx, double sy, Margin margin) const {

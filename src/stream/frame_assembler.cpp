@@ -25,7 +25,7 @@ FrameAssembler::Added FrameAssembler::add(const FrameHeader& h, std::span<const 
     a.refused = chunk + ": its frame already has a refused chunk";
     return a;
   }
-  if (h.version != kChunkVersion || h.send_time_us != f.send_time_us || h.chunk_count != f.chunk_count ||
+  if (h.version != f.version || h.send_time_us != f.send_time_us || h.chunk_count != f.chunk_count ||
       h.frame_points != f.frame_points || h.codec != f.codec || h.origin != f.origin || h.bounds.min != f.bounds.min ||
       h.bounds.max != f.bounds.max)
     a.refused = chunk + ": does not agree with the frame's first chunk";

@@ -1,14 +1,14 @@
-// A version 2 frame's chunks (frame_message.h) gathered, as they arrive, into whole frames:
+// A version 2 or 3 frame's chunks (frame_message.h) gathered, as they arrive, into whole frames:
 // what the subscriber's receiving thread does with each message that passed its checks.
 //
 // One frame is assembled at a time (a publisher sends a frame's chunks one after another,
 // and ZeroMQ keeps one connection's messages in order): a chunk of another sequence starts
 // a new frame, and the one being assembled, if any of its chunks is missing or was refused,
 // is given up and counted incomplete. A chunk that does not agree with the frame's first
-// chunk (chunk_count, frame_points, codec, origin, bounds, send time), comes twice, or takes
+// chunk (version, chunk_count, frame_points, codec, origin, bounds, send time), comes twice, or takes
 // the frame's payloads over max_frame_bytes is refused (counted corrupt by the caller) and
 // makes its frame incomplete, as does a whole frame whose chunks' points do not sum to
-// frame_points. A version 1 message, or a version 2 frame of one chunk, is whole at once.
+// frame_points. A version 1 message, or a chunked frame of one chunk, is whole at once.
 // Memory: at most one frame's messages (at most max_frame_bytes of payloads).
 #pragma once
 

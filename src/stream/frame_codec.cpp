@@ -329,10 +329,17 @@ StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t s
   const double step = frame_step(h.bounds, e.quant_bits);
   FrameMessages out(chunks.size());
   std::vector<std::vector<char>> payloads(chunks.size());
+  std::vector<Bounds> boxes(chunks.size());
+  std::vector<float> reach(chunks.size());
   FirstError error;
   tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) {
     const std::size_t begin = chunks.begin[k], end = chunks.begin[k + 1];
     const std::string chunk = name + " chunk " + std::to_string(k);
+    // The chunk's box and reach (version 3): its splats lie within its largest radius of its
+    // points, which either codec moves by at most half the frame's step (Draco's chunks by
+    // half their own, finer, step), so the step covers the rounding with room to spare.
+    boxes[k] = bounds(p, begin, end);
+    reach[k] = *std::max_element(p.radius.begin() + std::ptrdiff_t(begin), p.radius.begin() + std::ptrdiff_t(end)) + float(step);
     StatusOr<std::vector<char>> payload = e.codec == PayloadCodec::Zstd ? encode_zstd(p, begin, end, step, e, chunk)
                                                                          : encode_draco_chunk(p, begin, end, step, e, chunk);
     if (!payload.ok()) return error.set(payload.status());
@@ -343,6 +350,8 @@ StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t s
   for (std::size_t k = 0; k < chunks.size(); ++k) {
     h.chunk_index = std::uint16_t(k);
     h.point_count = chunks.begin[k + 1] - chunks.begin[k];
+    h.chunk_bounds = boxes[k];
+    h.chunk_reach = reach[k];
     out[k] = make_chunk_message(h, payloads[k]);
   }
   return out;
@@ -350,7 +359,8 @@ StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t s
 
 namespace {
 
-StatusOr<DecodedFrame> decode_messages(std::span<const std::span<const char>> messages, std::size_t max_payload_bytes) {
+StatusOr<DecodedFrame> decode_messages(std::span<const std::span<const char>> messages, std::size_t max_payload_bytes,
+                                       const ChunkFilter& keep) {
   if (messages.empty()) return Status::error("frame message: no messages");
   PX_ASSIGN_OR_RETURN(const FrameView first, parse_frame_message(messages.front(), max_payload_bytes));
   const FrameHeader& h = first.header;
@@ -361,7 +371,11 @@ StatusOr<DecodedFrame> decode_messages(std::span<const std::span<const char>> me
     if (cloud.size() + cloud.dropped != h.point_count)
       return Status::error(name + ": decoded " + std::to_string(cloud.size() + cloud.dropped) + " points, header says " +
                            std::to_string(h.point_count));
-    return DecodedFrame{h, std::move(cloud)};
+    DecodedFrame out;
+    out.header = h;
+    out.cloud = std::move(cloud);
+    out.chunks_decoded = 1;
+    return out;
   }
   if (messages.size() != h.chunk_count)
     return Status::error(name + ": " + std::to_string(messages.size()) + " of its " + std::to_string(h.chunk_count) + " chunks");
@@ -371,7 +385,7 @@ StatusOr<DecodedFrame> decode_messages(std::span<const std::span<const char>> me
   for (const std::span<const char> m : messages) {
     PX_ASSIGN_OR_RETURN(FrameView v, parse_frame_message(m, max_payload_bytes));
     const FrameHeader& c = v.header;
-    if (c.version != kChunkVersion || c.sequence != h.sequence || c.send_time_us != h.send_time_us || c.chunk_count != h.chunk_count ||
+    if (c.version != h.version || c.sequence != h.sequence || c.send_time_us != h.send_time_us || c.chunk_count != h.chunk_count ||
         c.frame_points != h.frame_points || c.codec != h.codec || c.origin != h.origin || c.bounds.min != h.bounds.min ||
         c.bounds.max != h.bounds.max)
       return Status::error(name + ": chunk " + std::to_string(c.chunk_index) + " does not agree with the frame's other chunks");
@@ -381,25 +395,38 @@ StatusOr<DecodedFrame> decode_messages(std::span<const std::span<const char>> me
       return Status::error(name + ": its chunks' payloads are over the limit of " + std::to_string(max_payload_bytes) + " bytes");
     views[c.chunk_index] = v;
   }
-  std::vector<std::size_t> at(h.chunk_count + 1, 0);
-  for (std::size_t k = 0; k < h.chunk_count; ++k) at[k + 1] = at[k] + views[k]->header.point_count;
-  if (at.back() != h.frame_points)
-    return Status::error(name + ": its chunks hold " + std::to_string(at.back()) + " points, frame_points says " +
+  std::size_t held = 0;
+  for (std::size_t k = 0; k < h.chunk_count; ++k) held += views[k]->header.point_count;
+  if (held != h.frame_points)
+    return Status::error(name + ": its chunks hold " + std::to_string(held) + " points, frame_points says " +
                          std::to_string(h.frame_points));
+  // The chunks kept (all but those `keep` turns down, where they carry a box), packed.
+  DecodedFrame out;
+  std::vector<bool> decoded(h.chunk_count, true);
+  std::vector<std::size_t> at(h.chunk_count + 1, 0);
+  for (std::size_t k = 0; k < h.chunk_count; ++k) {
+    const FrameHeader& c = views[k]->header;
+    decoded[k] = !keep || !c.has_chunk_bounds() || keep(c);
+    at[k + 1] = at[k] + (decoded[k] ? c.point_count : 0);
+    if (decoded[k]) ++out.chunks_decoded;
+    else ++out.chunks_skipped, out.points_skipped += c.point_count;
+  }
   PointCloud cloud;
   cloud.origin = h.origin;
   cloud.has_file_color = true;
-  const std::size_t n = h.frame_points;
+  const std::size_t n = at.back();
   cloud.x.resize(n), cloud.y.resize(n), cloud.z.resize(n), cloud.color.resize(n), cloud.radius.resize(n);
   FirstError error;
   tbb::parallel_for(std::size_t(0), std::size_t(h.chunk_count), [&](std::size_t k) {
+    if (!decoded[k]) return;
     const std::string chunk = name + " chunk " + std::to_string(k);
     const std::size_t points = views[k]->header.point_count;
     error.set(h.codec == PayloadCodec::Zstd ? decode_zstd(views[k]->payload, points, cloud, at[k], chunk)
                                             : decode_draco_chunk(views[k]->payload, points, cloud, at[k], chunk));
   });
   PX_RETURN_IF_ERROR(error.get());
-  DecodedFrame out{h, std::move(cloud)};
+  out.header = h;
+  out.cloud = std::move(cloud);
   out.header.point_count = h.frame_points;
   out.header.payload_bytes = std::uint32_t(std::min<std::size_t>(payload_bytes, 0xffffffffu));
   return out;
@@ -407,13 +434,14 @@ StatusOr<DecodedFrame> decode_messages(std::span<const std::span<const char>> me
 
 }  // namespace
 
-StatusOr<DecodedFrame> decode_frame(std::span<const std::vector<char>> messages, std::size_t max_payload_bytes) {
+StatusOr<DecodedFrame> decode_frame(std::span<const std::vector<char>> messages, std::size_t max_payload_bytes,
+                                    const ChunkFilter& keep) {
   std::vector<std::span<const char>> spans(messages.begin(), messages.end());
-  return decode_messages(spans, max_payload_bytes);
+  return decode_messages(spans, max_payload_bytes, keep);
 }
 
-StatusOr<DecodedFrame> decode_frame(std::span<const char> message, std::size_t max_payload_bytes) {
-  return decode_messages(std::span<const std::span<const char>>(&message, 1), max_payload_bytes);
+StatusOr<DecodedFrame> decode_frame(std::span<const char> message, std::size_t max_payload_bytes, const ChunkFilter& keep) {
+  return decode_messages(std::span<const std::span<const char>>(&message, 1), max_payload_bytes, keep);
 }
 
 }  // namespace px

@@ -4,7 +4,7 @@
 // coding, so point order is kept) with position, RGB colour and the splat radius. The panel
 // still reads it; `serve --record` and `--pre-encoded` write and send it.
 //
-// Version 2: the frame split into chunks, spatial blocks (split_frame: the cells of a 16^3
+// Versions 2 and 3: the frame split into chunks, spatial blocks (split_frame: the cells of a 16^3
 // grid over the frame's bounding cube, the level of detail's chunks, in Morton order, cut
 // into runs of about chunk_points), each chunk one message, encoded in parallel and decoded
 // in parallel. A chunk's payload is one of two codecs:
@@ -30,6 +30,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -68,25 +69,38 @@ struct FrameChunks {
 };
 FrameChunks split_frame(const PointCloud& cloud, std::size_t chunk_points);
 
-// The chunks as version 2 messages, one a chunk in chunk order, encoded in parallel with
-// e.codec and sent now as `sequence`. chunks: non-empty ones, with colour and radius.
+// The chunks as version 3 messages, one a chunk in chunk order, encoded in parallel with
+// e.codec and sent now as `sequence`, each with its points' box and its reach (its largest
+// radius plus the frame's step). chunks: non-empty ones, with colour and radius.
 using FrameMessages = std::vector<std::vector<char>>;
 StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const FrameEncoding& e);
 
+// Which chunks of a version 3 frame to decode, from each chunk's checked header (its box and
+// reach): false skips it, its payload neither decoded nor checked beyond its header and CRC.
+// Chunks of versions 1 and 2, which carry no box, are always decoded.
+using ChunkFilter = std::function<bool(const FrameHeader& chunk)>;
+
 // A frame's messages back into the frame: each checked (parse_frame_message; max_payload_bytes
 // bounds the payloads together, --max-frame-mb), then a version 1 message alone, or the
-// chunk_count chunks of one version 2 frame (in any order: the same sequence, send time and
-// frame fields, each index once, their points summing to frame_points) decoded in parallel,
-// each payload's own header checked against point_count before anything is decoded. The
-// cloud has colour and radius as sent (has_file_color); a version 2 frame's points are in
-// chunk order, its origin the header's. header: the first chunk's, point_count the frame's.
+// chunk_count chunks of one version 2 or 3 frame (in any order: the same version, sequence,
+// send time and frame fields, each index once, their points summing to frame_points) decoded
+// in parallel (but those `keep` skips), each payload's own header checked against
+// point_count before anything is decoded. The cloud has colour and radius as sent
+// (has_file_color); a chunked frame's points are in chunk order, its origin the header's.
+// header: the first chunk's, point_count and payload_bytes the frame's (every chunk's, the
+// skipped ones too); the cloud holds only the decoded chunks' points. A frame with chunks
+// skipped is complete: what was skipped lies outside whatever `keep` stands for.
 struct DecodedFrame {
   FrameHeader header;
   PointCloud cloud;
+  std::size_t chunks_decoded = 0, chunks_skipped = 0;
+  std::size_t points_skipped = 0;  // the skipped chunks' (cloud.size() are the decoded ones)
 };
-StatusOr<DecodedFrame> decode_frame(std::span<const std::vector<char>> messages, std::size_t max_payload_bytes);
-// One message: a version 1 frame, or a version 2 frame of one chunk.
-StatusOr<DecodedFrame> decode_frame(std::span<const char> message, std::size_t max_payload_bytes);
+StatusOr<DecodedFrame> decode_frame(std::span<const std::vector<char>> messages, std::size_t max_payload_bytes,
+                                    const ChunkFilter& keep = nullptr);
+// One message: a version 1 frame, or a chunked frame of one chunk.
+StatusOr<DecodedFrame> decode_frame(std::span<const char> message, std::size_t max_payload_bytes,
+                                    const ChunkFilter& keep = nullptr);
 
 // The quantisation step a frame of these bounds gets at quant_bits (the largest extent over
 // 2^quant_bits - 1, as Draco's), for both codecs.

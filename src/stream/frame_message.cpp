@@ -81,7 +81,8 @@ std::vector<char> make_frame_message(FrameHeader h, std::span<const char> payloa
 }
 
 std::vector<char> make_chunk_message(FrameHeader h, std::span<const char> payload) {
-  return make_message(h, kChunkVersion, kChunkHeaderBytes, payload, [&](char* p) {
+  const bool v2 = h.version == kChunkVersion2;
+  return make_message(h, v2 ? kChunkVersion2 : kChunkVersion, v2 ? kChunkHeaderBytesV2 : kChunkHeaderBytes, payload, [&](char* p) {
     put_le(p + 36, h.chunk_index, 2);
     put_le(p + 38, h.chunk_count, 2);
     put_le(p + 40, h.frame_points, 4);
@@ -91,7 +92,11 @@ std::vector<char> make_chunk_message(FrameHeader h, std::span<const char> payloa
       put_f64(p + 48 + 8 * a, h.origin[std::size_t(a)]);
       put_f32(p + 72 + 4 * a, h.bounds.min[std::size_t(a)]);
       put_f32(p + 84 + 4 * a, h.bounds.max[std::size_t(a)]);
+      if (v2) continue;
+      put_f32(p + 96 + 4 * a, h.chunk_bounds.min[std::size_t(a)]);
+      put_f32(p + 108 + 4 * a, h.chunk_bounds.max[std::size_t(a)]);
     }
+    if (!v2) put_f32(p + 120, h.chunk_reach);
   });
 }
 
@@ -105,10 +110,12 @@ StatusOr<FrameView> parse_frame_message(std::span<const char> m, std::size_t max
   const char* p = m.data();
   if (std::memcmp(p, kFrameMagic, 4) != 0) return bad("bad magic (not \"PXF1\": not a Parallax frame)");
   const std::uint64_t version = get_le(p + 4, 2);
-  if (version != kFrameVersion && version != kChunkVersion)
-    return bad("format version " + std::to_string(version) + " (this reader knows " + std::to_string(kFrameVersion) + " and " +
-               std::to_string(kChunkVersion) + ")");
-  const std::size_t header_bytes = version == kFrameVersion ? kFrameHeaderBytes : kChunkHeaderBytes;
+  if (version != kFrameVersion && version != kChunkVersion2 && version != kChunkVersion)
+    return bad("format version " + std::to_string(version) + " (this reader knows " + std::to_string(kFrameVersion) + ", " +
+               std::to_string(kChunkVersion2) + " and " + std::to_string(kChunkVersion) + ")");
+  const std::size_t header_bytes = version == kFrameVersion    ? kFrameHeaderBytes
+                                   : version == kChunkVersion2 ? kChunkHeaderBytesV2
+                                                               : kChunkHeaderBytes;
   if (m.size() < header_bytes) return truncated(header_bytes);
   if (const std::uint64_t hb = get_le(p + 6, 2); hb != header_bytes)
     return bad("header_bytes " + std::to_string(hb) + " (expected " + std::to_string(header_bytes) + " for version " +
@@ -140,7 +147,7 @@ StatusOr<FrameView> parse_frame_message(std::span<const char> m, std::size_t max
                " bytes");
   h.frame_points = h.point_count;
   if (version == kFrameVersion) return v;
-  // Version 2: the chunk's place in its frame, and the frame's.
+  // Versions 2 and 3: the chunk's place in its frame, and the frame's.
   const std::uint64_t codec = get_le(p + 44, 1);
   if (codec != std::uint64_t(PayloadCodec::Draco) && codec != std::uint64_t(PayloadCodec::Zstd))
     return bad("unknown codec " + std::to_string(codec) + " (1 Draco, 2 zstd)");
@@ -164,6 +171,20 @@ StatusOr<FrameView> parse_frame_message(std::span<const char> m, std::size_t max
     if (!std::isfinite(h.bounds.min[a]) || !std::isfinite(h.bounds.max[a]) || !(h.bounds.min[a] <= h.bounds.max[a]))
       return bad("bounds not finite, or min above max");
   }
+  if (version == kChunkVersion2) return v;
+  // Version 3: the chunk's own box, inside the frame's, and its reach.
+  for (std::size_t a = 0; a < 3; ++a) {
+    h.chunk_bounds.min[a] = get_f32(p + 96 + 4 * a);
+    h.chunk_bounds.max[a] = get_f32(p + 108 + 4 * a);
+    if (!std::isfinite(h.chunk_bounds.min[a]) || !std::isfinite(h.chunk_bounds.max[a]) ||
+        !(h.chunk_bounds.min[a] <= h.chunk_bounds.max[a]))
+      return bad("chunk " + std::to_string(h.chunk_index) + "'s bounds not finite, or min above max");
+    if (h.chunk_bounds.min[a] < h.bounds.min[a] || h.chunk_bounds.max[a] > h.bounds.max[a])
+      return bad("chunk " + std::to_string(h.chunk_index) + "'s bounds outside the frame's bounds (axis " + "xyz"[a] + ")");
+  }
+  h.chunk_reach = get_f32(p + 120);
+  if (!std::isfinite(h.chunk_reach) || !(h.chunk_reach >= 0))
+    return bad("chunk " + std::to_string(h.chunk_index) + "'s chunk_reach not finite and >= 0");
   return v;
 }
 

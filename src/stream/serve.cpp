@@ -128,15 +128,16 @@ StatusOr<std::vector<FrameView>> split_recorded_frame(std::span<const char> byte
     return Status::error(name + ": byte " + std::to_string(at) + ": " + why + " (a recording's .pxf frames are the stream's chunk messages)");
   };
   while (at < bytes.size()) {
-    if (bytes.size() - at < kChunkHeaderBytes) return bad("a chunk header cut short");
+    if (bytes.size() - at < kChunkHeaderBytesV2) return bad("a chunk header cut short");
     const std::size_t length = std::size_t(get_le(bytes.data() + at + 6, 2)) + std::size_t(get_le(bytes.data() + at + 28, 4));
     if (length > bytes.size() - at) return bad("a chunk of " + std::to_string(length) + " bytes cut short");
     StatusOr<FrameView> v = parse_frame_message(bytes.subspan(at, length), length);
     if (!v.ok()) return bad(v.status().message());
-    if (v.value().header.version != kChunkVersion) return bad("a version " + std::to_string(v.value().header.version) + " message");
+    const std::uint16_t version = v.value().header.version;
+    if (version != kChunkVersion && version != kChunkVersion2) return bad("a version " + std::to_string(version) + " message");
     if (!chunks.empty()) {
       const FrameHeader &a = chunks.front().header, &b = v.value().header;
-      if (b.sequence != a.sequence || b.chunk_count != a.chunk_count || b.frame_points != a.frame_points)
+      if (b.version != a.version || b.sequence != a.sequence || b.chunk_count != a.chunk_count || b.frame_points != a.frame_points)
         return bad("a chunk of another frame");
     }
     chunks.push_back(v.value());
@@ -191,7 +192,7 @@ StatusOr<EncodedFrames> EncodedFrames::open(const std::string& input) {
 StatusOr<EncodedFrames::Message> EncodedFrames::message(std::size_t f, std::uint64_t sequence) const {
   const std::string& name = file(f);
   PX_ASSIGN_OR_RETURN(const std::vector<char> payload, read_file(name));
-  if (chunked_) {  // version 2: every chunk under a fresh sequence, send time and CRC
+  if (chunked_) {  // versions 2 and 3: every chunk under a fresh sequence, send time and CRC, in its version
     PX_ASSIGN_OR_RETURN(const std::vector<FrameView> chunks, split_recorded_frame(payload, name));
     Message m;
     const std::int64_t now = now_us();

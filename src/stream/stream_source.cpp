@@ -52,13 +52,28 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
     // Stalled: the last good frame again, decoded from its messages (a frame's decoded points
     // are handed on, not kept: the messages are a tenth of their size).
     ++stalls_;
-    StatusOr<DecodedFrame> again =
-        timer.time("decode", [&] { return decode_frame(*last_, options_.subscriber.max_frame_bytes); });
+    StatusOr<DecodedFrame> again = timer.time("decode", [&] {
+      return decode_frame(*last_, options_.subscriber.max_frame_bytes, culler_ ? culler_->filter() : ChunkFilter());
+    });
     if (!again.ok()) return again.status();  // it decoded before: a bug, but still a message
     cloud = std::move(again.value().cloud);
   }
   PX_RETURN_IF_ERROR(complete(cloud, describe(), timer));
+  if (drop_for_) {
+    // This frame places the stream (FramePlacer's first): the chunks of the next are culled by it.
+    if (color_use().up == Axis::Y) {
+      culler_.emplace(drop_for_->first, compute_placement(cloud, drop_for_->first, drop_for_->second));
+      subscriber_->set_chunk_filter(culler_->filter());
+    }
+    drop_for_.reset();
+  }
   return cloud;
+}
+
+void StreamSource::drop_chunks_outside(const Display& d, FitMode fit) {
+  drop_for_.emplace(d, fit);
+  culler_.reset();
+  subscriber_->set_chunk_filter(nullptr);
 }
 
 StatusOr<std::unique_ptr<StreamSource>> open_stream_source(const StreamSourceOptions& options, const ColorPolicy& policy) {

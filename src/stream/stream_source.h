@@ -5,9 +5,12 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "source/frame_source.h"
+#include "stream/chunk_cull.h"
 #include "stream/subscriber.h"
 
 namespace px {
@@ -31,6 +34,15 @@ class StreamSource final : public FrameSource {
   // The publisher's send time of the last frame loaded (a stall's is its frame's).
   double time_s(std::size_t) const override { return double(last_send_us_) / 1e6; }
 
+  // From the next frame loaded on, the chunks outside every view of `d` (a panel's display,
+  // or a wall's tile) are not decoded (chunk_cull.h): that frame is placed as FramePlacer
+  // places a stream's first frame (compute_placement with `fit`), and the frames after it are
+  // culled against the views by that placement. For a renderer whose views are the display's
+  // as it stands (no camera pose) and a FramePlacer on `d` and `fit` that places by the first
+  // frame it loads; not where the frames are turned to another up axis (--up: nothing dropped).
+  void drop_chunks_outside(const Display& d, FitMode fit);
+  bool dropping() const { return culler_.has_value(); }  // chunks are being dropped
+
   StreamStats stats() const { return subscriber_->stats(); }
   std::uint64_t stalls() const { return stalls_; }  // loads that got the last good frame again
   bool encrypted() const { return options_.subscriber.curve.has_value(); }  // a CURVE client
@@ -42,6 +54,8 @@ class StreamSource final : public FrameSource {
   std::shared_ptr<const std::vector<std::vector<char>>> last_;  // the last good frame's messages
   std::uint64_t stalls_ = 0;
   std::int64_t last_send_us_ = 0;
+  std::optional<std::pair<Display, FitMode>> drop_for_;  // drop_chunks_outside's, until a frame is placed
+  std::optional<ChunkCuller> culler_;
 };
 
 // Connects (in the background: this never waits) and returns the source; an error for a

@@ -87,6 +87,7 @@ struct Subscriber::Impl {
   std::optional<Frame> slot;
   std::uint64_t generation = 0;
   std::optional<std::uint64_t> last_sequence;
+  std::shared_ptr<const ChunkFilter> keep;  // set_chunk_filter's
 
   void run();
   void decode_loop();
@@ -103,7 +104,12 @@ void Subscriber::Impl::count_sequence(std::uint64_t s) {
 void Subscriber::Impl::decode(FrameMessages& frame) {
   const auto t0 = std::chrono::steady_clock::now();
   auto messages = std::make_shared<FrameMessages>(std::move(frame));
-  StatusOr<DecodedFrame> f = decode_frame(*messages, options.max_frame_bytes);
+  std::shared_ptr<const ChunkFilter> filter;
+  {
+    std::lock_guard lock(mutex);
+    filter = keep;
+  }
+  StatusOr<DecodedFrame> f = decode_frame(*messages, options.max_frame_bytes, filter ? *filter : ChunkFilter());
   const std::int64_t now = now_us();
   const double decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::lock_guard lock(mutex);
@@ -117,6 +123,10 @@ void Subscriber::Impl::decode(FrameMessages& frame) {
   ++stats.decoded;
   stats.payload_bytes += f.value().header.payload_bytes;
   stats.points += f.value().header.point_count;
+  stats.chunks_decoded += f.value().chunks_decoded;
+  stats.chunks_skipped += f.value().chunks_skipped;
+  stats.points_decoded += f.value().cloud.size();
+  stats.points_skipped += f.value().points_skipped;
   stats.last_sequence = f.value().header.sequence;
   sample(stats.latency_ms, stats.decoded, ms_between(f.value().header.send_time_us, now));
   sample(stats.decode_ms, stats.decoded, decode_ms);
@@ -262,6 +272,12 @@ std::optional<Subscriber::Frame> Subscriber::take_newer(std::uint64_t generation
   impl_->slot.reset();
   ++impl_->stats.taken;
   return f;
+}
+
+void Subscriber::set_chunk_filter(ChunkFilter keep) {
+  std::shared_ptr<const ChunkFilter> k = keep ? std::make_shared<const ChunkFilter>(std::move(keep)) : nullptr;
+  std::lock_guard lock(impl_->mutex);
+  impl_->keep = std::move(k);
 }
 
 StreamStats Subscriber::stats() const {

@@ -33,6 +33,7 @@
 #include "core/point_cloud.h"
 #include "core/status.h"
 #include "stream/curve_keys.h"
+#include "stream/frame_codec.h"
 #include "stream/frame_message.h"
 
 namespace px {
@@ -57,7 +58,10 @@ struct StreamStats {
   std::uint64_t handshakes = 0;                 // ZMTP handshakes completed (with CURVE: authenticated)
   std::uint64_t handshake_failures = 0;         // refused, or failed (keys, a CURVE mismatch)
   std::string last_handshake_error;             // why the last one failed
-  std::uint64_t payload_bytes = 0, points = 0;  // summed over decoded frames
+  std::uint64_t payload_bytes = 0, points = 0;  // summed over decoded frames (every chunk's)
+  // Also summed over decoded frames: the chunks decoded and those the chunk filter skipped
+  // (set_chunk_filter), and their points.
+  std::uint64_t chunks_decoded = 0, chunks_skipped = 0, points_decoded = 0, points_skipped = 0;
   std::uint64_t last_sequence = 0;               // the last decoded frame's
   // Per decoded frame, the last kMaxSamples of them (a ring, so a stream that runs for days
   // stays bounded): send time to decoded (the publisher's clock), and the decode itself.
@@ -91,6 +95,11 @@ class Subscriber {
 
   StreamStats stats() const;
   const std::string& endpoint() const { return endpoint_; }
+
+  // The chunks of the frames decoded from now on that `keep` turns down are not decoded
+  // (frame_codec.h ChunkFilter: a panel's chunks outside its views, chunk_cull.h); the frame
+  // still counts as decoded, and complete. nullptr decodes every chunk again. Thread-safe.
+  void set_chunk_filter(ChunkFilter keep);
 
   // Messages ZeroMQ queues for this subscriber: one frame of 64 chunks (the receiving thread
   // drains them as they come; a frame's chunks come in a burst).

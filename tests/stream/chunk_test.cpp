@@ -1,8 +1,9 @@
-// Version 2 of the stream: frames split into chunks (frame_message.h, frame_codec.h), the
+// Versions 2 and 3 of the stream: frames split into chunks (frame_message.h, frame_codec.h), the
 // zstd codec beside Draco, the chunks gathered into frames (frame_assembler.h), and on
 // loopback (real ZeroMQ, real Draco, real zstd) a frame with a chunk missing or corrupt
 // counted incomplete while the panel keeps the last complete frame.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -30,12 +31,25 @@ using namespace std::chrono_literals;
 void put_u(std::vector<char>& m, std::size_t at, std::uint64_t v, int bytes) {
   for (int i = 0; i < bytes; ++i) m[at + std::size_t(i)] = char(std::uint8_t(v >> (8 * i)));
 }
-// A version 2 message's CRC rewritten after a field was changed on purpose (and payload_bytes
-// made its length's), so that the field's own check is what must reject it.
+// A version 2 or 3 message's CRC rewritten after a field was changed on purpose (and
+// payload_bytes made its length's), so that the field's own check is what must reject it.
 void fix_chunk(std::vector<char>& m) {
-  put_u(m, 28, m.size() - kChunkHeaderBytes, 4);
+  const std::size_t header = m[4] == 2 ? kChunkHeaderBytesV2 : kChunkHeaderBytes;
+  put_u(m, 28, m.size() - header, 4);
   const std::span<const char> all(m);
-  put_u(m, 96, crc32_of(all.subspan(kChunkHeaderBytes), crc32_of(all.first(96))), 4);
+  put_u(m, header - 4, crc32_of(all.subspan(header), crc32_of(all.first(header - 4))), 4);
+}
+
+// The same chunks as version 2 messages (no chunk bounds), as a version 2 publisher sent them.
+FrameMessages as_version_2(const FrameMessages& v3) {
+  FrameMessages out;
+  for (const std::vector<char>& m : v3) {
+    const FrameView v = parse_frame_message(m, 1 << 24).value();
+    FrameHeader h = v.header;
+    h.version = kChunkVersion2;
+    out.push_back(make_chunk_message(h, v.payload));
+  }
+  return out;
 }
 
 // n points of a wavy, tilted sheet (not a grid: no run of equal deltas), coloured and with
@@ -76,49 +90,71 @@ TEST(ChunkMessage, HeaderRoundTripAtItsOffsets) {
   h.origin = {1.5, -2.25, 1e6};
   h.bounds.min = {-1, -2, -3};
   h.bounds.max = {1, 2, 3};
-  const std::vector<char> m = make_chunk_message(h, std::span<const char>(kRoundTripPayload, 16));
-  ASSERT_EQ(m.size(), kChunkHeaderBytes + 16);
-  // Where a version 1 reader looks: the magic, then version 2, which it rejects.
-  EXPECT_EQ(std::memcmp(m.data(), "PXF1", 4), 0);
-  EXPECT_EQ(m[4], 2);
-  EXPECT_EQ(m[5], 0);
-  EXPECT_EQ(m[6], 100);
-  EXPECT_EQ(m[36], 2);   // chunk_index
-  EXPECT_EQ(m[38], 5);   // chunk_count
-  EXPECT_EQ(m[40], 11);  // frame_points
-  EXPECT_EQ(m[44], 2);   // codec: zstd
-  double origin_x;
-  std::memcpy(&origin_x, m.data() + 48, 8);
-  EXPECT_EQ(origin_x, 1.5);
-  StatusOr<FrameView> v = parse_frame_message(m, 1 << 20);
-  ASSERT_TRUE(v.ok()) << v.status().message();
-  const FrameHeader& r = v.value().header;
-  EXPECT_EQ(r.version, 2);
-  EXPECT_EQ(r.sequence, h.sequence);
-  EXPECT_EQ(r.send_time_us, h.send_time_us);
-  EXPECT_EQ(r.point_count, 3u);
-  EXPECT_EQ(r.payload_bytes, 16u);
-  EXPECT_EQ(r.chunk_index, 2);
-  EXPECT_EQ(r.chunk_count, 5);
-  EXPECT_EQ(r.frame_points, 11u);
-  EXPECT_EQ(r.codec, PayloadCodec::Zstd);
-  EXPECT_EQ(r.origin, h.origin);
-  EXPECT_EQ(r.bounds.min, h.bounds.min);
-  EXPECT_EQ(r.bounds.max, h.bounds.max);
-  EXPECT_EQ(std::string(v.value().payload.data(), 16), "0123456789abcdef");
+  h.chunk_bounds.min = {-0.5f, 0.25f, -3};
+  h.chunk_bounds.max = {0.75f, 2, -1};
+  h.chunk_reach = 0.125f;
+  for (const std::uint16_t version : {kChunkVersion, kChunkVersion2}) {
+    h.version = version;
+    const std::vector<char> m = make_chunk_message(h, std::span<const char>(kRoundTripPayload, 16));
+    const std::size_t header = version == kChunkVersion ? kChunkHeaderBytes : kChunkHeaderBytesV2;
+    ASSERT_EQ(m.size(), header + 16);
+    // Where a version 1 reader looks: the magic, then version 2 or 3, which it rejects.
+    EXPECT_EQ(std::memcmp(m.data(), "PXF1", 4), 0);
+    EXPECT_EQ(m[4], char(version));
+    EXPECT_EQ(m[5], 0);
+    EXPECT_EQ(std::size_t(std::uint8_t(m[6])), header);
+    EXPECT_EQ(m[36], 2);   // chunk_index
+    EXPECT_EQ(m[38], 5);   // chunk_count
+    EXPECT_EQ(m[40], 11);  // frame_points
+    EXPECT_EQ(m[44], 2);   // codec: zstd
+    double origin_x;
+    std::memcpy(&origin_x, m.data() + 48, 8);
+    EXPECT_EQ(origin_x, 1.5);
+    if (version == kChunkVersion) {
+      float f[7];
+      std::memcpy(f, m.data() + 96, sizeof f);
+      EXPECT_EQ(f[0], -0.5f);   // chunk_min x
+      EXPECT_EQ(f[4], 2.0f);    // chunk_max y
+      EXPECT_EQ(f[6], 0.125f);  // chunk_reach
+    }
+    StatusOr<FrameView> v = parse_frame_message(m, 1 << 20);
+    ASSERT_TRUE(v.ok()) << v.status().message();
+    const FrameHeader& r = v.value().header;
+    EXPECT_EQ(r.version, version);
+    EXPECT_EQ(r.sequence, h.sequence);
+    EXPECT_EQ(r.send_time_us, h.send_time_us);
+    EXPECT_EQ(r.point_count, 3u);
+    EXPECT_EQ(r.payload_bytes, 16u);
+    EXPECT_EQ(r.chunk_index, 2);
+    EXPECT_EQ(r.chunk_count, 5);
+    EXPECT_EQ(r.frame_points, 11u);
+    EXPECT_EQ(r.codec, PayloadCodec::Zstd);
+    EXPECT_EQ(r.origin, h.origin);
+    EXPECT_EQ(r.bounds.min, h.bounds.min);
+    EXPECT_EQ(r.bounds.max, h.bounds.max);
+    EXPECT_EQ(r.has_chunk_bounds(), version == kChunkVersion);
+    if (version == kChunkVersion) {
+      EXPECT_EQ(r.chunk_bounds.min, h.chunk_bounds.min);
+      EXPECT_EQ(r.chunk_bounds.max, h.chunk_bounds.max);
+      EXPECT_EQ(r.chunk_reach, h.chunk_reach);
+    }
+    EXPECT_EQ(std::string(v.value().payload.data(), 16), "0123456789abcdef");
+  }
 }
 
 TEST(ChunkMessage, EveryHeaderBitFlipAndPrefixIsRejected) {
   const FrameMessages f = chunked(sheet(3000), 4, encoding(PayloadCodec::Zstd, 1000));
   ASSERT_GE(f.size(), 2u);
-  const std::vector<char>& m = f[1];
-  for (std::size_t bit = 0; bit < 8 * kChunkHeaderBytes; ++bit) {
-    std::vector<char> b = m;
-    b[bit / 8] = char(b[bit / 8] ^ (1 << (bit % 8)));
-    EXPECT_FALSE(parse_frame_message(b, 1 << 20).ok()) << "bit " << bit;
+  for (const std::vector<char>& m : {f[1], as_version_2(f)[1]}) {
+    const std::size_t header = std::size_t(std::uint8_t(m[6]));
+    for (std::size_t bit = 0; bit < 8 * header; ++bit) {
+      std::vector<char> b = m;
+      b[bit / 8] = char(b[bit / 8] ^ (1 << (bit % 8)));
+      EXPECT_FALSE(parse_frame_message(b, 1 << 20).ok()) << "version " << int(m[4]) << " bit " << bit;
+    }
+    for (std::size_t n = 0; n < m.size(); ++n)
+      EXPECT_FALSE(parse_frame_message(std::span<const char>(m.data(), n), 1 << 20).ok()) << n << " bytes";
   }
-  for (std::size_t n = 0; n < m.size(); ++n)
-    EXPECT_FALSE(parse_frame_message(std::span<const char>(m.data(), n), 1 << 20).ok()) << n << " bytes";
 }
 
 TEST(ChunkMessage, EachBadFieldIsNamed) {
@@ -130,7 +166,7 @@ TEST(ChunkMessage, EachBadFieldIsNamed) {
     StatusOr<FrameView> r = parse_frame_message(m, 1 << 20);
     return r.ok() ? std::string("accepted") : r.status().message();
   };
-  EXPECT_NE(message(4, 3, 2).find("format version 3"), std::string::npos) << message(4, 3, 2);
+  EXPECT_NE(message(4, 4, 2).find("format version 4 (this reader knows 1, 2 and 3)"), std::string::npos) << message(4, 4, 2);
   EXPECT_NE(message(6, 40, 2).find("header_bytes 40"), std::string::npos);
   EXPECT_NE(message(44, 3, 1).find("codec 3"), std::string::npos);
   EXPECT_NE(message(45, 1, 1).find("reserved"), std::string::npos);
@@ -142,6 +178,110 @@ TEST(ChunkMessage, EachBadFieldIsNamed) {
   EXPECT_NE(message(48, 0x7ff8000000000000ull, 8).find("origin"), std::string::npos);  // a NaN
   EXPECT_NE(message(72, 0x7f800000u, 4).find("bounds"), std::string::npos);            // min x infinite
   EXPECT_NE(message(84, 0xc2c80000u, 4).find("bounds"), std::string::npos);            // max x -100, below min
+  // Version 3's chunk box: finite, min <= max, inside the frame's bounds; its reach finite, >= 0.
+  const FrameHeader h = parse_frame_message(good, 1 << 20).value().header;
+  EXPECT_NE(message(96, 0xff800000u, 4).find("chunk 0's bounds not finite"), std::string::npos) << message(96, 0xff800000u, 4);
+  EXPECT_NE(message(108, std::bit_cast<std::uint32_t>(h.chunk_bounds.min[0] - 0.01f), 4).find("min above max"), std::string::npos);
+  EXPECT_NE(message(104, std::bit_cast<std::uint32_t>(h.bounds.min[2] - 0.01f), 4).find("outside the frame's bounds (axis z)"),
+            std::string::npos)
+      << message(104, std::bit_cast<std::uint32_t>(h.bounds.min[2] - 0.01f), 4);
+  EXPECT_NE(message(112, std::bit_cast<std::uint32_t>(h.bounds.max[1] + 0.01f), 4).find("outside the frame's bounds (axis y)"),
+            std::string::npos);
+  EXPECT_NE(message(120, 0xbf800000u, 4).find("chunk_reach"), std::string::npos);  // -1
+  EXPECT_NE(message(120, 0x7fc00000u, 4).find("chunk_reach"), std::string::npos);  // NaN
+  EXPECT_EQ(message(120, 0, 4), "accepted");                                       // a reach of 0
+}
+
+// A version 2 frame (no chunk bounds: a version 2 publisher's, or a .pxf recorded before
+// version 3) still decodes, to the same points; its chunks are never skipped, having no box;
+// and one frame's chunks are of one version.
+TEST(ChunkMessage, Version2FramesStillDecode) {
+  const FrameMessages v3 = chunked(sheet(6000), 8, encoding(PayloadCodec::Zstd, 2000));
+  const FrameMessages v2 = as_version_2(v3);
+  ASSERT_GE(v2.size(), 3u);
+  EXPECT_EQ(v2[0].size() + kChunkHeaderBytes, v3[0].size() + kChunkHeaderBytesV2);
+  const StatusOr<DecodedFrame> a = decode_frame(v3, 1 << 24), b = decode_frame(v2, 1 << 24, [](const FrameHeader&) { return false; });
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  EXPECT_EQ(b.value().header.version, kChunkVersion2);
+  EXPECT_EQ(b.value().cloud.x, a.value().cloud.x);
+  EXPECT_EQ(b.value().cloud.color, a.value().cloud.color);
+  EXPECT_EQ(b.value().chunks_skipped, 0u);
+  EXPECT_EQ(b.value().chunks_decoded, v2.size());
+  FrameMessages mixed = v3;
+  mixed[1] = v2[1];
+  StatusOr<DecodedFrame> m = decode_frame(mixed, 1 << 24);
+  ASSERT_FALSE(m.ok());
+  EXPECT_NE(m.status().message().find("does not agree"), std::string::npos) << m.status().message();
+  FrameAssembler assembler(1 << 24);
+  EXPECT_TRUE(assembler.add(parse_frame_message(v3[0], 1 << 24).value().header, v3[0]).refused.empty());
+  const FrameAssembler::Added r = assembler.add(parse_frame_message(v2[1], 1 << 24).value().header, v2[1]);
+  EXPECT_NE(r.refused.find("does not agree"), std::string::npos) << r.refused;
+  // A version 2 recording (.pxf) is served as it was recorded: version 2 chunks.
+  const std::string dir = ::testing::TempDir() + "px_chunk_v2_" + std::to_string(::getpid());
+  std::filesystem::remove_all(dir);
+  {
+    auto rec = Recording::start(dir);
+    ASSERT_TRUE(rec.ok()) << rec.status().message();
+    for (const std::vector<char>& c : v2) ASSERT_TRUE(rec.value()->write(c).ok());
+    ASSERT_TRUE(rec.value()->finish().ok());
+  }
+  StatusOr<EncodedFrames> frames = EncodedFrames::open(dir);
+  ASSERT_TRUE(frames.ok()) << frames.status().message();
+  StatusOr<EncodedFrames::Message> served = frames.value().message(0, 40);
+  ASSERT_TRUE(served.ok()) << served.status().message();
+  ASSERT_EQ(served.value().messages.size(), v2.size());
+  for (const std::vector<char>& c : served.value().messages) EXPECT_EQ(parse_frame_message(c, 1 << 24).value().header.version, kChunkVersion2);
+  StatusOr<DecodedFrame> replayed = decode_frame(served.value().messages, 1 << 24);
+  ASSERT_TRUE(replayed.ok()) << replayed.status().message();
+  EXPECT_EQ(replayed.value().cloud.x, a.value().cloud.x);
+  std::filesystem::remove_all(dir);
+}
+
+// Each chunk's box holds its points, and its reach their splats as decoded; a filter skips
+// chunks by their boxes, leaving the others' points as they decode without it.
+TEST(ChunkCodec, ChunkBoxesHoldTheirSplatsAndAFilterSkipsChunks) {
+  const PointCloud c = sheet(20000);
+  for (const PayloadCodec codec : {PayloadCodec::Zstd, PayloadCodec::Draco}) {
+    FrameEncoding e = encoding(codec, 2000);
+    e.quant_bits = 8;  // a coarse step: the rounding shows
+    const FrameMessages m = encode_chunks(split_frame(c, e.chunk_points), 3, e).value();
+    const DecodedFrame all = decode_frame(m, 1 << 24).value();
+    std::size_t at = 0;
+    float reach_over_radius = INFINITY;
+    for (const std::vector<char>& message : m) {
+      const FrameHeader h = parse_frame_message(message, 1 << 24).value().header;
+      ASSERT_TRUE(h.has_chunk_bounds());
+      const Bounds& b = h.chunk_bounds;
+      float largest = 0;
+      for (std::size_t i = at; i < at + h.point_count; ++i) {
+        const float r = all.cloud.radius[i];
+        largest = std::max(largest, r);
+        const std::array<float, 3> p = {all.cloud.x[i], all.cloud.y[i], all.cloud.z[i]};
+        for (std::size_t k = 0; k < 3; ++k) {
+          ASSERT_GE(p[k] - r, b.min[k] - h.chunk_reach) << codec_name(codec) << " chunk " << h.chunk_index << " point " << i;
+          ASSERT_LE(p[k] + r, b.max[k] + h.chunk_reach) << codec_name(codec) << " chunk " << h.chunk_index << " point " << i;
+        }
+      }
+      reach_over_radius = std::min(reach_over_radius, h.chunk_reach - largest);
+      at += h.point_count;
+    }
+    EXPECT_GT(reach_over_radius, 0.0f) << "the reach covers the rounding beyond the radius";
+    // Skip every other chunk: the rest are the whole frame's points of those chunks.
+    const DecodedFrame some = decode_frame(m, 1 << 24, [](const FrameHeader& h) { return h.chunk_index % 2 == 0; }).value();
+    EXPECT_EQ(some.chunks_decoded + some.chunks_skipped, m.size());
+    EXPECT_EQ(some.chunks_skipped, m.size() / 2);
+    EXPECT_EQ(some.cloud.size() + some.points_skipped, c.size());
+    EXPECT_EQ(some.header.point_count, c.size()) << "the frame's points, as sent";
+    std::vector<float> kept;
+    at = 0;
+    for (const std::vector<char>& message : m) {
+      const FrameHeader h = parse_frame_message(message, 1 << 24).value().header;
+      if (h.chunk_index % 2 == 0) kept.insert(kept.end(), all.cloud.x.begin() + std::ptrdiff_t(at), all.cloud.x.begin() + std::ptrdiff_t(at + h.point_count));
+      at += h.point_count;
+    }
+    EXPECT_EQ(some.cloud.x, kept) << codec_name(codec);
+  }
 }
 
 // --- Chunks and codecs ---
@@ -422,7 +562,8 @@ TEST(ChunkServe, FramesGoOutAsTheirChunks) {
         EXPECT_EQ(r.header.chunk_index, l.header.chunk_index);
         EXPECT_EQ(r.header.frame_points, l.header.frame_points);
         EXPECT_TRUE(std::equal(r.payload.begin(), r.payload.end(), l.payload.begin(), l.payload.end()));
-        EXPECT_TRUE(std::equal(replayed.begin() + 24, replayed.begin() + 96, live.begin() + 24)) << "the fields after the send time";
+        EXPECT_TRUE(std::equal(replayed.begin() + 24, replayed.begin() + std::ptrdiff_t(kChunkHeaderBytes - 4), live.begin() + 24))
+            << "the fields after the send time";
       }
     }
     // A frame whose chunks stop short, or come twice, is no recording.

@@ -51,6 +51,7 @@ int run_bench(const BenchArgs& args) {
   const FrameSettings fs = frame_settings(args.render, *source, turn);
   const RenderSettings& settings = fs.render;
   FramePlacer placer(*source, d, fs.placer);
+  drop_chunks_outside(*source, args.input.connect, d, args.render.fit);
   const std::string motion = source->animated() ? "animated scene"
                              : camera           ? "the camera turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
                              : !args.still      ? "turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
@@ -172,6 +173,7 @@ Run add_bench(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("bench", "Time whole frames (per stage) against the machine's floor; JSON with --json");
   add_input_options(cmd, args->input, "Point cloud or sequence (as for render); default: the animated default scene");
   add_connect_options(cmd, args->input.connect);
+  add_drop_chunks_option(cmd, args->input.connect);
   add_display_option(cmd, args->display);
   add_render_options(cmd, args->render);
   cmd->add_option("--frames", args->frames, "Timed frames")->check(CLI::Range(1, 100000))->capture_default_str();

@@ -74,6 +74,16 @@ void add_connect_options(CLI::App* cmd, ConnectArgs& args) {
                         "folder from `parallax keygen --name NAME` (DIR/NAME: client.key, server.pub)");
 }
 
+void add_drop_chunks_option(CLI::App* cmd, ConnectArgs& args) {
+  add_enum_option<bool>(cmd, "--drop-chunks", args.drop_chunks, {{"on", true}, {"off", false}},
+                        "With --connect: skip decoding the chunks of a frame that no view of --display can show (a wall's "
+                        "tile decodes about its share; version 3 frames, docs/streaming.md); off decodes every chunk");
+}
+
+void drop_chunks_outside(FrameSource& source, const ConnectArgs& args, const Display& d, FitMode fit) {
+  if (auto* stream = dynamic_cast<StreamSource*>(&source); stream && args.drop_chunks) stream->drop_chunks_outside(d, fit);
+}
+
 void add_curve_keys_option(CLI::App* cmd, std::string& dir, const std::string& help) {
   cmd->add_option("--curve-keys", dir, help)->type_name("DIR");
 }

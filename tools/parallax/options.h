@@ -71,8 +71,14 @@ struct ConnectArgs {
   double max_frame_mb = 256;
   std::string curve_keys;      // a client's key folder (DIR/NAME of keygen); empty: plaintext
   std::optional<double> accumulate_s;  // --accumulate (any moving source, not only a stream)
+  bool drop_chunks = true;     // --drop-chunks (render, bench)
 };
 void add_connect_options(CLI::App* cmd, ConnectArgs& args);
+// --drop-chunks on|off, for the commands whose views stay where the display puts them.
+void add_drop_chunks_option(CLI::App* cmd, ConnectArgs& args);
+// With --connect and --drop-chunks on, the stream decodes only the chunks that some view of
+// d (placed by fit) can show (stream/chunk_cull.h); other sources are left as they are.
+void drop_chunks_outside(FrameSource& source, const ConnectArgs& args, const Display& d, FitMode fit);
 // --curve-keys DIR, the server's (serve) or a client's (add_connect_options) key folder
 // (stream/curve_keys.h); help says which.
 void add_curve_keys_option(CLI::App* cmd, std::string& dir, const std::string& help);

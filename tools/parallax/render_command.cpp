@@ -49,6 +49,7 @@ int run_render(const RenderArgs& args) {
   const FrameSettings fs = frame_settings(args.render, *source);
   const RenderSettings& settings = fs.render;
   FramePlacer placer(*source, d, fs.placer);
+  drop_chunks_outside(*source, args.input.connect, d, args.render.fit);
   ProgressLine progress(!args.quiet);
   source->set_progress([&](const std::string& what, std::size_t done, std::size_t all) { progress(what, done, all); });
   std::optional<LargeScan> scan;
@@ -156,6 +157,7 @@ Run add_render(CLI::App& app) {
   add_input_options(cmd, args->input,
                     "Point cloud (PLY, Draco .drc, PCD, LAS or LAZ, OpenVDB .vdb), or a directory / glob of them, one per frame; default: the animated default scene");
   add_connect_options(cmd, args->input.connect);
+  add_drop_chunks_option(cmd, args->input.connect);
   add_display_option(cmd, args->display);
   add_render_options(cmd, args->render);
   cmd->add_option("--save-view", args->save_views, "Also write view A,B (A column from the left, B row from the top) as view_A_B.png")

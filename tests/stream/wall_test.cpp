@@ -1,0 +1,187 @@
+// A wall of panels on one stream (docs/streaming.md "A wall of panels"): each panel drops the
+// version 3 chunks that no view of its tile can show (stream/chunk_cull.h), and renders what
+// it renders without dropping them. Real ZeroMQ on loopback, real zstd, the real renderer.
+#include <algorithm>
+#include <atomic>
+#include <thread>
+
+#include <gtest/gtest.h>
+
+#include "eval/metrics.h"
+#include "render/frame_renderer.h"
+#include "scene/scene.h"
+#include "source/frame_source.h"
+#include "stream/chunk_cull.h"
+#include "stream/frame_codec.h"
+#include "stream/loopback.h"
+#include "stream/stream_source.h"
+#include "support/fixtures.h"
+
+namespace px {
+namespace {
+
+using namespace loopback;
+using namespace std::chrono_literals;
+
+// The wall: two small panels side by side (24 x 14 lenses of 5 x 5 views each, 0.1 m wide).
+Display wall_display() {
+  Display d = test::small_display(2 * 24, 14, 5, 5);
+  d.panel_width_m = 0.2;
+  return d;
+}
+Display tile_display(int at) {
+  Display d = test::small_display(24, 14, 5, 5);
+  d.tile = {2, 1, at, 0};
+  return d;
+}
+
+// A chunk's header with this box (display metres, origin 0) and reach, in a frame of these bounds.
+FrameHeader chunk_at(const Bounds& frame, const Bounds& box, float reach) {
+  FrameHeader h;
+  h.version = kChunkVersion;
+  h.bounds = frame;
+  h.chunk_bounds = box;
+  h.chunk_reach = reach;
+  return h;
+}
+
+Bounds box(float x0, float x1, float y0, float y1, float z0, float z1) {
+  Bounds b;
+  b.min = {x0, y0, z0};
+  b.max = {x1, y1, z1};
+  return b;
+}
+
+// A box on the ZPP (q = 0: the same place in every view) is kept by the tile it lies in and
+// dropped by the other, unless its reach (a splat's radius) or the guard band takes it across;
+// a box behind every camera is dropped, a chunk without a box (version 2) never.
+TEST(ChunkCuller, KeepsWhatSomeViewOfItsTileCanShow) {
+  const Bounds frame = box(-0.1f, 0.1f, -0.03f, 0.03f, -0.05f, 0.05f);
+  const Placement none;  // display metres as they are
+  const ChunkCuller left(tile_display(0), none), right(tile_display(1), none);
+  const FrameHeader on_left = chunk_at(frame, box(-0.08f, -0.06f, -0.01f, 0.01f, 0, 0), 0.0005f);
+  EXPECT_TRUE(left.keep(on_left));
+  EXPECT_FALSE(right.keep(on_left));
+  const FrameHeader on_right = chunk_at(frame, box(0.06f, 0.08f, -0.01f, 0.01f, 0, 0), 0.0005f);
+  EXPECT_FALSE(left.keep(on_right));
+  EXPECT_TRUE(right.keep(on_right));
+  // Just inside the left tile's edge (x = 0): both keep it (the right tile's guard band).
+  EXPECT_TRUE(right.keep(chunk_at(frame, box(-0.002f, -0.001f, 0, 0.001f, 0, 0), 0.0001f)));
+  // Out of the right tile's reach, but a splat as wide as the tile reaches it.
+  const FrameHeader wide = chunk_at(frame, box(-0.08f, -0.06f, -0.01f, 0.01f, 0, 0), 0.05f);
+  EXPECT_TRUE(right.keep(wide));
+  // Above the wall (the tiles are 0.1 x 0.058 m): no view of either shows it.
+  const FrameHeader above = chunk_at(frame, box(-0.08f, 0.08f, 0.08f, 0.09f, 0, 0), 0.0005f);
+  EXPECT_FALSE(left.keep(above));
+  EXPECT_FALSE(right.keep(above));
+  // Deep behind the ZPP, the views' slopes spread a box across them: the left half's far
+  // chunk shows in the right tile's views that look left.
+  EXPECT_TRUE(right.keep(chunk_at(frame, box(-0.03f, -0.02f, -0.01f, 0.01f, -1.5f, -1.4f), 0.0005f)));
+  FrameHeader v2 = on_left;
+  v2.version = kChunkVersion2;
+  EXPECT_TRUE(right.keep(v2)) << "no box: decoded";
+  // Behind the cameras (D = 2 m).
+  EXPECT_FALSE(left.keep(chunk_at(frame, box(-0.08f, -0.06f, -0.01f, 0.01f, 2.5f, 3.0f), 0.0005f)));
+}
+
+// One `serve` and four panels on loopback: the wall's two tiles, each twice (dropping the
+// chunks outside its tile's views, and decoding every chunk). The scene spans the wall; the
+// frames are the same points every time (a still scene re-sent), so every panel renders the
+// same frame whichever it gets. Each dropping panel skips chunks and renders its tile's EIA
+// as the panel that decodes every chunk does.
+TEST(WallStream, EachPanelDropsChunksOutsideItsTileAndRendersTheSame) {
+  const Display wall = wall_display();
+  // A scene as wide as the wall: a backdrop, a strip before it and a post in front, placed on
+  // the wall as serve --display wall places it.
+  PointCloud frame = test::plane(-1.0, 1.0, -0.3, 0.3, -0.2, 240, 72);
+  test::append(frame, test::plane(-0.9, 0.9, -0.1, 0.05, 0.1, 200, 18, false));
+  test::append(frame, test::plane(0.3, 0.4, -0.25, 0.25, 0.25, 12, 60, false));
+  frame.has_file_color = true;
+  fit_to_display(frame, wall, FitMode::Auto);
+  FrameEncoding e;
+  e.chunk_points = 1000;  // many chunks: about 25
+  const FrameChunks chunks = split_frame(frame, e.chunk_points);
+  ASSERT_GE(chunks.size(), 16u);
+  std::unique_ptr<Publisher> pub = publisher();
+  ASSERT_TRUE(pub);
+  std::atomic<bool> stop{false};
+  std::thread sender([&] {
+    for (std::uint64_t s = 0; !stop; ++s) {
+      const FrameMessages messages = encode_chunks(chunks, s, e).value();
+      for (const std::vector<char>& m : messages) (void)pub->send(m);
+      std::this_thread::sleep_for(20ms);
+    }
+  });
+  RenderSettings settings;  // a stream's, as render --connect makes them: MVR, the per-frame level of detail
+  settings.lod = lod_policy(LodSelection{}, std::nullopt, true);
+  struct Panel {
+    int at;
+    bool drop;
+    Image<Rgba8> eia, mdibr;  // MVR's and MDIBR's
+    StreamStats stats;
+    std::size_t points = 0;  // in the frame rendered
+  };
+  std::vector<Panel> panels = {{0, true, {}, {}, {}}, {0, false, {}, {}, {}}, {1, true, {}, {}, {}}, {1, false, {}, {}, {}}};
+  for (Panel& p : panels) {
+    const Display tile = tile_display(p.at);
+    StatusOr<std::unique_ptr<StreamSource>> opened = open_stream_source(source_options(pub->endpoint()));
+    ASSERT_TRUE(opened.ok()) << opened.status().message();
+    StreamSource& source = *opened.value();
+    FramePlacer placer(source, tile, FitMode::Auto);
+    if (p.drop) source.drop_chunks_outside(tile, FitMode::Auto);
+    // Frames until one decoded with the chunk filter (the first places the stream, whole).
+    const PointCloud* cloud = nullptr;
+    for (std::size_t f = 0; f < 200; ++f) {
+      StatusOr<PlacedFrame*> got = placer.frame(f);
+      ASSERT_TRUE(got.ok()) << got.status().message();
+      cloud = got.value()->cloud;
+      if (f >= 2 && (!p.drop || cloud->size() < frame.size())) break;
+    }
+    FrameRenderer renderer(tile, settings);
+    renderer.render(*cloud);
+    p.eia = renderer.eia();
+    RenderSettings warped = settings;  // and a warping method, whose references carry a guard band
+    warped.method = Method::Mdibr;
+    FrameRenderer mdibr(tile, warped);
+    mdibr.render(*cloud);
+    p.mdibr = mdibr.eia();
+    p.points = cloud->size();
+    p.stats = source.stats();
+    EXPECT_EQ(source.dropping(), p.drop);
+  }
+  stop = true;
+  sender.join();
+  for (int at : {0, 1}) {
+    const Panel& drop = panels[std::size_t(2 * at)];
+    const Panel& all = panels[std::size_t(2 * at + 1)];
+    const std::string which = "tile " + std::to_string(at);
+    EXPECT_GT(drop.stats.chunks_skipped, 0u) << which;
+    EXPECT_LT(drop.points, frame.size()) << which << ": the frame rendered was dropped in part";
+    EXPECT_GT(drop.points, frame.size() / 4) << which << ": the tile's half of the scene is kept";
+    EXPECT_EQ(all.stats.chunks_skipped, 0u) << which;
+    EXPECT_EQ(all.points, frame.size()) << which;
+    EXPECT_EQ(drop.stats.incomplete, 0u) << which << ": a frame with chunks dropped is complete";
+    EXPECT_EQ(drop.stats.corrupt, 0u) << which;
+    EXPECT_EQ(drop.stats.points_decoded + drop.stats.points_skipped, drop.stats.points) << which;
+    // The EIAs, MVR's and MDIBR's: byte for byte (measured; the level of detail's grid spans
+    // the points it is given, which differ, but its cells here are finer than the points),
+    // and the SSIM to say how far when they are not.
+    ASSERT_EQ(drop.eia.data.size(), all.eia.data.size());
+    EXPECT_TRUE(drop.eia.data == all.eia.data) << which << ": MVR";
+    EXPECT_TRUE(drop.mdibr.data == all.mdibr.data) << which << ": MDIBR";
+    const double s = ssim(luma(drop.eia.data), luma(all.eia.data), drop.eia.width, drop.eia.height);
+    const std::size_t same = std::size_t(std::mismatch(drop.eia.data.begin(), drop.eia.data.end(), all.eia.data.begin()).first -
+                                         drop.eia.data.begin());
+    EXPECT_GE(s, 0.9999) << which << ": " << drop.points << " of " << frame.size() << " points kept; identical up to pixel " << same;
+    const double sm = ssim(luma(drop.mdibr.data), luma(all.mdibr.data), drop.eia.width, drop.eia.height);
+    EXPECT_GE(sm, 0.9999) << which << ": MDIBR";
+    std::printf("%s: %zu of %zu points decoded, %llu chunks skipped of %llu; against every chunk: MVR SSIM %.6f%s, MDIBR %.6f%s\n",
+                which.c_str(), drop.points, frame.size(), static_cast<unsigned long long>(drop.stats.chunks_skipped),
+                static_cast<unsigned long long>(drop.stats.chunks_skipped + drop.stats.chunks_decoded), s,
+                drop.eia.data == all.eia.data ? " (byte for byte)" : "", sm,
+                drop.mdibr.data == all.mdibr.data ? " (byte for byte)" : "");
+  }
+}
+
+}  // namespace
+}  // namespace px
