@@ -4,11 +4,13 @@
 # renders a small display (8 x 8 views of 60 x 33, MDIBR) so that rendering is not what limits it.
 # Usage: [CURVE=1] tools/stream-e2e.sh PARALLAX POINTS [FPS] [FRAMES] [--pre-encoded R] [serve options...]
 # (CURVE=1: the stream encrypted and authenticated, keys made by `parallax keygen` for the run).
-# WALL="C R c r": the panel is tile (c, r) of a C x R wall of those small displays: serve places
+# WALL="C R c r": the panel is tile (c, r) of a C x R wall of those small displays (480 x 264
+# pixels each, whole lenses): serve places
 # the frames for the wall (its --display) and the panel renders its tile; DROP=off makes the
 # panel decode every chunk (render --drop-chunks off) instead of dropping those outside its
 # tile's views. The row then ends with the chunks decoded and skipped and the points decoded,
-# each a frame (means over the frames decoded).
+# each a frame (means over the frames decoded). METHOD=mvr renders MVR instead of MDIBR (a
+# panel drops more for MVR: no reference guard band).
 # --pre-encoded R: first records R frames of the scene (`serve --record`, with the serve
 # options, not timed), then serves them as they are (`serve --pre-encoded`, looping) instead
 # of making and encoding each frame live.
@@ -35,9 +37,10 @@ echo "{$small, \"panel_width_m\": 0.3456}" >"$work/small.json"
 panel_display=$work/small.json wall_serve=() drop=()
 if [[ -n ${WALL:-} ]]; then
   read -r cols rows col row <<<"$WALL"
-  wall=$(/usr/bin/python3 -c "print('\"panel_px\": [%d, %d], \"lens_px\": [8, 8], \"fov_deg\": 40, \"viewing_distance_m\": 2.0, \"panel_width_m\": %.4f' % (480 * $cols, 270 * $rows, 0.3456 * $cols))")
+  # (a tile holds whole lenses: 480 x 264, the same 60 x 33 views)
+  wall=$(/usr/bin/python3 -c "print('\"panel_px\": [%d, %d], \"lens_px\": [8, 8], \"fov_deg\": 40, \"viewing_distance_m\": 2.0, \"panel_width_m\": %.4f' % (480 * $cols, 264 * $rows, 0.3456 * $cols))")
   echo "{$wall}" >"$work/wall.json"
-  echo "{$small, \"panel_width_m\": 0.3456, \"tile\": {\"of\": [$cols, $rows], \"at\": [$col, $row]}}" >"$work/tile.json"
+  echo "{${small/270/264}, \"panel_width_m\": 0.3456, \"tile\": {\"of\": [$cols, $rows], \"at\": [$col, $row]}}" >"$work/tile.json"
   panel_display=$work/tile.json wall_serve=(--display "$work/wall.json")
 fi
 [[ -n ${DROP:-} ]] && drop=(--drop-chunks "$DROP")
@@ -51,7 +54,7 @@ else
 fi
 serve=$!
 "$px" render --connect "tcp://127.0.0.1:$port" --connect-timeout 60 --display "$panel_display" \
-  --method mdibr --frames "$frames" --out "$work/out" --quiet "${client_keys[@]}" "${drop[@]}"
+  --method "${METHOD:-mdibr}" --frames "$frames" --out "$work/out" --quiet "${client_keys[@]}" "${drop[@]}"
 kill -TERM "$serve"
 wait "$serve" || true
 serve=

@@ -48,7 +48,7 @@ bool ChunkCuller::keep(const FrameHeader& h) const {
   const float rad = float(double(h.chunk_reach) * p.scale * double(r.m_max) * std::max(kx, ky)) + 1.0f;
   const double z0 = (double(h.bounds.min[2]) + (h.origin[2] - p.centre[2])) * p.scale;
   const double z1 = (double(h.bounds.max[2]) + (h.origin[2] - p.centre[2])) * p.scale;
-  const auto [mx, my] = guard_band(d, z0, z1);
+  const auto [mx, my] = guard_band_ ? guard_band(d, z0, z1) : std::pair{0.0f, 0.0f};
   return reaches_any_view(r, d, 1, rad, mx + 1.0f, my + 1.0f);
 }
 

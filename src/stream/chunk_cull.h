@@ -8,10 +8,11 @@
 // applies, the fit of the stream's first frame), so the box is placed the same way, its reach
 // (the chunk's largest radius and the codec's rounding) scaled with it, and tested against
 // the views at every slope of the grid (display/view_reach.h, the level of detail's own
-// per-view culling) grown by the guard band a warping method's references carry
-// (render/warp_plan.h reference_margin's rule: the frame's largest parallax across the grid,
-// at most a quarter of the view each side, here from the frame's bounds), plus one pixel.
-// What is dropped is thus outside every view any method renders, and every reference.
+// per-view culling) grown, for a warping method (guard_band), by the guard band its
+// references carry (render/warp_plan.h reference_margin's rule: the frame's largest parallax
+// across the grid, at most a quarter of the view each side, here from the frame's bounds),
+// plus one pixel. What is dropped is thus outside every view the method renders, and every
+// reference.
 #pragma once
 
 #include "display/display.h"
@@ -23,7 +24,9 @@ namespace px {
 
 class ChunkCuller {
  public:
-  ChunkCuller(const Display& d, const Placement& placement) : display_(d), placement_(placement) {}
+  // guard_band: for a warping method's references (off: MVR, or --guard-band off).
+  ChunkCuller(const Display& d, const Placement& placement, bool guard_band = true)
+      : display_(d), placement_(placement), guard_band_(guard_band) {}
   // Whether some view can show a splat of the chunk; true for a chunk without a box
   // (versions 1 and 2).
   bool keep(const FrameHeader& chunk) const;
@@ -34,6 +37,7 @@ class ChunkCuller {
  private:
   Display display_;
   Placement placement_;
+  bool guard_band_;
 };
 
 }  // namespace px

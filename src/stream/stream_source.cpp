@@ -62,7 +62,8 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
   if (drop_for_) {
     // This frame places the stream (FramePlacer's first): the chunks of the next are culled by it.
     if (color_use().up == Axis::Y) {
-      culler_.emplace(drop_for_->first, compute_placement(cloud, drop_for_->first, drop_for_->second));
+      const DropFor& d = *drop_for_;
+      culler_.emplace(d.display, compute_placement(cloud, d.display, d.fit), d.guard_band);
       subscriber_->set_chunk_filter(culler_->filter());
     }
     drop_for_.reset();
@@ -70,8 +71,8 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
   return cloud;
 }
 
-void StreamSource::drop_chunks_outside(const Display& d, FitMode fit) {
-  drop_for_.emplace(d, fit);
+void StreamSource::drop_chunks_outside(const Display& d, FitMode fit, bool guard_band) {
+  drop_for_ = DropFor{d, fit, guard_band};
   culler_.reset();
   subscriber_->set_chunk_filter(nullptr);
 }

@@ -40,7 +40,8 @@ class StreamSource final : public FrameSource {
   // culled against the views by that placement. For a renderer whose views are the display's
   // as it stands (no camera pose) and a FramePlacer on `d` and `fit` that places by the first
   // frame it loads; not where the frames are turned to another up axis (--up: nothing dropped).
-  void drop_chunks_outside(const Display& d, FitMode fit);
+  // guard_band: the renderer's references carry one (a warping method: chunk_cull.h).
+  void drop_chunks_outside(const Display& d, FitMode fit, bool guard_band = true);
   bool dropping() const { return culler_.has_value(); }  // chunks are being dropped
 
   StreamStats stats() const { return subscriber_->stats(); }
@@ -54,7 +55,12 @@ class StreamSource final : public FrameSource {
   std::shared_ptr<const std::vector<std::vector<char>>> last_;  // the last good frame's messages
   std::uint64_t stalls_ = 0;
   std::int64_t last_send_us_ = 0;
-  std::optional<std::pair<Display, FitMode>> drop_for_;  // drop_chunks_outside's, until a frame is placed
+  struct DropFor {
+    Display display;
+    FitMode fit;
+    bool guard_band;
+  };
+  std::optional<DropFor> drop_for_;  // drop_chunks_outside's, until a frame is placed
   std::optional<ChunkCuller> culler_;
 };
 

@@ -9,6 +9,7 @@
 
 #include "eval/metrics.h"
 #include "render/frame_renderer.h"
+#include "render/method.h"
 #include "scene/scene.h"
 #include "source/frame_source.h"
 #include "stream/chunk_cull.h"
@@ -53,7 +54,8 @@ Bounds box(float x0, float x1, float y0, float y1, float z0, float z1) {
 }
 
 // A box on the ZPP (q = 0: the same place in every view) is kept by the tile it lies in and
-// dropped by the other, unless its reach (a splat's radius) or the guard band takes it across;
+// dropped by the other, unless its reach (a splat's radius) or the guard band (for a warping
+// method's references) takes it across;
 // a box behind every camera is dropped, a chunk without a box (version 2) never.
 TEST(ChunkCuller, KeepsWhatSomeViewOfItsTileCanShow) {
   const Bounds frame = box(-0.1f, 0.1f, -0.03f, 0.03f, -0.05f, 0.05f);
@@ -67,6 +69,11 @@ TEST(ChunkCuller, KeepsWhatSomeViewOfItsTileCanShow) {
   EXPECT_TRUE(right.keep(on_right));
   // Just inside the left tile's edge (x = 0): both keep it (the right tile's guard band).
   EXPECT_TRUE(right.keep(chunk_at(frame, box(-0.002f, -0.001f, 0, 0.001f, 0, 0), 0.0001f)));
+  // 2.4 to 2.9 view pixels left of the right tile: within the guard band of MDIBR's references
+  // (6 pixels: the frame's depth of 5 cm across the grid), beyond MVR's views.
+  const FrameHeader near_edge = chunk_at(frame, box(-0.012f, -0.010f, 0, 0.001f, 0, 0), 0.0001f);
+  EXPECT_TRUE(right.keep(near_edge));
+  EXPECT_FALSE(ChunkCuller(tile_display(1), none, /*guard_band=*/false).keep(near_edge));
   // Out of the right tile's reach, but a splat as wide as the tile reaches it.
   const FrameHeader wide = chunk_at(frame, box(-0.08f, -0.06f, -0.01f, 0.01f, 0, 0), 0.05f);
   EXPECT_TRUE(right.keep(wide));
@@ -114,21 +121,27 @@ TEST(WallStream, EachPanelDropsChunksOutsideItsTileAndRendersTheSame) {
   });
   RenderSettings settings;  // a stream's, as render --connect makes them: MVR, the per-frame level of detail
   settings.lod = lod_policy(LodSelection{}, std::nullopt, true);
+  // Per tile: a panel that decodes every chunk (rendering both methods), one dropping for MVR
+  // (no guard band) and one for MDIBR (its references' guard band).
   struct Panel {
     int at;
     bool drop;
-    Image<Rgba8> eia, mdibr;  // MVR's and MDIBR's
+    Method method;  // dropping for it
+    Image<Rgba8> mvr, mdibr;
     StreamStats stats;
     std::size_t points = 0;  // in the frame rendered
   };
-  std::vector<Panel> panels = {{0, true, {}, {}, {}}, {0, false, {}, {}, {}}, {1, true, {}, {}, {}}, {1, false, {}, {}, {}}};
+  std::vector<Panel> panels;
+  for (int at : {0, 1})
+    for (const auto& [drop, method] : {std::pair{false, Method::Mvr}, {true, Method::Mvr}, {true, Method::Mdibr}})
+      panels.push_back({at, drop, method, {}, {}, {}, 0});
   for (Panel& p : panels) {
     const Display tile = tile_display(p.at);
     StatusOr<std::unique_ptr<StreamSource>> opened = open_stream_source(source_options(pub->endpoint()));
     ASSERT_TRUE(opened.ok()) << opened.status().message();
     StreamSource& source = *opened.value();
     FramePlacer placer(source, tile, FitMode::Auto);
-    if (p.drop) source.drop_chunks_outside(tile, FitMode::Auto);
+    if (p.drop) source.drop_chunks_outside(tile, FitMode::Auto, warps(p.method));
     // Frames until one decoded with the chunk filter (the first places the stream, whole).
     const PointCloud* cloud = nullptr;
     for (std::size_t f = 0; f < 200; ++f) {
@@ -137,24 +150,24 @@ TEST(WallStream, EachPanelDropsChunksOutsideItsTileAndRendersTheSame) {
       cloud = got.value()->cloud;
       if (f >= 2 && (!p.drop || cloud->size() < frame.size())) break;
     }
-    FrameRenderer renderer(tile, settings);
-    renderer.render(*cloud);
-    p.eia = renderer.eia();
-    RenderSettings warped = settings;  // and a warping method, whose references carry a guard band
-    warped.method = Method::Mdibr;
-    FrameRenderer mdibr(tile, warped);
-    mdibr.render(*cloud);
-    p.mdibr = mdibr.eia();
+    for (const Method m : {Method::Mvr, Method::Mdibr}) {
+      if (p.drop && m != p.method) continue;
+      RenderSettings s = settings;
+      s.method = m;
+      FrameRenderer renderer(tile, s);
+      renderer.render(*cloud);
+      (m == Method::Mvr ? p.mvr : p.mdibr) = renderer.eia();
+    }
     p.points = cloud->size();
     p.stats = source.stats();
     EXPECT_EQ(source.dropping(), p.drop);
   }
   stop = true;
   sender.join();
-  for (int at : {0, 1}) {
-    const Panel& drop = panels[std::size_t(2 * at)];
-    const Panel& all = panels[std::size_t(2 * at + 1)];
-    const std::string which = "tile " + std::to_string(at);
+  for (const Panel& drop : panels) {
+    if (!drop.drop) continue;
+    const Panel& all = panels[std::size_t(3 * drop.at)];
+    const std::string which = "tile " + std::to_string(drop.at) + " dropping for " + method_name(drop.method);
     EXPECT_GT(drop.stats.chunks_skipped, 0u) << which;
     EXPECT_LT(drop.points, frame.size()) << which << ": the frame rendered was dropped in part";
     EXPECT_GT(drop.points, frame.size() / 4) << which << ": the tile's half of the scene is kept";
@@ -163,23 +176,18 @@ TEST(WallStream, EachPanelDropsChunksOutsideItsTileAndRendersTheSame) {
     EXPECT_EQ(drop.stats.incomplete, 0u) << which << ": a frame with chunks dropped is complete";
     EXPECT_EQ(drop.stats.corrupt, 0u) << which;
     EXPECT_EQ(drop.stats.points_decoded + drop.stats.points_skipped, drop.stats.points) << which;
-    // The EIAs, MVR's and MDIBR's: byte for byte (measured; the level of detail's grid spans
-    // the points it is given, which differ, but its cells here are finer than the points),
-    // and the SSIM to say how far when they are not.
-    ASSERT_EQ(drop.eia.data.size(), all.eia.data.size());
-    EXPECT_TRUE(drop.eia.data == all.eia.data) << which << ": MVR";
-    EXPECT_TRUE(drop.mdibr.data == all.mdibr.data) << which << ": MDIBR";
-    const double s = ssim(luma(drop.eia.data), luma(all.eia.data), drop.eia.width, drop.eia.height);
-    const std::size_t same = std::size_t(std::mismatch(drop.eia.data.begin(), drop.eia.data.end(), all.eia.data.begin()).first -
-                                         drop.eia.data.begin());
-    EXPECT_GE(s, 0.9999) << which << ": " << drop.points << " of " << frame.size() << " points kept; identical up to pixel " << same;
-    const double sm = ssim(luma(drop.mdibr.data), luma(all.mdibr.data), drop.eia.width, drop.eia.height);
-    EXPECT_GE(sm, 0.9999) << which << ": MDIBR";
-    std::printf("%s: %zu of %zu points decoded, %llu chunks skipped of %llu; against every chunk: MVR SSIM %.6f%s, MDIBR %.6f%s\n",
-                which.c_str(), drop.points, frame.size(), static_cast<unsigned long long>(drop.stats.chunks_skipped),
+    // The EIA, byte for byte (measured; the level of detail's grid spans the points it is
+    // given, which differ, but its cells here are finer than the points), and the SSIM to
+    // say how far when it is not.
+    const Image<Rgba8>& a = drop.method == Method::Mvr ? drop.mvr : drop.mdibr;
+    const Image<Rgba8>& b = drop.method == Method::Mvr ? all.mvr : all.mdibr;
+    ASSERT_EQ(a.data.size(), b.data.size());
+    const double s = ssim(luma(a.data), luma(b.data), a.width, a.height);
+    EXPECT_TRUE(a.data == b.data) << which << ": SSIM " << s;
+    std::printf("%s: %zu of %zu points decoded, %llu chunks skipped of %llu; SSIM %.6f against every chunk's%s\n", which.c_str(),
+                drop.points, frame.size(), static_cast<unsigned long long>(drop.stats.chunks_skipped),
                 static_cast<unsigned long long>(drop.stats.chunks_skipped + drop.stats.chunks_decoded), s,
-                drop.eia.data == all.eia.data ? " (byte for byte)" : "", sm,
-                drop.mdibr.data == all.mdibr.data ? " (byte for byte)" : "");
+                a.data == b.data ? " (byte for byte)" : "");
   }
 }
 

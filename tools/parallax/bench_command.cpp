@@ -51,7 +51,7 @@ int run_bench(const BenchArgs& args) {
   const FrameSettings fs = frame_settings(args.render, *source, turn);
   const RenderSettings& settings = fs.render;
   FramePlacer placer(*source, d, fs.placer);
-  drop_chunks_outside(*source, args.input.connect, d, args.render.fit);
+  drop_chunks_outside(*source, args.input.connect, d, fs);
   const std::string motion = source->animated() ? "animated scene"
                              : camera           ? "the camera turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
                              : !args.still      ? "turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"

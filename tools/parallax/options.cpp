@@ -80,8 +80,11 @@ void add_drop_chunks_option(CLI::App* cmd, ConnectArgs& args) {
                         "tile decodes about its share; version 3 frames, docs/streaming.md); off decodes every chunk");
 }
 
-void drop_chunks_outside(FrameSource& source, const ConnectArgs& args, const Display& d, FitMode fit) {
-  if (auto* stream = dynamic_cast<StreamSource*>(&source); stream && args.drop_chunks) stream->drop_chunks_outside(d, fit);
+void drop_chunks_outside(FrameSource& source, const ConnectArgs& args, const Display& d, const FrameSettings& settings) {
+  auto* stream = dynamic_cast<StreamSource*>(&source);
+  if (!stream || !args.drop_chunks) return;
+  const bool guard = warps(settings.render.method) && settings.render.guard_band;
+  stream->drop_chunks_outside(d, settings.placer.fit, guard);
 }
 
 void add_curve_keys_option(CLI::App* cmd, std::string& dir, const std::string& help) {

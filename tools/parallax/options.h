@@ -76,9 +76,6 @@ struct ConnectArgs {
 void add_connect_options(CLI::App* cmd, ConnectArgs& args);
 // --drop-chunks on|off, for the commands whose views stay where the display puts them.
 void add_drop_chunks_option(CLI::App* cmd, ConnectArgs& args);
-// With --connect and --drop-chunks on, the stream decodes only the chunks that some view of
-// d (placed by fit) can show (stream/chunk_cull.h); other sources are left as they are.
-void drop_chunks_outside(FrameSource& source, const ConnectArgs& args, const Display& d, FitMode fit);
 // --curve-keys DIR, the server's (serve) or a client's (add_connect_options) key folder
 // (stream/curve_keys.h); help says which.
 void add_curve_keys_option(CLI::App* cmd, std::string& dir, const std::string& help);
@@ -154,6 +151,10 @@ struct FrameSettings {
 // animates, or it turns).
 FrameSettings frame_settings(const RenderOptions& o, bool animated, std::optional<double> turn_deg = std::nullopt);
 FrameSettings frame_settings(const RenderOptions& o, const FrameSource& source, std::optional<double> turn_deg = std::nullopt);
+// With --connect and --drop-chunks on, the stream decodes only the chunks that some view of
+// d (placed as settings' placer places frames) can show to settings' method
+// (stream/chunk_cull.h); other sources are left as they are.
+void drop_chunks_outside(FrameSource& source, const ConnectArgs& args, const Display& d, const FrameSettings& settings);
 
 // "A,B" (A the column from the left, B the row from the top) within the display's grid.
 std::optional<ViewId> parse_view(const std::string& s, const Display& d);

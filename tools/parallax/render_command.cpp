@@ -49,7 +49,7 @@ int run_render(const RenderArgs& args) {
   const FrameSettings fs = frame_settings(args.render, *source);
   const RenderSettings& settings = fs.render;
   FramePlacer placer(*source, d, fs.placer);
-  drop_chunks_outside(*source, args.input.connect, d, args.render.fit);
+  drop_chunks_outside(*source, args.input.connect, d, fs);
   ProgressLine progress(!args.quiet);
   source->set_progress([&](const std::string& what, std::size_t done, std::size_t all) { progress(what, done, all); });
   std::optional<LargeScan> scan;
