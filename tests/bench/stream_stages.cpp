@@ -9,10 +9,16 @@
 // every core, as serve and the panel run them; version 2's split into chunks apart), payload
 // bytes a point sent, and the position
 // error against the quantisation step (max and RMS over the coordinates, the decoded points
-// against the points sent, in the order sent). Not a test: it prints Markdown tables.
+// against the points sent, in the order sent). With --wall C,R (instead of the tables above):
+// the frames placed on a wall of C x R panels of --display, sent as serve --display wall sends
+// them (the wall's display-aware level, zstd chunks of each --chunk-points), and each tile's
+// panel decoding them with and without dropping the chunks outside its views (stream/
+// chunk_cull.h, for MVR and for MDIBR's guard band): chunks and points decoded, decode ms
+// (medians over the frames, the chunks in parallel). Not a test: it prints Markdown tables.
 // Usage:
 //   px_stream_stages [--points 200000,500000,1000000] [--frames R] [--display paper|FILE]
 //                    [--codecs] [--zstd-levels -5,1,3] [--speeds 0,10]
+//                    [--wall C,R [--chunk-points 65536,4096]]
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -26,6 +32,7 @@
 #include "io/draco.h"
 #include "lod/lod.h"
 #include "source/frame_source.h"
+#include "stream/chunk_cull.h"
 #include "stream/frame_codec.h"
 #include "stream/serve.h"
 #include "stream_bench.h"
@@ -136,12 +143,63 @@ void codec_table(const std::vector<long>& sizes, int frames, const Display& d, c
   }
 }
 
+// --wall: each tile's panel decoding the wall's frames, every chunk or only its own.
+void wall_table(const std::vector<long>& sizes, int frames, const Display& panel, int cols, int rows,
+                const std::vector<long>& chunk_points) {
+  Display wall = panel;
+  wall.panel_px_x *= cols, wall.panel_px_y *= rows;
+  wall.panel_width_m *= cols;
+  std::printf("\nA %d x %d wall of these panels, %d frames each, medians; decoded with the chunks in parallel\n\n", cols, rows, frames);
+  std::printf("| points made | points sent | chunk points | tile | dropping for | chunks decoded / of | points decoded | decode ms "
+              "| decode ms, every chunk |\n|---|---|---|---|---|---|---|---|---|\n");
+  for (const long n : sizes) {
+    StatusOr<std::unique_ptr<FrameSource>> source = open_frame_source("", std::size_t(n));
+    if (!source.ok()) return;
+    FramePlacer placer(*source.value(), wall, FitMode::Auto);
+    LodBuilder builder;
+    const DisplayAware aware{wall, DisplayAware{}.tolerance_px, DisplayAware{}.cell_fraction};
+    std::vector<DisplayLevel> sent;
+    for (int f = 0; f < frames; ++f) sent.push_back(display_level(*placer.frame(std::size_t(f)).value()->cloud, aware, builder));
+    for (const long cp : chunk_points) {
+      std::vector<FrameMessages> messages;
+      for (const DisplayLevel& l : sent) {
+        FrameEncoding e;
+        e.quant_bits = l.quant_bits;
+        e.chunk_points = std::size_t(cp);
+        messages.push_back(encode_chunks(split_frame(l.points, e.chunk_points), 0, e).value());
+      }
+      for (int r = 0; r < rows; ++r)
+        for (int c = 0; c < cols; ++c) {
+          Display tile = panel;
+          tile.tile = {cols, rows, c, r};
+          // The panel's placement: its fit of the first frame (FramePlacer's).
+          const Placement p = compute_placement(decode_frame(messages[0], std::size_t(1) << 30).value().cloud, tile, FitMode::Auto);
+          for (const bool guard : {false, true}) {
+            const ChunkFilter keep = ChunkCuller(tile, p, guard).filter();
+            std::vector<double> ms, all_ms, chunks, points;
+            for (const FrameMessages& m : messages) {  // (the two decodes one after the other: the same load)
+              DecodedFrame out;
+              all_ms.push_back(ms_of([&] { (void)decode_frame(m, std::size_t(1) << 30).value(); }));
+              ms.push_back(ms_of([&] { out = decode_frame(m, std::size_t(1) << 30, keep).value(); }));
+              chunks.push_back(double(out.chunks_decoded));
+              points.push_back(double(out.cloud.size()));
+            }
+            std::printf("| %ld | %zu | %ld | %d, %d | %s | %.0f / %zu | %.0f | %.1f | %.1f |\n", n, sent.back().points.size(), cp, c, r,
+                        guard ? "MDIBR (guard band)" : "MVR", median(chunks), messages.back().size(), median(points), median(ms),
+                        median(all_ms));
+            std::fflush(stdout);
+          }
+        }
+    }
+  }
+}
+
 int run(int argc, char** argv) {
   std::vector<long> sizes = {200000, 500000, 1000000};
   std::string display = "paper";
   int frames = 5;
   bool codecs = false;
-  std::vector<long> zstd_levels = {-5, 1, 3}, speeds = {0, 10};
+  std::vector<long> zstd_levels = {-5, 1, 3}, speeds = {0, 10}, wall, chunk_points = {65536, 4096};
   for (int i = 1; i < argc; i += 2) {
     const std::string a = argv[i];
     if (a == "--codecs") {
@@ -158,6 +216,8 @@ int run(int argc, char** argv) {
     else if (a == "--points") sizes = longs(argv[i + 1]);
     else if (a == "--frames") frames = std::atoi(argv[i + 1]);
     else if (a == "--display") display = argv[i + 1];
+    else if (a == "--wall") wall = longs(argv[i + 1]);
+    else if (a == "--chunk-points") chunk_points = longs(argv[i + 1]);
     else {
       std::fprintf(stderr, "px_stream_stages: unknown option %s\n", a.c_str());
       return 2;
@@ -167,6 +227,14 @@ int run(int argc, char** argv) {
   if (!d.ok()) {
     std::fprintf(stderr, "px_stream_stages: %s\n", d.status().message().c_str());
     return 1;
+  }
+  if (!wall.empty()) {
+    if (wall.size() != 2 || wall[0] < 1 || wall[1] < 1 || wall[0] > kMaxWallPanels || wall[1] > kMaxWallPanels) {
+      std::fprintf(stderr, "px_stream_stages: --wall C,R: 1 to %d panels a side\n", kMaxWallPanels);
+      return 2;
+    }
+    wall_table(sizes, frames, d.value(), int(wall[0]), int(wall[1]), chunk_points);
+    return 0;
   }
   std::printf("Medians of %d frames of the animated default scene on %s; ms a frame\n\n", frames, display.c_str());
   std::printf(
