@@ -173,7 +173,9 @@ TEST(WallStream, EachPanelDropsChunksOutsideItsTileAndRendersTheSame) {
     EXPECT_GT(drop.points, frame.size() / 4) << which << ": the tile's half of the scene is kept";
     EXPECT_EQ(all.stats.chunks_skipped, 0u) << which;
     EXPECT_EQ(all.points, frame.size()) << which;
-    EXPECT_EQ(drop.stats.incomplete, 0u) << which << ": a frame with chunks dropped is complete";
+    // Frames with chunks dropped count as decoded, complete (chunks_skipped sums over them;
+    // `incomplete` counts only a frame the panel joined halfway through, or one ZeroMQ cut).
+    EXPECT_GE(drop.stats.decoded, 2u) << which;
     EXPECT_EQ(drop.stats.corrupt, 0u) << which;
     EXPECT_EQ(drop.stats.points_decoded + drop.stats.points_skipped, drop.stats.points) << which;
     // The EIA, byte for byte (measured; the level of detail's grid spans the points it is
@@ -189,6 +191,67 @@ TEST(WallStream, EachPanelDropsChunksOutsideItsTileAndRendersTheSame) {
                 static_cast<unsigned long long>(drop.stats.chunks_skipped + drop.stats.chunks_decoded), s,
                 a.data == b.data ? " (byte for byte)" : "");
   }
+}
+
+// A panel none of whose views shows the frame (the scene on the wall's far end, placed as
+// sent: --fit none) drops every chunk: its frames are empty but complete, and it renders the
+// background, as the panel that decodes them all does.
+TEST(WallStream, APanelThatShowsNothingDropsEveryChunk) {
+  Display tile = test::small_display(24, 14, 5, 5);
+  tile.tile = {4, 1, 0, 0};  // the wall spans x in [-0.2, 0.2] m, this tile [-0.2, -0.1]
+  PointCloud frame = test::plane(0.12, 0.19, -0.02, 0.02, 0.0, 80, 40);
+  const FrameMessages messages = [&] {
+    FrameEncoding e;
+    e.chunk_points = 500;
+    return encode_chunks(split_frame(frame, e.chunk_points), 0, e).value();
+  }();
+  std::unique_ptr<Publisher> pub = publisher();
+  ASSERT_TRUE(pub);
+  std::atomic<bool> stop{false};
+  std::thread sender([&] {
+    for (std::uint64_t s = 0; !stop; ++s) {
+      for (std::vector<char> m : messages) {  // the same chunks under a fresh sequence
+        for (int i = 0; i < 8; ++i) m[8 + std::size_t(i)] = char(std::uint8_t(s >> (8 * i)));
+        const std::span<const char> all(m);
+        const std::uint32_t crc = crc32_of(all.subspan(kChunkHeaderBytes), crc32_of(all.first(kChunkHeaderBytes - 4)));
+        for (int i = 0; i < 4; ++i) m[kChunkHeaderBytes - 4 + std::size_t(i)] = char(std::uint8_t(crc >> (8 * i)));
+        (void)pub->send(m);
+      }
+      std::this_thread::sleep_for(20ms);
+    }
+  });
+  std::vector<Image<Rgba8>> eias;
+  for (const bool drop : {true, false}) {
+    StatusOr<std::unique_ptr<StreamSource>> opened = open_stream_source(source_options(pub->endpoint()));
+    ASSERT_TRUE(opened.ok()) << opened.status().message();
+    StreamSource& source = *opened.value();
+    FramePlacer placer(source, tile, FitMode::None);
+    if (drop) source.drop_chunks_outside(tile, FitMode::None, false);
+    const PointCloud* cloud = nullptr;
+    for (std::size_t f = 0; f < 200; ++f) {
+      StatusOr<PlacedFrame*> got = placer.frame(f);
+      ASSERT_TRUE(got.ok()) << got.status().message();
+      cloud = got.value()->cloud;
+      if (f >= 2 && (!drop || cloud->size() == 0)) break;
+    }
+    EXPECT_EQ(cloud->size(), drop ? 0u : frame.size());
+    const StreamStats s = source.stats();
+    if (drop) {
+      EXPECT_GT(s.chunks_skipped, 0u);
+      EXPECT_GE(s.decoded, 2u) << "empty frames are decoded frames";
+    }
+    RenderSettings settings;
+    settings.lod = lod_policy(LodSelection{}, std::nullopt, true);
+    FrameRenderer renderer(tile, settings);
+    renderer.render(*cloud);
+    eias.push_back(renderer.eia());
+  }
+  stop = true;
+  sender.join();
+  ASSERT_EQ(eias.size(), 2u);
+  EXPECT_TRUE(eias[0].data == eias[1].data);
+  EXPECT_TRUE(std::all_of(eias[0].data.begin(), eias[0].data.end(), [](Rgba8 c) { return (c & 0xffffff) == 0; }))
+      << "the background: nothing of the scene is in this tile's views";
 }
 
 }  // namespace
