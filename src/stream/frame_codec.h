@@ -48,7 +48,7 @@ struct FrameEncoding {
   int quant_bits = 12;   // POSITION bits over the frame's largest extent, 1..30
   int speed = 10;        // libdraco's 0 (smallest) .. 10 (fastest)
   int radius_bits = 8;   // the radius, over its range
-  // Version 2 only (encode_chunks).
+  // Versions 2 and 3 only (encode_chunks).
   PayloadCodec codec = PayloadCodec::Zstd;  // --codec
   int zstd_level = 1;                       // --zstd-level: zstd's -7 (fastest) .. 19
   std::size_t chunk_points = 65536;         // --chunk-points: about this many points a chunk

@@ -288,7 +288,7 @@ Status Recording::write(std::span<const char> message) {
     ++frames_;
     return ok_status();
   }
-  // Version 2: the frame's chunks gathered, written once the last has come.
+  // Versions 2 and 3: the frame's chunks gathered, written once the last has come.
   if (chunk_seen_.empty()) {
     chunk_seen_.assign(h.chunk_count, false);
     frame_sequence_ = h.sequence;

@@ -1,6 +1,6 @@
 // Serving a stream (`parallax serve`): each frame of a FramePlacer (frames placed in the
 // display; a still file turned, a sequence looping, the default scene animating) encoded
-// (frame_codec.h: split into chunks encoded in parallel, a version 2 message each; or, with
+// (frame_codec.h: split into chunks encoded in parallel, a version 3 message each; or, with
 // chunk_points 0, one version 1 Draco message) and published, paced to a frame rate.
 //
 // Display-aware: with a display, only the level of detail that display can show is sent:
@@ -12,10 +12,10 @@
 // Pre-encoded: a sequence recorded once (`serve --record DIR`) and served later (`serve --input
 // DIR --pre-encoded`) as the bytes of its files under fresh headers, nothing decoded or
 // encoded: the server's cost per frame becomes reading a file and a CRC, and the client
-// decodes what it would have got live. A version 2 frame (chunks) is recorded as
-// DIR/frame_NNNNNN.pxf, its chunk messages as sent, one after another (each says its own
-// length: header_bytes + payload_bytes); a version 1 frame (`--chunk-points 0`) as
-// DIR/frame_NNNNNN.drc, its Draco payload.
+// decodes what it would have got live. A chunked frame (version 3; a version 2 recording is
+// served as version 2) is recorded as DIR/frame_NNNNNN.pxf, its chunk messages as sent, one
+// after another (each says its own length: header_bytes + payload_bytes); a version 1 frame
+// (`--chunk-points 0`) as DIR/frame_NNNNNN.drc, its Draco payload.
 #pragma once
 
 #include <atomic>
@@ -97,10 +97,10 @@ Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& o
              const std::atomic<bool>& stop);
 
 // Frames encoded for the stream beforehand, served as they are (--pre-encoded): a recording's
-// .pxf files (version 2: each frame's chunk messages, every one checked as a panel checks it,
-// its CRC included, and the frame's chunks against each other) or .drc files (version 1: each
-// a point cloud carrying what encode_frame writes, POSITION float x 3, COLOR uint8 x 3, the
-// radius, checked from its Draco header alone, io/draco.h inspect_draco). Checked when read
+// .pxf files (versions 2 and 3: each frame's chunk messages, every one checked as a panel
+// checks it, its CRC included, and the frame's chunks against each other) or .drc files
+// (version 1: each a point cloud carrying what encode_frame writes, POSITION float x 3, COLOR
+// uint8 x 3, the radius, checked from its Draco header alone, io/draco.h inspect_draco). Checked when read
 // for a frame; no point is ever decoded here.
 class EncodedFrames {
  public:
@@ -110,9 +110,9 @@ class EncodedFrames {
   static StatusOr<EncodedFrames> open(const std::string& input);
   std::size_t size() const { return files_.size(); }
   const std::string& file(std::size_t f) const { return files_[f % files_.size()]; }
-  bool chunked() const { return chunked_; }  // .pxf: version 2
+  bool chunked() const { return chunked_; }  // .pxf: version 2 or 3 (as recorded)
   // Frame f (the file f mod size()) as frame `sequence`, sent now: its messages (one for
-  // version 1, a chunk's each for version 2) and points; an error names the file that
+  // version 1, a chunk's each for versions 2 and 3) and points; an error names the file that
   // cannot be read or is not a stream frame.
   struct Message {
     std::vector<std::vector<char>> messages;
@@ -129,7 +129,7 @@ Status serve(const EncodedFrames& frames, const MessageSink& sink, const ServeOp
              const std::atomic<bool>& stop);
 
 // A recording (--record DIR): each frame written to DIR, numbered from 0 in the order sent:
-// a version 2 frame's chunk messages, once every one of them has come, to frame_NNNNNN.pxf; a
+// a chunked frame's chunk messages, once every one of them has come, to frame_NNNNNN.pxf; a
 // version 1 message's payload to frame_NNNNNN.drc. The files go to a directory beside DIR,
 // renamed to DIR by finish(), so that DIR holds a whole recording or none: DIR must not exist
 // or be empty. A frame whose chunks do not come whole and in one run (another frame's
@@ -151,7 +151,7 @@ class Recording {
   std::size_t frames_ = 0;
   bool finished_ = false;
   int version_ = 0;                // of the messages so far (0: none yet)
-  std::vector<char> frame_;        // the version 2 frame in progress: its chunk messages
+  std::vector<char> frame_;        // the chunked frame in progress: its chunk messages
   std::vector<bool> chunk_seen_;   // its chunks come so far (empty: no frame in progress)
   std::uint64_t frame_sequence_ = 0;
   std::size_t chunks_seen_ = 0;

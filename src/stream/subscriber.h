@@ -45,7 +45,7 @@ struct SubscriberOptions {
 
 // What the subscriber saw, since it connected.
 struct StreamStats {
-  std::uint64_t messages = 0;    // every message taken off the socket (a version 2 frame's: one a chunk)
+  std::uint64_t messages = 0;    // every message taken off the socket (a chunked frame's: one a chunk)
   std::uint64_t received = 0;    // good whole frames (decoded, or superseded by a newer one before decoding)
   std::uint64_t decoded = 0;     // frames decoded into the slot
   std::uint64_t corrupt = 0;     // messages rejected (header, CRC, a chunk its frame refused, the payload)

@@ -162,7 +162,7 @@ Run add_serve(CLI::App& app) {
       ->check(CLI::Range(-7, 19))->capture_default_str();
   cmd->add_option("--chunk-points", args->chunk_points,
                   "Split each frame into spatial chunks of about this many points, each its own message, encoded and "
-                  "decoded in parallel (format version 2); 0: one version 1 Draco message a frame, as older panels read")
+                  "decoded in parallel (format version 3, each chunk with its own bounds; a wall: 4096); 0: one version 1 Draco message a frame, as older panels read")
       ->check(CLI::Range(std::size_t(0), std::size_t(kMaxFramePoints)))->capture_default_str();
   cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
       ->check(CLI::Range(-45.0, 45.0))->capture_default_str();
