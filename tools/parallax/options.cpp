@@ -74,6 +74,19 @@ void add_connect_options(CLI::App* cmd, ConnectArgs& args) {
                         "folder from `parallax keygen --name NAME` (DIR/NAME: client.key, server.pub)");
 }
 
+void add_drop_chunks_option(CLI::App* cmd, ConnectArgs& args) {
+  add_enum_option<bool>(cmd, "--drop-chunks", args.drop_chunks, {{"on", true}, {"off", false}},
+                        "With --connect: skip decoding the chunks of a frame that no view of --display can show (a wall's "
+                        "tile decodes about its share; version 3 frames, docs/streaming.md); off decodes every chunk");
+}
+
+void drop_chunks_outside(FrameSource& source, const ConnectArgs& args, const Display& d, const FrameSettings& settings) {
+  auto* stream = dynamic_cast<StreamSource*>(&source);
+  if (!stream || !args.drop_chunks) return;
+  const bool guard = warps(settings.render.method) && settings.render.guard_band;
+  stream->drop_chunks_outside(d, settings.placer.fit, guard);
+}
+
 void add_curve_keys_option(CLI::App* cmd, std::string& dir, const std::string& help) {
   cmd->add_option("--curve-keys", dir, help)->type_name("DIR");
 }
