@@ -84,8 +84,10 @@ if(NOT PARALLAX_SANITIZE)
   endforeach()
   add_test(NAME isa_baseline.golden.pixels
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_test.sh $<TARGET_FILE:parallax>)
+  # (and PRR's tests: its retrace's kernels, render/prr_internal.h)
+  add_test(NAME isa_baseline.prr COMMAND render_test --gtest_filter=Prr.*)
   set_tests_properties(isa_baseline.warp_test isa_baseline.area_warp_test isa_baseline.lod_test isa_baseline.golden.pixels
-                       PROPERTIES ENVIRONMENT PARALLAX_ISA=baseline TIMEOUT 300)
+                       isa_baseline.prr PROPERTIES ENVIRONMENT PARALLAX_ISA=baseline TIMEOUT 300)
 endif()
 # The sanitized suite's own options: LeakSanitizer at the exit of a process whose live threads
 # hold a dlopen'd module's TLS (tests/sanitizers/dynamic_tls_at_exit.cpp: GCC 12's runtime

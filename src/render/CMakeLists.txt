@@ -2,5 +2,14 @@
 # backend (warp_plan.h), the stages it runs on the CPU, MVR (mvr.h) and the warping methods
 # (mdibr.h), point retracing (prr.h), over a frame's points (frame_points.h), and the backend interface
 # (frame_backend.h).
-add_library(px_render method.cpp mvr.cpp warp_plan.cpp mdibr.cpp prr.cpp frame_points.cpp frame_renderer.cpp)
+add_library(px_render method.cpp mvr.cpp warp_plan.cpp mdibr.cpp prr.cpp prr_kernel_base.cpp frame_points.cpp frame_renderer.cpp)
 target_link_libraries(px_render PUBLIC px_splat px_lod px_interleave px_holes px_warp PRIVATE TBB::tbb parallax_warnings)
+# PRR's write kernels built twice, as the warp kernels (src/warp/CMakeLists.txt): the baseline
+# and, where the compiler targets it (src/core's check), x86-64-v4, chosen at run time
+# (prr.cpp, prr_internal.h).
+if(PX_COMPILER_HAS_X86_64_V4)
+  target_sources(px_render PRIVATE prr_kernel_v4.cpp)
+  target_compile_definitions(px_render PUBLIC PX_PRR_HAVE_V4=1)
+else()
+  target_compile_definitions(px_render PUBLIC PX_PRR_HAVE_V4=0)
+endif()

@@ -9,7 +9,9 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include "core/cpu.h"
 #include "interleave/interleave.h"
+#include "render/prr_internal.h"
 #include "splat/splat.h"
 
 namespace px {
@@ -18,8 +20,13 @@ namespace {
 // A pixel's key while a frame is written: the voxel's depth slab in the alpha byte, its colour
 // below, so that the nearest slab wins by an unsigned min (and, within a slab, the smaller
 // colour: no write order changes the result). kEmpty: nothing lit it (slabs stop at 253).
-constexpr std::uint32_t kEmpty = 0xffffffffu;
+using prr_isa::kEmpty;
+using prr_isa::kIrregular;
 static_assert(kPrrMaxSlabs <= 254);
+
+// Voxels of one row at most this many columns apart light their keys as one run (the gap's
+// keys kEmpty): a vector of 16 keys costs what one key does.
+constexpr std::uint32_t kRunGap = 16;
 
 // An occupied voxel: its column (k nu + i) and row (k nv + j) in the table, and its key.
 struct Voxel {
@@ -135,15 +142,23 @@ struct PrrWorkspace::Impl {
   std::size_t builds = 0;
   std::vector<PrrSpan> columns;  // [(k nu + i) nx + a]: the lens columns voxel column (i, k) lights in view column a
   std::vector<PrrSpan> rows;     // [b (nk nv) + (k nv + j)]: the lens rows voxel row (j, k) lights in view row b
-  std::vector<std::int32_t> pixels;        // per voxel column, the EIA columns it lights, ascending
-  std::vector<std::uint32_t> pixel_begin;  // voxel column c's: [pixel_begin[c], pixel_begin[c + 1])
+  // [a nk + k]: voxel column i of slab k lights lens column i + shift in view column a alone
+  // (prr_internal.h; kIrregular: see columns), and whether slab k (view a) has a kIrregular
+  // view (slab).
+  std::vector<std::int32_t> shift;
+  std::vector<std::uint8_t> irregular, irregular_view;
   // The frame's voxels:
   std::vector<std::int32_t> slot;  // per cell of the grid: its Accum, or -1 (reset after each frame)
   std::vector<Accum> accum;
-  std::vector<Voxel> voxels, unsorted;    // the frame's, grouped by voxel row (k nv + j)
+  std::vector<Voxel> voxels, unsorted;    // the frame's, by voxel row (k nv + j), then column
   std::vector<std::uint32_t> row_begin;  // voxel row r's voxels: [row_begin[r], row_begin[r + 1])
-  std::vector<std::uint32_t> lit_rows;   // the voxel rows with a voxel, ascending
-  tbb::enumerable_thread_specific<std::vector<Rgba8>> keys;   // a task's subsampled EIA rows, or view
+  std::vector<std::uint32_t> by_column;  // (the counting sort's first pass: column counts)
+  std::vector<prr_isa::Run> runs;        // voxel row r's runs: [run_begin[r], run_begin[r + 1])
+  std::vector<std::uint32_t> run_begin;
+  std::vector<std::uint32_t> run_keys;   // the runs' keys
+  std::vector<std::uint8_t> lit_slabs;   // per slab, whether a voxel lies in it
+  tbb::enumerable_thread_specific<std::vector<Rgba8>> keys;   // a task's keys of one view column (and scratch), or a view
+  tbb::enumerable_thread_specific<std::vector<prr_isa::BandRow>> band_rows;  // the voxel rows that reach a task's band
   tbb::enumerable_thread_specific<std::vector<Rgba8>> color;  // a view, box-filtered
   ViewSelection selection;
   Image<Rgba8> eia;  // render_prr_views' EIA, when the panel is small enough to write whole
@@ -152,7 +167,7 @@ struct PrrWorkspace::Impl {
     timer.time("table", [&] {
       const Display& f = fine_display;  // (the table's pixels: the subsampled display's)
       grid = g;
-      const int nx = f.views_x(), ny = f.views_y(), rx = f.lens_px_x;
+      const int nx = f.views_x(), ny = f.views_y();
       const std::size_t ncol = std::size_t(g.nk) * g.nu, nrow = std::size_t(g.nk) * g.nv;
       columns.resize(ncol * nx);
       rows.resize(nrow * ny);
@@ -164,22 +179,31 @@ struct PrrWorkspace::Impl {
         const int k = int(r / g.nv), j = int(r % g.nv);
         for (int b = 0; b < ny; ++b) rows[std::size_t(b) * nrow + r] = prr_rows(f, g, j, k, b);
       });
-      // The EIA columns of each voxel column: pixel x = l r_x + r_x - 1 - a (display.h), in
-      // ascending order (a voxel's pixels of one row are one pass over that row). (Runs of
-      // adjacent pixels were slower: at S = 4 a run holds 2-3 views.)
-      pixels.clear();
-      pixel_begin.assign(ncol + 1, 0);
-      std::vector<std::int32_t> xs;
-      for (std::size_t c = 0; c < ncol; ++c) {
-        xs.clear();
+      // Each slab's shift a view column, where its columns have one (h = 1 subsample: every
+      // voxel column lights the one lens column its edges hold, i + shift), checked against
+      // every voxel column's span; the others light span by span.
+      shift.assign(std::size_t(g.nk) * nx, kIrregular);
+      irregular.assign(std::size_t(g.nk), 0);
+      irregular_view.assign(std::size_t(nx), 0);
+      const int fl = f.lenses_x();
+      tbb::parallel_for(0, g.nk, [&](int k) {
         for (int a = 0; a < nx; ++a) {
-          const PrrSpan s = columns[c * nx + a];
-          for (int l = s.lo; l < s.hi; ++l) xs.push_back(l * rx + rx - 1 - a);
+          const PrrSpan* const col = columns.data() + std::size_t(k) * g.nu * nx + a;
+          std::int32_t off = kIrregular;
+          for (int i = 0; i < g.nu && off == kIrregular; ++i) {
+            const PrrSpan s = col[std::size_t(i) * nx];
+            if (s.hi == s.lo + 1 && s.lo > 0 && s.hi < fl) off = s.lo - i;  // (a span no clipping made)
+          }
+          for (int i = 0; i < g.nu && off != kIrregular; ++i) {
+            const PrrSpan s = col[std::size_t(i) * nx];
+            if (s.lo != std::clamp(i + off, 0, fl) || s.hi != std::clamp(i + off + 1, 0, fl)) off = kIrregular;
+          }
+          shift[std::size_t(a) * g.nk + k] = off;
+          if (off == kIrregular) irregular[std::size_t(k)] = 1;
         }
-        std::sort(xs.begin(), xs.end());
-        pixels.insert(pixels.end(), xs.begin(), xs.end());
-        pixel_begin[c + 1] = std::uint32_t(pixels.size());
-      }
+      });
+      for (int a = 0; a < nx; ++a)
+        for (int k = 0; k < g.nk; ++k) irregular_view[std::size_t(a)] |= shift[std::size_t(a) * g.nk + k] == kIrregular;
       slot.assign(std::size_t(g.nk) * g.nv * g.nu, -1);
       d = display;
       fine = fine_display;
@@ -310,20 +334,39 @@ struct PrrWorkspace::Impl {
         }
         unsorted[t] = {k * nu + i, k * nv + j, (k << 24) | rgb};
       }
-      // Grouped by row (a counting sort): a task lighting a band of rows visits only the voxel
-      // rows that reach it.
-      const std::size_t nrow = std::size_t(g.nk) * g.nv;
+      // By row, then column (two counting sorts, the second stable): a task lighting a band of
+      // rows visits only the voxel rows that reach it, and a row's voxels that touch one
+      // another are one run.
+      const std::size_t nrow = std::size_t(g.nk) * g.nv, n = unsorted.size();
+      voxels.resize(n);
+      by_column.assign(std::size_t(nu) + 1, 0);
+      for (const Voxel& v : unsorted) ++by_column[v.column % nu + 1];
+      for (std::size_t i = 0; i < nu; ++i) by_column[i + 1] += by_column[i];
+      for (const Voxel& v : unsorted) voxels[by_column[v.column % nu]++] = v;
       row_begin.assign(nrow + 1, 0);
-      for (const Voxel& v : unsorted) ++row_begin[v.row + 1];
-      lit_rows.clear();
-      for (std::size_t r = 0; r < nrow; ++r) {
-        if (row_begin[r + 1] > 0) lit_rows.push_back(std::uint32_t(r));
-        row_begin[r + 1] += row_begin[r];
-      }
-      voxels.resize(unsorted.size());
-      for (const Voxel& v : unsorted) voxels[row_begin[v.row]++] = v;
+      for (const Voxel& v : voxels) ++row_begin[v.row + 1];
+      for (std::size_t r = 0; r < nrow; ++r) row_begin[r + 1] += row_begin[r];
+      for (const Voxel& v : voxels) unsorted[row_begin[v.row]++] = v;
       for (std::size_t r = nrow; r > 0; --r) row_begin[r] = row_begin[r - 1];  // (back to each row's start)
       row_begin[0] = 0;
+      voxels.swap(unsorted);
+      runs.clear();
+      run_keys.clear();
+      run_begin.assign(nrow + 1, 0);
+      lit_slabs.assign(std::size_t(g.nk), 0);
+      for (std::size_t r = 0; r < nrow; ++r) {
+        for (std::uint32_t t = row_begin[r]; t < row_begin[r + 1]; ++t) {
+          const std::uint32_t i = voxels[t].column % nu;
+          const bool join = t > row_begin[r] && i - std::uint32_t(runs.back().i0 + runs.back().n) <= kRunGap;
+          if (!join) runs.push_back({std::int32_t(i), 0, std::uint32_t(run_keys.size())});
+          prr_isa::Run& run = runs.back();
+          for (; std::uint32_t(run.i0 + run.n) < i; ++run.n) run_keys.push_back(kEmpty);
+          run_keys.push_back(voxels[t].key);
+          ++run.n;
+        }
+        run_begin[r + 1] = std::uint32_t(runs.size());
+        if (row_begin[r + 1] > row_begin[r]) lit_slabs[r / nv] = 1;
+      }
       return binned;
     });
   }
@@ -357,47 +400,27 @@ inline Rgba8 box_filter(const Rgba8* keys, int S, std::size_t step, std::size_t 
   return pack_rgba(std::uint8_t((r + half) / n), std::uint8_t((g + half) / n), std::uint8_t((b + half) / n));
 }
 
-// The depth test at pixels row[x[0 .. n)]: each keeps the smaller key.
-inline void light(Rgba8* __restrict row, const std::int32_t* __restrict x, std::int32_t n, std::uint32_t key) {
-  for (std::int32_t t = 0; t < n; ++t) {
-    Rgba8& p = row[x[t]];
-    p = std::min(p, key);
-  }
-}
-
-// One lens row of the EIA from its S subsampled rows `in` (fine_w apart): the views of lens l
-// at in[(l S + sx) r_x + k], k = r_x - 1 - a, box-filtered as box_filter does, bit for bit.
-// The channels are summed two at a time (red and blue 16 bits apart: S <= 16).
-template <int kS>
-void filter_lens_row(const Rgba8* in, std::size_t fine_w, int rx, int lenses, Rgba8 background, Rgba8* out, int S = kS) {
-  if constexpr (kS > 0) S = kS;
-  PX_ASSERT(S >= 1 && S <= 16);
-  const unsigned n = unsigned(S * S), half = n / 2;
-  constexpr int kChunk = 64;  // views summed at once (the loops over them vectorize)
-  std::uint32_t rb[kChunk], g[kChunk];
-  for (int l = 0; l < lenses; ++l) {
-    const Rgba8* const base = in + std::size_t(l) * S * rx;
-    Rgba8* const o = out + std::size_t(l) * rx;
-    for (int k0 = 0; k0 < rx; k0 += kChunk) {
-      const int nk = std::min(kChunk, rx - k0);
-      std::fill(rb, rb + nk, 0u);
-      std::fill(g, g + nk, 0u);
-      for (int sy = 0; sy < S; ++sy)
-        for (int sx = 0; sx < S; ++sx) {
-          const Rgba8* const src = base + std::size_t(sy) * fine_w + std::size_t(sx) * rx + k0;
-          for (int k = 0; k < nk; ++k) {
-            const std::uint32_t c = src[k] == kEmpty ? background : src[k];
-            rb[k] += c & 0x00ff00ffu;
-            g[k] += (c >> 8) & 0xffu;
-          }
-        }
-      for (int k = 0; k < nk; ++k)
-        o[k0 + k] = ((rb[k] & 0xffffu) + half) / n | (((g[k] + half) / n) << 8) | ((((rb[k] >> 16) + half) / n) << 16) | 0xff000000u;
-    }
-  }
+// The write kernels this run takes (prr_internal.h): x86-64-v4's where have_v4() says so.
+struct Kernels {
+  decltype(&prr_isa::base::light_view) light_view;
+  decltype(&prr_isa::base::filter_view) filter_view;
+};
+Kernels kernels() {
+#if PX_PRR_HAVE_V4
+  if (prr_isa::have_v4()) return {prr_isa::v4::light_view, prr_isa::v4::filter_view};
+#endif
+  return {prr_isa::base::light_view, prr_isa::base::filter_view};
 }
 
 }  // namespace
+
+bool prr_isa::have_v4() {
+#if PX_PRR_HAVE_V4
+  return use_x86_64_v4();
+#else
+  return false;
+#endif
+}
 
 PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const RenderSettings& settings, const PrrOptions& options,
                         Image<Rgba8>& eia, StageTimer& timer, PrrWorkspace& workspace) {
@@ -406,52 +429,59 @@ PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const Render
   const PrrStats st = w.voxelize(points, d, settings.supersample, options, timer);
   timer.time("retrace", [&] {
     const PrrGrid& g = w.grid;
-    const int S = w.S, ly = d.lenses_y(), ry = d.lens_px_y, rx = d.lens_px_x;
-    const std::size_t lens_w = std::size_t(d.lenses_x()) * rx, stride = std::size_t(eia.width);
-    const std::size_t fine_w = lens_w * S;  // a subsampled row
-    const std::size_t nrow = std::size_t(g.nk) * g.nv;
+    const int S = w.S, ly = d.lenses_y(), ry = d.lens_px_y, rx = d.lens_px_x, nx = d.views_x(), lx = d.lenses_x();
+    const int fl = lx * S;  // a view's subsampled lens columns
+    const std::size_t stride = std::size_t(eia.width), nrow = std::size_t(g.nk) * g.nv;
     const Rgba8 background = settings.background;
+    const auto [light_view, filter_view] = kernels();
     // One task a view row b and band of lens rows [m0, m1): the EIA rows m r_y + r_y - 1 - b
-    // (one under each lens row) are its alone. It lights its subsampled rows (S a lens row,
-    // each S x wider: the subsampled display's EIA rows of view row b), a band small enough to
-    // stay in cache while every voxel that reaches it lights its pixels there, then
-    // box-filters them into its EIA rows.
-    const int band = std::clamp(int((std::size_t(1) << 19) / (fine_w * S * sizeof(Rgba8))), 1, ly);
+    // (one under each lens row) are its alone. It lists the voxel rows that reach its
+    // subsampled rows (S a lens row, the subsampled display's EIA rows of view row b), then,
+    // one view column at a time, lights their runs in its keys (prr_internal.h: a band small
+    // enough to stay in L1) and box-filters them into its EIA pixels of that view.
+    const int band = std::clamp(int((std::size_t(1) << 14) / (std::size_t(fl) * S * sizeof(Rgba8))), 1, ly);
     const int bands = (ly + band - 1) / band;
     tbb::parallel_for(0, d.views_y() * bands, [&](int task) {
       const int b = task / bands, m0 = (task % bands) * band, m1 = std::min(ly, m0 + band);
       const int f0 = m0 * S, f1 = m1 * S;
+      const std::size_t band_keys = std::size_t(band) * S * fl;
       std::vector<Rgba8>& keys = w.keys.local();
-      keys.assign(fine_w * std::size_t(f1 - f0), kEmpty);
+      if (keys.size() != band_keys + 2 * std::size_t(fl)) keys.assign(band_keys + 2 * std::size_t(fl), kEmpty);
+      std::uint32_t* const scratch = keys.data() + band_keys;
+      std::vector<prr_isa::BandRow>& rows = w.band_rows.local();
+      rows.clear();
+      bool irregular = false;
       const PrrSpan* const spans = w.rows.data() + std::size_t(b) * nrow;
-      const std::int32_t* const pixels = w.pixels.data();
-      for (const std::uint32_t r : w.lit_rows) {
-        const PrrSpan s = spans[r];
-        const int lo = std::max<int>(s.lo, f0), hi = std::min<int>(s.hi, f1);
-        if (lo >= hi) continue;
-        for (std::uint32_t t = w.row_begin[r]; t < w.row_begin[r + 1]; ++t) {
-          const Voxel& v = w.voxels[t];
-          const std::uint32_t key = v.key;  // (a local: the stores below cannot change it)
-          const std::int32_t* const x0 = pixels + w.pixel_begin[v.column];
-          const std::int32_t n = std::int32_t(w.pixel_begin[v.column + 1] - w.pixel_begin[v.column]);
-          for (int m = lo; m < hi; ++m) light(keys.data() + std::size_t(m - f0) * fine_w, x0, n, key);
+      for (int k = 0; k < g.nk; ++k) {
+        if (!w.lit_slabs[std::size_t(k)]) continue;
+        // The slab's voxel rows that reach the band: their spans grow with j.
+        const PrrSpan* const slab = spans + std::size_t(k) * g.nv;
+        const std::size_t r0 = std::size_t(k) * g.nv;
+        for (std::size_t j = std::size_t(std::partition_point(slab, slab + g.nv, [&](PrrSpan s) { return s.hi <= f0; }) - slab);
+             j < std::size_t(g.nv) && slab[j].lo < f1; ++j) {
+          const std::uint32_t run0 = w.run_begin[r0 + j], run1 = w.run_begin[r0 + j + 1];
+          if (run0 == run1) continue;
+          for (int m = std::max<int>(slab[j].lo, f0); m < std::min<int>(slab[j].hi, f1); ++m)
+            rows.push_back({std::uint32_t(m - f0) * std::uint32_t(fl), std::uint32_t(k), run0, run1, std::uint32_t(r0 + j)});
+          irregular |= w.irregular[std::size_t(k)] != 0;
         }
       }
-      // EIA pixel (l, view a) of lens row m: the subsamples at subsampled lens (l S + sx, m S + sy),
-      // the same view: x = (l S + sx) r_x + r_x - 1 - a.
-      for (int m = m0; m < m1; ++m) {
-        Rgba8* const out = eia.data.data() + std::size_t(m * ry + ry - 1 - b) * stride;
-        const Rgba8* const in = keys.data() + std::size_t(m - m0) * S * fine_w;
-        if (S == 1) {
-          for (std::size_t x = 0; x < lens_w; ++x) out[x] = shown(in[x], background);
-          continue;
-        }
-        switch (S) {  // (S a constant: the sums' division is a shift and the views of a lens vectorize)
-          case 2: filter_lens_row<2>(in, fine_w, rx, d.lenses_x(), background, out); break;
-          case 3: filter_lens_row<3>(in, fine_w, rx, d.lenses_x(), background, out); break;
-          case 4: filter_lens_row<4>(in, fine_w, rx, d.lenses_x(), background, out); break;
-          default: filter_lens_row<0>(in, fine_w, rx, d.lenses_x(), background, out, S);
-        }
+      for (int a = 0; a < nx; ++a) {
+        const std::int32_t* const shift = w.shift.data() + std::size_t(a) * g.nk;
+        light_view(keys.data(), fl, rows.data(), rows.size(), shift, w.runs.data(), w.run_keys.data());
+        if (irregular && w.irregular_view[std::size_t(a)])  // (the slabs without one shift in this view: span by span)
+          for (const prr_isa::BandRow& row : rows) {
+            if (shift[row.slab] != kIrregular) continue;
+            std::uint32_t* const dst = keys.data() + row.row;
+            for (std::uint32_t t = w.row_begin[row.voxel_row]; t < w.row_begin[row.voxel_row + 1]; ++t) {
+              const Voxel& v = w.voxels[t];
+              const PrrSpan cs = w.columns[std::size_t(v.column) * nx + a];
+              for (int l = cs.lo; l < cs.hi; ++l) dst[l] = std::min(dst[l], v.key);
+            }
+          }
+        // EIA pixel (l, a) of lens row m: the subsamples at subsampled lens (l S + sx, m S + sy).
+        Rgba8* const out = eia.data.data() + std::size_t(m0 * ry + ry - 1 - b) * stride + std::size_t(rx - 1 - a);
+        filter_view(keys.data(), fl, S, m1 - m0, lx, rx, background, scratch, out, std::size_t(ry) * stride);
       }
     });
   });

@@ -6,12 +6,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include "core/cpu.h"
 #include "eval/metrics.h"
+#include "interleave/interleave.h"
+#include "render/prr_internal.h"
 #include "render/frame_renderer.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"
@@ -147,6 +151,93 @@ TEST(Prr, ViewsOfASampleEqualTheEiasViews) {
     EXPECT_EQ(seen, sample.size());
     EXPECT_GT(lit, seen * 100) << "the views show the scene";
   }
+}
+
+TEST(Prr, TheRetraceEqualsTheViewByViewKernelAtEverySubsamplingAndPitch) {
+  // The EIA's retrace (runs of voxels a view, prr_internal.h, and span by span where a slab's
+  // columns have no one shift: every view at h = 1/2 or 2 subsamples) against the view-by-view
+  // kernel (render_prr_views on a small sample), which lights every voxel's spans from the
+  // table: the same pixels, at S = 1 to 5 (S = 5 the filter's general case).
+  const Display d = test::small_display(24, 14, 8, 8);
+  PointCloud c = default_scene(0.2, 40000);
+  fit_to_display(c, d, FitMode::Auto);
+  const std::vector<ViewId> sample{{0, 0}, {7, 7}, {0, 7}, {3, 5}, {6, 1}, {4, 4}};
+  for (const int S : {1, 2, 3, 4, 5})
+    for (const double h : {1.0, 0.5, 2.0}) {
+      RenderSettings s = prr_settings();
+      s.supersample = S;
+      PrrOptions o;
+      o.voxel_px = h;
+      const SplatPoints pts = prepare_splat_points(c, d, S);
+      const AllPoints all(pts);
+      PrrWorkspace we, wv;
+      StageTimer t;
+      Image<Rgba8> eia(d.panel_px_x, d.panel_px_y);
+      render_prr_eia(all, d, s, o, eia, t, we);
+      std::vector<Rgba8> want(std::size_t(d.lenses_x()) * d.lenses_y());
+      std::size_t seen = 0, lit = 0;
+      render_prr_views(all, d, s, o, sample, [&](ViewId v, std::span<const Rgba8> px) {
+        extract_view(d, eia, v, want);
+        EXPECT_TRUE(std::equal(px.begin(), px.end(), want.begin())) << "S = " << S << ", h = " << h << ", view " << v.a << "," << v.b;
+        lit += std::size_t(std::count_if(px.begin(), px.end(), [&](Rgba8 p) { return p != s.background; }));
+        ++seen;
+      }, t, wv);
+      EXPECT_EQ(seen, sample.size());
+      EXPECT_GT(lit, seen * 50) << "S = " << S << ", h = " << h << ": the views show the scene";
+    }
+}
+
+TEST(Prr, BaselineAndAvx512KernelsWriteTheSameKeysAndPixels) {
+  // prr_internal.h's kernels, both builds, on the same random keys and runs: clipped at either
+  // end of the row, longer and shorter than a vector, slabs without one shift among them.
+#if PX_PRR_HAVE_V4
+  if (!cpu_has_x86_64_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512)";
+  std::mt19937 rng(27);
+  const int fl = 83, rows = 12;
+  std::vector<std::uint32_t> run_keys;
+  std::vector<prr_isa::Run> runs;
+  std::vector<prr_isa::BandRow> band;
+  for (int r = 0; r < 40; ++r) {
+    const std::uint32_t run0 = std::uint32_t(runs.size());
+    for (int n = 0, i = -20 + int(rng() % 30); n < 3 && i < fl + 10; ++n) {
+      const int len = 1 + int(rng() % 40);
+      runs.push_back({i, len, std::uint32_t(run_keys.size())});
+      for (int t = 0; t < len; ++t) run_keys.push_back(rng() % 5 == 0 ? prr_isa::kEmpty : std::uint32_t(rng()));
+      i += len + 1 + int(rng() % 20);
+    }
+    band.push_back({std::uint32_t(r % rows) * std::uint32_t(fl), std::uint32_t(r % 4), run0, std::uint32_t(runs.size()), 0});
+  }
+  const std::vector<std::int32_t> shift{-7, 3, prr_isa::kIrregular, 25};
+  std::vector<std::uint32_t> base(std::size_t(rows) * fl, prr_isa::kEmpty), v4 = base;
+  prr_isa::base::light_view(base.data(), fl, band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
+  prr_isa::v4::light_view(v4.data(), fl, band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
+  // What every voxel column of every run lights, one key at a time.
+  std::vector<std::uint32_t> want(base.size(), prr_isa::kEmpty);
+  for (const prr_isa::BandRow& row : band) {
+    if (shift[row.slab] == prr_isa::kIrregular) continue;
+    for (std::uint32_t u = row.run0; u < row.run1; ++u)
+      for (int t = 0; t < runs[u].n; ++t) {
+        const int x = runs[u].i0 + t + shift[row.slab];
+        if (x >= 0 && x < fl) want[row.row + std::size_t(x)] = std::min(want[row.row + std::size_t(x)], run_keys[runs[u].key + std::size_t(t)]);
+      }
+  }
+  EXPECT_TRUE(base == want);
+  EXPECT_TRUE(base == v4);
+  EXPECT_GT(std::count_if(base.begin(), base.end(), [](std::uint32_t k) { return k != prr_isa::kEmpty; }), fl * rows / 4);
+  for (const int S : {1, 2, 3, 4, 6}) {
+    const int lens_rows = rows / S, lenses = fl / S, rx = 5;
+    std::vector<std::uint32_t> kb = base, kv = base, scratch(2 * std::size_t(fl));
+    std::vector<Rgba8> ob(std::size_t(lens_rows) * 3 * lenses * rx, 0), ov = ob;
+    prr_isa::base::filter_view(kb.data(), fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), ob.data() + 2, 3 * lenses * rx);
+    prr_isa::v4::filter_view(kv.data(), fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), ov.data() + 2, 3 * lenses * rx);
+    EXPECT_TRUE(ob == ov) << "S = " << S;
+    EXPECT_TRUE(kb == kv) << "S = " << S;
+    EXPECT_EQ(std::count(kb.begin(), kb.begin() + std::ptrdiff_t(lens_rows) * S * fl, prr_isa::kEmpty), lens_rows * S * fl)
+        << "S = " << S << ": the keys read are reset";
+  }
+#else
+  GTEST_SKIP() << "built without the x86-64-v4 kernels";
+#endif
 }
 
 TEST(Prr, TheSameEiaWhateverTheThreadCount) {

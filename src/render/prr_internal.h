@@ -1,0 +1,71 @@
+// PRR's write kernels (prr.cpp's retrace), built for each instruction set (prr_kernel.inc): the
+// baseline one and, on x86-64 where the compiler can target it, one for x86-64-v4 (AVX-512),
+// which the retrace takes when core/cpu.h use_x86_64_v4() says so. Declared here so the tests
+// can run both. Integer arithmetic only: every build writes the same keys and pixels.
+//
+// A task of the retrace (prr.cpp) writes one band of the EIA's rows for one view row; it lights
+// and filters one view column a at a time, its keys laid out
+//
+//   keys[m fl + l]:  subsampled row m of the band (0 .. S x its lens rows), subsampled lens column l (0 .. fl)
+//
+// (fl = S lenses: a few KB, held in L1 while every voxel row that reaches the band lights it).
+// The voxels of one voxel row that touch one another light consecutive lens columns, one
+// further each: a run of adjacent keys, a vector min.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+
+#include "core/point_cloud.h"
+
+namespace px::prr_isa {
+
+// A key as prr.cpp writes it: the voxel's slab in the alpha byte, its colour below; kEmpty
+// where nothing lit a subsample.
+inline constexpr std::uint32_t kEmpty = 0xffffffffu;
+
+// A view column's shift for one slab: voxel column i lights lens column i + shift alone
+// (clipped to [0, fl)), or kIrregular where some voxel column lights another span (then the
+// table's spans say which, pixel by pixel).
+inline constexpr std::int32_t kIrregular = std::numeric_limits<std::int32_t>::min();
+
+// Voxel columns [i0, i0 + n) of one voxel row with their keys at keys[key .. key + n) (kEmpty
+// in the gaps a run bridges: a min with kEmpty changes nothing).
+struct Run {
+  std::int32_t i0 = 0, n = 0;
+  std::uint32_t key = 0;
+};
+
+// One voxel row's share of a band: its subsampled row there (keys + row), its slab, its runs
+// [run0, run1), and the voxel row itself (k nv + j).
+struct BandRow {
+  std::uint32_t row = 0, slab = 0, run0 = 0, run1 = 0, voxel_row = 0;
+};
+
+namespace base {
+// Lights one view column's keys (fl a row) with the runs of rows[0 .. n): voxel column i of a
+// row of slab k lights key row.row + i + shift[k] (clipped to [0, fl)) by a min; slabs whose
+// shift is kIrregular are skipped (prr.cpp lights them span by span).
+void light_view(std::uint32_t* keys, int fl, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
+                const std::uint32_t* run_keys);
+// The EIA pixels of one view column in lens_rows lens rows from its keys (S subsampled rows a
+// lens row, fl keys a row): out[m out_step + l rx] for lens row m and lens l, the box filter of
+// its S x S subsamples (background where nothing lit one), rounded as MVR's resolve_view. Resets
+// the keys to kEmpty. scratch: 2 fl words. S in [1, 16].
+void filter_view(std::uint32_t* keys, int fl, int S, int lens_rows, int lenses, int rx, Rgba8 background,
+                 std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
+}  // namespace base
+#if PX_PRR_HAVE_V4
+namespace v4 {
+void light_view(std::uint32_t* keys, int fl, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
+                const std::uint32_t* run_keys);
+void filter_view(std::uint32_t* keys, int fl, int S, int lens_rows, int lenses, int rx, Rgba8 background,
+                 std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
+}  // namespace v4
+#endif
+
+// Whether the retrace takes the x86-64-v4 build: compiled, and core/cpu.h use_x86_64_v4().
+bool have_v4();
+
+}  // namespace px::prr_isa

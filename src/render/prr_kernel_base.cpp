@@ -1,0 +1,2 @@
+#define PX_PRR_ISA base
+#include "render/prr_kernel.inc"
