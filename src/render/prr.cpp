@@ -89,12 +89,18 @@ PrrGrid prr_grid(const Display& d, double voxel_px, double q_min, double q_max) 
   // Every shift s dq k at most h; a single view (no shift) takes the whole range as one slab.
   const double shift_per_m = std::max(sx * kx, sy * ky);
   double dq = shift_per_m > 0 ? g.h / shift_per_m : std::max(q_max - q_min, 1e-3) * 2.0;
-  const auto slabs = [&] { return std::floor(q_max / dq) - std::floor(q_min / dq) + 1; };
+  // Slab k's centre on the lattice of dq from the ZPP, (k0 + k) dq: in the outermost views it
+  // then moves its voxels by a whole number of h, so their centres project onto pixel centres
+  // as in the central view. (With the slabs' faces on that lattice instead, those views put
+  // every voxel centre on a pixel edge, half a subsample from either pixel: the dragon's
+  // outermost row and column of views scored 0.9819 mean SSIM against 0.9910 for the rest.)
+  const auto slab = [&](double q) { return std::floor(q / dq + 0.5); };
+  const auto slabs = [&] { return slab(q_max) - slab(q_min) + 1; };
   while (slabs() > kPrrMaxSlabs) dq *= 2;  // (a deep range: coarser slabs, on a lattice still)
   g.dq = dq;
-  const double k0 = std::floor(q_min / dq);
+  const double k0 = slab(q_min);
   g.nk = int(slabs());
-  g.q_origin = k0 * dq;
+  g.q_origin = (k0 - 0.5) * dq;
   // The farthest any voxel moves from its slope-0 place across the viewing zone, view pixels,
   // and one voxel more: what any view can show lies within the frame widened by it.
   const double q_far = std::max(std::fabs(g.q_origin), std::fabs(g.q_origin + g.nk * dq));

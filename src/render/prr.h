@@ -19,7 +19,10 @@
 // which fixes dq): dq = h / (s_max k), s_max the outermost view's slope. In the lens optics'
 // terms (gap g = pixel pitch / the views' slope step) dq = 2 g h r_x / (r_x - 1): about two
 // gaps per lens pitch of h. The paper display: h = 1 lens pitch (7.2 mm), g = 9.9 mm, dq =
-// 20.0 mm of parallax depth. With S x S subsamples a view pixel (settings.supersample), every
+// 20.0 mm of parallax depth. The slabs' centres lie on multiples of dq from the ZPP (their
+// faces half a step off): in the outermost views a slab then moves by whole pixels and its
+// voxels' centres project onto pixel centres, as in the central one (faces on the lattice put
+// every centre there on a pixel edge). With S x S subsamples a view pixel (settings.supersample), every
 // pixel above is a subsample: the voxels are those of the same display with S x the lenses,
 // and each view pixel is the box filter of its S x S, as MVR's is.
 //
@@ -61,8 +64,8 @@ struct PrrOptions {
 };
 
 // The display's voxel grid over a depth range: where voxel (0, 0, 0) begins, the steps, the
-// counts. Its boundaries lie on one lattice (multiples of h and dq from the view's corner and
-// the ZPP), so a grid that contains another holds the same voxels.
+// counts. Its boundaries lie on one lattice (multiples of h from the view's corner, odd
+// multiples of dq / 2 from the ZPP), so a grid that contains another holds the same voxels.
 struct PrrGrid {
   double h = 1;         // lateral pitch, view pixels
   double dq = 0;        // depth step, metres of q

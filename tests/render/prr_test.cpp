@@ -41,9 +41,10 @@ TEST(Prr, VoxelDepthStepIsTwoGapsPerLensPitchOfTheDisplay) {
   const PrrGrid grid = prr_grid(d, 1.0, -0.05, 0.07);
   EXPECT_NEAR(grid.dq, 2.0 * g * 80.0 / 79.0, 1e-9);
   EXPECT_NEAR(grid.dq, 0.02003, 1e-5);
-  // Slabs on the lattice of dq from the ZPP, holding the range: [-0.0601, 0.0801).
-  EXPECT_NEAR(grid.q_origin, -3 * grid.dq, 1e-12);
-  EXPECT_EQ(grid.nk, 7);
+  // Slab centres on the lattice of dq from the ZPP (in the outermost views a slab then moves
+  // its voxels by whole pixels), holding the range: centres -2 dq .. 3 dq, [-0.0501, 0.0701).
+  EXPECT_NEAR(grid.q_origin, -2.5 * grid.dq, 1e-12);
+  EXPECT_EQ(grid.nk, 6);
   // Laterally, the views' 48 x 27 frame widened by the farthest shift (0.08 m: 4 lens pitches
   // in the outermost views) and one voxel more.
   // (5 voxels, or 6 where the shift's rounding reaches past 4 lens pitches.)
@@ -109,7 +110,7 @@ TEST(Prr, TableIsBuiltOncePerDisplayAndDepthRange) {
   r.render(near);
   r.render(near, false);
   // A frame whose points lie within the cached grid's depths keeps it.
-  PointCloud shallower = test::plane(-0.02, 0.02, -0.01, 0.01, 0.012, 100, 60, true);
+  PointCloud shallower = test::plane(-0.02, 0.02, -0.01, 0.01, 0.0105, 100, 60, true);
   r.render(shallower);
   const double built_with_near = r.report().stages.ms("table");
   EXPECT_EQ(built_with_near, 0.0) << "no table stage once it is built";
