@@ -153,6 +153,7 @@ struct PrrWorkspace::Impl {
   // view (slab).
   std::vector<std::int32_t> shift;
   std::vector<std::uint8_t> irregular, irregular_view;
+  std::int32_t shift_lo = 0, shift_hi = 0;  // the least and greatest shift
   // The frame's voxels:
   std::vector<std::int32_t> slot;  // per cell of the grid: its Accum, or -1 (reset after each frame)
   std::vector<Accum> accum;
@@ -208,8 +209,15 @@ struct PrrWorkspace::Impl {
           if (off == kIrregular) irregular[std::size_t(k)] = 1;
         }
       });
+      shift_lo = shift_hi = 0;
       for (int a = 0; a < nx; ++a)
-        for (int k = 0; k < g.nk; ++k) irregular_view[std::size_t(a)] |= shift[std::size_t(a) * g.nk + k] == kIrregular;
+        for (int k = 0; k < g.nk; ++k) {
+          const std::int32_t off = shift[std::size_t(a) * g.nk + k];
+          irregular_view[std::size_t(a)] |= off == kIrregular;
+          if (off == kIrregular) continue;
+          shift_lo = std::min(shift_lo, off);
+          shift_hi = std::max(shift_hi, off);
+        }
       slot.assign(std::size_t(g.nk) * g.nv * g.nu, -1);
       d = display;
       fine = fine_display;
@@ -360,16 +368,23 @@ struct PrrWorkspace::Impl {
       run_keys.clear();
       run_begin.assign(nrow + 1, 0);
       lit_slabs.assign(std::size_t(g.nk), 0);
+      const auto pad = [&] {  // (a run's keys kEmpty to a multiple of 16: prr_internal.h)
+        while ((run_keys.size() - runs.back().key) % 16) run_keys.push_back(kEmpty);
+      };
       for (std::size_t r = 0; r < nrow; ++r) {
         for (std::uint32_t t = row_begin[r]; t < row_begin[r + 1]; ++t) {
           const std::uint32_t i = voxels[t].column % nu;
           const bool join = t > row_begin[r] && i - std::uint32_t(runs.back().i0 + runs.back().n) <= kRunGap;
-          if (!join) runs.push_back({std::int32_t(i), 0, std::uint32_t(run_keys.size())});
+          if (!join) {
+            if (t > row_begin[r]) pad();
+            runs.push_back({std::int32_t(i), 0, std::uint32_t(run_keys.size())});
+          }
           prr_isa::Run& run = runs.back();
           for (; std::uint32_t(run.i0 + run.n) < i; ++run.n) run_keys.push_back(kEmpty);
           run_keys.push_back(voxels[t].key);
           ++run.n;
         }
+        if (row_begin[r + 1] > row_begin[r]) pad();
         run_begin[r + 1] = std::uint32_t(runs.size());
         if (row_begin[r + 1] > row_begin[r]) lit_slabs[r / nv] = 1;
       }
@@ -437,6 +452,9 @@ PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const Render
     const PrrGrid& g = w.grid;
     const int S = w.S, ly = d.lenses_y(), ry = d.lens_px_y, rx = d.lens_px_x, nx = d.views_x(), lx = d.lenses_x();
     const int fl = lx * S;  // a view's subsampled lens columns
+    // A row of keys (prr_internal.h): every column a voxel reaches, lens column 0 at x_origin.
+    const int x_origin = -std::min(0, w.shift_lo);
+    const int width = (x_origin + std::max(fl, g.nu + w.shift_hi) + 16 + 15) / 16 * 16;
     const std::size_t stride = std::size_t(eia.width), nrow = std::size_t(g.nk) * g.nv;
     const Rgba8 background = settings.background;
     const auto [light_view, filter_view] = kernels();
@@ -445,12 +463,12 @@ PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const Render
     // subsampled rows (S a lens row, the subsampled display's EIA rows of view row b), then,
     // one view column at a time, lights their runs in its keys (prr_internal.h: a band small
     // enough to stay in L1) and box-filters them into its EIA pixels of that view.
-    const int band = std::clamp(int((std::size_t(1) << 14) / (std::size_t(fl) * S * sizeof(Rgba8))), 1, ly);
+    const int band = std::clamp(int((std::size_t(1) << 14) / (std::size_t(width) * S * sizeof(Rgba8))), 1, ly);
     const int bands = (ly + band - 1) / band;
     tbb::parallel_for(0, d.views_y() * bands, [&](int task) {
       const int b = task / bands, m0 = (task % bands) * band, m1 = std::min(ly, m0 + band);
       const int f0 = m0 * S, f1 = m1 * S;
-      const std::size_t band_keys = std::size_t(band) * S * fl;
+      const std::size_t band_keys = std::size_t(band) * S * width;
       std::vector<Rgba8>& keys = w.keys.local();
       if (keys.size() != band_keys + 2 * std::size_t(fl)) keys.assign(band_keys + 2 * std::size_t(fl), kEmpty);
       std::uint32_t* const scratch = keys.data() + band_keys;
@@ -468,13 +486,14 @@ PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const Render
           const std::uint32_t run0 = w.run_begin[r0 + j], run1 = w.run_begin[r0 + j + 1];
           if (run0 == run1) continue;
           for (int m = std::max<int>(slab[j].lo, f0); m < std::min<int>(slab[j].hi, f1); ++m)
-            rows.push_back({std::uint32_t(m - f0) * std::uint32_t(fl), std::uint32_t(k), run0, run1, std::uint32_t(r0 + j)});
+            rows.push_back({std::uint32_t(m - f0) * std::uint32_t(width) + std::uint32_t(x_origin), std::uint32_t(k), run0, run1,
+                            std::uint32_t(r0 + j)});
           irregular |= w.irregular[std::size_t(k)] != 0;
         }
       }
       for (int a = 0; a < nx; ++a) {
         const std::int32_t* const shift = w.shift.data() + std::size_t(a) * g.nk;
-        light_view(keys.data(), fl, rows.data(), rows.size(), shift, w.runs.data(), w.run_keys.data());
+        light_view(keys.data(), rows.data(), rows.size(), shift, w.runs.data(), w.run_keys.data());
         if (irregular && w.irregular_view[std::size_t(a)])  // (the slabs without one shift in this view: span by span)
           for (const prr_isa::BandRow& row : rows) {
             if (shift[row.slab] != kIrregular) continue;
@@ -487,7 +506,7 @@ PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const Render
           }
         // EIA pixel (l, a) of lens row m: the subsamples at subsampled lens (l S + sx, m S + sy).
         Rgba8* const out = eia.data.data() + std::size_t(m0 * ry + ry - 1 - b) * stride + std::size_t(rx - 1 - a);
-        filter_view(keys.data(), fl, S, m1 - m0, lx, rx, background, scratch, out, std::size_t(ry) * stride);
+        filter_view(keys.data(), width, x_origin, fl, S, m1 - m0, lx, rx, background, scratch, out, std::size_t(ry) * stride);
       }
     });
   });

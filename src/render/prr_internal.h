@@ -6,11 +6,14 @@
 // A task of the retrace (prr.cpp) writes one band of the EIA's rows for one view row; it lights
 // and filters one view column a at a time, its keys laid out
 //
-//   keys[m fl + l]:  subsampled row m of the band (0 .. S x its lens rows), subsampled lens column l (0 .. fl)
+//   keys[m width + x_origin + l]:  subsampled row m of the band (0 .. S x its lens rows),
+//                                  subsampled lens column l (0 .. fl = S lenses)
 //
-// (fl = S lenses: a few KB, held in L1 while every voxel row that reaches the band lights it).
-// The voxels of one voxel row that touch one another light consecutive lens columns, one
-// further each: a run of adjacent keys, a vector min.
+// (a few KB, held in L1 while every voxel row that reaches the band lights it). A row holds
+// every column a voxel of the grid reaches in any view, [-x_origin, width - x_origin - 16),
+// and 16 more, so that no run is clipped and a vector may run past a run's end. The voxels of
+// one voxel row that touch one another light consecutive lens columns, one further each: a
+// run of adjacent keys, a vector min.
 #pragma once
 
 #include <cstddef>
@@ -31,37 +34,38 @@ inline constexpr std::uint32_t kEmpty = 0xffffffffu;
 inline constexpr std::int32_t kIrregular = std::numeric_limits<std::int32_t>::min();
 
 // Voxel columns [i0, i0 + n) of one voxel row with their keys at keys[key .. key + n) (kEmpty
-// in the gaps a run bridges: a min with kEmpty changes nothing).
+// in the gaps a run bridges: a min with kEmpty changes nothing), and kEmpty after them to the
+// next multiple of 16.
 struct Run {
   std::int32_t i0 = 0, n = 0;
   std::uint32_t key = 0;
 };
 
-// One voxel row's share of a band: its subsampled row there (keys + row), its slab, its runs
-// [run0, run1), and the voxel row itself (k nv + j).
+// One voxel row's share of a band: its subsampled row there (lens column 0 at keys + row), its
+// slab, its runs [run0, run1), and the voxel row itself (k nv + j).
 struct BandRow {
   std::uint32_t row = 0, slab = 0, run0 = 0, run1 = 0, voxel_row = 0;
 };
 
 namespace base {
-// Lights one view column's keys (fl a row) with the runs of rows[0 .. n): voxel column i of a
-// row of slab k lights key row.row + i + shift[k] (clipped to [0, fl)) by a min; slabs whose
-// shift is kIrregular are skipped (prr.cpp lights them span by span).
-void light_view(std::uint32_t* keys, int fl, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
+// Lights one view column's keys with the runs of rows[0 .. n): voxel column i of a row of slab
+// k lights key row.row + i + shift[k] by a min; slabs whose shift is kIrregular are skipped
+// (prr.cpp lights them span by span).
+void light_view(std::uint32_t* keys, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
                 const std::uint32_t* run_keys);
 // The EIA pixels of one view column in lens_rows lens rows from its keys (S subsampled rows a
-// lens row, fl keys a row): out[m out_step + l rx] for lens row m and lens l, the box filter of
-// its S x S subsamples (background where nothing lit one), rounded as MVR's resolve_view. Resets
-// the keys to kEmpty. scratch: 2 fl words. S in [1, 16].
-void filter_view(std::uint32_t* keys, int fl, int S, int lens_rows, int lenses, int rx, Rgba8 background,
-                 std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
+// lens row, laid out as above): out[m out_step + l rx] for lens row m and lens l, the box filter
+// of its S x S subsamples (background where nothing lit one), rounded as MVR's resolve_view.
+// Resets those rows to kEmpty, whole. scratch: 2 fl words. S in [1, 16].
+void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, int lens_rows, int lenses, int rx,
+                 Rgba8 background, std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
 }  // namespace base
 #if PX_PRR_HAVE_V4
 namespace v4 {
-void light_view(std::uint32_t* keys, int fl, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
+void light_view(std::uint32_t* keys, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
                 const std::uint32_t* run_keys);
-void filter_view(std::uint32_t* keys, int fl, int S, int lens_rows, int lenses, int rx, Rgba8 background,
-                 std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
+void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, int lens_rows, int lenses, int rx,
+                 Rgba8 background, std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
 }  // namespace v4
 #endif
 

@@ -25,16 +25,11 @@ namespace {
 // dst[0 .. n) = min(dst, src), n >= 1: the depth test of a run of keys.
 inline void min_run(std::uint32_t* __restrict dst, const std::uint32_t* __restrict src, int n) {
 #ifdef PX_PRR_X86_64_V4
-  // 16 keys a vector; the last (or only: most runs are shorter) under a mask.
-  int x = 0;
-  for (; x + 16 <= n; x += 16) {
+  // 16 keys a vector, the last one's lanes past n too: their keys are kEmpty (Run), and the
+  // row holds them (light_view), so a min leaves them as they are.
+  for (int x = 0; x < n; x += 16) {
     const __m512i d = _mm512_loadu_si512(dst + x), s = _mm512_loadu_si512(src + x);
     _mm512_storeu_si512(dst + x, _mm512_min_epu32(d, s));
-  }
-  if (x < n) {
-    const __mmask16 m = __mmask16((1u << (n - x)) - 1u);
-    const __m512i d = _mm512_maskz_loadu_epi32(m, dst + x), s = _mm512_maskz_loadu_epi32(m, src + x);
-    _mm512_mask_storeu_epi32(dst + x, m, _mm512_min_epu32(d, s));
   }
 #else
   for (int x = 0; x < n; ++x) dst[x] = std::min(dst[x], src[x]);
@@ -44,37 +39,35 @@ inline void min_run(std::uint32_t* __restrict dst, const std::uint32_t* __restri
 // filter_view with S a constant where it is one (the division by S x S a shift, the channel
 // sums of a row one vector loop).
 template <int kS>
-void filter(std::uint32_t* keys, int fl, int S, int lens_rows, int lenses, int rx, Rgba8 background,
+void filter(std::uint32_t* keys, int width, int x_origin, int fl, int S, int lens_rows, int lenses, int rx, Rgba8 background,
             std::uint32_t* __restrict rb, std::uint32_t* __restrict g, Rgba8* out, std::size_t out_step) {
   if constexpr (kS > 0) S = kS;
   if constexpr (kS == 1) {  // (one subsample a pixel: the key's colour, or the background as it is)
     for (int m = 0; m < lens_rows; ++m) {
-      std::uint32_t* const src = keys + std::size_t(m) * fl;
+      std::uint32_t* const src = keys + std::size_t(m) * width + x_origin;
       Rgba8* const o = out + std::size_t(m) * out_step;
       for (int l = 0; l < lenses; ++l) o[std::size_t(l) * rx] = src[l] == kEmpty ? background : src[l] | 0xff000000u;
-      std::fill(src, src + fl, kEmpty);
     }
+    std::fill(keys, keys + std::size_t(lens_rows) * width, kEmpty);
     return;
   }
   const unsigned n = unsigned(S * S), half = n / 2;
   for (int m = 0; m < lens_rows; ++m) {
     // The channels of each subsampled lens column summed down the S rows (red and blue 16 bits
-    // apart: at most 16 x 16 x 255 a channel), the rows reset behind.
+    // apart: at most 16 x 16 x 255 a channel).
     for (int sy = 0; sy < S; ++sy) {
-      std::uint32_t* __restrict const src = keys + (std::size_t(m) * S + sy) * fl;
+      const std::uint32_t* __restrict const src = keys + (std::size_t(m) * S + sy) * width + x_origin;
       if (sy == 0) {
         for (int x = 0; x < fl; ++x) {
           const std::uint32_t c = src[x] == kEmpty ? background : src[x];
           rb[x] = c & 0x00ff00ffu;
           g[x] = (c >> 8) & 0xffu;
-          src[x] = kEmpty;
         }
       } else {
         for (int x = 0; x < fl; ++x) {
           const std::uint32_t c = src[x] == kEmpty ? background : src[x];
           rb[x] += c & 0x00ff00ffu;
           g[x] += (c >> 8) & 0xffu;
-          src[x] = kEmpty;
         }
       }
     }
@@ -90,36 +83,37 @@ void filter(std::uint32_t* keys, int fl, int S, int lens_rows, int lenses, int r
           ((srb & 0xffffu) + half) / n | (((sg + half) / n) << 8) | ((((srb >> 16) + half) / n) << 16) | 0xff000000u;
     }
   }
+  // (then every key reset, the columns beyond the view's too, which voxels outside it lit)
+  std::fill(keys, keys + std::size_t(lens_rows) * S * width, kEmpty);
 }
 
 }  // namespace
 
-void light_view(std::uint32_t* keys, int fl, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
+void light_view(std::uint32_t* keys, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
                 const std::uint32_t* run_keys) {
   for (std::size_t t = 0; t < n; ++t) {
     const BandRow& row = rows[t];
     const std::int32_t off = shift[row.slab];
     if (off == kIrregular) continue;
-    std::uint32_t* const dst = keys + row.row;
+    std::uint32_t* const dst = keys + std::ptrdiff_t(row.row) + off;
     for (std::uint32_t u = row.run0; u < row.run1; ++u) {
       const Run& r = runs[u];
-      const int x0 = std::max(0, r.i0 + off), x1 = std::min(fl, r.i0 + r.n + off);
-      if (x0 < x1) min_run(dst + x0, run_keys + r.key + (x0 - r.i0 - off), x1 - x0);
+      min_run(dst + r.i0, run_keys + r.key, r.n);
     }
   }
 }
 
-void filter_view(std::uint32_t* keys, int fl, int S, int lens_rows, int lenses, int rx, Rgba8 background,
-                 std::uint32_t* scratch, Rgba8* out, std::size_t out_step) {
-  PX_ASSERT(S >= 1 && S <= 16 && lenses * S <= fl);
+void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, int lens_rows, int lenses, int rx,
+                 Rgba8 background, std::uint32_t* scratch, Rgba8* out, std::size_t out_step) {
+  PX_ASSERT(S >= 1 && S <= 16 && lenses * S <= fl && x_origin >= 0 && x_origin + fl <= width);
   std::uint32_t* const rb = scratch;
   std::uint32_t* const g = scratch + fl;
   switch (S) {
-    case 1: return filter<1>(keys, fl, S, lens_rows, lenses, rx, background, rb, g, out, out_step);
-    case 2: return filter<2>(keys, fl, S, lens_rows, lenses, rx, background, rb, g, out, out_step);
-    case 3: return filter<3>(keys, fl, S, lens_rows, lenses, rx, background, rb, g, out, out_step);
-    case 4: return filter<4>(keys, fl, S, lens_rows, lenses, rx, background, rb, g, out, out_step);
-    default: return filter<0>(keys, fl, S, lens_rows, lenses, rx, background, rb, g, out, out_step);
+    case 1: return filter<1>(keys, width, x_origin, fl, S, lens_rows, lenses, rx, background, rb, g, out, out_step);
+    case 2: return filter<2>(keys, width, x_origin, fl, S, lens_rows, lenses, rx, background, rb, g, out, out_step);
+    case 3: return filter<3>(keys, width, x_origin, fl, S, lens_rows, lenses, rx, background, rb, g, out, out_step);
+    case 4: return filter<4>(keys, width, x_origin, fl, S, lens_rows, lenses, rx, background, rb, g, out, out_step);
+    default: return filter<0>(keys, width, x_origin, fl, S, lens_rows, lenses, rx, background, rb, g, out, out_step);
   }
 }
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -143,7 +144,9 @@ TEST(Prr, ViewsOfASampleEqualTheEiasViews) {
        {std::vector<ViewId>{{0, 0}, {7, 7}, {3, 5}, {6, 1}}, std::vector<ViewId>(all_views(d))}) {
     FrameRenderer alone(d, prr_settings(true));
     std::size_t seen = 0, lit = 0;
+    std::mutex m;  // (the sink runs on worker threads)
     alone.render_views(c, sample, [&](ViewId v, std::span<const Rgba8> px) {
+      const std::lock_guard<std::mutex> lock(m);
       const auto want = whole.views().view(v);
       EXPECT_TRUE(std::equal(px.begin(), px.end(), want.begin())) << "view " << v.a << "," << v.b << " of " << sample.size();
       lit += std::size_t(std::count_if(px.begin(), px.end(), [&](Rgba8 p) { return p != whole.settings().background; }));
@@ -177,7 +180,9 @@ TEST(Prr, TheRetraceEqualsTheViewByViewKernelAtEverySubsamplingAndPitch) {
       render_prr_eia(all, d, s, o, eia, t, we);
       std::vector<Rgba8> want(std::size_t(d.lenses_x()) * d.lenses_y());
       std::size_t seen = 0, lit = 0;
+      std::mutex m;  // (the sink runs on worker threads)
       render_prr_views(all, d, s, o, sample, [&](ViewId v, std::span<const Rgba8> px) {
+        const std::lock_guard<std::mutex> lock(m);
         extract_view(d, eia, v, want);
         EXPECT_TRUE(std::equal(px.begin(), px.end(), want.begin())) << "S = " << S << ", h = " << h << ", view " << v.a << "," << v.b;
         lit += std::size_t(std::count_if(px.begin(), px.end(), [&](Rgba8 p) { return p != s.background; }));
@@ -189,52 +194,69 @@ TEST(Prr, TheRetraceEqualsTheViewByViewKernelAtEverySubsamplingAndPitch) {
 }
 
 TEST(Prr, BaselineAndAvx512KernelsWriteTheSameKeysAndPixels) {
-  // prr_internal.h's kernels, both builds, on the same random keys and runs: clipped at either
-  // end of the row, longer and shorter than a vector, slabs without one shift among them.
+  // prr_internal.h's kernels, both builds, on the same random keys and runs: runs longer and
+  // shorter than a vector, reaching past either end of the view's columns, slabs without one
+  // shift among them; and against a key-by-key reference.
 #if PX_PRR_HAVE_V4
   if (!cpu_has_x86_64_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512)";
   std::mt19937 rng(27);
-  const int fl = 83, rows = 12;
+  const int fl = 83, rows = 12, nu = 70;
+  const std::vector<std::int32_t> shift{-7, 3, prr_isa::kIrregular, 25};
+  const int x_origin = 7, width = (x_origin + std::max(fl, nu + 25) + 16 + 15) / 16 * 16;  // (as prr.cpp sizes a row)
   std::vector<std::uint32_t> run_keys;
   std::vector<prr_isa::Run> runs;
   std::vector<prr_isa::BandRow> band;
   for (int r = 0; r < 40; ++r) {
     const std::uint32_t run0 = std::uint32_t(runs.size());
-    for (int n = 0, i = -20 + int(rng() % 30); n < 3 && i < fl + 10; ++n) {
-      const int len = 1 + int(rng() % 40);
+    for (int i = int(rng() % 10); runs.size() - run0 < 3 && i < nu; ) {
+      const int len = std::min(nu - i, 1 + int(rng() % 40));
       runs.push_back({i, len, std::uint32_t(run_keys.size())});
       for (int t = 0; t < len; ++t) run_keys.push_back(rng() % 5 == 0 ? prr_isa::kEmpty : std::uint32_t(rng()));
+      while (run_keys.size() % 16) run_keys.push_back(prr_isa::kEmpty);
       i += len + 1 + int(rng() % 20);
     }
-    band.push_back({std::uint32_t(r % rows) * std::uint32_t(fl), std::uint32_t(r % 4), run0, std::uint32_t(runs.size()), 0});
+    band.push_back({std::uint32_t(r % rows) * std::uint32_t(width) + x_origin, std::uint32_t(r % 4), run0, std::uint32_t(runs.size()), 0});
   }
-  const std::vector<std::int32_t> shift{-7, 3, prr_isa::kIrregular, 25};
-  std::vector<std::uint32_t> base(std::size_t(rows) * fl, prr_isa::kEmpty), v4 = base;
-  prr_isa::base::light_view(base.data(), fl, band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
-  prr_isa::v4::light_view(v4.data(), fl, band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
+  std::vector<std::uint32_t> base(std::size_t(rows) * width, prr_isa::kEmpty), v4 = base;
+  prr_isa::base::light_view(base.data(), band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
+  prr_isa::v4::light_view(v4.data(), band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
   // What every voxel column of every run lights, one key at a time.
   std::vector<std::uint32_t> want(base.size(), prr_isa::kEmpty);
   for (const prr_isa::BandRow& row : band) {
     if (shift[row.slab] == prr_isa::kIrregular) continue;
     for (std::uint32_t u = row.run0; u < row.run1; ++u)
       for (int t = 0; t < runs[u].n; ++t) {
-        const int x = runs[u].i0 + t + shift[row.slab];
-        if (x >= 0 && x < fl) want[row.row + std::size_t(x)] = std::min(want[row.row + std::size_t(x)], run_keys[runs[u].key + std::size_t(t)]);
+        std::uint32_t& k = want[std::size_t(std::int64_t(row.row) + runs[u].i0 + t + shift[row.slab])];
+        k = std::min(k, run_keys[runs[u].key + std::size_t(t)]);
       }
   }
   EXPECT_TRUE(base == want);
-  EXPECT_TRUE(base == v4);
+  EXPECT_TRUE(v4 == want);
   EXPECT_GT(std::count_if(base.begin(), base.end(), [](std::uint32_t k) { return k != prr_isa::kEmpty; }), fl * rows / 4);
   for (const int S : {1, 2, 3, 4, 6}) {
     const int lens_rows = rows / S, lenses = fl / S, rx = 5;
     std::vector<std::uint32_t> kb = base, kv = base, scratch(2 * std::size_t(fl));
     std::vector<Rgba8> ob(std::size_t(lens_rows) * 3 * lenses * rx, 0), ov = ob;
-    prr_isa::base::filter_view(kb.data(), fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), ob.data() + 2, 3 * lenses * rx);
-    prr_isa::v4::filter_view(kv.data(), fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), ov.data() + 2, 3 * lenses * rx);
+    prr_isa::base::filter_view(kb.data(), width, x_origin, fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), ob.data() + 2,
+                               3 * std::size_t(lenses) * rx);
+    prr_isa::v4::filter_view(kv.data(), width, x_origin, fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), ov.data() + 2,
+                             3 * std::size_t(lenses) * rx);
     EXPECT_TRUE(ob == ov) << "S = " << S;
     EXPECT_TRUE(kb == kv) << "S = " << S;
-    EXPECT_EQ(std::count(kb.begin(), kb.begin() + std::ptrdiff_t(lens_rows) * S * fl, prr_isa::kEmpty), lens_rows * S * fl)
-        << "S = " << S << ": the keys read are reset";
+    EXPECT_EQ(std::count(kb.begin(), kb.begin() + std::ptrdiff_t(lens_rows) * S * width, prr_isa::kEmpty), lens_rows * S * width)
+        << "S = " << S << ": the rows read are reset, whole";
+    // One pixel by hand: lens 1 of lens row 0, S x S subsamples from column x_origin + S.
+    unsigned r = 0, g = 0, b = 0;
+    for (int sy = 0; sy < S; ++sy)
+      for (int sx = 0; sx < S; ++sx) {
+        const std::uint32_t k = base[std::size_t(sy) * width + x_origin + S + sx];
+        const Rgba8 c = k == prr_isa::kEmpty ? 0xff405060u : k;
+        r += red(c), g += green(c), b += blue(c);
+      }
+    const unsigned n = unsigned(S * S);
+    const Rgba8 px = S == 1 ? (base[std::size_t(x_origin) + 1] == prr_isa::kEmpty ? 0xff405060u : base[std::size_t(x_origin) + 1] | 0xff000000u)
+                            : pack_rgba(std::uint8_t((r + n / 2) / n), std::uint8_t((g + n / 2) / n), std::uint8_t((b + n / 2) / n));
+    EXPECT_EQ(ob[2 + rx], px) << "S = " << S;
   }
 #else
   GTEST_SKIP() << "built without the x86-64-v4 kernels";
