@@ -54,7 +54,7 @@ px_test(scene_test scene/scene_test.cpp scene/neighbors_test.cpp scene/color_tes
 set(PX_TEST_LIBS px_lod px_render px_scene px_io px_eval)
 px_test(lod_test lod/lod_test.cpp)
 target_compile_definitions(lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
-set(PX_TEST_LIBS px_viewer px_render px_interleave)
+set(PX_TEST_LIBS px_viewer px_render px_interleave px_eval px_scene)
 px_test(viewer_test viewer/viewer_test.cpp)
 # Hard cases for numerical stability, through every rendering path (docs/robustness.md).
 set(PX_TEST_LIBS px_render px_lod px_scene px_io px_eval px_warp TBB::tbb)

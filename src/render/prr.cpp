@@ -96,31 +96,34 @@ PrrGrid prr_grid(const Display& d, double voxel_px, double q_min, double q_max) 
   // outermost row and column of views scored 0.9819 mean SSIM against 0.9910 for the rest.)
   const auto slab = [&](double q) { return std::floor(q / dq + 0.5); };
   const auto slabs = [&] { return slab(q_max) - slab(q_min) + 1; };
-  while (slabs() > kPrrMaxSlabs) dq *= 2;  // (a deep range: coarser slabs, on a lattice still)
-  g.dq = dq;
-  const double k0 = slab(q_min);
-  g.nk = int(slabs());
-  g.q_origin = (k0 - 0.5) * dq;
-  // The farthest any voxel moves from its slope-0 place across the viewing zone, view pixels,
-  // and one voxel more: what any view can show lies within the frame widened by it.
-  const double q_far = std::max(std::fabs(g.q_origin), std::fabs(g.q_origin + g.nk * dq));
-  const double mx = q_far * sx * kx + g.h, my = q_far * sy * ky + g.h;
-  const double i0 = std::floor(-mx / g.h), i1 = std::ceil((d.lenses_x() + mx) / g.h);
-  const double j0 = std::floor(-my / g.h), j1 = std::ceil((d.lenses_y() + my) / g.h);
-  g.u_origin = i0 * g.h;
-  g.v_origin = j0 * g.h;
-  g.nu = int(i1 - i0);
-  g.nv = int(j1 - j0);
-  return g;
+  for (;; dq *= 2) {  // (a deep range or a large panel: coarser slabs, on a lattice still)
+    if (slabs() > kPrrMaxSlabs) continue;
+    g.dq = dq;
+    const double k0 = slab(q_min);
+    g.nk = int(slabs());
+    g.q_origin = (k0 - 0.5) * dq;
+    // The farthest any voxel moves from its slope-0 place across the viewing zone, view pixels,
+    // and one voxel more: what any view can show lies within the frame widened by it.
+    const double q_far = std::max(std::fabs(g.q_origin), std::fabs(g.q_origin + g.nk * dq));
+    const double mx = q_far * sx * kx + g.h, my = q_far * sy * ky + g.h;
+    const double i0 = std::floor(-mx / g.h), i1 = std::ceil((d.lenses_x() + mx) / g.h);
+    const double j0 = std::floor(-my / g.h), j1 = std::ceil((d.lenses_y() + my) / g.h);
+    g.u_origin = i0 * g.h;
+    g.v_origin = j0 * g.h;
+    g.nu = int(i1 - i0);
+    g.nv = int(j1 - j0);
+    if (double(g.nk) * g.nu * g.nv <= double(kPrrMaxVoxels) || g.nk == 1) return g;
+  }
 }
 
 namespace {
 
 // The pixels whose centres l + 0.5 lie in [edge(i), edge(i + 1)): the voxel's centre plane
 // projected. Each edge is computed by one expression, whichever voxel asks, so the voxels of a
-// slab tile a view exactly, also in the outermost views, where a slab moves its voxels by a
-// whole h and the edges fall on pixel centres. (Rounding each voxel's centre +- h / 2 on its
-// own could leave a pixel to neither neighbour or to both; the dragon's scores were the same.)
+// slab tile a view exactly, also where an edge falls on a pixel centre (a view between the
+// central and the outermost, whose slab moves its voxels by h / 2). (Rounding each voxel's
+// centre +- h / 2 on its own could leave a pixel to neither neighbour or to both; the dragon's
+// scores were the same.)
 PrrSpan lit_span(double origin, double h, int i, double shift, int n) {
   const auto edge = [&](int e) { return std::ceil(origin + e * h + shift - 0.5); };
   return {std::int16_t(std::clamp(edge(i), 0.0, double(n))), std::int16_t(std::clamp(edge(i + 1), 0.0, double(n)))};

@@ -78,8 +78,13 @@ struct PrrGrid {
 
 // The grid that holds every voxel any view of d can show of points with parallax depths in
 // [q_min, q_max]: its lateral extent is the views' frame widened by the farthest shift across
-// the viewing zone. nk is at most kPrrMaxSlabs (dq grows for a deeper range).
+// the viewing zone. nk is at most kPrrMaxSlabs, and nk nu nv at most kPrrMaxVoxels where one
+// slab holds fewer (dq doubles for a deeper range or a larger panel until they hold: the paper
+// display at S = 4 needs 1-2 million voxels; the cameras of a Looking Glass quilt, 48 views of
+// 420 x 560, 4-6 million a slab). Beyond that a slab moves its voxels by more than h between
+// the views and lets them part: a coarser picture, and the binning's grid within 256 MB.
 inline constexpr int kPrrMaxSlabs = 254;
+inline constexpr std::int64_t kPrrMaxVoxels = std::int64_t(1) << 26;
 PrrGrid prr_grid(const Display& d, double voxel_px, double q_min, double q_max);
 
 // For one voxel column (i, k) and view column a, the lens columns [l0, l1) it lights; the

@@ -42,7 +42,9 @@ StatusOr<Display> quilt_display(const QuiltLayout& q, double cone_deg, double vi
 int quilt_row(const QuiltLayout& q);
 
 // The quilt of a display-space cloud (radius and colour), its cameras rendered by the frame
-// renderer with `settings` (MVR: every camera splatted).
+// renderer with `settings` (its method: MVR splats every camera; MDIBR warps them from the
+// display's four corner references; PRR lights them from the display's voxels, coarser in
+// depth at a large quilt's cameras: render/prr.h kPrrMaxVoxels).
 Image<Rgba8> render_quilt(const QuiltLayout& q, const Display& d, const PointCloud& cloud, const RenderSettings& settings);
 
 // The top-left pixel of view i's tile in the quilt.

@@ -624,6 +624,15 @@ check "quilt is 120x40" test "$(png_size "$work/quilt/scene_qs4x2a1.5.png")" = "
 "$px" quilt --input "$work/geo.ply" --views 2 --columns 1 --view-size 8x8 --out "$work/quilt_geo" >/dev/null 2>"$work/stderr"
 exits_0 "quilt of a file"
 check "quilt of geo.ply is named geo_qs1x2a1.png" test -s "$work/quilt_geo/geo_qs1x2a1.png"
+# --method as render's (default mvr): the same quilt's cameras warped (mdibr) or from the voxels (prr).
+check "quilt --help lists --method, default mvr" sh -c "'$px' quilt --help | grep -q -- '--method ENUM.*=mvr'"
+for m in mvr mdibr prr; do
+  "$px" quilt --scene-points 20000 --views 6 --columns 4 --view-size 30x20 --method $m --out "$work/quilt_$m" >/dev/null 2>"$work/stderr"
+  exits_0 "quilt --method $m"
+done
+check "quilt --method mvr is the default's quilt" cmp -s "$work/quilt_mvr/scene_qs4x2a1.5.png" "$work/quilt/scene_qs4x2a1.5.png"
+check "quilt --method prr and mdibr are their own" sh -c "! cmp -s '$work/quilt_prr/scene_qs4x2a1.5.png' '$work/quilt/scene_qs4x2a1.5.png' && ! cmp -s '$work/quilt_mdibr/scene_qs4x2a1.5.png' '$work/quilt/scene_qs4x2a1.5.png'"
+expect_error quilt_method_word "--method: warp not in" quilt --method warp
 expect_error quilt_columns_over_views "--columns 9: more columns than views (8)" quilt --views 8 --columns 9 --view-size 4x4
 expect_error quilt_zero_views "--views: Value 0 not in range" quilt --views 0
 expect_error quilt_zero_columns "--columns: Value 0 not in range" quilt --columns 0

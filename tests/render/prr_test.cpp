@@ -63,6 +63,13 @@ TEST(Prr, VoxelDepthStepIsTwoGapsPerLensPitchOfTheDisplay) {
   const PrrGrid deep = prr_grid(d, 1.0, -3.0, 3.0);
   EXPECT_LE(deep.nk, kPrrMaxSlabs);
   EXPECT_NEAR(deep.dq, 2 * grid.dq, 1e-12);
+  // Views of 40 x the pixels (1920 x 1080, as a quilt's cameras): 241 slabs of 2227 x 1386
+  // voxels would be 744 million; the step doubles until at most kPrrMaxVoxels (16 slabs).
+  const Display big = with_view_size(d, 1920, 1080).value();
+  const PrrGrid wide = prr_grid(big, 1.0, -0.05, 0.07);
+  EXPECT_LE(double(wide.nk) * wide.nu * wide.nv, double(kPrrMaxVoxels));
+  EXPECT_GT(double(wide.nk) * wide.nu * wide.nv, double(kPrrMaxVoxels) / 4);
+  EXPECT_NEAR(wide.dq, 16 * grid.dq / 40, 1e-12);
 }
 
 TEST(Prr, PlaneAtAKnownDepthLightsThePixelsItsProjectionCovers) {

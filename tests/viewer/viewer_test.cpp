@@ -4,8 +4,10 @@
 #include <random>
 #include <vector>
 
+#include "eval/metrics.h"
 #include "interleave/interleave.h"
 #include "render/frame_renderer.h"
+#include "scene/scene.h"
 #include "support/fixtures.h"
 #include "viewer/preview.h"
 #include "viewer/quilt.h"
@@ -192,6 +194,42 @@ TEST(Quilt, RenderedCamerasRunLeftToRightFromTheBottomLeftTile) {
   const QuiltLayout odd = quilt_layout(5, 5, 40, 30).value();
   EXPECT_EQ(quilt_display(odd, 40.0, 2.0, 0.1).value().slope_y(quilt_row(odd)), 0.0);
   EXPECT_FALSE(quilt_display(quilt_layout(2000, 8, 420, 560).value(), 40.0, 2.0, 0.1).ok());
+}
+
+TEST(Quilt, TakesAnyMethodEachCloseToEveryCameraSplatted) {
+  // The default scene's quilt of 8 cameras of 64 x 48 with MDIBR (fast, the CPU's) and PRR
+  // against MVR's, camera by camera: the method is the one asked for (its pixels are not
+  // MVR's), and its views are what MVR's are, nearly.
+  const QuiltLayout q = quilt_layout(8, 4, 64, 48).value();
+  const Display d = quilt_display(q, 40.0, 0.5, 0.12).value();
+  PointCloud c = default_scene(0.0, 60000);
+  fit_to_display(c, d, FitMode::Auto);
+  const auto quilt_of = [&](Method m) {
+    RenderSettings s;
+    s.method = m;
+    return render_quilt(q, d, c, s);
+  };
+  const Image<Rgba8> mvr = quilt_of(Method::Mvr);
+  const auto tile = [&](const Image<Rgba8>& quilt, int v) {
+    std::vector<Rgba8> t(std::size_t(q.view_w) * q.view_h);
+    const TileOrigin o = tile_origin(q, v);
+    for (int y = 0; y < q.view_h; ++y)
+      for (int x = 0; x < q.view_w; ++x) t[std::size_t(y) * q.view_w + x] = quilt.at(o.x + x, o.y + y);
+    return t;
+  };
+  for (const Method m : {Method::Mdibr, Method::Prr}) {
+    const Image<Rgba8> got = quilt_of(m);
+    EXPECT_NE(got.data, mvr.data) << method_name(m);
+    double sum = 0, worst = 1;
+    for (int v = 0; v < q.views; ++v) {
+      const double x = ssim(luma(tile(mvr, v)), luma(tile(got, v)), q.view_w, q.view_h);
+      sum += x;
+      worst = std::min(worst, x);
+    }
+    std::printf("quilt, %s against mvr: mean SSIM %.4f, worst camera %.4f\n", method_name(m), sum / q.views, worst);
+    EXPECT_GT(sum / q.views, 0.95) << method_name(m);  // (measured: mdibr 0.9809, prr 0.9714)
+    EXPECT_GT(worst, 0.94) << method_name(m);  // (0.9688, 0.9634)
+  }
 }
 
 }  // namespace

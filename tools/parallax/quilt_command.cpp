@@ -13,8 +13,9 @@ namespace {
 
 // Looking Glass Portrait: 48 views in 8 x 6 tiles of 420 x 560 (a 3360 x 3360 quilt), 40 degrees.
 struct QuiltArgs {
+  QuiltArgs() { render.method = Method::Mvr; }  // (every camera splatted, unless --method says otherwise)
   InputArgs input;
-  RenderOptions render;  // MVR: every camera splatted
+  RenderOptions render;
   int views = 48, columns = 8;
   std::string view_size = "420x560", out = "out";
   double cone = 40.0;
@@ -38,9 +39,7 @@ int run_quilt(const QuiltArgs& args) {
                                  display.status().message());
   const Display& d = display.value();
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
-  RenderOptions o = args.render;
-  o.method = Method::Mvr;
-  const FrameSettings fs = frame_settings(o, *source);
+  const FrameSettings fs = frame_settings(args.render, *source);
   FramePlacer placer(*source, d, fs.placer);
   PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(0));
   const Image<Rgba8> quilt = render_quilt(q, d, *frame->cloud, fs.render);
@@ -72,8 +71,9 @@ Run add_quilt(CLI::App& app) {
       ->check(CLI::Range(1.0, 120.0))->capture_default_str();
   cmd->add_option("--out", args->out, "Output directory (NAME_qsCxRaASPECT.png, NAME the input's stem or 'scene')")
       ->capture_default_str();
-  // Every camera splatted (MVR) on the CPU: no --method, --backend, --quality or --guard-band.
-  add_render_options(cmd, args->render, kSupersampleOption | kRadiiOption | kLodOptions | kFitOption);
+  // Any method, on the CPU (default mvr: every camera splatted); no --backend.
+  add_render_options(cmd, args->render,
+                     kMethodOption | kQualityOption | kGuardBandOption | kSupersampleOption | kRadiiOption | kLodOptions | kFitOption);
   return [args] { return run_quilt(*args); };
 }
 
