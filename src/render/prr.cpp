@@ -167,7 +167,9 @@ struct PrrWorkspace::Impl {
   std::vector<std::uint32_t> run_begin;
   std::vector<std::uint32_t> run_keys;   // the runs' keys
   std::vector<std::uint8_t> lit_slabs;   // per slab, whether a voxel lies in it
-  tbb::enumerable_thread_specific<std::vector<Rgba8>> keys;   // a task's keys of one view column (and scratch), or a view
+  tbb::enumerable_thread_specific<std::vector<Rgba8>> keys;   // a view's (render_prr_views, view by view)
+  // A task's keys of one view column, and scratch (render_prr_eia: kEmpty between tasks).
+  tbb::enumerable_thread_specific<std::vector<Rgba8>> band_keys;
   tbb::enumerable_thread_specific<std::vector<prr_isa::BandRow>> band_rows;  // the voxel rows that reach a task's band
   tbb::enumerable_thread_specific<std::vector<Rgba8>> color;  // a view, box-filtered
   ViewSelection selection;
@@ -472,7 +474,7 @@ PrrStats render_prr_eia(const ViewPoints& points, const Display& d, const Render
       const int b = task / bands, m0 = (task % bands) * band, m1 = std::min(ly, m0 + band);
       const int f0 = m0 * S, f1 = m1 * S;
       const std::size_t band_keys = std::size_t(band) * S * width;
-      std::vector<Rgba8>& keys = w.keys.local();
+      std::vector<Rgba8>& keys = w.band_keys.local();
       if (keys.size() != band_keys + 2 * std::size_t(fl)) keys.assign(band_keys + 2 * std::size_t(fl), kEmpty);
       std::uint32_t* const scratch = keys.data() + band_keys;
       std::vector<prr_isa::BandRow>& rows = w.band_rows.local();
