@@ -58,7 +58,7 @@ struct PrrOptions {
   // h: the voxels' lateral pitch in subsampled pixels (S a view pixel, settings.supersample).
   double voxel_px = 1.0;
   // Nearest, as measured (prr_test.cpp, AVoxelsNearestPointScoresAboveItsAverage): on the
-  // default scene's 6 x 6 views of 48 x 27, 0.9656 mean SSIM against MVR for 0.9583 averaged
+  // default scene's 6 x 6 views of 48 x 27, 0.9722 mean SSIM against MVR for 0.9659 averaged
   // (an average mixes a slab's front surface with what lies behind it at silhouettes).
   PrrColor color = PrrColor::Nearest;
 };

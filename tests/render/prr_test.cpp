@@ -341,9 +341,10 @@ TEST(Prr, CloseToTheGroundTruthOnASmallDisplay) {
   }
   const double mean = sum / d.view_count();
   std::printf("prr against mvr: mean SSIM %.4f, worst view %.4f\n", mean, worst);
-  // Measured 0.9658 and 0.9388 (fast MDIBR on this display: 0.9660, frame_renderer_test).
-  EXPECT_GT(mean, 0.955);
-  EXPECT_GT(worst, 0.92);
+  // Measured 0.9725 and 0.9648 (0.9658 and 0.9388 with the slabs' faces on the lattice;
+  // fast MDIBR on this display: 0.9660, frame_renderer_test).
+  EXPECT_GT(mean, 0.969);
+  EXPECT_GT(worst, 0.955);
 }
 
 }  // namespace
