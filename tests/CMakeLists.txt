@@ -54,7 +54,7 @@ px_test(scene_test scene/scene_test.cpp scene/neighbors_test.cpp scene/color_tes
 set(PX_TEST_LIBS px_lod px_render px_scene px_io px_eval)
 px_test(lod_test lod/lod_test.cpp)
 target_compile_definitions(lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
-set(PX_TEST_LIBS px_viewer px_render px_interleave)
+set(PX_TEST_LIBS px_viewer px_render px_interleave px_eval px_scene)
 px_test(viewer_test viewer/viewer_test.cpp)
 # Hard cases for numerical stability, through every rendering path (docs/robustness.md).
 set(PX_TEST_LIBS px_render px_lod px_scene px_io px_eval px_warp TBB::tbb)
@@ -84,8 +84,10 @@ if(NOT PARALLAX_SANITIZE)
   endforeach()
   add_test(NAME isa_baseline.golden.pixels
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_test.sh $<TARGET_FILE:parallax>)
+  # (and PRR's tests: its retrace's kernels, render/prr_internal.h)
+  add_test(NAME isa_baseline.prr COMMAND render_test --gtest_filter=Prr.*)
   set_tests_properties(isa_baseline.warp_test isa_baseline.area_warp_test isa_baseline.lod_test isa_baseline.golden.pixels
-                       PROPERTIES ENVIRONMENT PARALLAX_ISA=baseline TIMEOUT 300)
+                       isa_baseline.prr PROPERTIES ENVIRONMENT PARALLAX_ISA=baseline TIMEOUT 300)
 endif()
 # The sanitized suite's own options: LeakSanitizer at the exit of a process whose live threads
 # hold a dlopen'd module's TLS (tests/sanitizers/dynamic_tls_at_exit.cpp: GCC 12's runtime

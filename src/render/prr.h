@@ -19,7 +19,10 @@
 // which fixes dq): dq = h / (s_max k), s_max the outermost view's slope. In the lens optics'
 // terms (gap g = pixel pitch / the views' slope step) dq = 2 g h r_x / (r_x - 1): about two
 // gaps per lens pitch of h. The paper display: h = 1 lens pitch (7.2 mm), g = 9.9 mm, dq =
-// 20.0 mm of parallax depth. With S x S subsamples a view pixel (settings.supersample), every
+// 20.0 mm of parallax depth. The slabs' centres lie on multiples of dq from the ZPP (their
+// faces half a step off): in the outermost views a slab then moves by whole pixels and its
+// voxels' centres project onto pixel centres, as in the central one (faces on the lattice put
+// every centre there on a pixel edge). With S x S subsamples a view pixel (settings.supersample), every
 // pixel above is a subsample: the voxels are those of the same display with S x the lenses,
 // and each view pixel is the box filter of its S x S, as MVR's is.
 //
@@ -55,14 +58,14 @@ struct PrrOptions {
   // h: the voxels' lateral pitch in subsampled pixels (S a view pixel, settings.supersample).
   double voxel_px = 1.0;
   // Nearest, as measured (prr_test.cpp, AVoxelsNearestPointScoresAboveItsAverage): on the
-  // default scene's 6 x 6 views of 48 x 27, 0.9656 mean SSIM against MVR for 0.9583 averaged
+  // default scene's 6 x 6 views of 48 x 27, 0.9722 mean SSIM against MVR for 0.9659 averaged
   // (an average mixes a slab's front surface with what lies behind it at silhouettes).
   PrrColor color = PrrColor::Nearest;
 };
 
 // The display's voxel grid over a depth range: where voxel (0, 0, 0) begins, the steps, the
-// counts. Its boundaries lie on one lattice (multiples of h and dq from the view's corner and
-// the ZPP), so a grid that contains another holds the same voxels.
+// counts. Its boundaries lie on one lattice (multiples of h from the view's corner, odd
+// multiples of dq / 2 from the ZPP), so a grid that contains another holds the same voxels.
 struct PrrGrid {
   double h = 1;         // lateral pitch, view pixels
   double dq = 0;        // depth step, metres of q
@@ -75,8 +78,13 @@ struct PrrGrid {
 
 // The grid that holds every voxel any view of d can show of points with parallax depths in
 // [q_min, q_max]: its lateral extent is the views' frame widened by the farthest shift across
-// the viewing zone. nk is at most kPrrMaxSlabs (dq grows for a deeper range).
+// the viewing zone. nk is at most kPrrMaxSlabs, and nk nu nv at most kPrrMaxVoxels where one
+// slab holds fewer (dq doubles for a deeper range or a larger panel until they hold: the paper
+// display at S = 4 needs 1-2 million voxels; the cameras of a Looking Glass quilt, 48 views of
+// 420 x 560, 4-6 million a slab). Beyond that a slab moves its voxels by more than h between
+// the views and lets them part: a coarser picture, and the binning's grid within 256 MB.
 inline constexpr int kPrrMaxSlabs = 254;
+inline constexpr std::int64_t kPrrMaxVoxels = std::int64_t(1) << 26;
 PrrGrid prr_grid(const Display& d, double voxel_px, double q_min, double q_max);
 
 // For one voxel column (i, k) and view column a, the lens columns [l0, l1) it lights; the

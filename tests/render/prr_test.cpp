@@ -6,12 +6,17 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
+#include <random>
 
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include "core/cpu.h"
 #include "eval/metrics.h"
+#include "interleave/interleave.h"
+#include "render/prr_internal.h"
 #include "render/frame_renderer.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"
@@ -37,9 +42,10 @@ TEST(Prr, VoxelDepthStepIsTwoGapsPerLensPitchOfTheDisplay) {
   const PrrGrid grid = prr_grid(d, 1.0, -0.05, 0.07);
   EXPECT_NEAR(grid.dq, 2.0 * g * 80.0 / 79.0, 1e-9);
   EXPECT_NEAR(grid.dq, 0.02003, 1e-5);
-  // Slabs on the lattice of dq from the ZPP, holding the range: [-0.0601, 0.0801).
-  EXPECT_NEAR(grid.q_origin, -3 * grid.dq, 1e-12);
-  EXPECT_EQ(grid.nk, 7);
+  // Slab centres on the lattice of dq from the ZPP (in the outermost views a slab then moves
+  // its voxels by whole pixels), holding the range: centres -2 dq .. 3 dq, [-0.0501, 0.0701).
+  EXPECT_NEAR(grid.q_origin, -2.5 * grid.dq, 1e-12);
+  EXPECT_EQ(grid.nk, 6);
   // Laterally, the views' 48 x 27 frame widened by the farthest shift (0.08 m: 4 lens pitches
   // in the outermost views) and one voxel more.
   // (5 voxels, or 6 where the shift's rounding reaches past 4 lens pitches.)
@@ -57,6 +63,13 @@ TEST(Prr, VoxelDepthStepIsTwoGapsPerLensPitchOfTheDisplay) {
   const PrrGrid deep = prr_grid(d, 1.0, -3.0, 3.0);
   EXPECT_LE(deep.nk, kPrrMaxSlabs);
   EXPECT_NEAR(deep.dq, 2 * grid.dq, 1e-12);
+  // Views of 40 x the pixels (1920 x 1080, as a quilt's cameras): 241 slabs of 2227 x 1386
+  // voxels would be 744 million; the step doubles until at most kPrrMaxVoxels (16 slabs).
+  const Display big = with_view_size(d, 1920, 1080).value();
+  const PrrGrid wide = prr_grid(big, 1.0, -0.05, 0.07);
+  EXPECT_LE(double(wide.nk) * wide.nu * wide.nv, double(kPrrMaxVoxels));
+  EXPECT_GT(double(wide.nk) * wide.nu * wide.nv, double(kPrrMaxVoxels) / 4);
+  EXPECT_NEAR(wide.dq, 16 * grid.dq / 40, 1e-12);
 }
 
 TEST(Prr, PlaneAtAKnownDepthLightsThePixelsItsProjectionCovers) {
@@ -105,7 +118,7 @@ TEST(Prr, TableIsBuiltOncePerDisplayAndDepthRange) {
   r.render(near);
   r.render(near, false);
   // A frame whose points lie within the cached grid's depths keeps it.
-  PointCloud shallower = test::plane(-0.02, 0.02, -0.01, 0.01, 0.012, 100, 60, true);
+  PointCloud shallower = test::plane(-0.02, 0.02, -0.01, 0.01, 0.0105, 100, 60, true);
   r.render(shallower);
   const double built_with_near = r.report().stages.ms("table");
   EXPECT_EQ(built_with_near, 0.0) << "no table stage once it is built";
@@ -138,7 +151,9 @@ TEST(Prr, ViewsOfASampleEqualTheEiasViews) {
        {std::vector<ViewId>{{0, 0}, {7, 7}, {3, 5}, {6, 1}}, std::vector<ViewId>(all_views(d))}) {
     FrameRenderer alone(d, prr_settings(true));
     std::size_t seen = 0, lit = 0;
+    std::mutex m;  // (the sink runs on worker threads)
     alone.render_views(c, sample, [&](ViewId v, std::span<const Rgba8> px) {
+      const std::lock_guard<std::mutex> lock(m);
       const auto want = whole.views().view(v);
       EXPECT_TRUE(std::equal(px.begin(), px.end(), want.begin())) << "view " << v.a << "," << v.b << " of " << sample.size();
       lit += std::size_t(std::count_if(px.begin(), px.end(), [&](Rgba8 p) { return p != whole.settings().background; }));
@@ -147,6 +162,112 @@ TEST(Prr, ViewsOfASampleEqualTheEiasViews) {
     EXPECT_EQ(seen, sample.size());
     EXPECT_GT(lit, seen * 100) << "the views show the scene";
   }
+}
+
+TEST(Prr, TheRetraceEqualsTheViewByViewKernelAtEverySubsamplingAndPitch) {
+  // The EIA's retrace (runs of voxels a view, prr_internal.h, and span by span where a slab's
+  // columns have no one shift: every view at h = 1/2 or 2 subsamples) against the view-by-view
+  // kernel (render_prr_views on a small sample), which lights every voxel's spans from the
+  // table: the same pixels, at S = 1 to 5 (S = 5 the filter's general case).
+  const Display d = test::small_display(24, 14, 8, 8);
+  PointCloud c = default_scene(0.2, 40000);
+  fit_to_display(c, d, FitMode::Auto);
+  const std::vector<ViewId> sample{{0, 0}, {7, 7}, {0, 7}, {3, 5}, {6, 1}, {4, 4}};
+  for (const int S : {1, 2, 3, 4, 5})
+    for (const double h : {1.0, 0.5, 2.0}) {
+      RenderSettings s = prr_settings();
+      s.supersample = S;
+      PrrOptions o;
+      o.voxel_px = h;
+      const SplatPoints pts = prepare_splat_points(c, d, S);
+      const AllPoints all(pts);
+      PrrWorkspace we, wv;
+      StageTimer t;
+      Image<Rgba8> eia(d.panel_px_x, d.panel_px_y);
+      render_prr_eia(all, d, s, o, eia, t, we);
+      std::vector<Rgba8> want(std::size_t(d.lenses_x()) * d.lenses_y());
+      std::size_t seen = 0, lit = 0;
+      std::mutex m;  // (the sink runs on worker threads)
+      render_prr_views(all, d, s, o, sample, [&](ViewId v, std::span<const Rgba8> px) {
+        const std::lock_guard<std::mutex> lock(m);
+        extract_view(d, eia, v, want);
+        EXPECT_TRUE(std::equal(px.begin(), px.end(), want.begin())) << "S = " << S << ", h = " << h << ", view " << v.a << "," << v.b;
+        lit += std::size_t(std::count_if(px.begin(), px.end(), [&](Rgba8 p) { return p != s.background; }));
+        ++seen;
+      }, t, wv);
+      EXPECT_EQ(seen, sample.size());
+      EXPECT_GT(lit, seen * 50) << "S = " << S << ", h = " << h << ": the views show the scene";
+    }
+}
+
+TEST(Prr, BaselineAndAvx512KernelsWriteTheSameKeysAndPixels) {
+  // prr_internal.h's kernels, both builds, on the same random keys and runs: runs longer and
+  // shorter than a vector, reaching past either end of the view's columns, slabs without one
+  // shift among them; and against a key-by-key reference.
+#if PX_PRR_HAVE_V4
+  if (!cpu_has_x86_64_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512)";
+  std::mt19937 rng(27);
+  const int fl = 83, rows = 12, nu = 70;
+  const std::vector<std::int32_t> shift{-7, 3, prr_isa::kIrregular, 25};
+  const int x_origin = 7, width = (x_origin + std::max(fl, nu + 25) + 16 + 15) / 16 * 16;  // (as prr.cpp sizes a row)
+  std::vector<std::uint32_t> run_keys;
+  std::vector<prr_isa::Run> runs;
+  std::vector<prr_isa::BandRow> band;
+  for (int r = 0; r < 40; ++r) {
+    const std::uint32_t run0 = std::uint32_t(runs.size());
+    for (int i = int(rng() % 10); runs.size() - run0 < 3 && i < nu; ) {
+      const int len = std::min(nu - i, 1 + int(rng() % 40));
+      runs.push_back({i, len, std::uint32_t(run_keys.size())});
+      for (int t = 0; t < len; ++t) run_keys.push_back(rng() % 5 == 0 ? prr_isa::kEmpty : std::uint32_t(rng()));
+      while (run_keys.size() % 16) run_keys.push_back(prr_isa::kEmpty);
+      i += len + 1 + int(rng() % 20);
+    }
+    band.push_back({std::uint32_t(r % rows) * std::uint32_t(width) + x_origin, std::uint32_t(r % 4), run0, std::uint32_t(runs.size()), 0});
+  }
+  std::vector<std::uint32_t> base(std::size_t(rows) * width, prr_isa::kEmpty), v4 = base;
+  prr_isa::base::light_view(base.data(), band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
+  prr_isa::v4::light_view(v4.data(), band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
+  // What every voxel column of every run lights, one key at a time.
+  std::vector<std::uint32_t> want(base.size(), prr_isa::kEmpty);
+  for (const prr_isa::BandRow& row : band) {
+    if (shift[row.slab] == prr_isa::kIrregular) continue;
+    for (std::uint32_t u = row.run0; u < row.run1; ++u)
+      for (int t = 0; t < runs[u].n; ++t) {
+        std::uint32_t& k = want[std::size_t(std::int64_t(row.row) + runs[u].i0 + t + shift[row.slab])];
+        k = std::min(k, run_keys[runs[u].key + std::size_t(t)]);
+      }
+  }
+  EXPECT_TRUE(base == want);
+  EXPECT_TRUE(v4 == want);
+  EXPECT_GT(std::count_if(base.begin(), base.end(), [](std::uint32_t k) { return k != prr_isa::kEmpty; }), fl * rows / 4);
+  for (const int S : {1, 2, 3, 4, 6}) {
+    const int lens_rows = rows / S, lenses = fl / S, rx = 5;
+    std::vector<std::uint32_t> kb = base, kv = base, scratch(2 * std::size_t(fl));
+    std::vector<Rgba8> ob(std::size_t(lens_rows) * 3 * lenses * rx, 0), ov = ob;
+    prr_isa::base::filter_view(kb.data(), width, x_origin, fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), ob.data() + 2,
+                               3 * std::size_t(lenses) * rx);
+    prr_isa::v4::filter_view(kv.data(), width, x_origin, fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), ov.data() + 2,
+                             3 * std::size_t(lenses) * rx);
+    EXPECT_TRUE(ob == ov) << "S = " << S;
+    EXPECT_TRUE(kb == kv) << "S = " << S;
+    EXPECT_EQ(std::count(kb.begin(), kb.begin() + std::ptrdiff_t(lens_rows) * S * width, prr_isa::kEmpty), lens_rows * S * width)
+        << "S = " << S << ": the rows read are reset, whole";
+    // One pixel by hand: lens 1 of lens row 0, S x S subsamples from column x_origin + S.
+    unsigned r = 0, g = 0, b = 0;
+    for (int sy = 0; sy < S; ++sy)
+      for (int sx = 0; sx < S; ++sx) {
+        const std::uint32_t k = base[std::size_t(sy) * width + x_origin + S + sx];
+        const Rgba8 c = k == prr_isa::kEmpty ? 0xff405060u : k;
+        r += red(c), g += green(c), b += blue(c);
+      }
+    const unsigned n = unsigned(S * S);
+    const Rgba8 px = S == 1 ? (base[std::size_t(x_origin) + 1] == prr_isa::kEmpty ? 0xff405060u : base[std::size_t(x_origin) + 1] | 0xff000000u)
+                            : pack_rgba(std::uint8_t((r + n / 2) / n), std::uint8_t((g + n / 2) / n), std::uint8_t((b + n / 2) / n));
+    EXPECT_EQ(ob[2 + rx], px) << "S = " << S;
+  }
+#else
+  GTEST_SKIP() << "built without the x86-64-v4 kernels";
+#endif
 }
 
 TEST(Prr, TheSameEiaWhateverTheThreadCount) {
@@ -220,9 +341,10 @@ TEST(Prr, CloseToTheGroundTruthOnASmallDisplay) {
   }
   const double mean = sum / d.view_count();
   std::printf("prr against mvr: mean SSIM %.4f, worst view %.4f\n", mean, worst);
-  // Measured 0.9658 and 0.9388 (fast MDIBR on this display: 0.9660, frame_renderer_test).
-  EXPECT_GT(mean, 0.955);
-  EXPECT_GT(worst, 0.92);
+  // Measured 0.9725 and 0.9648 (0.9658 and 0.9388 with the slabs' faces on the lattice;
+  // fast MDIBR on this display: 0.9660, frame_renderer_test).
+  EXPECT_GT(mean, 0.969);
+  EXPECT_GT(worst, 0.955);
 }
 
 }  // namespace
