@@ -73,19 +73,23 @@ set_tests_properties(cli.errors_and_outputs PROPERTIES TIMEOUT 900)
 add_test(NAME golden.pixels
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_test.sh $<TARGET_FILE:parallax>)
 set_tests_properties(golden.pixels PROPERTIES TIMEOUT 300)
-# The kernels built twice (core/cpu.h: warp, area warp, LOD keys) take their x86-64-v4 builds
-# on a CPU with AVX-512, so the baseline builds that every other CPU runs would go untested
-# here: the warp and LOD programs and the golden pixels once more with PARALLAX_ISA=baseline.
-# In the plain build only: the sanitized suite calls each baseline build directly already
-# (Warp.BaselineBuildMatchesTheRule, AreaWarpViews.BaselineBuild..., Lod.ChunkKeysOfEveryBuild...).
+# The kernels built per level (core/cpu.h: warp, area warp, LOD keys) take their x86-64-v4
+# builds on a CPU with AVX-512, so the x86-64-v3 (AVX2) and baseline builds that other CPUs
+# run would go untested here: the warp and LOD programs and the golden pixels once more with
+# PARALLAX_ISA=x86-64-v3 and once more with PARALLAX_ISA=baseline. In the plain build only:
+# the sanitized suite calls each build directly already (Warp.*BuildMatchesTheRule,
+# AreaWarpViews.*KernelIs..., AreaWarpViews.BaselineBuild..., Lod.ChunkKeysOfEveryBuild...).
 if(NOT PARALLAX_SANITIZE)
-  foreach(program warp_test area_warp_test lod_test)
-    add_test(NAME isa_baseline.${program} COMMAND ${program})
+  foreach(isa baseline x86-64-v3)
+    string(REPLACE "-" "_" name isa_${isa})
+    foreach(program warp_test area_warp_test lod_test)
+      add_test(NAME ${name}.${program} COMMAND ${program})
+    endforeach()
+    add_test(NAME ${name}.golden.pixels
+             COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_test.sh $<TARGET_FILE:parallax>)
+    set_tests_properties(${name}.warp_test ${name}.area_warp_test ${name}.lod_test ${name}.golden.pixels
+                         PROPERTIES ENVIRONMENT PARALLAX_ISA=${isa} TIMEOUT 300)
   endforeach()
-  add_test(NAME isa_baseline.golden.pixels
-           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/golden/golden_test.sh $<TARGET_FILE:parallax>)
-  set_tests_properties(isa_baseline.warp_test isa_baseline.area_warp_test isa_baseline.lod_test isa_baseline.golden.pixels
-                       PROPERTIES ENVIRONMENT PARALLAX_ISA=baseline TIMEOUT 300)
 endif()
 # The sanitized suite's own options: LeakSanitizer at the exit of a process whose live threads
 # hold a dlopen'd module's TLS (tests/sanitizers/dynamic_tls_at_exit.cpp: GCC 12's runtime

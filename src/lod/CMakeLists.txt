@@ -5,13 +5,21 @@ add_library(px_lod lod.cpp lod_cells.cpp lod_hash.cpp lod_sort.cpp lod_chunk_key
 target_link_libraries(px_lod PUBLIC px_core px_splat
   PRIVATE TBB::tbb ${PCL_COMMON_LIBRARIES} ${PCL_OCTREE_LIBRARIES} parallax_warnings)
 target_include_directories(px_lod SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-# The chunk keys built twice, as the warp kernels (src/warp/CMakeLists.txt): the baseline and,
-# where the compiler targets it (src/core's check), x86-64-v4, chosen at run time
-# (lod_sort.cpp chunk_keys_build). Both without contraction into FMA, so they round alike.
-set_source_files_properties(lod_chunk_keys_base.cpp lod_chunk_keys_v4.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+# The chunk keys built for each level, as the warp kernels (src/warp/CMakeLists.txt): the
+# baseline and, where the compiler targets them (src/core's checks), x86-64-v4 and x86-64-v3,
+# chosen at run time (lod_sort.cpp chunk_keys_build). All without contraction into FMA, so
+# they round alike.
+set_source_files_properties(lod_chunk_keys_base.cpp lod_chunk_keys_v3.cpp lod_chunk_keys_v4.cpp
+  PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
 if(PX_COMPILER_HAS_X86_64_V4)
   target_sources(px_lod PRIVATE lod_chunk_keys_v4.cpp)
   target_compile_definitions(px_lod PUBLIC PX_LOD_HAVE_V4=1)
 else()
   target_compile_definitions(px_lod PUBLIC PX_LOD_HAVE_V4=0)
+endif()
+if(PX_COMPILER_HAS_X86_64_V3)
+  target_sources(px_lod PRIVATE lod_chunk_keys_v3.cpp)
+  target_compile_definitions(px_lod PUBLIC PX_LOD_HAVE_V3=1)
+else()
+  target_compile_definitions(px_lod PUBLIC PX_LOD_HAVE_V3=0)
 endif()

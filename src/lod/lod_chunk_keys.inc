@@ -1,7 +1,7 @@
 // The chunk keys of a batch of points (lod_internal.h ChunkKeys), compiled once per
-// instruction set (lod_chunk_keys_*.cpp define PX_LOD_ISA, and PX_LOD_X86_64_V4 for GCC's
-// x86-64-v4 target, then include this), as the warp kernel is (warp/warp_kernel.inc):
-// lanes of doubles and 32-bit integers, the same IEEE and integer operations in every build (a
+// instruction set (lod_chunk_keys_*.cpp define PX_LOD_ISA, and PX_LOD_X86_64_V4 or
+// PX_LOD_X86_64_V3 for GCC's x86-64-v4 or x86-64-v3 target, then include this), as the warp
+// kernel is (warp/warp_kernel.inc): lanes of doubles and 32-bit integers, the same IEEE and integer operations in every build (a
 // difference and a product: nothing to contract; -ffp-contract=off all the same), so every
 // build gives the same keys (tests/lod/lod_test.cpp). lod_sort.cpp picks one at run time.
 #include <algorithm>
@@ -9,9 +9,12 @@
 
 #include "lod/lod_internal.h"
 
-#ifdef PX_LOD_X86_64_V4
+#if defined(PX_LOD_X86_64_V4)
 #pragma GCC push_options
 #pragma GCC target("arch=x86-64-v4")
+#elif defined(PX_LOD_X86_64_V3)
+#pragma GCC push_options
+#pragma GCC target("arch=x86-64-v3")
 #endif
 
 namespace px::lod_detail::PX_LOD_ISA {
@@ -44,6 +47,6 @@ void chunk_keys(const PointCloud& cloud, std::size_t i, std::size_t m, const Gri
 
 }  // namespace px::lod_detail::PX_LOD_ISA
 
-#ifdef PX_LOD_X86_64_V4
+#if defined(PX_LOD_X86_64_V4) || defined(PX_LOD_X86_64_V3)
 #pragma GCC pop_options
 #endif

@@ -87,10 +87,11 @@ struct ChunkKeys {
   std::uint32_t chunk[kKeyBatch], key[kKeyBatch];
   std::uint32_t axis[3][kKeyBatch];
 };
-// Two builds of the same loops (lod_chunk_keys.inc), as the warp kernel's: the x86-64
-// baseline's and, where the compiler can target it (PX_LOD_HAVE_V4, from CMake's check in
-// src/core), x86-64-v4's (AVX-512, eight doubles a vector), which the builder takes where
-// have_v4() says (core/cpu.h use_x86_64_v4(): the CPU runs it and PARALLAX_ISA allows it).
+// Three builds of the same loops (lod_chunk_keys.inc), as the warp kernel's: the x86-64
+// baseline's and, where the compiler can target them (PX_LOD_HAVE_V4 and PX_LOD_HAVE_V3, from
+// CMake's checks in src/core), x86-64-v4's (AVX-512, eight doubles a vector) and x86-64-v3's
+// (AVX2, four), which the builder takes where have_v4() or have_v3() says (core/cpu.h
+// use_x86_64_v4(), use_x86_64_v3(): the CPU runs it and PARALLAX_ISA allows it).
 namespace base {
 void chunk_keys(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
 }
@@ -99,9 +100,17 @@ namespace v4 {
 void chunk_keys(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
 }
 #endif
+#if PX_LOD_HAVE_V3
+namespace v3 {
+void chunk_keys(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
+}
+#endif
 bool have_v4();
-// The build the builder takes: v4::chunk_keys where have_v4(), else base::chunk_keys (the only
-// one where the compiler cannot target x86-64-v4, clang's fuzz build among them).
+// Whether the builder takes x86-64-v3's build: compiled, allowed, and have_v4() false.
+bool have_v3();
+// The build the builder takes: v4::chunk_keys where have_v4(), else v3::chunk_keys where
+// have_v3(), else base::chunk_keys (the only one where the compiler cannot target either
+// level, clang's fuzz build among them).
 using ChunkKeysBuild = void (*)(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
 ChunkKeysBuild chunk_keys_build();
 

@@ -284,9 +284,20 @@ bool have_v4() {
 #endif
 }
 
+bool have_v3() {
+#if PX_LOD_HAVE_V3
+  return !have_v4() && use_x86_64_v3();
+#else
+  return false;
+#endif
+}
+
 ChunkKeysBuild chunk_keys_build() {
 #if PX_LOD_HAVE_V4
   if (have_v4()) return v4::chunk_keys;
+#endif
+#if PX_LOD_HAVE_V3
+  if (have_v3()) return v3::chunk_keys;
 #endif
   return base::chunk_keys;
 }

@@ -239,6 +239,10 @@ void area_warp_views(const AreaSource& a, const AreaSource& b, const float* shif
   if (warp_isa::have_v4())
     return warp_isa::v4::area_warp_views_isa(a, b, shift_a, shift_b, weight_b, views, n, f, join_dq, scratch.lanes, out_q, out_color);
 #endif
+#if PX_WARP_HAVE_V3
+  if (warp_isa::have_v3())
+    return warp_isa::v3::area_warp_views_isa(a, b, shift_a, shift_b, weight_b, views, n, f, join_dq, scratch.lanes, out_q, out_color);
+#endif
   warp_isa::base::area_warp_views_isa(a, b, shift_a, shift_b, weight_b, views, n, f, join_dq, scratch.scalar, out_q, out_color);
 }
 

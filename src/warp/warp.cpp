@@ -25,12 +25,23 @@ bool have_v4() {
 #endif
 }
 
+bool have_v3() {
+#if PX_WARP_HAVE_V3
+  return !have_v4() && use_x86_64_v3();
+#else
+  return false;
+#endif
+}
+
 }  // namespace warp_isa
 
 void warp_lines(const WarpSource& a, const WarpSource& b, float weight_b, int n, float join_dq,
                 WarpScratch& scratch, float* out_q, Rgba8* out_color) {
 #if PX_WARP_HAVE_V4
   if (warp_isa::have_v4()) return warp_isa::v4::warp_lines_isa(a, b, weight_b, n, join_dq, scratch, out_q, out_color);
+#endif
+#if PX_WARP_HAVE_V3
+  if (warp_isa::have_v3()) return warp_isa::v3::warp_lines_isa(a, b, weight_b, n, join_dq, scratch, out_q, out_color);
 #endif
   warp_isa::base::warp_lines_isa(a, b, weight_b, n, join_dq, scratch, out_q, out_color);
 }

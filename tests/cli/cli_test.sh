@@ -92,8 +92,10 @@ expect_error bad_display "cannot open display description" render --display "$wo
 printf '{"panel_px": [240, 135], "lens_px": [5, 5], "fov_deg": 190, "viewing_distance_m": 2, "panel_width_m": 0.3}' >"$work/wide.json"
 expect_error wide_fov "wide.json: fov_deg must be in" render --display "$work/wide.json"
 expect_error unknown_option "--frobnicate" render --frobnicate --display "$work/small.json"
-# PARALLAX_ISA (core/cpu.h) knows only baseline: anything else is an error before any work.
-PARALLAX_ISA=avx9 expect_error unknown_isa "PARALLAX_ISA=avx9: expected baseline, or unset" render --display "$work/small.json"
+# PARALLAX_ISA (core/cpu.h) knows only baseline and x86-64-v3: anything else is an error before
+# any work (avx2 among them: the level's name, not an extension's).
+PARALLAX_ISA=avx9 expect_error unknown_isa "PARALLAX_ISA=avx9: expected baseline or x86-64-v3, or unset" render --display "$work/small.json"
+PARALLAX_ISA=avx2 expect_error unknown_isa_avx2 "PARALLAX_ISA=avx2: expected baseline or x86-64-v3, or unset" render --display "$work/small.json"
 
 # Bad display descriptions (docs/robustness.md): each a one-line error naming the field, a
 # non-zero exit, and nothing written.

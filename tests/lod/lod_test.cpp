@@ -180,23 +180,30 @@ TEST(Lod, SortingByChunksMatchesTheOctreeOrderAtEveryDepth) {
 }
 
 // The builder takes x86-64-v4's chunk keys only where this CPU has them and PARALLAX_ISA
-// allows it: never under baseline (the second run, isa_baseline.lod_test).
+// allows it, else x86-64-v3's where the CPU has those and PARALLAX_ISA allows it: no vector
+// build under baseline (isa_baseline.lod_test), not x86-64-v4's under x86-64-v3
+// (isa_x86_64_v3.lod_test).
 TEST(Lod, ChunkKeysDispatchFollowsParallaxIsa) {
   const char* isa = std::getenv("PARALLAX_ISA");
-  const bool baseline = isa && std::strcmp(isa, "baseline") == 0;
-  const bool v4 = PX_LOD_HAVE_V4 && cpu_has_x86_64_v4() && !baseline;
+  const bool baseline = isa && std::strcmp(isa, "baseline") == 0, v3_cap = isa && std::strcmp(isa, "x86-64-v3") == 0;
+  const bool v4 = PX_LOD_HAVE_V4 && cpu_has_x86_64_v4() && !baseline && !v3_cap;
+  const bool v3 = PX_LOD_HAVE_V3 && cpu_has_x86_64_v3() && !baseline && !v4;
   EXPECT_EQ(lod_detail::have_v4(), v4) << "PARALLAX_ISA=" << (isa ? isa : "");
-#if PX_LOD_HAVE_V4
-  EXPECT_EQ(lod_detail::chunk_keys_build(), v4 ? &lod_detail::v4::chunk_keys : &lod_detail::base::chunk_keys);
-#else
-  EXPECT_EQ(lod_detail::chunk_keys_build(), &lod_detail::base::chunk_keys);
+  EXPECT_EQ(lod_detail::have_v3(), v3) << "PARALLAX_ISA=" << (isa ? isa : "");
+  auto want = &lod_detail::base::chunk_keys;
+#if PX_LOD_HAVE_V3
+  if (v3) want = &lod_detail::v3::chunk_keys;
 #endif
+#if PX_LOD_HAVE_V4
+  if (v4) want = &lod_detail::v4::chunk_keys;
+#endif
+  EXPECT_EQ(lod_detail::chunk_keys_build(), want);
 }
 
 TEST(Lod, ChunkKeysOfEveryBuildAreTheCellKeys) {
-  // The batch of chunks and in-chunk codes (both builds: the baseline's and x86-64-v4's where
-  // this CPU has it) against cell_key and morton one point at a time: inside, on cell edges
-  // and a hair either side, below the cube and beyond it.
+  // The batch of chunks and in-chunk codes (every build: the baseline's, x86-64-v4's and
+  // x86-64-v3's where this CPU has them) against cell_key and morton one point at a time:
+  // inside, on cell edges and a hair either side, below the cube and beyond it.
   lod_detail::Grid g;
   g.min[0] = -1.0; g.min[1] = 0.25; g.min[2] = 3.0;
   g.side = 2.0;
@@ -221,6 +228,9 @@ TEST(Lod, ChunkKeysOfEveryBuildAreTheCellKeys) {
         lod_detail::base::chunk_keys};
 #if PX_LOD_HAVE_V4
     if (cpu_has_x86_64_v4()) builds.push_back(lod_detail::v4::chunk_keys);
+#endif
+#if PX_LOD_HAVE_V3
+    if (cpu_has_x86_64_v3()) builds.push_back(lod_detail::v3::chunk_keys);
 #endif
     const double inv = 1.0 / cell;
     const std::uint32_t max_key = (1u << depth) - 1;

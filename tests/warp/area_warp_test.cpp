@@ -260,6 +260,15 @@ void views_kernel_v4(const AreaSource& a, const AreaSource& b, const float* sa, 
 #endif
 }
 
+void views_kernel_v3(const AreaSource& a, const AreaSource& b, const float* sa, const float* sb, const float* wb, int views, int n,
+                     int f, float dq, AreaViewsScratch& scratch, float* const* oq, Premul* const* oc) {
+#if PX_WARP_HAVE_V3
+  warp_isa::v3::area_warp_views_isa(a, b, sa, sb, wb, views, n, f, dq, scratch.lanes, oq, oc);
+#else
+  (void)a, (void)b, (void)sa, (void)sb, (void)wb, (void)views, (void)n, (void)f, (void)dq, (void)scratch, (void)oq, (void)oc;
+#endif
+}
+
 void views_kernel_base(const AreaSource& a, const AreaSource& b, const float* sa, const float* sb, const float* wb, int views,
                        int n, int f, float dq, AreaViewsScratch& scratch, float* const* oq, Premul* const* oc) {
   warp_isa::base::area_warp_views_isa(a, b, sa, sb, wb, views, n, f, dq, scratch.scalar, oq, oc);
@@ -357,6 +366,12 @@ void check_views_kernel(ViewsKernel kernel) {
 #else
 #define PX_NEEDS_V4() GTEST_SKIP() << "built without the x86-64-v4 kernel"
 #endif
+#if PX_WARP_HAVE_V3
+#define PX_NEEDS_V3() \
+  if (!cpu_has_x86_64_v3()) GTEST_SKIP() << "this CPU has no x86-64-v3 (AVX2)"
+#else
+#define PX_NEEDS_V3() GTEST_SKIP() << "built without the x86-64-v3 kernel"
+#endif
 
 // Random columns of views: surfaces, folds, jumps, empty runs, partial coverage, back layers,
 // one or two sources, 1 to 16 views, f = 1 and 4, lines of 1 to 40 pixels.
@@ -365,19 +380,26 @@ TEST(AreaWarpViews, VectorKernelIsTheScalarKernelBitForBit) {
   check_views_kernel(&views_kernel_v4);
 }
 
+// The same for x86-64-v3's kernel (8 lanes, two passes for 9 to 16 views), what a CPU with AVX2
+// but no AVX-512 runs, called on its own.
+TEST(AreaWarpViews, Avx2KernelIsTheScalarKernelBitForBit) {
+  PX_NEEDS_V3();
+  check_views_kernel(&views_kernel_v3);
+}
+
 // The plain loop, what every CPU without AVX-512 runs, called on its own (so it runs on one
 // that has AVX-512 too).
 TEST(AreaWarpViews, BaselineBuildIsTheScalarKernelBitForBit) { check_views_kernel(&views_kernel_base); }
 
-// What mdibr calls: the vector kernel where the CPU has it, else the plain loop; the plain
-// loop under PARALLAX_ISA=baseline too, as tools/test.sh runs this program once more
-// (ctest's isa_baseline.area_warp_test).
+// What mdibr calls: the AVX-512 kernel where the CPU has it, else the AVX2 one, else the plain
+// loop; the AVX2 kernel under PARALLAX_ISA=x86-64-v3 and the plain loop under
+// PARALLAX_ISA=baseline, as tools/test.sh runs this program twice more (ctest's
+// isa_x86_64_v3.area_warp_test and isa_baseline.area_warp_test).
 TEST(AreaWarpViews, DispatchIsTheScalarKernelBitForBit) { check_views_kernel(&area_warp_views); }
 
 // Both traversal directions in one call: the source's own row (shift 0 and -0: forward) among
 // views on either side of it, and shifts of both signs in every lane order.
-TEST(AreaWarpViews, BothTraversalDirectionsInOneCall) {
-  PX_NEEDS_V4();
+void check_both_directions(ViewsKernel kernel) {
   std::mt19937 rng(7);
   for (int trial = 0; trial < 60; ++trial) {
     ViewsCase c = column_case(rng, kAreaViews, 0.0f, 0.3f);
@@ -391,15 +413,22 @@ TEST(AreaWarpViews, BothTraversalDirectionsInOneCall) {
     random_line(rng, c.n, c.f, true, ab);
     random_line(rng, c.n, c.f, false, bf);
     random_line(rng, c.n, c.f, true, bb);
-    expect_views_match(&views_kernel_v4, c, af, ab, bf, bb, "trial " + std::to_string(trial));
-    if (HasFailure()) return;
+    expect_views_match(kernel, c, af, ab, bf, bb, "trial " + std::to_string(trial));
+    if (::testing::Test::HasFailure()) return;
   }
+}
+TEST(AreaWarpViews, BothTraversalDirectionsInOneCall) {
+  PX_NEEDS_V4();
+  check_both_directions(&views_kernel_v4);
+}
+TEST(AreaWarpViews, BothTraversalDirectionsInOneCallAvx2) {
+  PX_NEEDS_V3();
+  check_both_directions(&views_kernel_v3);
 }
 
 // Empty lines (a source, a layer or both with no sample), samples only at the line's ends,
 // and shifts that move everything off the line or onto its ends.
-TEST(AreaWarpViews, EmptyLinesAndLinesAtTheEdges) {
-  PX_NEEDS_V4();
+void check_empty_and_edge_lines(ViewsKernel kernel) {
   std::mt19937 rng(3);
   const int n = 27, f = 4;
   CoverageImage empty, ends, full, sparse;
@@ -418,13 +447,21 @@ TEST(AreaWarpViews, EmptyLinesAndLinesAtTheEdges) {
   for (float step : {0.01f, 0.5f, 3.0f, 1e6f}) {
     const ViewsCase c = column_case(rng, kAreaViews, 0.0f, step);
     const std::string s = " step " + std::to_string(step);
-    expect_views_match(&views_kernel_v4, c, empty, empty, empty, empty, "all empty" + s);
-    expect_views_match(&views_kernel_v4, c, full, empty, empty, sparse, "b's front empty" + s);
-    expect_views_match(&views_kernel_v4, c, empty, sparse, full, empty, "a's front empty" + s);
-    expect_views_match(&views_kernel_v4, c, ends, ends, full, sparse, "ends" + s);
-    expect_views_match(&views_kernel_v4, c, ends, empty, ends, ends, "ends, both" + s);
-    if (HasFailure()) return;
+    expect_views_match(kernel, c, empty, empty, empty, empty, "all empty" + s);
+    expect_views_match(kernel, c, full, empty, empty, sparse, "b's front empty" + s);
+    expect_views_match(kernel, c, empty, sparse, full, empty, "a's front empty" + s);
+    expect_views_match(kernel, c, ends, ends, full, sparse, "ends" + s);
+    expect_views_match(kernel, c, ends, empty, ends, ends, "ends, both" + s);
+    if (::testing::Test::HasFailure()) return;
   }
+}
+TEST(AreaWarpViews, EmptyLinesAndLinesAtTheEdges) {
+  PX_NEEDS_V4();
+  check_empty_and_edge_lines(&views_kernel_v4);
+}
+TEST(AreaWarpViews, EmptyLinesAndLinesAtTheEdgesAvx2) {
+  PX_NEEDS_V3();
+  check_empty_and_edge_lines(&views_kernel_v3);
 }
 
 }  // namespace

@@ -138,9 +138,9 @@ void check_against_rule(WarpFn warp_lines) {
   }
 }
 
-// warp_lines (the build the dispatch takes: x86-64-v4's where this CPU has it, the baseline's
-// under PARALLAX_ISA=baseline, as tools/test.sh runs this program once more) and each build on
-// its own.
+// warp_lines (the build the dispatch takes: x86-64-v4's where this CPU has it, x86-64-v3's
+// under PARALLAX_ISA=x86-64-v3, the baseline's under PARALLAX_ISA=baseline, as tools/test.sh
+// runs this program twice more) and each build on its own.
 TEST(Warp, MatchesTheRuleBitForBit) { check_against_rule(&px::warp_lines); }
 TEST(Warp, BaselineBuildMatchesTheRule) { check_against_rule(&warp_isa::base::warp_lines_isa); }
 TEST(Warp, X86_64_V4BuildMatchesTheRule) {
@@ -151,13 +151,25 @@ TEST(Warp, X86_64_V4BuildMatchesTheRule) {
   GTEST_SKIP() << "built without the x86-64-v4 kernel";
 #endif
 }
+TEST(Warp, X86_64_V3BuildMatchesTheRule) {
+#if PX_WARP_HAVE_V3
+  if (!cpu_has_x86_64_v3()) GTEST_SKIP() << "this CPU has no x86-64-v3 (AVX2)";
+  check_against_rule(&warp_isa::v3::warp_lines_isa);
+#else
+  GTEST_SKIP() << "built without the x86-64-v3 kernel";
+#endif
+}
 
 // The dispatch (warp_lines, area_warp_views) takes x86-64-v4's build only where this CPU has
-// it and PARALLAX_ISA allows it: never under baseline (the second run, isa_baseline.warp_test).
+// it and PARALLAX_ISA allows it, else x86-64-v3's where the CPU has that and PARALLAX_ISA
+// allows it: never a vector build under baseline (isa_baseline.warp_test), never x86-64-v4's
+// under x86-64-v3 (isa_x86_64_v3.warp_test).
 TEST(Warp, DispatchFollowsParallaxIsa) {
   const char* isa = std::getenv("PARALLAX_ISA");
-  const bool baseline = isa && std::strcmp(isa, "baseline") == 0;
-  EXPECT_EQ(warp_isa::have_v4(), PX_WARP_HAVE_V4 && cpu_has_x86_64_v4() && !baseline) << "PARALLAX_ISA=" << (isa ? isa : "");
+  const bool baseline = isa && std::strcmp(isa, "baseline") == 0, v3_cap = isa && std::strcmp(isa, "x86-64-v3") == 0;
+  const bool v4 = PX_WARP_HAVE_V4 && cpu_has_x86_64_v4() && !baseline && !v3_cap;
+  EXPECT_EQ(warp_isa::have_v4(), v4) << "PARALLAX_ISA=" << (isa ? isa : "");
+  EXPECT_EQ(warp_isa::have_v3(), PX_WARP_HAVE_V3 && cpu_has_x86_64_v3() && !baseline && !v4) << "PARALLAX_ISA=" << (isa ? isa : "");
 }
 
 TEST(Warp, MarkJoins) {
