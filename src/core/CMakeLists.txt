@@ -3,8 +3,8 @@ target_include_directories(px_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(px_core PRIVATE parallax_warnings)
 # Whether the compiler builds a kernel's builds for x86-64-v4 (AVX-512) and x86-64-v3 (AVX2),
 # GCC's target pragma (clang ignores it and fails the checks): the warp kernels (src/warp) and
-# the LOD's chunk keys (src/lod) are then built for each and choose at run time (cpu.h
-# use_x86_64_v4(), use_x86_64_v3()).
+# the LOD's chunk keys (src/lod) are then built for those of the levels that pay and choose at
+# run time (cpu.h use_x86_64_v4(), use_x86_64_v3()).
 include(CheckCXXSourceCompiles)
 set(CMAKE_REQUIRED_FLAGS -Werror)  # a compiler that ignores the pragma (clang) fails the check
 check_cxx_source_compiles([=[

@@ -1,5 +1,6 @@
-// What the CPU running the program can do, for kernels built once per instruction-set level
-// (the x86-64 baseline, x86-64-v3 and x86-64-v4) that choose their build at run time, and the
+// What the CPU running the program can do, for kernels built for more than one instruction-set
+// level (the x86-64 baseline and x86-64-v4; the area warp and the LOD's chunk keys x86-64-v3
+// too, where it pays: docs/performance.md) that choose their build at run time, and the
 // setting that overrides the choice.
 //
 // PARALLAX_ISA (environment variable), read once, the first time a kernel chooses:

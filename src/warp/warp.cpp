@@ -40,9 +40,6 @@ void warp_lines(const WarpSource& a, const WarpSource& b, float weight_b, int n,
 #if PX_WARP_HAVE_V4
   if (warp_isa::have_v4()) return warp_isa::v4::warp_lines_isa(a, b, weight_b, n, join_dq, scratch, out_q, out_color);
 #endif
-#if PX_WARP_HAVE_V3
-  if (warp_isa::have_v3()) return warp_isa::v3::warp_lines_isa(a, b, weight_b, n, join_dq, scratch, out_q, out_color);
-#endif
   warp_isa::base::warp_lines_isa(a, b, weight_b, n, join_dq, scratch, out_q, out_color);
 }
 

@@ -1,7 +1,7 @@
 // The warp kernel's builds for each instruction set (warp_kernel.inc): the baseline one and,
-// on x86-64 where the compiler can target them, one for x86-64-v4 (AVX-512) and one for
-// x86-64-v3 (AVX2), which warp_lines() uses when the CPU has them (v4 first). Declared here so
-// the tests can run each.
+// on x86-64 where the compiler can target it, one for x86-64-v4 (AVX-512), which
+// warp_lines() uses when the CPU has it (no x86-64-v3 build: it measured no faster than the
+// baseline's, src/warp/CMakeLists.txt). Declared here so the tests can run both.
 #pragma once
 
 #include <vector>
@@ -17,12 +17,6 @@ void warp_lines_isa(const WarpSource& a, const WarpSource& b, float weight_b, in
 }
 #if PX_WARP_HAVE_V4
 namespace v4 {
-void warp_lines_isa(const WarpSource& a, const WarpSource& b, float weight_b, int n, float join_dq, WarpScratch& scratch,
-                    float* out_q, Rgba8* out_color);
-}
-#endif
-#if PX_WARP_HAVE_V3
-namespace v3 {
 void warp_lines_isa(const WarpSource& a, const WarpSource& b, float weight_b, int n, float join_dq, WarpScratch& scratch,
                     float* out_q, Rgba8* out_color);
 }
@@ -53,8 +47,8 @@ void area_warp_views_isa(const AreaSource& a, const AreaSource& b, const float* 
 // Whether the dispatch takes the x86-64-v4 build: compiled, and core/cpu.h use_x86_64_v4()
 // (the CPU runs it, PARALLAX_ISA allows it).
 bool have_v4();
-// Whether the dispatch takes the x86-64-v3 build: compiled, core/cpu.h use_x86_64_v3(), and
-// have_v4() false.
+// Whether area_warp_views takes the x86-64-v3 build: compiled, core/cpu.h use_x86_64_v3(),
+// and have_v4() false.
 bool have_v3();
 
 }  // namespace px::warp_isa

@@ -1,6 +1,5 @@
 // The warp kernel, compiled once per instruction set (warp_kernel_*.cpp define PX_WARP_ISA,
-// and PX_WARP_X86_64_V4 or PX_WARP_X86_64_V3 for GCC's x86-64-v4 or x86-64-v3 target, then
-// include this): the same source, the same IEEE
+// and PX_WARP_X86_64_V4 for GCC's x86-64-v4 target, then include this): the same source, the same IEEE
 // operations in the same order (no contraction into FMA: -ffp-contract=off), so every
 // build gives bit for bit the same result (tests/warp/warp_test.cpp). warp.cpp picks one
 // at run time. The target applies to the kernel's own functions only, not to the library
@@ -12,12 +11,9 @@
 #include "core/status.h"
 #include "warp/warp_internal.h"
 
-#if defined(PX_WARP_X86_64_V4)
+#ifdef PX_WARP_X86_64_V4
 #pragma GCC push_options
 #pragma GCC target("arch=x86-64-v4")
-#elif defined(PX_WARP_X86_64_V3)
-#pragma GCC push_options
-#pragma GCC target("arch=x86-64-v3")
 #endif
 
 namespace px::warp_isa::PX_WARP_ISA {
@@ -178,6 +174,6 @@ void warp_lines_isa(const WarpSource& a, const WarpSource& b, float weight_b, in
 
 }  // namespace px::warp_isa::PX_WARP_ISA
 
-#if defined(PX_WARP_X86_64_V4) || defined(PX_WARP_X86_64_V3)
+#ifdef PX_WARP_X86_64_V4
 #pragma GCC pop_options
 #endif

@@ -138,9 +138,9 @@ void check_against_rule(WarpFn warp_lines) {
   }
 }
 
-// warp_lines (the build the dispatch takes: x86-64-v4's where this CPU has it, x86-64-v3's
-// under PARALLAX_ISA=x86-64-v3, the baseline's under PARALLAX_ISA=baseline, as tools/test.sh
-// runs this program twice more) and each build on its own.
+// warp_lines (the build the dispatch takes: x86-64-v4's where this CPU has it, the baseline's
+// under PARALLAX_ISA=x86-64-v3 or baseline, as tools/test.sh runs this program twice more) and
+// each build on its own.
 TEST(Warp, MatchesTheRuleBitForBit) { check_against_rule(&px::warp_lines); }
 TEST(Warp, BaselineBuildMatchesTheRule) { check_against_rule(&warp_isa::base::warp_lines_isa); }
 TEST(Warp, X86_64_V4BuildMatchesTheRule) {
@@ -151,19 +151,11 @@ TEST(Warp, X86_64_V4BuildMatchesTheRule) {
   GTEST_SKIP() << "built without the x86-64-v4 kernel";
 #endif
 }
-TEST(Warp, X86_64_V3BuildMatchesTheRule) {
-#if PX_WARP_HAVE_V3
-  if (!cpu_has_x86_64_v3()) GTEST_SKIP() << "this CPU has no x86-64-v3 (AVX2)";
-  check_against_rule(&warp_isa::v3::warp_lines_isa);
-#else
-  GTEST_SKIP() << "built without the x86-64-v3 kernel";
-#endif
-}
 
 // The dispatch (warp_lines, area_warp_views) takes x86-64-v4's build only where this CPU has
-// it and PARALLAX_ISA allows it, else x86-64-v3's where the CPU has that and PARALLAX_ISA
-// allows it: never a vector build under baseline (isa_baseline.warp_test), never x86-64-v4's
-// under x86-64-v3 (isa_x86_64_v3.warp_test).
+// it and PARALLAX_ISA allows it, else (area_warp_views) x86-64-v3's where the CPU has that and
+// PARALLAX_ISA allows it: never a vector build under baseline (isa_baseline.warp_test), never
+// x86-64-v4's under x86-64-v3 (isa_x86_64_v3.warp_test).
 TEST(Warp, DispatchFollowsParallaxIsa) {
   const char* isa = std::getenv("PARALLAX_ISA");
   const bool baseline = isa && std::strcmp(isa, "baseline") == 0, v3_cap = isa && std::strcmp(isa, "x86-64-v3") == 0;
