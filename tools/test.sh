@@ -7,9 +7,9 @@
 # PARALLAX_ISA=x86-64-v3 (ctest's isa_x86_64_v3.*: the AVX2 kernels a CPU without AVX-512
 # runs) and PARALLAX_ISA=baseline (isa_baseline.*: the kernels a CPU without AVX2 runs).
 # A skip passes in ctest, so the last lines list every test skipped, and why, in each suite;
-# a skip is only for what a machine cannot have (AVX-512, AVX2): one that names tools/fetch-data.sh
-# (missing test data) fails the run. Without the test data (no npm, no registry) the tests
-# that need it fail, naming the file and tools/fetch-data.sh.
+# a skip is only for what a machine cannot have (AVX-512, AVX2): one that names
+# tools/fetch-data.sh (missing test data) fails the run. Without the test data (no npm, no
+# registry) the tests that need it fail, naming the file and tools/fetch-data.sh.
 set -uo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
