@@ -25,6 +25,14 @@ bool have_v4() {
 #endif
 }
 
+bool have_v3() {
+#if PX_WARP_HAVE_V3
+  return !have_v4() && use_x86_64_v3();
+#else
+  return false;
+#endif
+}
+
 }  // namespace warp_isa
 
 void warp_lines(const WarpSource& a, const WarpSource& b, float weight_b, int n, float join_dq,
