@@ -224,7 +224,7 @@ std::vector<char> vlr_bytes(const LasVlrBytes& v) {
 
 // Everything before the point data: the public header, then the VLRs (the LASzip VLR last).
 std::vector<char> header(const LasWritePlan& plan, const Scan& s, std::uint64_t count, const LasWriteOptions& options,
-                         const std::vector<char>& laszip_vlr) {
+                         std::span<const char> laszip_vlr) {
   const bool v14 = plan.version_minor == 4;
   const std::size_t header_size = v14 ? kHeader14 : kHeader12;
   std::vector<char> h(header_size, 0);
@@ -311,7 +311,7 @@ StatusOr<Scan> prepare(const PointCloud& cloud, const LasWriteOptions& options, 
                          " does not fit LAS's 32-bit integers at scale " + num(plan.quantization.scale[k]) + " and offset " +
                          num(plan.quantization.offset[k]));
   }
-  const Format f = format_of(!s.needs_14 && n <= 0xFFFFFFFFu, col.gps, col.rgb());
+  const Format f = format_of(!s.needs_14 && !options.las14 && n <= 0xFFFFFFFFu, col.gps, col.rgb());
   plan.format = f.id;
   plan.record_length = f.length;
   plan.version_minor = f.legacy ? 2 : 4;
@@ -339,16 +339,12 @@ StatusOr<Scan> prepare(const PointCloud& cloud, const LasWriteOptions& options, 
 }
 
 
-// A file's bytes in two parts: all before the point data, and the point data (records, or
-// LAZ's compressed stream).
-struct Encoded {
-  std::vector<char> head, points;
-};
-
-StatusOr<Encoded> encode(const PointCloud& cloud, const LasWriteOptions& options, const std::string& name, LasWritePlan& plan) {
-  PX_ASSIGN_OR_RETURN(const Scan s, prepare(cloud, options, name, plan));
-  const Columns col(cloud, plan.quantization);
-  const Format f = format_of(plan.format < 6, col.gps, col.rgb());
+// The records and the scan's figures the header needs.
+StatusOr<LasRecords> records_of(const PointCloud& cloud, const LasWriteOptions& options, const std::string& name) {
+  LasRecords r;
+  PX_ASSIGN_OR_RETURN(const Scan s, prepare(cloud, options, name, r.plan));
+  const Columns col(cloud, r.plan.quantization);
+  const Format f = format_of(r.plan.format < 6, col.gps, col.rgb());
   IntensityMap im;
   if (col.intensity && !s.intensity_16) {
     im.as_is = false;
@@ -356,20 +352,41 @@ StatusOr<Encoded> encode(const PointCloud& cloud, const LasWriteOptions& options
     if (s.intensity_hi > s.intensity_lo) im.gain = 65535.0 / (double(s.intensity_hi) - double(s.intensity_lo));
   }
   const std::size_t n = cloud.size();
-  Encoded e;
-  e.points.resize(n * f.length);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kBlock), [&](const tbb::blocked_range<std::size_t>& r) {
-    fill(col, f, im, r.begin(), r.end(), e.points.data() + r.begin() * f.length);
+  r.records.resize(n * f.length);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kBlock), [&](const tbb::blocked_range<std::size_t>& b) {
+    fill(col, f, im, b.begin(), b.end(), r.records.data() + b.begin() * f.length);
   });
+  r.count = n;
+  r.lo = s.lo, r.hi = s.hi, r.by_return = s.by_return;
+  return r;
+}
+
+std::vector<char> head_of(const LasRecords& r, const LasWriteOptions& options, std::span<const char> laszip_vlr) {
+  Scan s;
+  s.lo = r.lo, s.hi = r.hi, s.by_return = r.by_return;
+  return header(r.plan, s, r.count, options, laszip_vlr);
+}
+
+// A file's bytes in two parts: all before the point data, and the point data (records, or
+// LAZ's compressed stream).
+struct Encoded {
+  std::vector<char> head, points;
+};
+
+StatusOr<Encoded> encode(const PointCloud& cloud, const LasWriteOptions& options, const std::string& name, LasWritePlan& plan) {
+  PX_ASSIGN_OR_RETURN(LasRecords r, records_of(cloud, options, name));
+  plan = r.plan;
+  Encoded e;
   if (!options.compress) {
-    e.head = header(plan, s, n, options, {});
+    e.head = head_of(r, options, {});
+    e.points = std::move(r.records);
     return e;
   }
   // The LASzip VLR's size is known before its bytes: the point data's offset, which the chunk table holds.
-  const std::size_t offset = header(plan, s, n, options, {}).size() + laszip_vlr_bytes(plan.format, f.length);
-  StatusOr<LazOutput> laz = encode_laz(e.points, plan.format, f.length, offset, options.chunk_size);
+  const std::size_t offset = head_of(r, options, {}).size() + laszip_vlr_bytes(plan.format, plan.record_length);
+  StatusOr<LazOutput> laz = encode_laz(r.records, plan.format, plan.record_length, offset, options.chunk_size);
   if (!laz.ok()) return Status::error(name + ": " + laz.status().message());
-  e.head = header(plan, s, n, options, laz.value().vlr);
+  e.head = head_of(r, options, laz.value().vlr);
   e.points = std::move(laz.value().points);
   return e;
 }
@@ -394,6 +411,16 @@ Status write_las(const std::string& path, const PointCloud& cloud, const LasWrit
     std::fwrite(e.points.data(), 1, e.points.size(), f);
     return ok_status();
   });
+}
+
+StatusOr<LasRecords> las_records(const PointCloud& cloud, const LasWriteOptions& options, const std::string& name) {
+  LasWriteOptions o = options;
+  o.compress = false;  // (prepare checks a LAZ chunk size)
+  return records_of(cloud, o, name);
+}
+
+std::vector<char> las_head(const LasRecords& r, const LasWriteOptions& options, std::span<const char> laszip_vlr) {
+  return head_of(r, options, laszip_vlr);
 }
 
 LasKept las_kept_vlrs(std::span<const char> file, const LasHeaderInfo& info) {

@@ -28,6 +28,7 @@
 // input's CRS, las_kept_vlrs).
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -53,6 +54,7 @@ struct LasWriteOptions {
   std::uint32_t chunk_size = 50000;   // LAZ: points a chunk
   std::vector<LasVlrBytes> vlrs;      // written after the header, in order
   std::uint16_t global_encoding = 0;  // the header's bits: bit 0, GPS time is adjusted standard time (the input's)
+  bool las14 = false;                 // formats 6-7 (LAS 1.4) whatever the cloud holds (COPC's formats)
 };
 
 // What the writer chose, for the caller to tell the user.
@@ -73,6 +75,23 @@ StatusOr<std::vector<char>> encode_las(const PointCloud& cloud, const LasWriteOp
 // Writes path whole or not at all (io/file_io.h's write_file_atomic); errors name path.
 Status write_las(const std::string& path, const PointCloud& cloud, const LasWriteOptions& options = {},
                  LasWritePlan* plan = nullptr);
+
+// For writers of files made of LAS records (io/copc_writer.h): the records encode_las writes,
+// uncompressed and in the cloud's order, with what the header says of them.
+struct LasRecords {
+  LasWritePlan plan;
+  std::uint64_t count = 0;                  // points: the cloud's
+  std::vector<char> records;                // count x plan.record_length bytes (the caller may free them)
+  std::array<std::int64_t, 3> lo{}, hi{};   // the written integers' bounds, per axis
+  std::array<std::uint64_t, 15> by_return{};  // points of return number 1 to 15
+};
+// options.compress and chunk_size are not looked at (the caller compresses).
+StatusOr<LasRecords> las_records(const PointCloud& cloud, const LasWriteOptions& options, const std::string& name);
+// The public header of a file of r's records and its VLRs (options.vlrs in order, then
+// laszip_vlr where not empty: it sets the point format's compression bit): all that comes
+// before the point data, which starts right after. EVLRs: none (a LAS 1.4 caller that adds
+// some sets the header's bytes 235 and 243).
+std::vector<char> las_head(const LasRecords& r, const LasWriteOptions& options, std::span<const char> laszip_vlr);
 
 // What a conversion keeps of a LAS or LAZ file beyond its points: the CRS VLRs (user id
 // LASF_Projection: OGC WKT 2111 and 2112, GeoTIFF keys 34735, doubles 34736 and ASCII 34737)

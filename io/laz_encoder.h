@@ -192,7 +192,9 @@ struct GpsTimeEncoder {
     for (;;) {
       std::int32_t d;
       if (delta[last] == 0) {
-        if (t == time[last]) {  // v2 only: v3 codes no unchanged time
+        // v2 only: v3 has no symbol for an unchanged time (POINT14 codes none, but a time may
+        // equal another sequence's last one, switched to below: a zero difference there).
+        if (v2 && t == time[last]) {
           e.encode_symbol(zero_model, 0);
         } else if (small(t, time[last], d)) {
           e.encode_symbol(zero_model, zero_delta);
@@ -210,8 +212,8 @@ struct GpsTimeEncoder {
         }
         return;
       }
-      if (t == time[last]) {
-        e.encode_symbol(multi_model, 511);  // v2's unchanged
+      if (v2 && t == time[last]) {
+        e.encode_symbol(multi_model, 511);  // v2's unchanged (v3's 511 starts a sequence)
         return;
       }
       if (small(t, time[last], d)) {

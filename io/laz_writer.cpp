@@ -167,8 +167,14 @@ std::size_t laszip_vlr_bytes(int format, std::size_t record_length) {
   return 54 + 34 + 2 * items_of(format, record_length, 0).size();
 }
 
-StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::size_t record_length, std::uint64_t data_offset,
-                               std::uint32_t chunk_size, int item_version) {
+namespace {
+
+constexpr std::uint32_t kVariableChunks = 0xFFFFFFFFu;  // the LASzip VLR's chunk size of variable chunks
+
+// encode_laz and encode_laz_variable: chunk i holds chunk_points[i] records after chunk i - 1's;
+// chunk_size is the VLR's (kVariableChunks: the table lists each chunk's points too).
+StatusOr<LazOutput> encode_chunks(std::span<const char> records, int format, std::size_t record_length, std::uint64_t data_offset,
+                                  std::span<const std::uint64_t> chunk_points, std::uint32_t chunk_size, int item_version) {
   if (!writable(format))
     return Status::error("LAZ writer: point format " + std::to_string(format) + " is not written (formats 0-3 and 6-8)");
   if (record_length < kBase[format] || record_length > 0xFFFF)
@@ -177,16 +183,27 @@ StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::s
   if (records.size() % record_length != 0)
     return Status::error("LAZ writer: " + std::to_string(records.size()) + " bytes are not whole records of " +
                          std::to_string(record_length));
-  if (chunk_size == 0 || chunk_size == 0xFFFFFFFFu) return Status::error("LAZ writer: chunk size must be 1 to 2^32 - 2 points");
   const bool layered = format >= 6;
   if (item_version == 0) item_version = layered ? 3 : 2;
   if (layered ? (item_version != 3 && item_version != 4) : item_version != 2)
     return Status::error("LAZ writer: items version " + std::to_string(item_version) + " for point format " +
                          std::to_string(format) + " (2 for formats 0-3; 3 or 4 for 6-8)");
+  const bool variable = chunk_size == kVariableChunks;
   const bool gps = format == 1 || format == 3, rgb = format == 2 || format == 3;
   const int color = format == 7 ? 1 : format == 8 ? 2 : 0;
   const std::size_t extra = record_length - kBase[format];
   const std::uint64_t count = records.size() / record_length;
+  std::vector<std::uint64_t> first(chunk_points.size());  // each chunk's first record
+  std::uint64_t total = 0;
+  for (std::size_t c = 0; c < chunk_points.size(); ++c) {
+    if (chunk_points[c] == 0 || chunk_points[c] > 0xFFFFFFFFu)
+      return Status::error("LAZ writer: chunk " + std::to_string(c) + " of " + std::to_string(chunk_points[c]) +
+                           " points (1 to 2^32 - 1)");
+    first[c] = total;
+    total += chunk_points[c];
+  }
+  if (total != count)
+    return Status::error("LAZ writer: the chunks hold " + std::to_string(total) + " points, the records " + std::to_string(count));
 
   LazOutput o;
   // The LASzip VLR: its header, then compressor, coder, version, options, chunk size, the
@@ -212,21 +229,19 @@ StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::s
   for (std::uint16_t v : items) laz::put(o.vlr, v);
 
   // The chunks (independent: encoded in parallel, each into its own bytes), then the table of
-  // their sizes (coded against the previous size).
+  // their sizes, and for variable chunks their points (each coded against the previous one's).
   const auto* rec = reinterpret_cast<const std::uint8_t*>(records.data());
-  const std::size_t chunks = std::size_t((count + chunk_size - 1) / chunk_size);
+  const std::size_t chunks = chunk_points.size();
   std::vector<std::vector<std::uint8_t>> coded(chunks);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    const std::uint64_t first = std::uint64_t(c) * chunk_size, points = std::min<std::uint64_t>(chunk_size, count - first);
-    if (layered)
-      laz::encode_layered_chunk(rec + first * record_length, points, record_length, color, extra, item_version == 4, coded[c]);
-    else laz::encode_chunk(rec + first * record_length, points, record_length, gps, rgb, extra, coded[c]);
+    const std::uint8_t* at = rec + first[c] * record_length;
+    if (layered) laz::encode_layered_chunk(at, chunk_points[c], record_length, color, extra, item_version == 4, coded[c]);
+    else laz::encode_chunk(at, chunk_points[c], record_length, gps, rgb, extra, coded[c]);
   });
-  std::vector<std::uint32_t> sizes;
   std::uint64_t stream = 0;
   for (const std::vector<std::uint8_t>& c : coded) {
     if (c.size() > 0xFFFFFFFFu) return Status::error("LAZ writer: a chunk of more than 4 GiB");
-    sizes.push_back(std::uint32_t(c.size()));
+    o.chunk_bytes.push_back(c.size());
     stream += c.size();
   }
   laz::put<std::int64_t>(o.points, std::int64_t(data_offset + 8 + stream));
@@ -236,18 +251,37 @@ StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::s
     std::vector<std::uint8_t>().swap(c);
   }
   laz::put<std::uint32_t>(o.points, 0);
-  laz::put<std::uint32_t>(o.points, std::uint32_t(sizes.size()));
-  if (!sizes.empty()) {
+  laz::put<std::uint32_t>(o.points, std::uint32_t(chunks));
+  if (chunks) {
     std::vector<std::uint8_t> table;
     laz::Arena arena;
     laz::ArithmeticEncoder e(table);
     laz::IntegerEncoder ic;
     ic.init(32, 2, arena);
-    for (std::size_t i = 0; i < sizes.size(); ++i) ic.encode(e, i ? std::int32_t(sizes[i - 1]) : 0, std::int32_t(sizes[i]), 1);
+    for (std::size_t i = 0; i < chunks; ++i) {
+      if (variable) ic.encode(e, i ? std::int32_t(chunk_points[i - 1]) : 0, std::int32_t(chunk_points[i]), 0);
+      ic.encode(e, i ? std::int32_t(o.chunk_bytes[i - 1]) : 0, std::int32_t(o.chunk_bytes[i]), 1);
+    }
     e.done();
     o.points.insert(o.points.end(), table.begin(), table.end());
   }
   return o;
+}
+
+}  // namespace
+
+StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::size_t record_length, std::uint64_t data_offset,
+                               std::uint32_t chunk_size, int item_version) {
+  if (chunk_size == 0 || chunk_size == kVariableChunks) return Status::error("LAZ writer: chunk size must be 1 to 2^32 - 2 points");
+  const std::uint64_t count = record_length ? records.size() / record_length : 0;
+  std::vector<std::uint64_t> sizes(std::size_t((count + chunk_size - 1) / chunk_size), chunk_size);
+  if (!sizes.empty()) sizes.back() = count - (sizes.size() - 1) * std::uint64_t(chunk_size);
+  return encode_chunks(records, format, record_length, data_offset, sizes, chunk_size, item_version);
+}
+
+StatusOr<LazOutput> encode_laz_variable(std::span<const char> records, int format, std::size_t record_length,
+                                        std::uint64_t data_offset, std::span<const std::uint64_t> chunk_points, int item_version) {
+  return encode_chunks(records, format, record_length, data_offset, chunk_points, kVariableChunks, item_version);
 }
 
 }  // namespace px

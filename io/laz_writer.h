@@ -5,7 +5,8 @@
 // Point formats 0-3 with LASzip's point-wise chunked compression (compressor 2, items
 // POINT10, GPSTIME11, RGB12 and BYTE of version 2) and 6-8 with its layered chunked
 // compression (compressor 3, POINT14, RGB14, RGBNIR14 and BYTE14 of version 3, LASzip's and
-// laz-perf's default, or 4). Fixed chunk sizes; the waveform formats 4, 5, 9, 10 are refused.
+// laz-perf's default, or 4). Fixed chunk sizes, or variable ones (COPC's nodes,
+// encode_laz_variable); the waveform formats 4, 5, 9, 10 are refused.
 #pragma once
 
 #include <cstddef>
@@ -20,6 +21,7 @@ namespace px {
 struct LazOutput {
   std::vector<char> vlr;     // the LASzip VLR, its 54-byte VLR header included: add it to the file's VLRs
   std::vector<char> points;  // the point data: the chunk table's offset, the chunks, the chunk table
+  std::vector<std::uint64_t> chunk_bytes;  // each chunk's compressed size, in order (the first at data_offset + 8)
 };
 
 // The bytes of the LASzip VLR encode_laz writes for this format and record length (its
@@ -34,5 +36,13 @@ std::size_t laszip_vlr_bytes(int format, std::size_t record_length);
 // item_version: 0 for the default (2 for formats 0-3, 3 for 6-8), or 4 for formats 6-8.
 StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::size_t record_length, std::uint64_t data_offset,
                                std::uint32_t chunk_size = 50000, int item_version = 0);
+
+// The same in chunks of the given sizes (chunk_points: each chunk's points, at least 1, adding
+// up to the records'; chunk i holds the records after chunk i - 1's): LASzip's variable chunk
+// size (the VLR's chunk size 0xFFFFFFFF), its table listing each chunk's points with its
+// bytes. What a COPC file's nodes are (io/copc_writer.h).
+StatusOr<LazOutput> encode_laz_variable(std::span<const char> records, int format, std::size_t record_length,
+                                        std::uint64_t data_offset, std::span<const std::uint64_t> chunk_points,
+                                        int item_version = 0);
 
 }  // namespace px

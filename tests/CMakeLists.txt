@@ -132,6 +132,13 @@ px_test(las_write_test io/las_write_test.cpp)
 target_compile_definitions(las_write_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz"
                            PX_LAZ_ORACLE="${CMAKE_CURRENT_SOURCE_DIR}/io/laz_perf_read.cjs"
                            PX_LAZ_PERF_MODULES="${PROJECT_SOURCE_DIR}/.cache/npm/node_modules")
+# The COPC writer (io/copc_writer.h): written files read back through the hierarchy, by the
+# laz-perf oracle, and shown in part by source/copc_view.h.
+set(PX_TEST_LIBS px_source px_io px_lod px_eval px_render)
+px_test(copc_write_test io/copc_write_test.cpp)
+target_compile_definitions(copc_write_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz"
+                           PX_LAZ_ORACLE="${CMAKE_CURRENT_SOURCE_DIR}/io/laz_perf_read.cjs"
+                           PX_LAZ_PERF_MODULES="${PROJECT_SOURCE_DIR}/.cache/npm/node_modules")
 add_executable(laz_records io/laz_records.cpp)
 target_include_directories(laz_records PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(laz_records PRIVATE px_io Threads::Threads parallax_warnings)

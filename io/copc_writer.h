@@ -1,0 +1,68 @@
+// COPC out (Cloud Optimized Point Cloud 1.0, copc.io): a PointCloud as a LAZ 1.4 file whose
+// variable-size chunks are the nodes of an octree, listed by a hierarchy, as io/copc.h reads
+// it (and PDAL, QGIS, Potree 2, npm copc and laz-perf).
+//
+// The file: the LAS 1.4 header; the COPC info VLR (user id "copc", record 1) first, at byte
+// 375; the caller's VLRs (a LAS input's CRS); the LASzip VLR (layered items v3, chunk size
+// variable); the point data, one LAZ chunk a node, coarse levels first (level, then the
+// key's Morton order), each node's points in Morton order; the chunk table; and the
+// hierarchy, one page of 32-byte entries (key level, x, y, z; offset; bytes; points) in an
+// EVLR (user id "copc", record 1000), the file's last bytes.
+//
+// The records are the LAS writer's (io/las_writer.h, las_records), in format 6 or 7 (7 with
+// colour) whatever the cloud holds: the same columns kept and dropped, the same scale and
+// offset rule and notes. The octree's cube is the header's bounds' (their centre, half the
+// largest extent). A node of level L cuts its cube into a grid of 128^3 cells (spacing: the
+// root's edge / 128, level L's that / 2^L) and keeps, of the points its ancestors left, the
+// one nearest each occupied cell's centre; the others go to its eight children. A node
+// whose points (those left to it) are at most leaf_points keeps them all, as does a node of
+// the deepest level, 14 (cells of 2^-21 of the cube's edge: only points that close are
+// left there). So every node holds at most 128^3 points (a volume filled at that grid),
+// leaf_points, or the points that coincide within the deepest cells; the writer refuses a
+// node over 2^31 - 1 points or bytes (the entry's int32 fields) with a one-line error.
+//
+// Nodes are encoded in parallel (TBB). Memory: the cloud, its records twice (the cloud's
+// order and the nodes'), 16 bytes a point for the octree, then the compressed chunks.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/point_cloud.h"
+#include "core/status.h"
+#include "io/copc.h"
+#include "io/las_writer.h"
+
+namespace px {
+
+struct CopcWriteOptions {
+  std::vector<LasVlrBytes> vlrs;      // written after the COPC info VLR, before LASzip's (las_kept_vlrs: a CRS)
+  std::uint16_t global_encoding = 0;  // the header's bits as LasWriteOptions's
+  std::uint32_t leaf_points = 4096;   // a node left at most this many points keeps them all (>= 1)
+};
+
+// What the writer chose, for the caller to tell the user.
+struct CopcWritePlan {
+  LasWritePlan las;       // format 6 or 7, quantization, notes (as write_las says them)
+  CopcInfo info;          // the COPC info VLR as written
+  std::size_t nodes = 0;  // octree nodes: LAZ chunks and hierarchy entries
+  int depth = 0;          // the deepest level
+  std::uint64_t largest_node = 0;  // the points of the largest node
+};
+
+// The octree's grid: cells a node's edge (the spacing is the cube's edge over this), and the
+// deepest level.
+inline constexpr int kCopcGridCells = 128;
+inline constexpr int kCopcMaxLevel = 14;
+
+// The file's bytes, whole (name is used in error messages).
+StatusOr<std::vector<char>> encode_copc(const PointCloud& cloud, const CopcWriteOptions& options, const std::string& name,
+                                        CopcWritePlan* plan = nullptr);
+
+// Writes path whole or not at all (io/file_io.h's write_file_atomic); errors name path.
+Status write_copc(const std::string& path, const PointCloud& cloud, const CopcWriteOptions& options = {},
+                  CopcWritePlan* plan = nullptr);
+
+}  // namespace px
