@@ -292,7 +292,7 @@ convert_error() {  # convert_error NAME PATTERN OUT ARGS...: exit 1, one line ma
 }
 convert_error quant_high "--quant-bits 31: must be 1..30" "$work/q.drc" "$work/geo.ply" "$work/q.drc" --quant-bits 31
 convert_error quant_zero "--quant-bits 0: must be 1..30" "$work/q.drc" "$work/geo.ply" "$work/q.drc" --quant-bits 0
-convert_error unknown_ext "out.xyz: cannot write this format (use .ply, .drc, .vdb, .las or .laz)" "$work/out.xyz" "$work/geo.ply" "$work/out.xyz"
+convert_error unknown_ext "out.xyz: cannot write this format (use .ply, .drc, .vdb, .las, .laz or .copc.laz)" "$work/out.xyz" "$work/geo.ply" "$work/out.xyz"
 convert_error missing_in "/nonexistent/in.ply: cannot open" "$work/m.drc" /nonexistent/in.ply "$work/m.drc"
 convert_error not_a_cloud "text.ply: not a PLY file" "$work/t.drc" "$work/text.ply" "$work/t.drc"
 printf 'DRACO\002\002\000\000\000\000garbage' >"$work/bad.drc"
@@ -405,6 +405,27 @@ check "las->laz->las keeps the records byte for byte" cmp -s <(tail -c 52 "$work
 exits_0 "convert ply->las"
 check "convert ply->las says the scale it chose (got: $(cat "$work/stderr"))" grep -q "local.las: the input has no LAS scale and offset: positions written at scale 1e-08" "$work/stderr"
 convert_error las_unwritable "/nonexistent-dir/out.laz: cannot write" /nonexistent-dir/out.laz "$work/survey_mm.las" /nonexistent-dir/out.laz
+# COPC out (io/copc_writer.h): the survey as COPC (format 7: LAS 1.4), read through its
+# hierarchy by info, and back to LAS the same records as a multiset; --copc on a .laz name.
+"$px" convert "$work/survey_mm.las" "$work/survey_mm.copc.laz" >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert las->copc.laz"
+check "convert las->copc.laz names LAS 1.4 format 7 and the nodes (got: $(cat "$work/stdout"))" grep -q "2 points, [0-9]* bytes, LAS 1.4 point format 7, COPC: 1 nodes to level 0" "$work/stdout"
+"$px" info "$work/survey_mm.copc.laz" >"$work/stdout" 2>"$work/stderr"
+check "info reads the written COPC file through its hierarchy (got: $(grep copc "$work/stdout"))" grep -q 'copc      1 nodes in 1 hierarchy pages, levels 0..0' "$work/stdout"
+"$px" convert "$work/survey_mm.copc.laz" "$work/survey_copc_back.las" --quiet >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert copc.laz->las"
+# (COPC's formats carry a GPS time: the survey comes back as format 3, its times 0)
+check "las->copc.laz->las keeps the records as a multiset, with a GPS time of 0" python3 -c "import struct, sys
+a, b = open(sys.argv[1], 'rb').read()[-52:], open(sys.argv[2], 'rb').read()
+r = b[struct.unpack_from('<I', b, 96)[0]:]
+sys.exit(not (b[104] == 3 and len(r) == 68 and r[20:28] + r[54:62] == bytes(16)
+              and sorted([a[:26], a[26:]]) == sorted([r[:20] + r[28:34], r[34:54] + r[62:68]])))" "$work/survey_mm.las" "$work/survey_copc_back.las"
+"$px" convert "$work/survey_mm.las" "$work/survey_flag.laz" --copc --quiet >"$work/stdout" 2>"$work/stderr"
+exits_0 "convert --copc to a .laz name"
+"$px" info "$work/survey_flag.laz" >"$work/stdout" 2>"$work/stderr"
+check "--copc writes COPC whatever the .laz name" grep -q 'copc      1 nodes' "$work/stdout"
+convert_error copc_not_laz "--copc: .*survey_copc.las is not a .laz file" "$work/survey_copc.las" "$work/survey_mm.las" "$work/survey_copc.las" --copc
+convert_error copc_unwritable "/nonexistent-dir/out.copc.laz: cannot write" /nonexistent-dir/out.copc.laz "$work/survey_mm.las" /nonexistent-dir/out.copc.laz
 las_file 130 >"$work/packed.las"  # format 2 with LASzip's compression bit, but no LASzip VLR
 expect_info_error las_laz "$work/packed.las" "packed.las: byte 227: no LASzip VLR"
 

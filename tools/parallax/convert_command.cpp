@@ -7,6 +7,7 @@
 #include <string>
 
 #include "io/cloud_io.h"
+#include "io/copc_writer.h"
 #include "io/file_io.h"
 #include "io/las.h"
 #include "io/las_writer.h"
@@ -19,6 +20,7 @@ namespace {
 struct ConvertArgs {
   std::string in, out;
   int quant_bits = WriteOptions{}.quant_bits;
+  bool copc = false;
   bool quiet = false;
 };
 
@@ -54,17 +56,35 @@ void draco_precision_note(const ConvertArgs& args, const PointCloud& cloud) {
 
 // LAS and LAZ out (io/las_writer.h): a LAS input's CRS VLRs and GPS-time kind are kept; what
 // the writer chose or could not hold exactly is said on stderr (with --quiet too), a line each.
+StatusOr<LasKept> kept_of(const ConvertArgs& args, const LoadedCloud& loaded) {
+  if (loaded.format != CloudFormat::Las) return LasKept{};
+  PX_ASSIGN_OR_RETURN(const MappedFile file, MappedFile::open(args.in));
+  PX_ASSIGN_OR_RETURN(const LasHeaderInfo info, read_las_header(file.bytes(), args.in));
+  return las_kept_vlrs(file.bytes(), info);
+}
+
 Status write_las_out(const ConvertArgs& args, const LoadedCloud& loaded, const std::string& ext, LasWritePlan& plan) {
   LasWriteOptions options;
   options.compress = ext == ".laz";
-  if (loaded.format == CloudFormat::Las) {
-    PX_ASSIGN_OR_RETURN(const MappedFile file, MappedFile::open(args.in));
-    PX_ASSIGN_OR_RETURN(const LasHeaderInfo info, read_las_header(file.bytes(), args.in));
-    LasKept kept = las_kept_vlrs(file.bytes(), info);
-    options.vlrs = std::move(kept.vlrs);
-    options.global_encoding = kept.global_encoding;
-  }
+  PX_ASSIGN_OR_RETURN(LasKept kept, kept_of(args, loaded));
+  options.vlrs = std::move(kept.vlrs);
+  options.global_encoding = kept.global_encoding;
   return write_las(args.out, loaded.cloud, options, &plan);
+}
+
+// COPC out (io/copc_writer.h): the same records, kept VLRs and notes as LAZ, as an octree.
+Status write_copc_out(const ConvertArgs& args, const LoadedCloud& loaded, CopcWritePlan& plan) {
+  CopcWriteOptions options;
+  PX_ASSIGN_OR_RETURN(LasKept kept, kept_of(args, loaded));
+  options.vlrs = std::move(kept.vlrs);
+  options.global_encoding = kept.global_encoding;
+  return write_copc(args.out, loaded.cloud, options, &plan);
+}
+
+bool ends_with_copc(const std::string& path) {
+  std::string name = std::filesystem::path(path).filename().string();
+  for (char& c : name) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return name.size() > 9 && name.compare(name.size() - 9, 9, ".copc.laz") == 0;
 }
 
 void las_notes(const ConvertArgs& args, const LasWritePlan& plan) {
@@ -83,7 +103,9 @@ int run_convert(const ConvertArgs& args) {
   const std::string ext = lower_extension(args.out);
   const bool las = ext == ".las" || ext == ".laz";
   if (ext != ".ply" && ext != ".drc" && ext != ".vdb" && !las)
-    return fail(args.out + ": cannot write this format (use .ply, .drc, .vdb, .las or .laz)");
+    return fail(args.out + ": cannot write this format (use .ply, .drc, .vdb, .las, .laz or .copc.laz)");
+  if (args.copc && ext != ".laz") return fail("--copc: " + args.out + " is not a .laz file (COPC is LAZ: name it .copc.laz)");
+  const bool copc = args.copc || ends_with_copc(args.out);
   if (args.quant_bits < 1 || args.quant_bits > 30)
     return fail("--quant-bits " + std::to_string(args.quant_bits) + ": must be 1..30");
   if (same_file(args.in, args.out)) return fail(args.out + ": is the input file; write to another path");
@@ -92,7 +114,11 @@ int run_convert(const ConvertArgs& args) {
   if (!loaded.ok()) return fail(loaded.status().message());
   const PointCloud& cloud = loaded.value().cloud;
   LasWritePlan plan;
-  if (las) {
+  CopcWritePlan copc_plan;
+  if (copc) {
+    if (Status s = write_copc_out(args, loaded.value(), copc_plan); !s.ok()) return fail(s.message());
+    plan = copc_plan.las;
+  } else if (las) {
     if (Status s = write_las_out(args, loaded.value(), ext, plan); !s.ok()) return fail(s.message());
   } else {
     WriteOptions options;
@@ -112,6 +138,9 @@ int run_convert(const ConvertArgs& args) {
       detail += buf;
     }
     if (las) detail += ", LAS 1." + std::to_string(plan.version_minor) + " point format " + std::to_string(plan.format);
+    if (copc)
+      detail += ", COPC: " + std::to_string(copc_plan.nodes) + " nodes to level " + std::to_string(copc_plan.depth) +
+                " (the largest " + std::to_string(copc_plan.largest_node) + " points)";
     std::printf("parallax convert: %s (%s) -> %s: %zu points, %ju bytes%s\n", args.in.c_str(),
                 format_name(loaded.value().format), args.out.c_str(), cloud.size(), bytes, detail.c_str());
     std::fflush(stdout);  // the summary before the note below, where both go to one terminal
@@ -132,11 +161,13 @@ Run add_convert(CLI::App& app) {
   cmd->add_option("OUT", args->out, "File to write: .ply (binary little-endian; double coordinates where float32 cannot hold the input's, as for a georeferenced scan), .drc (Draco, sequential, keeps order), .vdb "
                   "(an OpenVDB PointDataGrid, as Houdini reads them; points in voxel order), .las or .laz (LAS 1.2 point format 0-3, "
                   "or 1.4 format 6-7 where classes, returns or angles need it; a LAS input's scale, offset and CRS kept; .laz "
-                  "compressed as LASzip does)")
+                  "compressed as LASzip does), .copc.laz (COPC 1.0: LAZ 1.4 format 6-7 as an octree of nodes, one LAZ chunk "
+                  "each, with its hierarchy)")
       ->required();
   cmd->add_option("--quant-bits", args->quant_bits,
                   "Draco position quantization, 1..30 bits over the largest extent (default 14; "
                   "above 24 bits libdraco's encoder needs seconds and GBs)");
+  cmd->add_flag("--copc", args->copc, "Write OUT (a .laz) as COPC, whatever its name (a name ending in .copc.laz is COPC without it)");
   cmd->add_flag("--quiet", args->quiet, "No summary line");
   return [args] { return run_convert(*args); };
 }
