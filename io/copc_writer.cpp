@@ -224,6 +224,8 @@ StatusOr<Encoded> encode(const PointCloud& cloud, const CopcWriteOptions& option
   }
   std::vector<char> ordered(n * R);
   tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t i) {
+    Entry* b = entries.data() + nodes[i].begin;
+    std::sort(b, b + nodes[i].count, [](const Entry& x, const Entry& y) { return x.index < y.index; });
     for (std::size_t k = 0; k < nodes[i].count; ++k)
       std::memcpy(ordered.data() + (first[i] + k) * R, r.records.data() + std::size_t(entries[nodes[i].begin + k].index) * R, R);
   });

@@ -5,9 +5,10 @@
 // The file: the LAS 1.4 header; the COPC info VLR (user id "copc", record 1) first, at byte
 // 375; the caller's VLRs (a LAS input's CRS); the LASzip VLR (layered items v3, chunk size
 // variable); the point data, one LAZ chunk a node, coarse levels first (level, then the
-// key's Morton order), each node's points in Morton order; the chunk table; and the
-// hierarchy, one page of 32-byte entries (key level, x, y, z; offset; bytes; points) in an
-// EVLR (user id "copc", record 1000), the file's last bytes.
+// key's Morton order), each node's points in the cloud's order (a scan's order: autzen_trim
+// compresses 36% smaller so than in Morton order); the chunk table; and the hierarchy, one
+// page of 32-byte entries (key level, x, y, z; offset; bytes; points) in an EVLR (user id
+// "copc", record 1000), the file's last bytes.
 //
 // The records are the LAS writer's (io/las_writer.h, las_records), in format 6 or 7 (7 with
 // colour) whatever the cloud holds: the same columns kept and dropped, the same scale and
@@ -15,8 +16,9 @@
 // largest extent). A node of level L cuts its cube into a grid of 128^3 cells (spacing: the
 // root's edge / 128, level L's that / 2^L) and keeps, of the points its ancestors left, the
 // one nearest each occupied cell's centre; the others go to its eight children. A node
-// whose points (those left to it) are at most leaf_points keeps them all, as does a node of
-// the deepest level, 14 (cells of 2^-21 of the cube's edge: only points that close are
+// whose points (those left to it) are at most leaf_points (32,768: docs/io-lod.md has the
+// file sizes and speeds it was chosen by) keeps them all, as does a node of the deepest
+// level, 14 (cells of 2^-21 of the cube's edge: only points that close are
 // left there). So every node holds at most 128^3 points (a volume filled at that grid),
 // leaf_points, or the points that coincide within the deepest cells; the writer refuses a
 // node over 2^31 - 1 points or bytes (the entry's int32 fields) with a one-line error.
@@ -40,7 +42,7 @@ namespace px {
 struct CopcWriteOptions {
   std::vector<LasVlrBytes> vlrs;      // written after the COPC info VLR, before LASzip's (las_kept_vlrs: a CRS)
   std::uint16_t global_encoding = 0;  // the header's bits as LasWriteOptions's
-  std::uint32_t leaf_points = 4096;   // a node left at most this many points keeps them all (>= 1)
+  std::uint32_t leaf_points = 32768;   // a node left at most this many points keeps them all (>= 1)
 };
 
 // What the writer chose, for the caller to tell the user.

@@ -1,4 +1,4 @@
-// Reader throughput (items_per_second = points). Run one core: taskset -c 0 build/bin/px_io_bench
+// Reader and writer throughput (items_per_second = points). Run one core: taskset -c 0 build/bin/px_io_bench
 // The dragon (tools/fetch-data.sh) is parsed as shipped (ASCII) and after write_ply turned it
 // into binary little-endian float xyz (+ uchar rgb); a synthetic 5 M point file has no data to fetch.
 #include <algorithm>
@@ -12,6 +12,7 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include "io/copc_writer.h"
 #include "io/draco.h"
 #include "io/file_io.h"
 #include "io/las.h"
@@ -173,18 +174,19 @@ void BM_LasFormat3(benchmark::State& state) {
 // Made here, never committed. kind 0: autzen_trim.las x 91 (format 3, items v2: POINT10
 // GPSTIME11 RGB12), 10,010,000 points; kind 1: las_with_several_extra_byte_bloc.laz x 15
 // (format 8 read, written as 7, items v3: POINT14 RGB14), 10,465,815 points.
-const std::vector<char>& laz_file(int kind) {
-  static std::vector<char> files[2];
-  std::vector<char>& out = files[kind];
-  if (!out.empty()) return out;
+// The scan of `kind` tiled to 10 M points (empty when the data is missing).
+const PointCloud& tiled_cloud(int kind) {
+  static PointCloud clouds[2];
+  PointCloud& c = clouds[kind];
+  if (c.size() > 0) return c;
   const std::string name = kind == 0 ? "/PDAL/test/data/las/autzen_trim.las" : "/PDAL/test/data/laz/las_with_several_extra_byte_bloc.laz";
   const std::size_t tiles = kind == 0 ? 91 : 15;
   StatusOr<std::vector<char>> in = read_file(std::string(PX_LAZ_DATA_DIR) + name);
-  if (!in.ok()) return out;
+  if (!in.ok()) return c;
   StatusOr<PointCloud> one = parse_las(in.value(), name);
-  if (!one.ok()) return out;
+  if (!one.ok()) return c;
   const PointCloud& a = one.value();
-  PointCloud c = a;
+  c = a;
   const Bounds b = bounds(a);
   const float width = std::ceil(b.extent()[0] + 1.0f);
   auto tile = [&](auto& dst, const auto& src) {
@@ -196,6 +198,15 @@ const std::vector<char>& laz_file(int kind) {
   tile(c.scan_angle, a.scan_angle), tile(c.gps_time, a.gps_time), tile(c.color16, a.color16), tile(c.color, a.color);
   for (std::size_t t = 1; t < tiles; ++t)
     for (std::size_t i = 0; i < a.size(); ++i) c.x[t * a.size() + i] += float(t) * width;
+  return c;
+}
+
+const std::vector<char>& laz_file(int kind) {
+  static std::vector<char> files[2];
+  std::vector<char>& out = files[kind];
+  if (!out.empty()) return out;
+  const PointCloud& c = tiled_cloud(kind);
+  if (c.size() == 0) return out;
   LasWriteOptions o;
   o.compress = true;
   StatusOr<std::vector<char>> laz = encode_las(c, o, "tiled.laz");
@@ -217,10 +228,48 @@ void BM_LazDecode10M(benchmark::State& state) {
   state.counters["file_bytes"] = double(bytes.size());
 }
 
+// Writing the same 10 M points (kind as above) as LAZ (encode_las, chunks of 50,000, as
+// `convert OUT.laz` does) and as COPC (encode_copc: the octree, its nodes as variable chunks,
+// as `convert OUT.copc.laz` does), into memory; file_bytes the result's size.
+void BM_LazEncode10M(benchmark::State& state) {
+  const PointCloud& c = tiled_cloud(int(state.range(0)));
+  if (c.size() == 0) { state.SkipWithError("the shared LAZ data is missing (../shared/data/laz)"); return; }
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    LasWriteOptions o;
+    o.compress = true;
+    StatusOr<std::vector<char>> laz = encode_las(c, o, "tiled.laz");
+    if (!laz.ok()) { state.SkipWithError(laz.status().message().c_str()); return; }
+    bytes = laz.value().size();
+    benchmark::DoNotOptimize(laz.value().data());
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(c.size()));
+  state.counters["file_bytes"] = double(bytes);
+}
+
+void BM_CopcEncode10M(benchmark::State& state) {
+  const PointCloud& c = tiled_cloud(int(state.range(0)));
+  if (c.size() == 0) { state.SkipWithError("the shared LAZ data is missing (../shared/data/laz)"); return; }
+  CopcWritePlan plan;
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    StatusOr<std::vector<char>> copc = encode_copc(c, {}, "tiled.copc.laz", &plan);
+    if (!copc.ok()) { state.SkipWithError(copc.status().message().c_str()); return; }
+    bytes = copc.value().size();
+    benchmark::DoNotOptimize(copc.value().data());
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(c.size()));
+  state.counters["file_bytes"] = double(bytes);
+  state.counters["nodes"] = double(plan.nodes);
+  state.counters["depth"] = double(plan.depth);
+}
+
 BENCHMARK(BM_PlyDragonAscii)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_DracoDragon)->Arg(11)->Arg(14)->Arg(16)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LasFormat3)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LazDecode10M)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_LazEncode10M)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_CopcEncode10M)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_PlyDragonBinaryXyz)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlyDragonBinaryXyzRgb)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PlySynthetic5MBinaryXyzRgb)->Unit(benchmark::kMillisecond);

@@ -347,7 +347,9 @@ TEST(CopcWrite, ADisplayReadsPartOfOurFileAndSeesTheWhole) {
   const std::string dir = temp_dir(), path = dir + "/survey.copc.laz";
   const PointCloud c = survey(200000, 3);
   CopcWritePlan plan;
-  ASSERT_TRUE(write_copc(path, c, {}, &plan).ok());
+  CopcWriteOptions fine_leaves;  // (a file of 200,000 points with the default's leaves has 9 nodes)
+  fine_leaves.leaf_points = 4096;
+  ASSERT_TRUE(write_copc(path, c, fine_leaves, &plan).ok());
   const Display d = paper_display();
   StatusOr<CopcShown> fine = read_copc_shown(read_bytes(path), path, d, FitMode::Auto, Axis::Z, 0.01);
   ASSERT_TRUE(fine.ok());
