@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include <tbb/blocked_range.h>
 #include <tbb/concurrent_vector.h>
@@ -27,6 +28,7 @@ static_assert(kCopcGridCells == 1 << kGridBits && kCopcMaxLevel == kCodeBits - k
 constexpr std::size_t kHeader14 = 375, kVlrHeader = 54, kInfoBytes = 160, kEvlrHeader = 60, kEntryBytes = 32;
 constexpr std::size_t kGpsAt = 22;           // formats 6-7: the GPS time's byte in a record
 constexpr std::size_t kSerialEntries = 1 << 16;  // a subtree this small is built on one thread
+constexpr std::size_t kPlaceBlocks = 64;         // blocks of the cloud placing its records in node order
 
 template <typename T>
 void store(char* p, T v) {
@@ -79,10 +81,11 @@ struct NodeSpan {
 };
 
 // Builds the octree over entries sorted by code: each node's points end up a contiguous range
-// of them (its sample first, then its children's, each in Morton order).
+// of them (its sample first, then its children's, each in Morton order). scratch holds as
+// many entries (a node's range of it is the node's own: subtrees run side by side).
 class Octree {
  public:
-  Octree(Entry* entries, std::uint32_t leaf_points) : e_(entries), leaf_(leaf_points) {}
+  Octree(Entry* entries, Entry* scratch, std::uint32_t leaf_points) : e_(entries), scratch_(scratch), leaf_(leaf_points) {}
 
   // The node (level, prefix) over entries [b, e), all inside its cube.
   void build(int level, std::uint64_t prefix, std::size_t b, std::size_t e) {
@@ -103,9 +106,7 @@ class Octree {
                          w = 2 * std::int64_t(compact(c >> 2)) - centre;
       return u * u + v * v + w * w;
     };
-    std::vector<Entry> rest;
-    rest.reserve(n);
-    std::size_t kept = b;
+    std::size_t kept = b, rest = b;
     for (std::size_t i = b; i < e;) {
       const std::uint64_t cell = e_[i].code >> (3 * s);
       std::size_t best = i, j = i + 1;
@@ -114,12 +115,11 @@ class Octree {
         if (const std::int64_t d = distance(e_[j].code); d < best_d) best = j, best_d = d;
       const Entry keep = e_[best];
       for (std::size_t k = i; k < j; ++k)
-        if (k != best) rest.push_back(e_[k]);
+        if (k != best) scratch_[rest++] = e_[k];
       e_[kept++] = keep;  // (kept <= i: nothing unread is overwritten)
       i = j;
     }
-    std::copy(rest.begin(), rest.end(), e_ + kept);
-    std::vector<Entry>().swap(rest);
+    std::copy(scratch_ + b, scratch_ + rest, e_ + kept);
     nodes_.push_back({level, prefix, b, kept - b});
     // The children: runs of the next 3 bits, in order.
     const int cs = 3 * (kCodeBits - level - 1);
@@ -145,6 +145,7 @@ class Octree {
 
  private:
   Entry* e_;
+  Entry* scratch_;
   std::uint32_t leaf_;
   tbb::concurrent_vector<NodeSpan> nodes_;
 };
@@ -205,8 +206,10 @@ StatusOr<Encoded> encode(const PointCloud& cloud, const CopcWriteOptions& option
   });
   tbb::parallel_sort(entries.begin(), entries.end(),
                      [](const Entry& a, const Entry& b) { return a.code != b.code ? a.code < b.code : a.index < b.index; });
-  Octree tree(entries.data(), options.leaf_points);
+  std::vector<Entry> scratch(n);
+  Octree tree(entries.data(), scratch.data(), options.leaf_points);
   tree.build(0, 0, 0, n);
+  std::vector<Entry>().swap(scratch);
   const std::vector<NodeSpan> nodes = tree.nodes();
 
   // The records in file order: node after node.
@@ -222,14 +225,29 @@ StatusOr<Encoded> encode(const PointCloud& cloud, const CopcWriteOptions& option
     plan.depth = std::max(plan.depth, nodes[i].level);
     plan.largest_node = std::max<std::uint64_t>(plan.largest_node, nodes[i].count);
   }
-  std::vector<char> ordered(n * R);
+  // Each point's node; then the records node after node, each node's in the cloud's order:
+  // the cloud in blocks, each block's points counted by node, then placed after the blocks before.
+  std::vector<std::uint32_t> node_of(n);
   tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t i) {
-    Entry* b = entries.data() + nodes[i].begin;
-    std::sort(b, b + nodes[i].count, [](const Entry& x, const Entry& y) { return x.index < y.index; });
-    for (std::size_t k = 0; k < nodes[i].count; ++k)
-      std::memcpy(ordered.data() + (first[i] + k) * R, r.records.data() + std::size_t(entries[nodes[i].begin + k].index) * R, R);
+    for (std::size_t k = 0; k < nodes[i].count; ++k) node_of[entries[nodes[i].begin + k].index] = std::uint32_t(i);
   });
   std::vector<Entry>().swap(entries);
+  const std::size_t blocks = std::min<std::size_t>(kPlaceBlocks, (n + kSerialEntries - 1) / kSerialEntries), N = nodes.size();
+  const std::size_t per_block = (n + blocks - 1) / blocks;
+  std::vector<std::uint64_t> cursor(blocks * N, 0);  // a block's points in each node, then where its next one goes
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t k) {
+    for (std::size_t i = k * per_block; i < std::min(n, (k + 1) * per_block); ++i) ++cursor[k * N + node_of[i]];
+  });
+  for (std::size_t j = 0; j < N; ++j) {
+    std::uint64_t pos = first[j];
+    for (std::size_t k = 0; k < blocks; ++k) pos += std::exchange(cursor[k * N + j], pos);
+  }
+  std::vector<char> ordered(n * R);
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t k) {
+    for (std::size_t i = k * per_block; i < std::min(n, (k + 1) * per_block); ++i)
+      std::memcpy(ordered.data() + cursor[k * N + node_of[i]]++ * R, r.records.data() + i * R, R);
+  });
+  std::vector<std::uint32_t>().swap(node_of);
   info.gps_min = info.gps_max = 0.0;
   if (cloud.gps_time.size() == n) {
     const auto [lo_t, hi_t] = std::minmax_element(cloud.gps_time.begin(), cloud.gps_time.end());
