@@ -24,7 +24,9 @@
 // node over 2^31 - 1 points or bytes (the entry's int32 fields) with a one-line error.
 //
 // Nodes are encoded in parallel (TBB). Memory: the cloud, its records twice (the cloud's
-// order and the nodes'), 16 bytes a point for the octree, then the compressed chunks.
+// order and the nodes'), 32 bytes a point while the octree is built (its sorted codes and
+// their scratch), then the compressed chunks: 1.22 GB at peak for 10 M points of format 7
+// (docs/io-lod.md "COPC out").
 #pragma once
 
 #include <cstddef>
