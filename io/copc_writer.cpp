@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <utility>
 
 #include <tbb/blocked_range.h>
@@ -160,13 +161,54 @@ std::vector<char> evlr_header(const char* user_id, std::uint16_t record_id, std:
   return h;
 }
 
+// A hierarchy entry: a node's (points > 0) or a pointer to a page (points -1, offset and
+// bytes the page's).
+struct HierarchyEntry {
+  int level = 0;
+  std::uint64_t prefix = 0;  // the key's Morton prefix (3 x level bits)
+  std::uint64_t offset = 0;
+  std::int32_t bytes = 0, points = 0;
+};
+
+void put_entry(std::vector<char>& out, const HierarchyEntry& h) {
+  put<std::int32_t>(out, h.level);
+  put<std::int32_t>(out, std::int32_t(compact(h.prefix)));
+  put<std::int32_t>(out, std::int32_t(compact(h.prefix >> 1)));
+  put<std::int32_t>(out, std::int32_t(compact(h.prefix >> 2)));
+  put<std::uint64_t>(out, h.offset);
+  put<std::int32_t>(out, h.bytes);
+  put<std::int32_t>(out, h.points);
+}
+
+// The shallowest level P (1 to depth) whose subtrees' pages and the root page (levels under P
+// and a pointer a subtree) each hold at most `most` entries; else the P whose largest page is
+// smallest.
+int choose_page_level(const std::vector<HierarchyEntry>& entries, std::uint32_t most, int depth) {
+  int best = 1;
+  std::size_t best_largest = std::numeric_limits<std::size_t>::max();
+  for (int P = 1; P <= depth; ++P) {
+    std::map<std::uint64_t, std::size_t> subtree;
+    std::size_t root = 0;
+    for (const HierarchyEntry& h : entries) {
+      if (h.level < P) ++root;
+      else ++subtree[h.prefix >> (3 * (h.level - P))];
+    }
+    std::size_t largest = root + subtree.size();
+    for (const auto& [key, n] : subtree) largest = std::max(largest, n);
+    if (largest <= most) return P;
+    if (largest < best_largest) best = P, best_largest = largest;
+  }
+  return best;
+}
+
 // A file's bytes in three parts: all before the point data, the point data, the hierarchy EVLR.
 struct Encoded {
   std::vector<char> head, points, hierarchy;
 };
 
 StatusOr<Encoded> encode(const PointCloud& cloud, const CopcWriteOptions& options, const std::string& name, CopcWritePlan& plan) {
-  if (options.leaf_points == 0) return Status::error(name + ": COPC leaf_points must be at least 1");
+  if (options.leaf_points == 0 || options.page_entries == 0)
+    return Status::error(name + ": COPC leaf_points and page_entries must be at least 1");
   if (cloud.size() > std::numeric_limits<std::uint32_t>::max())
     return Status::error(name + ": " + std::to_string(cloud.size()) + " points: the COPC writer takes at most 2^32 - 1");
   LasWriteOptions lo;
@@ -264,26 +306,51 @@ StatusOr<Encoded> encode(const PointCloud& cloud, const CopcWriteOptions& option
   e.head = las_head(r, lo, laz.value().vlr);
   e.points = std::move(laz.value().points);
 
-  // The hierarchy: one page, every node.
-  const std::uint64_t evlr = e.head.size() + e.points.size();
-  e.hierarchy = evlr_header("copc", 1000, kEntryBytes * nodes.size(), "COPC hierarchy");
+  // The hierarchy: each node's entry; one page, or pages of the subtrees at a level (their
+  // pages first, the root page last: it points to them).
+  std::vector<HierarchyEntry> entries_out(nodes.size());
   std::uint64_t offset = data_offset + 8;
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     const std::uint64_t bytes = laz.value().chunk_bytes[i];
     if (bytes > std::uint64_t(std::numeric_limits<std::int32_t>::max()))
       return Status::error(name + ": an octree node of " + std::to_string(bytes) + " bytes, more than a COPC entry holds (2^31 - 1)");
-    const std::uint64_t p = nodes[i].prefix;
-    put<std::int32_t>(e.hierarchy, nodes[i].level);
-    put<std::int32_t>(e.hierarchy, std::int32_t(compact(p)));
-    put<std::int32_t>(e.hierarchy, std::int32_t(compact(p >> 1)));
-    put<std::int32_t>(e.hierarchy, std::int32_t(compact(p >> 2)));
-    put<std::uint64_t>(e.hierarchy, offset);
-    put<std::int32_t>(e.hierarchy, std::int32_t(bytes));
-    put<std::int32_t>(e.hierarchy, std::int32_t(nodes[i].count));
+    entries_out[i] = {nodes[i].level, nodes[i].prefix, offset, std::int32_t(bytes), std::int32_t(nodes[i].count)};
     offset += bytes;
   }
-  info.root_offset = evlr + kEvlrHeader;
-  info.root_bytes = kEntryBytes * nodes.size();
+  const std::uint64_t evlr = e.head.size() + e.points.size();
+  const int page_level = nodes.size() > options.page_entries ? choose_page_level(entries_out, options.page_entries, plan.depth) : 0;
+  std::vector<char> pages;
+  std::vector<HierarchyEntry> root;
+  if (page_level == 0) {
+    root = entries_out;
+  } else {
+    // Entries are in file order (level, then Morton): a subtree's are found by its key's prefix.
+    std::vector<std::pair<std::uint64_t, std::vector<HierarchyEntry>>> subtrees;  // key prefix at page_level, entries
+    std::map<std::uint64_t, std::size_t> index_of;
+    for (const HierarchyEntry& h : entries_out) {
+      if (h.level < page_level) {
+        root.push_back(h);
+        continue;
+      }
+      const std::uint64_t key = h.prefix >> (3 * (h.level - page_level));
+      auto [it, fresh] = index_of.try_emplace(key, subtrees.size());
+      if (fresh) subtrees.push_back({key, {}});
+      subtrees[it->second].second.push_back(h);
+    }
+    for (const auto& [key, list] : subtrees) {
+      const std::uint64_t page_at = evlr + kEvlrHeader + pages.size();
+      for (const HierarchyEntry& h : list) put_entry(pages, h);
+      root.push_back({page_level, key, page_at, std::int32_t(kEntryBytes * list.size()), -1});
+    }
+    plan.pages = subtrees.size();
+  }
+  plan.pages += 1;
+  plan.page_level = page_level;
+  info.root_offset = evlr + kEvlrHeader + pages.size();
+  info.root_bytes = kEntryBytes * root.size();
+  for (const HierarchyEntry& h : root) put_entry(pages, h);
+  e.hierarchy = evlr_header("copc", 1000, pages.size(), "COPC hierarchy");
+  e.hierarchy.insert(e.hierarchy.end(), pages.begin(), pages.end());
 
   // The header's EVLR fields and the info VLR's bytes (its place: the first VLR, after the header).
   store(e.head.data() + 235, evlr);

@@ -6,9 +6,10 @@
 // 375; the caller's VLRs (a LAS input's CRS); the LASzip VLR (layered items v3, chunk size
 // variable); the point data, one LAZ chunk a node, coarse levels first (level, then the
 // key's Morton order), each node's points in the cloud's order (a scan's order: autzen_trim
-// compresses 36% smaller so than in Morton order); the chunk table; and the hierarchy, one
-// page of 32-byte entries (key level, x, y, z; offset; bytes; points) in an EVLR (user id
-// "copc", record 1000), the file's last bytes.
+// compresses 36% smaller so than in Morton order); the chunk table; and the hierarchy, pages
+// of 32-byte entries (key level, x, y, z; offset; bytes; points, -1 for a pointer to a page)
+// in an EVLR (user id "copc", record 1000), the file's last bytes: one page, or (more nodes
+// than page_entries) a page a subtree at one level, then the root page pointing to them.
 //
 // The records are the LAS writer's (io/las_writer.h, las_records), in format 6 or 7 (7 with
 // colour) whatever the cloud holds: the same columns kept and dropped, the same scale and
@@ -45,6 +46,10 @@ struct CopcWriteOptions {
   std::vector<LasVlrBytes> vlrs;      // written after the COPC info VLR, before LASzip's (las_kept_vlrs: a CRS)
   std::uint16_t global_encoding = 0;  // the header's bits as LasWriteOptions's
   std::uint32_t leaf_points = 32768;   // a node left at most this many points keeps them all (>= 1)
+  // A hierarchy of more nodes than this is written as pages: one a subtree at the shallowest
+  // level whose pages (and the root page, of the levels above it) hold at most this many
+  // entries each; else one page (>= 1).
+  std::uint32_t page_entries = 8192;
 };
 
 // What the writer chose, for the caller to tell the user.
@@ -54,6 +59,8 @@ struct CopcWritePlan {
   std::size_t nodes = 0;  // octree nodes: LAZ chunks and hierarchy entries
   int depth = 0;          // the deepest level
   std::uint64_t largest_node = 0;  // the points of the largest node
+  std::size_t pages = 0;           // hierarchy pages, the root's included
+  int page_level = 0;              // the level of the subtrees with pages of their own (0: one page)
 };
 
 // The octree's grid: cells a node's edge (the spacing is the cube's edge over this), and the

@@ -3,7 +3,8 @@
 // multiset, every column the LAS writer keeps; the octree's nodes each a sample of their
 // cube at their spacing; the laz-perf oracle reads the file as LAZ to our decoder's records;
 // read_copc_shown (source/copc_view.h) reads part of a written file at a coarse tolerance
-// and renders close to the whole; variable LAZ chunks (io/laz_writer.h encode_laz_variable);
+// and renders close to the whole; a large hierarchy in pages; variable LAZ chunks
+// (io/laz_writer.h encode_laz_variable);
 // the errors, one line with nothing written.
 #include "io/copc_writer.h"
 
@@ -270,6 +271,50 @@ TEST(CopcWrite, ASampleAtEachLevelTheSparseDeepAndTheCoincident) {
 // A second reader, npm laz-perf (tests/io/laz_perf_read.cjs, as in las_write_test.cpp), reads
 // each COPC file we write as LAZ to the records our decoder reads, in file order. Without node
 // or laz-perf@0.0.7 (tools/fetch-data.sh installs it into .cache/npm) the test fails, saying so.
+// A hierarchy of more nodes than page_entries comes in pages (a subtree's each, the root page
+// last): the same nodes, read lazily; the same chunks.
+TEST(CopcWrite, ALargeHierarchyIsWrittenInPagesReadLazily) {
+  const PointCloud c = survey(40000, 11);
+  CopcWriteOptions one, paged;
+  one.leaf_points = paged.leaf_points = 16;
+  paged.page_entries = 16;
+  CopcWritePlan p1, p2;
+  StatusOr<std::vector<char>> f1 = encode_copc(c, one, "one.copc.laz", &p1), f2 = encode_copc(c, paged, "paged.copc.laz", &p2);
+  ASSERT_TRUE(f1.ok() && f2.ok());
+  EXPECT_EQ(p1.pages, 1u);
+  EXPECT_EQ(p1.page_level, 0);
+  EXPECT_GT(p2.nodes, 4 * 16u);  // 86
+  EXPECT_GE(p2.page_level, 1);
+  EXPECT_GT(p2.pages, 2u);
+  StatusOr<CopcReader> r1 = CopcReader::open(f1.value(), "one"), r2 = CopcReader::open(f2.value(), "paged");
+  ASSERT_TRUE(r1.ok() && r2.ok()) << r2.status().message();
+  EXPECT_EQ(r2.value().pages_read(), 1u);
+  EXPECT_LE(std::size_t(r2.value().info().root_bytes / 32), paged.page_entries);
+  // A walk above the paged level reads the root page alone; down to it, a page a subtree reached.
+  const int P = p2.page_level;
+  StatusOr<std::vector<CopcNode>> top = r2.value().select([&](const CopcKey& k) { return k.level < P; });
+  ASSERT_TRUE(top.ok());
+  EXPECT_EQ(r2.value().pages_read(), 1u);
+  StatusOr<std::vector<CopcNode>> down = r2.value().select([&](const CopcKey& k) { return k.level <= P; });
+  ASSERT_TRUE(down.ok());
+  const auto at_p = std::count_if(down.value().begin(), down.value().end(), [&](const CopcNode& n) { return n.key.level == P; });
+  EXPECT_EQ(r2.value().pages_read(), 1u + std::size_t(at_p));
+  StatusOr<std::vector<CopcNode>> n1 = r1.value().nodes(), n2 = r2.value().nodes();
+  ASSERT_TRUE(n1.ok() && n2.ok()) << n2.status().message();
+  EXPECT_EQ(r2.value().pages_read(), p2.pages);
+  ASSERT_EQ(n1.value().size(), n2.value().size());
+  for (std::size_t i = 0; i < n1.value().size(); ++i) {
+    EXPECT_EQ(n1.value()[i].key, n2.value()[i].key);
+    EXPECT_EQ(n1.value()[i].offset, n2.value()[i].offset);
+    EXPECT_EQ(n1.value()[i].points, n2.value()[i].points);
+  }
+  expect_octree(r2.value(), n2.value(), paged.leaf_points);
+  // The point data is the same bytes; only the hierarchy differs.
+  EXPECT_TRUE(decoded_records(f1.value()) == decoded_records(f2.value()));
+  const std::size_t data_end = std::size_t(r1.value().info().root_offset) - 60;
+  EXPECT_TRUE(std::equal(f1.value().begin() + 500, f1.value().begin() + std::ptrdiff_t(data_end), f2.value().begin() + 500));
+}
+
 TEST(CopcWrite, TheOracleReadsOurCopcToOurRecords) {
   const std::string node_path = std::getenv("NODE_PATH") ? std::getenv("NODE_PATH") : PX_LAZ_PERF_MODULES;
   ASSERT_EQ(std::system("node --version >/dev/null 2>&1"), 0) << "node is missing: tools/install-deps.sh installs it (with npm)";
