@@ -3,13 +3,16 @@
 // .cache/npm, found through NODE_PATH). It reads the file as a COPC client does: the header, the
 // info VLR, every hierarchy page from the root page down, and each node's chunk on its own. It
 // prints one JSON line: the info VLR's cube and spacing, the pages and nodes (with points) read,
-// the points summed over the nodes, the header's count, and the sha256 of the nodes' point
+// the points summed over the nodes, the header's count, the points that lie outside their
+// node's cube (key d-x-y-z: edge = the cube's / 2^d), and the sha256 of the nodes' point
 // records taken in file order (by chunk offset), which is the sha256 of the file's records as a
 // plain LAZ reader (tests/io/laz_perf_read.cjs) sees them; or {"error": ...}. One file a process
-// (laz-perf's WASM aborts the process on a file it cannot read). Used by tests/io/copc_*_test.cpp.
+// (laz-perf's WASM aborts the process on a file it cannot read). Used by
+// tests/io/copc_write_test.cpp; by hand: NODE_PATH=.cache/npm/node_modules node
+// tests/io/copc_js_read.cjs FILE.
 'use strict';
 const crypto = require('crypto');
-const { Copc } = require('copc');
+const { Copc, Las } = require('copc');
 const { createLazPerf } = require('laz-perf');
 
 async function main() {
@@ -34,13 +37,23 @@ async function main() {
     }
     nodes.sort((a, b) => a.pointDataOffset - b.pointDataOffset);
     const hash = crypto.createHash('sha256');
-    let points = 0;
+    const [x0, y0, z0, x1] = copc.info.cube;
+    let points = 0, outside = 0;
     for (const node of nodes) {
       const records = await Copc.loadPointDataBuffer(path, copc.header, node, lazPerf);
       if (records.byteLength !== node.pointCount * copc.header.pointDataRecordLength)
         throw new Error(`node ${node.key}: ${records.byteLength} bytes decoded for ${node.pointCount} points`);
       hash.update(records);
       points += node.pointCount;
+      const [d, kx, ky, kz] = node.key.split('-').map(Number);
+      const edge = (x1 - x0) / 2 ** d, lo = [x0 + kx * edge, y0 + ky * edge, z0 + kz * edge];
+      const view = Las.View.create(records, copc.header, copc.eb, ['X', 'Y', 'Z']);
+      const get = [view.getter('X'), view.getter('Y'), view.getter('Z')];
+      for (let i = 0; i < view.pointCount; ++i)
+        for (let k = 0; k < 3; ++k) {
+          const v = get[k](i);
+          if (v < lo[k] - 1e-6 * edge || v > lo[k] + edge * (1 + 1e-6)) { ++outside; break; }
+        }
     }
     console.log(JSON.stringify({
       fmt: copc.header.pointDataRecordFormat,
@@ -51,6 +64,7 @@ async function main() {
       pages,
       nodes: nodes.length,
       points,
+      outside,
       sha256: hash.digest('hex'),
     }));
   } catch (e) {
