@@ -2,7 +2,12 @@
 // Draws `image` (rows from the top) at `origin` (window pixels from the top left) with an
 // integer or fractional `scale`: window pixel -> image texel by floor, so at scale 1 every
 // texel lands on exactly one pixel (nearest-neighbour otherwise). Outside: `outside`.
+// from_buffer 1: the image is `pixels`, a buffer texture of buffer_size.x x buffer_size.y
+// texels, rows from the top (a GL backend's EIA where it was written, Window::show_buffer).
 uniform sampler2D image;
+uniform samplerBuffer pixels;
+uniform int from_buffer;
+uniform ivec2 buffer_size;
 uniform vec2 origin;
 uniform float scale;
 uniform float window_height;
@@ -10,11 +15,11 @@ uniform vec4 outside;
 out vec4 color;
 void main() {
   vec2 from_top = vec2(gl_FragCoord.x, window_height - gl_FragCoord.y);  // pixel centres at .5
-  ivec2 size = textureSize(image, 0);
+  ivec2 size = from_buffer == 1 ? buffer_size : textureSize(image, 0);
   ivec2 t = ivec2(floor((from_top - origin) / scale));
   if (t.x < 0 || t.y < 0 || t.x >= size.x || t.y >= size.y) {
     color = outside;
   } else {
-    color = texelFetch(image, t, 0);
+    color = from_buffer == 1 ? texelFetch(pixels, t.y * size.x + t.x) : texelFetch(image, t, 0);
   }
 }

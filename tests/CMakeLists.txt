@@ -35,6 +35,14 @@ px_test(source_test source/frame_source_test.cpp source/accumulator_test.cpp sou
 target_compile_definitions(source_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
 set(PX_TEST_LIBS px_window px_source px_io)
 px_test(window_test window/live_renderer_test.cpp)
+# The window with the GL backend sharing its context (view --backend gl): needs an X server,
+# so the whole program runs under Xvfb (Mesa's llvmpipe) as one test.
+set(PX_TEST_LIBS px_window px_gl px_source px_io)
+add_executable(window_gl_test window/window_gl_test.cpp)
+target_link_libraries(window_gl_test PRIVATE px_test_support GTest::gtest_main parallax_warnings ${PX_TEST_LIBS})
+add_test(NAME window.gl_shares_the_eia
+         COMMAND xvfb-run -a -s "-screen 0 1280x1024x24" $<TARGET_FILE:window_gl_test>)
+set_tests_properties(window.gl_shares_the_eia PROPERTIES TIMEOUT 300)
 # Real data fetched by tools/fetch-data.sh (git-ignored cache).
 target_compile_definitions(render_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
 # The Draco tests also encode meshes and other bitstreams with libdraco itself; the PCD

@@ -14,5 +14,5 @@ add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.c
   COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp "-DINPUTS=${PX_COMPUTE_SHADERS}"
           -DHEADER=gl/shaders.h -DFUNCTION=compute_shader_source -P ${PROJECT_SOURCE_DIR}/shaders/embed.cmake
   DEPENDS ${PX_COMPUTE_SHADERS} ${PROJECT_SOURCE_DIR}/shaders/embed.cmake VERBATIM)
-add_library(px_gl context.cpp program.cpp resources.cpp gl_backend.cpp ${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp)
+add_library(px_gl context.cpp program.cpp resources.cpp share_group.cpp gl_backend.cpp ${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp)
 target_link_libraries(px_gl PUBLIC px_render PRIVATE PkgConfig::EPOXY TBB::tbb parallax_warnings)

@@ -120,6 +120,24 @@ StatusOr<std::shared_ptr<GlContext>> GlContext::create() {
   PX_ASSIGN_OR_RETURN(EGLDisplay dpy, open_display(ctx->info_.platform));
   ctx->display_ = dpy;
   keep_dri_drivers_loaded();
+  PX_RETURN_IF_ERROR(ctx->make(EGL_NO_CONTEXT));
+  return ctx;
+}
+
+StatusOr<std::shared_ptr<GlContext>> GlContext::create_shared(void* egl_display, void* egl_context) {
+  PX_ASSERT(egl_display && egl_context);
+  if (!epoxy_has_egl()) return Status::error("GL backend: no EGL library (libEGL.so.1) could be loaded");
+  std::shared_ptr<GlContext> ctx(new GlContext());
+  ctx->display_ = egl_display;
+  ctx->owns_display_ = false;
+  ctx->info_.platform = "shared";
+  keep_dri_drivers_loaded();
+  PX_RETURN_IF_ERROR(ctx->make(egl_context));
+  return ctx;
+}
+
+Status GlContext::make(void* share) {
+  EGLDisplay dpy = display_;
   const char* ext = eglQueryString(dpy, EGL_EXTENSIONS);
   if (!has_extension(ext, "EGL_KHR_surfaceless_context"))
     return Status::error("GL backend: the EGL display has no EGL_KHR_surfaceless_context (a context without a surface)");
@@ -135,13 +153,15 @@ StatusOr<std::shared_ptr<GlContext>> GlContext::create() {
   }
   const EGLint attribs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
                             EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_NONE};
-  EGLContext c = eglCreateContext(dpy, config, EGL_NO_CONTEXT, attribs);
+  EGLContext c = eglCreateContext(dpy, config, static_cast<EGLContext>(share), attribs);
   if (c == EGL_NO_CONTEXT)
-    return Status::error("GL backend: the driver gives no OpenGL 4.5 core context (" + egl_error() + "); OpenGL 4.5 with compute shaders is needed");
-  ctx->context_ = c;
+    return Status::error(std::string("GL backend: the driver gives no OpenGL 4.5 core context") +
+                         (share != EGL_NO_CONTEXT ? " sharing the window's" : "") + " (" + egl_error() +
+                         "); OpenGL 4.5 with compute shaders is needed");
+  context_ = c;
   if (!eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, c))
     return Status::error("GL backend: the OpenGL context cannot be made current without a surface: " + egl_error());
-  GlInfo& info = ctx->info_;
+  GlInfo& info = info_;
   const auto str = [](GLenum e) {
     const GLubyte* s = glGetString(e);
     return s ? std::string(reinterpret_cast<const char*>(s)) : std::string("unknown");
@@ -162,15 +182,17 @@ StatusOr<std::shared_ptr<GlContext>> GlContext::create() {
   info.atomic_int64 = !env_is_1("PARALLAX_GL_NO_INT64") &&
                       (env_is_1("PARALLAX_GL_INT64_FORCE") ||
                        (has_gl_extension("GL_NV_shader_atomic_int64") && has_gl_extension("GL_ARB_gpu_shader_int64")));
-  return ctx;
+  return ok_status();
 }
 
 GlContext::~GlContext() {
   if (!display_) return;
-  eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  // (a shared context's display is the window's, whose context may be current here)
+  const bool current = !context_ || eglGetCurrentContext() == context_;
+  if (current) eglMakeCurrent(display_, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   if (context_) eglDestroyContext(display_, context_);
-  eglTerminate(display_);
-  eglReleaseThread();
+  if (owns_display_) eglTerminate(display_);
+  if (current) eglReleaseThread();
 }
 
 std::string GlContext::describe() const {

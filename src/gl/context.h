@@ -16,7 +16,7 @@
 namespace px {
 
 struct GlInfo {
-  std::string platform;  // "device" (EGL_EXT_platform_device) or "surfaceless"
+  std::string platform;  // "device" (EGL_EXT_platform_device), "surfaceless", or "shared" (a window's display)
   std::string renderer;  // GL_RENDERER, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"
   std::string version;   // GL_VERSION
   int major = 0, minor = 0;
@@ -32,6 +32,14 @@ class GlContext {
   // (device|surfaceless) allows only that platform, and PARALLAX_GL_NO_INT64=1 makes the
   // splat take the 32-bit path even where 64-bit atomics exist (both for tests).
   static StatusOr<std::shared_ptr<GlContext>> create();
+  // A context on the EGL display of another one (a window's: gl/share_group.h), sharing its
+  // objects (buffers, textures, syncs), current on the calling thread without a surface; or
+  // one line saying what the display lacks. The display is the other context's: it stays
+  // initialised when this context goes. PARALLAX_GL_NO_INT64 and PARALLAX_GL_INT64_FORCE as for
+  // create(); info().platform is "shared".
+  static StatusOr<std::shared_ptr<GlContext>> create_shared(void* egl_display, void* egl_context);
+  // Released from the thread it is current on when destroyed there (a shared context is
+  // destroyed on its renderer's thread; another thread's current context is left alone).
   ~GlContext();
   GlContext(const GlContext&) = delete;
   GlContext& operator=(const GlContext&) = delete;
@@ -42,8 +50,12 @@ class GlContext {
 
  private:
   GlContext() = default;
+  // The 4.5 core context on display_ (initialised), sharing share's objects (or none), made
+  // current; then info_ filled in.
+  Status make(void* share);
   void* display_ = nullptr;  // EGLDisplay
   void* context_ = nullptr;  // EGLContext
+  bool owns_display_ = true;  // terminated with the context (not another context's display)
   GlInfo info_;
 };
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cstdint>
 #include <cstdlib>
 #include <initializer_list>
@@ -58,7 +59,7 @@ struct ViewInfo {
 
 class GlBackend final : public FrameBackend {
  public:
-  explicit GlBackend(std::shared_ptr<GlContext> ctx) : ctx_(std::move(ctx)) {}
+  GlBackend(std::shared_ptr<GlContext> ctx, std::shared_ptr<GlShareGroup> share) : ctx_(std::move(ctx)), share_(std::move(share)) {}
 
   Status init() {
     int64_ = ctx_->info().atomic_int64;
@@ -124,6 +125,7 @@ class GlBackend final : public FrameBackend {
 
   const char* name() const override { return "gl"; }
   std::uint64_t uploaded_point_bytes() const { return uploaded_bytes_; }
+  GlReadBacks read_backs() const { return {read_calls_.load(), read_bytes_.load()}; }
   bool supports(const RenderSettings&) const override { return true; }  // (every method, either quality)
 
   std::size_t render_mvr(const FrameJob& job) override {
@@ -172,7 +174,7 @@ class GlBackend final : public FrameBackend {
         resolve_batch(s, Lx, Ly, last - first);
         if (to_eia) interleave_batch(d, last - first);
         if (sink) {
-          views_.read(readback_.data(), (last - first) * view_px * 4);
+          read_back(views_, readback_.data(), (last - first) * view_px * 4);
           for (std::size_t i = first; i < last; ++i)
             (*sink)(views[i], std::span<const Rgba8>(readback_.data() + (i - first) * view_px, view_px));
         }
@@ -362,7 +364,7 @@ class GlBackend final : public FrameBackend {
         resolve_warped_batch(area, g, S, Lx, Ly, n, next);
         if (to_eia) interleave_batch(d, n);
         if (sink) {
-          views_.read(readback_.data(), n * view_px * 4);
+          read_back(views_, readback_.data(), n * view_px * 4);
           for (std::size_t i = 0; i < n; ++i)
             (*sink)(batch_views_[first + i], std::span<const Rgba8>(readback_.data() + i * view_px, view_px));
         }
@@ -377,7 +379,7 @@ class GlBackend final : public FrameBackend {
     gpu_finish();  // the frame's time is the GPU's work, not its submission
     clock_.finish(stages);
     std::uint32_t counts[5];
-    stats_buf_.read(counts, sizeof(counts));
+    read_back(stats_buf_, counts, sizeof(counts));
     st.holes = HoleStats{counts[0], counts[1], counts[2], counts[3], counts[4]};
     if (job.keep) {
       prev_ = next;
@@ -533,12 +535,19 @@ class GlBackend final : public FrameBackend {
     PX_ASSERT(have_prev_);
     depth.resize(std::size_t(d.view_count()) * std::size_t(d.lenses_x()) * d.lenses_y());
     PX_ASSERT(depth.size() * 4 <= depth_[prev_].capacity());
-    depth_[prev_].read(depth.data(), depth.size() * 4);
+    read_back(depth_[prev_], depth.data(), depth.size() * 4);
   }
 
   void read_eia(Image<Rgba8>& eia) override {
-    PX_ASSERT(eia.data.size() * 4 <= eia_.capacity());
-    eia_.read(eia.data.data(), eia.data.size() * 4);
+    PX_ASSERT(eia.data.size() * 4 <= eia_buffer().capacity());
+    read_back(eia_buffer(), eia.data.data(), eia.data.size() * 4);
+  }
+
+  // The EIA's buffer, left where it is for the share group's window (the frame renderer's
+  // last frame has finished on the GPU: each ends with glFinish).
+  std::shared_ptr<const DeviceEia> shared_eia() const override {
+    if (!slot_) return nullptr;
+    return std::shared_ptr<const DeviceEia>(slot_, &slot_->eia);
   }
 
   // The interleave alone (gl_interleave): every view uploaded in batches and interleaved.
@@ -571,15 +580,34 @@ class GlBackend final : public FrameBackend {
     return 0;
   }
 
+  // The EIA's buffer: the share group's this frame took, or the backend's own.
+  GlBuffer& eia_buffer() { return slot_ ? slot_->buffer : eia_; }
+  const GlBuffer& eia_buffer() const { return slot_ ? slot_->buffer : eia_; }
+
   void prepare_eia(const Display& d, Rgba8 background) {
     const std::size_t px = std::size_t(d.panel_px_x) * d.panel_px_y;
+    if (share_) {  // a buffer no handle holds: the frames the window may still draw stay as they are
+      slot_.reset();
+      slot_ = share_->take_eia();
+    }
+    Rgba8& cleared = slot_ ? slot_->background : eia_background_;
+    std::size_t& cleared_px = slot_ ? slot_->px : eia_px_;
     // The margin under no whole lens is never written by a view: cleared when the buffer is
     // made or the background changes, not every frame.
-    if (eia_.reserve(px * 4) || eia_background_ != background || eia_px_ != px) {
-      eia_.fill(background, px * 4);
-      eia_background_ = background;
-      eia_px_ = px;
+    if (eia_buffer().reserve(px * 4) || cleared != background || cleared_px != px) {
+      eia_buffer().fill(background, px * 4);
+      cleared = background;
+      cleared_px = px;
     }
+    if (slot_) slot_->eia = {eia_buffer().id(), d.panel_px_x, d.panel_px_y};
+  }
+
+  // bytes of b into out, counted (GlReadBacks: the backend's, and its share group's).
+  void read_back(const GlBuffer& b, void* out, std::size_t bytes) const {
+    b.read(out, bytes);
+    read_calls_.fetch_add(1, std::memory_order_relaxed);
+    read_bytes_.fetch_add(bytes, std::memory_order_relaxed);
+    if (share_) share_->count_read_back(bytes);
   }
 
   // Each camera's points (the level of detail's choice and culling run on the host, as for
@@ -818,7 +846,7 @@ class GlBackend final : public FrameBackend {
     ids_buf_.upload(ids_);
     views_.bind(kViews);
     ids_buf_.bind(kIds);
-    eia_.bind(kEia);
+    eia_buffer().bind(kEia);
     interleave_.use();
     interleave_.set("u_view", d.lenses_x(), d.lenses_y());
     interleave_.set("u_lens", d.lens_px_x, d.lens_px_y);
@@ -827,6 +855,10 @@ class GlBackend final : public FrameBackend {
   }
 
   std::shared_ptr<GlContext> ctx_;
+  // A window's (view): the EIA goes into its buffers (slot_: this frame's), which outlive the backend.
+  std::shared_ptr<GlShareGroup> share_;
+  std::shared_ptr<GlShareGroup::EiaSlot> slot_;
+  mutable std::atomic<std::uint64_t> read_calls_{0}, read_bytes_{0};  // read_backs(), read from other threads
   GpuStageClock clock_;
   bool int64_ = false;
   std::size_t batch_bytes_ = kBatchBytes, max_block_ = kBatchBytes;
@@ -903,8 +935,8 @@ class GlBackend final : public FrameBackend {
 }  // namespace
 
 StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample,
-                                                        Method method) {
-  auto b = std::make_unique<GlBackend>(std::move(ctx));
+                                                        Method method, std::shared_ptr<GlShareGroup> share) {
+  auto b = std::make_unique<GlBackend>(std::move(ctx), std::move(share));
   PX_RETURN_IF_ERROR(b->init());
   PX_RETURN_IF_ERROR(b->fits(d, supersample, method));
   return std::unique_ptr<FrameBackend>(std::move(b));
@@ -915,8 +947,13 @@ std::uint64_t gl_point_bytes_uploaded(const FrameBackend& backend) {
   return static_cast<const GlBackend&>(backend).uploaded_point_bytes();
 }
 
+GlReadBacks gl_read_backs(const FrameBackend& backend) {
+  PX_ASSERT(std::string_view(backend.name()) == "gl");
+  return static_cast<const GlBackend&>(backend).read_backs();
+}
+
 StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views, Rgba8 background) {
-  GlBackend b(std::move(ctx));
+  GlBackend b(std::move(ctx), nullptr);
   PX_RETURN_IF_ERROR(b.init());
   PX_RETURN_IF_ERROR(b.fits(d, 1, Method::Mvr));
   return b.interleave_all(d, views, background);

@@ -20,6 +20,7 @@
 #include "core/status.h"
 #include "display/display.h"
 #include "gl/context.h"
+#include "gl/share_group.h"
 #include "interleave/interleave.h"
 #include "render/frame_backend.h"
 
@@ -32,15 +33,21 @@ namespace px {
 // per array: 33.5 million points on llvmpipe's 128 MiB) is not split yet: rendering it throws
 // std::length_error (one line through main's handler). method: a warping method also needs its
 // four references (with the largest guard band) and every view's depth (kept for the next
-// frame's hole filling) within that block.
+// frame's hole filling) within that block. share: a window's (ctx made by share->make_context()):
+// each frame's EIA goes into a buffer of the group's, which shared_eia() hands to the window.
 StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample,
-                                                        Method method = Method::Mvr);
+                                                        Method method = Method::Mvr, std::shared_ptr<GlShareGroup> share = nullptr);
 
 // The bytes of point data `backend` (made by make_gl_backend) has written to the GPU since it
 // was made: a level of detail's levels once, other points when their version or pose is new
 // (FrameJob::points_version). For the test that a still cloud's frames upload none after the
 // first.
 std::uint64_t gl_point_bytes_uploaded(const FrameBackend& backend);
+
+// What `backend` (made by make_gl_backend) has read back from the GPU since it was made: the
+// EIA (FrameRenderer::eia()), views handed to a sink, every view's depth, the warping methods'
+// 20 bytes of hole counts a frame. Safe to call from another thread while it renders.
+GlReadBacks gl_read_backs(const FrameBackend& backend);
 
 // The interleave stage alone: every view of `views` (the whole grid) under its lenses on the
 // GPU, the margin `background`, read back (the same shader render_mvr runs; for its test).

@@ -64,6 +64,16 @@ struct FrameJob {
   PointPose pose;
 };
 
+// An EIA a backend left on its device for a consumer that shares the device's objects: with
+// the GL backend, a window whose context shares the backend's (gl/context.h GlShareGroup;
+// parallax view). buffer names a GL buffer object of width x height RGBA8 pixels (Rgba8's
+// bytes, R first), rows from the top, whose frame the device has finished. The backend writes
+// no later frame into it while a copy of the handle lives.
+struct DeviceEia {
+  unsigned buffer = 0;
+  int width = 0, height = 0;
+};
+
 class FrameBackend {
  public:
   virtual ~FrameBackend() = default;
@@ -84,6 +94,10 @@ class FrameBackend {
   virtual void read_view_depths(const Display& d, std::vector<float>& depth) = 0;
   // The EIA of the last render with to_eia, read back into eia (panel-sized).
   virtual void read_eia(Image<Rgba8>& eia) = 0;
+  // The EIA of the last render with to_eia where it stays, for a consumer that shares the
+  // device's objects (nothing read back), or null when this backend cannot share it (made
+  // without a share group).
+  virtual std::shared_ptr<const DeviceEia> shared_eia() const { return nullptr; }
 };
 
 // Makes the backend a frame renderer of settings renders on (null: the CPU), or says in one

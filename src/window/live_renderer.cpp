@@ -21,9 +21,9 @@ PointPose point_pose(const ViewPose& pose, const std::array<double, 3>& c) {
 }
 
 LiveRenderer::LiveRenderer(FrameSource& source, const Display& d, const PlacerSettings& placer, const RenderSettings& settings,
-                           std::size_t max_frames, BackendFactory backend)
+                           std::size_t max_frames, BackendFactory backend, bool host_eia)
     : source_(source), display_(d), placer_(placer), max_frames_(max_frames), backend_(std::move(backend)), settings_(settings),
-      color_mode_(source.color_policy().mode) {
+      color_mode_(source.color_policy().mode), host_eia_(host_eia) {
   thread_ = std::thread([this] { run(); });
 }
 
@@ -38,6 +38,8 @@ void LiveRenderer::set_pose(const ViewPose& pose) {
   std::lock_guard lock(mutex_);
   pose_ = pose;
 }
+
+void LiveRenderer::set_host_eia(bool host) { host_eia_ = host; }
 
 void LiveRenderer::set_settings(const RenderSettings& settings) {
   std::lock_guard lock(mutex_);
@@ -81,6 +83,7 @@ Status LiveRenderer::error() const {
 void LiveRenderer::run() {
   auto placer = std::make_unique<FramePlacer>(source_, display_, placer_);
   std::unique_ptr<FrameRenderer> renderer;
+  const FrameBackend* backend = nullptr;  // renderer's (null: the CPU)
   std::size_t serial = 0, used_settings = SIZE_MAX, used_color = 0;
   ColorPolicy good_color = source_.color_policy();
   std::array<double, 3> centre{0, 0, 0};  // the still cloud's bounding-box centre, which the pose turns about
@@ -110,7 +113,7 @@ void LiveRenderer::run() {
     }
     if (!renderer || settings_serial != used_settings) {  // (the source's colours reloaded too)
       renderer.reset();  // (its device buffers go before the next backend's are made)
-      std::unique_ptr<FrameBackend> backend;
+      std::unique_ptr<FrameBackend> made_backend;
       if (backend_) {
         StatusOr<std::unique_ptr<FrameBackend>> made = backend_(settings);
         if (!made.ok()) {
@@ -118,9 +121,10 @@ void LiveRenderer::run() {
           error_ = made.status();
           break;
         }
-        backend = std::move(made).value();
+        made_backend = std::move(made).value();
       }
-      renderer = std::make_unique<FrameRenderer>(display_, settings, false, std::move(backend));
+      backend = made_backend.get();
+      renderer = std::make_unique<FrameRenderer>(display_, settings, false, std::move(made_backend));
       used_settings = settings_serial;
       fresh = true;
     }
@@ -147,9 +151,12 @@ void LiveRenderer::run() {
       for (int k = 0; k < 3; ++k) centre[std::size_t(k)] = 0.5 * (double(b.min[std::size_t(k)]) + b.max[std::size_t(k)]);
     }
     // The pose moves the camera: a still cloud keeps its level of detail.
+    frame.device_eia.reset();  // (a frame before newest_'s: its buffer free for the backend)
     const FrameReport& r = renderer->render(*pf.cloud, changed, &pf.stages, point_pose(pose, centre));
     frame.serial = ++serial;
-    frame.eia = renderer->eia();
+    if (backend && !host_eia_) frame.device_eia = backend->shared_eia();
+    if (frame.device_eia) frame.eia = Image<Rgba8>();  // nothing read back
+    else frame.eia = renderer->eia();
     frame.references.clear();
     for (const ReferenceView& ref : renderer->references()) {
       Image<Rgba8> img(ref.image.length, ref.image.lines);

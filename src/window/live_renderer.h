@@ -44,7 +44,11 @@ PointPose point_pose(const ViewPose& pose, const std::array<double, 3>& centre);
 // A finished frame, as the window takes it.
 struct LiveFrame {
   std::size_t serial = 0;     // frames finished so far (1 for the first)
-  Image<Rgba8> eia;
+  Image<Rgba8> eia;           // empty when device_eia is set
+  // The EIA where the backend left it, for a window sharing its objects (Window::show_buffer):
+  // when the window needs no pixels on the host (set_host_eia) and the backend shares it
+  // (FrameBackend::shared_eia); the backend renders no later frame into it while this lives.
+  std::shared_ptr<const DeviceEia> device_eia;
   std::vector<Image<Rgba8>> references;  // the warping methods' (colour), Corner order
   FrameReport report;
   double frame_ms = 0;        // source, pose and render
@@ -57,18 +61,25 @@ class LiveRenderer {
   // (empty: the CPU), called on the renderer's own thread (a GL backend's context is made
   // current there; an error stops the renderer); the EIA of each frame is read back from it.
   // placer: how the frames are placed (fit, --radii auto's deferral), as for render and bench.
+  // host_eia: whether each frame's EIA is read back into LiveFrame::eia where the backend
+  // could hand it over on its device instead (set_host_eia changes it).
   // A still cloud's level of detail is built once, as render builds it, whatever the pose:
   // the pose moves the camera (PointPose), not the points.
   LiveRenderer(FrameSource& source, const Display& d, const PlacerSettings& placer, const RenderSettings& settings,
-               std::size_t max_frames = 0, BackendFactory backend = {});
+               std::size_t max_frames = 0, BackendFactory backend = {}, bool host_eia = true);
   LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings, std::size_t max_frames = 0,
-               BackendFactory backend = {})
-      : LiveRenderer(source, d, PlacerSettings{fit, std::nullopt, std::nullopt, std::nullopt}, settings, max_frames, std::move(backend)) {}
+               BackendFactory backend = {}, bool host_eia = true)
+      : LiveRenderer(source, d, PlacerSettings{fit, std::nullopt, std::nullopt, std::nullopt}, settings, max_frames, std::move(backend),
+                     host_eia) {}
   ~LiveRenderer();  // stops the thread
   LiveRenderer(const LiveRenderer&) = delete;
   LiveRenderer& operator=(const LiveRenderer&) = delete;
 
   void set_pose(const ViewPose& pose);
+  // Frames from the next on: the EIA's pixels read back to the host (what the window shows
+  // needs them: one view, the simulated viewer), or, where the backend shares it, left on the
+  // device (LiveFrame::device_eia; the CPU's are on the host whatever this says).
+  void set_host_eia(bool host);
   // A new method or level-of-detail tolerance: a new stream from the next frame.
   void set_settings(const RenderSettings& settings);
   RenderSettings settings() const;
@@ -102,7 +113,7 @@ class LiveRenderer {
   std::string notice_;
   LiveFrame newest_;
   Status error_ = ok_status();
-  std::atomic<bool> stop_{false}, finished_{false};
+  std::atomic<bool> stop_{false}, finished_{false}, host_eia_{true};
   std::thread thread_;
 };
 

@@ -1,11 +1,15 @@
 #include "window/window.h"
 
+#include <epoxy/egl.h>
 #include <epoxy/gl.h>
 
 #include <GLFW/glfw3.h>
+#define GLFW_EXPOSE_NATIVE_EGL
+#include <GLFW/glfw3native.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <string>
 
 #include "window/shaders.h"
@@ -43,7 +47,14 @@ StatusOr<GLuint> compile(const char* name, GLenum type) {
 struct Window::Impl {
   GLFWwindow* window = nullptr;
   GLuint program = 0, texture = 0, vao = 0;
+  GLuint buffer_texture = 0;  // show_buffer's view of a shared buffer (texture unit 1)
+  GLint max_buffer_texels = 0;
   int tex_w = 0, tex_h = 0;
+  bool egl = false;           // made through EGL (share_gl)
+  std::string egl_unavailable;
+  // image_w x image_h at the largest whole scale that fits the framebuffer, centred; from
+  // the texture, or from the buffer texture.
+  void draw(int image_w, int image_h, bool from_buffer);
   double last_x = 0, last_y = 0;
   int monitor_w = 0, monitor_h = 0;
 };
@@ -56,6 +67,7 @@ Window::~Window() {
     if (impl_->program) glDeleteProgram(impl_->program);
     if (impl_->texture) glDeleteTextures(1, &impl_->texture);
     if (impl_->vao) glDeleteVertexArrays(1, &impl_->vao);
+    if (impl_->buffer_texture) glDeleteTextures(1, &impl_->buffer_texture);
     glfwDestroyWindow(impl_->window);
   }
   // No glfwTerminate(): it unloads the GL driver (Mesa's is dlopen()ed), and what the driver
@@ -82,8 +94,6 @@ StatusOr<std::unique_ptr<Window>> Window::open(const WindowOptions& o) {
     m.monitor_w = mode->width;
     m.monitor_h = mode->height;
   }
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
   glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
   glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
   int width = o.width, height = o.height;
@@ -92,7 +102,23 @@ StatusOr<std::unique_ptr<Window>> Window::open(const WindowOptions& o) {
     width = mode->width;
     height = mode->height;
   }
-  m.window = glfwCreateWindow(width, height, o.title.c_str(), monitor, nullptr);
+  if (o.share_gl) {  // through EGL, 4.5 core: a GL backend's context shares its objects
+    glfwWindowHint(GLFW_CONTEXT_CREATION_API, GLFW_EGL_CONTEXT_API);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 4);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 5);
+    m.window = glfwCreateWindow(width, height, o.title.c_str(), monitor, nullptr);
+    if (m.window) {
+      m.egl = glfwGetEGLContext(m.window) != EGL_NO_CONTEXT;
+    } else {
+      m.egl_unavailable = "no OpenGL 4.5 core window through EGL: " + g_glfw_error;
+    }
+  }
+  if (!m.window) {
+    glfwWindowHint(GLFW_CONTEXT_CREATION_API, GLFW_NATIVE_CONTEXT_API);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+    glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+    m.window = glfwCreateWindow(width, height, o.title.c_str(), monitor, nullptr);
+  }
   if (!m.window) return Status::error("cannot open a window with OpenGL 3.3 core: " + g_glfw_error);
   glfwMakeContextCurrent(m.window);
   glfwSwapInterval(1);
@@ -133,6 +159,11 @@ StatusOr<std::unique_ptr<Window>> Window::open(const WindowOptions& o) {
   glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
   glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
   glPixelStorei(GL_PACK_ALIGNMENT, 4);
+  glGenTextures(1, &m.buffer_texture);
+  glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &m.max_buffer_texels);
+  glUseProgram(m.program);
+  glUniform1i(glGetUniformLocation(m.program, "image"), 0);
+  glUniform1i(glGetUniformLocation(m.program, "pixels"), 1);
   return w;
 }
 
@@ -152,33 +183,65 @@ std::pair<int, int> Window::framebuffer_size() const {
 
 std::pair<int, int> Window::monitor_size() const { return {impl_->monitor_w, impl_->monitor_h}; }
 
+void* Window::egl_display() const { return impl_->egl ? glfwGetEGLDisplay() : nullptr; }
+void* Window::egl_context() const { return impl_->egl ? glfwGetEGLContext(impl_->window) : nullptr; }
+const std::string& Window::egl_unavailable() const { return impl_->egl_unavailable; }
+
 void Window::show(const Image<Rgba8>& image, bool upload) {
   Impl& m = *impl_;
-  const auto [fw, fh] = framebuffer_size();
-  glViewport(0, 0, fw, fh);
-  glClearColor(0.1f, 0.1f, 0.1f, 1.0f);
-  glClear(GL_COLOR_BUFFER_BIT);
-  if (fw <= 0 || fh <= 0 || image.width <= 0 || image.height <= 0) return;  // minimised, or nothing yet
   glBindTexture(GL_TEXTURE_2D, m.texture);
-  if (upload || m.tex_w != image.width || m.tex_h != image.height) {
+  if (image.width > 0 && image.height > 0 && (upload || m.tex_w != image.width || m.tex_h != image.height)) {
     // Rgba8 is R in the lowest byte: RGBA bytes in memory on this little-endian machine.
     glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, image.width, image.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, image.data.data());
     m.tex_w = image.width;
     m.tex_h = image.height;
   }
-  const double fit = std::min(double(fw) / image.width, double(fh) / image.height);
+  m.draw(image.width, image.height, false);
+}
+
+void Window::show_buffer(unsigned buffer, int width, int height) {
+  Impl& m = *impl_;
+  const bool direct = std::int64_t(width) * height <= m.max_buffer_texels;
+  if (width > 0 && height > 0) {
+    if (direct) {
+      glActiveTexture(GL_TEXTURE1);
+      glBindTexture(GL_TEXTURE_BUFFER, m.buffer_texture);
+      glTexBuffer(GL_TEXTURE_BUFFER, GL_RGBA8, buffer);  // (the buffer's current storage, every frame)
+      glActiveTexture(GL_TEXTURE0);
+    } else {  // the plain way: a copy into the texture, buffer to texture on the GPU
+      glBindTexture(GL_TEXTURE_2D, m.texture);
+      glBindBuffer(GL_PIXEL_UNPACK_BUFFER, buffer);
+      glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA8, width, height, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+      glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+      m.tex_w = width;
+      m.tex_h = height;
+    }
+  }
+  m.draw(width, height, direct);
+}
+
+void Window::Impl::draw(int image_w, int image_h, bool from_buffer) {
+  int fw = 0, fh = 0;
+  glfwGetFramebufferSize(window, &fw, &fh);
+  glViewport(0, 0, fw, fh);
+  glClearColor(0.1f, 0.1f, 0.1f, 1.0f);
+  glClear(GL_COLOR_BUFFER_BIT);
+  if (fw <= 0 || fh <= 0 || image_w <= 0 || image_h <= 0) return;  // minimised, or nothing yet
+  const double fit = std::min(double(fw) / image_w, double(fh) / image_h);
   const double scale = fit >= 1.0 ? std::floor(fit) : fit;
-  const double ox = std::floor((fw - image.width * scale) / 2), oy = std::floor((fh - image.height * scale) / 2);
-  glUseProgram(m.program);
-  glUniform1i(glGetUniformLocation(m.program, "image"), 0);
-  glUniform2f(glGetUniformLocation(m.program, "origin"), float(ox), float(oy));
-  glUniform1f(glGetUniformLocation(m.program, "scale"), float(scale));
-  glUniform1f(glGetUniformLocation(m.program, "window_height"), float(fh));
-  glUniform4f(glGetUniformLocation(m.program, "outside"), 0.1f, 0.1f, 0.1f, 1.0f);
+  const double ox = std::floor((fw - image_w * scale) / 2), oy = std::floor((fh - image_h * scale) / 2);
+  glUseProgram(program);
+  glUniform1i(glGetUniformLocation(program, "from_buffer"), from_buffer ? 1 : 0);
+  glUniform2i(glGetUniformLocation(program, "buffer_size"), image_w, image_h);
+  glUniform2f(glGetUniformLocation(program, "origin"), float(ox), float(oy));
+  glUniform1f(glGetUniformLocation(program, "scale"), float(scale));
+  glUniform1f(glGetUniformLocation(program, "window_height"), float(fh));
+  glUniform4f(glGetUniformLocation(program, "outside"), 0.1f, 0.1f, 0.1f, 1.0f);
   glActiveTexture(GL_TEXTURE0);
-  glBindVertexArray(m.vao);
+  glBindTexture(GL_TEXTURE_2D, texture);
+  glBindVertexArray(vao);
   glDrawArrays(GL_TRIANGLES, 0, 3);
-  glFinish();
+  glFinish();  // (show_buffer's contract: the buffer is read before it returns)
 }
 
 void Window::swap() { glfwSwapBuffers(impl_->window); }

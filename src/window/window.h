@@ -1,6 +1,8 @@
 // A window that shows images (GLFW, OpenGL 3.3 core through libepoxy): the EIA pixel for
-// pixel when the window is its size, scaled otherwise. Input arrives through the callbacks
-// during poll(). One per process, used from the thread that opened it.
+// pixel when the window is its size, scaled otherwise, from host memory or straight from a GL
+// buffer that a context sharing the window's wrote (show_buffer: the GL backend's EIA, nothing
+// read back). Input arrives through the callbacks during poll(). One per process, used from
+// the thread that opened it.
 #pragma once
 
 #include <functional>
@@ -19,6 +21,10 @@ struct WindowOptions {
   std::string title = "parallax";
   int monitor = 0;                 // which monitor (glfwGetMonitors order) for full-screen
   bool fullscreen = false;         // full-screen at the monitor's current video mode
+  // The context made through EGL with OpenGL 4.5 core (GLFW_EGL_CONTEXT_API), so that a GL
+  // backend's context can share its objects (egl_context()); where the driver gives none,
+  // the plain 3.3 context, and egl_context() is null.
+  bool share_gl = false;
 };
 
 class Window {
@@ -39,6 +45,12 @@ class Window {
   // shrunk to fit when it is larger than the window (nearest texel). upload: image changed
   // since the last call.
   void show(const Image<Rgba8>& image, bool upload);
+  // The same for a width x height image in buffer object `buffer` (RGBA8, rows from the top)
+  // of a context that shares the window's (egl_context()), finished there: drawn from the
+  // buffer itself (a buffer texture), or copied into the window's texture on the GPU where it
+  // exceeds GL_MAX_TEXTURE_BUFFER_SIZE. Nothing comes to the host. The draw has finished when
+  // it returns, so the buffer may then be written again.
+  void show_buffer(unsigned buffer, int width, int height);
   // What show() drew (before swap()), rows from the top.
   Image<Rgba8> read_pixels() const;
   // Puts what show() drew on screen.
@@ -46,6 +58,11 @@ class Window {
   std::pair<int, int> framebuffer_size() const;
   // The monitor's size in pixels (full-screen) or the window's.
   std::pair<int, int> monitor_size() const;
+  // The EGLDisplay and EGLContext of a share_gl window made through EGL (for GlShareGroup);
+  // null otherwise, and "why" says why not (empty when share_gl was not asked).
+  void* egl_display() const;
+  void* egl_context() const;
+  const std::string& egl_unavailable() const;
 
   std::function<void(int key, int mods)> on_key;
   std::function<void(double dx, double dy, int button)> on_drag;  // button 0 left, 1 right

@@ -13,12 +13,15 @@ std::shared_ptr<GlContext>& gl_context() {
 }
 }  // namespace
 
-BackendFactory backend_factory(Backend b, const Display& d, GlContextUse use) {
+BackendFactory backend_factory(Backend b, const Display& d, GlContextUse use, std::shared_ptr<GlShareGroup> share) {
   if (b == Backend::Cpu) return [](const RenderSettings&) { return StatusOr<std::unique_ptr<FrameBackend>>(std::unique_ptr<FrameBackend>()); };
-  return [d, use](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
+  return [d, use, share](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
     if (s.method == Method::Prr) return Status::error("--backend gl --method prr: prr runs on the cpu backend only");
     std::shared_ptr<GlContext> ctx;
-    if (use == GlContextUse::kPerBackend) {
+    if (share) {
+      PX_ASSERT(use == GlContextUse::kPerBackend);
+      PX_ASSIGN_OR_RETURN(ctx, share->make_context());
+    } else if (use == GlContextUse::kPerBackend) {
       PX_ASSIGN_OR_RETURN(ctx, GlContext::create());
     } else {
       std::shared_ptr<GlContext>& shared = gl_context();
@@ -27,7 +30,7 @@ BackendFactory backend_factory(Backend b, const Display& d, GlContextUse use) {
       }
       ctx = shared;
     }
-    StatusOr<std::unique_ptr<FrameBackend>> made = make_gl_backend(std::move(ctx), d, s.supersample, s.method);
+    StatusOr<std::unique_ptr<FrameBackend>> made = make_gl_backend(std::move(ctx), d, s.supersample, s.method, share);
     if (!made.ok())  // the backend's words (a buffer the driver cannot hold); the options that sized it
       return Status::error("--backend gl --supersample " + std::to_string(s.supersample) + ": " + made.status().message());
     return made;

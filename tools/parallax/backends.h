@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "display/display.h"
+#include "gl/share_group.h"
 #include "options.h"
 #include "render/frame_backend.h"
 
@@ -23,7 +24,10 @@ enum class GlContextUse {
 // CPU never touches GL); for gl, a backend of the settings' method and supersample with its
 // shaders compiled, or one line saying what is missing, or that the display's buffers exceed
 // the driver's limits (naming the options that sized them).
-BackendFactory backend_factory(Backend b, const Display& d, GlContextUse use = GlContextUse::kProcess);
+// share: a window's (view; with kPerBackend): each gl backend's context shares the window's
+// objects and its EIA stays in a buffer of the group's for the window to draw.
+BackendFactory backend_factory(Backend b, const Display& d, GlContextUse use = GlContextUse::kProcess,
+                               std::shared_ptr<GlShareGroup> share = nullptr);
 
 // {"name": "cpu"}, or for gl also the renderer, version, EGL platform, whether the splat
 // uses 64-bit atomics and how its stages are timed ("stage_clock"): report.json, bench's JSON

@@ -56,6 +56,7 @@ int run_view(const ViewArgs& args) {
   while (wo.width > 1600 || wo.height > 1000) wo.width /= 2, wo.height /= 2;
   wo.fullscreen = args.fullscreen;
   wo.monitor = args.monitor;
+  wo.share_gl = backend_kind == Backend::Gl;
   StatusOr<std::unique_ptr<Window>> opened = Window::open(wo);
   if (!opened.ok())  // the window's words; a monitor it does not have is --monitor's
     return fail((args.fullscreen && opened.status().message().starts_with("monitor ") ? "--" : "") + opened.status().message());
@@ -64,14 +65,20 @@ int run_view(const ViewArgs& args) {
   if (args.fullscreen && (mw != d.panel_px_x || mh != d.panel_px_y))
     std::fprintf(stderr, "parallax view: monitor %d is %dx%d but the EIA is %dx%d: shown scaled, not pixel for pixel\n", args.monitor,
                  mw, mh, d.panel_px_x, d.panel_px_y);
-  // The GL backend renders on the renderer's thread, in a context of its own made there.
-  // Each frame's EIA is read back for the window.
-  BackendFactory backend = backend_factory(backend_kind, d, GlContextUse::kPerBackend);
+  // The GL backend renders on the renderer's thread, in a context of its own made there that
+  // shares the window's objects (a window made through EGL): the window draws each frame's
+  // EIA from the buffer the backend wrote, and reads back only the pixels a mode needs on the
+  // host (one view, the simulated viewer). Where the window has no EGL context, the backend's
+  // is headless and each EIA is read back for the window.
+  std::shared_ptr<GlShareGroup> share;  // (after the window, before the renderer: it goes in between)
+  if (window->egl_context()) share = std::make_shared<GlShareGroup>(window->egl_display(), window->egl_context());
+  BackendFactory backend = backend_factory(backend_kind, d, GlContextUse::kPerBackend, share);
+  const auto host_pixels = [](Mode m) { return m == Mode::View || m == Mode::Viewer; };
   const auto no_references = [&] {
     if (backend_kind == Backend::Gl) std::fprintf(stderr, "parallax view: --backend gl keeps the references on the GPU: the EIA is shown\n");
   };
   if (first_mode == Mode::References) no_references();
-  LiveRenderer live(*source, d, fs.placer, settings, std::size_t(args.frames), std::move(backend));
+  LiveRenderer live(*source, d, fs.placer, settings, std::size_t(args.frames), std::move(backend), host_pixels(first_mode));
   Mode mode = first_mode;
   ViewPose pose;
   // The simulated viewer's eye: at the centre viewpoint (on the axis, 2 m for a parallel array).
@@ -143,6 +150,7 @@ int run_view(const ViewArgs& args) {
       }
       default: return;
     }
+    live.set_host_eia(host_pixels(mode));
     dirty = true;
   };
   if (args.screenshot.empty()) std::printf("%s\n", kKeys);
@@ -150,7 +158,7 @@ int run_view(const ViewArgs& args) {
   std::size_t last_serial = 0;
   while (!window->should_close()) {
     window->poll(0.005);
-    const bool got = live.newest(frame);
+    bool got = live.newest(frame);
     if (got) {
       const double now = glfwGetTime();
       fps = 0.8 * fps + 0.2 * (now > last_title ? double(frame.serial - last_serial) / std::max(1e-3, now - last_title) : 0);
@@ -160,8 +168,14 @@ int run_view(const ViewArgs& args) {
         last_serial = frame.serial;
       }
     }
-    if (got || dirty) window->show(compose_screen(mode, frame, d, view, eye), true);
-    if (!args.screenshot.empty() && frame.serial == std::size_t(args.frames) && frame.serial > 0) {
+    // A frame whose EIA stayed on the GPU is drawn from there; one the mode needs pixels of
+    // comes from the next frame on (set_host_eia), until then the screen stays as it is.
+    const bool on_device = frame.device_eia != nullptr;
+    const bool drawable = frame.serial == 0 || !on_device || !host_pixels(mode);
+    if (!drawable) got = dirty = false;
+    if ((got || dirty) && on_device) window->show_buffer(frame.device_eia->buffer, frame.device_eia->width, frame.device_eia->height);
+    else if (got || dirty) window->show(compose_screen(mode, frame, d, view, eye), true);
+    if (!args.screenshot.empty() && drawable && frame.serial == std::size_t(args.frames) && frame.serial > 0) {
       const Status st = write_png(args.screenshot, window->read_pixels());
       if (!st.ok()) return fail(st.message());
       return 0;
