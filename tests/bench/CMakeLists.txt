@@ -19,3 +19,6 @@ target_link_libraries(px_stream_sweep PRIVATE px_stream px_render px_eval px_sou
 # Not a Google Benchmark either: where a live stream's time goes, stage by stage (docs/streaming.md).
 add_executable(px_stream_stages stream_stages.cpp)
 target_link_libraries(px_stream_stages PRIVATE px_stream px_source px_lod px_io parallax_warnings)
+# The EIA onto the window: read back and uploaded, or drawn from the GL buffer (under xvfb-run).
+set(PX_BENCH_LIBS px_window px_gl)
+px_bench(px_window_bench window_bench.cpp)
