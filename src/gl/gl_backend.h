@@ -5,7 +5,8 @@
 // renderer still builds the level of detail and makes each view's selection; the backend keeps
 // a level of detail on the GPU (uploaded once, its levels prepared there under each frame's
 // pose), uploads other points only when they change, renders batches of views and interleaves
-// them into an EIA that stays on the GPU until read back.
+// them into an EIA that stays on the GPU until read back, or is handed to a window that shares
+// the backend's objects (share_group.h: parallax view draws it from there).
 //
 // The splat's fast path is chosen at creation from the context: one 64-bit depth|colour
 // atomicMin pass where GL_NV_shader_atomic_int64 exists, else a 32-bit depth atomicMin pass
