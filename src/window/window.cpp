@@ -52,9 +52,9 @@ struct Window::Impl {
   int tex_w = 0, tex_h = 0;
   bool egl = false;           // made through EGL (share_gl)
   std::string egl_unavailable;
-  // image_w x image_h at the largest whole scale that fits the framebuffer, centred; from
-  // the texture, or from the buffer texture.
-  void draw(int image_w, int image_h, bool from_buffer);
+  // The eia_w x eia_h image (or view: one view of it, an EIA) at the largest whole scale that
+  // fits the framebuffer, centred; from the texture, or from the buffer texture.
+  void draw(int eia_w, int eia_h, bool from_buffer, const EiaView* view = nullptr);
   double last_x = 0, last_y = 0;
   int monitor_w = 0, monitor_h = 0;
 };
@@ -199,7 +199,7 @@ void Window::show(const Image<Rgba8>& image, bool upload) {
   m.draw(image.width, image.height, false);
 }
 
-void Window::show_buffer(unsigned buffer, int width, int height) {
+void Window::show_buffer(unsigned buffer, int width, int height, const EiaView* view) {
   Impl& m = *impl_;
   const bool direct = std::int64_t(width) * height <= m.max_buffer_texels;
   if (width > 0 && height > 0) {
@@ -217,10 +217,13 @@ void Window::show_buffer(unsigned buffer, int width, int height) {
       m.tex_h = height;
     }
   }
-  m.draw(width, height, direct);
+  m.draw(width, height, direct, view);
 }
 
-void Window::Impl::draw(int image_w, int image_h, bool from_buffer) {
+void Window::Impl::draw(int eia_w, int eia_h, bool from_buffer, const EiaView* view) {
+  PX_ASSERT(!view || (view->lenses_x * view->lens_px_x <= eia_w && view->lenses_y * view->lens_px_y <= eia_h &&
+                      view->a >= 0 && view->a < view->lens_px_x && view->b >= 0 && view->b < view->lens_px_y));
+  const int image_w = view ? view->lenses_x : eia_w, image_h = view ? view->lenses_y : eia_h;
   int fw = 0, fh = 0;
   glfwGetFramebufferSize(window, &fw, &fh);
   glViewport(0, 0, fw, fh);
@@ -232,7 +235,13 @@ void Window::Impl::draw(int image_w, int image_h, bool from_buffer) {
   const double ox = std::floor((fw - image_w * scale) / 2), oy = std::floor((fh - image_h * scale) / 2);
   glUseProgram(program);
   glUniform1i(glGetUniformLocation(program, "from_buffer"), from_buffer ? 1 : 0);
-  glUniform2i(glGetUniformLocation(program, "buffer_size"), image_w, image_h);
+  glUniform2i(glGetUniformLocation(program, "buffer_size"), eia_w, eia_h);
+  glUniform1i(glGetUniformLocation(program, "one_view"), view ? 1 : 0);
+  if (view) {
+    glUniform2i(glGetUniformLocation(program, "view_size"), view->lenses_x, view->lenses_y);
+    glUniform2i(glGetUniformLocation(program, "lens_px"), view->lens_px_x, view->lens_px_y);
+    glUniform2i(glGetUniformLocation(program, "view"), view->a, view->b);
+  }
   glUniform2f(glGetUniformLocation(program, "origin"), float(ox), float(oy));
   glUniform1f(glGetUniformLocation(program, "scale"), float(scale));
   glUniform1f(glGetUniformLocation(program, "window_height"), float(fh));

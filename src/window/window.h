@@ -16,6 +16,12 @@
 
 namespace px {
 
+// One view of an EIA (show_buffer): view (a, b) of lenses_x x lenses_y lenses of lens_px_x x
+// lens_px_y pixels, the pixel under each lens at the view's offset (Display::eia_pixel).
+struct EiaView {
+  int lenses_x = 0, lenses_y = 0, lens_px_x = 1, lens_px_y = 1, a = 0, b = 0;
+};
+
 struct WindowOptions {
   int width = 1280, height = 720;  // the window's size when not full-screen
   std::string title = "parallax";
@@ -49,8 +55,9 @@ class Window {
   // of a context that shares the window's (egl_context()), finished there: drawn from the
   // buffer itself (a buffer texture), or copied into the window's texture on the GPU where it
   // exceeds GL_MAX_TEXTURE_BUFFER_SIZE. Nothing comes to the host. The draw has finished when
-  // it returns, so the buffer may then be written again.
-  void show_buffer(unsigned buffer, int width, int height);
+  // it returns, so the buffer may then be written again. view: only that view of the EIA, as
+  // show() draws the view extract_view() takes out of it.
+  void show_buffer(unsigned buffer, int width, int height, const EiaView* view = nullptr);
   // What show() drew (before swap()), rows from the top.
   Image<Rgba8> read_pixels() const;
   // Puts what show() drew on screen.

@@ -11,6 +11,7 @@
 
 #include "gl/gl_backend.h"
 #include "gl/share_group.h"
+#include "interleave/interleave.h"
 #include "support/fixtures.h"
 #include "window/live_renderer.h"
 #include "window/window.h"
@@ -120,7 +121,47 @@ TEST(WindowGl, TheEiaIsDrawnFromTheBackendsBufferWithNothingReadBack) {
   last = LiveFrame{};  // (no handle outlives the group)
 }
 
-// A mode that shows one view or the simulated viewer needs the EIA's pixels: each frame's is
+// The view mode draws one view out of the buffer: the window shows what show() shows of the
+// view extract_view() takes out of the CPU's EIA, and still nothing is read back.
+TEST(WindowGl, OneViewIsDrawnFromTheBackendsBufferWithNothingReadBack) {
+  const Display d = small();
+  Shared s = open_shared(d);
+  ASSERT_TRUE(s.group);
+  RenderSettings mvr;
+  constexpr std::size_t kFrames = 3;
+  const std::vector<std::vector<Rgba8>> want = cpu_eias(d, mvr, kFrames);
+  std::size_t shown = 0;
+  {
+    auto source = open_frame_source("", 20000).value();
+    LiveRenderer live(*source, d, FitMode::Auto, mvr, kFrames, gl_factory(d, s.group), /*host_eia=*/false);
+    LiveFrame frame;
+    const auto t0 = std::chrono::steady_clock::now();
+    while (frame.serial < kFrames && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(120)) {
+      s.window->poll(0);
+      if (!live.newest(frame)) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+        continue;
+      }
+      ASSERT_TRUE(frame.device_eia);
+      for (const ViewId v : {ViewId{0, 0}, ViewId{3, 1}, ViewId{d.views_x() - 1, d.views_y() - 1}}) {
+        Image<Rgba8> eia(d.panel_px_x, d.panel_px_y), one(d.lenses_x(), d.lenses_y());
+        eia.data = want.at(frame.serial - 1);
+        extract_view(d, eia, v, one.data);
+        s.window->show(one, true);
+        const Image<Rgba8> expected = s.window->read_pixels();
+        const EiaView ev{d.lenses_x(), d.lenses_y(), d.lens_px_x, d.lens_px_y, v.a, v.b};
+        s.window->show_buffer(frame.device_eia->buffer, frame.device_eia->width, frame.device_eia->height, &ev);
+        EXPECT_TRUE(s.window->read_pixels().data == expected.data) << "frame " << frame.serial << ", view " << v.a << "," << v.b;
+      }
+      ++shown;
+    }
+    EXPECT_EQ(frame.serial, kFrames);
+  }
+  EXPECT_GE(shown, 1u);
+  EXPECT_EQ(s.group->read_backs(), GlReadBacks{});
+}
+
+// A mode that shows the simulated viewer needs the EIA's pixels: each frame's is
 // read back, once (what the counter counts), and the window shows it from the host.
 TEST(WindowGl, PixelsOnTheHostAreReadBackOnceAFrame) {
   const Display d = small();

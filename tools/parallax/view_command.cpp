@@ -67,13 +67,13 @@ int run_view(const ViewArgs& args) {
                  mw, mh, d.panel_px_x, d.panel_px_y);
   // The GL backend renders on the renderer's thread, in a context of its own made there that
   // shares the window's objects (a window made through EGL): the window draws each frame's
-  // EIA from the buffer the backend wrote, and reads back only the pixels a mode needs on the
-  // host (one view, the simulated viewer). Where the window has no EGL context, the backend's
-  // is headless and each EIA is read back for the window.
+  // EIA, or one view of it, from the buffer the backend wrote; only the simulated viewer needs
+  // the EIA's pixels on the host. Where the window has no EGL context, the backend's is
+  // headless and each EIA is read back for the window.
   std::shared_ptr<GlShareGroup> share;  // (after the window, before the renderer: it goes in between)
   if (window->egl_context()) share = std::make_shared<GlShareGroup>(window->egl_display(), window->egl_context());
   BackendFactory backend = backend_factory(backend_kind, d, GlContextUse::kPerBackend, share);
-  const auto host_pixels = [](Mode m) { return m == Mode::View || m == Mode::Viewer; };
+  const auto host_pixels = [](Mode m) { return m == Mode::Viewer; };
   const auto no_references = [&] {
     if (backend_kind == Backend::Gl) std::fprintf(stderr, "parallax view: --backend gl keeps the references on the GPU: the EIA is shown\n");
   };
@@ -173,8 +173,11 @@ int run_view(const ViewArgs& args) {
     const bool on_device = frame.device_eia != nullptr;
     const bool drawable = frame.serial == 0 || !on_device || !host_pixels(mode);
     if (!drawable) got = dirty = false;
-    if ((got || dirty) && on_device) window->show_buffer(frame.device_eia->buffer, frame.device_eia->width, frame.device_eia->height);
-    else if (got || dirty) window->show(compose_screen(mode, frame, d, view, eye), true);
+    if ((got || dirty) && on_device) {
+      const EiaView one{d.lenses_x(), d.lenses_y(), d.lens_px_x, d.lens_px_y, view.a, view.b};
+      window->show_buffer(frame.device_eia->buffer, frame.device_eia->width, frame.device_eia->height,
+                          mode == Mode::View ? &one : nullptr);
+    } else if (got || dirty) window->show(compose_screen(mode, frame, d, view, eye), true);
     if (!args.screenshot.empty() && drawable && frame.serial == std::size_t(args.frames) && frame.serial > 0) {
       const Status st = write_png(args.screenshot, window->read_pixels());
       if (!st.ok()) return fail(st.message());
