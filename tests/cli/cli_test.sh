@@ -513,8 +513,8 @@ check "view's simulated viewer is preview's picture" cmp -s "$work/view_eye.png"
 exits_1 "view without a display"
 check "view without a display says so in one line" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q 'cannot open a window' '$work/stderr'"
 check "view without a display writes no screenshot" test ! -e "$work/none.png"
-# view --backend gl: the frames rendered on the GPU (headless EGL on the renderer's thread, the
-# window's own context beside it), each EIA read back for the window: render --backend gl's.
+# view --backend gl: the frames rendered on the GPU (on the renderer's thread, in a context that
+# shares the window's EGL context), each EIA drawn from the backend's buffer: render --backend gl's.
 for m in mvr mdibr; do
   xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --backend gl --display "$work/small.json" --scene-points 20000 --method "$m" --frames 3 \
     --screenshot "$work/view_gl_$m.png" >/dev/null 2>"$work/stderr"
