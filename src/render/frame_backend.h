@@ -65,7 +65,7 @@ struct FrameJob {
 };
 
 // An EIA a backend left on its device for a consumer that shares the device's objects: with
-// the GL backend, a window whose context shares the backend's (gl/context.h GlShareGroup;
+// the GL backend, a window whose context shares the backend's (gl/share_group.h;
 // parallax view). buffer names a GL buffer object of width x height RGBA8 pixels (Rgba8's
 // bytes, R first), rows from the top, whose frame the device has finished. The backend writes
 // no later frame into it while a copy of the handle lives.

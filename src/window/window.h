@@ -66,7 +66,7 @@ class Window {
   // The monitor's size in pixels (full-screen) or the window's.
   std::pair<int, int> monitor_size() const;
   // The EGLDisplay and EGLContext of a share_gl window made through EGL (for GlShareGroup);
-  // null otherwise, and "why" says why not (empty when share_gl was not asked).
+  // null otherwise, and egl_unavailable() says why (empty when share_gl was not asked).
   void* egl_display() const;
   void* egl_context() const;
   const std::string& egl_unavailable() const;

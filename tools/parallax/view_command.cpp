@@ -156,9 +156,14 @@ int run_view(const ViewArgs& args) {
   if (args.screenshot.empty()) std::printf("%s\n", kKeys);
   double fps = 0, last_title = 0;
   std::size_t last_serial = 0;
+  bool fallback_said = false;
   while (!window->should_close()) {
     window->poll(0.005);
     bool got = live.newest(frame);
+    if (got && !fallback_said && backend_kind == Backend::Gl && !share) {  // (once it renders: else its error is the one line)
+      std::fprintf(stderr, "parallax view: %s: each EIA is read back for the window\n", window->egl_unavailable().c_str());
+      fallback_said = true;
+    }
     if (got) {
       const double now = glfwGetTime();
       fps = 0.8 * fps + 0.2 * (now > last_title ? double(frame.serial - last_serial) / std::max(1e-3, now - last_title) : 0);
