@@ -1,4 +1,5 @@
-# The window: GLFW + OpenGL 3.3 through libepoxy, shaders from shaders/ built in, and the
+# The window: GLFW + OpenGL 3.3 through libepoxy (4.5 through EGL when it shares the GL
+# backend's objects), shaders from shaders/ built in, and the
 # frames rendered on a thread of their own (live_renderer.h, no GL).
 find_package(glfw3 3.3 REQUIRED)
 find_package(PkgConfig REQUIRED)

@@ -59,7 +59,8 @@ class LiveRenderer {
  public:
   // max_frames: stop after this many (0: until stop()). backend: where the frames render
   // (empty: the CPU), called on the renderer's own thread (a GL backend's context is made
-  // current there; an error stops the renderer); the EIA of each frame is read back from it.
+  // current there; an error stops the renderer); the EIA of each frame is read back from it
+  // unless host_eia is false and the backend shares it (LiveFrame::device_eia).
   // placer: how the frames are placed (fit, --radii auto's deferral), as for render and bench.
   // host_eia: whether each frame's EIA is read back into LiveFrame::eia where the backend
   // could hand it over on its device instead (set_host_eia changes it).
