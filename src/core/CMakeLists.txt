@@ -22,3 +22,15 @@ static int twice(int x) { return 2 * x; }
 int main() { __builtin_cpu_init(); return __builtin_cpu_supports("x86-64-v3") ? twice(0) : 0; }
 ]=] PX_COMPILER_HAS_X86_64_V3)
 unset(CMAKE_REQUIRED_FLAGS)
+# px_isa_build(TARGET LEVEL FLAG SOURCE...): a kernel's build for LEVEL (v3 or v4), its SOURCEs
+# added to TARGET where the compiler targets that level, and FLAG (1, else 0) telling the code
+# that chooses at run time whether the build is there.
+function(px_isa_build target level flag)
+  string(TOUPPER "${level}" upper)
+  if(PX_COMPILER_HAS_X86_64_${upper})
+    target_sources(${target} PRIVATE ${ARGN})
+    target_compile_definitions(${target} PUBLIC ${flag}=1)
+  else()
+    target_compile_definitions(${target} PUBLIC ${flag}=0)
+  endif()
+endfunction()

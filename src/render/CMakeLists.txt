@@ -7,9 +7,4 @@ target_link_libraries(px_render PUBLIC px_splat px_lod px_interleave px_holes px
 # PRR's write kernels built twice, as the warp kernels (src/warp/CMakeLists.txt): the baseline
 # and, where the compiler targets it (src/core's check), x86-64-v4, chosen at run time
 # (prr.cpp, prr_internal.h).
-if(PX_COMPILER_HAS_X86_64_V4)
-  target_sources(px_render PRIVATE prr_kernel_v4.cpp)
-  target_compile_definitions(px_render PUBLIC PX_PRR_HAVE_V4=1)
-else()
-  target_compile_definitions(px_render PUBLIC PX_PRR_HAVE_V4=0)
-endif()
+px_isa_build(px_render v4 PX_PRR_HAVE_V4 prr_kernel_v4.cpp)

@@ -12,15 +12,5 @@ set_source_files_properties(area_warp.cpp area_warp_v3.cpp area_warp_v4.cpp PROP
 # baseline's, its area warp 4 x; x86-64-v3's area warp 2.5 x the baseline's. The warp
 # kernel has no x86-64-v3 build: GCC 12 leaves its two hot loops scalar there ("control flow
 # in loop"), and a build of it measured no faster than the baseline's (docs/performance.md).
-if(PX_COMPILER_HAS_X86_64_V4)
-  target_sources(px_warp PRIVATE warp_kernel_v4.cpp area_warp_v4.cpp)
-  target_compile_definitions(px_warp PUBLIC PX_WARP_HAVE_V4=1)
-else()
-  target_compile_definitions(px_warp PUBLIC PX_WARP_HAVE_V4=0)
-endif()
-if(PX_COMPILER_HAS_X86_64_V3)
-  target_sources(px_warp PRIVATE area_warp_v3.cpp)
-  target_compile_definitions(px_warp PUBLIC PX_WARP_HAVE_V3=1)
-else()
-  target_compile_definitions(px_warp PUBLIC PX_WARP_HAVE_V3=0)
-endif()
+px_isa_build(px_warp v4 PX_WARP_HAVE_V4 warp_kernel_v4.cpp area_warp_v4.cpp)
+px_isa_build(px_warp v3 PX_WARP_HAVE_V3 area_warp_v3.cpp)
