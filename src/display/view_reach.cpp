@@ -72,4 +72,13 @@ bool reaches_any_view(const BoxReach& r, const Display& d, int supersample, floa
          any(r.v0_min, r.v0_max, r.dv_min, r.dv_max, float(d.slope_y(0)), float(d.slope_y(d.views_y() - 1)), H, my);
 }
 
+std::array<int, 2> grid_parallax_px(const Display& d, double q) {
+  const auto margin = [&](double baseline, double px_per_m, int view) {
+    const double shift = std::fabs(q) * baseline * px_per_m;
+    return std::isfinite(shift) ? int(std::min(std::ceil(shift), double(view / 4))) : view / 4;
+  };
+  return {margin(std::fabs(d.slope_x(d.views_x() - 1) - d.slope_x(0)), d.lenses_x() / d.zpp_width_m(), d.lenses_x()),
+          margin(std::fabs(d.slope_y(d.views_y() - 1) - d.slope_y(0)), d.lenses_y() / d.zpp_height_m(), d.lenses_y())};
+}
+
 }  // namespace px

@@ -39,4 +39,10 @@ bool reaches_view(const BoxReach& r, const Display& d, int supersample, float sx
 // slopes join into one interval per axis, bounded at the range's ends).
 bool reaches_any_view(const BoxReach& r, const Display& d, int supersample, float rad, float mx, float my);
 
+// How far a point at parallax depth q (display.h project) moves between the grid's first and
+// last views, in view pixels on each axis, rounded up and at most a quarter of the view: the
+// guard band a warping method's references carry (render/warp_plan.h reference_margin, with q
+// the frame's largest |q|), and so what a panel keeps of a stream for them (stream/chunk_cull.h).
+std::array<int, 2> grid_parallax_px(const Display& d, double q);
+
 }  // namespace px

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "display/view_reach.h"
+
 namespace px {
 namespace {
 
@@ -32,14 +34,9 @@ WarpGeometry warp_geometry(const ViewPoints& points, const Display& d, int S) {
 
 Margin reference_margin(const ViewPoints& points, const Display& d) {
   const auto [qmin, qmax] = points.depth_range();
-  const double q = std::max(std::fabs(double(qmin)), std::fabs(double(qmax)));
   // The farthest any point moves across the grid, view pixels (each axis), capped.
-  const auto margin = [&](double baseline, double px_per_m, int view) {
-    const double shift = q * baseline * px_per_m;
-    return std::isfinite(shift) ? int(std::min(std::ceil(shift), double(view / 4))) : view / 4;
-  };
-  return {margin(std::fabs(d.slope_x(d.views_x() - 1) - d.slope_x(0)), d.lenses_x() / d.zpp_width_m(), d.lenses_x()),
-          margin(std::fabs(d.slope_y(d.views_y() - 1) - d.slope_y(0)), d.lenses_y() / d.zpp_height_m(), d.lenses_y())};
+  const std::array<int, 2> m = grid_parallax_px(d, std::max(std::fabs(double(qmin)), std::fabs(double(qmax))));
+  return {m[0], m[1]};
 }
 
 PassSources pass_sources(double s, double s_a, bool has_b, double s_b, float k, bool vertical) {

@@ -10,10 +10,9 @@ namespace px {
 
 namespace {
 
-// The guard band a warping method's references carry (render/warp_plan.h reference_margin,
-// the same rule): as far as a point at the frame's largest parallax depth moves across the
-// grid, at most a quarter of the view, in view pixels; here from the frame's bounds (placed),
-// which hold every point a renderer can be given of it.
+// The guard band a warping method's references carry (display/view_reach.h grid_parallax_px,
+// render/warp_plan.h's rule), here at the largest parallax depth of the frame's bounds
+// (placed), which hold every point a renderer can be given of it.
 std::pair<float, float> guard_band(const Display& d, double z_min, double z_max) {
   const auto depth = [&](double z) {
     if (d.infinite_distance()) return -z;
@@ -21,13 +20,8 @@ std::pair<float, float> guard_band(const Display& d, double z_min, double z_max)
     z = std::min(z, D - kNearPlaneM);
     return -z * D / (D - z);
   };
-  const double q = std::max(std::fabs(depth(z_min)), std::fabs(depth(z_max)));
-  const auto margin = [&](double baseline, double px_per_m, int view) {
-    const double shift = q * baseline * px_per_m;
-    return float(std::isfinite(shift) ? std::min(std::ceil(shift), double(view / 4)) : double(view / 4));
-  };
-  return {margin(std::fabs(d.slope_x(d.views_x() - 1) - d.slope_x(0)), d.lenses_x() / d.zpp_width_m(), d.lenses_x()),
-          margin(std::fabs(d.slope_y(d.views_y() - 1) - d.slope_y(0)), d.lenses_y() / d.zpp_height_m(), d.lenses_y())};
+  const std::array<int, 2> m = grid_parallax_px(d, std::max(std::fabs(depth(z_min)), std::fabs(depth(z_max))));
+  return {float(m[0]), float(m[1])};
 }
 
 }  // namespace

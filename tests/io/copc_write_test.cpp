@@ -47,16 +47,8 @@ namespace {
 
 const std::string kData = PX_LAZ_DATA_DIR;
 
-std::vector<char> read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-
-std::string temp_dir() {
-  const std::string d = std::filesystem::temp_directory_path().string() + "/px_copc_write_" + std::to_string(::getpid());
-  std::filesystem::create_directories(d);
-  return d;
-}
+using test::read_bytes;
+std::string temp_dir() { return test::scratch_dir("copc_write"); }
 
 template <typename T>
 T load(const char* p) {

@@ -1,8 +1,12 @@
 #include "support/fixtures.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 
 namespace px::test {
 
@@ -89,6 +93,17 @@ void expect_same_lidar_cloud(const PointCloud& a, const PointCloud& b) {
   EXPECT_EQ(a.quantization, b.quantization);
   EXPECT_EQ(a.has_file_color, b.has_file_color);
   EXPECT_EQ(a.up, b.up);
+}
+
+std::vector<char> read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+std::string scratch_dir(const std::string& name) {
+  const std::string d = std::filesystem::temp_directory_path().string() + "/px_" + name + "_" + std::to_string(::getpid());
+  std::filesystem::create_directories(d);
+  return d;
 }
 
 }  // namespace px::test

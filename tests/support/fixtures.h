@@ -3,6 +3,8 @@
 
 #include <cstdint>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "core/point_cloud.h"
 #include "display/display.h"
@@ -30,6 +32,11 @@ RenderedFrame copy_frame(const FrameRenderer& r);
 RenderedFrame render_frame(const PointCloud& cloud, const Display& d, Method m = Method::Mvr, int supersample = 4);
 // Every view of the grid splatted by MVR from a prepared point selection.
 ViewSet mvr_views(const ViewPoints& points, const Display& d);
+
+// A file's bytes (empty when it cannot be read).
+std::vector<char> read_bytes(const std::string& path);
+// A fresh directory of this process under the system's temp directory: px_<name>_<pid>.
+std::string scratch_dir(const std::string& name);
 
 // Concatenates b onto a (both in the same frame, origin 0).
 void append(PointCloud& a, const PointCloud& b);
