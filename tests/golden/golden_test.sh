@@ -3,7 +3,7 @@
 # tests/golden/golden.sha256, so that a change meant to move code changes no pixel.
 #   golden_test.sh PARALLAX            compare (the ctest "golden.pixels")
 #   golden_test.sh PARALLAX --update   rewrite golden.sha256 (only for a change meant to move pixels)
-# Covered (at --quality high and --radii auto unless named): each method on the animated default scene (frames 0-2, so hole filling from the
+# Covered (at --quality high and --radii auto unless named): each method (PRR among them) on the animated default scene (frames 0-2, so hole filling from the
 # previous frame, and --save-view), a file sequence (three PLY files, one a frame), a still
 # file rendered twice, --first-frame, every point (--lod-tolerance 0), --fit none, and
 # eval's per-method scores, heat maps and worst views. What is hashed is the PNG files and
@@ -49,7 +49,7 @@ run() {  # run NAME ARGS...: a render into $work/NAME
 }
 
 small=(--scene-points 20000)
-for m in mvr mdibr mdibr-noholes dibr mdibr-paper; do
+for m in mvr mdibr mdibr-noholes dibr mdibr-paper prr; do
   run "scene_$m" "${small[@]}" --method "$m" --frames 3 --save-frames --save-view 0,0 --save-view 3,5 --save-view 7,7
 done
 run seq_mvr --input "$work/seq" --method mvr --save-frames
