@@ -98,10 +98,12 @@ if(NOT PARALLAX_SANITIZE)
     set_tests_properties(${name}.warp_test ${name}.area_warp_test ${name}.lod_test ${name}.golden.pixels
                          PROPERTIES ENVIRONMENT PARALLAX_ISA=${isa} TIMEOUT 300)
   endforeach()
-  # (and PRR's tests: its retrace's kernels, render/prr_internal.h, built for the baseline and
-  # x86-64-v4 only, so PARALLAX_ISA=x86-64-v3 runs its baseline build too)
-  add_test(NAME isa_baseline.prr COMMAND render_test --gtest_filter=Prr.*)
-  set_tests_properties(isa_baseline.prr PROPERTIES ENVIRONMENT PARALLAX_ISA=baseline TIMEOUT 300)
+  # (and PRR's tests: its retrace's kernels, render/prr_internal.h, built for each level too)
+  foreach(isa baseline x86-64-v3)
+    string(REPLACE "-" "_" name isa_${isa})
+    add_test(NAME ${name}.prr COMMAND render_test --gtest_filter=Prr.*)
+    set_tests_properties(${name}.prr PROPERTIES ENVIRONMENT PARALLAX_ISA=${isa} TIMEOUT 300)
+  endforeach()
 endif()
 # The sanitized suite's own options: LeakSanitizer at the exit of a process whose live threads
 # hold a dlopen'd module's TLS (tests/sanitizers/dynamic_tls_at_exit.cpp: GCC 12's runtime

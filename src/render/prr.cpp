@@ -426,7 +426,8 @@ inline Rgba8 box_filter(const Rgba8* keys, int S, std::size_t step, std::size_t 
   return pack_rgba(std::uint8_t((r + half) / n), std::uint8_t((g + half) / n), std::uint8_t((b + half) / n));
 }
 
-// The write kernels this run takes (prr_internal.h): x86-64-v4's where have_v4() says so.
+// The write kernels this run takes (prr_internal.h): x86-64-v4's where have_v4() says so,
+// else x86-64-v3's where have_v3() does.
 struct Kernels {
   decltype(&prr_isa::base::light_view) light_view;
   decltype(&prr_isa::base::filter_view) filter_view;
@@ -434,6 +435,9 @@ struct Kernels {
 Kernels kernels() {
 #if PX_PRR_HAVE_V4
   if (prr_isa::have_v4()) return {prr_isa::v4::light_view, prr_isa::v4::filter_view};
+#endif
+#if PX_PRR_HAVE_V3
+  if (prr_isa::have_v3()) return {prr_isa::v3::light_view, prr_isa::v3::filter_view};
 #endif
   return {prr_isa::base::light_view, prr_isa::base::filter_view};
 }
@@ -443,6 +447,14 @@ Kernels kernels() {
 bool prr_isa::have_v4() {
 #if PX_PRR_HAVE_V4
   return use_x86_64_v4();
+#else
+  return false;
+#endif
+}
+
+bool prr_isa::have_v3() {
+#if PX_PRR_HAVE_V3
+  return !have_v4() && use_x86_64_v3();
 #else
   return false;
 #endif

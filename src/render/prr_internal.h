@@ -1,7 +1,7 @@
 // PRR's write kernels (prr.cpp's retrace), built for each instruction set (prr_kernel.inc): the
-// baseline one and, on x86-64 where the compiler can target it, one for x86-64-v4 (AVX-512),
-// which the retrace takes when core/cpu.h use_x86_64_v4() says so. Declared here so the tests
-// can run both. Integer arithmetic only: every build writes the same keys and pixels.
+// baseline one and, on x86-64 where the compiler can target them, one for x86-64-v4 (AVX-512)
+// and one for x86-64-v3 (AVX2), which the retrace takes when core/cpu.h use_x86_64_v4(), else
+// use_x86_64_v3(), says so. Declared here so the tests can run each. Integer arithmetic only: every build writes the same keys and pixels.
 //
 // A task of the retrace (prr.cpp) writes one band of the EIA's rows for one view row; it lights
 // and filters one view column a at a time, its keys laid out
@@ -68,8 +68,19 @@ void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, in
                  Rgba8 background, std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
 }  // namespace v4
 #endif
+#if PX_PRR_HAVE_V3
+namespace v3 {
+void light_view(std::uint32_t* keys, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
+                const std::uint32_t* run_keys);
+void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, int lens_rows, int lenses, int rx,
+                 Rgba8 background, std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
+}  // namespace v3
+#endif
 
 // Whether the retrace takes the x86-64-v4 build: compiled, and core/cpu.h use_x86_64_v4().
 bool have_v4();
+// Whether it takes the x86-64-v3 build: compiled, core/cpu.h use_x86_64_v3(), and have_v4()
+// false.
+bool have_v3();
 
 }  // namespace px::prr_isa

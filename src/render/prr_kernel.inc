@@ -1,6 +1,7 @@
 // PRR's write kernels (prr_internal.h), compiled once per instruction set (prr_kernel_*.cpp
-// define PX_PRR_ISA, and PX_PRR_X86_64_V4 for GCC's x86-64-v4 target, then include this): the
-// same integer operations, so every build writes the same keys and pixels
+// define PX_PRR_ISA, and PX_PRR_X86_64_V4 or PX_PRR_X86_64_V3 for GCC's x86-64-v4 or x86-64-v3
+// target, then include this): the same integer operations, so every build writes the same keys
+// and pixels
 // (tests/render/prr_test.cpp). prr.cpp picks one at run time. The target applies to the
 // kernels' own functions only, not to the library templates they instantiate.
 #include <algorithm>
@@ -10,13 +11,18 @@
 #include "core/status.h"
 #include "render/prr_internal.h"
 
-#ifdef PX_PRR_X86_64_V4
+#if defined(PX_PRR_X86_64_V4)
 #include <immintrin.h>
 #pragma GCC push_options
 #pragma GCC target("arch=x86-64-v4")
 // GCC 12 warns inside avx512fintrin.h, where conversions start from _mm512_undefined_*().
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#elif defined(PX_PRR_X86_64_V3)
+#include <immintrin.h>
+#pragma GCC push_options
+#pragma GCC target("arch=x86-64-v3")
+#pragma GCC diagnostic push
 #endif
 
 namespace px::prr_isa::PX_PRR_ISA {
@@ -30,6 +36,13 @@ inline void min_run(std::uint32_t* __restrict dst, const std::uint32_t* __restri
   for (int x = 0; x < n; x += 16) {
     const __m512i d = _mm512_loadu_si512(dst + x), s = _mm512_loadu_si512(src + x);
     _mm512_storeu_si512(dst + x, _mm512_min_epu32(d, s));
+  }
+#elif defined(PX_PRR_X86_64_V3)
+  // 8 keys a vector, the last one's lanes past n as above (a run's keys are padded to 16).
+  for (int x = 0; x < n; x += 8) {
+    const __m256i d = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(dst + x));
+    const __m256i s = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(src + x));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(dst + x), _mm256_min_epu32(d, s));
   }
 #else
   for (int x = 0; x < n; ++x) dst[x] = std::min(dst[x], src[x]);
@@ -119,7 +132,7 @@ void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, in
 
 }  // namespace px::prr_isa::PX_PRR_ISA
 
-#ifdef PX_PRR_X86_64_V4
+#if defined(PX_PRR_X86_64_V4) || defined(PX_PRR_X86_64_V3)
 #pragma GCC diagnostic pop
 #pragma GCC pop_options
 #endif

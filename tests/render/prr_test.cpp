@@ -200,12 +200,24 @@ TEST(Prr, TheRetraceEqualsTheViewByViewKernelAtEverySubsamplingAndPitch) {
     }
 }
 
-TEST(Prr, BaselineAndAvx512KernelsWriteTheSameKeysAndPixels) {
-  // prr_internal.h's kernels, both builds, on the same random keys and runs: runs longer and
-  // shorter than a vector, reaching past either end of the view's columns, slabs without one
-  // shift among them; and against a key-by-key reference.
+TEST(Prr, EveryKernelBuildWritesTheSameKeysAndPixels) {
+  // prr_internal.h's kernels, every build this CPU runs (the baseline, x86-64-v4, x86-64-v3),
+  // on the same random keys and runs: runs longer and shorter than a vector, reaching past
+  // either end of the view's columns, slabs without one shift among them; and against a
+  // key-by-key reference.
+  struct Build {
+    const char* name;
+    decltype(&prr_isa::base::light_view) light_view;
+    decltype(&prr_isa::base::filter_view) filter_view;
+  };
+  std::vector<Build> builds{{"baseline", prr_isa::base::light_view, prr_isa::base::filter_view}};
 #if PX_PRR_HAVE_V4
-  if (!cpu_has_x86_64_v4()) GTEST_SKIP() << "this CPU has no x86-64-v4 (AVX-512)";
+  if (cpu_has_x86_64_v4()) builds.push_back({"x86-64-v4", prr_isa::v4::light_view, prr_isa::v4::filter_view});
+#endif
+#if PX_PRR_HAVE_V3
+  if (cpu_has_x86_64_v3()) builds.push_back({"x86-64-v3", prr_isa::v3::light_view, prr_isa::v3::filter_view});
+#endif
+  if (builds.size() == 1) GTEST_SKIP() << "built without, or on a CPU without, the x86-64-v4 and x86-64-v3 kernels";
   std::mt19937 rng(27);
   const int fl = 83, rows = 12, nu = 70;
   const std::vector<std::int32_t> shift{-7, 3, prr_isa::kIrregular, 25};
@@ -224,11 +236,8 @@ TEST(Prr, BaselineAndAvx512KernelsWriteTheSameKeysAndPixels) {
     }
     band.push_back({std::uint32_t(r % rows) * std::uint32_t(width) + x_origin, std::uint32_t(r % 4), run0, std::uint32_t(runs.size()), 0});
   }
-  std::vector<std::uint32_t> base(std::size_t(rows) * width, prr_isa::kEmpty), v4 = base;
-  prr_isa::base::light_view(base.data(), band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
-  prr_isa::v4::light_view(v4.data(), band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
   // What every voxel column of every run lights, one key at a time.
-  std::vector<std::uint32_t> want(base.size(), prr_isa::kEmpty);
+  std::vector<std::uint32_t> want(std::size_t(rows) * width, prr_isa::kEmpty);
   for (const prr_isa::BandRow& row : band) {
     if (shift[row.slab] == prr_isa::kIrregular) continue;
     for (std::uint32_t u = row.run0; u < row.run1; ++u)
@@ -237,37 +246,39 @@ TEST(Prr, BaselineAndAvx512KernelsWriteTheSameKeysAndPixels) {
         k = std::min(k, run_keys[runs[u].key + std::size_t(t)]);
       }
   }
-  EXPECT_TRUE(base == want);
-  EXPECT_TRUE(v4 == want);
-  EXPECT_GT(std::count_if(base.begin(), base.end(), [](std::uint32_t k) { return k != prr_isa::kEmpty; }), fl * rows / 4);
+  EXPECT_GT(std::count_if(want.begin(), want.end(), [](std::uint32_t k) { return k != prr_isa::kEmpty; }), fl * rows / 4);
+  for (const Build& build : builds) {
+    std::vector<std::uint32_t> keys(want.size(), prr_isa::kEmpty);
+    build.light_view(keys.data(), band.data(), band.size(), shift.data(), runs.data(), run_keys.data());
+    EXPECT_TRUE(keys == want) << build.name;
+  }
   for (const int S : {1, 2, 3, 4, 6}) {
     const int lens_rows = rows / S, lenses = fl / S, rx = 5;
-    std::vector<std::uint32_t> kb = base, kv = base, scratch(2 * std::size_t(fl));
-    std::vector<Rgba8> ob(std::size_t(lens_rows) * 3 * lenses * rx, 0), ov = ob;
-    prr_isa::base::filter_view(kb.data(), width, x_origin, fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), ob.data() + 2,
-                               3 * std::size_t(lenses) * rx);
-    prr_isa::v4::filter_view(kv.data(), width, x_origin, fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), ov.data() + 2,
-                             3 * std::size_t(lenses) * rx);
-    EXPECT_TRUE(ob == ov) << "S = " << S;
-    EXPECT_TRUE(kb == kv) << "S = " << S;
-    EXPECT_EQ(std::count(kb.begin(), kb.begin() + std::ptrdiff_t(lens_rows) * S * width, prr_isa::kEmpty), lens_rows * S * width)
-        << "S = " << S << ": the rows read are reset, whole";
+    std::vector<std::uint32_t> scratch(2 * std::size_t(fl));
     // One pixel by hand: lens 1 of lens row 0, S x S subsamples from column x_origin + S.
     unsigned r = 0, g = 0, b = 0;
     for (int sy = 0; sy < S; ++sy)
       for (int sx = 0; sx < S; ++sx) {
-        const std::uint32_t k = base[std::size_t(sy) * width + x_origin + S + sx];
+        const std::uint32_t k = want[std::size_t(sy) * width + x_origin + S + sx];
         const Rgba8 c = k == prr_isa::kEmpty ? 0xff405060u : k;
         r += red(c), g += green(c), b += blue(c);
       }
     const unsigned n = unsigned(S * S);
-    const Rgba8 px = S == 1 ? (base[std::size_t(x_origin) + 1] == prr_isa::kEmpty ? 0xff405060u : base[std::size_t(x_origin) + 1] | 0xff000000u)
+    const Rgba8 px = S == 1 ? (want[std::size_t(x_origin) + 1] == prr_isa::kEmpty ? 0xff405060u : want[std::size_t(x_origin) + 1] | 0xff000000u)
                             : pack_rgba(std::uint8_t((r + n / 2) / n), std::uint8_t((g + n / 2) / n), std::uint8_t((b + n / 2) / n));
-    EXPECT_EQ(ob[2 + rx], px) << "S = " << S;
+    std::vector<Rgba8> first;
+    for (const Build& build : builds) {
+      std::vector<std::uint32_t> keys = want;
+      std::vector<Rgba8> out(std::size_t(lens_rows) * 3 * lenses * rx, 0);
+      build.filter_view(keys.data(), width, x_origin, fl, S, lens_rows, lenses, rx, 0xff405060u, scratch.data(), out.data() + 2,
+                        3 * std::size_t(lenses) * rx);
+      EXPECT_EQ(std::count(keys.begin(), keys.begin() + std::ptrdiff_t(lens_rows) * S * width, prr_isa::kEmpty), lens_rows * S * width)
+          << build.name << ", S = " << S << ": the rows read are reset, whole";
+      EXPECT_EQ(out[2 + rx], px) << build.name << ", S = " << S;
+      if (first.empty()) first = out;
+      EXPECT_TRUE(out == first) << build.name << " against the baseline, S = " << S;
+    }
   }
-#else
-  GTEST_SKIP() << "built without the x86-64-v4 kernels";
-#endif
 }
 
 TEST(Prr, TheSameEiaWhateverTheThreadCount) {
