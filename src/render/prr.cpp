@@ -6,10 +6,8 @@
 #include <optional>
 #include <vector>
 
-#include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include "core/cpu.h"
 #include "interleave/interleave.h"
@@ -29,9 +27,6 @@ static_assert(kPrrMaxSlabs <= 254);
 // Voxels of one row at most this many columns apart light their keys as one run (the gap's
 // keys kEmpty): a vector of 16 keys costs what one key does.
 constexpr std::uint32_t kRunGap = 16;
-
-// A point's slab where it lies outside the grid's (bin).
-constexpr std::uint8_t kNoSlab = 255;
 
 // An occupied voxel: its column (k nu + i) and row (k nv + j) in the table, and its key.
 struct Voxel {
@@ -163,30 +158,15 @@ struct PrrWorkspace::Impl {
   std::vector<std::uint8_t> irregular, irregular_view;
   std::int32_t shift_lo = 0, shift_hi = 0;  // the least and greatest shift
   // The frame's voxels:
-  std::vector<std::int32_t> slot;  // per cell of the grid: its part's Accum, or -1 (reset after each frame)
-  std::vector<Voxel> voxels;             // the frame's, by voxel row (k nv + j), then column
+  std::vector<std::int32_t> slot;  // per cell of the grid: its Accum, or -1 (reset after each frame)
+  std::vector<Accum> accum;
+  std::vector<Voxel> voxels, unsorted;    // the frame's, by voxel row (k nv + j), then column
   std::vector<std::uint32_t> row_begin;  // voxel row r's voxels: [row_begin[r], row_begin[r + 1])
+  std::vector<std::uint32_t> by_column;  // (the counting sort's first pass: column counts)
   std::vector<prr_isa::Run> runs;        // voxel row r's runs: [run_begin[r], run_begin[r + 1])
   std::vector<std::uint32_t> run_begin;
   std::vector<std::uint32_t> run_keys;   // the runs' keys
   std::vector<std::uint8_t> lit_slabs;   // per slab, whether a voxel lies in it
-  // The binning's: each selected point's slab (kNoSlab outside the grid's), in the selection's
-  // order, its ranges' first points' places in that order, and the parts the slabs are cut
-  // into, a task each (bin).
-  std::vector<std::uint8_t> point_slab;
-  std::vector<std::size_t> range_start;
-  std::vector<std::uint32_t> slab_points, order, part_next;  // (order: the points part by part)
-  std::vector<std::uint8_t> part_of_slab;
-  struct Part {
-    int k0 = 0, k1 = 0;  // its slabs [k0, k1): voxel rows [k0 nv, k1 nv)
-    std::uint32_t begin = 0, end = 0;  // its points: order[begin .. end)
-    std::size_t binned = 0;
-    std::vector<Accum> accum;
-    std::vector<Voxel> voxels, unsorted;  // its voxels, by voxel row then column
-    std::vector<std::uint32_t> row_begin, by_column, run_begin, run_keys;  // (its rows', from 0)
-    std::vector<prr_isa::Run> runs;
-  };
-  std::vector<Part> parts;
   tbb::enumerable_thread_specific<std::vector<Rgba8>> keys;   // a view's (render_prr_views, view by view)
   // A task's keys of one view column, and scratch (render_prr_eia: kEmpty between tasks).
   tbb::enumerable_thread_specific<std::vector<Rgba8>> band_keys;
@@ -301,87 +281,11 @@ struct PrrWorkspace::Impl {
       const Margin margin{int(std::ceil(std::max(-g.u_origin, g.u_origin + g.nu * g.h - lx) * R / S)),
                           int(std::ceil(std::max(-g.v_origin, g.v_origin + g.nv * g.h - ly) * R / S))};
       points.select(0.0, 0.0, margin, selection);
-      const std::size_t nrow = std::size_t(g.nk) * g.nv;
-      voxels.clear();
-      runs.clear();
-      run_keys.clear();
-      row_begin.assign(nrow + 1, 0);
-      run_begin.assign(nrow + 1, 0);
-      lit_slabs.assign(std::size_t(g.nk), 0);
-      if (!selection.pts) return std::size_t(0);
-      const SplatPoints& p = *selection.pts;
-      const double inv_s = S / R, inv_h = 1.0 / g.h, inv_dq = 1.0 / g.dq;
-      // Each point's slab, in parallel (a point lights voxels of its own slab alone).
-      range_start.assign(1, 0);
-      for (const auto& [begin, end] : selection.ranges) range_start.push_back(range_start.back() + (end - begin));
-      const std::size_t n_sel = range_start.back();
-      point_slab.resize(n_sel);
-      const auto for_points = [&](std::size_t f0, std::size_t f1, const auto& body) {  // (selection order [f0, f1))
-        std::size_t r = std::size_t(std::upper_bound(range_start.begin(), range_start.end(), f0) - range_start.begin()) - 1;
-        for (std::size_t f = f0; f < f1; ++r) {
-          const std::size_t stop = std::min(f1, range_start[r + 1]);
-          for (std::size_t t = selection.ranges[r].first + (f - range_start[r]); f < stop; ++f, ++t) body(f, t);
-        }
-      };
-      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n_sel, 4096), [&](const tbb::blocked_range<std::size_t>& rng) {
-        for_points(rng.begin(), rng.end(), [&](std::size_t f, std::size_t t) {
-          const double fk = std::floor((p.q[t] - g.q_origin) * inv_dq);
-          point_slab[f] = fk >= 0 && fk < g.nk ? std::uint8_t(fk) : kNoSlab;
-        });
-      });
-      // The slabs cut into parts of about as many points, contiguous, a few a thread: the
-      // voxels, their order and their runs are the same however they are cut (a voxel's
-      // accumulation is sums and a min, and each part's rows are its own), so the same
-      // whatever the thread count (Prr.TheSameEiaWhateverTheThreadCount).
-      slab_points.assign(std::size_t(g.nk), 0);
-      for (const std::uint8_t k : point_slab)
-        if (k != kNoSlab) ++slab_points[k];
-      std::size_t total = 0;
-      for (const std::uint32_t c : slab_points) total += c;
-      const int want_parts = std::clamp(4 * tbb::this_task_arena::max_concurrency(), 1, g.nk);
-      int n_parts = 0;
-      parts.resize(std::size_t(want_parts));
-      {
-        std::size_t seen = 0;
-        int k0 = 0;
-        for (int k = 0; k < g.nk; ++k) {
-          seen += slab_points[std::size_t(k)];
-          const bool last = k + 1 == g.nk;
-          if (last || seen * std::size_t(want_parts) >= total * std::size_t(n_parts + 1)) {
-            if (!last && n_parts + 1 == want_parts) continue;
-            parts[std::size_t(n_parts)].k0 = k0;
-            parts[std::size_t(n_parts)].k1 = k + 1;
-            ++n_parts;
-            k0 = k + 1;
-          }
-        }
-      }
-      // Each part's points, in the selection's order (a counting sort by part: a part then reads
-      // its own points alone).
-      part_of_slab.resize(std::size_t(g.nk));
-      part_next.assign(std::size_t(n_parts), 0);
-      for (int t = 0, start = 0; t < n_parts; ++t) {
-        Part& part = parts[std::size_t(t)];
-        part.begin = std::uint32_t(start);
-        for (int k = part.k0; k < part.k1; ++k) {
-          part_of_slab[std::size_t(k)] = std::uint8_t(t);
-          start += int(slab_points[std::size_t(k)]);
-        }
-        part.end = std::uint32_t(start);
-        part_next[std::size_t(t)] = part.begin;
-      }
-      PX_ASSERT(p.q.size() <= std::numeric_limits<std::uint32_t>::max());
-      order.resize(total);
-      for_points(0, n_sel, [&](std::size_t f, std::size_t t) {
-        const std::uint8_t k = point_slab[f];
-        if (k != kNoSlab) order[part_next[part_of_slab[k]]++] = std::uint32_t(t);
-      });
-      const std::uint32_t nu = std::uint32_t(g.nu), nv = std::uint32_t(g.nv);
-      tbb::parallel_for(0, n_parts, [&](int part_index) {
-        Part& part = parts[std::size_t(part_index)];
-        part.accum.clear();
-        part.binned = 0;
-        std::vector<Accum>& accum = part.accum;
+      accum.clear();
+      std::size_t binned = 0;
+      if (selection.pts) {
+        const SplatPoints& p = *selection.pts;
+        const double inv_s = S / R, inv_h = 1.0 / g.h, inv_dq = 1.0 / g.dq;
         const auto add = [&](std::uint32_t cell, Rgba8 c, std::uint64_t nearest) {
           std::int32_t& s = slot[cell];
           if (s < 0) {
@@ -396,137 +300,99 @@ struct PrrWorkspace::Impl {
           ++acc.n;
           acc.nearest = std::min(acc.nearest, nearest);
         };
-        for (std::uint32_t o = part.begin; o < part.end; ++o) {
-          const std::size_t t = order[o];
-          const std::uint32_t k = std::uint32_t(std::floor((p.q[t] - g.q_origin) * inv_dq));  // (as point_slab)
-          // The point in voxel units of its slab; its splat's semi-axes likewise.
-          const double gu = (p.u0[t] * inv_s - g.u_origin) * inv_h, gv = (p.v0[t] * inv_s - g.v_origin) * inv_h;
-          const double ru = p.rx[t] * inv_s * inv_h, rv = p.ry[t] * inv_s * inv_h;
-          if (!(gu + ru >= 0 && gv + rv >= 0 && gu - ru < g.nu && gv - rv < g.nv)) continue;
-          const Rgba8 c = p.color[t];
-          const std::uint64_t nearest = (std::uint64_t(depth_key(p.q[t])) << 32) | (c & 0xffffffu);
-          const std::uint32_t slab = std::uint32_t(k) * nv;
-          const auto cell = [&](int i, int j) { return (slab + std::uint32_t(j)) * nu + std::uint32_t(i); };
-          const bool inside = gu >= 0 && gv >= 0 && gu < g.nu && gv < g.nv;
-          const int ci = int(gu), cj = int(gv);  // (the containing voxel, when inside)
-          ++part.binned;
-          if (ru < 0.5 && rv < 0.5) {  // no voxel centre but the containing one's within reach
-            if (inside) add(cell(ci, cj), c, nearest);
-            continue;
-          }
-          // A point as sparse as its voxels or sparser fills, as a splat does its subsamples
-          // (splat.h), the voxels of its slab whose centres lie inside its ellipse, and the
-          // one that contains it: a sparse scan's surfaces stay closed.
-          const int i0 = int(std::max(0.0, std::ceil(gu - ru - 0.5))), i1 = int(std::min(g.nu - 1.0, std::floor(gu + ru - 0.5)));
-          const int j0 = int(std::max(0.0, std::ceil(gv - rv - 0.5))), j1 = int(std::min(g.nv - 1.0, std::floor(gv + rv - 0.5)));
-          const double iru2 = 1.0 / (ru * ru), irv2 = 1.0 / (rv * rv);
-          bool own = false;
-          for (int j = j0; j <= j1; ++j) {
-            const double dv = j + 0.5 - gv, rem = 1.0 - dv * dv * irv2;
-            if (rem < 0) continue;
-            for (int i = i0; i <= i1; ++i) {
-              const double du = i + 0.5 - gu;
-              if (du * du * iru2 > rem) continue;
-              add(cell(i, j), c, nearest);
-              own |= i == ci && j == cj;
+        for (const auto& [begin, end] : selection.ranges)
+          for (std::size_t t = begin; t < end; ++t) {
+            // The point in voxel units of its slab; its splat's semi-axes likewise.
+            const double gu = (p.u0[t] * inv_s - g.u_origin) * inv_h, gv = (p.v0[t] * inv_s - g.v_origin) * inv_h;
+            const double fk = std::floor((p.q[t] - g.q_origin) * inv_dq);
+            const double ru = p.rx[t] * inv_s * inv_h, rv = p.ry[t] * inv_s * inv_h;
+            if (!(fk >= 0 && fk < g.nk && gu + ru >= 0 && gv + rv >= 0 && gu - ru < g.nu && gv - rv < g.nv)) continue;
+            const Rgba8 c = p.color[t];
+            const std::uint64_t nearest = (std::uint64_t(depth_key(p.q[t])) << 32) | (c & 0xffffffu);
+            const std::uint32_t slab = std::uint32_t(fk) * std::uint32_t(g.nv);
+            const auto cell = [&](int i, int j) { return (slab + std::uint32_t(j)) * std::uint32_t(g.nu) + std::uint32_t(i); };
+            const bool inside = gu >= 0 && gv >= 0 && gu < g.nu && gv < g.nv;
+            const int ci = int(gu), cj = int(gv);  // (the containing voxel, when inside)
+            ++binned;
+            if (ru < 0.5 && rv < 0.5) {  // no voxel centre but the containing one's within reach
+              if (inside) add(cell(ci, cj), c, nearest);
+              continue;
             }
-          }
-          if (inside && !own) add(cell(ci, cj), c, nearest);
-        }
-        std::vector<Voxel>& unsorted = part.unsorted;
-        unsorted.resize(accum.size());
-        for (std::size_t t = 0; t < accum.size(); ++t) {
-          const Accum& acc = accum[t];
-          slot[acc.cell] = -1;  // (clear only what this frame wrote)
-          const std::uint32_t i = acc.cell % nu, j = (acc.cell / nu) % nv, k = acc.cell / (nu * nv);
-          std::uint32_t rgb = 0;
-          if (options.color == PrrColor::Nearest) {
-            rgb = std::uint32_t(acc.nearest) & 0xffffffu;
-          } else {
-            const std::uint32_t n = acc.n, half = n / 2;
-            rgb = ((acc.r + half) / n) | (((acc.g + half) / n) << 8) | (((acc.b + half) / n) << 16);
-          }
-          unsorted[t] = {k * nu + i, k * nv + j, (k << 24) | rgb};
-        }
-        // By row, then column (two counting sorts, the second stable): a task lighting a band
-        // of rows visits only the voxel rows that reach it, and a row's voxels that touch one
-        // another are one run.
-        const std::uint32_t r_first = std::uint32_t(part.k0) * nv;
-        const std::size_t part_rows = std::size_t(part.k1 - part.k0) * nv, n = unsorted.size();
-        std::vector<Voxel>& sorted = part.voxels;
-        std::vector<std::uint32_t>& row_start = part.row_begin;
-        sorted.resize(n);
-        part.by_column.assign(std::size_t(nu) + 1, 0);
-        for (const Voxel& v : unsorted) ++part.by_column[v.column % nu + 1];
-        for (std::size_t i = 0; i < nu; ++i) part.by_column[i + 1] += part.by_column[i];
-        for (const Voxel& v : unsorted) sorted[part.by_column[v.column % nu]++] = v;
-        row_start.assign(part_rows + 1, 0);
-        for (const Voxel& v : sorted) ++row_start[v.row - r_first + 1];
-        for (std::size_t r = 0; r < part_rows; ++r) row_start[r + 1] += row_start[r];
-        for (const Voxel& v : sorted) unsorted[row_start[v.row - r_first]++] = v;
-        for (std::size_t r = part_rows; r > 0; --r) row_start[r] = row_start[r - 1];  // (back to each row's start)
-        row_start[0] = 0;
-        sorted.swap(unsorted);
-        std::vector<prr_isa::Run>& prun = part.runs;
-        std::vector<std::uint32_t>& pkeys = part.run_keys;
-        prun.clear();
-        pkeys.clear();
-        part.run_begin.assign(part_rows + 1, 0);
-        const auto pad = [&] {  // (a run's keys kEmpty to a multiple of 16: prr_internal.h)
-          while ((pkeys.size() - prun.back().key) % 16) pkeys.push_back(kEmpty);
-        };
-        for (std::size_t r = 0; r < part_rows; ++r) {
-          for (std::uint32_t t = row_start[r]; t < row_start[r + 1]; ++t) {
-            const std::uint32_t i = sorted[t].column % nu;
-            const bool join = t > row_start[r] && i - std::uint32_t(prun.back().i0 + prun.back().n) <= kRunGap;
-            if (!join) {
-              if (t > row_start[r]) pad();
-              prun.push_back({std::int32_t(i), 0, std::uint32_t(pkeys.size())});
+            // A point as sparse as its voxels or sparser fills, as a splat does its subsamples
+            // (splat.h), the voxels of its slab whose centres lie inside its ellipse, and the
+            // one that contains it: a sparse scan's surfaces stay closed.
+            const int i0 = int(std::max(0.0, std::ceil(gu - ru - 0.5))), i1 = int(std::min(g.nu - 1.0, std::floor(gu + ru - 0.5)));
+            const int j0 = int(std::max(0.0, std::ceil(gv - rv - 0.5))), j1 = int(std::min(g.nv - 1.0, std::floor(gv + rv - 0.5)));
+            const double iru2 = 1.0 / (ru * ru), irv2 = 1.0 / (rv * rv);
+            bool own = false;
+            for (int j = j0; j <= j1; ++j) {
+              const double dv = j + 0.5 - gv, rem = 1.0 - dv * dv * irv2;
+              if (rem < 0) continue;
+              for (int i = i0; i <= i1; ++i) {
+                const double du = i + 0.5 - gu;
+                if (du * du * iru2 > rem) continue;
+                add(cell(i, j), c, nearest);
+                own |= i == ci && j == cj;
+              }
             }
-            prr_isa::Run& run = prun.back();
-            for (; std::uint32_t(run.i0 + run.n) < i; ++run.n) pkeys.push_back(kEmpty);
-            pkeys.push_back(sorted[t].key);
-            ++run.n;
+            if (inside && !own) add(cell(ci, cj), c, nearest);
           }
-          if (row_start[r + 1] > row_start[r]) pad();
-          part.run_begin[r + 1] = std::uint32_t(prun.size());
-          if (row_start[r + 1] > row_start[r]) lit_slabs[(r_first + r) / nv] = 1;  // (its own slabs' bytes)
-        }
-      });
-      // The parts one after another: their rows are consecutive, and each run's keys start
-      // on a multiple of 16 as each part's do.
-      std::size_t binned = 0, n_vox = 0, n_runs = 0, n_keys = 0;
-      for (int t = 0; t < n_parts; ++t) {
-        const Part& part = parts[std::size_t(t)];
-        binned += part.binned;
-        n_vox += part.voxels.size();
-        n_runs += part.runs.size();
-        n_keys += part.run_keys.size();
       }
-      voxels.resize(n_vox);
-      runs.resize(n_runs);
-      run_keys.resize(n_keys);
-      std::size_t vox0 = 0, runs0 = 0, keys0 = 0;
-      for (int t = 0; t < n_parts; ++t) {
-        const Part& part = parts[std::size_t(t)];
-        std::copy(part.voxels.begin(), part.voxels.end(), voxels.begin() + std::ptrdiff_t(vox0));
-        std::copy(part.run_keys.begin(), part.run_keys.end(), run_keys.begin() + std::ptrdiff_t(keys0));
-        for (std::size_t u = 0; u < part.runs.size(); ++u) {
-          prr_isa::Run run = part.runs[u];
-          run.key += std::uint32_t(keys0);
-          runs[runs0 + u] = run;
+      unsorted.resize(accum.size());
+      const std::uint32_t nu = std::uint32_t(g.nu), nv = std::uint32_t(g.nv);
+      for (std::size_t t = 0; t < accum.size(); ++t) {
+        const Accum& acc = accum[t];
+        slot[acc.cell] = -1;  // (clear only what this frame wrote)
+        const std::uint32_t i = acc.cell % nu, j = (acc.cell / nu) % nv, k = acc.cell / (nu * nv);
+        std::uint32_t rgb = 0;
+        if (options.color == PrrColor::Nearest) {
+          rgb = std::uint32_t(acc.nearest) & 0xffffffu;
+        } else {
+          const std::uint32_t n = acc.n, half = n / 2;
+          rgb = ((acc.r + half) / n) | (((acc.g + half) / n) << 8) | (((acc.b + half) / n) << 16);
         }
-        const std::size_t r_first = std::size_t(part.k0) * nv, part_rows = std::size_t(part.k1 - part.k0) * nv;
-        for (std::size_t r = 0; r < part_rows; ++r) {
-          row_begin[r_first + r] = std::uint32_t(vox0 + part.row_begin[r]);
-          run_begin[r_first + r] = std::uint32_t(runs0 + part.run_begin[r]);
-        }
-        vox0 += part.voxels.size();
-        runs0 += part.runs.size();
-        keys0 += part.run_keys.size();
+        unsorted[t] = {k * nu + i, k * nv + j, (k << 24) | rgb};
       }
-      row_begin[nrow] = std::uint32_t(vox0);
-      run_begin[nrow] = std::uint32_t(runs0);
+      // By row, then column (two counting sorts, the second stable): a task lighting a band of
+      // rows visits only the voxel rows that reach it, and a row's voxels that touch one
+      // another are one run.
+      const std::size_t nrow = std::size_t(g.nk) * g.nv, n = unsorted.size();
+      voxels.resize(n);
+      by_column.assign(std::size_t(nu) + 1, 0);
+      for (const Voxel& v : unsorted) ++by_column[v.column % nu + 1];
+      for (std::size_t i = 0; i < nu; ++i) by_column[i + 1] += by_column[i];
+      for (const Voxel& v : unsorted) voxels[by_column[v.column % nu]++] = v;
+      row_begin.assign(nrow + 1, 0);
+      for (const Voxel& v : voxels) ++row_begin[v.row + 1];
+      for (std::size_t r = 0; r < nrow; ++r) row_begin[r + 1] += row_begin[r];
+      for (const Voxel& v : voxels) unsorted[row_begin[v.row]++] = v;
+      for (std::size_t r = nrow; r > 0; --r) row_begin[r] = row_begin[r - 1];  // (back to each row's start)
+      row_begin[0] = 0;
+      voxels.swap(unsorted);
+      runs.clear();
+      run_keys.clear();
+      run_begin.assign(nrow + 1, 0);
+      lit_slabs.assign(std::size_t(g.nk), 0);
+      const auto pad = [&] {  // (a run's keys kEmpty to a multiple of 16: prr_internal.h)
+        while ((run_keys.size() - runs.back().key) % 16) run_keys.push_back(kEmpty);
+      };
+      for (std::size_t r = 0; r < nrow; ++r) {
+        for (std::uint32_t t = row_begin[r]; t < row_begin[r + 1]; ++t) {
+          const std::uint32_t i = voxels[t].column % nu;
+          const bool join = t > row_begin[r] && i - std::uint32_t(runs.back().i0 + runs.back().n) <= kRunGap;
+          if (!join) {
+            if (t > row_begin[r]) pad();
+            runs.push_back({std::int32_t(i), 0, std::uint32_t(run_keys.size())});
+          }
+          prr_isa::Run& run = runs.back();
+          for (; std::uint32_t(run.i0 + run.n) < i; ++run.n) run_keys.push_back(kEmpty);
+          run_keys.push_back(voxels[t].key);
+          ++run.n;
+        }
+        if (row_begin[r + 1] > row_begin[r]) pad();
+        run_begin[r + 1] = std::uint32_t(runs.size());
+        if (row_begin[r + 1] > row_begin[r]) lit_slabs[r / nv] = 1;
+      }
       return binned;
     });
   }
