@@ -64,35 +64,25 @@ void filter(std::uint32_t* keys, int width, int x_origin, int fl, int S, int len
     std::fill(keys, keys + std::size_t(lens_rows) * width, kEmpty);
     return;
   }
-  // Each key read is reset as it is read; the columns beyond the view's (which voxels outside
-  // it lit) after.
-  const auto reset_margins = [&](std::uint32_t* row) {
-    std::fill(row, row + x_origin, kEmpty);
-    std::fill(row + x_origin + fl, row + width, kEmpty);
-  };
   const unsigned n = unsigned(S * S), half = n / 2;
   for (int m = 0; m < lens_rows; ++m) {
     // The channels of each subsampled lens column summed down the S rows (red and blue 16 bits
     // apart: at most 16 x 16 x 255 a channel).
     for (int sy = 0; sy < S; ++sy) {
-      std::uint32_t* const row = keys + (std::size_t(m) * S + sy) * width;
-      std::uint32_t* __restrict const src = row + x_origin;
+      const std::uint32_t* __restrict const src = keys + (std::size_t(m) * S + sy) * width + x_origin;
       if (sy == 0) {
         for (int x = 0; x < fl; ++x) {
           const std::uint32_t c = src[x] == kEmpty ? background : src[x];
-          src[x] = kEmpty;
           rb[x] = c & 0x00ff00ffu;
           g[x] = (c >> 8) & 0xffu;
         }
       } else {
         for (int x = 0; x < fl; ++x) {
           const std::uint32_t c = src[x] == kEmpty ? background : src[x];
-          src[x] = kEmpty;
           rb[x] += c & 0x00ff00ffu;
           g[x] += (c >> 8) & 0xffu;
         }
       }
-      reset_margins(row);
     }
     // Then across each lens's S columns: pixel (l, this view) of lens row m.
     Rgba8* const o = out + std::size_t(m) * out_step;
@@ -106,6 +96,8 @@ void filter(std::uint32_t* keys, int width, int x_origin, int fl, int S, int len
           ((srb & 0xffffu) + half) / n | (((sg + half) / n) << 8) | ((((srb >> 16) + half) / n) << 16) | 0xff000000u;
     }
   }
+  // (then every key reset, the columns beyond the view's too, which voxels outside it lit)
+  std::fill(keys, keys + std::size_t(lens_rows) * S * width, kEmpty);
 }
 
 }  // namespace
