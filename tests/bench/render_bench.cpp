@@ -1,14 +1,21 @@
 // The frame's kernels at the paper display (48 x 27 views, S = 4: 192 x 108 subpixels):
 // the splatter (points per second), each 1-D warping pass (views per second), the fast
 // quality's vertical pass (views per second, 16 at once and one by one) and the interleave
-// (bytes per second, beside a memcpy of the same bytes).
+// (bytes per second, beside a memcpy of the same bytes). And the machine's roofs for
+// docs/performance.md's roofline: memory bandwidth (a copy far past the caches, one thread and
+// two) and the vector throughput of the retrace's operation (an unsigned 32-bit min, AVX-512
+// and AVX2, on registers).
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <vector>
 
+#include <immintrin.h>
+
 #include <benchmark/benchmark.h>
 
+#include "core/cpu.h"
 #include "display/display.h"
 #include "interleave/interleave.h"
 #include "scene/scene.h"
@@ -187,6 +194,69 @@ void BM_MemcpyEia(benchmark::State& state) {
   state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(src.size() * sizeof(Rgba8)));
 }
 
+// A copy of 128 MB a thread (4 x this machine's 32 MB L3 for the two buffers), bytes read and
+// written both counted: the bandwidth a pass that streams its data from memory can reach.
+void BM_StreamCopy(benchmark::State& state) {
+  const std::size_t n = std::size_t(32) << 20;  // words a buffer
+  std::vector<std::uint32_t> src(n, 1), dst(n, 0);
+  for (auto _ : state) {
+    std::memcpy(dst.data(), src.data(), n * sizeof(std::uint32_t));
+    benchmark::ClobberMemory();
+  }
+  state.SetBytesProcessed(std::int64_t(state.iterations()) * std::int64_t(2 * n * sizeof(std::uint32_t)));
+}
+
+// vpminud on registers, 8 independent chains (the asm keeps GCC from folding a min with the
+// same operand twice): 32-bit lane operations a second, the throughput light_view's min runs
+// against (its keys in L1). kLanes 16: AVX-512's zmm; 8: AVX2's ymm.
+#if defined(__GNUC__) && defined(__x86_64__)
+// (GCC 12 warns inside avx512fintrin.h, where its intrinsics start from _mm512_undefined_*(),
+// as in render/prr_kernel.inc.)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
+__attribute__((target("avx512f"))) void min_chains_zmm(std::int64_t iterations, std::uint32_t seed) {
+  __m512i a0 = _mm512_set1_epi32(int(seed)), a1 = a0, a2 = a0, a3 = a0, a4 = a0, a5 = a0, a6 = a0, a7 = a0;
+  const __m512i b = _mm512_set1_epi32(int(seed >> 1));
+  for (std::int64_t i = 0; i < iterations; ++i) {
+    a0 = _mm512_min_epu32(a0, b), a1 = _mm512_min_epu32(a1, b), a2 = _mm512_min_epu32(a2, b), a3 = _mm512_min_epu32(a3, b);
+    a4 = _mm512_min_epu32(a4, b), a5 = _mm512_min_epu32(a5, b), a6 = _mm512_min_epu32(a6, b), a7 = _mm512_min_epu32(a7, b);
+    asm volatile("" : "+v"(a0), "+v"(a1), "+v"(a2), "+v"(a3), "+v"(a4), "+v"(a5), "+v"(a6), "+v"(a7));
+  }
+  std::array<std::uint32_t, 16> out{};
+  _mm512_storeu_si512(out.data(), _mm512_min_epu32(_mm512_min_epu32(_mm512_min_epu32(a0, a1), _mm512_min_epu32(a2, a3)),
+                                                   _mm512_min_epu32(_mm512_min_epu32(a4, a5), _mm512_min_epu32(a6, a7))));
+  benchmark::DoNotOptimize(out);
+}
+#pragma GCC diagnostic pop
+__attribute__((target("avx2"))) void min_chains_ymm(std::int64_t iterations, std::uint32_t seed) {
+  __m256i a0 = _mm256_set1_epi32(int(seed)), a1 = a0, a2 = a0, a3 = a0, a4 = a0, a5 = a0, a6 = a0, a7 = a0;
+  const __m256i b = _mm256_set1_epi32(int(seed >> 1));
+  for (std::int64_t i = 0; i < iterations; ++i) {
+    a0 = _mm256_min_epu32(a0, b), a1 = _mm256_min_epu32(a1, b), a2 = _mm256_min_epu32(a2, b), a3 = _mm256_min_epu32(a3, b);
+    a4 = _mm256_min_epu32(a4, b), a5 = _mm256_min_epu32(a5, b), a6 = _mm256_min_epu32(a6, b), a7 = _mm256_min_epu32(a7, b);
+    asm volatile("" : "+x"(a0), "+x"(a1), "+x"(a2), "+x"(a3), "+x"(a4), "+x"(a5), "+x"(a6), "+x"(a7));
+  }
+  std::array<std::uint32_t, 8> out{};
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(out.data()),
+                      _mm256_min_epu32(_mm256_min_epu32(_mm256_min_epu32(a0, a1), _mm256_min_epu32(a2, a3)),
+                                       _mm256_min_epu32(_mm256_min_epu32(a4, a5), _mm256_min_epu32(a6, a7))));
+  benchmark::DoNotOptimize(out);
+}
+
+void BM_VectorMin(benchmark::State& state, int lanes) {
+  if (lanes == 16 ? !cpu_has_x86_64_v4() : !cpu_has_x86_64_v3()) {
+    state.SkipWithError("this CPU lacks the instruction set");
+    return;
+  }
+  constexpr std::int64_t kIterations = 1 << 20;
+  for (auto _ : state) (lanes == 16 ? min_chains_zmm : min_chains_ymm)(kIterations, std::uint32_t(state.iterations()));
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * kIterations * 8 * lanes);  // lane operations
+}
+BENCHMARK_CAPTURE(BM_VectorMin, avx512, 16)->Unit(benchmark::kMicrosecond)->ThreadRange(1, 2)->UseRealTime();
+BENCHMARK_CAPTURE(BM_VectorMin, avx2, 8)->Unit(benchmark::kMicrosecond)->ThreadRange(1, 2)->UseRealTime();
+#endif
+
 BENCHMARK(BM_Splat)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_WarpPass, horizontal, false)->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_WarpPass, vertical, true)->Unit(benchmark::kMicrosecond);
@@ -194,6 +264,7 @@ BENCHMARK_CAPTURE(BM_AreaVertical, views_16_at_once, true)->Unit(benchmark::kMil
 BENCHMARK_CAPTURE(BM_AreaVertical, views_one_by_one, false)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Interleave)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MemcpyEia)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_StreamCopy)->Unit(benchmark::kMillisecond)->ThreadRange(1, 2)->UseRealTime();
 
 }  // namespace
 }  // namespace px
