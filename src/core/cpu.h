@@ -1,6 +1,6 @@
 // What the CPU running the program can do, for kernels built for more than one instruction-set
-// level (the x86-64 baseline and x86-64-v4; the area warp and the LOD's chunk keys x86-64-v3
-// too, where it pays: docs/performance.md) that choose their build at run time, and the
+// level (the x86-64 baseline and x86-64-v4; the area warp, the LOD's chunk keys and PRR's
+// retrace x86-64-v3 too, where it pays: docs/performance.md) that choose their build at run time, and the
 // setting that overrides the choice.
 //
 // PARALLAX_ISA (environment variable), read once, the first time a kernel chooses:
@@ -9,7 +9,7 @@
 //                   CPUs without AVX-512 run (Intel's laptop and desktop parts, AMD before
 //                   Zen 4), so that a machine with AVX-512 tests them;
 //   baseline        only the x86-64 baseline builds: what a CPU without AVX2 runs.
-// tools/test.sh runs the warp and LOD tests and the golden pixels once more with each.
+// tools/test.sh runs the warp, LOD and PRR tests and the golden pixels once more with each.
 // Any other value is an error, so that a misspelt setting cannot pass the vector kernels off
 // as the capped ones: parallax says so in one line and exits 1 before any work; another
 // program (a test, a benchmark) stops with that line and exit status 2 when a kernel first
