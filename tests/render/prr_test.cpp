@@ -6,6 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <mutex>
 #include <random>
 
@@ -279,6 +281,16 @@ TEST(Prr, EveryKernelBuildWritesTheSameKeysAndPixels) {
       EXPECT_TRUE(out == first) << build.name << " against the baseline, S = " << S;
     }
   }
+}
+
+TEST(Prr, DispatchFollowsParallaxIsa) {
+  // The retrace takes x86-64-v4's kernels where the CPU runs them and PARALLAX_ISA allows them,
+  // else x86-64-v3's likewise, else the baseline's (ctest runs this with each setting).
+  const char* isa = std::getenv("PARALLAX_ISA");
+  const bool baseline = isa && std::strcmp(isa, "baseline") == 0, v3_cap = isa && std::strcmp(isa, "x86-64-v3") == 0;
+  const bool v4 = PX_PRR_HAVE_V4 && cpu_has_x86_64_v4() && !baseline && !v3_cap;
+  EXPECT_EQ(prr_isa::have_v4(), v4) << "PARALLAX_ISA=" << (isa ? isa : "");
+  EXPECT_EQ(prr_isa::have_v3(), PX_PRR_HAVE_V3 && cpu_has_x86_64_v3() && !baseline && !v4) << "PARALLAX_ISA=" << (isa ? isa : "");
 }
 
 TEST(Prr, TheSameEiaWhateverTheThreadCount) {
