@@ -1,7 +1,7 @@
 // What the CPU running the program can do, for kernels built for more than one instruction-set
 // level (the x86-64 baseline and x86-64-v4; the area warp, the LOD's chunk keys and PRR's
-// retrace x86-64-v3 too, where it pays: docs/performance.md) that choose their build at run time, and the
-// setting that overrides the choice.
+// retrace x86-64-v3 too, where it pays: docs/performance.md) that choose their build at run
+// time, and the setting that overrides the choice.
 //
 // PARALLAX_ISA (environment variable), read once, the first time a kernel chooses:
 //   unset or empty  each kernel takes the best build this CPU runs;

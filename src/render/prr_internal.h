@@ -1,7 +1,8 @@
 // PRR's write kernels (prr.cpp's retrace), built for each instruction set (prr_kernel.inc): the
 // baseline one and, on x86-64 where the compiler can target them, one for x86-64-v4 (AVX-512)
 // and one for x86-64-v3 (AVX2), which the retrace takes when core/cpu.h use_x86_64_v4(), else
-// use_x86_64_v3(), says so. Declared here so the tests can run each. Integer arithmetic only: every build writes the same keys and pixels.
+// use_x86_64_v3(), says so. Declared here so the tests can run each. Integer arithmetic only:
+// every build writes the same keys and pixels.
 //
 // A task of the retrace (prr.cpp) writes one band of the EIA's rows for one view row; it lights
 // and filters one view column a at a time, its keys laid out

@@ -22,7 +22,7 @@
 #include <immintrin.h>
 #pragma GCC push_options
 #pragma GCC target("arch=x86-64-v3")
-#pragma GCC diagnostic push
+#pragma GCC diagnostic push  // (popped with v4's, below)
 #endif
 
 namespace px::prr_isa::PX_PRR_ISA {
