@@ -16,10 +16,12 @@
 
 #include <tbb/parallel_for.h>
 
+#include "gl/gl_prr.h"
 #include "gl/program.h"
 #include "gl/resources.h"
 #include "holes/holes.h"
 #include "lod/lod_view.h"
+#include "render/prr_internal.h"
 #include "render/warp_plan.h"
 #include "splat/splat.h"
 
@@ -67,6 +69,7 @@ class GlBackend final : public FrameBackend {
     if (int64_) {
       PX_ASSIGN_OR_RETURN(splat_, compile_builtin("splat.comp", k64));
       PX_ASSIGN_OR_RETURN(resolve_, compile_builtin("resolve.comp", {"GL_ARB_gpu_shader_int64", "KEY64"}));
+      PX_ASSIGN_OR_RETURN(resolve32_, compile_builtin("resolve.comp"));  // (PRR's 32-bit keys)
     } else {
       PX_ASSIGN_OR_RETURN(splat_, compile_builtin("splat.comp", {"DEPTH_PASS"}));
       PX_ASSIGN_OR_RETURN(splat_color_, compile_builtin("splat.comp", {"COLOR_PASS"}));
@@ -91,6 +94,8 @@ class GlBackend final : public FrameBackend {
     resident_ok_ = !(each && std::string(each) == "1");
     max_block_ = std::size_t(std::max<std::int64_t>(max_storage_block(), 1 << 20));
     batch_bytes_ = std::min(kBatchBytes, max_block_);
+    PX_RETURN_IF_ERROR(prr_.init());
+    prr_.set_max_block(max_block_);
     return ok_status();
   }
 
@@ -189,6 +194,86 @@ class GlBackend final : public FrameBackend {
       clock_.finish(stages);
     }
     return splatted;
+  }
+
+  // PRR (gl/gl_prr.h): the table on the host, the CPU's (its grid decides how far beyond the
+  // frame the points are selected); the selection uploaded as MVR's is, for one camera at slope
+  // 0; the voxels binned and, a batch of views at a time, retraced into 32-bit keys, which
+  // MVR's 32-bit resolve box-filters (a key's colour in its low 24 bits, kEmpty the
+  // background) and its interleave writes into the EIA. Reads back 8 bytes a frame: the points
+  // binned (the report's) and the voxels occupied (the retrace's dispatch).
+  std::size_t render_prr(const FrameJob& job, const PrrOptions& options, PrrWorkspace& workspace) override {
+    const ViewPoints& points = job.points;
+    const Display& d = job.d;
+    const RenderSettings& s = job.settings;
+    const std::span<const ViewId> views = job.views;
+    const ColorSink* const sink = job.sink;
+    StageTimer& stages = job.stages;
+    PX_ASSERT(points.supersample() == s.supersample);
+    const PrrTable t = prr_table(workspace, points, d, s.supersample, options.voxel_px, stages);
+    const int Lx = d.lenses_x(), Ly = d.lenses_y();
+    const std::size_t view_px = std::size_t(Lx) * Ly, sub_px = std::size_t(t.fine->lenses_x()) * t.fine->lenses_y();
+    cameras_.assign(1, {0.0, 0.0});
+    select_and_upload(job, t.margin, stages);
+    clock_.start();
+    prepare_levels(job);
+    segments_.clear();
+    slopes_.clear();
+    std::size_t items = 0;
+    add_segments(0, 0, items);
+    if (items > 0) {
+      segments_buf_.reserve(segments_.size() * sizeof(segments_[0]));
+      segments_buf_.upload(segments_);
+      for (unsigned k = 0; k < 8; ++k) points_[k].bind(kPoints + k);
+      segments_buf_.bind(kSegments);
+    }
+    prr_.bin(t, options.color, double(points.supersample()), segments_.size(), items);
+    clock_.mark("prr_bin");
+    std::uint32_t counts[2] = {0, 0};  // points binned, voxels occupied
+    read_back(prr_.counts(), counts, sizeof(counts));
+    const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / (sub_px * 4)), views.size(), kMaxSlots});
+    keys_.reserve(slots * sub_px * 4);
+    views_.reserve(slots * view_px * 4);
+    if (job.to_eia) prepare_eia(d, s.background);
+    if (sink) readback_.resize(slots * view_px);
+    const GlProgram& resolve = int64_ ? resolve32_ : resolve_;
+    for (std::size_t first = 0; first < views.size();) {
+      const std::size_t n = std::min(slots, views.size() - first);
+      ids_.clear();
+      for (std::size_t i = first; i < first + n; ++i) ids_.push_back({views[i].a, views[i].b});
+      ids_buf_.reserve(ids_.size() * sizeof(ids_[0]));
+      ids_buf_.upload(ids_);
+      ids_buf_.bind(kIds);
+      keys_.fill(prr_isa::kEmpty, n * sub_px * 4);
+      prr_.retrace(t, options.color, keys_, n, counts[1]);
+      clock_.mark("prr_retrace");
+      keys_.bind(kKeys);  // (the keys as resolve.comp's depth, kEmpty the empty one, and as its colour)
+      keys_.bind(kColor);
+      views_.bind(kViews);
+      resolve.use();
+      resolve.set("u_view", Lx, Ly);
+      resolve.set("u_s", t.S);
+      resolve.set("u_empty", prr_isa::kEmpty);
+      resolve.set("u_background", s.background);
+      dispatch(groups(std::size_t(Lx), 8), groups(std::size_t(Ly), 8), unsigned(n), Visible::ToCopies);
+      if (job.to_eia) interleave_batch(d, n);
+      if (sink) {
+        read_back(views_, readback_.data(), n * view_px * 4);
+        for (std::size_t i = first; i < first + n; ++i)
+          (*sink)(views[i], std::span<const Rgba8>(readback_.data() + (i - first) * view_px, view_px));
+      }
+      clock_.mark("resolve");
+      first += n;
+      if (job.progress) {
+        gpu_finish();  // a batch is done when the GPU has done it
+        job.progress(first, views.size());
+      }
+    }
+    prr_.clear(options.color, counts[1]);
+    clock_.mark("prr_bin");
+    gpu_finish();  // the frame's time is the GPU's work, not its submission
+    clock_.finish(stages);
+    return counts[0];
   }
 
   WarpStats render_warped(const FrameJob& job) override {
@@ -862,7 +947,8 @@ class GlBackend final : public FrameBackend {
   GpuStageClock clock_;
   bool int64_ = false;
   std::size_t batch_bytes_ = kBatchBytes, max_block_ = kBatchBytes;
-  GlProgram splat_, splat_color_, resolve_, interleave_;
+  GlProgram splat_, splat_color_, resolve_, resolve32_, interleave_;
+  GlPrr prr_;  // PRR's programs, table and voxels (gl_prr.h)
   GlProgram reference_, warp_, holes_, no_holes_, warp_resolve_;
   GlProgram area_downsample_, area_split_, area_warp_, area_resolve_, prepare_;
   // The warping methods': the references (this frame's and the previous frame's: the two

@@ -2,7 +2,7 @@
 // docs/gpu.md). The frame renderer keeps everything else (the level of detail, each view's
 // selection of points, the warp plan, the report); a backend runs every method's stages (MVR's
 // splat and resolve; the warping methods' references, passes, hole filling and resolve, by
-// the plan) and the interleave on its own device and keeps the EIA there, read back only when
+// the plan; PRR's voxels and retrace) and the interleave on its own device and keeps the EIA there, read back only when
 // asked. This header needs no GL: the CPU backend is FrameRenderer itself and never creates
 // one.
 #pragma once
@@ -19,6 +19,7 @@
 #include "core/stage_timer.h"
 #include "display/display.h"
 #include "interleave/interleave.h"
+#include "render/prr.h"
 #include "render/render_settings.h"
 #include "render/sinks.h"
 #include "render/warp_plan.h"
@@ -29,9 +30,11 @@ namespace px {
 // The stages a backend runs on its device, each timed on the device's clock (gl/resources.h
 // GpuStageClock: timestamp queries): with a backend, a frame's other stages (the source's,
 // "lod", "pose", "select", "upload", "tables", "interleave") are the host's. bench sums these as the device's
-// time a frame.
+// time a frame. PRR's on the device are "prr_bin" and "prr_retrace" (the CPU's "voxels" and
+// "retrace" stay the host's); its table ("table") is built on the host.
 inline bool device_stage(std::string_view stage) {
-  for (std::string_view s : {"prepare_levels", "splat", "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve"})
+  for (std::string_view s : {"prepare_levels", "splat", "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve",
+                             "prr_bin", "prr_retrace"})
     if (stage == s) return true;
   return false;
 }
@@ -89,6 +92,10 @@ class FrameBackend {
   // passes, hole filling and the resolve on the device. Returns the holes and the points
   // splatted into the references.
   virtual WarpStats render_warped(const FrameJob& job) = 0;
+  // PRR of job.views (render_prr_views' contract; with to_eia, render_prr_eia's EIA) with the
+  // table of workspace, which it builds or grows on the host as the CPU does. Returns the points
+  // binned.
+  virtual std::size_t render_prr(const FrameJob& job, const PrrOptions& options, PrrWorkspace& workspace) = 0;
   // Every view's depth of the frame last kept by render_warped (PreviousFrame::depth's
   // layout), read back into depth (resized).
   virtual void read_view_depths(const Display& d, std::vector<float>& depth) = 0;

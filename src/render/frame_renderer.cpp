@@ -59,7 +59,6 @@ FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, b
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   PX_ASSERT(!backend || backend->supports(settings));
-  PX_ASSERT(!backend || settings.method != Method::Prr);  // (the CPU's alone)
   m.backend = std::move(backend);
   m.d = d;
   m.settings = settings;
@@ -110,7 +109,9 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
     FrameJob job{.points = m.points->points(), .d = d, .settings = s, .views = m.all_views, .to_eia = true, .sink = kept,
                  .stages = m.report.stages, .progress = m.progress, .points_version = m.points_version,
                  .pose = m.points->pose()};
-    if (!warps(s.method)) {
+    if (s.method == Method::Prr) {
+      m.report.points_splatted = m.backend->render_prr(job, {}, m.prr);
+    } else if (!warps(s.method)) {
       m.report.points_splatted = m.backend->render_mvr(job);
     } else {
       const WarpPlan plan = plan_warp(job.points, d, s);
@@ -176,7 +177,9 @@ const FrameReport& FrameRenderer::render_views(const PointCloud& cloud, std::spa
     const FrameJob job{.points = points, .d = m.d, .settings = m.settings, .views = views, .sink = &sink, .stages = m.report.stages,
                        .progress = m.progress, .plan = plan ? &*plan : nullptr, .points_version = m.points_version,
                        .pose = m.points->pose()};
-    if (!plan) {
+    if (m.settings.method == Method::Prr) {
+      m.report.points_splatted = m.backend->render_prr(job, {}, m.prr);
+    } else if (!plan) {
       m.report.points_splatted = m.backend->render_mvr(job);
     } else {
       const WarpStats st = m.backend->render_warped(job);

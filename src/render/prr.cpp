@@ -271,16 +271,22 @@ struct PrrWorkspace::Impl {
     return st;
   }
 
+  // How far beyond the view's frame the binning selects points (R: their supersample): the
+  // grid's extent, in the points' pixels.
+  Margin select_margin(double R) const {
+    const PrrGrid& g = grid;
+    const int lx = fine.lenses_x(), ly = fine.lenses_y();
+    return {int(std::ceil(std::max(-g.u_origin, g.u_origin + g.nu * g.h - lx) * R / S)),
+            int(std::ceil(std::max(-g.v_origin, g.v_origin + g.nv * g.h - ly) * R / S))};
+  }
+
   // Bins the points the views can show into the grid's voxels, one key each.
   std::size_t bin(const ViewPoints& points, const PrrOptions& options, StageTimer& timer) {
     return timer.time("voxels", [&] {
       const PrrGrid& g = grid;
       // Grid units are the subsampled display's pixels, S a view pixel; the points' are R.
       const double R = points.supersample();
-      const int lx = fine.lenses_x(), ly = fine.lenses_y();
-      const Margin margin{int(std::ceil(std::max(-g.u_origin, g.u_origin + g.nu * g.h - lx) * R / S)),
-                          int(std::ceil(std::max(-g.v_origin, g.v_origin + g.nv * g.h - ly) * R / S))};
-      points.select(0.0, 0.0, margin, selection);
+      points.select(0.0, 0.0, select_margin(R), selection);
       accum.clear();
       std::size_t binned = 0;
       if (selection.pts) {
@@ -397,6 +403,12 @@ struct PrrWorkspace::Impl {
     });
   }
 };
+
+PrrTable prr_table(PrrWorkspace& workspace, const ViewPoints& points, const Display& d, int S, double voxel_px, StageTimer& timer) {
+  PrrWorkspace::Impl& w = workspace.impl();
+  w.prepare(points, d, S, voxel_px, timer);
+  return {&w.grid, &w.fine, w.S, w.columns, w.rows, w.builds, w.select_margin(points.supersample())};
+}
 
 PrrWorkspace::PrrWorkspace() : impl_(std::make_unique<Impl>()) {}
 PrrWorkspace::~PrrWorkspace() = default;

@@ -21,6 +21,7 @@
 #include <limits>
 
 #include "core/point_cloud.h"
+#include "render/prr.h"
 
 namespace px::prr_isa {
 
@@ -73,3 +74,22 @@ void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, in
 bool have_v4();
 
 }  // namespace px::prr_isa
+
+namespace px {
+
+// A frame's table for a second implementation of the voxels and the retrace (the GL backend,
+// gl/gl_prr.h): the grid the frame needs, built or grown in w as render_prr_eia builds it
+// (stage "table"), its pixel lists, and the margin its points are selected with (the binning's
+// ViewPoints::select at slopes 0). Valid until w prepares another frame.
+struct PrrTable {
+  const PrrGrid* grid = nullptr;
+  const Display* fine = nullptr;  // the subsampled display (S x the lenses) the spans are in
+  int S = 1;
+  std::span<const PrrSpan> columns;  // [(k nu + i) nx + a], nx = fine->views_x()
+  std::span<const PrrSpan> rows;     // [b (nk nv) + (k nv + j)]
+  std::size_t builds = 0;            // PrrWorkspace::table_builds(): a new table when it changes
+  Margin margin;
+};
+PrrTable prr_table(PrrWorkspace& w, const ViewPoints& points, const Display& d, int S, double voxel_px, StageTimer& timer);
+
+}  // namespace px

@@ -538,7 +538,7 @@ check "view without a display says so in one line" sh -c "test \$(wc -l <'$work/
 check "view without a display writes no screenshot" test ! -e "$work/none.png"
 # view --backend gl: the frames rendered on the GPU (on the renderer's thread, in a context that
 # shares the window's EGL context), each EIA drawn from the backend's buffer: render --backend gl's.
-for m in mvr mdibr; do
+for m in mvr mdibr prr; do
   xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --backend gl --display "$work/small.json" --scene-points 20000 --method "$m" --frames 3 \
     --screenshot "$work/view_gl_$m.png" >/dev/null 2>"$work/stderr"
   exits_0 "view --backend gl --frames 3 --screenshot ($m)"
@@ -953,6 +953,27 @@ exits_0 "eval --backend gl --methods mdibr-fast"
 exits_0 "eval --methods mdibr-fast (to compare)"
 check "eval --backend gl --methods mdibr-fast: the CPU's SSIM and PSNR" \
   python3 -c "import json,sys; a,b=(json.load(open(f))['methods']['mdibr-fast'] for f in sys.argv[1:]); sys.exit(not all(a[k] == b[k] for k in ('ssim_mean','ssim_min','psnr_mean','holes')))" "$work/gl_eval_fast/quality.json" "$work/gl_eval_fast_cpu/quality.json"
+# PRR on the GPU (the voxels binned there, the CPU's table, 32-bit keys): its EIA and views the
+# CPU's byte for byte on llvmpipe, a later frame's too, at S = 2; bench times its stages on the
+# GPU's clock; eval scores it as the CPU does.
+"$px" render --backend gl --method prr --supersample 2 --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_prr" --quiet 2>"$work/stderr"
+exits_0 "render --backend gl --method prr"
+"$px" render --method prr --supersample 2 --frames 2 --scene-points 5000 --display "$work/small.json" --save-view 2,3 --out "$work/gl_prr_cpu" --quiet 2>"$work/stderr"
+exits_0 "render --method prr (to compare)"
+check "render --backend gl --method prr: frame 2's EIA is the CPU's byte for byte" cmp -s "$work/gl_prr/eia.png" "$work/gl_prr_cpu/eia.png"
+check "render --backend gl --method prr: view 2,3 is the CPU's byte for byte" cmp -s "$work/gl_prr/view_2_3.png" "$work/gl_prr_cpu/view_2_3.png"
+check "render --backend gl --method prr: the points binned are the CPU's" \
+  python3 -c "import json,sys; a,b=(json.load(open(f)) for f in sys.argv[1:]); sys.exit(not (a['points_splatted'] == b['points_splatted'] > 0))" "$work/gl_prr/report.json" "$work/gl_prr_cpu/report.json"
+"$px" bench --backend gl --method prr --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_prr_bench.json" 2>"$work/stderr"
+exits_0 "bench --backend gl --method prr"
+check "bench --backend gl --method prr: its stages timed on the GPU's clock" \
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and 0 < j['device_ms_median'] <= j['frame_ms_median'] and all(s.get(k, 0) > 0 for k in ('prr_bin','prr_retrace','resolve'))))" "$work/gl_prr_bench.json"
+"$px" eval --backend gl --methods prr --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_prr" --quiet 2>"$work/stderr"
+exits_0 "eval --backend gl --methods prr"
+"$px" eval --methods prr --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_prr_cpu" --quiet 2>"$work/stderr"
+exits_0 "eval --methods prr (to compare)"
+check "eval --backend gl --methods prr: the CPU's SSIM and PSNR" \
+  python3 -c "import json,sys; a,b=(json.load(open(f))['methods']['prr'] for f in sys.argv[1:]); sys.exit(not all(a[k] == b[k] for k in ('ssim_mean','ssim_min','psnr_mean')))" "$work/gl_eval_prr/quality.json" "$work/gl_eval_prr_cpu/quality.json"
 expect_error bad_backend "--backend: vulkan not in" render --backend vulkan --display "$work/small.json"
 # No GL driver: glvnd finds no vendor library, so EGL offers no platform.
 __EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json "$px" render --backend gl --display "$work/small.json" --out "$work/out_nogl" >/dev/null 2>"$work/stderr"

@@ -22,7 +22,9 @@
 #include "interleave/interleave.h"
 #include "io/ply.h"
 #include "lod/lod_view.h"
+#include "render/frame_points.h"
 #include "render/frame_renderer.h"
+#include "render/prr.h"
 #include "scene/scene.h"
 #include "support/fixtures.h"
 
@@ -152,19 +154,21 @@ TEST(GlProgram, DriverLogLinesMapToTheFile) {
 }
 
 // The variants every driver with OpenGL 4.5 compiles: all but the 64-bit splat's (below).
-// tests/gl/glslang_test.sh (ctest gl.shaders_validate_offline) checks all 16 offline.
+// tests/gl/glslang_test.sh (ctest gl.shaders_validate_offline) checks all 23 offline.
 TEST(GlProgram, EveryBuiltInShaderCompilesInEvery32BitVariant) {
   const auto ctx = context();
   ASSERT_NE(ctx, nullptr);
   for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp", "reference.comp", "warp.comp", "holes.comp", "warp_resolve.comp",
-                           "area_downsample.comp", "area_split.comp", "area_warp.comp", "area_resolve.comp", "prepare.comp"})
+                           "area_downsample.comp", "area_split.comp", "area_warp.comp", "area_resolve.comp", "prepare.comp",
+                           "prr_bin.comp", "prr_retrace.comp", "prr_clear.comp"})
     ASSERT_NE(compute_shader_source(name), nullptr) << name;
   EXPECT_EQ(compute_shader_source("nothing.comp"), nullptr);
   for (const auto& [name, defines] : std::vector<std::pair<std::string, std::vector<std::string>>>{
            {"splat.comp", {"DEPTH_PASS"}}, {"splat.comp", {"COLOR_PASS"}}, {"resolve.comp", {}}, {"interleave.comp", {}},
            {"reference.comp", {}}, {"warp.comp", {}}, {"holes.comp", {}}, {"holes.comp", {"NO_HOLES"}}, {"warp_resolve.comp", {}},
            {"area_downsample.comp", {}}, {"area_split.comp", {}}, {"area_warp.comp", {}}, {"area_resolve.comp", {}},
-           {"prepare.comp", {}}}) {
+           {"prepare.comp", {}}, {"prr_bin.comp", {"DEPTH_PASS"}}, {"prr_bin.comp", {"COLOR_PASS"}}, {"prr_bin.comp", {"AVERAGE"}},
+           {"prr_retrace.comp", {}}, {"prr_retrace.comp", {"AVERAGE"}}, {"prr_clear.comp", {}}}) {
     const auto p = compile_builtin(name, defines);
     EXPECT_TRUE(p.ok()) << name << ": " << p.status().message();
   }
@@ -240,6 +244,7 @@ struct Comparison {
   bool holes_equal = true;
   std::size_t from_previous = 0;
   std::size_t depths_differ = 0;  // view pixels whose depth for the next frame differs
+  bool eia_equal = true;          // the GPU's EIA is the CPU's, every frame (asked of PRR's on llvmpipe)
 };
 
 // One frame both renderers rendered, compared into out: splatted and holes are the CPU's
@@ -247,7 +252,7 @@ struct Comparison {
 void compare_rendered(FrameRenderer& cpu, FrameRenderer& gpu, std::size_t splatted, const std::optional<HoleStats>& holes,
                       const FrameReport& rg, const Display& d, const RenderSettings& s, Comparison& out) {
   EXPECT_EQ(rg.points_splatted, splatted);
-  EXPECT_GT(rg.stages.ms(warps(s.method) ? "warp_vertical" : "splat"), 0.0);
+  EXPECT_GT(rg.stages.ms(s.method == Method::Prr ? "prr_retrace" : warps(s.method) ? "warp_vertical" : "splat"), 0.0);
   EXPECT_EQ(rg.holes.has_value(), holes.has_value());
   if (holes && rg.holes) {
     const HoleStats& a = *holes;
@@ -281,6 +286,7 @@ void compare_rendered(FrameRenderer& cpu, FrameRenderer& gpu, std::size_t splatt
   // margin exact whatever the splat's last bits.
   const Image<Rgba8> expect = interleave(d, gpu.views(), s.background);
   out.eia_equal_where_views_are = out.eia_equal_where_views_are && expect.data == gpu.eia().data;
+  out.eia_equal = out.eia_equal && cpu.eia().data == gpu.eia().data;
 }
 
 Comparison compare_frames(const std::vector<PointCloud>& frames, const Display& d, const RenderSettings& s) {
@@ -665,6 +671,145 @@ TEST(GlMdibrFast, GuardBandOffAndSupersampleTwoMatchTheCpu) {
   s.guard_band = true;
   s.supersample = 2;
   expect_close(compare_frames(frames, d, s), "mdibr fast, supersample 2");
+}
+
+}  // namespace
+}  // namespace px
+
+namespace px {
+namespace {
+
+// PRR (render/prr.h) on the GL backend (gl/gl_prr.h): the voxels binned on the GPU in the
+// CPU's double arithmetic, the CPU's table, 32-bit keys: on llvmpipe every view and the EIA
+// are the CPU's bit for bit, and the points binned its count.
+RenderSettings prr_settings(bool lod, int supersample = 1) {
+  RenderSettings s = mvr_settings(lod);
+  s.method = Method::Prr;
+  s.supersample = supersample;
+  return s;
+}
+
+void expect_prr_exact(const Comparison& c, const char* what) {
+  expect_close(c, what);
+  if (context()->info().renderer.rfind("llvmpipe", 0) == 0) {
+    EXPECT_TRUE(c.eia_equal) << what;
+  }
+}
+
+TEST(GlPrr, DefaultSceneFirstAndLaterFramesMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  const std::vector<PointCloud> frames = default_frames(d, 30000);
+  expect_prr_exact(compare_frames(frames, d, prr_settings(false)), "prr, default scene, every point");
+  expect_prr_exact(compare_frames(frames, d, prr_settings(true)), "prr, default scene, level of detail");
+}
+
+TEST(GlPrr, PlaneAndOcclusionMatchTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  expect_prr_exact(compare_frames({planes(false)}, d, prr_settings(false)), "prr, plane");
+  expect_prr_exact(compare_frames({planes(true)}, d, prr_settings(false)), "prr, occlusion");
+}
+
+TEST(GlPrr, DragonMatchesTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c;
+  ASSERT_NO_FATAL_FAILURE(load_dragon(d, c));
+  expect_prr_exact(compare_frames({c}, d, prr_settings(true)), "prr, dragon, level of detail");
+}
+
+// A still cloud turned and moved: its level of detail uploaded once, its levels prepared on
+// the GPU under each pose, every frame's voxels the CPU's (whose table grows with the depth
+// range as the CPU's does: the same workspace rule on both).
+TEST(GlPrr, ATurnedStillCloudIsUploadedOnceAndMatchesTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c;
+  ASSERT_NO_FATAL_FAILURE(load_dragon(d, c));
+  std::vector<std::uint64_t> uploads;
+  expect_prr_exact(compare_posed(c, turning_poses(), d, prr_settings(true), uploads), "prr, dragon turned");
+  ASSERT_EQ(uploads.size(), 4u);
+  EXPECT_GE(uploads[0], 20u * c.size());
+  for (std::size_t f = 1; f < uploads.size(); ++f) EXPECT_EQ(uploads[f], 0u) << "frame " << f;
+  // Without a level of detail (every point prepared on the host, uploaded when the pose is new).
+  expect_prr_exact(compare_posed(planes(true), turning_poses(), d, prr_settings(false), uploads), "prr, occlusion turned");
+}
+
+// S x S subsamples a view pixel: the subsampled display's voxels and the box filter, at S = 1
+// to 4 (the CPU's filter has its own code for 1, 2, 3, 4 and the rest: S = 5 too).
+TEST(GlPrr, SmallDisplayAtSeveralSupersamplesMatchesTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = test::small_display(24, 16, 5, 4);
+  PointCloud c = default_scene(0.25, 20000);
+  fit_to_display(c, d, FitMode::Auto);
+  for (const int S : {1, 2, 3, 4, 5}) {
+    const std::string what = "prr, small display, S = " + std::to_string(S);
+    expect_prr_exact(compare_frames({c, c}, d, prr_settings(false, S)), what.c_str());
+  }
+}
+
+// eval's path: a sample of views handed to a sink, each the CPU's bit for bit on llvmpipe.
+TEST(GlPrr, EvaluationSinkGetsEveryAskedViewExactly) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c = default_scene(0.0, 20000);
+  fit_to_display(c, d, FitMode::Auto);
+  const RenderSettings s = prr_settings(false, 2);
+  const std::vector<ViewId> views = {{0, 0}, {5, 3}, {2, 4}};
+  auto backend = make_gl_backend(context(), d, s.supersample, s.method);
+  ASSERT_TRUE(backend.ok()) << backend.status().message();
+  FrameRenderer cpu(d, s), gpu(d, s, false, std::move(backend).value());
+  std::vector<std::vector<Rgba8>> got(views.size()), want(views.size());
+  const auto index = [&](ViewId v) { return std::size_t(std::find(views.begin(), views.end(), v) - views.begin()); };
+  const std::size_t binned = cpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { want[index(v)].assign(col.begin(), col.end()); }).points_splatted;
+  EXPECT_EQ(gpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { got[index(v)].assign(col.begin(), col.end()); }).points_splatted, binned);
+  const bool llvmpipe = context()->info().renderer.rfind("llvmpipe", 0) == 0;
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    ASSERT_EQ(got[i].size(), want[i].size()) << i;
+    if (llvmpipe) {
+      EXPECT_TRUE(got[i] == want[i]) << i;
+    }
+    EXPECT_GE(ssim(luma(want[i]), luma(got[i]), d.lenses_x(), d.lenses_y()), 0.999) << i;
+  }
+}
+
+// The voxels' other colour rule (PrrOptions::color Average: the integer mean of their
+// points'), through the backend directly, against render_prr_views.
+TEST(GlPrr, AverageColourMatchesTheCpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c = default_scene(0.0, 30000);
+  fit_to_display(c, d, FitMode::Auto);
+  for (const int S : {1, 2}) {
+    const RenderSettings s = prr_settings(false, S);
+    const PrrOptions options{.color = PrrColor::Average};
+    StageTimer timer;
+    const FramePoints points(c, d, S, s.lod, timer);
+    const std::vector<ViewId> views = all_views(d);
+    ViewSet want(d), got(d);
+    PrrWorkspace cpu_ws, gpu_ws;
+    const PrrStats st = render_prr_views(points.points(), d, s, options, views,
+                                         [&](ViewId v, std::span<const Rgba8> col) { std::copy(col.begin(), col.end(), want.view(v).begin()); },
+                                         timer, cpu_ws);
+    auto backend = make_gl_backend(context(), d, S, Method::Prr);
+    ASSERT_TRUE(backend.ok()) << backend.status().message();
+    const ColorSink sink = [&](ViewId v, std::span<const Rgba8> col) { std::copy(col.begin(), col.end(), got.view(v).begin()); };
+    const Progress none;
+    const FrameJob job{.points = points.points(), .d = d, .settings = s, .views = views, .sink = &sink, .stages = timer, .progress = none, .pose = {}};
+    EXPECT_EQ(backend.value()->render_prr(job, options, gpu_ws), st.points);
+    std::size_t identical = 0;
+    double worst = 1;
+    for (const ViewId v : views) {
+      identical += std::equal(want.view(v).begin(), want.view(v).end(), got.view(v).begin());
+      worst = std::min(worst, ssim(luma(want.view(v)), luma(got.view(v)), d.lenses_x(), d.lenses_y()));
+    }
+    EXPECT_GE(worst, 0.999) << "S = " << S;
+    if (context()->info().renderer.rfind("llvmpipe", 0) == 0) {
+      EXPECT_EQ(identical, views.size()) << "S = " << S;
+    }
+    std::printf("prr average, S = %d: %zu views, %zu bit-identical, worst SSIM %.6f\n", S, views.size(), identical, worst);
+  }
 }
 
 }  // namespace

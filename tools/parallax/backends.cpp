@@ -16,7 +16,6 @@ std::shared_ptr<GlContext>& gl_context() {
 BackendFactory backend_factory(Backend b, const Display& d, GlContextUse use, std::shared_ptr<GlShareGroup> share) {
   if (b == Backend::Cpu) return [](const RenderSettings&) { return StatusOr<std::unique_ptr<FrameBackend>>(std::unique_ptr<FrameBackend>()); };
   return [d, use, share](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
-    if (s.method == Method::Prr) return Status::error("--backend gl --method prr: prr runs on the cpu backend only");
     std::shared_ptr<GlContext> ctx;
     if (share) {
       PX_ASSERT(use == GlContextUse::kPerBackend);

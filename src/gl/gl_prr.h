@@ -1,0 +1,58 @@
+// PRR on the GL backend (render/prr.h; docs/gpu.md): a frame's voxels binned on the GPU
+// (shaders/prr_bin.comp, the CPU's arithmetic in double), then every occupied voxel's key
+// written into the subsamples the display's table says it lights (prr_retrace.comp, the table
+// the CPU's PrrWorkspace built, uploaded when it is new). The backend (gl_backend.cpp) selects
+// and uploads the points as for MVR, and box-filters and interleaves the keys with MVR's
+// resolve and interleave shaders: a key's colour is its low 24 bits, kEmpty the background.
+// llvmpipe has no 64-bit atomics, so the nearest point of a voxel (the CPU's 64-bit min of
+// depth_key(q) << 32 | colour) is two 32-bit passes: the least depth key, then the least
+// colour among the points that have it. Needs a current GlContext on its thread.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+
+#include "core/status.h"
+#include "gl/program.h"
+#include "gl/resources.h"
+#include "render/prr_internal.h"
+
+namespace px {
+
+class GlPrr {
+ public:
+  // Compiles the shaders (an error names the shader and line).
+  Status init();
+  // max_block: the driver's largest storage block, bytes. A grid whose cells exceed it (4 bytes
+  // a cell an accumulator) throws std::length_error (one line through main's handler), as
+  // the backend's points do.
+  void set_max_block(std::size_t bytes) { max_block_ = bytes; }
+
+  // Bins items points (the selection's segments, bound at binding 8 by the caller with the
+  // point buffers at 0 .. 7, splat.comp's) into t's voxels: the table uploaded when it is new,
+  // the accumulators grown and cleared when they must be. Then counts() holds {points binned,
+  // voxels occupied}, visible to a read back.
+  void bin(const PrrTable& t, PrrColor color, double supersample, std::size_t segments, std::size_t items);
+  const GlBuffer& counts() const { return counts_; }
+  // Lights `slots` views (ids: binding 13, interleave.comp's (a, b) a slot) of the binned
+  // voxels (`voxels` of them, counts()[1]) into keys (binding 10: each slot's view at S x S
+  // subsamples a pixel, filled with kEmpty by the caller).
+  void retrace(const PrrTable& t, PrrColor color, GlBuffer& keys, std::size_t slots, std::uint32_t voxels);
+  // The accumulators of the frame's voxels back to empty, for the next frame.
+  void clear(PrrColor color, std::uint32_t voxels);
+
+ private:
+  GlProgram depth_, color_, average_, retrace_nearest_, retrace_average_, clear_;
+  std::size_t max_block_ = 0;
+  // The table as uploaded: its grid and build.
+  PrrGrid grid_;
+  std::size_t builds_ = 0;
+  const void* workspace_table_ = nullptr;
+  GlBuffer columns_, rows_, counts_, list_;
+  std::array<GlBuffer, 4> acc_;  // per cell: count; nearest depth key, its colour; or red, green, blue sums
+  std::size_t cells_ = 0;        // the accumulators' cells, as cleared
+  int mode_ = -1;                // the PrrColor they were cleared for
+};
+
+}  // namespace px
