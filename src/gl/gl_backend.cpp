@@ -231,6 +231,7 @@ class GlBackend final : public FrameBackend {
     clock_.mark("prr_bin");
     std::uint32_t counts[2] = {0, 0};  // points binned, voxels occupied
     read_back(prr_.counts(), counts, sizeof(counts));
+    prr_.list_voxels(t, options.color, counts[1]);
     const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / (sub_px * 4)), views.size(), kMaxSlots});
     keys_.reserve(slots * sub_px * 4);
     views_.reserve(slots * view_px * 4);
@@ -245,7 +246,7 @@ class GlBackend final : public FrameBackend {
       ids_buf_.upload(ids_);
       ids_buf_.bind(kIds);
       keys_.fill(prr_isa::kEmpty, n * sub_px * 4);
-      prr_.retrace(t, options.color, keys_, n, counts[1]);
+      prr_.retrace(t, keys_, n, counts[1]);
       clock_.mark("prr_retrace");
       keys_.bind(kKeys);  // (the keys as resolve.comp's depth, kEmpty the empty one, and as its colour)
       keys_.bind(kColor);

@@ -25,8 +25,9 @@ Status GlPrr::init() {
   PX_ASSIGN_OR_RETURN(depth_, compile_builtin("prr_bin.comp", {"DEPTH_PASS"}));
   PX_ASSIGN_OR_RETURN(color_, compile_builtin("prr_bin.comp", {"COLOR_PASS"}));
   PX_ASSIGN_OR_RETURN(average_, compile_builtin("prr_bin.comp", {"AVERAGE"}));
-  PX_ASSIGN_OR_RETURN(retrace_nearest_, compile_builtin("prr_retrace.comp"));
-  PX_ASSIGN_OR_RETURN(retrace_average_, compile_builtin("prr_retrace.comp", {"AVERAGE"}));
+  PX_ASSIGN_OR_RETURN(voxels_nearest_, compile_builtin("prr_voxels.comp"));
+  PX_ASSIGN_OR_RETURN(voxels_average_, compile_builtin("prr_voxels.comp", {"AVERAGE"}));
+  PX_ASSIGN_OR_RETURN(retrace_, compile_builtin("prr_retrace.comp"));
   PX_ASSIGN_OR_RETURN(clear_, compile_builtin("prr_clear.comp"));
   return ok_status();
 }
@@ -87,15 +88,30 @@ void GlPrr::bin(const PrrTable& t, PrrColor color, double supersample, std::size
   }
 }
 
-void GlPrr::retrace(const PrrTable& t, PrrColor color, GlBuffer& keys, std::size_t slots, std::uint32_t voxels) {
+void GlPrr::list_voxels(const PrrTable& t, PrrColor color, std::uint32_t voxels) {
+  if (voxels == 0) return;
+  if (std::size_t(voxels) * 16 > max_block_)
+    throw std::length_error("GL backend: PRR's " + std::to_string(voxels) + " occupied voxels (" + mib(std::size_t(voxels) * 16) +
+                            ") exceed the driver's largest storage block (" + mib(max_block_) + "); the CPU any number");
+  voxels_.reserve(std::size_t(voxels) * 16);
+  bind_in_order({&counts_, &list_, &acc_[0], &acc_[1], &acc_[2], &acc_[3], &voxels_});
+  const GlProgram& v = color == PrrColor::Average ? voxels_average_ : voxels_nearest_;
+  v.use();
+  v.set("u_nu", t.grid->nu);
+  v.set("u_nv", t.grid->nv);
+  dispatch(std::min<unsigned>(groups(voxels, 64), 65535), 1, 1);
+}
+
+void GlPrr::retrace(const PrrTable& t, GlBuffer& keys, std::size_t slots, std::uint32_t voxels) {
   if (voxels == 0 || slots == 0) return;
   const PrrGrid& g = *t.grid;
-  bind_in_order({&counts_, &list_, &acc_[0], &acc_[1], &acc_[2], &acc_[3], &columns_, &rows_});
+  counts_.bind(0);
+  voxels_.bind(6);
+  columns_.bind(7);
+  rows_.bind(8);
   keys.bind(10);
-  const GlProgram& p = color == PrrColor::Average ? retrace_average_ : retrace_nearest_;
+  const GlProgram& p = retrace_;
   p.use();
-  p.set("u_nu", g.nu);
-  p.set("u_nv", g.nv);
   p.set("u_nx", t.fine->views_x());
   p.set("u_nrow", unsigned(std::size_t(g.nk) * g.nv));
   p.set("u_fine", t.fine->lenses_x(), t.fine->lenses_y());

@@ -35,21 +35,25 @@ class GlPrr {
   // voxels occupied}, visible to a read back.
   void bin(const PrrTable& t, PrrColor color, double supersample, std::size_t segments, std::size_t items);
   const GlBuffer& counts() const { return counts_; }
+  // The binned voxels (`voxels` of them, counts()[1]) as the retrace reads them: each one's
+  // table column and row and its key (prr_voxels.comp), once a frame after bin().
+  void list_voxels(const PrrTable& t, PrrColor color, std::uint32_t voxels);
   // Lights `slots` views (ids: binding 13, interleave.comp's (a, b) a slot) of the binned
-  // voxels (`voxels` of them, counts()[1]) into keys (binding 10: each slot's view at S x S
+  // voxels (list_voxels') into keys (binding 10: each slot's view at S x S
   // subsamples a pixel, filled with kEmpty by the caller).
-  void retrace(const PrrTable& t, PrrColor color, GlBuffer& keys, std::size_t slots, std::uint32_t voxels);
+  void retrace(const PrrTable& t, GlBuffer& keys, std::size_t slots, std::uint32_t voxels);
   // The accumulators of the frame's voxels back to empty, for the next frame.
   void clear(PrrColor color, std::uint32_t voxels);
 
  private:
-  GlProgram depth_, color_, average_, retrace_nearest_, retrace_average_, clear_;
+  GlProgram depth_, color_, average_, voxels_nearest_, voxels_average_, retrace_, clear_;
   std::size_t max_block_ = 0;
   // The table as uploaded: its grid and build.
   PrrGrid grid_;
   std::size_t builds_ = 0;
   const void* workspace_table_ = nullptr;
   GlBuffer columns_, rows_, counts_, list_;
+  GlBuffer voxels_;  // the listed voxels' (table column, table row, key, 0), prr_voxels.comp's
   std::array<GlBuffer, 4> acc_;  // per cell: count; nearest depth key, its colour; or red, green, blue sums
   std::size_t cells_ = 0;        // the accumulators' cells, as cleared
   int mode_ = -1;                // the PrrColor they were cleared for

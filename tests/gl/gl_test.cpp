@@ -154,13 +154,13 @@ TEST(GlProgram, DriverLogLinesMapToTheFile) {
 }
 
 // The variants every driver with OpenGL 4.5 compiles: all but the 64-bit splat's (below).
-// tests/gl/glslang_test.sh (ctest gl.shaders_validate_offline) checks all 23 offline.
+// tests/gl/glslang_test.sh (ctest gl.shaders_validate_offline) checks all 24 offline.
 TEST(GlProgram, EveryBuiltInShaderCompilesInEvery32BitVariant) {
   const auto ctx = context();
   ASSERT_NE(ctx, nullptr);
   for (const char* name : {"splat.comp", "resolve.comp", "interleave.comp", "reference.comp", "warp.comp", "holes.comp", "warp_resolve.comp",
                            "area_downsample.comp", "area_split.comp", "area_warp.comp", "area_resolve.comp", "prepare.comp",
-                           "prr_bin.comp", "prr_retrace.comp", "prr_clear.comp"})
+                           "prr_bin.comp", "prr_voxels.comp", "prr_retrace.comp", "prr_clear.comp"})
     ASSERT_NE(compute_shader_source(name), nullptr) << name;
   EXPECT_EQ(compute_shader_source("nothing.comp"), nullptr);
   for (const auto& [name, defines] : std::vector<std::pair<std::string, std::vector<std::string>>>{
@@ -168,7 +168,7 @@ TEST(GlProgram, EveryBuiltInShaderCompilesInEvery32BitVariant) {
            {"reference.comp", {}}, {"warp.comp", {}}, {"holes.comp", {}}, {"holes.comp", {"NO_HOLES"}}, {"warp_resolve.comp", {}},
            {"area_downsample.comp", {}}, {"area_split.comp", {}}, {"area_warp.comp", {}}, {"area_resolve.comp", {}},
            {"prepare.comp", {}}, {"prr_bin.comp", {"DEPTH_PASS"}}, {"prr_bin.comp", {"COLOR_PASS"}}, {"prr_bin.comp", {"AVERAGE"}},
-           {"prr_retrace.comp", {}}, {"prr_retrace.comp", {"AVERAGE"}}, {"prr_clear.comp", {}}}) {
+           {"prr_voxels.comp", {}}, {"prr_voxels.comp", {"AVERAGE"}}, {"prr_retrace.comp", {}}, {"prr_clear.comp", {}}}) {
     const auto p = compile_builtin(name, defines);
     EXPECT_TRUE(p.ok()) << name << ": " << p.status().message();
   }

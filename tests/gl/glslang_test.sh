@@ -2,7 +2,7 @@
 # Every variant of every built-in compute shader that src/gl/gl_backend.cpp compiles, the
 # 64-bit splat's (KEY64) included, checked offline by glslang's reference compiler as
 # OpenGL 4.5 GLSL: the GL tests compile only what the driver can (llvmpipe has no 64-bit
-# atomics, so 3 of the 23 variants never reach it there). Each variant's text is made as
+# atomics, so 3 of the 24 variants never reach it there). Each variant's text is made as
 # src/gl/program.cpp compile_compute makes it: the #version line, then "#extension X :
 # require" for each GL_X and "#define D" for each other name, then the rest of the file.
 # One rewrite first: glslang 12 (Debian 12's) does not fold the bit casts, so it refuses
@@ -45,7 +45,8 @@ variants=(
   "prr_bin.comp COLOR_PASS"
   "prr_bin.comp AVERAGE"
   "prr_retrace.comp"
-  "prr_retrace.comp AVERAGE"
+  "prr_voxels.comp"
+  "prr_voxels.comp AVERAGE"
   "prr_clear.comp"
 )
 

@@ -121,6 +121,28 @@ TEST(WindowGl, TheEiaIsDrawnFromTheBackendsBufferWithNothingReadBack) {
   last = LiveFrame{};  // (no handle outlives the group)
 }
 
+// PRR (--method prr) likewise: every frame's EIA, the CPU's pixels, drawn from the backend's
+// buffer; what is read back is its 8 bytes of counts a frame (the points binned for the
+// report, the voxels occupied for the retrace's dispatch), never a picture.
+TEST(WindowGl, PrrsEiaIsDrawnFromTheBackendsBufferWithOnlyItsCountsReadBack) {
+  const Display d = small();
+  Shared s = open_shared(d);
+  ASSERT_TRUE(s.group);
+  RenderSettings prr;
+  prr.method = Method::Prr;
+  prr.supersample = 2;
+  constexpr std::size_t kFrames = 4;
+  const std::vector<std::vector<Rgba8>> want = cpu_eias(d, prr, kFrames);
+  std::size_t shown = 0;
+  {
+    auto source = open_frame_source("", 20000).value();
+    LiveRenderer live(*source, d, FitMode::Auto, prr, kFrames, gl_factory(d, s.group), /*host_eia=*/false);
+    EXPECT_EQ(show_all(*s.window, live, want, true, shown).serial, kFrames);
+  }
+  EXPECT_GE(shown, 1u);
+  EXPECT_EQ(s.group->read_backs(), (GlReadBacks{kFrames, kFrames * 8}));
+}
+
 // The view mode draws one view out of the buffer: the window shows what show() shows of the
 // view extract_view() takes out of the CPU's EIA, and still nothing is read back.
 TEST(WindowGl, OneViewIsDrawnFromTheBackendsBufferWithNothingReadBack) {
