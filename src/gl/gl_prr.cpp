@@ -39,7 +39,7 @@ void GlPrr::bin(const PrrTable& t, PrrColor color, double supersample, std::size
     throw std::length_error("GL backend: PRR's voxel grid (" + std::to_string(g.nu) + " x " + std::to_string(g.nv) + " x " +
                             std::to_string(g.nk) + " voxels, " + mib(cells * 4) +
                             " an accumulator) exceeds the driver's largest storage block (" + mib(max_block_) +
-                            "); a larger --supersample's grid is finer, the CPU any grid");
+                            "); lower the supersampling (a coarser grid), or render on the CPU");
   // The table, when the workspace built a new one.
   if (t.builds != builds_ || t.columns.data() != workspace_table_ || !(g == grid_)) {
     columns_.reserve(t.columns.size_bytes());
