@@ -130,8 +130,11 @@ px_test(wall_test stream/wall_test.cpp)
 set(PX_TEST_LIBS px_gl px_render px_scene px_io px_eval)
 px_test(gl_test gl/gl_test.cpp)
 target_compile_definitions(gl_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
+# The per-frame level of detail built on the GPU against the CPU's builder (gl/gpu_lod.h).
+px_test(gpu_lod_test gl/gpu_lod_test.cpp)
+target_compile_definitions(gpu_lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
 # Every variant of every compute shader, the 64-bit splat's (KEY64) included, through glslang's
-# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 13 of 16).
+# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 26 of 29).
 add_test(NAME gl.shaders_validate_offline
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gl/glslang_test.sh ${PROJECT_SOURCE_DIR}/shaders)
 # docs/cli.md is every command's --help (tools/docs/cli.sh): stale when an option changes.

@@ -19,6 +19,7 @@
 #include "gl/program.h"
 #include "gl/resources.h"
 #include "holes/holes.h"
+#include "gl/gpu_lod.h"
 #include "lod/lod_view.h"
 #include "render/warp_plan.h"
 #include "splat/splat.h"
@@ -57,6 +58,9 @@ struct ViewInfo {
   std::uint32_t index, order, column, pad;
 };
 
+// A level's points: its last chunk range's end (a level built on the GPU has none on the host).
+std::size_t points_of(const LodLevel& level) { return level.chunk_begin.empty() ? level.points.size() : level.chunk_begin.back(); }
+
 class GlBackend final : public FrameBackend {
  public:
   GlBackend(std::shared_ptr<GlContext> ctx, std::shared_ptr<GlShareGroup> share) : ctx_(std::move(ctx)), share_(std::move(share)) {}
@@ -89,6 +93,10 @@ class GlBackend final : public FrameBackend {
     PX_ASSIGN_OR_RETURN(prepare_, compile_builtin("prepare.comp"));
     const char* each = std::getenv("PARALLAX_GL_UPLOAD_EACH_FRAME");
     resident_ok_ = !(each && std::string(each) == "1");
+    const char* gpu_lod = std::getenv("PARALLAX_GL_GPU_LOD");
+    if (resident_ok_ && gpu_lod && std::string(gpu_lod) == "1") {
+      PX_ASSIGN_OR_RETURN(gpu_lod_, GpuLodBuilder::make());
+    }
     max_block_ = std::size_t(std::max<std::int64_t>(max_storage_block(), 1 << 20));
     batch_bytes_ = std::min(kBatchBytes, max_block_);
     return ok_status();
@@ -127,6 +135,13 @@ class GlBackend final : public FrameBackend {
   std::uint64_t uploaded_point_bytes() const { return uploaded_bytes_; }
   GlReadBacks read_backs() const { return {read_calls_.load(), read_bytes_.load()}; }
   bool supports(const RenderSettings&) const override { return true; }  // (every method, either quality)
+
+  // Per-frame levels on the GPU (gpu_lod.h) with PARALLAX_GL_GPU_LOD=1, where it builds them
+  // (else null: the host's builder); upload_lod then copies the levels the views chose on the GPU.
+  const Lod* build_lod_on_device(const PointCloud& cloud, const LodBuildOptions& options) override {
+    if (!gpu_lod_ || !gpu_lod_->build(cloud, options).ok()) return nullptr;  // (what it cannot build: the host's)
+    return &gpu_lod_->shape();
+  }
 
   std::size_t render_mvr(const FrameJob& job) override {
     const ViewPoints& points = job.points;
@@ -643,7 +658,7 @@ class GlBackend final : public FrameBackend {
   // not, where the levels its views choose do).
   bool fits_whole(const Lod& lod) const {
     std::size_t total = 0;
-    for (const LodLevel& level : lod.levels) total += level.points.size();
+    for (const LodLevel& level : lod.levels) total += points_of(level);
     return total * 4 <= max_block_ && total <= std::numeric_limits<std::uint32_t>::max();
   }
 
@@ -666,7 +681,7 @@ class GlBackend final : public FrameBackend {
       resident_.base.clear();
       for (const LodLevel& level : lod.levels) {
         resident_.base.push_back(total);
-        total += level.points.size();
+        total += points_of(level);
       }
       check_points(total, "level-of-detail points");
       for (auto& b : raw_) b.reserve(total * 4);
@@ -677,12 +692,19 @@ class GlBackend final : public FrameBackend {
       resident_.prepared.assign(lod.levels.size(), 0);
       uploaded_version_ = 0;  // (the point buffers no longer hold the other path's upload)
     }
+    const bool device = gpu_lod_ && &lod == &gpu_lod_->shape();  // (its points on the GPU already)
     const auto upload = [&](std::size_t l) {
       if (resident_.uploaded[l]) return;
       resident_.uploaded[l] = 1;
+      const std::size_t base = resident_.base[l];
+      if (device) {
+        const std::size_t from = gpu_lod_->base(l) * 4, bytes = gpu_lod_->points_in_level(l) * 4;
+        for (std::size_t k = 0; k < 4; ++k) raw_[k].copy(gpu_lod_->points()[k], from, base * 4, bytes);
+        points_[7].copy(gpu_lod_->points()[4], from, base * 4, bytes);
+        return;
+      }
       const PointCloud& c = lod.levels[l].points;
       PX_ASSERT(c.radius.size() == c.size() && c.color.size() == c.size());
-      const std::size_t base = resident_.base[l];
       raw_[0].upload(c.x, base);
       raw_[1].upload(c.y, base);
       raw_[2].upload(c.z, base);
@@ -745,7 +767,7 @@ class GlBackend final : public FrameBackend {
       const std::size_t l = std::size_t(sel.level);
       if (sel.ranges.empty() || resident_.prepared[l]) continue;
       resident_.prepared[l] = 1;
-      const std::size_t count = resident_.lod->levels[l].points.size();
+      const std::size_t count = points_of(resident_.lod->levels[l]);
       if (count == 0) continue;
       if (!set) {
         // prepare_splat_points()'s constants, the same expressions in double.
@@ -895,6 +917,8 @@ class GlBackend final : public FrameBackend {
     int supersample = 0;
   } resident_;
   bool frame_resident_ = false;  // this frame's points are resident_'s
+  // PARALLAX_GL_GPU_LOD=1 makes this: per-frame levels built on the GPU, not on the host.
+  std::unique_ptr<GpuLodBuilder> gpu_lod_;
   // PARALLAX_GL_UPLOAD_EACH_FRAME=1 makes this false: the levels prepared on the host and the
   // selected points uploaded every frame (the path before the hierarchy was kept on the GPU,
   // for comparing the two on one machine).

@@ -24,6 +24,10 @@ void GlBuffer::write(const void* data, std::size_t bytes, std::size_t offset) {
   glNamedBufferSubData(id_, GLintptr(offset), GLsizeiptr(bytes), data);
 }
 
+void GlBuffer::copy(const GlBuffer& src, std::size_t src_offset, std::size_t dst_offset, std::size_t bytes) {
+  if (bytes) glCopyNamedBufferSubData(src.id_, id_, GLintptr(src_offset), GLintptr(dst_offset), GLsizeiptr(bytes));
+}
+
 void GlBuffer::read(void* out, std::size_t bytes) const { glGetNamedBufferSubData(id_, 0, GLsizeiptr(bytes), out); }
 
 void GlBuffer::fill(std::uint32_t value, std::size_t bytes) {

@@ -32,6 +32,8 @@ class GlBuffer {
     if (!v.empty()) write(v.data(), v.size() * sizeof(T), offset_elems * sizeof(T));
   }
   void write(const void* data, std::size_t bytes, std::size_t offset = 0);
+  // `bytes` of src from src_offset to dst_offset here, on the GPU (glCopyNamedBufferSubData).
+  void copy(const GlBuffer& src, std::size_t src_offset, std::size_t dst_offset, std::size_t bytes);
   // The first `bytes` into out (which holds them).
   void read(void* out, std::size_t bytes) const;
   // The first `bytes` as 32-bit words of `value` (GL_R32UI), or as 64-bit words of the pair

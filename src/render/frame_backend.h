@@ -19,6 +19,7 @@
 #include "core/stage_timer.h"
 #include "display/display.h"
 #include "interleave/interleave.h"
+#include "lod/lod.h"
 #include "render/render_settings.h"
 #include "render/sinks.h"
 #include "render/warp_plan.h"
@@ -98,6 +99,13 @@ class FrameBackend {
   // device's objects (nothing read back), or null when this backend cannot share it (made
   // without a share group).
   virtual std::shared_ptr<const DeviceEia> shared_eia() const { return nullptr; }
+  // The level of detail of points that change every frame (LodMethod::Sort without level 0:
+  // lod_build_options' per-frame levels) built on the device, its points kept there for this
+  // frame's render, or null where the host is to build it (the default; the GL backend's
+  // with PARALLAX_GL_GPU_LOD=1, gl/gpu_lod.h). The Lod holds what the views choose and cull
+  // from (cell edges, chunk ranges, radii and bounds), its level points empty; valid until
+  // the next call.
+  virtual const Lod* build_lod_on_device(const PointCloud&, const LodBuildOptions&) { return nullptr; }
 };
 
 // Makes the backend a frame renderer of settings renders on (null: the CPU), or says in one

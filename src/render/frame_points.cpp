@@ -21,7 +21,7 @@ LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, con
 }
 
 FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodPolicy& lod,
-                         StageTimer& timer, LodBuilder* builder, const PointPose& pose)
+                         StageTimer& timer, LodBuilder* builder, const PointPose& pose, const DeviceLodBuild& device)
     : d_(d), supersample_(supersample), view_(lod.view), pose_(pose) {
   if (!lod.enabled || cloud.size() == 0) {
     set_pose(cloud, pose, timer);
@@ -29,6 +29,7 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
   }
   const LodBuildOptions build = lod_build_options(cloud, d, lod);
   timer.time("lod", [&] {
+    if (device && lod.per_frame && build.method == LodMethod::Sort && !build.keep_input && (lod_ = device(cloud, build))) return;
     if (builder) {
       lod_ = &builder->build(cloud, build);
       if (!lod.per_frame) builder->release_scratch();  // built once

@@ -3,6 +3,7 @@
 // stream's LodPolicy (lod/lod_view.h). FrameRenderer keeps one per frame.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <optional>
 
@@ -14,6 +15,9 @@
 #include "splat/view_points.h"
 
 namespace px {
+
+// A level of detail built on a backend's device (FrameBackend::build_lod_on_device), or null.
+using DeviceLodBuild = std::function<const Lod*(const PointCloud&, const LodBuildOptions&)>;
 
 // How a frame's level of detail is built from its display-space cloud by these options
 // (FramePoints' rule): the whole hierarchy for a still cloud with radii; only the levels the
@@ -29,8 +33,10 @@ class FramePoints {
   // levels are prepared by the first view that needs them, inside the splat stages).
   // builder (optional): keeps the LOD's memory from frame to frame; the LOD it builds
   // lives in it, until its next build. pose: how the camera sees the points (splat.h).
+  // device (optional): builds per-frame levels on the backend's device where it can (null:
+  // the host builds them), timed as "lod" too.
   FramePoints(const PointCloud& cloud, const Display& d, int supersample, const LodPolicy& lod, StageTimer& timer,
-              LodBuilder* builder = nullptr, const PointPose& pose = {});
+              LodBuilder* builder = nullptr, const PointPose& pose = {}, const DeviceLodBuild& device = {});
   // From a level of detail built elsewhere (lod outlives this).
   FramePoints(const Lod& lod, const Display& d, int supersample, const LodPolicy& options);
   FramePoints(const FramePoints&) = delete;

@@ -40,7 +40,9 @@ struct FrameRenderer::Impl {
       return;
     }
     points.reset();  // before the builder rebuilds what it points to
-    points = std::make_unique<FramePoints>(cloud, d, settings.supersample, settings.lod, report.stages, &lod_builder, pose);
+    DeviceLodBuild device;
+    if (backend) device = [this](const PointCloud& c, const LodBuildOptions& o) { return backend->build_lod_on_device(c, o); };
+    points = std::make_unique<FramePoints>(cloud, d, settings.supersample, settings.lod, report.stages, &lod_builder, pose, device);
     ++points_version;
   }
 

@@ -1,0 +1,276 @@
+// The per-frame level of detail on the GPU (gpu_lod.h): the dispatches of shaders/lod_*.comp,
+// one depth after another, and the chunk tables read back into the level of detail's shape.
+#include "gl/gpu_lod.h"
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+#include <limits>
+#include <span>
+#include <string>
+
+#include "lod/lod_internal.h"
+
+namespace px {
+namespace {
+
+constexpr std::size_t kChunks = std::size_t(1) << (3 * kChunkDepth);
+constexpr std::size_t kSortBlock = 4096;  // lod_sort.comp's codes a workgroup
+constexpr std::size_t kScanBlock = 1024;  // lod_scan.comp's words a workgroup
+constexpr std::size_t kCellBytes = 64;    // lod_cells.comp's Cell
+constexpr std::size_t kMostPoints = std::size_t(1) << 24;
+
+float from_ordered(std::uint32_t u) {  // lod_cells.comp ordered()'s inverse
+  return std::bit_cast<float>((u & 0x80000000u) ? u & 0x7fffffffu : ~u);
+}
+
+}  // namespace
+
+GpuLodBuilder::~GpuLodBuilder() = default;
+
+StatusOr<std::unique_ptr<GpuLodBuilder>> GpuLodBuilder::make() {
+  std::unique_ptr<GpuLodBuilder> b(new GpuLodBuilder);
+  PX_ASSIGN_OR_RETURN(b->keys_, compile_builtin("lod_keys.comp"));
+  PX_ASSIGN_OR_RETURN(b->sort_count_, compile_builtin("lod_sort.comp", {"COUNT"}));
+  PX_ASSIGN_OR_RETURN(b->sort_scatter_, compile_builtin("lod_sort.comp", {"SCATTER"}));
+  PX_ASSIGN_OR_RETURN(b->scan_reduce_, compile_builtin("lod_scan.comp", {"REDUCE"}));
+  PX_ASSIGN_OR_RETURN(b->scan_top_, compile_builtin("lod_scan.comp", {"TOP"}));
+  PX_ASSIGN_OR_RETURN(b->scan_spread_, compile_builtin("lod_scan.comp", {"SPREAD"}));
+  PX_ASSIGN_OR_RETURN(b->scan_starts_, compile_builtin("lod_scan.comp", {"SPREAD", "STARTS"}));
+  PX_ASSIGN_OR_RETURN(b->point_heads_, compile_builtin("lod_cells.comp", {"POINT_HEADS"}));
+  PX_ASSIGN_OR_RETURN(b->finest_, compile_builtin("lod_cells.comp", {"FINEST"}));
+  PX_ASSIGN_OR_RETURN(b->cell_heads_, compile_builtin("lod_cells.comp", {"CELL_HEADS"}));
+  PX_ASSIGN_OR_RETURN(b->merge_, compile_builtin("lod_cells.comp", {"MERGE"}));
+  PX_ASSIGN_OR_RETURN(b->level_, compile_builtin("lod_cells.comp", {"LEVEL"}));
+  b->meta_.reserve(16);
+  return b;
+}
+
+Status GpuLodBuilder::supports(const PointCloud& cloud) const {
+  const std::size_t n = cloud.size();
+  if (n == 0) return Status::error("GPU level of detail: no points");
+  if (cloud.color.size() != n) return Status::error("GPU level of detail: the points have no colour");
+  if (cloud.radius.size() != n)
+    return Status::error("GPU level of detail: the points have no radii (their spacing floors are built on the host)");
+  if (cloud.categorical_color)
+    return Status::error("GPU level of detail: a palette of classes (the cells' colour vote is built on the host)");
+  if (n > kMostPoints)
+    return Status::error("GPU level of detail: " + std::to_string(n) + " points, more than the " + std::to_string(kMostPoints) +
+                         " a chunk's 32-bit colour sums allow");
+  const std::size_t block = std::size_t(std::max<std::int64_t>(max_storage_block(), 1 << 20));
+  if (n * kCellBytes > block)
+    return Status::error("GPU level of detail: " + std::to_string(n) + " points' cells (64 bytes each) exceed the driver's largest storage block (" +
+                         std::to_string(block >> 20) + " MiB)");
+  return ok_status();
+}
+
+std::uint32_t GpuLodBuilder::scan(const GlBuffer& in, std::size_t count, GlBuffer& out, bool starts) {
+  const std::size_t blocks = (count + kScanBlock - 1) / kScanBlock;
+  sums_.reserve(blocks * 4);
+  bind_in_order({&in, &sums_, &out, &meta_});
+  scan_reduce_.use();
+  scan_reduce_.set("u_count", unsigned(count));
+  dispatch(unsigned(blocks), 1, 1);
+  scan_top_.use();
+  scan_top_.set("u_blocks", unsigned(blocks));
+  scan_top_.set("u_total_at", 0u);
+  dispatch(1, 1, 1);
+  const GlProgram& spread = starts ? scan_starts_ : scan_spread_;
+  spread.use();
+  spread.set("u_count", unsigned(count));
+  dispatch(unsigned(blocks), 1, 1, starts ? Visible::ToCopies : Visible::ToShaders);
+  std::uint32_t total = 0;
+  if (starts) meta_.read(&total, 4);  // (a sort pass's scan needs no total)
+  return total;
+}
+
+Status GpuLodBuilder::build(const PointCloud& cloud, const LodBuildOptions& options) {
+  PX_RETURN_IF_ERROR(supports(cloud));
+  bool grown = false;
+  PX_RETURN_IF_ERROR(build_once(cloud, options, grown));
+  if (grown) {  // the levels outgrew the output buffers, now large enough: once more
+    grown = false;
+    PX_RETURN_IF_ERROR(build_once(cloud, options, grown));
+    PX_ASSERT(!grown);
+  }
+  return ok_status();
+}
+
+Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions& options, bool& grown) {
+  const std::size_t n = cloud.size();
+  const lod_detail::Grid g = lod_detail::make_grid(cloud, options.finest_cell);
+  const int low = g.depth - kChunkDepth;
+  const std::size_t depths = std::size_t(low) + 1;
+
+  // The points, and their codes in identity order.
+  for (auto& b : in_) b.reserve(n * 4);
+  in_[0].upload(cloud.x);
+  in_[1].upload(cloud.y);
+  in_[2].upload(cloud.z);
+  in_[3].upload(cloud.radius);
+  in_[4].upload(cloud.color);
+  for (auto& b : key_) b.reserve(n * 8);
+  for (auto& b : index_) b.reserve(n * 4);
+  bind_in_order({&in_[0], &in_[1], &in_[2], &key_[0], &index_[0]});
+  keys_.use();
+  keys_.set("u_count", unsigned(n));
+  keys_.set("u_min", std::span<const double>(g.min));
+  keys_.set("u_inv_cell", 1.0 / g.cell());
+  keys_.set("u_depth", g.depth);
+  dispatch(groups(n, 256), 1, 1);
+
+  // The stable radix sort, 4 bits a pass over the code's 3 B bits.
+  const std::size_t blocks = (n + kSortBlock - 1) / kSortBlock;
+  hist_.reserve(16 * blocks * 4);
+  hist_at_.reserve(16 * blocks * 4);
+  int cur = 0;
+  for (int shift = 0; shift < 3 * g.depth; shift += 4) {
+    bind_in_order({&key_[cur], &index_[cur], &hist_});
+    sort_count_.use();
+    sort_count_.set("u_count", unsigned(n));
+    sort_count_.set("u_blocks", unsigned(blocks));
+    sort_count_.set("u_shift", shift);
+    dispatch(unsigned(blocks), 1, 1);
+    scan(hist_, 16 * blocks, hist_at_, false);
+    bind_in_order({&key_[cur], &index_[cur], &hist_at_, &key_[1 - cur], &index_[1 - cur]});
+    sort_scatter_.use();
+    sort_scatter_.set("u_count", unsigned(n));
+    sort_scatter_.set("u_blocks", unsigned(blocks));
+    sort_scatter_.set("u_shift", shift);
+    dispatch(unsigned(blocks), 1, 1);
+    cur = 1 - cur;
+  }
+
+  // The finest cells, from the runs of equal codes.
+  flag_.reserve(n * 4);
+  start_.reserve((n + 1) * 4);
+  bind_in_order({&key_[cur], &flag_});
+  point_heads_.use();
+  point_heads_.set("u_count", unsigned(n));
+  dispatch(groups(n, 256), 1, 1);
+  std::size_t cells = scan(flag_, n, start_, true);
+  for (auto& b : cells_) b.reserve(cells * kCellBytes);
+  bmin_.reserve(3 * kChunks * 4);
+  bmax_.reserve(3 * kChunks * 4);
+  bmin_.fill(~0u, 3 * kChunks * 4);
+  bmax_.fill(0u, 3 * kChunks * 4);
+  chunk_first_.reserve(depths * kChunks * 4);
+  chunk_radius_.reserve(depths * kChunks * 4);
+  chunk_radius_.fill(0u, depths * kChunks * 4);  // (kept levels' tables at most: one a depth)
+  bind_in_order({&in_[0], &in_[1], &in_[2], &in_[3], &in_[4], &key_[cur], &index_[cur], &start_, &cells_[0], &bmin_, &bmax_});
+  finest_.use();
+  finest_.set("u_count", unsigned(cells));
+  finest_.set("u_slab", float(kLodFrontSlab * g.cell()));
+  finest_.set("u_chunk_shift", 3 * low);
+  dispatch(groups(cells, 256), 1, 1);
+
+  // Depth B to the chunk depth: each depth's cells, then its parents'. A depth's points are
+  // written where levels_by_chunks keeps its level: the last (the chunk depth), the first, and
+  // those that merge at least a tenth of the points of the finer one kept (so the kept levels
+  // shrink by a tenth at least, and hold at most 10 n points, plus a cell a chunk).
+  if (out_points_ < 2 * n) {
+    out_points_ = 2 * n;
+    for (auto& b : out_) b.reserve(out_points_ * 4);
+  }
+  count_.clear();
+  base_.clear();
+  depth_index_.clear();
+  std::size_t total = 0;
+  int c = 0;
+  for (std::size_t l = 0;; ++l) {
+    const int depth = g.depth - int(l);
+    const bool keep = depth == kChunkDepth || count_.empty() || double(cells) < 0.9 * double(count_.back());
+    if (keep) {
+      if (total + cells > out_points_) {  // (grown once to what any build needs: a second build fits)
+        out_points_ = 10 * n + kChunks;
+        for (auto& b : out_) b.reserve(out_points_ * 4);
+        grown = true;
+        return ok_status();
+      }
+      const std::size_t j = count_.size();
+      count_.push_back(cells);
+      base_.push_back(total);
+      depth_index_.push_back(std::uint32_t(l));
+      bind_in_order({&cells_[c], &out_[0], &out_[1], &out_[2], &out_[3], &out_[4], &chunk_first_, &chunk_radius_});
+      level_.use();
+      level_.set("u_count", unsigned(cells));
+      level_.set("u_first", unsigned(total));
+      level_.set("u_table", unsigned(j * kChunks));
+      level_.set("u_chunk_shift", 3 * (depth - kChunkDepth));
+      level_.set("u_least", double(kLodRadiusPerCell) * (g.side / double(std::uint64_t(1) << depth)));
+      // (the last depth's: everything written is read back, or copied, next)
+      dispatch(groups(cells, 256), 1, 1, depth == kChunkDepth ? Visible::ToCopies : Visible::ToShaders);
+      total += cells;
+    }
+    if (depth == kChunkDepth) break;
+    bind_in_order({&cells_[c], &flag_});
+    cell_heads_.use();
+    cell_heads_.set("u_count", unsigned(cells));
+    dispatch(groups(cells, 256), 1, 1);
+    const std::size_t parents = scan(flag_, cells, start_, true);
+    bind_in_order({&cells_[c], &start_, &cells_[1 - c]});
+    merge_.use();
+    merge_.set("u_count", unsigned(parents));
+    merge_.set("u_slab", lod_detail::front_slab(g, depth - 1));
+    dispatch(groups(parents, 256), 1, 1);
+    cells = parents;
+    c = 1 - c;
+  }
+  total_ = total;
+
+  // The chunk tables of the kept levels, the occupied chunks' bounds.
+  const std::size_t levels = count_.size();
+  std::vector<std::uint32_t> lo(3 * kChunks), hi(3 * kChunks), first(levels * kChunks), radius(levels * kChunks);
+  bmin_.read(lo.data(), lo.size() * 4);
+  bmax_.read(hi.data(), hi.size() * 4);
+  chunk_first_.read(first.data(), first.size() * 4);
+  chunk_radius_.read(radius.data(), radius.size() * 4);
+  std::vector<std::size_t> occupied;
+  for (std::size_t k = 0; k < kChunks; ++k)
+    if (lo[3 * k] != ~0u) occupied.push_back(k);
+  PX_ASSERT(occupied.size() == count_.back());  // the chunk depth: a cell a chunk
+  shape_.depth = g.depth;
+  shape_.method = LodMethod::Sort;
+  shape_.chunk_bounds.clear();
+  for (std::size_t k : occupied) {
+    Bounds b;
+    for (std::size_t a = 0; a < 3; ++a) {
+      b.min[a] = from_ordered(lo[3 * k + a]);
+      b.max[a] = from_ordered(hi[3 * k + a]);
+    }
+    shape_.chunk_bounds.push_back(b);
+  }
+  shape_.levels.resize(levels);  // (their arrays' memory kept from build to build)
+  for (std::size_t j = 0; j < levels; ++j) {
+    LodLevel& level = shape_.levels[j];
+    lod_detail::clear_level(cloud, g.side / double(std::uint64_t(1) << (g.depth - int(depth_index_[j]))), level);
+    for (std::size_t k : occupied) {
+      level.chunk_begin.push_back(first[j * kChunks + k]);
+      level.chunk_max_radius.push_back(std::bit_cast<float>(radius[j * kChunks + k]));
+    }
+    level.chunk_begin.push_back(std::uint32_t(count_[j]));
+  }
+  return ok_status();
+}
+
+Lod GpuLodBuilder::read_points() const {
+  Lod lod = shape_;
+  std::array<std::vector<std::uint32_t>, 5> all;
+  for (std::size_t k = 0; k < 5; ++k) {
+    all[k].resize(total_);
+    out_[k].read(all[k].data(), total_ * 4);
+  }
+  for (std::size_t l = 0; l < lod.levels.size(); ++l) {
+    PointCloud& p = lod.levels[l].points;
+    const std::size_t b = base_[l], m = count_[l];
+    std::vector<float>* f[4] = {&p.x, &p.y, &p.z, &p.radius};
+    for (std::size_t k = 0; k < 4; ++k) {
+      f[k]->resize(m);
+      std::memcpy(f[k]->data(), all[k].data() + b, m * 4);
+    }
+    p.color.assign(all[4].begin() + std::ptrdiff_t(b), all[4].begin() + std::ptrdiff_t(b + m));
+  }
+  return lod;
+}
+
+}  // namespace px

@@ -1,0 +1,83 @@
+// The per-frame level of detail built on the GPU (docs/gpu.md "The level of detail on the
+// GPU"): LodBuilder's LodMethod::Sort without level 0 (lod/lod.h), the levels that points
+// changing every frame rebuild, in compute shaders (shaders/lod_*.comp) over the points
+// uploaded once a frame. Every point's Morton code in the CPU builder's grid (its cube and
+// depth from the host, lod_internal.h make_grid), a stable radix sort of the codes (4 bits a
+// pass, the code as two 32-bit words: llvmpipe has no 64-bit integers), the finest cells from
+// the runs of equal codes, each coarser depth by merging runs of children, and every depth's
+// points in Morton order with each chunk's first cell, largest radius and bounds. The sums are
+// the CPU's, in double and in the same order (the sort is stable), so where the driver's
+// double arithmetic is IEEE's the levels are the CPU's bit for bit.
+//
+// The host reads back each depth's cell count (a word, to size the next dispatches) and, at
+// the end, the chunk tables (4096 chunks a depth): the level of detail's shape (Lod with the
+// level points left empty) that the views' choice and culling read. The points stay on the
+// GPU (points(), level l from base(l)) unless read back (read_points).
+//
+// Not built here (the caller keeps the CPU builder): input without radii (the spacing floors),
+// categorical colour (the vote), more than 2^24 points (a chunk's colour sums are 32-bit
+// words), or more cells than one storage block holds (64 bytes a cell). Needs a current
+// GlContext (gl/context.h) and its thread.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "core/point_cloud.h"
+#include "core/status.h"
+#include "gl/program.h"
+#include "gl/resources.h"
+#include "lod/lod.h"
+
+namespace px {
+
+class GpuLodBuilder {
+ public:
+  // Compiles the shaders (an error names the shader and line).
+  static StatusOr<std::unique_ptr<GpuLodBuilder>> make();
+  GpuLodBuilder(const GpuLodBuilder&) = delete;
+  GpuLodBuilder& operator=(const GpuLodBuilder&) = delete;
+  ~GpuLodBuilder();
+
+  // Whether cloud can be built here (above); an error says why not.
+  Status supports(const PointCloud& cloud) const;
+  // The levels of cloud (LodMethod::Sort, keep_input false; options.finest_cell as the CPU's)
+  // on the GPU; an error where supports() gives one.
+  Status build(const PointCloud& cloud, const LodBuildOptions& options = {});
+  // The last build's shape: depth, chunk bounds and each level's cell edge, chunk ranges and
+  // largest radii (a level's points: its last chunk range's end, points_in_level), its points
+  // empty. Valid until the next build.
+  const Lod& shape() const { return shape_; }
+  std::size_t points_in_level(std::size_t l) const { return count_[l]; }
+  // Level l's first point in points() (x, y, z, radius, colour).
+  std::size_t base(std::size_t l) const { return base_[l]; }
+  const std::array<GlBuffer, 5>& points() const { return out_; }
+  // The last build as a Lod, its points read back (for tests and comparisons).
+  Lod read_points() const;
+
+ private:
+  GpuLodBuilder() = default;
+  // An exclusive scan of the first `count` words of `in` into out (STARTS: out[k] is the
+  // first word of the k-th run of flags, out[runs] = count); the total into meta_[0], read
+  // back and returned where starts (else 0).
+  std::uint32_t scan(const GlBuffer& in, std::size_t count, GlBuffer& out, bool starts);
+  Status build_once(const PointCloud& cloud, const LodBuildOptions& options, bool& grown);
+
+  GlProgram keys_, sort_count_, sort_scatter_, scan_reduce_, scan_top_, scan_spread_, scan_starts_, point_heads_, finest_,
+      cell_heads_, merge_, level_;
+  std::array<GlBuffer, 5> in_;      // the input's x, y, z, radius, colour
+  std::array<GlBuffer, 2> key_, index_;  // the sort's, ping-pong
+  GlBuffer hist_, hist_at_, flag_, start_, sums_, meta_, bmin_, bmax_, chunk_first_, chunk_radius_;
+  std::array<GlBuffer, 2> cells_;   // a depth's cells and the next coarser's
+  std::array<GlBuffer, 5> out_;     // every depth's points, the finest first
+  std::size_t out_points_ = 0;      // out_'s capacity in points
+  std::size_t total_ = 0;           // the points the last build wrote there
+  Lod shape_;
+  std::vector<std::size_t> count_, base_;  // per kept level: its points, its first in out_
+  std::vector<std::uint32_t> depth_index_;  // per kept level: B - its depth
+};
+
+}  // namespace px
