@@ -10,6 +10,7 @@
 
 #include "display/display.h"
 #include "lod/lod.h"
+#include "lod/lod_internal.h"
 #include "io/ply.h"
 #include "render/frame_points.h"
 #include "scene/scene.h"
@@ -82,6 +83,22 @@ void BM_LodPerFrameOneThread(benchmark::State& state, LodMethod method) {
   BM_LodPerFrame(state, method);
 }
 
+// The host's own share of a frame's build on the GPU (gl/gpu_lod.h), besides uploading the
+// points and reading back the chunk tables: the grid, from the cloud's bounds (make_grid with
+// the display's finest useful cell, as the per-frame path asks). counters: the grid's depth.
+void BM_LodPerFrameGrid(benchmark::State& state) {
+  const PointCloud& c = scene();
+  const float cell = finest_useful_cell(c, paper_display(), kLodTolerancePx);
+  int depth = 0;
+  for (auto _ : state) {
+    const lod_detail::Grid g = lod_detail::make_grid(c, cell);
+    depth = g.depth;
+    benchmark::DoNotOptimize(g);
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(c.size()));
+  state.counters["depth"] = double(depth);
+}
+
 // A still scan turned in the window, a degree a frame: the points' part of a frame (the level
 // of detail, the centre view's selection and the preparation of the level it chose), with the
 // turn as the camera's motion (PointPose: the hierarchy built once, before the loop) against
@@ -131,6 +148,7 @@ BENCHMARK_CAPTURE(BM_LodPerFrame, scene_octree, LodMethod::Octree)->Unit(benchma
 BENCHMARK_CAPTURE(BM_LodPerFrame, scene_sort, LodMethod::Sort)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodPerFrame, scene_hash, LodMethod::Hash)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodPerFrameOneThread, scene_sort, LodMethod::Sort)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LodPerFrameGrid)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace px
