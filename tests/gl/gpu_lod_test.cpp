@@ -186,13 +186,16 @@ TEST(GpuLod, InputItCannotBuildIsOneLineSayingWhy) {
 }
 
 // The animated default scene's frames through the GL backend with its levels built on the GPU
-// (PARALLAX_GL_GPU_LOD=1) against the CPU backend: the same level of detail (its shape, the
+// (PARALLAX_GL_GPU_LOD=1) against the CPU backend, by MVR and by MDIBR (its references' levels
+// and the next frame's hole filling from the last): the same level of detail (its shape, the
 // points left on the GPU), every view at SSIM >= 0.999, and on llvmpipe bit for bit.
-TEST(GpuLod, AnimatedSceneFramesOnTheGlBackendMatchTheCpu) {
+class GpuLodFrames : public testing::TestWithParam<Method> {};
+
+TEST_P(GpuLodFrames, AnimatedSceneOnTheGlBackendMatchesTheCpu) {
   ASSERT_NE(context(), nullptr);
   Display d = test::small_display(40, 24, 6, 5);
   RenderSettings s;
-  s.method = Method::Mvr;
+  s.method = GetParam();
   s.lod.enabled = true;
   s.lod.per_frame = true;
   s.lod.method = LodMethod::Sort;
@@ -226,14 +229,16 @@ TEST(GpuLod, AnimatedSceneFramesOnTheGlBackendMatchTheCpu) {
         identical += std::equal(x.begin(), x.end(), y.begin());
         ++views;
       }
-    std::printf("animated scene at %.2f s, levels on the GPU: %zu views, worst SSIM %.6f, %zu bit-identical\n", t, views, worst,
-                identical);
+    std::printf("%s, animated scene at %.2f s, levels on the GPU: %zu views, worst SSIM %.6f, %zu bit-identical\n",
+                method_name(s.method), t, views, worst, identical);
     EXPECT_GE(worst, 0.999);
     if (ieee_doubles()) {
       EXPECT_EQ(identical, views);
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Methods, GpuLodFrames, testing::Values(Method::Mvr, Method::Mdibr));
 
 }  // namespace
 }  // namespace px
