@@ -16,10 +16,10 @@
 
 #include <tbb/parallel_for.h>
 
+#include "gl/gpu_lod.h"
 #include "gl/program.h"
 #include "gl/resources.h"
 #include "holes/holes.h"
-#include "gl/gpu_lod.h"
 #include "lod/lod_view.h"
 #include "render/warp_plan.h"
 #include "splat/splat.h"
