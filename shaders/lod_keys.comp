@@ -3,16 +3,49 @@
 // Morton code of its finest cell in the CPU builder's grid (lod_internal.h cell_key and
 // morton: (v - min) / cell in double, clamped to [0, 2^B - 1] and truncated; x bit above y
 // above z at every depth), as two 32-bit words (low, high: llvmpipe has no 64-bit integers),
-// and the identity order the sort starts from. One invocation per point.
+// and the identity order the sort starts from. One invocation per point. BOUNDS: before it,
+// the points' bounds (the grid's cube is the host's, from them: make_grid), each invocation's
+// points a grid-stride apart, as order-preserving words (min x, y, z, max x, y, z).
 layout(local_size_x = 256) in;
 
 layout(std430, binding = 0) readonly buffer X { float px[]; };
 layout(std430, binding = 1) readonly buffer Y { float py[]; };
 layout(std430, binding = 2) readonly buffer Z { float pz[]; };
+
+uniform uint u_count;     // points
+
+#if defined(BOUNDS)
+layout(std430, binding = 3) buffer Box { uint box[6]; };  // the host's: ~0 three times, 0 three times
+
+shared uint s_box[6];
+
+uint ordered(float v) {  // as lod_cells.comp's
+  uint b = floatBitsToUint(v);
+  return (b & 0x80000000u) != 0u ? ~b : b | 0x80000000u;
+}
+
+void main() {
+  uint t = gl_LocalInvocationID.x;
+  if (t < 6u) s_box[t] = t < 3u ? 0xffffffffu : 0u;
+  uvec3 lo = uvec3(0xffffffffu), hi = uvec3(0u);
+  for (uint i = gl_GlobalInvocationID.x; i < u_count; i += gl_NumWorkGroups.x * 256u) {
+    uvec3 v = uvec3(ordered(px[i]), ordered(py[i]), ordered(pz[i]));
+    lo = min(lo, v);
+    hi = max(hi, v);
+  }
+  barrier();
+  for (uint k = 0u; k < 3u; ++k) {
+    atomicMin(s_box[k], lo[k]);
+    atomicMax(s_box[3u + k], hi[k]);
+  }
+  barrier();
+  if (t < 3u) atomicMin(box[t], s_box[t]);
+  else if (t < 6u) atomicMax(box[t], s_box[t]);
+}
+#else
 layout(std430, binding = 3) writeonly buffer Key { uvec2 key[]; };
 layout(std430, binding = 4) writeonly buffer Index { uint index[]; };
 
-uniform uint u_count;     // points
 uniform double u_min[3];  // the grid's low corner
 uniform double u_inv_cell;
 uniform int u_depth;      // B
@@ -42,3 +75,4 @@ void main() {
   key[i] = c;
   index[i] = i;
 }
+#endif

@@ -134,7 +134,7 @@ target_compile_definitions(gl_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.c
 px_test(gpu_lod_test gl/gpu_lod_test.cpp)
 target_compile_definitions(gpu_lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
 # Every variant of every compute shader, the 64-bit splat's (KEY64) included, through glslang's
-# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 26 of 29).
+# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 27 of 30).
 add_test(NAME gl.shaders_validate_offline
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gl/glslang_test.sh ${PROJECT_SOURCE_DIR}/shaders)
 # docs/cli.md is every command's --help (tools/docs/cli.sh): stale when an option changes.

@@ -30,6 +30,7 @@ GpuLodBuilder::~GpuLodBuilder() = default;
 
 StatusOr<std::unique_ptr<GpuLodBuilder>> GpuLodBuilder::make() {
   std::unique_ptr<GpuLodBuilder> b(new GpuLodBuilder);
+  PX_ASSIGN_OR_RETURN(b->bounds_, compile_builtin("lod_keys.comp", {"BOUNDS"}));
   PX_ASSIGN_OR_RETURN(b->keys_, compile_builtin("lod_keys.comp"));
   PX_ASSIGN_OR_RETURN(b->sort_count_, compile_builtin("lod_sort.comp", {"COUNT"}));
   PX_ASSIGN_OR_RETURN(b->sort_scatter_, compile_builtin("lod_sort.comp", {"SCATTER"}));
@@ -98,17 +99,38 @@ Status GpuLodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opti
 
 Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions& options, bool& grown) {
   const std::size_t n = cloud.size();
-  const lod_detail::Grid g = lod_detail::make_grid(cloud, options.finest_cell);
-  const int low = g.depth - kChunkDepth;
-  const std::size_t depths = std::size_t(low) + 1;
-
-  // The points, and their codes in identity order.
+  // The points; the grid from their bounds, reduced on the GPU (make_grid's cube; the median
+  // radius, where no finest cell is given, is the host's).
   for (auto& b : in_) b.reserve(n * 4);
   in_[0].upload(cloud.x);
   in_[1].upload(cloud.y);
   in_[2].upload(cloud.z);
   in_[3].upload(cloud.radius);
   in_[4].upload(cloud.color);
+  lod_detail::Grid g;
+  if (options.finest_cell > 0) {
+    const std::uint32_t empty[6] = {~0u, ~0u, ~0u, 0u, 0u, 0u};
+    std::uint32_t box[6];
+    box_.reserve(sizeof box);
+    box_.write(empty, sizeof empty);
+    bind_in_order({&in_[0], &in_[1], &in_[2], &box_});
+    bounds_.use();
+    bounds_.set("u_count", unsigned(n));
+    dispatch(std::min(groups(n, 256 * 16), 256u), 1, 1, Visible::ToCopies);
+    box_.read(box, sizeof box);
+    Bounds b;
+    for (std::size_t a = 0; a < 3; ++a) {
+      b.min[a] = from_ordered(box[a]);
+      b.max[a] = from_ordered(box[3 + a]);
+    }
+    g = lod_detail::make_grid(b, options.finest_cell);
+  } else {
+    g = lod_detail::make_grid(cloud, options.finest_cell);
+  }
+  const int low = g.depth - kChunkDepth;
+  const std::size_t depths = std::size_t(low) + 1;
+
+  // The points' codes in identity order.
   for (auto& b : key_) b.reserve(n * 8);
   for (auto& b : index_) b.reserve(n * 4);
   bind_in_order({&in_[0], &in_[1], &in_[2], &key_[0], &index_[0]});

@@ -1,18 +1,19 @@
-// The per-frame level of detail built on the GPU (docs/gpu.md "The level of detail on the
-// GPU"): LodBuilder's LodMethod::Sort without level 0 (lod/lod.h), the levels that points
-// changing every frame rebuild, in compute shaders (shaders/lod_*.comp) over the points
+// The per-frame level of detail built on the GPU (docs/gpu.md "Moving points' level of detail
+// on the GPU"): LodBuilder's LodMethod::Sort without level 0 (lod/lod.h), the levels that
+// points changing every frame rebuild, in compute shaders (shaders/lod_*.comp) over the points
 // uploaded once a frame. Every point's Morton code in the CPU builder's grid (its cube and
-// depth from the host, lod_internal.h make_grid), a stable radix sort of the codes (4 bits a
-// pass, the code as two 32-bit words: llvmpipe has no 64-bit integers), the finest cells from
-// the runs of equal codes, each coarser depth by merging runs of children, and every depth's
-// points in Morton order with each chunk's first cell, largest radius and bounds. The sums are
-// the CPU's, in double and in the same order (the sort is stable), so where the driver's
-// double arithmetic is IEEE's the levels are the CPU's bit for bit.
+// depth from the points' bounds, reduced on the GPU and read back: lod_internal.h make_grid),
+// a stable radix sort of the codes (4 bits a pass, the code as two 32-bit words: llvmpipe has
+// no 64-bit integers), the finest cells from the runs of equal codes, each coarser depth by
+// merging runs of children, and every depth's points in Morton order with each chunk's first
+// cell, largest radius and bounds. The sums are the CPU's, in double and in the same order
+// (the sort is stable), so where the driver's double arithmetic is IEEE's the levels are the
+// CPU's bit for bit.
 //
-// The host reads back each depth's cell count (a word, to size the next dispatches) and, at
-// the end, the chunk tables (4096 chunks a depth): the level of detail's shape (Lod with the
-// level points left empty) that the views' choice and culling read. The points stay on the
-// GPU (points(), level l from base(l)) unless read back (read_points).
+// The host reads back the bounds (6 words), each depth's cell count (a word, to size the next
+// dispatches) and, at the end, the chunk tables (4096 chunks a depth): the level of detail's
+// shape (Lod with the level points left empty) that the views' choice and culling read. The
+// points stay on the GPU (points(), level l from base(l)) unless read back (read_points).
 //
 // Not built here (the caller keeps the CPU builder): input without radii (the spacing floors),
 // categorical colour (the vote), more than 2^24 points (a chunk's colour sums are 32-bit
@@ -66,11 +67,11 @@ class GpuLodBuilder {
   std::uint32_t scan(const GlBuffer& in, std::size_t count, GlBuffer& out, bool starts);
   Status build_once(const PointCloud& cloud, const LodBuildOptions& options, bool& grown);
 
-  GlProgram keys_, sort_count_, sort_scatter_, scan_reduce_, scan_top_, scan_spread_, scan_starts_, point_heads_, finest_,
+  GlProgram bounds_, keys_, sort_count_, sort_scatter_, scan_reduce_, scan_top_, scan_spread_, scan_starts_, point_heads_, finest_,
       cell_heads_, merge_, level_;
   std::array<GlBuffer, 5> in_;      // the input's x, y, z, radius, colour
   std::array<GlBuffer, 2> key_, index_;  // the sort's, ping-pong
-  GlBuffer hist_, hist_at_, flag_, start_, sums_, meta_, bmin_, bmax_, chunk_first_, chunk_radius_;
+  GlBuffer box_, hist_, hist_at_, flag_, start_, sums_, meta_, bmin_, bmax_, chunk_first_, chunk_radius_;
   std::array<GlBuffer, 2> cells_;   // a depth's cells and the next coarser's
   std::array<GlBuffer, 5> out_;     // every depth's points, the finest first
   std::size_t out_points_ = 0;      // out_'s capacity in points
