@@ -123,6 +123,10 @@ set(PX_TEST_LIBS px_stream px_source)
 px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp stream/chunk_test.cpp)
 set(PX_TEST_LIBS px_stream px_source px_io)
 px_test(pre_encoded_test stream/pre_encoded_test.cpp)
+# Its own program: it replaces operator new to count allocations (as stream_test above).
+set(PX_TEST_LIBS px_stream)
+px_test(stream_alloc_test stream/alloc_test.cpp)
+target_compile_options(stream_alloc_test PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
 # A wall's panels on one stream, each dropping the chunks outside its tile, through the renderer.
 set(PX_TEST_LIBS px_stream px_source px_render px_lod px_eval)
 px_test(wall_test stream/wall_test.cpp)

@@ -5,8 +5,10 @@
 # Usage: [CURVE=1] tools/stream-e2e.sh PARALLAX POINTS [FPS] [FRAMES] [--pre-encoded R] [serve options...]
 # (CURVE=1: the stream encrypted and authenticated, keys made by `parallax keygen` for the run).
 # WALL="C R c r": the panel is tile (c, r) of a C x R wall of those small displays (480 x 264
-# pixels each, whole lenses): serve places
-# the frames for the wall (its --display) and the panel renders its tile; DROP=off makes the
+# pixels each, whole lenses): serve places the frames for the wall (its --display is the
+# panel's tile, which names the wall; --chunk-points auto then picks the wall's 4096) and the
+# panel renders its tile; WALL_DISPLAY=wall gives serve the whole wall as one display instead
+# (the same placement and level of detail; auto then picks 65,536); DROP=off makes the
 # panel decode every chunk (render --drop-chunks off) instead of dropping those outside its
 # tile's views. The row then ends with the chunks decoded and skipped and the points decoded,
 # each a frame (means over the frames decoded). METHOD=mvr renders MVR instead of MDIBR (a
@@ -41,7 +43,8 @@ if [[ -n ${WALL:-} ]]; then
   wall=$(/usr/bin/python3 -c "print('\"panel_px\": [%d, %d], \"lens_px\": [8, 8], \"fov_deg\": 40, \"viewing_distance_m\": 2.0, \"panel_width_m\": %.4f' % (480 * $cols, 264 * $rows, 0.3456 * $cols))")
   echo "{$wall}" >"$work/wall.json"
   echo "{${small/270/264}, \"panel_width_m\": 0.3456, \"tile\": {\"of\": [$cols, $rows], \"at\": [$col, $row]}}" >"$work/tile.json"
-  panel_display=$work/tile.json wall_serve=(--display "$work/wall.json")
+  panel_display=$work/tile.json wall_serve=(--display "$work/tile.json")
+  [[ ${WALL_DISPLAY:-} == wall ]] && wall_serve=(--display "$work/wall.json")
 fi
 [[ -n ${DROP:-} ]] && drop=(--drop-chunks "$DROP")
 if (( record > 0 )); then

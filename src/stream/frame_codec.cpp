@@ -6,6 +6,7 @@
 #include <bit>
 #include <cmath>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -65,8 +66,10 @@ ZstdContexts& zstd_contexts() {
 std::uint32_t zigzag(std::int64_t d) { return std::uint32_t((d << 1) ^ (d >> 63)); }
 std::int64_t unzigzag(std::uint32_t u) { return std::int64_t(u >> 1) ^ -std::int64_t(u & 1); }
 
-StatusOr<std::vector<char>> encode_zstd(const PointCloud& frame, std::size_t begin, std::size_t end, double frame_step,
-                                        const FrameEncoding& e, const std::string& name) {
+// Into `out` (resized; its memory and this thread's scratch kept from chunk to chunk). The
+// error's message is zstd's; the caller names the chunk.
+Status encode_zstd(const PointCloud& frame, std::size_t begin, std::size_t end, double frame_step, const FrameEncoding& e,
+                   std::vector<char>& out) {
   const std::size_t n = end - begin;
   const double step = double(float(frame_step));  // as the decoder reads it
   const Bounds b = bounds(frame, begin, end);
@@ -76,7 +79,8 @@ StatusOr<std::vector<char>> encode_zstd(const PointCloud& frame, std::size_t beg
   const float rstep = rmax > rmin ? (rmax - rmin) / float(rlevels) : 0.0f;
   // Written through a pointer into room for the longest (5-byte varints): the encoder's own
   // time was most of a chunk's before (std::llround and a push_back a byte, measured by perf).
-  std::vector<char> raw(kMaxRawBytesPerPoint * n);
+  thread_local std::vector<char> raw;
+  raw.resize(kMaxRawBytesPerPoint * n);
   char* w = raw.data();
   const double inverse = 1.0 / step;
   const std::array<const std::vector<float>*, 3> axes = {&frame.x, &frame.y, &frame.z};
@@ -109,11 +113,11 @@ StatusOr<std::vector<char>> encode_zstd(const PointCloud& frame, std::size_t beg
       last[k] = v[k];
     }
   }
-  std::vector<char> out(kZstdFixedBytes + ZSTD_compressBound(raw.size()));
+  out.resize(kZstdFixedBytes + ZSTD_compressBound(raw.size()));
   ZstdContexts& z = zstd_contexts();
   const std::size_t packed =
       ZSTD_compressCCtx(z.c.get(), out.data() + kZstdFixedBytes, out.size() - kZstdFixedBytes, raw.data(), raw.size(), e.zstd_level);
-  if (ZSTD_isError(packed)) return Status::error(name + ": zstd: " + ZSTD_getErrorName(packed));
+  if (ZSTD_isError(packed)) return Status::error(std::string("zstd: ") + ZSTD_getErrorName(packed));
   char* p = out.data();
   for (std::size_t a = 0; a < 3; ++a) put_f32(p + 4 * a, b.min[a]);
   put_f32(p + 12, float(step));
@@ -123,8 +127,10 @@ StatusOr<std::vector<char>> encode_zstd(const PointCloud& frame, std::size_t beg
   put_le(p + 28, packed, 4);
   // Zero bytes after a frame that compressed beyond a payload's declared density (a chunk of
   // identical points), so that the message's own bound on points a byte holds.
-  out.resize(std::max(kZstdFixedBytes + packed, (n + kMaxPointsPerPayloadByte - 1) / kMaxPointsPerPayloadByte));
-  return out;
+  const std::size_t size = kZstdFixedBytes + packed, least = (n + kMaxPointsPerPayloadByte - 1) / kMaxPointsPerPayloadByte;
+  if (size < least) std::fill(out.begin() + std::ptrdiff_t(size), out.begin() + std::ptrdiff_t(std::min(least, out.size())), char(0));
+  out.resize(std::max(size, least));
+  return ok_status();
 }
 
 // Decodes into points [at, at + n) of `out`, offsets from the frame's origin.
@@ -225,6 +231,7 @@ class FirstError {
     status_ = std::move(s);
   }
   Status get() const { return failed_.load() ? status_ : ok_status(); }
+  bool failed() const { return failed_.load(); }
 
  private:
   std::atomic<bool> failed_{false};
@@ -258,6 +265,12 @@ StatusOr<std::vector<char>> encode_frame(const PointCloud& cloud, std::uint64_t 
 }
 
 FrameChunks split_frame(const PointCloud& cloud, std::size_t chunk_points) {
+  FrameChunks out;
+  split_frame(cloud, chunk_points, out);
+  return out;
+}
+
+void split_frame(const PointCloud& cloud, std::size_t chunk_points, FrameChunks& out) {
   const std::size_t n = cloud.size();
   PX_ASSERT(n > 0 && cloud.color.size() == n && cloud.radius.size() == n);
   const Bounds b = bounds(cloud);
@@ -269,17 +282,28 @@ FrameChunks split_frame(const PointCloud& cloud, std::size_t chunk_points) {
   };
   // A counting sort by cell: the cells' Morton order, each cell's points in their order. The
   // cells and the gather run on every core; the count and the order (4 bytes a point) on one.
-  std::vector<std::uint16_t> cell(n);
+  // This thread's scratch, named by reference: a thread_local named inside the parallel
+  // loops below would be each worker's own.
+  struct Scratch {
+    std::vector<std::uint16_t> cell;
+    std::vector<std::uint32_t> start, order, at;
+  };
+  thread_local Scratch scratch;
+  std::vector<std::uint16_t>& cell = scratch.cell;
+  std::vector<std::uint32_t>& start = scratch.start;
+  std::vector<std::uint32_t>& order = scratch.order;
+  std::vector<std::uint32_t>& at = scratch.at;
+  cell.resize(n);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const tbb::blocked_range<std::size_t>& r) {
     for (std::size_t i = r.begin(); i < r.end(); ++i)
       cell[i] = std::uint16_t(morton_cell(cell_of(cloud.x[i], 0), cell_of(cloud.y[i], 1), cell_of(cloud.z[i], 2)));
   });
-  std::vector<std::uint32_t> start(kGrid * kGrid * kGrid + 1, 0);
+  start.assign(kGrid * kGrid * kGrid + 1, 0);
   for (std::size_t i = 0; i < n; ++i) ++start[cell[i] + 1];
   for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
-  std::vector<std::uint32_t> order(n), at(start.begin(), start.end() - 1);
+  order.resize(n);
+  at.assign(start.begin(), start.end() - 1);
   for (std::size_t i = 0; i < n; ++i) order[at[cell[i]]++] = std::uint32_t(i);
-  FrameChunks out;
   PointCloud& p = out.points;
   p.origin = cloud.origin;
   p.has_file_color = true;
@@ -293,17 +317,16 @@ FrameChunks split_frame(const PointCloud& cloud, std::size_t chunk_points) {
   // Runs of cells of about n / chunks points each, cut where a cell ends.
   const std::size_t chunks = std::clamp<std::size_t>((n + std::max<std::size_t>(chunk_points, 1) - 1) / std::max<std::size_t>(chunk_points, 1),
                                                      1, kMaxChunks);
-  out.begin.push_back(0);
+  out.begin.assign(1, 0);
   for (std::size_t c = 1; c < start.size() - 1; ++c) {
     const std::size_t next = out.begin.size();  // the chunk being filled ends at or after next * n / chunks
     if (next < chunks && start[c] > out.begin.back() && start[c] < n && std::uint64_t(start[c]) * chunks >= std::uint64_t(next) * n)
       out.begin.push_back(start[c]);
   }
   out.begin.push_back(std::uint32_t(n));
-  return out;
 }
 
-StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const FrameEncoding& e) {
+Status encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const FrameEncoding& e, const ChunkSink& sink) {
   const PointCloud& p = chunks.points;
   const std::string name = "frame " + std::to_string(sequence);
   if (p.size() == 0 || p.size() > kMaxFramePoints)
@@ -318,42 +341,51 @@ StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t s
     return Status::error(name + ": " + std::to_string(chunks.size()) + " chunks; a frame has 1 to " + std::to_string(kMaxChunks));
   if (e.quant_bits < 1 || e.quant_bits > 30) return Status::error(name + ": quantization bits must be 1..30");
   if (e.radius_bits < 1 || e.radius_bits > 8) return Status::error(name + ": radius bits must be 1..8");
-  FrameHeader h;
-  h.version = kChunkVersion;
-  h.sequence = sequence;
-  h.chunk_count = std::uint16_t(chunks.size());
-  h.frame_points = std::uint32_t(p.size());
-  h.codec = e.codec;
-  h.origin = p.origin;
-  h.bounds = bounds(p);
-  const double step = frame_step(h.bounds, e.quant_bits);
-  FrameMessages out(chunks.size());
-  std::vector<std::vector<char>> payloads(chunks.size());
-  std::vector<Bounds> boxes(chunks.size());
-  std::vector<float> reach(chunks.size());
+  FrameHeader frame;
+  frame.version = kChunkVersion;
+  frame.sequence = sequence;
+  frame.chunk_count = std::uint16_t(chunks.size());
+  frame.frame_points = std::uint32_t(p.size());
+  frame.codec = e.codec;
+  frame.origin = p.origin;
+  frame.bounds = bounds(p);
+  frame.send_time_us = now_us();  // one send time for the frame, as its encode starts
+  const double step = frame_step(frame.bounds, e.quant_bits);
   FirstError error;
+  std::mutex sending;  // the sink is called by one encoder at a time
   tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) {
+    if (error.failed()) return;
     const std::size_t begin = chunks.begin[k], end = chunks.begin[k + 1];
-    const std::string chunk = name + " chunk " + std::to_string(k);
+    const auto chunk = [&] { return name + " chunk " + std::to_string(k); };  // only for an error: a steady frame allocates nothing
+    FrameHeader h = frame;
+    h.chunk_index = std::uint16_t(k);
+    h.point_count = std::uint32_t(end - begin);
     // The chunk's box and reach (version 3): its splats lie within its largest radius of its
     // points, which either codec moves by at most half the frame's step (Draco's chunks by
     // half their own, finer, step), so the step covers the rounding with room to spare.
-    boxes[k] = bounds(p, begin, end);
-    reach[k] = *std::max_element(p.radius.begin() + std::ptrdiff_t(begin), p.radius.begin() + std::ptrdiff_t(end)) + float(step);
-    StatusOr<std::vector<char>> payload = e.codec == PayloadCodec::Zstd ? encode_zstd(p, begin, end, step, e, chunk)
-                                                                         : encode_draco_chunk(p, begin, end, step, e, chunk);
-    if (!payload.ok()) return error.set(payload.status());
-    payloads[k] = std::move(payload).value();
+    h.chunk_bounds = bounds(p, begin, end);
+    h.chunk_reach = *std::max_element(p.radius.begin() + std::ptrdiff_t(begin), p.radius.begin() + std::ptrdiff_t(end)) + float(step);
+    thread_local std::vector<char> payload, message;  // an encoder thread's, kept from chunk to chunk
+    if (e.codec == PayloadCodec::Zstd) {
+      if (Status s = encode_zstd(p, begin, end, step, e, payload); !s.ok()) return error.set(Status::error(chunk() + ": " + s.message()));
+    } else {
+      StatusOr<std::vector<char>> d = encode_draco_chunk(p, begin, end, step, e, chunk());
+      if (!d.ok()) return error.set(d.status());
+      payload = std::move(d).value();
+    }
+    make_chunk_message(h, payload, message);
+    std::lock_guard lock(sending);
+    if (!error.failed()) error.set(sink(message));
   });
-  PX_RETURN_IF_ERROR(error.get());
-  h.send_time_us = now_us();  // one send time for the frame, after the encode
-  for (std::size_t k = 0; k < chunks.size(); ++k) {
-    h.chunk_index = std::uint16_t(k);
-    h.point_count = chunks.begin[k + 1] - chunks.begin[k];
-    h.chunk_bounds = boxes[k];
-    h.chunk_reach = reach[k];
-    out[k] = make_chunk_message(h, payloads[k]);
-  }
+  return error.get();
+}
+
+StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const FrameEncoding& e) {
+  FrameMessages out(chunks.size());
+  PX_RETURN_IF_ERROR(encode_chunks(chunks, sequence, e, [&](std::span<const char> m) {
+    out[std::size_t(get_le(m.data() + 36, 2))].assign(m.begin(), m.end());  // in chunk order (chunk_index, at 36)
+    return ok_status();
+  }));
   return out;
 }
 
@@ -433,6 +465,20 @@ StatusOr<DecodedFrame> decode_messages(std::span<const std::span<const char>> me
 }
 
 }  // namespace
+
+StatusOr<PointCloud> decode_chunk(const FrameView& chunk) {
+  const FrameHeader& h = chunk.header;
+  const std::string name = "frame " + std::to_string(h.sequence) + " chunk " + std::to_string(h.chunk_index);
+  if (h.version != kChunkVersion && h.version != kChunkVersion2) return Status::error(name + ": not a chunk (version " + std::to_string(h.version) + ")");
+  PointCloud c;
+  c.origin = h.origin;
+  c.has_file_color = true;
+  const std::size_t n = h.point_count;
+  c.x.resize(n), c.y.resize(n), c.z.resize(n), c.color.resize(n), c.radius.resize(n);
+  PX_RETURN_IF_ERROR(h.codec == PayloadCodec::Zstd ? decode_zstd(chunk.payload, n, c, 0, name)
+                                                   : decode_draco_chunk(chunk.payload, n, c, 0, name));
+  return c;
+}
 
 StatusOr<DecodedFrame> decode_frame(std::span<const std::vector<char>> messages, std::size_t max_payload_bytes,
                                     const ChunkFilter& keep) {

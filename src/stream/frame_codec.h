@@ -68,12 +68,25 @@ struct FrameChunks {
   std::size_t size() const { return begin.size() - 1; }
 };
 FrameChunks split_frame(const PointCloud& cloud, std::size_t chunk_points);
+// The same into `out`, whose memory (and this thread's scratch) is kept from frame to frame:
+// nothing is allocated once the frames stop growing (the publisher's steady frames).
+void split_frame(const PointCloud& cloud, std::size_t chunk_points, FrameChunks& out);
 
 // The chunks as version 3 messages, one a chunk in chunk order, encoded in parallel with
 // e.codec and sent now as `sequence`, each with its points' box and its reach (its largest
 // radius plus the frame's step). chunks: non-empty ones, with colour and radius.
+// The frame's send time (send_time_us, every chunk's) is when its encode starts: a panel's
+// latency counts the encode.
 using FrameMessages = std::vector<std::vector<char>>;
 StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const FrameEncoding& e);
+// The same, each chunk's message handed to `sink` as soon as that chunk is encoded (the
+// publisher sends it while the other chunks encode): from the encoding threads, one call at
+// a time, in the order the chunks finish (not chunk order). The message is the thread's
+// scratch, valid only during the call. The first error (the sink's or an encoder's) stops
+// the frame and is returned; the chunks already handed over stay sent. With the zstd codec
+// nothing is allocated once the chunks stop growing.
+using ChunkSink = std::function<Status(std::span<const char> message)>;
+Status encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const FrameEncoding& e, const ChunkSink& sink);
 
 // Which chunks of a version 3 frame to decode, from each chunk's checked header (its box and
 // reach): false skips it, its payload neither decoded nor checked beyond its header and CRC.
@@ -101,6 +114,12 @@ StatusOr<DecodedFrame> decode_frame(std::span<const std::vector<char>> messages,
 // One message: a version 1 frame, or a chunked frame of one chunk.
 StatusOr<DecodedFrame> decode_frame(std::span<const char> message, std::size_t max_payload_bytes,
                                     const ChunkFilter& keep = nullptr);
+
+// One chunk of a version 2 or 3 frame (parse_frame_message's view of it) decoded on its own:
+// its point_count points as offsets from the frame's origin (the cloud's origin), with colour
+// and radius. For a panel that decodes each chunk as it arrives (subscriber.h): the frame's
+// chunks are checked against each other by the caller (frame_assembler.h), not here.
+StatusOr<PointCloud> decode_chunk(const FrameView& chunk);
 
 // The quantisation step a frame of these bounds gets at quant_bits (the largest extent over
 // 2^quant_bits - 1, as Draco's), for both codecs.

@@ -25,10 +25,10 @@ double get_f64(const char* p) { return std::bit_cast<double>(get_le(p, 8)); }
 float get_f32(const char* p) { return std::bit_cast<float>(std::uint32_t(get_le(p, 4))); }
 
 // Bytes 0..35, the same in both versions; the payload after header_bytes, and the CRC last.
-std::vector<char> make_message(const FrameHeader& h, std::uint16_t version, std::size_t header_bytes,
-                               std::span<const char> payload, const std::function<void(char*)>& fields) {
+void make_message(const FrameHeader& h, std::uint16_t version, std::size_t header_bytes, std::span<const char> payload,
+                  const std::function<void(char*)>& fields, std::vector<char>& m) {
   PX_ASSERT(payload.size() <= 0xffffffffu);
-  std::vector<char> m(header_bytes + payload.size());
+  m.resize(header_bytes + payload.size());
   char* p = m.data();
   std::memcpy(p, kFrameMagic, 4);
   put_le(p + 4, version, 2);
@@ -42,7 +42,6 @@ std::vector<char> make_message(const FrameHeader& h, std::uint16_t version, std:
   if (!payload.empty()) std::memcpy(p + header_bytes, payload.data(), payload.size());
   const std::span<const char> all(m);
   put_le(p + header_bytes - 4, message_crc(all.first(header_bytes), all.subspan(header_bytes)), 4);
-  return m;
 }
 
 }  // namespace
@@ -77,12 +76,20 @@ std::int64_t now_us() {
 const char* codec_name(PayloadCodec c) { return c == PayloadCodec::Zstd ? "zstd" : "draco"; }
 
 std::vector<char> make_frame_message(FrameHeader h, std::span<const char> payload) {
-  return make_message(h, kFrameVersion, kFrameHeaderBytes, payload, nullptr);
+  std::vector<char> m;
+  make_message(h, kFrameVersion, kFrameHeaderBytes, payload, nullptr, m);
+  return m;
 }
 
 std::vector<char> make_chunk_message(FrameHeader h, std::span<const char> payload) {
+  std::vector<char> m;
+  make_chunk_message(h, payload, m);
+  return m;
+}
+
+void make_chunk_message(FrameHeader h, std::span<const char> payload, std::vector<char>& out) {
   const bool v2 = h.version == kChunkVersion2;
-  return make_message(h, v2 ? kChunkVersion2 : kChunkVersion, v2 ? kChunkHeaderBytesV2 : kChunkHeaderBytes, payload, [&](char* p) {
+  make_message(h, v2 ? kChunkVersion2 : kChunkVersion, v2 ? kChunkHeaderBytesV2 : kChunkHeaderBytes, payload, [&](char* p) {
     put_le(p + 36, h.chunk_index, 2);
     put_le(p + 38, h.chunk_count, 2);
     put_le(p + 40, h.frame_points, 4);
@@ -97,7 +104,7 @@ std::vector<char> make_chunk_message(FrameHeader h, std::span<const char> payloa
       put_f32(p + 108 + 4 * a, h.chunk_bounds.max[std::size_t(a)]);
     }
     if (!v2) put_f32(p + 120, h.chunk_reach);
-  });
+  }, out);
 }
 
 StatusOr<FrameView> parse_frame_message(std::span<const char> m, std::size_t max_payload_bytes) {

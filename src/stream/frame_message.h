@@ -105,6 +105,8 @@ struct FrameHeader {
 // version 2 recording served again).
 std::vector<char> make_frame_message(FrameHeader header, std::span<const char> payload);
 std::vector<char> make_chunk_message(FrameHeader header, std::span<const char> payload);
+// make_chunk_message's message into `out` (resized: its memory kept from message to message).
+void make_chunk_message(FrameHeader header, std::span<const char> payload, std::vector<char>& out);
 
 // A message's header and payload (a view into `message`), version 1, 2 or 3, after checking,
 // in this order: length (at least a header of its version), magic, version, header_bytes,

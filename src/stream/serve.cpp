@@ -5,9 +5,11 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <condition_variable>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <mutex>
 #include <system_error>
 #include <thread>
 
@@ -41,21 +43,28 @@ Status paced(const ServeOptions& options, const ServeCallback& progress, const s
 
 }  // namespace
 
-DisplayLevel display_level(const PointCloud& placed, const DisplayAware& aware, LodBuilder& builder) {
-  DisplayLevel out;
+std::size_t auto_chunk_points(const Display& d) { return d.tile.alone() ? FrameEncoding{}.chunk_points : kWallChunkPoints; }
+
+DisplayLevelView display_level_view(const PointCloud& placed, const DisplayAware& aware, LodBuilder& builder) {
+  DisplayLevelView out;
   out.cell = finest_useful_cell(placed, aware.display, aware.tolerance_px);
   LodBuildOptions o;
   o.method = LodMethod::Sort;  // the per-frame builder, as the renderer picks it for a stream
   o.finest_cell = out.cell;
   o.keep_input = false;        // only the voxel levels: the finest is what the display shows
   const Lod& lod = builder.build(placed, o);
-  out.points = lod.levels.front().points;
+  out.points = &lod.levels.front().points;
   // Draco's step is the largest extent / (2^bits - 1): a step of cell_fraction cells.
-  const std::array<float, 3> e = bounds(out.points).extent();
+  const std::array<float, 3> e = bounds(*out.points).extent();
   const double range = std::max({double(e[0]), double(e[1]), double(e[2])});
   const double steps = range / (double(lod.levels.front().cell) * aware.cell_fraction);
   out.quant_bits = std::clamp(int(std::ceil(std::log2(steps + 1.0))), 1, 30);
   return out;
+}
+
+DisplayLevel display_level(const PointCloud& placed, const DisplayAware& aware, LodBuilder& builder) {
+  const DisplayLevelView v = display_level_view(placed, aware, builder);
+  return DisplayLevel{*v.points, v.cell, v.quant_bits};
 }
 
 Status serve(FramePlacer& frames, Publisher& publisher, const ServeOptions& options, const ServeCallback& progress,
@@ -63,51 +72,144 @@ Status serve(FramePlacer& frames, Publisher& publisher, const ServeOptions& opti
   return serve(frames, [&](std::span<const char> m) { return publisher.send(m); }, options, progress, stop);
 }
 
+namespace {
+
+// A frame made by the first stage of serve's pipeline for its second to encode: the frame
+// as sent (split into chunks; version 1: whole), its own copy, so that the next frame is
+// made while this one encodes, and its figures.
+struct MadeFrame {
+  Status status = ok_status();  // the frame could not be made: serving stops with this
+  FrameChunks chunks;           // versions 3 (chunk_points > 0)
+  PointCloud whole;             // version 1
+  std::size_t points = 0, points_sent = 0;
+  int quant_bits = 0;
+  double make_ms = 0, reduce_ms = 0, split_ms = 0;
+};
+
+// The two stages' hand-over: frame f is made into slot f mod 2 once the frame before it there
+// is encoded, and encoded once it is made. So one frame waits at most (a queue of one) while
+// one encodes, and the slots' memory is kept from frame to frame. Every wait gives up within
+// kPoll to look at `stop`.
+class Pipeline {
+ public:
+  static constexpr auto kPoll = std::chrono::milliseconds(100);
+  // The slot for frame f, free; nullptr once stopped.
+  MadeFrame* to_make(std::size_t f) { return wait(f, false); }
+  // The slot of frame f, made; nullptr once stopped.
+  MadeFrame* to_encode(std::size_t f) { return wait(f, true); }
+  void made(std::size_t f) { set(f, true); }
+  void encoded(std::size_t f) { set(f, false); }
+  void stop() {
+    std::lock_guard lock(mutex_);
+    stopped_ = true;
+    changed_.notify_all();
+  }
+
+ private:
+  MadeFrame* wait(std::size_t f, bool made) {
+    std::unique_lock lock(mutex_);
+    while (!stopped_ && made_[f % 2] != made) changed_.wait_for(lock, kPoll);
+    return stopped_ ? nullptr : &slots_[f % 2];
+  }
+  void set(std::size_t f, bool made) {
+    std::lock_guard lock(mutex_);
+    made_[f % 2] = made;
+    changed_.notify_all();
+  }
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::array<MadeFrame, 2> slots_;
+  std::array<bool, 2> made_{false, false};
+  bool stopped_ = false;
+};
+
+// The first stage: frame f made (placed), reduced to the display's level, split.
+void make_frame(FramePlacer& frames, std::size_t f, const ServeOptions& options, LodBuilder& builder, MadeFrame& out) {
+  auto t = Clock::now();
+  StatusOr<PlacedFrame*> placed = frames.frame(f);
+  if (!placed.ok()) {
+    out.status = placed.status();
+    return;
+  }
+  out.status = ok_status();
+  out.make_ms = ms_since(t);
+  const PointCloud* cloud = placed.value()->cloud;
+  out.points = cloud->size();
+  out.quant_bits = options.encoding.quant_bits;
+  out.reduce_ms = out.split_ms = 0;
+  if (options.display_aware) {
+    t = Clock::now();
+    const DisplayLevelView level = display_level_view(*cloud, *options.display_aware, builder);
+    out.reduce_ms = ms_since(t);
+    cloud = level.points;  // the builder's, until its next frame: split (copied) below
+    out.quant_bits = level.quant_bits;
+  }
+  out.points_sent = cloud->size();
+  t = Clock::now();
+  if (options.encoding.chunk_points == 0) out.whole = *cloud;  // version 1 (assigned: the slot's memory kept)
+  else split_frame(*cloud, options.encoding.chunk_points, out.chunks);
+  out.split_ms = ms_since(t);
+}
+
+}  // namespace
+
+// Two stages on two threads: this one encodes and sends frame f (each chunk as soon as it is
+// encoded) while a second makes frame f + 1 (the source, the level of detail, the split).
 Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& options, const ServeCallback& progress,
              const std::atomic<bool>& stop) {
-  LodBuilder builder;
-  return paced(options, progress, stop, [&](std::size_t f, ServeProgress& p) -> Status {
-    auto t = Clock::now();
-    PX_ASSIGN_OR_RETURN(PlacedFrame* frame, frames.frame(f));
-    p.make_ms = ms_since(t);
-    const PointCloud* cloud = frame->cloud;
+  Pipeline pipeline;
+  std::thread maker([&] {
+    LodBuilder builder;  // keeps its memory from frame to frame
+    for (std::size_t f = 0; options.frames == 0 || f < options.frames; ++f) {
+      MadeFrame* slot = pipeline.to_make(f);
+      if (!slot) return;
+      make_frame(frames, f, options, builder, *slot);
+      pipeline.made(f);
+      if (!slot->status.ok()) return;
+    }
+  });
+  const Status served = paced(options, progress, stop, [&](std::size_t f, ServeProgress& p) -> Status {
+    MadeFrame* made = pipeline.to_encode(f);
+    PX_ASSERT(made);  // only this thread stops the pipeline
+    PX_RETURN_IF_ERROR(made->status);
     FrameEncoding e = options.encoding;
-    DisplayLevel level;
-    p.reduce_ms = 0;
-    if (options.display_aware) {
-      t = Clock::now();
-      level = display_level(*cloud, *options.display_aware, builder);
-      p.reduce_ms = ms_since(t);
-      cloud = &level.points;
-      e.quant_bits = level.quant_bits;
-    }
-    FrameMessages messages;
-    p.split_ms = 0;
-    if (e.chunk_points == 0) {  // version 1: one Draco message
-      t = Clock::now();
-      PX_ASSIGN_OR_RETURN(std::vector<char> message, encode_frame(*cloud, f, e));
+    e.quant_bits = made->quant_bits;
+    const bool v1 = e.chunk_points == 0;
+    p.message_bytes = p.payload_bytes = p.chunks = 0;
+    // (one pointer captured: a std::function holds it without allocating)
+    struct Sending {
+      const MessageSink& sink;
+      ServeProgress& p;
+      std::size_t header_bytes;
+    } sending{sink, p, v1 ? kFrameHeaderBytes : kChunkHeaderBytes};
+    const auto send = [s = &sending](std::span<const char> m) -> Status {
+      PX_RETURN_IF_ERROR(s->sink(m));
+      s->p.message_bytes += m.size();
+      s->p.payload_bytes += m.size() - s->header_bytes;
+      ++s->p.chunks;
+      return ok_status();
+    };
+    const auto t = Clock::now();
+    if (v1) {  // version 1: one Draco message
+      PX_ASSIGN_OR_RETURN(const std::vector<char> message, encode_frame(made->whole, f, e));
       p.encode_ms = ms_since(t);
-      messages.push_back(std::move(message));
+      PX_RETURN_IF_ERROR(send(message));
     } else {
-      t = Clock::now();
-      const FrameChunks chunks = split_frame(*cloud, e.chunk_points);
-      p.split_ms = ms_since(t);
-      t = Clock::now();
-      PX_ASSIGN_OR_RETURN(messages, encode_chunks(chunks, f, e));
+      PX_RETURN_IF_ERROR(encode_chunks(made->chunks, f, e, send));  // each chunk sent as it is encoded
       p.encode_ms = ms_since(t);
     }
-    p.message_bytes = p.payload_bytes = 0;
-    for (const std::vector<char>& m : messages) {
-      PX_RETURN_IF_ERROR(sink(m));
-      p.message_bytes += m.size();
-      p.payload_bytes += m.size() - (e.chunk_points == 0 ? kFrameHeaderBytes : kChunkHeaderBytes);
-    }
-    p.chunks = messages.size();
-    p.points = frame->cloud->size();
-    p.points_sent = cloud->size();
+    p.make_ms = made->make_ms;
+    p.reduce_ms = made->reduce_ms;
+    p.split_ms = made->split_ms;
+    p.points = made->points;
+    p.points_sent = made->points_sent;
     p.quant_bits = e.quant_bits;
+    pipeline.encoded(f);
     return ok_status();
   });
+  pipeline.stop();
+  maker.join();
+  return served;
 }
 
 namespace {

@@ -3,6 +3,12 @@
 // (frame_codec.h: split into chunks encoded in parallel, a version 3 message each; or, with
 // chunk_points 0, one version 1 Draco message) and published, paced to a frame rate.
 //
+// A pipeline of two stages on two threads: while frame f is encoded and sent (each chunk's
+// message as soon as that chunk is encoded, the chunks in parallel), frame f + 1 is made
+// (the source, the display-aware level of detail, the split into chunks) into the other of
+// two slots, so at most one made frame waits (a queue of one) and the slots' memory is kept
+// from frame to frame. Frame f's send time is when its encode starts.
+//
 // Display-aware: with a display, only the level of detail that display can show is sent:
 // the voxel level whose cells are finest_useful_cell (lod/lod_view.h, the coarsest level
 // every view would choose at the scene's nearest point) and positions quantized to
@@ -41,6 +47,14 @@ struct DisplayAware {
   double tolerance_px = kLodTolerancePx;  // the renderer's default level-of-detail tolerance
   double cell_fraction = 0.25;  // quantization step, in cells
 };
+
+// `serve --chunk-points auto` (the default): the chunk size for frames placed on `d`.
+// kWallChunkPoints where d is a tile of a wall (display.h Tile: any tile names the wall, and
+// serve places the frames for the wall), so that each panel can drop the chunks outside its
+// tile (chunk_cull.h: FrameEncoding's 65,536-point chunks of a frame spanning the wall all
+// reach into every tile, docs/streaming.md); FrameEncoding's default otherwise.
+inline constexpr std::size_t kWallChunkPoints = 4096;
+std::size_t auto_chunk_points(const Display& d);
 
 struct ServeOptions {
   std::size_t frames = 0;  // 0: until stopped
@@ -84,6 +98,13 @@ struct DisplayLevel {
   int quant_bits = 0;
 };
 DisplayLevel display_level(const PointCloud& placed, const DisplayAware& aware, LodBuilder& builder);
+// The same, its points the builder's own (valid until its next build): nothing copied.
+struct DisplayLevelView {
+  const PointCloud* points = nullptr;
+  float cell = 0;
+  int quant_bits = 0;
+};
+DisplayLevelView display_level_view(const PointCloud& placed, const DisplayAware& aware, LodBuilder& builder);
 
 // Where served messages go (a publisher, or a recording); the error stops serving.
 using MessageSink = std::function<Status(std::span<const char> message)>;

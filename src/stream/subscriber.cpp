@@ -5,6 +5,7 @@
 #include <mutex>
 #include <thread>
 
+#include <tbb/task_group.h>
 #include <zmq.hpp>
 
 #include "stream/frame_assembler.h"
@@ -68,6 +69,87 @@ class ConnectionMonitor : public zmq::monitor_t {
 
 std::atomic<int> monitor_ids{0};
 
+// A chunked frame decoded as its chunks arrive: each chunk the receiving thread accepts
+// (frame_assembler.h checked it against the frame's others) is decoded at once on TBB's
+// threads, into a cloud of its own; finish(), once the frame is whole, waits for the last
+// ones and joins them in chunk order. Chunks the filter turns down are not decoded. The
+// tasks use this object's memory: it waits for them before it goes.
+class ChunkDecodes {
+ public:
+  ChunkDecodes(const FrameHeader& first, std::shared_ptr<const ChunkFilter> keep, std::atomic<std::uint64_t>& early)
+      : first_(first), keep_(std::move(keep)), early_(early), messages_(first.chunk_count), parts_(first.chunk_count),
+        status_(first.chunk_count), kept_(first.chunk_count, 0) {}
+  ~ChunkDecodes() { tasks_.wait(); }
+  ChunkDecodes(const ChunkDecodes&) = delete;
+  ChunkDecodes& operator=(const ChunkDecodes&) = delete;
+  std::uint64_t sequence() const { return first_.sequence; }
+
+  // A chunk of this frame, accepted (header: parse_frame_message's for message).
+  void add(const FrameHeader& h, std::span<const char> message) {
+    const std::size_t k = h.chunk_index;
+    payload_bytes_ += h.payload_bytes;
+    if (keep_ && *keep_ && h.has_chunk_bounds() && !(*keep_)(h)) {
+      kept_[k] = 2;  // skipped
+      return;
+    }
+    kept_[k] = 1;
+    messages_[k].assign(message.begin(), message.end());
+    tasks_.run([this, k, header = h] {
+      const std::vector<char>& m = messages_[k];
+      const FrameView v{header, std::span<const char>(m).subspan(m.size() - header.payload_bytes)};
+      StatusOr<PointCloud> c = decode_chunk(v);
+      if (c.ok()) parts_[k] = std::move(c).value();
+      else status_[k] = c.status();
+      if (!whole_.load()) early_.fetch_add(1);
+    });
+  }
+  // The frame has come whole (every chunk added).
+  void whole() { whole_ = true; }
+
+  StatusOr<DecodedFrame> finish() {
+    tasks_.wait();
+    for (const Status& s : status_)
+      if (!s.ok()) return s;
+    DecodedFrame out;
+    out.header = first_;
+    out.header.point_count = first_.frame_points;
+    out.header.payload_bytes = std::uint32_t(std::min<std::size_t>(payload_bytes_, 0xffffffffu));
+    std::size_t n = 0;
+    for (const PointCloud& p : parts_) n += p.size();
+    PointCloud& c = out.cloud;
+    c.origin = first_.origin;
+    c.has_file_color = true;
+    c.x.reserve(n), c.y.reserve(n), c.z.reserve(n), c.color.reserve(n), c.radius.reserve(n);
+    for (std::size_t k = 0; k < parts_.size(); ++k) {
+      const PointCloud& p = parts_[k];
+      if (kept_[k] == 2) {
+        ++out.chunks_skipped;
+        continue;
+      }
+      ++out.chunks_decoded;
+      c.x.insert(c.x.end(), p.x.begin(), p.x.end());
+      c.y.insert(c.y.end(), p.y.begin(), p.y.end());
+      c.z.insert(c.z.end(), p.z.begin(), p.z.end());
+      c.color.insert(c.color.end(), p.color.begin(), p.color.end());
+      c.radius.insert(c.radius.end(), p.radius.begin(), p.radius.end());
+    }
+    out.points_skipped = first_.frame_points - n;
+    return out;
+  }
+
+ private:
+  FrameHeader first_;
+  std::shared_ptr<const ChunkFilter> keep_;
+  std::atomic<std::uint64_t>& early_;
+  std::atomic<bool> whole_{false};
+  std::vector<std::vector<char>> messages_;
+  std::vector<PointCloud> parts_;
+  std::vector<Status> status_;   // each written by its chunk's task only
+  std::vector<std::uint8_t> kept_;  // 0 not come, 1 decoded, 2 skipped by the filter
+  std::size_t payload_bytes_ = 0;
+  tbb::task_group tasks_;
+};
+
 }  // namespace
 
 struct Subscriber::Impl {
@@ -82,7 +164,15 @@ struct Subscriber::Impl {
   mutable std::mutex mutex;  // guards what follows
   std::condition_variable arrived;
   std::condition_variable queued;     // a message for the decoder, or stop
-  std::optional<FrameMessages> pending;  // the newest whole frame, not yet decoded
+  // The newest whole frame, not yet decoded, with its chunks' decodes where they were begun
+  // as they came (decoding: the decoder is on a frame).
+  struct Pending {
+    FrameMessages messages;
+    std::unique_ptr<ChunkDecodes> early;
+  };
+  std::optional<Pending> pending;
+  bool decoding = false;
+  std::atomic<std::uint64_t> chunks_early{0};
   StreamStats stats;
   std::optional<Frame> slot;
   std::uint64_t generation = 0;
@@ -92,7 +182,7 @@ struct Subscriber::Impl {
   void run();
   void decode_loop();
   void count_sequence(std::uint64_t s);
-  void decode(FrameMessages& f);
+  void decode(Pending& f);
 };
 
 void Subscriber::Impl::count_sequence(std::uint64_t s) {
@@ -101,15 +191,17 @@ void Subscriber::Impl::count_sequence(std::uint64_t s) {
   last_sequence = s;
 }
 
-void Subscriber::Impl::decode(FrameMessages& frame) {
+void Subscriber::Impl::decode(Pending& frame) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto messages = std::make_shared<FrameMessages>(std::move(frame));
+  auto messages = std::make_shared<FrameMessages>(std::move(frame.messages));
   std::shared_ptr<const ChunkFilter> filter;
   {
     std::lock_guard lock(mutex);
     filter = keep;
   }
-  StatusOr<DecodedFrame> f = decode_frame(*messages, options.max_frame_bytes, filter ? *filter : ChunkFilter());
+  StatusOr<DecodedFrame> f = frame.early ? frame.early->finish()
+                                         : decode_frame(*messages, options.max_frame_bytes, filter ? *filter : ChunkFilter());
+  frame.early.reset();
   const std::int64_t now = now_us();
   const double decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::lock_guard lock(mutex);
@@ -140,6 +232,8 @@ void Subscriber::Impl::decode(FrameMessages& frame) {
 void Subscriber::Impl::run() {
   zmq::pollitem_t item{socket.handle(), 0, ZMQ_POLLIN, 0};
   FrameAssembler assembler(options.max_frame_bytes);
+  std::unique_ptr<ChunkDecodes> early;  // the frame arriving, its chunks decoded as they come
+  std::shared_ptr<const ChunkFilter> early_filter;
   std::optional<std::chrono::steady_clock::time_point> reconnect_at;
   while (!stop.load()) {
     while (monitor.check_event(0)) {}
@@ -168,13 +262,31 @@ void Subscriber::Impl::run() {
     // A short poll so that stopping never waits long.
     if (zmq::poll(&item, 1, std::chrono::milliseconds(50)) <= 0) continue;
     // Drain: check every queued message, gather chunks into frames, keep only the newest whole one.
-    std::optional<FrameMessages> newest;
+    std::optional<Pending> newest;
     zmq::message_t m;
     while (socket.recv(m, zmq::recv_flags::dontwait)) {
       const std::span<const char> bytes(m.data<char>(), m.size());
       StatusOr<FrameView> v = parse_frame_message(bytes, options.max_frame_bytes);
       FrameAssembler::Added a;
       if (v.ok()) a = assembler.add(v.value().header, bytes);  // outside the lock: it copies the message
+      if (v.ok()) {
+        // A chunked frame's chunks are decoded as they come, when the decoder has nothing else
+        // to do as the frame begins (otherwise the frame is decoded once whole, or superseded).
+        const FrameHeader& h = v.value().header;
+        if (a.started || (early && early->sequence() != h.sequence)) {
+          early.reset();  // a frame given up: waits for its chunks' decodes
+          bool idle;
+          {
+            std::lock_guard lock(mutex);
+            idle = !pending && !decoding && !newest;
+            if (idle && !a.whole) early_filter = keep;
+          }
+          if (idle && !a.whole && h.version != kFrameVersion && h.chunk_count > 1)
+            early = std::make_unique<ChunkDecodes>(h, early_filter, chunks_early);
+        }
+        if (early && a.refused.empty() && early->sequence() == h.sequence) early->add(h, bytes);
+        if (a.whole && early && early->sequence() == h.sequence) early->whole();
+      }
       std::lock_guard lock(mutex);
       ++stats.messages;
       if (!v.ok()) {
@@ -191,13 +303,16 @@ void Subscriber::Impl::run() {
       if (!a.whole) continue;
       ++stats.received;
       if (newest) ++stats.superseded;
-      newest = std::move(a.whole);
+      newest = Pending{std::move(*a.whole), nullptr};
+      if (early && early->sequence() == v.value().header.sequence) newest->early = std::move(early);
     }
     if (newest) {
       // To the decoder, replacing one it has not started on: receiving goes on while it
       // decodes, so ZeroMQ's queue and the TCP buffers behind it never fill with stale frames.
+      std::optional<Pending> replaced;
       std::lock_guard lock(mutex);
       if (pending) ++stats.superseded;
+      replaced = std::move(pending);
       pending = std::move(newest);
       queued.notify_one();
     }
@@ -206,15 +321,18 @@ void Subscriber::Impl::run() {
 
 void Subscriber::Impl::decode_loop() {
   for (;;) {
-    FrameMessages f;
+    Pending f;
     {
       std::unique_lock lock(mutex);
       queued.wait(lock, [&] { return pending || stop.load(); });
       if (stop.load()) return;
       f = std::move(*pending);
       pending.reset();
+      decoding = true;
     }
     decode(f);
+    std::lock_guard lock(mutex);
+    decoding = false;
   }
 }
 
@@ -282,7 +400,9 @@ void Subscriber::set_chunk_filter(ChunkFilter keep) {
 
 StreamStats Subscriber::stats() const {
   std::lock_guard lock(impl_->mutex);
-  return impl_->stats;
+  StreamStats s = impl_->stats;
+  s.chunks_early = impl_->chunks_early.load();
+  return s;
 }
 
 }  // namespace px

@@ -62,6 +62,9 @@ struct StreamStats {
   // Also summed over decoded frames: the chunks decoded and those the chunk filter skipped
   // (set_chunk_filter), and their points.
   std::uint64_t chunks_decoded = 0, chunks_skipped = 0, points_decoded = 0, points_skipped = 0;
+  // Chunks decoded while their frame was still arriving (its chunks are decoded as they come
+  // whenever the decoder is idle as the frame begins; otherwise it is decoded once whole).
+  std::uint64_t chunks_early = 0;
   std::uint64_t last_sequence = 0;               // the last decoded frame's
   // Per decoded frame, the last kMaxSamples of them (a ring, so a stream that runs for days
   // stays bounded): send time to decoded (the publisher's clock), and the decode itself.

@@ -750,6 +750,24 @@ serve_fails() {  # serve_fails NAME PATTERN ARGS...: exit 1, one line on stderr 
   check "$name: one line matching '$pattern' (got: $(cat "$work/stderr"))" \
     sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q -- '$pattern' '$work/stderr'"
 }
+# --chunk-points: auto (the default) is 4096 for a wall's tile (its "tile"), else 65536; a count or auto, nothing else.
+"$px" serve --scene-points 5000 --chunk-points lots --frames 1 --record "$work/rec_lots" >/dev/null 2>"$work/stderr"
+exits_error "serve --chunk-points lots"
+check "serve --chunk-points lots: one line naming the option and the value (got: $(cat "$work/stderr"))" \
+  sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q -- \"--chunk-points: 'auto' or a count of points, 0 to 50000000, not 'lots'\" '$work/stderr'"
+check "serve --chunk-points lots: nothing recorded" test ! -e "$work/rec_lots"
+printf '{"panel_px": [240, 135], "lens_px": [5, 5], %s, "tile": {"of": [2, 1], "at": [1, 0]}}' "$ok" >"$work/tile_right.json"
+chunk_count() {  # chunk_count FILE.pxf: the first chunk's chunk_count (bytes 38..39)
+  python3 -c "import sys; b = open(sys.argv[1], 'rb').read(); print(int.from_bytes(b[38:40], 'little'))" "$1"
+}
+"$px" serve --scene-points 30000 --display "$work/tile_right.json" --record "$work/rec_tile" --frames 1 >/dev/null 2>"$work/stderr"
+exits_0 "serve --display TILE --record (chunk points auto)"
+"$px" serve --scene-points 30000 --display "$work/small.json" --record "$work/rec_alone" --frames 1 >/dev/null 2>"$work/stderr"
+exits_0 "serve --display PANEL --record (chunk points auto)"
+check "serve --chunk-points auto: a wall's tile gets chunks of about 4096 points (got $(chunk_count "$work/rec_tile/frame_000000.pxf") chunks)" \
+  test "$(chunk_count "$work/rec_tile/frame_000000.pxf")" -ge 5
+check "serve --chunk-points auto: a panel alone gets chunks of 65536 (got $(chunk_count "$work/rec_alone/frame_000000.pxf") chunks)" \
+  test "$(chunk_count "$work/rec_alone/frame_000000.pxf")" -eq 1
 serve_fails record_again "--record $work/rec: exists and is not an empty directory" --scene-points 5000 --record "$work/rec" --frames 1
 serve_fails record_no_frames "--record needs --frames" --scene-points 5000 --record "$work/rec_none"
 check "record_no_frames: nothing written" test ! -e "$work/rec_none"

@@ -3,6 +3,7 @@
 // loopback (real ZeroMQ, real Draco, real zstd) a frame with a chunk missing or corrupt
 // counted incomplete while the panel keeps the last complete frame.
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cmath>
 #include <cstring>
@@ -584,6 +585,154 @@ TEST(ChunkServe, FramesGoOutAsTheirChunks) {
   }
 }
 
+// encode_chunks with a sink: each chunk's message handed over as it is encoded, one call at
+// a time, every chunk once; together they are the frame encode_chunks returns (the same
+// points, decoded). The sink's error stops the frame: no chunk is handed over after it.
+TEST(ChunkCodec, EachChunkIsHandedOverAsItIsEncoded) {
+  const PointCloud c = sheet(30000);
+  for (const PayloadCodec codec : {PayloadCodec::Zstd, PayloadCodec::Draco}) {
+    const FrameEncoding e = encoding(codec, 1000);
+    const FrameChunks chunks = split_frame(c, e.chunk_points);
+    ASSERT_GE(chunks.size(), 20u);
+    FrameMessages handed;
+    std::atomic<int> inside{0};
+    bool overlapped = false;
+    const Status s = encode_chunks(chunks, 4, e, [&](std::span<const char> m) {
+      if (inside.fetch_add(1) != 0) overlapped = true;
+      handed.emplace_back(m.begin(), m.end());
+      std::this_thread::sleep_for(1ms);  // room for a second encoder to call in meanwhile, were it let
+      inside.fetch_sub(1);
+      return ok_status();
+    });
+    ASSERT_TRUE(s.ok()) << s.message();
+    EXPECT_FALSE(overlapped) << "two sink calls at once";
+    ASSERT_EQ(handed.size(), chunks.size());
+    std::set<std::uint16_t> indices;
+    for (const std::vector<char>& m : handed) indices.insert(parse_frame_message(m, 1 << 24).value().header.chunk_index);
+    EXPECT_EQ(indices.size(), chunks.size()) << "every chunk once";
+    const DecodedFrame a = decode_frame(handed, 1 << 24).value(), b = decode_frame(encode_chunks(chunks, 4, e).value(), 1 << 24).value();
+    EXPECT_EQ(a.cloud.x, b.cloud.x);
+    EXPECT_EQ(a.cloud.z, b.cloud.z);
+    EXPECT_EQ(a.cloud.color, b.cloud.color);
+    int calls = 0;
+    const Status failed = encode_chunks(chunks, 5, e, [&](std::span<const char>) {
+      return ++calls == 3 ? Status::error("the socket is gone") : ok_status();
+    });
+    ASSERT_FALSE(failed.ok());
+    EXPECT_EQ(failed.message(), "the socket is gone");
+    EXPECT_EQ(calls, 3) << "no chunk handed over after the sink's error";
+  }
+}
+
+// serve's frames come from a pipeline: frame f + 1 is made (the source, the level of detail,
+// the split) while frame f is encoded and sent. Told which frames the source was asked for,
+// and able to fail one.
+class WatchedSource final : public FrameSource {
+ public:
+  WatchedSource(std::unique_ptr<FrameSource> inner, std::size_t fail_at)
+      : FrameSource(inner->color_policy()), inner_(std::move(inner)), fail_at_(fail_at) {}
+  std::size_t frame_count() const override { return 0; }
+  bool animated() const override { return true; }
+  std::string describe() const override { return "watched " + inner_->describe(); }
+  StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override {
+    asked = std::max(asked.load(), f + 1);
+    if (f == fail_at_) return Status::error("frame " + std::to_string(f) + " cannot be made");
+    return inner_->load(f, timer);
+  }
+  std::atomic<std::size_t> asked{0};  // the frames asked for: 0 .. asked - 1
+
+ private:
+  std::unique_ptr<FrameSource> inner_;
+  std::size_t fail_at_;
+};
+
+TEST(ChunkServe, TheNextFrameIsMadeWhileThisOneIsSent) {
+  const Display d = load_display("paper").value();
+  for (const std::size_t chunk_points : {std::size_t(10000), std::size_t(0)}) {
+    WatchedSource source(open_frame_source("", 40000).value(), std::size_t(-1));
+    FramePlacer placer(source, d, FitMode::Auto);
+    ServeOptions o;
+    o.frames = 3;
+    o.fps = 0;
+    o.encoding.chunk_points = chunk_points;
+    if (chunk_points == 0) o.encoding.codec = PayloadCodec::Draco;
+    std::vector<std::uint64_t> sequences;
+    bool made_meanwhile = false;
+    const std::atomic<bool> stop{false};
+    const Status s = serve(
+        placer,
+        [&](std::span<const char> m) {
+          const std::uint64_t seq = parse_frame_message(m, 1 << 24).value().header.sequence;
+          // Frame 0's first message, still being sent: frame 1 is being made already.
+          if (sequences.empty()) made_meanwhile = wait_until([&] { return source.asked.load() >= 2; }, 5s);
+          sequences.push_back(seq);
+          return ok_status();
+        },
+        o, nullptr, stop);
+    ASSERT_TRUE(s.ok()) << s.message();
+    EXPECT_TRUE(made_meanwhile) << "frame 1 was not asked for while frame 0 was sent (" << source.asked.load() << ")";
+    EXPECT_TRUE(std::is_sorted(sequences.begin(), sequences.end())) << "a frame's messages one after another, frames in order";
+    ASSERT_FALSE(sequences.empty());
+    EXPECT_EQ(sequences.back(), 2u);
+    EXPECT_LE(source.asked.load(), 3u) << "no frame made past --frames";
+  }
+}
+
+// A frame that cannot be made stops serving with its error, after the frames before it were
+// sent whole; stopping (the stop flag) ends serving at once; neither leaves the maker running.
+TEST(ChunkServe, AFrameThatCannotBeMadeStopsServingAfterTheOnesBefore) {
+  const Display d = load_display("paper").value();
+  WatchedSource source(open_frame_source("", 20000).value(), 2);
+  FramePlacer placer(source, d, FitMode::Auto);
+  ServeOptions o;
+  o.frames = 10;
+  o.fps = 0;
+  o.encoding.chunk_points = 5000;
+  std::vector<ServeProgress> progress;
+  std::set<std::uint64_t> sent;
+  const std::atomic<bool> stop{false};
+  const Status s = serve(
+      placer,
+      [&](std::span<const char> m) {
+        sent.insert(parse_frame_message(m, 1 << 24).value().header.sequence);
+        return ok_status();
+      },
+      o, [&](const ServeProgress& p) { progress.push_back(p); }, stop);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("frame 2 cannot be made"), std::string::npos) << s.message();
+  EXPECT_EQ(progress.size(), 2u);
+  EXPECT_EQ(sent, (std::set<std::uint64_t>{0, 1}));
+  EXPECT_EQ(source.asked.load(), 3u) << "nothing made after the frame that failed";
+
+  WatchedSource endless(open_frame_source("", 20000).value(), std::size_t(-1));
+  FramePlacer placer2(endless, d, FitMode::Auto);
+  o.frames = 0;  // until stopped
+  std::atomic<bool> halt{false};
+  std::size_t frames = 0;
+  const Status stopped = serve(
+      placer2, [&](std::span<const char>) { return ok_status(); }, o,
+      [&](const ServeProgress& p) {
+        frames = p.sent;
+        if (p.sent == 4) halt = true;
+      },
+      halt);
+  ASSERT_TRUE(stopped.ok()) << stopped.message();
+  EXPECT_EQ(frames, 4u);
+  EXPECT_LE(endless.asked.load(), 6u) << "the maker runs at most a frame or two ahead";
+}
+
+// --chunk-points auto: small chunks for a wall's tile, so that its panels can drop some.
+TEST(ChunkServe, AutoChunkPointsAreSmallForAWallsTile) {
+  Display d = load_display("paper").value();
+  EXPECT_EQ(auto_chunk_points(d), FrameEncoding{}.chunk_points);
+  d.tile.of_x = 2;
+  d.tile.at_x = 1;
+  EXPECT_EQ(auto_chunk_points(d), kWallChunkPoints);
+  d.tile = Tile{};
+  d.tile.of_y = 3;
+  EXPECT_EQ(auto_chunk_points(d), std::size_t(4096));
+}
+
 // --- On loopback ---
 
 // Sends each message and waits until the subscriber has taken it off the socket, one message
@@ -601,6 +750,51 @@ void send_each(Publisher& pub, const Subscriber& sub, const FrameMessages& messa
     }
     ASSERT_TRUE(wait_until([&] { return sub.stats().messages > before; }))
         << "message " << (&m - messages.data()) << " of " << messages.size() << ": " << sub.stats().last_error;
+  }
+}
+
+// A panel decodes a frame's chunks as they arrive, not once the frame is whole: with all its
+// chunks but the last sent, those are decoded already; the last one completes the frame,
+// whose points are the whole frame's, in chunk order.
+TEST(ChunkLoopback, ChunksAreDecodedAsTheyArrive) {
+  std::unique_ptr<Publisher> pub = publisher();
+  ASSERT_TRUE(pub);
+  SubscriberOptions o;
+  o.max_frame_bytes = 1 << 22;
+  StatusOr<std::unique_ptr<Subscriber>> connected = Subscriber::connect(pub->endpoint(), o);
+  ASSERT_TRUE(connected.ok());
+  Subscriber& sub = *connected.value();
+  std::uint64_t next = 0, generation = 0;
+  {
+    Repeater r(*pub, 200);  // until the subscriber is connected
+    std::optional<Subscriber::Frame> f = sub.take_newer(0, kDeadline);
+    ASSERT_TRUE(f);
+    generation = f->generation;
+    r.stop();
+    next = r.next_sequence();
+  }
+  while (std::optional<Subscriber::Frame> f = sub.take_newer(generation, 500ms)) generation = f->generation;
+  for (const PayloadCodec codec : {PayloadCodec::Zstd, PayloadCodec::Draco}) {
+    const FrameMessages frame = chunked(sheet(20000, 6), next, encoding(codec, 2000));
+    ASSERT_GE(frame.size(), 8u);
+    const std::uint64_t early = sub.stats().chunks_early;
+    send_each(*pub, sub, FrameMessages(frame.begin(), frame.end() - 1));
+    EXPECT_TRUE(wait_until([&] { return sub.stats().chunks_early - early >= frame.size() - 1; }, 60s))
+        << sub.stats().chunks_early - early << " of the " << frame.size() - 1 << " chunks sent decoded before the last came";
+    EXPECT_FALSE(sub.take_newer(generation, 0ms)) << "a frame shown before it was whole";
+    send_each(*pub, sub, FrameMessages(frame.end() - 1, frame.end()));
+    std::optional<Subscriber::Frame> shown = sub.take_newer(generation, kDeadline);
+    ASSERT_TRUE(shown);
+    generation = shown->generation;
+    EXPECT_EQ(shown->header.sequence, next);
+    const DecodedFrame whole = decode_frame(frame, 1 << 22).value();
+    EXPECT_EQ(shown->cloud.x, whole.cloud.x);
+    EXPECT_EQ(shown->cloud.y, whole.cloud.y);
+    EXPECT_EQ(shown->cloud.color, whole.cloud.color);
+    EXPECT_EQ(shown->cloud.radius, whole.cloud.radius);
+    EXPECT_EQ(shown->header.point_count, whole.header.point_count);
+    EXPECT_EQ(shown->header.payload_bytes, whole.header.payload_bytes);
+    ++next;
   }
 }
 

@@ -65,6 +65,7 @@ nlohmann::json stream_json(const FrameSource& source) {
           {"chunks_skipped", s.chunks_skipped},
           {"points_decoded", s.points_decoded},
           {"points_skipped", s.points_skipped},
+          {"chunks_early", s.chunks_early},
           {"messages", s.messages},
           {"decoded", s.decoded},
           {"superseded", s.superseded},

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <charconv>
 #include <csignal>
 #include <cstdio>
 #include <optional>
@@ -28,7 +29,7 @@ struct ServeArgs {
   int frames = 0, quant_bits = FrameEncoding{}.quant_bits, speed = FrameEncoding{}.speed;
   std::string codec = codec_name(FrameEncoding{}.codec);  // --codec draco|zstd
   int zstd_level = FrameEncoding{}.zstd_level;
-  std::size_t chunk_points = FrameEncoding{}.chunk_points;  // 0: version 1, one Draco message a frame
+  std::string chunk_points = "auto";  // or a count; 0: version 1, one Draco message a frame
   bool codec_given = false, chunks_given = false, quiet = false;
   std::string record;        // --record DIR: write the frames there instead of publishing them
   bool pre_encoded = false;  // --pre-encoded: --input's .drc files sent as they are
@@ -64,11 +65,13 @@ int run_serve(const ServeArgs& args) {
   o.encoding.speed = args.speed;
   o.encoding.codec = args.codec == "draco" ? PayloadCodec::Draco : PayloadCodec::Zstd;
   o.encoding.zstd_level = args.zstd_level;
-  o.encoding.chunk_points = args.chunk_points;
+  // (--chunk-points's validator took only "auto" or a count in range)
+  o.encoding.chunk_points = args.chunk_points == "auto" ? auto_chunk_points(d) : std::size_t(std::stoull(args.chunk_points));
   // Version 1 frames (--chunk-points 0) are Draco. A recording keeps whichever version is sent.
-  if (args.chunks_given && args.chunk_points == 0 && args.codec_given && args.codec != "draco")
+  const bool v1 = args.chunks_given && o.encoding.chunk_points == 0;
+  if (v1 && args.codec_given && args.codec != "draco")
     return fail("--chunk-points 0 sends version 1 frames, which are Draco: not with --codec zstd");
-  if (args.chunks_given && args.chunk_points == 0) {
+  if (v1) {
     o.encoding.codec = PayloadCodec::Draco;
     o.encoding.chunk_points = 0;
   }
@@ -162,8 +165,19 @@ Run add_serve(CLI::App& app) {
       ->check(CLI::Range(-7, 19))->capture_default_str();
   cmd->add_option("--chunk-points", args->chunk_points,
                   "Split each frame into spatial chunks of about this many points, each its own message, encoded and "
-                  "decoded in parallel (format version 3, each chunk with its own bounds; a wall: 4096); 0: one version 1 Draco message a frame, as older panels read")
-      ->check(CLI::Range(std::size_t(0), std::size_t(kMaxFramePoints)))->capture_default_str();
+                  "decoded in parallel (format version 3, each chunk with its own bounds); auto: 4096 when --display is a "
+                  "tile of a wall (has a \"tile\"), so that each panel drops the chunks outside its tile, else 65536; 0: one "
+                  "version 1 Draco message a frame, as older panels read")
+      ->check(CLI::Validator(
+          [](std::string& v) -> std::string {
+            if (v == "auto") return {};
+            std::size_t n = 0;
+            const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), n);
+            if (ec == std::errc() && end == v.data() + v.size() && n <= kMaxFramePoints) return {};
+            return "'auto' or a count of points, 0 to " + std::to_string(kMaxFramePoints) + ", not '" + v + "'";
+          },
+          "auto|0.." + std::to_string(kMaxFramePoints)))
+      ->capture_default_str();
   cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")
       ->check(CLI::Range(-45.0, 45.0))->capture_default_str();
   add_lod_tolerance_option(cmd, args->tolerance);

@@ -1,0 +1,91 @@
+// The publisher's steady frames: once its buffers have their memory, splitting a frame into
+// chunks and encoding them with the zstd codec, each chunk's message handed to the sink as
+// it is made, allocates nothing (frame_codec.h). (The socket is not in this: libzmq copies
+// each message it is given into a buffer of its own.)
+#include <atomic>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "stream/frame_codec.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+
+void* counted(std::size_t n, std::size_t align) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  void* p = align > alignof(std::max_align_t) ? std::aligned_alloc(align, (n + align - 1) / align * align) : std::malloc(n ? n : 1);
+  if (!p) throw std::bad_alloc();
+  return p;
+}
+}  // namespace
+
+// Every C++ allocation in this test program is counted, aligned ones too (as
+// tests/render/stream_test.cpp counts them; tests/CMakeLists.txt turns GCC's
+// -Wmismatched-new-delete off for this program).
+void* operator new(std::size_t n) { return counted(n, 0); }
+void* operator new[](std::size_t n) { return counted(n, 0); }
+void* operator new(std::size_t n, std::align_val_t a) { return counted(n, std::size_t(a)); }
+void* operator new[](std::size_t n, std::align_val_t a) { return counted(n, std::size_t(a)); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+
+namespace px {
+namespace {
+
+// A frame of n points: a wavy sheet, coloured, with radii that vary.
+PointCloud frame_of(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 0.3f);
+  PointCloud c;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float x = u(rng), y = u(rng);
+    c.push(x, y, 0.05f + 0.02f * std::sin(30.0f * x));
+    c.color.push_back(pack_rgba(std::uint8_t(x * 800), std::uint8_t(y * 800), std::uint8_t(i)));
+    c.radius.push_back(0.0005f + 0.001f * float(rng() % 100) / 99.0f);
+  }
+  c.has_file_color = true;
+  return c;
+}
+
+TEST(StreamAllocations, SteadyFramesAreSplitAndEncodedWithoutAllocating) {
+  const PointCloud a = frame_of(120000, 1), b = frame_of(120000, 2);  // two frames, as the scene moves
+  FrameEncoding e;
+  e.codec = PayloadCodec::Zstd;
+  e.chunk_points = 8192;
+  FrameChunks chunks;
+  std::size_t bytes = 0;
+  const ChunkSink sink = [&bytes](std::span<const char> m) {
+    bytes += m.size();
+    return ok_status();
+  };
+  // Every thread's buffers get their memory in the first frames (TBB may give a thread any
+  // chunk, so a few).
+  for (std::uint64_t f = 0; f < 6; ++f) {
+    split_frame(f % 2 ? b : a, e.chunk_points, chunks);
+    ASSERT_TRUE(encode_chunks(chunks, f, e, sink).ok());
+  }
+  const long before = g_allocations.load();
+  for (std::uint64_t f = 6; f < 10; ++f) {
+    split_frame(f % 2 ? b : a, e.chunk_points, chunks);
+    ASSERT_TRUE(encode_chunks(chunks, f, e, sink).ok());
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_GT(bytes, 0u);
+  // The counter sees them: the frame as a vector of messages allocates.
+  const long counted_before = g_allocations.load();
+  ASSERT_TRUE(encode_chunks(split_frame(a, e.chunk_points), 10, e).ok());
+  EXPECT_GT(g_allocations.load() - counted_before, 0);
+}
+
+}  // namespace
+}  // namespace px
