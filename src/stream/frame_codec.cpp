@@ -466,17 +466,24 @@ StatusOr<DecodedFrame> decode_messages(std::span<const std::span<const char>> me
 
 }  // namespace
 
-StatusOr<PointCloud> decode_chunk(const FrameView& chunk) {
+Status decode_chunk(const FrameView& chunk, PointCloud& out, std::size_t at) {
   const FrameHeader& h = chunk.header;
   const std::string name = "frame " + std::to_string(h.sequence) + " chunk " + std::to_string(h.chunk_index);
-  if (h.version != kChunkVersion && h.version != kChunkVersion2) return Status::error(name + ": not a chunk (version " + std::to_string(h.version) + ")");
-  PointCloud c;
-  c.origin = h.origin;
-  c.has_file_color = true;
+  if (h.version != kChunkVersion && h.version != kChunkVersion2)
+    return Status::error(name + ": not a chunk (version " + std::to_string(h.version) + ")");
   const std::size_t n = h.point_count;
+  PX_ASSERT(at + n <= out.x.size() && at + n <= out.y.size() && at + n <= out.z.size() && at + n <= out.color.size() &&
+            at + n <= out.radius.size());
+  return h.codec == PayloadCodec::Zstd ? decode_zstd(chunk.payload, n, out, at, name) : decode_draco_chunk(chunk.payload, n, out, at, name);
+}
+
+StatusOr<PointCloud> decode_chunk(const FrameView& chunk) {
+  PointCloud c;
+  c.origin = chunk.header.origin;
+  c.has_file_color = true;
+  const std::size_t n = chunk.header.point_count;
   c.x.resize(n), c.y.resize(n), c.z.resize(n), c.color.resize(n), c.radius.resize(n);
-  PX_RETURN_IF_ERROR(h.codec == PayloadCodec::Zstd ? decode_zstd(chunk.payload, n, c, 0, name)
-                                                   : decode_draco_chunk(chunk.payload, n, c, 0, name));
+  PX_RETURN_IF_ERROR(decode_chunk(chunk, c, 0));
   return c;
 }
 

@@ -120,6 +120,8 @@ StatusOr<DecodedFrame> decode_frame(std::span<const char> message, std::size_t m
 // and radius. For a panel that decodes each chunk as it arrives (subscriber.h): the frame's
 // chunks are checked against each other by the caller (frame_assembler.h), not here.
 StatusOr<PointCloud> decode_chunk(const FrameView& chunk);
+// The same into points [at, at + point_count) of `out`, whose arrays hold them already.
+Status decode_chunk(const FrameView& chunk, PointCloud& out, std::size_t at);
 
 // The quantisation step a frame of these bounds gets at quant_bits (the largest extent over
 // 2^quant_bits - 1, as Draco's), for both codecs.

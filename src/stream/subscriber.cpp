@@ -1,10 +1,12 @@
 #include "stream/subscriber.h"
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
 
+#include <tbb/parallel_for.h>
 #include <tbb/task_group.h>
 #include <zmq.hpp>
 
@@ -71,14 +73,22 @@ std::atomic<int> monitor_ids{0};
 
 // A chunked frame decoded as its chunks arrive: each chunk the receiving thread accepts
 // (frame_assembler.h checked it against the frame's others) is decoded at once on TBB's
-// threads, into a cloud of its own; finish(), once the frame is whole, waits for the last
-// ones and joins them in chunk order. Chunks the filter turns down are not decoded. The
-// tasks use this object's memory: it waits for them before it goes.
+// threads. A chunk whose every predecessor has come (the usual case: the publisher sends
+// them about in order) is decoded straight into the frame's cloud, at the offset they make;
+// one that comes early into a cloud of its own, copied into place by finish(), which waits
+// for the last decodes once the frame is whole. The frame's points are thus in chunk order,
+// as decode_frame gives them. Chunks the filter turns down are not decoded. The tasks use
+// this object's memory: it waits for them before it goes.
 class ChunkDecodes {
  public:
   ChunkDecodes(const FrameHeader& first, std::shared_ptr<const ChunkFilter> keep, std::atomic<std::uint64_t>& early)
-      : first_(first), keep_(std::move(keep)), early_(early), messages_(first.chunk_count), parts_(first.chunk_count),
-        status_(first.chunk_count), kept_(first.chunk_count, 0) {}
+      : first_(first), keep_(std::move(keep)), early_(early), chunks_(first.chunk_count) {
+    PointCloud& c = cloud_;
+    c.origin = first.origin;
+    c.has_file_color = true;
+    const std::size_t n = first.frame_points;  // at most: the chunks skipped are cut off at the end
+    c.x.resize(n), c.y.resize(n), c.z.resize(n), c.color.resize(n), c.radius.resize(n);
+  }
   ~ChunkDecodes() { tasks_.wait(); }
   ChunkDecodes(const ChunkDecodes&) = delete;
   ChunkDecodes& operator=(const ChunkDecodes&) = delete;
@@ -86,66 +96,87 @@ class ChunkDecodes {
 
   // A chunk of this frame, accepted (header: parse_frame_message's for message).
   void add(const FrameHeader& h, std::span<const char> message) {
-    const std::size_t k = h.chunk_index;
+    Chunk& c = chunks_[h.chunk_index];
     payload_bytes_ += h.payload_bytes;
-    if (keep_ && *keep_ && h.has_chunk_bounds() && !(*keep_)(h)) {
-      kept_[k] = 2;  // skipped
-      return;
+    c.come = true;
+    c.points = h.point_count;
+    c.skipped = keep_ && *keep_ && h.has_chunk_bounds() && !(*keep_)(h);
+    if (!c.skipped) c.message.assign(message.begin(), message.end());
+    const bool in_place = h.chunk_index == prefix_;
+    if (!c.skipped) decode(h, in_place ? placed_ : kOwnCloud);
+    // The chunks come without a gap from 0: each has its offset.
+    for (; prefix_ < chunks_.size() && chunks_[prefix_].come; ++prefix_) {
+      Chunk& p = chunks_[prefix_];
+      if (p.skipped) continue;
+      p.at = placed_;
+      placed_ += p.points;
     }
-    kept_[k] = 1;
-    messages_[k].assign(message.begin(), message.end());
-    tasks_.run([this, k, header = h] {
-      const std::vector<char>& m = messages_[k];
-      const FrameView v{header, std::span<const char>(m).subspan(m.size() - header.payload_bytes)};
-      StatusOr<PointCloud> c = decode_chunk(v);
-      if (c.ok()) parts_[k] = std::move(c).value();
-      else status_[k] = c.status();
-      if (!whole_.load()) early_.fetch_add(1);
-    });
   }
   // The frame has come whole (every chunk added).
   void whole() { whole_ = true; }
 
   StatusOr<DecodedFrame> finish() {
     tasks_.wait();
-    for (const Status& s : status_)
-      if (!s.ok()) return s;
     DecodedFrame out;
+    for (const Chunk& c : chunks_) {
+      if (!c.status.ok()) return c.status;
+      if (c.skipped) ++out.chunks_skipped;
+      else ++out.chunks_decoded;
+    }
+    // The early ones into place (every chunk has come: each has its offset).
+    tbb::parallel_for(std::size_t(0), chunks_.size(), [&](std::size_t k) {
+      const Chunk& c = chunks_[k];
+      if (c.skipped || c.own.size() == 0) return;
+      const auto d = std::ptrdiff_t(c.at);
+      std::copy(c.own.x.begin(), c.own.x.end(), cloud_.x.begin() + d);
+      std::copy(c.own.y.begin(), c.own.y.end(), cloud_.y.begin() + d);
+      std::copy(c.own.z.begin(), c.own.z.end(), cloud_.z.begin() + d);
+      std::copy(c.own.color.begin(), c.own.color.end(), cloud_.color.begin() + d);
+      std::copy(c.own.radius.begin(), c.own.radius.end(), cloud_.radius.begin() + d);
+    });
+    cloud_.x.resize(placed_), cloud_.y.resize(placed_), cloud_.z.resize(placed_), cloud_.color.resize(placed_),
+        cloud_.radius.resize(placed_);
     out.header = first_;
     out.header.point_count = first_.frame_points;
     out.header.payload_bytes = std::uint32_t(std::min<std::size_t>(payload_bytes_, 0xffffffffu));
-    std::size_t n = 0;
-    for (const PointCloud& p : parts_) n += p.size();
-    PointCloud& c = out.cloud;
-    c.origin = first_.origin;
-    c.has_file_color = true;
-    c.x.reserve(n), c.y.reserve(n), c.z.reserve(n), c.color.reserve(n), c.radius.reserve(n);
-    for (std::size_t k = 0; k < parts_.size(); ++k) {
-      const PointCloud& p = parts_[k];
-      if (kept_[k] == 2) {
-        ++out.chunks_skipped;
-        continue;
-      }
-      ++out.chunks_decoded;
-      c.x.insert(c.x.end(), p.x.begin(), p.x.end());
-      c.y.insert(c.y.end(), p.y.begin(), p.y.end());
-      c.z.insert(c.z.end(), p.z.begin(), p.z.end());
-      c.color.insert(c.color.end(), p.color.begin(), p.color.end());
-      c.radius.insert(c.radius.end(), p.radius.begin(), p.radius.end());
-    }
-    out.points_skipped = first_.frame_points - n;
+    out.points_skipped = first_.frame_points - placed_;
+    out.cloud = std::move(cloud_);
     return out;
   }
 
  private:
+  static constexpr std::size_t kOwnCloud = std::size_t(-1);
+  struct Chunk {
+    bool come = false, skipped = false;
+    std::size_t points = 0;
+    std::size_t at = 0;       // its offset in the frame's cloud, once every chunk before it has come
+    std::vector<char> message;
+    PointCloud own;           // decoded here when it came before a chunk ahead of it
+    Status status;            // written by its task only
+  };
+  // Chunk h.chunk_index's decode, into the frame's cloud at `at` or into its own.
+  void decode(const FrameHeader& h, std::size_t at) {
+    tasks_.run([this, h, at] {
+      Chunk& c = chunks_[h.chunk_index];
+      const FrameView v{h, std::span<const char>(c.message).subspan(c.message.size() - h.payload_bytes)};
+      if (at == kOwnCloud) {
+        StatusOr<PointCloud> d = decode_chunk(v);
+        if (d.ok()) c.own = std::move(d).value();
+        else c.status = d.status();
+      } else {
+        c.status = decode_chunk(v, cloud_, at);
+      }
+      if (!whole_.load()) early_.fetch_add(1);
+    });
+  }
   FrameHeader first_;
   std::shared_ptr<const ChunkFilter> keep_;
   std::atomic<std::uint64_t>& early_;
   std::atomic<bool> whole_{false};
-  std::vector<std::vector<char>> messages_;
-  std::vector<PointCloud> parts_;
-  std::vector<Status> status_;   // each written by its chunk's task only
-  std::vector<std::uint8_t> kept_;  // 0 not come, 1 decoded, 2 skipped by the filter
+  std::vector<Chunk> chunks_;
+  PointCloud cloud_;                 // the frame's: frame_points long until finish()
+  std::size_t prefix_ = 0;           // chunks 0 .. prefix_ - 1 have come
+  std::size_t placed_ = 0;           // their points decoded (not skipped): the next one's offset
   std::size_t payload_bytes_ = 0;
   tbb::task_group tasks_;
 };

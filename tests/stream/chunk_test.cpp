@@ -755,7 +755,7 @@ void send_each(Publisher& pub, const Subscriber& sub, const FrameMessages& messa
 
 // A panel decodes a frame's chunks as they arrive, not once the frame is whole: with all its
 // chunks but the last sent, those are decoded already; the last one completes the frame,
-// whose points are the whole frame's, in chunk order.
+// whose points are the whole frame's, in chunk order, whichever order the chunks came in.
 TEST(ChunkLoopback, ChunksAreDecodedAsTheyArrive) {
   std::unique_ptr<Publisher> pub = publisher();
   ASSERT_TRUE(pub);
@@ -777,12 +777,16 @@ TEST(ChunkLoopback, ChunksAreDecodedAsTheyArrive) {
   for (const PayloadCodec codec : {PayloadCodec::Zstd, PayloadCodec::Draco}) {
     const FrameMessages frame = chunked(sheet(20000, 6), next, encoding(codec, 2000));
     ASSERT_GE(frame.size(), 8u);
+    // zstd's in chunk order (each decoded into its place in the frame); Draco's with chunk 0
+    // last (the others decoded apart, and put in place once the frame is whole).
+    FrameMessages order = frame;
+    if (codec == PayloadCodec::Draco) std::rotate(order.begin(), order.begin() + 1, order.end());
     const std::uint64_t early = sub.stats().chunks_early;
-    send_each(*pub, sub, FrameMessages(frame.begin(), frame.end() - 1));
+    send_each(*pub, sub, FrameMessages(order.begin(), order.end() - 1));
     EXPECT_TRUE(wait_until([&] { return sub.stats().chunks_early - early >= frame.size() - 1; }, 60s))
         << sub.stats().chunks_early - early << " of the " << frame.size() - 1 << " chunks sent decoded before the last came";
     EXPECT_FALSE(sub.take_newer(generation, 0ms)) << "a frame shown before it was whole";
-    send_each(*pub, sub, FrameMessages(frame.end() - 1, frame.end()));
+    send_each(*pub, sub, FrameMessages(order.end() - 1, order.end()));
     std::optional<Subscriber::Frame> shown = sub.take_newer(generation, kDeadline);
     ASSERT_TRUE(shown);
     generation = shown->generation;
