@@ -349,7 +349,7 @@ Status encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const Fr
   frame.codec = e.codec;
   frame.origin = p.origin;
   frame.bounds = bounds(p);
-  frame.send_time_us = now_us();  // one send time for the frame, as its encode starts
+  std::int64_t send_time_us = 0;  // the frame's: when its first chunk goes out (set under `sending`)
   const double step = frame_step(frame.bounds, e.quant_bits);
   FirstError error;
   std::mutex sending;  // the sink is called by one encoder at a time
@@ -373,9 +373,12 @@ Status encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const Fr
       if (!d.ok()) return error.set(d.status());
       payload = std::move(d).value();
     }
-    make_chunk_message(h, payload, message);
     std::lock_guard lock(sending);
-    if (!error.failed()) error.set(sink(message));
+    if (error.failed()) return;
+    if (send_time_us == 0) send_time_us = now_us();
+    h.send_time_us = send_time_us;
+    make_chunk_message(h, payload, message);
+    error.set(sink(message));
   });
   return error.get();
 }

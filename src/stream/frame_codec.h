@@ -75,8 +75,9 @@ void split_frame(const PointCloud& cloud, std::size_t chunk_points, FrameChunks&
 // The chunks as version 3 messages, one a chunk in chunk order, encoded in parallel with
 // e.codec and sent now as `sequence`, each with its points' box and its reach (its largest
 // radius plus the frame's step). chunks: non-empty ones, with colour and radius.
-// The frame's send time (send_time_us, every chunk's) is when its encode starts: a panel's
-// latency counts the encode.
+// The frame's send time (send_time_us, every chunk's) is when its first chunk is sent (its
+// message made), as version 1's is when its one message is: a panel's latency runs from the
+// frame's first message out, as before, the rest of its encode included.
 using FrameMessages = std::vector<std::vector<char>>;
 StatusOr<FrameMessages> encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const FrameEncoding& e);
 // The same, each chunk's message handed to `sink` as soon as that chunk is encoded (the

@@ -7,7 +7,7 @@
 // message as soon as that chunk is encoded, the chunks in parallel), frame f + 1 is made
 // (the source, the display-aware level of detail, the split into chunks) into the other of
 // two slots, so at most one made frame waits (a queue of one) and the slots' memory is kept
-// from frame to frame. Frame f's send time is when its encode starts.
+// from frame to frame. Frame f's send time is when its first chunk goes out.
 //
 // Display-aware: with a display, only the level of detail that display can show is sent:
 // the voxel level whose cells are finest_useful_cell (lod/lod_view.h, the coarsest level
