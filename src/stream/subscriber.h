@@ -3,7 +3,9 @@
 // each (frame_message.h: header and CRC; bad ones are counted and dropped), gathers a version
 // 2 frame's chunks (frame_assembler.h: a frame with a chunk missing or refused is counted
 // incomplete and never shown, so the panel keeps the last complete frame) and hands the
-// newest whole frame to a decoding thread (its chunks decoded in parallel, frame_codec.h),
+// newest whole frame to a decoding thread (its chunks decoded in parallel, frame_codec.h;
+// when that thread is idle as a chunked frame begins, its chunks are decoded on TBB's
+// threads as they arrive, and the decoding thread only waits for the last and joins them),
 // which puts it, decoded, in a one-frame slot: the
 // latest frame wins, a slow consumer skips stale frames instead of queueing them, receiving
 // goes on while a frame decodes (so no stale frames wait in ZeroMQ's queue or the TCP buffers
