@@ -78,7 +78,7 @@ std::atomic<int> monitor_ids{0};
 // one that comes early into a cloud of its own, copied into place by finish(), which waits
 // for the last decodes once the frame is whole. The frame's points are thus in chunk order,
 // as decode_frame gives them. Chunks the filter turns down are not decoded. The tasks use
-// this object's memory: it waits for them before it goes.
+// this object's memory: it cancels those not begun and waits for the rest before it goes.
 class ChunkDecodes {
  public:
   ChunkDecodes(const FrameHeader& first, std::shared_ptr<const ChunkFilter> keep, std::atomic<std::uint64_t>& early)
@@ -89,7 +89,11 @@ class ChunkDecodes {
     const std::size_t n = first.frame_points;  // at most: the chunks skipped are cut off at the end
     c.x.resize(n), c.y.resize(n), c.z.resize(n), c.color.resize(n), c.radius.resize(n);
   }
-  ~ChunkDecodes() { tasks_.wait(); }
+  // A frame given up (or finished): the decodes not begun are cancelled, the others waited for.
+  ~ChunkDecodes() {
+    tasks_.cancel();
+    tasks_.wait();
+  }
   ChunkDecodes(const ChunkDecodes&) = delete;
   ChunkDecodes& operator=(const ChunkDecodes&) = delete;
   std::uint64_t sequence() const { return first_.sequence; }
