@@ -1,10 +1,13 @@
 #include "stream/subscriber.h"
 
+#include <algorithm>
 #include <atomic>
 #include <condition_variable>
 #include <mutex>
 #include <thread>
 
+#include <tbb/parallel_for.h>
+#include <tbb/task_group.h>
 #include <zmq.hpp>
 
 #include "stream/frame_assembler.h"
@@ -68,6 +71,120 @@ class ConnectionMonitor : public zmq::monitor_t {
 
 std::atomic<int> monitor_ids{0};
 
+// A chunked frame decoded as its chunks arrive: each chunk the receiving thread accepts
+// (frame_assembler.h checked it against the frame's others) is decoded at once on TBB's
+// threads. A chunk whose every predecessor has come (the usual case: the publisher sends
+// them about in order) is decoded straight into the frame's cloud, at the offset they make;
+// one that comes early into a cloud of its own, copied into place by finish(), which waits
+// for the last decodes once the frame is whole. The frame's points are thus in chunk order,
+// as decode_frame gives them. Chunks the filter turns down are not decoded. The tasks use
+// this object's memory: it cancels those not begun and waits for the rest before it goes.
+class ChunkDecodes {
+ public:
+  ChunkDecodes(const FrameHeader& first, std::shared_ptr<const ChunkFilter> keep, std::atomic<std::uint64_t>& early)
+      : first_(first), keep_(std::move(keep)), early_(early), chunks_(first.chunk_count) {
+    PointCloud& c = cloud_;
+    c.origin = first.origin;
+    c.has_file_color = true;
+    const std::size_t n = first.frame_points;  // at most: the chunks skipped are cut off at the end
+    c.x.resize(n), c.y.resize(n), c.z.resize(n), c.color.resize(n), c.radius.resize(n);
+  }
+  // A frame given up (or finished): the decodes not begun are cancelled, the others waited for.
+  ~ChunkDecodes() {
+    tasks_.cancel();
+    tasks_.wait();
+  }
+  ChunkDecodes(const ChunkDecodes&) = delete;
+  ChunkDecodes& operator=(const ChunkDecodes&) = delete;
+  std::uint64_t sequence() const { return first_.sequence; }
+
+  // A chunk of this frame, accepted (header: parse_frame_message's for message).
+  void add(const FrameHeader& h, std::span<const char> message) {
+    Chunk& c = chunks_[h.chunk_index];
+    payload_bytes_ += h.payload_bytes;
+    c.come = true;
+    c.points = h.point_count;
+    c.skipped = keep_ && *keep_ && h.has_chunk_bounds() && !(*keep_)(h);
+    if (!c.skipped) c.message.assign(message.begin(), message.end());
+    const bool in_place = h.chunk_index == prefix_;
+    if (!c.skipped) decode(h, in_place ? placed_ : kOwnCloud);
+    // The chunks come without a gap from 0: each has its offset.
+    for (; prefix_ < chunks_.size() && chunks_[prefix_].come; ++prefix_) {
+      Chunk& p = chunks_[prefix_];
+      if (p.skipped) continue;
+      p.at = placed_;
+      placed_ += p.points;
+    }
+  }
+  // The frame has come whole (every chunk added).
+  void whole() { whole_ = true; }
+
+  StatusOr<DecodedFrame> finish() {
+    tasks_.wait();
+    DecodedFrame out;
+    for (const Chunk& c : chunks_) {
+      if (!c.status.ok()) return c.status;
+      if (c.skipped) ++out.chunks_skipped;
+      else ++out.chunks_decoded;
+    }
+    // The early ones into place (every chunk has come: each has its offset).
+    tbb::parallel_for(std::size_t(0), chunks_.size(), [&](std::size_t k) {
+      const Chunk& c = chunks_[k];
+      if (c.skipped || c.own.size() == 0) return;
+      const auto d = std::ptrdiff_t(c.at);
+      std::copy(c.own.x.begin(), c.own.x.end(), cloud_.x.begin() + d);
+      std::copy(c.own.y.begin(), c.own.y.end(), cloud_.y.begin() + d);
+      std::copy(c.own.z.begin(), c.own.z.end(), cloud_.z.begin() + d);
+      std::copy(c.own.color.begin(), c.own.color.end(), cloud_.color.begin() + d);
+      std::copy(c.own.radius.begin(), c.own.radius.end(), cloud_.radius.begin() + d);
+    });
+    cloud_.x.resize(placed_), cloud_.y.resize(placed_), cloud_.z.resize(placed_), cloud_.color.resize(placed_),
+        cloud_.radius.resize(placed_);
+    out.header = first_;
+    out.header.point_count = first_.frame_points;
+    out.header.payload_bytes = std::uint32_t(std::min<std::size_t>(payload_bytes_, 0xffffffffu));
+    out.points_skipped = first_.frame_points - placed_;
+    out.cloud = std::move(cloud_);
+    return out;
+  }
+
+ private:
+  static constexpr std::size_t kOwnCloud = std::size_t(-1);
+  struct Chunk {
+    bool come = false, skipped = false;
+    std::size_t points = 0;
+    std::size_t at = 0;       // its offset in the frame's cloud, once every chunk before it has come
+    std::vector<char> message;
+    PointCloud own;           // decoded here when it came before a chunk ahead of it
+    Status status;            // written by its task only
+  };
+  // Chunk h.chunk_index's decode, into the frame's cloud at `at` or into its own.
+  void decode(const FrameHeader& h, std::size_t at) {
+    tasks_.run([this, h, at] {
+      Chunk& c = chunks_[h.chunk_index];
+      const FrameView v{h, std::span<const char>(c.message).subspan(c.message.size() - h.payload_bytes)};
+      if (at == kOwnCloud) {
+        StatusOr<PointCloud> d = decode_chunk(v);
+        if (d.ok()) c.own = std::move(d).value();
+        else c.status = d.status();
+      } else {
+        c.status = decode_chunk(v, cloud_, at);
+      }
+      if (!whole_.load()) early_.fetch_add(1);
+    });
+  }
+  FrameHeader first_;
+  std::shared_ptr<const ChunkFilter> keep_;
+  std::atomic<std::uint64_t>& early_;
+  std::atomic<bool> whole_{false};
+  std::vector<Chunk> chunks_;
+  PointCloud cloud_;                 // the frame's: frame_points long until finish()
+  std::size_t prefix_ = 0;           // chunks 0 .. prefix_ - 1 have come
+  std::size_t placed_ = 0;           // their points decoded (not skipped): the next one's offset
+  std::size_t payload_bytes_ = 0;
+  tbb::task_group tasks_;
+};
+
 }  // namespace
 
 struct Subscriber::Impl {
@@ -82,7 +199,15 @@ struct Subscriber::Impl {
   mutable std::mutex mutex;  // guards what follows
   std::condition_variable arrived;
   std::condition_variable queued;     // a message for the decoder, or stop
-  std::optional<FrameMessages> pending;  // the newest whole frame, not yet decoded
+  // The newest whole frame, not yet decoded, with its chunks' decodes where they were begun
+  // as they came (decoding: the decoder is on a frame).
+  struct Pending {
+    FrameMessages messages;
+    std::unique_ptr<ChunkDecodes> early;
+  };
+  std::optional<Pending> pending;
+  bool decoding = false;
+  std::atomic<std::uint64_t> chunks_early{0};
   StreamStats stats;
   std::optional<Frame> slot;
   std::uint64_t generation = 0;
@@ -92,7 +217,7 @@ struct Subscriber::Impl {
   void run();
   void decode_loop();
   void count_sequence(std::uint64_t s);
-  void decode(FrameMessages& f);
+  void decode(Pending& f);
 };
 
 void Subscriber::Impl::count_sequence(std::uint64_t s) {
@@ -101,15 +226,17 @@ void Subscriber::Impl::count_sequence(std::uint64_t s) {
   last_sequence = s;
 }
 
-void Subscriber::Impl::decode(FrameMessages& frame) {
+void Subscriber::Impl::decode(Pending& frame) {
   const auto t0 = std::chrono::steady_clock::now();
-  auto messages = std::make_shared<FrameMessages>(std::move(frame));
+  auto messages = std::make_shared<FrameMessages>(std::move(frame.messages));
   std::shared_ptr<const ChunkFilter> filter;
   {
     std::lock_guard lock(mutex);
     filter = keep;
   }
-  StatusOr<DecodedFrame> f = decode_frame(*messages, options.max_frame_bytes, filter ? *filter : ChunkFilter());
+  StatusOr<DecodedFrame> f = frame.early ? frame.early->finish()
+                                         : decode_frame(*messages, options.max_frame_bytes, filter ? *filter : ChunkFilter());
+  frame.early.reset();
   const std::int64_t now = now_us();
   const double decode_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::lock_guard lock(mutex);
@@ -140,6 +267,8 @@ void Subscriber::Impl::decode(FrameMessages& frame) {
 void Subscriber::Impl::run() {
   zmq::pollitem_t item{socket.handle(), 0, ZMQ_POLLIN, 0};
   FrameAssembler assembler(options.max_frame_bytes);
+  std::unique_ptr<ChunkDecodes> early;  // the frame arriving, its chunks decoded as they come
+  std::shared_ptr<const ChunkFilter> early_filter;
   std::optional<std::chrono::steady_clock::time_point> reconnect_at;
   while (!stop.load()) {
     while (monitor.check_event(0)) {}
@@ -168,13 +297,31 @@ void Subscriber::Impl::run() {
     // A short poll so that stopping never waits long.
     if (zmq::poll(&item, 1, std::chrono::milliseconds(50)) <= 0) continue;
     // Drain: check every queued message, gather chunks into frames, keep only the newest whole one.
-    std::optional<FrameMessages> newest;
+    std::optional<Pending> newest;
     zmq::message_t m;
     while (socket.recv(m, zmq::recv_flags::dontwait)) {
       const std::span<const char> bytes(m.data<char>(), m.size());
       StatusOr<FrameView> v = parse_frame_message(bytes, options.max_frame_bytes);
       FrameAssembler::Added a;
       if (v.ok()) a = assembler.add(v.value().header, bytes);  // outside the lock: it copies the message
+      if (v.ok()) {
+        // A chunked frame's chunks are decoded as they come, when the decoder has nothing else
+        // to do as the frame begins (otherwise the frame is decoded once whole, or superseded).
+        const FrameHeader& h = v.value().header;
+        if (a.started || (early && early->sequence() != h.sequence)) {
+          early.reset();  // a frame given up: waits for its chunks' decodes
+          bool idle;
+          {
+            std::lock_guard lock(mutex);
+            idle = !pending && !decoding && !newest;
+            if (idle && !a.whole) early_filter = keep;
+          }
+          if (idle && !a.whole && h.version != kFrameVersion && h.chunk_count > 1)
+            early = std::make_unique<ChunkDecodes>(h, early_filter, chunks_early);
+        }
+        if (early && a.refused.empty() && early->sequence() == h.sequence) early->add(h, bytes);
+        if (a.whole && early && early->sequence() == h.sequence) early->whole();
+      }
       std::lock_guard lock(mutex);
       ++stats.messages;
       if (!v.ok()) {
@@ -191,13 +338,16 @@ void Subscriber::Impl::run() {
       if (!a.whole) continue;
       ++stats.received;
       if (newest) ++stats.superseded;
-      newest = std::move(a.whole);
+      newest = Pending{std::move(*a.whole), nullptr};
+      if (early && early->sequence() == v.value().header.sequence) newest->early = std::move(early);
     }
     if (newest) {
       // To the decoder, replacing one it has not started on: receiving goes on while it
       // decodes, so ZeroMQ's queue and the TCP buffers behind it never fill with stale frames.
+      std::optional<Pending> replaced;
       std::lock_guard lock(mutex);
       if (pending) ++stats.superseded;
+      replaced = std::move(pending);
       pending = std::move(newest);
       queued.notify_one();
     }
@@ -206,15 +356,18 @@ void Subscriber::Impl::run() {
 
 void Subscriber::Impl::decode_loop() {
   for (;;) {
-    FrameMessages f;
+    Pending f;
     {
       std::unique_lock lock(mutex);
       queued.wait(lock, [&] { return pending || stop.load(); });
       if (stop.load()) return;
       f = std::move(*pending);
       pending.reset();
+      decoding = true;
     }
     decode(f);
+    std::lock_guard lock(mutex);
+    decoding = false;
   }
 }
 
@@ -282,7 +435,9 @@ void Subscriber::set_chunk_filter(ChunkFilter keep) {
 
 StreamStats Subscriber::stats() const {
   std::lock_guard lock(impl_->mutex);
-  return impl_->stats;
+  StreamStats s = impl_->stats;
+  s.chunks_early = impl_->chunks_early.load();
+  return s;
 }
 
 }  // namespace px

@@ -3,7 +3,9 @@
 // each (frame_message.h: header and CRC; bad ones are counted and dropped), gathers a version
 // 2 frame's chunks (frame_assembler.h: a frame with a chunk missing or refused is counted
 // incomplete and never shown, so the panel keeps the last complete frame) and hands the
-// newest whole frame to a decoding thread (its chunks decoded in parallel, frame_codec.h),
+// newest whole frame to a decoding thread (its chunks decoded in parallel, frame_codec.h;
+// when that thread is idle as a chunked frame begins, its chunks are decoded on TBB's
+// threads as they arrive, and the decoding thread only waits for the last and joins them),
 // which puts it, decoded, in a one-frame slot: the
 // latest frame wins, a slow consumer skips stale frames instead of queueing them, receiving
 // goes on while a frame decodes (so no stale frames wait in ZeroMQ's queue or the TCP buffers
@@ -62,6 +64,9 @@ struct StreamStats {
   // Also summed over decoded frames: the chunks decoded and those the chunk filter skipped
   // (set_chunk_filter), and their points.
   std::uint64_t chunks_decoded = 0, chunks_skipped = 0, points_decoded = 0, points_skipped = 0;
+  // Chunks decoded while their frame was still arriving (its chunks are decoded as they come
+  // whenever the decoder is idle as the frame begins; otherwise it is decoded once whole).
+  std::uint64_t chunks_early = 0;
   std::uint64_t last_sequence = 0;               // the last decoded frame's
   // Per decoded frame, the last kMaxSamples of them (a ring, so a stream that runs for days
   // stays bounded): send time to decoded (the publisher's clock), and the decode itself.
