@@ -289,7 +289,7 @@ StatusOr<std::vector<CopcNode>> CopcReader::nodes() {
   return out;
 }
 
-StatusOr<PointCloud> CopcReader::read(std::span<const CopcNode> nodes) const {
+StatusOr<PointCloud> CopcReader::read(std::span<const CopcNode> nodes, const std::array<double, 3>* origin) const {
   std::vector<LazChunk> chunks(nodes.size());
   for (std::size_t i = 0; i < nodes.size(); ++i) chunks[i] = nodes[i].chunk();
   if (fetch_) {  // every node's chunk in one go (the fetch merges neighbours and runs transfers side by side)
@@ -297,7 +297,7 @@ StatusOr<PointCloud> CopcReader::read(std::span<const CopcNode> nodes) const {
     for (std::size_t i = 0; i < nodes.size(); ++i) ranges[i] = {nodes[i].offset, nodes[i].bytes};
     PX_RETURN_IF_ERROR(fetch_(ranges));
   }
-  return decode_laz_chunks(header_, laz_, chunks);
+  return decode_laz_chunks(header_, laz_, chunks, origin);
 }
 
 }  // namespace px

@@ -104,8 +104,8 @@ class CopcReader {
   StatusOr<std::vector<CopcNode>> nodes();
   // The nodes' points decoded in parallel into one cloud, the nodes' points one after the
   // other in the order given (io/las.h decode_laz_chunks): every node in file order gives
-  // the cloud parse_las gives.
-  StatusOr<PointCloud> read(std::span<const CopcNode> nodes) const;
+  // the cloud parse_las gives. origin: the cloud's (decode_laz_chunks), else the first point.
+  StatusOr<PointCloud> read(std::span<const CopcNode> nodes, const std::array<double, 3>* origin = nullptr) const;
 
   // Whether key k (a node reached by a walk) has children in the file: entries or page
   // pointers, which the page that lists k's entry lists too (a child is k's page's, or the

@@ -449,7 +449,8 @@ StatusOr<LasFile> open_las(std::span<const char> bytes, const std::string& name)
   return LasFile{std::move(h.info), facts};
 }
 
-StatusOr<PointCloud> decode_laz_chunks(const LasHeaderInfo& header, const LazDecoder& laz, std::span<const LazChunk> chunks) {
+StatusOr<PointCloud> decode_laz_chunks(const LasHeaderInfo& header, const LazDecoder& laz, std::span<const LazChunk> chunks,
+                                       const std::array<double, 3>* origin) {
   PX_ASSERT(header.format >= 0 && header.format < kFormats && header.record_length >= kLayouts[header.format].min_record);
   const std::size_t stride = header.record_length;
   std::size_t n = 0;
@@ -460,6 +461,7 @@ StatusOr<PointCloud> decode_laz_chunks(const LasHeaderInfo& header, const LazDec
     n += std::size_t(chunks[i].points);
   }
   PointCloud c = make_cloud(header, n);
+  if (origin) c.origin = *origin;
   if (n == 0) return c;
   tbb::enumerable_thread_specific<std::vector<char>> scratch;
   std::atomic<std::uint32_t> seen{0};
@@ -472,7 +474,7 @@ StatusOr<PointCloud> decode_laz_chunks(const LasHeaderInfo& header, const LazDec
     records.resize(std::size_t(k.points) * stride);
     failed[i] = laz.decode(k, records);
     if (!failed[i].ok()) return;
-    if (i == lead) set_origin(records.data(), c);
+    if (i == lead && !origin) set_origin(records.data(), c);
     seen.fetch_or(kConvert[header.format](records.data(), std::size_t(k.points), stride, c, first[i]));
   };
   run(lead);  // alone: the origin is its first point

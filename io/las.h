@@ -100,9 +100,11 @@ StatusOr<LasFile> open_las(std::span<const char> bytes, const std::string& name)
 // LAZ chunks (a COPC hierarchy's nodes, or the chunk table's), decoded by laz in parallel
 // and converted as parse_las converts records, into one cloud: the chunks' points one after
 // the other, in the order given (so every chunk of the table in its order is parse_las's
-// cloud exactly). The origin is the first point. Each chunk is checked against the file
+// cloud exactly). The origin is the first point, or `origin` where given (the clouds of
+// several calls then add up to one call's: a COPC reader's nodes read a few at a time). Each chunk is checked against the file
 // (LazDecoder::check) before anything is allocated; errors are the decoder's, one line.
-StatusOr<PointCloud> decode_laz_chunks(const LasHeaderInfo& header, const LazDecoder& laz, std::span<const LazChunk> chunks);
+StatusOr<PointCloud> decode_laz_chunks(const LasHeaderInfo& header, const LazDecoder& laz, std::span<const LazChunk> chunks,
+                                       const std::array<double, 3>* origin = nullptr);
 
 // The ASPRS LAS 1.4 class name of code c (table 17): "ground", "high vegetation", ...;
 // "reserved" for 19..63 and "user defined" for 64..255.

@@ -71,6 +71,7 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
   const int total = warmup + timed;
   for (int f = 0; f < total; ++f) {
     const auto t0 = std::chrono::steady_clock::now();
+    if (pose) frames.posed(pose(f));
     StatusOr<PlacedFrame*> got = frames.frame(std::size_t(f));
     if (!got.ok()) return got.status();
     const PlacedFrame& frame = *got.value();
@@ -80,6 +81,13 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
       b.points = r.points;
       b.points_splatted = r.points_splatted;
       stages = &r.stages;
+    }
+    if (const std::optional<CopcReadStats> c = frames.source().copc_read()) {
+      if (!b.copc_first) b.copc_first = c;
+      else if (frame.changed) ++b.copc_swaps;
+      b.copc_last = c;
+      b.copc_nodes_max = std::max(b.copc_nodes_max, c->nodes_read);
+      b.copc_points_max = std::max(b.copc_points_max, c->points_read);
     }
     const double ms = ms_since(t0);
     if (f >= warmup) {

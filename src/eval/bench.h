@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,11 @@ struct BenchResult {
   // host's clock around each. (On the CPU every stage is the host's and device_ms is zeros.)
   std::vector<double> device_ms, host_ms;
   std::size_t points = 0, points_splatted = 0;          // the last rendered frame's
+  // A COPC file whose nodes follow the pose (FrameSource::posed): what the first and the
+  // last frame rendered of it, the sets of nodes swapped in after the first (frames whose
+  // points changed) and the most nodes and points one frame rendered.
+  std::optional<CopcReadStats> copc_first, copc_last;
+  std::size_t copc_swaps = 0, copc_nodes_max = 0, copc_points_max = 0;
   RssTrack rss;
   double peak_rss_mb = 0;             // the frames' own peak, before the floor's buffers
   double peak_rss_mb_with_floor = 0;  // after them
@@ -53,7 +59,8 @@ struct BenchResult {
 // again: that is the shortcut a still scene on a still display takes. progress: after every
 // frame (its number from 1, the total, its milliseconds). pose (optional): the camera's pose
 // at frame f (splat.h PointPose: a still cloud seen turning, its level of detail kept), every
-// frame rendered under it.
+// frame rendered under it, and told to a source whose points follow it (FramePlacer::posed:
+// a COPC file read on a loader thread, whose newer nodes the frame after they arrive loads).
 StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer, int warmup, int timed,
                                    const std::function<void(int, int, double)>& progress = {},
                                    const std::function<PointPose(int)>& pose = {});

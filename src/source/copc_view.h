@@ -31,7 +31,9 @@
 #include "core/point_cloud.h"
 #include "core/status.h"
 #include "display/display.h"
+#include "io/copc.h"
 #include "scene/scene.h"
+#include "splat/splat.h"
 
 namespace px {
 
@@ -56,6 +58,25 @@ struct CopcShown {
 // that `up` is y: the bounds a placement of the turned file starts from.
 std::pair<std::array<double, 3>, std::array<double, 3>> turned_bounds(const std::array<double, 3>& min, const std::array<double, 3>& max,
                                                                      Axis up);
+
+// A node the display shows, and its largest magnification (display metres' pixels at its
+// nearest corner over those at the zero-parallax plane; infinite for the root): how near it is.
+struct CopcShownNode {
+  CopcNode node;
+  double magnification = 0.0;
+};
+
+// The rule above: the nodes of reader r (its pages read as the walk reaches them) that
+// display d shows of the file placed by `placement` with `up` turned to y, seen under `pose`
+// (the camera's motion, as splat.h moves the placed points: a window's orbit; none for
+// render), at tolerance_px. In walk order (a node's ancestors before it). read_copc_shown and
+// the window's loader (source/copc_loader.h) both choose by it.
+StatusOr<std::vector<CopcShownNode>> select_copc_shown(CopcReader& r, const Display& d, const Placement& placement, Axis up,
+                                                       double tolerance_px, const PointPose& pose = {});
+// The coarsest of nodes (a walk's) whose points add up to at most max_points: level by level
+// from the root, the nearest first within a level, stopping at the first that does not fit,
+// so that a node kept keeps its ancestors. Ordered so.
+std::vector<CopcShownNode> within_points(std::vector<CopcShownNode> nodes, std::uint64_t max_points);
 
 // file: a COPC file's bytes (is_copc), name for errors. Reads what display d shows of it,
 // placed by `fit` with `up` turned to y, at tolerance_px (> 0). Errors: the reader's, one line.

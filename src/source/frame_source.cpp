@@ -210,6 +210,7 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
   frame_.stages.clear();
   StageTimer& timer = frame_.stages;
   const bool still = !source_.animated();
+  if (still && placed_ && source_.updated()) placed_ = false;  // newer points (FrameSource::posed): loaded and placed again
   if (!placed_ || !still) {
     if (!still) source_.recycle(std::move(cloud_));  // the frame handed out last time is done with
     StatusOr<PointCloud> loaded = source_.load(f, timer);

@@ -20,6 +20,7 @@
 #include "scene/scene.h"
 #include "source/accumulator.h"
 #include "source/copc_view.h"
+#include "splat/splat.h"
 
 namespace px {
 
@@ -68,6 +69,16 @@ class FrameSource {
   // After a load: the bounds (the cloud's frame, turned, origin included) to place the frame
   // by, when they are not the loaded points' own (a COPC file read in part: the whole file's).
   virtual std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> placement_bounds() const { return std::nullopt; }
+  // A still source whose points follow the camera (a COPC file in a window: source/
+  // copc_loader.h): told each new pose (the camera's motion, splat.h), it reads what the
+  // display shows under it on a thread of its own, and says updated() once there are newer
+  // points than the last load's (the frame then loads and places them again: FramePlacer
+  // anew). Others ignore the pose and are never updated.
+  virtual void posed(const PointPose& pose) { static_cast<void>(pose); }
+  virtual bool updated() const { return false; }
+  // What the source has to tell since the last call (a load under a pose that failed, the
+  // last good points kept); empty: nothing.
+  virtual std::string take_notice() { return {}; }
 
   static constexpr double kFramesPerSecond = 30.0;
 
@@ -139,6 +150,10 @@ class FramePlacer {
 
   StatusOr<PlacedFrame*> frame(std::size_t f);
 
+  // The camera's pose the next frames are seen under, for a source whose points follow it
+  // (FrameSource::posed); once it has newer points, the next frame loads and places them
+  // (changed), as the first did.
+  void posed(const PointPose& pose) { source_.posed(pose); }
   // Whether frames change (an animated source, or a turning one): the level of detail's policy.
   bool animated() const { return source_.animated() || turn_deg_.has_value(); }
   const FrameSource& source() const { return source_; }

@@ -87,6 +87,7 @@ void LiveRenderer::run() {
   std::size_t serial = 0, used_settings = SIZE_MAX, used_color = 0;
   ColorPolicy good_color = source_.color_policy();
   std::array<double, 3> centre{0, 0, 0};  // the still cloud's bounding-box centre, which the pose turns about
+  PointPose told;                          // the pose the source was last told (FrameSource::posed)
   LiveFrame frame;
   for (std::size_t f = 0; !stop_ && (max_frames_ == 0 || f < max_frames_); ++f) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -146,13 +147,28 @@ void LiveRenderer::run() {
     good_color = source_.color_policy();
     const PlacedFrame& pf = *got.value();
     const bool changed = pf.changed || fresh;
-    if (changed && pf.cloud->size() > 0) {
+    if (const auto box = source_.placement_bounds(); changed && box) {  // the whole file's, whatever part is loaded
+      const Placement& p = placer->placement();
+      for (std::size_t k = 0; k < 3; ++k) centre[k] = (0.5 * (box->first[k] + box->second[k]) - p.centre[k]) * p.scale;
+    } else if (changed && pf.cloud->size() > 0) {
       const Bounds b = bounds(*pf.cloud);
       for (int k = 0; k < 3; ++k) centre[std::size_t(k)] = 0.5 * (double(b.min[std::size_t(k)]) + b.max[std::size_t(k)]);
     }
+    const PointPose posed = point_pose(pose, centre);
+    // A source whose points follow the pose reads under it on a thread of its own (nothing
+    // waits here); a later frame's placer loads its newer points, placed anew and given their
+    // level of detail and radii again (changed).
+    if (posed != told) {
+      placer->posed(posed);
+      told = posed;
+    }
+    if (std::string n = source_.take_notice(); !n.empty()) {
+      std::lock_guard lock(mutex_);
+      notice_ = std::move(n);
+    }
     // The pose moves the camera: a still cloud keeps its level of detail.
     frame.device_eia.reset();  // (a frame before newest_'s: its buffer free for the backend)
-    const FrameReport& r = renderer->render(*pf.cloud, changed, &pf.stages, point_pose(pose, centre));
+    const FrameReport& r = renderer->render(*pf.cloud, changed, &pf.stages, posed);
     frame.serial = ++serial;
     if (backend && !host_eia_) frame.device_eia = backend->shared_eia();
     if (frame.device_eia) frame.eia = Image<Rgba8>();  // nothing read back
@@ -166,6 +182,7 @@ void LiveRenderer::run() {
     frame.report = r;
     frame.report.lod = nullptr;  // the renderer's, not the copy's to keep
     frame.method = settings.method;
+    frame.copc = source_.copc_read();
     frame.frame_ms = ms_since(t0);
     std::lock_guard lock(mutex_);
     std::swap(newest_, frame);

@@ -11,6 +11,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -53,6 +54,7 @@ struct LiveFrame {
   FrameReport report;
   double frame_ms = 0;        // source, pose and render
   Method method = Method::Mvr;
+  std::optional<CopcReadStats> copc;  // a COPC file's nodes and points rendered, against the file's
 };
 
 class LiveRenderer {
@@ -65,7 +67,10 @@ class LiveRenderer {
   // host_eia: whether each frame's EIA is read back into LiveFrame::eia where the backend
   // could hand it over on its device instead (set_host_eia changes it).
   // A still cloud's level of detail is built once, as render builds it, whatever the pose:
-  // the pose moves the camera (PointPose), not the points.
+  // the pose moves the camera (PointPose), not the points. A source whose points follow the
+  // pose (FrameSource::posed: a COPC file) is told each new one, turned about the centre of
+  // its placement bounds; when it has newer points, the next frame loads and places them
+  // (and builds their level of detail) and the frames after render them.
   LiveRenderer(FrameSource& source, const Display& d, const PlacerSettings& placer, const RenderSettings& settings,
                std::size_t max_frames = 0, BackendFactory backend = {}, bool host_eia = true);
   LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings, std::size_t max_frames = 0,

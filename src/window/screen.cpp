@@ -43,6 +43,9 @@ std::string screen_title(ScreenMode mode, const LiveFrame& f, double fps, const 
                 screen_mode_name(mode), method_name(f.method), fps, f.frame_ms, double(f.report.points_splatted) / 1e6,
                 s.lod.enabled ? s.lod.view.tolerance_px : 0.0);
   std::string t = head;
+  if (f.copc)
+    t += " COPC " + std::to_string(f.copc->nodes_read) + "/" + std::to_string(f.copc->nodes) + " nodes, " +
+         std::to_string(f.copc->points_read) + "/" + std::to_string(f.copc->points) + " points |";
   for (const auto& [name, ms] : f.report.stages.stages())
     if (ms >= 1.0) t += " " + name + " " + std::to_string(int(ms + 0.5));
   return t;

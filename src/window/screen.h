@@ -21,7 +21,8 @@ const char* screen_mode_name(ScreenMode mode);  // "EIA", "view", "references", 
 // apart on grey); or what a viewer's eye sees (viewer/preview.h). Empty before the first frame.
 Image<Rgba8> compose_screen(ScreenMode mode, const LiveFrame& f, const Display& d, ViewId v, const Eye& eye);
 
-// "parallax view: MODE | METHOD | FPS | frame MS | M splatted | lod TOL px | stage ms ...",
+// "parallax view: MODE | METHOD | FPS | frame MS | M splatted | lod TOL px | [COPC N/M nodes,
+// P/Q points |] stage ms ...",
 // the stages of at least 1 ms.
 std::string screen_title(ScreenMode mode, const LiveFrame& f, double fps, const RenderSettings& s);
 

@@ -11,6 +11,7 @@
 #include <limits>
 #include <mutex>
 #include <optional>
+#include <random>
 #include <thread>
 #include <vector>
 
@@ -18,6 +19,9 @@
 #include <unistd.h>
 
 #include "io/cloud_io.h"
+#include "io/copc_writer.h"
+#include "lod/lod_view.h"
+#include "source/copc_loader.h"
 #include "support/fixtures.h"
 #include "window/keys.h"
 
@@ -280,6 +284,110 @@ TEST(LiveRenderer, APoseTurnsAboutTheCentreThenMovesAndScalesSplats) {
   EXPECT_NEAR(b[1], 0.0, 1e-12);
   EXPECT_NEAR(b[2], 0.01, 1e-12);
   EXPECT_TRUE(point_pose(ViewPose{}, centre).identity());  // the unposed frames' pixels, exactly
+}
+
+
+// A still cloud completed and placed as a file's (FrameSource::complete, placed by the given
+// bounds): a COPC set read by the rule under a pose that render has no option for.
+class CloudSource final : public FrameSource {
+ public:
+  CloudSource(PointCloud cloud, std::pair<std::array<double, 3>, std::array<double, 3>> bounds)
+      : FrameSource(ColorPolicy{}), cloud_(std::move(cloud)), bounds_(bounds) {}
+  std::size_t frame_count() const override { return 0; }
+  bool animated() const override { return false; }
+  std::string describe() const override { return "a COPC set"; }
+  StatusOr<PointCloud> load(std::size_t, StageTimer& timer) override {
+    PointCloud c = cloud_;
+    PX_RETURN_IF_ERROR(complete(c, "a COPC set", timer));
+    return c;
+  }
+  std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> placement_bounds() const override { return bounds_; }
+
+ private:
+  PointCloud cloud_;
+  std::pair<std::array<double, 3>, std::array<double, 3>> bounds_;
+};
+
+// A COPC file in the window (view --input F.copc.laz): the first frame is render's picture of
+// it; zoomed in, the loader's finer nodes are swapped in while frames go on, and the frame
+// after is the picture of those nodes, read by copc_view.h's rule under that pose, placed,
+// given radii and a level of detail as render gives them, seen under the pose.
+TEST(LiveRenderer, ACopcFileLoadsFinerNodesAsThePoseZoomsInAndRendersThemAsRenderWould) {
+  const std::string dir = test::scratch_dir("live_copc");
+  PointCloud c;
+  c.origin = {523000.0, 4180000.0, 80.0};
+  c.quantization = Quantization{{0.001, 0.001, 0.001}, c.origin};
+  c.up = Axis::Z;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  for (int i = 0; i < 250000; ++i) {
+    const float x = 200.0f * u(rng), y = 150.0f * u(rng);
+    c.push(x, y, 6.0f * std::sin(x * 0.05f) * std::cos(y * 0.07f));
+    c.intensity.push_back(float(std::uint16_t(rng())));
+  }
+  CopcWriteOptions wo;
+  wo.leaf_points = 4096;
+  const std::string path = dir + "/terrain.copc.laz";
+  ASSERT_TRUE(write_copc(path, c, wo).ok());
+
+  const Display d = test::small_display(64, 36, 3, 3);
+  const double tol = 0.25;  // the root's grid 0.4 view pixels apart, level 1's 0.2: levels 0 and 1 first, level 2 nearer
+  RenderSettings s;
+  s.method = Method::Mvr;
+  s.lod = lod_policy(LodSelection{tol, 0}, std::nullopt, false);
+  const PlacerSettings ps{FitMode::Auto, std::nullopt, tol, std::nullopt};  // --radii auto, as view places
+  CopcLoaderOptions o;
+  o.tolerance_px = tol;
+  StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(path, d, o);
+  ASSERT_TRUE(loader.ok() && loader.value()) << loader.status().message();
+  CopcLiveSource source(std::move(loader).value(), ColorPolicy{});
+  LiveRenderer live(source, d, ps, s);
+  const LiveFrame first = wait_for(live, 0);
+  ASSERT_EQ(first.serial, 1u);
+  ASSERT_TRUE(first.copc);
+
+  // render's picture: the file read for what the display shows (FrameSource::show_on).
+  std::unique_ptr<FrameSource> file = open_frame_source(path).value();
+  PlacerSettings rps = ps;
+  rps.show_tolerance_px = tol;
+  FramePlacer placer(*file, d, rps);
+  FrameRenderer r(d, s);
+  PlacedFrame* p = placer.frame(0).value();
+  r.render(*p->cloud, true);
+  EXPECT_EQ(first.copc->nodes_read, file->copc_read()->nodes_read);
+  EXPECT_EQ(first.eia.data, r.eia().data) << "the first frame is render's";
+
+  // Nearer the viewer: finer nodes.
+  ViewPose pose;
+  pose.offset[2] = 0.4 * d.viewing_distance_m;
+  live.set_pose(pose);
+  LiveFrame f = first;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (f.copc->nodes_read == first.copc->nodes_read && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+    f = wait_for(live, f.serial);
+  ASSERT_GT(f.copc->nodes_read, first.copc->nodes_read);
+  EXPECT_GT(f.copc->points_read, first.copc->points_read);
+  ASSERT_TRUE(source.loaded());
+  // The same nodes by the rule under the posed camera, turned about the file's centre.
+  const CopcLoader& l = source.loader();
+  const auto [lo, hi] = l.placement_bounds();
+  std::array<double, 3> centre{};
+  for (std::size_t k = 0; k < 3; ++k) centre[k] = (0.5 * (lo[k] + hi[k]) - l.placement().centre[k]) * l.placement().scale;
+  const PointPose posed = point_pose(pose, centre);
+  const std::vector<char> bytes = test::read_bytes(path);
+  CopcReader reader = CopcReader::open(bytes, path).value();
+  std::vector<CopcNode> nodes;
+  const std::vector<CopcShownNode> shown = select_copc_shown(reader, d, l.placement(), Axis::Z, tol, posed).value();
+  for (const CopcShownNode& n : shown) nodes.push_back(n.node);
+  EXPECT_EQ(nodes.size(), f.copc->nodes_read);
+  CloudSource set(reader.read(nodes).value(), l.placement_bounds());
+  FramePlacer set_placer(set, d, ps);
+  FrameRenderer r2(d, s);
+  r2.render(*set_placer.frame(0).value()->cloud, true, nullptr, posed);
+  EXPECT_EQ(f.eia.data, r2.eia().data) << "the frame after the load is render's picture of those nodes under the pose";
+  live.stop();
+  EXPECT_TRUE(live.error().ok());
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -24,7 +24,7 @@ struct BenchArgs {
   std::string display = "paper", save_eia;
   JsonOut json;
   int frames = 30, warmup = 3;
-  double turn_deg = 0.2;
+  double turn_deg = 0.2, copc_budget_mb = kDefaultCopcBudgetMb;
   bool still = false, quiet = false, turn_given = false, turn_camera = false;
   std::vector<int> threads;  // empty: the machine's
 };
@@ -48,7 +48,12 @@ int run_bench(const BenchArgs& args) {
   const bool camera = args.turn_camera && !source->animated();
   const std::optional<double> turn =
       args.still || camera || source->animated() ? std::nullopt : std::optional<double>(args.turn_deg);
-  const FrameSettings fs = frame_settings(args.render, *source, turn);
+  FrameSettings fs = frame_settings(args.render, *source, turn);
+  // --turn-camera on a COPC file: its nodes read again under each frame's pose on a loader
+  // thread (source/copc_loader.h), as the window reads them; the frames render what is loaded.
+  if (camera) {
+    PX_ASSIGN_OR_FAIL(source, copc_live_source(std::move(source), args.input, d, fs, args.copc_budget_mb));
+  }
   const RenderSettings& settings = fs.render;
   FramePlacer placer(*source, d, fs.placer);
   drop_chunks_outside(*source, args.input.connect, d, fs);
@@ -139,12 +144,25 @@ int run_bench(const BenchArgs& args) {
   j["by_threads"] = by_threads;
   if (nlohmann::json stream = stream_json(*source); !stream.is_null()) j["stream"] = stream;
   if (nlohmann::json a = accumulation_json(placer); !a.is_null()) j["accumulate"] = a;
+  if (b.copc_first) {  // the nodes read over the run: the first frame's, the last's, the sets swapped in between
+    auto stats = [](const CopcReadStats& c) {
+      return nlohmann::json{{"nodes_read", c.nodes_read}, {"points_read", c.points_read}, {"depth_read", c.depth_read}};
+    };
+    j["copc_over_run"] = {{"first", stats(*b.copc_first)}, {"last", stats(*b.copc_last)}, {"sets_swapped_in", b.copc_swaps},
+                          {"nodes_max", b.copc_nodes_max}, {"points_max", b.copc_points_max},
+                          {"budget_mb", args.copc_budget_mb}};
+  }
   j["machine"] = {{"cpu", cpu_model()}, {"cores", std::thread::hardware_concurrency()}};
   if (const Status s = write_json(args.json, j); !s.ok()) return fail(s.message());
   if (!args.quiet && !args.json.to_stdout()) {
     std::printf("%s, %s: %.2f ms median per frame (p10 %.2f, p90 %.2f) = %.1f fps; floor %.2f ms (x%.1f); %zu points, %zu splatted, peak %.0f MB\n",
                 method_name(method), source->describe().c_str(), med, j["frame_ms_p10"].get<double>(), j["frame_ms_p90"].get<double>(),
                 j["fps"].get<double>(), b.floor.ms, j["frame_over_floor"].get<double>(), b.points, b.points_splatted, b.peak_rss_mb);
+    if (b.copc_first)
+      std::printf("COPC: %zu nodes, %zu points at the first frame; %zu nodes, %zu points at the last (of %zu nodes, %zu points); "
+                  "%zu sets swapped in, at most %zu nodes, %zu points\n",
+                  b.copc_first->nodes_read, b.copc_first->points_read, b.copc_last->nodes_read, b.copc_last->points_read,
+                  b.copc_last->nodes, b.copc_last->points, b.copc_swaps, b.copc_nodes_max, b.copc_points_max);
     std::printf("resident memory: %.0f MB after the first timed frame, %.0f MB after the last (%d frames)\n", b.rss.first, b.rss.last,
                 args.frames);
     if (on_device) {
@@ -183,6 +201,7 @@ Run add_bench(CLI::App& app) {
   cmd->add_flag("--turn-camera", args->turn_camera,
                 "A still file's turn (--turn) moves the camera, not the points: the cloud and its level of detail stay as built "
                 "once, each frame seen under a new pose");
+  add_copc_budget_option(cmd, args->copc_budget_mb);
   cmd->add_flag("--still", args->still, "A still file stays still: frames after the first re-splat nothing (the shortcut timed)");
   cmd->add_option("--threads", args->threads,
                   "Thread counts, comma-separated: the bench runs once for each, in this order (default: the machine's)")

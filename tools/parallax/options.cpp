@@ -4,7 +4,9 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "io/cloud_io.h"
 #include "scene/scene.h"
+#include "source/copc_loader.h"
 #include "stream/curve_keys.h"
 #include "stream/stream_source.h"
 
@@ -201,6 +203,34 @@ void add_render_options(CLI::App* cmd, RenderOptions& o, unsigned groups) {
   if (groups & kFitOption)
     add_enum_option<FitMode>(cmd, "--fit", o.fit, {{"auto", FitMode::Auto}, {"none", FitMode::None}},
                              "auto: fit the cloud into the display volume; none: coordinates are metres");
+}
+
+void add_copc_budget_option(CLI::App* cmd, double& mb) {
+  cmd->add_option("--copc-budget", mb,
+                  "A COPC input read as the pose moves: the most its decoded points may hold, MiB (the coarsest, nearest nodes "
+                  "first; docs/io-lod.md)")
+      ->check(CLI::Range(1.0, 1048576.0))->capture_default_str();
+}
+
+StatusOr<std::unique_ptr<FrameSource>> copc_live_source(std::unique_ptr<FrameSource> source, const InputArgs& args, const Display& d,
+                                                        FrameSettings& settings, double budget_mb) {
+  if (!settings.placer.show_tolerance_px || source->animated() || !args.connect.endpoint.empty() ||
+      format_from_extension(args.input) != CloudFormat::Las)
+    return source;
+  const ColorPolicy policy = color_policy(args.color);
+  CopcLoaderOptions o;
+  o.fit = settings.placer.fit;
+  o.up = policy.up.value_or(Axis::Z);  // LAS is Z-up
+  o.tolerance_px = *settings.placer.show_tolerance_px;
+  o.budget_bytes = std::uint64_t(budget_mb * 1048576.0);
+  StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(args.input, d, o);
+  if (!loader.ok()) {
+    const std::string& m = loader.status().message();  // a budget too small is --copc-budget's
+    return Status::error(m.find("COPC budget") != std::string::npos ? "--copc-budget: " + m : m);
+  }
+  if (!loader.value()) return source;  // not COPC: read whole
+  settings.placer.show_tolerance_px.reset();
+  return std::unique_ptr<FrameSource>(std::make_unique<CopcLiveSource>(std::move(loader).value(), policy));
 }
 
 FrameSettings frame_settings(const RenderOptions& o, bool animated, std::optional<double> turn_deg) {

@@ -140,6 +140,7 @@ void add_render_options(CLI::App* cmd, RenderOptions& o, unsigned groups = kAllR
 // range, one meaning.
 void add_lod_tolerance_option(CLI::App* cmd, double& tolerance);
 
+
 // What frames of a source are rendered and placed with: the settings (the quality's auto
 // resolved on the backend; the level of detail's policy for frames that change or not) and
 // the placer's (the fit, the turn, and --radii auto's deferral where the level of detail is on).
@@ -151,6 +152,15 @@ struct FrameSettings {
 // animates, or it turns).
 FrameSettings frame_settings(const RenderOptions& o, bool animated, std::optional<double> turn_deg = std::nullopt);
 FrameSettings frame_settings(const RenderOptions& o, const FrameSource& source, std::optional<double> turn_deg = std::nullopt);
+
+// --copc-budget MB: the decoded points a COPC file read as the pose moves may hold (source/
+// copc_loader.h). And the source that reads it so: for a still COPC input (a file or URL)
+// read for what the display shows (settings.placer.show_tolerance_px set), a CopcLiveSource
+// in place of `source`, whose show_tolerance_px is then spent (unset); else source itself.
+inline constexpr double kDefaultCopcBudgetMb = 1024;
+void add_copc_budget_option(CLI::App* cmd, double& mb);
+StatusOr<std::unique_ptr<FrameSource>> copc_live_source(std::unique_ptr<FrameSource> source, const InputArgs& args, const Display& d,
+                                                        FrameSettings& settings, double budget_mb);
 // With --connect and --drop-chunks on, the stream decodes only the chunks that some view of
 // d (placed as settings' placer places frames) can show to settings' method
 // (stream/chunk_cull.h); other sources are left as they are.

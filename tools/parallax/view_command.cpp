@@ -26,6 +26,7 @@ struct ViewArgs {
   std::string display = "paper", view = "", eye = "", screenshot;
   Mode mode = Mode::Eia;
   int monitor = 0, frames = 0;
+  double copc_budget_mb = kDefaultCopcBudgetMb;
   bool fullscreen = false;
 };
 
@@ -47,7 +48,10 @@ int run_view(const ViewArgs& args) {
   // As render applies them (a still file's level of detail built once; LiveRenderer turns to
   // per-frame levels while the cloud is posed).
   FrameSettings fs = frame_settings(args.render, *source);
-  fs.placer.show_tolerance_px.reset();  // the pose moves: a COPC file is read whole (loading finer nodes as it moves: not yet)
+  // A COPC file: read for what the display shows at the first pose (as render reads it), then
+  // again under each new pose on a loader thread (source/copc_loader.h).
+  PX_ASSIGN_OR_FAIL(source, copc_live_source(std::move(source), args.input, d, fs, args.copc_budget_mb));
+  fs.placer.show_tolerance_px.reset();  // (any other still file: read whole, the pose moves)
   const RenderSettings& settings = fs.render;
   // The window at the EIA's size where it fits a common monitor, else halved until it does.
   WindowOptions wo;
@@ -205,6 +209,7 @@ Run add_view(CLI::App& app) {
   add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
   add_render_options(cmd, args->render);
+  add_copc_budget_option(cmd, args->copc_budget_mb);
   cmd->add_option("--monitor", args->monitor, "Monitor for --fullscreen (0: the primary)")->check(CLI::Range(0, 64))->capture_default_str();
   cmd->add_flag("--fullscreen", args->fullscreen, "Full-screen at the monitor's resolution: the EIA pixel for pixel when it is the panel's");
   add_enum_option<Mode>(cmd, "--mode", args->mode,
