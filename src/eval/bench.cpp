@@ -83,8 +83,13 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
       stages = &r.stages;
     }
     if (const std::optional<CopcReadStats> c = frames.source().copc_read()) {
-      if (!b.copc_first) b.copc_first = c;
-      else if (frame.changed) ++b.copc_swaps;
+      if (!b.copc_first) {
+        b.copc_first = c;
+      } else if (frame.changed) {
+        ++b.copc_swaps;
+        b.copc_load_ms.push_back(c->load_ms);
+        if (f >= warmup) b.copc_swap_ms.push_back(ms_since(t0));
+      }
       b.copc_last = c;
       b.copc_nodes_max = std::max(b.copc_nodes_max, c->nodes_read);
       b.copc_points_max = std::max(b.copc_points_max, c->points_read);

@@ -48,6 +48,8 @@ struct BenchResult {
   // points changed) and the most nodes and points one frame rendered.
   std::optional<CopcReadStats> copc_first, copc_last;
   std::size_t copc_swaps = 0, copc_nodes_max = 0, copc_points_max = 0;
+  std::vector<double> copc_load_ms;  // the loader's time for each set swapped in
+  std::vector<double> copc_swap_ms;  // the timed frames that swapped a set in (placed and given a level of detail again)
   RssTrack rss;
   double peak_rss_mb = 0;             // the frames' own peak, before the floor's buffers
   double peak_rss_mb_with_floor = 0;  // after them

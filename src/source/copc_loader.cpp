@@ -222,7 +222,7 @@ Status CopcLoader::load(const PointPose& pose) {
   set->nodes_wanted = wanted.size();
   set->nodes_decoded = decoded;
   for (const auto& [k, c] : held_) set->held_points += c->size();
-  set->load_ms = ms_since(t0);
+  set->load_ms = set->stats.load_ms = ms_since(t0);
   std::lock_guard lock(mutex_);
   set->serial = ++published_;
   newest_ = std::move(set);

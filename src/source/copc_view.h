@@ -46,6 +46,8 @@ struct CopcReadStats {
   double spacing = 0.0;                     // the root's spacing, file units
   // A remote file (http://, https://): the bytes fetched against the file's size.
   std::uint64_t bytes_fetched = 0, file_bytes = 0;
+  // A window's loader (source/copc_loader.h): the walk and the decoding of this set, ms.
+  double load_ms = 0.0;
 };
 
 struct CopcShown {

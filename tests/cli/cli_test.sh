@@ -1182,6 +1182,20 @@ root = struct.unpack_from('<Q', b, 375 + 54 + 40)[0]
 struct.pack_into('<Q', b, root + 16, len(b) + 100)  # the root node's offset past the end
 open(sys.argv[2], 'wb').write(b)" "$ellipsoid" "$work/bad.copc.laz"
 expect_error copc_node_outside "bad.copc.laz: byte 630580: node 0-0-0-0 .* lies outside the file" render --input "$work/bad.copc.laz" --display "$work/small.json"
+# view of a COPC file: the first pose's nodes, read by the window's loader (source/copc_loader.h)
+# as render reads them: the EIA after 3 frames is render's, pixel for pixel; a budget that holds
+# not even the root node is --copc-budget's one line, and no window is shown.
+xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --input "$ellipsoid" --display "$work/small.json" --lod-tolerance 0.5 --method mvr \
+  --frames 3 --screenshot "$work/view_copc.png" >/dev/null 2>"$work/stderr"
+exits_0 "view ellipsoid.copc.laz --frames 3 --screenshot"
+"$px" render --input "$ellipsoid" --display "$work/small.json" --lod-tolerance 0.5 --method mvr --out "$work/view_copc_render" --quiet 2>"$work/stderr"
+exits_0 "render ellipsoid.copc.laz to compare with view"
+check "view's screenshot of a COPC file is render's EIA" cmp -s "$work/view_copc.png" "$work/view_copc_render/eia.png"
+xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --input "$ellipsoid" --display "$work/small.json" --copc-budget 1 --frames 1 \
+  --screenshot "$work/view_copc_none.png" >/dev/null 2>"$work/stderr"
+exits_1 "view --copc-budget 1"
+check "view --copc-budget too small: one line naming it (got: $(cat "$work/stderr"))" sh -c "test \$(wc -l <'$work/stderr') -eq 1 && grep -q -- '--copc-budget: .*holds not even the root node.s 66272 points' '$work/stderr'"
+check "view --copc-budget too small writes no screenshot" test ! -e "$work/view_copc_none.png"
 
 echo "cli: $pass passed, $failures failed"
 [ "$failures" -eq 0 ]

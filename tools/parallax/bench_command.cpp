@@ -24,7 +24,7 @@ struct BenchArgs {
   std::string display = "paper", save_eia;
   JsonOut json;
   int frames = 30, warmup = 3;
-  double turn_deg = 0.2, copc_budget_mb = kDefaultCopcBudgetMb;
+  double turn_deg = 0.2, copc_budget_mb = kDefaultCopcBudgetMb, nearer_m = 0;
   bool still = false, quiet = false, turn_given = false, turn_camera = false;
   std::vector<int> threads;  // empty: the machine's
 };
@@ -34,6 +34,7 @@ int run_bench(const BenchArgs& args) {
   const Method method = args.render.method;
   if (args.still && args.turn_given) return fail("--turn turns a still file; --still keeps it still: not both");
   if (args.still && args.turn_camera) return fail("--turn-camera turns the camera; --still keeps it still: not both");
+  if (args.nearer_m != 0 && !args.turn_camera) return fail("--camera-nearer moves the camera: with --turn-camera (--turn 0 for none)");
   // The backend before the input is read (it needs only the method and the supersample).
   const BackendFactory backends = backend_factory(args.render.backend, d);
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameBackend> first_backend, backends(frame_settings(args.render, false).render));
@@ -58,17 +59,19 @@ int run_bench(const BenchArgs& args) {
   FramePlacer placer(*source, d, fs.placer);
   drop_chunks_outside(*source, args.input.connect, d, fs);
   const std::string motion = source->animated() ? "animated scene"
-                             : camera           ? "the camera turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
+                             : camera           ? "the camera turned " + std::to_string(args.turn_deg) + " deg about the vertical axis" +
+                                                (args.nearer_m != 0 ? " and " + std::to_string(args.nearer_m) + " m nearer" : "") + " per frame"
                              : !args.still      ? "turned " + std::to_string(args.turn_deg) + " deg about the vertical axis per frame"
                                                 : "still";
   // The camera's pose at frame f: the points turned by f x turn_deg about the display's
   // vertical axis, as --turn turns them (FramePlacer), applied as the camera's motion.
   std::function<PointPose(int)> pose;
   if (camera)
-    pose = [deg = args.turn_deg](int f) {
+    pose = [deg = args.turn_deg, nearer = args.nearer_m](int f) {
       const double a = deg * double(f) * M_PI / 180.0, c = std::cos(a), s = std::sin(a);
       PointPose p;
       p.r = {c, 0, s, 0, 1, 0, -s, 0, c};
+      p.t = {0, 0, nearer * double(f)};  // --camera-nearer: the scene towards the viewer
       return p;
     };
   if (!args.quiet)
@@ -150,7 +153,11 @@ int run_bench(const BenchArgs& args) {
     };
     j["copc_over_run"] = {{"first", stats(*b.copc_first)}, {"last", stats(*b.copc_last)}, {"sets_swapped_in", b.copc_swaps},
                           {"nodes_max", b.copc_nodes_max}, {"points_max", b.copc_points_max},
-                          {"budget_mb", args.copc_budget_mb}};
+                          {"budget_mb", args.copc_budget_mb},
+                          {"load_ms_median", b.copc_load_ms.empty() ? 0.0 : median(b.copc_load_ms)},
+                          {"load_ms_max", b.copc_load_ms.empty() ? 0.0 : percentile(b.copc_load_ms, 1.0)},
+                          {"swap_frames_timed", b.copc_swap_ms.size()},
+                          {"swap_frame_ms_median", b.copc_swap_ms.empty() ? 0.0 : median(b.copc_swap_ms)}};
   }
   j["machine"] = {{"cpu", cpu_model()}, {"cores", std::thread::hardware_concurrency()}};
   if (const Status s = write_json(args.json, j); !s.ok()) return fail(s.message());
@@ -160,9 +167,11 @@ int run_bench(const BenchArgs& args) {
                 j["fps"].get<double>(), b.floor.ms, j["frame_over_floor"].get<double>(), b.points, b.points_splatted, b.peak_rss_mb);
     if (b.copc_first)
       std::printf("COPC: %zu nodes, %zu points at the first frame; %zu nodes, %zu points at the last (of %zu nodes, %zu points); "
-                  "%zu sets swapped in, at most %zu nodes, %zu points\n",
+                  "%zu sets swapped in (the loader's time %.1f ms median), at most %zu nodes, %zu points; "
+                  "the %zu timed frames that swapped one in: %.2f ms median\n",
                   b.copc_first->nodes_read, b.copc_first->points_read, b.copc_last->nodes_read, b.copc_last->points_read,
-                  b.copc_last->nodes, b.copc_last->points, b.copc_swaps, b.copc_nodes_max, b.copc_points_max);
+                  b.copc_last->nodes, b.copc_last->points, b.copc_swaps, b.copc_load_ms.empty() ? 0.0 : median(b.copc_load_ms),
+                  b.copc_nodes_max, b.copc_points_max, b.copc_swap_ms.size(), b.copc_swap_ms.empty() ? 0.0 : median(b.copc_swap_ms));
     std::printf("resident memory: %.0f MB after the first timed frame, %.0f MB after the last (%d frames)\n", b.rss.first, b.rss.last,
                 args.frames);
     if (on_device) {
@@ -202,6 +211,10 @@ Run add_bench(CLI::App& app) {
                 "A still file's turn (--turn) moves the camera, not the points: the cloud and its level of detail stay as built "
                 "once, each frame seen under a new pose");
   add_copc_budget_option(cmd, args->copc_budget_mb);
+  cmd->add_option("--camera-nearer", args->nearer_m,
+                  "With --turn-camera: the scene also comes this many metres nearer the viewer a frame (a zoom, as the window's "
+                  "scroll; a COPC file loads finer nodes as it comes)")
+      ->check(CLI::Range(-1.0, 1.0))->capture_default_str();
   cmd->add_flag("--still", args->still, "A still file stays still: frames after the first re-splat nothing (the shortcut timed)");
   cmd->add_option("--threads", args->threads,
                   "Thread counts, comma-separated: the bench runs once for each, in this order (default: the machine's)")
