@@ -180,6 +180,13 @@ for key in '"panel_px"' '"lens_px"' '"views"' '"fov_deg"' '"viewing_distance_m"'
 done
 check "eia.png is 240x135" test "$(od -An -tu1 -j16 -N8 "$out/eia.png" | tr -s ' ')" = " 0 0 0 240 0 0 0 135"
 check "view_0_0.png is 48x27" test "$(od -An -tu1 -j16 -N8 "$out/view_0_0.png" | tr -s ' ')" = " 0 0 0 48 0 0 0 27"
+# The default method is prr on every command that renders, on either backend.
+"$px" render --display "$work/small.json" --scene-points 5000 --out "$work/default_method" --quiet 2>"$work/stderr"
+exits_0 "render with the default method"
+check "render's default method is prr" python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['method'] != 'prr')" "$work/default_method/report.json"
+"$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 1 --warmup 0 --quiet --json "$work/default_method_gl.json" 2>"$work/stderr"
+exits_0 "bench --backend gl with the default method"
+check "bench --backend gl's default method is prr" python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['method'] != 'prr')" "$work/default_method_gl.json"
 
 # Warped methods over frames, a sequence of files, and the evaluation.
 out="$work/frames"
@@ -546,7 +553,7 @@ for m in mvr mdibr prr; do
   exits_0 "render --backend gl --frames 3 to compare with view ($m)"
   check "view --backend gl's screenshot is render --backend gl's EIA ($m)" cmp -s "$work/view_gl_$m.png" "$work/view_gl_render_$m/eia.png"
 done
-xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --backend gl --display "$work/small.json" --scene-points 20000 --frames 1 --mode references \
+xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --backend gl --display "$work/small.json" --scene-points 20000 --method mdibr --frames 1 --mode references \
   --screenshot "$work/view_gl_refs.png" >/dev/null 2>"$work/stderr"
 exits_0 "view --backend gl --mode references"
 check "view --backend gl --mode references says the references stay on the GPU" grep -q "keeps the references on the GPU: the EIA is shown" "$work/stderr"
@@ -942,8 +949,8 @@ check "render --backend gl --quality fast: report.json says fast, its holes the 
 check "--quality fast and high differ on the GL backend" bash -c '! cmp -s "$1" "$2"' _ "$work/gl_fast/eia.png" "$work/gl_mdibr/eia.png"
 "$px" compare "$work/gl_fast_cpu/eia.png" "$work/gl_fast/eia.png" --display "$work/small.json" --min-ssim 0.999 >"$work/stdout" 2>"$work/stderr"
 exits_0 "compare: the GL backend's fast EIA against the CPU's, every view within 0.999"
-"$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_mdibr_bench.json" 2>"$work/stderr"
-exits_0 "bench --backend gl with its default method (mdibr)"
+"$px" bench --backend gl --method mdibr --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_mdibr_bench.json" 2>"$work/stderr"
+exits_0 "bench --backend gl --method mdibr"
 check "bench --backend gl, mdibr: JSON names the backend, the warping stages timed on the GPU's clock" \
   python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and j['backend']['stage_clock']=='gl_timestamp' and j['fps'] > 0 and 0 < j['device_ms_median'] <= j['frame_ms_median'] and j['device_fps'] > 0 and all(s.get(k, 0) > 0 for k in ('references','warp_horizontal','warp_vertical','fill_holes','resolve'))))" "$work/gl_mdibr_bench.json"
 "$px" eval --backend gl --methods mdibr-fast --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_fast" --quiet 2>"$work/stderr"
@@ -1106,12 +1113,12 @@ one_line "bench --still with --turn-camera" "--turn-camera turns the camera; --s
 one_line "bench --turn-camera on the animated default scene" "--turn-camera: .* has frames of its own"
 # The camera turning about a still file on the GL backend: the host's part of the frame from its
 # own stages, the levels prepared on the GPU, and the pictures the CPU backend's.
-"$px" bench --backend gl --display "$work/small.json" --input "$work/sheet.ply" --turn-camera --quality high --frames 3 --warmup 1 --quiet \
+"$px" bench --backend gl --method mdibr --display "$work/small.json" --input "$work/sheet.ply" --turn-camera --quality high --frames 3 --warmup 1 --quiet \
   --json "$work/gl_camera_bench.json" --save-eia "$work/gl_camera.png" 2>"$work/stderr"
 exits_0 "bench --backend gl --turn-camera"
 check "bench --backend gl --turn-camera: host_ms_median the host's stages, prepare_levels on the GPU's clock, the camera turned" \
   python3 -c "import json,sys; j=json.load(open(sys.argv[1])); h=j['stages_host']; d=j['stages_device']; sys.exit(not (j['host_ms_median'] > 0 and j['host_ms_median'] + j['device_ms_median'] <= 1.05 * j['frame_ms_median'] and {'pose','select','upload','tables'} <= set(h) and {'prepare_levels','references','warp_vertical'} <= set(d) and 'camera turned' in j['motion']))" "$work/gl_camera_bench.json"
-"$px" bench --display "$work/small.json" --input "$work/sheet.ply" --turn-camera --quality high --frames 3 --warmup 1 --quiet --save-eia "$work/cpu_camera.png" 2>"$work/stderr"
+"$px" bench --method mdibr --display "$work/small.json" --input "$work/sheet.ply" --turn-camera --quality high --frames 3 --warmup 1 --quiet --save-eia "$work/cpu_camera.png" 2>"$work/stderr"
 exits_0 "bench --turn-camera (the CPU backend)"
 check "bench --turn-camera: the GL backend's last EIA is the CPU's" cmp -s "$work/cpu_camera.png" "$work/gl_camera.png"
 "$px" serve --lod-tolerance 0.5 --frames 1 --quiet 2>"$work/stderr"

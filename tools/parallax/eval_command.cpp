@@ -15,7 +15,7 @@ namespace {
 struct EvalArgs {
   InputArgs input;
   RenderOptions render;  // the methods' (the ground truth: MVR at --truth-supersample, every point)
-  std::string display = "paper", view_size, views_sample = "all", methods = "mdibr,mdibr-high,mdibr-noholes,dibr";
+  std::string display = "paper", view_size, views_sample = "all", methods = "prr,mdibr,mdibr-high,mdibr-noholes,dibr";
   std::string out = "out/eval", sweep = "1,2,3,4", lod_sweep;
   std::vector<std::string> save_views;
   int truth_supersample = 4;

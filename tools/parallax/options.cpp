@@ -159,7 +159,8 @@ void add_render_options(CLI::App* cmd, RenderOptions& o, unsigned groups) {
     add_enum_option(cmd, "--method", o.method, names,
                     "mvr (every view splatted), mdibr (4 references + warping + hole filling), mdibr-noholes, dibr (1 "
                     "reference), mdibr-paper (floor shifts, no joining), prr (point retracing: the points binned into the display's "
-                    "voxels, each voxel's EIA pixels from a table made once per display)");
+                    "voxels, each voxel's EIA pixels from a table made once per display; the default: faster than mdibr and "
+                    "closer to mvr on every scan scored, docs/performance.md)");
   }
   if (groups & kBackendOption)
     add_enum_option<Backend>(cmd, "--backend", o.backend, {{"cpu", Backend::Cpu}, {"gl", Backend::Gl}},

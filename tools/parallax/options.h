@@ -111,7 +111,9 @@ enum class LodBuilderChoice { Auto, Octree, Sort, Hash };
 // way. A command offers the groups that apply to it (RenderOptionGroup); one it does not
 // offer is refused by the parser in one line.
 struct RenderOptions {
-  Method method = Method::Mdibr;               // --method
+  // --method. prr: faster than mdibr at fast quality and closer to the ground truth on every scan
+  // scored, on both backends alike (docs/performance.md, "Point retracing").
+  Method method = Method::Prr;
   Backend backend = Backend::Cpu;              // --backend
   QualityChoice quality = QualityChoice::Auto;  // --quality
   int supersample = 4;                         // --supersample / --ref-scale
