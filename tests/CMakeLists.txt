@@ -26,9 +26,10 @@ px_test(splat_test splat/splat_test.cpp)
 set(PX_TEST_LIBS px_render px_scene px_io px_eval TBB::tbb)
 px_test(render_test render/mvr_test.cpp render/mdibr_test.cpp render/dragon_test.cpp render/frame_renderer_test.cpp
         render/prr_test.cpp)
-# Its own program: it replaces operator new to count allocations (malloc inside, free in
-# its operator delete, which GCC's -Wmismatched-new-delete misreads once inlined).
-px_test(stream_test render/stream_test.cpp)
+# Its own program: it replaces operator new to count allocations (support/counting_new.cpp:
+# malloc inside, free in its operator delete, which GCC's -Wmismatched-new-delete misreads
+# once inlined).
+px_test(stream_test render/stream_test.cpp support/counting_new.cpp)
 target_compile_options(stream_test PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
 set(PX_TEST_LIBS px_source px_io px_lod)
 px_test(source_test source/frame_source_test.cpp source/accumulator_test.cpp source/large_scan_test.cpp source/copc_view_test.cpp
@@ -128,7 +129,7 @@ set(PX_TEST_LIBS px_stream px_source px_io)
 px_test(pre_encoded_test stream/pre_encoded_test.cpp)
 # Its own program: it replaces operator new to count allocations (as stream_test above).
 set(PX_TEST_LIBS px_stream)
-px_test(stream_alloc_test stream/alloc_test.cpp)
+px_test(stream_alloc_test stream/alloc_test.cpp support/counting_new.cpp)
 target_compile_options(stream_alloc_test PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
 # A wall's panels on one stream, each dropping the chunks outside its tile, through the renderer.
 set(PX_TEST_LIBS px_stream px_source px_render px_lod px_eval)

@@ -26,17 +26,13 @@
 #include "render/frame_renderer.h"
 #include "render/prr.h"
 #include "scene/scene.h"
+#include "gl_fixture.h"
 #include "support/fixtures.h"
 
 namespace px {
 namespace {
 
-// One context for the whole program (GlContext: one per process).
-std::shared_ptr<GlContext> context() {
-  static StatusOr<std::shared_ptr<GlContext>> ctx = GlContext::create();
-  if (!ctx.ok()) ADD_FAILURE() << ctx.status().message();
-  return ctx.ok() ? ctx.value() : nullptr;
-}
+using test::context;  // the program's one context (gl_fixture.h)
 
 TEST(GlContext, Headless45WithItsRendererAndAtomics) {
   const auto ctx = context();

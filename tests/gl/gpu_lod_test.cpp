@@ -22,16 +22,13 @@
 #include "render/frame_renderer.h"
 #include "scene/color.h"
 #include "scene/scene.h"
+#include "gl_fixture.h"
 #include "support/fixtures.h"
 
 namespace px {
 namespace {
 
-std::shared_ptr<GlContext> context() {
-  static StatusOr<std::shared_ptr<GlContext>> ctx = GlContext::create();
-  if (!ctx.ok()) ADD_FAILURE() << ctx.status().message();
-  return ctx.ok() ? ctx.value() : nullptr;
-}
+using test::context;  // the program's one context (gl_fixture.h)
 
 bool ieee_doubles() { return context()->info().renderer.find("llvmpipe") != std::string::npos; }
 

@@ -1,9 +1,6 @@
 // A stream of frames as render, bench and a window run it, through the frame renderer:
 // views written straight under their lenses give the EIA that interleaving the stored views
 // gives, and once the renderer has its memory, frames of a still cloud allocate nothing.
-#include <atomic>
-#include <cstdlib>
-#include <new>
 #include <string>
 #include <utility>
 
@@ -15,35 +12,8 @@
 #include "lod/lod_view.h"
 #include "render/frame_renderer.h"
 #include "scene/scene.h"
+#include "support/counting_new.h"
 #include "support/fixtures.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-
-void* counted(std::size_t n, std::size_t align) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  void* p = align > alignof(std::max_align_t) ? std::aligned_alloc(align, (n + align - 1) / align * align) : std::malloc(n ? n : 1);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-// Every C++ allocation in this test program is counted, aligned ones too (TBB's and
-// over-aligned types' go through the align_val_t forms). (GCC, inlining these into the
-// sanitized build's callers, takes the free() of memory from this operator new for a
-// mismatch: tests/CMakeLists.txt turns that warning off for this program.)
-void* operator new(std::size_t n) { return counted(n, 0); }
-void* operator new[](std::size_t n) { return counted(n, 0); }
-void* operator new(std::size_t n, std::align_val_t a) { return counted(n, std::size_t(a)); }
-void* operator new[](std::size_t n, std::align_val_t a) { return counted(n, std::size_t(a)); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
 
 namespace px {
 namespace {
@@ -91,20 +61,23 @@ TEST(FrameStream, SteadyFramesOfAStillCloudAllocateNothing) {
       // Each thread's scratch and both previous-frame buffers get their memory in the first
       // frames (TBB may run a frame's blocks on one thread, so a few).
       for (int i = 0; i < 4; ++i) r.render(scene.cloud, i == 0);
-      const long before = g_allocations.load();
+      const long before = test::allocations();
       for (int i = 0; i < 3; ++i) r.render(scene.cloud, false);
-      EXPECT_EQ(g_allocations.load() - before, 0) << method_name(m) << " " << quality_name(quality) << (lod ? " with the level of detail" : "");
+      EXPECT_EQ(test::allocations() - before, 0) << method_name(m) << " " << quality_name(quality) << (lod ? " with the level of detail" : "");
     }
   // The counter sees allocations, plain and aligned (the checks above can fail).
-  const long before = g_allocations.load();
+  const long before = test::allocations();
   FrameRenderer fresh(scene.d, settings(Method::Mdibr, false));
   fresh.render(scene.cloud);
-  EXPECT_GT(g_allocations.load() - before, 0);
-  const long aligned = g_allocations.load();
-  delete new std::max_align_t[2];
+  EXPECT_GT(test::allocations() - before, 0);
+  const long aligned = test::allocations();
+  // (through volatile pointers: a new-expression whose result is only deleted may be elided)
+  std::max_align_t* volatile plain = new std::max_align_t[2];
+  delete[] plain;
   struct alignas(64) Line { char c[64]; };
-  delete new Line;
-  EXPECT_EQ(g_allocations.load() - aligned, 2);
+  Line* volatile line = new Line;
+  delete line;
+  EXPECT_EQ(test::allocations() - aligned, 2);
 }
 
 TEST(FrameStream, PerFrameLevelsOfDetailAllocateNothingOnceWarm) {
@@ -125,13 +98,13 @@ TEST(FrameStream, PerFrameLevelsOfDetailAllocateNothingOnceWarm) {
     builder.build(a, o);
     builder.build(b, o);
   }
-  const long before = g_allocations.load();
+  const long before = test::allocations();
   std::size_t points = 0;
   for (int i = 0; i < 2; ++i) {
     points += builder.build(a, o).levels.front().size();
     points += builder.build(b, o).levels.front().size();
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test::allocations() - before, 0);
   EXPECT_GT(points, 0u);
 }
 

@@ -2,42 +2,13 @@
 // chunks and encoding them with the zstd codec, each chunk's message handed to the sink as
 // it is made, allocates nothing (frame_codec.h). (The socket is not in this: libzmq copies
 // each message it is given into a buffer of its own.)
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 #include <random>
 
 #include <gtest/gtest.h>
 
 #include "stream/frame_codec.h"
-
-namespace {
-std::atomic<long> g_allocations{0};
-
-void* counted(std::size_t n, std::size_t align) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  void* p = align > alignof(std::max_align_t) ? std::aligned_alloc(align, (n + align - 1) / align * align) : std::malloc(n ? n : 1);
-  if (!p) throw std::bad_alloc();
-  return p;
-}
-}  // namespace
-
-// Every C++ allocation in this test program is counted, aligned ones too (as
-// tests/render/stream_test.cpp counts them; tests/CMakeLists.txt turns GCC's
-// -Wmismatched-new-delete off for this program).
-void* operator new(std::size_t n) { return counted(n, 0); }
-void* operator new[](std::size_t n) { return counted(n, 0); }
-void* operator new(std::size_t n, std::align_val_t a) { return counted(n, std::size_t(a)); }
-void* operator new[](std::size_t n, std::align_val_t a) { return counted(n, std::size_t(a)); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+#include "support/counting_new.h"
 
 namespace px {
 namespace {
@@ -74,17 +45,17 @@ TEST(StreamAllocations, SteadyFramesAreSplitAndEncodedWithoutAllocating) {
     split_frame(f % 2 ? b : a, e.chunk_points, chunks);
     ASSERT_TRUE(encode_chunks(chunks, f, e, sink).ok());
   }
-  const long before = g_allocations.load();
+  const long before = test::allocations();
   for (std::uint64_t f = 6; f < 10; ++f) {
     split_frame(f % 2 ? b : a, e.chunk_points, chunks);
     ASSERT_TRUE(encode_chunks(chunks, f, e, sink).ok());
   }
-  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(test::allocations() - before, 0);
   EXPECT_GT(bytes, 0u);
   // The counter sees them: the frame as a vector of messages allocates.
-  const long counted_before = g_allocations.load();
+  const long counted_before = test::allocations();
   ASSERT_TRUE(encode_chunks(split_frame(a, e.chunk_points), 10, e).ok());
-  EXPECT_GT(g_allocations.load() - counted_before, 0);
+  EXPECT_GT(test::allocations() - counted_before, 0);
 }
 
 }  // namespace
