@@ -80,6 +80,7 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
       const FrameReport& r = renderer.render(*frame.cloud, frame.changed, &frame.stages, pose ? pose(f) : PointPose{});
       b.points = r.points;
       b.points_splatted = r.points_splatted;
+      b.prr = r.prr;
       stages = &r.stages;
     }
     if (const std::optional<CopcReadStats> c = frames.source().copc_read()) {

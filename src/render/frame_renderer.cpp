@@ -53,6 +53,7 @@ struct FrameRenderer::Impl {
     report.points = cloud.size();
     report.lod = points->lod();
     report.holes.reset();
+    report.prr.reset();
   }
 };
 
@@ -91,6 +92,7 @@ const FrameReport& FrameRenderer::render(const Lod& lod, std::size_t input_point
   m.report.points = input_points;
   m.report.lod = &lod;
   m.report.holes.reset();
+  m.report.prr.reset();
   return render_started(t0);
 }
 
@@ -144,7 +146,8 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
   };
   // (sinks by reference: a std::function holding the lambda itself would allocate every frame)
   if (s.method == Method::Prr) {
-    m.report.points_splatted = render_prr_eia(m.points->points(), d, s, {}, m.eia, m.report.stages, m.prr).points;
+    m.report.prr = render_prr_eia(m.points->points(), d, s, {}, m.eia, m.report.stages, m.prr);
+    m.report.points_splatted = m.report.prr->points;
     if (m.keep_views)
       for (const ViewId v : m.all_views) extract_view(d, m.eia, v, m.views.view(v));
   } else if (!warps(s.method)) {
@@ -189,7 +192,8 @@ const FrameReport& FrameRenderer::render_views(const PointCloud& cloud, std::spa
       m.report.points_splatted = st.points_splatted;
     }
   } else if (m.settings.method == Method::Prr) {
-    m.report.points_splatted = render_prr_views(points, m.d, m.settings, {}, views, sink, m.report.stages, m.prr).points;
+    m.report.prr = render_prr_views(points, m.d, m.settings, {}, views, sink, m.report.stages, m.prr);
+    m.report.points_splatted = m.report.prr->points;
   } else if (!plan) {
     m.report.points_splatted = m.report.stages.time(
         "splat", [&] { return render_mvr_views(points, m.d, m.settings, views, sink, &m.mvr, m.progress); });

@@ -42,6 +42,7 @@ struct FrameReport {
   // (when it is built), "voxels", "retrace" (PRR).
   StageTimer stages;
   std::optional<HoleStats> holes;  // the warping methods'
+  std::optional<PrrStats> prr;     // PRR's on the CPU: the voxels it binned and the runs it retraced
   const Lod* lod = nullptr;        // the level of detail splatted (null: every point); until the next frame
   double ms = 0;                   // the renderer's own wall time, without the caller's stages
 };

@@ -268,6 +268,7 @@ struct PrrWorkspace::Impl {
     PrrStats st;
     st.points = bin(points, options, timer);
     st.voxels = voxels.size();
+    st.runs = runs.size();
     return st;
   }
 

@@ -118,6 +118,11 @@ class PrrWorkspace {
 struct PrrStats {
   std::size_t points = 0;  // binned (the views' frustum; culled points excluded)
   std::size_t voxels = 0;  // occupied
+  // The retrace's work: each view visits every run (a stretch of one voxel row in one depth
+  // slab, lit by one shift), so a frame costs about runs x views, plus a pass over every
+  // subsample. Runs grow with the scan's footprint on the display and with how often its
+  // surface crosses depth slabs, not with its point count (docs/performance.md).
+  std::size_t runs = 0;
 };
 
 // Renders the EIA of d (panel_px_x x panel_px_y; the pixels under no whole lens are left as

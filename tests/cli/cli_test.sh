@@ -184,6 +184,8 @@ check "view_0_0.png is 48x27" test "$(od -An -tu1 -j16 -N8 "$out/view_0_0.png" |
 "$px" render --display "$work/small.json" --scene-points 5000 --out "$work/default_method" --quiet 2>"$work/stderr"
 exits_0 "render with the default method"
 check "render's default method is prr" python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['method'] != 'prr')" "$work/default_method/report.json"
+check "render --method prr: report.json's frame counts the voxels and the runs retraced" \
+  python3 -c "import json,sys; p=json.load(open(sys.argv[1]))['frame_reports'][0]['prr']; sys.exit(not (0 < p['runs'] <= p['voxels']))" "$work/default_method/report.json"
 "$px" bench --backend gl --display "$work/small.json" --scene-points 5000 --frames 1 --warmup 0 --quiet --json "$work/default_method_gl.json" 2>"$work/stderr"
 exits_0 "bench --backend gl with the default method"
 check "bench --backend gl's default method is prr" python3 -c "import json,sys; sys.exit(json.load(open(sys.argv[1]))['method'] != 'prr')" "$work/default_method_gl.json"

@@ -112,6 +112,23 @@ TEST(Prr, PlaneAtAKnownDepthLightsThePixelsItsProjectionCovers) {
   EXPECT_GT(outside, 64u * 400);
 }
 
+// The retrace's work is counted in runs (PrrStats::runs: a stretch of one voxel row in one
+// depth slab): a plane at one depth is one run a voxel row, whatever its size; the same plane
+// tilted in depth crosses slabs along its rows, and each crossing starts a run.
+TEST(Prr, ARunIsAVoxelRowsStretchInOneSlab) {
+  const Display d = test::small_display(32, 18, 8, 8);
+  PointCloud flat = test::plane(-0.02, 0.015, -0.01, 0.012, 0.0, 280, 176, false);
+  PointCloud tilted = flat;
+  for (std::size_t i = 0; i < tilted.size(); ++i) tilted.z[i] = 0.03f * (tilted.x[i] + 0.0025f) / 0.0175f;  // -3 to +3 cm
+  FrameRenderer rf(d, prr_settings()), rt(d, prr_settings());
+  const PrrStats f = rf.render(flat).prr.value(), t = rt.render(tilted).prr.value();
+  ASSERT_GT(f.runs, 0u);
+  EXPECT_EQ(f.voxels % f.runs, 0u) << f.voxels << " voxels in " << f.runs << " runs: rows of one length, one run each";
+  EXPECT_GE(f.voxels / f.runs, 20u);  // a row spans the plane's 3.5 cm
+  EXPECT_GE(t.runs, 3 * f.runs) << "the tilted plane crosses slabs along its rows";
+  EXPECT_LE(t.runs, t.voxels);
+}
+
 TEST(Prr, TableIsBuiltOncePerDisplayAndDepthRange) {
   const Display d = test::small_display(32, 18, 8, 8);
   PointCloud near = test::plane(-0.02, 0.02, -0.01, 0.01, 0.01, 100, 60, true);

@@ -301,12 +301,16 @@ def scaling_table(d):
 
 def frontier(out, runs):
     import csv
-    fig, axes = plt.subplots(1, len(runs), figsize=(6.2 * len(runs), 4.6), squeeze=False)
-    for ax, run in zip(axes[0], runs):
+    cols = min(3, len(runs))
+    rows_n = (len(runs) + cols - 1) // cols
+    fig, axes = plt.subplots(rows_n, cols, figsize=(6.2 * cols, 4.6 * rows_n), squeeze=False)
+    for ax in axes.flat[len(runs):]:
+        ax.axis("off")
+    for ax, run in zip(axes.flat, runs):
         label, path = run.split("=", 1)
         rows = list(csv.DictReader(open(path)))
-        families = {"fast (the live default)": "mdibr", "high (the accurate setting)": "mdibr-high",
-                    "prr (point retracing)": "prr"}
+        families = {"mdibr fast (the default until 2026-12-25)": "mdibr", "mdibr high (the accurate setting)": "mdibr-high",
+                    "prr (point retracing: the default)": "prr"}
         for name, base in families.items():
             pts = sorted((int(r["ref_scale"]), float(r["frame_ms"]), float(r["ssim_mean"]))
                          for r in rows if r["method"] == base or r["method"].startswith(base + "@"))
@@ -326,7 +330,7 @@ def frontier(out, runs):
         ax.set_ylabel("mean SSIM, all views at 48 x 27")
         ax.set_title(label)
         ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=8, loc="lower right")
+        ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
     fig.savefig(out, dpi=110)
 

@@ -140,6 +140,7 @@ int run_bench(const BenchArgs& args) {
   j["stages_device"] = on_device ? device_st : nlohmann::json();
   j["points"] = b.points;
   j["points_splatted"] = b.points_splatted;
+  if (b.prr) j["prr"] = {{"voxels", b.prr->voxels}, {"runs", b.prr->runs}};  // the last rendered frame's
   j["peak_rss_mb"] = b.peak_rss_mb;
   j["peak_rss_mb_with_floor"] = b.peak_rss_mb_with_floor;
   j["rss_mb"] = {{"first", b.rss.first}, {"last", b.rss.last}, {"max", b.rss.max}, {"every", b.rss.every}, {"samples", b.rss.samples}};
