@@ -1,6 +1,5 @@
 #include "stream/serve.h"
 
-#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -9,13 +8,10 @@
 #include <condition_variable>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <mutex>
 #include <system_error>
 #include <thread>
-
-#include <tbb/task_arena.h>
 
 #include "io/cloud_io.h"
 #include "io/draco.h"
@@ -102,22 +98,7 @@ class Pipeline {
   // The slot of frame f, made; nullptr once stopped.
   MadeFrame* to_encode(std::size_t f) { return wait(f, true); }
   void made(std::size_t f) { set(f, true); }
-  void encoded(std::size_t f) {
-    set(f, false);
-    release(f);
-  }
-  // Frame f + 1 may be made once frame f's encode has come this far (or is done).
-  void release(std::size_t f) {
-    std::lock_guard lock(mutex_);
-    released_ = std::max(released_, f + 1);
-    changed_.notify_all();
-  }
-  // Waits until frame f may be made; false once stopped.
-  bool may_make(std::size_t f) {
-    std::unique_lock lock(mutex_);
-    while (!stopped_ && f > released_) changed_.wait_for(lock, kPoll);
-    return !stopped_;
-  }
+  void encoded(std::size_t f) { set(f, false); }
   void stop() {
     std::lock_guard lock(mutex_);
     stopped_ = true;
@@ -139,15 +120,8 @@ class Pipeline {
   std::condition_variable changed_;
   std::array<MadeFrame, 2> slots_;
   std::array<bool, 2> made_{false, false};
-  std::size_t released_ = 0;  // the last frame that may be made
   bool stopped_ = false;
 };
-
-// EXPERIMENT knobs (temporary)
-int knob(const char* name, int fallback) {
-  const char* v = std::getenv(name);
-  return v ? std::atoi(v) : fallback;
-}
 
 // The first stage: frame f made (placed), reduced to the display's level, split.
 void make_frame(FramePlacer& frames, std::size_t f, const ServeOptions& options, LodBuilder& builder, MadeFrame& out) {
@@ -184,22 +158,12 @@ void make_frame(FramePlacer& frames, std::size_t f, const ServeOptions& options,
 Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& options, const ServeCallback& progress,
              const std::atomic<bool>& stop) {
   Pipeline pipeline;
-  const int maker_nice = knob("PX_MAKER_NICE", 0), arena_kind = knob("PX_MAKER_ARENA", 0), gate = knob("PX_MAKER_GATE", 0);
   std::thread maker([&] {
-    if (maker_nice != 0) {
-      const int tid = int(::gettid());
-      const int now = ::getpriority(PRIO_PROCESS, id_t(tid));
-      ::setpriority(PRIO_PROCESS, id_t(tid), std::min(19, now + maker_nice));
-    }
-    tbb::task_arena arena(arena_kind == 1 ? 1 : tbb::task_arena::automatic, 1,
-                          arena_kind == 2 ? tbb::task_arena::priority::low : tbb::task_arena::priority::normal);
     LodBuilder builder;  // keeps its memory from frame to frame
     for (std::size_t f = 0; options.frames == 0 || f < options.frames; ++f) {
       MadeFrame* slot = pipeline.to_make(f);
       if (!slot) return;
-      if (gate > 0 && !pipeline.may_make(f)) return;
-      if (arena_kind != 0) arena.execute([&] { make_frame(frames, f, options, builder, *slot); });
-      else make_frame(frames, f, options, builder, *slot);
+      make_frame(frames, f, options, builder, *slot);
       pipeline.made(f);
       if (!slot->status.ok()) return;
     }
@@ -217,13 +181,9 @@ Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& o
       const MessageSink& sink;
       ServeProgress& p;
       std::size_t header_bytes;
-      Pipeline& pipeline;
-      std::size_t f, gate_at;
-    } sending{sink, p, v1 ? kFrameHeaderBytes : kChunkHeaderBytes, pipeline, f,
-              gate > 0 ? std::max<std::size_t>(1, ((v1 ? 1 : made->chunks.size()) * std::size_t(gate) + 99) / 100) : 0};
+    } sending{sink, p, v1 ? kFrameHeaderBytes : kChunkHeaderBytes};
     const auto send = [s = &sending](std::span<const char> m) -> Status {
       PX_RETURN_IF_ERROR(s->sink(m));
-      if (s->p.chunks + 1 == s->gate_at) s->pipeline.release(s->f);
       s->p.message_bytes += m.size();
       s->p.payload_bytes += m.size() - s->header_bytes;
       ++s->p.chunks;
