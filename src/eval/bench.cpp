@@ -77,7 +77,10 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
     const PlacedFrame& frame = *got.value();
     const StageTimer* stages = &frame.stages;
     if (frame.changed || f == 0 || pose) {
-      const FrameReport& r = renderer.render(*frame.cloud, frame.changed, &frame.stages, pose ? pose(f) : PointPose{});
+      const PointPose p = pose ? pose(f) : PointPose{};
+      // Points made ready off this thread (PlacerSettings::lod) come with their level of detail.
+      const FrameReport& r = frame.lod ? renderer.render(*frame.lod, frame.cloud->size(), &frame.stages, p)
+                                       : renderer.render(*frame.cloud, frame.changed, &frame.stages, p);
       b.points = r.points;
       b.points_splatted = r.points_splatted;
       stages = &r.stages;

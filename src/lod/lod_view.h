@@ -65,6 +65,12 @@ bool needs_point_radii(const PointCloud& cloud, const Display& d, double toleran
 float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px);
 float finest_useful_cell(double z_max, const Display& d, double tolerance_px);  // from the nearest point's z
 
+// How a frame's level of detail is built from its display-space cloud by these options
+// (FramePoints' rule): the whole hierarchy for a still cloud with radii; only the levels the
+// display shows for frames that change, the hash builder, or a cloud without radii.
+LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodPolicy& lod);
+// (FramePoints builds by it, and a source that makes its points ready off the frame's thread.)
+
 class LodViewPoints final : public ViewPoints {
  public:
   // lod must outlive this. Levels are prepared for splatting (prepare_splat_points) the

@@ -19,11 +19,6 @@ namespace px {
 // A level of detail built on a backend's device (FrameBackend::build_lod_on_device), or null.
 using DeviceLodBuild = std::function<const Lod*(const PointCloud&, const LodBuildOptions&)>;
 
-// How a frame's level of detail is built from its display-space cloud by these options
-// (FramePoints' rule): the whole hierarchy for a still cloud with radii; only the levels the
-// display shows for frames that change, the hash builder, or a cloud without radii.
-LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodPolicy& lod);
-
 class FramePoints {
  public:
   // cloud: display-space, with colour, and radius unless the level of detail is enabled

@@ -77,7 +77,8 @@ const FrameReport& FrameRenderer::render(const PointCloud& cloud, bool changed, 
   return render_started(t0);
 }
 
-const FrameReport& FrameRenderer::render(const Lod& lod, std::size_t input_points, const StageTimer* source_stages) {
+const FrameReport& FrameRenderer::render(const Lod& lod, std::size_t input_points, const StageTimer* source_stages,
+                                         const PointPose& pose) {
   Impl& m = *impl_;
   PX_ASSERT(m.settings.lod.enabled);
   const auto t0 = std::chrono::steady_clock::now();
@@ -88,6 +89,7 @@ const FrameReport& FrameRenderer::render(const Lod& lod, std::size_t input_point
     m.points = std::make_unique<FramePoints>(lod, m.d, m.settings.supersample, m.settings.lod);
     ++m.points_version;
   }
+  if (!(m.points->pose() == pose)) m.points->set_pose(PointCloud{}, pose, m.report.stages);  // (the level of detail's, not the cloud's)
   m.report.points = input_points;
   m.report.lod = &lod;
   m.report.holes.reset();

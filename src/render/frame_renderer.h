@@ -69,7 +69,9 @@ class FrameRenderer {
   // The same from a level of detail built elsewhere (out of core, or read from a cache:
   // source/large_scan.h), which must outlive the renderer's use of it; input_points: the
   // points it was built from, for the report. The settings' level of detail must be enabled.
-  const FrameReport& render(const Lod& lod, std::size_t input_points, const StageTimer* source_stages = nullptr);
+  // pose: as above (a new pose prepares the levels again, the level of detail kept).
+  const FrameReport& render(const Lod& lod, std::size_t input_points, const StageTimer* source_stages = nullptr,
+                            const PointPose& pose = {});
 
   // Renders only `views` of one frame, each handed to sink from a worker thread as it is
   // finished, as a first frame: no EIA, and the stream's previous frame is neither used nor

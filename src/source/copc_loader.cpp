@@ -125,6 +125,11 @@ bool CopcLoader::wait_idle(double timeout_s) const {
   return done_.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return !busy_ && !pending_; });
 }
 
+void CopcLoader::set_finish(std::function<void(CopcSet&)> finish) {
+  std::lock_guard lock(mutex_);
+  finish_ = std::move(finish);
+}
+
 void CopcLoader::run() {
   std::unique_lock lock(mutex_);
   for (;;) {
@@ -222,11 +227,56 @@ Status CopcLoader::load(const PointPose& pose) {
   set->nodes_wanted = wanted.size();
   set->nodes_decoded = decoded;
   for (const auto& [k, c] : held_) set->held_points += c->size();
+  std::function<void(CopcSet&)> finish;
+  {
+    std::lock_guard lock(mutex_);
+    finish = finish_;
+  }
+  if (finish) finish(*set);  // (none yet for open's first set: the frame makes that one)
   set->load_ms = set->stats.load_ms = ms_since(t0);
   std::lock_guard lock(mutex_);
   set->serial = ++published_;
   newest_ = std::move(set);
   return ok_status();
+}
+
+CopcLiveSource::CopcLiveSource(std::unique_ptr<CopcLoader> loader, const ColorPolicy& policy)
+    : FrameSource(policy), loader_(std::move(loader)) {
+  loader_->set_finish([this](CopcSet& set) { make_ready(set); });
+}
+
+CopcLiveSource::~CopcLiveSource() { loader_.reset(); }
+
+void CopcLiveSource::prepare_ahead(const FrameRecipe& recipe) {
+  std::lock_guard lock(recipe_mutex_);
+  recipe_ = recipe;
+  ++recipe_serial_;
+}
+
+void CopcLiveSource::make_ready(CopcSet& set) {
+  std::optional<FrameRecipe> recipe;
+  std::size_t serial = 0;
+  {
+    std::lock_guard lock(recipe_mutex_);
+    recipe = recipe_;
+    serial = recipe_serial_;
+  }
+  if (!recipe) return;
+  StatusOr<ReadyFrame> made = make_ready_frame(set.cloud, *recipe);  // (an error: the frame meets it loading the set itself)
+  if (!made.ok()) return;
+  set.ready = std::make_shared<const ReadyFrame>(std::move(made).value());
+  set.ready_recipe = serial;
+}
+
+std::shared_ptr<const ReadyFrame> CopcLiveSource::take_ready() {
+  std::shared_ptr<const CopcSet> set = loader_->newest();
+  if (!set->ready || (loaded_ && set->serial == loaded_->serial)) return nullptr;
+  {
+    std::lock_guard lock(recipe_mutex_);
+    if (set->ready_recipe != recipe_serial_) return nullptr;  // made by a recipe since replaced
+  }
+  loaded_ = std::move(set);
+  return loaded_->ready;
 }
 
 StatusOr<PointCloud> CopcLiveSource::load(std::size_t f, StageTimer& timer) {

@@ -17,7 +17,8 @@
 //
 // The budget bounds the decoded points the loader holds: bytes, at the bytes a point of this
 // file costs decoded (its columns as CopcReader::read fills them, measured on the first
-// set). The set handed over is one more copy of them, the frame's until the next.
+// set). The set handed over is one more copy of them, the frame's until the next (and, made
+// ready by CopcLiveSource for the frame, one more: placed, with its level of detail).
 //
 // A node that cannot be read (its bytes outside the file, a chunk that does not decode, a
 // server that answers no more or whose file changed) stops that load: its error, one line
@@ -29,6 +30,7 @@
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -68,6 +70,10 @@ struct CopcSet {
   double load_ms = 0.0;          // the walk and the decoding of this set's new nodes
   std::size_t nodes_decoded = 0;  // of them, the nodes decoded for this set (the others were held)
   std::size_t held_points = 0;    // the points the loader held once they were decoded (at most the budget's)
+  // The set made ready for the frame on the loader's thread (CopcLoader::set_finish), by
+  // recipe number ready_recipe; null: none made (no recipe yet, or it failed).
+  std::shared_ptr<const ReadyFrame> ready;
+  std::size_t ready_recipe = 0;
 };
 
 class CopcLoader {
@@ -91,6 +97,10 @@ class CopcLoader {
   bool idle() const;
   // Waits, at most timeout_s, until idle(); whether it is.
   bool wait_idle(double timeout_s) const;
+  // Called on the loader's thread on each new set before it is published (the first, read by
+  // open, excepted): what the frame would do with it, done here (CopcLiveSource: the set made
+  // ready by the frame's recipe). The set's load_ms includes it.
+  void set_finish(std::function<void(CopcSet&)> finish);
 
   const std::string& path() const { return path_; }
   // The file's bounds (its header's), turned so that `up` is y: what the frames are placed by.
@@ -126,6 +136,7 @@ class CopcLoader {
   mutable std::mutex mutex_;
   mutable std::condition_variable wake_, done_;
   std::shared_ptr<const CopcSet> newest_;
+  std::function<void(CopcSet&)> finish_;
   std::optional<PointPose> pending_;  // requested, not yet taken by the thread
   bool busy_ = false, stop_ = false;
   Status error_ = ok_status();
@@ -134,10 +145,13 @@ class CopcLoader {
 
 // A still COPC file for a window (FrameSource::posed): each load is the loader's newest set,
 // coloured by the policy; placed by the file's bounds; updated() when the loader has a newer
-// set than the last load's; a load that failed is a notice (take_notice).
+// set than the last load's; a load that failed is a notice (take_notice). Once told a recipe
+// (prepare_ahead), each new set is made ready by it on the loader's thread (make_ready_frame:
+// placed, radii, level of detail), and take_ready hands it to the frame.
 class CopcLiveSource final : public FrameSource {
  public:
-  CopcLiveSource(std::unique_ptr<CopcLoader> loader, const ColorPolicy& policy) : FrameSource(policy), loader_(std::move(loader)) {}
+  CopcLiveSource(std::unique_ptr<CopcLoader> loader, const ColorPolicy& policy);
+  ~CopcLiveSource() override;  // the loader (its thread) first: it reads the recipe
   std::size_t frame_count() const override { return 0; }
   bool animated() const override { return false; }
   std::string describe() const override { return loader_->path(); }
@@ -148,14 +162,21 @@ class CopcLiveSource final : public FrameSource {
   }
   void posed(const PointPose& pose) override { loader_->request(pose); }
   bool updated() const override;
+  void prepare_ahead(const FrameRecipe& recipe) override;
+  std::shared_ptr<const ReadyFrame> take_ready() override;
   std::string take_notice() override;
   CopcLoader& loader() { return *loader_; }
   // The set the last load took (null before the first).
   const std::shared_ptr<const CopcSet>& loaded() const { return loaded_; }
 
  private:
+  void make_ready(CopcSet& set);  // the loader's thread
+
   std::unique_ptr<CopcLoader> loader_;
   std::shared_ptr<const CopcSet> loaded_;
+  std::mutex recipe_mutex_;
+  std::optional<FrameRecipe> recipe_;
+  std::size_t recipe_serial_ = 0;
 };
 
 // The bytes a cloud's columns hold.

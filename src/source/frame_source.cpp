@@ -136,6 +136,26 @@ float accumulation_cell(const PointCloud& frame, const Display& d) {
 
 }  // namespace
 
+StatusOr<ReadyFrame> make_ready_frame(PointCloud cloud, const FrameRecipe& recipe) {
+  ReadyFrame r;
+  StageTimer& timer = r.stages;
+  // As FrameSource::complete colours a load.
+  StatusOr<ColorUse> use = timer.time("attributes", [&] { return apply_color_policy(cloud, recipe.color); });
+  if (!use.ok()) return use.status();
+  release_lidar_columns(cloud);
+  // As FramePlacer places a still frame and gives it its radii.
+  timer.time("fit", [&] { apply_placement(cloud, recipe.placement); });
+  if (recipe.defer_radii_px && cloud.radius.size() != cloud.size())
+    timer.time("radii", [&] {
+      if (needs_point_radii(cloud, recipe.display, *recipe.defer_radii_px)) complete_attributes(cloud);
+    });
+  // As FramePoints builds a level of detail.
+  if (recipe.lod.enabled && cloud.size() > 0)
+    timer.time("lod", [&] { r.lod.emplace(build_lod(cloud, lod_build_options(cloud, recipe.display, recipe.lod))); });
+  r.cloud = std::move(cloud);
+  return r;
+}
+
 Status FrameSource::complete(PointCloud& cloud, const std::string& what, StageTimer& timer) {
   StatusOr<ColorUse> use = timer.time("attributes", [&] { return apply_color_policy(cloud, policy_); });
   if (!use.ok()) return Status::error(what + ": " + use.status().message());
@@ -190,6 +210,7 @@ FramePlacer::FramePlacer(FrameSource& source, const Display& d, FitMode fit, std
 FramePlacer::FramePlacer(FrameSource& source, const Display& d, const PlacerSettings& settings)
     : FramePlacer(source, d, settings.fit, settings.turn_deg) {
   if (settings.defer_radii_px) defer_radii(*settings.defer_radii_px);
+  if (settings.lod && settings.lod->enabled && !settings.turn_deg) lod_ = settings.lod;
   if (settings.show_tolerance_px && !settings.turn_deg) source.show_on(d, settings.fit, *settings.show_tolerance_px);
 }
 
@@ -201,6 +222,14 @@ void FramePlacer::defer_radii(double lod_tolerance_px) {
   source_.set_color_policy(p);
 }
 
+void FramePlacer::set_lod(const std::optional<LodPolicy>& lod) {
+  lod_ = lod && lod->enabled && !turn_deg_ ? lod : std::nullopt;
+  if (ready_) {
+    ready_.reset();
+    placed_ = false;
+  }
+}
+
 std::optional<AccumulatorStats> FramePlacer::accumulation_stats() const {
   if (!accumulator_) return std::nullopt;
   return accumulator_->stats();
@@ -208,9 +237,26 @@ std::optional<AccumulatorStats> FramePlacer::accumulation_stats() const {
 
 StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
   frame_.stages.clear();
+  frame_.lod = nullptr;
   StageTimer& timer = frame_.stages;
   const bool still = !source_.animated();
-  if (still && placed_ && source_.updated()) placed_ = false;  // newer points (FrameSource::posed): loaded and placed again
+  if (still && placed_ && source_.updated()) {  // newer points (FrameSource::posed)
+    if (std::shared_ptr<const ReadyFrame> ready = lod_ ? source_.take_ready() : nullptr) {
+      // Made ready on the source's thread (placed, radii, level of detail): swapped in.
+      timer.time("swap", [&] {
+        ready_.swap(ready);
+        still_ = PointCloud{};
+      });
+      ready.reset();  // (the set before: its points and level of detail freed here)
+      dropped_ = ready_->cloud.dropped;
+      frame_.cloud = &ready_->cloud;
+      frame_.lod = ready_->lod ? &*ready_->lod : nullptr;
+      frame_.changed = true;
+      return &frame_;
+    }
+    placed_ = false;  // loaded and placed again, here
+    ready_.reset();
+  }
   if (!placed_ || !still) {
     if (!still) source_.recycle(std::move(cloud_));  // the frame handed out last time is done with
     StatusOr<PointCloud> loaded = source_.load(f, timer);
@@ -233,6 +279,8 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
         file_origin_ = zero.value().origin;
       }
       placed_ = true;
+      // A source whose points follow the pose makes its next ones ready as this frame's are made.
+      if (still && lod_) source_.prepare_ahead(FrameRecipe{display_, placement_, source_.color_policy(), defer_tolerance_, *lod_});
     }
     dropped_ = cloud.dropped;
     timer.time("fit", [&] { apply_placement(cloud, placement_); });
@@ -257,7 +305,8 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
   } else {
     frame_.changed = false;
   }
-  frame_.cloud = still ? &still_ : &cloud_;
+  frame_.cloud = !still ? &cloud_ : ready_ ? &ready_->cloud : &still_;
+  frame_.lod = ready_ && ready_->lod ? &*ready_->lod : nullptr;
   if (still && turn_deg_) {
     timer.time("motion", [&] { turn(still_, *turn_deg_ * double(f), cloud_); });
     frame_.cloud = &cloud_;

@@ -16,6 +16,8 @@
 #include "core/stage_timer.h"
 #include "core/status.h"
 #include "display/display.h"
+#include "lod/lod.h"
+#include "lod/lod_view.h"
 #include "scene/color.h"
 #include "scene/scene.h"
 #include "source/accumulator.h"
@@ -23,6 +25,30 @@
 #include "splat/splat.h"
 
 namespace px {
+
+// How a still source's newer points are made ready for the frame off the frame's thread
+// (FrameSource::prepare_ahead): FramePlacer's work for them (coloured by `color`, placed by
+// `placement`, radii deferred at defer_radii_px as FramePlacer::defer_radii does) and
+// FrameRenderer's (their level of detail built by `lod`, lod_build_options' rule).
+struct FrameRecipe {
+  Display display;
+  Placement placement;
+  ColorPolicy color;
+  std::optional<double> defer_radii_px;
+  LodPolicy lod;
+};
+
+// A still source's points made ready by a FrameRecipe: what the frame swaps in.
+struct ReadyFrame {
+  PointCloud cloud;  // display space, coloured, radii as FramePlacer gives them
+  std::optional<Lod> lod;  // built from cloud (none: cloud is empty)
+  StageTimer stages;  // where they were made: load, attributes, fit, radii, lod
+};
+
+// The points of a ReadyFrame placed and given their radii and level of detail by `recipe`,
+// as FramePlacer and FrameRenderer make them from `cloud` (file coordinates, turned, not
+// coloured): the same points, radii and level of detail. Timed into the frame's stages.
+StatusOr<ReadyFrame> make_ready_frame(PointCloud cloud, const FrameRecipe& recipe);
 
 class FrameSource {
  public:
@@ -76,6 +102,12 @@ class FrameSource {
   // anew). Others ignore the pose and are never updated.
   virtual void posed(const PointPose& pose) { static_cast<void>(pose); }
   virtual bool updated() const { return false; }
+  // Such a source's newer points made ready on its own thread by `recipe` (make_ready_frame)
+  // from now on; take_ready hands the newest made so when it is newer than the last load's
+  // (that load then is it: copc_read, updated), else null (the frame loads them itself).
+  // Others make nothing.
+  virtual void prepare_ahead(const FrameRecipe& recipe) { static_cast<void>(recipe); }
+  virtual std::shared_ptr<const ReadyFrame> take_ready() { return nullptr; }
   // What the source has to tell since the last call (a load under a pose that failed, the
   // last good points kept); empty: nothing.
   virtual std::string take_notice() { return {}; }
@@ -121,6 +153,9 @@ inline constexpr std::size_t kMinScenePoints = 1000, kMaxScenePoints = 50000000;
 // One frame in display space, as FramePlacer delivers it.
 struct PlacedFrame {
   const PointCloud* cloud = nullptr;  // valid until the next call
+  // cloud's level of detail, built off the frame's thread by PlacerSettings::lod (a source's
+  // ReadyFrame), to render from (FrameRenderer::render(const Lod&, ...)); null: none built.
+  const Lod* lod = nullptr;
   bool changed = true;                // false: the same points as the previous frame
   StageTimer stages;                  // how it was made: scene|load, attributes, fit, motion
 };
@@ -133,6 +168,10 @@ struct PlacerSettings {
   std::optional<double> defer_radii_px;
   // A still source shown at this tolerance with no turn: FrameSource::show_on.
   std::optional<double> show_tolerance_px;
+  // The renderer's level of detail (set, enabled): a still source with no turn whose points
+  // follow the pose makes its newer points ready off the frame's thread by it
+  // (FrameSource::prepare_ahead), so the frame that takes them swaps them in (PlacedFrame::lod).
+  std::optional<LodPolicy> lod;
 };
 
 // A source's frames put into the display: the placement (--fit) is decided once per stream,
@@ -169,6 +208,9 @@ class FramePlacer {
   // needs_point_radii), timed as "radii"; otherwise the level of detail makes them from its
   // cells. The renderer's LodPolicy must be enabled. Call before the first frame.
   void defer_radii(double lod_tolerance_px);
+  // The renderer's level of detail from the next frame on (PlacerSettings::lod; none: the
+  // source makes nothing ready): points made ready by the last one are loaded again.
+  void set_lod(const std::optional<LodPolicy>& lod);
   // A still source whose frame is no longer needed as points (its level of detail is built
   // and holds no level 0): the placed cloud is freed; no frame may be asked for after this.
   void release_still() { still_ = PointCloud{}; }
@@ -185,6 +227,8 @@ class FramePlacer {
   std::array<double, 3> file_origin_{0, 0, 0};
   std::size_t dropped_ = 0;
   std::optional<double> defer_tolerance_;  // defer_radii's
+  std::optional<LodPolicy> lod_;           // PlacerSettings::lod
+  std::shared_ptr<const ReadyFrame> ready_;  // the still frame, when the source made it ready
   PointCloud still_;  // a still source, placed
   PointCloud cloud_;  // the frame handed out (a moving source's, or the turned still one)
   std::unique_ptr<VoxelAccumulator> accumulator_;

@@ -24,6 +24,9 @@ LiveRenderer::LiveRenderer(FrameSource& source, const Display& d, const PlacerSe
                            std::size_t max_frames, BackendFactory backend, bool host_eia)
     : source_(source), display_(d), placer_(placer), max_frames_(max_frames), backend_(std::move(backend)), settings_(settings),
       color_mode_(source.color_policy().mode), host_eia_(host_eia) {
+  // A source whose points follow the pose makes them ready for this level of detail on its own
+  // thread (FramePlacer: PlacerSettings::lod); the frame that takes them swaps them in.
+  if (settings.lod.enabled) placer_.lod = settings.lod;
   thread_ = std::thread([this] { run(); });
 }
 
@@ -114,6 +117,8 @@ void LiveRenderer::run() {
     }
     if (!renderer || settings_serial != used_settings) {  // (the source's colours reloaded too)
       renderer.reset();  // (its device buffers go before the next backend's are made)
+      placer_.lod = settings.lod.enabled ? std::optional<LodPolicy>(settings.lod) : std::nullopt;
+      placer->set_lod(placer_.lod);  // (points made ready by the last level of detail: made again here)
       std::unique_ptr<FrameBackend> made_backend;
       if (backend_) {
         StatusOr<std::unique_ptr<FrameBackend>> made = backend_(settings);
@@ -156,8 +161,8 @@ void LiveRenderer::run() {
     }
     const PointPose posed = point_pose(pose, centre);
     // A source whose points follow the pose reads under it on a thread of its own (nothing
-    // waits here); a later frame's placer loads its newer points, placed anew and given their
-    // level of detail and radii again (changed).
+    // waits here); a later frame's placer swaps in its newer points, placed and given their
+    // radii and level of detail on that thread (changed; pf.lod).
     if (posed != told) {
       placer->posed(posed);
       told = posed;
@@ -168,7 +173,9 @@ void LiveRenderer::run() {
     }
     // The pose moves the camera: a still cloud keeps its level of detail.
     frame.device_eia.reset();  // (a frame before newest_'s: its buffer free for the backend)
-    const FrameReport& r = renderer->render(*pf.cloud, changed, &pf.stages, posed);
+    // Points made ready off this thread come with their level of detail: swapped in, not built.
+    const FrameReport& r = pf.lod ? renderer->render(*pf.lod, pf.cloud->size(), &pf.stages, posed)
+                                  : renderer->render(*pf.cloud, changed, &pf.stages, posed);
     frame.serial = ++serial;
     if (backend && !host_eia_) frame.device_eia = backend->shared_eia();
     if (frame.device_eia) frame.eia = Image<Rgba8>();  // nothing read back

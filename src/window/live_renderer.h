@@ -69,13 +69,15 @@ class LiveRenderer {
   // A still cloud's level of detail is built once, as render builds it, whatever the pose:
   // the pose moves the camera (PointPose), not the points. A source whose points follow the
   // pose (FrameSource::posed: a COPC file) is told each new one, turned about the centre of
-  // its placement bounds; when it has newer points, the next frame loads and places them
-  // (and builds their level of detail) and the frames after render them.
+  // its placement bounds; when it has newer points, made ready on its own thread by this
+  // level of detail (PlacerSettings::lod: placed, radii, level of detail), the next frame
+  // swaps them in and the frames after render them (points made ready by an older recipe,
+  // say a new tolerance's, are loaded, placed and built by the frame).
   LiveRenderer(FrameSource& source, const Display& d, const PlacerSettings& placer, const RenderSettings& settings,
                std::size_t max_frames = 0, BackendFactory backend = {}, bool host_eia = true);
   LiveRenderer(FrameSource& source, const Display& d, FitMode fit, const RenderSettings& settings, std::size_t max_frames = 0,
                BackendFactory backend = {}, bool host_eia = true)
-      : LiveRenderer(source, d, PlacerSettings{fit, std::nullopt, std::nullopt, std::nullopt}, settings, max_frames, std::move(backend),
+      : LiveRenderer(source, d, PlacerSettings{fit, std::nullopt, std::nullopt, std::nullopt, std::nullopt}, settings, max_frames, std::move(backend),
                      host_eia) {}
   ~LiveRenderer();  // stops the thread
   LiveRenderer(const LiveRenderer&) = delete;

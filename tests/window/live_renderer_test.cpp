@@ -308,12 +308,8 @@ class CloudSource final : public FrameSource {
   std::pair<std::array<double, 3>, std::array<double, 3>> bounds_;
 };
 
-// A COPC file in the window (view --input F.copc.laz): the first frame is render's picture of
-// it; zoomed in, the loader's finer nodes are swapped in while frames go on, and the frame
-// after is the picture of those nodes, read by copc_view.h's rule under that pose, placed,
-// given radii and a level of detail as render gives them, seen under the pose.
-TEST(LiveRenderer, ACopcFileLoadsFinerNodesAsThePoseZoomsInAndRendersThemAsRenderWould) {
-  const std::string dir = test::scratch_dir("live_copc");
+// A terrain of 250,000 points, 200 x 150 m, as our writer makes COPC files of many nodes.
+std::string terrain_copc(const std::string& dir) {
   PointCloud c;
   c.origin = {523000.0, 4180000.0, 80.0};
   c.quantization = Quantization{{0.001, 0.001, 0.001}, c.origin};
@@ -328,14 +324,23 @@ TEST(LiveRenderer, ACopcFileLoadsFinerNodesAsThePoseZoomsInAndRendersThemAsRende
   CopcWriteOptions wo;
   wo.leaf_points = 4096;
   const std::string path = dir + "/terrain.copc.laz";
-  ASSERT_TRUE(write_copc(path, c, wo).ok());
+  EXPECT_TRUE(write_copc(path, c, wo).ok());
+  return path;
+}
 
+// A COPC file in the window (view --input F.copc.laz): the first frame is render's picture of
+// it; zoomed in, the loader's finer nodes are swapped in while frames go on, and the frame
+// after is the picture of those nodes, read by copc_view.h's rule under that pose, placed,
+// given radii and a level of detail as render gives them, seen under the pose.
+TEST(LiveRenderer, ACopcFileLoadsFinerNodesAsThePoseZoomsInAndRendersThemAsRenderWould) {
+  const std::string dir = test::scratch_dir("live_copc");
+  const std::string path = terrain_copc(dir);
   const Display d = test::small_display(64, 36, 3, 3);
   const double tol = 0.25;  // the root's grid 0.4 view pixels apart, level 1's 0.2: levels 0 and 1 first, level 2 nearer
   RenderSettings s;
   s.method = Method::Mvr;
   s.lod = lod_policy(LodSelection{tol, 0}, std::nullopt, false);
-  const PlacerSettings ps{FitMode::Auto, std::nullopt, tol, std::nullopt};  // --radii auto, as view places
+  const PlacerSettings ps{FitMode::Auto, std::nullopt, tol, std::nullopt, std::nullopt};  // --radii auto, as view places
   CopcLoaderOptions o;
   o.tolerance_px = tol;
   StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(path, d, o);
@@ -387,6 +392,62 @@ TEST(LiveRenderer, ACopcFileLoadsFinerNodesAsThePoseZoomsInAndRendersThemAsRende
   EXPECT_EQ(f.eia.data, r2.eia().data) << "the frame after the load is render's picture of those nodes under the pose";
   live.stop();
   EXPECT_TRUE(live.error().ok());
+  std::filesystem::remove_all(dir);
+}
+
+// The frame that takes a new set only swaps it in: the loader's thread has placed it and
+// made its radii and level of detail (PlacerSettings::lod, FrameSource::prepare_ahead), and it
+// renders as the same nodes placed and built on the frame's thread do, byte for byte.
+TEST(LiveRenderer, ACopcSetIsMadeReadyOnTheLoadersThreadAndTheFrameOnlySwapsItIn) {
+  const std::string dir = test::scratch_dir("live_copc_ready");
+  const std::string path = terrain_copc(dir);
+  const Display d = test::small_display(64, 36, 3, 3);
+  const double tol = 0.25;
+  RenderSettings s;
+  s.method = Method::Mvr;
+  s.lod = lod_policy(LodSelection{tol, 0}, std::nullopt, false);
+  const PlacerSettings plain{FitMode::Auto, std::nullopt, tol, std::nullopt, std::nullopt};  // --radii auto
+  PlacerSettings ps = plain;
+  ps.lod = s.lod;
+  CopcLoaderOptions o;
+  o.tolerance_px = tol;
+  StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(path, d, o);
+  ASSERT_TRUE(loader.ok() && loader.value()) << loader.status().message();
+  CopcLiveSource source(std::move(loader).value(), ColorPolicy{});
+  FramePlacer placer(source, d, ps);
+  FrameRenderer r(d, s);
+  const PlacedFrame* p = placer.frame(0).value();
+  EXPECT_EQ(p->lod, nullptr) << "the first set: loaded and built by the frame, as render builds it";
+  r.render(*p->cloud, true);
+  // Nearer: the loader reads the finer nodes and makes them ready.
+  const PointPose posed = point_pose(ViewPose{0, 0, {0, 0, 0.4 * d.viewing_distance_m}, 1.0}, {0, 0, 0});
+  placer.posed(posed);
+  ASSERT_TRUE(source.loader().wait_idle(120));
+  ASSERT_TRUE(source.updated());
+  const std::shared_ptr<const CopcSet> set = source.loader().newest();
+  ASSERT_TRUE(set->ready) << "the set made ready on the loader's thread";
+  ASSERT_TRUE(set->ready->lod);
+  EXPECT_GT(set->ready->stages.ms("lod"), 0.0);
+  p = placer.frame(1).value();
+  EXPECT_TRUE(p->changed);
+  EXPECT_EQ(p->lod, &*set->ready->lod) << "the loader's level of detail, handed over built";
+  EXPECT_EQ(p->cloud, &set->ready->cloud);
+  ASSERT_EQ(p->stages.stages().size(), 1u) << "the swap frame only swaps: no load, fit, radii";
+  EXPECT_EQ(p->stages.stages()[0].first, "swap");
+  EXPECT_FALSE(source.updated());
+  EXPECT_EQ(source.copc_read()->nodes_read, set->keys.size());
+  const FrameReport& rep = r.render(*p->lod, p->cloud->size(), &p->stages, posed);
+  for (const auto& [name, ms] : rep.stages.stages()) EXPECT_NE(name, "lod") << "no level of detail built by the frame";
+  // The same nodes placed, given radii and a level of detail here.
+  CloudSource same(set->cloud, source.loader().placement_bounds());
+  FramePlacer same_placer(same, d, plain);
+  FrameRenderer r2(d, s);
+  r2.render(*same_placer.frame(0).value()->cloud, true, nullptr, posed);
+  EXPECT_EQ(r.eia().data, r2.eia().data) << "the swapped-in set's picture is render's of those nodes";
+  // The next frame keeps it.
+  p = placer.frame(2).value();
+  EXPECT_FALSE(p->changed);
+  EXPECT_EQ(p->lod, &*set->ready->lod);
   std::filesystem::remove_all(dir);
 }
 

@@ -54,6 +54,9 @@ int run_bench(const BenchArgs& args) {
   // thread (source/copc_loader.h), as the window reads them; the frames render what is loaded.
   if (camera) {
     PX_ASSIGN_OR_FAIL(source, copc_live_source(std::move(source), args.input, d, fs, args.copc_budget_mb));
+    // Each new set placed and given its radii and level of detail on the loader's thread, as
+    // the window's are (LiveRenderer): the frame that takes it swaps it in.
+    if (fs.render.lod.enabled) fs.placer.lod = fs.render.lod;
   }
   const RenderSettings& settings = fs.render;
   FramePlacer placer(*source, d, fs.placer);
