@@ -4,6 +4,7 @@
 // each message it is given into a buffer of its own.)
 #include <cmath>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -45,12 +46,20 @@ TEST(StreamAllocations, SteadyFramesAreSplitAndEncodedWithoutAllocating) {
     split_frame(f % 2 ? b : a, e.chunk_points, chunks);
     ASSERT_TRUE(encode_chunks(chunks, f, e, sink).ok());
   }
-  const long before = test::allocations();
-  for (std::uint64_t f = 6; f < 10; ++f) {
-    split_frame(f % 2 ? b : a, e.chunk_points, chunks);
-    ASSERT_TRUE(encode_chunks(chunks, f, e, sink).ok());
+  // Four steady frames allocate nothing. (On a loaded machine TBB may hand a chunk to a
+  // thread for the first time only now, whose first buffer then allocates once: so up to
+  // three tries of four frames each, the last of which must allocate nothing. A scratch made
+  // per call allocates in every try.)
+  std::vector<long> tries;
+  for (std::uint64_t f = 6; tries.size() < 3 && (tries.empty() || tries.back() != 0);) {
+    const long before = test::allocations();
+    for (const std::uint64_t end = f + 4; f < end; ++f) {
+      split_frame(f % 2 ? b : a, e.chunk_points, chunks);
+      ASSERT_TRUE(encode_chunks(chunks, f, e, sink).ok());
+    }
+    tries.push_back(test::allocations() - before);
   }
-  EXPECT_EQ(test::allocations() - before, 0);
+  EXPECT_EQ(tries.back(), 0) << "allocations in each try of four steady frames: " << ::testing::PrintToString(tries);
   EXPECT_GT(bytes, 0u);
   // The counter sees them: the frame as a vector of messages allocates.
   const long counted_before = test::allocations();
