@@ -142,13 +142,16 @@ TEST(WallStream, EachPanelDropsChunksOutsideItsTileAndRendersTheSame) {
     StreamSource& source = *opened.value();
     FramePlacer placer(source, tile, FitMode::Auto);
     if (p.drop) source.drop_chunks_outside(tile, FitMode::Auto, warps(p.method));
-    // Frames until one decoded with the chunk filter (the first places the stream, whole).
+    // Frames until one decoded with the chunk filter (the first places the stream, whole; a
+    // frame begun before the filter was set is decoded whole too) and counted so by the
+    // subscriber (a stalled stream's last frame, decoded again by the source with the filter,
+    // is dropped in part but not counted in the subscriber's chunks).
     const PointCloud* cloud = nullptr;
     for (std::size_t f = 0; f < 200; ++f) {
       StatusOr<PlacedFrame*> got = placer.frame(f);
       ASSERT_TRUE(got.ok()) << got.status().message();
       cloud = got.value()->cloud;
-      if (f >= 2 && (!p.drop || cloud->size() < frame.size())) break;
+      if (f >= 2 && (!p.drop || (cloud->size() < frame.size() && source.stats().chunks_skipped > 0))) break;
     }
     for (const Method m : {Method::Mvr, Method::Mdibr}) {
       if (p.drop && m != p.method) continue;
