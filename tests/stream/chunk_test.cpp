@@ -753,26 +753,34 @@ void send_each(Publisher& pub, const Subscriber& sub, const FrameMessages& messa
   }
 }
 
+// A subscriber of pub (frames up to 4 MiB), connected once a repeater's frame has come:
+// next is the sequence to send after the repeater's, generation the frame taken. (Null on a
+// failure, which it reports.)
+void connect_after_repeats(Publisher& pub, std::unique_ptr<Subscriber>& sub, std::uint64_t& next, std::uint64_t& generation) {
+  SubscriberOptions o;
+  o.max_frame_bytes = 1 << 22;
+  StatusOr<std::unique_ptr<Subscriber>> connected = Subscriber::connect(pub.endpoint(), o);
+  ASSERT_TRUE(connected.ok()) << connected.status().message();
+  Repeater r(pub, 200);  // until the subscriber is connected
+  std::optional<Subscriber::Frame> f = connected.value()->take_newer(0, kDeadline);
+  ASSERT_TRUE(f);
+  generation = f->generation;
+  r.stop();
+  next = r.next_sequence();
+  sub = std::move(connected).value();
+}
+
 // A panel decodes a frame's chunks as they arrive, not once the frame is whole: with all its
 // chunks but the last sent, those are decoded already; the last one completes the frame,
 // whose points are the whole frame's, in chunk order, whichever order the chunks came in.
 TEST(ChunkLoopback, ChunksAreDecodedAsTheyArrive) {
   std::unique_ptr<Publisher> pub = publisher();
   ASSERT_TRUE(pub);
-  SubscriberOptions o;
-  o.max_frame_bytes = 1 << 22;
-  StatusOr<std::unique_ptr<Subscriber>> connected = Subscriber::connect(pub->endpoint(), o);
-  ASSERT_TRUE(connected.ok());
-  Subscriber& sub = *connected.value();
+  std::unique_ptr<Subscriber> subscriber;
   std::uint64_t next = 0, generation = 0;
-  {
-    Repeater r(*pub, 200);  // until the subscriber is connected
-    std::optional<Subscriber::Frame> f = sub.take_newer(0, kDeadline);
-    ASSERT_TRUE(f);
-    generation = f->generation;
-    r.stop();
-    next = r.next_sequence();
-  }
+  connect_after_repeats(*pub, subscriber, next, generation);
+  ASSERT_TRUE(subscriber);
+  Subscriber& sub = *subscriber;
   while (std::optional<Subscriber::Frame> f = sub.take_newer(generation, 500ms)) generation = f->generation;
   for (const PayloadCodec codec : {PayloadCodec::Zstd, PayloadCodec::Draco}) {
     const FrameMessages frame = chunked(sheet(20000, 6), next, encoding(codec, 2000));
@@ -808,20 +816,11 @@ TEST(ChunkLoopback, ChunksAreDecodedAsTheyArrive) {
 TEST(ChunkLoopback, AnIncompleteFrameIsCountedAndTheLastCompleteFrameKept) {
   std::unique_ptr<Publisher> pub = publisher();
   ASSERT_TRUE(pub);
-  SubscriberOptions o;
-  o.max_frame_bytes = 1 << 22;
-  StatusOr<std::unique_ptr<Subscriber>> connected = Subscriber::connect(pub->endpoint(), o);
-  ASSERT_TRUE(connected.ok());
-  Subscriber& sub = *connected.value();
+  std::unique_ptr<Subscriber> subscriber;
   std::uint64_t next = 0, generation = 0;
-  {
-    Repeater r(*pub, 200);  // until the subscriber is connected
-    std::optional<Subscriber::Frame> f = sub.take_newer(0, kDeadline);
-    ASSERT_TRUE(f);
-    generation = f->generation;
-    r.stop();
-    next = r.next_sequence();
-  }
+  connect_after_repeats(*pub, subscriber, next, generation);
+  ASSERT_TRUE(subscriber);
+  Subscriber& sub = *subscriber;
   // The repeater's last frames, if any were on their way, taken.
   while (std::optional<Subscriber::Frame> f = sub.take_newer(generation, 500ms)) generation = f->generation;
 
