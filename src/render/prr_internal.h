@@ -49,35 +49,35 @@ struct BandRow {
   std::uint32_t row = 0, slab = 0, run0 = 0, run1 = 0, voxel_row = 0;
 };
 
+// The kernels, built once for each instruction set (prr_kernel.inc; the v3 and v4 builds
+// exist where PX_PRR_HAVE_V3 / _V4 say so):
+// - light_view lights one view column's keys with the runs of rows[0 .. n): voxel column i of
+//   a row of slab k lights key row.row + i + shift[k] by a min; slabs whose shift is
+//   kIrregular are skipped (prr.cpp lights them span by span).
+// - filter_view makes the EIA pixels of one view column in lens_rows lens rows from its keys
+//   (S subsampled rows a lens row, laid out as above): out[m out_step + l rx] for lens row m
+//   and lens l, the box filter of its S x S subsamples (background where nothing lit one),
+//   rounded as MVR's resolve_view. It resets those rows to kEmpty, whole. scratch: 2 fl
+//   words. S in [1, 16].
+#define PX_PRR_KERNELS                                                                                                 \
+  void light_view(std::uint32_t* keys, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs, \
+                  const std::uint32_t* run_keys);                                                                      \
+  void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, int lens_rows, int lenses, int rx,     \
+                   Rgba8 background, std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
 namespace base {
-// Lights one view column's keys with the runs of rows[0 .. n): voxel column i of a row of slab
-// k lights key row.row + i + shift[k] by a min; slabs whose shift is kIrregular are skipped
-// (prr.cpp lights them span by span).
-void light_view(std::uint32_t* keys, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
-                const std::uint32_t* run_keys);
-// The EIA pixels of one view column in lens_rows lens rows from its keys (S subsampled rows a
-// lens row, laid out as above): out[m out_step + l rx] for lens row m and lens l, the box filter
-// of its S x S subsamples (background where nothing lit one), rounded as MVR's resolve_view.
-// Resets those rows to kEmpty, whole. scratch: 2 fl words. S in [1, 16].
-void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, int lens_rows, int lenses, int rx,
-                 Rgba8 background, std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
+PX_PRR_KERNELS
 }  // namespace base
 #if PX_PRR_HAVE_V4
 namespace v4 {
-void light_view(std::uint32_t* keys, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
-                const std::uint32_t* run_keys);
-void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, int lens_rows, int lenses, int rx,
-                 Rgba8 background, std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
+PX_PRR_KERNELS
 }  // namespace v4
 #endif
 #if PX_PRR_HAVE_V3
 namespace v3 {
-void light_view(std::uint32_t* keys, const BandRow* rows, std::size_t n, const std::int32_t* shift, const Run* runs,
-                const std::uint32_t* run_keys);
-void filter_view(std::uint32_t* keys, int width, int x_origin, int fl, int S, int lens_rows, int lenses, int rx,
-                 Rgba8 background, std::uint32_t* scratch, Rgba8* out, std::size_t out_step);
+PX_PRR_KERNELS
 }  // namespace v3
 #endif
+#undef PX_PRR_KERNELS
 
 // Whether the retrace takes the x86-64-v4 build: compiled, and core/cpu.h use_x86_64_v4().
 bool have_v4();
