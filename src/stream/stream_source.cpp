@@ -56,6 +56,10 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
       return decode_frame(*last_, options_.subscriber.max_frame_bytes, culler_ ? culler_->filter() : ChunkFilter());
     });
     if (!again.ok()) return again.status();  // it decoded before: a bug, but still a message
+    again_chunks_decoded_ += again.value().chunks_decoded;
+    again_chunks_skipped_ += again.value().chunks_skipped;
+    again_points_decoded_ += again.value().cloud.size();
+    again_points_skipped_ += again.value().points_skipped;
     cloud = std::move(again.value().cloud);
   }
   PX_RETURN_IF_ERROR(complete(cloud, describe(), timer));
@@ -69,6 +73,15 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
     drop_for_.reset();
   }
   return cloud;
+}
+
+StreamStats StreamSource::stats() const {
+  StreamStats s = subscriber_->stats();
+  s.chunks_decoded += again_chunks_decoded_;
+  s.chunks_skipped += again_chunks_skipped_;
+  s.points_decoded += again_points_decoded_;
+  s.points_skipped += again_points_skipped_;
+  return s;
 }
 
 void StreamSource::drop_chunks_outside(const Display& d, FitMode fit, bool guard_band) {

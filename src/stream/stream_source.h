@@ -44,7 +44,9 @@ class StreamSource final : public FrameSource {
   void drop_chunks_outside(const Display& d, FitMode fit, bool guard_band = true);
   bool dropping() const { return culler_.has_value(); }  // chunks are being dropped
 
-  StreamStats stats() const { return subscriber_->stats(); }
+  // The subscriber's, with the frames a stall decoded again (the last good frame, with the
+  // chunk filter as it then stands) added to its chunks and points decoded and skipped.
+  StreamStats stats() const;
   std::uint64_t stalls() const { return stalls_; }  // loads that got the last good frame again
   bool encrypted() const { return options_.subscriber.curve.has_value(); }  // a CURVE client
 
@@ -54,6 +56,8 @@ class StreamSource final : public FrameSource {
   std::uint64_t generation_ = 0;
   std::shared_ptr<const std::vector<std::vector<char>>> last_;  // the last good frame's messages
   std::uint64_t stalls_ = 0;
+  // The stalls' frames decoded again: their chunks and points decoded and skipped (stats()).
+  std::uint64_t again_chunks_decoded_ = 0, again_chunks_skipped_ = 0, again_points_decoded_ = 0, again_points_skipped_ = 0;
   std::int64_t last_send_us_ = 0;
   struct DropFor {
     Display display;

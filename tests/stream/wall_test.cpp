@@ -143,9 +143,9 @@ TEST(WallStream, EachPanelDropsChunksOutsideItsTileAndRendersTheSame) {
     FramePlacer placer(source, tile, FitMode::Auto);
     if (p.drop) source.drop_chunks_outside(tile, FitMode::Auto, warps(p.method));
     // Frames until one decoded with the chunk filter (the first places the stream, whole; a
-    // frame begun before the filter was set is decoded whole too) and counted so by the
-    // subscriber (a stalled stream's last frame, decoded again by the source with the filter,
-    // is dropped in part but not counted in the subscriber's chunks).
+    // frame begun before the filter was set is decoded whole too) and counted so in the
+    // source's stats (a stalled stream's last frame, decoded again by the source with the
+    // filter, counts there too: AStalledFramesDropsAreCounted).
     const PointCloud* cloud = nullptr;
     for (std::size_t f = 0; f < 200; ++f) {
       StatusOr<PlacedFrame*> got = placer.frame(f);
@@ -255,6 +255,64 @@ TEST(WallStream, APanelThatShowsNothingDropsEveryChunk) {
   EXPECT_TRUE(eias[0].data == eias[1].data);
   EXPECT_TRUE(std::all_of(eias[0].data.begin(), eias[0].data.end(), [](Rgba8 c) { return (c & 0xffffff) == 0; }))
       << "the background: nothing of the scene is in this tile's views";
+}
+
+// A stall: the source decodes the last good frame again, with its chunk filter, and the
+// chunks and points that decode drops or keeps are counted in the source's stats as a
+// subscriber's decode counts them (they were not: a panel's report then said fewer chunks
+// dropped than it dropped).
+TEST(WallStream, AStalledFramesDropsAreCounted) {
+  Display tile = test::small_display(24, 14, 5, 5);
+  tile.tile = {4, 1, 0, 0};  // the wall spans x in [-0.2, 0.2] m, this tile [-0.2, -0.1]
+  // Half the frame in the tile's views, half on the wall's far end (placed as sent: --fit none).
+  PointCloud frame = test::plane(-0.19, -0.12, -0.02, 0.02, 0.0, 80, 40);
+  test::append(frame, test::plane(0.12, 0.19, -0.02, 0.02, 0.0, 80, 40));
+  FrameEncoding e;
+  e.chunk_points = 500;
+  const FrameChunks chunks = split_frame(frame, e.chunk_points);
+  std::unique_ptr<Publisher> pub = publisher();
+  ASSERT_TRUE(pub);
+  std::atomic<bool> stop{false};
+  std::thread sender([&] {
+    for (std::uint64_t s = 0; !stop; ++s) {
+      const FrameMessages messages = encode_chunks(chunks, s, e).value();
+      for (const std::vector<char>& m : messages) (void)pub->send(m);
+      std::this_thread::sleep_for(20ms);
+    }
+  });
+  StatusOr<std::unique_ptr<StreamSource>> opened = open_stream_source(source_options(pub->endpoint()));
+  ASSERT_TRUE(opened.ok()) << opened.status().message();
+  StreamSource& source = *opened.value();
+  source.drop_chunks_outside(tile, FitMode::None, false);
+  StageTimer timer;
+  std::size_t kept = frame.size();
+  for (std::size_t f = 0; f < 200 && kept == frame.size(); ++f) {  // until a frame is dropped in part
+    StatusOr<PointCloud> got = source.load(f, timer);
+    ASSERT_TRUE(got.ok()) << got.status().message();
+    kept = got.value().size();
+  }
+  ASSERT_LT(kept, frame.size());
+  ASSERT_GT(kept, 0u);
+  stop = true;
+  sender.join();
+  // The frames still on their way taken, then a stall: the last frame decoded again.
+  std::this_thread::sleep_for(100ms);
+  for (int k = 0; k < 50; ++k) {
+    const StreamStats before = source.stats();
+    const std::uint64_t stalls = source.stalls();
+    StatusOr<PointCloud> got = source.load(1, timer);
+    ASSERT_TRUE(got.ok()) << got.status().message();
+    if (source.stalls() == stalls) continue;
+    const StreamStats after = source.stats();
+    ASSERT_EQ(after.decoded, before.decoded) << "nothing came: the subscriber decoded nothing";
+    EXPECT_EQ(got.value().size(), kept);
+    EXPECT_EQ(after.points_decoded - before.points_decoded, kept);
+    EXPECT_EQ(after.points_skipped - before.points_skipped, frame.size() - kept);
+    EXPECT_GT(after.chunks_skipped - before.chunks_skipped, 0u);
+    EXPECT_EQ((after.chunks_decoded - before.chunks_decoded) + (after.chunks_skipped - before.chunks_skipped), chunks.size());
+    return;
+  }
+  FAIL() << "no stall";
 }
 
 }  // namespace
