@@ -65,7 +65,7 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
   PX_ASSERT(has_radius || !options.keep_input);
   PX_ASSERT(cloud.size() < (std::size_t(1) << 32));
   PX_ASSERT(options.method != LodMethod::Hash || !options.keep_input);
-  const Grid g = make_grid(cloud, options.finest_cell);
+  const Grid g = make_grid(cloud, options.finest_cell, options.bounds);
   Lod& lod = lod_;
   lod.depth = g.depth;
   lod.chunk_bounds.clear();
@@ -78,7 +78,7 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
   if (options.method == LodMethod::Hash) {
     cells_by_hash(cloud, g, lod, *s_);
   } else if (options.method == LodMethod::Sort && !options.keep_input) {
-    levels_by_chunks(cloud, g, old, lod, *s_, options.progress);  // every level, not only the finest cells
+    levels_by_chunks(cloud, g, options.finest_only && has_radius, old, lod, *s_, options.progress);
     lod.method = options.method;
     if (!has_radius) apply_spacing_floors(s_->chunk_points, lod);
     if (cloud.categorical_color) lod_detail::vote_colors(cloud, g, lod);

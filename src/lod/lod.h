@@ -44,6 +44,13 @@ struct LodBuildOptions {
   // false: no level 0 (the input points), only the voxel levels; the input is not copied.
   // Per-frame sets whose views never need full resolution skip it. Hash needs false.
   bool keep_input = true;
+  // true: only the finest voxel level, for a caller that splats it alone (serve's
+  // display-aware level, lod_view.h): Sort without level 0 then builds no coarser level. That
+  // level is the whole build's finest, bit for bit. Input without radii still gets every
+  // level (the spacing floors are measured on the coarser ones: levels.front() is the same).
+  bool finest_only = false;
+  // The cloud's bounds, where the caller has them (bounds_in_parallel): not computed again.
+  const Bounds* bounds = nullptr;
   // Told now and then how many of the points are in their cells (the sort without level 0).
   Progress progress;
 };
@@ -120,6 +127,9 @@ float spacing_of_occupancy(double cell, double points_per_cell);
 // a hash of the occupied cells): a quick measure of how densely it is sampled. Non-empty
 // cloud, cell > 0.
 float occupancy_spacing(const PointCloud& cloud, double cell);
+
+// bounds(cloud), blocks of points on TBB's threads (a frame's builds ask for them every time).
+Bounds bounds_in_parallel(const PointCloud& cloud);
 
 // cloud: non-empty, with colour, and radius unless options.keep_input is false (radii then
 // come from the cells, as above). Non-finite points must not be present.

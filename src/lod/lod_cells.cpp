@@ -24,7 +24,12 @@ std::uint32_t compact3(std::uint64_t x) {  // inverse of spread3
   return std::uint32_t(x);
 }
 
-// bounds(cloud), blocks of points in parallel (a frame's builds ask for them every time).
+}  // namespace
+
+}  // namespace px::lod_detail
+
+namespace px {
+
 Bounds bounds_in_parallel(const PointCloud& cloud) {
   constexpr std::size_t kMostBlocks = 64;
   const std::size_t n = cloud.size();
@@ -43,7 +48,9 @@ Bounds bounds_in_parallel(const PointCloud& cloud) {
   return b;
 }
 
-}  // namespace
+}  // namespace px
+
+namespace px::lod_detail {
 
 std::array<std::uint32_t, 3> unmorton(std::uint64_t code) { return {compact3(code >> 2), compact3(code >> 1), compact3(code)}; }
 
@@ -90,14 +97,14 @@ Grid make_grid(const Bounds& b, double cell) {
   return g;
 }
 
-Grid make_grid(const PointCloud& cloud, float finest_cell) {
+Grid make_grid(const PointCloud& cloud, float finest_cell, const Bounds* known) {
   double cell = finest_cell;
   if (!(cell > 0)) {
     std::vector<float> r(cloud.radius);
     std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
     cell = 2.0 * r[r.size() / 2];
   }
-  return make_grid(bounds_in_parallel(cloud), cell);
+  return make_grid(known ? *known : bounds_in_parallel(cloud), cell);
 }
 
 std::size_t merge_children(const CellSum* cells, std::size_t n, float slab, CellSum* out) {

@@ -115,10 +115,10 @@ using ChunkKeysBuild = void (*)(const PointCloud& cloud, std::size_t i, std::siz
 ChunkKeysBuild chunk_keys_build();
 
 // The cube of bounds b with finest cells of edge `cell` (at most), its depth clamped to
-// [kChunkDepth, kMaxDepth]; a cloud's, from its bounds and finest_cell (0: twice the median
-// radius, lod.h).
+// [kChunkDepth, kMaxDepth]; a cloud's, from its bounds (`known`, else computed) and
+// finest_cell (0: twice the median radius, lod.h).
 Grid make_grid(const Bounds& b, double cell);
-Grid make_grid(const PointCloud& cloud, float finest_cell);
+Grid make_grid(const PointCloud& cloud, float finest_cell, const Bounds* known = nullptr);
 
 struct CellSum {
   std::uint64_t code = 0;
@@ -285,11 +285,11 @@ void cells_by_hash(const PointCloud& cloud, const Grid& g, Lod& lod, LodBuilder:
 // low corner (the streaming builder's, so that a float sum of thousands of points keeps its
 // precision).
 void cells_of_table(const CellTable& all, const Grid& g, Lod& lod, LodBuilder::Scratch& s, bool relative = false);
-// All voxel levels by chunks (Sort without level 0; lod_sort.cpp), into lod (levels from
-// `old`'s arrays where it has them) and s.chunk_points (each chunk's input points); progress:
-// after each group of chunks, the points placed so far.
-void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLevel>& old, Lod& lod, LodBuilder::Scratch& s,
-                      const Progress& progress);
+// All voxel levels by chunks (Sort without level 0; lod_sort.cpp), or only the finest
+// (finest_only), into lod (levels from `old`'s arrays where it has them) and s.chunk_points
+// (each chunk's input points); progress: after each group of chunks, the points placed so far.
+void levels_by_chunks(const PointCloud& cloud, const Grid& g, bool finest_only, std::vector<LodLevel>& old, Lod& lod,
+                      LodBuilder::Scratch& s, const Progress& progress);
 
 // From the finest cells (s.cells) up: every level after level 0 (reuse: the levels already
 // made, 0 or 1), their arrays taken from `old` where it has them; the spacing floors when

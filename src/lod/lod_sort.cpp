@@ -250,8 +250,9 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
   return count;
 }
 
-// One chunk's levels, from its finest depth B to the chunk depth (one cell), into out.
-void build_chunk(const ChunkPoint* p, std::size_t m, const Grid& g, ChunkWork& w, ChunkLevels& out) {
+// One chunk's levels, from its finest depth B to the chunk depth (one cell), or only depth B
+// (finest_only), into out.
+void build_chunk(const ChunkPoint* p, std::size_t m, const Grid& g, bool finest_only, ChunkWork& w, ChunkLevels& out) {
   std::size_t cells = chunk_finest_cells(p, m, g, w, out.bounds);
   out.begin.clear();
   out.max_radius.clear();
@@ -267,7 +268,7 @@ void build_chunk(const ChunkPoint* p, std::size_t m, const Grid& g, ChunkWork& w
       max_radius = std::max(max_radius, q.radius);
     }
     out.max_radius.push_back(max_radius);
-    if (depth == kChunkDepth) break;
+    if (depth == kChunkDepth || finest_only) break;
     cells = merge_children(w.cells.data(), cells, front_slab(g, depth - 1), w.coarser.data());
     w.cells.swap(w.coarser);
   }
@@ -302,9 +303,9 @@ ChunkKeysBuild chunk_keys_build() {
   return base::chunk_keys;
 }
 
-// All voxel levels by chunks (above).
-void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLevel>& old, Lod& lod, LodBuilder::Scratch& s,
-                      const Progress& progress) {
+// All voxel levels by chunks (above), or only the finest.
+void levels_by_chunks(const PointCloud& cloud, const Grid& g, bool finest_only, std::vector<LodLevel>& old, Lod& lod,
+                      LodBuilder::Scratch& s, const Progress& progress) {
   const std::size_t n = cloud.size();
   const int low = g.depth - kChunkDepth;  // key bits below a chunk, per axis
   constexpr std::size_t kChunks = std::size_t(1) << (3 * kChunkDepth);
@@ -404,7 +405,7 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
     });
     tbb::parallel_for(c0, c1, [&](std::size_t c) {
       const std::size_t k = occupied[c];
-      build_chunk(order + (begin[k] - base), begin[k + 1] - begin[k], g, cs.work.local(), cs.chunks[c]);
+      build_chunk(order + (begin[k] - base), begin[k + 1] - begin[k], g, finest_only, cs.work.local(), cs.chunks[c]);
     });
     if (progress) progress(begin[k1], n);
     c0 = c1;
@@ -418,7 +419,7 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, std::vector<LodLev
   // of the points of the finer one kept (fold_levels' rule); each chunk's points copied to its
   // place in each.
   const std::vector<ChunkLevels>& chunks = cs.chunks;
-  const std::size_t chunk_count = occupied.size(), depths = std::size_t(low) + 1;
+  const std::size_t chunk_count = occupied.size(), depths = finest_only ? 1 : std::size_t(low) + 1;
   std::array<std::size_t, kMaxDepth + 1> kept;  // depth index (B - d) of each level, finest first
   std::size_t levels = 0;
   for (std::size_t l = 0, finer = 0; l < depths; ++l) {

@@ -66,13 +66,12 @@ ZstdContexts& zstd_contexts() {
 std::uint32_t zigzag(std::int64_t d) { return std::uint32_t((d << 1) ^ (d >> 63)); }
 std::int64_t unzigzag(std::uint32_t u) { return std::int64_t(u >> 1) ^ -std::int64_t(u & 1); }
 
-// Into `out` (resized; its memory and this thread's scratch kept from chunk to chunk). The
-// error's message is zstd's; the caller names the chunk.
-Status encode_zstd(const PointCloud& frame, std::size_t begin, std::size_t end, double frame_step, const FrameEncoding& e,
-                   std::vector<char>& out) {
+// Into `out` (resized; its memory and this thread's scratch kept from chunk to chunk); b: the
+// points' bounds. The error's message is zstd's; the caller names the chunk.
+Status encode_zstd(const PointCloud& frame, std::size_t begin, std::size_t end, const Bounds& b, double frame_step,
+                   const FrameEncoding& e, std::vector<char>& out) {
   const std::size_t n = end - begin;
   const double step = double(float(frame_step));  // as the decoder reads it
-  const Bounds b = bounds(frame, begin, end);
   float rmin = frame.radius[begin], rmax = rmin;
   for (std::size_t i = begin; i < end; ++i) rmin = std::min(rmin, frame.radius[i]), rmax = std::max(rmax, frame.radius[i]);
   const int rlevels = (1 << e.radius_bits) - 1;
@@ -348,7 +347,19 @@ Status encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const Fr
   frame.frame_points = std::uint32_t(p.size());
   frame.codec = e.codec;
   frame.origin = p.origin;
-  frame.bounds = bounds(p);
+  // Each chunk's box first, the chunks in parallel, and the frame's their union: each point
+  // looked at once (the calling thread's boxes, named here: inside the loops a thread_local
+  // would be each worker's own; kept from frame to frame).
+  thread_local std::vector<Bounds> chunk_boxes;
+  std::vector<Bounds>& boxes = chunk_boxes;
+  boxes.resize(chunks.size());
+  tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) { boxes[k] = bounds(p, chunks.begin[k], chunks.begin[k + 1]); });
+  frame.bounds = boxes[0];
+  for (const Bounds& b : boxes)
+    for (int a = 0; a < 3; ++a) {
+      frame.bounds.min[a] = std::min(frame.bounds.min[a], b.min[a]);
+      frame.bounds.max[a] = std::max(frame.bounds.max[a], b.max[a]);
+    }
   std::int64_t send_time_us = 0;  // the frame's: when its first chunk goes out (set under `sending`)
   const double step = frame_step(frame.bounds, e.quant_bits);
   FirstError error;
@@ -363,11 +374,11 @@ Status encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const Fr
     // The chunk's box and reach (version 3): its splats lie within its largest radius of its
     // points, which either codec moves by at most half the frame's step (Draco's chunks by
     // half their own, finer, step), so the step covers the rounding with room to spare.
-    h.chunk_bounds = bounds(p, begin, end);
+    h.chunk_bounds = boxes[k];
     h.chunk_reach = *std::max_element(p.radius.begin() + std::ptrdiff_t(begin), p.radius.begin() + std::ptrdiff_t(end)) + float(step);
     thread_local std::vector<char> payload, message;  // an encoder thread's, kept from chunk to chunk
     if (e.codec == PayloadCodec::Zstd) {
-      if (Status s = encode_zstd(p, begin, end, step, e, payload); !s.ok()) return error.set(Status::error(chunk() + ": " + s.message()));
+      if (Status s = encode_zstd(p, begin, end, boxes[k], step, e, payload); !s.ok()) return error.set(Status::error(chunk() + ": " + s.message()));
     } else {
       StatusOr<std::vector<char>> d = encode_draco_chunk(p, begin, end, step, e, chunk());
       if (!d.ok()) return error.set(d.status());

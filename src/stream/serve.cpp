@@ -47,11 +47,14 @@ std::size_t auto_chunk_points(const Display& d) { return d.tile.alone() ? FrameE
 
 DisplayLevelView display_level_view(const PointCloud& placed, const DisplayAware& aware, LodBuilder& builder) {
   DisplayLevelView out;
-  out.cell = finest_useful_cell(placed, aware.display, aware.tolerance_px);
+  const Bounds placed_bounds = bounds_in_parallel(placed);  // once, for the cell and the builder's grid
+  out.cell = finest_useful_cell(double(placed_bounds.max[2]), aware.display, aware.tolerance_px);
   LodBuildOptions o;
+  o.bounds = &placed_bounds;
   o.method = LodMethod::Sort;  // the per-frame builder, as the renderer picks it for a stream
   o.finest_cell = out.cell;
-  o.keep_input = false;        // only the voxel levels: the finest is what the display shows
+  o.keep_input = false;        // only the voxel levels: the finest is what the display shows,
+  o.finest_only = true;        // and the only one built
   const Lod& lod = builder.build(placed, o);
   out.points = &lod.levels.front().points;
   // Draco's step is the largest extent / (2^bits - 1): a step of cell_fraction cells.

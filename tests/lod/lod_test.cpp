@@ -179,6 +179,51 @@ TEST(Lod, SortingByChunksMatchesTheOctreeOrderAtEveryDepth) {
   }
 }
 
+// finest_only (serve's display-aware level): the sort by chunks builds the finest level
+// alone, the whole build's finest bit for bit (its points, chunk ranges and radii, and the
+// tight chunk bounds), at every depth (tables and sorts), once and in a builder that also
+// builds every level between; without radii every level still (the spacing floors).
+TEST(Lod, TheFinestLevelAloneIsTheWholeBuildsFinest) {
+  PointCloud with = random_cloud(80000, 23, 0.05f);
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<float> near(0.01f, 0.013f);
+  for (int i = 0; i < 4000; ++i) {  // a dense cluster: many points a cell, some outside its front slab
+    with.push(near(rng), near(rng), near(rng));
+    with.color.push_back(pack_rgba(std::uint8_t(rng()), std::uint8_t(rng()), std::uint8_t(rng())));
+    with.radius.push_back(0.0005f);
+  }
+  PointCloud without = with;
+  without.radius.clear();
+  for (const float cell : {0.0015f, 0.0001f, 0.00003f}) {  // depth 7 and 10 (tables), 12 (sorts)
+    for (const PointCloud* c : {&with, &without}) {
+      const std::string what = "finest cell " + std::to_string(cell) + (c->radius.empty() ? ", no radii" : ", radii");
+      SCOPED_TRACE(what);
+      LodBuildOptions o;
+      o.keep_input = false;
+      o.finest_cell = cell;
+      const Lod all = build_lod(*c, o);
+      ASSERT_GE(all.levels.size(), 3u);
+      LodBuildOptions fine = o;
+      fine.finest_only = true;
+      const Lod alone = build_lod(*c, fine);
+      LodBuilder builder;
+      const Lod a = builder.build(*c, fine);
+      builder.build(*c, o);  // every level, then the finest alone again from the same scratch
+      const Lod b = builder.build(*c, fine);
+      for (const Lod* l : {&alone, &a, &b}) {
+        if (c->radius.empty()) {
+          expect_same_lod(all, *l, "no radii: every level");
+          continue;
+        }
+        ASSERT_EQ(l->levels.size(), 1u);
+        Lod finest = all;
+        finest.levels.resize(1);
+        expect_same_lod(finest, *l, "the finest level");
+      }
+    }
+  }
+}
+
 // The builder takes x86-64-v4's chunk keys only where this CPU has them and PARALLAX_ISA
 // allows it, else x86-64-v3's where the CPU has those and PARALLAX_ISA allows it: no vector
 // build under baseline (isa_baseline.lod_test), not x86-64-v4's under x86-64-v3
