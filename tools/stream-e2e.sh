@@ -11,8 +11,10 @@
 # (the same placement and level of detail; auto then picks 65,536); DROP=off makes the
 # panel decode every chunk (render --drop-chunks off) instead of dropping those outside its
 # tile's views. The row then ends with the chunks decoded and skipped and the points decoded,
-# each a frame (means over the frames decoded). METHOD=mvr renders MVR instead of MDIBR (a
-# panel drops more for MVR: no reference guard band).
+# each a frame (means over the frames decoded, a stall's frame decoded again among them).
+# METHOD=mvr renders MVR instead of MDIBR (a panel drops more for MVR: no reference guard band).
+# STAGES=1 ends the row with serve's other stages, medians a frame: make / level of detail /
+# split ms.
 # --pre-encoded R: first records R frames of the scene (`serve --record`, with the serve
 # options, not timed), then serves them as they are (`serve --pre-encoded`, looping) instead
 # of making and encoding each frame live.
@@ -61,20 +63,23 @@ serve=$!
 kill -TERM "$serve"
 wait "$serve" || true
 serve=
-/usr/bin/python3 - "$work/out/report.json" "$work/serve.txt" "$points" "$source" "$fps" "$(cut -d' ' -f1 /proc/loadavg)" "${WALL:-}" <<'PY'
+/usr/bin/python3 - "$work/out/report.json" "$work/serve.txt" "$points" "$source" "$fps" "$(cut -d' ' -f1 /proc/loadavg)" "${WALL:-}" "${STAGES:-0}" <<'PY'
 import json, re, statistics, sys
 r = json.load(open(sys.argv[1]))
 s = r["stream"]
 serve = open(sys.argv[2]).read()
 sent = re.search(r"\(([\d.]+) fps\)", serve)
 made = re.search(r"([\d.]+) points made, ([\d.]+) sent, .*encode ([\d.]+) ms", serve)
+stages = re.search(r"make ([\d.]+) ms, level of detail ([\d.]+) ms, split ([\d.]+) ms", serve)
 render = statistics.median(f["ms"] for f in r["frame_reports"])
 row = "| %s | %s | %s | %s | %s | %.1f | %.0f | %.0f | %.1f | %.2f | %d / %d / %d / %s | %.0f | %s | %s |" % (
     sys.argv[3], made.group(2) if made else "?", sys.argv[4], sys.argv[5], sent.group(1) if sent else "?", s["decoded_fps"],
     s["latency_ms"]["median"], s["latency_ms"]["p99"], s["decode_ms"]["median"], s["bytes_per_point"], s["received"],
     s["dropped"], s["superseded"], s.get("incomplete", "-"), render, made.group(3) if made else "?", sys.argv[6])
 if sys.argv[7]:  # a wall's tile: what the panel decoded a frame
-    n = max(1, s["decoded"])
+    n = max(1, s["decoded"] + s["stalls"])  # a stall decodes the last frame again (counted in the chunks)
     row += " %.1f / %.1f | %.0f |" % (s["chunks_decoded"] / n, s["chunks_skipped"] / n, s["points_decoded"] / n)
+if sys.argv[8] == "1":  # STAGES=1: serve's other stages, medians a frame
+    row += " %s / %s / %s |" % stages.groups() if stages else " ? |"
 print(row)
 PY
