@@ -82,8 +82,11 @@ def e2e_chunked(ts):
             src = r[2]
             if "display-aware" in src or "again" in src:
                 continue
-            kind = ("zstd chunks" if "zstd" in src else "Draco chunks" if "Draco chunks" in src
-                    else "Draco, version 1 (one message)")
+            # A row is version 1's where it or its table says so; the chunked versions'
+            # rows name Draco chunks, else they are zstd's (the default codec).
+            kind = ("Draco chunks" if "Draco chunks" in src else "zstd chunks" if "zstd" in src
+                    else "Draco, version 1 (one message)" if "version 1" in src or "version 1" in title
+                    else "zstd chunks")
             kind += ", pre-encoded" if "pre-encoded" in src else ", live"
             out.append((kind, number(r[1]), number(r[fps])))
     return out
