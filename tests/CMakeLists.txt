@@ -141,8 +141,11 @@ target_compile_definitions(gl_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.c
 # The per-frame level of detail built on the GPU against the CPU's builder (gl/gpu_lod.h).
 px_test(gpu_lod_test gl/gpu_lod_test.cpp)
 target_compile_definitions(gpu_lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
+# The default scene moved on the GPU against the host's motion (gl/gpu_motion.h).
+set(PX_TEST_LIBS px_gl px_render px_scene px_source px_eval)
+px_test(gpu_motion_test gl/gpu_motion_test.cpp)
 # Every variant of every compute shader, the 64-bit splat's (KEY64) included, through glslang's
-# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 34 of 37).
+# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 35 of 38).
 add_test(NAME gl.shaders_validate_offline
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gl/glslang_test.sh ${PROJECT_SOURCE_DIR}/shaders)
 # docs/cli.md is every command's --help (tools/docs/cli.sh): stale when an option changes.

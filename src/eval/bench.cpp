@@ -69,6 +69,7 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
   BenchResult b;
   b.rss.every = std::max(1, (timed + 99) / 100);
   const int total = warmup + timed;
+  frames.move_on_device(renderer.moves_scene_on_device());
   for (int f = 0; f < total; ++f) {
     const auto t0 = std::chrono::steady_clock::now();
     if (pose) frames.posed(pose(f));
@@ -80,7 +81,7 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
       const PointPose p = pose ? pose(f) : PointPose{};
       // Points made ready off this thread (PlacerSettings::lod) come with their level of detail.
       const FrameReport& r = frame.lod ? renderer.render(*frame.lod, frame.cloud->size(), &frame.stages, p)
-                                       : renderer.render(*frame.cloud, frame.changed, &frame.stages, p);
+                                       : renderer.render(*frame.cloud, frame.changed, &frame.stages, p, frame.motion ? &*frame.motion : nullptr);
       b.points = r.points;
       b.points_splatted = r.points_splatted;
       b.prr = r.prr;

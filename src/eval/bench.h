@@ -64,6 +64,8 @@ struct BenchResult {
 // at frame f (splat.h PointPose: a still cloud seen turning, its level of detail kept), every
 // frame rendered under it, and told to a source whose points follow it (FramePlacer::posed:
 // a COPC file read on a loader thread, whose newer nodes the frame after they arrive loads).
+// The animated default scene is moved on the renderer's device where its backend does that
+// (FramePlacer::move_on_device).
 StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer, int warmup, int timed,
                                    const std::function<void(int, int, double)>& progress = {},
                                    const std::function<PointPose(int)>& pose = {});

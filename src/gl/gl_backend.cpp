@@ -18,6 +18,7 @@
 
 #include "gl/gl_prr.h"
 #include "gl/gpu_lod.h"
+#include "gl/gpu_motion.h"
 #include "gl/program.h"
 #include "gl/resources.h"
 #include "holes/holes.h"
@@ -99,6 +100,10 @@ class GlBackend final : public FrameBackend {
     const char* gpu_lod = std::getenv("PARALLAX_GL_GPU_LOD");
     if (resident_ok_ && gpu_lod && std::string(gpu_lod) == "1") {
       PX_ASSIGN_OR_RETURN(gpu_lod_, GpuLodBuilder::make());
+      const char* motion = std::getenv("PARALLAX_GL_GPU_MOTION");
+      if (!(motion && std::string(motion) == "0")) {
+        PX_ASSIGN_OR_RETURN(gpu_motion_, GpuSceneMotion::make());
+      }
     }
     max_block_ = std::size_t(std::max<std::int64_t>(max_storage_block(), 1 << 20));
     batch_bytes_ = std::min(kBatchBytes, max_block_);
@@ -137,7 +142,7 @@ class GlBackend final : public FrameBackend {
   }
 
   const char* name() const override { return "gl"; }
-  std::uint64_t uploaded_point_bytes() const { return uploaded_bytes_; }
+  std::uint64_t uploaded_point_bytes() const { return uploaded_bytes_ + (gpu_lod_ ? gpu_lod_->uploaded_bytes() : 0); }
   GlReadBacks read_backs() const { return {read_calls_.load(), read_bytes_.load()}; }
   bool supports(const RenderSettings&) const override { return true; }  // (every method, either quality)
 
@@ -147,6 +152,17 @@ class GlBackend final : public FrameBackend {
     if (!gpu_lod_ || !gpu_lod_->build(cloud, options).ok()) return nullptr;  // (what it cannot build: the host's)
     return &gpu_lod_->shape();
   }
+
+  // The default scene moved on the GPU (gpu_motion.h) into the GPU builder's input, its levels
+  // built from there, with PARALLAX_GL_GPU_LOD=1 (and not PARALLAX_GL_GPU_MOTION=0).
+  bool moves_scene_on_device() const override { return gpu_motion_ != nullptr; }
+  const Lod* build_moved_lod_on_device(const SceneMotion& motion, const PointCloud& placed, const LodBuildOptions& options,
+                                       const std::function<float(float)>& finest) override {
+    if (!gpu_motion_ || !gpu_motion_->move(motion, placed, *gpu_lod_).ok()) return nullptr;
+    if (!gpu_lod_->build_from_input(placed, options, finest).ok()) return nullptr;
+    return &gpu_lod_->shape();
+  }
+  std::uint64_t motion_bytes() const { return gpu_motion_ ? gpu_motion_->uploaded_bytes() : 0; }
 
   std::size_t render_mvr(const FrameJob& job) override {
     const ViewPoints& points = job.points;
@@ -1006,6 +1022,7 @@ class GlBackend final : public FrameBackend {
   bool frame_resident_ = false;  // this frame's points are resident_'s
   // PARALLAX_GL_GPU_LOD=1 makes this: per-frame levels built on the GPU, not on the host.
   std::unique_ptr<GpuLodBuilder> gpu_lod_;
+  std::unique_ptr<GpuSceneMotion> gpu_motion_;  // with it, unless PARALLAX_GL_GPU_MOTION=0
   // PARALLAX_GL_UPLOAD_EACH_FRAME=1 makes this false: the levels prepared on the host and the
   // selected points uploaded every frame (the path before the hierarchy was kept on the GPU,
   // for comparing the two on one machine).
@@ -1056,6 +1073,11 @@ StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContex
 std::uint64_t gl_point_bytes_uploaded(const FrameBackend& backend) {
   PX_ASSERT(std::string_view(backend.name()) == "gl");
   return static_cast<const GlBackend&>(backend).uploaded_point_bytes();
+}
+
+std::uint64_t gl_motion_bytes_uploaded(const FrameBackend& backend) {
+  PX_ASSERT(std::string_view(backend.name()) == "gl");
+  return static_cast<const GlBackend&>(backend).motion_bytes();
 }
 
 GlReadBacks gl_read_backs(const FrameBackend& backend) {

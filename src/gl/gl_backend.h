@@ -42,9 +42,17 @@ StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContex
 
 // The bytes of point data `backend` (made by make_gl_backend) has written to the GPU since it
 // was made: a level of detail's levels once, other points when their version or pose is new
-// (FrameJob::points_version). For the test that a still cloud's frames upload none after the
+// (FrameJob::points_version), and the points of a level of detail built on the GPU
+// (PARALLAX_GL_GPU_LOD=1: 20 bytes a point a build). For the test that a still cloud's frames upload none after the
 // first.
 std::uint64_t gl_point_bytes_uploaded(const FrameBackend& backend);
+// The bytes the default scene's motion on the GPU (gl/gpu_motion.h) has written since the
+// backend was made: its parts once, then each frame's transforms.
+std::uint64_t gl_motion_bytes_uploaded(const FrameBackend& backend);
+
+// Every byte this process has written from the host into GL buffers since it started (points,
+// tables, transforms; uniforms are not buffers): bench's upload a frame.
+std::uint64_t gl_bytes_written();
 
 // What `backend` (made by make_gl_backend) has read back from the GPU since it was made: the
 // EIA (FrameRenderer::eia()), views handed to a sink, every view's depth, the warping methods'

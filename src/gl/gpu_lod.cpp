@@ -87,28 +87,44 @@ std::uint32_t GpuLodBuilder::scan(const GlBuffer& in, std::size_t count, GlBuffe
 
 Status GpuLodBuilder::build(const PointCloud& cloud, const LodBuildOptions& options) {
   PX_RETURN_IF_ERROR(supports(cloud));
-  bool grown = false;
-  PX_RETURN_IF_ERROR(build_once(cloud, options, grown));
-  if (grown) {  // the levels outgrew the output buffers, now large enough: once more
-    grown = false;
-    PX_RETURN_IF_ERROR(build_once(cloud, options, grown));
-    PX_ASSERT(!grown);
-  }
-  return ok_status();
-}
-
-Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions& options, bool& grown) {
-  const std::size_t n = cloud.size();
-  // The points; the grid from their bounds, reduced on the GPU (make_grid's cube; the median
-  // radius, where no finest cell is given, is the host's).
-  for (auto& b : in_) b.reserve(n * 4);
+  // The points (the grid from their bounds is reduced on the GPU: build_once).
+  input(cloud.size());
   in_[0].upload(cloud.x);
   in_[1].upload(cloud.y);
   in_[2].upload(cloud.z);
   in_[3].upload(cloud.radius);
   in_[4].upload(cloud.color);
+  input_tag_ = 0;
+  uploaded_bytes_ += cloud.size() * 20;
+  return build_from_input(cloud, options, {});
+}
+
+std::array<GlBuffer, 5>& GpuLodBuilder::input(std::size_t n) {
+  for (auto& b : in_)
+    if (b.reserve(n * 4)) input_tag_ = 0;  // (made anew: nothing of the last filler's is left)
+  return in_;
+}
+
+Status GpuLodBuilder::build_from_input(const PointCloud& like, const LodBuildOptions& options,
+                                       const std::function<float(float)>& finest) {
+  PX_RETURN_IF_ERROR(supports(like));
+  bool grown = false;
+  PX_RETURN_IF_ERROR(build_once(like, options, finest, grown));
+  if (grown) {  // the levels outgrew the output buffers, now large enough: once more
+    grown = false;
+    PX_RETURN_IF_ERROR(build_once(like, options, finest, grown));
+    PX_ASSERT(!grown);
+  }
+  return ok_status();
+}
+
+Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions& options, const std::function<float(float)>& finest,
+                                 bool& grown) {
+  const std::size_t n = cloud.size();
+  // The grid from the points' bounds, reduced on the GPU (make_grid's cube; the median
+  // radius, where no finest cell is given, is the host's).
   lod_detail::Grid g;
-  if (options.finest_cell > 0) {
+  if (options.finest_cell > 0 || finest) {
     const std::uint32_t empty[6] = {~0u, ~0u, ~0u, 0u, 0u, 0u};
     std::uint32_t box[6];
     box_.reserve(sizeof box);
@@ -123,7 +139,7 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
       b.min[a] = from_ordered(box[a]);
       b.max[a] = from_ordered(box[3 + a]);
     }
-    g = lod_detail::make_grid(b, options.finest_cell);
+    g = lod_detail::make_grid(b, finest ? finest(b.max[2]) : options.finest_cell);
   } else {
     g = lod_detail::make_grid(cloud, options.finest_cell);
   }

@@ -24,6 +24,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -48,6 +49,20 @@ class GpuLodBuilder {
   // The levels of cloud (LodMethod::Sort, keep_input false; options.finest_cell as the CPU's)
   // on the GPU; an error where supports() gives one.
   Status build(const PointCloud& cloud, const LodBuildOptions& options = {});
+  // The same from the points already in input() (n of them, put there on the GPU: gpu_motion.h),
+  // like: a cloud of the same count, colour and radii (what supports() checks, the levels'
+  // origin and colour flag). The finest cell is finest(the points' largest z), from the bounds
+  // the GPU reduces (lod_build_options' rule, whose nearest depth is the points' largest z),
+  // where options gives none.
+  Status build_from_input(const PointCloud& like, const LodBuildOptions& options, const std::function<float(float)>& finest);
+  // The input buffers (x, y, z, radius, colour) for n points, to be filled on the GPU; tag:
+  // who filled them last (0: a build from a cloud, which uploads its own), so that a filler
+  // whose still parts are there already leaves them.
+  std::array<GlBuffer, 5>& input(std::size_t n);
+  std::uint64_t input_tag() const { return input_tag_; }
+  void set_input_tag(std::uint64_t tag) { input_tag_ = tag; }
+  // Bytes of points uploaded by build() (20 a point a build) since this was made.
+  std::uint64_t uploaded_bytes() const { return uploaded_bytes_; }
   // The last build's shape: depth, chunk bounds and each level's cell edge, chunk ranges and
   // largest radii (a level's points: its last chunk range's end, points_in_level), its points
   // empty. Valid until the next build.
@@ -65,7 +80,7 @@ class GpuLodBuilder {
   // first word of the k-th run of flags, out[runs] = count); the total into meta_[0], read
   // back and returned where starts (else 0).
   std::uint32_t scan(const GlBuffer& in, std::size_t count, GlBuffer& out, bool starts);
-  Status build_once(const PointCloud& cloud, const LodBuildOptions& options, bool& grown);
+  Status build_once(const PointCloud& cloud, const LodBuildOptions& options, const std::function<float(float)>& finest, bool& grown);
 
   GlProgram bounds_, keys_, sort_count_, sort_scatter_, scan_reduce_, scan_top_, scan_spread_, scan_starts_, point_heads_, finest_,
       cell_heads_, merge_, level_;
@@ -79,6 +94,7 @@ class GpuLodBuilder {
   Lod shape_;
   std::vector<std::size_t> count_, base_;  // per kept level: its points, its first in out_
   std::vector<std::uint32_t> depth_index_;  // per kept level: B - its depth
+  std::uint64_t input_tag_ = 0, uploaded_bytes_ = 0;
 };
 
 }  // namespace px

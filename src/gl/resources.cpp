@@ -1,6 +1,7 @@
 #include "gl/resources.h"
 
 #include <algorithm>
+#include <atomic>
 
 #include <epoxy/gl.h>
 
@@ -20,9 +21,16 @@ bool GlBuffer::reserve(std::size_t bytes) {
   return true;
 }
 
+namespace {
+std::atomic<std::uint64_t> written{0};  // gl_bytes_written's
+}  // namespace
+
 void GlBuffer::write(const void* data, std::size_t bytes, std::size_t offset) {
   glNamedBufferSubData(id_, GLintptr(offset), GLsizeiptr(bytes), data);
+  written += bytes;
 }
+
+std::uint64_t gl_bytes_written() { return written.load(); }
 
 void GlBuffer::copy(const GlBuffer& src, std::size_t src_offset, std::size_t dst_offset, std::size_t bytes) {
   if (bytes) glCopyNamedBufferSubData(src.id_, id_, GLintptr(src_offset), GLintptr(dst_offset), GLsizeiptr(bytes));

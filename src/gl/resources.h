@@ -48,6 +48,10 @@ class GlBuffer {
   std::size_t capacity_ = 0;
 };
 
+// Bytes written from the host into GL buffers (GlBuffer::write, upload) by this process since
+// it started, on every thread: declared in gl/gl_backend.h for the commands.
+std::uint64_t gl_bytes_written();
+
 // Binds buffers to the shader storage bindings 0, 1, ... in their order.
 void bind_in_order(std::initializer_list<const GlBuffer*> buffers);
 

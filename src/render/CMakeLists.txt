@@ -3,7 +3,7 @@
 # (mdibr.h), point retracing (prr.h), over a frame's points (frame_points.h), and the backend interface
 # (frame_backend.h).
 add_library(px_render method.cpp mvr.cpp warp_plan.cpp mdibr.cpp prr.cpp prr_kernel_base.cpp frame_points.cpp frame_renderer.cpp)
-target_link_libraries(px_render PUBLIC px_splat px_lod px_interleave px_holes px_warp PRIVATE TBB::tbb parallax_warnings)
+target_link_libraries(px_render PUBLIC px_splat px_lod px_interleave px_holes px_warp PRIVATE px_scene TBB::tbb parallax_warnings)
 # PRR's write kernels built three times, as the area warp (src/warp/CMakeLists.txt): the
 # baseline and, where the compiler targets them (src/core's check), x86-64-v4 and x86-64-v3,
 # chosen at run time (prr.cpp, prr_internal.h).

@@ -28,6 +28,8 @@
 
 namespace px {
 
+struct SceneMotion;  // scene/scene.h
+
 // The stages a backend runs on its device, each timed on the device's clock (gl/resources.h
 // GpuStageClock: timestamp queries): with a backend, a frame's other stages (the source's,
 // "lod", "pose", "select", "upload", "tables", "interleave") are the host's. bench sums these as the device's
@@ -113,6 +115,19 @@ class FrameBackend {
   // from (cell edges, chunk ranges, radii and bounds), its level points empty; valid until
   // the next call.
   virtual const Lod* build_lod_on_device(const PointCloud&, const LodBuildOptions&) { return nullptr; }
+  // Whether build_moved_lod_on_device moves the animated default scene on the device (the GL
+  // backend's with PARALLAX_GL_GPU_LOD=1, unless PARALLAX_GL_GPU_MOTION=0): FramePlacer then
+  // hands out its frames unmoved (PlacedFrame::motion).
+  virtual bool moves_scene_on_device() const { return false; }
+  // The default scene's frame `motion` moved on the device (scene/scene.h SceneMotion; placed:
+  // a frame of it as FramePlacer placed it, whose still coordinates, radii and colours every
+  // frame keeps) and its per-frame levels built there as build_lod_on_device builds them, the
+  // finest cell finest(the moved points' largest z) (lod_build_options' rule), or null where
+  // the host is to move the parts (the default).
+  virtual const Lod* build_moved_lod_on_device(const SceneMotion&, const PointCloud&, const LodBuildOptions&,
+                                               const std::function<float(float)>&) {
+    return nullptr;
+  }
 };
 
 // Makes the backend a frame renderer of settings renders on (null: the CPU), or says in one

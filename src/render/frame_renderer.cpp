@@ -9,6 +9,7 @@
 #include "render/frame_points.h"
 #include "render/mdibr.h"
 #include "render/prr.h"
+#include "scene/scene.h"
 
 namespace px {
 
@@ -31,7 +32,31 @@ struct FrameRenderer::Impl {
   bool depth_on_device = false;  // and newer view depths than prev.depth
   ViewSet views;
   FrameReport report;
+  PointCloud moved;  // a frame of the default scene moved here (render's motion, where the backend does not)
   std::uint64_t points_version = 0;  // one more for each new FramePoints (a backend's FrameJob::points_version)
+
+  // A frame of the default scene moved on the backend's device, its level of detail built
+  // there (the per-frame levels: lod_build_options' per_frame rule, the finest cell from the
+  // moved points' nearest depth, found on the device); false where the backend does not.
+  bool prepare_moved(const PointCloud& placed, const SceneMotion& motion, const PointPose& pose) {
+    const LodPolicy& lod = settings.lod;
+    if (!backend || !lod.enabled || !lod.per_frame || lod.method != LodMethod::Sort || placed.radius.size() != placed.size())
+      return false;
+    LodBuildOptions build;
+    build.method = LodMethod::Sort;
+    build.keep_input = false;
+    points.reset();  // before the backend rebuilds what it points to
+    const Lod* built = report.stages.time("lod", [&] {
+      return backend->build_moved_lod_on_device(motion, placed, build, [&](float nearest_z) {
+        return finest_useful_cell(double(nearest_z), d, lod.view.tolerance_px);
+      });
+    });
+    if (!built) return false;
+    points = std::make_unique<FramePoints>(*built, d, settings.supersample, lod);
+    if (!(points->pose() == pose)) points->set_pose(PointCloud{}, pose, report.stages);
+    ++points_version;
+    return true;
+  }
 
   // The frame's points, built again only when they changed; prepared again when the pose did.
   void prepare(const PointCloud& cloud, bool changed, const PointPose& pose) {
@@ -46,10 +71,18 @@ struct FrameRenderer::Impl {
     ++points_version;
   }
 
-  void start(const PointCloud& cloud, bool changed, const StageTimer* source_stages, const PointPose& pose = {}) {
+  void start(const PointCloud& cloud, bool changed, const StageTimer* source_stages, const PointPose& pose = {},
+             const SceneMotion* motion = nullptr) {
     report.stages.clear();
     if (source_stages) report.stages.add(*source_stages);
-    prepare(cloud, changed, pose);
+    if (!motion || !prepare_moved(cloud, *motion, pose)) {
+      const PointCloud* c = &cloud;
+      if (motion) {  // moved here
+        report.stages.time("motion", [&] { motion->at(moved); });
+        c = &moved;
+      }
+      prepare(*c, changed || motion, pose);
+    }
     report.points = cloud.size();
     report.lod = points->lod();
     report.holes.reset();
@@ -72,11 +105,13 @@ FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, b
 FrameRenderer::~FrameRenderer() = default;
 
 const FrameReport& FrameRenderer::render(const PointCloud& cloud, bool changed, const StageTimer* source_stages,
-                                         const PointPose& pose) {
+                                         const PointPose& pose, const SceneMotion* motion) {
   const auto t0 = std::chrono::steady_clock::now();
-  impl_->start(cloud, changed, source_stages, pose);
+  impl_->start(cloud, changed, source_stages, pose, motion);
   return render_started(t0);
 }
+
+bool FrameRenderer::moves_scene_on_device() const { return impl_->backend && impl_->backend->moves_scene_on_device(); }
 
 const FrameReport& FrameRenderer::render(const Lod& lod, std::size_t input_points, const StageTimer* source_stages,
                                          const PointPose& pose) {

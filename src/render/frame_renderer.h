@@ -31,6 +31,8 @@
 
 namespace px {
 
+struct SceneMotion;  // scene/scene.h
+
 // What one frame did, the same for every method: render, bench and eval write their JSON
 // from it with the same keys.
 struct FrameReport {
@@ -65,8 +67,14 @@ class FrameRenderer {
   // (load, fit, ...), put first in the report. The cloud is read only during the call.
   // pose: the camera's motion (splat.h PointPose): a still cloud seen under a new pose keeps
   // its level of detail (changed false), only its points are prepared again.
+  // motion (set): cloud is a frame of the animated default scene as FramePlacer placed it,
+  // not moved to this frame (PlacedFrame::motion): the backend moves it on its device and
+  // builds its level of detail there (FrameBackend::build_moved_lod_on_device), or where it
+  // does not, it is moved here (timed as "motion") and rendered as any cloud.
   const FrameReport& render(const PointCloud& cloud, bool changed = true, const StageTimer* source_stages = nullptr,
-                            const PointPose& pose = {});
+                            const PointPose& pose = {}, const SceneMotion* motion = nullptr);
+  // Whether the backend moves the default scene on its device (FramePlacer::move_on_device).
+  bool moves_scene_on_device() const;
   // The same from a level of detail built elsewhere (out of core, or read from a cache:
   // source/large_scan.h), which must outlive the renderer's use of it; input_points: the
   // points it was built from, for the report. The settings' level of detail must be enabled.

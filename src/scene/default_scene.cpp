@@ -114,7 +114,7 @@ void torus(Builder& s, const Sampling& sampling, std::vector<double>& ring, std:
     }
 }
 
-constexpr int kCubes = 5;
+constexpr int kCubes = DefaultScene::kCubes;
 double cube_centre_x(int c, double time) { return -0.4 + 0.2 * c + 0.03 * std::sin(time + c); }
 
 // Five cubes from the front (left) to the back (right), sliding across; dx: one cube's
@@ -166,14 +166,14 @@ DefaultScene::DefaultScene(std::size_t points) {
 
 void DefaultScene::at(double time, PointCloud& out) const {
   out = rest_;  // copy assignment: the buffers of an earlier frame are reused
-  const double cz = Sphere::centre_z(time);
+  const double cz = sphere_z(time);
   for (std::size_t k = 0; k < sphere_dz_.size(); ++k) out.z[sphere_begin_ + k] = float(cz + sphere_dz_[k]);
 
   const Torus to;
-  const double spin = Torus::spin(time), ct = std::cos(to.tilt), st = std::sin(to.tilt);
+  const double ct = std::cos(to.tilt), st = std::sin(to.tilt);
   const std::size_t nv = torus_ring_.size();
   for (int i = 0; i < torus_u_; ++i) {
-    const double u = 2 * M_PI * i / torus_u_, cu = std::cos(u + spin), su = std::sin(u + spin);
+    const auto [cu, su] = torus_turn(i, time);
     const std::size_t row = torus_begin_ + std::size_t(i) * nv;
     for (std::size_t j = 0; j < nv; ++j) {
       const double x = torus_ring_[j] * cu, y = torus_ring_[j] * su, z = torus_z_[j];
@@ -184,11 +184,38 @@ void DefaultScene::at(double time, PointCloud& out) const {
   }
 
   for (int c = 0; c < kCubes; ++c) {
-    const double cx = cube_centre_x(c, time);
+    const double cx = cube_x(c, time);
     const std::size_t first = cubes_begin_ + std::size_t(c) * cube_dx_.size();
     for (std::size_t k = 0; k < cube_dx_.size(); ++k) out.x[first + k] = float(cx + cube_dx_[k]);
   }
 }
+
+DefaultScene::Parts DefaultScene::parts() const {
+  const Torus to;
+  Parts p;
+  p.sphere_begin = sphere_begin_;
+  p.torus_begin = torus_begin_;
+  p.cubes_begin = cubes_begin_;
+  p.torus_u = torus_u_;
+  p.sphere_dz = &sphere_dz_;
+  p.torus_ring = &torus_ring_;
+  p.torus_height = &torus_z_;
+  p.cube_dx = &cube_dx_;
+  p.torus_cx = to.cx;
+  p.torus_cy = to.cy;
+  p.cos_tilt = std::cos(to.tilt);
+  p.sin_tilt = std::sin(to.tilt);
+  return p;
+}
+
+double DefaultScene::sphere_z(double time) { return Sphere::centre_z(time); }
+
+std::array<double, 2> DefaultScene::torus_turn(int i, double time) const {
+  const double u = 2 * M_PI * i / torus_u_, spin = Torus::spin(time);
+  return {std::cos(u + spin), std::sin(u + spin)};
+}
+
+double DefaultScene::cube_x(int c, double time) { return cube_centre_x(c, time); }
 
 PointCloud DefaultScene::at(double time) const {
   PointCloud out;

@@ -38,6 +38,29 @@ class DefaultScene {
   // The same into out, whose buffers (those of an earlier frame) are reused.
   void at(double time, PointCloud& out) const;
 
+  // What at() moves, for a device that moves the parts where their points are
+  // (gl/gpu_motion.h): each part's first point (the backdrop before the sphere never moves),
+  // the tables its motion reads, and the torus's fixed placement. A sphere point k moves to
+  // z = sphere_z(time) + sphere_dz[k]; torus point (i, j) (i around the ring, j around the
+  // tube, nv = torus_ring.size()) to x = cx + ring[j] cos_i, y = cy + (ring[j] sin_i cos_tilt
+  // - height[j] sin_tilt), z = ring[j] sin_i sin_tilt + height[j] cos_tilt, with (cos_i, sin_i)
+  // = torus_turn(i, time); cube c's point k to x = cube_x(c, time) + cube_dx[k]; every sum in
+  // double, rounded to float once.
+  struct Parts {
+    std::size_t sphere_begin = 0, torus_begin = 0, cubes_begin = 0;
+    int torus_u = 0;
+    const std::vector<double>* sphere_dz = nullptr;
+    const std::vector<double>* torus_ring = nullptr;
+    const std::vector<double>* torus_height = nullptr;
+    const std::vector<double>* cube_dx = nullptr;  // one cube's (every cube alike)
+    double torus_cx = 0, torus_cy = 0, cos_tilt = 1, sin_tilt = 0;
+  };
+  static constexpr int kCubes = 5;
+  Parts parts() const;
+  static double sphere_z(double time);
+  std::array<double, 2> torus_turn(int i, double time) const;  // cos, sin of ring sample i's angle
+  static double cube_x(int c, double time);
+
  private:
   PointCloud rest_;  // the scene at time 0
   std::size_t sphere_begin_ = 0, torus_begin_ = 0, cubes_begin_ = 0;  // where each part's points start
@@ -69,6 +92,20 @@ Placement compute_placement(const PointCloud& cloud, const Display& d, FitMode m
 // that is never all in memory (source/large_scan.h).
 Placement compute_placement(const std::array<double, 3>& min, const std::array<double, 3>& max, const Display& d, FitMode mode);
 void apply_placement(PointCloud& cloud, const Placement& p);
+
+// A frame of the default scene to be moved where its points are kept (a backend's device:
+// FrameBackend::build_moved_lod_on_device) rather than on the host: the scene, the frame's
+// time and the stream's placement.
+struct SceneMotion {
+  const DefaultScene* scene = nullptr;
+  double time = 0;
+  Placement placement;
+  // The frame on the host: the parts moved at time, then placed (FramePlacer's frame of it).
+  void at(PointCloud& out) const {
+    scene->at(time, out);
+    apply_placement(out, placement);
+  }
+};
 
 // Splat radius from neighbour spacing: radius = kRadiusPerSpacing * mean 8-NN distance.
 // A regular grid of spacing h needs 0.59 (0.707 h / 1.207 h); scans are irregular: on the

@@ -34,6 +34,7 @@ class DefaultSceneSource final : public FrameSource {
     return cloud;
   }
   void recycle(PointCloud&& spent) override { spare_ = std::move(spent); }
+  const DefaultScene* scene() const override { return scene_ ? &*scene_ : nullptr; }
 
  private:
   std::size_t points_;
@@ -238,8 +239,16 @@ std::optional<AccumulatorStats> FramePlacer::accumulation_stats() const {
 StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
   frame_.stages.clear();
   frame_.lod = nullptr;
+  frame_.motion.reset();
   StageTimer& timer = frame_.stages;
   const bool still = !source_.animated();
+  if (move_on_device_ && placed_ && !still && !source_.accumulation() && source_.scene() && unmoved_.size() > 0) {
+    // The default scene to be moved where its points are: the first frame placed, and the time.
+    frame_.motion = SceneMotion{source_.scene(), source_.time_s(f), placement_};
+    frame_.cloud = &unmoved_;
+    frame_.changed = true;
+    return &frame_;
+  }
   if (still && placed_ && source_.updated()) {  // newer points (FrameSource::posed)
     if (std::shared_ptr<const ReadyFrame> ready = lod_ ? source_.take_ready() : nullptr) {
       // Made ready on the source's thread (placed, radii, level of detail): swapped in.
@@ -289,6 +298,9 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
         if (needs_point_radii(cloud, display_, *defer_tolerance_)) complete_attributes(cloud);
       });
     frame_.changed = true;
+    if (move_on_device_ && !still && source_.scene() && unmoved_.size() == 0 && source_.color_use().mode == ColorMode::Rgb &&
+        source_.color_use().up == Axis::Y && cloud.radius.size() == cloud.size())
+      unmoved_ = cloud;  // (copied once: the later frames' still coordinates, radii and colours)
     if (!still && source_.accumulation() && (accumulator_ || cloud.size() > 0)) {  // the cell needs points
       const AccumulateOptions& a = *source_.accumulation();
       timer.time("accumulate", [&] {

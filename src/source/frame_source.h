@@ -108,6 +108,9 @@ class FrameSource {
   // Others make nothing.
   virtual void prepare_ahead(const FrameRecipe& recipe) { static_cast<void>(recipe); }
   virtual std::shared_ptr<const ReadyFrame> take_ready() { return nullptr; }
+  // The animated default scene that load() moves, made by the first load (else null): for a
+  // device that moves its parts itself (FramePlacer::move_on_device).
+  virtual const DefaultScene* scene() const { return nullptr; }
   // What the source has to tell since the last call (a load under a pose that failed, the
   // last good points kept); empty: nothing.
   virtual std::string take_notice() { return {}; }
@@ -158,6 +161,10 @@ struct PlacedFrame {
   const Lod* lod = nullptr;
   bool changed = true;                // false: the same points as the previous frame
   StageTimer stages;                  // how it was made: scene|load, attributes, fit, motion
+  // Set (FramePlacer::move_on_device): cloud is an earlier frame of the default scene, placed,
+  // and this frame is that scene at motion's time, to be moved where the points are
+  // (FrameRenderer::render's motion); nothing was moved on the host.
+  std::optional<SceneMotion> motion;
 };
 
 // How a FramePlacer places a stream's frames: the fit, a still file's turn a frame, and (set)
@@ -214,6 +221,11 @@ class FramePlacer {
   // A still source whose frame is no longer needed as points (its level of detail is built
   // and holds no level 0): the placed cloud is freed; no frame may be asked for after this.
   void release_still() { still_ = PointCloud{}; }
+  // Frames of the animated default scene handed out unmoved from the second on
+  // (PlacedFrame::motion: the renderer's backend moves them, FrameRenderer::
+  // moves_scene_on_device), where the source is that scene, nothing is accumulated and its
+  // colours are the scene's own with y up (rgb, as auto makes them); else as before.
+  void move_on_device(bool on) { move_on_device_ = on; }
   // Whether the last frame was handed out without radii.
   bool radii_deferred() const { return frame_.cloud && frame_.cloud->radius.empty() && frame_.cloud->size() > 0; }
 
@@ -228,6 +240,8 @@ class FramePlacer {
   std::size_t dropped_ = 0;
   std::optional<double> defer_tolerance_;  // defer_radii's
   std::optional<LodPolicy> lod_;           // PlacerSettings::lod
+  bool move_on_device_ = false;
+  PointCloud unmoved_;  // move_on_device's: the first frame placed, which later frames stand on
   std::shared_ptr<const ReadyFrame> ready_;  // the still frame, when the source made it ready
   PointCloud still_;  // a still source, placed
   PointCloud cloud_;  // the frame handed out (a moving source's, or the turned still one)

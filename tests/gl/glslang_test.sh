@@ -2,7 +2,7 @@
 # Every variant of every built-in compute shader that src/gl/gl_backend.cpp compiles, the
 # 64-bit splat's (KEY64) included, checked offline by glslang's reference compiler as
 # OpenGL 4.5 GLSL: the GL tests compile only what the driver can (llvmpipe has no 64-bit
-# atomics, so 3 of the 37 variants never reach it there). Each variant's text is made as
+# atomics, so 3 of the 38 variants never reach it there). Each variant's text is made as
 # src/gl/program.cpp compile_compute makes it: the #version line, then "#extension X :
 # require" for each GL_X and "#define D" for each other name, then the rest of the file.
 # One rewrite first: glslang 12 (Debian 12's) does not fold the bit casts, so it refuses
@@ -22,7 +22,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 failures=0 checked=0
 
-# The variants gl_backend.cpp's init(), gl_prr.cpp's and gpu_lod.cpp's make() compile: NAME DEFINES...
+# The variants gl_backend.cpp's init(), gl_prr.cpp's, gpu_lod.cpp's and gpu_motion.cpp's make() compile: NAME DEFINES...
 # (keep in step with them).
 variants=(
   "splat.comp GL_ARB_gpu_shader_int64 GL_NV_shader_atomic_int64 KEY64"
@@ -62,6 +62,7 @@ variants=(
   "lod_cells.comp CELL_HEADS"
   "lod_cells.comp MERGE"
   "lod_cells.comp LEVEL"
+  "scene_motion.comp"
 )
 
 for v in "${variants[@]}"; do

@@ -13,6 +13,7 @@
 #include "commands.h"
 #include "core/stats.h"
 #include "eval/bench.h"
+#include "gl/gl_backend.h"
 #include "io/png_io.h"
 
 namespace px::cli {
@@ -85,6 +86,7 @@ int run_bench(const BenchArgs& args) {
   // placement is the first run's).
   const std::vector<int> counts = args.threads.empty() ? std::vector<int>{tbb::this_task_arena::max_concurrency()} : args.threads;
   BenchResult b;
+  std::vector<std::uint64_t> written;  // GL: the bytes written into GL buffers before the run and after each frame
   nlohmann::json by_threads = nlohmann::json::array(), lod_report = lod_json(settings.lod, std::nullopt);
   for (const int n : counts) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
@@ -93,7 +95,9 @@ int run_bench(const BenchArgs& args) {
       PX_ASSIGN_OR_FAIL(backend, backends(settings));
     }
     FrameRenderer renderer(d, settings, false, std::move(backend));
+    written.assign(1, args.render.backend == Backend::Gl ? gl_bytes_written() : 0);
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
+      if (args.render.backend == Backend::Gl) written.push_back(gl_bytes_written());
       if (tty) std::fprintf(stderr, "\rframe %d / %d (%d threads): %.1f ms   %s", f, total, n, ms, f == total ? "\n" : "");
     }, pose));
     if (const Lod* lod = renderer.report().lod) lod_report = lod_json(settings.lod, shape_of(*lod));  // the builder used, its levels
@@ -139,6 +143,10 @@ int run_bench(const BenchArgs& args) {
   j["host_ms_p10_p90"] = on_device ? nlohmann::json({percentile(b.host_ms, 0.1), percentile(b.host_ms, 0.9)}) : nlohmann::json();
   nlohmann::json host_st = nlohmann::json::object(), device_st = nlohmann::json::object();
   for (const auto& [name, v] : b.stage_ms) (on_device && device_stage(name) ? device_st : host_st)[name] = median(v);
+  // GL: the bytes the host wrote into GL buffers a timed frame (points, tables, transforms), the last run's.
+  std::vector<double> upload;
+  for (std::size_t f = std::size_t(args.warmup) + 1; f < written.size(); ++f) upload.push_back(double(written[f] - written[f - 1]));
+  j["upload_bytes_median"] = upload.empty() ? nlohmann::json() : nlohmann::json(median(upload));
   j["stages_host"] = host_st;
   j["stages_device"] = on_device ? device_st : nlohmann::json();
   j["points"] = b.points;
@@ -185,6 +193,7 @@ int run_bench(const BenchArgs& args) {
       std::printf("on the device (%s): %.2f ms median per frame = %.1f fps; on the host: %.2f ms median (p10 %.2f, p90 %.2f); "
                   "in no stage: %.2f ms\n", backend_name(args.render.backend), device_med, device_med > 0 ? 1000.0 / device_med : 0.0,
                   host_med, percentile(b.host_ms, 0.1), percentile(b.host_ms, 0.9), median(rest));
+      if (!upload.empty()) std::printf("written into GPU buffers: %.0f bytes median per frame\n", median(upload));
       for (const bool device : {false, true}) {
         std::printf("  %s:\n", device ? "on the device" : "on the host");
         for (const auto& [name, v] : b.stage_ms)
