@@ -59,6 +59,7 @@ int run_render(const RenderArgs& args) {
     scan = std::move(s);
   }
   FrameRenderer renderer(d, settings, !saved.empty(), std::move(backend));
+  placer.move_on_device(renderer.moves_scene_on_device());  // (the default scene moved on the GPU: PARALLAX_GL_GPU_LOD=1)
   if (frames == 1) renderer.set_progress([&](std::size_t done, std::size_t all) { progress("rendering views", done, all); });
   StageTimer total;
   HoleStats holes;
@@ -87,7 +88,7 @@ int run_render(const RenderArgs& args) {
         rp = &renderer.render(*still_lod, still_points, &stages);
         lod_report = lod_json(settings.lod, shape_of(*still_lod));
       } else {
-        rp = &renderer.render(*frame->cloud, frame->changed, &frame->stages);
+        rp = &renderer.render(*frame->cloud, frame->changed, &frame->stages, {}, frame->motion ? &*frame->motion : nullptr);
         if (rp->lod && frame->changed) lod_report = lod_json(settings.lod, shape_of(*rp->lod));
       }
     }
