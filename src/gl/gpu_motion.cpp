@@ -31,9 +31,12 @@ Status GpuSceneMotion::move(const SceneMotion& motion, const PointCloud& placed,
   PX_RETURN_IF_ERROR(lod.supports(placed));
   const DefaultScene::Parts parts = scene.parts();
   if (groups(n - parts.sphere_begin, 256) > 65535u)
-    return Status::error("GPU motion: " + std::to_string(n - parts.sphere_begin) + " moving points, more than one dispatch's 65,535 workgroups of 256");
+    return Status::error("GPU motion: " + std::to_string(n - parts.sphere_begin) +
+                         " moving points, more than one dispatch's 65,535 workgroups of 256");
   std::array<GlBuffer, 5>& in = lod.input(n);
-  if (&scene != scene_ || &placed != placed_) {  // the parts, once
+  const Placement& p = motion.placement;
+  if (&scene != scene_ || &placed != placed_ || n != points_ || p.centre != placement_.centre || p.scale != placement_.scale) {
+    // The parts, once.
     const auto put = [&](GlBuffer& b, const auto& v) {
       b.reserve(v.size() * sizeof(v[0]));
       b.upload(v);
@@ -50,6 +53,8 @@ Status GpuSceneMotion::move(const SceneMotion& motion, const PointCloud& placed,
     put(rest_[4], placed.color);
     scene_ = &scene;
     placed_ = &placed;
+    points_ = n;
+    placement_ = p;
     tag_ = 0;
   }
   if (tag_ == 0 || lod.input_tag() != tag_) {  // lod's input holds another's points: the still ones copied there

@@ -32,8 +32,8 @@ class GpuSceneMotion {
   // motion's frame moved into lod's input (GpuLodBuilder::input): placed, a frame of the
   // scene (FramePlacer's, placed by motion.placement, colours and radii as the source gave
   // them), whose still coordinates, radii and colours every frame keeps. The parts are
-  // uploaded when the scene or placed is new to this (or lod's input was refilled since),
-  // otherwise only the frame's transforms. An error when placed is not the scene's size.
+  // uploaded when the scene, placed or the placement is new to this (and copied into lod's
+  // input when another filled it since), otherwise only the frame's transforms. An error when placed is not the scene's size.
   Status move(const SceneMotion& motion, const PointCloud& placed, GpuLodBuilder& lod);
   // Bytes written to the GPU since this was made: the parts (once) and every frame's
   // transforms; and the last frame's transforms alone.
@@ -47,7 +47,9 @@ class GpuSceneMotion {
   GlBuffer sphere_dz_, ring_, height_, cube_dx_, turn_;
   std::array<GlBuffer, 5> rest_;  // the placed points: x, y, z, radius, colour
   const DefaultScene* scene_ = nullptr;
-  const PointCloud* placed_ = nullptr;
+  const PointCloud* placed_ = nullptr;  // (with its size and placement: what rest_ holds)
+  std::size_t points_ = 0;
+  Placement placement_;
   std::uint64_t tag_ = 0;  // lod's input tag while it holds rest_
   std::vector<std::array<double, 2>> turn_table_;
   std::uint64_t uploaded_bytes_ = 0;
