@@ -11,7 +11,8 @@
 //   MERGE        parent p from its children [start[p], start[p + 1]): those whose front lies
 //                within the parent's front slab summed (merge_children);
 //   LEVEL        cell i's level point (level_point) at u_first + i, its radius into its
-//                chunk's largest, and where it begins its chunk, its index there.
+//                chunk's largest, and where it begins its chunk, its index there (where
+//                the plan keeps the level).
 layout(local_size_x = 256) in;
 
 // lod_internal.h CellSum, 64 bytes.
@@ -23,7 +24,15 @@ struct Cell {
   uint r, g, b, n;
 };
 
+#if defined(POINT_HEADS)
 uniform uint u_count;  // items
+#else
+// The items, and LEVEL's place, from the plan on the GPU (lod_scan.comp PLAN: the counts come
+// from the scans, nothing is read back before the end); the dispatch is indirect, sized by it.
+layout(std430, binding = 11) readonly buffer Plan { uint plan[]; };
+uniform uint u_count_at;
+#define u_count plan[u_count_at]
+#endif
 
 uvec2 shr(uvec2 c, int s) {
   if (s == 0) return c;
@@ -158,8 +167,11 @@ layout(std430, binding = 5) writeonly buffer OColor { uint ocol[]; };
 layout(std430, binding = 6) buffer ChunkFirst { uint chunk_first[]; };
 layout(std430, binding = 7) buffer ChunkRadius { uint chunk_radius[]; };
 
-uniform uint u_first;       // the level's first point in the output
-uniform uint u_table;       // the depth's tables' first word
+// The level's first point in the output, the depth's tables' first word (the plan's kFirst,
+// kTable), and whether it is kept (kKeep).
+#define u_first plan[256u + u_count_at]
+#define u_table plan[288u + u_count_at]
+#define u_keep plan[224u + u_count_at]
 uniform int u_chunk_shift;  // 3 (depth - kChunkDepth)
 uniform double u_least;     // kLodRadiusPerCell * the cell edge (as the CPU computes it)
 
@@ -170,7 +182,7 @@ uint channel(uint sum, double inv) {
 
 void main() {
   uint i = gl_GlobalInvocationID.x;
-  if (i >= u_count) return;
+  if (i >= u_count || u_keep == 0u) return;
   Cell c = cells[i];
   precise double inv = 1.0lf / double(c.n);
   precise double x = c.x * inv, y = c.y * inv, z = c.z * inv, r = c.radius * inv;

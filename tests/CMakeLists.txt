@@ -145,7 +145,7 @@ target_compile_definitions(gpu_lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DI
 set(PX_TEST_LIBS px_gl px_render px_scene px_source px_eval)
 px_test(gpu_motion_test gl/gpu_motion_test.cpp)
 # Every variant of every compute shader, the 64-bit splat's (KEY64) included, through glslang's
-# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 35 of 38).
+# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 38 of 41).
 add_test(NAME gl.shaders_validate_offline
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gl/glslang_test.sh ${PROJECT_SOURCE_DIR}/shaders)
 # docs/cli.md is every command's --help (tools/docs/cli.sh): stale when an option changes.

@@ -19,6 +19,11 @@ constexpr std::size_t kSortBlock = 4096;  // lod_sort.comp's codes a workgroup
 constexpr std::size_t kScanBlock = 1024;  // lod_scan.comp's words a workgroup
 constexpr std::size_t kCellBytes = 64;    // lod_cells.comp's Cell
 constexpr std::size_t kMostPoints = std::size_t(1) << 24;
+// The plan's words (lod_scan.comp PLAN's k*): per count c (0: the points, 1 + l: depth index
+// l's cells) the count, its dispatch sizes (6 words from kPlanArgs + 6 c), its level kept,
+// first point and table word; then the levels kept, the points written, the last kept
+// level's cells and whether the output was too small.
+constexpr std::size_t kPlanArgs = 32, kPlanKeep = 224, kPlanFirst = 256, kPlanTotal = 321, kPlanGrown = 323, kPlanWords = 324;
 
 float from_ordered(std::uint32_t u) {  // lod_cells.comp ordered()'s inverse
   return std::bit_cast<float>((u & 0x80000000u) ? u & 0x7fffffffu : ~u);
@@ -37,7 +42,10 @@ StatusOr<std::unique_ptr<GpuLodBuilder>> GpuLodBuilder::make() {
   PX_ASSIGN_OR_RETURN(b->scan_reduce_, compile_builtin("lod_scan.comp", {"REDUCE"}));
   PX_ASSIGN_OR_RETURN(b->scan_top_, compile_builtin("lod_scan.comp", {"TOP"}));
   PX_ASSIGN_OR_RETURN(b->scan_spread_, compile_builtin("lod_scan.comp", {"SPREAD"}));
-  PX_ASSIGN_OR_RETURN(b->scan_starts_, compile_builtin("lod_scan.comp", {"SPREAD", "STARTS"}));
+  PX_ASSIGN_OR_RETURN(b->counted_reduce_, compile_builtin("lod_scan.comp", {"REDUCE", "COUNTED"}));
+  PX_ASSIGN_OR_RETURN(b->counted_top_, compile_builtin("lod_scan.comp", {"TOP", "COUNTED"}));
+  PX_ASSIGN_OR_RETURN(b->counted_starts_, compile_builtin("lod_scan.comp", {"SPREAD", "STARTS", "COUNTED"}));
+  PX_ASSIGN_OR_RETURN(b->plan_step_, compile_builtin("lod_scan.comp", {"PLAN"}));
   PX_ASSIGN_OR_RETURN(b->point_heads_, compile_builtin("lod_cells.comp", {"POINT_HEADS"}));
   PX_ASSIGN_OR_RETURN(b->finest_, compile_builtin("lod_cells.comp", {"FINEST"}));
   PX_ASSIGN_OR_RETURN(b->cell_heads_, compile_builtin("lod_cells.comp", {"CELL_HEADS"}));
@@ -65,7 +73,7 @@ Status GpuLodBuilder::supports(const PointCloud& cloud) const {
   return ok_status();
 }
 
-std::uint32_t GpuLodBuilder::scan(const GlBuffer& in, std::size_t count, GlBuffer& out, bool starts) {
+void GpuLodBuilder::scan(const GlBuffer& in, std::size_t count, GlBuffer& out) {
   const std::size_t blocks = (count + kScanBlock - 1) / kScanBlock;
   sums_.reserve(blocks * 4);
   bind_in_order({&in, &sums_, &out, &meta_});
@@ -76,13 +84,9 @@ std::uint32_t GpuLodBuilder::scan(const GlBuffer& in, std::size_t count, GlBuffe
   scan_top_.set("u_blocks", unsigned(blocks));
   scan_top_.set("u_total_at", 0u);
   dispatch(1, 1, 1);
-  const GlProgram& spread = starts ? scan_starts_ : scan_spread_;
-  spread.use();
-  spread.set("u_count", unsigned(count));
-  dispatch(unsigned(blocks), 1, 1, starts ? Visible::ToCopies : Visible::ToShaders);
-  std::uint32_t total = 0;
-  if (starts) meta_.read(&total, 4);  // (a sort pass's scan needs no total)
-  return total;
+  scan_spread_.use();
+  scan_spread_.set("u_count", unsigned(count));
+  dispatch(unsigned(blocks), 1, 1);
 }
 
 Status GpuLodBuilder::build(const PointCloud& cloud, const LodBuildOptions& options) {
@@ -169,7 +173,7 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
     sort_count_.set("u_blocks", unsigned(blocks));
     sort_count_.set("u_shift", shift);
     dispatch(unsigned(blocks), 1, 1);
-    scan(hist_, 16 * blocks, hist_at_, false);
+    scan(hist_, 16 * blocks, hist_at_);
     bind_in_order({&key_[cur], &index_[cur], &hist_at_, &key_[1 - cur], &index_[1 - cur]});
     sort_scatter_.use();
     sort_scatter_.set("u_count", unsigned(n));
@@ -179,15 +183,57 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
     cur = 1 - cur;
   }
 
-  // The finest cells, from the runs of equal codes.
+  // The finest cells, from the runs of equal codes, then each coarser depth's to the chunk
+  // depth, every count where the scans leave it on the GPU (the plan, lod_scan.comp PLAN:
+  // count c of the points (0) or depth index c - 1's cells, and each dispatch over it sized
+  // from it, indirectly), read back once at the end with which levels it kept.
+  // A depth's points are written where levels_by_chunks keeps its level: the last (the chunk
+  // depth), the first, and those that merge at least a tenth of the points of the finer one
+  // kept (so the kept levels shrink by a tenth at least, and hold at most 10 n points, plus a
+  // cell a chunk).
+  if (out_points_ < 2 * n) {
+    out_points_ = 2 * n;
+    for (auto& b : out_) b.reserve(out_points_ * 4);
+  }
+  std::uint32_t initial[kPlanWords] = {};
+  initial[0] = std::uint32_t(n);
+  plan_.reserve(sizeof initial);
+  plan_.write(initial, sizeof initial);
+  const auto plan = [&](std::size_t c, bool level, bool last) {
+    bind_in_order({&flag_, &sums_, &start_, &plan_});
+    plan_step_.use();
+    plan_step_.set("u_count_at", unsigned(c));
+    plan_step_.set("u_level", level ? 1u : 0u);
+    plan_step_.set("u_last", last ? 1u : 0u);
+    plan_step_.set("u_capacity", unsigned(out_points_));
+    dispatch(1, 1, 1, Visible::ToCommands);
+  };
+  const auto groups_of = [](std::size_t c) { return (kPlanArgs + 6 * c) * 4; };     // 256 items a workgroup
+  const auto blocks_of = [](std::size_t c) { return (kPlanArgs + 6 * c + 3) * 4; };  // kScanBlock words a workgroup
+  // Runs of flags over count c: each run's first into start_, their number into count c + 1.
+  const auto runs = [&](std::size_t c) {
+    bind_in_order({&flag_, &sums_, &start_, &plan_});
+    counted_reduce_.use();
+    counted_reduce_.set("u_count_at", unsigned(c));
+    dispatch_indirect(plan_, blocks_of(c));
+    counted_top_.use();
+    counted_top_.set("u_count_at", unsigned(c));
+    counted_top_.set("u_total_at", unsigned(c + 1));
+    dispatch(1, 1, 1);
+    counted_starts_.use();
+    counted_starts_.set("u_count_at", unsigned(c));
+    dispatch_indirect(plan_, blocks_of(c));
+  };
   flag_.reserve(n * 4);
   start_.reserve((n + 1) * 4);
+  sums_.reserve((n + kScanBlock - 1) / kScanBlock * 4);
+  for (auto& b : cells_) b.reserve(n * kCellBytes);  // (at most a cell a point; supports() checked it fits)
+  plan(0, false, false);
   bind_in_order({&key_[cur], &flag_});
   point_heads_.use();
   point_heads_.set("u_count", unsigned(n));
   dispatch(groups(n, 256), 1, 1);
-  std::size_t cells = scan(flag_, n, start_, true);
-  for (auto& b : cells_) b.reserve(cells * kCellBytes);
+  runs(0);
   bmin_.reserve(3 * kChunks * 4);
   bmax_.reserve(3 * kChunks * 4);
   bmin_.fill(~0u, 3 * kChunks * 4);
@@ -195,66 +241,61 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
   chunk_first_.reserve(depths * kChunks * 4);
   chunk_radius_.reserve(depths * kChunks * 4);
   chunk_radius_.fill(0u, depths * kChunks * 4);  // (kept levels' tables at most: one a depth)
-  bind_in_order({&in_[0], &in_[1], &in_[2], &in_[3], &in_[4], &key_[cur], &index_[cur], &start_, &cells_[0], &bmin_, &bmax_});
-  finest_.use();
-  finest_.set("u_count", unsigned(cells));
-  finest_.set("u_slab", float(kLodFrontSlab * g.cell()));
-  finest_.set("u_chunk_shift", 3 * low);
-  dispatch(groups(cells, 256), 1, 1);
+  int c = 0;
+  for (std::size_t l = 0;; ++l) {
+    const int depth = g.depth - int(l);
+    const std::size_t at = l + 1;  // this depth's count
+    plan(at, true, depth == kChunkDepth);
+    plan_.bind(11);
+    if (l == 0) {
+      bind_in_order({&in_[0], &in_[1], &in_[2], &in_[3], &in_[4], &key_[cur], &index_[cur], &start_, &cells_[0], &bmin_, &bmax_});
+      finest_.use();
+      finest_.set("u_count_at", unsigned(at));
+      finest_.set("u_slab", float(kLodFrontSlab * g.cell()));
+      finest_.set("u_chunk_shift", 3 * low);
+      dispatch_indirect(plan_, groups_of(at));
+    } else {  // the parents of the finer depth's cells
+      bind_in_order({&cells_[1 - c], &start_, &cells_[c]});
+      merge_.use();
+      merge_.set("u_count_at", unsigned(at));
+      merge_.set("u_slab", lod_detail::front_slab(g, depth));
+      dispatch_indirect(plan_, groups_of(at));
+    }
+    bind_in_order({&cells_[c], &out_[0], &out_[1], &out_[2], &out_[3], &out_[4], &chunk_first_, &chunk_radius_});
+    level_.use();
+    level_.set("u_count_at", unsigned(at));
+    level_.set("u_chunk_shift", 3 * (depth - kChunkDepth));
+    level_.set("u_least", double(kLodRadiusPerCell) * (g.side / double(std::uint64_t(1) << depth)));
+    // (the last depth's: everything written is read back, or copied, next)
+    dispatch_indirect(plan_, groups_of(at), depth == kChunkDepth ? Visible::ToCopies : Visible::ToShaders);
+    if (depth == kChunkDepth) break;
+    bind_in_order({&cells_[c], &flag_});
+    cell_heads_.use();
+    cell_heads_.set("u_count_at", unsigned(at));
+    dispatch_indirect(plan_, groups_of(at));
+    runs(at);
+    c = 1 - c;
+  }
 
-  // Depth B to the chunk depth: each depth's cells, then its parents'. A depth's points are
-  // written where levels_by_chunks keeps its level: the last (the chunk depth), the first, and
-  // those that merge at least a tenth of the points of the finer one kept (so the kept levels
-  // shrink by a tenth at least, and hold at most 10 n points, plus a cell a chunk).
-  if (out_points_ < 2 * n) {
-    out_points_ = 2 * n;
+  // The plan: each depth's cells, the levels kept, where their points went.
+  std::uint32_t planned[kPlanWords];
+  plan_.read(planned, sizeof planned);
+  if (planned[kPlanGrown]) {  // the levels outgrew the output buffers, now large enough: once more
+    out_points_ = 10 * n + kChunks;
     for (auto& b : out_) b.reserve(out_points_ * 4);
+    grown = true;
+    return ok_status();
   }
   count_.clear();
   base_.clear();
   depth_index_.clear();
-  std::size_t total = 0;
-  int c = 0;
-  for (std::size_t l = 0;; ++l) {
-    const int depth = g.depth - int(l);
-    const bool keep = depth == kChunkDepth || count_.empty() || double(cells) < 0.9 * double(count_.back());
-    if (keep) {
-      if (total + cells > out_points_) {  // (grown once to what any build needs: a second build fits)
-        out_points_ = 10 * n + kChunks;
-        for (auto& b : out_) b.reserve(out_points_ * 4);
-        grown = true;
-        return ok_status();
-      }
-      const std::size_t j = count_.size();
-      count_.push_back(cells);
-      base_.push_back(total);
+  for (std::size_t l = 0; l < depths; ++l)
+    if (planned[kPlanKeep + l + 1]) {
+      count_.push_back(planned[l + 1]);
+      base_.push_back(planned[kPlanFirst + l + 1]);
       depth_index_.push_back(std::uint32_t(l));
-      bind_in_order({&cells_[c], &out_[0], &out_[1], &out_[2], &out_[3], &out_[4], &chunk_first_, &chunk_radius_});
-      level_.use();
-      level_.set("u_count", unsigned(cells));
-      level_.set("u_first", unsigned(total));
-      level_.set("u_table", unsigned(j * kChunks));
-      level_.set("u_chunk_shift", 3 * (depth - kChunkDepth));
-      level_.set("u_least", double(kLodRadiusPerCell) * (g.side / double(std::uint64_t(1) << depth)));
-      // (the last depth's: everything written is read back, or copied, next)
-      dispatch(groups(cells, 256), 1, 1, depth == kChunkDepth ? Visible::ToCopies : Visible::ToShaders);
-      total += cells;
     }
-    if (depth == kChunkDepth) break;
-    bind_in_order({&cells_[c], &flag_});
-    cell_heads_.use();
-    cell_heads_.set("u_count", unsigned(cells));
-    dispatch(groups(cells, 256), 1, 1);
-    const std::size_t parents = scan(flag_, cells, start_, true);
-    bind_in_order({&cells_[c], &start_, &cells_[1 - c]});
-    merge_.use();
-    merge_.set("u_count", unsigned(parents));
-    merge_.set("u_slab", lod_detail::front_slab(g, depth - 1));
-    dispatch(groups(parents, 256), 1, 1);
-    cells = parents;
-    c = 1 - c;
-  }
-  total_ = total;
+  total_ = planned[kPlanTotal];
 
   // The chunk tables of the kept levels, the occupied chunks' bounds.
   const std::size_t levels = count_.size();

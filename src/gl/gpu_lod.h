@@ -10,9 +10,11 @@
 // (the sort is stable), so where the driver's double arithmetic is IEEE's the levels are the
 // CPU's bit for bit.
 //
-// The host reads back the bounds (6 words), each depth's cell count (a word, to size the next
-// dispatches) and, at the end, the chunk tables (4096 chunks a depth): the level of detail's
-// shape (Lod with the level points left empty) that the views' choice and culling read. The
+// The host reads back the bounds (6 words, which size the grid and the sort) and, at the end,
+// the plan (each depth's cell count and the levels kept: the counts stay on the GPU while it
+// builds, each dispatch over cells sized from them indirectly, lod_scan.comp PLAN) and the
+// chunk tables (4096 chunks a depth): six reads a build whatever the depth, the level of
+// detail's shape (Lod with the level points left empty) that the views' choice and culling read. The
 // points stay on the GPU (points(), level l from base(l)) unless read back (read_points).
 //
 // Not built here (the caller keeps the CPU builder): input without radii (the spacing floors),
@@ -76,17 +78,15 @@ class GpuLodBuilder {
 
  private:
   GpuLodBuilder() = default;
-  // An exclusive scan of the first `count` words of `in` into out (STARTS: out[k] is the
-  // first word of the k-th run of flags, out[runs] = count); the total into meta_[0], read
-  // back and returned where starts (else 0).
-  std::uint32_t scan(const GlBuffer& in, std::size_t count, GlBuffer& out, bool starts);
+  // An exclusive scan of the first `count` words of `in` into out (a sort pass's).
+  void scan(const GlBuffer& in, std::size_t count, GlBuffer& out);
   Status build_once(const PointCloud& cloud, const LodBuildOptions& options, const std::function<float(float)>& finest, bool& grown);
 
-  GlProgram bounds_, keys_, sort_count_, sort_scatter_, scan_reduce_, scan_top_, scan_spread_, scan_starts_, point_heads_, finest_,
-      cell_heads_, merge_, level_;
+  GlProgram bounds_, keys_, sort_count_, sort_scatter_, scan_reduce_, scan_top_, scan_spread_, counted_reduce_, counted_top_,
+      counted_starts_, plan_step_, point_heads_, finest_, cell_heads_, merge_, level_;
   std::array<GlBuffer, 5> in_;      // the input's x, y, z, radius, colour
   std::array<GlBuffer, 2> key_, index_;  // the sort's, ping-pong
-  GlBuffer box_, hist_, hist_at_, flag_, start_, sums_, meta_, bmin_, bmax_, chunk_first_, chunk_radius_;
+  GlBuffer box_, hist_, hist_at_, flag_, start_, sums_, meta_, plan_, bmin_, bmax_, chunk_first_, chunk_radius_;
   std::array<GlBuffer, 2> cells_;   // a depth's cells and the next coarser's
   std::array<GlBuffer, 5> out_;     // every depth's points, the finest first
   std::size_t out_points_ = 0;      // out_'s capacity in points

@@ -23,6 +23,7 @@ bool GlBuffer::reserve(std::size_t bytes) {
 
 namespace {
 std::atomic<std::uint64_t> written{0};  // gl_bytes_written's
+std::atomic<std::uint64_t> reads{0};    // gl_buffer_reads'
 }  // namespace
 
 void GlBuffer::write(const void* data, std::size_t bytes, std::size_t offset) {
@@ -36,7 +37,12 @@ void GlBuffer::copy(const GlBuffer& src, std::size_t src_offset, std::size_t dst
   if (bytes) glCopyNamedBufferSubData(src.id_, id_, GLintptr(src_offset), GLintptr(dst_offset), GLsizeiptr(bytes));
 }
 
-void GlBuffer::read(void* out, std::size_t bytes) const { glGetNamedBufferSubData(id_, 0, GLsizeiptr(bytes), out); }
+void GlBuffer::read(void* out, std::size_t bytes) const {
+  glGetNamedBufferSubData(id_, 0, GLsizeiptr(bytes), out);
+  ++reads;
+}
+
+std::uint64_t gl_buffer_reads() { return reads.load(); }
 
 void GlBuffer::fill(std::uint32_t value, std::size_t bytes) {
   glClearNamedBufferSubData(id_, GL_R32UI, 0, GLsizeiptr(bytes), GL_RED_INTEGER, GL_UNSIGNED_INT, &value);
@@ -54,10 +60,23 @@ void bind_in_order(std::initializer_list<const GlBuffer*> buffers) {
   for (const GlBuffer* b : buffers) b->bind(k++);
 }
 
+namespace {
+void barrier(Visible visible) {
+  glMemoryBarrier(visible == Visible::ToCopies     ? GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT
+                  : visible == Visible::ToCommands ? GL_SHADER_STORAGE_BARRIER_BIT | GL_COMMAND_BARRIER_BIT
+                                                   : GL_SHADER_STORAGE_BARRIER_BIT);
+}
+}  // namespace
+
 void dispatch(unsigned x, unsigned y, unsigned z, Visible visible) {
   glDispatchCompute(x, y, z);
-  glMemoryBarrier(visible == Visible::ToCopies ? GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT
-                                               : GL_SHADER_STORAGE_BARRIER_BIT);
+  barrier(visible);
+}
+
+void dispatch_indirect(const GlBuffer& sizes, std::size_t offset, Visible visible) {
+  glBindBuffer(GL_DISPATCH_INDIRECT_BUFFER, sizes.id());
+  glDispatchComputeIndirect(GLintptr(offset));
+  barrier(visible);
 }
 
 void gpu_finish() { glFinish(); }

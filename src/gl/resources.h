@@ -51,6 +51,9 @@ class GlBuffer {
 // Bytes written from the host into GL buffers (GlBuffer::write, upload) by this process since
 // it started, on every thread: declared in gl/gl_backend.h for the commands.
 std::uint64_t gl_bytes_written();
+// GlBuffer::read calls (each waits for the GPU's work on the buffer) by this process since it
+// started, on every thread.
+std::uint64_t gl_buffer_reads();
 
 // Binds buffers to the shader storage bindings 0, 1, ... in their order.
 void bind_in_order(std::initializer_list<const GlBuffer*> buffers);
@@ -58,9 +61,14 @@ void bind_in_order(std::initializer_list<const GlBuffer*> buffers);
 // Whom a dispatch's writes to storage buffers must be visible to once it returns: the later
 // dispatches' storage reads, or those and the buffer commands (GlBuffer's read, write and
 // fill: GL_BUFFER_UPDATE_BARRIER_BIT) too.
-enum class Visible { ToShaders, ToCopies };
+// ToCommands: the later dispatches' storage reads and their indirect sizes
+// (GL_COMMAND_BARRIER_BIT: a dispatch that wrote the sizes dispatch_indirect reads).
+enum class Visible { ToShaders, ToCopies, ToCommands };
 // Runs the program in use (GlProgram::use) over x * y * z workgroups, then the barrier.
 void dispatch(unsigned x, unsigned y, unsigned z, Visible visible = Visible::ToShaders);
+// The same over the workgroups that `sizes` holds at byte `offset` (three 32-bit words, x y z,
+// written there on the GPU: glDispatchComputeIndirect), nothing read back.
+void dispatch_indirect(const GlBuffer& sizes, std::size_t offset, Visible visible = Visible::ToShaders);
 // Waits until the GPU has done every command issued so far (glFinish).
 void gpu_finish();
 

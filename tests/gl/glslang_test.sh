@@ -2,7 +2,7 @@
 # Every variant of every built-in compute shader that src/gl/gl_backend.cpp compiles, the
 # 64-bit splat's (KEY64) included, checked offline by glslang's reference compiler as
 # OpenGL 4.5 GLSL: the GL tests compile only what the driver can (llvmpipe has no 64-bit
-# atomics, so 3 of the 38 variants never reach it there). Each variant's text is made as
+# atomics, so 3 of the 41 variants never reach it there). Each variant's text is made as
 # src/gl/program.cpp compile_compute makes it: the #version line, then "#extension X :
 # require" for each GL_X and "#define D" for each other name, then the rest of the file.
 # One rewrite first: glslang 12 (Debian 12's) does not fold the bit casts, so it refuses
@@ -56,7 +56,10 @@ variants=(
   "lod_scan.comp REDUCE"
   "lod_scan.comp TOP"
   "lod_scan.comp SPREAD"
-  "lod_scan.comp SPREAD STARTS"
+  "lod_scan.comp REDUCE COUNTED"
+  "lod_scan.comp TOP COUNTED"
+  "lod_scan.comp SPREAD STARTS COUNTED"
+  "lod_scan.comp PLAN"
   "lod_cells.comp POINT_HEADS"
   "lod_cells.comp FINEST"
   "lod_cells.comp CELL_HEADS"

@@ -109,8 +109,16 @@ void expect_gpu_lod_matches(const PointCloud& cloud, const LodBuildOptions& opti
   LodBuilder cpu;
   const Lod& want = cpu.build(cloud, options);
   for (int frame = 0; frame < 2; ++frame) {  // a second build reuses the first's buffers
+    const std::uint64_t reads_before = gl_buffer_reads();
     const Status s = gpu.build(cloud, options);
     ASSERT_TRUE(s.ok()) << s.message();
+    // The bounds (where the finest cell is given: else the grid is the host's), then at the
+    // end the plan, the chunks' bounds (2) and tables (2): no count read back a depth (the
+    // first build of a cloud whose levels outgrow the output reads the bounds and the plan
+    // once more).
+    if (frame == 1) {
+      EXPECT_EQ(gl_buffer_reads() - reads_before, options.finest_cell > 0 ? 6u : 5u) << what;
+    }
     const Lod got = gpu.read_points();
     for (std::size_t l = 0; l < got.levels.size(); ++l) EXPECT_EQ(gpu.points_in_level(l), got.levels[l].size());
     const std::size_t boundary = near_boundaries(cloud, options);
