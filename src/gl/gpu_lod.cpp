@@ -195,10 +195,9 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
     out_points_ = 2 * n;
     for (auto& b : out_) b.reserve(out_points_ * 4);
   }
-  std::uint32_t initial[kPlanWords] = {};
-  initial[0] = std::uint32_t(n);
-  plan_.reserve(sizeof initial);
-  plan_.write(initial, sizeof initial);
+  plan_.reserve(kPlanWords * 4);
+  plan_.fill(0u, kPlanWords * 4);       // (cleared on the GPU: nothing uploaded)
+  plan_.fill(std::uint32_t(n), 4);      // count 0: the points
   const auto plan = [&](std::size_t c, bool level, bool last) {
     bind_in_order({&flag_, &sums_, &start_, &plan_});
     plan_step_.use();
