@@ -107,13 +107,18 @@ void InputFile::release_before(std::size_t offset) {
   if (local_) local_->release_before(offset);
 }
 
+Status InputFile::intact() const { return local_ ? local_->intact() : ok_status(); }
+
 StatusOr<LoadedCloud> read_cloud(const std::string& path, const Progress& points_read) {
   // Mapped, not read: the readers pass through the bytes once, and peak memory stays the cloud's.
   PX_ASSIGN_OR_RETURN(InputFile file, InputFile::open(path));
   return read_cloud(file, points_read);
 }
 
-StatusOr<LoadedCloud> read_cloud(InputFile& file, const Progress& points_read) {
+namespace {
+
+// The reader of the bytes' format, on them.
+StatusOr<LoadedCloud> read_bytes(InputFile& file, const Progress& points_read) {
   const std::span<const char> bytes = file.bytes();
   const std::string& path = file.name();
   PX_ASSIGN_OR_RETURN(CloudFormat format, detect_format(bytes, path));
@@ -130,6 +135,14 @@ StatusOr<LoadedCloud> read_cloud(InputFile& file, const Progress& points_read) {
     case CloudFormat::Vdb: { PX_ASSIGN_OR_RETURN(out.cloud, parse_vdb(bytes, path)); break; }
   }
   return out;
+}
+
+}  // namespace
+
+StatusOr<LoadedCloud> read_cloud(InputFile& file, const Progress& points_read) {
+  StatusOr<LoadedCloud> read = read_bytes(file, points_read);
+  PX_RETURN_IF_ERROR(file.intact());  // before the reader's own words: they may be about the zeros past a cut
+  return read;
 }
 
 Status write_cloud(const std::string& path, const PointCloud& cloud, const WriteOptions& options) {

@@ -41,6 +41,9 @@ class InputFile {
   std::span<const char> bytes() const;
   // The reader is done with the bytes before offset (a local file's pages go back to the kernel).
   void release_before(std::size_t offset);
+  // Whether the bytes read are still the file's as opened (a local file: MappedFile::intact;
+  // a remote one's bytes are ours, fetched).
+  Status intact() const;
 
  private:
   InputFile();
@@ -50,7 +53,8 @@ class InputFile {
 };
 
 // points_read: told now and then how many points have been read (PLY; the other formats
-// say nothing).
+// say nothing). A local file cut short or changed while it is read is that error
+// (MappedFile::intact), whatever the reader made of it.
 StatusOr<LoadedCloud> read_cloud(const std::string& path, const Progress& points_read = {});
 StatusOr<LoadedCloud> read_cloud(InputFile& file, const Progress& points_read = {});
 

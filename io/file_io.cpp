@@ -1,12 +1,16 @@
 #include "io/file_io.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+
+#include <csignal>
 
 #include <fcntl.h>
 #include <sys/mman.h>
@@ -35,20 +39,104 @@ StatusOr<std::vector<char>> read_file(const std::string& path) {
   return bytes;
 }
 
+// A mapping's slot in the table the SIGBUS handler reads: claimed (used), then its range
+// published (begin last, so a handler that sees begin sees end); cut once a page was replaced.
+struct MappedFile::Guard {
+  std::atomic<bool> used{false};
+  std::atomic<std::uintptr_t> begin{0}, end{0};
+  std::atomic<bool> cut{false};
+};
+
+namespace {
+
+// Mappings open at once beyond this many are read whole instead (a window's loader holds
+// one; a command, one or two).
+constexpr std::size_t kGuards = 256;
+MappedFile::Guard g_guards[kGuards];
+std::uintptr_t g_page = 4096;
+struct sigaction g_before {};  // the SIGBUS handler before ours (another library's, or the default)
+
+// A SIGBUS at an address of a guarded mapping is a page past the file's new end: zero pages
+// from there to the mapping's end (MAP_FIXED replaces those pages; every later page is past
+// the end too), and the access runs again, on zeros. Only atomics and system calls here
+// (mmap is not on POSIX's list of async-signal-safe functions, but on Linux it is the system
+// call alone: no lock, nothing allocated in the process).
+void on_sigbus(int sig, siginfo_t* info, void* context) {
+  const auto at = reinterpret_cast<std::uintptr_t>(info->si_addr);
+  for (MappedFile::Guard& g : g_guards) {
+    const std::uintptr_t b = g.begin.load(std::memory_order_acquire);
+    if (b == 0 || at < b) continue;
+    const std::uintptr_t e = g.end.load(std::memory_order_acquire);
+    if (at >= e) continue;
+    const std::uintptr_t page = at & ~(g_page - 1);
+    if (::mmap(reinterpret_cast<void*>(page), e - page, PROT_READ, MAP_PRIVATE | MAP_ANONYMOUS | MAP_FIXED, -1, 0) == MAP_FAILED)
+      break;
+    g.cut.store(true, std::memory_order_release);
+    return;
+  }
+  // Not a guarded page: what would have happened without us.
+  if (g_before.sa_flags & SA_SIGINFO) {
+    if (g_before.sa_sigaction) return g_before.sa_sigaction(sig, info, context);
+  } else if (g_before.sa_handler != SIG_DFL && g_before.sa_handler != SIG_IGN) {
+    return g_before.sa_handler(sig);
+  }
+  ::signal(sig, SIG_DFL);  // the access faults again and ends the program, as SIGBUS does
+}
+
+void install_sigbus_handler() {
+  g_page = std::uintptr_t(::sysconf(_SC_PAGESIZE));
+  struct sigaction sa {};
+  sa.sa_sigaction = on_sigbus;
+  sa.sa_flags = SA_SIGINFO | SA_ONSTACK;
+  sigemptyset(&sa.sa_mask);
+  ::sigaction(SIGBUS, &sa, &g_before);
+}
+
+// A free slot for [p, p + n), or null when every slot is taken.
+MappedFile::Guard* claim_guard(const void* p, std::size_t n) {
+  static std::once_flag installed;
+  std::call_once(installed, install_sigbus_handler);
+  for (MappedFile::Guard& g : g_guards) {
+    bool free = false;
+    if (!g.used.compare_exchange_strong(free, true)) continue;
+    g.cut.store(false, std::memory_order_relaxed);
+    g.end.store(reinterpret_cast<std::uintptr_t>(p) + n, std::memory_order_release);
+    g.begin.store(reinterpret_cast<std::uintptr_t>(p), std::memory_order_release);
+    return &g;
+  }
+  return nullptr;
+}
+
+void free_guard(MappedFile::Guard* g) {
+  g->begin.store(0, std::memory_order_release);
+  g->end.store(0, std::memory_order_release);
+  g->used.store(false, std::memory_order_release);
+}
+
+std::int64_t mtime_ns(const struct stat& st) { return std::int64_t(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec; }
+
+}  // namespace
+
 StatusOr<MappedFile> MappedFile::open(const std::string& path) {
   MappedFile m;
+  m.path_ = path;
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   struct stat st {};
   if (fd >= 0 && ::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
     void* p = ::mmap(nullptr, std::size_t(st.st_size), PROT_READ, MAP_PRIVATE, fd, 0);
-    ::close(fd);
-    if (p != MAP_FAILED) {
+    Guard* g = p != MAP_FAILED ? claim_guard(p, std::size_t(st.st_size)) : nullptr;
+    if (g) {
       ::madvise(p, std::size_t(st.st_size), MADV_SEQUENTIAL);  // read ahead; a hint only
       m.map_ = p;
       m.data_ = static_cast<const char*>(p);
       m.size_ = std::size_t(st.st_size);
+      m.fd_ = fd;
+      m.mtime_ns_ = mtime_ns(st);
+      m.guard_ = g;
       return m;
     }
+    if (p != MAP_FAILED) ::munmap(p, std::size_t(st.st_size));  // no slot to guard it: read whole below
+    ::close(fd);
   } else if (fd >= 0) {
     ::close(fd);
   }
@@ -60,15 +148,20 @@ StatusOr<MappedFile> MappedFile::open(const std::string& path) {
 }
 
 MappedFile::MappedFile(MappedFile&& o) noexcept
-    : data_(o.data_), size_(o.size_), map_(o.map_), released_(o.released_), fallback_(std::move(o.fallback_)) {
+    : data_(o.data_), size_(o.size_), map_(o.map_), released_(o.released_), fallback_(std::move(o.fallback_)),
+      path_(std::move(o.path_)), fd_(o.fd_), mtime_ns_(o.mtime_ns_), guard_(o.guard_) {
   if (!map_) data_ = fallback_.data();  // a moved vector keeps its buffer, but say so
   o.map_ = nullptr;
   o.data_ = nullptr;
   o.size_ = 0;
+  o.fd_ = -1;
+  o.guard_ = nullptr;
 }
 
 MappedFile::~MappedFile() {
+  if (guard_) free_guard(guard_);
   if (map_) ::munmap(map_, size_);
+  if (fd_ >= 0) ::close(fd_);
 }
 
 void MappedFile::release_before(std::size_t offset) {
@@ -78,6 +171,18 @@ void MappedFile::release_before(std::size_t offset) {
   if (end <= released_) return;
   ::madvise(static_cast<char*>(map_) + released_, end - released_, MADV_DONTNEED);
   released_ = end;
+}
+
+Status MappedFile::intact() const {
+  if (!map_) return ok_status();
+  struct stat st {};
+  const bool stated = ::fstat(fd_, &st) == 0;
+  const std::string sizes =
+      " (" + std::to_string(size_) + " bytes when opened, " + (stated ? std::to_string(st.st_size) + " now)" : "now unknown)");
+  if (guard_->cut.load(std::memory_order_acquire)) return Status::error(path_ + ": cut short while it was read" + sizes);
+  if (!stated || std::size_t(st.st_size) != size_ || mtime_ns(st) != mtime_ns_)
+    return Status::error(path_ + ": changed while it was read" + sizes);
+  return ok_status();
 }
 
 namespace {

@@ -627,7 +627,9 @@ StatusOr<PointCloud> parse_ply(std::span<const char> bytes, const std::string& n
 
 StatusOr<PointCloud> read_ply(const std::string& path) {
   PX_ASSIGN_OR_RETURN(MappedFile file, MappedFile::open(path));
-  return parse_ply(file.bytes(), path, [&](std::size_t offset) { file.release_before(offset); });
+  StatusOr<PointCloud> cloud = parse_ply(file.bytes(), path, [&](std::size_t offset) { file.release_before(offset); });
+  PX_RETURN_IF_ERROR(file.intact());
+  return cloud;
 }
 
 Status read_ply_blocks(const std::string& path, std::size_t block_points, const PlyBlockFn& block,
@@ -655,14 +657,16 @@ Status read_ply_blocks(const std::string& path, std::size_t block_points, const 
     part.count = std::min<std::uint64_t>(block_points, vertex->count - done);
     BinaryReader r(bytes, pos, swap, path, progress);
     PointCloud cloud;
-    PX_RETURN_IF_ERROR(r.read_vertices(part, *layout, cloud));
+    const Status read = r.read_vertices(part, *layout, cloud);
+    PX_RETURN_IF_ERROR(file.intact());  // a block is handed on only when the file was whole as it was read
+    PX_RETURN_IF_ERROR(read);
     cloud.has_file_color = layout->r >= 0;
     PX_RETURN_IF_ERROR(block(cloud));
     done += part.count;
     pos = r.position();
     file.release_before(pos);
   }
-  return ok_status();
+  return file.intact();
 }
 
 PositionPrecision position_precision(const PointCloud& cloud, double resolution) {

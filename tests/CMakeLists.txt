@@ -50,7 +50,7 @@ target_compile_definitions(render_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR
 # The Draco tests also encode meshes and other bitstreams with libdraco itself; the PCD
 # tests write their files with PCL's own writer.
 set(PX_TEST_LIBS px_io draco::draco pcl_io)
-px_test(io_test io/ply_test.cpp io/png_test.cpp io/draco_test.cpp io/las_test.cpp io/pcd_test.cpp)
+px_test(io_test io/ply_test.cpp io/png_test.cpp io/draco_test.cpp io/las_test.cpp io/pcd_test.cpp io/file_io_test.cpp)
 target_compile_definitions(io_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data"
                            PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz"
                            PX_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")

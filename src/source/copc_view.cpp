@@ -176,8 +176,10 @@ StatusOr<std::optional<CopcShown>> read_copc_shown(const std::string& path, cons
   }
   PX_ASSIGN_OR_RETURN(MappedFile file, MappedFile::open(path));
   if (!is_copc(file.bytes())) return std::optional<CopcShown>();
-  PX_ASSIGN_OR_RETURN(CopcShown shown, read_shown(file.bytes(), path, d, fit, up, tolerance_px, {}));
-  return std::optional<CopcShown>(std::move(shown));
+  StatusOr<CopcShown> shown = read_shown(file.bytes(), path, d, fit, up, tolerance_px, {});
+  PX_RETURN_IF_ERROR(file.intact());
+  PX_RETURN_IF_ERROR(shown.status());
+  return std::optional<CopcShown>(std::move(shown).value());
 }
 
 }  // namespace px

@@ -216,7 +216,12 @@ std::optional<Lod> read_cache(const std::string& path, const std::string& key, c
     note = file.status().message();
     return std::nullopt;
   }
-  return large_scan_detail::parse_cache(file.value().bytes(), path, key, stamp, h, note);
+  std::optional<Lod> lod = large_scan_detail::parse_cache(file.value().bytes(), path, key, stamp, h, note);
+  if (const Status whole = file.value().intact(); !whole.ok()) {  // (what was made of it is not used)
+    note = whole.message();
+    return std::nullopt;
+  }
+  return lod;
 }
 
 std::string cache_key(const std::string& path, const Display& d, const LargeScanOptions& o) {

@@ -59,8 +59,12 @@ void draco_precision_note(const ConvertArgs& args, const PointCloud& cloud) {
 StatusOr<LasKept> kept_of(const ConvertArgs& args, const LoadedCloud& loaded) {
   if (loaded.format != CloudFormat::Las) return LasKept{};
   PX_ASSIGN_OR_RETURN(const MappedFile file, MappedFile::open(args.in));
-  PX_ASSIGN_OR_RETURN(const LasHeaderInfo info, read_las_header(file.bytes(), args.in));
-  return las_kept_vlrs(file.bytes(), info);
+  StatusOr<LasHeaderInfo> info = read_las_header(file.bytes(), args.in);
+  PX_RETURN_IF_ERROR(file.intact());
+  PX_RETURN_IF_ERROR(info.status());
+  LasKept kept = las_kept_vlrs(file.bytes(), info.value());
+  PX_RETURN_IF_ERROR(file.intact());
+  return kept;
 }
 
 Status write_las_out(const ConvertArgs& args, const LoadedCloud& loaded, const std::string& ext, LasWritePlan& plan) {

@@ -136,21 +136,27 @@ int run_info(InfoArgs args) {
   if (!loaded.ok()) return fail(loaded.status().message());
   const PointCloud& c = loaded.value().cloud;
   const char* format = format_name(loaded.value().format);
-  nlohmann::json las = nullptr;
-  if (loaded.value().format == CloudFormat::Las) {  // the header and VLRs, read again (mapped: nothing copied)
-    PX_ASSIGN_OR_FAIL(const LasHeaderInfo header, read_las_header(input.value().bytes(), args.file));
-    las = las_json(header, c);
+  // The header and VLRs, read again (mapped: nothing copied); the file checked whole after.
+  const auto las_of = [&]() -> StatusOr<nlohmann::json> {
+    if (loaded.value().format != CloudFormat::Las) return nlohmann::json(nullptr);
+    PX_ASSIGN_OR_RETURN(const LasHeaderInfo header, read_las_header(input.value().bytes(), args.file));
+    nlohmann::json las = las_json(header, c);
     las["copc"] = nullptr;
     if (is_copc(input.value().bytes())) {
-      PX_ASSIGN_OR_FAIL(CopcReader copc, CopcReader::open(input.value().bytes(), args.file));
-      PX_ASSIGN_OR_FAIL(const std::vector<CopcNode> nodes, copc.nodes());
+      PX_ASSIGN_OR_RETURN(CopcReader copc, CopcReader::open(input.value().bytes(), args.file));
+      PX_ASSIGN_OR_RETURN(const std::vector<CopcNode> nodes, copc.nodes());
       std::vector<std::size_t> per_level(copc.deepest_level() + 1, 0);
       for (const CopcNode& n : nodes) ++per_level[std::size_t(n.key.level)];
       const CopcInfo& i = copc.info();
       las["copc"] = {{"nodes", nodes.size()}, {"depth", copc.deepest_level()}, {"spacing", i.spacing}, {"pages", copc.pages_read()},
                      {"nodes_per_level", per_level}, {"center", i.center}, {"halfsize", i.halfsize}};
     }
-  }
+    return las;
+  };
+  StatusOr<nlohmann::json> las_read = las_of();
+  if (const Status whole = input.value().intact(); !whole.ok()) return fail(whole.message());
+  if (!las_read.ok()) return fail(las_read.status().message());
+  const nlohmann::json las = std::move(las_read).value();
   const Bounds b = bounds(c);
   // The bounding box in the file's own coordinates: origin + offsets, in double.
   std::array<double, 3> lo, hi;
