@@ -83,7 +83,8 @@ StatusOr<std::unique_ptr<CopcLoader>> CopcLoader::open(const std::string& path, 
   const LasHeaderInfo& h = l->reader_->header();
   l->bounds_ = turned_bounds(h.min, h.max, options.up);
   l->placement_ = compute_placement(l->bounds_.first, l->bounds_.second, d, options.fit);
-  PX_RETURN_IF_ERROR(l->load(PointPose{}));
+  l->tolerance_px_ = options.tolerance_px;
+  PX_RETURN_IF_ERROR(l->load(PointPose{}, options.tolerance_px));
   l->thread_ = std::thread([p = l.get()] { p->run(); });
   return l;
 }
@@ -100,9 +101,24 @@ CopcLoader::~CopcLoader() {
 void CopcLoader::request(const PointPose& pose) {
   {
     std::lock_guard lock(mutex_);
-    pending_ = pose;
+    pending_ = last_pose_ = pose;
   }
   wake_.notify_all();
+}
+
+void CopcLoader::set_tolerance(double tolerance_px) {
+  {
+    std::lock_guard lock(mutex_);
+    if (tolerance_px == tolerance_px_) return;
+    tolerance_px_ = tolerance_px;
+    pending_ = last_pose_;
+  }
+  wake_.notify_all();
+}
+
+double CopcLoader::tolerance_px() const {
+  std::lock_guard lock(mutex_);
+  return tolerance_px_;
 }
 
 std::shared_ptr<const CopcSet> CopcLoader::newest() const {
@@ -130,16 +146,19 @@ void CopcLoader::set_finish(std::function<void(CopcSet&)> finish) {
   finish_ = std::move(finish);
 }
 
+Status CopcLoader::intact() const { return local_ ? local_->intact() : ok_status(); }
+
 void CopcLoader::run() {
   std::unique_lock lock(mutex_);
   for (;;) {
     wake_.wait(lock, [&] { return stop_ || pending_.has_value(); });
     if (stop_) return;
     const PointPose pose = *pending_;
+    const double tolerance_px = tolerance_px_;
     pending_.reset();
     busy_ = true;
     lock.unlock();
-    const Status loaded = load(pose);
+    const Status loaded = load(pose, tolerance_px);
     lock.lock();
     busy_ = false;
     if (!loaded.ok()) error_ = loaded;
@@ -147,18 +166,24 @@ void CopcLoader::run() {
   }
 }
 
-Status CopcLoader::load(const PointPose& pose) {
+Status CopcLoader::load(const PointPose& pose, double tolerance_px) {
   const auto t0 = std::chrono::steady_clock::now();
   CopcReader& r = *reader_;
-  PX_ASSIGN_OR_RETURN(const std::vector<CopcShownNode> wanted,
-                      select_copc_shown(r, display_, placement_, options_.up, options_.tolerance_px, pose));
+  StatusOr<std::vector<CopcShownNode>> walked = select_copc_shown(r, display_, placement_, options_.up, tolerance_px, pose);
+  // A local file cut or changed under the walk or the decoding (pages and nodes past a cut
+  // read as zeros) is that error, checked once the bytes are read: before anything read is used.
+  if (!walked.ok()) PX_RETURN_IF_ERROR(intact());
+  PX_RETURN_IF_ERROR(walked.status());
+  const std::vector<CopcShownNode> wanted = std::move(walked).value();
   std::size_t decoded = 0;
   if (bytes_per_point_ == 0) {
     // The first load: the first node of the walk (the root) alone, for the cloud's origin (its
     // first point, as one read of the walk's nodes has it) and what a point costs decoded.
     if (wanted.empty()) return Status::error(path_ + ": the COPC hierarchy lists no node with points at its root");
     const CopcNode& first = wanted.front().node;
-    PX_ASSIGN_OR_RETURN(PointCloud root, r.read(std::span<const CopcNode>(&first, 1)));
+    StatusOr<PointCloud> read = r.read(std::span<const CopcNode>(&first, 1));
+    PX_RETURN_IF_ERROR(intact());
+    PX_ASSIGN_OR_RETURN(PointCloud root, std::move(read));
     bytes_per_point_ = double(cloud_bytes(root)) / double(std::max<std::size_t>(root.size(), 1));
     if (double(first.points) * bytes_per_point_ > double(options_.budget_bytes)) {
       char mib[96];
@@ -179,8 +204,11 @@ Status CopcLoader::load(const PointPose& pose) {
   std::vector<CopcNode> fresh;
   for (const CopcShownNode& n : kept)
     if (!held_.count(n.node.key)) fresh.push_back(n.node);
+  if (fresh.empty()) PX_RETURN_IF_ERROR(intact());  // (the walk's pages)
   if (!fresh.empty()) {  // in parallel (one read: decode_laz_chunks), in the first set's origin
-    PX_ASSIGN_OR_RETURN(const PointCloud got, r.read(fresh, &origin_));
+    StatusOr<PointCloud> read = r.read(fresh, &origin_);
+    PX_RETURN_IF_ERROR(intact());  // (nothing held yet of what was read)
+    PX_ASSIGN_OR_RETURN(const PointCloud got, std::move(read));
     std::size_t at = 0;
     for (const CopcNode& n : fresh) {
       auto one = std::make_shared<PointCloud>(empty_like(got));
@@ -192,6 +220,7 @@ Status CopcLoader::load(const PointPose& pose) {
   }
   // The set in walk order (as read_copc_shown reads them: the same cloud).
   auto set = std::make_shared<CopcSet>();
+  set->tolerance_px = tolerance_px;
   std::size_t points = 0;
   for (const CopcShownNode& n : wanted)
     if (keep.count(n.node.key)) {
@@ -248,9 +277,14 @@ CopcLiveSource::CopcLiveSource(std::unique_ptr<CopcLoader> loader, const ColorPo
 CopcLiveSource::~CopcLiveSource() { loader_.reset(); }
 
 void CopcLiveSource::prepare_ahead(const FrameRecipe& recipe) {
-  std::lock_guard lock(recipe_mutex_);
-  recipe_ = recipe;
-  ++recipe_serial_;
+  {
+    std::lock_guard lock(recipe_mutex_);
+    recipe_ = recipe;
+    ++recipe_serial_;
+  }
+  // The nodes follow the renderer's tolerance (the window's [ and ] keys make a new recipe):
+  // the set chosen at it, made ready by this recipe, set above first.
+  loader_->set_tolerance(recipe.lod.view.tolerance_px);
 }
 
 void CopcLiveSource::make_ready(CopcSet& set) {

@@ -5,7 +5,8 @@
 // CopcLoader opens the file (a path, or an http:// or https:// URL read by range requests:
 // io/http_file.h) and reads what the display shows at the first pose before open returns, as
 // render reads it. request(pose) hands the loader thread the newest pose (poses asked for
-// while it works are skipped to the last); the thread walks the hierarchy under it (pages
+// while it works are skipped to the last), set_tolerance a new level-of-detail tolerance
+// (the window's [ and ] keys: a new selection under the last pose); the thread walks the hierarchy under it (pages
 // read as the walk reaches them), keeps the coarsest of the chosen nodes that fit the budget
 // (within_points: level by level from the root, the nearest first; a node kept keeps its
 // ancestors, COPC's nodes being additive), decodes those it does not hold in parallel (TBB,
@@ -21,7 +22,8 @@
 // ready by CopcLiveSource for the frame, one more: placed, with its level of detail).
 //
 // A node that cannot be read (its bytes outside the file, a chunk that does not decode, a
-// server that answers no more or whose file changed) stops that load: its error, one line
+// server that answers no more or whose file changed, a local file cut short or changed
+// while it is read: io/file_io.h MappedFile::intact) stops that load: its error, one line
 // naming the file, is there to take (take_error), and the set stays the last good one; the
 // next request tries again.
 #pragma once
@@ -63,6 +65,7 @@ struct CopcLoaderOptions {
 // One set of nodes, as handed to the frame.
 struct CopcSet {
   std::size_t serial = 0;     // sets published so far (1: the first pose's)
+  double tolerance_px = 0.0;  // the level-of-detail tolerance it was chosen at
   PointCloud cloud;           // the nodes' points one after the other, file coordinates (not turned), no radii
   std::vector<CopcKey> keys;  // the nodes, in the cloud's order: the walk's
   CopcReadStats stats;        // nodes and points held against the file's; pages read; bytes fetched
@@ -88,6 +91,11 @@ class CopcLoader {
 
   // The pose the next load is for (the camera's motion, splat.h). Returns at once.
   void request(const PointPose& pose);
+  // The level-of-detail tolerance (view pixels, as --lod-tolerance) the next loads choose
+  // nodes at: a new one is a load under the last pose requested (finer nodes for a smaller
+  // tolerance, coarser for a larger), published as a pose's is. Returns at once.
+  void set_tolerance(double tolerance_px);
+  double tolerance_px() const;
   // The newest set published (never null). Returns at once: the frame swaps it in when it
   // is newer than the one it has.
   std::shared_ptr<const CopcSet> newest() const;
@@ -113,7 +121,9 @@ class CopcLoader {
  private:
   CopcLoader(const Display& d, const CopcLoaderOptions& options) : display_(d), options_(options) {}
   // Loads the set for pose: the new nodes decoded, the set published. Loader thread (or open).
-  Status load(const PointPose& pose);
+  Status load(const PointPose& pose, double tolerance_px);
+  // A local file's bytes still the file's as opened (MappedFile::intact); a remote file's are ours.
+  Status intact() const;
   void run();
   struct KeyHash {
     std::size_t operator()(const CopcKey& k) const;
@@ -138,6 +148,8 @@ class CopcLoader {
   std::shared_ptr<const CopcSet> newest_;
   std::function<void(CopcSet&)> finish_;
   std::optional<PointPose> pending_;  // requested, not yet taken by the thread
+  PointPose last_pose_;               // the last requested (a new tolerance loads under it)
+  double tolerance_px_ = 0.0;         // the next load's (options_.tolerance_px at open)
   bool busy_ = false, stop_ = false;
   Status error_ = ok_status();
   std::thread thread_;

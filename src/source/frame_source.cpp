@@ -226,7 +226,11 @@ void FramePlacer::set_lod(const std::optional<LodPolicy>& lod) {
   lod_ = lod && lod->enabled && !turn_deg_ ? lod : std::nullopt;
   if (ready_) {
     ready_.reset();
-    placed_ = false;
+    placed_ = false;  // (the next frame places again and hands the source the new recipe)
+  } else if (placed_ && lod_ && !source_.animated()) {
+    // Placed already: the source makes its next points by the new level of detail (a COPC
+    // loader also reads the nodes its tolerance chooses: source/copc_loader.h).
+    source_.prepare_ahead(FrameRecipe{display_, placement_, source_.color_policy(), defer_tolerance_, *lod_});
   }
 }
 

@@ -261,5 +261,81 @@ TEST(CopcLoader, ANodeThatCannotBeReadMidLoadIsAnErrorAndTheLastSetStays) {
   fs::remove_all(dir);
 }
 
+TEST(CopcLoader, ALocalFileCutShortMidLoadIsAnErrorAndTheLastSetStays) {
+  // The file mapped by the loader is cut (ftruncate) after the first set; the zoomed pose's
+  // new nodes lie past the cut: a one-line error naming the file (not SIGBUS), the set kept.
+  const std::string dir = test::scratch_dir("copc_loader_local_cut");
+  const std::string path = many_node_file(dir);
+  const Display d = paper_display();
+  StatusOr<std::unique_ptr<CopcLoader>> opened = CopcLoader::open(path, d, options(0.2));
+  ASSERT_TRUE(opened.ok() && opened.value()) << opened.status().message();
+  CopcLoader& l = *opened.value();
+  const std::shared_ptr<const CopcSet> a = l.newest();
+  EXPECT_EQ(a->keys, chosen(path, d, 0.2, PointPose{}).keys);
+  fs::resize_file(path, fs::file_size(path) / 2);
+  l.request(nearer(0.4 * d.viewing_distance_m));
+  ASSERT_TRUE(l.wait_idle(120)) << "a hang";
+  const Status e = l.take_error();
+  ASSERT_FALSE(e.ok());
+  EXPECT_EQ(e.message().rfind(path + ": cut short while it was read (", 0), 0u) << e.message();
+  EXPECT_EQ(e.message().find('\n'), std::string::npos) << e.message();
+  EXPECT_EQ(l.newest(), a) << "the last good set stays";
+  // Each later pose is the same error (the file is not what was opened), the set still kept.
+  l.request(nearer(0.3 * d.viewing_distance_m));
+  ASSERT_TRUE(l.wait_idle(120));
+  const Status again = l.take_error();
+  EXPECT_NE(again.message().find(path + ": "), std::string::npos) << again.message();
+  EXPECT_EQ(l.newest(), a);
+  opened.value().reset();
+  fs::remove_all(dir);
+}
+
+TEST(CopcLoader, ANewToleranceIsANewSelectionUnderTheLastPose) {
+  // The window's [ and ] keys: a coarser tolerance reads the coarser nodes the rule chooses at
+  // it, a finer the finer, under the pose last asked for; the same tolerance again is nothing.
+  const std::string dir = test::scratch_dir("copc_loader_tolerance");
+  const std::string path = many_node_file(dir);
+  const Display d = paper_display();
+  StatusOr<std::unique_ptr<CopcLoader>> opened = CopcLoader::open(path, d, options(0.2));
+  ASSERT_TRUE(opened.ok() && opened.value()) << opened.status().message();
+  CopcLoader& l = *opened.value();
+  const std::shared_ptr<const CopcSet> a = l.newest();
+  EXPECT_EQ(a->keys, chosen(path, d, 0.2, PointPose{}).keys);
+  EXPECT_EQ(a->tolerance_px, 0.2);
+  l.set_tolerance(0.4);
+  EXPECT_EQ(l.tolerance_px(), 0.4);
+  const std::shared_ptr<const CopcSet> coarser = after(l, a->serial);
+  EXPECT_EQ(coarser->keys, chosen(path, d, 0.4, PointPose{}).keys);
+  EXPECT_LT(coarser->keys.size(), a->keys.size()) << "coarser: fewer nodes";
+  EXPECT_LT(coarser->stats.points_read, a->stats.points_read);
+  EXPECT_EQ(coarser->tolerance_px, 0.4);
+  // Under a nearer pose, then finer: the selection at the new tolerance under that pose.
+  const PointPose near = nearer(0.4 * d.viewing_distance_m);
+  l.request(near);
+  const std::shared_ptr<const CopcSet> posed = after(l, coarser->serial);
+  EXPECT_EQ(posed->keys, chosen(path, d, 0.4, near).keys);
+  l.set_tolerance(0.1);
+  const std::shared_ptr<const CopcSet> finer = after(l, posed->serial);
+  EXPECT_EQ(finer->keys, chosen(path, d, 0.1, near).keys);
+  EXPECT_GT(finer->keys.size(), posed->keys.size()) << "finer: more nodes";
+  EXPECT_GT(finer->stats.points_read, posed->stats.points_read);
+  EXPECT_EQ(finer->tolerance_px, 0.1);
+  EXPECT_EQ(finer->cloud.x, chosen(path, d, 0.1, near).cloud.x) << "the cloud one read of them gives";
+  l.set_tolerance(0.1);
+  EXPECT_TRUE(l.idle()) << "the same tolerance again asks for nothing";
+  EXPECT_EQ(l.newest(), finer);
+  // Through the source a window reads: a recipe's level-of-detail tolerance is the loader's.
+  CopcLiveSource source(std::move(opened).value(), ColorPolicy{});
+  FrameRecipe recipe;
+  recipe.display = d;
+  recipe.placement = source.loader().placement();
+  recipe.lod.view.tolerance_px = 0.4;
+  source.prepare_ahead(recipe);
+  EXPECT_EQ(source.loader().tolerance_px(), 0.4);
+  const std::shared_ptr<const CopcSet> again = after(source.loader(), finer->serial);
+  EXPECT_EQ(again->keys, posed->keys) << "0.4 under the same pose: the same nodes as before";
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace px

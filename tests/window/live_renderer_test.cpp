@@ -451,5 +451,52 @@ TEST(LiveRenderer, ACopcSetIsMadeReadyOnTheLoadersThreadAndTheFrameOnlySwapsItIn
   std::filesystem::remove_all(dir);
 }
 
+// The [ and ] keys in the window: the loader follows the renderer's tolerance, so a finer one
+// reads the finer nodes copc_view.h's rule chooses at it and a coarser the coarser (before,
+// the loader kept the tolerance it started with).
+TEST(LiveRenderer, TheToleranceKeysChangeTheCopcNodesRead) {
+  const std::string dir = test::scratch_dir("live_copc_keys");
+  const std::string path = terrain_copc(dir);
+  const Display d = test::small_display(64, 36, 3, 3);
+  const double tol = 0.25;  // levels 0 and 1 at the identity pose (the test above)
+  RenderSettings s;
+  s.method = Method::Mvr;
+  s.lod = lod_policy(LodSelection{tol, 0}, std::nullopt, false);
+  const PlacerSettings ps{FitMode::Auto, std::nullopt, tol, std::nullopt, std::nullopt};
+  CopcLoaderOptions o;
+  o.tolerance_px = tol;
+  StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(path, d, o);
+  ASSERT_TRUE(loader.ok() && loader.value()) << loader.status().message();
+  CopcLiveSource source(std::move(loader).value(), ColorPolicy{});
+  LiveRenderer live(source, d, ps, s);
+  const LiveFrame first = wait_for(live, 0);
+  ASSERT_TRUE(first.copc);
+  const std::vector<char> bytes = test::read_bytes(path);
+  CopcReader reader = CopcReader::open(bytes, path).value();
+  const auto rule = [&](double t) {
+    return select_copc_shown(reader, d, source.loader().placement(), Axis::Z, t, PointPose{}).value().size();
+  };
+  ASSERT_EQ(first.copc->nodes_read, rule(tol));
+  // Frames until the nodes read differ from `from` (60 s at most).
+  const auto until_changed = [&](const LiveFrame& from) {
+    LiveFrame f = from;
+    const auto t0 = std::chrono::steady_clock::now();
+    while (f.copc->nodes_read == from.copc->nodes_read && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60))
+      f = wait_for(live, f.serial);
+    return f;
+  };
+  live.set_settings(settings_after_key(live.settings(), GLFW_KEY_LEFT_BRACKET).value());  // [: 0.125
+  const LiveFrame finer = until_changed(first);
+  EXPECT_EQ(finer.copc->nodes_read, rule(tol / 2));
+  EXPECT_GT(finer.copc->nodes_read, first.copc->nodes_read);
+  live.set_settings(settings_after_key(settings_after_key(live.settings(), GLFW_KEY_RIGHT_BRACKET).value(), GLFW_KEY_RIGHT_BRACKET).value());
+  const LiveFrame coarser = until_changed(finer);  // ] ]: 0.5
+  EXPECT_EQ(coarser.copc->nodes_read, rule(tol * 2));
+  EXPECT_LT(coarser.copc->nodes_read, first.copc->nodes_read);
+  live.stop();
+  EXPECT_TRUE(live.error().ok());
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace px
