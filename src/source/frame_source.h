@@ -209,7 +209,9 @@ class FramePlacer {
   // cells. The renderer's LodPolicy must be enabled. Call before the first frame.
   void defer_radii(double lod_tolerance_px);
   // The renderer's level of detail from the next frame on (PlacerSettings::lod; none: the
-  // source makes nothing ready): points made ready by the last one are loaded again.
+  // source makes nothing ready): points made ready by the last one are loaded again, and a
+  // still source already placed is handed the new recipe at once (FrameSource::prepare_ahead:
+  // a COPC loader then reads the nodes the new tolerance chooses).
   void set_lod(const std::optional<LodPolicy>& lod);
   // A still source whose frame is no longer needed as points (its level of detail is built
   // and holds no level 0): the placed cloud is freed; no frame may be asked for after this.
