@@ -153,6 +153,7 @@ Status write_cloud(const std::string& path, const PointCloud& cloud, const Write
   if (ext == ".las" || ext == ".laz") {
     LasWriteOptions las;
     las.compress = ext == ".laz";
+    las.nir = true;  // (format 8 where the cloud has NIR)
     return write_las(path, cloud, las);
   }
   return Status::error(path + ": cannot write this format (use .ply, .drc, .vdb, .las or .laz)");

@@ -29,18 +29,18 @@ constexpr std::size_t kMinHeader14 = 375;  // LAS 1.4
 constexpr std::size_t kVlrHeader = 54, kEvlrHeader = 60;
 constexpr std::size_t kIntensityAt = 12;
 
-// Each point data format's minimum record, where its GPS time and RGB start (0: none), and
-// whether it is a legacy (0-5) or a LAS 1.4 (6-10) record. Formats 4, 5, 9 and 10 add a
-// 29-byte wave packet descriptor (at 28, 34, 30 and 38), which is skipped; 8 and 10's NIR
-// (at 36 and 36) likewise.
+// Each point data format's minimum record, where its GPS time, RGB and NIR start (0: none),
+// and whether it is a legacy (0-5) or a LAS 1.4 (6-10) record. Formats 4, 5, 9 and 10 add a
+// 29-byte wave packet descriptor (at 28, 34, 30 and 38), which is skipped.
 struct Layout {
-  std::size_t min_record, gps_at, rgb_at;
+  std::size_t min_record, gps_at, rgb_at, nir_at;
   bool legacy;
 };
 constexpr int kFormats = 11;
-constexpr Layout kLayouts[kFormats] = {{20, 0, 0, true},   {28, 20, 0, true},   {26, 0, 20, true},   {34, 20, 28, true},
-                                       {57, 20, 0, true},  {63, 20, 28, true},  {30, 22, 0, false},  {36, 22, 30, false},
-                                       {38, 22, 30, false}, {59, 22, 0, false}, {67, 22, 30, false}};
+constexpr Layout kLayouts[kFormats] = {{20, 0, 0, 0, true},     {28, 20, 0, 0, true},    {26, 0, 20, 0, true},
+                                       {34, 20, 28, 0, true},    {57, 20, 0, 0, true},    {63, 20, 28, 0, true},
+                                       {30, 22, 0, 0, false},    {36, 22, 30, 0, false},  {38, 22, 30, 36, false},
+                                       {59, 22, 0, 0, false},    {67, 22, 30, 36, false}};
 
 template <typename T>
 T load(const char* p) {
@@ -338,6 +338,7 @@ PointCloud make_cloud(const LasHeaderInfo& info, std::size_t n) {
     fresh(c.color16, n);
     c.has_file_color = true;  // the file has RGB (even if all black: scene/color.h ignores a constant one)
   }
+  if (layout.nir_at) fresh(c.nir, n);
   c.up = Axis::Z;  // LAS coordinates are easting, northing, elevation
   c.quantization = info.quantization;
   return c;
@@ -365,6 +366,7 @@ std::uint32_t convert_records(const char* rec, std::size_t n, std::size_t stride
   double* gps = L.gps_at ? c.gps_time.data() + at : nullptr;
   Rgba8* C = L.rgb_at ? c.color.data() + at : nullptr;
   Rgb16* C16 = L.rgb_at ? c.color16.data() + at : nullptr;
+  std::uint16_t* nir = L.nir_at ? c.nir.data() + at : nullptr;
   std::uint32_t seen = 0;
   for (std::size_t i = 0; i < n; ++i, rec += stride) {
     // (the offset minus the origin taken in double first: a georeferenced offset cancels)
@@ -394,6 +396,7 @@ std::uint32_t convert_records(const char* rec, std::size_t n, std::size_t stride
       C16[i] = v;
       C[i] = pack_rgba(std::uint8_t(v.r >> 8), std::uint8_t(v.g >> 8), std::uint8_t(v.b >> 8));
     }
+    if constexpr (L.nir_at != 0) nir[i] = load<std::uint16_t>(rec + L.nir_at);
   }
   return seen;
 }

@@ -8,7 +8,7 @@
 // waveforms themselves are not read). Colour: formats 2, 3, 5, 7, 8 and 10 carry RGB, kept as
 // stored in PointCloud::color16 and as 8 bits in PointCloud::color (the high byte; files that
 // store 8-bit values in the 16-bit fields are detected and kept as they are); format 8 and
-// 10's NIR is skipped. Every format's intensity is kept as it is (0..65535) in
+// 10's NIR is kept as stored in PointCloud::nir. Every format's intensity is kept as it is (0..65535) in
 // PointCloud::intensity, not turned into colour (scene/color.h decides how to colour), and
 // the cloud's up axis is Z.
 //

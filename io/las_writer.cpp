@@ -80,7 +80,7 @@ struct Columns {
   Quantization q;
   std::array<double, 3> shift{};  // origin - the file's offset, per axis
   bool intensity = false, cls = false, flags = false, ret = false, rets = false, angle = false, gps = false, rgb16 = false,
-       rgb8 = false;
+       rgb8 = false, nir = false;
 
   Columns(const PointCloud& cloud, const Quantization& quant) : c(cloud), q(quant) {
     const std::size_t n = c.size();
@@ -94,6 +94,7 @@ struct Columns {
     gps = c.gps_time.size() == n;
     rgb16 = c.color16.size() == n;
     rgb8 = !rgb16 && c.has_file_color && c.color.size() == n;
+    nir = c.nir.size() == n && n > 0;
   }
   bool rgb() const { return rgb16 || rgb8; }
   std::int64_t integer(std::size_t k, std::size_t i) const {
@@ -135,13 +136,15 @@ Scan scan(const Columns& col, std::size_t begin, std::size_t end) {
   return s;
 }
 
-// Record layout of the formats written: GPS time and RGB's byte offsets (0: none).
+// Record layout of the formats written: GPS time, RGB and NIR's byte offsets (0: none).
 struct Format {
   int id = 0;
   std::size_t length = 0, gps_at = 0, rgb_at = 0;
   bool legacy = true;
+  std::size_t nir_at = 0;
 };
-Format format_of(bool legacy, bool gps, bool rgb) {
+Format format_of(bool legacy, bool gps, bool rgb, bool nir) {
+  if (nir) return Format{8, 38, 22, 30, false, 36};  // (RGB and NIR: formats 6-10 only)
   if (!legacy) return rgb ? Format{7, 36, 22, 30, false} : Format{6, 30, 22, 0, false};
   if (gps) return rgb ? Format{3, 34, 20, 28, true} : Format{1, 28, 20, 0, true};
   return rgb ? Format{2, 26, 0, 20, true} : Format{0, 20, 0, 0, true};
@@ -181,7 +184,8 @@ void fill(const Columns& col, const Format& f, const IntensityMap& im, std::size
       store(out + 18, k);
     }
     if (f.gps_at && col.gps) store(out + f.gps_at, c.gps_time[i]);
-    if (f.rgb_at) {
+    if (f.nir_at) store(out + f.nir_at, c.nir[i]);
+    if (f.rgb_at && col.rgb()) {  // (format 8 for NIR without colour: RGB 0)
       Rgb16 v;
       if (col.rgb16) {
         v = c.color16[i];
@@ -311,7 +315,7 @@ StatusOr<Scan> prepare(const PointCloud& cloud, const LasWriteOptions& options, 
                          " does not fit LAS's 32-bit integers at scale " + num(plan.quantization.scale[k]) + " and offset " +
                          num(plan.quantization.offset[k]));
   }
-  const Format f = format_of(!s.needs_14 && !options.las14 && n <= 0xFFFFFFFFu, col.gps, col.rgb());
+  const Format f = format_of(!s.needs_14 && !options.las14 && n <= 0xFFFFFFFFu, col.gps, col.rgb(), col.nir && options.nir);
   plan.format = f.id;
   plan.record_length = f.length;
   plan.version_minor = f.legacy ? 2 : 4;
@@ -344,7 +348,7 @@ StatusOr<LasRecords> records_of(const PointCloud& cloud, const LasWriteOptions& 
   LasRecords r;
   PX_ASSIGN_OR_RETURN(const Scan s, prepare(cloud, options, name, r.plan));
   const Columns col(cloud, r.plan.quantization);
-  const Format f = format_of(r.plan.format < 6, col.gps, col.rgb());
+  const Format f = format_of(r.plan.format < 6, col.gps, col.rgb(), r.plan.format == 8);
   IntensityMap im;
   if (col.intensity && !s.intensity_16) {
     im.as_is = false;

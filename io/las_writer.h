@@ -14,7 +14,9 @@
 //   -128..127: 0, plus 1 with GPS time, plus 2 with colour;
 //   else formats 6 or 7 (LAS 1.4; 7 with colour): returns to 15, classes to 255, the four
 //   class flags, scan angles in steps of 0.006 degrees (a whole-degree angle that is no
-//   multiple of 0.006 degrees is rounded to one: LasWritePlan's notes say so).
+//   multiple of 0.006 degrees is rounded to one: LasWritePlan's notes say so);
+//   format 8 (LAS 1.4, RGB and NIR) whenever the cloud has NIR and LasWriteOptions::nir asks
+//   for it (a format 8 or 10 input, read by io/las.h, round-trips with its NIR).
 // A cloud of more than 2^32 - 1 points is written as LAS 1.4 whatever its format.
 //
 // Each column, where the cloud has it (else 0): intensity (16-bit integers as they are; other
@@ -22,7 +24,7 @@
 // count, scan angle, GPS time, colour (PointCloud::color16 as stored, else the 8-bit colour as
 // v * 257, which io/las.h reads back as v). Not kept by the cloud, so written as 0: user data,
 // point source id, scan direction and edge-of-flight-line bits, the scanner channel, NIR
-// (format 8 comes back as 7), extra bytes, wave packets. The header's bounds are those of the
+// unless LasWriteOptions::nir (without it format 8 comes back as 7), extra bytes, wave packets. The header's bounds are those of the
 // written integers, its counts by return those of the return numbers 1 to 15 (legacy: 1 to 5).
 // VLRs: the LASzip VLR for LAZ, and those the caller passes on (LasWriteOptions::vlrs: the
 // input's CRS, las_kept_vlrs).
@@ -55,11 +57,14 @@ struct LasWriteOptions {
   std::vector<LasVlrBytes> vlrs;      // written after the header, in order
   std::uint16_t global_encoding = 0;  // the header's bits: bit 0, GPS time is adjusted standard time (the input's)
   bool las14 = false;                 // formats 6-7 (LAS 1.4) whatever the cloud holds (COPC's formats)
+  // Format 8 (LAS 1.4: RGB and NIR; LAZ: RGBNIR14) where the cloud has NIR (PointCloud::nir)
+  // for every point. Off: NIR is not written (io/copc_writer.h writes 6 and 7).
+  bool nir = false;
 };
 
 // What the writer chose, for the caller to tell the user.
 struct LasWritePlan {
-  int format = 0;                   // point data format: 0-3 or 6-7
+  int format = 0;                   // point data format: 0-3 or 6-8
   int version_minor = 2;            // LAS 1.2 or 1.4
   std::size_t record_length = 0;
   Quantization quantization;        // as written

@@ -52,6 +52,7 @@ std::size_t keep_points(PointCloud& c, std::span<const std::uint8_t> keep) {
   compact(c.color, keep);
   compact(c.gps_time, keep);
   compact(c.color16, keep);
+  compact(c.nir, keep);
   return c.size();
 }
 
@@ -60,6 +61,7 @@ void clear_file_columns(PointCloud& c) {
   for (auto* v : {&c.classification, &c.class_flags, &c.return_number, &c.return_count}) v->clear();
   c.gps_time.clear();
   c.color16.clear();
+  c.nir.clear();
   c.quantization.reset();
 }
 
@@ -68,6 +70,7 @@ void release_lidar_columns(PointCloud& c) {
   std::vector<float>().swap(c.scan_angle);
   std::vector<double>().swap(c.gps_time);
   std::vector<Rgb16>().swap(c.color16);
+  std::vector<std::uint16_t>().swap(c.nir);
 }
 
 Bounds bounds(const PointCloud& cloud) { return bounds(cloud, 0, cloud.size()); }

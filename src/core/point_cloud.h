@@ -72,6 +72,7 @@ struct PointCloud {
   std::vector<float> scan_angle;             // degrees off nadir, as the file gives it (legacy: whole degrees)
   std::vector<double> gps_time;              // the file's GPS time (seconds; week or adjusted standard time)
   std::vector<Rgb16> color16;                // the file's colour as stored (16-bit), where it has RGB
+  std::vector<std::uint16_t> nir;            // the file's near infrared as stored (LAS formats 8 and 10)
   std::optional<Quantization> quantization;  // the file's coordinates' (LAS); empty once turned or placed
   bool has_file_color = false;            // colour came from the file (not a shading rule)
   bool categorical_color = false;         // colour is a palette of classes (scene/color.h): not to be averaged
@@ -90,7 +91,7 @@ std::size_t keep_points(PointCloud& cloud, std::span<const std::uint8_t> keep);
 // quantisation), keeping the memory: for a cloud made of other points (accumulated voxels).
 void clear_file_columns(PointCloud& cloud);
 // Frees the LiDAR columns (classification, its flags, returns, scan angle, GPS time, 16-bit
-// colour): what a frame source does once the colour policy has used them (source/frame_source.h).
+// colour, NIR): what a frame source does once the colour policy has used them (source/frame_source.h).
 void release_lidar_columns(PointCloud& cloud);
 
 struct Bounds {

@@ -22,6 +22,7 @@ void append_points(PointCloud& to, const PointCloud& from, std::size_t begin, st
   append(to.class_flags, from.class_flags, begin, end), append(to.return_number, from.return_number, begin, end);
   append(to.return_count, from.return_count, begin, end), append(to.scan_angle, from.scan_angle, begin, end);
   append(to.gps_time, from.gps_time, begin, end), append(to.color16, from.color16, begin, end);
+  append(to.nir, from.nir, begin, end);
 }
 
 // A cloud's description without its points.
@@ -53,7 +54,8 @@ void finish_set_color(PointCloud& c) {
 std::size_t cloud_bytes(const PointCloud& c) {
   return (c.x.size() + c.y.size() + c.z.size() + c.radius.size() + c.intensity.size() + c.scan_angle.size()) * sizeof(float) +
          c.color.size() * sizeof(Rgba8) + c.classification.size() + c.class_flags.size() + c.return_number.size() +
-         c.return_count.size() + c.gps_time.size() * sizeof(double) + c.color16.size() * sizeof(Rgb16);
+         c.return_count.size() + c.gps_time.size() * sizeof(double) + c.color16.size() * sizeof(Rgb16) +
+         c.nir.size() * sizeof(std::uint16_t);
 }
 
 std::size_t CopcLoader::KeyHash::operator()(const CopcKey& k) const {

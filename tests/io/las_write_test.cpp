@@ -388,5 +388,61 @@ TEST(LasWrite, TheOracleReadsOurLazToOurRecords) {
   std::filesystem::remove_all(dir);
 }
 
+// NIR (formats 8 and 10; io/las.h keeps it in PointCloud::nir): written as format 8 when asked
+// (LasWriteOptions::nir: convert and write_cloud ask), LAS and LAZ (RGBNIR14), read back the
+// same; not asked (the COPC writer), format 7 as before; laz-perf reads our format-8 LAZ to
+// our records.
+TEST(LasWrite, NirOfFormatEightRoundTripsAsFormatEight) {
+  const std::string path = "PDAL/test/data/laz/las_with_several_extra_byte_bloc.laz";
+  const StatusOr<PointCloud> cloud = parse_las(read_bytes(kData + "/" + path), path);
+  ASSERT_TRUE(cloud.ok()) << cloud.status().message();
+  const PointCloud& c = cloud.value();
+  ASSERT_EQ(c.nir.size(), c.size()) << "format 8: NIR read";
+  EXPECT_NE(std::count(c.nir.begin(), c.nir.end(), c.nir.front()), std::ptrdiff_t(c.size())) << "NIR varies";
+  for (bool compress : {false, true}) {
+    SCOPED_TRACE(compress ? "LAZ" : "LAS");
+    LasWriteOptions o;
+    o.compress = compress;
+    o.nir = true;
+    LasWritePlan plan;
+    StatusOr<std::vector<char>> out = encode_las(c, o, "out", &plan);
+    ASSERT_TRUE(out.ok()) << out.status().message();
+    EXPECT_EQ(plan.format, 8);
+    EXPECT_EQ(plan.record_length, 38u);
+    StatusOr<PointCloud> back = reread(out.value());
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    EXPECT_EQ(back.value().nir, c.nir);
+    test::expect_same_lidar_cloud(c, back.value());
+    o.nir = false;
+    ASSERT_TRUE(encode_las(c, o, "out", &plan).ok());
+    EXPECT_EQ(plan.format, 7) << "not asked: no NIR";
+  }
+  // The oracle reads our format-8 LAZ to our format-8 records.
+  const std::string node_path = std::getenv("NODE_PATH") ? std::getenv("NODE_PATH") : PX_LAZ_PERF_MODULES;
+  ASSERT_TRUE(std::filesystem::exists(node_path + "/laz-perf")) << node_path << "/laz-perf is missing: run tools/fetch-data.sh";
+  LasWriteOptions o;
+  o.nir = true;
+  const StatusOr<std::vector<char>> las = encode_las(c, o, "las");
+  ASSERT_TRUE(las.ok());
+  const auto f = test::read_las_facts(las.value());
+  test::Sha256 sha;
+  sha.add(las.value().data() + f->data_offset, std::size_t(f->count) * f->record_length);
+  const std::string dir = temp_dir();
+  const std::string laz = dir + "/nir.laz";
+  o.compress = true;
+  o.chunk_size = 20000;
+  ASSERT_TRUE(write_las(laz, c, o).ok());
+  const std::string cmd = "NODE_PATH='" + node_path + "' node '" + std::string(PX_LAZ_ORACLE) + "' '" + laz + "' 2>&1";
+  std::FILE* p = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string got;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) got += buf;
+  ::pclose(p);
+  EXPECT_NE(got.find("\"sha256\":\"" + sha.hex() + "\""), std::string::npos) << got;
+  EXPECT_NE(got.find("\"n\":" + std::to_string(f->count) + ","), std::string::npos) << got;
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace px

@@ -70,6 +70,7 @@ StatusOr<LasKept> kept_of(const ConvertArgs& args, const LoadedCloud& loaded) {
 Status write_las_out(const ConvertArgs& args, const LoadedCloud& loaded, const std::string& ext, LasWritePlan& plan) {
   LasWriteOptions options;
   options.compress = ext == ".laz";
+  options.nir = true;  // a format 8 or 10 input's NIR kept: format 8
   PX_ASSIGN_OR_RETURN(LasKept kept, kept_of(args, loaded));
   options.vlrs = std::move(kept.vlrs);
   options.global_encoding = kept.global_encoding;
@@ -153,6 +154,10 @@ int run_convert(const ConvertArgs& args) {
   // coordinates; .vdb: the origin in the transform, in double); Draco cannot, and says so.
   if (ext == ".drc") draco_precision_note(args, cloud);
   if (las) las_notes(args, plan);
+  // NIR (a format 8 or 10 input's) is kept by LAS and LAZ out only, as point format 8.
+  if (!cloud.nir.empty() && (copc || !las))
+    std::fprintf(stderr, "parallax convert: %s: the input's NIR is not written (%s); .las and .laz keep it (point format 8)\n",
+                 args.out.c_str(), copc ? "COPC out writes point formats 6 and 7" : "the format has no NIR");
   return 0;
 }
 
