@@ -59,13 +59,18 @@ void draco_precision_note(const ConvertArgs& args, const PointCloud& cloud) {
 StatusOr<LasKept> kept_of(const ConvertArgs& args, const LoadedCloud& loaded) {
   if (loaded.format != CloudFormat::Las) return LasKept{};
   PX_ASSIGN_OR_RETURN(const MappedFile file, MappedFile::open(args.in));
-  PX_ASSIGN_OR_RETURN(const LasHeaderInfo info, read_las_header(file.bytes(), args.in));
-  return las_kept_vlrs(file.bytes(), info);
+  StatusOr<LasHeaderInfo> info = read_las_header(file.bytes(), args.in);
+  PX_RETURN_IF_ERROR(file.intact());
+  PX_RETURN_IF_ERROR(info.status());
+  LasKept kept = las_kept_vlrs(file.bytes(), info.value());
+  PX_RETURN_IF_ERROR(file.intact());
+  return kept;
 }
 
 Status write_las_out(const ConvertArgs& args, const LoadedCloud& loaded, const std::string& ext, LasWritePlan& plan) {
   LasWriteOptions options;
   options.compress = ext == ".laz";
+  options.nir = true;  // a format 8 or 10 input's NIR kept: format 8
   PX_ASSIGN_OR_RETURN(LasKept kept, kept_of(args, loaded));
   options.vlrs = std::move(kept.vlrs);
   options.global_encoding = kept.global_encoding;
@@ -149,6 +154,10 @@ int run_convert(const ConvertArgs& args) {
   // coordinates; .vdb: the origin in the transform, in double); Draco cannot, and says so.
   if (ext == ".drc") draco_precision_note(args, cloud);
   if (las) las_notes(args, plan);
+  // NIR (a format 8 or 10 input's) is kept by LAS and LAZ out only, as point format 8.
+  if (!cloud.nir.empty() && (copc || !las))
+    std::fprintf(stderr, "parallax convert: %s: the input's NIR is not written (%s); .las and .laz keep it (point format 8)\n",
+                 args.out.c_str(), copc ? "COPC out writes point formats 6 and 7" : "the format has no NIR");
   return 0;
 }
 
