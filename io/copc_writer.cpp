@@ -4,12 +4,16 @@
 #include "io/copc_writer.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <limits>
 #include <map>
+#include <string>
 #include <utility>
+
+#include <unistd.h>
 
 #include <tbb/blocked_range.h>
 #include <tbb/concurrent_vector.h>
@@ -201,6 +205,65 @@ int choose_page_level(const std::vector<HierarchyEntry>& entries, std::uint32_t 
   return best;
 }
 
+// The hierarchy EVLR of entries (in file order) that starts at byte evlr: one page, or (more
+// entries than page_entries) pages of the subtrees at a level (their pages first, the root
+// page last: it points to them). Sets plan's pages and page_level and info's root page.
+std::vector<char> hierarchy_evlr(const std::vector<HierarchyEntry>& entries, std::uint64_t evlr, std::uint32_t page_entries,
+                                 int depth, CopcWritePlan& plan) {
+  const int page_level = entries.size() > page_entries ? choose_page_level(entries, page_entries, depth) : 0;
+  std::vector<char> pages;
+  std::vector<HierarchyEntry> root;
+  plan.pages = 0;
+  if (page_level == 0) {
+    root = entries;
+  } else {
+    // Entries are in file order (level, then Morton): a subtree's are found by its key's prefix.
+    std::vector<std::pair<std::uint64_t, std::vector<HierarchyEntry>>> subtrees;  // key prefix at page_level, entries
+    std::map<std::uint64_t, std::size_t> index_of;
+    for (const HierarchyEntry& h : entries) {
+      if (h.level < page_level) {
+        root.push_back(h);
+        continue;
+      }
+      const std::uint64_t key = h.prefix >> (3 * (h.level - page_level));
+      auto [it, fresh] = index_of.try_emplace(key, subtrees.size());
+      if (fresh) subtrees.push_back({key, {}});
+      subtrees[it->second].second.push_back(h);
+    }
+    for (const auto& [key, list] : subtrees) {
+      const std::uint64_t page_at = evlr + kEvlrHeader + pages.size();
+      for (const HierarchyEntry& h : list) put_entry(pages, h);
+      root.push_back({page_level, key, page_at, std::int32_t(kEntryBytes * list.size()), -1});
+    }
+    plan.pages = subtrees.size();
+  }
+  plan.pages += 1;
+  plan.page_level = page_level;
+  plan.info.root_offset = evlr + kEvlrHeader + pages.size();
+  plan.info.root_bytes = kEntryBytes * root.size();
+  for (const HierarchyEntry& h : root) put_entry(pages, h);
+  const std::vector<char> h = evlr_header("copc", 1000, pages.size(), "COPC hierarchy");
+  std::vector<char> out(h.size() + pages.size());
+  std::copy(h.begin(), h.end(), out.begin());
+  std::copy(pages.begin(), pages.end(), out.begin() + std::ptrdiff_t(h.size()));
+  return out;
+}
+
+// The header's EVLR fields (one EVLR at evlr) and the info VLR's bytes (its place: the first
+// VLR, after the header).
+void patch_head(std::vector<char>& head, std::uint64_t evlr, const CopcInfo& info) {
+  store(head.data() + 235, evlr);
+  store(head.data() + 243, std::uint32_t(1));
+  char* v = head.data() + kHeader14 + kVlrHeader;
+  for (std::size_t k = 0; k < 3; ++k) store(v + 8 * k, info.center[k]);
+  store(v + 24, info.halfsize);
+  store(v + 32, info.spacing);
+  store(v + 40, info.root_offset);
+  store(v + 48, info.root_bytes);
+  store(v + 56, info.gps_min);
+  store(v + 64, info.gps_max);
+}
+
 // A file's bytes in three parts: all before the point data, the point data, the hierarchy EVLR.
 struct Encoded {
   std::vector<char> head, points, hierarchy;
@@ -318,51 +381,8 @@ StatusOr<Encoded> encode(const PointCloud& cloud, const CopcWriteOptions& option
     offset += bytes;
   }
   const std::uint64_t evlr = e.head.size() + e.points.size();
-  const int page_level = nodes.size() > options.page_entries ? choose_page_level(entries_out, options.page_entries, plan.depth) : 0;
-  std::vector<char> pages;
-  std::vector<HierarchyEntry> root;
-  if (page_level == 0) {
-    root = entries_out;
-  } else {
-    // Entries are in file order (level, then Morton): a subtree's are found by its key's prefix.
-    std::vector<std::pair<std::uint64_t, std::vector<HierarchyEntry>>> subtrees;  // key prefix at page_level, entries
-    std::map<std::uint64_t, std::size_t> index_of;
-    for (const HierarchyEntry& h : entries_out) {
-      if (h.level < page_level) {
-        root.push_back(h);
-        continue;
-      }
-      const std::uint64_t key = h.prefix >> (3 * (h.level - page_level));
-      auto [it, fresh] = index_of.try_emplace(key, subtrees.size());
-      if (fresh) subtrees.push_back({key, {}});
-      subtrees[it->second].second.push_back(h);
-    }
-    for (const auto& [key, list] : subtrees) {
-      const std::uint64_t page_at = evlr + kEvlrHeader + pages.size();
-      for (const HierarchyEntry& h : list) put_entry(pages, h);
-      root.push_back({page_level, key, page_at, std::int32_t(kEntryBytes * list.size()), -1});
-    }
-    plan.pages = subtrees.size();
-  }
-  plan.pages += 1;
-  plan.page_level = page_level;
-  info.root_offset = evlr + kEvlrHeader + pages.size();
-  info.root_bytes = kEntryBytes * root.size();
-  for (const HierarchyEntry& h : root) put_entry(pages, h);
-  e.hierarchy = evlr_header("copc", 1000, pages.size(), "COPC hierarchy");
-  e.hierarchy.insert(e.hierarchy.end(), pages.begin(), pages.end());
-
-  // The header's EVLR fields and the info VLR's bytes (its place: the first VLR, after the header).
-  store(e.head.data() + 235, evlr);
-  store(e.head.data() + 243, std::uint32_t(1));
-  char* v = e.head.data() + kHeader14 + kVlrHeader;
-  for (std::size_t k = 0; k < 3; ++k) store(v + 8 * k, info.center[k]);
-  store(v + 24, info.halfsize);
-  store(v + 32, info.spacing);
-  store(v + 40, info.root_offset);
-  store(v + 48, info.root_bytes);
-  store(v + 56, info.gps_min);
-  store(v + 64, info.gps_max);
+  e.hierarchy = hierarchy_evlr(entries_out, evlr, options.page_entries, plan.depth, plan);
+  patch_head(e.head, evlr, info);
   plan.nodes = nodes.size();
   plan.las = std::move(r.plan);
   return e;
@@ -390,6 +410,255 @@ Status write_copc(const std::string& path, const PointCloud& cloud, const CopcWr
     std::fwrite(e.hierarchy.data(), 1, e.hierarchy.size(), f);
     return ok_status();
   });
+}
+
+// CopcStreamWriter.
+
+std::size_t CopcStreamWriter::KeyHash::operator()(const CopcKey& k) const {
+  return std::size_t(k.level) * 0x9E3779B97F4A7C15ull ^ std::size_t(k.x) * 0xC2B2AE3D27D4EB4Full ^
+         std::size_t(k.y) * 0x165667B19E3779F9ull ^ std::size_t(k.z) * 0x27D4EB2F165667C5ull;
+}
+
+namespace {
+
+constexpr std::size_t kStreamBase[3] = {30, 36, 38};  // formats 6, 7, 8: the record's bytes
+
+// A stream file's head: the header and VLRs (the COPC info VLR's bytes and the EVLR fields
+// zero until finish patches them).
+std::vector<char> stream_head(const CopcStreamHeader& h, std::size_t record_length, std::uint64_t count,
+                              const std::array<std::int64_t, 3>& lo, const std::array<std::int64_t, 3>& hi,
+                              const std::array<std::uint64_t, 15>& by_return, std::span<const char> laszip) {
+  LasRecords r;
+  r.plan.format = h.format;
+  r.plan.version_minor = 4;
+  r.plan.record_length = record_length;
+  r.plan.quantization = h.quantization;
+  r.count = count;
+  r.lo = lo, r.hi = hi, r.by_return = by_return;
+  LasWriteOptions o;
+  o.las14 = true;
+  o.global_encoding = h.global_encoding;
+  o.vlrs.push_back({"copc", 1, "COPC info", std::vector<char>(kInfoBytes, 0)});
+  o.vlrs.insert(o.vlrs.end(), h.vlrs.begin(), h.vlrs.end());
+  return las_head(r, o, laszip);
+}
+
+// What a node's records add to the header: the integers' bounds, the returns, the GPS range.
+struct NodeFacts {
+  std::array<std::int64_t, 3> lo{}, hi{};
+  std::array<std::uint64_t, 15> by_return{};
+  double gps_min = 0.0, gps_max = 0.0;
+};
+
+}  // namespace
+
+StatusOr<CopcStreamWriter> CopcStreamWriter::open(const std::string& path, const CopcStreamHeader& header) {
+  if (header.format < 6 || header.format > 8)
+    return Status::error(path + ": COPC point format " + std::to_string(header.format) + " (6, 7 or 8)");
+  if (!(header.halfsize > 0.0) || !std::isfinite(header.halfsize))
+    return Status::error(path + ": the COPC cube's half edge must be positive and finite, not " + std::to_string(header.halfsize));
+  for (std::size_t k = 0; k < 3; ++k)
+    if (!(header.quantization.scale[k] > 0.0) || !std::isfinite(header.quantization.scale[k]) ||
+        !std::isfinite(header.quantization.offset[k]) || !std::isfinite(header.center[k]))
+      return Status::error(path + ": the COPC header's scale, offset and centre must be finite, scales positive");
+  if (header.page_entries == 0) return Status::error(path + ": COPC page_entries must be at least 1");
+  for (const LasVlrBytes& v : header.vlrs)
+    if (v.data.size() > 0xFFFF || v.user_id.size() > 16 || v.description.size() > 32)
+      return Status::error(path + ": VLR \"" + v.user_id + "\" " + std::to_string(v.record_id) + " does not fit a VLR header (" +
+                           std::to_string(v.data.size()) + " bytes)");
+  CopcStreamWriter w;
+  w.path_ = path;
+  w.header_ = header;
+  w.record_length_ = kStreamBase[header.format - 6];
+  StatusOr<std::vector<char>> laszip = laszip_vlr_variable(header.format, w.record_length_);
+  if (!laszip.ok()) return Status::error(path + ": " + laszip.status().message());
+  w.laszip_ = std::move(laszip.value());
+  const std::vector<char> head = stream_head(header, w.record_length_, 0, {}, {}, {}, w.laszip_);
+  w.data_offset_ = head.size();
+  w.tmp_ = path + ".tmp-" + std::to_string(::getpid());
+  w.file_ = std::fopen(w.tmp_.c_str(), "wb");
+  if (!w.file_) return Status::error(path + ": cannot write: " + std::strerror(errno));
+  const char table_offset[8] = {};
+  std::fwrite(head.data(), 1, head.size(), w.file_);
+  std::fwrite(table_offset, 1, 8, w.file_);  // the chunk table's offset, known at finish
+  w.at_ = w.data_offset_ + 8;
+  if (std::ferror(w.file_)) return w.fail(path + ": write failed (disk full?)");
+  return w;
+}
+
+CopcStreamWriter::CopcStreamWriter(CopcStreamWriter&& o) noexcept
+    : path_(std::move(o.path_)), tmp_(std::move(o.tmp_)), file_(std::exchange(o.file_, nullptr)), failed_(o.failed_),
+      header_(std::move(o.header_)), record_length_(o.record_length_), data_offset_(o.data_offset_), at_(o.at_),
+      laszip_(std::move(o.laszip_)), entries_(std::move(o.entries_)), keys_(std::move(o.keys_)), points_(o.points_),
+      lo_(o.lo_), hi_(o.hi_), by_return_(o.by_return_), gps_min_(o.gps_min_), gps_max_(o.gps_max_), depth_(o.depth_),
+      largest_(o.largest_) {}
+
+CopcStreamWriter::~CopcStreamWriter() {
+  if (file_) {
+    std::fclose(file_);
+    std::remove(tmp_.c_str());
+  }
+}
+
+Status CopcStreamWriter::fail(const std::string& message) {
+  failed_ = true;
+  if (file_) {
+    std::fclose(file_);
+    file_ = nullptr;
+    std::remove(tmp_.c_str());
+  }
+  return Status::error(message);
+}
+
+Status CopcStreamWriter::add_node(const CopcKey& key, std::span<const char> records) {
+  const CopcNodeRecords one{key, records};
+  return add_nodes(std::span<const CopcNodeRecords>(&one, 1));
+}
+
+Status CopcStreamWriter::add_nodes(std::span<const CopcNodeRecords> nodes) {
+  if (failed_ || !file_) return Status::error(path_ + ": the COPC writer has failed or finished; nothing more is added");
+  const std::size_t R = record_length_;
+  // The keys, in order: inside the cube, new, their parent added (before, or earlier in this call).
+  for (const CopcNodeRecords& n : nodes) {
+    const CopcKey& k = n.key;
+    const std::string where = path_ + ": node " + key_name(k) + ": ";
+    if (k.level < 0 || k.level > kCopcMaxLevel)
+      return fail(where + "level " + std::to_string(k.level) + " (0 to " + std::to_string(kCopcMaxLevel) + ")");
+    const std::int64_t cells = std::int64_t(1) << k.level;
+    if (k.x < 0 || k.y < 0 || k.z < 0 || k.x >= cells || k.y >= cells || k.z >= cells)
+      return fail(where + "outside the cube (x, y, z from 0 to " + std::to_string(cells - 1) + " at level " +
+                  std::to_string(k.level) + ")");
+    if (k.level > 0 && !keys_.contains(CopcKey{k.level - 1, k.x / 2, k.y / 2, k.z / 2}))
+      return fail(where + "its parent " + key_name(CopcKey{k.level - 1, k.x / 2, k.y / 2, k.z / 2}) +
+                  " was not added before it (a COPC reader walks from the root)");
+    if (!keys_.insert(k).second) return fail(where + "added twice");
+    if (n.records.empty() || n.records.size() % R != 0)
+      return fail(where + std::to_string(n.records.size()) + " bytes are not whole records of " + std::to_string(R) +
+                  " (point format " + std::to_string(header_.format) + "; at least one)");
+    if (n.records.size() / R > std::uint64_t(std::numeric_limits<std::int32_t>::max()))
+      return fail(where + std::to_string(n.records.size() / R) + " points, more than a COPC entry holds (2^31 - 1)");
+  }
+  // Each node: its points inside its cube, what it adds to the header, its chunk.
+  std::vector<NodeFacts> facts(nodes.size());
+  std::vector<std::vector<std::uint8_t>> coded(nodes.size());
+  std::vector<std::string> errors(nodes.size());
+  const Quantization& q = header_.quantization;
+  tbb::parallel_for(std::size_t(0), nodes.size(), [&](std::size_t i) {
+    const CopcKey& k = nodes[i].key;
+    const char* rec = nodes[i].records.data();
+    const std::size_t count = nodes[i].records.size() / R;
+    const double edge = 2.0 * header_.halfsize / double(std::int64_t(1) << k.level);
+    const std::int32_t index[3] = {k.x, k.y, k.z};
+    double lo[3], hi[3];
+    for (std::size_t a = 0; a < 3; ++a) {
+      lo[a] = header_.center[a] - header_.halfsize + edge * index[a] - 0.5 * q.scale[a];
+      hi[a] = lo[a] + edge + q.scale[a];
+    }
+    NodeFacts& f = facts[i];
+    f.lo.fill(std::numeric_limits<std::int64_t>::max());
+    f.hi.fill(std::numeric_limits<std::int64_t>::min());
+    f.gps_min = std::numeric_limits<double>::infinity(), f.gps_max = -f.gps_min;
+    for (std::size_t p = 0; p < count; ++p) {
+      const char* r = rec + p * R;
+      for (std::size_t a = 0; a < 3; ++a) {
+        const std::int32_t v = load<std::int32_t>(r + 4 * a);
+        const double c = double(v) * q.scale[a] + q.offset[a];
+        if (!(c >= lo[a] && c <= hi[a])) {
+          errors[i] = path_ + ": node " + key_name(k) + ": point " + std::to_string(p) + "'s " + "xyz"[a] + " " +
+                      std::to_string(c) + " is outside the node's cube [" + std::to_string(lo[a] + 0.5 * q.scale[a]) + ", " +
+                      std::to_string(hi[a] - 0.5 * q.scale[a]) + "]";
+          return;
+        }
+        f.lo[a] = std::min<std::int64_t>(f.lo[a], v), f.hi[a] = std::max<std::int64_t>(f.hi[a], v);
+      }
+      const unsigned ret = unsigned(std::uint8_t(r[14]) & 15);
+      if (ret >= 1) ++f.by_return[ret - 1];
+      const double t = load<double>(r + kGpsAt);
+      f.gps_min = std::min(f.gps_min, t), f.gps_max = std::max(f.gps_max, t);
+    }
+    StatusOr<std::vector<std::uint8_t>> c = encode_laz_chunk(nodes[i].records, header_.format, R);
+    if (!c.ok()) errors[i] = path_ + ": node " + key_name(k) + ": " + c.status().message();
+    else if (c.value().size() > std::uint64_t(std::numeric_limits<std::int32_t>::max()))
+      errors[i] = path_ + ": node " + key_name(k) + ": " + std::to_string(c.value().size()) +
+                  " bytes, more than a COPC entry holds (2^31 - 1)";
+    else coded[i] = std::move(c.value());
+  });
+  for (const std::string& e : errors)
+    if (!e.empty()) return fail(e);
+  // Appended in order; the header's facts gathered.
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    const std::uint64_t count = nodes[i].records.size() / R;
+    std::fwrite(coded[i].data(), 1, coded[i].size(), file_);
+    entries_.push_back({nodes[i].key, at_, std::uint32_t(coded[i].size()), std::uint32_t(count)});
+    at_ += coded[i].size();
+    std::vector<std::uint8_t>().swap(coded[i]);
+    const NodeFacts& f = facts[i];
+    for (std::size_t a = 0; a < 3; ++a) {
+      lo_[a] = points_ ? std::min(lo_[a], f.lo[a]) : f.lo[a];
+      hi_[a] = points_ ? std::max(hi_[a], f.hi[a]) : f.hi[a];
+    }
+    gps_min_ = points_ ? std::min(gps_min_, f.gps_min) : f.gps_min;
+    gps_max_ = points_ ? std::max(gps_max_, f.gps_max) : f.gps_max;
+    for (std::size_t r = 0; r < 15; ++r) by_return_[r] += f.by_return[r];
+    points_ += count;
+    depth_ = std::max(depth_, nodes[i].key.level);
+    largest_ = std::max(largest_, count);
+  }
+  if (std::ferror(file_)) return fail(path_ + ": write failed (disk full?)");
+  return ok_status();
+}
+
+StatusOr<CopcWritePlan> CopcStreamWriter::finish() {
+  if (failed_ || !file_) return Status::error(path_ + ": the COPC writer has failed or finished; nothing is written");
+  if (entries_.empty()) return fail(path_ + ": no nodes added: a COPC file needs at least its root node 0-0-0-0");
+  // The chunk table, its offset in the point data's first 8 bytes.
+  std::vector<std::uint64_t> chunk_points(entries_.size()), chunk_bytes(entries_.size());
+  std::vector<HierarchyEntry> entries(entries_.size());
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    const Added& a = entries_[i];
+    chunk_points[i] = a.points, chunk_bytes[i] = a.bytes;
+    const std::uint64_t prefix = spread(std::uint64_t(a.key.x)) | spread(std::uint64_t(a.key.y)) << 1 |
+                                 spread(std::uint64_t(a.key.z)) << 2;
+    entries[i] = {a.key.level, prefix, a.offset, std::int32_t(a.bytes), std::int32_t(a.points)};
+  }
+  const std::uint64_t table_at = at_;
+  const std::vector<char> table = laz_variable_chunk_table(chunk_points, chunk_bytes);
+  std::fwrite(table.data(), 1, table.size(), file_);
+  const std::uint64_t evlr = table_at + table.size();
+  CopcWritePlan plan;
+  CopcInfo& info = plan.info;
+  info.center = header_.center;
+  info.halfsize = header_.halfsize;
+  info.spacing = 2.0 * header_.halfsize / kCopcGridCells;
+  info.gps_min = gps_min_, info.gps_max = gps_max_;
+  const std::vector<char> hierarchy = hierarchy_evlr(entries, evlr, header_.page_entries, depth_, plan);
+  std::fwrite(hierarchy.data(), 1, hierarchy.size(), file_);
+  std::vector<char> head = stream_head(header_, record_length_, points_, lo_, hi_, by_return_, laszip_);
+  patch_head(head, evlr, info);
+  if (head.size() != data_offset_) return fail(path_ + ": the COPC header changed size while writing (a writer bug)");
+  const std::int64_t table_offset = std::int64_t(table_at);
+  if (std::fseek(file_, 0, SEEK_SET) != 0) return fail(path_ + ": cannot seek in " + tmp_ + ": " + std::strerror(errno));
+  std::fwrite(head.data(), 1, head.size(), file_);
+  std::fwrite(&table_offset, 1, 8, file_);
+  const bool write_failed = std::ferror(file_) != 0;
+  const bool close_failed = std::fclose(file_) != 0;
+  file_ = nullptr;
+  if (write_failed || close_failed) return fail(path_ + ": write failed (disk full?)");
+  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) {
+    const std::string why = std::strerror(errno);
+    std::remove(tmp_.c_str());
+    failed_ = true;
+    return Status::error(path_ + ": cannot rename into place: " + why);
+  }
+  plan.las.format = header_.format;
+  plan.las.version_minor = 4;
+  plan.las.record_length = record_length_;
+  plan.las.quantization = header_.quantization;
+  plan.nodes = entries_.size();
+  plan.depth = depth_;
+  plan.largest_node = largest_;
+  failed_ = true;  // finished: nothing more
+  return plan;
 }
 
 }  // namespace px

@@ -171,27 +171,91 @@ namespace {
 
 constexpr std::uint32_t kVariableChunks = 0xFFFFFFFFu;  // the LASzip VLR's chunk size of variable chunks
 
-// encode_laz and encode_laz_variable: chunk i holds chunk_points[i] records after chunk i - 1's;
-// chunk_size is the VLR's (kVariableChunks: the table lists each chunk's points too).
-StatusOr<LazOutput> encode_chunks(std::span<const char> records, int format, std::size_t record_length, std::uint64_t data_offset,
-                                  std::span<const std::uint64_t> chunk_points, std::uint32_t chunk_size, int item_version) {
+// The format, record length and items version a writer is asked for: checked, the version
+// made explicit (0: the format's default).
+Status check_items(int format, std::size_t record_length, int& item_version) {
   if (!writable(format))
     return Status::error("LAZ writer: point format " + std::to_string(format) + " is not written (formats 0-3 and 6-8)");
   if (record_length < kBase[format] || record_length > 0xFFFF)
     return Status::error("LAZ writer: record length " + std::to_string(record_length) + " does not fit point format " +
                          std::to_string(format));
-  if (records.size() % record_length != 0)
-    return Status::error("LAZ writer: " + std::to_string(records.size()) + " bytes are not whole records of " +
-                         std::to_string(record_length));
   const bool layered = format >= 6;
   if (item_version == 0) item_version = layered ? 3 : 2;
   if (layered ? (item_version != 3 && item_version != 4) : item_version != 2)
     return Status::error("LAZ writer: items version " + std::to_string(item_version) + " for point format " +
                          std::to_string(format) + " (2 for formats 0-3; 3 or 4 for 6-8)");
-  const bool variable = chunk_size == kVariableChunks;
-  const bool gps = format == 1 || format == 3, rgb = format == 2 || format == 3;
-  const int color = format == 7 ? 1 : format == 8 ? 2 : 0;
+  return ok_status();
+}
+
+// The LASzip VLR: its header, then compressor, coder, version, options, chunk size, the
+// special EVLRs (none), the items (format, record length and version checked).
+std::vector<char> laszip_vlr(int format, std::size_t record_length, int item_version, std::uint32_t chunk_size) {
+  std::vector<char> vlr;
+  const std::vector<std::uint16_t> items = items_of(format, record_length, std::uint16_t(item_version));
+  const std::uint16_t payload = std::uint16_t(34 + 2 * items.size());
+  laz::put<std::uint16_t>(vlr, 0);
+  char user[16] = "laszip encoded";
+  vlr.insert(vlr.end(), user, user + 16);
+  laz::put<std::uint16_t>(vlr, 22204);
+  laz::put<std::uint16_t>(vlr, payload);
+  char description[32] = "Parallax LAZ writer";
+  vlr.insert(vlr.end(), description, description + 32);
+  laz::put<std::uint16_t>(vlr, format >= 6 ? 3 : 2);  // layered chunked, or point-wise chunked
+  laz::put<std::uint16_t>(vlr, 0);                     // arithmetic coder
+  vlr.push_back(3), vlr.push_back(4);
+  laz::put<std::uint16_t>(vlr, 3);  // the LASzip version whose format this is: 3.4 r3
+  laz::put<std::uint32_t>(vlr, 0);
+  laz::put<std::uint32_t>(vlr, chunk_size);
+  laz::put<std::int64_t>(vlr, -1);
+  laz::put<std::int64_t>(vlr, -1);
+  laz::put<std::uint16_t>(vlr, std::uint16_t(items.size() / 3));
+  for (std::uint16_t v : items) laz::put(vlr, v);
+  return vlr;
+}
+
+// One chunk of `points` records at rec (format, record length and version checked).
+void encode_one(const std::uint8_t* rec, std::uint64_t points, int format, std::size_t record_length, int item_version,
+                std::vector<std::uint8_t>& out) {
   const std::size_t extra = record_length - kBase[format];
+  if (format >= 6) {
+    const int color = format == 7 ? 1 : format == 8 ? 2 : 0;
+    laz::encode_layered_chunk(rec, points, record_length, color, extra, item_version == 4, out);
+  } else {
+    const bool gps = format == 1 || format == 3, rgb = format == 2 || format == 3;
+    laz::encode_chunk(rec, points, record_length, gps, rgb, extra, out);
+  }
+}
+
+// The chunk table after the chunks: version 0, the count, then each chunk's bytes (and for
+// variable chunks its points first), each coded against the previous one's.
+void put_chunk_table(std::vector<char>& out, std::span<const std::uint64_t> chunk_points,
+                     std::span<const std::uint64_t> chunk_bytes, bool variable) {
+  const std::size_t chunks = chunk_bytes.size();
+  laz::put<std::uint32_t>(out, 0);
+  laz::put<std::uint32_t>(out, std::uint32_t(chunks));
+  if (chunks == 0) return;
+  std::vector<std::uint8_t> table;
+  laz::Arena arena;
+  laz::ArithmeticEncoder e(table);
+  laz::IntegerEncoder ic;
+  ic.init(32, 2, arena);
+  for (std::size_t i = 0; i < chunks; ++i) {
+    if (variable) ic.encode(e, i ? std::int32_t(chunk_points[i - 1]) : 0, std::int32_t(chunk_points[i]), 0);
+    ic.encode(e, i ? std::int32_t(chunk_bytes[i - 1]) : 0, std::int32_t(chunk_bytes[i]), 1);
+  }
+  e.done();
+  out.insert(out.end(), table.begin(), table.end());
+}
+
+// encode_laz and encode_laz_variable: chunk i holds chunk_points[i] records after chunk i - 1's;
+// chunk_size is the VLR's (kVariableChunks: the table lists each chunk's points too).
+StatusOr<LazOutput> encode_chunks(std::span<const char> records, int format, std::size_t record_length, std::uint64_t data_offset,
+                                  std::span<const std::uint64_t> chunk_points, std::uint32_t chunk_size, int item_version) {
+  PX_RETURN_IF_ERROR(check_items(format, record_length, item_version));
+  if (records.size() % record_length != 0)
+    return Status::error("LAZ writer: " + std::to_string(records.size()) + " bytes are not whole records of " +
+                         std::to_string(record_length));
+  const bool variable = chunk_size == kVariableChunks;
   const std::uint64_t count = records.size() / record_length;
   std::vector<std::uint64_t> first(chunk_points.size());  // each chunk's first record
   std::uint64_t total = 0;
@@ -206,37 +270,14 @@ StatusOr<LazOutput> encode_chunks(std::span<const char> records, int format, std
     return Status::error("LAZ writer: the chunks hold " + std::to_string(total) + " points, the records " + std::to_string(count));
 
   LazOutput o;
-  // The LASzip VLR: its header, then compressor, coder, version, options, chunk size, the
-  // special EVLRs (none), the items.
-  const std::vector<std::uint16_t> items = items_of(format, record_length, std::uint16_t(item_version));
-  const std::uint16_t payload = std::uint16_t(34 + 2 * items.size());
-  laz::put<std::uint16_t>(o.vlr, 0);
-  char user[16] = "laszip encoded";
-  o.vlr.insert(o.vlr.end(), user, user + 16);
-  laz::put<std::uint16_t>(o.vlr, 22204);
-  laz::put<std::uint16_t>(o.vlr, payload);
-  char description[32] = "Parallax LAZ writer";
-  o.vlr.insert(o.vlr.end(), description, description + 32);
-  laz::put<std::uint16_t>(o.vlr, layered ? 3 : 2);  // layered chunked, or point-wise chunked
-  laz::put<std::uint16_t>(o.vlr, 0);                // arithmetic coder
-  o.vlr.push_back(3), o.vlr.push_back(4);
-  laz::put<std::uint16_t>(o.vlr, 3);  // the LASzip version whose format this is: 3.4 r3
-  laz::put<std::uint32_t>(o.vlr, 0);
-  laz::put<std::uint32_t>(o.vlr, chunk_size);
-  laz::put<std::int64_t>(o.vlr, -1);
-  laz::put<std::int64_t>(o.vlr, -1);
-  laz::put<std::uint16_t>(o.vlr, std::uint16_t(items.size() / 3));
-  for (std::uint16_t v : items) laz::put(o.vlr, v);
-
+  o.vlr = laszip_vlr(format, record_length, item_version, chunk_size);
   // The chunks (independent: encoded in parallel, each into its own bytes), then the table of
   // their sizes, and for variable chunks their points (each coded against the previous one's).
   const auto* rec = reinterpret_cast<const std::uint8_t*>(records.data());
   const std::size_t chunks = chunk_points.size();
   std::vector<std::vector<std::uint8_t>> coded(chunks);
   tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t c) {
-    const std::uint8_t* at = rec + first[c] * record_length;
-    if (layered) laz::encode_layered_chunk(at, chunk_points[c], record_length, color, extra, item_version == 4, coded[c]);
-    else laz::encode_chunk(at, chunk_points[c], record_length, gps, rgb, extra, coded[c]);
+    encode_one(rec + first[c] * record_length, chunk_points[c], format, record_length, item_version, coded[c]);
   });
   std::uint64_t stream = 0;
   for (const std::vector<std::uint8_t>& c : coded) {
@@ -250,21 +291,7 @@ StatusOr<LazOutput> encode_chunks(std::span<const char> records, int format, std
     o.points.insert(o.points.end(), c.begin(), c.end());
     std::vector<std::uint8_t>().swap(c);
   }
-  laz::put<std::uint32_t>(o.points, 0);
-  laz::put<std::uint32_t>(o.points, std::uint32_t(chunks));
-  if (chunks) {
-    std::vector<std::uint8_t> table;
-    laz::Arena arena;
-    laz::ArithmeticEncoder e(table);
-    laz::IntegerEncoder ic;
-    ic.init(32, 2, arena);
-    for (std::size_t i = 0; i < chunks; ++i) {
-      if (variable) ic.encode(e, i ? std::int32_t(chunk_points[i - 1]) : 0, std::int32_t(chunk_points[i]), 0);
-      ic.encode(e, i ? std::int32_t(o.chunk_bytes[i - 1]) : 0, std::int32_t(o.chunk_bytes[i]), 1);
-    }
-    e.done();
-    o.points.insert(o.points.end(), table.begin(), table.end());
-  }
+  put_chunk_table(o.points, chunk_points, o.chunk_bytes, variable);
   return o;
 }
 
@@ -282,6 +309,29 @@ StatusOr<LazOutput> encode_laz(std::span<const char> records, int format, std::s
 StatusOr<LazOutput> encode_laz_variable(std::span<const char> records, int format, std::size_t record_length,
                                         std::uint64_t data_offset, std::span<const std::uint64_t> chunk_points, int item_version) {
   return encode_chunks(records, format, record_length, data_offset, chunk_points, kVariableChunks, item_version);
+}
+
+StatusOr<std::vector<char>> laszip_vlr_variable(int format, std::size_t record_length, int item_version) {
+  PX_RETURN_IF_ERROR(check_items(format, record_length, item_version));
+  return laszip_vlr(format, record_length, item_version, kVariableChunks);
+}
+
+StatusOr<std::vector<std::uint8_t>> encode_laz_chunk(std::span<const char> records, int format, std::size_t record_length,
+                                                     int item_version) {
+  PX_RETURN_IF_ERROR(check_items(format, record_length, item_version));
+  if (records.empty() || records.size() % record_length != 0)
+    return Status::error("LAZ writer: a chunk of " + std::to_string(records.size()) + " bytes is not whole records of " +
+                         std::to_string(record_length) + " (at least one)");
+  std::vector<std::uint8_t> out;
+  encode_one(reinterpret_cast<const std::uint8_t*>(records.data()), records.size() / record_length, format, record_length,
+             item_version, out);
+  return out;
+}
+
+std::vector<char> laz_variable_chunk_table(std::span<const std::uint64_t> chunk_points, std::span<const std::uint64_t> chunk_bytes) {
+  std::vector<char> out;
+  put_chunk_table(out, chunk_points, chunk_bytes, true);
+  return out;
 }
 
 }  // namespace px

@@ -45,4 +45,14 @@ StatusOr<LazOutput> encode_laz_variable(std::span<const char> records, int forma
                                         std::uint64_t data_offset, std::span<const std::uint64_t> chunk_points,
                                         int item_version = 0);
 
+// For a writer that writes its chunks as they come (io/copc_writer.h CopcStreamWriter): the
+// pieces of encode_laz_variable's output. The LASzip VLR of variable chunks (its 54-byte VLR
+// header included); one chunk's bytes (records: its points, at least one; chunks are
+// independent, so this runs on any thread); and the chunk table that follows the chunks
+// (each chunk's points and bytes, in order).
+StatusOr<std::vector<char>> laszip_vlr_variable(int format, std::size_t record_length, int item_version = 0);
+StatusOr<std::vector<std::uint8_t>> encode_laz_chunk(std::span<const char> records, int format, std::size_t record_length,
+                                                     int item_version = 0);
+std::vector<char> laz_variable_chunk_table(std::span<const std::uint64_t> chunk_points, std::span<const std::uint64_t> chunk_bytes);
+
 }  // namespace px

@@ -166,6 +166,14 @@ target_compile_definitions(las_write_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOU
 # laz-perf oracle, and shown in part by source/copc_view.h.
 set(PX_TEST_LIBS px_source px_io px_lod px_eval px_render)
 px_test(copc_write_test io/copc_write_test.cpp)
+# The streaming writer's tests write the synthetic terrain scan (support/terrain_scan.h, the
+# 1 G-point benchmark's scene: tests/bench/copc_terrain.cpp) and read it with `parallax info`.
+add_library(px_terrain_scan STATIC support/terrain_scan.cpp)
+target_include_directories(px_terrain_scan PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(px_terrain_scan PUBLIC px_io PRIVATE TBB::tbb parallax_warnings)
+target_link_libraries(copc_write_test PRIVATE px_terrain_scan)
+target_compile_definitions(copc_write_test PRIVATE PX_PARALLAX="$<TARGET_FILE:parallax>")
+add_dependencies(copc_write_test parallax)
 target_compile_definitions(copc_write_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz"
                            PX_LAZ_ORACLE="${CMAKE_CURRENT_SOURCE_DIR}/io/laz_perf_read.cjs"
                            PX_COPC_JS_READ="${CMAKE_CURRENT_SOURCE_DIR}/io/copc_js_read.cjs"

@@ -22,3 +22,12 @@ target_link_libraries(px_stream_stages PRIVATE px_stream px_source px_lod px_io 
 # The EIA onto the window: read back and uploaded, or drawn from the GL buffer (under xvfb-run).
 set(PX_BENCH_LIBS px_window px_gl)
 px_bench(px_window_bench window_bench.cpp)
+# Not a Google Benchmark: the streaming COPC writer on the synthetic terrain scan, 1 G points
+# at depth 8 (docs/io-lod.md "COPC out"); the scan is the tests' too (tests/CMakeLists.txt).
+if(NOT TARGET px_terrain_scan)
+  add_library(px_terrain_scan STATIC ${PROJECT_SOURCE_DIR}/tests/support/terrain_scan.cpp)
+  target_include_directories(px_terrain_scan PUBLIC ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(px_terrain_scan PUBLIC px_io PRIVATE TBB::tbb parallax_warnings)
+endif()
+add_executable(px_copc_terrain copc_terrain.cpp)
+target_link_libraries(px_copc_terrain PRIVATE px_terrain_scan parallax_warnings)

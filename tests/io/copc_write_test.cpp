@@ -5,10 +5,13 @@
 // read_copc_shown (source/copc_view.h) reads part of a written file at a coarse tolerance
 // and renders close to the whole; a large hierarchy in pages; variable LAZ chunks
 // (io/laz_writer.h encode_laz_variable);
-// the errors, one line with nothing written.
+// the errors, one line with nothing written. The streaming writer (CopcStreamWriter) on the
+// synthetic terrain scan: the nodes and records added read back, by `info` and both oracles,
+// in one page and in several; a bad node is one line and leaves no file.
 #include "io/copc_writer.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -16,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <random>
@@ -41,6 +45,7 @@
 #include "support/fixtures.h"
 #include "support/las_facts.h"
 #include "support/sha256.h"
+#include "support/terrain_scan.h"
 
 namespace px {
 namespace {
@@ -532,6 +537,228 @@ TEST(LazWriteVariable, AGpsTimeThatReturnsToAnotherSequenceRoundTrips) {
   StatusOr<PointCloud> back = parse_las(laz.value(), "gps.laz");
   ASSERT_TRUE(back.ok()) << back.status().message();
   EXPECT_EQ(back.value().gps_time, c.gps_time);
+}
+
+// The streaming writer (CopcStreamWriter), on the synthetic terrain scan
+// (support/terrain_scan.h: the 1 G-point benchmark's scene, here to level 2: 262 k points).
+
+// `parallax info path`'s output.
+std::string parallax_info(const std::string& path) {
+  const std::string cmd = std::string("'") + PX_PARALLAX + "' info '" + path + "' 2>&1";
+  std::FILE* p = ::popen(cmd.c_str(), "r");
+  if (!p) return "popen failed";
+  std::string got;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) got += buf;
+  ::pclose(p);
+  return got;
+}
+
+// A streamed file read back: the nodes added, in the order added, each to the records the
+// scan makes for its key; the header's counts, bounds, cube and spacing; our octree's rules
+// (every parent present, every point in its cube, one point a cell in a node with children).
+void expect_streamed(const std::string& path, const test::TerrainScan& scan, const test::TerrainWrite& w) {
+  const std::vector<char> file = read_bytes(path);
+  StatusOr<CopcReader> r = CopcReader::open(file, path);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  StatusOr<std::vector<CopcNode>> nodes = r.value().nodes();
+  ASSERT_TRUE(nodes.ok()) << nodes.status().message();
+  ASSERT_EQ(nodes.value().size(), w.keys.size());
+  EXPECT_EQ(r.value().header().count, w.points);
+  EXPECT_EQ(r.value().header().format, 7);
+  EXPECT_EQ(r.value().header().points_by_return[0] + r.value().header().points_by_return[1], w.points);
+  const CopcStreamHeader h = scan.header();
+  EXPECT_EQ(r.value().info().halfsize, h.halfsize);
+  EXPECT_EQ(r.value().info().center, h.center);
+  EXPECT_EQ(r.value().info().spacing, 2.0 * h.halfsize / kCopcGridCells);
+  std::vector<char> all;  // the records in file order
+  std::array<std::int64_t, 3> lo{}, hi{};
+  lo.fill(std::numeric_limits<std::int64_t>::max()), hi.fill(std::numeric_limits<std::int64_t>::min());
+  double t_lo = 1e300, t_hi = -1e300;
+  for (std::size_t i = 0; i < w.keys.size(); ++i) {
+    const CopcNode& n = nodes.value()[i];
+    ASSERT_EQ(n.key, w.keys[i]) << i;
+    std::vector<char> want;
+    scan.node_records(n.key, want);
+    ASSERT_EQ(std::size_t(n.points) * 36, want.size()) << key_name(n.key);
+    std::vector<char> got(want.size());
+    ASSERT_TRUE(r.value().decoder().decode(n.chunk(), got).ok());
+    ASSERT_TRUE(got == want) << key_name(n.key) << ": the records added";
+    all.insert(all.end(), want.begin(), want.end());
+    for (std::size_t p = 0; p < n.points; ++p)
+      for (std::size_t k = 0; k < 3; ++k) {
+        const std::int64_t v = load<std::int32_t>(want.data() + 36 * p + 4 * k);
+        lo[k] = std::min(lo[k], v), hi[k] = std::max(hi[k], v);
+      }
+    for (std::size_t p = 0; p < n.points; ++p) {
+      const double t = load<double>(want.data() + 36 * p + 22);
+      t_lo = std::min(t_lo, t), t_hi = std::max(t_hi, t);
+    }
+  }
+  EXPECT_EQ(all.size(), std::size_t(w.points) * 36);
+  for (std::size_t k = 0; k < 3; ++k) {
+    const Quantization& q = r.value().header().quantization;
+    EXPECT_DOUBLE_EQ(r.value().header().min[k], double(lo[k]) * q.scale[k] + q.offset[k]);
+    EXPECT_DOUBLE_EQ(r.value().header().max[k], double(hi[k]) * q.scale[k] + q.offset[k]);
+  }
+  EXPECT_EQ(r.value().info().gps_min, t_lo);
+  EXPECT_EQ(r.value().info().gps_max, t_hi);
+  EXPECT_TRUE(decoded_records(file) == all) << "the plain LAZ decoder, through the chunk table";
+  expect_octree(r.value(), nodes.value(), 1u << 20);
+}
+
+TEST(CopcStream, TheTerrainReadsBackToTheNodesAndRecordsAdded) {
+  const std::string dir = temp_dir(), path = dir + "/terrain.copc.laz";
+  const test::TerrainScan scan({});
+  StatusOr<test::TerrainWrite> w = test::write_terrain_copc(scan, path, 2);
+  ASSERT_TRUE(w.ok()) << w.status().message();
+  EXPECT_GT(w.value().points, 250000u);  // of (128 x 4)^2 = 262,144 cells, those the walk reached
+  EXPECT_LE(w.value().points, 262144u);
+  EXPECT_EQ(w.value().plan.pages, 1u);
+  EXPECT_EQ(w.value().plan.depth, 2);
+  EXPECT_EQ(w.value().plan.nodes, w.value().keys.size());
+  expect_streamed(path, scan, w.value());
+  // `info` reads it through its hierarchy.
+  const std::string info = parallax_info(path);
+  EXPECT_NE(info.find("copc      " + std::to_string(w.value().keys.size()) + " nodes in 1 hierarchy pages, levels 0..2"),
+            std::string::npos)
+      << info;
+  EXPECT_NE(info.find(std::to_string(w.value().points)), std::string::npos) << info;
+  // Classes of a scan: ground, high vegetation and buildings, each a good share.
+  std::vector<char> root;
+  scan.node_records(CopcKey{}, root);
+  std::size_t by_class[7] = {};
+  for (std::size_t p = 0; p < root.size() / 36; ++p) ++by_class[std::min<std::size_t>(6, std::size_t(std::uint8_t(root[36 * p + 16])))];
+  EXPECT_GT(by_class[2], root.size() / 36 / 4);
+  EXPECT_GT(by_class[5], root.size() / 36 / 20);
+  EXPECT_GT(by_class[6], root.size() / 36 / 50);
+  std::filesystem::remove_all(dir);
+}
+
+// Pages: the same scan with pages of at most 8 entries lists the same nodes and the same
+// chunk bytes; a walk of the root alone reads one page; `info` and copc.js find the pages,
+// and both oracles (laz-perf as plain LAZ, copc.js through the hierarchy) read both files to
+// our records.
+TEST(CopcStream, PagesAndTheOraclesReadTheSameNodes) {
+  const std::string node_path = std::getenv("NODE_PATH") ? std::getenv("NODE_PATH") : PX_LAZ_PERF_MODULES;
+  ASSERT_EQ(std::system("node --version >/dev/null 2>&1"), 0) << "node is missing: tools/install-deps.sh installs it (with npm)";
+  for (const char* package : {"laz-perf", "copc"})
+    ASSERT_TRUE(std::filesystem::exists(node_path + "/" + package))
+        << node_path << "/" << package << " is missing: run tools/fetch-data.sh (it installs npm laz-perf@0.0.7 and copc@0.0.8 there, test-only)";
+  const std::string dir = temp_dir(), one = dir + "/one.copc.laz", paged = dir + "/paged.copc.laz";
+  test::TerrainScanOptions o;
+  o.seed = 5;
+  const test::TerrainScan scan(o);
+  StatusOr<test::TerrainWrite> w1 = test::write_terrain_copc(scan, one, 2);
+  StatusOr<test::TerrainWrite> w2 = test::write_terrain_copc(scan, paged, 2, 8);
+  ASSERT_TRUE(w1.ok() && w2.ok());
+  EXPECT_EQ(w1.value().plan.pages, 1u);
+  ASSERT_GT(w2.value().plan.pages, 2u);
+  EXPECT_EQ(w2.value().plan.page_level, 1);
+  expect_streamed(paged, scan, w2.value());
+  const std::vector<char> f1 = read_bytes(one), f2 = read_bytes(paged);
+  StatusOr<CopcReader> r = CopcReader::open(f2, "paged");
+  ASSERT_TRUE(r.ok());
+  StatusOr<std::vector<CopcNode>> root = r.value().select([](const CopcKey&) { return false; });
+  ASSERT_TRUE(root.ok());
+  EXPECT_EQ(root.value().size(), 1u);
+  EXPECT_EQ(r.value().pages_read(), 1u) << "the root alone: the root page alone";
+  ASSERT_TRUE(r.value().nodes().ok());
+  EXPECT_EQ(r.value().pages_read(), w2.value().plan.pages);
+  StatusOr<CopcReader> r1 = CopcReader::open(f1, "one");
+  ASSERT_TRUE(r1.ok());
+  const std::size_t data_end = std::size_t(r1.value().info().root_offset) - 60;
+  ASSERT_LE(data_end, f2.size());
+  EXPECT_TRUE(std::equal(f1.begin() + 500, f1.begin() + std::ptrdiff_t(data_end), f2.begin() + 500)) << "the same chunks";
+  const std::string info = parallax_info(paged);
+  EXPECT_NE(info.find(std::to_string(w2.value().keys.size()) + " nodes in " + std::to_string(w2.value().plan.pages) +
+                      " hierarchy pages, levels 0..2"),
+            std::string::npos)
+      << info;
+  for (const std::string& path : {one, paged}) {
+    SCOPED_TRACE(path);
+    const std::vector<char> records = decoded_records(read_bytes(path));
+    test::Sha256 sha;
+    sha.add(records.data(), records.size());
+    const std::string hash = "\"sha256\":\"" + sha.hex() + "\"", n = "\"n\":" + std::to_string(w2.value().points) + ",";
+    const std::string lp = run_node(node_path, PX_LAZ_ORACLE, path);
+    EXPECT_NE(lp.find(hash), std::string::npos) << lp;
+    EXPECT_NE(lp.find(n), std::string::npos) << lp;
+    const std::string cj = run_node(node_path, PX_COPC_JS_READ, path);
+    EXPECT_NE(cj.find(hash), std::string::npos) << cj;
+    EXPECT_NE(cj.find("\"outside\":0,"), std::string::npos) << cj;
+    EXPECT_NE(cj.find("\"nodes\":" + std::to_string(w2.value().keys.size()) + ","), std::string::npos) << cj;
+    EXPECT_NE(cj.find("\"pages\":" + std::to_string(path == one ? 1 : w2.value().plan.pages) + ","), std::string::npos) << cj;
+  }
+  std::filesystem::remove_all(dir);
+}
+
+// A failing add or finish: one line naming the file and the node, no file, no temporary, and
+// nothing more added after.
+TEST(CopcStream, ABadNodeIsOneLineAndLeavesNoFile) {
+  const std::string dir = temp_dir(), path = dir + "/bad.copc.laz";
+  const test::TerrainScan scan({});
+  std::vector<char> root, a, b;
+  scan.node_records(CopcKey{}, root);
+  scan.node_records(CopcKey{1, 0, 0, 0}, a);
+  ASSERT_FALSE(root.empty());
+  ASSERT_FALSE(a.empty());
+  struct Case {
+    const char* what;
+    std::vector<std::pair<CopcKey, const std::vector<char>*>> adds;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"outside the cube", {{CopcKey{}, &root}, {CopcKey{1, 2, 0, 0}, &a}}, "bad.copc.laz: node 1-2-0-0: outside the cube"},
+      {"a negative key", {{CopcKey{}, &root}, {CopcKey{1, 0, -1, 0}, &a}}, "bad.copc.laz: node 1-0--1-0: outside the cube"},
+      {"added twice", {{CopcKey{}, &root}, {CopcKey{}, &root}}, "bad.copc.laz: node 0-0-0-0: added twice"},
+      {"no parent", {{CopcKey{}, &root}, {CopcKey{2, 0, 0, 0}, &a}}, "bad.copc.laz: node 2-0-0-0: its parent 1-0-0-0 was not added"},
+      {"no root", {{CopcKey{1, 0, 0, 0}, &a}}, "bad.copc.laz: node 1-0-0-0: its parent 0-0-0-0 was not added"},
+      {"points outside", {{CopcKey{}, &root}, {CopcKey{1, 1, 0, 0}, &a}}, "bad.copc.laz: node 1-1-0-0: point 0's x"},
+      {"no records", {{CopcKey{}, &b}}, "bad.copc.laz: node 0-0-0-0: 0 bytes are not whole records of 36"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    StatusOr<CopcStreamWriter> w = CopcStreamWriter::open(path, scan.header());
+    ASSERT_TRUE(w.ok()) << w.status().message();
+    Status s = ok_status();
+    for (const auto& [key, records] : c.adds)
+      if (s.ok()) s = w.value().add_node(key, *records);
+    ASSERT_FALSE(s.ok());
+    EXPECT_NE(s.message().find(c.message), std::string::npos) << s.message();
+    EXPECT_EQ(s.message().find('\n'), std::string::npos) << s.message();
+    EXPECT_TRUE(std::filesystem::is_empty(dir)) << "no file, no temporary, at once";
+    EXPECT_FALSE(w.value().add_node(CopcKey{}, root).ok());
+    StatusOr<CopcWritePlan> f = w.value().finish();
+    ASSERT_FALSE(f.ok());
+    EXPECT_NE(f.status().message().find("the COPC writer has failed"), std::string::npos) << f.status().message();
+    EXPECT_TRUE(std::filesystem::is_empty(dir));
+  }
+  // Finishing with no nodes; a writer dropped unfinished; an unwritable path; a bad header.
+  {
+    StatusOr<CopcStreamWriter> w = CopcStreamWriter::open(path, scan.header());
+    ASSERT_TRUE(w.ok());
+    EXPECT_FALSE(std::filesystem::is_empty(dir)) << "the temporary, while writing";
+    StatusOr<CopcWritePlan> f = w.value().finish();
+    ASSERT_FALSE(f.ok());
+    EXPECT_NE(f.status().message().find("bad.copc.laz: no nodes added"), std::string::npos) << f.status().message();
+  }
+  {
+    StatusOr<CopcStreamWriter> w = CopcStreamWriter::open(path, scan.header());
+    ASSERT_TRUE(w.ok());
+    ASSERT_TRUE(w.value().add_node(CopcKey{}, root).ok());
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir)) << "dropped unfinished: no file";
+  StatusOr<CopcStreamWriter> bad = CopcStreamWriter::open("/nonexistent-dir/out.copc.laz", scan.header());
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("/nonexistent-dir/out.copc.laz: cannot write"), std::string::npos);
+  CopcStreamHeader h = scan.header();
+  h.format = 3;
+  StatusOr<CopcStreamWriter> format3 = CopcStreamWriter::open(path, h);
+  ASSERT_FALSE(format3.ok());
+  EXPECT_NE(format3.status().message().find("bad.copc.laz: COPC point format 3 (6, 7 or 8)"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
