@@ -4,7 +4,7 @@
 // out") and the streaming writer's tests.
 //
 // The scene (synthetic, deterministic from a seed): a square tile of rolling terrain (value
-// noise, four octaves, about 250 m of relief), a town of flat-roofed buildings on a 64 m block
+// noise, four octaves, up to 228 m of relief), a town of flat-roofed buildings on a 64 m block
 // grid where a low-frequency mask says so, and woods of round-crowned trees on an 8 m grid
 // where another says so. A heightfield, as an airborne scanner sees it: one surface point
 // a pulse; under a crown some pulses (30%) reach the ground as the second of two returns.
