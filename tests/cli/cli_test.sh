@@ -1219,6 +1219,17 @@ ellipsoid="$laz_dir/copc.js/src/test/data/ellipsoid.copc.laz"
 "$px" info "$laz_dir/PDAL/test/data/copc/1.2-with-color.copc.laz" >"$work/stdout" 2>"$work/stderr"
 exits_0 "info on 1.2-with-color.copc.laz"
 check "info on a COPC file: its nodes, pages and levels" grep -q 'copc      65 nodes in 1 hierarchy pages, levels 0..3, spacing 36.2166' "$work/stdout"
+# info counts a COPC file's points a batch of nodes at a time (a file of any size in one
+# batch's memory): batches of 7 points (most nodes alone) and of one node say what one batch says.
+for copc in "$laz_dir/PDAL/test/data/copc/1.2-with-color.copc.laz" "$ellipsoid"; do
+  "$px" info --json - "$copc" >"$work/info_one.json" 2>"$work/stderr"
+  PARALLAX_INFO_BATCH_POINTS=7 "$px" info --json - "$copc" >"$work/info_batched.json" 2>"$work/stderr"
+  exits_0 "info in batches of 7 points on $(basename "$copc")"
+  check "info in batches of 7 points says what one batch says ($(basename "$copc"))" cmp -s "$work/info_one.json" "$work/info_batched.json"
+done
+PARALLAX_INFO_BATCH_POINTS=0 "$px" info "$ellipsoid" >/dev/null 2>"$work/stderr"
+exits_1 "info with a batch of 0 points"
+check "a batch of 0 points is one line naming the setting" grep -q "PARALLAX_INFO_BATCH_POINTS: '0' is not a positive number" "$work/stderr"
 "$px" render --input "$ellipsoid" --display "$work/small.json" --lod-tolerance 64 --out "$work/out_copc" --quiet 2>"$work/stderr"
 exits_0 "render ellipsoid.copc.laz --lod-tolerance 64"
 check "render of a COPC file: the root node alone read, against the file's 5 nodes" python3 -c "import json, sys
