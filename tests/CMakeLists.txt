@@ -31,9 +31,9 @@ px_test(render_test render/mvr_test.cpp render/mdibr_test.cpp render/dragon_test
 # once inlined).
 px_test(stream_test render/stream_test.cpp support/counting_new.cpp)
 target_compile_options(stream_test PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-mismatched-new-delete>)
-set(PX_TEST_LIBS px_source px_io px_lod)
+set(PX_TEST_LIBS px_source px_io px_lod px_eval)
 px_test(source_test source/frame_source_test.cpp source/accumulator_test.cpp source/large_scan_test.cpp source/copc_view_test.cpp
-        source/copc_loader_test.cpp)
+        source/copc_loader_test.cpp source/copc_levels_test.cpp)
 target_compile_definitions(source_test PRIVATE PX_LAZ_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data/laz")
 set(PX_TEST_LIBS px_window px_source px_io)
 px_test(window_test window/live_renderer_test.cpp)

@@ -49,6 +49,7 @@ const char* lod_method_name(LodMethod m) {
     case LodMethod::Octree: return "octree";
     case LodMethod::Sort: return "sort";
     case LodMethod::Hash: return "hash";
+    case LodMethod::Copc: return "copc";
   }
   return "?";
 }
@@ -65,6 +66,7 @@ const Lod& LodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opt
   PX_ASSERT(has_radius || !options.keep_input);
   PX_ASSERT(cloud.size() < (std::size_t(1) << 32));
   PX_ASSERT(options.method != LodMethod::Hash || !options.keep_input);
+  PX_ASSERT(options.method != LodMethod::Copc);  // (read, not built)
   const Grid g = make_grid(cloud, options.finest_cell);
   Lod& lod = lod_;
   lod.depth = g.depth;

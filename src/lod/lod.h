@@ -33,7 +33,8 @@
 
 namespace px {
 
-enum class LodMethod { Octree, Sort, Hash };
+// Copc is no builder: the levels a COPC file's nodes make (source/copc_levels.h lod_from_copc).
+enum class LodMethod { Octree, Sort, Hash, Copc };
 
 struct LodBuildOptions {
   LodMethod method = LodMethod::Sort;
@@ -82,7 +83,7 @@ inline constexpr float kLodRadiusPerSpacing = 1.0f;
 inline constexpr double kLodTolerancePx = 0.125;
 inline constexpr int kMaxDepth = 21;    // 63-bit Morton codes
 inline constexpr int kChunkDepth = 4;   // chunks: the octree nodes at this depth (<= 4096)
-const char* lod_method_name(LodMethod m);  // "octree", "sort", "hash"
+const char* lod_method_name(LodMethod m);  // "octree", "sort", "hash", "copc"
 
 struct LodLevel {
   float cell = 0.0f;       // cell edge (0 for level 0: the input's own spacing)

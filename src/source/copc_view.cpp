@@ -108,7 +108,8 @@ StatusOr<CopcShown> read_shown(std::span<const char> file, const std::string& na
   s.depth = int(r.deepest_level());
   for (const CopcNode& n : nodes) s.depth_read = std::max(s.depth_read, int(n.key.level));
   s.spacing = r.info().spacing;
-
+  out.info = r.info();
+  out.nodes = std::move(nodes);
   return out;
 }
 

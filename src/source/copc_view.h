@@ -27,6 +27,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "core/point_cloud.h"
 #include "core/status.h"
@@ -52,6 +53,8 @@ struct CopcReadStats {
 
 struct CopcShown {
   PointCloud cloud;  // the nodes' points, in file coordinates (not turned), without radii
+  std::vector<CopcNode> nodes;  // the nodes read, in the cloud's order (their points one after the other)
+  CopcInfo info;                // the file's cube and spacing
   CopcReadStats stats;
   std::array<double, 3> min{}, max{};  // the file's bounds (its header's), file coordinates
 };

@@ -55,6 +55,7 @@ class FileSource final : public FrameSource {
     if (still_) shown_ = Shown{d, fit, tolerance_px};
   }
   std::optional<CopcReadStats> copc_read() const override { return copc_; }
+  const CopcNodesRead* copc_nodes() const override { return copc_nodes_ ? &*copc_nodes_ : nullptr; }
   std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> placement_bounds() const override { return bounds_; }
 
   StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override {
@@ -87,6 +88,7 @@ class FileSource final : public FrameSource {
     CopcShown& shown = *copc;
     const bool remote = shown.stats.file_bytes > 0;
     copc_ = shown.stats;
+    copc_nodes_ = CopcNodesRead{std::move(shown.nodes), shown.info, up};
     // Placed by the header's bounds, the whole file's, where they are a box (else the points').
     bool box = true;
     for (int k = 0; k < 3; ++k) box = box && std::isfinite(shown.min[k]) && std::isfinite(shown.max[k]) && shown.min[k] <= shown.max[k];
@@ -109,6 +111,7 @@ class FileSource final : public FrameSource {
   bool still_;
   std::optional<Shown> shown_;
   std::optional<CopcReadStats> copc_;
+  std::optional<CopcNodesRead> copc_nodes_;
   std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> bounds_;
 };
 
@@ -211,6 +214,7 @@ FramePlacer::FramePlacer(FrameSource& source, const Display& d, const PlacerSett
     : FramePlacer(source, d, settings.fit, settings.turn_deg) {
   if (settings.defer_radii_px) defer_radii(*settings.defer_radii_px);
   if (settings.lod && settings.lod->enabled && !settings.turn_deg) lod_ = settings.lod;
+  copc_levels_ = settings.copc_levels && !settings.turn_deg;
   if (settings.show_tolerance_px && !settings.turn_deg) source.show_on(d, settings.fit, *settings.show_tolerance_px);
 }
 
@@ -228,6 +232,13 @@ void FramePlacer::set_lod(const std::optional<LodPolicy>& lod) {
     ready_.reset();
     placed_ = false;
   }
+}
+
+std::optional<Lod> FramePlacer::take_file_lod() {
+  std::optional<Lod> lod = std::move(file_lod_);
+  file_lod_.reset();
+  if (lod) frame_.lod = nullptr;
+  return lod;
 }
 
 std::optional<AccumulatorStats> FramePlacer::accumulation_stats() const {
@@ -288,6 +299,12 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
       timer.time("radii", [&] {
         if (needs_point_radii(cloud, display_, *defer_tolerance_)) complete_attributes(cloud);
       });
+    file_lod_.reset();
+    if (still && copc_levels_ && source_.copc_nodes() && cloud.size() > 0) {
+      // The COPC file's own levels (a cloud whose points do not add up to its nodes' is built).
+      StatusOr<Lod> lod = timer.time("lod", [&] { return lod_from_copc(cloud, *source_.copc_nodes(), placement_); });
+      if (lod.ok()) file_lod_ = std::move(lod).value();
+    }
     frame_.changed = true;
     if (!still && source_.accumulation() && (accumulator_ || cloud.size() > 0)) {  // the cell needs points
       const AccumulateOptions& a = *source_.accumulation();
@@ -306,7 +323,7 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
     frame_.changed = false;
   }
   frame_.cloud = !still ? &cloud_ : ready_ ? &ready_->cloud : &still_;
-  frame_.lod = ready_ && ready_->lod ? &*ready_->lod : nullptr;
+  frame_.lod = ready_ && ready_->lod ? &*ready_->lod : file_lod_ ? &*file_lod_ : nullptr;
   if (still && turn_deg_) {
     timer.time("motion", [&] { turn(still_, *turn_deg_ * double(f), cloud_); });
     frame_.cloud = &cloud_;

@@ -21,6 +21,7 @@
 #include "scene/color.h"
 #include "scene/scene.h"
 #include "source/accumulator.h"
+#include "source/copc_levels.h"
 #include "source/copc_view.h"
 #include "splat/splat.h"
 
@@ -92,6 +93,9 @@ class FrameSource {
   // After a load: what a COPC file's read took of it (nodes, points, pages), if it was one
   // read through show_on.
   virtual std::optional<CopcReadStats> copc_read() const { return std::nullopt; }
+  // After such a load: its nodes, in the order of the loaded points (source/copc_levels.h
+  // makes the level of detail from them); null for anything else.
+  virtual const CopcNodesRead* copc_nodes() const { return nullptr; }
   // After a load: the bounds (the cloud's frame, turned, origin included) to place the frame
   // by, when they are not the loaded points' own (a COPC file read in part: the whole file's).
   virtual std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> placement_bounds() const { return std::nullopt; }
@@ -172,6 +176,10 @@ struct PlacerSettings {
   // follow the pose makes its newer points ready off the frame's thread by it
   // (FrameSource::prepare_ahead), so the frame that takes them swaps them in (PlacedFrame::lod).
   std::optional<LodPolicy> lod;
+  // A still COPC file read through show_on: its level of detail made from the nodes read
+  // (source/copc_levels.h lod_from_copc, timed as "lod") once placed and given radii, handed
+  // with the frame (PlacedFrame::lod; take_file_lod) instead of built by the renderer.
+  bool copc_levels = false;
 };
 
 // A source's frames put into the display: the placement (--fit) is decided once per stream,
@@ -216,6 +224,9 @@ class FramePlacer {
   void release_still() { still_ = PointCloud{}; }
   // Whether the last frame was handed out without radii.
   bool radii_deferred() const { return frame_.cloud && frame_.cloud->radius.empty() && frame_.cloud->size() > 0; }
+  // The level of detail made from a COPC file's nodes (PlacerSettings::copc_levels) for the
+  // last frame, moved out (the frames after it get none); nullopt when none was made.
+  std::optional<Lod> take_file_lod();
 
  private:
   FrameSource& source_;
@@ -227,6 +238,8 @@ class FramePlacer {
   std::array<double, 3> file_origin_{0, 0, 0};
   std::size_t dropped_ = 0;
   std::optional<double> defer_tolerance_;  // defer_radii's
+  bool copc_levels_ = false;               // PlacerSettings::copc_levels
+  std::optional<Lod> file_lod_;            // its level of detail, when made
   std::optional<LodPolicy> lod_;           // PlacerSettings::lod
   std::shared_ptr<const ReadyFrame> ready_;  // the still frame, when the source made it ready
   PointCloud still_;  // a still source, placed

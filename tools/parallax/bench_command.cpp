@@ -206,7 +206,7 @@ Run add_bench(CLI::App& app) {
   add_connect_options(cmd, args->input.connect);
   add_drop_chunks_option(cmd, args->input.connect);
   add_display_option(cmd, args->display);
-  add_render_options(cmd, args->render);
+  add_render_options(cmd, args->render, kAllRenderOptions | kCopcLevelsOption);
   cmd->add_option("--frames", args->frames, "Timed frames")->check(CLI::Range(1, 100000))->capture_default_str();
   cmd->add_option("--warmup", args->warmup, "Untimed frames first")->check(CLI::Range(0, 1000))->capture_default_str();
   CLI::Option* turn = cmd->add_option("--turn", args->turn_deg, "A still file turns this many degrees a frame about the vertical axis")

@@ -201,6 +201,11 @@ void add_render_options(CLI::App* cmd, RenderOptions& o, unsigned groups) {
         "frames that change (and hash) only the levels the display shows; auto: octree for a still cloud, sort for frames "
         "that change (and for a still file whose radii the level of detail makes: --radii auto)");
   }
+  if (groups & kCopcLevelsOption)
+    add_enum_option<CopcLevels>(
+        cmd, "--copc-levels", o.copc_levels, {{"file", CopcLevels::File}, {"build", CopcLevels::Build}},
+        "A still COPC file's level of detail: file (made from the nodes read, COPC's octree: no build) or build (our "
+        "level of detail built over the points read, as for any file); docs/io-lod.md");
   if (groups & kFitOption)
     add_enum_option<FitMode>(cmd, "--fit", o.fit, {{"auto", FitMode::Auto}, {"none", FitMode::None}},
                              "auto: fit the cloud into the display volume; none: coordinates are metres");
@@ -253,6 +258,7 @@ FrameSettings frame_settings(const RenderOptions& o, bool animated, std::optiona
   if (o.radii == RadiiPolicy::Auto && s.lod.enabled) f.placer.defer_radii_px = s.lod.view.tolerance_px;
   // A still file read for what the display shows at that tolerance (a COPC file's nodes).
   if (s.lod.enabled && !animated) f.placer.show_tolerance_px = s.lod.view.tolerance_px;
+  f.placer.copc_levels = f.placer.show_tolerance_px && o.copc_levels == CopcLevels::File;
   return f;
 }
 

@@ -75,7 +75,16 @@ int run_render(const RenderArgs& args) {
       rp = &renderer.render(*still_lod, still_points);
     } else {
       PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(first + f));
-      if (!placer.animated() && placer.radii_deferred()) {
+      if (std::optional<Lod> file_lod = placer.take_file_lod()) {
+        // A COPC file's levels, made from the nodes read (--copc-levels file): nothing to build,
+        // and the points, which the finest level holds, can go.
+        StageTimer stages = frame->stages;
+        still_lod = std::move(file_lod);
+        still_points = frame->cloud->size();
+        placer.release_still();
+        rp = &renderer.render(*still_lod, still_points, &stages);
+        lod_report = lod_json(settings.lod, shape_of(*still_lod));
+      } else if (!placer.animated() && placer.radii_deferred()) {
         // A still cloud without radii: its level of detail (no level 0) is all the frames need,
         // so the points are freed before the first frame is rendered (peak memory).
         StageTimer stages = frame->stages;
@@ -159,7 +168,7 @@ Run add_render(CLI::App& app) {
   add_connect_options(cmd, args->input.connect);
   add_drop_chunks_option(cmd, args->input.connect);
   add_display_option(cmd, args->display);
-  add_render_options(cmd, args->render);
+  add_render_options(cmd, args->render, kAllRenderOptions | kCopcLevelsOption);
   cmd->add_option("--save-view", args->save_views, "Also write view A,B (A column from the left, B row from the top) as view_A_B.png")
       ->delimiter(' ');
   cmd->add_option("--out", args->out, "Output directory (eia.png, view_A_B.png, report.json)")->capture_default_str();
