@@ -60,12 +60,11 @@ StatusOr<Lod> lod_from_copc(const PointCloud& placed, const CopcNodesRead& read,
     const double top = std::ldexp(1.0, level) - 1.0;
     return std::uint32_t(std::clamp(k, 0.0, top));
   };
-  // The nodes by their key in the placed cube (from their centres: away from any edge), their
-  // sample spacing there, and the tree they make (the walk read every node's parent).
+  // The nodes by their key in the placed cube (from their centres: away from any edge), and the
+  // tree they make (the walk read every node's parent).
   std::unordered_map<std::uint64_t, std::uint32_t> by_key;
   by_key.reserve(read.nodes.size() * 2);
   const std::size_t nodes = read.nodes.size();
-  std::vector<float> spacing(nodes);
   std::vector<std::uint8_t> level_of(nodes);
   std::vector<std::array<std::uint32_t, 3>> key_of(nodes);
   for (std::size_t i = 0; i < nodes; ++i) {
@@ -77,9 +76,6 @@ StatusOr<Lod> lod_from_copc(const PointCloud& placed, const CopcNodesRead& read,
     std::array<std::uint32_t, 3>& key = key_of[i];
     for (int a = 0; a < 3; ++a) key[std::size_t(a)] = cell_of((c[std::size_t(a)] - placement.centre[std::size_t(a)]) * placement.scale, a, k.level);
     by_key[packed(k.level, key[0], key[1], key[2])] = std::uint32_t(i);
-    double s = std::ldexp(info.spacing, -k.level);
-    if (read.nodes[i].points >= kSpacingCellPoints) s = std::max(s, kOccupancySpacing * e / std::sqrt(double(read.nodes[i].points)));
-    spacing[i] = float(s * placement.scale);
     level_of[i] = std::uint8_t(k.level);
   }
   constexpr std::uint32_t kNone = ~0u;
@@ -114,6 +110,22 @@ StatusOr<Lod> lod_from_copc(const PointCloud& placed, const CopcNodesRead& read,
     const int shift = fine - kChunkDepth;
     chunk_code[p] = std::uint16_t(spread3(kx >> shift) << 2 | spread3(ky >> shift) << 1 | spread3(kz >> shift));
   });
+  // Each node's sample spacing: that of the points in its cube at its depth or above (the
+  // level's sample there: the node's and its ancestors'), by their occupancy (lod.h's rule) where
+  // they are kSpacingCellPoints or more, else COPC's spacing at its depth.
+  std::vector<std::uint32_t> in_cube(nodes, 0);
+  for (std::size_t p = 0; p < n; ++p)
+    for (std::uint32_t at = deep[p];; at = parent[at]) {
+      ++in_cube[at];
+      if (at == own[p]) break;
+    }
+  std::vector<float> spacing(nodes);
+  for (std::size_t i = 0; i < nodes; ++i) {
+    const int l = level_of[i];
+    const double s = in_cube[i] >= kSpacingCellPoints ? kOccupancySpacing * std::ldexp(2.0 * h, -l) / std::sqrt(double(in_cube[i]))
+                                                      : std::ldexp(info.spacing, -l);
+    spacing[i] = float(s * placement.scale);
+  }
   // The spacing around p at depth `level` (>= its own node's): its deepest node's, or that
   // node's ancestor's at `level`.
   const auto spacing_at = [&](std::size_t p, int level) {

@@ -214,7 +214,7 @@ FramePlacer::FramePlacer(FrameSource& source, const Display& d, const PlacerSett
     : FramePlacer(source, d, settings.fit, settings.turn_deg) {
   if (settings.defer_radii_px) defer_radii(*settings.defer_radii_px);
   if (settings.lod && settings.lod->enabled && !settings.turn_deg) lod_ = settings.lod;
-  copc_levels_ = settings.copc_levels && !settings.turn_deg;
+  copc_levels_ = settings.turn_deg ? CopcLevelsUse::Build : settings.copc_levels;
   if (settings.show_tolerance_px && !settings.turn_deg) source.show_on(d, settings.fit, *settings.show_tolerance_px);
 }
 
@@ -300,7 +300,8 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
         if (needs_point_radii(cloud, display_, *defer_tolerance_)) complete_attributes(cloud);
       });
     file_lod_.reset();
-    if (still && copc_levels_ && source_.copc_nodes() && cloud.size() > 0) {
+    const bool file_levels = copc_levels_ == CopcLevelsUse::File || (copc_levels_ == CopcLevelsUse::Auto && cloud.radius.size() == cloud.size());
+    if (still && file_levels && source_.copc_nodes() && cloud.size() > 0) {
       // The COPC file's own levels (a cloud whose points do not add up to its nodes' is built).
       StatusOr<Lod> lod = timer.time("lod", [&] { return lod_from_copc(cloud, *source_.copc_nodes(), placement_); });
       if (lod.ok()) file_lod_ = std::move(lod).value();

@@ -27,6 +27,9 @@
 
 namespace px {
 
+// Whether a still COPC file's level of detail is made from its nodes (PlacerSettings::copc_levels).
+enum class CopcLevelsUse { Build, File, Auto };
+
 // How a still source's newer points are made ready for the frame off the frame's thread
 // (FrameSource::prepare_ahead): FramePlacer's work for them (coloured by `color`, placed by
 // `placement`, radii deferred at defer_radii_px as FramePlacer::defer_radii does) and
@@ -178,8 +181,11 @@ struct PlacerSettings {
   std::optional<LodPolicy> lod;
   // A still COPC file read through show_on: its level of detail made from the nodes read
   // (source/copc_levels.h lod_from_copc, timed as "lod") once placed and given radii, handed
-  // with the frame (PlacedFrame::lod; take_file_lod) instead of built by the renderer.
-  bool copc_levels = false;
+  // with the frame (PlacedFrame::lod; take_file_lod) instead of built by the renderer: always
+  // (File), or only where the points come with radii of their own (Auto: k-NN, where views
+  // splat the points read; where the level of detail makes the radii of a dense sample, the
+  // build's averaged cells scored better: docs/io-lod.md), or never (Build).
+  CopcLevelsUse copc_levels = CopcLevelsUse::Build;
 };
 
 // A source's frames put into the display: the placement (--fit) is decided once per stream,
@@ -238,7 +244,7 @@ class FramePlacer {
   std::array<double, 3> file_origin_{0, 0, 0};
   std::size_t dropped_ = 0;
   std::optional<double> defer_tolerance_;  // defer_radii's
-  bool copc_levels_ = false;               // PlacerSettings::copc_levels
+  CopcLevelsUse copc_levels_ = CopcLevelsUse::Build;  // PlacerSettings::copc_levels
   std::optional<Lod> file_lod_;            // its level of detail, when made
   std::optional<LodPolicy> lod_;           // PlacerSettings::lod
   std::shared_ptr<const ReadyFrame> ready_;  // the still frame, when the source made it ready

@@ -62,7 +62,7 @@ Placed place(const std::string& path, const Display& d, bool defer_radii, bool c
   PlacerSettings ps;
   ps.show_tolerance_px = kLodTolerancePx;
   if (defer_radii) ps.defer_radii_px = kLodTolerancePx;
-  ps.copc_levels = copc_levels;
+  ps.copc_levels = copc_levels ? CopcLevelsUse::File : CopcLevelsUse::Build;
   p.placer = std::make_unique<FramePlacer>(*p.source, d, ps);
   StatusOr<PlacedFrame*> f = p.placer->frame(0);
   EXPECT_TRUE(f.ok()) << f.status().message();
@@ -83,6 +83,24 @@ std::uint32_t chunk_code(const CopcNodesRead& read, const Placement& pl, float x
     for (int b = 0; b < 4; ++b) code |= ((k >> b) & 1u) << (3 * b + 2 - a);
   }
   return code;
+}
+
+TEST(CopcLevels, AutoMakesThemWhereThePointsComeWithRadii) {
+  // Auto (--copc-levels auto): from the nodes where the points read get k-NN radii, built
+  // where the level of detail makes the radii of a dense sample.
+  for (const auto& [path, levels] : {std::pair{kEllipsoid, true}, std::pair{kSparse, true}, std::pair{survey_file(), false}}) {
+    SCOPED_TRACE(path);
+    StatusOr<std::unique_ptr<FrameSource>> s = open_frame_source(path);
+    ASSERT_TRUE(s.ok());
+    PlacerSettings ps;
+    ps.show_tolerance_px = ps.defer_radii_px = kLodTolerancePx;
+    ps.copc_levels = CopcLevelsUse::Auto;
+    FramePlacer placer(*s.value(), paper_display(), ps);
+    StatusOr<PlacedFrame*> f = placer.frame(0);
+    ASSERT_TRUE(f.ok());
+    EXPECT_EQ(f.value()->lod != nullptr, levels);
+    EXPECT_EQ(f.value()->cloud->radius.empty(), !levels);
+  }
 }
 
 // radii: whether the points come with their radii (k-NN), else the nodes' spacing gives them.
@@ -107,14 +125,12 @@ void expect_levels_are_the_nodes(const std::string& path, const Display& d, bool
   std::vector<int> level_of;
   for (const CopcNode& n : read.nodes) level_of.insert(level_of.end(), n.points, n.key.level);
   ASSERT_EQ(level_of.size(), placed.size());
-  // The radius rule's bounds: the finest nominal spacing, the coarsest a node can have.
-  double s_max = read.info.spacing;
-  for (const CopcNode& n : read.nodes)
-    if (n.points >= kSpacingCellPoints)
-      s_max = std::max(s_max, kOccupancySpacing * std::ldexp(2 * read.info.halfsize, -n.key.level) / std::sqrt(double(n.points)));
-  const float r_min = float(kLodRadiusPerCell * std::ldexp(read.info.spacing, -depth) * p.placer->placement().scale) * 0.999f;
-  const float r_max = float(kLodRadiusPerCell * s_max * p.placer->placement().scale) * 1.001f;
-  std::vector<float> finest_radius_of;  // a point's finest radius, by its place in the sorted cloud
+  // The radius rule's bounds: a node's spacing is COPC's at its depth, or the occupancy of the
+  // points in its cube down to its depth, at least kSpacingCellPoints and at most all read.
+  const double e0 = 2 * read.info.halfsize, scale = p.placer->placement().scale;
+  const double s_min = std::min(std::ldexp(read.info.spacing, -depth), kOccupancySpacing * std::ldexp(e0, -depth) / std::sqrt(double(placed.size())));
+  const double s_max = std::max(read.info.spacing, kOccupancySpacing * e0 / std::sqrt(double(kSpacingCellPoints)));
+  const float r_min = float(kLodRadiusPerCell * s_min * scale) * 0.999f, r_max = float(kLodRadiusPerCell * s_max * scale) * 1.001f;
   for (std::size_t j = 0; j < lod.levels.size(); ++j) {
     SCOPED_TRACE(j);
     const int L = depth - int(j);
@@ -242,10 +258,14 @@ double ssim_against_built(const std::string& path, bool defer_radii, const Displ
 }
 
 TEST(CopcLevels, ARenderThroughTheFilesLevelsIsTheBuiltLevelsPicture) {
-  EXPECT_GT(ssim_against_built(kEllipsoid, true), 0.99);
-  EXPECT_GT(ssim_against_built(kEllipsoid, false), 0.99);
-  EXPECT_GT(ssim_against_built(kSparse, true), 0.99);
-  // Dense on the paper display: radii from the nodes' spacing (prr: 6,400 views).
+  // Points with k-NN radii: the views splat the finest level, the points read, either way
+  // (measured: the same EIA, SSIM 1.000000, PSNR 100 dB).
+  EXPECT_GT(ssim_against_built(kEllipsoid, true), 0.9999);
+  EXPECT_GT(ssim_against_built(kEllipsoid, false), 0.9999);
+  EXPECT_GT(ssim_against_built(kSparse, true), 0.9999);
+  EXPECT_GT(ssim_against_built(kEllipsoid, false, paper_display(), Method::Prr), 0.9999);
+  // Dense on the paper display: radii from the nodes' spacing (prr: 6,400 views; measured 0.9932,
+  // the build's cells averaging what the finest level splats point by point).
   EXPECT_GT(ssim_against_built(survey_file(), true, paper_display(), Method::Prr), 0.99);
 }
 

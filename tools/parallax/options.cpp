@@ -203,9 +203,11 @@ void add_render_options(CLI::App* cmd, RenderOptions& o, unsigned groups) {
   }
   if (groups & kCopcLevelsOption)
     add_enum_option<CopcLevels>(
-        cmd, "--copc-levels", o.copc_levels, {{"file", CopcLevels::File}, {"build", CopcLevels::Build}},
-        "A still COPC file's level of detail: file (made from the nodes read, COPC's octree: no build) or build (our "
-        "level of detail built over the points read, as for any file); docs/io-lod.md");
+        cmd, "--copc-levels", o.copc_levels, {{"auto", CopcLevels::Auto}, {"file", CopcLevels::File}, {"build", CopcLevels::Build}},
+        "A still COPC file's level of detail: file (made from the nodes read, COPC's octree: no build), build (ours, built "
+        "over the points read as for any file) or auto (file where the points read get k-NN radii, --radii knn or a sample "
+        "sparse for the display: the same picture in less time; build where the level of detail makes the radii of a dense "
+        "sample, which scored better: docs/io-lod.md)");
   if (groups & kFitOption)
     add_enum_option<FitMode>(cmd, "--fit", o.fit, {{"auto", FitMode::Auto}, {"none", FitMode::None}},
                              "auto: fit the cloud into the display volume; none: coordinates are metres");
@@ -258,7 +260,10 @@ FrameSettings frame_settings(const RenderOptions& o, bool animated, std::optiona
   if (o.radii == RadiiPolicy::Auto && s.lod.enabled) f.placer.defer_radii_px = s.lod.view.tolerance_px;
   // A still file read for what the display shows at that tolerance (a COPC file's nodes).
   if (s.lod.enabled && !animated) f.placer.show_tolerance_px = s.lod.view.tolerance_px;
-  f.placer.copc_levels = f.placer.show_tolerance_px && o.copc_levels == CopcLevels::File;
+  if (f.placer.show_tolerance_px)
+    f.placer.copc_levels = o.copc_levels == CopcLevels::File    ? CopcLevelsUse::File
+                           : o.copc_levels == CopcLevels::Build ? CopcLevelsUse::Build
+                                                                : CopcLevelsUse::Auto;
   return f;
 }
 

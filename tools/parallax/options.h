@@ -104,9 +104,9 @@ WarpQuality quality_of(QualityChoice q, Backend b);
 enum class RadiiPolicy { Auto, Knn };
 // --lod-method auto|octree|sort|hash.
 enum class LodBuilderChoice { Auto, Octree, Sort, Hash };
-// --copc-levels file|build: a still COPC file's level of detail made from the nodes read
-// (source/copc_levels.h) or built over their points as over any cloud.
-enum class CopcLevels { File, Build };
+// --copc-levels auto|file|build: a still COPC file's level of detail made from the nodes read
+// (source/copc_levels.h) or built over their points as over any cloud (PlacerSettings::copc_levels).
+enum class CopcLevels { Auto, File, Build };
 
 // The render options, declared once for every command that renders or chooses levels of
 // detail (render, view, bench, eval, quilt; serve's --lod-tolerance), and turned into the
@@ -126,7 +126,7 @@ struct RenderOptions {
   std::size_t lod_budget = 0;                  // --lod-budget (0: none)
   LodBuilderChoice lod_method = LodBuilderChoice::Auto;  // --lod-method
   FitMode fit = FitMode::Auto;                 // --fit
-  CopcLevels copc_levels = CopcLevels::File;   // --copc-levels
+  CopcLevels copc_levels = CopcLevels::Auto;   // --copc-levels
   const CLI::Option* radii_given = nullptr;    // --radii's, set by add_render_options (count(): given)
   bool radii_asked() const { return radii_given && radii_given->count() > 0; }
 };
