@@ -16,10 +16,9 @@
 // sample: the union of the walk is the level each region needs, finer where the scan is
 // nearer the viewer.
 //
-// Radii are not the nodes': the points read get theirs as any file's do (FramePlacer: k-NN
-// where the sample is sparse for the display, else the level of detail's cells). Radii from
-// the node spacing (kLodRadiusPerCell x the spacing of the deepest node read around a point,
-// a leaf's from its occupancy) were measured against that and lost: docs/io-lod.md "COPC".
+// The points read get their radii as any file's do (FramePlacer: k-NN where the sample is
+// sparse for the display, or --radii knn); their level of detail is made from the nodes
+// themselves (source/copc_levels.h: --copc-levels) or built over them (docs/io-lod.md "COPC").
 #pragma once
 
 #include <array>

@@ -52,7 +52,8 @@ int run_eval(const EvalArgs& args) {
   if (const Status fits = evaluation_fits(d, views.size()); !fits.ok()) return fail("--views-sample " + args.views_sample + ": " + fits.message());
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   // One frame (frame 0), with the level of detail's policy and the radii render gives it.
-  const FrameSettings fs = frame_settings(args.render, *source);
+  FrameSettings fs = frame_settings(args.render, *source);
+  fs.placer.copc_levels = CopcLevelsUse::Build;  // (it renders the placed points: no levels made from a COPC file's nodes)
   const LodPolicy& lod = fs.render.lod;
   std::vector<EvalCase> cases = eval_cases(methods, plain, args.render.supersample, args.render.supersample, scales, tolerances, lod);
   for (EvalCase& c : cases) c.settings.guard_band = args.render.guard_band;

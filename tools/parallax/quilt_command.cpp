@@ -39,7 +39,8 @@ int run_quilt(const QuiltArgs& args) {
                                  display.status().message());
   const Display& d = display.value();
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
-  const FrameSettings fs = frame_settings(args.render, *source);
+  FrameSettings fs = frame_settings(args.render, *source);
+  fs.placer.copc_levels = CopcLevelsUse::Build;  // (it renders the placed points: no levels made from a COPC file's nodes)
   FramePlacer placer(*source, d, fs.placer);
   PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(0));
   const Image<Rgba8> quilt = render_quilt(q, d, *frame->cloud, fs.render);
