@@ -56,6 +56,7 @@ class FileSource final : public FrameSource {
     if (still_) shown_ = Shown{d, fit, tolerance_px};
   }
   std::optional<CopcReadStats> copc_read() const override { return copc_; }
+  const CopcNodesRead* copc_nodes() const override { return copc_nodes_ ? &*copc_nodes_ : nullptr; }
   std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> placement_bounds() const override { return bounds_; }
 
   StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override {
@@ -88,6 +89,7 @@ class FileSource final : public FrameSource {
     CopcShown& shown = *copc;
     const bool remote = shown.stats.file_bytes > 0;
     copc_ = shown.stats;
+    copc_nodes_ = CopcNodesRead{std::move(shown.nodes), shown.info, up};
     // Placed by the header's bounds, the whole file's, where they are a box (else the points').
     bool box = true;
     for (int k = 0; k < 3; ++k) box = box && std::isfinite(shown.min[k]) && std::isfinite(shown.max[k]) && shown.min[k] <= shown.max[k];
@@ -110,6 +112,7 @@ class FileSource final : public FrameSource {
   bool still_;
   std::optional<Shown> shown_;
   std::optional<CopcReadStats> copc_;
+  std::optional<CopcNodesRead> copc_nodes_;
   std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> bounds_;
 };
 
@@ -212,6 +215,7 @@ FramePlacer::FramePlacer(FrameSource& source, const Display& d, const PlacerSett
     : FramePlacer(source, d, settings.fit, settings.turn_deg) {
   if (settings.defer_radii_px) defer_radii(*settings.defer_radii_px);
   if (settings.lod && settings.lod->enabled && !settings.turn_deg) lod_ = settings.lod;
+  copc_levels_ = settings.turn_deg ? CopcLevelsUse::Build : settings.copc_levels;
   if (settings.show_tolerance_px && !settings.turn_deg) source.show_on(d, settings.fit, *settings.show_tolerance_px);
 }
 
@@ -233,6 +237,13 @@ void FramePlacer::set_lod(const std::optional<LodPolicy>& lod) {
     // loader also reads the nodes its tolerance chooses: source/copc_loader.h).
     source_.prepare_ahead(FrameRecipe{display_, placement_, source_.color_policy(), defer_tolerance_, *lod_});
   }
+}
+
+std::optional<Lod> FramePlacer::take_file_lod() {
+  std::optional<Lod> lod = std::move(file_lod_);
+  file_lod_.reset();
+  if (lod) frame_.lod = nullptr;
+  return lod;
 }
 
 std::optional<AccumulatorStats> FramePlacer::accumulation_stats() const {
@@ -301,6 +312,13 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
       timer.time("radii", [&] {
         if (needs_point_radii(cloud, display_, *defer_tolerance_)) complete_attributes(cloud);
       });
+    file_lod_.reset();
+    const bool file_levels = copc_levels_ == CopcLevelsUse::File || (copc_levels_ == CopcLevelsUse::Auto && cloud.radius.size() == cloud.size());
+    if (still && file_levels && source_.copc_nodes() && cloud.size() > 0) {
+      // The COPC file's own levels (a cloud whose points do not add up to its nodes' is built).
+      StatusOr<Lod> lod = timer.time("lod", [&] { return lod_from_copc(cloud, *source_.copc_nodes(), placement_); });
+      if (lod.ok()) file_lod_ = std::move(lod).value();
+    }
     frame_.changed = true;
     if (move_on_device_ && !still && source_.scene() && unmoved_.size() == 0 && source_.color_use().mode == ColorMode::Rgb &&
         source_.color_use().up == Axis::Y && cloud.radius.size() == cloud.size())
@@ -322,7 +340,7 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
     frame_.changed = false;
   }
   frame_.cloud = !still ? &cloud_ : ready_ ? &ready_->cloud : &still_;
-  frame_.lod = ready_ && ready_->lod ? &*ready_->lod : nullptr;
+  frame_.lod = ready_ && ready_->lod ? &*ready_->lod : file_lod_ ? &*file_lod_ : nullptr;
   if (still && turn_deg_) {
     timer.time("motion", [&] { turn(still_, *turn_deg_ * double(f), cloud_); });
     frame_.cloud = &cloud_;

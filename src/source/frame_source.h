@@ -21,10 +21,14 @@
 #include "scene/color.h"
 #include "scene/scene.h"
 #include "source/accumulator.h"
+#include "source/copc_levels.h"
 #include "source/copc_view.h"
 #include "splat/splat.h"
 
 namespace px {
+
+// Whether a still COPC file's level of detail is made from its nodes (PlacerSettings::copc_levels).
+enum class CopcLevelsUse { Build, File, Auto };
 
 // How a still source's newer points are made ready for the frame off the frame's thread
 // (FrameSource::prepare_ahead): FramePlacer's work for them (coloured by `color`, placed by
@@ -92,6 +96,9 @@ class FrameSource {
   // After a load: what a COPC file's read took of it (nodes, points, pages), if it was one
   // read through show_on.
   virtual std::optional<CopcReadStats> copc_read() const { return std::nullopt; }
+  // After such a load: its nodes, in the order of the loaded points (source/copc_levels.h
+  // makes the level of detail from them); null for anything else.
+  virtual const CopcNodesRead* copc_nodes() const { return nullptr; }
   // After a load: the bounds (the cloud's frame, turned, origin included) to place the frame
   // by, when they are not the loaded points' own (a COPC file read in part: the whole file's).
   virtual std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> placement_bounds() const { return std::nullopt; }
@@ -179,6 +186,13 @@ struct PlacerSettings {
   // follow the pose makes its newer points ready off the frame's thread by it
   // (FrameSource::prepare_ahead), so the frame that takes them swaps them in (PlacedFrame::lod).
   std::optional<LodPolicy> lod;
+  // A still COPC file read through show_on: its level of detail made from the nodes read
+  // (source/copc_levels.h lod_from_copc, timed as "lod") once placed and given radii, handed
+  // with the frame (PlacedFrame::lod; take_file_lod) instead of built by the renderer: always
+  // (File), or only where the points come with radii of their own (Auto: k-NN, where views
+  // splat the points read; where the level of detail makes the radii of a dense sample, the
+  // build's averaged cells scored better: docs/io-lod.md), or never (Build).
+  CopcLevelsUse copc_levels = CopcLevelsUse::Build;
 };
 
 // A source's frames put into the display: the placement (--fit) is decided once per stream,
@@ -230,6 +244,9 @@ class FramePlacer {
   void move_on_device(bool on) { move_on_device_ = on; }
   // Whether the last frame was handed out without radii.
   bool radii_deferred() const { return frame_.cloud && frame_.cloud->radius.empty() && frame_.cloud->size() > 0; }
+  // The level of detail made from a COPC file's nodes (PlacerSettings::copc_levels) for the
+  // last frame, moved out (the frames after it get none); nullopt when none was made.
+  std::optional<Lod> take_file_lod();
 
  private:
   FrameSource& source_;
@@ -241,6 +258,8 @@ class FramePlacer {
   std::array<double, 3> file_origin_{0, 0, 0};
   std::size_t dropped_ = 0;
   std::optional<double> defer_tolerance_;  // defer_radii's
+  CopcLevelsUse copc_levels_ = CopcLevelsUse::Build;  // PlacerSettings::copc_levels
+  std::optional<Lod> file_lod_;            // its level of detail, when made
   std::optional<LodPolicy> lod_;           // PlacerSettings::lod
   bool move_on_device_ = false;
   PointCloud unmoved_;  // move_on_device's: the first frame placed, which later frames stand on
