@@ -59,12 +59,14 @@ std::size_t cloud_bytes(const PointCloud& c) {
 }
 
 std::size_t CopcLoader::KeyHash::operator()(const CopcKey& k) const {
-  const std::uint64_t h = (std::uint64_t(std::uint32_t(k.x)) * 0x9E3779B97F4A7C15ull) ^ (std::uint64_t(std::uint32_t(k.y)) * 0xC2B2AE3D27D4EB4Full) ^
+  const std::uint64_t h = (std::uint64_t(std::uint32_t(k.x)) * 0x9E3779B97F4A7C15ull) ^
+                          (std::uint64_t(std::uint32_t(k.y)) * 0xC2B2AE3D27D4EB4Full) ^
                           (std::uint64_t(std::uint32_t(k.z)) * 0x165667B19E3779F9ull) ^ std::uint64_t(k.level);
   return std::size_t(h ^ (h >> 29));
 }
 
-StatusOr<std::unique_ptr<CopcLoader>> CopcLoader::open(const std::string& path, const Display& d, const CopcLoaderOptions& options) {
+StatusOr<std::unique_ptr<CopcLoader>> CopcLoader::open(const std::string& path, const Display& d,
+                                                       const CopcLoaderOptions& options) {
   std::unique_ptr<CopcLoader> l(new CopcLoader(d, options));
   l->path_ = path;
   std::span<const char> bytes;
@@ -207,7 +209,7 @@ Status CopcLoader::load(const PointPose& pose, double tolerance_px) {
   for (const CopcShownNode& n : kept)
     if (!held_.count(n.node.key)) fresh.push_back(n.node);
   if (fresh.empty()) PX_RETURN_IF_ERROR(intact());  // (the walk's pages)
-  if (!fresh.empty()) {  // in parallel (one read: decode_laz_chunks), in the first set's origin
+  if (!fresh.empty()) {                             // in parallel (one read: decode_laz_chunks), in the first set's origin
     StatusOr<PointCloud> read = r.read(fresh, &origin_);
     PX_RETURN_IF_ERROR(intact());  // (nothing held yet of what was read)
     PX_ASSIGN_OR_RETURN(const PointCloud got, std::move(read));
@@ -224,9 +226,12 @@ Status CopcLoader::load(const PointPose& pose, double tolerance_px) {
   auto set = std::make_shared<CopcSet>();
   set->tolerance_px = tolerance_px;
   std::size_t points = 0;
+  set->read.info = r.info();
+  set->read.up = options_.up;
   for (const CopcShownNode& n : wanted)
     if (keep.count(n.node.key)) {
       set->keys.push_back(n.node.key);
+      set->read.nodes.push_back(n.node);
       points += n.node.points;
     }
   {
@@ -298,7 +303,8 @@ void CopcLiveSource::make_ready(CopcSet& set) {
     serial = recipe_serial_;
   }
   if (!recipe) return;
-  StatusOr<ReadyFrame> made = make_ready_frame(set.cloud, *recipe);  // (an error: the frame meets it loading the set itself)
+  StatusOr<ReadyFrame> made =
+      make_ready_frame(set.cloud, *recipe, &set.read);  // (an error: the frame meets it loading the set itself)
   if (!made.ok()) return;
   set.ready = std::make_shared<const ReadyFrame>(std::move(made).value());
   set.ready_recipe = serial;
@@ -321,11 +327,13 @@ StatusOr<PointCloud> CopcLiveSource::load(std::size_t f, StageTimer& timer) {
   PointCloud cloud = timer.time("load", [&] { return loaded_->cloud; });
   const CopcReadStats& s = loaded_->stats;
   if (progress_)
-    progress_("reading " + loader_->path() + " (COPC: " + std::to_string(s.nodes_read) + " of " + std::to_string(s.nodes) + " nodes, " +
-                  std::to_string(s.points_read) + " of " + std::to_string(s.points) + " points" +
-                  (s.file_bytes > 0 ? ", " + std::to_string(s.bytes_fetched) + " of " + std::to_string(s.file_bytes) + " bytes fetched" : "") +
-                  ")",
-              s.points_read, s.points_read);
+    progress_(
+        "reading " + loader_->path() + " (COPC: " + std::to_string(s.nodes_read) + " of " + std::to_string(s.nodes) + " nodes, " +
+            std::to_string(s.points_read) + " of " + std::to_string(s.points) + " points" +
+            (s.file_bytes > 0 ? ", " + std::to_string(s.bytes_fetched) + " of " + std::to_string(s.file_bytes) + " bytes fetched"
+                              : "") +
+            ")",
+        s.points_read, s.points_read);
   PX_RETURN_IF_ERROR(complete(cloud, loader_->path(), timer));
   return cloud;
 }

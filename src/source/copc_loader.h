@@ -13,8 +13,8 @@
 // CopcReader::read; over HTTP only their chunks travel, and the bytes fetched stay with the
 // HttpFile, so a node decoded again is not fetched again), and publishes the set: the held
 // nodes' points in walk order, in the first set's origin, coloured as one read of them all
-// (so the same cloud read_copc_shown reads for that pose, when the budget holds it all). Nodes no longer chosen are dropped before new ones are
-// decoded, so the nodes held never exceed the budget.
+// (so the same cloud read_copc_shown reads for that pose, when the budget holds it all). Nodes no longer chosen are dropped
+// before new ones are decoded, so the nodes held never exceed the budget.
 //
 // The budget bounds the decoded points the loader holds: bytes, at the bytes a point of this
 // file costs decoded (its columns as CopcReader::read fills them, measured on the first
@@ -64,13 +64,14 @@ struct CopcLoaderOptions {
 
 // One set of nodes, as handed to the frame.
 struct CopcSet {
-  std::size_t serial = 0;     // sets published so far (1: the first pose's)
-  double tolerance_px = 0.0;  // the level-of-detail tolerance it was chosen at
-  PointCloud cloud;           // the nodes' points one after the other, file coordinates (not turned), no radii
-  std::vector<CopcKey> keys;  // the nodes, in the cloud's order: the walk's
-  CopcReadStats stats;        // nodes and points held against the file's; pages read; bytes fetched
-  std::size_t nodes_wanted = 0;  // nodes the pose chose, before the budget
-  double load_ms = 0.0;          // the walk and the decoding of this set's new nodes
+  std::size_t serial = 0;         // sets published so far (1: the first pose's)
+  double tolerance_px = 0.0;      // the level-of-detail tolerance it was chosen at
+  PointCloud cloud;               // the nodes' points one after the other, file coordinates (not turned), no radii
+  std::vector<CopcKey> keys;      // the nodes, in the cloud's order: the walk's
+  CopcNodesRead read;             // the same nodes whole, with the cube they are placed by (source/copc_levels.h)
+  CopcReadStats stats;            // nodes and points held against the file's; pages read; bytes fetched
+  std::size_t nodes_wanted = 0;   // nodes the pose chose, before the budget
+  double load_ms = 0.0;           // the walk and the decoding of this set's new nodes
   std::size_t nodes_decoded = 0;  // of them, the nodes decoded for this set (the others were held)
   std::size_t held_points = 0;    // the points the loader held once they were decoded (at most the budget's)
   // The set made ready for the frame on the loader's thread (CopcLoader::set_finish), by
@@ -169,6 +170,7 @@ class CopcLiveSource final : public FrameSource {
   std::string describe() const override { return loader_->path(); }
   StatusOr<PointCloud> load(std::size_t f, StageTimer& timer) override;
   std::optional<CopcReadStats> copc_read() const override;
+  const CopcNodesRead* copc_nodes() const override { return loaded_ ? &loaded_->read : nullptr; }
   std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> placement_bounds() const override {
     return loader_->placement_bounds();
   }

@@ -84,7 +84,8 @@ class FileSource final : public FrameSource {
     if (format_from_extension(path) != CloudFormat::Las) return std::optional<PointCloud>();
     // A remote file is read by range requests: only the pages and nodes the display shows travel.
     const Axis up = color_policy().up.value_or(Axis::Z);  // LAS is Z-up
-    PX_ASSIGN_OR_RETURN(std::optional<CopcShown> copc, read_copc_shown(path, shown_->display, shown_->fit, up, shown_->tolerance_px));
+    PX_ASSIGN_OR_RETURN(std::optional<CopcShown> copc,
+                        read_copc_shown(path, shown_->display, shown_->fit, up, shown_->tolerance_px));
     if (!copc) return std::optional<PointCloud>();
     CopcShown& shown = *copc;
     const bool remote = shown.stats.file_bytes > 0;
@@ -92,14 +93,17 @@ class FileSource final : public FrameSource {
     copc_nodes_ = CopcNodesRead{std::move(shown.nodes), shown.info, up};
     // Placed by the header's bounds, the whole file's, where they are a box (else the points').
     bool box = true;
-    for (int k = 0; k < 3; ++k) box = box && std::isfinite(shown.min[k]) && std::isfinite(shown.max[k]) && shown.min[k] <= shown.max[k];
+    for (int k = 0; k < 3; ++k)
+      box = box && std::isfinite(shown.min[k]) && std::isfinite(shown.max[k]) && shown.min[k] <= shown.max[k];
     if (box) bounds_ = turned_bounds(shown.min, shown.max, up);
     const CopcReadStats& s = shown.stats;
     if (progress_)
-      progress_("reading " + path + " (COPC: " + std::to_string(s.nodes_read) + " of " + std::to_string(s.nodes) + " nodes, " +
-                    std::to_string(s.points_read) + " of " + std::to_string(s.points) + " points" +
-                    (remote ? ", " + std::to_string(s.bytes_fetched) + " of " + std::to_string(s.file_bytes) + " bytes fetched" : "") + ")",
-                s.points_read, s.points_read);
+      progress_(
+          "reading " + path + " (COPC: " + std::to_string(s.nodes_read) + " of " + std::to_string(s.nodes) + " nodes, " +
+              std::to_string(s.points_read) + " of " + std::to_string(s.points) + " points" +
+              (remote ? ", " + std::to_string(s.bytes_fetched) + " of " + std::to_string(s.file_bytes) + " bytes fetched" : "") +
+              ")",
+          s.points_read, s.points_read);
     return std::optional<PointCloud>(std::move(shown.cloud));
   }
 
@@ -138,9 +142,15 @@ float accumulation_cell(const PointCloud& frame, const Display& d) {
   return std::max(finest, r[r.size() / 2]);
 }
 
+// Whether a still COPC file's level of detail is made from its nodes: always (file), never
+// (build), or where its points have radii (auto: k-NN radii, which the levels keep).
+bool copc_file_levels(CopcLevelsUse use, const PointCloud& placed) {
+  return use == CopcLevelsUse::File || (use == CopcLevelsUse::Auto && placed.radius.size() == placed.size());
+}
+
 }  // namespace
 
-StatusOr<ReadyFrame> make_ready_frame(PointCloud cloud, const FrameRecipe& recipe) {
+StatusOr<ReadyFrame> make_ready_frame(PointCloud cloud, const FrameRecipe& recipe, const CopcNodesRead* nodes) {
   ReadyFrame r;
   StageTimer& timer = r.stages;
   // As FrameSource::complete colours a load.
@@ -153,8 +163,13 @@ StatusOr<ReadyFrame> make_ready_frame(PointCloud cloud, const FrameRecipe& recip
     timer.time("radii", [&] {
       if (needs_point_radii(cloud, recipe.display, *recipe.defer_radii_px)) complete_attributes(cloud);
     });
-  // As FramePoints builds a level of detail.
-  if (recipe.lod.enabled && cloud.size() > 0)
+  // As FramePlacer makes a COPC file's levels from its nodes, else as FramePoints builds a
+  // level of detail (also for points that do not add up to the nodes').
+  if (recipe.lod.enabled && cloud.size() > 0 && nodes && copc_file_levels(recipe.copc_levels, cloud)) {
+    StatusOr<Lod> lod = timer.time("lod", [&] { return lod_from_copc(cloud, *nodes, recipe.placement); });
+    if (lod.ok()) r.lod = std::move(lod).value();
+  }
+  if (recipe.lod.enabled && cloud.size() > 0 && !r.lod)
     timer.time("lod", [&] { r.lod.emplace(build_lod(cloud, lod_build_options(cloud, recipe.display, recipe.lod))); });
   r.cloud = std::move(cloud);
   return r;
@@ -170,8 +185,7 @@ Status FrameSource::complete(PointCloud& cloud, const std::string& what, StageTi
 
 StatusOr<std::unique_ptr<FrameSource>> open_frame_source(const std::string& input, std::size_t scene_points,
                                                          const ColorPolicy& policy) {
-  if (scene_points != 0 && !input.empty())
-    return Status::error("a point count is for the default scene only, not for " + input);
+  if (scene_points != 0 && !input.empty()) return Status::error("a point count is for the default scene only, not for " + input);
   if (input.empty()) return std::unique_ptr<FrameSource>(std::make_unique<DefaultSceneSource>(scene_points, policy));
   PX_ASSIGN_OR_RETURN(FrameFiles f, frame_files(input));
   return std::unique_ptr<FrameSource>(std::make_unique<FileSource>(std::move(f.files), !f.sequence, policy));
@@ -203,8 +217,8 @@ StatusOr<std::size_t> frames_to_render(const FrameSource& source, std::size_t fi
   const std::size_t count = source.frame_count();
   const std::size_t frames = requested > 0 ? requested : count > first ? count - first : 1;
   if (count > 0 && first + frames > count)
-    return Status::error(std::to_string(frames) + " frames from frame " + std::to_string(first) +
-                         ": the sequence has only " + std::to_string(count) + " files");
+    return Status::error(std::to_string(frames) + " frames from frame " + std::to_string(first) + ": the sequence has only " +
+                         std::to_string(count) + " files");
   return frames;
 }
 
@@ -304,7 +318,8 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
       }
       placed_ = true;
       // A source whose points follow the pose makes its next ones ready as this frame's are made.
-      if (still && lod_) source_.prepare_ahead(FrameRecipe{display_, placement_, source_.color_policy(), defer_tolerance_, *lod_});
+      if (still && lod_)
+        source_.prepare_ahead(FrameRecipe{display_, placement_, source_.color_policy(), defer_tolerance_, *lod_, copc_levels_});
     }
     dropped_ = cloud.dropped;
     timer.time("fit", [&] { apply_placement(cloud, placement_); });
@@ -313,8 +328,7 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
         if (needs_point_radii(cloud, display_, *defer_tolerance_)) complete_attributes(cloud);
       });
     file_lod_.reset();
-    const bool file_levels = copc_levels_ == CopcLevelsUse::File || (copc_levels_ == CopcLevelsUse::Auto && cloud.radius.size() == cloud.size());
-    if (still && file_levels && source_.copc_nodes() && cloud.size() > 0) {
+    if (still && copc_file_levels(copc_levels_, cloud) && source_.copc_nodes() && cloud.size() > 0) {
       // The COPC file's own levels (a cloud whose points do not add up to its nodes' is built).
       StatusOr<Lod> lod = timer.time("lod", [&] { return lod_from_copc(cloud, *source_.copc_nodes(), placement_); });
       if (lod.ok()) file_lod_ = std::move(lod).value();

@@ -40,19 +40,24 @@ struct FrameRecipe {
   ColorPolicy color;
   std::optional<double> defer_radii_px;
   LodPolicy lod;
+  // A COPC set's level of detail: made from its nodes or built, as FramePlacer decides a still
+  // COPC file's (PlacerSettings::copc_levels).
+  CopcLevelsUse copc_levels = CopcLevelsUse::Build;
 };
 
 // A still source's points made ready by a FrameRecipe: what the frame swaps in.
 struct ReadyFrame {
-  PointCloud cloud;  // display space, coloured, radii as FramePlacer gives them
+  PointCloud cloud;        // display space, coloured, radii as FramePlacer gives them
   std::optional<Lod> lod;  // built from cloud (none: cloud is empty)
-  StageTimer stages;  // where they were made: load, attributes, fit, radii, lod
+  StageTimer stages;       // where they were made: load, attributes, fit, radii, lod
 };
 
 // The points of a ReadyFrame placed and given their radii and level of detail by `recipe`,
 // as FramePlacer and FrameRenderer make them from `cloud` (file coordinates, turned, not
 // coloured): the same points, radii and level of detail. Timed into the frame's stages.
-StatusOr<ReadyFrame> make_ready_frame(PointCloud cloud, const FrameRecipe& recipe);
+// nodes: the COPC nodes the points are, in their order (the level of detail then made from
+// them where recipe.copc_levels says so, as FramePlacer makes a still file's); null for others.
+StatusOr<ReadyFrame> make_ready_frame(PointCloud cloud, const FrameRecipe& recipe, const CopcNodesRead* nodes = nullptr);
 
 class FrameSource {
  public:
@@ -166,8 +171,8 @@ struct PlacedFrame {
   // cloud's level of detail, built off the frame's thread by PlacerSettings::lod (a source's
   // ReadyFrame), to render from (FrameRenderer::render(const Lod&, ...)); null: none built.
   const Lod* lod = nullptr;
-  bool changed = true;                // false: the same points as the previous frame
-  StageTimer stages;                  // how it was made: scene|load, attributes, fit, motion
+  bool changed = true;  // false: the same points as the previous frame
+  StageTimer stages;    // how it was made: scene|load, attributes, fit, motion
   // Set (FramePlacer::move_on_device): cloud is an earlier frame of the default scene, placed,
   // and this frame is that scene at motion's time, to be moved where the points are
   // (FrameRenderer::render's motion); nothing was moved on the host.
@@ -220,7 +225,7 @@ class FramePlacer {
   // Valid once a frame was asked for.
   const Placement& placement() const { return placement_; }
   std::array<double, 3> file_origin() const { return file_origin_; }  // the placing frame's origin
-  std::size_t dropped() const { return dropped_; }                     // the last frame's
+  std::size_t dropped() const { return dropped_; }                    // the last frame's
   // The accumulation's state after the last frame, when there is one.
   std::optional<AccumulatorStats> accumulation_stats() const;
   // Radii only where a view splats the input (--radii auto): the source leaves missing radii
@@ -257,15 +262,15 @@ class FramePlacer {
   Placement placement_;
   std::array<double, 3> file_origin_{0, 0, 0};
   std::size_t dropped_ = 0;
-  std::optional<double> defer_tolerance_;  // defer_radii's
+  std::optional<double> defer_tolerance_;             // defer_radii's
   CopcLevelsUse copc_levels_ = CopcLevelsUse::Build;  // PlacerSettings::copc_levels
-  std::optional<Lod> file_lod_;            // its level of detail, when made
-  std::optional<LodPolicy> lod_;           // PlacerSettings::lod
+  std::optional<Lod> file_lod_;                       // its level of detail, when made
+  std::optional<LodPolicy> lod_;                      // PlacerSettings::lod
   bool move_on_device_ = false;
-  PointCloud unmoved_;  // move_on_device's: the first frame placed, which later frames stand on
+  PointCloud unmoved_;                       // move_on_device's: the first frame placed, which later frames stand on
   std::shared_ptr<const ReadyFrame> ready_;  // the still frame, when the source made it ready
-  PointCloud still_;  // a still source, placed
-  PointCloud cloud_;  // the frame handed out (a moving source's, or the turned still one)
+  PointCloud still_;                         // a still source, placed
+  PointCloud cloud_;                         // the frame handed out (a moving source's, or the turned still one)
   std::unique_ptr<VoxelAccumulator> accumulator_;
   PointCloud accumulated_;  // its voxels, handed out instead of cloud_
   PlacedFrame frame_;

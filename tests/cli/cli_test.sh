@@ -1243,15 +1243,19 @@ open(sys.argv[2], 'wb').write(b)" "$ellipsoid" "$work/bad.copc.laz"
 expect_error copc_node_outside "bad.copc.laz: byte 630580: node 0-0-0-0 .* lies outside the file" render --input "$work/bad.copc.laz" --display "$work/small.json"
 # view of a COPC file: the first pose's nodes, read by the window's loader (source/copc_loader.h)
 # as render reads them: the EIA after 3 frames is render's, pixel for pixel; a budget that holds
-# not even the root node is --copc-budget's one line, and no window is shown. (The window's
-# loader builds its sets' level of detail: render's --copc-levels build, not the levels from
-# the nodes that render makes by default where the points have k-NN radii.)
-xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --input "$ellipsoid" --display "$work/small.json" --lod-tolerance 0.5 --method mvr \
-  --frames 3 --screenshot "$work/view_copc.png" >/dev/null 2>"$work/stderr"
-exits_0 "view ellipsoid.copc.laz --frames 3 --screenshot"
-"$px" render --input "$ellipsoid" --display "$work/small.json" --lod-tolerance 0.5 --method mvr --copc-levels build --out "$work/view_copc_render" --quiet 2>"$work/stderr"
-exits_0 "render ellipsoid.copc.laz to compare with view"
-check "view's screenshot of a COPC file is render's EIA" cmp -s "$work/view_copc.png" "$work/view_copc_render/eia.png"
+# not even the root node is --copc-budget's one line, and no window is shown. The level of
+# detail is the same in both: made from the nodes by default (--copc-levels auto: the points
+# have k-NN radii here), built with --copc-levels build.
+for levels in auto build; do
+  xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --input "$ellipsoid" --display "$work/small.json" --lod-tolerance 0.5 --method mvr \
+    --copc-levels $levels --frames 3 --screenshot "$work/view_copc_$levels.png" >/dev/null 2>"$work/stderr"
+  exits_0 "view ellipsoid.copc.laz --copc-levels $levels --frames 3 --screenshot"
+  "$px" render --input "$ellipsoid" --display "$work/small.json" --lod-tolerance 0.5 --method mvr --copc-levels $levels \
+    --out "$work/view_copc_render_$levels" --quiet 2>"$work/stderr"
+  exits_0 "render ellipsoid.copc.laz --copc-levels $levels to compare with view"
+  check "view's screenshot of a COPC file is render's EIA (--copc-levels $levels)" cmp -s "$work/view_copc_$levels.png" "$work/view_copc_render_$levels/eia.png"
+done
+check "the levels from the nodes and the built ones differ here (so the two checks above tell them apart)" sh -c "! cmp -s '$work/view_copc_render_auto/eia.png' '$work/view_copc_render_build/eia.png'"
 xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --input "$ellipsoid" --display "$work/small.json" --copc-budget 1 --frames 1 \
   --screenshot "$work/view_copc_none.png" >/dev/null 2>"$work/stderr"
 exits_1 "view --copc-budget 1"

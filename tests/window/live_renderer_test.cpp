@@ -3,8 +3,6 @@
 // (M, [ and ]) start a new stream.
 #include "window/live_renderer.h"
 
-#include <GLFW/glfw3.h>
-
 #include <chrono>
 #include <condition_variable>
 #include <filesystem>
@@ -15,12 +13,14 @@
 #include <thread>
 #include <vector>
 
+#include <GLFW/glfw3.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include "io/cloud_io.h"
 #include "io/copc_writer.h"
 #include "lod/lod_view.h"
+#include "source/copc_levels.h"
 #include "source/copc_loader.h"
 #include "support/fixtures.h"
 #include "window/keys.h"
@@ -70,10 +70,11 @@ TEST(LiveRenderer, ABackendFactorysErrorStopsItAndTheCpuRendersAsWithout) {
   const Display d = test::small_display(24, 14, 5, 5);
   auto source = open_frame_source("", 20000).value();
   std::thread::id made_on;
-  LiveRenderer failing(*source, d, FitMode::Auto, mdibr(), 3, [&](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
-    made_on = std::this_thread::get_id();
-    return Status::error(std::string("no backend for ") + method_name(s.method));
-  });
+  LiveRenderer failing(*source, d, FitMode::Auto, mdibr(), 3,
+                       [&](const RenderSettings& s) -> StatusOr<std::unique_ptr<FrameBackend>> {
+                         made_on = std::this_thread::get_id();
+                         return Status::error(std::string("no backend for ") + method_name(s.method));
+                       });
   while (!failing.finished()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
   EXPECT_EQ(failing.error().message(), "no backend for mdibr");
   EXPECT_NE(made_on, std::this_thread::get_id());
@@ -248,7 +249,8 @@ TEST(LiveRenderer, SettingsKeysCycleTheMethodAndScaleTheTolerance) {
     s = settings_after_key(s, GLFW_KEY_M).value();
     seen.push_back(s.method);
   }
-  EXPECT_EQ(seen, (std::vector<Method>{Method::Mdibr, Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper, Method::Prr, Method::Mvr}));
+  EXPECT_EQ(seen, (std::vector<Method>{Method::Mdibr, Method::MdibrNoHoles, Method::Dibr, Method::MdibrPaper, Method::Prr,
+                                       Method::Mvr}));
   EXPECT_FALSE(s.lod.enabled);  // M leaves the level of detail alone
   s = settings_after_key(s, GLFW_KEY_RIGHT_BRACKET).value();
   EXPECT_TRUE(s.lod.enabled);  // [ and ] turn it on
@@ -260,7 +262,8 @@ TEST(LiveRenderer, SettingsKeysCycleTheMethodAndScaleTheTolerance) {
   EXPECT_EQ(s.lod.view.tolerance_px, 1.0 / 64);
   for (int i = 0; i < 20; ++i) s = settings_after_key(s, GLFW_KEY_RIGHT_BRACKET).value();
   EXPECT_EQ(s.lod.view.tolerance_px, 64.0);
-  for (const int other : {GLFW_KEY_C, GLFW_KEY_1, GLFW_KEY_R, GLFW_KEY_EQUAL}) EXPECT_FALSE(settings_after_key(s, other).has_value()) << other;
+  for (const int other : {GLFW_KEY_C, GLFW_KEY_1, GLFW_KEY_R, GLFW_KEY_EQUAL})
+    EXPECT_FALSE(settings_after_key(s, other).has_value()) << other;
 }
 
 TEST(LiveRenderer, APoseTurnsAboutTheCentreThenMovesAndScalesSplats) {
@@ -285,7 +288,6 @@ TEST(LiveRenderer, APoseTurnsAboutTheCentreThenMovesAndScalesSplats) {
   EXPECT_NEAR(b[2], 0.01, 1e-12);
   EXPECT_TRUE(point_pose(ViewPose{}, centre).identity());  // the unposed frames' pixels, exactly
 }
-
 
 // A still cloud completed and placed as a file's (FrameSource::complete, placed by the given
 // bounds): a COPC set read by the rule under a pose that render has no option for.
@@ -451,6 +453,59 @@ TEST(LiveRenderer, ACopcSetIsMadeReadyOnTheLoadersThreadAndTheFrameOnlySwapsItIn
   std::filesystem::remove_all(dir);
 }
 
+// With the levels made from the nodes (--copc-levels file, or auto where the points get k-NN
+// radii), the window makes them as render does: the first set's by the placer, each later
+// set's on the loader's thread from that set's nodes (no build on either), the levels those
+// nodes make placed where the frame places them.
+TEST(LiveRenderer, ACopcSetsLevelsAreMadeFromItsNodesAsRenderMakesThem) {
+  const std::string dir = test::scratch_dir("live_copc_levels");
+  const std::string path = terrain_copc(dir);
+  const Display d = test::small_display(64, 36, 3, 3);
+  const double tol = 0.25;
+  RenderSettings s;
+  s.method = Method::Mvr;
+  s.lod = lod_policy(LodSelection{tol, 0}, std::nullopt, false);
+  PlacerSettings ps{FitMode::Auto, std::nullopt, tol, std::nullopt, std::nullopt};  // --radii auto
+  ps.lod = s.lod;
+  ps.copc_levels = CopcLevelsUse::File;
+  CopcLoaderOptions o;
+  o.tolerance_px = tol;
+  StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(path, d, o);
+  ASSERT_TRUE(loader.ok() && loader.value()) << loader.status().message();
+  CopcLiveSource source(std::move(loader).value(), ColorPolicy{});
+  FramePlacer placer(source, d, ps);
+  const PlacedFrame* p = placer.frame(0).value();
+  ASSERT_NE(p->lod, nullptr) << "the first set's levels, made by the placer from its nodes";
+  ASSERT_NE(source.copc_nodes(), nullptr);
+  const auto levels_equal = [](const Lod& a, const Lod& b) {
+    if (a.levels.size() != b.levels.size() || a.chunk_count() != b.chunk_count()) return false;
+    for (std::size_t l = 0; l < a.levels.size(); ++l)
+      if (a.levels[l].points.x != b.levels[l].points.x || a.levels[l].points.radius != b.levels[l].points.radius ||
+          a.levels[l].chunk_begin != b.levels[l].chunk_begin)
+        return false;
+    return true;
+  };
+  const StatusOr<Lod> first = lod_from_copc(*p->cloud, *source.copc_nodes(), placer.placement());
+  ASSERT_TRUE(first.ok()) << first.status().message();
+  EXPECT_TRUE(levels_equal(*p->lod, first.value()));
+  const std::size_t first_nodes = source.copc_nodes()->nodes.size();
+  // Nearer: finer nodes, made ready with their levels on the loader's thread.
+  placer.posed(point_pose(ViewPose{0, 0, {0, 0, 0.4 * d.viewing_distance_m}, 1.0}, {0, 0, 0}));
+  ASSERT_TRUE(source.loader().wait_idle(120));
+  const std::shared_ptr<const CopcSet> set = source.loader().newest();
+  ASSERT_TRUE(set->ready && set->ready->lod);
+  ASSERT_EQ(set->read.nodes.size(), set->keys.size());
+  const StatusOr<Lod> want = lod_from_copc(set->ready->cloud, set->read, placer.placement());
+  ASSERT_TRUE(want.ok()) << want.status().message();
+  EXPECT_TRUE(levels_equal(*set->ready->lod, want.value())) << "the ready set's levels: its nodes', not a build";
+  EXPECT_GT(set->read.nodes.size(), first_nodes) << "the finer nodes read";
+  const Lod built = build_lod(set->ready->cloud, lod_build_options(set->ready->cloud, d, s.lod));
+  EXPECT_FALSE(levels_equal(*set->ready->lod, built)) << "(the check above tells the two apart)";
+  p = placer.frame(1).value();
+  EXPECT_EQ(p->lod, &*set->ready->lod);
+  std::filesystem::remove_all(dir);
+}
+
 // The [ and ] keys in the window: the loader follows the renderer's tolerance, so a finer one
 // reads the finer nodes copc_view.h's rule chooses at it and a coarser the coarser (before,
 // the loader kept the tolerance it started with).
@@ -489,7 +544,8 @@ TEST(LiveRenderer, TheToleranceKeysChangeTheCopcNodesRead) {
   const LiveFrame finer = until_changed(first);
   EXPECT_EQ(finer.copc->nodes_read, rule(tol / 2));
   EXPECT_GT(finer.copc->nodes_read, first.copc->nodes_read);
-  live.set_settings(settings_after_key(settings_after_key(live.settings(), GLFW_KEY_RIGHT_BRACKET).value(), GLFW_KEY_RIGHT_BRACKET).value());
+  live.set_settings(
+      settings_after_key(settings_after_key(live.settings(), GLFW_KEY_RIGHT_BRACKET).value(), GLFW_KEY_RIGHT_BRACKET).value());
   const LiveFrame coarser = until_changed(finer);  // ] ]: 0.5
   EXPECT_EQ(coarser.copc->nodes_read, rule(tol * 2));
   EXPECT_LT(coarser.copc->nodes_read, first.copc->nodes_read);

@@ -208,7 +208,7 @@ Run add_view(CLI::App& app) {
   add_input_options(cmd, args->input, "Point cloud or sequence (as for render); default: the animated default scene");
   add_connect_options(cmd, args->input.connect);
   add_display_option(cmd, args->display);
-  add_render_options(cmd, args->render);
+  add_render_options(cmd, args->render, kAllRenderOptions | kCopcLevelsOption);
   add_copc_budget_option(cmd, args->copc_budget_mb);
   cmd->add_option("--monitor", args->monitor, "Monitor for --fullscreen (0: the primary)")->check(CLI::Range(0, 64))->capture_default_str();
   cmd->add_flag("--fullscreen", args->fullscreen, "Full-screen at the monitor's resolution: the EIA pixel for pixel when it is the panel's");
