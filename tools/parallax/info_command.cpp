@@ -220,12 +220,16 @@ StatusOr<std::size_t> info_batch_points() {
 
 // The points of a COPC file counted node batch by node batch, in file order, each batch read
 // in the first one's origin: the figures of the whole file read at once, in one batch's memory.
-Status count_copc(const InputFile& input, const std::string& name, PointStats& stats) {
+Status count_copc(InputFile& input, const std::string& name, PointStats& stats) {
   PX_ASSIGN_OR_RETURN(const std::size_t batch_points, info_batch_points());
   PX_ASSIGN_OR_RETURN(CopcReader copc, CopcReader::open(input.bytes(), name));
   PX_ASSIGN_OR_RETURN(const std::vector<CopcNode> nodes, copc.nodes());
   std::size_t total = 0;
   for (const CopcNode& n : nodes) total += n.points;
+  // The first byte any node from i on needs: the pages before it go back to the kernel once
+  // the nodes before i are counted, so that the file's pages do not add up either.
+  std::vector<std::uint64_t> needed(nodes.size() + 1, std::numeric_limits<std::uint64_t>::max());
+  for (std::size_t i = nodes.size(); i-- > 0;) needed[i] = std::min(needed[i + 1], nodes[i].offset);
   ProgressLine progress(true);
   for (std::size_t i = 0; i < nodes.size();) {
     std::size_t j = i, batch = 0;
@@ -234,6 +238,7 @@ Status count_copc(const InputFile& input, const std::string& name, PointStats& s
                         copc.read(std::span(nodes).subspan(i, j - i), stats.points ? &stats.origin : nullptr));
     stats.add(c);
     progress("reading " + name, stats.points, total);
+    if (j < nodes.size()) input.release_before(std::size_t(needed[j]));
     i = j;
   }
   return Status();
