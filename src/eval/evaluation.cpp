@@ -97,7 +97,7 @@ std::vector<EvalCase> eval_cases(std::span<const EvalMethod> methods, WarpQualit
 
 StatusOr<Evaluation> evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
                     const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say,
-                    const BackendFactory& backend, const EvalViewSink& on_view) {
+                    const BackendFactory& backend, const EvalViewSink& on_view, const Lod* levels) {
   PX_ASSERT(truth.method == Method::Mvr);
   truth.lod.enabled = false;
   Evaluation e;
@@ -149,9 +149,11 @@ StatusOr<Evaluation> evaluate(const PointCloud& cloud, const Display& d, std::ve
     r.c = c;
     PX_ASSIGN_OR_RETURN(std::unique_ptr<FrameBackend> case_backend, backend_for(c.settings));
     FrameRenderer renderer(d, c.settings, false, std::move(case_backend));
-    const FrameReport& rep = renderer.render_views(cloud, e.views, [&](ViewId v, std::span<const Rgba8> col) {
+    const auto keep = [&](ViewId v, std::span<const Rgba8> col) {
       std::copy(col.begin(), col.end(), colors.begin() + std::ptrdiff_t(slot[v.index(e.nx)] * view_px));
-    });
+    };
+    const FrameReport& rep = levels && lod.enabled ? renderer.render_views(*levels, cloud.size(), e.views, keep)
+                                                   : renderer.render_views(cloud, e.views, keep);
     if (on_view && !c.sweep)
       for (std::size_t i = 0; i < e.views.size(); ++i)
         on_view(c, e.views[i], std::span<const Rgba8>(colors.data() + i * view_px, view_px));

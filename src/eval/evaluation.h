@@ -87,11 +87,13 @@ using EvalViewSink = std::function<void(const EvalCase&, ViewId, std::span<const
 // them: the ground truth estimates its own where cloud has none), holding the ground truth's
 // luma and one case's colours for every evaluated view at a time. say: progress, one line a
 // step. backend: each renderer's, the ground truth's included (empty: all on the CPU).
-// on_view: every view of every case that is not a sweep's, once rendered. An error: the
+// on_view: every view of every case that is not a sweep's, once rendered. levels: cloud's
+// level of detail made elsewhere (a COPC file's, from its nodes: source/copc_levels.h), which
+// the cases with a level of detail render from instead of building one. An error: the
 // backend factory's, for the first renderer it could not make.
 StatusOr<Evaluation> evaluate(const PointCloud& cloud, const Display& d, std::vector<ViewId> views, RenderSettings truth,
                     const std::vector<EvalCase>& cases, const std::function<void(const std::string&)>& say = {},
-                    const BackendFactory& backend = {}, const EvalViewSink& on_view = {});
+                    const BackendFactory& backend = {}, const EvalViewSink& on_view = {}, const Lod* levels = nullptr);
 
 // The lower end of the heat maps' colour scale: the worst SSIM of every case, rounded down to
 // a hundredth (0.99 when every view is perfect), so all maps share one scale.

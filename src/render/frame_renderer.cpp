@@ -88,6 +88,23 @@ struct FrameRenderer::Impl {
     report.holes.reset();
     report.prr.reset();
   }
+
+  // The same from a level of detail made elsewhere (kept while it is the same one).
+  void start_from(const Lod& lod, std::size_t input_points, const StageTimer* source_stages, const PointPose& pose) {
+    PX_ASSERT(settings.lod.enabled);
+    report.stages.clear();
+    if (source_stages) report.stages.add(*source_stages);
+    if (!points || points->lod() != &lod) {
+      points.reset();
+      points = std::make_unique<FramePoints>(lod, d, settings.supersample, settings.lod);
+      ++points_version;
+    }
+    if (!(points->pose() == pose)) points->set_pose(PointCloud{}, pose, report.stages);  // (the level of detail's, not the cloud's)
+    report.points = input_points;
+    report.lod = &lod;
+    report.holes.reset();
+    report.prr.reset();
+  }
 };
 
 FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views,
@@ -115,21 +132,8 @@ bool FrameRenderer::moves_scene_on_device() const { return impl_->backend && imp
 
 const FrameReport& FrameRenderer::render(const Lod& lod, std::size_t input_points, const StageTimer* source_stages,
                                          const PointPose& pose) {
-  Impl& m = *impl_;
-  PX_ASSERT(m.settings.lod.enabled);
   const auto t0 = std::chrono::steady_clock::now();
-  m.report.stages.clear();
-  if (source_stages) m.report.stages.add(*source_stages);
-  if (!m.points || m.points->lod() != &lod) {
-    m.points.reset();
-    m.points = std::make_unique<FramePoints>(lod, m.d, m.settings.supersample, m.settings.lod);
-    ++m.points_version;
-  }
-  if (!(m.points->pose() == pose)) m.points->set_pose(PointCloud{}, pose, m.report.stages);  // (the level of detail's, not the cloud's)
-  m.report.points = input_points;
-  m.report.lod = &lod;
-  m.report.holes.reset();
-  m.report.prr.reset();
+  impl_->start_from(lod, input_points, source_stages, pose);
   return render_started(t0);
 }
 
@@ -209,9 +213,21 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
 
 const FrameReport& FrameRenderer::render_views(const PointCloud& cloud, std::span<const ViewId> views, const ColorSink& sink,
                                                bool changed) {
-  Impl& m = *impl_;
   const auto t0 = std::chrono::steady_clock::now();
-  m.start(cloud, changed, nullptr);
+  impl_->start(cloud, changed, nullptr);
+  return render_views_started(t0, views, sink);
+}
+
+const FrameReport& FrameRenderer::render_views(const Lod& lod, std::size_t input_points, std::span<const ViewId> views,
+                                               const ColorSink& sink) {
+  const auto t0 = std::chrono::steady_clock::now();
+  impl_->start_from(lod, input_points, nullptr, {});
+  return render_views_started(t0, views, sink);
+}
+
+const FrameReport& FrameRenderer::render_views_started(std::chrono::steady_clock::time_point t0, std::span<const ViewId> views,
+                                                       const ColorSink& sink) {
+  Impl& m = *impl_;
   const ViewPoints& points = m.points->points();
   const std::optional<WarpPlan> plan =
       warps(m.settings.method) ? std::optional<WarpPlan>(plan_warp(points, m.d, m.settings)) : std::nullopt;

@@ -87,6 +87,9 @@ class FrameRenderer {
   // replaced. For evaluation over a sample of the grid.
   const FrameReport& render_views(const PointCloud& cloud, std::span<const ViewId> views, const ColorSink& sink,
                                   bool changed = true);
+  // The same from a level of detail made elsewhere (a COPC file's levels: source/copc_levels.h),
+  // as render(const Lod&, ...) renders one; the settings' level of detail must be enabled.
+  const FrameReport& render_views(const Lod& lod, std::size_t input_points, std::span<const ViewId> views, const ColorSink& sink);
 
   // Views finished so far in a frame: MVR's on the CPU (called from worker threads), every
   // method's with a backend (after each batch of views, on the calling thread).
@@ -111,6 +114,8 @@ class FrameRenderer {
 
  private:
   const FrameReport& render_started(std::chrono::steady_clock::time_point t0);  // after the points are set
+  const FrameReport& render_views_started(std::chrono::steady_clock::time_point t0, std::span<const ViewId> views,
+                                          const ColorSink& sink);  // render_views, after the points are set
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

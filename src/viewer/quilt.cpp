@@ -49,7 +49,8 @@ StatusOr<Display> quilt_display(const QuiltLayout& q, double cone_deg, double vi
 
 int quilt_row(const QuiltLayout& q) { return q.views / 2; }
 
-Image<Rgba8> render_quilt(const QuiltLayout& q, const Display& d, const PointCloud& cloud, const RenderSettings& settings) {
+Image<Rgba8> render_quilt(const QuiltLayout& q, const Display& d, const PointCloud& cloud, const RenderSettings& settings,
+                          const Lod* levels) {
   ViewSet cameras;
   cameras.view_w = q.view_w;
   cameras.view_h = q.view_h;
@@ -59,9 +60,11 @@ Image<Rgba8> render_quilt(const QuiltLayout& q, const Display& d, const PointClo
   std::vector<ViewId> row;
   for (int a = 0; a < q.views; ++a) row.push_back({a, quilt_row(q)});
   FrameRenderer renderer(d, settings);
-  renderer.render_views(cloud, row, [&](ViewId v, std::span<const Rgba8> c) {
-    std::copy(c.begin(), c.end(), cameras.view({v.a, 0}).begin());
-  });
+  const auto keep = [&](ViewId v, std::span<const Rgba8> c) { std::copy(c.begin(), c.end(), cameras.view({v.a, 0}).begin()); };
+  if (levels && settings.lod.enabled)
+    renderer.render_views(*levels, cloud.size(), row, keep);
+  else
+    renderer.render_views(cloud, row, keep);
   return tile_quilt(q, cameras);
 }
 

@@ -18,6 +18,7 @@
 #include "core/status.h"
 #include "display/display.h"
 #include "interleave/interleave.h"
+#include "lod/lod.h"
 #include "render/render_settings.h"
 
 namespace px {
@@ -45,7 +46,10 @@ int quilt_row(const QuiltLayout& q);
 // renderer with `settings` (its method: MVR splats every camera; MDIBR warps them from the
 // display's four corner references; PRR lights them from the display's voxels, coarser in
 // depth at a large quilt's cameras: render/prr.h kPrrMaxVoxels).
-Image<Rgba8> render_quilt(const QuiltLayout& q, const Display& d, const PointCloud& cloud, const RenderSettings& settings);
+// levels: cloud's level of detail made elsewhere (a COPC file's: source/copc_levels.h), rendered
+// from where the settings' level of detail is on.
+Image<Rgba8> render_quilt(const QuiltLayout& q, const Display& d, const PointCloud& cloud, const RenderSettings& settings,
+                          const Lod* levels = nullptr);
 
 // The top-left pixel of view i's tile in the quilt.
 struct TileOrigin {

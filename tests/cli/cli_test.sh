@@ -1256,6 +1256,24 @@ for levels in auto build; do
   check "view's screenshot of a COPC file is render's EIA (--copc-levels $levels)" cmp -s "$work/view_copc_$levels.png" "$work/view_copc_render_$levels/eia.png"
 done
 check "the levels from the nodes and the built ones differ here (so the two checks above tell them apart)" sh -c "! cmp -s '$work/view_copc_render_auto/eia.png' '$work/view_copc_render_build/eia.png'"
+# eval and quilt make a COPC file's levels as render does: eval's view of a case with the level
+# of detail is render's view, under auto and build; quilt's auto is its file, not its build.
+for levels in auto build; do
+  "$px" render --input "$ellipsoid" --display "$work/small.json" --lod-tolerance 0.5 --method mvr --copc-levels $levels \
+    --save-view 2,2 --out "$work/copc_view_$levels" --quiet 2>"$work/stderr"
+  exits_0 "render ellipsoid.copc.laz --copc-levels $levels --save-view 2,2"
+  "$px" eval --input "$ellipsoid" --display "$work/small.json" --lod-tolerance 0.5 --methods mvr --copc-levels $levels \
+    --save-view 2,2 --sweep '' --lod-sweep '' --out "$work/copc_eval_$levels" >/dev/null 2>"$work/stderr"
+  exits_0 "eval ellipsoid.copc.laz --copc-levels $levels"
+  check "eval's view of a COPC file is render's (--copc-levels $levels)" cmp -s "$work/copc_view_$levels/view_2_2.png" "$work/copc_eval_$levels/saved/mvr-lod/view_2_2.png"
+done
+for levels in auto file build; do
+  "$px" quilt --input "$ellipsoid" --lod-tolerance 0.5 --copc-levels $levels --views 8 --columns 4 --view-size 60x80 \
+    --out "$work/copc_quilt_$levels" >/dev/null 2>"$work/stderr"
+  exits_0 "quilt ellipsoid.copc.laz --copc-levels $levels"
+done
+check "quilt of a COPC file: auto makes the levels from the nodes" cmp -s "$work/copc_quilt_auto/ellipsoid.copc_qs4x2a0.75.png" "$work/copc_quilt_file/ellipsoid.copc_qs4x2a0.75.png"
+check "quilt of a COPC file: the levels from the nodes are not the build's here" sh -c "! cmp -s '$work/copc_quilt_auto/ellipsoid.copc_qs4x2a0.75.png' '$work/copc_quilt_build/ellipsoid.copc_qs4x2a0.75.png'"
 xvfb-run -a -s "-screen 0 1280x1024x24" "$px" view --input "$ellipsoid" --display "$work/small.json" --copc-budget 1 --frames 1 \
   --screenshot "$work/view_copc_none.png" >/dev/null 2>"$work/stderr"
 exits_1 "view --copc-budget 1"

@@ -53,7 +53,6 @@ int run_eval(const EvalArgs& args) {
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   // One frame (frame 0), with the level of detail's policy and the radii render gives it.
   FrameSettings fs = frame_settings(args.render, *source);
-  fs.placer.copc_levels = CopcLevelsUse::Build;  // (it renders the placed points: no levels made from a COPC file's nodes)
   const LodPolicy& lod = fs.render.lod;
   std::vector<EvalCase> cases = eval_cases(methods, plain, args.render.supersample, args.render.supersample, scales, tolerances, lod);
   for (EvalCase& c : cases) c.settings.guard_band = args.render.guard_band;
@@ -90,7 +89,7 @@ int run_eval(const EvalArgs& args) {
     std::filesystem::create_directories(dir, ec);
     s = write_png(dir + "/view_" + std::to_string(v.a) + "_" + std::to_string(v.b) + ".png", colors, d.lenses_x(), d.lenses_y());
   };
-  PX_ASSIGN_OR_FAIL(const Evaluation e, evaluate(*frame->cloud, d, std::move(views), truth, cases, say, backends, save));
+  PX_ASSIGN_OR_FAIL(const Evaluation e, evaluate(*frame->cloud, d, std::move(views), truth, cases, say, backends, save, frame->lod));
 
   const double lo = heat_map_floor(e);
   for (const CaseResult& r : e.cases) {
@@ -124,7 +123,7 @@ Run add_eval(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("eval", "Score each method against the MVR ground truth (SSIM, PSNR), with pictures");
   add_input_options(cmd, args->input, "Point cloud (PLY, Draco .drc, PCD, LAS or LAZ, OpenVDB .vdb); default: the default scene");
   add_display_option(cmd, args->display);
-  add_render_options(cmd, args->render, kAllRenderOptions & ~kMethodOption);
+  add_render_options(cmd, args->render, (kAllRenderOptions & ~kMethodOption) | kCopcLevelsOption);
   cmd->add_option("--view-size", args->view_size, "Per-view size WxH (the paper compares at 480x270); default: the display's");
   cmd->add_option("--views-sample", args->views_sample, "all, or N: an evenly spread sqrt(N) x sqrt(N) sample of the grid")
       ->capture_default_str();

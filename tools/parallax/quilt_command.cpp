@@ -40,10 +40,9 @@ int run_quilt(const QuiltArgs& args) {
   const Display& d = display.value();
   PX_ASSIGN_OR_FAIL(std::unique_ptr<FrameSource> source, open_source(args.input));
   FrameSettings fs = frame_settings(args.render, *source);
-  fs.placer.copc_levels = CopcLevelsUse::Build;  // (it renders the placed points: no levels made from a COPC file's nodes)
   FramePlacer placer(*source, d, fs.placer);
   PX_ASSIGN_OR_FAIL(PlacedFrame* frame, placer.frame(0));
-  const Image<Rgba8> quilt = render_quilt(q, d, *frame->cloud, fs.render);
+  const Image<Rgba8> quilt = render_quilt(q, d, *frame->cloud, fs.render, frame->lod);
 
   std::error_code ec;
   std::filesystem::create_directories(args.out, ec);
@@ -74,7 +73,8 @@ Run add_quilt(CLI::App& app) {
       ->capture_default_str();
   // Any method, on the CPU (default mvr: every camera splatted); no --backend.
   add_render_options(cmd, args->render,
-                     kMethodOption | kQualityOption | kGuardBandOption | kSupersampleOption | kRadiiOption | kLodOptions | kFitOption);
+                     kMethodOption | kQualityOption | kGuardBandOption | kSupersampleOption | kRadiiOption | kLodOptions | kFitOption |
+                         kCopcLevelsOption);
   return [args] { return run_quilt(*args); };
 }
 
