@@ -115,15 +115,8 @@ class GpuMotionFrames : public testing::TestWithParam<Method> {};
 TEST_P(GpuMotionFrames, AnimatedSceneMovedOnTheGpuMatchesTheCpu) {
   ASSERT_NE(context(), nullptr);
   Display d = test::small_display(40, 24, 6, 5);
-  RenderSettings s;
-  s.method = GetParam();
-  s.lod.enabled = true;
-  s.lod.per_frame = true;
-  s.lod.method = LodMethod::Sort;
-  s.background = pack_rgba(10, 20, 30);
-  setenv("PARALLAX_GL_GPU_LOD", "1", 1);
-  auto backend = make_gl_backend(context(), d, s.supersample, s.method);
-  unsetenv("PARALLAX_GL_GPU_LOD");
+  const RenderSettings s = test::per_frame_lod_settings(GetParam());
+  auto backend = test::make_gpu_lod_backend(d, s);
   ASSERT_TRUE(backend.ok()) << backend.status().message();
   const FrameBackend* gl = backend.value().get();
   FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());

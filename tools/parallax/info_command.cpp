@@ -220,7 +220,8 @@ StatusOr<std::size_t> info_batch_points() {
 
 // The points of a COPC file counted node batch by node batch, in file order, each batch read
 // in the first one's origin: the figures of the whole file read at once, in one batch's memory.
-Status count_copc(InputFile& input, const std::string& name, PointStats& stats) {
+// Returns what info says of its hierarchy (las.copc), from the same reading.
+StatusOr<nlohmann::json> count_copc(InputFile& input, const std::string& name, PointStats& stats) {
   PX_ASSIGN_OR_RETURN(const std::size_t batch_points, info_batch_points());
   PX_ASSIGN_OR_RETURN(CopcReader copc, CopcReader::open(input.bytes(), name));
   PX_ASSIGN_OR_RETURN(const std::vector<CopcNode> nodes, copc.nodes());
@@ -241,7 +242,12 @@ Status count_copc(InputFile& input, const std::string& name, PointStats& stats) 
     if (j < nodes.size()) input.release_before(std::size_t(needed[j]));
     i = j;
   }
-  return Status();
+  std::vector<std::size_t> per_level(copc.deepest_level() + 1, 0);
+  for (const CopcNode& n : nodes) ++per_level[std::size_t(n.key.level)];
+  const CopcInfo& info = copc.info();
+  return nlohmann::json{{"nodes", nodes.size()}, {"depth", copc.deepest_level()},   {"spacing", info.spacing},
+                        {"pages", copc.pages_read()}, {"nodes_per_level", per_level}, {"center", info.center},
+                        {"halfsize", info.halfsize}};
 }
 
 int run_info(InfoArgs args) {
@@ -253,11 +259,14 @@ int run_info(InfoArgs args) {
   PointStats stats;
   CloudFormat cloud_format = CloudFormat::Las;
   const bool is_copc_file = is_copc(input.value().bytes());
+  nlohmann::json copc_facts = nullptr;
   if (is_copc_file) {
-    if (const Status s = count_copc(input.value(), args.file, stats); !s.ok()) {
+    StatusOr<nlohmann::json> counted = count_copc(input.value(), args.file, stats);
+    if (!counted.ok()) {
       const Status whole = input.value().intact();  // before the reader's words, as read_cloud does
-      return fail(whole.ok() ? s.message() : whole.message());
+      return fail(whole.ok() ? counted.status().message() : whole.message());
     }
+    copc_facts = std::move(counted).value();
   } else {
     StatusOr<LoadedCloud> loaded = read_cloud(input.value());
     if (!loaded.ok()) return fail(loaded.status().message());
@@ -270,17 +279,7 @@ int run_info(InfoArgs args) {
     if (cloud_format != CloudFormat::Las) return nlohmann::json(nullptr);
     PX_ASSIGN_OR_RETURN(const LasHeaderInfo header, read_las_header(input.value().bytes(), args.file));
     nlohmann::json las = las_json(header, stats);
-    las["copc"] = nullptr;
-    if (is_copc_file) {
-      PX_ASSIGN_OR_RETURN(CopcReader copc, CopcReader::open(input.value().bytes(), args.file));
-      PX_ASSIGN_OR_RETURN(const std::vector<CopcNode> nodes, copc.nodes());
-      std::vector<std::size_t> per_level(copc.deepest_level() + 1, 0);
-      for (const CopcNode& n : nodes) ++per_level[std::size_t(n.key.level)];
-      const CopcInfo& i = copc.info();
-      las["copc"] = {{"nodes", nodes.size()},      {"depth", copc.deepest_level()}, {"spacing", i.spacing},
-                     {"pages", copc.pages_read()}, {"nodes_per_level", per_level},  {"center", i.center},
-                     {"halfsize", i.halfsize}};
-    }
+    las["copc"] = copc_facts;
     return las;
   };
   StatusOr<nlohmann::json> las_read = las_of();
