@@ -1,5 +1,6 @@
 #include "gl/program.h"
 
+#include <algorithm>
 #include <cctype>
 #include <sstream>
 
@@ -17,6 +18,7 @@ GlProgram& GlProgram::operator=(GlProgram&& o) noexcept {
   if (this != &o) {
     if (id_) glDeleteProgram(id_);
     id_ = o.id_;
+    declared_ = std::move(o.declared_);
     o.id_ = 0;
   }
   return *this;
@@ -24,7 +26,7 @@ GlProgram& GlProgram::operator=(GlProgram&& o) noexcept {
 
 int GlProgram::uniform(const char* name) const {
   const GLint loc = glGetUniformLocation(id_, name);
-  if (loc < 0) panic(__FILE__, __LINE__, name);
+  if (loc < 0 && std::find(declared_.begin(), declared_.end(), name) == declared_.end()) panic(__FILE__, __LINE__, name);
   return loc;
 }
 
@@ -57,7 +59,51 @@ bool skip(const std::string& s, std::size_t& i, char c) {
   return true;
 }
 
+bool ident_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
 }  // namespace
+
+std::vector<std::string> declared_uniforms(const std::string& source) {
+  // The source without its comments (a comment's "uniform" declares nothing).
+  std::string text;
+  for (std::size_t i = 0; i < source.size();) {
+    if (source.compare(i, 2, "//") == 0) i = std::min(source.size(), source.find('\n', i));
+    else if (source.compare(i, 2, "/*") == 0) {
+      const std::size_t close = source.find("*/", i + 2);
+      i = close == std::string::npos ? source.size() : close + 2;
+    }
+    else text += source[i++];
+  }
+  std::vector<std::string> names;
+  for (std::size_t at = text.find("uniform"); at != std::string::npos; at = text.find("uniform", at + 1)) {
+    const std::size_t after = at + 7;
+    if ((at > 0 && ident_char(text[at - 1])) || (after < text.size() && ident_char(text[after]))) continue;
+    const std::size_t end = text.find_first_of(";{", after);
+    if (end == std::string::npos || text[end] == '{') continue;  // (a block: its members are not set by name here)
+    // "TYPE a[2] = x, b": declarators split at the commas outside brackets; each one's name is
+    // its last identifier before its size or initialiser.
+    std::string declarator;
+    int depth = 0;
+    const auto take = [&] {
+      const std::size_t cut = std::min(declarator.find('['), declarator.find('='));
+      const std::string head = declarator.substr(0, cut);
+      std::size_t e = head.size();
+      while (e > 0 && !ident_char(head[e - 1])) --e;
+      std::size_t b = e;
+      while (b > 0 && ident_char(head[b - 1])) --b;
+      if (e > b) names.push_back(head.substr(b, e - b));
+      declarator.clear();
+    };
+    for (std::size_t i = after; i < end; ++i) {
+      const char c = text[i];
+      depth += (c == '(' || c == '[') - (c == ')' || c == ']');
+      if (c == ',' && depth == 0) take();
+      else declarator += c;
+    }
+    take();
+  }
+  return names;
+}
 
 std::string map_shader_log(const std::string& name, const std::string& log, int inserted) {
   // Mesa: "0:12(5): error: ..."; NVIDIA: "0(12) : error C1008: ...". The source string is 0
@@ -123,7 +169,7 @@ StatusOr<GlProgram> compile_compute(const std::string& name, const std::string& 
     if (!variant.empty()) variant += ")";
     return Status::error("GL backend: shader does not compile" + variant + ": " + map_shader_log(name, log, int(defines.size())));
   }
-  GlProgram program(glCreateProgram());
+  GlProgram program(glCreateProgram(), declared_uniforms(source));
   glAttachShader(program.id(), shader);
   glLinkProgram(program.id());
   glDeleteShader(shader);  // freed with the program

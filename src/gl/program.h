@@ -15,16 +15,19 @@ namespace px {
 class GlProgram {
  public:
   GlProgram() = default;
-  explicit GlProgram(unsigned id) : id_(id) {}
+  // `declared`: the uniforms its source declares (declared_uniforms), active or not.
+  explicit GlProgram(unsigned id, std::vector<std::string> declared = {}) : id_(id), declared_(std::move(declared)) {}
   ~GlProgram();
-  GlProgram(GlProgram&& o) noexcept : id_(o.id_) { o.id_ = 0; }
+  GlProgram(GlProgram&& o) noexcept : id_(o.id_), declared_(std::move(o.declared_)) { o.id_ = 0; }
   GlProgram& operator=(GlProgram&& o) noexcept;
   GlProgram(const GlProgram&) = delete;
   GlProgram& operator=(const GlProgram&) = delete;
   unsigned id() const { return id_; }
   // Makes it the program that dispatch() runs (glUseProgram).
   void use() const;
-  // The location of a uniform; a name the program lacks is a bug (aborts).
+  // The location of a uniform: -1 for one its source declares but the driver's compiler
+  // dropped as unused (drivers differ in what they drop: setting it does nothing, as GL
+  // ignores location -1); a name the source does not declare is a bug (aborts).
   int uniform(const char* name) const;
   // Sets uniform `name` (glProgramUniform*: the program need not be in use) of the GLSL type
   // int, uint, float, ivec2, vec2, ivec4, double or an array of double. Any other C++ type
@@ -42,7 +45,12 @@ class GlProgram {
 
  private:
   unsigned id_ = 0;
+  std::vector<std::string> declared_;
 };
+
+// The names of the uniforms a GLSL source declares (`uniform TYPE a;`, `uniform TYPE b[2], c;`,
+// with any layout qualifier), whatever #if they stand under; uniform blocks are not names here.
+std::vector<std::string> declared_uniforms(const std::string& source);
 
 // Compiles and links `source` (the text of shaders/NAME: its first line `#version 450`) with
 // `#define D` for each of defines inserted after that line. An error is one line per driver

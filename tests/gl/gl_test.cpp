@@ -141,6 +141,34 @@ TEST(GlProgram, CompileErrorNamesTheShaderFileAndLine) {
   EXPECT_TRUE(compile_compute("ok.comp", "#version 450\nlayout(local_size_x = 1) in;\nvoid main() {}\n", {"A"}).ok());
 }
 
+TEST(GlProgram, DeclaredUniformsAreNamedWhateverTheirLayoutOrSize) {
+  const std::string src =
+      "#version 450\n// uniform float in_a_comment;\n/* uniform int nor_here; */\n"
+      "layout(location = 3) uniform uint u_a;\nuniform double u_r[9], u_t[3] = double[3](0, 1, 2), u_s;\n"
+      "#ifdef OFF\nuniform vec2 u_off;\n#endif\nlayout(std140, binding = 0) uniform Block { float member; };\n"
+      "float uniformity; shared float not_uniform;\nvoid main() {}\n";
+  EXPECT_EQ(declared_uniforms(src), (std::vector<std::string>{"u_a", "u_r", "u_t", "u_s", "u_off"}));
+}
+
+// A uniform the driver's compiler dropped (here: declared, never read; NVIDIA's compiler drops
+// more than Mesa's) is set to nothing; one the source never declares is a bug and aborts.
+TEST(GlProgram, ADroppedUniformIsSetToNothingAndAnUndeclaredOneAborts) {
+  ASSERT_NE(context(), nullptr);
+  const std::string src =
+      "#version 450\nlayout(local_size_x = 1) in;\nlayout(std430, binding = 0) buffer B { uint v[]; };\n"
+      "uniform uint u_used;\nuniform uint u_unused;\nuniform double u_pair[2];\n"
+      "void main() { v[0] = u_used; }\n";
+  auto p = compile_compute("uniforms.comp", src);
+  ASSERT_TRUE(p.ok()) << p.status().message();
+  GlProgram program = std::move(p).value();  // (the declared names move with it)
+  EXPECT_GE(program.uniform("u_used"), 0);
+  EXPECT_EQ(program.uniform("u_unused"), -1);
+  program.set("u_unused", 7u);
+  program.set("u_pair", std::span<const double>(std::vector<double>{1, 2}));
+  program.set("u_used", 3u);
+  EXPECT_DEATH(program.set("u_typo", 1u), "u_typo");
+}
+
 TEST(GlProgram, DriverLogLinesMapToTheFile) {
   // Mesa's and NVIDIA's formats; two inserted lines taken off (line 1 is #version itself).
   EXPECT_EQ(map_shader_log("s.comp", "0:12(5): error: `x' undeclared\n", 2), "shaders/s.comp:10:5: error: `x' undeclared");
