@@ -11,8 +11,9 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
     set_pose(cloud, pose, timer);
     return;
   }
-  const LodBuildOptions build = lod_build_options(cloud, d, lod);
   timer.time("lod", [&] {
+    // (inside the stage: the finest cell's rule reads every point's depth)
+    const LodBuildOptions build = lod_build_options(cloud, d, lod);
     if (device && lod.per_frame && build.method == LodMethod::Sort && !build.keep_input && (lod_ = device(cloud, build))) return;
     if (builder) {
       lod_ = &builder->build(cloud, build);
