@@ -319,14 +319,7 @@ TEST(CopcWrite, ALargeHierarchyIsWrittenInPagesReadLazily) {
 // and pages (a paged hierarchy among the files). Without node, laz-perf@0.0.7 or copc@0.0.8
 // (tools/fetch-data.sh installs both into .cache/npm) the test fails, saying so.
 std::string run_node(const std::string& node_path, const char* script, const std::string& file) {
-  const std::string cmd = "NODE_PATH='" + node_path + "' node '" + std::string(script) + "' '" + file + "' 2>&1";
-  std::FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return "popen failed";
-  std::string got;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, p)) got += buf;
-  ::pclose(p);
-  return got;
+  return test::command_output("NODE_PATH='" + node_path + "' node '" + std::string(script) + "' '" + file + "' 2>&1");
 }
 
 TEST(CopcWrite, TheOraclesReadOurCopcToOurRecords) {
@@ -544,14 +537,7 @@ TEST(LazWriteVariable, AGpsTimeThatReturnsToAnotherSequenceRoundTrips) {
 
 // `parallax info path`'s output.
 std::string parallax_info(const std::string& path) {
-  const std::string cmd = std::string("'") + PX_PARALLAX + "' info '" + path + "' 2>&1";
-  std::FILE* p = ::popen(cmd.c_str(), "r");
-  if (!p) return "popen failed";
-  std::string got;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, p)) got += buf;
-  ::pclose(p);
-  return got;
+  return test::command_output(std::string("'") + PX_PARALLAX + "' info '" + path + "' 2>&1");
 }
 
 // A streamed file read back: the nodes added, in the order added, each to the records the

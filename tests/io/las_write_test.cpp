@@ -34,6 +34,19 @@ const std::string kData = PX_LAZ_DATA_DIR;
 using test::read_bytes;
 std::string temp_dir() { return test::scratch_dir("las_write"); }
 
+// The laz-perf oracle's reading of the LAZ file laz (NODE_PATH: where its module is) is the
+// point records of las, our uncompressed writing of the same cloud: their SHA-256 and count.
+void expect_oracle_reads_records(const std::string& node_path, const std::string& laz, const std::vector<char>& las) {
+  const auto f = test::read_las_facts(las);
+  ASSERT_TRUE(f);
+  test::Sha256 sha;
+  sha.add(las.data() + f->data_offset, std::size_t(f->count) * f->record_length);
+  const std::string got =
+      test::command_output("NODE_PATH='" + node_path + "' node '" + std::string(PX_LAZ_ORACLE) + "' '" + laz + "' 2>&1");
+  EXPECT_NE(got.find("\"sha256\":\"" + sha.hex() + "\""), std::string::npos) << got;
+  EXPECT_NE(got.find("\"n\":" + std::to_string(f->count) + ","), std::string::npos) << got;
+}
+
 // The uncompressed .las files of the data, and the layered LAZ files (formats 7, 8) whose
 // clouds need formats 6-7.
 const char* const kLas[] = {"PDAL/test/data/apps/simple.las",        "PDAL/test/data/autzen/autzen-utm.las",
@@ -366,23 +379,12 @@ TEST(LasWrite, TheOracleReadsOurLazToOurRecords) {
     const StatusOr<std::vector<char>> las = encode_las(clouds[i].first, {}, "las", &plan);
     ASSERT_TRUE(las.ok());
     formats.push_back(plan.format);
-    const auto f = test::read_las_facts(las.value());
-    test::Sha256 sha;
-    sha.add(las.value().data() + f->data_offset, std::size_t(f->count) * f->record_length);
     LasWriteOptions o;
     o.compress = true;
     o.chunk_size = 20000;
     const std::string laz = dir + "/" + std::to_string(i) + ".laz";
     ASSERT_TRUE(write_las(laz, clouds[i].first, o).ok());
-    const std::string cmd = "NODE_PATH='" + node_path + "' node '" + std::string(PX_LAZ_ORACLE) + "' '" + laz + "' 2>&1";
-    std::FILE* p = ::popen(cmd.c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    std::string got;
-    char buf[512];
-    while (std::fgets(buf, sizeof buf, p)) got += buf;
-    ::pclose(p);
-    EXPECT_NE(got.find("\"sha256\":\"" + sha.hex() + "\""), std::string::npos) << got;
-    EXPECT_NE(got.find("\"n\":" + std::to_string(f->count) + ","), std::string::npos) << got;
+    expect_oracle_reads_records(node_path, laz, las.value());
   }
   EXPECT_EQ(formats, (std::vector<int>{0, 1, 2, 3, 7, 7, 6}));
   std::filesystem::remove_all(dir);
@@ -424,23 +426,12 @@ TEST(LasWrite, NirOfFormatEightRoundTripsAsFormatEight) {
   o.nir = true;
   const StatusOr<std::vector<char>> las = encode_las(c, o, "las");
   ASSERT_TRUE(las.ok());
-  const auto f = test::read_las_facts(las.value());
-  test::Sha256 sha;
-  sha.add(las.value().data() + f->data_offset, std::size_t(f->count) * f->record_length);
   const std::string dir = temp_dir();
   const std::string laz = dir + "/nir.laz";
   o.compress = true;
   o.chunk_size = 20000;
   ASSERT_TRUE(write_las(laz, c, o).ok());
-  const std::string cmd = "NODE_PATH='" + node_path + "' node '" + std::string(PX_LAZ_ORACLE) + "' '" + laz + "' 2>&1";
-  std::FILE* p = ::popen(cmd.c_str(), "r");
-  ASSERT_NE(p, nullptr);
-  std::string got;
-  char buf[512];
-  while (std::fgets(buf, sizeof buf, p)) got += buf;
-  ::pclose(p);
-  EXPECT_NE(got.find("\"sha256\":\"" + sha.hex() + "\""), std::string::npos) << got;
-  EXPECT_NE(got.find("\"n\":" + std::to_string(f->count) + ","), std::string::npos) << got;
+  expect_oracle_reads_records(node_path, laz, las.value());
   std::filesystem::remove_all(dir);
 }
 

@@ -105,6 +105,16 @@ std::shared_ptr<const CopcSet> after(const CopcLoader& l, std::size_t serial) {
   return s;
 }
 
+// A loader of path at tolerance_px, its first set (read when open returns) checked to be the
+// rule's for the pose at rest; null, the failure reported, where it does not open.
+std::unique_ptr<CopcLoader> open_at_rest(const std::string& path, const Display& d, double tolerance_px) {
+  StatusOr<std::unique_ptr<CopcLoader>> opened = CopcLoader::open(path, d, options(tolerance_px));
+  EXPECT_TRUE(opened.ok() && opened.value()) << opened.status().message();
+  if (!opened.ok() || !opened.value()) return nullptr;
+  EXPECT_EQ(opened.value()->newest()->keys, chosen(path, d, tolerance_px, PointPose{}).keys);
+  return std::move(opened).value();
+}
+
 TEST(CopcLoader, APoseThatZoomsInReadsTheFinerNodesTheRuleChoosesForIt) {
   const std::string dir = test::scratch_dir("copc_loader_zoom");
   const std::string path = many_node_file(dir);
@@ -267,11 +277,10 @@ TEST(CopcLoader, ALocalFileCutShortMidLoadIsAnErrorAndTheLastSetStays) {
   const std::string dir = test::scratch_dir("copc_loader_local_cut");
   const std::string path = many_node_file(dir);
   const Display d = paper_display();
-  StatusOr<std::unique_ptr<CopcLoader>> opened = CopcLoader::open(path, d, options(0.2));
-  ASSERT_TRUE(opened.ok() && opened.value()) << opened.status().message();
-  CopcLoader& l = *opened.value();
+  std::unique_ptr<CopcLoader> opened = open_at_rest(path, d, 0.2);
+  ASSERT_TRUE(opened);
+  CopcLoader& l = *opened;
   const std::shared_ptr<const CopcSet> a = l.newest();
-  EXPECT_EQ(a->keys, chosen(path, d, 0.2, PointPose{}).keys);
   fs::resize_file(path, fs::file_size(path) / 2);
   l.request(nearer(0.4 * d.viewing_distance_m));
   ASSERT_TRUE(l.wait_idle(120)) << "a hang";
@@ -286,7 +295,7 @@ TEST(CopcLoader, ALocalFileCutShortMidLoadIsAnErrorAndTheLastSetStays) {
   const Status again = l.take_error();
   EXPECT_NE(again.message().find(path + ": "), std::string::npos) << again.message();
   EXPECT_EQ(l.newest(), a);
-  opened.value().reset();
+  opened.reset();
   fs::remove_all(dir);
 }
 
@@ -296,11 +305,10 @@ TEST(CopcLoader, ANewToleranceIsANewSelectionUnderTheLastPose) {
   const std::string dir = test::scratch_dir("copc_loader_tolerance");
   const std::string path = many_node_file(dir);
   const Display d = paper_display();
-  StatusOr<std::unique_ptr<CopcLoader>> opened = CopcLoader::open(path, d, options(0.2));
-  ASSERT_TRUE(opened.ok() && opened.value()) << opened.status().message();
-  CopcLoader& l = *opened.value();
+  std::unique_ptr<CopcLoader> opened = open_at_rest(path, d, 0.2);
+  ASSERT_TRUE(opened);
+  CopcLoader& l = *opened;
   const std::shared_ptr<const CopcSet> a = l.newest();
-  EXPECT_EQ(a->keys, chosen(path, d, 0.2, PointPose{}).keys);
   EXPECT_EQ(a->tolerance_px, 0.2);
   l.set_tolerance(0.4);
   EXPECT_EQ(l.tolerance_px(), 0.4);
@@ -325,7 +333,7 @@ TEST(CopcLoader, ANewToleranceIsANewSelectionUnderTheLastPose) {
   EXPECT_TRUE(l.idle()) << "the same tolerance again asks for nothing";
   EXPECT_EQ(l.newest(), finer);
   // Through the source a window reads: a recipe's level-of-detail tolerance is the loader's.
-  CopcLiveSource source(std::move(opened).value(), ColorPolicy{});
+  CopcLiveSource source(std::move(opened), ColorPolicy{});
   FrameRecipe recipe;
   recipe.display = d;
   recipe.placement = source.loader().placement();

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -104,6 +105,16 @@ std::string scratch_dir(const std::string& name) {
   const std::string d = std::filesystem::temp_directory_path().string() + "/px_" + name + "_" + std::to_string(::getpid());
   std::filesystem::create_directories(d);
   return d;
+}
+
+std::string command_output(const std::string& command) {
+  std::FILE* p = ::popen(command.c_str(), "r");
+  if (!p) return "popen failed";
+  std::string got;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, p)) got += buf;
+  ::pclose(p);
+  return got;
 }
 
 }  // namespace px::test

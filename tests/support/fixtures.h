@@ -37,6 +37,9 @@ ViewSet mvr_views(const ViewPoints& points, const Display& d);
 std::vector<char> read_bytes(const std::string& path);
 // A fresh directory of this process under the system's temp directory: px_<name>_<pid>.
 std::string scratch_dir(const std::string& name);
+// What a shell command writes on stdout (its stderr too where it says 2>&1); "popen failed"
+// when it cannot start.
+std::string command_output(const std::string& command);
 
 // Concatenates b onto a (both in the same frame, origin 0).
 void append(PointCloud& a, const PointCloud& b);
