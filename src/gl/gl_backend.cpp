@@ -786,40 +786,75 @@ class GlBackend final : public FrameBackend {
         total += points_of(level);
       }
       check_points(total, "level-of-detail points");
-      for (auto& b : raw_) b.reserve(total * 4);
-      for (auto& b : points_) b.reserve(total * 4);
+      for (auto& b : raw_) grow(b, total * 4);
+      for (auto& b : points_) grow(b, total * 4);
       resident_.version = version;
       resident_.lod = &lod;
       resident_.uploaded.assign(lod.levels.size(), 0);
       resident_.prepared.assign(lod.levels.size(), 0);
       uploaded_version_ = 0;  // (the point buffers no longer hold the other path's upload)
     }
-    const bool device = gpu_lod_ && &lod == &gpu_lod_->shape();  // (its points on the GPU already)
-    const auto upload = [&](std::size_t l) {
+    // The levels to upload: every level (whole), or those the cameras chose, each once.
+    levels_.clear();
+    const auto want = [&](std::size_t l) {
       if (resident_.uploaded[l]) return;
       resident_.uploaded[l] = 1;
-      const std::size_t base = resident_.base[l];
-      if (device) {
+      levels_.push_back(l);
+    };
+    if (whole) {
+      for (std::size_t l = 0; l < lod.levels.size(); ++l) want(l);
+    } else {
+      for (std::size_t i = 0; i < cameras_.size(); ++i)
+        if (!selections_[i].ranges.empty()) want(std::size_t(selections_[i].level));
+    }
+    if (levels_.empty()) return;
+    if (gpu_lod_ && &lod == &gpu_lod_->shape()) {  // its points on the GPU already: copied there
+      for (const std::size_t l : levels_) {
+        const std::size_t base = resident_.base[l];
         const std::size_t from = gpu_lod_->base(l) * 4, bytes = gpu_lod_->points_in_level(l) * 4;
         for (std::size_t k = 0; k < 4; ++k) raw_[k].copy(gpu_lod_->points()[k], from, base * 4, bytes);
         points_[7].copy(gpu_lod_->points()[4], from, base * 4, bytes);
-        return;
       }
+      return;
+    }
+    std::size_t bytes = 0;
+    for (const std::size_t l : levels_) {
       const PointCloud& c = lod.levels[l].points;
       PX_ASSERT(c.radius.size() == c.size() && c.color.size() == c.size());
-      raw_[0].upload(c.x, base);
-      raw_[1].upload(c.y, base);
-      raw_[2].upload(c.z, base);
-      raw_[3].upload(c.radius, base);
-      points_[7].upload(c.color, base);
-      uploaded_bytes_ += c.size() * 20;
-    };
-    if (whole) {
-      for (std::size_t l = 0; l < lod.levels.size(); ++l) upload(l);
-    } else {
-      for (std::size_t i = 0; i < cameras_.size(); ++i)
-        if (!selections_[i].ranges.empty()) upload(std::size_t(selections_[i].level));
+      bytes += c.size() * 20;
     }
+    uploaded_bytes_ += bytes;
+    if (whole) {  // a still cloud's hierarchy, once: written where it stays (no ring kept its size)
+      for (const std::size_t l : levels_) {
+        const PointCloud& c = lod.levels[l].points;
+        const std::size_t base = resident_.base[l];
+        raw_[0].upload(c.x, base);
+        raw_[1].upload(c.y, base);
+        raw_[2].upload(c.z, base);
+        raw_[3].upload(c.radius, base);
+        points_[7].upload(c.color, base);
+      }
+      return;
+    }
+    // A frame's levels: from their arrays into the upload ring (the one host copy), and on
+    // the GPU into raw_ and points_[7].
+    ring_.begin(GlUploadRing::need(bytes, 5 * levels_.size()));
+    for (const std::size_t l : levels_) {
+      const PointCloud& c = lod.levels[l].points;
+      const std::size_t base = resident_.base[l];
+      ring_.put(c.x, raw_[0], base);
+      ring_.put(c.y, raw_[1], base);
+      ring_.put(c.z, raw_[2], base);
+      ring_.put(c.radius, raw_[3], base);
+      ring_.put(c.color, points_[7], base);
+    }
+    ring_.end();
+  }
+
+  // A point buffer grown to hold `bytes`, with an eighth more (within the largest storage
+  // block), so that frames of about one size (a stream's) do not remake it as they vary.
+  void grow(GlBuffer& b, std::size_t bytes) {
+    if (bytes > b.capacity()) b.reserve(std::max(bytes, std::min(bytes + bytes / 8, max_block_)));
   }
 
   // Every point set a camera selected, each once, into the point buffers (sets_: each set's
@@ -838,12 +873,14 @@ class GlBackend final : public FrameBackend {
         total == uploaded_total_)
       return;
     check_points(total, "selected points");
-    for (auto& b : points_) b.reserve(total * 4);
+    for (auto& b : points_) grow(b, total * 4);
+    ring_.begin(GlUploadRing::need(total * 32, 8 * sets_.size()));  // (the one host copy: into the ring)
     for (const auto& [p, base] : sets_) {
       const std::vector<float>* arrays[7] = {&p->u0, &p->v0, &p->du, &p->dv, &p->rx, &p->ry, &p->q};
-      for (int k = 0; k < 7; ++k) points_[std::size_t(k)].upload(*arrays[k], base);
-      points_[7].upload(p->color, base);
+      for (int k = 0; k < 7; ++k) ring_.put(*arrays[k], points_[std::size_t(k)], base);
+      ring_.put(p->color, points_[7], base);
     }
+    ring_.end();
     uploaded_bytes_ += total * 32;
     uploaded_version_ = version;
     uploaded_pose_ = pose;
@@ -1010,6 +1047,9 @@ class GlBackend final : public FrameBackend {
   // A level of detail kept on the GPU (select_and_upload): its levels' display-space x, y, z and
   // radius (raw_; the colour in points_[7]), prepared into points_[0..6] per pose.
   std::array<GlBuffer, 4> raw_;
+  // Moving points' upload (upload_lod, upload_selected): written into its mapping, copied on the GPU.
+  GlUploadRing ring_;
+  std::vector<std::size_t> levels_;  // upload_lod's, per frame
   struct Resident {
     std::uint64_t version = 0;      // FrameJob::points_version uploaded; 0: none
     const Lod* lod = nullptr;

@@ -92,12 +92,15 @@ void GpuLodBuilder::scan(const GlBuffer& in, std::size_t count, GlBuffer& out) {
 Status GpuLodBuilder::build(const PointCloud& cloud, const LodBuildOptions& options) {
   PX_RETURN_IF_ERROR(supports(cloud));
   // The points (the grid from their bounds is reduced on the GPU: build_once).
+  // Written once by the host, into the upload ring's mapping, then copied on the GPU into the input.
   input(cloud.size());
-  in_[0].upload(cloud.x);
-  in_[1].upload(cloud.y);
-  in_[2].upload(cloud.z);
-  in_[3].upload(cloud.radius);
-  in_[4].upload(cloud.color);
+  ring_.begin(GlUploadRing::need(cloud.size() * 20, 5));
+  ring_.put(cloud.x, in_[0]);
+  ring_.put(cloud.y, in_[1]);
+  ring_.put(cloud.z, in_[2]);
+  ring_.put(cloud.radius, in_[3]);
+  ring_.put(cloud.color, in_[4]);
+  ring_.end();
   input_tag_ = 0;
   uploaded_bytes_ += cloud.size() * 20;
   return build_from_input(cloud, options, {});

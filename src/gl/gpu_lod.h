@@ -63,7 +63,8 @@ class GpuLodBuilder {
   std::array<GlBuffer, 5>& input(std::size_t n);
   std::uint64_t input_tag() const { return input_tag_; }
   void set_input_tag(std::uint64_t tag) { input_tag_ = tag; }
-  // Bytes of points uploaded by build() (20 a point a build) since this was made.
+  // Bytes of points uploaded by build() (20 a point a build, written once into a persistent
+  // mapped ring and copied on the GPU into the input: GlUploadRing) since this was made.
   std::uint64_t uploaded_bytes() const { return uploaded_bytes_; }
   // The last build's shape: depth, chunk bounds and each level's cell edge, chunk ranges and
   // largest radii (a level's points: its last chunk range's end, points_in_level), its points
@@ -85,6 +86,7 @@ class GpuLodBuilder {
   GlProgram bounds_, keys_, sort_count_, sort_scatter_, scan_reduce_, scan_top_, scan_spread_, counted_reduce_, counted_top_,
       counted_starts_, plan_step_, point_heads_, finest_, cell_heads_, merge_, level_;
   std::array<GlBuffer, 5> in_;      // the input's x, y, z, radius, colour
+  GlUploadRing ring_;               // build()'s upload into in_
   std::array<GlBuffer, 2> key_, index_;  // the sort's, ping-pong
   GlBuffer box_, hist_, hist_at_, flag_, start_, sums_, meta_, plan_, bmin_, bmax_, chunk_first_, chunk_radius_;
   std::array<GlBuffer, 2> cells_;   // a depth's cells and the next coarser's

@@ -2,14 +2,26 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdlib>
+#include <cstring>
+#include <string_view>
 
 #include <epoxy/gl.h>
+
+#include "core/status.h"
 
 namespace px {
 
 GlBuffer::~GlBuffer() {
   if (id_) glDeleteBuffers(1, &id_);
 }
+
+namespace {
+std::atomic<std::uint64_t> written{0};  // gl_bytes_written's
+std::atomic<std::uint64_t> mapped{0};   // gl_mapped_bytes_written's
+std::atomic<std::uint64_t> made{0};     // gl_buffers_made's
+std::atomic<std::uint64_t> reads{0};    // gl_buffer_reads'
+}  // namespace
 
 bool GlBuffer::reserve(std::size_t bytes) {
   bytes = std::max<std::size_t>(bytes, 16);
@@ -18,13 +30,99 @@ bool GlBuffer::reserve(std::size_t bytes) {
   glCreateBuffers(1, &id_);
   glNamedBufferData(id_, GLsizeiptr(bytes), nullptr, GL_DYNAMIC_DRAW);
   capacity_ = bytes;
+  ++made;
   return true;
 }
 
+GlUploadRing::~GlUploadRing() {
+  for (void*& f : fences_)
+    if (f) glDeleteSync(static_cast<GLsync>(f));
+  if (id_) {
+    glUnmapNamedBuffer(id_);
+    glDeleteBuffers(1, &id_);
+  }
+}
+
+void GlUploadRing::wait(std::size_t r) {
+  if (!fences_[r]) return;
+  const GLsync f = static_cast<GLsync>(fences_[r]);
+  // (the first wait flushes the commands before the fence, so that it can signal)
+  for (GLbitfield flags = GL_SYNC_FLUSH_COMMANDS_BIT;; flags = 0) {
+    const GLenum got = glClientWaitSync(f, flags, GLuint64(1000000000));
+    if (got == GL_ALREADY_SIGNALED || got == GL_CONDITION_SATISFIED || got == GL_WAIT_FAILED) break;
+  }
+  glDeleteSync(f);
+  fences_[r] = nullptr;
+}
+
 namespace {
-std::atomic<std::uint64_t> written{0};  // gl_bytes_written's
-std::atomic<std::uint64_t> reads{0};    // gl_buffer_reads'
+// PARALLAX_GL_UPLOAD_RING=0: GlUploadRing::put writes through glNamedBufferSubData instead (the
+// path before the ring, for comparing the two in one binary).
+bool ring_on() {
+  static const bool on = [] {
+    const char* v = std::getenv("PARALLAX_GL_UPLOAD_RING");
+    return !(v && std::string_view(v) == "0");
+  }();
+  return on;
+}
 }  // namespace
+
+void GlUploadRing::begin(std::size_t bytes) {
+  PX_ASSERT(!open_);
+  open_ = true;
+  direct_ = !ring_on();
+  if (direct_) return;
+  bytes = (std::max<std::size_t>(bytes, 16) + 15) & ~std::size_t(15);
+  if (bytes > region_) {
+    // A new storage: the old one's copies finish on the GPU whatever happens to it here
+    // (a buffer deleted while the GPU reads it lives until it is done).
+    for (void*& f : fences_)
+      if (f) {
+        glDeleteSync(static_cast<GLsync>(f));
+        f = nullptr;
+      }
+    if (id_) {
+      glUnmapNamedBuffer(id_);
+      glDeleteBuffers(1, &id_);
+    }
+    region_ = (bytes + bytes / 8 + 255) & ~std::size_t(255);
+    const GLbitfield flags = GL_MAP_WRITE_BIT | GL_MAP_PERSISTENT_BIT | GL_MAP_COHERENT_BIT;
+    glCreateBuffers(1, &id_);
+    glNamedBufferStorage(id_, GLsizeiptr(kRegions * region_), nullptr, flags);
+    map_ = static_cast<std::byte*>(glMapNamedBufferRange(id_, 0, GLsizeiptr(kRegions * region_), flags));
+    PX_ASSERT(map_ != nullptr);  // (a GL 4.5 context maps persistently: ARB_buffer_storage is core)
+    ++made;
+  }
+  current_ = (current_ + 1) % kRegions;
+  wait(current_);
+  used_ = 0;
+  limit_ = bytes;
+}
+
+void GlUploadRing::put(const void* data, std::size_t bytes, GlBuffer& dst, std::size_t dst_offset) {
+  if (direct_) {
+    dst.write(data, bytes, dst_offset);
+    return;
+  }
+  PX_ASSERT(open_ && used_ + bytes <= limit_ && dst_offset + bytes <= dst.capacity());
+  if (bytes == 0) return;
+  const std::size_t at = current_ * region_ + used_;
+  std::memcpy(map_ + at, data, bytes);  // the upload: coherent, seen by the copy issued next
+  glCopyNamedBufferSubData(id_, dst.id(), GLintptr(at), GLintptr(dst_offset), GLsizeiptr(bytes));
+  used_ += (bytes + 15) & ~std::size_t(15);
+  written += bytes;
+  mapped += bytes;
+}
+
+void GlUploadRing::end() {
+  PX_ASSERT(open_);
+  open_ = false;
+  if (!direct_ && used_ > 0) fences_[current_] = glFenceSync(GL_SYNC_GPU_COMMANDS_COMPLETE, 0);
+}
+
+std::uint64_t gl_mapped_bytes_written() { return mapped.load(); }
+
+std::uint64_t gl_buffers_made() { return made.load(); }
 
 void GlBuffer::write(const void* data, std::size_t bytes, std::size_t offset) {
   glNamedBufferSubData(id_, GLintptr(offset), GLsizeiptr(bytes), data);

@@ -48,9 +48,60 @@ class GlBuffer {
   std::size_t capacity_ = 0;
 };
 
-// Bytes written from the host into GL buffers (GlBuffer::write, upload) by this process since
-// it started, on every thread: declared in gl/gl_backend.h for the commands.
+// A persistent mapped upload ring (docs/gpu.md "A moving frame's points: one upload"): one
+// buffer of three regions, its storage made once (glNamedBufferStorage, GL_MAP_WRITE_BIT |
+// GL_MAP_PERSISTENT_BIT | GL_MAP_COHERENT_BIT) and mapped once for its life, into which a
+// frame's points are written by the host straight from their arrays (the upload's one host
+// copy: no driver staging copy, as glNamedBufferSubData may make, and nothing allocated a
+// frame), then copied on the GPU into the buffers the shaders read
+// (glCopyNamedBufferSubData). A region is fenced (glFenceSync) after the copies out of it are
+// issued, and written again only once the GPU has done them (glClientWaitSync): with three
+// regions the host fills one while the GPU may still copy out of the other two. Grows (a new
+// storage, the counter below) only when a frame needs more than a region holds: to that
+// frame's need and an eighth more. PARALLAX_GL_UPLOAD_RING=0 writes through glNamedBufferSubData
+// instead (the path before it, to compare the two in one binary). Sizes and offsets in bytes.
+class GlUploadRing {
+ public:
+  static constexpr std::size_t kRegions = 3;
+  GlUploadRing() = default;
+  GlUploadRing(const GlUploadRing&) = delete;
+  GlUploadRing& operator=(const GlUploadRing&) = delete;
+  ~GlUploadRing();
+
+  // Starts a frame's upload of at most `bytes` (in pieces of any size; each piece starts on
+  // a 16-byte boundary of the region, so `bytes` counts 15 more a piece) into the next region, once
+  // the GPU has done the copies out of it.
+  void begin(std::size_t bytes);
+  // `bytes` of data into the region, then onto the GPU into dst at dst_offset (dst holds them).
+  void put(const void* data, std::size_t bytes, GlBuffer& dst, std::size_t dst_offset);
+  template <typename T>
+  void put(const std::vector<T>& v, GlBuffer& dst, std::size_t dst_offset_elems = 0) {
+    if (!v.empty()) put(v.data(), v.size() * sizeof(T), dst, dst_offset_elems * sizeof(T));
+  }
+  // Ends the frame's upload: the region fenced after its copies.
+  void end();
+  std::size_t region_bytes() const { return region_; }
+  // The bytes a region must hold for `pieces` pieces of `bytes` in all (begin's rule).
+  static std::size_t need(std::size_t bytes, std::size_t pieces) { return bytes + 15 * pieces; }
+
+ private:
+  void wait(std::size_t r);
+  unsigned id_ = 0;
+  std::size_t region_ = 0;     // bytes a region
+  std::byte* map_ = nullptr;   // the whole buffer, mapped for its life
+  std::size_t current_ = kRegions - 1, used_ = 0, limit_ = 0;
+  bool open_ = false, direct_ = false;  // direct_: PARALLAX_GL_UPLOAD_RING=0 (glNamedBufferSubData, as before)
+  void* fences_[kRegions] = {};  // GLsync, one a region (null: none pending)
+};
+
+// Bytes written from the host into GL buffers (GlBuffer::write, upload, and GlUploadRing::put)
+// by this process since it started, on every thread: declared in gl/gl_backend.h for the commands.
 std::uint64_t gl_bytes_written();
+// Of those, the bytes written into upload rings' mappings (GlUploadRing::put).
+std::uint64_t gl_mapped_bytes_written();
+// GL buffer storage made by this process since it started (a GlBuffer made or grown, an
+// upload ring made or grown), on every thread: the test that a steady frame allocates none.
+std::uint64_t gl_buffers_made();
 // GlBuffer::read calls (each waits for the GPU's work on the buffer) by this process since it
 // started, on every thread.
 std::uint64_t gl_buffer_reads();

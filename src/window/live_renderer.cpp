@@ -91,6 +91,7 @@ void LiveRenderer::run() {
   ColorPolicy good_color = source_.color_policy();
   std::array<double, 3> centre{0, 0, 0};  // the still cloud's bounding-box centre, which the pose turns about
   PointPose told;                          // the pose the source was last told (FrameSource::posed)
+  const PointCloud* centred = nullptr;     // the unmoved frame centre was taken from (PlacedFrame::motion)
   LiveFrame frame;
   for (std::size_t f = 0; !stop_ && (max_frames_ == 0 || f < max_frames_); ++f) {
     const auto t0 = std::chrono::steady_clock::now();
@@ -134,6 +135,10 @@ void LiveRenderer::run() {
       used_settings = settings_serial;
       fresh = true;
     }
+    // The default scene moved where the backend renders, where it can (FrameRenderer::
+    // moves_scene_on_device: the GL backend with PARALLAX_GL_GPU_LOD=1): frames from the
+    // second on come unmoved with their time (PlacedFrame::motion), as bench and render have them.
+    placer->move_on_device(renderer->moves_scene_on_device());
     StatusOr<PlacedFrame*> got = placer->frame(f);
     if (!got.ok() && source_.color_policy().mode != good_color.mode) {  // that colour is not there: keep the last
       source_.set_color_policy(good_color);
@@ -155,9 +160,12 @@ void LiveRenderer::run() {
     if (const auto box = source_.placement_bounds(); changed && box) {  // the whole file's, whatever part is loaded
       const Placement& p = placer->placement();
       for (std::size_t k = 0; k < 3; ++k) centre[k] = (0.5 * (box->first[k] + box->second[k]) - p.centre[k]) * p.scale;
-    } else if (changed && pf.cloud->size() > 0) {
+    } else if (changed && pf.cloud->size() > 0 && !(pf.motion && pf.cloud == centred)) {
+      // (a frame moved on the device stands on the first frame placed, whose centre is taken
+      // once: the pose turns about it, not about the moved points', which only the device has)
       const Bounds b = bounds(*pf.cloud);
       for (int k = 0; k < 3; ++k) centre[std::size_t(k)] = 0.5 * (double(b.min[std::size_t(k)]) + b.max[std::size_t(k)]);
+      centred = pf.motion ? pf.cloud : nullptr;
     }
     const PointPose posed = point_pose(pose, centre);
     // A source whose points follow the pose reads under it on a thread of its own (nothing
@@ -175,7 +183,7 @@ void LiveRenderer::run() {
     frame.device_eia.reset();  // (a frame before newest_'s: its buffer free for the backend)
     // Points made ready off this thread come with their level of detail: swapped in, not built.
     const FrameReport& r = pf.lod ? renderer->render(*pf.lod, pf.cloud->size(), &pf.stages, posed)
-                                  : renderer->render(*pf.cloud, changed, &pf.stages, posed);
+                                  : renderer->render(*pf.cloud, changed, &pf.stages, posed, pf.motion ? &*pf.motion : nullptr);
     frame.serial = ++serial;
     if (backend && !host_eia_) frame.device_eia = backend->shared_eia();
     if (frame.device_eia) frame.eia = Image<Rgba8>();  // nothing read back

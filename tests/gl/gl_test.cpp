@@ -18,6 +18,7 @@
 #include "gl/context.h"
 #include "gl/gl_backend.h"
 #include "gl/program.h"
+#include "gl/resources.h"
 #include "gl/shaders.h"
 #include "interleave/interleave.h"
 #include "io/ply.h"
@@ -514,6 +515,64 @@ TEST(GlStill, MovingPointsUploadOnlyTheLevelsTheViewsChose) {
                 (unsigned long long)all);
   }
   expect_close(cmp, "default scene, per-frame levels");
+}
+
+// A stream's frames (new points every frame, as a sequence's or serve's): their points are
+// written once, into the backend's persistent mapped upload ring (GlUploadRing), and copied on
+// the GPU from there; a steady frame (one no larger than a frame before: here the stream goes
+// back and forth between two frames of the animated scene, each frame new points) makes no GL
+// buffer storage. Three paths: the host's per-frame levels (the levels the views chose, 20
+// bytes a point), every point prepared on the host (no level of detail, 32 bytes a point) and
+// the GPU's level of detail (PARALLAX_GL_GPU_LOD=1: every point, 20 bytes). The pictures are
+// the CPU's.
+TEST(GlStream, AFramesPointsAreWrittenOnceIntoTheMappedRingAndASteadyFrameAllocatesNothing) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  std::vector<PointCloud> frames;
+  for (double t : {0.25, 0.5}) {
+    PointCloud c = default_scene(t, 30000);
+    fit_to_display(c, d, FitMode::Auto);
+    frames.push_back(std::move(c));
+  }
+  RenderSettings levels = mvr_settings(true);
+  levels.lod.per_frame = true;
+  levels.lod.method = LodMethod::Sort;
+  struct Path {
+    const char* what;
+    RenderSettings s;
+    bool gpu_lod;
+  };
+  for (const Path& path : {Path{"host levels", levels, false}, Path{"every point", mvr_settings(false), false},
+                           Path{"GPU levels", levels, true}}) {
+    const RenderSettings& s = path.s;
+    auto backend = path.gpu_lod ? test::make_gpu_lod_backend(d, s) : make_gl_backend(context(), d, s.supersample, s.method);
+    ASSERT_TRUE(backend.ok()) << backend.status().message();
+    const FrameBackend* gl = backend.value().get();
+    FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());
+    Comparison cmp;
+    constexpr std::size_t kFrames = 6;
+    for (std::size_t f = 0; f < kFrames; ++f) {
+      const PointCloud& c = frames[f % 2];
+      const FrameReport& rc = cpu.render(c);
+      const std::size_t splatted = rc.points_splatted;
+      const std::uint64_t made = gl_buffers_made(), mapped = gl_mapped_bytes_written(), points = gl_point_bytes_uploaded(*gl);
+      const FrameReport& rg = gpu.render(c);
+      compare_rendered(cpu, gpu, splatted, std::nullopt, rg, d, s, cmp);
+      const std::uint64_t through_ring = gl_mapped_bytes_written() - mapped, uploaded = gl_point_bytes_uploaded(*gl) - points;
+      EXPECT_GT(uploaded, 0u) << path.what << ", frame " << f;  // (new points every frame)
+      EXPECT_EQ(through_ring, uploaded) << path.what << ", frame " << f;  // every point byte through the ring, nothing else
+      if (path.gpu_lod) {
+        EXPECT_EQ(uploaded, 20u * c.size()) << path.what << ", frame " << f;
+      }
+      if (f >= 2) {
+        EXPECT_EQ(gl_buffers_made(), made) << path.what << ", frame " << f << ": GL buffer storage made";
+      }
+      if (f == kFrames - 1)
+        std::printf("stream, %s: %llu point bytes a frame through the ring, %llu buffers made by the last frame\n", path.what,
+                    (unsigned long long)through_ring, (unsigned long long)(gl_buffers_made() - made));
+    }
+    expect_close(cmp, path.what);
+  }
 }
 
 TEST(GlMvr, EvaluationSinkGetsEveryAskedView) {

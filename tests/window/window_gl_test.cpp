@@ -2,7 +2,10 @@
 // window's context made through EGL, each backend's context sharing its objects, and the EIA
 // drawn from the buffer the backend wrote (Window::show_buffer). Run under Xvfb (Mesa's
 // llvmpipe: tests/CMakeLists.txt); the GL backend's MVR gives the CPU's pixels there exactly.
+#include <atomic>
 #include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -10,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "gl/gl_backend.h"
+#include "gl/resources.h"
 #include "gl/share_group.h"
 #include "interleave/interleave.h"
 #include "support/fixtures.h"
@@ -181,6 +185,61 @@ TEST(WindowGl, OneViewIsDrawnFromTheBackendsBufferWithNothingReadBack) {
   }
   EXPECT_GE(shown, 1u);
   EXPECT_EQ(s.group->read_backs(), GlReadBacks{});
+}
+
+// view with PARALLAX_GL_GPU_LOD=1 (docs/gpu.md "The default scene's motion on the GPU"): the
+// animated default scene moved on the GPU and its levels built there, the EIA drawn from the
+// backend's buffer. Every frame shown is the CPU's EIA (per-frame levels, the host's motion)
+// pixel for pixel on llvmpipe, and a steady frame (from the third on: the first is placed on
+// the host, the second uploads the scene's parts once) writes no point into a GL buffer and
+// reads nothing back of the picture. Counted process-wide, between a run of 2 frames and one of
+// 6: what frames 3 to 6 add.
+TEST(WindowGl, TheDefaultSceneMovedOnTheGpuUploadsNoPointAndReadsNothingBackASteadyFrame) {
+  const Display d = small();
+  Shared s = open_shared(d);
+  ASSERT_TRUE(s.group);
+  RenderSettings lod;
+  lod.lod.enabled = true;
+  lod.lod.per_frame = true;
+  lod.lod.method = LodMethod::Sort;
+  constexpr std::size_t kPoints = 20000, kShort = 2, kLong = 6;
+  const std::vector<std::vector<Rgba8>> want = cpu_eias(d, lod, kLong);
+  // The backend made as view makes it, with the GPU's level of detail (and so its motion) on.
+  const BackendFactory plain = gl_factory(d, s.group);
+  std::atomic<int> moving{0};  // backends that move the scene on the GPU
+  const BackendFactory gpu = [&](const RenderSettings& rs) -> StatusOr<std::unique_ptr<FrameBackend>> {
+    setenv("PARALLAX_GL_GPU_LOD", "1", 1);
+    StatusOr<std::unique_ptr<FrameBackend>> b = plain(rs);
+    unsetenv("PARALLAX_GL_GPU_LOD");
+    if (b.ok() && b.value()->moves_scene_on_device()) ++moving;
+    return b;
+  };
+  struct Counts {
+    std::uint64_t written, mapped, reads;
+  };
+  const auto run = [&](std::size_t frames) {
+    const Counts before{gl_bytes_written(), gl_mapped_bytes_written(), gl_buffer_reads()};
+    auto source = open_frame_source("", kPoints).value();
+    std::size_t shown = 0;
+    {
+      LiveRenderer live(*source, d, FitMode::Auto, lod, frames, gpu, /*host_eia=*/false);
+      EXPECT_EQ(show_all(*s.window, live, want, true, shown).serial, frames);
+    }
+    EXPECT_GE(shown, 1u);
+    return Counts{gl_bytes_written() - before.written, gl_mapped_bytes_written() - before.mapped, gl_buffer_reads() - before.reads};
+  };
+  const Counts short_run = run(kShort), long_run = run(kLong);
+  ASSERT_EQ(moving.load(), 2);
+  const double steady = double(kLong - kShort);
+  const double written = double(long_run.written - short_run.written) / steady;
+  const double mapped = double(long_run.mapped - short_run.mapped) / steady;
+  const double reads = double(long_run.reads - short_run.reads) / steady;
+  std::printf("view, default scene moved on the GPU: a steady frame writes %.0f bytes into GL buffers (%.0f of points through "
+              "the upload ring), %.1f buffer reads (the level of detail's shape), the picture none\n",
+              written, mapped, reads);
+  EXPECT_EQ(mapped, 0.0);  // no point uploaded: with the host's motion, 20 bytes a point (400,000 a frame)
+  EXPECT_LT(written, 1.0 * kPoints);  // the torus's turn, the tables: nothing a point
+  EXPECT_EQ(s.group->read_backs(), GlReadBacks{});  // nothing of the picture read back, on any frame
 }
 
 // A mode that shows the simulated viewer needs the EIA's pixels: each frame's is
