@@ -8,8 +8,32 @@
 // host's bit for bit. The still coordinates (the backdrop's, the sphere's x and y, the cubes'
 // y and z) are copied once from the placed points and left alone here. One invocation per
 // moving point.
+//
+// TURN: a still placed cloud turned about the display's vertical axis (bench's --turn), every
+// point: turn_about_vertical's float arithmetic (src/scene/scene.cpp), x' = c x + s z,
+// z' = -s x + c z, `precise`, from the points uploaded once; y, radius and colour are copied
+// once and left alone.
 layout(local_size_x = 256) in;
 
+#ifdef TURN
+layout(std430, binding = 0) readonly buffer StillX { float sx[]; };
+layout(std430, binding = 1) readonly buffer StillZ { float sz[]; };
+layout(std430, binding = 2) buffer X { float px[]; };
+layout(std430, binding = 3) buffer Z { float pz[]; };
+
+uniform uint u_count;
+uniform float u_c, u_s;  // the angle's float cosine and sine, the host's
+
+void main() {
+  uint i = gl_GlobalInvocationID.x;
+  if (i >= u_count) return;
+  float x = sx[i], z = sz[i];
+  precise float tx = u_c * x + u_s * z;
+  precise float tz = -u_s * x + u_c * z;
+  px[i] = tx;
+  pz[i] = tz;
+}
+#else
 layout(std430, binding = 0) readonly buffer SphereDz { double sphere_dz[]; };   // depth about the centre
 layout(std430, binding = 1) readonly buffer Ring { double ring[]; };            // per sample around the tube
 layout(std430, binding = 2) readonly buffer Height { double height[]; };
@@ -56,3 +80,4 @@ void main() {
     px[i] = placed(float(x), 0);
   }
 }
+#endif

@@ -144,6 +144,7 @@ target_compile_definitions(gpu_lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DI
 # The default scene moved on the GPU against the host's motion (gl/gpu_motion.h).
 set(PX_TEST_LIBS px_gl px_render px_scene px_source px_eval)
 px_test(gpu_motion_test gl/gpu_motion_test.cpp)
+target_compile_definitions(gpu_motion_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.cache/data")
 # Every variant of every compute shader, the 64-bit splat's (KEY64) included, through glslang's
 # reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 38 of 41).
 add_test(NAME gl.shaders_validate_offline

@@ -2,6 +2,7 @@
 // transforms and one dispatch of shaders/scene_motion.comp.
 #include "gl/gpu_motion.h"
 
+#include <cmath>
 #include <span>
 #include <string>
 
@@ -18,10 +19,54 @@ std::uint64_t next_tag() {  // a GpuLodBuilder input tag no other filler has
 StatusOr<std::unique_ptr<GpuSceneMotion>> GpuSceneMotion::make() {
   std::unique_ptr<GpuSceneMotion> m(new GpuSceneMotion);
   PX_ASSIGN_OR_RETURN(m->move_, compile_builtin("scene_motion.comp"));
+  PX_ASSIGN_OR_RETURN(m->turn_program_, compile_builtin("scene_motion.comp", {"TURN"}));
   return m;
 }
 
+void GpuSceneMotion::put_once(GlBuffer& b, const void* data, std::size_t bytes) {
+  b.reserve(bytes);
+  b.write(data, bytes);
+  uploaded_bytes_ += bytes;
+}
+
+Status GpuSceneMotion::turn(const SceneMotion& motion, const PointCloud& placed, GpuLodBuilder& lod) {
+  const std::size_t n = placed.size();
+  PX_ASSERT(motion.turned == &placed);
+  PX_RETURN_IF_ERROR(lod.supports(placed));
+  if (groups(n, 256) > 65535u)
+    return Status::error("GPU motion: " + std::to_string(n) + " points to turn, more than one dispatch's 65,535 workgroups of 256");
+  std::array<GlBuffer, 5>& in = lod.input(n);
+  if (scene_ || &placed != placed_ || n != points_) {  // the still points, once
+    put_once(rest_[0], placed.x.data(), n * 4);
+    put_once(rest_[1], placed.y.data(), n * 4);
+    put_once(rest_[2], placed.z.data(), n * 4);
+    put_once(rest_[3], placed.radius.data(), n * 4);
+    put_once(rest_[4], placed.color.data(), n * 4);
+    scene_ = nullptr;
+    placed_ = &placed;
+    points_ = n;
+    tag_ = 0;
+  }
+  if (tag_ == 0 || lod.input_tag() != tag_) {  // lod's input holds another's points: y, radius, colour copied there
+    for (const std::size_t k : {1u, 3u, 4u}) in[k].copy(rest_[k], 0, 0, n * 4);
+    tag_ = next_tag();
+    lod.set_input_tag(tag_);
+  }
+  // turn_about_vertical's float cosine and sine: the frame's only data (uniforms).
+  const float c = float(std::cos(motion.turn_deg * M_PI / 180.0)), s = float(std::sin(motion.turn_deg * M_PI / 180.0));
+  frame_bytes_ = 2 * sizeof(float);
+  uploaded_bytes_ += frame_bytes_;
+  bind_in_order({&rest_[0], &rest_[2], &in[0], &in[2]});
+  turn_program_.use();
+  turn_program_.set("u_count", unsigned(n));
+  turn_program_.set("u_c", c);
+  turn_program_.set("u_s", s);
+  dispatch(groups(n, 256), 1, 1);
+  return ok_status();
+}
+
 Status GpuSceneMotion::move(const SceneMotion& motion, const PointCloud& placed, GpuLodBuilder& lod) {
+  if (!motion.scene) return turn(motion, placed, lod);
   const DefaultScene& scene = *motion.scene;
   const std::size_t n = scene.size();
   if (placed.size() != n || placed.radius.size() != n || placed.color.size() != n)

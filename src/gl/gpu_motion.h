@@ -6,7 +6,8 @@
 // moving parts' points into the input of the GPU's level of detail (gpu_lod.h), which then
 // builds from them: no point crosses from the host a frame. The points are DefaultScene::at's
 // then apply_placement's bit for bit where the driver's doubles are IEEE's (llvmpipe). Needs
-// a current GlContext (gl/context.h) and its thread.
+// a current GlContext (gl/context.h) and its thread. A still cloud turned (bench's --turn) is
+// moved the same way: uploaded once, each frame only its angle.
 #pragma once
 
 #include <cstdint>
@@ -34,6 +35,9 @@ class GpuSceneMotion {
   // them), whose still coordinates, radii and colours every frame keeps. The parts are
   // uploaded when the scene, placed or the placement is new to this (and copied into lod's
   // input when another filled it since), otherwise only the frame's transforms. An error when placed is not the scene's size.
+  // A still cloud's turn (motion.scene null: placed is motion.turned) likewise: its points
+  // uploaded once, then each frame only the turn's float cosine and sine (uniforms) and one
+  // dispatch of scene_motion.comp's TURN, turn_about_vertical's arithmetic in float, `precise`.
   Status move(const SceneMotion& motion, const PointCloud& placed, GpuLodBuilder& lod);
   // Bytes written to the GPU since this was made: the parts (once) and every frame's
   // transforms; and the last frame's transforms alone.
@@ -42,8 +46,11 @@ class GpuSceneMotion {
 
  private:
   GpuSceneMotion() = default;
+  Status turn(const SceneMotion& motion, const PointCloud& placed, GpuLodBuilder& lod);
+  // The parts (or a turned cloud's points) into rest_ and the tables, once; counted.
+  void put_once(GlBuffer& b, const void* data, std::size_t bytes);
 
-  GlProgram move_;
+  GlProgram move_, turn_program_;
   GlBuffer sphere_dz_, ring_, height_, cube_dx_, turn_;
   std::array<GlBuffer, 5> rest_;  // the placed points: x, y, z, radius, colour
   const DefaultScene* scene_ = nullptr;

@@ -43,6 +43,15 @@ Placement compute_placement(const std::array<double, 3>& min, const std::array<d
   return p;
 }
 
+void turn_about_vertical(const PointCloud& in, double deg, PointCloud& out) {
+  const float c = float(std::cos(deg * M_PI / 180.0)), s = float(std::sin(deg * M_PI / 180.0));
+  if (out.size() != in.size()) out = in;
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    out.x[i] = c * in.x[i] + s * in.z[i];
+    out.z[i] = -s * in.x[i] + c * in.z[i];
+  }
+}
+
 void apply_placement(PointCloud& cloud, const Placement& p) {
   // display = (origin + offset - centre) * scale, with origin - centre taken in double first:
   // a georeferenced origin cancels before anything is rounded to float.

@@ -93,15 +93,28 @@ Placement compute_placement(const PointCloud& cloud, const Display& d, FitMode m
 Placement compute_placement(const std::array<double, 3>& min, const std::array<double, 3>& max, const Display& d, FitMode mode);
 void apply_placement(PointCloud& cloud, const Placement& p);
 
-// A frame of the default scene to be moved where its points are kept (a backend's device:
-// FrameBackend::build_moved_lod_on_device) rather than on the host: the scene, the frame's
-// time and the stream's placement.
+// A placed cloud turned by `deg` about the display's vertical axis (bench's --turn: FramePlacer),
+// into out, in float: x' = c x + s z, z' = -s x + c z with c, s the float cosine and sine. What
+// the turn leaves alone (y, colour, radius) is copied when out is not in's size.
+void turn_about_vertical(const PointCloud& in, double deg, PointCloud& out);
+
+// A frame to be moved where its points are kept (a backend's device:
+// FrameBackend::build_moved_lod_on_device) rather than on the host: a frame of the default scene
+// (the scene, the frame's time and the stream's placement), or a still placed cloud turned
+// (scene null: turned, by turn_deg).
 struct SceneMotion {
   const DefaultScene* scene = nullptr;
   double time = 0;
   Placement placement;
-  // The frame on the host: the parts moved at time, then placed (FramePlacer's frame of it).
+  const PointCloud* turned = nullptr;
+  double turn_deg = 0;
+  // The frame on the host: the parts moved at time, then placed (FramePlacer's frame of it),
+  // or the still cloud turned as FramePlacer turns it.
   void at(PointCloud& out) const {
+    if (!scene) {
+      turn_about_vertical(*turned, turn_deg, out);
+      return;
+    }
     scene->at(time, out);
     apply_placement(out, placement);
   }

@@ -120,17 +120,6 @@ class FileSource final : public FrameSource {
   std::optional<std::pair<std::array<double, 3>, std::array<double, 3>>> bounds_;
 };
 
-// A still cloud turned by `deg` about the display's vertical axis. What the turn leaves
-// alone (y, colour, radius) is copied on the first frame only.
-void turn(const PointCloud& in, double deg, PointCloud& out) {
-  const float c = float(std::cos(deg * M_PI / 180.0)), s = float(std::sin(deg * M_PI / 180.0));
-  if (out.size() != in.size()) out = in;
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    out.x[i] = c * in.x[i] + s * in.z[i];
-    out.z[i] = -s * in.x[i] + c * in.z[i];
-  }
-}
-
 // The voxel edge of an accumulation: the display's finest useful cell, or the frame's median
 // splat radius (about its point spacing) where that is coarser, since a cell finer than the
 // points holds one point each and an OpenVDB leaf (8 x 8 x 8 voxels, 2 KiB) little more.
@@ -355,8 +344,15 @@ StatusOr<PlacedFrame*> FramePlacer::frame(std::size_t f) {
   }
   frame_.cloud = !still ? &cloud_ : ready_ ? &ready_->cloud : &still_;
   frame_.lod = ready_ && ready_->lod ? &*ready_->lod : file_lod_ ? &*file_lod_ : nullptr;
+  if (still && turn_deg_ && move_on_device_ && !ready_ && !file_lod_ && still_.size() > 0 && still_.radius.size() == still_.size()) {
+    // The still cloud to be turned where its points are: it, and the angle.
+    frame_.motion = SceneMotion{nullptr, 0, placement_, &still_, *turn_deg_ * double(f)};
+    frame_.lod = nullptr;
+    frame_.changed = true;
+    return &frame_;
+  }
   if (still && turn_deg_) {
-    timer.time("motion", [&] { turn(still_, *turn_deg_ * double(f), cloud_); });
+    timer.time("motion", [&] { turn_about_vertical(still_, *turn_deg_ * double(f), cloud_); });
     frame_.cloud = &cloud_;
     frame_.changed = true;
   }

@@ -245,7 +245,9 @@ class FramePlacer {
   // Frames of the animated default scene handed out unmoved from the second on
   // (PlacedFrame::motion: the renderer's backend moves them, FrameRenderer::
   // moves_scene_on_device), where the source is that scene, nothing is accumulated and its
-  // colours are the scene's own with y up (rgb, as auto makes them); else as before.
+  // colours are the scene's own with y up (rgb, as auto makes them); and a still cloud with a
+  // turn (and radii) handed out unturned from the first frame on, its motion the angle
+  // (SceneMotion::turned); else as before.
   void move_on_device(bool on) { move_on_device_ = on; }
   // Whether the last frame was handed out without radii.
   bool radii_deferred() const { return frame_.cloud && frame_.cloud->radius.empty() && frame_.cloud->size() > 0; }

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <string>
 
 #include "eval/metrics.h"
@@ -177,6 +178,69 @@ TEST_P(GpuMotionFrames, AnimatedSceneMovedOnTheGpuMatchesTheCpu) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Methods, GpuMotionFrames, testing::Values(Method::Mvr, Method::Mdibr));
+
+// The dragon turning (bench's --turn 0.2: FramePlacer's turn, a rigid motion of a still cloud)
+// turned on the GPU (FramePlacer::move_on_device, PARALLAX_GL_GPU_LOD=1: scene_motion.comp's
+// TURN) and its levels built there, against the CPU backend's frames turned on the host: every
+// view bit for bit on llvmpipe (SSIM >= 0.999 elsewhere); no frame turned on the host (no
+// "motion" stage); the cloud's points written once (the first frame's 20 bytes a point), after
+// that no point a frame.
+TEST(GpuMotionTurn, TheDragonTurnedOnTheGpuMatchesTheHostsTurn) {
+  ASSERT_NE(context(), nullptr);
+  const std::string file = std::string(PX_DATA_DIR) + "/dragon_vrip.ply";
+  ASSERT_TRUE(std::filesystem::exists(file)) << file << " missing: run tools/fetch-data.sh";
+  Display d = test::small_display(40, 24, 6, 5);
+  const RenderSettings s = test::per_frame_lod_settings(Method::Mvr);
+  auto backend = test::make_gpu_lod_backend(d, s);
+  ASSERT_TRUE(backend.ok()) << backend.status().message();
+  const FrameBackend* gl = backend.value().get();
+  FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());
+  ASSERT_TRUE(gpu.moves_scene_on_device());
+  auto cpu_source = open_frame_source(file), gpu_source = open_frame_source(file);
+  ASSERT_TRUE(cpu_source.ok() && gpu_source.ok());
+  FramePlacer cpu_frames(*cpu_source.value(), d, FitMode::Auto, 0.2), gpu_frames(*gpu_source.value(), d, FitMode::Auto, 0.2);
+  gpu_frames.move_on_device(true);
+  std::size_t n = 0;
+  for (const std::size_t f : {0u, 1u, 30u, 31u}) {
+    auto want = cpu_frames.frame(f);
+    auto got = gpu_frames.frame(f);
+    ASSERT_TRUE(want.ok() && got.ok());
+    const PlacedFrame& g = *got.value();
+    ASSERT_TRUE(g.motion.has_value()) << "frame " << f;
+    EXPECT_EQ(g.motion->scene, nullptr);
+    n = g.cloud->size();
+    const FrameReport& rc = cpu.render(*want.value()->cloud, true, &want.value()->stages);
+    const std::size_t splatted = rc.points_splatted;
+    const std::uint64_t points_before = gl_point_bytes_uploaded(*gl), motion_before = gl_motion_bytes_uploaded(*gl);
+    const FrameReport& rg = gpu.render(*g.cloud, g.changed, &g.stages, {}, &*g.motion);
+    const std::uint64_t points = gl_point_bytes_uploaded(*gl) - points_before, moved = gl_motion_bytes_uploaded(*gl) - motion_before;
+    ASSERT_NE(rg.lod, nullptr);
+    EXPECT_EQ(rg.lod->levels[0].points.size(), 0u);  // built on the GPU from the turned points there
+    EXPECT_EQ(rg.points_splatted, splatted) << "frame " << f;
+    bool host_turned = false;
+    for (const auto& [name, ms] : rg.stages.stages()) host_turned |= name == "motion";
+    EXPECT_FALSE(host_turned) << "frame " << f;
+    double worst = 1.0;
+    std::size_t identical = 0, views = 0;
+    for (int b = 0; b < d.views_y(); ++b)
+      for (int a = 0; a < d.views_x(); ++a) {
+        const auto x = cpu.views().view({a, b}), y = gpu.views().view({a, b});
+        worst = std::min(worst, ssim(luma(x), luma(y), d.lenses_x(), d.lenses_y()));
+        identical += std::equal(x.begin(), x.end(), y.begin());
+        ++views;
+      }
+    std::printf("dragon turned %.1f degrees on the GPU: %zu views, worst SSIM %.6f, %zu bit-identical; points written %llu, "
+                "the motion's %llu bytes\n",
+                0.2 * double(f), views, worst, identical, static_cast<unsigned long long>(points),
+                static_cast<unsigned long long>(moved));
+    EXPECT_GE(worst, 0.999);
+    if (ieee_doubles()) {
+      EXPECT_EQ(identical, views) << "frame " << f;
+    }
+    EXPECT_EQ(points, 0u) << "frame " << f;  // (the host's turn: 20 bytes a point through the GPU builder's input)
+    EXPECT_EQ(moved, f == 0 ? 20 * n + 8 : 8u) << "frame " << f;  // the points once, then the angle's cosine and sine
+  }
+}
 
 }  // namespace
 }  // namespace px
