@@ -44,7 +44,8 @@ StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContex
 // was made: a level of detail's levels once, other points when their version or pose is new
 // (FrameJob::points_version), and the points of a level of detail built on the GPU
 // (PARALLAX_GL_GPU_LOD=1: 20 bytes a point a build). For the test that a still cloud's frames upload none after the
-// first.
+// first. A frame's points (not a still hierarchy's) go through a persistent mapped upload ring
+// (gl/resources.h GlUploadRing): written once by the host, copied on the GPU.
 std::uint64_t gl_point_bytes_uploaded(const FrameBackend& backend);
 // The bytes the default scene's motion on the GPU (gl/gpu_motion.h) has written since the
 // backend was made: its parts once, then each frame's transforms.
