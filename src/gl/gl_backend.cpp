@@ -852,9 +852,10 @@ class GlBackend final : public FrameBackend {
   }
 
   // A point buffer grown to hold `bytes`, with an eighth more (within the largest storage
-  // block), so that frames of about one size (a stream's) do not remake it as they vary.
+  // block), so that frames of about one size (a stream's) do not remake it as they vary; made
+  // (16 bytes) even for no points, as the shaders bind it.
   void grow(GlBuffer& b, std::size_t bytes) {
-    if (bytes > b.capacity()) b.reserve(std::max(bytes, std::min(bytes + bytes / 8, max_block_)));
+    if (!b.id() || bytes > b.capacity()) b.reserve(std::max(bytes, std::min(bytes + bytes / 8, max_block_)));
   }
 
   // Every point set a camera selected, each once, into the point buffers (sets_: each set's
