@@ -18,7 +18,10 @@ layout(std430, binding = 11) writeonly buffer Depth { float depth[]; };      // 
 layout(std430, binding = 12) writeonly buffer Colors { uint view_color[]; };  // slot after slot, L_x x L_y each
 
 uniform ivec2 u_view;  // L_x, L_y
-uniform float u_q_bg;  // the background plane
+// The plan's point-dependent values (warp_plan.comp, or the host's plan where it made them):
+// the background plane behind the points' depth range.
+uniform uint u_first;  // slot's view: view[u_first + slot] (a frame's views in one buffer)
+layout(std430, binding = 15) readonly buffer Plan { float plan_q_min, plan_q_max, q_bg; };
 
 const float kInf = uintBitsToFloat(0x7f800000u);
 
@@ -42,5 +45,5 @@ void main() {
   const bool hole = !(t_q[i] < kInf);
   const float q = f_q[i];
   view_color[slot * px + o] = hole ? over8(v_c[i], f_c[i]) : f_c[i];
-  depth[view[slot].index * px + o] = !(q < u_q_bg) ? kInf : hole ? uintBitsToFloat(0x7fc00000u) : q;
+  depth[view[u_first + slot].index * px + o] = !(q < q_bg) ? kInf : hole ? uintBitsToFloat(0x7fc00000u) : q;
 }

@@ -35,8 +35,13 @@ uniform int u_f;           // samples a pixel (R)
 uniform float u_origin;    // view pixels the line starts before the view (the margin)
 uniform float u_join;      // one surface in the merge: depths within this (join_dq)
 uniform float u_join_fine; // neighbouring samples joined (prepare_lines)
-uniform float u_q_bg;      // the background plane
+// The plan's point-dependent values (warp_plan.comp, or the host's plan where it made them):
+// the background plane behind the points' depth range.
+layout(std430, binding = 15) readonly buffer Plan { float plan_q_min, plan_q_max, q_bg; };
 uniform uint u_background;
+uniform uint u_first;      // workgroup y's job: job[u_first + y] (a frame's jobs in one buffer)
+uniform uint u_src;        // job's a and b: layers u_src samples apart
+uniform uint u_dst;        // job's dst: views u_dst samples apart
 
 const float kInf = uintBitsToFloat(0x7f800000u);
 const float kSliver = 1e-3;
@@ -209,14 +214,14 @@ uint over8(vec4 p, uint under) {
 void main() {
   const int x = int(gl_GlobalInvocationID.x);
   if (x >= u_lines) return;
-  const Job J = job[gl_WorkGroupID.y];
+  const Job J = job[u_first + gl_WorkGroupID.y];
   const int n = u_n;
-  const uint o = J.dst + uint(x * n);
+  const uint o = J.dst * u_dst + uint(x * n);
   for (int j = 0; j < n; ++j) { v_q[o + uint(j)] = kInf; v_c[o + uint(j)] = vec4(0.0); }
-  warp_source(J.a + uint(x * u_len), J.shift_a, 0, o);
+  warp_source(J.a * u_src + uint(x * u_len), J.shift_a, 0, o);
   if (J.has_b != 0u) {
     for (int j = 0; j < n; ++j) { sc[o + uint(j)].qb = kInf; sc[o + uint(j)].cb = vec4(0.0); }
-    warp_source(J.b + uint(x * u_len), J.shift_b, 2, o);
+    warp_source(J.b * u_src + uint(x * u_len), J.shift_b, 2, o);
     // One surface seen by both: the colours blend towards the nearer source (weights by
     // coverage), covering what either covers. Otherwise the nearer is laid over the farther.
     const float wb = J.weight_b;
@@ -256,7 +261,7 @@ void main() {
     const uint k = o + uint(j);
     const vec4 p = v_c[k];
     const float q = v_q[k];
-    if (p.a >= 0.5 && p.a < kCovered && !(q < u_q_bg)) {
+    if (p.a >= 0.5 && p.a < kCovered && !(q < q_bg)) {
       t_q[k] = q;
       t_c[k] = over8(p, u_background);
     } else if (p.a < kCovered) {

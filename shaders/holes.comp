@@ -33,8 +33,11 @@ uniform int u_refs;      // references (4, dibr's 1)
 uniform int u_has_prev;  // the previous frame's depth and references are there
 uniform vec2 u_k;        // k_x, k_y: subsamples per metre on the ZPP
 uniform float u_tol;     // a reference sees depth q within this
-uniform float u_q_bg;    // the background plane
+// The plan's point-dependent values (warp_plan.comp, or the host's plan where it made them):
+// the background plane behind the points' depth range.
+layout(std430, binding = 15) readonly buffer Plan { float plan_q_min, plan_q_max, q_bg; };
 uniform uint u_background;
+uniform uint u_first;    // slot's view: view[u_first + slot] (a frame's views in one buffer)
 
 
 shared uint s_stats[5];
@@ -116,7 +119,7 @@ void fill(uint slot, int x, int y) {
   f_q[k] = q;
   f_c[k] = u_background;
 #else
-  const View V = view[slot];
+  const View V = view[u_first + slot];
   const float same = 4.0 * u_tol;
   // The gap's bounds along the column, then along the row: the first sample that is no hole
   // each way (-inf and the background colour: the image edge). (Written as loops that load
@@ -144,7 +147,7 @@ void fill(uint slot, int x, int y) {
   const float vq = up_far ? qu : qd;
   const uint vc = up_far ? cu : cd;
   precise float dv = abs(qu - qd);
-  const bool venc = qu > kNegInf && qd > kNegInf && qu < u_q_bg && qd < u_q_bg && dv <= same;
+  const bool venc = qu > kNegInf && qd > kNegInf && qu < q_bg && qd < q_bg && dv <= same;
   const bool left_far = ql >= qr;
   const float q_row = left_far ? ql : qr;
   const uint c_row = left_far ? cl : cr;
@@ -152,7 +155,7 @@ void fill(uint slot, int x, int y) {
   float q_far = 0.0;
   if (u_has_prev != 0) {
     const float p = previous_depth(V.index * uint(u_view.x * u_view.y), x / u_s, y / u_s);
-    if (is_plus_inf(p)) { f_q[k] = u_q_bg; f_c[k] = u_background; count(3); return; }
+    if (is_plus_inf(p)) { f_q[k] = q_bg; f_c[k] = u_background; count(3); return; }
     if (is_finite(p) && fetch(V, x, y, p, u_tol, true, c)) { f_q[k] = p; f_c[k] = c; count(1); return; }
   }
   // The farthest of the four bounding surfaces; at or behind the background plane, or only
@@ -161,15 +164,15 @@ void fill(uint slot, int x, int y) {
   const float q_side = vertical_far ? vq : q_row;
   const uint c_side = vertical_far ? vc : c_row;
   precise float dr = abs(ql - qr);
-  const bool enclosed = vertical_far ? venc : (ql > kNegInf && qr > kNegInf && ql < u_q_bg && qr < u_q_bg && dr <= same);
-  if (!(q_side < u_q_bg) || q_side == kNegInf) { f_q[k] = u_q_bg; f_c[k] = u_background; count(3); return; }
+  const bool enclosed = vertical_far ? venc : (ql > kNegInf && qr > kNegInf && ql < q_bg && qr < q_bg && dr <= same);
+  if (!(q_side < q_bg) || q_side == kNegInf) { f_q[k] = q_bg; f_c[k] = u_background; count(3); return; }
   if (fetch(V, x, y, q_side, 4.0 * u_tol, false, c)) {
     count(2);
-  } else if (!enclosed || fetch(V, x, y, u_q_bg, 0.0, false, c)) {
-    f_q[k] = u_q_bg; f_c[k] = u_background; count(3); return;
+  } else if (!enclosed || fetch(V, x, y, q_bg, 0.0, false, c)) {
+    f_q[k] = q_bg; f_c[k] = u_background; count(3); return;
   } else if (sees_beyond(V, x, y, q_side, 4.0 * u_tol, q_far, c)) {
     // A reference sees past the surface on the ray: a gap between two parts of it.
-    if (!(q_far < u_q_bg)) { f_q[k] = u_q_bg; f_c[k] = u_background; count(3); return; }
+    if (!(q_far < q_bg)) { f_q[k] = q_bg; f_c[k] = u_background; count(3); return; }
     uint seen = 0u;
     if (fetch(V, x, y, q_far, 4.0 * u_tol, false, seen)) c = seen;
     f_q[k] = q_far; f_c[k] = c; count(2); return;

@@ -17,7 +17,9 @@ layout(std430, binding = 1) writeonly buffer RefC { uint ref_c[]; };
 uniform uint u_count;  // subsamples over the batch
 uniform uint u_empty;  // depth_key(+inf)
 uniform uint u_background;
-uniform float u_q_bg;
+// The plan's point-dependent values (warp_plan.comp, or the host's plan where it made them):
+// the background plane behind the points' depth range.
+layout(std430, binding = 15) readonly buffer Plan { float plan_q_min, plan_q_max, q_bg; };
 
 // splat.h key_depth: the float back from its order-preserving key.
 float key_depth(uint k) { return uintBitsToFloat((k & 0x80000000u) != 0u ? (k & 0x7fffffffu) : ~k); }
@@ -31,6 +33,6 @@ void main() {
   const uint dk = depth_in[i], c = dk == u_empty ? u_background : color_in[i];
 #endif
   const float q = key_depth(dk);
-  ref_q[i] = q < uintBitsToFloat(0x7f800000u) ? q : u_q_bg;
+  ref_q[i] = q < uintBitsToFloat(0x7f800000u) ? q : q_bg;
   ref_c[i] = c;
 }

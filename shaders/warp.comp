@@ -18,7 +18,7 @@ layout(std430, binding = 3) buffer OutC { uint out_c[]; };
 layout(std430, binding = 4) buffer TmpQ { float tmp_q[]; };  // source b's warp, before the merge
 layout(std430, binding = 5) buffer TmpC { uint tmp_c[]; };
 struct Job {
-  uint a, b, dst, has_b;   // first sample of source a's and b's first line, of the output; b present
+  uint a, b, dst, has_b;   // source a's and b's index (u_src apart), the output's (u_dst apart); b present
   float shift_a, shift_b, weight_b, pad;
 };
 layout(std430, binding = 6) readonly buffer Jobs { Job job[]; };
@@ -31,6 +31,9 @@ uniform uint u_out_line;  // output: offset of line l is l * u_out_line, sample 
 uniform uint u_out_step;
 uniform float u_join;     // surface-joining bound (warp.h mark_joins)
 uniform int u_paper;      // the paper's eq. (4): floor()-truncated shifts, nothing joined
+uniform uint u_first;     // workgroup y's job: job[u_first + y] (a frame's jobs in one buffer)
+uniform uint u_src;       // samples from one source to the next
+uniform uint u_dst;       // samples from one output to the next
 
 
 const float kInf = uintBitsToFloat(0x7f800000u);
@@ -136,9 +139,10 @@ void warp_source(uint s, float shift, int m, int n, bool tmp, uint o) {
 void main() {
   const int l = int(gl_GlobalInvocationID.x);
   if (l >= u_lines) return;
-  const Job J = job[gl_WorkGroupID.y];
+  const Job J = job[u_first + gl_WorkGroupID.y];
   const int m = u_m, n = u_n;
-  const uint sa = J.a + uint(l * m), sb = J.b + uint(l * m), o = J.dst + uint(l) * u_out_line, st = u_out_step;
+  const uint sa = J.a * u_src + uint(l * m), sb = J.b * u_src + uint(l * m), o = J.dst * u_dst + uint(l) * u_out_line;
+  const uint st = u_out_step;
   for (int j = 0; j < n; ++j) out_q[o + uint(j) * st] = kInf;
   warp_source(sa, J.shift_a, m, n, false, o);
   if (J.has_b == 0u) return;

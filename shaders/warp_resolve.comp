@@ -18,7 +18,10 @@ layout(std430, binding = 12) writeonly buffer Colors { uint view_color[]; };  //
 
 uniform ivec2 u_view;  // L_x, L_y
 uniform int u_s;       // S
-uniform float u_q_bg;  // the background plane
+// The plan's point-dependent values (warp_plan.comp, or the host's plan where it made them):
+// the background plane behind the points' depth range.
+uniform uint u_first;  // slot's view: view[u_first + slot] (a frame's views in one buffer)
+layout(std430, binding = 15) readonly buffer Plan { float plan_q_min, plan_q_max, q_bg; };
 
 
 const float kInf = uintBitsToFloat(0x7f800000u);
@@ -38,7 +41,7 @@ void main() {
       const uint c = f_c[k];
       r += c & 0xffu; g += (c >> 8) & 0xffu; b += (c >> 16) & 0xffu;
       const float q = f_q[k];
-      const bool surface = q < u_q_bg;  // not background
+      const bool surface = q < q_bg;  // not background
       hole = hole || (!(t_q[k] < kInf) && surface);
       far = surface && far < q ? q : far;
     }
@@ -46,6 +49,6 @@ void main() {
   const uint o = uint(p.y * u_view.x + p.x);
   view_color[slot * uint(u_view.x * u_view.y) + o] =
       ((r + half_n) / n) | (((g + half_n) / n) << 8) | (((b + half_n) / n) << 16) | 0xff000000u;
-  depth[view[slot].index * uint(u_view.x * u_view.y) + o] =
+  depth[view[u_first + slot].index * uint(u_view.x * u_view.y) + o] =
       hole ? uintBitsToFloat(0x7fc00000u) : far > -kInf ? far : kInf;
 }

@@ -6,10 +6,12 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <initializer_list>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -40,6 +42,7 @@ enum Binding : unsigned {
   kViews = 12,
   kIds = 13,
   kEia = 14,
+  kPlan = 15,  // the warp plan's point-dependent values (PlanValues)
 };
 
 // Bytes as whole MiB, rounded up, for messages.
@@ -59,6 +62,14 @@ constexpr std::size_t kMaxSlots = 65535;
 struct ViewInfo {
   float dsx[4], dsy[4];
   std::uint32_t index, order, column, pad;
+};
+
+// The warp plan's point-dependent values as the shaders read them (warp_plan.comp's Plan): the
+// depth range, the background plane behind it, the guard band.
+struct PlanValues {
+  float q_min = 0, q_max = 0, q_background = 0, pad0 = 0;
+  std::int32_t guard_x = 0, guard_y = 0, pad1 = 0, pad2 = 0;
+  friend bool operator==(const PlanValues&, const PlanValues&) = default;
 };
 
 // A level's points: its last chunk range's end (a level built on the GPU has none on the host).
@@ -95,6 +106,7 @@ class GlBackend final : public FrameBackend {
     PX_ASSIGN_OR_RETURN(area_warp_, compile_builtin("area_warp.comp"));
     PX_ASSIGN_OR_RETURN(area_resolve_, compile_builtin("area_resolve.comp"));
     PX_ASSIGN_OR_RETURN(prepare_, compile_builtin("prepare.comp"));
+    PX_ASSIGN_OR_RETURN(warp_plan_, compile_builtin("warp_plan.comp"));
     const char* each = std::getenv("PARALLAX_GL_UPLOAD_EACH_FRAME");
     resident_ok_ = !(each && std::string(each) == "1");
     const char* gpu_lod = std::getenv("PARALLAX_GL_GPU_LOD");
@@ -365,6 +377,7 @@ class GlBackend final : public FrameBackend {
     for (GlBuffer& b : depth_) b.reserve(std::size_t(d.view_count()) * view_px * 4);
     clock_.start();
     prepare_levels(job);
+    stages.time("tables", [&] { plan_values(job, plan); });
     {
       segments_.clear();
       slopes_.clear();
@@ -377,9 +390,9 @@ class GlBackend final : public FrameBackend {
       if (!int64_) color_.bind(kColor);
       splat_q.bind(0);
       splat_c.bind(1);
+      plan_buf_.bind(kPlan);
       reference_.use();
       reference_.set("u_count", unsigned(n_refs * splat_sub));
-      reference_.set("u_q_bg", g.q_background);
       if (!int64_) {
         reference_.set("u_empty", depth_key(std::numeric_limits<float>::infinity()));
         reference_.set("u_background", s.background);
@@ -392,7 +405,6 @@ class GlBackend final : public FrameBackend {
     // Columns of views, ascending, each with its rows (ViewColumns: as the CPU's stages walk them).
     columns_.assign(views, d.views_x());
     const auto& columns = columns_.columns;
-    const std::vector<int>& slot = columns_.slot;
     const std::size_t used = columns.size();
 
     // A batch: as many views' targets (and filled copies) as fit the block, and as many
@@ -416,33 +428,26 @@ class GlBackend final : public FrameBackend {
     stats_buf_.fill(0, 5 * 4);
     if (to_eia) prepare_eia(d, s.background);
     if (sink) readback_.resize(slots * view_px);
+    // Both passes' jobs and every view's info and id, the whole frame's in one buffer each,
+    // left on the GPU while the plan's and the display's values they come from stay.
+    stages.time("tables", [&] { make_tables(d, plan, views, {slots, column_fit}); });
 
-    const std::size_t pairs[2][2] = {{index_of(Corner::TopLeft), index_of(Corner::TopRight)},
-                                     {index_of(Corner::BottomLeft), index_of(Corner::BottomRight)}};
+    const std::size_t per_column = single ? 1 : 2;  // horizontal jobs: a reference pair each
     std::size_t done = 0;
     for (std::size_t c0 = 0; c0 < used; c0 += column_fit) {
       const std::size_t c1 = std::min(used, c0 + column_fit);
       // Horizontal pass: each column's top pair (and bottom pair) of references to the column.
-      stages.time("tables", [&] {
-        jobs_.clear();
-        for (std::size_t c = c0; c < c1; ++c) {
-          const double sx = d.slope_x(columns[c].first);
-          for (std::size_t p = 0; p < (single ? 1u : 2u); ++p) {
-            const std::size_t ra = single ? 0 : pairs[p][0], rb = single ? 0 : pairs[p][1];
-            const PassSources ps = plan.horizontal(sx, p == 0);
-            jobs_.push_back({std::uint32_t(ra * splat_sub), std::uint32_t(rb * splat_sub),
-                             std::uint32_t(((c - c0) * 2 + p) * mid_sub), !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
-          }
-        }
-      });
       // Every reference row, the margin's too (the vertical pass brings them onto the view),
       // each to the view's width; written transposed: W columns of RH. The area warp's: FW
       // wide rows, then split into two layers of view pixels, transposed.
+      const std::size_t h_first = c0 * per_column, h_jobs = (c1 - c0) * per_column;
       if (area) {
-        run_warp(splat_q, splat_c, h_q_, h_c_, h_tq_, h_tc_, SH, SW, FW, splat_margin.x, unsigned(FW), 1, join_fine, false);
+        run_warp(splat_q, splat_c, h_q_, h_c_, h_tq_, h_tc_, h_jobs_buf_, h_first, h_jobs, splat_sub, mid_sub, SH, SW, FW, splat_margin.x,
+                 unsigned(FW), 1, join_fine, false);
         split_layers_batch(c1 - c0, single, SH, Lx, R, g.join, mid_sub);
       } else {
-        run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, RH, RW, W, margin.x, 1, unsigned(RH), g.join, paper);
+        run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, h_jobs_buf_, h_first, h_jobs, ref_sub, mid_sub, RH, RW, W, margin.x, 1,
+                 unsigned(RH), g.join, paper);
       }
       clock_.mark("warp_horizontal");
 
@@ -451,35 +456,19 @@ class GlBackend final : public FrameBackend {
         for (const int b : columns[c].second) batch_views_.push_back({columns[c].first, b});
       for (std::size_t first = 0; first < batch_views_.size(); first += slots) {
         const std::size_t n = std::min(slots, batch_views_.size() - first);
-        // Vertical pass: each view from its column's top and bottom intermediate.
-        stages.time("tables", [&] {
-          jobs_.clear();
-          view_info_.clear();
-          ids_.clear();
-          for (std::size_t i = 0; i < n; ++i) {
-            const ViewId v = batch_views_[first + i];
-            const std::size_t column = std::size_t(slot[std::size_t(v.a)]) - c0;
-            const PassSources ps = plan.vertical(d.slope_y(v.b));
-            jobs_.push_back({std::uint32_t(column * 2 * pair_stride), std::uint32_t((column * 2 + 1) * pair_stride),
-                             std::uint32_t(i * sub), !single, ps.shift_a, ps.shift_b, ps.weight_b, 0.0f});
-            ViewInfo info = view_info_of(d, v, n_refs);
-            info.column = std::uint32_t(column);
-            view_info_.push_back(info);
-            ids_.push_back({v.a, v.b});
-          }
-        });
+        // Vertical pass: each view from its column's top and bottom intermediate (the frame's
+        // views `done` on in the tables).
         // (the filled targets are the merge's scratch until hole filling writes them)
-        if (area) area_warp_batch(s, g, Lx, Ly, SH, layer_sub, R, float(mv.y), join_fine);
-        else run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, W, RH, H, margin.y, unsigned(H), 1, g.join, paper);
+        if (area) area_warp_batch(s, g, Lx, Ly, SH, layer_sub, R, float(mv.y), join_fine, done, n, pair_stride, sub);
+        else run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, v_jobs_buf_, done, n, pair_stride, sub, W, RH, H, margin.y, unsigned(H), 1, g.join,
+                      paper);
         clock_.mark("warp_vertical");
 
-        view_info_buf_.reserve(view_info_.size() * sizeof(ViewInfo));
-        view_info_buf_.upload(view_info_);
-        fill_batch(s, g, S, Lx, Ly, n_refs, n, has_prev, next);
+        fill_batch(s, g, S, Lx, Ly, n_refs, done, n, has_prev, next);
         clock_.mark("fill_holes");
 
-        resolve_warped_batch(area, g, S, Lx, Ly, n, next);
-        if (to_eia) interleave_batch(d, n);
+        resolve_warped_batch(area, S, Lx, Ly, done, n, next);
+        if (to_eia) interleave_views(d, view_ids_buf_, done, n);
         if (sink) {
           read_back(views_, readback_.data(), n * view_px * 4);
           for (std::size_t i = 0; i < n; ++i)
@@ -495,9 +484,7 @@ class GlBackend final : public FrameBackend {
     }
     gpu_finish();  // the frame's time is the GPU's work, not its submission
     clock_.finish(stages);
-    std::uint32_t counts[5];
-    read_back(stats_buf_, counts, sizeof(counts));
-    st.holes = HoleStats{counts[0], counts[1], counts[2], counts[3], counts[4]};
+    st.holes_on_device = true;  // (read back when asked for: read_hole_counts)
     if (job.keep) {
       prev_ = next;
       have_prev_ = true;
@@ -531,16 +518,203 @@ class GlBackend final : public FrameBackend {
     return view_info_all_[v.index(d.views_x())];
   }
 
-  // One warp.comp dispatch over jobs_: a job `lines` lines of m source samples into n target
-  // samples (source sample `origin` on the target's first), from the sources (sq, sc) into
-  // (oq, oc), source b's warp in (tq, tc) before the merge.
-  void run_warp(GlBuffer& sq, GlBuffer& sc, GlBuffer& oq, GlBuffer& oc, GlBuffer& tq, GlBuffer& tc, int lines, int m, int n,
-                int origin, unsigned out_line, unsigned out_step, float join, bool paper) {
-    if (jobs_.empty()) return;
-    jobs_buf_.reserve(jobs_.size() * sizeof(Job));
-    jobs_buf_.upload(jobs_);
-    bind_in_order({&sq, &sc, &oq, &oc, &tq, &tc, &jobs_buf_});
+  // The frame's tables (make_tables) are made anew when any of these differs from the last
+  // frame's: the views, the display's slopes, the plan's references and slopes, and the
+  // batches (views a batch, columns a horizontal pass). A job names its sources and target by
+  // index, the samples between them uniforms of the dispatch: the guard band, which sizes the
+  // references and intermediates, changes none of it.
+  struct TableSizes {
+    std::size_t slots, column_fit;
+    friend bool operator==(const TableSizes&, const TableSizes&) = default;
+  };
+  struct TablesKey {
+    std::vector<ViewId> views;
+    std::vector<double> slopes;  // every column's, then every row's
+    std::array<double, 10> refs{};  // the references' slopes, the top and bottom pairs'
+    float kx_rows = 0, ky = 0;
+    std::size_t n_refs = 0, views_x = 0;
+    bool single = false;
+    TableSizes sizes{};
+    friend bool operator==(const TablesKey&, const TablesKey&) = default;
+  };
+
+  // Both passes' jobs and every view's info (holes.comp, the resolves) and id (interleave.comp)
+  // for the whole frame, in the order render_warped walks them: a column batch's horizontal
+  // jobs from its first column's (a job a reference pair), then each batch of views' vertical
+  // jobs, info and id from the frame's views before it. Made and uploaded (table_bytes_) only
+  // when their key is new: a steady frame of an unchanged display and settings uploads none.
+  void make_tables(const Display& d, const WarpPlan& plan, std::span<const ViewId> views, const TableSizes& z) {
+    TablesKey& key = key_now_;
+    key.views.assign(views.begin(), views.end());
+    key.slopes.clear();
+    for (int a = 0; a < d.views_x(); ++a) key.slopes.push_back(d.slope_x(a));
+    for (int b = 0; b < d.views_y(); ++b) key.slopes.push_back(d.slope_y(b));
+    for (std::size_t r = 0; r < 4; ++r) {
+      key.refs[2 * r] = plan.refs[r].sx;
+      key.refs[2 * r + 1] = plan.refs[r].sy;
+    }
+    key.refs[8] = plan.sy_top;
+    key.refs[9] = plan.sy_bottom;
+    key.kx_rows = plan.kx_rows;
+    key.ky = plan.g.ky;
+    key.n_refs = plan.n_refs;
+    key.views_x = std::size_t(d.views_x());
+    key.single = plan.single;
+    key.sizes = z;
+    if (tables_made_ && key == tables_key_) return;
+    std::swap(tables_key_, key_now_);  // (both keep their memory)
+    tables_made_ = true;
+
+    const bool single = plan.single;
+    const auto& columns = columns_.columns;
+    const std::vector<int>& slot = columns_.slot;
+    const std::size_t used = columns.size();
+    const std::size_t pairs[2][2] = {{index_of(Corner::TopLeft), index_of(Corner::TopRight)},
+                                     {index_of(Corner::BottomLeft), index_of(Corner::BottomRight)}};
+    h_jobs_.clear();
+    v_jobs_.clear();
+    view_info_.clear();
+    view_ids_.clear();
+    for (std::size_t c0 = 0; c0 < used; c0 += z.column_fit) {
+      const std::size_t c1 = std::min(used, c0 + z.column_fit);
+      for (std::size_t c = c0; c < c1; ++c) {
+        const double sx = d.slope_x(columns[c].first);
+        for (std::size_t p = 0; p < (single ? 1u : 2u); ++p) {
+          const std::size_t ra = single ? 0 : pairs[p][0], rb = single ? 0 : pairs[p][1];
+          const PassSources ps = plan.horizontal(sx, p == 0);
+          h_jobs_.push_back({std::uint32_t(ra), std::uint32_t(rb), std::uint32_t((c - c0) * 2 + p), !single, ps.shift_a, ps.shift_b,
+                             ps.weight_b, 0.0f});
+        }
+      }
+      std::size_t k = 0;  // the column batch's views so far
+      for (std::size_t c = c0; c < c1; ++c)
+        for (const int b : columns[c].second) {
+          const ViewId v{columns[c].first, b};
+          const std::size_t i = k++ % z.slots;  // its slot in its batch of views
+          const std::size_t column = std::size_t(slot[std::size_t(v.a)]) - c0;
+          const PassSources ps = plan.vertical(d.slope_y(v.b));
+          v_jobs_.push_back({std::uint32_t(column * 2), std::uint32_t(column * 2 + 1), std::uint32_t(i), !single, ps.shift_a,
+                             ps.shift_b, ps.weight_b, 0.0f});
+          ViewInfo info = view_info_of(d, v, plan.n_refs);
+          info.column = std::uint32_t(column);
+          view_info_.push_back(info);
+          view_ids_.push_back({v.a, v.b});
+        }
+    }
+    const auto put = [&](GlBuffer& b, const auto& v) {
+      b.reserve(v.size() * sizeof(v[0]));
+      b.upload(v);
+      table_bytes_ += v.size() * sizeof(v[0]);
+    };
+    put(h_jobs_buf_, h_jobs_);
+    put(v_jobs_buf_, v_jobs_);
+    put(view_info_buf_, view_info_);
+    put(view_ids_buf_, view_ids_);
+  }
+
+  // The plan's point-dependent values where the shaders read them (plan_buf_, binding kPlan).
+  // A level of detail kept on the GPU (the GPU builder's, whose chunk boxes are there; or a
+  // still cloud's, its boxes uploaded once with it): reduced there from its chunk boxes under
+  // the frame's pose (warp_plan.comp: LodViewPoints' depth range, warp_geometry's background
+  // plane and reference_margin's guard band, the host's arithmetic), nothing uploaded. Other
+  // points (their depth range on the host): the host plan's values, written when they change.
+  // (The host's plan still sizes the references and every dispatch over them, and the views'
+  // selection culls with its guard band: docs/gpu.md.)
+  void plan_values(const FrameJob& job, const WarpPlan& plan) {
+    if (plan_buf_.reserve(sizeof(PlanValues))) plan_written_.reset();  // (made anew: nothing of it is left)
+    const Lod* lod = frame_resident_ ? resident_.lod : nullptr;
+    const bool on_gpu = lod && gpu_lod_ && lod == &gpu_lod_->shape();
+    if (lod && (on_gpu || !job.settings.lod.per_frame)) {
+      const Display& d = job.d;
+      std::size_t slots = 0;
+      if (on_gpu) {
+        slots = gpu_lod_->chunk_slots();
+        bind_in_order({&gpu_lod_->chunk_min(), &gpu_lod_->chunk_max()});
+      } else {
+        if (boxes_version_ != resident_.version || boxes_lod_ != lod) {  // a still cloud's boxes, once
+          boxes_.clear();
+          for (const Bounds& b : lod->chunk_bounds) boxes_.insert(boxes_.end(), b.min.begin(), b.min.end());
+          for (const Bounds& b : lod->chunk_bounds) boxes_.insert(boxes_.end(), b.max.begin(), b.max.end());
+          const std::size_t half = boxes_.size() / 2 * 4;
+          box_lo_.reserve(half);
+          box_hi_.reserve(half);
+          box_lo_.write(boxes_.data(), half);
+          box_hi_.write(boxes_.data() + boxes_.size() / 2, half);
+          uploaded_bytes_ += 2 * half;
+          boxes_version_ = resident_.version;
+          boxes_lod_ = lod;
+        }
+        slots = lod->chunk_bounds.size();
+        bind_in_order({&box_lo_, &box_hi_});
+      }
+      plan_buf_.bind(kPlan);
+      const PointPose& pose = job.pose;
+      const int vx = d.views_x() - 1, vy = d.views_y() - 1;
+      const double baseline[2] = {std::fabs(d.slope_x(vx) - d.slope_x(0)), std::fabs(d.slope_y(vy) - d.slope_y(0))};
+      const double px_per_m[2] = {d.lenses_x() / d.zpp_width_m(), d.lenses_y() / d.zpp_height_m()};
+      warp_plan_.use();
+      warp_plan_.set("u_slots", unsigned(slots));
+      warp_plan_.set("u_ordered", on_gpu ? 1 : 0);
+      warp_plan_.set("u_posed", pose.identity() ? 0 : 1);
+      warp_plan_.set("u_r", std::span<const double>(pose.r));
+      warp_plan_.set("u_t", std::span<const double>(pose.t));
+      warp_plan_.set("u_distance", d.viewing_distance_m);
+      warp_plan_.set("u_near", kNearPlaneM);
+      warp_plan_.set("u_parallel", d.infinite_distance() ? 1 : 0);
+      warp_plan_.set("u_join", plan.g.join);
+      warp_plan_.set("u_guard", job.settings.guard_band && !plan.single ? 1 : 0);
+      warp_plan_.set("u_baseline", std::span<const double>(baseline));
+      warp_plan_.set("u_px_per_m", std::span<const double>(px_per_m));
+      warp_plan_.set("u_cap", d.lenses_x() / 4, d.lenses_y() / 4);
+      dispatch(1, 1, 1, Visible::ToCopies);
+      plan_written_.reset();
+      plan_on_gpu_ = true;
+      return;
+    }
+    const auto [q_min, q_max] = job.points.depth_range();
+    PlanValues v;
+    v.q_min = q_min;
+    v.q_max = q_max;
+    v.q_background = plan.g.q_background;
+    v.guard_x = plan.guard.x;
+    v.guard_y = plan.guard.y;
+    plan_on_gpu_ = false;
+    if (plan_written_ && *plan_written_ == v) return;
+    plan_buf_.write(&v, sizeof v);
+    table_bytes_ += sizeof v;
+    plan_written_ = v;
+  }
+
+ public:
+  // The last warped frame's hole counts (render_warped left them on the GPU), read back.
+  HoleStats read_hole_counts() override {
+    PX_ASSERT(stats_buf_.capacity() >= 5 * 4);
+    std::uint32_t counts[5];
+    read_back(stats_buf_, counts, sizeof(counts));
+    return HoleStats{counts[0], counts[1], counts[2], counts[3], counts[4]};
+  }
+  std::uint64_t table_bytes() const { return table_bytes_; }
+  // The plan values the last warped frame's shaders read (not counted as a read-back: for tests).
+  GlPlanValues plan_values_read() const {
+    PlanValues v;
+    plan_buf_.read(&v, sizeof v);
+    return {v.q_min, v.q_max, v.q_background, {v.guard_x, v.guard_y}, plan_on_gpu_};
+  }
+
+ private:
+  // One warp.comp dispatch over `count` jobs of `jobs` from job `first`: a job `lines` lines
+  // of m source samples into n target samples (source sample `origin` on the target's first),
+  // from the sources (sq, sc; src samples from one to the next) into (oq, oc; dst samples
+  // apart), source b's warp in (tq, tc) before the merge.
+  void run_warp(GlBuffer& sq, GlBuffer& sc, GlBuffer& oq, GlBuffer& oc, GlBuffer& tq, GlBuffer& tc, GlBuffer& jobs,
+                std::size_t first, std::size_t count, std::size_t src, std::size_t dst, int lines, int m, int n, int origin,
+                unsigned out_line, unsigned out_step, float join, bool paper) {
+    if (count == 0) return;
+    bind_in_order({&sq, &sc, &oq, &oc, &tq, &tc, &jobs});
     warp_.use();
+    warp_.set("u_first", unsigned(first));
+    warp_.set("u_src", unsigned(src));
+    warp_.set("u_dst", unsigned(dst));
     warp_.set("u_lines", lines);
     warp_.set("u_m", m);
     warp_.set("u_n", n);
@@ -549,15 +723,17 @@ class GlBackend final : public FrameBackend {
     warp_.set("u_out_step", out_step);
     warp_.set("u_join", join);
     warp_.set("u_paper", paper ? 1 : 0);
-    dispatch(groups(std::size_t(lines), 64), unsigned(jobs_.size()), 1);
+    dispatch(groups(std::size_t(lines), 64), unsigned(count), 1);
   }
 
-  // holes.comp over a batch of n warped targets (t_q_, t_c_) into the filled ones (f_q_, f_c_).
-  void fill_batch(const RenderSettings& s, const WarpGeometry& g, int S, int Lx, int Ly, std::size_t n_refs, std::size_t n,
-                  bool has_prev, int next) {
+  // holes.comp over a batch of n warped targets (t_q_, t_c_) into the filled ones (f_q_, f_c_),
+  // the frame's views from `first` on.
+  void fill_batch(const RenderSettings& s, const WarpGeometry& g, int S, int Lx, int Ly, std::size_t n_refs, std::size_t first,
+                  std::size_t n, bool has_prev, int next) {
     GlBuffer* bound[11] = {&t_q_, &t_c_, &f_q_, &f_c_, &ref_q_[next], &ref_c_[next], &ref_q_[prev_], &ref_c_[prev_],
                            &depth_[prev_], &view_info_buf_, &stats_buf_};
     for (unsigned k = 0; k < 11; ++k) bound[k]->bind(k);
+    plan_buf_.bind(kPlan);
     const bool fill = s.method != Method::MdibrNoHoles;
     const GlProgram& prog = fill ? holes_ : no_holes_;
     prog.use();
@@ -572,14 +748,15 @@ class GlBackend final : public FrameBackend {
       prog.set("u_has_prev", has_prev ? 1 : 0);
       prog.set("u_k", g.kx, g.ky);
       prog.set("u_tol", g.join);
-      prog.set("u_q_bg", g.q_background);
+      prog.set("u_first", unsigned(first));
     }
     dispatch(groups(std::size_t(g.W) * g.H, 64), unsigned(n), 1);
   }
 
   // warp_resolve.comp (area: the area warp's area_resolve.comp) over a batch of n filled
-  // targets: the views (views_) and their depths for the next frame (depth_[next]).
-  void resolve_warped_batch(bool area, const WarpGeometry& g, int S, int Lx, int Ly, std::size_t n, int next) {
+  // targets, the frame's views from `first` on: the views (views_) and their depths for the
+  // next frame (depth_[next]).
+  void resolve_warped_batch(bool area, int S, int Lx, int Ly, std::size_t first, std::size_t n, int next) {
     const GlProgram& prog = area ? area_resolve_ : warp_resolve_;
     t_q_.bind(0);
     f_q_.bind(2);
@@ -588,10 +765,11 @@ class GlBackend final : public FrameBackend {
     view_info_buf_.bind(9);
     depth_[next].bind(11);
     views_.bind(kViews);
+    plan_buf_.bind(kPlan);
     prog.use();
     prog.set("u_view", Lx, Ly);
     if (!area) prog.set("u_s", S);
-    prog.set("u_q_bg", g.q_background);
+    prog.set("u_first", unsigned(first));
     dispatch(groups(std::size_t(Lx), 8), groups(std::size_t(Ly), 8), unsigned(n), Visible::ToCopies);
   }
 
@@ -622,18 +800,21 @@ class GlBackend final : public FrameBackend {
     dispatch(groups(std::size_t(rows) * pixels, 64), unsigned(columns * (single ? 1 : 2)), 1);
   }
 
-  // The area warp's vertical pass and coverage rule (area_warp.comp) over jobs_, a job a view:
-  // its column's layers (layer_q_/layer_c_, lines of `len` samples, layer_sub from front to
-  // back) into the views' premultiplied warp (area_q_/area_c_) and the targets hole filling
-  // reads (t_q_/t_c_).
+  // The area warp's vertical pass and coverage rule (area_warp.comp) over the frame's vertical
+  // jobs `first` to first + n, a job a view: its column's layers (layer_q_/layer_c_, lines of
+  // `len` samples, layer_sub from front to back, src from a pair's to the next) into the
+  // views' premultiplied warp (area_q_/area_c_) and the targets hole filling reads (t_q_/t_c_),
+  // dst samples a view.
   void area_warp_batch(const RenderSettings& s, const WarpGeometry& g, int Lx, int Ly, int len, std::size_t layer_sub, int f,
-                       float origin, float join_fine) {
-    if (jobs_.empty()) return;
-    jobs_buf_.reserve(jobs_.size() * sizeof(Job));
-    jobs_buf_.upload(jobs_);
-    bind_in_order({&layer_q_, &layer_c_, &area_q_, &area_c_, &area_scratch_, &jobs_buf_, &t_q_, &t_c_});
+                       float origin, float join_fine, std::size_t first, std::size_t n, std::size_t src, std::size_t dst) {
+    if (n == 0) return;
+    bind_in_order({&layer_q_, &layer_c_, &area_q_, &area_c_, &area_scratch_, &v_jobs_buf_, &t_q_, &t_c_});
+    plan_buf_.bind(kPlan);
     const GlProgram& prog = area_warp_;
     prog.use();
+    prog.set("u_first", unsigned(first));
+    prog.set("u_src", unsigned(src));
+    prog.set("u_dst", unsigned(dst));
     prog.set("u_lines", Lx);
     prog.set("u_len", len);
     prog.set("u_layer", unsigned(layer_sub));
@@ -642,9 +823,8 @@ class GlBackend final : public FrameBackend {
     prog.set("u_origin", origin);
     prog.set("u_join", g.join);
     prog.set("u_join_fine", join_fine);
-    prog.set("u_q_bg", g.q_background);
     prog.set("u_background", s.background);
-    dispatch(groups(std::size_t(Lx), 64), unsigned(jobs_.size()), 1);
+    dispatch(groups(std::size_t(Lx), 64), unsigned(n), 1);
   }
 
  public:
@@ -968,10 +1148,16 @@ class GlBackend final : public FrameBackend {
   void interleave_batch(const Display& d, std::size_t slots) {
     ids_buf_.reserve(ids_.size() * sizeof(ids_[0]));
     ids_buf_.upload(ids_);
+    interleave_views(d, ids_buf_, 0, slots);
+  }
+
+  // views_'s `slots` views into the EIA, their ids those of `ids` from `first` on.
+  void interleave_views(const Display& d, const GlBuffer& ids, std::size_t first, std::size_t slots) {
     views_.bind(kViews);
-    ids_buf_.bind(kIds);
+    ids.bind(kIds);
     eia_buffer().bind(kEia);
     interleave_.use();
+    interleave_.set("u_first", unsigned(first));
     interleave_.set("u_view", d.lenses_x(), d.lenses_y());
     interleave_.set("u_lens", d.lens_px_x, d.lens_px_y);
     interleave_.set("u_panel_w", d.panel_px_x);
@@ -989,7 +1175,7 @@ class GlBackend final : public FrameBackend {
   GlProgram splat_, splat_color_, resolve_, resolve32_, interleave_;
   GlPrr prr_;  // PRR's programs, table and voxels (gl_prr.h)
   GlProgram reference_, warp_, holes_, no_holes_, warp_resolve_;
-  GlProgram area_downsample_, area_split_, area_warp_, area_resolve_, prepare_;
+  GlProgram area_downsample_, area_split_, area_warp_, area_resolve_, prepare_, warp_plan_;
   // The warping methods': the references (this frame's and the previous frame's: the two
   // swap when a frame is kept), the horizontal pass's column pairs and their merge scratch,
   // a batch of targets and their filled copies (the vertical pass's merge scratch first),
@@ -999,7 +1185,10 @@ class GlBackend final : public FrameBackend {
   std::array<std::array<int, 4>, 2> ref_dims_{};  // each pair's width, height, margin x, y (subsamples)
   int prev_ = 0;             // ref_q_[prev_], depth_[prev_]: the previous frame's
   bool have_prev_ = false;   // a frame was kept
-  GlBuffer h_q_, h_c_, h_tq_, h_tc_, t_q_, t_c_, f_q_, f_c_, jobs_buf_, view_info_buf_, stats_buf_;
+  GlBuffer h_q_, h_c_, h_tq_, h_tc_, t_q_, t_c_, f_q_, f_c_, stats_buf_;
+  // The frame's tables (make_tables), kept while their key is the same, and the plan's
+  // point-dependent values (plan_values), with a still level of detail's chunk boxes.
+  GlBuffer h_jobs_buf_, v_jobs_buf_, view_info_buf_, view_ids_buf_, plan_buf_, box_lo_, box_hi_;
   // The area warp's (fast quality): the references splatted R x finer than the views (the
   // view-resolution ones above are downsampled from them), the horizontal pass's layers, a
   // batch of views' premultiplied warps and their per-pixel scratch (area_warp.comp).
@@ -1044,7 +1233,7 @@ class GlBackend final : public FrameBackend {
   std::vector<std::array<std::int32_t, 2>> ids_;
   std::vector<Rgba8> readback_;
   // The warping methods' per-frame tables.
-  struct Job {  // warp.comp's
+  struct Job {  // warp.comp's and area_warp.comp's: the sources and the target by index (make_tables)
     std::uint32_t a, b, out, has_b;
     float shift_a, shift_b, weight_b, pad;
   };
@@ -1052,8 +1241,17 @@ class GlBackend final : public FrameBackend {
     float c2[4], cb[4];
     float q2, qb, lo, hi;
   };
-  std::vector<Job> jobs_;
+  std::vector<Job> h_jobs_, v_jobs_;
   std::vector<ViewInfo> view_info_;
+  std::vector<std::array<std::int32_t, 2>> view_ids_;
+  TablesKey tables_key_, key_now_;
+  bool tables_made_ = false;
+  std::uint64_t table_bytes_ = 0;  // the tables' and the plan values' bytes written, since the backend was made
+  std::optional<PlanValues> plan_written_;  // what the host wrote into plan_buf_ last (none since the GPU did)
+  bool plan_on_gpu_ = false;                // the last frame's plan values were reduced on the GPU
+  std::vector<float> boxes_;                // a still level of detail's chunk boxes: every least corner, then every greatest
+  std::uint64_t boxes_version_ = 0;
+  const Lod* boxes_lod_ = nullptr;
   std::vector<ViewInfo> view_info_all_;               // every view's (view_info_of), for these references:
   std::vector<std::array<double, 2>> info_cameras_;  // their slopes
   ViewColumns columns_;
@@ -1083,6 +1281,16 @@ std::uint64_t gl_motion_bytes_uploaded(const FrameBackend& backend) {
 GlReadBacks gl_read_backs(const FrameBackend& backend) {
   PX_ASSERT(std::string_view(backend.name()) == "gl");
   return static_cast<const GlBackend&>(backend).read_backs();
+}
+
+std::uint64_t gl_table_bytes_uploaded(const FrameBackend& backend) {
+  PX_ASSERT(std::string_view(backend.name()) == "gl");
+  return static_cast<const GlBackend&>(backend).table_bytes();
+}
+
+GlPlanValues gl_warp_plan_values(const FrameBackend& backend) {
+  PX_ASSERT(std::string_view(backend.name()) == "gl");
+  return static_cast<const GlBackend&>(backend).plan_values_read();
 }
 
 StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views, Rgba8 background) {

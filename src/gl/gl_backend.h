@@ -55,9 +55,25 @@ std::uint64_t gl_motion_bytes_uploaded(const FrameBackend& backend);
 std::uint64_t gl_bytes_written();
 
 // What `backend` (made by make_gl_backend) has read back from the GPU since it was made: the
-// EIA (FrameRenderer::eia()), views handed to a sink, every view's depth, the warping methods'
-// 20 bytes of hole counts a frame. Safe to call from another thread while it renders.
+// EIA (FrameRenderer::eia()), views handed to a sink, every view's depth, a warped frame's 20
+// bytes of hole counts when they are asked for (FrameReport::holes). Safe to call from
+// another thread while it renders.
 GlReadBacks gl_read_backs(const FrameBackend& backend);
+
+// The bytes of the warping methods' tables (both passes' jobs, every view's slopes and id, the
+// host's plan values) `backend` has written to the GPU since it was made: a frame of an
+// unchanged display, settings and views writes none.
+std::uint64_t gl_table_bytes_uploaded(const FrameBackend& backend);
+
+// The warp plan's point-dependent values the last warped frame's shaders read, read back (not
+// counted in gl_read_backs): on_gpu where they were reduced there from a level of detail's
+// chunk boxes (the GPU builder's, or a still cloud's), else the host plan's. For tests.
+struct GlPlanValues {
+  float q_min = 0, q_max = 0, q_background = 0;
+  Margin guard;
+  bool on_gpu = false;
+};
+GlPlanValues gl_warp_plan_values(const FrameBackend& backend);
 
 // The interleave stage alone: every view of `views` (the whole grid) under its lenses on the
 // GPU, the margin `background`, read back (the same shader render_mvr runs; for its test).

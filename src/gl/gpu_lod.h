@@ -73,6 +73,12 @@ class GpuLodBuilder {
   // Level l's first point in points() (x, y, z, radius, colour).
   std::size_t base(std::size_t l) const { return base_[l]; }
   const std::array<GlBuffer, 5>& points() const { return out_; }
+  // The last build's chunk boxes on the GPU, chunk_slots() of them: x, y, z of each slot's
+  // least and greatest corner as lod_cells.comp's order-preserving words (~0u in chunk_min():
+  // a slot no point fell in), whose occupied slots are shape()'s chunk_bounds, in order.
+  const GlBuffer& chunk_min() const { return bmin_; }
+  const GlBuffer& chunk_max() const { return bmax_; }
+  std::size_t chunk_slots() const;
   // The last build as a Lod, its points read back (for tests and comparisons).
   Lod read_points() const;
 

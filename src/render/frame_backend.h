@@ -102,6 +102,9 @@ class FrameBackend {
   // Every view's depth of the frame last kept by render_warped (PreviousFrame::depth's
   // layout), read back into depth (resized).
   virtual void read_view_depths(const Display& d, std::vector<float>& depth) = 0;
+  // The hole counts of the last render_warped that left them on the device
+  // (WarpStats::holes_on_device), read back; before the next render_warped.
+  virtual HoleStats read_hole_counts() { return {}; }
   // The EIA of the last render with to_eia, read back into eia (panel-sized).
   virtual void read_eia(Image<Rgba8>& eia) = 0;
   // The EIA of the last render with to_eia where it stays, for a consumer that shares the

@@ -107,6 +107,37 @@ struct FrameRenderer::Impl {
   }
 };
 
+FrameHoles& FrameHoles::operator=(const FrameHoles& o) {
+  value_ = o.value_;
+  device_ = nullptr;
+  return *this;
+}
+
+FrameHoles& FrameHoles::operator=(const HoleStats& h) {
+  value_ = h;
+  device_ = nullptr;
+  return *this;
+}
+
+void FrameHoles::reset() {
+  value_.reset();
+  device_ = nullptr;
+}
+
+void FrameHoles::on_device(FrameBackend* backend) {
+  value_.reset();
+  device_ = backend;
+}
+
+const HoleStats& FrameHoles::get() const {
+  PX_ASSERT(has_value());
+  if (device_) {
+    value_ = device_->read_hole_counts();
+    device_ = nullptr;
+  }
+  return *value_;
+}
+
 FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views,
                              std::unique_ptr<FrameBackend> backend)
     : impl_(std::make_unique<Impl>()) {
@@ -166,7 +197,8 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
       const WarpStats st = m.backend->render_warped(job);
       m.backend_prev = true;
       m.depth_on_device = true;
-      m.report.holes = st.holes;
+      if (st.holes_on_device) m.report.holes.on_device(m.backend.get());
+      else m.report.holes = st.holes;
       m.report.points_splatted = st.points_splatted;
     }
     m.eia_on_device = true;
@@ -241,7 +273,8 @@ const FrameReport& FrameRenderer::render_views_started(std::chrono::steady_clock
       m.report.points_splatted = m.backend->render_mvr(job);
     } else {
       const WarpStats st = m.backend->render_warped(job);
-      m.report.holes = st.holes;
+      if (st.holes_on_device) m.report.holes.on_device(m.backend.get());
+      else m.report.holes = st.holes;
       m.report.points_splatted = st.points_splatted;
     }
   } else if (m.settings.method == Method::Prr) {

@@ -33,6 +33,31 @@ namespace px {
 
 struct SceneMotion;  // scene/scene.h
 
+// A warped frame's hole counts: the CPU's as it counted them; a backend's left on its device
+// (WarpStats::holes_on_device) and read back the first time they are asked for (has_value()
+// alone reads nothing), on the renderer's thread while it lives and before its next frame.
+// A copy holds what was read by then: one made before they were asked for holds none
+// (LiveRenderer's frames for the window, which shows no hole counts, read none back).
+class FrameHoles {
+ public:
+  FrameHoles() = default;
+  FrameHoles(const FrameHoles& o) : value_(o.value_) {}
+  FrameHoles& operator=(const FrameHoles& o);
+  FrameHoles& operator=(const HoleStats& h);
+  void reset();
+  void on_device(FrameBackend* backend);  // the backend's last render_warped's, not read yet
+  bool has_value() const { return value_.has_value() || device_ != nullptr; }
+  explicit operator bool() const { return has_value(); }
+  const HoleStats& operator*() const { return get(); }
+  const HoleStats* operator->() const { return &get(); }
+  operator std::optional<HoleStats>() const { return has_value() ? std::optional<HoleStats>(get()) : std::nullopt; }
+
+ private:
+  const HoleStats& get() const;
+  mutable std::optional<HoleStats> value_;
+  mutable FrameBackend* device_ = nullptr;
+};
+
 // What one frame did, the same for every method: render, bench and eval write their JSON
 // from it with the same keys.
 struct FrameReport {
@@ -43,7 +68,7 @@ struct FrameReport {
   // "warp_horizontal", "warp_vertical", "fill_holes", "resolve" (warping methods), or "table"
   // (when it is built), "voxels", "retrace" (PRR).
   StageTimer stages;
-  std::optional<HoleStats> holes;  // the warping methods'
+  FrameHoles holes;                // the warping methods'
   std::optional<PrrStats> prr;     // PRR's on the CPU: the voxels it binned and the runs it retraced
   const Lod* lod = nullptr;        // the level of detail splatted (null: every point); until the next frame
   double ms = 0;                   // the renderer's own wall time, without the caller's stages

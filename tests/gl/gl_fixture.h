@@ -2,14 +2,20 @@
 // to make it fails the test that asked, in GlContext::create's words.
 #pragma once
 
+#include <bit>
+#include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <memory>
+#include <string>
 
 #include <gtest/gtest.h>
 
 #include "gl/context.h"
 #include "gl/gl_backend.h"
+#include "lod/lod_view.h"
 #include "render/render_settings.h"
+#include "render/warp_plan.h"
 
 namespace px::test {
 
@@ -38,6 +44,32 @@ inline StatusOr<std::unique_ptr<FrameBackend>> make_gpu_lod_backend(const Displa
   auto backend = make_gl_backend(context(), d, s.supersample, s.method);
   unsetenv("PARALLAX_GL_GPU_LOD");
   return backend;
+}
+
+// The warp plan's point-dependent values a GL backend's last warped frame read
+// (gl_warp_plan_values), reduced on the GPU from the chunk boxes of its level of detail lod,
+// against the host's plan of lod under pose (plan_warp over LodViewPoints, as the frame
+// renderer plans): on llvmpipe, whose doubles are IEEE's, bit for bit; elsewhere within a
+// float step or two.
+inline void expect_plan_values_are_the_hosts(const FrameBackend& gl, const Lod& lod, const Display& d, const RenderSettings& s,
+                                             const PointPose& pose, const std::string& what) {
+  const GlPlanValues got = gl_warp_plan_values(gl);
+  const LodViewPoints points(lod, d, s.supersample, s.lod.view, pose);
+  const WarpPlan plan = plan_warp(points, d, s);
+  const auto [q_min, q_max] = points.depth_range();
+  EXPECT_TRUE(got.on_gpu) << what;
+  const float want[3] = {q_min, q_max, plan.g.q_background}, have[3] = {got.q_min, got.q_max, got.q_background};
+  const bool exact = context()->info().renderer.find("llvmpipe") != std::string::npos;
+  for (int k = 0; k < 3; ++k) {
+    if (exact) {
+      EXPECT_EQ(std::bit_cast<std::uint32_t>(have[k]), std::bit_cast<std::uint32_t>(want[k]))
+          << what << ": value " << k << " (q_min, q_max, q_background) " << have[k] << " on the GPU, " << want[k] << " on the host";
+    } else {
+      EXPECT_NEAR(have[k], want[k], 4e-7 * std::fabs(want[k]) + 1e-12) << what << ": value " << k;
+    }
+  }
+  EXPECT_EQ(got.guard.x, plan.guard.x) << what;
+  EXPECT_EQ(got.guard.y, plan.guard.y) << what;
 }
 
 }  // namespace px::test

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
@@ -636,6 +637,95 @@ TEST_P(GlMdibrQuality, DragonMatchesTheCpu) {
 
 INSTANTIATE_TEST_SUITE_P(, GlMdibrQuality, testing::Values(WarpQuality::High, WarpQuality::Fast),
                          [](const testing::TestParamInfo<WarpQuality>& i) { return std::string(quality_name(i.param)); });
+
+// A steady frame (the same still cloud, display, settings and views) by MDIBR at either
+// quality: the warp tables (both passes' jobs, every view's slopes and id, the plan's values)
+// were written once, by the first frame, and stay on the GPU; the hole counts stay there too
+// until the report's are read (one read-back of 20 bytes then, none a frame otherwise: the
+// frame reads nothing back), and they are the CPU's, as the EIA is.
+TEST_P(GlMdibrQuality, ASteadyFrameUploadsNoWarpTablesAndReadsBackNothing) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  const PointCloud c = default_frames(d, 20000)[1];
+  const RenderSettings s = warp_settings(Method::Mdibr, false, GetParam());
+  auto backend = make_gl_backend(context(), d, s.supersample, s.method);
+  ASSERT_TRUE(backend.ok()) << backend.status().message();
+  const FrameBackend* gl = backend.value().get();
+  FrameRenderer cpu(d, s), gpu(d, s, false, std::move(backend).value());
+  std::uint64_t first_tables = 0;
+  for (int f = 0; f < 3; ++f) {
+    const FrameReport& rc = cpu.render(c, f == 0);
+    ASSERT_TRUE(rc.holes);
+    const HoleStats want = *rc.holes;
+    const std::uint64_t tables_before = gl_table_bytes_uploaded(*gl), written_before = gl_bytes_written();
+    const GlReadBacks reads_before = gl_read_backs(*gl);
+    const FrameReport& rg = gpu.render(c, f == 0);
+    const std::uint64_t tables = gl_table_bytes_uploaded(*gl) - tables_before, written = gl_bytes_written() - written_before;
+    const GlReadBacks reads = gl_read_backs(*gl);
+    std::printf("mdibr %s, frame %d: %llu bytes of warp tables, %llu written in all, %llu read-backs\n", quality_name(s.quality), f,
+                static_cast<unsigned long long>(tables), static_cast<unsigned long long>(written),
+                static_cast<unsigned long long>(reads.calls - reads_before.calls));
+    if (f == 0) {
+      EXPECT_GT(tables, 0u);
+      first_tables = tables;
+    } else {
+      EXPECT_EQ(tables, 0u) << "frame " << f;
+      EXPECT_LT(written, first_tables) << "frame " << f;  // (what a steady frame writes is less than its tables)
+    }
+    EXPECT_EQ(reads.calls, reads_before.calls) << "frame " << f << ": the frame read something back";
+    ASSERT_TRUE(rg.holes.has_value());
+    EXPECT_EQ(gl_read_backs(*gl), reads) << "frame " << f << ": has_value() read the counts";
+    const HoleStats got = *rg.holes;
+    const GlReadBacks asked = gl_read_backs(*gl);
+    EXPECT_EQ(asked.calls, reads.calls + 1) << "frame " << f;
+    EXPECT_EQ(asked.bytes, reads.bytes + 20) << "frame " << f;
+    EXPECT_EQ(rg.holes->holes, got.holes);  // (read once)
+    EXPECT_EQ(gl_read_backs(*gl), asked) << "frame " << f << ": the counts were read twice";
+    EXPECT_GT(got.holes, 0u) << "frame " << f;
+    EXPECT_EQ(got.holes, want.holes) << "frame " << f;
+    EXPECT_EQ(got.from_previous, want.from_previous) << "frame " << f;
+    EXPECT_EQ(got.from_side, want.from_side) << "frame " << f;
+    EXPECT_EQ(got.background, want.background) << "frame " << f;
+    EXPECT_EQ(got.copied, want.copied) << "frame " << f;
+    if (context()->info().renderer.rfind("llvmpipe", 0) == 0) {
+      EXPECT_TRUE(gpu.eia().data == cpu.eia().data) << "frame " << f;
+    }
+  }
+}
+
+// A still cloud's level of detail kept on the GPU under a turning camera, by MDIBR: each
+// frame's background plane and guard band reduced on the GPU from its chunk boxes (uploaded
+// once with its levels) under the frame's pose, the host plan's bit for bit on llvmpipe; no
+// warp table written after the first frame; every view the CPU's (compare_posed).
+TEST(GlStill, ATurnedCloudsPlanValuesAreReducedOnTheGpu) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = small_paper_like();
+  PointCloud c = default_scene(0.0, 20000);
+  fit_to_display(c, d, FitMode::Auto);
+  const RenderSettings s = warp_settings(Method::Mdibr, true);
+  const std::vector<PointPose> poses = turning_poses();
+  auto backend = make_gl_backend(context(), d, s.supersample, s.method);
+  ASSERT_TRUE(backend.ok()) << backend.status().message();
+  const FrameBackend* gl = backend.value().get();
+  FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());
+  Comparison out;
+  for (std::size_t f = 0; f < poses.size(); ++f) {
+    const FrameReport& rc = cpu.render(c, f == 0, nullptr, poses[f]);
+    const std::size_t splatted = rc.points_splatted;
+    const std::optional<HoleStats> holes = rc.holes;
+    const std::uint64_t tables_before = gl_table_bytes_uploaded(*gl), points_before = gl_point_bytes_uploaded(*gl);
+    const FrameReport& rg = gpu.render(c, f == 0, nullptr, poses[f]);
+    const std::uint64_t tables = gl_table_bytes_uploaded(*gl) - tables_before, points = gl_point_bytes_uploaded(*gl) - points_before;
+    ASSERT_NE(rg.lod, nullptr);
+    test::expect_plan_values_are_the_hosts(*gl, *rg.lod, d, s, poses[f], "pose " + std::to_string(f));
+    if (f > 0) {
+      EXPECT_EQ(tables, 0u) << "frame " << f;
+      EXPECT_EQ(points, 0u) << "frame " << f;  // (the chunk boxes with the levels, once)
+    }
+    compare_rendered(cpu, gpu, splatted, holes, rg, d, s, out);
+  }
+  expect_close(out, "default scene turned, mdibr, the plan's values on the GPU");
+}
 
 // Without hole filling, and dibr's one reference (no guard band, no bottom pair).
 // (mdibr-paper point-samples: it never uses the area warp.)

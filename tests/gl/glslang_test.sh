@@ -66,6 +66,7 @@ variants=(
   "lod_cells.comp MERGE"
   "lod_cells.comp LEVEL"
   "scene_motion.comp"
+  "warp_plan.comp"
 )
 
 for v in "${variants[@]}"; do

@@ -192,7 +192,8 @@ TEST(GpuLod, InputItCannotBuildIsOneLineSayingWhy) {
 
 // The animated default scene's frames through the GL backend with its levels built on the GPU
 // (PARALLAX_GL_GPU_LOD=1) against the CPU backend, by MVR and by MDIBR (its references' levels
-// and the next frame's hole filling from the last): the same level of detail (its shape, the
+// and the next frame's hole filling from the last; its plan's background plane and guard band
+// reduced on the GPU from the levels' chunk boxes): the same level of detail (its shape, the
 // points left on the GPU), every view at SSIM >= 0.999, and on llvmpipe bit for bit.
 class GpuLodFrames : public testing::TestWithParam<Method> {};
 
@@ -202,6 +203,7 @@ TEST_P(GpuLodFrames, AnimatedSceneOnTheGlBackendMatchesTheCpu) {
   const RenderSettings s = test::per_frame_lod_settings(GetParam());
   auto backend = test::make_gpu_lod_backend(d, s);
   ASSERT_TRUE(backend.ok()) << backend.status().message();
+  const FrameBackend* gl = backend.value().get();
   FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());
   DefaultScene scene;
   for (double t : {0.25, 0.5}) {
@@ -218,6 +220,8 @@ TEST_P(GpuLodFrames, AnimatedSceneOnTheGlBackendMatchesTheCpu) {
     EXPECT_EQ(got.chunks, want.chunks);
     EXPECT_EQ(got.levels, want.levels);
     EXPECT_EQ(rg.points_splatted, splatted);
+    // MDIBR's background plane and guard band from the levels' chunk boxes on the GPU, the host plan's.
+    if (warps(s.method)) test::expect_plan_values_are_the_hosts(*gl, *rg.lod, d, s, {}, "levels on the GPU at " + std::to_string(t));
     double worst = 1.0;
     std::size_t identical = 0, views = 0;
     for (int b = 0; b < d.views_y(); ++b)

@@ -108,8 +108,10 @@ TEST(GpuMotion, PlacedFrameOfAnotherSizeIsOneLine) {
 // The animated scene's frames through the GL backend moved on the GPU, their levels built there
 // (FramePlacer::move_on_device, PARALLAX_GL_GPU_LOD=1), against the CPU backend's from the
 // host's frames, by MVR and MDIBR: every view at SSIM >= 0.999, on llvmpipe bit for bit; the
-// host moves nothing (no "scene", "fit" or "motion" stage after the first frame); and a steady
-// frame writes no point into GPU buffers, only its transforms and the frame's small tables.
+// host moves nothing (no "scene", "fit" or "motion" stage after the first frame); MDIBR's
+// plan's point-dependent values are reduced on the GPU (the host plan's); and a steady frame
+// writes no point into GPU buffers, only its transforms and the frame's small tables (no warp
+// table: gl_table_bytes_uploaded).
 class GpuMotionFrames : public testing::TestWithParam<Method> {};
 
 TEST_P(GpuMotionFrames, AnimatedSceneMovedOnTheGpuMatchesTheCpu) {
@@ -136,10 +138,10 @@ TEST_P(GpuMotionFrames, AnimatedSceneMovedOnTheGpuMatchesTheCpu) {
     const LodShape want_shape = shape_of(*rc.lod);
     const std::size_t splatted = rc.points_splatted;
     const std::uint64_t points_before = gl_point_bytes_uploaded(*gl), written_before = gl_bytes_written();
-    const std::uint64_t motion_before = gl_motion_bytes_uploaded(*gl);
+    const std::uint64_t motion_before = gl_motion_bytes_uploaded(*gl), tables_before = gl_table_bytes_uploaded(*gl);
     const FrameReport& rg = gpu.render(*g.cloud, g.changed, &g.stages, {}, g.motion ? &*g.motion : nullptr);
     const std::uint64_t points = gl_point_bytes_uploaded(*gl) - points_before, written = gl_bytes_written() - written_before;
-    const std::uint64_t moved = gl_motion_bytes_uploaded(*gl) - motion_before;
+    const std::uint64_t moved = gl_motion_bytes_uploaded(*gl) - motion_before, tables = gl_table_bytes_uploaded(*gl) - tables_before;
     ASSERT_NE(rg.lod, nullptr);
     EXPECT_EQ(rg.lod->levels[0].points.size(), 0u);  // built on the GPU, its points there
     const LodShape got_shape = shape_of(*rg.lod);
@@ -148,6 +150,8 @@ TEST_P(GpuMotionFrames, AnimatedSceneMovedOnTheGpuMatchesTheCpu) {
     EXPECT_EQ(got_shape.levels, want_shape.levels);
     EXPECT_EQ(rg.points_splatted, splatted);
     EXPECT_EQ(rg.points, n);
+    if (warps(s.method))  // the plan's background plane and guard band from the levels' chunk boxes on the GPU
+      test::expect_plan_values_are_the_hosts(*gl, *rg.lod, d, s, {}, "moved on the GPU, frame " + std::to_string(f));
     bool host_moved = false;
     for (const auto& [name, ms] : rg.stages.stages()) host_moved |= name == "scene" || name == "fit" || name == "motion";
     EXPECT_EQ(host_moved, f == 0) << "frame " << f;
@@ -172,6 +176,7 @@ TEST_P(GpuMotionFrames, AnimatedSceneMovedOnTheGpuMatchesTheCpu) {
       EXPECT_EQ(points, 0u) << "frame " << f;
       EXPECT_EQ(moved, std::uint64_t(600 * 16 + 10 * 8)) << "frame " << f;  // the torus's 600 ring samples' (cos, sin)
       EXPECT_LT(written, std::uint64_t(64) << 10) << "frame " << f;  // (a frame's points: 20 MB)
+      EXPECT_EQ(tables, 0u) << "frame " << f;
     }
   }
 }
