@@ -87,6 +87,7 @@ int run_bench(const BenchArgs& args) {
   const std::vector<int> counts = args.threads.empty() ? std::vector<int>{tbb::this_task_arena::max_concurrency()} : args.threads;
   BenchResult b;
   std::vector<std::uint64_t> written;  // GL: the bytes written into GL buffers before the run and after each frame
+  std::vector<std::uint64_t> reads;    // GL: the backend's read-backs (gl_read_backs' calls), likewise
   nlohmann::json by_threads = nlohmann::json::array(), lod_report = lod_json(settings.lod, std::nullopt);
   for (const int n : counts) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
@@ -94,10 +95,15 @@ int run_bench(const BenchArgs& args) {
     if (!backend) {
       PX_ASSIGN_OR_FAIL(backend, backends(settings));
     }
+    const FrameBackend* gl = args.render.backend == Backend::Gl ? backend.get() : nullptr;
     FrameRenderer renderer(d, settings, false, std::move(backend));
-    written.assign(1, args.render.backend == Backend::Gl ? gl_bytes_written() : 0);
+    written.assign(1, gl ? gl_bytes_written() : 0);
+    reads.assign(1, gl ? gl_read_backs(*gl).calls : 0);
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
-      if (args.render.backend == Backend::Gl) written.push_back(gl_bytes_written());
+      if (gl) {
+        written.push_back(gl_bytes_written());
+        reads.push_back(gl_read_backs(*gl).calls);
+      }
       if (tty) std::fprintf(stderr, "\rframe %d / %d (%d threads): %.1f ms   %s", f, total, n, ms, f == total ? "\n" : "");
     }, pose));
     if (const Lod* lod = renderer.report().lod) lod_report = lod_json(settings.lod, shape_of(*lod));  // the builder used, its levels
@@ -144,9 +150,12 @@ int run_bench(const BenchArgs& args) {
   nlohmann::json host_st = nlohmann::json::object(), device_st = nlohmann::json::object();
   for (const auto& [name, v] : b.stage_ms) (on_device && device_stage(name) ? device_st : host_st)[name] = median(v);
   // GL: the bytes the host wrote into GL buffers a timed frame (points, tables, transforms), the last run's.
-  std::vector<double> upload;
+  // And what the backend read back a timed frame (the EIA, views, depths, the hole counts: only what was asked for).
+  std::vector<double> upload, read;
   for (std::size_t f = std::size_t(args.warmup) + 1; f < written.size(); ++f) upload.push_back(double(written[f] - written[f - 1]));
+  for (std::size_t f = std::size_t(args.warmup) + 1; f < reads.size(); ++f) read.push_back(double(reads[f] - reads[f - 1]));
   j["upload_bytes_median"] = upload.empty() ? nlohmann::json() : nlohmann::json(median(upload));
+  j["read_backs_median"] = read.empty() ? nlohmann::json() : nlohmann::json(median(read));
   j["stages_host"] = host_st;
   j["stages_device"] = on_device ? device_st : nlohmann::json();
   j["points"] = b.points;
@@ -193,7 +202,8 @@ int run_bench(const BenchArgs& args) {
       std::printf("on the device (%s): %.2f ms median per frame = %.1f fps; on the host: %.2f ms median (p10 %.2f, p90 %.2f); "
                   "in no stage: %.2f ms\n", backend_name(args.render.backend), device_med, device_med > 0 ? 1000.0 / device_med : 0.0,
                   host_med, percentile(b.host_ms, 0.1), percentile(b.host_ms, 0.9), median(rest));
-      if (!upload.empty()) std::printf("written into GPU buffers: %.0f bytes median per frame\n", median(upload));
+      if (!upload.empty())
+        std::printf("written into GPU buffers: %.0f bytes median per frame; read back: %.0f times\n", median(upload), median(read));
       for (const bool device : {false, true}) {
         std::printf("  %s:\n", device ? "on the device" : "on the host");
         for (const auto& [name, v] : b.stage_ms)
