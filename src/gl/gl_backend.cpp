@@ -377,7 +377,7 @@ class GlBackend final : public FrameBackend {
     for (GlBuffer& b : depth_) b.reserve(std::size_t(d.view_count()) * view_px * 4);
     clock_.start();
     prepare_levels(job);
-    stages.time("tables", [&] { plan_values(job, plan); });
+    plan_values(job, plan);  // (a dispatch, on the GPU's clock as part of "references"; or 32 bytes written)
     {
       segments_.clear();
       slopes_.clear();

@@ -973,6 +973,8 @@ exits_0 "compare: the GL backend's fast EIA against the CPU's, every view within
 exits_0 "bench --backend gl --method mdibr"
 check "bench --backend gl, mdibr: JSON names the backend, the warping stages timed on the GPU's clock" \
   python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and j['backend']['stage_clock']=='gl_timestamp' and j['fps'] > 0 and 0 < j['device_ms_median'] <= j['frame_ms_median'] and j['device_fps'] > 0 and all(s.get(k, 0) > 0 for k in ('references','warp_horizontal','warp_vertical','fill_holes','resolve'))))" "$work/gl_mdibr_bench.json"
+check "bench --backend gl, mdibr: nothing read back a timed frame (the hole counts stay on the GPU: no report asks)" \
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not (j['read_backs_median'] == 0))" "$work/gl_mdibr_bench.json"
 "$px" eval --backend gl --methods mdibr-fast --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_fast" --quiet 2>"$work/stderr"
 exits_0 "eval --backend gl --methods mdibr-fast"
 # (--quality high: the CPU's plain quality, so that the fast case is named mdibr-fast as on gl)
