@@ -442,12 +442,12 @@ class GlBackend final : public FrameBackend {
       // wide rows, then split into two layers of view pixels, transposed.
       const std::size_t h_first = c0 * per_column, h_jobs = (c1 - c0) * per_column;
       if (area) {
-        run_warp(splat_q, splat_c, h_q_, h_c_, h_tq_, h_tc_, h_jobs_buf_, h_first, h_jobs, splat_sub, mid_sub, SH, SW, FW, splat_margin.x,
-                 unsigned(FW), 1, join_fine, false);
+        run_warp(splat_q, splat_c, h_q_, h_c_, h_tq_, h_tc_, h_jobs_buf_, h_first, h_jobs, splat_sub, mid_sub, SH, SW, FW,
+                 splat_margin.x, unsigned(FW), 1, join_fine, false);
         split_layers_batch(c1 - c0, single, SH, Lx, R, g.join, mid_sub);
       } else {
-        run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, h_jobs_buf_, h_first, h_jobs, ref_sub, mid_sub, RH, RW, W, margin.x, 1,
-                 unsigned(RH), g.join, paper);
+        run_warp(ref_q_[next], ref_c_[next], h_q_, h_c_, h_tq_, h_tc_, h_jobs_buf_, h_first, h_jobs, ref_sub, mid_sub, RH, RW, W,
+                 margin.x, 1, unsigned(RH), g.join, paper);
       }
       clock_.mark("warp_horizontal");
 
@@ -460,8 +460,9 @@ class GlBackend final : public FrameBackend {
         // views `done` on in the tables).
         // (the filled targets are the merge's scratch until hole filling writes them)
         if (area) area_warp_batch(s, g, Lx, Ly, SH, layer_sub, R, float(mv.y), join_fine, done, n, pair_stride, sub);
-        else run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, v_jobs_buf_, done, n, pair_stride, sub, W, RH, H, margin.y, unsigned(H), 1, g.join,
-                      paper);
+        else
+          run_warp(h_q_, h_c_, t_q_, t_c_, f_q_, f_c_, v_jobs_buf_, done, n, pair_stride, sub, W, RH, H, margin.y, unsigned(H), 1,
+                   g.join, paper);
         clock_.mark("warp_vertical");
 
         fill_batch(s, g, S, Lx, Ly, n_refs, done, n, has_prev, next);
@@ -529,7 +530,7 @@ class GlBackend final : public FrameBackend {
   };
   struct TablesKey {
     std::vector<ViewId> views;
-    std::vector<double> slopes;  // every column's, then every row's
+    std::vector<double> slopes;     // every column's, then every row's
     std::array<double, 10> refs{};  // the references' slopes, the top and bottom pairs'
     float kx_rows = 0, ky = 0;
     std::size_t n_refs = 0, views_x = 0;
@@ -582,8 +583,8 @@ class GlBackend final : public FrameBackend {
         for (std::size_t p = 0; p < (single ? 1u : 2u); ++p) {
           const std::size_t ra = single ? 0 : pairs[p][0], rb = single ? 0 : pairs[p][1];
           const PassSources ps = plan.horizontal(sx, p == 0);
-          h_jobs_.push_back({std::uint32_t(ra), std::uint32_t(rb), std::uint32_t((c - c0) * 2 + p), !single, ps.shift_a, ps.shift_b,
-                             ps.weight_b, 0.0f});
+          h_jobs_.push_back({std::uint32_t(ra), std::uint32_t(rb), std::uint32_t((c - c0) * 2 + p), !single, ps.shift_a,
+                             ps.shift_b, ps.weight_b, 0.0f});
         }
       }
       std::size_t k = 0;  // the column batch's views so far
@@ -1246,7 +1247,7 @@ class GlBackend final : public FrameBackend {
   std::vector<std::array<std::int32_t, 2>> view_ids_;
   TablesKey tables_key_, key_now_;
   bool tables_made_ = false;
-  std::uint64_t table_bytes_ = 0;  // the tables' and the plan values' bytes written, since the backend was made
+  std::uint64_t table_bytes_ = 0;           // the tables' and the plan values' bytes written, since the backend was made
   std::optional<PlanValues> plan_written_;  // what the host wrote into plan_buf_ last (none since the GPU did)
   bool plan_on_gpu_ = false;                // the last frame's plan values were reduced on the GPU
   std::vector<float> boxes_;                // a still level of detail's chunk boxes: every least corner, then every greatest

@@ -63,7 +63,8 @@ inline void expect_plan_values_are_the_hosts(const FrameBackend& gl, const Lod& 
   for (int k = 0; k < 3; ++k) {
     if (exact) {
       EXPECT_EQ(std::bit_cast<std::uint32_t>(have[k]), std::bit_cast<std::uint32_t>(want[k]))
-          << what << ": value " << k << " (q_min, q_max, q_background) " << have[k] << " on the GPU, " << want[k] << " on the host";
+          << what << ": value " << k << " (q_min, q_max, q_background) " << have[k] << " on the GPU, " << want[k]
+          << " on the host";
     } else {
       EXPECT_NEAR(have[k], want[k], 4e-7 * std::fabs(want[k]) + 1e-12) << what << ": value " << k;
     }

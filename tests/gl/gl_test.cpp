@@ -662,8 +662,8 @@ TEST_P(GlMdibrQuality, ASteadyFrameUploadsNoWarpTablesAndReadsBackNothing) {
     const FrameReport& rg = gpu.render(c, f == 0);
     const std::uint64_t tables = gl_table_bytes_uploaded(*gl) - tables_before, written = gl_bytes_written() - written_before;
     const GlReadBacks reads = gl_read_backs(*gl);
-    std::printf("mdibr %s, frame %d: %llu bytes of warp tables, %llu written in all, %llu read-backs\n", quality_name(s.quality), f,
-                static_cast<unsigned long long>(tables), static_cast<unsigned long long>(written),
+    std::printf("mdibr %s, frame %d: %llu bytes of warp tables, %llu written in all, %llu read-backs\n", quality_name(s.quality),
+                f, static_cast<unsigned long long>(tables), static_cast<unsigned long long>(written),
                 static_cast<unsigned long long>(reads.calls - reads_before.calls));
     if (f == 0) {
       EXPECT_GT(tables, 0u);
@@ -715,7 +715,8 @@ TEST(GlStill, ATurnedCloudsPlanValuesAreReducedOnTheGpu) {
     const std::optional<HoleStats> holes = rc.holes;
     const std::uint64_t tables_before = gl_table_bytes_uploaded(*gl), points_before = gl_point_bytes_uploaded(*gl);
     const FrameReport& rg = gpu.render(c, f == 0, nullptr, poses[f]);
-    const std::uint64_t tables = gl_table_bytes_uploaded(*gl) - tables_before, points = gl_point_bytes_uploaded(*gl) - points_before;
+    const std::uint64_t tables = gl_table_bytes_uploaded(*gl) - tables_before;
+    const std::uint64_t points = gl_point_bytes_uploaded(*gl) - points_before;
     ASSERT_NE(rg.lod, nullptr);
     test::expect_plan_values_are_the_hosts(*gl, *rg.lod, d, s, poses[f], "pose " + std::to_string(f));
     if (f > 0) {

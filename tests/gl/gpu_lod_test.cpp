@@ -221,7 +221,8 @@ TEST_P(GpuLodFrames, AnimatedSceneOnTheGlBackendMatchesTheCpu) {
     EXPECT_EQ(got.levels, want.levels);
     EXPECT_EQ(rg.points_splatted, splatted);
     // MDIBR's background plane and guard band from the levels' chunk boxes on the GPU, the host plan's.
-    if (warps(s.method)) test::expect_plan_values_are_the_hosts(*gl, *rg.lod, d, s, {}, "levels on the GPU at " + std::to_string(t));
+    if (warps(s.method))
+      test::expect_plan_values_are_the_hosts(*gl, *rg.lod, d, s, {}, "levels on the GPU at " + std::to_string(t));
     double worst = 1.0;
     std::size_t identical = 0, views = 0;
     for (int b = 0; b < d.views_y(); ++b)

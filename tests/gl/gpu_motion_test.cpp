@@ -141,7 +141,8 @@ TEST_P(GpuMotionFrames, AnimatedSceneMovedOnTheGpuMatchesTheCpu) {
     const std::uint64_t motion_before = gl_motion_bytes_uploaded(*gl), tables_before = gl_table_bytes_uploaded(*gl);
     const FrameReport& rg = gpu.render(*g.cloud, g.changed, &g.stages, {}, g.motion ? &*g.motion : nullptr);
     const std::uint64_t points = gl_point_bytes_uploaded(*gl) - points_before, written = gl_bytes_written() - written_before;
-    const std::uint64_t moved = gl_motion_bytes_uploaded(*gl) - motion_before, tables = gl_table_bytes_uploaded(*gl) - tables_before;
+    const std::uint64_t moved = gl_motion_bytes_uploaded(*gl) - motion_before;
+    const std::uint64_t tables = gl_table_bytes_uploaded(*gl) - tables_before;
     ASSERT_NE(rg.lod, nullptr);
     EXPECT_EQ(rg.lod->levels[0].points.size(), 0u);  // built on the GPU, its points there
     const LodShape got_shape = shape_of(*rg.lod);

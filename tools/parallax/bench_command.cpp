@@ -203,7 +203,8 @@ int run_bench(const BenchArgs& args) {
                   "in no stage: %.2f ms\n", backend_name(args.render.backend), device_med, device_med > 0 ? 1000.0 / device_med : 0.0,
                   host_med, percentile(b.host_ms, 0.1), percentile(b.host_ms, 0.9), median(rest));
       if (!upload.empty())
-        std::printf("written into GPU buffers: %.0f bytes median per frame; read back: %.0f times\n", median(upload), median(read));
+        std::printf("written into GPU buffers: %.0f bytes median per frame; read back: %.0f times\n", median(upload),
+                    median(read));
       for (const bool device : {false, true}) {
         std::printf("  %s:\n", device ? "on the device" : "on the host");
         for (const auto& [name, v] : b.stage_ms)
