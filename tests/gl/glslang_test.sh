@@ -67,6 +67,7 @@ variants=(
   "lod_cells.comp LEVEL"
   "scene_motion.comp"
   "scene_motion.comp TURN"
+  "warp_plan.comp"
 )
 
 for v in "${variants[@]}"; do
