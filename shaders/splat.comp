@@ -11,6 +11,9 @@
 //   DEPTH_PASS  the 32-bit path's first pass: atomicMin of depth_key(q) alone;
 //   COLOR_PASS  its second: where the subpixel's depth is this point's, atomicMin of the
 //               colour, so equal depths keep the smaller colour, as the 64-bit min does.
+//   COUNTED     (with any of them) the batch's segments and items from a buffer that an
+//               earlier dispatch wrote (lod_select.comp PACK: each camera's level and
+//               chunks chosen on the GPU), the dispatch indirect, sized by it.
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer U0 { float u0[]; };
@@ -33,8 +36,14 @@ layout(std430, binding = 11) buffer Color { uint color_out[]; };
 #endif
 #endif
 
+#ifdef COUNTED
+layout(std430, binding = 13) readonly buffer Counts { uint counts[]; };  // segments, items
+#define u_segments counts[0]
+#define u_items counts[1]
+#else
 uniform uint u_segments;  // segments in the batch
 uniform uint u_items;     // items in the batch (points summed over its views)
+#endif
 uniform ivec2 u_size;     // the supersampled view, subpixels (a reference's margin included)
 uniform vec2 u_offset;    // where the view's frame starts in it: a reference's margin, subpixels (splat_points' margin)
 

@@ -144,8 +144,11 @@ target_compile_definitions(gpu_lod_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DI
 # The default scene moved on the GPU against the host's motion (gl/gpu_motion.h).
 set(PX_TEST_LIBS px_gl px_render px_scene px_source px_eval)
 px_test(gpu_motion_test gl/gpu_motion_test.cpp)
+# Each view's level and chunks chosen on the GPU against the host's choice (shaders/lod_select.comp).
+set(PX_TEST_LIBS px_gl px_render px_scene px_lod px_eval)
+px_test(gpu_select_test gl/gpu_select_test.cpp)
 # Every variant of every compute shader, the 64-bit splat's (KEY64) included, through glslang's
-# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 38 of 41).
+# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 45 of 49).
 add_test(NAME gl.shaders_validate_offline
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gl/glslang_test.sh ${PROJECT_SOURCE_DIR}/shaders)
 # docs/cli.md is every command's --help (tools/docs/cli.sh): stale when an option changes.

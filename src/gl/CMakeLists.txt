@@ -12,7 +12,7 @@ set(PX_COMPUTE_SHADERS ${PROJECT_SOURCE_DIR}/shaders/splat.comp ${PROJECT_SOURCE
     ${PROJECT_SOURCE_DIR}/shaders/area_warp.comp ${PROJECT_SOURCE_DIR}/shaders/area_resolve.comp ${PROJECT_SOURCE_DIR}/shaders/prepare.comp
     ${PROJECT_SOURCE_DIR}/shaders/prr_bin.comp ${PROJECT_SOURCE_DIR}/shaders/prr_voxels.comp ${PROJECT_SOURCE_DIR}/shaders/prr_retrace.comp ${PROJECT_SOURCE_DIR}/shaders/prr_clear.comp
     ${PROJECT_SOURCE_DIR}/shaders/lod_keys.comp ${PROJECT_SOURCE_DIR}/shaders/lod_sort.comp ${PROJECT_SOURCE_DIR}/shaders/lod_scan.comp
-    ${PROJECT_SOURCE_DIR}/shaders/lod_cells.comp ${PROJECT_SOURCE_DIR}/shaders/scene_motion.comp)
+    ${PROJECT_SOURCE_DIR}/shaders/lod_cells.comp ${PROJECT_SOURCE_DIR}/shaders/scene_motion.comp ${PROJECT_SOURCE_DIR}/shaders/lod_select.comp)
 add_custom_command(OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp
   COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/compute_shaders_embedded.cpp "-DINPUTS=${PX_COMPUTE_SHADERS}"
           -DHEADER=gl/shaders.h -DFUNCTION=compute_shader_source -P ${PROJECT_SOURCE_DIR}/shaders/embed.cmake

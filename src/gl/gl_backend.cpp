@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <bit>
 #include <cstdint>
 #include <cstdlib>
 #include <initializer_list>
@@ -68,7 +69,7 @@ class GlBackend final : public FrameBackend {
  public:
   GlBackend(std::shared_ptr<GlContext> ctx, std::shared_ptr<GlShareGroup> share) : ctx_(std::move(ctx)), share_(std::move(share)) {}
 
-  Status init() {
+  Status init(Method method) {
     int64_ = ctx_->info().atomic_int64;
     const std::vector<std::string> k64 = {"GL_ARB_gpu_shader_int64", "GL_NV_shader_atomic_int64", "KEY64"};
     if (int64_) {
@@ -104,6 +105,8 @@ class GlBackend final : public FrameBackend {
       if (!(motion && std::string(motion) == "0")) {
         PX_ASSIGN_OR_RETURN(gpu_motion_, GpuSceneMotion::make());
       }
+      const char* select = std::getenv("PARALLAX_GL_GPU_SELECT");
+      if (select && std::string(select) == "1" && method != Method::Prr) PX_RETURN_IF_ERROR(init_gpu_select());
     }
     max_block_ = std::size_t(std::max<std::int64_t>(max_storage_block(), 1 << 20));
     batch_bytes_ = std::min(kBatchBytes, max_block_);
@@ -144,6 +147,28 @@ class GlBackend final : public FrameBackend {
   const char* name() const override { return "gl"; }
   std::uint64_t uploaded_point_bytes() const { return uploaded_bytes_ + (gpu_lod_ ? gpu_lod_->uploaded_bytes() : 0); }
   GlReadBacks read_backs() const { return {read_calls_.load(), read_bytes_.load()}; }
+
+  GlGpuSelection gpu_selection() const {
+    GlGpuSelection r;
+    if (!frame_gpu_select_) return r;
+    const std::size_t n = cameras_.size();
+    std::vector<std::array<std::uint32_t, 8>> choices(n);
+    choices_buf_.read(choices.data(), n * 32);
+    std::uint32_t counts[5];
+    counts_buf_.read(counts, sizeof counts);
+    std::vector<std::array<std::uint32_t, 4>> segments(counts[0]);
+    if (counts[0] > 0) segments_buf_.read(segments.data(), segments.size() * 16);
+    for (std::size_t i = 0; i < n; ++i) r.cameras.push_back({int(choices[i][0]), choices[i][1], {}, cameras_[i][0], cameras_[i][1]});
+    r.margin = gpu_select_margin_;
+    r.batch_first = batch_first_;
+    r.batch_size = batch_size_;
+    for (const auto& seg : segments) {
+      GlGpuSelection::Camera& c = r.cameras.at(batch_first_ + seg[0]);
+      const std::size_t b = seg[1] - resident_.base.at(std::size_t(c.level));
+      c.ranges.emplace_back(b, b + seg[2]);
+    }
+    return r;
+  }
   bool supports(const RenderSettings&) const override { return true; }  // (every method, either quality)
 
   // Per-frame levels on the GPU (gpu_lod.h) with PARALLAX_GL_GPU_LOD=1, where it builds them
@@ -186,7 +211,8 @@ class GlBackend final : public FrameBackend {
       clock_.start();
       prepare_levels(job);
       const std::size_t per_view = sub_px * 8;  // 64-bit keys, or 32-bit depth + colour
-      const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / per_view), views.size(), kMaxSlots});
+      const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / per_view), views.size(), kMaxSlots,
+                                          frame_gpu_select_ ? gpu_select_slots() : kMaxSlots});
       keys_.reserve(slots * sub_px * (int64_ ? 8 : 4));
       if (!int64_) color_.reserve(slots * sub_px * 4);
       views_.reserve(slots * view_px * 4);
@@ -200,13 +226,18 @@ class GlBackend final : public FrameBackend {
         std::size_t items = 0, last = first;
         stages.time("tables", [&] {
           while (last < views.size() && last - first < slots) {
-            if (items + selections_[last].points() >= kMaxItems && last > first) break;
-            add_segments(last, std::uint32_t(last - first), items);
+            if (frame_gpu_select_) {  // (slots keeps the items below kMaxItems)
+              slopes_.push_back({float(cameras_[last][0]), float(cameras_[last][1])});
+            } else {
+              if (items + selections_[last].points() >= kMaxItems && last > first) break;
+              add_segments(last, std::uint32_t(last - first), items);
+            }
             ids_.push_back({views[last].a, views[last].b});
             ++last;
           }
         });
-        splat_batch(s, sw, sh, {}, last - first, items);
+        if (frame_gpu_select_) splat_batch_selected_on_gpu(s, sw, sh, {}, first, last - first);
+        else splat_batch(s, sw, sh, {}, last - first, items);
         resolve_batch(s, Lx, Ly, last - first);
         if (to_eia) interleave_batch(d, last - first);
         if (sink) {
@@ -245,7 +276,7 @@ class GlBackend final : public FrameBackend {
     const int Lx = d.lenses_x(), Ly = d.lenses_y();
     const std::size_t view_px = std::size_t(Lx) * Ly, sub_px = std::size_t(t.fine->lenses_x()) * t.fine->lenses_y();
     cameras_.assign(1, {0.0, 0.0});
-    select_and_upload(job, t.margin, stages);
+    select_and_upload(job, t.margin, stages, false);
     clock_.start();
     prepare_levels(job);
     segments_.clear();
@@ -369,10 +400,15 @@ class GlBackend final : public FrameBackend {
       segments_.clear();
       slopes_.clear();
       std::size_t items = 0;
-      for (std::size_t i = 0; i < n_refs; ++i) add_segments(i, std::uint32_t(i), items);
+      if (frame_gpu_select_) {
+        for (std::size_t i = 0; i < n_refs; ++i) slopes_.push_back({float(cameras_[i][0]), float(cameras_[i][1])});
+      } else {
+        for (std::size_t i = 0; i < n_refs; ++i) add_segments(i, std::uint32_t(i), items);
+      }
       keys_.reserve(n_refs * splat_sub * (int64_ ? 8 : 4));
       if (!int64_) color_.reserve(n_refs * splat_sub * 4);
-      splat_batch(s, SW, SH, splat_margin, n_refs, items);
+      if (frame_gpu_select_) splat_batch_selected_on_gpu(s, SW, SH, splat_margin, 0, n_refs);
+      else splat_batch(s, SW, SH, splat_margin, n_refs, items);
       keys_.bind(kKeys);
       if (!int64_) color_.bind(kColor);
       splat_q.bind(0);
@@ -735,11 +771,22 @@ class GlBackend final : public FrameBackend {
   // cloud, turned or not, uploads no point. Other points (every point, prepared on the host)
   // are uploaded when their version or pose is new: every point set a view selected, once.
   // Returns the points selected, summed over the cameras.
-  std::size_t select_and_upload(const FrameJob& job, Margin margin, StageTimer& stages) {
+  std::size_t select_and_upload(const FrameJob& job, Margin margin, StageTimer& stages, bool gpu_select_ok = true) {
     const ViewPoints& points = job.points;
     const auto* lod = resident_ok_ && job.points_version ? dynamic_cast<const LodViewPoints*>(&points) : nullptr;
-    if (lod && !fits_whole(lod->lod())) lod = nullptr;  // (then the levels the views chose, prepared on the host)
+    // The GPU builder's levels, chosen on the GPU (select_on_gpu, from prepare_levels): nothing
+    // selected here, every level copied into the resident arrays (on the GPU) for the choice
+    // (their tables are not on the host: levels that do not fit are upload_lod's error).
+    frame_gpu_select_ = gpu_select_ok && lod && gpu_select_ && &lod->lod() == &gpu_lod_->shape();
+    if (lod && !frame_gpu_select_ && !fits_whole(lod->lod())) lod = nullptr;  // (then the levels the views chose, prepared on the host)
     frame_resident_ = lod != nullptr;
+    if (frame_gpu_select_) {
+      gpu_select_view_ = lod;
+      gpu_select_margin_ = margin;
+      stages.time("upload", [&] { upload_lod(lod->lod(), job.points_version, true); });
+      return 0;  // (the points splatted are counted on the GPU, not read back)
+    }
+    PX_ASSERT(!lod || lod->has_tables());  // (the GPU builder's tables stay there only for select_on_gpu)
     std::size_t splatted = 0;
     stages.time("select", [&] {
       if (selections_.size() < cameras_.size()) selections_.resize(cameras_.size());
@@ -858,17 +905,22 @@ class GlBackend final : public FrameBackend {
     if (!frame_resident_) return;
     const Display& d = job.d;
     const int supersample = job.points.supersample();
+    if (frame_gpu_select_) {
+      select_on_gpu(job);
+      std::fill(resident_.prepared.begin(), resident_.prepared.end(), 0);  // (each frame's chosen levels, on the GPU)
+      resident_.supersample = 0;
+    }
     if (!(resident_.pose == job.pose) || resident_.supersample != supersample) {
       std::fill(resident_.prepared.begin(), resident_.prepared.end(), 0);
       resident_.pose = job.pose;
       resident_.supersample = supersample;
     }
     bool set = false;
-    for (std::size_t i = 0; i < cameras_.size(); ++i) {
-      const ViewSelection& sel = selections_[i];
-      const std::size_t l = std::size_t(sel.level);
-      if (sel.ranges.empty() || resident_.prepared[l]) continue;
-      resident_.prepared[l] = 1;
+    for (std::size_t i = 0; i < (frame_gpu_select_ ? resident_.lod->levels.size() : cameras_.size()); ++i) {
+      // (the GPU's choice: every level, each dispatched by the size LEVELS wrote, none where no camera chose it)
+      const std::size_t l = frame_gpu_select_ ? i : std::size_t(selections_[i].level);
+      if (!frame_gpu_select_ && (selections_[i].ranges.empty() || resident_.prepared[l])) continue;
+      resident_.prepared[l] = !frame_gpu_select_;
       const std::size_t count = points_of(resident_.lod->levels[l]);
       if (count == 0) continue;
       if (!set) {
@@ -895,7 +947,8 @@ class GlBackend final : public FrameBackend {
       }
       prepare_.set("u_first", unsigned(resident_.base[l]));
       prepare_.set("u_count", unsigned(count));
-      dispatch(groups(count, 64), 1, 1);
+      if (frame_gpu_select_) dispatch_indirect(prepare_sizes_buf_, 12 * l);
+      else dispatch(groups(count, 64), 1, 1);
     }
     clock_.mark("prepare_levels");
   }
@@ -918,14 +971,7 @@ class GlBackend final : public FrameBackend {
   // Clears a batch of supersampled targets (sw x sh, the view's frame at `margin`) and splats
   // its segments into them.
   void splat_batch(const RenderSettings& s, int sw, int sh, Margin margin, std::size_t slots, std::size_t items) {
-    const std::size_t sub = slots * std::size_t(sw) * sh;
-    const std::uint32_t empty = depth_key(std::numeric_limits<float>::infinity());
-    if (int64_) {
-      keys_.fill(s.background, empty, sub * 8);  // colour low, depth high
-    } else {
-      keys_.fill(empty, sub * 4);
-      color_.fill(0xffffffffu, sub * 4);  // no colour yet: above every colour for the colour pass's atomicMin
-    }
+    clear_targets(s, slots * std::size_t(sw) * sh);
     if (items > 0) {
       segments_buf_.reserve(segments_.size() * sizeof(segments_[0]));
       segments_buf_.upload(segments_);
@@ -946,6 +992,170 @@ class GlBackend final : public FrameBackend {
         p->set("u_offset", float(margin.x), float(margin.y));
         dispatch(g, 1, 1);
       }
+    }
+  }
+
+  // A batch's `sub` subsamples cleared for the splat.
+  void clear_targets(const RenderSettings& s, std::size_t sub) {
+    const std::uint32_t empty = depth_key(std::numeric_limits<float>::infinity());
+    if (int64_) {
+      keys_.fill(s.background, empty, sub * 8);  // colour low, depth high
+    } else {
+      keys_.fill(empty, sub * 4);
+      color_.fill(0xffffffffu, sub * 4);  // no colour yet: above every colour for the colour pass's atomicMin
+    }
+  }
+
+  // PARALLAX_GL_GPU_SELECT=1 (with PARALLAX_GL_GPU_LOD=1; not for PRR, whose bin still takes
+  // the host's counts): the GPU builder's levels chosen on the GPU (lod_select.comp), their
+  // chunk tables left there.
+  Status init_gpu_select() {
+    PX_ASSIGN_OR_RETURN(select_tables_, compile_builtin("lod_select.comp", {"TABLES"}));
+    PX_ASSIGN_OR_RETURN(select_, compile_builtin("lod_select.comp", {"SELECT"}));
+    PX_ASSIGN_OR_RETURN(select_levels_, compile_builtin("lod_select.comp", {"LEVELS"}));
+    PX_ASSIGN_OR_RETURN(select_pack_, compile_builtin("lod_select.comp", {"PACK"}));
+    PX_ASSIGN_OR_RETURN(select_emit_, compile_builtin("lod_select.comp", {"EMIT"}));
+    if (int64_) {
+      PX_ASSIGN_OR_RETURN(splat_counted_, compile_builtin("splat.comp", {"GL_ARB_gpu_shader_int64", "GL_NV_shader_atomic_int64",
+                                                                         "KEY64", "COUNTED"}));
+    } else {
+      PX_ASSIGN_OR_RETURN(splat_counted_, compile_builtin("splat.comp", {"DEPTH_PASS", "COUNTED"}));
+      PX_ASSIGN_OR_RETURN(splat_color_counted_, compile_builtin("splat.comp", {"COLOR_PASS", "COUNTED"}));
+    }
+    gpu_select_ = true;
+    gpu_lod_->set_tables_on_host(false);
+    return ok_status();
+  }
+
+  // Views a batch may hold when the GPU chooses: their items (at most the finest level's
+  // points each) below kMaxItems, their segments (at most one per two chunks each) within a
+  // storage block.
+  std::size_t gpu_select_slots() const {
+    std::size_t most = 1;
+    for (const LodLevel& level : resident_.lod->levels) most = std::max(most, points_of(level));
+    const std::size_t per_view = 16 * (gpu_lod_->chunks_occupied() / 2 + 1);
+    return std::max<std::size_t>(1, std::min((kMaxItems - 1) / most, max_block_ / per_view));
+  }
+
+  // Each camera's level and chunks on the GPU (lod_select.comp TABLES, SELECT, LEVELS): the
+  // occupied chunks' reach under the pose and each level's ranges and radii from the builder's
+  // tables, then every camera's choice, then each level's prepare.comp size. Only the levels'
+  // bases, counts and cells (16 bytes a level) and, when they change, the cameras' slopes go
+  // up; nothing comes back. Timed as the GPU's stage "gpu_select".
+  void select_on_gpu(const FrameJob& job) {
+    const LodViewPoints& view = *gpu_select_view_;
+    const Lod& lod = *resident_.lod;
+    const Display& d = job.d;
+    const std::size_t levels = lod.levels.size(), nocc = gpu_lod_->chunks_occupied();
+    level_table_.clear();
+    for (std::size_t l = 0; l < levels; ++l) {
+      const auto cell = std::bit_cast<std::array<std::uint32_t, 2>>(double(lod.levels[l].cell));
+      level_table_.push_back({std::uint32_t(resident_.base[l]), std::uint32_t(points_of(lod.levels[l])), cell[0], cell[1]});
+    }
+    levels_buf_.reserve(levels * 16);
+    levels_buf_.upload(level_table_);
+    reach_buf_.reserve(nocc * 48);
+    begin_buf_.reserve(levels * (nocc + 1) * 4);
+    radius_px_buf_.reserve(levels * nocc * 4);
+    // LodViewPoints' constants (and box_reach's), the same expressions in double.
+    const PointPose& pose = view.pose();
+    const double S = view.supersample();
+    const double kx = d.lenses_x() * S / d.zpp_width_m(), ky = d.lenses_y() * S / d.zpp_height_m();
+    const double cx = 0.5 * d.lenses_x() * S - d.tile_x_m() * kx, cy = 0.5 * d.lenses_y() * S + d.tile_y_m() * ky;
+    const double k[2] = {kx, ky}, c[2] = {cx, cy};
+    bind_in_order({&gpu_lod_->chunk_min(), &gpu_lod_->chunk_max(), &gpu_lod_->chunk_first(), &levels_buf_,
+                   &gpu_lod_->chunk_radius(), &reach_buf_, &begin_buf_, &radius_px_buf_});
+    const GlProgram& t = select_tables_;
+    t.use();
+    t.set("u_levels", unsigned(levels));
+    t.set("u_nocc", unsigned(nocc));
+    t.set("u_slots", unsigned(GpuLodBuilder::chunk_slots()));
+    t.set("u_posed", pose.identity() ? 0 : 1);
+    t.set("u_r", std::span<const double>(pose.r));
+    t.set("u_t", std::span<const double>(pose.t));
+    t.set("u_splat_scale", pose.splat_scale);
+    t.set("u_k", std::span<const double>(k));
+    t.set("u_c", std::span<const double>(c));
+    t.set("u_k_max", std::max(kx, ky));
+    t.set("u_distance", d.viewing_distance_m);
+    t.set("u_near", kNearPlaneM);
+    t.set("u_parallel", d.infinite_distance() ? 1 : 0);
+    dispatch(1, 1, 1);
+    // Every camera's choice.
+    if (select_cameras_ != cameras_) {
+      select_cameras_ = cameras_;
+      std::vector<std::array<float, 2>> slopes;
+      for (const auto& cam : cameras_) slopes.push_back({float(cam[0]), float(cam[1])});
+      camera_slopes_buf_.reserve(slopes.size() * 8);
+      camera_slopes_buf_.upload(slopes);
+    }
+    choices_buf_.reserve(cameras_.size() * 32);
+    chosen_buf_.reserve(levels * 4);
+    chosen_buf_.fill(0u, levels * 4);
+    bind_in_order({&reach_buf_, &begin_buf_, &radius_px_buf_, &levels_buf_, &camera_slopes_buf_, &choices_buf_, &chosen_buf_});
+    const Margin margin = gpu_select_margin_;
+    const LodSelection& sel = view.selection();
+    select_.use();
+    select_.set("u_levels", unsigned(levels));
+    select_.set("u_nocc", unsigned(nocc));
+    gpu_select_size_ = {float(d.lenses_x() * view.supersample()), float(d.lenses_y() * view.supersample())};
+    select_.set("u_size", gpu_select_size_[0], gpu_select_size_[1]);
+    select_.set("u_margin", float(margin.x), float(margin.y));
+    select_.set("u_px_per_m", d.lenses_x() / d.zpp_width_m());
+    select_.set("u_tolerance", sel.tolerance_px);
+    select_.set("u_budget", unsigned(std::min<std::size_t>(sel.budget, std::numeric_limits<std::uint32_t>::max())));
+    for (std::size_t first = 0; first < cameras_.size(); first += kMaxSlots) {
+      select_.set("u_first", unsigned(first));
+      dispatch(unsigned(std::min(kMaxSlots, cameras_.size() - first)), 1, 1);
+    }
+    prepare_sizes_buf_.reserve(levels * 12);
+    levels_buf_.bind(3);
+    chosen_buf_.bind(6);
+    prepare_sizes_buf_.bind(7);
+    select_levels_.use();
+    select_levels_.set("u_levels", unsigned(levels));
+    dispatch(1, 1, 1, Visible::ToCommands);
+    clock_.mark("gpu_select");
+  }
+
+  // A batch of `slots` cameras from camera `first`, chosen on the GPU (select_on_gpu): its
+  // targets cleared, its items and segments counted and written there (lod_select.comp PACK,
+  // EMIT), and the splat dispatched by the count (splat.comp COUNTED).
+  void splat_batch_selected_on_gpu(const RenderSettings& s, int sw, int sh, Margin margin, std::size_t first, std::size_t slots) {
+    clear_targets(s, slots * std::size_t(sw) * sh);
+    batch_first_ = first;
+    batch_size_ = slots;
+    const std::size_t nocc = gpu_lod_->chunks_occupied();
+    counts_buf_.reserve(5 * 4);
+    choices_buf_.bind(5);
+    counts_buf_.bind(8);
+    select_pack_.use();
+    select_pack_.set("u_first", unsigned(first));
+    select_pack_.set("u_count", unsigned(slots));
+    dispatch(1, 1, 1, Visible::ToCommands);
+    segments_buf_.reserve(slots * 16 * (nocc / 2 + 1));
+    bind_in_order({&reach_buf_, &begin_buf_, &radius_px_buf_, &levels_buf_, &camera_slopes_buf_, &choices_buf_});
+    segments_buf_.bind(8);
+    select_emit_.use();
+    select_emit_.set("u_nocc", unsigned(nocc));
+    select_emit_.set("u_first", unsigned(first));
+    select_emit_.set("u_size", gpu_select_size_[0], gpu_select_size_[1]);
+    select_emit_.set("u_margin", float(gpu_select_margin_.x), float(gpu_select_margin_.y));
+    dispatch(unsigned(slots), 1, 1);
+    slopes_buf_.reserve(slopes_.size() * sizeof(slopes_[0]));
+    slopes_buf_.upload(slopes_);
+    for (unsigned k = 0; k < 8; ++k) points_[k].bind(kPoints + k);
+    segments_buf_.bind(kSegments);
+    slopes_buf_.bind(kSlopes);
+    keys_.bind(kKeys);
+    if (!int64_) color_.bind(kColor);
+    counts_buf_.bind(13);
+    for (const GlProgram* p : {&splat_counted_, &splat_color_counted_}) {
+      if (!p->id()) continue;
+      p->use();
+      p->set("u_size", sw, sh);
+      p->set("u_offset", float(margin.x), float(margin.y));
+      dispatch_indirect(counts_buf_, 8);
     }
   }
 
@@ -1023,6 +1233,21 @@ class GlBackend final : public FrameBackend {
   // PARALLAX_GL_GPU_LOD=1 makes this: per-frame levels built on the GPU, not on the host.
   std::unique_ptr<GpuLodBuilder> gpu_lod_;
   std::unique_ptr<GpuSceneMotion> gpu_motion_;  // with it, unless PARALLAX_GL_GPU_MOTION=0
+  // PARALLAX_GL_GPU_SELECT=1 (with it) makes this true: its levels chosen on the GPU
+  // (select_on_gpu), the programs and buffers for it: the levels' table, the chunks' reach,
+  // each level's ranges and radii, every camera's slopes and choice, the levels chosen and
+  // their prepare sizes, a batch's counts (segments, items, the splat's workgroups).
+  bool gpu_select_ = false;
+  bool frame_gpu_select_ = false;  // this frame's
+  const LodViewPoints* gpu_select_view_ = nullptr;
+  Margin gpu_select_margin_;
+  std::array<float, 2> gpu_select_size_{};  // the views' size the choice culls by, subpixels
+  std::size_t batch_first_ = 0, batch_size_ = 0;  // the last batch's cameras (gl_gpu_selection)
+  GlProgram select_tables_, select_, select_levels_, select_pack_, select_emit_, splat_counted_, splat_color_counted_;
+  GlBuffer levels_buf_, reach_buf_, begin_buf_, radius_px_buf_, camera_slopes_buf_, choices_buf_, chosen_buf_,
+      prepare_sizes_buf_, counts_buf_;
+  std::vector<std::array<std::uint32_t, 4>> level_table_;
+  std::vector<std::array<double, 2>> select_cameras_;  // the slopes camera_slopes_buf_ holds
   // PARALLAX_GL_UPLOAD_EACH_FRAME=1 makes this false: the levels prepared on the host and the
   // selected points uploaded every frame (the path before the hierarchy was kept on the GPU,
   // for comparing the two on one machine).
@@ -1065,7 +1290,7 @@ class GlBackend final : public FrameBackend {
 StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample,
                                                         Method method, std::shared_ptr<GlShareGroup> share) {
   auto b = std::make_unique<GlBackend>(std::move(ctx), std::move(share));
-  PX_RETURN_IF_ERROR(b->init());
+  PX_RETURN_IF_ERROR(b->init(method));
   PX_RETURN_IF_ERROR(b->fits(d, supersample, method));
   return std::unique_ptr<FrameBackend>(std::move(b));
 }
@@ -1080,6 +1305,11 @@ std::uint64_t gl_motion_bytes_uploaded(const FrameBackend& backend) {
   return static_cast<const GlBackend&>(backend).motion_bytes();
 }
 
+GlGpuSelection gl_gpu_selection(const FrameBackend& backend) {
+  PX_ASSERT(std::string_view(backend.name()) == "gl");
+  return static_cast<const GlBackend&>(backend).gpu_selection();
+}
+
 GlReadBacks gl_read_backs(const FrameBackend& backend) {
   PX_ASSERT(std::string_view(backend.name()) == "gl");
   return static_cast<const GlBackend&>(backend).read_backs();
@@ -1087,7 +1317,7 @@ GlReadBacks gl_read_backs(const FrameBackend& backend) {
 
 StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views, Rgba8 background) {
   GlBackend b(std::move(ctx), nullptr);
-  PX_RETURN_IF_ERROR(b.init());
+  PX_RETURN_IF_ERROR(b.init(Method::Mvr));
   PX_RETURN_IF_ERROR(b.fits(d, 1, Method::Mvr));
   return b.interleave_all(d, views, background);
 }

@@ -17,6 +17,8 @@
 
 #include <cstdint>
 #include <memory>
+#include <utility>
+#include <vector>
 
 #include "core/image.h"
 #include "core/status.h"
@@ -58,6 +60,25 @@ std::uint64_t gl_bytes_written();
 // EIA (FrameRenderer::eia()), views handed to a sink, every view's depth, the warping methods'
 // 20 bytes of hole counts a frame. Safe to call from another thread while it renders.
 GlReadBacks gl_read_backs(const FrameBackend& backend);
+
+// The last frame's selection made on the GPU (PARALLAX_GL_GPU_SELECT=1 with
+// PARALLAX_GL_GPU_LOD=1: each camera's level and chunks chosen there, docs/gpu.md), read back
+// for the tests that compare it with the host's (LodViewPoints::select_ranges): every
+// camera's level and points, and the ranges (level-relative, ascending) of the cameras of the
+// frame's last batch of views (its first camera and size). Empty where the last frame's
+// selection was the host's.
+struct GlGpuSelection {
+  struct Camera {
+    int level = 0;
+    std::size_t points = 0;
+    std::vector<std::pair<std::size_t, std::size_t>> ranges;  // the last batch's cameras only
+    double sx = 0.0, sy = 0.0;                                // its slopes
+  };
+  std::vector<Camera> cameras;
+  Margin margin;  // the cameras' (a warping method's references' guard band)
+  std::size_t batch_first = 0, batch_size = 0;
+};
+GlGpuSelection gl_gpu_selection(const FrameBackend& backend);
 
 // The interleave stage alone: every view of `views` (the whole grid) under its lenses on the
 // GPU, the margin `background`, read back (the same shader render_mvr runs; for its test).

@@ -298,11 +298,15 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
 
   // The chunk tables of the kept levels, the occupied chunks' bounds.
   const std::size_t levels = count_.size();
-  std::vector<std::uint32_t> lo(3 * kChunks), hi(3 * kChunks), first(levels * kChunks), radius(levels * kChunks);
+  std::vector<std::uint32_t> lo(3 * kChunks), hi(3 * kChunks), first, radius;
   bmin_.read(lo.data(), lo.size() * 4);
   bmax_.read(hi.data(), hi.size() * 4);
-  chunk_first_.read(first.data(), first.size() * 4);
-  chunk_radius_.read(radius.data(), radius.size() * 4);
+  if (tables_on_host_) {
+    first.resize(levels * kChunks);
+    radius.resize(levels * kChunks);
+    chunk_first_.read(first.data(), first.size() * 4);
+    chunk_radius_.read(radius.data(), radius.size() * 4);
+  }
   std::vector<std::size_t> occupied;
   for (std::size_t k = 0; k < kChunks; ++k)
     if (lo[3 * k] != ~0u) occupied.push_back(k);
@@ -322,10 +326,11 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
   for (std::size_t j = 0; j < levels; ++j) {
     LodLevel& level = shape_.levels[j];
     lod_detail::clear_level(cloud, g.side / double(std::uint64_t(1) << (g.depth - int(depth_index_[j]))), level);
-    for (std::size_t k : occupied) {
-      level.chunk_begin.push_back(first[j * kChunks + k]);
-      level.chunk_max_radius.push_back(std::bit_cast<float>(radius[j * kChunks + k]));
-    }
+    if (tables_on_host_)
+      for (std::size_t k : occupied) {
+        level.chunk_begin.push_back(first[j * kChunks + k]);
+        level.chunk_max_radius.push_back(std::bit_cast<float>(radius[j * kChunks + k]));
+      }
     level.chunk_begin.push_back(std::uint32_t(count_[j]));
   }
   return ok_status();

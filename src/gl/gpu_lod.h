@@ -76,6 +76,24 @@ class GpuLodBuilder {
   // The last build as a Lod, its points read back (for tests and comparisons).
   Lod read_points() const;
 
+  // The chunk tables on the GPU, over every chunk slot (kChunkDepth's 4,096, in Morton order):
+  // each chunk's bounds (x, y, z as order-preserving words, lod_cells.comp ordered(); ~0 in
+  // min where no point lies), and kept level j's first cell and largest radius (the float's
+  // bits) a chunk from word j * chunk_slots(). Valid until the next build.
+  static constexpr std::size_t chunk_slots() { return std::size_t(1) << (3 * kChunkDepth); }
+  const GlBuffer& chunk_min() const { return bmin_; }
+  const GlBuffer& chunk_max() const { return bmax_; }
+  const GlBuffer& chunk_first() const { return chunk_first_; }
+  const GlBuffer& chunk_radius() const { return chunk_radius_; }
+  // The chunks some point lies in (the chunk depth's cells: a cell a chunk).
+  std::size_t chunks_occupied() const { return count_.empty() ? 0 : count_.back(); }
+  // false: the kept levels' chunk tables (first cell, largest radius) stay on the GPU, for
+  // a selection made there (gl_backend.cpp, PARALLAX_GL_GPU_SELECT=1): shape()'s levels then
+  // hold only their end in chunk_begin (their point count) and no radii (LodViewPoints
+  // chooses nothing from them); the chunks' bounds are read back still (the host's depth
+  // range). true (the default): read back into shape().
+  void set_tables_on_host(bool on) { tables_on_host_ = on; }
+
  private:
   GpuLodBuilder() = default;
   // An exclusive scan of the first `count` words of `in` into out (a sort pass's).
@@ -95,6 +113,7 @@ class GpuLodBuilder {
   std::vector<std::size_t> count_, base_;  // per kept level: its points, its first in out_
   std::vector<std::uint32_t> depth_index_;  // per kept level: B - its depth
   std::uint64_t input_tag_ = 0, uploaded_bytes_ = 0;
+  bool tables_on_host_ = true;
 };
 
 }  // namespace px

@@ -37,6 +37,7 @@ LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, 
   }
   radius_px_.resize(lod.levels.size());
   for (std::size_t l = 0; l < lod.levels.size(); ++l) {
+    if (lod.levels[l].chunk_max_radius.size() != lod.chunk_count()) continue;  // (its tables on a device: has_tables())
     radius_px_[l].resize(lod.chunk_count());
     for (std::size_t k = 0; k < lod.chunk_count(); ++k)
       radius_px_[l][k] = float(lod.levels[l].chunk_max_radius[k] * reach_[k].m_max * std::max(kx, ky) * pose.splat_scale) + 1.0f;
@@ -51,7 +52,14 @@ bool LodViewPoints::visible(std::size_t k, int level, float sx, float sy, Margin
   return reaches_view(reach_[k], display_, supersample_, sx, sy, radius_px_[std::size_t(level)][k], float(margin.x), float(margin.y));
 }
 
+bool LodViewPoints::has_tables() const {
+  for (const auto& r : radius_px_)
+    if (r.size() != lod_.chunk_count()) return false;
+  return true;
+}
+
 LodViewPoints::Choice LodViewPoints::choose(double sx, double sy, Margin margin) const {
+  PX_ASSERT(has_tables());
   const float fsx = float(sx), fsy = float(sy);
   const int levels = int(lod_.levels.size());
   // Nearest visible chunk (culled with the finest level's radii: geometry only).

@@ -97,6 +97,12 @@ class LodViewPoints final : public ViewPoints {
   void select_ranges(double sx, double sy, Margin margin, ViewSelection& out) const;
   const Lod& lod() const { return lod_; }
   const PointPose& pose() const { return pose_; }
+  const LodSelection& selection() const { return settings_; }
+  // Whether every level has its chunk tables (chunk_begin per chunk, chunk_max_radius): a
+  // level of detail built on a device may keep them there (gl/gpu_lod.h set_tables_on_host),
+  // for a choice made there; choose, select and select_ranges then may not be called (the
+  // depth range, from the chunks' bounds, is there still).
+  bool has_tables() const;
 
  private:
   struct ChunkReach;  // a chunk's subpixel extent as a function of the camera slope

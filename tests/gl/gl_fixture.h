@@ -32,11 +32,14 @@ inline RenderSettings per_frame_lod_settings(Method m) {
 }
 
 // A GL backend on the test context that builds moving points' levels on the GPU
-// (PARALLAX_GL_GPU_LOD=1 while it is made).
-inline StatusOr<std::unique_ptr<FrameBackend>> make_gpu_lod_backend(const Display& d, const RenderSettings& s) {
+// (PARALLAX_GL_GPU_LOD=1 while it is made) and, with select, chooses each view's level and
+// chunks there too (PARALLAX_GL_GPU_SELECT=1).
+inline StatusOr<std::unique_ptr<FrameBackend>> make_gpu_lod_backend(const Display& d, const RenderSettings& s, bool select = false) {
   setenv("PARALLAX_GL_GPU_LOD", "1", 1);
+  if (select) setenv("PARALLAX_GL_GPU_SELECT", "1", 1);
   auto backend = make_gl_backend(context(), d, s.supersample, s.method);
   unsetenv("PARALLAX_GL_GPU_LOD");
+  unsetenv("PARALLAX_GL_GPU_SELECT");
   return backend;
 }
 

@@ -2,7 +2,7 @@
 # Every variant of every built-in compute shader that src/gl/gl_backend.cpp compiles, the
 # 64-bit splat's (KEY64) included, checked offline by glslang's reference compiler as
 # OpenGL 4.5 GLSL: the GL tests compile only what the driver can (llvmpipe has no 64-bit
-# atomics, so 3 of the 41 variants never reach it there). Each variant's text is made as
+# atomics, so 4 of the 49 variants never reach it there). Each variant's text is made as
 # src/gl/program.cpp compile_compute makes it: the #version line, then "#extension X :
 # require" for each GL_X and "#define D" for each other name, then the rest of the file.
 # One rewrite first: glslang 12 (Debian 12's) does not fold the bit casts, so it refuses
@@ -30,6 +30,9 @@ variants=(
   "reference.comp GL_ARB_gpu_shader_int64 KEY64"
   "splat.comp DEPTH_PASS"
   "splat.comp COLOR_PASS"
+  "splat.comp GL_ARB_gpu_shader_int64 GL_NV_shader_atomic_int64 KEY64 COUNTED"
+  "splat.comp DEPTH_PASS COUNTED"
+  "splat.comp COLOR_PASS COUNTED"
   "resolve.comp"
   "reference.comp"
   "interleave.comp"
@@ -66,6 +69,11 @@ variants=(
   "lod_cells.comp MERGE"
   "lod_cells.comp LEVEL"
   "scene_motion.comp"
+  "lod_select.comp TABLES"
+  "lod_select.comp SELECT"
+  "lod_select.comp LEVELS"
+  "lod_select.comp PACK"
+  "lod_select.comp EMIT"
 )
 
 for v in "${variants[@]}"; do

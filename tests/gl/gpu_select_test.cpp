@@ -1,0 +1,199 @@
+// Each view's level and chunks chosen on the GPU (PARALLAX_GL_GPU_SELECT=1 with
+// PARALLAX_GL_GPU_LOD=1: shaders/lod_select.comp, docs/gpu.md) against the host's choice
+// (LodViewPoints::select_ranges) over the same levels: the same level and ranges for every
+// camera, frame after frame, of the animated default scene and of a generated cloud the size
+// of the dragon turned a little each frame (and under a camera pose); the frames against the
+// CPU backend's, bit for bit on llvmpipe; and no read-back of counts or tables in a frame.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+
+#include "eval/metrics.h"
+#include "gl/gl_backend.h"
+#include "gl/resources.h"
+#include "lod/lod_view.h"
+#include "render/frame_renderer.h"
+#include "scene/scene.h"
+#include "gl_fixture.h"
+#include "support/fixtures.h"
+
+namespace px {
+namespace {
+
+using test::context;
+
+bool ieee() { return context()->info().renderer.find("llvmpipe") != std::string::npos; }
+
+// A cloud of the dragon's size (437,645 points): a bumpy shell with radii and colours, turned
+// by `deg` about the vertical axis.
+PointCloud turned_shell(double deg) {
+  PointCloud c;
+  const std::size_t n = 437645;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double a = deg * M_PI / 180.0, ca = std::cos(a), sa = std::sin(a);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double th = 2.0 * M_PI * u(rng), z = 2.0 * u(rng) - 1.0, r = std::sqrt(1.0 - z * z);
+    const double bump = 1.0 + 0.15 * std::sin(5.0 * th) * std::cos(4.0 * z);
+    const double x = 0.08 * bump * r * std::cos(th), y = 0.05 * bump * z, zz = 0.06 * bump * r * std::sin(th);
+    c.x.push_back(float(ca * x + sa * zz));
+    c.y.push_back(float(y));
+    c.z.push_back(float(-sa * x + ca * zz));
+    c.radius.push_back(float(0.0006 * (0.5 + u(rng))));
+    c.color.push_back(pack_rgba(std::uint8_t(40 + 200 * u(rng)), std::uint8_t(255 * (0.5 + 0.5 * z)), std::uint8_t(128)));
+  }
+  return c;
+}
+
+struct Check {
+  std::size_t cameras = 0, compared = 0, levels_differ = 0, ranges_differ = 0;
+  std::size_t ranges = 0, culled = 0, coarser = 0;  // the host's: ranges, cameras some chunk of which is culled, above level 0
+};
+
+// The GPU's choice for the last frame against select_ranges over want (the CPU's levels of
+// the same points: the GPU builder's bit for bit on llvmpipe, tests/gl/gpu_lod_test.cpp).
+Check compare_selection(const FrameBackend& backend, const Lod& want, const Display& d, int supersample,
+                        const LodSelection& selection, const PointPose& pose) {
+  Check r;
+  const GlGpuSelection got = gl_gpu_selection(backend);
+  EXPECT_FALSE(got.cameras.empty()) << "the frame's selection was not made on the GPU";
+  const LodViewPoints host(want, d, supersample, selection, pose);
+  for (std::size_t i = 0; i < got.cameras.size(); ++i) {
+    const GlGpuSelection::Camera& c = got.cameras[i];
+    ViewSelection sel;
+    host.select_ranges(c.sx, c.sy, got.margin, sel);
+    ++r.cameras;
+    r.levels_differ += sel.level != c.level || sel.points() != c.points;
+    if (i < got.batch_first || i >= got.batch_first + got.batch_size) continue;
+    ++r.compared;
+    std::vector<std::pair<std::size_t, std::size_t>> ranges;
+    for (const auto& [b, e] : sel.ranges)
+      if (e > b) ranges.emplace_back(b, e);
+    r.ranges_differ += ranges != c.ranges;
+    r.ranges += ranges.size();
+    r.culled += sel.points() < want.levels[std::size_t(sel.level)].size() || sel.points() == 0;
+    r.coarser += sel.level > 0;
+  }
+  return r;
+}
+
+struct Case {
+  Method method;
+  WarpQuality quality;
+  std::size_t budget;  // LodSelection::budget: coarser levels while a view's points exceed it
+};
+
+class GpuSelectFrames : public testing::TestWithParam<Case> {};
+
+// Frames of the animated default scene and of the turned shell (the last under a camera pose
+// too) on the GL backend choosing on the GPU against the CPU backend: the same choice as the
+// host's, camera for camera, and the same views.
+TEST_P(GpuSelectFrames, ChoiceAndViewsEqualTheHostsAndTheCpus) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = test::small_display(40, 24, 6, 5);
+  RenderSettings s = test::per_frame_lod_settings(GetParam().method);
+  s.quality = GetParam().quality;
+  s.lod.view.budget = GetParam().budget;
+  auto backend = test::make_gpu_lod_backend(d, s, true);
+  ASSERT_TRUE(backend.ok()) << backend.status().message();
+  const FrameBackend& gl = *backend.value();
+  FrameRenderer cpu(d, s, true), gpu(d, s, true, std::move(backend).value());
+  DefaultScene scene;
+  PointPose turned;
+  const double a = 0.3;
+  turned.r = {std::cos(a), 0.0, std::sin(a), 0.0, 1.0, 0.0, -std::sin(a), 0.0, std::cos(a)};
+  struct Frame {
+    const char* what;
+    PointCloud cloud;
+    PointPose pose;
+    float zoom;  // x and y scaled by it after the fit: beyond the views, chunks culled
+  };
+  std::vector<Frame> frames;
+  for (double t : {0.25, 0.5}) frames.push_back({"default scene", scene.at(t), {}, 1.0f});
+  frames.push_back({"default scene x 3", scene.at(0.75), {}, 3.0f});
+  for (double deg : {0.0, 0.2}) frames.push_back({"turned shell", turned_shell(deg), {}, 1.0f});
+  frames.push_back({"turned shell x 2.5", turned_shell(7.0), {}, 2.5f});
+  frames.push_back({"turned shell x 2.5 under a pose", turned_shell(14.0), turned, 2.5f});
+  for (Frame& f : frames) {
+    fit_to_display(f.cloud, d, FitMode::Auto);
+    for (std::size_t i = 0; i < f.cloud.size(); ++i) {
+      f.cloud.x[i] *= f.zoom;
+      f.cloud.y[i] *= f.zoom;
+    }
+    const FrameReport& rc = cpu.render(f.cloud, true, nullptr, f.pose);
+    const FrameReport& rg = gpu.render(f.cloud, true, nullptr, f.pose);
+    ASSERT_NE(rc.lod, nullptr);
+    ASSERT_NE(rg.lod, nullptr);
+    EXPECT_TRUE(rg.lod->levels[0].chunk_max_radius.empty()) << "the chunk tables were read back";
+    const Check c = compare_selection(gl, *rc.lod, d, s.supersample, s.lod.view, f.pose);
+    double worst = 1.0;
+    std::size_t identical = 0, views = 0;
+    for (int b = 0; b < d.views_y(); ++b)
+      for (int x = 0; x < d.views_x(); ++x) {
+        const auto p = cpu.views().view({x, b}), q = gpu.views().view({x, b});
+        worst = std::min(worst, ssim(luma(p), luma(q), d.lenses_x(), d.lenses_y()));
+        identical += std::equal(p.begin(), p.end(), q.begin());
+        ++views;
+      }
+    std::printf("%s %s, budget %zu, %s: %zu cameras (%zu with ranges compared: %zu ranges, %zu culled, %zu above level 0), "
+                "%zu levels and %zu ranges differ from the host's; %zu views, worst SSIM %.6f, %zu bit-identical\n",
+                method_name(s.method), quality_name(s.quality), s.lod.view.budget, f.what, c.cameras, c.compared, c.ranges, c.culled, c.coarser,
+                c.levels_differ, c.ranges_differ, views, worst, identical);
+    EXPECT_GT(c.compared, 0u);
+    if (f.zoom > 1.0f) {
+      EXPECT_GT(c.culled, 0u) << f.what;  // (the case is the culling's)
+    }
+    if (s.lod.view.budget > 0) {
+      EXPECT_GT(c.coarser, 0u) << f.what;  // (the case is the budget's)
+    }
+    EXPECT_GE(worst, 0.999) << f.what;
+    if (ieee()) {
+      EXPECT_EQ(c.levels_differ, 0u) << f.what;
+      EXPECT_EQ(c.ranges_differ, 0u) << f.what;
+      EXPECT_EQ(identical, views) << f.what;
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Methods, GpuSelectFrames,
+                         testing::Values(Case{Method::Mvr, WarpQuality::High, 0}, Case{Method::Mvr, WarpQuality::High, 40000},
+                                         Case{Method::Mdibr, WarpQuality::High, 0}, Case{Method::Mdibr, WarpQuality::Fast, 0}),
+                         [](const testing::TestParamInfo<Case>& i) {
+                           return std::string(method_name(i.param.method)) + "_" + quality_name(i.param.quality) +
+                                  (i.param.budget ? "_budget" : "");
+                         });
+
+// A frame of MVR choosing on the GPU reads back what the builder needs on the host and nothing
+// else: the points' bounds (the grid), the plan (the levels' counts) and the chunks' bounds
+// (2: the host's depth range), where the host's choice reads the kept levels' chunk tables
+// (2 more) too. No count of the choice or the splat comes back.
+TEST(GpuSelect, AFrameReadsBackNoCountOrTable) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = test::small_display(40, 24, 6, 5);
+  const RenderSettings s = test::per_frame_lod_settings(Method::Mvr);
+  DefaultScene scene;
+  for (const bool select : {false, true}) {
+    auto backend = test::make_gpu_lod_backend(d, s, select);
+    ASSERT_TRUE(backend.ok()) << backend.status().message();
+    const FrameBackend& gl = *backend.value();
+    FrameRenderer gpu(d, s, false, std::move(backend).value());
+    std::uint64_t reads = 0;
+    for (double t : {0.25, 0.5, 0.75}) {
+      PointCloud c = scene.at(t);
+      fit_to_display(c, d, FitMode::Auto);
+      const std::uint64_t before = gl_buffer_reads();
+      gpu.render(c);
+      reads = gl_buffer_reads() - before;
+    }
+    std::printf("MVR frame, the choice on the %s: %llu read-backs\n", select ? "GPU" : "host", (unsigned long long)reads);
+    EXPECT_EQ(reads, select ? 4u : 6u);
+    EXPECT_EQ(gl_read_backs(gl).calls, 0u);
+  }
+}
+
+}  // namespace
+}  // namespace px
