@@ -13,6 +13,8 @@
 //               the CPU's 64-bit min of depth_key(q) << 32 | colour comes out of two 32-bit ones;
 //   AVERAGE     the mean colour: a cell's count (and list) and its channel sums, 32-bit, as the
 //               CPU's sums wrap.
+//   COUNTED     (with any of them) the segments and items from a buffer (binding 15) that the
+//               backend's choice on the GPU wrote (lod_select.comp PACK), the dispatch indirect.
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer U0 { float u0[]; };
@@ -30,8 +32,14 @@ layout(std430, binding = 12) buffer Acc2 { uint acc2[]; };     // its colour (0x
 layout(std430, binding = 13) buffer Acc3 { uint acc3[]; };     // AVERAGE: blue sum
 layout(std430, binding = 14) buffer List { uint list[]; };     // the occupied cells, in no order
 
+#ifdef COUNTED  // the segments and items from the backend's choice on the GPU (lod_select.comp PACK), the dispatch indirect
+layout(std430, binding = 15) readonly buffer BinCounts { uint bin_counts[]; };
+#define u_segments bin_counts[0]
+#define u_items bin_counts[1]
+#else
 uniform uint u_segments;
 uniform uint u_items;
+#endif
 uniform double u_inv_s;   // S / R: the grid's pixels per point pixel
 uniform double u_inv_h;   // 1 / h
 uniform double u_inv_dq;  // 1 / dq

@@ -69,7 +69,7 @@ class GlBackend final : public FrameBackend {
  public:
   GlBackend(std::shared_ptr<GlContext> ctx, std::shared_ptr<GlShareGroup> share) : ctx_(std::move(ctx)), share_(std::move(share)) {}
 
-  Status init(Method method) {
+  Status init() {
     int64_ = ctx_->info().atomic_int64;
     const std::vector<std::string> k64 = {"GL_ARB_gpu_shader_int64", "GL_NV_shader_atomic_int64", "KEY64"};
     if (int64_) {
@@ -106,7 +106,7 @@ class GlBackend final : public FrameBackend {
         PX_ASSIGN_OR_RETURN(gpu_motion_, GpuSceneMotion::make());
       }
       const char* select = std::getenv("PARALLAX_GL_GPU_SELECT");
-      if (select && std::string(select) == "1" && method != Method::Prr) PX_RETURN_IF_ERROR(init_gpu_select());
+      if (select && std::string(select) == "1") PX_RETURN_IF_ERROR(init_gpu_select());
     }
     max_block_ = std::size_t(std::max<std::int64_t>(max_storage_block(), 1 << 20));
     batch_bytes_ = std::min(kBatchBytes, max_block_);
@@ -276,20 +276,27 @@ class GlBackend final : public FrameBackend {
     const int Lx = d.lenses_x(), Ly = d.lenses_y();
     const std::size_t view_px = std::size_t(Lx) * Ly, sub_px = std::size_t(t.fine->lenses_x()) * t.fine->lenses_y();
     cameras_.assign(1, {0.0, 0.0});
-    select_and_upload(job, t.margin, stages, false);
+    select_and_upload(job, t.margin, stages);
     clock_.start();
     prepare_levels(job);
     segments_.clear();
     slopes_.clear();
     std::size_t items = 0;
-    add_segments(0, 0, items);
-    if (items > 0) {
-      segments_buf_.reserve(segments_.size() * sizeof(segments_[0]));
-      segments_buf_.upload(segments_);
+    if (frame_gpu_select_) {  // (the camera's segments and counts on the GPU, the bin sized from them)
+      segments_on_gpu(0, 1);
       for (unsigned k = 0; k < 8; ++k) points_[k].bind(kPoints + k);
       segments_buf_.bind(kSegments);
+      prr_.bin_counted(t, options.color, double(points.supersample()), counts_buf_);
+    } else {
+      add_segments(0, 0, items);
+      if (items > 0) {
+        segments_buf_.reserve(segments_.size() * sizeof(segments_[0]));
+        segments_buf_.upload(segments_);
+        for (unsigned k = 0; k < 8; ++k) points_[k].bind(kPoints + k);
+        segments_buf_.bind(kSegments);
+      }
+      prr_.bin(t, options.color, double(points.supersample()), segments_.size(), items);
     }
-    prr_.bin(t, options.color, double(points.supersample()), segments_.size(), items);
     clock_.mark("prr_bin");
     std::uint32_t counts[2] = {0, 0};  // points binned, voxels occupied
     read_back(prr_.counts(), counts, sizeof(counts));
@@ -1006,9 +1013,8 @@ class GlBackend final : public FrameBackend {
     }
   }
 
-  // PARALLAX_GL_GPU_SELECT=1 (with PARALLAX_GL_GPU_LOD=1; not for PRR, whose bin still takes
-  // the host's counts): the GPU builder's levels chosen on the GPU (lod_select.comp), their
-  // chunk tables left there.
+  // PARALLAX_GL_GPU_SELECT=1 (with PARALLAX_GL_GPU_LOD=1): the GPU builder's levels chosen on
+  // the GPU (lod_select.comp), their chunk tables left there.
   Status init_gpu_select() {
     PX_ASSIGN_OR_RETURN(select_tables_, compile_builtin("lod_select.comp", {"TABLES"}));
     PX_ASSIGN_OR_RETURN(select_, compile_builtin("lod_select.comp", {"SELECT"}));
@@ -1119,10 +1125,32 @@ class GlBackend final : public FrameBackend {
   }
 
   // A batch of `slots` cameras from camera `first`, chosen on the GPU (select_on_gpu): its
-  // targets cleared, its items and segments counted and written there (lod_select.comp PACK,
-  // EMIT), and the splat dispatched by the count (splat.comp COUNTED).
+  // targets cleared, its segments and counts made there (segments_on_gpu), and the splat
+  // dispatched by the count (splat.comp COUNTED).
   void splat_batch_selected_on_gpu(const RenderSettings& s, int sw, int sh, Margin margin, std::size_t first, std::size_t slots) {
     clear_targets(s, slots * std::size_t(sw) * sh);
+    segments_on_gpu(first, slots);
+    slopes_buf_.reserve(slopes_.size() * sizeof(slopes_[0]));
+    slopes_buf_.upload(slopes_);
+    for (unsigned k = 0; k < 8; ++k) points_[k].bind(kPoints + k);
+    segments_buf_.bind(kSegments);
+    slopes_buf_.bind(kSlopes);
+    keys_.bind(kKeys);
+    if (!int64_) color_.bind(kColor);
+    counts_buf_.bind(13);
+    for (const GlProgram* p : {&splat_counted_, &splat_color_counted_}) {
+      if (!p->id()) continue;
+      p->use();
+      p->set("u_size", sw, sh);
+      p->set("u_offset", float(margin.x), float(margin.y));
+      dispatch_indirect(counts_buf_, 8);
+    }
+  }
+
+  // A batch of `slots` cameras from camera `first`, chosen on the GPU: its segments (into
+  // segments_buf_) and counts (counts_buf_: segments, items, then the workgroups of 64 items,
+  // at most 65,535) written there (lod_select.comp PACK, EMIT).
+  void segments_on_gpu(std::size_t first, std::size_t slots) {
     batch_first_ = first;
     batch_size_ = slots;
     const std::size_t nocc = gpu_lod_->chunks_occupied();
@@ -1142,21 +1170,6 @@ class GlBackend final : public FrameBackend {
     select_emit_.set("u_size", gpu_select_size_[0], gpu_select_size_[1]);
     select_emit_.set("u_margin", float(gpu_select_margin_.x), float(gpu_select_margin_.y));
     dispatch(unsigned(slots), 1, 1);
-    slopes_buf_.reserve(slopes_.size() * sizeof(slopes_[0]));
-    slopes_buf_.upload(slopes_);
-    for (unsigned k = 0; k < 8; ++k) points_[k].bind(kPoints + k);
-    segments_buf_.bind(kSegments);
-    slopes_buf_.bind(kSlopes);
-    keys_.bind(kKeys);
-    if (!int64_) color_.bind(kColor);
-    counts_buf_.bind(13);
-    for (const GlProgram* p : {&splat_counted_, &splat_color_counted_}) {
-      if (!p->id()) continue;
-      p->use();
-      p->set("u_size", sw, sh);
-      p->set("u_offset", float(margin.x), float(margin.y));
-      dispatch_indirect(counts_buf_, 8);
-    }
   }
 
   // MVR's box filter of a splatted batch into views_.
@@ -1290,7 +1303,7 @@ class GlBackend final : public FrameBackend {
 StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample,
                                                         Method method, std::shared_ptr<GlShareGroup> share) {
   auto b = std::make_unique<GlBackend>(std::move(ctx), std::move(share));
-  PX_RETURN_IF_ERROR(b->init(method));
+  PX_RETURN_IF_ERROR(b->init());
   PX_RETURN_IF_ERROR(b->fits(d, supersample, method));
   return std::unique_ptr<FrameBackend>(std::move(b));
 }
@@ -1317,7 +1330,7 @@ GlReadBacks gl_read_backs(const FrameBackend& backend) {
 
 StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views, Rgba8 background) {
   GlBackend b(std::move(ctx), nullptr);
-  PX_RETURN_IF_ERROR(b.init(Method::Mvr));
+  PX_RETURN_IF_ERROR(b.init());
   PX_RETURN_IF_ERROR(b.fits(d, 1, Method::Mvr));
   return b.interleave_all(d, views, background);
 }

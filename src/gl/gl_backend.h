@@ -55,6 +55,9 @@ std::uint64_t gl_motion_bytes_uploaded(const FrameBackend& backend);
 // Every byte this process has written from the host into GL buffers since it started (points,
 // tables, transforms; uniforms are not buffers): bench's upload a frame.
 std::uint64_t gl_bytes_written();
+// The GL buffers this process has read back (each a wait for the GPU: gl/resources.h) since
+// it started, on every thread: bench's read-backs a frame.
+std::uint64_t gl_buffer_reads();
 
 // What `backend` (made by make_gl_backend) has read back from the GPU since it was made: the
 // EIA (FrameRenderer::eia()), views handed to a sink, every view's depth, the warping methods'

@@ -12,7 +12,7 @@ namespace {
 
 // Bindings, as prr_bin.comp declares them (the points at 0 .. 7 and the segments at 8 are the
 // backend's, splat.comp's).
-enum BinBinding : unsigned { kCounts = 9, kAccN = 10, kAcc1 = 11, kAcc2 = 12, kAcc3 = 13, kList = 14 };
+enum BinBinding : unsigned { kCounts = 9, kAccN = 10, kAcc1 = 11, kAcc2 = 12, kAcc3 = 13, kList = 14, kBinCounts = 15 };
 
 std::string mib(std::size_t b) { return std::to_string((b + (1 << 20) - 1) >> 20) + " MiB"; }
 
@@ -25,6 +25,9 @@ Status GlPrr::init() {
   PX_ASSIGN_OR_RETURN(depth_, compile_builtin("prr_bin.comp", {"DEPTH_PASS"}));
   PX_ASSIGN_OR_RETURN(color_, compile_builtin("prr_bin.comp", {"COLOR_PASS"}));
   PX_ASSIGN_OR_RETURN(average_, compile_builtin("prr_bin.comp", {"AVERAGE"}));
+  PX_ASSIGN_OR_RETURN(depth_counted_, compile_builtin("prr_bin.comp", {"DEPTH_PASS", "COUNTED"}));
+  PX_ASSIGN_OR_RETURN(color_counted_, compile_builtin("prr_bin.comp", {"COLOR_PASS", "COUNTED"}));
+  PX_ASSIGN_OR_RETURN(average_counted_, compile_builtin("prr_bin.comp", {"AVERAGE", "COUNTED"}));
   PX_ASSIGN_OR_RETURN(voxels_nearest_, compile_builtin("prr_voxels.comp"));
   PX_ASSIGN_OR_RETURN(voxels_average_, compile_builtin("prr_voxels.comp", {"AVERAGE"}));
   PX_ASSIGN_OR_RETURN(retrace_, compile_builtin("prr_retrace.comp"));
@@ -33,6 +36,15 @@ Status GlPrr::init() {
 }
 
 void GlPrr::bin(const PrrTable& t, PrrColor color, double supersample, std::size_t segments, std::size_t items) {
+  bin_by(t, color, supersample, segments, items, nullptr);
+}
+
+void GlPrr::bin_counted(const PrrTable& t, PrrColor color, double supersample, const GlBuffer& counts) {
+  bin_by(t, color, supersample, 0, 0, &counts);
+}
+
+void GlPrr::bin_by(const PrrTable& t, PrrColor color, double supersample, std::size_t segments, std::size_t items,
+                   const GlBuffer* counts) {
   const PrrGrid& g = *t.grid;
   const std::size_t cells = std::size_t(g.nk) * std::size_t(g.nu) * std::size_t(g.nv);
   if (cells * 4 > max_block_ || cells > std::numeric_limits<std::uint32_t>::max())
@@ -63,18 +75,22 @@ void GlPrr::bin(const PrrTable& t, PrrColor color, double supersample, std::size
     mode_ = int(color);
   }
   if (counts_.reserve(16)) counts_.fill(0, 16);
-  if (items == 0) return;
+  if (items == 0 && !counts) return;
   counts_.bind(kCounts);
+  if (counts) counts->bind(kBinCounts);
   for (std::size_t a = 0; a < 4; ++a) acc_[a].bind(kAccN + unsigned(a));
   list_.bind(kList);
   const double inv_s = t.S / supersample, inv_h = 1.0 / g.h, inv_dq = 1.0 / g.dq;  // (the CPU's bin's expressions)
   const unsigned n = std::min<unsigned>(groups(items, 64), 65535);
-  const GlProgram* const passes[2] = {average ? &average_ : &depth_, average ? nullptr : &color_};
+  const GlProgram* const passes[2] = {average ? (counts ? &average_counted_ : &average_) : (counts ? &depth_counted_ : &depth_),
+                                      average ? nullptr : counts ? &color_counted_ : &color_};
   for (const GlProgram* p : passes) {
     if (!p) continue;
     p->use();
-    p->set("u_segments", unsigned(segments));
-    p->set("u_items", unsigned(items));
+    if (!counts) {
+      p->set("u_segments", unsigned(segments));
+      p->set("u_items", unsigned(items));
+    }
     p->set("u_inv_s", inv_s);
     p->set("u_inv_h", inv_h);
     p->set("u_inv_dq", inv_dq);
@@ -84,7 +100,8 @@ void GlPrr::bin(const PrrTable& t, PrrColor color, double supersample, std::size
     p->set("u_nu", g.nu);
     p->set("u_nv", g.nv);
     p->set("u_nk", g.nk);
-    dispatch(n, 1, 1, Visible::ToCopies);
+    if (counts) dispatch_indirect(*counts, 8, Visible::ToCopies);
+    else dispatch(n, 1, 1, Visible::ToCopies);
   }
 }
 

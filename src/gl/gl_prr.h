@@ -34,6 +34,9 @@ class GlPrr {
   // the accumulators grown and cleared when they must be. Then counts() holds {points binned,
   // voxels occupied}, visible to a read back.
   void bin(const PrrTable& t, PrrColor color, double supersample, std::size_t segments, std::size_t items);
+  // The same with the segments and items in `counts` (written on the GPU: its words 0 and 1,
+  // the dispatch's workgroups from word 2; the backend's choice made there), nothing read back.
+  void bin_counted(const PrrTable& t, PrrColor color, double supersample, const GlBuffer& counts);
   const GlBuffer& counts() const { return counts_; }
   // The binned voxels (`voxels` of them, counts()[1]) as the retrace reads them: each one's
   // table column and row and its key (prr_voxels.comp), once a frame after bin().
@@ -46,7 +49,10 @@ class GlPrr {
   void clear(PrrColor color, std::uint32_t voxels);
 
  private:
+  // bin's body: counts null, segments and items the host's; else counts'.
+  void bin_by(const PrrTable& t, PrrColor color, double supersample, std::size_t segments, std::size_t items, const GlBuffer* counts);
   GlProgram depth_, color_, average_, voxels_nearest_, voxels_average_, retrace_, clear_;
+  GlProgram depth_counted_, color_counted_, average_counted_;  // (prr_bin.comp COUNTED)
   std::size_t max_block_ = 0;
   // The table as uploaded: its grid and build.
   PrrGrid grid_;

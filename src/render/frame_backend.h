@@ -37,7 +37,7 @@ struct SceneMotion;  // scene/scene.h
 // "retrace" stay the host's); its table ("table") is built on the host.
 inline bool device_stage(std::string_view stage) {
   for (std::string_view s : {"prepare_levels", "splat", "references", "warp_horizontal", "warp_vertical", "fill_holes", "resolve",
-                             "prr_bin", "prr_retrace"})
+                             "prr_bin", "prr_retrace", "gpu_select"})
     if (stage == s) return true;
   return false;
 }

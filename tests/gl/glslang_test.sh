@@ -2,7 +2,7 @@
 # Every variant of every built-in compute shader that src/gl/gl_backend.cpp compiles, the
 # 64-bit splat's (KEY64) included, checked offline by glslang's reference compiler as
 # OpenGL 4.5 GLSL: the GL tests compile only what the driver can (llvmpipe has no 64-bit
-# atomics, so 4 of the 49 variants never reach it there). Each variant's text is made as
+# atomics, so 4 of the 52 variants never reach it there). Each variant's text is made as
 # src/gl/program.cpp compile_compute makes it: the #version line, then "#extension X :
 # require" for each GL_X and "#define D" for each other name, then the rest of the file.
 # One rewrite first: glslang 12 (Debian 12's) does not fold the bit casts, so it refuses
@@ -48,6 +48,9 @@ variants=(
   "prr_bin.comp DEPTH_PASS"
   "prr_bin.comp COLOR_PASS"
   "prr_bin.comp AVERAGE"
+  "prr_bin.comp DEPTH_PASS COUNTED"
+  "prr_bin.comp COLOR_PASS COUNTED"
+  "prr_bin.comp AVERAGE COUNTED"
   "prr_retrace.comp"
   "prr_voxels.comp"
   "prr_voxels.comp AVERAGE"

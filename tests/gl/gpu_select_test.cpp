@@ -1,7 +1,7 @@
 // Each view's level and chunks chosen on the GPU (PARALLAX_GL_GPU_SELECT=1 with
 // PARALLAX_GL_GPU_LOD=1: shaders/lod_select.comp, docs/gpu.md) against the host's choice
 // (LodViewPoints::select_ranges) over the same levels: the same level and ranges for every
-// camera, frame after frame, of the animated default scene and of a generated cloud the size
+// camera (MVR's views, MDIBR's four references, PRR's one), frame after frame, of the animated default scene and of a generated cloud the size
 // of the dragon turned a little each frame (and under a camera pose); the frames against the
 // CPU backend's, bit for bit on llvmpipe; and no read-back of counts or tables in a frame.
 #include <gtest/gtest.h>
@@ -161,7 +161,8 @@ TEST_P(GpuSelectFrames, ChoiceAndViewsEqualTheHostsAndTheCpus) {
 
 INSTANTIATE_TEST_SUITE_P(Methods, GpuSelectFrames,
                          testing::Values(Case{Method::Mvr, WarpQuality::High, 0}, Case{Method::Mvr, WarpQuality::High, 40000},
-                                         Case{Method::Mdibr, WarpQuality::High, 0}, Case{Method::Mdibr, WarpQuality::Fast, 0}),
+                                         Case{Method::Mdibr, WarpQuality::High, 0}, Case{Method::Mdibr, WarpQuality::Fast, 0},
+                                         Case{Method::Prr, WarpQuality::High, 0}),
                          [](const testing::TestParamInfo<Case>& i) {
                            return std::string(method_name(i.param.method)) + "_" + quality_name(i.param.quality) +
                                   (i.param.budget ? "_budget" : "");

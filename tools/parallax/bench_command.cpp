@@ -87,6 +87,7 @@ int run_bench(const BenchArgs& args) {
   const std::vector<int> counts = args.threads.empty() ? std::vector<int>{tbb::this_task_arena::max_concurrency()} : args.threads;
   BenchResult b;
   std::vector<std::uint64_t> written;  // GL: the bytes written into GL buffers before the run and after each frame
+  std::vector<std::uint64_t> reads;    // GL: the buffers read back (each a wait for the GPU), the same way
   nlohmann::json by_threads = nlohmann::json::array(), lod_report = lod_json(settings.lod, std::nullopt);
   for (const int n : counts) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
@@ -96,8 +97,12 @@ int run_bench(const BenchArgs& args) {
     }
     FrameRenderer renderer(d, settings, false, std::move(backend));
     written.assign(1, args.render.backend == Backend::Gl ? gl_bytes_written() : 0);
+    reads.assign(1, args.render.backend == Backend::Gl ? gl_buffer_reads() : 0);
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
-      if (args.render.backend == Backend::Gl) written.push_back(gl_bytes_written());
+      if (args.render.backend == Backend::Gl) {
+        written.push_back(gl_bytes_written());
+        reads.push_back(gl_buffer_reads());
+      }
       if (tty) std::fprintf(stderr, "\rframe %d / %d (%d threads): %.1f ms   %s", f, total, n, ms, f == total ? "\n" : "");
     }, pose));
     if (const Lod* lod = renderer.report().lod) lod_report = lod_json(settings.lod, shape_of(*lod));  // the builder used, its levels
@@ -147,6 +152,10 @@ int run_bench(const BenchArgs& args) {
   std::vector<double> upload;
   for (std::size_t f = std::size_t(args.warmup) + 1; f < written.size(); ++f) upload.push_back(double(written[f] - written[f - 1]));
   j["upload_bytes_median"] = upload.empty() ? nlohmann::json() : nlohmann::json(median(upload));
+  // GL: the buffers read back a timed frame (the level of detail's builder's, the hole counts...).
+  std::vector<double> read_backs;
+  for (std::size_t f = std::size_t(args.warmup) + 1; f < reads.size(); ++f) read_backs.push_back(double(reads[f] - reads[f - 1]));
+  j["read_backs_median"] = read_backs.empty() ? nlohmann::json() : nlohmann::json(median(read_backs));
   j["stages_host"] = host_st;
   j["stages_device"] = on_device ? device_st : nlohmann::json();
   j["points"] = b.points;
@@ -194,6 +203,7 @@ int run_bench(const BenchArgs& args) {
                   "in no stage: %.2f ms\n", backend_name(args.render.backend), device_med, device_med > 0 ? 1000.0 / device_med : 0.0,
                   host_med, percentile(b.host_ms, 0.1), percentile(b.host_ms, 0.9), median(rest));
       if (!upload.empty()) std::printf("written into GPU buffers: %.0f bytes median per frame\n", median(upload));
+      if (!read_backs.empty()) std::printf("read back from GPU buffers: %.0f a frame (median)\n", median(read_backs));
       for (const bool device : {false, true}) {
         std::printf("  %s:\n", device ? "on the device" : "on the host");
         for (const auto& [name, v] : b.stage_ms)
