@@ -284,7 +284,7 @@ class GlBackend final : public FrameBackend {
     std::size_t items = 0;
     if (frame_gpu_select_) {  // (the camera's segments and counts on the GPU, the bin sized from them)
       segments_on_gpu(0, 1);
-      for (unsigned k = 0; k < 8; ++k) points_[k].bind(kPoints + k);
+      bind_selected_points();
       segments_buf_.bind(kSegments);
       prr_.bin_counted(t, options.color, double(points.supersample()), counts_buf_);
     } else {
@@ -782,8 +782,8 @@ class GlBackend final : public FrameBackend {
     const ViewPoints& points = job.points;
     const auto* lod = resident_ok_ && job.points_version ? dynamic_cast<const LodViewPoints*>(&points) : nullptr;
     // The GPU builder's levels, chosen on the GPU (select_on_gpu, from prepare_levels): nothing
-    // selected here, every level copied into the resident arrays (on the GPU) for the choice
-    // (their tables are not on the host: levels that do not fit are upload_lod's error).
+    // selected here, the levels read where the builder wrote them (nothing copied: upload_lod)
+    // and prepared into the resident arrays (levels that do not fit are upload_lod's error).
     frame_gpu_select_ = gpu_select_ok && lod && gpu_select_ && &lod->lod() == &gpu_lod_->shape();
     if (lod && !frame_gpu_select_ && !fits_whole(lod->lod())) lod = nullptr;  // (then the levels the views chose, prepared on the host)
     frame_resident_ = lod != nullptr;
@@ -853,6 +853,10 @@ class GlBackend final : public FrameBackend {
       if (resident_.uploaded[l]) return;
       resident_.uploaded[l] = 1;
       const std::size_t base = resident_.base[l];
+      if (device && frame_gpu_select_) {  // (read where the builder wrote them: bind_points, prepare_levels)
+        PX_ASSERT(gpu_lod_->base(l) == base);
+        return;
+      }
       if (device) {
         const std::size_t from = gpu_lod_->base(l) * 4, bytes = gpu_lod_->points_in_level(l) * 4;
         for (std::size_t k = 0; k < 4; ++k) raw_[k].copy(gpu_lod_->points()[k], from, base * 4, bytes);
@@ -938,8 +942,11 @@ class GlBackend final : public FrameBackend {
         const double ky = d.lenses_y() * S / d.zpp_height_m();
         const double cx = 0.5 * d.lenses_x() * S - d.tile_x_m() * kx, cy = 0.5 * d.lenses_y() * S + d.tile_y_m() * ky;
         const double k[2] = {kx, ky}, c[2] = {cx, cy};
-        bind_in_order({&points_[0], &points_[1], &points_[2], &points_[3], &points_[4], &points_[5], &points_[6], &raw_[0],
-                       &raw_[1], &raw_[2], &raw_[3]});
+        // (the GPU's choice: its levels' x, y, z and radius where the GPU builder wrote them)
+        const std::array<GlBuffer, 5>* built = frame_gpu_select_ ? &gpu_lod_->points() : nullptr;
+        bind_in_order({&points_[0], &points_[1], &points_[2], &points_[3], &points_[4], &points_[5], &points_[6],
+                       built ? &(*built)[0] : &raw_[0], built ? &(*built)[1] : &raw_[1], built ? &(*built)[2] : &raw_[2],
+                       built ? &(*built)[3] : &raw_[3]});
         prepare_.use();
         prepare_.set("u_posed", pose.identity() ? 0 : 1);
         prepare_.set("u_r", std::span<const double>(pose.r));
@@ -1132,7 +1139,7 @@ class GlBackend final : public FrameBackend {
     segments_on_gpu(first, slots);
     slopes_buf_.reserve(slopes_.size() * sizeof(slopes_[0]));
     slopes_buf_.upload(slopes_);
-    for (unsigned k = 0; k < 8; ++k) points_[k].bind(kPoints + k);
+    bind_selected_points();
     segments_buf_.bind(kSegments);
     slopes_buf_.bind(kSlopes);
     keys_.bind(kKeys);
@@ -1145,6 +1152,13 @@ class GlBackend final : public FrameBackend {
       p->set("u_offset", float(margin.x), float(margin.y));
       dispatch_indirect(counts_buf_, 8);
     }
+  }
+
+  // The splat's points when the GPU chooses: the prepared arrays, the colours where the GPU
+  // builder wrote them (its levels are not copied: upload_lod).
+  void bind_selected_points() const {
+    for (unsigned k = 0; k < 7; ++k) points_[k].bind(kPoints + k);
+    gpu_lod_->points()[4].bind(kPoints + 7);
   }
 
   // A batch of `slots` cameras from camera `first`, chosen on the GPU: its segments (into

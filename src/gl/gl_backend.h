@@ -3,7 +3,9 @@
 // and the warping methods' references, two warp passes (the area warp's at fast quality),
 // hole filling and resolve, by the plan the frontend made (render/warp_plan.h). The frame
 // renderer still builds the level of detail (moving points' on the GPU with
-// PARALLAX_GL_GPU_LOD=1: gl/gpu_lod.h) and makes each view's selection; the backend keeps
+// PARALLAX_GL_GPU_LOD=1: gl/gpu_lod.h) and makes each view's selection (those levels' chosen
+// on the GPU, from tables that stay there, with PARALLAX_GL_GPU_SELECT=1 too: shaders/
+// lod_select.comp, the splat's counts in a buffer, its dispatch indirect); the backend keeps
 // a level of detail on the GPU (uploaded once, its levels prepared there under each frame's
 // pose), uploads other points only when they change, renders batches of views and interleaves
 // them into an EIA that stays on the GPU until read back, or is handed to a window that shares
