@@ -840,7 +840,8 @@ class GlBackend final : public FrameBackend {
         total += points_of(level);
       }
       check_points(total, "level-of-detail points");
-      for (auto& b : raw_) b.reserve(total * 4);
+      if (!frame_gpu_select_)  // (the GPU's choice prepares the levels from the builder's arrays)
+        for (auto& b : raw_) b.reserve(total * 4);
       for (auto& b : points_) b.reserve(total * 4);
       resident_.version = version;
       resident_.lod = &lod;
