@@ -778,13 +778,13 @@ class GlBackend final : public FrameBackend {
   // cloud, turned or not, uploads no point. Other points (every point, prepared on the host)
   // are uploaded when their version or pose is new: every point set a view selected, once.
   // Returns the points selected, summed over the cameras.
-  std::size_t select_and_upload(const FrameJob& job, Margin margin, StageTimer& stages, bool gpu_select_ok = true) {
+  std::size_t select_and_upload(const FrameJob& job, Margin margin, StageTimer& stages) {
     const ViewPoints& points = job.points;
     const auto* lod = resident_ok_ && job.points_version ? dynamic_cast<const LodViewPoints*>(&points) : nullptr;
     // The GPU builder's levels, chosen on the GPU (select_on_gpu, from prepare_levels): nothing
     // selected here, the levels read where the builder wrote them (nothing copied: upload_lod)
     // and prepared into the resident arrays (levels that do not fit are upload_lod's error).
-    frame_gpu_select_ = gpu_select_ok && lod && gpu_select_ && &lod->lod() == &gpu_lod_->shape();
+    frame_gpu_select_ = lod && gpu_select_ && &lod->lod() == &gpu_lod_->shape();
     if (lod && !frame_gpu_select_ && !fits_whole(lod->lod())) lod = nullptr;  // (then the levels the views chose, prepared on the host)
     frame_resident_ = lod != nullptr;
     if (frame_gpu_select_) {
