@@ -3,7 +3,9 @@
 // and the warping methods' references, two warp passes (the area warp's at fast quality),
 // hole filling and resolve, by the plan the frontend made (render/warp_plan.h). The frame
 // renderer still builds the level of detail (moving points' on the GPU with
-// PARALLAX_GL_GPU_LOD=1: gl/gpu_lod.h) and makes each view's selection; the backend keeps
+// PARALLAX_GL_GPU_LOD=1: gl/gpu_lod.h) and makes each view's selection (those levels' chosen
+// on the GPU, from tables that stay there, with PARALLAX_GL_GPU_SELECT=1 too: shaders/
+// lod_select.comp, the splat's counts in a buffer, its dispatch indirect); the backend keeps
 // a level of detail on the GPU (uploaded once, its levels prepared there under each frame's
 // pose), uploads other points only when they change, renders batches of views and interleaves
 // them into an EIA that stays on the GPU until read back, or is handed to a window that shares
@@ -17,6 +19,8 @@
 
 #include <cstdint>
 #include <memory>
+#include <utility>
+#include <vector>
 
 #include "core/image.h"
 #include "core/status.h"
@@ -54,6 +58,9 @@ std::uint64_t gl_motion_bytes_uploaded(const FrameBackend& backend);
 // Every byte this process has written from the host into GL buffers since it started (points,
 // tables, transforms; uniforms are not buffers): bench's upload a frame.
 std::uint64_t gl_bytes_written();
+// The GL buffers this process has read back (each a wait for the GPU: gl/resources.h) since
+// it started, on every thread: bench's read-backs a frame.
+std::uint64_t gl_buffer_reads();
 
 // What `backend` (made by make_gl_backend) has read back from the GPU since it was made: the
 // EIA (FrameRenderer::eia()), views handed to a sink, every view's depth, a warped frame's 20
@@ -75,6 +82,25 @@ struct GlPlanValues {
   bool on_gpu = false;
 };
 GlPlanValues gl_warp_plan_values(const FrameBackend& backend);
+
+// The last frame's selection made on the GPU (PARALLAX_GL_GPU_SELECT=1 with
+// PARALLAX_GL_GPU_LOD=1: each camera's level and chunks chosen there, docs/gpu.md), read back
+// for the tests that compare it with the host's (LodViewPoints::select_ranges): every
+// camera's level and points, and the ranges (level-relative, ascending) of the cameras of the
+// frame's last batch of views (its first camera and size). Empty where the last frame's
+// selection was the host's.
+struct GlGpuSelection {
+  struct Camera {
+    int level = 0;
+    std::size_t points = 0;
+    std::vector<std::pair<std::size_t, std::size_t>> ranges;  // the last batch's cameras only
+    double sx = 0.0, sy = 0.0;                                // its slopes
+  };
+  std::vector<Camera> cameras;
+  Margin margin;  // the cameras' (a warping method's references' guard band)
+  std::size_t batch_first = 0, batch_size = 0;
+};
+GlGpuSelection gl_gpu_selection(const FrameBackend& backend);
 
 // The interleave stage alone: every view of `views` (the whole grid) under its lenses on the
 // GPU, the margin `background`, read back (the same shader render_mvr runs; for its test).

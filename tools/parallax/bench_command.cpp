@@ -87,7 +87,7 @@ int run_bench(const BenchArgs& args) {
   const std::vector<int> counts = args.threads.empty() ? std::vector<int>{tbb::this_task_arena::max_concurrency()} : args.threads;
   BenchResult b;
   std::vector<std::uint64_t> written;  // GL: the bytes written into GL buffers before the run and after each frame
-  std::vector<std::uint64_t> reads;    // GL: the backend's read-backs (gl_read_backs' calls), likewise
+  std::vector<std::uint64_t> reads;    // GL: the buffers read back (GlBuffer::read: the backend's and its GPU builder's, each a wait for the GPU), likewise
   nlohmann::json by_threads = nlohmann::json::array(), lod_report = lod_json(settings.lod, std::nullopt);
   for (const int n : counts) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
@@ -98,11 +98,11 @@ int run_bench(const BenchArgs& args) {
     const FrameBackend* gl = args.render.backend == Backend::Gl ? backend.get() : nullptr;
     FrameRenderer renderer(d, settings, false, std::move(backend));
     written.assign(1, gl ? gl_bytes_written() : 0);
-    reads.assign(1, gl ? gl_read_backs(*gl).calls : 0);
+    reads.assign(1, gl ? gl_buffer_reads() : 0);
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
       if (gl) {
         written.push_back(gl_bytes_written());
-        reads.push_back(gl_read_backs(*gl).calls);
+        reads.push_back(gl_buffer_reads());
       }
       if (tty) std::fprintf(stderr, "\rframe %d / %d (%d threads): %.1f ms   %s", f, total, n, ms, f == total ? "\n" : "");
     }, pose));
@@ -150,7 +150,8 @@ int run_bench(const BenchArgs& args) {
   nlohmann::json host_st = nlohmann::json::object(), device_st = nlohmann::json::object();
   for (const auto& [name, v] : b.stage_ms) (on_device && device_stage(name) ? device_st : host_st)[name] = median(v);
   // GL: the bytes the host wrote into GL buffers a timed frame (points, tables, transforms), the last run's.
-  // And what the backend read back a timed frame (the EIA, views, depths, the hole counts: only what was asked for).
+  // And the buffers read back a timed frame (the EIA, views, depths, the hole counts: only what was asked for; the GPU
+  // builder's shape).
   std::vector<double> upload, read;
   for (std::size_t f = std::size_t(args.warmup) + 1; f < written.size(); ++f) upload.push_back(double(written[f] - written[f - 1]));
   for (std::size_t f = std::size_t(args.warmup) + 1; f < reads.size(); ++f) read.push_back(double(reads[f] - reads[f - 1]));
