@@ -156,6 +156,18 @@ inline LevelPoint level_point(const CellSum& c, double cell_edge) {
           pack_rgba(std::uint8_t((f(c.r) * inv) + 0.5), std::uint8_t((f(c.g) * inv) + 0.5), std::uint8_t((f(c.b) * inv) + 0.5)),
           float(std::max(kLodRadiusPerCell * cell_edge, c.radius * inv))};
 }
+// The same into `to`, field by field: a point made whole and then copied went through the
+// stack, where the copy's 16-byte load of its first fields waited on the narrower stores that
+// had just made them (store forwarding fails; 12-14 % of a per-frame build's samples sat on
+// it, perf annotate).
+inline void put_level_point(LevelPoint& to, const CellSum& c, double cell_edge) {
+  const LevelPoint q = level_point(c, cell_edge);
+  to.x = q.x;
+  to.y = q.y;
+  to.z = q.z;
+  to.color = q.color;
+  to.radius = q.radius;
+}
 
 // The parents of cells[0..n) (Morton order, codes one depth finer) into out (room for n),
 // in Morton order: each the children whose front lies within slab of the parent's front.

@@ -115,9 +115,18 @@ namespace {
 // The same levels and tight chunk bounds as sorting every point (cells_from_order), bit for
 // bit.
 
-// The finest cells of one chunk's points (p[0..m), input order) into w.cells[0..return) in
-// Morton order (codes within the chunk), and the points' bounds.
-std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g, ChunkWork& w, Bounds& box) {
+// The finest cells of one chunk's points (p[0..m), input order) into w.cells[0..count) in
+// Morton order (codes within the chunk), and the points' bounds. From the table (chunks not
+// too deep for it), also the finest level's points (level_point at the finest cells' edge)
+// into `level` (grown as build_chunk grows it) as the cells are read back, their largest
+// radius into max_radius, and `leveled` set; with finest_only, w.cells is then not written
+// (nothing merges them). The table's pass overwrites each point's key with its cell's entry.
+struct FinestCells {
+  std::size_t count = 0;
+  bool leveled = false;  // level and max_radius written
+};
+FinestCells chunk_finest_cells(ChunkPoint* p, std::size_t m, const Grid& g, bool finest_only, ChunkWork& w, Bounds& box,
+                               std::vector<LevelPoint>& level, float& max_radius) {
   const int low = g.depth - kChunkDepth;
   const float slab = float(kLodFrontSlab * g.cell());
   // A chunk has at most as many cells as points. Both arrays only ever grow (they are
@@ -150,10 +159,11 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
     std::uint64_t* summary = w.summary.data();
     std::uint32_t* slot = w.slot.data();
     FineSum* fine = w.fine.data();
-    // Each cell's front and count, its entry numbered as met.
+    // Each cell's front and count, its entry numbered as met (and kept in the point's key,
+    // so that the second pass reads its cell without the slot table).
     std::uint32_t met = 0;
     for (std::size_t i = 0; i < m; ++i) {
-      const ChunkPoint& q = p[i];
+      ChunkPoint& q = p[i];
       const std::uint32_t c = q.key;
       lo[0] = std::min(lo[0], q.x);
       hi[0] = std::max(hi[0], q.x);
@@ -163,7 +173,9 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
       hi[2] = std::max(hi[2], q.z);
       const std::uint64_t bit = std::uint64_t(1) << (c & 63);
       if (occupied[c >> 6] & bit) {
-        FineSum& f = fine[slot[c]];
+        const std::uint32_t e = slot[c];
+        q.key = e;
+        FineSum& f = fine[e];
         f.front = std::max(f.front, q.z);
         ++f.all;
         continue;
@@ -171,13 +183,14 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
       occupied[c >> 6] |= bit;
       summary[c >> 12] |= std::uint64_t(1) << ((c >> 6) & 63);
       slot[c] = met;
+      q.key = met;
       fine[met++] = FineSum{q.z, 1};
     }
     box.min = {lo[0], lo[1], lo[2]};
     box.max = {hi[0], hi[1], hi[2]};
     for (std::size_t i = 0; i < m; ++i) {  // the sums of the points within their cell's front slab, in input order
       const ChunkPoint& q = p[i];
-      FineSum& f = fine[slot[q.key]];
+      FineSum& f = fine[q.key];
       if (q.z < f.front - slab) continue;
       f.x += q.x;
       f.y += q.y;
@@ -188,14 +201,19 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
       f.b += blue(q.color);
       ++f.n;
     }
-    // The occupied cells in code order (Morton order).
+    // The occupied cells in code order (Morton order), each's level point made as it is read.
+    if (level.size() < met) level.resize(std::max<std::size_t>(met, 2 * level.size()));
+    LevelPoint* out = level.data();
+    const double edge = g.cell();
+    float largest = 0;
+    CellSum one;  // (finest_only: each cell here, not in w.cells)
     for (std::size_t sw = 0; sw < (words + 63) / 64; ++sw) {
       for (std::uint64_t sb = summary[sw]; sb; sb &= sb - 1) {
         const std::size_t word = sw * 64 + std::size_t(std::countr_zero(sb));
         for (std::uint64_t b = occupied[word]; b; b &= b - 1) {
           const std::size_t code = word * 64 + std::size_t(std::countr_zero(b));
           const FineSum& f = fine[slot[code]];
-          CellSum& s = cells[count++];
+          CellSum& s = finest_only ? one : cells[count];
           s.code = code;
           s.front = f.front;
           s.x = f.x;
@@ -207,12 +225,16 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
           s.b = f.b;
           s.n = f.n;
           s.all = f.all;
+          LevelPoint& q = out[count++];
+          put_level_point(q, s, edge);
+          largest = std::max(largest, q.radius);
         }
         occupied[word] = 0;
       }
       summary[sw] = 0;
     }
-    return count;
+    max_radius = largest;
+    return {count, true};
   }
   // Too deep for a table: a radix sort of the codes (stable), then runs of equal codes.
   const double inv = 1.0 / g.cell();
@@ -247,25 +269,32 @@ std::size_t chunk_finest_cells(const ChunkPoint* p, std::size_t m, const Grid& g
       if (p[w.index[i]].z >= c.front - slab) add(c, p[w.index[i]]);
     i0 = i1;
   }
-  return count;
+  return {count, false};
 }
 
 // One chunk's levels, from its finest depth B to the chunk depth (one cell), or only depth B
 // (finest_only), into out.
-void build_chunk(const ChunkPoint* p, std::size_t m, const Grid& g, bool finest_only, ChunkWork& w, ChunkLevels& out) {
-  std::size_t cells = chunk_finest_cells(p, m, g, w, out.bounds);
+void build_chunk(ChunkPoint* p, std::size_t m, const Grid& g, bool finest_only, ChunkWork& w, ChunkLevels& out) {
+  float finest_radius = 0;
+  const FinestCells finest = chunk_finest_cells(p, m, g, finest_only, w, out.bounds, out.points, finest_radius);
+  std::size_t cells = finest.count;
   out.begin.clear();
   out.max_radius.clear();
   std::size_t at = 0;
   for (int depth = g.depth;; --depth) {
     const double edge = g.side / double(std::uint64_t(1) << depth);
     out.begin.push_back(std::uint32_t(at));
-    if (out.points.size() < at + cells) out.points.resize(std::max(at + cells, 2 * out.points.size()));
     float max_radius = 0;
-    for (std::size_t i = 0; i < cells; ++i) {
-      const LevelPoint q = level_point(w.cells[i], edge);
-      out.points[at++] = q;
-      max_radius = std::max(max_radius, q.radius);
+    if (depth == g.depth && finest.leveled) {  // made as the table was read back
+      at = cells;
+      max_radius = finest_radius;
+    } else {
+      if (out.points.size() < at + cells) out.points.resize(std::max(at + cells, 2 * out.points.size()));
+      for (std::size_t i = 0; i < cells; ++i) {
+        LevelPoint& q = out.points[at++];
+        put_level_point(q, w.cells[i], edge);
+        max_radius = std::max(max_radius, q.radius);
+      }
     }
     out.max_radius.push_back(max_radius);
     if (depth == kChunkDepth || finest_only) break;

@@ -133,17 +133,22 @@ float finest_useful_cell(double nearest_z, const Display& d, double tolerance_px
   return float(tolerance_px / (m_max * view_px_per_m));
 }
 
-LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodPolicy& lod) {
+LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodPolicy& lod, const Bounds* known) {
   LodBuildOptions build;
   build.method = lod.method;
+  build.bounds = known;
+  const auto finest = [&] {
+    return known ? finest_useful_cell(double(known->max[2]), d, lod.view.tolerance_px)
+                 : finest_useful_cell(cloud, d, lod.view.tolerance_px);
+  };
   if (cloud.radius.empty()) {
     // No radii (FramePlacer::defer_radii): only the levels the display shows, their radii from
     // the cells; a still cloud's auto builder is the sort by chunks (no copy of the points).
     if (!lod.method_asked) build.method = LodMethod::Sort;
-    build.finest_cell = finest_useful_cell(cloud, d, lod.view.tolerance_px);
+    build.finest_cell = finest();
     build.keep_input = false;
   } else if (lod.per_frame || lod.method == LodMethod::Hash) {
-    build.finest_cell = finest_useful_cell(cloud, d, lod.view.tolerance_px);
+    build.finest_cell = finest();
     build.keep_input = false;
   }
   return build;

@@ -68,7 +68,10 @@ float finest_useful_cell(double z_max, const Display& d, double tolerance_px);  
 // How a frame's level of detail is built from its display-space cloud by these options
 // (FramePoints' rule): the whole hierarchy for a still cloud with radii; only the levels the
 // display shows for frames that change, the hash builder, or a cloud without radii.
-LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodPolicy& lod);
+// known: the cloud's bounds where the caller has them (bounds_in_parallel, lod.h), for the
+// finest cell and, as LodBuildOptions::bounds (so it must outlive the build), the grid: one
+// pass over the points instead of two.
+LodBuildOptions lod_build_options(const PointCloud& cloud, const Display& d, const LodPolicy& lod, const Bounds* known = nullptr);
 // (FramePoints builds by it, and a source that makes its points ready off the frame's thread.)
 
 class LodViewPoints final : public ViewPoints {

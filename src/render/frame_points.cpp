@@ -11,7 +11,10 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
     set_pose(cloud, pose, timer);
     return;
   }
-  const LodBuildOptions build = lod_build_options(cloud, d, lod);
+  // The cloud's bounds once, on TBB's threads, for both the finest cell and the grid (a
+  // frame's points: the panel's, every frame).
+  const Bounds known = timer.time("lod", [&] { return bounds_in_parallel(cloud); });
+  const LodBuildOptions build = lod_build_options(cloud, d, lod, &known);
   timer.time("lod", [&] {
     if (device && lod.per_frame && build.method == LodMethod::Sort && !build.keep_input && (lod_ = device(cloud, build))) return;
     if (builder) {
