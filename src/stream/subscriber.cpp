@@ -79,13 +79,21 @@ std::atomic<int> monitor_ids{0};
 // for the last decodes once the frame is whole. The frame's points are thus in chunk order,
 // as decode_frame gives them. Chunks the filter turns down are not decoded. The tasks use
 // this object's memory: it cancels those not begun and waits for the rest before it goes.
+//
+// recycled: a superseded frame's cloud (Subscriber::Impl::spare), whose arrays the frame's are
+// made of: every point the frame keeps is written by its chunk's decode, so a frame of about
+// the same size allocates, zeroes and page-faults nothing, and the superseded one's memory is
+// not handed back to the kernel.
 class ChunkDecodes {
  public:
-  ChunkDecodes(const FrameHeader& first, std::shared_ptr<const ChunkFilter> keep, std::atomic<std::uint64_t>& early)
+  ChunkDecodes(const FrameHeader& first, std::shared_ptr<const ChunkFilter> keep, std::atomic<std::uint64_t>& early,
+               PointCloud recycled = {})
       : first_(first), keep_(std::move(keep)), early_(early), chunks_(first.chunk_count) {
     PointCloud& c = cloud_;
     c.origin = first.origin;
     c.has_file_color = true;
+    c.x = std::move(recycled.x), c.y = std::move(recycled.y), c.z = std::move(recycled.z);
+    c.color = std::move(recycled.color), c.radius = std::move(recycled.radius);
     const std::size_t n = first.frame_points;  // at most: the chunks skipped are cut off at the end
     c.x.resize(n), c.y.resize(n), c.z.resize(n), c.color.resize(n), c.radius.resize(n);
   }
@@ -210,6 +218,7 @@ struct Subscriber::Impl {
   std::atomic<std::uint64_t> chunks_early{0};
   StreamStats stats;
   std::optional<Frame> slot;
+  PointCloud spare;  // the last superseded frame's cloud, for the next frame decoded as it comes
   std::uint64_t generation = 0;
   std::optional<std::uint64_t> last_sequence;
   std::shared_ptr<const ChunkFilter> keep;  // set_chunk_filter's
@@ -259,7 +268,10 @@ void Subscriber::Impl::decode(Pending& frame) {
   sample(stats.decode_ms, stats.decoded, decode_ms);
   if (stats.first_us == 0) stats.first_us = now;
   stats.last_us = now;
-  if (slot) ++stats.superseded;
+  if (slot) {
+    ++stats.superseded;
+    spare = std::move(slot->cloud);  // (its arrays, for a later frame's: ChunkDecodes)
+  }
   slot = Frame{++generation, f.value().header, std::move(f.value().cloud), std::move(messages)};
   arrived.notify_all();
 }
@@ -311,13 +323,16 @@ void Subscriber::Impl::run() {
         if (a.started || (early && early->sequence() != h.sequence)) {
           early.reset();  // a frame given up: waits for its chunks' decodes
           bool idle;
+          const bool chunked = h.version != kFrameVersion && h.chunk_count > 1;
+          PointCloud recycled;
           {
             std::lock_guard lock(mutex);
             idle = !pending && !decoding && !newest;
             if (idle && !a.whole) early_filter = keep;
+            if (idle && !a.whole && chunked) recycled = std::move(spare);
           }
-          if (idle && !a.whole && h.version != kFrameVersion && h.chunk_count > 1)
-            early = std::make_unique<ChunkDecodes>(h, early_filter, chunks_early);
+          if (idle && !a.whole && chunked)
+            early = std::make_unique<ChunkDecodes>(h, early_filter, chunks_early, std::move(recycled));
         }
         if (early && a.refused.empty() && early->sequence() == h.sequence) early->add(h, bytes);
         if (a.whole && early && early->sequence() == h.sequence) early->whole();

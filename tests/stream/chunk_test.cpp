@@ -810,6 +810,57 @@ TEST(ChunkLoopback, ChunksAreDecodedAsTheyArrive) {
   }
 }
 
+// A frame superseded before the panel took it lends its arrays to the next frame decoded as
+// its chunks come (the subscriber keeps them: no allocation, zeroing or page faults a frame):
+// that frame, smaller or larger than the one whose arrays it was decoded into, holds exactly
+// its own points.
+TEST(ChunkLoopback, AFrameDecodedIntoASupersededFramesArraysHoldsItsOwnPoints) {
+  std::unique_ptr<Publisher> pub = publisher();
+  ASSERT_TRUE(pub);
+  std::unique_ptr<Subscriber> subscriber;
+  std::uint64_t next = 0, generation = 0;
+  connect_after_repeats(*pub, subscriber, next, generation);
+  ASSERT_TRUE(subscriber);
+  Subscriber& sub = *subscriber;
+  while (std::optional<Subscriber::Frame> f = sub.take_newer(generation, 500ms)) generation = f->generation;
+  unsigned seed = 20;
+  for (const std::size_t points : {std::size_t(6000), std::size_t(30000)}) {
+    // (A frame is decoded as it comes only where the decoder is idle as it begins: on a busy
+    // machine it may not yet be, so each size is tried until one was.)
+    bool early_decoded = false;
+    for (int attempt = 0; attempt < 5 && !early_decoded; ++attempt) {
+      // Two frames of 12,000 points, the first superseded by the second, unseen.
+      const std::uint64_t superseded = sub.stats().superseded;
+      for (int k = 0; k < 2; ++k) {
+        const std::uint64_t decoded = sub.stats().decoded;
+        send_each(*pub, sub, chunked(sheet(12000, seed++), next++, encoding(PayloadCodec::Zstd, 2000)));
+        ASSERT_TRUE(wait_until([&] { return sub.stats().decoded > decoded; }));
+      }
+      ASSERT_GT(sub.stats().superseded, superseded);
+      std::this_thread::sleep_for(50ms);  // (the decoder is idle again just after it counts a frame)
+      const std::uint64_t early = sub.stats().chunks_early, decoded = sub.stats().decoded;
+      const FrameMessages frame = chunked(sheet(points, seed++), next, encoding(PayloadCodec::Zstd, 2000));
+      send_each(*pub, sub, frame);
+      ASSERT_TRUE(wait_until([&] { return sub.stats().decoded > decoded; }));
+      std::optional<Subscriber::Frame> shown = sub.take_newer(generation, kDeadline);
+      ASSERT_TRUE(shown);
+      generation = shown->generation;
+      EXPECT_EQ(shown->header.sequence, next);
+      early_decoded = sub.stats().chunks_early > early;
+      const DecodedFrame whole = decode_frame(frame, 1 << 22).value();
+      ASSERT_EQ(shown->cloud.size(), points);
+      EXPECT_EQ(shown->cloud.x, whole.cloud.x);
+      EXPECT_EQ(shown->cloud.y, whole.cloud.y);
+      EXPECT_EQ(shown->cloud.z, whole.cloud.z);
+      EXPECT_EQ(shown->cloud.color, whole.cloud.color);
+      EXPECT_EQ(shown->cloud.radius, whole.cloud.radius);
+      EXPECT_EQ(shown->cloud.origin, whole.cloud.origin);
+      ++next;
+    }
+    EXPECT_TRUE(early_decoded) << "no frame of " << points << " points was decoded as it came";
+  }
+}
+
 // Frames of chunks in both codecs, and the choice for a frame with a chunk missing or
 // corrupt: it is counted incomplete and never shown; the panel keeps the last complete
 // frame until a complete one comes.
