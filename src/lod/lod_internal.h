@@ -158,7 +158,7 @@ inline LevelPoint level_point(const CellSum& c, double cell_edge) {
 }
 // The same into `to`, field by field: a point made whole and then copied went through the
 // stack, where the copy's 16-byte load of its first fields waited on the narrower stores that
-// had just made them (store forwarding fails; 12-14 % of a per-frame build's samples sat on
+// had just made them (store forwarding fails; 12-14 % of the chunk build's samples sat on
 // it, perf annotate).
 inline void put_level_point(LevelPoint& to, const CellSum& c, double cell_edge) {
   const LevelPoint q = level_point(c, cell_edge);
