@@ -12,8 +12,10 @@ FramePoints::FramePoints(const PointCloud& cloud, const Display& d, int supersam
     return;
   }
   timer.time("lod", [&] {
-    // (inside the stage: the finest cell's rule reads every point's depth)
-    const LodBuildOptions build = lod_build_options(cloud, d, lod);
+    // The cloud's bounds once, on TBB's threads, for both the finest cell and the grid (a
+    // frame's points: the panel's, every frame), inside the stage.
+    const Bounds known = bounds_in_parallel(cloud);
+    const LodBuildOptions build = lod_build_options(cloud, d, lod, &known);
     if (device && lod.per_frame && build.method == LodMethod::Sort && !build.keep_input && (lod_ = device(cloud, build))) return;
     if (builder) {
       lod_ = &builder->build(cloud, build);
