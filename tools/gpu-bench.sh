@@ -17,9 +17,13 @@
 #   paper-1m      paper                                    the default scene (1,008,000)
 #   8k100-1m      7680 x 4320, 100 x 100 views of 76 x 43  the default scene
 #   8k100-5m      the same                                 the default scene at 5,000,000
+#   paper-1m-gpu  paper                                    the default scene, moved, levelled and
+#                                                          chosen on the GPU (PARALLAX_GL_GPU_LOD=1
+#                                                          PARALLAX_GL_GPU_SELECT=1: the host's part)
 #
-# MVR on the GL backend for all four, the CPU backend once (paper-1m), then MDIBR on the GL
-# backend for all four: where the backend rejects a method the case is recorded as
+# MVR on the GL backend for all five, the CPU backend once (paper-1m), then MDIBR on the GL
+# backend for all five (the agreement first: each method's pictures against the CPU's, and
+# MDIBR's on the GPU's level-of-detail path too): where the backend rejects a method the case is recorded as
 # "unsupported" with its message. --quick: the same cases on two small displays (384 x 216
 # with 8 x 8 views, 640 x 360 with 10 x 10) with 20,000 to 100,000 points and 2 frames, for
 # llvmpipe (tools/gpu-bundle-test.sh). --frames N: N timed frames in every case. --timeout S:
@@ -54,7 +58,7 @@ budget=${budget:-450}
 case $budget in '' | *[!0-9]* | 0) die "--budget $budget: expected a positive number of seconds" ;; esac
 case $frames in '') ;; *[!0-9]* | 0) die "--frames $frames: expected a positive integer" ;; esac
 case $case_timeout in '') ;; *[!0-9]* | 0) die "--timeout $case_timeout: expected a positive number of seconds" ;; esac
-all_cases="agreement paper-dragon paper-1m 8k100-1m 8k100-5m"
+all_cases="agreement paper-dragon paper-1m 8k100-1m 8k100-5m paper-1m-gpu"
 for c in ${only//,/ }; do
   [[ " $all_cases " == *" $c "* ]] || die "--only $c: unknown case (cases: ${all_cases// /, })"
 done
@@ -185,8 +189,9 @@ selected() { [ -z "$only" ] || [[ ",$only," == *",$1,"* ]]; }
 run_case() {  # run_case CASE BACKEND METHOD[:QUALITY] TIMEOUT FRAMES WARMUP BENCH-ARGS...
   local name=$1 be=$2 method=${3%%:*} quality=auto limit=${case_timeout:-$4} n=$5 w=$6 rc status err= note= again= t0=$SECONDS tag left
   [[ $3 != *:* ]] || quality=${3#*:}
-  local args=(--quality "$quality" "${@:7}")
+  local args=(--quality "$quality" "${@:7}") envs=()
   selected "$name" || return 0
+  [[ $name != *-gpu ]] || envs=("${gpu_path[@]}")
   tag=$be-$method-$quality-$name
   # A run that times out is tried once more with 2 frames and no warm-up where the budget
   # leaves time: a slow frame's time is still worth more than none.
@@ -199,8 +204,8 @@ run_case() {  # run_case CASE BACKEND METHOD[:QUALITY] TIMEOUT FRAMES WARMUP BEN
       break
     fi
     [ "$limit" -le $left ] || limit=$left
-    echo "gpu-bench: [$tag] at most $limit s: bench --backend $be --method $method ${args[*]} --frames $n --warmup $w" >&2
-    timeout -k 5 "$limit" "$px" bench --backend "$be" --method "$method" "${args[@]}" --frames "$n" --warmup "$w" --json "$logs/$tag.json" \
+    echo "gpu-bench: [$tag] at most $limit s: ${envs[*]:+${envs[*]} }bench --backend $be --method $method ${args[*]} --frames $n --warmup $w" >&2
+    env ${envs[@]+"${envs[@]}"} timeout -k 5 "$limit" "$px" bench --backend "$be" --method "$method" "${args[@]}" --frames "$n" --warmup "$w" --json "$logs/$tag.json" \
       >"$logs/$tag.txt" 2>"$logs/$tag.err" || rc=$?
     if [ $rc = 0 ] && [ -s "$logs/$tag.json" ]; then
       status=ok
@@ -232,7 +237,7 @@ run_case() {  # run_case CASE BACKEND METHOD[:QUALITY] TIMEOUT FRAMES WARMUP BEN
   {
     printf '  {"case": "%s", "backend": "%s", "method": "%s", "quality": "%s", "status": "%s", "wall_s": %d, "frame_ms_median": %s, "fps": %s, "device_fps": %s,\n' \
       "$name" "$be" "$method" "$quality" "$status" $((SECONDS - t0)) "${ms:-null}" "${fps:-null}" "${dfps:-null}"
-    printf '   "args": %s, "error": %s, "note": %s,\n   "bench": ' "$(json_str "${args[*]} --frames $n --warmup $w")" \
+    printf '   "args": %s, "error": %s, "note": %s,\n   "bench": ' "$(json_str "${envs[*]:+${envs[*]} }${args[*]} --frames $n --warmup $w")" \
       "$([ -n "$err" ] && json_str "$err" || echo null)" "$([ -n "$note" ] && json_str "$note" || echo null)"
     if [ $status = ok ]; then sed 's/^/   /' "$logs/$tag.json" | sed '1s/^   //'; else printf 'null\n'; fi
     printf '  }'
@@ -263,43 +268,50 @@ cases() {  # cases BACKEND METHOD
   run_case paper-1m "$1" "$2" 90 "${f1[@]}" "${small[@]}" ${p1[@]+"${p1[@]}"}
   run_case 8k100-1m "$1" "$2" 120 "${f8[@]}" "${big[@]}" ${pbig[@]+"${pbig[@]}"}
   run_case 8k100-5m "$1" "$2" 150 "${f8[@]}" "${big[@]}" "${p5[@]}"
+  run_case paper-1m-gpu "$1" "$2" 90 "${f1[@]}" "${small[@]}" ${p1[@]+"${p1[@]}"}
 }
+# paper-1m-gpu's (and the last agreement's) path: the default scene moved, its levels built and
+# each camera's level and chunks chosen on the GPU (docs/gpu.md), so that bench's host_ms_median
+# is the host's part with the points on the GPU.
+gpu_path=(PARALLAX_GL_GPU_LOD=1 PARALLAX_GL_GPU_SELECT=1)
 # Agreement first: the GPU's pictures against the CPU's, every view (parallax compare), the
 # 64-bit and the 32-bit splat where both run: 2 frames of the default scene, so the second
 # fills holes from the first kept on the GPU.
 agree=$out/agreement.part
 : >"$agree"
-agree_case() {  # agree_case METHOD QUALITY: render on the CPU once, on the GL backend by each splat path, compare
-  local method=$1 quality=$2 dir=$out/agreement/$1-$2 path env rc err status t0
+agree_case() {  # agree_case METHOD QUALITY [gpu]: render on the CPU once, on the GL backend by each splat path, compare
+  local method=$1 quality=$2 on=${3:-} dir=$out/agreement/$1-$2${3:+-$3} path env rc err status t0
+  local extra=() key=$1-$2${3:+-$3}
+  [ "$on" != gpu ] || extra=("${gpu_path[@]}")
   local args=("${small[@]}" "${pagree[@]}" --frames 2 --method "$method" --quality "$quality" --quiet)
   rm -rf "$dir" && mkdir -p "$dir"
   rc=0
-  timeout -k 5 60 "$px" render --backend cpu "${args[@]}" --out "$dir/cpu" >/dev/null 2>"$logs/agree-$method-$quality-cpu.err" || rc=$?
+  timeout -k 5 60 "$px" render --backend cpu "${args[@]}" --out "$dir/cpu" >/dev/null 2>"$logs/agree-$key-cpu.err" || rc=$?
   for path in int64 32bit; do
     if [ $path = int64 ]; then
       { [ "$int64" = true ] && [ -z "${PARALLAX_GL_NO_INT64:-}" ]; } || continue  # (where the 64-bit splat runs)
-      env=()
+      env=(${extra[@]+"${extra[@]}"})
     else
-      env=(PARALLAX_GL_NO_INT64=1)
+      env=(PARALLAX_GL_NO_INT64=1 ${extra[@]+"${extra[@]}"})
     fi
     t0=$SECONDS status=ok err=
     local grc=0
     if [ $rc != 0 ]; then
-      status=failed err="the CPU's render: $([ $rc = 124 ] || [ $rc = 137 ] && echo "did not finish in 60 s" || tail -n 1 "$logs/agree-$method-$quality-cpu.err")"
+      status=failed err="the CPU's render: $([ $rc = 124 ] || [ $rc = 137 ] && echo "did not finish in 60 s" || tail -n 1 "$logs/agree-$key-cpu.err")"
     elif env ${env[@]+"${env[@]}"} timeout -k 5 60 "$px" render --backend gl "${args[@]}" --out "$dir/gl-$path" >/dev/null \
-        2>"$logs/agree-$method-$quality-$path.err" || grc=$?; [ $grc != 0 ]; then
-      status=failed err="the GL render: $([ $grc = 124 ] || [ $grc = 137 ] && echo "did not finish in 60 s" || tail -n 1 "$logs/agree-$method-$quality-$path.err")"
+        2>"$logs/agree-$key-$path.err" || grc=$?; [ $grc != 0 ]; then
+      status=failed err="the GL render: $([ $grc = 124 ] || [ $grc = 137 ] && echo "did not finish in 60 s" || tail -n 1 "$logs/agree-$key-$path.err")"
     elif ! "$px" compare "$dir/cpu/eia.png" "$dir/gl-$path/eia.png" "${small[@]}" --min-ssim 0.999 --json "$dir/compare-$path.json" \
-        >"$logs/agree-$method-$quality-$path.txt" 2>"$logs/agree-$method-$quality-$path.err"; then
-      status=failed err=$(tail -n 1 "$logs/agree-$method-$quality-$path.err")
+        >"$logs/agree-$key-$path.txt" 2>"$logs/agree-$key-$path.err"; then
+      status=failed err=$(tail -n 1 "$logs/agree-$key-$path.err")
       [ -s "$dir/compare-$path.json" ] || err="compare: ${err:-no result}"
     fi
-    echo "gpu-bench: [agreement $method $quality, $path splat] $status: $(cat "$logs/agree-$method-$quality-$path.txt" 2>/dev/null)${err:+ $err}" >&2
-    [ $status = ok ] || failures+=("agreement-$method-$quality-$path")
+    echo "gpu-bench: [agreement $method $quality${on:+ on the GPU path}, $path splat] $status: $(cat "$logs/agree-$key-$path.txt" 2>/dev/null)${err:+ $err}" >&2
+    [ $status = ok ] || failures+=("agreement-$key-$path")
     [ -s "$agree" ] && printf ',\n' >>"$agree"
     {
-      printf '  {"method": "%s", "quality": "%s", "splat": "%s", "status": "%s", "wall_s": %d, "error": %s, "compare": ' \
-        "$method" "$quality" "$path" "$status" $((SECONDS - t0)) "$([ -n "$err" ] && json_str "$err" || echo null)"
+      printf '  {"method": "%s", "quality": "%s", "splat": "%s", "env": %s, "status": "%s", "wall_s": %d, "error": %s, "compare": ' \
+        "$method" "$quality" "$path" "$(json_str "${env[*]:-}")" "$status" $((SECONDS - t0)) "$([ -n "$err" ] && json_str "$err" || echo null)"
       if [ -s "$dir/compare-$path.json" ]; then sed 's/^/   /' "$dir/compare-$path.json" | sed '1s/^   //'; else printf 'null\n'; fi
       printf '  }'
     } >>"$agree"
@@ -309,6 +321,7 @@ if selected agreement; then
   agree_case mvr high
   agree_case mdibr high
   agree_case mdibr fast
+  agree_case mdibr high gpu
 fi
 cases gl mvr
 run_case paper-1m cpu mvr 90 "${fcpu[@]}" "${small[@]}" ${p1[@]+"${p1[@]}"}

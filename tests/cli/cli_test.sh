@@ -1024,14 +1024,19 @@ check "eval --backend gl: quality.json names the backend" \
 # tools/gpu-bench.sh (docs/gpu.md, "Running on a GPU machine") from the checkout, on this
 # machine's GL: the quick paper-1m case, one JSON; without a 4.5 context one line and no JSON.
 gpubench=$(cd "$(dirname "$0")/../.." && pwd)/tools/gpu-bench.sh
-bash "$gpubench" --parallax "$px" --quick --only paper-1m,agreement --out "$work/gpubench" >/dev/null 2>"$work/stderr"
-exits_0 "gpu-bench.sh --quick --only paper-1m,agreement"
+bash "$gpubench" --parallax "$px" --quick --only paper-1m,paper-1m-gpu,agreement --out "$work/gpubench" >/dev/null 2>"$work/stderr"
+exits_0 "gpu-bench.sh --quick --only paper-1m,paper-1m-gpu,agreement"
 check "gpu-bench.sh: one JSON with the renderer, the GL and CPU runs timed, MDIBR at high and fast, with the device time" python3 -c "
 import json, sys
 j = json.load(open(sys.argv[1]))
-runs = {(r['backend'], r['method'], r['quality']): r for r in j['runs']}
+runs = {(r['backend'], r['method'], r['quality']): r for r in j['runs'] if r['case'] == 'paper-1m'}
 gl, cpu, mdibr, fast = runs[('gl', 'mvr', 'auto')], runs[('cpu', 'mvr', 'auto')], runs[('gl', 'mdibr', 'high')], runs[('gl', 'mdibr', 'fast')]
-ok = j['quick'] and j['gpu']['gl_renderer'] == gl['bench']['backend']['renderer'] and len(j['runs']) == 4
+ok = j['quick'] and j['gpu']['gl_renderer'] == gl['bench']['backend']['renderer'] and len(j['runs']) == 7
+# paper-1m-gpu: MVR and MDIBR at high and fast with the points moved, levelled and chosen on the GPU.
+gpu = [r for r in j['runs'] if r['case'] == 'paper-1m-gpu']
+ok = ok and sorted((r['method'], r['quality']) for r in gpu) == [('mdibr', 'fast'), ('mdibr', 'high'), ('mvr', 'auto')]
+ok = ok and all(r['status'] == 'ok' and r['args'].startswith('PARALLAX_GL_GPU_LOD=1 PARALLAX_GL_GPU_SELECT=1 ')
+                and 'gpu_select' in r['bench']['stages_device'] and r['bench']['host_ms_median'] > 0 for r in gpu)
 ok = ok and all(r['status'] == 'ok' and r['bench']['quality'] == q and r['device_fps'] == r['bench']['device_fps'] > 0 for r, q in ((mdibr, 'high'), (fast, 'fast')))
 ok = ok and cpu['device_fps'] is None
 ok = ok and all(r['status'] == 'ok' and r['case'] == 'paper-1m' and r['fps'] == r['bench']['fps'] > 0 and r['bench']['frames'] == 2
@@ -1041,8 +1046,9 @@ sys.exit(not ok)" "$work/gpubench/gpu-bench.json"
 check "gpu-bench.sh: the agreement of the GPU's pictures with the CPU's, every view identical on llvmpipe" python3 -c "
 import json, sys
 j = json.load(open(sys.argv[1]))
-a = {(r['method'], r['quality'], r['splat']): r for r in j['agreement']}
-ok = set(a) == {('mvr', 'high', '32bit'), ('mdibr', 'high', '32bit'), ('mdibr', 'fast', '32bit')} and j['gpu']['int64_fallback'] is None
+a = {(r['method'], r['quality'], r['splat'], 'PARALLAX_GL_GPU_SELECT=1' in r['env']): r for r in j['agreement']}
+ok = set(a) == {('mvr', 'high', '32bit', False), ('mdibr', 'high', '32bit', False), ('mdibr', 'fast', '32bit', False),
+                ('mdibr', 'high', '32bit', True)} and j['gpu']['int64_fallback'] is None
 ok = ok and all(r['status'] == 'ok' and r['error'] is None and r['compare']['views'] == 64 == r['compare']['identical'] for r in a.values())
 sys.exit(not ok)" "$work/gpubench/gpu-bench.json"
 # Where the 64-bit splat does not compile (forced on llvmpipe, which lacks the extensions), every
