@@ -339,8 +339,6 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
   return ok_status();
 }
 
-std::size_t GpuLodBuilder::chunk_slots() const { return kChunks; }
-
 Lod GpuLodBuilder::read_points() const {
   Lod lod = shape_;
   std::array<std::vector<std::uint32_t>, 5> all;

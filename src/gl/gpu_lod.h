@@ -74,19 +74,14 @@ class GpuLodBuilder {
   // Level l's first point in points() (x, y, z, radius, colour).
   std::size_t base(std::size_t l) const { return base_[l]; }
   const std::array<GlBuffer, 5>& points() const { return out_; }
-  // The last build's chunk boxes on the GPU, chunk_slots() of them: x, y, z of each slot's
-  // least and greatest corner as lod_cells.comp's order-preserving words (~0u in chunk_min():
-  // a slot no point fell in), whose occupied slots are shape()'s chunk_bounds, in order.
-  const GlBuffer& chunk_min() const { return bmin_; }
-  const GlBuffer& chunk_max() const { return bmax_; }
-  std::size_t chunk_slots() const;
   // The last build as a Lod, its points read back (for tests and comparisons).
   Lod read_points() const;
 
   // The chunk tables on the GPU, over every chunk slot (kChunkDepth's 4,096, in Morton order):
   // each chunk's bounds (x, y, z as order-preserving words, lod_cells.comp ordered(); ~0 in
-  // min where no point lies), and kept level j's first cell and largest radius (the float's
-  // bits) a chunk from word j * chunk_slots(). Valid until the next build.
+  // min where no point lies; the occupied slots are shape()'s chunk_bounds, in order), and
+  // kept level j's first cell and largest radius (the float's bits) a chunk from word
+  // j * chunk_slots(). Valid until the next build.
   static constexpr std::size_t chunk_slots() { return std::size_t(1) << (3 * kChunkDepth); }
   const GlBuffer& chunk_min() const { return bmin_; }
   const GlBuffer& chunk_max() const { return bmax_; }
