@@ -2,6 +2,7 @@
 // to make it fails the test that asked, in GlContext::create's words.
 #pragma once
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -11,9 +12,11 @@
 
 #include <gtest/gtest.h>
 
+#include "eval/metrics.h"
 #include "gl/context.h"
 #include "gl/gl_backend.h"
 #include "lod/lod_view.h"
+#include "render/frame_renderer.h"
 #include "render/render_settings.h"
 #include "render/warp_plan.h"
 
@@ -74,6 +77,24 @@ inline void expect_plan_values_are_the_hosts(const FrameBackend& gl, const Lod& 
   }
   EXPECT_EQ(got.guard.x, plan.guard.x) << what;
   EXPECT_EQ(got.guard.y, plan.guard.y) << what;
+}
+
+// Every view of the grid that a and b kept (FrameRenderer's keep_views), compared: the worst
+// SSIM of their luma, how many are bit-identical, of how many.
+struct ViewsCompared {
+  double worst = 1.0;
+  std::size_t identical = 0, views = 0;
+};
+inline ViewsCompared compare_views(const FrameRenderer& a, const FrameRenderer& b, const Display& d) {
+  ViewsCompared c;
+  for (int y = 0; y < d.views_y(); ++y)
+    for (int x = 0; x < d.views_x(); ++x) {
+      const auto p = a.views().view({x, y}), q = b.views().view({x, y});
+      c.worst = std::min(c.worst, ssim(luma(p), luma(q), d.lenses_x(), d.lenses_y()));
+      c.identical += std::equal(p.begin(), p.end(), q.begin());
+      ++c.views;
+    }
+  return c;
 }
 
 }  // namespace px::test

@@ -223,15 +223,7 @@ TEST_P(GpuLodFrames, AnimatedSceneOnTheGlBackendMatchesTheCpu) {
     // MDIBR's background plane and guard band from the levels' chunk boxes on the GPU, the host plan's.
     if (warps(s.method))
       test::expect_plan_values_are_the_hosts(*gl, *rg.lod, d, s, {}, "levels on the GPU at " + std::to_string(t));
-    double worst = 1.0;
-    std::size_t identical = 0, views = 0;
-    for (int b = 0; b < d.views_y(); ++b)
-      for (int a = 0; a < d.views_x(); ++a) {
-        const auto x = cpu.views().view({a, b}), y = gpu.views().view({a, b});
-        worst = std::min(worst, ssim(luma(x), luma(y), d.lenses_x(), d.lenses_y()));
-        identical += std::equal(x.begin(), x.end(), y.begin());
-        ++views;
-      }
+    const auto [worst, identical, views] = test::compare_views(cpu, gpu, d);
     std::printf("%s, animated scene at %.2f s, levels on the GPU: %zu views, worst SSIM %.6f, %zu bit-identical\n",
                 method_name(s.method), t, views, worst, identical);
     EXPECT_GE(worst, 0.999);

@@ -157,15 +157,7 @@ TEST_P(GpuMotionFrames, AnimatedSceneMovedOnTheGpuMatchesTheCpu) {
     bool host_moved = false;
     for (const auto& [name, ms] : rg.stages.stages()) host_moved |= name == "scene" || name == "fit" || name == "motion";
     EXPECT_EQ(host_moved, f == 0) << "frame " << f;
-    double worst = 1.0;
-    std::size_t identical = 0, views = 0;
-    for (int b = 0; b < d.views_y(); ++b)
-      for (int a = 0; a < d.views_x(); ++a) {
-        const auto x = cpu.views().view({a, b}), y = gpu.views().view({a, b});
-        worst = std::min(worst, ssim(luma(x), luma(y), d.lenses_x(), d.lenses_y()));
-        identical += std::equal(x.begin(), x.end(), y.begin());
-        ++views;
-      }
+    const auto [worst, identical, views] = test::compare_views(cpu, gpu, d);
     std::printf("%s, frame %zu: %zu views, worst SSIM %.6f, %zu bit-identical; written into GPU buffers %llu bytes "
                 "(points %llu, the motion's %llu)\n",
                 method_name(s.method), f, views, worst, identical, static_cast<unsigned long long>(written),
@@ -226,15 +218,7 @@ TEST(GpuMotionTurn, TheDragonTurnedOnTheGpuMatchesTheHostsTurn) {
     bool host_turned = false;
     for (const auto& [name, ms] : rg.stages.stages()) host_turned |= name == "motion";
     EXPECT_FALSE(host_turned) << "frame " << f;
-    double worst = 1.0;
-    std::size_t identical = 0, views = 0;
-    for (int b = 0; b < d.views_y(); ++b)
-      for (int a = 0; a < d.views_x(); ++a) {
-        const auto x = cpu.views().view({a, b}), y = gpu.views().view({a, b});
-        worst = std::min(worst, ssim(luma(x), luma(y), d.lenses_x(), d.lenses_y()));
-        identical += std::equal(x.begin(), x.end(), y.begin());
-        ++views;
-      }
+    const auto [worst, identical, views] = test::compare_views(cpu, gpu, d);
     std::printf("dragon turned %.1f degrees on the GPU: %zu views, worst SSIM %.6f, %zu bit-identical; points written %llu, "
                 "the motion's %llu bytes\n",
                 0.2 * double(f), views, worst, identical, static_cast<unsigned long long>(points),

@@ -130,15 +130,7 @@ TEST_P(GpuSelectFrames, ChoiceAndViewsEqualTheHostsAndTheCpus) {
     ASSERT_NE(rg.lod, nullptr);
     EXPECT_TRUE(rg.lod->levels[0].chunk_max_radius.empty()) << "the chunk tables were read back";
     const Check c = compare_selection(gl, *rc.lod, d, s.supersample, s.lod.view, f.pose);
-    double worst = 1.0;
-    std::size_t identical = 0, views = 0;
-    for (int b = 0; b < d.views_y(); ++b)
-      for (int x = 0; x < d.views_x(); ++x) {
-        const auto p = cpu.views().view({x, b}), q = gpu.views().view({x, b});
-        worst = std::min(worst, ssim(luma(p), luma(q), d.lenses_x(), d.lenses_y()));
-        identical += std::equal(p.begin(), p.end(), q.begin());
-        ++views;
-      }
+    const auto [worst, identical, views] = test::compare_views(cpu, gpu, d);
     std::printf("%s %s, budget %zu, %s: %zu cameras (%zu with ranges compared: %zu ranges, %zu culled, %zu above level 0), "
                 "%zu levels and %zu ranges differ from the host's; %zu views, worst SSIM %.6f, %zu bit-identical\n",
                 method_name(s.method), quality_name(s.quality), s.lod.view.budget, f.what, c.cameras, c.compared, c.ranges, c.culled, c.coarser,
