@@ -1553,6 +1553,12 @@ class GlBackend final : public FrameBackend {
   std::vector<ViewId> batch_views_;
 };
 
+// The GL backend behind backend (the accessors below are for the GL backend's own).
+const GlBackend& as_gl(const FrameBackend& backend) {
+  PX_ASSERT(std::string_view(backend.name()) == "gl");
+  return static_cast<const GlBackend&>(backend);
+}
+
 }  // namespace
 
 StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContext> ctx, const Display& d, int supersample,
@@ -1563,35 +1569,17 @@ StatusOr<std::unique_ptr<FrameBackend>> make_gl_backend(std::shared_ptr<GlContex
   return std::unique_ptr<FrameBackend>(std::move(b));
 }
 
-std::uint64_t gl_point_bytes_uploaded(const FrameBackend& backend) {
-  PX_ASSERT(std::string_view(backend.name()) == "gl");
-  return static_cast<const GlBackend&>(backend).uploaded_point_bytes();
-}
+std::uint64_t gl_point_bytes_uploaded(const FrameBackend& backend) { return as_gl(backend).uploaded_point_bytes(); }
 
-std::uint64_t gl_motion_bytes_uploaded(const FrameBackend& backend) {
-  PX_ASSERT(std::string_view(backend.name()) == "gl");
-  return static_cast<const GlBackend&>(backend).motion_bytes();
-}
+std::uint64_t gl_motion_bytes_uploaded(const FrameBackend& backend) { return as_gl(backend).motion_bytes(); }
 
-GlGpuSelection gl_gpu_selection(const FrameBackend& backend) {
-  PX_ASSERT(std::string_view(backend.name()) == "gl");
-  return static_cast<const GlBackend&>(backend).gpu_selection();
-}
+GlGpuSelection gl_gpu_selection(const FrameBackend& backend) { return as_gl(backend).gpu_selection(); }
 
-GlReadBacks gl_read_backs(const FrameBackend& backend) {
-  PX_ASSERT(std::string_view(backend.name()) == "gl");
-  return static_cast<const GlBackend&>(backend).read_backs();
-}
+GlReadBacks gl_read_backs(const FrameBackend& backend) { return as_gl(backend).read_backs(); }
 
-std::uint64_t gl_table_bytes_uploaded(const FrameBackend& backend) {
-  PX_ASSERT(std::string_view(backend.name()) == "gl");
-  return static_cast<const GlBackend&>(backend).table_bytes();
-}
+std::uint64_t gl_table_bytes_uploaded(const FrameBackend& backend) { return as_gl(backend).table_bytes(); }
 
-GlPlanValues gl_warp_plan_values(const FrameBackend& backend) {
-  PX_ASSERT(std::string_view(backend.name()) == "gl");
-  return static_cast<const GlBackend&>(backend).plan_values_read();
-}
+GlPlanValues gl_warp_plan_values(const FrameBackend& backend) { return as_gl(backend).plan_values_read(); }
 
 StatusOr<Image<Rgba8>> gl_interleave(std::shared_ptr<GlContext> ctx, const Display& d, const ViewSet& views, Rgba8 background) {
   GlBackend b(std::move(ctx), nullptr);

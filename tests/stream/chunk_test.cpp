@@ -768,20 +768,33 @@ void connect_after_repeats(Publisher& pub, std::unique_ptr<Subscriber>& sub, std
   r.stop();
   next = r.next_sequence();
   sub = std::move(connected).value();
+  // The repeater's last frames, if any were on their way, taken.
+  while (std::optional<Subscriber::Frame> last = sub->take_newer(generation, 500ms)) generation = last->generation;
+}
+
+// A publisher and its subscriber, connected as connect_after_repeats connects them.
+struct Connected {
+  std::unique_ptr<Publisher> pub;
+  std::unique_ptr<Subscriber> sub;
+  std::uint64_t next = 0, generation = 0;
+};
+Connected connected() {
+  Connected c;
+  c.pub = publisher();
+  EXPECT_TRUE(c.pub);
+  if (c.pub) connect_after_repeats(*c.pub, c.sub, c.next, c.generation);
+  return c;
 }
 
 // A panel decodes a frame's chunks as they arrive, not once the frame is whole: with all its
 // chunks but the last sent, those are decoded already; the last one completes the frame,
 // whose points are the whole frame's, in chunk order, whichever order the chunks came in.
 TEST(ChunkLoopback, ChunksAreDecodedAsTheyArrive) {
-  std::unique_ptr<Publisher> pub = publisher();
-  ASSERT_TRUE(pub);
-  std::unique_ptr<Subscriber> subscriber;
-  std::uint64_t next = 0, generation = 0;
-  connect_after_repeats(*pub, subscriber, next, generation);
-  ASSERT_TRUE(subscriber);
-  Subscriber& sub = *subscriber;
-  while (std::optional<Subscriber::Frame> f = sub.take_newer(generation, 500ms)) generation = f->generation;
+  Connected c = connected();
+  ASSERT_TRUE(c.sub);
+  Publisher& pub = *c.pub;
+  Subscriber& sub = *c.sub;
+  std::uint64_t next = c.next, generation = c.generation;
   for (const PayloadCodec codec : {PayloadCodec::Zstd, PayloadCodec::Draco}) {
     const FrameMessages frame = chunked(sheet(20000, 6), next, encoding(codec, 2000));
     ASSERT_GE(frame.size(), 8u);
@@ -790,11 +803,11 @@ TEST(ChunkLoopback, ChunksAreDecodedAsTheyArrive) {
     FrameMessages order = frame;
     if (codec == PayloadCodec::Draco) std::rotate(order.begin(), order.begin() + 1, order.end());
     const std::uint64_t early = sub.stats().chunks_early;
-    send_each(*pub, sub, FrameMessages(order.begin(), order.end() - 1));
+    send_each(pub, sub, FrameMessages(order.begin(), order.end() - 1));
     EXPECT_TRUE(wait_until([&] { return sub.stats().chunks_early - early >= frame.size() - 1; }, 60s))
         << sub.stats().chunks_early - early << " of the " << frame.size() - 1 << " chunks sent decoded before the last came";
     EXPECT_FALSE(sub.take_newer(generation, 0ms)) << "a frame shown before it was whole";
-    send_each(*pub, sub, FrameMessages(order.end() - 1, order.end()));
+    send_each(pub, sub, FrameMessages(order.end() - 1, order.end()));
     std::optional<Subscriber::Frame> shown = sub.take_newer(generation, kDeadline);
     ASSERT_TRUE(shown);
     generation = shown->generation;
@@ -815,14 +828,11 @@ TEST(ChunkLoopback, ChunksAreDecodedAsTheyArrive) {
 // that frame, smaller or larger than the one whose arrays it was decoded into, holds exactly
 // its own points.
 TEST(ChunkLoopback, AFrameDecodedIntoASupersededFramesArraysHoldsItsOwnPoints) {
-  std::unique_ptr<Publisher> pub = publisher();
-  ASSERT_TRUE(pub);
-  std::unique_ptr<Subscriber> subscriber;
-  std::uint64_t next = 0, generation = 0;
-  connect_after_repeats(*pub, subscriber, next, generation);
-  ASSERT_TRUE(subscriber);
-  Subscriber& sub = *subscriber;
-  while (std::optional<Subscriber::Frame> f = sub.take_newer(generation, 500ms)) generation = f->generation;
+  Connected c = connected();
+  ASSERT_TRUE(c.sub);
+  Publisher& pub = *c.pub;
+  Subscriber& sub = *c.sub;
+  std::uint64_t next = c.next, generation = c.generation;
   unsigned seed = 20;
   for (const std::size_t points : {std::size_t(6000), std::size_t(30000)}) {
     // (A frame is decoded as it comes only where the decoder is idle as it begins: on a busy
@@ -833,14 +843,14 @@ TEST(ChunkLoopback, AFrameDecodedIntoASupersededFramesArraysHoldsItsOwnPoints) {
       const std::uint64_t superseded = sub.stats().superseded;
       for (int k = 0; k < 2; ++k) {
         const std::uint64_t decoded = sub.stats().decoded;
-        send_each(*pub, sub, chunked(sheet(12000, seed++), next++, encoding(PayloadCodec::Zstd, 2000)));
+        send_each(pub, sub, chunked(sheet(12000, seed++), next++, encoding(PayloadCodec::Zstd, 2000)));
         ASSERT_TRUE(wait_until([&] { return sub.stats().decoded > decoded; }));
       }
       ASSERT_GT(sub.stats().superseded, superseded);
       std::this_thread::sleep_for(50ms);  // (the decoder is idle again just after it counts a frame)
       const std::uint64_t early = sub.stats().chunks_early, decoded = sub.stats().decoded;
       const FrameMessages frame = chunked(sheet(points, seed++), next, encoding(PayloadCodec::Zstd, 2000));
-      send_each(*pub, sub, frame);
+      send_each(pub, sub, frame);
       ASSERT_TRUE(wait_until([&] { return sub.stats().decoded > decoded; }));
       std::optional<Subscriber::Frame> shown = sub.take_newer(generation, kDeadline);
       ASSERT_TRUE(shown);
@@ -865,20 +875,16 @@ TEST(ChunkLoopback, AFrameDecodedIntoASupersededFramesArraysHoldsItsOwnPoints) {
 // corrupt: it is counted incomplete and never shown; the panel keeps the last complete
 // frame until a complete one comes.
 TEST(ChunkLoopback, AnIncompleteFrameIsCountedAndTheLastCompleteFrameKept) {
-  std::unique_ptr<Publisher> pub = publisher();
-  ASSERT_TRUE(pub);
-  std::unique_ptr<Subscriber> subscriber;
-  std::uint64_t next = 0, generation = 0;
-  connect_after_repeats(*pub, subscriber, next, generation);
-  ASSERT_TRUE(subscriber);
-  Subscriber& sub = *subscriber;
-  // The repeater's last frames, if any were on their way, taken.
-  while (std::optional<Subscriber::Frame> f = sub.take_newer(generation, 500ms)) generation = f->generation;
+  Connected c = connected();
+  ASSERT_TRUE(c.sub);
+  Publisher& pub = *c.pub;
+  Subscriber& sub = *c.sub;
+  std::uint64_t next = c.next, generation = c.generation;
 
   const PointCloud one = sheet(9000, 3), two = sheet(9000, 4), three = sheet(9000, 5);
   const FrameMessages complete = chunked(one, next, encoding(PayloadCodec::Zstd, 3000));
   ASSERT_GE(complete.size(), 3u);
-  send_each(*pub, sub, complete);
+  send_each(pub, sub, complete);
   std::optional<Subscriber::Frame> shown = sub.take_newer(generation, kDeadline);
   ASSERT_TRUE(shown);
   EXPECT_EQ(shown->header.sequence, next);
@@ -894,12 +900,12 @@ TEST(ChunkLoopback, AnIncompleteFrameIsCountedAndTheLastCompleteFrameKept) {
   FrameMessages undecodable = chunked(two, next + 3, encoding(PayloadCodec::Zstd, 3000));
   put_u(undecodable[1], kChunkHeaderBytes + 12, 0, 4);  // step 0
   fix_chunk(undecodable[1]);
-  send_each(*pub, sub, missing);
-  send_each(*pub, sub, corrupt);
-  send_each(*pub, sub, undecodable);
+  send_each(pub, sub, missing);
+  send_each(pub, sub, corrupt);
+  send_each(pub, sub, undecodable);
   // Then a complete frame; the three before it were never shown.
   const FrameMessages last = chunked(three, next + 4, encoding(PayloadCodec::Draco, 3000));
-  send_each(*pub, sub, last);
+  send_each(pub, sub, last);
   shown = sub.take_newer(generation, kDeadline);
   ASSERT_TRUE(shown);
   EXPECT_EQ(shown->header.sequence, next + 4);
