@@ -2,7 +2,8 @@
 // Each camera's level and chunks chosen on the GPU (src/gl/gl_backend.cpp, PARALLAX_GL_GPU_SELECT=1):
 // LodViewPoints::choose and select_ranges (src/lod/lod_view.cpp) over the GPU builder's
 // chunk tables (src/gl/gpu_lod.h), which stay on the GPU, and the splat's segments and
-// counts written for an indirect dispatch (nothing read back). The arithmetic is the host's:
+// counts written for an indirect dispatch (nothing read back: the points the cameras chose,
+// summed, only when the frame's report is asked for). The arithmetic is the host's:
 // box_reach (src/display/view_reach.cpp) in double, the culling (reaches_view) in float,
 // every expression `precise` (the host, baseline x86-64, fuses no multiply-add), so the
 // ranges are the host's wherever the driver's arithmetic is IEEE's (llvmpipe's).
@@ -13,7 +14,9 @@
 //           nearest visible chunk, then coarser while over the budget), its points and its
 //           ranges' count (runs of visible chunks), and its level marked chosen;
 //   LEVELS  (one invocation) each level's prepare.comp dispatch size: its points' workgroups
-//           where a camera chose it, else none;
+//           where a camera chose it, else none; and every camera's points summed (the
+//           frame's points splatted, as the host sums its selections: read back only when
+//           the report is asked for);
 //   PACK    (one invocation) a batch of cameras' first items and first segments (exclusive
 //           sums in camera order), the batch's segments and items and the splat's dispatch
 //           size (splat.comp COUNTED);
@@ -325,14 +328,25 @@ void main() {
 #endif
 
 #elif defined(LEVELS)
+layout(std430, binding = 5) readonly buffer Choices { Choice choice[]; };
 layout(std430, binding = 6) readonly buffer Chosen { uint chosen[]; };
 layout(std430, binding = 7) writeonly buffer Sizes { uint sizes[]; };  // per level: x y z workgroups of prepare.comp's 64
+layout(std430, binding = 8) writeonly buffer Splatted { uint splatted[]; };  // every camera's points: low, high word
+uniform uint u_cameras;  // the frame's
 void main() {
   for (uint l = 0u; l < u_levels; ++l) {
     sizes[3u * l] = chosen[l] != 0u ? (levels[l].count + 63u) / 64u : 0u;
     sizes[3u * l + 1u] = 1u;
     sizes[3u * l + 2u] = 1u;
   }
+  uint lo = 0u, hi = 0u;  // (a 64-bit sum without int64: a camera's points are below 2^32, their sum need not be)
+  for (uint i = 0u; i < u_cameras; ++i) {
+    const uint p = choice[i].points;
+    lo += p;
+    if (lo < p) ++hi;
+  }
+  splatted[0] = lo;
+  splatted[1] = hi;
 }
 
 #else  // PACK

@@ -83,7 +83,6 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
       const FrameReport& r = frame.lod ? renderer.render(*frame.lod, frame.cloud->size(), &frame.stages, p)
                                        : renderer.render(*frame.cloud, frame.changed, &frame.stages, p, frame.motion ? &*frame.motion : nullptr);
       b.points = r.points;
-      b.points_splatted = r.points_splatted;
       b.prr = r.prr;
       stages = &r.stages;
     }
@@ -119,6 +118,9 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
     }
     if (progress) progress(f + 1, total, ms);
   }
+  // The last frame rendered's points splatted, asked for once (a backend may leave them on its
+  // device, read back only when asked for: not a read-back of every frame's).
+  b.points_splatted = renderer.report().points_splatted;
   // The bytes one frame must touch: the EIA, the references (colour + depth), the points.
   const Display& d = renderer.display();
   const int S = renderer.settings().supersample;

@@ -201,7 +201,7 @@ class GlBackend final : public FrameBackend {
   }
   std::uint64_t motion_bytes() const { return gpu_motion_ ? gpu_motion_->uploaded_bytes() : 0; }
 
-  std::size_t render_mvr(const FrameJob& job) override {
+  SplatCount render_mvr(const FrameJob& job) override {
     const ViewPoints& points = job.points;
     const Display& d = job.d;
     const RenderSettings& s = job.settings;
@@ -217,7 +217,7 @@ class GlBackend final : public FrameBackend {
 
     cameras_.clear();
     for (const ViewId v : views) cameras_.push_back({d.slope_x(v.a), d.slope_y(v.b)});
-    const std::size_t splatted = select_and_upload(job, {}, stages);
+    const SplatCount splatted = select_and_upload(job, {}, stages);
 
     {
       clock_.start();
@@ -401,7 +401,9 @@ class GlBackend final : public FrameBackend {
       ref_slopes_[i].sy = plan.refs[i].sy;
     }
     WarpStats st;
-    st.points_splatted = select_and_upload(job, splat_margin, stages);
+    const SplatCount splatted = select_and_upload(job, splat_margin, stages);
+    st.points_splatted = splatted.points;
+    st.splatted_on_device = splatted.on_device;
     // (growing loses a buffer's contents: the previous frame's keep theirs, as they are not
     // this frame's)
     for (GlBuffer* b : {&ref_q_[next], &ref_c_[next]}) b->reserve(n_refs * ref_sub * 4);
@@ -737,6 +739,14 @@ class GlBackend final : public FrameBackend {
     read_back(stats_buf_, counts, sizeof(counts));
     return HoleStats{counts[0], counts[1], counts[2], counts[3], counts[4]};
   }
+  // The last frame's points splatted where the GPU chose the cameras' points (select_on_gpu
+  // summed them over the cameras), read back: 8 bytes.
+  std::size_t read_points_splatted() override {
+    PX_ASSERT(splatted_buf_.capacity() >= 8);
+    std::uint32_t words[2];  // low, high
+    read_back(splatted_buf_, words, sizeof(words));
+    return std::size_t(words[0]) | std::size_t(words[1]) << 32;
+  }
   std::uint64_t table_bytes() const { return table_bytes_; }
   // The plan values the last warped frame's shaders read (not counted as a read-back: for tests).
   GlPlanValues plan_values_read() const {
@@ -958,8 +968,9 @@ class GlBackend final : public FrameBackend {
   // views chose prepared there under the frame's pose (prepare_levels), so a frame of a still
   // cloud, turned or not, uploads no point. Other points (every point, prepared on the host)
   // are uploaded when their version or pose is new: every point set a view selected, once.
-  // Returns the points selected, summed over the cameras.
-  std::size_t select_and_upload(const FrameJob& job, Margin margin, StageTimer& stages) {
+  // Returns the points selected, summed over the cameras (the GPU's choice: summed there,
+  // read_points_splatted).
+  SplatCount select_and_upload(const FrameJob& job, Margin margin, StageTimer& stages) {
     const ViewPoints& points = job.points;
     const auto* lod = resident_ok_ && job.points_version ? dynamic_cast<const LodViewPoints*>(&points) : nullptr;
     // The GPU builder's levels, chosen on the GPU (select_on_gpu, from prepare_levels): nothing
@@ -972,7 +983,7 @@ class GlBackend final : public FrameBackend {
       gpu_select_view_ = lod;
       gpu_select_margin_ = margin;
       stages.time("upload", [&] { upload_lod(lod->lod(), job.points_version, true); });
-      return 0;  // (the points splatted are counted on the GPU, not read back)
+      return {0, true};  // (the points splatted are summed on the GPU: read back when asked for)
     }
     PX_ASSERT(!lod || lod->has_tables());  // (the GPU builder's tables stay there only for select_on_gpu)
     std::size_t splatted = 0;
@@ -988,7 +999,7 @@ class GlBackend final : public FrameBackend {
       if (lod) upload_lod(lod->lod(), job.points_version, !job.settings.lod.per_frame);
       else upload_selected(job.points_version, job.pose);
     });
-    return splatted;
+    return {splatted, false};
   }
 
   // Whether every level of lod fits one storage block an array (a large scan's hierarchy may
@@ -1272,9 +1283,11 @@ class GlBackend final : public FrameBackend {
 
   // Each camera's level and chunks on the GPU (lod_select.comp TABLES, SELECT, LEVELS): the
   // occupied chunks' reach under the pose and each level's ranges and radii from the builder's
-  // tables, then every camera's choice, then each level's prepare.comp size. Only the levels'
-  // bases, counts and cells (16 bytes a level) and, when they change, the cameras' slopes go
-  // up; nothing comes back. Timed as the GPU's stage "gpu_select".
+  // tables, then every camera's choice, then each level's prepare.comp size and the points the
+  // cameras chose, summed (splatted_buf_: read back only when the report is asked for,
+  // read_points_splatted). Only the levels' bases, counts and cells (16 bytes a level) and,
+  // when they change, the cameras' slopes go up; nothing comes back. Timed as the GPU's stage
+  // "gpu_select".
   void select_on_gpu(const FrameJob& job) {
     const LodViewPoints& view = *gpu_select_view_;
     const Lod& lod = *resident_.lod;
@@ -1342,11 +1355,15 @@ class GlBackend final : public FrameBackend {
       dispatch(unsigned(std::min(kMaxSlots, cameras_.size() - first)), 1, 1);
     }
     prepare_sizes_buf_.reserve(levels * 12);
+    splatted_buf_.reserve(8);
     levels_buf_.bind(3);
+    choices_buf_.bind(5);
     chosen_buf_.bind(6);
     prepare_sizes_buf_.bind(7);
+    splatted_buf_.bind(8);
     select_levels_.use();
     select_levels_.set("u_levels", unsigned(levels));
+    select_levels_.set("u_cameras", unsigned(cameras_.size()));
     dispatch(1, 1, 1, Visible::ToCommands);
     clock_.mark("gpu_select");
   }
@@ -1495,7 +1512,8 @@ class GlBackend final : public FrameBackend {
   // PARALLAX_GL_GPU_SELECT=1 (with it) makes this true: its levels chosen on the GPU
   // (select_on_gpu), the programs and buffers for it: the levels' table, the chunks' reach,
   // each level's ranges and radii, every camera's slopes and choice, the levels chosen and
-  // their prepare sizes, a batch's counts (segments, items, the splat's workgroups).
+  // their prepare sizes and the points they chose (summed: a 64-bit count as its low and high
+  // words), a batch's counts (segments, items, the splat's workgroups).
   bool gpu_select_ = false;
   bool frame_gpu_select_ = false;  // this frame's
   const LodViewPoints* gpu_select_view_ = nullptr;
@@ -1503,8 +1521,8 @@ class GlBackend final : public FrameBackend {
   std::array<float, 2> gpu_select_size_{};  // the views' size the choice culls by, subpixels
   std::size_t batch_first_ = 0, batch_size_ = 0;  // the last batch's cameras (gl_gpu_selection)
   GlProgram select_tables_, select_, select_levels_, select_pack_, select_emit_, splat_counted_, splat_color_counted_;
-  GlBuffer levels_buf_, reach_buf_, begin_buf_, radius_px_buf_, camera_slopes_buf_, choices_buf_, chosen_buf_,
-      prepare_sizes_buf_, counts_buf_;
+  GlBuffer levels_buf_, reach_buf_, begin_buf_, radius_px_buf_, camera_slopes_buf_, choices_buf_, chosen_buf_, prepare_sizes_buf_,
+      splatted_buf_, counts_buf_;
   std::vector<std::array<std::uint32_t, 4>> level_table_;
   std::vector<std::array<double, 2>> select_cameras_;  // the slopes camera_slopes_buf_ holds
   // PARALLAX_GL_UPLOAD_EACH_FRAME=1 makes this false: the levels prepared on the host and the

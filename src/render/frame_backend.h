@@ -80,6 +80,14 @@ struct DeviceEia {
   int width = 0, height = 0;
 };
 
+// The points a backend's render_mvr splatted, summed over the views: counted on the host, or
+// left on its device (on_device: points is 0) to be read back only when asked for
+// (FrameBackend::read_points_splatted).
+struct SplatCount {
+  std::size_t points = 0;
+  bool on_device = false;
+};
+
 class FrameBackend {
  public:
   virtual ~FrameBackend() = default;
@@ -89,11 +97,11 @@ class FrameBackend {
   virtual bool supports(const RenderSettings& settings) const = 0;
 
   // MVR of job.views (render_mvr_views' contract). Returns the points splatted, summed over
-  // the views.
-  virtual std::size_t render_mvr(const FrameJob& job) = 0;
+  // the views (or that they stay on the device).
+  virtual SplatCount render_mvr(const FrameJob& job) = 0;
   // A warping method by *job.plan (render_warped_views' contract): the references, both
   // passes, hole filling and the resolve on the device. Returns the holes and the points
-  // splatted into the references.
+  // splatted into the references (or that either stays on the device).
   virtual WarpStats render_warped(const FrameJob& job) = 0;
   // PRR of job.views (render_prr_views' contract; with to_eia, render_prr_eia's EIA) with the
   // table of workspace, which it builds or grows on the host as the CPU does. Returns the points
@@ -105,6 +113,9 @@ class FrameBackend {
   // The hole counts of the last render_warped that left them on the device
   // (WarpStats::holes_on_device), read back; before the next render_warped.
   virtual HoleStats read_hole_counts() { return {}; }
+  // The points splatted by the last render_mvr or render_warped that left them on the device
+  // (SplatCount::on_device, WarpStats::splatted_on_device), read back; before the next render.
+  virtual std::size_t read_points_splatted() { return 0; }
   // The EIA of the last render with to_eia, read back into eia (panel-sized).
   virtual void read_eia(Image<Rgba8>& eia) = 0;
   // The EIA of the last render with to_eia where it stays, for a consumer that shares the

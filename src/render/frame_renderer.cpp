@@ -58,6 +58,17 @@ struct FrameRenderer::Impl {
     return true;
   }
 
+  // A backend's counts into the report: what it counted, or where it left them (read when asked for).
+  void splatted(const SplatCount& n) {
+    if (n.on_device) report.points_splatted.on_device(backend.get());
+    else report.points_splatted = n.points;
+  }
+  void warped(const WarpStats& st) {
+    if (st.holes_on_device) report.holes.on_device(backend.get());
+    else report.holes = st.holes;
+    splatted({st.points_splatted, st.splatted_on_device});
+  }
+
   // The frame's points, built again only when they changed; prepared again when the pose did.
   void prepare(const PointCloud& cloud, bool changed, const PointPose& pose) {
     if (points && !changed) {
@@ -138,6 +149,32 @@ const HoleStats& FrameHoles::get() const {
   return *value_;
 }
 
+FrameSplatted& FrameSplatted::operator=(const FrameSplatted& o) {
+  value_ = o.value_;
+  device_ = nullptr;
+  return *this;
+}
+
+FrameSplatted& FrameSplatted::operator=(std::size_t n) {
+  value_ = n;
+  device_ = nullptr;
+  return *this;
+}
+
+void FrameSplatted::on_device(FrameBackend* backend) {
+  value_.reset();
+  device_ = backend;
+}
+
+std::size_t FrameSplatted::value() const {
+  PX_ASSERT(has_value());
+  if (device_) {
+    value_ = device_->read_points_splatted();
+    device_ = nullptr;
+  }
+  return *value_;
+}
+
 FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views,
                              std::unique_ptr<FrameBackend> backend)
     : impl_(std::make_unique<Impl>()) {
@@ -188,7 +225,7 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
     if (s.method == Method::Prr) {
       m.report.points_splatted = m.backend->render_prr(job, {}, m.prr);
     } else if (!warps(s.method)) {
-      m.report.points_splatted = m.backend->render_mvr(job);
+      m.splatted(m.backend->render_mvr(job));
     } else {
       const WarpPlan plan = plan_warp(job.points, d, s);
       job.plan = &plan;
@@ -197,9 +234,7 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
       const WarpStats st = m.backend->render_warped(job);
       m.backend_prev = true;
       m.depth_on_device = true;
-      if (st.holes_on_device) m.report.holes.on_device(m.backend.get());
-      else m.report.holes = st.holes;
-      m.report.points_splatted = st.points_splatted;
+      m.warped(st);
     }
     m.eia_on_device = true;
     m.report.ms = ms_since(t0);
@@ -270,12 +305,9 @@ const FrameReport& FrameRenderer::render_views_started(std::chrono::steady_clock
     if (m.settings.method == Method::Prr) {
       m.report.points_splatted = m.backend->render_prr(job, {}, m.prr);
     } else if (!plan) {
-      m.report.points_splatted = m.backend->render_mvr(job);
+      m.splatted(m.backend->render_mvr(job));
     } else {
-      const WarpStats st = m.backend->render_warped(job);
-      if (st.holes_on_device) m.report.holes.on_device(m.backend.get());
-      else m.report.holes = st.holes;
-      m.report.points_splatted = st.points_splatted;
+      m.warped(m.backend->render_warped(job));
     }
   } else if (m.settings.method == Method::Prr) {
     m.report.prr = render_prr_views(points, m.d, m.settings, {}, views, sink, m.report.stages, m.prr);

@@ -58,11 +58,35 @@ class FrameHoles {
   mutable FrameBackend* device_ = nullptr;
 };
 
+// A frame's points splatted, as FrameHoles keeps the hole counts: the CPU's as it counted
+// them; a backend's left on its device where it chose the views' points there
+// (SplatCount::on_device, WarpStats::splatted_on_device) and read back the first time it is
+// asked for (a few bytes), on the renderer's thread while it lives and before its next frame,
+// so a frame nobody asks about reads nothing back. A copy holds what was read by then: one
+// made before it was asked for holds none (has_value() false; asking it is a bug), so a
+// consumer that copies a report for another thread asks first (LiveRenderer's, for the
+// window's title).
+class FrameSplatted {
+ public:
+  FrameSplatted() = default;
+  FrameSplatted(const FrameSplatted& o) : value_(o.value_) {}
+  FrameSplatted& operator=(const FrameSplatted& o);
+  FrameSplatted& operator=(std::size_t n);
+  void on_device(FrameBackend* backend);  // the backend's last render_mvr's or render_warped's, not read yet
+  bool has_value() const { return value_.has_value() || device_ != nullptr; }
+  std::size_t value() const;  // summed over the views (MVR) or the references (warping); PRR: binned once
+  operator std::size_t() const { return value(); }
+
+ private:
+  mutable std::optional<std::size_t> value_ = 0;
+  mutable FrameBackend* device_ = nullptr;
+};
+
 // What one frame did, the same for every method: render, bench and eval write their JSON
 // from it with the same keys.
 struct FrameReport {
   std::size_t points = 0;           // in the frame's cloud
-  std::size_t points_splatted = 0;  // summed over the views (MVR) or the references (warping); PRR: binned once
+  FrameSplatted points_splatted;    // summed over the views (MVR) or the references (warping); PRR: binned once
   // The stages that made the frame's points (as the caller passed them), then the
   // renderer's: "lod" or "prepare", "interleave", then "splat" (MVR), "references",
   // "warp_horizontal", "warp_vertical", "fill_holes", "resolve" (warping methods), or "table"

@@ -22,11 +22,13 @@ namespace px {
 
 // What a warped frame reports: the holes filled and the points splatted into the references.
 // A backend may leave the hole counts on its device (holes_on_device: holes is empty), to be
-// read back only when asked for (FrameBackend::read_hole_counts).
+// read back only when asked for (FrameBackend::read_hole_counts), and the points splatted
+// (splatted_on_device: points_splatted is 0; FrameBackend::read_points_splatted).
 struct WarpStats {
   HoleStats holes;
   std::size_t points_splatted = 0;  // over the references
   bool holes_on_device = false;
+  bool splatted_on_device = false;
 };
 
 // Whether settings warp by the area warp (fast quality at a reference scale above 1, any

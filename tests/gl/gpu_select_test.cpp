@@ -1,9 +1,11 @@
 // Each view's level and chunks chosen on the GPU (PARALLAX_GL_GPU_SELECT=1 with
 // PARALLAX_GL_GPU_LOD=1: shaders/lod_select.comp, docs/gpu.md) against the host's choice
 // (LodViewPoints::select_ranges) over the same levels: the same level and ranges for every
-// camera (MVR's views, MDIBR's four references, PRR's one), frame after frame, of the animated default scene and of a generated cloud the size
-// of the dragon turned a little each frame (and under a camera pose); the frames against the
-// CPU backend's, bit for bit on llvmpipe; and no read-back of counts or tables in a frame.
+// camera (MVR's views, MDIBR's four references, PRR's one), frame after frame, of the animated
+// default scene and of a generated cloud the size of the dragon turned a little each frame (and
+// under a camera pose); the frames against the CPU backend's, bit for bit on llvmpipe; no
+// read-back of counts or tables in a frame; and the points splatted, read back only when asked
+// for, the host choice's.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -193,6 +195,56 @@ TEST(GpuSelect, AFrameReadsBackNoCountOrTable) {
     std::printf("MVR frame, the choice on the %s: %llu read-backs\n", select ? "GPU" : "host", (unsigned long long)reads);
     EXPECT_EQ(reads, select ? 4u : 6u);
     EXPECT_EQ(gl_read_backs(gl).calls, 0u);
+  }
+}
+
+// The points splatted where the GPU chooses: summed there over the cameras and left there, so
+// a frame reads nothing back until its report's points_splatted is asked for, then 8 bytes,
+// once. By MVR (30 views) and MDIBR (4 references), on 3 frames of the animated default scene:
+// the GPU's own choice summed here (exact on any GPU) and, on llvmpipe, the host's choice's
+// count for the same frame, the GL backend's (the same levels, chosen on the host) and the
+// CPU's.
+TEST(GpuSelect, PointsSplattedAreReadBackOnlyWhenAskedForAndAreTheHostChoicesCount) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = test::small_display(40, 24, 6, 5);
+  DefaultScene scene;
+  for (const Method m : {Method::Mvr, Method::Mdibr}) {
+    const RenderSettings s = test::per_frame_lod_settings(m);
+    auto on_gpu = test::make_gpu_lod_backend(d, s, true), on_host = test::make_gpu_lod_backend(d, s, false);
+    ASSERT_TRUE(on_gpu.ok()) << on_gpu.status().message();
+    ASSERT_TRUE(on_host.ok()) << on_host.status().message();
+    const FrameBackend& gl = *on_gpu.value();
+    FrameRenderer cpu(d, s), host(d, s, false, std::move(on_host).value()), gpu(d, s, false, std::move(on_gpu).value());
+    for (double t : {0.25, 0.5, 0.75}) {
+      PointCloud c = scene.at(t);
+      fit_to_display(c, d, FitMode::Auto);
+      const std::size_t want = cpu.render(c).points_splatted, host_choice = host.render(c).points_splatted;
+      const GlReadBacks before = gl_read_backs(gl);
+      const FrameReport& r = gpu.render(c);
+      const GlReadBacks rendered = gl_read_backs(gl);
+      EXPECT_EQ(rendered, before) << method_name(m) << " " << t << ": the frame read something back unasked";
+      ASSERT_TRUE(r.points_splatted.has_value());
+      EXPECT_EQ(gl_read_backs(gl), rendered) << method_name(m) << " " << t << ": has_value() read the count";
+      std::size_t chosen = 0;  // (gl_gpu_selection's reads are not counted)
+      for (const GlGpuSelection::Camera& cam : gl_gpu_selection(gl).cameras) chosen += cam.points;
+      const std::size_t got = r.points_splatted;
+      const GlReadBacks asked = gl_read_backs(gl);
+      EXPECT_EQ(asked, (GlReadBacks{rendered.calls + 1, rendered.bytes + 8})) << method_name(m) << " " << t;
+      EXPECT_EQ(r.points_splatted.value(), got);
+      EXPECT_EQ(gl_read_backs(gl), asked) << method_name(m) << " " << t << ": the count was read twice";
+      std::printf(
+          "%s, default scene at %.2f: %zu points splatted, chosen on the GPU (%zu summed here), %zu by the host's "
+          "choice (GL), %zu (CPU)\n",
+          method_name(m), t, got, chosen, host_choice, want);
+      EXPECT_GT(got, 0u);
+      EXPECT_EQ(got, chosen) << method_name(m) << " " << t;
+      if (ieee()) {
+        EXPECT_EQ(got, host_choice) << method_name(m) << " " << t;
+        EXPECT_EQ(got, want) << method_name(m) << " " << t;
+      } else {  // (a GPU's arithmetic may choose a chunk or a level apart)
+        EXPECT_NEAR(double(got), double(host_choice), 0.02 * double(host_choice)) << method_name(m) << " " << t;
+      }
+    }
   }
 }
 
