@@ -70,6 +70,7 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
   b.rss.every = std::max(1, (timed + 99) / 100);
   const int total = warmup + timed;
   frames.move_on_device(renderer.moves_scene_on_device());
+  const FrameReport* last = nullptr;  // the last rendered frame's (its PRR counts read once, after the frames)
   for (int f = 0; f < total; ++f) {
     const auto t0 = std::chrono::steady_clock::now();
     if (pose) frames.posed(pose(f));
@@ -84,7 +85,7 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
                                        : renderer.render(*frame.cloud, frame.changed, &frame.stages, p, frame.motion ? &*frame.motion : nullptr);
       b.points = r.points;
       b.points_splatted = r.points_splatted;
-      b.prr = r.prr;
+      last = &r;
       stages = &r.stages;
     }
     if (const std::optional<CopcReadStats> c = frames.source().copc_read()) {
@@ -118,6 +119,10 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
       if (i % b.rss.every == 0) b.rss.samples.push_back(mb);
     }
     if (progress) progress(f + 1, total, ms);
+  }
+  if (last && last->prr) {  // (a backend's read back here, not a frame)
+    b.prr = *last->prr;
+    b.points_splatted = b.prr->points;
   }
   // The bytes one frame must touch: the EIA, the references (colour + depth), the points.
   const Display& d = renderer.display();

@@ -43,7 +43,7 @@ struct BenchResult {
   // host's clock around each. (On the CPU every stage is the host's and device_ms is zeros.)
   std::vector<double> device_ms, host_ms;
   std::size_t points = 0, points_splatted = 0;          // the last rendered frame's
-  std::optional<PrrStats> prr;                          // the last rendered frame's, PRR on the CPU
+  std::optional<PrrStats> prr;                          // the last rendered frame's, PRR's (a backend's read once, after the frames)
   // A COPC file whose nodes follow the pose (FrameSource::posed): what the first and the
   // last frame rendered of it, the sets of nodes swapped in after the first (frames whose
   // points changed) and the most nodes and points one frame rendered.

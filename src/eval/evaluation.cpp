@@ -163,7 +163,7 @@ StatusOr<Evaluation> evaluate(const PointCloud& cloud, const Display& d, std::ve
       e.lod = shape_of(*rep.lod);
       e.lod_build_ms = build_ms;
     }
-    r.points_splatted = rep.points_splatted;
+    r.points_splatted = rep.prr ? rep.prr->points : rep.points_splatted;  // (PRR on a backend: read once, here)
     r.stages = rep.stages;
     r.holes = rep.holes;
     r.ssim.assign(e.views.size(), 0.0);

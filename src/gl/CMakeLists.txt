@@ -10,7 +10,7 @@ set(PX_COMPUTE_SHADERS ${PROJECT_SOURCE_DIR}/shaders/splat.comp ${PROJECT_SOURCE
     ${PROJECT_SOURCE_DIR}/shaders/warp.comp ${PROJECT_SOURCE_DIR}/shaders/holes.comp ${PROJECT_SOURCE_DIR}/shaders/warp_resolve.comp
     ${PROJECT_SOURCE_DIR}/shaders/area_downsample.comp ${PROJECT_SOURCE_DIR}/shaders/area_split.comp
     ${PROJECT_SOURCE_DIR}/shaders/area_warp.comp ${PROJECT_SOURCE_DIR}/shaders/area_resolve.comp ${PROJECT_SOURCE_DIR}/shaders/prepare.comp
-    ${PROJECT_SOURCE_DIR}/shaders/prr_bin.comp ${PROJECT_SOURCE_DIR}/shaders/prr_voxels.comp ${PROJECT_SOURCE_DIR}/shaders/prr_retrace.comp ${PROJECT_SOURCE_DIR}/shaders/prr_clear.comp
+    ${PROJECT_SOURCE_DIR}/shaders/prr_bin.comp ${PROJECT_SOURCE_DIR}/shaders/prr_voxels.comp ${PROJECT_SOURCE_DIR}/shaders/prr_retrace.comp ${PROJECT_SOURCE_DIR}/shaders/prr_clear.comp ${PROJECT_SOURCE_DIR}/shaders/prr_args.comp
     ${PROJECT_SOURCE_DIR}/shaders/lod_keys.comp ${PROJECT_SOURCE_DIR}/shaders/lod_sort.comp ${PROJECT_SOURCE_DIR}/shaders/lod_scan.comp
     ${PROJECT_SOURCE_DIR}/shaders/lod_cells.comp ${PROJECT_SOURCE_DIR}/shaders/scene_motion.comp ${PROJECT_SOURCE_DIR}/shaders/warp_plan.comp
     ${PROJECT_SOURCE_DIR}/shaders/lod_select.comp)

@@ -274,9 +274,10 @@ class GlBackend final : public FrameBackend {
   // frame the points are selected); the selection uploaded as MVR's is, for one camera at slope
   // 0; the voxels binned and, a batch of views at a time, retraced into 32-bit keys, which
   // MVR's 32-bit resolve box-filters (a key's colour in its low 24 bits, kEmpty the
-  // background) and its interleave writes into the EIA. Reads back 8 bytes a frame: the points
-  // binned (the report's) and the voxels occupied (the retrace's dispatch).
-  std::size_t render_prr(const FrameJob& job, const PrrOptions& options, PrrWorkspace& workspace) override {
+  // background) and its interleave writes into the EIA. Reads nothing back: the voxel list is
+  // sized from an upper bound the host knows, the dispatches from the count on the GPU, and the
+  // report's counts stay there until read_prr_counts (GlPrr::stats).
+  std::optional<std::size_t> render_prr(const FrameJob& job, const PrrOptions& options, PrrWorkspace& workspace) override {
     const ViewPoints& points = job.points;
     const Display& d = job.d;
     const RenderSettings& s = job.settings;
@@ -310,10 +311,28 @@ class GlBackend final : public FrameBackend {
       prr_.bin(t, options.color, double(points.supersample()), segments_.size(), items);
     }
     clock_.mark("prr_bin");
-    std::uint32_t counts[2] = {0, 0};  // points binned, voxels occupied
-    read_back(prr_.counts(), counts, sizeof(counts));
-    prr_.list_voxels(t, options.color, counts[1]);
+    // The voxels occupied are at most the points binned, so at most the items the bin was
+    // given (the host's selection) or, chosen on the GPU, every point of the levels there,
+    // and at most the grid's cells: the list sized from that bound, its dispatches on the GPU
+    // (GlPrr::list_voxels). Only where the bound's list would not fit the driver's largest
+    // block is the count read back (8 bytes) to size it.
+    const PrrGrid& g = *t.grid;
+    std::size_t bound = std::size_t(g.nk) * std::size_t(g.nu) * std::size_t(g.nv);
+    if (frame_gpu_select_) {
+      std::size_t on_gpu = 0;
+      for (std::size_t l = 0; l < gpu_lod_->shape().levels.size(); ++l) on_gpu += gpu_lod_->points_in_level(l);
+      bound = std::min(bound, on_gpu);
+    } else {
+      bound = std::min(bound, items);
+    }
+    if (!prr_.fits(bound)) {
+      std::uint32_t counts[2] = {0, 0};  // points binned, voxels occupied
+      read_back(prr_.counts(), counts, sizeof(counts));
+      bound = counts[1];
+    }
     const std::size_t slots = std::min({std::max<std::size_t>(1, batch_bytes_ / (sub_px * 4)), views.size(), kMaxSlots});
+    const std::size_t last = views.empty() ? 0 : views.size() - (views.size() - 1) / slots * slots;
+    prr_.list_voxels(t, options.color, bound, slots, last);
     keys_.reserve(slots * sub_px * 4);
     views_.reserve(slots * view_px * 4);
     if (job.to_eia) prepare_eia(d, s.background);
@@ -327,7 +346,7 @@ class GlBackend final : public FrameBackend {
       ids_buf_.upload(ids_);
       ids_buf_.bind(kIds);
       keys_.fill(prr_isa::kEmpty, n * sub_px * 4);
-      prr_.retrace(t, keys_, n, counts[1]);
+      prr_.retrace(t, keys_, n);
       clock_.mark("prr_retrace");
       keys_.bind(kKeys);  // (the keys as resolve.comp's depth, kEmpty the empty one, and as its colour)
       keys_.bind(kColor);
@@ -351,11 +370,17 @@ class GlBackend final : public FrameBackend {
         job.progress(first, views.size());
       }
     }
-    prr_.clear(options.color, counts[1]);
+    prr_.clear(options.color);
     clock_.mark("prr_bin");
     gpu_finish();  // the frame's time is the GPU's work, not its submission
     clock_.finish(stages);
-    return counts[0];
+    return std::nullopt;
+  }
+
+  PrrStats read_prr_counts() override {
+    std::uint32_t counts[2] = {0, 0};  // points binned, voxels occupied
+    read_back(prr_.stats(), counts, sizeof(counts));
+    return {.points = counts[0], .voxels = counts[1]};
   }
 
   WarpStats render_warped(const FrameJob& job) override {

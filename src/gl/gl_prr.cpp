@@ -14,6 +14,10 @@ namespace {
 // backend's, splat.comp's).
 enum BinBinding : unsigned { kCounts = 9, kAccN = 10, kAcc1 = 11, kAcc2 = 12, kAcc3 = 13, kList = 14, kBinCounts = 15 };
 
+// prr_args.comp's words: the counts kept, then x y z of the listing and clear, of a full batch's
+// retrace and of the last batch's (bytes).
+constexpr std::size_t kListArgs = 16, kBatchArgs = 28, kLastArgs = 40, kArgsBytes = 52;
+
 std::string mib(std::size_t b) { return std::to_string((b + (1 << 20) - 1) >> 20) + " MiB"; }
 
 // The accumulators' empty value: no depth or colour yet (nearest), zero sums (average).
@@ -32,6 +36,7 @@ Status GlPrr::init() {
   PX_ASSIGN_OR_RETURN(voxels_average_, compile_builtin("prr_voxels.comp", {"AVERAGE"}));
   PX_ASSIGN_OR_RETURN(retrace_, compile_builtin("prr_retrace.comp"));
   PX_ASSIGN_OR_RETURN(clear_, compile_builtin("prr_clear.comp"));
+  PX_ASSIGN_OR_RETURN(args_program_, compile_builtin("prr_args.comp"));
   return ok_status();
 }
 
@@ -105,22 +110,31 @@ void GlPrr::bin_by(const PrrTable& t, PrrColor color, double supersample, std::s
   }
 }
 
-void GlPrr::list_voxels(const PrrTable& t, PrrColor color, std::uint32_t voxels) {
-  if (voxels == 0) return;
-  if (std::size_t(voxels) * 16 > max_block_)
-    throw std::length_error("GL backend: PRR's " + std::to_string(voxels) + " occupied voxels (" + mib(std::size_t(voxels) * 16) +
+void GlPrr::list_voxels(const PrrTable& t, PrrColor color, std::size_t bound, std::size_t slots, std::size_t last) {
+  if (bound * 16 > max_block_)
+    throw std::length_error("GL backend: PRR's " + std::to_string(bound) + " occupied voxels (" + mib(bound * 16) +
                             ") exceed the driver's largest storage block (" + mib(max_block_) + "); the CPU any number");
-  voxels_.reserve(std::size_t(voxels) * 16);
+  // The dispatches' sizes and the frame's counts, from the bin's counts on the GPU.
+  args_.reserve(kArgsBytes);
+  bind_in_order({&counts_, &args_});
+  args_program_.use();
+  args_program_.set("u_slots", unsigned(slots));
+  args_program_.set("u_last", unsigned(last));
+  dispatch(1, 1, 1, Visible::ToCommands);
+  bound_ = bound;
+  slots_ = slots;
+  if (bound == 0) return;
+  voxels_.reserve(bound * 16);
   bind_in_order({&counts_, &list_, &acc_[0], &acc_[1], &acc_[2], &acc_[3], &voxels_});
   const GlProgram& v = color == PrrColor::Average ? voxels_average_ : voxels_nearest_;
   v.use();
   v.set("u_nu", t.grid->nu);
   v.set("u_nv", t.grid->nv);
-  dispatch(std::min<unsigned>(groups(voxels, 64), 65535), 1, 1);
+  dispatch_indirect(args_, kListArgs);
 }
 
-void GlPrr::retrace(const PrrTable& t, GlBuffer& keys, std::size_t slots, std::uint32_t voxels) {
-  if (voxels == 0 || slots == 0) return;
+void GlPrr::retrace(const PrrTable& t, GlBuffer& keys, std::size_t slots) {
+  if (bound_ == 0 || slots == 0) return;
   const PrrGrid& g = *t.grid;
   counts_.bind(0);
   voxels_.bind(6);
@@ -132,16 +146,16 @@ void GlPrr::retrace(const PrrTable& t, GlBuffer& keys, std::size_t slots, std::u
   p.set("u_nx", t.fine->views_x());
   p.set("u_nrow", unsigned(std::size_t(g.nk) * g.nv));
   p.set("u_fine", t.fine->lenses_x(), t.fine->lenses_y());
-  dispatch(std::min<unsigned>(groups(voxels, 64), 65535), unsigned(slots), 1);
+  dispatch_indirect(args_, slots == slots_ ? kBatchArgs : kLastArgs);
 }
 
-void GlPrr::clear(PrrColor color, std::uint32_t voxels) {
-  if (voxels > 0) {
+void GlPrr::clear(PrrColor color) {
+  if (bound_ > 0) {
     bind_in_order({&counts_, &list_, &acc_[0], &acc_[1], &acc_[2], &acc_[3]});
     clear_.use();
     clear_.set("u_init", initial(color));
     clear_.set("u_average", color == PrrColor::Average ? 1 : 0);
-    dispatch(std::min<unsigned>(groups(voxels, 64), 65535), 1, 1, Visible::ToCopies);
+    dispatch_indirect(args_, kListArgs, Visible::ToCopies);
   }
   counts_.fill(0, 16);
 }

@@ -38,20 +38,31 @@ class GlPrr {
   // the dispatch's workgroups from word 2; the backend's choice made there), nothing read back.
   void bin_counted(const PrrTable& t, PrrColor color, double supersample, const GlBuffer& counts);
   const GlBuffer& counts() const { return counts_; }
-  // The binned voxels (`voxels` of them, counts()[1]) as the retrace reads them: each one's
-  // table column and row and its key (prr_voxels.comp), once a frame after bin().
-  void list_voxels(const PrrTable& t, PrrColor color, std::uint32_t voxels);
-  // Lights `slots` views (ids: binding 13, interleave.comp's (a, b) a slot) of the binned
-  // voxels (list_voxels') into keys (binding 10: each slot's view at S x S
-  // subsamples a pixel, filled with kEmpty by the caller).
-  void retrace(const PrrTable& t, GlBuffer& keys, std::size_t slots, std::uint32_t voxels);
+  // Whether a list of `bound` voxels (an upper bound on those the bin occupies, the host's)
+  // fits the driver's largest storage block; where it does not, the caller reads counts()[1]
+  // back and passes that as the bound (list_voxels throws std::length_error where even it does
+  // not fit).
+  bool fits(std::size_t bound) const { return bound * 16 <= max_block_; }
+  // The binned voxels (counts()[1] of them, at most `bound`) as the retrace reads them: each
+  // one's table column and row and its key (prr_voxels.comp), once a frame after bin(). The
+  // dispatches of the listing, of retrace() (batches of `slots` views, the last of `last`)
+  // and of clear() sized on the GPU from counts()[1] (prr_args.comp, glDispatchComputeIndirect),
+  // and the frame's counts kept in stats(): nothing read back.
+  void list_voxels(const PrrTable& t, PrrColor color, std::size_t bound, std::size_t slots, std::size_t last);
+  // Lights `slots` views (ids: binding 13, interleave.comp's (a, b) a slot: list_voxels' slots,
+  // or its last) of the binned voxels (list_voxels') into keys (binding 10: each slot's view at
+  // S x S subsamples a pixel, filled with kEmpty by the caller).
+  void retrace(const PrrTable& t, GlBuffer& keys, std::size_t slots);
   // The accumulators of the frame's voxels back to empty, for the next frame.
-  void clear(PrrColor color, std::uint32_t voxels);
+  void clear(PrrColor color);
+  // The last list_voxels' frame's {points binned, voxels occupied} (two 32-bit words), on the
+  // GPU until a caller reads them (GlBuffer::read of 8 bytes).
+  const GlBuffer& stats() const { return args_; }
 
  private:
   // bin's body: counts null, segments and items the host's; else counts'.
   void bin_by(const PrrTable& t, PrrColor color, double supersample, std::size_t segments, std::size_t items, const GlBuffer* counts);
-  GlProgram depth_, color_, average_, voxels_nearest_, voxels_average_, retrace_, clear_;
+  GlProgram depth_, color_, average_, voxels_nearest_, voxels_average_, retrace_, clear_, args_program_;
   GlProgram depth_counted_, color_counted_, average_counted_;  // (prr_bin.comp COUNTED)
   std::size_t max_block_ = 0;
   // The table as uploaded: its grid and build.
@@ -59,6 +70,8 @@ class GlPrr {
   std::size_t builds_ = 0;
   const void* workspace_table_ = nullptr;
   GlBuffer columns_, rows_, counts_, list_;
+  GlBuffer args_;    // prr_args.comp's: the counts kept, then the indirect dispatches' sizes
+  std::size_t bound_ = 0, slots_ = 0;  // the last list_voxels' bound and full batch
   GlBuffer voxels_;  // the listed voxels' (table column, table row, key, 0), prr_voxels.comp's
   std::array<GlBuffer, 4> acc_;  // per cell: count; nearest depth key, its colour; or red, green, blue sums
   std::size_t cells_ = 0;        // the accumulators' cells, as cleared

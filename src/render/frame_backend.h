@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string_view>
 #include <vector>
@@ -97,8 +98,11 @@ class FrameBackend {
   virtual WarpStats render_warped(const FrameJob& job) = 0;
   // PRR of job.views (render_prr_views' contract; with to_eia, render_prr_eia's EIA) with the
   // table of workspace, which it builds or grows on the host as the CPU does. Returns the points
-  // binned.
-  virtual std::size_t render_prr(const FrameJob& job, const PrrOptions& options, PrrWorkspace& workspace) = 0;
+  // binned, or nullopt where they stay on the device with the voxels occupied (read_prr_counts).
+  virtual std::optional<std::size_t> render_prr(const FrameJob& job, const PrrOptions& options, PrrWorkspace& workspace) = 0;
+  // The points binned and the voxels occupied of the last render_prr that left them on the
+  // device (runs: 0, the device counts none), read back; before the next render_prr.
+  virtual PrrStats read_prr_counts() { return {}; }
   // Every view's depth of the frame last kept by render_warped (PreviousFrame::depth's
   // layout), read back into depth (resized).
   virtual void read_view_depths(const Display& d, std::vector<float>& depth) = 0;

@@ -138,6 +138,51 @@ const HoleStats& FrameHoles::get() const {
   return *value_;
 }
 
+namespace {
+
+// PRR on a backend: the points binned into the report, or its counts left on the device.
+void render_prr_on(FrameBackend& backend, const FrameJob& job, PrrWorkspace& workspace, FrameReport& report) {
+  if (const std::optional<std::size_t> binned = backend.render_prr(job, {}, workspace)) {
+    report.points_splatted = *binned;
+  } else {
+    report.points_splatted = 0;
+    report.prr.on_device(&backend);
+  }
+}
+
+}  // namespace
+
+FramePrr& FramePrr::operator=(const FramePrr& o) {
+  value_ = o.value_;
+  device_ = nullptr;
+  return *this;
+}
+
+FramePrr& FramePrr::operator=(const PrrStats& p) {
+  value_ = p;
+  device_ = nullptr;
+  return *this;
+}
+
+void FramePrr::reset() {
+  value_.reset();
+  device_ = nullptr;
+}
+
+void FramePrr::on_device(FrameBackend* backend) {
+  value_.reset();
+  device_ = backend;
+}
+
+const PrrStats& FramePrr::get() const {
+  PX_ASSERT(has_value());
+  if (device_) {
+    value_ = device_->read_prr_counts();
+    device_ = nullptr;
+  }
+  return *value_;
+}
+
 FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views,
                              std::unique_ptr<FrameBackend> backend)
     : impl_(std::make_unique<Impl>()) {
@@ -186,7 +231,7 @@ const FrameReport& FrameRenderer::render_started(std::chrono::steady_clock::time
                  .stages = m.report.stages, .progress = m.progress, .points_version = m.points_version,
                  .pose = m.points->pose()};
     if (s.method == Method::Prr) {
-      m.report.points_splatted = m.backend->render_prr(job, {}, m.prr);
+      render_prr_on(*m.backend, job, m.prr, m.report);
     } else if (!warps(s.method)) {
       m.report.points_splatted = m.backend->render_mvr(job);
     } else {
@@ -268,7 +313,7 @@ const FrameReport& FrameRenderer::render_views_started(std::chrono::steady_clock
                        .progress = m.progress, .plan = plan ? &*plan : nullptr, .points_version = m.points_version,
                        .pose = m.points->pose()};
     if (m.settings.method == Method::Prr) {
-      m.report.points_splatted = m.backend->render_prr(job, {}, m.prr);
+      render_prr_on(*m.backend, job, m.prr, m.report);
     } else if (!plan) {
       m.report.points_splatted = m.backend->render_mvr(job);
     } else {

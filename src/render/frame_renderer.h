@@ -58,18 +58,41 @@ class FrameHoles {
   mutable FrameBackend* device_ = nullptr;
 };
 
+// PRR's counts: the CPU's as it counted them; a backend's left on its device (render_prr's
+// nullopt) and read back the first time they are asked for (FrameBackend::read_prr_counts),
+// as FrameHoles' are: has_value() alone reads nothing, and a copy holds only what was read by then.
+class FramePrr {
+ public:
+  FramePrr() = default;
+  FramePrr(const FramePrr& o) : value_(o.value_) {}
+  FramePrr& operator=(const FramePrr& o);
+  FramePrr& operator=(const PrrStats& p);
+  void reset();
+  void on_device(FrameBackend* backend);  // the backend's last render_prr's, not read yet
+  bool has_value() const { return value_.has_value() || device_ != nullptr; }
+  explicit operator bool() const { return has_value(); }
+  const PrrStats& operator*() const { return get(); }
+  const PrrStats* operator->() const { return &get(); }
+  const PrrStats& value() const { return get(); }  // (std::optional's, without its throw: has_value() asserted)
+
+ private:
+  const PrrStats& get() const;
+  mutable std::optional<PrrStats> value_;
+  mutable FrameBackend* device_ = nullptr;
+};
+
 // What one frame did, the same for every method: render, bench and eval write their JSON
 // from it with the same keys.
 struct FrameReport {
   std::size_t points = 0;           // in the frame's cloud
-  std::size_t points_splatted = 0;  // summed over the views (MVR) or the references (warping); PRR: binned once
+  std::size_t points_splatted = 0;  // summed over the views (MVR) or the references (warping); PRR: binned once (prr->points; 0 where on a device)
   // The stages that made the frame's points (as the caller passed them), then the
   // renderer's: "lod" or "prepare", "interleave", then "splat" (MVR), "references",
   // "warp_horizontal", "warp_vertical", "fill_holes", "resolve" (warping methods), or "table"
   // (when it is built), "voxels", "retrace" (PRR).
   StageTimer stages;
   FrameHoles holes;                // the warping methods'
-  std::optional<PrrStats> prr;     // PRR's on the CPU: the voxels it binned and the runs it retraced
+  FramePrr prr;                    // PRR's: the points binned, the voxels occupied and (the CPU's) the runs retraced
   const Lod* lod = nullptr;        // the level of detail splatted (null: every point); until the next frame
   double ms = 0;                   // the renderer's own wall time, without the caller's stages
 };

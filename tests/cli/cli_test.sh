@@ -997,6 +997,12 @@ check "render --backend gl --method prr: the points binned are the CPU's" \
 exits_0 "bench --backend gl --method prr"
 check "bench --backend gl --method prr: its stages timed on the GPU's clock" \
   python3 -c "import json,sys; j=json.load(open(sys.argv[1])); s=j['stages']; sys.exit(not (j['backend']['name']=='gl' and 0 < j['device_ms_median'] <= j['frame_ms_median'] and all(s.get(k, 0) > 0 for k in ('prr_bin','prr_retrace','resolve'))))" "$work/gl_prr_bench.json"
+check "bench --backend gl --method prr: nothing read back a timed frame (the voxel list sized from a bound, its dispatches on the GPU)" \
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not (j['read_backs_median'] == 0))" "$work/gl_prr_bench.json"
+"$px" bench --method prr --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_prr_bench_cpu.json" 2>"$work/stderr"
+exits_0 "bench --method prr (to compare)"
+check "bench --backend gl --method prr: the points binned and voxels occupied (read once, after the frames) are the CPU's" \
+  python3 -c "import json,sys; a,b=(json.load(open(f)) for f in sys.argv[1:]); sys.exit(not (a['points_splatted'] == b['points_splatted'] > 0 and a['prr']['voxels'] == b['prr']['voxels'] > 0))" "$work/gl_prr_bench.json" "$work/gl_prr_bench_cpu.json"
 "$px" eval --backend gl --methods prr --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_prr" --quiet 2>"$work/stderr"
 exits_0 "eval --backend gl --methods prr"
 "$px" eval --methods prr --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_prr_cpu" --quiet 2>"$work/stderr"

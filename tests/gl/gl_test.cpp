@@ -277,7 +277,10 @@ struct Comparison {
 // report's (taken before the GPU rendered), rg the GPU's.
 void compare_rendered(FrameRenderer& cpu, FrameRenderer& gpu, std::size_t splatted, const std::optional<HoleStats>& holes,
                       const FrameReport& rg, const Display& d, const RenderSettings& s, Comparison& out) {
-  EXPECT_EQ(rg.points_splatted, splatted);
+  EXPECT_EQ(rg.prr ? rg.prr->points : rg.points_splatted, splatted);  // (PRR's counts read from the GPU on demand)
+  if (s.method == Method::Prr) {
+    EXPECT_TRUE(rg.prr && cpu.report().prr && rg.prr->voxels == cpu.report().prr->voxels);
+  }
   EXPECT_GT(rg.stages.ms(s.method == Method::Prr ? "prr_retrace" : warps(s.method) ? "warp_vertical" : "splat"), 0.0);
   EXPECT_EQ(rg.holes.has_value(), holes.has_value());
   if (holes && rg.holes) {
@@ -937,7 +940,9 @@ TEST(GlPrr, EvaluationSinkGetsEveryAskedViewExactly) {
   std::vector<std::vector<Rgba8>> got(views.size()), want(views.size());
   const auto index = [&](ViewId v) { return std::size_t(std::find(views.begin(), views.end(), v) - views.begin()); };
   const std::size_t binned = cpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { want[index(v)].assign(col.begin(), col.end()); }).points_splatted;
-  EXPECT_EQ(gpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { got[index(v)].assign(col.begin(), col.end()); }).points_splatted, binned);
+  const FrameReport& rg = gpu.render_views(c, views, [&](ViewId v, std::span<const Rgba8> col) { got[index(v)].assign(col.begin(), col.end()); });
+  ASSERT_TRUE(rg.prr);  // (on the GPU until asked for)
+  EXPECT_EQ(rg.prr->points, binned);
   const bool llvmpipe = context()->info().renderer.rfind("llvmpipe", 0) == 0;
   for (std::size_t i = 0; i < views.size(); ++i) {
     ASSERT_EQ(got[i].size(), want[i].size()) << i;
@@ -971,7 +976,10 @@ TEST(GlPrr, AverageColourMatchesTheCpu) {
     const ColorSink sink = [&](ViewId v, std::span<const Rgba8> col) { std::copy(col.begin(), col.end(), got.view(v).begin()); };
     const Progress none;
     const FrameJob job{.points = points.points(), .d = d, .settings = s, .views = views, .sink = &sink, .stages = timer, .progress = none, .pose = {}};
-    EXPECT_EQ(backend.value()->render_prr(job, options, gpu_ws), st.points);
+    EXPECT_EQ(backend.value()->render_prr(job, options, gpu_ws), std::nullopt);  // (the counts left on the GPU)
+    const PrrStats counted = backend.value()->read_prr_counts();
+    EXPECT_EQ(counted.points, st.points);
+    EXPECT_EQ(counted.voxels, st.voxels);
     std::size_t identical = 0;
     double worst = 1;
     for (const ViewId v : views) {

@@ -55,6 +55,7 @@ variants=(
   "prr_voxels.comp"
   "prr_voxels.comp AVERAGE"
   "prr_clear.comp"
+  "prr_args.comp"
   "lod_keys.comp"
   "lod_keys.comp BOUNDS"
   "lod_sort.comp COUNT"

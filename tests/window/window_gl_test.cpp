@@ -126,9 +126,9 @@ TEST(WindowGl, TheEiaIsDrawnFromTheBackendsBufferWithNothingReadBack) {
 }
 
 // PRR (--method prr) likewise: every frame's EIA, the CPU's pixels, drawn from the backend's
-// buffer; what is read back is its 8 bytes of counts a frame (the points binned for the
-// report, the voxels occupied for the retrace's dispatch), never a picture.
-TEST(WindowGl, PrrsEiaIsDrawnFromTheBackendsBufferWithOnlyItsCountsReadBack) {
+// buffer, nothing read back (the voxel list sized from the host's bound, the dispatches from
+// the count on the GPU; the report's counts stay there, the window asks for none).
+TEST(WindowGl, PrrsEiaIsDrawnFromTheBackendsBufferWithNothingReadBack) {
   const Display d = small();
   Shared s = open_shared(d);
   ASSERT_TRUE(s.group);
@@ -144,7 +144,7 @@ TEST(WindowGl, PrrsEiaIsDrawnFromTheBackendsBufferWithOnlyItsCountsReadBack) {
     EXPECT_EQ(show_all(*s.window, live, want, true, shown).serial, kFrames);
   }
   EXPECT_GE(shown, 1u);
-  EXPECT_EQ(s.group->read_backs(), (GlReadBacks{kFrames, kFrames * 8}));
+  EXPECT_EQ(s.group->read_backs(), GlReadBacks{}) << s.group->read_backs().calls << " read-backs, " << s.group->read_backs().bytes << " bytes";
 }
 
 // The view mode draws one view out of the buffer: the window shows what show() shows of the
