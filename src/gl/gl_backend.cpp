@@ -311,20 +311,14 @@ class GlBackend final : public FrameBackend {
       prr_.bin(t, options.color, double(points.supersample()), segments_.size(), items);
     }
     clock_.mark("prr_bin");
-    // The voxels occupied are at most the points binned, so at most the items the bin was
-    // given (the host's selection) or, chosen on the GPU, every point of the levels there,
-    // and at most the grid's cells: the list sized from that bound, its dispatches on the GPU
-    // (GlPrr::list_voxels). Only where the bound's list would not fit the driver's largest
+    // The voxels occupied are at most the grid's cells (each listed once). Not the points
+    // binned: a point as large as a voxel or larger lights every voxel of its slab whose centre
+    // its ellipse holds. The list sized from that bound, its dispatches on the GPU
+    // (GlPrr::list_voxels); only where the bound's list would not fit the driver's largest
     // block is the count read back (8 bytes) to size it.
     const PrrGrid& g = *t.grid;
     std::size_t bound = std::size_t(g.nk) * std::size_t(g.nu) * std::size_t(g.nv);
-    if (frame_gpu_select_) {
-      std::size_t on_gpu = 0;
-      for (std::size_t l = 0; l < gpu_lod_->shape().levels.size(); ++l) on_gpu += gpu_lod_->points_in_level(l);
-      bound = std::min(bound, on_gpu);
-    } else {
-      bound = std::min(bound, items);
-    }
+    if (!frame_gpu_select_ && items == 0) bound = 0;  // (nothing binned)
     if (!prr_.fits(bound)) {
       std::uint32_t counts[2] = {0, 0};  // points binned, voxels occupied
       read_back(prr_.counts(), counts, sizeof(counts));

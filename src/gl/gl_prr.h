@@ -38,7 +38,8 @@ class GlPrr {
   // the dispatch's workgroups from word 2; the backend's choice made there), nothing read back.
   void bin_counted(const PrrTable& t, PrrColor color, double supersample, const GlBuffer& counts);
   const GlBuffer& counts() const { return counts_; }
-  // Whether a list of `bound` voxels (an upper bound on those the bin occupies, the host's)
+  // Whether a list of `bound` voxels (an upper bound on those the bin occupies, the host's:
+  // the grid's cells)
   // fits the driver's largest storage block; where it does not, the caller reads counts()[1]
   // back and passes that as the bound (list_voxels throws std::length_error where even it does
   // not fit).
