@@ -83,7 +83,6 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
       const FrameReport& r = frame.lod ? renderer.render(*frame.lod, frame.cloud->size(), &frame.stages, p)
                                        : renderer.render(*frame.cloud, frame.changed, &frame.stages, p, frame.motion ? &*frame.motion : nullptr);
       b.points = r.points;
-      b.prr = r.prr;
       stages = &r.stages;
     }
     if (const std::optional<CopcReadStats> c = frames.source().copc_read()) {
@@ -120,7 +119,12 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
   }
   // The last frame rendered's points splatted, asked for once (a backend may leave them on its
   // device, read back only when asked for: not a read-back of every frame's).
-  b.points_splatted = renderer.report().points_splatted;
+  const FrameReport& last = renderer.report();
+  b.points_splatted = last.points_splatted;
+  if (last.prr) {  // (a backend's PRR counts read back here, not a frame)
+    b.prr = *last.prr;
+    b.points_splatted = b.prr->points;
+  }
   // The bytes one frame must touch: the EIA, the references (colour + depth), the points.
   const Display& d = renderer.display();
   const int S = renderer.settings().supersample;
