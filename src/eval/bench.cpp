@@ -121,10 +121,7 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
   // device, read back only when asked for: not a read-back of every frame's).
   const FrameReport& last = renderer.report();
   b.points_splatted = last.points_splatted;
-  if (last.prr) {  // (a backend's PRR counts read back here, not a frame)
-    b.prr = *last.prr;
-    b.points_splatted = b.prr->points;
-  }
+  if (last.prr) b.prr = *last.prr;  // (a backend's PRR counts read back here, not a frame)
   // The bytes one frame must touch: the EIA, the references (colour + depth), the points.
   const Display& d = renderer.display();
   const int S = renderer.settings().supersample;

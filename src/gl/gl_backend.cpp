@@ -202,6 +202,7 @@ class GlBackend final : public FrameBackend {
   std::uint64_t motion_bytes() const { return gpu_motion_ ? gpu_motion_->uploaded_bytes() : 0; }
 
   SplatCount render_mvr(const FrameJob& job) override {
+    last_prr_ = false;
     const ViewPoints& points = job.points;
     const Display& d = job.d;
     const RenderSettings& s = job.settings;
@@ -278,6 +279,7 @@ class GlBackend final : public FrameBackend {
   // sized from an upper bound the host knows, the dispatches from the count on the GPU, and the
   // report's counts stay there until read_prr_counts (GlPrr::stats).
   std::optional<std::size_t> render_prr(const FrameJob& job, const PrrOptions& options, PrrWorkspace& workspace) override {
+    last_prr_ = true;
     const ViewPoints& points = job.points;
     const Display& d = job.d;
     const RenderSettings& s = job.settings;
@@ -378,6 +380,7 @@ class GlBackend final : public FrameBackend {
   }
 
   WarpStats render_warped(const FrameJob& job) override {
+    last_prr_ = false;
     PX_ASSERT(job.plan && warps(job.settings.method));
     // Everything the frame is warped with comes from the plan (warp_plan.h), as the CPU's does.
     const WarpPlan& plan = *job.plan;
@@ -760,7 +763,9 @@ class GlBackend final : public FrameBackend {
   }
   // The last frame's points splatted where the GPU chose the cameras' points (select_on_gpu
   // summed them over the cameras), read back: 8 bytes.
+  // PRR's: the points its bin counted (read_prr_counts).
   std::size_t read_points_splatted() override {
+    if (last_prr_) return read_prr_counts().points;
     PX_ASSERT(splatted_buf_.capacity() >= 8);
     std::uint32_t words[2];  // low, high
     read_back(splatted_buf_, words, sizeof(words));
@@ -1535,6 +1540,7 @@ class GlBackend final : public FrameBackend {
   // words), a batch's counts (segments, items, the splat's workgroups).
   bool gpu_select_ = false;
   bool frame_gpu_select_ = false;  // this frame's
+  bool last_prr_ = false;          // the last render was PRR's (read_points_splatted reads its counts)
   const LodViewPoints* gpu_select_view_ = nullptr;
   Margin gpu_select_margin_;
   std::array<float, 2> gpu_select_size_{};  // the views' size the choice culls by, subpixels

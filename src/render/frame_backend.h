@@ -117,8 +117,9 @@ class FrameBackend {
   // The hole counts of the last render_warped that left them on the device
   // (WarpStats::holes_on_device), read back; before the next render_warped.
   virtual HoleStats read_hole_counts() { return {}; }
-  // The points splatted by the last render_mvr or render_warped that left them on the device
-  // (SplatCount::on_device, WarpStats::splatted_on_device), read back; before the next render.
+  // The points splatted by the last render that left them on the device (SplatCount::on_device,
+  // WarpStats::splatted_on_device, render_prr's nullopt: its points binned), read back; before
+  // the next render.
   virtual std::size_t read_points_splatted() { return 0; }
   // The EIA of the last render with to_eia, read back into eia (panel-sized).
   virtual void read_eia(Image<Rgba8>& eia) = 0;

@@ -118,63 +118,6 @@ struct FrameRenderer::Impl {
   }
 };
 
-FrameHoles& FrameHoles::operator=(const FrameHoles& o) {
-  value_ = o.value_;
-  device_ = nullptr;
-  return *this;
-}
-
-FrameHoles& FrameHoles::operator=(const HoleStats& h) {
-  value_ = h;
-  device_ = nullptr;
-  return *this;
-}
-
-void FrameHoles::reset() {
-  value_.reset();
-  device_ = nullptr;
-}
-
-void FrameHoles::on_device(FrameBackend* backend) {
-  value_.reset();
-  device_ = backend;
-}
-
-const HoleStats& FrameHoles::get() const {
-  PX_ASSERT(has_value());
-  if (device_) {
-    value_ = device_->read_hole_counts();
-    device_ = nullptr;
-  }
-  return *value_;
-}
-
-FrameSplatted& FrameSplatted::operator=(const FrameSplatted& o) {
-  value_ = o.value_;
-  device_ = nullptr;
-  return *this;
-}
-
-FrameSplatted& FrameSplatted::operator=(std::size_t n) {
-  value_ = n;
-  device_ = nullptr;
-  return *this;
-}
-
-void FrameSplatted::on_device(FrameBackend* backend) {
-  value_.reset();
-  device_ = backend;
-}
-
-std::size_t FrameSplatted::value() const {
-  PX_ASSERT(has_value());
-  if (device_) {
-    value_ = device_->read_points_splatted();
-    device_ = nullptr;
-  }
-  return *value_;
-}
-
 namespace {
 
 // PRR on a backend: the points binned into the report, or its counts left on the device.
@@ -182,43 +125,12 @@ void render_prr_on(FrameBackend& backend, const FrameJob& job, PrrWorkspace& wor
   if (const std::optional<std::size_t> binned = backend.render_prr(job, {}, workspace)) {
     report.points_splatted = *binned;
   } else {
-    report.points_splatted = 0;
+    report.points_splatted.on_device(&backend);
     report.prr.on_device(&backend);
   }
 }
 
 }  // namespace
-
-FramePrr& FramePrr::operator=(const FramePrr& o) {
-  value_ = o.value_;
-  device_ = nullptr;
-  return *this;
-}
-
-FramePrr& FramePrr::operator=(const PrrStats& p) {
-  value_ = p;
-  device_ = nullptr;
-  return *this;
-}
-
-void FramePrr::reset() {
-  value_.reset();
-  device_ = nullptr;
-}
-
-void FramePrr::on_device(FrameBackend* backend) {
-  value_.reset();
-  device_ = backend;
-}
-
-const PrrStats& FramePrr::get() const {
-  PX_ASSERT(has_value());
-  if (device_) {
-    value_ = device_->read_prr_counts();
-    device_ = nullptr;
-  }
-  return *value_;
-}
 
 FrameRenderer::FrameRenderer(const Display& d, const RenderSettings& settings, bool keep_views,
                              std::unique_ptr<FrameBackend> backend)

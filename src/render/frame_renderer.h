@@ -16,10 +16,12 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <type_traits>
 
 #include "core/image.h"
 #include "core/point_cloud.h"
 #include "core/stage_timer.h"
+#include "core/status.h"
 #include "display/display.h"
 #include "holes/holes.h"
 #include "interleave/interleave.h"
@@ -33,83 +35,74 @@ namespace px {
 
 struct SceneMotion;  // scene/scene.h
 
-// A warped frame's hole counts: the CPU's as it counted them; a backend's left on its device
-// (WarpStats::holes_on_device) and read back the first time they are asked for (has_value()
-// alone reads nothing), on the renderer's thread while it lives and before its next frame.
-// A copy holds what was read by then: one made before they were asked for holds none
-// (LiveRenderer's frames for the window, which shows no hole counts, read none back).
-class FrameHoles {
+// A count a frame made: the CPU's as it counted it, or a backend's left on its device and
+// read back by Read the first time it is asked for (has_value() alone reads nothing), on the
+// renderer's thread while it lives and before its next frame, so a frame nobody asks about
+// reads nothing back. A copy holds what was read by then: one made before it was asked for
+// holds none (LiveRenderer's frames for the window, which shows no count left on the GPU,
+// read none back).
+template <typename T, T (FrameBackend::*Read)()>
+class FrameCount {
  public:
-  FrameHoles() = default;
-  FrameHoles(const FrameHoles& o) : value_(o.value_) {}
-  FrameHoles& operator=(const FrameHoles& o);
-  FrameHoles& operator=(const HoleStats& h);
-  void reset();
-  void on_device(FrameBackend* backend);  // the backend's last render_warped's, not read yet
+  FrameCount() = default;
+  explicit FrameCount(const T& v) : value_(v) {}
+  FrameCount(const FrameCount& o) : value_(o.value_) {}
+  FrameCount& operator=(const FrameCount& o) { return set(o.value_); }
+  FrameCount& operator=(const T& v) { return set(v); }
+  void reset() { set(std::nullopt); }
+  void on_device(FrameBackend* backend) {  // the backend's last render's, not read yet
+    set(std::nullopt);
+    device_ = backend;
+  }
   bool has_value() const { return value_.has_value() || device_ != nullptr; }
   explicit operator bool() const { return has_value(); }
-  const HoleStats& operator*() const { return get(); }
-  const HoleStats* operator->() const { return &get(); }
-  operator std::optional<HoleStats>() const { return has_value() ? std::optional<HoleStats>(get()) : std::nullopt; }
+  const T& operator*() const { return get(); }
+  const T* operator->() const { return &get(); }
+  const T& value() const { return get(); }  // (std::optional's, without its throw: has_value() asserted)
+  // A number reads as one; a struct as std::optional's (empty where none was counted).
+  operator const T&() const
+    requires std::is_arithmetic_v<T>
+  {
+    return get();
+  }
+  operator std::optional<T>() const
+    requires(!std::is_arithmetic_v<T>)
+  {
+    return has_value() ? std::optional<T>(get()) : std::nullopt;
+  }
 
  private:
-  const HoleStats& get() const;
-  mutable std::optional<HoleStats> value_;
+  FrameCount& set(const std::optional<T>& v) {
+    value_ = v;
+    device_ = nullptr;
+    return *this;
+  }
+  const T& get() const {
+    PX_ASSERT(has_value());
+    if (device_) {
+      value_ = (device_->*Read)();
+      device_ = nullptr;
+    }
+    return *value_;
+  }
+  mutable std::optional<T> value_;
   mutable FrameBackend* device_ = nullptr;
 };
 
-// A frame's points splatted, as FrameHoles keeps the hole counts: the CPU's as it counted
-// them; a backend's left on its device where it chose the views' points there
-// (SplatCount::on_device, WarpStats::splatted_on_device) and read back the first time it is
-// asked for (a few bytes), on the renderer's thread while it lives and before its next frame,
-// so a frame nobody asks about reads nothing back. A copy holds what was read by then: one
-// made before it was asked for holds none (has_value() false; asking it is a bug), so a
-// consumer that copies a report for another thread asks first (LiveRenderer's, for the
-// window's title).
-class FrameSplatted {
- public:
-  FrameSplatted() = default;
-  FrameSplatted(const FrameSplatted& o) : value_(o.value_) {}
-  FrameSplatted& operator=(const FrameSplatted& o);
-  FrameSplatted& operator=(std::size_t n);
-  void on_device(FrameBackend* backend);  // the backend's last render_mvr's or render_warped's, not read yet
-  bool has_value() const { return value_.has_value() || device_ != nullptr; }
-  std::size_t value() const;  // summed over the views (MVR) or the references (warping); PRR: binned once
-  operator std::size_t() const { return value(); }
-
- private:
-  mutable std::optional<std::size_t> value_ = 0;
-  mutable FrameBackend* device_ = nullptr;
-};
-
-// PRR's counts: the CPU's as it counted them; a backend's left on its device (render_prr's
-// nullopt) and read back the first time they are asked for (FrameBackend::read_prr_counts),
-// as FrameHoles' are: has_value() alone reads nothing, and a copy holds only what was read by then.
-class FramePrr {
- public:
-  FramePrr() = default;
-  FramePrr(const FramePrr& o) : value_(o.value_) {}
-  FramePrr& operator=(const FramePrr& o);
-  FramePrr& operator=(const PrrStats& p);
-  void reset();
-  void on_device(FrameBackend* backend);  // the backend's last render_prr's, not read yet
-  bool has_value() const { return value_.has_value() || device_ != nullptr; }
-  explicit operator bool() const { return has_value(); }
-  const PrrStats& operator*() const { return get(); }
-  const PrrStats* operator->() const { return &get(); }
-  const PrrStats& value() const { return get(); }  // (std::optional's, without its throw: has_value() asserted)
-
- private:
-  const PrrStats& get() const;
-  mutable std::optional<PrrStats> value_;
-  mutable FrameBackend* device_ = nullptr;
-};
+// A warped frame's hole counts (WarpStats::holes_on_device).
+using FrameHoles = FrameCount<HoleStats, &FrameBackend::read_hole_counts>;
+// The points splatted, summed over the views (MVR) or the references (warping), PRR's binned
+// once (SplatCount::on_device, WarpStats::splatted_on_device, render_prr's nullopt).
+using FrameSplatted = FrameCount<std::size_t, &FrameBackend::read_points_splatted>;
+// PRR's counts: the points binned, the voxels occupied and (the CPU's) the runs retraced
+// (render_prr's nullopt).
+using FramePrr = FrameCount<PrrStats, &FrameBackend::read_prr_counts>;
 
 // What one frame did, the same for every method: render, bench and eval write their JSON
 // from it with the same keys.
 struct FrameReport {
   std::size_t points = 0;           // in the frame's cloud
-  FrameSplatted points_splatted;    // summed over the views (MVR) or the references (warping); PRR: binned once
+  FrameSplatted points_splatted{0};  // summed over the views (MVR) or the references (warping); PRR: binned once
   // The stages that made the frame's points (as the caller passed them), then the
   // renderer's: "lod" or "prepare", "interleave", then "splat" (MVR), "references",
   // "warp_horizontal", "warp_vertical", "fill_holes", "resolve" (warping methods), or "table"

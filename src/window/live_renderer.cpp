@@ -196,9 +196,6 @@ void LiveRenderer::run() {
     }
     frame.report = r;
     frame.report.lod = nullptr;  // the renderer's, not the copy's to keep
-    // The window's title shows the points splatted: asked for here, on the renderer's thread
-    // (where the GPU chose the views' points, 8 bytes read back; a copy holds none unasked).
-    frame.report.points_splatted = r.points_splatted.value();
     frame.method = settings.method;
     frame.copc = source_.copc_read();
     frame.frame_ms = ms_since(t0);

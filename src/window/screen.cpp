@@ -39,8 +39,12 @@ Image<Rgba8> compose_screen(ScreenMode mode, const LiveFrame& f, const Display& 
 
 std::string screen_title(ScreenMode mode, const LiveFrame& f, double fps, const RenderSettings& s) {
   char head[160];
-  std::snprintf(head, sizeof head, "parallax view: %s | %s | %.1f fps | frame %.0f ms | %.2f M splatted | lod %.3g px |",
-                screen_mode_name(mode), method_name(f.method), fps, f.frame_ms, double(f.report.points_splatted) / 1e6,
+  // (a count left on the GPU is not read back for the title: the frame's copy holds none)
+  char splatted[32] = "splatted on the GPU";
+  if (f.report.points_splatted.has_value())
+    std::snprintf(splatted, sizeof splatted, "%.2f M splatted", double(f.report.points_splatted.value()) / 1e6);
+  std::snprintf(head, sizeof head, "parallax view: %s | %s | %.1f fps | frame %.0f ms | %s | lod %.3g px |",
+                screen_mode_name(mode), method_name(f.method), fps, f.frame_ms, splatted,
                 s.lod.enabled ? s.lod.view.tolerance_px : 0.0);
   std::string t = head;
   if (f.copc)

@@ -278,6 +278,7 @@ struct Comparison {
 void compare_rendered(FrameRenderer& cpu, FrameRenderer& gpu, std::size_t splatted, const std::optional<HoleStats>& holes,
                       const FrameReport& rg, const Display& d, const RenderSettings& s, Comparison& out) {
   EXPECT_EQ(rg.prr ? rg.prr->points : rg.points_splatted, splatted);  // (PRR's counts read from the GPU on demand)
+  EXPECT_EQ(rg.points_splatted.value(), splatted) << "the report's own count, PRR's too (read from the GPU on demand)";
   if (s.method == Method::Prr) {
     EXPECT_TRUE(rg.prr && cpu.report().prr && rg.prr->voxels == cpu.report().prr->voxels);
   }

@@ -134,7 +134,7 @@ int run_render(const RenderArgs& args) {
   nlohmann::json report = run_json(*source, d, settings, args.render.backend);
   report["points"] = last.points;
   report["points_dropped"] = scan ? scan->dropped : placer.dropped();
-  report["points_splatted"] = last.prr ? last.prr->points : last.points_splatted.value();  // last frame, summed over the splatted views
+  report["points_splatted"] = last.points_splatted.value();  // last frame, summed over the splatted views
   report["lod"] = lod_report;
   const Placement& placement = scan ? scan->placement : placer.placement();
   if (!scan) report["origin"] = placer.file_origin();

@@ -108,7 +108,7 @@ nlohmann::json lod_json(const LodPolicy& lod, const std::optional<LodShape>& sha
 
 nlohmann::json frame_json(const FrameReport& r) {
   nlohmann::json j = {
-      {"ms", r.ms}, {"points", r.points}, {"points_splatted", r.prr ? r.prr->points : r.points_splatted.value()}, {"stages", stages_json(r.stages)}};
+      {"ms", r.ms}, {"points", r.points}, {"points_splatted", r.points_splatted.value()}, {"stages", stages_json(r.stages)}};
   if (r.holes) j["holes"] = holes_json(*r.holes);
   if (r.prr) j["prr"] = {{"voxels", r.prr->voxels}, {"runs", r.prr->runs}};
   return j;
