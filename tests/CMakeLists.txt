@@ -57,8 +57,8 @@ target_compile_definitions(io_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE_DIR}/.c
 # Its own program: OpenVDB's headers cost a minute a file; the tests write with OpenVDB itself.
 set(PX_TEST_LIBS px_io OpenVDB::openvdb)
 px_test(vdb_test io/vdb_test.cpp)
-set(PX_TEST_LIBS px_eval)
-px_test(eval_test eval/metrics_test.cpp)
+set(PX_TEST_LIBS px_eval TBB::tbb)
+px_test(eval_test eval/metrics_test.cpp eval/host_cpu_test.cpp)
 set(PX_TEST_LIBS px_scene)
 px_test(scene_test scene/scene_test.cpp scene/neighbors_test.cpp scene/color_test.cpp)
 set(PX_TEST_LIBS px_lod px_render px_scene px_io px_eval)

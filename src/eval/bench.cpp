@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "core/stats.h"
+#include "eval/host_cpu.h"
 
 namespace px {
 namespace {
@@ -70,8 +71,10 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
   b.rss.every = std::max(1, (timed + 99) / 100);
   const int total = warmup + timed;
   frames.move_on_device(renderer.moves_scene_on_device());
+  const HostCpuClock cpu;
   for (int f = 0; f < total; ++f) {
     const auto t0 = std::chrono::steady_clock::now();
+    const double cpu0 = cpu.ms();
     if (pose) frames.posed(pose(f));
     StatusOr<PlacedFrame*> got = frames.frame(std::size_t(f));
     if (!got.ok()) return got.status();
@@ -97,9 +100,10 @@ StatusOr<BenchResult> bench_frames(FramePlacer& frames, FrameRenderer& renderer,
       b.copc_nodes_max = std::max(b.copc_nodes_max, c->nodes_read);
       b.copc_points_max = std::max(b.copc_points_max, c->points_read);
     }
-    const double ms = ms_since(t0);
+    const double ms = ms_since(t0), cpu_ms = cpu.ms() - cpu0;
     if (f >= warmup) {
       b.frame_ms.push_back(ms);
+      b.host_cpu_ms.push_back(cpu_ms);
       double device = 0, host = 0;
       for (const auto& [name, t] : stages->stages()) {
         b.stage_ms[name].push_back(t);

@@ -42,6 +42,10 @@ struct BenchResult {
   // the level of detail, the pose, the selection, the upload, the backend's tables) on the
   // host's clock around each. (On the CPU every stage is the host's and device_ms is zeros.)
   std::vector<double> device_ms, host_ms;
+  // Each timed frame's CPU time on the host's own threads (HostCpuClock: the frame's thread and
+  // TBB's workers, not a driver's threads, no wait): the host's own work, which on a device whose
+  // driver runs the shaders on the host's cores (llvmpipe) host_ms cannot tell from the waits.
+  std::vector<double> host_cpu_ms;
   std::size_t points = 0, points_splatted = 0;          // the last rendered frame's
   std::optional<PrrStats> prr;                          // the last rendered frame's, PRR's (a backend's read once, after the frames)
   // A COPC file whose nodes follow the pose (FrameSource::posed): what the first and the

@@ -61,6 +61,10 @@ std::uint64_t gl_bytes_written();
 // The GL buffers this process has read back (each a wait for the GPU: gl/resources.h) since
 // it started, on every thread: bench's read-backs a frame.
 std::uint64_t gl_buffer_reads();
+// The compute dispatches this process has issued (direct and indirect) since it started, on
+// every thread: bench's dispatches a frame (what the host submits; llvmpipe runs each before
+// the call returns, a wake-up of its shader threads and a wait: docs/gpu.md).
+std::uint64_t gl_dispatches();
 
 // What `backend` (made by make_gl_backend) has read back from the GPU since it was made: the
 // EIA (FrameRenderer::eia()), views handed to a sink, every view's depth, a warped frame's 20

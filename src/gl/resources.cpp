@@ -21,6 +21,7 @@ std::atomic<std::uint64_t> written{0};  // gl_bytes_written's
 std::atomic<std::uint64_t> mapped{0};   // gl_mapped_bytes_written's
 std::atomic<std::uint64_t> made{0};     // gl_buffers_made's
 std::atomic<std::uint64_t> reads{0};    // gl_buffer_reads'
+std::atomic<std::uint64_t> dispatches{0};  // gl_dispatches'
 }  // namespace
 
 bool GlBuffer::reserve(std::size_t bytes) {
@@ -142,6 +143,8 @@ void GlBuffer::read(void* out, std::size_t bytes) const {
 
 std::uint64_t gl_buffer_reads() { return reads.load(); }
 
+std::uint64_t gl_dispatches() { return dispatches.load(); }
+
 void GlBuffer::fill(std::uint32_t value, std::size_t bytes) {
   glClearNamedBufferSubData(id_, GL_R32UI, 0, GLsizeiptr(bytes), GL_RED_INTEGER, GL_UNSIGNED_INT, &value);
 }
@@ -168,12 +171,14 @@ void barrier(Visible visible) {
 
 void dispatch(unsigned x, unsigned y, unsigned z, Visible visible) {
   glDispatchCompute(x, y, z);
+  ++dispatches;
   barrier(visible);
 }
 
 void dispatch_indirect(const GlBuffer& sizes, std::size_t offset, Visible visible) {
   glBindBuffer(GL_DISPATCH_INDIRECT_BUFFER, sizes.id());
   glDispatchComputeIndirect(GLintptr(offset));
+  ++dispatches;
   barrier(visible);
 }
 

@@ -105,6 +105,9 @@ std::uint64_t gl_buffers_made();
 // GlBuffer::read calls (each waits for the GPU's work on the buffer) by this process since it
 // started, on every thread.
 std::uint64_t gl_buffer_reads();
+// Compute dispatches (dispatch, dispatch_indirect) issued by this process since it started,
+// on every thread.
+std::uint64_t gl_dispatches();
 
 // Binds buffers to the shader storage bindings 0, 1, ... in their order.
 void bind_in_order(std::initializer_list<const GlBuffer*> buffers);

@@ -576,6 +576,7 @@ for key in frame_ms_median fps floor_ms stages points_splatted peak_rss_mb peak_
   check "bench JSON has $key" grep -q "\"$key\"" "$work/bench.json"
 done
 check "bench JSON on the cpu: no device time" python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not (j['device_ms_median'] is None and j['device_fps'] is None and j['host_ms_median'] is None and j['stages_device'] is None))" "$work/bench.json"
+check "bench JSON: the host's threads' CPU a frame (the frame's own work, on the cpu all of it)" python3 -c "import json,sys; j=json.load(open(sys.argv[1])); c=j['host_cpu_ms_median']; p=j['host_cpu_ms_p10_p90']; sys.exit(not (c > 0 and len(p) == 2 and p[0] <= c <= p[1]))" "$work/bench.json"
 "$px" bench --display "$work/small.json" --frames 2 --warmup 0 --threads 1,2 --json "$work/threads.json" --quiet 2>"$work/stderr"
 exits_0 "bench --threads 1,2"
 check "bench --threads 1,2 reports both counts" python3 -c "import json,sys; j=json.load(open(sys.argv[1])); sys.exit(not ([t['threads'] for t in j['by_threads']] == [1, 2] and j['threads'] == 2 and all(t['frame_ms_median'] > 0 for t in j['by_threads'])))" "$work/threads.json"
@@ -1160,7 +1161,7 @@ one_line "bench --turn-camera on the animated default scene" "--turn-camera: .* 
   --json "$work/gl_camera_bench.json" --save-eia "$work/gl_camera.png" 2>"$work/stderr"
 exits_0 "bench --backend gl --turn-camera"
 check "bench --backend gl --turn-camera: host_ms_median the host's stages, prepare_levels on the GPU's clock, the camera turned" \
-  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); h=j['stages_host']; d=j['stages_device']; sys.exit(not (j['host_ms_median'] > 0 and j['host_ms_median'] + j['device_ms_median'] <= 1.05 * j['frame_ms_median'] and {'pose','select','upload','tables'} <= set(h) and {'prepare_levels','references','warp_vertical'} <= set(d) and 'camera turned' in j['motion']))" "$work/gl_camera_bench.json"
+  python3 -c "import json,sys; j=json.load(open(sys.argv[1])); h=j['stages_host']; d=j['stages_device']; sys.exit(not (j['host_ms_median'] > 0 and j['host_cpu_ms_median'] > 0 and j['dispatches_median'] > 0 and j['host_ms_median'] + j['device_ms_median'] <= 1.05 * j['frame_ms_median'] and {'pose','select','upload','tables'} <= set(h) and {'prepare_levels','references','warp_vertical'} <= set(d) and 'camera turned' in j['motion']))" "$work/gl_camera_bench.json"
 "$px" bench --method mdibr --display "$work/small.json" --input "$work/sheet.ply" --turn-camera --quality high --frames 3 --warmup 1 --quiet --save-eia "$work/cpu_camera.png" 2>"$work/stderr"
 exits_0 "bench --turn-camera (the CPU backend)"
 check "bench --turn-camera: the GL backend's last EIA is the CPU's" cmp -s "$work/cpu_camera.png" "$work/gl_camera.png"

@@ -88,6 +88,7 @@ int run_bench(const BenchArgs& args) {
   BenchResult b;
   std::vector<std::uint64_t> written;  // GL: the bytes written into GL buffers before the run and after each frame
   std::vector<std::uint64_t> reads;    // GL: the buffers read back (GlBuffer::read: the backend's and its GPU builder's, each a wait for the GPU), likewise
+  std::vector<std::uint64_t> dispatches;  // GL: the compute dispatches issued, likewise
   nlohmann::json by_threads = nlohmann::json::array(), lod_report = lod_json(settings.lod, std::nullopt);
   for (const int n : counts) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(n));
@@ -99,10 +100,12 @@ int run_bench(const BenchArgs& args) {
     FrameRenderer renderer(d, settings, false, std::move(backend));
     written.assign(1, gl ? gl_bytes_written() : 0);
     reads.assign(1, gl ? gl_buffer_reads() : 0);
+    dispatches.assign(1, gl ? gl_dispatches() : 0);
     PX_ASSIGN_OR_FAIL(b, bench_frames(placer, renderer, args.warmup, args.frames, [&](int f, int total, double ms) {
       if (gl) {
         written.push_back(gl_bytes_written());
         reads.push_back(gl_buffer_reads());
+        dispatches.push_back(gl_dispatches());
       }
       if (tty) std::fprintf(stderr, "\rframe %d / %d (%d threads): %.1f ms   %s", f, total, n, ms, f == total ? "\n" : "");
     }, pose));
@@ -147,16 +150,23 @@ int run_bench(const BenchArgs& args) {
   j["device_fps"] = device_med > 0 ? nlohmann::json(1000.0 / device_med) : nlohmann::json();
   j["host_ms_median"] = on_device ? nlohmann::json(host_med) : nlohmann::json();
   j["host_ms_p10_p90"] = on_device ? nlohmann::json({percentile(b.host_ms, 0.1), percentile(b.host_ms, 0.9)}) : nlohmann::json();
+  // The CPU time of the host's own threads a frame (HostCpuClock: the frame's thread and TBB's
+  // workers; a driver's threads and every wait left out), with any backend.
+  j["host_cpu_ms_median"] = median(b.host_cpu_ms);
+  j["host_cpu_ms_p10_p90"] = {percentile(b.host_cpu_ms, 0.1), percentile(b.host_cpu_ms, 0.9)};
   nlohmann::json host_st = nlohmann::json::object(), device_st = nlohmann::json::object();
   for (const auto& [name, v] : b.stage_ms) (on_device && device_stage(name) ? device_st : host_st)[name] = median(v);
   // GL: the bytes the host wrote into GL buffers a timed frame (points, tables, transforms), the last run's.
   // And the buffers read back a timed frame (the EIA, views, depths, the hole counts: only what was asked for; the GPU
   // builder's shape).
-  std::vector<double> upload, read;
+  std::vector<double> upload, read, dispatched;
   for (std::size_t f = std::size_t(args.warmup) + 1; f < written.size(); ++f) upload.push_back(double(written[f] - written[f - 1]));
   for (std::size_t f = std::size_t(args.warmup) + 1; f < reads.size(); ++f) read.push_back(double(reads[f] - reads[f - 1]));
+  for (std::size_t f = std::size_t(args.warmup) + 1; f < dispatches.size(); ++f)
+    dispatched.push_back(double(dispatches[f] - dispatches[f - 1]));
   j["upload_bytes_median"] = upload.empty() ? nlohmann::json() : nlohmann::json(median(upload));
   j["read_backs_median"] = read.empty() ? nlohmann::json() : nlohmann::json(median(read));
+  j["dispatches_median"] = dispatched.empty() ? nlohmann::json() : nlohmann::json(median(dispatched));
   j["stages_host"] = host_st;
   j["stages_device"] = on_device ? device_st : nlohmann::json();
   j["points"] = b.points;
@@ -200,12 +210,13 @@ int run_bench(const BenchArgs& args) {
       // (the frame's time in neither: what no stage timed, the median of each frame's)
       std::vector<double> rest;
       for (std::size_t f = 0; f < b.frame_ms.size(); ++f) rest.push_back(b.frame_ms[f] - b.device_ms[f] - b.host_ms[f]);
-      std::printf("on the device (%s): %.2f ms median per frame = %.1f fps; on the host: %.2f ms median (p10 %.2f, p90 %.2f); "
-                  "in no stage: %.2f ms\n", backend_name(args.render.backend), device_med, device_med > 0 ? 1000.0 / device_med : 0.0,
-                  host_med, percentile(b.host_ms, 0.1), percentile(b.host_ms, 0.9), median(rest));
+      std::printf("on the device (%s): %.2f ms median per frame = %.1f fps; on the host: %.2f ms median (p10 %.2f, p90 %.2f), "
+                  "its threads' CPU %.2f ms; in no stage: %.2f ms\n", backend_name(args.render.backend), device_med,
+                  device_med > 0 ? 1000.0 / device_med : 0.0, host_med, percentile(b.host_ms, 0.1), percentile(b.host_ms, 0.9),
+                  median(b.host_cpu_ms), median(rest));
       if (!upload.empty())
-        std::printf("written into GPU buffers: %.0f bytes median per frame; read back: %.0f times\n", median(upload),
-                    median(read));
+        std::printf("written into GPU buffers: %.0f bytes median per frame; read back: %.0f times; %.0f dispatches\n",
+                    median(upload), median(read), median(dispatched));
       for (const bool device : {false, true}) {
         std::printf("  %s:\n", device ? "on the device" : "on the host");
         for (const auto& [name, v] : b.stage_ms)
