@@ -330,24 +330,46 @@ std::string terrain_copc(const std::string& dir) {
   return path;
 }
 
+// The COPC tests' start: the terrain above written into a scratch folder (removed at the
+// end), a display of 3 x 3 views, MVR with the level of detail at tolerance tol (0.25: the
+// root's grid 0.4 view pixels apart, level 1's 0.2, so levels 0 and 1 at the identity pose,
+// level 2 nearer), the points placed with --radii auto as view places them, and open(): the
+// file's loader at the same tolerance, as the window's source.
+struct CopcLive {
+  double tol = 0.25;
+  std::string dir, path;
+  Display d = test::small_display(64, 36, 3, 3);
+  RenderSettings s;
+  PlacerSettings ps{FitMode::Auto, std::nullopt, tol, std::nullopt, std::nullopt};
+  std::unique_ptr<CopcLiveSource> source;
+
+  explicit CopcLive(const std::string& name) : dir(test::scratch_dir(name)), path(terrain_copc(dir)) {
+    s.method = Method::Mvr;
+    s.lod = lod_policy(LodSelection{tol, 0}, std::nullopt, false);
+  }
+  ~CopcLive() {
+    source.reset();  // (its loader's thread first)
+    std::filesystem::remove_all(dir);
+  }
+  ::testing::AssertionResult open() {
+    CopcLoaderOptions o;
+    o.tolerance_px = tol;
+    StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(path, d, o);
+    if (!loader.ok() || !loader.value()) return ::testing::AssertionFailure() << path << ": " << loader.status().message();
+    source = std::make_unique<CopcLiveSource>(std::move(loader).value(), ColorPolicy{});
+    return ::testing::AssertionSuccess();
+  }
+};
+
 // A COPC file in the window (view --input F.copc.laz): the first frame is render's picture of
 // it; zoomed in, the loader's finer nodes are swapped in while frames go on, and the frame
 // after is the picture of those nodes, read by copc_view.h's rule under that pose, placed,
 // given radii and a level of detail as render gives them, seen under the pose.
 TEST(LiveRenderer, ACopcFileLoadsFinerNodesAsThePoseZoomsInAndRendersThemAsRenderWould) {
-  const std::string dir = test::scratch_dir("live_copc");
-  const std::string path = terrain_copc(dir);
-  const Display d = test::small_display(64, 36, 3, 3);
-  const double tol = 0.25;  // the root's grid 0.4 view pixels apart, level 1's 0.2: levels 0 and 1 first, level 2 nearer
-  RenderSettings s;
-  s.method = Method::Mvr;
-  s.lod = lod_policy(LodSelection{tol, 0}, std::nullopt, false);
-  const PlacerSettings ps{FitMode::Auto, std::nullopt, tol, std::nullopt, std::nullopt};  // --radii auto, as view places
-  CopcLoaderOptions o;
-  o.tolerance_px = tol;
-  StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(path, d, o);
-  ASSERT_TRUE(loader.ok() && loader.value()) << loader.status().message();
-  CopcLiveSource source(std::move(loader).value(), ColorPolicy{});
+  CopcLive c("live_copc");
+  ASSERT_TRUE(c.open());
+  auto& [tol, dir, path, d, s, ps, source_ptr] = c;
+  CopcLiveSource& source = *source_ptr;
   LiveRenderer live(source, d, ps, s);
   const LiveFrame first = wait_for(live, 0);
   ASSERT_EQ(first.serial, 1u);
@@ -394,28 +416,18 @@ TEST(LiveRenderer, ACopcFileLoadsFinerNodesAsThePoseZoomsInAndRendersThemAsRende
   EXPECT_EQ(f.eia.data, r2.eia().data) << "the frame after the load is render's picture of those nodes under the pose";
   live.stop();
   EXPECT_TRUE(live.error().ok());
-  std::filesystem::remove_all(dir);
 }
 
 // The frame that takes a new set only swaps it in: the loader's thread has placed it and
 // made its radii and level of detail (PlacerSettings::lod, FrameSource::prepare_ahead), and it
 // renders as the same nodes placed and built on the frame's thread do, byte for byte.
 TEST(LiveRenderer, ACopcSetIsMadeReadyOnTheLoadersThreadAndTheFrameOnlySwapsItIn) {
-  const std::string dir = test::scratch_dir("live_copc_ready");
-  const std::string path = terrain_copc(dir);
-  const Display d = test::small_display(64, 36, 3, 3);
-  const double tol = 0.25;
-  RenderSettings s;
-  s.method = Method::Mvr;
-  s.lod = lod_policy(LodSelection{tol, 0}, std::nullopt, false);
-  const PlacerSettings plain{FitMode::Auto, std::nullopt, tol, std::nullopt, std::nullopt};  // --radii auto
-  PlacerSettings ps = plain;
+  CopcLive c("live_copc_ready");
+  ASSERT_TRUE(c.open());
+  auto& [tol, dir, path, d, s, ps, source_ptr] = c;
+  CopcLiveSource& source = *source_ptr;
+  const PlacerSettings plain = ps;  // --radii auto
   ps.lod = s.lod;
-  CopcLoaderOptions o;
-  o.tolerance_px = tol;
-  StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(path, d, o);
-  ASSERT_TRUE(loader.ok() && loader.value()) << loader.status().message();
-  CopcLiveSource source(std::move(loader).value(), ColorPolicy{});
   FramePlacer placer(source, d, ps);
   FrameRenderer r(d, s);
   const PlacedFrame* p = placer.frame(0).value();
@@ -450,7 +462,6 @@ TEST(LiveRenderer, ACopcSetIsMadeReadyOnTheLoadersThreadAndTheFrameOnlySwapsItIn
   p = placer.frame(2).value();
   EXPECT_FALSE(p->changed);
   EXPECT_EQ(p->lod, &*set->ready->lod);
-  std::filesystem::remove_all(dir);
 }
 
 // With the levels made from the nodes (--copc-levels file, or auto where the points get k-NN
@@ -458,21 +469,12 @@ TEST(LiveRenderer, ACopcSetIsMadeReadyOnTheLoadersThreadAndTheFrameOnlySwapsItIn
 // set's on the loader's thread from that set's nodes (no build on either), the levels those
 // nodes make placed where the frame places them.
 TEST(LiveRenderer, ACopcSetsLevelsAreMadeFromItsNodesAsRenderMakesThem) {
-  const std::string dir = test::scratch_dir("live_copc_levels");
-  const std::string path = terrain_copc(dir);
-  const Display d = test::small_display(64, 36, 3, 3);
-  const double tol = 0.25;
-  RenderSettings s;
-  s.method = Method::Mvr;
-  s.lod = lod_policy(LodSelection{tol, 0}, std::nullopt, false);
-  PlacerSettings ps{FitMode::Auto, std::nullopt, tol, std::nullopt, std::nullopt};  // --radii auto
+  CopcLive c("live_copc_levels");
+  ASSERT_TRUE(c.open());
+  auto& [tol, dir, path, d, s, ps, source_ptr] = c;
+  CopcLiveSource& source = *source_ptr;
   ps.lod = s.lod;
   ps.copc_levels = CopcLevelsUse::File;
-  CopcLoaderOptions o;
-  o.tolerance_px = tol;
-  StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(path, d, o);
-  ASSERT_TRUE(loader.ok() && loader.value()) << loader.status().message();
-  CopcLiveSource source(std::move(loader).value(), ColorPolicy{});
   FramePlacer placer(source, d, ps);
   const PlacedFrame* p = placer.frame(0).value();
   ASSERT_NE(p->lod, nullptr) << "the first set's levels, made by the placer from its nodes";
@@ -503,26 +505,16 @@ TEST(LiveRenderer, ACopcSetsLevelsAreMadeFromItsNodesAsRenderMakesThem) {
   EXPECT_FALSE(levels_equal(*set->ready->lod, built)) << "(the check above tells the two apart)";
   p = placer.frame(1).value();
   EXPECT_EQ(p->lod, &*set->ready->lod);
-  std::filesystem::remove_all(dir);
 }
 
 // The [ and ] keys in the window: the loader follows the renderer's tolerance, so a finer one
 // reads the finer nodes copc_view.h's rule chooses at it and a coarser the coarser (before,
 // the loader kept the tolerance it started with).
 TEST(LiveRenderer, TheToleranceKeysChangeTheCopcNodesRead) {
-  const std::string dir = test::scratch_dir("live_copc_keys");
-  const std::string path = terrain_copc(dir);
-  const Display d = test::small_display(64, 36, 3, 3);
-  const double tol = 0.25;  // levels 0 and 1 at the identity pose (the test above)
-  RenderSettings s;
-  s.method = Method::Mvr;
-  s.lod = lod_policy(LodSelection{tol, 0}, std::nullopt, false);
-  const PlacerSettings ps{FitMode::Auto, std::nullopt, tol, std::nullopt, std::nullopt};
-  CopcLoaderOptions o;
-  o.tolerance_px = tol;
-  StatusOr<std::unique_ptr<CopcLoader>> loader = CopcLoader::open(path, d, o);
-  ASSERT_TRUE(loader.ok() && loader.value()) << loader.status().message();
-  CopcLiveSource source(std::move(loader).value(), ColorPolicy{});
+  CopcLive c("live_copc_keys");
+  ASSERT_TRUE(c.open());
+  auto& [tol, dir, path, d, s, ps, source_ptr] = c;
+  CopcLiveSource& source = *source_ptr;
   LiveRenderer live(source, d, ps, s);
   const LiveFrame first = wait_for(live, 0);
   ASSERT_TRUE(first.copc);
@@ -551,7 +543,6 @@ TEST(LiveRenderer, TheToleranceKeysChangeTheCopcNodesRead) {
   EXPECT_LT(coarser.copc->nodes_read, first.copc->nodes_read);
   live.stop();
   EXPECT_TRUE(live.error().ok());
-  std::filesystem::remove_all(dir);
 }
 
 }  // namespace
