@@ -123,7 +123,7 @@ add_test(NAME equality.commands
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/equality/equality_test.sh $<TARGET_FILE:parallax>)
 set_tests_properties(equality.commands PROPERTIES TIMEOUT 600)  # (9-65 s measured, as the cli checks)
 # The network stream on loopback (real ZeroMQ, real Draco; tests/stream).
-set(PX_TEST_LIBS px_stream px_source)
+set(PX_TEST_LIBS px_stream px_source TBB::tbb)
 px_test(streaming_test stream/stream_test.cpp stream/curve_test.cpp stream/chunk_test.cpp)
 set(PX_TEST_LIBS px_stream px_source px_io)
 px_test(pre_encoded_test stream/pre_encoded_test.cpp)

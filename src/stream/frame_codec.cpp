@@ -5,6 +5,7 @@
 #include <atomic>
 #include <bit>
 #include <cmath>
+#include <cstring>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -15,6 +16,7 @@
 #include <zstd.h>
 
 #include "io/draco.h"
+#include "lod/lod.h"
 
 namespace px {
 namespace {
@@ -63,72 +65,109 @@ ZstdContexts& zstd_contexts() {
   return z;
 }
 
-std::uint32_t zigzag(std::int64_t d) { return std::uint32_t((d << 1) ^ (d >> 63)); }
 std::int64_t unzigzag(std::uint32_t u) { return std::int64_t(u >> 1) ^ -std::int64_t(u & 1); }
 
+// The least and greatest of p[0, n) (n > 0), 16 lanes at a time: a loop the compiler
+// vectorises (core's bounds do the same), where a running std::min and std::max went through
+// the stack a point. Radii are finite, so the order of the comparisons is free.
+void min_max(const float* p, std::size_t n, float& lo, float& hi) {
+  constexpr std::size_t kLanes = 16;
+  std::array<float, kLanes> l, h;
+  l.fill(p[0]), h.fill(p[0]);
+  const std::size_t whole = n - n % kLanes;
+  for (std::size_t i = 0; i < whole; i += kLanes)
+    for (std::size_t k = 0; k < kLanes; ++k) {
+      l[k] = p[i + k] < l[k] ? p[i + k] : l[k];
+      h[k] = p[i + k] > h[k] ? p[i + k] : h[k];
+    }
+  for (std::size_t i = whole; i < n; ++i) l[0] = std::min(l[0], p[i]), h[0] = std::max(h[0], p[i]);
+  lo = *std::min_element(l.begin(), l.end());
+  hi = *std::max_element(h.begin(), h.end());
+}
+
+// v as a varint (7 bits a byte, low first, the top bit set on all but the last) at w, 1 to 5
+// bytes; returns the byte after it. Writes 8 bytes (the 3 to 7 after the varint are
+// scratch): no branch on the length, which varies point to point.
+char* put_varint(char* w, std::uint32_t v) {
+  const std::uint64_t u = v;
+  const int bytes = 1 + int(u >= (1u << 7)) + int(u >= (1u << 14)) + int(u >= (1u << 21)) + int(u >= (1u << 28));
+  const std::uint64_t groups = (u & 0x7f) | ((u & (0x7full << 7)) << 1) | ((u & (0x7full << 14)) << 2) |
+                               ((u & (0x7full << 21)) << 3) | ((u & (0xfull << 28)) << 4);
+  const std::uint64_t more = 0x80808080ull & ((std::uint64_t(1) << (8 * (bytes - 1))) - 1);  // on bytes before the last
+  const std::uint64_t word = groups | more;
+  std::array<char, 8> le;
+  for (std::size_t k = 0; k < 8; ++k) le[k] = char(std::uint8_t(word >> (8 * k)));
+  std::memcpy(w, le.data(), 8);
+  return w + bytes;
+}
+
 // Into `out` (resized; its memory and this thread's scratch kept from chunk to chunk); b: the
-// points' bounds. The error's message is zstd's; the caller names the chunk.
-Status encode_zstd(const PointCloud& frame, std::size_t begin, std::size_t end, const Bounds& b, double frame_step,
-                   const FrameEncoding& e, std::vector<char>& out) {
+// points' bounds, rmin and rmax their radii's. The error's message is zstd's; the caller
+// names the chunk.
+Status encode_zstd(const PointCloud& frame, std::size_t begin, std::size_t end, const Bounds& b, float rmin, float rmax,
+                   double frame_step, const FrameEncoding& e, std::vector<char>& out) {
   const std::size_t n = end - begin;
   const double step = double(float(frame_step));  // as the decoder reads it
-  float rmin = frame.radius[begin], rmax = rmin;
-  for (std::size_t i = begin; i < end; ++i) rmin = std::min(rmin, frame.radius[i]), rmax = std::max(rmax, frame.radius[i]);
   const int rlevels = (1 << e.radius_bits) - 1;
   const float rstep = rmax > rmin ? (rmax - rmin) / float(rlevels) : 0.0f;
-  // Written through a pointer into room for the longest (5-byte varints): the encoder's own
-  // time was most of a chunk's before (std::llround and a push_back a byte, measured by perf).
+  // Written through a pointer into room for the longest (5-byte varints, and the 8 bytes
+  // put_varint writes): the encoder's own time was most of a chunk's before (std::llround and
+  // a push_back a byte, measured by perf).
   thread_local std::vector<char> raw;
-  raw.resize(kMaxRawBytesPerPoint * n);
+  thread_local std::vector<std::int32_t> steps;
+  if (raw.size() < kMaxRawBytesPerPoint * n + 8) raw.resize(kMaxRawBytesPerPoint * n + 8);  // only grown: not zeroed a chunk
+  if (steps.size() < n + 1) steps.resize(n + 1);
   char* w = raw.data();
   const double inverse = 1.0 / step;
   const std::array<const std::vector<float>*, 3> axes = {&frame.x, &frame.y, &frame.z};
+  std::int32_t* q = steps.data() + 1;  // q[-1]: 0, the first delta's base
+  steps[0] = 0;
   for (std::size_t a = 0; a < 3; ++a) {
-    const float* v = axes[a]->data();
+    const float* v = axes[a]->data() + begin;
     const double lo = b.min[a];
-    std::int64_t last = 0;
-    for (std::size_t i = begin; i < end; ++i) {
-      const std::int64_t q = std::int64_t((double(v[i]) - lo) * inverse + 0.5);  // v >= lo: rounds to nearest
-      std::uint32_t u = zigzag(q - last);
-      while (u >= 0x80) {
-        *w++ = char(std::uint8_t(u | 0x80));
-        u >>= 7;
-      }
-      *w++ = char(std::uint8_t(u));
-      last = q;
+    // v >= lo: rounds to nearest. Below 2^31 (30 bits over the frame's extent, the step
+    // rounded to a float): an int32, which the compiler converts 2 or 4 at a time.
+    for (std::size_t i = 0; i < n; ++i) q[i] = std::int32_t((double(v[i]) - lo) * inverse + 0.5);
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t d = std::uint32_t(q[i]) - std::uint32_t(q[std::ptrdiff_t(i) - 1]);  // the zigzag of q[i] - q[i - 1]
+      w = put_varint(w, (d << 1) ^ std::uint32_t(std::int32_t(d) >> 31));
     }
   }
-  const std::size_t planes = std::size_t(w - raw.data());
-  raw.resize(planes + 4 * n);
-  char* r = raw.data() + planes;
+  const std::size_t planes = std::size_t(w - raw.data());  // at most 15 bytes a point: the planes below fit
+  auto* r = reinterpret_cast<std::uint8_t*>(raw.data() + planes);
   const float rinverse = rstep > 0 ? 1.0f / rstep : 0.0f;
-  std::array<std::uint8_t, 4> last{0, 0, 0, 0};
-  for (std::size_t i = begin; i < end; ++i) {
-    const Rgba8 c = frame.color[i];
-    const auto rq = std::uint8_t(std::min(float(rlevels), (frame.radius[i] - rmin) * rinverse + 0.5f));
-    const std::array<std::uint8_t, 4> v{red(c), green(c), blue(c), rq};
-    for (std::size_t k = 0; k < 4; ++k) {
-      r[k * n + (i - begin)] = char(std::uint8_t(v[k] - last[k]));
-      last[k] = v[k];
-    }
-  }
-  out.resize(kZstdFixedBytes + ZSTD_compressBound(raw.size()));
+  const Rgba8* c = frame.color.data() + begin;
+  const float* radius = frame.radius.data() + begin;
+  // Each plane its own loop, each byte the difference from the point before (mod 256).
+  for (std::size_t i = 0; i < n; ++i) r[i] = std::uint8_t(red(c[i]) - (i ? red(c[i - 1]) : 0));
+  for (std::size_t i = 0; i < n; ++i) r[n + i] = std::uint8_t(green(c[i]) - (i ? green(c[i - 1]) : 0));
+  for (std::size_t i = 0; i < n; ++i) r[2 * n + i] = std::uint8_t(blue(c[i]) - (i ? blue(c[i - 1]) : 0));
+  std::uint8_t* rq = r + 3 * n;  // the radii quantised first, then their differences, in place backwards
+  for (std::size_t i = 0; i < n; ++i) rq[i] = std::uint8_t(std::min(float(rlevels), (radius[i] - rmin) * rinverse + 0.5f));
+  for (std::size_t i = n; i-- > 1;) rq[i] = std::uint8_t(rq[i] - rq[i - 1]);
+  const std::size_t raw_size = planes + 4 * n;
+  // zstd's frame into this thread's room for the longest, kept from chunk to chunk (resizing
+  // the payload to the bound zeroed ten times and more the bytes it then held, a chunk), then
+  // copied behind the payload's fields.
+  thread_local std::vector<char> zstd_frame;
+  const std::size_t bound = ZSTD_compressBound(raw_size);
+  if (zstd_frame.size() < bound) zstd_frame.resize(bound);
   ZstdContexts& z = zstd_contexts();
-  const std::size_t packed =
-      ZSTD_compressCCtx(z.c.get(), out.data() + kZstdFixedBytes, out.size() - kZstdFixedBytes, raw.data(), raw.size(), e.zstd_level);
+  const std::size_t packed = ZSTD_compressCCtx(z.c.get(), zstd_frame.data(), bound, raw.data(), raw_size, e.zstd_level);
   if (ZSTD_isError(packed)) return Status::error(std::string("zstd: ") + ZSTD_getErrorName(packed));
+  // Zero bytes after a frame that compressed beyond a payload's declared density (a chunk of
+  // identical points), so that the message's own bound on points a byte holds.
+  const std::size_t size = kZstdFixedBytes + packed, least = (n + kMaxPointsPerPayloadByte - 1) / kMaxPointsPerPayloadByte;
+  out.resize(std::max(size, least));
   char* p = out.data();
   for (std::size_t a = 0; a < 3; ++a) put_f32(p + 4 * a, b.min[a]);
   put_f32(p + 12, float(step));
   put_f32(p + 16, rmin);
   put_f32(p + 20, rstep);
-  put_le(p + 24, raw.size(), 4);
+  put_le(p + 24, raw_size, 4);
   put_le(p + 28, packed, 4);
-  // Zero bytes after a frame that compressed beyond a payload's declared density (a chunk of
-  // identical points), so that the message's own bound on points a byte holds.
-  const std::size_t size = kZstdFixedBytes + packed, least = (n + kMaxPointsPerPayloadByte - 1) / kMaxPointsPerPayloadByte;
-  if (size < least) std::fill(out.begin() + std::ptrdiff_t(size), out.begin() + std::ptrdiff_t(std::min(least, out.size())), char(0));
-  out.resize(std::max(size, least));
+  std::memcpy(p + kZstdFixedBytes, zstd_frame.data(), packed);
+  std::fill(out.begin() + std::ptrdiff_t(size), out.end(), char(0));
   return ok_status();
 }
 
@@ -156,9 +195,13 @@ Status decode_zstd(std::span<const char> payload, std::size_t n, PointCloud& out
     if (payload[i] != 0) return bad("padding after the zstd frame not 0");
   const unsigned long long declared = ZSTD_getFrameContentSize(p + kZstdFixedBytes, packed);
   if (declared != raw_bytes) return bad("the zstd frame does not declare raw_bytes " + std::to_string(raw_bytes));
-  std::vector<char> raw(raw_bytes);
+  // This thread's, kept from chunk to chunk (not allocated and zeroed a chunk); 8 bytes more
+  // than zstd writes, for the varints' 8-byte reads.
+  thread_local std::vector<char> scratch;
+  scratch.resize(raw_bytes + 8);
+  const char* raw = scratch.data();
   ZstdContexts& z = zstd_contexts();
-  const std::size_t got = ZSTD_decompressDCtx(z.d.get(), raw.data(), raw.size(), p + kZstdFixedBytes, packed);
+  const std::size_t got = ZSTD_decompressDCtx(z.d.get(), scratch.data(), raw_bytes, p + kZstdFixedBytes, packed);
   if (ZSTD_isError(got)) return bad(std::string("zstd: ") + ZSTD_getErrorName(got));
   if (got != raw_bytes) return bad("zstd gave " + std::to_string(got) + " bytes, not raw_bytes " + std::to_string(raw_bytes));
   const std::size_t planes = raw_bytes - 4 * n;
@@ -169,11 +212,23 @@ Status decode_zstd(std::span<const char> payload, std::size_t n, PointCloud& out
     std::int64_t q = 0;
     for (std::size_t i = 0; i < n; ++i) {
       std::uint32_t u = 0;
-      for (int shift = 0;; shift += 7) {
-        if (k >= planes || shift > 28) return bad("a delta runs past its plane, or over 5 bytes");
-        const std::uint8_t c = std::uint8_t(raw[k++]);
-        u |= std::uint32_t(c & 0x7f) << shift;
-        if (!(c & 0x80)) break;
+      if (k + 8 <= planes) {  // 8 bytes of the plane read at once, the varint's length from its top bits
+        std::uint64_t word = 0;
+        for (std::size_t b = 0; b < 8; ++b) word |= std::uint64_t(std::uint8_t(raw[k + b])) << (8 * b);
+        const std::uint64_t last = ~word & 0x8080808080ull;  // the first 5 bytes' that end a varint
+        if (last == 0) return bad("a delta runs past its plane, or over 5 bytes");
+        const int bytes = std::countr_zero(last) / 8 + 1;
+        const std::uint64_t m = word & ((std::uint64_t(1) << (8 * bytes)) - 1);
+        u = std::uint32_t((m & 0x7f) | ((m >> 1) & (0x7full << 7)) | ((m >> 2) & (0x7full << 14)) | ((m >> 3) & (0x7full << 21)) |
+                          ((m >> 4) & (0x7full << 28)));  // the fifth byte's bits past 32 dropped
+        k += std::size_t(bytes);
+      } else {
+        for (int shift = 0;; shift += 7) {
+          if (k >= planes || shift > 28) return bad("a delta runs past its plane, or over 5 bytes");
+          const std::uint8_t c = std::uint8_t(raw[k++]);
+          u |= std::uint32_t(c & 0x7f) << shift;
+          if (!(c & 0x80)) break;
+        }
       }
       q += unzigzag(u);
       if (q < 0 || double(q) >= kMaxSteps) return bad("a coordinate outside the chunk's range");
@@ -181,7 +236,7 @@ Status decode_zstd(std::span<const char> payload, std::size_t n, PointCloud& out
     }
   }
   if (k != planes) return bad(std::to_string(planes - k) + " bytes left after the positions");
-  const char* r = raw.data() + planes;
+  const char* r = raw + planes;
   std::array<std::uint8_t, 4> last{0, 0, 0, 0};
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t c = 0; c < 4; ++c) last[c] = std::uint8_t(last[c] + std::uint8_t(r[c * n + i]));
@@ -272,44 +327,58 @@ FrameChunks split_frame(const PointCloud& cloud, std::size_t chunk_points) {
 void split_frame(const PointCloud& cloud, std::size_t chunk_points, FrameChunks& out) {
   const std::size_t n = cloud.size();
   PX_ASSERT(n > 0 && cloud.color.size() == n && cloud.radius.size() == n);
-  const Bounds b = bounds(cloud);
+  const Bounds b = bounds_in_parallel(cloud);
   const std::array<float, 3> e = b.extent();
   const float side = std::max({e[0], e[1], e[2]});
   const float scale = side > 0 ? float(kGrid) / side : 0.0f;
   const auto cell_of = [&](float v, std::size_t a) {
     return std::uint32_t(std::clamp(int((v - b.min[a]) * scale), 0, kGrid - 1));
   };
-  // A counting sort by cell: the cells' Morton order, each cell's points in their order. The
-  // cells and the gather run on every core; the count and the order (4 bytes a point) on one.
+  // A stable counting sort by cell, in blocks of points on every core: each block's cells
+  // and its count of each cell, then (here) where each block's points of each cell go (the
+  // cells' Morton order; in a cell, the blocks' order, then each block's), then each block
+  // moves its points there. Every point in the order a serial sort puts it.
   // This thread's scratch, named by reference: a thread_local named inside the parallel
   // loops below would be each worker's own.
+  constexpr std::size_t kCells = kGrid * kGrid * kGrid, kBlockPoints = 32768;
   struct Scratch {
     std::vector<std::uint16_t> cell;
-    std::vector<std::uint32_t> start, order, at;
+    std::vector<std::uint32_t> start, at;  // at: each block's next place for each cell
   };
   thread_local Scratch scratch;
   std::vector<std::uint16_t>& cell = scratch.cell;
   std::vector<std::uint32_t>& start = scratch.start;
-  std::vector<std::uint32_t>& order = scratch.order;
   std::vector<std::uint32_t>& at = scratch.at;
+  const std::size_t blocks = (n + kBlockPoints - 1) / kBlockPoints;
   cell.resize(n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t i = r.begin(); i < r.end(); ++i)
-      cell[i] = std::uint16_t(morton_cell(cell_of(cloud.x[i], 0), cell_of(cloud.y[i], 1), cell_of(cloud.z[i], 2)));
+  at.assign(blocks * kCells, 0);
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t k) {
+    std::uint32_t* count = at.data() + k * kCells;
+    for (std::size_t i = k * kBlockPoints, end = std::min(n, i + kBlockPoints); i < end; ++i) {
+      const auto c = std::uint16_t(morton_cell(cell_of(cloud.x[i], 0), cell_of(cloud.y[i], 1), cell_of(cloud.z[i], 2)));
+      cell[i] = c;
+      ++count[c];
+    }
   });
-  start.assign(kGrid * kGrid * kGrid + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) ++start[cell[i] + 1];
-  for (std::size_t c = 1; c < start.size(); ++c) start[c] += start[c - 1];
-  order.resize(n);
-  at.assign(start.begin(), start.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) order[at[cell[i]]++] = std::uint32_t(i);
+  start.resize(kCells + 1);
+  std::uint32_t total = 0;
+  for (std::size_t c = 0; c < kCells; ++c) {
+    start[c] = total;
+    for (std::size_t k = 0; k < blocks; ++k) {
+      const std::uint32_t count = at[k * kCells + c];
+      at[k * kCells + c] = total;
+      total += count;
+    }
+  }
+  start[kCells] = total;
   PointCloud& p = out.points;
   p.origin = cloud.origin;
   p.has_file_color = true;
   p.x.resize(n), p.y.resize(n), p.z.resize(n), p.color.resize(n), p.radius.resize(n);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const tbb::blocked_range<std::size_t>& r) {
-    for (std::size_t j = r.begin(); j < r.end(); ++j) {
-      const std::uint32_t i = order[j];
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t k) {
+    std::uint32_t* to = at.data() + k * kCells;
+    for (std::size_t i = k * kBlockPoints, end = std::min(n, i + kBlockPoints); i < end; ++i) {
+      const std::uint32_t j = to[cell[i]]++;
       p.x[j] = cloud.x[i], p.y[j] = cloud.y[i], p.z[j] = cloud.z[i], p.color[j] = cloud.color[i], p.radius[j] = cloud.radius[i];
     }
   });
@@ -375,10 +444,13 @@ Status encode_chunks(const FrameChunks& chunks, std::uint64_t sequence, const Fr
     // points, which either codec moves by at most half the frame's step (Draco's chunks by
     // half their own, finer, step), so the step covers the rounding with room to spare.
     h.chunk_bounds = boxes[k];
-    h.chunk_reach = *std::max_element(p.radius.begin() + std::ptrdiff_t(begin), p.radius.begin() + std::ptrdiff_t(end)) + float(step);
+    float rmin = 0, rmax = 0;
+    min_max(p.radius.data() + begin, end - begin, rmin, rmax);
+    h.chunk_reach = rmax + float(step);
     thread_local std::vector<char> payload, message;  // an encoder thread's, kept from chunk to chunk
     if (e.codec == PayloadCodec::Zstd) {
-      if (Status s = encode_zstd(p, begin, end, boxes[k], step, e, payload); !s.ok()) return error.set(Status::error(chunk() + ": " + s.message()));
+      if (Status s = encode_zstd(p, begin, end, boxes[k], rmin, rmax, step, e, payload); !s.ok())
+        return error.set(Status::error(chunk() + ": " + s.message()));
     } else {
       StatusOr<std::vector<char>> d = encode_draco_chunk(p, begin, end, step, e, chunk());
       if (!d.ok()) return error.set(d.status());

@@ -14,6 +14,7 @@
 #include <tuple>
 
 #include <gtest/gtest.h>
+#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include "stream/frame_assembler.h"
@@ -312,6 +313,131 @@ TEST(SplitFrame, ChunksAreRunsOfCellsHoldingEveryPointOnce) {
   const bool apart = a.max[0] <= b.min[0] || b.max[0] <= a.min[0] || a.max[1] <= b.min[1] || b.max[1] <= a.min[1] ||
                      a.max[2] <= b.min[2] || b.max[2] <= a.min[2];
   EXPECT_TRUE(apart) << "the first and last chunks of a 16^3 Morton order should not overlap";
+}
+
+// A cloud whose colour is each point's index (24 bits), so that an order can be read back.
+PointCloud indexed(PointCloud c) {
+  for (std::size_t i = 0; i < c.size(); ++i) c.color[i] = pack_rgba(std::uint8_t(i), std::uint8_t(i >> 8), std::uint8_t(i >> 16));
+  return c;
+}
+std::size_t index_of(Rgba8 c) { return std::size_t(red(c)) | std::size_t(green(c)) << 8 | std::size_t(blue(c)) << 16; }
+
+// The split's order, from its definition (frame_codec.h): the cells of a 16^3 grid over the
+// frame's bounding cube in Morton order, a cell's points in their order. Over several of the
+// split's blocks of points (it sorts them on every core), with many points in each cell.
+TEST(SplitFrame, PointsAreInTheCellsMortonOrderAndInTheirOrderInACell) {
+  PointCloud c = sheet(150000, 7);
+  for (std::size_t i = 0; i < 2000; ++i) {  // points on cell boundaries and repeated ones
+    c.push(0.15f, 0.09f, c.z[i]);
+    c.color.push_back(0);
+    c.radius.push_back(0.001f);
+  }
+  c = indexed(c);
+  const Bounds b = bounds(c);
+  const std::array<float, 3> e = b.extent();
+  const float scale = 16.0f / std::max({e[0], e[1], e[2]});
+  std::vector<std::uint32_t> cell(c.size());
+  const std::array<const std::vector<float>*, 3> axes = {&c.x, &c.y, &c.z};
+  for (std::size_t i = 0; i < c.size(); ++i)
+    for (std::size_t a = 0; a < 3; ++a) {
+      const auto v = std::uint32_t(std::clamp(int(((*axes[a])[i] - b.min[a]) * scale), 0, 15));
+      for (std::uint32_t bit = 0; bit < 4; ++bit) cell[i] |= ((v >> bit) & 1u) << (3 * bit + a);
+    }
+  std::vector<std::size_t> order(c.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t l, std::size_t r) { return cell[l] < cell[r]; });
+  const FrameChunks f = split_frame(c, 20000);
+  ASSERT_EQ(f.points.size(), c.size());
+  for (std::size_t j = 0; j < c.size(); ++j) {
+    const std::size_t i = order[j];
+    ASSERT_EQ(index_of(f.points.color[j]), i) << "place " << j;
+    ASSERT_EQ(f.points.x[j], c.x[i]);
+    ASSERT_EQ(f.points.y[j], c.y[i]);
+    ASSERT_EQ(f.points.z[j], c.z[i]);
+    ASSERT_EQ(f.points.radius[j], c.radius[i]);
+  }
+  for (std::size_t k = 1; k < f.size(); ++k)
+    EXPECT_NE(cell[order[f.begin[k] - 1]], cell[order[f.begin[k]]]) << "chunk " << k << " starts inside a cell";
+}
+
+// zstd's points are the format's (frame_codec.h) to the bit: each coordinate the chunk's low
+// corner plus its nearest whole number of steps, each radius radius_min plus its nearest
+// whole number of radius steps; colour exact. At 4 to 30 bits over points scattered through
+// the frame (deltas of every varint length, 1 to 5 bytes), chunks of different sizes.
+TEST(ChunkCodec, ZstdPointsAreTheNearestStepsOfTheChunksGrid) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-40.0f, 40.0f);
+  PointCloud c = sheet(30000, 3);
+  for (std::size_t i = 0; i < c.size(); i += 3) c.x[i] = u(rng), c.y[i] = u(rng), c.z[i] = u(rng) * 0.1f;
+  c.x[7] = -40.0f, c.x[8] = 40.0f, c.x[9] = -40.0f;  // from one end of the frame to the other and back
+  // Split, and as they come in chunks of their own (not spatial: a delta may cross the frame).
+  FrameChunks as_they_come;
+  as_they_come.points = c;
+  as_they_come.begin = {0, 9000, 21000, std::uint32_t(c.size())};
+  for (const int bits : {4, 12, 21, 30, -30}) {
+    FrameEncoding e = encoding(PayloadCodec::Zstd, 4000);
+    e.quant_bits = std::abs(bits);
+    const FrameChunks f = bits > 0 ? split_frame(c, e.chunk_points) : as_they_come;
+    const FrameMessages m = encode_chunks(f, 2, e).value();
+    StatusOr<DecodedFrame> d = decode_frame(m, 1 << 26);
+    ASSERT_TRUE(d.ok()) << d.status().message();
+    const PointCloud& out = d.value().cloud;
+    ASSERT_EQ(out.size(), c.size());
+    const float step = float(frame_step(bounds(f.points), e.quant_bits));
+    for (std::size_t k = 0; k < f.size(); ++k) {
+      const std::size_t begin = f.begin[k], end = f.begin[k + 1];
+      const Bounds box = bounds(f.points, begin, end);
+      const PointCloud& p = f.points;
+      const auto [rmin, rmax] = std::minmax_element(p.radius.begin() + std::ptrdiff_t(begin), p.radius.begin() + std::ptrdiff_t(end));
+      const float rstep = *rmax > *rmin ? (*rmax - *rmin) / 255.0f : 0.0f;
+      const std::array<const std::vector<float>*, 3> sent = {&p.x, &p.y, &p.z}, got = {&out.x, &out.y, &out.z};
+      for (std::size_t i = begin; i < end; ++i) {
+        for (std::size_t a = 0; a < 3; ++a) {
+          const double q = std::floor((double((*sent[a])[i]) - double(box.min[a])) * (1.0 / double(step)) + 0.5);
+          ASSERT_EQ((*got[a])[i], float(double(box.min[a]) + q * double(step))) << bits << " bits, point " << i << " axis " << a;
+        }
+        const float rq = std::min(255.0f, (p.radius[i] - *rmin) * (rstep > 0 ? 1.0f / rstep : 0.0f) + 0.5f);
+        ASSERT_EQ(out.radius[i], *rmin + float(int(rq)) * rstep) << bits << " bits, point " << i;
+        ASSERT_EQ(out.color[i] & 0xffffff, p.color[i] & 0xffffff) << bits << " bits, point " << i;
+      }
+    }
+  }
+}
+
+// The chunks' encoders and decoders run on TBB's threads, each thread with its own scratch
+// kept from chunk to chunk: one thread doing every chunk (each after a larger or smaller one)
+// writes the same payloads as both threads, and decodes them to the same points.
+TEST(ChunkCodec, OneThreadOrEveryThreadEncodesAndDecodesTheSame) {
+  PointCloud c = sheet(60000, 11);
+  for (std::size_t i = 0; i < 20000; ++i) c.x[i] *= 0.2f;  // cells of very different sizes: chunks of 1.6k to 14k points
+  for (std::size_t i = 0; i < 3000; ++i) c.x[i] = c.x[0], c.y[i] = c.y[0], c.z[i] = c.z[0], c.radius[i] = 0.001f;  // a cell of one place
+  const FrameEncoding e = encoding(PayloadCodec::Zstd, 5000);
+  const FrameChunks f = split_frame(c, e.chunk_points);
+  const FrameMessages many = encode_chunks(f, 4, e).value();
+  tbb::task_arena one(1);
+  FrameChunks f1;
+  FrameMessages single;
+  one.execute([&] {
+    f1 = split_frame(c, e.chunk_points);
+    single = encode_chunks(f1, 4, e).value();
+  });
+  ASSERT_EQ(f1.begin, f.begin);
+  ASSERT_EQ(f1.points.x, f.points.x);
+  ASSERT_EQ(single.size(), many.size());
+  ASSERT_GE(many.size(), 8u);
+  for (std::size_t k = 0; k < many.size(); ++k) {
+    const FrameView a = parse_frame_message(many[k], 1 << 24).value(), b = parse_frame_message(single[k], 1 << 24).value();
+    ASSERT_TRUE(std::ranges::equal(a.payload, b.payload)) << "chunk " << k;
+    EXPECT_EQ(a.header.chunk_reach, b.header.chunk_reach) << "chunk " << k;
+  }
+  const DecodedFrame d = decode_frame(many, 1 << 24).value();
+  DecodedFrame d1;
+  one.execute([&] { d1 = decode_frame(single, 1 << 24).value(); });
+  EXPECT_EQ(d1.cloud.x, d.cloud.x);
+  EXPECT_EQ(d1.cloud.y, d.cloud.y);
+  EXPECT_EQ(d1.cloud.z, d.cloud.z);
+  EXPECT_EQ(d1.cloud.color, d.cloud.color);
+  EXPECT_EQ(d1.cloud.radius, d.cloud.radius);
 }
 
 TEST(ChunkCodec, BothCodecsRoundTripWithinHalfAStepInChunkOrder) {
