@@ -13,6 +13,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 #include <zstd.h>
 
 #include "io/draco.h"
@@ -65,6 +66,7 @@ ZstdContexts& zstd_contexts() {
   return z;
 }
 
+std::uint32_t zigzag(std::int64_t d) { return std::uint32_t((d << 1) ^ (d >> 63)); }
 std::int64_t unzigzag(std::uint32_t u) { return std::int64_t(u >> 1) ^ -std::int64_t(u & 1); }
 
 // The least and greatest of p[0, n) (n > 0), 16 lanes at a time: a loop the compiler
@@ -85,22 +87,6 @@ void min_max(const float* p, std::size_t n, float& lo, float& hi) {
   hi = *std::max_element(h.begin(), h.end());
 }
 
-// v as a varint (7 bits a byte, low first, the top bit set on all but the last) at w, 1 to 5
-// bytes; returns the byte after it. Writes 8 bytes (the 3 to 7 after the varint are
-// scratch): no branch on the length, which varies point to point.
-char* put_varint(char* w, std::uint32_t v) {
-  const std::uint64_t u = v;
-  const int bytes = 1 + int(u >= (1u << 7)) + int(u >= (1u << 14)) + int(u >= (1u << 21)) + int(u >= (1u << 28));
-  const std::uint64_t groups = (u & 0x7f) | ((u & (0x7full << 7)) << 1) | ((u & (0x7full << 14)) << 2) |
-                               ((u & (0x7full << 21)) << 3) | ((u & (0xfull << 28)) << 4);
-  const std::uint64_t more = 0x80808080ull & ((std::uint64_t(1) << (8 * (bytes - 1))) - 1);  // on bytes before the last
-  const std::uint64_t word = groups | more;
-  std::array<char, 8> le;
-  for (std::size_t k = 0; k < 8; ++k) le[k] = char(std::uint8_t(word >> (8 * k)));
-  std::memcpy(w, le.data(), 8);
-  return w + bytes;
-}
-
 // Into `out` (resized; its memory and this thread's scratch kept from chunk to chunk); b: the
 // points' bounds, rmin and rmax their radii's. The error's message is zstd's; the caller
 // names the chunk.
@@ -110,27 +96,28 @@ Status encode_zstd(const PointCloud& frame, std::size_t begin, std::size_t end, 
   const double step = double(float(frame_step));  // as the decoder reads it
   const int rlevels = (1 << e.radius_bits) - 1;
   const float rstep = rmax > rmin ? (rmax - rmin) / float(rlevels) : 0.0f;
-  // Written through a pointer into room for the longest (5-byte varints, and the 8 bytes
-  // put_varint writes): the encoder's own time was most of a chunk's before (std::llround and
-  // a push_back a byte, measured by perf).
+  // Written through a pointer into room for the longest (5-byte varints): the encoder's own
+  // time was most of a chunk's before (std::llround and a push_back a byte, measured by perf).
+  // A varint's loop branches on its length: most are 1 byte, and the branches predicted (a
+  // varint made without a branch, 8 bytes written, measured slower).
   thread_local std::vector<char> raw;
-  thread_local std::vector<std::int32_t> steps;
-  if (raw.size() < kMaxRawBytesPerPoint * n + 8) raw.resize(kMaxRawBytesPerPoint * n + 8);  // only grown: not zeroed a chunk
-  if (steps.size() < n + 1) steps.resize(n + 1);
+  if (raw.size() < kMaxRawBytesPerPoint * n) raw.resize(kMaxRawBytesPerPoint * n);  // only grown: not zeroed a chunk
   char* w = raw.data();
   const double inverse = 1.0 / step;
   const std::array<const std::vector<float>*, 3> axes = {&frame.x, &frame.y, &frame.z};
-  std::int32_t* q = steps.data() + 1;  // q[-1]: 0, the first delta's base
-  steps[0] = 0;
   for (std::size_t a = 0; a < 3; ++a) {
-    const float* v = axes[a]->data() + begin;
+    const float* v = axes[a]->data();
     const double lo = b.min[a];
-    // v >= lo: rounds to nearest. Below 2^31 (30 bits over the frame's extent, the step
-    // rounded to a float): an int32, which the compiler converts 2 or 4 at a time.
-    for (std::size_t i = 0; i < n; ++i) q[i] = std::int32_t((double(v[i]) - lo) * inverse + 0.5);
-    for (std::size_t i = 0; i < n; ++i) {
-      const std::uint32_t d = std::uint32_t(q[i]) - std::uint32_t(q[std::ptrdiff_t(i) - 1]);  // the zigzag of q[i] - q[i - 1]
-      w = put_varint(w, (d << 1) ^ std::uint32_t(std::int32_t(d) >> 31));
+    std::int64_t last = 0;
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::int64_t q = std::int64_t((double(v[i]) - lo) * inverse + 0.5);  // v >= lo: rounds to nearest
+      std::uint32_t u = zigzag(q - last);
+      while (u >= 0x80) {
+        *w++ = char(std::uint8_t(u | 0x80));
+        u >>= 7;
+      }
+      *w++ = char(std::uint8_t(u));
+      last = q;
     }
   }
   const std::size_t planes = std::size_t(w - raw.data());  // at most 15 bytes a point: the planes below fit
@@ -195,10 +182,9 @@ Status decode_zstd(std::span<const char> payload, std::size_t n, PointCloud& out
     if (payload[i] != 0) return bad("padding after the zstd frame not 0");
   const unsigned long long declared = ZSTD_getFrameContentSize(p + kZstdFixedBytes, packed);
   if (declared != raw_bytes) return bad("the zstd frame does not declare raw_bytes " + std::to_string(raw_bytes));
-  // This thread's, kept from chunk to chunk (not allocated and zeroed a chunk); 8 bytes more
-  // than zstd writes, for the varints' 8-byte reads.
+  // This thread's, kept from chunk to chunk (not allocated and zeroed a chunk).
   thread_local std::vector<char> scratch;
-  scratch.resize(raw_bytes + 8);
+  if (scratch.size() < raw_bytes) scratch.resize(raw_bytes);
   const char* raw = scratch.data();
   ZstdContexts& z = zstd_contexts();
   const std::size_t got = ZSTD_decompressDCtx(z.d.get(), scratch.data(), raw_bytes, p + kZstdFixedBytes, packed);
@@ -212,23 +198,11 @@ Status decode_zstd(std::span<const char> payload, std::size_t n, PointCloud& out
     std::int64_t q = 0;
     for (std::size_t i = 0; i < n; ++i) {
       std::uint32_t u = 0;
-      if (k + 8 <= planes) {  // 8 bytes of the plane read at once, the varint's length from its top bits
-        std::uint64_t word = 0;
-        for (std::size_t b = 0; b < 8; ++b) word |= std::uint64_t(std::uint8_t(raw[k + b])) << (8 * b);
-        const std::uint64_t last = ~word & 0x8080808080ull;  // the first 5 bytes' that end a varint
-        if (last == 0) return bad("a delta runs past its plane, or over 5 bytes");
-        const int bytes = std::countr_zero(last) / 8 + 1;
-        const std::uint64_t m = word & ((std::uint64_t(1) << (8 * bytes)) - 1);
-        u = std::uint32_t((m & 0x7f) | ((m >> 1) & (0x7full << 7)) | ((m >> 2) & (0x7full << 14)) | ((m >> 3) & (0x7full << 21)) |
-                          ((m >> 4) & (0x7full << 28)));  // the fifth byte's bits past 32 dropped
-        k += std::size_t(bytes);
-      } else {
-        for (int shift = 0;; shift += 7) {
-          if (k >= planes || shift > 28) return bad("a delta runs past its plane, or over 5 bytes");
-          const std::uint8_t c = std::uint8_t(raw[k++]);
-          u |= std::uint32_t(c & 0x7f) << shift;
-          if (!(c & 0x80)) break;
-        }
+      for (int shift = 0;; shift += 7) {
+        if (k >= planes || shift > 28) return bad("a delta runs past its plane, or over 5 bytes");
+        const std::uint8_t c = std::uint8_t(raw[k++]);
+        u |= std::uint32_t(c & 0x7f) << shift;
+        if (!(c & 0x80)) break;
       }
       q += unzigzag(u);
       if (q < 0 || double(q) >= kMaxSteps) return bad("a coordinate outside the chunk's range");
@@ -337,28 +311,34 @@ void split_frame(const PointCloud& cloud, std::size_t chunk_points, FrameChunks&
   // A stable counting sort by cell, in blocks of points on every core: each block's cells
   // and its count of each cell, then (here) where each block's points of each cell go (the
   // cells' Morton order; in a cell, the blocks' order, then each block's), then each block
-  // moves its points there. Every point in the order a serial sort puts it.
+  // writes its points' places in the order (4 bytes a point), then the points are gathered
+  // (moved by each block instead, 5 arrays written at up to 4,096 places a block, measured
+  // slower). Every point in the order a serial sort puts it.
   // This thread's scratch, named by reference: a thread_local named inside the parallel
   // loops below would be each worker's own.
-  constexpr std::size_t kCells = kGrid * kGrid * kGrid, kBlockPoints = 32768;
+  constexpr std::size_t kCells = kGrid * kGrid * kGrid;
   struct Scratch {
     std::vector<std::uint16_t> cell;
-    std::vector<std::uint32_t> start, at;  // at: each block's next place for each cell
+    std::vector<std::uint32_t> start, order, at;  // at: each block's next place for each cell
   };
   thread_local Scratch scratch;
   std::vector<std::uint16_t>& cell = scratch.cell;
   std::vector<std::uint32_t>& start = scratch.start;
+  std::vector<std::uint32_t>& order = scratch.order;
   std::vector<std::uint32_t>& at = scratch.at;
-  const std::size_t blocks = (n + kBlockPoints - 1) / kBlockPoints;
+  // Two blocks a thread (the table of counts is 16 kB a block, and read across, cell by cell,
+  // on one thread): any number gives the same order.
+  const std::size_t blocks =
+      std::clamp<std::size_t>(n / 65536, 1, 2 * std::size_t(std::max(1, tbb::this_task_arena::max_concurrency())));
+  const std::size_t block_points = (n + blocks - 1) / blocks;
   cell.resize(n);
   at.assign(blocks * kCells, 0);
   tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t k) {
     std::uint32_t* count = at.data() + k * kCells;
-    for (std::size_t i = k * kBlockPoints, end = std::min(n, i + kBlockPoints); i < end; ++i) {
-      const auto c = std::uint16_t(morton_cell(cell_of(cloud.x[i], 0), cell_of(cloud.y[i], 1), cell_of(cloud.z[i], 2)));
-      cell[i] = c;
-      ++count[c];
-    }
+    const std::size_t begin = k * block_points, end = std::min(n, begin + block_points);
+    for (std::size_t i = begin; i < end; ++i)  // a loop of its own: vectorised (with the count in it, not)
+      cell[i] = std::uint16_t(morton_cell(cell_of(cloud.x[i], 0), cell_of(cloud.y[i], 1), cell_of(cloud.z[i], 2)));
+    for (std::size_t i = begin; i < end; ++i) ++count[cell[i]];
   });
   start.resize(kCells + 1);
   std::uint32_t total = 0;
@@ -371,14 +351,18 @@ void split_frame(const PointCloud& cloud, std::size_t chunk_points, FrameChunks&
     }
   }
   start[kCells] = total;
+  order.resize(n);
+  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t k) {
+    std::uint32_t* to = at.data() + k * kCells;
+    for (std::size_t i = k * block_points, end = std::min(n, i + block_points); i < end; ++i) order[to[cell[i]]++] = std::uint32_t(i);
+  });
   PointCloud& p = out.points;
   p.origin = cloud.origin;
   p.has_file_color = true;
   p.x.resize(n), p.y.resize(n), p.z.resize(n), p.color.resize(n), p.radius.resize(n);
-  tbb::parallel_for(std::size_t(0), blocks, [&](std::size_t k) {
-    std::uint32_t* to = at.data() + k * kCells;
-    for (std::size_t i = k * kBlockPoints, end = std::min(n, i + kBlockPoints); i < end; ++i) {
-      const std::uint32_t j = to[cell[i]]++;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 16384), [&](const tbb::blocked_range<std::size_t>& r) {
+    for (std::size_t j = r.begin(); j < r.end(); ++j) {
+      const std::uint32_t i = order[j];
       p.x[j] = cloud.x[i], p.y[j] = cloud.y[i], p.z[j] = cloud.z[i], p.color[j] = cloud.color[i], p.radius[j] = cloud.radius[i];
     }
   });
