@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
@@ -83,6 +84,33 @@ void BM_LodPerFrameOneThread(benchmark::State& state, LodMethod method) {
   BM_LodPerFrame(state, method);
 }
 
+// What serve's display-aware level costs a frame (stream/serve.cpp display_level_view, for
+// --display paper): the placed cloud's bounds, once, in parallel, then the finest useful
+// level alone (finest_only), by a builder kept from frame to frame. On both threads and on
+// one. counters: the level's points.
+void BM_LodDisplayLevel(benchmark::State& state, bool one_thread) {
+  std::optional<tbb::global_control> one;
+  if (one_thread) one.emplace(tbb::global_control::max_allowed_parallelism, 1);
+  const PointCloud& c = scene();
+  const Display d = paper_display();
+  std::size_t points = 0;
+  LodBuilder builder;
+  for (auto _ : state) {
+    const Bounds b = bounds_in_parallel(c);
+    LodBuildOptions o;
+    o.bounds = &b;
+    o.method = LodMethod::Sort;
+    o.finest_cell = finest_useful_cell(double(b.max[2]), d, kLodTolerancePx);
+    o.keep_input = false;
+    o.finest_only = true;
+    const Lod& lod = builder.build(c, o);
+    points = lod.levels.front().size();
+    benchmark::DoNotOptimize(&lod);
+  }
+  state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(c.size()));
+  state.counters["level_points"] = double(points);
+}
+
 // The host's own share of a frame's build on the GPU (gl/gpu_lod.h), besides uploading the
 // points and reading back the chunk tables: the grid, from the cloud's bounds (make_grid with
 // the display's finest useful cell, as the per-frame path asks). counters: the grid's depth.
@@ -148,6 +176,8 @@ BENCHMARK_CAPTURE(BM_LodPerFrame, scene_octree, LodMethod::Octree)->Unit(benchma
 BENCHMARK_CAPTURE(BM_LodPerFrame, scene_sort, LodMethod::Sort)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodPerFrame, scene_hash, LodMethod::Hash)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_LodPerFrameOneThread, scene_sort, LodMethod::Sort)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LodDisplayLevel, scene_paper, false)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_LodDisplayLevel, scene_paper_one_thread, true)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LodPerFrameGrid)->Unit(benchmark::kMillisecond);
 
 }  // namespace
