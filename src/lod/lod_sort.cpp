@@ -121,6 +121,25 @@ namespace {
 // into `level` (grown as build_chunk grows it) as the cells are read back, their largest
 // radius into max_radius, and `leveled` set; with finest_only, w.cells is then not written
 // (nothing merges them). The table's pass overwrites each point's key with its cell's entry.
+// The bounds of p[0..m), m > 0: a loop of its own, its six extremes in registers (kept in an
+// array in the table's pass, they went through the stack, each point's min and max waiting on
+// the store of the point's before: perf annotate).
+Bounds chunk_bounds(const ChunkPoint* p, std::size_t m) {
+  float x0 = p[0].x, x1 = p[0].x, y0 = p[0].y, y1 = p[0].y, z0 = p[0].z, z1 = p[0].z;
+  for (std::size_t i = 1; i < m; ++i) {
+    x0 = std::min(x0, p[i].x);
+    x1 = std::max(x1, p[i].x);
+    y0 = std::min(y0, p[i].y);
+    y1 = std::max(y1, p[i].y);
+    z0 = std::min(z0, p[i].z);
+    z1 = std::max(z1, p[i].z);
+  }
+  Bounds b;
+  b.min = {x0, y0, z0};
+  b.max = {x1, y1, z1};
+  return b;
+}
+
 struct FinestCells {
   std::size_t count = 0;
   bool leveled = false;  // level and max_radius written
@@ -135,7 +154,7 @@ FinestCells chunk_finest_cells(ChunkPoint* p, std::size_t m, const Grid& g, bool
   if (w.coarser.size() < m) w.coarser.resize(m);
   CellSum* cells = w.cells.data();
   std::size_t count = 0;
-  float lo[3] = {p[0].x, p[0].y, p[0].z}, hi[3] = {p[0].x, p[0].y, p[0].z};
+  box = chunk_bounds(p, m);
   // A cell's sums: the points within its front slab, in input order.
   const auto add = [](CellSum& s, const ChunkPoint& q) {
     s.x += q.x;
@@ -165,12 +184,6 @@ FinestCells chunk_finest_cells(ChunkPoint* p, std::size_t m, const Grid& g, bool
     for (std::size_t i = 0; i < m; ++i) {
       ChunkPoint& q = p[i];
       const std::uint32_t c = q.key;
-      lo[0] = std::min(lo[0], q.x);
-      hi[0] = std::max(hi[0], q.x);
-      lo[1] = std::min(lo[1], q.y);
-      hi[1] = std::max(hi[1], q.y);
-      lo[2] = std::min(lo[2], q.z);
-      hi[2] = std::max(hi[2], q.z);
       const std::uint64_t bit = std::uint64_t(1) << (c & 63);
       if (occupied[c >> 6] & bit) {
         const std::uint32_t e = slot[c];
@@ -186,8 +199,6 @@ FinestCells chunk_finest_cells(ChunkPoint* p, std::size_t m, const Grid& g, bool
       q.key = met;
       fine[met++] = FineSum{q.z, 1};
     }
-    box.min = {lo[0], lo[1], lo[2]};
-    box.max = {hi[0], hi[1], hi[2]};
     for (std::size_t i = 0; i < m; ++i) {  // the sums of the points within their cell's front slab, in input order
       const ChunkPoint& q = p[i];
       FineSum& f = fine[q.key];
@@ -248,16 +259,6 @@ FinestCells chunk_finest_cells(ChunkPoint* p, std::size_t m, const Grid& g, bool
     w.index[i] = std::uint32_t(i);
   }
   lod_detail::radix_sort(w.code, w.index, 3 * low, w.code_tmp, w.index_tmp);
-  for (std::size_t i = 0; i < m; ++i) {
-    lo[0] = std::min(lo[0], p[i].x);
-    hi[0] = std::max(hi[0], p[i].x);
-    lo[1] = std::min(lo[1], p[i].y);
-    hi[1] = std::max(hi[1], p[i].y);
-    lo[2] = std::min(lo[2], p[i].z);
-    hi[2] = std::max(hi[2], p[i].z);
-  }
-  box.min = {lo[0], lo[1], lo[2]};
-  box.max = {hi[0], hi[1], hi[2]};
   for (std::size_t i0 = 0; i0 < m;) {
     std::size_t i1 = i0 + 1;
     while (i1 < m && w.code[i1] == w.code[i0]) ++i1;
@@ -409,6 +410,13 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, bool finest_only, 
       std::uint32_t* at = count[t].data();
       ChunkKeys k;
       const lod_detail::ChunkKeysBuild chunk_keys = lod_detail::chunk_keys_build();
+      // The arrays as plain pointers: through the cloud's vectors, the compiler loads each
+      // array's address again after every point's stores (they might have changed it).
+      const float *const x = cloud.x.data(), *const y = cloud.y.data(), *const z = cloud.z.data();
+      const Rgba8* const color = cloud.color.data();
+      const float* const radius = has_radius ? cloud.radius.data() : nullptr;
+      ChunkPoint* const to = order;
+      const std::size_t first = base, lo = k0, hi = k1;
       for (std::size_t i0 = n * t / blocks, end = n * (t + 1) / blocks; i0 < end; i0 += kKeyBatch) {
         const std::size_t m = std::min(kKeyBatch, end - i0);
         chunk_keys(cloud, i0, m, g, k);
@@ -417,17 +425,17 @@ void levels_by_chunks(const PointCloud& cloud, const Grid& g, bool finest_only, 
         std::uint32_t place[kKeyBatch];
         for (std::size_t j = 0; j < m; ++j) {
           const std::uint32_t c = k.chunk[j];
-          place[j] = c >= k0 && c < k1 ? at[c]++ : ~0u;
+          place[j] = c >= lo && c < hi ? at[c]++ : ~0u;
         }
         for (std::size_t j = 0; j < m; ++j) {
           if (place[j] == ~0u) continue;
           const std::size_t i = i0 + j;
-          ChunkPoint& q = order[place[j] - base];
-          q.x = cloud.x[i];
-          q.y = cloud.y[i];
-          q.z = cloud.z[i];
-          q.color = cloud.color[i];
-          q.radius = has_radius ? cloud.radius[i] : 0.0f;
+          ChunkPoint& q = to[place[j] - first];
+          q.x = x[i];
+          q.y = y[i];
+          q.z = z[i];
+          q.color = color[i];
+          q.radius = radius ? radius[i] : 0.0f;
           q.key = k.key[j];
         }
       }
