@@ -9,6 +9,7 @@
 #include <span>
 #include <string>
 
+#include "display/display.h"
 #include "lod/lod_internal.h"
 
 namespace px {
@@ -24,6 +25,9 @@ constexpr std::size_t kMostPoints = std::size_t(1) << 24;
 // first point and table word; then the levels kept, the points written, the last kept
 // level's cells and whether the output was too small.
 constexpr std::size_t kPlanArgs = 32, kPlanKeep = 224, kPlanFirst = 256, kPlanTotal = 321, kPlanGrown = 323, kPlanWords = 324;
+// After them, where the chunks' bounds stay on the GPU, the depth range under the last pose
+// asked for (warp_plan.comp's q_min, q_max: depth_range), read with the plan.
+constexpr std::size_t kPlanRange = kPlanWords, kPlanRead = kPlanWords + 2;
 
 float from_ordered(std::uint32_t u) {  // lod_cells.comp ordered()'s inverse
   return std::bit_cast<float>((u & 0x80000000u) ? u & 0x7fffffffu : ~u);
@@ -51,6 +55,7 @@ StatusOr<std::unique_ptr<GpuLodBuilder>> GpuLodBuilder::make() {
   PX_ASSIGN_OR_RETURN(b->cell_heads_, compile_builtin("lod_cells.comp", {"CELL_HEADS"}));
   PX_ASSIGN_OR_RETURN(b->merge_, compile_builtin("lod_cells.comp", {"MERGE"}));
   PX_ASSIGN_OR_RETURN(b->level_, compile_builtin("lod_cells.comp", {"LEVEL"}));
+  PX_ASSIGN_OR_RETURN(b->range_plan_, compile_builtin("warp_plan.comp"));
   b->meta_.reserve(16);
   return b;
 }
@@ -128,6 +133,7 @@ Status GpuLodBuilder::build_from_input(const PointCloud& like, const LodBuildOpt
 Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions& options, const std::function<float(float)>& finest,
                                  bool& grown) {
   const std::size_t n = cloud.size();
+  range_fresh_ = false;  // (the chunks change)
   // The grid from the points' bounds, reduced on the GPU (make_grid's cube; the median
   // radius, where no finest cell is given, is the host's).
   lod_detail::Grid g;
@@ -198,7 +204,7 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
     out_points_ = 2 * n;
     for (auto& b : out_) b.reserve(out_points_ * 4);
   }
-  plan_.reserve(kPlanWords * 4);
+  plan_.reserve(kPlanRead * 4);
   plan_.fill(0u, kPlanWords * 4);       // (cleared on the GPU: nothing uploaded)
   plan_.fill(std::uint32_t(n), 4);      // count 0: the points
   const auto plan = [&](std::size_t c, bool level, bool last) {
@@ -279,9 +285,16 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
     c = 1 - c;
   }
 
-  // The plan: each depth's cells, the levels kept, where their points went.
-  std::uint32_t planned[kPlanWords];
-  plan_.read(planned, sizeof planned);
+  // The plan: each depth's cells, the levels kept, where their points went; where the chunks'
+  // bounds stay here, the depth range under the pose the last frame asked for (depth_range),
+  // copied after it, so that a frame under the same pose reads nothing more.
+  const bool ranged = !tables_on_host_ && range_pose_;
+  if (ranged) {
+    reduce_range();
+    plan_.copy(range_buf_, 0, kPlanRange * 4, 8);
+  }
+  std::uint32_t planned[kPlanRead];
+  plan_.read(planned, (ranged ? kPlanRead : kPlanWords) * 4);
   if (planned[kPlanGrown]) {  // the levels outgrew the output buffers, now large enough: once more
     out_points_ = 10 * n + kChunks;
     for (auto& b : out_) b.reserve(out_points_ * 4);
@@ -299,31 +312,44 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
     }
   total_ = planned[kPlanTotal];
 
-  // The chunk tables of the kept levels, the occupied chunks' bounds.
+  if (ranged) {
+    range_ = {std::bit_cast<float>(planned[kPlanRange]), std::bit_cast<float>(planned[kPlanRange + 1])};
+    range_fresh_ = true;
+  }
+
+  // The chunk tables of the kept levels and the occupied chunks' bounds, read back where the
+  // host chooses; else left here (the depth range from them: depth_range).
   const std::size_t levels = count_.size();
-  std::vector<std::uint32_t> lo(3 * kChunks), hi(3 * kChunks), first, radius;
-  bmin_.read(lo.data(), lo.size() * 4);
-  bmax_.read(hi.data(), hi.size() * 4);
+  std::vector<std::uint32_t> lo, hi, first, radius;
+  std::vector<std::size_t> occupied;
+  shape_.depth = g.depth;
+  shape_.method = LodMethod::Sort;
+  shape_.chunk_bounds.clear();
+  shape_.device_chunks = 0;
+  shape_.device_depth_range = nullptr;
   if (tables_on_host_) {
+    lo.resize(3 * kChunks);
+    hi.resize(3 * kChunks);
+    bmin_.read(lo.data(), lo.size() * 4);
+    bmax_.read(hi.data(), hi.size() * 4);
     first.resize(levels * kChunks);
     radius.resize(levels * kChunks);
     chunk_first_.read(first.data(), first.size() * 4);
     chunk_radius_.read(radius.data(), radius.size() * 4);
-  }
-  std::vector<std::size_t> occupied;
-  for (std::size_t k = 0; k < kChunks; ++k)
-    if (lo[3 * k] != ~0u) occupied.push_back(k);
-  PX_ASSERT(occupied.size() == count_.back());  // the chunk depth: a cell a chunk
-  shape_.depth = g.depth;
-  shape_.method = LodMethod::Sort;
-  shape_.chunk_bounds.clear();
-  for (std::size_t k : occupied) {
-    Bounds b;
-    for (std::size_t a = 0; a < 3; ++a) {
-      b.min[a] = from_ordered(lo[3 * k + a]);
-      b.max[a] = from_ordered(hi[3 * k + a]);
+    for (std::size_t k = 0; k < kChunks; ++k)
+      if (lo[3 * k] != ~0u) occupied.push_back(k);
+    PX_ASSERT(occupied.size() == count_.back());  // the chunk depth: a cell a chunk
+    for (std::size_t k : occupied) {
+      Bounds b;
+      for (std::size_t a = 0; a < 3; ++a) {
+        b.min[a] = from_ordered(lo[3 * k + a]);
+        b.max[a] = from_ordered(hi[3 * k + a]);
+      }
+      shape_.chunk_bounds.push_back(b);
     }
-    shape_.chunk_bounds.push_back(b);
+  } else {
+    shape_.device_chunks = count_.back();  // (the chunk depth: a cell a chunk)
+    shape_.device_depth_range = [this](const Display& d, const PointPose& pose) { return depth_range(d, pose); };
   }
   shape_.levels.resize(levels);  // (their arrays' memory kept from build to build)
   for (std::size_t j = 0; j < levels; ++j) {
@@ -337,6 +363,45 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
     level.chunk_begin.push_back(std::uint32_t(count_[j]));
   }
   return ok_status();
+}
+
+void GpuLodBuilder::reduce_range() {
+  // warp_plan.comp's depth range alone (no guard band; its background plane unused), over
+  // every chunk slot's box, in the host's arithmetic (LodViewPoints, box_reach).
+  const PointPose& pose = *range_pose_;
+  range_buf_.reserve(32);
+  bind_in_order({&bmin_, &bmax_});
+  range_buf_.bind(15);
+  range_plan_.use();
+  range_plan_.set("u_slots", unsigned(kChunks));
+  range_plan_.set("u_ordered", 1);
+  range_plan_.set("u_posed", pose.identity() ? 0 : 1);
+  range_plan_.set("u_r", std::span<const double>(pose.r));
+  range_plan_.set("u_t", std::span<const double>(pose.t));
+  range_plan_.set("u_distance", range_distance_);
+  range_plan_.set("u_near", kNearPlaneM);
+  range_plan_.set("u_parallel", range_parallel_ ? 1 : 0);
+  range_plan_.set("u_join", 0.0f);
+  range_plan_.set("u_guard", 0);
+  dispatch(1, 1, 1, Visible::ToCopies);
+}
+
+std::pair<float, float> GpuLodBuilder::depth_range(const Display& d, const PointPose& pose) {
+  const bool parallel = d.infinite_distance();
+  const double distance = parallel ? 0.0 : d.viewing_distance_m;
+  if (range_fresh_ && range_pose_ && *range_pose_ == pose && range_distance_ == distance && range_parallel_ == parallel)
+    return range_;  // (read with the plan)
+  // Another pose (or display) than the last frame's: reduced now and read back, 8 bytes, and
+  // the next build's read with its plan.
+  range_pose_ = pose;
+  range_distance_ = distance;
+  range_parallel_ = parallel;
+  reduce_range();
+  float q[2];
+  range_buf_.read(q, sizeof q);
+  range_ = {q[0], q[1]};
+  range_fresh_ = true;
+  return range_;
 }
 
 Lod GpuLodBuilder::read_points() const {

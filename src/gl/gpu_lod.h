@@ -14,7 +14,10 @@
 // the plan (each depth's cell count and the levels kept: the counts stay on the GPU while it
 // builds, each dispatch over cells sized from them indirectly, lod_scan.comp PLAN) and the
 // chunk tables (4096 chunks a depth): six reads a build whatever the depth, the level of
-// detail's shape (Lod with the level points left empty) that the views' choice and culling read. The
+// detail's shape (Lod with the level points left empty) that the views' choice and culling
+// read. Where the views choose on the GPU (set_tables_on_host(false)) the tables stay here,
+// the chunks' bounds too: two reads, the depth range the host sizes the frame by read with
+// the plan (depth_range). The
 // points stay on the GPU (points(), level l from base(l)) unless read back (read_points).
 //
 // Not built here (the caller keeps the CPU builder): input without radii (the spacing floors),
@@ -28,6 +31,8 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
+#include <utility>
 #include <vector>
 
 #include "core/point_cloud.h"
@@ -35,6 +40,7 @@
 #include "gl/program.h"
 #include "gl/resources.h"
 #include "lod/lod.h"
+#include "splat/splat.h"
 
 namespace px {
 
@@ -92,8 +98,9 @@ class GpuLodBuilder {
   // false: the kept levels' chunk tables (first cell, largest radius) stay on the GPU, for
   // a selection made there (gl_backend.cpp, PARALLAX_GL_GPU_SELECT=1): shape()'s levels then
   // hold only their end in chunk_begin (their point count) and no radii (LodViewPoints
-  // chooses nothing from them); the chunks' bounds are read back still (the host's depth
-  // range). true (the default): read back into shape().
+  // chooses nothing from them), and the chunks' bounds stay here too: shape()'s chunk_bounds
+  // is empty, its device_chunks counts them and its device_depth_range is depth_range's.
+  // true (the default): read back into shape().
   void set_tables_on_host(bool on) { tables_on_host_ = on; }
 
  private:
@@ -101,9 +108,15 @@ class GpuLodBuilder {
   // An exclusive scan of the first `count` words of `in` into out (a sort pass's).
   void scan(const GlBuffer& in, std::size_t count, GlBuffer& out);
   Status build_once(const PointCloud& cloud, const LodBuildOptions& options, const std::function<float(float)>& finest, bool& grown);
+  // The depth range of the chunks' boxes under a pose (LodViewPoints': the tables off the
+  // host), reduced here (warp_plan.comp): the one the build read with its plan where the pose
+  // and display are the last asked for (a frame's, every frame the same), else reduced and
+  // read back now (8 bytes), and read with the next build's plan.
+  std::pair<float, float> depth_range(const Display& d, const PointPose& pose);
+  void reduce_range();  // for range_pose_, into range_buf_
 
   GlProgram bounds_, keys_, sort_count_, sort_scatter_, scan_reduce_, scan_top_, scan_spread_, counted_reduce_, counted_top_,
-      counted_starts_, plan_step_, point_heads_, finest_, cell_heads_, merge_, level_;
+      counted_starts_, plan_step_, point_heads_, finest_, cell_heads_, merge_, level_, range_plan_;
   std::array<GlBuffer, 5> in_;      // the input's x, y, z, radius, colour
   GlUploadRing ring_;               // build()'s upload into in_
   std::array<GlBuffer, 2> key_, index_;  // the sort's, ping-pong
@@ -117,6 +130,12 @@ class GpuLodBuilder {
   std::vector<std::uint32_t> depth_index_;  // per kept level: B - its depth
   std::uint64_t input_tag_ = 0, uploaded_bytes_ = 0;
   bool tables_on_host_ = true;
+  GlBuffer range_buf_;                   // reduce_range's: warp_plan.comp's values
+  std::optional<PointPose> range_pose_;  // the last pose depth_range was asked for (none yet)
+  double range_distance_ = 0;            // and its display's viewing distance (0: parallel)
+  bool range_parallel_ = false;
+  std::pair<float, float> range_{0.0f, 0.0f};
+  bool range_fresh_ = false;  // range_ is this build's, under range_pose_
 };
 
 }  // namespace px

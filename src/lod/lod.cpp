@@ -107,7 +107,7 @@ LodShape shape_of(const Lod& lod) {
   LodShape s;
   s.method = lod.method;
   s.depth = lod.depth;
-  s.chunks = lod.chunk_count();
+  s.chunks = lod.device_depth_range ? lod.device_chunks : lod.chunk_count();
   // (A level's points end its last chunk's range: a level kept on a device, gl/gpu_lod.h, has
   // its points there and none here.)
   for (const LodLevel& lv : lod.levels) s.levels.emplace_back(lv.cell, lv.chunk_begin.empty() ? lv.size() : lv.chunk_begin.back());

@@ -24,6 +24,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <utility>
 #include <vector>
@@ -32,6 +33,9 @@
 #include "core/progress.h"
 
 namespace px {
+
+struct Display;
+struct PointPose;
 
 // Copc is no builder: the levels a COPC file's nodes make (source/copc_levels.h lod_from_copc).
 enum class LodMethod { Octree, Sort, Hash, Copc };
@@ -109,6 +113,12 @@ struct Lod {
   int depth = 0;  // B: the finest cells are the cloud's bounding cube / 2^B
   LodMethod method = LodMethod::Sort;  // the builder that made it
   std::size_t chunk_count() const { return chunk_bounds.size(); }
+  // A level of detail whose chunks' bounds stay on a device (gl/gpu_lod.h, for a choice made
+  // there): chunk_bounds is empty, device_chunks counts the chunks, and device_depth_range
+  // gives the depth range its views see under a pose (LodViewPoints::depth_range: box_reach's
+  // q over every chunk's corners), reduced on the device. Empty for a level of detail on the host.
+  std::size_t device_chunks = 0;
+  std::function<std::pair<float, float>(const Display&, const PointPose&)> device_depth_range;
 };
 
 // A level of detail in numbers, for reports: its depth, chunks, and each level's cell edge

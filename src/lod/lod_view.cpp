@@ -35,6 +35,7 @@ LodViewPoints::LodViewPoints(const Lod& lod, const Display& d, int supersample, 
     const ChunkReach& r = reach_[k];
     range_ = k > 0 ? std::pair{std::min(range_.first, r.q_min), std::max(range_.second, r.q_max)} : std::pair{r.q_min, r.q_max};
   }
+  if (lod.device_depth_range) range_ = lod.device_depth_range(d, pose);  // (its chunks' bounds on the device)
   radius_px_.resize(lod.levels.size());
   for (std::size_t l = 0; l < lod.levels.size(); ++l) {
     if (lod.levels[l].chunk_max_radius.size() != lod.chunk_count()) continue;  // (its tables on a device: has_tables())
@@ -53,6 +54,7 @@ bool LodViewPoints::visible(std::size_t k, int level, float sx, float sy, Margin
 }
 
 bool LodViewPoints::has_tables() const {
+  if (lod_.device_depth_range) return false;
   for (const auto& r : radius_px_)
     if (r.size() != lod_.chunk_count()) return false;
   return true;

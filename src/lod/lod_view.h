@@ -103,8 +103,9 @@ class LodViewPoints final : public ViewPoints {
   const LodSelection& selection() const { return settings_; }
   // Whether every level has its chunk tables (chunk_begin per chunk, chunk_max_radius): a
   // level of detail built on a device may keep them there (gl/gpu_lod.h set_tables_on_host),
-  // for a choice made there; choose, select and select_ranges then may not be called (the
-  // depth range, from the chunks' bounds, is there still).
+  // for a choice made there, with the chunks' bounds (Lod::device_depth_range); choose, select
+  // and select_ranges then may not be called (the depth range is there still, reduced on the
+  // device).
   bool has_tables() const;
 
  private:

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -16,6 +17,7 @@
 
 #include "eval/metrics.h"
 #include "gl/gl_backend.h"
+#include "gl/gpu_lod.h"
 #include "gl/resources.h"
 #include "lod/lod_view.h"
 #include "render/frame_renderer.h"
@@ -163,9 +165,10 @@ INSTANTIATE_TEST_SUITE_P(Methods, GpuSelectFrames,
                          });
 
 // A frame of MVR choosing on the GPU reads back what the builder needs on the host and nothing
-// else: the points' bounds (the grid), the plan (the levels' counts) and the chunks' bounds
-// (2: the host's depth range), where the host's choice reads the kept levels' chunk tables
-// (2 more) too. No count of the choice or the splat comes back.
+// else: the points' bounds (the grid) and the plan (the levels' counts, with the depth range
+// under the frame's pose after them: the chunks' bounds stay on the GPU), where the host's
+// choice reads the chunks' bounds and the kept levels' chunk tables (4 more). No count of the
+// choice or the splat comes back.
 TEST(GpuSelect, AFrameReadsBackNoCountOrTable) {
   ASSERT_NE(context(), nullptr);
   const Display d = test::small_display(40, 24, 6, 5);
@@ -185,8 +188,59 @@ TEST(GpuSelect, AFrameReadsBackNoCountOrTable) {
       reads = gl_buffer_reads() - before;
     }
     std::printf("MVR frame, the choice on the %s: %llu read-backs\n", select ? "GPU" : "host", (unsigned long long)reads);
-    EXPECT_EQ(reads, select ? 4u : 6u);
+    EXPECT_EQ(reads, select ? 2u : 6u);
     EXPECT_EQ(gl_read_backs(gl).calls, 0u);
+  }
+}
+
+// The depth range of a level of detail whose chunks' bounds stay on the GPU (the GPU's choice:
+// Lod::device_depth_range, reduced there) is the host's over the CPU builder's chunk bounds
+// (LodViewPoints, which sizes the frame: the guard band, the choice's margin, PRR's grid), bit
+// for bit on llvmpipe, with no pose and under one; asked again under the same pose after the
+// next build it was read with the plan (2 reads a build), under another pose it is read back
+// once (8 bytes).
+TEST(GpuSelect, DepthRangeOnTheGpuIsTheHostsAndReadWithThePlan) {
+  ASSERT_NE(context(), nullptr);
+  const Display d = test::small_display(40, 24, 6, 5);
+  const PointCloud c = turned_shell(10.0);
+  LodBuildOptions o;
+  o.keep_input = false;
+  o.finest_cell = finest_useful_cell(c, d, kLodTolerancePx);
+  const Lod cpu = build_lod(c, o);
+  auto made = GpuLodBuilder::make();
+  ASSERT_TRUE(made.ok()) << made.status().message();
+  GpuLodBuilder& gpu = *made.value();
+  gpu.set_tables_on_host(false);
+  PointPose turned;
+  const double a = 0.2, ca = std::cos(a), sa = std::sin(a);
+  turned.r = {ca, 0, sa, 0, 1, 0, -sa, 0, ca};
+  turned.t = {0.01, -0.005, 0.02};
+  const LodSelection view;
+  for (const PointPose& pose : {PointPose{}, turned}) {
+    const std::string what = pose.identity() ? "no pose" : "turned";
+    const auto want = LodViewPoints(cpu, d, 1, view, pose).depth_range();
+    for (int build = 0; build < 2; ++build) {
+      ASSERT_TRUE(gpu.build(c, o).ok());
+      const Lod& shape = gpu.shape();
+      EXPECT_TRUE(shape.chunk_bounds.empty()) << what;
+      EXPECT_EQ(shape.device_chunks, cpu.chunk_count()) << what;
+      EXPECT_EQ(shape_of(shape).chunks, cpu.chunk_count()) << what;
+      const std::uint64_t before = gl_buffer_reads();
+      const LodViewPoints points(shape, d, 1, view, pose);
+      EXPECT_FALSE(points.has_tables()) << what;
+      const auto got = points.depth_range();
+      // (the first build: a pose not asked for before, read now; the second: read with its plan)
+      EXPECT_EQ(gl_buffer_reads() - before, build == 0 ? 1u : 0u) << what << ", build " << build;
+      std::printf("%s, build %d: depth range %.9g .. %.9g on the GPU, %.9g .. %.9g on the host\n", what.c_str(), build,
+                  double(got.first), double(got.second), double(want.first), double(want.second));
+      if (ieee()) {
+        EXPECT_EQ(std::bit_cast<std::uint32_t>(got.first), std::bit_cast<std::uint32_t>(want.first)) << what;
+        EXPECT_EQ(std::bit_cast<std::uint32_t>(got.second), std::bit_cast<std::uint32_t>(want.second)) << what;
+      } else {
+        EXPECT_NEAR(got.first, want.first, 4e-7 * std::fabs(want.first) + 1e-12) << what;
+        EXPECT_NEAR(got.second, want.second, 4e-7 * std::fabs(want.second) + 1e-12) << what;
+      }
+    }
   }
 }
 
