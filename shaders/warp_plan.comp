@@ -7,7 +7,9 @@
 // shaders read. The same operations in the same precision as the host's (`precise`: no fused
 // multiply-add), so the values are the host plan's bit for bit where doubles are IEEE's.
 // One workgroup: a chunk an invocation at a time, the float minimum and maximum (exact in
-// any order) reduced in shared memory.
+// any order) reduced in shared memory. The GPU builder (gl/gpu_lod.cpp reduce_range) runs it
+// too, for the depth range alone, which the host reads with the builder's plan where the
+// views choose on the GPU.
 layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Lo { uint lo[]; };  // per chunk slot: x, y, z of the box's least corner
