@@ -79,11 +79,15 @@ namespace {
 
 // A frame made by the first stage of serve's pipeline for its second to encode: the frame
 // as sent (split into chunks; version 1: whole), its own copy, so that the next frame is
-// made while this one encodes, and its figures.
+// made while this one encodes, and its figures. A display-aware level sent in chunks is
+// left in the slot's own builder instead, for the second stage to split: the level of
+// detail is the first stage's largest cost (docs/streaming.md), the split is its copy.
 struct MadeFrame {
   Status status = ok_status();  // the frame could not be made: serving stops with this
   FrameChunks chunks;           // versions 3 (chunk_points > 0)
   PointCloud whole;             // version 1
+  LodBuilder builder;           // the display-aware level's, this slot's (its memory kept from frame to frame)
+  const PointCloud* level = nullptr;  // that level's points, in builder, not yet split (or none)
   std::size_t points = 0, points_sent = 0;
   int quant_bits = 0;
   double make_ms = 0, reduce_ms = 0, split_ms = 0;
@@ -126,8 +130,9 @@ class Pipeline {
   bool stopped_ = false;
 };
 
-// The first stage: frame f made (placed), reduced to the display's level, split.
-void make_frame(FramePlacer& frames, std::size_t f, const ServeOptions& options, LodBuilder& builder, MadeFrame& out) {
+// The first stage: frame f made (placed), reduced to the display's level, split (a
+// display-aware level in chunks: left in the slot's builder for the second stage).
+void make_frame(FramePlacer& frames, std::size_t f, const ServeOptions& options, MadeFrame& out) {
   auto t = Clock::now();
   StatusOr<PlacedFrame*> placed = frames.frame(f);
   if (!placed.ok()) {
@@ -140,14 +145,19 @@ void make_frame(FramePlacer& frames, std::size_t f, const ServeOptions& options,
   out.points = cloud->size();
   out.quant_bits = options.encoding.quant_bits;
   out.reduce_ms = out.split_ms = 0;
+  out.level = nullptr;
   if (options.display_aware) {
     t = Clock::now();
-    const DisplayLevelView level = display_level_view(*cloud, *options.display_aware, builder);
+    const DisplayLevelView level = display_level_view(*cloud, *options.display_aware, out.builder);
     out.reduce_ms = ms_since(t);
-    cloud = level.points;  // the builder's, until its next frame: split (copied) below
+    cloud = level.points;  // the slot's builder's, until its next frame in this slot
     out.quant_bits = level.quant_bits;
   }
   out.points_sent = cloud->size();
+  if (options.display_aware && options.encoding.chunk_points > 0) {
+    out.level = cloud;  // split by the second stage
+    return;
+  }
   t = Clock::now();
   if (options.encoding.chunk_points == 0) out.whole = *cloud;  // version 1 (assigned: the slot's memory kept)
   else split_frame(*cloud, options.encoding.chunk_points, out.chunks);
@@ -157,16 +167,16 @@ void make_frame(FramePlacer& frames, std::size_t f, const ServeOptions& options,
 }  // namespace
 
 // Two stages on two threads: this one encodes and sends frame f (each chunk as soon as it is
-// encoded) while a second makes frame f + 1 (the source, the level of detail, the split).
+// encoded) while a second makes frame f + 1 (the source, the level of detail, the split; a
+// display-aware level in chunks is split here, before its encode).
 Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& options, const ServeCallback& progress,
              const std::atomic<bool>& stop) {
   Pipeline pipeline;
   std::thread maker([&] {
-    LodBuilder builder;  // keeps its memory from frame to frame
     for (std::size_t f = 0; options.frames == 0 || f < options.frames; ++f) {
       MadeFrame* slot = pipeline.to_make(f);
       if (!slot) return;
-      make_frame(frames, f, options, builder, *slot);
+      make_frame(frames, f, options, *slot);
       pipeline.made(f);
       if (!slot->status.ok()) return;
     }
@@ -192,6 +202,11 @@ Status serve(FramePlacer& frames, const MessageSink& sink, const ServeOptions& o
       ++s->p.chunks;
       return ok_status();
     };
+    if (made->level) {  // a display-aware level, in its slot's builder until this frame is encoded
+      const auto ts = Clock::now();
+      split_frame(*made->level, e.chunk_points, made->chunks);
+      made->split_ms = ms_since(ts);
+    }
     const auto t = Clock::now();
     if (v1) {  // version 1: one Draco message
       PX_ASSIGN_OR_RETURN(const std::vector<char> message, encode_frame(made->whole, f, e));

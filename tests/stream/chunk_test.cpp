@@ -804,6 +804,58 @@ TEST(ChunkServe, TheNextFrameIsMadeWhileThisOneIsSent) {
   }
 }
 
+// A display-aware level sent in chunks is split by the second stage, from the level left in
+// its slot's own builder while the first stage builds the next frame's in the other: each
+// frame's messages are, but for their send time and CRC, those of that frame's level made,
+// split and encoded on its own (a slot's chunks left from its frame before fail it).
+TEST(ChunkServe, EachDisplayAwareFrameIsItsOwnLevel) {
+  const Display d = load_display("paper").value();
+  std::unique_ptr<FrameSource> source = open_frame_source("", 60000).value();
+  FramePlacer placer(*source, d, FitMode::Auto);
+  ServeOptions o;
+  o.frames = 5;
+  o.fps = 0;
+  o.encoding.chunk_points = 4000;
+  o.display_aware = DisplayAware{d};
+  std::vector<std::vector<char>> sent;
+  std::vector<ServeProgress> progress;
+  const std::atomic<bool> stop{false};
+  const Status s = serve(
+      placer,
+      [&](std::span<const char> m) {
+        sent.emplace_back(m.begin(), m.end());
+        return ok_status();
+      },
+      o, [&](const ServeProgress& p) { progress.push_back(p); }, stop);
+  ASSERT_TRUE(s.ok()) << s.message();
+  ASSERT_EQ(progress.size(), 5u);
+  std::unique_ptr<FrameSource> again = open_frame_source("", 60000).value();
+  FramePlacer alone(*again, d, FitMode::Auto);
+  LodBuilder builder;
+  std::size_t at = 0;
+  for (std::size_t f = 0; f < 5; ++f) {
+    const DisplayLevel level = display_level(*alone.frame(f).value()->cloud, *o.display_aware, builder);
+    ASSERT_EQ(progress[f].points_sent, level.points.size());
+    ASSERT_LT(level.points.size(), progress[f].points) << "a level: fewer points than made";
+    EXPECT_GT(progress[f].split_ms, 0.0) << "the split's time still reported";
+    FrameEncoding e = o.encoding;
+    e.quant_bits = level.quant_bits;
+    const std::vector<std::vector<char>> own = encode_chunks(split_frame(level.points, e.chunk_points), f, e).value();
+    ASSERT_EQ(progress[f].chunks, own.size()) << "frame " << f;
+    for (std::size_t k = 0; k < own.size(); ++k) {  // (sent as each is encoded: in any order)
+      const std::vector<char>& live = sent[at++];
+      const std::vector<char>& m = own[parse_frame_message(live, 1 << 24).value().header.chunk_index];
+      ASSERT_EQ(m.size(), live.size()) << "frame " << f;
+      EXPECT_TRUE(std::equal(m.begin(), m.begin() + 16, live.begin())) << "frame " << f << ": the fields before the send time";
+      EXPECT_TRUE(std::equal(m.begin() + 24, m.begin() + std::ptrdiff_t(kChunkHeaderBytes - 4), live.begin() + 24))
+          << "frame " << f << ": the fields after the send time";
+      EXPECT_TRUE(std::equal(m.begin() + std::ptrdiff_t(kChunkHeaderBytes), m.end(), live.begin() + std::ptrdiff_t(kChunkHeaderBytes)))
+          << "frame " << f << ": the payload";
+    }
+  }
+  EXPECT_EQ(at, sent.size());
+}
+
 // A frame that cannot be made stops serving with its error, after the frames before it were
 // sent whole; stopping (the stop flag) ends serving at once; neither leaves the maker running.
 TEST(ChunkServe, AFrameThatCannotBeMadeStopsServingAfterTheOnesBefore) {
