@@ -617,6 +617,25 @@ TEST(FrameAssembler, WholeFramesAndIncompleteOnes) {
 
 // --- Serving ---
 
+// serve() over placer with o, every message kept in the order sent, and each frame's progress.
+struct Served {
+  Status status = ok_status();
+  std::vector<std::vector<char>> sent;
+  std::vector<ServeProgress> progress;
+};
+Served serve_all(FramePlacer& placer, const ServeOptions& o) {
+  Served r;
+  const std::atomic<bool> stop{false};
+  r.status = serve(
+      placer,
+      [&](std::span<const char> m) {
+        r.sent.emplace_back(m.begin(), m.end());
+        return ok_status();
+      },
+      o, [&](const ServeProgress& p) { r.progress.push_back(p); }, stop);
+  return r;
+}
+
 // serve() sends each frame as its chunks (version 2, by default zstd), which decode to the
 // frame's points; --chunk-points 0 sends version 1; a recording keeps the chunks, and serves
 // them again as they were sent.
@@ -626,22 +645,15 @@ TEST(ChunkServe, FramesGoOutAsTheirChunks) {
   const Display d = load_display("paper").value();
   for (const std::size_t chunk_points : {std::size_t(10000), std::size_t(0)}) {
     FramePlacer placer(*source.value(), d, FitMode::Auto);
-    std::vector<std::vector<char>> sent;
     ServeOptions o;
     o.frames = 2;
     o.fps = 0;
     o.encoding.chunk_points = chunk_points;
     if (chunk_points == 0) o.encoding.codec = PayloadCodec::Draco;
-    std::vector<ServeProgress> progress;
-    const std::atomic<bool> stop{false};
-    const Status s = serve(
-        placer,
-        [&](std::span<const char> m) {
-          sent.emplace_back(m.begin(), m.end());
-          return ok_status();
-        },
-        o, [&](const ServeProgress& p) { progress.push_back(p); }, stop);
-    ASSERT_TRUE(s.ok()) << s.message();
+    const Served served = serve_all(placer, o);
+    ASSERT_TRUE(served.status.ok()) << served.status.message();
+    const std::vector<std::vector<char>>& sent = served.sent;
+    const std::vector<ServeProgress>& progress = served.progress;
     ASSERT_EQ(progress.size(), 2u);
     std::size_t at = 0;
     for (std::uint64_t f = 0; f < 2; ++f) {
@@ -817,17 +829,10 @@ TEST(ChunkServe, EachDisplayAwareFrameIsItsOwnLevel) {
   o.fps = 0;
   o.encoding.chunk_points = 4000;
   o.display_aware = DisplayAware{d};
-  std::vector<std::vector<char>> sent;
-  std::vector<ServeProgress> progress;
-  const std::atomic<bool> stop{false};
-  const Status s = serve(
-      placer,
-      [&](std::span<const char> m) {
-        sent.emplace_back(m.begin(), m.end());
-        return ok_status();
-      },
-      o, [&](const ServeProgress& p) { progress.push_back(p); }, stop);
-  ASSERT_TRUE(s.ok()) << s.message();
+  const Served served = serve_all(placer, o);
+  ASSERT_TRUE(served.status.ok()) << served.status.message();
+  const std::vector<std::vector<char>>& sent = served.sent;
+  const std::vector<ServeProgress>& progress = served.progress;
   ASSERT_EQ(progress.size(), 5u);
   std::unique_ptr<FrameSource> again = open_frame_source("", 60000).value();
   FramePlacer alone(*again, d, FitMode::Auto);
