@@ -6,14 +6,18 @@
 // each run's first word at out[its number], and u_count after the last run. COUNTED: the
 // count is meta[u_count_at], which an earlier dispatch wrote (the cells of a depth: nothing
 // read back), and the blocks follow from it; REDUCE and SPREAD are then dispatched
-// indirectly by the blocks PLAN wrote.
+// indirectly by the blocks PLAN wrote. WHOLE: the same scan in one dispatch of one workgroup,
+// each invocation over its contiguous run of the words, the total into meta[u_total_at]: for
+// the radix sort's histograms (16 words a block of 4096 codes: at most 65,536, gpu_lod.cpp
+// kWholeScan).
 //
-// PLAN (one invocation; src/gl/gpu_lod.cpp's plan layout in meta): for count u_count_at, the
-// indirect dispatch sizes over it (workgroups of 256 items, blocks of kBlock words) and, for
-// a depth (u_level), whether its level is kept (levels_by_chunks' rule, as gpu_lod.cpp's
-// host loop had it: the chunk depth, the first, and those that merge a tenth of the points
-// of the finer one kept), where its points go and its chunk tables, or that the output
-// (u_capacity points) is too small: the host reads the plan once, at the end.
+// PLAN (with TOP COUNTED: by the invocation that wrote the total, after it; src/gl/gpu_lod.cpp's
+// plan layout in meta): for the count the scan wrote (u_total_at, a depth's cells), the
+// indirect dispatch sizes over it (workgroups of 256 items, blocks of kBlock words) and
+// whether its level is kept (levels_by_chunks' rule, as gpu_lod.cpp's host loop had it: the
+// chunk depth, the first, and those that merge a tenth of the points of the finer one kept),
+// where its points go and its chunk tables, or that the output (u_capacity points) is too
+// small: the host reads the plan once, at the end.
 layout(local_size_x = 256) in;
 
 const uint kPer = 4u;
@@ -42,7 +46,6 @@ uniform uint u_blocks;    // blocks of kBlock words
 const uint kArgs = 32u, kKeep = 224u, kFirst = 256u, kTable = 288u;
 const uint kKept = 320u, kTotal = 321u, kLastKept = 322u, kGrown = 323u;
 const uint kChunks = 4096u;
-uniform uint u_level;     // 1: the count is a depth's cells
 uniform uint u_last;      // 1: the chunk depth's
 uniform uint u_capacity;  // the output's points
 #endif
@@ -60,18 +63,16 @@ void scan_shared() {
   }
 }
 
-void main() {
-  uint t = gl_LocalInvocationID.x;
 #if defined(PLAN)
-  if (t != 0u) return;
-  uint c = u_count_at, cells = meta[c];
+// PLAN's step for count c, a depth's cells.
+void plan_step(uint c) {
+  uint cells = meta[c];
   meta[kArgs + 6u * c] = (cells + 255u) / 256u;
   meta[kArgs + 6u * c + 1u] = 1u;
   meta[kArgs + 6u * c + 2u] = 1u;
   meta[kArgs + 6u * c + 3u] = (cells + kBlock - 1u) / kBlock;
   meta[kArgs + 6u * c + 4u] = 1u;
   meta[kArgs + 6u * c + 5u] = 1u;
-  if (u_level == 0u) return;
   bool keep = u_last != 0u || meta[kKept] == 0u || double(cells) < 0.9lf * double(meta[kLastKept]);
   if (meta[kGrown] != 0u) keep = false;  // (the build is made again)
   if (keep && meta[kTotal] + cells > u_capacity) {
@@ -86,7 +87,12 @@ void main() {
     meta[kTotal] += cells;
     meta[kLastKept] = cells;
   }
-#elif defined(TOP)
+}
+#endif
+
+void main() {
+  uint t = gl_LocalInvocationID.x;
+#if defined(TOP)
   uint per = (u_blocks + 255u) / 256u;
   uint first = t * per, last = min(first + per, u_blocks);
   uint sum = 0u;
@@ -100,6 +106,26 @@ void main() {
     uint v = sums[i];
     sums[i] = at;
     at += v;
+  }
+  if (t == 255u) {
+    meta[u_total_at] = at;
+#if defined(PLAN)
+    plan_step(u_total_at);  // (this invocation's own write: nothing to wait for)
+#endif
+  }
+#elif defined(WHOLE)
+  uint per = (u_count + 255u) / 256u;
+  uint first = t * per, last = min(first + per, u_count);
+  uint sum = 0u;
+  for (uint i = first; i < last; ++i) sum += words[i];
+  s_sum[t] = sum;
+  barrier();
+  if (t == 0u) scan_shared();
+  barrier();
+  uint at = s_sum[t];
+  for (uint i = first; i < last; ++i) {
+    out_[i] = at;
+    at += words[i];
   }
   if (t == 255u) meta[u_total_at] = at;
 #else

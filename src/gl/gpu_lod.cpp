@@ -20,10 +20,12 @@ constexpr std::size_t kSortBlock = 4096;  // lod_sort.comp's codes a workgroup
 constexpr std::size_t kScanBlock = 1024;  // lod_scan.comp's words a workgroup
 constexpr std::size_t kCellBytes = 64;    // lod_cells.comp's Cell
 constexpr std::size_t kMostPoints = std::size_t(1) << 24;
+// The most words lod_scan.comp WHOLE scans (a sort pass's histogram: 16 words a block).
+constexpr std::size_t kWholeScan = 16 * (kMostPoints / kSortBlock);
 // The plan's words (lod_scan.comp PLAN's k*): per count c (0: the points, 1 + l: depth index
-// l's cells) the count, its dispatch sizes (6 words from kPlanArgs + 6 c), its level kept,
-// first point and table word; then the levels kept, the points written, the last kept
-// level's cells and whether the output was too small.
+// l's cells) the count, its dispatch sizes (6 words from kPlanArgs + 6 c; a depth's only),
+// its level kept, first point and table word; then the levels kept, the points written, the
+// last kept level's cells and whether the output was too small.
 constexpr std::size_t kPlanArgs = 32, kPlanKeep = 224, kPlanFirst = 256, kPlanTotal = 321, kPlanGrown = 323, kPlanWords = 324;
 // After them, where the chunks' bounds stay on the GPU, the depth range under the last pose
 // asked for (warp_plan.comp's q_min, q_max: depth_range), read with the plan.
@@ -43,13 +45,10 @@ StatusOr<std::unique_ptr<GpuLodBuilder>> GpuLodBuilder::make() {
   PX_ASSIGN_OR_RETURN(b->keys_, compile_builtin("lod_keys.comp"));
   PX_ASSIGN_OR_RETURN(b->sort_count_, compile_builtin("lod_sort.comp", {"COUNT"}));
   PX_ASSIGN_OR_RETURN(b->sort_scatter_, compile_builtin("lod_sort.comp", {"SCATTER"}));
-  PX_ASSIGN_OR_RETURN(b->scan_reduce_, compile_builtin("lod_scan.comp", {"REDUCE"}));
-  PX_ASSIGN_OR_RETURN(b->scan_top_, compile_builtin("lod_scan.comp", {"TOP"}));
-  PX_ASSIGN_OR_RETURN(b->scan_spread_, compile_builtin("lod_scan.comp", {"SPREAD"}));
+  PX_ASSIGN_OR_RETURN(b->scan_whole_, compile_builtin("lod_scan.comp", {"WHOLE"}));
   PX_ASSIGN_OR_RETURN(b->counted_reduce_, compile_builtin("lod_scan.comp", {"REDUCE", "COUNTED"}));
-  PX_ASSIGN_OR_RETURN(b->counted_top_, compile_builtin("lod_scan.comp", {"TOP", "COUNTED"}));
+  PX_ASSIGN_OR_RETURN(b->counted_top_, compile_builtin("lod_scan.comp", {"TOP", "COUNTED", "PLAN"}));
   PX_ASSIGN_OR_RETURN(b->counted_starts_, compile_builtin("lod_scan.comp", {"SPREAD", "STARTS", "COUNTED"}));
-  PX_ASSIGN_OR_RETURN(b->plan_step_, compile_builtin("lod_scan.comp", {"PLAN"}));
   PX_ASSIGN_OR_RETURN(b->point_heads_, compile_builtin("lod_cells.comp", {"POINT_HEADS"}));
   PX_ASSIGN_OR_RETURN(b->finest_, compile_builtin("lod_cells.comp", {"FINEST"}));
   PX_ASSIGN_OR_RETURN(b->cell_heads_, compile_builtin("lod_cells.comp", {"CELL_HEADS"}));
@@ -79,19 +78,12 @@ Status GpuLodBuilder::supports(const PointCloud& cloud) const {
 }
 
 void GpuLodBuilder::scan(const GlBuffer& in, std::size_t count, GlBuffer& out) {
-  const std::size_t blocks = (count + kScanBlock - 1) / kScanBlock;
-  sums_.reserve(blocks * 4);
+  PX_ASSERT(count <= kWholeScan);  // (supports(): at most kMostPoints points)
   bind_in_order({&in, &sums_, &out, &meta_});
-  scan_reduce_.use();
-  scan_reduce_.set("u_count", unsigned(count));
-  dispatch(unsigned(blocks), 1, 1);
-  scan_top_.use();
-  scan_top_.set("u_blocks", unsigned(blocks));
-  scan_top_.set("u_total_at", 0u);
+  scan_whole_.use();
+  scan_whole_.set("u_count", unsigned(count));
+  scan_whole_.set("u_total_at", 0u);
   dispatch(1, 1, 1);
-  scan_spread_.use();
-  scan_spread_.set("u_count", unsigned(count));
-  dispatch(unsigned(blocks), 1, 1);
 }
 
 Status GpuLodBuilder::build(const PointCloud& cloud, const LodBuildOptions& options) {
@@ -194,8 +186,8 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
 
   // The finest cells, from the runs of equal codes, then each coarser depth's to the chunk
   // depth, every count where the scans leave it on the GPU (the plan, lod_scan.comp PLAN:
-  // count c of the points (0) or depth index c - 1's cells, and each dispatch over it sized
-  // from it, indirectly), read back once at the end with which levels it kept.
+  // count c of the points (0) or depth index c - 1's cells, and each dispatch over a depth's
+  // cells sized from it, indirectly), read back once at the end with which levels it kept.
   // A depth's points are written where levels_by_chunks keeps its level: the last (the chunk
   // depth), the first, and those that merge at least a tenth of the points of the finer one
   // kept (so the kept levels shrink by a tenth at least, and hold at most 10 n points, plus a
@@ -207,41 +199,43 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
   plan_.reserve(kPlanRead * 4);
   plan_.fill(0u, kPlanWords * 4);       // (cleared on the GPU: nothing uploaded)
   plan_.fill(std::uint32_t(n), 4);      // count 0: the points
-  const auto plan = [&](std::size_t c, bool level, bool last) {
-    bind_in_order({&flag_, &sums_, &start_, &plan_});
-    plan_step_.use();
-    plan_step_.set("u_count_at", unsigned(c));
-    plan_step_.set("u_level", level ? 1u : 0u);
-    plan_step_.set("u_last", last ? 1u : 0u);
-    plan_step_.set("u_capacity", unsigned(out_points_));
-    dispatch(1, 1, 1, Visible::ToCommands);
-  };
   const auto groups_of = [](std::size_t c) { return (kPlanArgs + 6 * c) * 4; };     // 256 items a workgroup
   const auto blocks_of = [](std::size_t c) { return (kPlanArgs + 6 * c + 3) * 4; };  // kScanBlock words a workgroup
-  // Runs of flags over count c: each run's first into start_, their number into count c + 1.
-  const auto runs = [&](std::size_t c) {
+  // A dispatch over count c's blocks: the points' (c = 0) sized here, from their count the host
+  // knows, each depth's from its plan.
+  const auto over_blocks = [&](std::size_t c) {
+    if (c == 0)
+      dispatch(groups(n, kScanBlock), 1, 1);
+    else
+      dispatch_indirect(plan_, blocks_of(c));
+  };
+  // Runs of flags over count c: each run's first into start_, their number into count c + 1,
+  // and then (in the scan's one-workgroup dispatch) count c + 1's plan, a depth's (last: the
+  // chunk depth's).
+  const auto runs = [&](std::size_t c, bool last) {
     bind_in_order({&flag_, &sums_, &start_, &plan_});
     counted_reduce_.use();
     counted_reduce_.set("u_count_at", unsigned(c));
-    dispatch_indirect(plan_, blocks_of(c));
+    over_blocks(c);
     counted_top_.use();
     counted_top_.set("u_count_at", unsigned(c));
     counted_top_.set("u_total_at", unsigned(c + 1));
-    dispatch(1, 1, 1);
+    counted_top_.set("u_last", last ? 1u : 0u);
+    counted_top_.set("u_capacity", unsigned(out_points_));
+    dispatch(1, 1, 1, Visible::ToCommands);
     counted_starts_.use();
     counted_starts_.set("u_count_at", unsigned(c));
-    dispatch_indirect(plan_, blocks_of(c));
+    over_blocks(c);
   };
   flag_.reserve(n * 4);
   start_.reserve((n + 1) * 4);
   sums_.reserve((n + kScanBlock - 1) / kScanBlock * 4);
   for (auto& b : cells_) b.reserve(n * kCellBytes);  // (at most a cell a point; supports() checked it fits)
-  plan(0, false, false);
   bind_in_order({&key_[cur], &flag_});
   point_heads_.use();
   point_heads_.set("u_count", unsigned(n));
   dispatch(groups(n, 256), 1, 1);
-  runs(0);
+  runs(0, g.depth == kChunkDepth);
   bmin_.reserve(3 * kChunks * 4);
   bmax_.reserve(3 * kChunks * 4);
   bmin_.fill(~0u, 3 * kChunks * 4);
@@ -252,8 +246,7 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
   int c = 0;
   for (std::size_t l = 0;; ++l) {
     const int depth = g.depth - int(l);
-    const std::size_t at = l + 1;  // this depth's count
-    plan(at, true, depth == kChunkDepth);
+    const std::size_t at = l + 1;  // this depth's count (planned by the last runs)
     plan_.bind(11);
     if (l == 0) {
       bind_in_order({&in_[0], &in_[1], &in_[2], &in_[3], &in_[4], &key_[cur], &index_[cur], &start_, &cells_[0], &bmin_, &bmax_});
@@ -281,7 +274,7 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
     cell_heads_.use();
     cell_heads_.set("u_count_at", unsigned(at));
     dispatch_indirect(plan_, groups_of(at));
-    runs(at);
+    runs(at, depth - 1 == kChunkDepth);
     c = 1 - c;
   }
 

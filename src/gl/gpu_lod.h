@@ -105,7 +105,8 @@ class GpuLodBuilder {
 
  private:
   GpuLodBuilder() = default;
-  // An exclusive scan of the first `count` words of `in` into out (a sort pass's).
+  // An exclusive scan of the first `count` words of `in` into out (a sort pass's histogram:
+  // one dispatch, lod_scan.comp WHOLE).
   void scan(const GlBuffer& in, std::size_t count, GlBuffer& out);
   Status build_once(const PointCloud& cloud, const LodBuildOptions& options, const std::function<float(float)>& finest, bool& grown);
   // The depth range of the chunks' boxes under a pose (LodViewPoints': the tables off the
@@ -115,8 +116,8 @@ class GpuLodBuilder {
   std::pair<float, float> depth_range(const Display& d, const PointPose& pose);
   void reduce_range();  // for range_pose_, into range_buf_
 
-  GlProgram bounds_, keys_, sort_count_, sort_scatter_, scan_reduce_, scan_top_, scan_spread_, counted_reduce_, counted_top_,
-      counted_starts_, plan_step_, point_heads_, finest_, cell_heads_, merge_, level_, range_plan_;
+  GlProgram bounds_, keys_, sort_count_, sort_scatter_, scan_whole_, counted_reduce_, counted_top_, counted_starts_, point_heads_,
+      finest_, cell_heads_, merge_, level_, range_plan_;
   std::array<GlBuffer, 5> in_;      // the input's x, y, z, radius, colour
   GlUploadRing ring_;               // build()'s upload into in_
   std::array<GlBuffer, 2> key_, index_;  // the sort's, ping-pong

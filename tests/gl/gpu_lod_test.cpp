@@ -109,9 +109,10 @@ void expect_gpu_lod_matches(const PointCloud& cloud, const LodBuildOptions& opti
   LodBuilder cpu;
   const Lod& want = cpu.build(cloud, options);
   for (int frame = 0; frame < 2; ++frame) {  // a second build reuses the first's buffers
-    const std::uint64_t reads_before = gl_buffer_reads();
+    const std::uint64_t reads_before = gl_buffer_reads(), dispatches_before = gl_dispatches();
     const Status s = gpu.build(cloud, options);
     ASSERT_TRUE(s.ok()) << s.message();
+    const std::uint64_t dispatches = gl_dispatches() - dispatches_before;
     // The bounds (where the finest cell is given: else the grid is the host's), then at the
     // end the plan, the chunks' bounds (2) and tables (2): no count read back a depth (the
     // first build of a cloud whose levels outgrow the output reads the bounds and the plan
@@ -121,6 +122,15 @@ void expect_gpu_lod_matches(const PointCloud& cloud, const LodBuildOptions& opti
     }
     const Lod got = gpu.read_points();
     for (std::size_t l = 0; l < got.levels.size(); ++l) EXPECT_EQ(gpu.points_in_level(l), got.levels[l].size());
+    // The dispatches of a build: the bounds (where the finest cell is given), the codes; per
+    // 4-bit sort pass its count, its histogram's scan (one workgroup) and its scatter; the
+    // points' run heads and their runs' scan (3 dispatches, the one-workgroup one planning the
+    // finest depth); per depth its cells and its level, and but for the chunk depth its cells'
+    // run heads and runs' scan (planning the next).
+    if (frame == 1) {
+      const std::uint64_t passes = (3 * std::uint64_t(got.depth) + 3) / 4, depths = std::uint64_t(got.depth - kChunkDepth) + 1;
+      EXPECT_EQ(dispatches, (options.finest_cell > 0 ? 1u : 0u) + 1 + 3 * passes + 4 + 2 * depths + 4 * (depths - 1)) << what;
+    }
     const std::size_t boundary = near_boundaries(cloud, options);
     const Compared c = compare(want, got);
     std::printf("%s: depth %d, %zu levels, %zu chunks; %zu level points, %zu bit-identical, %zu beyond float tolerance, "
