@@ -7,12 +7,12 @@
 //   FINEST       cell c from its run of points [start[c], start[c + 1]): its front (largest
 //                z), its points, the sums of those within the front slab (in input order:
 //                the sort is stable), and its points' bounds into its chunk's;
-//   CELL_HEADS   flag[i]: cell i begins a parent (a cell one depth coarser);
 //   MERGE        parent p from its children [start[p], start[p + 1]): those whose front lies
 //                within the parent's front slab summed (merge_children);
 //   LEVEL        cell i's level point (level_point) at u_first + i, its radius into its
 //                chunk's largest, and where it begins its chunk, its index there (where
-//                the plan keeps the level).
+//                the plan keeps the level); with HEADS (each depth but the chunk
+//                depth) also flag[i]: cell i begins a parent (a cell one depth coarser).
 layout(local_size_x = 256) in;
 
 // lod_internal.h CellSum, 64 bytes.
@@ -111,15 +111,6 @@ void main() {
   }
 }
 
-#elif defined(CELL_HEADS)
-layout(std430, binding = 0) readonly buffer Cells { Cell cells[]; };
-layout(std430, binding = 1) writeonly buffer Flag { uint flag[]; };
-void main() {
-  uint i = gl_GlobalInvocationID.x;
-  if (i >= u_count) return;
-  flag[i] = i == 0u || shr(cells[i].code, 3) != shr(cells[i - 1u].code, 3) ? 1u : 0u;
-}
-
 #elif defined(MERGE)
 layout(std430, binding = 0) readonly buffer Children { Cell cells[]; };
 layout(std430, binding = 1) readonly buffer Start { uint start[]; };
@@ -166,6 +157,9 @@ layout(std430, binding = 5) writeonly buffer OColor { uint ocol[]; };
 // (the float's bits: radii are positive, so their order is the words').
 layout(std430, binding = 6) buffer ChunkFirst { uint chunk_first[]; };
 layout(std430, binding = 7) buffer ChunkRadius { uint chunk_radius[]; };
+#if defined(HEADS)
+layout(std430, binding = 8) writeonly buffer Flag { uint flag[]; };
+#endif
 
 // The level's first point in the output, the depth's tables' first word (the plan's kFirst,
 // kTable), and whether it is kept (kKeep).
@@ -182,7 +176,11 @@ uint channel(uint sum, double inv) {
 
 void main() {
   uint i = gl_GlobalInvocationID.x;
-  if (i >= u_count || u_keep == 0u) return;
+  if (i >= u_count) return;
+#if defined(HEADS)
+  flag[i] = i == 0u || shr(cells[i].code, 3) != shr(cells[i - 1u].code, 3) ? 1u : 0u;
+#endif
+  if (u_keep == 0u) return;
   Cell c = cells[i];
   precise double inv = 1.0lf / double(c.n);
   precise double x = c.x * inv, y = c.y * inv, z = c.z * inv, r = c.radius * inv;

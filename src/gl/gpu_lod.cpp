@@ -51,9 +51,9 @@ StatusOr<std::unique_ptr<GpuLodBuilder>> GpuLodBuilder::make() {
   PX_ASSIGN_OR_RETURN(b->counted_starts_, compile_builtin("lod_scan.comp", {"SPREAD", "STARTS", "COUNTED"}));
   PX_ASSIGN_OR_RETURN(b->point_heads_, compile_builtin("lod_cells.comp", {"POINT_HEADS"}));
   PX_ASSIGN_OR_RETURN(b->finest_, compile_builtin("lod_cells.comp", {"FINEST"}));
-  PX_ASSIGN_OR_RETURN(b->cell_heads_, compile_builtin("lod_cells.comp", {"CELL_HEADS"}));
   PX_ASSIGN_OR_RETURN(b->merge_, compile_builtin("lod_cells.comp", {"MERGE"}));
   PX_ASSIGN_OR_RETURN(b->level_, compile_builtin("lod_cells.comp", {"LEVEL"}));
+  PX_ASSIGN_OR_RETURN(b->level_heads_, compile_builtin("lod_cells.comp", {"LEVEL", "HEADS"}));
   PX_ASSIGN_OR_RETURN(b->range_plan_, compile_builtin("warp_plan.comp"));
   b->meta_.reserve(16);
   return b;
@@ -262,18 +262,17 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
       merge_.set("u_slab", lod_detail::front_slab(g, depth));
       dispatch_indirect(plan_, groups_of(at));
     }
-    bind_in_order({&cells_[c], &out_[0], &out_[1], &out_[2], &out_[3], &out_[4], &chunk_first_, &chunk_radius_});
-    level_.use();
-    level_.set("u_count_at", unsigned(at));
-    level_.set("u_chunk_shift", 3 * (depth - kChunkDepth));
-    level_.set("u_least", double(kLodRadiusPerCell) * (g.side / double(std::uint64_t(1) << depth)));
+    // The level's points and, but at the chunk depth, the flags of the cells that begin a parent.
+    const bool last = depth == kChunkDepth;
+    GlProgram& level = last ? level_ : level_heads_;
+    bind_in_order({&cells_[c], &out_[0], &out_[1], &out_[2], &out_[3], &out_[4], &chunk_first_, &chunk_radius_, &flag_});
+    level.use();
+    level.set("u_count_at", unsigned(at));
+    level.set("u_chunk_shift", 3 * (depth - kChunkDepth));
+    level.set("u_least", double(kLodRadiusPerCell) * (g.side / double(std::uint64_t(1) << depth)));
     // (the last depth's: everything written is read back, or copied, next)
-    dispatch_indirect(plan_, groups_of(at), depth == kChunkDepth ? Visible::ToCopies : Visible::ToShaders);
-    if (depth == kChunkDepth) break;
-    bind_in_order({&cells_[c], &flag_});
-    cell_heads_.use();
-    cell_heads_.set("u_count_at", unsigned(at));
-    dispatch_indirect(plan_, groups_of(at));
+    dispatch_indirect(plan_, groups_of(at), last ? Visible::ToCopies : Visible::ToShaders);
+    if (last) break;
     runs(at, depth - 1 == kChunkDepth);
     c = 1 - c;
   }

@@ -117,7 +117,7 @@ class GpuLodBuilder {
   void reduce_range();  // for range_pose_, into range_buf_
 
   GlProgram bounds_, keys_, sort_count_, sort_scatter_, scan_whole_, counted_reduce_, counted_top_, counted_starts_, point_heads_,
-      finest_, cell_heads_, merge_, level_, range_plan_;
+      finest_, merge_, level_, level_heads_, range_plan_;
   std::array<GlBuffer, 5> in_;      // the input's x, y, z, radius, colour
   GlUploadRing ring_;               // build()'s upload into in_
   std::array<GlBuffer, 2> key_, index_;  // the sort's, ping-pong

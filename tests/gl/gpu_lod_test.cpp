@@ -125,11 +125,11 @@ void expect_gpu_lod_matches(const PointCloud& cloud, const LodBuildOptions& opti
     // The dispatches of a build: the bounds (where the finest cell is given), the codes; per
     // 4-bit sort pass its count, its histogram's scan (one workgroup) and its scatter; the
     // points' run heads and their runs' scan (3 dispatches, the one-workgroup one planning the
-    // finest depth); per depth its cells and its level, and but for the chunk depth its cells'
-    // run heads and runs' scan (planning the next).
+    // finest depth); per depth its cells and its level (with, but at the chunk depth, its
+    // cells' run heads), and but for the chunk depth its runs' scan (planning the next).
     if (frame == 1) {
       const std::uint64_t passes = (3 * std::uint64_t(got.depth) + 3) / 4, depths = std::uint64_t(got.depth - kChunkDepth) + 1;
-      EXPECT_EQ(dispatches, (options.finest_cell > 0 ? 1u : 0u) + 1 + 3 * passes + 4 + 2 * depths + 4 * (depths - 1)) << what;
+      EXPECT_EQ(dispatches, (options.finest_cell > 0 ? 1u : 0u) + 1 + 3 * passes + 4 + 2 * depths + 3 * (depths - 1)) << what;
     }
     const std::size_t boundary = near_boundaries(cloud, options);
     const Compared c = compare(want, got);
