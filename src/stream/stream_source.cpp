@@ -41,12 +41,16 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
                                     "client's key in its clients/?"
                                   : "";
     const std::string failed_auth = keys ? auth : "; does the publisher encrypt (CURVE keys)?";
-    std::string why = s.corrupt > 0 ? std::to_string(s.corrupt) + " message(s) rejected, the last: " + s.last_error
-                      : s.incomplete > 0 ? std::to_string(s.incomplete) + " frame(s) incomplete (a chunk missing)"
-                      : s.handshake_failures > 0 ? std::to_string(s.handshake_failures) + " handshake(s) failed, the last: " +
-                                                        s.last_handshake_error + failed_auth
-                      : s.connects > 0 ? "connected, but nothing was sent" + auth
-                                       : "no publisher answered";
+    std::string why =
+        s.corrupt > 0      ? std::to_string(s.corrupt) + " message(s) rejected, the last: " + s.last_error
+        : s.incomplete > 0 ? std::to_string(s.incomplete) + " frame(s) incomplete (a chunk missing)"
+        : s.handshake_failures > 0
+            ? std::to_string(s.handshake_failures) + " handshake(s) failed, the last: " + s.last_handshake_error + failed_auth
+        : s.connects > 0 && s.received > 0
+            ? "connected, " + std::to_string(s.received) + " whole frame(s) received but none decoded"
+        : s.connects > 0 && s.messages > 0 ? "connected, " + std::to_string(s.messages) + " message(s) but no whole frame"
+        : s.connects > 0                   ? "connected, but nothing was sent" + auth
+                                           : "no publisher answered";
     return Status::error(options_.endpoint + ": no frame within " + seconds(wait_s) + " (" + why + ")");
   } else {
     // Stalled: the last good frame again, decoded from its messages (a frame's decoded points
@@ -60,6 +64,7 @@ StatusOr<PointCloud> StreamSource::load(std::size_t, StageTimer& timer) {
     again_chunks_skipped_ += again.value().chunks_skipped;
     again_points_decoded_ += again.value().cloud.size();
     again_points_skipped_ += again.value().points_skipped;
+    again_points_ += again.value().header.point_count;
     cloud = std::move(again.value().cloud);
   }
   PX_RETURN_IF_ERROR(complete(cloud, describe(), timer));
@@ -81,6 +86,7 @@ StreamStats StreamSource::stats() const {
   s.chunks_skipped += again_chunks_skipped_;
   s.points_decoded += again_points_decoded_;
   s.points_skipped += again_points_skipped_;
+  s.points += again_points_;  // (so points_decoded + points_skipped == points still)
   return s;
 }
 

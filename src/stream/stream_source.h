@@ -56,8 +56,10 @@ class StreamSource final : public FrameSource {
   std::uint64_t generation_ = 0;
   std::shared_ptr<const std::vector<std::vector<char>>> last_;  // the last good frame's messages
   std::uint64_t stalls_ = 0;
-  // The stalls' frames decoded again: their chunks and points decoded and skipped (stats()).
-  std::uint64_t again_chunks_decoded_ = 0, again_chunks_skipped_ = 0, again_points_decoded_ = 0, again_points_skipped_ = 0;
+  // The stalls' frames decoded again: their chunks and points decoded and skipped, and their
+  // points (stats()).
+  std::uint64_t again_chunks_decoded_ = 0, again_chunks_skipped_ = 0, again_points_decoded_ = 0, again_points_skipped_ = 0,
+                again_points_ = 0;
   std::int64_t last_send_us_ = 0;
   struct DropFor {
     Display display;

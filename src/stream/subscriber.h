@@ -63,7 +63,7 @@ struct StreamStats {
   std::uint64_t payload_bytes = 0, points = 0;  // summed over decoded frames (every chunk's)
   // Also summed over decoded frames: the chunks decoded and those the chunk filter skipped
   // (set_chunk_filter), and their points. (StreamSource::stats adds the frames a stall
-  // decoded again: a panel's report counts every chunk it decoded or dropped.)
+  // decoded again, to these and to `points`: a panel's report counts every chunk it decoded or dropped.)
   std::uint64_t chunks_decoded = 0, chunks_skipped = 0, points_decoded = 0, points_skipped = 0;
   // Chunks decoded while their frame was still arriving (its chunks are decoded as they come
   // whenever the decoder is idle as the frame begins; otherwise it is decoded once whole).

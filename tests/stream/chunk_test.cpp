@@ -14,6 +14,7 @@
 #include <tuple>
 
 #include <gtest/gtest.h>
+#include <tbb/info.h>
 #include <tbb/task_arena.h>
 #include <unistd.h>
 
@@ -1019,9 +1020,10 @@ TEST(ChunkLoopback, AFrameDecodedIntoASupersededFramesArraysHoldsItsOwnPoints) {
   unsigned seed = 20;
   for (const std::size_t points : {std::size_t(6000), std::size_t(30000)}) {
     // (A frame is decoded as it comes only where the decoder is idle as it begins: on a busy
-    // machine it may not yet be, so each size is tried until one was.)
+    // machine it may not yet be, so each size is tried until one was, waiting longer each time
+    // for the decoder to go idle: 50 ms, then 100, 200, ... up to 3.2 s.)
     bool early_decoded = false;
-    for (int attempt = 0; attempt < 5 && !early_decoded; ++attempt) {
+    for (int attempt = 0; attempt < 8 && !early_decoded; ++attempt) {
       // Two frames of 12,000 points, the first superseded by the second, unseen.
       const std::uint64_t superseded = sub.stats().superseded;
       for (int k = 0; k < 2; ++k) {
@@ -1030,10 +1032,15 @@ TEST(ChunkLoopback, AFrameDecodedIntoASupersededFramesArraysHoldsItsOwnPoints) {
         ASSERT_TRUE(wait_until([&] { return sub.stats().decoded > decoded; }));
       }
       ASSERT_GT(sub.stats().superseded, superseded);
-      std::this_thread::sleep_for(50ms);  // (the decoder is idle again just after it counts a frame)
+      // (the decoder is idle again just after it counts a frame)
+      std::this_thread::sleep_for(50ms * (1 << std::min(attempt, 6)));
       const std::uint64_t early = sub.stats().chunks_early, decoded = sub.stats().decoded;
       const FrameMessages frame = chunked(sheet(points, seed++), next, encoding(PayloadCodec::Zstd, 2000));
-      send_each(pub, sub, frame);
+      // All but the last chunk, time for their decodes to begin (TBB's threads may be slow to
+      // start on a busy machine), then the last.
+      send_each(pub, sub, FrameMessages(frame.begin(), frame.end() - 1));
+      (void)wait_until([&] { return sub.stats().chunks_early > early; }, 5s);
+      send_each(pub, sub, FrameMessages(frame.end() - 1, frame.end()));
       ASSERT_TRUE(wait_until([&] { return sub.stats().decoded > decoded; }));
       std::optional<Subscriber::Frame> shown = sub.take_newer(generation, kDeadline);
       ASSERT_TRUE(shown);
@@ -1052,6 +1059,50 @@ TEST(ChunkLoopback, AFrameDecodedIntoASupersededFramesArraysHoldsItsOwnPoints) {
     }
     EXPECT_TRUE(early_decoded) << "no frame of " << points << " points was decoded as it came";
   }
+}
+
+// A frame is decoded while every TBB worker is held by other work: the decoder thread decodes
+// the chunks no worker took. (The chunks' decodes were a task_group's, run by the receiving
+// thread and waited for by the decoder thread, where only a worker could run them: with every
+// worker busy elsewhere no frame was decoded, as a loaded 2-core machine's one worker, kept by
+// another arena, left WallStream's panels with no frame for 120 s.)
+TEST(ChunkLoopback, AFrameIsDecodedWhileEveryTbbWorkerIsBusyElsewhere) {
+  Connected c = connected();
+  ASSERT_TRUE(c.sub);
+  Publisher& pub = *c.pub;
+  Subscriber& sub = *c.sub;
+  // The process's workers (default_concurrency() - 1 of them), each held by a task of another
+  // arena until the end of the test.
+  const int workers = tbb::info::default_concurrency() - 1;
+  tbb::task_arena elsewhere(workers + 1);
+  std::atomic<int> held{0};
+  std::atomic<bool> release{false};
+  struct Release {
+    std::atomic<bool>& r;
+    ~Release() { r = true; }
+  } released{release};
+  for (int k = 0; k < workers; ++k)
+    elsewhere.enqueue([&] {
+      ++held;
+      while (!release) std::this_thread::sleep_for(1ms);
+    });
+  ASSERT_TRUE(wait_until([&] { return held.load() == workers; })) << held.load() << " of " << workers << " workers held";
+  const FrameMessages frame = chunked(sheet(20000, 9), c.next, encoding(PayloadCodec::Zstd, 2000));
+  ASSERT_GE(frame.size(), 8u);
+  const std::uint64_t early = sub.stats().chunks_early;
+  send_each(pub, sub, frame);
+  std::optional<Subscriber::Frame> shown = sub.take_newer(c.generation, 20s);
+  const std::uint64_t early_after = sub.stats().chunks_early;
+  release = true;
+  ASSERT_TRUE(shown) << "no frame decoded within 20 s with every worker busy (" << sub.stats().received << " received)";
+  EXPECT_EQ(early_after, early) << "a worker decoded a chunk: the workers were not all held";
+  const DecodedFrame whole = decode_frame(frame, 1 << 22).value();
+  EXPECT_EQ(shown->header.sequence, c.next);
+  EXPECT_EQ(shown->cloud.x, whole.cloud.x);
+  EXPECT_EQ(shown->cloud.y, whole.cloud.y);
+  EXPECT_EQ(shown->cloud.z, whole.cloud.z);
+  EXPECT_EQ(shown->cloud.color, whole.cloud.color);
+  EXPECT_EQ(shown->cloud.radius, whole.cloud.radius);
 }
 
 // Frames of chunks in both codecs, and the choice for a frame with a chunk missing or

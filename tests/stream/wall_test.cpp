@@ -260,7 +260,8 @@ TEST(WallStream, APanelThatShowsNothingDropsEveryChunk) {
 // A stall: the source decodes the last good frame again, with its chunk filter, and the
 // chunks and points that decode drops or keeps are counted in the source's stats as a
 // subscriber's decode counts them (they were not: a panel's report then said fewer chunks
-// dropped than it dropped).
+// dropped than it dropped), and the frame's points with them (points_decoded +
+// points_skipped == points held only until a stall).
 TEST(WallStream, AStalledFramesDropsAreCounted) {
   Display tile = test::small_display(24, 14, 5, 5);
   tile.tile = {4, 1, 0, 0};  // the wall spans x in [-0.2, 0.2] m, this tile [-0.2, -0.1]
@@ -308,6 +309,8 @@ TEST(WallStream, AStalledFramesDropsAreCounted) {
     EXPECT_EQ(got.value().size(), kept);
     EXPECT_EQ(after.points_decoded - before.points_decoded, kept);
     EXPECT_EQ(after.points_skipped - before.points_skipped, frame.size() - kept);
+    EXPECT_EQ(after.points - before.points, frame.size()) << "the frame decoded again counts its points";
+    EXPECT_EQ(after.points_decoded + after.points_skipped, after.points);
     EXPECT_GT(after.chunks_skipped - before.chunks_skipped, 0u);
     EXPECT_EQ((after.chunks_decoded - before.chunks_decoded) + (after.chunks_skipped - before.chunks_skipped), chunks.size());
     return;
