@@ -86,15 +86,23 @@ Grid make_grid(const Bounds& b, double cell) {
   const auto e = b.extent();
   Grid g;
   double side = std::max({double(e[0]), double(e[1]), double(e[2])});
-  // A margin so the farthest point falls inside the last cell; a floor for clouds with no
-  // extent (one point, or all identical).
-  side = std::max(side * (1.0 + 1e-6), 1e-6);
+  side = std::max(side * kGridMargin, kGridFloor);  // (lod_internal.h: the margin and the floor)
   for (int k = 0; k < 3; ++k) g.min[k] = double(b.min[k]);
   g.side = side;
-  int depth = kMaxDepth;
-  if (cell > 0) depth = int(std::ceil(std::log2(side / cell)));
-  g.depth = std::clamp(depth, kChunkDepth, kMaxDepth);
+  g.depth = cell > 0 ? grid_depth(side / cell) : kMaxDepth;
   return g;
+}
+
+int grid_depth(double x) {
+  // ceil(log2(x)) from x's binary exponent, exactly: std::log2 rounds its result, so that x
+  // within an ulp or so above a power of two 2^k gave k where the exact value is k + 1; the
+  // GPU's grid (shaders/lod_keys.comp GRID, which has no double log2) takes the same frexp, so
+  // both agree bit for bit. Out of range (NaN and infinity too): the nearer bound.
+  if (!(x <= double(std::uint64_t(1) << kMaxDepth))) return kMaxDepth;
+  if (x <= double(1 << kChunkDepth)) return kChunkDepth;
+  int e = 0;
+  const double m = std::frexp(x, &e);  // x = m 2^e, m in [0.5, 1)
+  return m == 0.5 ? e - 1 : e;
 }
 
 Grid make_grid(const PointCloud& cloud, float finest_cell, const Bounds* known) {

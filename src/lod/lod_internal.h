@@ -114,10 +114,18 @@ bool have_v3();
 using ChunkKeysBuild = void (*)(const PointCloud& cloud, std::size_t i, std::size_t m, const Grid& g, ChunkKeys& k);
 ChunkKeysBuild chunk_keys_build();
 
+// make_grid's cube: its edge the largest extent times kGridMargin (so the farthest point
+// falls inside the last cell), at least kGridFloor (clouds with no extent: one point, or all
+// identical). Named for the GPU's grid (gl/gpu_lod.cpp passes them to lod_keys.comp GRID).
+inline constexpr double kGridMargin = 1.0 + 1e-6, kGridFloor = 1e-6;
+
 // The cube of bounds b with finest cells of edge `cell` (at most), its depth clamped to
 // [kChunkDepth, kMaxDepth]; a cloud's, from its bounds (`known`, else computed) and
 // finest_cell (0: twice the median radius, lod.h).
 Grid make_grid(const Bounds& b, double cell);
+// make_grid's depth for side / cell = x: ceil(log2(x)), exact (from frexp), clamped to
+// [kChunkDepth, kMaxDepth] (NaN: kMaxDepth).
+int grid_depth(double x);
 Grid make_grid(const PointCloud& cloud, float finest_cell, const Bounds* known = nullptr);
 
 struct CellSum {

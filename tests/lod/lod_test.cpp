@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -526,6 +527,35 @@ TEST(Lod, ChunksPartitionEveryLevelAndBoundTheirPoints) {
   // Each coarser level has fewer points; the coarsest holds one per chunk.
   for (std::size_t l = 1; l < lod.levels.size(); ++l) EXPECT_LT(lod.levels[l].size(), lod.levels[l - 1].size());
   EXPECT_EQ(lod.levels.back().size(), lod.chunk_count());
+}
+
+// make_grid's depth is ceil(log2(side / cell)) exactly: side / cell exactly 2^10 gives 10, one
+// ulp above it 11 (std::log2 rounds that to 10.0, which gave 10: the GPU's grid, from the
+// exponent's bits, could not repeat it), and the clamps hold at both ends.
+TEST(Lod, GridDepthIsTheExactCeilingOfLog2) {
+  Bounds b;
+  b.min = {0.0f, 0.0f, 0.0f};
+  b.max = {0.3f, 0.1f, 0.2f};
+  const double side = lod_detail::make_grid(b, 1.0).side;
+  const double cell = side / 1024.0;  // (exact: a power of two)
+  EXPECT_EQ(side / cell, 1024.0);
+  EXPECT_EQ(lod_detail::make_grid(b, cell).depth, 10);
+  double below = std::nextafter(cell, 0.0);  // the largest cell with side / cell above 1024
+  while (side / below == 1024.0) below = std::nextafter(below, 0.0);
+  EXPECT_LE(side / below, std::nextafter(std::nextafter(1024.0, 2048.0), 2048.0));  // (an ulp or two above)
+  EXPECT_EQ(std::ceil(std::log2(side / below)), 10.0);  // (what make_grid took before)
+  EXPECT_EQ(lod_detail::make_grid(b, below).depth, 11);
+  EXPECT_EQ(lod_detail::make_grid(b, std::nextafter(cell, 1.0)).depth, 10);
+  EXPECT_EQ(lod_detail::grid_depth(1024.0), 10);
+  EXPECT_EQ(lod_detail::grid_depth(std::nextafter(1024.0, 2048.0)), 11);
+  EXPECT_EQ(lod_detail::grid_depth(std::nextafter(1024.0, 0.0)), 10);
+  EXPECT_EQ(lod_detail::grid_depth(3.0), kChunkDepth);
+  EXPECT_EQ(lod_detail::grid_depth(std::nextafter(16.0, 32.0)), 5);
+  EXPECT_EQ(lod_detail::grid_depth(double(1 << 21)), kMaxDepth);
+  EXPECT_EQ(lod_detail::grid_depth(1e300), kMaxDepth);
+  EXPECT_EQ(lod_detail::grid_depth(std::numeric_limits<double>::infinity()), kMaxDepth);
+  EXPECT_EQ(lod_detail::grid_depth(std::numeric_limits<double>::quiet_NaN()), kMaxDepth);
+  EXPECT_EQ(lod_detail::make_grid(b, 0.0).depth, kMaxDepth);
 }
 
 TEST(Lod, DegenerateCloudsBuild) {
