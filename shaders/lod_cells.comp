@@ -34,6 +34,21 @@ uniform uint u_count_at;
 #define u_count plan[u_count_at]
 #endif
 
+#if !defined(POINT_HEADS)
+// The grid's values, made on the GPU (lod_keys.comp GRID, whose block this is), per depth.
+layout(std430, binding = 12) readonly buffer GridValues {
+  uint g_depth;
+  uint g_pad;
+  double g_min[3];
+  double g_side;
+  double g_finest;
+  double g_inv_cell;
+  double g_least[22];  // per depth d: kLodRadiusPerCell * (side / 2^d)
+  float g_slab[22];    // per depth d: front_slab(g, d)
+};
+uniform int u_depth;  // the depth of the cells written (FINEST, MERGE) or read (LEVEL), the host's
+#endif
+
 uvec2 shr(uvec2 c, int s) {
   if (s == 0) return c;
   if (s >= 32) return uvec2(c.y >> (s - 32), 0u);
@@ -63,7 +78,6 @@ layout(std430, binding = 8) writeonly buffer Cells { Cell cells[]; };
 layout(std430, binding = 9) buffer BoundsMin { uint bmin[]; };
 layout(std430, binding = 10) buffer BoundsMax { uint bmax[]; };
 
-uniform float u_slab;       // the finest cells' front slab (float(kLodFrontSlab * cell))
 uniform int u_chunk_shift;  // 3 (B - kChunkDepth): a code's chunk is the code shifted by it
 
 uint ordered(float v) {
@@ -84,7 +98,7 @@ void main() {
     hi = max(hi, v);
     front = max(front, v.z);
   }
-  precise float limit = front - u_slab;
+  precise float limit = front - g_slab[u_depth];  // (float(kLodFrontSlab * cell): the same value)
   Cell o;
   o.code = key[s];
   o.front = front;
@@ -116,7 +130,6 @@ layout(std430, binding = 0) readonly buffer Children { Cell cells[]; };
 layout(std430, binding = 1) readonly buffer Start { uint start[]; };
 layout(std430, binding = 2) writeonly buffer Parents { Cell parents[]; };
 
-uniform float u_slab;  // the parents' front slab (front_slab(g, depth - 1))
 
 void main() {
   uint p = gl_GlobalInvocationID.x;
@@ -130,7 +143,7 @@ void main() {
     o.front = max(o.front, cells[k].front);
     o.all += cells[k].all;
   }
-  precise float limit = o.front - u_slab;
+  precise float limit = o.front - g_slab[u_depth];  // (the parents' front slab)
   o.x = 0.0lf; o.y = 0.0lf; o.z = 0.0lf; o.radius = 0.0lf;
   o.r = 0u; o.g = 0u; o.b = 0u; o.n = 0u;
   for (uint k = s; k < e; ++k) {
@@ -167,7 +180,6 @@ layout(std430, binding = 8) writeonly buffer Flag { uint flag[]; };
 #define u_table plan[288u + u_count_at]
 #define u_keep plan[224u + u_count_at]
 uniform int u_chunk_shift;  // 3 (depth - kChunkDepth)
-uniform double u_least;     // kLodRadiusPerCell * the cell edge (as the CPU computes it)
 
 uint channel(uint sum, double inv) {
   precise double v = double(sum) * inv + 0.5lf;
@@ -184,7 +196,7 @@ void main() {
   Cell c = cells[i];
   precise double inv = 1.0lf / double(c.n);
   precise double x = c.x * inv, y = c.y * inv, z = c.z * inv, r = c.radius * inv;
-  float radius = float(max(u_least, r));
+  float radius = float(max(g_least[u_depth], r));  // (kLodRadiusPerCell * the cell edge, as the CPU computes it)
   uint o = u_first + i;
   ox[o] = float(x);
   oy[o] = float(y);

@@ -194,9 +194,9 @@ class GlBackend final : public FrameBackend {
   // built from there, with PARALLAX_GL_GPU_LOD=1 (and not PARALLAX_GL_GPU_MOTION=0).
   bool moves_scene_on_device() const override { return gpu_motion_ != nullptr; }
   const Lod* build_moved_lod_on_device(const SceneMotion& motion, const PointCloud& placed, const LodBuildOptions& options,
-                                       const std::function<float(float)>& finest) override {
+                                       const FinestCellRule& finest) override {
     if (!gpu_motion_ || !gpu_motion_->move(motion, placed, *gpu_lod_).ok()) return nullptr;
-    if (!gpu_lod_->build_from_input(placed, options, finest).ok()) return nullptr;
+    if (!gpu_lod_->build_from_input(placed, options, &finest).ok()) return nullptr;
     return &gpu_lod_->shape();
   }
   std::uint64_t motion_bytes() const { return gpu_motion_ ? gpu_motion_->uploaded_bytes() : 0; }

@@ -27,9 +27,18 @@ constexpr std::size_t kWholeScan = 16 * (kMostPoints / kSortBlock);
 // its level kept, first point and table word; then the levels kept, the points written, the
 // last kept level's cells and whether the output was too small.
 constexpr std::size_t kPlanArgs = 32, kPlanKeep = 224, kPlanFirst = 256, kPlanTotal = 321, kPlanGrown = 323, kPlanWords = 324;
-// After them, where the chunks' bounds stay on the GPU, the depth range under the last pose
-// asked for (warp_plan.comp's q_min, q_max: depth_range), read with the plan.
-constexpr std::size_t kPlanRange = kPlanWords, kPlanRead = kPlanWords + 2;
+// The grid made on the GPU (lod_keys.comp GRID's GridValues, kGridWords words): its first
+// kGridHead words (the depth, a pad, min x y z, the side and the finest cell asked for as
+// doubles' words, low first), copied after
+// the plan's words and read with them; then, where the chunks' bounds stay on the GPU, the
+// depth range under the last pose asked for (warp_plan.comp's q_min, q_max: depth_range).
+constexpr std::size_t kGridWords = 2 + 2 * 3 + 2 + 2 + 2 + 2 * 22 + 22, kGridHead = 12;
+constexpr std::size_t kPlanGrid = kPlanWords, kPlanRange = kPlanGrid + kGridHead, kPlanRead = kPlanRange + 2;
+static_assert(kMaxDepth == 21, "lod_keys.comp's GridValues holds 22 depths");
+
+double double_at(const std::uint32_t* w) {  // a double from its two words (low first)
+  return std::bit_cast<double>(std::uint64_t(w[0]) | std::uint64_t(w[1]) << 32);
+}
 
 float from_ordered(std::uint32_t u) {  // lod_cells.comp ordered()'s inverse
   return std::bit_cast<float>((u & 0x80000000u) ? u & 0x7fffffffu : ~u);
@@ -42,6 +51,7 @@ GpuLodBuilder::~GpuLodBuilder() = default;
 StatusOr<std::unique_ptr<GpuLodBuilder>> GpuLodBuilder::make() {
   std::unique_ptr<GpuLodBuilder> b(new GpuLodBuilder);
   PX_ASSIGN_OR_RETURN(b->bounds_, compile_builtin("lod_keys.comp", {"BOUNDS"}));
+  PX_ASSIGN_OR_RETURN(b->grid_, compile_builtin("lod_keys.comp", {"GRID"}));
   PX_ASSIGN_OR_RETURN(b->keys_, compile_builtin("lod_keys.comp"));
   PX_ASSIGN_OR_RETURN(b->sort_count_, compile_builtin("lod_sort.comp", {"COUNT"}));
   PX_ASSIGN_OR_RETURN(b->sort_scatter_, compile_builtin("lod_sort.comp", {"SCATTER"}));
@@ -100,7 +110,7 @@ Status GpuLodBuilder::build(const PointCloud& cloud, const LodBuildOptions& opti
   ring_.end();
   input_tag_ = 0;
   uploaded_bytes_ += cloud.size() * 20;
-  return build_from_input(cloud, options, {});
+  return build_from_input(cloud, options, nullptr);
 }
 
 std::array<GlBuffer, 5>& GpuLodBuilder::input(std::size_t n) {
@@ -109,46 +119,72 @@ std::array<GlBuffer, 5>& GpuLodBuilder::input(std::size_t n) {
   return in_;
 }
 
-Status GpuLodBuilder::build_from_input(const PointCloud& like, const LodBuildOptions& options,
-                                       const std::function<float(float)>& finest) {
+Status GpuLodBuilder::build_from_input(const PointCloud& like, const LodBuildOptions& options, const FinestCellRule* finest) {
   PX_RETURN_IF_ERROR(supports(like));
-  bool grown = false;
-  PX_RETURN_IF_ERROR(build_once(like, options, finest, grown));
-  if (grown) {  // the levels outgrew the output buffers, now large enough: once more
-    grown = false;
-    PX_RETURN_IF_ERROR(build_once(like, options, finest, grown));
-    PX_ASSERT(!grown);
+  // Once more where the depth assumed was not the grid's (the next assumes the grid's) or the
+  // levels outgrew the output (now large enough): three builds at most, a depth missed and
+  // then the output outgrown (the grid is the same from build to build of the same points).
+  for (int built = 0;; ++built) {
+    PX_ASSERT(built < 3);
+    bool again = false;
+    PX_RETURN_IF_ERROR(build_once(like, options, finest, again));
+    if (!again) break;
   }
   return ok_status();
 }
 
-Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions& options, const std::function<float(float)>& finest,
-                                 bool& grown) {
+Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions& options, const FinestCellRule* finest,
+                                 bool& again) {
   const std::size_t n = cloud.size();
   range_fresh_ = false;  // (the chunks change)
-  // The grid from the points' bounds, reduced on the GPU (make_grid's cube; the median
-  // radius, where no finest cell is given, is the host's).
-  lod_detail::Grid g;
-  if (options.finest_cell > 0 || finest) {
-    const std::uint32_t empty[6] = {~0u, ~0u, ~0u, 0u, 0u, 0u};
-    std::uint32_t box[6];
-    box_.reserve(sizeof box);
-    box_.write(empty, sizeof empty);
-    bind_in_order({&in_[0], &in_[1], &in_[2], &box_});
-    bounds_.use();
-    bounds_.set("u_count", unsigned(n));
-    dispatch(std::min(groups(n, 256 * 16), 256u), 1, 1, Visible::ToCopies);
-    box_.read(box, sizeof box);
-    Bounds b;
-    for (std::size_t a = 0; a < 3; ++a) {
-      b.min[a] = from_ordered(box[a]);
-      b.max[a] = from_ordered(box[3 + a]);
-    }
-    g = lod_detail::make_grid(b, finest ? finest(b.max[2]) : options.finest_cell);
-  } else {
-    g = lod_detail::make_grid(cloud, options.finest_cell);
+  ++builds_;
+  // The grid, made on the GPU from the points' bounds reduced there (make_grid's values, and
+  // what the shaders derive from them, in grid_: lod_keys.comp GRID). Its finest cell: the
+  // one options gives, else the display's rule at the points' largest z (finest), else twice
+  // the median radius (the host's, as make_grid's).
+  const std::uint32_t empty[6] = {~0u, ~0u, ~0u, 0u, 0u, 0u};
+  box_.reserve(sizeof empty);
+  box_.write(empty, sizeof empty);
+  bind_in_order({&in_[0], &in_[1], &in_[2], &box_});
+  bounds_.use();
+  bounds_.set("u_count", unsigned(n));
+  dispatch(std::min(groups(n, 256 * 16), 256u), 1, 1);
+  double cell = options.finest_cell;
+  if (!(cell > 0) && !finest) {
+    median_.assign(cloud.radius.begin(), cloud.radius.end());
+    std::nth_element(median_.begin(), median_.begin() + std::ptrdiff_t(median_.size() / 2), median_.end());
+    cell = 2.0 * median_[median_.size() / 2];
   }
-  const int low = g.depth - kChunkDepth;
+  const bool rule = !(options.finest_cell > 0) && finest;
+  const FinestCellRule none;
+  const FinestCellRule& r = rule ? *finest : none;
+  grid_buf_.reserve(kGridWords * 4);
+  grid_buf_.bind(12);  // (the grid's binding in every shader of the build: nothing else binds 12)
+  grid_.use();
+  grid_.set("u_cell", rule ? 0.0 : cell);
+  grid_.set("u_rule", rule ? 1 : 0);
+  grid_.set("u_tolerance_px", r.tolerance_px);
+  grid_.set("u_view_px_per_m", r.view_px_per_m);
+  grid_.set("u_distance_m", r.distance_m);
+  grid_.set("u_nearest_m", r.nearest_m);
+  grid_.set("u_infinite", r.infinite ? 1 : 0);
+  grid_.set("u_margin", lod_detail::kGridMargin);
+  grid_.set("u_floor", lod_detail::kGridFloor);
+  grid_.set("u_radius_per_cell", kLodRadiusPerCell);
+  grid_.set("u_front_slab", kLodFrontSlab);
+  grid_.set("u_least_depth", kChunkDepth);
+  grid_.set("u_most_depth", kMaxDepth);
+  dispatch(1, 1, 1, Visible::ToCopies);  // (its head is copied into the plan)
+  // The depth the dispatches below assume (the sort's passes, the loop over depths): the last
+  // build's, not waited for; the grid's own comes back with the plan, and where it differs
+  // the build is made again (again). The first build reads the grid's now.
+  if (last_depth_ == 0) {
+    std::uint32_t head[kGridHead];
+    grid_buf_.read(head, sizeof head);
+    last_depth_ = int(head[0]);
+  }
+  const int depth_b = last_depth_;
+  const int low = depth_b - kChunkDepth;
   const std::size_t depths = std::size_t(low) + 1;
 
   // The points' codes in identity order.
@@ -157,9 +193,7 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
   bind_in_order({&in_[0], &in_[1], &in_[2], &key_[0], &index_[0]});
   keys_.use();
   keys_.set("u_count", unsigned(n));
-  keys_.set("u_min", std::span<const double>(g.min));
-  keys_.set("u_inv_cell", 1.0 / g.cell());
-  keys_.set("u_depth", g.depth);
+  keys_.set("u_depth", depth_b);
   dispatch(groups(n, 256), 1, 1);
 
   // The stable radix sort, 4 bits a pass over the code's 3 B bits.
@@ -167,7 +201,7 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
   hist_.reserve(16 * blocks * 4);
   hist_at_.reserve(16 * blocks * 4);
   int cur = 0;
-  for (int shift = 0; shift < 3 * g.depth; shift += 4) {
+  for (int shift = 0; shift < 3 * depth_b; shift += 4) {
     bind_in_order({&key_[cur], &index_[cur], &hist_});
     sort_count_.use();
     sort_count_.set("u_count", unsigned(n));
@@ -235,7 +269,7 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
   point_heads_.use();
   point_heads_.set("u_count", unsigned(n));
   dispatch(groups(n, 256), 1, 1);
-  runs(0, g.depth == kChunkDepth);
+  runs(0, depth_b == kChunkDepth);
   bmin_.reserve(3 * kChunks * 4);
   bmax_.reserve(3 * kChunks * 4);
   bmin_.fill(~0u, 3 * kChunks * 4);
@@ -245,21 +279,21 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
   chunk_radius_.fill(0u, depths * kChunks * 4);  // (kept levels' tables at most: one a depth)
   int c = 0;
   for (std::size_t l = 0;; ++l) {
-    const int depth = g.depth - int(l);
+    const int depth = depth_b - int(l);
     const std::size_t at = l + 1;  // this depth's count (planned by the last runs)
     plan_.bind(11);
     if (l == 0) {
       bind_in_order({&in_[0], &in_[1], &in_[2], &in_[3], &in_[4], &key_[cur], &index_[cur], &start_, &cells_[0], &bmin_, &bmax_});
       finest_.use();
       finest_.set("u_count_at", unsigned(at));
-      finest_.set("u_slab", float(kLodFrontSlab * g.cell()));
+      finest_.set("u_depth", depth);
       finest_.set("u_chunk_shift", 3 * low);
       dispatch_indirect(plan_, groups_of(at));
     } else {  // the parents of the finer depth's cells
       bind_in_order({&cells_[1 - c], &start_, &cells_[c]});
       merge_.use();
       merge_.set("u_count_at", unsigned(at));
-      merge_.set("u_slab", lod_detail::front_slab(g, depth));
+      merge_.set("u_depth", depth);
       dispatch_indirect(plan_, groups_of(at));
     }
     // The level's points and, but at the chunk depth, the flags of the cells that begin a parent.
@@ -269,7 +303,7 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
     level.use();
     level.set("u_count_at", unsigned(at));
     level.set("u_chunk_shift", 3 * (depth - kChunkDepth));
-    level.set("u_least", double(kLodRadiusPerCell) * (g.side / double(std::uint64_t(1) << depth)));
+    level.set("u_depth", depth);
     // (the last depth's: everything written is read back, or copied, next)
     dispatch_indirect(plan_, groups_of(at), last ? Visible::ToCopies : Visible::ToShaders);
     if (last) break;
@@ -277,22 +311,36 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
     c = 1 - c;
   }
 
-  // The plan: each depth's cells, the levels kept, where their points went; where the chunks'
-  // bounds stay here, the depth range under the pose the last frame asked for (depth_range),
-  // copied after it, so that a frame under the same pose reads nothing more.
+  // The plan: each depth's cells, the levels kept, where their points went; the grid's depth,
+  // low corner and side copied after it; where the chunks' bounds stay here, the depth range
+  // under the pose the last frame asked for (depth_range) after them, so that a frame under
+  // the same pose reads nothing more.
   const bool ranged = !tables_on_host_ && range_pose_;
+  plan_.copy(grid_buf_, 0, kPlanGrid * 4, kGridHead * 4);
   if (ranged) {
     reduce_range();
     plan_.copy(range_buf_, 0, kPlanRange * 4, 8);
   }
   std::uint32_t planned[kPlanRead];
-  plan_.read(planned, (ranged ? kPlanRead : kPlanWords) * 4);
+  plan_.read(planned, (ranged ? kPlanRead : kPlanRange) * 4);
+  lod_detail::Grid g;
+  g.depth = int(planned[kPlanGrid]);
+  for (std::size_t a = 0; a < 3; ++a) g.min[a] = double_at(planned + kPlanGrid + 2 + 2 * a);
+  g.side = double_at(planned + kPlanGrid + 8);
+  last_depth_ = g.depth;
+  grid_min_ = {g.min[0], g.min[1], g.min[2]};
+  grid_side_ = g.side;
+  grid_finest_ = double_at(planned + kPlanGrid + 10);
   if (planned[kPlanGrown]) {  // the levels outgrew the output buffers, now large enough: once more
     out_points_ = 10 * n + kChunks;
     for (auto& b : out_) b.reserve(out_points_ * 4);
-    grown = true;
-    return ok_status();
+    again = true;
   }
+  if (g.depth != depth_b) {  // the depth assumed was not the grid's: once more with the grid's
+    ++depth_misses_;
+    again = true;
+  }
+  if (again) return ok_status();
   count_.clear();
   base_.clear();
   depth_index_.clear();

@@ -2,7 +2,8 @@
 // on the GPU"): LodBuilder's LodMethod::Sort without level 0 (lod/lod.h), the levels that
 // points changing every frame rebuild, in compute shaders (shaders/lod_*.comp) over the points
 // uploaded once a frame. Every point's Morton code in the CPU builder's grid (its cube and
-// depth from the points' bounds, reduced on the GPU and read back: lod_internal.h make_grid),
+// depth from the points' bounds, both made on the GPU: lod_internal.h make_grid, lod_keys.comp
+// GRID),
 // a stable radix sort of the codes (4 bits a pass, the code as two 32-bit words: llvmpipe has
 // no 64-bit integers), the finest cells from the runs of equal codes, each coarser depth by
 // merging runs of children, and every depth's points in Morton order with each chunk's first
@@ -10,14 +11,17 @@
 // (the sort is stable), so where the driver's double arithmetic is IEEE's the levels are the
 // CPU's bit for bit.
 //
-// The host reads back the bounds (6 words, which size the grid and the sort) and, at the end,
-// the plan (each depth's cell count and the levels kept: the counts stay on the GPU while it
-// builds, each dispatch over cells sized from them indirectly, lod_scan.comp PLAN) and the
-// chunk tables (4096 chunks a depth): six reads a build whatever the depth, the level of
-// detail's shape (Lod with the level points left empty) that the views' choice and culling
-// read. Where the views choose on the GPU (set_tables_on_host(false)) the tables stay here,
-// the chunks' bounds too: two reads, the depth range the host sizes the frame by read with
-// the plan (depth_range). The
+// The host reads back, at the end, the plan (each depth's cell count and the levels kept: the
+// counts stay on the GPU while it builds, each dispatch over cells sized from them
+// indirectly, lod_scan.comp PLAN; the grid's depth and side after them) and the chunk tables
+// (4096 chunks a depth): five reads a build whatever the depth, the level of detail's shape
+// (Lod with the level points left empty) that the views' choice and culling read. Where the
+// views choose on the GPU (set_tables_on_host(false)) the tables stay here, the chunks'
+// bounds too: one read, the depth range the host sizes the frame by read with the plan
+// (depth_range). The grid's depth, which sizes the sort and the loop over depths, is not
+// waited for: a build assumes the last build's and, where the grid's differs, is made again
+// with it (depth_misses: a depth change costs a build more); the first build reads the
+// grid's (12 words) before its sort, one read more. The
 // points stay on the GPU (points(), level l from base(l)) unless read back (read_points).
 //
 // Not built here (the caller keeps the CPU builder): input without radii (the spacing floors),
@@ -29,7 +33,6 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <optional>
 #include <utility>
@@ -40,6 +43,7 @@
 #include "gl/program.h"
 #include "gl/resources.h"
 #include "lod/lod.h"
+#include "lod/lod_view.h"
 #include "splat/splat.h"
 
 namespace px {
@@ -59,10 +63,11 @@ class GpuLodBuilder {
   Status build(const PointCloud& cloud, const LodBuildOptions& options = {});
   // The same from the points already in input() (n of them, put there on the GPU: gpu_motion.h),
   // like: a cloud of the same count, colour and radii (what supports() checks, the levels'
-  // origin and colour flag). The finest cell is finest(the points' largest z), from the bounds
-  // the GPU reduces (lod_build_options' rule, whose nearest depth is the points' largest z),
-  // where options gives none.
-  Status build_from_input(const PointCloud& like, const LodBuildOptions& options, const std::function<float(float)>& finest);
+  // origin and colour flag). The finest cell is the display's rule (lod_view.h FinestCellRule,
+  // whose nearest depth is the points' largest z, lod_build_options') evaluated on the GPU from
+  // the bounds it reduces, where options gives none and finest is not null; with neither,
+  // twice the median of like's radii (make_grid's).
+  Status build_from_input(const PointCloud& like, const LodBuildOptions& options, const FinestCellRule* finest);
   // The input buffers (x, y, z, radius, colour) for n points, to be filled on the GPU; tag:
   // who filled them last (0: a build from a cloud, which uploads its own), so that a filler
   // whose still parts are there already leaves them.
@@ -77,6 +82,15 @@ class GpuLodBuilder {
   // empty. Valid until the next build.
   const Lod& shape() const { return shape_; }
   std::size_t points_in_level(std::size_t l) const { return count_[l]; }
+  // The last build's grid as made on the GPU (make_grid's low corner and cube edge, m), and
+  // the finest cell edge it was made for (m: the one given, or the display's rule's).
+  const std::array<double, 3>& grid_min() const { return grid_min_; }
+  double grid_side() const { return grid_side_; }
+  double grid_finest_cell() const { return grid_finest_; }
+  // Builds made since this was made (build_once's: every build, and each made again), and of
+  // them those made again because the depth they assumed (the last build's) was not the grid's.
+  std::uint64_t builds() const { return builds_; }
+  std::uint64_t depth_misses() const { return depth_misses_; }
   // Level l's first point in points() (x, y, z, radius, colour).
   std::size_t base(std::size_t l) const { return base_[l]; }
   const std::array<GlBuffer, 5>& points() const { return out_; }
@@ -108,7 +122,9 @@ class GpuLodBuilder {
   // An exclusive scan of the first `count` words of `in` into out (a sort pass's histogram:
   // one dispatch, lod_scan.comp WHOLE).
   void scan(const GlBuffer& in, std::size_t count, GlBuffer& out);
-  Status build_once(const PointCloud& cloud, const LodBuildOptions& options, const std::function<float(float)>& finest, bool& grown);
+  // One build assuming depth last_depth_ (0: the grid's, read back first); again: the depth
+  // was not the grid's, or the levels outgrew the output: nothing built, to be made again.
+  Status build_once(const PointCloud& cloud, const LodBuildOptions& options, const FinestCellRule* finest, bool& again);
   // The depth range of the chunks' boxes under a pose (LodViewPoints': the tables off the
   // host), reduced here (warp_plan.comp): the one the build read with its plan where the pose
   // and display are the last asked for (a frame's, every frame the same), else reduced and
@@ -116,12 +132,12 @@ class GpuLodBuilder {
   std::pair<float, float> depth_range(const Display& d, const PointPose& pose);
   void reduce_range();  // for range_pose_, into range_buf_
 
-  GlProgram bounds_, keys_, sort_count_, sort_scatter_, scan_whole_, counted_reduce_, counted_top_, counted_starts_, point_heads_,
-      finest_, merge_, level_, level_heads_, range_plan_;
+  GlProgram bounds_, grid_, keys_, sort_count_, sort_scatter_, scan_whole_, counted_reduce_, counted_top_, counted_starts_,
+      point_heads_, finest_, merge_, level_, level_heads_, range_plan_;
   std::array<GlBuffer, 5> in_;      // the input's x, y, z, radius, colour
   GlUploadRing ring_;               // build()'s upload into in_
   std::array<GlBuffer, 2> key_, index_;  // the sort's, ping-pong
-  GlBuffer box_, hist_, hist_at_, flag_, start_, sums_, meta_, plan_, bmin_, bmax_, chunk_first_, chunk_radius_;
+  GlBuffer box_, grid_buf_, hist_, hist_at_, flag_, start_, sums_, meta_, plan_, bmin_, bmax_, chunk_first_, chunk_radius_;
   std::array<GlBuffer, 2> cells_;   // a depth's cells and the next coarser's
   std::array<GlBuffer, 5> out_;     // every depth's points, the finest first
   std::size_t out_points_ = 0;      // out_'s capacity in points
@@ -129,7 +145,11 @@ class GpuLodBuilder {
   Lod shape_;
   std::vector<std::size_t> count_, base_;  // per kept level: its points, its first in out_
   std::vector<std::uint32_t> depth_index_;  // per kept level: B - its depth
-  std::uint64_t input_tag_ = 0, uploaded_bytes_ = 0;
+  std::uint64_t input_tag_ = 0, uploaded_bytes_ = 0, builds_ = 0, depth_misses_ = 0;
+  int last_depth_ = 0;                // the last build's grid depth (0: none yet)
+  std::array<double, 3> grid_min_{};  // and its low corner, cube edge
+  double grid_side_ = 0, grid_finest_ = 0;
+  std::vector<float> median_;         // the radii, for their median (no finest cell given)
   bool tables_on_host_ = true;
   GlBuffer range_buf_;                   // reduce_range's: warp_plan.comp's values
   std::optional<PointPose> range_pose_;  // the last pose depth_range was asked for (none yet)

@@ -134,12 +134,28 @@ float finest_useful_cell(const PointCloud& cloud, const Display& d, double toler
 }
 
 float finest_useful_cell(double nearest_z, const Display& d, double tolerance_px) {
-  double m_max = 1.0;
-  if (!d.infinite_distance()) {
-    const double z_max = std::min(nearest_z, d.viewing_distance_m - kNearPlaneM);
-    m_max = d.viewing_distance_m / (d.viewing_distance_m - z_max);
+  return finest_cell_rule(d, tolerance_px).cell(nearest_z);
+}
+
+FinestCellRule finest_cell_rule(const Display& d, double tolerance_px) {
+  FinestCellRule r;
+  r.tolerance_px = tolerance_px;
+  r.view_px_per_m = d.lenses_x() / d.zpp_width_m();
+  r.infinite = d.infinite_distance();
+  if (!r.infinite) {
+    r.distance_m = d.viewing_distance_m;
+    r.nearest_m = d.viewing_distance_m - kNearPlaneM;
   }
-  const double view_px_per_m = d.lenses_x() / d.zpp_width_m();
+  return r;
+}
+
+// (shaders/lod_keys.comp GRID repeats this in double, from the same fields.)
+float FinestCellRule::cell(double nearest_z) const {
+  double m_max = 1.0;
+  if (!infinite) {
+    const double z_max = std::min(nearest_z, nearest_m);
+    m_max = distance_m / (distance_m - z_max);
+  }
   return float(tolerance_px / (m_max * view_px_per_m));
 }
 

@@ -65,6 +65,20 @@ bool needs_point_radii(const PointCloud& cloud, const Display& d, double toleran
 float finest_useful_cell(const PointCloud& cloud, const Display& d, double tolerance_px);
 float finest_useful_cell(double z_max, const Display& d, double tolerance_px);  // from the nearest point's z
 
+// The rule's inputs, the display's values as finest_useful_cell computes them (one definition:
+// a device that evaluates the rule, gl/gpu_lod.h on the GPU's bounds, takes these and repeats
+// cell()'s arithmetic in double, so that the CPU and the device cannot drift apart).
+struct FinestCellRule {
+  double tolerance_px = kLodTolerancePx;
+  double view_px_per_m = 1;  // lenses_x / zpp_width_m: view pixels per metre on the ZPP
+  double distance_m = 0;     // D, the viewing distance (unused where infinite)
+  double nearest_m = 0;      // D - kNearPlaneM: the nearest z the magnification is taken at
+  bool infinite = true;      // an infinite viewing distance: magnification 1
+  // The finest useful cell edge (m) where the cloud's nearest point lies at z = nearest_z (m).
+  float cell(double nearest_z) const;
+};
+FinestCellRule finest_cell_rule(const Display& d, double tolerance_px);
+
 // How a frame's level of detail is built from its display-space cloud by these options
 // (FramePoints' rule): the whole hierarchy for a still cloud with radii; only the levels the
 // display shows for frames that change, the hash builder, or a cloud without radii.

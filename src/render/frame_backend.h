@@ -21,6 +21,7 @@
 #include "display/display.h"
 #include "interleave/interleave.h"
 #include "lod/lod.h"
+#include "lod/lod_view.h"
 #include "render/prr.h"
 #include "render/render_settings.h"
 #include "render/sinks.h"
@@ -141,10 +142,11 @@ class FrameBackend {
   // The default scene's frame `motion` moved on the device (scene/scene.h SceneMotion; placed:
   // a frame of it as FramePlacer placed it, whose still coordinates, radii and colours every
   // frame keeps) and its per-frame levels built there as build_lod_on_device builds them, the
-  // finest cell finest(the moved points' largest z) (lod_build_options' rule), or null where
-  // the host is to move the parts (the default).
+  // finest cell finest.cell(the moved points' largest z) (lod_build_options' rule, evaluated
+  // on the device from the bounds it reduces there), or null where the host is to move the
+  // parts (the default).
   virtual const Lod* build_moved_lod_on_device(const SceneMotion&, const PointCloud&, const LodBuildOptions&,
-                                               const std::function<float(float)>&) {
+                                               const FinestCellRule& /*finest*/) {
     return nullptr;
   }
 };

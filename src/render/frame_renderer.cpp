@@ -47,9 +47,7 @@ struct FrameRenderer::Impl {
     build.keep_input = false;
     points.reset();  // before the backend rebuilds what it points to
     const Lod* built = report.stages.time("lod", [&] {
-      return backend->build_moved_lod_on_device(motion, placed, build, [&](float nearest_z) {
-        return finest_useful_cell(double(nearest_z), d, lod.view.tolerance_px);
-      });
+      return backend->build_moved_lod_on_device(motion, placed, build, finest_cell_rule(d, lod.view.tolerance_px));
     });
     if (!built) return false;
     points = std::make_unique<FramePoints>(*built, d, settings.supersample, lod);

@@ -58,6 +58,7 @@ variants=(
   "prr_args.comp"
   "lod_keys.comp"
   "lod_keys.comp BOUNDS"
+  "lod_keys.comp GRID"
   "lod_sort.comp COUNT"
   "lod_sort.comp SCATTER"
   "lod_scan.comp WHOLE"

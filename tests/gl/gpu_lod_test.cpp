@@ -19,6 +19,7 @@
 #include "gl/gpu_lod.h"
 #include "io/ply.h"
 #include "lod/lod_internal.h"
+#include "lod/lod_view.h"
 #include "render/frame_renderer.h"
 #include "scene/color.h"
 #include "scene/scene.h"
@@ -113,23 +114,22 @@ void expect_gpu_lod_matches(const PointCloud& cloud, const LodBuildOptions& opti
     const Status s = gpu.build(cloud, options);
     ASSERT_TRUE(s.ok()) << s.message();
     const std::uint64_t dispatches = gl_dispatches() - dispatches_before;
-    // The bounds (where the finest cell is given: else the grid is the host's), then at the
-    // end the plan, the chunks' bounds (2) and tables (2): no count read back a depth (the
-    // first build of a cloud whose levels outgrow the output reads the bounds and the plan
-    // once more).
+    // At the end the plan (the grid's depth and side with it), the chunks' bounds (2) and
+    // tables (2): no count read back a depth, nor the grid (the first build reads its depth
+    // before the sort, and a cloud whose levels outgrow the output reads the plan once more).
     if (frame == 1) {
-      EXPECT_EQ(gl_buffer_reads() - reads_before, options.finest_cell > 0 ? 6u : 5u) << what;
+      EXPECT_EQ(gl_buffer_reads() - reads_before, 5u) << what;
     }
     const Lod got = gpu.read_points();
     for (std::size_t l = 0; l < got.levels.size(); ++l) EXPECT_EQ(gpu.points_in_level(l), got.levels[l].size());
-    // The dispatches of a build: the bounds (where the finest cell is given), the codes; per
+    // The dispatches of a build: the bounds and the grid from them, the codes; per
     // 4-bit sort pass its count, its histogram's scan (one workgroup) and its scatter; the
     // points' run heads and their runs' scan (3 dispatches, the one-workgroup one planning the
     // finest depth); per depth its cells and its level (with, but at the chunk depth, its
     // cells' run heads), and but for the chunk depth its runs' scan (planning the next).
     if (frame == 1) {
       const std::uint64_t passes = (3 * std::uint64_t(got.depth) + 3) / 4, depths = std::uint64_t(got.depth - kChunkDepth) + 1;
-      EXPECT_EQ(dispatches, (options.finest_cell > 0 ? 1u : 0u) + 1 + 3 * passes + 4 + 2 * depths + 3 * (depths - 1)) << what;
+      EXPECT_EQ(dispatches, 2 + 1 + 3 * passes + 4 + 2 * depths + 3 * (depths - 1)) << what;
     }
     const std::size_t boundary = near_boundaries(cloud, options);
     const Compared c = compare(want, got);
@@ -168,6 +168,89 @@ TEST(GpuLod, CoarseAndDeepestGridsEqualTheCpus) {
   expect_gpu_lod_matches(c, o, "default scene, finest cell side / 64");
   o.finest_cell = side / float(1 << 22);
   expect_gpu_lod_matches(c, o, "default scene, the deepest octree", 1.0);
+}
+
+// A build assumes the last build's depth (nothing read back before its sort); where the grid
+// made on the GPU has another, it is made again with that one. Points scaled by 2 between
+// builds (side / cell doubles exactly: the depth one more) and back: every build's levels the
+// CPU's, the grid's depth first read back (the first build only), one build more a change of
+// depth, none when it stays. Then the display's rule evaluated on the GPU (build_from_input
+// with a FinestCellRule) gives make_grid's grid from the CPU's rule, bit for bit, and the
+// CPU's levels.
+TEST(GpuLod, ADepthChangeIsBuiltAgainAndEqualsTheCpus) {
+  ASSERT_NE(context(), nullptr);
+  auto made = GpuLodBuilder::make();
+  ASSERT_TRUE(made.ok()) << made.status().message();
+  GpuLodBuilder& gpu = *made.value();
+  const PointCloud base = default_scene(0.25, 60000);
+  const Bounds b0 = bounds(base);
+  LodBuildOptions o;
+  o.keep_input = false;
+  o.finest_cell = std::max({b0.extent()[0], b0.extent()[1], b0.extent()[2]}) / 100;
+  struct Step {
+    float scale;
+    std::uint64_t builds, misses, reads;  // this build's: builds made, made again for the depth, reads
+  };
+  // (the first: the grid's depth read, then the plan and the 4 tables; a miss: a plan more)
+  const Step steps[] = {{1, 1, 0, 6}, {1, 1, 0, 5}, {2, 2, 1, 6}, {2, 1, 0, 5}, {1, 2, 1, 6}, {1, 1, 0, 5}};
+  int depth = 0;  // at scale 1
+  for (const Step& step : steps) {
+    PointCloud c = base;
+    for (std::size_t i = 0; i < c.size(); ++i) {
+      c.x[i] *= step.scale;
+      c.y[i] *= step.scale;
+      c.z[i] *= step.scale;
+    }
+    const std::string what = "scaled by " + std::to_string(step.scale);
+    LodBuilder cpu;
+    const Lod& want = cpu.build(c, o);
+    const std::uint64_t builds = gpu.builds(), misses = gpu.depth_misses(), reads = gl_buffer_reads();
+    ASSERT_TRUE(gpu.build(c, o).ok());
+    EXPECT_EQ(gpu.builds() - builds, step.builds) << what;
+    EXPECT_EQ(gpu.depth_misses() - misses, step.misses) << what;
+    EXPECT_EQ(gl_buffer_reads() - reads, step.reads) << what;
+    const Lod got = gpu.read_points();
+    if (depth == 0) depth = got.depth;
+    EXPECT_EQ(got.depth, depth + (step.scale == 2 ? 1 : 0)) << what;
+    const Compared r = compare(want, got);
+    std::printf("%s: depth %d, %zu level points, %zu bit-identical\n", what.c_str(), got.depth, r.points, r.identical);
+    EXPECT_EQ(r.off, 0u) << what;
+    if (ieee_doubles()) {
+      EXPECT_EQ(r.identical, r.points) << what;
+      EXPECT_EQ(r.ranges_differ, 0u) << what;
+    }
+  }
+
+  // The display's rule on the GPU, from the points already in its input.
+  const Display d = test::small_display(40, 24, 6, 5);
+  PointCloud c = base;
+  fit_to_display(c, d, FitMode::Auto);
+  auto& in = gpu.input(c.size());
+  in[0].upload(c.x);
+  in[1].upload(c.y);
+  in[2].upload(c.z);
+  in[3].upload(c.radius);
+  in[4].upload(c.color);
+  const FinestCellRule rule = finest_cell_rule(d, kLodTolerancePx);
+  LodBuildOptions per_frame;
+  per_frame.keep_input = false;
+  ASSERT_TRUE(gpu.build_from_input(c, per_frame, &rule).ok());
+  const Bounds b = bounds(c);
+  LodBuildOptions o_cpu = per_frame;
+  o_cpu.finest_cell = rule.cell(double(b.max[2]));
+  EXPECT_EQ(o_cpu.finest_cell, finest_useful_cell(c, d, kLodTolerancePx));  // (the rule is finest_useful_cell's)
+  const lod_detail::Grid g = lod_detail::make_grid(b, o_cpu.finest_cell);
+  EXPECT_EQ(gpu.grid_finest_cell(), double(o_cpu.finest_cell));  // (the rule's arithmetic, its float included)
+  EXPECT_EQ(gpu.grid_side(), g.side);
+  for (int a = 0; a < 3; ++a) EXPECT_EQ(gpu.grid_min()[std::size_t(a)], g.min[a]) << "axis " << a;
+  EXPECT_EQ(gpu.shape().depth, g.depth);
+  LodBuilder cpu;
+  const Compared r = compare(cpu.build(c, o_cpu), gpu.read_points());
+  std::printf("display's rule on the GPU: depth %d, %zu level points, %zu bit-identical\n", g.depth, r.points, r.identical);
+  EXPECT_EQ(r.off, 0u);
+  if (ieee_doubles()) {
+    EXPECT_EQ(r.identical, r.points);
+  }
 }
 
 TEST(GpuLod, DragonEqualsTheCpusPerFrameLevels) {

@@ -165,10 +165,11 @@ INSTANTIATE_TEST_SUITE_P(Methods, GpuSelectFrames,
                          });
 
 // A frame of MVR choosing on the GPU reads back what the builder needs on the host and nothing
-// else: the points' bounds (the grid) and the plan (the levels' counts, with the depth range
-// under the frame's pose after them: the chunks' bounds stay on the GPU), where the host's
-// choice reads the chunks' bounds and the kept levels' chunk tables (4 more). No count of the
-// choice or the splat comes back.
+// else: the plan (the levels' counts, with the grid's depth and side and the depth range
+// under the frame's pose after them: the grid and the chunks' bounds stay on the GPU), where
+// the host's choice reads the chunks' bounds and the kept levels' chunk tables (4 more). The
+// first frame reads the grid's depth too (its builder has no last depth to assume) and, where
+// the GPU chooses, the depth range. No count of the choice or the splat comes back.
 TEST(GpuSelect, AFrameReadsBackNoCountOrTable) {
   ASSERT_NE(context(), nullptr);
   const Display d = test::small_display(40, 24, 6, 5);
@@ -179,16 +180,21 @@ TEST(GpuSelect, AFrameReadsBackNoCountOrTable) {
     ASSERT_TRUE(backend.ok()) << backend.status().message();
     const FrameBackend& gl = *backend.value();
     FrameRenderer gpu(d, s, false, std::move(backend).value());
-    std::uint64_t reads = 0;
+    std::uint64_t reads = 0, first = 0;
     for (double t : {0.25, 0.5, 0.75}) {
       PointCloud c = scene.at(t);
       fit_to_display(c, d, FitMode::Auto);
       const std::uint64_t before = gl_buffer_reads();
       gpu.render(c);
       reads = gl_buffer_reads() - before;
+      if (t == 0.25) first = reads;
     }
-    std::printf("MVR frame, the choice on the %s: %llu read-backs\n", select ? "GPU" : "host", (unsigned long long)reads);
-    EXPECT_EQ(reads, select ? 2u : 6u);
+    std::printf("MVR frame, the choice on the %s: %llu read-backs (the first frame %llu)\n", select ? "GPU" : "host",
+                (unsigned long long)reads, (unsigned long long)first);
+    EXPECT_EQ(reads, select ? 1u : 5u);
+    // (the grid's depth, its builder having no last depth to assume; and where the GPU
+    // chooses, the depth range under a pose not asked for before, read when asked: 8 bytes)
+    EXPECT_EQ(first, reads + (select ? 2u : 1u));
     EXPECT_EQ(gl_read_backs(gl).calls, 0u);
   }
 }
@@ -197,7 +203,7 @@ TEST(GpuSelect, AFrameReadsBackNoCountOrTable) {
 // Lod::device_depth_range, reduced there) is the host's over the CPU builder's chunk bounds
 // (LodViewPoints, which sizes the frame: the guard band, the choice's margin, PRR's grid), bit
 // for bit on llvmpipe, with no pose and under one; asked again under the same pose after the
-// next build it was read with the plan (2 reads a build), under another pose it is read back
+// next build it was read with the plan (1 read a build), under another pose it is read back
 // once (8 bytes).
 TEST(GpuSelect, DepthRangeOnTheGpuIsTheHostsAndReadWithThePlan) {
   ASSERT_NE(context(), nullptr);
