@@ -979,13 +979,14 @@ check "bench --backend gl, mdibr: nothing read back a timed frame (the hole coun
 # Each camera's choice on the GPU (PARALLAX_GL_GPU_SELECT=1): the points splatted stay there,
 # read back only when asked for; bench asks once for the frame it reports, so its count is the
 # host choice's and a timed frame reads back 4 buffers fewer (the 2 chunk tables and the
-# chunks' bounds, whose depth range comes with the plan), no count: 2 (the bounds, the plan).
+# chunks' bounds, whose depth range comes with the plan), no count: 1 (the plan; the grid is made on
+# the GPU, its depth speculated).
 PARALLAX_GL_GPU_LOD=1 "$px" bench --backend gl --method mdibr --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_choice_host.json" 2>"$work/stderr"
 exits_0 "bench --backend gl --method mdibr, PARALLAX_GL_GPU_LOD=1"
 PARALLAX_GL_GPU_LOD=1 PARALLAX_GL_GPU_SELECT=1 "$px" bench --backend gl --method mdibr --display "$work/small.json" --scene-points 5000 --frames 2 --warmup 1 --quiet --json "$work/gl_choice_gpu.json" 2>"$work/stderr"
 exits_0 "bench --backend gl --method mdibr, PARALLAX_GL_GPU_LOD=1 PARALLAX_GL_GPU_SELECT=1"
 check "bench, the choice on the GPU: the host choice's points splatted, no count read back a timed frame" \
-  python3 -c "import json,sys; h,g=(json.load(open(f)) for f in sys.argv[1:]); sys.exit(not ('gpu_select' in g['stages'] and 'gpu_select' not in h['stages'] and g['points_splatted'] == h['points_splatted'] > 0 and g['read_backs_median'] == h['read_backs_median'] - 4 == 2))" "$work/gl_choice_host.json" "$work/gl_choice_gpu.json"
+  python3 -c "import json,sys; h,g=(json.load(open(f)) for f in sys.argv[1:]); sys.exit(not ('gpu_select' in g['stages'] and 'gpu_select' not in h['stages'] and g['points_splatted'] == h['points_splatted'] > 0 and g['read_backs_median'] == h['read_backs_median'] - 4 == 1))" "$work/gl_choice_host.json" "$work/gl_choice_gpu.json"
 "$px" eval --backend gl --methods mdibr-fast --sweep '' --lod-sweep '' --scene-points 5000 --display "$work/small.json" --out "$work/gl_eval_fast" --quiet 2>"$work/stderr"
 exits_0 "eval --backend gl --methods mdibr-fast"
 # (--quality high: the CPU's plain quality, so that the fast case is named mdibr-fast as on gl)
