@@ -149,7 +149,8 @@ target_compile_definitions(gpu_motion_test PRIVATE PX_DATA_DIR="${PROJECT_SOURCE
 set(PX_TEST_LIBS px_gl px_render px_scene px_lod px_eval)
 px_test(gpu_select_test gl/gpu_select_test.cpp)
 # Every variant of every compute shader, the 64-bit splat's (KEY64) included, through glslang's
-# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 48 of 52).
+# reference compiler: the GL tests compile only the variants the driver has (llvmpipe: 49 of 53), and
+# the test fails where the code compiles a variant the list misses.
 add_test(NAME gl.shaders_validate_offline
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gl/glslang_test.sh ${PROJECT_SOURCE_DIR}/shaders)
 # docs/cli.md is every command's --help (tools/docs/cli.sh): stale when an option changes.

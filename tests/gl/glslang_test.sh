@@ -2,7 +2,7 @@
 # Every variant of every built-in compute shader that src/gl/gl_backend.cpp compiles, the
 # 64-bit splat's (KEY64) included, checked offline by glslang's reference compiler as
 # OpenGL 4.5 GLSL: the GL tests compile only what the driver can (llvmpipe has no 64-bit
-# atomics, so 4 of the 52 variants never reach it there). Each variant's text is made as
+# atomics, so 4 of the 53 variants never reach it there). Each variant's text is made as
 # src/gl/program.cpp compile_compute makes it: the #version line, then "#extension X :
 # require" for each GL_X and "#define D" for each other name, then the rest of the file.
 # One rewrite first: glslang 12 (Debian 12's) does not fold the bit casts, so it refuses
@@ -23,7 +23,7 @@ trap 'rm -rf "$work"' EXIT
 failures=0 checked=0
 
 # The variants gl_backend.cpp's init(), gl_prr.cpp's, gpu_lod.cpp's and gpu_motion.cpp's make() compile: NAME DEFINES...
-# (keep in step with them).
+# (in the order the code gives the defines; checked against the code below).
 variants=(
   "splat.comp GL_ARB_gpu_shader_int64 GL_NV_shader_atomic_int64 KEY64"
   "resolve.comp GL_ARB_gpu_shader_int64 KEY64"
@@ -106,6 +106,47 @@ for f in "$dir"/*.comp; do
     failures=$((failures + 1))
   }
 done
+
+# Every variant the code compiles is in the list, and every listed one is compiled somewhere:
+# each compile_builtin("NAME.comp"[, {"D", ...} | VAR]) call in src/gl/*.cpp (VAR: a list
+# declared in the same file as `VAR = {...}`), read as the code writes it.
+if ! calls=$(python3 - "$dir/../src/gl" "${variants[@]}" <<'PY'
+import glob, os, re, sys
+src, listed = sys.argv[1], set(" ".join(v.split()) for v in sys.argv[2:])
+call = re.compile(r'compile_builtin\(\s*"([A-Za-z0-9_]+\.comp)"\s*(?:,\s*(\{[^}]*\}|[A-Za-z_]\w*))?\s*\)')
+names = lambda braces: re.findall(r'"([^"]+)"', braces)
+found, bad = set(), 0
+for path in sorted(glob.glob(os.path.join(src, "*.cpp"))):
+    text = open(path).read()
+    for m in call.finditer(text):
+        line = text.count("\n", 0, m.start()) + 1
+        arg = m.group(2) or ""
+        if arg and not arg.startswith("{"):
+            decl = re.search(r'\b' + re.escape(arg) + r'\s*=\s*(\{[^}]*\})', text)
+            if not decl:
+                print(f"FAIL: {os.path.basename(path)}:{line}: the defines of {m.group(1)} ({arg}) are not a list in that file", file=sys.stderr)
+                bad += 1
+                continue
+            arg = decl.group(1)
+        v = " ".join([m.group(1)] + names(arg))
+        found.add(v)
+        if v not in listed:
+            print(f"FAIL: {os.path.basename(path)}:{line} compiles '{v}', not in glslang_test.sh's variants", file=sys.stderr)
+            bad += 1
+for v in sorted(listed - found):
+    print(f"FAIL: glslang_test.sh lists '{v}', which no compile_builtin call in src/gl compiles", file=sys.stderr)
+    bad += 1
+if not found:
+    print(f"FAIL: no compile_builtin call found in {src}", file=sys.stderr)
+    bad += 1
+print(len(found))
+sys.exit(1 if bad else 0)
+PY
+); then
+  failures=$((failures + 1))
+else
+  echo "glslang_test: the code compiles $calls variants, each in the list"
+fi
 
 echo "glslang_test: $checked variants checked, $failures failed ($("$validator" --version 2>/dev/null | head -n 1))"
 [ "$failures" -eq 0 ]
