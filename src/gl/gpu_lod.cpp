@@ -52,6 +52,13 @@ StatusOr<std::unique_ptr<GpuLodBuilder>> GpuLodBuilder::make() {
   std::unique_ptr<GpuLodBuilder> b(new GpuLodBuilder);
   PX_ASSIGN_OR_RETURN(b->bounds_, compile_builtin("lod_keys.comp", {"BOUNDS"}));
   PX_ASSIGN_OR_RETURN(b->grid_, compile_builtin("lod_keys.comp", {"GRID"}));
+  // The CPU's constants, once (a program keeps its uniforms).
+  b->grid_.set("u_margin", lod_detail::kGridMargin);
+  b->grid_.set("u_floor", lod_detail::kGridFloor);
+  b->grid_.set("u_radius_per_cell", kLodRadiusPerCell);
+  b->grid_.set("u_front_slab", kLodFrontSlab);
+  b->grid_.set("u_least_depth", kChunkDepth);
+  b->grid_.set("u_most_depth", kMaxDepth);
   PX_ASSIGN_OR_RETURN(b->keys_, compile_builtin("lod_keys.comp"));
   PX_ASSIGN_OR_RETURN(b->sort_count_, compile_builtin("lod_sort.comp", {"COUNT"}));
   PX_ASSIGN_OR_RETURN(b->sort_scatter_, compile_builtin("lod_sort.comp", {"SCATTER"}));
@@ -168,12 +175,6 @@ Status GpuLodBuilder::build_once(const PointCloud& cloud, const LodBuildOptions&
   grid_.set("u_distance_m", r.distance_m);
   grid_.set("u_nearest_m", r.nearest_m);
   grid_.set("u_infinite", r.infinite ? 1 : 0);
-  grid_.set("u_margin", lod_detail::kGridMargin);
-  grid_.set("u_floor", lod_detail::kGridFloor);
-  grid_.set("u_radius_per_cell", kLodRadiusPerCell);
-  grid_.set("u_front_slab", kLodFrontSlab);
-  grid_.set("u_least_depth", kChunkDepth);
-  grid_.set("u_most_depth", kMaxDepth);
   dispatch(1, 1, 1, Visible::ToCopies);  // (its head is copied into the plan)
   // The depth the dispatches below assume (the sort's passes, the loop over depths): the last
   // build's, not waited for; the grid's own comes back with the plan, and where it differs
