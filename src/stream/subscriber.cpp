@@ -7,7 +7,7 @@
 #include <thread>
 
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
+#include <tbb/task_group.h>
 #include <zmq.hpp>
 
 #include "stream/frame_assembler.h"
@@ -75,19 +75,10 @@ std::atomic<int> monitor_ids{0};
 // (frame_assembler.h checked it against the frame's others) is decoded at once on TBB's
 // threads. A chunk whose every predecessor has come (the usual case: the publisher sends
 // them about in order) is decoded straight into the frame's cloud, at the offset they make;
-// one that comes early into a cloud of its own, copied into place by finish() once the frame
-// is whole. The frame's points are thus in chunk order, as decode_frame gives them. Chunks
-// the filter turns down are not decoded.
-//
-// Each decode is enqueued into the subscriber's task arena, and finish() runs itself every
-// one that no worker has begun, then waits for those begun: so a frame is decoded however
-// busy TBB's workers are. (The decodes were a task_group's, run by the receiving thread and
-// waited for by the decoder thread: those tasks wait in the receiving thread's arena for a
-// worker, and on a loaded 2-core machine, its one worker kept by another arena's steady work,
-// none came in minutes: WallStream's panels saw no frame decoded in 120 s. oneTBB issues 1684
-// and 2056 describe the same.) The tasks hold the decodes' state (State) by a shared pointer,
-// so a task that runs after its frame was finished or given up finds its chunk taken and
-// touches nothing else.
+// one that comes early into a cloud of its own, copied into place by finish(), which waits
+// for the last decodes once the frame is whole. The frame's points are thus in chunk order,
+// as decode_frame gives them. Chunks the filter turns down are not decoded. The tasks use
+// this object's memory: it cancels those not begun and waits for the rest before it goes.
 //
 // recycled: a superseded frame's cloud (Subscriber::Impl::spare), whose arrays the frame's are
 // made of: every point the frame keeps is written by its chunk's decode, so a frame of about
@@ -96,9 +87,9 @@ std::atomic<int> monitor_ids{0};
 class ChunkDecodes {
  public:
   ChunkDecodes(const FrameHeader& first, std::shared_ptr<const ChunkFilter> keep, std::atomic<std::uint64_t>& early,
-               tbb::task_arena& arena, PointCloud recycled = {})
-      : first_(first), keep_(std::move(keep)), arena_(arena), state_(std::make_shared<State>(early, first.chunk_count)) {
-    PointCloud& c = state_->cloud;
+               PointCloud recycled = {})
+      : first_(first), keep_(std::move(keep)), early_(early), chunks_(first.chunk_count) {
+    PointCloud& c = cloud_;
     c.origin = first.origin;
     c.has_file_color = true;
     c.x = std::move(recycled.x), c.y = std::move(recycled.y), c.z = std::move(recycled.z);
@@ -106,9 +97,10 @@ class ChunkDecodes {
     const std::size_t n = first.frame_points;  // at most: the chunks skipped are cut off at the end
     c.x.resize(n), c.y.resize(n), c.z.resize(n), c.color.resize(n), c.radius.resize(n);
   }
-  // A frame given up (or finished): the decodes not begun are skipped, the others waited for.
+  // A frame given up (or finished): the decodes not begun are cancelled, the others waited for.
   ~ChunkDecodes() {
-    for (Chunk& c : state_->chunks) state_->skip(c);
+    tasks_.cancel();
+    tasks_.wait();
   }
   ChunkDecodes(const ChunkDecodes&) = delete;
   ChunkDecodes& operator=(const ChunkDecodes&) = delete;
@@ -116,120 +108,89 @@ class ChunkDecodes {
 
   // A chunk of this frame, accepted (header: parse_frame_message's for message).
   void add(const FrameHeader& h, std::span<const char> message) {
-    Chunk& c = state_->chunks[h.chunk_index];
+    Chunk& c = chunks_[h.chunk_index];
     payload_bytes_ += h.payload_bytes;
     c.come = true;
     c.points = h.point_count;
     c.skipped = keep_ && *keep_ && h.has_chunk_bounds() && !(*keep_)(h);
-    if (!c.skipped) {
-      c.message.assign(message.begin(), message.end());
-      c.header = h;
-      c.target = h.chunk_index == prefix_ ? placed_ : kOwnCloud;
-      c.state.store(kWaiting);
-      arena_.enqueue([s = state_, k = std::size_t(h.chunk_index)] { s->take(s->chunks[k], true); });
-    }
+    if (!c.skipped) c.message.assign(message.begin(), message.end());
+    const bool in_place = h.chunk_index == prefix_;
+    if (!c.skipped) decode(h, in_place ? placed_ : kOwnCloud);
     // The chunks come without a gap from 0: each has its offset.
-    for (; prefix_ < state_->chunks.size() && state_->chunks[prefix_].come; ++prefix_) {
-      Chunk& p = state_->chunks[prefix_];
+    for (; prefix_ < chunks_.size() && chunks_[prefix_].come; ++prefix_) {
+      Chunk& p = chunks_[prefix_];
       if (p.skipped) continue;
       p.at = placed_;
       placed_ += p.points;
     }
   }
   // The frame has come whole (every chunk added).
-  void whole() { state_->whole = true; }
+  void whole() { whole_ = true; }
 
   StatusOr<DecodedFrame> finish() {
-    std::vector<Chunk>& chunks = state_->chunks;
-    for (Chunk& c : chunks) state_->take(c, false);  // (those no worker began, here)
+    tasks_.wait();
     DecodedFrame out;
-    for (const Chunk& c : chunks) {
+    for (const Chunk& c : chunks_) {
       if (!c.status.ok()) return c.status;
       if (c.skipped) ++out.chunks_skipped;
       else ++out.chunks_decoded;
     }
     // The early ones into place (every chunk has come: each has its offset).
-    PointCloud& cloud = state_->cloud;
-    tbb::parallel_for(std::size_t(0), chunks.size(), [&](std::size_t k) {
-      const Chunk& c = chunks[k];
+    tbb::parallel_for(std::size_t(0), chunks_.size(), [&](std::size_t k) {
+      const Chunk& c = chunks_[k];
       if (c.skipped || c.own.size() == 0) return;
       const auto d = std::ptrdiff_t(c.at);
-      std::copy(c.own.x.begin(), c.own.x.end(), cloud.x.begin() + d);
-      std::copy(c.own.y.begin(), c.own.y.end(), cloud.y.begin() + d);
-      std::copy(c.own.z.begin(), c.own.z.end(), cloud.z.begin() + d);
-      std::copy(c.own.color.begin(), c.own.color.end(), cloud.color.begin() + d);
-      std::copy(c.own.radius.begin(), c.own.radius.end(), cloud.radius.begin() + d);
+      std::copy(c.own.x.begin(), c.own.x.end(), cloud_.x.begin() + d);
+      std::copy(c.own.y.begin(), c.own.y.end(), cloud_.y.begin() + d);
+      std::copy(c.own.z.begin(), c.own.z.end(), cloud_.z.begin() + d);
+      std::copy(c.own.color.begin(), c.own.color.end(), cloud_.color.begin() + d);
+      std::copy(c.own.radius.begin(), c.own.radius.end(), cloud_.radius.begin() + d);
     });
-    cloud.x.resize(placed_), cloud.y.resize(placed_), cloud.z.resize(placed_), cloud.color.resize(placed_),
-        cloud.radius.resize(placed_);
+    cloud_.x.resize(placed_), cloud_.y.resize(placed_), cloud_.z.resize(placed_), cloud_.color.resize(placed_),
+        cloud_.radius.resize(placed_);
     out.header = first_;
     out.header.point_count = first_.frame_points;
     out.header.payload_bytes = std::uint32_t(std::min<std::size_t>(payload_bytes_, 0xffffffffu));
     out.points_skipped = first_.frame_points - placed_;
-    out.cloud = std::move(cloud);
+    out.cloud = std::move(cloud_);
     return out;
   }
 
  private:
   static constexpr std::size_t kOwnCloud = std::size_t(-1);
-  // A chunk's decode: none (not come, or skipped), waiting for a thread, being decoded, done.
-  enum : int { kNone, kWaiting, kDecoding, kDone };
   struct Chunk {
     bool come = false, skipped = false;
     std::size_t points = 0;
     std::size_t at = 0;       // its offset in the frame's cloud, once every chunk before it has come
     std::vector<char> message;
-    FrameHeader header;       // parse_frame_message's, for the decode
-    std::size_t target = 0;   // where it is decoded: the frame's cloud at this offset, or kOwnCloud
     PointCloud own;           // decoded here when it came before a chunk ahead of it
-    Status status;            // written by the thread that took it only
-    std::atomic<int> state{kNone};
+    Status status;            // written by its task only
   };
-  // What the decodes share with the tasks, which may outlive this object.
-  struct State {
-    State(std::atomic<std::uint64_t>& e, std::size_t n) : early(e), chunks(n) {}
-    std::atomic<std::uint64_t>& early;  // the subscriber's chunks_early (counted while this object lives)
-    std::atomic<bool> whole{false};
-    std::vector<Chunk> chunks;
-    PointCloud cloud;  // the frame's: frame_points long until finish()
-    // Chunk c decoded by this thread if no other has taken it (worker: a TBB task's), else
-    // waited for where another decodes it.
-    void take(Chunk& c, bool worker) {
-      int expected = kWaiting;
-      if (c.state.compare_exchange_strong(expected, kDecoding)) {
-        decode(c);
-        if (worker && !whole.load()) early.fetch_add(1);
-        c.state.store(kDone);
-        c.state.notify_all();
-      } else if (!worker) {
-        for (int now = c.state.load(); now == kDecoding; now = c.state.load()) c.state.wait(kDecoding);
-      }
-    }
-    // Chunk c's decode given up if not begun, else waited for.
-    void skip(Chunk& c) {
-      int expected = kWaiting;
-      if (!c.state.compare_exchange_strong(expected, kDone))
-        for (int now = c.state.load(); now == kDecoding; now = c.state.load()) c.state.wait(kDecoding);
-    }
-    void decode(Chunk& c) {
-      const FrameHeader& h = c.header;
+  // Chunk h.chunk_index's decode, into the frame's cloud at `at` or into its own.
+  void decode(const FrameHeader& h, std::size_t at) {
+    tasks_.run([this, h, at] {
+      Chunk& c = chunks_[h.chunk_index];
       const FrameView v{h, std::span<const char>(c.message).subspan(c.message.size() - h.payload_bytes)};
-      if (c.target == kOwnCloud) {
+      if (at == kOwnCloud) {
         StatusOr<PointCloud> d = decode_chunk(v);
         if (d.ok()) c.own = std::move(d).value();
         else c.status = d.status();
       } else {
-        c.status = decode_chunk(v, cloud, c.target);
+        c.status = decode_chunk(v, cloud_, at);
       }
-    }
-  };
+      if (!whole_.load()) early_.fetch_add(1);
+    });
+  }
   FrameHeader first_;
   std::shared_ptr<const ChunkFilter> keep_;
-  tbb::task_arena& arena_;
-  std::shared_ptr<State> state_;
+  std::atomic<std::uint64_t>& early_;
+  std::atomic<bool> whole_{false};
+  std::vector<Chunk> chunks_;
+  PointCloud cloud_;                 // the frame's: frame_points long until finish()
   std::size_t prefix_ = 0;           // chunks 0 .. prefix_ - 1 have come
   std::size_t placed_ = 0;           // their points decoded (not skipped): the next one's offset
   std::size_t payload_bytes_ = 0;
+  tbb::task_group tasks_;
 };
 
 }  // namespace
@@ -241,7 +202,6 @@ struct Subscriber::Impl {
   zmq::socket_t socket{context, zmq::socket_type::sub};
   ConnectionMonitor monitor;
   std::atomic<bool> stop{false};
-  tbb::task_arena arena;  // the chunks' decodes as they come (ChunkDecodes); outlives the threads
   std::thread thread, decoder;
 
   mutable std::mutex mutex;  // guards what follows
@@ -372,7 +332,7 @@ void Subscriber::Impl::run() {
             if (idle && !a.whole && chunked) recycled = std::move(spare);
           }
           if (idle && !a.whole && chunked)
-            early = std::make_unique<ChunkDecodes>(h, early_filter, chunks_early, arena, std::move(recycled));
+            early = std::make_unique<ChunkDecodes>(h, early_filter, chunks_early, std::move(recycled));
         }
         if (early && a.refused.empty() && early->sequence() == h.sequence) early->add(h, bytes);
         if (a.whole && early && early->sequence() == h.sequence) early->whole();

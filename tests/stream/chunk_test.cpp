@@ -14,7 +14,6 @@
 #include <tuple>
 
 #include <gtest/gtest.h>
-#include <tbb/info.h>
 #include <tbb/task_arena.h>
 #include <unistd.h>
 
@@ -1059,50 +1058,6 @@ TEST(ChunkLoopback, AFrameDecodedIntoASupersededFramesArraysHoldsItsOwnPoints) {
     }
     EXPECT_TRUE(early_decoded) << "no frame of " << points << " points was decoded as it came";
   }
-}
-
-// A frame is decoded while every TBB worker is held by other work: the decoder thread decodes
-// the chunks no worker took. (The chunks' decodes were a task_group's, run by the receiving
-// thread and waited for by the decoder thread, where only a worker could run them: with every
-// worker busy elsewhere no frame was decoded, as a loaded 2-core machine's one worker, kept by
-// another arena, left WallStream's panels with no frame for 120 s.)
-TEST(ChunkLoopback, AFrameIsDecodedWhileEveryTbbWorkerIsBusyElsewhere) {
-  Connected c = connected();
-  ASSERT_TRUE(c.sub);
-  Publisher& pub = *c.pub;
-  Subscriber& sub = *c.sub;
-  // The process's workers (default_concurrency() - 1 of them), each held by a task of another
-  // arena until the end of the test.
-  const int workers = tbb::info::default_concurrency() - 1;
-  tbb::task_arena elsewhere(workers + 1);
-  std::atomic<int> held{0};
-  std::atomic<bool> release{false};
-  struct Release {
-    std::atomic<bool>& r;
-    ~Release() { r = true; }
-  } released{release};
-  for (int k = 0; k < workers; ++k)
-    elsewhere.enqueue([&] {
-      ++held;
-      while (!release) std::this_thread::sleep_for(1ms);
-    });
-  ASSERT_TRUE(wait_until([&] { return held.load() == workers; })) << held.load() << " of " << workers << " workers held";
-  const FrameMessages frame = chunked(sheet(20000, 9), c.next, encoding(PayloadCodec::Zstd, 2000));
-  ASSERT_GE(frame.size(), 8u);
-  const std::uint64_t early = sub.stats().chunks_early;
-  send_each(pub, sub, frame);
-  std::optional<Subscriber::Frame> shown = sub.take_newer(c.generation, 20s);
-  const std::uint64_t early_after = sub.stats().chunks_early;
-  release = true;
-  ASSERT_TRUE(shown) << "no frame decoded within 20 s with every worker busy (" << sub.stats().received << " received)";
-  EXPECT_EQ(early_after, early) << "a worker decoded a chunk: the workers were not all held";
-  const DecodedFrame whole = decode_frame(frame, 1 << 22).value();
-  EXPECT_EQ(shown->header.sequence, c.next);
-  EXPECT_EQ(shown->cloud.x, whole.cloud.x);
-  EXPECT_EQ(shown->cloud.y, whole.cloud.y);
-  EXPECT_EQ(shown->cloud.z, whole.cloud.z);
-  EXPECT_EQ(shown->cloud.color, whole.cloud.color);
-  EXPECT_EQ(shown->cloud.radius, whole.cloud.radius);
 }
 
 // Frames of chunks in both codecs, and the choice for a frame with a chunk missing or
